@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.25)
+project(emotion VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(EMOTION_BUILD_TESTS "Build the Catch2 tests and benchmarks" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# Warnings for our own targets only; third-party headers come in as SYSTEM.
+add_library(emotion_warnings INTERFACE)
+target_compile_options(emotion_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+find_package(glm CONFIG REQUIRED)
+
+add_subdirectory(common)
+add_subdirectory(proto)
+add_subdirectory(client/emotionctl)
+
+if(EMOTION_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 REQUIRED)
+  add_subdirectory(tests)
+endif()

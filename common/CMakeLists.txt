@@ -1,0 +1,34 @@
+# The motion domain: skeleton, quaternions, calibration, takes, routines, the coach.
+# Depends on GLM only (see ../shared STYLE: no gRPC, SQLite, GLFW or libusb here).
+
+# Built-in routine files are compiled in, so every program has them without an install step.
+set(EMOTION_ROUTINE_FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/routines/sun-salutation.routine
+)
+set(EMOTION_ROUTINES_CPP ${CMAKE_CURRENT_BINARY_DIR}/builtin_routines.cpp)
+add_custom_command(
+  OUTPUT ${EMOTION_ROUTINES_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${EMOTION_ROUTINES_CPP} "-DFILES=${EMOTION_ROUTINE_FILES}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_routines.cmake
+  DEPENDS ${EMOTION_ROUTINE_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_routines.cmake
+  COMMENT "Embedding routine files")
+
+add_library(emotion_common STATIC
+  src/quat.cpp
+  src/skeleton.cpp
+  src/calibration.cpp
+  src/take.cpp
+  src/take_file.cpp
+  src/take_csv.cpp
+  src/take_bvh.cpp
+  src/routine.cpp
+  src/gate.cpp
+  src/playback.cpp
+  src/feedback.cpp
+  src/smoothness.cpp
+  src/dtw.cpp
+  src/synthetic.cpp
+  ${EMOTION_ROUTINES_CPP}
+)
+target_include_directories(emotion_common PUBLIC include PRIVATE src)
+target_link_libraries(emotion_common PUBLIC glm::glm PRIVATE emotion_warnings)

@@ -1,0 +1,41 @@
+// From sensor orientations to segment orientations: mounting offsets, full reset and heading
+// reset. The composition is written down in docs/conventions.md §5:
+//
+//   q_segment[i] = q_heading * q_sensor[i] * q_alignment[i]
+//
+// q_sensor maps sensor coordinates to the sensor's own world (Z up, X magnetic north or wherever
+// the sensor's yaw started); q_alignment maps segment coordinates to sensor coordinates (the
+// mounting offset from the config, replaced by a full reset); q_heading is a rotation about world
+// Z that turns the sensors' world into ours, where the player faced +X at the last reset.
+#pragma once
+
+#include "emotion/skeleton.h"
+
+namespace emotion {
+
+class BodyCalibration {
+ public:
+  // No reset yet: alignment = the configured mounting offsets, heading = identity.
+  explicit BodyCalibration(const Pose& mounting = IdentityPose());
+
+  // The global segment pose for one set of sensor readings (one per segment, canonical order).
+  Pose SegmentsFromSensors(const Pose& sensors) const;
+
+  // Full reset: the player stands in the origin pose (upright, legs straight, arms out level,
+  // looking ahead). Afterwards these readings give identity for every segment, and the world's
+  // +X is the direction the pelvis faced: its heading, taken through the current alignment.
+  void FullReset(const Pose& sensors);
+
+  // Heading reset, in any posture: turns the world about Z so that the pelvis's heading becomes
+  // 0. Pitch and roll of every segment and all relative orientations are kept.
+  void HeadingReset(const Pose& sensors);
+
+  const Quat& heading() const { return heading_; }
+  const Pose& alignment() const { return alignment_; }
+
+ private:
+  Quat heading_ = Identity();
+  Pose alignment_;
+};
+
+}  // namespace emotion

@@ -1,0 +1,69 @@
+// Offline feedback: a finished player take against the expert take, per segment between
+// milestones: pose, timing, smoothness, and the body segments that were off (docs/coach.md).
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "emotion/routine.h"
+
+namespace emotion {
+
+struct FeedbackOptions {
+  // Sakoe-Chiba band half-width as a fraction of the longer of the two segment lengths (at least
+  // a few frames more than the length difference, so a path always exists).
+  double band_fraction = 0.25;
+  std::array<double, kSegmentCount> weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+  // Seconds the expert waited at the gate for each milestone k (index k-1); empty if unknown.
+  std::vector<double> wait_s;
+  std::size_t worst_bones = 3;  // how many body segments to name per segment
+};
+
+struct BoneFeedback {
+  double geodesic_deg = 0;  // mean along the warping path, heading-normalised global orientation
+  double euler_deg = 0;     // the seed's metric: mean |d yaw|, |d pitch|, |d roll| of relative
+  double player_sparc = 0, expert_sparc = 0;
+  double player_ldlj = 0, expert_ldlj = 0;
+};
+
+struct SegmentFeedback {
+  std::uint32_t index = 0;  // k: from milestone k-1 (start) to milestone k
+  double expert_start_s = 0, expert_end_s = 0;
+  double player_start_s = 0, player_end_s = 0;
+  struct {
+    double euler_deg = 0, geodesic_deg = 0, score = 0;
+  } pose;
+  struct {
+    double tempo_ratio = 1, wait_s = 0, score = 0;
+  } timing;
+  struct {
+    double player_sparc = 0, expert_sparc = 0, player_ldlj = 0, expert_ldlj = 0, score = 0;
+  } smoothness;
+  double score = 0;  // combined
+  std::array<BoneFeedback, kSegmentCount> bones{};
+  std::vector<Segment> worst_bones;  // worst first
+};
+
+struct Feedback {
+  struct {
+    double score = 0, pose_score = 0, timing_score = 0, smoothness_score = 0;
+  } overall;
+  std::uint32_t worst_segment = 0;
+  std::vector<SegmentFeedback> segments;
+};
+
+// Fails with a clear message for takes whose milestone counts differ, milestones out of order,
+// or empty takes.
+Result<Feedback> ComputeFeedback(const Take& expert, const Take& player,
+                                 const FeedbackOptions& options = {});
+
+// JSON with the shape documented in docs/coach.md; a readable table for the terminal.
+std::string FeedbackToJson(const Feedback& feedback);
+std::string FeedbackTable(const Feedback& feedback);
+
+// Smoothness of a speed profile sampled at rate_hz (docs/coach.md cites the definitions).
+double Sparc(const std::vector<double>& speed, double rate_hz);
+double Ldlj(const std::vector<double>& speed, double rate_hz);
+
+}  // namespace emotion

@@ -1,0 +1,56 @@
+// Gated expert playback: the expert's clock advances with elapsed time and stops at each milestone
+// frame until the gate reports the player in that pose (docs/coach.md).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "emotion/gate.h"
+
+namespace emotion {
+
+struct CoachEvent {
+  enum class Kind { kMilestoneReached, kMilestoneCompleted, kFinished };
+  Kind kind;
+  std::uint32_t milestone = 0;  // 0 for kFinished
+  double time_s = 0;            // session time (the caller's clock) of the event
+  double waited_s = 0;          // kMilestoneCompleted: how long the expert waited for the player
+};
+
+struct PlaybackStep {
+  std::size_t expert_frame = 0;       // index into the expert take
+  bool waiting = false;               // the expert is stopped at a milestone
+  std::optional<GateState> gate;      // set while waiting
+  std::vector<CoachEvent> events;     // what happened during this step, in order
+};
+
+// Deterministic: time comes only from Advance()'s argument. Not thread-safe.
+class GatedPlayback {
+ public:
+  // `expert` must carry milestone markers 1..N matching `routine.milestones`. Both must outlive
+  // the playback: it keeps references to them.
+  static Result<GatedPlayback> Create(const Take& expert, const Routine& routine);
+
+  // Advances to session time `now_s` (non-decreasing) with the player's current relative pose.
+  PlaybackStep Advance(double now_s, const Pose& player_relative);
+  bool finished() const { return finished_; }
+  // Milestones the player has completed so far.
+  std::uint32_t completed() const { return completed_; }
+
+ private:
+  GatedPlayback() = default;
+  const Take* expert_ = nullptr;
+  const Routine* routine_ = nullptr;
+  std::vector<std::size_t> milestone_frames_;
+  double expert_time_s_ = 0;   // position on the expert's own timeline
+  double last_now_s_ = 0;
+  bool started_ = false;
+  std::optional<MilestoneGate> gate_;
+  std::uint32_t waiting_for_ = 0;  // milestone being waited for, 0 when the clock runs
+  double wait_start_s_ = 0;
+  std::uint32_t completed_ = 0;
+  bool finished_ = false;
+};
+
+}  // namespace emotion

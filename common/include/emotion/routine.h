@@ -1,0 +1,61 @@
+// A routine: an ordered list of milestone poses, authored as joint angles in a text file that a
+// therapist can edit (docs/routine-format.md), and the expert take made from it.
+#pragma once
+
+#include <array>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "emotion/take.h"
+
+namespace emotion {
+
+// How strictly the gate compares a milestone pose (issue: the coach).
+struct GateConfig {
+  double tolerance_deg = 15.0;  // per weighed segment, geodesic angle
+  double hold_s = 1.0;          // how long the player must stay within tolerance
+  std::array<double, kSegmentCount> weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1};  // 0: not weighed
+};
+
+struct Milestone {
+  std::uint32_t number = 0;   // 1..N
+  std::string id;             // "prayer", "raised-arms", ...
+  std::string title;          // "Prayer pose (Pranamasana)"
+  std::string instruction;    // spoken when the milestone comes up
+  std::string encouragement;  // spoken when the player completes it
+  Pose pose = IdentityPose();  // relative orientations
+  double move_s = 2.0;         // the expert's transition from the previous pose
+  double hold_s = 1.5;         // how long the expert holds it
+  GateConfig gate;
+};
+
+struct Routine {
+  std::string id;     // "sun-salutation"
+  std::string title;  // "Sun salutation"
+  double rate_hz = 100.0;
+  Pose start_pose = IdentityPose();  // where the expert starts, before milestone 1
+  double start_hold_s = 1.0;
+  std::vector<Milestone> milestones;
+};
+
+// Parses a routine file. Errors name the file, line and what was wrong:
+// "sun-salutation.routine:42: unknown joint 'elbw_l' (expected one of ...)".
+Result<Routine> ParseRoutine(std::string_view text, std::string_view file_name);
+
+
+// The routines built into the programs (their files are compiled in).
+std::vector<std::string> BuiltinRoutineIds();
+Result<Routine> BuiltinRoutine(std::string_view id);
+// The source text of a built-in routine file, or empty if there is none.
+std::string_view BuiltinRoutineText(std::string_view id);
+
+// Shape of each transition: minimum jerk, s(t) = 10 t^3 - 15 t^4 + 6 t^5 (Flash & Hogan 1985).
+double MinimumJerk(double t);
+
+// The expert take: start pose held for start_hold_s, then for each milestone a minimum-jerk
+// transition (slerp of every relative orientation) over move_s and a hold of hold_s, at rate_hz.
+// The milestone marker sits on the first frame of each hold. The last frame ends the last hold.
+Take MakeExpertTake(const Routine& routine);
+
+}  // namespace emotion

@@ -1,0 +1,25 @@
+// CSV interchange for takes: `time_s,milestone,` then `<segment>_qw,_qx,_qy,_qz` for each segment
+// in canonical order, relative orientations (docs/conventions.md §7).
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "emotion/take.h"
+
+namespace emotion {
+
+// The header line, without a newline.
+std::string CsvHeader();
+
+// Writes the frames; numbers are written so that reading them back gives the same doubles.
+std::string TakeToCsv(const Take& take);
+
+// Parses CSV text. Errors name the line and column: "line 7, column 12 (chest_qz): 'abc' is not
+// a number". Quaternions within 1e-3 of unit are renormalised; NaN, infinite, zero and far from
+// unit ones are refused, as are decreasing times and a header that differs from CsvHeader().
+// `info` becomes the take's metadata; its rate is replaced by the median frame rate when the take
+// has at least two frames with distinct times.
+Result<Take> TakeFromCsv(std::string_view text, const TakeInfo& info);
+
+}  // namespace emotion

@@ -1,0 +1,31 @@
+#include "emotion/calibration.h"
+
+namespace emotion {
+
+BodyCalibration::BodyCalibration(const Pose& mounting) : alignment_(mounting) {}
+
+Pose BodyCalibration::SegmentsFromSensors(const Pose& sensors) const {
+  Pose global;
+  for (std::size_t i = 0; i < kSegmentCount; ++i) {
+    global[i] = glm::normalize(heading_ * sensors[i] * alignment_[i]);
+  }
+  return global;
+}
+
+void BodyCalibration::FullReset(const Pose& sensors) {
+  const std::size_t pelvis = Index(Segment::kPelvis);
+  // The pelvis's heading seen through the mounting offset defines forward; a yaw of the pelvis
+  // sensor on the body cannot be told apart from the player's own heading (docs/conventions.md §5).
+  heading_ = RotZDeg(-HeadingDeg(sensors[pelvis] * alignment_[pelvis]));
+  for (std::size_t i = 0; i < kSegmentCount; ++i) {
+    alignment_[i] = glm::normalize(Inverse(heading_ * sensors[i]));
+  }
+}
+
+void BodyCalibration::HeadingReset(const Pose& sensors) {
+  const std::size_t pelvis = Index(Segment::kPelvis);
+  const Quat pelvis_now = heading_ * sensors[pelvis] * alignment_[pelvis];
+  heading_ = glm::normalize(RotZDeg(-HeadingDeg(pelvis_now)) * heading_);
+}
+
+}  // namespace emotion

@@ -1,0 +1,125 @@
+#include "emotion/quat.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace emotion {
+
+Quat AxisAngleDeg(const Vec3& axis, double deg) {
+  const double half = 0.5 * deg * kRadPerDeg;
+  const double s = std::sin(half);
+  return Quat(std::cos(half), axis.x * s, axis.y * s, axis.z * s);
+}
+
+Quat RotZDeg(double deg) { return AxisAngleDeg({0, 0, 1}, deg); }
+Quat RotYDeg(double deg) { return AxisAngleDeg({0, 1, 0}, deg); }
+Quat RotXDeg(double deg) { return AxisAngleDeg({1, 0, 0}, deg); }
+
+Quat QuatFromEuler(const EulerDeg& e) {
+  return RotZDeg(e.yaw) * RotYDeg(e.pitch) * RotXDeg(e.roll);
+}
+
+EulerDeg EulerFromQuat(const Quat& q_in) {
+  const Quat q = glm::normalize(q_in);
+  const double w = q.w, x = q.x, y = q.y, z = q.z;
+  // Rotation matrix entries of Rz Ry Rx: R20 = -sin(pitch), R21 = cos(pitch) sin(roll),
+  // R22 = cos(pitch) cos(roll), R10 = sin(yaw) cos(pitch), R00 = cos(yaw) cos(pitch).
+  const double r20 = 2.0 * (x * z - w * y);
+  const double sin_pitch = std::clamp(-r20, -1.0, 1.0);
+  EulerDeg e;
+  e.pitch = std::asin(sin_pitch) * kDegPerRad;
+  if (std::abs(std::abs(e.pitch) - 90.0) < 1e-6 || std::abs(sin_pitch) >= 1.0) {
+    // Gimbal lock: only yaw -/+ roll is defined. With roll := 0, R01 = -sin(yaw), R11 = cos(yaw).
+    const double r01 = 2.0 * (x * y - w * z);
+    const double r11 = 1.0 - 2.0 * (x * x + z * z);
+    e.yaw = std::atan2(-r01, r11) * kDegPerRad;
+    e.roll = 0.0;
+    e.pitch = sin_pitch > 0 ? 90.0 : -90.0;
+  } else {
+    const double r21 = 2.0 * (y * z + w * x);
+    const double r22 = 1.0 - 2.0 * (x * x + y * y);
+    const double r10 = 2.0 * (x * y + w * z);
+    const double r00 = 1.0 - 2.0 * (y * y + z * z);
+    e.yaw = std::atan2(r10, r00) * kDegPerRad;
+    e.roll = std::atan2(r21, r22) * kDegPerRad;
+  }
+  if (e.yaw <= -180.0) e.yaw += 360.0;
+  if (e.roll <= -180.0) e.roll += 360.0;
+  return e;
+}
+
+Quat Inverse(const Quat& q) {
+  const double n2 = q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z;
+  return Quat(q.w / n2, -q.x / n2, -q.y / n2, -q.z / n2);
+}
+
+Quat Relative(const Quat& parent_global, const Quat& child_global) {
+  return Inverse(parent_global) * child_global;
+}
+
+double GeodesicAngleRad(const Quat& a, const Quat& b) {
+  const Quat d = Inverse(a) * b;
+  const double v = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+  return 2.0 * std::atan2(v, std::abs(d.w));
+}
+
+double GeodesicAngleDeg(const Quat& a, const Quat& b) { return GeodesicAngleRad(a, b) * kDegPerRad; }
+
+double AngleDifferenceDeg(double a, double b) {
+  double d = std::fmod(a - b, 360.0);
+  if (d > 180.0) d -= 360.0;
+  if (d <= -180.0) d += 360.0;
+  return d;
+}
+
+double HeadingDeg(const Quat& q) { return EulerFromQuat(q).yaw; }
+
+Quat Slerp(const Quat& a, const Quat& b_in, double t) {
+  Quat b = b_in;
+  double c = glm::dot(a, b);
+  if (c < 0) {
+    b = -b;
+    c = -c;
+  }
+  if (c > 0.9995) return glm::normalize(a * (1.0 - t) + b * t);
+  const double theta = std::acos(std::clamp(c, -1.0, 1.0));
+  const double s = std::sin(theta);
+  return a * (std::sin((1.0 - t) * theta) / s) + b * (std::sin(t * theta) / s);
+}
+
+Vec3 Rotate(const Quat& q, const Vec3& v) { return q * v; }
+
+Quat RotationBetween(const Vec3& from, const Vec3& to) {
+  const Vec3 f = glm::normalize(from), t = glm::normalize(to);
+  const double c = glm::dot(f, t);
+  if (c < -1.0 + 1e-12) {
+    // Opposite vectors: any perpendicular axis; pick the one least aligned with `from`.
+    Vec3 axis = glm::cross(f, Vec3(1, 0, 0));
+    if (glm::length(axis) < 1e-6) axis = glm::cross(f, Vec3(0, 1, 0));
+    axis = glm::normalize(axis);
+    return Quat(0, axis.x, axis.y, axis.z);
+  }
+  const Vec3 axis = glm::cross(f, t);
+  return glm::normalize(Quat(1.0 + c, axis.x, axis.y, axis.z));
+}
+
+Result<Quat> CheckedUnit(const Quat& q, double renormalise_within) {
+  if (!std::isfinite(q.w) || !std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) {
+    return Status::InvalidArgument("quaternion has a NaN or infinite component");
+  }
+  const double n = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+  if (n == 0.0) return Status::InvalidArgument("quaternion is zero");
+  if (std::abs(n - 1.0) > renormalise_within) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "quaternion norm %.6g is not unit (allowed 1 +/- %g)", n,
+                  renormalise_within);
+    return Status::InvalidArgument(buf);
+  }
+  return Quat(q.w / n, q.x / n, q.y / n, q.z / n);
+}
+
+Quat Canonical(const Quat& q) { return q.w < 0 ? -q : q; }
+
+}  // namespace emotion

@@ -1,0 +1,2 @@
+// Placeholder.
+#include "emotion/routine.h"

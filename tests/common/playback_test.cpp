@@ -1,0 +1,2 @@
+// Placeholder until implemented.
+#include <catch2/catch.hpp>

@@ -1,0 +1,1 @@
+add_test(NAME emotionctl_placeholder COMMAND $<TARGET_FILE:emotionctl>)

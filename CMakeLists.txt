@@ -24,6 +24,9 @@ find_package(glm CONFIG REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(proto)
+add_subdirectory(server)
+add_subdirectory(capture-agent)
+add_subdirectory(client/render)
 add_subdirectory(client/emotionctl)
 
 if(EMOTION_BUILD_TESTS)

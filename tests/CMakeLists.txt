@@ -10,4 +10,7 @@ target_include_directories(emotion_test_support INTERFACE support)
 
 add_subdirectory(common)
 add_subdirectory(emotionctl)
+add_subdirectory(server)
+add_subdirectory(capture-agent)
+add_subdirectory(client)
 add_subdirectory(bench)

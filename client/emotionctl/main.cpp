@@ -1,1 +1,77 @@
-int main() { return 0; }
+// emotionctl: the command line for players, therapists and admins. main() parses and dispatches;
+// each command group lives in its own file (commands.h).
+#include <iostream>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: emotionctl [--server HOST:PORT] [--ca FILE] COMMAND ...
+
+Local commands:
+  routine list                          the built-in routines
+  routine show ID                       milestones and gate settings of a routine
+  routine export ID -o FILE.take        write a routine's expert take
+  take info FILE                        metadata, duration, milestones of a take file
+  take export --format csv|bvh IN OUT   convert a take file
+  take import --format csv IN.csv OUT.take [--routine ID] [--player NAME]
+  feedback --expert E.take --player P.take [--json]
+  synth --expert E.take -o P.take [fault options; see `emotionctl synth --help`]
+
+Remote commands (need --server, default 127.0.0.1:50051; see `emotionctl help remote`):
+  login, logout, whoami, passwd, patients, sessions PATIENT, session show|export|report ID,
+  progress PATIENT, account ..., assign ..., routine upload|assign ...
+)";
+
+// Options that take no value, for every command.
+const std::set<std::string> kSwitches = {"--json", "--help", "--fast", "--force", "--mute",
+                                         "--insecure"};
+
+}  // namespace
+
+namespace emotion::ctl {
+
+int Fail(std::ostream& err, const std::string& what) {
+  err << "emotionctl: " << what << "\n";
+  return kExitFailure;
+}
+
+int UsageError(std::ostream& err, const std::string& what, const char* usage) {
+  err << "emotionctl: " << what << "\n" << usage;
+  return kExitUsage;
+}
+
+}  // namespace emotion::ctl
+
+int main(int argc, char** argv) {
+  using namespace emotion::ctl;
+  Args args(std::vector<std::string>(argv + 1, argv + argc), kSwitches);
+  if (!args.error().empty()) return UsageError(std::cerr, args.error(), kUsage);
+  const auto group = args.Next();
+  if (!group || *group == "help" || (*group == "--help")) {
+    if (group && *group == "help") {
+      if (auto topic = args.Next(); topic && IsRemoteCommand(*topic == "remote" ? "login" : *topic)) {
+        Args help({"--help"}, kSwitches);
+        return RunRemoteCommand("help", help, std::cout, std::cerr);
+      }
+    }
+    std::cout << kUsage;
+    return group ? kExitOk : kExitUsage;
+  }
+  if (*group == "routine") {
+    // `routine upload|assign` talk to a server; the rest are local.
+    const auto rest = args.Rest();
+    if (!rest.empty() && (rest[0] == "upload" || rest[0] == "assign")) {
+      return RunRemoteCommand(*group, args, std::cout, std::cerr);
+    }
+    return RunRoutineCommand(args, std::cout, std::cerr);
+  }
+  if (*group == "take") return RunTakeCommand(args, std::cout, std::cerr);
+  if (*group == "feedback") return RunFeedbackCommand(args, std::cout, std::cerr);
+  if (*group == "synth") return RunSynthCommand(args, std::cout, std::cerr);
+  if (IsRemoteCommand(*group)) return RunRemoteCommand(*group, args, std::cout, std::cerr);
+  return UsageError(std::cerr, "unknown command '" + *group + "'", kUsage);
+}

@@ -1,2 +1,426 @@
-// Placeholder.
 #include "emotion/routine.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <sstream>
+
+namespace emotion {
+
+extern const std::pair<std::string_view, std::string_view> kBuiltinRoutineFiles[];
+extern const std::size_t kBuiltinRoutineFileCount;
+
+namespace {
+
+// ---- Anatomical joint angles -> relative orientations (docs/routine-format.md) --------------
+
+// Every joint's degrees of freedom, all in degrees, 0 = anatomical neutral (standing, arms
+// hanging at the sides).
+struct JointSpec {
+  std::string_view name;
+  std::vector<std::string_view> dofs;
+};
+
+const std::vector<JointSpec>& Joints() {
+  static const std::vector<JointSpec> kJoints = {
+      {"pelvis", {"tilt", "lean", "turn"}},
+      {"trunk", {"flexion", "side_bend", "rotation"}},
+      {"shoulder_l", {"elevation", "plane", "rotation"}},
+      {"shoulder_r", {"elevation", "plane", "rotation"}},
+      {"elbow_l", {"flexion"}},
+      {"elbow_r", {"flexion"}},
+      {"hip_l", {"flexion", "abduction", "rotation"}},
+      {"hip_r", {"flexion", "abduction", "rotation"}},
+      {"knee_l", {"flexion"}},
+      {"knee_r", {"flexion"}},
+  };
+  return kJoints;
+}
+
+using JointValues = std::map<std::string, std::map<std::string, double>, std::less<>>;
+
+double Get(const JointValues& v, std::string_view joint, std::string_view dof) {
+  auto j = v.find(joint);
+  if (j == v.end()) return 0.0;
+  auto d = j->second.find(std::string(dof));
+  return d == j->second.end() ? 0.0 : d->second;
+}
+
+// The left side's rotations; the right side is their mirror image (docs/conventions.md §6), so
+// the same angles mean the same anatomical movement on both sides.
+Quat ShoulderLeft(double elevation, double plane, double rotation) {
+  const double e = elevation * kRadPerDeg, p = plane * kRadPerDeg;
+  const Vec3 direction(std::sin(e) * std::sin(p), std::sin(e) * std::cos(p), -std::cos(e));
+  return RotationBetween(BoneDirection(Segment::kUpperArmL), direction) * RotYDeg(rotation);
+}
+Quat ElbowLeft(double flexion) { return RotZDeg(-flexion); }
+Quat HipLeft(double flexion, double abduction, double rotation) {
+  return RotYDeg(-flexion) * RotXDeg(abduction) * RotZDeg(-rotation);
+}
+Quat KneeLeft(double flexion) { return RotYDeg(flexion); }
+
+Pose PoseFromJoints(const JointValues& v) {
+  Pose p = IdentityPose();
+  p[Index(Segment::kPelvis)] = RotZDeg(Get(v, "pelvis", "turn")) *
+                               RotYDeg(Get(v, "pelvis", "tilt")) *
+                               RotXDeg(-Get(v, "pelvis", "lean"));
+  p[Index(Segment::kChest)] = RotZDeg(Get(v, "trunk", "rotation")) *
+                              RotYDeg(Get(v, "trunk", "flexion")) *
+                              RotXDeg(-Get(v, "trunk", "side_bend"));
+  for (const bool left : {true, false}) {
+    const std::string side = left ? "_l" : "_r";
+    auto sided = [&](Quat q) { return left ? q : MirrorRotation(q); };
+    p[Index(left ? Segment::kUpperArmL : Segment::kUpperArmR)] = sided(
+        ShoulderLeft(Get(v, "shoulder" + side, "elevation"), Get(v, "shoulder" + side, "plane"),
+                     Get(v, "shoulder" + side, "rotation")));
+    p[Index(left ? Segment::kForearmL : Segment::kForearmR)] =
+        sided(ElbowLeft(Get(v, "elbow" + side, "flexion")));
+    p[Index(left ? Segment::kThighL : Segment::kThighR)] =
+        sided(HipLeft(Get(v, "hip" + side, "flexion"), Get(v, "hip" + side, "abduction"),
+                      Get(v, "hip" + side, "rotation")));
+    p[Index(left ? Segment::kShankL : Segment::kShankR)] =
+        sided(KneeLeft(Get(v, "knee" + side, "flexion")));
+  }
+  for (Quat& q : p) q = Canonical(glm::normalize(q));
+  return p;
+}
+
+// ---- The routine file parser ----------------------------------------------------------------
+
+std::vector<std::string_view> Tokens(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    const std::size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+    if (i > start) out.push_back(line.substr(start, i - start));
+  }
+  return out;
+}
+
+std::string Trim(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r");
+  return std::string(s.substr(b, e - b + 1));
+}
+
+std::optional<double> Number(std::string_view text) {
+  double v = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+bool ValidId(std::string_view id) {
+  if (id.empty() || id.size() > 64) return false;
+  return std::all_of(id.begin(), id.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
+  });
+}
+
+std::string JoinNames(const std::vector<std::string_view>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + std::string(n);
+  return out;
+}
+
+// A pose block being parsed: either the start pose or a milestone.
+struct PoseBlock {
+  JointValues joints;
+  std::optional<Pose> copied;  // from `like` / `mirror`
+};
+
+class Parser {
+ public:
+  explicit Parser(std::string_view file_name) : file_(file_name) {}
+
+  Result<Routine> Run(std::string_view text);
+
+ private:
+  Status Error(const std::string& what) const {
+    return Status::InvalidArgument(std::string(file_) + ":" + std::to_string(line_no_) + ": " +
+                                   what);
+  }
+  Status Directive(const std::vector<std::string_view>& tok, std::string_view rest);
+  Status JointLine(const std::vector<std::string_view>& tok, PoseBlock& block);
+  Status FinishBlock();
+  Result<double> Positive(std::string_view key, std::string_view text, double max) const;
+  const Milestone* FindMilestone(std::string_view id) const;
+
+  std::string_view file_;
+  std::size_t line_no_ = 0;
+  Routine routine_;
+  GateConfig default_gate_;
+  double default_move_s_ = 2.0;
+  double default_hold_s_ = 1.5;
+  enum class Block { kNone, kStart, kMilestone } block_ = Block::kNone;
+  PoseBlock pose_;
+};
+
+Result<double> Parser::Positive(std::string_view key, std::string_view text, double max) const {
+  const auto v = Number(text);
+  if (!v || *v < 0 || *v > max) {
+    return Error(std::string(key) + " wants a number from 0 to " + std::to_string(int(max)) +
+                 ", not '" + std::string(text) + "'");
+  }
+  return *v;
+}
+
+const Milestone* Parser::FindMilestone(std::string_view id) const {
+  for (const auto& m : routine_.milestones) {
+    if (m.id == id) return &m;
+  }
+  return nullptr;
+}
+
+Status Parser::FinishBlock() {
+  if (block_ == Block::kNone) return Status::Ok();
+  const Pose pose = pose_.copied && pose_.joints.empty() ? *pose_.copied : PoseFromJoints(pose_.joints);
+  if (pose_.copied && !pose_.joints.empty()) {
+    return Error("a pose uses either `like`/`mirror` or joint lines, not both");
+  }
+  if (block_ == Block::kStart) {
+    routine_.start_pose = pose;
+  } else {
+    routine_.milestones.back().pose = pose;
+  }
+  pose_ = PoseBlock{};
+  block_ = Block::kNone;
+  return Status::Ok();
+}
+
+Status Parser::JointLine(const std::vector<std::string_view>& tok, PoseBlock& block) {
+  const auto& joints = Joints();
+  const auto spec = std::find_if(joints.begin(), joints.end(),
+                                 [&](const JointSpec& j) { return j.name == tok[0]; });
+  if (spec == joints.end()) {
+    std::vector<std::string_view> names;
+    for (const auto& j : joints) names.push_back(j.name);
+    return Error("unknown joint or setting '" + std::string(tok[0]) + "' (joints: " +
+                 JoinNames(names) + ")");
+  }
+  if (tok.size() < 3 || tok.size() % 2 == 0) {
+    return Error("joint " + std::string(tok[0]) +
+                 " wants pairs of angle name and degrees, e.g. `" + std::string(tok[0]) + " " +
+                 std::string(spec->dofs[0]) + " 30`");
+  }
+  auto& values = block.joints[std::string(tok[0])];
+  for (std::size_t i = 1; i + 1 < tok.size(); i += 2) {
+    if (std::find(spec->dofs.begin(), spec->dofs.end(), tok[i]) == spec->dofs.end()) {
+      return Error("joint " + std::string(tok[0]) + " has no angle '" + std::string(tok[i]) +
+                   "' (it has: " + JoinNames(spec->dofs) + ")");
+    }
+    const auto v = Number(tok[i + 1]);
+    if (!v || std::abs(*v) > 360) {
+      return Error("angle " + std::string(tok[0]) + " " + std::string(tok[i]) +
+                   " wants degrees from -360 to 360, not '" + std::string(tok[i + 1]) + "'");
+    }
+    values[std::string(tok[i])] = *v;
+  }
+  return Status::Ok();
+}
+
+Status Parser::Directive(const std::vector<std::string_view>& tok, std::string_view rest) {
+  const std::string_view key = tok[0];
+  const bool in_milestone = block_ == Block::kMilestone;
+  Milestone* m = in_milestone ? &routine_.milestones.back() : nullptr;
+  GateConfig& gate = in_milestone ? m->gate : default_gate_;
+
+  if (key == "routine") {
+    if (tok.size() != 2 || !ValidId(tok[1])) {
+      return Error("`routine` wants one id of lowercase letters, digits, '-' and '_'");
+    }
+    routine_.id = std::string(tok[1]);
+  } else if (key == "title" || key == "say" || key == "praise") {
+    const std::string text = Trim(rest);
+    if (text.empty()) return Error("`" + std::string(key) + "` wants some text");
+    if (text.size() > 500) return Error("`" + std::string(key) + "` text is over 500 bytes");
+    if (key == "title") {
+      (m ? m->title : routine_.title) = text;
+    } else if (!m) {
+      return Error("`" + std::string(key) + "` belongs inside a milestone");
+    } else {
+      (key == "say" ? m->instruction : m->encouragement) = text;
+    }
+  } else if (key == "rate_hz" && tok.size() == 2 && !m) {
+    auto v = Positive(key, tok[1], kMaxRateHz);
+    if (!v.ok()) return v.status();
+    if (*v < 1) return Error("rate_hz must be at least 1");
+    routine_.rate_hz = *v;
+  } else if (key == "start_hold_s" && tok.size() == 2 && !m) {
+    auto v = Positive(key, tok[1], 60);
+    if (!v.ok()) return v.status();
+    routine_.start_hold_s = *v;
+  } else if ((key == "move_s" || key == "hold_s") && tok.size() == 2) {
+    auto v = Positive(key, tok[1], 60);
+    if (!v.ok()) return v.status();
+    double& target = key == "move_s" ? (m ? m->move_s : default_move_s_)
+                                     : (m ? m->hold_s : default_hold_s_);
+    target = *v;
+  } else if (key == "tolerance_deg" && tok.size() == 2) {
+    auto v = Positive(key, tok[1], 180);
+    if (!v.ok()) return v.status();
+    if (*v <= 0) return Error("tolerance_deg must be above 0");
+    gate.tolerance_deg = *v;
+  } else if (key == "gate_hold_s" && tok.size() == 2) {
+    auto v = Positive(key, tok[1], 60);
+    if (!v.ok()) return v.status();
+    gate.hold_s = *v;
+  } else if (key == "weight" && tok.size() == 3) {
+    const auto seg = SegmentFromName(tok[1]);
+    if (!seg) return Error("`weight` names an unknown segment '" + std::string(tok[1]) + "'");
+    auto v = Positive(key, tok[2], 100);
+    if (!v.ok()) return v.status();
+    gate.weights[Index(*seg)] = *v;
+  } else if (key == "start" && tok.size() == 1) {
+    if (auto s = FinishBlock(); !s.ok()) return s;
+    if (!routine_.milestones.empty()) return Error("`start` must come before the first milestone");
+    block_ = Block::kStart;
+  } else if (key == "milestone" && tok.size() == 2) {
+    if (auto s = FinishBlock(); !s.ok()) return s;
+    if (!ValidId(tok[1])) return Error("milestone id '" + std::string(tok[1]) + "' is not valid");
+    Milestone next;
+    next.number = static_cast<std::uint32_t>(routine_.milestones.size() + 1);
+    next.id = std::string(tok[1]);
+    next.move_s = default_move_s_;
+    next.hold_s = default_hold_s_;
+    next.gate = default_gate_;
+    if (FindMilestone(next.id)) {
+      next.id += "-" + std::to_string(next.number);  // repeated poses keep distinct ids
+    }
+    routine_.milestones.push_back(std::move(next));
+    block_ = Block::kMilestone;
+  } else if ((key == "like" || key == "mirror") && tok.size() == 2 && block_ != Block::kNone) {
+    const Milestone* src = FindMilestone(tok[1]);
+    if (!src || src == m) {
+      return Error("`" + std::string(key) + "` names '" + std::string(tok[1]) +
+                   "', which is not an earlier milestone");
+    }
+    pose_.copied = key == "like" ? src->pose : MirrorPose(src->pose);
+    if (m) {  // texts default to the source's
+      if (m->title.empty()) m->title = src->title;
+      if (m->instruction.empty()) m->instruction = src->instruction;
+      if (m->encouragement.empty()) m->encouragement = src->encouragement;
+    }
+  } else if (block_ != Block::kNone && tok.size() >= 2) {
+    return JointLine(tok, pose_);
+  } else {
+    return Error("cannot read '" + Trim(rest.empty() ? key : std::string(key) + " " + std::string(rest)) +
+                 "' here");
+  }
+  return Status::Ok();
+}
+
+Result<Routine> Parser::Run(std::string_view text) {
+  if (text.size() > (1u << 20)) return Status::InvalidArgument(std::string(file_) + ": over 1 MiB");
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    const auto nl = text.find('\n', pos);
+    std::string_view line = text.substr(pos, nl == std::string_view::npos ? text.size() - pos : nl - pos);
+    pos = nl == std::string_view::npos ? text.size() + 1 : nl + 1;
+    ++line_no_;
+    if (const auto hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    const auto tok = Tokens(line);
+    if (tok.empty()) continue;
+    const auto key_end = line.find(tok[0]) + tok[0].size();
+    if (auto s = Directive(tok, line.substr(key_end)); !s.ok()) return s;
+  }
+  ++line_no_;
+  if (auto s = FinishBlock(); !s.ok()) return s;
+  line_no_ = 0;
+  if (routine_.id.empty()) return Status::InvalidArgument(std::string(file_) + ": no `routine ID` line");
+  if (routine_.title.empty()) routine_.title = routine_.id;
+  if (routine_.milestones.empty()) return Status::InvalidArgument(std::string(file_) + ": no milestones");
+  if (routine_.milestones.size() > kMaxMilestones) {
+    return Status::InvalidArgument(std::string(file_) + ": too many milestones");
+  }
+  for (auto& m : routine_.milestones) {
+    if (m.title.empty()) m.title = m.id;
+    if (m.move_s <= 0) {
+      return Status::InvalidArgument(std::string(file_) + ": milestone " + m.id +
+                                     ": move_s must be above 0");
+    }
+  }
+  return std::move(routine_);
+}
+
+}  // namespace
+
+Result<Routine> ParseRoutine(std::string_view text, std::string_view file_name) {
+  return Parser(file_name).Run(text);
+}
+
+std::vector<std::string> BuiltinRoutineIds() {
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < kBuiltinRoutineFileCount; ++i) {
+    ids.emplace_back(kBuiltinRoutineFiles[i].first);
+  }
+  return ids;
+}
+
+std::string_view BuiltinRoutineText(std::string_view id) {
+  for (std::size_t i = 0; i < kBuiltinRoutineFileCount; ++i) {
+    if (kBuiltinRoutineFiles[i].first == id) return kBuiltinRoutineFiles[i].second;
+  }
+  return {};
+}
+
+Result<Routine> BuiltinRoutine(std::string_view id) {
+  const std::string_view text = BuiltinRoutineText(id);
+  if (text.empty()) {
+    std::string known;
+    for (const auto& k : BuiltinRoutineIds()) known += (known.empty() ? "" : ", ") + k;
+    return Status::NotFound("no built-in routine '" + std::string(id) + "' (there is: " + known + ")");
+  }
+  return ParseRoutine(text, std::string(id) + ".routine");
+}
+
+double MinimumJerk(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  return t * t * t * (10.0 + t * (-15.0 + 6.0 * t));
+}
+
+Take MakeExpertTake(const Routine& routine) {
+  Take take;
+  take.info.routine = routine.id;
+  take.info.rate_hz = routine.rate_hz;
+  take.info.player = "expert";
+  take.info.recorded_at = "";
+  take.info.source = "routine:" + routine.id;
+  const double dt = 1.0 / routine.rate_hz;
+  std::size_t n = 0;
+  auto emit = [&](const Pose& pose, std::uint32_t milestone) {
+    Frame f;
+    f.time_s = static_cast<double>(n++) * dt;
+    f.milestone = milestone;
+    f.pose = pose;
+    take.frames.push_back(f);
+  };
+  auto frames_for = [&](double seconds) {
+    return static_cast<std::size_t>(std::llround(seconds * routine.rate_hz));
+  };
+  for (std::size_t i = 0, k = std::max<std::size_t>(1, frames_for(routine.start_hold_s)); i < k; ++i) {
+    emit(routine.start_pose, 0);
+  }
+  Pose from = routine.start_pose;
+  for (const Milestone& m : routine.milestones) {
+    const std::size_t move = std::max<std::size_t>(1, frames_for(m.move_s));
+    for (std::size_t i = 1; i < move; ++i) {
+      const double s = MinimumJerk(static_cast<double>(i) / static_cast<double>(move));
+      Pose p;
+      for (std::size_t j = 0; j < kSegmentCount; ++j) p[j] = glm::normalize(Slerp(from[j], m.pose[j], s));
+      emit(p, 0);
+    }
+    const std::size_t hold = std::max<std::size_t>(1, frames_for(m.hold_s));
+    for (std::size_t i = 0; i < hold; ++i) emit(m.pose, i == 0 ? m.number : 0);
+    from = m.pose;
+  }
+  return take;
+}
+
+}  // namespace emotion

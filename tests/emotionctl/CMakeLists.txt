@@ -1,1 +1,9 @@
-add_test(NAME emotionctl_placeholder COMMAND $<TARGET_FILE:emotionctl>)
+# emotionctl's command-line behaviour, run as the real program.
+add_executable(emotionctl_tests
+  local_commands_test.cpp
+)
+target_link_libraries(emotionctl_tests PRIVATE emotion_common emotion_catch_main emotion_test_support
+                      emotion_warnings)
+target_compile_definitions(emotionctl_tests PRIVATE EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>")
+add_dependencies(emotionctl_tests emotionctl)
+catch_discover_tests(emotionctl_tests TEST_PREFIX "emotionctl: ")

@@ -1,1 +1,16 @@
-# Placeholder: filled in by its issue.
+# The capture agent: sensor sources (Xsens serial, SlimeVR UDP, simulated player, replay),
+# calibration, the spool and the upload to the session server. docs/capture-agent.md.
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(emotion_agent_lib STATIC
+  options.cpp
+  xbus.cpp
+  xsens_source.cpp
+  slimevr.cpp
+  slimevr_source.cpp
+)
+target_include_directories(emotion_agent_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(emotion_agent_lib
+  PUBLIC emotion_common
+  PRIVATE Boost::boost Threads::Threads emotion_warnings)

@@ -1,0 +1,78 @@
+// The one interface every sensor source implements (Xsens serial, SlimeVR UDP, the simulated
+// player, replay). The rest of the agent sees only this: sensors identified by a key string,
+// orientations already checked unit, and counters for what was dropped and why.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <span>
+#include <string>
+
+#include "emotion/quat.h"
+#include "emotion/status.h"
+
+namespace emotion::agent {
+
+using SteadyTime = std::chrono::steady_clock::time_point;
+
+// One orientation reading of one sensor.
+struct SensorSample {
+  // Stable per sensor, used by the mapping config: "xsens:00500A1B" (device id, hex),
+  // "slimevr:aa:bb:cc:dd:ee:ff/0" (MAC and sensor id), "sim:forearm_l", "replay:pelvis".
+  std::string sensor;
+  // A second key by where the sensor is, when the source knows it: "xsens:bus3" (Xbus position).
+  std::string position;
+  Quat orientation = Identity();  // sensor -> the sensor's world (Z up), unit
+  SteadyTime arrival{};           // when the bytes carrying it were read
+};
+
+// Battery and radio of a sensor, for the status line; sent whenever a source learns them.
+struct SensorHealth {
+  std::string sensor;
+  float battery = -1;   // 0..1, negative when unknown
+  int signal_dbm = 0;   // 0 when unknown
+};
+
+// What a source tells the agent. Called from the source's own thread; implementations lock.
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  // One set of readings that arrived together: a BusData with every MT, one SlimeVR rotation
+  // packet, one simulated frame. `complete` says the set holds every sensor the source has, so a
+  // frame can be made at once without waiting for others.
+  virtual void OnSamples(std::span<const SensorSample> samples, bool complete) = 0;
+  // A reading that was refused (bad checksum, NaN, non-unit, out of order); `sensor` may be the
+  // source itself ("xsens:/dev/ttyUSB0") when the bytes could not be attributed.
+  virtual void OnDropped(const std::string& sensor, const std::string& why) = 0;
+  virtual void OnHealth(const SensorHealth& health) = 0;
+  // Something the person running the agent must know: a sensor timed out, the device reported an
+  // error, the source stopped. Not for every dropped sample.
+  virtual void OnNotice(const std::string& text) = 0;
+};
+
+// What the server says about the routine, for sources that act it out (the simulated player).
+struct CoachEvent {
+  enum class Kind { kMilestoneReached, kMilestoneCompleted, kFinished, kCalibrationCountdown };
+  Kind kind = Kind::kMilestoneReached;
+  std::uint32_t milestone = 0;
+  double countdown_s = 0;  // kCalibrationCountdown: the player should stand in the origin pose
+};
+
+class Source {
+ public:
+  virtual ~Source() = default;
+  // "xsens:/dev/ttyUSB0", "slimevr:6969", ...
+  virtual std::string Describe() const = 0;
+  // Configures the hardware and starts delivering to `sink` from a thread of the source's own.
+  // Fails when the device cannot be opened or configured; the message names the step.
+  virtual Status Start(SampleSink& sink) = 0;
+  // Stops delivering; after it returns the sink is not called again. Safe to call twice.
+  virtual void Stop() = 0;
+  // The server's coaching events; sources that are real sensors ignore them.
+  virtual void OnCoachEvent(const CoachEvent&) {}
+  // Asks the hardware itself to reset its heading (Xsens ResetOrientation). Sources without such
+  // a command return Unsupported; the agent's own heading reset works for every source.
+  virtual Status ResetDeviceHeading() { return Status::Unsupported(Describe() + " has no device heading reset"); }
+};
+
+}  // namespace emotion::agent

@@ -1,0 +1,241 @@
+// The Xsens source against a fake device on a pseudo-terminal: the configuration sequence, ten MTx
+// streaming, corrupted bytes, a wrong checksum, a device that stops answering, MTData2 and legacy
+// single devices, WakeUp handling and the device heading reset.
+#include "xsens_source.h"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "fake_xbus_device.h"
+#include "recording_sink.h"
+
+namespace emotion::agent {
+namespace {
+
+using testing::FakeXbusDevice;
+using testing::RecordingSink;
+
+std::vector<std::uint32_t> TenMtx() {
+  std::vector<std::uint32_t> ids;
+  for (std::uint32_t i = 0; i < 10; ++i) ids.push_back(0x00500100 + i);
+  return ids;
+}
+
+XsensOptions FastOptions(const std::string& path) {
+  XsensOptions o;
+  o.path = path;
+  o.step_timeout_ms = 300;
+  o.retries = 2;
+  return o;
+}
+
+// Quaternion for MT i in frame k: a rotation about Z by (i * 10 + k) degrees.
+std::array<float, 4> TestQuat(int i, int k) {
+  const double half = (i * 10 + k) * kRadPerDeg / 2;
+  return {static_cast<float>(std::cos(half)), 0.f, 0.f, static_cast<float>(std::sin(half))};
+}
+
+std::vector<std::array<float, 4>> BusQuats(int k) {
+  std::vector<std::array<float, 4>> q;
+  for (int i = 0; i < 10; ++i) q.push_back(TestQuat(i, k));
+  return q;
+}
+
+TEST_CASE("Xbus Master: configuration sequence for ten MTx", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  CHECK(source.device_summary() == "Xbus Master 00100ABC with 10 MTx");
+  CHECK(device.in_measurement());
+
+  const auto cmds = device.commands();
+  std::vector<std::pair<int, int>> seq;  // (bid, mid)
+  for (const auto& c : cmds) seq.emplace_back(c.bid, c.mid);
+  std::vector<std::pair<int, int>> expected = {{0xFF, 0x30}, {0xFF, 0x00}, {0xFF, 0x02}};
+  for (int bid = 1; bid <= 10; ++bid) {
+    expected.insert(expected.end(), {{bid, 0xD0}, {bid, 0xD2}, {bid, 0x0A}});
+  }
+  expected.insert(expected.end(), {{0xFF, 0x04}, {0xFF, 0x10}});
+  CHECK(seq == expected);
+  // Output mode orientation, quaternion float settings, 100 Hz.
+  CHECK(cmds[3].data == std::vector<std::uint8_t>{0x00, 0x04});
+  CHECK(cmds[4].data == std::vector<std::uint8_t>{0, 0, 0, 0});
+  CHECK(cmds[cmds.size() - 2].data == std::vector<std::uint8_t>{0x04, 0x80});  // 1152
+  source.Stop();
+}
+
+TEST_CASE("Xbus Master: ten MTx stream, each sample keyed by device id and bus position", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  for (int k = 0; k < 20; ++k) device.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
+  REQUIRE(sink.WaitForSets(20));
+  const auto sets = sink.sets();
+  for (int k = 0; k < 20; ++k) {
+    REQUIRE(sets[k].samples.size() == 10);
+    CHECK(sets[k].complete);
+    for (int i = 0; i < 10; ++i) {
+      const SensorSample& s = sets[k].samples[i];
+      char key[32];
+      std::snprintf(key, sizeof key, "xsens:%08X", 0x00500100 + i);
+      CHECK(s.sensor == key);
+      CHECK(s.position == "xsens:bus" + std::to_string(i + 1));
+      CHECK(HeadingDeg(s.orientation) == Approx(i * 10 + k).margin(1e-3));
+    }
+  }
+  CHECK(sink.dropped().empty());
+}
+
+TEST_CASE("Xbus Master: corrupted bytes and a wrong checksum cost only their frame", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  for (int k = 0; k < 30; ++k) {
+    std::vector<std::uint8_t> frame = FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k));
+    if (k == 10) frame[20] ^= 0x40;          // a flipped bit: the checksum no longer adds up
+    if (k == 20) device.Write({0x13, 0xFA, 0x00, 0xFA, 0xFF, 0xFA});  // line noise before a frame
+    device.Write(frame);
+  }
+  REQUIRE(sink.WaitForSets(29));
+  // The frame after the noise and all the others arrive intact; only frame 10 is missing.
+  const auto sets = sink.sets();
+  REQUIRE(sets.size() == 29);
+  CHECK(HeadingDeg(sets[9].samples[0].orientation) == Approx(9).margin(1e-3));
+  CHECK(HeadingDeg(sets[10].samples[0].orientation) == Approx(11).margin(1e-3));
+  CHECK(sink.dropped_for("xsens:" + device.path()) >= 1);
+  const auto dropped = sink.dropped();
+  CHECK_THAT(dropped.front(), Catch::Contains("bad checksum"));
+}
+
+TEST_CASE("Xbus Master: NaN and non-unit quaternions are dropped and counted per sensor", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  auto q = BusQuats(0);
+  q[2] = {NAN, 0, 0, 0};
+  q[7] = {0.5f, 0.f, 0.f, 0.f};
+  device.Write(FakeXbusDevice::BusData(1, q));
+  REQUIRE(sink.WaitForSets(1));
+  CHECK(sink.sets()[0].samples.size() == 8);
+  CHECK(sink.dropped_for("xsens:00500102") == 1);
+  CHECK(sink.dropped_for("xsens:00500107") == 1);
+}
+
+TEST_CASE("A device that stops answering fails Start naming the step", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.Ignore(0x02);  // InitBus
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  Status s = source.Start(sink);
+  REQUIRE_FALSE(s.ok());
+  CHECK_THAT(s.message(), Catch::Contains("no answer to InitBus (0x02) within 300 ms"));
+  // It retried before giving up.
+  int init_bus = 0;
+  for (const auto& c : device.commands()) init_bus += c.mid == 0x02;
+  CHECK(init_bus == 2);
+}
+
+TEST_CASE("A bus device that stops answering is named by its position", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.Ignore(0x0A);  // ReqDataLength
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  Status s = source.Start(sink);
+  REQUIRE_FALSE(s.ok());
+  CHECK_THAT(s.message(), Catch::Contains("ReqDataLength (0x0A) to bus device 1"));
+}
+
+TEST_CASE("WakeUp is acknowledged during configuration", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.SendWakeUpFirst();
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  bool acked = false;
+  for (const auto& c : device.commands()) acked |= c.mid == 0x3F;
+  CHECK(acked);
+}
+
+TEST_CASE("MTi with MTData2: quaternion, packet counter, sample time", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kMtiMtData2);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  CHECK(source.device_summary() == "MTi 0360123F (MTData2)");
+  const auto cmds = device.commands();
+  REQUIRE(cmds.size() >= 3);
+  CHECK(cmds[2].mid == 0xC0);
+  // Quaternion 0x2010 at 100 Hz first.
+  CHECK(std::vector<std::uint8_t>(cmds[2].data.begin(), cmds[2].data.begin() + 4) ==
+        std::vector<std::uint8_t>{0x20, 0x10, 0x00, 0x64});
+  for (int k = 0; k < 5; ++k) device.Write(FakeXbusDevice::MtData2(static_cast<std::uint16_t>(k), 100u * k, TestQuat(3, k)));
+  REQUIRE(sink.WaitForSets(5));
+  const auto sets = sink.sets();
+  CHECK(sets[4].samples[0].sensor == "xsens:0360123F");
+  CHECK(HeadingDeg(sets[4].samples[0].orientation) == Approx(34).margin(1e-3));
+}
+
+TEST_CASE("A single MTx without MTData2 falls back to legacy MTData", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kMtxLegacy);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  CHECK(source.device_summary() == "MT 00500A1B (MTData)");
+  bool counter_on = false;
+  for (const auto& c : device.commands()) {
+    if (c.mid == 0xD2) counter_on = c.data == std::vector<std::uint8_t>{0, 0, 0, 1};
+  }
+  CHECK(counter_on);
+  device.Write(FakeXbusDevice::LegacyMtData(7, TestQuat(1, 2)));
+  REQUIRE(sink.WaitForSets(1));
+  CHECK(HeadingDeg(sink.sets()[0].samples[0].orientation) == Approx(12).margin(1e-3));
+}
+
+TEST_CASE("Heading reset is sent to every MT on the bus", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  REQUIRE(source.ResetDeviceHeading().ok());
+  // The fake acknowledges each; wait until it has seen all ten.
+  auto count = [&] {
+    int n = 0;
+    for (const auto& c : device.commands()) n += c.mid == 0xA4 && c.data == std::vector<std::uint8_t>{0, 1};
+    return n;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (count() < 10 && std::chrono::steady_clock::now() < deadline) {
+    // Give the fake's poll loop something to wake it; data frames are harmless here.
+    device.Write(FakeXbusDevice::BusData(0, BusQuats(0)));
+    sink.WaitForSets(sink.sets().size() + 1);
+  }
+  CHECK(count() == 10);
+}
+
+TEST_CASE("Xsens spec options are parsed and checked", "[xsens]") {
+  auto o = ParseXsensOptions("/dev/ttyUSB3?baud=921600&stopbits=1&timeout_ms=250&mode=legacy");
+  REQUIRE(o.ok());
+  CHECK(o->path == "/dev/ttyUSB3");
+  CHECK(o->baud == 921600);
+  CHECK(o->stop_bits == 1);
+  CHECK(o->step_timeout_ms == 250);
+  CHECK(o->mode == XsensOptions::Mode::kLegacy);
+  CHECK_FALSE(ParseXsensOptions("/dev/ttyUSB0?baud=fast").ok());
+  CHECK_FALSE(ParseXsensOptions("/dev/ttyUSB0?parity=odd").ok());
+  CHECK_FALSE(ParseXsensOptions("").ok());
+}
+
+TEST_CASE("A port that does not exist fails Start with the path", "[xsens]") {
+  RecordingSink sink;
+  XsensSource source(FastOptions("/dev/emotion-no-such-port"));
+  Status s = source.Start(sink);
+  REQUIRE_FALSE(s.ok());
+  CHECK_THAT(s.message(), Catch::Contains("/dev/emotion-no-such-port"));
+}
+
+}  // namespace
+}  // namespace emotion::agent

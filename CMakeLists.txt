@@ -10,6 +10,11 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(EMOTION_BUILD_TESTS "Build the Catch2 tests and benchmarks" OFF)
+# A clinic server needs no OpenGL, a player's PC may not need the server: each program can be left
+# out. `make demo` and `make test` build everything.
+option(EMOTION_BUILD_SERVER "Build emotion-server" ON)
+option(EMOTION_BUILD_AGENT "Build emotion-agent" ON)
+option(EMOTION_BUILD_CLIENT "Build emotion-client (needs OpenGL, GLFW, Dear ImGui)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -24,9 +29,15 @@ find_package(glm CONFIG REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(proto)
-add_subdirectory(server)
-add_subdirectory(capture-agent)
-add_subdirectory(client/render)
+if(EMOTION_BUILD_SERVER)
+  add_subdirectory(server)
+endif()
+if(EMOTION_BUILD_AGENT)
+  add_subdirectory(capture-agent)
+endif()
+if(EMOTION_BUILD_CLIENT)
+  add_subdirectory(client/render)
+endif()
 add_subdirectory(client/emotionctl)
 
 if(EMOTION_BUILD_TESTS)

@@ -1,1 +1,144 @@
+// emotionctl's local commands, run as the real program in a temporary folder.
 #include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "emotion/routine.h"
+#include "emotion/take_csv.h"
+#include "emotion/take_file.h"
+#include "temp_dir.h"
+
+using emotion::testing::TempDir;
+
+namespace {
+
+struct Run {
+  int exit_code = -1;
+  std::string out;  // standard output and standard error together
+};
+
+// Runs emotionctl with a shell-quoted argument string; captures both streams.
+Run Ctl(const std::string& args) {
+  const std::string cmd = std::string(EMOTIONCTL_PATH) + " " + args + " 2>&1";
+  Run r;
+  FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::array<char, 4096> buf{};
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST_CASE("routine list names the sun salutation with its twelve milestones") {
+  const Run r = Ctl("routine list");
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::StartsWith("sun-salutation\t12 milestones\t"));
+}
+
+TEST_CASE("routine show lists every milestone with its expert time") {
+  const Run r = Ctl("routine show sun-salutation");
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::Contains("Downward-facing dog (Adho Mukha Svanasana)"));
+  CHECK_THAT(r.out, Catch::Contains(" 12 "));
+}
+
+TEST_CASE("routine export writes the expert take; take info reads it back") {
+  TempDir dir;
+  const std::string take = dir.file("expert.take");
+  REQUIRE(Ctl("routine export sun-salutation -o " + take).exit_code == 0);
+  auto read = emotion::ReadTakeFile(take);
+  REQUIRE(read.ok());
+  const auto expected = emotion::MakeExpertTake(*emotion::BuiltinRoutine("sun-salutation"));
+  CHECK(read->frames.size() == expected.frames.size());
+  CHECK(read->info.routine == "sun-salutation");
+
+  const Run info = Ctl("take info " + take);
+  REQUIRE(info.exit_code == 0);
+  CHECK_THAT(info.out, Catch::Contains("routine:     sun-salutation"));
+  CHECK_THAT(info.out, Catch::Contains("milestones:  12"));
+  CHECK_THAT(info.out, Catch::Contains("frames:      " + std::to_string(expected.frames.size())));
+}
+
+TEST_CASE("take export to CSV and import back gives the same take") {
+  TempDir dir;
+  const std::string take = dir.file("expert.take"), csv = dir.file("expert.csv"),
+                    back = dir.file("back.take"), bvh = dir.file("expert.bvh");
+  REQUIRE(Ctl("routine export sun-salutation -o " + take).exit_code == 0);
+  REQUIRE(Ctl("take export --format csv " + take + " " + csv).exit_code == 0);
+  CHECK(Slurp(csv).rfind(emotion::CsvHeader() + "\n", 0) == 0);
+  REQUIRE(Ctl("take import --format csv " + csv + " " + back + " --routine sun-salutation")
+              .exit_code == 0);
+  auto a = emotion::ReadTakeFile(take);
+  auto b = emotion::ReadTakeFile(back);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  REQUIRE(a->frames.size() == b->frames.size());
+  for (std::size_t i = 0; i < a->frames.size(); ++i) {
+    REQUIRE(a->frames[i].time_s == b->frames[i].time_s);
+    REQUIRE(a->frames[i].milestone == b->frames[i].milestone);
+    for (std::size_t j = 0; j < emotion::kSegmentCount; ++j) {
+      REQUIRE(emotion::GeodesicAngleDeg(a->frames[i].pose[j], b->frames[i].pose[j]) < 1e-6);
+    }
+  }
+  REQUIRE(Ctl("take export --format bvh " + take + " " + bvh).exit_code == 0);
+  CHECK(Slurp(bvh).rfind("HIERARCHY", 0) == 0);
+}
+
+TEST_CASE("take import names the line and column of a bad value and writes nothing") {
+  TempDir dir;
+  const std::string csv = dir.file("bad.csv"), out = dir.file("out.take");
+  std::string row = "0.01,0";
+  for (int i = 0; i < 10; ++i) row += ",1,0,0,0";
+  std::string bad_row = "0.02,0";
+  for (int i = 0; i < 10; ++i) bad_row += i == 2 ? ",abc,0,0,0" : ",1,0,0,0";
+  std::ofstream(csv) << emotion::CsvHeader() << "\n" << row << "\n" << bad_row << "\n";
+  const Run r = Ctl("take import --format csv " + csv + " " + out);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.out, Catch::Contains("line 3"));
+  CHECK_THAT(r.out, Catch::Contains("upper_arm_l_qw"));
+  CHECK_FALSE(std::ifstream(out).good());
+}
+
+TEST_CASE("usage errors exit 2 and say what was wrong, failures exit 1") {
+  Run r = Ctl("take export " + std::string("in out"));
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.out, Catch::Contains("--format is required"));
+  r = Ctl("frobnicate");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.out, Catch::Contains("unknown command 'frobnicate'"));
+  r = Ctl("routine export sun-salutation");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.out, Catch::Contains("-o FILE is required"));
+  r = Ctl("routine show moon-salutation");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.out, Catch::Contains("no built-in routine 'moon-salutation'"));
+  r = Ctl("take info /nonexistent/x.take");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.out, Catch::Contains("/nonexistent/x.take"));
+}
+
+TEST_CASE("routine check reports the first error of a routine file") {
+  TempDir dir;
+  const std::string file = dir.file("mine.routine");
+  std::ofstream(file) << "routine mine\nmilestone a\n  knee_l bend 30\n";
+  const Run r = Ctl("routine check " + file);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.out, Catch::Contains("mine.routine:3: joint knee_l has no angle 'bend'"));
+}

@@ -1,6 +1,7 @@
 add_executable(emotionctl
   main.cpp
   args.cpp
+  files.cpp
   routine_commands.cpp
   take_commands.cpp
   feedback_command.cpp

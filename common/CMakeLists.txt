@@ -28,6 +28,8 @@ add_library(emotion_common STATIC
   src/smoothness.cpp
   src/dtw.cpp
   src/synthetic.cpp
+  src/json.cpp
+  src/feedback_json.cpp
   ${EMOTION_ROUTINES_CPP}
 )
 target_include_directories(emotion_common PUBLIC include PRIVATE src)

@@ -1,2 +1,345 @@
-// Placeholder until implemented.
+#include "emotion/take_file.h"
+
+#include <bit>
 #include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "temp_dir.h"
+
+namespace emotion {
+namespace {
+
+// A take with random unit quaternions, random time steps and sparse milestones.
+Take RandomTake(std::mt19937_64& rng, std::size_t frames, double start_s = 0) {
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> step(0.001, 0.02);
+  Take take;
+  take.info = {"sun-salutation", 100.0, "player \xC3\xA9", "2026-12-13T10:00:00Z", "sim"};
+  double t = start_s;
+  for (std::size_t i = 0; i < frames; ++i) {
+    Frame f;
+    f.time_s = t;
+    t += step(rng);
+    f.milestone = i % 37 == 5 ? static_cast<std::uint32_t>(i / 37 + 1) : 0;
+    for (Quat& q : f.pose) q = glm::normalize(Quat(normal(rng), normal(rng), normal(rng), normal(rng)));
+    take.frames.push_back(f);
+  }
+  return take;
+}
+
+// The first difference between two frame sequences, bit for bit; empty when they are the same.
+std::string FirstDifference(const std::vector<Frame>& a, const std::vector<Frame>& b) {
+  if (a.size() != b.size()) return "sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
+  const auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    bool same = bits(a[i].time_s) == bits(b[i].time_s) && a[i].milestone == b[i].milestone;
+    for (std::size_t s = 0; s < kSegmentCount; ++s) {
+      const Quat& p = a[i].pose[s];
+      const Quat& q = b[i].pose[s];
+      same = same && bits(p.w) == bits(q.w) && bits(p.x) == bits(q.x) && bits(p.y) == bits(q.y) &&
+             bits(p.z) == bits(q.z);
+    }
+    if (!same) return "frame " + std::to_string(i);
+  }
+  return "";
+}
+
+std::vector<Frame> Slice(const Take& take, std::size_t from, std::size_t to) {
+  return {take.frames.begin() + static_cast<std::ptrdiff_t>(from),
+          take.frames.begin() + static_cast<std::ptrdiff_t>(to)};
+}
+
+void WriteBytes(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary) << bytes;
+}
+
+// Header, then blocks of 4, 5 and 3 frames, assembled from the public pieces of the format.
+struct ThreeBlocks {
+  Take take;
+  std::string bytes;
+  std::size_t block1_at = 0, block2_at = 0;  // byte offsets of the second and third block
+};
+ThreeBlocks MakeThreeBlocks() {
+  std::mt19937_64 rng(7);
+  ThreeBlocks f;
+  f.take = RandomTake(rng, 12);
+  Take header_only;
+  header_only.info = f.take.info;
+  f.bytes = EncodeTake(header_only);
+  f.bytes += EncodeFrameBlock(Slice(f.take, 0, 4));
+  f.block1_at = f.bytes.size();
+  f.bytes += EncodeFrameBlock(Slice(f.take, 4, 9));
+  f.block2_at = f.bytes.size();
+  f.bytes += EncodeFrameBlock(Slice(f.take, 9, 12));
+  return f;
+}
+
+TEST_CASE("CRC-32 gives the IEEE check value", "[take_file]") {
+  CHECK(Crc32("123456789") == 0xCBF43926u);
+  CHECK(Crc32("") == 0u);
+  CHECK(Crc32("a") == 0xE8B7BE43u);
+}
+
+TEST_CASE("a random take round-trips bit for bit in memory and on disk", "[take_file]") {
+  std::mt19937_64 rng(42);
+  const Take take = RandomTake(rng, 250);
+
+  TakeReadReport report;
+  auto decoded = DecodeTake(EncodeTake(take), &report);
+  REQUIRE(decoded.ok());
+  CHECK(report.blocks == 3);
+  CHECK_FALSE(report.truncated());
+  CHECK(FirstDifference(decoded->frames, take.frames) == "");
+  CHECK(decoded->info.routine == take.info.routine);
+  CHECK(decoded->info.player == take.info.player);
+  CHECK(decoded->info.recorded_at == take.info.recorded_at);
+  CHECK(decoded->info.source == take.info.source);
+  CHECK(decoded->info.rate_hz == take.info.rate_hz);
+
+  testing::TempDir dir;
+  const std::string path = dir.file("random.take");
+  REQUIRE(WriteTakeFile(path, take).ok());
+  CHECK_FALSE(std::filesystem::exists(path + ".tmp"));
+  auto read = ReadTakeFile(path);
+  REQUIRE(read.ok());
+  CHECK(FirstDifference(read->frames, take.frames) == "");
+}
+
+TEST_CASE("an empty take and strings at the length limit round-trip", "[take_file]") {
+  Take take;
+  take.info.routine = std::string(kMaxInfoStringBytes, 'r');
+  take.info.source = "";
+  take.info.rate_hz = 60;
+  auto decoded = DecodeTake(EncodeTake(take));
+  REQUIRE(decoded.ok());
+  CHECK(decoded->frames.empty());
+  CHECK(decoded->info.routine == take.info.routine);
+  CHECK(decoded->info.rate_hz == 60);
+}
+
+TEST_CASE("a file cut off at any byte of its last block opens with the complete blocks",
+          "[take_file]") {
+  const ThreeBlocks f = MakeThreeBlocks();
+  const std::size_t last_block = f.bytes.size() - f.block2_at;
+  for (std::size_t cut = 1; cut < last_block; ++cut) {
+    INFO("cut after " << cut << " bytes of the last block");
+    TakeReadReport report;
+    auto take = DecodeTake(std::string_view(f.bytes).substr(0, f.block2_at + cut), &report);
+    REQUIRE(take.ok());
+    CHECK(report.blocks == 2);
+    CHECK(report.truncated_bytes == cut);
+    CHECK(FirstDifference(take->frames, Slice(f.take, 0, 9)) == "");
+  }
+  TakeReadReport report;
+  auto whole = DecodeTake(f.bytes, &report);
+  REQUIRE(whole.ok());
+  CHECK(report.blocks == 3);
+  CHECK_FALSE(report.truncated());
+
+  // The same through the file system, cut inside the block header and inside the checksum.
+  testing::TempDir dir;
+  for (std::size_t cut : {std::size_t{6}, last_block - 2}) {
+    const std::string path = dir.file("cut.take");
+    WriteBytes(path, f.bytes.substr(0, f.block2_at + cut));
+    auto take = ReadTakeFile(path, &report);
+    REQUIRE(take.ok());
+    CHECK(take->frames.size() == 9);
+    CHECK(report.truncated_bytes == cut);
+  }
+}
+
+TEST_CASE("a damaged byte in a complete block is refused, naming the block", "[take_file]") {
+  const ThreeBlocks f = MakeThreeBlocks();
+  const struct {
+    std::size_t index, from, to;
+  } blocks[] = {{1, f.block1_at, f.block2_at}, {2, f.block2_at, f.bytes.size()}};
+  for (const auto& block : blocks) {
+    const std::string where = "block " + std::to_string(block.index) + " at byte " +
+                              std::to_string(block.from);
+    for (std::size_t at = block.from; at < block.to; ++at) {
+      for (unsigned char flip : {0x01, 0x80}) {
+        std::string bytes = f.bytes;
+        bytes[at] = static_cast<char>(bytes[at] ^ flip);
+        INFO("byte " << at << " xor " << int(flip));
+        auto take = DecodeTake(bytes);
+        REQUIRE_FALSE(take.ok());
+        CHECK(take.status().code() == ErrorCode::kCorrupt);
+        CHECK_THAT(take.status().message(), Catch::StartsWith(where));
+      }
+    }
+  }
+}
+
+TEST_CASE("a damaged header is refused", "[take_file]") {
+  const ThreeBlocks f = MakeThreeBlocks();
+  const std::size_t header = EncodeTake(Take{f.take.info, {}}).size();
+  for (std::size_t at = 0; at < header; ++at) {
+    if (at == 8 || at == 9) continue;  // the version: a higher one is kUnsupported (tested below)
+    std::string bytes = f.bytes;
+    bytes[at] = static_cast<char>(bytes[at] ^ 0x01);
+    INFO("byte " << at);
+    auto take = DecodeTake(bytes);
+    REQUIRE_FALSE(take.ok());
+    CHECK(take.status().code() == ErrorCode::kCorrupt);
+  }
+}
+
+TEST_CASE("a header cut short is refused with the offset", "[take_file]") {
+  const std::string bytes = EncodeTake(Take{});
+  for (std::size_t cut = 1; cut < bytes.size(); ++cut) {
+    INFO("cut at " << cut);
+    auto take = DecodeTake(std::string_view(bytes).substr(0, cut));
+    REQUIRE_FALSE(take.ok());
+    CHECK(take.status().code() == ErrorCode::kCorrupt);
+    CHECK(take.status().message() == "the file ends at byte " + std::to_string(cut) +
+                                         ", inside the header: it is cut short");
+  }
+  CHECK(DecodeTake("").status().code() == ErrorCode::kCorrupt);
+}
+
+TEST_CASE("a wrong magic is refused as not a take file", "[take_file]") {
+  std::string bytes = EncodeTake(Take{});
+  bytes[3] = 'X';
+  auto take = DecodeTake(bytes);
+  REQUIRE_FALSE(take.ok());
+  CHECK(take.status().code() == ErrorCode::kCorrupt);
+  CHECK(take.status().message() == "not a take file: bad magic at byte 0");
+  CHECK(DecodeTake("time_s,milestone,pelvis_qw\n").status().message() ==
+        "not a take file: bad magic at byte 0");
+}
+
+TEST_CASE("a newer format version is refused as unsupported", "[take_file]") {
+  std::string bytes = EncodeTake(Take{});
+  bytes[8] = 3;  // the version, little-endian u16 after the 8-byte magic
+  auto take = DecodeTake(bytes);
+  REQUIRE_FALSE(take.ok());
+  CHECK(take.status().code() == ErrorCode::kUnsupported);
+  CHECK(take.status().message() == "take file version 3 is newer than this program's 1");
+}
+
+TEST_CASE("an over-long header string is refused before it is read", "[take_file]") {
+  std::string bytes = EncodeTake(Take{});
+  // The routine's u16 length follows magic (8), version (2), segment count (2) and rate (8).
+  bytes[20] = static_cast<char>(300 & 0xFF);
+  bytes[21] = static_cast<char>(300 >> 8);
+  auto take = DecodeTake(bytes);
+  REQUIRE_FALSE(take.ok());
+  CHECK(take.status().code() == ErrorCode::kCorrupt);
+  CHECK(take.status().message() ==
+        "header field routine at byte 20 is 300 bytes long; the limit is 256");
+
+  TakeInfo info;
+  info.player = std::string(kMaxInfoStringBytes + 1, 'p');
+  testing::TempDir dir;
+  CHECK(TakeWriter::Create(dir.file("long.take"), info).status().code() ==
+        ErrorCode::kInvalidArgument);
+}
+
+TEST_CASE("frames with bad values are refused even under a good checksum", "[take_file]") {
+  Frame bad;
+  bad.pose[Index(Segment::kChest)] = Quat(0.5, 0.5, 0.5, 0.4);
+  auto block = DecodeFrameBlock(EncodeFrameBlock(std::vector<Frame>{Frame{}, bad}));
+  REQUIRE_FALSE(block.ok());
+  CHECK(block.status().code() == ErrorCode::kCorrupt);
+  CHECK_THAT(block.status().message(), Catch::StartsWith("frame 1: segment chest: quaternion norm"));
+
+  // Times go back between blocks 0 and 1.
+  std::mt19937_64 rng(3);
+  const Take early = RandomTake(rng, 5, 1.0);
+  const Take late = RandomTake(rng, 5, 0.5);
+  std::string bytes = EncodeTake(Take{early.info, {}});
+  const std::size_t block1_at = bytes.size() + EncodeFrameBlock(early.frames).size();
+  bytes += EncodeFrameBlock(early.frames) + EncodeFrameBlock(late.frames);
+  auto take = DecodeTake(bytes);
+  REQUIRE_FALSE(take.ok());
+  CHECK(take.status().code() == ErrorCode::kCorrupt);
+  CHECK_THAT(take.status().message(),
+             Catch::StartsWith("block 1 at byte " + std::to_string(block1_at) + ": frame 0: time"));
+}
+
+TEST_CASE("a lone block must be exactly one whole block", "[take_file]") {
+  std::mt19937_64 rng(5);
+  const Take take = RandomTake(rng, 3);
+  const std::string block = EncodeFrameBlock(take.frames);
+  auto whole = DecodeFrameBlock(block);
+  REQUIRE(whole.ok());
+  CHECK(FirstDifference(*whole, take.frames) == "");
+  CHECK(DecodeFrameBlock(block.substr(0, block.size() - 1)).status().code() ==
+        ErrorCode::kCorrupt);
+  CHECK(DecodeFrameBlock(block + "x").status().code() == ErrorCode::kCorrupt);
+  CHECK(DecodeFrameBlock(block, take.frames[1].time_s).status().code() == ErrorCode::kCorrupt);
+  CHECK(DecodeFrameBlock(EncodeFrameBlock({})).ok());
+}
+
+TEST_CASE("TakeWriter appends in blocks; OpenForAppend cuts a torn block and continues",
+          "[take_file]") {
+  std::mt19937_64 rng(11);
+  const Take take = RandomTake(rng, 50);
+  testing::TempDir dir;
+  const std::string path = dir.file("spool.take");
+  {
+    auto writer = TakeWriter::Create(path, take.info, 10);
+    REQUIRE(writer.ok());
+    for (std::size_t i = 0; i < 35; ++i) REQUIRE((*writer)->Append(take.frames[i]).ok());
+    // Three blocks of ten are on disk before any explicit flush.
+    CHECK(ReadTakeFile(path)->frames.size() == 30);
+    REQUIRE((*writer)->Flush(true).ok());
+    CHECK((*writer)->frames_written() == 35);
+    REQUIRE((*writer)->Close().ok());
+    CHECK((*writer)->Append(take.frames[35]).code() == ErrorCode::kFailedPrecondition);
+  }
+  // A crash while the fourth block (5 frames) was being written: 7 of its bytes never landed.
+  const auto size = std::filesystem::file_size(path);
+  std::filesystem::resize_file(path, size - 7);
+  const std::size_t torn = EncodeFrameBlock(Slice(take, 30, 35)).size() - 7;
+
+  TakeReadReport report;
+  auto writer = TakeWriter::OpenForAppend(path, &report);
+  REQUIRE(writer.ok());
+  CHECK(report.blocks == 3);
+  CHECK(report.truncated_bytes == torn);
+  CHECK((*writer)->frames_written() == 30);
+  CHECK((*writer)->last_time_s() == take.frames[29].time_s);
+  Frame early = take.frames[29];
+  early.time_s = take.frames[28].time_s;
+  CHECK((*writer)->Append(early).code() == ErrorCode::kInvalidArgument);
+  for (std::size_t i = 30; i < 50; ++i) REQUIRE((*writer)->Append(take.frames[i]).ok());
+  REQUIRE((*writer)->Close().ok());
+
+  auto read = ReadTakeFile(path, &report);
+  REQUIRE(read.ok());
+  CHECK_FALSE(report.truncated());
+  CHECK(FirstDifference(read->frames, take.frames) == "");
+}
+
+TEST_CASE("OS errors name the path", "[take_file]") {
+  testing::TempDir dir;
+  const std::string missing = dir.file("missing.take");
+  auto read = ReadTakeFile(missing);
+  CHECK(read.status().code() == ErrorCode::kNotFound);
+  CHECK_THAT(read.status().message(), Catch::Contains(missing) && Catch::Contains("No such file"));
+  const std::string nowhere = dir.file("no/such/dir/x.take");
+  auto writer = TakeWriter::Create(nowhere, TakeInfo{});
+  CHECK(writer.status().code() == ErrorCode::kIo);
+  CHECK_THAT(writer.status().message(), Catch::Contains(nowhere));
+  CHECK(WriteTakeFile(nowhere, Take{}).code() == ErrorCode::kIo);
+}
+
+TEST_CASE("WriteTakeFile refuses invalid frames and keeps the old file", "[take_file]") {
+  testing::TempDir dir;
+  const std::string path = dir.file("keep.take");
+  std::mt19937_64 rng(13);
+  const Take good = RandomTake(rng, 3);
+  REQUIRE(WriteTakeFile(path, good).ok());
+  Take bad = good;
+  bad.frames[2].pose[Index(Segment::kShankR)] = Quat(0, 0, 0, 0);
+  const Status s = WriteTakeFile(path, bad);
+  CHECK(s.code() == ErrorCode::kInvalidArgument);
+  CHECK_THAT(s.message(), Catch::StartsWith("frame 2: segment shank_r: "));
+  CHECK(FirstDifference(ReadTakeFile(path)->frames, good.frames) == "");
+}
+
+}  // namespace
+}  // namespace emotion

@@ -3,15 +3,30 @@
 // complete block intact, and any other damage is refused with a message naming the block.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "emotion/take.h"
 
 namespace emotion {
+
+// Format constants (docs/take-format.md).
+inline constexpr std::uint16_t kTakeFileVersion = 1;
+inline constexpr std::size_t kMaxFramesPerBlock = 10000;
+
+// CRC-32 with the IEEE 802.3 polynomial (reflected 0xEDB88320, initial and final value
+// 0xFFFFFFFF), as in zlib and PNG: Crc32("123456789") == 0xCBF43926.
+std::uint32_t Crc32(std::string_view bytes);
+
+// CheckedUnit for quaternions read from storage (take files, CSV): the same checks, but one whose
+// norm is 1 to within 1e-12 comes back with its exact bits instead of divided by that norm, so
+// that decoding what was encoded gives back the same doubles.
+Result<Quat> CheckedStoredUnit(const Quat& q);
 
 // What reading found beyond the frames themselves.
 struct TakeReadReport {
@@ -28,6 +43,8 @@ class TakeWriter {
   static constexpr std::size_t kDefaultFramesPerBlock = 100;
 
   // Creates (or truncates) `path` and writes the header.
+  // Fails with kInvalidArgument for bad metadata (ValidateInfo) or frames_per_block outside
+  // 1..kMaxFramesPerBlock, with kIo (naming the path) when the file cannot be written.
   static Result<std::unique_ptr<TakeWriter>> Create(const std::string& path, const TakeInfo& info,
                                                     std::size_t frames_per_block =
                                                         kDefaultFramesPerBlock);
@@ -39,12 +56,16 @@ class TakeWriter {
   TakeWriter(const TakeWriter&) = delete;
   TakeWriter& operator=(const TakeWriter&) = delete;
 
-  // Validates the frame (ValidateFrame) against the previous one, then buffers it.
+  // Validates the frame (ValidateFrame, with quaternions kept bit for bit when already unit, see
+  // CheckedStoredUnit) against the previous one, then buffers it. kInvalidArgument names the
+  // frame's index in the take.
   Status Append(const Frame& frame);
   // Writes buffered frames as one block and fflush()es; with `sync`, also fsync()s.
   Status Flush(bool sync = false);
   Status Close();
 
+  // Frames accepted so far, the unflushed ones included; after OpenForAppend, counting the frames
+  // already in the file.
   std::size_t frames_written() const { return frames_written_; }
   double last_time_s() const { return last_time_s_; }
 
@@ -56,22 +77,28 @@ class TakeWriter {
   std::vector<Frame> pending_;
   std::size_t frames_written_ = 0;
   double last_time_s_ = 0;
+  Status broken_;  // the first failed write; the file may end in a partial block after it
 };
 
 // Reads a whole take file. A corrupt header, a bad block checksum, a block with impossible
 // sizes or invalid frame values fail with kCorrupt and say where; an incomplete last block is
 // dropped and reported.
 Result<Take> ReadTakeFile(const std::string& path, TakeReadReport* report = nullptr);
-// Writes a whole take (header and blocks) to `path`, atomically (a temporary file renamed).
+// Writes a whole take (header and blocks) to `path`, atomically (`path`.tmp, then renamed).
+// The metadata and every frame are validated first (kInvalidArgument names the frame).
 Status WriteTakeFile(const std::string& path, const Take& take);
 
-// The same format in memory.
+// The same format in memory. A take file is its header (EncodeTake of a take without frames)
+// followed by blocks (EncodeFrameBlock). EncodeTake writes what it is given without checking it
+// (DecodeTake will check); blocks hold at most TakeWriter::kDefaultFramesPerBlock frames.
 std::string EncodeTake(const Take& take);
 Result<Take> DecodeTake(std::string_view bytes, TakeReadReport* report = nullptr);
 
 // One block on its own (frames with their checksum), for storage that keeps chunks apart, such
-// as the server's database. DecodeFrameBlock validates every frame.
+// as the server's database. EncodeFrameBlock requires frames.size() <= kMaxFramesPerBlock (it
+// aborts otherwise: a programming error). DecodeFrameBlock needs exactly one whole block and
+// validates every frame, times not before `previous_time_s` and non-decreasing.
 std::string EncodeFrameBlock(std::span<const Frame> frames);
-Result<std::vector<Frame>> DecodeFrameBlock(std::string_view bytes);
+Result<std::vector<Frame>> DecodeFrameBlock(std::string_view bytes, double previous_time_s = 0);
 
 }  // namespace emotion

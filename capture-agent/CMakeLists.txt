@@ -9,6 +9,10 @@ add_library(emotion_agent_lib STATIC
   xsens_source.cpp
   slimevr.cpp
   slimevr_source.cpp
+  sim_source.cpp
+  replay_source.cpp
+  sensor_map.cpp
+  pose_assembler.cpp
 )
 target_include_directories(emotion_agent_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(emotion_agent_lib

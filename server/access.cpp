@@ -1,0 +1,71 @@
+#include "access.h"
+
+#include <string>
+
+namespace emotion::server {
+
+ApiResult<Caller> Authenticate(Store& store, const grpc::ServerContext& context) {
+  const auto& metadata = context.client_metadata();
+  auto it = metadata.find("authorization");
+  if (it == metadata.end()) {
+    return ApiStatus::Unauthenticated("no 'authorization: Bearer <token>' metadata; log in first");
+  }
+  const std::string value(it->second.data(), it->second.size());
+  constexpr std::string_view kBearer = "Bearer ";
+  if (value.size() <= kBearer.size() || value.compare(0, kBearer.size(), kBearer) != 0) {
+    return ApiStatus::Unauthenticated("authorization metadata must be 'Bearer <token>'");
+  }
+  return store.Authenticate(value.substr(kBearer.size()));
+}
+
+ApiResult<std::int64_t> PatientFor(Store& store, const Caller& caller, std::int64_t patient_id) {
+  if (patient_id < 0) return ApiStatus::InvalidArgument("patient_id must not be negative");
+  if (patient_id == 0 || patient_id == caller.id()) {
+    if (caller.role() != Role::kPlayer) {
+      return ApiStatus::InvalidArgument("patient_id is needed: a " +
+                                        std::string(RoleName(caller.role())) + " is no patient");
+    }
+    return caller.id();
+  }
+  switch (caller.role()) {
+    case Role::kPlayer:
+      return ApiStatus::PermissionDenied("a player may see only their own data");
+    case Role::kTherapist: {
+      auto assigned = store.IsAssigned(caller.id(), patient_id);
+      if (!assigned.ok()) return assigned.status();
+      if (!*assigned) {
+        return ApiStatus::PermissionDenied("patient " + std::to_string(patient_id) +
+                                           " is not assigned to you");
+      }
+      return patient_id;
+    }
+    case Role::kAdmin: {
+      auto account = store.GetAccount(patient_id);
+      if (!account.ok()) return account.status();
+      if (account->role != Role::kPlayer) {
+        return ApiStatus::NotFound("account " + std::to_string(patient_id) + " is not a patient");
+      }
+      return patient_id;
+    }
+  }
+  return ApiStatus::PermissionDenied("unknown role");
+}
+
+ApiResult<SessionRecord> SessionFor(Store& store, const Caller& caller, std::int64_t session_id) {
+  if (session_id <= 0) return ApiStatus::InvalidArgument("session_id must be positive");
+  auto session = store.GetSession(session_id);
+  if (!session.ok()) return session.status();
+  auto patient = PatientFor(store, caller, session->patient_id);
+  if (!patient.ok()) return patient.status();
+  return session;
+}
+
+ApiStatus RequireRole(const Caller& caller, std::initializer_list<Role> roles, const char* what) {
+  for (Role r : roles) {
+    if (caller.role() == r) return ApiStatus::Ok();
+  }
+  return ApiStatus::PermissionDenied(std::string("a ") + RoleName(caller.role()) + " may not " +
+                                     what);
+}
+
+}  // namespace emotion::server

@@ -1,0 +1,28 @@
+// Who may do what (docs/server.md, the permission matrix): a player sees only their own data, a
+// therapist only their assigned patients, an admin everything. Each function returns ok or the
+// status to refuse with.
+#pragma once
+
+#include <grpcpp/server_context.h>
+
+#include "api_status.h"
+#include "model.h"
+#include "store.h"
+
+namespace emotion::server {
+
+// The caller behind `authorization: Bearer <token>`; UNAUTHENTICATED without one or with an
+// unknown or expired one.
+ApiResult<Caller> Authenticate(Store& store, const grpc::ServerContext& context);
+
+// patient_id 0 means the caller. PERMISSION_DENIED for a player asking for someone else and for
+// a therapist asking for a patient not assigned to them; NOT_FOUND (admin) for an unknown id or
+// an account that is not a player.
+ApiResult<std::int64_t> PatientFor(Store& store, const Caller& caller, std::int64_t patient_id);
+
+// The session, if the caller may see its patient's data.
+ApiResult<SessionRecord> SessionFor(Store& store, const Caller& caller, std::int64_t session_id);
+
+ApiStatus RequireRole(const Caller& caller, std::initializer_list<Role> roles, const char* what);
+
+}  // namespace emotion::server

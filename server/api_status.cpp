@@ -1,0 +1,23 @@
+#include "api_status.h"
+
+namespace emotion::server {
+
+namespace {
+ApiCode FromDomain(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::kOk: return ApiCode::kOk;
+    case ErrorCode::kInvalidArgument: return ApiCode::kInvalidArgument;
+    case ErrorCode::kNotFound: return ApiCode::kNotFound;
+    case ErrorCode::kUnsupported: return ApiCode::kInvalidArgument;
+    case ErrorCode::kFailedPrecondition: return ApiCode::kFailedPrecondition;
+    // Stored bytes that fail their checks and a refusing disk are the operator's problem.
+    case ErrorCode::kCorrupt: return ApiCode::kInternal;
+    case ErrorCode::kIo: return ApiCode::kInternal;
+  }
+  return ApiCode::kInternal;
+}
+}  // namespace
+
+ApiStatus::ApiStatus(const Status& s) : code_(FromDomain(s.code())), message_(s.message()) {}
+
+}  // namespace emotion::server

@@ -1,0 +1,201 @@
+#include "ingest_writer.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <span>
+
+#include "emotion/take_file.h"
+#include "storage/database.h"
+
+namespace emotion::server {
+
+using storage::Database;
+using storage::Transaction;
+
+namespace {
+
+std::string PackSequences(const std::vector<std::uint64_t>& sequences) {
+  std::string out(sequences.size() * 8, '\0');
+  for (std::size_t i = 0; i < sequences.size(); ++i) {
+    for (int b = 0; b < 8; ++b) {
+      out[i * 8 + static_cast<std::size_t>(b)] = static_cast<char>((sequences[i] >> (8 * b)) & 0xff);
+    }
+  }
+  return out;
+}
+
+// One chunk row per at most kChunkFrames frames.
+constexpr std::size_t kChunkFrames = 1000;
+
+Status InsertChunk(Database& db, std::int64_t session_id, const std::vector<std::uint64_t>& seqs,
+                   const std::vector<Frame>& frames) {
+  auto st = db.Prepare(
+      "INSERT INTO take_chunks (session_id, first_sequence, last_sequence, frame_count, "
+      "sequences, block) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  if (!st.ok()) return st.status();
+  for (std::size_t begin = 0; begin < frames.size(); begin += kChunkFrames) {
+    const std::size_t end = std::min(frames.size(), begin + kChunkFrames);
+    const std::vector<std::uint64_t> part(seqs.begin() + static_cast<long>(begin),
+                                          seqs.begin() + static_cast<long>(end));
+    st->Reset();
+    st->Bind(1, session_id)
+        .Bind(2, static_cast<std::int64_t>(part.front()))
+        .Bind(3, static_cast<std::int64_t>(part.back()))
+        .Bind(4, static_cast<std::int64_t>(part.size()))
+        .BindBlob(5, PackSequences(part))
+        .BindBlob(6, EncodeFrameBlock(std::span<const Frame>(frames).subspan(begin, end - begin)));
+    if (Status s = st->Run(); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+ApiResult<std::unique_ptr<IngestWriter>> IngestWriter::Start(const Options& options,
+                                                             DurableCallback on_durable) {
+  Database::Options db_options;
+  db_options.synchronous_full = options.synchronous_full;
+  auto db = Database::Open(options.path, db_options);
+  if (!db.ok()) return ApiStatus::Internal(db.status().message());
+  std::unique_ptr<IngestWriter> writer(
+      new IngestWriter(std::move(*db), options, std::move(on_durable)));
+  writer->thread_ = std::thread([w = writer.get()] { w->Run(); });
+  return writer;
+}
+
+IngestWriter::IngestWriter(std::unique_ptr<Database> db, Options options, DurableCallback cb)
+    : db_(std::move(db)), options_(std::move(options)), on_durable_(std::move(cb)) {}
+
+IngestWriter::~IngestWriter() { Stop(); }
+
+void IngestWriter::Append(std::int64_t session_id, std::uint64_t sequence, const Frame& frame,
+                          std::uint32_t milestones_completed) {
+  std::lock_guard lock(mu_);
+  Pending& p = pending_[session_id];
+  p.sequences.push_back(sequence);
+  p.frames.push_back(frame);
+  p.milestones_completed = milestones_completed;
+  ++appended_;
+  wake_.notify_one();
+}
+
+ApiStatus IngestWriter::Flush() {
+  std::unique_lock lock(mu_);
+  const std::uint64_t target = appended_;
+  committed_.wait(lock, [&] { return committed_through_ >= target || (stopping_ && failed_) ||
+                                     (!thread_.joinable() && stopping_); });
+  if (committed_through_ >= target) return ApiStatus::Ok();
+  return ApiStatus::Internal("frames could not be stored (see the server's log)");
+}
+
+void IngestWriter::Stop() {
+  {
+    std::lock_guard lock(mu_);
+    stopping_ = true;
+    wake_.notify_one();
+  }
+  if (thread_.joinable()) thread_.join();
+  std::lock_guard lock(mu_);
+  committed_.notify_all();
+}
+
+std::uint64_t IngestWriter::commits() const {
+  std::lock_guard lock(mu_);
+  return commits_;
+}
+
+std::uint64_t IngestWriter::frames_committed() const {
+  std::lock_guard lock(mu_);
+  return frames_committed_;
+}
+
+void IngestWriter::Run() {
+  auto last_commit = std::chrono::steady_clock::now() - options_.min_interval;
+  std::unique_lock lock(mu_);
+  for (;;) {
+    wake_.wait(lock, [&] { return stopping_ || !pending_.empty(); });
+    if (pending_.empty() && stopping_) return;
+    // Let frames of other sessions join this commit, unless we are draining for a stop.
+    if (!stopping_) {
+      const auto next = last_commit + options_.min_interval;
+      wake_.wait_until(lock, next, [&] { return stopping_; });
+    }
+    std::map<std::int64_t, Pending> batch;
+    batch.swap(pending_);
+    const std::uint64_t through = appended_;
+    std::size_t frames = 0;
+    for (const auto& [id, p] : batch) frames += p.frames.size();
+    lock.unlock();
+    last_commit = std::chrono::steady_clock::now();
+    ApiStatus s = Commit(batch);
+    lock.lock();
+    if (!s.ok()) {
+      std::fprintf(stderr, "emotion-server: storing frames failed: %s\n", s.message().c_str());
+      // Put the frames back in front of newer ones and try again shortly; none was acked.
+      for (auto& [id, p] : pending_) {
+        Pending& older = batch[id];
+        older.sequences.insert(older.sequences.end(), p.sequences.begin(), p.sequences.end());
+        older.frames.insert(older.frames.end(), p.frames.begin(), p.frames.end());
+        older.milestones_completed = p.milestones_completed;
+      }
+      pending_.swap(batch);
+      if (stopping_) {
+        failed_ = true;
+        committed_.notify_all();
+        return;
+      }
+      wake_.wait_for(lock, std::chrono::milliseconds(100), [&] { return stopping_; });
+      continue;
+    }
+    committed_through_ = through;
+    ++commits_;
+    frames_committed_ += frames;
+    committed_.notify_all();
+    lock.unlock();
+    for (const auto& [id, p] : batch) on_durable_(id, p.sequences.back());
+    lock.lock();
+  }
+}
+
+ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch) {
+  auto txn = Transaction::Begin(*db_);
+  if (!txn.ok()) return txn.status();
+  std::vector<std::int64_t> compacted;
+  for (auto& [session_id, p] : batch) {
+    if (Status s = InsertChunk(*db_, session_id, p.sequences, p.frames); !s.ok()) return s;
+    auto update = db_->Prepare(
+        "UPDATE sessions SET durable_sequence = ?2, frame_count = frame_count + ?3, "
+        "last_time_s = ?4, milestones_completed = ?5 WHERE id = ?1");
+    if (!update.ok()) return update.status();
+    update->Bind(1, session_id)
+        .Bind(2, static_cast<std::int64_t>(p.sequences.back()))
+        .Bind(3, static_cast<std::int64_t>(p.frames.size()))
+        .Bind(4, p.frames.back().time_s)
+        .Bind(5, static_cast<std::int64_t>(p.milestones_completed));
+    if (Status s = update->Run(); !s.ok()) return s;
+
+    Tail& tail = tails_[session_id];
+    if (tail.sequences.empty()) tail.first_sequence = p.sequences.front();
+    tail.sequences.insert(tail.sequences.end(), p.sequences.begin(), p.sequences.end());
+    tail.frames.insert(tail.frames.end(), p.frames.begin(), p.frames.end());
+    if (tail.frames.size() >= kCompactFrames) {
+      auto del = db_->Prepare(
+          "DELETE FROM take_chunks WHERE session_id = ?1 AND first_sequence >= ?2");
+      if (!del.ok()) return del.status();
+      del->Bind(1, session_id).Bind(2, static_cast<std::int64_t>(tail.first_sequence));
+      if (Status s = del->Run(); !s.ok()) return s;
+      if (Status s = InsertChunk(*db_, session_id, tail.sequences, tail.frames); !s.ok()) return s;
+      compacted.push_back(session_id);
+    }
+  }
+  if (Status s = (*txn)->Commit(); !s.ok()) {
+    // The tails now describe rows that were rolled back; forget them (the small chunks that do
+    // exist simply stay small).
+    tails_.clear();
+    return s;
+  }
+  for (std::int64_t id : compacted) tails_.erase(id);
+  return ApiStatus::Ok();
+}
+
+}  // namespace emotion::server

@@ -1,0 +1,96 @@
+// Group commit of the frames of every live session: one thread, its own SQLite connection, one
+// transaction for whatever arrived from all sessions since the last commit. After each commit it
+// reports, per session, the highest sequence that is now on disk; only then may an agent be acked.
+//
+// Frames are stored as they arrive, one small chunk per session per commit; once a session has
+// kCompactFrames frames in small chunks they are rewritten as one chunk in the next commit.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "api_status.h"
+#include "emotion/take.h"
+
+namespace emotion::storage {
+class Database;
+}
+
+namespace emotion::server {
+
+class IngestWriter {
+ public:
+  static constexpr std::size_t kCompactFrames = 200;
+  // Called on the writer thread after each commit, once per session that had frames in it.
+  using DurableCallback = std::function<void(std::int64_t session_id, std::uint64_t sequence)>;
+
+  struct Options {
+    std::string path;  // the database, already migrated
+    bool synchronous_full = false;
+    // The shortest time between two commits; frames arriving meanwhile join the next one.
+    std::chrono::microseconds min_interval{2000};
+  };
+
+  static ApiResult<std::unique_ptr<IngestWriter>> Start(const Options& options,
+                                                        DurableCallback on_durable);
+  ~IngestWriter();  // Stop()s
+  IngestWriter(const IngestWriter&) = delete;
+  IngestWriter& operator=(const IngestWriter&) = delete;
+
+  // Queues one frame (already validated, sequences increasing per session) for the next commit.
+  // `milestones_completed` is the session's count including this frame.
+  void Append(std::int64_t session_id, std::uint64_t sequence, const Frame& frame,
+              std::uint32_t milestones_completed);
+  // Waits until everything appended before the call is committed. Fails if the writer stopped
+  // with frames it could not write.
+  ApiStatus Flush();
+  // Commits what is queued and ends the thread. Idempotent.
+  void Stop();
+
+  std::uint64_t commits() const;
+  std::uint64_t frames_committed() const;
+
+ private:
+  struct Pending {
+    std::vector<std::uint64_t> sequences;
+    std::vector<Frame> frames;
+    std::uint32_t milestones_completed = 0;
+  };
+  // Frames of a session kept in small chunks since its last large one, for compaction.
+  struct Tail {
+    std::uint64_t first_sequence = 0;
+    std::vector<std::uint64_t> sequences;
+    std::vector<Frame> frames;
+  };
+
+  IngestWriter(std::unique_ptr<storage::Database> db, Options options, DurableCallback cb);
+  void Run();
+  ApiStatus Commit(std::map<std::int64_t, Pending>& batch);
+
+  std::unique_ptr<storage::Database> db_;
+  Options options_;
+  DurableCallback on_durable_;
+
+  mutable std::mutex mu_;
+  std::condition_variable wake_;       // the writer: something to do
+  std::condition_variable committed_;  // Flush(): a commit happened
+  std::map<std::int64_t, Pending> pending_;
+  std::uint64_t appended_ = 0;   // frames appended, ever
+  std::uint64_t committed_through_ = 0;  // appended_ as of the last successful commit
+  std::uint64_t commits_ = 0;
+  std::uint64_t frames_committed_ = 0;
+  bool stopping_ = false;
+  bool failed_ = false;
+  std::map<std::int64_t, Tail> tails_;  // writer thread only
+  std::thread thread_;
+};
+
+}  // namespace emotion::server

@@ -1,0 +1,121 @@
+#include "live_session.h"
+
+#include <cmath>
+
+#include "emotion/take_file.h"
+
+namespace emotion::server {
+
+ApiResult<ParsedRoutine> ParseStoredRoutine(const RoutineRecord& record) {
+  auto routine = ParseRoutine(record.source_text, record.id + ".routine");
+  if (!routine.ok()) return ApiStatus::Internal("stored routine " + record.id + ": " +
+                                                routine.status().message());
+  auto expert = DecodeTake(record.expert_take);
+  if (!expert.ok()) return ApiStatus::Internal("stored expert take of " + record.id + ": " +
+                                               expert.status().message());
+  return ParsedRoutine{std::move(*routine), std::move(*expert)};
+}
+
+ApiResult<std::unique_ptr<LiveSession>> LiveSession::Create(
+    const SessionRecord& record, const Routine& routine, Take expert,
+    const std::vector<StoredFrame>& stored) {
+  std::unique_ptr<LiveSession> s(new LiveSession());
+  s->record_ = record;
+  s->routine_ = std::make_unique<Routine>(routine);
+  s->expert_ = std::make_unique<Take>(std::move(expert));
+  s->player_.info.routine = routine.id;
+  s->player_.info.rate_hz = routine.rate_hz;
+  s->player_.info.player = "patient-" + std::to_string(record.patient_id);
+  s->player_.info.recorded_at = UtcNowIso8601();
+  s->player_.info.source = "session:" + std::to_string(record.id);
+  s->wait_s_.assign(routine.milestones.size(), 0.0);
+  if (record.mode == SessionMode::kLive) {
+    auto playback = GatedPlayback::Create(*s->expert_, *s->routine_);
+    if (!playback.ok()) {
+      return ApiStatus::Internal("routine " + routine.id + ": " + playback.status().message());
+    }
+    s->playback_.emplace(std::move(*playback));
+  }
+  for (const StoredFrame& f : stored) {
+    auto step = s->Step(f.sequence, f.frame);
+    if (!step.ok()) return step.status().WithContext("replaying stored frames");
+  }
+  s->stream_sequence_ = s->last_sequence_;
+  return s;
+}
+
+void LiveSession::BeginStream() { stream_sequence_ = 0; }
+
+ApiResult<LiveStep> LiveSession::Accept(std::uint64_t sequence, Frame frame) {
+  if (sequence == 0) return ApiStatus::InvalidArgument("frame sequence 0: sequences start at 1");
+  if (stream_sequence_ != 0 && sequence <= stream_sequence_) {
+    return ApiStatus::InvalidArgument("frame sequence " + std::to_string(sequence) +
+                                      " follows " + std::to_string(stream_sequence_) +
+                                      ": sequences must increase");
+  }
+  stream_sequence_ = sequence;
+  if (sequence <= last_sequence_) {
+    LiveStep dup;
+    dup.duplicate = true;
+    return dup;
+  }
+  if (any_frame_ && frame.time_s < last_time_s_) {
+    return ApiStatus::InvalidArgument("frame " + std::to_string(sequence) + ": sensor time " +
+                                      std::to_string(frame.time_s) + " s is before the previous " +
+                                      std::to_string(last_time_s_) + " s");
+  }
+  return Step(sequence, std::move(frame));
+}
+
+ApiResult<LiveStep> LiveSession::Step(std::uint64_t sequence, Frame frame) {
+  LiveStep out;
+  frame.milestone = 0;
+  if (playback_ && !finished_) {
+    PlaybackStep step = playback_->Advance(frame.time_s, frame.pose);
+    out.has_expert = true;
+    out.expert_frame = step.expert_frame;
+    out.gate = step.gate;
+    if (step.gate) {
+      const std::pair<std::uint32_t, bool> key{step.gate->milestone, step.gate->all_within};
+      out.gate_changed = !last_gate_ || *last_gate_ != key;
+      last_gate_ = key;
+    }
+    for (const CoachEvent& e : step.events) {
+      if (e.kind == CoachEvent::Kind::kMilestoneCompleted) {
+        out.milestone_marker = e.milestone;
+        completed_ = e.milestone;
+        if (e.milestone >= 1 && e.milestone <= wait_s_.size()) wait_s_[e.milestone - 1] = e.waited_s;
+      }
+      if (e.kind == CoachEvent::Kind::kFinished) {
+        finished_ = true;
+        out.finished = true;
+      }
+    }
+    out.events = std::move(step.events);
+  }
+  frame.milestone = out.milestone_marker;
+  last_sequence_ = sequence;
+  last_time_s_ = frame.time_s;
+  any_frame_ = true;
+  player_.frames.push_back(std::move(frame));
+  return out;
+}
+
+ApiResult<FeedbackRecord> LiveSession::ComputeFinalFeedback() const {
+  FeedbackOptions options;
+  options.wait_s = wait_s_;
+  auto feedback = ComputeFeedback(*expert_, player_, options);
+  if (!feedback.ok()) {
+    return ApiStatus::FailedPrecondition("feedback: " + feedback.status().message());
+  }
+  FeedbackRecord r;
+  r.json = FeedbackToJson(*feedback);
+  r.table = FeedbackTable(*feedback);
+  r.score = feedback->overall.score;
+  r.pose_score = feedback->overall.pose_score;
+  r.timing_score = feedback->overall.timing_score;
+  r.smoothness_score = feedback->overall.smoothness_score;
+  return r;
+}
+
+}  // namespace emotion::server

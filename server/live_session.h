@@ -1,0 +1,89 @@
+// One session while it runs: the coach's gated playback (live mode) driven by the player's
+// frames, and the player's take as recorded so far. Plain domain code: no gRPC, no SQLite; the
+// SessionHub feeds it frames and sends what each step produced to the agent and the watchers.
+// Not thread-safe; the hub holds a lock around every call.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "api_status.h"
+#include "emotion/feedback.h"
+#include "emotion/playback.h"
+#include "emotion/routine.h"
+#include "model.h"
+#include "store.h"
+
+namespace emotion::server {
+
+// A routine as stored (its file and its expert take), parsed. Stored bytes that fail to parse are
+// an internal error: they were checked when they went in.
+struct ParsedRoutine {
+  Routine routine;
+  Take expert;
+};
+ApiResult<ParsedRoutine> ParseStoredRoutine(const RoutineRecord& record);
+
+// What one accepted frame produced.
+struct LiveStep {
+  bool duplicate = false;            // already received before this stream: ignored
+  std::size_t expert_frame = 0;      // live mode: where the expert is
+  bool has_expert = false;
+  std::optional<GateState> gate;     // live mode, while the expert waits
+  bool gate_changed = false;         // milestone or all_within differs from the last gate sent
+  std::vector<CoachEvent> events;
+  bool finished = false;             // this frame finished the routine
+  std::uint32_t milestone_marker = 0;  // stored with the frame: a milestone completed on it
+};
+
+class LiveSession {
+ public:
+  // `stored`: the frames already durable (a resumed session), replayed through the coach so the
+  // playback continues where it stopped.
+  static ApiResult<std::unique_ptr<LiveSession>> Create(const SessionRecord& record,
+                                                        const Routine& routine, Take expert,
+                                                        const std::vector<StoredFrame>& stored);
+
+  // A new agent stream starts: sequences must increase again from here on, and any at or below
+  // the last one received are duplicates.
+  void BeginStream();
+  // Checks the frame's sequence and time against what came before (INVALID_ARGUMENT for a
+  // decreasing or zero sequence within the stream, or a time before the previous frame's), then
+  // runs it through the coach and records it.
+  ApiResult<LiveStep> Accept(std::uint64_t sequence, Frame frame);
+
+  // The feedback on the finished take (live mode).
+  ApiResult<FeedbackRecord> ComputeFinalFeedback() const;
+
+  const SessionRecord& record() const { return record_; }
+  SessionRecord& record() { return record_; }
+  const Take& expert() const { return *expert_; }
+  const Take& player() const { return player_; }
+  std::uint64_t last_sequence() const { return last_sequence_; }
+  double last_time_s() const { return last_time_s_; }
+  bool finished() const { return finished_; }
+  std::uint32_t completed() const { return completed_; }
+
+ private:
+  LiveSession() = default;
+  ApiResult<LiveStep> Step(std::uint64_t sequence, Frame frame);
+
+  SessionRecord record_;
+  // Heap-held, so the playback's references stay valid when this object moves.
+  std::unique_ptr<Routine> routine_;
+  std::unique_ptr<Take> expert_;
+  std::optional<GatedPlayback> playback_;
+  Take player_;
+  std::vector<double> wait_s_;        // per milestone, how long the expert waited
+  std::uint64_t last_sequence_ = 0;   // highest received, over all streams
+  std::uint64_t stream_sequence_ = 0;  // highest seen on the current stream (duplicates too)
+  double last_time_s_ = 0;
+  bool any_frame_ = false;
+  bool finished_ = false;
+  std::uint32_t completed_ = 0;
+  std::optional<std::pair<std::uint32_t, bool>> last_gate_;  // milestone, all_within
+};
+
+}  // namespace emotion::server

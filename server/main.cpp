@@ -1,0 +1,158 @@
+// emotion-server: parses flags and runs the session server until SIGTERM or SIGINT
+// (docs/server.md, operations).
+#include <signal.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include "server.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: emotion-server [options]
+       emotion-server --create-admin NAME [--db PATH]   (password on standard input)
+
+  --listen HOST:PORT          where to listen (default 127.0.0.1:50051; port 0: any free port)
+  --db PATH                   the SQLite database (default var/emotion.db)
+  --port-file FILE            write the bound port there once the server accepts connections
+  --tls-cert FILE --tls-key FILE   serve TLS (PEM)
+  --allow-remote              listen on a non-loopback address without TLS
+  --allow-self-registration   anyone may create a player account
+  --token-ttl-s N             log-ins last N seconds (default 43200, 12 h)
+  --synchronous-full          fsync every commit (survive power loss, not only a crash)
+  --commit-interval-ms N      shortest time between two group commits (default 2)
+  --insecure-fast-password-hashing   the weakest Argon2 limits: for tests only
+)";
+
+int Usage(const std::string& what) {
+  std::cerr << "emotion-server: " << what << "\n" << kUsage;
+  return 2;
+}
+
+bool ParseInt(const std::string& text, long long min, long long max, long long* out) {
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(text.c_str(), &end, 10);
+  if (errno != 0 || end == text.c_str() || *end != '\0' || v < min || v > max) return false;
+  *out = v;
+  return true;
+}
+
+// Writes the port to `path` whole or not at all (a temporary file renamed), so a reader that
+// sees the file sees the number.
+bool WritePortFile(const std::string& path, int port) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << port << "\n";
+    if (!out) return false;
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  return !ec;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace emotion::server;
+  ServerOptions options;
+  std::string port_file, create_admin;
+  bool db_given = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](std::string* out) {
+      if (i + 1 >= argc) return false;
+      *out = argv[++i];
+      return true;
+    };
+    long long n = 0;
+    std::string v;
+    if (a == "--help" || a == "-h") {
+      std::cout << kUsage;
+      return 0;
+    } else if (a == "--listen") {
+      if (!value(&options.listen)) return Usage("--listen needs HOST:PORT");
+    } else if (a == "--db") {
+      if (!value(&options.db_path)) return Usage("--db needs a path");
+      db_given = true;
+    } else if (a == "--port-file") {
+      if (!value(&port_file)) return Usage("--port-file needs a path");
+    } else if (a == "--tls-cert") {
+      if (!value(&options.tls_cert_file)) return Usage("--tls-cert needs a file");
+    } else if (a == "--tls-key") {
+      if (!value(&options.tls_key_file)) return Usage("--tls-key needs a file");
+    } else if (a == "--allow-remote") {
+      options.allow_remote = true;
+    } else if (a == "--allow-self-registration") {
+      options.allow_self_registration = true;
+    } else if (a == "--synchronous-full") {
+      options.synchronous_full = true;
+    } else if (a == "--insecure-fast-password-hashing") {
+      options.password_limits = PasswordLimits::Minimum();
+    } else if (a == "--token-ttl-s") {
+      if (!value(&v) || !ParseInt(v, 1, 365LL * 24 * 3600, &n)) {
+        return Usage("--token-ttl-s needs seconds between 1 and a year");
+      }
+      options.token_ttl_s = n;
+    } else if (a == "--commit-interval-ms") {
+      if (!value(&v) || !ParseInt(v, 0, 1000, &n)) {
+        return Usage("--commit-interval-ms needs milliseconds between 0 and 1000");
+      }
+      options.commit_interval = std::chrono::milliseconds(n);
+    } else if (a == "--create-admin") {
+      if (!value(&create_admin)) return Usage("--create-admin needs a name");
+    } else {
+      return Usage("unknown option '" + a + "'");
+    }
+  }
+  if (!db_given) {
+    std::error_code ec;
+    std::filesystem::create_directories("var", ec);
+  }
+
+  if (!create_admin.empty()) {
+    if (isatty(STDIN_FILENO)) std::cerr << "password for " << create_admin << ": " << std::flush;
+    std::string password;
+    std::getline(std::cin, password);
+    if (!password.empty() && password.back() == '\r') password.pop_back();
+    const ApiStatus s = CreateAdmin(options.db_path, create_admin, password,
+                                    options.password_limits);
+    if (!s.ok()) {
+      std::cerr << "emotion-server: " << s.message() << "\n";
+      return 1;
+    }
+    std::cout << "admin '" << create_admin << "' created in " << options.db_path << "\n";
+    return 0;
+  }
+
+  // Signals are taken by sigwait() below; every thread started from here on inherits the mask.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  auto server = Server::Start(options);
+  if (!server.ok()) {
+    std::cerr << "emotion-server: " << server.status().message() << "\n";
+    return 1;
+  }
+  std::cerr << "emotion-server: listening on port " << (*server)->port() << ", database "
+            << options.db_path << "\n";
+  if (!port_file.empty() && !WritePortFile(port_file, (*server)->port())) {
+    std::cerr << "emotion-server: cannot write " << port_file << "\n";
+    return 1;
+  }
+  int signal_number = 0;
+  sigwait(&stop_signals, &signal_number);
+  std::cerr << "emotion-server: stopping (" << strsignal(signal_number) << ")\n";
+  (*server)->Shutdown();
+  std::cerr << "emotion-server: stopped\n";
+  return 0;
+}

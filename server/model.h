@@ -1,0 +1,54 @@
+// What the server stores, as plain structs: accounts, routines, sessions. The numbers of the enums
+// are those of emotion.v1 (proto/emotion/v1/types.proto) and of the database columns; a stored
+// integer goes through the From* functions, which refuse unknown values, before it becomes one.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace emotion::server {
+
+enum class Role : int { kPlayer = 1, kTherapist = 2, kAdmin = 3 };
+enum class SessionMode : int { kCalibrate = 1, kExpertPlayback = 2, kLive = 3, kPlayerPlayback = 4 };
+enum class SessionState : int { kActive = 1, kInterrupted = 2, kFinished = 3, kEnded = 4 };
+
+std::optional<Role> RoleFrom(std::int64_t value);
+std::optional<SessionMode> SessionModeFrom(std::int64_t value);
+std::optional<SessionState> SessionStateFrom(std::int64_t value);
+const char* RoleName(Role role);  // "player", "therapist", "admin"
+
+struct Account {
+  std::int64_t id = 0;
+  std::string name;
+  Role role = Role::kPlayer;
+  std::string display_name;
+  std::int64_t created_unix = 0;
+};
+
+// Who is calling: the account behind the request's bearer token.
+struct Caller {
+  Account account;
+  std::string token_hash;  // of the token this request carried
+  std::int64_t id() const { return account.id; }
+  Role role() const { return account.role; }
+};
+
+struct SessionRecord {
+  std::int64_t id = 0;
+  std::int64_t patient_id = 0;
+  std::string routine_id;
+  SessionMode mode = SessionMode::kLive;
+  SessionState state = SessionState::kActive;
+  std::int64_t started_by = 0;
+  std::int64_t source_session_id = 0;
+  std::int64_t started_unix = 0;
+  std::int64_t ended_unix = 0;
+  std::uint64_t durable_sequence = 0;
+  std::uint64_t frame_count = 0;
+  double last_time_s = 0;
+  std::uint32_t milestones_completed = 0;
+  double score = 0;  // from the feedback, when there is one
+};
+
+}  // namespace emotion::server

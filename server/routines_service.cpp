@@ -1,0 +1,129 @@
+#include "access.h"
+#include "emotion/take_file.h"
+#include "grpc_status.h"
+#include "live_session.h"
+#include "proto_convert.h"
+#include "services.h"
+
+namespace emotion::server {
+
+namespace {
+
+ApiStatus ListRoutines(Store& store, const Caller& caller, const v1::ListRoutinesRequest& req,
+                       v1::ListRoutinesResponse* out) {
+  std::optional<std::int64_t> patient;
+  if (req.patient_id() != 0) {
+    auto p = PatientFor(store, caller, req.patient_id());
+    if (!p.ok()) return p.status();
+    patient = *p;
+  }
+  auto routines = store.ListRoutines(patient);
+  if (!routines.ok()) return routines.status();
+  for (const RoutineRecord& r : *routines) {
+    auto full = store.GetRoutine(r.id);
+    if (!full.ok()) return full.status();
+    auto parsed = ParseStoredRoutine(*full);
+    if (!parsed.ok()) return parsed.status();
+    ToProto(parsed->routine, parsed->expert, out->add_routines());
+  }
+  return ApiStatus::Ok();
+}
+
+ApiStatus GetRoutine(Store& store, const v1::GetRoutineRequest& req, v1::Routine* out) {
+  if (req.id().empty()) return ApiStatus::InvalidArgument("routine id is empty");
+  if (req.id().size() > 64) return ApiStatus::InvalidArgument("routine id is longer than 64");
+  auto record = store.GetRoutine(req.id());
+  if (!record.ok()) return record.status();
+  auto parsed = ParseStoredRoutine(*record);
+  if (!parsed.ok()) return parsed.status();
+  ToProto(parsed->routine, parsed->expert, out);
+  out->set_expert_take(record->expert_take);
+  out->set_source_text(record->source_text);
+  return ApiStatus::Ok();
+}
+
+ApiStatus UploadRoutine(Store& store, const ServiceOptions& options, const Caller& caller,
+                        const v1::UploadRoutineRequest& req, v1::Routine* out) {
+  if (ApiStatus s = RequireRole(caller, {Role::kTherapist, Role::kAdmin}, "upload routines");
+      !s.ok()) {
+    return s;
+  }
+  if (req.routine_file().empty()) return ApiStatus::InvalidArgument("routine_file is empty");
+  if (req.routine_file().size() > options.max_routine_file_bytes) {
+    return ApiStatus::InvalidArgument("routine_file is larger than " +
+                                      std::to_string(options.max_routine_file_bytes) + " bytes");
+  }
+  if (req.expert_take().size() > options.max_expert_take_bytes) {
+    return ApiStatus::InvalidArgument("expert_take is larger than " +
+                                      std::to_string(options.max_expert_take_bytes) + " bytes");
+  }
+  auto routine = ParseRoutine(req.routine_file(), "routine_file");
+  if (!routine.ok()) return ApiStatus::InvalidArgument(routine.status().message());
+  if (ApiStatus s = ValidateAccountName(routine->id, "routine id"); !s.ok()) return s;
+  Take expert;
+  if (req.expert_take().empty()) {
+    expert = MakeExpertTake(*routine);
+  } else {
+    auto decoded = DecodeTake(req.expert_take());
+    if (!decoded.ok()) {
+      return ApiStatus::InvalidArgument("expert_take: " + decoded.status().message());
+    }
+    expert = std::move(*decoded);
+  }
+  // The coach must be able to run it: markers 1..N matching the milestones.
+  if (auto playback = GatedPlayback::Create(expert, *routine); !playback.ok()) {
+    return ApiStatus::InvalidArgument("expert_take does not fit the routine: " +
+                                      playback.status().message());
+  }
+  RoutineRecord record{routine->id, routine->title, req.routine_file(), EncodeTake(expert)};
+  if (ApiStatus s = store.AddRoutine(record, caller.id()); !s.ok()) return s;
+  ToProto(*routine, expert, out);
+  return ApiStatus::Ok();
+}
+
+ApiStatus AssignRoutine(Store& store, const Caller& caller, const v1::AssignRoutineRequest& req) {
+  if (ApiStatus s = RequireRole(caller, {Role::kTherapist, Role::kAdmin}, "assign routines");
+      !s.ok()) {
+    return s;
+  }
+  if (req.patient_id() <= 0) return ApiStatus::InvalidArgument("patient_id must be positive");
+  if (req.routine_id().empty()) return ApiStatus::InvalidArgument("routine_id is empty");
+  auto patient = PatientFor(store, caller, req.patient_id());
+  if (!patient.ok()) return patient.status();
+  return store.AssignRoutine(*patient, req.routine_id(), caller.id());
+}
+
+}  // namespace
+
+grpc::Status RoutinesService::ListRoutines(grpc::ServerContext* ctx,
+                                           const v1::ListRoutinesRequest* req,
+                                           v1::ListRoutinesResponse* out) {
+  auto caller = Authenticate(store_, *ctx);
+  if (!caller.ok()) return ToGrpcStatus(caller.status());
+  return ToGrpcStatus(server::ListRoutines(store_, *caller, *req, out));
+}
+
+grpc::Status RoutinesService::GetRoutine(grpc::ServerContext* ctx,
+                                         const v1::GetRoutineRequest* req, v1::Routine* out) {
+  auto caller = Authenticate(store_, *ctx);
+  if (!caller.ok()) return ToGrpcStatus(caller.status());
+  return ToGrpcStatus(server::GetRoutine(store_, *req, out));
+}
+
+grpc::Status RoutinesService::UploadRoutine(grpc::ServerContext* ctx,
+                                            const v1::UploadRoutineRequest* req,
+                                            v1::Routine* out) {
+  auto caller = Authenticate(store_, *ctx);
+  if (!caller.ok()) return ToGrpcStatus(caller.status());
+  return ToGrpcStatus(server::UploadRoutine(store_, options_, *caller, *req, out));
+}
+
+grpc::Status RoutinesService::AssignRoutine(grpc::ServerContext* ctx,
+                                            const v1::AssignRoutineRequest* req,
+                                            v1::AssignRoutineResponse*) {
+  auto caller = Authenticate(store_, *ctx);
+  if (!caller.ok()) return ToGrpcStatus(caller.status());
+  return ToGrpcStatus(server::AssignRoutine(store_, *caller, *req));
+}
+
+}  // namespace emotion::server

@@ -1,0 +1,178 @@
+#include "server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+
+#include <condition_variable>
+#include <cstdio>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+
+#include "services.h"
+#include "store.h"
+
+namespace emotion::server {
+
+namespace {
+
+ApiResult<std::string> ReadFile(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return ApiStatus::InvalidArgument(std::string("cannot read ") + what + " " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string HostOf(const std::string& listen) {
+  const auto colon = listen.rfind(':');
+  std::string host = colon == std::string::npos ? listen : listen.substr(0, colon);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  return host;
+}
+
+}  // namespace
+
+ApiStatus CheckListenAddress(const ServerOptions& options) {
+  const auto colon = options.listen.rfind(':');
+  if (colon == std::string::npos || colon + 1 == options.listen.size()) {
+    return ApiStatus::InvalidArgument("--listen must be HOST:PORT, not '" + options.listen + "'");
+  }
+  if (options.tls_cert_file.empty() != options.tls_key_file.empty()) {
+    return ApiStatus::InvalidArgument("--tls-cert and --tls-key go together");
+  }
+  const std::string host = HostOf(options.listen);
+  const bool loopback = host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+  if (!loopback && options.tls_cert_file.empty() && !options.allow_remote) {
+    return ApiStatus::InvalidArgument(
+        "refusing to listen on " + options.listen +
+        " without TLS: tokens and passwords would cross the network in clear text; give "
+        "--tls-cert/--tls-key, or --allow-remote on a network you trust");
+  }
+  return ApiStatus::Ok();
+}
+
+struct Server::Impl {
+  ServerOptions options;
+  std::unique_ptr<Store> store;
+  std::unique_ptr<SessionHub> hub;
+  std::unique_ptr<IngestWriter> writer;
+  std::unique_ptr<AccountsService> accounts;
+  std::unique_ptr<RoutinesService> routines;
+  std::unique_ptr<SessionsService> sessions;
+  std::unique_ptr<HistoryService> history;
+  std::unique_ptr<grpc::Server> grpc_server;
+  std::mutex mu;
+  std::condition_variable stopped_cv;
+  bool stopping = false;
+  bool stopped = false;
+};
+
+ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
+  if (ApiStatus s = CheckListenAddress(options); !s.ok()) return s;
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  Store::Options store_options;
+  store_options.path = options.db_path;
+  store_options.synchronous_full = options.synchronous_full;
+  store_options.password_limits = options.password_limits;
+  store_options.token_ttl_s = options.token_ttl_s;
+  store_options.clock = options.clock;
+  auto store = Store::Open(store_options);
+  if (!store.ok()) return store.status();
+  impl->store = std::move(*store);
+  impl->hub = std::make_unique<SessionHub>(*impl->store, options.hub);
+  IngestWriter::Options writer_options;
+  writer_options.path = options.db_path;
+  writer_options.synchronous_full = options.synchronous_full;
+  writer_options.min_interval = options.commit_interval;
+  SessionHub* hub = impl->hub.get();
+  auto writer = IngestWriter::Start(
+      writer_options, [hub](std::int64_t id, std::uint64_t seq) { hub->OnDurable(id, seq); });
+  if (!writer.ok()) return writer.status();
+  impl->writer = std::move(*writer);
+  impl->hub->SetWriter(impl->writer.get());
+
+  ServiceOptions service_options;
+  service_options.allow_self_registration = options.allow_self_registration;
+  impl->accounts = std::make_unique<AccountsService>(*impl->store, service_options);
+  impl->routines = std::make_unique<RoutinesService>(*impl->store, service_options);
+  impl->sessions = std::make_unique<SessionsService>(*impl->store, *impl->hub);
+  impl->history = std::make_unique<HistoryService>(*impl->store);
+
+  std::shared_ptr<grpc::ServerCredentials> credentials;
+  if (!options.tls_cert_file.empty()) {
+    auto cert = ReadFile(options.tls_cert_file, "TLS certificate");
+    if (!cert.ok()) return cert.status();
+    auto key = ReadFile(options.tls_key_file, "TLS key");
+    if (!key.ok()) return key.status();
+    grpc::SslServerCredentialsOptions ssl;
+    ssl.pem_key_cert_pairs.push_back({*key, *cert});
+    credentials = grpc::SslServerCredentials(ssl);
+  } else {
+    credentials = grpc::InsecureServerCredentials();
+  }
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(options.listen, credentials, &port);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
+  builder.SetMaxSendMessageSize(64 << 20);
+  builder.RegisterService(impl->accounts.get());
+  builder.RegisterService(impl->routines.get());
+  builder.RegisterService(impl->sessions.get());
+  builder.RegisterService(impl->history.get());
+  impl->grpc_server = builder.BuildAndStart();
+  if (!impl->grpc_server || port == 0) {
+    return ApiStatus::Unavailable("cannot listen on " + options.listen);
+  }
+  std::unique_ptr<Server> server(new Server(std::move(impl)));
+  server->port_ = port;
+  return server;
+}
+
+Server::Server(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+Server::~Server() { Shutdown(); }
+
+void Server::Shutdown() {
+  {
+    std::lock_guard lock(impl_->mu);
+    if (impl_->stopping) return;
+    impl_->stopping = true;
+  }
+  impl_->sessions->Stop();
+  impl_->hub->Shutdown();
+  // Unary calls in flight get a moment to finish; streams were cut off above.
+  impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  impl_->grpc_server->Wait();
+  impl_->writer->Stop();
+  if (ApiStatus s = impl_->store->InterruptActiveSessions(); !s.ok()) {
+    std::fprintf(stderr, "emotion-server: %s\n", s.message().c_str());
+  }
+  std::lock_guard lock(impl_->mu);
+  impl_->stopped = true;
+  impl_->stopped_cv.notify_all();
+}
+
+void Server::Wait() {
+  std::unique_lock lock(impl_->mu);
+  impl_->stopped_cv.wait(lock, [&] { return impl_->stopped; });
+}
+
+ApiStatus CreateAdmin(const std::string& db_path, const std::string& name,
+                      const std::string& password, const PasswordLimits& limits) {
+  Store::Options options;
+  options.path = db_path;
+  options.password_limits = limits;
+  auto store = Store::Open(options);
+  if (!store.ok()) return store.status();
+  auto account = (*store)->CreateAccount(name, password, Role::kAdmin, "");
+  return account.status();
+}
+
+}  // namespace emotion::server

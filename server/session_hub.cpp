@@ -1,0 +1,297 @@
+#include "session_hub.h"
+
+#include "proto_convert.h"
+
+namespace emotion::server {
+
+namespace {
+
+bool Over(SessionState state) {
+  return state == SessionState::kFinished || state == SessionState::kEnded;
+}
+
+}  // namespace
+
+std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue() const {
+  return std::make_shared<WatchQueue>(options_.watcher_frame_capacity,
+                                      options_.watcher_essential_capacity);
+}
+
+ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t session_id) {
+  std::lock_guard lock(mu_);
+  if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
+  if (auto it = live_.find(session_id); it != live_.end()) return it->second;
+  auto record = store_.GetSession(session_id);
+  if (!record.ok()) return record.status();
+  auto routine_record = store_.GetRoutine(record->routine_id);
+  if (!routine_record.ok()) return routine_record.status();
+  auto parsed = ParseStoredRoutine(*routine_record);
+  if (!parsed.ok()) return parsed.status();
+  auto stored = store_.ReadTake(session_id, 0, 0);
+  if (!stored.ok()) return stored.status();
+  auto session = LiveSession::Create(*record, parsed->routine, std::move(parsed->expert), *stored);
+  if (!session.ok()) return session.status();
+  auto live = std::make_shared<Live>();
+  live->session = std::move(*session);
+  live_[session_id] = live;
+  return live;
+}
+
+ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
+                                                        std::shared_ptr<AgentChannel> agent) {
+  auto live = Load(session_id);
+  if (!live.ok()) return live.status();
+  std::unique_lock lock((*live)->mu);
+  LiveSession& s = *(*live)->session;
+  if (Over(s.record().state)) {
+    return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
+                                         " is over; start a new one");
+  }
+  if ((*live)->agent) (*live)->agent->Close(/*cancel=*/true);
+  (*live)->agent = std::move(agent);
+  s.BeginStream();
+  const bool resumed = s.record().state != SessionState::kActive;
+  s.record().state = SessionState::kActive;
+  if (resumed) {
+    if (ApiStatus st = store_.SetSessionState(session_id, SessionState::kActive); !st.ok()) {
+      return st;
+    }
+    BroadcastSession(**live);
+  }
+  Attached out;
+  out.live = *live;
+  out.record = s.record();
+  out.durable_sequence = s.record().durable_sequence;
+  out.last_time_s = s.last_time_s();
+  return out;
+}
+
+ApiStatus SessionHub::IngestFrame(Live& live, AgentChannel& agent, const v1::PoseFrame& proto) {
+  auto frame = FrameFromProto(proto);
+  if (!frame.ok()) return frame.status();
+  std::unique_lock lock(live.mu);
+  if (live.agent.get() != &agent) {
+    return ApiStatus::FailedPrecondition("another agent has taken this session over");
+  }
+  LiveSession& s = *live.session;
+  if (Over(s.record().state) || s.finished()) {
+    agent.PushAck(s.record().durable_sequence);  // nothing more is stored; don't keep it waiting
+    return ApiStatus::Ok();
+  }
+  auto step = s.Accept(proto.sequence(), std::move(*frame));
+  if (!step.ok()) return step.status();
+  if (step->duplicate) {
+    agent.PushAck(s.record().durable_sequence);
+    return ApiStatus::Ok();
+  }
+  const Frame& stored = s.player().frames.back();
+  writer_->Append(s.record().id, proto.sequence(), stored, s.completed());
+  s.record().milestones_completed = s.completed();
+  s.record().frame_count += 1;
+  s.record().last_time_s = stored.time_s;
+
+  if (!live.watchers.empty()) {
+    v1::WatchEvent event;
+    event.set_session_time_s(stored.time_s);
+    *event.mutable_player() = proto;
+    Broadcast(live, event, false);
+    if (step->has_expert) {
+      event.Clear();
+      event.set_session_time_s(stored.time_s);
+      ToProto(step->expert_frame + 1, s.expert().frames[step->expert_frame], event.mutable_expert());
+      Broadcast(live, event, false);
+    }
+    if (step->gate) {
+      event.Clear();
+      event.set_session_time_s(stored.time_s);
+      ToProto(*step->gate, event.mutable_gate());
+      Broadcast(live, event, step->gate_changed);
+    }
+  }
+  for (const CoachEvent& e : step->events) {
+    v1::IngestReply reply;
+    ToProto(e, reply.mutable_milestone());
+    v1::WatchEvent event;
+    event.set_session_time_s(stored.time_s);
+    *event.mutable_milestone() = reply.milestone();
+    Broadcast(live, event, true);
+    agent.PushReply(std::move(reply));
+  }
+  if (step->finished) Finish(live, lock);
+  return ApiStatus::Ok();
+}
+
+void SessionHub::Finish(Live& live, std::unique_lock<std::mutex>& lock) {
+  LiveSession& s = *live.session;
+  const std::int64_t id = s.record().id;
+  auto feedback = s.ComputeFinalFeedback();
+  // Feedback belongs with frames that are on disk: wait for the writer first. The coach has
+  // finished, so no other frame of this session needs the lock meanwhile.
+  lock.unlock();
+  ApiStatus flushed = writer_->Flush();
+  ApiStatus stored = flushed;
+  if (flushed.ok() && feedback.ok()) stored = store_.FinishSession(id, *feedback);
+  lock.lock();
+  if (!feedback.ok() || !stored.ok()) {
+    const ApiStatus& why = !feedback.ok() ? feedback.status() : stored;
+    std::fprintf(stderr, "emotion-server: session %lld: no feedback: %s\n",
+                 static_cast<long long>(id), why.message().c_str());
+    (void)store_.SetSessionState(id, SessionState::kEnded);
+    s.record().state = SessionState::kEnded;
+  } else {
+    s.record().state = SessionState::kFinished;
+    s.record().score = feedback->score;
+  }
+  BroadcastSession(live);
+  if (feedback.ok() && stored.ok()) {
+    v1::WatchEvent event;
+    event.set_session_time_s(s.last_time_s());
+    event.set_feedback_json(feedback->json);
+    Broadcast(live, event, true);
+  }
+  for (auto& w : live.watchers) w->Close();
+}
+
+void SessionHub::ReportSensors(Live& live, const v1::SensorStatusReport& report) {
+  std::lock_guard lock(live.mu);
+  v1::WatchEvent event;
+  event.set_session_time_s(live.session->last_time_s());
+  *event.mutable_sensors() = report;
+  Broadcast(live, event, false);
+}
+
+void SessionHub::DetachAgent(Live& live, AgentChannel& agent) {
+  std::lock_guard lock(live.mu);
+  if (live.agent.get() != &agent) return;  // taken over meanwhile
+  live.agent.reset();
+  LiveSession& s = *live.session;
+  if (s.record().state == SessionState::kActive) {
+    s.record().state = SessionState::kInterrupted;
+    (void)store_.SetSessionState(s.record().id, SessionState::kInterrupted);
+    BroadcastSession(live);
+  }
+}
+
+ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
+    std::int64_t session_id, std::shared_ptr<WatchQueue> queue) {
+  auto record = store_.GetSession(session_id);
+  if (!record.ok()) return record.status();
+  if (Over(record->state)) {
+    // Nothing runs any more: tell what there is and close.
+    v1::WatchEvent event;
+    ToProto(*record, event.mutable_session());
+    queue->PushEssential(event);
+    if (auto feedback = store_.GetFeedback(session_id); feedback.ok()) {
+      event.Clear();
+      event.set_feedback_json(feedback->json);
+      queue->PushEssential(event);
+    }
+    queue->Close();
+    return std::shared_ptr<Live>();
+  }
+  auto live = Load(session_id);
+  if (!live.ok()) return live.status();
+  std::lock_guard lock((*live)->mu);
+  v1::WatchEvent event;
+  event.set_session_time_s((*live)->session->last_time_s());
+  ToProto((*live)->session->record(), event.mutable_session());
+  queue->PushEssential(event);
+  if (Over((*live)->session->record().state)) {
+    queue->Close();
+  } else {
+    (*live)->watchers.push_back(std::move(queue));
+  }
+  return *live;
+}
+
+void SessionHub::RemoveWatcher(Live& live, const WatchQueue& queue) {
+  std::lock_guard lock(live.mu);
+  std::erase_if(live.watchers, [&](const auto& w) { return w.get() == &queue; });
+}
+
+ApiResult<bool> SessionHub::RequestCalibration(std::int64_t session_id,
+                                               const v1::CalibrationRequest& request) {
+  std::shared_ptr<Live> live;
+  {
+    std::lock_guard lock(mu_);
+    if (auto it = live_.find(session_id); it != live_.end()) live = it->second;
+  }
+  if (!live) return false;
+  std::lock_guard lock(live->mu);
+  if (!live->agent) return false;
+  v1::IngestReply reply;
+  *reply.mutable_calibration() = request;
+  live->agent->PushReply(std::move(reply));
+  return true;
+}
+
+ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
+  auto record = store_.GetSession(session_id);
+  if (!record.ok()) return record.status();
+  if (Over(record->state)) return *record;
+  if (ApiStatus s = store_.SetSessionState(session_id, SessionState::kEnded); !s.ok()) return s;
+  std::shared_ptr<Live> live;
+  {
+    std::lock_guard lock(mu_);
+    if (auto it = live_.find(session_id); it != live_.end()) live = it->second;
+  }
+  if (live) {
+    std::lock_guard lock(live->mu);
+    live->session->record().state = SessionState::kEnded;
+    if (live->agent) live->agent->Close(/*cancel=*/true);
+    BroadcastSession(*live);
+    for (auto& w : live->watchers) w->Close();
+  }
+  return store_.GetSession(session_id);
+}
+
+void SessionHub::OnDurable(std::int64_t session_id, std::uint64_t sequence) {
+  std::shared_ptr<Live> live;
+  {
+    std::lock_guard lock(mu_);
+    if (auto it = live_.find(session_id); it != live_.end()) live = it->second;
+  }
+  if (!live) return;
+  std::lock_guard lock(live->mu);
+  if (sequence > live->session->record().durable_sequence) {
+    live->session->record().durable_sequence = sequence;
+  }
+  if (live->agent) live->agent->PushAck(sequence);
+}
+
+void SessionHub::Shutdown() {
+  std::map<std::int64_t, std::shared_ptr<Live>> all;
+  {
+    std::lock_guard lock(mu_);
+    shutting_down_ = true;
+    all = live_;
+  }
+  for (auto& [id, live] : all) {
+    std::lock_guard lock(live->mu);
+    if (live->agent) live->agent->Close(/*cancel=*/true);
+    if (live->session->record().state == SessionState::kActive) {
+      live->session->record().state = SessionState::kInterrupted;
+    }
+    BroadcastSession(*live);
+    for (auto& w : live->watchers) w->Close();
+  }
+}
+
+void SessionHub::Broadcast(Live& live, const v1::WatchEvent& event, bool essential) {
+  for (auto& w : live.watchers) {
+    if (essential) {
+      w->PushEssential(event);
+    } else {
+      w->PushFrame(event);
+    }
+  }
+}
+
+void SessionHub::BroadcastSession(Live& live) {
+  v1::WatchEvent event;
+  event.set_session_time_s(live.session->last_time_s());
+  ToProto(live.session->record(), event.mutable_session());
+  Broadcast(live, event, true);
+}
+
+}  // namespace emotion::server

@@ -10,7 +10,8 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libsqlite3-dev libsodium-dev libusb-1.0-0-dev libboost-dev
   libglfw3-dev libglm-dev
-  catch2 libbenchmark-dev
+  catch2 libbenchmark-dev zlib1g-dev
+  chromium                      # the report test renders HTML headless
 )
 
 missing=()

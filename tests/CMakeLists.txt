@@ -5,8 +5,10 @@ add_library(emotion_catch_main STATIC catch_main.cpp)
 target_link_libraries(emotion_catch_main PUBLIC Catch2::Catch2)
 
 # Helpers shared by tests: temporary folders, paths of built programs.
-add_library(emotion_test_support INTERFACE)
-target_include_directories(emotion_test_support INTERFACE support)
+add_library(emotion_test_support STATIC support/png_reader.cpp)
+target_include_directories(emotion_test_support PUBLIC support)
+find_package(ZLIB REQUIRED)
+target_link_libraries(emotion_test_support PRIVATE ZLIB::ZLIB emotion_warnings)
 
 add_subdirectory(common)
 add_subdirectory(emotionctl)

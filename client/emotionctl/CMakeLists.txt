@@ -1,10 +1,16 @@
-add_executable(emotionctl
-  main.cpp
+# emotionctl: everything but main() is a library, so tests can call the report and the parsers.
+add_library(emotionctl_lib STATIC
   args.cpp
   files.cpp
   routine_commands.cpp
   take_commands.cpp
   feedback_command.cpp
   remote_commands.cpp
+  report.cpp
+  report_command.cpp
 )
-target_link_libraries(emotionctl PRIVATE emotion_common emotion_warnings)
+target_include_directories(emotionctl_lib PUBLIC .)
+target_link_libraries(emotionctl_lib PUBLIC emotion_common PRIVATE emotion_warnings)
+
+add_executable(emotionctl main.cpp)
+target_link_libraries(emotionctl PRIVATE emotionctl_lib emotion_warnings)

@@ -16,6 +16,7 @@ int RunRoutineCommand(Args& args, std::ostream& out, std::ostream& err);   // ro
 int RunTakeCommand(Args& args, std::ostream& out, std::ostream& err);      // take_commands.cpp
 int RunFeedbackCommand(Args& args, std::ostream& out, std::ostream& err);  // feedback_command.cpp
 int RunSynthCommand(Args& args, std::ostream& out, std::ostream& err);     // feedback_command.cpp
+int RunReportCommand(Args& args, std::ostream& out, std::ostream& err);    // report_command.cpp
 // The remote commands (login, patients, sessions, session, progress, account, assign, ...) get
 // the group name as well, and the global --server/--ca options (remote_commands.cpp).
 int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, std::ostream& err);

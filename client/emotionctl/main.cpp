@@ -20,6 +20,7 @@ Local commands:
   take import --format csv IN.csv OUT.take [--routine ID] [--player NAME]
   feedback --expert E.take --player P.take [--json]
   synth --expert E.take -o P.take [fault options; see `emotionctl synth --help`]
+  report --expert E.take --player P.take -o report.html [--patient NAME]
 
 Remote commands (need --server, default 127.0.0.1:50051; see `emotionctl help remote`):
   login, logout, whoami, passwd, patients, sessions PATIENT, session show|export|report ID,
@@ -72,6 +73,7 @@ int main(int argc, char** argv) {
   if (*group == "take") return RunTakeCommand(args, std::cout, std::cerr);
   if (*group == "feedback") return RunFeedbackCommand(args, std::cout, std::cerr);
   if (*group == "synth") return RunSynthCommand(args, std::cout, std::cerr);
+  if (*group == "report") return RunReportCommand(args, std::cout, std::cerr);
   if (IsRemoteCommand(*group)) return RunRemoteCommand(*group, args, std::cout, std::cerr);
   return UsageError(std::cerr, "unknown command '" + *group + "'", kUsage);
 }

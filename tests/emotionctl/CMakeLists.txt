@@ -1,8 +1,9 @@
 # emotionctl's command-line behaviour, run as the real program.
 add_executable(emotionctl_tests
   local_commands_test.cpp
+  report_test.cpp
 )
-target_link_libraries(emotionctl_tests PRIVATE emotion_common emotion_catch_main emotion_test_support
+target_link_libraries(emotionctl_tests PRIVATE emotionctl_lib emotion_catch_main emotion_test_support
                       emotion_warnings)
 target_compile_definitions(emotionctl_tests PRIVATE EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>")
 add_dependencies(emotionctl_tests emotionctl)

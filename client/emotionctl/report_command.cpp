@@ -1,0 +1,48 @@
+// `emotionctl report --expert E.take --player P.take -o report.html`: the therapist's report for
+// takes on this computer (the remote `session report ID` writes the same page from the server).
+#include <ostream>
+
+#include "commands.h"
+#include "emotion/take_file.h"
+#include "files.h"
+#include "report.h"
+
+namespace emotion::ctl {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: emotionctl report --expert E.take --player P.take -o report.html [--patient NAME]\n";
+
+}  // namespace
+
+int RunReportCommand(Args& args, std::ostream&, std::ostream& err) {
+  if (auto unknown = args.Unknown({"--expert", "--player", "-o", "--patient"})) {
+    return UsageError(err, "report: unknown option " + *unknown, kUsage);
+  }
+  const auto expert_path = args.Option("--expert");
+  const auto player_path = args.Option("--player");
+  const auto out_path = args.Option("-o");
+  if (!expert_path || !player_path || !out_path) {
+    return UsageError(err, "report: --expert, --player and -o are required", kUsage);
+  }
+  auto expert = ReadTakeFile(*expert_path);
+  if (!expert.ok()) return Fail(err, expert.status().message());
+  auto player = ReadTakeFile(*player_path);
+  if (!player.ok()) return Fail(err, player.status().message());
+  auto feedback = ComputeFeedback(*expert, *player);
+  if (!feedback.ok()) return Fail(err, feedback.status().message());
+  auto routine = BuiltinRoutine(expert->info.routine);
+
+  ReportInput in;
+  in.patient = args.Option("--patient").value_or(player->info.player);
+  in.session = *player_path;
+  in.date = player->info.recorded_at;
+  in.routine = routine.ok() ? &*routine : nullptr;
+  in.feedback = std::move(*feedback);
+  in.expert = std::move(*expert);
+  in.player = std::move(*player);
+  if (auto s = WriteWholeFile(*out_path, RenderReportHtml(in)); !s.ok()) return Fail(err, s.message());
+  return kExitOk;
+}
+
+}  // namespace emotion::ctl

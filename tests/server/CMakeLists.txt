@@ -1,1 +1,14 @@
-# Placeholder: filled in by its issue.
+# The session server's integration tests: the real server (in-process on port 0, or the
+# emotion-server program as a child process), a real SQLite file, real gRPC clients.
+add_executable(server_tests
+  server_fixture.cpp
+  test_agent.cpp
+  test_watcher.cpp
+  live_flow_test.cpp
+)
+target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_catch_main
+                      emotion_test_support emotion_warnings)
+target_compile_definitions(server_tests PRIVATE
+  EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>")
+add_dependencies(server_tests emotion-server)
+catch_discover_tests(server_tests TEST_PREFIX "server: ")

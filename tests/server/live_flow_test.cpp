@@ -1,0 +1,245 @@
+// The whole live flow against a real server: a therapist watches while the patient's agent
+// streams a synthetic player who follows the coach's milestone events; the session finishes
+// with feedback, and the history has the take, the feedback, the progress and the exports.
+#include <catch2/catch.hpp>
+
+#include "emotion/routine.h"
+#include "emotion/synthetic.h"
+#include "emotion/take_csv.h"
+#include "server_fixture.h"
+#include "test_agent.h"
+#include "test_watcher.h"
+
+namespace emotion::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct Flow {
+  TestServer server;
+  std::int64_t patient = 0, therapist = 0;
+  std::string patient_token, therapist_token;
+  Flow() {
+    patient = server.CreateAccount("pat", v1::ROLE_PLAYER);
+    therapist = server.CreateAccount("ther", v1::ROLE_THERAPIST);
+    server.Assign(therapist, patient);
+    patient_token = server.Login("pat");
+    therapist_token = server.Login("ther");
+  }
+  v1::Session Start(v1::SessionMode mode) {
+    v1::StartSessionRequest req;
+    req.set_routine_id("sun-salutation");
+    req.set_mode(mode);
+    v1::Session session;
+    auto ctx = Ctx(patient_token);
+    const grpc::Status s = server.sessions()->StartSession(ctx.get(), req, &session);
+    INFO(s.error_message());
+    REQUIRE(s.ok());
+    return session;
+  }
+};
+
+// Plays `player` into the agent like the simulated player: on the frame where it reaches
+// milestone k it holds that pose (at 100 Hz) until the server says k is completed; after the end
+// of the take it holds the last pose until the routine is finished. Returns frames sent.
+std::uint64_t FollowCoach(TestAgent& agent, const Take& player) {
+  std::uint64_t seq = 0;
+  double offset = 0;  // time added by holding
+  auto send = [&](const Frame& f) {
+    Frame shifted = f;
+    shifted.time_s += offset;
+    REQUIRE(agent.Send(WireFrame(++seq, shifted)));
+  };
+  const double dt = 1.0 / player.info.rate_hz;
+  for (const Frame& f : player.frames) {
+    send(f);
+    if (f.milestone != 0) {
+      for (int i = 0; i < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED,
+                                                      f.milestone); ++i) {
+        // Give the server a moment to answer before the next held frame; the loop ends on the
+        // reply, not on the time.
+        agent.WaitForMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone, 2ms);
+        offset += dt;
+        send(f);
+      }
+      REQUIRE(agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone));
+    }
+  }
+  Frame last = player.frames.back();
+  for (int i = 0; i < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_FINISHED, 0); ++i) {
+    agent.WaitForMilestone(v1::MilestoneEvent::KIND_FINISHED, 0, 2ms);
+    offset += dt;
+    send(last);
+  }
+  return seq;
+}
+
+TEST_CASE("live session: gated playback, stored take with milestones, feedback to watchers") {
+  Flow flow;
+  const v1::Session started = flow.Start(v1::SESSION_MODE_LIVE);
+  REQUIRE(started.state() == v1::SESSION_STATE_ACTIVE);
+
+  auto sessions = flow.server.sessions();
+  TestWatcher watcher(*sessions, flow.therapist_token, started.id());
+  REQUIRE(watcher.WaitForEvents(1, 10s));
+  REQUIRE(watcher.events()[0].has_session());
+
+  // The agent finds its session the way the real one does.
+  v1::GetCurrentSessionRequest current_req;
+  v1::Session current;
+  auto ctx = Ctx(flow.patient_token);
+  REQUIRE(sessions->GetCurrentSession(ctx.get(), current_req, &current).ok());
+  REQUIRE(current.id() == started.id());
+
+  auto routine = BuiltinRoutine("sun-salutation");
+  REQUIRE(routine.ok());
+  const Take expert = MakeExpertTake(*routine);
+  SyntheticPlayerOptions options;
+  options.tempo_all = 1.2;
+  options.noise_deg = 1.0;
+  const Take player = MakeSyntheticPlayer(expert, options);
+
+  TestAgent agent(*sessions, flow.patient_token, started.id());
+  REQUIRE(agent.ready());
+  REQUIRE(agent.ready_message().durable_sequence() == 0);
+  const std::uint64_t sent_total = FollowCoach(agent, player);
+  // Frames that arrived after the routine finished are not part of the take; the server tells
+  // how far the take goes, and every frame up to there must be acked.
+  auto history = flow.server.history();
+  v1::GetSessionRequest get;
+  get.set_session_id(started.id());
+  v1::Session done;
+  REQUIRE(watcher.WaitFor(
+      [](const auto& events) {
+        return std::any_of(events.begin(), events.end(), [](const auto& e) {
+          return e.has_session() && e.session().state() == v1::SESSION_STATE_FINISHED;
+        });
+      },
+      10s));
+  ctx = Ctx(flow.therapist_token);
+  REQUIRE(history->GetSession(ctx.get(), get, &done).ok());
+  const std::uint64_t sent = done.durable_sequence();
+  CHECK(sent <= sent_total);
+  CHECK(sent_total - sent < 50);
+  REQUIRE(agent.WaitForAck(sent, 10s));
+  const std::size_t milestones = routine->milestones.size();
+  for (std::uint32_t k = 1; k <= milestones; ++k) {
+    CHECK(agent.HasMilestone(v1::MilestoneEvent::KIND_REACHED, k));
+  }
+  REQUIRE(agent.Finish().ok());
+
+  // The watcher saw frames of both performers, gate states, every event and the feedback.
+  REQUIRE(watcher.WaitForEnd(10s).ok());
+  const auto events = watcher.events();
+  std::size_t players = 0, experts = 0, gates = 0, completed = 0;
+  std::string feedback_json;
+  bool finished_state = false;
+  for (const auto& e : events) {
+    players += e.has_player();
+    experts += e.has_expert();
+    gates += e.has_gate();
+    if (e.has_milestone() && e.milestone().kind() == v1::MilestoneEvent::KIND_COMPLETED) ++completed;
+    if (e.has_feedback_json()) feedback_json = e.feedback_json();
+    if (e.has_session() && e.session().state() == v1::SESSION_STATE_FINISHED) finished_state = true;
+  }
+  CHECK(players + events.back().frames_dropped() >= sent);
+  CHECK(experts > 0);
+  CHECK(gates > 0);
+  CHECK(completed == milestones);
+  CHECK(finished_state);
+  REQUIRE(!feedback_json.empty());
+
+  // History: the session, its take with a marker per completed milestone, feedback, progress.
+  CHECK(done.state() == v1::SESSION_STATE_FINISHED);
+  CHECK(done.milestones_completed() == milestones);
+  CHECK(done.score() > 0);
+
+  std::vector<v1::TakeFrame> frames;
+  v1::GetTakeRequest take_req;
+  take_req.set_session_id(started.id());
+  take_req.set_max_frames(700);
+  for (int page = 0; page < 1000; ++page) {
+    v1::GetTakeResponse resp;
+    ctx = Ctx(flow.therapist_token);
+    REQUIRE(history->GetTake(ctx.get(), take_req, &resp).ok());
+    frames.insert(frames.end(), resp.frames().begin(), resp.frames().end());
+    if (resp.next_after_sequence() == 0) break;
+    take_req.set_after_sequence(resp.next_after_sequence());
+  }
+  REQUIRE(frames.size() == sent);
+  std::uint32_t next_marker = 1;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    REQUIRE(frames[i].frame().sequence() == i + 1);
+    if (frames[i].milestone() != 0) CHECK(frames[i].milestone() == next_marker++);
+  }
+  CHECK(next_marker == milestones + 1);
+
+  v1::FeedbackResponse feedback;
+  ctx = Ctx(flow.patient_token);
+  REQUIRE(history->GetFeedback(ctx.get(), get, &feedback).ok());
+  CHECK(feedback.json() == feedback_json);
+  CHECK(!feedback.table().empty());
+
+  v1::GetProgressRequest progress_req;
+  progress_req.set_patient_id(flow.patient);
+  v1::GetProgressResponse progress;
+  ctx = Ctx(flow.therapist_token);
+  REQUIRE(history->GetProgress(ctx.get(), progress_req, &progress).ok());
+  REQUIRE(progress.points_size() == 1);
+  CHECK(progress.points(0).score() == Approx(done.score()));
+
+  v1::ExportTakeRequest export_req;
+  export_req.set_session_id(started.id());
+  export_req.set_format("csv");
+  v1::ExportTakeResponse exported;
+  ctx = Ctx(flow.therapist_token);
+  REQUIRE(history->ExportTake(ctx.get(), export_req, &exported).ok());
+  auto csv = TakeFromCsv(exported.content(), TakeInfo{});
+  INFO(csv.status().message());
+  REQUIRE(csv.ok());
+  CHECK(csv->frames.size() == sent);
+  export_req.set_format("bvh");
+  ctx = Ctx(flow.therapist_token);
+  REQUIRE(history->ExportTake(ctx.get(), export_req, &exported).ok());
+  CHECK(exported.content().rfind("HIERARCHY", 0) == 0);
+}
+
+TEST_CASE("live session: a calibration request reaches the connected agent") {
+  Flow flow;
+  const v1::Session started = flow.Start(v1::SESSION_MODE_LIVE);
+  auto sessions = flow.server.sessions();
+  v1::CalibrationRequest req;
+  req.set_session_id(started.id());
+  req.set_kind(v1::CALIBRATION_KIND_HEADING_RESET);
+  v1::CalibrationResponse resp;
+  auto ctx = Ctx(flow.therapist_token);
+  REQUIRE(sessions->RequestCalibration(ctx.get(), req, &resp).ok());
+  CHECK_FALSE(resp.delivered());  // no agent yet
+
+  TestAgent agent(*sessions, flow.patient_token, started.id());
+  REQUIRE(agent.ready());
+  ctx = Ctx(flow.therapist_token);
+  REQUIRE(sessions->RequestCalibration(ctx.get(), req, &resp).ok());
+  CHECK(resp.delivered());
+  CHECK(agent.WaitForCalibration(10s));
+}
+
+TEST_CASE("live session: expert playback streams the expert take to a watcher") {
+  Flow flow;
+  const v1::Session started = flow.Start(v1::SESSION_MODE_EXPERT_PLAYBACK);
+  auto sessions = flow.server.sessions();
+  TestWatcher watcher(*sessions, flow.patient_token, started.id());
+  // The first second of the expert, at its own pace.
+  REQUIRE(watcher.WaitFor(
+      [](const auto& events) {
+        return std::count_if(events.begin(), events.end(),
+                             [](const auto& e) { return e.has_expert(); }) >= 50;
+      },
+      10s));
+  const auto events = watcher.events();
+  REQUIRE(events[0].has_session());
+  CHECK(events[1].expert().sequence() == 1);
+}
+
+}  // namespace
+}  // namespace emotion::testing

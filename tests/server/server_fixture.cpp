@@ -1,0 +1,107 @@
+#include "server_fixture.h"
+
+#include <catch2/catch.hpp>
+
+namespace emotion::testing {
+
+TestServer::TestServer(const std::function<void(server::ServerOptions&)>& tweak) {
+  options_.listen = "127.0.0.1:0";
+  options_.db_path = db_path();
+  options_.password_limits = server::PasswordLimits::Minimum();
+  options_.clock = [this] { return clock_.now.load(); };
+  if (tweak) tweak(options_);
+  const server::ApiStatus admin =
+      server::CreateAdmin(options_.db_path, kAdminName, kPassword, options_.password_limits);
+  REQUIRE(admin.message() == "");
+  Start();
+  admin_token_ = Login(kAdminName);
+}
+
+TestServer::~TestServer() {
+  if (server_) server_->Shutdown();
+}
+
+void TestServer::Start() {
+  auto server = server::Server::Start(options_);
+  REQUIRE(server.status().message() == "");
+  server_ = std::move(*server);
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(64 << 20);
+  channel_ = grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(server_->port()),
+                                       grpc::InsecureChannelCredentials(), args);
+}
+
+void TestServer::Restart() {
+  server_->Shutdown();
+  server_.reset();
+  options_.listen = "127.0.0.1:0";
+  Start();
+}
+
+std::string TestServer::Login(const std::string& name, const std::string& password) const {
+  v1::LoginRequest req;
+  req.set_name(name);
+  req.set_password(password);
+  v1::LoginResponse resp;
+  auto ctx = Ctx("");
+  const grpc::Status s = accounts()->Login(ctx.get(), req, &resp);
+  INFO("login " << name << ": " << s.error_message());
+  REQUIRE(s.ok());
+  return resp.token();
+}
+
+std::int64_t TestServer::CreateAccount(const std::string& name, v1::Role role,
+                                       const std::string& creator_token) const {
+  v1::RegisterRequest req;
+  req.set_name(name);
+  req.set_password(kPassword);
+  req.set_role(role);
+  v1::Account account;
+  auto ctx = Ctx(creator_token.empty() ? admin_token_ : creator_token);
+  const grpc::Status s = accounts()->Register(ctx.get(), req, &account);
+  INFO("register " << name << ": " << s.error_message());
+  REQUIRE(s.ok());
+  return account.id();
+}
+
+void TestServer::Assign(std::int64_t therapist, std::int64_t patient) const {
+  v1::AssignPatientRequest req;
+  req.set_therapist_id(therapist);
+  req.set_patient_id(patient);
+  v1::AssignPatientResponse resp;
+  auto ctx = Ctx(admin_token_);
+  const grpc::Status s = accounts()->AssignPatient(ctx.get(), req, &resp);
+  INFO(s.error_message());
+  REQUIRE(s.ok());
+}
+
+std::unique_ptr<grpc::ClientContext> Ctx(const std::string& token, int deadline_s) {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);
+  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(deadline_s));
+  return ctx;
+}
+
+v1::PoseFrame WireFrame(std::uint64_t sequence, const Frame& frame) {
+  v1::PoseFrame f;
+  f.set_sequence(sequence);
+  f.set_sensor_time_s(frame.time_s);
+  for (const Quat& q : frame.pose) {
+    v1::Quaternion* p = f.add_segments();
+    p->set_w(static_cast<float>(q.w));
+    p->set_x(static_cast<float>(q.x));
+    p->set_y(static_cast<float>(q.y));
+    p->set_z(static_cast<float>(q.z));
+  }
+  return f;
+}
+
+v1::PoseFrame IdentityFrame(std::uint64_t sequence, double time_s) {
+  v1::PoseFrame f;
+  f.set_sequence(sequence);
+  f.set_sensor_time_s(time_s);
+  for (int i = 0; i < 10; ++i) f.add_segments()->set_w(1.0f);
+  return f;
+}
+
+}  // namespace emotion::testing

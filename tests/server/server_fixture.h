@@ -1,0 +1,77 @@
+// A real session server for a test: in-process on port 0 with a SQLite file in a temporary folder,
+// an admin account, and helpers to make real gRPC clients and log them in.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "emotion/take.h"
+#include "emotion/v1/accounts.grpc.pb.h"
+#include "emotion/v1/history.grpc.pb.h"
+#include "emotion/v1/routines.grpc.pb.h"
+#include "emotion/v1/sessions.grpc.pb.h"
+#include "server.h"
+#include "temp_dir.h"
+
+namespace emotion::testing {
+
+inline constexpr const char* kAdminName = "admin";
+inline constexpr const char* kPassword = "correct horse battery";
+
+// A clock the test moves by hand (Unix seconds).
+struct ManualClock {
+  std::atomic<std::int64_t> now{1'800'000'000};
+};
+
+class TestServer {
+ public:
+  // `tweak` may change the options before the server starts.
+  explicit TestServer(const std::function<void(server::ServerOptions&)>& tweak = {});
+  ~TestServer();
+
+  // Stops the server and starts another on the same database (a restart).
+  void Restart();
+
+  std::shared_ptr<grpc::Channel> channel() const { return channel_; }
+  int port() const { return server_->port(); }
+  std::string db_path() const { return dir_.file("emotion.db"); }
+  ManualClock& clock() { return clock_; }
+  server::Server& server() { return *server_; }
+
+  std::unique_ptr<v1::Accounts::Stub> accounts() const { return v1::Accounts::NewStub(channel_); }
+  std::unique_ptr<v1::Routines::Stub> routines() const { return v1::Routines::NewStub(channel_); }
+  std::unique_ptr<v1::Sessions::Stub> sessions() const { return v1::Sessions::NewStub(channel_); }
+  std::unique_ptr<v1::History::Stub> history() const { return v1::History::NewStub(channel_); }
+
+  // Logs in and returns the token; REQUIREs success.
+  std::string Login(const std::string& name, const std::string& password = kPassword) const;
+  // Creates an account with `creator_token` (default: the admin's) and returns its id.
+  std::int64_t CreateAccount(const std::string& name, v1::Role role,
+                             const std::string& creator_token = "") const;
+  void Assign(std::int64_t therapist, std::int64_t patient) const;
+  const std::string& admin_token() const { return admin_token_; }
+
+ private:
+  void Start();
+  TempDir dir_;
+  ManualClock clock_;
+  server::ServerOptions options_;
+  std::unique_ptr<server::Server> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::string admin_token_;
+};
+
+// A client context carrying `authorization: Bearer <token>` (none when token is empty), with a
+// deadline so a broken test fails instead of hanging.
+std::unique_ptr<grpc::ClientContext> Ctx(const std::string& token, int deadline_s = 30);
+
+// A domain frame on the wire.
+v1::PoseFrame WireFrame(std::uint64_t sequence, const Frame& frame);
+
+// A PoseFrame of identity orientations.
+v1::PoseFrame IdentityFrame(std::uint64_t sequence, double time_s);
+
+}  // namespace emotion::testing

@@ -1,0 +1,118 @@
+#include "test_agent.h"
+
+namespace emotion::testing {
+
+TestAgent::TestAgent(v1::Sessions::Stub& stub, const std::string& token, std::int64_t session_id) {
+  ctx_.AddMetadata("authorization", "Bearer " + token);
+  ctx_.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(120));
+  stream_ = stub.Ingest(&ctx_);
+  v1::IngestMessage hello;
+  hello.mutable_hello()->set_session_id(session_id);
+  hello.mutable_hello()->set_agent_id("test-agent");
+  stream_->Write(hello);
+  v1::IngestReply reply;
+  if (stream_->Read(&reply) && reply.has_ready()) {
+    ready_ = true;
+    ready_message_ = reply.ready();
+    acked_ = reply.ready().durable_sequence();
+  }
+  if (!ready_) {
+    std::lock_guard lock(mu_);
+    ended_ = true;
+  }
+  reader_ = std::thread([this] {
+    if (ready_) ReadReplies();
+  });
+}
+
+TestAgent::~TestAgent() {
+  if (!finished_) {
+    ctx_.TryCancel();
+    (void)Finish();
+  }
+}
+
+void TestAgent::ReadReplies() {
+  v1::IngestReply reply;
+  while (stream_->Read(&reply)) {
+    std::lock_guard lock(mu_);
+    if (reply.has_ack()) acked_ = std::max<std::uint64_t>(acked_, reply.ack().durable_sequence());
+    if (reply.has_milestone()) milestones_.push_back(reply.milestone());
+    if (reply.has_calibration()) ++calibrations_;
+    changed_.notify_all();
+  }
+  std::lock_guard lock(mu_);
+  ended_ = true;
+  changed_.notify_all();
+}
+
+bool TestAgent::Send(const v1::PoseFrame& frame) {
+  v1::IngestMessage m;
+  *m.mutable_frame() = frame;
+  return stream_->Write(m);
+}
+
+bool TestAgent::SendMessage(const v1::IngestMessage& message) { return stream_->Write(message); }
+
+bool TestAgent::WaitForAck(std::uint64_t sequence, std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mu_);
+  return changed_.wait_for(lock, timeout, [&] { return acked_ >= sequence || ended_; }) &&
+         acked_ >= sequence;
+}
+
+bool TestAgent::HasMilestone(v1::MilestoneEvent::Kind kind, std::uint32_t number) const {
+  std::lock_guard lock(mu_);
+  for (const auto& m : milestones_) {
+    if (m.kind() == kind && m.number() == number) return true;
+  }
+  return false;
+}
+
+bool TestAgent::WaitForMilestone(v1::MilestoneEvent::Kind kind, std::uint32_t number,
+                                 std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mu_);
+  auto has = [&] {
+    for (const auto& m : milestones_) {
+      if (m.kind() == kind && m.number() == number) return true;
+    }
+    return false;
+  };
+  return changed_.wait_for(lock, timeout, [&] { return has() || ended_; }) && has();
+}
+
+bool TestAgent::WaitForCalibration(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mu_);
+  return changed_.wait_for(lock, timeout, [&] { return calibrations_ > 0 || ended_; }) &&
+         calibrations_ > 0;
+}
+
+grpc::Status TestAgent::WaitForEnd(std::chrono::milliseconds timeout) {
+  {
+    std::unique_lock lock(mu_);
+    if (!changed_.wait_for(lock, timeout, [&] { return ended_; })) {
+      return grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, "stream did not end");
+    }
+  }
+  return Finish();
+}
+
+grpc::Status TestAgent::Finish() {
+  if (finished_) return status_;
+  finished_ = true;
+  stream_->WritesDone();
+  if (reader_.joinable()) reader_.join();
+  status_ = stream_->Finish();
+  return status_;
+}
+
+std::uint64_t TestAgent::acked() const {
+  std::lock_guard lock(mu_);
+  return acked_;
+}
+
+std::vector<v1::MilestoneEvent> TestAgent::milestones() const {
+  std::lock_guard lock(mu_);
+  return milestones_;
+}
+
+}  // namespace emotion::testing

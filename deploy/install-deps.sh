@@ -12,6 +12,7 @@ packages=(
   libglfw3-dev libglm-dev
   catch2 libbenchmark-dev zlib1g-dev
   chromium                      # the report test renders HTML headless
+  sqlite3 openssl               # backups and trial TLS certificates (deploy/clinic)
 )
 
 missing=()

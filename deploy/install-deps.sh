@@ -11,6 +11,7 @@ packages=(
   libsqlite3-dev libsodium-dev libusb-1.0-0-dev libboost-dev
   libglfw3-dev libglm-dev
   catch2 libbenchmark-dev zlib1g-dev
+  libimgui-dev libespeak-ng-dev espeak-ng-data libasound2-dev xvfb xauth libgl1-mesa-dri fonts-dejavu-core  # emotion-client
   chromium                      # the report test renders HTML headless
   sqlite3 openssl               # backups and trial TLS certificates (deploy/clinic)
 )

@@ -1,0 +1,252 @@
+#include "app/client_app.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <vector>
+
+#include "gl/renderer.h"
+#include "model/offline.h"
+#include "remote/watch_session.h"
+#include "speech/speech.h"
+#include "ui/imgui_layer.h"
+#include "ui/panels.h"
+#include "window/window.h"
+
+namespace emotion::render {
+namespace {
+
+constexpr const char* kFontPath = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+constexpr float kFontPx = 17.0f;
+
+int Fail(const std::string& what) {
+  std::cerr << "emotion-client: " << what << "\n";
+  return kExitFailure;
+}
+
+Result<std::unique_ptr<ViewSource>> OpenSource(const ClientOptions& o) {
+  if (o.session != 0 || o.history) {
+    Result<std::unique_ptr<WatchSession>> remote = OpenWatchSession(o);
+    if (!remote.ok()) return remote.status();
+    return std::unique_ptr<ViewSource>(std::move(remote).value());
+  }
+  Result<std::unique_ptr<OfflineSession>> offline = OfflineSession::Open(o.take, o.expert, o.routine);
+  if (!offline.ok()) return offline.status();
+  return std::unique_ptr<ViewSource>(std::move(offline).value());
+}
+
+// What every run (window, screenshot, bench) holds: the graphics and the view settings.
+struct Graphics {
+  BodyDimensions body = BodyDimensions::ForHeight(1.75);
+  std::unique_ptr<Window> window;
+  std::unique_ptr<Renderer> renderer;
+  std::unique_ptr<ImGuiLayer> imgui;
+  UiState ui;
+  SceneSettings settings;
+};
+
+Result<Graphics> OpenGraphics(const ClientOptions& o, const ViewSource& source, Mode mode) {
+  Graphics g;
+  g.ui.mode = mode;
+  g.ui.guide = o.guide;
+  g.ui.mute = o.mute;
+  g.ui.can_calibrate = source.CanCalibrate();
+  g.settings.guide = o.guide;
+  g.settings.camera = OrbitCamera::ForPreset(o.camera);
+  WindowOptions wo;
+  wo.width = o.width;
+  wo.height = o.height;
+  wo.visible = !o.headless && !o.bench;
+  Result<std::unique_ptr<Window>> window = OpenWindow(wo);
+  if (!window.ok()) return window.status();
+  g.window = std::move(window).value();
+  Result<std::unique_ptr<Renderer>> renderer = Renderer::Create(g.body);
+  if (!renderer.ok()) return renderer.status();
+  g.renderer = std::move(renderer).value();
+  Result<std::unique_ptr<ImGuiLayer>> imgui = ImGuiLayer::Create(kFontPath, kFontPx);
+  if (!imgui.ok()) return imgui.status();
+  g.imgui = std::move(imgui).value();
+  return g;
+}
+
+// One complete frame into the bound framebuffer: the scene, then the panels over it.
+UiActions DrawFrame(Graphics& g, const ViewState& view, const InputState& input, int win_w,
+                    int win_h, int fb_w, int fb_h, double now_s, double dt_s) {
+  g.renderer->Draw(BuildSceneFrame(view, g.settings, g.body), fb_w, fb_h);
+  UiActions actions;
+  g.imgui->BeginFrame(input, win_w, win_h, fb_w, fb_h, dt_s);
+  DrawPanels(view, g.ui, actions, now_s, win_w, win_h);
+  g.imgui->EndFrame();
+  return actions;
+}
+
+// Headless and bench: a hidden window and an offscreen target of the requested size.
+struct Offscreen {
+  Graphics g;
+  std::unique_ptr<OffscreenTarget> target;
+};
+
+Result<Offscreen> OpenOffscreen(const ClientOptions& o, const ViewSource& source, Mode mode) {
+  Result<Graphics> g = OpenGraphics(o, source, mode);
+  if (!g.ok()) return g.status();
+  Result<std::unique_ptr<OffscreenTarget>> target = OffscreenTarget::Create(o.width, o.height, 4);
+  if (!target.ok()) return target.status();
+  return Offscreen{std::move(g).value(), std::move(target).value()};
+}
+
+// One offscreen frame at the requested size, without input.
+void DrawOffscreen(Offscreen& off, const ClientOptions& o, const ViewState& view, double now_s) {
+  off.target->Bind();
+  DrawFrame(off.g, view, InputState{}, o.width, o.height, o.width, o.height, now_s, 1.0 / 60.0);
+}
+
+int Screenshot(const ClientOptions& o, ViewSource& source, Mode mode) {
+  Result<Offscreen> off = OpenOffscreen(o, source, mode);
+  if (!off.ok()) return Fail(off.status().message());
+  const double t = o.at_s >= 0 ? o.at_s : source.TypicalTime(mode);
+  std::vector<Prompt> prompts;
+  const ViewState view = source.View(mode, t, &prompts);
+  // ImGui sizes auto-fitting windows from the previous frame, so the third frame is the one kept.
+  for (int frame = 0; frame < 3; ++frame) DrawOffscreen(*off, o, view, 0.0);
+  const Image image = off->target->Read();
+  if (Status s = WritePng(o.screenshot, image); !s.ok()) return Fail(s.message());
+  std::cout << "screenshot " << o.screenshot << ": mode " << ModeName(mode) << " at " << view.time_s
+            << " s, " << o.width << "x" << o.height << "\n";
+
+  if (!o.wav.empty()) {
+    Audio audio;
+    if (!o.mute && !prompts.empty()) {
+      Result<std::unique_ptr<SpeechSynthesiser>> synth = SpeechSynthesiser::Create();
+      if (!synth.ok()) return Fail(synth.status().message());
+      for (const Prompt& p : prompts) {
+        if (Status s = (*synth)->Speak(p.text, audio); !s.ok()) return Fail(s.message());
+        AppendSilence(audio, 0.3);
+      }
+    }
+    if (Status s = WriteWav(o.wav, audio); !s.ok()) return Fail(s.message());
+    std::cout << "wav " << o.wav << ": " << prompts.size() << " prompts, " << std::fixed
+              << std::setprecision(2) << audio.DurationS() << " s\n";
+    for (const Prompt& p : prompts) std::cout << "  " << p.time_s << " s: " << p.text << "\n";
+  }
+  return kExitOk;
+}
+
+int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
+  Result<Offscreen> off = OpenOffscreen(o, source, mode);
+  if (!off.ok()) return Fail(off.status().message());
+  const double duration = source.Duration(mode);
+  std::vector<double> ms;
+  const int warmup = 10;
+  for (int i = 0; i < o.bench_frames + warmup; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    const double t = duration > 0 ? std::fmod(static_cast<double>(i) / 60.0, duration) : 0.0;
+    const ViewState view = source.View(mode, t, nullptr);
+    DrawOffscreen(*off, o, view, t);
+    off->target->Finish();
+    const auto end = std::chrono::steady_clock::now();
+    if (i >= warmup) ms.push_back(std::chrono::duration<double, std::milli>(end - start).count());
+  }
+  std::vector<double> sorted = ms;
+  std::sort(sorted.begin(), sorted.end());
+  double sum = 0;
+  for (double v : ms) sum += v;
+  const double mean = sum / static_cast<double>(ms.size());
+  auto pct = [&](double p) { return sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(p * static_cast<double>(sorted.size())))]; };
+  std::cout << std::fixed << std::setprecision(2) << "bench: mode " << ModeName(mode) << ", "
+            << o.width << "x" << o.height << ", " << ms.size() << " frames (after " << warmup
+            << " warm-up), each drawn, resolved and finished (glFinish)\n"
+            << "  mean " << mean << " ms, median " << pct(0.5) << " ms, p95 " << pct(0.95)
+            << " ms, max " << sorted.back() << " ms, " << 1000.0 / mean << " frames per second\n";
+  return kExitOk;
+}
+
+int Interactive(const ClientOptions& o, ViewSource& source, Mode mode) {
+  Result<Graphics> opened = OpenGraphics(o, source, mode);
+  if (!opened.ok()) return Fail(opened.status().message());
+  Graphics& g = *opened;
+  UiState& ui = g.ui;
+  SceneSettings& settings = g.settings;
+  std::unique_ptr<Speaker> speaker;
+  if (Result<std::unique_ptr<SpeechSynthesiser>> synth = SpeechSynthesiser::Create(); synth.ok()) {
+    speaker = OpenAlsaSpeaker(std::move(synth).value());
+  } else {
+    std::cerr << "emotion-client: no speech: " << synth.status().message() << "\n";
+  }
+  double t = o.at_s >= 0 ? o.at_s : 0.0;
+  double last = g.window->Now();
+  double drag_x = 0, drag_y = 0;
+  bool dragging = false;
+  std::vector<Prompt> prompts;
+  while (!g.window->ShouldClose()) {
+    g.window->PollEvents();
+    const InputState& in = g.window->input();
+    const double now = g.window->Now();
+    const double dt = now - last;
+    last = now;
+    auto pressed = [&](Key k) { return in.keys_pressed[static_cast<std::size_t>(k)]; };
+    const double duration = source.Duration(ui.mode);
+    if (pressed(Key::kEscape)) g.window->RequestClose();
+    if (pressed(Key::kSpace)) ui.playing = !ui.playing;
+    if (pressed(Key::kM)) ui.mute = !ui.mute;
+    if (pressed(Key::k1)) settings.camera = OrbitCamera::ForPreset(CameraPreset::kFront);
+    if (pressed(Key::k2)) settings.camera = OrbitCamera::ForPreset(CameraPreset::kSide);
+    if (pressed(Key::k3)) settings.camera = OrbitCamera::ForPreset(CameraPreset::kThreeQuarter);
+    if (pressed(Key::kLeft)) t = std::max(0.0, t - 2.0);
+    if (pressed(Key::kRight)) t += 2.0;
+    if (ui.playing && duration > 0) t = std::min(t + dt, duration);
+    if (!g.imgui->WantsMouse()) {
+      if (in.mouse_down[0]) {
+        if (dragging) {
+          settings.camera.Orbit(-static_cast<float>(in.mouse_x - drag_x) * 0.3f,
+                                static_cast<float>(in.mouse_y - drag_y) * 0.3f);
+        }
+        dragging = true;
+      }
+      if (in.scroll_y != 0) settings.camera.Zoom(std::pow(0.9f, static_cast<float>(in.scroll_y)));
+    }
+    if (!in.mouse_down[0]) dragging = false;
+    drag_x = in.mouse_x;
+    drag_y = in.mouse_y;
+    settings.guide = ui.guide;
+
+    prompts.clear();
+    const ViewState view = source.View(ui.mode, t, &prompts);
+    if (speaker && !ui.mute) {
+      for (const Prompt& p : prompts) speaker->Say(p.text);
+    }
+    int fb_w = 0, fb_h = 0, win_w = 0, win_h = 0;
+    g.window->FramebufferSize(fb_w, fb_h);
+    g.window->WindowSize(win_w, win_h);
+    if (fb_w > 0 && fb_h > 0) {
+      const UiActions actions = DrawFrame(g, view, in, win_w, win_h, fb_w, fb_h, now, dt);
+      if (actions.mode) {
+        ui.mode = *actions.mode;
+        t = 0;
+      }
+      if (actions.seek_s) t = *actions.seek_s;
+      if (actions.camera) settings.camera = OrbitCamera::ForPreset(*actions.camera);
+      if (actions.reset) {
+        ui.countdown_kind = *actions.reset;
+        ui.countdown_ends_at = now + ui.countdown_s;
+        ui.calibration_result = source.RequestReset(*actions.reset, ui.countdown_s);
+      }
+    }
+    g.window->SwapBuffers();
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int RunClient(const ClientOptions& o) {
+  Result<std::unique_ptr<ViewSource>> source = OpenSource(o);
+  if (!source.ok()) return Fail(source.status().message());
+  const Mode mode = o.mode.value_or((*source)->DefaultMode());
+  if (o.bench) return Bench(o, **source, mode);
+  if (o.headless) return Screenshot(o, **source, mode);
+  return Interactive(o, **source, mode);
+}
+
+}  // namespace emotion::render

@@ -1,0 +1,45 @@
+// emotion-client's command line (docs/client.md lists every option).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "emotion/status.h"
+#include "model/view.h"
+#include "scene/camera.h"
+
+namespace emotion::render {
+
+struct ClientOptions {
+  // Sources: a live session, takes on disk, or the player's history.
+  std::string server;      // HOST:PORT; empty: from the token file when --session is given
+  std::int64_t session = 0;
+  std::string token_file;  // default $XDG_CONFIG_HOME/emotion/token (~/.config/...)
+  std::string ca_file;     // PEM roots for TLS; empty: plaintext (loopback, tests)
+  std::string take;        // the player's take file
+  std::string expert;      // the expert's take file; default: the routine's generated expert
+  std::string routine;     // default: the take's routine, else sun-salutation
+  bool history = false;
+
+  std::optional<Mode> mode;  // default: by source (live session's mode, playback for a take)
+  CameraPreset camera = CameraPreset::kThreeQuarter;
+  GuideLayout guide = GuideLayout::kBeside;
+
+  bool headless = false;
+  std::string screenshot;  // headless: where the PNG goes
+  double at_s = -1;        // headless: session time to show; < 0: default for the mode
+  int width = 1280, height = 720;
+  bool bench = false;
+  int bench_frames = 300;
+
+  bool mute = false;
+  std::string wav;  // headless: where the spoken prompts go
+  bool help = false;
+};
+
+// Parses argv; the error names the option and what was wrong with its value.
+Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args);
+const char* ClientUsage();
+
+}  // namespace emotion::render

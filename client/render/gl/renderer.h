@@ -1,0 +1,57 @@
+// Draws a SceneFrame with OpenGL 3.3 core: a sky gradient, a floor with a soft grid and blob
+// shadows, and the avatars as lit capsule meshes (opaque ones first, translucent ones after,
+// without depth writes). Needs a current GL context; one thread.
+#pragma once
+
+#include <array>
+#include <memory>
+
+#include "emotion/skeleton.h"
+#include "image/png.h"
+#include "scene/scene_frame.h"
+
+namespace emotion::render {
+
+class Renderer {
+ public:
+  // Compiles the shaders and uploads the body meshes for `body`.
+  static Result<std::unique_ptr<Renderer>> Create(const BodyDimensions& body);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Into the currently bound framebuffer, viewport width x height pixels.
+  void Draw(const SceneFrame& frame, int width, int height);
+
+ private:
+  struct Gpu;
+  explicit Renderer(std::unique_ptr<Gpu> gpu);
+  std::unique_ptr<Gpu> gpu_;
+};
+
+// A multisampled offscreen framebuffer, resolved into a single-sampled one to read back.
+class OffscreenTarget {
+ public:
+  static Result<std::unique_ptr<OffscreenTarget>> Create(int width, int height, int samples);
+  ~OffscreenTarget();
+  OffscreenTarget(const OffscreenTarget&) = delete;
+  OffscreenTarget& operator=(const OffscreenTarget&) = delete;
+
+  void Bind();
+  // Resolves the samples and reads the picture (top row first). Leaves the default framebuffer bound.
+  Image Read();
+  // Resolves and waits for the GPU to finish (the benchmark's end of frame).
+  void Finish();
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+
+ private:
+  OffscreenTarget() = default;
+  void Resolve();
+  int width_ = 0, height_ = 0;
+  unsigned msaa_fbo_ = 0, colour_rb_ = 0, depth_rb_ = 0;
+  unsigned resolve_fbo_ = 0, resolve_rb_ = 0;
+};
+
+}  // namespace emotion::render

@@ -1,0 +1,21 @@
+// Checking what the server sends and turning it into domain types. Bad values are refused with
+// a message that says which field was wrong; nothing here trusts the network.
+#pragma once
+
+#include <array>
+
+#include "emotion/gate.h"
+#include "emotion/skeleton.h"
+#include "emotion/v1/sessions.pb.h"
+#include "model/view.h"
+
+namespace emotion::render {
+
+// Exactly ten unit quaternions (renormalised within 1e-3, CheckedUnit).
+Result<Pose> PoseFromProto(const v1::PoseFrame& frame);
+// Exactly ten segments, finite errors in [0, 180].
+Result<std::array<SegmentError, kSegmentCount>> ErrorsFromProto(const v1::GateState& gate);
+// Sensor rows with bounded strings; numbers that make no sense are shown as unknown.
+std::vector<SensorRow> SensorsFromProto(const v1::SensorStatusReport& report);
+
+}  // namespace emotion::render

@@ -1,0 +1,438 @@
+#include "remote/watch_session.h"
+
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "emotion/routine.h"
+#include "emotion/v1/history.grpc.pb.h"
+#include "emotion/v1/sessions.grpc.pb.h"
+#include "model/offline.h"
+#include "remote/proto_convert.h"
+
+namespace emotion::render {
+namespace {
+
+constexpr std::size_t kMaxTokenFileBytes = 4096;
+constexpr std::size_t kMaxTakeFrames = 2'000'000;  // about 5 hours at 100 Hz
+constexpr std::size_t kMaxPendingPrompts = 16;
+constexpr auto kFirstEventWait = std::chrono::seconds(3);
+constexpr auto kReconnectDelay = std::chrono::seconds(1);
+constexpr auto kCallDeadline = std::chrono::seconds(5);
+
+std::string GrpcError(const grpc::Status& s) {
+  return std::to_string(static_cast<int>(s.error_code())) + " " + s.error_message();
+}
+
+Result<std::string> ReadFileBounded(const std::string& path, std::size_t max_bytes) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return Status::NotFound("cannot open " + path);
+  std::string text(max_bytes + 1, '\0');
+  f.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(f.gcount()));
+  if (text.size() > max_bytes) return Status::InvalidArgument(path + " is larger than " + std::to_string(max_bytes) + " bytes");
+  return text;
+}
+
+std::shared_ptr<grpc::Channel> MakeChannel(const ClientOptions& o, const std::string& server, Status& status) {
+  if (o.ca_file.empty()) return grpc::CreateChannel(server, grpc::InsecureChannelCredentials());
+  Result<std::string> pem = ReadFileBounded(o.ca_file, 1 << 20);
+  if (!pem.ok()) {
+    status = pem.status().WithContext("--ca");
+    return nullptr;
+  }
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = *pem;
+  return grpc::CreateChannel(server, grpc::SslCredentials(ssl));
+}
+
+void Authorise(grpc::ClientContext& ctx, const std::string& token, bool deadline) {
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+  if (deadline) ctx.set_deadline(std::chrono::system_clock::now() + kCallDeadline);
+}
+
+Mode ModeFromSession(v1::SessionMode m) {
+  switch (m) {
+    case v1::SESSION_MODE_CALIBRATE: return Mode::kCalibrate;
+    case v1::SESSION_MODE_EXPERT_PLAYBACK: return Mode::kExpert;
+    case v1::SESSION_MODE_PLAYER_PLAYBACK: return Mode::kPlayback;
+    default: return Mode::kLive;
+  }
+}
+
+// The player's take of a stored session, page by page; every frame validated (ValidateFrame).
+Result<Take> FetchTake(v1::History::Stub& history, const std::string& token, std::int64_t session,
+                       const std::string& routine_id) {
+  Take take;
+  take.info.routine = routine_id;
+  take.info.source = "session:" + std::to_string(session);
+  std::uint64_t after = 0;
+  double previous = 0;
+  for (;;) {
+    grpc::ClientContext ctx;
+    Authorise(ctx, token, true);
+    v1::GetTakeRequest req;
+    req.set_session_id(session);
+    req.set_after_sequence(after);
+    v1::GetTakeResponse resp;
+    const grpc::Status s = history.GetTake(&ctx, req, &resp);
+    if (!s.ok()) return Status::FailedPrecondition("GetTake of session " + std::to_string(session) + ": " + GrpcError(s));
+    for (const v1::TakeFrame& tf : resp.frames()) {
+      if (take.frames.size() >= kMaxTakeFrames) return Status::InvalidArgument("session take is longer than the client accepts");
+      Result<Pose> pose = PoseFromProto(tf.frame());
+      if (!pose.ok()) return pose.status();
+      Frame f;
+      f.time_s = tf.frame().sensor_time_s();
+      f.milestone = tf.milestone();
+      f.pose = *pose;
+      if (Status v = ValidateFrame(f, previous); !v.ok()) {
+        return v.WithContext("session take frame " + std::to_string(tf.frame().sequence()));
+      }
+      previous = f.time_s;
+      take.frames.push_back(f);
+    }
+    if (resp.next_after_sequence() == 0 || resp.next_after_sequence() <= after) break;
+    after = resp.next_after_sequence();
+  }
+  if (take.frames.empty()) return Status::NotFound("session " + std::to_string(session) + " has no frames");
+  return take;
+}
+
+std::vector<ProgressPoint> FetchProgress(v1::History::Stub& history, const std::string& token) {
+  grpc::ClientContext ctx;
+  Authorise(ctx, token, true);
+  v1::GetProgressRequest req;
+  v1::GetProgressResponse resp;
+  std::vector<ProgressPoint> out;
+  if (!history.GetProgress(&ctx, req, &resp).ok()) return out;
+  for (const v1::ProgressPoint& p : resp.points()) {
+    if (!std::isfinite(p.score())) continue;
+    out.push_back({p.session_id(), p.started_unix(), p.score(), p.pose_score(), p.timing_score(),
+                   p.smoothness_score()});
+  }
+  return out;
+}
+
+// A stored session shown offline, with the history's progress.
+Result<std::unique_ptr<OfflineSession>> OpenStoredSession(v1::History::Stub& history, const std::string& token,
+                                                          std::int64_t session, const std::string& routine_id,
+                                                          const std::string& source) {
+  Result<Routine> routine = BuiltinRoutine(routine_id);
+  if (!routine.ok()) return routine.status().WithContext("session " + std::to_string(session));
+  Result<Take> take = FetchTake(history, token, session, routine_id);
+  if (!take.ok()) return take.status();
+  Take expert = MakeExpertTake(*routine);
+  return OfflineSession::FromTakes(std::move(routine).value(), std::move(expert), std::move(take).value(), source);
+}
+
+class HistorySession final : public WatchSession {
+ public:
+  HistorySession(std::unique_ptr<OfflineSession> stored, std::vector<ProgressPoint> progress)
+      : stored_(std::move(stored)), progress_(std::move(progress)) {}
+  ViewState View(Mode mode, double t, std::vector<Prompt>* prompts) override {
+    ViewState v = stored_->View(mode, t, prompts);
+    v.results.progress = progress_;
+    return v;
+  }
+  double Duration(Mode mode) const override { return stored_->Duration(mode); }
+  double TypicalTime(Mode mode) const override { return stored_->TypicalTime(mode); }
+  Mode DefaultMode() const override { return Mode::kResults; }
+
+ private:
+  std::unique_ptr<OfflineSession> stored_;
+  std::vector<ProgressPoint> progress_;
+};
+
+class LiveSession final : public WatchSession {
+ public:
+  LiveSession(std::shared_ptr<grpc::Channel> channel, Credentials credentials, std::int64_t session)
+      : sessions_(v1::Sessions::NewStub(channel)),
+        history_(v1::History::NewStub(channel)),
+        credentials_(std::move(credentials)),
+        session_id_(session),
+        worker_([this] { Run(); }) {}
+
+  ~LiveSession() override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+      if (context_) context_->TryCancel();
+    }
+    changed_.notify_all();
+    worker_.join();
+  }
+
+  // Waits until the first event (the session) arrived or the stream failed, for DefaultMode().
+  void AwaitFirstEvent() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait_for(lock, kFirstEventWait, [this] { return have_session_ || !status_.empty(); });
+  }
+
+  ViewState View(Mode mode, double t, std::vector<Prompt>* prompts) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (stored_ && (mode == Mode::kResults || mode == Mode::kPlayback)) {
+      ViewState v = stored_->View(mode, t, prompts);
+      v.results.progress = progress_;
+      return v;
+    }
+    ViewState v = live_;
+    v.mode = mode;
+    v.source = "session " + std::to_string(session_id_) + " on " + credentials_.server;
+    v.status = status_;
+    if (mode == Mode::kCalibrate) v.expert.reset();
+    if (mode == Mode::kExpert) v.player.reset();
+    if (mode == Mode::kResults) v.results.feedback_error = "the results come when the session is finished";
+    if (prompts) {
+      prompts->insert(prompts->end(), pending_.begin(), pending_.end());
+      pending_.clear();
+    }
+    return v;
+  }
+  double Duration(Mode mode) const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return stored_ && (mode == Mode::kResults || mode == Mode::kPlayback) ? stored_->Duration(mode) : 0.0;
+  }
+  double TypicalTime(Mode) const override { return 0; }
+  Mode DefaultMode() const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return mode_;
+  }
+  bool CanCalibrate() const override { return true; }
+
+  std::string RequestReset(ResetKind kind, double countdown_s) override {
+    grpc::ClientContext ctx;
+    Authorise(ctx, credentials_.token, true);
+    v1::CalibrationRequest req;
+    req.set_session_id(session_id_);
+    req.set_kind(kind == ResetKind::kFull ? v1::CALIBRATION_KIND_FULL_RESET : v1::CALIBRATION_KIND_HEADING_RESET);
+    req.set_countdown_s(static_cast<float>(countdown_s));
+    v1::CalibrationResponse resp;
+    const grpc::Status s = sessions_->RequestCalibration(&ctx, req, &resp);
+    if (!s.ok()) return "reset not sent: " + GrpcError(s);
+    return resp.delivered() ? "reset sent to the capture agent" : "no capture agent is connected";
+  }
+
+ private:
+  void Run() {
+    for (;;) {
+      grpc::ClientContext ctx;
+      Authorise(ctx, credentials_.token, false);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (stop_) return;
+        context_ = &ctx;
+      }
+      v1::WatchRequest req;
+      req.set_session_id(session_id_);
+      std::unique_ptr<grpc::ClientReader<v1::WatchEvent>> reader = sessions_->Watch(&ctx, req);
+      v1::WatchEvent event;
+      while (reader->Read(&event)) Handle(event);
+      const grpc::Status s = reader->Finish();
+      std::unique_lock<std::mutex> lock(mutex_);
+      context_ = nullptr;
+      if (stop_) return;
+      if (finished_) {
+        status_ = "session finished";
+        changed_.notify_all();
+        return;
+      }
+      status_ = "watch stream ended (" + GrpcError(s) + "); reconnecting";
+      changed_.notify_all();
+      changed_.wait_for(lock, kReconnectDelay, [this] { return stop_; });
+    }
+  }
+
+  void Handle(const v1::WatchEvent& e) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (e.has_session()) {
+      const v1::Session& s = e.session();
+      mode_ = ModeFromSession(s.mode());
+      if (!routine_ || routine_->id != s.routine_id()) {
+        Result<Routine> r = BuiltinRoutine(s.routine_id().substr(0, kMaxInfoStringBytes));
+        if (r.ok()) {
+          routine_ = std::move(r).value();
+          live_.title = routine_->title;
+          live_.milestone_count = static_cast<std::uint32_t>(routine_->milestones.size());
+        } else {
+          status_ = r.status().message();
+        }
+      }
+      live_.completed = s.milestones_completed();
+      have_session_ = true;
+      if (s.state() == v1::SESSION_STATE_FINISHED && !finished_) {
+        finished_ = true;
+        live_.finished = true;
+        const std::string routine_id = s.routine_id();
+        lock.unlock();  // the fetch takes a while; the views go on meanwhile
+        Result<std::unique_ptr<OfflineSession>> stored = OpenStoredSession(
+            *history_, credentials_.token, session_id_, routine_id, "session " + std::to_string(session_id_));
+        std::vector<ProgressPoint> progress = FetchProgress(*history_, credentials_.token);
+        lock.lock();
+        if (stored.ok()) {
+          stored_ = std::move(stored).value();
+          progress_ = std::move(progress);
+        } else {
+          status_ = "results: " + stored.status().message();
+        }
+      }
+      changed_.notify_all();
+    } else if (e.has_player() || e.has_expert()) {
+      Result<Pose> pose = PoseFromProto(e.has_player() ? e.player() : e.expert());
+      if (!pose.ok()) {
+        status_ = "ignored a frame: " + pose.status().message();
+        return;
+      }
+      (e.has_player() ? live_.player : live_.expert) = *pose;
+    } else if (e.has_gate()) {
+      Result<std::array<SegmentError, kSegmentCount>> errors = ErrorsFromProto(e.gate());
+      if (!errors.ok()) {
+        status_ = "ignored a gate state: " + errors.status().message();
+        return;
+      }
+      live_.errors = *errors;
+      live_.worst = WorstSegmentSentences(*errors, 3);
+      live_.held_s = std::isfinite(e.gate().held_s()) ? e.gate().held_s() : 0.0;
+      live_.hold_progress = std::isfinite(e.gate().hold_progress()) ? std::clamp<double>(e.gate().hold_progress(), 0, 1) : 0.0;
+      live_.waiting = true;
+      SetMilestone(e.gate().milestone());
+    } else if (e.has_milestone()) {
+      const v1::MilestoneEvent& m = e.milestone();
+      const Milestone* ms = MilestoneOf(m.number());
+      std::string text;
+      if (m.kind() == v1::MilestoneEvent::KIND_REACHED && ms) {
+        text = ReachedPrompt(*ms);
+        SetMilestone(m.number());
+        live_.waiting = true;
+      } else if (m.kind() == v1::MilestoneEvent::KIND_COMPLETED && ms) {
+        text = CompletedPrompt(*ms);
+        live_.completed = std::max(live_.completed, m.number());
+        live_.waiting = false;
+        live_.errors.reset();
+        live_.worst.clear();
+        SetMilestone(std::min(m.number() + 1, live_.milestone_count));
+      } else if (m.kind() == v1::MilestoneEvent::KIND_FINISHED && routine_) {
+        text = FinishedPrompt(*routine_);
+        live_.finished = true;
+      }
+      if (!text.empty()) {
+        if (pending_.size() == kMaxPendingPrompts) pending_.erase(pending_.begin());
+        pending_.push_back({m.session_time_s(), text});
+      }
+    } else if (e.has_sensors()) {
+      live_.sensors = SensorsFromProto(e.sensors());
+    }
+  }
+
+  const Milestone* MilestoneOf(std::uint32_t k) const {
+    if (!routine_ || k < 1 || k > routine_->milestones.size()) return nullptr;
+    return &routine_->milestones[k - 1];
+  }
+
+  void SetMilestone(std::uint32_t k) {
+    const Milestone* m = MilestoneOf(k);
+    if (!m) return;
+    live_.milestone = k;
+    live_.milestone_title = m->title;
+    live_.instruction = m->instruction;
+    live_.tolerance_deg = m->gate.tolerance_deg;
+    live_.hold_s = m->gate.hold_s;
+  }
+
+  std::unique_ptr<v1::Sessions::Stub> sessions_;
+  std::unique_ptr<v1::History::Stub> history_;
+  const Credentials credentials_;
+  const std::int64_t session_id_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable changed_;
+  bool stop_ = false;
+  grpc::ClientContext* context_ = nullptr;  // the running Watch call, to cancel it
+  bool have_session_ = false;
+  bool finished_ = false;
+  Mode mode_ = Mode::kLive;
+  std::optional<Routine> routine_;
+  ViewState live_;
+  std::string status_;
+  std::vector<Prompt> pending_;
+  std::unique_ptr<OfflineSession> stored_;
+  std::vector<ProgressPoint> progress_;
+  std::thread worker_;  // last: starts after everything it uses
+};
+
+}  // namespace
+
+Result<Credentials> LoadCredentials(const ClientOptions& o) {
+  Credentials c;
+  std::string path = o.token_file;
+  if (path.empty()) {
+    const char* xdg = std::getenv("XDG_CONFIG_HOME");
+    const char* home = std::getenv("HOME");
+    if (xdg && *xdg) {
+      path = std::string(xdg) + "/emotion/token";
+    } else if (home && *home) {
+      path = std::string(home) + "/.config/emotion/token";
+    }
+  }
+  if (!path.empty()) {
+    Result<std::string> text = ReadFileBounded(path, kMaxTokenFileBytes);
+    if (text.ok()) {
+      std::istringstream lines(*text);
+      std::getline(lines, c.server);
+      std::getline(lines, c.token);
+      for (std::string* s : {&c.server, &c.token}) {
+        while (!s->empty() && (s->back() == '\r' || s->back() == ' ')) s->pop_back();
+      }
+    } else if (!o.token_file.empty()) {
+      return text.status().WithContext("--token-file");
+    }
+  }
+  if (!o.server.empty()) c.server = o.server;
+  if (c.server.empty()) c.server = "127.0.0.1:50051";
+  return c;
+}
+
+Result<std::unique_ptr<WatchSession>> OpenWatchSession(const ClientOptions& o) {
+  Result<Credentials> credentials = LoadCredentials(o);
+  if (!credentials.ok()) return credentials.status();
+  Status channel_status;
+  std::shared_ptr<grpc::Channel> channel = MakeChannel(o, credentials->server, channel_status);
+  if (!channel) return channel_status;
+  if (!o.history) {
+    auto live = std::make_unique<LiveSession>(channel, *credentials, o.session);
+    live->AwaitFirstEvent();
+    return std::unique_ptr<WatchSession>(std::move(live));
+  }
+  auto history = v1::History::NewStub(channel);
+  std::int64_t session = o.session;
+  std::string routine_id;
+  grpc::ClientContext ctx;
+  Authorise(ctx, credentials->token, true);
+  v1::ListSessionsRequest req;
+  v1::ListSessionsResponse resp;
+  const grpc::Status s = history->ListSessions(&ctx, req, &resp);
+  if (!s.ok()) return Status::FailedPrecondition("ListSessions on " + credentials->server + ": " + GrpcError(s));
+  for (const v1::Session& ses : resp.sessions()) {
+    const bool wanted = session != 0 ? ses.id() == session
+                                     : ses.durable_sequence() > 0 && (routine_id.empty() || ses.started_unix() > 0);
+    if (wanted && (session != 0 || ses.id() > session)) {
+      session = ses.id();
+      routine_id = ses.routine_id();
+      if (o.session != 0) break;
+    }
+  }
+  if (routine_id.empty()) return Status::NotFound(o.session ? "session " + std::to_string(o.session) + " is not in your history"
+                                                           : std::string("your history has no session with frames"));
+  Result<std::unique_ptr<OfflineSession>> stored = OpenStoredSession(
+      *history, credentials->token, session, routine_id, "history: session " + std::to_string(session));
+  if (!stored.ok()) return stored.status();
+  return std::unique_ptr<WatchSession>(std::make_unique<HistorySession>(std::move(stored).value(),
+                                                                        FetchProgress(*history, credentials->token)));
+}
+
+}  // namespace emotion::render

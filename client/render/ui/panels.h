@@ -1,0 +1,39 @@
+// The panels over the 3-D view, one set per mode: the top bar (modes, camera, guide, mute), the
+// coach's banner and cues, the timeline, the calibration buttons and sensor table, the results.
+// Immediate mode: called once per frame between ImGuiLayer::BeginFrame and EndFrame.
+#pragma once
+
+#include <optional>
+
+#include "emotion/skeleton.h"
+#include "model/source.h"
+#include "scene/camera.h"
+
+namespace emotion::render {
+
+// What the panels show and let the player change; kept by the app between frames.
+struct UiState {
+  Mode mode = Mode::kPlayback;
+  GuideLayout guide = GuideLayout::kBeside;
+  bool playing = true;
+  bool mute = false;
+  bool can_calibrate = false;      // a live session is connected
+  float countdown_s = 3.0f;        // for the reset buttons
+  double countdown_ends_at = -1;   // app clock; a countdown runs while now < this
+  ResetKind countdown_kind = ResetKind::kFull;
+  std::string calibration_result;  // "sent", "no agent connected", errors
+  Segment curve_segment = Segment::kForearmL;
+};
+
+// What the player asked for this frame.
+struct UiActions {
+  std::optional<Mode> mode;
+  std::optional<double> seek_s;
+  std::optional<CameraPreset> camera;
+  std::optional<ResetKind> reset;
+};
+
+void DrawPanels(const ViewState& view, UiState& ui, UiActions& actions, double now_s, int width,
+                int height);
+
+}  // namespace emotion::render

@@ -1,0 +1,178 @@
+// What the modes show, from takes: timeline look-ups, the offline session in each mode, the
+// sentences naming the worst segments, the scene frame.
+#include <catch2/catch.hpp>
+
+#include "emotion/routine.h"
+#include "model/offline.h"
+#include "model/timeline.h"
+#include "model/view.h"
+#include "scene/palette.h"
+
+using namespace emotion;
+using namespace emotion::render;
+
+namespace {
+
+Take TwoFrameTake() {
+  Take t;
+  Frame a, b;
+  a.time_s = 1.0;
+  b.time_s = 3.0;
+  b.pose[Index(Segment::kChest)] = RotYDeg(40);
+  t.frames = {a, b};
+  return t;
+}
+
+// The expert's take with the left forearm turned `deg` degrees about its parent's X axis in
+// every frame: a player who keeps that forearm wrong.
+Take WithForearmFault(const Take& expert, double deg) {
+  Take p = expert;
+  p.info.player = "test";
+  for (Frame& f : p.frames) {
+    f.pose[Index(Segment::kForearmL)] = RotXDeg(deg) * f.pose[Index(Segment::kForearmL)];
+  }
+  return p;
+}
+
+std::unique_ptr<OfflineSession> SunSalutation(std::optional<Take> player) {
+  Result<Routine> routine = BuiltinRoutine("sun-salutation");
+  REQUIRE(routine.ok());
+  Take expert = MakeExpertTake(*routine);
+  if (player && player->frames.empty()) player = expert;
+  Result<std::unique_ptr<OfflineSession>> s =
+      OfflineSession::FromTakes(*routine, expert, std::move(player), "test");
+  REQUIRE(s.ok());
+  return std::move(s).value();
+}
+
+}  // namespace
+
+TEST_CASE("PoseAt slerps between frames and clamps at the ends", "[timeline]") {
+  const Take t = TwoFrameTake();
+  CHECK(GeodesicAngleDeg(PoseAt(t, 0.0)[Index(Segment::kChest)], Identity()) == Approx(0).margin(1e-9));
+  CHECK(GeodesicAngleDeg(PoseAt(t, 2.0)[Index(Segment::kChest)], Identity()) == Approx(20).margin(1e-6));
+  CHECK(GeodesicAngleDeg(PoseAt(t, 9.0)[Index(Segment::kChest)], Identity()) == Approx(40).margin(1e-6));
+}
+
+TEST_CASE("routine progress maps milestones to k / N and back", "[timeline]") {
+  const std::vector<double> marks = {2.0, 5.0, 6.0, 10.0};
+  CHECK(ProgressAt(marks, 0.0, 0.0) == Approx(0.0));
+  CHECK(ProgressAt(marks, 0.0, 2.0) == Approx(0.25));
+  CHECK(ProgressAt(marks, 0.0, 5.5) == Approx(0.625));
+  CHECK(ProgressAt(marks, 0.0, 12.0) == Approx(1.0));
+  for (double t : {0.3, 1.9, 4.0, 5.9, 7.5, 10.0}) CHECK(TimeAtProgress(marks, 0.0, ProgressAt(marks, 0.0, t)) == Approx(t));
+}
+
+TEST_CASE("worst segments are named in words with their degrees, worst first", "[view]") {
+  std::array<SegmentError, kSegmentCount> e{};
+  e[Index(Segment::kForearmL)] = {23.4, true, false};
+  e[Index(Segment::kThighR)] = {41.0, true, false};
+  e[Index(Segment::kChest)] = {60.0, false, true};  // not weighed: never named
+  e[Index(Segment::kShankL)] = {12.0, true, true};
+  const std::vector<std::string> w = WorstSegmentSentences(e, 3);
+  REQUIRE(w.size() == 2);
+  CHECK(w[0] == "right thigh 41 degrees off");
+  CHECK(w[1] == "left forearm 23 degrees off");
+  CHECK(WorstSegmentSentences(e, 1).size() == 1);
+}
+
+TEST_CASE("expert playback names the milestone and speaks it when the expert gets there", "[offline]") {
+  auto s = SunSalutation(std::nullopt);
+  const std::vector<double> marks = MilestoneTimes(s->expert());
+  REQUIRE(marks.size() == s->routine().milestones.size());
+  std::vector<Prompt> prompts;
+  ViewState v = s->View(Mode::kExpert, marks[1] + 0.1, &prompts);
+  CHECK(v.milestone == 2);
+  CHECK(v.milestone_title == s->routine().milestones[1].title);
+  CHECK(v.expert);
+  CHECK_FALSE(v.player);
+  REQUIRE(prompts.size() == 2);
+  CHECK(prompts[0].text == ReachedPrompt(s->routine().milestones[0]));
+  CHECK(prompts[1].text.find(s->routine().milestones[1].title) == 0);
+  prompts.clear();
+  s->View(Mode::kExpert, marks[1] + 0.2, &prompts);
+  CHECK(prompts.empty());  // nothing new
+}
+
+TEST_CASE("live offline: a faulty forearm keeps the expert waiting and is shown off", "[offline]") {
+  auto expert_only = SunSalutation(std::nullopt);
+  auto s = SunSalutation(WithForearmFault(expert_only->expert(), 45));
+  const std::vector<double> marks = MilestoneTimes(s->expert());
+  std::vector<Prompt> prompts;
+  const ViewState v = s->View(Mode::kLive, marks[0] + 1.0, &prompts);
+  CHECK(v.waiting);
+  CHECK(v.milestone == 1);
+  CHECK(v.completed == 0);
+  REQUIRE(v.errors);
+  const SegmentError& forearm = (*v.errors)[Index(Segment::kForearmL)];
+  CHECK(forearm.error_deg == Approx(45).margin(1.0));
+  CHECK_FALSE(forearm.within);
+  CHECK((*v.errors)[Index(Segment::kThighL)].within);
+  REQUIRE_FALSE(v.worst.empty());
+  CHECK(v.worst[0] == "left forearm 45 degrees off");
+  REQUIRE(prompts.size() == 1);
+  CHECK(prompts[0].text == ReachedPrompt(s->routine().milestones[0]));
+}
+
+TEST_CASE("live offline: a player in the pose completes the milestone and the expert goes on", "[offline]") {
+  auto s = SunSalutation(Take{});  // an empty take stands for "the expert's take as the player"
+  const std::vector<double> marks = MilestoneTimes(s->expert());
+  const Milestone& first = s->routine().milestones[0];
+  std::vector<Prompt> prompts;
+  const ViewState v = s->View(Mode::kLive, marks[0] + first.gate.hold_s + 0.2, &prompts);
+  CHECK(v.completed == 1);
+  CHECK_FALSE(v.waiting);
+  CHECK(v.milestone == 2);
+  REQUIRE(prompts.size() == 2);
+  CHECK(prompts[0].text == ReachedPrompt(first));
+  CHECK(prompts[1].text == CompletedPrompt(first));
+  // Going back replays silently; going forward again speaks only what is new.
+  prompts.clear();
+  s->View(Mode::kLive, 0.5, &prompts);
+  CHECK(prompts.empty());
+}
+
+TEST_CASE("results score the player's take", "[offline]") {
+  auto expert_only = SunSalutation(std::nullopt);
+  auto good = SunSalutation(Take{});
+  auto poor = SunSalutation(WithForearmFault(expert_only->expert(), 40));
+  const ViewState g = good->View(Mode::kResults, 0, nullptr);
+  const ViewState p = poor->View(Mode::kResults, 0, nullptr);
+  REQUIRE(g.results.feedback);
+  REQUIRE(p.results.feedback);
+  CHECK(g.results.feedback->overall.pose_score > p.results.feedback->overall.pose_score);
+  CHECK(p.results.feedback->segments.size() == poor->routine().milestones.size());
+  const auto& curve = p.results.player_curves[Index(Segment::kForearmL)];
+  REQUIRE(curve.size() == kCurveSamples);
+  CHECK(p.results.expert_curves[Index(Segment::kForearmL)].size() == kCurveSamples);
+  const ViewState none = expert_only->View(Mode::kResults, 0, nullptr);
+  CHECK_FALSE(none.results.feedback);
+  CHECK_FALSE(none.results.feedback_error.empty());
+}
+
+TEST_CASE("the scene frame colours the player by error and places the guide", "[view]") {
+  const BodyDimensions body = BodyDimensions::ForHeight(1.75);
+  ViewState v;
+  v.player = IdentityPose();
+  v.expert = IdentityPose();
+  std::array<SegmentError, kSegmentCount> e{};
+  e[Index(Segment::kForearmL)] = {50, true, false};
+  v.errors = e;
+  SceneSettings beside;
+  const SceneFrame f = BuildSceneFrame(v, beside, body);
+  REQUIRE(f.avatars.size() == 2);
+  CHECK(glm::vec3(f.avatars[0].colours[Index(Segment::kForearmL)]) == kOffColour);
+  CHECK(glm::vec3(f.avatars[0].colours[Index(Segment::kChest)]) == kWithinColour);
+  CHECK(f.avatars[1].placement.root.y == Approx(beside.guide_offset_m));
+  CHECK(f.avatars[1].colours[0].a == 1.0f);
+
+  SceneSettings overlay;
+  overlay.guide = GuideLayout::kOverlay;
+  const SceneFrame o = BuildSceneFrame(v, overlay, body);
+  CHECK(o.avatars[1].placement.root.y == Approx(0));
+  CHECK(o.avatars[1].colours[0].a < 1.0f);
+
+  SceneSettings off;
+  off.guide = GuideLayout::kOff;
+  CHECK(BuildSceneFrame(v, off, body).avatars.size() == 1);
+}

@@ -1,1 +1,95 @@
-// Placeholder until implemented.
+#include "emotion/playback.h"
+
+#include <algorithm>
+#include <string>
+
+namespace emotion {
+
+std::size_t FrameAtTime(const Take& take, double time_s) {
+  const auto& f = take.frames;
+  if (f.empty()) return 0;
+  const auto after = std::upper_bound(f.begin(), f.end(), time_s,
+                                      [](double t, const Frame& fr) { return t < fr.time_s; });
+  if (after == f.begin()) return 0;
+  return static_cast<std::size_t>(after - f.begin()) - 1;
+}
+
+Result<GatedPlayback> GatedPlayback::Create(const Take& expert, const Routine& routine) {
+  if (expert.frames.empty()) return Status::InvalidArgument("the expert take has no frames");
+  auto frames = MilestoneFrames(expert);
+  if (!frames.ok()) return frames.status().WithContext("expert take");
+  if (frames->size() != routine.milestones.size()) {
+    return Status::InvalidArgument("the expert take has " + std::to_string(frames->size()) +
+                                   " milestones, routine '" + routine.id + "' has " +
+                                   std::to_string(routine.milestones.size()));
+  }
+  GatedPlayback p;
+  p.expert_ = &expert;
+  p.routine_ = &routine;
+  p.milestone_frames_ = std::move(frames.value());
+  p.expert_time_s_ = expert.frames.front().time_s;
+  return p;
+}
+
+PlaybackStep GatedPlayback::Advance(double now_s, const Pose& player_relative) {
+  PlaybackStep step;
+  const auto& frames = expert_->frames;
+  if (!started_) {
+    started_ = true;
+    last_now_s_ = now_s;
+  }
+  const double elapsed = now_s > last_now_s_ ? now_s - last_now_s_ : 0.0;  // NaN-safe
+  if (now_s > last_now_s_) last_now_s_ = now_s;
+  const double now = last_now_s_;
+
+  if (finished_) {
+    step.expert_frame = frames.size() - 1;
+    return step;
+  }
+
+  if (waiting_for_ == 0) {
+    const std::uint32_t next = completed_ + 1;
+    const double target = expert_time_s_ + elapsed;
+    if (next <= milestone_frames_.size()) {
+      const double milestone_t = frames[milestone_frames_[next - 1]].time_s;
+      if (target >= milestone_t) {
+        // The expert got to the milestone part-way through this step.
+        const double at = now - (target - milestone_t);
+        expert_time_s_ = milestone_t;
+        waiting_for_ = next;
+        wait_start_s_ = at;
+        const Milestone& m = routine_->milestones[next - 1];
+        gate_.emplace(next, frames[milestone_frames_[next - 1]].pose, m.gate);
+        step.events.push_back({CoachEvent::Kind::kMilestoneReached, next, at, 0.0});
+      } else {
+        expert_time_s_ = target;
+      }
+    } else {
+      expert_time_s_ = std::min(target, frames.back().time_s);
+    }
+  }
+
+  if (waiting_for_ != 0) {
+    step.gate = gate_->Update(now, player_relative);
+    if (step.gate->complete) {
+      step.events.push_back({CoachEvent::Kind::kMilestoneCompleted, waiting_for_, now,
+                             now - wait_start_s_});
+      completed_ = waiting_for_;
+      waiting_for_ = 0;
+      gate_.reset();
+    }
+  }
+
+  if (waiting_for_ == 0 && completed_ == milestone_frames_.size() &&
+      expert_time_s_ >= frames.back().time_s) {
+    finished_ = true;
+    step.events.push_back({CoachEvent::Kind::kFinished, 0, now, 0.0});
+  }
+
+  step.waiting = waiting_for_ != 0;
+  step.expert_frame = step.waiting ? milestone_frames_[waiting_for_ - 1]
+                                   : FrameAtTime(*expert_, expert_time_s_);
+  return step;
+}
+
+}  // namespace emotion

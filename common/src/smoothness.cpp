@@ -1,1 +1,146 @@
-// Placeholder until implemented.
+// SPARC and LDLJ after Balasubramanian, Melendez-Calderon, Roby-Brami & Burdet, "On the
+// analysis of movement smoothness", J NeuroEng Rehabil 12:112 (2015). Definitions and the
+// discretisation are in docs/coach.md, "Smoothness".
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <vector>
+
+#include "emotion/feedback.h"
+
+namespace emotion {
+namespace {
+
+using Complex = std::complex<double>;
+
+constexpr double kSparcCutoffHz = 10.0;
+constexpr double kSparcAmplitudeThreshold = 0.05;
+constexpr int kSparcPaddingLevels = 4;  // zero-pad to 2^(ceil(log2 N) + 4)
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// exp(-2 pi i k / 2^bits) for k < 2^(bits-1), computed once per size and thread.
+const std::vector<Complex>& Twiddles(int bits) {
+  thread_local std::array<std::vector<Complex>, 40> tables;
+  std::vector<Complex>& t = tables[static_cast<std::size_t>(bits)];
+  if (t.empty()) {
+    const std::size_t n = std::size_t{1} << bits;
+    t.resize(std::max<std::size_t>(1, n / 2));
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      const double a = -2.0 * kPi * static_cast<double>(k) / static_cast<double>(n);
+      t[k] = Complex(std::cos(a), std::sin(a));
+    }
+  }
+  return t;
+}
+
+// In-place iterative radix-2 decimation-in-time FFT of x.size() = 2^bits points.
+void Fft(std::vector<Complex>& x, int bits) {
+  const std::size_t n = x.size();
+  for (std::size_t i = 1, j = 0; i < n; ++i) {  // bit-reversal permutation
+    std::size_t bit = n >> 1;
+    for (; j & bit; bit >>= 1) j ^= bit;
+    j ^= bit;
+    if (i < j) std::swap(x[i], x[j]);
+  }
+  const std::vector<Complex>& w = Twiddles(bits);
+  for (std::size_t len = 2, stride = n / 2; len <= n; len <<= 1, stride >>= 1) {
+    const std::size_t half = len / 2;
+    for (std::size_t start = 0; start < n; start += len) {
+      for (std::size_t k = 0; k < half; ++k) {
+        const Complex t = w[k * stride] * x[start + k + half];
+        x[start + k + half] = x[start + k] - t;
+        x[start + k] += t;
+      }
+    }
+  }
+}
+
+// |X[k]| for k = 0..n/2 of the n = 2^bits point DFT of `signal` zero-padded to n, computed as
+// an n/2-point complex FFT of the even and odd samples packed together.
+std::vector<double> MagnitudeSpectrum(const std::vector<double>& signal, int bits) {
+  const std::size_t n = std::size_t{1} << bits;
+  const std::size_t h = n / 2;
+  std::vector<Complex> z(h, Complex(0, 0));
+  for (std::size_t i = 0; i < signal.size(); ++i) {
+    if (i % 2 == 0) {
+      z[i / 2].real(signal[i]);
+    } else {
+      z[i / 2].imag(signal[i]);
+    }
+  }
+  Fft(z, bits - 1);
+  const std::vector<Complex>& w = Twiddles(bits);
+  std::vector<double> mag(h + 1);
+  for (std::size_t k = 0; k <= h; ++k) {
+    const Complex zk = z[k % h];
+    const Complex zc = std::conj(z[(h - k) % h]);
+    const Complex even = 0.5 * (zk + zc);
+    const Complex odd = Complex(0, -0.5) * (zk - zc);
+    const Complex tw = k < h ? w[k] : Complex(-1, 0);
+    mag[k] = std::abs(even + tw * odd);
+  }
+  return mag;
+}
+
+bool AllFinite(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+}  // namespace
+
+double Sparc(const std::vector<double>& speed, double rate_hz) {
+  if (speed.size() < 2 || !(rate_hz > 0) || !std::isfinite(rate_hz) || !AllFinite(speed)) {
+    return kNaN;
+  }
+  const int bits =
+      static_cast<int>(std::ceil(std::log2(static_cast<double>(speed.size())))) +
+      kSparcPaddingLevels;
+  const std::size_t n = std::size_t{1} << bits;
+  std::vector<double> mag = MagnitudeSpectrum(speed, bits);
+  const double peak = *std::max_element(mag.begin(), mag.end());
+  if (!(peak > 0)) return kNaN;
+  for (double& m : mag) m /= peak;
+
+  const double df = rate_hz / static_cast<double>(n);
+  const std::size_t cut = std::min(mag.size() - 1,
+                                   static_cast<std::size_t>(std::floor(kSparcCutoffHz / df)));
+  std::size_t first = cut + 1, last = 0;
+  for (std::size_t k = 0; k <= cut; ++k) {
+    if (mag[k] >= kSparcAmplitudeThreshold) {
+      if (first > cut) first = k;
+      last = k;
+    }
+  }
+  if (first > cut || last == first) return 0.0;
+  const double band_hz = static_cast<double>(last - first) * df;
+  const double step = df / band_hz;
+  double arc = 0;
+  for (std::size_t k = first + 1; k <= last; ++k) {
+    const double dm = mag[k] - mag[k - 1];
+    arc += std::sqrt(step * step + dm * dm);
+  }
+  return -arc;
+}
+
+double Ldlj(const std::vector<double>& speed, double rate_hz) {
+  if (speed.size() < 3 || !(rate_hz > 0) || !std::isfinite(rate_hz) || !AllFinite(speed)) {
+    return kNaN;
+  }
+  double peak = 0;
+  for (double v : speed) peak = std::max(peak, std::abs(v));
+  if (!(peak > 0)) return kNaN;
+  const double dt = 1.0 / rate_hz;
+  const double duration = static_cast<double>(speed.size() - 1) * dt;
+  double integral = 0;  // of (d^2 v / dt^2)^2, rectangle rule over the interior samples
+  for (std::size_t i = 1; i + 1 < speed.size(); ++i) {
+    const double d2 = (speed[i + 1] - 2.0 * speed[i] + speed[i - 1]) / (dt * dt);
+    integral += d2 * d2 * dt;
+  }
+  const double dimensionless = duration * duration * duration / (peak * peak) * integral;
+  if (!(dimensionless > 0) || !std::isfinite(dimensionless)) return kNaN;
+  return -std::log(dimensionless);
+}
+
+}  // namespace emotion

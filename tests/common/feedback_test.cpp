@@ -1,2 +1,309 @@
-// Placeholder until implemented.
 #include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "emotion/feedback.h"
+#include "emotion/feedback_json.h"
+#include "emotion/synthetic.h"
+#include "sun_salutation.h"
+
+using namespace emotion;
+using namespace emotion::testing;
+using Catch::Detail::Approx;
+
+namespace {
+
+Feedback Rate(const Take& player, const FeedbackOptions& options = {}) {
+  auto fb = ComputeFeedback(SunExpert(), player, options);
+  INFO(fb.status().message());
+  REQUIRE(fb.ok());
+  return *fb;
+}
+
+Take Player(const SyntheticPlayerOptions& options) { return MakeSyntheticPlayer(SunExpert(), options); }
+
+SyntheticPlayerOptions Fault(Segment s, double deg, std::vector<std::uint32_t> in) {
+  SyntheticPlayerOptions o;
+  JointFault f;
+  f.segment = s;
+  f.degrees = deg;
+  f.in_segments = std::move(in);
+  o.faults.push_back(f);
+  return o;
+}
+
+std::string Error(const Take& expert, const Take& player) {
+  auto fb = ComputeFeedback(expert, player);
+  REQUIRE_FALSE(fb.ok());
+  return fb.status().message();
+}
+
+bool Contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+}  // namespace
+
+TEST_CASE("Identical takes score 100") {
+  const Feedback fb = Rate(SunExpert());
+  REQUIRE(fb.segments.size() == 12);
+  CHECK(fb.overall.score == Approx(100).margin(1e-6));
+  CHECK(fb.overall.pose_score == Approx(100).margin(1e-6));
+  CHECK(fb.overall.timing_score == Approx(100).margin(1e-6));
+  CHECK(fb.overall.smoothness_score == Approx(100).margin(1e-6));
+  for (const SegmentFeedback& s : fb.segments) {
+    CAPTURE(s.index);
+    CHECK(s.score == Approx(100).margin(1e-6));
+    // The alignment runs in float: in the slow ends of a movement, where neighbouring frames
+    // differ by less than float resolution, it may pair a frame with its neighbour.
+    CHECK(s.pose.geodesic_deg < 1e-3);
+    CHECK(s.pose.euler_deg < 1e-3);
+    CHECK(s.timing.tempo_ratio == Approx(1));
+    CHECK(s.smoothness.player_sparc == Approx(s.smoothness.expert_sparc));
+    CHECK(s.expert_start_s == s.player_start_s);
+    CHECK(s.expert_end_s == s.player_end_s);
+  }
+}
+
+TEST_CASE("A fixed error is found in the right segment and body segment") {
+  struct Case {
+    Segment bone;
+    std::uint32_t segment;
+  };
+  for (const Case c : {Case{Segment::kForearmL, 4}, Case{Segment::kShankR, 9},
+                       Case{Segment::kChest, 2}}) {
+    CAPTURE(SegmentName(c.bone), c.segment);
+    const Feedback fb = Rate(Player(Fault(c.bone, 25, {c.segment})));
+    CHECK(fb.worst_segment == c.segment);
+    const SegmentFeedback& s = fb.segments[c.segment - 1];
+    REQUIRE_FALSE(s.worst_bones.empty());
+    if (c.bone == Segment::kChest) {
+      // The chest carries the arms: they are off by as much, and any of the three may lead;
+      // the alignment finds expert frames where the trunk leans a little more, too.
+      CHECK(s.bones[Index(Segment::kChest)].geodesic_deg > 15);
+    } else {
+      CHECK(s.worst_bones[0] == c.bone);
+      // Faded in and out over 0.3 s, so a little less than 25 degrees on average.
+      CHECK(s.bones[Index(c.bone)].geodesic_deg == Approx(25).margin(4));
+    }
+    CHECK(s.bones[Index(c.bone)].euler_deg > 5);
+    for (const SegmentFeedback& other : fb.segments) {
+      if (other.index == c.segment) continue;
+      CAPTURE(other.index);
+      CHECK(other.bones[Index(c.bone)].geodesic_deg < 1.0);
+      CHECK(other.pose.score > s.pose.score);
+    }
+  }
+}
+
+TEST_CASE("An error on a parent shows in its children, both named") {
+  const Feedback fb = Rate(Player(Fault(Segment::kUpperArmR, 30, {7})));
+  CHECK(fb.worst_segment == 7);
+  const auto& worst = fb.segments[6].worst_bones;
+  REQUIRE(worst.size() >= 2);
+  CHECK(((worst[0] == Segment::kUpperArmR && worst[1] == Segment::kForearmR) ||
+         (worst[1] == Segment::kUpperArmR && worst[0] == Segment::kForearmR)));
+}
+
+TEST_CASE("Tempo moves the timing score, not the pose score") {
+  const Feedback same = Rate(SunExpert());
+  SyntheticPlayerOptions o;
+  o.tempo = {1, 1, 1.5, 1, 1, 0.7};
+  const Feedback fb = Rate(Player(o));
+  for (const SegmentFeedback& s : fb.segments) {
+    CAPTURE(s.index);
+    const double expected = s.index == 3 ? 1.5 : s.index == 6 ? 0.7 : 1.0;
+    CHECK(s.timing.tempo_ratio == Approx(expected).margin(0.01));
+    if (s.index == 3 || s.index == 6) {
+      CHECK(s.timing.score < 70);
+    } else {
+      CHECK(s.timing.score > 99);
+    }
+    // Resampled at another tempo, the movement is the same: the alignment finds it.
+    CHECK(s.pose.geodesic_deg < 0.5);
+    CHECK(s.pose.score == Approx(same.segments[s.index - 1].pose.score).margin(0.5));
+  }
+  CHECK(fb.overall.timing_score < same.overall.timing_score - 5);
+  CHECK(fb.overall.pose_score == Approx(same.overall.pose_score).margin(0.5));
+}
+
+TEST_CASE("Tremor lowers smoothness") {
+  SyntheticPlayerOptions o;
+  o.tremor_deg = 1.0;
+  o.tremor_hz = 5;
+  const Feedback fb = Rate(Player(o));
+  for (const SegmentFeedback& s : fb.segments) {
+    CAPTURE(s.index);
+    CHECK(s.smoothness.player_sparc < s.smoothness.expert_sparc);
+    CHECK(s.smoothness.player_ldlj < s.smoothness.expert_ldlj);
+    CHECK(s.smoothness.score < 95);
+  }
+  CHECK(fb.overall.smoothness_score < 90);
+  CHECK(fb.overall.timing_score > 99);
+}
+
+TEST_CASE("A worse player always scores lower") {
+  // Each list goes from a good player to worse ones in one respect.
+  auto check_decreasing = [](const std::vector<SyntheticPlayerOptions>& players) {
+    double previous = 101;
+    for (std::size_t i = 0; i < players.size(); ++i) {
+      const double score = Rate(Player(players[i])).overall.score;
+      CAPTURE(i, score);
+      CHECK(score < previous);
+      previous = score;
+    }
+  };
+  auto vary = [](std::vector<double> values, auto set) {
+    std::vector<SyntheticPlayerOptions> players;
+    for (double v : values) {
+      SyntheticPlayerOptions o;
+      set(o, v);
+      players.push_back(o);
+    }
+    return players;
+  };
+  SECTION("a larger error") {
+    check_decreasing(vary({0, 5, 10, 20, 40}, [](auto& o, double v) {
+      o = Fault(Segment::kForearmR, v, {});
+    }));
+  }
+  SECTION("more tremor") {
+    check_decreasing(vary({0, 0.3, 1, 3}, [](auto& o, double v) { o.tremor_deg = v; }));
+  }
+  SECTION("further from the expert's tempo") {
+    check_decreasing(vary({1, 1.2, 1.6, 2.5}, [](auto& o, double v) { o.tempo_all = v; }));
+  }
+  SECTION("more sensor noise") {
+    check_decreasing(vary({0, 0.5, 2}, [](auto& o, double v) { o.noise_deg = v; }));
+  }
+}
+
+TEST_CASE("Heading and slow yaw drift do not change the pose rating") {
+  SyntheticPlayerOptions o;
+  o.yaw_drift_deg_per_min = 60;
+  const Feedback fb = Rate(Player(o));
+  CHECK(fb.overall.pose_score > 99.9);
+  for (const SegmentFeedback& s : fb.segments) CHECK(s.pose.geodesic_deg < 0.1);
+}
+
+TEST_CASE("Takes without milestones are compared as one segment") {
+  Take expert = SunExpert();
+  for (Frame& f : expert.frames) f.milestone = 0;
+  auto fb = ComputeFeedback(expert, expert);
+  REQUIRE(fb.ok());
+  REQUIRE(fb->segments.size() == 1);
+  CHECK(fb->segments[0].index == 1);
+  CHECK(fb->segments[0].expert_end_s == Approx(SunExpert().DurationS()));
+  CHECK(fb->overall.score == Approx(100).margin(1e-6));
+}
+
+TEST_CASE("Bad input gets a clear error") {
+  CHECK(Contains(Error(SunExpert(), Take{}), "the player take has no frames"));
+  CHECK(Contains(Error(Take{}, SunExpert()), "the expert take has no frames"));
+
+  Take fewer = SunExpert();
+  for (Frame& f : fewer.frames) {
+    if (f.milestone == 12) f.milestone = 0;
+  }
+  CHECK(Contains(Error(SunExpert(), fewer), "the expert take has 12 milestones and the player take 11"));
+
+  Take swapped = SunExpert();
+  auto markers = MilestoneFrames(swapped);
+  REQUIRE(markers.ok());
+  std::swap(swapped.frames[(*markers)[3]].milestone, swapped.frames[(*markers)[4]].milestone);
+  CHECK(Contains(Error(SunExpert(), swapped), "player take: milestone 5 at frame"));
+
+  Take other = SunExpert();
+  other.info.routine = "moon-salutation";
+  CHECK(Contains(Error(SunExpert(), other), "routine 'moon-salutation'"));
+
+  Take broken = SunExpert();
+  broken.frames[5].pose[Index(Segment::kThighL)] = Quat(std::numeric_limits<double>::quiet_NaN(), 0, 0, 0);
+  CHECK(Contains(Error(SunExpert(), broken), "player take: frame 5: segment thigh_l"));
+
+  FeedbackOptions no_weights;
+  no_weights.weights.fill(0);
+  auto fb = ComputeFeedback(SunExpert(), SunExpert(), no_weights);
+  REQUIRE_FALSE(fb.ok());
+  CHECK(Contains(fb.status().message(), "weight 0"));
+}
+
+TEST_CASE("Weights leave body segments out of the rating") {
+  FeedbackOptions arms_only;
+  arms_only.weights = {0, 0, 1, 1, 1, 1, 0, 0, 0, 0};
+  const Feedback fb = Rate(Player(Fault(Segment::kShankL, 30, {})), arms_only);
+  CHECK(fb.overall.pose_score > 99.9);
+  for (const SegmentFeedback& s : fb.segments) {
+    for (Segment b : s.worst_bones) CHECK(arms_only.weights[Index(b)] > 0);
+  }
+}
+
+TEST_CASE("The gate's waiting time is reported per segment") {
+  FeedbackOptions o;
+  o.wait_s = {0.5, 2.0, std::numeric_limits<double>::infinity()};
+  const Feedback fb = Rate(SunExpert(), o);
+  CHECK(fb.segments[0].timing.wait_s == 0.5);
+  CHECK(fb.segments[1].timing.wait_s == 2.0);
+  CHECK(fb.segments[2].timing.wait_s == 0);
+  CHECK(fb.segments[3].timing.wait_s == 0);
+}
+
+TEST_CASE("Feedback JSON has the documented shape and reads back") {
+  const Feedback fb = Rate(Player(Fault(Segment::kForearmL, 20, {4})));
+  const std::string json = FeedbackToJson(fb);
+  for (const char* key : {"\"overall\":{\"score\":", "\"pose_score\":", "\"timing_score\":",
+                          "\"smoothness_score\":", "\"worst_segment\":4", "\"segments\":[{\"index\":1",
+                          "\"expert\":{\"start_s\":", "\"player\":{\"start_s\":", "\"pose\":{\"euler_deg\":",
+                          "\"timing\":{\"tempo_ratio\":", "\"smoothness\":{\"player_sparc\":",
+                          "\"bones\":{\"pelvis\":{\"geodesic_deg\":", "\"worst_bones\":[\"forearm_l\""}) {
+    CAPTURE(key);
+    CHECK(Contains(json, key));
+  }
+  CHECK_FALSE(Contains(json, "nan"));
+  CHECK_FALSE(Contains(json, "inf"));
+
+  auto back = FeedbackFromJson(json);
+  INFO(back.status().message());
+  REQUIRE(back.ok());
+  REQUIRE(back->segments.size() == fb.segments.size());
+  CHECK(back->worst_segment == 4);
+  CHECK(back->overall.score == Approx(fb.overall.score).margin(0.005));
+  const SegmentFeedback& a = fb.segments[3];
+  const SegmentFeedback& b = back->segments[3];
+  CHECK(b.pose.geodesic_deg == Approx(a.pose.geodesic_deg).margin(1e-4));
+  CHECK(b.bones[Index(Segment::kForearmL)].geodesic_deg ==
+        Approx(a.bones[Index(Segment::kForearmL)].geodesic_deg).margin(1e-4));
+  CHECK(b.worst_bones == a.worst_bones);
+}
+
+TEST_CASE("Undefined values are written as null") {
+  Feedback fb;
+  fb.segments.emplace_back();
+  fb.segments[0].index = 1;
+  fb.segments[0].smoothness.player_sparc = std::numeric_limits<double>::quiet_NaN();
+  fb.segments[0].timing.tempo_ratio = std::numeric_limits<double>::infinity();
+  const std::string json = FeedbackToJson(fb);
+  CHECK(Contains(json, "\"player_sparc\":null"));
+  CHECK(Contains(json, "\"tempo_ratio\":null"));
+}
+
+TEST_CASE("JSON strings are escaped") {
+  CHECK(JsonString("plain") == "\"plain\"");
+  CHECK(JsonString("a\"b\\c") == "\"a\\\"b\\\\c\"");
+  CHECK(JsonString("line\nnext\ttab") == "\"line\\nnext\\ttab\"");
+  CHECK(JsonString(std::string("\x01", 1)) == "\"\\u0001\"");
+  CHECK(JsonString("caf\xc3\xa9") == "\"caf\xc3\xa9\"");
+}
+
+TEST_CASE("The feedback table has a line per segment and names the worst body segments") {
+  const Feedback fb = Rate(Player(Fault(Segment::kForearmL, 20, {4})));
+  const std::string table = FeedbackTable(fb);
+  CHECK(Contains(table, "Overall score"));
+  CHECK(Contains(table, "worst segment 4"));
+  CHECK(Contains(table, "left forearm"));
+  std::size_t lines = 0;
+  for (char c : table) lines += c == '\n';
+  CHECK(lines == fb.segments.size() + 3);
+}

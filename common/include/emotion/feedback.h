@@ -4,6 +4,7 @@
 
 #include <array>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "emotion/routine.h"
@@ -11,8 +12,9 @@
 namespace emotion {
 
 struct FeedbackOptions {
-  // Sakoe-Chiba band half-width as a fraction of the longer of the two segment lengths (at least
-  // a few frames more than the length difference, so a path always exists).
+  // Sakoe-Chiba band half-width as a fraction of the longer of the two segment lengths, around
+  // the line joining both segments' ends; widened where needed so a path always exists, and
+  // narrowed to at most 2^26 cells per segment (DtwOptions in dtw.h).
   double band_fraction = 0.25;
   std::array<double, kSegmentCount> weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
   // Seconds the expert waited at the gate for each milestone k (index k-1); empty if unknown.
@@ -54,15 +56,21 @@ struct Feedback {
 };
 
 // Fails with a clear message for takes whose milestone counts differ, milestones out of order,
-// or empty takes.
+// empty takes, frames with invalid values (named by take and frame), takes of different
+// routines, or invalid options. Values that are undefined (the smoothness of a body segment
+// that does not move) are NaN; FeedbackToJson writes them as null.
 Result<Feedback> ComputeFeedback(const Take& expert, const Take& player,
                                  const FeedbackOptions& options = {});
 
 // JSON with the shape documented in docs/coach.md; a readable table for the terminal.
 std::string FeedbackToJson(const Feedback& feedback);
 std::string FeedbackTable(const Feedback& feedback);
+// `text` as a quoted JSON string: quotes, backslashes and control characters escaped (RFC 8259
+// §7); other bytes, UTF-8 included, as they are.
+std::string JsonString(std::string_view text);
 
-// Smoothness of a speed profile sampled at rate_hz (docs/coach.md cites the definitions).
+// Smoothness of a speed profile sampled at rate_hz (docs/coach.md cites the definitions). Both
+// are NaN for profiles that are too short (SPARC: 2 samples, LDLJ: 3), not finite, or all zero.
 double Sparc(const std::vector<double>& speed, double rate_hz);
 double Ldlj(const std::vector<double>& speed, double rate_hz);
 

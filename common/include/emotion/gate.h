@@ -8,8 +8,15 @@
 
 namespace emotion {
 
+// The heading of an orientation as the twist about world Z in its swing-twist decomposition
+// q = Rz(psi) * S, S a rotation about a horizontal axis: psi = 2 atan2(z, w), in (-180, 180].
+// Unlike the Euler yaw it stays continuous when the pelvis tilts through 90 degrees (a forward
+// bend, downward dog); it is undefined only for a swing of 180 degrees (upside down), where 0 is
+// returned. For a pure rotation about Z it equals the Euler yaw.
+double TwistHeadingDeg(const Quat& q);
+
 // Global pose with the pelvis's heading removed from every segment, so that the direction the
-// player faces does not matter: q_i' = Rz(-heading(pelvis)) q_i.
+// player faces does not matter: q_i' = Rz(-psi) q_i with psi = TwistHeadingDeg(pelvis global).
 Pose HeadingNormalisedGlobal(const Pose& relative);
 
 struct SegmentError {
@@ -27,8 +34,10 @@ struct GateState {
   bool complete = false;     // held for the whole hold time
 };
 
-// Tracks one milestone. Update() takes monotonically non-decreasing times; the hold starts at
-// the first update that is within tolerance and breaks at the first that is not.
+// Tracks one milestone. Update() takes monotonically non-decreasing times (an earlier time is
+// treated as the latest one seen); the hold starts at the first update that is within tolerance
+// and breaks at the first that is not, and the next update within tolerance starts it again from
+// zero. A non-finite player orientation counts as out of tolerance.
 class MilestoneGate {
  public:
   MilestoneGate(std::uint32_t milestone, const Pose& target_relative, const GateConfig& config);
@@ -41,6 +50,8 @@ class MilestoneGate {
   GateConfig config_;
   bool holding_ = false;
   double hold_start_s_ = 0;
+  double last_time_s_ = 0;
+  bool updated_ = false;
 };
 
 }  // namespace emotion

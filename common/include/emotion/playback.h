@@ -21,11 +21,25 @@ struct CoachEvent {
 struct PlaybackStep {
   std::size_t expert_frame = 0;       // index into the expert take
   bool waiting = false;               // the expert is stopped at a milestone
-  std::optional<GateState> gate;      // set while waiting
+  std::optional<GateState> gate;      // set while waiting, and on the step that completes it
   std::vector<CoachEvent> events;     // what happened during this step, in order
 };
 
+// The index of the last frame whose time is at or before `time_s` (0 before the first frame, the
+// last frame after the end). The take's times must not decrease; an empty take gives 0.
+std::size_t FrameAtTime(const Take& take, double time_s);
+
 // Deterministic: time comes only from Advance()'s argument. Not thread-safe.
+//
+// The first Advance() starts the expert at its first frame. Each later one moves the expert's
+// clock on by the session time elapsed since the previous call, until it reaches the frame of
+// the next milestone: there the expert stops (event kMilestoneReached, stamped with the session
+// time at which the expert got there) and a MilestoneGate for that milestone (the expert
+// frame's pose as target, the routine milestone's GateConfig) is fed the player's pose on every
+// call. When the gate completes, kMilestoneCompleted carries the time waited since the expert
+// stopped, and the clock runs again from that call on. After the last milestone the expert plays
+// to its last frame, then kFinished. A step's elapsed time spent reaching a milestone is not
+// carried past it: the rest of the step is waiting.
 class GatedPlayback {
  public:
   // `expert` must carry milestone markers 1..N matching `routine.milestones`. Both must outlive
@@ -35,6 +49,10 @@ class GatedPlayback {
   // Advances to session time `now_s` (non-decreasing) with the player's current relative pose.
   PlaybackStep Advance(double now_s, const Pose& player_relative);
   bool finished() const { return finished_; }
+  // Where the expert is on its own timeline (seconds, the take's time base).
+  double expert_time_s() const { return expert_time_s_; }
+  // The milestone the expert is stopped at, 0 while its clock runs.
+  std::uint32_t waiting_for() const { return waiting_for_; }
   // Milestones the player has completed so far.
   std::uint32_t completed() const { return completed_; }
 

@@ -1,0 +1,71 @@
+// Multivariate dynamic time warping of two runs of poses (docs/coach.md, "Alignment"): one
+// warping path for the whole body, local cost the weighted sum of per-body-segment geodesic
+// angles between heading-normalised global orientations, inside a Sakoe-Chiba band.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "emotion/skeleton.h"
+
+namespace emotion {
+
+// Orientations of consecutive frames in float, one contiguous array per body segment and
+// quaternion component, so that the cost of one frame against a run of frames is a loop over
+// contiguous memory. Built once per take; DTW calls then address frame ranges of it.
+class OrientationSequence {
+ public:
+  OrientationSequence() = default;
+  // `poses` are the orientations to compare, typically HeadingNormalisedGlobal of each frame.
+  explicit OrientationSequence(const std::vector<Pose>& poses);
+
+  std::size_t frames() const { return frames_; }
+  // Component c (0 w, 1 x, 2 y, 3 z) of segment s, for every frame.
+  const float* component(std::size_t segment, std::size_t c) const {
+    return data_[segment][c].data();
+  }
+
+ private:
+  std::size_t frames_ = 0;
+  std::array<std::array<std::vector<float>, 4>, kSegmentCount> data_;
+};
+
+struct FrameRange {
+  std::size_t begin = 0;  // first frame
+  std::size_t end = 0;    // one past the last frame
+  std::size_t size() const { return end - begin; }
+};
+
+struct DtwOptions {
+  // Band half-width as a fraction of the longer range, around the straight line joining the two
+  // ranges' first and last frames; widened where needed so that a path always exists. 1 or more
+  // allows every cell.
+  double band_fraction = 0.25;
+  std::array<double, kSegmentCount> weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+  // Memory bound: the band is narrowed (never below what a path needs) so that it holds at most
+  // this many cells, one byte each.
+  std::size_t max_cells = std::size_t{1} << 26;
+};
+
+struct DtwPath {
+  // (a frame, b frame) pairs relative to the ranges' begins, from (0, 0) to (na - 1, nb - 1);
+  // each step moves one frame in a, in b, or in both.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> steps;
+  double cost = 0;  // sum of local costs along the path, radians times weight
+};
+
+// The local cost used by Align: sum over segments of weight * geodesic angle (radians) between
+// frame i of a and frame j of b, in float with an approximation of acos good to 1e-4 rad. For
+// alignment only; reported angles are recomputed in double (GeodesicAngleRad).
+float LocalCost(const OrientationSequence& a, std::size_t i, const OrientationSequence& b,
+                std::size_t j, const std::array<float, kSegmentCount>& weights);
+
+// Aligns range `ra` of `a` with range `rb` of `b`. Memory O(na * band) bytes for the path
+// directions plus O(nb) for the cost rows; time O(na * band * weighed segments). Both ranges must
+// be non-empty and inside their sequences.
+DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequence& b,
+              FrameRange rb, const DtwOptions& options);
+
+}  // namespace emotion

@@ -2,6 +2,8 @@
 # calibration, the spool and the upload to the session server. docs/capture-agent.md.
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 
 add_library(emotion_agent_lib STATIC
   options.cpp
@@ -13,8 +15,18 @@ add_library(emotion_agent_lib STATIC
   replay_source.cpp
   sensor_map.cpp
   pose_assembler.cpp
+  token_file.cpp
+  spool.cpp
+  uploader.cpp
+  source_spec.cpp
+  agent.cpp
+  usb_devices.cpp
+  map_command.cpp
 )
 target_include_directories(emotion_agent_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(emotion_agent_lib
   PUBLIC emotion_common
-  PRIVATE Boost::boost Threads::Threads emotion_warnings)
+  PRIVATE emotion_proto Boost::boost PkgConfig::LIBUSB Threads::Threads emotion_warnings)
+
+add_executable(emotion-agent main.cpp)
+target_link_libraries(emotion-agent PRIVATE emotion_agent_lib emotion_warnings)

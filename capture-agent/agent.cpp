@@ -1,0 +1,205 @@
+#include "agent.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace emotion::agent {
+using Clock = std::chrono::steady_clock;
+
+Result<std::unique_ptr<Agent>> Agent::Create(AgentOptions options, std::unique_ptr<Source> source, SensorMap map) {
+  TakeInfo info;
+  info.routine = options.routine;
+  info.rate_hz = options.rate_hz;
+  info.player = options.player;
+  info.recorded_at = UtcNowIso8601();
+  info.source = source->Describe().substr(0, kMaxInfoStringBytes);
+  std::string notice;
+  Result<std::unique_ptr<Spool>> spool = Spool::Open(options.spool_path, info, &notice);
+  if (!spool.ok()) return spool.status();
+  std::unique_ptr<Agent> agent(new Agent(std::move(options), std::move(source), std::move(map), std::move(*spool)));
+  if (!notice.empty()) agent->Say(notice);
+  return agent;
+}
+
+Agent::Agent(AgentOptions options, std::unique_ptr<Source> source, SensorMap map, std::unique_ptr<Spool> spool)
+    : options_(std::move(options)), source_(std::move(source)), spool_(std::move(spool)), assembler_(std::move(map)) {
+  // Sensor time continues from the spool, so a restarted agent never goes back in time.
+  last_time_s_ = spool_->last_time_s();
+  time_base_s_ = spool_->last_sequence() > 0 ? last_time_s_ + 1.0 / options_.rate_hz : 0.0;
+  if (options_.upload) {
+    Uploader::Callbacks callbacks;
+    callbacks.coach = [this](const CoachEvent& e) { source_->OnCoachEvent(e); };
+    callbacks.calibration = [this](const CalibrationCommand& c) { Calibrate(c); };
+    callbacks.notice = [this](const std::string& text) { Say(text); };
+    callbacks.sensors = [this] {
+      std::lock_guard lock(mu_);
+      return last_report_;
+    };
+    uploader_ = std::make_unique<Uploader>(*options_.upload, *spool_, std::move(callbacks));
+  }
+}
+
+Agent::~Agent() { Stop(); }
+
+void Agent::Say(const std::string& text) {
+  if (options_.notice) options_.notice(text);
+}
+
+Status Agent::Start() {
+  {
+    std::lock_guard lock(mu_);
+    start_ = Clock::now();
+    stop_ = false;
+  }
+  if (Status s = source_->Start(*this); !s.ok()) return s;
+  if (uploader_) uploader_->Start();
+  timer_ = std::thread([this] { TimerLoop(); });
+  return Status::Ok();
+}
+
+void Agent::Stop() {
+  source_->Stop();
+  if (uploader_) uploader_->Stop();
+  {
+    std::lock_guard lock(mu_);
+    stop_ = true;
+  }
+  timer_cv_.notify_all();
+  if (timer_.joinable()) timer_.join();
+}
+
+void Agent::OnSamples(std::span<const SensorSample> samples, bool complete) {
+  std::vector<std::string> notices;
+  {
+    std::lock_guard lock(mu_);
+    std::optional<AssembledFrame> assembled = assembler_.Add(samples, complete, notices);
+    if (assembled) {
+      Frame frame;
+      frame.time_s = std::max(last_time_s_, time_base_s_ + std::chrono::duration<double>(assembled->arrival - start_).count());
+      frame.pose = assembled->relative;
+      Result<std::uint64_t> seq = spool_->Append(frame);
+      if (seq.ok()) {
+        last_time_s_ = frame.time_s;
+        ++frames_;
+      } else if (spool_errors_++ == 0) {
+        notices.push_back(seq.status().message());
+      }
+    }
+  }
+  for (const std::string& n : notices) Say(n);
+}
+
+void Agent::OnDropped(const std::string& sensor, const std::string&) {
+  std::lock_guard lock(mu_);
+  assembler_.Dropped(sensor);
+}
+
+void Agent::OnHealth(const SensorHealth& health) {
+  std::lock_guard lock(mu_);
+  assembler_.Health(health);
+}
+
+void Agent::OnNotice(const std::string& text) { Say(text); }
+
+void Agent::Calibrate(const CalibrationCommand& command) {
+  {
+    std::lock_guard lock(mu_);
+    calibration_ = command;
+    calibration_due_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(command.countdown_s));
+  }
+  if (!command.heading_only) {
+    source_->OnCoachEvent({CoachEvent::Kind::kCalibrationCountdown, 0, command.countdown_s});
+  }
+  char text[128];
+  std::snprintf(text, sizeof text, "%s in %.0f s: %s", command.heading_only ? "heading reset" : "full reset",
+                command.countdown_s,
+                command.heading_only ? "face forward" : "stand upright, arms out level, looking ahead");
+  Say(text);
+  timer_cv_.notify_all();
+}
+
+void Agent::TimerLoop() {
+  auto next_report = Clock::now() + std::chrono::seconds(1);
+  int last_countdown_said = -1;
+  std::unique_lock lock(mu_);
+  while (!stop_) {
+    auto wake = std::min(next_report, Clock::now() + std::chrono::milliseconds(100));
+    if (calibration_) wake = std::min(wake, calibration_due_);
+    timer_cv_.wait_until(lock, wake, [this] { return stop_; });
+    if (stop_) break;
+    const auto now = Clock::now();
+    std::vector<std::string> notices;
+    if (calibration_) {
+      const double left = std::chrono::duration<double>(calibration_due_ - now).count();
+      if (left <= 0) {
+        if (calibration_->heading_only) assembler_.HeadingReset();
+        else assembler_.FullReset();
+        notices.push_back(calibration_->heading_only ? "heading reset done" : "full reset done");
+        calibration_.reset();
+        ++calibrations_;
+        last_countdown_said = -1;
+      } else if (static_cast<int>(std::ceil(left)) != last_countdown_said) {
+        last_countdown_said = static_cast<int>(std::ceil(left));
+        notices.push_back(std::to_string(last_countdown_said) + "...");
+      }
+    }
+    std::string line;
+    if (now >= next_report) {
+      next_report = now + std::chrono::seconds(1);
+      last_report_ = assembler_.Report(now, notices);
+      line = "1";  // compose outside the lock
+    }
+    lock.unlock();
+    for (const std::string& n : notices) Say(n);
+    if (!line.empty() && options_.status_line) options_.status_line(StatusLine());
+    lock.lock();
+  }
+}
+
+std::string Agent::StatusLine() {
+  std::vector<SensorReport> report;
+  std::uint64_t dropped;
+  {
+    std::lock_guard lock(mu_);
+    report = last_report_;
+    dropped = assembler_.dropped_total();
+  }
+  static constexpr const char* kShort[kSegmentCount] = {"pel", "che", "ual", "fal", "uar", "far", "thl", "shl", "thr", "shr"};
+  std::string line = source_->Describe() + " |";
+  for (const SensorReport& r : report) {
+    char cell[48];
+    if (r.silent) std::snprintf(cell, sizeof cell, " %s --", kShort[Index(r.segment)]);
+    else std::snprintf(cell, sizeof cell, " %s %.0f", kShort[Index(r.segment)], r.rate_hz);
+    line += cell;
+    if (r.battery >= 0) {
+      std::snprintf(cell, sizeof cell, "(%.0f%%)", r.battery * 100);
+      line += cell;
+    }
+  }
+  const std::uint64_t last = spool_->last_sequence();
+  const SpoolState st = spool_->state();
+  char tail[160];
+  if (uploader_) {
+    std::snprintf(tail, sizeof tail, " | dropped %llu | %s%s | upload lag %llu frames (%.1f s)",
+                  static_cast<unsigned long long>(dropped), LinkStateName(uploader_->state()),
+                  uploader_->session_id() ? (" session " + std::to_string(uploader_->session_id())).c_str() : "",
+                  static_cast<unsigned long long>(last - std::min(last, st.acked)),
+                  static_cast<double>(last - std::min(last, st.acked)) / options_.rate_hz);
+  } else {
+    std::snprintf(tail, sizeof tail, " | dropped %llu | recording only, %llu frames",
+                  static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(last));
+  }
+  return line + tail;
+}
+
+std::uint64_t Agent::frames_recorded() {
+  std::lock_guard lock(mu_);
+  return frames_;
+}
+
+std::uint64_t Agent::calibrations_done() {
+  std::lock_guard lock(mu_);
+  return calibrations_;
+}
+
+}  // namespace emotion::agent

@@ -1,0 +1,86 @@
+// The capture agent: one source, the pose assembler with its calibration, the spool and the
+// uploader, wired together. Sensors are read and frames recorded from Start() on, whether or not
+// the server is reachable; calibration runs with a countdown on request (keyboard or server).
+#pragma once
+
+#include <condition_variable>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "pose_assembler.h"
+#include "sensor_map.h"
+#include "source.h"
+#include "spool.h"
+#include "uploader.h"
+
+namespace emotion::agent {
+
+struct AgentOptions {
+  std::string spool_path;
+  std::optional<UploaderOptions> upload;  // none: record only
+  std::string routine = "sun-salutation";  // written into the spool's take header
+  std::string player;
+  double rate_hz = 100;
+  // Where notices go (stderr in the program). Called from any of the agent's threads.
+  std::function<void(const std::string&)> notice;
+  // Called once a second with the status line (the program prints it when stderr is a tty).
+  std::function<void(const std::string&)> status_line;
+};
+
+class Agent final : public SampleSink {
+ public:
+  static Result<std::unique_ptr<Agent>> Create(AgentOptions options, std::unique_ptr<Source> source, SensorMap map);
+  ~Agent() override;
+
+  // Starts the source (failing as it does), the uploader and the status timer.
+  Status Start();
+  void Stop();
+
+  // Full or heading reset after a countdown; replaces a countdown already running.
+  void Calibrate(const CalibrationCommand& command);
+  Status ResetDeviceHeading() { return source_->ResetDeviceHeading(); }
+
+  std::string StatusLine();
+  Spool& spool() { return *spool_; }
+  Source& source() { return *source_; }
+  std::uint64_t frames_recorded();
+  std::uint64_t calibrations_done();
+
+  // SampleSink
+  void OnSamples(std::span<const SensorSample> samples, bool complete) override;
+  void OnDropped(const std::string& sensor, const std::string& why) override;
+  void OnHealth(const SensorHealth& health) override;
+  void OnNotice(const std::string& text) override;
+
+ private:
+  Agent(AgentOptions options, std::unique_ptr<Source> source, SensorMap map, std::unique_ptr<Spool> spool);
+  void Say(const std::string& text);
+  void TimerLoop();
+
+  AgentOptions options_;
+  std::unique_ptr<Source> source_;
+  std::unique_ptr<Spool> spool_;
+  std::unique_ptr<Uploader> uploader_;
+
+  std::mutex mu_;  // guards everything below
+  PoseAssembler assembler_;
+  SteadyTime start_{};
+  double time_base_s_ = 0;  // sensor time of start_, continuing the spool's
+  double last_time_s_ = 0;
+  std::uint64_t frames_ = 0;
+  std::uint64_t spool_errors_ = 0;
+  std::vector<SensorReport> last_report_;
+  std::optional<CalibrationCommand> calibration_;
+  SteadyTime calibration_due_{};
+  std::uint64_t calibrations_ = 0;
+
+  std::condition_variable timer_cv_;
+  bool stop_ = false;
+  std::thread timer_;
+};
+
+}  // namespace emotion::agent

@@ -1,0 +1,223 @@
+// emotion-agent: reads the sensors, calibrates, spools and uploads (docs/capture-agent.md).
+// main parses the command line and wires; the work is in the library.
+#include <poll.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "agent.h"
+#include "map_command.h"
+#include "options.h"
+#include "source_spec.h"
+#include "token_file.h"
+#include "usb_devices.h"
+
+namespace {
+
+using namespace emotion;
+using namespace emotion::agent;
+
+constexpr const char* kUsage =
+    "usage: emotion-agent --source SPEC [--server HOST:PORT] [--config MAPFILE] [--token-file F]\n"
+    "                     [--spool FILE] [--speed X] [--countdown S]\n"
+    "       emotion-agent devices [--watch]\n"
+    "       emotion-agent map --source SPEC --config MAPFILE [--move-s S]\n"
+    "SPEC: xsens:/dev/ttyUSB0[?baud=115200]  slimevr[:6969]  sim[:options]  replay:FILE\n"
+    "Keys while running (when standard input is a terminal): f full reset, h heading reset,\n"
+    "d device heading reset (Xsens), q quit.\n";
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+
+int Usage(const std::string& what) {
+  std::cerr << "emotion-agent: " << what << "\n" << kUsage;
+  return 2;
+}
+int Fail(const std::string& what) {
+  std::cerr << "emotion-agent: " << what << "\n";
+  return 1;
+}
+
+std::string DefaultSpoolPath() {
+  std::string base;
+  if (const char* s = std::getenv("XDG_STATE_HOME"); s && *s) base = s;
+  else if (const char* h = std::getenv("HOME"); h && *h) base = std::string(h) + "/.local/state";
+  else base = ".";
+  return base + "/emotion/agent-spool.take";
+}
+
+std::string Hostname() {
+  char name[256] = {};
+  if (gethostname(name, sizeof name - 1) != 0) return "agent";
+  return name;
+}
+
+int Devices(const std::vector<std::string>& args) {
+  const bool watch = !args.empty() && args[0] == "--watch";
+  Result<std::vector<UsbDevice>> devices = ListXsensDevices();
+  if (!devices.ok()) return Fail(devices.status().message());
+  auto print = [](const UsbDevice& d, const char* prefix) {
+    std::printf("%s%04x:%04x  bus %d address %d  port %s  %s  %s\n", prefix, d.vendor, d.product, d.bus, d.address,
+                d.port_path.c_str(), d.model.c_str(), d.tty.empty() ? "(no serial port)" : d.tty.c_str());
+    std::fflush(stdout);
+  };
+  if (devices->empty()) std::printf("no Xsens USB devices found\n");
+  for (const UsbDevice& d : *devices) print(d, "");
+  if (!watch) return 0;
+  std::printf("watching for Xsens devices (Ctrl-C to stop)\n");
+  std::fflush(stdout);
+  Status s = WatchXsensDevices([&](const UsbDevice& d, bool arrived) { print(d, arrived ? "+ " : "- "); }, g_stop);
+  return s.ok() ? 0 : Fail(s.message());
+}
+
+// Raw single-key input while the agent runs; restored on exit.
+class KeyboardMode {
+ public:
+  KeyboardMode() {
+    if (!isatty(STDIN_FILENO) || tcgetattr(STDIN_FILENO, &saved_) != 0) return;
+    termios raw = saved_;
+    raw.c_lflag &= static_cast<tcflag_t>(~(ICANON | ECHO));
+    raw.c_cc[VMIN] = 0;
+    raw.c_cc[VTIME] = 0;
+    active_ = tcsetattr(STDIN_FILENO, TCSANOW, &raw) == 0;
+  }
+  ~KeyboardMode() {
+    if (active_) tcsetattr(STDIN_FILENO, TCSANOW, &saved_);
+  }
+  bool active() const { return active_; }
+
+ private:
+  termios saved_{};
+  bool active_ = false;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  std::signal(SIGPIPE, SIG_IGN);
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
+    std::cout << kUsage;
+    return 0;
+  }
+  if (!args.empty() && args[0] == "devices") return Devices({args.begin() + 1, args.end()});
+  const bool map_mode = !args.empty() && args[0] == "map";
+  if (map_mode) args.erase(args.begin());
+
+  std::string server, source_spec, config, token_file, spool_path;
+  double speed = 1.0, countdown_s = 3.0, move_s = 3.0;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](std::string& out) {
+      if (i + 1 >= args.size()) return false;
+      out = args[++i];
+      return true;
+    };
+    auto number = [&](double& out, double lo, double hi) {
+      std::string v;
+      if (!value(v)) return false;
+      Result<double> d = ParseDoubleOption(a, v);
+      if (!d.ok() || *d < lo || *d > hi) return false;
+      out = *d;
+      return true;
+    };
+    bool ok = true;
+    if (a == "--server") ok = value(server);
+    else if (a == "--source") ok = value(source_spec);
+    else if (a == "--config") ok = value(config);
+    else if (a == "--token-file") ok = value(token_file);
+    else if (a == "--spool") ok = value(spool_path);
+    else if (a == "--speed") ok = number(speed, 0.1, 100);
+    else if (a == "--countdown") ok = number(countdown_s, 0, 30);
+    else if (a == "--move-s") ok = number(move_s, 0.5, 30);
+    else return Usage("unknown argument '" + a + "'");
+    if (!ok) return Usage(a + " needs a valid value");
+  }
+  if (source_spec.empty()) return Usage("--source is required");
+  Result<std::unique_ptr<Source>> source = MakeSource(source_spec, speed);
+  if (!source.ok()) return Fail(source.status().message());
+
+  if (map_mode) {
+    if (config.empty()) return Usage("map needs --config FILE to write");
+    Status s = RunMapDialogue(**source, config, move_s, std::cin, std::cout);
+    return s.ok() ? 0 : Fail(s.message());
+  }
+
+  SensorMap map;
+  if (!config.empty()) {
+    Result<SensorMap> loaded = SensorMap::Load(config);
+    if (!loaded.ok()) return Fail(loaded.status().message());
+    map = std::move(*loaded);
+  }
+
+  std::mutex print_mu;
+  const bool tty = isatty(STDERR_FILENO);
+  AgentOptions options;
+  options.spool_path = spool_path.empty() ? DefaultSpoolPath() : spool_path;
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(options.spool_path).parent_path(), ec);
+  options.notice = [&](const std::string& text) {
+    std::lock_guard lock(print_mu);
+    std::fprintf(stderr, tty ? "\r\033[K%s\n" : "%s\n", text.c_str());
+  };
+  if (tty) {
+    options.status_line = [&](const std::string& line) {
+      std::lock_guard lock(print_mu);
+      std::fprintf(stderr, "\r\033[K%s", line.c_str());
+    };
+  }
+
+  // The log-in: the token file gives server and token; --server overrides the address.
+  const std::string login_path = token_file.empty() ? DefaultTokenPath() : token_file;
+  Result<Login> login = login_path.empty() ? Result<Login>(Status::NotFound("no HOME to find the log-in in"))
+                                           : ReadTokenFile(login_path);
+  if (login.ok()) {
+    UploaderOptions up;
+    up.server = server.empty() ? login->server : server;
+    up.token = login->token;
+    up.agent_id = Hostname();
+    options.upload = up;
+    options.player = "";
+  } else if (!token_file.empty()) {
+    return Fail(login.status().message());
+  } else {
+    options.notice(login.status().message() + "; recording only, nothing is uploaded");
+  }
+
+  Result<std::unique_ptr<Agent>> agent = Agent::Create(std::move(options), std::move(*source), std::move(map));
+  if (!agent.ok()) return Fail(agent.status().message());
+  if (Status s = (*agent)->Start(); !s.ok()) return Fail(s.message());
+
+  KeyboardMode keys;
+  while (!g_stop) {
+    pollfd p{STDIN_FILENO, POLLIN, 0};
+    const int r = keys.active() ? poll(&p, 1, 200) : (usleep(200000), 0);
+    if (r <= 0 || !(p.revents & POLLIN)) continue;
+    char c = 0;
+    if (read(STDIN_FILENO, &c, 1) != 1) continue;
+    if (c == 'f') (*agent)->Calibrate({false, countdown_s});
+    else if (c == 'h') (*agent)->Calibrate({true, countdown_s});
+    else if (c == 'd') {
+      Status s = (*agent)->ResetDeviceHeading();
+      std::fprintf(stderr, "\r\033[K%s\n", s.ok() ? "device heading reset sent" : s.message().c_str());
+    } else if (c == 'q') {
+      break;
+    }
+  }
+  (*agent)->Stop();
+  if (tty) std::fprintf(stderr, "\n");
+  std::fprintf(stderr, "emotion-agent: stopped; %llu frames recorded this run, spool %s\n",
+               static_cast<unsigned long long>((*agent)->frames_recorded()), (*agent)->spool().path().c_str());
+  return 0;
+}

@@ -1,0 +1,42 @@
+#include "source_spec.h"
+
+#include "replay_source.h"
+#include "sim_source.h"
+#include "slimevr_source.h"
+#include "xsens_source.h"
+
+namespace emotion::agent {
+
+Result<std::unique_ptr<Source>> MakeSource(const std::string& spec, double speed) {
+  if (!(speed >= 0.1 && speed <= 100)) return Status::InvalidArgument("--speed must be 0.1..100");
+  const std::size_t colon = spec.find(':');
+  const std::string kind = spec.substr(0, colon);
+  const std::string rest = colon == std::string::npos ? "" : spec.substr(colon + 1);
+  if (kind == "xsens") {
+    Result<XsensOptions> o = ParseXsensOptions(rest);
+    if (!o.ok()) return o.status();
+    return std::unique_ptr<Source>(std::make_unique<XsensSource>(*o));
+  }
+  if (kind == "slimevr") {
+    Result<SlimeVrOptions> o = ParseSlimeVrOptions(colon == std::string::npos ? "" : spec.substr(colon));
+    if (!o.ok()) return o.status();
+    return std::unique_ptr<Source>(std::make_unique<SlimeVrSource>(*o));
+  }
+  if (kind == "sim") {
+    Result<SimOptions> o = ParseSimOptions(rest);
+    if (!o.ok()) return o.status();
+    o->speed = speed;
+    Result<std::unique_ptr<SimSource>> sim = SimSource::Create(*o);
+    if (!sim.ok()) return sim.status();
+    return std::unique_ptr<Source>(std::move(*sim));
+  }
+  if (kind == "replay") {
+    if (rest.empty()) return Status::InvalidArgument("replay needs a file: replay:FILE");
+    Result<std::unique_ptr<ReplaySource>> replay = ReplaySource::Open(rest, speed);
+    if (!replay.ok()) return replay.status();
+    return std::unique_ptr<Source>(std::move(*replay));
+  }
+  return Status::InvalidArgument("unknown source '" + spec + "' (expected xsens:PORT, slimevr[:PORT], sim[:OPTIONS] or replay:FILE)");
+}
+
+}  // namespace emotion::agent

@@ -1,0 +1,231 @@
+#include "uploader.h"
+
+#include <grpcpp/grpcpp.h>
+
+#include <condition_variable>
+
+#include "emotion/v1/sessions.grpc.pb.h"
+
+namespace emotion::agent {
+namespace v1 = emotion::v1;
+using Clock = std::chrono::steady_clock;
+
+const char* LinkStateName(LinkState s) {
+  switch (s) {
+    case LinkState::kConnecting: return "connecting";
+    case LinkState::kNoSession: return "no session";
+    case LinkState::kStreaming: return "streaming";
+    case LinkState::kBackingOff: return "reconnecting";
+    case LinkState::kRefused: return "log-in refused";
+  }
+  return "?";
+}
+
+struct Uploader::Impl {
+  std::mutex mu;
+  std::condition_variable cv;
+  grpc::ClientContext* active = nullptr;  // the call to cancel on Stop
+  std::string last_notice;
+};
+
+namespace {
+
+void ToProto(const SequencedFrame& f, v1::PoseFrame* out) {
+  out->set_sequence(f.sequence);
+  out->set_sensor_time_s(f.frame.time_s);
+  for (const Quat& q : f.frame.pose) {
+    v1::Quaternion* p = out->add_segments();
+    p->set_w(static_cast<float>(q.w));
+    p->set_x(static_cast<float>(q.x));
+    p->set_y(static_cast<float>(q.y));
+    p->set_z(static_cast<float>(q.z));
+  }
+}
+
+void ToProto(const std::vector<SensorReport>& reports, v1::SensorStatusReport* out) {
+  for (const SensorReport& r : reports) {
+    v1::SensorStatus* s = out->add_sensors();
+    s->set_segment(std::string(SegmentName(r.segment)));
+    s->set_sensor(r.sensor);
+    s->set_rate_hz(r.rate_hz);
+    s->set_battery(r.battery);
+    s->set_signal_dbm(r.signal_dbm);
+    s->set_dropped(r.dropped);
+    s->set_silent(r.silent);
+  }
+}
+
+}  // namespace
+
+Uploader::Uploader(UploaderOptions options, Spool& spool, Callbacks callbacks)
+    : options_(std::move(options)), spool_(spool), callbacks_(std::move(callbacks)), impl_(std::make_unique<Impl>()) {}
+
+Uploader::~Uploader() { Stop(); }
+
+void Uploader::Start() {
+  stop_ = false;
+  thread_ = std::thread([this] { Run(); });
+}
+
+void Uploader::Stop() {
+  {
+    std::lock_guard lock(impl_->mu);
+    stop_ = true;
+    if (impl_->active) impl_->active->TryCancel();
+  }
+  impl_->cv.notify_all();
+  spool_.WakeWaiters();
+  if (thread_.joinable()) thread_.join();
+}
+
+void Uploader::Run() {
+  auto backoff = options_.min_backoff;
+  // Says a thing once, not on every retry of the same failure.
+  auto notice = [this](const std::string& text) {
+    if (text == impl_->last_notice) return;
+    impl_->last_notice = text;
+    if (callbacks_.notice) callbacks_.notice(text);
+  };
+  auto wait = [this](std::chrono::milliseconds d) {
+    std::unique_lock lock(impl_->mu);
+    impl_->cv.wait_for(lock, d, [this] { return stop_.load(); });
+  };
+  const std::string bearer = "Bearer " + options_.token;
+  while (!stop_) {
+    state_ = LinkState::kConnecting;
+    auto channel = grpc::CreateChannel(options_.server, grpc::InsecureChannelCredentials());
+    auto stub = v1::Sessions::NewStub(channel);
+
+    v1::Session session;
+    {
+      grpc::ClientContext ctx;
+      ctx.AddMetadata("authorization", bearer);
+      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+      {
+        std::lock_guard lock(impl_->mu);
+        if (stop_) break;
+        impl_->active = &ctx;
+      }
+      const grpc::Status st = stub->GetCurrentSession(&ctx, v1::GetCurrentSessionRequest(), &session);
+      {
+        std::lock_guard lock(impl_->mu);
+        impl_->active = nullptr;
+      }
+      if (!st.ok()) {
+        if (st.error_code() == grpc::StatusCode::NOT_FOUND) {
+          state_ = LinkState::kNoSession;
+          notice("no session yet for this player; recording, and uploading when one starts");
+          wait(options_.no_session_poll);
+          backoff = options_.min_backoff;
+        } else if (st.error_code() == grpc::StatusCode::UNAUTHENTICATED ||
+                   st.error_code() == grpc::StatusCode::PERMISSION_DENIED) {
+          state_ = LinkState::kRefused;
+          notice("the server refused the log-in (" + st.error_message() + "); run `emotionctl login` as the player");
+          wait(options_.max_backoff);
+        } else {
+          state_ = LinkState::kBackingOff;
+          notice("cannot reach " + options_.server + ": " + st.error_message() + "; recording, retrying");
+          wait(backoff);
+          backoff = std::min(backoff * 2, options_.max_backoff);
+        }
+        continue;
+      }
+    }
+
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", bearer);
+    {
+      std::lock_guard lock(impl_->mu);
+      if (stop_) break;
+      impl_->active = &ctx;
+    }
+    auto stream = stub->Ingest(&ctx);
+    v1::IngestMessage hello;
+    hello.mutable_hello()->set_session_id(session.id());
+    hello.mutable_hello()->set_agent_id(options_.agent_id);
+    v1::IngestReply reply;
+    bool ready = stream->Write(hello) && stream->Read(&reply) && reply.has_ready();
+    std::atomic<bool> broken{!ready};
+    std::thread reader;
+    if (ready) {
+      std::string attach_notice;
+      const std::uint64_t durable = reply.ready().durable_sequence();
+      if (Status s = spool_.Attach(session.id(), durable, &attach_notice); !s.ok()) {
+        notice(s.message());
+        broken = true;
+      } else {
+        if (!attach_notice.empty()) notice(attach_notice);
+        session_id_ = session.id();
+        state_ = LinkState::kStreaming;
+        backoff = options_.min_backoff;
+        notice("streaming to session " + std::to_string(session.id()) + " from sequence " + std::to_string(durable + 1));
+        reader = std::thread([&] {
+          v1::IngestReply r;
+          while (stream->Read(&r)) {
+            if (r.has_ack()) {
+              if (Status s = spool_.Acknowledge(r.ack().durable_sequence()); !s.ok() && callbacks_.notice) {
+                callbacks_.notice(s.message());
+              }
+            } else if (r.has_calibration() && callbacks_.calibration) {
+              const bool heading = r.calibration().kind() == v1::CALIBRATION_KIND_HEADING_RESET;
+              callbacks_.calibration({heading, std::clamp<double>(r.calibration().countdown_s(), 0, 30)});
+            } else if (r.has_milestone() && callbacks_.coach) {
+              CoachEvent e;
+              switch (r.milestone().kind()) {
+                case v1::MilestoneEvent::KIND_REACHED: e.kind = CoachEvent::Kind::kMilestoneReached; break;
+                case v1::MilestoneEvent::KIND_COMPLETED: e.kind = CoachEvent::Kind::kMilestoneCompleted; break;
+                case v1::MilestoneEvent::KIND_FINISHED: e.kind = CoachEvent::Kind::kFinished; break;
+                default: continue;
+              }
+              e.milestone = r.milestone().number();
+              callbacks_.coach(e);
+            }
+          }
+          broken = true;
+          spool_.WakeWaiters();
+        });
+        std::uint64_t next = durable;
+        auto next_report = Clock::now() + std::chrono::seconds(1);
+        while (!stop_ && !broken) {
+          std::vector<SequencedFrame> batch = spool_.After(next, 64);
+          if (batch.empty()) {
+            spool_.WaitForFrameAfter(next, std::min(Clock::now() + std::chrono::milliseconds(100), next_report));
+          }
+          for (std::size_t i = 0; i < batch.size() && !broken; ++i) {
+            v1::IngestMessage m;
+            ToProto(batch[i], m.mutable_frame());
+            grpc::WriteOptions options;
+            if (i + 1 < batch.size()) options.set_buffer_hint();
+            if (!stream->Write(m, options)) {
+              broken = true;
+              break;
+            }
+            next = batch[i].sequence;
+            sent_ = next;
+          }
+          if (Clock::now() >= next_report && callbacks_.sensors) {
+            next_report = Clock::now() + std::chrono::seconds(1);
+            v1::IngestMessage m;
+            ToProto(callbacks_.sensors(), m.mutable_sensors());
+            if (!stream->Write(m)) broken = true;
+          }
+        }
+      }
+    }
+    ctx.TryCancel();  // ends the reader's Read if the server has not already
+    if (reader.joinable()) reader.join();
+    const grpc::Status st = stream->Finish();
+    {
+      std::lock_guard lock(impl_->mu);
+      impl_->active = nullptr;
+    }
+    if (stop_) break;
+    state_ = LinkState::kBackingOff;
+    notice("stream to " + options_.server + " ended" + (st.ok() ? "" : ": " + st.error_message()) +
+           "; recording, reconnecting");
+    wait(backoff);
+    backoff = std::min(backoff * 2, options_.max_backoff);
+  }
+}
+
+}  // namespace emotion::agent

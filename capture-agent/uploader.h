@@ -1,0 +1,71 @@
+// The upload to the session server: logs in with the player's token, finds the player's current
+// session, opens the ingest stream, resumes after the server's durable sequence and sends every
+// spooled frame in order; reconnects with backoff when anything fails. Runs on its own threads;
+// the recorder never waits for it. docs/capture-agent.md, "Spool and resume".
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "pose_assembler.h"
+#include "source.h"
+#include "spool.h"
+
+namespace emotion::agent {
+
+struct UploaderOptions {
+  std::string server;  // host:port
+  std::string token;
+  std::string agent_id;
+  std::chrono::milliseconds min_backoff{200};
+  std::chrono::milliseconds max_backoff{5000};
+  std::chrono::milliseconds no_session_poll{2000};  // while the player has no session
+};
+
+enum class LinkState { kConnecting, kNoSession, kStreaming, kBackingOff, kRefused };
+const char* LinkStateName(LinkState s);
+
+struct CalibrationCommand {
+  bool heading_only = false;
+  double countdown_s = 0;
+};
+
+class Uploader {
+ public:
+  struct Callbacks {
+    std::function<void(const CoachEvent&)> coach;                 // milestone events
+    std::function<void(const CalibrationCommand&)> calibration;  // requests from the client
+    std::function<void(const std::string&)> notice;
+    // The sensor report to send with the stream once a second (may be empty).
+    std::function<std::vector<SensorReport>()> sensors;
+  };
+
+  Uploader(UploaderOptions options, Spool& spool, Callbacks callbacks);
+  ~Uploader();
+  void Start();
+  void Stop();
+
+  LinkState state() const { return state_; }
+  std::int64_t session_id() const { return session_id_; }
+  std::uint64_t sent() const { return sent_; }  // highest sequence written to the stream
+
+  struct Impl;
+
+ private:
+  void Run();
+  UploaderOptions options_;
+  Spool& spool_;
+  Callbacks callbacks_;
+  std::unique_ptr<Impl> impl_;
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+  std::atomic<LinkState> state_{LinkState::kConnecting};
+  std::atomic<std::int64_t> session_id_{0};
+  std::atomic<std::uint64_t> sent_{0};
+};
+
+}  // namespace emotion::agent

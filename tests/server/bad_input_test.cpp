@@ -84,7 +84,7 @@ TEST_CASE("bad input: frames the ingest stream refuses") {
   }
 }
 
-TEST_CASE("bad input: the ingest stream must start with hello, once") {
+TEST_CASE("bad input: the ingest stream must start with hello and only once") {
   Patient p;
   const std::int64_t session = p.NewSession();
   auto stub = p.server.sessions();
@@ -115,7 +115,7 @@ TEST_CASE("bad input: the ingest stream must start with hello, once") {
   CHECK(nobody.Finish().error_code() == StatusCode::NOT_FOUND);
 }
 
-TEST_CASE("bad input: empty and oversized names, passwords, ids and messages") {
+TEST_CASE("bad input: empty or oversized names and passwords and ids and messages") {
   Patient p;
   auto accounts = p.server.accounts();
   auto reg = [&](const std::string& name, const std::string& password) {

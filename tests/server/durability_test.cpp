@@ -80,7 +80,7 @@ void ExpectOneToN(const std::vector<std::uint64_t>& sequences, std::uint64_t n) 
   for (std::uint64_t i = 0; i < n; ++i) REQUIRE(sequences[i] == i + 1);
 }
 
-TEST_CASE("durability: kill -9 during ingest keeps every acked frame; the agent resumes") {
+TEST_CASE("durability: kill -9 during ingest keeps every acked frame and the agent resumes") {
   TempDir dir;
   const std::string db = dir.file("emotion.db");
   REQUIRE(server::CreateAdmin(db, kAdminName, kPassword, server::PasswordLimits::Minimum()).ok());

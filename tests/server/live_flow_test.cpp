@@ -74,7 +74,7 @@ std::uint64_t FollowCoach(TestAgent& agent, const Take& player) {
   return seq;
 }
 
-TEST_CASE("live session: gated playback, stored take with milestones, feedback to watchers") {
+TEST_CASE("live session: gated playback and stored take with milestones and feedback to watchers") {
   Flow flow;
   const v1::Session started = flow.Start(v1::SESSION_MODE_LIVE);
   REQUIRE(started.state() == v1::SESSION_STATE_ACTIVE);

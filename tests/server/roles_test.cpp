@@ -252,7 +252,7 @@ std::vector<Row> Rows() {
   return rows;
 }
 
-TEST_CASE("roles: every RPC for the patient, other player, therapists, admin and no token") {
+TEST_CASE("roles: every RPC for patient and other player and therapists and admin and no token") {
   World world;
   const auto rows = Rows();
   // Every RPC of every service is in the table.
@@ -273,7 +273,7 @@ TEST_CASE("roles: every RPC for the patient, other player, therapists, admin and
   }
 }
 
-TEST_CASE("roles: a token is refused after logout, after expiry, and when malformed") {
+TEST_CASE("roles: a token is refused after logout and after expiry and when malformed") {
   TestServer server([](server::ServerOptions& o) { o.token_ttl_s = 60; });
   server.CreateAccount("pat", v1::ROLE_PLAYER);
   const std::string token = server.Login("pat");

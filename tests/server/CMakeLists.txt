@@ -9,6 +9,8 @@ add_executable(server_tests
   bad_input_test.cpp
   child_server.cpp
   durability_test.cpp
+  storage_test.cpp
+  accounts_test.cpp
 )
 target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_catch_main
                       emotion_test_support emotion_warnings)

@@ -1,0 +1,137 @@
+// Accounts against the real server: log-in throttling, password change, self-registration, the
+// therapist's patients, and one log-in with the real (interactive) Argon2id limits.
+#include <catch2/catch.hpp>
+
+#include "server_fixture.h"
+
+namespace emotion::testing {
+namespace {
+
+using grpc::StatusCode;
+
+grpc::Status LogIn(TestServer& server, const std::string& name, const std::string& password,
+                   v1::LoginResponse* resp = nullptr) {
+  v1::LoginRequest req;
+  req.set_name(name);
+  req.set_password(password);
+  v1::LoginResponse local;
+  auto ctx = Ctx("");
+  return server.accounts()->Login(ctx.get(), req, resp ? resp : &local);
+}
+
+TEST_CASE("accounts: repeated failed log-ins are slowed down with a growing delay") {
+  TestServer server;
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  for (int i = 0; i < 3; ++i) {
+    CHECK(LogIn(server, "pat", "wrong password").error_code() == StatusCode::UNAUTHENTICATED);
+  }
+  // Now even the right password must wait one second...
+  grpc::Status s = LogIn(server, "pat", kPassword);
+  CHECK(s.error_code() == StatusCode::RESOURCE_EXHAUSTED);
+  CHECK(s.error_message().find("try again in 1 s") != std::string::npos);
+  server.clock().now += 1;
+  CHECK(LogIn(server, "pat", "wrong again").error_code() == StatusCode::UNAUTHENTICATED);
+  // ... and after the next failure two.
+  server.clock().now += 1;
+  CHECK(LogIn(server, "pat", kPassword).error_code() == StatusCode::RESOURCE_EXHAUSTED);
+  server.clock().now += 1;
+  CHECK(LogIn(server, "pat", kPassword).ok());
+  // Success clears the count; names that do not exist are throttled the same way.
+  CHECK(LogIn(server, "pat", "wrong").error_code() == StatusCode::UNAUTHENTICATED);
+  CHECK(LogIn(server, "pat", kPassword).ok());
+  for (int i = 0; i < 3; ++i) {
+    CHECK(LogIn(server, "ghost", kPassword).error_code() == StatusCode::UNAUTHENTICATED);
+  }
+  CHECK(LogIn(server, "ghost", kPassword).error_code() == StatusCode::RESOURCE_EXHAUSTED);
+}
+
+TEST_CASE("accounts: changing the password ends the other log-ins") {
+  TestServer server;
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  const std::string first = server.Login("pat");
+  const std::string second = server.Login("pat");
+  v1::ChangePasswordRequest req;
+  req.set_old_password("not it at all");
+  req.set_new_password("a brand new secret");
+  v1::ChangePasswordResponse resp;
+  auto ctx = Ctx(first);
+  CHECK(server.accounts()->ChangePassword(ctx.get(), req, &resp).error_code() ==
+        StatusCode::PERMISSION_DENIED);
+  req.set_old_password(kPassword);
+  ctx = Ctx(first);
+  REQUIRE(server.accounts()->ChangePassword(ctx.get(), req, &resp).ok());
+  v1::Account me;
+  ctx = Ctx(first);
+  CHECK(server.accounts()->WhoAmI(ctx.get(), v1::WhoAmIRequest(), &me).ok());
+  ctx = Ctx(second);
+  CHECK(server.accounts()->WhoAmI(ctx.get(), v1::WhoAmIRequest(), &me).error_code() ==
+        StatusCode::UNAUTHENTICATED);
+  CHECK(LogIn(server, "pat", kPassword).error_code() == StatusCode::UNAUTHENTICATED);
+  CHECK(LogIn(server, "pat", "a brand new secret").ok());
+}
+
+TEST_CASE("accounts: self-registration is off unless the server allows it") {
+  v1::RegisterRequest req;
+  req.set_name("newbie");
+  req.set_password(kPassword);
+  v1::Account account;
+  {
+    TestServer server;
+    auto ctx = Ctx("");
+    CHECK(server.accounts()->Register(ctx.get(), req, &account).error_code() ==
+          StatusCode::UNAUTHENTICATED);
+  }
+  TestServer server([](server::ServerOptions& o) { o.allow_self_registration = true; });
+  auto ctx = Ctx("");
+  REQUIRE(server.accounts()->Register(ctx.get(), req, &account).ok());
+  CHECK(account.role() == v1::ROLE_PLAYER);
+  req.set_name("wannabe");
+  req.set_role(v1::ROLE_ADMIN);
+  ctx = Ctx("");
+  CHECK(server.accounts()->Register(ctx.get(), req, &account).error_code() ==
+        StatusCode::PERMISSION_DENIED);
+}
+
+TEST_CASE("accounts: a therapist's new player is assigned and listed") {
+  TestServer server;
+  const std::int64_t therapist = server.CreateAccount("ther", v1::ROLE_THERAPIST);
+  const std::string token = server.Login("ther");
+  const std::int64_t mine = server.CreateAccount("mine", v1::ROLE_PLAYER, token);
+  server.CreateAccount("theirs", v1::ROLE_PLAYER);
+  v1::ListAccountsResponse list;
+  auto ctx = Ctx(token);
+  REQUIRE(server.accounts()->ListAccounts(ctx.get(), v1::ListAccountsRequest(), &list).ok());
+  REQUIRE(list.accounts_size() == 1);
+  CHECK(list.accounts(0).id() == mine);
+  // A therapist creates players only.
+  v1::RegisterRequest req;
+  req.set_name("colleague");
+  req.set_password(kPassword);
+  req.set_role(v1::ROLE_THERAPIST);
+  v1::Account account;
+  ctx = Ctx(token);
+  CHECK(server.accounts()->Register(ctx.get(), req, &account).error_code() ==
+        StatusCode::PERMISSION_DENIED);
+  // The admin looks names up.
+  v1::ListAccountsRequest by_name;
+  by_name.set_name("ther");
+  ctx = Ctx(server.admin_token());
+  REQUIRE(server.accounts()->ListAccounts(ctx.get(), by_name, &list).ok());
+  REQUIRE(list.accounts_size() == 1);
+  CHECK(list.accounts(0).id() == therapist);
+}
+
+TEST_CASE("accounts: log-in with the default Argon2id limits") {
+  TestServer server([](server::ServerOptions& o) {
+    o.password_limits = server::PasswordLimits::Interactive();
+  });
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  v1::LoginResponse resp;
+  REQUIRE(LogIn(server, "pat", kPassword, &resp).ok());
+  CHECK(resp.token().size() == 43);  // 32 bytes, base64url without padding
+  CHECK(resp.expires_unix() == server.clock().now + 12 * 3600);
+  CHECK(LogIn(server, "pat", "wrong").error_code() == StatusCode::UNAUTHENTICATED);
+}
+
+}  // namespace
+}  // namespace emotion::testing

@@ -28,8 +28,16 @@ int Fail(const std::string& what) {
 
 Result<std::unique_ptr<ViewSource>> OpenSource(const ClientOptions& o) {
   if (o.session != 0 || o.history) {
-    Result<std::unique_ptr<WatchSession>> remote = OpenWatchSession(o);
+    RemoteOptions r;
+    r.server = o.server;
+    r.session = o.session;
+    r.token_file = o.token_file;
+    r.ca_file = o.ca_file;
+    r.history = o.history;
+    Result<std::unique_ptr<WatchSession>> remote = OpenWatchSession(r);
     if (!remote.ok()) return remote.status();
+    // A screenshot of a live session wants the first pose in it.
+    if (o.headless) (*remote)->AwaitPose(std::chrono::seconds(3));
     return std::unique_ptr<ViewSource>(std::move(remote).value());
   }
   Result<std::unique_ptr<OfflineSession>> offline = OfflineSession::Open(o.take, o.expert, o.routine);

@@ -40,7 +40,7 @@ Result<std::string> ReadFileBounded(const std::string& path, std::size_t max_byt
   return text;
 }
 
-std::shared_ptr<grpc::Channel> MakeChannel(const ClientOptions& o, const std::string& server, Status& status) {
+std::shared_ptr<grpc::Channel> MakeChannel(const RemoteOptions& o, const std::string& server, Status& status) {
   if (o.ca_file.empty()) return grpc::CreateChannel(server, grpc::InsecureChannelCredentials());
   Result<std::string> pem = ReadFileBounded(o.ca_file, 1 << 20);
   if (!pem.ok()) {
@@ -168,6 +168,11 @@ class LiveSession final : public WatchSession {
     worker_.join();
   }
 
+  void AwaitPose(std::chrono::milliseconds timeout) override {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait_for(lock, timeout, [this] { return live_.player || live_.expert || stop_; });
+  }
+
   // Waits until the first event (the session) arrived or the stream failed, for DefaultMode().
   void AwaitFirstEvent() {
     std::unique_lock<std::mutex> lock(mutex_);
@@ -289,6 +294,7 @@ class LiveSession final : public WatchSession {
         return;
       }
       (e.has_player() ? live_.player : live_.expert) = *pose;
+      changed_.notify_all();
     } else if (e.has_gate()) {
       Result<std::array<SegmentError, kSegmentCount>> errors = ErrorsFromProto(e.gate());
       if (!errors.ok()) {
@@ -367,7 +373,7 @@ class LiveSession final : public WatchSession {
 
 }  // namespace
 
-Result<Credentials> LoadCredentials(const ClientOptions& o) {
+Result<Credentials> LoadCredentials(const RemoteOptions& o) {
   Credentials c;
   std::string path = o.token_file;
   if (path.empty()) {
@@ -397,7 +403,7 @@ Result<Credentials> LoadCredentials(const ClientOptions& o) {
   return c;
 }
 
-Result<std::unique_ptr<WatchSession>> OpenWatchSession(const ClientOptions& o) {
+Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
   Result<Credentials> credentials = LoadCredentials(o);
   if (!credentials.ok()) return credentials.status();
   Status channel_status;

@@ -5,14 +5,27 @@
 
 #include <memory>
 
-#include "app/options.h"
+#include <chrono>
+#include <cstdint>
+#include <string>
+
 #include "model/source.h"
 
 namespace emotion::render {
 
+struct RemoteOptions {
+  std::string server;      // HOST:PORT; empty: the token file's first line, else 127.0.0.1:50051
+  std::int64_t session = 0;
+  std::string token_file;  // empty: $XDG_CONFIG_HOME/emotion/token, else ~/.config/emotion/token
+  std::string ca_file;     // PEM roots for TLS; empty: plaintext
+  bool history = false;
+};
+
 class WatchSession : public ViewSource {
  public:
   ~WatchSession() override = default;
+  // Waits (up to `timeout`) until there is something to show: a live session's first pose.
+  virtual void AwaitPose(std::chrono::milliseconds timeout) { (void)timeout; }
 };
 
 // The server address and token: --server and --token-file override the token file, whose first
@@ -21,11 +34,11 @@ struct Credentials {
   std::string server;
   std::string token;
 };
-Result<Credentials> LoadCredentials(const ClientOptions& options);
+Result<Credentials> LoadCredentials(const RemoteOptions& options);
 
 // --session ID: watches it (reconnecting when the stream breaks) and sends calibration requests.
 // --history: the logged-in player's sessions; --session picks one (default: the newest that has
 // a take), which is fetched (History.GetTake) and shown offline, with the progress chart.
-Result<std::unique_ptr<WatchSession>> OpenWatchSession(const ClientOptions& options);
+Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& options);
 
 }  // namespace emotion::render

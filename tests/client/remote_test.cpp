@@ -1,0 +1,144 @@
+// The client's view of a live session on the real server (in-process on port 0, SQLite in a
+// temporary folder): the token file, the watch stream turned into poses, gate colours and
+// prompts, a calibration request reaching the agent, and the finished session's results.
+#include <catch2/catch.hpp>
+
+#include <fstream>
+
+#include "emotion/routine.h"
+#include "model/offline.h"
+#include "remote/watch_session.h"
+#include "server_fixture.h"
+#include "test_agent.h"
+
+namespace emotion::testing {
+namespace {
+
+using namespace std::chrono_literals;
+using render::Mode;
+using render::Prompt;
+using render::ViewState;
+
+struct LiveFixture {
+  TestServer server;
+  std::string token;
+  std::string token_file;
+  Routine routine;
+  Take expert;
+  v1::Session session;
+
+  LiveFixture() {
+    server.CreateAccount("pat", v1::ROLE_PLAYER);
+    token = server.Login("pat");
+    token_file = dir.file("token");
+    std::ofstream(token_file) << "127.0.0.1:" << server.port() << "\n" << token << "\n";
+    Result<Routine> r = BuiltinRoutine("sun-salutation");
+    REQUIRE(r.ok());
+    routine = *r;
+    expert = MakeExpertTake(routine);
+    v1::StartSessionRequest req;
+    req.set_routine_id("sun-salutation");
+    req.set_mode(v1::SESSION_MODE_LIVE);
+    auto ctx = Ctx(token);
+    REQUIRE(server.sessions()->StartSession(ctx.get(), req, &session).ok());
+  }
+
+  std::unique_ptr<render::WatchSession> Watch() {
+    render::RemoteOptions o;
+    o.token_file = token_file;
+    o.session = session.id();
+    Result<std::unique_ptr<render::WatchSession>> w = render::OpenWatchSession(o);
+    REQUIRE(w.ok());
+    return std::move(w).value();
+  }
+
+  TempDir dir;
+};
+
+// Polls the view (collecting prompts) until `done` holds or 10 s pass.
+template <typename Done>
+ViewState PollView(render::WatchSession& w, Mode mode, std::vector<Prompt>& prompts, Done done) {
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  ViewState v = w.View(mode, 0, &prompts);
+  while (!done(v) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::yield();
+    v = w.View(mode, 0, &prompts);
+  }
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("a live session: poses, the gate's colours, the milestone prompt, a reset", "[remote]") {
+  LiveFixture f;
+  auto watch = f.Watch();
+  CHECK(watch->DefaultMode() == Mode::kLive);
+  CHECK(watch->CanCalibrate());
+  TestAgent agent(*f.server.sessions(), f.token, f.session.id());
+  REQUIRE(agent.ready());
+
+  // The player follows the expert with the left forearm 45 degrees off, and holds milestone 1.
+  std::uint64_t seq = 0;
+  double t = 0;
+  for (const Frame& expert_frame : f.expert.frames) {
+    Frame fr = expert_frame;
+    fr.pose[Index(Segment::kForearmL)] = RotXDeg(45) * fr.pose[Index(Segment::kForearmL)];
+    t = fr.time_s;
+    REQUIRE(agent.Send(WireFrame(++seq, fr)));
+    if (expert_frame.milestone == 1) {
+      for (int i = 0; i < 150; ++i) {
+        t += 0.01;
+        fr.time_s = t;
+        REQUIRE(agent.Send(WireFrame(++seq, fr)));
+      }
+      break;
+    }
+  }
+  REQUIRE(agent.WaitForAck(seq, 10s));
+
+  std::vector<Prompt> prompts;
+  const ViewState v = PollView(*watch, Mode::kLive, prompts, [](const ViewState& s) {
+    return s.waiting && s.errors && s.player && s.milestone == 1;
+  });
+  INFO(v.status);
+  REQUIRE(v.player);
+  CHECK(v.title == f.routine.title);
+  CHECK(v.milestone == 1);
+  CHECK(v.milestone_title == f.routine.milestones[0].title);
+  REQUIRE(v.errors);
+  CHECK_FALSE((*v.errors)[Index(Segment::kForearmL)].within);
+  CHECK((*v.errors)[Index(Segment::kThighL)].within);
+  REQUIRE_FALSE(v.worst.empty());
+  CHECK(v.worst[0].find("left forearm") == 0);
+  // The reached prompt came with the milestone event.
+  PollView(*watch, Mode::kLive, prompts, [&](const ViewState&) { return !prompts.empty(); });
+  REQUIRE_FALSE(prompts.empty());
+  CHECK(prompts[0].text == render::ReachedPrompt(f.routine.milestones[0]));
+
+  // A heading reset from the calibration panel reaches the agent.
+  CHECK(watch->RequestReset(render::ResetKind::kHeading, 3.0) == "reset sent to the capture agent");
+  CHECK(agent.WaitForCalibration(5s));
+}
+
+TEST_CASE("a session the server does not know is reported, the stream retried", "[remote]") {
+  LiveFixture f;
+  render::RemoteOptions o;
+  o.token_file = f.token_file;
+  o.session = f.session.id() + 100;
+  Result<std::unique_ptr<render::WatchSession>> w = render::OpenWatchSession(o);
+  REQUIRE(w.ok());  // the stream is retried in the background; the view says why it is empty
+  const ViewState v = (*w)->View(Mode::kLive, 0, nullptr);
+  CHECK_FALSE(v.player);
+  CHECK(v.status.find("watch stream ended") != std::string::npos);
+}
+
+TEST_CASE("a missing token file named on the command line is an error", "[remote]") {
+  render::RemoteOptions o;
+  o.token_file = "/nonexistent/token";
+  o.session = 1;
+  const Result<std::unique_ptr<render::WatchSession>> w = render::OpenWatchSession(o);
+  REQUIRE_FALSE(w.ok());
+  CHECK(w.status().message().find("/nonexistent/token") != std::string::npos);
+}
+
+}  // namespace emotion::testing

@@ -21,7 +21,24 @@ inline float HalfAngle(float dot) {
   return std::sqrt(1.0f - d) * (kAcos0 + d * (kAcos1 + d * (kAcos2 + d * kAcos3)));
 }
 
-enum Step : std::uint8_t { kDiagonal = 0, kFromA = 1, kFromB = 2, kStart = 3 };
+// out[j] += weight * HalfAngle(a . b[j]) for j < width: the alignment's hot loop. Compiled twice,
+// for AVX2 and for plain x86-64, the loader picking the one this processor runs
+// (GCC function multi-versioning); elsewhere just once.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void AccumulateCost(float* __restrict out, std::size_t width, float weight, float aw, float ax,
+                    float ay, float az, const float* __restrict bw, const float* __restrict bx,
+                    const float* __restrict by, const float* __restrict bz) {
+  // HalfAngle written out: a call to it would not be inlined into the AVX2 clone.
+  for (std::size_t j = 0; j < width; ++j) {
+    float d = std::abs(aw * bw[j] + ax * bx[j] + ay * by[j] + az * bz[j]);
+    d = d < 1.0f ? d : 1.0f;
+    out[j] += weight * std::sqrt(1.0f - d) * (kAcos0 + d * (kAcos1 + d * (kAcos2 + d * kAcos3)));
+  }
+}
+
+enum Step : std::uint8_t { kDiagonal = 0, kFromA = 1, kFromB = 2 };
 
 // The band of row i: columns [lo, hi] of nb.
 struct Band {
@@ -60,17 +77,29 @@ std::vector<Band> MakeBands(std::size_t na, std::size_t nb, double fraction,
 
 }  // namespace
 
-OrientationSequence::OrientationSequence(const std::vector<Pose>& poses) : frames_(poses.size()) {
-  for (std::size_t s = 0; s < kSegmentCount; ++s) {
-    for (auto& c : data_[s]) c.resize(frames_);
-    for (std::size_t f = 0; f < frames_; ++f) {
-      const Quat& q = poses[f][s];
-      data_[s][0][f] = static_cast<float>(q.w);
-      data_[s][1][f] = static_cast<float>(q.x);
-      data_[s][2][f] = static_cast<float>(q.y);
-      data_[s][3][f] = static_cast<float>(q.z);
-    }
+OrientationSequence::OrientationSequence(std::size_t frames) : frames_(frames) {
+  for (auto& segment : data_) {
+    segment[0].assign(frames_, 1.0f);
+    for (std::size_t c = 1; c < 4; ++c) segment[c].assign(frames_, 0.0f);
   }
+}
+
+OrientationSequence::OrientationSequence(const std::vector<Pose>& poses)
+    : OrientationSequence(poses.size()) {
+  for (std::size_t f = 0; f < frames_; ++f) Set(f, poses[f]);
+}
+
+void OrientationSequence::Set(std::size_t frame, const Pose& pose) {
+  for (std::size_t s = 0; s < kSegmentCount; ++s) {
+    data_[s][0][frame] = static_cast<float>(pose[s].w);
+    data_[s][1][frame] = static_cast<float>(pose[s].x);
+    data_[s][2][frame] = static_cast<float>(pose[s].y);
+    data_[s][3][frame] = static_cast<float>(pose[s].z);
+  }
+}
+
+Quat OrientationSequence::Get(std::size_t frame, std::size_t s) const {
+  return Quat(data_[s][0][frame], data_[s][1][frame], data_[s][2][frame], data_[s][3][frame]);
 }
 
 float LocalCost(const OrientationSequence& a, std::size_t i, const OrientationSequence& b,
@@ -86,7 +115,9 @@ float LocalCost(const OrientationSequence& a, std::size_t i, const OrientationSe
 }
 
 DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequence& b,
-              FrameRange rb, const DtwOptions& options) {
+              FrameRange rb, const DtwOptions& options, DtwWorkspace* workspace) {
+  DtwWorkspace own;
+  DtwWorkspace& ws = workspace != nullptr ? *workspace : own;
   const std::size_t na = ra.size(), nb = rb.size();
   assert(na > 0 && nb > 0 && ra.end <= a.frames() && rb.end <= b.frames());
 
@@ -110,10 +141,18 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
     }
   }
 
-  std::vector<std::uint8_t> steps(row_start[na]);
-  std::vector<float> cost(widest);
-  std::vector<double> prev(nb), cur(nb);
+  // Every cell of the band is written before it is read: no need to clear old contents.
+  std::vector<std::uint8_t>& steps = ws.steps;
+  if (steps.size() < row_start[na]) steps.resize(row_start[na]);
+  std::vector<float>& cost = ws.cost;
+  if (cost.size() < widest) cost.resize(widest);
   constexpr double kInf = std::numeric_limits<double>::infinity();
+  // Row -1: only the virtual cell before (0, 0) is reachable, so (0, 0) starts the path.
+  std::vector<double>& prev = ws.prev;
+  std::vector<double>& cur = ws.cur;
+  prev.assign(nb + 1, kInf);
+  cur.assign(nb + 1, kInf);
+  prev[0] = 0;
 
   for (std::size_t i = 0; i < na; ++i) {
     const Band band = bands[i];
@@ -126,52 +165,48 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
       const float aw = a.component(s, 0)[ai], ax = a.component(s, 1)[ai];
       const float ay = a.component(s, 2)[ai], az = a.component(s, 3)[ai];
       const std::size_t off = rb.begin + band.lo;
-      const float* __restrict bw = b.component(s, 0) + off;
-      const float* __restrict bx = b.component(s, 1) + off;
-      const float* __restrict by = b.component(s, 2) + off;
-      const float* __restrict bz = b.component(s, 3) + off;
-      float* __restrict out = cost.data();
-      for (std::size_t j = 0; j < width; ++j) {
-        out[j] += w * HalfAngle(aw * bw[j] + ax * bx[j] + ay * by[j] + az * bz[j]);
-      }
+      AccumulateCost(cost.data(), width, w, aw, ax, ay, az, b.component(s, 0) + off,
+                     b.component(s, 1) + off, b.component(s, 2) + off, b.component(s, 3) + off);
     }
 
+    // prev and cur hold columns -1 .. nb-1 at indices 0 .. nb. Column lo - 1 of this row and
+    // the columns the next row reads beyond this row's hi are set to infinity, so the loop
+    // needs no bounds checks.
     std::uint8_t* row_steps = steps.data() + row_start[i];
-    const Band up = i > 0 ? bands[i - 1] : Band{1, 0};  // empty for the first row
+    const double* up = prev.data();
+    double* here = cur.data();
+    double left = kInf;
+    here[band.lo] = kInf;
     for (std::size_t j = band.lo; j <= band.hi; ++j) {
-      const double c = cost[j - band.lo];
-      if (i == 0 && j == 0) {
-        cur[0] = c;
-        row_steps[0] = kStart;
-        continue;
-      }
-      const double diag = (i > 0 && j > 0 && j - 1 >= up.lo && j - 1 <= up.hi) ? prev[j - 1] : kInf;
-      const double from_a = (i > 0 && j >= up.lo && j <= up.hi) ? prev[j] : kInf;
-      const double from_b = j > band.lo ? cur[j - 1] : kInf;
-      std::uint8_t step = kDiagonal;
+      const double diag = up[j], from_a = up[j + 1];
       double best = diag;
+      std::uint8_t step = kDiagonal;
       if (from_a < best) {
         best = from_a;
         step = kFromA;
       }
-      if (from_b < best) {
-        best = from_b;
+      if (left < best) {
+        best = left;
         step = kFromB;
       }
-      cur[j] = best + c;
+      left = best + static_cast<double>(cost[j - band.lo]);
+      here[j + 1] = left;
       row_steps[j - band.lo] = step;
+    }
+    if (i + 1 < na) {
+      for (std::size_t j = band.hi + 1; j <= bands[i + 1].hi; ++j) here[j + 1] = kInf;
     }
     std::swap(prev, cur);
   }
 
   DtwPath path;
-  path.cost = prev[nb - 1];
+  path.cost = prev[nb];
   path.steps.reserve(na + nb);
   std::size_t i = na - 1, j = nb - 1;
   for (;;) {
     path.steps.emplace_back(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
+    if (i == 0 && j == 0) break;
     const std::uint8_t step = steps[row_start[i] + (j - bands[i].lo)];
-    if (step == kStart) break;
     if (step == kDiagonal) {
       --i;
       --j;

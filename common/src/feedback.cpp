@@ -25,17 +25,16 @@ constexpr double kSmoothnessScaleSparc = 2.0;  // SPARC deficit for 100 e^-1 poi
 constexpr double kMovingDeg = 10.0;
 constexpr double kPoseShare = 0.5, kTimingShare = 0.25, kSmoothnessShare = 0.25;
 
-// One take, prepared once: per frame the heading-normalised global pose (for pose error and
-// the alignment), Euler angles for the seed's metric, and per body segment the angular speed of
-// its global orientation between consecutive frames (what a gyroscope sees), in rad/s.
+// One take, prepared once: per frame the heading-normalised global pose in float (for the
+// alignment and, back in double, the pose error), and per body segment the angular speed of its
+// global orientation between consecutive frames (what a gyroscope sees), in rad/s.
 struct PreparedTake {
-  std::vector<Pose> normalised;
-  std::vector<std::array<EulerDeg, kSegmentCount>> euler;
+  const Take* take = nullptr;
+  OrientationSequence sequence;
   std::array<std::vector<double>, kSegmentCount> speed;  // frames - 1 values
   std::vector<double> time_s;
   std::vector<std::size_t> milestones;
   double rate_hz = 100;
-  OrientationSequence sequence;
 };
 
 Result<PreparedTake> Prepare(const Take& take, const char* which) {
@@ -46,11 +45,11 @@ Result<PreparedTake> Prepare(const Take& take, const char* which) {
   if (!milestones.ok()) return milestones.status().WithContext(where);
 
   PreparedTake p;
+  p.take = &take;
   p.milestones = std::move(milestones.value());
   p.rate_hz = take.info.rate_hz;
   const std::size_t n = take.frames.size();
-  p.normalised.resize(n);
-  p.euler.resize(n);
+  p.sequence = OrientationSequence(n);
   p.time_s.resize(n);
   for (auto& s : p.speed) s.resize(n - 1);
   Pose previous_global{};
@@ -63,12 +62,7 @@ Result<PreparedTake> Prepare(const Take& take, const char* which) {
     previous_time = frame.time_s;
     p.time_s[f] = frame.time_s;
     const Pose global = ToGlobal(frame.pose);
-    p.normalised[f] = HeadingNormalisedGlobal(frame.pose);
-    for (Segment s : kAllSegments) {
-      // The seed's metric on relative orientations, the pelvis with its heading removed.
-      const Quat& q = s == Segment::kPelvis ? p.normalised[f][Index(s)] : frame.pose[Index(s)];
-      p.euler[f][Index(s)] = EulerFromQuat(q);
-    }
+    p.sequence.Set(f, HeadingNormalisedGlobal(frame.pose));
     if (f > 0) {
       const double dt = p.time_s[f] - p.time_s[f - 1];
       const double step = dt > 0 ? dt : 1.0 / p.rate_hz;
@@ -78,8 +72,18 @@ Result<PreparedTake> Prepare(const Take& take, const char* which) {
     }
     previous_global = global;
   }
-  p.sequence = OrientationSequence(p.normalised);
   return p;
+}
+
+// The seed's metric compares Euler angles of relative orientations; the pelvis's is taken with
+// its heading removed, so that the direction the player faces does not count.
+std::array<EulerDeg, kSegmentCount> SeedEuler(const PreparedTake& p, std::size_t frame) {
+  std::array<EulerDeg, kSegmentCount> e;
+  const Pose& relative = p.take->frames[frame].pose;
+  for (std::size_t s = 0; s < kSegmentCount; ++s) {
+    e[s] = EulerFromQuat(s == Index(Segment::kPelvis) ? p.sequence.Get(frame, s) : relative[s]);
+  }
+  return e;
 }
 
 // Frames of routine segment k (1-based): milestone k-1 (the first frame for k = 1) to milestone
@@ -126,7 +130,8 @@ double FiniteMean(const std::vector<double>& v) {
 }
 
 SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const PreparedTake& player,
-                            const FeedbackOptions& options, double weight_sum) {
+                            const FeedbackOptions& options, double weight_sum,
+                            DtwWorkspace& workspace) {
   const FrameRange re = SegmentRange(expert, k);
   const FrameRange rp = SegmentRange(player, k);
   SegmentFeedback seg;
@@ -139,17 +144,16 @@ SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const P
   DtwOptions dtw;
   dtw.band_fraction = options.band_fraction;
   dtw.weights = options.weights;
-  const DtwPath path = Align(player.sequence, rp, expert.sequence, re, dtw);
+  const DtwPath path = Align(player.sequence, rp, expert.sequence, re, dtw, &workspace);
 
-  // Pose along the path, in double.
+  // Pose along the path, in double from the float orientations.
   std::array<double, kSegmentCount> geodesic{}, euler{};
   for (const auto& [pi, ei] : path.steps) {
-    const Pose& pp = player.normalised[rp.begin + pi];
-    const Pose& ep = expert.normalised[re.begin + ei];
-    const auto& pe = player.euler[rp.begin + pi];
-    const auto& ee = expert.euler[re.begin + ei];
+    const std::size_t pf = rp.begin + pi, ef = re.begin + ei;
+    const auto pe = SeedEuler(player, pf);
+    const auto ee = SeedEuler(expert, ef);
     for (std::size_t s = 0; s < kSegmentCount; ++s) {
-      geodesic[s] += GeodesicAngleDeg(ep[s], pp[s]);
+      geodesic[s] += GeodesicAngleDeg(expert.sequence.Get(ef, s), player.sequence.Get(pf, s));
       euler[s] += (std::abs(AngleDifferenceDeg(pe[s].yaw, ee[s].yaw)) +
                    std::abs(AngleDifferenceDeg(pe[s].pitch, ee[s].pitch)) +
                    std::abs(AngleDifferenceDeg(pe[s].roll, ee[s].roll))) / 3.0;
@@ -169,15 +173,16 @@ SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const P
     seg.pose.euler_deg += w * b.euler_deg;
     pose_score += w * PoseScore(b.geodesic_deg);
 
-    const std::vector<double> ps = Slice(player.speed[i], rp);
     const std::vector<double> es = Slice(expert.speed[i], re);
-    b.player_sparc = Sparc(ps, player.rate_hz);
-    b.expert_sparc = Sparc(es, expert.rate_hz);
-    b.player_ldlj = Ldlj(ps, player.rate_hz);
-    b.expert_ldlj = Ldlj(es, expert.rate_hz);
     const double expert_travel_deg =
         std::accumulate(es.begin(), es.end(), 0.0) / expert.rate_hz * kDegPerRad;
+    b.player_sparc = b.expert_sparc = b.player_ldlj = b.expert_ldlj = kNaN;
     if (options.weights[i] > 0 && expert_travel_deg >= kMovingDeg) {
+      const std::vector<double> ps = Slice(player.speed[i], rp);
+      b.player_sparc = Sparc(ps, player.rate_hz);
+      b.expert_sparc = Sparc(es, expert.rate_hz);
+      b.player_ldlj = Ldlj(ps, player.rate_hz);
+      b.expert_ldlj = Ldlj(es, expert.rate_hz);
       p_sparc.push_back(b.player_sparc);
       e_sparc.push_back(b.expert_sparc);
       p_ldlj.push_back(b.player_ldlj);
@@ -249,9 +254,10 @@ Result<Feedback> ComputeFeedback(const Take& expert_take, const Take& player_tak
   Feedback fb;
   const std::size_t count = std::max<std::size_t>(1, expert->milestones.size());
   fb.segments.reserve(count);
+  DtwWorkspace workspace;
   for (std::size_t k = 1; k <= count; ++k) {
-    fb.segments.push_back(
-        RateSegment(static_cast<std::uint32_t>(k), *expert, *player, options, weight_sum));
+    fb.segments.push_back(RateSegment(static_cast<std::uint32_t>(k), *expert, *player, options,
+                                      weight_sum, workspace));
   }
   double worst = std::numeric_limits<double>::infinity();
   for (const SegmentFeedback& s : fb.segments) {

@@ -35,7 +35,9 @@ const std::vector<Complex>& Twiddles(int bits) {
   return t;
 }
 
-// In-place iterative radix-2 decimation-in-time FFT of x.size() = 2^bits points.
+// In-place iterative radix-2 decimation-in-time FFT of x.size() = 2^bits points. The butterfly
+// is written out in real arithmetic: std::complex's operator* checks for NaN and calls a library
+// routine, several times slower here.
 void Fft(std::vector<Complex>& x, int bits) {
   const std::size_t n = x.size();
   for (std::size_t i = 1, j = 0; i < n; ++i) {  // bit-reversal permutation
@@ -44,25 +46,36 @@ void Fft(std::vector<Complex>& x, int bits) {
     j ^= bit;
     if (i < j) std::swap(x[i], x[j]);
   }
-  const std::vector<Complex>& w = Twiddles(bits);
+  // std::complex<double> is laid out as double[2] (C++ [complex.numbers]).
+  double* v = reinterpret_cast<double*>(x.data());
+  const double* w = reinterpret_cast<const double*>(Twiddles(bits).data());
   for (std::size_t len = 2, stride = n / 2; len <= n; len <<= 1, stride >>= 1) {
     const std::size_t half = len / 2;
     for (std::size_t start = 0; start < n; start += len) {
+      double* top = v + 2 * start;
+      double* bottom = v + 2 * (start + half);
       for (std::size_t k = 0; k < half; ++k) {
-        const Complex t = w[k * stride] * x[start + k + half];
-        x[start + k + half] = x[start + k] - t;
-        x[start + k] += t;
+        const double wr = w[2 * k * stride], wi = w[2 * k * stride + 1];
+        const double br = bottom[2 * k], bi = bottom[2 * k + 1];
+        const double tr = wr * br - wi * bi, ti = wr * bi + wi * br;
+        bottom[2 * k] = top[2 * k] - tr;
+        bottom[2 * k + 1] = top[2 * k + 1] - ti;
+        top[2 * k] += tr;
+        top[2 * k + 1] += ti;
       }
     }
   }
 }
 
 // |X[k]| for k = 0..n/2 of the n = 2^bits point DFT of `signal` zero-padded to n, computed as
-// an n/2-point complex FFT of the even and odd samples packed together.
-std::vector<double> MagnitudeSpectrum(const std::vector<double>& signal, int bits) {
+// an n/2-point complex FFT of the even and odd samples packed together. Buffers are reused
+// between calls on a thread.
+const std::vector<double>& MagnitudeSpectrum(const std::vector<double>& signal, int bits) {
+  thread_local std::vector<Complex> z;
+  thread_local std::vector<double> mag;
   const std::size_t n = std::size_t{1} << bits;
   const std::size_t h = n / 2;
-  std::vector<Complex> z(h, Complex(0, 0));
+  z.assign(h, Complex(0, 0));
   for (std::size_t i = 0; i < signal.size(); ++i) {
     if (i % 2 == 0) {
       z[i / 2].real(signal[i]);
@@ -72,14 +85,17 @@ std::vector<double> MagnitudeSpectrum(const std::vector<double>& signal, int bit
   }
   Fft(z, bits - 1);
   const std::vector<Complex>& w = Twiddles(bits);
-  std::vector<double> mag(h + 1);
+  mag.resize(h + 1);
   for (std::size_t k = 0; k <= h; ++k) {
+    // X[k] = E[k] + w^k O[k], E and O the spectra of the even and odd samples:
+    // E[k] = (Z[k] + conj Z[h-k]) / 2, O[k] = -i (Z[k] - conj Z[h-k]) / 2.
     const Complex zk = z[k % h];
-    const Complex zc = std::conj(z[(h - k) % h]);
-    const Complex even = 0.5 * (zk + zc);
-    const Complex odd = Complex(0, -0.5) * (zk - zc);
-    const Complex tw = k < h ? w[k] : Complex(-1, 0);
-    mag[k] = std::abs(even + tw * odd);
+    const Complex zc = z[(h - k) % h];
+    const double er = 0.5 * (zk.real() + zc.real()), ei = 0.5 * (zk.imag() - zc.imag());
+    const double orr = 0.5 * (zk.imag() + zc.imag()), oi = -0.5 * (zk.real() - zc.real());
+    const double wr = k < h ? w[k].real() : -1.0, wi = k < h ? w[k].imag() : 0.0;
+    const double xr = er + wr * orr - wi * oi, xi = ei + wr * oi + wi * orr;
+    mag[k] = std::sqrt(xr * xr + xi * xi);  // not std::abs: hypot is slow
   }
   return mag;
 }
@@ -98,17 +114,17 @@ double Sparc(const std::vector<double>& speed, double rate_hz) {
       static_cast<int>(std::ceil(std::log2(static_cast<double>(speed.size())))) +
       kSparcPaddingLevels;
   const std::size_t n = std::size_t{1} << bits;
-  std::vector<double> mag = MagnitudeSpectrum(speed, bits);
-  const double peak = *std::max_element(mag.begin(), mag.end());
+  const std::vector<double>& spectrum = MagnitudeSpectrum(speed, bits);
+  const double peak = *std::max_element(spectrum.begin(), spectrum.end());
   if (!(peak > 0)) return kNaN;
-  for (double& m : mag) m /= peak;
 
   const double df = rate_hz / static_cast<double>(n);
-  const std::size_t cut = std::min(mag.size() - 1,
+  const std::size_t cut = std::min(spectrum.size() - 1,
                                    static_cast<std::size_t>(std::floor(kSparcCutoffHz / df)));
   std::size_t first = cut + 1, last = 0;
+  auto mag = [&](std::size_t k) { return spectrum[k] / peak; };
   for (std::size_t k = 0; k <= cut; ++k) {
-    if (mag[k] >= kSparcAmplitudeThreshold) {
+    if (mag(k) >= kSparcAmplitudeThreshold) {
       if (first > cut) first = k;
       last = k;
     }
@@ -118,7 +134,7 @@ double Sparc(const std::vector<double>& speed, double rate_hz) {
   const double step = df / band_hz;
   double arc = 0;
   for (std::size_t k = first + 1; k <= last; ++k) {
-    const double dm = mag[k] - mag[k - 1];
+    const double dm = mag(k) - mag(k - 1);
     arc += std::sqrt(step * step + dm * dm);
   }
   return -arc;

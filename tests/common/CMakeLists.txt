@@ -12,6 +12,7 @@ add_executable(common_tests
   feedback_test.cpp
   smoothness_test.cpp
   synthetic_test.cpp
+  dtw_test.cpp
   json_test.cpp
 )
 target_link_libraries(common_tests PRIVATE emotion_common emotion_catch_main emotion_test_support

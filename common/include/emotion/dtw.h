@@ -20,8 +20,13 @@ class OrientationSequence {
   OrientationSequence() = default;
   // `poses` are the orientations to compare, typically HeadingNormalisedGlobal of each frame.
   explicit OrientationSequence(const std::vector<Pose>& poses);
+  // `frames` identity orientations, to be filled with Set().
+  explicit OrientationSequence(std::size_t frames);
 
   std::size_t frames() const { return frames_; }
+  void Set(std::size_t frame, const Pose& pose);
+  // Segment s of a frame, back in double (for reporting; exact to float precision).
+  Quat Get(std::size_t frame, std::size_t segment) const;
   // Component c (0 w, 1 x, 2 y, 3 z) of segment s, for every frame.
   const float* component(std::size_t segment, std::size_t c) const {
     return data_[segment][c].data();
@@ -62,10 +67,19 @@ struct DtwPath {
 float LocalCost(const OrientationSequence& a, std::size_t i, const OrientationSequence& b,
                 std::size_t j, const std::array<float, kSegmentCount>& weights);
 
+// Buffers that Align reuses from one call to the next (the band's step directions and the cost
+// rows), so that aligning many segments allocates and faults in memory once.
+struct DtwWorkspace {
+  std::vector<std::uint8_t> steps;  // only Align reads and writes these
+  std::vector<float> cost;
+  std::vector<double> prev, cur;
+};
+
 // Aligns range `ra` of `a` with range `rb` of `b`. Memory O(na * band) bytes for the path
 // directions plus O(nb) for the cost rows; time O(na * band * weighed segments). Both ranges must
 // be non-empty and inside their sequences.
+// `workspace` may be null (buffers are then allocated for this call).
 DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequence& b,
-              FrameRange rb, const DtwOptions& options);
+              FrameRange rb, const DtwOptions& options, DtwWorkspace* workspace = nullptr);
 
 }  // namespace emotion

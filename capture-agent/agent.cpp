@@ -68,6 +68,18 @@ void Agent::Stop() {
   if (timer_.joinable()) timer_.join();
 }
 
+bool Agent::Drain(std::chrono::milliseconds timeout) {
+  source_->Stop();
+  if (!uploader_) return false;
+  const auto deadline = Clock::now() + timeout;
+  while (Clock::now() < deadline) {
+    if (spool_->unacknowledged() == 0) return true;
+    // Acks arrive on the uploader's thread; they are few, so a short poll is enough here.
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return spool_->unacknowledged() == 0;
+}
+
 void Agent::OnSamples(std::span<const SensorSample> samples, bool complete) {
   std::vector<std::string> notices;
   {

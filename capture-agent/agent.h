@@ -39,6 +39,9 @@ class Agent final : public SampleSink {
   // Starts the source (failing as it does), the uploader and the status timer.
   Status Start();
   void Stop();
+  // Stops the sensors and waits, up to `timeout`, until the server has every recorded frame.
+  // True when it has. The uploader keeps running; Stop() ends it.
+  bool Drain(std::chrono::milliseconds timeout);
 
   // Full or heading reset after a countdown; replaces a countdown already running.
   void Calibrate(const CalibrationCommand& command);

@@ -195,6 +195,7 @@ int main(int argc, char** argv) {
     options.notice(login.status().message() + "; recording only, nothing is uploaded");
   }
 
+  const bool uploading = options.upload.has_value();
   Result<std::unique_ptr<Agent>> agent = Agent::Create(std::move(options), std::move(*source), std::move(map));
   if (!agent.ok()) return Fail(agent.status().message());
   if (Status s = (*agent)->Start(); !s.ok()) return Fail(s.message());
@@ -214,6 +215,11 @@ int main(int argc, char** argv) {
     } else if (c == 'q') {
       break;
     }
+  }
+  // Give the upload a moment to finish; what it does not send stays in the spool for next time.
+  if (!(*agent)->Drain(std::chrono::seconds(5)) && uploading) {
+    std::fprintf(stderr, "\r\033[K%llu frames not yet uploaded stay in the spool for the next run\n",
+                 static_cast<unsigned long long>((*agent)->spool().unacknowledged()));
   }
   (*agent)->Stop();
   if (tty) std::fprintf(stderr, "\n");

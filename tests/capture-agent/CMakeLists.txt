@@ -1,6 +1,6 @@
 # Tests of the capture agent (issue 5): sources against fakes that speak the real wire protocols
 # (a pseudo-terminal Xbus device, loopback UDP SlimeVR trackers), and the spool against the real
-# session server.
+# session server (the emotion-server program, a real SQLite file).
 add_executable(agent_tests
   fake_xbus_device.cpp
   xbus_test.cpp
@@ -12,3 +12,16 @@ add_executable(agent_tests
 target_link_libraries(agent_tests PRIVATE emotion_agent_lib emotion_catch_main emotion_test_support
                       emotion_warnings util)
 catch_discover_tests(agent_tests TEST_PREFIX "agent: ")
+
+# Against the real server: only when the server is built.
+if(TARGET emotion-server)
+  add_executable(agent_server_tests
+    server_process.cpp
+    spool_server_test.cpp
+  )
+  target_link_libraries(agent_server_tests PRIVATE emotion_agent_lib emotion_proto emotion_catch_main
+                        emotion_test_support emotion_warnings)
+  target_compile_definitions(agent_server_tests PRIVATE EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>")
+  add_dependencies(agent_server_tests emotion-server)
+  catch_discover_tests(agent_server_tests TEST_PREFIX "agent: ")
+endif()

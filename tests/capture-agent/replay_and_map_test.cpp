@@ -62,7 +62,7 @@ TEST_CASE("Replay: a missing or broken file is refused with its name", "[replay]
   CHECK_FALSE(ReplaySource::Open(dir.file("none.take"), 0).ok());
 }
 
-TEST_CASE("Sensor map: parse, format, errors with line numbers", "[map]") {
+TEST_CASE("Sensor map: parse and format; errors name the line", "[map]") {
   const std::string text =
       "# a comment\n"
       "pelvis xsens:00500100\n"
@@ -87,7 +87,7 @@ TEST_CASE("Sensor map: parse, format, errors with line numbers", "[map]") {
   CHECK_FALSE(SensorMap::Parse(std::string(kMaxMapFileBytes + 1, '#'), "m").ok());
 }
 
-TEST_CASE("Sensor map: resolution by key, position, name and arrival order", "[map]") {
+TEST_CASE("Sensor map: resolution by key or position or name or arrival order", "[map]") {
   auto map = *SensorMap::Parse("chest xsens:bus2\npelvis xsens:00500100\n", "m");
   CHECK(map.Resolve({"xsens:00500100", "xsens:bus1", Identity(), {}}) == Segment::kPelvis);
   CHECK(map.Resolve({"xsens:00500177", "xsens:bus2", Identity(), {}}) == Segment::kChest);
@@ -104,7 +104,7 @@ TEST_CASE("Sensor map: resolution by key, position, name and arrival order", "[m
   CHECK_FALSE(assigned);
 }
 
-TEST_CASE("Assembler: single-sensor sets wait for every live sensor, not for silent ones", "[assembler]") {
+TEST_CASE("Assembler: single-sensor sets wait for every live sensor but not for silent ones", "[assembler]") {
   auto map = *SensorMap::Parse("pelvis slimevr:a/0\nchest slimevr:a/1\n", "m");
   PoseAssembler body(map, 0.5);
   std::vector<std::string> notices;
@@ -142,7 +142,7 @@ TEST_CASE("Assembler: single-sensor sets wait for every live sensor, not for sil
   CHECK(notices.size() == 1);
 }
 
-TEST_CASE("Assembler: dropped counts, health and heading reset", "[assembler]") {
+TEST_CASE("Assembler: dropped counts and health and heading reset", "[assembler]") {
   PoseAssembler body{SensorMap{}};
   std::vector<std::string> notices;
   std::vector<SensorSample> set;

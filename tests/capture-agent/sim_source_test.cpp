@@ -26,7 +26,7 @@ std::unique_ptr<SimSource> MakeSim(const std::string& options) {
 
 CoachEvent Reached(std::uint32_t k) { return {CoachEvent::Kind::kMilestoneReached, k, 0}; }
 
-TEST_CASE("Sim: waits in the start pose, reacts, moves with minimum jerk, holds", "[sim]") {
+TEST_CASE("Sim: waits in the start pose then reacts and moves with minimum jerk and holds", "[sim]") {
   auto routine = BuiltinRoutine("sun-salutation");
   REQUIRE(routine.ok());
   auto sim = MakeSim("reaction=0.5");
@@ -106,7 +106,7 @@ TEST_CASE("Sim: hidden mounting is undone by a full reset during the calibration
   CHECK(MaxAngleDeg(after->relative, sim->body_pose()) < 1e-6);
 }
 
-TEST_CASE("Sim: noise, tremor and drift perturb the sensors, deterministically per seed", "[sim]") {
+TEST_CASE("Sim: noise and tremor and drift perturb the sensors deterministically per seed", "[sim]") {
   auto quiet = MakeSim("");
   auto noisy = MakeSim("noise=1,seed=3");
   auto noisy_again = MakeSim("noise=1,seed=3");

@@ -194,7 +194,7 @@ TEST_CASE("SlimeVR: out-of-order and duplicate packet numbers are dropped", "[sl
   CHECK(sink.dropped_for(t.key(0)) == 2);
 }
 
-TEST_CASE("SlimeVR: a tracker that goes quiet is reported by name, and again when back", "[slimevr]") {
+TEST_CASE("SlimeVR: a tracker that goes quiet is reported by name and again when back", "[slimevr]") {
   RecordingSink sink;
   SlimeVrSource source(LoopbackOptions());
   REQUIRE(source.Start(sink).ok());
@@ -213,7 +213,7 @@ TEST_CASE("SlimeVR: a tracker that goes quiet is reported by name, and again whe
   CHECK(sink.WaitFor([&] { return has("is back"); }));
 }
 
-TEST_CASE("SlimeVR: bundles, battery, signal, legacy rotation and ping", "[slimevr]") {
+TEST_CASE("SlimeVR: bundles and battery and signal and legacy rotation and ping", "[slimevr]") {
   RecordingSink sink;
   SlimeVrSource source(LoopbackOptions());
   REQUIRE(source.Start(sink).ok());
@@ -261,7 +261,7 @@ TEST_CASE("SlimeVR: bundles, battery, signal, legacy rotation and ping", "[slime
   CHECK(Bytes(echo->begin() + 12, echo->end()) == Bytes{0x12, 0x34, 0x56, 0x78});
 }
 
-TEST_CASE("SlimeVR: garbage, NaN and non-unit rotations are dropped, never crash", "[slimevr]") {
+TEST_CASE("SlimeVR: garbage and NaN and non-unit rotations are dropped and never crash", "[slimevr]") {
   RecordingSink sink;
   SlimeVrSource source(LoopbackOptions());
   REQUIRE(source.Start(sink).ok());

@@ -65,7 +65,7 @@ TEST_CASE("Xbus Master: configuration sequence for ten MTx", "[xsens]") {
   source.Stop();
 }
 
-TEST_CASE("Xbus Master: ten MTx stream, each sample keyed by device id and bus position", "[xsens]") {
+TEST_CASE("Xbus Master: ten MTx stream with each sample keyed by device id and bus position", "[xsens]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   RecordingSink sink;
   XsensSource source(FastOptions(device.path()));
@@ -160,7 +160,7 @@ TEST_CASE("WakeUp is acknowledged during configuration", "[xsens]") {
   CHECK(acked);
 }
 
-TEST_CASE("MTi with MTData2: quaternion, packet counter, sample time", "[xsens]") {
+TEST_CASE("MTi with MTData2: quaternion and packet counter and sample time", "[xsens]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kMtiMtData2);
   RecordingSink sink;
   XsensSource source(FastOptions(device.path()));

@@ -11,6 +11,7 @@ add_executable(server_tests
   durability_test.cpp
   storage_test.cpp
   accounts_test.cpp
+  watcher_test.cpp
 )
 target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_catch_main
                       emotion_test_support emotion_warnings)

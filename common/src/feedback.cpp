@@ -19,7 +19,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Score mappings (docs/coach.md, "Scores"): 50 points at these values.
 constexpr double kPoseHalfScoreDeg = 15.0;     // mean geodesic error of a body segment
 constexpr double kTempoHalfScoreRatio = 1.5;   // player duration / expert duration, or inverse
-constexpr double kSmoothnessScaleSparc = 2.0;  // SPARC deficit for 100 e^-1 points
+constexpr double kSmoothnessScaleSparc = 3.0;  // SPARC deficit for 100 e^-1 points
 // A body segment whose expert rotates less than this in a routine segment does not move there;
 // its smoothness is not rated (the SPARC of a still segment is that of its sensor noise).
 constexpr double kMovingDeg = 10.0;

@@ -1,6 +1,7 @@
 # emotionctl's command-line behaviour, run as the real program.
 add_executable(emotionctl_tests
   local_commands_test.cpp
+  feedback_cli_test.cpp
   report_test.cpp
 )
 target_link_libraries(emotionctl_tests PRIVATE emotionctl_lib emotion_catch_main emotion_test_support

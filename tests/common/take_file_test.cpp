@@ -273,7 +273,7 @@ TEST_CASE("a lone block must be exactly one whole block", "[take_file]") {
   CHECK(DecodeFrameBlock(EncodeFrameBlock({})).ok());
 }
 
-TEST_CASE("TakeWriter appends in blocks; OpenForAppend cuts a torn block and continues",
+TEST_CASE("TakeWriter appends in blocks, OpenForAppend cuts a torn block and continues",
           "[take_file]") {
   std::mt19937_64 rng(11);
   const Take take = RandomTake(rng, 50);

@@ -25,7 +25,7 @@ inline float HalfAngle(float dot) {
 // for AVX2 and for plain x86-64, the loader picking the one this processor runs
 // (GCC function multi-versioning); elsewhere just once.
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
-__attribute__((target_clones("avx2", "default")))
+__attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 void AccumulateCost(float* __restrict out, std::size_t width, float weight, float aw, float ax,
                     float ay, float az, const float* __restrict bw, const float* __restrict bx,

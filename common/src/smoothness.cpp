@@ -35,21 +35,30 @@ const std::vector<Complex>& Twiddles(int bits) {
   return t;
 }
 
-// In-place iterative radix-2 decimation-in-time FFT of x.size() = 2^bits points. The butterfly
-// is written out in real arithmetic: std::complex's operator* checks for NaN and calls a library
-// routine, several times slower here.
-void Fft(std::vector<Complex>& x, int bits) {
+// The FFT of x, 2^bits points of which only the first `filled` may be non-zero (the rest is
+// zero padding): an iterative radix-2 decimation-in-time FFT whose first stages are skipped.
+// After the bit-reversal permutation, a block of 2^skip consecutive points holds one input value
+// and zeros when filled <= 2^(bits - skip); the first `skip` stages turn such a block into that
+// value repeated (the DFT of a unit impulse is constant). So each value is written to its block
+// and the butterflies start at blocks of 2^(skip + 1). The butterfly is written out in real
+// arithmetic: std::complex's operator* checks for NaN and calls a library routine.
+void PaddedFft(std::vector<Complex>& x, std::size_t filled, int bits) {
   const std::size_t n = x.size();
-  for (std::size_t i = 1, j = 0; i < n; ++i) {  // bit-reversal permutation
-    std::size_t bit = n >> 1;
-    for (; j & bit; bit >>= 1) j ^= bit;
-    j ^= bit;
-    if (i < j) std::swap(x[i], x[j]);
+  int skip = 0;
+  while (skip < bits && (filled << (skip + 1)) <= n) ++skip;
+  std::vector<Complex> input(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(filled));
+  std::fill(x.begin(), x.end(), Complex(0, 0));
+  for (std::size_t i = 0; i < filled; ++i) {
+    std::size_t r = 0;
+    for (int b = 0; b < bits; ++b) r |= ((i >> b) & 1u) << (bits - 1 - b);
+    std::fill(x.begin() + static_cast<std::ptrdiff_t>(r),
+              x.begin() + static_cast<std::ptrdiff_t>(r + (std::size_t{1} << skip)), input[i]);
   }
   // std::complex<double> is laid out as double[2] (C++ [complex.numbers]).
   double* v = reinterpret_cast<double*>(x.data());
   const double* w = reinterpret_cast<const double*>(Twiddles(bits).data());
-  for (std::size_t len = 2, stride = n / 2; len <= n; len <<= 1, stride >>= 1) {
+  for (std::size_t len = std::size_t{2} << skip, stride = n >> (skip + 1); len <= n;
+       len <<= 1, stride >>= 1) {
     const std::size_t half = len / 2;
     for (std::size_t start = 0; start < n; start += len) {
       double* top = v + 2 * start;
@@ -83,7 +92,7 @@ const std::vector<double>& MagnitudeSpectrum(const std::vector<double>& signal, 
       z[i / 2].imag(signal[i]);
     }
   }
-  Fft(z, bits - 1);
+  PaddedFft(z, (signal.size() + 1) / 2, bits - 1);
   const std::vector<Complex>& w = Twiddles(bits);
   mag.resize(h + 1);
   for (std::size_t k = 0; k <= h; ++k) {

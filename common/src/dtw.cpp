@@ -38,6 +38,38 @@ void AccumulateCost(float* __restrict out, std::size_t width, float weight, floa
   }
 }
 
+// The same for four rows at once (four frames of a against the same run of b), so that b is
+// read from memory once for four rows: the loop is bound by loads, not arithmetic.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+void AccumulateCost4(float* __restrict out, std::size_t stride, std::size_t width, float weight,
+                     const float* __restrict a, const float* __restrict bw,
+                     const float* __restrict bx, const float* __restrict by,
+                     const float* __restrict bz) {
+  // a: w, x, y, z of each of the four rows; out: four rows of `stride` floats.
+  const float a0w = a[0], a0x = a[1], a0y = a[2], a0z = a[3];
+  const float a1w = a[4], a1x = a[5], a1y = a[6], a1z = a[7];
+  const float a2w = a[8], a2x = a[9], a2y = a[10], a2z = a[11];
+  const float a3w = a[12], a3x = a[13], a3y = a[14], a3z = a[15];
+  float* __restrict o0 = out;
+  float* __restrict o1 = out + stride;
+  float* __restrict o2 = out + 2 * stride;
+  float* __restrict o3 = out + 3 * stride;
+  auto term = [=](float dot) {
+    float d = std::abs(dot);
+    d = d < 1.0f ? d : 1.0f;
+    return weight * std::sqrt(1.0f - d) * (kAcos0 + d * (kAcos1 + d * (kAcos2 + d * kAcos3)));
+  };
+  for (std::size_t j = 0; j < width; ++j) {
+    const float w = bw[j], x = bx[j], y = by[j], z = bz[j];
+    o0[j] += term(a0w * w + a0x * x + a0y * y + a0z * z);
+    o1[j] += term(a1w * w + a1x * x + a1y * y + a1z * z);
+    o2[j] += term(a2w * w + a2x * x + a2y * y + a2z * z);
+    o3[j] += term(a3w * w + a3x * x + a3y * y + a3z * z);
+  }
+}
+
 enum Step : std::uint8_t { kDiagonal = 0, kFromA = 1, kFromB = 2 };
 
 // The band of row i: columns [lo, hi] of nb.
@@ -123,12 +155,7 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
 
   const std::vector<Band> bands = MakeBands(na, nb, options.band_fraction, options.max_cells);
   std::vector<std::size_t> row_start(na + 1, 0);
-  std::size_t widest = 0;
-  for (std::size_t i = 0; i < na; ++i) {
-    const std::size_t w = bands[i].hi - bands[i].lo + 1;
-    row_start[i + 1] = row_start[i] + w;
-    widest = std::max(widest, w);
-  }
+  for (std::size_t i = 0; i < na; ++i) row_start[i + 1] = row_start[i] + bands[i].hi - bands[i].lo + 1;
 
   // Weighed segments only; the factor 2 of the geodesic angle folded into the weight.
   std::array<std::size_t, kSegmentCount> segs{};
@@ -144,8 +171,13 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
   // Every cell of the band is written before it is read: no need to clear old contents.
   std::vector<std::uint8_t>& steps = ws.steps;
   if (steps.size() < row_start[na]) steps.resize(row_start[na]);
-  std::vector<float>& cost = ws.cost;
-  if (cost.size() < widest) cost.resize(widest);
+  constexpr std::size_t kBlock = 4;
+  std::vector<float>& cost = ws.cost;  // kBlock rows of local costs
+  std::size_t widest_block = 0;
+  for (std::size_t i = 0; i < na; i += kBlock) {
+    widest_block = std::max(widest_block, bands[std::min(na, i + kBlock) - 1].hi - bands[i].lo + 1);
+  }
+  if (cost.size() < kBlock * widest_block) cost.resize(kBlock * widest_block);
   constexpr double kInf = std::numeric_limits<double>::infinity();
   // Row -1: only the virtual cell before (0, 0) is reachable, so (0, 0) starts the path.
   std::vector<double>& prev = ws.prev;
@@ -154,20 +186,40 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
   cur.assign(nb + 1, kInf);
   prev[0] = 0;
 
+  std::size_t block_lo = 0, block_stride = 0, block_end = 0;
   for (std::size_t i = 0; i < na; ++i) {
     const Band band = bands[i];
-    const std::size_t width = band.hi - band.lo + 1;
-    std::fill(cost.begin(), cost.begin() + static_cast<std::ptrdiff_t>(width), 0.0f);
-    for (std::size_t k = 0; k < nsegs; ++k) {
-      const std::size_t s = segs[k];
-      const float w = seg_weight[k];
-      const std::size_t ai = ra.begin + i;
-      const float aw = a.component(s, 0)[ai], ax = a.component(s, 1)[ai];
-      const float ay = a.component(s, 2)[ai], az = a.component(s, 3)[ai];
-      const std::size_t off = rb.begin + band.lo;
-      AccumulateCost(cost.data(), width, w, aw, ax, ay, az, b.component(s, 0) + off,
-                     b.component(s, 1) + off, b.component(s, 2) + off, b.component(s, 3) + off);
+    if (i == block_end) {
+      // The local costs of rows i .. i+3 over the union of their bands.
+      block_end = std::min(na, i + kBlock);
+      block_lo = band.lo;
+      block_stride = bands[block_end - 1].hi - block_lo + 1;
+      const std::size_t rows = block_end - i;
+      std::fill(cost.begin(), cost.begin() + static_cast<std::ptrdiff_t>(kBlock * block_stride), 0.0f);
+      for (std::size_t k = 0; k < nsegs; ++k) {
+        const std::size_t s = segs[k];
+        const std::size_t off = rb.begin + block_lo;
+        const float* bw = b.component(s, 0) + off;
+        const float* bx = b.component(s, 1) + off;
+        const float* by = b.component(s, 2) + off;
+        const float* bz = b.component(s, 3) + off;
+        float rows_a[4 * kBlock];
+        for (std::size_t r = 0; r < rows; ++r) {
+          for (std::size_t c = 0; c < 4; ++c) rows_a[4 * r + c] = a.component(s, c)[ra.begin + i + r];
+        }
+        if (rows == kBlock) {
+          AccumulateCost4(cost.data(), block_stride, block_stride, seg_weight[k], rows_a, bw, bx, by, bz);
+        } else {
+          for (std::size_t r = 0; r < rows; ++r) {
+            AccumulateCost(cost.data() + r * block_stride, block_stride, seg_weight[k],
+                           rows_a[4 * r], rows_a[4 * r + 1], rows_a[4 * r + 2], rows_a[4 * r + 3],
+                           bw, bx, by, bz);
+          }
+        }
+      }
     }
+    // Blocks start at multiples of kBlock.
+    const float* row_cost = cost.data() + (i % kBlock) * block_stride + (band.lo - block_lo);
 
     // prev and cur hold columns -1 .. nb-1 at indices 0 .. nb. Column lo - 1 of this row and
     // the columns the next row reads beyond this row's hi are set to infinity, so the loop
@@ -189,7 +241,7 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
         best = left;
         step = kFromB;
       }
-      left = best + static_cast<double>(cost[j - band.lo]);
+      left = best + static_cast<double>(row_cost[j - band.lo]);
       here[j + 1] = left;
       row_steps[j - band.lo] = step;
     }

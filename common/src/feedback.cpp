@@ -37,9 +37,13 @@ struct PreparedTake {
   double rate_hz = 100;
 };
 
-Result<PreparedTake> Prepare(const Take& take, const char* which) {
+Result<PreparedTake> Prepare(const Take& take, const char* which, std::size_t max_frames) {
   const std::string where = std::string(which) + " take";
   if (take.frames.empty()) return Status::InvalidArgument("the " + where + " has no frames");
+  if (take.frames.size() > max_frames) {
+    return Status::InvalidArgument("the " + where + " has " + std::to_string(take.frames.size()) +
+                                   " frames; feedback takes at most " + std::to_string(max_frames));
+  }
   if (Status s = ValidateInfo(take.info); !s.ok()) return s.WithContext(where);
   auto milestones = MilestoneFrames(take);
   if (!milestones.ok()) return milestones.status().WithContext(where);
@@ -240,9 +244,9 @@ Result<Feedback> ComputeFeedback(const Take& expert_take, const Take& player_tak
     return Status::InvalidArgument("the player take is of routine '" + player_take.info.routine +
                                    "', the expert take of '" + expert_take.info.routine + "'");
   }
-  auto expert = Prepare(expert_take, "expert");
+  auto expert = Prepare(expert_take, "expert", options.max_frames);
   if (!expert.ok()) return expert.status();
-  auto player = Prepare(player_take, "player");
+  auto player = Prepare(player_take, "player", options.max_frames);
   if (!player.ok()) return player.status();
   if (expert->milestones.size() != player->milestones.size()) {
     return Status::InvalidArgument(

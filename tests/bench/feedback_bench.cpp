@@ -54,11 +54,13 @@ Take Player(const Take& expert) {
   return MakeSyntheticPlayer(expert, o);
 }
 
-void Run(benchmark::State& state, const Routine& routine) {
+void Run(benchmark::State& state, const Routine& routine, double band_fraction = 0.25) {
   const Take expert = MakeExpertTake(routine);
   const Take player = Player(expert);
+  FeedbackOptions options;
+  options.band_fraction = band_fraction;
   for (auto _ : state) {
-    auto fb = ComputeFeedback(expert, player);
+    auto fb = ComputeFeedback(expert, player, options);
     if (!fb.ok()) {
       state.SkipWithError(fb.status().message().c_str());
       break;
@@ -72,9 +74,12 @@ void Run(benchmark::State& state, const Routine& routine) {
 
 void BM_FeedbackSunRounds(benchmark::State& state) { Run(state, SunRounds(10)); }
 void BM_FeedbackLongMovements(benchmark::State& state) { Run(state, LongMovements()); }
+// The same with a band of 10% instead of 25%: the cost grows with the band's width.
+void BM_FeedbackLongMovementsBand10(benchmark::State& state) { Run(state, LongMovements(), 0.1); }
 
 BENCHMARK(BM_FeedbackSunRounds)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FeedbackLongMovements)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FeedbackLongMovementsBand10)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

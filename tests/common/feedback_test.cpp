@@ -223,6 +223,14 @@ TEST_CASE("Bad input gets a clear error") {
   broken.frames[5].pose[Index(Segment::kThighL)] = Quat(std::numeric_limits<double>::quiet_NaN(), 0, 0, 0);
   CHECK(Contains(Error(SunExpert(), broken), "player take: frame 5: segment thigh_l"));
 
+  FeedbackOptions short_takes;
+  short_takes.max_frames = 100;
+  auto too_long = ComputeFeedback(SunExpert(), SunExpert(), short_takes);
+  REQUIRE_FALSE(too_long.ok());
+  CHECK(Contains(too_long.status().message(),
+                 "the expert take has " + std::to_string(SunExpert().frames.size()) +
+                     " frames; feedback takes at most 100"));
+
   FeedbackOptions no_weights;
   no_weights.weights.fill(0);
   auto fb = ComputeFeedback(SunExpert(), SunExpert(), no_weights);

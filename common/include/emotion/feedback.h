@@ -20,6 +20,9 @@ struct FeedbackOptions {
   // Seconds the expert waited at the gate for each milestone k (index k-1); empty if unknown.
   std::vector<double> wait_s;
   std::size_t worst_bones = 3;  // how many body segments to name per segment
+  // Longer takes are refused: memory is about 250 bytes a frame for each take (2.8 hours of a
+  // 100 Hz take at the default).
+  std::size_t max_frames = 1'000'000;
 };
 
 struct BoneFeedback {

@@ -87,7 +87,7 @@ TEST_CASE("synth puts a fault where asked and feedback --json finds it there") {
   CHECK(parsed->overall.score < 100);
 }
 
-TEST_CASE("feedback prints a table; a take against itself scores 100") {
+TEST_CASE("feedback prints a table, and a take against itself scores 100") {
   Folder f;
   const Run r = Ctl(f.dir, "feedback --expert " + f.expert + " --player " + f.expert);
   INFO(r.err);

@@ -230,17 +230,14 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
     double left = kInf;
     here[band.lo] = kInf;
     for (std::size_t j = band.lo; j <= band.hi; ++j) {
+      // Written as selects, not branches: which step wins is data-dependent and mispredicts.
       const double diag = up[j], from_a = up[j + 1];
-      double best = diag;
-      std::uint8_t step = kDiagonal;
-      if (from_a < best) {
-        best = from_a;
-        step = kFromA;
-      }
-      if (left < best) {
-        best = left;
-        step = kFromB;
-      }
+      const bool a_wins = from_a < diag;
+      double best = a_wins ? from_a : diag;
+      std::uint8_t step = a_wins ? kFromA : kDiagonal;
+      const bool b_wins = left < best;
+      best = b_wins ? left : best;
+      step = b_wins ? static_cast<std::uint8_t>(kFromB) : step;
       left = best + static_cast<double>(row_cost[j - band.lo]);
       here[j + 1] = left;
       row_steps[j - band.lo] = step;

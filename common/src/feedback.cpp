@@ -199,10 +199,15 @@ SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const P
   const double expert_s = seg.expert_end_s - seg.expert_start_s;
   const double player_s = seg.player_end_s - seg.player_start_s;
   seg.timing.tempo_ratio = expert_s > 0 ? player_s / expert_s : (player_s > 0 ? kNaN : 1.0);
-  seg.timing.score = TimingScore(seg.timing.tempo_ratio);
   if (k - 1 < options.wait_s.size() && std::isfinite(options.wait_s[k - 1])) {
     seg.timing.wait_s = std::max(0.0, options.wait_s[k - 1]);
   }
+  double required_hold_s = 0;
+  if (k - 1 < options.gate_hold_s.size() && std::isfinite(options.gate_hold_s[k - 1])) {
+    required_hold_s = std::clamp(options.gate_hold_s[k - 1], 0.0, seg.timing.wait_s);
+  }
+  const double scored_s = std::max(0.0, player_s - required_hold_s);
+  seg.timing.score = TimingScore(expert_s > 0 ? scored_s / expert_s : seg.timing.tempo_ratio);
 
   seg.smoothness.player_sparc = FiniteMean(p_sparc);
   seg.smoothness.expert_sparc = FiniteMean(e_sparc);

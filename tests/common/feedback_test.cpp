@@ -258,6 +258,44 @@ TEST_CASE("The gate's waiting time is reported per segment") {
   CHECK(fb.segments[3].timing.wait_s == 0);
 }
 
+TEST_CASE("The gate's required hold does not count against the player's timing") {
+  // A live player who follows the expert exactly: each segment ends when the gate completes,
+  // one hold (1 s) after the expert reached the milestone, so it is 1 s longer than the expert's.
+  const auto markers = Markers(SunExpert());
+  std::vector<double> lengths;
+  for (std::size_t k = 0; k < markers.size(); ++k) {
+    const double begin = k == 0 ? 0.0 : SunExpert().frames[markers[k - 1]].time_s;
+    lengths.push_back(SunExpert().frames[markers[k]].time_s - begin);
+  }
+  SyntheticPlayerOptions o;
+  for (double len : lengths) o.tempo.push_back((len + 1.0) / len);
+  const Take live = Player(o);
+
+  FeedbackOptions unknown;
+  const Feedback raw = Rate(live, unknown);
+  FeedbackOptions known;
+  known.wait_s.assign(lengths.size(), 1.0);
+  known.gate_hold_s.assign(lengths.size(), 1.0);
+  const Feedback fair = Rate(live, known);
+  FeedbackOptions late = known;
+  late.wait_s.assign(lengths.size(), 3.0);  // kept the expert waiting 2 s more than the hold
+  const Feedback slow = Rate(MakeSyntheticPlayer(SunExpert(), [&] {
+                          SyntheticPlayerOptions l;
+                          for (double len : lengths) l.tempo.push_back((len + 3.0) / len);
+                          return l;
+                        }()),
+                        late);
+  for (std::size_t k = 0; k < lengths.size(); ++k) {
+    CAPTURE(k);
+    CHECK(raw.segments[k].timing.tempo_ratio > 1.1);
+    CHECK(raw.segments[k].timing.score < 95);
+    CHECK(fair.segments[k].timing.tempo_ratio == Approx(raw.segments[k].timing.tempo_ratio));
+    CHECK(fair.segments[k].timing.wait_s == 1.0);
+    CHECK(fair.segments[k].timing.score > 99.5);
+    CHECK(slow.segments[k].timing.score < 90);
+  }
+}
+
 TEST_CASE("Feedback JSON has the documented shape and reads back") {
   const Feedback fb = Rate(Player(Fault(Segment::kForearmL, 20, {4})));
   const std::string json = FeedbackToJson(fb);

@@ -19,6 +19,11 @@ struct FeedbackOptions {
   std::array<double, kSegmentCount> weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
   // Seconds the expert waited at the gate for each milestone k (index k-1); empty if unknown.
   std::vector<double> wait_s;
+  // Seconds the gate made the player hold milestone k (index k-1: the routine milestone's
+  // GateConfig::hold_s). In a live session the player's segment k ends when the gate completes,
+  // so it includes this hold, which is no fault of the player's: the timing score leaves out
+  // min(wait_s, gate_hold_s). Empty: nothing is left out.
+  std::vector<double> gate_hold_s;
   std::size_t worst_bones = 3;  // how many body segments to name per segment
   // Longer takes are refused: memory is about 250 bytes a frame for each take (2.8 hours of a
   // 100 Hz take at the default).

@@ -41,6 +41,7 @@ Spool::Spool(std::string path, TakeInfo info) : path_(std::move(path)), info_(st
 Spool::~Spool() {
   std::lock_guard lock(mu_);
   if (writer_) (void)writer_->Close();
+  (void)SaveStateLocked();
 }
 
 Result<std::unique_ptr<Spool>> Spool::Open(const std::string& path, const TakeInfo& info, std::string* notice) {
@@ -83,16 +84,22 @@ Status Spool::StartFreshLocked() {
   return SaveStateLocked();
 }
 
-Status Spool::SaveStateLocked() {
-  const std::string tmp = StatePath(path_) + ".tmp";
+Status Spool::WriteState(const std::string& path, const SpoolState& state) {
+  const std::string tmp = StatePath(path) + ".tmp";
   {
     std::ofstream f(tmp, std::ios::trunc);
-    f << kStateMagic << "\nsession " << state_.session_id << "\noffset " << state_.offset << "\nacked " << state_.acked
+    f << kStateMagic << "\nsession " << state.session_id << "\noffset " << state.offset << "\nacked " << state.acked
       << "\n";
     if (!f.flush()) return Status::Io("cannot write " + tmp);
   }
-  if (std::rename(tmp.c_str(), StatePath(path_).c_str()) != 0) return Status::Io("cannot replace " + StatePath(path_));
+  if (std::rename(tmp.c_str(), StatePath(path).c_str()) != 0) return Status::Io("cannot replace " + StatePath(path));
   return Status::Ok();
+}
+
+Status Spool::SaveStateLocked() {
+  std::lock_guard file_lock(state_file_mu_);
+  last_state_save_ = std::chrono::steady_clock::now();
+  return WriteState(path_, state_);
 }
 
 // Loads frames with sequence in (after, after + kBacklogChunk] from the file into pending_ when
@@ -160,11 +167,21 @@ bool Spool::WaitForFrameAfter(std::uint64_t after, std::chrono::steady_clock::ti
 void Spool::WakeWaiters() { cv_.notify_all(); }
 
 Status Spool::Acknowledge(std::uint64_t durable) {
-  std::lock_guard lock(mu_);
-  if (durable <= state_.acked) return Status::Ok();
-  state_.acked = std::min(durable, state_.offset + frames_in_file_);
-  while (!pending_.empty() && pending_.front().sequence <= state_.acked) pending_.pop_front();
-  return SaveStateLocked();
+  SpoolState snapshot;
+  {
+    std::lock_guard lock(mu_);
+    if (durable <= state_.acked) return Status::Ok();
+    state_.acked = std::min(durable, state_.offset + frames_in_file_);
+    while (!pending_.empty() && pending_.front().sequence <= state_.acked) pending_.pop_front();
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_state_save_ < kStateSaveInterval && state_.acked < state_.offset + frames_in_file_) {
+      return Status::Ok();  // saved soon by a later ack; the last ack of a drain is always saved
+    }
+    last_state_save_ = now;
+    snapshot = state_;
+  }
+  std::lock_guard file_lock(state_file_mu_);
+  return WriteState(path_, snapshot);
 }
 
 Status Spool::Attach(std::int64_t session_id, std::uint64_t durable, std::string* notice) {

@@ -53,8 +53,12 @@ class Spool {
   bool WaitForFrameAfter(std::uint64_t after, std::chrono::steady_clock::time_point deadline);
   void WakeWaiters();
 
-  // The server made everything up to `durable` durable: forget it from memory, persist the state.
+  // The server made everything up to `durable` durable: forget it from memory, persist the state
+  // (at most every kStateSaveInterval, outside the frame lock, so acks never hold up recording; a
+  // state a little behind after a crash only means a few frames are sent again, and the server
+  // stores each sequence once).
   Status Acknowledge(std::uint64_t durable);
+  static constexpr std::chrono::milliseconds kStateSaveInterval{100};
 
   // Attaches the spool to `session_id`, resuming after `durable`. When the spool belongs to
   // another session, the file is moved aside to FILE.<old session> (with a notice saying how many
@@ -70,6 +74,7 @@ class Spool {
  private:
   Spool(std::string path, TakeInfo info);
   Status SaveStateLocked();
+  static Status WriteState(const std::string& path, const SpoolState& state);
   Status ReloadFromFileLocked(std::uint64_t after);
   Status StartFreshLocked();
 
@@ -82,6 +87,8 @@ class Spool {
   std::deque<SequencedFrame> pending_;  // sequences > state_.acked, ascending, possibly a suffix
   std::mutex mu_;
   std::condition_variable cv_;
+  std::mutex state_file_mu_;  // orders state file writes made outside mu_
+  std::chrono::steady_clock::time_point last_state_save_{};
 };
 
 // Reads a state file; a missing one is a fresh state.

@@ -8,6 +8,7 @@ add_executable(agent_tests
   slimevr_source_test.cpp
   sim_source_test.cpp
   replay_and_map_test.cpp
+  token_file_test.cpp
 )
 target_link_libraries(agent_tests PRIVATE emotion_agent_lib emotion_catch_main emotion_test_support
                       emotion_warnings util)

@@ -19,7 +19,6 @@
 #include "server_process.h"
 #include "sim_source.h"
 #include "temp_dir.h"
-#include "token_file.h"
 
 namespace emotion::agent {
 namespace {
@@ -127,9 +126,11 @@ void CheckCompleteAndEqualToSpool(const std::vector<v1::TakeFrame>& stored, cons
 }
 
 std::unique_ptr<Agent> MakeAgent(const std::string& spool, const std::string& address, const std::string& token,
-                                 std::vector<std::string>* notices, std::mutex* mu) {
+                                 std::vector<std::string>* notices, std::mutex* mu, double tempo = 1.0) {
   SimOptions sim;
   sim.noise_deg = 0.2;  // every frame different, so a misplaced frame would show
+  sim.tempo = tempo;
+  sim.reaction_s = tempo < 1 ? 0.1 : sim.reaction_s;
   auto source = SimSource::Create(sim);
   REQUIRE(source.ok());
   AgentOptions o;
@@ -224,6 +225,49 @@ TEST_CASE("Spool: the agent restarted resumes after what the server has", "[spoo
   CheckCompleteAndEqualToSpool(StoredTake(server.address(), player), dir.file("spool.take"));
 }
 
+TEST_CASE("Agent: a calibration request from the client and milestone events reach the simulated player", "[agent][server]") {
+  emotion::testing::TempDir dir;
+  const std::string db = dir.file("x.db");
+  ServerProcess::CreateAdmin(db, "admin", "admin-password-1");
+  ServerProcess server(db, dir.path().string());
+  const Player player = MakePlayerWithSession(server.address());
+  std::vector<std::string> notices;
+  std::mutex mu;
+  // A quick player, so the test does not wait on human tempo.
+  auto agent = MakeAgent(dir.file("spool.take"), server.address(), player.token, &notices, &mu, 0.3);
+  REQUIRE(agent->Start().ok());
+  REQUIRE(Eventually([&] { return agent->spool().state().acked >= 10; }));
+
+  auto sessions = v1::Sessions::NewStub(Channel(server.address()));
+  {
+    grpc::ClientContext ctx;
+    Authorize(ctx, player.token);
+    v1::CalibrationRequest req;
+    req.set_session_id(player.session_id);
+    req.set_kind(v1::CALIBRATION_KIND_FULL_RESET);
+    req.set_countdown_s(1.0f);
+    v1::CalibrationResponse resp;
+    const grpc::Status st = sessions->RequestCalibration(&ctx, req, &resp);
+    INFO(st.error_message());
+    REQUIRE(st.ok());
+    CHECK(resp.delivered());
+  }
+  REQUIRE(Eventually([&] { return agent->calibrations_done() == 1; }));
+  // The expert reaches milestone 1 and waits; the sim follows and holds it, so the gate opens.
+  auto history = v1::History::NewStub(Channel(server.address()));
+  REQUIRE(Eventually(
+      [&] {
+        grpc::ClientContext ctx;
+        Authorize(ctx, player.token);
+        v1::GetSessionRequest req;
+        req.set_session_id(player.session_id);
+        v1::Session s;
+        return history->GetSession(&ctx, req, &s).ok() && s.milestones_completed() >= 1;
+      },
+      std::chrono::seconds(30)));
+  agent->Stop();
+}
+
 int FreePort() {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
@@ -261,27 +305,6 @@ TEST_CASE("Spool: recording starts before the server is up and everything is upl
   REQUIRE(agent->Drain(std::chrono::seconds(20)));
   agent->Stop();
   CheckCompleteAndEqualToSpool(StoredTake(address, player), dir.file("spool.take"));
-}
-
-TEST_CASE("Token file: two lines, bounded, checked", "[token]") {
-  emotion::testing::TempDir dir;
-  auto write = [&](const std::string& text) {
-    std::FILE* f = std::fopen(dir.file("token").c_str(), "wb");
-    std::fwrite(text.data(), 1, text.size(), f);
-    std::fclose(f);
-    return ReadTokenFile(dir.file("token"));
-  };
-  auto ok = write("127.0.0.1:50051\nabc-DEF_123\n");
-  REQUIRE(ok.ok());
-  CHECK(ok->server == "127.0.0.1:50051");
-  CHECK(ok->token == "abc-DEF_123");
-  CHECK(write("127.0.0.1:50051\r\nabc\r\n")->token == "abc");
-  CHECK_FALSE(write("127.0.0.1:50051\n").ok());
-  CHECK_FALSE(write("127.0.0.1:50051\nab c\n").ok());
-  CHECK_FALSE(write(std::string(5000, 'a')).ok());
-  auto missing = ReadTokenFile(dir.file("none"));
-  REQUIRE_FALSE(missing.ok());
-  CHECK_THAT(missing.status().message(), Catch::Contains("emotionctl login"));
 }
 
 }  // namespace

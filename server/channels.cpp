@@ -2,6 +2,8 @@
 
 #include <grpcpp/server_context.h>
 
+#include <algorithm>
+
 namespace emotion::server {
 
 void WatchQueue::PushFrame(v1::WatchEvent event) {
@@ -68,8 +70,10 @@ bool WatchQueue::overflowed() const {
 void AgentChannel::PushAck(std::uint64_t durable_sequence) {
   std::lock_guard lock(mu_);
   if (closed_ || durable_sequence <= last_acked_) return;
-  ack_ = durable_sequence;
-  ready_.notify_one();
+  const bool was_pending = ack_.has_value();
+  ack_ = std::max(ack_.value_or(0), durable_sequence);
+  // A pending ack has its sender waiting for the time it is due already.
+  if (!was_pending) ready_.notify_one();
 }
 
 void AgentChannel::PushReply(v1::IngestReply reply) {
@@ -90,24 +94,28 @@ void AgentChannel::Close(bool cancel) {
 
 QueueWait AgentChannel::Pop(v1::IngestReply* out, std::chrono::milliseconds timeout) {
   std::unique_lock lock(mu_);
-  if (!ready_.wait_for(lock, timeout,
-                       [&] { return !replies_.empty() || ack_.has_value() || closed_; })) {
-    return QueueWait::kTimeout;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    // Events first, in order; an ack after them (it never goes backwards).
+    if (!replies_.empty()) {
+      *out = std::move(replies_.front());
+      replies_.pop_front();
+      return QueueWait::kItem;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    const auto ack_due = last_ack_time_ + min_ack_interval_;
+    if (ack_ && (now >= ack_due || closed_)) {
+      out->Clear();
+      out->mutable_ack()->set_durable_sequence(*ack_);
+      last_acked_ = *ack_;
+      last_ack_time_ = now;
+      ack_.reset();
+      return QueueWait::kItem;
+    }
+    if (closed_) return QueueWait::kClosed;
+    if (now >= deadline) return QueueWait::kTimeout;
+    ready_.wait_until(lock, ack_ ? std::min(deadline, ack_due) : deadline);
   }
-  // Events first, in order; an ack after them (it never goes backwards).
-  if (!replies_.empty()) {
-    *out = std::move(replies_.front());
-    replies_.pop_front();
-    return QueueWait::kItem;
-  }
-  if (ack_) {
-    out->Clear();
-    out->mutable_ack()->set_durable_sequence(*ack_);
-    last_acked_ = *ack_;
-    ack_.reset();
-    return QueueWait::kItem;
-  }
-  return QueueWait::kClosed;
 }
 
 bool AgentChannel::closed() const {

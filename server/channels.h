@@ -58,7 +58,11 @@ class WatchQueue {
 // and the newest ack (acks coalesce: only the highest durable sequence matters).
 class AgentChannel {
  public:
-  explicit AgentChannel(grpc::ServerContext* context) : context_(context) {}
+  // Acks go out at most once per `min_ack_interval` (the newest one then): an agent needs them
+  // to free its spool, not once per frame.
+  explicit AgentChannel(grpc::ServerContext* context,
+                        std::chrono::milliseconds min_ack_interval = std::chrono::milliseconds(20))
+      : context_(context), min_ack_interval_(min_ack_interval) {}
 
   void PushAck(std::uint64_t durable_sequence);
   void PushReply(v1::IngestReply reply);
@@ -76,6 +80,8 @@ class AgentChannel {
   std::uint64_t last_acked_ = 0;
   bool closed_ = false;
   grpc::ServerContext* context_;
+  std::chrono::milliseconds min_ack_interval_;
+  std::chrono::steady_clock::time_point last_ack_time_{};
 };
 
 }  // namespace emotion::server

@@ -76,7 +76,8 @@ void IngestWriter::Append(std::int64_t session_id, std::uint64_t sequence, const
   p.frames.push_back(frame);
   p.milestones_completed = milestones_completed;
   ++appended_;
-  wake_.notify_one();
+  // Only the first frame of a batch wakes the writer; the rest wait for the commit it makes.
+  if (appended_ == batch_start_ + 1) wake_.notify_one();
 }
 
 ApiStatus IngestWriter::Flush() {
@@ -123,6 +124,7 @@ void IngestWriter::Run() {
     std::map<std::int64_t, Pending> batch;
     batch.swap(pending_);
     const std::uint64_t through = appended_;
+    batch_start_ = appended_;
     std::size_t frames = 0;
     for (const auto& [id, p] : batch) frames += p.frames.size();
     lock.unlock();
@@ -139,6 +141,7 @@ void IngestWriter::Run() {
         older.milestones_completed = p.milestones_completed;
       }
       pending_.swap(batch);
+      batch_start_ = committed_through_;
       if (stopping_) {
         failed_ = true;
         committed_.notify_all();

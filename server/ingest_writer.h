@@ -84,6 +84,7 @@ class IngestWriter {
   std::condition_variable committed_;  // Flush(): a commit happened
   std::map<std::int64_t, Pending> pending_;
   std::uint64_t appended_ = 0;   // frames appended, ever
+  std::uint64_t batch_start_ = 0;  // appended_ when the writer last took the pending frames
   std::uint64_t committed_through_ = 0;  // appended_ as of the last successful commit
   std::uint64_t commits_ = 0;
   std::uint64_t frames_committed_ = 0;

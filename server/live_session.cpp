@@ -72,13 +72,18 @@ ApiResult<LiveStep> LiveSession::Step(std::uint64_t sequence, Frame frame) {
   frame.milestone = 0;
   if (playback_ && !finished_) {
     PlaybackStep step = playback_->Advance(frame.time_s, frame.pose);
-    out.has_expert = true;
+    // A waiting expert stands still: send its frame only when it moves.
+    out.has_expert = !last_expert_frame_ || *last_expert_frame_ != step.expert_frame;
+    last_expert_frame_ = step.expert_frame;
     out.expert_frame = step.expert_frame;
     out.gate = step.gate;
     if (step.gate) {
       const std::pair<std::uint32_t, bool> key{step.gate->milestone, step.gate->all_within};
       out.gate_changed = !last_gate_ || *last_gate_ != key;
       last_gate_ = key;
+      out.gate_due = out.gate_changed || frame.time_s - last_gate_time_s_ >= kGateInterval ||
+                     step.gate->complete;
+      if (out.gate_due) last_gate_time_s_ = frame.time_s;
     }
     for (const CoachEvent& e : step.events) {
       if (e.kind == CoachEvent::Kind::kMilestoneCompleted) {

@@ -30,7 +30,8 @@ ApiResult<ParsedRoutine> ParseStoredRoutine(const RoutineRecord& record);
 struct LiveStep {
   bool duplicate = false;            // already received before this stream: ignored
   std::size_t expert_frame = 0;      // live mode: where the expert is
-  bool has_expert = false;
+  bool has_expert = false;           // the expert moved since the last step
+  bool gate_due = false;             // a gate update is due (changed, or kGateInterval passed)
   std::optional<GateState> gate;     // live mode, while the expert waits
   bool gate_changed = false;         // milestone or all_within differs from the last gate sent
   std::vector<CoachEvent> events;
@@ -40,6 +41,10 @@ struct LiveStep {
 
 class LiveSession {
  public:
+  // Gate updates that change nothing but the numbers go to watchers at most this often; a
+  // change of milestone or of all_within always goes at once.
+  static constexpr double kGateInterval = 0.05;
+
   // `stored`: the frames already durable (a resumed session), replayed through the coach so the
   // playback continues where it stopped.
   static ApiResult<std::unique_ptr<LiveSession>> Create(const SessionRecord& record,
@@ -84,6 +89,8 @@ class LiveSession {
   bool finished_ = false;
   std::uint32_t completed_ = 0;
   std::optional<std::pair<std::uint32_t, bool>> last_gate_;  // milestone, all_within
+  std::optional<std::size_t> last_expert_frame_;
+  double last_gate_time_s_ = -1e9;
 };
 
 }  // namespace emotion::server

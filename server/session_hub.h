@@ -81,6 +81,9 @@ class SessionHub {
   IngestWriter* writer_ = nullptr;
   std::mutex mu_;
   std::map<std::int64_t, std::shared_ptr<Live>> live_;
+  // Routines never change once stored (an upload with a known id is refused), so each is parsed
+  // and its expert take decoded once.
+  std::map<std::string, std::shared_ptr<const ParsedRoutine>> routines_;
   bool shutting_down_ = false;
 };
 

@@ -9,3 +9,8 @@ if(TARGET emotion_agent_lib)
   target_link_libraries(agent_latency_bench PRIVATE emotion_agent_lib emotion_proto emotion_test_support
                         emotion_warnings util)
 endif()
+
+# The session server under N concurrent sessions (a program, not a test: docs/benchmarks.md).
+add_executable(load_generator load_generator.cpp)
+target_link_libraries(load_generator PRIVATE emotion_server_lib emotion_test_support
+                      emotion_warnings)

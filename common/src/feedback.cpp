@@ -133,6 +133,90 @@ double FiniteMean(const std::vector<double>& v) {
   return n > 0 ? sum / static_cast<double>(n) : kNaN;
 }
 
+// Pose per body segment along the warping path, and the segment's weighted means and score.
+void RatePose(SegmentFeedback& seg, const DtwPath& path, const PreparedTake& expert, FrameRange re,
+              const PreparedTake& player, FrameRange rp, const FeedbackOptions& options,
+              double weight_sum) {
+  std::array<double, kSegmentCount> geodesic{}, euler{};
+  for (const auto& [pi, ei] : path.steps) {
+    const std::size_t pf = rp.begin + pi, ef = re.begin + ei;
+    const auto pe = SeedEuler(player, pf);
+    const auto ee = SeedEuler(expert, ef);
+    for (std::size_t s = 0; s < kSegmentCount; ++s) {
+      // In double from the float orientations: exact to float precision.
+      geodesic[s] += GeodesicAngleDeg(expert.sequence.Get(ef, s), player.sequence.Get(pf, s));
+      euler[s] += (std::abs(AngleDifferenceDeg(pe[s].yaw, ee[s].yaw)) +
+                   std::abs(AngleDifferenceDeg(pe[s].pitch, ee[s].pitch)) +
+                   std::abs(AngleDifferenceDeg(pe[s].roll, ee[s].roll))) / 3.0;
+    }
+  }
+  const double steps = static_cast<double>(path.steps.size());
+  for (std::size_t i = 0; i < kSegmentCount; ++i) {
+    BoneFeedback& b = seg.bones[i];
+    b.geodesic_deg = geodesic[i] / steps;
+    b.euler_deg = euler[i] / steps;
+    const double w = options.weights[i] / weight_sum;
+    seg.pose.geodesic_deg += w * b.geodesic_deg;
+    seg.pose.euler_deg += w * b.euler_deg;
+    seg.pose.score += w * PoseScore(b.geodesic_deg);
+  }
+
+  std::vector<Segment> order;
+  for (Segment s : kAllSegments) {
+    if (options.weights[Index(s)] > 0) order.push_back(s);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](Segment a, Segment b) {
+    return seg.bones[Index(a)].geodesic_deg > seg.bones[Index(b)].geodesic_deg;
+  });
+  order.resize(std::min(order.size(), options.worst_bones));
+  seg.worst_bones = std::move(order);
+}
+
+// SPARC and LDLJ of every body segment that moves, and the segment's means and score.
+void RateSmoothness(SegmentFeedback& seg, const PreparedTake& expert, FrameRange re,
+                    const PreparedTake& player, FrameRange rp, const FeedbackOptions& options) {
+  std::vector<double> p_sparc, e_sparc, p_ldlj, e_ldlj, scores;
+  for (std::size_t i = 0; i < kSegmentCount; ++i) {
+    BoneFeedback& b = seg.bones[i];
+    b.player_sparc = b.expert_sparc = b.player_ldlj = b.expert_ldlj = kNaN;
+    const std::vector<double> es = Slice(expert.speed[i], re);
+    const double expert_travel_deg =
+        std::accumulate(es.begin(), es.end(), 0.0) / expert.rate_hz * kDegPerRad;
+    if (!(options.weights[i] > 0) || expert_travel_deg < kMovingDeg) continue;
+    const std::vector<double> ps = Slice(player.speed[i], rp);
+    b.player_sparc = Sparc(ps, player.rate_hz);
+    b.expert_sparc = Sparc(es, expert.rate_hz);
+    b.player_ldlj = Ldlj(ps, player.rate_hz);
+    b.expert_ldlj = Ldlj(es, expert.rate_hz);
+    p_sparc.push_back(b.player_sparc);
+    e_sparc.push_back(b.expert_sparc);
+    p_ldlj.push_back(b.player_ldlj);
+    e_ldlj.push_back(b.expert_ldlj);
+    scores.push_back(SmoothnessScore(b.player_sparc, b.expert_sparc));
+  }
+  seg.smoothness.player_sparc = FiniteMean(p_sparc);
+  seg.smoothness.expert_sparc = FiniteMean(e_sparc);
+  seg.smoothness.player_ldlj = FiniteMean(p_ldlj);
+  seg.smoothness.expert_ldlj = FiniteMean(e_ldlj);
+  seg.smoothness.score = scores.empty() ? 100.0 : FiniteMean(scores);
+}
+
+// Tempo ratio, the wait at the gate, and the timing score (docs/coach.md, "Timing").
+void RateTiming(SegmentFeedback& seg, std::uint32_t k, const FeedbackOptions& options) {
+  const double expert_s = seg.expert_end_s - seg.expert_start_s;
+  const double player_s = seg.player_end_s - seg.player_start_s;
+  seg.timing.tempo_ratio = expert_s > 0 ? player_s / expert_s : (player_s > 0 ? kNaN : 1.0);
+  if (k - 1 < options.wait_s.size() && std::isfinite(options.wait_s[k - 1])) {
+    seg.timing.wait_s = std::max(0.0, options.wait_s[k - 1]);
+  }
+  double required_hold_s = 0;
+  if (k - 1 < options.gate_hold_s.size() && std::isfinite(options.gate_hold_s[k - 1])) {
+    required_hold_s = std::clamp(options.gate_hold_s[k - 1], 0.0, seg.timing.wait_s);
+  }
+  const double scored_s = std::max(0.0, player_s - required_hold_s);
+  seg.timing.score = TimingScore(expert_s > 0 ? scored_s / expert_s : seg.timing.tempo_ratio);
+}
+
 SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const PreparedTake& player,
                             const FeedbackOptions& options, double weight_sum,
                             DtwWorkspace& workspace) {
@@ -149,84 +233,11 @@ SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const P
   dtw.band_fraction = options.band_fraction;
   dtw.weights = options.weights;
   const DtwPath path = Align(player.sequence, rp, expert.sequence, re, dtw, &workspace);
-
-  // Pose along the path, in double from the float orientations.
-  std::array<double, kSegmentCount> geodesic{}, euler{};
-  for (const auto& [pi, ei] : path.steps) {
-    const std::size_t pf = rp.begin + pi, ef = re.begin + ei;
-    const auto pe = SeedEuler(player, pf);
-    const auto ee = SeedEuler(expert, ef);
-    for (std::size_t s = 0; s < kSegmentCount; ++s) {
-      geodesic[s] += GeodesicAngleDeg(expert.sequence.Get(ef, s), player.sequence.Get(pf, s));
-      euler[s] += (std::abs(AngleDifferenceDeg(pe[s].yaw, ee[s].yaw)) +
-                   std::abs(AngleDifferenceDeg(pe[s].pitch, ee[s].pitch)) +
-                   std::abs(AngleDifferenceDeg(pe[s].roll, ee[s].roll))) / 3.0;
-    }
-  }
-  const double steps = static_cast<double>(path.steps.size());
-  double pose_score = 0;
-  std::vector<double> moving_scores;
-  std::vector<double> p_sparc, e_sparc, p_ldlj, e_ldlj, smooth_scores;
-  for (Segment s : kAllSegments) {
-    const std::size_t i = Index(s);
-    BoneFeedback& b = seg.bones[i];
-    b.geodesic_deg = geodesic[i] / steps;
-    b.euler_deg = euler[i] / steps;
-    const double w = options.weights[i] / weight_sum;
-    seg.pose.geodesic_deg += w * b.geodesic_deg;
-    seg.pose.euler_deg += w * b.euler_deg;
-    pose_score += w * PoseScore(b.geodesic_deg);
-
-    const std::vector<double> es = Slice(expert.speed[i], re);
-    const double expert_travel_deg =
-        std::accumulate(es.begin(), es.end(), 0.0) / expert.rate_hz * kDegPerRad;
-    b.player_sparc = b.expert_sparc = b.player_ldlj = b.expert_ldlj = kNaN;
-    if (options.weights[i] > 0 && expert_travel_deg >= kMovingDeg) {
-      const std::vector<double> ps = Slice(player.speed[i], rp);
-      b.player_sparc = Sparc(ps, player.rate_hz);
-      b.expert_sparc = Sparc(es, expert.rate_hz);
-      b.player_ldlj = Ldlj(ps, player.rate_hz);
-      b.expert_ldlj = Ldlj(es, expert.rate_hz);
-      p_sparc.push_back(b.player_sparc);
-      e_sparc.push_back(b.expert_sparc);
-      p_ldlj.push_back(b.player_ldlj);
-      e_ldlj.push_back(b.expert_ldlj);
-      smooth_scores.push_back(SmoothnessScore(b.player_sparc, b.expert_sparc));
-    }
-  }
-  seg.pose.score = pose_score;
-
-  const double expert_s = seg.expert_end_s - seg.expert_start_s;
-  const double player_s = seg.player_end_s - seg.player_start_s;
-  seg.timing.tempo_ratio = expert_s > 0 ? player_s / expert_s : (player_s > 0 ? kNaN : 1.0);
-  if (k - 1 < options.wait_s.size() && std::isfinite(options.wait_s[k - 1])) {
-    seg.timing.wait_s = std::max(0.0, options.wait_s[k - 1]);
-  }
-  double required_hold_s = 0;
-  if (k - 1 < options.gate_hold_s.size() && std::isfinite(options.gate_hold_s[k - 1])) {
-    required_hold_s = std::clamp(options.gate_hold_s[k - 1], 0.0, seg.timing.wait_s);
-  }
-  const double scored_s = std::max(0.0, player_s - required_hold_s);
-  seg.timing.score = TimingScore(expert_s > 0 ? scored_s / expert_s : seg.timing.tempo_ratio);
-
-  seg.smoothness.player_sparc = FiniteMean(p_sparc);
-  seg.smoothness.expert_sparc = FiniteMean(e_sparc);
-  seg.smoothness.player_ldlj = FiniteMean(p_ldlj);
-  seg.smoothness.expert_ldlj = FiniteMean(e_ldlj);
-  seg.smoothness.score = smooth_scores.empty() ? 100.0 : FiniteMean(smooth_scores);
-
+  RatePose(seg, path, expert, re, player, rp, options, weight_sum);
+  RateSmoothness(seg, expert, re, player, rp, options);
+  RateTiming(seg, k, options);
   seg.score = kPoseShare * seg.pose.score + kTimingShare * seg.timing.score +
               kSmoothnessShare * seg.smoothness.score;
-
-  std::vector<Segment> order;
-  for (Segment s : kAllSegments) {
-    if (options.weights[Index(s)] > 0) order.push_back(s);
-  }
-  std::stable_sort(order.begin(), order.end(), [&](Segment a, Segment b) {
-    return seg.bones[Index(a)].geodesic_deg > seg.bones[Index(b)].geodesic_deg;
-  });
-  order.resize(std::min(order.size(), options.worst_bones));
-  seg.worst_bones = std::move(order);
   return seg;
 }
 

@@ -15,7 +15,8 @@ constexpr float kAcos1 = -0.2121144f;
 constexpr float kAcos2 = 0.0742610f;
 constexpr float kAcos3 = -0.0187293f;
 
-inline float HalfAngle(float dot) {
+// Always inlined: GCC does not inline an ordinary function into the target clones below.
+[[gnu::always_inline]] inline float HalfAngle(float dot) {
   float d = std::abs(dot);
   d = d < 1.0f ? d : 1.0f;
   return std::sqrt(1.0f - d) * (kAcos0 + d * (kAcos1 + d * (kAcos2 + d * kAcos3)));
@@ -30,11 +31,8 @@ __attribute__((target_clones("arch=x86-64-v3", "default")))
 void AccumulateCost(float* __restrict out, std::size_t width, float weight, float aw, float ax,
                     float ay, float az, const float* __restrict bw, const float* __restrict bx,
                     const float* __restrict by, const float* __restrict bz) {
-  // HalfAngle written out: a call to it would not be inlined into the AVX2 clone.
   for (std::size_t j = 0; j < width; ++j) {
-    float d = std::abs(aw * bw[j] + ax * bx[j] + ay * by[j] + az * bz[j]);
-    d = d < 1.0f ? d : 1.0f;
-    out[j] += weight * std::sqrt(1.0f - d) * (kAcos0 + d * (kAcos1 + d * (kAcos2 + d * kAcos3)));
+    out[j] += weight * HalfAngle(aw * bw[j] + ax * bx[j] + ay * by[j] + az * bz[j]);
   }
 }
 
@@ -56,17 +54,12 @@ void AccumulateCost4(float* __restrict out, std::size_t stride, std::size_t widt
   float* __restrict o1 = out + stride;
   float* __restrict o2 = out + 2 * stride;
   float* __restrict o3 = out + 3 * stride;
-  auto term = [=](float dot) {
-    float d = std::abs(dot);
-    d = d < 1.0f ? d : 1.0f;
-    return weight * std::sqrt(1.0f - d) * (kAcos0 + d * (kAcos1 + d * (kAcos2 + d * kAcos3)));
-  };
   for (std::size_t j = 0; j < width; ++j) {
     const float w = bw[j], x = bx[j], y = by[j], z = bz[j];
-    o0[j] += term(a0w * w + a0x * x + a0y * y + a0z * z);
-    o1[j] += term(a1w * w + a1x * x + a1y * y + a1z * z);
-    o2[j] += term(a2w * w + a2x * x + a2y * y + a2z * z);
-    o3[j] += term(a3w * w + a3x * x + a3y * y + a3z * z);
+    o0[j] += weight * HalfAngle(a0w * w + a0x * x + a0y * y + a0z * z);
+    o1[j] += weight * HalfAngle(a1w * w + a1x * x + a1y * y + a1z * z);
+    o2[j] += weight * HalfAngle(a2w * w + a2x * x + a2y * y + a2z * z);
+    o3[j] += weight * HalfAngle(a3w * w + a3x * x + a3y * y + a3z * z);
   }
 }
 

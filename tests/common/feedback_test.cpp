@@ -199,6 +199,24 @@ TEST_CASE("Takes without milestones are compared as one segment") {
   CHECK(fb->overall.score == Approx(100).margin(1e-6));
 }
 
+TEST_CASE("Very short takes are rated without undefined numbers in the JSON") {
+  Take one;
+  one.info = SunExpert().info;
+  one.frames.push_back(SunExpert().frames.front());
+  Take two = one;
+  two.frames.push_back(SunExpert().frames[1]);
+  two.frames.back().time_s = 0.01;
+  for (const Take* player : {&one, &two}) {
+    auto fb = ComputeFeedback(one, *player);
+    REQUIRE(fb.ok());
+    REQUIRE(fb->segments.size() == 1);
+    CHECK(std::isfinite(fb->overall.score));
+    const std::string json = FeedbackToJson(*fb);
+    CHECK_FALSE(Contains(json, "nan"));
+    CHECK_FALSE(Contains(json, "inf"));
+  }
+}
+
 TEST_CASE("Bad input gets a clear error") {
   CHECK(Contains(Error(SunExpert(), Take{}), "the player take has no frames"));
   CHECK(Contains(Error(Take{}, SunExpert()), "the expert take has no frames"));

@@ -66,7 +66,8 @@ struct Feedback {
 // Fails with a clear message for takes whose milestone counts differ, milestones out of order,
 // empty takes, frames with invalid values (named by take and frame), takes of different
 // routines, or invalid options. Values that are undefined (the smoothness of a body segment
-// that does not move) are NaN; FeedbackToJson writes them as null.
+// that does not move) are NaN; FeedbackToJson writes them as null. Thread-safe: calls on several
+// threads at once share nothing (SPARC keeps scratch buffers per thread).
 Result<Feedback> ComputeFeedback(const Take& expert, const Take& player,
                                  const FeedbackOptions& options = {});
 

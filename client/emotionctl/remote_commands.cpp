@@ -1,14 +1,659 @@
-// Placeholder until the server lands: the remote commands.
-#include <ostream>
+// The remote commands: emotionctl as a client of the session server (docs/server.md). Each
+// command parses its arguments, makes one or a few gRPC calls and prints the answer; the server
+// decides what the caller may do.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <grpcpp/grpcpp.h>
+
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <optional>
+#include <set>
+#include <sstream>
 #include <string>
 
 #include "commands.h"
+#include "emotion/v1/accounts.grpc.pb.h"
+#include "emotion/v1/history.grpc.pb.h"
+#include "emotion/v1/routines.grpc.pb.h"
+#include "emotion/v1/sessions.grpc.pb.h"
 
 namespace emotion::ctl {
 
-bool IsRemoteCommand(const std::string&) { return false; }
-int RunRemoteCommand(const std::string& group, Args&, std::ostream&, std::ostream& err) {
-  return Fail(err, "'" + group + "' needs the session server, which is not built yet");
+namespace {
+
+constexpr const char* kRemoteUsage = R"(Remote commands (emotionctl [--server HOST:PORT] [--ca FILE] [--token-file F] ...):
+  login [--user NAME] [--password-file F]   log in; the token is kept in the token file
+  logout | whoami | passwd
+  patients                                  the patients you may see
+  sessions PATIENT                          a patient's sessions (PATIENT: name or id)
+  session show ID [--json]                  a session and its feedback table
+  session export ID --format csv|bvh|take -o FILE
+  session start ROUTINE [--mode live|calibrate|expert|playback] [--patient NAME] [--source ID]
+  session end ID
+  progress PATIENT                          scores per finished session
+  account create NAME --role player|therapist|admin [--password-file F]
+  assign THERAPIST PATIENT                  (admin)
+  routine upload FILE [--expert-take F.take]
+  routine assign PATIENT ROUTINE
+The token file is $XDG_CONFIG_HOME/emotion/token (default ~/.config/emotion/token), mode 0600:
+the server address on line 1, the token on line 2.
+)";
+
+const std::set<std::string> kGroups = {"login",   "logout",  "whoami",   "passwd", "patients",
+                                       "sessions", "session", "progress", "account", "assign",
+                                       "help"};
+
+std::string DefaultTokenFile() {
+  if (const char* xdg = std::getenv("XDG_CONFIG_HOME"); xdg && *xdg) {
+    return std::string(xdg) + "/emotion/token";
+  }
+  const char* home = std::getenv("HOME");
+  return std::string(home ? home : ".") + "/.config/emotion/token";
+}
+
+struct Saved {
+  std::string server;
+  std::string token;
+};
+
+std::optional<Saved> ReadTokenFile(const std::string& path) {
+  std::ifstream in(path);
+  Saved s;
+  if (!in || !std::getline(in, s.server) || !std::getline(in, s.token)) return std::nullopt;
+  return s;
+}
+
+// Written with 0600 from the start (umask cannot widen it), then renamed into place.
+bool WriteTokenFile(const std::string& path, const Saved& saved, std::string* error) {
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
+  const std::string tmp = path + ".tmp";
+  std::filesystem::remove(tmp, ec);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) {
+    *error = "cannot write " + tmp;
+    return false;
+  }
+  const std::string text = saved.server + "\n" + saved.token + "\n";
+  const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  ::close(fd);
+  std::filesystem::rename(tmp, path, ec);
+  if (!ok || ec) {
+    *error = "cannot write " + path;
+    return false;
+  }
+  return true;
+}
+
+// A line from the terminal without echo, or from standard input when it is not a terminal.
+std::string ReadSecret(const std::string& prompt, std::ostream& err) {
+  std::string line;
+  if (isatty(STDIN_FILENO)) {
+    err << prompt << std::flush;
+    termios old{};
+    tcgetattr(STDIN_FILENO, &old);
+    termios quiet = old;
+    quiet.c_lflag &= ~static_cast<tcflag_t>(ECHO);
+    tcsetattr(STDIN_FILENO, TCSANOW, &quiet);
+    std::getline(std::cin, line);
+    tcsetattr(STDIN_FILENO, TCSANOW, &old);
+    err << "\n";
+  } else {
+    std::getline(std::cin, line);
+  }
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  return line;
+}
+
+std::optional<std::string> ReadWholeFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Date(std::int64_t unix_s) {
+  if (unix_s == 0) return "-";
+  const std::time_t t = static_cast<std::time_t>(unix_s);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M", &tm);
+  return buf;
+}
+
+const char* ModeName(v1::SessionMode m) {
+  switch (m) {
+    case v1::SESSION_MODE_CALIBRATE: return "calibrate";
+    case v1::SESSION_MODE_EXPERT_PLAYBACK: return "expert";
+    case v1::SESSION_MODE_LIVE: return "live";
+    case v1::SESSION_MODE_PLAYER_PLAYBACK: return "playback";
+    default: return "?";
+  }
+}
+
+const char* StateName(v1::SessionState s) {
+  switch (s) {
+    case v1::SESSION_STATE_ACTIVE: return "active";
+    case v1::SESSION_STATE_INTERRUPTED: return "interrupted";
+    case v1::SESSION_STATE_FINISHED: return "finished";
+    case v1::SESSION_STATE_ENDED: return "ended";
+    default: return "?";
+  }
+}
+
+const char* RoleName(v1::Role r) {
+  switch (r) {
+    case v1::ROLE_PLAYER: return "player";
+    case v1::ROLE_THERAPIST: return "therapist";
+    case v1::ROLE_ADMIN: return "admin";
+    default: return "?";
+  }
+}
+
+bool ParseId(const std::string& text, std::int64_t* out) {
+  if (text.empty() || text.size() > 18) return false;
+  for (char c : text) {
+    if (c < '0' || c > '9') return false;
+  }
+  *out = std::stoll(text);
+  return *out > 0;
+}
+
+// One connection to the server, with the caller's token on every call.
+class Remote {
+ public:
+  Remote(Args& args, std::ostream& out, std::ostream& err) : args_(args), out_(out), err_(err) {
+    token_file_ = args.Option("--token-file").value_or(DefaultTokenFile());
+    saved_ = ReadTokenFile(token_file_);
+    server_ = args.Option("--server").value_or(saved_ ? saved_->server : "127.0.0.1:50051");
+    grpc::ChannelArguments channel_args;
+    channel_args.SetMaxReceiveMessageSize(256 << 20);
+    std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+    if (auto ca = args.Option("--ca")) {
+      auto pem = ReadWholeFile(*ca);
+      if (!pem) {
+        error_ = "cannot read CA file " + *ca;
+      } else {
+        grpc::SslCredentialsOptions ssl;
+        ssl.pem_root_certs = *pem;
+        credentials = grpc::SslCredentials(ssl);
+      }
+    }
+    channel_ = grpc::CreateCustomChannel(server_, credentials, channel_args);
+  }
+
+  const std::string& error() const { return error_; }
+  std::ostream& out() { return out_; }
+  std::ostream& err() { return err_; }
+  Args& args() { return args_; }
+  const std::string& server() const { return server_; }
+  const std::string& token_file() const { return token_file_; }
+
+  std::unique_ptr<grpc::ClientContext> Ctx(bool with_token = true) {
+    auto ctx = std::make_unique<grpc::ClientContext>();
+    if (with_token && saved_ && !saved_->token.empty()) {
+      ctx->AddMetadata("authorization", "Bearer " + saved_->token);
+    }
+    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+    return ctx;
+  }
+  bool logged_in() const { return saved_.has_value(); }
+
+  std::unique_ptr<v1::Accounts::Stub> accounts() { return v1::Accounts::NewStub(channel_); }
+  std::unique_ptr<v1::Routines::Stub> routines() { return v1::Routines::NewStub(channel_); }
+  std::unique_ptr<v1::Sessions::Stub> sessions() { return v1::Sessions::NewStub(channel_); }
+  std::unique_ptr<v1::History::Stub> history() { return v1::History::NewStub(channel_); }
+
+  // Prints a failed call as the server put it.
+  int Failed(const grpc::Status& s) {
+    if (s.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
+      return Fail(err_, s.error_message() + " (emotionctl --server " + server_ + " login)");
+    }
+    if (s.error_code() == grpc::StatusCode::UNAVAILABLE) {
+      return Fail(err_, "cannot reach the server at " + server_ + ": " + s.error_message());
+    }
+    return Fail(err_, s.error_message());
+  }
+
+  // A patient named by id or account name.
+  std::optional<std::int64_t> Patient(const std::string& who, int* exit_code) {
+    std::int64_t id = 0;
+    if (ParseId(who, &id)) return id;
+    v1::ListAccountsRequest req;
+    req.set_name(who);
+    v1::ListAccountsResponse resp;
+    auto ctx = Ctx();
+    grpc::Status s = accounts()->ListAccounts(ctx.get(), req, &resp);
+    if (s.error_code() == grpc::StatusCode::PERMISSION_DENIED) {
+      // A player may name only themselves.
+      v1::Account me;
+      auto ctx2 = Ctx();
+      s = accounts()->WhoAmI(ctx2.get(), v1::WhoAmIRequest(), &me);
+      if (s.ok() && me.name() == who) return std::int64_t{0};
+      if (s.ok()) {
+        *exit_code = Fail(err_, "you may see only your own data, not " + who + "'s");
+        return std::nullopt;
+      }
+    }
+    if (!s.ok()) {
+      *exit_code = Failed(s);
+      return std::nullopt;
+    }
+    if (resp.accounts_size() != 1) {
+      *exit_code = Fail(err_, "no patient named '" + who + "' that you may see");
+      return std::nullopt;
+    }
+    return resp.accounts(0).id();
+  }
+
+  std::string token_for_save;
+
+ private:
+  Args& args_;
+  std::ostream& out_;
+  std::ostream& err_;
+  std::string token_file_;
+  std::optional<Saved> saved_;
+  std::string server_;
+  std::string error_;
+  std::shared_ptr<grpc::Channel> channel_;
+};
+
+int Login(Remote& r) {
+  std::string name;
+  if (auto user = r.args().Option("--user")) {
+    name = *user;
+  } else {
+    if (isatty(STDIN_FILENO)) r.err() << "name: " << std::flush;
+    std::getline(std::cin, name);
+  }
+  std::string password;
+  if (auto file = r.args().Option("--password-file")) {
+    auto text = ReadWholeFile(*file);
+    if (!text) return Fail(r.err(), "cannot read " + *file);
+    password = text->substr(0, text->find('\n'));
+  } else {
+    password = ReadSecret("password: ", r.err());
+  }
+  v1::LoginRequest req;
+  req.set_name(name);
+  req.set_password(password);
+  v1::LoginResponse resp;
+  auto ctx = r.Ctx(false);
+  if (grpc::Status s = r.accounts()->Login(ctx.get(), req, &resp); !s.ok()) return r.Failed(s);
+  std::string error;
+  if (!WriteTokenFile(r.token_file(), {r.server(), resp.token()}, &error)) {
+    return Fail(r.err(), error);
+  }
+  r.out() << "logged in to " << r.server() << " as " << resp.account().name() << " ("
+          << RoleName(resp.account().role()) << ") until " << Date(resp.expires_unix())
+          << " UTC\n";
+  return kExitOk;
+}
+
+int Logout(Remote& r) {
+  auto ctx = r.Ctx();
+  v1::LogoutResponse resp;
+  const grpc::Status s = r.accounts()->Logout(ctx.get(), v1::LogoutRequest(), &resp);
+  std::error_code ec;
+  std::filesystem::remove(r.token_file(), ec);
+  if (!s.ok() && s.error_code() != grpc::StatusCode::UNAUTHENTICATED) return r.Failed(s);
+  r.out() << "logged out\n";
+  return kExitOk;
+}
+
+int WhoAmI(Remote& r) {
+  v1::Account me;
+  auto ctx = r.Ctx();
+  if (grpc::Status s = r.accounts()->WhoAmI(ctx.get(), v1::WhoAmIRequest(), &me); !s.ok()) {
+    return r.Failed(s);
+  }
+  r.out() << me.name() << " (" << RoleName(me.role()) << ", id " << me.id() << ") on "
+          << r.server() << "\n";
+  return kExitOk;
+}
+
+int Passwd(Remote& r) {
+  v1::ChangePasswordRequest req;
+  req.set_old_password(ReadSecret("current password: ", r.err()));
+  req.set_new_password(ReadSecret("new password: ", r.err()));
+  v1::ChangePasswordResponse resp;
+  auto ctx = r.Ctx();
+  if (grpc::Status s = r.accounts()->ChangePassword(ctx.get(), req, &resp); !s.ok()) {
+    return r.Failed(s);
+  }
+  r.out() << "password changed; your other log-ins have ended\n";
+  return kExitOk;
+}
+
+int Patients(Remote& r) {
+  v1::ListAccountsRequest req;
+  req.set_role(v1::ROLE_PLAYER);
+  v1::ListAccountsResponse resp;
+  auto ctx = r.Ctx();
+  if (grpc::Status s = r.accounts()->ListAccounts(ctx.get(), req, &resp); !s.ok()) {
+    return r.Failed(s);
+  }
+  r.out() << std::left << std::setw(6) << "id" << std::setw(24) << "name" << "display name\n";
+  for (const auto& a : resp.accounts()) {
+    r.out() << std::setw(6) << a.id() << std::setw(24) << a.name() << a.display_name() << "\n";
+  }
+  return kExitOk;
+}
+
+void PrintSessionHeader(std::ostream& out) {
+  out << std::left << std::setw(6) << "id" << std::setw(18) << "started (UTC)" << std::setw(18)
+      << "routine" << std::setw(10) << "mode" << std::setw(13) << "state" << std::setw(8)
+      << "frames" << "score\n";
+}
+
+void PrintSession(std::ostream& out, const v1::Session& s) {
+  out << std::left << std::setw(6) << s.id() << std::setw(18) << Date(s.started_unix())
+      << std::setw(18) << s.routine_id() << std::setw(10) << ModeName(s.mode()) << std::setw(13)
+      << StateName(s.state()) << std::setw(8) << s.frame_count();
+  if (s.state() == v1::SESSION_STATE_FINISHED) {
+    out << std::fixed << std::setprecision(1) << s.score();
+  } else {
+    out << "-";
+  }
+  out << "\n";
+}
+
+int Sessions(Remote& r) {
+  auto who = r.args().Next();
+  if (!who) return UsageError(r.err(), "sessions needs a PATIENT", kRemoteUsage);
+  int code = kExitFailure;
+  auto patient = r.Patient(*who, &code);
+  if (!patient) return code;
+  v1::ListSessionsRequest req;
+  req.set_patient_id(*patient);
+  v1::ListSessionsResponse resp;
+  auto ctx = r.Ctx();
+  if (grpc::Status s = r.history()->ListSessions(ctx.get(), req, &resp); !s.ok()) {
+    return r.Failed(s);
+  }
+  PrintSessionHeader(r.out());
+  for (const auto& s : resp.sessions()) PrintSession(r.out(), s);
+  return kExitOk;
+}
+
+int Progress(Remote& r) {
+  auto who = r.args().Next();
+  if (!who) return UsageError(r.err(), "progress needs a PATIENT", kRemoteUsage);
+  int code = kExitFailure;
+  auto patient = r.Patient(*who, &code);
+  if (!patient) return code;
+  v1::GetProgressRequest req;
+  req.set_patient_id(*patient);
+  req.set_routine_id(r.args().Option("--routine").value_or(""));
+  v1::GetProgressResponse resp;
+  auto ctx = r.Ctx();
+  if (grpc::Status s = r.history()->GetProgress(ctx.get(), req, &resp); !s.ok()) {
+    return r.Failed(s);
+  }
+  r.out() << std::left << std::setw(18) << "date (UTC)" << std::setw(9) << "session"
+          << std::setw(18) << "routine" << std::right << std::setw(7) << "score" << std::setw(7)
+          << "pose" << std::setw(8) << "timing" << std::setw(8) << "smooth" << "\n";
+  for (const auto& p : resp.points()) {
+    r.out() << std::left << std::setw(18) << Date(p.started_unix()) << std::setw(9)
+            << p.session_id() << std::setw(18) << p.routine_id() << std::right << std::fixed
+            << std::setprecision(1) << std::setw(7) << p.score() << std::setw(7) << p.pose_score()
+            << std::setw(8) << p.timing_score() << std::setw(8) << p.smoothness_score() << "\n";
+  }
+  return kExitOk;
+}
+
+std::optional<std::int64_t> SessionId(Remote& r, const char* what, int* code) {
+  auto text = r.args().Next();
+  std::int64_t id = 0;
+  if (!text || !ParseId(*text, &id)) {
+    *code = UsageError(r.err(), std::string(what) + " needs a session ID", kRemoteUsage);
+    return std::nullopt;
+  }
+  return id;
+}
+
+int SessionCommand(Remote& r) {
+  auto sub = r.args().Next();
+  if (!sub) return UsageError(r.err(), "session needs show, export, start or end", kRemoteUsage);
+  int code = kExitFailure;
+  if (*sub == "show") {
+    auto id = SessionId(r, "session show", &code);
+    if (!id) return code;
+    v1::GetSessionRequest req;
+    req.set_session_id(*id);
+    v1::Session session;
+    auto ctx = r.Ctx();
+    if (grpc::Status s = r.history()->GetSession(ctx.get(), req, &session); !s.ok()) {
+      return r.Failed(s);
+    }
+    v1::FeedbackResponse feedback;
+    auto ctx2 = r.Ctx();
+    const grpc::Status fs = r.history()->GetFeedback(ctx2.get(), req, &feedback);
+    if (r.args().Has("--json")) {
+      if (!fs.ok()) return r.Failed(fs);
+      r.out() << feedback.json() << "\n";
+      return kExitOk;
+    }
+    PrintSessionHeader(r.out());
+    PrintSession(r.out(), session);
+    if (fs.ok()) {
+      r.out() << "\n" << feedback.table();
+    } else if (fs.error_code() == grpc::StatusCode::NOT_FOUND) {
+      r.out() << "\nno feedback: the session is not finished\n";
+    } else {
+      return r.Failed(fs);
+    }
+    return kExitOk;
+  }
+  if (*sub == "export") {
+    auto id = SessionId(r, "session export", &code);
+    if (!id) return code;
+    auto format = r.args().Option("--format");
+    auto file = r.args().Option("-o");
+    if (!format || !file) {
+      return UsageError(r.err(), "session export needs --format and -o FILE", kRemoteUsage);
+    }
+    v1::ExportTakeRequest req;
+    req.set_session_id(*id);
+    req.set_format(*format);
+    v1::ExportTakeResponse resp;
+    auto ctx = r.Ctx();
+    if (grpc::Status s = r.history()->ExportTake(ctx.get(), req, &resp); !s.ok()) {
+      return r.Failed(s);
+    }
+    std::ofstream out(*file, std::ios::binary | std::ios::trunc);
+    out << resp.content();
+    if (!out) return Fail(r.err(), "cannot write " + *file);
+    r.out() << "wrote " << *file << " (" << resp.content().size() << " bytes)\n";
+    return kExitOk;
+  }
+  if (*sub == "start") {
+    auto routine = r.args().Next();
+    if (!routine) return UsageError(r.err(), "session start needs a ROUTINE", kRemoteUsage);
+    v1::StartSessionRequest req;
+    req.set_routine_id(*routine);
+    const std::string mode = r.args().Option("--mode").value_or("live");
+    if (mode == "live") req.set_mode(v1::SESSION_MODE_LIVE);
+    else if (mode == "calibrate") req.set_mode(v1::SESSION_MODE_CALIBRATE);
+    else if (mode == "expert") req.set_mode(v1::SESSION_MODE_EXPERT_PLAYBACK);
+    else if (mode == "playback") req.set_mode(v1::SESSION_MODE_PLAYER_PLAYBACK);
+    else return UsageError(r.err(), "--mode must be live, calibrate, expert or playback",
+                           kRemoteUsage);
+    if (auto who = r.args().Option("--patient")) {
+      auto patient = r.Patient(*who, &code);
+      if (!patient) return code;
+      req.set_patient_id(*patient);
+    }
+    if (auto source = r.args().Option("--source")) {
+      std::int64_t id = 0;
+      if (!ParseId(*source, &id)) return UsageError(r.err(), "--source needs a session ID",
+                                                    kRemoteUsage);
+      req.set_source_session_id(id);
+    }
+    v1::Session session;
+    auto ctx = r.Ctx();
+    if (grpc::Status s = r.sessions()->StartSession(ctx.get(), req, &session); !s.ok()) {
+      return r.Failed(s);
+    }
+    r.out() << "session " << session.id() << " started (" << ModeName(session.mode()) << ", "
+            << session.routine_id() << ")\n";
+    return kExitOk;
+  }
+  if (*sub == "end") {
+    auto id = SessionId(r, "session end", &code);
+    if (!id) return code;
+    v1::EndSessionRequest req;
+    req.set_session_id(*id);
+    v1::Session session;
+    auto ctx = r.Ctx();
+    if (grpc::Status s = r.sessions()->EndSession(ctx.get(), req, &session); !s.ok()) {
+      return r.Failed(s);
+    }
+    r.out() << "session " << session.id() << " " << StateName(session.state()) << "\n";
+    return kExitOk;
+  }
+  return UsageError(r.err(), "unknown session command '" + *sub + "'", kRemoteUsage);
+}
+
+int Account(Remote& r) {
+  auto sub = r.args().Next();
+  auto name = r.args().Next();
+  if (!sub || *sub != "create" || !name) {
+    return UsageError(r.err(), "account create NAME --role ROLE", kRemoteUsage);
+  }
+  v1::RegisterRequest req;
+  req.set_name(*name);
+  const std::string role = r.args().Option("--role").value_or("player");
+  if (role == "player") req.set_role(v1::ROLE_PLAYER);
+  else if (role == "therapist") req.set_role(v1::ROLE_THERAPIST);
+  else if (role == "admin") req.set_role(v1::ROLE_ADMIN);
+  else return UsageError(r.err(), "--role must be player, therapist or admin", kRemoteUsage);
+  if (auto display = r.args().Option("--display-name")) req.set_display_name(*display);
+  if (auto file = r.args().Option("--password-file")) {
+    auto text = ReadWholeFile(*file);
+    if (!text) return Fail(r.err(), "cannot read " + *file);
+    req.set_password(text->substr(0, text->find('\n')));
+  } else {
+    req.set_password(ReadSecret("password for " + *name + ": ", r.err()));
+  }
+  v1::Account account;
+  auto ctx = r.Ctx();
+  if (grpc::Status s = r.accounts()->Register(ctx.get(), req, &account); !s.ok()) {
+    return r.Failed(s);
+  }
+  r.out() << "created " << RoleName(account.role()) << " " << account.name() << " (id "
+          << account.id() << ")\n";
+  return kExitOk;
+}
+
+int Assign(Remote& r) {
+  auto therapist_name = r.args().Next();
+  auto patient_name = r.args().Next();
+  if (!therapist_name || !patient_name) {
+    return UsageError(r.err(), "assign needs THERAPIST and PATIENT", kRemoteUsage);
+  }
+  int code = kExitFailure;
+  auto therapist = r.Patient(*therapist_name, &code);  // any account name resolves the same way
+  if (!therapist) return code;
+  auto patient = r.Patient(*patient_name, &code);
+  if (!patient) return code;
+  v1::AssignPatientRequest req;
+  req.set_therapist_id(*therapist);
+  req.set_patient_id(*patient);
+  v1::AssignPatientResponse resp;
+  auto ctx = r.Ctx();
+  if (grpc::Status s = r.accounts()->AssignPatient(ctx.get(), req, &resp); !s.ok()) {
+    return r.Failed(s);
+  }
+  r.out() << *patient_name << " is now assigned to " << *therapist_name << "\n";
+  return kExitOk;
+}
+
+int Routine(Remote& r) {
+  auto sub = r.args().Next();
+  int code = kExitFailure;
+  if (sub && *sub == "upload") {
+    auto file = r.args().Next();
+    if (!file) return UsageError(r.err(), "routine upload needs a FILE", kRemoteUsage);
+    auto text = ReadWholeFile(*file);
+    if (!text) return Fail(r.err(), "cannot read " + *file);
+    v1::UploadRoutineRequest req;
+    req.set_routine_file(*text);
+    if (auto take = r.args().Option("--expert-take")) {
+      auto bytes = ReadWholeFile(*take);
+      if (!bytes) return Fail(r.err(), "cannot read " + *take);
+      req.set_expert_take(*bytes);
+    }
+    v1::Routine routine;
+    auto ctx = r.Ctx();
+    if (grpc::Status s = r.routines()->UploadRoutine(ctx.get(), req, &routine); !s.ok()) {
+      return r.Failed(s);
+    }
+    r.out() << "uploaded " << routine.id() << " (" << routine.milestones_size()
+            << " milestones)\n";
+    return kExitOk;
+  }
+  if (sub && *sub == "assign") {
+    auto who = r.args().Next();
+    auto routine = r.args().Next();
+    if (!who || !routine) {
+      return UsageError(r.err(), "routine assign needs PATIENT and ROUTINE", kRemoteUsage);
+    }
+    auto patient = r.Patient(*who, &code);
+    if (!patient) return code;
+    v1::AssignRoutineRequest req;
+    req.set_patient_id(*patient);
+    req.set_routine_id(*routine);
+    v1::AssignRoutineResponse resp;
+    auto ctx = r.Ctx();
+    if (grpc::Status s = r.routines()->AssignRoutine(ctx.get(), req, &resp); !s.ok()) {
+      return r.Failed(s);
+    }
+    r.out() << *routine << " assigned to " << *who << "\n";
+    return kExitOk;
+  }
+  return UsageError(r.err(), "routine upload FILE | routine assign PATIENT ROUTINE",
+                    kRemoteUsage);
+}
+
+}  // namespace
+
+bool IsRemoteCommand(const std::string& group) { return kGroups.count(group) > 0; }
+
+int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, std::ostream& err) {
+  if (group == "help" || args.Has("--help")) {
+    out << kRemoteUsage;
+    return kExitOk;
+  }
+  Remote remote(args, out, err);
+  if (!remote.error().empty()) return Fail(err, remote.error());
+  if (group == "login") return Login(remote);
+  if (!remote.logged_in()) {
+    return Fail(err, "not logged in (no " + remote.token_file() + "); run emotionctl --server " +
+                         remote.server() + " login");
+  }
+  if (group == "logout") return Logout(remote);
+  if (group == "whoami") return WhoAmI(remote);
+  if (group == "passwd") return Passwd(remote);
+  if (group == "patients") return Patients(remote);
+  if (group == "sessions") return Sessions(remote);
+  if (group == "session") return SessionCommand(remote);
+  if (group == "progress") return Progress(remote);
+  if (group == "account") return Account(remote);
+  if (group == "assign") return Assign(remote);
+  if (group == "routine") return Routine(remote);
+  return UsageError(err, "unknown command '" + group + "'", kRemoteUsage);
 }
 
 }  // namespace emotion::ctl

@@ -67,7 +67,65 @@ ViewState PollView(render::WatchSession& w, Mode mode, std::vector<Prompt>& prom
   return v;
 }
 
+// Streams `player` like a player who follows the coach: at each milestone frame the pose is held
+// (100 Hz) until the server answers that it is completed; at the end the last pose is held until
+// the routine is finished.
+void PerformRoutine(TestAgent& agent, const Take& player) {
+  std::uint64_t seq = 0;
+  double held = 0;
+  auto hold_until = [&](const Frame& f, v1::MilestoneEvent::Kind kind, std::uint32_t k) {
+    for (int i = 0; i < 3000 && !agent.HasMilestone(kind, k); ++i) {
+      agent.WaitForMilestone(kind, k, 2ms);  // ends on the server's answer, not on the time
+      held += 0.01;
+      Frame again = f;
+      again.time_s += held;
+      REQUIRE(agent.Send(WireFrame(++seq, again)));
+    }
+    REQUIRE(agent.HasMilestone(kind, k));
+  };
+  for (const Frame& f : player.frames) {
+    Frame shifted = f;
+    shifted.time_s += held;
+    REQUIRE(agent.Send(WireFrame(++seq, shifted)));
+    if (f.milestone != 0) hold_until(f, v1::MilestoneEvent::KIND_COMPLETED, f.milestone);
+  }
+  hold_until(player.frames.back(), v1::MilestoneEvent::KIND_FINISHED, 0);
+}
+
 }  // namespace
+
+TEST_CASE("a finished session: results from the stored take, then the history", "[remote]") {
+  LiveFixture f;
+  auto watch = f.Watch();
+  {
+    TestAgent agent(*f.server.sessions(), f.token, f.session.id());
+    REQUIRE(agent.ready());
+    PerformRoutine(agent, f.expert);
+    REQUIRE(agent.Finish().ok());
+  }
+  std::vector<Prompt> prompts;
+  ViewState v = PollView(*watch, Mode::kResults, prompts, [](const ViewState& s) { return s.results.feedback.has_value(); });
+  INFO(v.status);
+  REQUIRE(v.results.feedback);
+  CHECK(v.results.feedback->segments.size() == f.routine.milestones.size());
+  CHECK(v.results.feedback->overall.pose_score > 80);
+  CHECK(v.results.player_curves[0].size() == render::kCurveSamples);
+  CHECK(v.results.progress.size() == 1);
+  CHECK(watch->Duration(Mode::kPlayback) > f.expert.DurationS());
+
+  render::RemoteOptions o;
+  o.token_file = f.token_file;
+  o.history = true;
+  Result<std::unique_ptr<render::WatchSession>> history = render::OpenWatchSession(o);
+  INFO(history.status().message());
+  REQUIRE(history.ok());
+  CHECK((*history)->DefaultMode() == Mode::kResults);
+  const ViewState h = (*history)->View(Mode::kResults, 0, nullptr);
+  REQUIRE(h.results.feedback);
+  CHECK(h.results.feedback->overall.score == Approx(v.results.feedback->overall.score));
+  REQUIRE(h.results.progress.size() == 1);
+  CHECK(h.results.progress[0].session_id == f.session.id());
+}
 
 TEST_CASE("a live session: poses, the gate's colours, the milestone prompt, a reset", "[remote]") {
   LiveFixture f;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <iomanip>
 #include <iostream>
 #include <vector>
@@ -67,6 +68,7 @@ Result<Graphics> OpenGraphics(const ClientOptions& o, const ViewSource& source, 
   wo.width = o.width;
   wo.height = o.height;
   wo.visible = !o.headless && !o.bench;
+  wo.samples = o.samples;
   Result<std::unique_ptr<Window>> window = OpenWindow(wo);
   if (!window.ok()) return window.status();
   g.window = std::move(window).value();
@@ -99,7 +101,7 @@ struct Offscreen {
 Result<Offscreen> OpenOffscreen(const ClientOptions& o, const ViewSource& source, Mode mode) {
   Result<Graphics> g = OpenGraphics(o, source, mode);
   if (!g.ok()) return g.status();
-  Result<std::unique_ptr<OffscreenTarget>> target = OffscreenTarget::Create(o.width, o.height, 4);
+  Result<std::unique_ptr<OffscreenTarget>> target = OffscreenTarget::Create(o.width, o.height, o.samples);
   if (!target.ok()) return target.status();
   return Offscreen{std::move(g).value(), std::move(target).value()};
 }
@@ -147,7 +149,9 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
   const double duration = source.Duration(mode);
   std::vector<double> ms;
   const int warmup = 10;
+  std::clock_t cpu_start = 0;
   for (int i = 0; i < o.bench_frames + warmup; ++i) {
+    if (i == warmup) cpu_start = std::clock();
     const auto start = std::chrono::steady_clock::now();
     const double t = duration > 0 ? std::fmod(static_cast<double>(i) / 60.0, duration) : 0.0;
     const ViewState view = source.View(mode, t, nullptr);
@@ -156,6 +160,10 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
     const auto end = std::chrono::steady_clock::now();
     if (i >= warmup) ms.push_back(std::chrono::duration<double, std::milli>(end - start).count());
   }
+  // Processor time of every thread (Mesa's rasteriser threads included): what a frame costs on
+  // an idle machine, whatever else is running.
+  const double cpu_ms = 1000.0 * static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC /
+                        static_cast<double>(ms.size());
   std::vector<double> sorted = ms;
   std::sort(sorted.begin(), sorted.end());
   double sum = 0;
@@ -164,9 +172,11 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
   auto pct = [&](double p) { return sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(p * static_cast<double>(sorted.size())))]; };
   std::cout << std::fixed << std::setprecision(2) << "bench: mode " << ModeName(mode) << ", "
             << o.width << "x" << o.height << ", " << ms.size() << " frames (after " << warmup
-            << " warm-up), each drawn, resolved and finished (glFinish)\n"
+            << " warm-up), each drawn, resolved and finished (glFinish), " << o.samples
+            << "x multisampling\n  renderer: " << Renderer::DeviceName() << "\n"
             << "  mean " << mean << " ms, median " << pct(0.5) << " ms, p95 " << pct(0.95)
-            << " ms, max " << sorted.back() << " ms, " << 1000.0 / mean << " frames per second\n";
+            << " ms, max " << sorted.back() << " ms, " << 1000.0 / mean << " frames per second\n"
+            << "  processor time " << cpu_ms << " ms per frame (all threads)\n";
   return kExitOk;
 }
 

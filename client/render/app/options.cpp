@@ -43,7 +43,8 @@ const char* ClientUsage() {
          "  --mute                            no spoken prompts\n"
          "headless:\n"
          "  --headless --screenshot OUT.png [--at SECONDS] [--size 1280x720] [--wav OUT.wav]\n"
-         "  --bench [--frames N]              print frame times (offscreen, --size)\n";
+         "  --bench [--frames N]              print frame times (offscreen, --size)\n"
+         "  --samples N                       multisampling (default: 4 for --screenshot, else 0)\n";
 }
 
 Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
@@ -131,6 +132,8 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
       o.bench = true;
     } else if (a == "--frames") {
       store(integer(1, 100000), o.bench_frames);
+    } else if (a == "--samples") {
+      store(integer(0, 16), o.samples);
     } else if (a == "--mute") {
       o.mute = true;
     } else if (a == "--wav") {
@@ -141,6 +144,7 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
     if (!s.ok()) return s;
   }
   if (o.help) return o;
+  if (o.samples < 0) o.samples = o.screenshot.empty() ? 0 : 4;
   if (o.headless && o.screenshot.empty() && !o.bench) {
     return Status::InvalidArgument("--headless needs --screenshot OUT.png (or --bench)");
   }

@@ -233,6 +233,14 @@ Result<std::unique_ptr<Renderer>> Renderer::Create(const BodyDimensions& body) {
   return std::unique_ptr<Renderer>(new Renderer(std::move(gpu)));
 }
 
+std::string Renderer::DeviceName() {
+  auto text = [](GLenum name) {
+    const GLubyte* s = glGetString(name);
+    return s ? std::string(reinterpret_cast<const char*>(s)) : std::string("?");
+  };
+  return text(GL_RENDERER) + ", OpenGL " + text(GL_VERSION);
+}
+
 void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   Gpu& g = *gpu_;
   glViewport(0, 0, width, height);
@@ -244,15 +252,6 @@ void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   const float aspect = static_cast<float>(width) / static_cast<float>(std::max(height, 1));
   const glm::mat4 view_proj = frame.camera.Projection(aspect) * frame.camera.View();
   const glm::vec3 eye = frame.camera.Eye();
-
-  glDisable(GL_DEPTH_TEST);
-  glUseProgram(g.sky);
-  glUniformMatrix4fv(glGetUniformLocation(g.sky, "u_inv_view_proj"), 1, GL_FALSE,
-                     glm::value_ptr(glm::inverse(view_proj)));
-  glUniform3fv(glGetUniformLocation(g.sky, "u_top"), 1, glm::value_ptr(kSkyTop));
-  glUniform3fv(glGetUniformLocation(g.sky, "u_horizon"), 1, glm::value_ptr(kSkyHorizon));
-  glBindVertexArray(g.empty_vao);
-  glDrawArrays(GL_TRIANGLES, 0, 3);
 
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
@@ -287,6 +286,20 @@ void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   const GLint colour_at = glGetUniformLocation(g.body, "u_colour");
   for (const bool translucent_pass : {false, true}) {
     if (translucent_pass) {
+      // The sky last among the opaque things, at the far plane: only pixels nothing else covered
+      // run its shader (llvmpipe tests depth before shading).
+      glDisable(GL_CULL_FACE);
+      glDepthFunc(GL_LEQUAL);
+      glUseProgram(g.sky);
+      glUniformMatrix4fv(glGetUniformLocation(g.sky, "u_inv_view_proj"), 1, GL_FALSE,
+                         glm::value_ptr(glm::inverse(view_proj)));
+      glUniform3fv(glGetUniformLocation(g.sky, "u_top"), 1, glm::value_ptr(kSkyTop));
+      glUniform3fv(glGetUniformLocation(g.sky, "u_horizon"), 1, glm::value_ptr(kSkyHorizon));
+      glBindVertexArray(g.empty_vao);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+      glDepthFunc(GL_LESS);
+      glEnable(GL_CULL_FACE);
+      glUseProgram(g.body);
       glEnable(GL_BLEND);
       glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
       glDepthMask(GL_FALSE);

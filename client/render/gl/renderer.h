@@ -5,6 +5,7 @@
 
 #include <array>
 #include <memory>
+#include <string>
 
 #include "emotion/skeleton.h"
 #include "image/png.h"
@@ -19,6 +20,9 @@ class Renderer {
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
+
+  // The OpenGL driver's renderer and version strings ("llvmpipe (LLVM 15.0.6, 256 bits), 4.5 ...").
+  static std::string DeviceName();
 
   // Into the currently bound framebuffer, viewport width x height pixels.
   void Draw(const SceneFrame& frame, int width, int height);

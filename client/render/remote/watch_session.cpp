@@ -415,7 +415,7 @@ Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
     return std::unique_ptr<WatchSession>(std::move(live));
   }
   auto history = v1::History::NewStub(channel);
-  std::int64_t session = o.session;
+  std::int64_t session = 0;
   std::string routine_id;
   grpc::ClientContext ctx;
   Authorise(ctx, credentials->token, true);
@@ -423,13 +423,13 @@ Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
   v1::ListSessionsResponse resp;
   const grpc::Status s = history->ListSessions(&ctx, req, &resp);
   if (!s.ok()) return Status::FailedPrecondition("ListSessions on " + credentials->server + ": " + GrpcError(s));
+  // The one asked for, else the newest that has frames.
   for (const v1::Session& ses : resp.sessions()) {
-    const bool wanted = session != 0 ? ses.id() == session
-                                     : ses.durable_sequence() > 0 && (routine_id.empty() || ses.started_unix() > 0);
-    if (wanted && (session != 0 || ses.id() > session)) {
+    const bool wanted = o.session != 0 ? ses.id() == o.session
+                                       : ses.durable_sequence() > 0 && ses.id() > session;
+    if (wanted) {
       session = ses.id();
-      routine_id = ses.routine_id();
-      if (o.session != 0) break;
+      routine_id = ses.routine_id().substr(0, kMaxInfoStringBytes);
     }
   }
   if (routine_id.empty()) return Status::NotFound(o.session ? "session " + std::to_string(o.session) + " is not in your history"

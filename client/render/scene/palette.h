@@ -7,7 +7,7 @@
 
 namespace emotion::render {
 
-inline constexpr glm::vec3 kPlayerColour{0.86f, 0.72f, 0.60f};  // warm neutral skin-like
+inline constexpr glm::vec3 kPlayerColour{0.93f, 0.74f, 0.56f};  // warm neutral, skin-like
 inline constexpr glm::vec3 kExpertColour{0.45f, 0.62f, 0.92f};  // calm blue
 inline constexpr glm::vec3 kWithinColour{0.30f, 0.78f, 0.45f};  // soft green
 inline constexpr glm::vec3 kOffColour{0.92f, 0.22f, 0.16f};     // clear red

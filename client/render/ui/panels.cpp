@@ -23,7 +23,8 @@ const ImVec4 kCalmText = ImVec4(0.20f, 0.55f, 0.32f, 1.0f);
 constexpr ImGuiWindowFlags kFixed = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize |
                                     ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoSavedSettings;
 
-void TopBar(const ViewState& view, UiState& ui, UiActions& actions, float width) {
+// Returns the bar's bottom edge, where the other panels start.
+float TopBar(const ViewState& view, UiState& ui, UiActions& actions, float width) {
   ImGui::SetNextWindowPos(ImVec2(10, 10));
   ImGui::SetNextWindowSize(ImVec2(width - 20, 0));
   ImGui::Begin("##top", nullptr, kFixed | ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_AlwaysAutoResize);
@@ -37,7 +38,8 @@ void TopBar(const ViewState& view, UiState& ui, UiActions& actions, float width)
     if (current) ImGui::PopStyleColor();
     ImGui::SameLine();
   }
-  ImGui::TextDisabled("|");
+  ImGui::NewLine();
+  ImGui::TextUnformatted("camera");
   ImGui::SameLine();
   for (CameraPreset p : {CameraPreset::kFront, CameraPreset::kSide, CameraPreset::kThreeQuarter}) {
     if (ImGui::SmallButton(std::string(CameraPresetName(p)).c_str())) actions.camera = p;
@@ -57,7 +59,9 @@ void TopBar(const ViewState& view, UiState& ui, UiActions& actions, float width)
   ImGui::SameLine();
   ImGui::Checkbox("mute", &ui.mute);
   if (!view.status.empty()) ImGui::TextColored(ImVec4(0.55f, 0.35f, 0.05f, 1.0f), "%s", view.status.c_str());
+  const float bottom = ImGui::GetWindowPos().y + ImGui::GetWindowSize().y;
   ImGui::End();
+  return bottom + 10.0f;
 }
 
 void Timeline(const ViewState& view, UiState& ui, UiActions& actions, float width, float height) {
@@ -78,26 +82,26 @@ void Timeline(const ViewState& view, UiState& ui, UiActions& actions, float widt
 }
 
 // The coach's banner: the milestone's name in large friendly type and its instruction.
-void MilestoneBanner(const ViewState& view, float width) {
+void MilestoneBanner(const ViewState& view, float width, float top) {
   if (view.milestone == 0 || view.milestone_title.empty()) return;
   // On the left, clear of the avatars in the middle.
   const float w = std::min(380.0f, width * 0.3f);
-  ImGui::SetNextWindowPos(ImVec2(10, 112));
+  ImGui::SetNextWindowPos(ImVec2(10, top));
   ImGui::SetNextWindowSize(ImVec2(w, 0));
   ImGui::Begin("##milestone", nullptr, kFixed | ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_AlwaysAutoResize);
   ImGui::TextDisabled("Milestone %u of %u", view.milestone, view.milestone_count);
+  ImGui::PushTextWrapPos(0.0f);
   ImGui::SetWindowFontScale(1.45f);
   ImGui::TextUnformatted(view.milestone_title.c_str());
   ImGui::SetWindowFontScale(1.0f);
-  ImGui::PushTextWrapPos(0.0f);
   ImGui::TextUnformatted(view.instruction.c_str());
   ImGui::PopTextWrapPos();
   ImGui::End();
 }
 
-void LiveCues(const ViewState& view, float width) {
+void LiveCues(const ViewState& view, float width, float top) {
   const float w = std::min(330.0f, width * 0.28f);
-  ImGui::SetNextWindowPos(ImVec2(width - w - 10, 112));
+  ImGui::SetNextWindowPos(ImVec2(width - w - 10, top));
   ImGui::SetNextWindowSize(ImVec2(w, 0));
   ImGui::Begin("Coach", nullptr, kFixed | ImGuiWindowFlags_AlwaysAutoResize);
   const float routine = view.milestone_count ? static_cast<float>(view.completed) / static_cast<float>(view.milestone_count) : 0.0f;
@@ -108,7 +112,9 @@ void LiveCues(const ViewState& view, float width) {
   if (view.finished) {
     ImGui::TextColored(kCalmText, "Routine complete. Well done!");
   } else if (view.waiting) {
-    ImGui::TextColored(kCalmText, "The guide waits for you: hold the pose");
+    ImGui::PushStyleColor(ImGuiCol_Text, kCalmText);
+    ImGui::TextWrapped("The guide waits for you: hold the pose");
+    ImGui::PopStyleColor();
     std::snprintf(text, sizeof text, "hold %.1f / %.1f s", view.held_s, view.hold_s);
     ImGui::ProgressBar(static_cast<float>(view.hold_progress), ImVec2(-1, 0), text);
   } else {
@@ -121,9 +127,9 @@ void LiveCues(const ViewState& view, float width) {
   ImGui::End();
 }
 
-void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double now_s, float width) {
+void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double now_s, float width, float top) {
   const float w = std::min(420.0f, width * 0.36f);
-  ImGui::SetNextWindowPos(ImVec2(width - w - 10, 112));
+  ImGui::SetNextWindowPos(ImVec2(width - w - 10, top));
   ImGui::SetNextWindowSize(ImVec2(w, 0));
   ImGui::Begin("Calibration", nullptr, kFixed | ImGuiWindowFlags_AlwaysAutoResize);
   const bool counting = now_s < ui.countdown_ends_at;
@@ -172,10 +178,10 @@ void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double 
   ImGui::End();
 }
 
-void Results(const ViewState& view, UiState& ui, float width, float height) {
+void Results(const ViewState& view, UiState& ui, float width, float height, float top) {
   const ResultsView& r = view.results;
-  ImGui::SetNextWindowPos(ImVec2(10, 112));
-  ImGui::SetNextWindowSize(ImVec2(width - 20, height - 122));
+  ImGui::SetNextWindowPos(ImVec2(10, top));
+  ImGui::SetNextWindowSize(ImVec2(width - 20, height - top - 10));
   ImGui::Begin("Results", nullptr, kFixed);
   if (!r.feedback) {
     ImGui::TextColored(kOffText, "No feedback: %s", r.feedback_error.c_str());
@@ -212,14 +218,15 @@ void Results(const ViewState& view, UiState& ui, float width, float height) {
     ImGui::TextUnformatted("Worst joints per milestone");
     if (ImGui::BeginTable("worst", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_SizingStretchProp,
                           ImVec2(col, 150))) {
-      ImGui::TableSetupColumn("milestone");
-      ImGui::TableSetupColumn("score");
-      ImGui::TableSetupColumn("worst");
+      ImGui::TableSetupColumn("milestone", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+      ImGui::TableSetupColumn("score", ImGuiTableColumnFlags_WidthFixed, 44.0f);
+      ImGui::TableSetupColumn("worst joints", ImGuiTableColumnFlags_WidthStretch, 2.2f);
       ImGui::TableHeadersRow();
       for (const SegmentFeedback& s : f.segments) {
         ImGui::TableNextRow();
         ImGui::TableNextColumn();
-        const std::string title = s.index >= 1 && s.index <= r.milestone_titles.size() ? r.milestone_titles[s.index - 1] : std::to_string(s.index);
+        std::string title = s.index >= 1 && s.index <= r.milestone_titles.size() ? r.milestone_titles[s.index - 1] : "";
+        title = std::to_string(s.index) + " " + title.substr(0, title.find(" ("));  // without the Sanskrit
         ImGui::TextUnformatted(title.c_str());
         ImGui::TableNextColumn();
         ImGui::Text("%.0f", s.score);
@@ -281,26 +288,26 @@ void DrawPanels(const ViewState& view, UiState& ui, UiActions& actions, double n
                 int height) {
   const auto w = static_cast<float>(width);
   const auto h = static_cast<float>(height);
-  TopBar(view, ui, actions, w);
+  const float top = TopBar(view, ui, actions, w);
   switch (view.mode) {
     case Mode::kCalibrate:
-      Calibration(view, ui, actions, now_s, w);
+      Calibration(view, ui, actions, now_s, w, top);
       break;
     case Mode::kExpert:
-      MilestoneBanner(view, w);
+      MilestoneBanner(view, w, top);
       Timeline(view, ui, actions, w, h);
       break;
     case Mode::kLive:
-      MilestoneBanner(view, w);
-      LiveCues(view, w);
+      MilestoneBanner(view, w, top);
+      LiveCues(view, w, top);
       Timeline(view, ui, actions, w, h);
       break;
     case Mode::kPlayback:
-      MilestoneBanner(view, w);
+      MilestoneBanner(view, w, top);
       Timeline(view, ui, actions, w, h);
       break;
     case Mode::kResults:
-      Results(view, ui, w, h);
+      Results(view, ui, w, h, top);
       break;
   }
 }

@@ -164,6 +164,18 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
   // an idle machine, whatever else is running.
   const double cpu_ms = 1000.0 * static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC /
                         static_cast<double>(ms.size());
+  // The 3-D scene alone, without the panels, to tell the two costs apart.
+  const std::clock_t scene_start = std::clock();
+  const int scene_frames = std::max(1, o.bench_frames / 3);
+  for (int i = 0; i < scene_frames; ++i) {
+    const double t = duration > 0 ? std::fmod(static_cast<double>(i) / 60.0, duration) : 0.0;
+    const ViewState view = source.View(mode, t, nullptr);
+    off->target->Bind();
+    off->g.renderer->Draw(BuildSceneFrame(view, off->g.settings, off->g.body), o.width, o.height);
+    off->target->Finish();
+  }
+  const double scene_cpu_ms = 1000.0 * static_cast<double>(std::clock() - scene_start) /
+                              CLOCKS_PER_SEC / static_cast<double>(scene_frames);
   std::vector<double> sorted = ms;
   std::sort(sorted.begin(), sorted.end());
   double sum = 0;
@@ -176,7 +188,8 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
             << "x multisampling\n  renderer: " << Renderer::DeviceName() << "\n"
             << "  mean " << mean << " ms, median " << pct(0.5) << " ms, p95 " << pct(0.95)
             << " ms, max " << sorted.back() << " ms, " << 1000.0 / mean << " frames per second\n"
-            << "  processor time " << cpu_ms << " ms per frame (all threads)\n";
+            << "  processor time " << cpu_ms << " ms per frame (all threads), of which the 3-D scene "
+            << scene_cpu_ms << " ms\n";
   return kExitOk;
 }
 

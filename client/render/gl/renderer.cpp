@@ -52,26 +52,27 @@ void main() {
 }
 )";
 
+// The view ray's direction is linear across the screen, so the three corners' rays are worked out
+// here and interpolated; the fragment shader only normalises.
 constexpr const char* kSkyVertex = R"(#version 330 core
-out vec2 v_ndc;
+uniform mat4 u_inv_view_proj;
+noperspective out vec3 v_dir;
 void main() {
   vec2 p = vec2((gl_VertexID == 1) ? 3.0 : -1.0, (gl_VertexID == 2) ? 3.0 : -1.0);
-  v_ndc = p;
+  vec4 near = u_inv_view_proj * vec4(p, -1.0, 1.0);
+  vec4 far = u_inv_view_proj * vec4(p, 1.0, 1.0);
+  v_dir = far.xyz / far.w - near.xyz / near.w;
   gl_Position = vec4(p, 1.0, 1.0);
 }
 )";
 
 constexpr const char* kSkyFragment = R"(#version 330 core
-in vec2 v_ndc;
-uniform mat4 u_inv_view_proj;
+noperspective in vec3 v_dir;
 uniform vec3 u_top;
 uniform vec3 u_horizon;
 out vec4 o_colour;
 void main() {
-  vec4 near = u_inv_view_proj * vec4(v_ndc, -1.0, 1.0);
-  vec4 far = u_inv_view_proj * vec4(v_ndc, 1.0, 1.0);
-  vec3 dir = normalize(far.xyz / far.w - near.xyz / near.w);
-  float t = smoothstep(0.0, 0.55, dir.z);
+  float t = smoothstep(0.0, 0.55, normalize(v_dir).z);
   o_colour = vec4(mix(u_horizon, u_top, t), 1.0);
 }
 )";

@@ -1,0 +1,85 @@
+// emotionctl's remote commands, the real program against the real server.
+#include <sys/stat.h>
+
+#include <catch2/catch.hpp>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "server_fixture.h"
+
+namespace emotion::testing {
+namespace {
+
+struct Ctl {
+  TestServer& server;
+  TempDir dir;
+  // Runs emotionctl with `args`, standard input from `input`; returns the exit code, and the
+  // output (stdout and stderr together) in *output.
+  int Run(const std::string& args, const std::string& input, std::string* output) {
+    {
+      std::ofstream in(dir.file("stdin"));
+      in << input;
+    }
+    const std::string command = "XDG_CONFIG_HOME=" + dir.file("config") + " " + EMOTIONCTL_PATH +
+                                " --server 127.0.0.1:" + std::to_string(server.port()) + " " +
+                                args + " < " + dir.file("stdin") + " > " + dir.file("out") +
+                                " 2>&1";
+    const int status = std::system(command.c_str());
+    std::ifstream out(dir.file("out"));
+    std::stringstream text;
+    text << out.rdbuf();
+    *output = text.str();
+    return WEXITSTATUS(status);
+  }
+};
+
+TEST_CASE("emotionctl: log in and manage accounts and sessions on the server") {
+  TestServer server;
+  Ctl ctl{server, {}};
+  std::string out;
+  REQUIRE(ctl.Run(std::string("login --user ") + kAdminName, std::string(kPassword) + "\n", &out) ==
+          0);
+  CHECK(out.find("as admin (admin)") != std::string::npos);
+  struct stat st {};
+  REQUIRE(stat(ctl.dir.file("config/emotion/token").c_str(), &st) == 0);
+  CHECK((st.st_mode & 0777) == 0600);
+
+  REQUIRE(ctl.Run("account create ann --role player", std::string(kPassword) + "\n", &out) == 0);
+  REQUIRE(ctl.Run("account create tom --role therapist", std::string(kPassword) + "\n", &out) ==
+          0);
+  REQUIRE(ctl.Run("assign tom ann", "", &out) == 0);
+  REQUIRE(ctl.Run("patients", "", &out) == 0);
+  CHECK(out.find("ann") != std::string::npos);
+  REQUIRE(ctl.Run("session start sun-salutation --patient ann", "", &out) == 0);
+  CHECK(out.find("session 1 started (live") != std::string::npos);
+  REQUIRE(ctl.Run("sessions ann", "", &out) == 0);
+  CHECK(out.find("sun-salutation    live      active") != std::string::npos);
+  REQUIRE(ctl.Run("session show 1", "", &out) == 0);
+  CHECK(out.find("not finished") != std::string::npos);
+  REQUIRE(ctl.Run("session export 1 --format csv -o " + ctl.dir.file("t.csv"), "", &out) == 0);
+  std::ifstream csv(ctl.dir.file("t.csv"));
+  std::string header;
+  std::getline(csv, header);
+  CHECK(header.rfind("time_s,milestone,pelvis_qw", 0) == 0);
+  CHECK(ctl.Run("session show 99", "", &out) == 1);
+  CHECK(out.find("session 99 not found") != std::string::npos);
+
+  // The therapist sees the patient; the player only themselves.
+  REQUIRE(ctl.Run("login --user tom", std::string(kPassword) + "\n", &out) == 0);
+  REQUIRE(ctl.Run("progress ann", "", &out) == 0);
+  REQUIRE(ctl.Run("login --user ann", std::string(kPassword) + "\n", &out) == 0);
+  REQUIRE(ctl.Run("sessions ann", "", &out) == 0);
+  CHECK(ctl.Run("sessions tom", "", &out) == 1);
+  CHECK(ctl.Run("account create eve --role player", std::string(kPassword) + "\n", &out) == 1);
+  CHECK(out.find("may not create accounts") != std::string::npos);
+  REQUIRE(ctl.Run("logout", "", &out) == 0);
+  CHECK(ctl.Run("whoami", "", &out) == 1);
+  CHECK(out.find("not logged in") != std::string::npos);
+  CHECK(ctl.Run("login --user ann", "wrong password\n", &out) == 1);
+  CHECK(out.find("wrong name or password") != std::string::npos);
+}
+
+}  // namespace
+}  // namespace emotion::testing

@@ -5,9 +5,13 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
 
+#include "agent.h"
 #include "fake_xbus_device.h"
 #include "recording_sink.h"
+#include "temp_dir.h"
 
 namespace emotion::agent {
 namespace {
@@ -125,12 +129,17 @@ TEST_CASE("Xbus Master: NaN and non-unit quaternions are dropped and counted per
   CHECK(sink.dropped_for("xsens:00500107") == 1);
 }
 
-TEST_CASE("A device that stops answering fails Start naming the step", "[xsens]") {
-  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
-  device.Ignore(0x02);  // InitBus
+// Starts against a ten-MTx master that never answers `mid`; returns the failure and the device.
+Status StartWithSilentStep(FakeXbusDevice& device, std::uint8_t mid) {
+  device.Ignore(mid);
   RecordingSink sink;
   XsensSource source(FastOptions(device.path()));
-  Status s = source.Start(sink);
+  return source.Start(sink);
+}
+
+TEST_CASE("A device that stops answering fails Start naming the step", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  Status s = StartWithSilentStep(device, 0x02);  // InitBus
   REQUIRE_FALSE(s.ok());
   CHECK_THAT(s.message(), Catch::Contains("no answer to InitBus (0x02) within 300 ms"));
   // It retried before giving up.
@@ -141,12 +150,41 @@ TEST_CASE("A device that stops answering fails Start naming the step", "[xsens]"
 
 TEST_CASE("A bus device that stops answering is named by its position", "[xsens]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
-  device.Ignore(0x0A);  // ReqDataLength
-  RecordingSink sink;
-  XsensSource source(FastOptions(device.path()));
-  Status s = source.Start(sink);
+  Status s = StartWithSilentStep(device, 0x0A);  // ReqDataLength
   REQUIRE_FALSE(s.ok());
   CHECK_THAT(s.message(), Catch::Contains("ReqDataLength (0x0A) to bus device 1"));
+}
+
+TEST_CASE("A device that stops streaming is reported silent by sensor name", "[xsens][agent]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  emotion::testing::TempDir dir;
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<std::string> notices;
+  AgentOptions options;
+  options.spool_path = dir.file("spool.take");
+  options.notice = [&](const std::string& text) {
+    std::lock_guard lock(mu);
+    notices.push_back(text);
+    cv.notify_all();
+  };
+  auto agent = Agent::Create(std::move(options), std::make_unique<XsensSource>(FastOptions(device.path())), SensorMap{});
+  REQUIRE(agent.ok());
+  REQUIRE((*agent)->Start().ok());
+  for (int k = 0; k < 20; ++k) device.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
+  // Then nothing: within the silence time and one report the agent names every sensor.
+  std::unique_lock lock(mu);
+  const bool named = cv.wait_for(lock, std::chrono::seconds(5), [&] {
+    for (const auto& n : notices) {
+      if (n.find("sensor xsens:00500109 (right shank) is silent") != std::string::npos) return true;
+    }
+    return false;
+  });
+  lock.unlock();
+  CHECK(named);
+  (*agent)->Stop();
+  CHECK((*agent)->frames_recorded() == 20);
+  CHECK((*agent)->spool().last_sequence() == 20);
 }
 
 TEST_CASE("WakeUp is acknowledged during configuration", "[xsens]") {

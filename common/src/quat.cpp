@@ -117,6 +117,9 @@ Result<Quat> CheckedUnit(const Quat& q, double renormalise_within) {
                   renormalise_within);
     return Status::InvalidArgument(buf);
   }
+  // Already unit to rounding: keep the exact bits, so that decoding what was encoded (files, the
+  // wire) gives back the same doubles; dividing by such a norm would change the last bit.
+  if (std::abs(n - 1.0) <= kKeepBitsWithin) return q;
   return Quat(q.w / n, q.x / n, q.y / n, q.z / n);
 }
 

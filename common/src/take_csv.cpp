@@ -91,7 +91,7 @@ class LineParser {
     return v;
   }
 
-  // The quaternion in columns col..col+3 (CheckedStoredUnit).
+  // The quaternion in columns col..col+3 (CheckedUnit).
   Result<Quat> Quaternion(std::size_t col) const {
     double c[4];
     for (int i = 0; i < 4; ++i) {
@@ -99,7 +99,7 @@ class LineParser {
       if (!v.ok()) return v.status();
       c[i] = *v;
     }
-    auto q = CheckedStoredUnit(Quat(c[0], c[1], c[2], c[3]));
+    auto q = CheckedUnit(Quat(c[0], c[1], c[2], c[3]));
     if (!q.ok()) {
       std::string text;
       for (int i = 0; i < 4; ++i) text += (i ? "," : "") + std::string(Trim(fields_[col + i]));

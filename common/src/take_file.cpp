@@ -19,8 +19,6 @@ constexpr std::size_t kQuatBytes = 4 * 8;
 constexpr std::size_t kFrameBytes = 8 + 4 + kSegmentCount * kQuatBytes;  // 332
 constexpr std::size_t kBlockHeaderBytes = 4 + 4 + 4;
 constexpr std::size_t kCrcBytes = 4;
-// A quaternion this close to unit norm is decoded with its exact bits (CheckedStoredUnit).
-constexpr double kKeepBitsWithin = 1e-12;
 
 constexpr std::array<std::uint32_t, 256> MakeCrcTable() {
   std::array<std::uint32_t, 256> table{};
@@ -156,13 +154,6 @@ Result<TakeInfo> DecodeHeader(std::string_view b, std::size_t* size) {
   return info;
 }
 
-// ValidateFrame for decoded frames, keeping stored bits as CheckedStoredUnit does.
-Status ValidateStoredFrame(Frame& frame, double previous_time_s) {
-  const Pose stored = frame.pose;
-  if (Status s = ValidateFrame(frame, previous_time_s); !s.ok()) return s;
-  for (std::size_t i = 0; i < kSegmentCount; ++i) frame.pose[i] = *CheckedStoredUnit(stored[i]);
-  return Status::Ok();
-}
 
 // Reads the block at the start of `b`. A block that runs past the end of `b` but is consistent
 // as far as it goes sets *size to 0 (incomplete); otherwise *size is the block's length and its
@@ -206,7 +197,7 @@ Status DecodeBlock(std::string_view b, std::size_t* size, double* last_time_s,
       q = Quat(F64(b, at), F64(b, at + 8), F64(b, at + 16), F64(b, at + 24));
       at += kQuatBytes;
     }
-    if (Status s = ValidateStoredFrame(f, *last_time_s); !s.ok()) {
+    if (Status s = ValidateFrame(f, *last_time_s); !s.ok()) {
       return Status::Corrupt("frame " + std::to_string(i) + ": " + s.message());
     }
     *last_time_s = f.time_s;
@@ -292,13 +283,6 @@ std::uint32_t Crc32(std::string_view bytes) {
   return c ^ 0xFFFFFFFFu;
 }
 
-Result<Quat> CheckedStoredUnit(const Quat& q) {
-  auto unit = CheckedUnit(q);
-  if (!unit.ok()) return unit;
-  const double norm = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-  return std::abs(norm - 1.0) <= kKeepBitsWithin ? q : *unit;
-}
-
 std::string EncodeFrameBlock(std::span<const Frame> frames) {
   if (frames.size() > kMaxFramesPerBlock) {
     std::fprintf(stderr, "EncodeFrameBlock: %zu frames, the limit is %zu\n", frames.size(),
@@ -374,7 +358,7 @@ Status WriteTakeFile(const std::string& path, const Take& take) {
   checked.frames = take.frames;
   double previous = 0;
   for (std::size_t i = 0; i < checked.frames.size(); ++i) {
-    if (Status s = ValidateStoredFrame(checked.frames[i], previous); !s.ok()) {
+    if (Status s = ValidateFrame(checked.frames[i], previous); !s.ok()) {
       return s.WithContext("frame " + std::to_string(i));
     }
     previous = checked.frames[i].time_s;
@@ -442,7 +426,7 @@ Status TakeWriter::Append(const Frame& frame) {
   if (!broken_.ok()) return broken_;
   if (!file_) return Status::FailedPrecondition(path_ + ": the take writer is closed");
   Frame checked = frame;
-  if (Status s = ValidateStoredFrame(checked, last_time_s_); !s.ok()) {
+  if (Status s = ValidateFrame(checked, last_time_s_); !s.ok()) {
     return s.WithContext("frame " + std::to_string(frames_written_));
   }
   pending_.push_back(checked);

@@ -11,6 +11,8 @@ if(TARGET emotion_agent_lib)
 endif()
 
 # The session server under N concurrent sessions (a program, not a test: docs/benchmarks.md).
-add_executable(load_generator load_generator.cpp)
-target_link_libraries(load_generator PRIVATE emotion_server_lib emotion_test_support
-                      emotion_warnings)
+if(TARGET emotion_server_lib)
+  add_executable(load_generator load_generator.cpp)
+  target_link_libraries(load_generator PRIVATE emotion_server_lib emotion_test_support
+                        emotion_warnings)
+endif()

@@ -69,8 +69,10 @@ Quat RotationBetween(const Vec3& from, const Vec3& to);
 
 // Checks a quaternion that came from outside (a file, the network, a sensor). Refuses NaN,
 // infinite and zero ones and those whose norm is off unit by more than `renormalise_within`;
-// the rest come back renormalised. The message says what was wrong ("norm 0.93 is not unit").
+// the rest come back renormalised, except that one already unit to within kKeepBitsWithin comes
+// back bit for bit. The message says what was wrong ("norm 0.93 is not unit").
 inline constexpr double kRenormaliseWithin = 1e-3;
+inline constexpr double kKeepBitsWithin = 1e-12;
 Result<Quat> CheckedUnit(const Quat& q, double renormalise_within = kRenormaliseWithin);
 
 // The same rotation with w >= 0, so that equal rotations compare equal component-wise.

@@ -23,10 +23,6 @@ inline constexpr std::size_t kMaxFramesPerBlock = 10000;
 // 0xFFFFFFFF), as in zlib and PNG: Crc32("123456789") == 0xCBF43926.
 std::uint32_t Crc32(std::string_view bytes);
 
-// CheckedUnit for quaternions read from storage (take files, CSV): the same checks, but one whose
-// norm is 1 to within 1e-12 comes back with its exact bits instead of divided by that norm, so
-// that decoding what was encoded gives back the same doubles.
-Result<Quat> CheckedStoredUnit(const Quat& q);
 
 // What reading found beyond the frames themselves.
 struct TakeReadReport {
@@ -57,7 +53,7 @@ class TakeWriter {
   TakeWriter& operator=(const TakeWriter&) = delete;
 
   // Validates the frame (ValidateFrame, with quaternions kept bit for bit when already unit, see
-  // CheckedStoredUnit) against the previous one, then buffers it. kInvalidArgument names the
+  // CheckedUnit) against the previous one, then buffers it. kInvalidArgument names the
   // frame's index in the take.
   Status Append(const Frame& frame);
   // Writes buffered frames as one block and fflush()es; with `sync`, also fsync()s.

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <fstream>
@@ -29,19 +30,26 @@ struct RunResult {
   std::string output;
 };
 
-// Runs emotion-client with `args`; with `display`, inside its own Xvfb server.
+// Runs emotion-client with `args`; with `display`, inside its own Xvfb server. Tests run in
+// parallel, so each asks xvfb-run to search for a free display from a number of its own, and a
+// server that lost the race for one is started again.
 RunResult RunClient(const testing::TempDir& dir, const std::string& args, bool display = true) {
   const std::string out = dir.file("output.txt");
   std::string cmd;
-  if (display) cmd = "xvfb-run -a -s '-screen 0 1024x768x24' ";
+  if (display) {
+    cmd = "xvfb-run -a -n " + std::to_string(100 + getpid() % 800) + " -s '-screen 0 1024x768x24' ";
+  }
   cmd += std::string(EMOTION_CLIENT_PATH) + " " + args + " > " + out + " 2>&1";
-  const int rc = std::system(cmd.c_str());
   RunResult r;
-  r.exit_code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  std::ifstream f(out);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  r.output = ss.str();
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const int rc = std::system(cmd.c_str());
+    r.exit_code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    std::ifstream f(out);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    r.output = ss.str();
+    if (r.output.find("xvfb-run: error") == std::string::npos) break;
+  }
   return r;
 }
 

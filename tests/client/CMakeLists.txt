@@ -27,6 +27,9 @@ add_executable(client_remote_tests
   ../server/test_agent.cpp
 )
 target_include_directories(client_remote_tests PRIVATE ../server)
-target_link_libraries(client_remote_tests PRIVATE emotion_render_remote emotion_server_lib
-                      emotion_catch_main emotion_test_support emotion_warnings)
+target_link_libraries(client_remote_tests PRIVATE emotion_render_remote emotion_render_image
+                      emotion_server_lib emotion_catch_main emotion_test_support emotion_warnings)
+target_compile_definitions(client_remote_tests PRIVATE
+                           EMOTION_CLIENT_PATH="$<TARGET_FILE:emotion-client>")
+add_dependencies(client_remote_tests emotion-client)
 catch_discover_tests(client_remote_tests TEST_PREFIX "client: ")

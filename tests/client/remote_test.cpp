@@ -3,9 +3,14 @@
 // prompts, a calibration request reaching the agent, and the finished session's results.
 #include <catch2/catch.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <fstream>
+#include <future>
 
 #include "emotion/routine.h"
+#include "image/png.h"
 #include "model/offline.h"
 #include "remote/watch_session.h"
 #include "server_fixture.h"
@@ -197,6 +202,68 @@ TEST_CASE("a missing token file named on the command line is an error", "[remote
   const Result<std::unique_ptr<render::WatchSession>> w = render::OpenWatchSession(o);
   REQUIRE_FALSE(w.ok());
   CHECK(w.status().message().find("/nonexistent/token") != std::string::npos);
+}
+
+}  // namespace emotion::testing
+
+namespace emotion::testing {
+
+TEST_CASE("emotion-client headless on a live session: the gate's red forearm in the picture", "[remote]") {
+  LiveFixture f;
+  TestAgent agent(*f.server.sessions(), f.token, f.session.id());
+  REQUIRE(agent.ready());
+  // The player reaches milestone 1 with the left forearm 45 degrees off.
+  std::uint64_t seq = 0;
+  Frame held;
+  for (const Frame& expert_frame : f.expert.frames) {
+    held = expert_frame;
+    held.pose[Index(Segment::kForearmL)] = RotXDeg(45) * held.pose[Index(Segment::kForearmL)];
+    REQUIRE(agent.Send(WireFrame(++seq, held)));
+    if (expert_frame.milestone == 1) break;
+  }
+  REQUIRE(agent.WaitForMilestone(v1::MilestoneEvent::KIND_REACHED, 1, 10s));
+
+  // The client connects while the player goes on holding the pose.
+  const std::string png = f.dir.file("live.png");
+  const std::string cmd = "xvfb-run -a -n " + std::to_string(100 + getpid() % 800) +
+                          " -s '-screen 0 1024x768x24' " + EMOTION_CLIENT_PATH + " --token-file " +
+                          f.token_file + " --session " + std::to_string(f.session.id()) +
+                          " --headless --screenshot " + png +
+                          " --mode live --guide off --camera front --size 960x540 > " +
+                          f.dir.file("out.txt") + " 2>&1";
+  std::future<int> run = std::async(std::launch::async, [&] { return std::system(cmd.c_str()); });
+  for (int i = 0; i < 6000 && run.wait_for(10ms) != std::future_status::ready; ++i) {
+    held.time_s += 0.01;
+    REQUIRE(agent.Send(WireFrame(++seq, held)));
+  }
+  const int rc = run.get();
+  std::ifstream out(f.dir.file("out.txt"));
+  std::stringstream text;
+  text << out.rdbuf();
+  INFO(text.str());
+  REQUIRE(WIFEXITED(rc));
+  REQUIRE(WEXITSTATUS(rc) == 0);
+
+  Result<render::Image> img = render::ReadPng(png);
+  REQUIRE(img.ok());
+  render::ViewState v;
+  v.player = held.pose;
+  render::SceneSettings settings;
+  settings.guide = render::GuideLayout::kOff;
+  settings.camera = render::OrbitCamera::ForPreset(render::CameraPreset::kFront);
+  const render::SceneFrame frame = render::BuildSceneFrame(v, settings, BodyDimensions::ForHeight(1.75));
+  auto pixel = [&](Segment s) {
+    const auto p = render::ProjectToPixel(frame.camera, render::SegmentMidpoint(frame.avatars[0].placement, s), 960, 540);
+    REQUIRE(p);
+    return img->At(static_cast<int>(std::lround(p->x)), static_cast<int>(std::lround(p->y)));
+  };
+  const render::Image::Rgb forearm = pixel(Segment::kForearmL);
+  INFO("forearm " << int(forearm.r) << "," << int(forearm.g) << "," << int(forearm.b));
+  CHECK(forearm.r > forearm.g + 60);
+  CHECK(forearm.r > forearm.b + 60);
+  const render::Image::Rgb thigh = pixel(Segment::kThighL);
+  INFO("thigh " << int(thigh.r) << "," << int(thigh.g) << "," << int(thigh.b));
+  CHECK(thigh.g > thigh.r + 30);
 }
 
 }  // namespace emotion::testing

@@ -342,14 +342,19 @@ Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::Create(int width, int 
     return Status::FailedPrecondition("offscreen framebuffer " + std::to_string(width) + "x" +
                                       std::to_string(height) + " is incomplete");
   }
-  glGenFramebuffers(1, &t->resolve_fbo_);
-  glBindFramebuffer(GL_FRAMEBUFFER, t->resolve_fbo_);
-  glGenRenderbuffers(1, &t->resolve_rb_);
-  glBindRenderbuffer(GL_RENDERBUFFER, t->resolve_rb_);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, t->resolve_rb_);
-  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-    return Status::FailedPrecondition("resolve framebuffer is incomplete");
+  if (samples == 0) {
+    // Nothing to resolve: the picture is read straight from the framebuffer drawn into.
+    t->resolve_fbo_ = t->msaa_fbo_;
+  } else {
+    glGenFramebuffers(1, &t->resolve_fbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, t->resolve_fbo_);
+    glGenRenderbuffers(1, &t->resolve_rb_);
+    glBindRenderbuffer(GL_RENDERBUFFER, t->resolve_rb_);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, t->resolve_rb_);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+      return Status::FailedPrecondition("resolve framebuffer is incomplete");
+    }
   }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   return t;
@@ -357,7 +362,7 @@ Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::Create(int width, int 
 
 OffscreenTarget::~OffscreenTarget() {
   glDeleteFramebuffers(1, &msaa_fbo_);
-  glDeleteFramebuffers(1, &resolve_fbo_);
+  if (resolve_fbo_ != msaa_fbo_) glDeleteFramebuffers(1, &resolve_fbo_);
   glDeleteRenderbuffers(1, &colour_rb_);
   glDeleteRenderbuffers(1, &depth_rb_);
   glDeleteRenderbuffers(1, &resolve_rb_);
@@ -366,6 +371,7 @@ OffscreenTarget::~OffscreenTarget() {
 void OffscreenTarget::Bind() { glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo_); }
 
 void OffscreenTarget::Resolve() {
+  if (resolve_fbo_ == msaa_fbo_) return;
   glBindFramebuffer(GL_READ_FRAMEBUFFER, msaa_fbo_);
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo_);
   glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT, GL_NEAREST);

@@ -33,7 +33,7 @@ class Renderer {
   std::unique_ptr<Gpu> gpu_;
 };
 
-// A multisampled offscreen framebuffer, resolved into a single-sampled one to read back.
+// An offscreen framebuffer; when multisampled, resolved into a single-sampled one to read back.
 class OffscreenTarget {
  public:
   static Result<std::unique_ptr<OffscreenTarget>> Create(int width, int height, int samples);

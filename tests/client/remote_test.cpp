@@ -130,6 +130,12 @@ TEST_CASE("a finished session: results from the stored take, then the history", 
   CHECK(h.results.feedback->overall.score == Approx(v.results.feedback->overall.score));
   REQUIRE(h.results.progress.size() == 1);
   CHECK(h.results.progress[0].session_id == f.session.id());
+  REQUIRE(h.results.sessions.size() == 1);
+  CHECK(h.results.sessions[0].id == f.session.id());
+  CHECK(h.results.sessions[0].state == "finished");
+  CHECK(h.results.shown_session == f.session.id());
+  CHECK((*history)->OpenSession(f.session.id()).empty());
+  CHECK((*history)->OpenSession(f.session.id() + 7).find("not in your history") != std::string::npos);
 }
 
 TEST_CASE("a live session: poses, the gate's colours, the milestone prompt, a reset", "[remote]") {

@@ -257,6 +257,11 @@ int Interactive(const ClientOptions& o, ViewSource& source, Mode mode) {
         t = 0;
       }
       if (actions.seek_s) t = *actions.seek_s;
+      if (actions.open_session) {
+        const std::string problem = source.OpenSession(*actions.open_session);
+        if (!problem.empty()) std::cerr << "emotion-client: " << problem << "\n";
+        t = 0;
+      }
       if (actions.camera) settings.camera = OrbitCamera::ForPreset(*actions.camera);
       if (actions.reset) {
         ui.countdown_kind = *actions.reset;

@@ -2,6 +2,7 @@
 // server (remote/WatchSession). The app asks for the view of a mode at a time once per frame.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,6 +32,12 @@ class ViewSource {
   // The mode to open in when the command line names none.
   virtual Mode DefaultMode() const = 0;
   virtual bool CanCalibrate() const { return false; }
+  // --history: shows another of the player's sessions; the text says what went wrong, empty
+  // when it opened.
+  virtual std::string OpenSession(std::int64_t id) {
+    (void)id;
+    return "no history here";
+  }
   // Sends a reset to the capture agent through the server; the text says what happened.
   virtual std::string RequestReset(ResetKind kind, double countdown_s) {
     (void)kind;

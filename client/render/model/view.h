@@ -52,12 +52,23 @@ struct ProgressPoint {
 inline constexpr std::size_t kCurveSamples = 240;
 using JointCurves = std::array<std::vector<float>, kSegmentCount>;
 
+// One of the player's sessions in the history list.
+struct SessionRow {
+  std::int64_t id = 0;
+  std::int64_t started_unix = 0;
+  std::string routine;
+  std::string state;  // "finished", "ended", "interrupted", "active"
+  double score = 0;
+};
+
 struct ResultsView {
   std::optional<Feedback> feedback;
   std::string feedback_error;  // why there is none
   std::vector<std::string> milestone_titles;  // index k-1
   JointCurves player_curves, expert_curves;
   std::vector<ProgressPoint> progress;
+  std::vector<SessionRow> sessions;  // --history: the sessions to choose from
+  std::int64_t shown_session = 0;    // the one shown
 };
 
 struct ViewState {

@@ -2,7 +2,9 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdlib>
 #include <fstream>
@@ -22,6 +24,7 @@ namespace {
 constexpr std::size_t kMaxTokenFileBytes = 4096;
 constexpr std::size_t kMaxTakeFrames = 2'000'000;  // about 5 hours at 100 Hz
 constexpr std::size_t kMaxPendingPrompts = 16;
+constexpr std::size_t kMaxHistorySessions = 10000;
 constexpr auto kFirstEventWait = std::chrono::seconds(3);
 constexpr auto kReconnectDelay = std::chrono::seconds(1);
 constexpr auto kCallDeadline = std::chrono::seconds(5);
@@ -131,22 +134,56 @@ Result<std::unique_ptr<OfflineSession>> OpenStoredSession(v1::History::Stub& his
   return OfflineSession::FromTakes(std::move(routine).value(), std::move(expert), std::move(take).value(), source);
 }
 
+std::string StateName(v1::SessionState s) {
+  switch (s) {
+    case v1::SESSION_STATE_ACTIVE: return "active";
+    case v1::SESSION_STATE_INTERRUPTED: return "interrupted";
+    case v1::SESSION_STATE_FINISHED: return "finished";
+    case v1::SESSION_STATE_ENDED: return "ended";
+    default: return "?";
+  }
+}
+
+// The player's history: one stored session shown offline at a time, the list to choose from and
+// the progress chart.
 class HistorySession final : public WatchSession {
  public:
-  HistorySession(std::unique_ptr<OfflineSession> stored, std::vector<ProgressPoint> progress)
-      : stored_(std::move(stored)), progress_(std::move(progress)) {}
+  HistorySession(std::unique_ptr<v1::History::Stub> history, std::string token,
+                 std::vector<SessionRow> sessions, std::vector<ProgressPoint> progress)
+      : history_(std::move(history)), token_(std::move(token)), sessions_(std::move(sessions)),
+        progress_(std::move(progress)) {}
+
   ViewState View(Mode mode, double t, std::vector<Prompt>* prompts) override {
     ViewState v = stored_->View(mode, t, prompts);
     v.results.progress = progress_;
+    v.results.sessions = sessions_;
+    v.results.shown_session = shown_;
     return v;
   }
   double Duration(Mode mode) const override { return stored_->Duration(mode); }
   double TypicalTime(Mode mode) const override { return stored_->TypicalTime(mode); }
   Mode DefaultMode() const override { return Mode::kResults; }
 
+  std::string OpenSession(std::int64_t id) override {
+    for (const SessionRow& row : sessions_) {
+      if (row.id != id) continue;
+      Result<std::unique_ptr<OfflineSession>> stored =
+          OpenStoredSession(*history_, token_, id, row.routine, "history: session " + std::to_string(id));
+      if (!stored.ok()) return stored.status().message();
+      stored_ = std::move(stored).value();
+      shown_ = id;
+      return "";
+    }
+    return "session " + std::to_string(id) + " is not in your history";
+  }
+
  private:
-  std::unique_ptr<OfflineSession> stored_;
+  std::unique_ptr<v1::History::Stub> history_;
+  std::string token_;
+  std::vector<SessionRow> sessions_;
   std::vector<ProgressPoint> progress_;
+  std::unique_ptr<OfflineSession> stored_;
+  std::int64_t shown_ = 0;
 };
 
 class LiveSession final : public WatchSession {
@@ -416,29 +453,33 @@ Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
   }
   auto history = v1::History::NewStub(channel);
   std::int64_t session = 0;
-  std::string routine_id;
   grpc::ClientContext ctx;
   Authorise(ctx, credentials->token, true);
   v1::ListSessionsRequest req;
   v1::ListSessionsResponse resp;
   const grpc::Status s = history->ListSessions(&ctx, req, &resp);
   if (!s.ok()) return Status::FailedPrecondition("ListSessions on " + credentials->server + ": " + GrpcError(s));
-  // The one asked for, else the newest that has frames.
+  std::vector<SessionRow> rows;
   for (const v1::Session& ses : resp.sessions()) {
-    const bool wanted = o.session != 0 ? ses.id() == o.session
-                                       : ses.durable_sequence() > 0 && ses.id() > session;
-    if (wanted) {
-      session = ses.id();
-      routine_id = ses.routine_id().substr(0, kMaxInfoStringBytes);
-    }
+    if (rows.size() == kMaxHistorySessions) break;
+    if (ses.durable_sequence() == 0) continue;  // nothing recorded to show
+    rows.push_back({ses.id(), ses.started_unix(), ses.routine_id().substr(0, kMaxInfoStringBytes),
+                    StateName(ses.state()), std::isfinite(ses.score()) ? ses.score() : 0.0});
+    // The one asked for, else the newest.
+    if (o.session != 0 ? ses.id() == o.session : ses.id() > session) session = ses.id();
   }
-  if (routine_id.empty()) return Status::NotFound(o.session ? "session " + std::to_string(o.session) + " is not in your history"
-                                                           : std::string("your history has no session with frames"));
-  Result<std::unique_ptr<OfflineSession>> stored = OpenStoredSession(
-      *history, credentials->token, session, routine_id, "history: session " + std::to_string(session));
-  if (!stored.ok()) return stored.status();
-  return std::unique_ptr<WatchSession>(std::make_unique<HistorySession>(std::move(stored).value(),
-                                                                        FetchProgress(*history, credentials->token)));
+  std::sort(rows.begin(), rows.end(), [](const SessionRow& a, const SessionRow& b) { return a.id < b.id; });
+  if (session == 0 || (o.session != 0 && session != o.session)) {
+    return Status::NotFound(o.session ? "session " + std::to_string(o.session) + " is not in your history (or has no frames)"
+                                      : std::string("your history has no session with frames"));
+  }
+  std::vector<ProgressPoint> progress = FetchProgress(*history, credentials->token);
+  auto browser = std::make_unique<HistorySession>(std::move(history), credentials->token, std::move(rows),
+                                                  std::move(progress));
+  if (std::string problem = browser->OpenSession(session); !problem.empty()) {
+    return Status::FailedPrecondition(problem);
+  }
+  return std::unique_ptr<WatchSession>(std::move(browser));
 }
 
 }  // namespace emotion::render

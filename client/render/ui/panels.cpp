@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 
 #include "ui/charts.h"
 
@@ -178,7 +179,39 @@ void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double 
   ImGui::End();
 }
 
-void Results(const ViewState& view, UiState& ui, float width, float height, float top) {
+// The history list: the player's sessions, newest first, one of them shown.
+void SessionList(const ResultsView& r, UiActions& actions) {
+  ImGui::TextUnformatted("Your sessions");
+  if (!ImGui::BeginTable("sessions", 4, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_SizingStretchProp,
+                         ImVec2(0, 110))) {
+    return;
+  }
+  for (const char* h : {"session", "started (UTC)", "state", "score"}) ImGui::TableSetupColumn(h);
+  ImGui::TableHeadersRow();
+  for (auto it = r.sessions.rbegin(); it != r.sessions.rend(); ++it) {
+    ImGui::TableNextRow();
+    ImGui::TableNextColumn();
+    const std::string label = std::to_string(it->id) + " " + it->routine;
+    if (ImGui::Selectable(label.c_str(), it->id == r.shown_session, ImGuiSelectableFlags_SpanAllColumns) &&
+        it->id != r.shown_session) {
+      actions.open_session = it->id;
+    }
+    ImGui::TableNextColumn();
+    const std::time_t t = static_cast<std::time_t>(it->started_unix);
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char when[32];
+    std::strftime(when, sizeof when, "%Y-%m-%d %H:%M", &tm);
+    ImGui::TextUnformatted(when);
+    ImGui::TableNextColumn();
+    ImGui::TextUnformatted(it->state.c_str());
+    ImGui::TableNextColumn();
+    ImGui::Text("%.0f", it->score);
+  }
+  ImGui::EndTable();
+}
+
+void Results(const ViewState& view, UiState& ui, UiActions& actions, float width, float height, float top) {
   const ResultsView& r = view.results;
   ImGui::SetNextWindowPos(ImVec2(10, top));
   ImGui::SetNextWindowSize(ImVec2(width - 20, height - top - 10));
@@ -267,6 +300,7 @@ void Results(const ViewState& view, UiState& ui, float width, float height, floa
     ImGui::EndGroup();
   }
   ImGui::Separator();
+  if (!r.sessions.empty()) SessionList(r, actions);
   ImGui::TextUnformatted("Progress over earlier sessions");
   if (r.progress.empty()) {
     ImGui::TextDisabled("no earlier sessions (the history needs --server or --history)");
@@ -307,7 +341,7 @@ void DrawPanels(const ViewState& view, UiState& ui, UiActions& actions, double n
       Timeline(view, ui, actions, w, h);
       break;
     case Mode::kResults:
-      Results(view, ui, w, h, top);
+      Results(view, ui, actions, w, h, top);
       break;
   }
 }

@@ -31,6 +31,7 @@ struct UiActions {
   std::optional<double> seek_s;
   std::optional<CameraPreset> camera;
   std::optional<ResetKind> reset;
+  std::optional<std::int64_t> open_session;  // a session chosen in the history list
 };
 
 void DrawPanels(const ViewState& view, UiState& ui, UiActions& actions, double now_s, int width,

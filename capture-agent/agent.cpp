@@ -31,6 +31,14 @@ Agent::Agent(AgentOptions options, std::unique_ptr<Source> source, SensorMap map
     callbacks.coach = [this](const CoachEvent& e) { source_->OnCoachEvent(e); };
     callbacks.calibration = [this](const CalibrationCommand& c) { Calibrate(c); };
     callbacks.notice = [this](const std::string& text) { Say(text); };
+    callbacks.attached = [this](double server_last_time_s) {
+      std::lock_guard lock(mu_);
+      if (!std::isfinite(server_last_time_s) || server_last_time_s <= last_time_s_) return;
+      // The server holds later frames than the spool (the spool was replaced): continue after them.
+      const double now = std::chrono::duration<double>(Clock::now() - start_).count();
+      time_base_s_ = std::max(time_base_s_, server_last_time_s + 1.0 / options_.rate_hz - now);
+      last_time_s_ = server_last_time_s;
+    };
     callbacks.sensors = [this] {
       std::lock_guard lock(mu_);
       return last_report_;

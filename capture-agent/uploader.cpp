@@ -155,6 +155,7 @@ void Uploader::Run() {
         broken = true;
       } else {
         if (!attach_notice.empty()) notice(attach_notice);
+        if (callbacks_.attached) callbacks_.attached(reply.ready().last_sensor_time_s());
         session_id_ = session.id();
         state_ = LinkState::kStreaming;
         backoff = options_.min_backoff;

@@ -40,6 +40,9 @@ class Uploader {
     std::function<void(const CoachEvent&)> coach;                 // milestone events
     std::function<void(const CalibrationCommand&)> calibration;  // requests from the client
     std::function<void(const std::string&)> notice;
+    // The stream is ready; the server's newest frame has this sensor time, which new frames
+    // must not go back before (it matters only when the spool was replaced).
+    std::function<void(double last_sensor_time_s)> attached;
     // The sensor report to send with the stream once a second (may be empty).
     std::function<std::vector<SensorReport>()> sensors;
   };

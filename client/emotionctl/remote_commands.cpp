@@ -20,10 +20,14 @@
 #include <string>
 
 #include "commands.h"
+#include "emotion/feedback_json.h"
+#include "emotion/take_file.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
+#include "files.h"
+#include "report.h"
 
 namespace emotion::ctl {
 
@@ -36,6 +40,7 @@ constexpr const char* kRemoteUsage = R"(Remote commands (emotionctl [--server HO
   sessions PATIENT                          a patient's sessions (PATIENT: name or id)
   session show ID [--json]                  a session and its feedback table
   session export ID --format csv|bvh|take -o FILE
+  session report ID -o FILE.html            the therapist's report, one self-contained page
   session start ROUTINE [--mode live|calibrate|expert|playback] [--patient NAME] [--source ID]
   session end ID
   progress PATIENT                          scores per finished session
@@ -113,14 +118,6 @@ std::string ReadSecret(const std::string& prompt, std::ostream& err) {
   return line;
 }
 
-std::optional<std::string> ReadWholeFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 std::string Date(std::int64_t unix_s) {
   if (unix_s == 0) return "-";
   const std::time_t t = static_cast<std::time_t>(unix_s);
@@ -181,8 +178,8 @@ class Remote {
     std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
     if (auto ca = args.Option("--ca")) {
       auto pem = ReadWholeFile(*ca);
-      if (!pem) {
-        error_ = "cannot read CA file " + *ca;
+      if (!pem.ok()) {
+        error_ = "cannot read CA file: " + pem.status().message();
       } else {
         grpc::SslCredentialsOptions ssl;
         ssl.pem_root_certs = *pem;
@@ -280,7 +277,7 @@ int Login(Remote& r) {
   std::string password;
   if (auto file = r.args().Option("--password-file")) {
     auto text = ReadWholeFile(*file);
-    if (!text) return Fail(r.err(), "cannot read " + *file);
+    if (!text.ok()) return Fail(r.err(), text.status().message());
     password = text->substr(0, text->find('\n'));
   } else {
     password = ReadSecret("password: ", r.err());
@@ -423,9 +420,72 @@ std::optional<std::int64_t> SessionId(Remote& r, const char* what, int* code) {
   return id;
 }
 
+// `session report ID -o FILE`: the therapist's report (report.h) from what the server stores: the
+// session, its feedback, the player's take, the routine with its expert take, and the progress.
+int SessionReport(Remote& r, std::int64_t id) {
+  const auto file = r.args().Option("-o");
+  if (!file) return UsageError(r.err(), "session report needs -o FILE", kRemoteUsage);
+  grpc::Status st;
+  v1::GetSessionRequest sreq;
+  sreq.set_session_id(id);
+  v1::Session session;
+  if (auto ctx = r.Ctx(); !(st = r.history()->GetSession(ctx.get(), sreq, &session)).ok()) return r.Failed(st);
+  v1::FeedbackResponse feedback_resp;
+  if (auto ctx = r.Ctx(); !(st = r.history()->GetFeedback(ctx.get(), sreq, &feedback_resp)).ok()) return r.Failed(st);
+  auto feedback = FeedbackFromJson(feedback_resp.json());
+  if (!feedback.ok()) return Fail(r.err(), "the server's feedback: " + feedback.status().message());
+  v1::ExportTakeRequest treq;
+  treq.set_session_id(id);
+  treq.set_format("take");
+  v1::ExportTakeResponse take_resp;
+  if (auto ctx = r.Ctx(); !(st = r.history()->ExportTake(ctx.get(), treq, &take_resp)).ok()) return r.Failed(st);
+  auto player = DecodeTake(take_resp.content());
+  if (!player.ok()) return Fail(r.err(), "the player's take: " + player.status().message());
+  v1::GetRoutineRequest rreq;
+  rreq.set_id(session.routine_id());
+  v1::Routine routine_msg;
+  if (auto ctx = r.Ctx(); !(st = r.routines()->GetRoutine(ctx.get(), rreq, &routine_msg)).ok()) return r.Failed(st);
+  auto expert = DecodeTake(routine_msg.expert_take());
+  if (!expert.ok()) return Fail(r.err(), "the expert take: " + expert.status().message());
+  auto routine = ParseRoutine(routine_msg.source_text(), routine_msg.id() + ".routine");
+
+  ctl::ReportInput in;
+  in.patient = "patient " + std::to_string(session.patient_id());
+  // A therapist or admin finds the patient's name in their list; a player reports on themselves.
+  v1::ListAccountsRequest areq;
+  v1::ListAccountsResponse accounts;
+  v1::Account me;
+  if (auto ctx = r.Ctx(); r.accounts()->ListAccounts(ctx.get(), areq, &accounts).ok()) {
+    for (const auto& a : accounts.accounts()) {
+      if (a.id() == session.patient_id()) in.patient = a.name();
+    }
+  } else if (auto ctx2 = r.Ctx(); r.accounts()->WhoAmI(ctx2.get(), v1::WhoAmIRequest(), &me).ok()) {
+    if (me.id() == session.patient_id()) in.patient = me.name();
+  }
+  in.session = "session " + std::to_string(id);
+  in.date = Date(session.started_unix());
+  in.routine = routine.ok() ? &*routine : nullptr;
+  in.feedback = std::move(*feedback);
+  in.expert = std::move(*expert);
+  in.player = std::move(*player);
+  v1::GetProgressRequest preq;
+  preq.set_patient_id(session.patient_id());
+  preq.set_routine_id(session.routine_id());
+  v1::GetProgressResponse progress;
+  if (auto ctx = r.Ctx(); r.history()->GetProgress(ctx.get(), preq, &progress).ok()) {
+    for (const auto& p : progress.points()) {
+      in.progress.push_back({Date(p.started_unix()), p.score(), p.pose_score(), p.timing_score(),
+                             p.smoothness_score()});
+    }
+  }
+  if (auto s = WriteWholeFile(*file, ctl::RenderReportHtml(in)); !s.ok()) return Fail(r.err(), s.message());
+  r.out() << "wrote " << *file << "\n";
+  return kExitOk;
+}
+
 int SessionCommand(Remote& r) {
   auto sub = r.args().Next();
-  if (!sub) return UsageError(r.err(), "session needs show, export, start or end", kRemoteUsage);
+  if (!sub) return UsageError(r.err(), "session needs show, export, report, start or end", kRemoteUsage);
   int code = kExitFailure;
   if (*sub == "show") {
     auto id = SessionId(r, "session show", &code);
@@ -455,6 +515,11 @@ int SessionCommand(Remote& r) {
       return r.Failed(fs);
     }
     return kExitOk;
+  }
+  if (*sub == "report") {
+    auto id = SessionId(r, "session report", &code);
+    if (!id) return code;
+    return SessionReport(r, *id);
   }
   if (*sub == "export") {
     auto id = SessionId(r, "session export", &code);
@@ -542,7 +607,7 @@ int Account(Remote& r) {
   if (auto display = r.args().Option("--display-name")) req.set_display_name(*display);
   if (auto file = r.args().Option("--password-file")) {
     auto text = ReadWholeFile(*file);
-    if (!text) return Fail(r.err(), "cannot read " + *file);
+    if (!text.ok()) return Fail(r.err(), text.status().message());
     req.set_password(text->substr(0, text->find('\n')));
   } else {
     req.set_password(ReadSecret("password for " + *name + ": ", r.err()));
@@ -587,12 +652,12 @@ int Routine(Remote& r) {
     auto file = r.args().Next();
     if (!file) return UsageError(r.err(), "routine upload needs a FILE", kRemoteUsage);
     auto text = ReadWholeFile(*file);
-    if (!text) return Fail(r.err(), "cannot read " + *file);
+    if (!text.ok()) return Fail(r.err(), text.status().message());
     v1::UploadRoutineRequest req;
     req.set_routine_file(*text);
     if (auto take = r.args().Option("--expert-take")) {
       auto bytes = ReadWholeFile(*take);
-      if (!bytes) return Fail(r.err(), "cannot read " + *take);
+      if (!bytes.ok()) return Fail(r.err(), bytes.status().message());
       req.set_expert_take(*bytes);
     }
     v1::Routine routine;

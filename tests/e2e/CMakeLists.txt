@@ -1,0 +1,10 @@
+# The whole system: `deploy/demo.sh` (what `make demo` runs) with the real server, agent with the
+# simulated player, emotionctl and the headless client, checked from the outside.
+add_executable(e2e_tests e2e_test.cpp)
+target_link_libraries(e2e_tests PRIVATE emotion_common emotion_catch_main emotion_test_support
+                      emotion_warnings)
+target_compile_definitions(e2e_tests PRIVATE
+  EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}" EMOTION_BUILD_DIR="${PROJECT_BINARY_DIR}"
+  EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>")
+add_dependencies(e2e_tests emotionctl emotion-server emotion-agent emotion-client)
+catch_discover_tests(e2e_tests TEST_PREFIX "e2e: " PROPERTIES TIMEOUT 600)

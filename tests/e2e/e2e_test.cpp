@@ -1,0 +1,134 @@
+// End to end: the demo's live session, run by deploy/demo.sh exactly as `make demo` runs it, in a
+// temporary folder, accelerated, with screenshots instead of a window.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "emotion/feedback_json.h"
+#include "emotion/take_file.h"
+#include "png_reader.h"
+#include "temp_dir.h"
+
+using namespace emotion;
+
+namespace {
+
+struct Run {
+  int exit_code = -1;
+  std::string out;
+};
+
+Run Shell(const std::string& cmd) {
+  Run r;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::array<char, 4096> buf{};
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string Slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool Named(const SegmentFeedback& s, Segment bone) {
+  for (Segment b : s.worst_bones) {
+    if (b == bone) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("make demo's live session: milestones, feedback, the fault, access, report") {
+  emotion::testing::TempDir dir;
+  const std::string demo_dir = dir.file("demo");
+  const Run demo = Shell("DEMO_DIR=" + demo_dir + " DEMO_SPEED=10 DEMO_CLIENT=screenshots " +
+                         "bash " EMOTION_SOURCE_DIR "/deploy/demo.sh " EMOTION_BUILD_DIR);
+  INFO(demo.out);
+  REQUIRE(demo.exit_code == 0);
+
+  // Twelve milestones completed, in order, marked in the stored player take.
+  auto player = ReadTakeFile(demo_dir + "/player.take");
+  REQUIRE(player.ok());
+  auto at = MilestoneFrames(*player);
+  REQUIRE(at.ok());
+  CHECK(at->size() == 12);
+
+  // The feedback, as the therapist retrieved it, finds the fault: the left arm held low in the
+  // raised-arms poses (milestones 2 and 11). A part runs from one milestone to the next, and the
+  // player holds pose k after completing it, so the fault shows in parts 2-3 and 11-12.
+  auto fb = FeedbackFromJson(Slurp(demo_dir + "/feedback.json"));
+  REQUIRE(fb.ok());
+  REQUIRE(fb->segments.size() == 12);
+  auto arm_off = [&](std::size_t k) { return fb->segments[k - 1].bones[Index(Segment::kUpperArmL)].geodesic_deg; };
+  CHECK(std::max(arm_off(2), arm_off(3)) > 7.0);
+  CHECK(std::max(arm_off(11), arm_off(12)) > 7.0);
+  CHECK((Named(fb->segments[2], Segment::kUpperArmL) || Named(fb->segments[2], Segment::kForearmL)));
+  for (std::size_t k : {1u, 5u, 6u, 7u, 8u, 9u}) CHECK(arm_off(k) < 3.0);
+  std::size_t worst_pose = 1;
+  for (std::size_t k = 1; k <= 12; ++k) {
+    if (fb->segments[k - 1].pose.score < fb->segments[worst_pose - 1].pose.score) worst_pose = k;
+  }
+  CHECK((worst_pose == 3 || worst_pose == 12 || worst_pose == 2 || worst_pose == 11));
+
+  // The therapist's report and the client's screenshots were written.
+  const std::string report = Slurp(demo_dir + "/report.html");
+  CHECK_THAT(report, Catch::Contains("id=\"scores-chart\""));
+  CHECK_THAT(report, Catch::Contains("demo-player"));
+  for (const char* mode : {"live", "results"}) {
+    std::string error;
+    const auto img = emotion::testing::ReadPng(demo_dir + "/client-" + mode + ".png", &error);
+    INFO(error);
+    CHECK(img.width > 0);
+  }
+
+  // Another player may not read the session's feedback; the therapist may. The demo stopped its
+  // server on the way out: start it again on the same database.
+  const std::string ctl = EMOTIONCTL_PATH;
+  const std::string db = demo_dir + "/emotion.db";
+  const std::string port_file = dir.file("port");
+  const Run started = Shell("(" EMOTION_BUILD_DIR "/server/emotion-server --listen 127.0.0.1:0 --db " +
+                            db + " --port-file " + port_file + " > " + dir.file("server.log") +
+                            " 2>&1 & echo $! > " + dir.file("pid")) + ")");
+  REQUIRE(started.exit_code == 0);
+  for (int i = 0; i < 300 && Slurp(port_file).empty(); ++i) Shell("sleep 0.1");
+  const std::string port = Slurp(port_file);
+  REQUIRE_FALSE(port.empty());
+  const std::string addr = "127.0.0.1:" + port.substr(0, port.find('\n'));
+  const std::string secrets = demo_dir + "/secrets";
+  auto as = [&](const std::string& who, const std::string& args) {
+    return Shell(ctl + " --server " + addr + " --token-file " + secrets + "/" + who + ".token " + args);
+  };
+  std::ofstream(dir.file("other.pw")) << "another-password-1\n";
+  REQUIRE(as("admin", "login --user demo-admin --password-file " + secrets + "/admin.pw").exit_code == 0);
+  REQUIRE(as("admin", "account create other-player --role player --password-file " + dir.file("other.pw"))
+              .exit_code == 0);
+  REQUIRE(as("other", "login --user other-player --password-file " + dir.file("other.pw")).exit_code == 0);
+  REQUIRE(as("therapist", "login --user demo-therapist --password-file " + secrets + "/therapist.pw")
+              .exit_code == 0);
+  const Run sessions = as("therapist", "sessions demo-player");
+  REQUIRE(sessions.exit_code == 0);
+  const Run mine = as("therapist", "session show 1 --json");
+  CHECK(mine.exit_code == 0);
+  CHECK_THAT(mine.out, Catch::Contains("\"worst_segment\""));
+  const Run theirs = as("other", "session show 1 --json");
+  CHECK(theirs.exit_code != 0);
+  CHECK_THAT(theirs.out, Catch::Contains("permission") || Catch::Contains("PERMISSION"));
+  Shell("kill $(cat " + dir.file("pid") + ")");
+}

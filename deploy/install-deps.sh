@@ -23,7 +23,7 @@ for p in "${packages[@]}"; do
 done
 
 if [ "${1:-}" = "--print" ]; then
-  printf '%s\n' "${missing[@]}"
+  [ ${#missing[@]} -eq 0 ] || printf '%s\n' "${missing[@]}"
   exit 0
 fi
 if [ ${#missing[@]} -eq 0 ]; then

@@ -62,7 +62,7 @@ TEST_CASE("Replay: a missing or broken file is refused with its name", "[replay]
   CHECK_FALSE(ReplaySource::Open(dir.file("none.take"), 0).ok());
 }
 
-TEST_CASE("Sensor map: parse and format; errors name the line", "[map]") {
+TEST_CASE("Sensor map: parse and format, errors name the line", "[map]") {
   const std::string text =
       "# a comment\n"
       "pelvis xsens:00500100\n"

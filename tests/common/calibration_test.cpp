@@ -49,7 +49,7 @@ TEST_CASE("Full reset: the origin pose reads identity and the pelvis faces +X af
   CHECK(forward.x == Approx(1));
 }
 
-TEST_CASE("After a full reset, later poses come out right; only the pelvis mount must be known") {
+TEST_CASE("After a full reset, later poses come out right, and only the pelvis mount must be known") {
   // The sensors' world is turned 73 degrees from the player's; every sensor is strapped on at a
   // random angle, and only the pelvis sensor's mounting is configured (docs/conventions.md §5).
   std::mt19937 rng(2);

@@ -31,7 +31,7 @@ TEST_CASE("Hamilton product composes active rotations: qa * qb applies qb first"
   CHECK(k.z == 1.0);
 }
 
-TEST_CASE("Positive yaw turns forward (+X) toward left (+Y); positive pitch tips up toward forward") {
+TEST_CASE("Positive yaw turns forward (+X) toward left (+Y), positive pitch tips up toward forward") {
   const Vec3 f = Rotate(RotZDeg(90), {1, 0, 0});
   CHECK(f.y == Approx(1));
   const Vec3 up = Rotate(RotYDeg(90), {0, 0, 1});

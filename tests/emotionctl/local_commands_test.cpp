@@ -59,7 +59,7 @@ TEST_CASE("routine show lists every milestone with its expert time") {
   CHECK_THAT(r.out, Catch::Contains(" 12 "));
 }
 
-TEST_CASE("routine export writes the expert take; take info reads it back") {
+TEST_CASE("routine export writes the expert take, and take info reads it back") {
   TempDir dir;
   const std::string take = dir.file("expert.take");
   REQUIRE(Ctl("routine export sun-salutation -o " + take).exit_code == 0);

@@ -101,8 +101,8 @@ int main(int argc, char** argv) {
       }
       options.token_ttl_s = n;
     } else if (a == "--commit-interval-ms") {
-      if (!value(&v) || !ParseInt(v, 0, 1000, &n)) {
-        return Usage("--commit-interval-ms needs milliseconds between 0 and 1000");
+      if (!value(&v) || !ParseInt(v, 0, 10000, &n)) {
+        return Usage("--commit-interval-ms needs milliseconds between 0 and 10000");
       }
       options.commit_interval = std::chrono::milliseconds(n);
     } else if (a == "--create-admin") {

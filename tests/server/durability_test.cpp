@@ -143,8 +143,9 @@ TEST_CASE("durability: SIGTERM commits the frames received and leaves the sessio
   std::string token;
   std::int64_t session = 0;
   {
-    // Commits at most once a second, so the frames below are still uncommitted at the signal.
-    ChildServer child(db, dir.path().string(), {"--commit-interval-ms", "1000"});
+    // Commits at most every 5 s (after the first frame), so the frames below are still
+    // uncommitted at the signal.
+    ChildServer child(db, dir.path().string(), {"--commit-interval-ms", "5000"});
     Clients clients(child.channel());
     clients.Register(clients.Login(kAdminName), "pat");
     token = clients.Login("pat");

@@ -1,0 +1,7 @@
+# Deployment scripts, run against the real programs.
+add_test(NAME "deploy: online backup and the documented restore"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/backup_restore_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties("deploy: online backup and the documented restore" PROPERTIES TIMEOUT 120)
+add_test(NAME "deploy: trial TLS certificates verify against their CA"
+         COMMAND bash -c "d=$(mktemp -d) && ${PROJECT_SOURCE_DIR}/deploy/clinic/make-trial-cert.sh $d clinic.example >/dev/null && openssl verify -CAfile $d/ca.crt $d/server.crt && test $(stat -c %a $d/server.key) = 600; r=$?; rm -rf $d; exit $r")

@@ -109,6 +109,8 @@ ApiResult<LiveStep> LiveSession::Step(std::uint64_t sequence, Frame frame) {
 ApiResult<FeedbackRecord> LiveSession::ComputeFinalFeedback() const {
   FeedbackOptions options;
   options.wait_s = wait_s_;
+  // The gate's required hold is part of the player's segment, but no fault of theirs.
+  for (const Milestone& m : routine_->milestones) options.gate_hold_s.push_back(m.gate.hold_s);
   auto feedback = ComputeFeedback(*expert_, player_, options);
   if (!feedback.ok()) {
     return ApiStatus::FailedPrecondition("feedback: " + feedback.status().message());

@@ -103,9 +103,11 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   const std::string ctl = EMOTIONCTL_PATH;
   const std::string db = demo_dir + "/emotion.db";
   const std::string port_file = dir.file("port");
-  const Run started = Shell("(" EMOTION_BUILD_DIR "/server/emotion-server --listen 127.0.0.1:0 --db " +
-                            db + " --port-file " + port_file + " > " + dir.file("server.log") +
-                            " 2>&1 & echo $! > " + dir.file("pid")) + ")");
+  const std::string start_server = std::string(EMOTION_BUILD_DIR) +
+                                   "/server/emotion-server --listen 127.0.0.1:0 --db " + db +
+                                   " --port-file " + port_file + " > " + dir.file("server.log") +
+                                   " 2>&1 & echo $! > " + dir.file("pid");
+  const Run started = Shell("(" + start_server + ")");
   REQUIRE(started.exit_code == 0);
   for (int i = 0; i < 300 && Slurp(port_file).empty(); ++i) Shell("sleep 0.1");
   const std::string port = Slurp(port_file);

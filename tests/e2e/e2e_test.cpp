@@ -131,6 +131,6 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   CHECK_THAT(mine.out, Catch::Contains("\"worst_segment\""));
   const Run theirs = as("other", "session show 1 --json");
   CHECK(theirs.exit_code != 0);
-  CHECK_THAT(theirs.out, Catch::Contains("permission") || Catch::Contains("PERMISSION"));
+  CHECK_THAT(theirs.out, Catch::Contains("only their own data"));
   Shell("kill $(cat " + dir.file("pid") + ")");
 }

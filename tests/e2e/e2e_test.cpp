@@ -16,35 +16,18 @@
 #include "emotion/feedback_json.h"
 #include "emotion/take_file.h"
 #include "png_reader.h"
+#include "shell.h"
 #include "temp_dir.h"
 
 using namespace emotion;
 
 namespace {
 
-struct Run {
-  int exit_code = -1;
-  std::string out;
-};
+using Run = emotion::testing::ShellRun;
 
-Run Shell(const std::string& cmd) {
-  Run r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::array<char, 4096> buf{};
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+Run Shell(const std::string& cmd) { return emotion::testing::RunShell(cmd + " 2>&1"); }
 
-std::string Slurp(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string Slurp(const std::filesystem::path& path) { return emotion::testing::ReadFileText(path.string()); }
 
 bool Named(const SegmentFeedback& s, Segment bone) {
   for (Segment b : s.worst_bones) {

@@ -13,6 +13,7 @@
 #include "emotion/feedback_json.h"
 #include "emotion/routine.h"
 #include "emotion/take_file.h"
+#include "shell.h"
 #include "temp_dir.h"
 
 using emotion::testing::TempDir;
@@ -28,20 +29,8 @@ struct Run {
 // Runs emotionctl with a shell-quoted argument string; standard error goes to a file.
 Run Ctl(const TempDir& dir, const std::string& args) {
   const std::string err_path = dir.file("stderr.txt");
-  const std::string cmd = std::string(EMOTIONCTL_PATH) + " " + args + " 2>" + err_path;
-  Run r;
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::array<char, 4096> buf{};
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.err = ss.str();
-  return r;
+  const auto run = emotion::testing::RunShell(std::string(EMOTIONCTL_PATH) + " " + args + " 2>" + err_path);
+  return {run.exit_code, run.out, emotion::testing::ReadFileText(err_path)};
 }
 
 std::string Slurp(const std::string& path) {

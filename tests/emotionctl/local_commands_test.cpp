@@ -12,37 +12,21 @@
 #include "emotion/routine.h"
 #include "emotion/take_csv.h"
 #include "emotion/take_file.h"
+#include "shell.h"
 #include "temp_dir.h"
 
 using emotion::testing::TempDir;
 
 namespace {
 
-struct Run {
-  int exit_code = -1;
-  std::string out;  // standard output and standard error together
-};
+using Run = emotion::testing::ShellRun;
 
 // Runs emotionctl with a shell-quoted argument string; captures both streams.
 Run Ctl(const std::string& args) {
-  const std::string cmd = std::string(EMOTIONCTL_PATH) + " " + args + " 2>&1";
-  Run r;
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::array<char, 4096> buf{};
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return emotion::testing::RunShell(std::string(EMOTIONCTL_PATH) + " " + args + " 2>&1");
 }
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string Slurp(const std::string& path) { return emotion::testing::ReadFileText(path); }
 
 }  // namespace
 

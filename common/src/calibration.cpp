@@ -16,7 +16,7 @@ void BodyCalibration::FullReset(const Pose& sensors) {
   const std::size_t pelvis = Index(Segment::kPelvis);
   // The pelvis's heading seen through the mounting offset defines forward; a yaw of the pelvis
   // sensor on the body cannot be told apart from the player's own heading (docs/conventions.md §5).
-  heading_ = RotZDeg(-HeadingDeg(sensors[pelvis] * alignment_[pelvis]));
+  heading_ = RotZDeg(-TwistHeadingDeg(sensors[pelvis] * alignment_[pelvis]));
   for (std::size_t i = 0; i < kSegmentCount; ++i) {
     alignment_[i] = glm::normalize(Inverse(heading_ * sensors[i]));
   }
@@ -25,7 +25,9 @@ void BodyCalibration::FullReset(const Pose& sensors) {
 void BodyCalibration::HeadingReset(const Pose& sensors) {
   const std::size_t pelvis = Index(Segment::kPelvis);
   const Quat pelvis_now = heading_ * sensors[pelvis] * alignment_[pelvis];
-  heading_ = glm::normalize(RotZDeg(-HeadingDeg(pelvis_now)) * heading_);
+  // The twist heading, not the Euler yaw: the yaw jumps by 180 degrees once the pelvis tilts past
+  // 90 (downward dog), and the reset would then turn the player round (docs/conventions.md §5).
+  heading_ = glm::normalize(RotZDeg(-TwistHeadingDeg(pelvis_now)) * heading_);
 }
 
 }  // namespace emotion

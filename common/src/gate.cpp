@@ -12,15 +12,6 @@ constexpr double kHoldEpsilonS = 1e-9;
 
 }  // namespace
 
-double TwistHeadingDeg(const Quat& q) {
-  // q = Rz(psi) * S with S = (c, sx, sy, 0) gives w = cos(psi/2) c and z = sin(psi/2) c.
-  if (std::abs(q.w) < 1e-12 && std::abs(q.z) < 1e-12) return 0.0;
-  double deg = 2.0 * std::atan2(q.z, q.w) * kDegPerRad;
-  if (deg > 180.0) deg -= 360.0;
-  if (deg <= -180.0) deg += 360.0;
-  return deg;
-}
-
 Pose HeadingNormalisedGlobal(const Pose& relative) {
   Pose global = ToGlobal(relative);
   const Quat unturn = RotZDeg(-TwistHeadingDeg(global[Index(Segment::kPelvis)]));

@@ -74,7 +74,14 @@ double AngleDifferenceDeg(double a, double b) {
   return d;
 }
 
-double HeadingDeg(const Quat& q) { return EulerFromQuat(q).yaw; }
+double TwistHeadingDeg(const Quat& q) {
+  // q = Rz(psi) * S with S = (c, sx, sy, 0) gives w = cos(psi/2) c and z = sin(psi/2) c.
+  if (std::abs(q.w) < 1e-12 && std::abs(q.z) < 1e-12) return 0.0;
+  double deg = 2.0 * std::atan2(q.z, q.w) * kDegPerRad;
+  if (deg > 180.0) deg -= 360.0;
+  if (deg <= -180.0) deg += 360.0;
+  return deg;
+}
 
 Quat Slerp(const Quat& a, const Quat& b_in, double t) {
   Quat b = b_in;

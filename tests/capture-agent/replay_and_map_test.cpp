@@ -120,7 +120,7 @@ TEST_CASE("Assembler: single-sensor sets wait for every live sensor but not for 
   CHECK_FALSE(add("slimevr:a/0", 20, 10));  // waits for the chest
   auto frame = add("slimevr:a/1", 21, 30);
   REQUIRE(frame);
-  CHECK(HeadingDeg(frame->relative[Index(Segment::kChest)]) == Approx(20).margin(1e-6));
+  CHECK(TwistHeadingDeg(frame->relative[Index(Segment::kChest)]) == Approx(20).margin(1e-6));
   CHECK(frame->arrival == at(21));
   // The chest goes quiet: after max_wait (15 ms) the pelvis alone makes frames.
   CHECK_FALSE(add("slimevr:a/0", 30, 0));
@@ -159,7 +159,7 @@ TEST_CASE("Assembler: dropped counts and health and heading reset", "[assembler]
   CHECK(body.dropped_total() == 3);
   body.HeadingReset();
   auto frame = body.Add(set, true, notices);
-  CHECK(HeadingDeg(frame->relative[0]) == Approx(0).margin(1e-9));
+  CHECK(TwistHeadingDeg(frame->relative[0]) == Approx(0).margin(1e-9));
 }
 
 }  // namespace

@@ -114,7 +114,7 @@ TEST_CASE("Sim: noise and tremor and drift perturb the sensors deterministically
   CHECK(MaxAngleDeg(a, b) > 0.1);
   for (std::size_t i = 0; i < kSegmentCount; ++i) CHECK(b[i] == c[i]);
   auto drifting = MakeSim("drift=6");
-  CHECK(HeadingDeg(drifting->Tick(60)[0]) - HeadingDeg(quiet->Tick(60)[0]) == Approx(6).margin(1e-6));
+  CHECK(TwistHeadingDeg(drifting->Tick(60)[0]) - TwistHeadingDeg(quiet->Tick(60)[0]) == Approx(6).margin(1e-6));
   auto shaky = MakeSim("tremor=2");
   const Quat still = BuiltinRoutine("sun-salutation")->start_pose[Index(Segment::kForearmR)];
   double worst = 0;

@@ -126,7 +126,7 @@ SlimeVrOptions LoopbackOptions() {
   return o;
 }
 
-double YawOf(const RecordingSink::Set& s) { return HeadingDeg(s.samples.at(0).orientation); }
+double YawOf(const RecordingSink::Set& s) { return TwistHeadingDeg(s.samples.at(0).orientation); }
 
 TEST_CASE("SlimeVR: handshake reply and sensor info ack", "[slimevr]") {
   RecordingSink sink;

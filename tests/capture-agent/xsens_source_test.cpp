@@ -86,7 +86,7 @@ TEST_CASE("Xbus Master: ten MTx stream with each sample keyed by device id and b
       std::snprintf(key, sizeof key, "xsens:%08X", 0x00500100 + i);
       CHECK(s.sensor == key);
       CHECK(s.position == "xsens:bus" + std::to_string(i + 1));
-      CHECK(HeadingDeg(s.orientation) == Approx(i * 10 + k).margin(1e-3));
+      CHECK(TwistHeadingDeg(s.orientation) == Approx(i * 10 + k).margin(1e-3));
     }
   }
   CHECK(sink.dropped().empty());
@@ -107,8 +107,8 @@ TEST_CASE("Xbus Master: corrupted bytes and a wrong checksum cost only their fra
   // The frame after the noise and all the others arrive intact; only frame 10 is missing.
   const auto sets = sink.sets();
   REQUIRE(sets.size() == 29);
-  CHECK(HeadingDeg(sets[9].samples[0].orientation) == Approx(9).margin(1e-3));
-  CHECK(HeadingDeg(sets[10].samples[0].orientation) == Approx(11).margin(1e-3));
+  CHECK(TwistHeadingDeg(sets[9].samples[0].orientation) == Approx(9).margin(1e-3));
+  CHECK(TwistHeadingDeg(sets[10].samples[0].orientation) == Approx(11).margin(1e-3));
   CHECK(sink.dropped_for("xsens:" + device.path()) >= 1);
   const auto dropped = sink.dropped();
   CHECK_THAT(dropped.front(), Catch::Contains("bad checksum"));
@@ -214,7 +214,7 @@ TEST_CASE("MTi with MTData2: quaternion and packet counter and sample time", "[x
   REQUIRE(sink.WaitForSets(5));
   const auto sets = sink.sets();
   CHECK(sets[4].samples[0].sensor == "xsens:0360123F");
-  CHECK(HeadingDeg(sets[4].samples[0].orientation) == Approx(34).margin(1e-3));
+  CHECK(TwistHeadingDeg(sets[4].samples[0].orientation) == Approx(34).margin(1e-3));
 }
 
 TEST_CASE("A single MTx without MTData2 falls back to legacy MTData", "[xsens]") {
@@ -230,7 +230,7 @@ TEST_CASE("A single MTx without MTData2 falls back to legacy MTData", "[xsens]")
   CHECK(counter_on);
   device.Write(FakeXbusDevice::LegacyMtData(7, TestQuat(1, 2)));
   REQUIRE(sink.WaitForSets(1));
-  CHECK(HeadingDeg(sink.sets()[0].samples[0].orientation) == Approx(12).margin(1e-3));
+  CHECK(TwistHeadingDeg(sink.sets()[0].samples[0].orientation) == Approx(12).margin(1e-3));
 }
 
 TEST_CASE("Heading reset is sent to every MT on the bus", "[xsens]") {

@@ -89,17 +89,54 @@ TEST_CASE("Heading reset removes a yaw offset and keeps pitch and roll, in any p
   const Pose readings = SensorsFor(truth, drift, IdentityPose());
   cal.HeadingReset(readings);
   const Pose got = cal.SegmentsFromSensors(readings);
-  CHECK(HeadingDeg(got[Index(Segment::kPelvis)]) == Approx(0).margin(1e-9));
+  CHECK(TwistHeadingDeg(got[Index(Segment::kPelvis)]) == Approx(0).margin(1e-9));
+  // The pelvis's true heading: its twist about Z, close to but not exactly its Euler yaw of 25.
+  const double pelvis_heading = TwistHeadingDeg(truth[Index(Segment::kPelvis)]);
+  CHECK(pelvis_heading == Approx(25).margin(1));
   for (std::size_t i = 0; i < kSegmentCount; ++i) {
     const EulerDeg g = EulerFromQuat(got[i]);
     const EulerDeg t = EulerFromQuat(truth[i]);
     REQUIRE(g.pitch == Approx(t.pitch).margin(1e-9));
     REQUIRE(g.roll == Approx(t.roll).margin(1e-9));
     // Every heading moved by the same amount: the pelvis's true heading.
-    REQUIRE(AngleDifferenceDeg(g.yaw, t.yaw - 25) == Approx(0).margin(1e-7));
+    REQUIRE(AngleDifferenceDeg(g.yaw, t.yaw - pelvis_heading) == Approx(0).margin(1e-7));
   }
   const Pose rel_got = ToRelative(got), rel_truth = ToRelative(truth);
   for (std::size_t i = 1; i < kSegmentCount; ++i) {
     REQUIRE(GeodesicAngleDeg(rel_got[i], rel_truth[i]) < 1e-9);
   }
+}
+
+TEST_CASE("Heading reset with the pelvis pitched 120 degrees keeps the pitch and removes only the heading") {
+  // Downward dog: the pelvis tipped forward past the vertical, the player facing 40 degrees left
+  // of the sensors' forward, chest and thighs folded against it.
+  Pose rel = IdentityPose();
+  rel[Index(Segment::kPelvis)] = RotZDeg(40) * RotYDeg(120);
+  rel[Index(Segment::kChest)] = RotYDeg(-20);
+  rel[Index(Segment::kThighL)] = RotYDeg(-110);
+  rel[Index(Segment::kThighR)] = RotYDeg(-110);
+  rel[Index(Segment::kUpperArmL)] = RotXDeg(-80);
+  const Pose truth = ToGlobal(rel);
+  const Quat drift = RotZDeg(-62);
+  const Pose readings = SensorsFor(truth, drift, IdentityPose());
+  BodyCalibration cal;
+  cal.HeadingReset(readings);
+  const Pose got = cal.SegmentsFromSensors(readings);
+  // Exactly the pose without its heading: the pelvis still pitched 120 degrees forward, facing +X.
+  CHECK(GeodesicAngleDeg(got[Index(Segment::kPelvis)], RotYDeg(120)) < 1e-9);
+  const Quat unturn = RotZDeg(-40);
+  for (std::size_t i = 0; i < kSegmentCount; ++i) {
+    CAPTURE(i);
+    REQUIRE(GeodesicAngleDeg(got[i], unturn * truth[i]) < 1e-9);
+    // How far each segment's own up axis leans from the vertical is unchanged.
+    REQUIRE(Rotate(got[i], {0, 0, 1}).z == Approx(Rotate(truth[i], {0, 0, 1}).z).margin(1e-12));
+  }
+  // The Euler yaw would have turned the player round: a reset by it leaves the pelvis pitched
+  // backwards. This is the flaw the twist heading removes.
+  const Quat by_yaw = RotZDeg(-EulerFromQuat(drift * truth[Index(Segment::kPelvis)]).yaw) * drift *
+                      truth[Index(Segment::kPelvis)];
+  CHECK(GeodesicAngleDeg(by_yaw, RotYDeg(120)) == Approx(180).margin(1e-6));
+  // A second reset changes nothing.
+  cal.HeadingReset(readings);
+  CHECK(GeodesicAngleDeg(cal.SegmentsFromSensors(readings)[Index(Segment::kPelvis)], RotYDeg(120)) < 1e-9);
 }

@@ -123,14 +123,30 @@ TEST_CASE("CheckedUnit renormalises near-unit quaternions and refuses bad ones")
   CHECK_THAT(far.status().message(), Catch::Contains("0.9"));
 }
 
-TEST_CASE("Heading is the Euler yaw, whatever the pitch and roll") {
+TEST_CASE("The heading is the twist about world Z: turning adds to it, the swing has no Z part") {
   std::mt19937 rng(11);
   for (int i = 0; i < 100; ++i) {
     const Quat q = RandomUnit(rng);
-    const EulerDeg e = EulerFromQuat(q);
-    REQUIRE(HeadingDeg(q) == Approx(e.yaw));
-    // Turning about world Z adds to the heading (modulo 360).
-    REQUIRE(AngleDifferenceDeg(HeadingDeg(RotZDeg(40) * q), e.yaw + 40) ==
-            Approx(0).margin(1e-6));
+    const double psi = TwistHeadingDeg(q);
+    REQUIRE(psi > -180.0);
+    REQUIRE(psi <= 180.0);
+    // Turning about world Z adds to the heading (modulo 360), whatever the tilt.
+    REQUIRE(AngleDifferenceDeg(TwistHeadingDeg(RotZDeg(40) * q), psi + 40) == Approx(0).margin(1e-9));
+    // What is left after removing the heading turns about a horizontal axis only.
+    const Quat swing = RotZDeg(-psi) * q;
+    REQUIRE(swing.z == Approx(0).margin(1e-12));
+    REQUIRE(TwistHeadingDeg(swing) == Approx(0).margin(1e-9));
   }
+}
+
+TEST_CASE("The heading equals the Euler yaw for a pure turn and does not flip past 90 degrees of pitch") {
+  for (double yaw : {-179.0, -90.0, 0.0, 35.0, 180.0}) {
+    CHECK(TwistHeadingDeg(RotZDeg(yaw)) == Approx(EulerFromQuat(RotZDeg(yaw)).yaw).margin(1e-9));
+  }
+  // A forward bend past the vertical (downward dog): the Euler yaw jumps by 180, the heading not.
+  const Quat bent = RotZDeg(30) * RotYDeg(120);
+  CHECK(AngleDifferenceDeg(EulerFromQuat(bent).yaw, 30) == Approx(180).margin(1e-9));
+  CHECK(TwistHeadingDeg(bent) == Approx(30).margin(1e-9));
+  // Upside down (a swing of 180 degrees) the heading is undefined; 0 by contract.
+  CHECK(TwistHeadingDeg(Quat(0, 1, 0, 0)) == 0.0);
 }

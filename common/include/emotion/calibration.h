@@ -7,6 +7,7 @@
 // the sensor's yaw started); q_alignment maps segment coordinates to sensor coordinates (the
 // mounting offset from the config, replaced by a full reset); q_heading is a rotation about world
 // Z that turns the sensors' world into ours, where the player faced +X at the last reset.
+// "Heading" is the twist about world Z (TwistHeadingDeg, emotion/quat.h), not the Euler yaw.
 #pragma once
 
 #include "emotion/skeleton.h"
@@ -26,8 +27,9 @@ class BodyCalibration {
   // +X is the direction the pelvis faced: its heading, taken through the current alignment.
   void FullReset(const Pose& sensors);
 
-  // Heading reset, in any posture: turns the world about Z so that the pelvis's heading becomes
-  // 0. Pitch and roll of every segment and all relative orientations are kept.
+  // Heading reset, in any posture: turns the world about Z so that the pelvis's heading (its
+  // twist about Z, TwistHeadingDeg) becomes 0. How every segment tilts from the vertical and all
+  // relative orientations are kept, also with the pelvis tilted past 90 degrees.
   void HeadingReset(const Pose& sensors);
 
   const Quat& heading() const { return heading_; }

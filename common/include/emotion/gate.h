@@ -8,15 +8,9 @@
 
 namespace emotion {
 
-// The heading of an orientation as the twist about world Z in its swing-twist decomposition
-// q = Rz(psi) * S, S a rotation about a horizontal axis: psi = 2 atan2(z, w), in (-180, 180].
-// Unlike the Euler yaw it stays continuous when the pelvis tilts through 90 degrees (a forward
-// bend, downward dog); it is undefined only for a swing of 180 degrees (upside down), where 0 is
-// returned. For a pure rotation about Z it equals the Euler yaw.
-double TwistHeadingDeg(const Quat& q);
-
 // Global pose with the pelvis's heading removed from every segment, so that the direction the
-// player faces does not matter: q_i' = Rz(-psi) q_i with psi = TwistHeadingDeg(pelvis global).
+// player faces does not matter: q_i' = Rz(-psi) q_i with psi = TwistHeadingDeg(pelvis global), the
+// heading of docs/conventions.md §5 (emotion/quat.h).
 Pose HeadingNormalisedGlobal(const Pose& relative);
 
 struct SegmentError {

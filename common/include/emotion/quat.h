@@ -55,8 +55,13 @@ double GeodesicAngleDeg(const Quat& a, const Quat& b);
 // a - b wrapped to (-180, 180]: the signed shortest difference of two angles in degrees.
 double AngleDifferenceDeg(double a, double b);
 
-// Heading of an orientation: its Euler yaw in degrees (§5).
-double HeadingDeg(const Quat& q);
+// The heading of an orientation (§5): the twist about world Z in its swing-twist decomposition
+// q = Rz(psi) * S, S a rotation about a horizontal axis: psi = 2 atan2(z, w), in (-180, 180].
+// Unlike the Euler yaw it stays continuous when the pelvis tilts through 90 degrees (a forward
+// bend, downward dog); it is undefined only for a swing of 180 degrees (upside down), where 0 is
+// returned. For a pure rotation about Z it equals the Euler yaw, and TwistHeadingDeg(Rz(a) * q)
+// is TwistHeadingDeg(q) + a (wrapped) for every q.
+double TwistHeadingDeg(const Quat& q);
 
 // Spherical linear interpolation along the shorter arc, t in [0, 1].
 Quat Slerp(const Quat& a, const Quat& b, double t);

@@ -18,12 +18,15 @@ layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 uniform mat4 u_model;
 uniform mat4 u_view_proj;
+uniform float u_eye_side;  // +1 with the eye above the floor, -1 below
 out vec3 v_world;
 out vec3 v_normal;
 void main() {
   vec4 world = u_model * vec4(a_position, 1.0);
   v_world = world.xyz;
   v_normal = mat3(u_model) * a_normal;  // rotation and translation only: no inverse-transpose
+  // The floor hides what is on its far side; the floor is not in the depth buffer (see Draw).
+  gl_ClipDistance[0] = u_eye_side * world.z;
   gl_Position = u_view_proj * world;
 }
 )";
@@ -45,8 +48,14 @@ void main() {
   float wrap = clamp((dot(n, l) + 0.35) / 1.35, 0.0, 1.0);
   vec3 ambient = mix(u_ground, u_sky, 0.5 + 0.5 * n.z) * 0.55;
   vec3 h = normalize(l + v);
-  float spec = pow(max(dot(n, h), 0.0), 24.0) * 0.12;
-  float rim = pow(1.0 - max(dot(n, v), 0.0), 3.0) * 0.18;
+  // Integer powers by multiplication: llvmpipe's pow() is an exp2(log2()) series per pixel.
+  float nh = max(dot(n, h), 0.0);
+  float nh3 = nh * nh * nh;
+  float nh6 = nh3 * nh3;
+  float nh12 = nh6 * nh6;
+  float spec = nh12 * nh12 * 0.12;
+  float nv = 1.0 - max(dot(n, v), 0.0);
+  float rim = nv * nv * nv * 0.18;
   vec3 c = u_colour.rgb * (ambient + 0.62 * wrap * vec3(1.0, 0.97, 0.92)) + spec + rim * u_sky;
   o_colour = vec4(c, u_colour.a);
 }
@@ -92,23 +101,42 @@ in vec3 v_world;
 uniform vec3 u_floor;
 uniform vec3 u_horizon;
 uniform vec3 u_eye;
-uniform vec3 u_shadows[4];  // x, y, radius
-uniform int u_shadow_count;
 out vec4 o_colour;
 void main() {
   vec2 p = v_world.xy;
   vec2 cell = abs(fract(p / 0.5 + 0.5) - 0.5) / fwidth(p / 0.5);
   float line = 1.0 - min(min(cell.x, cell.y), 1.0);
   vec3 c = u_floor * (1.0 - 0.05 * line);
-  float shade = 1.0;
-  for (int i = 0; i < u_shadow_count; ++i) {
-    float d = length(p - u_shadows[i].xy) / u_shadows[i].z;
-    shade *= 1.0 - 0.35 * (1.0 - smoothstep(0.2, 1.0, d));
-  }
-  c *= shade;
   float dist = length(v_world - u_eye);
   c = mix(c, u_horizon, smoothstep(6.0, 28.0, dist));
   o_colour = vec4(c, 1.0);
+}
+)";
+
+// A blob shadow: a square on the floor around the body's centre whose colour is the factor the
+// floor's colour is multiplied by (blending DST_COLOR, ZERO), darkest under the centre. Farther
+// away the fog, which mixes the floor towards the horizon, takes the shadow with it.
+constexpr const char* kShadowVertex = R"(#version 330 core
+uniform mat4 u_view_proj;
+uniform vec3 u_shadow;  // centre x, y and radius on the floor
+out vec2 v_offset;      // from the centre, in radii
+out vec3 v_world;
+void main() {
+  v_offset = vec2((gl_VertexID & 1) == 1 ? 1.0 : -1.0, (gl_VertexID & 2) == 2 ? 1.0 : -1.0);
+  v_world = vec3(u_shadow.xy + v_offset * u_shadow.z, 0.0);
+  gl_Position = u_view_proj * vec4(v_world, 1.0);
+}
+)";
+
+constexpr const char* kShadowFragment = R"(#version 330 core
+in vec2 v_offset;
+in vec3 v_world;
+uniform vec3 u_eye;
+out vec4 o_colour;
+void main() {
+  float shade = 1.0 - 0.35 * (1.0 - smoothstep(0.2, 1.0, length(v_offset)));
+  shade = mix(shade, 1.0, smoothstep(6.0, 28.0, length(v_world - u_eye)));
+  o_colour = vec4(vec3(shade), 1.0);
 }
 )";
 
@@ -190,21 +218,127 @@ void Release(GpuMesh& m) {
 
 }  // namespace
 
+// The sky and the floor seen from one camera, drawn once into a framebuffer of their own and
+// copied into each frame (a memory copy on llvmpipe) until the camera or the picture changes:
+// shading them per pixel was half of a frame's processor time. Only colour is copied; the bodies
+// are clipped at the floor plane instead of depth-tested against it.
+struct EnvironmentCache {
+  GLuint fbo = 0, colour = 0, depth = 0;
+  int width = 0, height = 0, samples = -1;
+  bool complete = false;   // the framebuffer could be made
+  bool checked = false;    // a copy into the target was tried
+  bool copyable = false;   // and it worked
+  bool drawn = false;      // holds the environment seen through view_proj
+  glm::mat4 view_proj{0.0f};
+
+  void Release() {
+    glDeleteFramebuffers(1, &fbo);
+    glDeleteRenderbuffers(1, &colour);
+    glDeleteRenderbuffers(1, &depth);
+    *this = {};
+  }
+};
+
 struct Renderer::Gpu {
-  GLuint body = 0, sky = 0, floor = 0;
-  GLuint empty_vao = 0;  // the sky's vertices come from gl_VertexID
+  GLuint body = 0, sky = 0, floor = 0, shadow = 0;
+  GLuint empty_vao = 0;  // the sky's and the shadows' vertices come from gl_VertexID
   GpuMesh floor_mesh;
   std::array<GpuMesh, kSegmentCount> segments;
+  EnvironmentCache environment;
 
   ~Gpu() {
     glDeleteProgram(body);
     glDeleteProgram(sky);
     glDeleteProgram(floor);
+    glDeleteProgram(shadow);
     glDeleteVertexArrays(1, &empty_vao);
     Release(floor_mesh);
     for (GpuMesh& m : segments) Release(m);
+    environment.Release();
   }
+
+  // The floor (depth-tested) and the sky where the floor is not, into the bound framebuffer,
+  // whose colour and depth are cleared first.
+  void DrawEnvironment(const glm::mat4& view_proj, const glm::vec3& eye) const;
+  // The environment copied from the cache into `target`; false when that cannot be done (the
+  // caller then draws it directly). Leaves `target` bound for drawing.
+  bool CopyEnvironment(GLuint target, int samples, int width, int height, const glm::mat4& view_proj,
+                       const glm::vec3& eye);
 };
+
+void Renderer::Gpu::DrawEnvironment(const glm::mat4& view_proj, const glm::vec3& eye) const {
+  glDisable(GL_BLEND);
+  glDisable(GL_CULL_FACE);
+  glDepthMask(GL_TRUE);
+  glClearColor(kSkyHorizon.r, kSkyHorizon.g, kSkyHorizon.b, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glUseProgram(floor);
+  glUniformMatrix4fv(glGetUniformLocation(floor, "u_view_proj"), 1, GL_FALSE, glm::value_ptr(view_proj));
+  glUniform3fv(glGetUniformLocation(floor, "u_floor"), 1, glm::value_ptr(kFloorColour));
+  glUniform3fv(glGetUniformLocation(floor, "u_horizon"), 1, glm::value_ptr(kSkyHorizon));
+  glUniform3fv(glGetUniformLocation(floor, "u_eye"), 1, glm::value_ptr(eye));
+  glBindVertexArray(floor_mesh.vao);
+  glDrawElements(GL_TRIANGLES, floor_mesh.count, GL_UNSIGNED_INT, nullptr);
+  // The sky after the floor, at the far plane: only pixels the floor left run its shader
+  // (llvmpipe tests depth before shading).
+  glDepthFunc(GL_LEQUAL);
+  glUseProgram(sky);
+  glUniformMatrix4fv(glGetUniformLocation(sky, "u_inv_view_proj"), 1, GL_FALSE,
+                     glm::value_ptr(glm::inverse(view_proj)));
+  glUniform3fv(glGetUniformLocation(sky, "u_top"), 1, glm::value_ptr(kSkyTop));
+  glUniform3fv(glGetUniformLocation(sky, "u_horizon"), 1, glm::value_ptr(kSkyHorizon));
+  glBindVertexArray(empty_vao);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glDepthFunc(GL_LESS);
+}
+
+bool Renderer::Gpu::CopyEnvironment(GLuint target, int samples, int width, int height,
+                                    const glm::mat4& view_proj, const glm::vec3& eye) {
+  EnvironmentCache& c = environment;
+  if (c.width != width || c.height != height || c.samples != samples) {
+    c.Release();
+    c.width = width;
+    c.height = height;
+    c.samples = samples;
+    glGenFramebuffers(1, &c.fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, c.fbo);
+    glGenRenderbuffers(1, &c.colour);
+    glBindRenderbuffer(GL_RENDERBUFFER, c.colour);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, c.colour);
+    glGenRenderbuffers(1, &c.depth);
+    glBindRenderbuffer(GL_RENDERBUFFER, c.depth);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, c.depth);
+    c.complete = glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+  }
+  if (!c.complete || (c.checked && !c.copyable)) {
+    glBindFramebuffer(GL_FRAMEBUFFER, target);
+    return false;
+  }
+  if (!c.drawn || c.view_proj != view_proj) {
+    glBindFramebuffer(GL_FRAMEBUFFER, c.fbo);
+    DrawEnvironment(view_proj, eye);
+    c.view_proj = view_proj;
+    c.drawn = true;
+  }
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, c.fbo);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, target);
+  if (!c.checked) {
+    while (glGetError() != GL_NO_ERROR) {
+    }
+  }
+  glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  if (!c.checked) {
+    // A window's framebuffer may refuse the copy (a multisampled one of another format).
+    c.checked = true;
+    c.copyable = glGetError() == GL_NO_ERROR;
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, target);
+  return c.copyable;
+}
 
 Renderer::Renderer(std::unique_ptr<Gpu> gpu) : gpu_(std::move(gpu)) {}
 Renderer::~Renderer() = default;
@@ -220,6 +354,9 @@ Result<std::unique_ptr<Renderer>> Renderer::Create(const BodyDimensions& body) {
   p = LinkProgram(kFloorVertex, kFloorFragment, "floor");
   if (!p.ok()) return p.status();
   gpu->floor = *p;
+  p = LinkProgram(kShadowVertex, kShadowFragment, "shadow");
+  if (!p.ok()) return p.status();
+  gpu->shadow = *p;
   glGenVertexArrays(1, &gpu->empty_vao);
 
   MeshData floor;
@@ -244,41 +381,47 @@ std::string Renderer::DeviceName() {
 
 void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   Gpu& g = *gpu_;
+  GLint target = 0, samples = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
+  glGetIntegerv(GL_SAMPLES, &samples);
   glViewport(0, 0, width, height);
-  glDisable(GL_BLEND);
-  glDepthMask(GL_TRUE);
-  glClearColor(kSkyHorizon.r, kSkyHorizon.g, kSkyHorizon.b, 1.0f);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 
   const float aspect = static_cast<float>(width) / static_cast<float>(std::max(height, 1));
   const glm::mat4 view_proj = frame.camera.Projection(aspect) * frame.camera.View();
   const glm::vec3 eye = frame.camera.Eye();
+  if (g.CopyEnvironment(static_cast<GLuint>(target), samples, width, height, view_proj, eye)) {
+    glDepthMask(GL_TRUE);
+    glClear(GL_DEPTH_BUFFER_BIT);
+  } else {
+    g.DrawEnvironment(view_proj, eye);
+  }
+
+  // The shadows over the floor's colour, before anything stands on them.
+  glDisable(GL_DEPTH_TEST);
+  glDepthMask(GL_FALSE);
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_DST_COLOR, GL_ZERO);
+  glUseProgram(g.shadow);
+  glUniformMatrix4fv(glGetUniformLocation(g.shadow, "u_view_proj"), 1, GL_FALSE, glm::value_ptr(view_proj));
+  glUniform3fv(glGetUniformLocation(g.shadow, "u_eye"), 1, glm::value_ptr(eye));
+  const GLint shadow_at = glGetUniformLocation(g.shadow, "u_shadow");
+  glBindVertexArray(g.empty_vao);
+  for (const AvatarDraw& a : frame.avatars) {
+    const glm::vec3 c = PoseCentre(a.placement);
+    glUniform3f(shadow_at, c.x, c.y, 0.55f);
+    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  }
 
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
-  glUseProgram(g.floor);
-  glUniformMatrix4fv(glGetUniformLocation(g.floor, "u_view_proj"), 1, GL_FALSE, glm::value_ptr(view_proj));
-  glUniform3fv(glGetUniformLocation(g.floor, "u_floor"), 1, glm::value_ptr(kFloorColour));
-  glUniform3fv(glGetUniformLocation(g.floor, "u_horizon"), 1, glm::value_ptr(kSkyHorizon));
-  glUniform3fv(glGetUniformLocation(g.floor, "u_eye"), 1, glm::value_ptr(eye));
-  std::vector<glm::vec3> shadows;
-  for (const AvatarDraw& a : frame.avatars) {
-    if (shadows.size() == 4) break;
-    const glm::vec3 c = PoseCentre(a.placement);
-    shadows.emplace_back(c.x, c.y, 0.55f);
-  }
-  glUniform1i(glGetUniformLocation(g.floor, "u_shadow_count"), static_cast<GLint>(shadows.size()));
-  if (!shadows.empty()) {
-    glUniform3fv(glGetUniformLocation(g.floor, "u_shadows"), static_cast<GLsizei>(shadows.size()),
-                 glm::value_ptr(shadows[0]));
-  }
-  glBindVertexArray(g.floor_mesh.vao);
-  glDrawElements(GL_TRIANGLES, g.floor_mesh.count, GL_UNSIGNED_INT, nullptr);
-
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
   glEnable(GL_CULL_FACE);
   glCullFace(GL_BACK);
+  glEnable(GL_CLIP_DISTANCE0);
   glUseProgram(g.body);
   glUniformMatrix4fv(glGetUniformLocation(g.body, "u_view_proj"), 1, GL_FALSE, glm::value_ptr(view_proj));
+  glUniform1f(glGetUniformLocation(g.body, "u_eye_side"), eye.z >= 0.0f ? 1.0f : -1.0f);
   glUniform3fv(glGetUniformLocation(g.body, "u_eye"), 1, glm::value_ptr(eye));
   glUniform3fv(glGetUniformLocation(g.body, "u_sky"), 1, glm::value_ptr(kSkyTop));
   const glm::vec3 ground = kFloorColour * 0.8f;
@@ -287,20 +430,6 @@ void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   const GLint colour_at = glGetUniformLocation(g.body, "u_colour");
   for (const bool translucent_pass : {false, true}) {
     if (translucent_pass) {
-      // The sky last among the opaque things, at the far plane: only pixels nothing else covered
-      // run its shader (llvmpipe tests depth before shading).
-      glDisable(GL_CULL_FACE);
-      glDepthFunc(GL_LEQUAL);
-      glUseProgram(g.sky);
-      glUniformMatrix4fv(glGetUniformLocation(g.sky, "u_inv_view_proj"), 1, GL_FALSE,
-                         glm::value_ptr(glm::inverse(view_proj)));
-      glUniform3fv(glGetUniformLocation(g.sky, "u_top"), 1, glm::value_ptr(kSkyTop));
-      glUniform3fv(glGetUniformLocation(g.sky, "u_horizon"), 1, glm::value_ptr(kSkyHorizon));
-      glBindVertexArray(g.empty_vao);
-      glDrawArrays(GL_TRIANGLES, 0, 3);
-      glDepthFunc(GL_LESS);
-      glEnable(GL_CULL_FACE);
-      glUseProgram(g.body);
       glEnable(GL_BLEND);
       glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
       glDepthMask(GL_FALSE);
@@ -315,6 +444,7 @@ void Renderer::Draw(const SceneFrame& frame, int width, int height) {
       }
     }
   }
+  glDisable(GL_CLIP_DISTANCE0);
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
   glDisable(GL_CULL_FACE);

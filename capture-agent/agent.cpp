@@ -82,6 +82,7 @@ bool Agent::Drain(std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   while (Clock::now() < deadline) {
     if (spool_->unacknowledged() == 0) return true;
+    if (uploader_->state() == LinkState::kRefused) return false;  // the upload has stopped
     // Acks arrive on the uploader's thread; they are few, so a short poll is enough here.
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -197,14 +198,15 @@ std::string Agent::StatusLine() {
     }
   }
   const std::uint64_t last = spool_->last_sequence();
-  const SpoolState st = spool_->state();
-  char tail[160];
+  char tail[200];
   if (uploader_) {
-    std::snprintf(tail, sizeof tail, " | dropped %llu | %s%s | upload lag %llu frames (%.1f s)",
+    const std::uint64_t lag = spool_->unacknowledged();
+    const std::uint64_t refused = uploader_->refused_frames();
+    std::snprintf(tail, sizeof tail, " | dropped %llu | %s%s | upload lag %llu frames (%.1f s)%s",
                   static_cast<unsigned long long>(dropped), LinkStateName(uploader_->state()),
                   uploader_->session_id() ? (" session " + std::to_string(uploader_->session_id())).c_str() : "",
-                  static_cast<unsigned long long>(last - std::min(last, st.acked)),
-                  static_cast<double>(last - std::min(last, st.acked)) / options_.rate_hz);
+                  static_cast<unsigned long long>(lag), static_cast<double>(lag) / options_.rate_hz,
+                  refused ? (" | " + std::to_string(refused) + " refused by the server, skipped").c_str() : "");
   } else {
     std::snprintf(tail, sizeof tail, " | dropped %llu | recording only, %llu frames",
                   static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(last));

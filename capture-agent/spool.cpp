@@ -30,6 +30,8 @@ Result<SpoolState> ReadSpoolState(const std::string& path) {
     if (key == "session") s.session_id = value, seen |= 1;
     else if (key == "offset") s.offset = static_cast<std::uint64_t>(value), seen |= 2;
     else if (key == "acked") s.acked = static_cast<std::uint64_t>(value), seen |= 4;
+    else if (key == "skipped" && s.skipped.size() < Spool::kMaxSkipped) s.skipped.insert(static_cast<std::uint64_t>(value));
+    else if (key == "skipped") return Status::Corrupt(path + ": more than " + std::to_string(Spool::kMaxSkipped) + " skipped frames");
     else return Status::Corrupt(path + ": unknown key '" + key.substr(0, 40) + "'");
   }
   if (seen != 7) return Status::Corrupt(path + ": session, offset and acked must all be present");
@@ -65,6 +67,8 @@ Result<std::unique_ptr<Spool>> Spool::Open(const std::string& path, const TakeIn
   spool->writer_ = std::move(*writer);
   spool->frames_in_file_ = spool->writer_->frames_written();
   spool->last_time_s_ = spool->writer_->last_time_s();
+  std::set<std::uint64_t>& skipped = spool->state_.skipped;
+  skipped.erase(skipped.upper_bound(spool->state_.offset + spool->frames_in_file_), skipped.end());
   if (notice && report.truncated()) {
     *notice = "spool " + path + ": the last " + std::to_string(report.truncated_bytes) +
               " bytes were a torn block from a crash and were cut off";
@@ -90,6 +94,7 @@ Status Spool::WriteState(const std::string& path, const SpoolState& state) {
     std::ofstream f(tmp, std::ios::trunc);
     f << kStateMagic << "\nsession " << state.session_id << "\noffset " << state.offset << "\nacked " << state.acked
       << "\n";
+    for (std::uint64_t seq : state.skipped) f << "skipped " << seq << "\n";
     if (!f.flush()) return Status::Io("cannot write " + tmp);
   }
   if (std::rename(tmp.c_str(), StatePath(path).c_str()) != 0) return Status::Io("cannot replace " + StatePath(path));
@@ -155,7 +160,9 @@ std::vector<SequencedFrame> Spool::After(std::uint64_t after, std::size_t max) {
   }
   if (pending_.empty() || pending_.front().sequence > after + 1) return out;
   const std::size_t start = static_cast<std::size_t>(after + 1 - pending_.front().sequence);
-  for (std::size_t i = start; i < pending_.size() && out.size() < max; ++i) out.push_back(pending_[i]);
+  for (std::size_t i = start; i < pending_.size() && out.size() < max; ++i) {
+    if (!state_.skipped.count(pending_[i].sequence)) out.push_back(pending_[i]);
+  }
   return out;
 }
 
@@ -171,8 +178,7 @@ Status Spool::Acknowledge(std::uint64_t durable) {
   {
     std::lock_guard lock(mu_);
     if (durable <= state_.acked) return Status::Ok();
-    state_.acked = std::min(durable, state_.offset + frames_in_file_);
-    while (!pending_.empty() && pending_.front().sequence <= state_.acked) pending_.pop_front();
+    SetAckedLocked(durable);
     const auto now = std::chrono::steady_clock::now();
     if (now - last_state_save_ < kStateSaveInterval && state_.acked < state_.offset + frames_in_file_) {
       return Status::Ok();  // saved soon by a later ack; the last ack of a drain is always saved
@@ -211,10 +217,40 @@ Status Spool::Attach(std::int64_t session_id, std::uint64_t durable, std::string
     if (notice) *notice += (notice->empty() ? "" : "; ") + std::string("the server already has ") +
                            std::to_string(durable - last) + " frames more than the spool; numbering continues after them";
     state_.offset += durable - last;
+    state_.skipped.clear();  // they were numbered before the server's frames
     pending_.clear();
   }
-  state_.acked = durable;  // may go down if the server lost frames: they are sent again from the file
-  while (!pending_.empty() && pending_.front().sequence <= durable) pending_.pop_front();
+  // May go down if the server lost frames: they are sent again from the file.
+  SetAckedLocked(durable);
+  return SaveStateLocked();
+}
+
+// Sets the ack to the server's `durable` (capped at what was recorded) and on over the skipped
+// frames right after it, which the server will never have; forgets what is acknowledged. Skipped
+// frames are forgotten only once the server's own durable sequence passes them: a reconnect may
+// report a durable sequence below them again.
+void Spool::SetAckedLocked(std::uint64_t durable) {
+  const std::uint64_t last = state_.offset + frames_in_file_;
+  state_.acked = std::min(durable, last);
+  state_.skipped.erase(state_.skipped.begin(), state_.skipped.upper_bound(state_.acked));
+  while (state_.skipped.count(state_.acked + 1) && state_.acked < last) ++state_.acked;
+  while (!pending_.empty() && pending_.front().sequence <= state_.acked) pending_.pop_front();
+}
+
+Status Spool::Skip(std::uint64_t sequence) {
+  std::lock_guard lock(mu_);
+  const std::uint64_t last = state_.offset + frames_in_file_;
+  if (sequence <= state_.acked || sequence > last) {
+    return Status::InvalidArgument("frame " + std::to_string(sequence) + " is not waiting for upload (acknowledged up to " +
+                                   std::to_string(state_.acked) + ", recorded up to " + std::to_string(last) + ")");
+  }
+  if (state_.skipped.size() >= kMaxSkipped) {
+    return Status::FailedPrecondition("spool " + path_ + ": " + std::to_string(kMaxSkipped) +
+                                      " refused frames are already waiting for the server to pass them");
+  }
+  state_.skipped.insert(sequence);
+  while (state_.skipped.count(state_.acked + 1) && state_.acked < last) ++state_.acked;
+  while (!pending_.empty() && pending_.front().sequence <= state_.acked) pending_.pop_front();
   return SaveStateLocked();
 }
 
@@ -233,7 +269,10 @@ double Spool::last_time_s() {
 std::uint64_t Spool::unacknowledged() {
   std::lock_guard lock(mu_);
   const std::uint64_t last = state_.offset + frames_in_file_;
-  return last > state_.acked ? last - state_.acked : 0;
+  const std::uint64_t waiting = last > state_.acked ? last - state_.acked : 0;
+  const auto skipped = static_cast<std::uint64_t>(
+      std::distance(state_.skipped.upper_bound(state_.acked), state_.skipped.end()));
+  return waiting - std::min(waiting, skipped);
 }
 
 }  // namespace emotion::agent

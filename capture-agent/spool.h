@@ -15,6 +15,7 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -30,7 +31,11 @@ struct SequencedFrame {
 struct SpoolState {
   std::int64_t session_id = 0;  // 0: not yet attached to a session
   std::uint64_t offset = 0;
-  std::uint64_t acked = 0;      // highest sequence the server reported durable
+  // Highest sequence the server reported durable, moved on over skipped ones right after it.
+  std::uint64_t acked = 0;
+  // Sequences the server refused for good (Spool::Skip): never sent again. Kept until the
+  // server's durable sequence passes them.
+  std::set<std::uint64_t> skipped;
 };
 
 class Spool {
@@ -60,6 +65,13 @@ class Spool {
   Status Acknowledge(std::uint64_t durable);
   static constexpr std::chrono::milliseconds kStateSaveInterval{100};
 
+  // The server refused frame `sequence` for good (it is invalid to it, not merely unstorable
+  // now): After() leaves it out from now on, also after a restart (it is kept in the state
+  // file), and it counts as acknowledged. Fails when the frame is not waiting for upload (at or
+  // below the ack, or not recorded) or when kMaxSkipped refused frames are already waiting.
+  Status Skip(std::uint64_t sequence);
+  static constexpr std::size_t kMaxSkipped = 10000;
+
   // Attaches the spool to `session_id`, resuming after `durable`. When the spool belongs to
   // another session, the file is moved aside to FILE.<old session> (with a notice saying how many
   // frames were never uploaded) and a fresh spool starts at sequence 1.
@@ -68,7 +80,7 @@ class Spool {
   SpoolState state();
   std::uint64_t last_sequence();
   double last_time_s();
-  std::uint64_t unacknowledged();
+  std::uint64_t unacknowledged();  // recorded, not durable on the server, and not skipped
   const std::string& path() const { return path_; }
 
  private:
@@ -77,6 +89,7 @@ class Spool {
   static Status WriteState(const std::string& path, const SpoolState& state);
   Status ReloadFromFileLocked(std::uint64_t after);
   Status StartFreshLocked();
+  void SetAckedLocked(std::uint64_t durable);
 
   std::string path_;
   TakeInfo info_;

@@ -2,7 +2,10 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <cctype>
 #include <condition_variable>
+#include <cstring>
+#include <future>
 
 #include "emotion/v1/sessions.grpc.pb.h"
 
@@ -16,9 +19,28 @@ const char* LinkStateName(LinkState s) {
     case LinkState::kNoSession: return "no session";
     case LinkState::kStreaming: return "streaming";
     case LinkState::kBackingOff: return "reconnecting";
-    case LinkState::kRefused: return "log-in refused";
+    case LinkState::kRefused: return "log-in refused, upload stopped";
   }
   return "?";
+}
+
+std::optional<std::uint64_t> RefusedFrameSequence(const std::string& message) {
+  std::size_t at = 0;
+  for (const char* prefix : {"frame sequence ", "frame "}) {
+    if (message.compare(0, std::strlen(prefix), prefix) == 0) {
+      at = std::strlen(prefix);
+      break;
+    }
+  }
+  if (at == 0) return std::nullopt;
+  std::uint64_t n = 0;
+  std::size_t digits = 0;
+  for (; at < message.size() && std::isdigit(static_cast<unsigned char>(message[at])) && digits < 19; ++at, ++digits) {
+    n = n * 10 + static_cast<std::uint64_t>(message[at] - '0');
+  }
+  const bool ends = at == message.size() || message[at] == ':' || message[at] == ' ';
+  if (digits == 0 || !ends || n == 0) return std::nullopt;
+  return n;
 }
 
 struct Uploader::Impl {
@@ -29,6 +51,25 @@ struct Uploader::Impl {
 };
 
 namespace {
+
+// What a failed call means for the upload.
+enum class Failure {
+  kTransient,      // the server away, slow, restarting, or a refusal that may pass: retry with backoff
+  kRefusedLogIn,   // the token is no good for this: stop, keep recording
+  kRefusedFrame,   // the server will never take one frame: skip it, resume at once
+};
+
+Failure Classify(const grpc::Status& st) {
+  switch (st.error_code()) {
+    case grpc::StatusCode::UNAUTHENTICATED:
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return Failure::kRefusedLogIn;
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return RefusedFrameSequence(st.error_message()) ? Failure::kRefusedFrame : Failure::kTransient;
+    default:
+      return Failure::kTransient;
+  }
+}
 
 void ToProto(const SequencedFrame& f, v1::PoseFrame* out) {
   out->set_sequence(f.sequence);
@@ -78,6 +119,22 @@ void Uploader::Stop() {
   if (thread_.joinable()) thread_.join();
 }
 
+bool Uploader::SkipRefused(std::uint64_t sequence, const std::string& why,
+                           const std::function<void(const std::string&)>& notice) {
+  if (Status s = spool_.Skip(sequence); !s.ok()) {
+    notice("the server refused a frame (" + why + ") that cannot be skipped: " + s.message() + "; retrying");
+    return false;
+  }
+  const std::uint64_t n = ++refused_frames_;
+  // Each refusal is said, up to a point; after that every hundredth, the status line counts all.
+  if (n <= kRefusalsSaid || n % 100 == 0) {
+    notice("the server refused frame " + std::to_string(sequence) + " for good (" + why +
+           "); it stays in the spool file but is not sent again (" + std::to_string(n) + " refused this run" +
+           (n == kRefusalsSaid ? "; from now on only every hundredth is said" : "") + ")");
+  }
+  return true;
+}
+
 void Uploader::Run() {
   auto backoff = options_.min_backoff;
   // Says a thing once, not on every retry of the same failure.
@@ -85,6 +142,13 @@ void Uploader::Run() {
     if (text == impl_->last_notice) return;
     impl_->last_notice = text;
     if (callbacks_.notice) callbacks_.notice(text);
+  };
+  auto refused_log_in = [&](const grpc::Status& st) {
+    state_ = LinkState::kRefused;
+    notice("the server refused this log-in (" + st.error_message() +
+           "): the upload stops. Recording goes on into the spool " + spool_.path() +
+           ", which keeps every frame: log in again as the player (`emotionctl login`) and restart the agent, "
+           "and it uploads them");
   };
   auto wait = [this](std::chrono::milliseconds d) {
     std::unique_lock lock(impl_->mu);
@@ -117,11 +181,10 @@ void Uploader::Run() {
           notice("no session yet for this player; recording, and uploading when one starts");
           wait(options_.no_session_poll);
           backoff = options_.min_backoff;
-        } else if (st.error_code() == grpc::StatusCode::UNAUTHENTICATED ||
-                   st.error_code() == grpc::StatusCode::PERMISSION_DENIED) {
-          state_ = LinkState::kRefused;
-          notice("the server refused the log-in (" + st.error_message() + "); run `emotionctl login` as the player");
-          wait(options_.max_backoff);
+        } else if (Classify(st) == Failure::kRefusedLogIn || st.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
+          // INVALID_ARGUMENT here: the account is no player's ("patient_id is needed").
+          refused_log_in(st);
+          return;
         } else {
           state_ = LinkState::kBackingOff;
           notice("cannot reach " + options_.server + ": " + st.error_message() + "; recording, retrying");
@@ -144,8 +207,16 @@ void Uploader::Run() {
     hello.mutable_hello()->set_session_id(session.id());
     hello.mutable_hello()->set_agent_id(options_.agent_id);
     v1::IngestReply reply;
-    bool ready = stream->Write(hello) && stream->Read(&reply) && reply.has_ready();
+    const bool wrote = stream->Write(hello);
+    const bool read = wrote && stream->Read(&reply);
+    const bool ready = read && reply.has_ready();
     std::atomic<bool> broken{!ready};
+    // Set once a Read returned false or a Write failed: the call is over on the server's side and
+    // Finish gives the server's status. Cancelling it first would turn that into CANCELLED and
+    // hide why the server ended it (a refused frame, a refused log-in).
+    std::atomic<bool> call_over{!ready && !read};
+    std::promise<void> reader_end;
+    std::future<void> reader_ended = reader_end.get_future();
     std::thread reader;
     if (ready) {
       std::string attach_notice;
@@ -182,8 +253,10 @@ void Uploader::Run() {
               callbacks_.coach(e);
             }
           }
+          call_over = true;
           broken = true;
           spool_.WakeWaiters();
+          reader_end.set_value();
         });
         std::uint64_t next = durable;
         auto next_report = Clock::now() + std::chrono::seconds(1);
@@ -213,7 +286,11 @@ void Uploader::Run() {
         }
       }
     }
-    ctx.TryCancel();  // ends the reader's Read if the server has not already
+    if (reader.joinable() && !stop_) {
+      // A failed Write means the call is ending: the reader sees it end at once.
+      (void)reader_ended.wait_for(std::chrono::seconds(2));
+    }
+    if (!call_over) ctx.TryCancel();  // ends the reader's Read if the server has not already
     if (reader.joinable()) reader.join();
     const grpc::Status st = stream->Finish();
     {
@@ -221,6 +298,15 @@ void Uploader::Run() {
       impl_->active = nullptr;
     }
     if (stop_) break;
+    const Failure failure = st.ok() ? Failure::kTransient : Classify(st);
+    if (failure == Failure::kRefusedLogIn) {
+      refused_log_in(st);
+      return;
+    }
+    if (failure == Failure::kRefusedFrame && SkipRefused(*RefusedFrameSequence(st.error_message()), st.error_message(), notice)) {
+      backoff = options_.min_backoff;
+      continue;  // the frames before it are stored (docs/server.md): resume at once after it
+    }
     state_ = LinkState::kBackingOff;
     notice("stream to " + options_.server + " ended" + (st.ok() ? "" : ": " + st.error_message()) +
            "; recording, reconnecting");

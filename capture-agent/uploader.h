@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -26,8 +27,13 @@ struct UploaderOptions {
   std::chrono::milliseconds no_session_poll{2000};  // while the player has no session
 };
 
+// kRefused is final: the server refused the log-in, the upload has stopped (recording goes on).
 enum class LinkState { kConnecting, kNoSession, kStreaming, kBackingOff, kRefused };
 const char* LinkStateName(LinkState s);
+
+// The frame an INVALID_ARGUMENT from the ingest stream is about. The server's messages about a
+// frame begin "frame N: ..." or "frame sequence N ..." (docs/server.md); nothing else names one.
+std::optional<std::uint64_t> RefusedFrameSequence(const std::string& message);
 
 struct CalibrationCommand {
   bool heading_only = false;
@@ -55,11 +61,18 @@ class Uploader {
   LinkState state() const { return state_; }
   std::int64_t session_id() const { return session_id_; }
   std::uint64_t sent() const { return sent_; }  // highest sequence written to the stream
+  // Frames the server refused as invalid and that were skipped, this run.
+  std::uint64_t refused_frames() const { return refused_frames_; }
 
   struct Impl;
+  static constexpr std::uint64_t kRefusalsSaid = 20;
 
  private:
   void Run();
+  // After the server refused frame `sequence` for good: skips it in the spool. False when it
+  // could not be skipped (then the stream is retried with backoff like any other failure).
+  bool SkipRefused(std::uint64_t sequence, const std::string& why,
+                   const std::function<void(const std::string&)>& notice);
   UploaderOptions options_;
   Spool& spool_;
   Callbacks callbacks_;
@@ -69,6 +82,7 @@ class Uploader {
   std::atomic<LinkState> state_{LinkState::kConnecting};
   std::atomic<std::int64_t> session_id_{0};
   std::atomic<std::uint64_t> sent_{0};
+  std::atomic<std::uint64_t> refused_frames_{0};
 };
 
 }  // namespace emotion::agent

@@ -69,6 +69,11 @@ Result<Graphics> OpenGraphics(const ClientOptions& o, const ViewSource& source, 
   wo.height = o.height;
   wo.visible = !o.headless && !o.bench;
   wo.samples = o.samples;
+  if (o.headless && !o.bench) {
+    // Only the context is needed: the picture goes to an offscreen target of its own.
+    wo.width = wo.height = 64;
+    wo.samples = 0;
+  }
   Result<std::unique_ptr<Window>> window = OpenWindow(wo);
   if (!window.ok()) return window.status();
   g.window = std::move(window).value();
@@ -143,20 +148,35 @@ int Screenshot(const ClientOptions& o, ViewSource& source, Mode mode) {
   return kExitOk;
 }
 
+// Frames drawn as the window draws them: into the (hidden) window's framebuffer, which is then
+// swapped (the swap waits for Mesa to finish the frame and hands it to the X server), the view
+// advancing 1/60 s a frame.
 int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
-  Result<Offscreen> off = OpenOffscreen(o, source, mode);
-  if (!off.ok()) return Fail(off.status().message());
+  Result<Graphics> opened = OpenGraphics(o, source, mode);
+  if (!opened.ok()) return Fail(opened.status().message());
+  Graphics& g = *opened;
+  int fb_w = 0, fb_h = 0;
+  g.window->FramebufferSize(fb_w, fb_h);
+  if (fb_w != o.width || fb_h != o.height) {
+    return Fail("the benchmark's window is " + std::to_string(fb_w) + "x" + std::to_string(fb_h) +
+                ", not the requested " + std::to_string(o.width) + "x" + std::to_string(o.height));
+  }
   const double duration = source.Duration(mode);
+  auto view_at = [&](int i) {
+    const double t = duration > 0 ? std::fmod(static_cast<double>(i) / 60.0, duration) : 0.0;
+    g.settings.camera.Orbit(static_cast<float>(o.orbit_deg), 0.0f);
+    return source.View(mode, t, nullptr);
+  };
   std::vector<double> ms;
   const int warmup = 10;
   std::clock_t cpu_start = 0;
   for (int i = 0; i < o.bench_frames + warmup; ++i) {
     if (i == warmup) cpu_start = std::clock();
     const auto start = std::chrono::steady_clock::now();
-    const double t = duration > 0 ? std::fmod(static_cast<double>(i) / 60.0, duration) : 0.0;
-    const ViewState view = source.View(mode, t, nullptr);
-    DrawOffscreen(*off, o, view, t);
-    off->target->Finish();
+    const ViewState view = view_at(i);
+    DrawFrame(g, view, InputState{}, o.width, o.height, o.width, o.height, static_cast<double>(i) / 60.0,
+              1.0 / 60.0);
+    g.window->SwapBuffers();
     const auto end = std::chrono::steady_clock::now();
     if (i >= warmup) ms.push_back(std::chrono::duration<double, std::milli>(end - start).count());
   }
@@ -168,14 +188,24 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
   const std::clock_t scene_start = std::clock();
   const int scene_frames = std::max(1, o.bench_frames / 3);
   for (int i = 0; i < scene_frames; ++i) {
-    const double t = duration > 0 ? std::fmod(static_cast<double>(i) / 60.0, duration) : 0.0;
-    const ViewState view = source.View(mode, t, nullptr);
-    off->target->Bind();
-    off->g.renderer->Draw(BuildSceneFrame(view, off->g.settings, off->g.body), o.width, o.height);
-    off->target->Finish();
+    const ViewState view = view_at(i);
+    g.renderer->Draw(BuildSceneFrame(view, g.settings, g.body), o.width, o.height);
+    g.window->SwapBuffers();
   }
   const double scene_cpu_ms = 1000.0 * static_cast<double>(std::clock() - scene_start) /
                               CLOCKS_PER_SEC / static_cast<double>(scene_frames);
+  if (!o.screenshot.empty()) {
+    // What the window shows: one more frame (at --at if given), read from its back buffer
+    // before the swap. Three times, as for --headless, so that ImGui's panels have their size.
+    const ViewState view = o.at_s >= 0 ? source.View(mode, o.at_s, nullptr) : view_at(o.bench_frames + warmup);
+    Image image;
+    for (int frame = 0; frame < 3; ++frame) {
+      DrawFrame(g, view, InputState{}, o.width, o.height, o.width, o.height, 0.0, 1.0 / 60.0);
+      if (frame == 2) image = ReadFramebuffer(o.width, o.height);
+      g.window->SwapBuffers();
+    }
+    if (Status s = WritePng(o.screenshot, image); !s.ok()) return Fail(s.message());
+  }
   std::vector<double> sorted = ms;
   std::sort(sorted.begin(), sorted.end());
   double sum = 0;
@@ -184,8 +214,9 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
   auto pct = [&](double p) { return sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(p * static_cast<double>(sorted.size())))]; };
   std::cout << std::fixed << std::setprecision(2) << "bench: mode " << ModeName(mode) << ", "
             << o.width << "x" << o.height << ", " << ms.size() << " frames (after " << warmup
-            << " warm-up), each drawn, resolved and finished (glFinish), " << o.samples
-            << "x multisampling\n  renderer: " << Renderer::DeviceName() << "\n"
+            << " warm-up), each drawn into the hidden window and swapped, " << o.samples
+            << "x multisampling, camera turning " << o.orbit_deg << " degrees a frame\n"
+            << "  renderer: " << Renderer::DeviceName() << "\n"
             << "  mean " << mean << " ms, median " << pct(0.5) << " ms, p95 " << pct(0.95)
             << " ms, max " << sorted.back() << " ms, " << 1000.0 / mean << " frames per second\n"
             << "  processor time " << cpu_ms << " ms per frame (all threads), of which the 3-D scene "

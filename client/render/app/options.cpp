@@ -43,7 +43,10 @@ const char* ClientUsage() {
          "  --mute                            no spoken prompts\n"
          "headless:\n"
          "  --headless --screenshot OUT.png [--at SECONDS] [--size 1280x720] [--wav OUT.wav]\n"
-         "  --bench [--frames N]              print frame times (offscreen, --size)\n"
+         "  --bench [--frames N] [--orbit DEG] print frame times (hidden window, --size);\n"
+         "                                    --orbit turns the camera DEG degrees a frame,\n"
+         "                                    --screenshot OUT.png [--at SECONDS] keeps a last\n"
+         "                                    frame, as the window drew it\n"
          "  --samples N                       multisampling (default: 4 for --screenshot, else 0)\n";
 }
 
@@ -132,6 +135,11 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
       o.bench = true;
     } else if (a == "--frames") {
       store(integer(1, 100000), o.bench_frames);
+    } else if (a == "--orbit") {
+      Result<std::string> v = value();
+      Result<double> d = v.ok() ? ParseDouble(a, *v) : Result<double>(v.status());
+      if (d.ok() && (*d < 0 || *d > 45)) d = Status::InvalidArgument("--orbit: " + *v + " is not within 0..45 degrees");
+      store(d, o.orbit_deg);
     } else if (a == "--samples") {
       store(integer(0, 16), o.samples);
     } else if (a == "--mute") {
@@ -144,12 +152,15 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
     if (!s.ok()) return s;
   }
   if (o.help) return o;
-  if (o.samples < 0) o.samples = o.screenshot.empty() ? 0 : 4;
+  if (o.samples < 0) o.samples = o.screenshot.empty() || o.bench ? 0 : 4;
   if (o.headless && o.screenshot.empty() && !o.bench) {
     return Status::InvalidArgument("--headless needs --screenshot OUT.png (or --bench)");
   }
-  if (!o.screenshot.empty() && !o.headless) return Status::InvalidArgument("--screenshot needs --headless");
+  if (!o.screenshot.empty() && !o.headless && !o.bench) {
+    return Status::InvalidArgument("--screenshot needs --headless (or --bench: its last frame)");
+  }
   if (!o.wav.empty() && !o.headless) return Status::InvalidArgument("--wav needs --headless");
+  if (o.orbit_deg > 0 && !o.bench) return Status::InvalidArgument("--orbit needs --bench");
   if (!o.expert.empty() && o.take.empty() && o.mode != Mode::kExpert) {
     // An expert take alone is still worth showing: as expert playback.
     o.mode = Mode::kExpert;

@@ -32,8 +32,9 @@ struct ClientOptions {
   int width = 1280, height = 720;
   bool bench = false;
   int bench_frames = 300;
+  double orbit_deg = 0;  // bench: camera azimuth turned per frame, as a mouse drag would
   // Multisampling: -1 for the default, 4 for a screenshot, none for the window and the bench
-  // (on Mesa's software renderer 4x costs three times the frame time).
+  // (on Mesa's software renderer 4x costs two to three times the frame time).
   int samples = -1;
 
   bool mute = false;

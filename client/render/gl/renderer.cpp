@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <glm/gtc/matrix_inverse.hpp>
+#include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <string>
 #include <vector>
@@ -219,25 +220,65 @@ void Release(GpuMesh& m) {
 }  // namespace
 
 // The sky and the floor seen from one camera, drawn once into a framebuffer of their own and
-// copied into each frame (a memory copy on llvmpipe) until the camera or the picture changes:
-// shading them per pixel was half of a frame's processor time. Only colour is copied; the bodies
-// are clipped at the floor plane instead of depth-tested against it.
+// copied into each frame until the camera or the picture changes: shading them per pixel was
+// half of a frame's processor time on llvmpipe, where the copy is a memory copy when the two
+// framebuffers store their pixels alike. Only colour is copied; the bodies are clipped at the
+// floor plane instead of depth-tested against it.
+//
+// Gallium keeps a window's framebuffer top row first and framebuffer objects bottom row first,
+// so a plain copy into the window is a flip, which llvmpipe does by drawing a textured square.
+// For the window the cache is therefore drawn upside down and copied with its rows reversed:
+// correct under any OpenGL (two flips), and a memory copy on Mesa. It is also a texture with
+// BGRA data, the window's byte order (an RGBA8 renderbuffer is stored RGBA).
 struct EnvironmentCache {
-  GLuint fbo = 0, colour = 0, depth = 0;
+  GLuint fbo = 0, colour_rb = 0, colour_tex = 0, depth_rb = 0;
   int width = 0, height = 0, samples = -1;
-  bool complete = false;   // the framebuffer could be made
-  bool checked = false;    // a copy into the target was tried
-  bool copyable = false;   // and it worked
-  bool drawn = false;      // holds the environment seen through view_proj
+  bool for_window = false;  // laid out for the default framebuffer, as above
+  bool complete = false;    // the framebuffer could be made
+  bool checked = false;     // a copy into the target was tried
+  bool copyable = false;    // and it worked
+  bool drawn = false;       // holds the environment seen through view_proj
   glm::mat4 view_proj{0.0f};
 
   void Release() {
     glDeleteFramebuffers(1, &fbo);
-    glDeleteRenderbuffers(1, &colour);
-    glDeleteRenderbuffers(1, &depth);
+    glDeleteRenderbuffers(1, &colour_rb);
+    glDeleteTextures(1, &colour_tex);
+    glDeleteRenderbuffers(1, &depth_rb);
     *this = {};
   }
+  void Create(int w, int h, int s, bool window);
 };
+
+void EnvironmentCache::Create(int w, int h, int s, bool window) {
+  Release();
+  width = w;
+  height = h;
+  samples = s;
+  for_window = window;
+  glGenFramebuffers(1, &fbo);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+  if (for_window && samples == 0) {
+    glGenTextures(1, &colour_tex);
+    glBindTexture(GL_TEXTURE_2D, colour_tex);
+    // Unsized RGBA: Mesa then stores the texture in the order of the data named here.
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, width, height, 0, GL_BGRA, GL_UNSIGNED_BYTE, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, colour_tex, 0);
+  } else {
+    glGenRenderbuffers(1, &colour_rb);
+    glBindRenderbuffer(GL_RENDERBUFFER, colour_rb);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_rb);
+  }
+  glGenRenderbuffers(1, &depth_rb);
+  glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
+  glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width, height);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
+  complete = glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+}
 
 struct Renderer::Gpu {
   GLuint body = 0, sky = 0, floor = 0, shadow = 0;
@@ -258,10 +299,10 @@ struct Renderer::Gpu {
   }
 
   // The floor (depth-tested) and the sky where the floor is not, into the bound framebuffer,
-  // whose colour and depth are cleared first.
+  // whose colour, depth and stencil are cleared first.
   void DrawEnvironment(const glm::mat4& view_proj, const glm::vec3& eye) const;
   // The environment copied from the cache into `target`; false when that cannot be done (the
-  // caller then draws it directly). Leaves `target` bound for drawing.
+  // caller then draws it directly). Leaves `target` bound.
   bool CopyEnvironment(GLuint target, int samples, int width, int height, const glm::mat4& view_proj,
                        const glm::vec3& eye);
 };
@@ -270,8 +311,9 @@ void Renderer::Gpu::DrawEnvironment(const glm::mat4& view_proj, const glm::vec3&
   glDisable(GL_BLEND);
   glDisable(GL_CULL_FACE);
   glDepthMask(GL_TRUE);
+  glStencilMask(0xFF);
   glClearColor(kSkyHorizon.r, kSkyHorizon.g, kSkyHorizon.b, 1.0f);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glUseProgram(floor);
@@ -297,22 +339,9 @@ void Renderer::Gpu::DrawEnvironment(const glm::mat4& view_proj, const glm::vec3&
 bool Renderer::Gpu::CopyEnvironment(GLuint target, int samples, int width, int height,
                                     const glm::mat4& view_proj, const glm::vec3& eye) {
   EnvironmentCache& c = environment;
-  if (c.width != width || c.height != height || c.samples != samples) {
-    c.Release();
-    c.width = width;
-    c.height = height;
-    c.samples = samples;
-    glGenFramebuffers(1, &c.fbo);
-    glBindFramebuffer(GL_FRAMEBUFFER, c.fbo);
-    glGenRenderbuffers(1, &c.colour);
-    glBindRenderbuffer(GL_RENDERBUFFER, c.colour);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, width, height);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, c.colour);
-    glGenRenderbuffers(1, &c.depth);
-    glBindRenderbuffer(GL_RENDERBUFFER, c.depth);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width, height);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, c.depth);
-    c.complete = glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+  const bool window = target == 0;
+  if (c.width != width || c.height != height || c.samples != samples || c.for_window != window) {
+    c.Create(width, height, samples, window);
   }
   if (!c.complete || (c.checked && !c.copyable)) {
     glBindFramebuffer(GL_FRAMEBUFFER, target);
@@ -320,7 +349,9 @@ bool Renderer::Gpu::CopyEnvironment(GLuint target, int samples, int width, int h
   }
   if (!c.drawn || c.view_proj != view_proj) {
     glBindFramebuffer(GL_FRAMEBUFFER, c.fbo);
-    DrawEnvironment(view_proj, eye);
+    // Clip space y negated: the picture upside down.
+    const glm::mat4 flip_y = glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, -1.0f, 1.0f));
+    DrawEnvironment(c.for_window ? flip_y * view_proj : view_proj, eye);
     c.view_proj = view_proj;
     c.drawn = true;
   }
@@ -330,7 +361,9 @@ bool Renderer::Gpu::CopyEnvironment(GLuint target, int samples, int width, int h
     while (glGetError() != GL_NO_ERROR) {
     }
   }
-  glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  const GLint src_y0 = c.for_window ? height : 0;
+  const GLint src_y1 = c.for_window ? 0 : height;
+  glBlitFramebuffer(0, src_y0, width, src_y1, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
   if (!c.checked) {
     // A window's framebuffer may refuse the copy (a multisampled one of another format).
     c.checked = true;
@@ -390,8 +423,11 @@ void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   const glm::mat4 view_proj = frame.camera.Projection(aspect) * frame.camera.View();
   const glm::vec3 eye = frame.camera.Eye();
   if (g.CopyEnvironment(static_cast<GLuint>(target), samples, width, height, view_proj, eye)) {
+    // Stencil too, though unused: clearing depth alone keeps the stencil bits of each pixel,
+    // which llvmpipe does pixel by pixel instead of filling memory.
     glDepthMask(GL_TRUE);
-    glClear(GL_DEPTH_BUFFER_BIT);
+    glStencilMask(0xFF);
+    glClear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
   } else {
     g.DrawEnvironment(view_proj, eye);
   }
@@ -510,31 +546,30 @@ void OffscreenTarget::Resolve() {
 Image OffscreenTarget::Read() {
   Resolve();
   glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo_);
-  std::vector<std::uint8_t> rgba(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_) * 4);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+  Image image = ReadFramebuffer(width_, height_);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  return image;
+}
+
+Image ReadFramebuffer(int width, int height) {
+  std::vector<std::uint8_t> rgba(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
   Image image;
-  image.width = width_;
-  image.height = height_;
-  image.rgb.resize(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_) * 3);
-  for (int y = 0; y < height_; ++y) {
-    const std::size_t src_row = static_cast<std::size_t>(height_ - 1 - y);  // GL rows go bottom up
-    for (int x = 0; x < width_; ++x) {
-      const std::size_t s = (src_row * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x)) * 4;
-      const std::size_t d = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x)) * 3;
+  image.width = width;
+  image.height = height;
+  image.rgb.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3);
+  for (int y = 0; y < height; ++y) {
+    const std::size_t src_row = static_cast<std::size_t>(height - 1 - y);  // GL rows go bottom up
+    for (int x = 0; x < width; ++x) {
+      const std::size_t s = (src_row * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)) * 4;
+      const std::size_t d = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)) * 3;
       image.rgb[d] = rgba[s];
       image.rgb[d + 1] = rgba[s + 1];
       image.rgb[d + 2] = rgba[s + 2];
     }
   }
   return image;
-}
-
-void OffscreenTarget::Finish() {
-  Resolve();
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  glFinish();
 }
 
 }  // namespace emotion::render

@@ -44,8 +44,6 @@ class OffscreenTarget {
   void Bind();
   // Resolves the samples and reads the picture (top row first). Leaves the default framebuffer bound.
   Image Read();
-  // Resolves and waits for the GPU to finish (the benchmark's end of frame).
-  void Finish();
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -57,5 +55,9 @@ class OffscreenTarget {
   unsigned msaa_fbo_ = 0, colour_rb_ = 0, depth_rb_ = 0;
   unsigned resolve_fbo_ = 0, resolve_rb_ = 0;
 };
+
+// The bound read framebuffer's lower-left width x height pixels (top row first); for the default
+// framebuffer, its back buffer before the swap.
+Image ReadFramebuffer(int width, int height);
 
 }  // namespace emotion::render

@@ -100,10 +100,8 @@ Result<std::unique_ptr<Window>> OpenWindow(const WindowOptions& options) {
   glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
   glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
   glfwWindowHint(GLFW_VISIBLE, options.visible ? GLFW_TRUE : GLFW_FALSE);
-  glfwWindowHint(GLFW_SAMPLES, options.visible ? options.samples : 0);
-  GLFWwindow* window = glfwCreateWindow(options.visible ? options.width : 64,
-                                        options.visible ? options.height : 64,
-                                        options.title.c_str(), nullptr, nullptr);
+  glfwWindowHint(GLFW_SAMPLES, options.samples);
+  GLFWwindow* window = glfwCreateWindow(options.width, options.height, options.title.c_str(), nullptr, nullptr);
   if (window == nullptr) {
     glfwTerminate();
     return Status::FailedPrecondition("cannot create an OpenGL 3.3 core window: " + g_last_glfw_error);

@@ -1,6 +1,7 @@
 // The window is an interface: the rest of the client sees a GL 3.3 core context, a framebuffer
 // size and input state, never GLFW (only glfw_window.cpp includes it). A hidden window serves
-// the headless mode and the benchmark, where frames go to an offscreen framebuffer instead.
+// the headless mode, where frames go to an offscreen framebuffer instead, and the benchmark,
+// which draws into the hidden window's own framebuffer and swaps it as the visible window does.
 #pragma once
 
 #include <array>
@@ -32,9 +33,9 @@ struct WindowOptions {
   int width = 1280;
   int height = 720;
   std::string title = "E-Motion";
-  bool visible = true;  // false: a hidden window whose context renders offscreen
+  bool visible = true;  // false: a hidden window, its framebuffer still width x height
   int samples = 4;      // multisampling of the default framebuffer
-  bool vsync = true;
+  bool vsync = true;    // only for a visible window
 };
 
 class Window {

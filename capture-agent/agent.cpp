@@ -186,7 +186,9 @@ std::string Agent::StatusLine() {
     dropped = assembler_.dropped_total();
   }
   static constexpr const char* kShort[kSegmentCount] = {"pel", "che", "ual", "fal", "uar", "far", "thl", "shl", "thr", "shr"};
-  std::string line = source_->Describe() + " |";
+  std::string line = source_->Describe();
+  if (const std::string trouble = source_->Trouble(); !trouble.empty()) line += " (" + trouble + ")";
+  line += " |";
   for (const SensorReport& r : report) {
     char cell[48];
     if (r.silent) std::snprintf(cell, sizeof cell, " %s --", kShort[Index(r.segment)]);

@@ -70,6 +70,9 @@ class Source {
   virtual void Stop() = 0;
   // The server's coaching events; sources that are real sensors ignore them.
   virtual void OnCoachEvent(const CoachEvent&) {}
+  // What is wrong with the source as a whole right now, for the status line ("device lost,
+  // reopening", "tracker aa:bb:cc:dd:ee:ff lost"); empty when all is well. Any thread.
+  virtual std::string Trouble() const { return {}; }
   // Asks the hardware itself to reset its heading (Xsens ResetOrientation). Sources without such
   // a command return Unsupported; the agent's own heading reset works for every source.
   virtual Status ResetDeviceHeading() { return Status::Unsupported(Describe() + " has no device heading reset"); }

@@ -49,13 +49,17 @@ Result<XsensOptions> ParseXsensOptions(const std::string& spec) {
     else if (key == "retries" && *n >= 1 && *n <= 10) o.retries = static_cast<int>(*n);
     else if (key == "buspower" && (*n == 0 || *n == 1)) o.bus_power = *n == 1;
     else if (key == "period" && *n >= 225 && *n <= 65535) o.period = static_cast<std::uint16_t>(*n);
+    else if (key == "reopen_ms" && *n >= 10 && *n <= 60000) o.reopen_min_ms = static_cast<int>(*n);
+    else if (key == "reopen_max_ms" && *n >= 10 && *n <= 600000) o.reopen_max_ms = static_cast<int>(*n);
     else return Status::InvalidArgument("xsens: option " + key + "=" + value + " is unknown or out of range");
   }
+  if (o.reopen_max_ms < o.reopen_min_ms) o.reopen_max_ms = o.reopen_min_ms;
   return o;
 }
 
 // The port, the frame reader and what configuration found. Used by one thread at a time: the
-// caller of Start() while configuring, then the reader thread.
+// caller of Start() while configuring, then the reader thread; what configuration found is also
+// read by other threads (device_summary, ResetDeviceHeading) under `config_mu`.
 struct XsensSource::Port {
   asio::io_context io;
   asio::serial_port serial{io};
@@ -69,8 +73,44 @@ struct XsensSource::Port {
   std::vector<std::uint32_t> bus_ids;
   std::vector<xbus::LegacyLayout> layouts;
   std::string summary;
+  std::mutex config_mu;  // guards bus, bus_ids, summary against readers on other threads
   std::string name;  // "xsens:/dev/ttyUSB0", for dropped counts that belong to no sensor
   SampleSink* sink = nullptr;
+
+  // Opens `o.path` at 8 data bits, no parity, `o.stop_bits`, and raises RTS.
+  Status Open(const XsensOptions& o) {
+    boost::system::error_code ec;
+    serial.open(o.path, ec);
+    if (ec) return Status::Io(name + ": cannot open: " + ec.message());
+    using asio::serial_port_base;
+    serial.set_option(serial_port_base::baud_rate(o.baud), ec);
+    if (!ec) serial.set_option(serial_port_base::character_size(8), ec);
+    if (!ec) serial.set_option(serial_port_base::parity(serial_port_base::parity::none), ec);
+    if (!ec) {
+      serial.set_option(serial_port_base::stop_bits(o.stop_bits == 2 ? serial_port_base::stop_bits::two
+                                                                     : serial_port_base::stop_bits::one), ec);
+    }
+    if (!ec) serial.set_option(serial_port_base::flow_control(serial_port_base::flow_control::none), ec);
+    if (ec) {
+      Close();
+      return Status::Io(name + ": cannot set " + std::to_string(o.baud) + " 8N" + std::to_string(o.stop_bits) + ": " +
+                        ec.message());
+    }
+    // The Xbus Master is powered through RTS in Xsens' host code; a port without modem lines
+    // (a pseudo-terminal, some adapters) refuses, which is harmless.
+    int rts = TIOCM_RTS;
+    (void)::ioctl(serial.native_handle(), TIOCMBIS, &rts);
+    return Status::Ok();
+  }
+
+  // Closes the port and forgets bytes of a frame that was cut off with it.
+  void Close() {
+    boost::system::error_code ec;
+    serial.close(ec);
+    reader = xbus::FrameReader();
+    reported_bad_checksums = 0;
+    reported_skipped = 0;
+  }
 
   Status Write(const std::vector<std::uint8_t>& frame) {
     boost::system::error_code ec;
@@ -155,8 +195,10 @@ struct XsensSource::Port {
     Result<xbus::Message> did = Transact(xbus::kMasterBid, xbus::kReqDid, {}, xbus::kDeviceId, o);
     if (!did.ok()) return did.status();
     if (did->data.size() != 4) return Status::Corrupt(name + ": DeviceID has " + std::to_string(did->data.size()) + " bytes");
+    std::unique_lock config(config_mu);
     device_id = xbus::ReadU32(did->data.data());
     bus = xbus::IsXbusMaster(device_id);
+    config.unlock();
 
     std::vector<std::uint8_t> period;
     xbus::AppendU16(period, o.period);
@@ -174,7 +216,9 @@ struct XsensSource::Port {
       Result<std::vector<std::uint32_t>> ids = xbus::ParseDeviceIds(init->data);
       if (!ids.ok()) return ids.status().WithContext(name + ": InitBusResults");
       if (ids->empty()) return Status::FailedPrecondition(name + ": the Xbus Master found no MTx on its bus");
+      config.lock();
       bus_ids = *ids;
+      config.unlock();
       layouts.clear();
       // Quaternions only; the MTs' own sample counters off (the master counts).
       std::vector<std::uint8_t> settings;
@@ -193,7 +237,9 @@ struct XsensSource::Port {
         layouts.push_back(*layout);
       }
       if (Status s = Ack(xbus::kMasterBid, xbus::kSetPeriod, period, o); !s.ok()) return s;
+      config.lock();
       summary = "Xbus Master " + DeviceIdHex(device_id) + " with " + std::to_string(bus_ids.size()) + " MTx";
+      config.unlock();
     } else {
       mtdata2 = false;
       if (o.mode != XsensOptions::Mode::kLegacy) {
@@ -215,7 +261,9 @@ struct XsensSource::Port {
         if (Status s = Ack(xbus::kMasterBid, xbus::kSetPeriod, period, o); !s.ok()) return s;
         layouts = {*xbus::LegacyLayout::From(xbus::kOutputModeOrientation, xbus::kSettingsSampleCounter)};
       }
+      config.lock();
       summary = std::string(mtdata2 ? "MTi " : "MT ") + DeviceIdHex(device_id) + (mtdata2 ? " (MTData2)" : " (MTData)");
+      config.unlock();
     }
     return Ack(xbus::kMasterBid, xbus::kGoToMeasurement, {}, o);
   }
@@ -266,7 +314,21 @@ XsensSource::~XsensSource() { Stop(); }
 
 std::string XsensSource::Describe() const { return "xsens:" + options_.path; }
 
-std::string XsensSource::device_summary() const { return port_ ? port_->summary : ""; }
+std::string XsensSource::device_summary() const {
+  if (!port_) return "";
+  std::lock_guard lock(port_->config_mu);
+  return port_->summary;
+}
+
+std::string XsensSource::Trouble() const {
+  std::lock_guard lock(mu_);
+  return trouble_;
+}
+
+void XsensSource::SetTrouble(std::string text) {
+  std::lock_guard lock(mu_);
+  trouble_ = std::move(text);
+}
 
 Status XsensSource::Start(SampleSink& sink) {
   Stop();
@@ -274,67 +336,90 @@ Status XsensSource::Start(SampleSink& sink) {
   Port& p = *port_;
   p.name = Describe();
   p.sink = &sink;
-  boost::system::error_code ec;
-  p.serial.open(options_.path, ec);
-  if (ec) return Status::Io(p.name + ": cannot open: " + ec.message());
-  using asio::serial_port_base;
-  p.serial.set_option(serial_port_base::baud_rate(options_.baud), ec);
-  if (!ec) p.serial.set_option(serial_port_base::character_size(8), ec);
-  if (!ec) p.serial.set_option(serial_port_base::parity(serial_port_base::parity::none), ec);
-  if (!ec) {
-    p.serial.set_option(serial_port_base::stop_bits(options_.stop_bits == 2 ? serial_port_base::stop_bits::two
-                                                                            : serial_port_base::stop_bits::one), ec);
-  }
-  if (!ec) p.serial.set_option(serial_port_base::flow_control(serial_port_base::flow_control::none), ec);
-  if (ec) return Status::Io(p.name + ": cannot set " + std::to_string(options_.baud) + " 8N" +
-                            std::to_string(options_.stop_bits) + ": " + ec.message());
-  // The Xbus Master is powered through RTS in Xsens' host code; a port without modem lines
-  // (a pseudo-terminal, some adapters) refuses, which is harmless.
-  int rts = TIOCM_RTS;
-  (void)::ioctl(p.serial.native_handle(), TIOCMBIS, &rts);
-
-  if (Status s = p.Configure(options_); !s.ok()) {
+  Status s = p.Open(options_);
+  if (s.ok()) s = p.Configure(options_);
+  if (!s.ok()) {
     port_.reset();
     return s;
   }
+  SetTrouble("");
   stop_ = false;
-  reader_ = std::thread([this] {
-    Port& port = *port_;
-    while (!stop_) {
-      Result<bool> r = port.ReadUntil(Clock::now() + std::chrono::milliseconds(100));
-      if (!r.ok()) {
-        port.sink->OnNotice(r.status().message() + "; the source stopped");
-        return;
-      }
-      const Clock::time_point arrival = Clock::now();
-      while (std::optional<xbus::Message> m = port.reader.Next()) {
-        if (m->mid == xbus::kWakeUp) {
-          // The device restarted (power loss on the bus): configure it again.
-          port.sink->OnNotice(port.name + ": the device restarted; configuring it again");
-          if (Status s = port.Configure(options_); !s.ok()) port.sink->OnNotice(s.message());
-          continue;
-        }
-        port.Dispatch(*m, arrival);
-      }
-    }
-  });
+  reader_ = std::thread([this] { ReadLoop(); });
   return Status::Ok();
 }
 
+void XsensSource::ReadLoop() {
+  Port& port = *port_;
+  while (!stop_) {
+    Result<bool> r = port.ReadUntil(Clock::now() + std::chrono::milliseconds(100));
+    if (!r.ok()) {
+      Reopen(r.status().message());
+      continue;
+    }
+    const Clock::time_point arrival = Clock::now();
+    while (std::optional<xbus::Message> m = port.reader.Next()) {
+      if (m->mid == xbus::kWakeUp) {
+        // The device restarted (power loss on the bus): configure it again.
+        port.sink->OnNotice(port.name + ": the device restarted; configuring it again");
+        if (Status s = port.Configure(options_); !s.ok()) port.sink->OnNotice(s.message());
+        continue;
+      }
+      port.Dispatch(*m, arrival);
+    }
+  }
+}
+
+void XsensSource::Reopen(const std::string& why) {
+  Port& port = *port_;
+  port.Close();
+  SetTrouble("device lost, reopening");
+  port.sink->OnNotice(why + ": the device is gone; recording goes on, and " + options_.path +
+                      " is opened again every " + std::to_string(options_.reopen_min_ms) + " ms doubling to " +
+                      std::to_string(options_.reopen_max_ms) + " ms until it answers");
+  auto backoff = std::chrono::milliseconds(options_.reopen_min_ms);
+  std::string said;
+  for (;;) {
+    {
+      std::unique_lock lock(mu_);
+      if (stop_cv_.wait_for(lock, backoff, [this] { return stop_.load(); })) return;
+    }
+    Status s = port.Open(options_);
+    if (s.ok()) s = port.Configure(options_);
+    if (s.ok()) break;
+    port.Close();
+    // Each different reason once: the port missing, then present but not answering, ...
+    if (s.message() != said) {
+      said = s.message();
+      port.sink->OnNotice(said + "; trying again");
+    }
+    backoff = std::min(backoff * 2, std::chrono::milliseconds(options_.reopen_max_ms));
+  }
+  SetTrouble("");
+  port.sink->OnNotice(port.name + ": the device is back (" + device_summary() + "), configured again; streaming");
+}
+
 void XsensSource::Stop() {
-  stop_ = true;
+  {
+    std::lock_guard lock(mu_);
+    stop_ = true;
+  }
+  stop_cv_.notify_all();
   if (reader_.joinable()) reader_.join();
   port_.reset();
 }
 
 Status XsensSource::ResetDeviceHeading() {
   if (!port_ || !reader_.joinable()) return Status::FailedPrecondition(Describe() + " is not streaming");
+  if (std::string trouble = Trouble(); !trouble.empty()) return Status::FailedPrecondition(Describe() + ": " + trouble);
   std::vector<std::uint8_t> heading;
   xbus::AppendU16(heading, 1);
   std::vector<std::uint8_t> frames;
-  const std::size_t n = port_->bus ? port_->bus_ids.size() : 1;
+  std::unique_lock config(port_->config_mu);
+  const bool bus = port_->bus;
+  const std::size_t n = bus ? port_->bus_ids.size() : 1;
+  config.unlock();
   for (std::size_t i = 0; i < n; ++i) {
-    const auto bid = port_->bus ? static_cast<std::uint8_t>(i + 1) : xbus::kMasterBid;
+    const auto bid = bus ? static_cast<std::uint8_t>(i + 1) : xbus::kMasterBid;
     const std::vector<std::uint8_t> f = xbus::Encode(bid, xbus::kResetOrientation, heading);
     frames.insert(frames.end(), f.begin(), f.end());
   }

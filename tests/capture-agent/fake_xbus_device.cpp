@@ -54,11 +54,15 @@ FakeXbusDevice::FakeXbusDevice(Kind kind, std::vector<std::uint32_t> bus_ids)
   thread_ = std::thread([this] { Serve(); });
 }
 
-FakeXbusDevice::~FakeXbusDevice() {
+FakeXbusDevice::~FakeXbusDevice() { Unplug(); }
+
+void FakeXbusDevice::Unplug() {
   stop_ = true;
-  thread_.join();
-  close(master_fd_);
-  close(slave_fd_);
+  if (thread_.joinable()) thread_.join();
+  std::lock_guard lock(write_mu_);
+  if (master_fd_ >= 0) close(master_fd_);
+  if (slave_fd_ >= 0) close(slave_fd_);
+  master_fd_ = slave_fd_ = -1;
 }
 
 void FakeXbusDevice::Ignore(std::uint8_t mid) {

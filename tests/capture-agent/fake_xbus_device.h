@@ -54,6 +54,10 @@ class FakeXbusDevice {
                                            const std::array<float, 4>& q);
   static std::vector<std::uint8_t> LegacyMtData(std::uint16_t counter, const std::array<float, 4>& q);
 
+  // Pulls the plug: the device stops and both ends of the pseudo-terminal close, so the agent's
+  // reads fail as they do when a USB-serial adapter goes away. Safe to call twice.
+  void Unplug();
+
   std::vector<Command> commands();
   bool in_measurement() const { return measuring_; }
 

@@ -6,9 +6,13 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <condition_variable>
+#include <filesystem>
+#include <functional>
 #include <mutex>
+#include <thread>
 
 #include "agent.h"
+#include "emotion/take_file.h"
 #include "fake_xbus_device.h"
 #include "recording_sink.h"
 #include "temp_dir.h"
@@ -155,36 +159,143 @@ TEST_CASE("A bus device that stops answering is named by its position", "[xsens]
   CHECK_THAT(s.message(), Catch::Contains("ReqDataLength (0x0A) to bus device 1"));
 }
 
+// The agent's notices, for a test to wait on.
+struct Notices {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<std::string> texts;
+  std::function<void(const std::string&)> Sink() {
+    return [this](const std::string& text) {
+      std::lock_guard lock(mu);
+      texts.push_back(text);
+      cv.notify_all();
+    };
+  }
+  // Waits until a notice containing `part` has come (after the first `skip` notices).
+  bool WaitFor(const std::string& part, std::size_t skip = 0, std::chrono::seconds timeout = std::chrono::seconds(5)) {
+    std::unique_lock lock(mu);
+    return cv.wait_for(lock, timeout, [&] {
+      for (std::size_t i = skip; i < texts.size(); ++i) {
+        if (texts[i].find(part) != std::string::npos) return true;
+      }
+      return false;
+    });
+  }
+  std::size_t count() {
+    std::lock_guard lock(mu);
+    return texts.size();
+  }
+};
+
+std::unique_ptr<Agent> XsensAgent(const std::string& spool, XsensOptions source, Notices& notices) {
+  AgentOptions options;
+  options.spool_path = spool;
+  options.notice = notices.Sink();
+  auto agent = Agent::Create(std::move(options), std::make_unique<XsensSource>(std::move(source)), SensorMap{});
+  REQUIRE(agent.ok());
+  return std::move(*agent);
+}
+
+// Polls a condition that no notice announces (frames recorded), with a deadline.
+bool Eventually(const std::function<bool()>& done) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return true;
+}
+
 TEST_CASE("A device that stops streaming is reported silent by sensor name", "[xsens][agent]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   emotion::testing::TempDir dir;
-  std::mutex mu;
-  std::condition_variable cv;
-  std::vector<std::string> notices;
-  AgentOptions options;
-  options.spool_path = dir.file("spool.take");
-  options.notice = [&](const std::string& text) {
-    std::lock_guard lock(mu);
-    notices.push_back(text);
-    cv.notify_all();
-  };
-  auto agent = Agent::Create(std::move(options), std::make_unique<XsensSource>(FastOptions(device.path())), SensorMap{});
-  REQUIRE(agent.ok());
-  REQUIRE((*agent)->Start().ok());
+  Notices notices;
+  auto agent = XsensAgent(dir.file("spool.take"), FastOptions(device.path()), notices);
+  REQUIRE(agent->Start().ok());
   for (int k = 0; k < 20; ++k) device.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
   // Then nothing: within the silence time and one report the agent names every sensor.
-  std::unique_lock lock(mu);
-  const bool named = cv.wait_for(lock, std::chrono::seconds(5), [&] {
-    for (const auto& n : notices) {
-      if (n.find("sensor xsens:00500109 (right shank) is silent") != std::string::npos) return true;
+  CHECK(notices.WaitFor("sensor xsens:00500109 (right shank) is silent"));
+  agent->Stop();
+  CHECK(agent->frames_recorded() == 20);
+  CHECK(agent->spool().last_sequence() == 20);
+}
+
+// Points `link` at `target`, replacing what it pointed at in one step (as udev replugging does).
+void PointLink(const std::string& link, const std::string& target) {
+  const std::string tmp = link + ".new";
+  std::filesystem::remove(tmp);
+  std::filesystem::create_symlink(target, tmp);
+  std::filesystem::rename(tmp, link);
+}
+
+TEST_CASE("An unplugged Xbus Master is reported, reopened at the same path and configured again, and frames go on",
+          "[xsens][agent]") {
+  emotion::testing::TempDir dir;
+  const std::string port = dir.file("ttyUSB0");
+  auto first = std::make_unique<FakeXbusDevice>(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  PointLink(port, first->path());
+  XsensOptions options = FastOptions(port);
+  options.reopen_min_ms = 20;
+  options.reopen_max_ms = 100;
+  Notices notices;
+  auto agent = XsensAgent(dir.file("spool.take"), options, notices);
+  REQUIRE(agent->Start().ok());
+  for (int k = 0; k < 20; ++k) first->Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
+  REQUIRE(Eventually([&] { return agent->frames_recorded() == 20; }));
+
+  first->Unplug();
+  CHECK(notices.WaitFor("the device is gone; recording goes on, and " + port + " is opened again"));
+  CHECK_THAT(agent->StatusLine(), Catch::StartsWith("xsens:" + port + " (device lost, reopening) |"));
+  const std::size_t before_replug = notices.count();
+  // Plugged in again: a new device node, reached at the same path.
+  FakeXbusDevice second(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  PointLink(port, second.path());
+  REQUIRE(notices.WaitFor("the device is back (Xbus Master 00100ABC with 10 MTx), configured again", before_replug));
+  CHECK(second.in_measurement());
+  std::vector<int> mids;
+  for (const auto& c : second.commands()) {
+    if (c.bid == 0xFF) mids.push_back(c.mid);
+  }
+  CHECK(mids == std::vector<int>{0x30, 0x00, 0x02, 0x04, 0x10});  // GoToConfig ... GoToMeasurement
+  CHECK_THAT(agent->StatusLine(), Catch::StartsWith("xsens:" + port + " |"));
+
+  for (int k = 50; k < 70; ++k) second.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
+  REQUIRE(Eventually([&] { return agent->frames_recorded() == 40; }));
+  agent->Stop();
+  // The take goes on where it was: sequences 21..40 are the second device's frames.
+  CHECK(agent->spool().last_sequence() == 40);
+  Result<Take> take = ReadTakeFile(dir.file("spool.take"));
+  REQUIRE(take.ok());
+  REQUIRE(take->frames.size() == 40);
+  CHECK(TwistHeadingDeg(take->frames[19].pose[0]) == Approx(19).margin(1e-3));
+  CHECK(TwistHeadingDeg(take->frames[20].pose[0]) == Approx(50).margin(1e-3));
+  CHECK(TwistHeadingDeg(take->frames[39].pose[0]) == Approx(69).margin(1e-3));
+  CHECK(take->frames[20].time_s >= take->frames[19].time_s);
+}
+
+TEST_CASE("Stop ends the reopening of a device that does not come back", "[xsens]") {
+  emotion::testing::TempDir dir;
+  const std::string port = dir.file("ttyUSB0");
+  auto device = std::make_unique<FakeXbusDevice>(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  PointLink(port, device->path());
+  XsensOptions options = FastOptions(port);
+  options.reopen_min_ms = 20;
+  options.reopen_max_ms = 60000;  // a long wait, which Stop must cut short
+  RecordingSink sink;
+  XsensSource source(options);
+  REQUIRE(source.Start(sink).ok());
+  device->Unplug();
+  REQUIRE(sink.WaitFor([&] {
+    for (const auto& n : sink.notices_locked()) {
+      if (n.find("cannot open") != std::string::npos) return true;
     }
     return false;
-  });
-  lock.unlock();
-  CHECK(named);
-  (*agent)->Stop();
-  CHECK((*agent)->frames_recorded() == 20);
-  CHECK((*agent)->spool().last_sequence() == 20);
+  }));
+  CHECK(source.Trouble() == "device lost, reopening");
+  CHECK_FALSE(source.ResetDeviceHeading().ok());
+  const auto before = std::chrono::steady_clock::now();
+  source.Stop();
+  CHECK(std::chrono::steady_clock::now() - before < std::chrono::seconds(2));
 }
 
 TEST_CASE("WakeUp is acknowledged during configuration", "[xsens]") {

@@ -3,6 +3,7 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/udp.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <functional>
 #include <map>
 #include <set>
 
@@ -63,6 +64,26 @@ struct SlimeVrSource::Server {
   std::set<udp::endpoint> unknown_reported;
   SampleSink* sink = nullptr;
   SlimeVrOptions options;
+  std::function<void(std::string)> set_trouble;  // the source's status-line text
+
+  void UpdateTrouble() {
+    std::vector<std::string> lost;
+    for (const auto& [endpoint, t] : trackers) {
+      if (t.timed_out) lost.push_back(t.mac);
+    }
+    std::string text;
+    for (std::size_t i = 0; i < lost.size() && i < 3; ++i) text += (i ? ", " : "") + lost[i];
+    if (lost.size() > 3) text += " and " + std::to_string(lost.size() - 3) + " more";
+    if (!lost.empty()) text = (lost.size() == 1 ? "tracker " : "trackers ") + text + " lost";
+    set_trouble(std::move(text));
+  }
+
+  void Back(Tracker& t, const std::string& how) {
+    if (!t.timed_out) return;
+    t.timed_out = false;
+    UpdateTrouble();  // before the notice: whoever hears it sees the status already changed
+    sink->OnNotice("slimevr: tracker " + t.mac + " is back" + how);
+  }
 
   void Send(const udp::endpoint& to, const std::vector<std::uint8_t>& bytes) {
     boost::system::error_code ec;
@@ -93,11 +114,26 @@ struct SlimeVrSource::Server {
     const slimevr::Packet& first = packets->front();
     if (const auto* h = std::get_if<slimevr::Handshake>(&first.body)) {
       Send(from, slimevr::HandshakeReply());
+      const std::string mac = h->MacText();
+      // A tracker that restarted comes back from a new port: it is the same tracker, moved.
+      bool moved = false, was_lost = false;
+      for (auto other = trackers.begin(); other != trackers.end();) {
+        if (other->first != from && other->second.mac == mac) {
+          moved = true;
+          was_lost |= other->second.timed_out;
+          other = trackers.erase(other);
+        } else {
+          ++other;
+        }
+      }
       Tracker& t = trackers[from];
-      const bool fresh = t.mac.empty() || t.mac != h->MacText();
-      t.mac = h->MacText();
+      const bool fresh = !moved && (t.mac.empty() || t.mac != mac);
+      t.mac = mac;
       t.have_number = false;  // a handshake starts the tracker's numbering again
       t.last_seen = arrival;
+      t.timed_out |= was_lost;
+      Back(t, moved ? ", now from " + who : " (handshake again)");
+      if (moved && !was_lost) sink->OnNotice("slimevr: tracker " + t.mac + " now sends from " + who);
       if (fresh) {
         sink->OnNotice("slimevr: tracker " + t.mac + " connected from " + who + " (firmware " +
                        (h->firmware.empty() ? "unknown" : h->firmware) + ", protocol " +
@@ -117,8 +153,9 @@ struct SlimeVrSource::Server {
       return r ? t.Key(r->sensor_id) : "slimevr:" + t.mac;
     };
     // Packet numbers grow per tracker; 0 is a restart. Anything else not above the last one is a
-    // duplicate or arrived late: its data is older than what we already have.
-    if (t.have_number && first.number != 0 && first.number <= t.last_number) {
+    // duplicate or arrived late: its data is older than what we already have. After a time out
+    // the numbering may have restarted unheard, so whatever comes first is taken.
+    if (t.have_number && !t.timed_out && first.number != 0 && first.number <= t.last_number) {
       sink->OnDropped(rotation_key(first), "packet " + std::to_string(first.number) + " after " +
                                                std::to_string(t.last_number) + " (late or duplicate)");
       return;
@@ -126,10 +163,7 @@ struct SlimeVrSource::Server {
     t.last_number = first.number;
     t.have_number = true;
     t.last_seen = arrival;
-    if (t.timed_out) {
-      t.timed_out = false;
-      sink->OnNotice("slimevr: tracker " + t.mac + " is back");
-    }
+    Back(t, "");
     std::vector<SensorSample> samples;
     for (const slimevr::Packet& p : *packets) {
       if (const auto* r = std::get_if<slimevr::Rotation>(&p.body)) {
@@ -171,10 +205,11 @@ struct SlimeVrSource::Server {
         Send(endpoint, slimevr::HeartbeatToTracker());
         if (!t.timed_out && now - t.last_seen > std::chrono::milliseconds(options.timeout_ms)) {
           t.timed_out = true;
+          UpdateTrouble();
           std::string sensors;
           for (std::uint8_t s : t.sensors) sensors += (sensors.empty() ? "" : ", ") + std::to_string(s);
           sink->OnNotice("slimevr: tracker " + t.mac + " timed out (sensors " + (sensors.empty() ? "none" : sensors) +
-                         "): nothing for " + std::to_string(options.timeout_ms) + " ms");
+                         "): nothing for " + std::to_string(options.timeout_ms) + " ms; lost until it sends again");
         }
       }
       Tick();
@@ -195,6 +230,11 @@ Status SlimeVrSource::Start(SampleSink& sink) {
   Server& s = *server_;
   s.sink = &sink;
   s.options = options_;
+  s.set_trouble = [this](std::string text) {
+    std::lock_guard lock(mu_);
+    trouble_ = std::move(text);
+  };
+  s.set_trouble("");
   boost::system::error_code ec;
   const asio::ip::address address = asio::ip::make_address(options_.address, ec);
   if (ec) return Status::InvalidArgument("slimevr: '" + options_.address + "' is not an IP address");
@@ -212,6 +252,11 @@ Status SlimeVrSource::Start(SampleSink& sink) {
   s.Tick();
   thread_ = std::thread([&s] { s.io.run(); });
   return Status::Ok();
+}
+
+std::string SlimeVrSource::Trouble() const {
+  std::lock_guard lock(mu_);
+  return trouble_;
 }
 
 void SlimeVrSource::Stop() {

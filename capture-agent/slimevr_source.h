@@ -1,11 +1,13 @@
 // SlimeVR trackers over Wi-Fi UDP: the agent acts as their server (handshake reply, sensor info
 // acks, heartbeats, ping echo), orders packets by number per tracker and reports a tracker that
-// goes quiet. docs/capture-agent.md, "SlimeVR".
+// goes quiet as lost, and back when it sends again (also from a new address after a restart).
+// docs/capture-agent.md, "SlimeVR".
 #pragma once
 
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -31,6 +33,8 @@ class SlimeVrSource final : public Source {
   std::string Describe() const override;
   Status Start(SampleSink& sink) override;
   void Stop() override;
+  // "tracker aa:bb:cc:dd:ee:ff lost" while trackers are timed out.
+  std::string Trouble() const override;
 
   // The UDP port listened on, after Start (useful with port 0).
   std::uint16_t bound_port() const { return bound_port_; }
@@ -42,6 +46,8 @@ class SlimeVrSource final : public Source {
   std::unique_ptr<Server> server_;
   std::thread thread_;
   std::uint16_t bound_port_ = 0;
+  mutable std::mutex mu_;  // guards trouble_, written from the source's thread
+  std::string trouble_;
 };
 
 }  // namespace emotion::agent

@@ -10,6 +10,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
+#include <memory>
 
 #include "recording_sink.h"
 #include "slimevr.h"
@@ -211,6 +212,46 @@ TEST_CASE("SlimeVR: a tracker that goes quiet is reported by name and again when
   REQUIRE(sink.WaitFor([&] { return has("timed out (sensors 0)"); }));
   t.Send(t.RotationPacket(0, 5, t.next_number()));
   CHECK(sink.WaitFor([&] { return has("is back"); }));
+}
+
+TEST_CASE("SlimeVR: a silent tracker shows as lost and comes back when it sends, renumbered or from a new port",
+          "[slimevr]") {
+  RecordingSink sink;
+  SlimeVrSource source(LoopbackOptions());
+  REQUIRE(source.Start(sink).ok());
+  auto t = std::make_unique<FakeTracker>(source.bound_port(), 9);
+  const std::string mac = t->mac_text();
+  REQUIRE(t->Handshake());
+  for (int k = 0; k < 5; ++k) t->Send(t->RotationPacket(0, k, t->next_number()));
+  REQUIRE(sink.WaitForSets(5));
+  CHECK(source.Trouble().empty());
+  auto notices_with = [&](const std::string& what) {
+    std::size_t n = 0;
+    for (const auto& text : sink.notices_locked()) n += text.find(mac) != std::string::npos && text.find(what) != std::string::npos;
+    return n;
+  };
+  REQUIRE(sink.WaitFor([&] { return notices_with("lost until it sends again") == 1; }));
+  CHECK(source.Trouble() == "tracker " + mac + " lost");
+
+  // It comes back with its packet numbers started again (1 is below the last 5): taken.
+  t->Send(t->RotationPacket(0, 30, 1));
+  REQUIRE(sink.WaitFor([&] { return notices_with("is back") == 1; }));
+  CHECK(source.Trouble().empty());
+  REQUIRE(sink.WaitForSets(6));
+  CHECK(YawOf(sink.sets()[5]) == Approx(30).margin(1e-3));
+
+  // Quiet again, then it restarts: a new socket, so a new port, and a new handshake.
+  REQUIRE(sink.WaitFor([&] { return notices_with("lost until it sends again") == 2; }));
+  CHECK(source.Trouble() == "tracker " + mac + " lost");
+  t = std::make_unique<FakeTracker>(source.bound_port(), 9);
+  REQUIRE(t->Handshake());
+  REQUIRE(sink.WaitFor([&] { return notices_with("is back, now from 127.0.0.1:") == 1; }));
+  CHECK(source.Trouble().empty());
+  t->Send(t->RotationPacket(0, 40, t->next_number()));
+  REQUIRE(sink.WaitForSets(7));
+  CHECK(sink.sets()[6].samples[0].sensor == t->key(0));
+  CHECK(YawOf(sink.sets()[6]) == Approx(40).margin(1e-3));
+  CHECK(notices_with("connected from") == 1);  // the first time only
 }
 
 TEST_CASE("SlimeVR: bundles and battery and signal and legacy rotation and ping", "[slimevr]") {

@@ -16,6 +16,7 @@ add_library(emotion_render_scene STATIC
   scene/body_mesh.cpp
   scene/avatar.cpp
   scene/palette.cpp
+  scene/scene_frame.cpp
 )
 target_include_directories(emotion_render_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(emotion_render_scene PUBLIC emotion_common glm::glm PRIVATE emotion_warnings)
@@ -57,7 +58,7 @@ add_library(emotion_render_ui STATIC
   ui/charts.cpp
 )
 target_link_libraries(emotion_render_ui PUBLIC emotion_render_model emotion_render_window
-                      PRIVATE PkgConfig::IMGUI ${CMAKE_DL_LIBS} emotion_warnings)
+                      PRIVATE PkgConfig::IMGUI OpenGL::GL ${CMAKE_DL_LIBS} emotion_warnings)
 
 # Spoken prompts: espeak-ng, ALSA, WAV files.
 add_library(emotion_render_speech STATIC

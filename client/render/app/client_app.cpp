@@ -6,6 +6,7 @@
 #include <ctime>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <vector>
 
 #include "gl/renderer.h"
@@ -54,6 +55,10 @@ struct Graphics {
   std::unique_ptr<ImGuiLayer> imgui;
   UiState ui;
   SceneSettings settings;
+  // The previous frame, to tell whether the next one is the same (DrawFrame).
+  std::optional<SceneFrame> last_scene;
+  int last_fb_w = 0, last_fb_h = 0;
+  bool frame_kept = false;  // the renderer holds a copy of it
 };
 
 Result<Graphics> OpenGraphics(const ClientOptions& o, const ViewSource& source, Mode mode) {
@@ -86,14 +91,27 @@ Result<Graphics> OpenGraphics(const ClientOptions& o, const ViewSource& source, 
   return g;
 }
 
-// One complete frame into the bound framebuffer: the scene, then the panels over it.
+// One complete frame into the bound framebuffer: the scene, then the panels over it. A frame
+// the same as the one before (results, a paused playback, a still pose) is the kept copy of it.
 UiActions DrawFrame(Graphics& g, const ViewState& view, const InputState& input, int win_w,
                     int win_h, int fb_w, int fb_h, double now_s, double dt_s) {
-  g.renderer->Draw(BuildSceneFrame(view, g.settings, g.body), fb_w, fb_h);
+  SceneFrame scene = BuildSceneFrame(view, g.settings, g.body);
   UiActions actions;
   g.imgui->BeginFrame(input, win_w, win_h, fb_w, fb_h, dt_s);
   DrawPanels(view, g.ui, actions, now_s, win_w, win_h);
-  g.imgui->EndFrame();
+  const bool panels_changed = g.imgui->EndFrame();
+  const bool same = !panels_changed && g.last_scene && SameScene(*g.last_scene, scene) &&
+                    fb_w == g.last_fb_w && fb_h == g.last_fb_h;
+  if (!same) g.frame_kept = false;
+  if (!g.frame_kept || !g.renderer->ShowKeptFrame(fb_w, fb_h)) {
+    g.renderer->Draw(scene, fb_w, fb_h);
+    g.imgui->Draw();
+    // Kept from the second frame alike: frames that change every time pay no copy.
+    if (same) g.frame_kept = g.renderer->KeepFrame(fb_w, fb_h);
+  }
+  g.last_scene = std::move(scene);
+  g.last_fb_w = fb_w;
+  g.last_fb_h = fb_h;
   return actions;
 }
 

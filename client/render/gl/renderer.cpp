@@ -219,65 +219,115 @@ void Release(GpuMesh& m) {
 
 }  // namespace
 
-// The sky and the floor seen from one camera, drawn once into a framebuffer of their own and
-// copied into each frame until the camera or the picture changes: shading them per pixel was
-// half of a frame's processor time on llvmpipe, where the copy is a memory copy when the two
-// framebuffers store their pixels alike. Only colour is copied; the bodies are clipped at the
-// floor plane instead of depth-tested against it.
+// A colour picture of a target framebuffer's size, in a framebuffer of its own, copied to and
+// from the target with glBlitFramebuffer. On llvmpipe such a copy is a memory copy when the two
+// store their pixels alike and no flip is asked for; otherwise Mesa draws a textured square,
+// which costs about as much as shading every pixel.
 //
 // Gallium keeps a window's framebuffer top row first and framebuffer objects bottom row first,
-// so a plain copy into the window is a flip, which llvmpipe does by drawing a textured square.
-// For the window the cache is therefore drawn upside down and copied with its rows reversed:
-// correct under any OpenGL (two flips), and a memory copy on Mesa. It is also a texture with
-// BGRA data, the window's byte order (an RGBA8 renderbuffer is stored RGBA).
-struct EnvironmentCache {
+// so a plain copy between the window and a framebuffer object is a flip inside Mesa. For the
+// window the store therefore holds its picture upside down and every copy reverses the rows:
+// correct under any OpenGL (two flips), and a memory copy on Mesa. It is then also a texture
+// with BGRA data, the window's byte order (an RGBA8 renderbuffer is stored RGBA).
+struct PictureStore {
   GLuint fbo = 0, colour_rb = 0, colour_tex = 0, depth_rb = 0;
   int width = 0, height = 0, samples = -1;
   bool for_window = false;  // laid out for the default framebuffer, as above
+  bool with_depth = false;  // a depth buffer to draw into the store with
+  int generation = 0;       // counts the times it was made anew
   bool complete = false;    // the framebuffer could be made
-  bool checked = false;     // a copy into the target was tried
+  bool checked = false;     // a copy was tried
   bool copyable = false;    // and it worked
-  bool drawn = false;       // holds the environment seen through view_proj
-  glm::mat4 view_proj{0.0f};
 
+  ~PictureStore() { Release(); }
   void Release() {
     glDeleteFramebuffers(1, &fbo);
     glDeleteRenderbuffers(1, &colour_rb);
     glDeleteTextures(1, &colour_tex);
     glDeleteRenderbuffers(1, &depth_rb);
-    *this = {};
+    fbo = colour_rb = colour_tex = depth_rb = 0;
+    width = height = 0;
+    samples = -1;
+    complete = checked = copyable = false;
   }
-  void Create(int w, int h, int s, bool window);
+  // Made anew (and empty) when `target` is not the kind it was made for; false when it cannot
+  // serve `target` at all.
+  bool Fit(GLuint target, int w, int h, bool depth);
+  // Into `target` from the store, or the other way round. Leave `target` bound.
+  bool CopyTo(GLuint target) { return Copy(fbo, target, false); }
+  bool CopyFrom(GLuint target) { return Copy(target, fbo, true); }
+
+ private:
+  bool Copy(GLuint from, GLuint to, bool into_store);
 };
 
-void EnvironmentCache::Create(int w, int h, int s, bool window) {
-  Release();
-  width = w;
-  height = h;
-  samples = s;
-  for_window = window;
-  glGenFramebuffers(1, &fbo);
-  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-  if (for_window && samples == 0) {
-    glGenTextures(1, &colour_tex);
-    glBindTexture(GL_TEXTURE_2D, colour_tex);
-    // Unsized RGBA: Mesa then stores the texture in the order of the data named here.
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, width, height, 0, GL_BGRA, GL_UNSIGNED_BYTE, nullptr);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    glBindTexture(GL_TEXTURE_2D, 0);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, colour_tex, 0);
-  } else {
-    glGenRenderbuffers(1, &colour_rb);
-    glBindRenderbuffer(GL_RENDERBUFFER, colour_rb);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, width, height);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_rb);
+bool PictureStore::Fit(GLuint target, int w, int h, bool depth) {
+  GLint s = 0;
+  glGetIntegerv(GL_SAMPLES, &s);
+  const bool window = target == 0;
+  if (w != width || h != height || s != samples || window != for_window || depth != with_depth) {
+    Release();
+    ++generation;
+    width = w;
+    height = h;
+    samples = s;
+    for_window = window;
+    with_depth = depth;
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    if (for_window && samples == 0) {
+      glGenTextures(1, &colour_tex);
+      glBindTexture(GL_TEXTURE_2D, colour_tex);
+      // Unsized RGBA: Mesa then stores the texture in the order of the data named here.
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, width, height, 0, GL_BGRA, GL_UNSIGNED_BYTE, nullptr);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+      glBindTexture(GL_TEXTURE_2D, 0);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, colour_tex, 0);
+    } else {
+      glGenRenderbuffers(1, &colour_rb);
+      glBindRenderbuffer(GL_RENDERBUFFER, colour_rb);
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, width, height);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_rb);
+    }
+    if (with_depth) {
+      glGenRenderbuffers(1, &depth_rb);
+      glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width, height);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
+    }
+    complete = glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+    glBindFramebuffer(GL_FRAMEBUFFER, target);
   }
-  glGenRenderbuffers(1, &depth_rb);
-  glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width, height);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
-  complete = glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+  return complete && (!checked || copyable);
+}
+
+bool PictureStore::Copy(GLuint from, GLuint to, bool into_store) {
+  const GLuint target = into_store ? from : to;
+  if (!complete || (checked && !copyable)) {
+    glBindFramebuffer(GL_FRAMEBUFFER, target);
+    return false;
+  }
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, from);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, to);
+  if (!checked) {
+    while (glGetError() != GL_NO_ERROR) {
+    }
+  }
+  const GLint y0 = for_window ? height : 0;
+  const GLint y1 = for_window ? 0 : height;
+  if (into_store) {
+    glBlitFramebuffer(0, 0, width, height, 0, y0, width, y1, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  } else {
+    glBlitFramebuffer(0, y0, width, y1, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  }
+  if (!checked) {
+    // A window's framebuffer may refuse the copy (a multisampled one of another format).
+    checked = true;
+    copyable = glGetError() == GL_NO_ERROR;
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, target);
+  return copyable;
 }
 
 struct Renderer::Gpu {
@@ -285,7 +335,14 @@ struct Renderer::Gpu {
   GLuint empty_vao = 0;  // the sky's and the shadows' vertices come from gl_VertexID
   GpuMesh floor_mesh;
   std::array<GpuMesh, kSegmentCount> segments;
-  EnvironmentCache environment;
+  // The sky and the floor seen through environment_view_proj, drawn once and copied into each
+  // frame until the camera or the picture changes: shading them per pixel was half of a frame's
+  // processor time on llvmpipe. Only colour is copied; the bodies are clipped at the floor plane
+  // instead of depth-tested against it.
+  PictureStore environment;
+  bool environment_drawn = false;
+  glm::mat4 environment_view_proj{0.0f};
+  PictureStore kept_frame;  // KeepFrame
 
   ~Gpu() {
     glDeleteProgram(body);
@@ -295,15 +352,14 @@ struct Renderer::Gpu {
     glDeleteVertexArrays(1, &empty_vao);
     Release(floor_mesh);
     for (GpuMesh& m : segments) Release(m);
-    environment.Release();
   }
 
   // The floor (depth-tested) and the sky where the floor is not, into the bound framebuffer,
   // whose colour, depth and stencil are cleared first.
   void DrawEnvironment(const glm::mat4& view_proj, const glm::vec3& eye) const;
-  // The environment copied from the cache into `target`; false when that cannot be done (the
+  // The environment copied from its store into `target`; false when that cannot be done (the
   // caller then draws it directly). Leaves `target` bound.
-  bool CopyEnvironment(GLuint target, int samples, int width, int height, const glm::mat4& view_proj,
+  bool CopyEnvironment(GLuint target, int width, int height, const glm::mat4& view_proj,
                        const glm::vec3& eye);
 };
 
@@ -336,41 +392,20 @@ void Renderer::Gpu::DrawEnvironment(const glm::mat4& view_proj, const glm::vec3&
   glDepthFunc(GL_LESS);
 }
 
-bool Renderer::Gpu::CopyEnvironment(GLuint target, int samples, int width, int height,
-                                    const glm::mat4& view_proj, const glm::vec3& eye) {
-  EnvironmentCache& c = environment;
-  const bool window = target == 0;
-  if (c.width != width || c.height != height || c.samples != samples || c.for_window != window) {
-    c.Create(width, height, samples, window);
-  }
-  if (!c.complete || (c.checked && !c.copyable)) {
-    glBindFramebuffer(GL_FRAMEBUFFER, target);
-    return false;
-  }
-  if (!c.drawn || c.view_proj != view_proj) {
-    glBindFramebuffer(GL_FRAMEBUFFER, c.fbo);
-    // Clip space y negated: the picture upside down.
+bool Renderer::Gpu::CopyEnvironment(GLuint target, int width, int height, const glm::mat4& view_proj,
+                                    const glm::vec3& eye) {
+  const int generation = environment.generation;
+  if (!environment.Fit(target, width, height, true)) return false;
+  if (environment.generation != generation) environment_drawn = false;
+  if (!environment_drawn || environment_view_proj != view_proj) {
+    glBindFramebuffer(GL_FRAMEBUFFER, environment.fbo);
+    // Upside down for the window (clip space y negated), as PictureStore explains.
     const glm::mat4 flip_y = glm::scale(glm::mat4(1.0f), glm::vec3(1.0f, -1.0f, 1.0f));
-    DrawEnvironment(c.for_window ? flip_y * view_proj : view_proj, eye);
-    c.view_proj = view_proj;
-    c.drawn = true;
+    DrawEnvironment(environment.for_window ? flip_y * view_proj : view_proj, eye);
+    environment_view_proj = view_proj;
+    environment_drawn = true;
   }
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, c.fbo);
-  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, target);
-  if (!c.checked) {
-    while (glGetError() != GL_NO_ERROR) {
-    }
-  }
-  const GLint src_y0 = c.for_window ? height : 0;
-  const GLint src_y1 = c.for_window ? 0 : height;
-  glBlitFramebuffer(0, src_y0, width, src_y1, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-  if (!c.checked) {
-    // A window's framebuffer may refuse the copy (a multisampled one of another format).
-    c.checked = true;
-    c.copyable = glGetError() == GL_NO_ERROR;
-  }
-  glBindFramebuffer(GL_FRAMEBUFFER, target);
-  return c.copyable;
+  return environment.CopyTo(target);
 }
 
 Renderer::Renderer(std::unique_ptr<Gpu> gpu) : gpu_(std::move(gpu)) {}
@@ -414,15 +449,14 @@ std::string Renderer::DeviceName() {
 
 void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   Gpu& g = *gpu_;
-  GLint target = 0, samples = 0;
+  GLint target = 0;
   glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
-  glGetIntegerv(GL_SAMPLES, &samples);
   glViewport(0, 0, width, height);
 
   const float aspect = static_cast<float>(width) / static_cast<float>(std::max(height, 1));
   const glm::mat4 view_proj = frame.camera.Projection(aspect) * frame.camera.View();
   const glm::vec3 eye = frame.camera.Eye();
-  if (g.CopyEnvironment(static_cast<GLuint>(target), samples, width, height, view_proj, eye)) {
+  if (g.CopyEnvironment(static_cast<GLuint>(target), width, height, view_proj, eye)) {
     // Stencil too, though unused: clearing depth alone keeps the stencil bits of each pixel,
     // which llvmpipe does pixel by pixel instead of filling memory.
     glDepthMask(GL_TRUE);
@@ -485,6 +519,27 @@ void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   glDisable(GL_BLEND);
   glDisable(GL_CULL_FACE);
   glBindVertexArray(0);
+}
+
+bool Renderer::KeepFrame(int width, int height) {
+  GLint target = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
+  PictureStore& kept = gpu_->kept_frame;
+  return kept.Fit(static_cast<GLuint>(target), width, height, false) &&
+         kept.CopyFrom(static_cast<GLuint>(target));
+}
+
+bool Renderer::ShowKeptFrame(int width, int height) {
+  GLint target = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
+  PictureStore& kept = gpu_->kept_frame;
+  const int generation = kept.generation;
+  // Made anew, the store is empty.
+  if (!kept.Fit(static_cast<GLuint>(target), width, height, false) || kept.generation != generation) {
+    return false;
+  }
+  glViewport(0, 0, width, height);
+  return kept.CopyTo(static_cast<GLuint>(target));
 }
 
 Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::Create(int width, int height, int samples) {

@@ -27,6 +27,14 @@ class Renderer {
   // Into the currently bound framebuffer, viewport width x height pixels.
   void Draw(const SceneFrame& frame, int width, int height);
 
+  // The complete frame now in the bound framebuffer (scene and panels) kept, to be shown again
+  // by ShowKeptFrame while nothing in it changes; on llvmpipe both are memory copies. False when
+  // it cannot be kept.
+  bool KeepFrame(int width, int height);
+  // The frame last kept, copied into the bound framebuffer; false when there is none for a
+  // framebuffer like this one (then draw the frame). The caller knows whether it is still right.
+  bool ShowKeptFrame(int width, int height);
+
  private:
   struct Gpu;
   explicit Renderer(std::unique_ptr<Gpu> gpu);

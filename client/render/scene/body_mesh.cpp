@@ -98,7 +98,7 @@ MeshData BuildSegmentMesh(Segment s, const BodyDimensions& body) {
                     0.028f * h);
       AppendCapsule(mesh, tip, tip + glm::vec3(0.0f, 0.0f, 0.05f * h), 0.022f * h);
       AppendCapsule(mesh, tip + glm::vec3(0.01f * h, 0.0f, 0.105f * h),
-                    tip + glm::vec3(0.01f * h, 0.0f, 0.115f * h), 0.056f * h, 24, 8);
+                    tip + glm::vec3(0.01f * h, 0.0f, 0.115f * h), 0.056f * h, 20, 6);
       break;
     }
     case Segment::kForearmL:

@@ -25,7 +25,7 @@ struct MeshData {
 // A capsule: the points within `radius` of the line from a to b, as `slices` around the axis and
 // `stacks` rings per hemispherical cap. a == b gives a sphere. Requires slices >= 3, stacks >= 1.
 void AppendCapsule(MeshData& mesh, const glm::vec3& a, const glm::vec3& b, float radius,
-                   int slices = 24, int stacks = 6);
+                   int slices = 16, int stacks = 4);
 
 // Radius of a segment's main capsule for a body of this height, in metres.
 float SegmentRadius(Segment s, const BodyDimensions& body);

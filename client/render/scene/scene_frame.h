@@ -21,4 +21,8 @@ struct SceneFrame {
   std::vector<AvatarDraw> avatars;
 };
 
+// Whether the two frames draw the same picture: the same camera, and the avatars placed and
+// coloured alike.
+bool SameScene(const SceneFrame& a, const SceneFrame& b);
+
 }  // namespace emotion::render

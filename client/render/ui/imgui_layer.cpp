@@ -3,10 +3,17 @@
 #include <imgui.h>
 #include <backends/imgui_impl_opengl3.h>
 
+#include <array>
+#include <cstdint>
 #include <filesystem>
+#include <utility>
+
+#include "gl/gl.h"
 
 namespace emotion::render {
 namespace {
+
+constexpr std::array<float, 4> kTextScale = {1.0f, 1.3f, 1.45f, 1.6f};  // by TextSize
 
 // ImGui 1.86 keeps keys in KeysDown[], indexed through io.KeyMap; ours are Key's indices.
 void MapKeys(ImGuiIO& io) {
@@ -47,16 +54,34 @@ Result<std::unique_ptr<ImGuiLayer>> ImGuiLayer::Create(const std::string& font_p
   io.IniFilename = nullptr;  // the layout is ours, not remembered between runs
   MapKeys(io);
   std::error_code ec;
-  if (!font_path.empty() && std::filesystem::exists(font_path, ec)) {
-    io.Fonts->AddFontFromFileTTF(font_path.c_str(), font_px);
-  } else {
-    io.Fonts->AddFontDefault();
+  const bool have_font = !font_path.empty() && std::filesystem::exists(font_path, ec);
+  // Lines are drawn as polygons with soft edges, not from the atlas's baked line textures, which
+  // need filtered sampling.
+  io.Fonts->Flags |= ImFontAtlasFlags_NoBakedLines;
+  for (const float scale : kTextScale) {
+    ImFontConfig config;
+    config.OversampleH = 1;
+    config.OversampleV = 1;
+    config.PixelSnapH = true;
+    config.SizePixels = font_px * scale;
+    if (have_font) {
+      io.Fonts->AddFontFromFileTTF(font_path.c_str(), font_px * scale, &config);
+    } else {
+      io.Fonts->AddFontDefault(&config);
+    }
   }
   CalmStyle();
-  if (!ImGui_ImplOpenGL3_Init("#version 330 core")) {
+  ImGui::GetStyle().AntiAliasedLinesUseTex = false;
+  if (!ImGui_ImplOpenGL3_Init("#version 330 core") || !ImGui_ImplOpenGL3_CreateDeviceObjects()) {
     ImGui::DestroyContext();
     return Status::FailedPrecondition("ImGui's OpenGL 3 back end did not start");
   }
+  // The back end made the atlas texture with linear filtering; the glyphs need none (above).
+  const auto atlas = static_cast<GLuint>(reinterpret_cast<std::uintptr_t>(io.Fonts->TexID));
+  glBindTexture(GL_TEXTURE_2D, atlas);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glBindTexture(GL_TEXTURE_2D, 0);
   return std::unique_ptr<ImGuiLayer>(new ImGuiLayer());
 }
 
@@ -86,10 +111,44 @@ void ImGuiLayer::BeginFrame(const InputState& input, int window_w, int window_h,
   ImGui::NewFrame();
 }
 
-void ImGuiLayer::EndFrame() {
+bool ImGuiLayer::EndFrame() {
   ImGui::Render();
-  ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  // Everything the back end draws from: vertices, indices and each command's clip rectangle,
+  // texture and range.
+  const ImDrawData* data = ImGui::GetDrawData();
+  next_.clear();
+  auto append = [this](const void* bytes, std::size_t size) {
+    const auto* b = static_cast<const std::byte*>(bytes);
+    next_.insert(next_.end(), b, b + size);
+  };
+  append(&data->DisplayPos, sizeof data->DisplayPos);
+  append(&data->DisplaySize, sizeof data->DisplaySize);
+  append(&data->FramebufferScale, sizeof data->FramebufferScale);
+  for (int i = 0; i < data->CmdListsCount; ++i) {
+    const ImDrawList* list = data->CmdLists[i];
+    append(list->VtxBuffer.Data, static_cast<std::size_t>(list->VtxBuffer.Size) * sizeof(ImDrawVert));
+    append(list->IdxBuffer.Data, static_cast<std::size_t>(list->IdxBuffer.Size) * sizeof(ImDrawIdx));
+    for (const ImDrawCmd& cmd : list->CmdBuffer) {
+      append(&cmd.ClipRect, sizeof cmd.ClipRect);
+      append(&cmd.TextureId, sizeof cmd.TextureId);
+      append(&cmd.VtxOffset, sizeof cmd.VtxOffset);
+      append(&cmd.IdxOffset, sizeof cmd.IdxOffset);
+      append(&cmd.ElemCount, sizeof cmd.ElemCount);
+      append(&cmd.UserCallback, sizeof cmd.UserCallback);
+    }
+  }
+  const bool changed = next_ != last_;
+  std::swap(next_, last_);
+  return changed;
 }
+
+void ImGuiLayer::Draw() { ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData()); }
+
+void PushTextSize(TextSize size) {
+  ImGui::PushFont(ImGui::GetIO().Fonts->Fonts[static_cast<int>(size)]);
+}
+
+void PopTextSize() { ImGui::PopFont(); }
 
 bool ImGuiLayer::WantsMouse() const { return ImGui::GetIO().WantCaptureMouse; }
 

@@ -8,6 +8,7 @@
 #include <ctime>
 
 #include "ui/charts.h"
+#include "ui/imgui_layer.h"
 
 namespace emotion::render {
 namespace {
@@ -92,9 +93,9 @@ void MilestoneBanner(const ViewState& view, float width, float top) {
   ImGui::Begin("##milestone", nullptr, kFixed | ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_AlwaysAutoResize);
   ImGui::TextDisabled("Milestone %u of %u", view.milestone, view.milestone_count);
   ImGui::PushTextWrapPos(0.0f);
-  ImGui::SetWindowFontScale(1.45f);
+  PushTextSize(TextSize::kTitle);
   ImGui::TextUnformatted(view.milestone_title.c_str());
-  ImGui::SetWindowFontScale(1.0f);
+  PopTextSize();
   ImGui::TextUnformatted(view.instruction.c_str());
   ImGui::PopTextWrapPos();
   ImGui::End();
@@ -142,10 +143,10 @@ void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double 
   ImGui::SetNextItemWidth(140);
   ImGui::SliderFloat("countdown", &ui.countdown_s, 0.0f, 10.0f, "%.0f s");
   if (counting) {
-    ImGui::SetWindowFontScale(1.6f);
+    PushTextSize(TextSize::kCountdown);
     ImGui::Text("%s in %.0f", ui.countdown_kind == ResetKind::kFull ? "Stand tall, arms out" : "Face ahead",
                 std::ceil(ui.countdown_ends_at - now_s));
-    ImGui::SetWindowFontScale(1.0f);
+    PopTextSize();
   }
   ImGui::TextWrapped("Full reset: stand upright, legs straight, arms out level, look ahead. "
                      "Heading reset: any posture, face where forward should be.");
@@ -222,9 +223,9 @@ void Results(const ViewState& view, UiState& ui, UiActions& actions, float width
     const Feedback& f = *r.feedback;
     const float col = (ImGui::GetContentRegionAvail().x - 16) * 0.5f;
     ImGui::BeginGroup();
-    ImGui::SetWindowFontScale(1.3f);
+    PushTextSize(TextSize::kScore);
     ImGui::Text("Overall %.0f", f.overall.score);
-    ImGui::SetWindowFontScale(1.0f);
+    PopTextSize();
     GroupedBarChart("overall", {"overall", "pose", "timing", "smoothness"},
                     {{"score", {static_cast<float>(f.overall.score), static_cast<float>(f.overall.pose_score),
                                 static_cast<float>(f.overall.timing_score), static_cast<float>(f.overall.smoothness_score)},

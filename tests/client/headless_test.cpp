@@ -169,6 +169,45 @@ TEST_CASE("live offline: the off forearm is red, a segment within tolerance gree
   CHECK(r.output.find("1 prompts") != std::string::npos);
 }
 
+TEST_CASE("the bench draws into the window what a screenshot shows, and prints frame times", "[headless]") {
+  testing::TempDir dir;
+  const Take player = ForearmFaultTake();
+  REQUIRE(WriteTakeFile(dir.file("player.take"), player).ok());
+  const std::string view = " --take " + dir.file("player.take") + " --mode live --guide off --camera front --at " +
+                           std::to_string(MilestoneTimes(player)[0] + 1.0) + SizeArg();
+  // The bench's kept frame comes from the window's own framebuffer (the environment copied in
+  // upside down and back, the last of three frames the kept copy); the screenshot's from an
+  // offscreen one without multisampling, drawn the plain way.
+  const RunResult bench = RunClient(dir, "--bench --frames 5 --screenshot " + dir.file("bench.png") + view);
+  INFO(bench.output);
+  REQUIRE(bench.exit_code == 0);
+  CHECK(bench.output.find("5 frames") != std::string::npos);
+  CHECK(bench.output.find("frames per second") != std::string::npos);
+  const RunResult shot = RunClient(dir, "--headless --samples 0 --screenshot " + dir.file("shot.png") + view);
+  INFO(shot.output);
+  REQUIRE(shot.exit_code == 0);
+  Result<Image> a = ReadPng(dir.file("bench.png"));
+  Result<Image> b = ReadPng(dir.file("shot.png"));
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  REQUIRE(a->width == b->width);
+  REQUIRE(a->height == b->height);
+  // Mesa rasterises the window top row first, so edge pixels may fall the other way.
+  std::size_t differ = 0;
+  for (int y = 0; y < a->height; ++y) {
+    for (int x = 0; x < a->width; ++x) {
+      const Image::Rgb p = a->At(x, y), q = b->At(x, y);
+      if (std::abs(p.r - q.r) > 16 || std::abs(p.g - q.g) > 16 || std::abs(p.b - q.b) > 16) ++differ;
+    }
+  }
+  CHECK(differ < static_cast<std::size_t>(a->width * a->height / 200));
+  // The floor below, the sky's horizon colour above, the way up.
+  const Image::Rgb floor = a->At(100, kHeight - 80);
+  CHECK(floor.r > floor.b + 10);
+  const Image::Rgb horizon = a->At(kWidth / 2 + 200, 125);
+  CHECK(horizon.b > horizon.r + 10);
+}
+
 TEST_CASE("every mode renders a picture", "[headless]") {
   testing::TempDir dir;
   REQUIRE(WriteTakeFile(dir.file("player.take"), ForearmFaultTake()).ok());
@@ -194,6 +233,9 @@ TEST_CASE("bad command lines are refused with the option named", "[headless]") {
   CHECK(r.output.find("--screenshot") != std::string::npos);
   r = RunClient(dir, "--headless --screenshot x.png --size 10x10", false);
   CHECK(r.exit_code == 2);
+  r = RunClient(dir, "--orbit 2", false);
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--orbit needs --bench") != std::string::npos);
   r = RunClient(dir, "--headless --screenshot x.png --at soon", false);
   CHECK(r.output.find("--at: 'soon' is not a number") != std::string::npos);
   r = RunClient(dir, "--headless --screenshot " + dir.file("x.png") + " --take " + dir.file("missing.take"), false);

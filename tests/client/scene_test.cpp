@@ -7,6 +7,7 @@
 #include "scene/body_mesh.h"
 #include "scene/camera.h"
 #include "scene/palette.h"
+#include "scene/scene_frame.h"
 
 using namespace emotion;
 using namespace emotion::render;
@@ -153,4 +154,33 @@ TEST_CASE("segments are green within tolerance, amber to red when off", "[palett
   CHECK(just_off.g > far_off.g);  // redder the further off
   CHECK(SegmentErrorColour(std::numeric_limits<double>::quiet_NaN(), 15, true) == kOffColour);
   CHECK(SegmentErrorColour(90, 15, false) == kPlayerColour);
+}
+
+TEST_CASE("two scene frames are the same only with the same camera, placements and colours", "[frame]") {
+  const BodyDimensions body = BodyDimensions::ForHeight(1.75);
+  Pose bent = IdentityPose();
+  bent[Index(Segment::kForearmL)] = RotXDeg(40);
+  SceneFrame a;
+  a.camera = OrbitCamera::ForPreset(CameraPreset::kThreeQuarter);
+  AvatarDraw player;
+  player.placement = PlaceAvatar(IdentityPose(), body);
+  player.colours.fill(glm::vec4(kPlayerColour, 1.0f));
+  a.avatars.push_back(player);
+  CHECK(SameScene(a, a));
+
+  SceneFrame b = a;
+  b.camera.Orbit(0.5f, 0.0f);
+  CHECK_FALSE(SameScene(a, b));
+  b = a;
+  b.avatars[0].colours[Index(Segment::kThighR)] = glm::vec4(kOffColour, 1.0f);
+  CHECK_FALSE(SameScene(a, b));
+  b = a;
+  b.avatars[0].placement = PlaceAvatar(bent, body);
+  CHECK_FALSE(SameScene(a, b));
+  b = a;
+  b.avatars.push_back(player);
+  CHECK_FALSE(SameScene(a, b));
+  b = a;
+  b.avatars[0].placement = PlaceAvatar(IdentityPose(), body);  // placed again, alike
+  CHECK(SameScene(a, b));
 }

@@ -87,30 +87,31 @@ void main() {
 }
 )";
 
+// The fog (the floor mixed towards the horizon from 6 m to 28 m away) per vertex of a floor in
+// 2 m squares, where it is near enough linear: per pixel it was a square root and a smoothstep.
 constexpr const char* kFloorVertex = R"(#version 330 core
 layout(location = 0) in vec3 a_position;
 uniform mat4 u_view_proj;
-out vec3 v_world;
+uniform vec3 u_eye;
+out vec2 v_floor;
+out float v_fog;
 void main() {
-  v_world = a_position;
+  v_floor = a_position.xy / 0.5;  // in grid cells
+  v_fog = smoothstep(6.0, 28.0, length(a_position - u_eye));
   gl_Position = u_view_proj * vec4(a_position, 1.0);
 }
 )";
 
 constexpr const char* kFloorFragment = R"(#version 330 core
-in vec3 v_world;
+in vec2 v_floor;
+in float v_fog;
 uniform vec3 u_floor;
 uniform vec3 u_horizon;
-uniform vec3 u_eye;
 out vec4 o_colour;
 void main() {
-  vec2 p = v_world.xy;
-  vec2 cell = abs(fract(p / 0.5 + 0.5) - 0.5) / fwidth(p / 0.5);
+  vec2 cell = abs(fract(v_floor + 0.5) - 0.5) / fwidth(v_floor);
   float line = 1.0 - min(min(cell.x, cell.y), 1.0);
-  vec3 c = u_floor * (1.0 - 0.05 * line);
-  float dist = length(v_world - u_eye);
-  c = mix(c, u_horizon, smoothstep(6.0, 28.0, dist));
-  o_colour = vec4(c, 1.0);
+  o_colour = vec4(mix(u_floor * (1.0 - 0.05 * line), u_horizon, v_fog), 1.0);
 }
 )";
 
@@ -339,9 +340,12 @@ struct Renderer::Gpu {
   // frame until the camera or the picture changes: shading them per pixel was half of a frame's
   // processor time on llvmpipe. Only colour is copied; the bodies are clipped at the floor plane
   // instead of depth-tested against it.
+  // While the camera moves (a different view every frame) the environment is drawn straight
+  // into the frame instead: storing it would only add a copy.
   PictureStore environment;
   bool environment_drawn = false;
   glm::mat4 environment_view_proj{0.0f};
+  glm::mat4 last_view_proj{0.0f};  // the previous frame's
   PictureStore kept_frame;  // KeepFrame
 
   ~Gpu() {
@@ -357,8 +361,8 @@ struct Renderer::Gpu {
   // The floor (depth-tested) and the sky where the floor is not, into the bound framebuffer,
   // whose colour, depth and stencil are cleared first.
   void DrawEnvironment(const glm::mat4& view_proj, const glm::vec3& eye) const;
-  // The environment copied from its store into `target`; false when that cannot be done (the
-  // caller then draws it directly). Leaves `target` bound.
+  // The environment copied from its store into `target`; false when the camera moves or the copy
+  // cannot be done (the caller then draws it directly). Leaves `target` bound.
   bool CopyEnvironment(GLuint target, int width, int height, const glm::mat4& view_proj,
                        const glm::vec3& eye);
 };
@@ -394,6 +398,9 @@ void Renderer::Gpu::DrawEnvironment(const glm::mat4& view_proj, const glm::vec3&
 
 bool Renderer::Gpu::CopyEnvironment(GLuint target, int width, int height, const glm::mat4& view_proj,
                                     const glm::vec3& eye) {
+  const bool moving = view_proj != last_view_proj;
+  last_view_proj = view_proj;
+  if (moving) return false;
   const int generation = environment.generation;
   if (!environment.Fit(target, width, height, true)) return false;
   if (environment.generation != generation) environment_drawn = false;
@@ -428,11 +435,21 @@ Result<std::unique_ptr<Renderer>> Renderer::Create(const BodyDimensions& body) {
   glGenVertexArrays(1, &gpu->empty_vao);
 
   MeshData floor;
-  const float e = 40.0f;
-  for (const glm::vec2 c : {glm::vec2(-e, -e), glm::vec2(e, -e), glm::vec2(e, e), glm::vec2(-e, e)}) {
-    floor.vertices.push_back({glm::vec3(c, 0.0f), glm::vec3(0.0f, 0.0f, 1.0f)});
+  const int squares = 40;  // each way, over 80 m
+  const float step = 2.0f;
+  for (int j = 0; j <= squares; ++j) {
+    for (int i = 0; i <= squares; ++i) {
+      const glm::vec2 c = glm::vec2(static_cast<float>(i), static_cast<float>(j)) * step - 0.5f * step * squares;
+      floor.vertices.push_back({glm::vec3(c, 0.0f), glm::vec3(0.0f, 0.0f, 1.0f)});
+    }
   }
-  floor.indices = {0, 1, 2, 0, 2, 3};
+  for (int j = 0; j < squares; ++j) {
+    for (int i = 0; i < squares; ++i) {
+      const auto v = static_cast<std::uint32_t>(j * (squares + 1) + i);
+      const auto up = v + static_cast<std::uint32_t>(squares + 1);
+      floor.indices.insert(floor.indices.end(), {v, v + 1, up + 1, v, up + 1, up});
+    }
+  }
   gpu->floor_mesh = Upload(floor);
   const BodyMeshes meshes = BuildBodyMeshes(body);
   for (std::size_t i = 0; i < kSegmentCount; ++i) gpu->segments[i] = Upload(meshes[i]);

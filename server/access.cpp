@@ -4,7 +4,7 @@
 
 namespace emotion::server {
 
-ApiResult<Caller> Authenticate(Store& store, const grpc::ServerContext& context) {
+ApiResult<Caller> Authenticate(Store& store, const grpc::ServerContextBase& context) {
   const auto& metadata = context.client_metadata();
   auto it = metadata.find("authorization");
   if (it == metadata.end()) {

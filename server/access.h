@@ -13,7 +13,7 @@ namespace emotion::server {
 
 // The caller behind `authorization: Bearer <token>`; UNAUTHENTICATED without one or with an
 // unknown or expired one.
-ApiResult<Caller> Authenticate(Store& store, const grpc::ServerContext& context);
+ApiResult<Caller> Authenticate(Store& store, const grpc::ServerContextBase& context);
 
 // patient_id 0 means the caller. PERMISSION_DENIED for a player asking for someone else and for
 // a therapist asking for a patient not assigned to them; NOT_FOUND (admin) for an unknown id or

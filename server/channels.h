@@ -1,87 +1,114 @@
-// The two outbound queues of a live session. Each is filled by whoever produces events (the
-// ingest thread, the writer thread) and drained by the one gRPC handler thread that writes to its
-// stream, so a slow reader never holds up a producer.
+// The two outbound queues of a live session, each feeding one gRPC stream. Producers (the agent's
+// ingest callbacks, the writer thread, the ack ticker) push; the stream's reactor writes, one
+// message in flight at a time. A push onto an idle stream wakes its writer at once, on the
+// pushing thread, and the writer takes messages until the queue is empty. Nobody ever waits for a
+// slow reader: its frames are dropped instead (docs/server.md, "Live sessions").
 #pragma once
 
-#include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <mutex>
 #include <optional>
 
+#include "api_status.h"
 #include "emotion/v1/sessions.pb.h"
-
-namespace grpc {
-class ServerContext;
-}
 
 namespace emotion::server {
 
-enum class QueueWait { kItem, kTimeout, kClosed };
+// What a queue needs of the stream it feeds.
+class StreamWriter {
+ public:
+  virtual ~StreamWriter() = default;
+  // There is something to take. Called without the queue's lock, and not again until the writer
+  // has been given kIdle: between the two the writer is active and will come back for more by itself.
+  virtual void Wake() = 0;
+};
+
+enum class Pull {
+  kItem,    // write this, then take again
+  kIdle,    // nothing now; the writer is woken when something comes
+  kClosed,  // write nothing more: finish the stream (with closing_status())
+};
+
+// Shared shape of the two queues: the writer's attachment and the active flag that keeps at most
+// one Wake or write outstanding, and the close.
+class StreamQueue {
+ public:
+  // The writer of the stream; messages pushed before it attached are kept and delivered. Called
+  // once.
+  void Attach(StreamWriter* writer);
+  // No more messages after those queued; the stream then finishes with `status`. `discard`: drop
+  // what is queued too (the stream is cut off). The first close's status wins.
+  void Close(ApiStatus status = ApiStatus::Ok(), bool discard = false);
+  bool closed() const;
+  // The status to finish the stream with, once Next returned kClosed.
+  ApiStatus closing_status() const;
+
+ protected:
+  // With mu_ held: whether the caller must Wake the writer (after unlocking).
+  bool ClaimWake();
+  // With mu_ held, from the writer's Next when there is nothing to write.
+  Pull Idle();
+  virtual bool Empty() const = 0;  // mu_ held
+  virtual void Discard() = 0;      // mu_ held
+
+  mutable std::mutex mu_;
+  StreamWriter* writer_ = nullptr;
+  bool active_ = false;  // a Wake is under way or the writer is writing: it will take again
+  bool closed_ = false;
+  ApiStatus closing_status_;
+};
 
 // A watcher's queue. Frames (player, expert, per-frame gate updates, sensor reports) are bounded:
 // when `frame_capacity` of them wait, the oldest is dropped and counted. Everything else (session
 // state, milestone events, gate changes, the feedback) is never dropped; a watcher so far behind
-// that `essential_capacity` of those wait is closed instead (it must reconnect).
-class WatchQueue {
+// that `essential_capacity` of those wait is cut off instead with RESOURCE_EXHAUSTED (it must
+// watch again).
+class WatchQueue final : public StreamQueue {
  public:
   WatchQueue(std::size_t frame_capacity, std::size_t essential_capacity)
-      : frame_capacity_(frame_capacity), essential_capacity_(essential_capacity) {}
+      : frame_capacity_(frame_capacity == 0 ? 1 : frame_capacity),
+        essential_capacity_(essential_capacity) {}
 
   void PushFrame(v1::WatchEvent event);
   void PushEssential(v1::WatchEvent event);
-  // No more events after those queued.
-  void Close();
-  // Waits up to `timeout` for the next event.
-  QueueWait Pop(v1::WatchEvent* out, std::chrono::milliseconds timeout);
+  // The writer only.
+  Pull Next(v1::WatchEvent* out);
   std::uint64_t dropped() const;
-  bool overflowed() const;
 
  private:
   struct Item {
     bool droppable;
     v1::WatchEvent event;
   };
-  mutable std::mutex mu_;
-  std::condition_variable ready_;
+  bool Empty() const override { return items_.empty(); }
+  void Discard() override;
+  void Push(Item item);
+
   std::deque<Item> items_;
   std::size_t frames_ = 0;
   std::size_t frame_capacity_;
   std::size_t essential_capacity_;
   std::uint64_t dropped_ = 0;
-  bool closed_ = false;
-  bool overflowed_ = false;
 };
 
 // The replies to one agent's ingest stream: milestone events and calibration requests in order,
-// and the newest ack (acks coalesce: only the highest durable sequence matters).
-class AgentChannel {
+// and the newest ack (acks coalesce: only the highest durable sequence matters, and the hub pushes
+// them at most every SessionHub::Options::ack_interval).
+class AgentChannel final : public StreamQueue {
  public:
-  // Acks go out at most once per `min_ack_interval` (the newest one then): an agent needs them
-  // to free its spool, not once per frame.
-  explicit AgentChannel(grpc::ServerContext* context,
-                        std::chrono::milliseconds min_ack_interval = std::chrono::milliseconds(20))
-      : context_(context), min_ack_interval_(min_ack_interval) {}
-
   void PushAck(std::uint64_t durable_sequence);
   void PushReply(v1::IngestReply reply);
-  // Ends the stream: the writer stops after what is queued, and the handler's Read() is cancelled
-  // when `cancel` (a shutdown, or another agent took the session over).
-  void Close(bool cancel);
-  QueueWait Pop(v1::IngestReply* out, std::chrono::milliseconds timeout);
-  bool closed() const;
+  // The writer only: events first, in order, then the ack (it never goes backwards).
+  Pull Next(v1::IngestReply* out);
 
  private:
-  mutable std::mutex mu_;
-  std::condition_variable ready_;
+  bool Empty() const override { return replies_.empty() && !ack_; }
+  void Discard() override;
+
   std::deque<v1::IngestReply> replies_;
   std::optional<std::uint64_t> ack_;
   std::uint64_t last_acked_ = 0;
-  bool closed_ = false;
-  grpc::ServerContext* context_;
-  std::chrono::milliseconds min_ack_interval_;
-  std::chrono::steady_clock::time_point last_ack_time_{};
 };
 
 }  // namespace emotion::server

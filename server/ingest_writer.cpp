@@ -27,24 +27,32 @@ std::string PackSequences(const std::vector<std::uint64_t>& sequences) {
 // One chunk row per at most kChunkFrames frames.
 constexpr std::size_t kChunkFrames = 1000;
 
-Status InsertChunk(Database& db, std::int64_t session_id, const std::vector<std::uint64_t>& seqs,
-                   const std::vector<Frame>& frames) {
-  auto st = db.Prepare(
-      "INSERT INTO take_chunks (session_id, first_sequence, last_sequence, frame_count, "
-      "sequences, block) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
-  if (!st.ok()) return st.status();
+}  // namespace
+
+// Compiled once: a commit runs them for every session in it, and compiling SQL costs more than
+// running these.
+struct IngestWriter::Statements {
+  storage::Statement insert_chunk;
+  storage::Statement update_session;
+  storage::Statement delete_tail;
+};
+
+namespace {
+
+Status InsertChunk(storage::Statement& st, std::int64_t session_id,
+                   const std::vector<std::uint64_t>& seqs, const std::vector<Frame>& frames) {
   for (std::size_t begin = 0; begin < frames.size(); begin += kChunkFrames) {
     const std::size_t end = std::min(frames.size(), begin + kChunkFrames);
     const std::vector<std::uint64_t> part(seqs.begin() + static_cast<long>(begin),
                                           seqs.begin() + static_cast<long>(end));
-    st->Reset();
-    st->Bind(1, session_id)
+    st.Reset();
+    st.Bind(1, session_id)
         .Bind(2, static_cast<std::int64_t>(part.front()))
         .Bind(3, static_cast<std::int64_t>(part.back()))
         .Bind(4, static_cast<std::int64_t>(part.size()))
         .BindBlob(5, PackSequences(part))
         .BindBlob(6, EncodeFrameBlock(std::span<const Frame>(frames).subspan(begin, end - begin)));
-    if (Status s = st->Run(); !s.ok()) return s;
+    if (Status s = st.Run(); !s.ok()) return s;
   }
   return Status::Ok();
 }
@@ -57,8 +65,22 @@ ApiResult<std::unique_ptr<IngestWriter>> IngestWriter::Start(const Options& opti
   db_options.synchronous_full = options.synchronous_full;
   auto db = Database::Open(options.path, db_options);
   if (!db.ok()) return ApiStatus::Internal(db.status().message());
+  auto insert = (*db)->Prepare(
+      "INSERT INTO take_chunks (session_id, first_sequence, last_sequence, frame_count, "
+      "sequences, block) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  if (!insert.ok()) return ApiStatus::Internal(insert.status().message());
+  auto update = (*db)->Prepare(
+      "UPDATE sessions SET durable_sequence = ?2, frame_count = frame_count + ?3, "
+      "last_time_s = ?4, milestones_completed = ?5 WHERE id = ?1");
+  if (!update.ok()) return ApiStatus::Internal(update.status().message());
+  auto del = (*db)->Prepare(
+      "DELETE FROM take_chunks WHERE session_id = ?1 AND first_sequence >= ?2");
+  if (!del.ok()) return ApiStatus::Internal(del.status().message());
+  auto statements = std::make_unique<Statements>(
+      Statements{std::move(*insert), std::move(*update), std::move(*del)});
   std::unique_ptr<IngestWriter> writer(
       new IngestWriter(std::move(*db), options, std::move(on_durable)));
+  writer->statements_ = std::move(statements);
   writer->thread_ = std::thread([w = writer.get()] { w->Run(); });
   return writer;
 }
@@ -165,11 +187,12 @@ ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch) {
   if (!txn.ok()) return txn.status();
   std::vector<std::int64_t> compacted;
   for (auto& [session_id, p] : batch) {
-    if (Status s = InsertChunk(*db_, session_id, p.sequences, p.frames); !s.ok()) return s;
-    auto update = db_->Prepare(
-        "UPDATE sessions SET durable_sequence = ?2, frame_count = frame_count + ?3, "
-        "last_time_s = ?4, milestones_completed = ?5 WHERE id = ?1");
-    if (!update.ok()) return update.status();
+    Statements& st = *statements_;
+    if (Status s = InsertChunk(st.insert_chunk, session_id, p.sequences, p.frames); !s.ok()) {
+      return s;
+    }
+    storage::Statement* update = &st.update_session;
+    update->Reset();
     update->Bind(1, session_id)
         .Bind(2, static_cast<std::int64_t>(p.sequences.back()))
         .Bind(3, static_cast<std::int64_t>(p.frames.size()))
@@ -182,12 +205,14 @@ ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch) {
     tail.sequences.insert(tail.sequences.end(), p.sequences.begin(), p.sequences.end());
     tail.frames.insert(tail.frames.end(), p.frames.begin(), p.frames.end());
     if (tail.frames.size() >= kCompactFrames) {
-      auto del = db_->Prepare(
-          "DELETE FROM take_chunks WHERE session_id = ?1 AND first_sequence >= ?2");
-      if (!del.ok()) return del.status();
-      del->Bind(1, session_id).Bind(2, static_cast<std::int64_t>(tail.first_sequence));
-      if (Status s = del->Run(); !s.ok()) return s;
-      if (Status s = InsertChunk(*db_, session_id, tail.sequences, tail.frames); !s.ok()) return s;
+      storage::Statement& del = st.delete_tail;
+      del.Reset();
+      del.Bind(1, session_id).Bind(2, static_cast<std::int64_t>(tail.first_sequence));
+      if (Status s = del.Run(); !s.ok()) return s;
+      if (Status s = InsertChunk(st.insert_chunk, session_id, tail.sequences, tail.frames);
+          !s.ok()) {
+        return s;
+      }
       compacted.push_back(session_id);
     }
   }

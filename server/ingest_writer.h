@@ -75,7 +75,9 @@ class IngestWriter {
   void Run();
   ApiStatus Commit(std::map<std::int64_t, Pending>& batch);
 
+  struct Statements;
   std::unique_ptr<storage::Database> db_;
+  std::unique_ptr<Statements> statements_;  // after db_: destroyed before it
   Options options_;
   DurableCallback on_durable_;
 

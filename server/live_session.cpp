@@ -13,16 +13,16 @@ ApiResult<ParsedRoutine> ParseStoredRoutine(const RoutineRecord& record) {
   auto expert = DecodeTake(record.expert_take);
   if (!expert.ok()) return ApiStatus::Internal("stored expert take of " + record.id + ": " +
                                                expert.status().message());
-  return ParsedRoutine{std::move(*routine), std::move(*expert)};
+  return ParsedRoutine{std::move(*routine), std::make_shared<const Take>(std::move(*expert))};
 }
 
 ApiResult<std::unique_ptr<LiveSession>> LiveSession::Create(
-    const SessionRecord& record, const Routine& routine, Take expert,
+    const SessionRecord& record, const Routine& routine, std::shared_ptr<const Take> expert,
     const std::vector<StoredFrame>& stored) {
   std::unique_ptr<LiveSession> s(new LiveSession());
   s->record_ = record;
   s->routine_ = std::make_unique<Routine>(routine);
-  s->expert_ = std::make_unique<Take>(std::move(expert));
+  s->expert_ = std::move(expert);
   s->player_.info.routine = routine.id;
   s->player_.info.rate_hz = routine.rate_hz;
   s->player_.info.player = "patient-" + std::to_string(record.patient_id);

@@ -22,7 +22,7 @@ namespace emotion::server {
 // an internal error: they were checked when they went in.
 struct ParsedRoutine {
   Routine routine;
-  Take expert;
+  std::shared_ptr<const Take> expert;  // shared by every session of the routine
 };
 ApiResult<ParsedRoutine> ParseStoredRoutine(const RoutineRecord& record);
 
@@ -48,7 +48,8 @@ class LiveSession {
   // `stored`: the frames already durable (a resumed session), replayed through the coach so the
   // playback continues where it stopped.
   static ApiResult<std::unique_ptr<LiveSession>> Create(const SessionRecord& record,
-                                                        const Routine& routine, Take expert,
+                                                        const Routine& routine,
+                                                        std::shared_ptr<const Take> expert,
                                                         const std::vector<StoredFrame>& stored);
 
   // A new agent stream starts: sequences must increase again from here on, and any at or below
@@ -78,7 +79,7 @@ class LiveSession {
   SessionRecord record_;
   // Heap-held, so the playback's references stay valid when this object moves.
   std::unique_ptr<Routine> routine_;
-  std::unique_ptr<Take> expert_;
+  std::shared_ptr<const Take> expert_;
   std::optional<GatedPlayback> playback_;
   Take player_;
   std::vector<double> wait_s_;        // per milestone, how long the expert waited

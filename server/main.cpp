@@ -25,7 +25,7 @@ constexpr const char* kUsage = R"(usage: emotion-server [options]
   --allow-self-registration   anyone may create a player account
   --token-ttl-s N             log-ins last N seconds (default 43200, 12 h)
   --synchronous-full          fsync every commit (survive power loss, not only a crash)
-  --commit-interval-ms N      shortest time between two group commits (default 5)
+  --commit-interval-ms N      shortest time between two group commits (default 50)
   --insecure-fast-password-hashing   the weakest Argon2 limits: for tests only
 )";
 

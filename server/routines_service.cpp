@@ -24,7 +24,7 @@ ApiStatus ListRoutines(Store& store, const Caller& caller, const v1::ListRoutine
     if (!full.ok()) return full.status();
     auto parsed = ParseStoredRoutine(*full);
     if (!parsed.ok()) return parsed.status();
-    ToProto(parsed->routine, parsed->expert, out->add_routines());
+    ToProto(parsed->routine, *parsed->expert, out->add_routines());
   }
   return ApiStatus::Ok();
 }
@@ -36,7 +36,7 @@ ApiStatus GetRoutine(Store& store, const v1::GetRoutineRequest& req, v1::Routine
   if (!record.ok()) return record.status();
   auto parsed = ParseStoredRoutine(*record);
   if (!parsed.ok()) return parsed.status();
-  ToProto(parsed->routine, parsed->expert, out);
+  ToProto(parsed->routine, *parsed->expert, out);
   out->set_expert_take(record->expert_take);
   out->set_source_text(record->source_text);
   return ApiStatus::Ok();

@@ -4,6 +4,8 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 
+#include <absl/synchronization/mutex.h>
+
 #include <condition_variable>
 #include <cstdio>
 #include <fstream>
@@ -73,6 +75,10 @@ struct Server::Impl {
 
 ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   if (ApiStatus s = CheckListenAddress(options); !s.ok()) return s;
+  // Debian builds Abseil with its mutex deadlock detection on, which gRPC's locks then pay for
+  // on every call (a lock-order graph update per acquisition): about 3% of the server's time
+  // under load (docs/benchmarks.md, "Server"). Our own locks are std::mutex and unaffected.
+  absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
   auto impl = std::make_unique<Impl>();
   impl->options = options;
   Store::Options store_options;
@@ -94,7 +100,7 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
       writer_options, [hub](std::int64_t id, std::uint64_t seq) { hub->OnDurable(id, seq); });
   if (!writer.ok()) return writer.status();
   impl->writer = std::move(*writer);
-  impl->hub->SetWriter(impl->writer.get());
+  impl->hub->Start(impl->writer.get());
 
   ServiceOptions service_options;
   service_options.allow_self_registration = options.allow_self_registration;
@@ -158,6 +164,8 @@ void Server::Shutdown() {
   impl_->stopped = true;
   impl_->stopped_cv.notify_all();
 }
+
+std::size_t Server::live_sessions() const { return impl_->hub->live_count(); }
 
 void Server::Wait() {
   std::unique_lock lock(impl_->mu);

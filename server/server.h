@@ -24,7 +24,7 @@ struct ServerOptions {
   std::int64_t token_ttl_s = 12 * 3600;
   PasswordLimits password_limits = PasswordLimits::Interactive();
   bool synchronous_full = false;
-  std::chrono::microseconds commit_interval{5000};
+  std::chrono::microseconds commit_interval{50000};
   std::size_t max_message_bytes = 16 << 20;
   SessionHub::Options hub;
   std::function<std::int64_t()> clock;  // Unix seconds; empty: the system clock
@@ -48,6 +48,8 @@ class Server {
   void Shutdown();
   // Blocks until Shutdown() has finished.
   void Wait();
+  // Sessions held in memory now (running, or with an agent or watcher attached).
+  std::size_t live_sessions() const;
 
   struct Impl;
 

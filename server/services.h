@@ -2,7 +2,8 @@
 // ApiStatus, and replies; ToGrpcStatus (grpc_status.h) makes the gRPC status.
 #pragma once
 
-#include <atomic>
+#include <mutex>
+#include <set>
 
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
@@ -57,7 +58,13 @@ class RoutinesService final : public v1::Routines::Service {
   ServiceOptions options_;
 };
 
-class SessionsService final : public v1::Sessions::Service {
+// Ingest and Watch use gRPC's callback API (sessions_service.cpp): no thread per stream, and a
+// watcher's write starts on whichever thread produced the event. The unary calls stay on the
+// synchronous API.
+using SessionsBase = v1::Sessions::WithCallbackMethod_Ingest<
+    v1::Sessions::WithCallbackMethod_Watch<v1::Sessions::Service>>;
+
+class SessionsService final : public SessionsBase {
  public:
   SessionsService(Store& store, SessionHub& hub) : store_(store), hub_(hub) {}
   grpc::Status StartSession(grpc::ServerContext*, const v1::StartSessionRequest*,
@@ -66,21 +73,33 @@ class SessionsService final : public v1::Sessions::Service {
                                  v1::Session*) override;
   grpc::Status EndSession(grpc::ServerContext*, const v1::EndSessionRequest*,
                           v1::Session*) override;
-  grpc::Status Ingest(grpc::ServerContext*,
-                      grpc::ServerReaderWriter<v1::IngestReply, v1::IngestMessage>*) override;
-  grpc::Status Watch(grpc::ServerContext*, const v1::WatchRequest*,
-                     grpc::ServerWriter<v1::WatchEvent>*) override;
   grpc::Status RequestCalibration(grpc::ServerContext*, const v1::CalibrationRequest*,
                                   v1::CalibrationResponse*) override;
-  // Wakes Watch handlers of playback sessions so they end (shutdown).
-  void Stop() { stopping_ = true; }
+  grpc::ServerBidiReactor<v1::IngestMessage, v1::IngestReply>* Ingest(
+      grpc::CallbackServerContext*) override;
+  grpc::ServerWriteReactor<v1::WatchEvent>* Watch(grpc::CallbackServerContext*,
+                                                  const v1::WatchRequest*) override;
+  // Ends the playback streams (shutdown) and refuses new ones; live streams are the hub's.
+  void Stop();
+
+  // The playback streams that run, so Stop() can cancel them.
+  class PlaybackRegistry {
+   public:
+    // false once stopped.
+    bool Add(grpc::CallbackServerContext* context);
+    void Remove(grpc::CallbackServerContext* context);
+    void Stop();
+
+   private:
+    std::mutex mu_;
+    std::set<grpc::CallbackServerContext*> running_;
+    bool stopped_ = false;
+  };
 
  private:
-  grpc::Status WatchPlayback(grpc::ServerContext*, const SessionRecord&,
-                             grpc::ServerWriter<v1::WatchEvent>*);
   Store& store_;
   SessionHub& hub_;
-  std::atomic<bool> stopping_{false};
+  PlaybackRegistry playbacks_;
 };
 
 class HistoryService final : public v1::History::Service {

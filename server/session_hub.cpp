@@ -12,6 +12,52 @@ bool Over(SessionState state) {
 
 }  // namespace
 
+SessionHub::~SessionHub() { Shutdown(); }
+
+void SessionHub::Start(IngestWriter* writer) {
+  writer_ = writer;
+  ticker_ = std::thread([this] { RunAckTicker(); });
+}
+
+void SessionHub::RunAckTicker() {
+  std::unique_lock lock(mu_);
+  while (!shutting_down_) {
+    ticker_wake_.wait_for(lock, options_.ack_interval, [&] { return shutting_down_; });
+    std::vector<std::shared_ptr<Live>> all;
+    all.reserve(live_.size());
+    for (auto& [id, live] : live_) all.push_back(live);
+    lock.unlock();
+    for (auto& live : all) {
+      std::lock_guard session_lock(live->mu);
+      if (live->agent) live->agent->PushAck(live->session->record().durable_sequence);
+    }
+    lock.lock();
+  }
+}
+
+std::size_t SessionHub::live_count() const {
+  std::lock_guard lock(mu_);
+  return live_.size();
+}
+
+void SessionHub::MaybeForget(std::int64_t session_id) {
+  std::lock_guard lock(mu_);
+  auto it = live_.find(session_id);
+  if (it == live_.end()) return;
+  Live& live = *it->second;
+  std::lock_guard session_lock(live.mu);
+  const LiveSession& s = *live.session;
+  // Frames received but not yet durable would be missing from a reload: wait for the writer
+  // (OnDurable calls again).
+  const bool all_durable = s.record().durable_sequence >= s.last_sequence();
+  if (live.agent || !live.watchers.empty() || !all_durable ||
+      s.record().state == SessionState::kActive) {
+    return;
+  }
+  live.forgotten = true;
+  live_.erase(it);
+}
+
 std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue() const {
   return std::make_shared<WatchQueue>(options_.watcher_frame_capacity,
                                       options_.watcher_essential_capacity);
@@ -46,12 +92,22 @@ ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
   auto live = Load(session_id);
   if (!live.ok()) return live.status();
   std::unique_lock lock((*live)->mu);
+  while ((*live)->forgotten) {  // dropped between Load and the lock: load it again
+    lock.unlock();
+    live = Load(session_id);
+    if (!live.ok()) return live.status();
+    lock = std::unique_lock((*live)->mu);
+  }
   LiveSession& s = *(*live)->session;
   if (Over(s.record().state)) {
     return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
                                          " is over; start a new one");
   }
-  if ((*live)->agent) (*live)->agent->Close(/*cancel=*/true);
+  if ((*live)->agent) {
+    (*live)->agent->Close(ApiStatus::FailedPrecondition(
+                              "another agent has taken this session over"),
+                          /*discard=*/true);
+  }
   (*live)->agent = std::move(agent);
   s.BeginStream();
   const bool resumed = s.record().state != SessionState::kActive;
@@ -95,22 +151,16 @@ ApiStatus SessionHub::IngestFrame(Live& live, AgentChannel& agent, const v1::Pos
   s.record().last_time_s = stored.time_s;
 
   if (!live.watchers.empty()) {
+    // One message per frame, whatever it produced (sessions.proto, WatchEvent).
     v1::WatchEvent event;
     event.set_session_time_s(stored.time_s);
     *event.mutable_player() = proto;
-    Broadcast(live, event, false);
     if (step->has_expert) {
-      event.Clear();
-      event.set_session_time_s(stored.time_s);
       ToProto(step->expert_frame + 1, s.expert().frames[step->expert_frame], event.mutable_expert());
-      Broadcast(live, event, false);
     }
-    if (step->gate && step->gate_due) {
-      event.Clear();
-      event.set_session_time_s(stored.time_s);
-      ToProto(*step->gate, event.mutable_gate());
-      Broadcast(live, event, step->gate_changed);
-    }
+    const bool gate = step->gate && step->gate_due;
+    if (gate) ToProto(*step->gate, event.mutable_gate());
+    Broadcast(live, event, gate && step->gate_changed);
   }
   for (const CoachEvent& e : step->events) {
     v1::IngestReply reply;
@@ -154,6 +204,7 @@ void SessionHub::Finish(Live& live, std::unique_lock<std::mutex>& lock) {
     Broadcast(live, event, true);
   }
   for (auto& w : live.watchers) w->Close();
+  live.watchers.clear();
 }
 
 void SessionHub::ReportSensors(Live& live, const v1::SensorStatusReport& report) {
@@ -165,15 +216,20 @@ void SessionHub::ReportSensors(Live& live, const v1::SensorStatusReport& report)
 }
 
 void SessionHub::DetachAgent(Live& live, AgentChannel& agent) {
-  std::lock_guard lock(live.mu);
-  if (live.agent.get() != &agent) return;  // taken over meanwhile
-  live.agent.reset();
-  LiveSession& s = *live.session;
-  if (s.record().state == SessionState::kActive) {
-    s.record().state = SessionState::kInterrupted;
-    (void)store_.SetSessionState(s.record().id, SessionState::kInterrupted);
-    BroadcastSession(live);
+  std::int64_t id;
+  {
+    std::lock_guard lock(live.mu);
+    if (live.agent.get() != &agent) return;  // taken over meanwhile
+    live.agent.reset();
+    LiveSession& s = *live.session;
+    id = s.record().id;
+    if (s.record().state == SessionState::kActive) {
+      s.record().state = SessionState::kInterrupted;
+      (void)store_.SetSessionState(s.record().id, SessionState::kInterrupted);
+      BroadcastSession(live);
+    }
   }
+  MaybeForget(id);
 }
 
 ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
@@ -195,7 +251,13 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
   }
   auto live = Load(session_id);
   if (!live.ok()) return live.status();
-  std::lock_guard lock((*live)->mu);
+  std::unique_lock lock((*live)->mu);
+  while ((*live)->forgotten) {
+    lock.unlock();
+    live = Load(session_id);
+    if (!live.ok()) return live.status();
+    lock = std::unique_lock((*live)->mu);
+  }
   v1::WatchEvent event;
   event.set_session_time_s((*live)->session->last_time_s());
   ToProto((*live)->session->record(), event.mutable_session());
@@ -209,8 +271,13 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
 }
 
 void SessionHub::RemoveWatcher(Live& live, const WatchQueue& queue) {
-  std::lock_guard lock(live.mu);
-  std::erase_if(live.watchers, [&](const auto& w) { return w.get() == &queue; });
+  std::int64_t id;
+  {
+    std::lock_guard lock(live.mu);
+    std::erase_if(live.watchers, [&](const auto& w) { return w.get() == &queue; });
+    id = live.session->record().id;
+  }
+  MaybeForget(id);
 }
 
 ApiResult<bool> SessionHub::RequestCalibration(std::int64_t session_id,
@@ -242,7 +309,11 @@ ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
   if (live) {
     std::lock_guard lock(live->mu);
     live->session->record().state = SessionState::kEnded;
-    if (live->agent) live->agent->Close(/*cancel=*/true);
+    if (live->agent) {
+      live->agent->Close(ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
+                                                       " was ended"),
+                         /*discard=*/true);
+    }
     BroadcastSession(*live);
     for (auto& w : live->watchers) w->Close();
   }
@@ -256,23 +327,32 @@ void SessionHub::OnDurable(std::int64_t session_id, std::uint64_t sequence) {
     if (auto it = live_.find(session_id); it != live_.end()) live = it->second;
   }
   if (!live) return;
-  std::lock_guard lock(live->mu);
-  if (sequence > live->session->record().durable_sequence) {
-    live->session->record().durable_sequence = sequence;
+  bool idle;
+  {
+    std::lock_guard lock(live->mu);
+    if (sequence > live->session->record().durable_sequence) {
+      live->session->record().durable_sequence = sequence;
+    }
+    idle = !live->agent && live->watchers.empty();
   }
-  if (live->agent) live->agent->PushAck(sequence);
+  if (idle) MaybeForget(session_id);
 }
 
 void SessionHub::Shutdown() {
   std::map<std::int64_t, std::shared_ptr<Live>> all;
   {
     std::lock_guard lock(mu_);
+    if (shutting_down_ && !ticker_.joinable()) return;
     shutting_down_ = true;
     all = live_;
   }
+  ticker_wake_.notify_all();
+  if (ticker_.joinable()) ticker_.join();
   for (auto& [id, live] : all) {
     std::lock_guard lock(live->mu);
-    if (live->agent) live->agent->Close(/*cancel=*/true);
+    if (live->agent) {
+      live->agent->Close(ApiStatus::Unavailable("the server is shutting down"), /*discard=*/false);
+    }
     if (live->session->record().state == SessionState::kActive) {
       live->session->record().state = SessionState::kInterrupted;
     }

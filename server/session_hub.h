@@ -1,15 +1,19 @@
 // The sessions that run now: for each, the coach's LiveSession, the connected agent (at most
-// one) and the watchers. Frames come in on the agent's handler thread, are checked, run through
-// the coach, queued for the group commit and fanned out to the watchers' queues; acks come back
-// from the writer thread. Every session has its own lock, so sessions never wait for each other;
-// watchers and agents are written to by their own handler threads, so none slows the others.
+// one) and the watchers. Frames come in on the gRPC callback that read them, are checked, run
+// through the coach, queued for the group commit and pushed onto the watchers' queues, whose
+// streams write them without anyone waiting (channels.h). The writer thread reports what is
+// durable; a ticker sends the acks. Every session has its own lock, so sessions never wait for
+// each other, and no write to a slow stream holds up anything else.
 // Thread-safe. Permission checks are the caller's (the services) business.
 #pragma once
 
+#include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <thread>
 
 #include "api_status.h"
 #include "channels.h"
@@ -24,6 +28,9 @@ class SessionHub {
   struct Options {
     std::size_t watcher_frame_capacity = 512;      // frames a watcher may fall behind
     std::size_t watcher_essential_capacity = 4096;  // events before a watcher is cut off
+    // An agent needs acks to free its spool, not one per frame: each agent gets the newest at
+    // most this often.
+    std::chrono::milliseconds ack_interval{100};
   };
   // A running session's state, shared by the handlers that work on it.
   struct Live {
@@ -31,10 +38,15 @@ class SessionHub {
     std::unique_ptr<LiveSession> session;
     std::shared_ptr<AgentChannel> agent;
     std::vector<std::shared_ptr<WatchQueue>> watchers;
+    bool forgotten = false;  // dropped from the hub's map: load the session again
   };
 
   SessionHub(Store& store, Options options) : store_(store), options_(options) {}
-  void SetWriter(IngestWriter* writer) { writer_ = writer; }
+  ~SessionHub();  // Shutdown()
+  SessionHub(const SessionHub&) = delete;
+  SessionHub& operator=(const SessionHub&) = delete;
+  // Before the first stream: the writer frames go to, and the ack ticker starts.
+  void Start(IngestWriter* writer);
 
   struct Attached {
     std::shared_ptr<Live> live;
@@ -63,23 +75,33 @@ class SessionHub {
   // Ends a session early: state ENDED, its agent and watchers cut off.
   ApiResult<SessionRecord> End(std::int64_t session_id);
 
-  // From the writer thread: `sequence` of the session is on disk.
+  // From the writer thread: `sequence` of the session is on disk (the ticker acks it).
   void OnDurable(std::int64_t session_id, std::uint64_t sequence);
 
   // Refuses new agents and watchers, cuts off those connected (watchers are told the session is
-  // interrupted). The handlers then return; the caller stops the gRPC server and the writer.
+  // interrupted) and stops the ticker. The streams then finish; the caller stops the gRPC server
+  // and the writer. Idempotent.
   void Shutdown();
+
+  // Sessions held in memory (for tests and the status log).
+  std::size_t live_count() const;
 
  private:
   ApiResult<std::shared_ptr<Live>> Load(std::int64_t session_id);
   void Finish(Live& live, std::unique_lock<std::mutex>& lock);
   void Broadcast(Live& live, const v1::WatchEvent& event, bool essential);
   void BroadcastSession(Live& live);
+  void RunAckTicker();
+  // Drops a session from memory once nothing uses it and it is over or interrupted: no agent,
+  // no watcher. `live.mu` not held.
+  void MaybeForget(std::int64_t session_id);
 
   Store& store_;
   Options options_;
   IngestWriter* writer_ = nullptr;
-  std::mutex mu_;
+  mutable std::mutex mu_;
+  std::condition_variable ticker_wake_;
+  std::thread ticker_;
   std::map<std::int64_t, std::shared_ptr<Live>> live_;
   // Routines never change once stored (an upload with a known id is refused), so each is parsed
   // and its expert take decoded once.

@@ -1,5 +1,9 @@
+#include <grpcpp/alarm.h>
+
+#include <chrono>
 #include <cmath>
-#include <thread>
+#include <mutex>
+#include <optional>
 
 #include "access.h"
 #include "grpc_status.h"
@@ -11,7 +15,6 @@ namespace emotion::server {
 
 namespace {
 
-constexpr auto kPollCancel = std::chrono::milliseconds(200);
 constexpr int kMaxSensorReports = 64;
 
 bool Over(SessionState s) { return s == SessionState::kFinished || s == SessionState::kEnded; }
@@ -117,165 +120,385 @@ grpc::Status SessionsService::RequestCalibration(grpc::ServerContext* ctx,
   return ToGrpcStatus(server::RequestCalibration(store_, hub_, *caller, *req, out));
 }
 
-grpc::Status SessionsService::Ingest(
-    grpc::ServerContext* ctx, grpc::ServerReaderWriter<v1::IngestReply, v1::IngestMessage>* stream) {
-  auto caller = Authenticate(store_, *ctx);
-  if (!caller.ok()) return ToGrpcStatus(caller.status());
-  v1::IngestMessage message;
-  if (!stream->Read(&message)) return grpc::Status::OK;
-  if (!message.has_hello()) {
-    return ToGrpcStatus(ApiStatus::InvalidArgument("the first ingest message must be hello"));
+
+namespace {
+
+// A stream refused before it began: finishes with the status at once.
+template <typename Reactor>
+class Refused final : public Reactor {
+ public:
+  explicit Refused(const ApiStatus& status) { this->Finish(ToGrpcStatus(status)); }
+  void OnDone() override { delete this; }
+};
+
+// The writer side of a stream fed by a StreamQueue (channels.h): called when the queue woke it or
+// a write completed, it writes the next message or finishes the stream. Finish is the last thing
+// it does: the reactor may be gone once it returns.
+template <typename Reactor, typename Queue, typename Message>
+void WriteNext(Reactor& reactor, Queue& queue, Message* message) {
+  switch (queue.Next(message)) {
+    case Pull::kItem:
+      reactor.StartWrite(message);
+      return;
+    case Pull::kIdle:
+      return;
+    case Pull::kClosed:
+      reactor.Finish(ToGrpcStatus(queue.closing_status()));
+      return;
   }
-  if (message.hello().agent_id().size() > 256) {
-    return ToGrpcStatus(ApiStatus::InvalidArgument("agent_id is longer than 256 bytes"));
+}
+
+// The agent's ingest stream. The first message must be hello; then every frame read is run
+// through the hub on the callback that read it, and the next read starts. Replies (ready,
+// milestones, calibration requests, acks) go out from the AgentChannel: a push onto an idle
+// channel starts the write on the pushing thread (StreamWriter::Wake).
+//
+// Finish is called exactly once: before hello directly, afterwards only when the channel's Take
+// says kClosed, which happens once (the channel stays active after it).
+class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1::IngestReply>,
+                            public StreamWriter {
+ public:
+  IngestReactor(grpc::CallbackServerContext* context, Store& store, SessionHub& hub)
+      : store_(store), hub_(hub) {
+    auto caller = Authenticate(store_, *context);
+    if (!caller.ok()) {
+      Finish(ToGrpcStatus(caller.status()));
+      return;
+    }
+    caller_ = *caller;
+    StartRead(&message_);
   }
-  auto session = SessionFor(store_, *caller, message.hello().session_id());
-  if (!session.ok()) return ToGrpcStatus(session.status());
-  if (session->patient_id != caller->id()) {
-    return ToGrpcStatus(ApiStatus::PermissionDenied(
-        "frames come only from the patient's own agent: log the agent in as the player"));
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {  // the agent closed its side, or the stream is gone
+      End(ApiStatus::Ok());
+      return;
+    }
+    ApiStatus result = channel_ ? Handle() : Hello();
+    if (!result.ok()) {
+      End(result);
+      return;
+    }
+    StartRead(&message_);
   }
-  auto channel = std::make_shared<AgentChannel>(ctx);
-  auto attached = hub_.AttachAgent(session->id, channel);
-  if (!attached.ok()) return ToGrpcStatus(attached.status());
-  SessionHub::Live& live = *attached->live;
-  {
+
+  void Wake() override { Pump(); }
+
+  void OnWriteDone(bool ok) override {
+    if (!ok) channel_->Close(ApiStatus::Unavailable("the agent's stream broke"), /*discard=*/true);
+    Pump();
+  }
+
+  void OnDone() override { delete this; }
+
+ private:
+  ApiStatus Hello() {
+    if (!message_.has_hello()) {
+      return ApiStatus::InvalidArgument("the first ingest message must be hello");
+    }
+    if (message_.hello().agent_id().size() > 256) {
+      return ApiStatus::InvalidArgument("agent_id is longer than 256 bytes");
+    }
+    auto session = SessionFor(store_, *caller_, message_.hello().session_id());
+    if (!session.ok()) return session.status();
+    if (session->patient_id != caller_->id()) {
+      return ApiStatus::PermissionDenied(
+          "frames come only from the patient's own agent: log the agent in as the player");
+    }
+    auto channel = std::make_shared<AgentChannel>();
+    auto attached = hub_.AttachAgent(session->id, channel);
+    if (!attached.ok()) return attached.status();
+    live_ = attached->live;
+    channel_ = std::move(channel);
     v1::IngestReply ready;
     ready.mutable_ready()->set_durable_sequence(attached->durable_sequence);
     ready.mutable_ready()->set_last_sensor_time_s(attached->last_time_s);
     ToProto(attached->record, ready.mutable_ready()->mutable_session());
-    if (!stream->Write(ready)) {
-      hub_.DetachAgent(live, *channel);
-      return grpc::Status::OK;
-    }
+    channel_->PushReply(std::move(ready));
+    channel_->Attach(this);
+    return ApiStatus::Ok();
   }
-  // Replies go out from their own thread, so a frame is never held up by a write.
-  std::thread replies([&] {
-    v1::IngestReply reply;
-    for (;;) {
-      const QueueWait w = channel->Pop(&reply, kPollCancel);
-      if (w == QueueWait::kClosed) return;
-      if (w == QueueWait::kTimeout) {
-        if (ctx->IsCancelled()) return;
-        continue;
-      }
-      if (!stream->Write(reply)) return;
-    }
-  });
-  ApiStatus result;
-  while (result.ok() && stream->Read(&message)) {
-    switch (message.body_case()) {
+
+  ApiStatus Handle() {
+    switch (message_.body_case()) {
       case v1::IngestMessage::kFrame:
-        result = hub_.IngestFrame(live, *channel, message.frame());
-        break;
+        return hub_.IngestFrame(*live_, *channel_, message_.frame());
       case v1::IngestMessage::kSensors:
-        if (message.sensors().sensors_size() > kMaxSensorReports) {
-          result = ApiStatus::InvalidArgument("a sensor report lists at most 64 sensors");
-        } else {
-          hub_.ReportSensors(live, message.sensors());
+        if (message_.sensors().sensors_size() > kMaxSensorReports) {
+          return ApiStatus::InvalidArgument("a sensor report lists at most 64 sensors");
         }
-        break;
+        hub_.ReportSensors(*live_, message_.sensors());
+        return ApiStatus::Ok();
       case v1::IngestMessage::kHello:
-        result = ApiStatus::InvalidArgument("hello may come only once, first");
-        break;
+        return ApiStatus::InvalidArgument("hello may come only once, first");
       case v1::IngestMessage::BODY_NOT_SET:
-        result = ApiStatus::InvalidArgument("an ingest message must hold a frame or a report");
         break;
     }
+    return ApiStatus::InvalidArgument("an ingest message must hold a frame or a report");
   }
-  hub_.DetachAgent(live, *channel);
-  channel->Close(/*cancel=*/false);
-  replies.join();
-  return ToGrpcStatus(result);
-}
 
-grpc::Status SessionsService::Watch(grpc::ServerContext* ctx, const v1::WatchRequest* req,
-                                    grpc::ServerWriter<v1::WatchEvent>* writer) {
-  auto caller = Authenticate(store_, *ctx);
-  if (!caller.ok()) return ToGrpcStatus(caller.status());
-  auto session = SessionFor(store_, *caller, req->session_id());
-  if (!session.ok()) return ToGrpcStatus(session.status());
-  if (session->mode == SessionMode::kExpertPlayback ||
-      session->mode == SessionMode::kPlayerPlayback) {
-    return WatchPlayback(ctx, *session, writer);
-  }
-  auto queue = hub_.NewWatchQueue();
-  auto live = hub_.AddWatcher(session->id, queue);
-  if (!live.ok()) return ToGrpcStatus(live.status());
-  v1::WatchEvent event;
-  for (;;) {
-    const QueueWait w = queue->Pop(&event, kPollCancel);
-    if (w == QueueWait::kClosed) break;
-    if (w == QueueWait::kTimeout) {
-      if (ctx->IsCancelled() || stopping_) break;
-      continue;
+  // No more reads. Before hello nothing was written: finish now. Afterwards the channel closes,
+  // its queued replies go out, and the stream finishes with `status` (or with the reason the hub
+  // closed it first: taken over, ended, shutting down).
+  void End(const ApiStatus& status) {
+    if (!channel_) {
+      Finish(ToGrpcStatus(status));
+      return;
     }
-    if (!writer->Write(event)) break;
+    hub_.DetachAgent(*live_, *channel_);
+    channel_->Close(status);
   }
-  if (*live) hub_.RemoveWatcher(**live, *queue);
-  if (queue->overflowed()) {
-    return ToGrpcStatus(ApiStatus::ResourceExhausted(
-        "this watcher fell too far behind and was cut off; watch again"));
-  }
-  return grpc::Status::OK;
-}
 
-// Playback sessions have no agent: the server plays the take to each watcher at its own rate.
-grpc::Status SessionsService::WatchPlayback(grpc::ServerContext* ctx, const SessionRecord& session,
-                                            grpc::ServerWriter<v1::WatchEvent>* writer) {
+  // The writer: called when woken (the channel was idle) or when a write completed.
+  void Pump() { WriteNext(*this, *channel_, &reply_); }
+
+  Store& store_;
+  SessionHub& hub_;
+  std::optional<Caller> caller_;
+  v1::IngestMessage message_;
+  v1::IngestReply reply_;
+  std::shared_ptr<SessionHub::Live> live_;
+  std::shared_ptr<AgentChannel> channel_;
+};
+
+// A watcher of a calibrate or live session: the hub pushes events onto its WatchQueue and the
+// queue wakes this writer.
+class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchEvent>, public StreamWriter {
+ public:
+  WatchReactor(SessionHub& hub, std::int64_t session_id) : hub_(hub), queue_(hub.NewWatchQueue()) {
+    auto live = hub_.AddWatcher(session_id, queue_);
+    if (!live.ok()) {
+      Finish(ToGrpcStatus(live.status()));
+      return;
+    }
+    live_ = *live;  // none for a session that is over: the queue holds what there is, closed
+    queue_->Attach(this);
+  }
+
+  void Wake() override { Pump(); }
+
+  void OnWriteDone(bool ok) override {
+    if (!ok) queue_->Close(ApiStatus::Ok(), /*discard=*/true);  // the watcher went away
+    Pump();
+  }
+
+  void OnCancel() override { queue_->Close(ApiStatus::Ok(), /*discard=*/true); }
+
+  void OnDone() override {
+    if (live_) hub_.RemoveWatcher(*live_, *queue_);
+    delete this;
+  }
+
+ private:
+  void Pump() { WriteNext(*this, *queue_, &event_); }
+
+  SessionHub& hub_;
+  std::shared_ptr<WatchQueue> queue_;
+  std::shared_ptr<SessionHub::Live> live_;
+  v1::WatchEvent event_;
+};
+
+// What a playback stream sends, in order: the session, then each frame at its own time on the
+// take's clock (followed by its milestone event, if it has one), then the session once more.
+struct PlaybackScript {
+  SessionRecord session;
   Take take;
   std::vector<std::uint64_t> sequences;
-  const bool expert = session.mode == SessionMode::kExpertPlayback;
-  if (expert) {
-    auto record = store_.GetRoutine(session.routine_id);
-    if (!record.ok()) return ToGrpcStatus(record.status());
+  bool expert = false;
+};
+
+ApiResult<PlaybackScript> LoadPlayback(Store& store, const SessionRecord& session) {
+  PlaybackScript script;
+  script.session = session;
+  script.expert = session.mode == SessionMode::kExpertPlayback;
+  if (script.expert) {
+    auto record = store.GetRoutine(session.routine_id);
+    if (!record.ok()) return record.status();
     auto parsed = ParseStoredRoutine(*record);
-    if (!parsed.ok()) return ToGrpcStatus(parsed.status());
-    take = std::move(parsed->expert);
-    for (std::size_t i = 0; i < take.frames.size(); ++i) sequences.push_back(i + 1);
+    if (!parsed.ok()) return parsed.status();
+    script.take = *parsed->expert;
+    for (std::size_t i = 0; i < script.take.frames.size(); ++i) script.sequences.push_back(i + 1);
   } else {
-    auto frames = store_.ReadTake(session.source_session_id, 0, 0);
-    if (!frames.ok()) return ToGrpcStatus(frames.status());
+    auto frames = store.ReadTake(session.source_session_id, 0, 0);
+    if (!frames.ok()) return frames.status();
     for (const StoredFrame& f : *frames) {
-      take.frames.push_back(f.frame);
-      sequences.push_back(f.sequence);
+      script.take.frames.push_back(f.frame);
+      script.sequences.push_back(f.sequence);
     }
   }
-  v1::WatchEvent event;
-  ToProto(session, event.mutable_session());
-  if (!writer->Write(event)) return grpc::Status::OK;
-  const double t0 = take.frames.empty() ? 0.0 : take.frames.front().time_s;
-  const auto start = std::chrono::steady_clock::now();
-  for (std::size_t i = 0; i < take.frames.size(); ++i) {
-    if (ctx->IsCancelled() || stopping_) return grpc::Status::OK;
-    const Frame& f = take.frames[i];
-    // Pacing, not waiting for an event: frame i is due at its own time on the take's clock.
-    std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                              std::chrono::duration<double>(f.time_s - t0)));
-    event.Clear();
-    event.set_session_time_s(f.time_s - t0);
-    ToProto(sequences[i], f, expert ? event.mutable_expert() : event.mutable_player());
-    if (!writer->Write(event)) return grpc::Status::OK;
-    if (f.milestone != 0) {
-      event.Clear();
-      event.set_session_time_s(f.time_s - t0);
-      event.mutable_milestone()->set_kind(expert ? v1::MilestoneEvent::KIND_REACHED
-                                                 : v1::MilestoneEvent::KIND_COMPLETED);
-      event.mutable_milestone()->set_number(f.milestone);
-      event.mutable_milestone()->set_session_time_s(f.time_s - t0);
-      if (!writer->Write(event)) return grpc::Status::OK;
+  return script;
+}
+
+// Playback sessions have no agent: the server plays the take to each watcher at its own pace,
+// with an alarm between frames (no thread sleeps).
+//
+// Exactly one of these is outstanding at any time until Finish: a write or the alarm. Finish is
+// the last thing a path does; OnCancel only cancels the alarm, and the path that owns the
+// outstanding operation finishes.
+class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
+ public:
+  PlaybackReactor(grpc::CallbackServerContext* context, Store& store,
+                  SessionsService::PlaybackRegistry& registry, PlaybackScript script)
+      : context_(context), store_(store), registry_(registry), script_(std::move(script)) {
+    if (!registry_.Add(context_)) {
+      registered_ = false;
+      Finish(ToGrpcStatus(ApiStatus::Unavailable("the server is shutting down")));
+      return;
     }
+    ToProto(script_.session, event_.mutable_session());
+    StartWrite(&event_);
   }
-  if (session.state == SessionState::kActive) {
-    (void)store_.SetSessionState(session.id, SessionState::kEnded);
+
+  void OnWriteDone(bool ok) override {
+    {
+      std::lock_guard lock(mu_);
+      if (ok && !cancelled_ && !last_) {
+        if (Advance()) return;
+      }
+    }
+    Finish(grpc::Status::OK);
   }
-  auto final_record = store_.GetSession(session.id);
-  if (final_record.ok()) {
-    event.Clear();
-    ToProto(*final_record, event.mutable_session());
-    writer->Write(event);
+
+  // The library keeps the reactor alive until this returns, so the alarm may be cancelled
+  // outside the lock (its callback takes the lock).
+  void OnCancel() override {
+    bool waiting;
+    {
+      std::lock_guard lock(mu_);
+      cancelled_ = true;
+      waiting = waiting_;
+    }
+    if (waiting) alarm_.Cancel();
   }
-  return grpc::Status::OK;
+
+  void OnDone() override {
+    if (registered_) registry_.Remove(context_);
+    delete this;
+  }
+
+ private:
+  // mu_ held. Starts the next write or the alarm before it; false when the take is over and the
+  // closing session went out already (the caller finishes).
+  bool Advance() {
+    const auto& frames = script_.take.frames;
+    if (pending_milestone_ != 0) {
+      event_.Clear();
+      const double t = frames[next_ - 1].time_s - t0();
+      event_.set_session_time_s(t);
+      event_.mutable_milestone()->set_kind(script_.expert ? v1::MilestoneEvent::KIND_REACHED
+                                                          : v1::MilestoneEvent::KIND_COMPLETED);
+      event_.mutable_milestone()->set_number(pending_milestone_);
+      event_.mutable_milestone()->set_session_time_s(t);
+      pending_milestone_ = 0;
+      StartWrite(&event_);
+      return true;
+    }
+    if (next_ < frames.size()) {
+      // Pacing: frame i is due at its own time on the take's clock.
+      const auto due = start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>(frames[next_].time_s - t0()));
+      waiting_ = true;
+      alarm_.Set(ToSystemDeadline(due), [this](bool fired) { OnAlarm(fired); });
+      return true;
+    }
+    if (script_.session.state == SessionState::kActive) {
+      (void)store_.SetSessionState(script_.session.id, SessionState::kEnded);
+    }
+    auto final_record = store_.GetSession(script_.session.id);
+    if (!final_record.ok()) return false;
+    event_.Clear();
+    ToProto(*final_record, event_.mutable_session());
+    last_ = true;
+    StartWrite(&event_);
+    return true;
+  }
+
+  void OnAlarm(bool fired) {
+    {
+      std::lock_guard lock(mu_);
+      waiting_ = false;
+      if (fired && !cancelled_) {
+        const Frame& f = script_.take.frames[next_];
+        event_.Clear();
+        event_.set_session_time_s(f.time_s - t0());
+        ToProto(script_.sequences[next_], f,
+                script_.expert ? event_.mutable_expert() : event_.mutable_player());
+        pending_milestone_ = f.milestone;
+        ++next_;
+        StartWrite(&event_);
+        return;
+      }
+    }
+    Finish(grpc::Status::OK);
+  }
+
+  double t0() const {
+    return script_.take.frames.empty() ? 0.0 : script_.take.frames.front().time_s;
+  }
+  static std::chrono::system_clock::time_point ToSystemDeadline(
+      std::chrono::steady_clock::time_point due) {
+    return std::chrono::system_clock::now() +
+           std::chrono::duration_cast<std::chrono::system_clock::duration>(
+               due - std::chrono::steady_clock::now());
+  }
+
+  grpc::CallbackServerContext* context_;
+  Store& store_;
+  SessionsService::PlaybackRegistry& registry_;
+  PlaybackScript script_;
+  bool registered_ = true;
+  std::mutex mu_;
+  grpc::Alarm alarm_;
+  v1::WatchEvent event_;
+  const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::size_t next_ = 0;                // the next frame to send
+  std::uint32_t pending_milestone_ = 0;  // the frame just sent completes this milestone
+  bool waiting_ = false;                 // the alarm is set
+  bool cancelled_ = false;
+  bool last_ = false;                    // the closing session is being written
+};
+
+}  // namespace
+
+grpc::ServerBidiReactor<v1::IngestMessage, v1::IngestReply>* SessionsService::Ingest(
+    grpc::CallbackServerContext* context) {
+  return new IngestReactor(context, store_, hub_);
+}
+
+grpc::ServerWriteReactor<v1::WatchEvent>* SessionsService::Watch(
+    grpc::CallbackServerContext* context, const v1::WatchRequest* request) {
+  using Failed = Refused<grpc::ServerWriteReactor<v1::WatchEvent>>;
+  auto caller = Authenticate(store_, *context);
+  if (!caller.ok()) return new Failed(caller.status());
+  auto session = SessionFor(store_, *caller, request->session_id());
+  if (!session.ok()) return new Failed(session.status());
+  if (session->mode == SessionMode::kExpertPlayback ||
+      session->mode == SessionMode::kPlayerPlayback) {
+    auto script = LoadPlayback(store_, *session);
+    if (!script.ok()) return new Failed(script.status());
+    return new PlaybackReactor(context, store_, playbacks_, std::move(*script));
+  }
+  return new WatchReactor(hub_, session->id);
+}
+
+void SessionsService::Stop() { playbacks_.Stop(); }
+
+bool SessionsService::PlaybackRegistry::Add(grpc::CallbackServerContext* context) {
+  std::lock_guard lock(mu_);
+  if (stopped_) return false;
+  running_.insert(context);
+  return true;
+}
+
+void SessionsService::PlaybackRegistry::Remove(grpc::CallbackServerContext* context) {
+  std::lock_guard lock(mu_);
+  running_.erase(context);
+}
+
+void SessionsService::PlaybackRegistry::Stop() {
+  std::lock_guard lock(mu_);
+  stopped_ = true;
+  for (grpc::CallbackServerContext* c : running_) c->TryCancel();
 }
 
 }  // namespace emotion::server

@@ -1,17 +1,25 @@
 // Load generator for the session server (docs/benchmarks.md, "Server"): N concurrent live
 // sessions, each with an agent streaming frames at --rate-hz and a watcher, against a real
-// server started in-process on port 0 with a SQLite file in a temporary folder. Every agent and
-// watcher has its own connection. Reports frames lost (sent but never seen by the watcher) and
-// the frame-to-watcher latency: from the agent's write to the watcher's read of that frame.
+// server started in-process on port 0 with a SQLite file in a temporary folder. Every agent and every watcher has its own channel and its own TCP connection,
+// as they would from separate machines. The streams use gRPC's callback API, and one pacing
+// thread sends every session's frames when they are due, so the generator costs the machine as
+// little as it can: what it measures is the server.
 //
-//   load_generator [--sessions N] [--seconds S] [--rate-hz R]
+// Reports frames lost (sent but never seen by the watcher), frames never acked as durable, and the
+// frame-to-watcher latency: from the agent's write to the watcher's read of that player frame.
+//
+//   load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M]
+// (--commit-ms: the server's group-commit interval, emotion-server --commit-interval-ms)
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
+#include <future>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -29,21 +37,17 @@ using Clock = std::chrono::steady_clock;
 
 constexpr const char* kPassword = "load generator password";
 
-struct SessionLoad {
-  std::int64_t id = 0;
-  std::string token;
-  std::vector<Clock::time_point> sent;  // by sequence
-  std::vector<double> latency_ms;
-  std::uint64_t frames_sent = 0;
-  std::uint64_t frames_seen = 0;
-  std::uint64_t dropped_reported = 0;
-  std::uint64_t acked = 0;
-  std::atomic<bool> watching{false};
-};
+std::int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+      .count();
+}
 
 std::shared_ptr<grpc::Channel> Connect(int port) {
-  return grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
-                             grpc::InsecureChannelCredentials());
+  grpc::ChannelArguments args;
+  // A channel of its own per stream, not one shared TCP connection for all.
+  args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+  return grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(port),
+                                   grpc::InsecureChannelCredentials(), args);
 }
 
 bool Check(const grpc::Status& s, const char* what) {
@@ -51,82 +55,171 @@ bool Check(const grpc::Status& s, const char* what) {
   return s.ok();
 }
 
-v1::PoseFrame Frame(std::uint64_t seq, double t) {
-  v1::PoseFrame f;
-  f.set_sequence(seq);
-  f.set_sensor_time_s(t);
-  for (int i = 0; i < 10; ++i) f.add_segments()->set_w(1.0f);
-  return f;
-}
+// One session: what its agent sent when, and what its watcher saw.
+struct SessionLoad {
+  std::int64_t id = 0;
+  std::string token;
+  std::unique_ptr<std::atomic<std::int64_t>[]> sent_ns;  // by sequence; 0: not sent
+  std::size_t frames = 0;
+  std::vector<double> latency_ms;  // the watcher's callbacks only (one read at a time)
+  std::atomic<std::uint64_t> frames_sent{0};
+  std::atomic<std::uint64_t> frames_seen{0};
+  std::atomic<std::uint64_t> dropped_reported{0};
+  std::atomic<std::uint64_t> acked{0};
+};
 
-void Watch(int port, SessionLoad& s, std::atomic<bool>& stop) {
-  auto stub = v1::Sessions::NewStub(Connect(port));
-  grpc::ClientContext ctx;
-  ctx.AddMetadata("authorization", "Bearer " + s.token);
-  v1::WatchRequest req;
-  req.set_session_id(s.id);
-  auto reader = stub->Watch(&ctx, req);
-  v1::WatchEvent event;
-  std::thread canceller([&] {
-    while (!stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    ctx.TryCancel();
-  });
-  while (reader->Read(&event)) {
-    const auto now = Clock::now();
-    s.watching = true;
-    if (event.has_player()) {
-      const std::uint64_t seq = event.player().sequence();
-      if (seq < s.sent.size()) {
-        s.latency_ms.push_back(std::chrono::duration<double, std::milli>(now - s.sent[seq]).count());
+// Waits for a callback stream's OnDone.
+class Done {
+ public:
+  void Set(grpc::Status status) {
+    std::lock_guard lock(mu_);
+    status_ = std::move(status);
+    done_ = true;
+    cv_.notify_all();
+  }
+  grpc::Status Wait() {
+    std::unique_lock lock(mu_);
+    cv_.wait(lock, [&] { return done_; });
+    return status_;
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool done_ = false;
+  grpc::Status status_;
+};
+
+class Watcher final : public grpc::ClientReadReactor<v1::WatchEvent> {
+ public:
+  Watcher(v1::Sessions::Stub& stub, SessionLoad& s) : s_(s) {
+    ctx_.AddMetadata("authorization", "Bearer " + s.token);
+    request_.set_session_id(s.id);
+    stub.async()->Watch(&ctx_, &request_, this);
+    StartRead(&event_);
+    StartCall();
+  }
+  void OnReadDone(bool ok) override {
+    if (!ok) return;
+    const std::int64_t now = NowNs();
+    if (!first_.exchange(true)) started_.set_value();
+    if (event_.has_player()) {
+      const std::uint64_t seq = event_.player().sequence();
+      if (seq <= s_.frames) {
+        const std::int64_t sent = s_.sent_ns[seq].load(std::memory_order_acquire);
+        if (sent != 0) s_.latency_ms.push_back(static_cast<double>(now - sent) / 1e6);
       }
-      ++s.frames_seen;
+      s_.frames_seen.fetch_add(1, std::memory_order_relaxed);
     }
-    s.dropped_reported = event.frames_dropped();
+    s_.dropped_reported = event_.frames_dropped();
+    StartRead(&event_);
   }
-  (void)reader->Finish();
-  canceller.join();
-}
+  void OnDone(const grpc::Status& status) override {
+    if (!first_.exchange(true)) started_.set_value();
+    done_.Set(status);
+  }
+  void WaitStarted() { started_future_.wait(); }
+  void Cancel() { ctx_.TryCancel(); }
+  grpc::Status Wait() { return done_.Wait(); }
 
-void Stream(int port, SessionLoad& s, double seconds, double rate_hz) {
-  auto stub = v1::Sessions::NewStub(Connect(port));
-  grpc::ClientContext ctx;
-  ctx.AddMetadata("authorization", "Bearer " + s.token);
-  auto stream = stub->Ingest(&ctx);
-  v1::IngestMessage m;
-  m.mutable_hello()->set_session_id(s.id);
-  stream->Write(m);
-  v1::IngestReply reply;
-  if (!stream->Read(&reply) || !reply.has_ready()) {
-    std::fprintf(stderr, "load_generator: session %lld: no ready\n", static_cast<long long>(s.id));
-    return;
+ private:
+  SessionLoad& s_;
+  grpc::ClientContext ctx_;
+  v1::WatchRequest request_;
+  v1::WatchEvent event_;
+  std::atomic<bool> first_{false};
+  std::promise<void> started_;
+  std::future<void> started_future_ = started_.get_future();
+  Done done_;
+};
+
+class Agent final : public grpc::ClientBidiReactor<v1::IngestMessage, v1::IngestReply> {
+ public:
+  Agent(v1::Sessions::Stub& stub, SessionLoad& s) : s_(s) {
+    ctx_.AddMetadata("authorization", "Bearer " + s.token);
+    stub.async()->Ingest(&ctx_, this);
+    v1::IngestMessage hello;
+    hello.mutable_hello()->set_session_id(s.id);
+    Send(std::move(hello));
+    StartRead(&reply_);
+    StartCall();
   }
-  std::thread acks([&] {
-    while (stream->Read(&reply)) {
-      if (reply.has_ack()) s.acked = reply.ack().durable_sequence();
+
+  // Queues a message; one write is in flight at a time.
+  void Send(v1::IngestMessage message) {
+    std::unique_lock lock(mu_);
+    if (failed_) return;
+    if (writing_) {
+      queued_.push_back(std::move(message));
+      return;
     }
-  });
-  const auto frames = static_cast<std::uint64_t>(seconds * rate_hz);
-  const auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(1.0 / rate_hz));
-  // Sessions start spread over one period, as real agents would.
-  const auto start = Clock::now() + period * (s.id % 97) / 97;
-  for (std::uint64_t seq = 1; seq <= frames; ++seq) {
-    std::this_thread::sleep_until(start + period * static_cast<long>(seq - 1));
-    s.sent[seq] = Clock::now();
-    m.Clear();
-    *m.mutable_frame() = Frame(seq, static_cast<double>(seq) / rate_hz);
-    if (!stream->Write(m)) break;
-    s.frames_sent = seq;
+    writing_ = true;
+    current_ = std::move(message);
+    lock.unlock();
+    StartWrite(&current_);
   }
-  // Wait (bounded) for the last ack, then close.
-  const auto deadline = Clock::now() + std::chrono::seconds(10);
-  while (s.acked < s.frames_sent && Clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  void SendFrame(std::uint64_t seq, double rate_hz) {
+    v1::IngestMessage m;
+    v1::PoseFrame* f = m.mutable_frame();
+    f->set_sequence(seq);
+    f->set_sensor_time_s(static_cast<double>(seq) / rate_hz);
+    for (int i = 0; i < 10; ++i) f->add_segments()->set_w(1.0f);
+    s_.sent_ns[seq].store(NowNs(), std::memory_order_release);
+    Send(std::move(m));
+    s_.frames_sent = seq;
   }
-  stream->WritesDone();
-  acks.join();
-  (void)stream->Finish();
-}
+  // Ends the stream once what is queued has gone.
+  void Close() {
+    std::unique_lock lock(mu_);
+    closing_ = true;
+    if (writing_ || failed_) return;
+    lock.unlock();
+    StartWritesDone();
+  }
+  bool ready() const { return ready_; }
+
+  void OnWriteDone(bool ok) override {
+    std::unique_lock lock(mu_);
+    if (!ok) {
+      failed_ = true;
+      writing_ = false;
+      return;
+    }
+    if (queued_.empty()) {
+      writing_ = false;
+      if (closing_) {
+        lock.unlock();
+        StartWritesDone();
+      }
+      return;
+    }
+    current_ = std::move(queued_.front());
+    queued_.pop_front();
+    lock.unlock();
+    StartWrite(&current_);
+  }
+  void OnReadDone(bool ok) override {
+    if (!ok) return;
+    if (reply_.has_ready()) ready_ = true;
+    if (reply_.has_ack()) s_.acked = reply_.ack().durable_sequence();
+    StartRead(&reply_);
+  }
+  void OnDone(const grpc::Status& status) override { done_.Set(status); }
+  grpc::Status Wait() { return done_.Wait(); }
+
+ private:
+  SessionLoad& s_;
+  grpc::ClientContext ctx_;
+  v1::IngestReply reply_;
+  std::mutex mu_;
+  v1::IngestMessage current_;
+  std::deque<v1::IngestMessage> queued_;
+  bool writing_ = false;
+  bool closing_ = false;
+  bool failed_ = false;
+  std::atomic<bool> ready_{false};
+  Done done_;
+};
 
 double Percentile(std::vector<double>& v, double p) {
   if (v.empty()) return 0;
@@ -141,17 +234,20 @@ int main(int argc, char** argv) {
   int sessions = 200;
   double seconds = 10;
   double rate_hz = 100;
+  double commit_ms = -1;  // the server's default
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--sessions") sessions = std::atoi(argv[i + 1]);
     else if (a == "--seconds") seconds = std::atof(argv[i + 1]);
     else if (a == "--rate-hz") rate_hz = std::atof(argv[i + 1]);
+    else if (a == "--commit-ms") commit_ms = std::atof(argv[i + 1]);
     else {
-      std::fprintf(stderr, "usage: load_generator [--sessions N] [--seconds S] [--rate-hz R]\n");
+      std::fprintf(stderr, "usage: load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M]\n");
       return 2;
     }
   }
-  if (sessions < 1 || seconds <= 0 || rate_hz <= 0 || rate_hz > 1000) {
+  if (sessions < 1 || sessions > 5000 || seconds <= 0 || seconds > 3600 || rate_hz <= 0 ||
+      rate_hz > 1000) {
     std::fprintf(stderr, "load_generator: bad arguments\n");
     return 2;
   }
@@ -160,6 +256,9 @@ int main(int argc, char** argv) {
   options.listen = "127.0.0.1:0";
   options.db_path = dir.file("load.db");
   options.password_limits = server::PasswordLimits::Minimum();
+  if (commit_ms >= 0) {
+    options.commit_interval = std::chrono::microseconds(static_cast<long>(commit_ms * 1000));
+  }
   if (!server::CreateAdmin(options.db_path, "admin", kPassword, options.password_limits).ok()) {
     return 1;
   }
@@ -206,25 +305,71 @@ int main(int argc, char** argv) {
     ctx2.AddMetadata("authorization", "Bearer " + s->token);
     if (!Check(session_stub->StartSession(&ctx2, start, &session), "start")) return 1;
     s->id = session.id();
-    s->sent.resize(frames + 1);
+    s->frames = frames;
+    s->sent_ns = std::make_unique<std::atomic<std::int64_t>[]>(frames + 1);
     s->latency_ms.reserve(frames);
     loads.push_back(std::move(s));
   }
 
-  std::atomic<bool> stop{false};
-  std::vector<std::thread> watchers, agents;
-  for (auto& s : loads) watchers.emplace_back([&, p = s.get()] { Watch(port, *p, stop); });
+  // Stubs (and so channels) per stream: each its own connection.
+  std::vector<std::unique_ptr<v1::Sessions::Stub>> stubs;
+  std::vector<std::unique_ptr<Watcher>> watchers;
   for (auto& s : loads) {
-    while (!s->watching) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    stubs.push_back(v1::Sessions::NewStub(Connect(port)));
+    watchers.push_back(std::make_unique<Watcher>(*stubs.back(), *s));
   }
+  for (auto& w : watchers) w->WaitStarted();
+  std::vector<std::unique_ptr<Agent>> agents;
+  for (auto& s : loads) {
+    stubs.push_back(v1::Sessions::NewStub(Connect(port)));
+    agents.push_back(std::make_unique<Agent>(*stubs.back(), *s));
+  }
+  const auto ready_deadline = Clock::now() + std::chrono::seconds(30);
+  for (auto& a : agents) {
+    while (!a->ready() && Clock::now() < ready_deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    if (!a->ready()) {
+      std::fprintf(stderr, "load_generator: an agent stream was not made ready\n");
+      return 1;
+    }
+  }
+
+  // One pacing thread: session i's frame k is due at begin + offset_i + (k-1) * period, the
+  // sessions spread over one period as real agents would be. It wakes every millisecond and
+  // sends what is due.
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / rate_hz));
   const auto begin = Clock::now();
-  for (auto& s : loads) agents.emplace_back([&, p = s.get()] { Stream(port, *p, seconds, rate_hz); });
-  for (auto& t : agents) t.join();
+  std::vector<std::uint64_t> next(loads.size(), 1);
+  std::size_t remaining = loads.size();
+  while (remaining > 0) {
+    const auto now = Clock::now();
+    remaining = 0;
+    for (std::size_t i = 0; i < loads.size(); ++i) {
+      const auto offset = period * static_cast<long>(i) / static_cast<long>(loads.size());
+      while (next[i] <= frames &&
+             begin + offset + period * static_cast<long>(next[i] - 1) <= now) {
+        agents[i]->SendFrame(next[i]++, rate_hz);
+      }
+      if (next[i] <= frames) ++remaining;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   const double elapsed = std::chrono::duration<double>(Clock::now() - begin).count();
-  // Let the watchers read what is still on its way, then stop them.
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  stop = true;
-  for (auto& t : watchers) t.join();
+
+  // Wait (bounded) for the last acks and the last frames to reach the watchers, then close.
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  for (auto& s : loads) {
+    while ((s->acked < s->frames_sent || s->frames_seen < s->frames_sent) &&
+           Clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  for (auto& a : agents) a->Close();
+  for (auto& a : agents) (void)a->Wait();
+  for (auto& w : watchers) w->Cancel();
+  for (auto& w : watchers) (void)w->Wait();
   (*started)->Shutdown();
 
   std::vector<double> all;
@@ -234,7 +379,7 @@ int main(int argc, char** argv) {
     sent += s->frames_sent;
     seen += s->frames_seen;
     dropped += s->dropped_reported;
-    unacked += s->frames_sent - std::min(s->frames_sent, s->acked);
+    unacked += s->frames_sent - std::min<std::uint64_t>(s->frames_sent, s->acked);
   }
   const double p50 = Percentile(all, 0.50);
   const double p99 = Percentile(all, 0.99);
@@ -242,8 +387,8 @@ int main(int argc, char** argv) {
   std::printf("sessions %d  rate %.0f Hz  %.1f s  frames sent %llu  lost %llu (dropped by server "
               "%llu)  unacked %llu  latency p50 %.2f ms  p99 %.2f ms  max %.2f ms  %s\n",
               sessions, rate_hz, elapsed, static_cast<unsigned long long>(sent),
-              static_cast<unsigned long long>(sent - seen), static_cast<unsigned long long>(dropped),
-              static_cast<unsigned long long>(unacked), p50, p99, max,
-              (sent == seen && unacked == 0 && p99 < 20.0) ? "PASS" : "MISS");
+              static_cast<unsigned long long>(sent - std::min(sent, seen)),
+              static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(unacked),
+              p50, p99, max, (sent == seen && unacked == 0 && p99 < 20.0) ? "PASS" : "MISS");
   return 0;
 }

@@ -13,11 +13,13 @@ add_executable(server_tests
   accounts_test.cpp
   watcher_test.cpp
   emotionctl_test.cpp
+  streams_test.cpp
 )
 target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_catch_main
                       emotion_test_support emotion_warnings)
 target_compile_definitions(server_tests PRIVATE
   EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>"
-  EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>")
+  EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>"
+  EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(server_tests emotion-server emotionctl)
 catch_discover_tests(server_tests TEST_PREFIX "server: ")

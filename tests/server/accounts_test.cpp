@@ -121,6 +121,43 @@ TEST_CASE("accounts: a therapist's new player is assigned and listed") {
   CHECK(list.accounts(0).id() == therapist);
 }
 
+TEST_CASE("accounts: unassigning a patient takes the therapist's access away, and only that") {
+  TestServer server;
+  const std::int64_t therapist = server.CreateAccount("ther", v1::ROLE_THERAPIST);
+  const std::int64_t patient = server.CreateAccount("pat", v1::ROLE_PLAYER);
+  const std::int64_t other = server.CreateAccount("other", v1::ROLE_PLAYER);
+  server.Assign(therapist, patient);
+  server.Assign(therapist, other);
+  const std::string token = server.Login("ther");
+  auto sessions_of = [&](std::int64_t id) {
+    v1::ListSessionsRequest req;
+    req.set_patient_id(id);
+    v1::ListSessionsResponse resp;
+    auto ctx = Ctx(token);
+    return server.history()->ListSessions(ctx.get(), req, &resp).error_code();
+  };
+  REQUIRE(sessions_of(patient) == StatusCode::OK);
+
+  v1::AssignPatientRequest req;
+  req.set_therapist_id(therapist);
+  req.set_patient_id(patient);
+  v1::AssignPatientResponse resp;
+  auto ctx = Ctx(server.admin_token());
+  REQUIRE(server.accounts()->UnassignPatient(ctx.get(), req, &resp).ok());
+  CHECK(sessions_of(patient) == StatusCode::PERMISSION_DENIED);
+  CHECK(sessions_of(other) == StatusCode::OK);
+  v1::ListAccountsResponse list;
+  ctx = Ctx(token);
+  REQUIRE(server.accounts()->ListAccounts(ctx.get(), v1::ListAccountsRequest(), &list).ok());
+  REQUIRE(list.accounts_size() == 1);
+  CHECK(list.accounts(0).id() == other);
+  // Like assigning, unassigning is idempotent: again is fine and changes nothing.
+  ctx = Ctx(server.admin_token());
+  CHECK(server.accounts()->UnassignPatient(ctx.get(), req, &resp).ok());
+  CHECK(sessions_of(patient) == StatusCode::PERMISSION_DENIED);
+  CHECK(sessions_of(other) == StatusCode::OK);
+}
+
 TEST_CASE("accounts: log-in with the default Argon2id limits") {
   TestServer server([](server::ServerOptions& o) {
     o.password_limits = server::PasswordLimits::Interactive();

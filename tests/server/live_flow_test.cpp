@@ -26,17 +26,7 @@ struct Flow {
     patient_token = server.Login("pat");
     therapist_token = server.Login("ther");
   }
-  v1::Session Start(v1::SessionMode mode) {
-    v1::StartSessionRequest req;
-    req.set_routine_id("sun-salutation");
-    req.set_mode(mode);
-    v1::Session session;
-    auto ctx = Ctx(patient_token);
-    const grpc::Status s = server.sessions()->StartSession(ctx.get(), req, &session);
-    INFO(s.error_message());
-    REQUIRE(s.ok());
-    return session;
-  }
+  v1::Session Start(v1::SessionMode mode) { return server.StartSession(patient_token, mode); }
 };
 
 // Plays `player` into the agent like the simulated player: on the frame where it reaches

@@ -75,6 +75,20 @@ void TestServer::Assign(std::int64_t therapist, std::int64_t patient) const {
   REQUIRE(s.ok());
 }
 
+v1::Session TestServer::StartSession(const std::string& token, v1::SessionMode mode,
+                                     std::int64_t source_session_id) const {
+  v1::StartSessionRequest req;
+  req.set_routine_id("sun-salutation");
+  req.set_mode(mode);
+  req.set_source_session_id(source_session_id);
+  v1::Session session;
+  auto ctx = Ctx(token);
+  const grpc::Status s = sessions()->StartSession(ctx.get(), req, &session);
+  INFO("start session: " << s.error_message());
+  REQUIRE(s.ok());
+  return session;
+}
+
 std::unique_ptr<grpc::ClientContext> Ctx(const std::string& token, int deadline_s) {
   auto ctx = std::make_unique<grpc::ClientContext>();
   if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);

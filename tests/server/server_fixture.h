@@ -52,6 +52,9 @@ class TestServer {
   std::int64_t CreateAccount(const std::string& name, v1::Role role,
                              const std::string& creator_token = "") const;
   void Assign(std::int64_t therapist, std::int64_t patient) const;
+  // Starts a session of the sun salutation for the caller of `token`; REQUIREs success.
+  v1::Session StartSession(const std::string& token, v1::SessionMode mode,
+                           std::int64_t source_session_id = 0) const;
   const std::string& admin_token() const { return admin_token_; }
 
  private:

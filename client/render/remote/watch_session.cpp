@@ -324,26 +324,12 @@ class LiveSession final : public WatchSession {
         }
       }
       changed_.notify_all();
-    } else if (e.has_player() || e.has_expert()) {
-      Result<Pose> pose = PoseFromProto(e.has_player() ? e.player() : e.expert());
-      if (!pose.ok()) {
-        status_ = "ignored a frame: " + pose.status().message();
-        return;
-      }
-      (e.has_player() ? live_.player : live_.expert) = *pose;
+    } else if (e.has_player() || e.has_expert() || e.has_gate()) {
+      // A frame event: any of the three, together (sessions.proto, WatchEvent).
+      if (e.has_player()) SetPose(e.player(), live_.player);
+      if (e.has_expert()) SetPose(e.expert(), live_.expert);
+      if (e.has_gate()) SetGate(e.gate());
       changed_.notify_all();
-    } else if (e.has_gate()) {
-      Result<std::array<SegmentError, kSegmentCount>> errors = ErrorsFromProto(e.gate());
-      if (!errors.ok()) {
-        status_ = "ignored a gate state: " + errors.status().message();
-        return;
-      }
-      live_.errors = *errors;
-      live_.worst = WorstSegmentSentences(*errors, 3);
-      live_.held_s = std::isfinite(e.gate().held_s()) ? e.gate().held_s() : 0.0;
-      live_.hold_progress = std::isfinite(e.gate().hold_progress()) ? std::clamp<double>(e.gate().hold_progress(), 0, 1) : 0.0;
-      live_.waiting = true;
-      SetMilestone(e.gate().milestone());
     } else if (e.has_milestone()) {
       const v1::MilestoneEvent& m = e.milestone();
       const Milestone* ms = MilestoneOf(m.number());
@@ -372,6 +358,29 @@ class LiveSession final : public WatchSession {
     }
   }
 
+  // mu_ held (Handle's callers).
+  void SetPose(const v1::PoseFrame& frame, std::optional<Pose>& into) {
+    Result<Pose> pose = PoseFromProto(frame);
+    if (!pose.ok()) {
+      status_ = "ignored a frame: " + pose.status().message();
+      return;
+    }
+    into = *pose;
+  }
+  void SetGate(const v1::GateState& gate) {
+    Result<std::array<SegmentError, kSegmentCount>> errors = ErrorsFromProto(gate);
+    if (!errors.ok()) {
+      status_ = "ignored a gate state: " + errors.status().message();
+      return;
+    }
+    live_.errors = *errors;
+    live_.worst = WorstSegmentSentences(*errors, 3);
+    live_.held_s = std::isfinite(gate.held_s()) ? gate.held_s() : 0.0;
+    live_.hold_progress =
+        std::isfinite(gate.hold_progress()) ? std::clamp<double>(gate.hold_progress(), 0, 1) : 0.0;
+    live_.waiting = true;
+    SetMilestone(gate.milestone());
+  }
   const Milestone* MilestoneOf(std::uint32_t k) const {
     if (!routine_ || k < 1 || k > routine_->milestones.size()) return nullptr;
     return &routine_->milestones[k - 1];

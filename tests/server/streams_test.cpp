@@ -1,0 +1,222 @@
+// The life of the Ingest and Watch streams against a real server: who ends them and with what
+// status (a second agent, EndSession, a shutdown), sessions leaving memory once nothing uses
+// them and coming back on resume, player playback, and the server over TLS.
+#include <catch2/catch.hpp>
+
+#include <chrono>
+
+#include "server_fixture.h"
+#include "shell.h"
+#include "test_agent.h"
+#include "test_watcher.h"
+
+namespace emotion::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct Patient {
+  TestServer server;
+  std::int64_t id = server.CreateAccount("pat", v1::ROLE_PLAYER);
+  std::string token = server.Login("pat");
+};
+
+// Sends frames first..last at 100 Hz sensor time and waits for the ack of the last.
+void SendFrames(TestAgent& agent, std::uint64_t first, std::uint64_t last) {
+  for (std::uint64_t seq = first; seq <= last; ++seq) {
+    REQUIRE(agent.Send(IdentityFrame(seq, static_cast<double>(seq) / 100.0)));
+  }
+  REQUIRE(agent.WaitForAck(last, 10s));
+}
+
+// A live session with a watcher and an agent that has sent three frames.
+struct Watched {
+  Patient p;
+  v1::Session session = p.server.StartSession(p.token, v1::SESSION_MODE_LIVE);
+  std::unique_ptr<v1::Sessions::Stub> stub = p.server.sessions();
+  TestWatcher watcher{*stub, p.token, session.id()};
+  std::unique_ptr<TestAgent> agent;
+  Watched() {
+    REQUIRE(watcher.WaitForEvents(1, 10s));
+    agent = std::make_unique<TestAgent>(*stub, p.token, session.id());
+    REQUIRE(agent->ready());
+    SendFrames(*agent, 1, 3);
+  }
+};
+
+bool HasState(const std::vector<v1::WatchEvent>& events, v1::SessionState state) {
+  return std::any_of(events.begin(), events.end(), [&](const v1::WatchEvent& e) {
+    return e.has_session() && e.session().state() == state;
+  });
+}
+
+TEST_CASE("streams: a second agent takes the session over and the first is told why") {
+  Patient p;
+  const v1::Session session = p.server.StartSession(p.token, v1::SESSION_MODE_LIVE);
+  auto stub = p.server.sessions();
+  TestAgent first(*stub, p.token, session.id());
+  REQUIRE(first.ready());
+  SendFrames(first, 1, 5);
+
+  TestAgent second(*stub, p.token, session.id());
+  REQUIRE(second.ready());
+  CHECK(second.ready_message().durable_sequence() == 5);
+  const grpc::Status ended = first.WaitForEnd(10s);
+  CHECK(ended.error_code() == grpc::StatusCode::FAILED_PRECONDITION);
+  CHECK(ended.error_message().find("another agent has taken this session over") !=
+        std::string::npos);
+  // The new agent carries on where the first stopped.
+  SendFrames(second, 6, 10);
+  CHECK(second.Finish().ok());
+}
+
+TEST_CASE("streams: ending a session ends its agent's stream with the reason and its watchers'") {
+  Watched w;
+  v1::EndSessionRequest req;
+  req.set_session_id(w.session.id());
+  v1::Session out;
+  auto ctx = Ctx(w.p.token);
+  REQUIRE(w.stub->EndSession(ctx.get(), req, &out).ok());
+  CHECK(out.state() == v1::SESSION_STATE_ENDED);
+  const grpc::Status agent_end = w.agent->WaitForEnd(10s);
+  CHECK(agent_end.error_code() == grpc::StatusCode::FAILED_PRECONDITION);
+  CHECK(agent_end.error_message().find("was ended") != std::string::npos);
+  CHECK(w.watcher.WaitForEnd(10s).ok());
+  CHECK(HasState(w.watcher.events(), v1::SESSION_STATE_ENDED));
+}
+
+TEST_CASE("streams: a session leaves memory when nothing uses it and resumes from storage") {
+  Patient p;
+  const v1::Session session = p.server.StartSession(p.token, v1::SESSION_MODE_LIVE);
+  auto stub = p.server.sessions();
+  CHECK(p.server.server().live_sessions() == 0);  // started, but nobody streams yet
+  {
+    TestAgent agent(*stub, p.token, session.id());
+    REQUIRE(agent.ready());
+    CHECK(p.server.server().live_sessions() == 1);
+    SendFrames(agent, 1, 40);
+    REQUIRE(agent.Finish().ok());
+  }
+  // Interrupted, every frame durable, no agent, no watcher: nothing is kept.
+  CHECK(p.server.server().live_sessions() == 0);
+
+  TestWatcher watcher(*stub, p.token, session.id());
+  REQUIRE(watcher.WaitForEvents(1, 10s));
+  CHECK(watcher.events()[0].session().state() == v1::SESSION_STATE_INTERRUPTED);
+  CHECK(p.server.server().live_sessions() == 1);
+  TestAgent again(*stub, p.token, session.id());
+  REQUIRE(again.ready());
+  CHECK(again.ready_message().durable_sequence() == 40);
+  CHECK(again.ready_message().last_sensor_time_s() == Approx(0.40));
+  SendFrames(again, 41, 60);
+  REQUIRE(watcher.WaitFor(
+      [](const auto& events) {
+        return std::any_of(events.begin(), events.end(), [](const v1::WatchEvent& e) {
+          return e.has_player() && e.player().sequence() == 60;
+        });
+      },
+      10s));
+  REQUIRE(again.Finish().ok());
+  watcher.Cancel();
+  (void)watcher.WaitForEnd(10s);
+
+  // The stored take has each frame once.
+  v1::GetTakeRequest take_req;
+  take_req.set_session_id(session.id());
+  v1::GetTakeResponse take;
+  auto ctx = Ctx(p.token);
+  REQUIRE(p.server.history()->GetTake(ctx.get(), take_req, &take).ok());
+  REQUIRE(take.frames_size() == 60);
+  for (int i = 0; i < take.frames_size(); ++i) {
+    CHECK(take.frames(i).frame().sequence() == static_cast<std::uint64_t>(i + 1));
+  }
+}
+
+TEST_CASE("streams: player playback plays the stored take at its own pace, then ends") {
+  Patient p;
+  const v1::Session calibrate = p.server.StartSession(p.token, v1::SESSION_MODE_CALIBRATE);
+  auto stub = p.server.sessions();
+  {
+    TestAgent agent(*stub, p.token, calibrate.id());
+    REQUIRE(agent.ready());
+    SendFrames(agent, 1, 80);
+    REQUIRE(agent.Finish().ok());
+  }
+  const v1::Session playback =
+      p.server.StartSession(p.token, v1::SESSION_MODE_PLAYER_PLAYBACK, calibrate.id());
+  const auto start = std::chrono::steady_clock::now();
+  TestWatcher watcher(*stub, p.token, playback.id());
+  REQUIRE(watcher.WaitForEnd(20s).ok());
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const auto events = watcher.events();
+  REQUIRE(events.size() == 82);  // the session, 80 frames, the session again
+  CHECK(events.front().has_session());
+  for (std::size_t i = 1; i <= 80; ++i) {
+    REQUIRE(events[i].has_player());
+    CHECK(events[i].player().sequence() == i);
+    CHECK(events[i].session_time_s() == Approx(static_cast<double>(i - 1) / 100.0).margin(1e-6));
+  }
+  CHECK(events.back().session().state() == v1::SESSION_STATE_ENDED);
+  // 80 frames 10 ms apart: paced, not sent at once.
+  CHECK(took >= 0.75);
+}
+
+TEST_CASE("streams: a shutdown ends agent streams with UNAVAILABLE and tells watchers") {
+  Watched w;
+  w.p.server.server().Shutdown();
+  CHECK(w.agent->WaitForEnd(10s).error_code() == grpc::StatusCode::UNAVAILABLE);
+  (void)w.watcher.WaitForEnd(10s);
+  CHECK(HasState(w.watcher.events(), v1::SESSION_STATE_INTERRUPTED));
+}
+
+TEST_CASE("streams: over TLS the server serves clients that trust its CA and no others") {
+  TempDir dir;
+  const ShellRun cert = RunShell(std::string(EMOTION_SOURCE_DIR) +
+                                 "/deploy/clinic/make-trial-cert.sh " + dir.file("tls") +
+                                 " clinic.test 2>&1");
+  INFO(cert.out);
+  REQUIRE(cert.exit_code == 0);
+  server::ServerOptions options;
+  options.listen = "127.0.0.1:0";
+  options.db_path = dir.file("emotion.db");
+  options.tls_cert_file = dir.file("tls/server.crt");
+  options.tls_key_file = dir.file("tls/server.key");
+  options.password_limits = server::PasswordLimits::Minimum();
+  REQUIRE(server::CreateAdmin(options.db_path, kAdminName, kPassword, options.password_limits)
+              .ok());
+  auto server = server::Server::Start(options);
+  REQUIRE(server.ok());
+  const std::string target = "127.0.0.1:" + std::to_string((*server)->port());
+
+  auto login = [&](std::shared_ptr<grpc::ChannelCredentials> credentials) {
+    auto accounts = v1::Accounts::NewStub(grpc::CreateChannel(target, credentials));
+    v1::LoginRequest req;
+    req.set_name(kAdminName);
+    req.set_password(kPassword);
+    v1::LoginResponse resp;
+    auto ctx = Ctx("", 5);
+    return accounts->Login(ctx.get(), req, &resp);
+  };
+  grpc::SslCredentialsOptions trusting;
+  trusting.pem_root_certs = ReadFileText(dir.file("tls/ca.crt"));
+  REQUIRE_FALSE(trusting.pem_root_certs.empty());
+  const grpc::Status ok = login(grpc::SslCredentials(trusting));
+  INFO(ok.error_message());
+  CHECK(ok.ok());
+  // Plain text, or TLS without our CA (the system's roots): no log-in.
+  CHECK(login(grpc::InsecureChannelCredentials()).error_code() == grpc::StatusCode::UNAVAILABLE);
+  CHECK(login(grpc::SslCredentials(grpc::SslCredentialsOptions())).error_code() ==
+        grpc::StatusCode::UNAVAILABLE);
+
+  // emotionctl with --ca.
+  const ShellRun ctl = RunShell("printf '%s\\n' '" + std::string(kPassword) + "' | XDG_CONFIG_HOME=" +
+                                dir.file("config") + " " + EMOTIONCTL_PATH + " --server " +
+                                target + " --ca " + dir.file("tls/ca.crt") + " login --user " +
+                                kAdminName + " 2>&1");
+  INFO(ctl.out);
+  CHECK(ctl.exit_code == 0);
+  CHECK(ctl.out.find("as admin (admin)") != std::string::npos);
+}
+
+}  // namespace
+}  // namespace emotion::testing

@@ -17,6 +17,26 @@ SessionHub::~SessionHub() { Shutdown(); }
 void SessionHub::Start(IngestWriter* writer) {
   writer_ = writer;
   ticker_ = std::thread([this] { RunAckTicker(); });
+  finisher_ = std::thread([this] { RunFinisher(); });
+}
+
+void SessionHub::RunFinisher() {
+  std::unique_lock lock(mu_);
+  for (;;) {
+    finisher_wake_.wait(lock, [&] { return shutting_down_ || !to_finish_.empty(); });
+    if (to_finish_.empty()) return;  // shutting down, nothing left
+    std::shared_ptr<Live> live = std::move(to_finish_.front());
+    to_finish_.pop_front();
+    lock.unlock();
+    std::int64_t id;
+    {
+      std::unique_lock session_lock(live->mu);
+      Finish(*live, session_lock);
+      id = live->session->record().id;
+    }
+    MaybeForget(id);
+    lock.lock();
+  }
 }
 
 void SessionHub::RunAckTicker() {
@@ -50,7 +70,8 @@ void SessionHub::MaybeForget(std::int64_t session_id) {
   // Frames received but not yet durable would be missing from a reload: wait for the writer
   // (OnDurable calls again).
   const bool all_durable = s.record().durable_sequence >= s.last_sequence();
-  if (live.agent || !live.watchers.empty() || !all_durable ||
+  const bool finishing = s.finished() && !Over(s.record().state);  // queued for the finisher
+  if (live.agent || !live.watchers.empty() || !all_durable || finishing ||
       s.record().state == SessionState::kActive) {
     return;
   }
@@ -171,7 +192,12 @@ ApiStatus SessionHub::IngestFrame(Live& live, AgentChannel& agent, const v1::Pos
     Broadcast(live, event, true);
     agent.PushReply(std::move(reply));
   }
-  if (step->finished) Finish(live, lock);
+  if (step->finished) {
+    // The feedback takes a while (up to a second for a long take): not on a gRPC thread.
+    std::lock_guard hub_lock(mu_);
+    if (auto it = live_.find(s.record().id); it != live_.end()) to_finish_.push_back(it->second);
+    finisher_wake_.notify_one();
+  }
   return ApiStatus::Ok();
 }
 
@@ -342,12 +368,14 @@ void SessionHub::Shutdown() {
   std::map<std::int64_t, std::shared_ptr<Live>> all;
   {
     std::lock_guard lock(mu_);
-    if (shutting_down_ && !ticker_.joinable()) return;
+    if (shutting_down_ && !ticker_.joinable() && !finisher_.joinable()) return;
     shutting_down_ = true;
     all = live_;
   }
   ticker_wake_.notify_all();
+  finisher_wake_.notify_all();
   if (ticker_.joinable()) ticker_.join();
+  if (finisher_.joinable()) finisher_.join();  // finishes what is queued first
   for (auto& [id, live] : all) {
     std::lock_guard lock(live->mu);
     if (live->agent) {

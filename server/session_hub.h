@@ -10,6 +10,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -92,6 +93,7 @@ class SessionHub {
   void Broadcast(Live& live, const v1::WatchEvent& event, bool essential);
   void BroadcastSession(Live& live);
   void RunAckTicker();
+  void RunFinisher();  // computes and stores the feedback of sessions that finished
   // Drops a session from memory once nothing uses it and it is over or interrupted: no agent,
   // no watcher. `live.mu` not held.
   void MaybeForget(std::int64_t session_id);
@@ -102,6 +104,9 @@ class SessionHub {
   mutable std::mutex mu_;
   std::condition_variable ticker_wake_;
   std::thread ticker_;
+  std::condition_variable finisher_wake_;
+  std::deque<std::shared_ptr<Live>> to_finish_;
+  std::thread finisher_;
   std::map<std::int64_t, std::shared_ptr<Live>> live_;
   // Routines never change once stored (an upload with a known id is refused), so each is parsed
   // and its expert take decoded once.

@@ -1,5 +1,8 @@
 #include "ingest_writer.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <span>
@@ -133,6 +136,10 @@ std::uint64_t IngestWriter::frames_committed() const {
 }
 
 void IngestWriter::Run() {
+  // Durability is not in a hurry (the agents keep what is unacked); the frames on their way to
+  // watchers are: a commit's burst of work must not take their processor time
+  // (docs/benchmarks.md, "Server"). Nice applies per thread on Linux.
+  (void)setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 10);
   auto last_commit = std::chrono::steady_clock::now() - options_.min_interval;
   std::unique_lock lock(mu_);
   for (;;) {

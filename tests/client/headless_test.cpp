@@ -236,6 +236,8 @@ TEST_CASE("bad command lines are refused with the option named", "[headless]") {
   r = RunClient(dir, "--orbit 2", false);
   CHECK(r.exit_code == 2);
   CHECK(r.output.find("--orbit needs --bench") != std::string::npos);
+  r = RunClient(dir, "--sweep", false);
+  CHECK(r.output.find("--sweep needs --bench") != std::string::npos);
   r = RunClient(dir, "--headless --screenshot x.png --at soon", false);
   CHECK(r.output.find("--at: 'soon' is not a number") != std::string::npos);
   r = RunClient(dir, "--headless --screenshot " + dir.file("x.png") + " --take " + dir.file("missing.take"), false);

@@ -58,7 +58,7 @@ struct Graphics {
   // The previous frame, to tell whether the next one is the same (DrawFrame).
   std::optional<SceneFrame> last_scene;
   int last_fb_w = 0, last_fb_h = 0;
-  bool frame_kept = false;  // the renderer holds a copy of it
+  bool scene_kept = false, frame_kept = false;  // the renderer holds a copy of it
 };
 
 Result<Graphics> OpenGraphics(const ClientOptions& o, const ViewSource& source, Mode mode) {
@@ -91,8 +91,10 @@ Result<Graphics> OpenGraphics(const ClientOptions& o, const ViewSource& source, 
   return g;
 }
 
-// One complete frame into the bound framebuffer: the scene, then the panels over it. A frame
-// the same as the one before (results, a paused playback, a still pose) is the kept copy of it.
+// One complete frame into the bound framebuffer: the scene, then the panels over it. What is
+// the same as in the frame before is the kept copy of it: the whole frame (the results, a paused
+// playback, a held pose), or the scene under panels that change (the pointer over the results).
+// A copy is kept from the second frame alike, so frames that change every time pay nothing.
 UiActions DrawFrame(Graphics& g, const ViewState& view, const InputState& input, int win_w,
                     int win_h, int fb_w, int fb_h, double now_s, double dt_s) {
   SceneFrame scene = BuildSceneFrame(view, g.settings, g.body);
@@ -100,14 +102,19 @@ UiActions DrawFrame(Graphics& g, const ViewState& view, const InputState& input,
   g.imgui->BeginFrame(input, win_w, win_h, fb_w, fb_h, dt_s);
   DrawPanels(view, g.ui, actions, now_s, win_w, win_h);
   const bool panels_changed = g.imgui->EndFrame();
-  const bool same = !panels_changed && g.last_scene && SameScene(*g.last_scene, scene) &&
-                    fb_w == g.last_fb_w && fb_h == g.last_fb_h;
-  if (!same) g.frame_kept = false;
-  if (!g.frame_kept || !g.renderer->ShowKeptFrame(fb_w, fb_h)) {
-    g.renderer->Draw(scene, fb_w, fb_h);
+  const bool same_scene = g.last_scene && SameScene(*g.last_scene, scene) && fb_w == g.last_fb_w &&
+                          fb_h == g.last_fb_h;
+  const bool same_frame = same_scene && !panels_changed;
+  if (!same_scene) g.scene_kept = false;
+  if (!same_frame) g.frame_kept = false;
+  using Kept = Renderer::Kept;
+  if (!g.frame_kept || !g.renderer->ShowKept(Kept::kFrame, fb_w, fb_h)) {
+    if (!g.scene_kept || !g.renderer->ShowKept(Kept::kScene, fb_w, fb_h)) {
+      g.renderer->Draw(scene, fb_w, fb_h);
+      if (same_scene) g.scene_kept = g.renderer->Keep(Kept::kScene, fb_w, fb_h);
+    }
     g.imgui->Draw();
-    // Kept from the second frame alike: frames that change every time pay no copy.
-    if (same) g.frame_kept = g.renderer->KeepFrame(fb_w, fb_h);
+    if (same_frame) g.frame_kept = g.renderer->Keep(Kept::kFrame, fb_w, fb_h);
   }
   g.last_scene = std::move(scene);
   g.last_fb_w = fb_w;
@@ -192,8 +199,14 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
     if (i == warmup) cpu_start = std::clock();
     const auto start = std::chrono::steady_clock::now();
     const ViewState view = view_at(i);
-    DrawFrame(g, view, InputState{}, o.width, o.height, o.width, o.height, static_cast<double>(i) / 60.0,
-              1.0 / 60.0);
+    InputState input;
+    if (o.sweep_mouse) {
+      // Across the middle of the window, 9 pixels a frame: hover highlights and the charts'
+      // tooltips come and go.
+      input.mouse_x = std::fmod(9.0 * static_cast<double>(i), static_cast<double>(o.width));
+      input.mouse_y = 0.45 * static_cast<double>(o.height);
+    }
+    DrawFrame(g, view, input, o.width, o.height, o.width, o.height, static_cast<double>(i) / 60.0, 1.0 / 60.0);
     g.window->SwapBuffers();
     const auto end = std::chrono::steady_clock::now();
     if (i >= warmup) ms.push_back(std::chrono::duration<double, std::milli>(end - start).count());
@@ -214,11 +227,18 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
                               CLOCKS_PER_SEC / static_cast<double>(scene_frames);
   if (!o.screenshot.empty()) {
     // What the window shows: one more frame (at --at if given), read from its back buffer
-    // before the swap. Three times, as for --headless, so that ImGui's panels have their size.
+    // before the swap. Three times, as for --headless, so that ImGui's panels have their size;
+    // the first with the pointer on the top bar's first button, so that the second keeps the
+    // scene and the third is drawn over the kept scene: every way of making a frame is used.
     const ViewState view = o.at_s >= 0 ? source.View(mode, o.at_s, nullptr) : view_at(o.bench_frames + warmup);
     Image image;
     for (int frame = 0; frame < 3; ++frame) {
-      DrawFrame(g, view, InputState{}, o.width, o.height, o.width, o.height, 0.0, 1.0 / 60.0);
+      InputState input;
+      if (frame == 0) {
+        input.mouse_x = 40;
+        input.mouse_y = 57;
+      }
+      DrawFrame(g, view, input, o.width, o.height, o.width, o.height, 0.0, 1.0 / 60.0);
       if (frame == 2) image = ReadFramebuffer(o.width, o.height);
       g.window->SwapBuffers();
     }
@@ -233,7 +253,8 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
   std::cout << std::fixed << std::setprecision(2) << "bench: mode " << ModeName(mode) << ", "
             << o.width << "x" << o.height << ", " << ms.size() << " frames (after " << warmup
             << " warm-up), each drawn into the hidden window and swapped, " << o.samples
-            << "x multisampling, camera turning " << o.orbit_deg << " degrees a frame\n"
+            << "x multisampling, camera turning " << o.orbit_deg << " degrees a frame"
+            << (o.sweep_mouse ? ", the mouse sweeping across" : "") << "\n"
             << "  renderer: " << Renderer::DeviceName() << "\n"
             << "  mean " << mean << " ms, median " << pct(0.5) << " ms, p95 " << pct(0.95)
             << " ms, max " << sorted.back() << " ms, " << 1000.0 / mean << " frames per second\n"

@@ -43,8 +43,10 @@ const char* ClientUsage() {
          "  --mute                            no spoken prompts\n"
          "headless:\n"
          "  --headless --screenshot OUT.png [--at SECONDS] [--size 1280x720] [--wav OUT.wav]\n"
-         "  --bench [--frames N] [--orbit DEG] print frame times (hidden window, --size);\n"
+         "  --bench [--frames N] [--orbit DEG] [--sweep]\n"
+         "                                    print frame times (hidden window, --size);\n"
          "                                    --orbit turns the camera DEG degrees a frame,\n"
+         "                                    --sweep moves the pointer across the panels,\n"
          "                                    --screenshot OUT.png [--at SECONDS] keeps a last\n"
          "                                    frame, as the window drew it\n"
          "  --samples N                       multisampling (default: 4 for --screenshot, else 0)\n";
@@ -140,6 +142,8 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
       Result<double> d = v.ok() ? ParseDouble(a, *v) : Result<double>(v.status());
       if (d.ok() && (*d < 0 || *d > 45)) d = Status::InvalidArgument("--orbit: " + *v + " is not within 0..45 degrees");
       store(d, o.orbit_deg);
+    } else if (a == "--sweep") {
+      o.sweep_mouse = true;
     } else if (a == "--samples") {
       store(integer(0, 16), o.samples);
     } else if (a == "--mute") {
@@ -161,6 +165,7 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
   }
   if (!o.wav.empty() && !o.headless) return Status::InvalidArgument("--wav needs --headless");
   if (o.orbit_deg > 0 && !o.bench) return Status::InvalidArgument("--orbit needs --bench");
+  if (o.sweep_mouse && !o.bench) return Status::InvalidArgument("--sweep needs --bench");
   if (!o.expert.empty() && o.take.empty() && o.mode != Mode::kExpert) {
     // An expert take alone is still worth showing: as expert playback.
     o.mode = Mode::kExpert;

@@ -33,6 +33,7 @@ struct ClientOptions {
   bool bench = false;
   int bench_frames = 300;
   double orbit_deg = 0;  // bench: camera azimuth turned per frame, as a mouse drag would
+  bool sweep_mouse = false;  // bench: the pointer moves across the panels every frame
   // Multisampling: -1 for the default, 4 for a screenshot, none for the window and the bench
   // (on Mesa's software renderer 4x costs two to three times the frame time).
   int samples = -1;

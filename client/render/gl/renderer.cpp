@@ -346,7 +346,7 @@ struct Renderer::Gpu {
   bool environment_drawn = false;
   glm::mat4 environment_view_proj{0.0f};
   glm::mat4 last_view_proj{0.0f};  // the previous frame's
-  PictureStore kept_frame;  // KeepFrame
+  std::array<PictureStore, 2> kept;  // by Renderer::Kept
 
   ~Gpu() {
     glDeleteProgram(body);
@@ -538,25 +538,25 @@ void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   glBindVertexArray(0);
 }
 
-bool Renderer::KeepFrame(int width, int height) {
+bool Renderer::Keep(Kept what, int width, int height) {
   GLint target = 0;
   glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
-  PictureStore& kept = gpu_->kept_frame;
-  return kept.Fit(static_cast<GLuint>(target), width, height, false) &&
-         kept.CopyFrom(static_cast<GLuint>(target));
+  PictureStore& store = gpu_->kept[static_cast<std::size_t>(what)];
+  return store.Fit(static_cast<GLuint>(target), width, height, false) &&
+         store.CopyFrom(static_cast<GLuint>(target));
 }
 
-bool Renderer::ShowKeptFrame(int width, int height) {
+bool Renderer::ShowKept(Kept what, int width, int height) {
   GLint target = 0;
   glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
-  PictureStore& kept = gpu_->kept_frame;
-  const int generation = kept.generation;
+  PictureStore& store = gpu_->kept[static_cast<std::size_t>(what)];
+  const int generation = store.generation;
   // Made anew, the store is empty.
-  if (!kept.Fit(static_cast<GLuint>(target), width, height, false) || kept.generation != generation) {
+  if (!store.Fit(static_cast<GLuint>(target), width, height, false) || store.generation != generation) {
     return false;
   }
   glViewport(0, 0, width, height);
-  return kept.CopyTo(static_cast<GLuint>(target));
+  return store.CopyTo(static_cast<GLuint>(target));
 }
 
 Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::Create(int width, int height, int samples) {

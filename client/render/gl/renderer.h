@@ -27,13 +27,14 @@ class Renderer {
   // Into the currently bound framebuffer, viewport width x height pixels.
   void Draw(const SceneFrame& frame, int width, int height);
 
-  // The complete frame now in the bound framebuffer (scene and panels) kept, to be shown again
-  // by ShowKeptFrame while nothing in it changes; on llvmpipe both are memory copies. False when
-  // it cannot be kept.
-  bool KeepFrame(int width, int height);
-  // The frame last kept, copied into the bound framebuffer; false when there is none for a
-  // framebuffer like this one (then draw the frame). The caller knows whether it is still right.
-  bool ShowKeptFrame(int width, int height);
+  // What the bound framebuffer holds kept, to be shown again by ShowKept while it does not
+  // change: the scene alone (Draw's picture, before the panels) or the complete frame. On
+  // llvmpipe both are memory copies. False when it cannot be kept.
+  enum class Kept { kScene, kFrame };
+  bool Keep(Kept what, int width, int height);
+  // The picture last kept as `what`, copied into the bound framebuffer; false when there is none
+  // for a framebuffer like this one (then draw it). The caller knows whether it is still right.
+  bool ShowKept(Kept what, int width, int height);
 
  private:
   struct Gpu;

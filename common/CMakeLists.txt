@@ -30,6 +30,7 @@ add_library(emotion_common STATIC
   src/synthetic.cpp
   src/json.cpp
   src/feedback_json.cpp
+  src/token_file.cpp
   ${EMOTION_ROUTINES_CPP}
 )
 target_include_directories(emotion_common PUBLIC include PRIVATE src)

@@ -18,4 +18,6 @@ protobuf_generate(TARGET emotion_proto LANGUAGE grpc
   PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${EMOTION_PROTO_OUT})
 target_include_directories(emotion_proto SYSTEM PUBLIC ${EMOTION_PROTO_OUT})
+# Hand-written helpers beside the generated code (emotion/v1/names.h).
+target_include_directories(emotion_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(emotion_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)

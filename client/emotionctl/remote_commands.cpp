@@ -22,8 +22,10 @@
 #include "commands.h"
 #include "emotion/feedback_json.h"
 #include "emotion/take_file.h"
+#include "emotion/token_file.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
+#include "emotion/v1/names.h"
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "files.h"
@@ -56,47 +58,6 @@ const std::set<std::string> kGroups = {"login",   "logout",  "whoami",   "passwd
                                        "sessions", "session", "progress", "account", "assign",
                                        "help"};
 
-std::string DefaultTokenFile() {
-  if (const char* xdg = std::getenv("XDG_CONFIG_HOME"); xdg && *xdg) {
-    return std::string(xdg) + "/emotion/token";
-  }
-  const char* home = std::getenv("HOME");
-  return std::string(home ? home : ".") + "/.config/emotion/token";
-}
-
-struct Saved {
-  std::string server;
-  std::string token;
-};
-
-std::optional<Saved> ReadTokenFile(const std::string& path) {
-  std::ifstream in(path);
-  Saved s;
-  if (!in || !std::getline(in, s.server) || !std::getline(in, s.token)) return std::nullopt;
-  return s;
-}
-
-// Written with 0600 from the start (umask cannot widen it), then renamed into place.
-bool WriteTokenFile(const std::string& path, const Saved& saved, std::string* error) {
-  std::error_code ec;
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
-  const std::string tmp = path + ".tmp";
-  std::filesystem::remove(tmp, ec);
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
-  if (fd < 0) {
-    *error = "cannot write " + tmp;
-    return false;
-  }
-  const std::string text = saved.server + "\n" + saved.token + "\n";
-  const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
-  ::close(fd);
-  std::filesystem::rename(tmp, path, ec);
-  if (!ok || ec) {
-    *error = "cannot write " + path;
-    return false;
-  }
-  return true;
-}
 
 // A line from the terminal without echo, or from standard input when it is not a terminal.
 std::string ReadSecret(const std::string& prompt, std::ostream& err) {
@@ -128,26 +89,6 @@ std::string Date(std::int64_t unix_s) {
   return buf;
 }
 
-const char* ModeName(v1::SessionMode m) {
-  switch (m) {
-    case v1::SESSION_MODE_CALIBRATE: return "calibrate";
-    case v1::SESSION_MODE_EXPERT_PLAYBACK: return "expert";
-    case v1::SESSION_MODE_LIVE: return "live";
-    case v1::SESSION_MODE_PLAYER_PLAYBACK: return "playback";
-    default: return "?";
-  }
-}
-
-const char* StateName(v1::SessionState s) {
-  switch (s) {
-    case v1::SESSION_STATE_ACTIVE: return "active";
-    case v1::SESSION_STATE_INTERRUPTED: return "interrupted";
-    case v1::SESSION_STATE_FINISHED: return "finished";
-    case v1::SESSION_STATE_ENDED: return "ended";
-    default: return "?";
-  }
-}
-
 const char* RoleName(v1::Role r) {
   switch (r) {
     case v1::ROLE_PLAYER: return "player";
@@ -170,8 +111,8 @@ bool ParseId(const std::string& text, std::int64_t* out) {
 class Remote {
  public:
   Remote(Args& args, std::ostream& out, std::ostream& err) : args_(args), out_(out), err_(err) {
-    token_file_ = args.Option("--token-file").value_or(DefaultTokenFile());
-    saved_ = ReadTokenFile(token_file_);
+    token_file_ = args.Option("--token-file").value_or(DefaultTokenPath());
+    if (auto saved = ReadTokenFile(token_file_); saved.ok()) saved_ = *saved;
     server_ = args.Option("--server").value_or(saved_ ? saved_->server : "127.0.0.1:50051");
     grpc::ChannelArguments channel_args;
     channel_args.SetMaxReceiveMessageSize(256 << 20);
@@ -260,7 +201,7 @@ class Remote {
   std::ostream& out_;
   std::ostream& err_;
   std::string token_file_;
-  std::optional<Saved> saved_;
+  std::optional<Login> saved_;
   std::string server_;
   std::string error_;
   std::shared_ptr<grpc::Channel> channel_;
@@ -288,9 +229,8 @@ int Login(Remote& r) {
   v1::LoginResponse resp;
   auto ctx = r.Ctx(false);
   if (grpc::Status s = r.accounts()->Login(ctx.get(), req, &resp); !s.ok()) return r.Failed(s);
-  std::string error;
-  if (!WriteTokenFile(r.token_file(), {r.server(), resp.token()}, &error)) {
-    return Fail(r.err(), error);
+  if (Status s = WriteTokenFile(r.token_file(), {r.server(), resp.token()}); !s.ok()) {
+    return Fail(r.err(), s.message());
   }
   r.out() << "logged in to " << r.server() << " as " << resp.account().name() << " ("
           << RoleName(resp.account().role()) << ") until " << Date(resp.expires_unix())
@@ -356,8 +296,8 @@ void PrintSessionHeader(std::ostream& out) {
 
 void PrintSession(std::ostream& out, const v1::Session& s) {
   out << std::left << std::setw(6) << s.id() << std::setw(18) << Date(s.started_unix())
-      << std::setw(18) << s.routine_id() << std::setw(10) << ModeName(s.mode()) << std::setw(13)
-      << StateName(s.state()) << std::setw(8) << s.frame_count();
+      << std::setw(18) << s.routine_id() << std::setw(10) << v1::SessionModeName(s.mode())
+      << std::setw(13) << v1::SessionStateName(s.state()) << std::setw(8) << s.frame_count();
   if (s.state() == v1::SESSION_STATE_FINISHED) {
     out << std::fixed << std::setprecision(1) << s.score();
   } else {
@@ -571,7 +511,7 @@ int SessionCommand(Remote& r) {
     if (grpc::Status s = r.sessions()->StartSession(ctx.get(), req, &session); !s.ok()) {
       return r.Failed(s);
     }
-    r.out() << "session " << session.id() << " started (" << ModeName(session.mode()) << ", "
+    r.out() << "session " << session.id() << " started (" << v1::SessionModeName(session.mode()) << ", "
             << session.routine_id() << ")\n";
     return kExitOk;
   }
@@ -585,7 +525,7 @@ int SessionCommand(Remote& r) {
     if (grpc::Status s = r.sessions()->EndSession(ctx.get(), req, &session); !s.ok()) {
       return r.Failed(s);
     }
-    r.out() << "session " << session.id() << " " << StateName(session.state()) << "\n";
+    r.out() << "session " << session.id() << " " << v1::SessionStateName(session.state()) << "\n";
     return kExitOk;
   }
   return UsageError(r.err(), "unknown session command '" + *sub + "'", kRemoteUsage);

@@ -14,6 +14,7 @@ add_executable(common_tests
   synthetic_test.cpp
   dtw_test.cpp
   json_test.cpp
+  token_file_test.cpp
 )
 target_link_libraries(common_tests PRIVATE emotion_common emotion_catch_main emotion_test_support
                       emotion_warnings)

@@ -13,7 +13,9 @@
 #include <thread>
 
 #include "emotion/routine.h"
+#include "emotion/token_file.h"
 #include "emotion/v1/history.grpc.pb.h"
+#include "emotion/v1/names.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "model/offline.h"
 #include "remote/proto_convert.h"
@@ -21,7 +23,6 @@
 namespace emotion::render {
 namespace {
 
-constexpr std::size_t kMaxTokenFileBytes = 4096;
 constexpr std::size_t kMaxTakeFrames = 2'000'000;  // about 5 hours at 100 Hz
 constexpr std::size_t kMaxPendingPrompts = 16;
 constexpr std::size_t kMaxHistorySessions = 10000;
@@ -132,16 +133,6 @@ Result<std::unique_ptr<OfflineSession>> OpenStoredSession(v1::History::Stub& his
   if (!take.ok()) return take.status();
   Take expert = MakeExpertTake(*routine);
   return OfflineSession::FromTakes(std::move(routine).value(), std::move(expert), std::move(take).value(), source);
-}
-
-std::string StateName(v1::SessionState s) {
-  switch (s) {
-    case v1::SESSION_STATE_ACTIVE: return "active";
-    case v1::SESSION_STATE_INTERRUPTED: return "interrupted";
-    case v1::SESSION_STATE_FINISHED: return "finished";
-    case v1::SESSION_STATE_ENDED: return "ended";
-    default: return "?";
-  }
 }
 
 // The player's history: one stored session shown offline at a time, the list to choose from and
@@ -421,27 +412,15 @@ class LiveSession final : public WatchSession {
 
 Result<Credentials> LoadCredentials(const RemoteOptions& o) {
   Credentials c;
-  std::string path = o.token_file;
-  if (path.empty()) {
-    const char* xdg = std::getenv("XDG_CONFIG_HOME");
-    const char* home = std::getenv("HOME");
-    if (xdg && *xdg) {
-      path = std::string(xdg) + "/emotion/token";
-    } else if (home && *home) {
-      path = std::string(home) + "/.config/emotion/token";
-    }
-  }
+  const std::string path = o.token_file.empty() ? DefaultTokenPath() : o.token_file;
   if (!path.empty()) {
-    Result<std::string> text = ReadFileBounded(path, kMaxTokenFileBytes);
-    if (text.ok()) {
-      std::istringstream lines(*text);
-      std::getline(lines, c.server);
-      std::getline(lines, c.token);
-      for (std::string* s : {&c.server, &c.token}) {
-        while (!s->empty() && (s->back() == '\r' || s->back() == ' ')) s->pop_back();
-      }
-    } else if (!o.token_file.empty()) {
-      return text.status().WithContext("--token-file");
+    Result<Login> login = ReadTokenFile(path);
+    if (login.ok()) {
+      c.server = login->server;
+      c.token = login->token;
+    } else if (!o.token_file.empty() || login.status().code() != ErrorCode::kNotFound) {
+      // A file named on the command line must be there; any file there must be right.
+      return login.status().WithContext(o.token_file.empty() ? "token file" : "--token-file");
     }
   }
   if (!o.server.empty()) c.server = o.server;
@@ -473,7 +452,7 @@ Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
     if (rows.size() == kMaxHistorySessions) break;
     if (ses.durable_sequence() == 0) continue;  // nothing recorded to show
     rows.push_back({ses.id(), ses.started_unix(), ses.routine_id().substr(0, kMaxInfoStringBytes),
-                    StateName(ses.state()), std::isfinite(ses.score()) ? ses.score() : 0.0});
+                    v1::SessionStateName(ses.state()), std::isfinite(ses.score()) ? ses.score() : 0.0});
     // The one asked for, else the newest.
     if (o.session != 0 ? ses.id() == o.session : ses.id() > session) session = ses.id();
   }

@@ -6,12 +6,14 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <iomanip>
 #include <iostream>
 #include <optional>
@@ -45,6 +47,7 @@ constexpr const char* kRemoteUsage = R"(Remote commands (emotionctl [--server HO
   session report ID -o FILE.html            the therapist's report, one self-contained page
   session start ROUTINE [--mode live|calibrate|expert|playback] [--patient NAME] [--source ID]
   session end ID
+  health                                    the server's gRPC health check (no log-in needed)
   progress PATIENT                          scores per finished session
   account create NAME --role player|therapist|admin [--password-file F]
   assign THERAPIST PATIENT                  (admin)
@@ -54,7 +57,7 @@ The token file is $XDG_CONFIG_HOME/emotion/token (default ~/.config/emotion/toke
 the server address on line 1, the token on line 2.
 )";
 
-const std::set<std::string> kGroups = {"login",   "logout",  "whoami",   "passwd", "patients",
+const std::set<std::string> kGroups = {"health", "login",   "logout",  "whoami",   "passwd", "patients",
                                        "sessions", "session", "progress", "account", "assign",
                                        "help"};
 
@@ -148,6 +151,7 @@ class Remote {
   bool logged_in() const { return saved_.has_value(); }
 
   std::unique_ptr<v1::Accounts::Stub> accounts() { return v1::Accounts::NewStub(channel_); }
+  const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
   std::unique_ptr<v1::Routines::Stub> routines() { return v1::Routines::NewStub(channel_); }
   std::unique_ptr<v1::Sessions::Stub> sessions() { return v1::Sessions::NewStub(channel_); }
   std::unique_ptr<v1::History::Stub> history() { return v1::History::NewStub(channel_); }
@@ -206,6 +210,35 @@ class Remote {
   std::string error_;
   std::shared_ptr<grpc::Channel> channel_;
 };
+
+// The standard grpc.health.v1.Health/Check for the whole server (service ""), through the
+// generic stub: the request is then empty on the wire and the reply is field 1, a varint status
+// (1 SERVING, 2 NOT_SERVING), so no copy of the health proto is needed. For container health
+// checks and monitoring: exit 0 only when serving.
+int Health(Remote& r) {
+  grpc::GenericStub stub(r.channel());
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  grpc::ByteBuffer request(nullptr, 0), response;
+  std::promise<grpc::Status> done;
+  stub.UnaryCall(&ctx, "/grpc.health.v1.Health/Check", grpc::StubOptions(), &request, &response,
+                 [&](grpc::Status s) { done.set_value(std::move(s)); });
+  const grpc::Status s = done.get_future().get();
+  if (!s.ok()) return r.Failed(s);
+  std::vector<grpc::Slice> slices;
+  std::string bytes;
+  if (response.Dump(&slices).ok()) {
+    for (const grpc::Slice& slice : slices) {
+      bytes.append(reinterpret_cast<const char*>(slice.begin()), slice.size());
+    }
+  }
+  // proto3 leaves out a zero value: an empty reply is UNKNOWN.
+  const int status = bytes.size() == 2 && bytes[0] == 0x08 ? bytes[1] : bytes.empty() ? 0 : -1;
+  const char* names[] = {"UNKNOWN", "SERVING", "NOT_SERVING", "SERVICE_UNKNOWN"};
+  if (status < 0 || status > 3) return Fail(r.err(), "the health check's reply is not understood");
+  r.out() << r.server() << ": " << names[status] << "\n";
+  return status == 1 ? kExitOk : kExitFailure;
+}
 
 int Login(Remote& r) {
   std::string name;
@@ -644,6 +677,7 @@ int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, st
   Remote remote(args, out, err);
   if (!remote.error().empty()) return Fail(err, remote.error());
   if (group == "login") return Login(remote);
+  if (group == "health") return Health(remote);
   if (!remote.logged_in()) {
     return Fail(err, "not logged in (no " + remote.token_file() + "); run emotionctl --server " +
                          remote.server() + " login");

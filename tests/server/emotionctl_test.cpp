@@ -81,5 +81,16 @@ TEST_CASE("emotionctl: log in and manage accounts and sessions on the server") {
   CHECK(out.find("wrong name or password") != std::string::npos);
 }
 
+TEST_CASE("emotionctl: health says SERVING while the server runs, and fails once it stopped") {
+  TestServer server;
+  Ctl ctl{server, {}};
+  std::string out;
+  CHECK(ctl.Run("health", "", &out) == 0);  // no log-in needed
+  CHECK(out.find(": SERVING") != std::string::npos);
+  server.server().Shutdown();
+  CHECK(ctl.Run("health", "", &out) == 1);
+  CHECK(out.find("SERVING") == std::string::npos);
+}
+
 }  // namespace
 }  // namespace emotion::testing

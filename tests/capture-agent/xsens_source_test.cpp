@@ -373,6 +373,13 @@ TEST_CASE("Xsens spec options are parsed and checked", "[xsens]") {
   CHECK(o->stop_bits == 1);
   CHECK(o->step_timeout_ms == 250);
   CHECK(o->mode == XsensOptions::Mode::kLegacy);
+  auto reopen = ParseXsensOptions("/dev/ttyUSB0?reopen_ms=100&reopen_max_ms=2000");
+  REQUIRE(reopen.ok());
+  CHECK(reopen->reopen_min_ms == 100);
+  CHECK(reopen->reopen_max_ms == 2000);
+  CHECK(ParseXsensOptions("/dev/ttyUSB0?reopen_ms=3000")->reopen_max_ms == 5000);
+  CHECK(ParseXsensOptions("/dev/ttyUSB0?reopen_ms=8000")->reopen_max_ms == 8000);  // never below the first wait
+  CHECK_FALSE(ParseXsensOptions("/dev/ttyUSB0?reopen_ms=0").ok());
   CHECK_FALSE(ParseXsensOptions("/dev/ttyUSB0?baud=fast").ok());
   CHECK_FALSE(ParseXsensOptions("/dev/ttyUSB0?parity=odd").ok());
   CHECK_FALSE(ParseXsensOptions("").ok());

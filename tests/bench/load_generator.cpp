@@ -8,9 +8,14 @@
 // Reports frames lost (sent but never seen by the watcher), frames never acked as durable, and the
 // frame-to-watcher latency: from the agent's write to the watcher's read of that player frame.
 //
-//   load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M]
+//   load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M] [--process]
+// (--process: the server is the emotion-server program in a child process, not in this one)
 // (--commit-ms: the server's group-commit interval, emotion-server --commit-interval-ms)
 #include <grpcpp/grpcpp.h>
+
+#include <sys/resource.h>
+
+#include <csignal>
 
 #include <algorithm>
 #include <atomic>
@@ -27,6 +32,7 @@
 
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
+#include "child_server.h"
 #include "server.h"
 #include "temp_dir.h"
 
@@ -235,14 +241,23 @@ int main(int argc, char** argv) {
   double seconds = 10;
   double rate_hz = 100;
   double commit_ms = -1;  // the server's default
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--sessions") sessions = std::atoi(argv[i + 1]);
-    else if (a == "--seconds") seconds = std::atof(argv[i + 1]);
-    else if (a == "--rate-hz") rate_hz = std::atof(argv[i + 1]);
-    else if (a == "--commit-ms") commit_ms = std::atof(argv[i + 1]);
+  bool own_process = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--process") {
+      own_process = true;
+      continue;
+    }
+    if (i + 1 == argc) {
+      std::fprintf(stderr, "load_generator: %s needs a value\n", argv[i]);
+      return 2;
+    }
+    const std::string a = argv[i++];
+    if (a == "--sessions") sessions = std::atoi(argv[i]);
+    else if (a == "--seconds") seconds = std::atof(argv[i]);
+    else if (a == "--rate-hz") rate_hz = std::atof(argv[i]);
+    else if (a == "--commit-ms") commit_ms = std::atof(argv[i]);
     else {
-      std::fprintf(stderr, "usage: load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M]\n");
+      std::fprintf(stderr, "usage: load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M] [--process]\n");
       return 2;
     }
   }
@@ -262,12 +277,25 @@ int main(int argc, char** argv) {
   if (!server::CreateAdmin(options.db_path, "admin", kPassword, options.password_limits).ok()) {
     return 1;
   }
-  auto started = server::Server::Start(options);
-  if (!started.ok()) {
-    std::fprintf(stderr, "load_generator: %s\n", started.status().message().c_str());
-    return 1;
+  // In this process, or emotion-server as a child process (--process), as a clinic runs it.
+  std::unique_ptr<server::Server> in_process;
+  std::unique_ptr<emotion::testing::ChildServer> child;
+  if (own_process) {
+    std::vector<std::string> extra;
+    if (commit_ms >= 0) {
+      extra = {"--commit-interval-ms", std::to_string(static_cast<int>(commit_ms))};
+    }
+    child = std::make_unique<emotion::testing::ChildServer>(options.db_path, dir.path().string(),
+                                                            extra);
+  } else {
+    auto started = server::Server::Start(options);
+    if (!started.ok()) {
+      std::fprintf(stderr, "load_generator: %s\n", started.status().message().c_str());
+      return 1;
+    }
+    in_process = std::move(*started);
   }
-  const int port = (*started)->port();
+  const int port = own_process ? child->port() : in_process->port();
   auto accounts = v1::Accounts::NewStub(Connect(port));
   auto session_stub = v1::Sessions::NewStub(Connect(port));
   auto login = [&](const std::string& name, std::string* token) {
@@ -370,8 +398,18 @@ int main(int argc, char** argv) {
   for (auto& a : agents) (void)a->Wait();
   for (auto& w : watchers) w->Cancel();
   for (auto& w : watchers) (void)w->Wait();
-  (*started)->Shutdown();
+  if (in_process) in_process->Shutdown();
+  if (child) {
+    child->Kill(SIGTERM);
+    (void)child->Wait();
+  }
 
+  auto cpu_s = [](int who) {
+    rusage u{};
+    getrusage(who, &u);
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
+  };
   std::vector<double> all;
   std::uint64_t sent = 0, seen = 0, unacked = 0, dropped = 0;
   for (auto& s : loads) {
@@ -390,5 +428,15 @@ int main(int argc, char** argv) {
               static_cast<unsigned long long>(sent - std::min(sent, seen)),
               static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(unacked),
               p50, p99, max, (sent == seen && unacked == 0 && p99 < 20.0) ? "PASS" : "MISS");
+  // With --process the server's processor time is its own (setup included: the accounts'
+  // log-ins); in this process it is mixed with the generator's.
+  const double mine = cpu_s(RUSAGE_SELF);
+  if (child) {
+    const double server = cpu_s(RUSAGE_CHILDREN);
+    std::printf("processor time: server %.1f s (%.0f us per frame), generator %.1f s\n", server,
+                sent ? server / static_cast<double>(sent) * 1e6 : 0.0, mine);
+  } else {
+    std::printf("processor time: server and generator %.1f s\n", mine);
+  }
   return 0;
 }

@@ -4,11 +4,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <catch2/catch.hpp>
-
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <thread>
 
 namespace emotion::testing {
@@ -21,7 +20,7 @@ ChildServer::ChildServer(const std::string& db, const std::string& dir,
                                    "--port-file", port_file, "--insecure-fast-password-hashing"};
   args.insert(args.end(), extra.begin(), extra.end());
   pid_ = fork();
-  REQUIRE(pid_ >= 0);
+  if (pid_ < 0) throw std::runtime_error("cannot fork for emotion-server");
   if (pid_ == 0) {
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
@@ -35,10 +34,13 @@ ChildServer::ChildServer(const std::string& db, const std::string& dir,
     std::ifstream in(port_file);
     if (in >> port_) break;
     int status = 0;
-    REQUIRE(waitpid(pid_, &status, WNOHANG) == 0);  // it must not have died
+    if (waitpid(pid_, &status, WNOHANG) != 0) {  // it must not have died
+      pid_ = -1;
+      throw std::runtime_error("emotion-server exited before it listened");
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  REQUIRE(port_ > 0);
+  if (port_ <= 0) throw std::runtime_error("emotion-server did not write its port in 20 s");
 }
 
 ChildServer::~ChildServer() {

@@ -13,7 +13,9 @@ namespace emotion::testing {
 class ChildServer {
  public:
   // Starts `emotion-server --listen 127.0.0.1:0 --db <db> --port-file ... <extra>` and waits
-  // (with a deadline) until it has written its port.
+  // (with a deadline) until it has written its port. Throws std::runtime_error when it cannot
+  // (a test reports it as failed; the load generator exits). No Catch in here: the load
+  // generator uses it too.
   ChildServer(const std::string& db, const std::string& dir, std::vector<std::string> extra = {});
   ~ChildServer();  // SIGKILLs it if still running
 

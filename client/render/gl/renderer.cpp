@@ -312,7 +312,8 @@ bool PictureStore::Copy(GLuint from, GLuint to, bool into_store) {
   glBindFramebuffer(GL_READ_FRAMEBUFFER, from);
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, to);
   if (!checked) {
-    while (glGetError() != GL_NO_ERROR) {
+    // Earlier errors out of the way (bounded: a lost context may keep reporting one).
+    for (int i = 0; i < 16 && glGetError() != GL_NO_ERROR; ++i) {
     }
   }
   const GLint y0 = for_window ? height : 0;

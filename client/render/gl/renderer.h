@@ -1,6 +1,8 @@
 // Draws a SceneFrame with OpenGL 3.3 core: a sky gradient, a floor with a soft grid and blob
 // shadows, and the avatars as lit capsule meshes (opaque ones first, translucent ones after,
-// without depth writes). Needs a current GL context; one thread.
+// without depth writes). The sky and floor are drawn once per camera and copied into each frame,
+// and whole pictures can be kept and shown again (docs/client.md, "How a frame is drawn").
+// Needs a current GL context; one thread.
 #pragma once
 
 #include <array>

@@ -249,7 +249,9 @@ void SessionHub::DetachAgent(Live& live, AgentChannel& agent) {
     live.agent.reset();
     LiveSession& s = *live.session;
     id = s.record().id;
-    if (s.record().state == SessionState::kActive) {
+    // A session whose routine is done is the finisher's to mark finished, not interrupted: it
+    // may be storing the feedback right now, without the lock.
+    if (s.record().state == SessionState::kActive && !s.finished()) {
       s.record().state = SessionState::kInterrupted;
       (void)store_.SetSessionState(s.record().id, SessionState::kInterrupted);
       BroadcastSession(live);

@@ -15,7 +15,6 @@ add_library(emotion_agent_lib STATIC
   replay_source.cpp
   sensor_map.cpp
   pose_assembler.cpp
-  token_file.cpp
   spool.cpp
   uploader.cpp
   source_spec.cpp

@@ -9,16 +9,18 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <mutex>
 #include <string>
 #include <vector>
 
 #include "agent.h"
+#include "emotion/token_file.h"
 #include "map_command.h"
 #include "options.h"
 #include "source_spec.h"
-#include "token_file.h"
 #include "usb_devices.h"
 
 namespace {
@@ -27,8 +29,8 @@ using namespace emotion;
 using namespace emotion::agent;
 
 constexpr const char* kUsage =
-    "usage: emotion-agent --source SPEC [--server HOST:PORT] [--config MAPFILE] [--token-file F]\n"
-    "                     [--spool FILE] [--speed X] [--countdown S]\n"
+    "usage: emotion-agent --source SPEC [--server HOST:PORT] [--ca FILE] [--config MAPFILE]\n"
+    "                     [--token-file F] [--spool FILE] [--speed X] [--countdown S]\n"
     "       emotion-agent devices [--watch]\n"
     "       emotion-agent map --source SPEC --config MAPFILE [--move-s S]\n"
     "SPEC: xsens:/dev/ttyUSB0[?baud=115200]  slimevr[:6969]  sim[:options]  replay:FILE\n"
@@ -115,7 +117,7 @@ int main(int argc, char** argv) {
   const bool map_mode = !args.empty() && args[0] == "map";
   if (map_mode) args.erase(args.begin());
 
-  std::string server, source_spec, config, token_file, spool_path;
+  std::string server, source_spec, config, token_file, spool_path, ca_file;
   double speed = 1.0, countdown_s = 3.0, move_s = 3.0;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -137,6 +139,7 @@ int main(int argc, char** argv) {
     else if (a == "--source") ok = value(source_spec);
     else if (a == "--config") ok = value(config);
     else if (a == "--token-file") ok = value(token_file);
+    else if (a == "--ca") ok = value(ca_file);
     else if (a == "--spool") ok = value(spool_path);
     else if (a == "--speed") ok = number(speed, 0.1, 100);
     else if (a == "--countdown") ok = number(countdown_s, 0, 30);
@@ -187,6 +190,16 @@ int main(int argc, char** argv) {
     up.server = server.empty() ? login->server : server;
     up.token = login->token;
     up.agent_id = Hostname();
+    if (!ca_file.empty()) {
+      // A CA certificate is a few KiB; anything much larger is not one.
+      std::ifstream in(ca_file, std::ios::binary);
+      std::string pem((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      if (!in.good() && !in.eof()) return Fail("cannot read --ca " + ca_file);
+      if (pem.empty() || pem.size() > (1 << 20)) {
+        return Fail("--ca " + ca_file + " is not a PEM certificate file (empty, missing or over 1 MiB)");
+      }
+      up.ca_pem = std::move(pem);
+    }
     options.upload = up;
     options.player = "";
   } else if (!token_file.empty()) {

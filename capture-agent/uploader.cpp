@@ -157,7 +157,13 @@ void Uploader::Run() {
   const std::string bearer = "Bearer " + options_.token;
   while (!stop_) {
     state_ = LinkState::kConnecting;
-    auto channel = grpc::CreateChannel(options_.server, grpc::InsecureChannelCredentials());
+    std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+    if (!options_.ca_pem.empty()) {
+      grpc::SslCredentialsOptions ssl;
+      ssl.pem_root_certs = options_.ca_pem;
+      credentials = grpc::SslCredentials(ssl);
+    }
+    auto channel = grpc::CreateChannel(options_.server, credentials);
     auto stub = v1::Sessions::NewStub(channel);
 
     v1::Session session;

@@ -22,6 +22,7 @@ struct UploaderOptions {
   std::string server;  // host:port
   std::string token;
   std::string agent_id;
+  std::string ca_pem;  // not empty: TLS, trusting this CA (PEM), as emotion-agent --ca gives it
   std::chrono::milliseconds min_backoff{200};
   std::chrono::milliseconds max_backoff{5000};
   std::chrono::milliseconds no_session_poll{2000};  // while the player has no session

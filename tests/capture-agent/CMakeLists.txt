@@ -9,7 +9,6 @@ add_executable(agent_tests
   sim_source_test.cpp
   replay_and_map_test.cpp
   spool_test.cpp
-  token_file_test.cpp
 )
 target_link_libraries(agent_tests PRIVATE emotion_agent_lib emotion_catch_main emotion_test_support
                       emotion_warnings util)
@@ -25,7 +24,8 @@ if(TARGET emotion-server)
   )
   target_link_libraries(agent_server_tests PRIVATE emotion_agent_lib emotion_proto emotion_catch_main
                         emotion_test_support emotion_warnings)
-  target_compile_definitions(agent_server_tests PRIVATE EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>")
+  target_compile_definitions(agent_server_tests PRIVATE EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>"
+                             EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(agent_server_tests emotion-server)
   catch_discover_tests(agent_server_tests TEST_PREFIX "agent: ")
 endif()

@@ -15,8 +15,17 @@ namespace emotion::agent::testing {
 
 using Clock = std::chrono::steady_clock;
 
+namespace {
+std::string g_ca_pem;  // TrustCa
+}  // namespace
+
+void TrustCa(const std::string& pem) { g_ca_pem = pem; }
+
 std::shared_ptr<grpc::Channel> Channel(const std::string& address) {
-  return grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
+  if (g_ca_pem.empty()) return grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = g_ca_pem;
+  return grpc::CreateChannel(address, grpc::SslCredentials(ssl));
 }
 
 void Authorize(grpc::ClientContext& ctx, const std::string& token) { ctx.AddMetadata("authorization", "Bearer " + token); }

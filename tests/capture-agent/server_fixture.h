@@ -24,6 +24,8 @@ struct Player {
 };
 
 std::shared_ptr<grpc::Channel> Channel(const std::string& address);
+// Against a TLS server: the CA (PEM) the fixture's channels trust from now on; empty: plain text.
+void TrustCa(const std::string& pem);
 void Authorize(grpc::ClientContext& ctx, const std::string& token);
 std::string LoginAs(v1::Accounts::Stub& accounts, const std::string& name, const std::string& password);
 // The admin ("admin", "admin-password-1") registers `name`, password "<name>-password-1", as `role`.

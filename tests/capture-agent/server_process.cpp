@@ -35,10 +35,14 @@ pid_t Spawn(const std::vector<std::string>& args, int stdin_fd) {
 
 }  // namespace
 
-ServerProcess::ServerProcess(const std::string& db, const std::string& dir, int port) {
+ServerProcess::ServerProcess(const std::string& db, const std::string& dir, int port,
+                             std::vector<std::string> extra) {
   const std::string port_file = dir + "/port";
   std::filesystem::remove(port_file);
-  pid_ = Spawn({EMOTION_SERVER_PATH, "--listen", "127.0.0.1:" + std::to_string(port), "--db", db, "--port-file", port_file}, -1);
+  std::vector<std::string> args = {EMOTION_SERVER_PATH, "--listen", "127.0.0.1:" + std::to_string(port),
+                                   "--db", db, "--port-file", port_file};
+  args.insert(args.end(), extra.begin(), extra.end());
+  pid_ = Spawn(args, -1);
   // Poll for the real condition (the file with the port), with a deadline; the server writes it
   // once it accepts connections.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);

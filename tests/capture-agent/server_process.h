@@ -5,6 +5,7 @@
 #include <sys/types.h>
 
 #include <string>
+#include <vector>
 
 namespace emotion::agent::testing {
 
@@ -12,7 +13,9 @@ class ServerProcess {
  public:
   // Runs `emotion-server --listen 127.0.0.1:<port> --db <db> --port-file <dir>/port` and waits
   // (deadline 20 s) until the port file names the port it accepts connections on.
-  ServerProcess(const std::string& db, const std::string& dir, int port = 0);
+  // `extra`: more flags (--tls-cert F --tls-key F, say).
+  ServerProcess(const std::string& db, const std::string& dir, int port = 0,
+                std::vector<std::string> extra = {});
   ~ServerProcess();  // SIGKILL if still running
 
   int port() const { return port_; }

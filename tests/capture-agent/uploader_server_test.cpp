@@ -8,6 +8,7 @@
 
 #include "emotion/take_file.h"
 #include "server_fixture.h"
+#include "shell.h"
 #include "server_process.h"
 #include "temp_dir.h"
 #include "test_spool.h"
@@ -195,6 +196,49 @@ TEST_CASE("Upload: an account that is no player's stops the upload at once with 
   CHECK(notices.Any("is no patient"));
   up.Stop();
   CHECK(spool->unacknowledged() == 1);
+}
+
+TEST_CASE("Upload: over TLS the agent streams when it trusts the server's CA, and not without it",
+          "[upload][tls]") {
+  emotion::testing::TempDir dir;
+  const emotion::testing::ShellRun cert = emotion::testing::RunShell(
+      std::string(EMOTION_SOURCE_DIR) + "/deploy/clinic/make-trial-cert.sh " + dir.file("tls") +
+      " clinic.test 2>&1");
+  INFO(cert.out);
+  REQUIRE(cert.exit_code == 0);
+  const std::string db = dir.file("x.db");
+  ServerProcess::CreateAdmin(db, "admin", "admin-password-1");
+  ServerProcess server(db, dir.path().string(), 0,
+                       {"--tls-cert", dir.file("tls/server.crt"), "--tls-key", dir.file("tls/server.key")});
+  const std::string ca = emotion::testing::ReadFileText(dir.file("tls/ca.crt"));
+  REQUIRE_FALSE(ca.empty());
+  TrustCa(ca);
+  const Player player = MakePlayerWithSession(server.address());
+
+  {
+    // Plain text to a TLS server: nothing gets through, the agent keeps recording and says why.
+    Notices notices;
+    auto spool = OpenTestSpool(dir.file("plain.take"));
+    for (int k = 0; k < 10; ++k) REQUIRE(spool->Append(FrameAt(0.01 * k, 0)).ok());
+    Uploader up(FastUploadOptions(server.address(), player.token), *spool, notices.Callbacks());
+    up.Start();
+    CHECK(Eventually([&] { return notices.Any("cannot reach"); }));
+    up.Stop();
+    CHECK(spool->state().acked == 0);
+  }
+  UploaderOptions tls = FastUploadOptions(server.address(), player.token);
+  tls.ca_pem = ca;
+  Notices notices;
+  auto spool = OpenTestSpool(dir.file("tls.take"));
+  for (int k = 0; k < 30; ++k) REQUIRE(spool->Append(FrameAt(0.01 * k, 0)).ok());
+  Uploader up(tls, *spool, notices.Callbacks());
+  up.Start();
+  const bool acked = Eventually([&] { return spool->state().acked >= 30; });
+  INFO(notices.All());
+  REQUIRE(acked);
+  up.Stop();
+  CHECK(StoredTake(server.address(), player).size() == 30);
+  TrustCa("");
 }
 
 }  // namespace

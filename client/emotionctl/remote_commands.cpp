@@ -51,15 +51,16 @@ constexpr const char* kRemoteUsage = R"(Remote commands (emotionctl [--server HO
   progress PATIENT                          scores per finished session
   account create NAME --role player|therapist|admin [--password-file F]
   assign THERAPIST PATIENT                  (admin)
+  unassign THERAPIST PATIENT                (admin)
   routine upload FILE [--expert-take F.take]
   routine assign PATIENT ROUTINE
 The token file is $XDG_CONFIG_HOME/emotion/token (default ~/.config/emotion/token), mode 0600:
 the server address on line 1, the token on line 2.
 )";
 
-const std::set<std::string> kGroups = {"health", "login",   "logout",  "whoami",   "passwd", "patients",
-                                       "sessions", "session", "progress", "account", "assign",
-                                       "help"};
+const std::set<std::string> kGroups = {"health",  "login",    "logout",  "whoami",   "passwd",
+                                       "patients", "sessions", "session", "progress", "account",
+                                       "assign",  "unassign", "help"};
 
 
 // A line from the terminal without echo, or from standard input when it is not a terminal.
@@ -595,11 +596,14 @@ int Account(Remote& r) {
   return kExitOk;
 }
 
-int Assign(Remote& r) {
+// `assign` and `unassign`: the same request, to AssignPatient or UnassignPatient.
+int Assign(Remote& r, bool assign) {
+  const char* command = assign ? "assign" : "unassign";
   auto therapist_name = r.args().Next();
   auto patient_name = r.args().Next();
   if (!therapist_name || !patient_name) {
-    return UsageError(r.err(), "assign needs THERAPIST and PATIENT", kRemoteUsage);
+    return UsageError(r.err(), std::string(command) + " needs THERAPIST and PATIENT",
+                      kRemoteUsage);
   }
   int code = kExitFailure;
   auto therapist = r.Patient(*therapist_name, &code);  // any account name resolves the same way
@@ -611,10 +615,12 @@ int Assign(Remote& r) {
   req.set_patient_id(*patient);
   v1::AssignPatientResponse resp;
   auto ctx = r.Ctx();
-  if (grpc::Status s = r.accounts()->AssignPatient(ctx.get(), req, &resp); !s.ok()) {
-    return r.Failed(s);
-  }
-  r.out() << *patient_name << " is now assigned to " << *therapist_name << "\n";
+  auto accounts = r.accounts();
+  const grpc::Status s = assign ? accounts->AssignPatient(ctx.get(), req, &resp)
+                                : accounts->UnassignPatient(ctx.get(), req, &resp);
+  if (!s.ok()) return r.Failed(s);
+  r.out() << *patient_name << (assign ? " is now assigned to " : " is no longer assigned to ")
+          << *therapist_name << "\n";
   return kExitOk;
 }
 
@@ -690,7 +696,8 @@ int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, st
   if (group == "session") return SessionCommand(remote);
   if (group == "progress") return Progress(remote);
   if (group == "account") return Account(remote);
-  if (group == "assign") return Assign(remote);
+  if (group == "assign") return Assign(remote, true);
+  if (group == "unassign") return Assign(remote, false);
   if (group == "routine") return Routine(remote);
   return UsageError(err, "unknown command '" + group + "'", kRemoteUsage);
 }

@@ -52,6 +52,20 @@ TEST_CASE("emotionctl: log in and manage accounts and sessions on the server") {
   REQUIRE(ctl.Run("assign tom ann", "", &out) == 0);
   REQUIRE(ctl.Run("patients", "", &out) == 0);
   CHECK(out.find("ann") != std::string::npos);
+  // Tom sees ann until she is unassigned.
+  auto tom_sees = [&] {
+    v1::ListAccountsResponse list;
+    auto ctx = Ctx(server.Login("tom"));
+    REQUIRE(server.accounts()->ListAccounts(ctx.get(), v1::ListAccountsRequest(), &list).ok());
+    return list.accounts_size();
+  };
+  CHECK(tom_sees() == 1);
+  REQUIRE(ctl.Run("unassign tom ann", "", &out) == 0);
+  CHECK(out.find("ann is no longer assigned to tom") != std::string::npos);
+  CHECK(tom_sees() == 0);
+  REQUIRE(ctl.Run("assign tom ann", "", &out) == 0);
+  CHECK(tom_sees() == 1);
+  CHECK(ctl.Run("unassign tom", "", &out) == 2);
   REQUIRE(ctl.Run("session start sun-salutation --patient ann", "", &out) == 0);
   CHECK(out.find("session 1 started (live") != std::string::npos);
   REQUIRE(ctl.Run("sessions ann", "", &out) == 0);

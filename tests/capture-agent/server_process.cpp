@@ -88,4 +88,9 @@ void ServerProcess::CreateAdmin(const std::string& db, const std::string& name, 
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("emotion-server --create-admin failed");
 }
 
+FreshServer::FreshServer() {
+  ServerProcess::CreateAdmin(db, "admin", "admin-password-1");
+  server = std::make_unique<ServerProcess>(db, dir.path().string());
+}
+
 }  // namespace emotion::agent::testing

@@ -4,8 +4,11 @@
 
 #include <sys/types.h>
 
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "temp_dir.h"
 
 namespace emotion::agent::testing {
 
@@ -29,6 +32,16 @@ class ServerProcess {
  private:
   pid_t pid_ = -1;
   int port_ = 0;
+};
+
+// A temporary folder with a database that has the admin ("admin", "admin-password-1"), and
+// emotion-server running on it (a test may stop it and start another on the same port).
+struct FreshServer {
+  emotion::testing::TempDir dir;
+  std::string db = dir.file("x.db");
+  std::unique_ptr<ServerProcess> server;
+  FreshServer();
+  std::string address() const { return server->address(); }
 };
 
 }  // namespace emotion::agent::testing

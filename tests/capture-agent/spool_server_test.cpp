@@ -18,10 +18,10 @@ namespace v1 = emotion::v1;
 using namespace testing;
 
 TEST_CASE("Spool: the server stopped mid-take then started again leaves no gap and no duplicate", "[spool][server]") {
-  emotion::testing::TempDir dir;
-  const std::string db = dir.file("x.db");
-  ServerProcess::CreateAdmin(db, "admin", "admin-password-1");
-  auto server = std::make_unique<ServerProcess>(db, dir.path().string());
+  FreshServer fresh;
+  emotion::testing::TempDir& dir = fresh.dir;
+  const std::string& db = fresh.db;
+  std::unique_ptr<ServerProcess>& server = fresh.server;
   const int port = server->port();
   const std::string address = server->address();
   const Player player = MakePlayerWithSession(address);
@@ -53,10 +53,9 @@ TEST_CASE("Spool: the server stopped mid-take then started again leaves no gap a
 }
 
 TEST_CASE("Spool: the agent restarted resumes after what the server has", "[spool][server]") {
-  emotion::testing::TempDir dir;
-  const std::string db = dir.file("x.db");
-  ServerProcess::CreateAdmin(db, "admin", "admin-password-1");
-  ServerProcess server(db, dir.path().string());
+  FreshServer fresh;
+  emotion::testing::TempDir& dir = fresh.dir;
+  ServerProcess& server = *fresh.server;
   const Player player = MakePlayerWithSession(server.address());
   std::vector<std::string> notices;
   std::mutex mu;
@@ -81,10 +80,9 @@ TEST_CASE("Spool: the agent restarted resumes after what the server has", "[spoo
 }
 
 TEST_CASE("Agent: a calibration request from the client and milestone events reach the simulated player", "[agent][server]") {
-  emotion::testing::TempDir dir;
-  const std::string db = dir.file("x.db");
-  ServerProcess::CreateAdmin(db, "admin", "admin-password-1");
-  ServerProcess server(db, dir.path().string());
+  FreshServer fresh;
+  emotion::testing::TempDir& dir = fresh.dir;
+  ServerProcess& server = *fresh.server;
   const Player player = MakePlayerWithSession(server.address());
   std::vector<std::string> notices;
   std::mutex mu;

@@ -69,10 +69,9 @@ TEST_CASE("Upload: the refused frame named in the server's message is found", "[
 
 TEST_CASE("Upload: frames the server refuses as invalid are skipped with its message and the stream goes on",
           "[upload][server]") {
-  emotion::testing::TempDir dir;
-  const std::string db = dir.file("x.db");
-  ServerProcess::CreateAdmin(db, "admin", "admin-password-1");
-  ServerProcess server(db, dir.path().string());
+  FreshServer fresh;
+  emotion::testing::TempDir& dir = fresh.dir;
+  ServerProcess& server = *fresh.server;
   const Player player = MakePlayerWithSession(server.address());
 
   // A first spool uploads frames 1..5 at 10.0..10.4 s.
@@ -121,10 +120,10 @@ TEST_CASE("Upload: frames the server refuses as invalid are skipped with its mes
 
 TEST_CASE("Upload: a log-in the server no longer takes stops the upload and the spool keeps every frame",
           "[upload][server]") {
-  emotion::testing::TempDir dir;
-  const std::string db = dir.file("x.db");
-  ServerProcess::CreateAdmin(db, "admin", "admin-password-1");
-  auto server = std::make_unique<ServerProcess>(db, dir.path().string());
+  FreshServer fresh;
+  emotion::testing::TempDir& dir = fresh.dir;
+  const std::string& db = fresh.db;
+  std::unique_ptr<ServerProcess>& server = fresh.server;
   const int port = server->port();
   const std::string address = server->address();
   Player player = MakePlayerWithSession(address);
@@ -179,10 +178,9 @@ TEST_CASE("Upload: a log-in the server no longer takes stops the upload and the 
 
 TEST_CASE("Upload: an account that is no player's stops the upload at once with the server's reason",
           "[upload][server]") {
-  emotion::testing::TempDir dir;
-  const std::string db = dir.file("x.db");
-  ServerProcess::CreateAdmin(db, "admin", "admin-password-1");
-  ServerProcess server(db, dir.path().string());
+  FreshServer fresh;
+  emotion::testing::TempDir& dir = fresh.dir;
+  ServerProcess& server = *fresh.server;
   Register(server.address(), "coach1", v1::ROLE_THERAPIST);
   auto accounts = v1::Accounts::NewStub(Channel(server.address()));
   const std::string token = LoginAs(*accounts, "coach1", "coach1-password-1");

@@ -108,17 +108,22 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   return live;
 }
 
+ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::LoadLocked(
+    std::int64_t session_id, std::unique_lock<std::mutex>* lock) {
+  for (;;) {
+    auto live = Load(session_id);
+    if (!live.ok()) return live.status();
+    *lock = std::unique_lock((*live)->mu);
+    if (!(*live)->forgotten) return live;
+    lock->unlock();  // dropped between Load and the lock
+  }
+}
+
 ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
                                                         std::shared_ptr<AgentChannel> agent) {
-  auto live = Load(session_id);
+  std::unique_lock<std::mutex> lock;
+  auto live = LoadLocked(session_id, &lock);
   if (!live.ok()) return live.status();
-  std::unique_lock lock((*live)->mu);
-  while ((*live)->forgotten) {  // dropped between Load and the lock: load it again
-    lock.unlock();
-    live = Load(session_id);
-    if (!live.ok()) return live.status();
-    lock = std::unique_lock((*live)->mu);
-  }
   LiveSession& s = *(*live)->session;
   if (Over(s.record().state)) {
     return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
@@ -147,7 +152,9 @@ ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
   return out;
 }
 
-ApiStatus SessionHub::IngestFrame(Live& live, AgentChannel& agent, const v1::PoseFrame& proto) {
+ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentChannel& agent,
+                                  const v1::PoseFrame& proto) {
+  Live& live = *live_ptr;
   auto frame = FrameFromProto(proto);
   if (!frame.ok()) return frame.status();
   std::unique_lock lock(live.mu);
@@ -193,9 +200,11 @@ ApiStatus SessionHub::IngestFrame(Live& live, AgentChannel& agent, const v1::Pos
     agent.PushReply(std::move(reply));
   }
   if (step->finished) {
-    // The feedback takes a while (up to a second for a long take): not on a gRPC thread.
+    // The feedback takes a while (up to a second for a long take): not on a gRPC thread. The
+    // session's lock goes first: MaybeForget takes mu_ before a session's lock.
+    lock.unlock();
     std::lock_guard hub_lock(mu_);
-    if (auto it = live_.find(s.record().id); it != live_.end()) to_finish_.push_back(it->second);
+    to_finish_.push_back(live_ptr);
     finisher_wake_.notify_one();
   }
   return ApiStatus::Ok();
@@ -277,15 +286,9 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
     queue->Close();
     return std::shared_ptr<Live>();
   }
-  auto live = Load(session_id);
+  std::unique_lock<std::mutex> lock;
+  auto live = LoadLocked(session_id, &lock);
   if (!live.ok()) return live.status();
-  std::unique_lock lock((*live)->mu);
-  while ((*live)->forgotten) {
-    lock.unlock();
-    live = Load(session_id);
-    if (!live.ok()) return live.status();
-    lock = std::unique_lock((*live)->mu);
-  }
   v1::WatchEvent event;
   event.set_session_time_s((*live)->session->last_time_s());
   ToProto((*live)->session->record(), event.mutable_session());

@@ -4,7 +4,8 @@
 // streams write them without anyone waiting (channels.h). The writer thread reports what is
 // durable; a ticker sends the acks. Every session has its own lock, so sessions never wait for
 // each other, and no write to a slow stream holds up anything else.
-// Thread-safe. Permission checks are the caller's (the services) business.
+// Thread-safe; where both are held, the hub's mutex comes before a session's. Permission checks
+// are the caller's (the services) business.
 #pragma once
 
 #include <chrono>
@@ -59,7 +60,8 @@ class SessionHub {
   // FAILED_PRECONDITION for a finished or ended session, UNAVAILABLE while shutting down.
   ApiResult<Attached> AttachAgent(std::int64_t session_id, std::shared_ptr<AgentChannel> agent);
   // One frame from the agent. INVALID_ARGUMENT ends the stream (the handler's job).
-  ApiStatus IngestFrame(Live& live, AgentChannel& agent, const v1::PoseFrame& frame);
+  ApiStatus IngestFrame(const std::shared_ptr<Live>& live, AgentChannel& agent,
+                        const v1::PoseFrame& frame);
   void ReportSensors(Live& live, const v1::SensorStatusReport& report);
   // The stream ended: an active session becomes interrupted (resumable).
   void DetachAgent(Live& live, AgentChannel& agent);
@@ -89,6 +91,10 @@ class SessionHub {
 
  private:
   ApiResult<std::shared_ptr<Live>> Load(std::int64_t session_id);
+  // Load, then the session's lock in *lock; loads again if the session was forgotten between
+  // the two.
+  ApiResult<std::shared_ptr<Live>> LoadLocked(std::int64_t session_id,
+                                              std::unique_lock<std::mutex>* lock);
   void Finish(Live& live, std::unique_lock<std::mutex>& lock);
   void Broadcast(Live& live, const v1::WatchEvent& event, bool essential);
   void BroadcastSession(Live& live);

@@ -222,7 +222,7 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
   ApiStatus Handle() {
     switch (message_.body_case()) {
       case v1::IngestMessage::kFrame:
-        return hub_.IngestFrame(*live_, *channel_, message_.frame());
+        return hub_.IngestFrame(live_, *channel_, message_.frame());
       case v1::IngestMessage::kSensors:
         if (message_.sensors().sensors_size() > kMaxSensorReports) {
           return ApiStatus::InvalidArgument("a sensor report lists at most 64 sensors");

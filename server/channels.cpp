@@ -28,11 +28,6 @@ void StreamQueue::Close(ApiStatus status, bool discard) {
   if (wake) writer_->Wake();
 }
 
-bool StreamQueue::closed() const {
-  std::lock_guard lock(mu_);
-  return closed_;
-}
-
 ApiStatus StreamQueue::closing_status() const {
   std::lock_guard lock(mu_);
   return closing_status_;
@@ -89,11 +84,6 @@ Pull WatchQueue::Next(v1::WatchEvent* out) {
   *out = std::move(item.event);
   out->set_frames_dropped(dropped_);
   return Pull::kItem;
-}
-
-std::uint64_t WatchQueue::dropped() const {
-  std::lock_guard lock(mu_);
-  return dropped_;
 }
 
 void WatchQueue::Discard() {

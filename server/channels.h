@@ -40,7 +40,6 @@ class StreamQueue {
   // No more messages after those queued; the stream then finishes with `status`. `discard`: drop
   // what is queued too (the stream is cut off). The first close's status wins.
   void Close(ApiStatus status = ApiStatus::Ok(), bool discard = false);
-  bool closed() const;
   // The status to finish the stream with, once Next returned kClosed.
   ApiStatus closing_status() const;
 
@@ -74,7 +73,6 @@ class WatchQueue final : public StreamQueue {
   void PushEssential(v1::WatchEvent event);
   // The writer only.
   Pull Next(v1::WatchEvent* out);
-  std::uint64_t dropped() const;
 
  private:
   struct Item {

@@ -80,6 +80,33 @@ TEST_CASE("CRC-32 gives the IEEE check value", "[take_file]") {
   CHECK(Crc32("123456789") == 0xCBF43926u);
   CHECK(Crc32("") == 0u);
   CHECK(Crc32("a") == 0xE8B7BE43u);
+  CHECK(Crc32("The quick brown fox jumps over the lazy dog") == 0x414FA339u);
+}
+
+TEST_CASE("CRC-32 eight bytes a step agrees with the bit-by-bit definition", "[take_file]") {
+  // Every length 0-40 at every start 0-7, so the eight-byte loop and the byte tail both run,
+  // from aligned and unaligned addresses.
+  std::string bytes;
+  std::uint32_t x = 12345;
+  for (int i = 0; i < 48; ++i) {
+    x = x * 1103515245u + 12345u;
+    bytes.push_back(static_cast<char>(x >> 24));
+  }
+  const auto bitwise = [](std::string_view b) {
+    std::uint32_t c = 0xFFFFFFFFu;
+    for (char ch : b) {
+      c ^= static_cast<unsigned char>(ch);
+      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    }
+    return c ^ 0xFFFFFFFFu;
+  };
+  for (std::size_t start = 0; start < 8; ++start) {
+    for (std::size_t n = 0; n <= 40; ++n) {
+      const std::string_view part = std::string_view(bytes).substr(start, n);
+      INFO("start " << start << ", length " << n);
+      CHECK(Crc32(part) == bitwise(part));
+    }
+  }
 }
 
 TEST_CASE("a random take round-trips bit for bit in memory and on disk", "[take_file]") {

@@ -1,8 +1,37 @@
 #include "channels.h"
 
+#include <google/protobuf/arena.h>
+
 #include <algorithm>
+#include <array>
+#include <cstddef>
 
 namespace emotion::server {
+
+namespace {
+
+// The arena's first block is part of the same allocation. 2 KiB holds a live frame's event (the
+// player's and the expert's poses and the gate); a larger event (a session, the feedback) takes
+// more blocks from the heap.
+struct EventArena {
+  static google::protobuf::ArenaOptions Options(EventArena* self) {
+    google::protobuf::ArenaOptions o;
+    o.initial_block = self->block.data();
+    o.initial_block_size = self->block.size();
+    return o;
+  }
+  EventArena() : arena(Options(this)) {}
+  alignas(std::max_align_t) std::array<char, 2048> block;
+  google::protobuf::Arena arena;  // after block: destroyed first
+};
+
+}  // namespace
+
+std::shared_ptr<v1::WatchEvent> NewWatchEvent() {
+  auto holder = std::make_shared<EventArena>();
+  v1::WatchEvent* event = google::protobuf::Arena::CreateMessage<v1::WatchEvent>(&holder->arena);
+  return std::shared_ptr<v1::WatchEvent>(std::move(holder), event);  // shares the arena's life
+}
 
 void StreamQueue::Attach(StreamWriter* writer) {
   bool wake;
@@ -71,18 +100,24 @@ void WatchQueue::Push(Item item) {
   if (wake) writer_->Wake();
 }
 
-void WatchQueue::PushFrame(v1::WatchEvent event) { Push({true, std::move(event)}); }
+void WatchQueue::PushFrame(WatchEventPtr event) { Push({true, std::move(event)}); }
 
-void WatchQueue::PushEssential(v1::WatchEvent event) { Push({false, std::move(event)}); }
+void WatchQueue::PushEssential(WatchEventPtr event) { Push({false, std::move(event)}); }
 
-Pull WatchQueue::Next(v1::WatchEvent* out) {
+Pull WatchQueue::Next(WatchEventPtr* out) {
   std::lock_guard lock(mu_);
   if (items_.empty()) return Idle();
   Item item = std::move(items_.front());
   items_.pop_front();
   if (item.droppable) --frames_;
-  *out = std::move(item.event);
-  out->set_frames_dropped(dropped_);
+  if (dropped_ == 0) {
+    *out = std::move(item.event);
+  } else {
+    auto copy = NewWatchEvent();
+    copy->CopyFrom(*item.event);
+    copy->set_frames_dropped(dropped_);
+    *out = std::move(copy);
+  }
   return Pull::kItem;
 }
 

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <mutex>
 #include <optional>
 
@@ -14,6 +15,14 @@
 #include "emotion/v1/sessions.pb.h"
 
 namespace emotion::server {
+
+// A watch event is built once and shared, unchanged, by every watcher of its session (and held by
+// each stream until its write is done).
+using WatchEventPtr = std::shared_ptr<const v1::WatchEvent>;
+
+// A new, empty event in an arena of its own: building a frame's event (two poses and the gate's
+// ten segments) then costs one allocation instead of one per message in it, and freeing it one.
+std::shared_ptr<v1::WatchEvent> NewWatchEvent();
 
 // What a queue needs of the stream it feeds.
 class StreamWriter {
@@ -69,15 +78,16 @@ class WatchQueue final : public StreamQueue {
       : frame_capacity_(frame_capacity == 0 ? 1 : frame_capacity),
         essential_capacity_(essential_capacity) {}
 
-  void PushFrame(v1::WatchEvent event);
-  void PushEssential(v1::WatchEvent event);
-  // The writer only.
-  Pull Next(v1::WatchEvent* out);
+  void PushFrame(WatchEventPtr event);
+  void PushEssential(WatchEventPtr event);
+  // The writer only. The event as pushed, or, once this watcher has lost frames, a copy that
+  // says how many.
+  Pull Next(WatchEventPtr* out);
 
  private:
   struct Item {
     bool droppable;
-    v1::WatchEvent event;
+    WatchEventPtr event;
   };
   bool Empty() const override { return items_.empty(); }
   void Discard() override;

@@ -180,23 +180,23 @@ ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentCh
 
   if (!live.watchers.empty()) {
     // One message per frame, whatever it produced (sessions.proto, WatchEvent).
-    v1::WatchEvent event;
-    event.set_session_time_s(stored.time_s);
-    *event.mutable_player() = proto;
+    auto event = NewWatchEvent();
+    event->set_session_time_s(stored.time_s);
+    *event->mutable_player() = proto;
     if (step->has_expert) {
-      ToProto(step->expert_frame + 1, s.expert().frames[step->expert_frame], event.mutable_expert());
+      ToProto(step->expert_frame + 1, s.expert().frames[step->expert_frame], event->mutable_expert());
     }
     const bool gate = step->gate && step->gate_due;
-    if (gate) ToProto(*step->gate, event.mutable_gate());
-    Broadcast(live, event, gate && step->gate_changed);
+    if (gate) ToProto(*step->gate, event->mutable_gate());
+    Broadcast(live, std::move(event), gate && step->gate_changed);
   }
   for (const CoachEvent& e : step->events) {
     v1::IngestReply reply;
     ToProto(e, reply.mutable_milestone());
-    v1::WatchEvent event;
-    event.set_session_time_s(stored.time_s);
-    *event.mutable_milestone() = reply.milestone();
-    Broadcast(live, event, true);
+    auto event = NewWatchEvent();
+    event->set_session_time_s(stored.time_s);
+    *event->mutable_milestone() = reply.milestone();
+    Broadcast(live, std::move(event), true);
     agent.PushReply(std::move(reply));
   }
   if (step->finished) {
@@ -233,10 +233,10 @@ void SessionHub::Finish(Live& live, std::unique_lock<std::mutex>& lock) {
   }
   BroadcastSession(live);
   if (feedback.ok() && stored.ok()) {
-    v1::WatchEvent event;
-    event.set_session_time_s(s.last_time_s());
-    event.set_feedback_json(feedback->json);
-    Broadcast(live, event, true);
+    auto event = NewWatchEvent();
+    event->set_session_time_s(s.last_time_s());
+    event->set_feedback_json(feedback->json);
+    Broadcast(live, std::move(event), true);
   }
   for (auto& w : live.watchers) w->Close();
   live.watchers.clear();
@@ -244,10 +244,10 @@ void SessionHub::Finish(Live& live, std::unique_lock<std::mutex>& lock) {
 
 void SessionHub::ReportSensors(Live& live, const v1::SensorStatusReport& report) {
   std::lock_guard lock(live.mu);
-  v1::WatchEvent event;
-  event.set_session_time_s(live.session->last_time_s());
-  *event.mutable_sensors() = report;
-  Broadcast(live, event, false);
+  auto event = NewWatchEvent();
+  event->set_session_time_s(live.session->last_time_s());
+  *event->mutable_sensors() = report;
+  Broadcast(live, std::move(event), false);
 }
 
 void SessionHub::DetachAgent(Live& live, AgentChannel& agent) {
@@ -275,13 +275,13 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
   if (!record.ok()) return record.status();
   if (Over(record->state)) {
     // Nothing runs any more: tell what there is and close.
-    v1::WatchEvent event;
-    ToProto(*record, event.mutable_session());
-    queue->PushEssential(event);
+    auto event = NewWatchEvent();
+    ToProto(*record, event->mutable_session());
+    queue->PushEssential(std::move(event));
     if (auto feedback = store_.GetFeedback(session_id); feedback.ok()) {
-      event.Clear();
-      event.set_feedback_json(feedback->json);
-      queue->PushEssential(event);
+      auto last = NewWatchEvent();
+      last->set_feedback_json(feedback->json);
+      queue->PushEssential(std::move(last));
     }
     queue->Close();
     return std::shared_ptr<Live>();
@@ -289,10 +289,10 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
   std::unique_lock<std::mutex> lock;
   auto live = LoadLocked(session_id, &lock);
   if (!live.ok()) return live.status();
-  v1::WatchEvent event;
-  event.set_session_time_s((*live)->session->last_time_s());
-  ToProto((*live)->session->record(), event.mutable_session());
-  queue->PushEssential(event);
+  auto event = NewWatchEvent();
+  event->set_session_time_s((*live)->session->last_time_s());
+  ToProto((*live)->session->record(), event->mutable_session());
+  queue->PushEssential(std::move(event));
   if (Over((*live)->session->record().state)) {
     queue->Close();
   } else {
@@ -394,7 +394,7 @@ void SessionHub::Shutdown() {
   }
 }
 
-void SessionHub::Broadcast(Live& live, const v1::WatchEvent& event, bool essential) {
+void SessionHub::Broadcast(Live& live, WatchEventPtr event, bool essential) {
   for (auto& w : live.watchers) {
     if (essential) {
       w->PushEssential(event);
@@ -405,10 +405,10 @@ void SessionHub::Broadcast(Live& live, const v1::WatchEvent& event, bool essenti
 }
 
 void SessionHub::BroadcastSession(Live& live) {
-  v1::WatchEvent event;
-  event.set_session_time_s(live.session->last_time_s());
-  ToProto(live.session->record(), event.mutable_session());
-  Broadcast(live, event, true);
+  auto event = NewWatchEvent();
+  event->set_session_time_s(live.session->last_time_s());
+  ToProto(live.session->record(), event->mutable_session());
+  Broadcast(live, std::move(event), true);
 }
 
 }  // namespace emotion::server

@@ -96,7 +96,7 @@ class SessionHub {
   ApiResult<std::shared_ptr<Live>> LoadLocked(std::int64_t session_id,
                                               std::unique_lock<std::mutex>* lock);
   void Finish(Live& live, std::unique_lock<std::mutex>& lock);
-  void Broadcast(Live& live, const v1::WatchEvent& event, bool essential);
+  void Broadcast(Live& live, WatchEventPtr event, bool essential);
   void BroadcastSession(Live& live);
   void RunAckTicker();
   void RunFinisher();  // computes and stores the feedback of sessions that finished

@@ -134,11 +134,18 @@ class Refused final : public Reactor {
 // The writer side of a stream fed by a StreamQueue (channels.h): called when the queue woke it or
 // a write completed, it writes the next message or finishes the stream. Finish is the last thing
 // it does: the reactor may be gone once it returns.
+// What a stream writes from its slot: the message itself, or the shared event it holds.
+template <typename Message>
+const Message* Written(const Message* message) {
+  return message;
+}
+inline const v1::WatchEvent* Written(const WatchEventPtr* event) { return event->get(); }
+
 template <typename Reactor, typename Queue, typename Message>
 void WriteNext(Reactor& reactor, Queue& queue, Message* message) {
   switch (queue.Next(message)) {
     case Pull::kItem:
-      reactor.StartWrite(message);
+      reactor.StartWrite(Written(message));
       return;
     case Pull::kIdle:
       return;
@@ -295,7 +302,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchEvent>, publ
   SessionHub& hub_;
   std::shared_ptr<WatchQueue> queue_;
   std::shared_ptr<SessionHub::Live> live_;
-  v1::WatchEvent event_;
+  WatchEventPtr event_;  // the one being written
 };
 
 // What a playback stream sends, in order: the session, then each frame at its own time on the

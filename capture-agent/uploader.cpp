@@ -7,6 +7,7 @@
 #include <cstring>
 #include <future>
 
+#include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 
 namespace emotion::agent {
@@ -163,6 +164,7 @@ void Uploader::Run() {
       ssl.pem_root_certs = options_.ca_pem;
       credentials = grpc::SslCredentials(ssl);
     }
+    v1::DisableMutexDeadlockDetection();
     auto channel = grpc::CreateChannel(options_.server, credentials);
     auto stub = v1::Sessions::NewStub(channel);
 

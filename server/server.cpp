@@ -4,14 +4,13 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 
-#include <absl/synchronization/mutex.h>
-
 #include <condition_variable>
 #include <cstdio>
 #include <fstream>
 #include <mutex>
 #include <sstream>
 
+#include "emotion/v1/mutex_checks.h"
 #include "services.h"
 #include "store.h"
 
@@ -75,10 +74,7 @@ struct Server::Impl {
 
 ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   if (ApiStatus s = CheckListenAddress(options); !s.ok()) return s;
-  // Debian builds Abseil with its mutex deadlock detection on, which gRPC's locks then pay for
-  // on every call (a lock-order graph update per acquisition): about 3% of the server's time
-  // under load (docs/benchmarks.md, "Server"). Our own locks are std::mutex and unaffected.
-  absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
+  v1::DisableMutexDeadlockDetection();
   auto impl = std::make_unique<Impl>();
   impl->options = options;
   Store::Options store_options;

@@ -14,6 +14,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <csignal>
 
@@ -24,13 +25,16 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <fstream>
 #include <future>
 #include <mutex>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "emotion/v1/accounts.grpc.pb.h"
+#include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "child_server.h"
 #include "server.h"
@@ -227,6 +231,37 @@ class Agent final : public grpc::ClientBidiReactor<v1::IngestMessage, v1::Ingest
   Done done_;
 };
 
+// Processor time so far of this process and of the server child (0 without one).
+struct CpuTimes {
+  double self_s = 0;
+  double server_s = 0;
+};
+CpuTimes Sample(pid_t server) {
+  CpuTimes t;
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  t.self_s = static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+             static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
+  if (server > 0) {
+    // /proc/PID/stat: utime and stime are fields 14 and 15, in clock ticks, after the command
+    // name in parentheses (which may hold spaces).
+    std::ifstream in("/proc/" + std::to_string(server) + "/stat");
+    std::string line;
+    std::getline(in, line);
+    const auto close = line.rfind(')');
+    if (close != std::string::npos) {
+      std::istringstream fields(line.substr(close + 2));
+      std::string field;
+      double ticks = 0;
+      for (int i = 3; i <= 15 && fields >> field; ++i) {
+        if (i >= 14) ticks += std::atof(field.c_str());
+      }
+      t.server_s = ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+    }
+  }
+  return t;
+}
+
 double Percentile(std::vector<double>& v, double p) {
   if (v.empty()) return 0;
   const auto k = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1));
@@ -237,6 +272,7 @@ double Percentile(std::vector<double>& v, double p) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  v1::DisableMutexDeadlockDetection();  // as the agent and the client do
   int sessions = 200;
   double seconds = 10;
   double rate_hz = 100;
@@ -369,6 +405,7 @@ int main(int argc, char** argv) {
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / rate_hz));
   const auto begin = Clock::now();
+  const CpuTimes steady_begin = Sample(child ? child->pid() : 0);
   std::vector<std::uint64_t> next(loads.size(), 1);
   std::size_t remaining = loads.size();
   while (remaining > 0) {
@@ -385,6 +422,7 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   const double elapsed = std::chrono::duration<double>(Clock::now() - begin).count();
+  const CpuTimes steady_end = Sample(child ? child->pid() : 0);
 
   // Wait (bounded) for the last acks and the last frames to reach the watchers, then close.
   const auto deadline = Clock::now() + std::chrono::seconds(10);
@@ -437,6 +475,21 @@ int main(int argc, char** argv) {
                 sent ? server / static_cast<double>(sent) * 1e6 : 0.0, mine);
   } else {
     std::printf("processor time: server and generator %.1f s\n", mine);
+  }
+  // While the frames streamed (set-up and log-ins left out): the cost of a frame, and how much of
+  // the machine's cores the two took.
+  if (sent > 0) {
+    const double n = static_cast<double>(sent);
+    const double server = steady_end.server_s - steady_begin.server_s;
+    const double generator = steady_end.self_s - steady_begin.self_s;
+    if (child) {
+      std::printf("while streaming: server %.0f us per frame (%.2f cores), generator %.0f us per "
+                  "frame (%.2f cores)\n",
+                  server / n * 1e6, server / elapsed, generator / n * 1e6, generator / elapsed);
+    } else {
+      std::printf("while streaming: server and generator %.0f us per frame (%.2f cores)\n",
+                  generator / n * 1e6, generator / elapsed);
+    }
   }
   return 0;
 }

@@ -20,6 +20,7 @@ class ChildServer {
   ~ChildServer();  // SIGKILLs it if still running
 
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
   std::shared_ptr<grpc::Channel> channel() const;
   void Kill(int signal);
   // Waits for the process to end; its exit status as from waitpid (-1 on failure).

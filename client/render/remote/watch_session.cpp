@@ -15,6 +15,7 @@
 #include "emotion/routine.h"
 #include "emotion/token_file.h"
 #include "emotion/v1/history.grpc.pb.h"
+#include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/names.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "model/offline.h"
@@ -45,6 +46,7 @@ Result<std::string> ReadFileBounded(const std::string& path, std::size_t max_byt
 }
 
 std::shared_ptr<grpc::Channel> MakeChannel(const RemoteOptions& o, const std::string& server, Status& status) {
+  v1::DisableMutexDeadlockDetection();
   if (o.ca_file.empty()) return grpc::CreateChannel(server, grpc::InsecureChannelCredentials());
   Result<std::string> pem = ReadFileBounded(o.ca_file, 1 << 20);
   if (!pem.ok()) {

@@ -208,7 +208,12 @@ ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch) {
     if (Status s = update->Run(); !s.ok()) return s;
 
     Tail& tail = tails_[session_id];
-    if (tail.sequences.empty()) tail.first_sequence = p.sequences.front();
+    if (tail.sequences.empty()) {
+      tail.first_sequence = p.sequences.front();
+      // Filled a commit at a time up to kCompactFrames and a commit's worth beyond: grown once.
+      tail.sequences.reserve(kCompactFrames + p.sequences.size());
+      tail.frames.reserve(kCompactFrames + p.frames.size());
+    }
     tail.sequences.insert(tail.sequences.end(), p.sequences.begin(), p.sequences.end());
     tail.frames.insert(tail.frames.end(), p.frames.begin(), p.frames.end());
     if (tail.frames.size() >= kCompactFrames) {

@@ -13,6 +13,7 @@ add_library(emotion_server_lib STATIC
   ingest_writer.cpp
   live_session.cpp
   channels.cpp
+  routine_cache.cpp
   session_hub.cpp
   proto_convert.cpp
   grpc_status.cpp

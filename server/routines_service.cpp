@@ -3,40 +3,40 @@
 #include "grpc_status.h"
 #include "live_session.h"
 #include "proto_convert.h"
+#include "routine_cache.h"
 #include "services.h"
 
 namespace emotion::server {
 
 namespace {
 
-ApiStatus ListRoutines(Store& store, const Caller& caller, const v1::ListRoutinesRequest& req,
-                       v1::ListRoutinesResponse* out) {
+ApiStatus ListRoutines(Store& store, RoutineCache& routines, const Caller& caller,
+                       const v1::ListRoutinesRequest& req, v1::ListRoutinesResponse* out) {
   std::optional<std::int64_t> patient;
   if (req.patient_id() != 0) {
     auto p = PatientFor(store, caller, req.patient_id());
     if (!p.ok()) return p.status();
     patient = *p;
   }
-  auto routines = store.ListRoutines(patient);
-  if (!routines.ok()) return routines.status();
-  for (const RoutineRecord& r : *routines) {
-    auto full = store.GetRoutine(r.id);
-    if (!full.ok()) return full.status();
-    auto parsed = ParseStoredRoutine(*full);
+  auto listed = store.ListRoutines(patient);
+  if (!listed.ok()) return listed.status();
+  for (const RoutineRecord& r : *listed) {
+    auto parsed = routines.Get(r.id);
     if (!parsed.ok()) return parsed.status();
-    ToProto(parsed->routine, *parsed->expert, out->add_routines());
+    ToProto((*parsed)->routine, *(*parsed)->expert, out->add_routines());
   }
   return ApiStatus::Ok();
 }
 
-ApiStatus GetRoutine(Store& store, const v1::GetRoutineRequest& req, v1::Routine* out) {
+ApiStatus GetRoutine(Store& store, RoutineCache& routines, const v1::GetRoutineRequest& req,
+                     v1::Routine* out) {
   if (req.id().empty()) return ApiStatus::InvalidArgument("routine id is empty");
   if (req.id().size() > 64) return ApiStatus::InvalidArgument("routine id is longer than 64");
-  auto record = store.GetRoutine(req.id());
+  auto record = store.GetRoutine(req.id());  // the expert take's bytes go out as stored
   if (!record.ok()) return record.status();
-  auto parsed = ParseStoredRoutine(*record);
+  auto parsed = routines.Get(req.id());
   if (!parsed.ok()) return parsed.status();
-  ToProto(parsed->routine, *parsed->expert, out);
+  ToProto((*parsed)->routine, *(*parsed)->expert, out);
   out->set_expert_take(record->expert_take);
   out->set_source_text(record->source_text);
   return ApiStatus::Ok();
@@ -100,14 +100,14 @@ grpc::Status RoutinesService::ListRoutines(grpc::ServerContext* ctx,
                                            v1::ListRoutinesResponse* out) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
-  return ToGrpcStatus(server::ListRoutines(store_, *caller, *req, out));
+  return ToGrpcStatus(server::ListRoutines(store_, routines_, *caller, *req, out));
 }
 
 grpc::Status RoutinesService::GetRoutine(grpc::ServerContext* ctx,
                                          const v1::GetRoutineRequest* req, v1::Routine* out) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
-  return ToGrpcStatus(server::GetRoutine(store_, *req, out));
+  return ToGrpcStatus(server::GetRoutine(store_, routines_, *req, out));
 }
 
 grpc::Status RoutinesService::UploadRoutine(grpc::ServerContext* ctx,

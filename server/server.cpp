@@ -59,6 +59,7 @@ ApiStatus CheckListenAddress(const ServerOptions& options) {
 struct Server::Impl {
   ServerOptions options;
   std::unique_ptr<Store> store;
+  std::unique_ptr<RoutineCache> routine_cache;  // before the hub and the services that use it
   std::unique_ptr<SessionHub> hub;
   std::unique_ptr<IngestWriter> writer;
   std::unique_ptr<AccountsService> accounts;
@@ -86,7 +87,8 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   auto store = Store::Open(store_options);
   if (!store.ok()) return store.status();
   impl->store = std::move(*store);
-  impl->hub = std::make_unique<SessionHub>(*impl->store, options.hub);
+  impl->routine_cache = std::make_unique<RoutineCache>(*impl->store);
+  impl->hub = std::make_unique<SessionHub>(*impl->store, *impl->routine_cache, options.hub);
   IngestWriter::Options writer_options;
   writer_options.path = options.db_path;
   writer_options.synchronous_full = options.synchronous_full;
@@ -101,8 +103,10 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   ServiceOptions service_options;
   service_options.allow_self_registration = options.allow_self_registration;
   impl->accounts = std::make_unique<AccountsService>(*impl->store, service_options);
-  impl->routines = std::make_unique<RoutinesService>(*impl->store, service_options);
-  impl->sessions = std::make_unique<SessionsService>(*impl->store, *impl->hub);
+  impl->routines =
+      std::make_unique<RoutinesService>(*impl->store, *impl->routine_cache, service_options);
+  impl->sessions =
+      std::make_unique<SessionsService>(*impl->store, *impl->hub, *impl->routine_cache);
   impl->history = std::make_unique<HistoryService>(*impl->store);
 
   std::shared_ptr<grpc::ServerCredentials> credentials;

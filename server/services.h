@@ -43,7 +43,8 @@ class AccountsService final : public v1::Accounts::Service {
 
 class RoutinesService final : public v1::Routines::Service {
  public:
-  RoutinesService(Store& store, const ServiceOptions& options) : store_(store), options_(options) {}
+  RoutinesService(Store& store, RoutineCache& routines, const ServiceOptions& options)
+      : store_(store), routines_(routines), options_(options) {}
   grpc::Status ListRoutines(grpc::ServerContext*, const v1::ListRoutinesRequest*,
                             v1::ListRoutinesResponse*) override;
   grpc::Status GetRoutine(grpc::ServerContext*, const v1::GetRoutineRequest*,
@@ -55,6 +56,7 @@ class RoutinesService final : public v1::Routines::Service {
 
  private:
   Store& store_;
+  RoutineCache& routines_;
   ServiceOptions options_;
 };
 
@@ -66,7 +68,8 @@ using SessionsBase = v1::Sessions::WithCallbackMethod_Ingest<
 
 class SessionsService final : public SessionsBase {
  public:
-  SessionsService(Store& store, SessionHub& hub) : store_(store), hub_(hub) {}
+  SessionsService(Store& store, SessionHub& hub, RoutineCache& routines)
+      : store_(store), hub_(hub), routines_(routines) {}
   grpc::Status StartSession(grpc::ServerContext*, const v1::StartSessionRequest*,
                             v1::Session*) override;
   grpc::Status GetCurrentSession(grpc::ServerContext*, const v1::GetCurrentSessionRequest*,
@@ -99,6 +102,7 @@ class SessionsService final : public SessionsBase {
  private:
   Store& store_;
   SessionHub& hub_;
+  RoutineCache& routines_;
   PlaybackRegistry playbacks_;
 };
 

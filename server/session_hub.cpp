@@ -90,17 +90,11 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   if (auto it = live_.find(session_id); it != live_.end()) return it->second;
   auto record = store_.GetSession(session_id);
   if (!record.ok()) return record.status();
-  std::shared_ptr<const ParsedRoutine>& routine = routines_[record->routine_id];
-  if (!routine) {
-    auto routine_record = store_.GetRoutine(record->routine_id);
-    if (!routine_record.ok()) return routine_record.status();
-    auto parsed = ParseStoredRoutine(*routine_record);
-    if (!parsed.ok()) return parsed.status();
-    routine = std::make_shared<const ParsedRoutine>(std::move(*parsed));
-  }
+  auto routine = routines_.Get(record->routine_id);
+  if (!routine.ok()) return routine.status();
   auto stored = store_.ReadTake(session_id, 0, 0);
   if (!stored.ok()) return stored.status();
-  auto session = LiveSession::Create(*record, routine->routine, routine->expert, *stored);
+  auto session = LiveSession::Create(*record, (*routine)->routine, (*routine)->expert, *stored);
   if (!session.ok()) return session.status();
   auto live = std::make_shared<Live>();
   live->session = std::move(*session);

@@ -21,6 +21,7 @@
 #include "channels.h"
 #include "ingest_writer.h"
 #include "live_session.h"
+#include "routine_cache.h"
 #include "store.h"
 
 namespace emotion::server {
@@ -43,7 +44,8 @@ class SessionHub {
     bool forgotten = false;  // dropped from the hub's map: load the session again
   };
 
-  SessionHub(Store& store, Options options) : store_(store), options_(options) {}
+  SessionHub(Store& store, RoutineCache& routines, Options options)
+      : store_(store), routines_(routines), options_(options) {}
   ~SessionHub();  // Shutdown()
   SessionHub(const SessionHub&) = delete;
   SessionHub& operator=(const SessionHub&) = delete;
@@ -105,6 +107,7 @@ class SessionHub {
   void MaybeForget(std::int64_t session_id);
 
   Store& store_;
+  RoutineCache& routines_;
   Options options_;
   IngestWriter* writer_ = nullptr;
   mutable std::mutex mu_;
@@ -116,7 +119,6 @@ class SessionHub {
   std::map<std::int64_t, std::shared_ptr<Live>> live_;
   // Routines never change once stored (an upload with a known id is refused), so each is parsed
   // and its expert take decoded once.
-  std::map<std::string, std::shared_ptr<const ParsedRoutine>> routines_;
   bool shutting_down_ = false;
 };
 

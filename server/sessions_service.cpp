@@ -314,16 +314,15 @@ struct PlaybackScript {
   bool expert = false;
 };
 
-ApiResult<PlaybackScript> LoadPlayback(Store& store, const SessionRecord& session) {
+ApiResult<PlaybackScript> LoadPlayback(Store& store, RoutineCache& routines,
+                                       const SessionRecord& session) {
   PlaybackScript script;
   script.session = session;
   script.expert = session.mode == SessionMode::kExpertPlayback;
   if (script.expert) {
-    auto record = store.GetRoutine(session.routine_id);
-    if (!record.ok()) return record.status();
-    auto parsed = ParseStoredRoutine(*record);
+    auto parsed = routines.Get(session.routine_id);
     if (!parsed.ok()) return parsed.status();
-    script.take = *parsed->expert;
+    script.take = *(*parsed)->expert;
     for (std::size_t i = 0; i < script.take.frames.size(); ++i) script.sequences.push_back(i + 1);
   } else {
     auto frames = store.ReadTake(session.source_session_id, 0, 0);
@@ -481,7 +480,7 @@ grpc::ServerWriteReactor<v1::WatchEvent>* SessionsService::Watch(
   if (!session.ok()) return new Failed(session.status());
   if (session->mode == SessionMode::kExpertPlayback ||
       session->mode == SessionMode::kPlayerPlayback) {
-    auto script = LoadPlayback(store_, *session);
+    auto script = LoadPlayback(store_, routines_, *session);
     if (!script.ok()) return new Failed(script.status());
     return new PlaybackReactor(context, store_, playbacks_, std::move(*script));
   }

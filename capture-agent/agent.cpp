@@ -82,7 +82,9 @@ bool Agent::Drain(std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   while (Clock::now() < deadline) {
     if (spool_->unacknowledged() == 0) return true;
-    if (uploader_->state() == LinkState::kRefused) return false;  // the upload has stopped
+    const LinkState link = uploader_->state();
+    // The upload has stopped; a new log-in would take longer than a drain should wait.
+    if (link == LinkState::kRefused || link == LinkState::kAwaitingLogIn) return false;
     // Acks arrive on the uploader's thread; they are few, so a short poll is enough here.
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }

@@ -189,6 +189,7 @@ int main(int argc, char** argv) {
     UploaderOptions up;
     up.server = server.empty() ? login->server : server;
     up.token = login->token;
+    up.token_file = login_path;  // a refused log-in waits for the next `emotionctl login`
     up.agent_id = Hostname();
     if (!ca_file.empty()) {
       // A CA certificate is a few KiB; anything much larger is not one.

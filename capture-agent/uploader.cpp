@@ -7,6 +7,7 @@
 #include <cstring>
 #include <future>
 
+#include "emotion/token_file.h"
 #include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 
@@ -21,6 +22,7 @@ const char* LinkStateName(LinkState s) {
     case LinkState::kStreaming: return "streaming";
     case LinkState::kBackingOff: return "reconnecting";
     case LinkState::kRefused: return "log-in refused, upload stopped";
+    case LinkState::kAwaitingLogIn: return "log-in refused, waiting for a new log-in";
   }
   return "?";
 }
@@ -144,18 +146,38 @@ void Uploader::Run() {
     impl_->last_notice = text;
     if (callbacks_.notice) callbacks_.notice(text);
   };
-  auto refused_log_in = [&](const grpc::Status& st) {
-    state_ = LinkState::kRefused;
-    notice("the server refused this log-in (" + st.error_message() +
-           "): the upload stops. Recording goes on into the spool " + spool_.path() +
-           ", which keeps every frame: log in again as the player (`emotionctl login`) and restart the agent, "
-           "and it uploads them");
-  };
   auto wait = [this](std::chrono::milliseconds d) {
     std::unique_lock lock(impl_->mu);
     impl_->cv.wait_for(lock, d, [this] { return stop_.load(); });
   };
-  const std::string bearer = "Bearer " + options_.token;
+  std::string token = options_.token;
+  std::string bearer = "Bearer " + token;
+  // The server refused the token. Without a token file the upload is over (false). With one,
+  // waits until the file holds another token, then goes on with it (true; false when stopped).
+  auto refused_log_in = [&](const grpc::Status& st) {
+    const std::string kept = "Recording goes on into the spool " + spool_.path() + ", which keeps every frame";
+    if (options_.token_file.empty()) {
+      state_ = LinkState::kRefused;
+      notice("the server refused this log-in (" + st.error_message() + "): the upload stops. " + kept +
+             ": log in again as the player (`emotionctl login`) and restart the agent, and it uploads them");
+      return false;
+    }
+    state_ = LinkState::kAwaitingLogIn;
+    notice("the server refused this log-in (" + st.error_message() + "): the upload waits. " + kept +
+           ": log in again as the player (`emotionctl login`), and the agent uploads them as soon as " +
+           options_.token_file + " has the new log-in");
+    while (!stop_) {
+      wait(options_.token_file_poll);
+      Result<Login> login = ReadTokenFile(options_.token_file);
+      if (!login.ok() || login->token == token) continue;  // not (yet) a new log-in
+      token = login->token;
+      bearer = "Bearer " + token;
+      backoff = options_.min_backoff;
+      notice("a new log-in in " + options_.token_file + ": uploading again");
+      return true;
+    }
+    return false;
+  };
   while (!stop_) {
     state_ = LinkState::kConnecting;
     std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
@@ -191,8 +213,7 @@ void Uploader::Run() {
           backoff = options_.min_backoff;
         } else if (Classify(st) == Failure::kRefusedLogIn || st.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
           // INVALID_ARGUMENT here: the account is no player's ("patient_id is needed").
-          refused_log_in(st);
-          return;
+          if (!refused_log_in(st)) return;
         } else {
           state_ = LinkState::kBackingOff;
           notice("cannot reach " + options_.server + ": " + st.error_message() + "; recording, retrying");
@@ -308,8 +329,8 @@ void Uploader::Run() {
     if (stop_) break;
     const Failure failure = st.ok() ? Failure::kTransient : Classify(st);
     if (failure == Failure::kRefusedLogIn) {
-      refused_log_in(st);
-      return;
+      if (!refused_log_in(st)) return;
+      continue;
     }
     if (failure == Failure::kRefusedFrame && SkipRefused(*RefusedFrameSequence(st.error_message()), st.error_message(), notice)) {
       backoff = options_.min_backoff;

@@ -23,13 +23,19 @@ struct UploaderOptions {
   std::string token;
   std::string agent_id;
   std::string ca_pem;  // not empty: TLS, trusting this CA (PEM), as emotion-agent --ca gives it
+  // The log-in file the token came from (common/include/emotion/token_file.h). Not empty: after
+  // the server refuses the token, the upload waits for a new one there (`emotionctl login`)
+  // and goes on with it. Empty: a refused log-in stops the upload for good.
+  std::string token_file;
+  std::chrono::milliseconds token_file_poll{1000};
   std::chrono::milliseconds min_backoff{200};
   std::chrono::milliseconds max_backoff{5000};
   std::chrono::milliseconds no_session_poll{2000};  // while the player has no session
 };
 
-// kRefused is final: the server refused the log-in, the upload has stopped (recording goes on).
-enum class LinkState { kConnecting, kNoSession, kStreaming, kBackingOff, kRefused };
+// After the server refused the log-in the upload stops (recording goes on): for good in
+// kRefused, until the token file holds a new token in kAwaitingLogIn.
+enum class LinkState { kConnecting, kNoSession, kStreaming, kBackingOff, kRefused, kAwaitingLogIn };
 const char* LinkStateName(LinkState s);
 
 // The frame an INVALID_ARGUMENT from the ingest stream is about. The server's messages about a

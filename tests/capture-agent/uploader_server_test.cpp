@@ -1,12 +1,13 @@
 // How the upload answers a server that refuses something for good, against the real server (the
 // emotion-server program, a real SQLite file): a frame refused as invalid is skipped and the
-// stream goes on; a log-in the server no longer takes stops the upload and the spool keeps
-// everything for the next run. (Transient failures, the server away, are in spool_server_test.)
+// stream goes on; a log-in the server no longer takes stops the upload (until the token file has
+// a new one, when the agent has a token file) and the spool keeps everything for the next run. (Transient failures, the server away, are in spool_server_test.)
 #include <signal.h>
 
 #include <catch2/catch.hpp>
 
 #include "emotion/take_file.h"
+#include "emotion/token_file.h"
 #include "server_fixture.h"
 #include "shell.h"
 #include "server_process.h"
@@ -174,6 +175,52 @@ TEST_CASE("Upload: a log-in the server no longer takes stops the upload and the 
   REQUIRE(agent->Drain(std::chrono::seconds(20)));
   agent->Stop();
   CheckCompleteAndEqualToSpool(StoredTake(address, player), spool_path);
+}
+
+TEST_CASE("Upload: after a refused log-in the upload waits for a new one in the token file and goes on",
+          "[upload][server]") {
+  FreshServer fresh;
+  emotion::testing::TempDir& dir = fresh.dir;
+  const std::string address = fresh.server->address();
+  const Player player = MakePlayerWithSession(address);
+  auto accounts = v1::Accounts::NewStub(Channel(address));
+  {
+    grpc::ClientContext ctx;
+    Authorize(ctx, player.token);
+    v1::LogoutResponse resp;
+    REQUIRE(accounts->Logout(&ctx, v1::LogoutRequest(), &resp).ok());
+  }
+  // The file still has the token that was logged out, as after a log-out on another PC.
+  const std::string token_file = dir.file("token");
+  REQUIRE(WriteTokenFile(token_file, {address, player.token}).ok());
+
+  auto spool = OpenTestSpool(dir.file("spool.take"));
+  for (int k = 0; k < 20; ++k) REQUIRE(spool->Append(FrameAt(0.01 * k, k)).ok());
+  UploaderOptions options = FastUploadOptions(address, player.token);
+  options.token_file = token_file;
+  options.token_file_poll = std::chrono::milliseconds(50);
+  Notices notices;
+  Uploader up(options, *spool, notices.Callbacks());
+  up.Start();
+  REQUIRE(Eventually([&] { return up.state() == LinkState::kAwaitingLogIn; }));
+  CHECK(notices.Any("the upload waits"));
+  CHECK(notices.Any("emotionctl login"));
+  CHECK(spool->unacknowledged() == 20);
+
+  // The file rewritten with the same token is no new log-in: still waiting.
+  REQUIRE(WriteTokenFile(token_file, {address, player.token}).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // four polls of the file
+  CHECK(up.state() == LinkState::kAwaitingLogIn);
+
+  // `emotionctl login` as the player: the upload goes on by itself and stores every frame.
+  const std::string fresh_token = LoginAs(*accounts, "player1", "player1-password-1");
+  REQUIRE(WriteTokenFile(token_file, {address, fresh_token}).ok());
+  REQUIRE(Eventually([&] { return spool->unacknowledged() == 0; }));
+  INFO(notices.All());
+  CHECK(notices.Any("a new log-in in " + token_file + ": uploading again"));
+  CHECK(up.state() == LinkState::kStreaming);
+  up.Stop();
+  CHECK(StoredTake(address, Player{fresh_token, player.session_id}).size() == 20);
 }
 
 TEST_CASE("Upload: an account that is no player's stops the upload at once with the server's reason",

@@ -10,6 +10,17 @@ target_include_directories(emotion_test_support PUBLIC support)
 find_package(ZLIB REQUIRED)
 target_link_libraries(emotion_test_support PRIVATE ZLIB::ZLIB emotion_warnings)
 
+# The emotion-server program as a child process (support/server_process.h), for the server's and
+# the agent's tests and the load generator.
+if(EMOTION_BUILD_SERVER)
+  add_library(emotion_test_server STATIC support/server_process.cpp)
+  target_include_directories(emotion_test_server PUBLIC support)
+  target_link_libraries(emotion_test_server PUBLIC emotion_proto PRIVATE emotion_warnings)
+  target_compile_definitions(emotion_test_server PRIVATE
+    EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>")
+  add_dependencies(emotion_test_server emotion-server)
+endif()
+
 add_subdirectory(common)
 add_subdirectory(emotionctl)
 if(EMOTION_BUILD_SERVER)

@@ -12,11 +12,7 @@ endif()
 
 # The session server under N concurrent sessions (a program, not a test: docs/benchmarks.md).
 if(TARGET emotion_server_lib)
-  add_executable(load_generator load_generator.cpp ${PROJECT_SOURCE_DIR}/tests/server/child_server.cpp)
-  target_include_directories(load_generator PRIVATE ${PROJECT_SOURCE_DIR}/tests/server)
+  add_executable(load_generator load_generator.cpp)
   target_link_libraries(load_generator PRIVATE emotion_server_lib emotion_test_support
-                        emotion_warnings)
-  target_compile_definitions(load_generator PRIVATE
-    EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>")
-  add_dependencies(load_generator emotion-server)
+                        emotion_test_server emotion_warnings)
 endif()

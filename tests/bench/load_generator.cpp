@@ -36,8 +36,8 @@
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/sessions.grpc.pb.h"
-#include "child_server.h"
 #include "server.h"
+#include "server_process.h"
 #include "temp_dir.h"
 
 namespace {
@@ -315,14 +315,14 @@ int main(int argc, char** argv) {
   }
   // In this process, or emotion-server as a child process (--process), as a clinic runs it.
   std::unique_ptr<server::Server> in_process;
-  std::unique_ptr<emotion::testing::ChildServer> child;
+  std::unique_ptr<emotion::testing::ServerProcess> child;
   if (own_process) {
     std::vector<std::string> extra;
     if (commit_ms >= 0) {
       extra = {"--commit-interval-ms", std::to_string(static_cast<int>(commit_ms))};
     }
-    child = std::make_unique<emotion::testing::ChildServer>(options.db_path, dir.path().string(),
-                                                            extra);
+    child = std::make_unique<emotion::testing::ServerProcess>(options.db_path, dir.path().string(),
+                                                              0, extra);
   } else {
     auto started = server::Server::Start(options);
     if (!started.ok()) {

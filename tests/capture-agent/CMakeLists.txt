@@ -18,14 +18,12 @@ catch_discover_tests(agent_tests TEST_PREFIX "agent: ")
 if(TARGET emotion-server)
   add_executable(agent_server_tests
     server_fixture.cpp
-    server_process.cpp
     spool_server_test.cpp
     uploader_server_test.cpp
   )
   target_link_libraries(agent_server_tests PRIVATE emotion_agent_lib emotion_proto emotion_catch_main
-                        emotion_test_support emotion_warnings)
-  target_compile_definitions(agent_server_tests PRIVATE EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>"
-                             EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+                        emotion_test_support emotion_test_server emotion_warnings)
+  target_compile_definitions(agent_server_tests PRIVATE EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(agent_server_tests emotion-server)
   catch_discover_tests(agent_server_tests TEST_PREFIX "agent: ")
 endif()

@@ -7,8 +7,8 @@
 #include <catch2/catch.hpp>
 
 #include "emotion/v1/sessions.grpc.pb.h"
+#include "fresh_server.h"
 #include "server_fixture.h"
-#include "server_process.h"
 #include "temp_dir.h"
 
 namespace emotion::agent {

@@ -8,9 +8,9 @@
 
 #include "emotion/take_file.h"
 #include "emotion/token_file.h"
+#include "fresh_server.h"
 #include "server_fixture.h"
 #include "shell.h"
-#include "server_process.h"
 #include "temp_dir.h"
 #include "test_spool.h"
 #include "uploader.h"

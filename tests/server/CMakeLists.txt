@@ -7,7 +7,6 @@ add_executable(server_tests
   live_flow_test.cpp
   roles_test.cpp
   bad_input_test.cpp
-  child_server.cpp
   durability_test.cpp
   storage_test.cpp
   accounts_test.cpp
@@ -17,7 +16,7 @@ add_executable(server_tests
   routine_cache_test.cpp
 )
 target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_catch_main
-                      emotion_test_support emotion_warnings)
+                      emotion_test_support emotion_test_server emotion_warnings)
 target_compile_definitions(server_tests PRIVATE
   EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>"
   EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>"

@@ -6,9 +6,9 @@
 
 #include <catch2/catch.hpp>
 
-#include "child_server.h"
 #include "server.h"
 #include "server_fixture.h"
+#include "server_process.h"
 #include "test_agent.h"
 #include "test_watcher.h"
 
@@ -89,7 +89,7 @@ TEST_CASE("durability: kill -9 during ingest keeps every acked frame and the age
   std::string token;
   std::int64_t session = 0;
   {
-    ChildServer child(db, dir.path().string());
+    ServerProcess child(db, dir.path().string());
     Clients clients(child.channel());
     clients.Register(clients.Login(kAdminName), "pat");
     token = clients.Login("pat");
@@ -112,7 +112,7 @@ TEST_CASE("durability: kill -9 during ingest keeps every acked frame and the age
   }
   REQUIRE(acked_before_kill >= 1000);
 
-  ChildServer child(db, dir.path().string());
+  ServerProcess child(db, dir.path().string());
   Clients clients(child.channel());
   // The token survived the restart; the session is interrupted and has every acked frame.
   const v1::Session interrupted = clients.Get(token, session);
@@ -145,7 +145,7 @@ TEST_CASE("durability: SIGTERM commits the frames received and leaves the sessio
   {
     // Commits at most every 5 s (after the first frame), so the frames below are still
     // uncommitted at the signal.
-    ChildServer child(db, dir.path().string(), {"--commit-interval-ms", "5000"});
+    ServerProcess child(db, dir.path().string(), 0, {"--commit-interval-ms", "5000"});
     Clients clients(child.channel());
     clients.Register(clients.Login(kAdminName), "pat");
     token = clients.Login("pat");
@@ -178,7 +178,7 @@ TEST_CASE("durability: SIGTERM commits the frames received and leaves the sessio
       return e.has_session() && e.session().state() == v1::SESSION_STATE_INTERRUPTED;
     }));
   }
-  ChildServer child(db, dir.path().string());
+  ServerProcess child(db, dir.path().string());
   Clients clients(child.channel());
   const v1::Session stopped = clients.Get(token, session);
   CHECK(stopped.state() == v1::SESSION_STATE_INTERRUPTED);

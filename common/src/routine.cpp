@@ -346,6 +346,14 @@ Result<Routine> Parser::Run(std::string_view text) {
                                      ": move_s must be above 0");
     }
   }
+  if (const std::size_t frames = ExpertTakeFrames(routine_); frames > kMaxExpertFrames) {
+    return Status::InvalidArgument(
+        std::string(file_) + ": the expert take would have " + std::to_string(frames) +
+        " frames (" + std::to_string(static_cast<long long>(static_cast<double>(frames) / routine_.rate_hz)) +
+        " s at " + std::to_string(static_cast<int>(routine_.rate_hz)) + " Hz); at most " +
+        std::to_string(kMaxExpertFrames) + " (30 minutes at 100 Hz): shorten the moves and holds, "
+        "or lower rate_hz");
+  }
   return std::move(routine_);
 }
 
@@ -385,8 +393,24 @@ double MinimumJerk(double t) {
   return t * t * t * (10.0 + t * (-15.0 + 6.0 * t));
 }
 
+namespace {
+
+std::size_t FramesFor(const Routine& routine, double seconds) {
+  return std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(seconds * routine.rate_hz)));
+}
+
+}  // namespace
+
+std::size_t ExpertTakeFrames(const Routine& routine) {
+  std::size_t n = FramesFor(routine, routine.start_hold_s);
+  // A move's first frame is the previous hold's last: move - 1 frames of its own.
+  for (const Milestone& m : routine.milestones) n += FramesFor(routine, m.move_s) - 1 + FramesFor(routine, m.hold_s);
+  return n;
+}
+
 Take MakeExpertTake(const Routine& routine) {
   Take take;
+  take.frames.reserve(ExpertTakeFrames(routine));
   take.info.routine = routine.id;
   take.info.rate_hz = routine.rate_hz;
   take.info.player = "expert";
@@ -401,22 +425,19 @@ Take MakeExpertTake(const Routine& routine) {
     f.pose = pose;
     take.frames.push_back(f);
   };
-  auto frames_for = [&](double seconds) {
-    return static_cast<std::size_t>(std::llround(seconds * routine.rate_hz));
-  };
-  for (std::size_t i = 0, k = std::max<std::size_t>(1, frames_for(routine.start_hold_s)); i < k; ++i) {
+  for (std::size_t i = 0, k = FramesFor(routine, routine.start_hold_s); i < k; ++i) {
     emit(routine.start_pose, 0);
   }
   Pose from = routine.start_pose;
   for (const Milestone& m : routine.milestones) {
-    const std::size_t move = std::max<std::size_t>(1, frames_for(m.move_s));
+    const std::size_t move = FramesFor(routine, m.move_s);
     for (std::size_t i = 1; i < move; ++i) {
       const double s = MinimumJerk(static_cast<double>(i) / static_cast<double>(move));
       Pose p;
       for (std::size_t j = 0; j < kSegmentCount; ++j) p[j] = glm::normalize(Slerp(from[j], m.pose[j], s));
       emit(p, 0);
     }
-    const std::size_t hold = std::max<std::size_t>(1, frames_for(m.hold_s));
+    const std::size_t hold = FramesFor(routine, m.hold_s);
     for (std::size_t i = 0; i < hold; ++i) emit(m.pose, i == 0 ? m.number : 0);
     from = m.pose;
   }

@@ -186,6 +186,37 @@ TEST_CASE("Routine parse errors say the file, line and what was wrong") {
         "t.routine:3: `weight` names an unknown segment 'head'");
 }
 
+TEST_CASE("A routine whose expert take would be too long is refused before anything is built") {
+  // Within every per-line bound (1000 Hz, 60 s moves and holds), 16 milestones make 1.9 million
+  // frames: what an upload could otherwise make the server build in memory.
+  std::string text = "routine long\nrate_hz 1000\nmove_s 60\nhold_s 60\n";
+  for (int i = 0; i < 16; ++i) text += "milestone m" + std::to_string(i) + "\n";
+  auto r = ParseRoutine(text, "long.routine");
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.status().message() ==
+        "long.routine: the expert take would have 1920984 frames (1920 s at 1000 Hz); at most "
+        "180000 (30 minutes at 100 Hz): shorten the moves and holds, or lower rate_hz");
+
+  // Inside: 14 milestones of two minutes at 100 Hz, 168 086 frames.
+  std::string inside = "routine ok\nstart_hold_s 1\nmove_s 60\nhold_s 60\n";
+  for (int i = 0; i < 14; ++i) inside += "milestone m" + std::to_string(i) + "\n";
+  auto ok = ParseRoutine(inside, "ok.routine");
+  REQUIRE(ok.ok());
+  CHECK(ExpertTakeFrames(*ok) == 168086);
+  CHECK(MakeExpertTake(*ok).frames.size() == ExpertTakeFrames(*ok));
+}
+
+TEST_CASE("ExpertTakeFrames counts what MakeExpertTake makes") {
+  auto sun = BuiltinRoutine("sun-salutation");
+  REQUIRE(sun.ok());
+  CHECK(MakeExpertTake(*sun).frames.size() == ExpertTakeFrames(*sun));
+  auto r = ParseRoutine("routine r\nrate_hz 7\nstart_hold_s 0.01\nmilestone a\n  move_s 0.01\n"
+                        "  hold_s 0.3\nmilestone b\n",
+                        "t");
+  REQUIRE(r.ok());
+  CHECK(MakeExpertTake(*r).frames.size() == ExpertTakeFrames(*r));
+}
+
 TEST_CASE("Routine settings: defaults, per-milestone overrides, weights") {
   auto r = ParseRoutine(
       "routine r\ntolerance_deg 20\nmilestone a\n  gate_hold_s 2\n  weight pelvis 0\n"

@@ -39,9 +39,18 @@ struct Routine {
   std::vector<Milestone> milestones;
 };
 
+// The longest expert take a routine may make: 30 minutes at 100 Hz (about 60 MB in memory). The
+// file's own bounds (1000 milestones, 60 s moves and holds, 1000 Hz) would allow 120 million
+// frames, which no server or client should be asked to build from an uploaded file.
+inline constexpr std::size_t kMaxExpertFrames = 180000;
+
 // Parses a routine file. Errors name the file, line and what was wrong:
 // "sun-salutation.routine:42: unknown joint 'elbw_l' (expected one of ...)".
+// A routine whose expert take would have more than kMaxExpertFrames frames is refused.
 Result<Routine> ParseRoutine(std::string_view text, std::string_view file_name);
+
+// How many frames MakeExpertTake makes of the routine.
+std::size_t ExpertTakeFrames(const Routine& routine);
 
 
 // The routines built into the programs (their files are compiled in).

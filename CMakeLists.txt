@@ -15,6 +15,7 @@ option(EMOTION_BUILD_TESTS "Build the Catch2 tests and benchmarks" OFF)
 option(EMOTION_BUILD_SERVER "Build emotion-server" ON)
 option(EMOTION_BUILD_AGENT "Build emotion-agent" ON)
 option(EMOTION_BUILD_CLIENT "Build emotion-client (needs OpenGL, GLFW, Dear ImGui)" ON)
+option(EMOTION_FUZZ "Build the libFuzzer targets for the parsers of untrusted bytes (clang only)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

@@ -30,7 +30,6 @@ target_link_libraries(emotion_agent_lib
 add_executable(emotion-agent main.cpp)
 target_link_libraries(emotion-agent PRIVATE emotion_agent_lib emotion_warnings)
 
-option(EMOTION_FUZZ "Build the libFuzzer targets for the sensor parsers (clang only)" OFF)
 if(EMOTION_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -37,3 +37,7 @@ target_include_directories(emotion_common PUBLIC include PRIVATE src)
 # The alignment's inner loop (docs/coach.md) is vectorised only without errno and FP traps.
 set_source_files_properties(src/dtw.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")
 target_link_libraries(emotion_common PUBLIC glm::glm PRIVATE emotion_warnings)
+
+if(EMOTION_FUZZ)
+  add_subdirectory(fuzz)
+endif()

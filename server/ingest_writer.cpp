@@ -130,6 +130,11 @@ std::uint64_t IngestWriter::commits() const {
   return commits_;
 }
 
+std::uint64_t IngestWriter::failed_commits() const {
+  std::lock_guard lock(mu_);
+  return failed_commits_;
+}
+
 std::uint64_t IngestWriter::frames_committed() const {
   std::lock_guard lock(mu_);
   return frames_committed_;
@@ -161,6 +166,7 @@ void IngestWriter::Run() {
     ApiStatus s = Commit(batch);
     lock.lock();
     if (!s.ok()) {
+      ++failed_commits_;
       std::fprintf(stderr, "emotion-server: storing frames failed: %s\n", s.message().c_str());
       // Put the frames back in front of newer ones and try again shortly; none was acked.
       for (auto& [id, p] : pending_) {
@@ -192,50 +198,73 @@ void IngestWriter::Run() {
 ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch) {
   auto txn = Transaction::Begin(*db_);
   if (!txn.ok()) return txn.status();
+  // The tails grow as the statements run. A statement or the commit that fails rolls the
+  // transaction back, and the tails must go back with it: kept, the retry of the same frames
+  // would append them twice, and the next compaction would store a chunk that cannot be read.
+  std::vector<std::pair<std::int64_t, std::size_t>> before;  // session, its tail's length
   std::vector<std::int64_t> compacted;
-  for (auto& [session_id, p] : batch) {
-    Statements& st = *statements_;
-    if (Status s = InsertChunk(st.insert_chunk, session_id, p.sequences, p.frames); !s.ok()) {
-      return s;
-    }
-    storage::Statement* update = &st.update_session;
-    update->Reset();
-    update->Bind(1, session_id)
-        .Bind(2, static_cast<std::int64_t>(p.sequences.back()))
-        .Bind(3, static_cast<std::int64_t>(p.frames.size()))
-        .Bind(4, p.frames.back().time_s)
-        .Bind(5, static_cast<std::int64_t>(p.milestones_completed));
-    if (Status s = update->Run(); !s.ok()) return s;
-
-    Tail& tail = tails_[session_id];
-    if (tail.sequences.empty()) {
-      tail.first_sequence = p.sequences.front();
-      // Filled a commit at a time up to kCompactFrames and a commit's worth beyond: grown once.
-      tail.sequences.reserve(kCompactFrames + p.sequences.size());
-      tail.frames.reserve(kCompactFrames + p.frames.size());
-    }
-    tail.sequences.insert(tail.sequences.end(), p.sequences.begin(), p.sequences.end());
-    tail.frames.insert(tail.frames.end(), p.frames.begin(), p.frames.end());
-    if (tail.frames.size() >= kCompactFrames) {
-      storage::Statement& del = st.delete_tail;
-      del.Reset();
-      del.Bind(1, session_id).Bind(2, static_cast<std::int64_t>(tail.first_sequence));
-      if (Status s = del.Run(); !s.ok()) return s;
-      if (Status s = InsertChunk(st.insert_chunk, session_id, tail.sequences, tail.frames);
-          !s.ok()) {
-        return s;
-      }
-      compacted.push_back(session_id);
-    }
+  Status failed = Status::Ok();
+  for (const auto& [session_id, p] : batch) {
+    const auto it = tails_.find(session_id);
+    before.emplace_back(session_id, it == tails_.end() ? 0 : it->second.frames.size());
+    failed = StoreSession(session_id, p, &compacted);
+    if (!failed.ok()) break;
   }
-  if (Status s = (*txn)->Commit(); !s.ok()) {
-    // The tails now describe rows that were rolled back; forget them (the small chunks that do
-    // exist simply stay small).
-    tails_.clear();
-    return s;
+  if (failed.ok()) failed = (*txn)->Commit();
+  if (!failed.ok()) {
+    for (const auto& [id, length] : before) {
+      if (length == 0) {
+        tails_.erase(id);
+        continue;
+      }
+      Tail& tail = tails_[id];
+      tail.sequences.resize(length);
+      tail.frames.resize(length);
+    }
+    return failed;
   }
   for (std::int64_t id : compacted) tails_.erase(id);
+  // A session with nothing in this commit has stopped streaming, for now or for good: its small
+  // chunks stay as they are, and a new tail starts if it comes back. So tails_ holds only the
+  // sessions that stream.
+  std::erase_if(tails_, [&](const auto& entry) { return !batch.contains(entry.first); });
   return ApiStatus::Ok();
+}
+
+Status IngestWriter::StoreSession(std::int64_t session_id, const Pending& p,
+                                  std::vector<std::int64_t>* compacted) {
+  Statements& st = *statements_;
+  if (Status s = InsertChunk(st.insert_chunk, session_id, p.sequences, p.frames); !s.ok()) {
+    return s;
+  }
+  storage::Statement& update = st.update_session;
+  update.Reset();
+  update.Bind(1, session_id)
+      .Bind(2, static_cast<std::int64_t>(p.sequences.back()))
+      .Bind(3, static_cast<std::int64_t>(p.frames.size()))
+      .Bind(4, p.frames.back().time_s)
+      .Bind(5, static_cast<std::int64_t>(p.milestones_completed));
+  if (Status s = update.Run(); !s.ok()) return s;
+
+  Tail& tail = tails_[session_id];
+  if (tail.sequences.empty()) {
+    tail.first_sequence = p.sequences.front();
+    // Filled a commit at a time up to kCompactFrames and a commit's worth beyond: grown once.
+    tail.sequences.reserve(kCompactFrames + p.sequences.size());
+    tail.frames.reserve(kCompactFrames + p.frames.size());
+  }
+  tail.sequences.insert(tail.sequences.end(), p.sequences.begin(), p.sequences.end());
+  tail.frames.insert(tail.frames.end(), p.frames.begin(), p.frames.end());
+  if (tail.frames.size() < kCompactFrames) return Status::Ok();
+  storage::Statement& del = st.delete_tail;
+  del.Reset();
+  del.Bind(1, session_id).Bind(2, static_cast<std::int64_t>(tail.first_sequence));
+  if (Status s = del.Run(); !s.ok()) return s;
+  if (Status s = InsertChunk(st.insert_chunk, session_id, tail.sequences, tail.frames); !s.ok()) {
+    return s;
+  }
+  compacted->push_back(session_id);
+  return Status::Ok();
 }
 
 }  // namespace emotion::server

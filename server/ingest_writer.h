@@ -57,6 +57,7 @@ class IngestWriter {
 
   std::uint64_t commits() const;
   std::uint64_t frames_committed() const;
+  std::uint64_t failed_commits() const;  // each retried after 100 ms, none acked
 
  private:
   struct Pending {
@@ -74,6 +75,9 @@ class IngestWriter {
   IngestWriter(std::unique_ptr<storage::Database> db, Options options, DurableCallback cb);
   void Run();
   ApiStatus Commit(std::map<std::int64_t, Pending>& batch);
+  // One session's part of a commit: its chunk, its row, its tail (compacted when long enough).
+  Status StoreSession(std::int64_t session_id, const Pending& p,
+                      std::vector<std::int64_t>* compacted);
 
   struct Statements;
   std::unique_ptr<storage::Database> db_;
@@ -89,6 +93,7 @@ class IngestWriter {
   std::uint64_t batch_start_ = 0;  // appended_ when the writer last took the pending frames
   std::uint64_t committed_through_ = 0;  // appended_ as of the last successful commit
   std::uint64_t commits_ = 0;
+  std::uint64_t failed_commits_ = 0;
   std::uint64_t frames_committed_ = 0;
   bool stopping_ = false;
   bool failed_ = false;

@@ -14,6 +14,7 @@ add_executable(server_tests
   emotionctl_test.cpp
   streams_test.cpp
   routine_cache_test.cpp
+  writer_test.cpp
 )
 target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_catch_main
                       emotion_test_support emotion_test_server emotion_warnings)

@@ -108,10 +108,18 @@ void IngestWriter::Append(std::int64_t session_id, std::uint64_t sequence, const
 ApiStatus IngestWriter::Flush() {
   std::unique_lock lock(mu_);
   const std::uint64_t target = appended_;
-  committed_.wait(lock, [&] { return committed_through_ >= target || (stopping_ && failed_) ||
-                                     (!thread_.joinable() && stopping_); });
+  committed_.wait(lock, [&] {
+    return committed_through_ >= target || (stopping_ && failed_) ||
+           (!thread_.joinable() && stopping_) || (stop_waiting_on_failure_ && last_commit_failed_);
+  });
   if (committed_through_ >= target) return ApiStatus::Ok();
   return ApiStatus::Internal("frames could not be stored (see the server's log)");
+}
+
+void IngestWriter::StopWaitingOnFailure() {
+  std::lock_guard lock(mu_);
+  stop_waiting_on_failure_ = true;
+  committed_.notify_all();
 }
 
 void IngestWriter::Stop() {
@@ -167,6 +175,8 @@ void IngestWriter::Run() {
     lock.lock();
     if (!s.ok()) {
       ++failed_commits_;
+      last_commit_failed_ = true;
+      committed_.notify_all();  // a Flush that no longer waits on failure returns
       std::fprintf(stderr, "emotion-server: storing frames failed: %s\n", s.message().c_str());
       // Put the frames back in front of newer ones and try again shortly; none was acked.
       for (auto& [id, p] : pending_) {
@@ -186,6 +196,7 @@ void IngestWriter::Run() {
       continue;
     }
     committed_through_ = through;
+    last_commit_failed_ = false;
     ++commits_;
     frames_committed_ += frames;
     committed_.notify_all();

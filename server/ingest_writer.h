@@ -52,6 +52,10 @@ class IngestWriter {
   // Waits until everything appended before the call is committed. Fails if the writer stopped
   // with frames it could not write.
   ApiStatus Flush();
+  // From now on a Flush returns an error at once while commits are failing, instead of waiting
+  // for storage to come back: the server is stopping (SessionHub::Shutdown), and what is not
+  // stored then is finished when the session is loaded again.
+  void StopWaitingOnFailure();
   // Commits what is queued and ends the thread. Idempotent.
   void Stop();
 
@@ -94,6 +98,8 @@ class IngestWriter {
   std::uint64_t committed_through_ = 0;  // appended_ as of the last successful commit
   std::uint64_t commits_ = 0;
   std::uint64_t failed_commits_ = 0;
+  bool last_commit_failed_ = false;
+  bool stop_waiting_on_failure_ = false;
   std::uint64_t frames_committed_ = 0;
   bool stopping_ = false;
   bool failed_ = false;

@@ -29,13 +29,21 @@ void SessionHub::RunFinisher() {
     to_finish_.pop_front();
     lock.unlock();
     std::int64_t id;
+    bool finished;
     {
       std::unique_lock session_lock(live->mu);
-      Finish(*live, session_lock);
+      finished = Finish(*live, session_lock);
       id = live->session->record().id;
     }
-    MaybeForget(id);
+    if (finished) MaybeForget(id);
     lock.lock();
+    if (!finished && !shutting_down_) {
+      // Storage failed (a full disk, say): try again in a second, after what else is queued.
+      // At shutdown the session stays unfinished in the database and is finished when it is
+      // loaded again (Load).
+      to_finish_.push_back(std::move(live));
+      finisher_wake_.wait_for(lock, std::chrono::seconds(1), [&] { return shutting_down_; });
+    }
   }
 }
 
@@ -99,6 +107,13 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   auto live = std::make_shared<Live>();
   live->session = std::move(*session);
   live_[session_id] = live;
+  if (live->session->finished() && !Over(live->session->record().state)) {
+    // The stored take finished the routine, but the feedback never was: the server stopped
+    // between the last frame's commit and the feedback (kill -9, or SIGTERM after the finisher
+    // had stopped). Replaying the take found the end again; finish it now.
+    to_finish_.push_back(live);
+    finisher_wake_.notify_one();
+  }
   return live;
 }
 
@@ -204,29 +219,32 @@ ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentCh
   return ApiStatus::Ok();
 }
 
-void SessionHub::Finish(Live& live, std::unique_lock<std::mutex>& lock) {
+bool SessionHub::Finish(Live& live, std::unique_lock<std::mutex>& lock) {
   LiveSession& s = *live.session;
   const std::int64_t id = s.record().id;
   auto feedback = s.ComputeFinalFeedback();
-  // Feedback belongs with frames that are on disk: wait for the writer first. The coach has
-  // finished, so no other frame of this session needs the lock meanwhile.
-  lock.unlock();
-  ApiStatus flushed = writer_->Flush();
-  ApiStatus stored = flushed;
-  if (flushed.ok() && feedback.ok()) stored = store_.FinishSession(id, *feedback);
-  lock.lock();
-  if (!feedback.ok() || !stored.ok()) {
-    const ApiStatus& why = !feedback.ok() ? feedback.status() : stored;
+  if (!feedback.ok()) {
+    // The take itself gives no feedback: that does not get better by waiting.
     std::fprintf(stderr, "emotion-server: session %lld: no feedback: %s\n",
-                 static_cast<long long>(id), why.message().c_str());
+                 static_cast<long long>(id), feedback.status().message().c_str());
     (void)store_.SetSessionState(id, SessionState::kEnded);
     s.record().state = SessionState::kEnded;
+    BroadcastSession(live);
   } else {
+    // Feedback belongs with frames that are on disk: wait for the writer first. The coach has
+    // finished, so no other frame of this session needs the lock meanwhile.
+    lock.unlock();
+    ApiStatus stored = writer_->Flush();
+    if (stored.ok()) stored = store_.FinishSession(id, *feedback);
+    lock.lock();
+    if (!stored.ok()) {
+      std::fprintf(stderr, "emotion-server: session %lld: the feedback could not be stored: %s\n",
+                   static_cast<long long>(id), stored.message().c_str());
+      return false;
+    }
     s.record().state = SessionState::kFinished;
     s.record().score = feedback->score;
-  }
-  BroadcastSession(live);
-  if (feedback.ok() && stored.ok()) {
+    BroadcastSession(live);
     auto event = NewWatchEvent();
     event->set_session_time_s(s.last_time_s());
     event->set_feedback_json(feedback->json);
@@ -234,6 +252,7 @@ void SessionHub::Finish(Live& live, std::unique_lock<std::mutex>& lock) {
   }
   for (auto& w : live.watchers) w->Close();
   live.watchers.clear();
+  return true;
 }
 
 void SessionHub::ReportSensors(Live& live, const v1::SensorStatusReport& report) {
@@ -373,6 +392,8 @@ void SessionHub::Shutdown() {
   }
   ticker_wake_.notify_all();
   finisher_wake_.notify_all();
+  // The finisher may wait for the writer; with storage failing that would never end.
+  if (writer_) writer_->StopWaitingOnFailure();
   if (ticker_.joinable()) ticker_.join();
   if (finisher_.joinable()) finisher_.join();  // finishes what is queued first
   for (auto& [id, live] : all) {

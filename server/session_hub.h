@@ -97,7 +97,9 @@ class SessionHub {
   // the two.
   ApiResult<std::shared_ptr<Live>> LoadLocked(std::int64_t session_id,
                                               std::unique_lock<std::mutex>* lock);
-  void Finish(Live& live, std::unique_lock<std::mutex>& lock);
+  // Computes and stores the feedback of a session whose routine is done. False when storage
+  // failed: the session is left as it was, for the finisher to try again.
+  bool Finish(Live& live, std::unique_lock<std::mutex>& lock);
   void Broadcast(Live& live, WatchEventPtr event, bool essential);
   void BroadcastSession(Live& live);
   void RunAckTicker();

@@ -29,41 +29,6 @@ struct Flow {
   v1::Session Start(v1::SessionMode mode) { return server.StartSession(patient_token, mode); }
 };
 
-// Plays `player` into the agent like the simulated player: on the frame where it reaches
-// milestone k it holds that pose (at 100 Hz) until the server says k is completed; after the end
-// of the take it holds the last pose until the routine is finished. Returns frames sent.
-std::uint64_t FollowCoach(TestAgent& agent, const Take& player) {
-  std::uint64_t seq = 0;
-  double offset = 0;  // time added by holding
-  auto send = [&](const Frame& f) {
-    Frame shifted = f;
-    shifted.time_s += offset;
-    REQUIRE(agent.Send(WireFrame(++seq, shifted)));
-  };
-  const double dt = 1.0 / player.info.rate_hz;
-  for (const Frame& f : player.frames) {
-    send(f);
-    if (f.milestone != 0) {
-      for (int i = 0; i < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED,
-                                                      f.milestone); ++i) {
-        // Give the server a moment to answer before the next held frame; the loop ends on the
-        // reply, not on the time.
-        agent.WaitForMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone, 2ms);
-        offset += dt;
-        send(f);
-      }
-      REQUIRE(agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone));
-    }
-  }
-  Frame last = player.frames.back();
-  for (int i = 0; i < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_FINISHED, 0); ++i) {
-    agent.WaitForMilestone(v1::MilestoneEvent::KIND_FINISHED, 0, 2ms);
-    offset += dt;
-    send(last);
-  }
-  return seq;
-}
-
 TEST_CASE("live session: gated playback and stored take with milestones and feedback to watchers") {
   Flow flow;
   const v1::Session started = flow.Start(v1::SESSION_MODE_LIVE);

@@ -1,6 +1,12 @@
 #include "test_agent.h"
 
+#include <catch2/catch.hpp>
+
+#include "server_fixture.h"
+
 namespace emotion::testing {
+
+using namespace std::chrono_literals;
 
 TestAgent::TestAgent(v1::Sessions::Stub& stub, const std::string& token, std::int64_t session_id) {
   ctx_.AddMetadata("authorization", "Bearer " + token);
@@ -113,6 +119,38 @@ std::uint64_t TestAgent::acked() const {
 std::vector<v1::MilestoneEvent> TestAgent::milestones() const {
   std::lock_guard lock(mu_);
   return milestones_;
+}
+
+std::uint64_t FollowCoach(TestAgent& agent, const Take& player) {
+  std::uint64_t seq = 0;
+  double offset = 0;  // time added by holding
+  auto send = [&](const Frame& f) {
+    Frame shifted = f;
+    shifted.time_s += offset;
+    REQUIRE(agent.Send(WireFrame(++seq, shifted)));
+  };
+  const double dt = 1.0 / player.info.rate_hz;
+  for (const Frame& f : player.frames) {
+    send(f);
+    if (f.milestone != 0) {
+      for (int i = 0; i < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED,
+                                                      f.milestone); ++i) {
+        // Give the server a moment to answer before the next held frame; the loop ends on the
+        // reply, not on the time.
+        agent.WaitForMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone, 2ms);
+        offset += dt;
+        send(f);
+      }
+      REQUIRE(agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone));
+    }
+  }
+  Frame last = player.frames.back();
+  for (int i = 0; i < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_FINISHED, 0); ++i) {
+    agent.WaitForMilestone(v1::MilestoneEvent::KIND_FINISHED, 0, 2ms);
+    offset += dt;
+    send(last);
+  }
+  return seq;
 }
 
 }  // namespace emotion::testing

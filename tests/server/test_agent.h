@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "emotion/take.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 
 namespace emotion::testing {
@@ -55,5 +56,10 @@ class TestAgent {
   grpc::Status status_;
   std::thread reader_;
 };
+
+// Plays `player` into the agent like the simulated player: on the frame where it reaches
+// milestone k it holds that pose (at 100 Hz) until the server says k is completed; after the end
+// of the take it holds the last pose until the routine is finished. Returns frames sent.
+std::uint64_t FollowCoach(TestAgent& agent, const Take& player);
 
 }  // namespace emotion::testing

@@ -1,0 +1,133 @@
+// Finishing a live session when storage or the server does not cooperate: the routine's end
+// must always lead to stored feedback, however late, and a stop must never hang on it.
+#include <catch2/catch.hpp>
+
+#include <future>
+
+#include "emotion/routine.h"
+#include "emotion/synthetic.h"
+#include "server_fixture.h"
+#include "storage/database.h"
+#include "test_agent.h"
+
+namespace emotion::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+Take SyntheticPlayer() {
+  auto routine = BuiltinRoutine("sun-salutation");
+  REQUIRE(routine.ok());
+  SyntheticPlayerOptions options;
+  options.tempo_all = 1.2;
+  options.noise_deg = 1.0;
+  return MakeSyntheticPlayer(MakeExpertTake(*routine), options);
+}
+
+v1::Session GetSession(TestServer& server, const std::string& token, std::int64_t id) {
+  v1::GetSessionRequest req;
+  req.set_session_id(id);
+  v1::Session out;
+  auto ctx = Ctx(token);
+  REQUIRE(server.history()->GetSession(ctx.get(), req, &out).ok());
+  return out;
+}
+
+bool WaitForState(TestServer& server, const std::string& token, std::int64_t id,
+                  v1::SessionState state) {
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (GetSession(server, token, id).state() == state) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return false;
+}
+
+grpc::Status GetFeedback(TestServer& server, const std::string& token, std::int64_t id) {
+  v1::GetSessionRequest req;
+  req.set_session_id(id);
+  v1::FeedbackResponse out;
+  auto ctx = Ctx(token);
+  return server.history()->GetFeedback(ctx.get(), req, &out);
+}
+
+std::unique_ptr<storage::Database> OpenDb(TestServer& server) {
+  auto db = storage::Database::Open(server.db_path(), {});
+  REQUIRE(db.ok());
+  return std::move(*db);
+}
+
+TEST_CASE("finish: a finished take whose feedback was lost in a crash is finished when loaded again") {
+  TestServer server;
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  const std::string token = server.Login("pat");
+  const v1::Session started = server.StartSession(token, v1::SESSION_MODE_LIVE);
+  const std::string id = std::to_string(started.id());
+  std::uint64_t durable = 0;
+  {
+    auto sessions = server.sessions();
+    TestAgent agent(*sessions, token, started.id());
+    REQUIRE(agent.ready());
+    FollowCoach(agent, SyntheticPlayer());
+    REQUIRE(WaitForState(server, token, started.id(), v1::SESSION_STATE_FINISHED));
+    durable = GetSession(server, token, started.id()).durable_sequence();
+    REQUIRE(agent.WaitForAck(durable, 10s));
+    REQUIRE(agent.Finish().ok());
+  }
+  // What kill -9 between the last frame's commit and the feedback leaves: every frame stored,
+  // no feedback, the session marked interrupted by the next start.
+  {
+    auto db = OpenDb(server);
+    REQUIRE(db->Execute("DELETE FROM feedback WHERE session_id = " + id).ok());
+    REQUIRE(db->Execute("UPDATE sessions SET state = 2 WHERE id = " + id).ok());
+  }
+  server.Restart();
+  REQUIRE(GetSession(server, token, started.id()).state() == v1::SESSION_STATE_INTERRUPTED);
+  CHECK(GetFeedback(server, token, started.id()).error_code() == grpc::StatusCode::NOT_FOUND);
+
+  // The agent comes back, as it does after a restart: the session is finished, with feedback.
+  auto sessions = server.sessions();
+  TestAgent agent(*sessions, token, started.id());
+  REQUIRE(agent.ready());
+  CHECK(agent.ready_message().durable_sequence() == durable);
+  REQUIRE(WaitForState(server, token, started.id(), v1::SESSION_STATE_FINISHED));
+  CHECK(GetFeedback(server, token, started.id()).ok());
+  REQUIRE(agent.Finish().ok());
+}
+
+TEST_CASE("finish: a stop while storage fails does not hang, and the session stays resumable") {
+  TestServer server;
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  const std::string token = server.Login("pat");
+  const v1::Session started = server.StartSession(token, v1::SESSION_MODE_LIVE);
+  // Every chunk refused from now on, as by a full disk: nothing is acked, yet the coach runs on
+  // the frames received and the routine finishes, and the finisher waits for the writer.
+  auto db = OpenDb(server);
+  REQUIRE(db->Execute("CREATE TABLE broken (on_ INTEGER); INSERT INTO broken VALUES (1);").ok());
+  REQUIRE(db->Execute("CREATE TRIGGER refuse BEFORE INSERT ON take_chunks WHEN (SELECT on_ FROM "
+                      "broken) = 1 BEGIN SELECT RAISE(ABORT, 'disk full'); END;")
+              .ok());
+  {
+    auto sessions = server.sessions();
+    TestAgent agent(*sessions, token, started.id());
+    REQUIRE(agent.ready());
+    FollowCoach(agent, SyntheticPlayer());
+    REQUIRE(agent.HasMilestone(v1::MilestoneEvent::KIND_FINISHED, 0));
+
+    auto stopping = std::async(std::launch::async, [&] { server.server().Shutdown(); });
+    const bool stopped = stopping.wait_for(10s) == std::future_status::ready;
+    if (!stopped) REQUIRE(db->Execute("UPDATE broken SET on_ = 0").ok());  // let it end
+    CHECK(stopped);
+    stopping.wait();
+    CHECK_FALSE(agent.Finish().ok());  // cut off by the stop
+  }
+  REQUIRE(db->Execute("UPDATE broken SET on_ = 0").ok());
+  server.Restart();
+  const v1::Session after = GetSession(server, token, started.id());
+  CHECK(after.state() == v1::SESSION_STATE_INTERRUPTED);
+  CHECK(after.durable_sequence() == 0);
+  CHECK(GetFeedback(server, token, started.id()).error_code() == grpc::StatusCode::NOT_FOUND);
+}
+
+}  // namespace
+}  // namespace emotion::testing

@@ -25,6 +25,9 @@ constexpr std::size_t kMaxDisplayNameBytes = 128;
 // attempt must wait 1, 2, 4, ... seconds after the last failure, at most five minutes.
 constexpr std::int64_t kFreeFailures = 3;
 constexpr std::int64_t kMaxDelayS = 300;
+// Password checks running at once, and how long one waits for its turn before it is refused.
+constexpr int kMaxPasswordChecks = 4;
+constexpr auto kPasswordCheckWait = std::chrono::seconds(5);
 
 std::int64_t LoginDelayS(std::int64_t failures) {
   if (failures < kFreeFailures) return 0;
@@ -212,30 +215,86 @@ ApiResult<Account> Store::CreateAccount(const std::string& name, const std::stri
   return Account{db_->LastInsertRowId(), name, role, display_name, now};
 }
 
+// Holds a password check's reservation (Store::BeginPasswordCheck) until it goes out of scope.
+class Store::PasswordCheck {
+ public:
+  PasswordCheck(Store& store, std::string name) : store_(store), name_(std::move(name)) {}
+  ~PasswordCheck() { store_.EndPasswordCheck(name_); }
+  PasswordCheck(const PasswordCheck&) = delete;
+  PasswordCheck& operator=(const PasswordCheck&) = delete;
+
+ private:
+  Store& store_;
+  std::string name_;
+};
+
+ApiStatus Store::BeginPasswordCheck(const std::string& name) {
+  std::unique_lock lock(check_mu_);
+  if (checking_.contains(name)) {
+    return ApiStatus::ResourceExhausted("a log-in for '" + name +
+                                        "' is being checked already; try again in a second");
+  }
+  if (!check_done_.wait_for(lock, kPasswordCheckWait,
+                            [&] { return checks_running_ < kMaxPasswordChecks; })) {
+    return ApiStatus::ResourceExhausted(
+        "the server is checking too many passwords at once; try again in a few seconds");
+  }
+  checking_.insert(name);
+  ++checks_running_;
+  return ApiStatus::Ok();
+}
+
+void Store::EndPasswordCheck(const std::string& name) {
+  {
+    std::lock_guard lock(check_mu_);
+    checking_.erase(name);
+    --checks_running_;
+  }
+  check_done_.notify_one();
+}
+
+ApiStatus Store::CheckLoginDelay(const std::string& name) {
+  auto attempts =
+      db_->Prepare("SELECT failures, last_failure_unix FROM login_attempts WHERE name = ?1");
+  if (!attempts.ok()) return Db(attempts.status());
+  attempts->Bind(1, std::string_view(name));
+  auto step = attempts->Step();
+  if (!step.ok()) return Db(step.status());
+  if (*step == Statement::StepResult::kRow) {
+    const std::int64_t wait_until = attempts->ColumnInt(1) + LoginDelayS(attempts->ColumnInt(0));
+    const std::int64_t now = Now();
+    if (now < wait_until) {
+      return ApiStatus::ResourceExhausted("too many failed log-ins for '" + name +
+                                          "'; try again in " + std::to_string(wait_until - now) +
+                                          " s");
+    }
+  }
+  return ApiStatus::Ok();
+}
+
+ApiStatus Store::CountFailure(const std::string& name) {
+  auto fail = db_->Prepare(
+      "INSERT INTO login_attempts (name, failures, last_failure_unix) VALUES (?1, 1, ?2) "
+      "ON CONFLICT (name) DO UPDATE SET failures = failures + 1, last_failure_unix = ?2");
+  if (!fail.ok()) return Db(fail.status());
+  fail->Bind(1, std::string_view(name)).Bind(2, Now());
+  if (Status s = fail->Run(); !s.ok()) return Db(s);
+  return ApiStatus::Ok();
+}
+
 ApiResult<Store::Login> Store::LogIn(const std::string& name, const std::string& password) {
   if (name.empty()) return ApiStatus::InvalidArgument("name is empty");
   if (name.size() > kMaxNameBytes || password.size() > kMaxPasswordBytes) {
     return ApiStatus::Unauthenticated("wrong name or password");
   }
+  // The reservation first, then the delay: a failure counted meanwhile is seen.
+  if (ApiStatus s = BeginPasswordCheck(name); !s.ok()) return s;
+  const PasswordCheck check(*this, name);
   std::string hash;
   std::optional<Account> account;
   {
     std::lock_guard lock(mu_);
-    auto attempts =
-        db_->Prepare("SELECT failures, last_failure_unix FROM login_attempts WHERE name = ?1");
-    if (!attempts.ok()) return Db(attempts.status());
-    attempts->Bind(1, std::string_view(name));
-    auto step = attempts->Step();
-    if (!step.ok()) return Db(step.status());
-    if (*step == Statement::StepResult::kRow) {
-      const std::int64_t wait_until = attempts->ColumnInt(1) + LoginDelayS(attempts->ColumnInt(0));
-      const std::int64_t now = Now();
-      if (now < wait_until) {
-        return ApiStatus::ResourceExhausted("too many failed log-ins for '" + name +
-                                            "'; try again in " + std::to_string(wait_until - now) +
-                                            " s");
-      }
-    }
+    if (ApiStatus s = CheckLoginDelay(name); !s.ok()) return s;
     auto st = db_->Prepare(std::string("SELECT ") + kAccountColumns +
                            ", password_hash FROM accounts WHERE name = ?1");
     if (!st.ok()) return Db(st.status());
@@ -252,12 +311,7 @@ ApiResult<Store::Login> Store::LogIn(const std::string& name, const std::string&
   const bool good = VerifyPassword(account ? hash : dummy_hash_, password) && account;
   std::lock_guard lock(mu_);
   if (!good) {
-    auto fail = db_->Prepare(
-        "INSERT INTO login_attempts (name, failures, last_failure_unix) VALUES (?1, 1, ?2) "
-        "ON CONFLICT (name) DO UPDATE SET failures = failures + 1, last_failure_unix = ?2");
-    if (!fail.ok()) return Db(fail.status());
-    fail->Bind(1, std::string_view(name)).Bind(2, Now());
-    if (Status s = fail->Run(); !s.ok()) return Db(s);
+    if (ApiStatus s = CountFailure(name); !s.ok()) return s;
     return ApiStatus::Unauthenticated("wrong name or password");
   }
   auto clear = db_->Prepare("DELETE FROM login_attempts WHERE name = ?1");
@@ -319,9 +373,13 @@ ApiStatus Store::LogOut(const Caller& caller) {
 ApiStatus Store::ChangePassword(const Caller& caller, const std::string& old_password,
                                 const std::string& new_password) {
   if (ApiStatus s = ValidatePassword(new_password, "new password"); !s.ok()) return s;
+  const std::string& name = caller.account.name;
+  if (ApiStatus s = BeginPasswordCheck(name); !s.ok()) return s;
+  const PasswordCheck check(*this, name);
   std::string hash;
   {
     std::lock_guard lock(mu_);
+    if (ApiStatus s = CheckLoginDelay(name); !s.ok()) return s;
     auto st = db_->Prepare("SELECT password_hash FROM accounts WHERE id = ?1");
     if (!st.ok()) return Db(st.status());
     st->Bind(1, caller.id());
@@ -331,6 +389,8 @@ ApiStatus Store::ChangePassword(const Caller& caller, const std::string& old_pas
     hash = st->ColumnText(0);
   }
   if (old_password.size() > kMaxPasswordBytes || !VerifyPassword(hash, old_password)) {
+    std::lock_guard lock(mu_);
+    if (ApiStatus s = CountFailure(name); !s.ok()) return s;
     return ApiStatus::PermissionDenied("the old password is wrong");
   }
   auto new_hash = HashPassword(new_password, options_.password_limits);

@@ -4,11 +4,13 @@
 // on its own connection (ingest_writer.h); this class only reads them.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -76,11 +78,13 @@ class Store {
     Account account;
   };
   // UNAUTHENTICATED for a wrong name or password (the same message for both); RESOURCE_EXHAUSTED
-  // while the growing delay after repeated failures for that name runs.
+  // while the growing delay after repeated failures for that name runs, while another check of
+  // a password for that name is under way, or when the server checks too many at once.
   ApiResult<Login> LogIn(const std::string& name, const std::string& password);
   ApiResult<Caller> Authenticate(const std::string& token);
   ApiStatus LogOut(const Caller& caller);
-  // Also ends every other log-in of the account.
+  // Also ends every other log-in of the account. A wrong old password counts as a failed log-in
+  // of the account's name (the same growing delay).
   ApiStatus ChangePassword(const Caller& caller, const std::string& old_password,
                            const std::string& new_password);
   ApiResult<Account> GetAccount(std::int64_t id);
@@ -127,6 +131,21 @@ class Store {
   std::unique_ptr<storage::Database> db_;
   Options options_;
   std::string dummy_hash_;  // verified against for unknown names, so both cost the same time
+
+  // Password checks (LogIn, ChangePassword). One at a time per name: guesses sent in parallel
+  // would otherwise all pass the failure delay before the first failure is counted. And a bounded
+  // number at once: each takes Argon2id's memory (64 MiB with the interactive limits).
+  class PasswordCheck;
+  ApiStatus BeginPasswordCheck(const std::string& name);
+  void EndPasswordCheck(const std::string& name);
+  // RESOURCE_EXHAUSTED while the delay after `name`'s failures runs. mu_ held.
+  ApiStatus CheckLoginDelay(const std::string& name);
+  // Counts a failed password for `name`. mu_ held.
+  ApiStatus CountFailure(const std::string& name);
+  std::mutex check_mu_;
+  std::condition_variable check_done_;
+  std::set<std::string> checking_;  // names whose password is being checked
+  int checks_running_ = 0;
 };
 
 // Shared checks of untrusted input.

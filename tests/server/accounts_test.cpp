@@ -1,6 +1,10 @@
-// Accounts against the real server: log-in throttling, password change, self-registration, the
-// therapist's patients, and one log-in with the real (interactive) Argon2id limits.
+// Accounts against the real server: log-in throttling (also of guesses in parallel and of wrong
+// old passwords), password change, self-registration, the therapist's patients, and log-ins with
+// the real (interactive) Argon2id limits.
 #include <catch2/catch.hpp>
+
+#include <future>
+#include <vector>
 
 #include "server_fixture.h"
 
@@ -43,6 +47,57 @@ TEST_CASE("accounts: repeated failed log-ins are slowed down with a growing dela
     CHECK(LogIn(server, "ghost", kPassword).error_code() == StatusCode::UNAUTHENTICATED);
   }
   CHECK(LogIn(server, "ghost", kPassword).error_code() == StatusCode::RESOURCE_EXHAUSTED);
+}
+
+TEST_CASE("accounts: wrong guesses sent in parallel are checked one at a time, so the delay holds") {
+  // The real Argon2id limits: each check takes long enough for the guesses to overlap.
+  TestServer server([](server::ServerOptions& o) {
+    o.password_limits = server::PasswordLimits::Interactive();
+  });
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  for (int i = 0; i < 3; ++i) {
+    REQUIRE(LogIn(server, "pat", "wrong password").error_code() == StatusCode::UNAUTHENTICATED);
+  }
+  server.clock().now += 10;  // the delay after three failures has passed: one more guess is due
+  std::vector<std::future<grpc::Status>> guesses;
+  for (int i = 0; i < 8; ++i) {
+    guesses.push_back(std::async(std::launch::async, [&server, i] {
+      return LogIn(server, "pat", "guess " + std::to_string(i));
+    }));
+  }
+  int checked = 0, refused = 0;
+  for (auto& g : guesses) {
+    const grpc::Status s = g.get();
+    INFO(s.error_message());
+    checked += s.error_code() == StatusCode::UNAUTHENTICATED;
+    refused += s.error_code() == StatusCode::RESOURCE_EXHAUSTED;
+  }
+  CHECK(checked == 1);
+  CHECK(refused == 7);
+}
+
+TEST_CASE("accounts: a wrong old password counts as a failed log-in") {
+  TestServer server;
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  const std::string token = server.Login("pat");
+  v1::ChangePasswordRequest req;
+  req.set_new_password("a brand new secret");
+  v1::ChangePasswordResponse resp;
+  for (int i = 0; i < 3; ++i) {
+    req.set_old_password("guess " + std::to_string(i));
+    auto ctx = Ctx(token);
+    CHECK(server.accounts()->ChangePassword(ctx.get(), req, &resp).error_code() ==
+          StatusCode::PERMISSION_DENIED);
+  }
+  req.set_old_password(kPassword);
+  auto ctx = Ctx(token);
+  const grpc::Status s = server.accounts()->ChangePassword(ctx.get(), req, &resp);
+  CHECK(s.error_code() == StatusCode::RESOURCE_EXHAUSTED);
+  CHECK(s.error_message().find("try again in 1 s") != std::string::npos);
+  CHECK(LogIn(server, "pat", kPassword).error_code() == StatusCode::RESOURCE_EXHAUSTED);
+  server.clock().now += 1;
+  ctx = Ctx(token);
+  CHECK(server.accounts()->ChangePassword(ctx.get(), req, &resp).ok());
 }
 
 TEST_CASE("accounts: changing the password ends the other log-ins") {

@@ -96,9 +96,10 @@ ApiResult<Frame> FrameFromProto(const v1::PoseFrame& p) {
     return ApiStatus::InvalidArgument(where + ": has " + std::to_string(p.segments_size()) +
                                       " segments; a frame has exactly 10");
   }
-  if (!std::isfinite(p.sensor_time_s()) || p.sensor_time_s() < 0) {
+  if (!std::isfinite(p.sensor_time_s()) || p.sensor_time_s() < 0 ||
+      p.sensor_time_s() > kMaxFrameTimeS) {
     return ApiStatus::InvalidArgument(where + ": sensor time " + std::to_string(p.sensor_time_s()) +
-                                      " is not a finite number of seconds >= 0");
+                                      " is not a number of seconds from 0 to 1000000");
   }
   Frame f;
   f.time_s = p.sensor_time_s();

@@ -191,7 +191,9 @@ ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentCh
     // One message per frame, whatever it produced (sessions.proto, WatchEvent).
     auto event = NewWatchEvent();
     event->set_session_time_s(stored.time_s);
-    *event->mutable_player() = proto;
+    // From the checked frame (renormalised quaternions), not the wire's: nothing an agent adds
+    // beyond the protocol reaches the watchers.
+    ToProto(proto.sequence(), stored, event->mutable_player());
     if (step->has_expert) {
       ToProto(step->expert_frame + 1, s.expert().frames[step->expert_frame], event->mutable_expert());
     }

@@ -16,6 +16,30 @@ namespace emotion::server {
 namespace {
 
 constexpr int kMaxSensorReports = 64;
+constexpr std::size_t kMaxSensorNameBytes = 64;  // a segment name, a MAC or a device id
+
+// A sensor report goes to every watcher as it is: bound its strings and check its numbers.
+ApiStatus CheckSensorReport(const v1::SensorStatusReport& report) {
+  if (report.sensors_size() > kMaxSensorReports) {
+    return ApiStatus::InvalidArgument("a sensor report lists at most 64 sensors");
+  }
+  for (int i = 0; i < report.sensors_size(); ++i) {
+    const v1::SensorStatus& s = report.sensors(i);
+    const std::string where = "sensor report, entry " + std::to_string(i + 1) + ": ";
+    if (s.segment().size() > kMaxSensorNameBytes || s.sensor().size() > kMaxSensorNameBytes) {
+      return ApiStatus::InvalidArgument(where + "segment and sensor are at most 64 bytes each");
+    }
+    if (!std::isfinite(s.rate_hz()) || s.rate_hz() < 0 || s.rate_hz() > 10000) {
+      return ApiStatus::InvalidArgument(where + "rate_hz " + std::to_string(s.rate_hz()) +
+                                        " is not from 0 to 10000");
+    }
+    if (!std::isfinite(s.battery()) || s.battery() > 1) {
+      return ApiStatus::InvalidArgument(where + "battery " + std::to_string(s.battery()) +
+                                        " is not a fraction up to 1 (negative: unknown)");
+    }
+  }
+  return ApiStatus::Ok();
+}
 
 bool Over(SessionState s) { return s == SessionState::kFinished || s == SessionState::kEnded; }
 
@@ -231,9 +255,9 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
       case v1::IngestMessage::kFrame:
         return hub_.IngestFrame(live_, *channel_, message_.frame());
       case v1::IngestMessage::kSensors:
-        if (message_.sensors().sensors_size() > kMaxSensorReports) {
-          return ApiStatus::InvalidArgument("a sensor report lists at most 64 sensors");
-        }
+        if (ApiStatus s = CheckSensorReport(message_.sensors()); !s.ok()) return s;
+        // Watchers get what the report says, and nothing an agent added beyond the protocol.
+        message_.mutable_sensors()->DiscardUnknownFields();
         hub_.ReportSensors(*live_, message_.sensors());
         return ApiStatus::Ok();
       case v1::IngestMessage::kHello:

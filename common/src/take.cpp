@@ -10,6 +10,10 @@ Status ValidateFrame(Frame& frame, double previous_time_s) {
     return Status::InvalidArgument("time " + std::to_string(frame.time_s) +
                                    " s is not a finite non-negative number");
   }
+  if (frame.time_s > kMaxFrameTimeS) {
+    return Status::InvalidArgument("time " + std::to_string(frame.time_s) +
+                                   " s is past the limit of 1000000 s");
+  }
   if (frame.time_s < previous_time_s) {
     return Status::InvalidArgument("time " + std::to_string(frame.time_s) +
                                    " s is before the previous frame's " +

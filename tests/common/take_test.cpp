@@ -20,7 +20,7 @@ TEST_CASE("ValidateFrame renormalises near-unit quaternions and names the bad se
   CHECK_THAT(s.message(), Catch::StartsWith("segment forearm_l:"));
 }
 
-TEST_CASE("ValidateFrame refuses times that go back, are negative or not finite") {
+TEST_CASE("ValidateFrame refuses times that go back, are negative, not finite or too late") {
   Frame f;
   f.time_s = 0.9;
   CHECK_FALSE(ValidateFrame(f, 1.0).ok());
@@ -30,6 +30,11 @@ TEST_CASE("ValidateFrame refuses times that go back, are negative or not finite"
   CHECK_FALSE(ValidateFrame(f, 0.0).ok());
   f.time_s = 1.0;
   CHECK(ValidateFrame(f, 1.0).ok());  // equal times are allowed
+  f.time_s = kMaxFrameTimeS;
+  CHECK(ValidateFrame(f, 0.0).ok());
+  f.time_s = 1e300;  // would overflow a clock's nanoseconds in playback
+  const Status late = ValidateFrame(f, 0.0);
+  CHECK(late.message().find("past the limit of 1000000 s") != std::string::npos);
 }
 
 TEST_CASE("MilestoneFrames wants 1..N in order") {

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include "server_fixture.h"
@@ -57,6 +58,8 @@ TEST_CASE("bad input: frames the ingest stream refuses") {
       {"decreasing time", [](v1::PoseFrame& f) { f.set_sensor_time_s(0.5); }, "before"},
       {"NaN time", [&](v1::PoseFrame& f) { f.set_sensor_time_s(std::nan("")); }, "sensor time"},
       {"negative time", [](v1::PoseFrame& f) { f.set_sensor_time_s(-1); }, "sensor time"},
+      {"time past the limit", [](v1::PoseFrame& f) { f.set_sensor_time_s(2e6); },
+       "from 0 to 1000000"},
       {"decreasing sequence", [](v1::PoseFrame& f) { f.set_sequence(1); }, "must increase"},
       {"sequence zero", [](v1::PoseFrame& f) { f.set_sequence(0); }, "sequence 0"},
   };
@@ -81,6 +84,53 @@ TEST_CASE("bad input: frames the ingest stream refuses") {
     REQUIRE(again.ready());
     CHECK(again.ready_message().durable_sequence() == 2);
     CHECK(again.ready_message().session().state() == v1::SESSION_STATE_ACTIVE);
+  }
+}
+
+TEST_CASE("bad input: sensor reports the ingest stream refuses") {
+  Patient p;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  struct BadReport {
+    const char* what;
+    std::function<void(v1::SensorStatusReport&)> spoil;
+    const char* message;
+  };
+  const std::vector<BadReport> cases = {
+      {"65 sensors", [](v1::SensorStatusReport& r) {
+         for (int i = 0; i < 64; ++i) r.add_sensors()->set_segment("pelvis");
+       }, "at most 64 sensors"},
+      {"a long sensor id", [](v1::SensorStatusReport& r) {
+         r.mutable_sensors(0)->set_sensor(std::string(65, 'x'));
+       }, "entry 1: segment and sensor are at most 64 bytes"},
+      {"a long segment name", [](v1::SensorStatusReport& r) {
+         r.add_sensors()->set_segment(std::string(1 << 20, 'y'));
+       }, "entry 2: segment and sensor are at most 64 bytes"},
+      {"NaN rate", [&](v1::SensorStatusReport& r) { r.mutable_sensors(0)->set_rate_hz(nan); },
+       "rate_hz"},
+      {"battery over full", [](v1::SensorStatusReport& r) { r.mutable_sensors(0)->set_battery(2); },
+       "battery"},
+  };
+  for (const BadReport& c : cases) {
+    INFO(c.what);
+    const std::int64_t session = p.NewSession();
+    auto stub = p.server.sessions();
+    TestAgent agent(*stub, p.token, session);
+    REQUIRE(agent.ready());
+    v1::IngestMessage m;
+    v1::SensorStatus* good = m.mutable_sensors()->add_sensors();
+    good->set_segment("pelvis");
+    good->set_sensor("00:11:22:33:44:55");
+    good->set_rate_hz(100);
+    good->set_battery(0.8f);
+    REQUIRE(agent.SendMessage(m));  // a good report is taken
+    REQUIRE(agent.Send(IdentityFrame(1, 1.0)));
+    REQUIRE(agent.WaitForAck(1, 10s));
+    c.spoil(*m.mutable_sensors());
+    agent.SendMessage(m);
+    const grpc::Status s = agent.WaitForEnd(10s);
+    CHECK(s.error_code() == StatusCode::INVALID_ARGUMENT);
+    INFO(s.error_message());
+    CHECK(s.error_message().find(c.message) != std::string::npos);
   }
 }
 

@@ -35,8 +35,10 @@ struct Take {
 inline constexpr std::size_t kMaxInfoStringBytes = 256;
 inline constexpr double kMaxRateHz = 1000.0;
 inline constexpr std::uint32_t kMaxMilestones = 1000;
+// The latest time a frame may have: a take's clock starts at its recording; this is 11.5 days.
+inline constexpr double kMaxFrameTimeS = 1e6;
 
-// Checks one frame from outside: time finite and >= 0, not before `previous_time_s`, milestone
+// Checks one frame from outside: time finite, 0..kMaxFrameTimeS, not before `previous_time_s`, milestone
 // within bounds, every quaternion unit (renormalised in place when within 1e-3, see CheckedUnit).
 // The message names the segment: "segment forearm_l: quaternion norm 0.9 is not unit".
 Status ValidateFrame(Frame& frame, double previous_time_s);

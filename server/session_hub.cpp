@@ -138,6 +138,20 @@ ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
     return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
                                          " is over; start a new one");
   }
+  if (s.finished()) {
+    // The finisher has it (it may be storing the feedback right now, without the lock): an
+    // agent attached now would mark it active again behind the finisher's back.
+    return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
+                                         " has finished its routine; start a new one");
+  }
+  // The database first: when it fails nothing has changed, and the agent before (if any) keeps
+  // the session.
+  const bool resumed = s.record().state != SessionState::kActive;
+  if (resumed) {
+    if (ApiStatus st = store_.SetSessionState(session_id, SessionState::kActive); !st.ok()) {
+      return st;
+    }
+  }
   if ((*live)->agent) {
     (*live)->agent->Close(ApiStatus::FailedPrecondition(
                               "another agent has taken this session over"),
@@ -145,14 +159,8 @@ ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
   }
   (*live)->agent = std::move(agent);
   s.BeginStream();
-  const bool resumed = s.record().state != SessionState::kActive;
   s.record().state = SessionState::kActive;
-  if (resumed) {
-    if (ApiStatus st = store_.SetSessionState(session_id, SessionState::kActive); !st.ok()) {
-      return st;
-    }
-    BroadcastSession(**live);
-  }
+  if (resumed) BroadcastSession(**live);
   Attached out;
   out.live = *live;
   out.record = s.record();

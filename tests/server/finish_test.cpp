@@ -85,14 +85,19 @@ TEST_CASE("finish: a finished take whose feedback was lost in a crash is finishe
   REQUIRE(GetSession(server, token, started.id()).state() == v1::SESSION_STATE_INTERRUPTED);
   CHECK(GetFeedback(server, token, started.id()).error_code() == grpc::StatusCode::NOT_FOUND);
 
-  // The agent comes back, as it does after a restart: the session is finished, with feedback.
+  // The agent comes back, as it does after a restart: loading the session finds the routine done,
+  // so the agent is told to start a new one, and the session is finished, with feedback.
   auto sessions = server.sessions();
   TestAgent agent(*sessions, token, started.id());
-  REQUIRE(agent.ready());
-  CHECK(agent.ready_message().durable_sequence() == durable);
+  CHECK_FALSE(agent.ready());
+  const grpc::Status refused = agent.Finish();
+  CHECK(refused.error_code() == grpc::StatusCode::FAILED_PRECONDITION);
+  CHECK(refused.error_message().find("has finished its routine") != std::string::npos);
   REQUIRE(WaitForState(server, token, started.id(), v1::SESSION_STATE_FINISHED));
+  const v1::Session finished = GetSession(server, token, started.id());
+  CHECK(finished.durable_sequence() == durable);
+  CHECK(finished.score() > 0);
   CHECK(GetFeedback(server, token, started.id()).ok());
-  REQUIRE(agent.Finish().ok());
 }
 
 TEST_CASE("finish: a stop while storage fails does not hang, and the session stays resumable") {

@@ -93,9 +93,13 @@ std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue() const {
 }
 
 ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t session_id) {
-  std::lock_guard lock(mu_);
-  if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
-  if (auto it = live_.find(session_id); it != live_.end()) return it->second;
+  {
+    std::lock_guard lock(mu_);
+    if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
+    if (auto it = live_.find(session_id); it != live_.end()) return it->second;
+  }
+  // Read and replay the take without the hub's lock: for a long take that takes a while, and the
+  // ack ticker, the writer's OnDurable and every other session's attach wait for mu_.
   auto record = store_.GetSession(session_id);
   if (!record.ok()) return record.status();
   auto routine = routines_.Get(record->routine_id);
@@ -104,6 +108,16 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   if (!stored.ok()) return stored.status();
   auto session = LiveSession::Create(*record, (*routine)->routine, (*routine)->expert, *stored);
   if (!session.ok()) return session.status();
+
+  std::lock_guard lock(mu_);
+  if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
+  // Loaded meanwhile by another caller: theirs is the one in use.
+  if (auto it = live_.find(session_id); it != live_.end()) return it->second;
+  // End() writes the state before it looks for the session here; read it again under mu_ so
+  // an End that came while we replayed is not lost (its lookup waits for this insert).
+  auto now = store_.GetSession(session_id);
+  if (!now.ok()) return now.status();
+  (*session)->record().state = now->state;
   auto live = std::make_shared<Live>();
   live->session = std::move(*session);
   live_[session_id] = live;

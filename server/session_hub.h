@@ -4,8 +4,9 @@
 // streams write them without anyone waiting (channels.h). The writer thread reports what is
 // durable; a ticker sends the acks. Every session has its own lock, so sessions never wait for
 // each other, and no write to a slow stream holds up anything else.
-// Thread-safe; where both are held, the hub's mutex comes before a session's. Permission checks
-// are the caller's (the services) business.
+// Thread-safe; where both are held, the hub's mutex comes before a session's. The hub's mutex is
+// held only briefly (never across reading or replaying a take). Permission checks are the
+// caller's (the services) business.
 #pragma once
 
 #include <chrono>
@@ -119,8 +120,6 @@ class SessionHub {
   std::deque<std::shared_ptr<Live>> to_finish_;
   std::thread finisher_;
   std::map<std::int64_t, std::shared_ptr<Live>> live_;
-  // Routines never change once stored (an upload with a known id is refused), so each is parsed
-  // and its expert take decoded once.
   bool shutting_down_ = false;
 };
 

@@ -42,7 +42,7 @@ void SessionHub::RunFinisher() {
       // At shutdown the session stays unfinished in the database and is finished when it is
       // loaded again (Load).
       to_finish_.push_back(std::move(live));
-      finisher_wake_.wait_for(lock, std::chrono::seconds(1), [&] { return shutting_down_; });
+      finisher_wake_.wait_for(lock, std::chrono::seconds(1), [&] { return shutting_down_.load(); });
     }
   }
 }
@@ -50,7 +50,7 @@ void SessionHub::RunFinisher() {
 void SessionHub::RunAckTicker() {
   std::unique_lock lock(mu_);
   while (!shutting_down_) {
-    ticker_wake_.wait_for(lock, options_.ack_interval, [&] { return shutting_down_; });
+    ticker_wake_.wait_for(lock, options_.ack_interval, [&] { return shutting_down_.load(); });
     std::vector<std::shared_ptr<Live>> all;
     all.reserve(live_.size());
     for (auto& [id, live] : live_) all.push_back(live);
@@ -147,6 +147,7 @@ ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
   std::unique_lock<std::mutex> lock;
   auto live = LoadLocked(session_id, &lock);
   if (!live.ok()) return live.status();
+  if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
   LiveSession& s = *(*live)->session;
   if (Over(s.record().state)) {
     return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
@@ -326,6 +327,7 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
   std::unique_lock<std::mutex> lock;
   auto live = LoadLocked(session_id, &lock);
   if (!live.ok()) return live.status();
+  if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
   auto event = NewWatchEvent();
   event->set_session_time_s((*live)->session->last_time_s());
   ToProto((*live)->session->record(), event->mutable_session());

@@ -9,6 +9,7 @@
 // caller's (the services) business.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -120,7 +121,9 @@ class SessionHub {
   std::deque<std::shared_ptr<Live>> to_finish_;
   std::thread finisher_;
   std::map<std::int64_t, std::shared_ptr<Live>> live_;
-  bool shutting_down_ = false;
+  // Set under mu_. Atomic so that attaching an agent or a watcher can look again under only the
+  // session's lock: Shutdown's pass over the sessions may have gone by already.
+  std::atomic<bool> shutting_down_{false};
 };
 
 }  // namespace emotion::server

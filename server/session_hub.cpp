@@ -198,6 +198,18 @@ ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentCh
     agent.PushAck(s.record().durable_sequence);  // nothing more is stored; don't keep it waiting
     return ApiStatus::Ok();
   }
+  if (proto.sequence() > s.last_sequence() &&
+      s.player().frames.size() >= options_.max_session_frames) {
+    // A take lives in memory while its session runs: bounded, as everything from the network.
+    const std::string limit = std::to_string(options_.max_session_frames);
+    (void)store_.SetSessionState(s.record().id, SessionState::kEnded);
+    s.record().state = SessionState::kEnded;
+    BroadcastSession(live);
+    for (auto& w : live.watchers) w->Close();
+    return ApiStatus::FailedPrecondition("session " + std::to_string(s.record().id) +
+                                         " reached its limit of " + limit +
+                                         " frames and was ended; start a new one");
+  }
   auto step = s.Accept(proto.sequence(), std::move(*frame));
   if (!step.ok()) return step.status();
   if (step->duplicate) {

@@ -36,6 +36,9 @@ class SessionHub {
     // An agent needs acks to free its spool, not one per frame: each agent gets the newest at
     // most this often.
     std::chrono::milliseconds ack_interval{100};
+    // Frames one session may store: an hour at 100 Hz (about 120 MB in memory while it runs).
+    // The frame after the last is refused and the session ended.
+    std::size_t max_session_frames = 360000;
   };
   // A running session's state, shared by the handlers that work on it.
   struct Live {

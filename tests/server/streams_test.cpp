@@ -85,6 +85,39 @@ TEST_CASE("streams: ending a session ends its agent's stream with the reason and
   CHECK(HasState(w.watcher.events(), v1::SESSION_STATE_ENDED));
 }
 
+TEST_CASE("streams: a session that reaches its frame limit is ended, with every frame before it kept") {
+  TestServer server([](server::ServerOptions& o) { o.hub.max_session_frames = 50; });
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  const std::string token = server.Login("pat");
+  const v1::Session session = server.StartSession(token, v1::SESSION_MODE_LIVE);
+  auto stub = server.sessions();
+  TestWatcher watcher(*stub, token, session.id());
+  REQUIRE(watcher.WaitForEvents(1, 10s));
+  {
+    TestAgent agent(*stub, token, session.id());
+    REQUIRE(agent.ready());
+    SendFrames(agent, 1, 50);
+    REQUIRE(agent.Send(IdentityFrame(51, 0.51)));
+    const grpc::Status end = agent.WaitForEnd(10s);
+    CHECK(end.error_code() == grpc::StatusCode::FAILED_PRECONDITION);
+    CHECK(end.error_message() == "session " + std::to_string(session.id()) +
+                                     " reached its limit of 50 frames and was ended; start a new one");
+  }
+  CHECK(watcher.WaitForEnd(10s).ok());
+  CHECK(HasState(watcher.events(), v1::SESSION_STATE_ENDED));
+  // An agent that comes back finds it over.
+  TestAgent again(*stub, token, session.id());
+  CHECK_FALSE(again.ready());
+  CHECK(again.Finish().error_code() == grpc::StatusCode::FAILED_PRECONDITION);
+  v1::GetSessionRequest get;
+  get.set_session_id(session.id());
+  v1::Session stored;
+  auto ctx = Ctx(token);
+  REQUIRE(server.history()->GetSession(ctx.get(), get, &stored).ok());
+  CHECK(stored.state() == v1::SESSION_STATE_ENDED);
+  CHECK(stored.durable_sequence() == 50);
+}
+
 TEST_CASE("streams: a session leaves memory when nothing uses it and resumes from storage") {
   Patient p;
   const v1::Session session = p.server.StartSession(p.token, v1::SESSION_MODE_LIVE);

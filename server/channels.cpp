@@ -149,11 +149,27 @@ void AgentChannel::PushReply(v1::IngestReply reply) {
   if (wake) writer_->Wake();
 }
 
+bool AgentChannel::PushCalibration(v1::CalibrationRequest request) {
+  bool wake;
+  {
+    std::lock_guard lock(mu_);
+    if (closed_ || calibrations_ >= kMaxCalibrations) return false;
+    v1::IngestReply reply;
+    *reply.mutable_calibration() = std::move(request);
+    replies_.push_back(std::move(reply));
+    ++calibrations_;
+    wake = ClaimWake();
+  }
+  if (wake) writer_->Wake();
+  return true;
+}
+
 Pull AgentChannel::Next(v1::IngestReply* out) {
   std::lock_guard lock(mu_);
   if (!replies_.empty()) {
     *out = std::move(replies_.front());
     replies_.pop_front();
+    if (out->has_calibration()) --calibrations_;
     return Pull::kItem;
   }
   if (ack_) {
@@ -168,6 +184,7 @@ Pull AgentChannel::Next(v1::IngestReply* out) {
 
 void AgentChannel::Discard() {
   replies_.clear();
+  calibrations_ = 0;
   ack_.reset();
 }
 

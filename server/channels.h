@@ -107,6 +107,10 @@ class AgentChannel final : public StreamQueue {
  public:
   void PushAck(std::uint64_t durable_sequence);
   void PushReply(v1::IngestReply reply);
+  // A calibration request from a client; false (nothing queued) while kMaxCalibrations wait: an
+  // agent that does not read must not make the server keep every request sent to it.
+  bool PushCalibration(v1::CalibrationRequest request);
+  static constexpr std::size_t kMaxCalibrations = 8;
   // The writer only: events first, in order, then the ack (it never goes backwards).
   Pull Next(v1::IngestReply* out);
 
@@ -115,6 +119,7 @@ class AgentChannel final : public StreamQueue {
   void Discard() override;
 
   std::deque<v1::IngestReply> replies_;
+  std::size_t calibrations_ = 0;  // of replies_
   std::optional<std::uint64_t> ack_;
   std::uint64_t last_acked_ = 0;
 };

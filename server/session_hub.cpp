@@ -372,10 +372,7 @@ ApiResult<bool> SessionHub::RequestCalibration(std::int64_t session_id,
   if (!live) return false;
   std::lock_guard lock(live->mu);
   if (!live->agent) return false;
-  v1::IngestReply reply;
-  *reply.mutable_calibration() = request;
-  live->agent->PushReply(std::move(reply));
-  return true;
+  return live->agent->PushCalibration(request);
 }
 
 ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {

@@ -16,6 +16,7 @@ add_executable(server_tests
   routine_cache_test.cpp
   writer_test.cpp
   finish_test.cpp
+  channels_test.cpp
 )
 target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_catch_main
                       emotion_test_support emotion_test_server emotion_warnings)

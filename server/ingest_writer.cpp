@@ -138,6 +138,11 @@ std::uint64_t IngestWriter::commits() const {
   return commits_;
 }
 
+bool IngestWriter::Full() const {
+  std::lock_guard lock(mu_);
+  return appended_ - committed_through_ >= options_.max_unstored_frames;
+}
+
 std::uint64_t IngestWriter::failed_commits() const {
   std::lock_guard lock(mu_);
   return failed_commits_;

@@ -37,6 +37,9 @@ class IngestWriter {
     bool synchronous_full = false;
     // The shortest time between two commits; frames arriving meanwhile join the next one.
     std::chrono::microseconds min_interval{2000};
+    // Frames queued and not yet stored beyond which Full() says so: while storage fails the
+    // frames wait in memory (about 340 MB at this default, five minutes of 200 sessions).
+    std::size_t max_unstored_frames = 1000000;
   };
 
   static ApiResult<std::unique_ptr<IngestWriter>> Start(const Options& options,
@@ -62,6 +65,8 @@ class IngestWriter {
   std::uint64_t commits() const;
   std::uint64_t frames_committed() const;
   std::uint64_t failed_commits() const;  // each retried after 100 ms, none acked
+  // max_unstored_frames wait for a commit: take no more frames until storage catches up.
+  bool Full() const;
 
  private:
   struct Pending {

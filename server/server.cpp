@@ -93,6 +93,7 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   writer_options.path = options.db_path;
   writer_options.synchronous_full = options.synchronous_full;
   writer_options.min_interval = options.commit_interval;
+  writer_options.max_unstored_frames = options.max_unstored_frames;
   SessionHub* hub = impl->hub.get();
   auto writer = IngestWriter::Start(
       writer_options, [hub](std::int64_t id, std::uint64_t seq) { hub->OnDurable(id, seq); });

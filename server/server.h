@@ -25,6 +25,7 @@ struct ServerOptions {
   PasswordLimits password_limits = PasswordLimits::Interactive();
   bool synchronous_full = false;
   std::chrono::microseconds commit_interval{50000};
+  std::size_t max_unstored_frames = 1000000;  // IngestWriter::Options
   std::size_t max_message_bytes = 16 << 20;
   SessionHub::Options hub;
   std::function<std::int64_t()> clock;  // Unix seconds; empty: the system clock

@@ -198,6 +198,12 @@ ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentCh
     agent.PushAck(s.record().durable_sequence);  // nothing more is stored; don't keep it waiting
     return ApiStatus::Ok();
   }
+  if (proto.sequence() > s.last_sequence() && writer_->Full()) {
+    // Storage has not kept up for a long while (failing, most likely): memory must not take
+    // its place. The agent keeps the frame in its spool and sends it again.
+    return ApiStatus::Unavailable("the server cannot store frames now (see its log); they stay "
+                                  "with the agent, which sends them again");
+  }
   if (proto.sequence() > s.last_sequence() &&
       s.player().frames.size() >= options_.max_session_frames) {
     // A take lives in memory while its session runs: bounded, as everything from the network.

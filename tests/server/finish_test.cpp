@@ -1,5 +1,6 @@
-// Finishing a live session when storage or the server does not cooperate: the routine's end
-// must always lead to stored feedback, however late, and a stop must never hang on it.
+// A live session when storage or the server does not cooperate: the routine's end must always
+// lead to stored feedback, however late, a stop must never hang on it, and frames that cannot be
+// stored are refused rather than piled up in memory.
 #include <catch2/catch.hpp>
 
 #include <future>
@@ -132,6 +133,47 @@ TEST_CASE("finish: a stop while storage fails does not hang, and the session sta
   CHECK(after.state() == v1::SESSION_STATE_INTERRUPTED);
   CHECK(after.durable_sequence() == 0);
   CHECK(GetFeedback(server, token, started.id()).error_code() == grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_CASE("finish: while storage fails the server takes a bounded number of frames, then refuses") {
+  TestServer server([](server::ServerOptions& o) { o.max_unstored_frames = 20; });
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  const std::string token = server.Login("pat");
+  const v1::Session started = server.StartSession(token, v1::SESSION_MODE_LIVE);
+  auto db = OpenDb(server);
+  REQUIRE(db->Execute("CREATE TABLE broken (on_ INTEGER); INSERT INTO broken VALUES (1);").ok());
+  REQUIRE(db->Execute("CREATE TRIGGER refuse BEFORE INSERT ON take_chunks WHEN (SELECT on_ FROM "
+                      "broken) = 1 BEGIN SELECT RAISE(ABORT, 'disk full'); END;")
+              .ok());
+  auto sessions = server.sessions();
+  {
+    TestAgent agent(*sessions, token, started.id());
+    REQUIRE(agent.ready());
+    for (std::uint64_t seq = 1; seq <= 30; ++seq) {
+      if (!agent.Send(IdentityFrame(seq, 0.01 * static_cast<double>(seq)))) break;
+    }
+    const grpc::Status end = agent.WaitForEnd(10s);
+    CHECK(end.error_code() == grpc::StatusCode::UNAVAILABLE);
+    CHECK(end.error_message().find("cannot store frames now") != std::string::npos);
+  }
+  // Storage is back: the twenty frames it took are stored at the next try...
+  REQUIRE(db->Execute("UPDATE broken SET on_ = 0").ok());
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (GetSession(server, token, started.id()).durable_sequence() < 20 &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(10ms);
+  }
+  // ... and the agent sends the rest again from there.
+  TestAgent again(*sessions, token, started.id());
+  REQUIRE(again.ready());
+  const std::uint64_t durable = again.ready_message().durable_sequence();
+  CHECK(durable == 20);
+  for (std::uint64_t seq = durable + 1; seq <= 30; ++seq) {
+    REQUIRE(again.Send(IdentityFrame(seq, 0.01 * static_cast<double>(seq))));
+  }
+  REQUIRE(again.WaitForAck(30, 10s));
+  REQUIRE(again.Finish().ok());
+  CHECK(GetSession(server, token, started.id()).durable_sequence() == 30);
 }
 
 }  // namespace

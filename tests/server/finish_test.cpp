@@ -58,6 +58,17 @@ std::unique_ptr<storage::Database> OpenDb(TestServer& server) {
   return std::move(*db);
 }
 
+// A second connection to the server's database on which every chunk of frames is refused, as
+// by a full disk, until `UPDATE broken SET on_ = 0`.
+std::unique_ptr<storage::Database> BreakStorage(TestServer& server) {
+  auto db = OpenDb(server);
+  REQUIRE(db->Execute("CREATE TABLE broken (on_ INTEGER); INSERT INTO broken VALUES (1);").ok());
+  REQUIRE(db->Execute("CREATE TRIGGER refuse BEFORE INSERT ON take_chunks WHEN (SELECT on_ FROM "
+                      "broken) = 1 BEGIN SELECT RAISE(ABORT, 'disk full'); END;")
+              .ok());
+  return db;
+}
+
 TEST_CASE("finish: a finished take whose feedback was lost in a crash is finished when loaded again") {
   TestServer server;
   server.CreateAccount("pat", v1::ROLE_PLAYER);
@@ -106,13 +117,9 @@ TEST_CASE("finish: a stop while storage fails does not hang, and the session sta
   server.CreateAccount("pat", v1::ROLE_PLAYER);
   const std::string token = server.Login("pat");
   const v1::Session started = server.StartSession(token, v1::SESSION_MODE_LIVE);
-  // Every chunk refused from now on, as by a full disk: nothing is acked, yet the coach runs on
-  // the frames received and the routine finishes, and the finisher waits for the writer.
-  auto db = OpenDb(server);
-  REQUIRE(db->Execute("CREATE TABLE broken (on_ INTEGER); INSERT INTO broken VALUES (1);").ok());
-  REQUIRE(db->Execute("CREATE TRIGGER refuse BEFORE INSERT ON take_chunks WHEN (SELECT on_ FROM "
-                      "broken) = 1 BEGIN SELECT RAISE(ABORT, 'disk full'); END;")
-              .ok());
+  // Nothing is acked from now on, yet the coach runs on the frames received and the routine
+  // finishes, and the finisher waits for the writer.
+  auto db = BreakStorage(server);
   {
     auto sessions = server.sessions();
     TestAgent agent(*sessions, token, started.id());
@@ -140,11 +147,7 @@ TEST_CASE("finish: while storage fails the server takes a bounded number of fram
   server.CreateAccount("pat", v1::ROLE_PLAYER);
   const std::string token = server.Login("pat");
   const v1::Session started = server.StartSession(token, v1::SESSION_MODE_LIVE);
-  auto db = OpenDb(server);
-  REQUIRE(db->Execute("CREATE TABLE broken (on_ INTEGER); INSERT INTO broken VALUES (1);").ok());
-  REQUIRE(db->Execute("CREATE TRIGGER refuse BEFORE INSERT ON take_chunks WHEN (SELECT on_ FROM "
-                      "broken) = 1 BEGIN SELECT RAISE(ABORT, 'disk full'); END;")
-              .ok());
+  auto db = BreakStorage(server);
   auto sessions = server.sessions();
   {
     TestAgent agent(*sessions, token, started.id());

@@ -101,6 +101,7 @@ void IngestWriter::Append(std::int64_t session_id, std::uint64_t sequence, const
   p.frames.push_back(frame);
   p.milestones_completed = milestones_completed;
   ++appended_;
+  unstored_.fetch_add(1, std::memory_order_relaxed);
   // Only the first frame of a batch wakes the writer; the rest wait for the commit it makes.
   if (appended_ == batch_start_ + 1) wake_.notify_one();
 }
@@ -139,8 +140,7 @@ std::uint64_t IngestWriter::commits() const {
 }
 
 bool IngestWriter::Full() const {
-  std::lock_guard lock(mu_);
-  return appended_ - committed_through_ >= options_.max_unstored_frames;
+  return unstored_.load(std::memory_order_relaxed) >= options_.max_unstored_frames;
 }
 
 std::uint64_t IngestWriter::failed_commits() const {
@@ -201,6 +201,7 @@ void IngestWriter::Run() {
       continue;
     }
     committed_through_ = through;
+    unstored_.fetch_sub(frames, std::memory_order_relaxed);
     last_commit_failed_ = false;
     ++commits_;
     frames_committed_ += frames;

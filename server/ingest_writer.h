@@ -6,6 +6,7 @@
 // kCompactFrames frames in small chunks they are rewritten as one chunk in the next commit.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -103,6 +104,8 @@ class IngestWriter {
   std::uint64_t committed_through_ = 0;  // appended_ as of the last successful commit
   std::uint64_t commits_ = 0;
   std::uint64_t failed_commits_ = 0;
+  // appended_ less what is committed, readable without mu_ (Full() runs for every frame).
+  std::atomic<std::uint64_t> unstored_{0};
   bool last_commit_failed_ = false;
   bool stop_waiting_on_failure_ = false;
   std::uint64_t frames_committed_ = 0;

@@ -104,6 +104,7 @@ class SessionsService final : public SessionsBase {
   SessionHub& hub_;
   RoutineCache& routines_;
   PlaybackRegistry playbacks_;
+  std::mutex start_mu_;  // StartSession
 };
 
 class HistoryService final : public v1::History::Service {

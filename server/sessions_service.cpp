@@ -108,6 +108,9 @@ grpc::Status SessionsService::StartSession(grpc::ServerContext* ctx,
                                            const v1::StartSessionRequest* req, v1::Session* out) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
+  // One at a time: ending what is open and creating the new one must not interleave with another
+  // start for the same patient, or both would stay open. Starts are rare; one lock serves all.
+  std::lock_guard lock(start_mu_);
   return ToGrpcStatus(server::StartSession(store_, hub_, *caller, *req, out));
 }
 

@@ -1,9 +1,11 @@
 // The life of the Ingest and Watch streams against a real server: who ends them and with what
-// status (a second agent, EndSession, a shutdown), sessions leaving memory once nothing uses
-// them and coming back on resume, player playback, and the server over TLS.
+// status (a second agent, EndSession, a shutdown, the frame limit), one open session per patient,
+// sessions leaving memory once nothing uses them and coming back on resume, player playback, and
+// the server over TLS.
 #include <catch2/catch.hpp>
 
 #include <chrono>
+#include <future>
 
 #include "server_fixture.h"
 #include "shell.h"
@@ -116,6 +118,31 @@ TEST_CASE("streams: a session that reaches its frame limit is ended, with every 
   REQUIRE(server.history()->GetSession(ctx.get(), get, &stored).ok());
   CHECK(stored.state() == v1::SESSION_STATE_ENDED);
   CHECK(stored.durable_sequence() == 50);
+}
+
+TEST_CASE("streams: sessions started at once for one patient leave exactly one open") {
+  Patient p;
+  std::vector<std::future<grpc::Status>> starts;
+  for (int i = 0; i < 8; ++i) {
+    starts.push_back(std::async(std::launch::async, [&p] {
+      v1::StartSessionRequest req;
+      req.set_routine_id("sun-salutation");
+      req.set_mode(v1::SESSION_MODE_LIVE);
+      v1::Session out;
+      auto ctx = Ctx(p.token);
+      return p.server.sessions()->StartSession(ctx.get(), req, &out);
+    }));
+  }
+  for (auto& s : starts) CHECK(s.get().ok());
+  v1::ListSessionsResponse list;
+  auto ctx = Ctx(p.token);
+  REQUIRE(p.server.history()->ListSessions(ctx.get(), v1::ListSessionsRequest(), &list).ok());
+  REQUIRE(list.sessions_size() == 8);
+  int open = 0;
+  for (const v1::Session& s : list.sessions()) {
+    open += s.state() == v1::SESSION_STATE_ACTIVE || s.state() == v1::SESSION_STATE_INTERRUPTED;
+  }
+  CHECK(open == 1);
 }
 
 TEST_CASE("streams: a session leaves memory when nothing uses it and resumes from storage") {

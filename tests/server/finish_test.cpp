@@ -58,6 +58,19 @@ std::unique_ptr<storage::Database> OpenDb(TestServer& server) {
   return std::move(*db);
 }
 
+// A server of its own (`tweak`: as TestServer's) and a live session of its one player.
+struct Started {
+  explicit Started(const std::function<void(server::ServerOptions&)>& tweak = {})
+      : server(tweak) {
+    server.CreateAccount("pat", v1::ROLE_PLAYER);
+    token = server.Login("pat");
+    session = server.StartSession(token, v1::SESSION_MODE_LIVE);
+  }
+  TestServer server;
+  std::string token;
+  v1::Session session;
+};
+
 // A second connection to the server's database on which every chunk of frames is refused, as
 // by a full disk, until `UPDATE broken SET on_ = 0`.
 std::unique_ptr<storage::Database> BreakStorage(TestServer& server) {
@@ -70,10 +83,8 @@ std::unique_ptr<storage::Database> BreakStorage(TestServer& server) {
 }
 
 TEST_CASE("finish: a finished take whose feedback was lost in a crash is finished when loaded again") {
-  TestServer server;
-  server.CreateAccount("pat", v1::ROLE_PLAYER);
-  const std::string token = server.Login("pat");
-  const v1::Session started = server.StartSession(token, v1::SESSION_MODE_LIVE);
+  Started s;
+  auto& [server, token, started] = s;
   const std::string id = std::to_string(started.id());
   std::uint64_t durable = 0;
   {
@@ -113,10 +124,8 @@ TEST_CASE("finish: a finished take whose feedback was lost in a crash is finishe
 }
 
 TEST_CASE("finish: a stop while storage fails does not hang, and the session stays resumable") {
-  TestServer server;
-  server.CreateAccount("pat", v1::ROLE_PLAYER);
-  const std::string token = server.Login("pat");
-  const v1::Session started = server.StartSession(token, v1::SESSION_MODE_LIVE);
+  Started s;
+  auto& [server, token, started] = s;
   // Nothing is acked from now on, yet the coach runs on the frames received and the routine
   // finishes, and the finisher waits for the writer.
   auto db = BreakStorage(server);
@@ -143,10 +152,8 @@ TEST_CASE("finish: a stop while storage fails does not hang, and the session sta
 }
 
 TEST_CASE("finish: while storage fails the server takes a bounded number of frames, then refuses") {
-  TestServer server([](server::ServerOptions& o) { o.max_unstored_frames = 20; });
-  server.CreateAccount("pat", v1::ROLE_PLAYER);
-  const std::string token = server.Login("pat");
-  const v1::Session started = server.StartSession(token, v1::SESSION_MODE_LIVE);
+  Started s([](server::ServerOptions& o) { o.max_unstored_frames = 20; });
+  auto& [server, token, started] = s;
   auto db = BreakStorage(server);
   auto sessions = server.sessions();
   {

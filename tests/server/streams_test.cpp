@@ -17,7 +17,9 @@ namespace {
 
 using namespace std::chrono_literals;
 
+// A server of its own (`tweak`: as TestServer's) with one player logged in.
 struct Patient {
+  explicit Patient(const std::function<void(server::ServerOptions&)>& tweak = {}) : server(tweak) {}
   TestServer server;
   std::int64_t id = server.CreateAccount("pat", v1::ROLE_PLAYER);
   std::string token = server.Login("pat");
@@ -88,9 +90,9 @@ TEST_CASE("streams: ending a session ends its agent's stream with the reason and
 }
 
 TEST_CASE("streams: a session that reaches its frame limit is ended, with every frame before it kept") {
-  TestServer server([](server::ServerOptions& o) { o.hub.max_session_frames = 50; });
-  server.CreateAccount("pat", v1::ROLE_PLAYER);
-  const std::string token = server.Login("pat");
+  Patient p([](server::ServerOptions& o) { o.hub.max_session_frames = 50; });
+  TestServer& server = p.server;
+  const std::string& token = p.token;
   const v1::Session session = server.StartSession(token, v1::SESSION_MODE_LIVE);
   auto stub = server.sessions();
   TestWatcher watcher(*stub, token, session.id());

@@ -198,20 +198,19 @@ ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentCh
     agent.PushAck(s.record().durable_sequence);  // nothing more is stored; don't keep it waiting
     return ApiStatus::Ok();
   }
-  if (proto.sequence() > s.last_sequence() && writer_->Full()) {
+  const bool new_frame = proto.sequence() > s.last_sequence();  // not a resent one
+  if (new_frame && writer_->Full()) {
     // Storage has not kept up for a long while (failing, most likely): memory must not take
     // its place. The agent keeps the frame in its spool and sends it again.
     return ApiStatus::Unavailable("the server cannot store frames now (see its log); they stay "
                                   "with the agent, which sends them again");
   }
-  if (proto.sequence() > s.last_sequence() &&
-      s.player().frames.size() >= options_.max_session_frames) {
+  if (new_frame && s.player().frames.size() >= options_.max_session_frames) {
     // A take lives in memory while its session runs: bounded, as everything from the network.
+    // The agent's stream ends with this status.
     const std::string limit = std::to_string(options_.max_session_frames);
     (void)store_.SetSessionState(s.record().id, SessionState::kEnded);
-    s.record().state = SessionState::kEnded;
-    BroadcastSession(live);
-    for (auto& w : live.watchers) w->Close();
+    MarkEnded(live);
     return ApiStatus::FailedPrecondition("session " + std::to_string(s.record().id) +
                                          " reached its limit of " + limit +
                                          " frames and was ended; start a new one");
@@ -393,14 +392,12 @@ ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
   }
   if (live) {
     std::lock_guard lock(live->mu);
-    live->session->record().state = SessionState::kEnded;
     if (live->agent) {
       live->agent->Close(ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
                                                        " was ended"),
                          /*discard=*/true);
     }
-    BroadcastSession(*live);
-    for (auto& w : live->watchers) w->Close();
+    MarkEnded(*live);
   }
   return store_.GetSession(session_id);
 }
@@ -458,6 +455,12 @@ void SessionHub::Broadcast(Live& live, WatchEventPtr event, bool essential) {
       w->PushFrame(event);
     }
   }
+}
+
+void SessionHub::MarkEnded(Live& live) {
+  live.session->record().state = SessionState::kEnded;
+  BroadcastSession(live);
+  for (auto& w : live.watchers) w->Close();
 }
 
 void SessionHub::BroadcastSession(Live& live) {

@@ -107,6 +107,9 @@ class SessionHub {
   bool Finish(Live& live, std::unique_lock<std::mutex>& lock);
   void Broadcast(Live& live, WatchEventPtr event, bool essential);
   void BroadcastSession(Live& live);
+  // The session is ended (stored so by the caller): watchers are told and their streams closed.
+  // `live.mu` held.
+  void MarkEnded(Live& live);
   void RunAckTicker();
   void RunFinisher();  // computes and stores the feedback of sessions that finished
   // Drops a session from memory once nothing uses it and it is over or interrupted: no agent,

@@ -107,6 +107,7 @@ Uploader::Uploader(UploaderOptions options, Spool& spool, Callbacks callbacks)
 Uploader::~Uploader() { Stop(); }
 
 void Uploader::Start() {
+  v1::DisableMutexDeadlockDetection();  // once, before the first channel
   stop_ = false;
   thread_ = std::thread([this] { Run(); });
 }
@@ -186,7 +187,6 @@ void Uploader::Run() {
       ssl.pem_root_certs = options_.ca_pem;
       credentials = grpc::SslCredentials(ssl);
     }
-    v1::DisableMutexDeadlockDetection();
     auto channel = grpc::CreateChannel(options_.server, credentials);
     auto stub = v1::Sessions::NewStub(channel);
 

@@ -158,9 +158,6 @@ class Refused final : public Reactor {
   void OnDone() override { delete this; }
 };
 
-// The writer side of a stream fed by a StreamQueue (channels.h): called when the queue woke it or
-// a write completed, it writes the next message or finishes the stream. Finish is the last thing
-// it does: the reactor may be gone once it returns.
 // What a stream writes from its slot: the message itself, or the shared event it holds.
 template <typename Message>
 const Message* Written(const Message* message) {
@@ -168,6 +165,9 @@ const Message* Written(const Message* message) {
 }
 inline const v1::WatchEvent* Written(const WatchEventPtr* event) { return event->get(); }
 
+// The writer side of a stream fed by a StreamQueue (channels.h): called when the queue woke it or
+// a write completed, it writes the next message or finishes the stream. Finish is the last thing
+// it does: the reactor may be gone once it returns.
 template <typename Reactor, typename Queue, typename Message>
 void WriteNext(Reactor& reactor, Queue& queue, Message* message) {
   switch (queue.Next(message)) {

@@ -18,6 +18,7 @@ add_library(emotion_agent_lib STATIC
   spool.cpp
   uploader.cpp
   source_spec.cpp
+  sensor_time.cpp
   agent.cpp
   usb_devices.cpp
   map_command.cpp

@@ -22,10 +22,13 @@ Result<std::unique_ptr<Agent>> Agent::Create(AgentOptions options, std::unique_p
 }
 
 Agent::Agent(AgentOptions options, std::unique_ptr<Source> source, SensorMap map, std::unique_ptr<Spool> spool)
-    : options_(std::move(options)), source_(std::move(source)), spool_(std::move(spool)), assembler_(std::move(map)) {
+    : options_(std::move(options)),
+      source_(std::move(source)),
+      spool_(std::move(spool)),
+      assembler_(std::move(map)),
+      take_clock_(1.0 / options_.rate_hz, source_->clock_speed()) {
   // Sensor time continues from the spool, so a restarted agent never goes back in time.
-  last_time_s_ = spool_->last_time_s();
-  time_base_s_ = spool_->last_sequence() > 0 ? last_time_s_ + 1.0 / options_.rate_hz : 0.0;
+  if (spool_->last_sequence() > 0) take_clock_.Continue(spool_->last_time_s());
   if (options_.upload) {
     Uploader::Callbacks callbacks;
     callbacks.coach = [this](const CoachEvent& e) { source_->OnCoachEvent(e); };
@@ -33,11 +36,14 @@ Agent::Agent(AgentOptions options, std::unique_ptr<Source> source, SensorMap map
     callbacks.notice = [this](const std::string& text) { Say(text); };
     callbacks.attached = [this](double server_last_time_s) {
       std::lock_guard lock(mu_);
-      if (!std::isfinite(server_last_time_s) || server_last_time_s <= last_time_s_) return;
+      if (!std::isfinite(server_last_time_s) || server_last_time_s <= take_clock_.last_s()) return;
       // The server holds later frames than the spool (the spool was replaced): continue after them.
-      const double now = std::chrono::duration<double>(Clock::now() - start_).count();
-      time_base_s_ = std::max(time_base_s_, server_last_time_s + 1.0 / options_.rate_hz - now);
-      last_time_s_ = server_last_time_s;
+      take_clock_.Continue(server_last_time_s);
+    };
+    callbacks.drift = [this](const std::array<double, kSegmentCount>& turn) {
+      std::lock_guard lock(mu_);
+      assembler_.CorrectDrift(turn);
+      ++drift_corrections_;
     };
     callbacks.sensors = [this] {
       std::lock_guard lock(mu_);
@@ -56,7 +62,7 @@ void Agent::Say(const std::string& text) {
 Status Agent::Start() {
   {
     std::lock_guard lock(mu_);
-    start_ = Clock::now();
+    take_clock_.Start(Clock::now());
     stop_ = false;
   }
   if (Status s = source_->Start(*this); !s.ok()) return s;
@@ -98,11 +104,10 @@ void Agent::OnSamples(std::span<const SensorSample> samples, bool complete) {
     std::optional<AssembledFrame> assembled = assembler_.Add(samples, complete, notices);
     if (assembled) {
       Frame frame;
-      frame.time_s = std::max(last_time_s_, time_base_s_ + std::chrono::duration<double>(assembled->arrival - start_).count());
+      frame.time_s = take_clock_.Map(assembled->source_time_s, assembled->clock_epoch, assembled->arrival);
       frame.pose = assembled->relative;
       Result<std::uint64_t> seq = spool_->Append(frame);
       if (seq.ok()) {
-        last_time_s_ = frame.time_s;
         ++frames_;
       } else if (spool_errors_++ == 0) {
         notices.push_back(seq.status().message());
@@ -221,6 +226,16 @@ std::string Agent::StatusLine() {
 std::uint64_t Agent::frames_recorded() {
   std::lock_guard lock(mu_);
   return frames_;
+}
+
+std::uint64_t Agent::drift_corrections() {
+  std::lock_guard lock(mu_);
+  return drift_corrections_;
+}
+
+Pose Agent::drift() {
+  std::lock_guard lock(mu_);
+  return assembler_.calibration().drift();
 }
 
 std::uint64_t Agent::calibrations_done() {

@@ -13,6 +13,7 @@
 
 #include "pose_assembler.h"
 #include "sensor_map.h"
+#include "sensor_time.h"
 #include "source.h"
 #include "spool.h"
 #include "uploader.h"
@@ -52,6 +53,9 @@ class Agent final : public SampleSink {
   Source& source() { return *source_; }
   std::uint64_t frames_recorded();
   std::uint64_t calibrations_done();
+  // Drift corrections received from the server, and the turn they add up to per segment.
+  std::uint64_t drift_corrections();
+  Pose drift();
 
   // SampleSink
   void OnSamples(std::span<const SensorSample> samples, bool complete) override;
@@ -71,15 +75,14 @@ class Agent final : public SampleSink {
 
   std::mutex mu_;  // guards everything below
   PoseAssembler assembler_;
-  SteadyTime start_{};
-  double time_base_s_ = 0;  // sensor time of start_, continuing the spool's
-  double last_time_s_ = 0;
+  TakeClock take_clock_;  // continues the spool's time, and the server's
   std::uint64_t frames_ = 0;
   std::uint64_t spool_errors_ = 0;
   std::vector<SensorReport> last_report_;
   std::optional<CalibrationCommand> calibration_;
   SteadyTime calibration_due_{};
   std::uint64_t calibrations_ = 0;
+  std::uint64_t drift_corrections_ = 0;
 
   std::condition_variable timer_cv_;
   bool stop_ = false;

@@ -12,6 +12,7 @@ PoseAssembler::PoseAssembler(SensorMap map, double silence_s)
 std::optional<AssembledFrame> PoseAssembler::Add(std::span<const SensorSample> samples, bool complete,
                                                  std::vector<std::string>& notices) {
   SteadyTime newest{};
+  const SensorSample* newest_sample = nullptr;
   bool any = false;
   for (const SensorSample& s : samples) {
     bool assigned = false;
@@ -36,6 +37,7 @@ std::optional<AssembledFrame> PoseAssembler::Add(std::span<const SensorSample> s
     p.fresh = true;
     ++p.count;
     sensors_[Index(*segment)] = s.orientation;
+    if (!newest_sample || s.arrival >= newest) newest_sample = &s;
     newest = std::max(newest, s.arrival);
     any = true;
   }
@@ -56,6 +58,8 @@ std::optional<AssembledFrame> PoseAssembler::Add(std::span<const SensorSample> s
   AssembledFrame f;
   f.relative = ToRelative(calibration_.SegmentsFromSensors(sensors_));
   f.arrival = newest;
+  f.source_time_s = newest_sample->source_time_s;
+  f.clock_epoch = newest_sample->clock_epoch;
   return f;
 }
 

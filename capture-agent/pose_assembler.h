@@ -17,7 +17,10 @@ namespace emotion::agent {
 
 struct AssembledFrame {
   Pose relative = IdentityPose();  // docs/conventions.md §3
-  SteadyTime arrival{};            // arrival of the newest sample in it
+  // Of the newest sample in it (the last one of the latest arrival): source.h, SensorSample.
+  SteadyTime arrival{};
+  double source_time_s = kNoSourceTime;
+  std::uint32_t clock_epoch = 0;
 };
 
 struct SensorReport {
@@ -45,6 +48,8 @@ class PoseAssembler {
 
   void FullReset() { calibration_.FullReset(sensors_); }
   void HeadingReset() { calibration_.HeadingReset(sensors_); }
+  // The server's drift correction from a passed milestone hold (docs/coach.md, "Drift").
+  void CorrectDrift(const std::array<double, kSegmentCount>& turn_deg) { calibration_.CorrectDrift(turn_deg); }
   const BodyCalibration& calibration() const { return calibration_; }
   const Pose& sensors() const { return sensors_; }
 

@@ -44,6 +44,7 @@ Status ReplaySource::Start(SampleSink& sink) {
         samples[i].sensor = "replay:" + std::string(SegmentName(kAllSegments[i]));
         samples[i].orientation = global[i];
         samples[i].arrival = arrival;
+        samples[i].source_time_s = frame.time_s;
       }
       sink.OnSamples(samples, true);
     }

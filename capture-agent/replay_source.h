@@ -1,6 +1,7 @@
 // A take file played back as if its frames came from sensors: each frame's relative pose becomes
 // global sensor orientations with identity mounting, so with no calibration reset the agent sends
-// the recorded pose unchanged. At the take's own pace, or `speed` times faster.
+// the recorded pose unchanged. At the take's own pace, or `speed` times faster; each sample's
+// source time is its frame's time in the take.
 #pragma once
 
 #include <condition_variable>
@@ -22,6 +23,7 @@ class ReplaySource final : public Source {
   std::string Describe() const override { return "replay:" + path_; }
   Status Start(SampleSink& sink) override;
   void Stop() override;
+  double clock_speed() const override { return speed_; }
 
   const Take& take() const { return take_; }
 

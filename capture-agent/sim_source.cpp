@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "emotion/joint_angles.h"
 #include "options.h"
 
 namespace emotion::agent {
@@ -35,9 +36,17 @@ Result<JointFault> ParseFault(const std::string& text) {
   }
   const std::size_t c1 = body.find(':');
   if (c1 == std::string::npos) return Status::InvalidArgument("sim: fault '" + text + "' is not segment:degrees");
-  const std::optional<Segment> seg = SegmentFromName(body.substr(0, c1));
-  if (!seg) return Status::InvalidArgument("sim: fault '" + text + "': unknown segment '" + body.substr(0, c1) + "'");
-  f.segment = *seg;
+  if (const auto joint = JointAngleFromName(body.substr(0, c1))) {
+    // In the joint's own words: shoulder_l.elevation:-12 is the left arm 12 degrees low.
+    f.segment = joint->first;
+    f.joint_angle = joint->second;
+  } else {
+    const std::optional<Segment> seg = SegmentFromName(body.substr(0, c1));
+    if (!seg) {
+      return Status::InvalidArgument("sim: fault '" + text + "': unknown segment or joint angle '" + body.substr(0, c1) + "'");
+    }
+    f.segment = *seg;
+  }
   std::string rest = body.substr(c1 + 1);
   const std::size_t c2 = rest.find(':');
   if (c2 != std::string::npos) {
@@ -89,6 +98,7 @@ Result<SimOptions> ParseSimOptions(const std::string& rest) {
     else if (key == "tremor_hz" && in(0.1, 30)) o.tremor_hz = *v;
     else if (key == "noise" && in(0, 30)) o.noise_deg = *v;
     else if (key == "drift" && in(-360, 360)) o.drift_deg_per_min = *v;
+    else if (key == "sensor_drift" && in(-360, 360)) o.sensor_drift_deg_per_min = *v;
     else if (key == "rate" && in(1, 1000)) o.rate_hz = *v;
     else if (key == "speed" && in(0.1, 100)) o.speed = *v;
     else return Status::InvalidArgument("sim: option " + key + "=" + value + " is unknown or out of range");
@@ -120,9 +130,23 @@ SimSource::SimSource(SimOptions options, Routine routine)
     mounting_[Index(Segment::kPelvis)] = RotYDeg(angle(rng_) / 3);
     world_heading_deg_ = angle(rng_) * 3;
   }
+  if (options_.sensor_drift_deg_per_min != 0) {
+    // A generator of its own, so the mounting and noise of a seed stay what they were without it.
+    std::mt19937_64 drift_rng(options_.seed ^ 0x5E4502D81F7ull);
+    std::uniform_real_distribution<double> factor(0.8, 1.2);
+    std::bernoulli_distribution negative(0.5);
+    for (double& rate : sensor_drift_) {
+      rate = options_.sensor_drift_deg_per_min * factor(drift_rng) * (negative(drift_rng) ? -1 : 1);
+    }
+  }
   resting_ = routine_.start_pose;
   move_.from = move_.to = routine_.start_pose;
   body_ = routine_.start_pose;
+  if (!options_.autonomous && !routine_.milestones.empty()) {
+    // A person following the guide on the screen moves when the expert does: the first time
+    // after the expert's start hold.
+    HeadFor(1, routine_.start_hold_s + options_.reaction_s);
+  }
   if (options_.autonomous) {
     double t = routine_.start_hold_s;
     for (const Milestone& m : routine_.milestones) {
@@ -140,7 +164,9 @@ Pose SimSource::TargetFor(std::uint32_t milestone) const {
   for (const JointFault& f : options_.faults) {
     bool applies = f.in_segments.empty();
     for (std::uint32_t m : f.in_segments) applies |= m == milestone;
-    if (applies) target[Index(f.segment)] = AxisAngleDeg(f.axis, f.degrees) * target[Index(f.segment)];
+    if (!applies) continue;
+    Quat& q = target[Index(f.segment)];
+    q = f.joint_angle ? MoveJoint(f.segment, q, *f.joint_angle, f.degrees) : AxisAngleDeg(f.axis, f.degrees) * q;
   }
   return target;
 }
@@ -161,19 +187,33 @@ void SimSource::Insert(Pending p) {
   pending_.insert(it, std::move(p));
 }
 
+void SimSource::HeadFor(std::uint32_t milestone, double delay_s) {
+  const Milestone& m = routine_.milestones[milestone - 1];
+  heading_for_ = milestone;
+  resting_ = TargetFor(milestone);
+  resting_move_s_ = m.move_s * options_.tempo;
+  // Only one pose to go to: a move planned into another milestone's is off.
+  std::erase_if(pending_, [](const Pending& p) { return p.to_milestone; });
+  Insert({now_t_ + delay_s, resting_, resting_move_s_, true});
+}
+
 void SimSource::OnCoachEvent(const CoachEvent& event) {
   std::lock_guard lock(mu_);
   switch (event.kind) {
-    case CoachEvent::Kind::kMilestoneReached: {
+    case CoachEvent::Kind::kMilestoneReached:
+      // The expert is there and waits. A player already on the way goes on; one who was not
+      // (a resumed session, a missed event) sets off now.
       if (event.milestone < 1 || event.milestone > routine_.milestones.size()) return;
-      const Milestone& m = routine_.milestones[event.milestone - 1];
-      resting_ = TargetFor(event.milestone);
-      resting_move_s_ = m.move_s * options_.tempo;
-      Schedule(options_.reaction_s, resting_, resting_move_s_);
+      if (heading_for_ != event.milestone) HeadFor(event.milestone, options_.reaction_s);
       break;
-    }
     case CoachEvent::Kind::kMilestoneCompleted:
-      break;  // the player keeps holding until the next milestone comes up
+      // The expert holds this pose as long as it did in the recording, then moves on: the player
+      // follows it into the next one.
+      if (event.milestone >= 1 && event.milestone < routine_.milestones.size() &&
+          heading_for_ == event.milestone) {
+        HeadFor(event.milestone + 1, routine_.milestones[event.milestone - 1].hold_s + options_.reaction_s);
+      }
+      break;
     case CoachEvent::Kind::kFinished:
       resting_ = routine_.start_pose;
       Schedule(options_.reaction_s, resting_, 2.0 * options_.tempo);
@@ -227,6 +267,7 @@ Pose SimSource::Tick(double t) {
     // alignment^-1 with the true heading and mounting.
     Quat q = world * global[i] * Inverse(mounting_[i]);
     if (options_.noise_deg > 0) q = q * QuatFromEuler({noise(rng_), noise(rng_), noise(rng_)});
+    if (sensor_drift_[i] != 0) q = RotZDeg(sensor_drift_[i] * t / 60.0) * q;
     sensors[i] = glm::normalize(q);
   }
   return sensors;
@@ -253,13 +294,15 @@ Status SimSource::Start(SampleSink& sink) {
         std::unique_lock lock(stop_mu_);
         if (stop_cv_.wait_until(lock, due, [this] { return stop_; })) return;
       }
-      const Pose sensors = Tick(static_cast<double>(k) / options_.rate_hz);
+      const double t = static_cast<double>(k) / options_.rate_hz;
+      const Pose sensors = Tick(t);
       std::array<SensorSample, kSegmentCount> samples;
       const auto arrival = Clock::now();
       for (std::size_t i = 0; i < kSegmentCount; ++i) {
         samples[i].sensor = "sim:" + std::string(SegmentName(kAllSegments[i]));
         samples[i].orientation = sensors[i];
         samples[i].arrival = arrival;
+        samples[i].source_time_s = t;
       }
       sink.OnSamples(samples, true);
     }

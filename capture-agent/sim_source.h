@@ -1,11 +1,14 @@
-// The simulated player: a person doing the routine, for the demo and for tests. It waits for the
-// server's milestone events, reacts after a human delay, moves into each pose with minimum-jerk
-// timing and holds it; on a calibration countdown it stands in the origin pose. Faults make it a
+// The simulated player: a person doing the routine, for the demo and for tests. It follows the
+// expert as the server's milestone events tell it: after a human delay it moves when the expert
+// does (the expert's start hold, then each completed milestone's hold), into each pose with
+// minimum-jerk timing, and holds it; on a calibration countdown it stands in the origin pose. Faults make it a
 // less perfect player: a joint held off in chosen milestones, slower tempo, tremor, sensor noise,
-// yaw drift. Its output is sensor orientations, hidden mounting and heading included, so the
-// agent's calibration path treats it exactly like real sensors.
+// yaw drift of the sensors' world and of each sensor. Its output is sensor orientations, hidden
+// mounting and heading included, so the agent's calibration path treats it exactly like real
+// sensors; each frame's source time is its simulated time.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -30,7 +33,10 @@ struct SimOptions {
   std::vector<JointFault> faults;  // JointFault::in_segments holds milestone numbers here
   double tremor_deg = 0, tremor_hz = 5;
   double noise_deg = 0;        // per axis, standard deviation, on every sensor
-  double drift_deg_per_min = 0;
+  double drift_deg_per_min = 0;  // heading drift of the whole sensors' world
+  // Heading drift of each sensor on its own: this magnitude times a factor in [0.8, 1.2], with a
+  // random sign, per sensor, drawn from the seed.
+  double sensor_drift_deg_per_min = 0;
   bool random_mounting = false;  // sensors strapped on at random angles and a random world heading
   bool autonomous = false;       // play the expert's timeline without waiting for the server
   double speed = 1.0;            // simulated seconds per real second
@@ -38,8 +44,11 @@ struct SimOptions {
 };
 
 // Parses what follows "sim:": comma-separated options, e.g.
-// "fault=upper_arm_l:25@3+4,tempo=1.3,tremor=1.5,noise=0.5,drift=2,mount=random,auto,seed=7".
-// A fault is segment:degrees[:axis x|y|z][@milestone+milestone...]; without @ it holds everywhere.
+// "fault=upper_arm_l:25@3+4,tempo=1.3,tremor=1.5,noise=0.5,drift=2,sensor_drift=3,mount=random,
+// auto,seed=7".
+// A fault is segment:degrees[:axis x|y|z][@milestone+milestone...], or joint.angle:degrees[@...]
+// in the routine file's words (shoulder_l.elevation:-12: the left arm 12 degrees low); without @
+// it holds everywhere.
 Result<SimOptions> ParseSimOptions(const std::string& rest);
 
 class SimSource final : public Source {
@@ -52,12 +61,16 @@ class SimSource final : public Source {
   Status Start(SampleSink& sink) override;
   void Stop() override;
   void OnCoachEvent(const CoachEvent& event) override;
+  double clock_speed() const override { return options_.speed; }
 
   // The relative pose the simulated body has at simulated time t (after the last Tick), for tests.
   Pose body_pose() const;
   // What the hidden mounting and heading are, so a test can check calibration undoes them.
   const Pose& mounting() const { return mounting_; }
   double world_heading_deg() const { return world_heading_deg_; }
+  // Each sensor's own heading drift in degrees per minute, canonical order: at simulated time t
+  // sensor i is turned by Rz(rate_i * t / 60) about world Z. All 0 without sensor_drift.
+  const std::array<double, kSegmentCount>& sensor_drift_deg_per_min() const { return sensor_drift_; }
 
   // One step of the simulation at simulated time `t` (the thread calls it at rate_hz; tests may
   // drive it directly without Start). Returns the sensor orientations in canonical order.
@@ -68,6 +81,7 @@ class SimSource final : public Source {
   Routine routine_;
   Pose mounting_ = IdentityPose();
   double world_heading_deg_ = 0;
+  std::array<double, kSegmentCount> sensor_drift_{};
   std::mt19937_64 rng_;
 
   struct Move {
@@ -80,9 +94,12 @@ class SimSource final : public Source {
     double at_t;
     Pose target;
     double duration_s;
+    bool to_milestone = false;  // a move into a milestone's pose (a newer one replaces it)
   };
   explicit SimSource(SimOptions options, Routine routine);
   Pose TargetFor(std::uint32_t milestone) const;
+  // Sets off for the milestone's pose after `delay_s` (caller holds mu_).
+  void HeadFor(std::uint32_t milestone, double delay_s);
   void Schedule(double delay_s, Pose target, double duration_s);
   void Insert(Pending p);  // keeps pending_ ordered by time
   Pose PoseAt(double t) const;
@@ -96,6 +113,7 @@ class SimSource final : public Source {
   Pose body_ = IdentityPose();
   std::vector<double> auto_reach_t_;  // autonomous mode: when the expert reaches each milestone
   std::size_t auto_next_ = 0;
+  std::uint32_t heading_for_ = 0;  // the milestone whose pose the player is moving to or holds
 
   std::thread thread_;
   std::mutex stop_mu_;

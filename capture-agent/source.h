@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string>
 
@@ -15,6 +16,9 @@ namespace emotion::agent {
 
 using SteadyTime = std::chrono::steady_clock::time_point;
 
+// SensorSample::source_time_s of a source without a clock of its own.
+inline constexpr double kNoSourceTime = std::numeric_limits<double>::quiet_NaN();
+
 // One orientation reading of one sensor.
 struct SensorSample {
   // Stable per sensor, used by the mapping config: "xsens:00500A1B" (device id, hex),
@@ -24,6 +28,17 @@ struct SensorSample {
   std::string position;
   Quat orientation = Identity();  // sensor -> the sensor's world (Z up), unit
   SteadyTime arrival{};           // when the bytes carrying it were read
+  // When the sensor took the reading, in seconds on the source's own clock: the simulated time,
+  // the replayed take's frame time, an Xsens sample counter times its sample period. The origin
+  // is the source's; the frame's time in the take keeps this clock's spacing exactly. Within one
+  // `clock_epoch` it never decreases (a decrease, or a jump far beyond the wall time that passed,
+  // is taken as the clock restarting). kNoSourceTime (NaN) when the source has no clock shared
+  // by its sensors (SlimeVR): the frame is timed by `arrival`. Every sample of one OnSamples call
+  // with complete = true has the same source time.
+  double source_time_s = kNoSourceTime;
+  // Changes whenever the source's clock starts again from a new origin (an Xsens device reopened
+  // or restarted and counting afresh); the agent then continues the take from where it was.
+  std::uint32_t clock_epoch = 0;
 };
 
 // Battery and radio of a sensor, for the status line; sent whenever a source learns them.
@@ -73,6 +88,9 @@ class Source {
   // What is wrong with the source as a whole right now, for the status line ("device lost,
   // reopening", "tracker aa:bb:cc:dd:ee:ff lost"); empty when all is well. Any thread.
   virtual std::string Trouble() const { return {}; }
+  // Source seconds per wall second (`--speed` for the simulated player and replay). The agent
+  // uses it to tell a source clock that jumped from one that merely runs fast.
+  virtual double clock_speed() const { return 1.0; }
   // Asks the hardware itself to reset its heading (Xsens ResetOrientation). Sources without such
   // a command return Unsupported; the agent's own heading reset works for every source.
   virtual Status ResetDeviceHeading() { return Status::Unsupported(Describe() + " has no device heading reset"); }

@@ -270,6 +270,20 @@ void Uploader::Run() {
             } else if (r.has_calibration() && callbacks_.calibration) {
               const bool heading = r.calibration().kind() == v1::CALIBRATION_KIND_HEADING_RESET;
               callbacks_.calibration({heading, std::clamp<double>(r.calibration().countdown_s(), 0, 30)});
+            } else if (r.has_heading_correction() && callbacks_.drift) {
+              // From the network: exactly ten finite turns within the server's bound, or none.
+              const auto& turns = r.heading_correction().segment_deg();
+              std::array<double, kSegmentCount> turn{};
+              bool valid = turns.size() == static_cast<int>(kSegmentCount);
+              for (int i = 0; valid && i < turns.size(); ++i) {
+                valid = std::isfinite(turns[i]) && std::abs(turns[i]) <= kMaxDriftTurnDeg;
+                turn[static_cast<std::size_t>(i)] = turns[i];
+              }
+              if (valid) {
+                callbacks_.drift(turn);
+              } else if (callbacks_.notice) {
+                callbacks_.notice("ignored a drift correction from the server: it needs ten turns of at most 5 degrees");
+              }
             } else if (r.has_milestone() && callbacks_.coach) {
               CoachEvent e;
               switch (r.milestone().kind()) {

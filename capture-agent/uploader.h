@@ -58,7 +58,12 @@ class Uploader {
     std::function<void(double last_sensor_time_s)> attached;
     // The sensor report to send with the stream once a second (may be empty).
     std::function<std::vector<SensorReport>()> sensors;
+    // A drift correction from a passed milestone hold: turns about world Z per segment, in
+    // canonical order, each checked finite and within kMaxDriftTurnDeg.
+    std::function<void(const std::array<double, kSegmentCount>&)> drift;
   };
+  // The server bounds every drift correction to 5 degrees (emotion/drift.h); more is refused.
+  static constexpr double kMaxDriftTurnDeg = 5.0;
 
   Uploader(UploaderOptions options, Spool& spool, Callbacks callbacks);
   ~Uploader();

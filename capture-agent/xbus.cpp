@@ -318,7 +318,7 @@ Result<OrientationSample> ParseMtData2(std::span<const std::uint8_t> payload) {
       s.counter = ReadU16(d);
     } else if (id == 0x1060) {
       if (size != 4) return Status::Corrupt("MTData2 sample time fine has " + std::to_string(size) + " bytes");
-      s.time_s = ReadU32(d) / 10000.0;
+      s.sample_time_fine = ReadU32(d);
     }
     at += 3 + size;
   }

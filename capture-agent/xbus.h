@@ -105,8 +105,11 @@ struct OrientationSample {
   std::optional<Quat> orientation;       // as sent, not yet checked for unit norm; absent in an
                                          // MTData2 packet configured without it
   std::optional<std::uint16_t> counter;  // sample counter / packet counter when sent
-  std::optional<double> time_s;          // MTData2 sample time fine, seconds
+  std::optional<std::uint32_t> sample_time_fine;  // MTData2 sample time fine: 10 kHz ticks, wrapping
 };
+
+// MTData2 SampleTimeFine ticks per second.
+inline constexpr double kSampleTimeFineHz = 10000.0;
 
 // One MT's legacy MTData block (or a single MT's whole MTData payload).
 Result<OrientationSample> ParseLegacyBlock(std::span<const std::uint8_t> block,

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "options.h"
+#include "sensor_time.h"
 #include "xbus.h"
 
 namespace emotion::agent {
@@ -76,6 +77,13 @@ struct XsensSource::Port {
   std::mutex config_mu;  // guards bus, bus_ids, summary against readers on other threads
   std::string name;  // "xsens:/dev/ttyUSB0", for dropped counts that belong to no sensor
   SampleSink* sink = nullptr;
+
+  // The device's clock: the Xbus Master's or a legacy MT's u16 sample counter at the configured
+  // period, an MTData2 device's SampleTimeFine or else its packet counter. A device counts afresh
+  // after each configuration, so each starts a new clock epoch.
+  CounterClock counter_clock{65536, 0.01};
+  CounterClock fine_clock{std::uint64_t{1} << 32, 1.0 / xbus::kSampleTimeFineHz};
+  std::uint32_t clock_epoch = 0;
 
   // Opens `o.path` at 8 data bits, no parity, `o.stop_bits`, and raises RTS.
   Status Open(const XsensOptions& o) {
@@ -191,6 +199,8 @@ struct XsensSource::Port {
   }
 
   Status Configure(const XsensOptions& o) {
+    ++clock_epoch;
+    fine_clock.Reset();
     if (Status s = Ack(xbus::kMasterBid, xbus::kGoToConfig, {}, o); !s.ok()) return s;
     Result<xbus::Message> did = Transact(xbus::kMasterBid, xbus::kReqDid, {}, xbus::kDeviceId, o);
     if (!did.ok()) return did.status();
@@ -265,11 +275,20 @@ struct XsensSource::Port {
       summary = std::string(mtdata2 ? "MTi " : "MT ") + DeviceIdHex(device_id) + (mtdata2 ? " (MTData2)" : " (MTData)");
       config.unlock();
     }
+    // The MTData2 packet counter counts packets of the 100 Hz output configured above.
+    counter_clock = CounterClock(65536, !bus && mtdata2 ? 0.01 : o.period / 115200.0);
     return Ack(xbus::kMasterBid, xbus::kGoToMeasurement, {}, o);
   }
 
+  // Source time of a message's counter; kNoSourceTime without one.
+  double SourceTime(const xbus::OrientationSample& s, Clock::time_point arrival) {
+    if (s.sample_time_fine) return fine_clock.Read(*s.sample_time_fine, arrival);
+    if (s.counter) return counter_clock.Read(*s.counter, arrival);
+    return kNoSourceTime;
+  }
+
   void Deliver(std::vector<SensorSample>& samples, const xbus::OrientationSample& s, std::uint32_t id,
-               std::size_t bus_position, Clock::time_point arrival) {
+               std::size_t bus_position, Clock::time_point arrival, double source_time_s) {
     const std::string key = "xsens:" + DeviceIdHex(id);
     if (!s.orientation) {
       sink->OnDropped(key, "packet has no orientation");
@@ -284,6 +303,8 @@ struct XsensSource::Port {
     sample.sensor = key;
     sample.orientation = *q;
     sample.arrival = arrival;
+    sample.source_time_s = source_time_s;
+    sample.clock_epoch = clock_epoch;
     if (bus_position > 0) sample.position = "xsens:bus" + std::to_string(bus_position);
     samples.push_back(std::move(sample));
   }
@@ -293,15 +314,16 @@ struct XsensSource::Port {
     if (m.mid == xbus::kMtData && bus) {
       Result<xbus::BusData> data = xbus::ParseBusData(m.data, layouts);
       if (!data.ok()) return sink->OnDropped(name, data.status().message());
-      for (std::size_t i = 0; i < data->devices.size(); ++i) Deliver(samples, data->devices[i], bus_ids[i], i + 1, arrival);
+      const double t = counter_clock.Read(data->counter, arrival);
+      for (std::size_t i = 0; i < data->devices.size(); ++i) Deliver(samples, data->devices[i], bus_ids[i], i + 1, arrival, t);
     } else if (m.mid == xbus::kMtData && !bus && !layouts.empty()) {
       Result<xbus::OrientationSample> s = xbus::ParseLegacyBlock(m.data, layouts[0]);
       if (!s.ok()) return sink->OnDropped(name, s.status().message());
-      Deliver(samples, *s, device_id, 0, arrival);
+      Deliver(samples, *s, device_id, 0, arrival, SourceTime(*s, arrival));
     } else if (m.mid == xbus::kMtData2) {
       Result<xbus::OrientationSample> s = xbus::ParseMtData2(m.data);
       if (!s.ok()) return sink->OnDropped(name, s.status().message());
-      Deliver(samples, *s, device_id, 0, arrival);
+      Deliver(samples, *s, device_id, 0, arrival, SourceTime(*s, arrival));
     } else if (m.mid == xbus::kError) {
       sink->OnNotice(name + ": device reports " + xbus::DescribeError(m));
     }

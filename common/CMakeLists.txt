@@ -22,6 +22,10 @@ add_library(emotion_common STATIC
   src/take_csv.cpp
   src/take_bvh.cpp
   src/routine.cpp
+  src/joint_angles.cpp
+  src/correction.cpp
+  src/filter.cpp
+  src/drift.cpp
   src/gate.cpp
   src/playback.cpp
   src/feedback.cpp

@@ -4,7 +4,8 @@
 #
 # Starts emotion-server on var/demo/emotion.db, creates (on the first run) a demo admin, a demo
 # therapist and a demo player assigned to the therapist, starts emotion-agent with the simulated
-# player (left arm held 12 degrees low in the raised-arms poses: within the gate's tolerance, so the routine goes on, but the feedback finds it), runs the routine in live mode,
+# player (the left arm 12 degrees low in poses 2 and 11, the raised-arms poses: within the gate's
+# tolerance, so the routine goes on, but the feedback finds it and says so), runs the routine in live mode,
 # shows the client in a window when there is a display (else writes screenshots), then prints the
 # feedback and writes the therapist's report. Every process it started is stopped at the end, also
 # on Ctrl-C. A second run reuses the demo accounts and adds a session, so the progress chart
@@ -95,7 +96,7 @@ session=$(echo "$started" | sed -n 's/^session \([0-9]*\) started.*/\1/p')
 
 say "emotion-agent with the simulated player (left arm 12 degrees low in poses 2 and 11, within the gate's 15 degree tolerance), ${speed}x"
 "$agent_bin" --server "$server" --token-file "$out/secrets/player.token" \
-  --source "sim:fault=upper_arm_l:-12:x@2+11" --spool "$out/agent.spool" --speed "$speed" \
+  --source "sim:fault=shoulder_l.elevation:-12@2+11,noise=0.3" --spool "$out/agent.spool" --speed "$speed" \
   > "$out/agent.log" 2>&1 &
 pids+=($!)
 

@@ -1,4 +1,5 @@
 #include "access.h"
+#include "emotion/feedback_json.h"
 #include "emotion/take_bvh.h"
 #include "emotion/take_csv.h"
 #include "emotion/take_file.h"
@@ -52,6 +53,14 @@ ApiStatus ExportTake(Store& store, const Caller& caller, const v1::ExportTakeReq
   take.info.recorded_at = UtcNowIso8601();
   take.info.source = "session:" + std::to_string(session->id);
   for (StoredFrame& f : *frames) take.frames.push_back(std::move(f.frame));
+  // The milestones the player did not hold, as the finished session's feedback records them.
+  if (auto feedback = store.GetFeedback(session->id); feedback.ok()) {
+    if (auto parsed = FeedbackFromJson(feedback->json); parsed.ok()) {
+      for (const SegmentFeedback& s : parsed->segments) {
+        if (s.skipped) take.info.skipped_milestones.push_back(s.index);
+      }
+    }
+  }
   const std::string base = "session-" + std::to_string(session->id);
   if (req.format() == "csv") {
     out->set_content(TakeToCsv(take));

@@ -1,6 +1,7 @@
 #include "live_session.h"
 
 #include <cmath>
+#include <limits>
 
 #include "emotion/take_file.h"
 
@@ -29,7 +30,11 @@ ApiResult<std::unique_ptr<LiveSession>> LiveSession::Create(
   s->player_.info.recorded_at = UtcNowIso8601();
   s->player_.info.source = "session:" + std::to_string(record.id);
   s->wait_s_.assign(routine.milestones.size(), 0.0);
+  s->tolerance_deg_.assign(routine.milestones.size(), std::numeric_limits<double>::quiet_NaN());
   if (record.mode == SessionMode::kLive) {
+    auto marks = MilestoneFrames(*s->expert_);
+    if (!marks.ok()) return ApiStatus::Internal("routine " + routine.id + ": " + marks.status().message());
+    s->expert_milestone_frames_ = std::move(*marks);
     auto playback = GatedPlayback::Create(*s->expert_, *s->routine_);
     if (!playback.ok()) {
       return ApiStatus::Internal("routine " + routine.id + ": " + playback.status().message());
@@ -85,11 +90,21 @@ ApiResult<LiveStep> LiveSession::Step(std::uint64_t sequence, Frame frame) {
                      step.gate->complete;
       if (out.gate_due) last_gate_time_s_ = frame.time_s;
     }
+    if (!drift_) drift_.emplace(frame.time_s);
     for (const CoachEvent& e : step.events) {
       if (e.kind == CoachEvent::Kind::kMilestoneCompleted) {
         out.milestone_marker = e.milestone;
         completed_ = e.milestone;
-        if (e.milestone >= 1 && e.milestone <= wait_s_.size()) wait_s_[e.milestone - 1] = e.waited_s;
+        if (e.milestone >= 1 && e.milestone <= wait_s_.size()) {
+          wait_s_[e.milestone - 1] = e.waited_s;
+          if (step.gate) tolerance_deg_[e.milestone - 1] = step.gate->tolerance_deg;
+          if (e.skipped) {
+            player_.info.skipped_milestones.push_back(e.milestone);
+          } else {
+            out.heading_correction = EstimateDrift(e, frame);
+            if (out.heading_correction) out.correction_milestone = e.milestone;
+          }
+        }
       }
       if (e.kind == CoachEvent::Kind::kFinished) {
         finished_ = true;
@@ -106,9 +121,27 @@ ApiResult<LiveStep> LiveSession::Step(std::uint64_t sequence, Frame frame) {
   return out;
 }
 
+std::optional<HeadingCorrection> LiveSession::EstimateDrift(const CoachEvent& completed,
+                                                             const Frame& frame) {
+  // The frames of the hold that completed, this one included.
+  std::vector<Pose> held;
+  for (auto f = player_.frames.rbegin(); f != player_.frames.rend() && f->time_s >= completed.hold_start_s; ++f) {
+    held.push_back(f->pose);
+  }
+  held.push_back(frame.pose);
+  const std::size_t k = completed.milestone;
+  const HeadingCorrection c = drift_->Update(held, expert_->frames[expert_milestone_frames_[k - 1]].pose,
+                                             routine_->milestones[k - 1].gate, frame.time_s);
+  for (double d : c) {
+    if (std::abs(d) >= kLeastCorrectionDeg) return c;
+  }
+  return std::nullopt;
+}
+
 ApiResult<FeedbackRecord> LiveSession::ComputeFinalFeedback() const {
   FeedbackOptions options;
   options.wait_s = wait_s_;
+  options.gate_tolerance_deg = tolerance_deg_;
   // The gate's required hold is part of the player's segment, but no fault of theirs.
   for (const Milestone& m : routine_->milestones) options.gate_hold_s.push_back(m.gate.hold_s);
   auto feedback = ComputeFeedback(*expert_, player_, options);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "api_status.h"
+#include "emotion/drift.h"
 #include "emotion/feedback.h"
 #include "emotion/playback.h"
 #include "emotion/routine.h"
@@ -37,6 +38,10 @@ struct LiveStep {
   std::vector<CoachEvent> events;
   bool finished = false;             // this frame finished the routine
   std::uint32_t milestone_marker = 0;  // stored with the frame: a milestone completed on it
+  // A passed hold re-estimated the sensors' heading drift (docs/coach.md, "Drift"): the agent
+  // applies this from its next frame on. Only when some segment's turn is worth sending.
+  std::optional<HeadingCorrection> heading_correction;
+  std::uint32_t correction_milestone = 0;
 };
 
 class LiveSession {
@@ -51,6 +56,9 @@ class LiveSession {
                                                         const Routine& routine,
                                                         std::shared_ptr<const Take> expert,
                                                         const std::vector<StoredFrame>& stored);
+
+  // Turns smaller than this in every segment are not sent to the agent.
+  static constexpr double kLeastCorrectionDeg = 0.05;
 
   // A new agent stream starts: sequences must increase again from here on, and any at or below
   // the last one received are duplicates.
@@ -75,6 +83,8 @@ class LiveSession {
  private:
   LiveSession() = default;
   ApiResult<LiveStep> Step(std::uint64_t sequence, Frame frame);
+  // The drift correction from the hold that `completed` ended (on `frame`, not yet recorded).
+  std::optional<HeadingCorrection> EstimateDrift(const CoachEvent& completed, const Frame& frame);
 
   SessionRecord record_;
   // Heap-held, so the playback's references stay valid when this object moves.
@@ -83,6 +93,9 @@ class LiveSession {
   std::optional<GatedPlayback> playback_;
   Take player_;
   std::vector<double> wait_s_;        // per milestone, how long the expert waited
+  std::vector<double> tolerance_deg_;  // per milestone, the gate's tolerance when it completed
+  std::vector<std::size_t> expert_milestone_frames_;
+  std::optional<HeadingDriftEstimator> drift_;  // from the first frame on
   std::uint64_t last_sequence_ = 0;   // highest received, over all streams
   std::uint64_t stream_sequence_ = 0;  // highest seen on the current stream (duplicates too)
   double last_time_s_ = 0;

@@ -53,6 +53,9 @@ void ToProto(const GateState& gate, v1::GateState* out) {
   out->set_all_within(gate.all_within);
   out->set_held_s(static_cast<float>(gate.held_s));
   out->set_hold_progress(static_cast<float>(gate.hold_progress));
+  out->set_tolerance_deg(static_cast<float>(gate.tolerance_deg));
+  out->set_tried_s(static_cast<float>(gate.tried_s));
+  out->set_hint(gate.hint);
 }
 
 void ToProto(const CoachEvent& e, v1::MilestoneEvent* out) {
@@ -60,12 +63,22 @@ void ToProto(const CoachEvent& e, v1::MilestoneEvent* out) {
     case CoachEvent::Kind::kMilestoneReached: out->set_kind(v1::MilestoneEvent::KIND_REACHED); break;
     case CoachEvent::Kind::kMilestoneCompleted:
       out->set_kind(v1::MilestoneEvent::KIND_COMPLETED);
+      out->set_skipped(e.skipped);
       break;
     case CoachEvent::Kind::kFinished: out->set_kind(v1::MilestoneEvent::KIND_FINISHED); break;
+    case CoachEvent::Kind::kAssist:
+      out->set_kind(v1::MilestoneEvent::KIND_ASSIST);
+      out->set_hint(e.hint);
+      break;
   }
   out->set_number(e.milestone);
   out->set_session_time_s(e.time_s);
   out->set_waited_s(e.waited_s);
+}
+
+void ToProto(const HeadingCorrection& c, std::uint32_t milestone, v1::HeadingCorrection* out) {
+  for (double d : c) out->add_segment_deg(static_cast<float>(d));
+  out->set_milestone(milestone);
 }
 
 void ToProto(const Routine& routine, const Take& expert, v1::Routine* out) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "api_status.h"
+#include "emotion/drift.h"
 #include "emotion/gate.h"
 #include "emotion/playback.h"
 #include "emotion/routine.h"
@@ -19,6 +20,7 @@ void ToProto(const SessionRecord& session, v1::Session* out);
 void ToProto(std::uint64_t sequence, const Frame& frame, v1::PoseFrame* out);
 void ToProto(const GateState& gate, v1::GateState* out);
 void ToProto(const CoachEvent& event, v1::MilestoneEvent* out);
+void ToProto(const HeadingCorrection& correction, std::uint32_t milestone, v1::HeadingCorrection* out);
 // The routine's milestones; expert_take and source_text are left to the caller.
 void ToProto(const Routine& routine, const Take& expert, v1::Routine* out);
 

@@ -250,6 +250,11 @@ ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentCh
     Broadcast(live, std::move(event), true);
     agent.PushReply(std::move(reply));
   }
+  if (step->heading_correction) {
+    v1::IngestReply reply;
+    ToProto(*step->heading_correction, step->correction_milestone, reply.mutable_heading_correction());
+    agent.PushReply(std::move(reply));
+  }
   if (step->finished) {
     // The feedback takes a while (up to a second for a long take): not on a gRPC thread. The
     // session's lock goes first: MaybeForget takes mu_ before a session's lock.

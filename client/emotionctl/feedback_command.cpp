@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "emotion/joint_angles.h"
 #include "emotion/feedback.h"
 #include "emotion/synthetic.h"
 #include "emotion/take_file.h"
@@ -34,7 +35,9 @@ constexpr const char* kSynthUsage = R"(usage:
 Makes a synthetic player take from an expert take, with faults:
   --fault SEG:DEG[:K,K...][/SEG:DEG...]  turn body segment SEG (pelvis, chest, upper_arm_l,
                         forearm_l, ..., shank_r) by DEG degrees about its parent's X axis, in
-                        routine segments K (1 = start to milestone 1; default everywhere)
+                        routine segments K (1 = start to milestone 1; default everywhere); or,
+                        with SEG a joint angle as routine files name them (shoulder_l.elevation,
+                        knee_r.flexion, pelvis.tilt, ...), change that angle by DEG degrees
   --tempo X             every segment takes X times as long (default 1)
   --segment-tempo K:X[,K:X...]  routine segment K takes X times as long
   --tremor DEG          oscillation of every limb, amplitude DEG degrees
@@ -95,9 +98,14 @@ std::string ParseFaults(const std::string& text, std::vector<JointFault>& faults
       return "--fault '" + one + "' is not SEG:DEG or SEG:DEG:K,K...";
     }
     JointFault fault;
-    const auto segment = SegmentFromName(f[0]);
-    if (!segment) return "--fault: unknown body segment '" + f[0] + "'";
-    fault.segment = *segment;
+    if (const auto joint = JointAngleFromName(f[0])) {
+      fault.segment = joint->first;
+      fault.joint_angle = joint->second;
+    } else {
+      const auto segment = SegmentFromName(f[0]);
+      if (!segment) return "--fault: unknown body segment or joint angle '" + f[0] + "'";
+      fault.segment = *segment;
+    }
     const auto deg = ParseNumber(f[1]);
     if (!deg || std::abs(*deg) > 180) {
       return "--fault: '" + f[1] + "' is not an angle from -180 to 180 degrees";

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "emotion/correction.h"
+
 namespace emotion::ctl {
 namespace {
 
@@ -32,6 +34,28 @@ std::string MilestoneName(const ReportInput& in, std::uint32_t k) {
     return in.routine->milestones[k - 1].title;
   }
   return "segment " + std::to_string(k);
+}
+
+// The first cell of a segment's row: its milestone pose, and how the gate let the player through
+// when it was not the plain hold: skipped, or held within a widened tolerance.
+std::string SegmentNameCell(const ReportInput& in, const SegmentFeedback& s) {
+  std::string cell = std::to_string(s.index) + ". " + HtmlEscape(MilestoneName(in, s.index));
+  if (s.skipped) return cell + " <span class=\"skipped\">skipped</span>";
+  const bool known = in.routine && s.index >= 1 && s.index <= in.routine->milestones.size();
+  if (known && std::isfinite(s.gate_tolerance_deg) &&
+      s.gate_tolerance_deg > in.routine->milestones[s.index - 1].gate.tolerance_deg + 1e-6) {
+    cell += " <span class=\"widened\">held within " + Num(s.gate_tolerance_deg, 0) + "&deg;</span>";
+  }
+  return cell;
+}
+
+// The joints that were off as the player reached the pose, in words ("left arm 12 degrees low").
+std::string DeviationWords(const SegmentFeedback& s) {
+  std::string words;
+  for (const JointDeviation& d : s.deviations) {
+    words += (words.empty() ? "" : ", ") + HtmlEscape(DeviationText(d));
+  }
+  return words.empty() ? "none" : words;
 }
 
 // Grouped vertical bars on a 0..100 axis: one group per label, one bar per series.
@@ -186,7 +210,8 @@ std::string RenderReportHtml(const ReportInput& in) {
        "text-align:right}td:first-child,th:first-child,td.l{text-align:left}"
        ".score{font-size:40px;font-weight:bold}.cards{display:flex;gap:24px}.card{padding:8px 16px;"
        "background:#f5f7fa;border-radius:8px}.curves{display:flex;flex-wrap:wrap;gap:12px}"
-       "svg.chart{width:100%;height:auto}.curves svg.chart{width:420px}</style></head><body>\n";
+       "svg.chart{width:100%;height:auto}.curves svg.chart{width:420px}.skipped{color:#b35c00;font-weight:bold}"
+       ".widened{color:#777}</style></head><body>\n";
   h += "<h1>E-Motion report</h1>\n<p><b>Patient:</b> " + HtmlEscape(in.patient) +
        " &nbsp; <b>Routine:</b> " + HtmlEscape(routine_title) + " &nbsp; <b>Date:</b> " +
        HtmlEscape(in.date) + (in.session.empty() ? "" : " &nbsp; <b>Take:</b> " + HtmlEscape(in.session)) +
@@ -223,7 +248,8 @@ std::string RenderReportHtml(const ReportInput& in) {
                 {{"pose", pose}, {"timing", timing}, {"smoothness", smooth}, {"combined", combined}},
                 0, 100, "");
   h += "\n<table id=\"scores-table\"><tr><th>Milestone</th><th>Score</th><th>Pose</th><th>Off by</th>"
-       "<th>Timing</th><th>Tempo</th><th>Waited</th><th>Smoothness</th><th>Weakest joints</th></tr>\n";
+       "<th>Timing</th><th>Tempo</th><th>Waited</th><th>Smoothness</th><th>Weakest joints</th>"
+       "<th>What was off</th></tr>\n";
   for (const SegmentFeedback& s : fb.segments) {
     std::string worst;
     for (Segment b : s.worst_bones) {
@@ -233,13 +259,18 @@ std::string RenderReportHtml(const ReportInput& in) {
                "&deg;";
     }
     if (worst.empty()) worst = "none";
-    h += "<tr><td class=\"l\">" + std::to_string(s.index) + ". " + HtmlEscape(MilestoneName(in, s.index)) +
-         "</td><td>" + Num(s.score, 0) + "</td><td>" + Num(s.pose.score, 0) + "</td><td>" +
+    h += "<tr><td class=\"l\">" + SegmentNameCell(in, s) + "</td><td>" + Num(s.score, 0) + "</td><td>" +
+         Num(s.pose.score, 0) + "</td><td>" +
          Num(s.pose.geodesic_deg) + "&deg;</td><td>" + Num(s.timing.score, 0) + "</td><td>" +
          Num(s.timing.tempo_ratio, 2) + "&times;</td><td>" + Num(s.timing.wait_s) + " s</td><td>" +
-         Num(s.smoothness.score, 0) + "</td><td class=\"l\">" + worst + "</td></tr>\n";
+         Num(s.smoothness.score, 0) + "</td><td class=\"l\">" + worst + "</td><td class=\"l\">" +
+         DeviationWords(s) + "</td></tr>\n";
   }
   h += "</table>\n";
+  if (std::any_of(fb.segments.begin(), fb.segments.end(), [](const SegmentFeedback& s) { return s.skipped; })) {
+    h += "<p><span class=\"skipped\">skipped</span>: the patient did not hold the pose, and the coach "
+         "went on after they had tried for a while.</p>\n";
+  }
 
   // Joint angle curves for the three weakest segments, each for its worst body segment.
   std::vector<const SegmentFeedback*> weakest;

@@ -22,44 +22,60 @@ constexpr float kAcos3 = -0.0187293f;
   return std::sqrt(1.0f - d) * (kAcos0 + d * (kAcos1 + d * (kAcos2 + d * kAcos3)));
 }
 
-// out[j] += weight * HalfAngle(a . b[j]) for j < width: the alignment's hot loop. Compiled twice,
-// for AVX2 and for plain x86-64, the loader picking the one this processor runs
-// (GCC function multi-versioning); elsewhere just once.
+constexpr std::size_t kBlock = 4;  // rows of local costs computed together
+
+// The heading alignment of four rows (four frames of a) against a run of b, by the pelvis: for
+// each cell, cos and sin of half the turn about world Z that best aligns a's pelvis with b's
+// (AligningHeadingDeg in closed form: they are <a, b> and <k a, b> over their norm), and the
+// pelvis's own cost, which is that norm's angle. Reading b once for four rows: the loop is bound by
+// loads, not arithmetic. Compiled twice, for AVX2 and for plain x86-64, the loader picking the one
+// this processor runs (GCC function multi-versioning); elsewhere just once.
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
-void AccumulateCost(float* __restrict out, std::size_t width, float weight, float aw, float ax,
-                    float ay, float az, const float* __restrict bw, const float* __restrict bx,
-                    const float* __restrict by, const float* __restrict bz) {
-  for (std::size_t j = 0; j < width; ++j) {
-    out[j] += weight * HalfAngle(aw * bw[j] + ax * bx[j] + ay * by[j] + az * bz[j]);
+void PelvisAlignment4(float* __restrict out, float* __restrict turn_cos, float* __restrict turn_sin,
+                      std::size_t stride, std::size_t width, float weight, const float* __restrict a,
+                      const float* __restrict bw, const float* __restrict bx,
+                      const float* __restrict by, const float* __restrict bz) {
+  // Row by row: the pelvis is one segment of ten, and b's run stays in the L1 cache.
+  for (std::size_t r = 0; r < kBlock; ++r) {
+    const float aw = a[4 * r], ax = a[4 * r + 1], ay = a[4 * r + 2], az = a[4 * r + 3];
+    float* __restrict o = out + r * stride;
+    float* __restrict c = turn_cos + r * stride;
+    float* __restrict sn = turn_sin + r * stride;
+    for (std::size_t j = 0; j < width; ++j) {
+      const float dot = aw * bw[j] + ax * bx[j] + ay * by[j] + az * bz[j];
+      const float kdot = -az * bw[j] - ay * bx[j] + ax * by[j] + aw * bz[j];
+      const float squared = dot * dot + kdot * kdot;
+      const float inv = 1.0f / std::sqrt(squared + 1e-30f);
+      // Without any turn that aligns better than another (both dot products 0): no turn.
+      c[j] = squared > 1e-24f ? dot * inv : 1.0f;
+      sn[j] = kdot * inv;
+      o[j] += weight * HalfAngle(squared * inv);
+    }
   }
 }
 
-// The same for four rows at once (four frames of a against the same run of b), so that b is
-// read from memory once for four rows: the loop is bound by loads, not arithmetic.
+// out += weight * HalfAngle(<Rz a, b[j]>) for one non-root segment, Rz the pelvis's aligning turn
+// of the cell: <Rz a, b> = cos <a, b> + sin <k a, b>.
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
-void AccumulateCost4(float* __restrict out, std::size_t stride, std::size_t width, float weight,
-                     const float* __restrict a, const float* __restrict bw,
-                     const float* __restrict bx, const float* __restrict by,
-                     const float* __restrict bz) {
-  // a: w, x, y, z of each of the four rows; out: four rows of `stride` floats.
-  const float a0w = a[0], a0x = a[1], a0y = a[2], a0z = a[3];
-  const float a1w = a[4], a1x = a[5], a1y = a[6], a1z = a[7];
-  const float a2w = a[8], a2x = a[9], a2y = a[10], a2z = a[11];
-  const float a3w = a[12], a3x = a[13], a3y = a[14], a3z = a[15];
-  float* __restrict o0 = out;
-  float* __restrict o1 = out + stride;
-  float* __restrict o2 = out + 2 * stride;
-  float* __restrict o3 = out + 3 * stride;
+void AlignedCost4(float* __restrict out, const float* __restrict turn_cos,
+                  const float* __restrict turn_sin, std::size_t stride, std::size_t width,
+                  float weight, const float* __restrict a, const float* __restrict bw,
+                  const float* __restrict bx, const float* __restrict by,
+                  const float* __restrict bz) {
   for (std::size_t j = 0; j < width; ++j) {
     const float w = bw[j], x = bx[j], y = by[j], z = bz[j];
-    o0[j] += weight * HalfAngle(a0w * w + a0x * x + a0y * y + a0z * z);
-    o1[j] += weight * HalfAngle(a1w * w + a1x * x + a1y * y + a1z * z);
-    o2[j] += weight * HalfAngle(a2w * w + a2x * x + a2y * y + a2z * z);
-    o3[j] += weight * HalfAngle(a3w * w + a3x * x + a3y * y + a3z * z);
+#pragma GCC unroll 4
+    for (std::size_t r = 0; r < kBlock; ++r) {
+      const float aw = a[4 * r], ax = a[4 * r + 1], ay = a[4 * r + 2], az = a[4 * r + 3];
+      const float dot = aw * w + ax * x + ay * y + az * z;
+      const float kdot = -az * w - ay * x + ax * y + aw * z;
+      out[r * stride + j] +=
+          weight * HalfAngle(turn_cos[r * stride + j] * dot + turn_sin[r * stride + j] * kdot);
+    }
   }
 }
 
@@ -70,31 +86,50 @@ struct Band {
   std::size_t lo, hi;
 };
 
-std::vector<Band> MakeBands(std::size_t na, std::size_t nb, double fraction,
-                            std::size_t max_cells) {
+std::vector<Band> MakeBands(std::size_t na, std::size_t nb, const DtwOptions& options) {
   std::vector<Band> bands(na);
   if (na == 1) {
     bands[0] = {0, nb - 1};
     return bands;
   }
+  double fraction = options.band_fraction;
   if (!(fraction > 0)) fraction = 0;  // also NaN
-  if (fraction >= 1 && na * nb <= max_cells) {
+  if (fraction >= 1 && na * nb <= options.max_cells) {
     std::fill(bands.begin(), bands.end(), Band{0, nb - 1});
     return bands;
   }
-  const double slope = static_cast<double>(nb - 1) / static_cast<double>(na - 1);
-  const double longer = static_cast<double>(std::max(na, nb));
-  double r = std::ceil(std::min(fraction, 1.0) * longer);
-  // At most max_cells cells in all: na rows of at most 2 r + 1.
-  r = std::min(r, std::floor((static_cast<double>(max_cells) / static_cast<double>(na) - 1) / 2));
-  // Rows must overlap (lo of a row at most hi of the one before), which a half-width of
-  // slope / 2 + 1 guarantees after rounding.
-  r = std::max({r, std::ceil(slope / 2.0) + 1.0, 1.0});
   const double last = static_cast<double>(nb - 1);
+  const double slope = last / static_cast<double>(na - 1);
+  const double longer = static_cast<double>(std::max(na, nb));
+  const double cells_per_row = static_cast<double>(options.max_cells) / static_cast<double>(na);
+  // The second centre line: straight to b's last frame at row `knee`, then along it. Where the two
+  // lines are furthest apart (row knee) they are hold * slope apart: a row's band spans that too.
+  std::size_t hold = std::min(options.end_hold_rows, na - 1);
+  double knee = 0, knee_slope = 0, spread = 0, needed = 0;
+  for (;;) {
+    knee = static_cast<double>(na - 1 - hold);
+    knee_slope = knee > 0 ? last / knee : 0.0;
+    // Rows must overlap (lo of a row at most hi of the one before), which a half-width of the
+    // steepest slope / 2 + 1 guarantees after rounding.
+    needed = std::ceil(std::max(slope, knee_slope) / 2.0) + 1.0;
+    spread = static_cast<double>(hold) * slope;
+    // Within max_cells even at the narrowest, or else the straight line alone.
+    if (hold == 0 || (cells_per_row - 1.0 - spread) / 2.0 >= needed) break;
+    hold = 0;
+  }
+  double r = std::max(std::ceil(std::min(fraction, 1.0) * longer), static_cast<double>(options.min_half_width));
+  r = std::min(r, std::floor((cells_per_row - 1.0 - spread) / 2.0));
+  r = std::max(r, needed);
   for (std::size_t i = 0; i < na; ++i) {
-    const double c = static_cast<double>(i) * slope;
-    bands[i].lo = static_cast<std::size_t>(std::max(0.0, std::ceil(c - r)));
-    bands[i].hi = static_cast<std::size_t>(std::min(last, std::floor(c + r)));
+    const double row = static_cast<double>(i);
+    double lo_c = row * slope, hi_c = lo_c;
+    if (hold > 0) {
+      const double c2 = row >= knee ? last : row * knee_slope;
+      lo_c = std::min(lo_c, c2);
+      hi_c = std::max(hi_c, c2);
+    }
+    bands[i].lo = static_cast<std::size_t>(std::max(0.0, std::ceil(lo_c - r)));
+    bands[i].hi = static_cast<std::size_t>(std::min(last, std::floor(hi_c + r)));
   }
   bands.back().hi = nb - 1;
   return bands;
@@ -129,12 +164,21 @@ Quat OrientationSequence::Get(std::size_t frame, std::size_t s) const {
 
 float LocalCost(const OrientationSequence& a, std::size_t i, const OrientationSequence& b,
                 std::size_t j, const std::array<float, kSegmentCount>& weights) {
-  float cost = 0;
-  for (std::size_t s = 0; s < kSegmentCount; ++s) {
+  auto dots = [&](std::size_t s) {
+    const float aw = a.component(s, 0)[i], ax = a.component(s, 1)[i];
+    const float ay = a.component(s, 2)[i], az = a.component(s, 3)[i];
+    const float w = b.component(s, 0)[j], x = b.component(s, 1)[j];
+    const float y = b.component(s, 2)[j], z = b.component(s, 3)[j];
+    return std::pair<float, float>(aw * w + ax * x + ay * y + az * z, -az * w - ay * x + ax * y + aw * z);
+  };
+  const auto [pd, pk] = dots(0);
+  const float norm = std::sqrt(pd * pd + pk * pk);
+  const float c = norm > 1e-12f ? pd / norm : 1.0f, sn = norm > 1e-12f ? pk / norm : 0.0f;
+  float cost = weights[0] * 2.0f * HalfAngle(norm);
+  for (std::size_t s = 1; s < kSegmentCount; ++s) {
     if (weights[s] == 0) continue;
-    float dot = 0;
-    for (std::size_t c = 0; c < 4; ++c) dot += a.component(s, c)[i] * b.component(s, c)[j];
-    cost += weights[s] * 2.0f * HalfAngle(dot);
+    const auto [d, k] = dots(s);
+    cost += weights[s] * 2.0f * HalfAngle(c * d + sn * k);
   }
   return cost;
 }
@@ -146,31 +190,34 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
   const std::size_t na = ra.size(), nb = rb.size();
   assert(na > 0 && nb > 0 && ra.end <= a.frames() && rb.end <= b.frames());
 
-  const std::vector<Band> bands = MakeBands(na, nb, options.band_fraction, options.max_cells);
+  const std::vector<Band> bands = MakeBands(na, nb, options);
   std::vector<std::size_t> row_start(na + 1, 0);
   for (std::size_t i = 0; i < na; ++i) row_start[i + 1] = row_start[i] + bands[i].hi - bands[i].lo + 1;
 
-  // Weighed segments only; the factor 2 of the geodesic angle folded into the weight.
+  // Weighed segments other than the pelvis, which is always used for the heading; the factor 2
+  // of the geodesic angle folded into the weight.
   std::array<std::size_t, kSegmentCount> segs{};
   std::array<float, kSegmentCount> seg_weight{};
   std::size_t nsegs = 0;
-  for (std::size_t s = 0; s < kSegmentCount; ++s) {
+  for (std::size_t s = 1; s < kSegmentCount; ++s) {
     if (options.weights[s] > 0) {
       segs[nsegs] = s;
       seg_weight[nsegs++] = static_cast<float>(2.0 * options.weights[s]);
     }
   }
+  const float pelvis_weight = options.weights[0] > 0 ? static_cast<float>(2.0 * options.weights[0]) : 0.0f;
 
   // Every cell of the band is written before it is read: no need to clear old contents.
   std::vector<std::uint8_t>& steps = ws.steps;
   if (steps.size() < row_start[na]) steps.resize(row_start[na]);
-  constexpr std::size_t kBlock = 4;
-  std::vector<float>& cost = ws.cost;  // kBlock rows of local costs
   std::size_t widest_block = 0;
   for (std::size_t i = 0; i < na; i += kBlock) {
     widest_block = std::max(widest_block, bands[std::min(na, i + kBlock) - 1].hi - bands[i].lo + 1);
   }
-  if (cost.size() < kBlock * widest_block) cost.resize(kBlock * widest_block);
+  for (std::vector<float>* buffer : {&ws.cost, &ws.turn_cos, &ws.turn_sin}) {
+    if (buffer->size() < kBlock * widest_block) buffer->resize(kBlock * widest_block);
+  }
+  std::vector<float>& cost = ws.cost;  // kBlock rows of local costs
   constexpr double kInf = std::numeric_limits<double>::infinity();
   // Row -1: only the virtual cell before (0, 0) is reachable, so (0, 0) starts the path.
   std::vector<double>& prev = ws.prev;
@@ -183,32 +230,31 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
   for (std::size_t i = 0; i < na; ++i) {
     const Band band = bands[i];
     if (i == block_end) {
-      // The local costs of rows i .. i+3 over the union of their bands.
+      // The local costs of rows i .. i+3 over the union of their bands. A last block of fewer
+      // rows repeats its last row; those rows' costs are not read.
       block_end = std::min(na, i + kBlock);
       block_lo = band.lo;
       block_stride = bands[block_end - 1].hi - block_lo + 1;
       const std::size_t rows = block_end - i;
       std::fill(cost.begin(), cost.begin() + static_cast<std::ptrdiff_t>(kBlock * block_stride), 0.0f);
+      auto rows_of = [&](std::size_t s, float* out) {
+        for (std::size_t r = 0; r < kBlock; ++r) {
+          const std::size_t frame = ra.begin + i + std::min(r, rows - 1);
+          for (std::size_t c = 0; c < 4; ++c) out[4 * r + c] = a.component(s, c)[frame];
+        }
+      };
+      const std::size_t off = rb.begin + block_lo;
+      float rows_a[4 * kBlock];
+      rows_of(0, rows_a);
+      PelvisAlignment4(cost.data(), ws.turn_cos.data(), ws.turn_sin.data(), block_stride, block_stride,
+                       pelvis_weight, rows_a, b.component(0, 0) + off, b.component(0, 1) + off,
+                       b.component(0, 2) + off, b.component(0, 3) + off);
       for (std::size_t k = 0; k < nsegs; ++k) {
         const std::size_t s = segs[k];
-        const std::size_t off = rb.begin + block_lo;
-        const float* bw = b.component(s, 0) + off;
-        const float* bx = b.component(s, 1) + off;
-        const float* by = b.component(s, 2) + off;
-        const float* bz = b.component(s, 3) + off;
-        float rows_a[4 * kBlock];
-        for (std::size_t r = 0; r < rows; ++r) {
-          for (std::size_t c = 0; c < 4; ++c) rows_a[4 * r + c] = a.component(s, c)[ra.begin + i + r];
-        }
-        if (rows == kBlock) {
-          AccumulateCost4(cost.data(), block_stride, block_stride, seg_weight[k], rows_a, bw, bx, by, bz);
-        } else {
-          for (std::size_t r = 0; r < rows; ++r) {
-            AccumulateCost(cost.data() + r * block_stride, block_stride, seg_weight[k],
-                           rows_a[4 * r], rows_a[4 * r + 1], rows_a[4 * r + 2], rows_a[4 * r + 3],
-                           bw, bx, by, bz);
-          }
-        }
+        rows_of(s, rows_a);
+        AlignedCost4(cost.data(), ws.turn_cos.data(), ws.turn_sin.data(), block_stride, block_stride,
+                     seg_weight[k], rows_a, b.component(s, 0) + off, b.component(s, 1) + off,
+                     b.component(s, 2) + off, b.component(s, 3) + off);
       }
     }
     // Blocks start at multiples of kBlock.

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "emotion/dtw.h"
+#include "emotion/filter.h"
 #include "emotion/gate.h"
 
 namespace emotion {
@@ -25,9 +26,10 @@ constexpr double kSmoothnessScaleSparc = 3.0;  // SPARC deficit for 100 e^-1 poi
 constexpr double kMovingDeg = 10.0;
 constexpr double kPoseShare = 0.5, kTimingShare = 0.25, kSmoothnessShare = 0.25;
 
-// One take, prepared once: per frame the heading-normalised global pose in float (for the
-// alignment and, back in double, the pose error), and per body segment the angular speed of its
-// global orientation between consecutive frames (what a gyroscope sees), in rad/s.
+// One take, prepared once: per frame the global pose in float (for the alignment and, back in
+// double, the pose error), and per body segment the angular speed of its global orientation
+// between consecutive frames (what a gyroscope sees), in rad/s, taken after the zero-phase
+// low-pass filter (SmoothedSpeeds).
 struct PreparedTake {
   const Take* take = nullptr;
   OrientationSequence sequence;
@@ -37,12 +39,47 @@ struct PreparedTake {
   double rate_hz = 100;
 };
 
-Result<PreparedTake> Prepare(const Take& take, const char* which, std::size_t max_frames) {
+// The angular speed of every body segment (docs/coach.md, "Smoothness"): each quaternion
+// component is low-pass filtered forward and backward (after choosing the signs so that
+// consecutive quaternions are on the same side), the result renormalised, and the speed is the
+// geodesic angle between consecutive filtered orientations over the filtered time step. Sensor
+// noise is white and so spread over every frequency up to the Nyquist rate, while movement sits
+// below a few hertz: the frame-to-frame speed of a still segment with 0.5 degrees of noise is
+// over 100 degrees a second, after the filter a few.
+void SmoothedSpeeds(PreparedTake& p, double cutoff_hz) {
+  const std::size_t n = p.time_s.size();
+  std::vector<double> t = p.time_s;
+  ZeroPhaseLowPass(t, cutoff_hz, p.rate_hz);
+  std::array<std::vector<double>, 4> c;
+  for (auto& v : c) v.resize(n);
+  for (std::size_t s = 0; s < kSegmentCount; ++s) {
+    Quat previous = p.sequence.Get(0, s);
+    for (std::size_t f = 0; f < n; ++f) {
+      Quat q = p.sequence.Get(f, s);
+      if (glm::dot(q, previous) < 0) q = -q;
+      previous = q;
+      c[0][f] = q.w;
+      c[1][f] = q.x;
+      c[2][f] = q.y;
+      c[3][f] = q.z;
+    }
+    for (auto& v : c) ZeroPhaseLowPass(v, cutoff_hz, p.rate_hz);
+    Quat before = glm::normalize(Quat(c[0][0], c[1][0], c[2][0], c[3][0]));
+    for (std::size_t f = 1; f < n; ++f) {
+      const Quat q = glm::normalize(Quat(c[0][f], c[1][f], c[2][f], c[3][f]));
+      const double dt = t[f] - t[f - 1];
+      p.speed[s][f - 1] = GeodesicAngleRad(before, q) / (dt > 0 ? dt : 1.0 / p.rate_hz);
+      before = q;
+    }
+  }
+}
+
+Result<PreparedTake> Prepare(const Take& take, const char* which, const FeedbackOptions& options) {
   const std::string where = std::string(which) + " take";
   if (take.frames.empty()) return Status::InvalidArgument("the " + where + " has no frames");
-  if (take.frames.size() > max_frames) {
+  if (take.frames.size() > options.max_frames) {
     return Status::InvalidArgument("the " + where + " has " + std::to_string(take.frames.size()) +
-                                   " frames; feedback takes at most " + std::to_string(max_frames));
+                                   " frames; feedback takes at most " + std::to_string(options.max_frames));
   }
   if (Status s = ValidateInfo(take.info); !s.ok()) return s.WithContext(where);
   auto milestones = MilestoneFrames(take);
@@ -56,7 +93,6 @@ Result<PreparedTake> Prepare(const Take& take, const char* which, std::size_t ma
   p.sequence = OrientationSequence(n);
   p.time_s.resize(n);
   for (auto& s : p.speed) s.resize(n - 1);
-  Pose previous_global{};
   double previous_time = 0;
   for (std::size_t f = 0; f < n; ++f) {
     Frame frame = take.frames[f];
@@ -65,29 +101,21 @@ Result<PreparedTake> Prepare(const Take& take, const char* which, std::size_t ma
     }
     previous_time = frame.time_s;
     p.time_s[f] = frame.time_s;
-    const Pose global = ToGlobal(frame.pose);
-    p.sequence.Set(f, HeadingNormalisedGlobal(frame.pose));
-    if (f > 0) {
-      const double dt = p.time_s[f] - p.time_s[f - 1];
-      const double step = dt > 0 ? dt : 1.0 / p.rate_hz;
-      for (Segment s : kAllSegments) {
-        p.speed[Index(s)][f - 1] = GeodesicAngleRad(previous_global[Index(s)], global[Index(s)]) / step;
-      }
-    }
-    previous_global = global;
+    p.sequence.Set(f, ToGlobal(frame.pose));
   }
+  SmoothedSpeeds(p, options.speed_cutoff_hz);
   return p;
 }
 
-// The seed's metric compares Euler angles of relative orientations; the pelvis's is taken with
-// its heading removed, so that the direction the player faces does not count.
-std::array<EulerDeg, kSegmentCount> SeedEuler(const PreparedTake& p, std::size_t frame) {
-  std::array<EulerDeg, kSegmentCount> e;
-  const Pose& relative = p.take->frames[frame].pose;
-  for (std::size_t s = 0; s < kSegmentCount; ++s) {
-    e[s] = EulerFromQuat(s == Index(Segment::kPelvis) ? p.sequence.Get(frame, s) : relative[s]);
-  }
-  return e;
+// The seed's metric, made independent of the pose: the Euler angles (docs/conventions.md §4) of
+// the rotation that takes the expert's relative orientation to the player's, in the parent's
+// frame (for the pelvis, the heading-aligned global one in the world's), |yaw| + |pitch| + |roll|
+// over 3. The difference of the two orientations' own Euler angles, which the seed compared,
+// jumps where a pose nears pitch 90 degrees (a forward bend, downward dog); this does not, and
+// the same error reads the same in every pose.
+double SeedEulerDeg(const Quat& player, const Quat& expert) {
+  const EulerDeg e = EulerFromQuat(player * Inverse(expert));
+  return (std::abs(e.yaw) + std::abs(e.pitch) + std::abs(e.roll)) / 3.0;
 }
 
 // Frames of routine segment k (1-based): milestone k-1 (the first frame for k = 1) to milestone
@@ -133,21 +161,26 @@ double FiniteMean(const std::vector<double>& v) {
   return n > 0 ? sum / static_cast<double>(n) : kNaN;
 }
 
-// Pose per body segment along the warping path, and the segment's weighted means and score.
+// Pose per body segment along the warping path, and the segment's weighted means and score. In
+// every pair of frames the player is turned about world Z by the heading that best aligns the
+// pelvises (AligningHeadingDeg).
 void RatePose(SegmentFeedback& seg, const DtwPath& path, const PreparedTake& expert, FrameRange re,
               const PreparedTake& player, FrameRange rp, const FeedbackOptions& options,
               double weight_sum) {
+  constexpr std::size_t pelvis = Index(Segment::kPelvis);
   std::array<double, kSegmentCount> geodesic{}, euler{};
   for (const auto& [pi, ei] : path.steps) {
     const std::size_t pf = rp.begin + pi, ef = re.begin + ei;
-    const auto pe = SeedEuler(player, pf);
-    const auto ee = SeedEuler(expert, ef);
+    // In double from the float orientations: exact to float precision.
+    const Quat expert_pelvis = expert.sequence.Get(ef, pelvis);
+    const Quat turn = RotZDeg(AligningHeadingDeg(player.sequence.Get(pf, pelvis), expert_pelvis));
+    const Pose& player_relative = player.take->frames[pf].pose;
+    const Pose& expert_relative = expert.take->frames[ef].pose;
     for (std::size_t s = 0; s < kSegmentCount; ++s) {
-      // In double from the float orientations: exact to float precision.
-      geodesic[s] += GeodesicAngleDeg(expert.sequence.Get(ef, s), player.sequence.Get(pf, s));
-      euler[s] += (std::abs(AngleDifferenceDeg(pe[s].yaw, ee[s].yaw)) +
-                   std::abs(AngleDifferenceDeg(pe[s].pitch, ee[s].pitch)) +
-                   std::abs(AngleDifferenceDeg(pe[s].roll, ee[s].roll))) / 3.0;
+      const Quat aligned = turn * player.sequence.Get(pf, s);
+      geodesic[s] += GeodesicAngleDeg(expert.sequence.Get(ef, s), aligned);
+      euler[s] += s == pelvis ? SeedEulerDeg(aligned, expert_pelvis)
+                              : SeedEulerDeg(player_relative[s], expert_relative[s]);
     }
   }
   const double steps = static_cast<double>(path.steps.size());
@@ -170,6 +203,54 @@ void RatePose(SegmentFeedback& seg, const DtwPath& path, const PreparedTake& exp
   });
   order.resize(std::min(order.size(), options.worst_bones));
   seg.worst_bones = std::move(order);
+}
+
+// The joints that were off as the player reached milestone k, each joint angle's deviation
+// averaged: in a live take over the player's hold at the gate (the last min(wait, gate hold)
+// seconds of the segment) against the milestone pose the gate compared it with; otherwise along
+// the warping path over the expert's last half second of the segment, its arrival in the pose.
+void RateDeviations(SegmentFeedback& seg, std::uint32_t k, const DtwPath& path,
+                    const PreparedTake& expert, FrameRange re, const PreparedTake& player,
+                    FrameRange rp, const FeedbackOptions& options) {
+  constexpr double kWindowS = 0.5;
+  double hold_s = 0;
+  if (k - 1 < options.wait_s.size() && k - 1 < options.gate_hold_s.size() &&
+      std::isfinite(options.wait_s[k - 1]) && std::isfinite(options.gate_hold_s[k - 1])) {
+    hold_s = std::min(options.wait_s[k - 1], options.gate_hold_s[k - 1]);
+  }
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;  // (player frame, expert frame)
+  if (hold_s > 0) {
+    const double from_s = player.time_s[rp.end - 1] - hold_s;
+    for (std::size_t f = rp.begin; f < rp.end; ++f) {
+      if (player.time_s[f] >= from_s) pairs.emplace_back(f, re.end - 1);
+    }
+  } else {
+    const double from_s = expert.time_s[re.end - 1] - kWindowS;
+    for (const auto& [pi, ei] : path.steps) {
+      if (expert.time_s[re.begin + ei] >= from_s) pairs.emplace_back(rp.begin + pi, re.begin + ei);
+    }
+  }
+  std::vector<JointDeviation> mean;
+  for (const auto& [pf, ef] : pairs) {
+    const std::vector<JointDeviation> d =
+        JointDeviations(player.take->frames[pf].pose, expert.take->frames[ef].pose);
+    if (mean.empty()) {
+      mean = d;
+    } else {
+      for (std::size_t i = 0; i < d.size(); ++i) mean[i].degrees += d[i].degrees;
+    }
+  }
+  for (JointDeviation& d : mean) {
+    d.degrees /= static_cast<double>(pairs.size());
+    if (options.weights[Index(d.segment)] > 0 && std::abs(d.degrees) >= kDeviationDeg) {
+      seg.deviations.push_back(d);
+    }
+  }
+  std::stable_sort(seg.deviations.begin(), seg.deviations.end(),
+                   [](const JointDeviation& a, const JointDeviation& b) {
+                     return std::abs(a.degrees) > std::abs(b.degrees);
+                   });
+  if (seg.deviations.size() > 3) seg.deviations.resize(3);
 }
 
 // SPARC and LDLJ of every body segment that moves, and the segment's means and score.
@@ -217,6 +298,55 @@ void RateTiming(SegmentFeedback& seg, std::uint32_t k, const FeedbackOptions& op
   seg.timing.score = TimingScore(expert_s > 0 ? scored_s / expert_s : seg.timing.tempo_ratio);
 }
 
+// The player's orientations in a segment as the alignment sees them: with the posture held
+// through the segment taken out. During a movement, a posture held off along the direction of the
+// movement (the whole body 10 degrees further into a forward bend) looks exactly like being ahead
+// in time, and the warping path would take it for that and hide most of it. So each joint's
+// offset from the expert, P_rel E_rel^-1 in its parent's frame (the pelvis heading-aligned, in the
+// world's), is measured at both ends of the segment, where both stand in the milestone poses, and
+// their mean is removed from every frame before aligning. A player who is only ahead or behind
+// has no offset there, and one who holds a joint off keeps it in what is reported, which is
+// computed from the recorded orientations along the path.
+OrientationSequence PostureRemoved(const PreparedTake& player, FrameRange rp, const PreparedTake& expert,
+                                   FrameRange re) {
+  constexpr std::size_t pelvis = Index(Segment::kPelvis);
+  constexpr std::size_t kEndFrames = 10;
+  const std::size_t ends = std::max<std::size_t>(1, std::min({kEndFrames, rp.size() / 4, re.size() / 4}));
+  // The offsets of frame pairs (player f, expert g) summed into `sum`, and the heading turn.
+  std::array<Quat, kSegmentCount> start{}, end{};
+  double start_turn = 0, end_turn = 0;
+  auto add = [&](std::size_t f, std::size_t g, std::array<Quat, kSegmentCount>& sum, double& turn) {
+    const Pose& p = player.take->frames[f].pose;
+    const Pose& e = expert.take->frames[g].pose;
+    const double psi = AligningHeadingDeg(p[pelvis], e[pelvis]);
+    turn += AngleDifferenceDeg(psi, 0.0);
+    for (std::size_t s = 0; s < kSegmentCount; ++s) {
+      const Quat mine = s == pelvis ? RotZDeg(psi) * p[s] : p[s];
+      const Quat offset = mine * Inverse(e[s]);
+      sum[s] += glm::dot(offset, sum[s]) < 0 ? -offset : offset;
+    }
+  };
+  for (std::size_t i = 0; i < ends; ++i) {
+    add(rp.begin + i, re.begin + i, start, start_turn);
+    add(rp.end - 1 - i, re.end - 1 - i, end, end_turn);
+  }
+  Pose offset;
+  for (std::size_t s = 0; s < kSegmentCount; ++s) {
+    offset[s] = Slerp(glm::normalize(start[s]), glm::normalize(end[s]), 0.5);
+  }
+  // The pelvis's offset is in the expert's heading; the player's frames are in their own.
+  const double psi = (start_turn + end_turn) / (2.0 * static_cast<double>(ends));
+  offset[pelvis] = RotZDeg(-psi) * offset[pelvis] * RotZDeg(psi);
+
+  OrientationSequence out(rp.size());
+  for (std::size_t f = rp.begin; f < rp.end; ++f) {
+    Pose relative = player.take->frames[f].pose;
+    for (std::size_t s = 0; s < kSegmentCount; ++s) relative[s] = Inverse(offset[s]) * relative[s];
+    out.Set(f - rp.begin, ToGlobal(relative));
+  }
+  return out;
+}
+
 SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const PreparedTake& player,
                             const FeedbackOptions& options, double weight_sum,
                             DtwWorkspace& workspace) {
@@ -232,10 +362,23 @@ SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const P
   DtwOptions dtw;
   dtw.band_fraction = options.band_fraction;
   dtw.weights = options.weights;
-  const DtwPath path = Align(player.sequence, rp, expert.sequence, re, dtw, &workspace);
+  if (std::isfinite(options.band_min_s) && options.band_min_s > 0) {
+    dtw.min_half_width = static_cast<std::size_t>(std::ceil(std::min(options.band_min_s, 3600.0) * player.rate_hz));
+  }
+  if (k - 1 < options.wait_s.size() && std::isfinite(options.wait_s[k - 1]) && options.wait_s[k - 1] > 0) {
+    // A live take: the player's segment ends when the gate completed, wait_s after the expert
+    // stopped at the milestone.
+    dtw.end_hold_rows = static_cast<std::size_t>(std::llround(std::min(options.wait_s[k - 1], 3600.0) * player.rate_hz));
+  }
+  const OrientationSequence aligned = PostureRemoved(player, rp, expert, re);
+  const DtwPath path = Align(aligned, {0, rp.size()}, expert.sequence, re, dtw, &workspace);
   RatePose(seg, path, expert, re, player, rp, options, weight_sum);
+  RateDeviations(seg, k, path, expert, re, player, rp, options);
   RateSmoothness(seg, expert, re, player, rp, options);
   RateTiming(seg, k, options);
+  const auto& skipped = player.take->info.skipped_milestones;
+  seg.skipped = std::find(skipped.begin(), skipped.end(), k) != skipped.end();
+  seg.gate_tolerance_deg = k - 1 < options.gate_tolerance_deg.size() ? options.gate_tolerance_deg[k - 1] : kNaN;
   seg.score = kPoseShare * seg.pose.score + kTimingShare * seg.timing.score +
               kSmoothnessShare * seg.smoothness.score;
   return seg;
@@ -255,14 +398,17 @@ Result<Feedback> ComputeFeedback(const Take& expert_take, const Take& player_tak
     weight_sum += w;
   }
   if (!(weight_sum > 0)) return Status::InvalidArgument("every body segment has weight 0");
+  if (!(options.speed_cutoff_hz >= 0) || !std::isfinite(options.speed_cutoff_hz)) {
+    return Status::InvalidArgument("speed_cutoff_hz must be 0 (no filter) or a positive number of hertz");
+  }
   if (!expert_take.info.routine.empty() && !player_take.info.routine.empty() &&
       expert_take.info.routine != player_take.info.routine) {
     return Status::InvalidArgument("the player take is of routine '" + player_take.info.routine +
                                    "', the expert take of '" + expert_take.info.routine + "'");
   }
-  auto expert = Prepare(expert_take, "expert", options.max_frames);
+  auto expert = Prepare(expert_take, "expert", options);
   if (!expert.ok()) return expert.status();
-  auto player = Prepare(player_take, "player", options.max_frames);
+  auto player = Prepare(player_take, "player", options);
   if (!player.ok()) return player.status();
   if (expert->milestones.size() != player->milestones.size()) {
     return Status::InvalidArgument(
@@ -361,6 +507,11 @@ class JsonWriter {
     out_ += std::to_string(v);
     return *this;
   }
+  JsonWriter& Bool(bool v) {
+    Separate();
+    out_ += v ? "true" : "false";
+    return *this;
+  }
   JsonWriter& Text(std::string_view v) {
     Separate();
     String(v);
@@ -418,6 +569,19 @@ std::string FeedbackToJson(const Feedback& fb) {
     j.Key("worst_bones").Open('[');
     for (Segment seg : s.worst_bones) j.Text(SegmentName(seg));
     j.Close(']');
+    j.Key("skipped").Bool(s.skipped);
+    j.Field("gate_tolerance_deg", s.gate_tolerance_deg, 1);
+    j.Key("deviations").Open('[');
+    for (const JointDeviation& d : s.deviations) {
+      j.Open('{');
+      j.Key("bone").Text(SegmentName(d.segment));
+      j.Key("joint").Text(JointName(d.segment));
+      j.Key("angle").Text(AngleNames(d.segment)[d.angle]);
+      j.Field("degrees", d.degrees, 1);
+      j.Key("text").Text(DeviationText(d));
+      j.Close('}');
+    }
+    j.Close(']');
     j.Close('}');
   }
   j.Close(']');
@@ -446,7 +610,7 @@ std::string FeedbackTable(const Feedback& fb) {
          "   smoothness " + Fixed(fb.overall.smoothness_score, 0, 1) + "   worst segment " +
          std::to_string(fb.worst_segment) + "\n\n";
   out += "  seg  expert s         player s        | pose  geo deg eul deg | tempo  wait s timing"
-         " | SPARC pl/ex    smooth | score | worst body segments (mean geodesic deg)\n";
+         " | SPARC pl/ex    smooth | score | worst body segments (mean geodesic deg) | what was off\n";
   for (const SegmentFeedback& s : fb.segments) {
     char idx[16];
     std::snprintf(idx, sizeof idx, "%5u", s.index);
@@ -464,6 +628,10 @@ std::string FeedbackTable(const Feedback& fb) {
       if (i > 0) out += ", ";
       out += std::string(SegmentSpokenName(s.worst_bones[i])) + " " +
              Fixed(s.bones[Index(s.worst_bones[i])].geodesic_deg, 0, 1);
+    }
+    if (s.skipped) out += " | skipped";
+    for (std::size_t i = 0; i < s.deviations.size(); ++i) {
+      out += (i == 0 ? " | " : "; ") + DeviationText(s.deviations[i]);
     }
     out += "\n";
   }

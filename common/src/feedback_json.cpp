@@ -1,5 +1,6 @@
 #include "emotion/feedback_json.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -71,6 +72,23 @@ Result<Feedback> FeedbackFromJson(std::string_view json) {
         return Status::InvalidArgument("feedback names an unknown body segment '" + name.String() + "'");
       }
       s.worst_bones.push_back(*seg);
+    }
+    s.skipped = js["skipped"].type() == JsonValue::Type::kBool && js["skipped"].Bool();
+    s.gate_tolerance_deg = Num(js["gate_tolerance_deg"]);
+    for (const JsonValue& jd : js["deviations"].Array()) {
+      const auto seg = SegmentFromName(jd["bone"].String());
+      if (!seg) {
+        return Status::InvalidArgument("feedback names an unknown body segment '" + jd["bone"].String() + "'");
+      }
+      const auto names = AngleNames(*seg);
+      const auto angle = std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(AngleCount(*seg)),
+                                   jd["angle"].String());
+      const double degrees = Num(jd["degrees"]);
+      if (angle == names.begin() + static_cast<std::ptrdiff_t>(AngleCount(*seg)) || !std::isfinite(degrees)) {
+        return Status::InvalidArgument("feedback deviation of " + jd["bone"].String() +
+                                       " has no valid \"angle\" and \"degrees\"");
+      }
+      s.deviations.push_back({*seg, static_cast<std::size_t>(angle - names.begin()), degrees});
     }
     fb.segments.push_back(std::move(s));
   }

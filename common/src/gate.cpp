@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "emotion/correction.h"
+
 namespace emotion {
 namespace {
 
@@ -11,6 +13,22 @@ namespace {
 constexpr double kHoldEpsilonS = 1e-9;
 
 }  // namespace
+
+Pose HeadingAlignedGlobal(const Pose& player_global, const Pose& target_global) {
+  const std::size_t pelvis = Index(Segment::kPelvis);
+  const Quat turn = RotZDeg(AligningHeadingDeg(player_global[pelvis], target_global[pelvis]));
+  Pose aligned;
+  for (std::size_t i = 0; i < kSegmentCount; ++i) aligned[i] = turn * player_global[i];
+  return aligned;
+}
+
+std::array<double, kSegmentCount> PoseErrorsDeg(const Pose& player_relative, const Pose& target_relative) {
+  const Pose target = ToGlobal(target_relative);
+  const Pose player = HeadingAlignedGlobal(ToGlobal(player_relative), target);
+  std::array<double, kSegmentCount> errors{};
+  for (std::size_t i = 0; i < kSegmentCount; ++i) errors[i] = GeodesicAngleDeg(target[i], player[i]);
+  return errors;
+}
 
 Pose HeadingNormalisedGlobal(const Pose& relative) {
   Pose global = ToGlobal(relative);
@@ -21,40 +39,66 @@ Pose HeadingNormalisedGlobal(const Pose& relative) {
 
 MilestoneGate::MilestoneGate(std::uint32_t milestone, const Pose& target_relative,
                              const GateConfig& config)
-    : milestone_(milestone), target_normalised_(HeadingNormalisedGlobal(target_relative)),
-      config_(config) {}
+    : milestone_(milestone), target_relative_(target_relative),
+      target_global_(ToGlobal(target_relative)), config_(config) {}
 
 GateState MilestoneGate::Update(double time_s, const Pose& player_relative) {
   if (updated_ && !(time_s >= last_time_s_)) time_s = last_time_s_;  // also catches NaN
+  if (!updated_) first_time_s_ = std::isfinite(time_s) ? time_s : 0.0;
+  if (!std::isfinite(time_s)) time_s = first_time_s_;
   last_time_s_ = time_s;
   updated_ = true;
 
   GateState state;
   state.milestone = milestone_;
-  const Pose player = HeadingNormalisedGlobal(player_relative);
+  state.tried_s = time_s - first_time_s_;
+  // Each assist_after_s of trying is one step of the policy: a hint, and the tolerance widened.
+  const double assist_s = config_.assist_after_s;
+  const auto steps = assist_s > 0 ? static_cast<std::uint32_t>(std::floor(state.tried_s / assist_s + kHoldEpsilonS)) : 0u;
+  state.tolerance_deg = config_.tolerance_deg;
+  if (config_.widen_step_deg > 0 && config_.widen_max_deg > config_.tolerance_deg) {
+    state.tolerance_deg = std::min(config_.widen_max_deg,
+                                   config_.tolerance_deg + config_.widen_step_deg * steps);
+  }
+
+  const Pose player = HeadingAlignedGlobal(ToGlobal(player_relative), target_global_);
   state.all_within = true;
   for (Segment s : kAllSegments) {
     SegmentError& e = state.segments[Index(s)];
-    e.error_deg = GeodesicAngleDeg(target_normalised_[Index(s)], player[Index(s)]);
+    e.error_deg = GeodesicAngleDeg(target_global_[Index(s)], player[Index(s)]);
     e.weighed = config_.weights[Index(s)] > 0;
     // Written so that a NaN error is out of tolerance.
-    e.within = !e.weighed || e.error_deg <= config_.tolerance_deg;
+    e.within = !e.weighed || e.error_deg <= state.tolerance_deg;
     if (!e.within) state.all_within = false;
   }
 
   if (!state.all_within) {
     holding_ = false;
-    return state;
+  } else {
+    if (!holding_) {
+      holding_ = true;
+      hold_start_s_ = time_s;
+    }
+    state.held_s = time_s - hold_start_s_;
+    const double hold_s = std::max(0.0, config_.hold_s);
+    state.complete = state.held_s + kHoldEpsilonS >= hold_s;
+    state.hold_progress = hold_s > 0 ? std::clamp(state.held_s / hold_s, 0.0, 1.0) : 1.0;
+    if (state.complete) state.hold_progress = 1.0;
   }
-  if (!holding_) {
-    holding_ = true;
-    hold_start_s_ = time_s;
+
+  if (steps > 0 && !state.all_within) {
+    if (const auto c = MainCorrection(player_relative, target_relative_, state.segments)) {
+      state.hint = CorrectionInstruction(*c);
+    }
+    state.hint_due = steps > hints_given_ && !state.hint.empty();
   }
-  state.held_s = time_s - hold_start_s_;
-  const double hold_s = std::max(0.0, config_.hold_s);
-  state.complete = state.held_s + kHoldEpsilonS >= hold_s;
-  state.hold_progress = hold_s > 0 ? std::clamp(state.held_s / hold_s, 0.0, 1.0) : 1.0;
-  if (state.complete) state.hold_progress = 1.0;
+  hints_given_ = std::max(hints_given_, steps);
+
+  if (!state.complete && config_.skip_after_s > 0 && state.tried_s + kHoldEpsilonS >= config_.skip_after_s) {
+    state.complete = true;
+    state.skipped = true;
+    state.hint_due = false;  // the player goes on: nothing more to change here
+  }
   return state;
 }
 

@@ -4,6 +4,17 @@
 #include <string>
 
 namespace emotion {
+namespace {
+
+CoachEvent Event(CoachEvent::Kind kind, std::uint32_t milestone, double time_s) {
+  CoachEvent e{};
+  e.kind = kind;
+  e.milestone = milestone;
+  e.time_s = time_s;
+  return e;
+}
+
+}  // namespace
 
 std::size_t FrameAtTime(const Take& take, double time_s) {
   const auto& f = take.frames;
@@ -60,7 +71,7 @@ PlaybackStep GatedPlayback::Advance(double now_s, const Pose& player_relative) {
         wait_start_s_ = at;
         const Milestone& m = routine_->milestones[next - 1];
         gate_.emplace(next, frames[milestone_frames_[next - 1]].pose, m.gate);
-        step.events.push_back({CoachEvent::Kind::kMilestoneReached, next, at, 0.0});
+        step.events.push_back(Event(CoachEvent::Kind::kMilestoneReached, next, at));
       } else {
         expert_time_s_ = target;
       }
@@ -71,9 +82,17 @@ PlaybackStep GatedPlayback::Advance(double now_s, const Pose& player_relative) {
 
   if (waiting_for_ != 0) {
     step.gate = gate_->Update(now, player_relative);
+    if (step.gate->hint_due) {
+      CoachEvent assist = Event(CoachEvent::Kind::kAssist, waiting_for_, now);
+      assist.hint = step.gate->hint;
+      step.events.push_back(std::move(assist));
+    }
     if (step.gate->complete) {
-      step.events.push_back({CoachEvent::Kind::kMilestoneCompleted, waiting_for_, now,
-                             now - wait_start_s_});
+      CoachEvent done = Event(CoachEvent::Kind::kMilestoneCompleted, waiting_for_, now);
+      done.waited_s = now - wait_start_s_;
+      done.skipped = step.gate->skipped;
+      done.hold_start_s = step.gate->skipped ? now : now - step.gate->held_s;
+      step.events.push_back(std::move(done));
       completed_ = waiting_for_;
       waiting_for_ = 0;
       gate_.reset();
@@ -83,7 +102,7 @@ PlaybackStep GatedPlayback::Advance(double now_s, const Pose& player_relative) {
   if (waiting_for_ == 0 && completed_ == milestone_frames_.size() &&
       expert_time_s_ >= frames.back().time_s) {
     finished_ = true;
-    step.events.push_back({CoachEvent::Kind::kFinished, 0, now, 0.0});
+    step.events.push_back(Event(CoachEvent::Kind::kFinished, 0, now));
   }
 
   step.waiting = waiting_for_ != 0;

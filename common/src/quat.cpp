@@ -83,6 +83,18 @@ double TwistHeadingDeg(const Quat& q) {
   return deg;
 }
 
+double AligningHeadingDeg(const Quat& f, const Quat& t) {
+  // <Rz(psi) f, t> = cos(psi/2) <f, t> + sin(psi/2) <k f, t>, largest in magnitude at
+  // psi / 2 = atan2(<k f, t>, <f, t>); k f = (-z, -y, x, w) of f.
+  const double a = f.w * t.w + f.x * t.x + f.y * t.y + f.z * t.z;
+  const double b = -f.z * t.w - f.y * t.x + f.x * t.y + f.w * t.z;
+  if (std::abs(a) < 1e-15 && std::abs(b) < 1e-15) return 0.0;
+  double deg = 2.0 * std::atan2(b, a) * kDegPerRad;
+  if (deg > 180.0) deg -= 360.0;
+  if (deg <= -180.0) deg += 360.0;
+  return deg;
+}
+
 Quat Slerp(const Quat& a, const Quat& b_in, double t) {
   Quat b = b_in;
   double c = glm::dot(a, b);

@@ -7,6 +7,8 @@
 #include <optional>
 #include <sstream>
 
+#include "emotion/joint_angles.h"
+
 namespace emotion {
 
 extern const std::pair<std::string_view, std::string_view> kBuiltinRoutineFiles[];
@@ -48,42 +50,15 @@ double Get(const JointValues& v, std::string_view joint, std::string_view dof) {
   return d == j->second.end() ? 0.0 : d->second;
 }
 
-// The left side's rotations; the right side is their mirror image (docs/conventions.md §6), so
-// the same angles mean the same anatomical movement on both sides.
-Quat ShoulderLeft(double elevation, double plane, double rotation) {
-  const double e = elevation * kRadPerDeg, p = plane * kRadPerDeg;
-  const Vec3 direction(std::sin(e) * std::sin(p), std::sin(e) * std::cos(p), -std::cos(e));
-  return RotationBetween(BoneDirection(Segment::kUpperArmL), direction) * RotYDeg(rotation);
-}
-Quat ElbowLeft(double flexion) { return RotZDeg(-flexion); }
-Quat HipLeft(double flexion, double abduction, double rotation) {
-  return RotYDeg(-flexion) * RotXDeg(abduction) * RotZDeg(-rotation);
-}
-Quat KneeLeft(double flexion) { return RotYDeg(flexion); }
-
 Pose PoseFromJoints(const JointValues& v) {
   Pose p = IdentityPose();
-  p[Index(Segment::kPelvis)] = RotZDeg(Get(v, "pelvis", "turn")) *
-                               RotYDeg(Get(v, "pelvis", "tilt")) *
-                               RotXDeg(-Get(v, "pelvis", "lean"));
-  p[Index(Segment::kChest)] = RotZDeg(Get(v, "trunk", "rotation")) *
-                              RotYDeg(Get(v, "trunk", "flexion")) *
-                              RotXDeg(-Get(v, "trunk", "side_bend"));
-  for (const bool left : {true, false}) {
-    const std::string side = left ? "_l" : "_r";
-    auto sided = [&](Quat q) { return left ? q : MirrorRotation(q); };
-    p[Index(left ? Segment::kUpperArmL : Segment::kUpperArmR)] = sided(
-        ShoulderLeft(Get(v, "shoulder" + side, "elevation"), Get(v, "shoulder" + side, "plane"),
-                     Get(v, "shoulder" + side, "rotation")));
-    p[Index(left ? Segment::kForearmL : Segment::kForearmR)] =
-        sided(ElbowLeft(Get(v, "elbow" + side, "flexion")));
-    p[Index(left ? Segment::kThighL : Segment::kThighR)] =
-        sided(HipLeft(Get(v, "hip" + side, "flexion"), Get(v, "hip" + side, "abduction"),
-                      Get(v, "hip" + side, "rotation")));
-    p[Index(left ? Segment::kShankL : Segment::kShankR)] =
-        sided(KneeLeft(Get(v, "knee" + side, "flexion")));
+  for (Segment s : kAllSegments) {
+    const std::string_view joint = JointName(s);
+    const auto names = AngleNames(s);
+    JointAngles angles{};
+    for (std::size_t i = 0; i < AngleCount(s); ++i) angles[i] = Get(v, joint, names[i]);
+    p[Index(s)] = Canonical(JointRotation(s, angles));
   }
-  for (Quat& q : p) q = Canonical(glm::normalize(q));
   return p;
 }
 
@@ -270,6 +245,14 @@ Status Parser::Directive(const std::vector<std::string_view>& tok, std::string_v
     auto v = Positive(key, tok[1], 60);
     if (!v.ok()) return v.status();
     gate.hold_s = *v;
+  } else if ((key == "assist_after_s" || key == "skip_after_s") && tok.size() == 2) {
+    auto v = Positive(key, tok[1], 3600);
+    if (!v.ok()) return v.status();
+    (key == "assist_after_s" ? gate.assist_after_s : gate.skip_after_s) = *v;
+  } else if ((key == "widen_step_deg" || key == "widen_max_deg") && tok.size() == 2) {
+    auto v = Positive(key, tok[1], 180);
+    if (!v.ok()) return v.status();
+    (key == "widen_step_deg" ? gate.widen_step_deg : gate.widen_max_deg) = *v;
   } else if (key == "weight" && tok.size() == 3) {
     const auto seg = SegmentFromName(tok[1]);
     if (!seg) return Error("`weight` names an unknown segment '" + std::string(tok[1]) + "'");

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "emotion/joint_angles.h"
 #include "emotion/playback.h"
 #include "emotion/routine.h"
 
@@ -88,6 +89,52 @@ double FaultStrength(const JointFault& fault, const std::vector<double>& knots, 
                    MinimumJerk(std::clamp((end - t) / ramp, 0.0, 1.0))});
 }
 
+// The inverse of MinimumJerk on [0, 1], by bisection (it is increasing there).
+double InverseMinimumJerk(double s) {
+  double lo = 0, hi = 1;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (MinimumJerk(mid) < s ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+// When the expert starts moving in the frames [begin, end]: the time of the last frame still in
+// the first frame's pose (the hold of the previous milestone).
+double MoveStart(const Take& expert, std::size_t begin, std::size_t end) {
+  std::size_t f = begin;
+  while (f + 1 <= end && GeodesicAngleRad(expert.frames[begin].pose[0], expert.frames[f + 1].pose[0]) < 1e-9 &&
+         [&] {
+           for (std::size_t s = 1; s < kSegmentCount; ++s) {
+             if (GeodesicAngleRad(expert.frames[begin].pose[s], expert.frames[f + 1].pose[s]) >= 1e-9) return false;
+           }
+           return true;
+         }()) {
+    ++f;
+  }
+  return expert.frames[f].time_s;
+}
+
+// Expert time for player time `local` into a segment whose movement is made in two halves with a
+// stop between: the hold before the movement at the segment's tempo, then the path fraction of
+// each half along a minimum-jerk profile, mapped back through the expert's own (minimum-jerk)
+// movement from move_start to end.
+double PausedExpertTime(double local, double begin, double move_start, double end, double factor,
+                        double pause_s) {
+  const double hold = (move_start - begin) * factor;
+  if (local <= hold) return begin + local / factor;
+  const double half = 0.5 * (end - move_start) * factor;
+  const double into = local - hold;
+  double progress = 0.5;
+  if (half <= 0) return end;
+  if (into < half) {
+    progress = 0.5 * MinimumJerk(into / half);
+  } else if (into > half + pause_s) {
+    progress = 0.5 + 0.5 * MinimumJerk((into - half - pause_s) / half);
+  }
+  return move_start + InverseMinimumJerk(progress) * (end - move_start);
+}
+
 }  // namespace
 
 Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& options) {
@@ -114,9 +161,17 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
     const double own = k <= n && k - 1 < options.tempo.size() ? options.tempo[k - 1] : 1.0;
     factors[k - 1] = Tempo(Tempo(own) * Tempo(options.tempo_all));
   }
+  // Segments made in two submovements get the stop added to their length.
+  std::vector<double> pause(n + 1, 0.0), move_start(n + 1, 0.0);
+  const double pause_s = std::isfinite(options.pause_s) ? std::clamp(options.pause_s, 0.0, 60.0) : 0.0;
+  for (std::uint32_t k : options.pause_in) {
+    if (k < 1 || k > n || pause_s <= 0) continue;
+    pause[k - 1] = pause_s;
+    move_start[k - 1] = MoveStart(expert, k == 1 ? 0 : milestones[k - 2], milestones[k - 1]);
+  }
   std::vector<double> knots = {expert_knots[0]};
   for (std::size_t k = 1; k < expert_knots.size(); ++k) {
-    knots.push_back(knots.back() + (expert_knots[k] - expert_knots[k - 1]) * factors[k - 1]);
+    knots.push_back(knots.back() + (expert_knots[k] - expert_knots[k - 1]) * factors[k - 1] + pause[k - 1]);
   }
 
   const double dt = 1.0 / rate;
@@ -137,7 +192,15 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
     tremor_axis[s] = random.UnitVector();
     tremor_phase[s] = 2.0 * kPi * random.Uniform();
   }
-  const bool limb[kSegmentCount] = {false, false, true, true, true, true, true, true, true, true};
+  std::array<bool, kSegmentCount> limb = {false, false, true, true, true, true, true, true, true, true};
+  if (!options.tremor_segments.empty()) {
+    limb.fill(false);
+    for (Segment s : options.tremor_segments) limb[Index(s)] = true;
+  }
+  JointFault tremor_window;  // only its segments are used, for the fade in and out
+  tremor_window.in_segments = options.tremor_in;
+  bool segment_drift = false;
+  for (double r : options.segment_drift_deg_per_min) segment_drift |= r != 0 && std::isfinite(r);
   std::vector<Vec3> fault_axis;
   for (const JointFault& f : options.faults) {
     const double len = glm::length(f.axis);
@@ -152,7 +215,10 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
     const double t = std::min(out.time_s, knots.back());
     std::size_t k = 1;
     while (k < knots.size() - 1 && t > knots[k]) ++k;
-    const double e = expert_knots[k - 1] + (t - knots[k - 1]) / factors[k - 1];
+    const double e = pause[k - 1] > 0
+                         ? PausedExpertTime(t - knots[k - 1], expert_knots[k - 1], move_start[k - 1],
+                                            expert_knots[k], factors[k - 1], pause[k - 1])
+                         : expert_knots[k - 1] + (t - knots[k - 1]) / factors[k - 1];
     Pose pose = InterpolatedPose(expert, e);
     if (next_marker < n && marker_frame[next_marker] == i) {
       out.milestone = static_cast<std::uint32_t>(++next_marker);
@@ -164,12 +230,14 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
       const double strength = FaultStrength(fault, knots, t);
       if (strength <= 0 || !std::isfinite(fault.degrees)) continue;
       Quat& q = pose[Index(fault.segment)];
-      q = AxisAngleDeg(fault_axis[f], fault.degrees * strength) * q;
+      q = fault.joint_angle ? MoveJoint(fault.segment, q, *fault.joint_angle, fault.degrees * strength)
+                            : AxisAngleDeg(fault_axis[f], fault.degrees * strength) * q;
     }
-    if (options.tremor_deg > 0 && std::isfinite(options.tremor_deg)) {
+    const double tremor_strength = options.tremor_in.empty() ? 1.0 : FaultStrength(tremor_window, knots, t);
+    if (options.tremor_deg > 0 && std::isfinite(options.tremor_deg) && tremor_strength > 0) {
       for (std::size_t s = 0; s < kSegmentCount; ++s) {
         if (!limb[s]) continue;
-        const double a = options.tremor_deg *
+        const double a = tremor_strength * options.tremor_deg *
                          std::sin(2.0 * kPi * options.tremor_hz * (out.time_s - t0) + tremor_phase[s]);
         pose[s] = AxisAngleDeg(tremor_axis[s], a) * pose[s];
       }
@@ -178,11 +246,16 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
       Quat& root = pose[Index(Segment::kPelvis)];
       root = RotZDeg(options.yaw_drift_deg_per_min * (out.time_s - t0) / 60.0) * root;
     }
-    if (options.noise_deg > 0 && std::isfinite(options.noise_deg)) {
+    const bool noisy = options.noise_deg > 0 && std::isfinite(options.noise_deg);
+    if (segment_drift || noisy) {
       Pose global = ToGlobal(pose);
-      const double sigma = options.noise_deg * kRadPerDeg;
+      for (std::size_t s = 0; s < kSegmentCount && segment_drift; ++s) {
+        const double rate = options.segment_drift_deg_per_min[s];
+        if (rate != 0 && std::isfinite(rate)) global[s] = RotZDeg(rate * (out.time_s - t0) / 60.0) * global[s];
+      }
+      const double sigma = noisy ? options.noise_deg * kRadPerDeg : 0.0;
       for (Quat& q : global) {
-        q = q * RotationVector(Vec3(random.Normal(), random.Normal(), random.Normal()) * sigma);
+        if (noisy) q = q * RotationVector(Vec3(random.Normal(), random.Normal(), random.Normal()) * sigma);
       }
       pose = ToRelative(global);
     }

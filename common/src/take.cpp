@@ -46,6 +46,16 @@ Status ValidateInfo(const TakeInfo& info) {
     return Status::InvalidArgument("rate " + std::to_string(info.rate_hz) +
                                    " Hz is not in (0, 1000]");
   }
+  std::uint32_t previous = 0;
+  for (const std::uint32_t m : info.skipped_milestones) {
+    if (m <= previous || m > kMaxMilestones) {
+      return Status::InvalidArgument("skipped milestone " + std::to_string(m) +
+                                     (m > kMaxMilestones ? " is above " + std::to_string(kMaxMilestones)
+                                                         : " does not follow " + std::to_string(previous)) +
+                                     ": skipped milestones increase, 1.." + std::to_string(kMaxMilestones));
+    }
+    previous = m;
+  }
   return Status::Ok();
 }
 

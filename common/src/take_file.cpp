@@ -88,7 +88,8 @@ void EncodeHeader(const TakeInfo& info, std::string& out) {
   const std::size_t start = out.size();
   ByteWriter w(out);
   w.Bytes(kFileMagic);
-  w.U16(kTakeFileVersion);
+  const bool skips = !info.skipped_milestones.empty();
+  w.U16(skips ? kTakeFileVersion : 1);
   w.U16(static_cast<std::uint16_t>(kSegmentCount));
   w.F64(info.rate_hz);
   for (const std::string* s : {&info.routine, &info.player, &info.recorded_at, &info.source}) {
@@ -96,6 +97,14 @@ void EncodeHeader(const TakeInfo& info, std::string& out) {
     const std::string_view v = std::string_view(*s).substr(0, 0xFFFF);
     w.U16(static_cast<std::uint16_t>(v.size()));
     w.Bytes(v);
+  }
+  if (skips) {
+    // More fail ValidateInfo when read; cut here so the count cannot wrap.
+    const std::size_t n = std::min<std::size_t>(info.skipped_milestones.size(), kMaxMilestones + 1);
+    w.U16(static_cast<std::uint16_t>(n));
+    for (std::size_t i = 0; i < n; ++i) {
+      w.U16(static_cast<std::uint16_t>(std::min<std::uint32_t>(info.skipped_milestones[i], 0xFFFF)));
+    }
   }
   w.U32(Crc32(std::string_view(out).substr(start)));
 }
@@ -148,6 +157,18 @@ Result<TakeInfo> DecodeHeader(std::string_view b, std::size_t* size) {
     if (b.size() < at + length) return HeaderCutShort(b.size());
     value->assign(b.substr(at, length));
     at += length;
+  }
+  if (version >= 2) {
+    if (b.size() < at + 2) return HeaderCutShort(b.size());
+    const std::size_t count = U16(b, at);
+    if (count > kMaxMilestones) {
+      return Status::Corrupt("header at byte " + std::to_string(at) + " lists " + std::to_string(count) +
+                             " skipped milestones; the limit is " + std::to_string(kMaxMilestones));
+    }
+    at += 2;
+    if (b.size() < at + 2 * count) return HeaderCutShort(b.size());
+    for (std::size_t i = 0; i < count; ++i) info.skipped_milestones.push_back(U16(b, at + 2 * i));
+    at += 2 * count;
   }
   if (b.size() < at + kCrcBytes) return HeaderCutShort(b.size());
   const std::uint32_t stored = U32(b, at);

@@ -8,6 +8,7 @@ add_executable(agent_tests
   slimevr_source_test.cpp
   sim_source_test.cpp
   replay_and_map_test.cpp
+  sensor_time_test.cpp
   spool_test.cpp
 )
 target_link_libraries(agent_tests PRIVATE emotion_agent_lib emotion_catch_main emotion_test_support
@@ -19,6 +20,7 @@ if(TARGET emotion-server)
   add_executable(agent_server_tests
     server_fixture.cpp
     spool_server_test.cpp
+    drift_server_test.cpp
     uploader_server_test.cpp
   )
   target_link_libraries(agent_server_tests PRIVATE emotion_agent_lib emotion_proto emotion_catch_main

@@ -111,6 +111,26 @@ std::vector<std::uint8_t> FakeXbusDevice::LegacyMtData(std::uint16_t counter, co
   return XbusFrame(0xFF, 0x32, d);
 }
 
+void FakeXbusDevice::CountFrom(std::uint64_t first) {
+  std::lock_guard lock(mu_);
+  count_from_ = count_ = first;
+}
+
+std::uint64_t FakeXbusDevice::SendSample(const std::vector<std::array<float, 4>>& quats) {
+  std::uint64_t n;
+  {
+    std::lock_guard lock(mu_);
+    n = count_++;
+  }
+  const auto counter = static_cast<std::uint16_t>(n & 0xFFFF);
+  switch (kind_) {
+    case Kind::kXbusMaster: Write(BusData(counter, quats)); break;
+    case Kind::kMtiMtData2: Write(MtData2(counter, static_cast<std::uint32_t>((n * 100) & 0xFFFFFFFF), quats.at(0))); break;
+    case Kind::kMtxLegacy: Write(LegacyMtData(counter, quats.at(0))); break;
+  }
+  return n;
+}
+
 void FakeXbusDevice::Answer(const Command& c) {
   {
     std::lock_guard lock(mu_);
@@ -121,7 +141,12 @@ void FakeXbusDevice::Answer(const Command& c) {
   std::vector<std::uint8_t> data;
   switch (c.mid) {
     case 0x30: measuring_ = false; break;               // GoToConfig
-    case 0x10: measuring_ = true; break;                // GoToMeasurement
+    case 0x10: {                                         // GoToMeasurement: counting starts
+      std::lock_guard lock(mu_);
+      count_ = count_from_;
+      measuring_ = true;
+      break;
+    }
     case 0x00: PutU32(data, device_id_); break;         // ReqDID -> DeviceID
     case 0x02:                                           // InitBus -> InitBusResults
       if (kind_ != Kind::kXbusMaster) return Write(XbusFrame(0xFF, 0x42, {0x04}));

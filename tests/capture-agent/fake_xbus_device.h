@@ -54,6 +54,16 @@ class FakeXbusDevice {
                                            const std::array<float, 4>& q);
   static std::vector<std::uint8_t> LegacyMtData(std::uint16_t counter, const std::array<float, 4>& q);
 
+  // The device's own sample count, as a real device keeps it: set back to `first` at every
+  // GoToMeasurement (a device configured again counts afresh) and advanced by SendSample. Its
+  // counters are cut from it as the device's are: the u16 sample / packet counter wraps at 65536,
+  // the u32 SampleTimeFine (100 ticks of 10 kHz a sample: 100 Hz) at 2^32.
+  void CountFrom(std::uint64_t first);
+  // Sends the next sample in the device's own format, stamped with its count: BusData with one
+  // quaternion per MT, or (single devices) MTData2 / legacy MTData with the first quaternion.
+  // Returns the count it used.
+  std::uint64_t SendSample(const std::vector<std::array<float, 4>>& quats);
+
   // Pulls the plug: the device stops and both ends of the pseudo-terminal close, so the agent's
   // reads fail as they do when a USB-serial adapter goes away. Safe to call twice.
   void Unplug();
@@ -77,6 +87,8 @@ class FakeXbusDevice {
   std::mutex mu_;
   std::set<std::uint8_t> ignored_;
   std::vector<Command> commands_;
+  std::uint64_t count_from_ = 0;
+  std::uint64_t count_ = 0;
   std::mutex write_mu_;
   std::thread thread_;
 };

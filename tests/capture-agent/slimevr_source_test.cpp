@@ -11,9 +11,14 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <thread>
 
+#include "agent.h"
+#include "emotion/take_file.h"
 #include "recording_sink.h"
 #include "slimevr.h"
+#include "temp_dir.h"
+#include "wait_until.h"
 
 namespace emotion::agent {
 namespace {
@@ -193,6 +198,56 @@ TEST_CASE("SlimeVR: out-of-order and duplicate packet numbers are dropped", "[sl
   CHECK(YawOf(sets[1]) == Approx(40).margin(1e-3));
   CHECK(YawOf(sets[2]) == Approx(50).margin(1e-3));
   CHECK(sink.dropped_for(t.key(0)) == 2);
+}
+
+TEST_CASE("SlimeVR through the agent: samples have no source clock; frames are timed by their receive time",
+          "[slimevr][agent][time]") {
+  using Clock = std::chrono::steady_clock;
+  auto seconds = [](Clock::duration d) { return std::chrono::duration<double>(d).count(); };
+  emotion::testing::TempDir dir;
+  auto source = std::make_unique<SlimeVrSource>(LoopbackOptions());
+  SlimeVrSource& slimevr = *source;
+  AgentOptions options;
+  options.spool_path = dir.file("spool.take");
+  auto agent = Agent::Create(std::move(options), std::move(source), SensorMap{});
+  REQUIRE(agent.ok());
+  const auto before_start = Clock::now();
+  REQUIRE((*agent)->Start().ok());
+  const auto after_start = Clock::now();
+  FakeTracker t(slimevr.bound_port(), 7);
+  REQUIRE(t.Handshake());
+  // One sensor: each rotation is a frame. Sent 0.3 s apart in wall time.
+  const auto first_sent = Clock::now();
+  t.Send(t.RotationPacket(0, 10, t.next_number()));
+  REQUIRE(testing::WaitUntil([&] { return (*agent)->frames_recorded() == 1; }));
+  const auto first_recorded = Clock::now();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the pause under test, not a wait
+  const auto second_sent = Clock::now();
+  t.Send(t.RotationPacket(0, 20, t.next_number()));
+  REQUIRE(testing::WaitUntil([&] { return (*agent)->frames_recorded() == 2; }));
+  const auto second_recorded = Clock::now();
+  (*agent)->Stop();
+
+  Result<Take> take = ReadTakeFile(dir.file("spool.take"));
+  REQUIRE(take.ok());
+  REQUIRE(take->frames.size() == 2);
+  // From the agent's start to the first receive, and between the two receives.
+  CHECK(take->frames[0].time_s >= seconds(first_sent - after_start));
+  CHECK(take->frames[0].time_s <= seconds(first_recorded - before_start));
+  const double between = take->frames[1].time_s - take->frames[0].time_s;
+  CHECK(between >= seconds(second_sent - first_recorded));
+  CHECK(between <= seconds(second_recorded - first_sent));
+}
+
+TEST_CASE("SlimeVR: samples carry no source time", "[slimevr][time]") {
+  RecordingSink sink;
+  SlimeVrSource source(LoopbackOptions());
+  REQUIRE(source.Start(sink).ok());
+  FakeTracker t(source.bound_port(), 8);
+  REQUIRE(t.Handshake());
+  t.Send(t.RotationPacket(0, 10, t.next_number()));
+  REQUIRE(sink.WaitForSets(1));
+  CHECK(std::isnan(sink.sets()[0].samples[0].source_time_s));
 }
 
 TEST_CASE("SlimeVR: a tracker that goes quiet is reported by name and again when back", "[slimevr]") {

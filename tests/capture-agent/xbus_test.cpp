@@ -100,7 +100,7 @@ TEST_CASE("MTData2: the example frame's counter and sample time", "[xbus]") {
   Result<xbus::OrientationSample> s = xbus::ParseMtData2(m->data);
   REQUIRE(s.ok());
   CHECK(*s->counter == 0xDFC5);
-  CHECK(*s->time_s == Approx(0x00459DA0 / 10000.0));
+  CHECK(*s->sample_time_fine == 0x00459DA0u);
   CHECK_FALSE(s->orientation.has_value());
 }
 

@@ -1,6 +1,7 @@
 // The Xsens source against a fake device on a pseudo-terminal: the configuration sequence, ten MTx
 // streaming, corrupted bytes, a wrong checksum, a device that stops answering, MTData2 and legacy
-// single devices, WakeUp handling and the device heading reset.
+// single devices, WakeUp handling, the device heading reset, and sample times from the device's
+// counters (their wrap, and a device reopened that counts afresh).
 #include "xsens_source.h"
 
 #include <catch2/catch.hpp>
@@ -16,12 +17,14 @@
 #include "fake_xbus_device.h"
 #include "recording_sink.h"
 #include "temp_dir.h"
+#include "wait_until.h"
 
 namespace emotion::agent {
 namespace {
 
 using testing::FakeXbusDevice;
 using testing::RecordingSink;
+using testing::WaitUntil;
 
 std::vector<std::uint32_t> TenMtx() {
   std::vector<std::uint32_t> ids;
@@ -196,16 +199,6 @@ std::unique_ptr<Agent> XsensAgent(const std::string& spool, XsensOptions source,
   return std::move(*agent);
 }
 
-// Polls a condition that no notice announces (frames recorded), with a deadline.
-bool Eventually(const std::function<bool()>& done) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return true;
-}
-
 TEST_CASE("A device that stops streaming is reported silent by sensor name", "[xsens][agent]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   emotion::testing::TempDir dir;
@@ -241,7 +234,7 @@ TEST_CASE("An unplugged Xbus Master is reported, reopened at the same path and c
   auto agent = XsensAgent(dir.file("spool.take"), options, notices);
   REQUIRE(agent->Start().ok());
   for (int k = 0; k < 20; ++k) first->Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
-  REQUIRE(Eventually([&] { return agent->frames_recorded() == 20; }));
+  REQUIRE(WaitUntil([&] { return agent->frames_recorded() == 20; }));
 
   first->Unplug();
   CHECK(notices.WaitFor("the device is gone; recording goes on, and " + port + " is opened again"));
@@ -260,7 +253,7 @@ TEST_CASE("An unplugged Xbus Master is reported, reopened at the same path and c
   CHECK_THAT(agent->StatusLine(), Catch::StartsWith("xsens:" + port + " |"));
 
   for (int k = 50; k < 70; ++k) second.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
-  REQUIRE(Eventually([&] { return agent->frames_recorded() == 40; }));
+  REQUIRE(WaitUntil([&] { return agent->frames_recorded() == 40; }));
   agent->Stop();
   // The take goes on where it was: sequences 21..40 are the second device's frames.
   CHECK(agent->spool().last_sequence() == 40);
@@ -271,6 +264,118 @@ TEST_CASE("An unplugged Xbus Master is reported, reopened at the same path and c
   CHECK(TwistHeadingDeg(take->frames[20].pose[0]) == Approx(50).margin(1e-3));
   CHECK(TwistHeadingDeg(take->frames[39].pose[0]) == Approx(69).margin(1e-3));
   CHECK(take->frames[20].time_s >= take->frames[19].time_s);
+}
+
+std::vector<double> SpoolTimes(const std::string& path) {
+  Result<Take> take = ReadTakeFile(path);
+  REQUIRE(take.ok());
+  std::vector<double> times;
+  for (const Frame& f : take->frames) times.push_back(f.time_s);
+  return times;
+}
+
+double Seconds(std::chrono::steady_clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+TEST_CASE("Xbus Master: frame times follow the master's sample counter, across its wrap", "[xsens][agent][time]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  emotion::testing::TempDir dir;
+  Notices notices;
+  auto agent = XsensAgent(dir.file("spool.take"), FastOptions(device.path()), notices);
+  REQUIRE(agent->Start().ok());
+  // 65530..65535, then 0..9 after the wrap, two samples lost on the way, 12..15: all written at
+  // once, far faster than the 100 Hz the counter says.
+  std::vector<std::uint32_t> counts;
+  for (std::uint32_t c = 65530; c < 65546; ++c) counts.push_back(c);
+  for (std::uint32_t c = 65548; c < 65552; ++c) counts.push_back(c);
+  for (std::size_t k = 0; k < counts.size(); ++k) {
+    device.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(counts[k] & 0xFFFF), BusQuats(static_cast<int>(k))));
+  }
+  REQUIRE(WaitUntil([&] { return agent->frames_recorded() == counts.size(); }));
+  agent->Stop();
+  const std::vector<double> times = SpoolTimes(dir.file("spool.take"));
+  REQUIRE(times.size() == counts.size());
+  for (std::size_t k = 0; k < counts.size(); ++k) {
+    INFO("frame " << k << ", counter " << (counts[k] & 0xFFFF));
+    CHECK(times[k] == Approx((counts[k] - counts[0]) * 0.01).margin(1e-9));  // period 1152 / 115200 s
+  }
+}
+
+TEST_CASE("Xbus Master reopened: its counter starts again and the take's time goes on, never back",
+          "[xsens][agent][time]") {
+  emotion::testing::TempDir dir;
+  const std::string port = dir.file("ttyUSB0");
+  auto first = std::make_unique<FakeXbusDevice>(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  first->CountFrom(30000);
+  PointLink(port, first->path());
+  XsensOptions options = FastOptions(port);
+  options.reopen_min_ms = 20;
+  options.reopen_max_ms = 100;
+  Notices notices;
+  auto agent = XsensAgent(dir.file("spool.take"), options, notices);
+  REQUIRE(agent->Start().ok());
+  const auto first_written = std::chrono::steady_clock::now();
+  for (int k = 0; k < 20; ++k) first->SendSample(BusQuats(k));
+  REQUIRE(WaitUntil([&] { return agent->frames_recorded() == 20; }));
+  const auto first_recorded = std::chrono::steady_clock::now();
+
+  first->Unplug();
+  REQUIRE(notices.WaitFor("the device is gone"));
+  const std::size_t before_replug = notices.count();
+  FakeXbusDevice second(FakeXbusDevice::Kind::kXbusMaster, TenMtx());  // counts from 0
+  PointLink(port, second.path());
+  REQUIRE(notices.WaitFor("the device is back", before_replug));
+  const auto second_written = std::chrono::steady_clock::now();
+  for (int k = 0; k < 20; ++k) CHECK(second.SendSample(BusQuats(50 + k)) == static_cast<std::uint64_t>(k));
+  REQUIRE(WaitUntil([&] { return agent->frames_recorded() == 40; }));
+  const auto second_recorded = std::chrono::steady_clock::now();
+  agent->Stop();
+
+  const std::vector<double> times = SpoolTimes(dir.file("spool.take"));
+  REQUIRE(times.size() == 40);
+  CHECK(times[0] == 0);
+  for (std::size_t k = 1; k < 40; ++k) {
+    INFO("frame " << k);
+    if (k != 20) CHECK(times[k] - times[k - 1] == Approx(0.01).margin(1e-9));
+  }
+  // Across the gap the take moves on by the wall time between the two frames, which lies
+  // between what the test saw of them.
+  const double gap = times[20] - times[19];
+  CHECK(gap >= 0.01);
+  CHECK(gap >= Seconds(second_written - first_recorded));
+  CHECK(gap <= Seconds(second_recorded - first_written));
+}
+
+TEST_CASE("MTi with MTData2: sample times from SampleTimeFine, across its wrap", "[xsens][time]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kMtiMtData2);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  // 2.5 ms apart in 10 kHz ticks, wrapping at 2^32 after the third; the packet counter stands
+  // still, so only SampleTimeFine can give these times.
+  for (std::uint32_t k = 0; k < 8; ++k) device.Write(FakeXbusDevice::MtData2(7, 4294966800u + 250u * k, TestQuat(0, 0)));
+  REQUIRE(sink.WaitForSets(8));
+  const auto sets = sink.sets();
+  for (std::size_t k = 1; k < 8; ++k) {
+    INFO("sample " << k);
+    CHECK(sets[k].samples[0].source_time_s - sets[k - 1].samples[0].source_time_s == Approx(0.025).margin(1e-9));
+    CHECK(sets[k].samples[0].clock_epoch == sets[0].samples[0].clock_epoch);
+  }
+}
+
+TEST_CASE("A legacy MTx: sample times from its sample counter at the configured period", "[xsens][time]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kMtxLegacy);
+  device.CountFrom(65534);
+  RecordingSink sink;
+  XsensOptions options = FastOptions(device.path());
+  options.period = 2304;  // 50 Hz
+  XsensSource source(options);
+  REQUIRE(source.Start(sink).ok());
+  for (int k = 0; k < 4; ++k) device.SendSample({TestQuat(0, k)});  // 65534, 65535, 0, 1
+  REQUIRE(sink.WaitForSets(4));
+  const auto sets = sink.sets();
+  for (std::size_t k = 1; k < 4; ++k) {
+    CHECK(sets[k].samples[0].source_time_s - sets[k - 1].samples[0].source_time_s == Approx(0.02).margin(1e-9));
+  }
 }
 
 TEST_CASE("Stop ends the reopening of a device that does not come back", "[xsens]") {

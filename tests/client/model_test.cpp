@@ -2,6 +2,8 @@
 // sentences naming the worst segments, the scene frame.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
 #include "emotion/routine.h"
 #include "model/offline.h"
 #include "model/timeline.h"
@@ -32,6 +34,24 @@ Take WithForearmFault(const Take& expert, double deg) {
     f.pose[Index(Segment::kForearmL)] = RotXDeg(deg) * f.pose[Index(Segment::kForearmL)];
   }
   return p;
+}
+
+// A player who stands in `pose` for `seconds` at 100 Hz and never moves.
+Take StandingStill(const Pose& pose, double seconds) {
+  Take p;
+  p.info.player = "test";
+  for (int i = 0; i * 0.01 <= seconds; ++i) {
+    Frame f;
+    f.time_s = i * 0.01;
+    f.pose = pose;
+    p.frames.push_back(f);
+  }
+  return p;
+}
+
+std::size_t CountText(const std::vector<Prompt>& prompts, const std::string& text) {
+  return static_cast<std::size_t>(
+      std::count_if(prompts.begin(), prompts.end(), [&](const Prompt& p) { return p.text == text; }));
 }
 
 std::unique_ptr<OfflineSession> SunSalutation(std::optional<Take> player) {
@@ -76,22 +96,47 @@ TEST_CASE("worst segments are named in words with their degrees, worst first", "
   CHECK(WorstSegmentSentences(e, 1).size() == 1);
 }
 
-TEST_CASE("expert playback names the milestone and speaks it when the expert gets there", "[offline]") {
+TEST_CASE("expert playback names the milestone and speaks it as the expert sets off toward it", "[offline]") {
   auto s = SunSalutation(std::nullopt);
+  const std::vector<Milestone>& ms = s->routine().milestones;
   const std::vector<double> marks = MilestoneTimes(s->expert());
-  REQUIRE(marks.size() == s->routine().milestones.size());
+  REQUIRE(marks.size() == ms.size());
   std::vector<Prompt> prompts;
-  ViewState v = s->View(Mode::kExpert, marks[1] + 0.1, &prompts);
+  // On the way into milestone 2: its description has been heard, the arrival is still to come.
+  const double moving = marks[1] - 0.5 * ms[1].move_s;
+  ViewState v = s->View(Mode::kExpert, moving, &prompts);
   CHECK(v.milestone == 2);
-  CHECK(v.milestone_title == s->routine().milestones[1].title);
+  CHECK(v.milestone_title == ms[1].title);
   CHECK(v.expert);
   CHECK_FALSE(v.player);
   REQUIRE(prompts.size() == 2);
-  CHECK(prompts[0].text == ReachedPrompt(s->routine().milestones[0]));
-  CHECK(prompts[1].text.find(s->routine().milestones[1].title) == 0);
+  CHECK(prompts[0].text == ReachedPrompt(ms[0]));
+  CHECK(prompts[1].text == ReachedPrompt(ms[1]));
   prompts.clear();
-  s->View(Mode::kExpert, marks[1] + 0.2, &prompts);
+  s->View(Mode::kExpert, moving + 0.1, &prompts);
   CHECK(prompts.empty());  // nothing new
+
+  // Played through in frame-sized steps from the start: every pose once, at the start of the
+  // expert's movement toward it (the take's start for the first: the expert stands in the start
+  // pose, then moves), the banner naming it from then on.
+  auto played = SunSalutation(std::nullopt);
+  const double rate = played->expert().info.rate_hz;
+  prompts.clear();
+  for (double t = 0; t <= played->Duration(Mode::kExpert) + 0.01; t += 1.0 / rate) {
+    played->View(Mode::kExpert, t, &prompts);
+  }
+  REQUIRE(prompts.size() == ms.size());
+  CHECK(prompts[0].time_s == played->expert().frames.front().time_s);
+  for (std::size_t k = 1; k < ms.size(); ++k) {
+    CAPTURE(k + 1);
+    CHECK(prompts[k].text == ReachedPrompt(ms[k]));
+    // The expert's marker k sits on the first frame of the hold, one frame after the move's
+    // last; the cue is on the move's first frame.
+    CHECK(prompts[k].time_s == Approx(marks[k] - ms[k].move_s).margin(1.0 / rate + 1e-6));
+    CHECK(prompts[k].time_s == Approx(played->ExpertCueTimeS(static_cast<std::uint32_t>(k + 1))));
+    CHECK(played->View(Mode::kExpert, prompts[k].time_s - 0.05, nullptr).milestone == k);
+    CHECK(played->View(Mode::kExpert, prompts[k].time_s + 0.05, nullptr).milestone == k + 1);
+  }
 }
 
 TEST_CASE("live offline: a faulty forearm keeps the expert waiting and is shown off", "[offline]") {
@@ -130,6 +175,57 @@ TEST_CASE("live offline: a player in the pose completes the milestone and the ex
   prompts.clear();
   s->View(Mode::kLive, 0.5, &prompts);
   CHECK(prompts.empty());
+}
+
+TEST_CASE("live offline: a player who cannot get into the pose is told what to change, then goes on", "[offline]") {
+  auto expert_only = SunSalutation(std::nullopt);
+  const Milestone& first = expert_only->routine().milestones[0];
+  const GateConfig& gate = first.gate;
+  REQUIRE(gate.assist_after_s == 8.0);
+  REQUIRE(gate.skip_after_s == 40.0);
+  REQUIRE(gate.widen_step_deg > 0);
+  // Stays in the start pose, far from prayer pose, for a minute.
+  auto s = SunSalutation(StandingStill(expert_only->expert().frames.front().pose, 60));
+  const double reached = MilestoneTimes(s->expert())[0];
+  std::vector<Prompt> prompts;
+
+  ViewState v = s->View(Mode::kLive, reached + gate.assist_after_s - 0.1, &prompts);
+  REQUIRE(prompts.size() == 1);
+  CHECK(prompts[0].text == ReachedPrompt(first));
+  CHECK(v.waiting);
+  CHECK(v.hint.empty());
+  CHECK(v.tolerance_deg == gate.tolerance_deg);
+
+  // After assist_after_s of trying: the hint, shown and spoken once, and the tolerance widened.
+  v = s->View(Mode::kLive, reached + gate.assist_after_s + 0.5, &prompts);
+  REQUIRE(prompts.size() == 2);
+  REQUIRE_FALSE(v.hint.empty());
+  CHECK(prompts[1].text == AssistPrompt(v.hint));
+  CHECK(prompts[1].text.find(v.hint) != std::string::npos);
+  CHECK(prompts[1].time_s == Approx(reached + gate.assist_after_s).margin(0.011));
+  CHECK(v.tried_s == Approx(gate.assist_after_s + 0.5).margin(0.011));
+  CHECK(v.tolerance_deg == Approx(gate.tolerance_deg + gate.widen_step_deg));
+  CHECK(v.milestone_tolerance_deg == gate.tolerance_deg);
+  CHECK(v.waiting);
+  CHECK(v.skipped.empty());
+
+  // At skip_after_s the expert goes on without the pose: a kind word instead of the praise.
+  prompts.clear();
+  v = s->View(Mode::kLive, reached + gate.skip_after_s + 0.5, &prompts);
+  REQUIRE_FALSE(prompts.empty());
+  CHECK(prompts.back().text == SkippedPrompt());
+  CHECK(prompts.back().time_s == Approx(reached + gate.skip_after_s).margin(0.011));
+  CHECK(CountText(prompts, CompletedPrompt(first)) == 0);
+  // Hints every assist_after_s in between (at 16, 24 and 32 s of trying).
+  std::size_t hints = 0;
+  for (const Prompt& p : prompts) hints += p.text.rfind("Try to ", 0) == 0;
+  CHECK(hints == 3);
+  CHECK(v.completed == 1);
+  CHECK(v.skipped == std::vector<std::uint32_t>{1});
+  CHECK_FALSE(v.waiting);
+  CHECK(v.milestone == 2);
+  CHECK(v.hint.empty());
+  CHECK(v.tolerance_deg == s->routine().milestones[1].gate.tolerance_deg);
 }
 
 TEST_CASE("results score the player's take", "[offline]") {

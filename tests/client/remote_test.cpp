@@ -1,17 +1,20 @@
 // The client's view of a live session on the real server (in-process on port 0, SQLite in a
 // temporary folder): the token file, the watch stream turned into poses, gate colours and
-// prompts, a calibration request reaching the agent, and the finished session's results.
+// prompts, the coach's hints and skipped poses, expert playback's cues, a calibration request
+// reaching the agent, and the finished session's results.
 #include <catch2/catch.hpp>
 
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <future>
 
 #include "emotion/routine.h"
 #include "image/png.h"
 #include "model/offline.h"
+#include "model/timeline.h"
 #include "remote/watch_session.h"
 #include "server_fixture.h"
 #include "test_agent.h"
@@ -32,7 +35,7 @@ struct LiveFixture {
   Take expert;
   v1::Session session;
 
-  LiveFixture() {
+  explicit LiveFixture(v1::SessionMode mode = v1::SESSION_MODE_LIVE) {
     server.CreateAccount("pat", v1::ROLE_PLAYER);
     token = server.Login("pat");
     token_file = dir.file("token");
@@ -43,7 +46,7 @@ struct LiveFixture {
     expert = MakeExpertTake(routine);
     v1::StartSessionRequest req;
     req.set_routine_id("sun-salutation");
-    req.set_mode(v1::SESSION_MODE_LIVE);
+    req.set_mode(mode);
     auto ctx = Ctx(token);
     REQUIRE(server.sessions()->StartSession(ctx.get(), req, &session).ok());
   }
@@ -95,6 +98,21 @@ void PerformRoutine(TestAgent& agent, const Take& player) {
     if (f.milestone != 0) hold_until(f, v1::MilestoneEvent::KIND_COMPLETED, f.milestone);
   }
   hold_until(player.frames.back(), v1::MilestoneEvent::KIND_FINISHED, 0);
+}
+
+// Sends `frame` again and again, 10 ms apart on its clock from `time_s` on, until `until_s`;
+// returns the time after the last one sent.
+double HoldPose(TestAgent& agent, std::uint64_t& seq, Frame frame, double time_s, double until_s) {
+  for (; time_s <= until_s; time_s += 0.01) {
+    frame.time_s = time_s;
+    REQUIRE(agent.Send(WireFrame(++seq, frame)));
+  }
+  return time_s;
+}
+
+std::size_t CountText(const std::vector<Prompt>& prompts, const std::string& text) {
+  return static_cast<std::size_t>(
+      std::count_if(prompts.begin(), prompts.end(), [&](const Prompt& p) { return p.text == text; }));
 }
 
 }  // namespace
@@ -187,6 +205,145 @@ TEST_CASE("a live session: poses, the gate's colours, the milestone prompt, a re
   // A heading reset from the calibration panel reaches the agent.
   CHECK(watch->RequestReset(render::ResetKind::kHeading, 3.0) == "reset sent to the capture agent");
   CHECK(agent.WaitForCalibration(5s));
+}
+
+TEST_CASE("a live session: a player who cannot get into the pose hears the hint once", "[remote]") {
+  LiveFixture f;
+  auto watch = f.Watch();
+  TestAgent agent(*f.server.sessions(), f.token, f.session.id());
+  REQUIRE(agent.ready());
+  const GateConfig& gate = f.routine.milestones[0].gate;
+  const double reached = render::MilestoneTimes(f.expert)[0];
+  // The player stays in the start pose past the first hint, and not as long as the second.
+  const double until = reached + 1.25 * gate.assist_after_s;
+  std::uint64_t seq = 0;
+  HoldPose(agent, seq, f.expert.frames.front(), 0.0, until);
+  REQUIRE(agent.WaitForAck(seq, 10s));
+  REQUIRE(agent.WaitForMilestone(v1::MilestoneEvent::KIND_ASSIST, 1, 10s));
+  std::string hint;
+  for (const v1::MilestoneEvent& m : agent.milestones()) {
+    if (m.kind() == v1::MilestoneEvent::KIND_ASSIST) hint = m.hint();
+  }
+  REQUIRE_FALSE(hint.empty());
+
+  // Everything up to the last gate state is in once that state is: the stream keeps its order.
+  std::vector<Prompt> prompts;
+  const ViewState v = PollView(*watch, Mode::kLive, prompts, [&](const ViewState& s) {
+    return s.tried_s >= until - reached - 0.1;
+  });
+  INFO(v.status);
+  CHECK(v.tried_s >= until - reached - 0.1);
+  CHECK(v.waiting);
+  CHECK(v.milestone == 1);
+  CHECK(v.hint == hint);
+  CHECK(v.tolerance_deg == Approx(gate.tolerance_deg + gate.widen_step_deg));
+  CHECK(v.milestone_tolerance_deg == gate.tolerance_deg);
+  REQUIRE(prompts.size() == 2);
+  CHECK(prompts[0].text == render::ReachedPrompt(f.routine.milestones[0]));
+  CHECK(prompts[1].text == render::AssistPrompt(hint));
+  CHECK(prompts[1].time_s == Approx(reached + gate.assist_after_s).margin(0.011));
+  // Every later gate state carries the hint too; it is not spoken again.
+  prompts.clear();
+  watch->View(Mode::kLive, 0, &prompts);
+  CHECK(prompts.empty());
+}
+
+TEST_CASE("a live session: a pose the player cannot hold is skipped, in the view and the results", "[remote]") {
+  LiveFixture f;
+  auto watch = f.Watch();
+  TestAgent agent(*f.server.sessions(), f.token, f.session.id());
+  REQUIRE(agent.ready());
+  const std::vector<std::size_t> marks = *MilestoneFrames(f.expert);
+  const GateConfig& gate = f.routine.milestones[1].gate;
+  // The player follows the expert, except that at raised arms they stay in prayer pose until the
+  // coach goes on; from then on the player is the expert's take, late by the wait.
+  std::uint64_t seq = 0;
+  double late = 0;
+  std::vector<Prompt> prompts;
+  for (std::size_t i = 0; i < f.expert.frames.size(); ++i) {
+    Frame fr = f.expert.frames[i];
+    fr.time_s += late;
+    if (i == marks[1]) {
+      const Frame prayer = f.expert.frames[marks[0]];
+      const double end = HoldPose(agent, seq, prayer, fr.time_s, fr.time_s + gate.skip_after_s + 0.2);
+      REQUIRE(agent.WaitForMilestone(v1::MilestoneEvent::KIND_COMPLETED, 2, 10s));
+      late += end - fr.time_s;
+      fr.time_s = end;
+      // The prompts so far, before later ones push them out of the client's short queue.
+      const ViewState v = PollView(*watch, Mode::kLive, prompts, [&](const ViewState&) {
+        return CountText(prompts, render::SkippedPrompt()) > 0;
+      });
+      CHECK(v.skipped == std::vector<std::uint32_t>{2});
+      CHECK(v.completed == 2);
+      CHECK_FALSE(v.waiting);
+      CHECK(v.milestone == 3);
+      CHECK(CountText(prompts, render::SkippedPrompt()) == 1);
+      CHECK(CountText(prompts, render::CompletedPrompt(f.routine.milestones[1])) == 0);
+      CHECK(CountText(prompts, render::CompletedPrompt(f.routine.milestones[0])) == 1);
+    }
+    REQUIRE(agent.Send(WireFrame(++seq, fr)));
+    if (fr.milestone != 0 && fr.milestone != 2) {
+      // Held until the coach is satisfied, as PerformRoutine does.
+      Frame held = fr;
+      for (int k = 0; k < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED, fr.milestone); ++k) {
+        agent.WaitForMilestone(v1::MilestoneEvent::KIND_COMPLETED, fr.milestone, 2ms);
+        late += 0.01;
+        held.time_s += 0.01;
+        REQUIRE(agent.Send(WireFrame(++seq, held)));
+      }
+      REQUIRE(agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED, fr.milestone));
+    }
+  }
+  Frame last = f.expert.frames.back();
+  last.time_s += late;
+  for (int k = 0; k < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_FINISHED, 0); ++k) {
+    agent.WaitForMilestone(v1::MilestoneEvent::KIND_FINISHED, 0, 2ms);
+    last.time_s += 0.01;
+    REQUIRE(agent.Send(WireFrame(++seq, last)));
+  }
+  REQUIRE(agent.HasMilestone(v1::MilestoneEvent::KIND_FINISHED, 0));
+  bool skipped_event = false;
+  for (const v1::MilestoneEvent& m : agent.milestones()) {
+    if (m.kind() == v1::MilestoneEvent::KIND_COMPLETED) CHECK(m.skipped() == (m.number() == 2));
+    skipped_event |= m.kind() == v1::MilestoneEvent::KIND_COMPLETED && m.skipped();
+  }
+  REQUIRE(skipped_event);
+  REQUIRE(agent.Finish().ok());
+
+  const ViewState live = PollView(*watch, Mode::kLive, prompts, [](const ViewState& s) { return s.finished; });
+  CHECK(live.skipped == std::vector<std::uint32_t>{2});
+
+  const ViewState v = PollView(*watch, Mode::kResults, prompts,
+                               [](const ViewState& s) { return s.results.feedback.has_value(); });
+  INFO(v.status);
+  REQUIRE(v.results.feedback);
+  REQUIRE(v.results.feedback->segments.size() == f.routine.milestones.size());
+  for (const SegmentFeedback& s : v.results.feedback->segments) {
+    CAPTURE(s.index);
+    CHECK(s.skipped == (s.index == 2));
+  }
+}
+
+TEST_CASE("expert playback from the server: each pose is spoken as the expert sets off toward it", "[remote]") {
+  LiveFixture f(v1::SESSION_MODE_EXPERT_PLAYBACK);
+  auto watch = f.Watch();
+  CHECK(watch->DefaultMode() == Mode::kExpert);
+  const std::vector<double> marks = render::MilestoneTimes(f.expert);
+  const Milestone& second = f.routine.milestones[1];
+  // The server plays the take in real time: the second cue comes at the end of the first hold.
+  std::vector<Prompt> prompts;
+  const ViewState v =
+      PollView(*watch, Mode::kExpert, prompts, [&](const ViewState&) { return prompts.size() >= 2; });
+  INFO(v.status);
+  REQUIRE(prompts.size() == 2);
+  CHECK(prompts[0].text == render::ReachedPrompt(f.routine.milestones[0]));
+  CHECK(prompts[0].time_s == Approx(0.0));
+  CHECK(prompts[1].text == render::ReachedPrompt(second));
+  CHECK(prompts[1].time_s == Approx(marks[1] - second.move_s).margin(1.0 / f.routine.rate_hz + 1e-6));
+  CHECK(v.milestone == 2);
+  CHECK(v.milestone_title == second.title);
+  CHECK(v.expert);
+  CHECK_FALSE(v.player);
 }
 
 TEST_CASE("a session the server does not know is reported, the stream retried", "[remote]") {

@@ -15,6 +15,9 @@ add_executable(common_tests
   dtw_test.cpp
   json_test.cpp
   token_file_test.cpp
+  filter_test.cpp
+  joint_angles_test.cpp
+  coach_live_test.cpp
 )
 target_link_libraries(common_tests PRIVATE emotion_common emotion_catch_main emotion_test_support
                       emotion_warnings)

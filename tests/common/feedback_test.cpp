@@ -1,11 +1,13 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
 
 #include "emotion/feedback.h"
 #include "emotion/feedback_json.h"
+#include "emotion/joint_angles.h"
 #include "emotion/synthetic.h"
 #include "sun_salutation.h"
 
@@ -129,10 +131,10 @@ TEST_CASE("Tempo moves the timing score, not the pose score") {
   CHECK(fb.overall.pose_score == Approx(same.overall.pose_score).margin(0.5));
 }
 
-TEST_CASE("Tremor lowers smoothness") {
+TEST_CASE("Tremor below the filter's cut-off lowers smoothness") {
   SyntheticPlayerOptions o;
-  o.tremor_deg = 1.0;
-  o.tremor_hz = 5;
+  o.tremor_deg = 2.0;
+  o.tremor_hz = 2.5;
   const Feedback fb = Rate(Player(o));
   for (const SegmentFeedback& s : fb.segments) {
     CAPTURE(s.index);
@@ -170,7 +172,10 @@ TEST_CASE("A worse player always scores lower") {
     }));
   }
   SECTION("more tremor") {
-    check_decreasing(vary({0, 0.3, 1, 3}, [](auto& o, double v) { o.tremor_deg = v; }));
+    check_decreasing(vary({0, 0.3, 1, 3}, [](auto& o, double v) {
+      o.tremor_deg = v;
+      o.tremor_hz = 2.5;
+    }));
   }
   SECTION("further from the expert's tempo") {
     check_decreasing(vary({1, 1.2, 1.6, 2.5}, [](auto& o, double v) { o.tempo_all = v; }));
@@ -370,4 +375,178 @@ TEST_CASE("The feedback table has a line per segment and names the worst body se
   std::size_t lines = 0;
   for (char c : table) lines += c == '\n';
   CHECK(lines == fb.segments.size() + 3);
+}
+
+namespace {
+
+// The noise and tremor of real sensors on a player who makes no mistake (issue 12's targets).
+SyntheticPlayerOptions RealSensors() {
+  SyntheticPlayerOptions o;
+  o.noise_deg = 0.5;
+  o.tremor_deg = 0.3;
+  o.tremor_hz = 8;
+  return o;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+TEST_CASE("Smoothness survives sensor noise and physiological tremor") {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    CAPTURE(seed);
+    SyntheticPlayerOptions o = RealSensors();
+    o.seed = seed;
+    const Feedback fb = Rate(Player(o));
+    CHECK(fb.overall.smoothness_score >= 90);
+    for (const SegmentFeedback& s : fb.segments) {
+      CAPTURE(s.index);
+      CHECK(s.smoothness.score >= 85);
+    }
+  }
+  // Unfiltered, the same player would be told they move jerkily.
+  FeedbackOptions raw;
+  raw.speed_cutoff_hz = 0;
+  CHECK(Rate(Player(RealSensors()), raw).overall.smoothness_score < 70);
+}
+
+TEST_CASE("A movement made in two submovements is the least smooth, clearly") {
+  for (std::uint32_t k : {1u, 3u, 6u, 8u, 9u}) {
+    CAPTURE(k);
+    SyntheticPlayerOptions o = RealSensors();
+    o.pause_in = {k};
+    const Feedback fb = Rate(Player(o));
+    std::vector<double> others;
+    for (const SegmentFeedback& s : fb.segments) {
+      if (s.index != k) others.push_back(s.smoothness.score);
+    }
+    const double stopped = fb.segments[k - 1].smoothness.score;
+    CHECK(stopped < *std::min_element(others.begin(), others.end()));
+    CHECK(stopped <= Median(others) - 8);
+  }
+}
+
+TEST_CASE("A 3 Hz, 4 degree tremor in one segment makes that segment the least smooth") {
+  for (std::uint32_t k : {2u, 5u, 8u, 10u}) {
+    CAPTURE(k);
+    SyntheticPlayerOptions o = RealSensors();
+    o.tremor_deg = 4;
+    o.tremor_hz = 3;
+    o.tremor_in = {k};
+    const Feedback fb = Rate(Player(o));
+    for (const SegmentFeedback& s : fb.segments) {
+      if (s.index != k) CHECK(s.smoothness.score > fb.segments[k - 1].smoothness.score);
+    }
+  }
+}
+
+TEST_CASE("A held fault reads the same in every pose, for a lean about any horizontal axis") {
+  // Held through the segment: the fault is on in the segments before and after too, so its fade
+  // in and out lies outside; in the first and last segment it is on everywhere.
+  const std::size_t n = Sun().milestones.size();
+  for (const Vec3& axis : {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0), Vec3(1, -2, 0)}) {
+    for (Segment bone : {Segment::kPelvis, Segment::kChest, Segment::kUpperArmR, Segment::kThighL}) {
+      for (double d : {5.0, 12.0, 30.0}) {
+        for (std::uint32_t k = 1; k <= n; ++k) {
+          CAPTURE(axis.x, axis.y, SegmentName(bone), d, k);
+          SyntheticPlayerOptions o;
+          JointFault f;
+          f.segment = bone;
+          f.axis = axis;
+          f.degrees = d;
+          if (k > 1 && k < n) f.in_segments = {k - 1, k, k + 1};
+          o.faults = {f};
+          const SegmentFeedback s = Rate(Player(o)).segments[k - 1];
+          CHECK(s.bones[Index(bone)].geodesic_deg == Approx(d).epsilon(0.15));
+          // The Euler distance of the error (not of the two orientations) is the same everywhere.
+          const EulerDeg e = EulerFromQuat(AxisAngleDeg(glm::normalize(axis), d));
+          CHECK(s.bones[Index(bone)].euler_deg ==
+                Approx((std::abs(e.yaw) + std::abs(e.pitch) + std::abs(e.roll)) / 3).epsilon(0.15));
+          if (bone == Segment::kPelvis) {
+            // The whole body leans with it.
+            for (Segment other : kAllSegments) CHECK(s.bones[Index(other)].geodesic_deg == Approx(d).epsilon(0.15));
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("The pelvis of downward dog leaning 10 degrees reads 10, not 14.6") {
+  // emotionctl synth --fault pelvis:10:8, the issue's example.
+  const Feedback fb = Rate(Player(Fault(Segment::kPelvis, 10, {8})));
+  const SegmentFeedback& dog = fb.segments[7];
+  for (Segment s : kAllSegments) {
+    CAPTURE(SegmentName(s));
+    CHECK(dog.bones[Index(s)].geodesic_deg < 10.5);
+    CHECK(dog.bones[Index(s)].geodesic_deg > 8.5);
+  }
+}
+
+TEST_CASE("Skipped milestones are in the feedback, its JSON and its table") {
+  Take player = Player(Fault(Segment::kForearmR, 40, {6}));
+  player.info.skipped_milestones = {6};
+  FeedbackOptions o;
+  o.gate_tolerance_deg.assign(12, 15.0);
+  o.gate_tolerance_deg[5] = 25.0;
+  const Feedback fb = Rate(player, o);
+  for (const SegmentFeedback& s : fb.segments) {
+    CAPTURE(s.index);
+    CHECK(s.skipped == (s.index == 6));
+    CHECK(s.gate_tolerance_deg == (s.index == 6 ? 25.0 : 15.0));
+  }
+  const std::string json = FeedbackToJson(fb);
+  CHECK(Contains(json, "\"skipped\":true,\"gate_tolerance_deg\":25.0"));
+  CHECK(Contains(json, "\"skipped\":false"));
+  auto back = FeedbackFromJson(json);
+  REQUIRE(back.ok());
+  CHECK(back->segments[5].skipped);
+  CHECK_FALSE(back->segments[4].skipped);
+  CHECK(back->segments[5].gate_tolerance_deg == 25.0);
+  CHECK(Contains(FeedbackTable(fb), "| skipped"));
+  // Without a tolerance known the field is null.
+  CHECK(Contains(FeedbackToJson(Rate(SunExpert())), "\"gate_tolerance_deg\":null"));
+}
+
+TEST_CASE("What was off is said in the joints' words, in the segments where it was") {
+  // The demo's player: the left arm 12 degrees low in poses 2 and 11 (raised arms).
+  Take player = SunExpert();
+  const auto markers = Markers(SunExpert());
+  for (std::size_t f = 0; f < player.frames.size(); ++f) {
+    const double t = player.frames[f].time_s;
+    for (std::size_t k : {1u, 10u}) {
+      const double at = SunExpert().frames[markers[k]].time_s;
+      if (t > at - 1.0 && t <= at + 2.0) {
+        Quat& arm = player.frames[f].pose[Index(Segment::kUpperArmL)];
+        arm = MoveJoint(Segment::kUpperArmL, arm, 0, -12);
+      }
+    }
+  }
+  const Feedback fb = Rate(player);
+  for (const SegmentFeedback& s : fb.segments) {
+    CAPTURE(s.index);
+    if (s.index == 2 || s.index == 11) {
+      REQUIRE(s.deviations.size() == 1);
+      CHECK(DeviationText(s.deviations[0]) == "left arm 12 degrees low");
+      CHECK(s.deviations[0].degrees == Approx(-12).margin(0.05));
+    } else {
+      CHECK(s.deviations.empty());
+    }
+  }
+  const std::string json = FeedbackToJson(fb);
+  CHECK(Contains(json, "\"deviations\":[{\"bone\":\"upper_arm_l\",\"joint\":\"shoulder_l\",\"angle\":\"elevation\","
+                       "\"degrees\":-12.0,\"text\":\"left arm 12 degrees low\"}]"));
+  CHECK(Contains(FeedbackTable(fb), "left arm 12 degrees low"));
+  auto back = FeedbackFromJson(json);
+  REQUIRE(back.ok());
+  REQUIRE(back->segments[1].deviations.size() == 1);
+  CHECK(back->segments[1].deviations[0].segment == Segment::kUpperArmL);
+  CHECK(back->segments[1].deviations[0].angle == 0);
+  CHECK(back->segments[1].deviations[0].degrees == Approx(-12).margin(0.05));
+  CHECK(FeedbackFromJson(R"({"segments":[{"index":1,"deviations":[{"bone":"upper_arm_l","angle":"bend","degrees":3}]}]})")
+            .status().message() == "feedback deviation of upper_arm_l has no valid \"angle\" and \"degrees\"");
 }

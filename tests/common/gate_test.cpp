@@ -1,9 +1,11 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "emotion/gate.h"
+#include "emotion/joint_angles.h"
 
 using namespace emotion;
 using Catch::Detail::Approx;
@@ -179,4 +181,123 @@ TEST_CASE("A non-finite player orientation is out of tolerance") {
   CHECK_FALSE(st.all_within);
   CHECK_FALSE(st.segments[Index(Segment::kForearmR)].within);
   CHECK_FALSE(st.complete);
+}
+
+namespace {
+
+// The pose with every segment's global orientation turned by `r` (in the world's frame), the
+// whole body leaning with the pelvis.
+Pose Leaning(const Pose& relative, const Quat& r) {
+  Pose rel = relative;
+  rel[Index(Segment::kPelvis)] = r * rel[Index(Segment::kPelvis)];
+  return rel;
+}
+
+const Routine& SunRoutine() {
+  static const Routine r = *BuiltinRoutine("sun-salutation");
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("A lean about any horizontal axis reads the same in every pose, downward dog included") {
+  for (const Milestone& m : SunRoutine().milestones) {
+    for (const Vec3 axis : {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0), Vec3(-2, 1, 0)}) {
+      for (double d : {5.0, 10.0, 30.0}) {
+        CAPTURE(m.id, axis.x, axis.y, d);
+        const auto errors = PoseErrorsDeg(Leaning(m.pose, AxisAngleDeg(glm::normalize(axis), d)), m.pose);
+        for (double e : errors) CHECK(e == Approx(d).margin(1e-6));
+      }
+    }
+    // Facing another way is no error at all, whatever the pose.
+    for (double yaw : {-150.0, 40.0, 179.0}) {
+      for (double e : PoseErrorsDeg(Turned(m.pose, yaw), m.pose)) CHECK(e < 1e-6);
+    }
+  }
+  // The case: 10 degrees of lean in downward dog is inside the 15-degree tolerance.
+  const Milestone& dog = SunRoutine().milestones[7];
+  MilestoneGate gate(8, dog.pose, dog.gate);
+  const GateState st = gate.Update(0, Leaning(dog.pose, RotXDeg(10)));
+  CHECK(st.all_within);
+  for (const SegmentError& e : st.segments) CHECK(e.error_deg == Approx(10).margin(1e-6));
+}
+
+TEST_CASE("The closed-form heading is the turn that aligns best") {
+  for (double yaw : {-170.0, -30.0, 0.0, 75.0, 180.0}) {
+    for (const Quat& q : {Identity(), RotYDeg(135), QuatFromEuler({20, 80, -30})}) {
+      CHECK(AngleDifferenceDeg(AligningHeadingDeg(q, RotZDeg(yaw) * q), yaw) == Approx(0).margin(1e-9));
+      CHECK(AngleDifferenceDeg(AligningHeadingDeg(q, -(RotZDeg(yaw) * q)), yaw) == Approx(0).margin(1e-9));
+    }
+  }
+  // No turn about Z does better than the one found, also for a target that differs by a tilt.
+  const Quat from = QuatFromEuler({10, 100, 20}), to = QuatFromEuler({-40, 95, 35});
+  const double best = AligningHeadingDeg(from, to);
+  const double at_best = GeodesicAngleDeg(RotZDeg(best) * from, to);
+  for (double psi = -180; psi < 180; psi += 0.5) CHECK(GeodesicAngleDeg(RotZDeg(psi) * from, to) >= at_best - 1e-9);
+  CHECK(AligningHeadingDeg(Quat(1, 0, 0, 0), Quat(0, 1, 0, 0)) == 0.0);  // a half turn about X
+}
+
+TEST_CASE("When a pose does not come: a hint, a wider tolerance, and then the player goes on") {
+  const Milestone& raised = SunRoutine().milestones[1];
+  REQUIRE(raised.gate.assist_after_s == 8.0);
+  REQUIRE(raised.gate.widen_step_deg == 5.0);
+  REQUIRE(raised.gate.widen_max_deg == 25.0);
+  REQUIRE(raised.gate.skip_after_s == 40.0);
+  Pose far = raised.pose;
+  far[Index(Segment::kUpperArmL)] = MoveJoint(Segment::kUpperArmL, far[Index(Segment::kUpperArmL)], 0, -40);
+
+  MilestoneGate gate(2, raised.pose, raised.gate);
+  std::vector<double> hints_at;
+  GateState st;
+  for (int i = 0; i <= 4100 && !st.complete; ++i) {
+    const double t = 100.0 + i * 0.01;  // the clock of the policy starts at the first update
+    st = gate.Update(t, far);
+    CAPTURE(t);
+    const double tried = t - 100.0;
+    CHECK(st.tried_s == Approx(tried).margin(1e-9));
+    const double expected_tolerance = std::min(25.0, 15.0 + 5.0 * std::floor(tried / 8.0 + 1e-9));
+    CHECK(st.tolerance_deg == Approx(expected_tolerance));
+    CHECK(st.hint.empty() == (tried < 8.0 - 1e-9));
+    if (st.hint_due) hints_at.push_back(tried);
+  }
+  CHECK(st.complete);
+  CHECK(st.skipped);
+  CHECK(st.tried_s == Approx(40.0).margin(0.011));
+  CHECK(st.hint == "raise your left arm about 40 degrees");
+  REQUIRE(hints_at.size() == 4);  // at 8, 16, 24 and 32 s
+  for (std::size_t k = 0; k < 4; ++k) CHECK(hints_at[k] == Approx(8.0 * (k + 1)).margin(0.011));
+}
+
+TEST_CASE("A widened tolerance lets a player through who cannot quite reach the pose") {
+  const Milestone& raised = SunRoutine().milestones[1];
+  Pose near = raised.pose;
+  near[Index(Segment::kUpperArmL)] = MoveJoint(Segment::kUpperArmL, near[Index(Segment::kUpperArmL)], 0, -18);
+  MilestoneGate gate(2, raised.pose, raised.gate);
+  GateState st;
+  double done_at = -1;
+  std::string hint;
+  for (int i = 0; i <= 2000 && !st.complete; ++i) {
+    st = gate.Update(i * 0.01, near);
+    if (st.hint_due) hint = st.hint;
+    if (st.complete) done_at = i * 0.01;
+  }
+  // Within 20 degrees from 8 s on, held for the gate's second: nothing to say.
+  CHECK(hint.empty());
+  CHECK(done_at == Approx(9.0).margin(0.011));
+  CHECK_FALSE(st.skipped);
+  CHECK(st.tolerance_deg == 20.0);
+}
+
+TEST_CASE("A routine may keep waiting: no hint, no widening, no skip") {
+  GateConfig patient;
+  patient.assist_after_s = 0;
+  patient.skip_after_s = 0;
+  MilestoneGate gate(1, TargetPose(), patient);
+  GateState st;
+  for (int i = 0; i <= 20000; ++i) {
+    st = gate.Update(i * 0.01, Off(TargetPose(), Segment::kShankR, 40));
+    REQUIRE_FALSE(st.complete);
+    REQUIRE(st.hint.empty());
+    REQUIRE(st.tolerance_deg == 15.0);
+  }
 }

@@ -88,8 +88,21 @@ TEST_CASE("Playback is deterministic under the injected clock") {
   }
 }
 
+// The sun salutation with the gate's policy off: the expert waits for ever, silently.
+const Routine& SunWaiting() {
+  static const Routine r = [] {
+    Routine w = Sun();
+    for (Milestone& m : w.milestones) {
+      m.gate.assist_after_s = 0;
+      m.gate.skip_after_s = 0;
+    }
+    return w;
+  }();
+  return r;
+}
+
 TEST_CASE("The expert waits at a milestone until the player holds the pose") {
-  auto p = GatedPlayback::Create(SunExpert(), Sun());
+  auto p = GatedPlayback::Create(SunExpert(), SunWaiting());
   REQUIRE(p.ok());
   const auto markers = Markers(SunExpert());
   const Pose start = SunExpert().frames.front().pose;
@@ -164,4 +177,50 @@ TEST_CASE("Playback refuses an expert that does not match the routine") {
   auto c = GatedPlayback::Create(Take{}, Sun());
   REQUIRE_FALSE(c.ok());
   CHECK(c.status().message().find("no frames") != std::string::npos);
+}
+
+TEST_CASE("A player who cannot hold a pose hears hints and goes on after the policy's time") {
+  auto p = GatedPlayback::Create(SunExpert(), Sun());
+  REQUIRE(p.ok());
+  const Pose start = SunExpert().frames.front().pose;
+  std::vector<CoachEvent> events;
+  for (int i = 0; i <= 6000 && p->completed() < 1; ++i) {
+    const PlaybackStep step = p->Advance(i * 0.01, start);
+    events.insert(events.end(), step.events.begin(), step.events.end());
+  }
+  REQUIRE(p->completed() == 1);
+  REQUIRE(events.size() == 6);
+  CHECK(events[0].kind == Kind::kMilestoneReached);
+  const double reached = events[0].time_s;
+  for (std::size_t k = 1; k <= 4; ++k) {
+    CAPTURE(k);
+    CHECK(events[k].kind == Kind::kAssist);
+    CHECK(events[k].milestone == 1);
+    CHECK_FALSE(events[k].hint.empty());
+    CHECK(events[k].time_s - reached == Approx(8.0 * k).margin(0.011));
+  }
+  CHECK(events[5].kind == Kind::kMilestoneCompleted);
+  CHECK(events[5].skipped);
+  CHECK(events[5].waited_s == Approx(40).margin(0.011));
+  // The expert goes on from there.
+  CHECK(p->waiting_for() == 0);
+}
+
+TEST_CASE("A held milestone says when its hold began") {
+  auto p = GatedPlayback::Create(SunExpert(), Sun());
+  REQUIRE(p.ok());
+  const auto markers = Markers(SunExpert());
+  const Pose prayer = SunExpert().frames[markers[0]].pose;
+  const Pose start = SunExpert().frames.front().pose;
+  CoachEvent completed{};
+  for (int i = 0; i <= 2000 && p->completed() < 1; ++i) {
+    // Into the pose at 7.5 s, after the expert got there.
+    const PlaybackStep step = p->Advance(i * 0.01, i * 0.01 >= 7.5 ? prayer : start);
+    for (const CoachEvent& e : step.events) {
+      if (e.kind == Kind::kMilestoneCompleted) completed = e;
+    }
+  }
+  CHECK_FALSE(completed.skipped);
+  CHECK(completed.hold_start_s == Approx(7.5).margin(0.011));
+  CHECK(completed.time_s == Approx(8.5).margin(0.011));
 }

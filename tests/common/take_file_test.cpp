@@ -16,7 +16,7 @@ Take RandomTake(std::mt19937_64& rng, std::size_t frames, double start_s = 0) {
   std::normal_distribution<double> normal;
   std::uniform_real_distribution<double> step(0.001, 0.02);
   Take take;
-  take.info = {"sun-salutation", 100.0, "player \xC3\xA9", "2026-12-13T10:00:00Z", "sim"};
+  take.info = {"sun-salutation", 100.0, "player \xC3\xA9", "2026-12-13T10:00:00Z", "sim", {}};
   double t = start_s;
   for (std::size_t i = 0; i < frames; ++i) {
     Frame f;
@@ -243,7 +243,7 @@ TEST_CASE("a newer format version is refused as unsupported", "[take_file]") {
   auto take = DecodeTake(bytes);
   REQUIRE_FALSE(take.ok());
   CHECK(take.status().code() == ErrorCode::kUnsupported);
-  CHECK(take.status().message() == "take file version 3 is newer than this program's 1");
+  CHECK(take.status().message() == "take file version 3 is newer than this program's 2");
 }
 
 TEST_CASE("an over-long header string is refused before it is read", "[take_file]") {
@@ -369,4 +369,39 @@ TEST_CASE("WriteTakeFile refuses invalid frames and keeps the old file", "[take_
 }
 
 }  // namespace
+
+TEST_CASE("Skipped milestones travel in a version 2 header; without any the file is version 1", "[take_file]") {
+  std::mt19937_64 rng(5);
+  Take take = RandomTake(rng, 40);
+  const std::string plain = EncodeTake(take);
+  CHECK(plain[8] == 1);
+  take.info.skipped_milestones = {1, 2};
+  const std::string with = EncodeTake(take);
+  CHECK(with[8] == 2);
+  auto back = DecodeTake(with);
+  REQUIRE(back.ok());
+  CHECK(back->info.skipped_milestones == std::vector<std::uint32_t>{1, 2});
+  CHECK(back->frames.size() == take.frames.size());
+  auto old = DecodeTake(plain);
+  REQUIRE(old.ok());
+  CHECK(old->info.skipped_milestones.empty());
+  // Out of order, or beyond the limit: refused when written and when read.
+  take.info.skipped_milestones = {3, 2};
+  CHECK(ValidateInfo(take.info).message() ==
+        "skipped milestone 2 does not follow 3: skipped milestones increase, 1..1000");
+  // A count beyond the limit is refused before anything is read for it.
+  std::string bad = with;
+  std::size_t count_at = 20;
+  for (const std::string* f : {&take.info.routine, &take.info.player, &take.info.recorded_at, &take.info.source}) {
+    count_at += 2 + f->size();
+  }
+  REQUIRE(static_cast<unsigned char>(bad[count_at]) == 2);
+  bad[count_at] = static_cast<char>(0xD0);  // 2000, little-endian
+  bad[count_at + 1] = 0x07;
+  auto refused = DecodeTake(bad);
+  REQUIRE_FALSE(refused.ok());
+  CHECK(refused.status().message() == "header at byte " + std::to_string(count_at) +
+                                          " lists 2000 skipped milestones; the limit is 1000");
+}
+
 }  // namespace emotion

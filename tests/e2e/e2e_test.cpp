@@ -46,12 +46,19 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   INFO(demo.out);
   REQUIRE(demo.exit_code == 0);
 
-  // Twelve milestones completed, in order, marked in the stored player take.
+  // Twelve milestones completed, in order, marked in the stored player take, which is 100 Hz in
+  // sensor time however fast the demo ran (the simulator's own clock, not the wall's).
   auto player = ReadTakeFile(demo_dir + "/player.take");
   REQUIRE(player.ok());
   auto at = MilestoneFrames(*player);
   REQUIRE(at.ok());
   CHECK(at->size() == 12);
+  CHECK(player->info.rate_hz == 100);
+  const double rate = static_cast<double>(player->frames.size() - 1) / player->DurationS();
+  CHECK(rate == Catch::Detail::Approx(100).epsilon(0.005));
+  for (std::size_t f = 1; f < player->frames.size(); ++f) {
+    REQUIRE(player->frames[f].time_s - player->frames[f - 1].time_s == Catch::Detail::Approx(0.01).margin(1e-9));
+  }
 
   // The feedback, as the therapist retrieved it, finds the fault: the left arm held low in the
   // raised-arms poses (milestones 2 and 11). A part runs from one milestone to the next, and the
@@ -69,11 +76,29 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
     if (fb->segments[k - 1].pose.score < fb->segments[worst_pose - 1].pose.score) worst_pose = k;
   }
   CHECK((worst_pose == 3 || worst_pose == 12 || worst_pose == 2 || worst_pose == 11));
+  // The worst segment overall is one the fault is in, not one the sensors' noise made up, and
+  // nothing moved jerkily: the player has no smoothness fault.
+  const std::uint32_t w = fb->worst_segment;
+  CHECK((w == 2 || w == 3 || w == 11 || w == 12));
+  for (const SegmentFeedback& s : fb->segments) {
+    CAPTURE(s.index);
+    CHECK(s.smoothness.score >= 90);
+    CHECK_FALSE(s.skipped);
+    // The fault in the report's words, in the segments named by poses 2 and 11 only.
+    if (s.index == 2 || s.index == 11) {
+      REQUIRE(s.deviations.size() == 1);
+      CHECK(DeviationText(s.deviations[0]) == "left arm 12 degrees low");
+    } else {
+      CHECK(s.deviations.empty());
+    }
+  }
 
   // The therapist's report and the client's screenshots were written.
   const std::string report = Slurp(demo_dir + "/report.html");
   CHECK_THAT(report, Catch::Contains("id=\"scores-chart\""));
   CHECK_THAT(report, Catch::Contains("demo-player"));
+  CHECK_THAT(report, Catch::Contains("left arm 12 degrees low"));
+  CHECK_THAT(demo.out, Catch::Contains("left arm 12 degrees low"));
   for (const char* mode : {"live", "results"}) {
     std::string error;
     const auto img = emotion::testing::ReadPng(demo_dir + "/client-" + mode + ".png", &error);

@@ -7,6 +7,7 @@
 #include <set>
 #include <string>
 
+#include "emotion/feedback_json.h"
 #include "emotion/take_file.h"
 #include "png_reader.h"
 #include "report.h"
@@ -43,6 +44,14 @@ ctl::ReportInput Input(const Routine& routine) {
   in.progress = {{"2026-12-01", 40, 35, 60, 50}, {"2026-12-07", 55, 50, 70, 60},
                  {"2026-12-13", fb->overall.score, fb->overall.pose_score, 0, 0}};
   return in;
+}
+
+// The scores table's row of segment k: from its first cell to the end of the row.
+std::string SegmentRow(const std::string& html, std::uint32_t k) {
+  const std::string table = html.substr(html.find("id=\"scores-table\""));
+  const auto start = table.find("<tr><td class=\"l\">" + std::to_string(k) + ". ");
+  if (start == std::string::npos) return "";
+  return table.substr(start, table.find("</tr>", start) - start);
 }
 
 std::size_t Count(const std::string& hay, const std::string& needle) {
@@ -107,4 +116,41 @@ TEST_CASE("Headless Chromium renders the report with its charts") {
   CHECK(dark > 2000);             // text
   CHECK(expert_blue > 5000);      // bars and expert curves
   CHECK(player_red > 300);        // player curves
+}
+
+TEST_CASE("A skipped pose and what was off are in that pose's row, in words") {
+  Routine routine = *BuiltinRoutine("sun-salutation");
+  ctl::ReportInput in = Input(routine);
+  // As the server stores it: the player did not hold raised arms, the coach went on, and the left
+  // arm was 12 degrees low as they got there.
+  in.feedback.segments[1].skipped = true;
+  in.feedback.segments[1].gate_tolerance_deg = 25;
+  in.feedback.segments[1].deviations = {{Segment::kUpperArmL, 0, -12.2}};
+  in.feedback.segments[2].skipped = false;
+  in.feedback.segments[2].deviations.clear();
+  auto stored = FeedbackFromJson(FeedbackToJson(in.feedback));
+  REQUIRE(stored.ok());
+  in.feedback = *stored;
+
+  std::string html = ctl::RenderReportHtml(in);
+  const std::string row = SegmentRow(html, 2);
+  INFO(row);
+  CHECK_THAT(row, Catch::Contains("2. Raised arms pose (Hasta Uttanasana)"));
+  CHECK_THAT(row, Catch::Contains("skipped"));
+  CHECK_THAT(row, Catch::Contains("left arm 12 degrees low"));
+  const std::string next = SegmentRow(html, 3);
+  INFO(next);
+  CHECK_THAT(next, Catch::Contains("3. Standing forward bend (Padahastasana)"));
+  CHECK_THAT(next, !Catch::Contains("skipped"));
+  CHECK_THAT(next, Catch::EndsWith("<td class=\"l\">none</td>"));  // nothing was off
+
+  // A routine's titles are the therapist's text: escaped like every other.
+  routine.milestones[1].title = "Raised <arms> & \"more\"";
+  html = ctl::RenderReportHtml(in);
+  const std::string escaped = SegmentRow(html, 2);
+  INFO(escaped);
+  CHECK_THAT(escaped, Catch::Contains("2. Raised &lt;arms&gt; &amp; &quot;more&quot;"));
+  CHECK_THAT(escaped, Catch::Contains("skipped"));
+  CHECK_THAT(escaped, Catch::Contains("left arm 12 degrees low"));
+  CHECK_THAT(html, !Catch::Contains("<arms>"));
 }

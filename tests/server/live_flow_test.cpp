@@ -3,6 +3,10 @@
 // with feedback, and the history has the take, the feedback, the progress and the exports.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
+#include "emotion/feedback_json.h"
+#include "emotion/take_file.h"
 #include "emotion/routine.h"
 #include "emotion/synthetic.h"
 #include "emotion/take_csv.h"
@@ -28,6 +32,17 @@ struct Flow {
   }
   v1::Session Start(v1::SessionMode mode) { return server.StartSession(patient_token, mode); }
 };
+
+const Take& SunExpert() {
+  static const Take expert = MakeExpertTake(*BuiltinRoutine("sun-salutation"));
+  return expert;
+}
+
+bool Finished(const std::vector<v1::WatchEvent>& events) {
+  return std::any_of(events.begin(), events.end(), [](const auto& e) {
+    return e.has_session() && e.session().state() == v1::SESSION_STATE_FINISHED;
+  });
+}
 
 TEST_CASE("live session: gated playback and stored take with milestones and feedback to watchers") {
   Flow flow;
@@ -197,4 +212,125 @@ TEST_CASE("live session: expert playback streams the expert take to a watcher") 
 }
 
 }  // namespace
+// The coach's help (issue 12): a player who cannot hold a pose is told what to change and let go
+// on, the skip recorded in the feedback and the exported take; passed holds send the agent drift
+// corrections.
+
+TEST_CASE("live session: a pose that does not come gets hints, then the player goes on, recorded as skipped") {
+  Flow c;
+  const v1::Session started = c.Start(v1::SESSION_MODE_LIVE);
+  auto sessions = c.server.sessions();
+  TestWatcher watcher(*sessions, c.therapist_token, started.id());
+  REQUIRE(watcher.WaitForEvents(1, 10s));
+
+  // The left forearm 90 degrees off in the prayer pose (and on into the next segment, so it is
+  // held at the milestone): no widening reaches it.
+  SyntheticPlayerOptions o;
+  JointFault f;
+  f.segment = Segment::kForearmL;
+  f.degrees = 90;
+  f.in_segments = {1, 2};
+  o.faults = {f};
+  const Take player = MakeSyntheticPlayer(SunExpert(), o);
+  TestAgent agent(*sessions, c.patient_token, started.id());
+  REQUIRE(agent.ready());
+  FollowCoach(agent, player, 6000);
+  REQUIRE(watcher.WaitFor(Finished, 20s));
+
+  // The agent and the watcher heard the hints and the skip.
+  std::vector<v1::MilestoneEvent> assists;
+  bool skipped = false;
+  for (const v1::MilestoneEvent& m : agent.milestones()) {
+    if (m.kind() == v1::MilestoneEvent::KIND_ASSIST) assists.push_back(m);
+    if (m.kind() == v1::MilestoneEvent::KIND_COMPLETED && m.number() == 1) skipped = m.skipped();
+    if (m.kind() == v1::MilestoneEvent::KIND_COMPLETED && m.number() > 1) CHECK_FALSE(m.skipped());
+  }
+  CHECK(skipped);
+  REQUIRE(assists.size() == 4);
+  for (const auto& a : assists) {
+    CHECK(a.number() == 1);
+    CHECK(a.hint().find("left") != std::string::npos);
+  }
+  const auto events = watcher.events();
+  const auto heard = std::count_if(events.begin(), events.end(), [](const v1::WatchEvent& e) {
+    return e.has_milestone() && e.milestone().kind() == v1::MilestoneEvent::KIND_ASSIST;
+  });
+  CHECK(heard == 4);
+  float widest = 0;
+  bool hint_shown = false;
+  for (const v1::WatchEvent& e : events) {
+    if (!e.has_gate() || e.gate().milestone() != 1) continue;
+    widest = std::max(widest, e.gate().tolerance_deg());
+    hint_shown |= !e.gate().hint().empty();
+  }
+  CHECK(widest == 25.0f);
+  CHECK(hint_shown);
+
+  // The feedback says so, and the take exported as a take file carries it.
+  auto history = c.server.history();
+  v1::GetSessionRequest get;
+  get.set_session_id(started.id());
+  v1::FeedbackResponse feedback;
+  auto ctx = Ctx(c.therapist_token);
+  REQUIRE(history->GetFeedback(ctx.get(), get, &feedback).ok());
+  auto fb = FeedbackFromJson(feedback.json());
+  REQUIRE(fb.ok());
+  CHECK(fb->segments[0].skipped);
+  CHECK(fb->segments[0].gate_tolerance_deg == 25.0);
+  for (std::size_t k = 1; k < fb->segments.size(); ++k) {
+    CHECK_FALSE(fb->segments[k].skipped);
+    CHECK(fb->segments[k].gate_tolerance_deg == 15.0);
+  }
+  CHECK(feedback.table().find("| skipped") != std::string::npos);
+  v1::ExportTakeRequest export_req;
+  export_req.set_session_id(started.id());
+  export_req.set_format("take");
+  v1::ExportTakeResponse exported;
+  ctx = Ctx(c.therapist_token);
+  REQUIRE(history->ExportTake(ctx.get(), export_req, &exported).ok());
+  auto take = DecodeTake(exported.content());
+  REQUIRE(take.ok());
+  CHECK(take->info.skipped_milestones == std::vector<std::uint32_t>{1});
+}
+
+TEST_CASE("live session: passed holds send the agent a drift correction for the sensor that drifts") {
+  Flow c;
+  const v1::Session started = c.Start(v1::SESSION_MODE_LIVE);
+  auto sessions = c.server.sessions();
+  SyntheticPlayerOptions o;
+  o.segment_drift_deg_per_min[Index(Segment::kThighL)] = 6.0;  // this agent never applies them
+  o.noise_deg = 0.2;  // FollowCoach holds a pose by sending one noisy frame again and again
+  const Take player = MakeSyntheticPlayer(SunExpert(), o);
+  TestAgent agent(*sessions, c.patient_token, started.id());
+  REQUIRE(agent.ready());
+  FollowCoach(agent, player);
+  REQUIRE(agent.WaitForMilestone(v1::MilestoneEvent::KIND_FINISHED, 0, 20s));
+
+  const auto corrections = agent.corrections();
+  REQUIRE(corrections.size() >= 6);
+  const int thigh = static_cast<int>(Index(Segment::kThighL));
+  double thigh_against_the_rest = 0;
+  std::uint32_t last_milestone = 0;
+  for (const v1::HeadingCorrection& h : corrections) {
+    REQUIRE(h.segment_deg_size() == 10);
+    CHECK(h.milestone() > last_milestone);
+    last_milestone = h.milestone();
+    // The other nine turn together (a turn of the whole body, which the coach ignores), the
+    // thigh against them; nothing by more than the bound.
+    double others = 0;
+    for (int s = 0; s < 10; ++s) {
+      CAPTURE(s, h.milestone());
+      CHECK(std::abs(h.segment_deg(s)) <= 5.0f);
+      if (s != thigh) others += h.segment_deg(s) / 9.0;
+    }
+    for (int s = 0; s < 10; ++s) {
+      if (s != thigh) CHECK(std::abs(h.segment_deg(s) - others) < 0.5);
+    }
+    thigh_against_the_rest += h.segment_deg(thigh) - others;
+  }
+  // Each hold turns the thigh back against the rest by what it drifted (the agent here never
+  // applies it, so the server sees the whole drift again each time).
+  CHECK(thigh_against_the_rest < -5);
+}
+
 }  // namespace emotion::testing

@@ -45,6 +45,7 @@ void TestAgent::ReadReplies() {
     if (reply.has_ack()) acked_ = std::max<std::uint64_t>(acked_, reply.ack().durable_sequence());
     if (reply.has_milestone()) milestones_.push_back(reply.milestone());
     if (reply.has_calibration()) ++calibrations_;
+    if (reply.has_heading_correction()) corrections_.push_back(reply.heading_correction());
     changed_.notify_all();
   }
   std::lock_guard lock(mu_);
@@ -121,7 +122,12 @@ std::vector<v1::MilestoneEvent> TestAgent::milestones() const {
   return milestones_;
 }
 
-std::uint64_t FollowCoach(TestAgent& agent, const Take& player) {
+std::vector<v1::HeadingCorrection> TestAgent::corrections() const {
+  std::lock_guard lock(mu_);
+  return corrections_;
+}
+
+std::uint64_t FollowCoach(TestAgent& agent, const Take& player, int max_hold_frames) {
   std::uint64_t seq = 0;
   double offset = 0;  // time added by holding
   auto send = [&](const Frame& f) {
@@ -133,8 +139,8 @@ std::uint64_t FollowCoach(TestAgent& agent, const Take& player) {
   for (const Frame& f : player.frames) {
     send(f);
     if (f.milestone != 0) {
-      for (int i = 0; i < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED,
-                                                      f.milestone); ++i) {
+      for (int i = 0; i < max_hold_frames && !agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED,
+                                                                 f.milestone); ++i) {
         // Give the server a moment to answer before the next held frame; the loop ends on the
         // reply, not on the time.
         agent.WaitForMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone, 2ms);

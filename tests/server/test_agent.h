@@ -38,6 +38,7 @@ class TestAgent {
 
   std::uint64_t acked() const;
   std::vector<v1::MilestoneEvent> milestones() const;
+  std::vector<v1::HeadingCorrection> corrections() const;
   bool HasMilestone(v1::MilestoneEvent::Kind kind, std::uint32_t number) const;
 
  private:
@@ -50,6 +51,7 @@ class TestAgent {
   std::condition_variable changed_;
   std::uint64_t acked_ = 0;
   std::vector<v1::MilestoneEvent> milestones_;
+  std::vector<v1::HeadingCorrection> corrections_;
   int calibrations_ = 0;
   bool ended_ = false;
   bool finished_ = false;
@@ -59,7 +61,8 @@ class TestAgent {
 
 // Plays `player` into the agent like the simulated player: on the frame where it reaches
 // milestone k it holds that pose (at 100 Hz) until the server says k is completed; after the end
-// of the take it holds the last pose until the routine is finished. Returns frames sent.
-std::uint64_t FollowCoach(TestAgent& agent, const Take& player);
+// of the take it holds the last pose until the routine is finished, for at most max_hold_frames
+// frames each time. Returns frames sent.
+std::uint64_t FollowCoach(TestAgent& agent, const Take& player, int max_hold_frames = 3000);
 
 }  // namespace emotion::testing

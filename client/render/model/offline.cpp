@@ -21,6 +21,20 @@ std::array<SegmentError, kSegmentCount> DirectErrors(const Pose& player, const P
   return errors;
 }
 
+// What the client says for a coach event of the gated playback; empty when there is nothing to say.
+std::string EventPrompt(const CoachEvent& e, const Routine& routine) {
+  if (e.kind == CoachEvent::Kind::kFinished) return FinishedPrompt(routine);
+  if (e.milestone < 1 || e.milestone > routine.milestones.size()) return "";
+  const Milestone& m = routine.milestones[e.milestone - 1];
+  switch (e.kind) {
+    case CoachEvent::Kind::kMilestoneReached: return ReachedPrompt(m);
+    case CoachEvent::Kind::kMilestoneCompleted: return e.skipped ? SkippedPrompt() : CompletedPrompt(m);
+    case CoachEvent::Kind::kAssist: return e.hint.empty() ? "" : AssistPrompt(e.hint);
+    case CoachEvent::Kind::kFinished: break;
+  }
+  return "";
+}
+
 }  // namespace
 
 std::string ReachedPrompt(const Milestone& m) {
@@ -36,6 +50,10 @@ std::string CompletedPrompt(const Milestone& m) {
 std::string FinishedPrompt(const Routine& routine) {
   return "Well done. That was the " + routine.title + ". Take a moment to breathe.";
 }
+
+std::string AssistPrompt(const std::string& hint) { return "Try to " + hint + "."; }
+
+std::string SkippedPrompt() { return "That's all right, that one is not easy. Let's go on."; }
 
 Result<std::unique_ptr<OfflineSession>> OfflineSession::Open(const std::string& player_path,
                                                              const std::string& expert_path,
@@ -67,8 +85,10 @@ Result<std::unique_ptr<OfflineSession>> OfflineSession::Open(const std::string& 
 
 Result<std::unique_ptr<OfflineSession>> OfflineSession::FromTakes(Routine routine, Take expert,
                                                                   std::optional<Take> player,
-                                                                  std::string source) {
+                                                                  std::string source,
+                                                                  std::optional<Feedback> stored) {
   std::unique_ptr<OfflineSession> s(new OfflineSession());
+  s->stored_feedback_ = std::move(stored);
   s->routine_ = std::move(routine);
   s->expert_ = std::move(expert);
   s->player_ = std::move(player);
@@ -127,8 +147,15 @@ void OfflineSession::FillMilestone(ViewState& v, std::uint32_t k) const {
     v.milestone_title = m.title;
     v.instruction = m.instruction;
     v.tolerance_deg = m.gate.tolerance_deg;
+    v.milestone_tolerance_deg = m.gate.tolerance_deg;
     v.hold_s = m.gate.hold_s;
   }
+}
+
+double OfflineSession::ExpertCueTimeS(std::uint32_t k) const {
+  if (k <= 1) return expert_.frames.front().time_s;
+  if (k > expert_marks_.size()) return expert_.frames.back().time_s;
+  return expert_marks_[k - 2] + routine_.milestones[k - 2].hold_s;
 }
 
 ViewState OfflineSession::View(Mode mode, double t, std::vector<Prompt>* prompts) {
@@ -181,18 +208,18 @@ ViewState OfflineSession::View(Mode mode, double t, std::vector<Prompt>* prompts
 
 void OfflineSession::FillExpert(ViewState& v, double t, std::vector<Prompt>* prompts) {
   v.expert = PoseAt(expert_, t);
-  // Milestone k is current from the end of hold k-1 to the end of its own hold.
-  std::uint32_t k = 0;
-  for (std::size_t i = 0; i < expert_marks_.size(); ++i) {
-    k = static_cast<std::uint32_t>(i + 1);
-    if (t <= expert_marks_[i] + routine_.milestones[i].hold_s) break;
-  }
+  // Milestone k is current from its cue (the end of hold k-1) to the end of its own hold: the
+  // player hears what comes while the expert moves into it.
+  const auto n = static_cast<std::uint32_t>(expert_marks_.size());
+  std::uint32_t k = n == 0 ? 0 : 1;
+  while (k < n && ExpertCueTimeS(k + 1) <= t) ++k;
   FillMilestone(v, k);
   v.finished = t >= expert_.frames.back().time_s;
   if (prompts && t > expert_prompt_t_) {
-    for (std::size_t i = 0; i < expert_marks_.size(); ++i) {
-      if (expert_marks_[i] > expert_prompt_t_ && expert_marks_[i] <= t) {
-        prompts->push_back({expert_marks_[i], ReachedPrompt(routine_.milestones[i])});
+    for (std::uint32_t i = 1; i <= n; ++i) {
+      const double cue = ExpertCueTimeS(i);
+      if (cue > expert_prompt_t_ && cue <= t) {
+        prompts->push_back({cue, ReachedPrompt(routine_.milestones[i - 1])});
       }
     }
   }
@@ -211,6 +238,7 @@ void OfflineSession::FillLive(ViewState& v, double t, std::vector<Prompt>* promp
     live_ = std::make_unique<GatedPlayback>(std::move(playback).value());
     live_frame_ = 0;
     live_step_ = PlaybackStep{};
+    live_skipped_.clear();
     if (was_running) prompts = nullptr;  // replaying what was already heard
   }
   live_t_ = t;
@@ -218,13 +246,10 @@ void OfflineSession::FillLive(ViewState& v, double t, std::vector<Prompt>* promp
   while (live_frame_ < frames.size() && frames[live_frame_].time_s <= t) {
     PlaybackStep step = live_->Advance(frames[live_frame_].time_s, frames[live_frame_].pose);
     for (const CoachEvent& e : step.events) {
+      if (e.kind == CoachEvent::Kind::kMilestoneCompleted && e.skipped) live_skipped_.push_back(e.milestone);
       if (!prompts) continue;
-      if (e.kind == CoachEvent::Kind::kFinished) {
-        prompts->push_back({e.time_s, FinishedPrompt(routine_)});
-      } else if (e.milestone >= 1 && e.milestone <= routine_.milestones.size()) {
-        const Milestone& m = routine_.milestones[e.milestone - 1];
-        prompts->push_back({e.time_s, e.kind == CoachEvent::Kind::kMilestoneReached ? ReachedPrompt(m)
-                                                                                  : CompletedPrompt(m)});
+      if (std::string text = EventPrompt(e, routine_); !text.empty()) {
+        prompts->push_back({e.time_s, std::move(text)});
       }
     }
     live_step_ = std::move(step);
@@ -242,10 +267,14 @@ void OfflineSession::FillLive(ViewState& v, double t, std::vector<Prompt>* promp
     v.errors = g.segments;
     v.held_s = g.held_s;
     v.hold_progress = g.hold_progress;
+    v.tolerance_deg = g.tolerance_deg;
+    v.tried_s = g.tried_s;
+    v.hint = g.hint;
   } else if (v.milestone >= 1 && !v.finished) {
     v.errors = DirectErrors(*v.player, *v.expert, routine_.milestones[v.milestone - 1].gate);
   }
   if (v.errors) v.worst = WorstSegmentSentences(*v.errors, 3);
+  v.skipped = live_skipped_;
 }
 
 void OfflineSession::FillResults(ViewState& v) {
@@ -255,7 +284,7 @@ void OfflineSession::FillResults(ViewState& v) {
     r.expert_curves = JointAngleCurves(expert_);
     if (player_) {
       r.player_curves = JointAngleCurves(*player_);
-      Result<Feedback> f = ComputeFeedback(expert_, *player_);
+      Result<Feedback> f = stored_feedback_ ? Result<Feedback>(*stored_feedback_) : ComputeFeedback(expert_, *player_);
       if (f.ok()) {
         r.feedback = std::move(f).value();
       } else {

@@ -18,6 +18,10 @@ namespace emotion::render {
 std::string ReachedPrompt(const Milestone& m);      // "Prayer pose. Bring your palms together..."
 std::string CompletedPrompt(const Milestone& m);    // the milestone's encouragement
 std::string FinishedPrompt(const Routine& routine); // "Well done. That was the sun salutation."
+// The gate's hint (CoachEvent::kAssist): "Try to raise your left arm about 20 degrees."
+std::string AssistPrompt(const std::string& hint);
+// Instead of the encouragement when the gate's policy let the player go on without the pose.
+std::string SkippedPrompt();
 
 class OfflineSession final : public ViewSource {
  public:
@@ -26,19 +30,28 @@ class OfflineSession final : public ViewSource {
   static Result<std::unique_ptr<OfflineSession>> Open(const std::string& player_path,
                                                       const std::string& expert_path,
                                                       const std::string& routine_id);
+  // `stored`: the feedback the server stored for the player's take, shown in the results as it
+  // is (a live session's, with the waits at the gate the take alone does not tell); without it
+  // the results compute the feedback from the takes.
   static Result<std::unique_ptr<OfflineSession>> FromTakes(Routine routine, Take expert,
                                                            std::optional<Take> player,
-                                                           std::string source);
+                                                           std::string source,
+                                                           std::optional<Feedback> stored = std::nullopt);
 
   // The view at time t of the mode's timeline. Prompts of coach events after the previous call's
   // time and up to t are appended to `prompts` (if given); going back in time starts over
-  // silently. Results are computed once, on first use.
+  // silently. In expert playback milestone k's ReachedPrompt comes as the expert sets off toward
+  // it (ExpertCueTimeS). Results are computed once, on first use.
   ViewState View(Mode mode, double t, std::vector<Prompt>* prompts) override;
   double Duration(Mode mode) const override;
   // Expert and playback: the third milestone; live: holding the first.
   double TypicalTime(Mode mode) const override;
   // Playback with a player take, else expert playback.
   Mode DefaultMode() const override { return player_ ? Mode::kPlayback : Mode::kExpert; }
+
+  // Expert playback: when the expert sets off toward milestone k (1..N): the take's start for the
+  // first, the end of the expert's hold of k-1 for the others. The banner names k from then on.
+  double ExpertCueTimeS(std::uint32_t k) const;
 
   const Routine& routine() const { return routine_; }
   const Take& expert() const { return expert_; }
@@ -63,8 +76,10 @@ class OfflineSession final : public ViewSource {
   std::size_t live_frame_ = 0;
   double live_t_ = -1;
   PlaybackStep live_step_;
+  std::vector<std::uint32_t> live_skipped_;  // milestones the replay's gate let the player go on from
   double expert_prompt_t_ = -1;
   std::optional<ResultsView> results_;
+  std::optional<Feedback> stored_feedback_;
 };
 
 }  // namespace emotion::render

@@ -89,9 +89,17 @@ struct ViewState {
   std::string instruction;
   bool waiting = false;         // the expert waits at the milestone for the player
   std::optional<std::array<SegmentError, kSegmentCount>> errors;  // colours the player's segments
+  // The tolerance in effect: the milestone's own (milestone_tolerance_deg), widened by its policy
+  // while the player tries (GateState::tolerance_deg); the colours and `within` use it.
   double tolerance_deg = 15;
+  double milestone_tolerance_deg = 15;
   double held_s = 0, hold_s = 0, hold_progress = 0;
   std::vector<std::string> worst;  // "left forearm 23 degrees off", worst first
+  // While the expert waits: how long the player has tried, and once that is the milestone's
+  // assist_after_s, what to change ("raise your left arm about 20 degrees"); empty before.
+  double tried_s = 0;
+  std::string hint;
+  std::vector<std::uint32_t> skipped;  // milestones the policy let the player go on from, increasing
   bool finished = false;
 
   std::vector<SensorRow> sensors;

@@ -15,6 +15,13 @@ namespace emotion::render {
 Result<Pose> PoseFromProto(const v1::PoseFrame& frame);
 // Exactly ten segments, finite errors in [0, 180].
 Result<std::array<SegmentError, kSegmentCount>> ErrorsFromProto(const v1::GateState& gate);
+// The whole gate state: the errors as ErrorsFromProto; held_s and tried_s finite and not
+// negative, hold_progress clamped to [0, 1] (0 when not finite); tolerance_deg finite within
+// (0, 180], else 0 (a server that does not send it: the caller keeps the milestone's); the hint as
+// HintFromProto. Fails only where ErrorsFromProto does.
+Result<GateState> GateStateFromProto(const v1::GateState& gate);
+// A hint as the client shows and speaks it: at most 160 bytes, cut at a character boundary.
+std::string HintFromProto(const std::string& hint);
 // Sensor rows with bounded strings; numbers that make no sense are shown as unknown.
 std::vector<SensorRow> SensorsFromProto(const v1::SensorStatusReport& report);
 

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "emotion/feedback_json.h"
 #include "emotion/routine.h"
 #include "emotion/token_file.h"
 #include "emotion/v1/history.grpc.pb.h"
@@ -125,6 +126,34 @@ std::vector<ProgressPoint> FetchProgress(v1::History::Stub& history, const std::
   return out;
 }
 
+// The feedback the server stored for the session: the one the therapist sees, computed with the
+// waits at the gate that the take's frames do not tell. None when there is none (yet) or it does
+// not read.
+std::optional<Feedback> FetchFeedback(v1::History::Stub& history, const std::string& token,
+                                      std::int64_t session) {
+  grpc::ClientContext ctx;
+  Authorise(ctx, token, true);
+  v1::GetSessionRequest req;
+  req.set_session_id(session);
+  v1::FeedbackResponse resp;
+  if (!history.GetFeedback(&ctx, req, &resp).ok()) return std::nullopt;
+  Result<Feedback> feedback = FeedbackFromJson(resp.json());
+  if (!feedback.ok()) return std::nullopt;
+  return std::move(feedback).value();
+}
+
+// The milestones the stored feedback says the player did not hold (increasing, each a milestone
+// of the routine), which the take's frames do not say.
+std::vector<std::uint32_t> SkippedIn(const std::optional<Feedback>& feedback, std::size_t milestone_count) {
+  std::vector<std::uint32_t> out;
+  if (!feedback) return out;
+  for (const SegmentFeedback& s : feedback->segments) {
+    if (!s.skipped || s.index < 1 || s.index > milestone_count) continue;
+    if (out.empty() || s.index > out.back()) out.push_back(static_cast<std::uint32_t>(s.index));
+  }
+  return out;
+}
+
 // A stored session shown offline, with the history's progress.
 Result<std::unique_ptr<OfflineSession>> OpenStoredSession(v1::History::Stub& history, const std::string& token,
                                                           std::int64_t session, const std::string& routine_id,
@@ -133,8 +162,12 @@ Result<std::unique_ptr<OfflineSession>> OpenStoredSession(v1::History::Stub& his
   if (!routine.ok()) return routine.status().WithContext("session " + std::to_string(session));
   Result<Take> take = FetchTake(history, token, session, routine_id);
   if (!take.ok()) return take.status();
+  std::optional<Feedback> feedback = FetchFeedback(history, token, session);
+  take->info.skipped_milestones = SkippedIn(feedback, routine->milestones.size());
+  if (feedback && feedback->segments.size() != routine->milestones.size()) feedback.reset();
   Take expert = MakeExpertTake(*routine);
-  return OfflineSession::FromTakes(std::move(routine).value(), std::move(expert), std::move(take).value(), source);
+  return OfflineSession::FromTakes(std::move(routine).value(), std::move(expert), std::move(take).value(), source,
+                                   std::move(feedback));
 }
 
 // The player's history: one stored session shown offline at a time, the list to choose from and
@@ -322,36 +355,66 @@ class LiveSession final : public WatchSession {
       if (e.has_player()) SetPose(e.player(), live_.player);
       if (e.has_expert()) SetPose(e.expert(), live_.expert);
       if (e.has_gate()) SetGate(e.gate());
+      if (e.has_expert() && mode_ == Mode::kExpert && expert_cue_ <= live_.milestone_count &&
+          e.session_time_s() >= expert_cue_due_s_) {
+        CueExpert(expert_cue_, expert_cue_due_s_);
+      }
       changed_.notify_all();
     } else if (e.has_milestone()) {
       const v1::MilestoneEvent& m = e.milestone();
       const Milestone* ms = MilestoneOf(m.number());
-      std::string text;
-      if (m.kind() == v1::MilestoneEvent::KIND_REACHED && ms) {
-        text = ReachedPrompt(*ms);
+      if (m.kind() == v1::MilestoneEvent::KIND_REACHED && ms && mode_ == Mode::kExpert) {
+        // An expert playback stream marks the expert's arrival; the description was spoken as it
+        // set off (late now if that frame never came), and the next is due when this hold ends.
+        CueExpert(m.number(), m.session_time_s());
+        expert_cue_ = m.number() + 1;
+        expert_cue_due_s_ = std::isfinite(m.session_time_s()) ? m.session_time_s() + ms->hold_s : 0.0;
+      } else if (m.kind() == v1::MilestoneEvent::KIND_REACHED && ms) {
+        Say(m.session_time_s(), ReachedPrompt(*ms));
         SetMilestone(m.number());
         live_.waiting = true;
+        live_.hint.clear();
+      } else if (m.kind() == v1::MilestoneEvent::KIND_ASSIST && ms) {
+        live_.hint = HintFromProto(m.hint());
+        if (!live_.hint.empty()) Say(m.session_time_s(), AssistPrompt(live_.hint));
       } else if (m.kind() == v1::MilestoneEvent::KIND_COMPLETED && ms) {
-        text = CompletedPrompt(*ms);
+        Say(m.session_time_s(), m.skipped() ? SkippedPrompt() : CompletedPrompt(*ms));
+        if (m.skipped() && (live_.skipped.empty() || live_.skipped.back() < m.number())) {
+          live_.skipped.push_back(m.number());
+        }
         live_.completed = std::max(live_.completed, m.number());
         live_.waiting = false;
         live_.errors.reset();
         live_.worst.clear();
+        live_.hint.clear();
+        live_.tried_s = 0;
         SetMilestone(std::min(m.number() + 1, live_.milestone_count));
       } else if (m.kind() == v1::MilestoneEvent::KIND_FINISHED && routine_) {
-        text = FinishedPrompt(*routine_);
+        Say(m.session_time_s(), FinishedPrompt(*routine_));
         live_.finished = true;
-      }
-      if (!text.empty()) {
-        if (pending_.size() == kMaxPendingPrompts) pending_.erase(pending_.begin());
-        pending_.push_back({m.session_time_s(), text});
       }
     } else if (e.has_sensors()) {
       live_.sensors = SensorsFromProto(e.sensors());
     }
   }
 
-  // mu_ held (Handle's callers).
+  // mu_ held (Handle's callers), as for everything below.
+  void Say(double session_time_s, std::string text) {
+    if (pending_.size() == kMaxPendingPrompts) pending_.erase(pending_.begin());
+    pending_.push_back({session_time_s, std::move(text)});
+  }
+
+  // Expert playback: milestone k's description, once, and the banner names k from now on.
+  void CueExpert(std::uint32_t k, double session_time_s) {
+    const Milestone* m = MilestoneOf(k);
+    if (!m) return;
+    if (k > expert_cued_) {
+      Say(session_time_s, ReachedPrompt(*m));
+      expert_cued_ = k;
+    }
+    SetMilestone(k);
+  }
+
   void SetPose(const v1::PoseFrame& frame, std::optional<Pose>& into) {
     Result<Pose> pose = PoseFromProto(frame);
     if (!pose.ok()) {
@@ -360,19 +423,21 @@ class LiveSession final : public WatchSession {
     }
     into = *pose;
   }
-  void SetGate(const v1::GateState& gate) {
-    Result<std::array<SegmentError, kSegmentCount>> errors = ErrorsFromProto(gate);
-    if (!errors.ok()) {
-      status_ = "ignored a gate state: " + errors.status().message();
+  void SetGate(const v1::GateState& proto) {
+    Result<GateState> gate = GateStateFromProto(proto);
+    if (!gate.ok()) {
+      status_ = "ignored a gate state: " + gate.status().message();
       return;
     }
-    live_.errors = *errors;
-    live_.worst = WorstSegmentSentences(*errors, 3);
-    live_.held_s = std::isfinite(gate.held_s()) ? gate.held_s() : 0.0;
-    live_.hold_progress =
-        std::isfinite(gate.hold_progress()) ? std::clamp<double>(gate.hold_progress(), 0, 1) : 0.0;
+    SetMilestone(gate->milestone);  // first: it sets the milestone's own tolerance
+    live_.errors = gate->segments;
+    live_.worst = WorstSegmentSentences(gate->segments, 3);
+    live_.held_s = gate->held_s;
+    live_.hold_progress = gate->hold_progress;
+    live_.tried_s = gate->tried_s;
+    live_.hint = gate->hint;
+    if (gate->tolerance_deg > 0) live_.tolerance_deg = gate->tolerance_deg;
     live_.waiting = true;
-    SetMilestone(gate.milestone());
   }
   const Milestone* MilestoneOf(std::uint32_t k) const {
     if (!routine_ || k < 1 || k > routine_->milestones.size()) return nullptr;
@@ -386,6 +451,7 @@ class LiveSession final : public WatchSession {
     live_.milestone_title = m->title;
     live_.instruction = m->instruction;
     live_.tolerance_deg = m->gate.tolerance_deg;
+    live_.milestone_tolerance_deg = m->gate.tolerance_deg;
     live_.hold_s = m->gate.hold_s;
   }
 
@@ -405,6 +471,11 @@ class LiveSession final : public WatchSession {
   ViewState live_;
   std::string status_;
   std::vector<Prompt> pending_;
+  // Expert playback: the next milestone to cue and when (the take's start for the first), and the
+  // last one cued, so that a stream that starts over after a reconnect does not repeat them.
+  std::uint32_t expert_cue_ = 1;
+  double expert_cue_due_s_ = 0;
+  std::uint32_t expert_cued_ = 0;
   std::unique_ptr<OfflineSession> stored_;
   std::vector<ProgressPoint> progress_;
   std::thread worker_;  // last: starts after everything it uses

@@ -3,10 +3,12 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
 
+#include "emotion/correction.h"
 #include "ui/charts.h"
 #include "ui/imgui_layer.h"
 
@@ -21,6 +23,8 @@ constexpr ImU32 kPlayerCurve = IM_COL32(220, 120, 60, 255);
 constexpr ImU32 kExpertCurve = IM_COL32(70, 110, 200, 255);
 const ImVec4 kOffText = ImVec4(0.80f, 0.16f, 0.12f, 1.0f);
 const ImVec4 kCalmText = ImVec4(0.20f, 0.55f, 0.32f, 1.0f);
+const ImVec4 kHintText = ImVec4(0.10f, 0.35f, 0.75f, 1.0f);
+const ImVec4 kSkippedText = ImVec4(0.55f, 0.35f, 0.05f, 1.0f);
 
 constexpr ImGuiWindowFlags kFixed = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize |
                                     ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoSavedSettings;
@@ -83,7 +87,14 @@ void Timeline(const ViewState& view, UiState& ui, UiActions& actions, float widt
   ImGui::End();
 }
 
-// The coach's banner: the milestone's name in large friendly type and its instruction.
+// The milestone the expert just went on from without the player holding it, or 0.
+std::uint32_t JustSkipped(const ViewState& view) {
+  if (view.waiting || view.finished || view.skipped.empty()) return 0;
+  return view.skipped.back() == view.completed ? view.completed : 0;
+}
+
+// The coach's banner: the milestone's name in large friendly type and its instruction; in live
+// mode what to change once the player has tried a while, and the tolerance when it was widened.
 void MilestoneBanner(const ViewState& view, float width, float top) {
   if (view.milestone == 0 || view.milestone_title.empty()) return;
   // On the left, clear of the avatars in the middle.
@@ -97,6 +108,22 @@ void MilestoneBanner(const ViewState& view, float width, float top) {
   ImGui::TextUnformatted(view.milestone_title.c_str());
   PopTextSize();
   ImGui::TextUnformatted(view.instruction.c_str());
+  if (view.mode == Mode::kLive && view.waiting && !view.hint.empty()) {
+    ImGui::Spacing();
+    // Sentence case: the hint is a clause ("raise your left arm ...").
+    std::string hint = view.hint;
+    hint[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(hint[0])));
+    PushTextSize(TextSize::kScore);
+    ImGui::TextColored(kHintText, "%s", hint.c_str());
+    PopTextSize();
+  }
+  if (view.mode == Mode::kLive && view.waiting && view.tolerance_deg > view.milestone_tolerance_deg + 1e-6) {
+    ImGui::TextDisabled("Tolerance widened to %.0f degrees (from %.0f)", view.tolerance_deg,
+                        view.milestone_tolerance_deg);
+  }
+  if (view.mode == Mode::kLive) {
+    if (const std::uint32_t k = JustSkipped(view)) ImGui::TextDisabled("Pose %u skipped. Let's go on.", k);
+  }
   ImGui::PopTextWrapPos();
   ImGui::End();
 }
@@ -108,7 +135,12 @@ void LiveCues(const ViewState& view, float width, float top) {
   ImGui::Begin("Coach", nullptr, kFixed | ImGuiWindowFlags_AlwaysAutoResize);
   const float routine = view.milestone_count ? static_cast<float>(view.completed) / static_cast<float>(view.milestone_count) : 0.0f;
   char text[96];
-  std::snprintf(text, sizeof text, "%u of %u poses done", view.completed, view.milestone_count);
+  if (view.skipped.empty()) {
+    std::snprintf(text, sizeof text, "%u of %u poses done", view.completed, view.milestone_count);
+  } else {
+    std::snprintf(text, sizeof text, "%u of %u poses done (%zu skipped)", view.completed, view.milestone_count,
+                  view.skipped.size());
+  }
   ImGui::TextUnformatted("Routine");
   ImGui::ProgressBar(routine, ImVec2(-1, 0), text);
   if (view.finished) {
@@ -119,6 +151,8 @@ void LiveCues(const ViewState& view, float width, float top) {
     ImGui::PopStyleColor();
     std::snprintf(text, sizeof text, "hold %.1f / %.1f s", view.held_s, view.hold_s);
     ImGui::ProgressBar(static_cast<float>(view.hold_progress), ImVec2(-1, 0), text);
+  } else if (JustSkipped(view) != 0) {
+    ImGui::TextColored(kCalmText, "Skipped that one. Follow the guide");
   } else {
     ImGui::TextDisabled("Follow the guide");
   }
@@ -250,18 +284,20 @@ void Results(const ViewState& view, UiState& ui, UiActions& actions, float width
     ImGui::SameLine(0, 16);
     ImGui::BeginGroup();
     ImGui::TextUnformatted("Worst joints per milestone");
-    if (ImGui::BeginTable("worst", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_SizingStretchProp,
-                          ImVec2(col, 150))) {
+    if (ImGui::BeginTable("worst", 4, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_SizingStretchProp,
+                          ImVec2(col, 190))) {
       ImGui::TableSetupColumn("milestone", ImGuiTableColumnFlags_WidthStretch, 1.0f);
       ImGui::TableSetupColumn("score", ImGuiTableColumnFlags_WidthFixed, 44.0f);
-      ImGui::TableSetupColumn("worst joints", ImGuiTableColumnFlags_WidthStretch, 2.2f);
+      ImGui::TableSetupColumn("worst joints", ImGuiTableColumnFlags_WidthStretch, 1.4f);
+      ImGui::TableSetupColumn("what was off", ImGuiTableColumnFlags_WidthStretch, 1.4f);
       ImGui::TableHeadersRow();
       for (const SegmentFeedback& s : f.segments) {
         ImGui::TableNextRow();
         ImGui::TableNextColumn();
         std::string title = s.index >= 1 && s.index <= r.milestone_titles.size() ? r.milestone_titles[s.index - 1] : "";
         title = std::to_string(s.index) + " " + title.substr(0, title.find(" ("));  // without the Sanskrit
-        ImGui::TextUnformatted(title.c_str());
+        ImGui::TextWrapped("%s", title.c_str());
+        if (s.skipped) ImGui::TextColored(kSkippedText, "skipped");
         ImGui::TableNextColumn();
         ImGui::Text("%.0f", s.score);
         ImGui::TableNextColumn();
@@ -272,7 +308,10 @@ void Results(const ViewState& view, UiState& ui, UiActions& actions, float width
           std::snprintf(deg, sizeof deg, " %.0f deg", s.bones[Index(b)].geodesic_deg);
           worst += std::string(SegmentSpokenName(b)) + deg;
         }
-        ImGui::TextUnformatted(worst.c_str());
+        ImGui::TextWrapped("%s", worst.c_str());
+        ImGui::TableNextColumn();
+        if (s.deviations.empty()) ImGui::TextDisabled("-");
+        for (const JointDeviation& d : s.deviations) ImGui::TextWrapped("%s", DeviationText(d).c_str());
       }
       ImGui::EndTable();
     }

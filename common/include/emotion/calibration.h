@@ -1,14 +1,18 @@
 // From sensor orientations to segment orientations: mounting offsets, full reset and heading
 // reset. The composition is written down in docs/conventions.md §5:
 //
-//   q_segment[i] = q_heading * q_sensor[i] * q_alignment[i]
+//   q_segment[i] = q_drift[i] * q_heading * q_sensor[i] * q_alignment[i]
 //
 // q_sensor maps sensor coordinates to the sensor's own world (Z up, X magnetic north or wherever
 // the sensor's yaw started); q_alignment maps segment coordinates to sensor coordinates (the
 // mounting offset from the config, replaced by a full reset); q_heading is a rotation about world
-// Z that turns the sensors' world into ours, where the player faced +X at the last reset.
+// Z that turns the sensors' world into ours, where the player faced +X at the last reset;
+// q_drift[i] is a turn about world Z of one segment, the heading drift of its sensor as the
+// milestone holds measured it (docs/coach.md, "Drift"), identity after a full reset.
 // "Heading" is the twist about world Z (TwistHeadingDeg, emotion/quat.h), not the Euler yaw.
 #pragma once
+
+#include <array>
 
 #include "emotion/skeleton.h"
 
@@ -32,12 +36,19 @@ class BodyCalibration {
   // relative orientations are kept, also with the pelvis tilted past 90 degrees.
   void HeadingReset(const Pose& sensors);
 
+  // Adds turns about world Z, one per segment in canonical order (degrees), to the sensors' drift
+  // corrections: from now on segment i comes out turned by them too. Kept by a heading reset,
+  // cleared by a full reset (which measures every alignment afresh).
+  void CorrectDrift(const std::array<double, kSegmentCount>& turn_deg);
+
   const Quat& heading() const { return heading_; }
   const Pose& alignment() const { return alignment_; }
+  const Pose& drift() const { return drift_; }
 
  private:
   Quat heading_ = Identity();
   Pose alignment_;
+  Pose drift_ = IdentityPose();
 };
 
 }  // namespace emotion

@@ -1,6 +1,8 @@
 // Multivariate dynamic time warping of two runs of poses (docs/coach.md, "Alignment"): one
 // warping path for the whole body, local cost the weighted sum of per-body-segment geodesic
-// angles between heading-normalised global orientations, inside a Sakoe-Chiba band.
+// angles between global orientations, a's turned about world Z by the heading that best aligns
+// its pelvis with b's in that pair of frames (AligningHeadingDeg, docs/conventions.md §9), inside
+// a Sakoe-Chiba band.
 #pragma once
 
 #include <array>
@@ -18,7 +20,7 @@ namespace emotion {
 class OrientationSequence {
  public:
   OrientationSequence() = default;
-  // `poses` are the orientations to compare, typically HeadingNormalisedGlobal of each frame.
+  // `poses` are the global orientations to compare (pelvis first, canonical order).
   explicit OrientationSequence(const std::vector<Pose>& poses);
   // `frames` identity orientations, to be filled with Set().
   explicit OrientationSequence(std::size_t frames);
@@ -48,6 +50,13 @@ struct DtwOptions {
   // ranges' first and last frames; widened where needed so that a path always exists. 1 or more
   // allows every cell.
   double band_fraction = 0.25;
+  // At least this half-width in frames, whatever the fraction gives.
+  std::size_t min_half_width = 0;
+  // The last `end_hold_rows` frames of a are expected to hold b's last frame (a live player holds
+  // the pose while the expert waits at the gate): the band then also covers, with the same
+  // half-width, the line that runs from the first cells straight to b's last frame that many rows
+  // before a's end, and along b's last frame from there. 0: the straight line alone.
+  std::size_t end_hold_rows = 0;
   std::array<double, kSegmentCount> weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
   // Memory bound: the band is narrowed (never below what a path needs) so that it holds at most
   // this many cells, one byte each.
@@ -62,8 +71,9 @@ struct DtwPath {
 };
 
 // The local cost used by Align: sum over segments of weight * geodesic angle (radians) between
-// frame i of a and frame j of b, in float with an approximation of acos good to 1e-4 rad. For
-// alignment only; reported angles are recomputed in double (GeodesicAngleRad).
+// frame i of a, heading-aligned to frame j of b by their pelvises, and frame j of b, in float with
+// an approximation of acos good to 1e-4 rad. For alignment only; reported angles are recomputed
+// in double (GeodesicAngleRad).
 float LocalCost(const OrientationSequence& a, std::size_t i, const OrientationSequence& b,
                 std::size_t j, const std::array<float, kSegmentCount>& weights);
 
@@ -71,7 +81,7 @@ float LocalCost(const OrientationSequence& a, std::size_t i, const OrientationSe
 // rows), so that aligning many segments allocates and faults in memory once.
 struct DtwWorkspace {
   std::vector<std::uint8_t> steps;  // only Align reads and writes these
-  std::vector<float> cost;
+  std::vector<float> cost, turn_cos, turn_sin;
   std::vector<double> prev, cur;
 };
 

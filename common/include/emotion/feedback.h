@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "emotion/correction.h"
 #include "emotion/routine.h"
 
 namespace emotion {
@@ -16,6 +17,15 @@ struct FeedbackOptions {
   // the line joining both segments' ends; widened where needed so a path always exists, and
   // narrowed to at most 2^26 cells per segment (DtwOptions in dtw.h).
   double band_fraction = 0.25;
+  // The band's half-width is at least this long: a live player who leaves a pose before the
+  // expert does, or arrives late, is off the straight line by that much. In live takes the band
+  // also covers the line on which the player keeps the expert's clock and then holds the pose
+  // while the expert waits (wait_s).
+  double band_min_s = 2.0;
+  // Smoothness: the cut-off of the zero-phase low-pass filter applied to every orientation before
+  // its angular speed is taken (docs/coach.md, "Smoothness"); 0 takes the speed from frame to
+  // frame, unfiltered.
+  double speed_cutoff_hz = 3.0;
   std::array<double, kSegmentCount> weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
   // Seconds the expert waited at the gate for each milestone k (index k-1); empty if unknown.
   std::vector<double> wait_s;
@@ -24,6 +34,9 @@ struct FeedbackOptions {
   // so it includes this hold, which is no fault of the player's: the timing score leaves out
   // min(wait_s, gate_hold_s). Empty: nothing is left out.
   std::vector<double> gate_hold_s;
+  // The tolerance the gate had in effect when milestone k completed (index k-1), the policy's
+  // widening included; reported, not scored. Empty: not known.
+  std::vector<double> gate_tolerance_deg;
   std::size_t worst_bones = 3;  // how many body segments to name per segment
   // Longer takes are refused: memory is about 250 bytes a frame for each take (2.8 hours of a
   // 100 Hz take at the default).
@@ -53,7 +66,19 @@ struct SegmentFeedback {
   double score = 0;  // combined
   std::array<BoneFeedback, kSegmentCount> bones{};
   std::vector<Segment> worst_bones;  // worst first
+  // The player did not hold milestone k: the gate's policy let them go on (the take's
+  // skipped_milestones).
+  bool skipped = false;
+  double gate_tolerance_deg = 0;  // options.gate_tolerance_deg[k-1]; NaN when not known
+  // The weighed joints off by at least kDeviationDeg as the player reached milestone k, averaged
+  // over the player's hold at the gate (a live take: options.wait_s and gate_hold_s) or else
+  // along the warping path over the expert's last half second of the segment; largest first, at
+  // most three: what the report says in words ("left arm 12 degrees low").
+  std::vector<JointDeviation> deviations;
 };
+
+// The least deviation of a joint angle named in SegmentFeedback::deviations.
+inline constexpr double kDeviationDeg = 5.0;
 
 struct Feedback {
   struct {

@@ -1,22 +1,33 @@
-// The milestone gate: is the player holding milestone pose k? (docs/coach.md)
+// The milestone gate: is the player holding milestone pose k? And when they cannot, what then
+// (docs/coach.md, "The milestone gate" and "When a pose does not come").
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <string>
 
 #include "emotion/routine.h"
 
 namespace emotion {
 
-// Global pose with the pelvis's heading removed from every segment, so that the direction the
-// player faces does not matter: q_i' = Rz(-psi) q_i with psi = TwistHeadingDeg(pelvis global), the
-// heading of docs/conventions.md §5 (emotion/quat.h).
+// The player's global pose turned about world Z by the rotation that best aligns the player's
+// pelvis with the target's (AligningHeadingDeg, docs/conventions.md §9), so that the direction the
+// player faces does not count, and a lean or tilt of the pelvis, in any pose, is never taken for a
+// turn. `target_global` is only read for its pelvis.
+Pose HeadingAlignedGlobal(const Pose& player_global, const Pose& target_global);
+
+// The geodesic angle of every segment between the heading-aligned player and the target, both
+// given as relative orientations.
+std::array<double, kSegmentCount> PoseErrorsDeg(const Pose& player_relative, const Pose& target_relative);
+
+// The pose with the twist heading of its pelvis removed (conventions §5): a fixed frame for
+// showing or storing a pose, not for comparing two (use HeadingAlignedGlobal).
 Pose HeadingNormalisedGlobal(const Pose& relative);
 
 struct SegmentError {
-  double error_deg = 0;  // geodesic angle to the target, heading-normalised global orientations
+  double error_deg = 0;  // geodesic angle to the target, heading-aligned global orientations
   bool weighed = true;   // false when the milestone's weight for this segment is 0
-  bool within = true;    // error_deg <= tolerance (always true when not weighed)
+  bool within = true;    // error_deg <= the tolerance in effect (always true when not weighed)
 };
 
 struct GateState {
@@ -25,13 +36,23 @@ struct GateState {
   bool all_within = false;   // every weighed segment within tolerance now
   double held_s = 0;         // how long all_within has held without a break
   double hold_progress = 0;  // held_s / hold time, clamped to [0, 1]
-  bool complete = false;     // held for the whole hold time
+  bool complete = false;     // held for the whole hold time, or skipped
+  // The policy (GateConfig): how long the player has been trying, the tolerance in effect (the
+  // milestone's, widened), and what to change once they have tried for assist_after_s.
+  double tried_s = 0;
+  double tolerance_deg = 0;
+  std::string hint;       // "raise your left arm about 20 degrees"; empty before assist_after_s
+  bool hint_due = false;  // a new hint is due to be spoken on this update
+  bool skipped = false;   // complete because the player has tried for skip_after_s
 };
 
 // Tracks one milestone. Update() takes monotonically non-decreasing times (an earlier time is
 // treated as the latest one seen); the hold starts at the first update that is within tolerance
 // and breaks at the first that is not, and the next update within tolerance starts it again from
-// zero. A non-finite player orientation counts as out of tolerance.
+// zero. A non-finite player orientation counts as out of tolerance. The first update starts the
+// clock of the policy: after assist_after_s a hint is due (and again every assist_after_s while
+// the pose does not come), the tolerance widens by widen_step_deg at each of those up to
+// widen_max_deg, and after skip_after_s the gate completes with `skipped`.
 class MilestoneGate {
  public:
   MilestoneGate(std::uint32_t milestone, const Pose& target_relative, const GateConfig& config);
@@ -40,12 +61,15 @@ class MilestoneGate {
 
  private:
   std::uint32_t milestone_;
-  Pose target_normalised_;
+  Pose target_relative_;
+  Pose target_global_;
   GateConfig config_;
   bool holding_ = false;
   double hold_start_s_ = 0;
+  double first_time_s_ = 0;
   double last_time_s_ = 0;
   bool updated_ = false;
+  std::uint32_t hints_given_ = 0;
 };
 
 }  // namespace emotion

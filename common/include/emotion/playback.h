@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "emotion/gate.h"
@@ -11,11 +12,16 @@
 namespace emotion {
 
 struct CoachEvent {
-  enum class Kind { kMilestoneReached, kMilestoneCompleted, kFinished };
+  // kAssist: the player has tried for a while (GateConfig::assist_after_s); `hint` says what to
+  // change, to be shown and spoken.
+  enum class Kind { kMilestoneReached, kMilestoneCompleted, kFinished, kAssist };
   Kind kind;
   std::uint32_t milestone = 0;  // 0 for kFinished
   double time_s = 0;            // session time (the caller's clock) of the event
   double waited_s = 0;          // kMilestoneCompleted: how long the expert waited for the player
+  bool skipped = false;         // kMilestoneCompleted: not held; the policy let the player go on
+  double hold_start_s = 0;      // kMilestoneCompleted, held: when the hold that completed began
+  std::string hint;             // kAssist
 };
 
 struct PlaybackStep {
@@ -37,7 +43,8 @@ std::size_t FrameAtTime(const Take& take, double time_s);
 // time at which the expert got there) and a MilestoneGate for that milestone (the expert
 // frame's pose as target, the routine milestone's GateConfig) is fed the player's pose on every
 // call. When the gate completes, kMilestoneCompleted carries the time waited since the expert
-// stopped, and the clock runs again from that call on. After the last milestone the expert plays
+// stopped (or `skipped` when the gate's policy let the player go on), and the clock runs again
+// from that call on. A gate update with a hint due adds kAssist. After the last milestone the expert plays
 // to its last frame, then kFinished. A step's elapsed time spent reaching a milestone is not
 // carried past it: the rest of the step is waiting.
 class GatedPlayback {

@@ -63,6 +63,14 @@ double AngleDifferenceDeg(double a, double b);
 // is TwistHeadingDeg(q) + a (wrapped) for every q.
 double TwistHeadingDeg(const Quat& q);
 
+// The rotation about world Z that best aligns `from` with `to` (docs/conventions.md §9): the psi
+// in (-180, 180] that minimises the geodesic angle between Rz(psi) * from and to, in closed form,
+// psi = 2 atan2(<k from, to>, <from, to>) with k = (0, 0, 0, 1). Unlike the difference of the two
+// twist headings it is well conditioned in every tilt, and a difference that is a rotation about a
+// horizontal axis gives 0. AligningHeadingDeg(q, Rz(a) * q) is a. When no turn about Z brings
+// the two closer than any other (the dot products are both 0), 0.
+double AligningHeadingDeg(const Quat& from, const Quat& to);
+
 // Spherical linear interpolation along the shorter arc, t in [0, 1].
 Quat Slerp(const Quat& a, const Quat& b, double t);
 

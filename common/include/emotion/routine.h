@@ -11,11 +11,20 @@
 
 namespace emotion {
 
-// How strictly the gate compares a milestone pose (issue: the coach).
+// How strictly the gate compares a milestone pose, and what it does when the pose does not come
+// (docs/coach.md, "When a pose does not come"). The defaults are the sun salutation's.
 struct GateConfig {
   double tolerance_deg = 15.0;  // per weighed segment, geodesic angle
   double hold_s = 1.0;          // how long the player must stay within tolerance
   std::array<double, kSegmentCount> weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1};  // 0: not weighed
+  // After trying this long, the player is told what to change, and again every as long (0: never).
+  double assist_after_s = 8.0;
+  // At each of those moments the tolerance widens by this much (0: never), up to widen_max_deg.
+  double widen_step_deg = 5.0;
+  double widen_max_deg = 25.0;
+  // After trying this long, the player goes on and the milestone is recorded as skipped (0: the
+  // expert waits for ever).
+  double skip_after_s = 40.0;
 };
 
 struct Milestone {

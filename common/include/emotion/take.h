@@ -22,6 +22,9 @@ struct TakeInfo {
   std::string player;       // who performed it ("expert" for an expert take)
   std::string recorded_at;  // ISO 8601 UTC, e.g. "2026-12-13T10:00:00Z"
   std::string source;       // what produced it: "routine:sun-salutation", "xsens", "sim", ...
+  // Milestones the player did not hold: the gate's policy let them go on (docs/coach.md). Their
+  // markers are in the frames as for any other; increasing, each in 1..kMaxMilestones.
+  std::vector<std::uint32_t> skipped_milestones;
 };
 
 struct Take {
@@ -43,7 +46,7 @@ inline constexpr double kMaxFrameTimeS = 1e6;
 // The message names the segment: "segment forearm_l: quaternion norm 0.9 is not unit".
 Status ValidateFrame(Frame& frame, double previous_time_s);
 
-// Checks the metadata strings and rate.
+// Checks the metadata strings, the rate and the skipped milestones.
 Status ValidateInfo(const TakeInfo& info);
 
 // The frame index of each milestone marker, in frame order. Fails when markers are not

@@ -16,7 +16,9 @@
 namespace emotion {
 
 // Format constants (docs/take-format.md).
-inline constexpr std::uint16_t kTakeFileVersion = 1;
+// Version 2 adds the skipped milestones to the header; a take without any is written as version
+// 1, which every earlier reader reads (docs/take-format.md).
+inline constexpr std::uint16_t kTakeFileVersion = 2;
 inline constexpr std::size_t kMaxFramesPerBlock = 10000;
 
 // CRC-32 with the IEEE 802.3 polynomial (reflected 0xEDB88320, initial and final value

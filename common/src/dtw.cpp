@@ -27,7 +27,7 @@ constexpr std::size_t kBlock = 4;  // rows of local costs computed together
 // The heading alignment of four rows (four frames of a) against a run of b, by the pelvis: for
 // each cell, cos and sin of half the turn about world Z that best aligns a's pelvis with b's
 // (AligningHeadingDeg in closed form: they are <a, b> and <k a, b> over their norm), and the
-// pelvis's own cost, which is that norm's angle. Reading b once for four rows: the loop is bound by
+// pelvis's own cost, which is that norm's angle: the first cost written to `out`. Reading b once for four rows: the loop is bound by
 // loads, not arithmetic. Compiled twice, for AVX2 and for plain x86-64, the loader picking the one
 // this processor runs (GCC function multi-versioning); elsewhere just once.
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
@@ -51,7 +51,7 @@ void PelvisAlignment4(float* __restrict out, float* __restrict turn_cos, float* 
       // Without any turn that aligns better than another (both dot products 0): no turn.
       c[j] = squared > 1e-24f ? dot * inv : 1.0f;
       sn[j] = kdot * inv;
-      o[j] += weight * HalfAngle(squared * inv);
+      o[j] = weight * HalfAngle(squared * inv);
     }
   }
 }
@@ -236,7 +236,6 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
       block_lo = band.lo;
       block_stride = bands[block_end - 1].hi - block_lo + 1;
       const std::size_t rows = block_end - i;
-      std::fill(cost.begin(), cost.begin() + static_cast<std::ptrdiff_t>(kBlock * block_stride), 0.0f);
       auto rows_of = [&](std::size_t s, float* out) {
         for (std::size_t r = 0; r < kBlock; ++r) {
           const std::size_t frame = ra.begin + i + std::min(r, rows - 1);

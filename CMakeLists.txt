@@ -17,6 +17,20 @@ option(EMOTION_BUILD_AGENT "Build emotion-agent" ON)
 option(EMOTION_BUILD_CLIENT "Build emotion-client (needs OpenGL, GLFW, Dear ImGui)" ON)
 option(EMOTION_FUZZ "Build the libFuzzer targets for the parsers of untrusted bytes (clang only)" OFF)
 
+# Sanitized trees for CI (.ci/run, docs/development.md): every target
+# built with these clang sanitizers, e.g. -DEMOTION_SANITIZE=address,undefined or =thread.
+set(EMOTION_SANITIZE "" CACHE STRING "Sanitizers for every target (clang), e.g. address,undefined")
+if(EMOTION_SANITIZE)
+  add_compile_options(-fsanitize=${EMOTION_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${EMOTION_SANITIZE})
+endif()
+if(EMOTION_FUZZ)
+  # Coverage in every library a fuzzer links, not only in its own file, so libFuzzer sees the
+  # parsers' branches. Programs other than the fuzzers run unchanged, only a little slower.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
@@ -25,6 +39,11 @@ endif()
 # Warnings for our own targets only; third-party headers come in as SYSTEM.
 add_library(emotion_warnings INTERFACE)
 target_compile_options(emotion_warnings INTERFACE -Wall -Wextra -Wpedantic)
+# clang proves the locking the ABSL_GUARDED_BY annotations state (emotion/mutex.h); the CI's clang
+# build (.ci/run) fails on any breach.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  target_compile_options(emotion_warnings INTERFACE -Wthread-safety -Werror=thread-safety)
+endif()
 
 find_package(glm CONFIG REQUIRED)
 

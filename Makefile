@@ -3,10 +3,26 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: deps configure build demo test clean
+# The four programs the demo runs; `make demo` builds only these, `make test` builds the rest.
+DEMO_TARGETS = emotion-server emotion-agent emotion-client emotionctl
+
+# CI's further runs (.ci/run; docs/development.md): the tests again
+# under AddressSanitizer and UBSan (with clang's lock analysis and the fuzzers in the same tree),
+# and the concurrency tests under ThreadSanitizer.
+ASAN_BUILD ?= build-asan
+TSAN_BUILD ?= build-tsan
+FUZZ_SECONDS ?= 30
+CLANG = -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DEMOTION_BUILD_TESTS=ON
+TSAN_TARGETS = server_tests agent_server_tests client_remote_tests
+TSAN_TESTS = $(shell cat tests/sanitizers/tsan-tests.txt | grep -v '^\#' | paste -sd'|')
+
+.PHONY: deps deps-ci configure build demo-build demo test asan tsan fuzz clean
 
 deps:
 	@deploy/install-deps.sh
+
+deps-ci:
+	@deploy/install-deps.sh --ci
 
 configure: deps
 	@cmake -S . -B $(BUILD) -G Ninja -DEMOTION_BUILD_TESTS=ON $(CMAKE_FLAGS) >/dev/null
@@ -14,11 +30,31 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
 
-demo: build
+demo-build: configure
+	@cmake --build $(BUILD) -j $(JOBS) --target $(DEMO_TARGETS)
+
+demo: demo-build
 	@deploy/demo.sh $(BUILD)
 
 test: build
 	@cd $(BUILD) && ctest -j $(JOBS) --output-on-failure --timeout 600
 
+asan: deps-ci
+	@cmake -S . -B $(ASAN_BUILD) $(CLANG) -DEMOTION_SANITIZE=address,undefined -DEMOTION_FUZZ=ON >/dev/null
+	@cmake --build $(ASAN_BUILD) -j $(JOBS)
+	@cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest -j $(JOBS) --output-on-failure --timeout 900
+
+fuzz: asan
+	@tests/fuzz/run.sh $(ASAN_BUILD) $(FUZZ_SECONDS)
+
+tsan: deps-ci
+	@cmake -S . -B $(TSAN_BUILD) $(CLANG) -DEMOTION_SANITIZE=thread >/dev/null
+	@cmake --build $(TSAN_BUILD) -j $(JOBS) --target $(TSAN_TARGETS)
+	@cd $(TSAN_BUILD) && TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$(CURDIR)/tests/sanitizers/tsan.supp \
+	  ctest -j $(JOBS) --output-on-failure --timeout 900 -R '$(TSAN_TESTS)'
+
 clean:
-	rm -rf $(BUILD)
+	rm -rf $(BUILD) $(ASAN_BUILD) $(TSAN_BUILD)

@@ -22,6 +22,7 @@ add_library(emotion_agent_lib STATIC
   agent.cpp
   usb_devices.cpp
   map_command.cpp
+  devices_command.cpp
 )
 target_include_directories(emotion_agent_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(emotion_agent_lib
@@ -29,7 +30,7 @@ target_link_libraries(emotion_agent_lib
   PRIVATE emotion_proto Boost::boost PkgConfig::LIBUSB Threads::Threads emotion_warnings)
 
 add_executable(emotion-agent main.cpp)
-target_link_libraries(emotion-agent PRIVATE emotion_agent_lib emotion_warnings)
+target_link_libraries(emotion-agent PRIVATE emotion_agent_lib emotion_proto emotion_warnings)
 
 if(EMOTION_FUZZ)
   add_subdirectory(fuzz)

@@ -35,18 +35,18 @@ Agent::Agent(AgentOptions options, std::unique_ptr<Source> source, SensorMap map
     callbacks.calibration = [this](const CalibrationCommand& c) { Calibrate(c); };
     callbacks.notice = [this](const std::string& text) { Say(text); };
     callbacks.attached = [this](double server_last_time_s) {
-      std::lock_guard lock(mu_);
+      MutexLock lock(mu_);
       if (!std::isfinite(server_last_time_s) || server_last_time_s <= take_clock_.last_s()) return;
       // The server holds later frames than the spool (the spool was replaced): continue after them.
       take_clock_.Continue(server_last_time_s);
     };
     callbacks.drift = [this](const std::array<double, kSegmentCount>& turn) {
-      std::lock_guard lock(mu_);
+      MutexLock lock(mu_);
       assembler_.CorrectDrift(turn);
       ++drift_corrections_;
     };
     callbacks.sensors = [this] {
-      std::lock_guard lock(mu_);
+      MutexLock lock(mu_);
       return last_report_;
     };
     uploader_ = std::make_unique<Uploader>(*options_.upload, *spool_, std::move(callbacks));
@@ -61,7 +61,7 @@ void Agent::Say(const std::string& text) {
 
 Status Agent::Start() {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     take_clock_.Start(Clock::now());
     stop_ = false;
   }
@@ -75,10 +75,10 @@ void Agent::Stop() {
   source_->Stop();
   if (uploader_) uploader_->Stop();
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     stop_ = true;
   }
-  timer_cv_.notify_all();
+  timer_cv_.NotifyAll();
   if (timer_.joinable()) timer_.join();
 }
 
@@ -100,7 +100,7 @@ bool Agent::Drain(std::chrono::milliseconds timeout) {
 void Agent::OnSamples(std::span<const SensorSample> samples, bool complete) {
   std::vector<std::string> notices;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     std::optional<AssembledFrame> assembled = assembler_.Add(samples, complete, notices);
     if (assembled) {
       Frame frame;
@@ -118,12 +118,12 @@ void Agent::OnSamples(std::span<const SensorSample> samples, bool complete) {
 }
 
 void Agent::OnDropped(const std::string& sensor, const std::string&) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   assembler_.Dropped(sensor);
 }
 
 void Agent::OnHealth(const SensorHealth& health) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   assembler_.Health(health);
 }
 
@@ -131,7 +131,7 @@ void Agent::OnNotice(const std::string& text) { Say(text); }
 
 void Agent::Calibrate(const CalibrationCommand& command) {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     calibration_ = command;
     calibration_due_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(command.countdown_s));
   }
@@ -143,17 +143,17 @@ void Agent::Calibrate(const CalibrationCommand& command) {
                 command.countdown_s,
                 command.heading_only ? "face forward" : "stand upright, arms out level, looking ahead");
   Say(text);
-  timer_cv_.notify_all();
+  timer_cv_.NotifyAll();
 }
 
 void Agent::TimerLoop() {
   auto next_report = Clock::now() + std::chrono::seconds(1);
   int last_countdown_said = -1;
-  std::unique_lock lock(mu_);
+  MutexLock lock(mu_);
   while (!stop_) {
     auto wake = std::min(next_report, Clock::now() + std::chrono::milliseconds(100));
     if (calibration_) wake = std::min(wake, calibration_due_);
-    timer_cv_.wait_until(lock, wake, [this] { return stop_; });
+    timer_cv_.WaitUntil(lock, wake, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stop_; });
     if (stop_) break;
     const auto now = Clock::now();
     std::vector<std::string> notices;
@@ -177,10 +177,10 @@ void Agent::TimerLoop() {
       last_report_ = assembler_.Report(now, notices);
       line = "1";  // compose outside the lock
     }
-    lock.unlock();
+    lock.Unlock();
     for (const std::string& n : notices) Say(n);
     if (!line.empty() && options_.status_line) options_.status_line(StatusLine());
-    lock.lock();
+    lock.Lock();
   }
 }
 
@@ -188,7 +188,7 @@ std::string Agent::StatusLine() {
   std::vector<SensorReport> report;
   std::uint64_t dropped;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     report = last_report_;
     dropped = assembler_.dropped_total();
   }
@@ -224,22 +224,22 @@ std::string Agent::StatusLine() {
 }
 
 std::uint64_t Agent::frames_recorded() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return frames_;
 }
 
 std::uint64_t Agent::drift_corrections() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return drift_corrections_;
 }
 
 Pose Agent::drift() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return assembler_.calibration().drift();
 }
 
 std::uint64_t Agent::calibrations_done() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return calibrations_;
 }
 

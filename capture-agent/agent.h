@@ -3,14 +3,13 @@
 // the server is reachable; calibration runs with a countdown on request (keyboard or server).
 #pragma once
 
-#include <condition_variable>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
 
+#include "emotion/mutex.h"
 #include "pose_assembler.h"
 #include "sensor_map.h"
 #include "sensor_time.h"
@@ -73,19 +72,19 @@ class Agent final : public SampleSink {
   std::unique_ptr<Spool> spool_;
   std::unique_ptr<Uploader> uploader_;
 
-  std::mutex mu_;  // guards everything below
-  PoseAssembler assembler_;
-  TakeClock take_clock_;  // continues the spool's time, and the server's
-  std::uint64_t frames_ = 0;
-  std::uint64_t spool_errors_ = 0;
-  std::vector<SensorReport> last_report_;
-  std::optional<CalibrationCommand> calibration_;
-  SteadyTime calibration_due_{};
-  std::uint64_t calibrations_ = 0;
-  std::uint64_t drift_corrections_ = 0;
+  Mutex mu_;
+  PoseAssembler assembler_ ABSL_GUARDED_BY(mu_);
+  TakeClock take_clock_ ABSL_GUARDED_BY(mu_);  // continues the spool's time, and the server's
+  std::uint64_t frames_ ABSL_GUARDED_BY(mu_) = 0;
+  std::uint64_t spool_errors_ ABSL_GUARDED_BY(mu_) = 0;
+  std::vector<SensorReport> last_report_ ABSL_GUARDED_BY(mu_);
+  std::optional<CalibrationCommand> calibration_ ABSL_GUARDED_BY(mu_);
+  SteadyTime calibration_due_ ABSL_GUARDED_BY(mu_){};
+  std::uint64_t calibrations_ ABSL_GUARDED_BY(mu_) = 0;
+  std::uint64_t drift_corrections_ ABSL_GUARDED_BY(mu_) = 0;
 
-  std::condition_variable timer_cv_;
-  bool stop_ = false;
+  CondVar timer_cv_;
+  bool stop_ ABSL_GUARDED_BY(mu_) = false;
   std::thread timer_;
 };
 

@@ -9,15 +9,15 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <iterator>
-#include <mutex>
 #include <string>
 #include <vector>
 
 #include "agent.h"
+#include "devices_command.h"
+#include "emotion/mutex.h"
 #include "emotion/token_file.h"
+#include "emotion/v1/client_channel.h"
 #include "map_command.h"
 #include "options.h"
 #include "source_spec.h"
@@ -31,7 +31,7 @@ using namespace emotion::agent;
 constexpr const char* kUsage =
     "usage: emotion-agent --source SPEC [--server HOST:PORT] [--ca FILE] [--config MAPFILE]\n"
     "                     [--token-file F] [--spool FILE] [--speed X] [--countdown S]\n"
-    "       emotion-agent devices [--watch]\n"
+    "       emotion-agent devices [--watch] | devices --source SPEC [--listen-s S]\n"
     "       emotion-agent map --source SPEC --config MAPFILE [--move-s S]\n"
     "SPEC: xsens:/dev/ttyUSB0[?baud=115200]  slimevr[:6969]  sim[:options]  replay:FILE\n"
     "Keys while running (when standard input is a terminal): f full reset, h heading reset,\n"
@@ -64,7 +64,27 @@ std::string Hostname() {
 }
 
 int Devices(const std::vector<std::string>& args) {
-  const bool watch = !args.empty() && args[0] == "--watch";
+  bool watch = false;
+  std::string source;
+  double listen_s = 5;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--watch") {
+      watch = true;
+    } else if (args[i] == "--source" && i + 1 < args.size()) {
+      source = args[++i];
+    } else if (args[i] == "--listen-s" && i + 1 < args.size()) {
+      Result<double> s = ParseDoubleOption("--listen-s", args[++i]);
+      if (!s.ok() || *s < 0.5 || *s > 60) return Usage("--listen-s needs seconds from 0.5 to 60");
+      listen_s = *s;
+    } else {
+      return Usage("devices: unknown argument '" + args[i] + "'");
+    }
+  }
+  if (!source.empty()) {
+    if (watch) return Usage("devices: --watch lists USB hardware; it does not go with --source");
+    Status s = ListSourceDevices(source, std::chrono::milliseconds(static_cast<long>(listen_s * 1000)), std::cout);
+    return s.ok() ? 0 : Fail(s.message());
+  }
   Result<std::vector<UsbDevice>> devices = ListXsensDevices();
   if (!devices.ok()) return Fail(devices.status().message());
   auto print = [](const UsbDevice& d, const char* prefix) {
@@ -164,19 +184,19 @@ int main(int argc, char** argv) {
     map = std::move(*loaded);
   }
 
-  std::mutex print_mu;
+  Mutex print_mu;
   const bool tty = isatty(STDERR_FILENO);
   AgentOptions options;
   options.spool_path = spool_path.empty() ? DefaultSpoolPath() : spool_path;
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(options.spool_path).parent_path(), ec);
   options.notice = [&](const std::string& text) {
-    std::lock_guard lock(print_mu);
+    MutexLock lock(print_mu);
     std::fprintf(stderr, tty ? "\r\033[K%s\n" : "%s\n", text.c_str());
   };
   if (tty) {
     options.status_line = [&](const std::string& line) {
-      std::lock_guard lock(print_mu);
+      MutexLock lock(print_mu);
       std::fprintf(stderr, "\r\033[K%s", line.c_str());
     };
   }
@@ -192,14 +212,9 @@ int main(int argc, char** argv) {
     up.token_file = login_path;  // a refused log-in waits for the next `emotionctl login`
     up.agent_id = Hostname();
     if (!ca_file.empty()) {
-      // A CA certificate is a few KiB; anything much larger is not one.
-      std::ifstream in(ca_file, std::ios::binary);
-      std::string pem((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      if (!in.good() && !in.eof()) return Fail("cannot read --ca " + ca_file);
-      if (pem.empty() || pem.size() > (1 << 20)) {
-        return Fail("--ca " + ca_file + " is not a PEM certificate file (empty, missing or over 1 MiB)");
-      }
-      up.ca_pem = std::move(pem);
+      auto pem = v1::ReadCaFile(ca_file);
+      if (!pem.ok()) return Fail("--ca: " + pem.status().message());
+      up.ca_pem = std::move(*pem);
     }
     options.upload = up;
     options.player = "";

@@ -1,9 +1,10 @@
 #include "map_command.h"
 
 #include <istream>
-#include <mutex>
 #include <ostream>
 #include <thread>
+
+#include "emotion/mutex.h"
 
 namespace emotion::agent {
 
@@ -42,13 +43,13 @@ namespace {
 class MeterSink : public SampleSink {
  public:
   void OnSamples(std::span<const SensorSample> samples, bool) override {
-    std::lock_guard lock(mu);
+    MutexLock lock(mu);
     for (const SensorSample& s : samples) meter.Add(s);
   }
   void OnDropped(const std::string&, const std::string&) override {}
   void OnHealth(const SensorHealth&) override {}
   void OnNotice(const std::string&) override {}
-  std::mutex mu;
+  Mutex mu;
   MotionMeter meter;
 };
 
@@ -72,14 +73,14 @@ Status RunMapDialogue(Source& source, const std::string& map_path, double move_s
       }
       if (answer == "s") break;
       {
-        std::lock_guard lock(sink.mu);
+        MutexLock lock(sink.mu);
         sink.meter.Reset();
       }
       // The player moves now; this is the time they are given, not a wait for a result.
       std::this_thread::sleep_for(std::chrono::duration<double>(move_s));
       std::optional<std::string> found;
       {
-        std::lock_guard lock(sink.mu);
+        MutexLock lock(sink.mu);
         found = sink.meter.MostMoved(taken, kMinMappingMotionDeg);
       }
       if (found) {

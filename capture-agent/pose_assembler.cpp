@@ -79,6 +79,8 @@ void PoseAssembler::Health(const SensorHealth& health) {
     if (p.sensor == health.sensor) {
       p.battery = health.battery;
       p.signal_dbm = health.signal_dbm;
+      p.latency_ms = health.latency_ms;
+      p.packet_loss = health.packet_loss;
     }
   }
 }
@@ -95,6 +97,8 @@ std::vector<SensorReport> PoseAssembler::Report(SteadyTime now, std::vector<std:
     r.rate_hz = elapsed > 0 ? static_cast<float>(static_cast<double>(p.count) / elapsed) : 0.f;
     r.battery = p.battery;
     r.signal_dbm = p.signal_dbm;
+    r.latency_ms = p.latency_ms;
+    r.packet_loss = p.packet_loss;
     r.dropped = p.dropped;
     r.silent = !p.seen || std::chrono::duration<double>(now - p.last).count() > silence_s_;
     if (r.silent && p.seen && !p.reported_silent) {

@@ -29,6 +29,8 @@ struct SensorReport {
   float rate_hz = 0;    // samples per second since the previous report
   float battery = -1;
   int signal_dbm = 0;
+  float latency_ms = 0;   // SensorHealth
+  float packet_loss = 0;  // SensorHealth
   std::uint64_t dropped = 0;  // since the start
   bool silent = true;         // nothing for `silence_s`, or never
 };
@@ -71,6 +73,8 @@ class PoseAssembler {
     std::uint64_t dropped = 0;
     float battery = -1;
     int signal_dbm = 0;
+    float latency_ms = 0;
+    float packet_loss = 0;
   };
   SensorMap map_;
   double silence_s_;

@@ -23,7 +23,7 @@ ReplaySource::~ReplaySource() { Stop(); }
 Status ReplaySource::Start(SampleSink& sink) {
   Stop();
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     stop_ = false;
   }
   thread_ = std::thread([this, &sink] {
@@ -34,8 +34,8 @@ Status ReplaySource::Start(SampleSink& sink) {
       const auto due = begin + std::chrono::duration_cast<Clock::duration>(
                                    std::chrono::duration<double>((frame.time_s - t0) / speed_));
       {
-        std::unique_lock lock(mu_);
-        if (cv_.wait_until(lock, due, [this] { return stop_; })) return;
+        MutexLock lock(mu_);
+        if (cv_.WaitUntil(lock, due, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stop_; })) return;
       }
       const Pose global = ToGlobal(frame.pose);
       std::array<SensorSample, kSegmentCount> samples;
@@ -55,10 +55,10 @@ Status ReplaySource::Start(SampleSink& sink) {
 
 void ReplaySource::Stop() {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     stop_ = true;
   }
-  cv_.notify_all();
+  cv_.NotifyAll();
   if (thread_.joinable()) thread_.join();
 }
 

@@ -4,11 +4,10 @@
 // source time is its frame's time in the take.
 #pragma once
 
-#include <condition_variable>
-#include <mutex>
 #include <string>
 #include <thread>
 
+#include "emotion/mutex.h"
 #include "emotion/take.h"
 #include "source.h"
 
@@ -33,9 +32,9 @@ class ReplaySource final : public Source {
   Take take_;
   double speed_;
   std::thread thread_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  bool stop_ = false;
+  Mutex mu_;
+  CondVar cv_;
+  bool stop_ ABSL_GUARDED_BY(mu_) = false;
 };
 
 }  // namespace emotion::agent

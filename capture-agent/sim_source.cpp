@@ -198,7 +198,7 @@ void SimSource::HeadFor(std::uint32_t milestone, double delay_s) {
 }
 
 void SimSource::OnCoachEvent(const CoachEvent& event) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   switch (event.kind) {
     case CoachEvent::Kind::kMilestoneReached:
       // The expert is there and waits. A player already on the way goes on; one who was not
@@ -229,7 +229,7 @@ void SimSource::OnCoachEvent(const CoachEvent& event) {
 }
 
 Pose SimSource::Tick(double t) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   now_t_ = t;
   while (auto_next_ < auto_reach_t_.size() && t >= auto_reach_t_[auto_next_] - routine_.milestones[auto_next_].move_s) {
     // Autonomous: start moving when the expert does, as a player copying a video would.
@@ -274,14 +274,14 @@ Pose SimSource::Tick(double t) {
 }
 
 Pose SimSource::body_pose() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return body_;
 }
 
 Status SimSource::Start(SampleSink& sink) {
   Stop();
   {
-    std::lock_guard lock(stop_mu_);
+    MutexLock lock(stop_mu_);
     stop_ = false;
   }
   thread_ = std::thread([this, &sink] {
@@ -291,8 +291,8 @@ Status SimSource::Start(SampleSink& sink) {
     for (std::uint64_t k = 0;; ++k) {
       const auto due = begin + std::chrono::duration_cast<Clock::duration>(period * static_cast<double>(k));
       {
-        std::unique_lock lock(stop_mu_);
-        if (stop_cv_.wait_until(lock, due, [this] { return stop_; })) return;
+        MutexLock lock(stop_mu_);
+        if (stop_cv_.WaitUntil(lock, due, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(stop_mu_) { return stop_; })) return;
       }
       const double t = static_cast<double>(k) / options_.rate_hz;
       const Pose sensors = Tick(t);
@@ -312,10 +312,10 @@ Status SimSource::Start(SampleSink& sink) {
 
 void SimSource::Stop() {
   {
-    std::lock_guard lock(stop_mu_);
+    MutexLock lock(stop_mu_);
     stop_ = true;
   }
-  stop_cv_.notify_all();
+  stop_cv_.NotifyAll();
   if (thread_.joinable()) thread_.join();
 }
 

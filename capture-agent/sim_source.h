@@ -10,15 +10,14 @@
 
 #include <array>
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
-#include <mutex>
 #include <random>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "emotion/mutex.h"
 #include "emotion/routine.h"
 #include "emotion/synthetic.h"
 #include "source.h"
@@ -99,26 +98,29 @@ class SimSource final : public Source {
   explicit SimSource(SimOptions options, Routine routine);
   Pose TargetFor(std::uint32_t milestone) const;
   // Sets off for the milestone's pose after `delay_s` (caller holds mu_).
-  void HeadFor(std::uint32_t milestone, double delay_s);
-  void Schedule(double delay_s, Pose target, double duration_s);
-  void Insert(Pending p);  // keeps pending_ ordered by time
-  Pose PoseAt(double t) const;
+  void HeadFor(std::uint32_t milestone, double delay_s) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void Schedule(double delay_s, Pose target, double duration_s) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void Insert(Pending p) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);  // keeps pending_ ordered by time
+  Pose PoseAt(double t) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
-  mutable std::mutex mu_;
-  double now_t_ = 0;
-  Move move_;
-  std::deque<Pending> pending_;
-  Pose resting_ = IdentityPose();   // where to go back to after a calibration countdown
-  double resting_move_s_ = 1.5;
-  Pose body_ = IdentityPose();
-  std::vector<double> auto_reach_t_;  // autonomous mode: when the expert reaches each milestone
-  std::size_t auto_next_ = 0;
-  std::uint32_t heading_for_ = 0;  // the milestone whose pose the player is moving to or holds
+  mutable Mutex mu_;
+  double now_t_ ABSL_GUARDED_BY(mu_) = 0;
+  Move move_ ABSL_GUARDED_BY(mu_);
+  std::deque<Pending> pending_ ABSL_GUARDED_BY(mu_);
+  // Where to go back to after a calibration countdown.
+  Pose resting_ ABSL_GUARDED_BY(mu_) = IdentityPose();
+  double resting_move_s_ ABSL_GUARDED_BY(mu_) = 1.5;
+  Pose body_ ABSL_GUARDED_BY(mu_) = IdentityPose();
+  // Autonomous mode: when the expert reaches each milestone.
+  std::vector<double> auto_reach_t_ ABSL_GUARDED_BY(mu_);
+  std::size_t auto_next_ ABSL_GUARDED_BY(mu_) = 0;
+  // The milestone whose pose the player is moving to or holds.
+  std::uint32_t heading_for_ ABSL_GUARDED_BY(mu_) = 0;
 
   std::thread thread_;
-  std::mutex stop_mu_;
-  std::condition_variable stop_cv_;
-  bool stop_ = false;
+  Mutex stop_mu_;
+  CondVar stop_cv_;
+  bool stop_ ABSL_GUARDED_BY(stop_mu_) = false;
 };
 
 }  // namespace emotion::agent

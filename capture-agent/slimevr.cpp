@@ -90,7 +90,7 @@ Result<Body> ParseBody(std::int32_t type, std::span<const std::uint8_t> payload)
       if (!c.I32(h.board)) return Short(type, "board id");
       if (c.I32(h.imu) && c.I32(h.mcu) && c.I32(legacy) && c.I32(legacy) && c.I32(legacy) &&
           c.I32(h.protocol_version) && c.ShortString(h.firmware)) {
-        c.Bytes(h.mac.data(), h.mac.size());
+        h.mac_sent = c.Bytes(h.mac.data(), h.mac.size());
       }
       return Body{h};
     }
@@ -150,6 +150,14 @@ std::string Handshake::MacText() const {
   std::snprintf(buf, sizeof buf, "%02x:%02x:%02x:%02x:%02x:%02x", mac[0], mac[1], mac[2], mac[3],
                 mac[4], mac[5]);
   return buf;
+}
+
+bool Handshake::HasMac() const {
+  if (!mac_sent) return false;
+  for (std::uint8_t b : mac) {
+    if (b != 0) return true;
+  }
+  return false;
 }
 
 Result<std::vector<Packet>> Parse(std::span<const std::uint8_t> datagram) {
@@ -213,7 +221,7 @@ std::vector<std::uint8_t> SensorInfoAck(std::uint8_t sensor_id, std::uint8_t sta
 
 std::vector<std::uint8_t> HeartbeatToTracker() { return Header(kRotationLegacy); }
 
-std::vector<std::uint8_t> PingEcho(std::int32_t id) {
+std::vector<std::uint8_t> PingToTracker(std::int32_t id) {
   std::vector<std::uint8_t> p = Header(kPing);
   const auto u = static_cast<std::uint32_t>(id);
   for (int shift = 24; shift >= 0; shift -= 8) p.push_back(static_cast<std::uint8_t>(u >> shift));

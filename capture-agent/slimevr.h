@@ -44,7 +44,10 @@ struct Handshake {
   std::int32_t board = 0, imu = 0, mcu = 0, protocol_version = 0;
   std::string firmware;
   std::array<std::uint8_t, 6> mac{};
+  bool mac_sent = false;  // older firmware stops before the MAC
   std::string MacText() const;  // "aa:bb:cc:dd:ee:ff"
+  // A MAC that names the tracker: sent and not all zeros (which old firmware sends instead).
+  bool HasMac() const;
 };
 struct SensorInfo {
   std::uint8_t sensor_id = 0;
@@ -80,6 +83,6 @@ Result<std::vector<Packet>> Parse(std::span<const std::uint8_t> datagram);
 std::vector<std::uint8_t> HandshakeReply();                              // 64 bytes
 std::vector<std::uint8_t> SensorInfoAck(std::uint8_t sensor_id, std::uint8_t status);  // 6 bytes
 std::vector<std::uint8_t> HeartbeatToTracker();                          // type 1, number 0
-std::vector<std::uint8_t> PingEcho(std::int32_t id);                     // type 10, number 0
+std::vector<std::uint8_t> PingToTracker(std::int32_t id);                // type 10, number 0, id; echoed back
 
 }  // namespace emotion::agent::slimevr

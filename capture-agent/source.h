@@ -46,6 +46,11 @@ struct SensorHealth {
   std::string sensor;
   float battery = -1;   // 0..1, negative when unknown
   int signal_dbm = 0;   // 0 when unknown
+  // The link to a sensor the source pings (SlimeVR): the median round trip of the recent pings
+  // that were answered, in ms (0 when unknown: not pinged, or none answered yet), and the share
+  // of the recent pings that were not (0..1; 0 also when not pinged).
+  float latency_ms = 0;
+  float packet_loss = 0;
 };
 
 // What a source tells the agent. Called from the source's own thread; implementations lock.

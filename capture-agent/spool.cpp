@@ -41,7 +41,7 @@ Result<SpoolState> ReadSpoolState(const std::string& path) {
 Spool::Spool(std::string path, TakeInfo info) : path_(std::move(path)), info_(std::move(info)) {}
 
 Spool::~Spool() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   if (writer_) (void)writer_->Close();
   (void)SaveStateLocked();
 }
@@ -50,8 +50,8 @@ Result<std::unique_ptr<Spool>> Spool::Open(const std::string& path, const TakeIn
   std::unique_ptr<Spool> spool(new Spool(path, info));
   Result<SpoolState> state = ReadSpoolState(StatePath(path));
   if (!state.ok()) return state.status();
+  MutexLock lock(spool->mu_);
   spool->state_ = *state;
-  std::lock_guard lock(spool->mu_);
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
     if (Status s = spool->StartFreshLocked(); !s.ok()) return s;
@@ -102,7 +102,7 @@ Status Spool::WriteState(const std::string& path, const SpoolState& state) {
 }
 
 Status Spool::SaveStateLocked() {
-  std::lock_guard file_lock(state_file_mu_);
+  MutexLock file_lock(state_file_mu_);
   last_state_save_ = std::chrono::steady_clock::now();
   return WriteState(path_, state_);
 }
@@ -136,7 +136,7 @@ Status Spool::ReloadFromFileLocked(std::uint64_t after) {
 Result<std::uint64_t> Spool::Append(const Frame& frame) {
   std::uint64_t seq;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (Status s = writer_->Append(frame); !s.ok()) return s.WithContext("spool");
     if (Status s = writer_->Flush(); !s.ok()) return s.WithContext("spool " + path_);
     ++frames_in_file_;
@@ -148,12 +148,12 @@ Result<std::uint64_t> Spool::Append(const Frame& frame) {
       if (pending_.size() > kMaxInMemory) pending_.pop_front();
     }
   }
-  cv_.notify_all();
+  cv_.NotifyAll();
   return seq;
 }
 
 std::vector<SequencedFrame> Spool::After(std::uint64_t after, std::size_t max) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   std::vector<SequencedFrame> out;
   if (pending_.empty() || pending_.front().sequence > after + 1) {
     if (!ReloadFromFileLocked(after).ok()) return out;
@@ -167,16 +167,18 @@ std::vector<SequencedFrame> Spool::After(std::uint64_t after, std::size_t max) {
 }
 
 bool Spool::WaitForFrameAfter(std::uint64_t after, std::chrono::steady_clock::time_point deadline) {
-  std::unique_lock lock(mu_);
-  return cv_.wait_until(lock, deadline, [&] { return state_.offset + frames_in_file_ > after; });
+  MutexLock lock(mu_);
+  return cv_.WaitUntil(lock, deadline, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+    return state_.offset + frames_in_file_ > after;
+  });
 }
 
-void Spool::WakeWaiters() { cv_.notify_all(); }
+void Spool::WakeWaiters() { cv_.NotifyAll(); }
 
 Status Spool::Acknowledge(std::uint64_t durable) {
   SpoolState snapshot;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (durable <= state_.acked) return Status::Ok();
     SetAckedLocked(durable);
     const auto now = std::chrono::steady_clock::now();
@@ -186,12 +188,12 @@ Status Spool::Acknowledge(std::uint64_t durable) {
     last_state_save_ = now;
     snapshot = state_;
   }
-  std::lock_guard file_lock(state_file_mu_);
+  MutexLock file_lock(state_file_mu_);
   return WriteState(path_, snapshot);
 }
 
 Status Spool::Attach(std::int64_t session_id, std::uint64_t durable, std::string* notice) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   if (state_.session_id != 0 && state_.session_id != session_id) {
     const std::uint64_t last = state_.offset + frames_in_file_;
     const std::string aside = path_ + "." + std::to_string(state_.session_id);
@@ -238,7 +240,7 @@ void Spool::SetAckedLocked(std::uint64_t durable) {
 }
 
 Status Spool::Skip(std::uint64_t sequence) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   const std::uint64_t last = state_.offset + frames_in_file_;
   if (sequence <= state_.acked || sequence > last) {
     return Status::InvalidArgument("frame " + std::to_string(sequence) + " is not waiting for upload (acknowledged up to " +
@@ -255,19 +257,19 @@ Status Spool::Skip(std::uint64_t sequence) {
 }
 
 SpoolState Spool::state() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return state_;
 }
 std::uint64_t Spool::last_sequence() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return state_.offset + frames_in_file_;
 }
 double Spool::last_time_s() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return last_time_s_;
 }
 std::uint64_t Spool::unacknowledged() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   const std::uint64_t last = state_.offset + frames_in_file_;
   const std::uint64_t waiting = last > state_.acked ? last - state_.acked : 0;
   const auto skipped = static_cast<std::uint64_t>(

@@ -10,15 +10,14 @@
 // Thread-safe: the recorder appends while the uploader reads and acknowledges.
 #pragma once
 
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <memory>
-#include <mutex>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "emotion/mutex.h"
 #include "emotion/take_file.h"
 
 namespace emotion::agent {
@@ -85,23 +84,24 @@ class Spool {
 
  private:
   Spool(std::string path, TakeInfo info);
-  Status SaveStateLocked();
+  Status SaveStateLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   static Status WriteState(const std::string& path, const SpoolState& state);
-  Status ReloadFromFileLocked(std::uint64_t after);
-  Status StartFreshLocked();
-  void SetAckedLocked(std::uint64_t durable);
+  Status ReloadFromFileLocked(std::uint64_t after) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  Status StartFreshLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void SetAckedLocked(std::uint64_t durable) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
-  std::string path_;
-  TakeInfo info_;
-  std::unique_ptr<TakeWriter> writer_;
-  SpoolState state_;
-  std::uint64_t frames_in_file_ = 0;
-  double last_time_s_ = 0;
-  std::deque<SequencedFrame> pending_;  // sequences > state_.acked, ascending, possibly a suffix
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::mutex state_file_mu_;  // orders state file writes made outside mu_
-  std::chrono::steady_clock::time_point last_state_save_{};
+  const std::string path_;
+  const TakeInfo info_;
+  Mutex mu_;
+  CondVar cv_;
+  std::unique_ptr<TakeWriter> writer_ ABSL_GUARDED_BY(mu_);
+  SpoolState state_ ABSL_GUARDED_BY(mu_);
+  std::uint64_t frames_in_file_ ABSL_GUARDED_BY(mu_) = 0;
+  double last_time_s_ ABSL_GUARDED_BY(mu_) = 0;
+  // Sequences > state_.acked, ascending, possibly a suffix.
+  std::deque<SequencedFrame> pending_ ABSL_GUARDED_BY(mu_);
+  std::chrono::steady_clock::time_point last_state_save_ ABSL_GUARDED_BY(mu_){};
+  Mutex state_file_mu_ ABSL_ACQUIRED_AFTER(mu_);  // orders state file writes made outside mu_
 };
 
 // Reads a state file; a missing one is a fresh state.

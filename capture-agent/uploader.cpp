@@ -3,12 +3,12 @@
 #include <grpcpp/grpcpp.h>
 
 #include <cctype>
-#include <condition_variable>
 #include <cstring>
 #include <future>
 
+#include "emotion/mutex.h"
 #include "emotion/token_file.h"
-#include "emotion/v1/mutex_checks.h"
+#include "emotion/v1/client_channel.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 
 namespace emotion::agent {
@@ -47,10 +47,10 @@ std::optional<std::uint64_t> RefusedFrameSequence(const std::string& message) {
 }
 
 struct Uploader::Impl {
-  std::mutex mu;
-  std::condition_variable cv;
-  grpc::ClientContext* active = nullptr;  // the call to cancel on Stop
-  std::string last_notice;
+  Mutex mu;
+  CondVar cv;
+  grpc::ClientContext* active ABSL_GUARDED_BY(mu) = nullptr;  // the call to cancel on Stop
+  std::string last_notice ABSL_GUARDED_BY(mu);
 };
 
 namespace {
@@ -94,6 +94,8 @@ void ToProto(const std::vector<SensorReport>& reports, v1::SensorStatusReport* o
     s->set_rate_hz(r.rate_hz);
     s->set_battery(r.battery);
     s->set_signal_dbm(r.signal_dbm);
+    s->set_latency_ms(r.latency_ms);
+    s->set_packet_loss(r.packet_loss);
     s->set_dropped(r.dropped);
     s->set_silent(r.silent);
   }
@@ -107,18 +109,17 @@ Uploader::Uploader(UploaderOptions options, Spool& spool, Callbacks callbacks)
 Uploader::~Uploader() { Stop(); }
 
 void Uploader::Start() {
-  v1::DisableMutexDeadlockDetection();  // once, before the first channel
   stop_ = false;
   thread_ = std::thread([this] { Run(); });
 }
 
 void Uploader::Stop() {
   {
-    std::lock_guard lock(impl_->mu);
+    MutexLock lock(impl_->mu);
     stop_ = true;
     if (impl_->active) impl_->active->TryCancel();
   }
-  impl_->cv.notify_all();
+  impl_->cv.NotifyAll();
   spool_.WakeWaiters();
   if (thread_.joinable()) thread_.join();
 }
@@ -143,16 +144,18 @@ void Uploader::Run() {
   auto backoff = options_.min_backoff;
   // Says a thing once, not on every retry of the same failure.
   auto notice = [this](const std::string& text) {
-    if (text == impl_->last_notice) return;
-    impl_->last_notice = text;
+    {
+      MutexLock lock(impl_->mu);
+      if (text == impl_->last_notice) return;
+      impl_->last_notice = text;
+    }
     if (callbacks_.notice) callbacks_.notice(text);
   };
   auto wait = [this](std::chrono::milliseconds d) {
-    std::unique_lock lock(impl_->mu);
-    impl_->cv.wait_for(lock, d, [this] { return stop_.load(); });
+    MutexLock lock(impl_->mu);
+    impl_->cv.WaitFor(lock, d, [this] { return stop_.load(); });
   };
   std::string token = options_.token;
-  std::string bearer = "Bearer " + token;
   // The server refused the token. Without a token file the upload is over (false). With one,
   // waits until the file holds another token, then goes on with it (true; false when stopped).
   auto refused_log_in = [&](const grpc::Status& st) {
@@ -172,7 +175,6 @@ void Uploader::Run() {
       Result<Login> login = ReadTokenFile(options_.token_file);
       if (!login.ok() || login->token == token) continue;  // not (yet) a new log-in
       token = login->token;
-      bearer = "Bearer " + token;
       backoff = options_.min_backoff;
       notice("a new log-in in " + options_.token_file + ": uploading again");
       return true;
@@ -181,28 +183,25 @@ void Uploader::Run() {
   };
   while (!stop_) {
     state_ = LinkState::kConnecting;
-    std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
-    if (!options_.ca_pem.empty()) {
-      grpc::SslCredentialsOptions ssl;
-      ssl.pem_root_certs = options_.ca_pem;
-      credentials = grpc::SslCredentials(ssl);
-    }
-    auto channel = grpc::CreateChannel(options_.server, credentials);
+    v1::ChannelOptions channel_options;
+    channel_options.server = options_.server;
+    channel_options.ca_pem = options_.ca_pem;
+    auto channel = v1::OpenChannel(channel_options);
     auto stub = v1::Sessions::NewStub(channel);
 
     v1::Session session;
     {
       grpc::ClientContext ctx;
-      ctx.AddMetadata("authorization", bearer);
+      v1::Authorize(ctx, token);
       ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
       {
-        std::lock_guard lock(impl_->mu);
+        MutexLock lock(impl_->mu);
         if (stop_) break;
         impl_->active = &ctx;
       }
       const grpc::Status st = stub->GetCurrentSession(&ctx, v1::GetCurrentSessionRequest(), &session);
       {
-        std::lock_guard lock(impl_->mu);
+        MutexLock lock(impl_->mu);
         impl_->active = nullptr;
       }
       if (!st.ok()) {
@@ -225,9 +224,9 @@ void Uploader::Run() {
     }
 
     grpc::ClientContext ctx;
-    ctx.AddMetadata("authorization", bearer);
+    v1::Authorize(ctx, token);
     {
-      std::lock_guard lock(impl_->mu);
+      MutexLock lock(impl_->mu);
       if (stop_) break;
       impl_->active = &ctx;
     }
@@ -337,7 +336,7 @@ void Uploader::Run() {
     if (reader.joinable()) reader.join();
     const grpc::Status st = stream->Finish();
     {
-      std::lock_guard lock(impl_->mu);
+      MutexLock lock(impl_->mu);
       impl_->active = nullptr;
     }
     if (stop_) break;

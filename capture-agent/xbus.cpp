@@ -103,6 +103,8 @@ std::string MidName(std::uint8_t mid) {
     case kReqConfiguration: name = "ReqConfiguration"; break;
     case kConfiguration: name = "Configuration"; break;
     case kGoToMeasurement: name = "GoToMeasurement"; break;
+    case kSetBaudrate: name = "SetBaudrate"; break;
+    case kBaudrateAck: name = "Baudrate"; break;
     case kGoToConfig: name = "GoToConfig"; break;
     case kMtData: name = "MTData"; break;
     case kMtData2: name = "MTData2"; break;
@@ -113,6 +115,7 @@ std::string MidName(std::uint8_t mid) {
     case kSetOutputConfiguration: name = "SetOutputConfiguration"; break;
     case kSetOutputMode: name = "SetOutputMode"; break;
     case kSetOutputSettings: name = "SetOutputSettings"; break;
+    case kSetOutputSkipFactor: name = "SetOutputSkipFactor"; break;
     default: break;
   }
   const std::string hex = Hex(mid, 2);
@@ -340,6 +343,83 @@ Result<std::vector<std::uint32_t>> ParseDeviceIds(std::span<const std::uint8_t> 
 }
 
 bool IsXbusMaster(std::uint32_t device_id) { return (device_id & 0x00F00000) == 0x00100000; }
+bool IsXbusMaster(const DeviceId& id) { return id.bytes == 4 && IsXbusMaster(static_cast<std::uint32_t>(id.value)); }
+
+std::string DeviceId::Hex() const {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%0*llX", bytes == 8 ? 16 : 8, static_cast<unsigned long long>(value));
+  return buf;
+}
+
+Result<DeviceId> ParseDeviceId(std::span<const std::uint8_t> payload) {
+  DeviceId id;
+  if (payload.size() == 4) {
+    id.value = ReadU32(payload.data());
+  } else if (payload.size() == 8) {
+    id.value = (static_cast<std::uint64_t>(ReadU32(payload.data())) << 32) | ReadU32(payload.data() + 4);
+    id.bytes = 8;
+  } else {
+    return Status::Corrupt("DeviceID has " + std::to_string(payload.size()) +
+                           " bytes; a device sends 4 (MTx, MTi-1 to MTi-300, Xbus Master) or 8 (MTi-600 series)");
+  }
+  return id;
+}
+
+Result<BusConfiguration> ParseConfiguration(std::span<const std::uint8_t> payload) {
+  if (payload.size() < kConfigurationHeaderBytes) {
+    return Status::Corrupt("Configuration has " + std::to_string(payload.size()) + " bytes, less than the " +
+                           std::to_string(kConfigurationHeaderBytes) + " of its header");
+  }
+  const std::size_t n = ReadU16(payload.data() + 96);
+  if (n > kMaxBusDevices) {
+    return Status::Unsupported("Configuration lists " + std::to_string(n) + " devices; the agent reads at most 10");
+  }
+  const std::size_t expected = kConfigurationHeaderBytes + kConfigurationDeviceBytes * n;
+  if (payload.size() != expected) {
+    return Status::Corrupt("Configuration has " + std::to_string(payload.size()) + " bytes; " + std::to_string(n) +
+                           " devices need " + std::to_string(expected));
+  }
+  BusConfiguration c;
+  c.master_id = ReadU32(payload.data());
+  c.period = ReadU16(payload.data() + 4);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* d = payload.data() + kConfigurationHeaderBytes + kConfigurationDeviceBytes * i;
+    c.devices.push_back({ReadU32(d), ReadU16(d + 4), ReadU16(d + 6), ReadU32(d + 8)});
+  }
+  return c;
+}
+
+double LineBytesPerSecond(unsigned baud, unsigned stop_bits) {
+  return static_cast<double>(baud) / (1.0 + 8.0 + stop_bits);
+}
+
+std::size_t WireBytes(std::size_t payload) { return payload + (payload < 0xFF ? 5 : 7); }
+
+namespace {
+struct BaudrateCodeEntry {
+  unsigned baud;
+  std::uint8_t code;
+};
+constexpr BaudrateCodeEntry kBaudrateCodes[] = {
+    {921600, 0x80}, {460800, 0x00}, {230400, 0x01}, {115200, 0x02}, {76800, 0x03},
+    {57600, 0x04},  {38400, 0x05},  {28800, 0x06},  {19200, 0x07},  {14400, 0x08},
+    {9600, 0x09},   {4800, 0x0B},   {2000000, 0x0C}, {4000000, 0x0D},
+};
+}  // namespace
+
+std::optional<std::uint8_t> BaudrateCode(unsigned baud) {
+  for (const BaudrateCodeEntry& e : kBaudrateCodes) {
+    if (e.baud == baud) return e.code;
+  }
+  return std::nullopt;
+}
+
+std::optional<unsigned> BaudrateFromCode(std::uint8_t code) {
+  for (const BaudrateCodeEntry& e : kBaudrateCodes) {
+    if (e.code == code) return e.baud;
+  }
+  return std::nullopt;
+}
 
 std::string DescribeError(const Message& error) {
   if (error.data.empty()) return "error without a code";

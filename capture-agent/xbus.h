@@ -1,5 +1,6 @@
 // The Xsens Xbus wire format: framing, checksums, and the payloads the agent reads (legacy MTData,
-// Xbus Master BusData, MTData2, InitBusResults, DeviceID, Error). Protocol facts:
+// Xbus Master BusData, MTData2, InitBusResults, DeviceID, Configuration, Error), and what a serial
+// line carries. Protocol facts:
 // /work/shared/protocols/xbus.md. Pure byte handling, no I/O: the serial driver (xsens_source.h)
 // and the fuzz target both use it.
 #pragma once
@@ -36,6 +37,8 @@ enum Mid : std::uint8_t {
   kReqConfiguration = 0x0C,
   kConfiguration = 0x0D,
   kGoToMeasurement = 0x10,
+  kSetBaudrate = 0x18,  // with one byte: set; without: ReqBaudrate (the reply carries the byte)
+  kBaudrateAck = 0x19,
   kGoToConfig = 0x30,
   kMtData = 0x32,  // legacy MTData; BusData on an Xbus Master
   kMtData2 = 0x36,
@@ -46,6 +49,7 @@ enum Mid : std::uint8_t {
   kSetOutputConfiguration = 0xC0,
   kSetOutputMode = 0xD0,
   kSetOutputSettings = 0xD2,
+  kSetOutputSkipFactor = 0xD4,
 };
 
 // The name of a message id for error messages: "InitBus (0x02)".
@@ -131,8 +135,48 @@ Result<OrientationSample> ParseMtData2(std::span<const std::uint8_t> payload);
 // InitBusResults: N x 4-byte device ids, N <= kMaxBusDevices.
 Result<std::vector<std::uint32_t>> ParseDeviceIds(std::span<const std::uint8_t> payload);
 
-// Device ids of Xbus Masters satisfy (id & 0x00F00000) == 0x00100000.
+// A DeviceID reply: 4 bytes (MTx, MTi-1 to MTi-300, Xbus Master) or 8 (the MTi-600 series).
+struct DeviceId {
+  std::uint64_t value = 0;
+  std::size_t bytes = 4;  // 4 or 8
+  // 8 hex digits for a 4-byte id, 16 for an 8-byte one: "00500A1B", "0080000012345678".
+  std::string Hex() const;
+};
+Result<DeviceId> ParseDeviceId(std::span<const std::uint8_t> payload);
+
+// Device ids of Xbus Masters satisfy (id & 0x00F00000) == 0x00100000. The test is defined for
+// 4-byte ids only; a device with an 8-byte id is never a master.
 bool IsXbusMaster(std::uint32_t device_id);
+bool IsXbusMaster(const DeviceId& id);
+
+// The Xbus Master's Configuration (0x0D): 98 bytes about the master, then 20 per MT in bus
+// order, which is also the order of the blocks in BusData (xbus.md).
+struct ConfiguredDevice {
+  std::uint32_t device_id = 0;
+  std::uint16_t data_length = 0;
+  std::uint16_t output_mode = 0;
+  std::uint32_t output_settings = 0;
+};
+struct BusConfiguration {
+  std::uint32_t master_id = 0;
+  std::uint16_t period = 0;
+  std::vector<ConfiguredDevice> devices;  // index i = BID i + 1
+};
+inline constexpr std::size_t kConfigurationHeaderBytes = 98;
+inline constexpr std::size_t kConfigurationDeviceBytes = 20;
+// Fails when the payload is not 98 + 20 N bytes for the N it states at offset 96, or N > 10.
+Result<BusConfiguration> ParseConfiguration(std::span<const std::uint8_t> payload);
+
+// --- The serial line ---------------------------------------------------------------------------
+
+// Bytes a second that 8 data bits, no parity and `stop_bits` carry at `baud` (a start bit too).
+double LineBytesPerSecond(unsigned baud, unsigned stop_bits);
+// Bytes on the wire of a message with `payload` bytes: preamble, BID, MID, LEN (+ 2 extended),
+// data, checksum. A BusData of N quaternion MTs: 7 + 16 N.
+std::size_t WireBytes(std::size_t payload);
+// SetBaudrate codes (xbus.md, "Link layer"); nullopt for a rate without one.
+std::optional<std::uint8_t> BaudrateCode(unsigned baud);
+std::optional<unsigned> BaudrateFromCode(std::uint8_t code);
 
 // An Error message as text: "error 0x04 (...) from bus device 3".
 std::string DescribeError(const Message& error);

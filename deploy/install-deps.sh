@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages E-Motion builds and tests with, and only those that are missing.
 # Idempotent: when everything is there it changes nothing and runs no apt-get at all.
-# Usage: deploy/install-deps.sh [--print]   (--print lists what would be installed, then exits)
+# Usage: deploy/install-deps.sh [--ci] [--print]
+#   --ci     also what CI's sanitizer and fuzzing builds need (clang and its runtimes)
+#   --print  list what would be installed, then exit
 set -euo pipefail
 
 # Keep this list in step with deploy/Dockerfile and docs/operations.md.
@@ -16,13 +18,25 @@ packages=(
   sqlite3 openssl               # backups and trial TLS certificates (deploy/clinic)
 )
 
+# `make asan`, `make fuzz`, `make tsan` (.ci/run): clang, its sanitizer runtimes and libFuzzer.
+ci_packages=(clang libclang-rt-14-dev)
+
+print=0
+for arg in "$@"; do
+  case "$arg" in
+    --ci) packages+=("${ci_packages[@]}") ;;
+    --print) print=1 ;;
+    *) echo "install-deps: unknown option $arg (use --ci, --print)" >&2; exit 2 ;;
+  esac
+done
+
 missing=()
 for p in "${packages[@]}"; do
   status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
   [ "$status" = "install ok installed" ] || missing+=("$p")
 done
 
-if [ "${1:-}" = "--print" ]; then
+if [ "$print" = 1 ]; then
   [ ${#missing[@]} -eq 0 ] || printf '%s\n' "${missing[@]}"
   exit 0
 fi

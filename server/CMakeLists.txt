@@ -15,6 +15,8 @@ add_library(emotion_server_lib STATIC
   channels.cpp
   routine_cache.cpp
   session_hub.cpp
+  stream_guard.cpp
+  playback_takes.cpp
   proto_convert.cpp
   grpc_status.cpp
   access.cpp
@@ -31,3 +33,7 @@ target_link_libraries(emotion_server_lib
 
 add_executable(emotion-server main.cpp)
 target_link_libraries(emotion-server PRIVATE emotion_server_lib emotion_warnings)
+
+if(EMOTION_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -53,10 +53,16 @@ ApiResult<std::int64_t> PatientFor(Store& store, const Caller& caller, std::int6
 
 ApiResult<SessionRecord> SessionFor(Store& store, const Caller& caller, std::int64_t session_id) {
   if (session_id <= 0) return ApiStatus::InvalidArgument("session_id must be positive");
+  // A session the caller may not see is answered as one that does not exist, so that session ids
+  // tell nobody which sessions there are.
+  const ApiStatus hidden =
+      ApiStatus::NotFound("there is no session " + std::to_string(session_id) + " that you may see");
   auto session = store.GetSession(session_id);
-  if (!session.ok()) return session.status();
+  if (!session.ok()) return session.status().code() == ApiCode::kNotFound ? hidden : session.status();
   auto patient = PatientFor(store, caller, session->patient_id);
-  if (!patient.ok()) return patient.status();
+  if (!patient.ok()) {
+    return patient.status().code() == ApiCode::kPermissionDenied ? hidden : patient.status();
+  }
   return session;
 }
 

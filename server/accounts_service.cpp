@@ -40,6 +40,15 @@ ApiStatus Register(Store& store, const ServiceOptions& options, const grpc::Serv
     return ApiStatus::PermissionDenied("a player may not create accounts");
   }
   auto account = store.CreateAccount(req.name(), req.password(), role, req.display_name());
+  if (!caller) {
+    // Someone unknown registering: the answer is the same whether the name was free or taken,
+    // so that it tells nobody which names exist (docs/server.md, "Security"). It carries no id;
+    // logging in tells whether the account is theirs.
+    if (!account.ok() && account.status().code() != ApiCode::kAlreadyExists) return account.status();
+    out->set_name(req.name());
+    out->set_role(v1::ROLE_PLAYER);
+    return ApiStatus::Ok();
+  }
   if (!account.ok()) return account.status();
   if (caller && caller->role() == Role::kTherapist) {
     if (ApiStatus s = store.SetAssignment(caller->id(), account->id, true); !s.ok()) return s;

@@ -2,8 +2,7 @@
 
 namespace emotion::server {
 
-namespace {
-ApiCode FromDomain(ErrorCode code) {
+ApiCode MapCode(ErrorCode code, std::type_identity<ApiCode>) {
   switch (code) {
     case ErrorCode::kOk: return ApiCode::kOk;
     case ErrorCode::kInvalidArgument: return ApiCode::kInvalidArgument;
@@ -16,8 +15,5 @@ ApiCode FromDomain(ErrorCode code) {
   }
   return ApiCode::kInternal;
 }
-}  // namespace
-
-ApiStatus::ApiStatus(const Status& s) : code_(FromDomain(s.code())), message_(s.message()) {}
 
 }  // namespace emotion::server

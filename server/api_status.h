@@ -4,9 +4,7 @@
 // place that turns them into a grpc::Status.
 #pragma once
 
-#include <string>
-#include <utility>
-#include <variant>
+#include <type_traits>
 
 #include "emotion/status.h"
 
@@ -25,64 +23,11 @@ enum class ApiCode {
   kInternal,            // storage failed; the message is for the operator's log
 };
 
-class [[nodiscard]] ApiStatus {
- public:
-  ApiStatus() = default;
-  ApiStatus(ApiCode code, std::string message) : code_(code), message_(std::move(message)) {}
-  // A domain error keeps its message; its code maps as docs/server.md (errors) says.
-  ApiStatus(const Status& s);  // NOLINT: implicit, so `return domain_status;` works
+// A domain error keeps its message; its code maps as docs/server.md (errors) says.
+ApiCode MapCode(ErrorCode code, std::type_identity<ApiCode>);
 
-  static ApiStatus Ok() { return {}; }
-  static ApiStatus InvalidArgument(std::string m) { return {ApiCode::kInvalidArgument, std::move(m)}; }
-  static ApiStatus NotFound(std::string m) { return {ApiCode::kNotFound, std::move(m)}; }
-  static ApiStatus AlreadyExists(std::string m) { return {ApiCode::kAlreadyExists, std::move(m)}; }
-  static ApiStatus Unauthenticated(std::string m) { return {ApiCode::kUnauthenticated, std::move(m)}; }
-  static ApiStatus PermissionDenied(std::string m) { return {ApiCode::kPermissionDenied, std::move(m)}; }
-  static ApiStatus FailedPrecondition(std::string m) {
-    return {ApiCode::kFailedPrecondition, std::move(m)};
-  }
-  static ApiStatus ResourceExhausted(std::string m) {
-    return {ApiCode::kResourceExhausted, std::move(m)};
-  }
-  static ApiStatus Unavailable(std::string m) { return {ApiCode::kUnavailable, std::move(m)}; }
-  static ApiStatus Internal(std::string m) { return {ApiCode::kInternal, std::move(m)}; }
-
-  bool ok() const { return code_ == ApiCode::kOk; }
-  ApiCode code() const { return code_; }
-  const std::string& message() const { return message_; }
-  ApiStatus WithContext(const std::string& where) const {
-    return ok() ? *this : ApiStatus(code_, where + ": " + message_);
-  }
-
- private:
-  ApiCode code_ = ApiCode::kOk;
-  std::string message_;
-};
-
-// A value or the reason there is none. Access value() only after checking ok().
+using ApiStatus = BasicStatus<ApiCode>;
 template <typename T>
-class [[nodiscard]] ApiResult {
- public:
-  ApiResult(T value) : v_(std::move(value)) {}  // NOLINT: implicit by design
-  ApiResult(ApiStatus status) : v_(std::move(status)) {}  // NOLINT
-  ApiResult(const Status& status) : v_(ApiStatus(status)) {}  // NOLINT
-  template <typename U>
-  ApiResult(Result<U>&& r)  // NOLINT: a domain result carries over
-      : v_(r.ok() ? std::variant<T, ApiStatus>(T(std::move(r).value()))
-                  : std::variant<T, ApiStatus>(ApiStatus(r.status()))) {}
-
-  bool ok() const { return std::holds_alternative<T>(v_); }
-  ApiStatus status() const { return ok() ? ApiStatus() : std::get<ApiStatus>(v_); }
-  T& value() & { return std::get<T>(v_); }
-  const T& value() const& { return std::get<T>(v_); }
-  T&& value() && { return std::get<T>(std::move(v_)); }
-  T* operator->() { return &value(); }
-  const T* operator->() const { return &value(); }
-  T& operator*() & { return value(); }
-  const T& operator*() const& { return value(); }
-
- private:
-  std::variant<T, ApiStatus> v_;
-};
+using ApiResult = BasicResult<T, ApiCode>;
 
 }  // namespace emotion::server

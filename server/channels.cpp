@@ -34,19 +34,19 @@ std::shared_ptr<v1::WatchEvent> NewWatchEvent() {
 }
 
 void StreamQueue::Attach(StreamWriter* writer) {
-  bool wake;
+  StreamWriter* wake;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     writer_ = writer;
-    wake = (!Empty() || closed_) && ClaimWake();
+    wake = (!Empty() || closed_) ? ClaimWake() : nullptr;
   }
-  if (wake) writer->Wake();
+  if (wake) wake->Wake();
 }
 
 void StreamQueue::Close(ApiStatus status, bool discard) {
-  bool wake;
+  StreamWriter* wake;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (!closed_) {
       closed_ = true;
       closing_status_ = std::move(status);
@@ -54,18 +54,18 @@ void StreamQueue::Close(ApiStatus status, bool discard) {
     if (discard) Discard();
     wake = ClaimWake();
   }
-  if (wake) writer_->Wake();
+  if (wake) wake->Wake();
 }
 
 ApiStatus StreamQueue::closing_status() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return closing_status_;
 }
 
-bool StreamQueue::ClaimWake() {
-  if (writer_ == nullptr || active_) return false;
+StreamWriter* StreamQueue::ClaimWake() {
+  if (writer_ == nullptr || active_) return nullptr;
   active_ = true;
-  return true;
+  return writer_;
 }
 
 Pull StreamQueue::Idle() {
@@ -75,9 +75,9 @@ Pull StreamQueue::Idle() {
 }
 
 void WatchQueue::Push(Item item) {
-  bool wake;
+  StreamWriter* wake;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (closed_) return;
     if (!item.droppable && items_.size() - frames_ >= essential_capacity_) {
       closed_ = true;
@@ -97,7 +97,7 @@ void WatchQueue::Push(Item item) {
     }
     wake = ClaimWake();
   }
-  if (wake) writer_->Wake();
+  if (wake) wake->Wake();
 }
 
 void WatchQueue::PushFrame(WatchEventPtr event) { Push({true, std::move(event)}); }
@@ -105,7 +105,7 @@ void WatchQueue::PushFrame(WatchEventPtr event) { Push({true, std::move(event)})
 void WatchQueue::PushEssential(WatchEventPtr event) { Push({false, std::move(event)}); }
 
 Pull WatchQueue::Next(WatchEventPtr* out) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   if (items_.empty()) return Idle();
   Item item = std::move(items_.front());
   items_.pop_front();
@@ -127,32 +127,32 @@ void WatchQueue::Discard() {
 }
 
 void AgentChannel::PushAck(std::uint64_t durable_sequence) {
-  bool wake;
+  StreamWriter* wake;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (closed_ || durable_sequence <= last_acked_) return;
     if (ack_ && *ack_ >= durable_sequence) return;
     ack_ = durable_sequence;
     wake = ClaimWake();
   }
-  if (wake) writer_->Wake();
+  if (wake) wake->Wake();
 }
 
 void AgentChannel::PushReply(v1::IngestReply reply) {
-  bool wake;
+  StreamWriter* wake;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (closed_) return;
     replies_.push_back(std::move(reply));
     wake = ClaimWake();
   }
-  if (wake) writer_->Wake();
+  if (wake) wake->Wake();
 }
 
 bool AgentChannel::PushCalibration(v1::CalibrationRequest request) {
-  bool wake;
+  StreamWriter* wake;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (closed_ || calibrations_ >= kMaxCalibrations) return false;
     v1::IngestReply reply;
     *reply.mutable_calibration() = std::move(request);
@@ -160,12 +160,12 @@ bool AgentChannel::PushCalibration(v1::CalibrationRequest request) {
     ++calibrations_;
     wake = ClaimWake();
   }
-  if (wake) writer_->Wake();
+  if (wake) wake->Wake();
   return true;
 }
 
 Pull AgentChannel::Next(v1::IngestReply* out) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   if (!replies_.empty()) {
     *out = std::move(replies_.front());
     replies_.pop_front();

@@ -8,10 +8,10 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
-#include <mutex>
 #include <optional>
 
 #include "api_status.h"
+#include "emotion/mutex.h"
 #include "emotion/v1/sessions.pb.h"
 
 namespace emotion::server {
@@ -45,26 +45,27 @@ class StreamQueue {
  public:
   // The writer of the stream; messages pushed before it attached are kept and delivered. Called
   // once.
-  void Attach(StreamWriter* writer);
+  void Attach(StreamWriter* writer) ABSL_LOCKS_EXCLUDED(mu_);
   // No more messages after those queued; the stream then finishes with `status`. `discard`: drop
   // what is queued too (the stream is cut off). The first close's status wins.
-  void Close(ApiStatus status = ApiStatus::Ok(), bool discard = false);
+  void Close(ApiStatus status = ApiStatus::Ok(), bool discard = false) ABSL_LOCKS_EXCLUDED(mu_);
   // The status to finish the stream with, once Next returned kClosed.
-  ApiStatus closing_status() const;
+  ApiStatus closing_status() const ABSL_LOCKS_EXCLUDED(mu_);
 
  protected:
-  // With mu_ held: whether the caller must Wake the writer (after unlocking).
-  bool ClaimWake();
-  // With mu_ held, from the writer's Next when there is nothing to write.
-  Pull Idle();
-  virtual bool Empty() const = 0;  // mu_ held
-  virtual void Discard() = 0;      // mu_ held
+  // The writer the caller must Wake (after unlocking), or nullptr.
+  StreamWriter* ClaimWake() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // From the writer's Next when there is nothing to write.
+  Pull Idle() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  virtual bool Empty() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) = 0;
+  virtual void Discard() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) = 0;
 
-  mutable std::mutex mu_;
-  StreamWriter* writer_ = nullptr;
-  bool active_ = false;  // a Wake is under way or the writer is writing: it will take again
-  bool closed_ = false;
-  ApiStatus closing_status_;
+  mutable Mutex mu_;
+  StreamWriter* writer_ ABSL_GUARDED_BY(mu_) = nullptr;
+  // A Wake is under way or the writer is writing: it will take again.
+  bool active_ ABSL_GUARDED_BY(mu_) = false;
+  bool closed_ ABSL_GUARDED_BY(mu_) = false;
+  ApiStatus closing_status_ ABSL_GUARDED_BY(mu_);
 };
 
 // A watcher's queue. Frames (player, expert, per-frame gate updates, sensor reports) are bounded:
@@ -78,26 +79,26 @@ class WatchQueue final : public StreamQueue {
       : frame_capacity_(frame_capacity == 0 ? 1 : frame_capacity),
         essential_capacity_(essential_capacity) {}
 
-  void PushFrame(WatchEventPtr event);
-  void PushEssential(WatchEventPtr event);
+  void PushFrame(WatchEventPtr event) ABSL_LOCKS_EXCLUDED(mu_);
+  void PushEssential(WatchEventPtr event) ABSL_LOCKS_EXCLUDED(mu_);
   // The writer only. The event as pushed, or, once this watcher has lost frames, a copy that
   // says how many.
-  Pull Next(WatchEventPtr* out);
+  Pull Next(WatchEventPtr* out) ABSL_LOCKS_EXCLUDED(mu_);
 
  private:
   struct Item {
     bool droppable;
     WatchEventPtr event;
   };
-  bool Empty() const override { return items_.empty(); }
-  void Discard() override;
-  void Push(Item item);
+  bool Empty() const override ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return items_.empty(); }
+  void Discard() override ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void Push(Item item) ABSL_LOCKS_EXCLUDED(mu_);
 
-  std::deque<Item> items_;
-  std::size_t frames_ = 0;
+  std::deque<Item> items_ ABSL_GUARDED_BY(mu_);
+  std::size_t frames_ ABSL_GUARDED_BY(mu_) = 0;
   std::size_t frame_capacity_;
   std::size_t essential_capacity_;
-  std::uint64_t dropped_ = 0;
+  std::uint64_t dropped_ ABSL_GUARDED_BY(mu_) = 0;
 };
 
 // The replies to one agent's ingest stream: milestone events and calibration requests in order,
@@ -105,23 +106,25 @@ class WatchQueue final : public StreamQueue {
 // them at most every SessionHub::Options::ack_interval).
 class AgentChannel final : public StreamQueue {
  public:
-  void PushAck(std::uint64_t durable_sequence);
-  void PushReply(v1::IngestReply reply);
+  void PushAck(std::uint64_t durable_sequence) ABSL_LOCKS_EXCLUDED(mu_);
+  void PushReply(v1::IngestReply reply) ABSL_LOCKS_EXCLUDED(mu_);
   // A calibration request from a client; false (nothing queued) while kMaxCalibrations wait: an
   // agent that does not read must not make the server keep every request sent to it.
-  bool PushCalibration(v1::CalibrationRequest request);
+  bool PushCalibration(v1::CalibrationRequest request) ABSL_LOCKS_EXCLUDED(mu_);
   static constexpr std::size_t kMaxCalibrations = 8;
   // The writer only: events first, in order, then the ack (it never goes backwards).
-  Pull Next(v1::IngestReply* out);
+  Pull Next(v1::IngestReply* out) ABSL_LOCKS_EXCLUDED(mu_);
 
  private:
-  bool Empty() const override { return replies_.empty() && !ack_; }
-  void Discard() override;
+  bool Empty() const override ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+    return replies_.empty() && !ack_;
+  }
+  void Discard() override ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
-  std::deque<v1::IngestReply> replies_;
-  std::size_t calibrations_ = 0;  // of replies_
-  std::optional<std::uint64_t> ack_;
-  std::uint64_t last_acked_ = 0;
+  std::deque<v1::IngestReply> replies_ ABSL_GUARDED_BY(mu_);
+  std::size_t calibrations_ ABSL_GUARDED_BY(mu_) = 0;  // of replies_
+  std::optional<std::uint64_t> ack_ ABSL_GUARDED_BY(mu_);
+  std::uint64_t last_acked_ ABSL_GUARDED_BY(mu_) = 0;
 };
 
 }  // namespace emotion::server

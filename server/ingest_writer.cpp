@@ -66,6 +66,7 @@ ApiResult<std::unique_ptr<IngestWriter>> IngestWriter::Start(const Options& opti
                                                              DurableCallback on_durable) {
   Database::Options db_options;
   db_options.synchronous_full = options.synchronous_full;
+  db_options.max_bytes = options.max_db_bytes;
   auto db = Database::Open(options.path, db_options);
   if (!db.ok()) return ApiStatus::Internal(db.status().message());
   auto insert = (*db)->Prepare(
@@ -95,7 +96,7 @@ IngestWriter::~IngestWriter() { Stop(); }
 
 void IngestWriter::Append(std::int64_t session_id, std::uint64_t sequence, const Frame& frame,
                           std::uint32_t milestones_completed) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   Pending& p = pending_[session_id];
   p.sequences.push_back(sequence);
   p.frames.push_back(frame);
@@ -103,13 +104,13 @@ void IngestWriter::Append(std::int64_t session_id, std::uint64_t sequence, const
   ++appended_;
   unstored_.fetch_add(1, std::memory_order_relaxed);
   // Only the first frame of a batch wakes the writer; the rest wait for the commit it makes.
-  if (appended_ == batch_start_ + 1) wake_.notify_one();
+  if (appended_ == batch_start_ + 1) wake_.NotifyOne();
 }
 
 ApiStatus IngestWriter::Flush() {
-  std::unique_lock lock(mu_);
+  MutexLock lock(mu_);
   const std::uint64_t target = appended_;
-  committed_.wait(lock, [&] {
+  committed_.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
     return committed_through_ >= target || (stopping_ && failed_) ||
            (!thread_.joinable() && stopping_) || (stop_waiting_on_failure_ && last_commit_failed_);
   });
@@ -118,24 +119,24 @@ ApiStatus IngestWriter::Flush() {
 }
 
 void IngestWriter::StopWaitingOnFailure() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   stop_waiting_on_failure_ = true;
-  committed_.notify_all();
+  committed_.NotifyAll();
 }
 
 void IngestWriter::Stop() {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     stopping_ = true;
-    wake_.notify_one();
+    wake_.NotifyOne();
   }
   if (thread_.joinable()) thread_.join();
-  std::lock_guard lock(mu_);
-  committed_.notify_all();
+  MutexLock lock(mu_);
+  committed_.NotifyAll();
 }
 
 std::uint64_t IngestWriter::commits() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return commits_;
 }
 
@@ -144,12 +145,12 @@ bool IngestWriter::Full() const {
 }
 
 std::uint64_t IngestWriter::failed_commits() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return failed_commits_;
 }
 
 std::uint64_t IngestWriter::frames_committed() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return frames_committed_;
 }
 
@@ -159,14 +160,16 @@ void IngestWriter::Run() {
   // (docs/benchmarks.md, "Server"). Nice applies per thread on Linux.
   (void)setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 10);
   auto last_commit = std::chrono::steady_clock::now() - options_.min_interval;
-  std::unique_lock lock(mu_);
+  MutexLock lock(mu_);
   for (;;) {
-    wake_.wait(lock, [&] { return stopping_ || !pending_.empty(); });
+    wake_.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+      return stopping_ || !pending_.empty();
+    });
     if (pending_.empty() && stopping_) return;
     // Let frames of other sessions join this commit, unless we are draining for a stop.
     if (!stopping_) {
       const auto next = last_commit + options_.min_interval;
-      wake_.wait_until(lock, next, [&] { return stopping_; });
+      wake_.WaitUntil(lock, next, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stopping_; });
     }
     std::map<std::int64_t, Pending> batch;
     batch.swap(pending_);
@@ -174,15 +177,23 @@ void IngestWriter::Run() {
     batch_start_ = appended_;
     std::size_t frames = 0;
     for (const auto& [id, p] : batch) frames += p.frames.size();
-    lock.unlock();
+    lock.Unlock();
     last_commit = std::chrono::steady_clock::now();
     ApiStatus s = Commit(batch);
-    lock.lock();
+    lock.Lock();
     if (!s.ok()) {
       ++failed_commits_;
+      const bool first_failure = !last_commit_failed_;
       last_commit_failed_ = true;
-      committed_.notify_all();  // a Flush that no longer waits on failure returns
-      std::fprintf(stderr, "emotion-server: storing frames failed: %s\n", s.message().c_str());
+      committed_.NotifyAll();  // a Flush that no longer waits on failure returns
+      // Retried ten times a second: said when it starts, then once a minute, not every time.
+      const auto now = std::chrono::steady_clock::now();
+      if (first_failure || now - last_failure_said_ >= std::chrono::minutes(1)) {
+        std::fprintf(stderr, "emotion-server: storing frames failed%s: %s (frames wait, unacked; retrying)\n",
+                     first_failure ? "" : (" again, " + std::to_string(failed_commits_) + " tries so far").c_str(),
+                     s.message().c_str());
+        last_failure_said_ = now;
+      }
       // Put the frames back in front of newer ones and try again shortly; none was acked.
       for (auto& [id, p] : pending_) {
         Pending& older = batch[id];
@@ -194,21 +205,23 @@ void IngestWriter::Run() {
       batch_start_ = committed_through_;
       if (stopping_) {
         failed_ = true;
-        committed_.notify_all();
+        committed_.NotifyAll();
         return;
       }
-      wake_.wait_for(lock, std::chrono::milliseconds(100), [&] { return stopping_; });
+      wake_.WaitFor(lock, std::chrono::milliseconds(100),
+                    [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stopping_; });
       continue;
     }
     committed_through_ = through;
     unstored_.fetch_sub(frames, std::memory_order_relaxed);
+    if (last_commit_failed_) std::fprintf(stderr, "emotion-server: storing frames works again\n");
     last_commit_failed_ = false;
     ++commits_;
     frames_committed_ += frames;
-    committed_.notify_all();
-    lock.unlock();
+    committed_.NotifyAll();
+    lock.Unlock();
     for (const auto& [id, p] : batch) on_durable_(id, p.sequences.back());
-    lock.lock();
+    lock.Lock();
   }
 }
 

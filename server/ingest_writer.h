@@ -8,17 +8,16 @@
 
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "api_status.h"
+#include "emotion/mutex.h"
 #include "emotion/take.h"
 
 namespace emotion::storage {
@@ -35,7 +34,8 @@ class IngestWriter {
 
   struct Options {
     std::string path;  // the database, already migrated
-    bool synchronous_full = false;
+    bool synchronous_full = true;  // storage::Database::Options
+    std::int64_t max_db_bytes = 0;
     // The shortest time between two commits; frames arriving meanwhile join the next one.
     std::chrono::microseconds min_interval{2000};
     // Frames queued and not yet stored beyond which Full() says so: while storage fails the
@@ -52,20 +52,21 @@ class IngestWriter {
   // Queues one frame (already validated, sequences increasing per session) for the next commit.
   // `milestones_completed` is the session's count including this frame.
   void Append(std::int64_t session_id, std::uint64_t sequence, const Frame& frame,
-              std::uint32_t milestones_completed);
+              std::uint32_t milestones_completed) ABSL_LOCKS_EXCLUDED(mu_);
   // Waits until everything appended before the call is committed. Fails if the writer stopped
   // with frames it could not write.
-  ApiStatus Flush();
+  ApiStatus Flush() ABSL_LOCKS_EXCLUDED(mu_);
   // From now on a Flush returns an error at once while commits are failing, instead of waiting
   // for storage to come back: the server is stopping (SessionHub::Shutdown), and what is not
   // stored then is finished when the session is loaded again.
-  void StopWaitingOnFailure();
+  void StopWaitingOnFailure() ABSL_LOCKS_EXCLUDED(mu_);
   // Commits what is queued and ends the thread. Idempotent.
-  void Stop();
+  void Stop() ABSL_LOCKS_EXCLUDED(mu_);
 
-  std::uint64_t commits() const;
-  std::uint64_t frames_committed() const;
-  std::uint64_t failed_commits() const;  // each retried after 100 ms, none acked
+  std::uint64_t commits() const ABSL_LOCKS_EXCLUDED(mu_);
+  std::uint64_t frames_committed() const ABSL_LOCKS_EXCLUDED(mu_);
+  // Each retried after 100 ms, none acked.
+  std::uint64_t failed_commits() const ABSL_LOCKS_EXCLUDED(mu_);
   // max_unstored_frames wait for a commit: take no more frames until storage catches up.
   bool Full() const;
 
@@ -83,8 +84,8 @@ class IngestWriter {
   };
 
   IngestWriter(std::unique_ptr<storage::Database> db, Options options, DurableCallback cb);
-  void Run();
-  ApiStatus Commit(std::map<std::int64_t, Pending>& batch);
+  void Run() ABSL_LOCKS_EXCLUDED(mu_);
+  ApiStatus Commit(std::map<std::int64_t, Pending>& batch) ABSL_LOCKS_EXCLUDED(mu_);
   // One session's part of a commit: its chunk, its row, its tail (compacted when long enough).
   Status StoreSession(std::int64_t session_id, const Pending& p,
                       std::vector<std::int64_t>* compacted);
@@ -95,22 +96,25 @@ class IngestWriter {
   Options options_;
   DurableCallback on_durable_;
 
-  mutable std::mutex mu_;
-  std::condition_variable wake_;       // the writer: something to do
-  std::condition_variable committed_;  // Flush(): a commit happened
-  std::map<std::int64_t, Pending> pending_;
-  std::uint64_t appended_ = 0;   // frames appended, ever
-  std::uint64_t batch_start_ = 0;  // appended_ when the writer last took the pending frames
-  std::uint64_t committed_through_ = 0;  // appended_ as of the last successful commit
-  std::uint64_t commits_ = 0;
-  std::uint64_t failed_commits_ = 0;
+  mutable Mutex mu_;
+  CondVar wake_;       // the writer: something to do
+  CondVar committed_;  // Flush(): a commit happened
+  std::map<std::int64_t, Pending> pending_ ABSL_GUARDED_BY(mu_);
+  std::uint64_t appended_ ABSL_GUARDED_BY(mu_) = 0;  // frames appended, ever
+  // appended_ when the writer last took the pending frames.
+  std::uint64_t batch_start_ ABSL_GUARDED_BY(mu_) = 0;
+  // appended_ as of the last successful commit.
+  std::uint64_t committed_through_ ABSL_GUARDED_BY(mu_) = 0;
+  std::uint64_t commits_ ABSL_GUARDED_BY(mu_) = 0;
+  std::uint64_t failed_commits_ ABSL_GUARDED_BY(mu_) = 0;
   // appended_ less what is committed, readable without mu_ (Full() runs for every frame).
   std::atomic<std::uint64_t> unstored_{0};
-  bool last_commit_failed_ = false;
-  bool stop_waiting_on_failure_ = false;
-  std::uint64_t frames_committed_ = 0;
-  bool stopping_ = false;
-  bool failed_ = false;
+  bool last_commit_failed_ ABSL_GUARDED_BY(mu_) = false;
+  std::chrono::steady_clock::time_point last_failure_said_ ABSL_GUARDED_BY(mu_);
+  bool stop_waiting_on_failure_ ABSL_GUARDED_BY(mu_) = false;
+  std::uint64_t frames_committed_ ABSL_GUARDED_BY(mu_) = 0;
+  bool stopping_ ABSL_GUARDED_BY(mu_) = false;
+  bool failed_ ABSL_GUARDED_BY(mu_) = false;
   std::map<std::int64_t, Tail> tails_;  // writer thread only
   std::thread thread_;
 };

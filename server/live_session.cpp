@@ -53,6 +53,11 @@ void LiveSession::BeginStream() { stream_sequence_ = 0; }
 
 ApiResult<LiveStep> LiveSession::Accept(std::uint64_t sequence, Frame frame) {
   if (sequence == 0) return ApiStatus::InvalidArgument("frame sequence 0: sequences start at 1");
+  if (sequence > kMaxSequence) {
+    return ApiStatus::InvalidArgument("frame sequence " + std::to_string(sequence) +
+                                      " is above the largest the storage holds, " +
+                                      std::to_string(kMaxSequence));
+  }
   if (stream_sequence_ != 0 && sequence <= stream_sequence_) {
     return ApiStatus::InvalidArgument("frame sequence " + std::to_string(sequence) +
                                       " follows " + std::to_string(stream_sequence_) +

@@ -57,6 +57,9 @@ class LiveSession {
                                                         std::shared_ptr<const Take> expert,
                                                         const std::vector<StoredFrame>& stored);
 
+  // Sequences are stored as SQLite's signed 64-bit integers: larger ones are refused, not stored
+  // as negative numbers (which would sort before every frame and compact them away).
+  static constexpr std::uint64_t kMaxSequence = 0x7FFF'FFFF'FFFF'FFFFull;
   // Turns smaller than this in every segment are not sent to the agent.
   static constexpr double kLeastCorrectionDeg = 0.05;
 

@@ -24,7 +24,11 @@ constexpr const char* kUsage = R"(usage: emotion-server [options]
   --allow-remote              listen on a non-loopback address without TLS
   --allow-self-registration   anyone may create a player account
   --token-ttl-s N             log-ins last N seconds (default 43200, 12 h)
-  --synchronous-full          fsync every commit (survive power loss, not only a crash)
+  --synchronous-normal        no fsync per commit: faster, but a power cut may lose frames the
+                              agents were told are stored (the default fsyncs every commit)
+  --db-max-mb N               let the database grow to at most N MiB, then refuse new frames
+  --patient-quota-hours N     frames one patient may store, in hours at 100 Hz (default 10)
+  --patient-sessions-per-day N   sessions one patient may start in 24 hours (default 200)
   --commit-interval-ms N      shortest time between two group commits (default 50)
   --insecure-fast-password-hashing   the weakest Argon2 limits: for tests only
 )";
@@ -92,7 +96,24 @@ int main(int argc, char** argv) {
     } else if (a == "--allow-self-registration") {
       options.allow_self_registration = true;
     } else if (a == "--synchronous-full") {
-      options.synchronous_full = true;
+      options.synchronous_full = true;  // the default; kept so that older service files still run
+    } else if (a == "--synchronous-normal") {
+      options.synchronous_full = false;
+    } else if (a == "--db-max-mb") {
+      if (!value(&v) || !ParseInt(v, 1, 16LL * 1024 * 1024, &n)) {
+        return Usage("--db-max-mb needs mebibytes between 1 and 16777216");
+      }
+      options.max_db_bytes = n * 1024 * 1024;
+    } else if (a == "--patient-quota-hours") {
+      if (!value(&v) || !ParseInt(v, 1, 100000, &n)) {
+        return Usage("--patient-quota-hours needs hours between 1 and 100000");
+      }
+      options.max_stored_frames_per_patient = n * 3600 * 100;
+    } else if (a == "--patient-sessions-per-day") {
+      if (!value(&v) || !ParseInt(v, 1, 100000, &n)) {
+        return Usage("--patient-sessions-per-day needs a count between 1 and 100000");
+      }
+      options.max_sessions_per_patient_per_day = n;
     } else if (a == "--insecure-fast-password-hashing") {
       options.password_limits = PasswordLimits::Minimum();
     } else if (a == "--token-ttl-s") {

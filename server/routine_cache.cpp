@@ -3,15 +3,30 @@
 namespace emotion::server {
 
 ApiResult<std::shared_ptr<const ParsedRoutine>> RoutineCache::Get(const std::string& id) {
-  std::lock_guard lock(mu_);
-  if (auto it = parsed_.find(id); it != parsed_.end()) return it->second;
+  MutexLock lock(mu_);
+  if (auto it = parsed_.find(id); it != parsed_.end()) {
+    it->second.last_used = ++uses_;
+    return it->second.parsed;
+  }
   auto record = store_.GetRoutine(id);
   if (!record.ok()) return record.status();
   auto parsed = ParseStoredRoutine(*record);
   if (!parsed.ok()) return parsed.status();
   auto shared = std::make_shared<const ParsedRoutine>(std::move(*parsed));
-  parsed_.emplace(id, shared);
+  if (parsed_.size() >= capacity_) {
+    auto oldest = parsed_.begin();
+    for (auto it = parsed_.begin(); it != parsed_.end(); ++it) {
+      if (it->second.last_used < oldest->second.last_used) oldest = it;
+    }
+    parsed_.erase(oldest);
+  }
+  parsed_.emplace(id, Entry{shared, ++uses_});
   return shared;
+}
+
+std::size_t RoutineCache::size() const {
+  MutexLock lock(mu_);
+  return parsed_.size();
 }
 
 }  // namespace emotion::server

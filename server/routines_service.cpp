@@ -62,6 +62,17 @@ ApiStatus UploadRoutine(Store& store, const ServiceOptions& options, const Calle
   if (ApiStatus s = ValidateAccountName(routine->id, "routine id"); !s.ok()) return s;
   Take expert;
   if (req.expert_take().empty()) {
+    // The take a routine file makes is stored like an uploaded one, and bounded the same: a file
+    // of a few kilobytes could otherwise have the server make and keep tens of megabytes.
+    const std::size_t frames = ExpertTakeFrames(*routine);
+    const std::size_t bytes = TakeFileBytes(frames);
+    if (bytes > options.max_expert_take_bytes) {
+      return ApiStatus::InvalidArgument(
+          "the expert take this routine makes would be " + std::to_string(bytes / (1 << 20)) +
+          " MiB (" + std::to_string(frames) + " frames); an expert take may be at most " +
+          std::to_string(options.max_expert_take_bytes / (1 << 20)) +
+          " MiB: shorten the moves and holds, or lower rate_hz");
+    }
     expert = MakeExpertTake(*routine);
   } else {
     auto decoded = DecodeTake(req.expert_take());

@@ -4,12 +4,11 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 
-#include <condition_variable>
 #include <cstdio>
 #include <fstream>
-#include <mutex>
 #include <sstream>
 
+#include "emotion/mutex.h"
 #include "emotion/v1/mutex_checks.h"
 #include "services.h"
 #include "store.h"
@@ -62,15 +61,17 @@ struct Server::Impl {
   std::unique_ptr<RoutineCache> routine_cache;  // before the hub and the services that use it
   std::unique_ptr<SessionHub> hub;
   std::unique_ptr<IngestWriter> writer;
+  // Before the services and the gRPC server: their streams' reactors remove themselves from it.
+  std::unique_ptr<StreamGuard> guard;
   std::unique_ptr<AccountsService> accounts;
   std::unique_ptr<RoutinesService> routines;
   std::unique_ptr<SessionsService> sessions;
   std::unique_ptr<HistoryService> history;
   std::unique_ptr<grpc::Server> grpc_server;
-  std::mutex mu;
-  std::condition_variable stopped_cv;
-  bool stopping = false;
-  bool stopped = false;
+  Mutex mu;
+  CondVar stopped_cv;
+  bool stopping ABSL_GUARDED_BY(mu) = false;
+  bool stopped ABSL_GUARDED_BY(mu) = false;
 };
 
 ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
@@ -81,6 +82,7 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   Store::Options store_options;
   store_options.path = options.db_path;
   store_options.synchronous_full = options.synchronous_full;
+  store_options.max_db_bytes = options.max_db_bytes;
   store_options.password_limits = options.password_limits;
   store_options.token_ttl_s = options.token_ttl_s;
   store_options.clock = options.clock;
@@ -92,6 +94,7 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   IngestWriter::Options writer_options;
   writer_options.path = options.db_path;
   writer_options.synchronous_full = options.synchronous_full;
+  writer_options.max_db_bytes = options.max_db_bytes;
   writer_options.min_interval = options.commit_interval;
   writer_options.max_unstored_frames = options.max_unstored_frames;
   SessionHub* hub = impl->hub.get();
@@ -103,11 +106,17 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
 
   ServiceOptions service_options;
   service_options.allow_self_registration = options.allow_self_registration;
+  service_options.max_sessions_per_patient_per_day = options.max_sessions_per_patient_per_day;
+  service_options.max_stored_frames_per_patient = options.max_stored_frames_per_patient;
   impl->accounts = std::make_unique<AccountsService>(*impl->store, service_options);
   impl->routines =
       std::make_unique<RoutinesService>(*impl->store, *impl->routine_cache, service_options);
-  impl->sessions =
-      std::make_unique<SessionsService>(*impl->store, *impl->hub, *impl->routine_cache);
+  impl->guard = std::make_unique<StreamGuard>(*impl->store, options.revocation_interval,
+                                              options.max_streams_per_account);
+  impl->guard->Start();
+  impl->sessions = std::make_unique<SessionsService>(
+      *impl->store, *impl->hub, *impl->routine_cache, *impl->guard, service_options,
+      options.hub.max_watchers_per_session);
   impl->history = std::make_unique<HistoryService>(*impl->store);
 
   std::shared_ptr<grpc::ServerCredentials> credentials;
@@ -129,6 +138,18 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   builder.AddListeningPort(options.listen, credentials, &port);
   builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
   builder.SetMaxSendMessageSize(64 << 20);
+  const TransportOptions& t = options.transport;
+  const auto ms = [](std::chrono::milliseconds d) { return static_cast<int>(d.count()); };
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS, t.max_concurrent_streams);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, ms(t.keepalive_time));
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, ms(t.keepalive_timeout));
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 0);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
+                             ms(t.min_ping_interval));
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 2);
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS, ms(t.max_connection_age));
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS, ms(t.max_connection_age_grace));
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS, ms(t.max_connection_idle));
   builder.RegisterService(impl->accounts.get());
   builder.RegisterService(impl->routines.get());
   builder.RegisterService(impl->sessions.get());
@@ -148,10 +169,11 @@ Server::~Server() { Shutdown(); }
 
 void Server::Shutdown() {
   {
-    std::lock_guard lock(impl_->mu);
+    MutexLock lock(impl_->mu);
     if (impl_->stopping) return;
     impl_->stopping = true;
   }
+  impl_->guard->Stop();
   impl_->sessions->Stop();
   impl_->hub->Shutdown();
   // Unary calls in flight get a moment to finish; streams were cut off above.
@@ -161,16 +183,18 @@ void Server::Shutdown() {
   if (ApiStatus s = impl_->store->InterruptActiveSessions(); !s.ok()) {
     std::fprintf(stderr, "emotion-server: %s\n", s.message().c_str());
   }
-  std::lock_guard lock(impl_->mu);
+  MutexLock lock(impl_->mu);
   impl_->stopped = true;
-  impl_->stopped_cv.notify_all();
+  impl_->stopped_cv.NotifyAll();
 }
 
 std::size_t Server::live_sessions() const { return impl_->hub->live_count(); }
 
 void Server::Wait() {
-  std::unique_lock lock(impl_->mu);
-  impl_->stopped_cv.wait(lock, [&] { return impl_->stopped; });
+  MutexLock lock(impl_->mu);
+  impl_->stopped_cv.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(impl_->mu) {
+    return impl_->stopped;
+  });
 }
 
 ApiStatus CreateAdmin(const std::string& db_path, const std::string& name,

@@ -15,6 +15,18 @@
 
 namespace emotion::server {
 
+// HTTP/2 limits of every connection (docs/server.md, "Limits"). Clients' keepalives must match:
+// they ping at most every min_ping_interval while a stream is open (client/connect/ does).
+struct TransportOptions {
+  int max_concurrent_streams = 32;                      // per connection; more wait their turn
+  std::chrono::milliseconds keepalive_time{60000};      // the server pings a quiet client...
+  std::chrono::milliseconds keepalive_timeout{20000};   // ...and drops it without an answer
+  std::chrono::milliseconds min_ping_interval{10000};   // a client pinging more often is cut off
+  std::chrono::milliseconds max_connection_age{3600000};        // then GOAWAY: reconnect
+  std::chrono::milliseconds max_connection_age_grace{5400000};  // open streams may finish
+  std::chrono::milliseconds max_connection_idle{1800000};       // no call for this long: close
+};
+
 struct ServerOptions {
   std::string listen = "127.0.0.1:50051";  // HOST:PORT; port 0 picks a free one
   std::string db_path = "var/emotion.db";
@@ -23,11 +35,24 @@ struct ServerOptions {
   bool allow_self_registration = false;
   std::int64_t token_ttl_s = 12 * 3600;
   PasswordLimits password_limits = PasswordLimits::Interactive();
-  bool synchronous_full = false;
+  // An ack frees the agent's spool, so it must mean on disk across a power cut too: FULL fsyncs
+  // every commit (docs/benchmarks.md measures the cost). NORMAL loses only what a power cut does.
+  bool synchronous_full = true;
+  // The database file grows to at most this many bytes; 0: as far as the disk allows. Beyond it
+  // frames are refused as on a full disk, and everything else goes on.
+  std::int64_t max_db_bytes = 0;
   std::chrono::microseconds commit_interval{50000};
   std::size_t max_unstored_frames = 1000000;  // IngestWriter::Options
   std::size_t max_message_bytes = 16 << 20;
+  TransportOptions transport;
   SessionHub::Options hub;
+  // How often every open stream's log-in and permission are checked again (StreamGuard).
+  std::chrono::milliseconds revocation_interval{250};
+  // Streams (agents and watchers) one account may hold open at once.
+  std::size_t max_streams_per_account = 16;
+  // ServiceOptions: the per-patient quotas.
+  std::int64_t max_sessions_per_patient_per_day = 200;
+  std::int64_t max_stored_frames_per_patient = 3600000;
   std::function<std::int64_t()> clock;  // Unix seconds; empty: the system clock
 };
 

@@ -2,14 +2,17 @@
 // ApiStatus, and replies; ToGrpcStatus (grpc_status.h) makes the gRPC status.
 #pragma once
 
-#include <mutex>
+#include <map>
 #include <set>
 
+#include "emotion/mutex.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
+#include "playback_takes.h"
 #include "session_hub.h"
+#include "stream_guard.h"
 #include "store.h"
 
 namespace emotion::server {
@@ -18,6 +21,11 @@ struct ServiceOptions {
   bool allow_self_registration = false;
   std::size_t max_routine_file_bytes = 1 << 20;
   std::size_t max_expert_take_bytes = 8 << 20;
+  // Per-patient quotas (docs/server.md, "Limits"), so one account cannot fill the disk by starting
+  // sessions in a loop: sessions started in any 24 hours, and frames stored over all sessions
+  // (calibrate and live sessions store frames; playbacks stay allowed past it).
+  std::int64_t max_sessions_per_patient_per_day = 200;
+  std::int64_t max_stored_frames_per_patient = 3600000;  // ten hours at 100 Hz, about 1.3 GB
 };
 
 class AccountsService final : public v1::Accounts::Service {
@@ -68,8 +76,11 @@ using SessionsBase = v1::Sessions::WithCallbackMethod_Ingest<
 
 class SessionsService final : public SessionsBase {
  public:
-  SessionsService(Store& store, SessionHub& hub, RoutineCache& routines)
-      : store_(store), hub_(hub), routines_(routines) {}
+  // `max_watchers`: watchers one playback session may have at once.
+  SessionsService(Store& store, SessionHub& hub, RoutineCache& routines, StreamGuard& guard,
+                  const ServiceOptions& options, std::size_t max_watchers)
+      : store_(store), hub_(hub), routines_(routines), guard_(guard), options_(options),
+        playbacks_(max_watchers), takes_(store, routines) {}
   grpc::Status StartSession(grpc::ServerContext*, const v1::StartSessionRequest*,
                             v1::Session*) override;
   grpc::Status GetCurrentSession(grpc::ServerContext*, const v1::GetCurrentSessionRequest*,
@@ -85,26 +96,33 @@ class SessionsService final : public SessionsBase {
   // Ends the playback streams (shutdown) and refuses new ones; live streams are the hub's.
   void Stop();
 
-  // The playback streams that run, so Stop() can cancel them.
+  // The playback streams that run, so Stop() can cancel them, and how many watch each session.
   class PlaybackRegistry {
    public:
-    // false once stopped.
-    bool Add(grpc::CallbackServerContext* context);
-    void Remove(grpc::CallbackServerContext* context);
-    void Stop();
+    explicit PlaybackRegistry(std::size_t max_per_session) : max_per_session_(max_per_session) {}
+    // UNAVAILABLE once stopped, RESOURCE_EXHAUSTED when the session has max_per_session watchers.
+    ApiStatus Add(grpc::CallbackServerContext* context, std::int64_t session_id)
+        ABSL_LOCKS_EXCLUDED(mu_);
+    void Remove(grpc::CallbackServerContext* context) ABSL_LOCKS_EXCLUDED(mu_);
+    void Stop() ABSL_LOCKS_EXCLUDED(mu_);
 
    private:
-    std::mutex mu_;
-    std::set<grpc::CallbackServerContext*> running_;
-    bool stopped_ = false;
+    const std::size_t max_per_session_;
+    Mutex mu_;
+    // The session each plays.
+    std::map<grpc::CallbackServerContext*, std::int64_t> running_ ABSL_GUARDED_BY(mu_);
+    bool stopped_ ABSL_GUARDED_BY(mu_) = false;
   };
 
  private:
   Store& store_;
   SessionHub& hub_;
   RoutineCache& routines_;
+  StreamGuard& guard_;
+  const ServiceOptions options_;
   PlaybackRegistry playbacks_;
-  std::mutex start_mu_;  // StartSession
+  PlaybackTakes takes_;
+  Mutex start_mu_;  // StartSession
 };
 
 class HistoryService final : public v1::History::Service {

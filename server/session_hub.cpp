@@ -21,59 +21,61 @@ void SessionHub::Start(IngestWriter* writer) {
 }
 
 void SessionHub::RunFinisher() {
-  std::unique_lock lock(mu_);
+  MutexLock lock(mu_);
   for (;;) {
-    finisher_wake_.wait(lock, [&] { return shutting_down_ || !to_finish_.empty(); });
+    finisher_wake_.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+      return shutting_down_ || !to_finish_.empty();
+    });
     if (to_finish_.empty()) return;  // shutting down, nothing left
     std::shared_ptr<Live> live = std::move(to_finish_.front());
     to_finish_.pop_front();
-    lock.unlock();
+    lock.Unlock();
     std::int64_t id;
     bool finished;
     {
-      std::unique_lock session_lock(live->mu);
+      MutexLock session_lock(live->mu);
       finished = Finish(*live, session_lock);
       id = live->session->record().id;
     }
     if (finished) MaybeForget(id);
-    lock.lock();
+    lock.Lock();
     if (!finished && !shutting_down_) {
       // Storage failed (a full disk, say): try again in a second, after what else is queued.
       // At shutdown the session stays unfinished in the database and is finished when it is
       // loaded again (Load).
       to_finish_.push_back(std::move(live));
-      finisher_wake_.wait_for(lock, std::chrono::seconds(1), [&] { return shutting_down_.load(); });
+      finisher_wake_.WaitFor(lock, std::chrono::seconds(1), [&] { return shutting_down_.load(); });
     }
   }
 }
 
 void SessionHub::RunAckTicker() {
-  std::unique_lock lock(mu_);
+  MutexLock lock(mu_);
   while (!shutting_down_) {
-    ticker_wake_.wait_for(lock, options_.ack_interval, [&] { return shutting_down_.load(); });
+    ticker_wake_.WaitFor(lock, options_.ack_interval, [&] { return shutting_down_.load(); });
     std::vector<std::shared_ptr<Live>> all;
     all.reserve(live_.size());
     for (auto& [id, live] : live_) all.push_back(live);
-    lock.unlock();
+    lock.Unlock();
     for (auto& live : all) {
-      std::lock_guard session_lock(live->mu);
+      MutexLock session_lock(live->mu);
       if (live->agent) live->agent->PushAck(live->session->record().durable_sequence);
     }
-    lock.lock();
+    lock.Lock();
   }
 }
 
 std::size_t SessionHub::live_count() const {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   return live_.size();
 }
 
 void SessionHub::MaybeForget(std::int64_t session_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto it = live_.find(session_id);
   if (it == live_.end()) return;
   Live& live = *it->second;
-  std::lock_guard session_lock(live.mu);
+  MutexLock session_lock(live.mu);
   const LiveSession& s = *live.session;
   // Frames received but not yet durable would be missing from a reload: wait for the writer
   // (OnDurable calls again).
@@ -94,7 +96,7 @@ std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue() const {
 
 ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t session_id) {
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
     if (auto it = live_.find(session_id); it != live_.end()) return it->second;
   }
@@ -109,7 +111,7 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   auto session = LiveSession::Create(*record, (*routine)->routine, (*routine)->expert, *stored);
   if (!session.ok()) return session.status();
 
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
   // Loaded meanwhile by another caller: theirs is the one in use.
   if (auto it = live_.find(session_id); it != live_.end()) return it->second;
@@ -118,40 +120,46 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   auto now = store_.GetSession(session_id);
   if (!now.ok()) return now.status();
   (*session)->record().state = now->state;
+  const bool unfinished = (*session)->finished() && !Over((*session)->record().state);
   auto live = std::make_shared<Live>();
   live->session = std::move(*session);
   live_[session_id] = live;
-  if (live->session->finished() && !Over(live->session->record().state)) {
+  if (unfinished) {
     // The stored take finished the routine, but the feedback never was: the server stopped
     // between the last frame's commit and the feedback (kill -9, or SIGTERM after the finisher
     // had stopped). Replaying the take found the end again; finish it now.
     to_finish_.push_back(live);
-    finisher_wake_.notify_one();
+    finisher_wake_.NotifyOne();
   }
   return live;
 }
 
-ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::LoadLocked(
-    std::int64_t session_id, std::unique_lock<std::mutex>* lock) {
+ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
+                                                        std::shared_ptr<AgentChannel> agent) {
   for (;;) {
     auto live = Load(session_id);
     if (!live.ok()) return live.status();
-    *lock = std::unique_lock((*live)->mu);
-    if (!(*live)->forgotten) return live;
-    lock->unlock();  // dropped between Load and the lock
+    MutexLock lock((*live)->mu);
+    if (!(*live)->forgotten) return AttachLocked(session_id, *live, std::move(agent));
+    // Dropped between Load and the lock: load it again.
   }
 }
 
-ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
-                                                        std::shared_ptr<AgentChannel> agent) {
-  std::unique_lock<std::mutex> lock;
-  auto live = LoadLocked(session_id, &lock);
-  if (!live.ok()) return live.status();
+ApiResult<SessionHub::Attached> SessionHub::AttachLocked(std::int64_t session_id,
+                                                         const std::shared_ptr<Live>& live,
+                                                         std::shared_ptr<AgentChannel> agent) {
   if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
-  LiveSession& s = *(*live)->session;
+  LiveSession& s = *live->session;
   if (Over(s.record().state)) {
     return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
                                          " is over; start a new one");
+  }
+  if (s.record().mode == SessionMode::kExpertPlayback || s.record().mode == SessionMode::kPlayerPlayback) {
+    // The server plays these to their watchers; frames from an agent have no place in them (and
+    // would mark the playback active).
+    return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
+                                         " is a playback: it takes no frames; start a live or "
+                                         "calibrate session for the agent");
   }
   if (s.finished()) {
     // The finisher has it (it may be storing the feedback right now, without the lock): an
@@ -167,17 +175,16 @@ ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
       return st;
     }
   }
-  if ((*live)->agent) {
-    (*live)->agent->Close(ApiStatus::FailedPrecondition(
-                              "another agent has taken this session over"),
-                          /*discard=*/true);
+  if (live->agent) {
+    live->agent->Close(ApiStatus::FailedPrecondition("another agent has taken this session over"),
+                       /*discard=*/true);
   }
-  (*live)->agent = std::move(agent);
+  live->agent = std::move(agent);
   s.BeginStream();
   s.record().state = SessionState::kActive;
-  if (resumed) BroadcastSession(**live);
+  if (resumed) BroadcastSession(*live);
   Attached out;
-  out.live = *live;
+  out.live = live;
   out.record = s.record();
   out.durable_sequence = s.record().durable_sequence;
   out.last_time_s = s.last_time_s();
@@ -189,7 +196,7 @@ ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentCh
   Live& live = *live_ptr;
   auto frame = FrameFromProto(proto);
   if (!frame.ok()) return frame.status();
-  std::unique_lock lock(live.mu);
+  MutexLock lock(live.mu);
   if (live.agent.get() != &agent) {
     return ApiStatus::FailedPrecondition("another agent has taken this session over");
   }
@@ -258,15 +265,15 @@ ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentCh
   if (step->finished) {
     // The feedback takes a while (up to a second for a long take): not on a gRPC thread. The
     // session's lock goes first: MaybeForget takes mu_ before a session's lock.
-    lock.unlock();
-    std::lock_guard hub_lock(mu_);
+    lock.Unlock();
+    MutexLock hub_lock(mu_);
     to_finish_.push_back(live_ptr);
-    finisher_wake_.notify_one();
+    finisher_wake_.NotifyOne();
   }
   return ApiStatus::Ok();
 }
 
-bool SessionHub::Finish(Live& live, std::unique_lock<std::mutex>& lock) {
+bool SessionHub::Finish(Live& live, MutexLock& lock) {
   LiveSession& s = *live.session;
   const std::int64_t id = s.record().id;
   auto feedback = s.ComputeFinalFeedback();
@@ -280,10 +287,10 @@ bool SessionHub::Finish(Live& live, std::unique_lock<std::mutex>& lock) {
   } else {
     // Feedback belongs with frames that are on disk: wait for the writer first. The coach has
     // finished, so no other frame of this session needs the lock meanwhile.
-    lock.unlock();
+    lock.Unlock(live.mu);
     ApiStatus stored = writer_->Flush();
     if (stored.ok()) stored = store_.FinishSession(id, *feedback);
-    lock.lock();
+    lock.Lock(live.mu);
     if (!stored.ok()) {
       std::fprintf(stderr, "emotion-server: session %lld: the feedback could not be stored: %s\n",
                    static_cast<long long>(id), stored.message().c_str());
@@ -303,7 +310,7 @@ bool SessionHub::Finish(Live& live, std::unique_lock<std::mutex>& lock) {
 }
 
 void SessionHub::ReportSensors(Live& live, const v1::SensorStatusReport& report) {
-  std::lock_guard lock(live.mu);
+  MutexLock lock(live.mu);
   auto event = NewWatchEvent();
   event->set_session_time_s(live.session->last_time_s());
   *event->mutable_sensors() = report;
@@ -313,7 +320,7 @@ void SessionHub::ReportSensors(Live& live, const v1::SensorStatusReport& report)
 void SessionHub::DetachAgent(Live& live, AgentChannel& agent) {
   std::int64_t id;
   {
-    std::lock_guard lock(live.mu);
+    MutexLock lock(live.mu);
     if (live.agent.get() != &agent) return;  // taken over meanwhile
     live.agent.reset();
     LiveSession& s = *live.session;
@@ -346,26 +353,39 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
     queue->Close();
     return std::shared_ptr<Live>();
   }
-  std::unique_lock<std::mutex> lock;
-  auto live = LoadLocked(session_id, &lock);
-  if (!live.ok()) return live.status();
+  for (;;) {
+    auto live = Load(session_id);
+    if (!live.ok()) return live.status();
+    MutexLock lock((*live)->mu);
+    if (!(*live)->forgotten) return AddWatcherLocked(session_id, *live, std::move(queue));
+    // Dropped between Load and the lock: load it again.
+  }
+}
+
+ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcherLocked(
+    std::int64_t session_id, const std::shared_ptr<Live>& live, std::shared_ptr<WatchQueue> queue) {
   if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
+  if (live->watchers.size() >= options_.max_watchers_per_session) {
+    return ApiStatus::ResourceExhausted("session " + std::to_string(session_id) + " has " +
+                                        std::to_string(live->watchers.size()) +
+                                        " watchers, the most it may");
+  }
   auto event = NewWatchEvent();
-  event->set_session_time_s((*live)->session->last_time_s());
-  ToProto((*live)->session->record(), event->mutable_session());
+  event->set_session_time_s(live->session->last_time_s());
+  ToProto(live->session->record(), event->mutable_session());
   queue->PushEssential(std::move(event));
-  if (Over((*live)->session->record().state)) {
+  if (Over(live->session->record().state)) {
     queue->Close();
   } else {
-    (*live)->watchers.push_back(std::move(queue));
+    live->watchers.push_back(std::move(queue));
   }
-  return *live;
+  return live;
 }
 
 void SessionHub::RemoveWatcher(Live& live, const WatchQueue& queue) {
   std::int64_t id;
   {
-    std::lock_guard lock(live.mu);
+    MutexLock lock(live.mu);
     std::erase_if(live.watchers, [&](const auto& w) { return w.get() == &queue; });
     id = live.session->record().id;
   }
@@ -376,11 +396,11 @@ ApiResult<bool> SessionHub::RequestCalibration(std::int64_t session_id,
                                                const v1::CalibrationRequest& request) {
   std::shared_ptr<Live> live;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (auto it = live_.find(session_id); it != live_.end()) live = it->second;
   }
   if (!live) return false;
-  std::lock_guard lock(live->mu);
+  MutexLock lock(live->mu);
   if (!live->agent) return false;
   return live->agent->PushCalibration(request);
 }
@@ -392,11 +412,11 @@ ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
   if (ApiStatus s = store_.SetSessionState(session_id, SessionState::kEnded); !s.ok()) return s;
   std::shared_ptr<Live> live;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (auto it = live_.find(session_id); it != live_.end()) live = it->second;
   }
   if (live) {
-    std::lock_guard lock(live->mu);
+    MutexLock lock(live->mu);
     if (live->agent) {
       live->agent->Close(ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
                                                        " was ended"),
@@ -410,13 +430,13 @@ ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
 void SessionHub::OnDurable(std::int64_t session_id, std::uint64_t sequence) {
   std::shared_ptr<Live> live;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (auto it = live_.find(session_id); it != live_.end()) live = it->second;
   }
   if (!live) return;
   bool idle;
   {
-    std::lock_guard lock(live->mu);
+    MutexLock lock(live->mu);
     if (sequence > live->session->record().durable_sequence) {
       live->session->record().durable_sequence = sequence;
     }
@@ -428,19 +448,19 @@ void SessionHub::OnDurable(std::int64_t session_id, std::uint64_t sequence) {
 void SessionHub::Shutdown() {
   std::map<std::int64_t, std::shared_ptr<Live>> all;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (shutting_down_ && !ticker_.joinable() && !finisher_.joinable()) return;
     shutting_down_ = true;
     all = live_;
   }
-  ticker_wake_.notify_all();
-  finisher_wake_.notify_all();
+  ticker_wake_.NotifyAll();
+  finisher_wake_.NotifyAll();
   // The finisher may wait for the writer; with storage failing that would never end.
   if (writer_) writer_->StopWaitingOnFailure();
   if (ticker_.joinable()) ticker_.join();
   if (finisher_.joinable()) finisher_.join();  // finishes what is queued first
   for (auto& [id, live] : all) {
-    std::lock_guard lock(live->mu);
+    MutexLock lock(live->mu);
     if (live->agent) {
       live->agent->Close(ApiStatus::Unavailable("the server is shutting down"), /*discard=*/false);
     }

@@ -4,23 +4,21 @@
 // streams write them without anyone waiting (channels.h). The writer thread reports what is
 // durable; a ticker sends the acks. Every session has its own lock, so sessions never wait for
 // each other, and no write to a slow stream holds up anything else.
-// Thread-safe; where both are held, the hub's mutex comes before a session's. The hub's mutex is
-// held only briefly (never across reading or replaying a take). Permission checks are the
-// caller's (the services) business.
+// Thread-safe. The hub's mutex is held only briefly (never across reading or replaying a take).
+// Permission checks are the caller's (the services) business.
 #pragma once
 
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <thread>
 
 #include "api_status.h"
 #include "channels.h"
+#include "emotion/mutex.h"
 #include "ingest_writer.h"
 #include "live_session.h"
 #include "routine_cache.h"
@@ -39,14 +37,17 @@ class SessionHub {
     // Frames one session may store: an hour at 100 Hz (about 120 MB in memory while it runs).
     // The frame after the last is refused and the session ended.
     std::size_t max_session_frames = 360000;
+    // Watchers one session may have at once (a live session's, and a playback's).
+    std::size_t max_watchers_per_session = 8;
   };
   // A running session's state, shared by the handlers that work on it.
   struct Live {
-    std::mutex mu;
-    std::unique_ptr<LiveSession> session;
-    std::shared_ptr<AgentChannel> agent;
-    std::vector<std::shared_ptr<WatchQueue>> watchers;
-    bool forgotten = false;  // dropped from the hub's map: load the session again
+    Mutex mu;
+    std::unique_ptr<LiveSession> session ABSL_PT_GUARDED_BY(mu);  // set before it is shared
+    std::shared_ptr<AgentChannel> agent ABSL_GUARDED_BY(mu);
+    std::vector<std::shared_ptr<WatchQueue>> watchers ABSL_GUARDED_BY(mu);
+    // Dropped from the hub's map: load the session again.
+    bool forgotten ABSL_GUARDED_BY(mu) = false;
   };
 
   SessionHub(Store& store, RoutineCache& routines, Options options)
@@ -65,68 +66,78 @@ class SessionHub {
   };
   // The agent of this stream becomes the session's agent; one connected before is cut off.
   // FAILED_PRECONDITION for a finished or ended session, UNAVAILABLE while shutting down.
-  ApiResult<Attached> AttachAgent(std::int64_t session_id, std::shared_ptr<AgentChannel> agent);
+  ApiResult<Attached> AttachAgent(std::int64_t session_id, std::shared_ptr<AgentChannel> agent)
+      ABSL_LOCKS_EXCLUDED(mu_);
   // One frame from the agent. INVALID_ARGUMENT ends the stream (the handler's job).
   ApiStatus IngestFrame(const std::shared_ptr<Live>& live, AgentChannel& agent,
-                        const v1::PoseFrame& frame);
-  void ReportSensors(Live& live, const v1::SensorStatusReport& report);
+                        const v1::PoseFrame& frame) ABSL_LOCKS_EXCLUDED(mu_, live->mu);
+  void ReportSensors(Live& live, const v1::SensorStatusReport& report)
+      ABSL_LOCKS_EXCLUDED(live.mu);
   // The stream ended: an active session becomes interrupted (resumable).
-  void DetachAgent(Live& live, AgentChannel& agent);
+  void DetachAgent(Live& live, AgentChannel& agent) ABSL_LOCKS_EXCLUDED(mu_, live.mu);
 
   // Adds a watcher. Its first event is the session; a finished session's feedback follows, and
   // the queue is closed at once if the session is over.
   ApiResult<std::shared_ptr<Live>> AddWatcher(std::int64_t session_id,
-                                              std::shared_ptr<WatchQueue> queue);
-  void RemoveWatcher(Live& live, const WatchQueue& queue);
+                                              std::shared_ptr<WatchQueue> queue)
+      ABSL_LOCKS_EXCLUDED(mu_);
+  void RemoveWatcher(Live& live, const WatchQueue& queue) ABSL_LOCKS_EXCLUDED(mu_, live.mu);
   std::shared_ptr<WatchQueue> NewWatchQueue() const;
 
   // true when an agent was connected and the request was queued for it.
-  ApiResult<bool> RequestCalibration(std::int64_t session_id, const v1::CalibrationRequest& request);
+  ApiResult<bool> RequestCalibration(std::int64_t session_id, const v1::CalibrationRequest& request)
+      ABSL_LOCKS_EXCLUDED(mu_);
   // Ends a session early: state ENDED, its agent and watchers cut off.
-  ApiResult<SessionRecord> End(std::int64_t session_id);
+  ApiResult<SessionRecord> End(std::int64_t session_id) ABSL_LOCKS_EXCLUDED(mu_);
 
   // From the writer thread: `sequence` of the session is on disk (the ticker acks it).
-  void OnDurable(std::int64_t session_id, std::uint64_t sequence);
+  void OnDurable(std::int64_t session_id, std::uint64_t sequence) ABSL_LOCKS_EXCLUDED(mu_);
 
   // Refuses new agents and watchers, cuts off those connected (watchers are told the session is
   // interrupted) and stops the ticker. The streams then finish; the caller stops the gRPC server
   // and the writer. Idempotent.
-  void Shutdown();
+  void Shutdown() ABSL_LOCKS_EXCLUDED(mu_);
 
   // Sessions held in memory (for tests and the status log).
-  std::size_t live_count() const;
+  std::size_t live_count() const ABSL_LOCKS_EXCLUDED(mu_);
 
  private:
-  ApiResult<std::shared_ptr<Live>> Load(std::int64_t session_id);
-  // Load, then the session's lock in *lock; loads again if the session was forgotten between
-  // the two.
-  ApiResult<std::shared_ptr<Live>> LoadLocked(std::int64_t session_id,
-                                              std::unique_lock<std::mutex>* lock);
+  ApiResult<std::shared_ptr<Live>> Load(std::int64_t session_id) ABSL_LOCKS_EXCLUDED(mu_);
+  // AttachAgent and AddWatcher once the session is loaded, not forgotten, and locked.
+  ApiResult<Attached> AttachLocked(std::int64_t session_id, const std::shared_ptr<Live>& live,
+                                   std::shared_ptr<AgentChannel> agent)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(live->mu);
+  ApiResult<std::shared_ptr<Live>> AddWatcherLocked(std::int64_t session_id,
+                                                    const std::shared_ptr<Live>& live,
+                                                    std::shared_ptr<WatchQueue> queue)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(live->mu);
   // Computes and stores the feedback of a session whose routine is done. False when storage
-  // failed: the session is left as it was, for the finisher to try again.
-  bool Finish(Live& live, std::unique_lock<std::mutex>& lock);
-  void Broadcast(Live& live, WatchEventPtr event, bool essential);
-  void BroadcastSession(Live& live);
+  // failed: the session is left as it was, for the finisher to try again. `lock` holds
+  // `live.mu`; it is let go while the feedback is stored.
+  bool Finish(Live& live, MutexLock& lock) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
+  void Broadcast(Live& live, WatchEventPtr event, bool essential)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
+  void BroadcastSession(Live& live) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
   // The session is ended (stored so by the caller): watchers are told and their streams closed.
-  // `live.mu` held.
-  void MarkEnded(Live& live);
-  void RunAckTicker();
-  void RunFinisher();  // computes and stores the feedback of sessions that finished
+  void MarkEnded(Live& live) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
+  void RunAckTicker() ABSL_LOCKS_EXCLUDED(mu_);
+  // Computes and stores the feedback of sessions that finished.
+  void RunFinisher() ABSL_LOCKS_EXCLUDED(mu_);
   // Drops a session from memory once nothing uses it and it is over or interrupted: no agent,
-  // no watcher. `live.mu` not held.
-  void MaybeForget(std::int64_t session_id);
+  // no watcher. Not with the session's lock held.
+  void MaybeForget(std::int64_t session_id) ABSL_LOCKS_EXCLUDED(mu_);
 
   Store& store_;
   RoutineCache& routines_;
   Options options_;
   IngestWriter* writer_ = nullptr;
-  mutable std::mutex mu_;
-  std::condition_variable ticker_wake_;
+  mutable Mutex mu_ ABSL_ACQUIRED_BEFORE(Live::mu);
+  CondVar ticker_wake_;
   std::thread ticker_;
-  std::condition_variable finisher_wake_;
-  std::deque<std::shared_ptr<Live>> to_finish_;
+  CondVar finisher_wake_;
+  std::deque<std::shared_ptr<Live>> to_finish_ ABSL_GUARDED_BY(mu_);
   std::thread finisher_;
-  std::map<std::int64_t, std::shared_ptr<Live>> live_;
+  std::map<std::int64_t, std::shared_ptr<Live>> live_ ABSL_GUARDED_BY(mu_);
   // Set under mu_. Atomic so that attaching an agent or a watcher can look again under only the
   // session's lock: Shutdown's pass over the sessions may have gone by already.
   std::atomic<bool> shutting_down_{false};

@@ -2,13 +2,13 @@
 
 #include <chrono>
 #include <cmath>
-#include <mutex>
 #include <optional>
 
 #include "access.h"
 #include "grpc_status.h"
 #include "live_session.h"
 #include "proto_convert.h"
+#include "playback_takes.h"
 #include "services.h"
 
 namespace emotion::server {
@@ -37,14 +37,46 @@ ApiStatus CheckSensorReport(const v1::SensorStatusReport& report) {
       return ApiStatus::InvalidArgument(where + "battery " + std::to_string(s.battery()) +
                                         " is not a fraction up to 1 (negative: unknown)");
     }
+    if (!std::isfinite(s.latency_ms()) || s.latency_ms() < 0 || s.latency_ms() > 60000) {
+      return ApiStatus::InvalidArgument(where + "latency_ms " + std::to_string(s.latency_ms()) +
+                                        " is not from 0 to 60000 (0: unknown)");
+    }
+    if (!std::isfinite(s.packet_loss()) || s.packet_loss() < 0 || s.packet_loss() > 1) {
+      return ApiStatus::InvalidArgument(where + "packet_loss " + std::to_string(s.packet_loss()) +
+                                        " is not a fraction from 0 to 1");
+    }
   }
   return ApiStatus::Ok();
 }
 
 bool Over(SessionState s) { return s == SessionState::kFinished || s == SessionState::kEnded; }
 
-ApiStatus StartSession(Store& store, SessionHub& hub, const Caller& caller,
-                       const v1::StartSessionRequest& req, v1::Session* out) {
+// The per-patient quotas (ServiceOptions) a new session of `mode` must fit in.
+ApiStatus CheckQuota(Store& store, const ServiceOptions& options, std::int64_t patient_id,
+                     SessionMode mode) {
+  constexpr std::int64_t kDay = 24 * 3600;
+  auto usage = store.UsageOf(patient_id, store.Now() - kDay);
+  if (!usage.ok()) return usage.status();
+  if (usage->sessions_since >= options.max_sessions_per_patient_per_day) {
+    return ApiStatus::ResourceExhausted(
+        "patient " + std::to_string(patient_id) + " has started " +
+        std::to_string(usage->sessions_since) + " sessions in the last 24 hours, the most " +
+        "allowed; try again later");
+  }
+  const bool stores_frames = mode == SessionMode::kCalibrate || mode == SessionMode::kLive;
+  if (stores_frames && usage->stored_frames >= options.max_stored_frames_per_patient) {
+    return ApiStatus::ResourceExhausted(
+        "patient " + std::to_string(patient_id) + " has " +
+        std::to_string(usage->stored_frames) + " frames stored, the quota is " +
+        std::to_string(options.max_stored_frames_per_patient) +
+        "; playback still works, an administrator can raise the quota");
+  }
+  return ApiStatus::Ok();
+}
+
+ApiStatus StartSession(Store& store, SessionHub& hub, const ServiceOptions& options,
+                       const Caller& caller, const v1::StartSessionRequest& req,
+                       v1::Session* out) {
   if (req.routine_id().empty()) return ApiStatus::InvalidArgument("routine_id is empty");
   if (req.routine_id().size() > 64) return ApiStatus::InvalidArgument("routine_id is too long");
   auto mode = SessionModeFrom(static_cast<std::int64_t>(req.mode()));
@@ -71,6 +103,7 @@ ApiStatus StartSession(Store& store, SessionHub& hub, const Caller& caller,
   } else if (req.source_session_id() != 0) {
     return ApiStatus::InvalidArgument("source_session_id is only for player playback");
   }
+  if (ApiStatus quota = CheckQuota(store, options, *patient, *mode); !quota.ok()) return quota;
   // One session at a time per patient: what was left open ends here.
   auto sessions = store.ListSessions(*patient);
   if (!sessions.ok()) return sessions.status();
@@ -110,8 +143,8 @@ grpc::Status SessionsService::StartSession(grpc::ServerContext* ctx,
   if (!caller.ok()) return ToGrpcStatus(caller.status());
   // One at a time: ending what is open and creating the new one must not interleave with another
   // start for the same patient, or both would stay open. Starts are rare; one lock serves all.
-  std::lock_guard lock(start_mu_);
-  return ToGrpcStatus(server::StartSession(store_, hub_, *caller, *req, out));
+  MutexLock lock(start_mu_);
+  return ToGrpcStatus(server::StartSession(store_, hub_, options_, *caller, *req, out));
 }
 
 grpc::Status SessionsService::GetCurrentSession(grpc::ServerContext* ctx,
@@ -182,6 +215,10 @@ void WriteNext(Reactor& reactor, Queue& queue, Message* message) {
   }
 }
 
+StreamGrant GrantOf(const Caller& caller, std::int64_t patient_id) {
+  return StreamGrant{caller.token_hash, caller.id(), caller.role(), patient_id};
+}
+
 // The agent's ingest stream. The first message must be hello; then every frame read is run
 // through the hub on the callback that read it, and the next read starts. Replies (ready,
 // milestones, calibration requests, acks) go out from the AgentChannel: a push onto an idle
@@ -192,8 +229,9 @@ void WriteNext(Reactor& reactor, Queue& queue, Message* message) {
 class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1::IngestReply>,
                             public StreamWriter {
  public:
-  IngestReactor(grpc::CallbackServerContext* context, Store& store, SessionHub& hub)
-      : store_(store), hub_(hub) {
+  IngestReactor(grpc::CallbackServerContext* context, Store& store, SessionHub& hub,
+                StreamGuard& guard)
+      : store_(store), hub_(hub), guard_(guard) {
     auto caller = Authenticate(store_, *context);
     if (!caller.ok()) {
       Finish(ToGrpcStatus(caller.status()));
@@ -223,7 +261,10 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
     Pump();
   }
 
-  void OnDone() override { delete this; }
+  void OnDone() override {
+    if (ticket_ != 0) guard_.Remove(ticket_);
+    delete this;
+  }
 
  private:
   ApiStatus Hello() {
@@ -240,9 +281,20 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
           "frames come only from the patient's own agent: log the agent in as the player");
     }
     auto channel = std::make_shared<AgentChannel>();
+    // Counted before it attaches; the revocation needs the session, which attaching gives.
+    auto live_box = std::make_shared<std::shared_ptr<SessionHub::Live>>();
+    auto ticket = guard_.Add(GrantOf(*caller_, session->patient_id),
+                             [hub = &hub_, live_box, channel](const ApiStatus& why) {
+                               // Revoked (logged out, expired): the session stays resumable.
+                               if (*live_box) hub->DetachAgent(**live_box, *channel);
+                               channel->Close(why, /*discard=*/true);
+                             });
+    if (!ticket.ok()) return ticket.status();
+    ticket_ = *ticket;
     auto attached = hub_.AttachAgent(session->id, channel);
     if (!attached.ok()) return attached.status();
     live_ = attached->live;
+    *live_box = live_;
     channel_ = std::move(channel);
     v1::IngestReply ready;
     ready.mutable_ready()->set_durable_sequence(attached->durable_sequence);
@@ -288,6 +340,8 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
 
   Store& store_;
   SessionHub& hub_;
+  StreamGuard& guard_;
+  std::uint64_t ticket_ = 0;
   std::optional<Caller> caller_;
   v1::IngestMessage message_;
   v1::IngestReply reply_;
@@ -299,13 +353,22 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
 // queue wakes this writer.
 class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchEvent>, public StreamWriter {
  public:
-  WatchReactor(SessionHub& hub, std::int64_t session_id) : hub_(hub), queue_(hub.NewWatchQueue()) {
+  WatchReactor(SessionHub& hub, StreamGuard& guard, std::int64_t session_id, StreamGrant grant)
+      : hub_(hub), guard_(guard), queue_(hub.NewWatchQueue()) {
     auto live = hub_.AddWatcher(session_id, queue_);
     if (!live.ok()) {
       Finish(ToGrpcStatus(live.status()));
       return;
     }
     live_ = *live;  // none for a session that is over: the queue holds what there is, closed
+    auto ticket = guard_.Add(std::move(grant), [queue = queue_](const ApiStatus& why) {
+      queue->Close(why, /*discard=*/true);
+    });
+    if (ticket.ok()) {
+      ticket_ = *ticket;
+    } else {
+      queue_->Close(ticket.status(), /*discard=*/true);
+    }
     queue_->Attach(this);
   }
 
@@ -319,6 +382,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchEvent>, publ
   void OnCancel() override { queue_->Close(ApiStatus::Ok(), /*discard=*/true); }
 
   void OnDone() override {
+    if (ticket_ != 0) guard_.Remove(ticket_);
     if (live_) hub_.RemoveWatcher(*live_, *queue_);
     delete this;
   }
@@ -327,40 +391,12 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchEvent>, publ
   void Pump() { WriteNext(*this, *queue_, &event_); }
 
   SessionHub& hub_;
+  StreamGuard& guard_;
+  std::uint64_t ticket_ = 0;
   std::shared_ptr<WatchQueue> queue_;
   std::shared_ptr<SessionHub::Live> live_;
   WatchEventPtr event_;  // the one being written
 };
-
-// What a playback stream sends, in order: the session, then each frame at its own time on the
-// take's clock (followed by its milestone event, if it has one), then the session once more.
-struct PlaybackScript {
-  SessionRecord session;
-  Take take;
-  std::vector<std::uint64_t> sequences;
-  bool expert = false;
-};
-
-ApiResult<PlaybackScript> LoadPlayback(Store& store, RoutineCache& routines,
-                                       const SessionRecord& session) {
-  PlaybackScript script;
-  script.session = session;
-  script.expert = session.mode == SessionMode::kExpertPlayback;
-  if (script.expert) {
-    auto parsed = routines.Get(session.routine_id);
-    if (!parsed.ok()) return parsed.status();
-    script.take = *(*parsed)->expert;
-    for (std::size_t i = 0; i < script.take.frames.size(); ++i) script.sequences.push_back(i + 1);
-  } else {
-    auto frames = store.ReadTake(session.source_session_id, 0, 0);
-    if (!frames.ok()) return frames.status();
-    for (const StoredFrame& f : *frames) {
-      script.take.frames.push_back(f.frame);
-      script.sequences.push_back(f.sequence);
-    }
-  }
-  return script;
-}
 
 // Playback sessions have no agent: the server plays the take to each watcher at its own pace,
 // with an alarm between frames (no thread sleeps).
@@ -370,34 +406,68 @@ ApiResult<PlaybackScript> LoadPlayback(Store& store, RoutineCache& routines,
 // outstanding operation finishes.
 class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
  public:
+  // What it plays comes later, from the loader (Begin): the session, then each frame at its own
+  // time on the take's clock (followed by its milestone event, if it has one), then the session
+  // once more.
   PlaybackReactor(grpc::CallbackServerContext* context, Store& store,
-                  SessionsService::PlaybackRegistry& registry, PlaybackScript script)
-      : context_(context), store_(store), registry_(registry), script_(std::move(script)) {
-    if (!registry_.Add(context_)) {
+                  SessionsService::PlaybackRegistry& registry, StreamGuard& guard,
+                  StreamGrant grant, SessionRecord session)
+      : context_(context), store_(store), registry_(registry), guard_(guard),
+        session_(std::move(session)) {
+    if (ApiStatus added = registry_.Add(context_, session_.id); !added.ok()) {
       registered_ = false;
-      Finish(ToGrpcStatus(ApiStatus::Unavailable("the server is shutting down")));
+      Finish(ToGrpcStatus(added));
       return;
     }
-    ToProto(script_.session, event_.mutable_session());
-    StartWrite(&event_);
+    // The guard may call this after the stream is gone: it only records the reason, which the
+    // next frame's write or alarm finds (within a frame's time).
+    auto ticket = guard_.Add(std::move(grant), [revoked = revoked_](const ApiStatus& why) {
+      MutexLock lock(revoked->mu);
+      revoked->why = why;
+    });
+    if (!ticket.ok()) {
+      registry_.Remove(context_);
+      registered_ = false;
+      Finish(ToGrpcStatus(ticket.status()));
+      return;
+    }
+    ticket_ = *ticket;
+    started_ = true;
   }
 
-  void OnWriteDone(bool ok) override {
+  // Whether the constructor left the stream waiting for Begin (it finished it otherwise).
+  bool started() const { return started_; }
+
+  // From the loader's thread, once: the take to play, or why there is none.
+  void Begin(ApiResult<std::shared_ptr<const PlayedTake>> played) ABSL_LOCKS_EXCLUDED(mu_) {
     {
-      std::lock_guard lock(mu_);
-      if (ok && !cancelled_ && !last_) {
+      MutexLock lock(mu_);
+      if (played.ok() && !cancelled_ && Revoked().ok()) {
+        played_ = std::move(*played);
+        ToProto(session_, event_.mutable_session());
+        StartWrite(&event_);
+        return;
+      }
+    }
+    Finish(ToGrpcStatus(played.ok() ? Revoked() : played.status()));
+  }
+
+  void OnWriteDone(bool ok) override ABSL_LOCKS_EXCLUDED(mu_) {
+    {
+      MutexLock lock(mu_);
+      if (ok && !cancelled_ && !last_ && Revoked().ok()) {
         if (Advance()) return;
       }
     }
-    Finish(grpc::Status::OK);
+    Finish(ToGrpcStatus(Revoked()));
   }
 
   // The library keeps the reactor alive until this returns, so the alarm may be cancelled
   // outside the lock (its callback takes the lock).
-  void OnCancel() override {
+  void OnCancel() override ABSL_LOCKS_EXCLUDED(mu_) {
     bool waiting;
     {
-      std::lock_guard lock(mu_);
+      MutexLock lock(mu_);
       cancelled_ = true;
       waiting = waiting_;
     }
@@ -405,21 +475,22 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
   }
 
   void OnDone() override {
+    if (ticket_ != 0) guard_.Remove(ticket_);
     if (registered_) registry_.Remove(context_);
     delete this;
   }
 
  private:
-  // mu_ held. Starts the next write or the alarm before it; false when the take is over and the
-  // closing session went out already (the caller finishes).
-  bool Advance() {
-    const auto& frames = script_.take.frames;
+  // Starts the next write or the alarm before it; false when the take is over and the closing
+  // session went out already (the caller finishes).
+  bool Advance() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+    const auto& frames = played_->take->frames;
     if (pending_milestone_ != 0) {
       event_.Clear();
       const double t = frames[next_ - 1].time_s - t0();
       event_.set_session_time_s(t);
-      event_.mutable_milestone()->set_kind(script_.expert ? v1::MilestoneEvent::KIND_REACHED
-                                                          : v1::MilestoneEvent::KIND_COMPLETED);
+      event_.mutable_milestone()->set_kind(expert() ? v1::MilestoneEvent::KIND_REACHED
+                                                    : v1::MilestoneEvent::KIND_COMPLETED);
       event_.mutable_milestone()->set_number(pending_milestone_);
       event_.mutable_milestone()->set_session_time_s(t);
       pending_milestone_ = 0;
@@ -434,10 +505,10 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
       alarm_.Set(ToSystemDeadline(due), [this](bool fired) { OnAlarm(fired); });
       return true;
     }
-    if (script_.session.state == SessionState::kActive) {
-      (void)store_.SetSessionState(script_.session.id, SessionState::kEnded);
+    if (session_.state == SessionState::kActive) {
+      (void)store_.SetSessionState(session_.id, SessionState::kEnded);
     }
-    auto final_record = store_.GetSession(script_.session.id);
+    auto final_record = store_.GetSession(session_.id);
     if (!final_record.ok()) return false;
     event_.Clear();
     ToProto(*final_record, event_.mutable_session());
@@ -446,28 +517,34 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
     return true;
   }
 
-  void OnAlarm(bool fired) {
+  void OnAlarm(bool fired) ABSL_LOCKS_EXCLUDED(mu_) {
     {
-      std::lock_guard lock(mu_);
+      MutexLock lock(mu_);
       waiting_ = false;
-      if (fired && !cancelled_) {
-        const Frame& f = script_.take.frames[next_];
+      if (fired && !cancelled_ && Revoked().ok()) {
+        const Frame& f = played_->take->frames[next_];
         event_.Clear();
         event_.set_session_time_s(f.time_s - t0());
-        ToProto(script_.sequences[next_], f,
-                script_.expert ? event_.mutable_expert() : event_.mutable_player());
+        ToProto(played_->SequenceOf(next_), f, expert() ? event_.mutable_expert() : event_.mutable_player());
         pending_milestone_ = f.milestone;
         ++next_;
         StartWrite(&event_);
         return;
       }
     }
-    Finish(grpc::Status::OK);
+    Finish(ToGrpcStatus(Revoked()));
   }
 
-  double t0() const {
-    return script_.take.frames.empty() ? 0.0 : script_.take.frames.front().time_s;
+  // Why the guard ended this stream's permission, or OK.
+  ApiStatus Revoked() const ABSL_LOCKS_EXCLUDED(revoked_->mu) {
+    MutexLock lock(revoked_->mu);
+    return revoked_->why;
   }
+
+  double t0() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+    return played_->take->frames.empty() ? 0.0 : played_->take->frames.front().time_s;
+  }
+  bool expert() const { return session_.mode == SessionMode::kExpertPlayback; }
   static std::chrono::system_clock::time_point ToSystemDeadline(
       std::chrono::steady_clock::time_point due) {
     return std::chrono::system_clock::now() +
@@ -475,27 +552,38 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
                due - std::chrono::steady_clock::now());
   }
 
+  struct Revocation {
+    Mutex mu;
+    ApiStatus why ABSL_GUARDED_BY(mu);
+  };
+
   grpc::CallbackServerContext* context_;
   Store& store_;
   SessionsService::PlaybackRegistry& registry_;
-  PlaybackScript script_;
+  StreamGuard& guard_;
+  std::uint64_t ticket_ = 0;
+  const std::shared_ptr<Revocation> revoked_ = std::make_shared<Revocation>();
+  const SessionRecord session_;
+  std::shared_ptr<const PlayedTake> played_ ABSL_GUARDED_BY(mu_);  // from Begin on
+  bool started_ = false;
   bool registered_ = true;
-  std::mutex mu_;
+  Mutex mu_;
   grpc::Alarm alarm_;
-  v1::WatchEvent event_;
+  v1::WatchEvent event_ ABSL_GUARDED_BY(mu_);
   const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-  std::size_t next_ = 0;                // the next frame to send
-  std::uint32_t pending_milestone_ = 0;  // the frame just sent completes this milestone
-  bool waiting_ = false;                 // the alarm is set
-  bool cancelled_ = false;
-  bool last_ = false;                    // the closing session is being written
+  std::size_t next_ ABSL_GUARDED_BY(mu_) = 0;  // the next frame to send
+  // The frame just sent completes this milestone.
+  std::uint32_t pending_milestone_ ABSL_GUARDED_BY(mu_) = 0;
+  bool waiting_ ABSL_GUARDED_BY(mu_) = false;  // the alarm is set
+  bool cancelled_ ABSL_GUARDED_BY(mu_) = false;
+  bool last_ ABSL_GUARDED_BY(mu_) = false;  // the closing session is being written
 };
 
 }  // namespace
 
 grpc::ServerBidiReactor<v1::IngestMessage, v1::IngestReply>* SessionsService::Ingest(
     grpc::CallbackServerContext* context) {
-  return new IngestReactor(context, store_, hub_);
+  return new IngestReactor(context, store_, hub_, guard_);
 }
 
 grpc::ServerWriteReactor<v1::WatchEvent>* SessionsService::Watch(
@@ -507,31 +595,46 @@ grpc::ServerWriteReactor<v1::WatchEvent>* SessionsService::Watch(
   if (!session.ok()) return new Failed(session.status());
   if (session->mode == SessionMode::kExpertPlayback ||
       session->mode == SessionMode::kPlayerPlayback) {
-    auto script = LoadPlayback(store_, routines_, *session);
-    if (!script.ok()) return new Failed(script.status());
-    return new PlaybackReactor(context, store_, playbacks_, std::move(*script));
+    auto* reactor = new PlaybackReactor(context, store_, playbacks_, guard_,
+                                        GrantOf(*caller, session->patient_id), *session);
+    if (reactor->started()) {
+      takes_.Load(*session, [reactor](ApiResult<std::shared_ptr<const PlayedTake>> played) {
+        reactor->Begin(std::move(played));
+      });
+    }
+    return reactor;
   }
-  return new WatchReactor(hub_, session->id);
+  return new WatchReactor(hub_, guard_, session->id, GrantOf(*caller, session->patient_id));
 }
 
-void SessionsService::Stop() { playbacks_.Stop(); }
+void SessionsService::Stop() {
+  playbacks_.Stop();
+  takes_.Stop();  // the loads still queued find their streams cancelled, and finish them
+}
 
-bool SessionsService::PlaybackRegistry::Add(grpc::CallbackServerContext* context) {
-  std::lock_guard lock(mu_);
-  if (stopped_) return false;
-  running_.insert(context);
-  return true;
+ApiStatus SessionsService::PlaybackRegistry::Add(grpc::CallbackServerContext* context,
+                                                 std::int64_t session_id) {
+  MutexLock lock(mu_);
+  if (stopped_) return ApiStatus::Unavailable("the server is shutting down");
+  std::size_t watching = 0;
+  for (const auto& [c, id] : running_) watching += id == session_id;
+  if (watching >= max_per_session_) {
+    return ApiStatus::ResourceExhausted("session " + std::to_string(session_id) + " has " +
+                                        std::to_string(watching) + " watchers, the most it may");
+  }
+  running_.emplace(context, session_id);
+  return ApiStatus::Ok();
 }
 
 void SessionsService::PlaybackRegistry::Remove(grpc::CallbackServerContext* context) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   running_.erase(context);
 }
 
 void SessionsService::PlaybackRegistry::Stop() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   stopped_ = true;
-  for (grpc::CallbackServerContext* c : running_) c->TryCancel();
+  for (const auto& [c, id] : running_) c->TryCancel();
 }
 
 }  // namespace emotion::server

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <thread>
+#include <vector>
 
 #include "emotion/routine.h"
 #include "emotion/take_file.h"
@@ -25,9 +27,18 @@ constexpr std::size_t kMaxDisplayNameBytes = 128;
 // attempt must wait 1, 2, 4, ... seconds after the last failure, at most five minutes.
 constexpr std::int64_t kFreeFailures = 3;
 constexpr std::int64_t kMaxDelayS = 300;
-// Password checks running at once, and how long one waits for its turn before it is refused.
+// Password checks (Argon2id, 64 MiB each) running at once, and how long one waits for its turn
+// before it is refused. Only names that have an account take these: a flood of made-up names
+// cannot keep real log-ins out.
 constexpr int kMaxPasswordChecks = 4;
 constexpr auto kPasswordCheckWait = std::chrono::seconds(5);
+// Log-ins of names without an account answer after as long as a check takes, without hashing
+// (that costs nothing but a waiting thread); this many at once, more are refused.
+constexpr int kMaxUnknownNameChecks = 32;
+// Failed log-ins remembered for names without an account (each row a few dozen bytes); the
+// oldest beyond this are forgotten, a thousand at a time.
+constexpr std::int64_t kMaxUnknownNameAttempts = 10000;
+constexpr std::int64_t kUnknownAttemptsPruneEvery = 1000;
 
 std::int64_t LoginDelayS(std::int64_t failures) {
   if (failures < kFreeFailures) return 0;
@@ -145,7 +156,18 @@ ApiStatus ValidatePassword(const std::string& password, const char* what) {
 }
 
 Store::Store(std::unique_ptr<Database> db, Options options, std::string dummy_hash)
-    : db_(std::move(db)), options_(std::move(options)), dummy_hash_(std::move(dummy_hash)) {}
+    : db_(std::move(db)), options_(std::move(options)), dummy_hash_(std::move(dummy_hash)) {
+  // What one check takes on this machine with these limits: names without an account wait as
+  // long (LogIn). Measured on the dummy hash, the median of three.
+  std::vector<std::chrono::nanoseconds> times;
+  for (int i = 0; i < 3; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    (void)VerifyPassword(dummy_hash_, "not the password");
+    times.push_back(std::chrono::steady_clock::now() - start);
+  }
+  std::sort(times.begin(), times.end());
+  check_duration_ = times[1];
+}
 
 Store::~Store() = default;
 
@@ -160,6 +182,7 @@ ApiResult<std::unique_ptr<Store>> Store::Open(const Options& options) {
   if (ApiStatus s = InitCrypto(); !s.ok()) return s;
   Database::Options db_options;
   db_options.synchronous_full = options.synchronous_full;
+  db_options.max_bytes = options.max_db_bytes;
   auto db = Database::Open(options.path, db_options);
   if (!db.ok()) return ApiStatus::Internal(db.status().message());
   if (Status s = storage::ApplyMigrations(**db, storage::BuiltinMigrations()); !s.ok()) {
@@ -168,7 +191,10 @@ ApiResult<std::unique_ptr<Store>> Store::Open(const Options& options) {
   auto dummy = HashPassword("not a password of anyone", options.password_limits);
   if (!dummy.ok()) return dummy.status();
   std::unique_ptr<Store> store(new Store(std::move(*db), options, std::move(*dummy)));
-  if (ApiStatus s = SeedBuiltinRoutines(*store->db_, store->Now()); !s.ok()) return s;
+  {
+    MutexLock lock(store->mu_);  // nobody else has the store yet: only for the analysis
+    if (ApiStatus s = SeedBuiltinRoutines(*store->db_, store->Now()); !s.ok()) return s;
+  }
   // Whatever was active when the last run ended (a crash, kill -9) is now interrupted.
   if (ApiStatus s = store->InterruptActiveSessions(); !s.ok()) return s;
   return store;
@@ -183,6 +209,21 @@ ApiResult<Account> Store::OneAccount(Statement& st, const std::string& what) {
   return AccountFromRow(st);
 }
 
+// Holds a password check's reservation (Store::BeginPasswordCheck) until it goes out of scope.
+class Store::PasswordCheck {
+ public:
+  PasswordCheck(Store& store, std::string name, bool known)
+      : store_(store), name_(std::move(name)), known_(known) {}
+  ~PasswordCheck() { store_.EndPasswordCheck(name_, known_); }
+  PasswordCheck(const PasswordCheck&) = delete;
+  PasswordCheck& operator=(const PasswordCheck&) = delete;
+
+ private:
+  Store& store_;
+  std::string name_;
+  bool known_;
+};
+
 ApiResult<Account> Store::CreateAccount(const std::string& name, const std::string& password,
                                         Role role, const std::string& display_name) {
   if (ApiStatus s = ValidateAccountName(name, "name"); !s.ok()) return s;
@@ -190,9 +231,15 @@ ApiResult<Account> Store::CreateAccount(const std::string& name, const std::stri
   if (display_name.size() > kMaxDisplayNameBytes) {
     return ApiStatus::InvalidArgument("display name is longer than 128 bytes");
   }
-  auto hash = HashPassword(password, options_.password_limits);
+  ApiResult<std::string> hash = std::string();
+  {
+    // Hashing takes Argon2id's memory too: bounded with the log-ins' checks.
+    if (ApiStatus s = BeginPasswordCheck(name, /*known=*/true); !s.ok()) return s;
+    const PasswordCheck check(*this, name, true);
+    hash = HashPassword(password, options_.password_limits);
+  }
   if (!hash.ok()) return hash.status();
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto exists = db_->Prepare("SELECT 1 FROM accounts WHERE name = ?1");
   if (!exists.ok()) return Db(exists.status());
   exists->Bind(1, std::string_view(name));
@@ -215,42 +262,35 @@ ApiResult<Account> Store::CreateAccount(const std::string& name, const std::stri
   return Account{db_->LastInsertRowId(), name, role, display_name, now};
 }
 
-// Holds a password check's reservation (Store::BeginPasswordCheck) until it goes out of scope.
-class Store::PasswordCheck {
- public:
-  PasswordCheck(Store& store, std::string name) : store_(store), name_(std::move(name)) {}
-  ~PasswordCheck() { store_.EndPasswordCheck(name_); }
-  PasswordCheck(const PasswordCheck&) = delete;
-  PasswordCheck& operator=(const PasswordCheck&) = delete;
-
- private:
-  Store& store_;
-  std::string name_;
-};
-
-ApiStatus Store::BeginPasswordCheck(const std::string& name) {
-  std::unique_lock lock(check_mu_);
+ApiStatus Store::BeginPasswordCheck(const std::string& name, bool known) {
+  const ApiStatus busy = ApiStatus::ResourceExhausted(
+      "the server is checking too many passwords at once; try again in a few seconds");
+  MutexLock lock(check_mu_);
   if (checking_.contains(name)) {
     return ApiStatus::ResourceExhausted("a log-in for '" + name +
                                         "' is being checked already; try again in a second");
   }
-  if (!check_done_.wait_for(lock, kPasswordCheckWait,
-                            [&] { return checks_running_ < kMaxPasswordChecks; })) {
-    return ApiStatus::ResourceExhausted(
-        "the server is checking too many passwords at once; try again in a few seconds");
+  if (known) {
+    const auto slot_free = [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(check_mu_) {
+      return checks_running_ < kMaxPasswordChecks;
+    };
+    if (!check_done_.WaitFor(lock, kPasswordCheckWait, slot_free)) return busy;
+    ++checks_running_;
+  } else {
+    if (unknown_running_ >= kMaxUnknownNameChecks) return busy;
+    ++unknown_running_;
   }
   checking_.insert(name);
-  ++checks_running_;
   return ApiStatus::Ok();
 }
 
-void Store::EndPasswordCheck(const std::string& name) {
+void Store::EndPasswordCheck(const std::string& name, bool known) {
   {
-    std::lock_guard lock(check_mu_);
+    MutexLock lock(check_mu_);
     checking_.erase(name);
-    --checks_running_;
+    --(known ? checks_running_ : unknown_running_);
   }
-  check_done_.notify_one();
+  check_done_.NotifyOne();
 }
 
 ApiStatus Store::CheckLoginDelay(const std::string& name) {
@@ -272,13 +312,25 @@ ApiStatus Store::CheckLoginDelay(const std::string& name) {
   return ApiStatus::Ok();
 }
 
-ApiStatus Store::CountFailure(const std::string& name) {
+ApiStatus Store::CountFailure(const std::string& name, bool known) {
   auto fail = db_->Prepare(
       "INSERT INTO login_attempts (name, failures, last_failure_unix) VALUES (?1, 1, ?2) "
       "ON CONFLICT (name) DO UPDATE SET failures = failures + 1, last_failure_unix = ?2");
   if (!fail.ok()) return Db(fail.status());
   fail->Bind(1, std::string_view(name)).Bind(2, Now());
   if (Status s = fail->Run(); !s.ok()) return Db(s);
+  // Names without an account are remembered as names with one are (the delay tells nobody which
+  // is which), but not without bound: every so often the oldest beyond the limit go.
+  if (!known && ++unknown_failures_since_prune_ >= kUnknownAttemptsPruneEvery) {
+    unknown_failures_since_prune_ = 0;
+    auto prune = db_->Prepare(
+        "DELETE FROM login_attempts WHERE name IN (SELECT name FROM login_attempts "
+        "WHERE name NOT IN (SELECT name FROM accounts) "
+        "ORDER BY last_failure_unix DESC, name LIMIT -1 OFFSET ?1)");
+    if (!prune.ok()) return Db(prune.status());
+    prune->Bind(1, kMaxUnknownNameAttempts);
+    if (Status s = prune->Run(); !s.ok()) return Db(s);
+  }
   return ApiStatus::Ok();
 }
 
@@ -287,14 +339,10 @@ ApiResult<Store::Login> Store::LogIn(const std::string& name, const std::string&
   if (name.size() > kMaxNameBytes || password.size() > kMaxPasswordBytes) {
     return ApiStatus::Unauthenticated("wrong name or password");
   }
-  // The reservation first, then the delay: a failure counted meanwhile is seen.
-  if (ApiStatus s = BeginPasswordCheck(name); !s.ok()) return s;
-  const PasswordCheck check(*this, name);
   std::string hash;
   std::optional<Account> account;
   {
-    std::lock_guard lock(mu_);
-    if (ApiStatus s = CheckLoginDelay(name); !s.ok()) return s;
+    MutexLock lock(mu_);
     auto st = db_->Prepare(std::string("SELECT ") + kAccountColumns +
                            ", password_hash FROM accounts WHERE name = ?1");
     if (!st.ok()) return Db(st.status());
@@ -308,10 +356,24 @@ ApiResult<Store::Login> Store::LogIn(const std::string& name, const std::string&
       hash = st->ColumnText(5);
     }
   }
-  const bool good = VerifyPassword(account ? hash : dummy_hash_, password) && account;
-  std::lock_guard lock(mu_);
+  const bool known = account.has_value();
+  // The reservation first, then the delay: a failure counted meanwhile is seen.
+  if (ApiStatus s = BeginPasswordCheck(name, known); !s.ok()) return s;
+  const PasswordCheck check(*this, name, known);
+  {
+    MutexLock lock(mu_);
+    if (ApiStatus s = CheckLoginDelay(name); !s.ok()) return s;
+  }
+  bool good = false;
+  if (known) {
+    good = VerifyPassword(hash, password);
+  } else {
+    // As long as a real check, so that the answer's time does not tell the name is unknown.
+    std::this_thread::sleep_for(check_duration_);
+  }
+  MutexLock lock(mu_);
   if (!good) {
-    if (ApiStatus s = CountFailure(name); !s.ok()) return s;
+    if (ApiStatus s = CountFailure(name, known); !s.ok()) return s;
     return ApiStatus::Unauthenticated("wrong name or password");
   }
   auto clear = db_->Prepare("DELETE FROM login_attempts WHERE name = ?1");
@@ -344,7 +406,7 @@ ApiResult<Caller> Store::Authenticate(const std::string& token) {
   // A token is 43 characters; anything far off that is not one of ours.
   if (token.empty() || token.size() > 128) return ApiStatus::Unauthenticated("invalid token");
   const std::string hash = TokenHash(token);
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(
       "SELECT a.id, a.name, a.role, a.display_name, a.created_unix, t.expires_unix "
       "FROM tokens t JOIN accounts a ON a.id = t.account_id WHERE t.hash = ?1");
@@ -362,7 +424,7 @@ ApiResult<Caller> Store::Authenticate(const std::string& token) {
 }
 
 ApiStatus Store::LogOut(const Caller& caller) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare("DELETE FROM tokens WHERE hash = ?1");
   if (!st.ok()) return Db(st.status());
   st->BindBlob(1, caller.token_hash);
@@ -374,11 +436,11 @@ ApiStatus Store::ChangePassword(const Caller& caller, const std::string& old_pas
                                 const std::string& new_password) {
   if (ApiStatus s = ValidatePassword(new_password, "new password"); !s.ok()) return s;
   const std::string& name = caller.account.name;
-  if (ApiStatus s = BeginPasswordCheck(name); !s.ok()) return s;
-  const PasswordCheck check(*this, name);
+  if (ApiStatus s = BeginPasswordCheck(name, /*known=*/true); !s.ok()) return s;
+  const PasswordCheck check(*this, name, true);
   std::string hash;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     if (ApiStatus s = CheckLoginDelay(name); !s.ok()) return s;
     auto st = db_->Prepare("SELECT password_hash FROM accounts WHERE id = ?1");
     if (!st.ok()) return Db(st.status());
@@ -389,13 +451,13 @@ ApiStatus Store::ChangePassword(const Caller& caller, const std::string& old_pas
     hash = st->ColumnText(0);
   }
   if (old_password.size() > kMaxPasswordBytes || !VerifyPassword(hash, old_password)) {
-    std::lock_guard lock(mu_);
-    if (ApiStatus s = CountFailure(name); !s.ok()) return s;
+    MutexLock lock(mu_);
+    if (ApiStatus s = CountFailure(name, /*known=*/true); !s.ok()) return s;
     return ApiStatus::PermissionDenied("the old password is wrong");
   }
   auto new_hash = HashPassword(new_password, options_.password_limits);
   if (!new_hash.ok()) return new_hash.status();
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto txn = Transaction::Begin(*db_);
   if (!txn.ok()) return Db(txn.status());
   auto update = db_->Prepare("UPDATE accounts SET password_hash = ?1 WHERE id = ?2");
@@ -411,7 +473,7 @@ ApiStatus Store::ChangePassword(const Caller& caller, const std::string& old_pas
 }
 
 ApiResult<Account> Store::GetAccount(std::int64_t id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(std::string("SELECT ") + kAccountColumns + " FROM accounts WHERE id = ?1");
   if (!st.ok()) return Db(st.status());
   st->Bind(1, id);
@@ -419,7 +481,7 @@ ApiResult<Account> Store::GetAccount(std::int64_t id) {
 }
 
 ApiResult<Account> Store::GetAccountByName(const std::string& name) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st =
       db_->Prepare(std::string("SELECT ") + kAccountColumns + " FROM accounts WHERE name = ?1");
   if (!st.ok()) return Db(st.status());
@@ -430,7 +492,7 @@ ApiResult<Account> Store::GetAccountByName(const std::string& name) {
 ApiResult<std::vector<Account>> Store::ListAccounts(std::optional<Role> role,
                                                     const std::string& name,
                                                     std::optional<std::int64_t> therapist_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(
       "SELECT id, name, role, display_name, created_unix FROM accounts a "
       "WHERE (?1 = 0 OR role = ?1) AND (?2 = '' OR name = ?2) AND (?3 = 0 OR EXISTS "
@@ -462,7 +524,7 @@ ApiStatus Store::SetAssignment(std::int64_t therapist_id, std::int64_t patient_i
   if (patient->role != Role::kPlayer) {
     return ApiStatus::InvalidArgument("account " + patient->name + " is not a player");
   }
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(assigned ? "INSERT OR IGNORE INTO therapist_patients (therapist_id, "
                                     "patient_id) VALUES (?1, ?2)"
                                   : "DELETE FROM therapist_patients WHERE therapist_id = ?1 AND "
@@ -473,8 +535,19 @@ ApiStatus Store::SetAssignment(std::int64_t therapist_id, std::int64_t patient_i
   return ApiStatus::Ok();
 }
 
+ApiResult<bool> Store::TokenAlive(const std::string& token_hash, std::int64_t account_id) {
+  MutexLock lock(mu_);
+  auto st = db_->Prepare("SELECT account_id, expires_unix FROM tokens WHERE hash = ?1");
+  if (!st.ok()) return Db(st.status());
+  st->BindBlob(1, token_hash);
+  auto step = st->Step();
+  if (!step.ok()) return Db(step.status());
+  return *step == Statement::StepResult::kRow && st->ColumnInt(0) == account_id &&
+         st->ColumnInt(1) > Now();
+}
+
 ApiResult<bool> Store::IsAssigned(std::int64_t therapist_id, std::int64_t patient_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(
       "SELECT 1 FROM therapist_patients WHERE therapist_id = ?1 AND patient_id = ?2");
   if (!st.ok()) return Db(st.status());
@@ -487,7 +560,7 @@ ApiResult<bool> Store::IsAssigned(std::int64_t therapist_id, std::int64_t patien
 // ---------------------------------------------------------------------------------- routines
 
 ApiResult<std::vector<RoutineRecord>> Store::ListRoutines(std::optional<std::int64_t> patient_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(
       "SELECT id, title FROM routines r WHERE ?1 = 0 OR EXISTS (SELECT 1 FROM "
       "routine_assignments ra WHERE ra.routine_id = r.id AND ra.patient_id = ?1) ORDER BY id");
@@ -503,7 +576,7 @@ ApiResult<std::vector<RoutineRecord>> Store::ListRoutines(std::optional<std::int
 }
 
 ApiResult<RoutineRecord> Store::GetRoutine(const std::string& id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare("SELECT id, title, source_text, expert_take FROM routines WHERE id = ?1");
   if (!st.ok()) return Db(st.status());
   st->Bind(1, std::string_view(id));
@@ -516,7 +589,7 @@ ApiResult<RoutineRecord> Store::GetRoutine(const std::string& id) {
 }
 
 ApiStatus Store::AddRoutine(const RoutineRecord& routine, std::optional<std::int64_t> uploaded_by) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto exists = db_->Prepare("SELECT 1 FROM routines WHERE id = ?1");
   if (!exists.ok()) return Db(exists.status());
   exists->Bind(1, std::string_view(routine.id));
@@ -553,7 +626,7 @@ ApiStatus Store::AssignRoutine(std::int64_t patient_id, const std::string& routi
   }
   auto routine = GetRoutine(routine_id);
   if (!routine.ok()) return routine.status();
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(
       "INSERT OR IGNORE INTO routine_assignments (patient_id, routine_id, assigned_by) "
       "VALUES (?1, ?2, ?3)");
@@ -571,7 +644,7 @@ ApiResult<SessionRecord> Store::CreateSession(std::int64_t patient_id,
                                               std::int64_t source_session_id) {
   std::int64_t id = 0;
   {
-    std::lock_guard lock(mu_);
+    MutexLock lock(mu_);
     auto st = db_->Prepare(
         "INSERT INTO sessions (patient_id, routine_id, mode, state, started_by, "
         "source_session_id, started_unix) VALUES (?1, ?2, ?3, 1, ?4, ?5, ?6)");
@@ -593,7 +666,7 @@ ApiResult<SessionRecord> Store::CreateSession(std::int64_t patient_id,
 }
 
 ApiResult<SessionRecord> Store::GetSession(std::int64_t id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(std::string("SELECT ") + kSessionColumns +
                          " FROM sessions s LEFT JOIN feedback f ON f.session_id = s.id "
                          "WHERE s.id = ?1");
@@ -608,7 +681,7 @@ ApiResult<SessionRecord> Store::GetSession(std::int64_t id) {
 }
 
 ApiResult<SessionRecord> Store::CurrentSession(std::int64_t patient_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(std::string("SELECT ") + kSessionColumns +
                          " FROM sessions s LEFT JOIN feedback f ON f.session_id = s.id "
                          "WHERE s.patient_id = ?1 AND s.state IN (1, 2) "
@@ -624,8 +697,23 @@ ApiResult<SessionRecord> Store::CurrentSession(std::int64_t patient_id) {
   return SessionFromRow(*st);
 }
 
+ApiResult<Store::PatientUsage> Store::UsageOf(std::int64_t patient_id, std::int64_t since_unix) {
+  MutexLock lock(mu_);
+  auto st = db_->Prepare(
+      "SELECT count(*) FILTER (WHERE started_unix >= ?2), coalesce(sum(frame_count), 0) "
+      "FROM sessions WHERE patient_id = ?1");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, patient_id).Bind(2, since_unix);
+  auto step = st->Step();
+  if (!step.ok()) return Db(step.status());
+  PatientUsage usage;
+  usage.sessions_since = st->ColumnInt(0);
+  usage.stored_frames = st->ColumnInt(1);
+  return usage;
+}
+
 ApiResult<std::vector<SessionRecord>> Store::ListSessions(std::int64_t patient_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(std::string("SELECT ") + kSessionColumns +
                          " FROM sessions s LEFT JOIN feedback f ON f.session_id = s.id "
                          "WHERE s.patient_id = ?1 ORDER BY s.id");
@@ -643,7 +731,7 @@ ApiResult<std::vector<SessionRecord>> Store::ListSessions(std::int64_t patient_i
 }
 
 ApiStatus Store::SetSessionState(std::int64_t id, SessionState state) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(
       "UPDATE sessions SET state = ?2, ended_unix = CASE WHEN ?2 IN (3, 4) THEN ?3 ELSE 0 END "
       "WHERE id = ?1");
@@ -654,7 +742,7 @@ ApiStatus Store::SetSessionState(std::int64_t id, SessionState state) {
 }
 
 ApiStatus Store::InterruptActiveSessions() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   if (Status s = db_->Execute("UPDATE sessions SET state = 2 WHERE state = 1"); !s.ok()) {
     return Db(s);
   }
@@ -662,7 +750,7 @@ ApiStatus Store::InterruptActiveSessions() {
 }
 
 ApiStatus Store::FinishSession(std::int64_t id, const FeedbackRecord& f) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto txn = Transaction::Begin(*db_);
   if (!txn.ok()) return Db(txn.status());
   auto insert = db_->Prepare(
@@ -688,7 +776,7 @@ ApiStatus Store::FinishSession(std::int64_t id, const FeedbackRecord& f) {
 }
 
 ApiResult<FeedbackRecord> Store::GetFeedback(std::int64_t session_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(
       "SELECT json, table_text, score, pose_score, timing_score, smoothness_score FROM feedback "
       "WHERE session_id = ?1");
@@ -706,7 +794,7 @@ ApiResult<FeedbackRecord> Store::GetFeedback(std::int64_t session_id) {
 
 ApiResult<std::vector<ProgressRecord>> Store::Progress(std::int64_t patient_id,
                                                        const std::string& routine_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(
       "SELECT s.id, s.started_unix, s.routine_id, f.score, f.pose_score, f.timing_score, "
       "f.smoothness_score FROM sessions s JOIN feedback f ON f.session_id = s.id "
@@ -733,7 +821,7 @@ ApiResult<std::vector<ProgressRecord>> Store::Progress(std::int64_t patient_id,
 ApiResult<std::vector<StoredFrame>> Store::ReadTake(std::int64_t session_id,
                                                     std::uint64_t after_sequence,
                                                     std::size_t max_frames) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(mu_);
   auto st = db_->Prepare(
       "SELECT first_sequence, frame_count, sequences, block FROM take_chunks "
       "WHERE session_id = ?1 AND last_sequence > ?2 ORDER BY first_sequence");

@@ -24,6 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     (void)xbus::ParseMtData2(payload);
     (void)xbus::ParseBusData(payload, ten);
     (void)xbus::ParseDeviceIds(payload);
+    if (auto id = xbus::ParseDeviceId(payload); id.ok()) (void)id->Hex();
+    (void)xbus::ParseConfiguration(payload);
     (void)xbus::ParseLegacyBlock(payload, *xbus::LegacyLayout::From(0x0807, 0x1));
     if (payload.size() >= 6) {
       // Any mode and settings the bytes name, as a device might acknowledge them.

@@ -26,6 +26,7 @@
 #include "emotion/take_file.h"
 #include "emotion/token_file.h"
 #include "emotion/v1/accounts.grpc.pb.h"
+#include "emotion/v1/client_channel.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/names.h"
 #include "emotion/v1/routines.grpc.pb.h"
@@ -118,20 +119,18 @@ class Remote {
     token_file_ = args.Option("--token-file").value_or(DefaultTokenPath());
     if (auto saved = ReadTokenFile(token_file_); saved.ok()) saved_ = *saved;
     server_ = args.Option("--server").value_or(saved_ ? saved_->server : "127.0.0.1:50051");
-    grpc::ChannelArguments channel_args;
-    channel_args.SetMaxReceiveMessageSize(256 << 20);
-    std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+    v1::ChannelOptions channel_options;
+    channel_options.server = server_;
+    channel_options.max_receive_bytes = 256 << 20;  // a whole take export
     if (auto ca = args.Option("--ca")) {
-      auto pem = ReadWholeFile(*ca);
+      auto pem = v1::ReadCaFile(*ca);
       if (!pem.ok()) {
-        error_ = "cannot read CA file: " + pem.status().message();
+        error_ = "--ca: " + pem.status().message();
       } else {
-        grpc::SslCredentialsOptions ssl;
-        ssl.pem_root_certs = *pem;
-        credentials = grpc::SslCredentials(ssl);
+        channel_options.ca_pem = std::move(*pem);
       }
     }
-    channel_ = grpc::CreateCustomChannel(server_, credentials, channel_args);
+    channel_ = v1::OpenChannel(channel_options);
   }
 
   const std::string& error() const { return error_; }
@@ -143,9 +142,7 @@ class Remote {
 
   std::unique_ptr<grpc::ClientContext> Ctx(bool with_token = true) {
     auto ctx = std::make_unique<grpc::ClientContext>();
-    if (with_token && saved_ && !saved_->token.empty()) {
-      ctx->AddMetadata("authorization", "Bearer " + saved_->token);
-    }
+    if (with_token && saved_) v1::Authorize(*ctx, saved_->token);
     ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
     return ctx;
   }

@@ -17,6 +17,7 @@ constexpr std::string_view kFileMagic("EMOTAKE\n", 8);
 constexpr std::string_view kBlockMagic("EMBK", 4);
 constexpr std::size_t kQuatBytes = 4 * 8;
 constexpr std::size_t kFrameBytes = 8 + 4 + kSegmentCount * kQuatBytes;  // 332
+static_assert(kFrameBytes == kTakeFrameBytes);
 constexpr std::size_t kBlockHeaderBytes = 4 + 4 + 4;
 constexpr std::size_t kCrcBytes = 4;
 

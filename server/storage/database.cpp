@@ -2,7 +2,7 @@
 
 #include <sqlite3.h>
 
-#include <cstdlib>
+#include <algorithm>
 #include <cstdio>
 
 namespace emotion::storage {
@@ -27,6 +27,16 @@ Result<std::unique_ptr<Database>> Database::Open(const std::string& path, const 
     return s.WithContext(path);
   }
   if (Status s = db->Execute("PRAGMA foreign_keys=ON"); !s.ok()) return s.WithContext(path);
+  if (options.max_bytes > 0) {
+    auto size = db->Prepare("PRAGMA page_size");
+    if (!size.ok()) return size.status().WithContext(path);
+    auto row = size->Step();
+    if (!row.ok() || *row != Statement::StepResult::kRow) return Status::Io(path + ": no page size");
+    const std::int64_t pages = std::max<std::int64_t>(1, options.max_bytes / std::max<std::int64_t>(1, size->ColumnInt(0)));
+    if (Status s = db->Execute("PRAGMA max_page_count=" + std::to_string(pages)); !s.ok()) {
+      return s.WithContext(path);
+    }
+  }
   return db;
 }
 
@@ -57,6 +67,7 @@ Result<Statement> Database::Prepare(std::string_view sql) {
 }
 
 std::int64_t Database::LastInsertRowId() const { return sqlite3_last_insert_rowid(db_); }
+bool Database::InTransaction() const { return sqlite3_get_autocommit(db_) == 0; }
 int Database::Changes() const { return sqlite3_changes(db_); }
 
 Statement::Statement(Statement&& other) noexcept
@@ -153,18 +164,23 @@ std::string Statement::ColumnBlob(int column) const {
 }
 
 Result<std::unique_ptr<Transaction>> Transaction::Begin(Database& db) {
+  if (db.InTransaction()) {
+    // Left open by a rollback that failed: nothing in it was committed, and nothing may be.
+    if (Status s = db.Execute("ROLLBACK"); !s.ok()) {
+      return s.WithContext("begin transaction: an earlier transaction is still open and cannot be rolled back");
+    }
+  }
   if (Status s = db.Execute("BEGIN IMMEDIATE"); !s.ok()) return s.WithContext("begin transaction");
   return std::unique_ptr<Transaction>(new Transaction(db));
 }
 
 Transaction::~Transaction() {
-  if (open_) {
-    // A failed rollback leaves the connection unusable; that "cannot happen" short of a broken
-    // disk, and carrying on would write into a transaction nobody meant.
-    if (!db_.Execute("ROLLBACK").ok()) {
-      std::fprintf(stderr, "emotion-server: rollback failed on %s\n", db_.path().c_str());
-      std::abort();
-    }
+  // After SQLITE_FULL, an I/O error or a lost lock SQLite may have rolled back on its own.
+  if (!open_ || !db_.InTransaction()) return;
+  if (Status s = db_.Execute("ROLLBACK"); !s.ok()) {
+    // The disk is failing. Nothing of the transaction is committed; the next Begin tries again.
+    std::fprintf(stderr, "emotion-server: %s: rollback failed: %s\n", db_.path().c_str(),
+                 s.message().c_str());
   }
 }
 

@@ -22,9 +22,12 @@ class Database {
  public:
   struct Options {
     int busy_timeout_ms = 5000;
-    // NORMAL keeps every commit across a crash of the process (kill -9) in WAL mode; FULL also
-    // across a power cut, at the price of an fsync per commit (docs/server.md, durability).
-    bool synchronous_full = false;
+    // FULL keeps every commit across a power cut too, at the price of an fsync per commit; NORMAL
+    // only across a crash of the process (kill -9) in WAL mode (docs/server.md, durability).
+    bool synchronous_full = true;
+    // The most the file may grow to, in bytes (PRAGMA max_page_count); writes beyond fail with
+    // SQLITE_FULL as on a full disk. 0: no limit but the disk's.
+    std::int64_t max_bytes = 0;
   };
 
   // Opens (creating if needed) the database file and sets WAL, foreign keys and the busy timeout.
@@ -41,6 +44,9 @@ class Database {
 
   std::int64_t LastInsertRowId() const;
   int Changes() const;
+  // A transaction is open on the connection (one that could not be rolled back, or one SQLite
+  // has not ended after an error).
+  bool InTransaction() const;
   const std::string& path() const { return path_; }
 
  private:
@@ -94,6 +100,9 @@ class Statement {
 
 // BEGIN IMMEDIATE on construction (so a writer never fails to upgrade a read lock later);
 // Commit() makes it permanent; the destructor rolls back a transaction that was not committed.
+// Storage errors stay errors: after SQLITE_FULL or an I/O error SQLite may have rolled the
+// transaction back itself, and a rollback that fails (the disk gone) is logged and left for the
+// next Begin, which rolls back what is still open before it starts; the process never aborts.
 class Transaction {
  public:
   static Result<std::unique_ptr<Transaction>> Begin(Database& db);

@@ -8,6 +8,12 @@
 // figure is receive time minus send time, so it also counts the pty or UDP hop and the gRPC
 // transfer: an upper bound on the agent's own part.
 //
+// The Xbus Master starts at 115200 baud, where ten MTx at 100 Hz do not fit: the agent raises it
+// with SetBaudrate before streaming, and the master sends every BusData at the negotiated rate
+// (the fake checks the agent's end of the pty is set to it). A pseudo-terminal carries bytes at
+// the same speed whatever the rate, so the figure does not include the 2 ms a BusData of ten MTx
+// takes on a real 921600 baud line (8 ms at 230400).
+//
 //   agent_latency_bench [--source xsens|slimevr] [--frames N] [--rate HZ]
 #include <grpcpp/grpcpp.h>
 #include <netinet/in.h>
@@ -173,13 +179,16 @@ int main(int argc, char** argv) {
   std::unique_ptr<emotion::agent::testing::FakeXbusDevice> xbus;
   std::unique_ptr<Source> source;
   SlimeVrSource* slimevr = nullptr;
+  XsensSource* xsens = nullptr;
   if (source_kind == "xsens") {
     std::vector<std::uint32_t> ids;
     for (std::uint32_t i = 0; i < 10; ++i) ids.push_back(0x00500100 + i);
     xbus = std::make_unique<emotion::agent::testing::FakeXbusDevice>(emotion::agent::testing::FakeXbusDevice::Kind::kXbusMaster, ids);
     XsensOptions o;
     o.path = xbus->path();
-    source = std::make_unique<XsensSource>(o);
+    auto s = std::make_unique<XsensSource>(o);
+    xsens = s.get();
+    source = std::move(s);
   } else if (source_kind == "slimevr") {
     SlimeVrOptions o;
     o.address = "127.0.0.1";
@@ -208,6 +217,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", s.message().c_str());
     return 1;
   }
+  std::string link;
+  if (xsens) link = xsens->device_summary();
   std::unique_ptr<BundleTracker> tracker;
   if (slimevr) {
     tracker = std::make_unique<BundleTracker>(slimevr->bound_port());
@@ -228,7 +239,7 @@ int main(int argc, char** argv) {
         const double h = (k + i) * 0.1 * kRadPerDeg / 2;
         q.push_back({static_cast<float>(std::cos(h)), 0.f, 0.f, static_cast<float>(std::sin(h))});
       }
-      xbus->Write(emotion::agent::testing::FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), q));
+      xbus->SendSample(q);  // at the device's rate: the negotiated one
     } else {
       tracker->SendFrame(static_cast<std::uint64_t>(k), k * 0.1);
     }
@@ -247,6 +258,11 @@ int main(int argc, char** argv) {
   }
   std::printf("capture agent latency, %s source, %zu frames at %.0f Hz (after %d warm-up):\n", source_kind.c_str(),
               us.size(), rate, warmup);
+  if (xbus) {
+    std::printf("  %s; the device sent at %u baud, the agent's end set to %u%s\n", link.c_str(), xbus->baud(),
+                xbus->agent_baud(), xbus->overflowed() ? "; THE BUS OVERFLOWED" : "");
+    if (xbus->overflowed() || xbus->agent_baud() != xbus->baud()) return 1;
+  }
   std::printf("  median %.0f us  p90 %.0f us  p99 %.0f us  max %.0f us\n", Percentile(us, 50), Percentile(us, 90),
               Percentile(us, 99), Percentile(us, 100));
   const bool ok = Percentile(us, 50) < 1000 && Percentile(us, 99) < 5000;

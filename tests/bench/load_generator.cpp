@@ -8,9 +8,11 @@
 // Reports frames lost (sent but never seen by the watcher), frames never acked as durable, and the
 // frame-to-watcher latency: from the agent's write to the watcher's read of that player frame.
 //
-//   load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M] [--process]
+//   load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M]
+//                  [--synchronous full|normal] [--process]
 // (--process: the server is the emotion-server program in a child process, not in this one)
 // (--commit-ms: the server's group-commit interval, emotion-server --commit-interval-ms)
+// (--synchronous: fsync every commit, the server's default, or not, --synchronous-normal)
 #include <grpcpp/grpcpp.h>
 
 #include <sys/resource.h>
@@ -277,6 +279,7 @@ int main(int argc, char** argv) {
   double seconds = 10;
   double rate_hz = 100;
   double commit_ms = -1;  // the server's default
+  bool synchronous_full = true;
   bool own_process = false;
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--process") {
@@ -292,8 +295,11 @@ int main(int argc, char** argv) {
     else if (a == "--seconds") seconds = std::atof(argv[i]);
     else if (a == "--rate-hz") rate_hz = std::atof(argv[i]);
     else if (a == "--commit-ms") commit_ms = std::atof(argv[i]);
-    else {
-      std::fprintf(stderr, "usage: load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M] [--process]\n");
+    else if (a == "--synchronous" && (std::string(argv[i]) == "full" || std::string(argv[i]) == "normal")) {
+      synchronous_full = std::string(argv[i]) == "full";
+    } else {
+      std::fprintf(stderr, "usage: load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M] "
+                           "[--synchronous full|normal] [--process]\n");
       return 2;
     }
   }
@@ -307,6 +313,7 @@ int main(int argc, char** argv) {
   options.listen = "127.0.0.1:0";
   options.db_path = dir.file("load.db");
   options.password_limits = server::PasswordLimits::Minimum();
+  options.synchronous_full = synchronous_full;
   if (commit_ms >= 0) {
     options.commit_interval = std::chrono::microseconds(static_cast<long>(commit_ms * 1000));
   }
@@ -321,6 +328,7 @@ int main(int argc, char** argv) {
     if (commit_ms >= 0) {
       extra = {"--commit-interval-ms", std::to_string(static_cast<int>(commit_ms))};
     }
+    if (!synchronous_full) extra.push_back("--synchronous-normal");
     child = std::make_unique<emotion::testing::ServerProcess>(options.db_path, dir.path().string(),
                                                               0, extra);
   } else {

@@ -3,12 +3,22 @@
 // It plays an Xbus Master with N MTx, a single MTi speaking MTData2, or a single MTx with legacy
 // MTData; answers the configuration commands; and lets the test write any bytes (streamed data,
 // garbage, broken frames) to the agent's side.
+//
+// The link rate: a pseudo-terminal carries bytes at any speed, but the termios speed the agent
+// sets on its end can be read back on the slave side. The fake talks at its own rate (115200
+// unless told otherwise) and treats the line as a real one would be: a command that arrives while
+// the agent's side is set to another rate is not understood (counted in garbled()), and what the
+// fake sends then reaches the agent as zero bytes (the framing errors a UART reads as NUL). It
+// answers SetBaudrate as a master does: the acknowledgement goes out at the old rate, everything
+// after it at the new one. GoToMeasurement with an output that needs more bytes a second than its
+// rate carries sets overflowed().
 #pragma once
 
 #include <array>
 #include <atomic>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -30,8 +40,10 @@ class FakeXbusDevice {
     std::uint8_t bid;
     std::uint8_t mid;
     std::vector<std::uint8_t> data;
+    unsigned baud;  // the rate the fake talked at when the command came
   };
 
+  // `bus_ids` are the MTs in bus order (bus ids 1..N, the Configuration's order and BusData's).
   FakeXbusDevice(Kind kind, std::vector<std::uint32_t> bus_ids = {});
   ~FakeXbusDevice();
 
@@ -39,10 +51,32 @@ class FakeXbusDevice {
   const std::string& path() const { return slave_path_; }
   std::uint32_t device_id() const { return device_id_; }
 
+  // --- How the device behaves; call before the agent opens it -------------------------------
   // Message ids the device will not answer (a device that stops answering).
   void Ignore(std::uint8_t mid);
   // Sends WakeUp as soon as the agent's first bytes arrive, as a device does after power-up.
   void SendWakeUpFirst() { wake_up_first_ = true; }
+  // The rate the device talks at until a SetBaudrate (default 115200; a Bluetooth Xbus Master
+  // talks at 921600).
+  void TalkAt(unsigned baud);
+  // SetBaudrate to a rate above this is refused with an Error message; 0 refuses every one.
+  // Default 921600, the MT manual's highest rate.
+  void AcceptBaudUpTo(unsigned baud);
+  // InitBusResults lists the MTs in this order instead of the bus order (the Configuration
+  // still gives the bus order).
+  void ListInInitBus(std::vector<std::uint32_t> ids);
+  // DeviceID answers with these 8 bytes, as an MTi-600 does.
+  void UseDeviceId64(std::uint64_t id);
+  // DeviceID answers with exactly these bytes (a length no device sends).
+  void UseDeviceIdBytes(std::vector<std::uint8_t> bytes);
+  // SetBaudrate is acknowledged but the rate stays (as a device might that applies it only after
+  // a reset).
+  void AcknowledgeBaudWithoutChange() { keep_baud_ = true; }
+  // Every reply carries bus id `bid` whatever the command was addressed to.
+  void AnswerFromBid(std::uint8_t bid);
+  // The device is streaming when the agent opens it (left so by an earlier run), and an Error it
+  // sent while streaming is still on its way when it acknowledges GoToConfig.
+  void StreamingWithErrorInFlight();
 
   // Bytes to the agent, exactly as given.
   void Write(const std::vector<std::uint8_t>& bytes);
@@ -59,9 +93,11 @@ class FakeXbusDevice {
   // counters are cut from it as the device's are: the u16 sample / packet counter wraps at 65536,
   // the u32 SampleTimeFine (100 ticks of 10 kHz a sample: 100 Hz) at 2^32.
   void CountFrom(std::uint64_t first);
-  // Sends the next sample in the device's own format, stamped with its count: BusData with one
-  // quaternion per MT, or (single devices) MTData2 / legacy MTData with the first quaternion.
-  // Returns the count it used.
+  // Sends the next sample in the device's own format, stamped with its count, at its own rate:
+  // BusData with one quaternion per MT, or (single devices) MTData2 / legacy MTData with the first
+  // quaternion. A legacy MT sends only every (skip factor + 1)-th sample, and nothing with the
+  // skip factor 0xFFFF it starts with (a stored value that leaves output to polling). Returns the
+  // count it used.
   std::uint64_t SendSample(const std::vector<std::array<float, 4>>& quats);
 
   // Pulls the plug: the device stops and both ends of the pseudo-terminal close, so the agent's
@@ -70,25 +106,52 @@ class FakeXbusDevice {
 
   std::vector<Command> commands();
   bool in_measurement() const { return measuring_; }
+  unsigned baud() const { return baud_; }
+  // The termios speed the agent's side is set to now, and its stop bits.
+  unsigned agent_baud() const;
+  unsigned agent_stop_bits() const;
+  // Commands that came while the agent's side was at another rate than the device's.
+  std::size_t garbled() const { return garbled_; }
+  // GoToMeasurement came with an output the link cannot carry at the device's rate.
+  bool overflowed() const { return overflowed_; }
+  // Bytes a second the configured output needs on the wire.
+  double output_bytes_per_s();
 
  private:
   void Serve();
   void Answer(const Command& c);
+  // Sends at the device's rate: zero bytes when the agent's side is set to another.
+  void Emit(const std::vector<std::uint8_t>& bytes);
+  std::uint8_t ReplyBid(const Command& c) const;
+  std::vector<std::uint8_t> ConfigurationPayload();
 
   Kind kind_;
   std::vector<std::uint32_t> bus_ids_;
+  std::vector<std::uint32_t> init_bus_order_;
   std::uint32_t device_id_;
+  std::optional<std::uint64_t> device_id64_;
+  std::optional<std::vector<std::uint8_t>> device_id_bytes_;
+  std::optional<std::uint8_t> reply_bid_;
   int master_fd_ = -1;
   int slave_fd_ = -1;
   std::string slave_path_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> measuring_{false};
   std::atomic<bool> wake_up_first_{false};
-  std::mutex mu_;
+  std::atomic<bool> error_in_flight_{false};
+  std::atomic<bool> keep_baud_{false};
+  std::atomic<unsigned> baud_{115200};
+  std::atomic<unsigned> max_baud_{921600};
+  std::atomic<std::size_t> garbled_{0};
+  std::atomic<bool> overflowed_{false};
+  std::mutex mu_;  // guards what follows, and what the agent configured
   std::set<std::uint8_t> ignored_;
   std::vector<Command> commands_;
   std::uint64_t count_from_ = 0;
   std::uint64_t count_ = 0;
+  std::uint16_t period_ = 1152;
+  std::uint16_t skip_factor_ = 0;
+  std::vector<std::uint32_t> settings_;  // per bus id (index 0: bus id 1), or [0] for a single MT
   std::mutex write_mu_;
   std::thread thread_;
 };

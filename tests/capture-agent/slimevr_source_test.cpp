@@ -1,5 +1,7 @@
-// The SlimeVR source against fake trackers on loopback UDP. The trackers' packets are built here
-// from the protocol facts (slimevr.md), not with the agent's encoder.
+// The SlimeVR source against fake trackers on loopback UDP: handshakes (with a MAC, without one, with
+// zeros), sensor info, rotations in and out of order, time-outs, bundles, battery and signal, and
+// the pings the agent starts, answered or lost. The trackers' packets are built here from the
+// protocol facts (slimevr.md), not with the agent's encoder.
 #include "slimevr_source.h"
 
 #include <netinet/in.h>
@@ -10,11 +12,16 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
+#include <atomic>
+#include <functional>
 #include <memory>
+#include <sstream>
 #include <thread>
 
 #include "agent.h"
+#include "devices_command.h"
 #include "emotion/take_file.h"
+#include "fake_slimevr_tracker.h"
 #include "recording_sink.h"
 #include "slimevr.h"
 #include "temp_dir.h"
@@ -23,112 +30,21 @@
 namespace emotion::agent {
 namespace {
 
+using testing::Bytes;
+using testing::FakeTracker;
+using testing::Header;
+using testing::Mac;
+using testing::PingAnswerer;
+using testing::PutF32;
+using testing::PutI32;
 using testing::RecordingSink;
-using Bytes = std::vector<std::uint8_t>;
-
-void PutI32(Bytes& b, std::int32_t v) {
-  const auto u = static_cast<std::uint32_t>(v);
-  for (int s = 24; s >= 0; s -= 8) b.push_back(static_cast<std::uint8_t>(u >> s));
-}
-void PutU64(Bytes& b, std::uint64_t v) {
-  for (int s = 56; s >= 0; s -= 8) b.push_back(static_cast<std::uint8_t>(v >> s));
-}
-void PutF32(Bytes& b, float f) {
-  std::uint32_t u;
-  std::memcpy(&u, &f, 4);
-  PutI32(b, static_cast<std::int32_t>(u));
-}
-Bytes Header(std::int32_t type, std::uint64_t number) {
-  Bytes b;
-  PutI32(b, type);
-  PutU64(b, number);
-  return b;
-}
-
-// One fake tracker board: its own UDP socket on loopback, a MAC, a packet counter.
-class FakeTracker {
- public:
-  FakeTracker(std::uint16_t server_port, std::uint8_t mac_last) : mac_{0x02, 0x11, 0x22, 0x33, 0x44, mac_last} {
-    fd_ = socket(AF_INET, SOCK_DGRAM, 0);
-    server_.sin_family = AF_INET;
-    server_.sin_port = htons(server_port);
-    server_.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  }
-  ~FakeTracker() { close(fd_); }
-
-  std::string mac_text() const {
-    char buf[18];
-    std::snprintf(buf, sizeof buf, "%02x:%02x:%02x:%02x:%02x:%02x", mac_[0], mac_[1], mac_[2], mac_[3], mac_[4], mac_[5]);
-    return buf;
-  }
-  std::string key(int sensor) const { return "slimevr:" + mac_text() + "/" + std::to_string(sensor); }
-
-  void Send(const Bytes& b) {
-    sendto(fd_, b.data(), b.size(), 0, reinterpret_cast<const sockaddr*>(&server_), sizeof server_);
-  }
-  // Waits up to `ms` for a datagram from the server.
-  std::optional<Bytes> Receive(int ms = 2000) {
-    pollfd p{fd_, POLLIN, 0};
-    if (poll(&p, 1, ms) <= 0) return std::nullopt;
-    Bytes b(2048);
-    const ssize_t n = recv(fd_, b.data(), b.size(), 0);
-    if (n < 0) return std::nullopt;
-    b.resize(static_cast<std::size_t>(n));
-    return b;
-  }
-  // Waits for a datagram satisfying `match`, skipping heartbeats and the like.
-  std::optional<Bytes> ReceiveMatching(const std::function<bool(const Bytes&)>& match) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(3);
-    while (std::chrono::steady_clock::now() < deadline) {
-      auto b = Receive(100);
-      if (b && match(*b)) return b;
-    }
-    return std::nullopt;
-  }
-
-  Bytes HandshakePacket() {
-    Bytes b = Header(3, 0);
-    for (int v : {4, 5, 2, 0, 0, 0, 22}) PutI32(b, v);  // board, imu, mcu, legacy x3, protocol
-    const std::string fw = "0.5.3";
-    b.push_back(static_cast<std::uint8_t>(fw.size()));
-    b.insert(b.end(), fw.begin(), fw.end());
-    b.insert(b.end(), mac_.begin(), mac_.end());
-    return b;
-  }
-  bool Handshake() {
-    Send(HandshakePacket());
-    auto reply = ReceiveMatching([](const Bytes& b) { return b.size() == 64 && b[0] == 3; });
-    return reply && std::memcmp(reply->data() + 1, "Hey OVR =D 5", 12) == 0;
-  }
-  Bytes SensorInfoPacket(std::uint8_t sensor) {
-    Bytes b = Header(15, ++number_);
-    b.insert(b.end(), {sensor, 1, 5});
-    return b;
-  }
-  Bytes RotationPacket(std::uint8_t sensor, double yaw_deg, std::uint64_t number) {
-    Bytes b = Header(17, number);
-    b.push_back(sensor);
-    b.push_back(1);
-    const double h = yaw_deg * kRadPerDeg / 2;
-    for (double c : {0.0, 0.0, std::sin(h), std::cos(h)}) PutF32(b, static_cast<float>(c));  // x y z w
-    b.push_back(0);
-    return b;
-  }
-  std::uint64_t next_number() { return ++number_; }
-
- private:
-  std::array<std::uint8_t, 6> mac_;
-  int fd_;
-  sockaddr_in server_{};
-  std::uint64_t number_ = 0;
-};
-
 SlimeVrOptions LoopbackOptions() {
   SlimeVrOptions o;
   o.address = "127.0.0.1";
   o.port = 0;
   o.timeout_ms = 300;
   o.heartbeat_ms = 50;
+  o.ping_ms = 20;
   return o;
 }
 
@@ -309,7 +225,7 @@ TEST_CASE("SlimeVR: a silent tracker shows as lost and comes back when it sends,
   CHECK(notices_with("connected from") == 1);  // the first time only
 }
 
-TEST_CASE("SlimeVR: bundles and battery and signal and legacy rotation and ping", "[slimevr]") {
+TEST_CASE("SlimeVR: bundles and battery and signal and legacy rotation, and a ping not ours", "[slimevr]") {
   RecordingSink sink;
   SlimeVrSource source(LoopbackOptions());
   REQUIRE(source.Start(sink).ok());
@@ -349,12 +265,131 @@ TEST_CASE("SlimeVR: bundles and battery and signal and legacy rotation and ping"
   t.Send(legacy);
   REQUIRE(sink.WaitForSets(3));
 
+  // A ping the agent did not send is not echoed: it starts pings itself, and echoing an echo
+  // would bounce between the two. Only the agent's own pings (type 10, number 0) come.
   Bytes ping = Header(10, t.next_number());
   PutI32(ping, 0x12345678);
   t.Send(ping);
-  auto echo = t.ReceiveMatching([](const Bytes& b) { return b.size() == 16 && b[3] == 10; });
-  REQUIRE(echo);
-  CHECK(Bytes(echo->begin() + 12, echo->end()) == Bytes{0x12, 0x34, 0x56, 0x78});
+  for (int i = 0; i < 3; ++i) {
+    auto from_agent = t.ReceiveMatching([](const Bytes& b) { return b.size() == 16 && b[3] == 10; });
+    REQUIRE(from_agent);
+    CHECK(Bytes(from_agent->begin() + 4, from_agent->begin() + 12) == Bytes(8, 0));
+    CHECK(Bytes(from_agent->begin() + 12, from_agent->end()) != Bytes{0x12, 0x34, 0x56, 0x78});
+  }
+}
+
+TEST_CASE("SlimeVR: trackers without a MAC are known by their address, not merged under one all-zero MAC",
+          "[slimevr]") {
+  RecordingSink sink;
+  SlimeVrSource source(LoopbackOptions());
+  REQUIRE(source.Start(sink).ok());
+  FakeTracker none(source.bound_port(), 1, Mac::kNone);    // old firmware: the handshake ends before the MAC
+  FakeTracker zeros(source.bound_port(), 2, Mac::kZeros);  // or sends zeros
+  FakeTracker with(source.bound_port(), 3);
+  REQUIRE(none.Handshake());
+  REQUIRE(zeros.Handshake());
+  REQUIRE(with.Handshake());
+  REQUIRE(none.Handshake());  // again, from the same address: the same tracker
+  for (int k = 0; k < 3; ++k) {
+    none.Send(none.RotationPacket(0, 10 + k, none.next_number()));
+    zeros.Send(zeros.RotationPacket(0, 20 + k, zeros.next_number()));
+    with.Send(with.RotationPacket(0, 30 + k, with.next_number()));
+  }
+  REQUIRE(sink.WaitForSets(9));
+  std::map<std::string, double> last_yaw;
+  for (const auto& set : sink.sets()) last_yaw[set.samples[0].sensor] = YawOf(set);
+  CHECK(last_yaw.size() == 3);
+  CHECK(none.key(0) == "slimevr:" + none.address() + "/0");
+  CHECK(last_yaw[none.key(0)] == Approx(12).margin(1e-3));
+  CHECK(last_yaw[zeros.key(0)] == Approx(22).margin(1e-3));
+  CHECK(last_yaw[with.key(0)] == Approx(32).margin(1e-3));
+  CHECK(with.key(0) == "slimevr:02:11:22:33:44:03/0");
+  std::size_t connected = 0, no_mac = 0, other = 0;
+  for (const auto& n : sink.notices()) {
+    connected += n.find("connected from") != std::string::npos;
+    no_mac += n.find("sends no MAC, so it is known by its address") != std::string::npos;
+    // Nothing ignored as coming before a handshake, nothing moved from one tracker to another.
+    other += n.find("before its handshake") != std::string::npos || n.find("now sends from") != std::string::npos;
+  }
+  CHECK(connected == 3);
+  CHECK(no_mac == 2);
+  CHECK(other == 0);
+}
+
+TEST_CASE("SlimeVR: the agent pings each tracker and times the echoes", "[slimevr][ping]") {
+  RecordingSink sink;
+  SlimeVrSource source(LoopbackOptions());
+  REQUIRE(source.Start(sink).ok());
+  FakeTracker t(source.bound_port(), 5);
+  REQUIRE(t.Handshake());
+  t.Send(t.RotationPacket(0, 0, t.next_number()));  // sensor 0, whose health carries the link's
+  REQUIRE(sink.WaitForSets(1));
+  PingAnswerer answerer(t, [](int) { return true; });
+  REQUIRE(sink.WaitFor([&] {
+    auto it = sink.health_locked().find(t.key(0));
+    return it != sink.health_locked().end() && it->second.latency_ms > 0;
+  }));
+  REQUIRE(testing::WaitUntil([&] {
+    const auto trackers = source.trackers();
+    return trackers.size() == 1 && trackers[0].pings_answered >= 5;
+  }));
+  const SensorHealth h = sink.health()[t.key(0)];
+  CHECK(h.latency_ms > 0);
+  CHECK(h.latency_ms < 200);  // loopback
+  CHECK(h.packet_loss == 0);
+  const auto trackers = source.trackers();
+  CHECK(trackers[0].id == t.mac_text());
+  CHECK(trackers[0].pings_lost == 0);
+  CHECK(trackers[0].latency_ms > 0);
+  CHECK(trackers[0].packet_loss == 0);
+  // Echoes take no part in the ordering of the tracker's own packet numbers.
+  t.Send(t.RotationPacket(0, 5, t.next_number()));
+  REQUIRE(sink.WaitForSets(2));
+  CHECK(sink.dropped().empty());
+}
+
+TEST_CASE("SlimeVR: pings not answered within the time-out count as lost", "[slimevr][ping]") {
+  RecordingSink sink;
+  SlimeVrSource source(LoopbackOptions());
+  REQUIRE(source.Start(sink).ok());
+  FakeTracker half(source.bound_port(), 6);
+  FakeTracker deaf(source.bound_port(), 7);
+  REQUIRE(half.Handshake());
+  REQUIRE(deaf.Handshake());
+  half.Send(half.RotationPacket(0, 0, half.next_number()));
+  deaf.Send(deaf.RotationPacket(0, 0, deaf.next_number()));
+  REQUIRE(sink.WaitForSets(2));
+  PingAnswerer every_other(half, [](int n) { return n % 2 == 0; });
+  PingAnswerer never(deaf, [](int) { return false; });
+  // A whole window of pings settled for both (the lost after the 300 ms time-out).
+  auto tracker = [&](const std::string& id) {
+    for (const auto& t : source.trackers()) {
+      if (t.id == id) return t;
+    }
+    return SlimeVrSource::Tracker{};
+  };
+  REQUIRE(testing::WaitUntil([&] {
+    const auto h = tracker(half.mac_text()), d = tracker(deaf.mac_text());
+    return h.pings_lost >= 2 * SlimeVrSource::kPingWindow && d.pings_lost >= SlimeVrSource::kPingWindow;
+  }));
+  const auto h = tracker(half.mac_text()), d = tracker(deaf.mac_text());
+  CHECK(h.packet_loss == Approx(0.5).margin(0.15));
+  CHECK(h.latency_ms > 0);
+  CHECK(d.packet_loss == 1);
+  CHECK(d.latency_ms == 0);  // unknown: none answered
+  CHECK(d.pings_answered == 0);
+  const auto health = sink.health();
+  CHECK(health.at(deaf.key(0)).packet_loss == 1);
+  CHECK(health.at(deaf.key(0)).latency_ms == 0);
+  CHECK(health.at(half.key(0)).packet_loss == Approx(0.5).margin(0.15));
+
+  // `emotion-agent devices` shows both.
+  std::ostringstream out;
+  PrintTrackers(source.Describe(), source.trackers(), out);
+  INFO(out.str());
+  CHECK_THAT(out.str(), Catch::Contains(deaf.mac_text() + " from " + deaf.address()));
+  CHECK_THAT(out.str(), Catch::Contains("latency ?  packet loss 100 % of the last 20 pings"));
+  CHECK_THAT(out.str(), Catch::Matches(R"((.|\n)*latency [0-9.]+ ms round trip  packet loss [0-9]+ % of the last 20 pings(.|\n)*)"));
 }
 
 TEST_CASE("SlimeVR: garbage and NaN and non-unit rotations are dropped and never crash", "[slimevr]") {

@@ -204,5 +204,99 @@ TEST_CASE("Device id lists are bounded to ten", "[xbus]") {
   CHECK_FALSE(xbus::IsXbusMaster(0x00500ABC));
 }
 
+TEST_CASE("DeviceID: 4 bytes, or 8 as the MTi-600 series sends; nothing else", "[xbus]") {
+  auto four = xbus::ParseDeviceId(Bytes{0x00, 0x10, 0x0A, 0xBC});
+  REQUIRE(four.ok());
+  CHECK(four->Hex() == "00100ABC");
+  CHECK(xbus::IsXbusMaster(*four));
+  auto eight = xbus::ParseDeviceId(Bytes{0x00, 0x80, 0x00, 0x00, 0x12, 0x34, 0x56, 0x78});
+  REQUIRE(eight.ok());
+  CHECK(eight->bytes == 8);
+  CHECK(eight->value == 0x0080000012345678ull);
+  CHECK(eight->Hex() == "0080000012345678");
+  // The master test is for 4-byte ids: these bits of a 64-bit id mean something else.
+  CHECK_FALSE(xbus::IsXbusMaster(*xbus::ParseDeviceId(Bytes{0, 0, 0, 0, 0x00, 0x10, 0x0A, 0xBC})));
+  for (std::size_t n : {0u, 3u, 5u, 6u, 9u}) {
+    auto bad = xbus::ParseDeviceId(Bytes(n, 0x11));
+    REQUIRE_FALSE(bad.ok());
+    CHECK_THAT(bad.status().message(), Catch::Contains("DeviceID has " + std::to_string(n) + " bytes"));
+  }
+}
+
+// A Configuration payload as xbus.md lays it out, with `ids` in bus order.
+Bytes ConfigurationOf(std::uint32_t master, const std::vector<std::uint32_t>& ids) {
+  Bytes d;
+  PutU32(d, master);
+  PutU16(d, 1152);
+  d.resize(96, 0);  // skip, syncin, date, time, reserved
+  PutU16(d, static_cast<std::uint16_t>(ids.size()));
+  for (std::uint32_t id : ids) {
+    PutU32(d, id);
+    PutU16(d, 16);
+    PutU16(d, 0x0004);
+    PutU32(d, 0);
+    d.resize(d.size() + 8, 0);
+  }
+  return d;
+}
+
+TEST_CASE("Configuration: the master, then 20 bytes per MT in bus order", "[xbus]") {
+  const Bytes d = ConfigurationOf(0x00100ABC, {0x00500105, 0x00500101, 0x00500103});
+  REQUIRE(d.size() == 98 + 60);
+  auto c = xbus::ParseConfiguration(d);
+  REQUIRE(c.ok());
+  CHECK(c->master_id == 0x00100ABC);
+  CHECK(c->period == 1152);
+  REQUIRE(c->devices.size() == 3);
+  CHECK(c->devices[0].device_id == 0x00500105);
+  CHECK(c->devices[2].device_id == 0x00500103);
+  CHECK(c->devices[1].data_length == 16);
+  CHECK(c->devices[1].output_mode == 0x0004);
+  // Ten MTs make 298 bytes: an extended-length message.
+  std::vector<std::uint32_t> ten;
+  for (std::uint32_t i = 0; i < 10; ++i) ten.push_back(0x00500100 + i);
+  const Bytes frame = XbusFrame(0xFF, 0x0D, ConfigurationOf(0x00100ABC, ten));
+  xbus::FrameReader r;
+  r.Feed(frame);
+  auto m = r.Next();
+  REQUIRE(m);
+  CHECK(xbus::ParseConfiguration(m->data)->devices.size() == 10);
+}
+
+TEST_CASE("Configuration: sizes that do not add up, and more than ten MTs, are refused", "[xbus]") {
+  Bytes cut = ConfigurationOf(0x00100ABC, {0x00500100, 0x00500101});
+  cut.pop_back();
+  auto short_one = xbus::ParseConfiguration(cut);
+  REQUIRE_FALSE(short_one.ok());
+  CHECK_THAT(short_one.status().message(), Catch::Contains("137 bytes; 2 devices need 138"));
+  Bytes claims = ConfigurationOf(0x00100ABC, {0x00500100});
+  claims[97] = 2;  // says two, carries one
+  CHECK_FALSE(xbus::ParseConfiguration(claims).ok());
+  std::vector<std::uint32_t> eleven(11, 0x00500100);
+  auto many = xbus::ParseConfiguration(ConfigurationOf(0x00100ABC, eleven));
+  REQUIRE_FALSE(many.ok());
+  CHECK_THAT(many.status().message(), Catch::Contains("11 devices"));
+  CHECK_FALSE(xbus::ParseConfiguration(Bytes(97, 0)).ok());
+}
+
+TEST_CASE("The serial line: bytes a second, bytes a message, SetBaudrate codes", "[xbus]") {
+  // Ten MTx at 100 Hz (xbus.md): 16 700 B/s against about 10 470 at 115200 8N2.
+  CHECK(xbus::WireBytes(2 + 16 * 10) == 167);
+  CHECK(xbus::WireBytes(254) == 259);
+  CHECK(xbus::WireBytes(298) == 305);  // extended length
+  CHECK(xbus::LineBytesPerSecond(115200, 2) == Approx(10472.7).epsilon(1e-4));
+  CHECK(xbus::LineBytesPerSecond(115200, 1) == Approx(11520));
+  CHECK(xbus::LineBytesPerSecond(921600, 2) > 167 * 100);
+  CHECK(*xbus::BaudrateCode(921600) == 0x80);
+  CHECK(*xbus::BaudrateCode(460800) == 0x00);
+  CHECK(*xbus::BaudrateCode(230400) == 0x01);
+  CHECK(*xbus::BaudrateCode(115200) == 0x02);
+  CHECK(*xbus::BaudrateCode(4800) == 0x0B);
+  CHECK_FALSE(xbus::BaudrateCode(100000));
+  CHECK(*xbus::BaudrateFromCode(0x80) == 921600);
+  CHECK_FALSE(xbus::BaudrateFromCode(0x0A));
+  CHECK(xbus::Encode(0xFF, xbus::kSetBaudrate, Bytes{0x80}) == XbusFrame(0xFF, 0x18, {0x80}));
+}
+
 }  // namespace
 }  // namespace emotion::agent

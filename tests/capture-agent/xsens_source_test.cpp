@@ -1,18 +1,24 @@
 // The Xsens source against a fake device on a pseudo-terminal: the configuration sequence, ten MTx
-// streaming, corrupted bytes, a wrong checksum, a device that stops answering, MTData2 and legacy
-// single devices, WakeUp handling, the device heading reset, and sample times from the device's
-// counters (their wrap, and a device reopened that counts afresh).
+// streaming, the link rate (raised with SetBaudrate, refused, over Bluetooth, left raised by an
+// earlier run), the bus order from the master's configuration, replies under another bus id, stale
+// input and an Error left from streaming, an 8-byte DeviceID, corrupted bytes, a wrong checksum, a
+// device that stops answering, MTData2 and legacy single devices (the skip factor), WakeUp
+// handling, the device heading reset, and sample times from the device's counters (their wrap, and
+// a device reopened that counts afresh).
 #include "xsens_source.h"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <condition_variable>
 #include <filesystem>
 #include <functional>
 #include <mutex>
+#include <sstream>
 #include <thread>
 
 #include "agent.h"
+#include "devices_command.h"
 #include "emotion/take_file.h"
 #include "fake_xbus_device.h"
 #include "recording_sink.h"
@@ -57,23 +63,285 @@ TEST_CASE("Xbus Master: configuration sequence for ten MTx", "[xsens]") {
   RecordingSink sink;
   XsensSource source(FastOptions(device.path()));
   REQUIRE(source.Start(sink).ok());
-  CHECK(source.device_summary() == "Xbus Master 00100ABC with 10 MTx");
+  CHECK(source.device_summary() == "Xbus Master 00100ABC with 10 MTx at 921600 baud");
   CHECK(device.in_measurement());
 
   const auto cmds = device.commands();
   std::vector<std::pair<int, int>> seq;  // (bid, mid)
   for (const auto& c : cmds) seq.emplace_back(c.bid, c.mid);
-  std::vector<std::pair<int, int>> expected = {{0xFF, 0x30}, {0xFF, 0x00}, {0xFF, 0x02}};
+  // GoToConfig, ReqDID, InitBus, ReqConfiguration; per MT output mode, settings, data length;
+  // the period; SetBaudrate and ReqBaudrate (ten MTx at 100 Hz do not fit in 115200 baud);
+  // GoToMeasurement.
+  std::vector<std::pair<int, int>> expected = {{0xFF, 0x30}, {0xFF, 0x00}, {0xFF, 0x02}, {0xFF, 0x0C}};
   for (int bid = 1; bid <= 10; ++bid) {
     expected.insert(expected.end(), {{bid, 0xD0}, {bid, 0xD2}, {bid, 0x0A}});
   }
-  expected.insert(expected.end(), {{0xFF, 0x04}, {0xFF, 0x10}});
+  expected.insert(expected.end(), {{0xFF, 0x04}, {0xFF, 0x18}, {0xFF, 0x18}, {0xFF, 0x10}});
   CHECK(seq == expected);
-  // Output mode orientation, quaternion float settings, 100 Hz.
-  CHECK(cmds[3].data == std::vector<std::uint8_t>{0x00, 0x04});
-  CHECK(cmds[4].data == std::vector<std::uint8_t>{0, 0, 0, 0});
-  CHECK(cmds[cmds.size() - 2].data == std::vector<std::uint8_t>{0x04, 0x80});  // 1152
+  // Output mode orientation, quaternion float settings, 100 Hz, 921600 baud asked and confirmed.
+  CHECK(cmds[4].data == std::vector<std::uint8_t>{0x00, 0x04});
+  CHECK(cmds[5].data == std::vector<std::uint8_t>{0, 0, 0, 0});
+  CHECK(cmds[cmds.size() - 4].data == std::vector<std::uint8_t>{0x04, 0x80});  // 1152
+  CHECK(cmds[cmds.size() - 3].data == std::vector<std::uint8_t>{0x80});        // SetBaudrate 921600
+  CHECK(cmds[cmds.size() - 2].data.empty());                                   // ReqBaudrate
+  // InitBusResults and the configuration agree: nothing said about the order.
+  for (const auto& n : sink.notices()) CHECK(n.find("disagree") == std::string::npos);
   source.Stop();
+}
+
+TEST_CASE("Ten MTx at 100 Hz from 115200 baud: SetBaudrate in Config state, confirmed at the new rate, then measurement",
+          "[xsens][baud]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  REQUIRE(device.baud() == 115200);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  // The device moved to 921600 and the agent's end of the line with it; the bus fits.
+  CHECK(device.baud() == 921600);
+  CHECK(device.agent_baud() == 921600);
+  CHECK(device.agent_stop_bits() == 2);
+  CHECK(source.link_baud() == 921600);
+  CHECK_FALSE(device.overflowed());
+  CHECK(device.garbled() == 0);
+  // Everything up to SetBaudrate was heard at 115200, ReqBaudrate and GoToMeasurement at 921600.
+  const auto cmds = device.commands();
+  const auto set = std::find_if(cmds.begin(), cmds.end(), [](const auto& c) { return c.mid == 0x18 && c.data.size() == 1; });
+  REQUIRE(set != cmds.end());
+  for (auto c = cmds.begin(); c != cmds.end(); ++c) {
+    INFO("command " << (c - cmds.begin()) << ", message id " << int(c->mid));
+    CHECK(c->baud == (c <= set ? 115200u : 921600u));
+  }
+  CHECK(cmds.back().mid == 0x10);
+  // Said once, with the numbers.
+  REQUIRE(sink.notices().size() == 1);
+  CHECK_THAT(sink.notices()[0], Catch::Contains("10 MTx at 100 Hz need 16700 bytes/s (167-byte messages), more than "
+                                                "115200 baud 8N2 carries"));
+  CHECK_THAT(sink.notices()[0], Catch::Contains("the device now talks at 921600 baud"));
+  // The device streams at its new rate, and the agent reads it.
+  for (int k = 0; k < 10; ++k) device.SendSample(BusQuats(k));
+  REQUIRE(sink.WaitForSets(10));
+  CHECK(TwistHeadingDeg(sink.sets()[9].samples[3].orientation) == Approx(39).margin(1e-3));
+  CHECK(sink.dropped().empty());
+}
+
+TEST_CASE("A master that takes at most 460800 baud is raised to that", "[xsens][baud]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.AcceptBaudUpTo(460800);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  CHECK(device.baud() == 460800);
+  CHECK(device.agent_baud() == 460800);
+  CHECK_FALSE(device.overflowed());
+  CHECK(source.device_summary() == "Xbus Master 00100ABC with 10 MTx at 460800 baud");
+}
+
+TEST_CASE("A master that refuses SetBaudrate: Start fails naming the numbers and nothing streams", "[xsens][baud]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.AcceptBaudUpTo(0);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  const Status s = source.Start(sink);
+  REQUIRE_FALSE(s.ok());
+  INFO(s.message());
+  CHECK_THAT(s.message(), Catch::Contains("10 MTx at 100 Hz need 16700 bytes/s (167-byte messages), more than 115200 "
+                                          "baud 8N2 carries with 10 % to spare (9425 of 10473 bytes/s)"));
+  CHECK_THAT(s.message(), Catch::Contains("SetBaudrate 921600 refused (error code 0x04), 460800 refused (error code "
+                                          "0x04) and 230400 refused (error code 0x04)"));
+  CHECK_THAT(s.message(), Catch::Contains("not streaming output that would overflow the line; use period=2042 (56.4 Hz) "
+                                          "or at most 5 MTx"));
+  CHECK_FALSE(device.in_measurement());
+  for (const auto& c : device.commands()) CHECK(c.mid != 0x10);
+  CHECK(device.baud() == 115200);
+  CHECK(device.agent_baud() == 115200);
+
+  // The period it names fits the line as it is: no SetBaudrate, and the bus streams.
+  FakeXbusDevice again(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  again.AcceptBaudUpTo(0);
+  XsensOptions slower = FastOptions(again.path());
+  slower.period = 2042;
+  XsensSource fits(slower);
+  REQUIRE(fits.Start(sink).ok());
+  for (const auto& c : again.commands()) CHECK(c.mid != 0x18);
+  CHECK(again.in_measurement());
+  CHECK_FALSE(again.overflowed());
+}
+
+TEST_CASE("A rate acknowledged but not taken is undone, and the bus not streamed", "[xsens][baud]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.AcknowledgeBaudWithoutChange();
+  RecordingSink sink;
+  XsensOptions o = FastOptions(device.path());
+  o.retries = 1;
+  XsensSource source(o);
+  const Status s = source.Start(sink);
+  REQUIRE_FALSE(s.ok());
+  CHECK_THAT(s.message(), Catch::Contains("SetBaudrate 921600 acknowledged but not confirmed at that rate"));
+  CHECK_FALSE(device.in_measurement());
+  CHECK(device.agent_baud() == 115200);
+}
+
+TEST_CASE("negotiate=0 keeps the device's rate and refuses a bus that does not fit", "[xsens][baud]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  RecordingSink sink;
+  Result<XsensOptions> o = ParseXsensOptions(device.path() + "?negotiate=0&timeout_ms=300");
+  REQUIRE(o.ok());
+  XsensSource source(*o);
+  const Status s = source.Start(sink);
+  REQUIRE_FALSE(s.ok());
+  CHECK_THAT(s.message(), Catch::Contains("negotiate=0 keeps the device's rate"));
+  for (const auto& c : device.commands()) CHECK(c.mid != 0x18);
+}
+
+TEST_CASE("A Bluetooth Xbus Master (rfcomm) is taken at 921600 and its rate left alone", "[xsens][baud]") {
+  emotion::testing::TempDir dir;
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.TalkAt(921600);
+  const std::string port = dir.file("rfcomm0");
+  std::filesystem::create_symlink(device.path(), port);
+  RecordingSink sink;
+  XsensSource source(FastOptions(port));
+  REQUIRE(source.Start(sink).ok());
+  CHECK(source.device_summary() == "Xbus Master 00100ABC with 10 MTx at 921600 baud (Bluetooth)");
+  CHECK(device.agent_baud() == 921600);
+  for (const auto& c : device.commands()) CHECK(c.mid != 0x18);
+  CHECK(device.garbled() == 0);
+  CHECK_FALSE(device.overflowed());
+  device.SendSample(BusQuats(1));
+  REQUIRE(sink.WaitForSets(1));
+}
+
+TEST_CASE("A device an earlier run left at 921600 is found there", "[xsens][baud]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.TalkAt(921600);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  CHECK(device.agent_baud() == 921600);
+  CHECK(device.garbled() >= 1);  // GoToConfig at 115200 first
+  for (const auto& c : device.commands()) CHECK(c.mid != 0x18);  // 921600 is enough already
+  bool said = false;
+  for (const auto& n : sink.notices()) said |= n.find("answers at 921600 baud, not at 115200") != std::string::npos;
+  CHECK(said);
+}
+
+TEST_CASE("A device answering at no rate fails naming each rate tried", "[xsens][baud]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.Ignore(0x30);
+  RecordingSink sink;
+  XsensOptions o = FastOptions(device.path());
+  o.step_timeout_ms = 100;
+  XsensSource source(o);
+  const Status s = source.Start(sink);
+  REQUIRE_FALSE(s.ok());
+  CHECK_THAT(s.message(), Catch::Contains("no answer to GoToConfig (0x30) within 100 ms (2 attempts) at 115200 baud, "
+                                          "nor at 921600, 460800 and 230400 baud"));
+}
+
+TEST_CASE("Xbus Master: bus positions come from its configuration when InitBusResults lists another order",
+          "[xsens]") {
+  std::vector<std::uint32_t> init_order = TenMtx();
+  std::reverse(init_order.begin(), init_order.end());
+  std::swap(init_order[0], init_order[4]);
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());  // bus order 00500100..109
+  device.ListInInitBus(init_order);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  bool said = false;
+  for (const auto& n : sink.notices()) {
+    said |= n.find("InitBusResults and the Xbus Master's configuration disagree on the MTx (InitBusResults: 00500105 "
+                   "00500108") != std::string::npos &&
+            n.find("configuration, in bus order: 00500100 00500101") != std::string::npos;
+  }
+  CHECK(said);
+  // Block i of BusData is bus id i + 1, the configuration's i-th MT.
+  device.SendSample(BusQuats(0));
+  REQUIRE(sink.WaitForSets(1));
+  const auto samples = sink.sets()[0].samples;
+  REQUIRE(samples.size() == 10);
+  for (int i = 0; i < 10; ++i) {
+    char key[32];
+    std::snprintf(key, sizeof key, "xsens:%08X", 0x00500100 + i);
+    CHECK(samples[i].sensor == key);
+    CHECK(samples[i].position == "xsens:bus" + std::to_string(i + 1));
+    CHECK(TwistHeadingDeg(samples[i].orientation) == Approx(i * 10).margin(1e-3));
+  }
+  const auto sensors = source.sensors();
+  REQUIRE(sensors.size() == 10);
+  CHECK(sensors[0].id == "00500100");
+  CHECK(sensors[0].position == "xsens:bus1");
+}
+
+TEST_CASE("A master that answers bus-device commands under its own bus id is configured", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.AnswerFromBid(0xFF);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  CHECK(device.in_measurement());
+}
+
+TEST_CASE("Before GoToConfig the port's input is flushed, and an Error left from streaming does not stop it",
+          "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  device.StreamingWithErrorInFlight();
+  // Left in the port from before the agent opened it: a frame with a wrong checksum, an Error.
+  std::vector<std::uint8_t> broken = FakeXbusDevice::BusData(7, BusQuats(0));
+  broken[9] ^= 0x10;
+  device.Write(broken);
+  device.Write(testing::XbusFrame(0xFF, 0x42, {0x04}));
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  CHECK(device.in_measurement());
+  // Flushed unread: nothing of it counted as a bad checksum.
+  CHECK(sink.dropped().empty());
+}
+
+TEST_CASE("An MTi answering ReqDID with an 8-byte id is taken, and keyed by all 16 digits", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kMtiMtData2);
+  device.UseDeviceId64(0x0080000012345678ull);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  CHECK(source.device_summary() == "MTi 0080000012345678 (MTData2) at 115200 baud");
+  for (const auto& c : device.commands()) CHECK(c.mid != 0x18);  // MTData2 at 100 Hz fits 115200
+  device.SendSample({TestQuat(2, 0)});
+  REQUIRE(sink.WaitForSets(1));
+  CHECK(sink.sets()[0].samples[0].sensor == "xsens:0080000012345678");
+  const auto sensors = source.sensors();
+  REQUIRE(sensors.size() == 1);
+  CHECK(sensors[0].id_bytes == 8);
+}
+
+TEST_CASE("emotion-agent devices --source xsens: shows each id in the form the device gave it", "[xsens][devices]") {
+  SECTION("an MTi-600 with an 8-byte DeviceID") {
+    FakeXbusDevice device(FakeXbusDevice::Kind::kMtiMtData2);
+    device.UseDeviceId64(0x0080000012345678ull);
+    std::ostringstream out;
+    REQUIRE(ListSourceDevices("xsens:" + device.path() + "?timeout_ms=300", std::chrono::milliseconds(0), out).ok());
+    CHECK(out.str() == "xsens:" + device.path() + ": MTi 0080000012345678 (MTData2) at 115200 baud\n"
+                       "  0080000012345678 (8-byte DeviceID)  key xsens:0080000012345678\n");
+  }
+  SECTION("an Xbus Master's MTx with 4-byte ids, by bus position") {
+    FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, {0x00500100, 0x00500101});
+    std::ostringstream out;
+    REQUIRE(ListSourceDevices("xsens:" + device.path() + "?timeout_ms=300", std::chrono::milliseconds(0), out).ok());
+    CHECK(out.str() == "xsens:" + device.path() + ": Xbus Master 00100ABC with 2 MTx at 115200 baud\n"
+                       "  bus 1  00500100 (4-byte DeviceID)  key xsens:00500100 or xsens:bus1\n"
+                       "  bus 2  00500101 (4-byte DeviceID)  key xsens:00500101 or xsens:bus2\n");
+  }
+}
+
+TEST_CASE("A DeviceID of another length is refused saying what came", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kMtiMtData2);
+  device.UseDeviceIdBytes({1, 2, 3, 4, 5, 6});
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  const Status s = source.Start(sink);
+  REQUIRE_FALSE(s.ok());
+  CHECK_THAT(s.message(), Catch::Contains("DeviceID has 6 bytes; a device sends 4"));
 }
 
 TEST_CASE("Xbus Master: ten MTx stream with each sample keyed by device id and bus position", "[xsens]") {
@@ -243,13 +511,16 @@ TEST_CASE("An unplugged Xbus Master is reported, reopened at the same path and c
   // Plugged in again: a new device node, reached at the same path.
   FakeXbusDevice second(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   PointLink(port, second.path());
-  REQUIRE(notices.WaitFor("the device is back (Xbus Master 00100ABC with 10 MTx), configured again", before_replug));
+  REQUIRE(notices.WaitFor("the device is back (Xbus Master 00100ABC with 10 MTx at 921600 baud), configured again",
+                          before_replug));
   CHECK(second.in_measurement());
+  CHECK(second.baud() == 921600);
   std::vector<int> mids;
   for (const auto& c : second.commands()) {
     if (c.bid == 0xFF) mids.push_back(c.mid);
   }
-  CHECK(mids == std::vector<int>{0x30, 0x00, 0x02, 0x04, 0x10});  // GoToConfig ... GoToMeasurement
+  // GoToConfig ... GoToMeasurement, the rate raised again on the new device.
+  CHECK(mids == std::vector<int>{0x30, 0x00, 0x02, 0x0C, 0x04, 0x18, 0x18, 0x10});
   CHECK_THAT(agent->StatusLine(), Catch::StartsWith("xsens:" + port + " |"));
 
   for (int k = 50; k < 70; ++k) second.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
@@ -419,7 +690,7 @@ TEST_CASE("MTi with MTData2: quaternion and packet counter and sample time", "[x
   RecordingSink sink;
   XsensSource source(FastOptions(device.path()));
   REQUIRE(source.Start(sink).ok());
-  CHECK(source.device_summary() == "MTi 0360123F (MTData2)");
+  CHECK(source.device_summary() == "MTi 0360123F (MTData2) at 115200 baud");
   const auto cmds = device.commands();
   REQUIRE(cmds.size() >= 3);
   CHECK(cmds[2].mid == 0xC0);
@@ -438,7 +709,7 @@ TEST_CASE("A single MTx without MTData2 falls back to legacy MTData", "[xsens]")
   RecordingSink sink;
   XsensSource source(FastOptions(device.path()));
   REQUIRE(source.Start(sink).ok());
-  CHECK(source.device_summary() == "MT 00500A1B (MTData)");
+  CHECK(source.device_summary() == "MT 00500A1B (MTData) at 115200 baud");
   bool counter_on = false;
   for (const auto& c : device.commands()) {
     if (c.mid == 0xD2) counter_on = c.data == std::vector<std::uint8_t>{0, 0, 0, 1};
@@ -447,6 +718,22 @@ TEST_CASE("A single MTx without MTData2 falls back to legacy MTData", "[xsens]")
   device.Write(FakeXbusDevice::LegacyMtData(7, TestQuat(1, 2)));
   REQUIRE(sink.WaitForSets(1));
   CHECK(TwistHeadingDeg(sink.sets()[0].samples[0].orientation) == Approx(12).margin(1e-3));
+}
+
+TEST_CASE("A single legacy MT gets SetOutputSkipFactor 0, so a stored 0xFFFF does not silence it", "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kMtxLegacy);  // stored skip factor 0xFFFF
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  const auto cmds = device.commands();
+    const auto skip = std::find_if(cmds.begin(), cmds.end(), [](const auto& c) { return c.mid == 0xD4; });
+  REQUIRE(skip != cmds.end());
+  CHECK(skip->bid == 0xFF);
+  CHECK(skip->data == std::vector<std::uint8_t>{0, 0});
+  CHECK(std::find_if(skip, cmds.end(), [](const auto& c) { return c.mid == 0x10; }) != cmds.end());  // before measuring
+  // The device sends every sample of its own now.
+  for (int k = 0; k < 3; ++k) device.SendSample({TestQuat(0, k)});
+  REQUIRE(sink.WaitForSets(3));
 }
 
 TEST_CASE("Heading reset is sent to every MT on the bus", "[xsens]") {

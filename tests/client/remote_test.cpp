@@ -10,11 +10,13 @@
 #include <algorithm>
 #include <fstream>
 #include <future>
+#include <limits>
 
 #include "emotion/routine.h"
 #include "image/png.h"
 #include "model/offline.h"
 #include "model/timeline.h"
+#include "remote/proto_convert.h"
 #include "remote/watch_session.h"
 #include "server_fixture.h"
 #include "test_agent.h"
@@ -356,6 +358,83 @@ TEST_CASE("a session the server does not know is reported, the stream retried", 
   const ViewState v = (*w)->View(Mode::kLive, 0, nullptr);
   CHECK_FALSE(v.player);
   CHECK(v.status.find("watch stream ended") != std::string::npos);
+}
+
+// One row of a sensor report.
+void AddSensor(v1::SensorStatusReport& r, const std::string& segment, const std::string& sensor, float latency_ms,
+               float packet_loss) {
+  v1::SensorStatus* s = r.add_sensors();
+  s->set_segment(segment);
+  s->set_sensor(sensor);
+  s->set_rate_hz(100);
+  s->set_battery(-1);
+  s->set_latency_ms(latency_ms);
+  s->set_packet_loss(packet_loss);
+}
+
+TEST_CASE("a live session: the sensor table gets each tracker's latency and packet loss", "[remote][sensors]") {
+  LiveFixture f;
+  auto watch = f.Watch();
+  TestAgent agent(*f.server.sessions(), f.token, f.session.id());
+  REQUIRE(agent.ready());
+  v1::IngestMessage m;
+  AddSensor(*m.mutable_sensors(), "pelvis", "slimevr:02:11:22:33:44:01/0", 3.5f, 0.1f);
+  AddSensor(*m.mutable_sensors(), "chest", "xsens:00500101", 0, 0);                 // not pinged
+  AddSensor(*m.mutable_sensors(), "thigh_l", "slimevr:192.168.1.7:6969/0", 0, 1);   // every ping lost
+  REQUIRE(agent.SendMessage(m));
+  std::vector<Prompt> prompts;
+  const ViewState v = PollView(*watch, Mode::kLive, prompts, [](const ViewState& s) { return s.sensors.size() == 3; });
+  REQUIRE(v.sensors.size() == 3);
+  CHECK(v.sensors[0].latency_ms == Approx(3.5));
+  CHECK(v.sensors[0].packet_loss == Approx(0.1));
+  CHECK(v.sensors[1].latency_ms == 0);
+  CHECK(v.sensors[1].packet_loss < 0);  // shown as unknown
+  CHECK(v.sensors[2].sensor == "slimevr:192.168.1.7:6969/0");
+  CHECK(v.sensors[2].latency_ms == 0);
+  CHECK(v.sensors[2].packet_loss == 1);
+}
+
+TEST_CASE("the server refuses a sensor report whose latency or loss makes no sense, naming the entry",
+          "[remote][sensors]") {
+  LiveFixture f;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  struct Case {
+    float latency_ms, packet_loss;
+    const char* says;
+  };
+  for (const Case& c : {Case{nan, 0, "latency_ms nan is not from 0 to 60000"}, Case{-1, 0, "latency_ms -1"},
+                        Case{70000, 0, "latency_ms 70000"}, Case{5, 1.5f, "packet_loss 1.5"},
+                        Case{5, -0.25f, "packet_loss -0.25"}, Case{5, nan, "packet_loss nan"}}) {
+    INFO(c.says);
+    TestAgent agent(*f.server.sessions(), f.token, f.session.id());
+    REQUIRE(agent.ready());
+    v1::IngestMessage m;
+    AddSensor(*m.mutable_sensors(), "pelvis", "slimevr:02:11:22:33:44:01/0", 3, 0);
+    AddSensor(*m.mutable_sensors(), "chest", "slimevr:02:11:22:33:44:01/1", c.latency_ms, c.packet_loss);
+    REQUIRE(agent.SendMessage(m));
+    const grpc::Status st = agent.WaitForEnd(10s);
+    CHECK(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+    CHECK_THAT(st.error_message(), Catch::Contains("sensor report, entry 2: "));
+    CHECK_THAT(st.error_message(), Catch::Contains(c.says));
+  }
+}
+
+TEST_CASE("sensor rows: latency and loss out of range are shown as unknown", "[remote][sensors]") {
+  v1::SensorStatusReport r;
+  AddSensor(r, "pelvis", "a", 12, 0);                                          // pinged, nothing lost
+  AddSensor(r, "chest", "b", std::numeric_limits<float>::infinity(), 0.5f);   // latency nonsense, loss kept
+  AddSensor(r, "upper_arm_l", "c", -3, 2);
+  AddSensor(r, "forearm_l", "d", 1e9f, std::numeric_limits<float>::quiet_NaN());
+  const std::vector<render::SensorRow> rows = render::SensorsFromProto(r);
+  REQUIRE(rows.size() == 4);
+  CHECK(rows[0].latency_ms == 12);
+  CHECK(rows[0].packet_loss == 0);
+  CHECK(rows[1].latency_ms == 0);
+  CHECK(rows[1].packet_loss == 0.5f);
+  CHECK(rows[2].latency_ms == 0);
+  CHECK(rows[2].packet_loss < 0);
+  CHECK(rows[3].latency_ms == 0);
+  CHECK(rows[3].packet_loss < 0);
 }
 
 TEST_CASE("a missing token file named on the command line is an error", "[remote]") {

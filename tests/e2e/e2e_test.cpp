@@ -139,6 +139,6 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   CHECK_THAT(mine.out, Catch::Contains("\"worst_segment\""));
   const Run theirs = as("other", "session show 1 --json");
   CHECK(theirs.exit_code != 0);
-  CHECK_THAT(theirs.out, Catch::Contains("only their own data"));
+  CHECK_THAT(theirs.out, Catch::Contains("there is no session 1 that you may see"));
   Shell("kill $(cat " + dir.file("pid") + ")");
 }

@@ -17,6 +17,10 @@ add_executable(server_tests
   writer_test.cpp
   finish_test.cpp
   channels_test.cpp
+  storage_fault_test.cpp
+  revocation_test.cpp
+  limits_test.cpp
+  transport_test.cpp
 )
 target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_catch_main
                       emotion_test_support emotion_test_server emotion_warnings)

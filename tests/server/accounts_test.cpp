@@ -3,10 +3,14 @@
 // the real (interactive) Argon2id limits.
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <future>
+#include <thread>
 #include <vector>
 
 #include "server_fixture.h"
+#include "storage/database.h"
+#include "store.h"
 
 namespace emotion::testing {
 namespace {
@@ -226,4 +230,100 @@ TEST_CASE("accounts: log-in with the default Argon2id limits") {
 }
 
 }  // namespace
+}  // namespace emotion::testing
+
+namespace emotion::testing {
+namespace {
+
+v1::Account SelfRegister(TestServer& server, const std::string& name, const std::string& password,
+                         grpc::Status* status) {
+  v1::RegisterRequest req;
+  req.set_name(name);
+  req.set_password(password);
+  v1::Account account;
+  auto ctx = Ctx("");
+  *status = server.accounts()->Register(ctx.get(), req, &account);
+  return account;
+}
+
+}  // namespace
+
+TEST_CASE("accounts: a self-registration answers the same for a free name and a taken one") {
+  TestServer server([](server::ServerOptions& o) { o.allow_self_registration = true; });
+  grpc::Status first, second;
+  const v1::Account created = SelfRegister(server, "newbie", "first password", &first);
+  const v1::Account taken = SelfRegister(server, "newbie", "second password", &second);
+  REQUIRE(first.ok());
+  REQUIRE(second.ok());
+  CHECK(created.SerializeAsString() == taken.SerializeAsString());
+  CHECK(created.id() == 0);  // no id to compare
+  // Only the first registration made the account.
+  CHECK(LogIn(server, "newbie", "first password").ok());
+  CHECK(LogIn(server, "newbie", "second password").error_code() == StatusCode::UNAUTHENTICATED);
+  // Bad input is still named.
+  grpc::Status bad;
+  SelfRegister(server, "with space", "whatever password", &bad);
+  CHECK(bad.error_code() == StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_CASE("accounts: a flood of log-ins with made-up names does not keep real log-ins out") {
+  // The real limits: each check of a real name takes Argon2id's 64 MiB and tens of milliseconds.
+  TestServer server([](server::ServerOptions& o) { o.password_limits = server::PasswordLimits::Interactive(); });
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  std::atomic<bool> stop{false};
+  std::atomic<int> flood_answers{0};
+  std::vector<std::thread> flood;
+  for (int t = 0; t < 24; ++t) {
+    flood.emplace_back([&, t] {
+      for (int i = 0; !stop; ++i) {
+        (void)LogIn(server, "nobody-" + std::to_string(t) + "-" + std::to_string(i), "guess guess");
+        ++flood_answers;
+      }
+    });
+  }
+  while (flood_answers < 48) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  for (int i = 0; i < 5; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    const grpc::Status s = LogIn(server, "pat", kPassword);
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    CAPTURE(i, s.error_message(), took);
+    CHECK(s.ok());
+    CHECK(took < 2.0);
+  }
+  stop = true;
+  for (std::thread& t : flood) t.join();
+}
+
+TEST_CASE("accounts: failed log-ins of names without an account are remembered within a bound") {
+  TempDir dir;
+  server::Store::Options o;
+  o.path = dir.file("a.db");
+  o.password_limits = server::PasswordLimits::Minimum();
+  std::int64_t now = 1'800'000'000;
+  o.clock = [&] { return now; };
+  auto store = server::Store::Open(o);
+  REQUIRE(store.ok());
+  REQUIRE((*store)->CreateAccount("pat", kPassword, server::Role::kPlayer, "").ok());
+  CHECK((*store)->LogIn("pat", "wrong one").status().code() == server::ApiCode::kUnauthenticated);
+  for (int i = 0; i < 12000; ++i) {
+    ++now;  // each a second apart, so that the newest are the last ones
+    const auto s = (*store)->LogIn("made-up-" + std::to_string(i), "guess guess").status();
+    REQUIRE(s.code() == server::ApiCode::kUnauthenticated);
+  }
+  auto db = storage::Database::Open(o.path, {});
+  REQUIRE(db.ok());
+  auto count = (*db)->Prepare("SELECT count(*) FROM login_attempts");
+  REQUIRE(count.ok());
+  REQUIRE(*count->Step() == storage::Statement::StepResult::kRow);
+  const std::int64_t rows = count->ColumnInt(0);
+  CHECK(rows <= 11001);  // the limit, a prune's worth more, and the real account's
+  CHECK(rows >= 10001);
+  auto known = (*db)->Prepare("SELECT failures FROM login_attempts WHERE name = 'pat'");
+  REQUIRE(known.ok());
+  CHECK(*known->Step() == storage::Statement::StepResult::kRow);  // never pruned
+  auto newest = (*db)->Prepare("SELECT 1 FROM login_attempts WHERE name = 'made-up-11999'");
+  REQUIRE(newest.ok());
+  CHECK(*newest->Step() == storage::Statement::StepResult::kRow);
+}
+
 }  // namespace emotion::testing

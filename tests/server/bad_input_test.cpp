@@ -231,6 +231,17 @@ TEST_CASE("bad input: empty or oversized names and passwords and ids and message
   s = routines->UploadRoutine(ctx.get(), upload, &routine);
   CHECK(s.error_code() == StatusCode::INVALID_ARGUMENT);
   CHECK(s.error_message().find("larger than") != std::string::npos);
+  // A routine file of a few hundred bytes whose expert take would be far beyond what an uploaded
+  // take may be: refused before anything is made.
+  upload.set_routine_file(
+      "routine long-one\nrate_hz 100\nmove_s 60\nhold_s 60\n"
+      "milestone a\n  elbow_l flexion 10\nmilestone b\n  elbow_l flexion 20\n"
+      "milestone c\n  elbow_l flexion 30\n");
+  ctx = Ctx(p.server.admin_token());
+  s = routines->UploadRoutine(ctx.get(), upload, &routine);
+  CHECK(s.error_code() == StatusCode::INVALID_ARGUMENT);
+  INFO(s.error_message());
+  CHECK(s.error_message().find("the expert take this routine makes would be") != std::string::npos);
   // Bigger than any message may be: gRPC's limit.
   upload.set_routine_file(std::string(17 << 20, '#'));
   ctx = Ctx(p.server.admin_token());

@@ -78,7 +78,7 @@ TEST_CASE("emotionctl: log in and manage accounts and sessions on the server") {
   std::getline(csv, header);
   CHECK(header.rfind("time_s,milestone,pelvis_qw", 0) == 0);
   CHECK(ctl.Run("session show 99", "", &out) == 1);
-  CHECK(out.find("session 99 not found") != std::string::npos);
+  CHECK(out.find("there is no session 99 that you may see") != std::string::npos);
 
   // The therapist sees the patient; the player only themselves.
   REQUIRE(ctl.Run("login --user tom", std::string(kPassword) + "\n", &out) == 0);

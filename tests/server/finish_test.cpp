@@ -26,12 +26,7 @@ Take SyntheticPlayer() {
 }
 
 v1::Session GetSession(TestServer& server, const std::string& token, std::int64_t id) {
-  v1::GetSessionRequest req;
-  req.set_session_id(id);
-  v1::Session out;
-  auto ctx = Ctx(token);
-  REQUIRE(server.history()->GetSession(ctx.get(), req, &out).ok());
-  return out;
+  return server.GetSession(token, id);
 }
 
 bool WaitForState(TestServer& server, const std::string& token, std::int64_t id,
@@ -136,7 +131,7 @@ TEST_CASE("finish: a stop while storage fails does not hang, and the session sta
     FollowCoach(agent, SyntheticPlayer());
     REQUIRE(agent.HasMilestone(v1::MilestoneEvent::KIND_FINISHED, 0));
 
-    auto stopping = std::async(std::launch::async, [&] { server.server().Shutdown(); });
+    auto stopping = std::async(std::launch::async, [&s] { s.server.server().Shutdown(); });
     const bool stopped = stopping.wait_for(10s) == std::future_status::ready;
     if (!stopped) REQUIRE(db->Execute("UPDATE broken SET on_ = 0").ok());  // let it end
     CHECK(stopped);

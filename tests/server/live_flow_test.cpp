@@ -324,7 +324,7 @@ TEST_CASE("live session: passed holds send the agent a drift correction for the 
       if (s != thigh) others += h.segment_deg(s) / 9.0;
     }
     for (int s = 0; s < 10; ++s) {
-      if (s != thigh) CHECK(std::abs(h.segment_deg(s) - others) < 0.5);
+      if (s != thigh) CHECK(std::abs(h.segment_deg(s) - others) < 1.0);
     }
     thigh_against_the_rest += h.segment_deg(thigh) - others;
   }

@@ -146,12 +146,12 @@ std::vector<Row> Rows() {
     req.set_patient_id(who == kPatient ? 0 : w.patient);
     return Unary(&S::GetCurrentSession, *w.server.sessions(), t, req);
   }});
-  rows.push_back({"EndSession", {OK, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+  rows.push_back({"EndSession", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
     v1::EndSessionRequest req;
     req.set_session_id(w.NewSession());
     return Unary(&S::EndSession, *w.server.sessions(), t, req);
   }});
-  rows.push_back({"RequestCalibration", {OK, PD, OK, PD, OK, UA},
+  rows.push_back({"RequestCalibration", {OK, NF, OK, NF, OK, UA},
                   [](World& w, Who, const std::string& t) {
     v1::CalibrationRequest req;
     req.set_session_id(w.NewSession());
@@ -159,7 +159,7 @@ std::vector<Row> Rows() {
     return Unary(&S::RequestCalibration, *w.server.sessions(), t, req);
   }});
   // Frames come only from the patient's own agent.
-  rows.push_back({"Ingest", {OK, PD, PD, PD, PD, UA}, [](World& w, Who, const std::string& t) {
+  rows.push_back({"Ingest", {OK, NF, PD, NF, PD, UA}, [](World& w, Who, const std::string& t) {
     const std::int64_t id = w.NewSession();
     auto ctx = Ctx(t);
     auto stub = w.server.sessions();
@@ -175,7 +175,7 @@ std::vector<Row> Rows() {
     const grpc::Status s = stream->Finish();
     return ready && s.ok() ? OK : s.error_code();
   }});
-  rows.push_back({"Watch", {OK, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+  rows.push_back({"Watch", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
     v1::WatchRequest req;
     req.set_session_id(w.NewSession());
     auto ctx = Ctx(t);
@@ -197,18 +197,18 @@ std::vector<Row> Rows() {
     req.set_patient_id(who == kPatient ? 0 : w.patient);
     return Unary(&H::ListSessions, *w.server.history(), t, req);
   }});
-  rows.push_back({"GetSession", {OK, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+  rows.push_back({"GetSession", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
     v1::GetSessionRequest req;
     req.set_session_id(w.NewSession());
     return Unary(&H::GetSession, *w.server.history(), t, req);
   }});
-  rows.push_back({"GetTake", {OK, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+  rows.push_back({"GetTake", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
     v1::GetTakeRequest req;
     req.set_session_id(w.NewSession());
     return Unary(&H::GetTake, *w.server.history(), t, req);
   }});
   // An unfinished session has no feedback: those allowed to look learn that (NOT_FOUND).
-  rows.push_back({"GetFeedback", {NF, PD, NF, PD, NF, UA},
+  rows.push_back({"GetFeedback", {NF, NF, NF, NF, NF, UA},
                   [](World& w, Who, const std::string& t) {
     v1::GetSessionRequest req;
     req.set_session_id(w.NewSession());
@@ -220,7 +220,7 @@ std::vector<Row> Rows() {
     req.set_patient_id(who == kPatient ? 0 : w.patient);
     return Unary(&H::GetProgress, *w.server.history(), t, req);
   }});
-  rows.push_back({"ExportTake", {OK, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+  rows.push_back({"ExportTake", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
     v1::ExportTakeRequest req;
     req.set_session_id(w.NewSession());
     req.set_format("csv");

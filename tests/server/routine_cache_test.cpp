@@ -67,5 +67,33 @@ TEST_CASE("routine cache: an unknown routine is NOT_FOUND, and is not remembered
   CHECK((*found)->routine.id == "no-such-routine");
 }
 
+TEST_CASE("routine cache: it keeps a bounded number of routines, the least recently used going") {
+  emotion::testing::TempDir dir;
+  auto store = OpenStore(dir);
+  RoutineCache cache(*store, 3);
+  auto builtin = store->GetRoutine("sun-salutation");
+  REQUIRE(builtin.ok());
+  const std::string line = "routine sun-salutation";
+  for (int i = 0; i < 5; ++i) {
+    RoutineRecord copy = *builtin;
+    copy.id = "copy-" + std::to_string(i);
+    copy.source_text.replace(copy.source_text.find(line), line.size(), "routine " + copy.id);
+    REQUIRE(store->AddRoutine(copy, std::nullopt).ok());
+  }
+  auto kept = cache.Get("copy-0");
+  REQUIRE(kept.ok());
+  for (int i = 1; i < 5; ++i) {
+    REQUIRE(cache.Get("copy-" + std::to_string(i)).ok());
+    REQUIRE(cache.Get("copy-0").ok());  // used again: the others go first
+    CHECK(cache.size() <= 3);
+  }
+  // Still the same parsed copy-0 throughout, and one evicted routine parses again when asked.
+  CHECK(cache.Get("copy-0")->get() == kept->get());
+  auto again = cache.Get("copy-1");
+  REQUIRE(again.ok());
+  CHECK((*again)->routine.id == "copy-1");
+  CHECK(cache.size() == 3);
+}
+
 }  // namespace
 }  // namespace emotion::server

@@ -31,11 +31,41 @@ void TestServer::Start() {
                                        grpc::InsecureChannelCredentials(), args);
 }
 
-void TestServer::Restart() {
+void TestServer::Restart(const std::function<void(server::ServerOptions&)>& tweak) {
   server_->Shutdown();
   server_.reset();
   options_.listen = "127.0.0.1:0";
+  if (tweak) tweak(options_);
   Start();
+}
+
+v1::Session TestServer::GetSession(const std::string& token, std::int64_t id) const {
+  v1::GetSessionRequest req;
+  req.set_session_id(id);
+  v1::Session out;
+  auto ctx = Ctx(token);
+  const grpc::Status s = history()->GetSession(ctx.get(), req, &out);
+  INFO("GetSession " << id << ": " << s.error_message());
+  REQUIRE(s.ok());
+  return out;
+}
+
+std::vector<std::uint64_t> TestServer::StoredSequences(const std::string& token, std::int64_t id) const {
+  std::vector<std::uint64_t> out;
+  std::uint64_t after = 0;
+  for (;;) {
+    v1::GetTakeRequest req;
+    req.set_session_id(id);
+    req.set_after_sequence(after);
+    v1::GetTakeResponse resp;
+    auto ctx = Ctx(token);
+    const grpc::Status s = history()->GetTake(ctx.get(), req, &resp);
+    INFO("GetTake " << id << ": " << s.error_message());
+    REQUIRE(s.ok());
+    for (const v1::TakeFrame& f : resp.frames()) out.push_back(f.frame().sequence());
+    if (resp.next_after_sequence() == 0) return out;
+    after = resp.next_after_sequence();
+  }
 }
 
 std::string TestServer::Login(const std::string& name, const std::string& password) const {

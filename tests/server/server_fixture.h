@@ -7,6 +7,7 @@
 #include <atomic>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "emotion/take.h"
 #include "emotion/v1/accounts.grpc.pb.h"
@@ -32,8 +33,9 @@ class TestServer {
   explicit TestServer(const std::function<void(server::ServerOptions&)>& tweak = {});
   ~TestServer();
 
-  // Stops the server and starts another on the same database (a restart).
-  void Restart();
+  // Stops the server and starts another on the same database (a restart), with the options
+  // changed by `tweak` if given.
+  void Restart(const std::function<void(server::ServerOptions&)>& tweak = {});
 
   std::shared_ptr<grpc::Channel> channel() const { return channel_; }
   int port() const { return server_->port(); }
@@ -56,6 +58,10 @@ class TestServer {
   v1::Session StartSession(const std::string& token, v1::SessionMode mode,
                            std::int64_t source_session_id = 0) const;
   const std::string& admin_token() const { return admin_token_; }
+  // History.GetSession as the holder of `token`; REQUIREs success.
+  v1::Session GetSession(const std::string& token, std::int64_t id) const;
+  // The sequences of every frame stored for the session, in order (History.GetTake, all pages).
+  std::vector<std::uint64_t> StoredSequences(const std::string& token, std::int64_t id) const;
 
  private:
   void Start();

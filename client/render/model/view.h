@@ -36,6 +36,8 @@ struct SensorRow {
   float rate_hz = 0;
   float battery = -1;   // 0..1, < 0 unknown
   int signal_dbm = 0;   // 0 unknown
+  float latency_ms = 0;    // round trip of the agent's pings to the sensor, 0 unknown
+  float packet_loss = -1;  // share of those pings unanswered, 0..1, < 0 unknown (not pinged)
   std::uint64_t dropped = 0;
   bool silent = false;
 };

@@ -22,7 +22,9 @@ Result<std::array<SegmentError, kSegmentCount>> ErrorsFromProto(const v1::GateSt
 Result<GateState> GateStateFromProto(const v1::GateState& gate);
 // A hint as the client shows and speaks it: at most 160 bytes, cut at a character boundary.
 std::string HintFromProto(const std::string& hint);
-// Sensor rows with bounded strings; numbers that make no sense are shown as unknown.
+// Sensor rows with bounded strings; numbers that make no sense are shown as unknown: a latency
+// outside (0, 60000] ms as 0, a packet loss outside [0, 1], or of a sensor without a round trip
+// or a loss (not pinged), as negative.
 std::vector<SensorRow> SensorsFromProto(const v1::SensorStatusReport& report);
 
 }  // namespace emotion::render

@@ -5,18 +5,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdlib>
-#include <fstream>
-#include <mutex>
 #include <sstream>
 #include <thread>
 
 #include "emotion/feedback_json.h"
+#include "emotion/mutex.h"
 #include "emotion/routine.h"
 #include "emotion/token_file.h"
 #include "emotion/v1/history.grpc.pb.h"
-#include "emotion/v1/mutex_checks.h"
+#include "emotion/v1/client_channel.h"
 #include "emotion/v1/names.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "model/offline.h"
@@ -36,31 +34,22 @@ std::string GrpcError(const grpc::Status& s) {
   return std::to_string(static_cast<int>(s.error_code())) + " " + s.error_message();
 }
 
-Result<std::string> ReadFileBounded(const std::string& path, std::size_t max_bytes) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return Status::NotFound("cannot open " + path);
-  std::string text(max_bytes + 1, '\0');
-  f.read(text.data(), static_cast<std::streamsize>(text.size()));
-  text.resize(static_cast<std::size_t>(f.gcount()));
-  if (text.size() > max_bytes) return Status::InvalidArgument(path + " is larger than " + std::to_string(max_bytes) + " bytes");
-  return text;
-}
-
 std::shared_ptr<grpc::Channel> MakeChannel(const RemoteOptions& o, const std::string& server, Status& status) {
-  v1::DisableMutexDeadlockDetection();
-  if (o.ca_file.empty()) return grpc::CreateChannel(server, grpc::InsecureChannelCredentials());
-  Result<std::string> pem = ReadFileBounded(o.ca_file, 1 << 20);
-  if (!pem.ok()) {
-    status = pem.status().WithContext("--ca");
-    return nullptr;
+  v1::ChannelOptions channel;
+  channel.server = server;
+  if (!o.ca_file.empty()) {
+    Result<std::string> pem = v1::ReadCaFile(o.ca_file);
+    if (!pem.ok()) {
+      status = pem.status().WithContext("--ca");
+      return nullptr;
+    }
+    channel.ca_pem = *pem;
   }
-  grpc::SslCredentialsOptions ssl;
-  ssl.pem_root_certs = *pem;
-  return grpc::CreateChannel(server, grpc::SslCredentials(ssl));
+  return v1::OpenChannel(channel);
 }
 
 void Authorise(grpc::ClientContext& ctx, const std::string& token, bool deadline) {
-  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+  v1::Authorize(ctx, token);
   if (deadline) ctx.set_deadline(std::chrono::system_clock::now() + kCallDeadline);
 }
 
@@ -223,27 +212,32 @@ class LiveSession final : public WatchSession {
 
   ~LiveSession() override {
     {
-      std::lock_guard<std::mutex> lock(mutex_);
+      MutexLock lock(mutex_);
       stop_ = true;
       if (context_) context_->TryCancel();
     }
-    changed_.notify_all();
+    changed_.NotifyAll();
     worker_.join();
   }
 
-  void AwaitPose(std::chrono::milliseconds timeout) override {
-    std::unique_lock<std::mutex> lock(mutex_);
-    changed_.wait_for(lock, timeout, [this] { return live_.player || live_.expert || stop_; });
+  void AwaitPose(std::chrono::milliseconds timeout) override ABSL_LOCKS_EXCLUDED(mutex_) {
+    MutexLock lock(mutex_);
+    changed_.WaitFor(lock, timeout, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
+      return live_.player || live_.expert || stop_;
+    });
   }
 
   // Waits until the first event (the session) arrived or the stream failed, for DefaultMode().
-  void AwaitFirstEvent() {
-    std::unique_lock<std::mutex> lock(mutex_);
-    changed_.wait_for(lock, kFirstEventWait, [this] { return have_session_ || !status_.empty(); });
+  void AwaitFirstEvent() ABSL_LOCKS_EXCLUDED(mutex_) {
+    MutexLock lock(mutex_);
+    changed_.WaitFor(lock, kFirstEventWait, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
+      return have_session_ || !status_.empty();
+    });
   }
 
-  ViewState View(Mode mode, double t, std::vector<Prompt>* prompts) override {
-    std::lock_guard<std::mutex> lock(mutex_);
+  ViewState View(Mode mode, double t, std::vector<Prompt>* prompts) override
+      ABSL_LOCKS_EXCLUDED(mutex_) {
+    MutexLock lock(mutex_);
     if (stored_ && (mode == Mode::kResults || mode == Mode::kPlayback)) {
       ViewState v = stored_->View(mode, t, prompts);
       v.results.progress = progress_;
@@ -262,13 +256,13 @@ class LiveSession final : public WatchSession {
     }
     return v;
   }
-  double Duration(Mode mode) const override {
-    std::lock_guard<std::mutex> lock(mutex_);
+  double Duration(Mode mode) const override ABSL_LOCKS_EXCLUDED(mutex_) {
+    MutexLock lock(mutex_);
     return stored_ && (mode == Mode::kResults || mode == Mode::kPlayback) ? stored_->Duration(mode) : 0.0;
   }
   double TypicalTime(Mode) const override { return 0; }
-  Mode DefaultMode() const override {
-    std::lock_guard<std::mutex> lock(mutex_);
+  Mode DefaultMode() const override ABSL_LOCKS_EXCLUDED(mutex_) {
+    MutexLock lock(mutex_);
     return mode_;
   }
   bool CanCalibrate() const override { return true; }
@@ -287,12 +281,12 @@ class LiveSession final : public WatchSession {
   }
 
  private:
-  void Run() {
+  void Run() ABSL_LOCKS_EXCLUDED(mutex_) {
     for (;;) {
       grpc::ClientContext ctx;
       Authorise(ctx, credentials_.token, false);
       {
-        std::lock_guard<std::mutex> lock(mutex_);
+        MutexLock lock(mutex_);
         if (stop_) return;
         context_ = &ctx;
       }
@@ -302,22 +296,23 @@ class LiveSession final : public WatchSession {
       v1::WatchEvent event;
       while (reader->Read(&event)) Handle(event);
       const grpc::Status s = reader->Finish();
-      std::unique_lock<std::mutex> lock(mutex_);
+      MutexLock lock(mutex_);
       context_ = nullptr;
       if (stop_) return;
       if (finished_) {
         status_ = "session finished";
-        changed_.notify_all();
+        changed_.NotifyAll();
         return;
       }
       status_ = "watch stream ended (" + GrpcError(s) + "); reconnecting";
-      changed_.notify_all();
-      changed_.wait_for(lock, kReconnectDelay, [this] { return stop_; });
+      changed_.NotifyAll();
+      changed_.WaitFor(lock, kReconnectDelay,
+                       [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) { return stop_; });
     }
   }
 
-  void Handle(const v1::WatchEvent& e) {
-    std::unique_lock<std::mutex> lock(mutex_);
+  void Handle(const v1::WatchEvent& e) ABSL_LOCKS_EXCLUDED(mutex_) {
+    MutexLock lock(mutex_);
     if (e.has_session()) {
       const v1::Session& s = e.session();
       mode_ = ModeFromSession(s.mode());
@@ -337,11 +332,11 @@ class LiveSession final : public WatchSession {
         finished_ = true;
         live_.finished = true;
         const std::string routine_id = s.routine_id();
-        lock.unlock();  // the fetch takes a while; the views go on meanwhile
+        lock.Unlock();  // the fetch takes a while; the views go on meanwhile
         Result<std::unique_ptr<OfflineSession>> stored = OpenStoredSession(
             *history_, credentials_.token, session_id_, routine_id, "session " + std::to_string(session_id_));
         std::vector<ProgressPoint> progress = FetchProgress(*history_, credentials_.token);
-        lock.lock();
+        lock.Lock();
         if (stored.ok()) {
           stored_ = std::move(stored).value();
           progress_ = std::move(progress);
@@ -349,7 +344,7 @@ class LiveSession final : public WatchSession {
           status_ = "results: " + stored.status().message();
         }
       }
-      changed_.notify_all();
+      changed_.NotifyAll();
     } else if (e.has_player() || e.has_expert() || e.has_gate()) {
       // A frame event: any of the three, together (sessions.proto, WatchEvent).
       if (e.has_player()) SetPose(e.player(), live_.player);
@@ -359,7 +354,7 @@ class LiveSession final : public WatchSession {
           e.session_time_s() >= expert_cue_due_s_) {
         CueExpert(expert_cue_, expert_cue_due_s_);
       }
-      changed_.notify_all();
+      changed_.NotifyAll();
     } else if (e.has_milestone()) {
       const v1::MilestoneEvent& m = e.milestone();
       const Milestone* ms = MilestoneOf(m.number());
@@ -398,14 +393,13 @@ class LiveSession final : public WatchSession {
     }
   }
 
-  // mu_ held (Handle's callers), as for everything below.
-  void Say(double session_time_s, std::string text) {
+  void Say(double session_time_s, std::string text) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
     if (pending_.size() == kMaxPendingPrompts) pending_.erase(pending_.begin());
     pending_.push_back({session_time_s, std::move(text)});
   }
 
   // Expert playback: milestone k's description, once, and the banner names k from now on.
-  void CueExpert(std::uint32_t k, double session_time_s) {
+  void CueExpert(std::uint32_t k, double session_time_s) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
     const Milestone* m = MilestoneOf(k);
     if (!m) return;
     if (k > expert_cued_) {
@@ -415,7 +409,8 @@ class LiveSession final : public WatchSession {
     SetMilestone(k);
   }
 
-  void SetPose(const v1::PoseFrame& frame, std::optional<Pose>& into) {
+  void SetPose(const v1::PoseFrame& frame, std::optional<Pose>& into)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
     Result<Pose> pose = PoseFromProto(frame);
     if (!pose.ok()) {
       status_ = "ignored a frame: " + pose.status().message();
@@ -423,7 +418,7 @@ class LiveSession final : public WatchSession {
     }
     into = *pose;
   }
-  void SetGate(const v1::GateState& proto) {
+  void SetGate(const v1::GateState& proto) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
     Result<GateState> gate = GateStateFromProto(proto);
     if (!gate.ok()) {
       status_ = "ignored a gate state: " + gate.status().message();
@@ -439,12 +434,12 @@ class LiveSession final : public WatchSession {
     if (gate->tolerance_deg > 0) live_.tolerance_deg = gate->tolerance_deg;
     live_.waiting = true;
   }
-  const Milestone* MilestoneOf(std::uint32_t k) const {
+  const Milestone* MilestoneOf(std::uint32_t k) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
     if (!routine_ || k < 1 || k > routine_->milestones.size()) return nullptr;
     return &routine_->milestones[k - 1];
   }
 
-  void SetMilestone(std::uint32_t k) {
+  void SetMilestone(std::uint32_t k) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
     const Milestone* m = MilestoneOf(k);
     if (!m) return;
     live_.milestone = k;
@@ -460,24 +455,25 @@ class LiveSession final : public WatchSession {
   const Credentials credentials_;
   const std::int64_t session_id_;
 
-  mutable std::mutex mutex_;
-  std::condition_variable changed_;
-  bool stop_ = false;
-  grpc::ClientContext* context_ = nullptr;  // the running Watch call, to cancel it
-  bool have_session_ = false;
-  bool finished_ = false;
-  Mode mode_ = Mode::kLive;
-  std::optional<Routine> routine_;
-  ViewState live_;
-  std::string status_;
-  std::vector<Prompt> pending_;
+  mutable Mutex mutex_;
+  CondVar changed_;
+  bool stop_ ABSL_GUARDED_BY(mutex_) = false;
+  // The running Watch call, to cancel it.
+  grpc::ClientContext* context_ ABSL_GUARDED_BY(mutex_) = nullptr;
+  bool have_session_ ABSL_GUARDED_BY(mutex_) = false;
+  bool finished_ ABSL_GUARDED_BY(mutex_) = false;
+  Mode mode_ ABSL_GUARDED_BY(mutex_) = Mode::kLive;
+  std::optional<Routine> routine_ ABSL_GUARDED_BY(mutex_);
+  ViewState live_ ABSL_GUARDED_BY(mutex_);
+  std::string status_ ABSL_GUARDED_BY(mutex_);
+  std::vector<Prompt> pending_ ABSL_GUARDED_BY(mutex_);
   // Expert playback: the next milestone to cue and when (the take's start for the first), and the
   // last one cued, so that a stream that starts over after a reconnect does not repeat them.
-  std::uint32_t expert_cue_ = 1;
-  double expert_cue_due_s_ = 0;
-  std::uint32_t expert_cued_ = 0;
-  std::unique_ptr<OfflineSession> stored_;
-  std::vector<ProgressPoint> progress_;
+  std::uint32_t expert_cue_ ABSL_GUARDED_BY(mutex_) = 1;
+  double expert_cue_due_s_ ABSL_GUARDED_BY(mutex_) = 0;
+  std::uint32_t expert_cued_ ABSL_GUARDED_BY(mutex_) = 0;
+  std::unique_ptr<OfflineSession> stored_ ABSL_GUARDED_BY(mutex_);
+  std::vector<ProgressPoint> progress_ ABSL_GUARDED_BY(mutex_);
   std::thread worker_;  // last: starts after everything it uses
 };
 

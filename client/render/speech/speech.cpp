@@ -3,22 +3,24 @@
 #include <alsa/asoundlib.h>
 #include <espeak-ng/speak_lib.h>
 
-#include <condition_variable>
 #include <cstring>
 #include <deque>
 #include <fstream>
 #include <iostream>
-#include <mutex>
 #include <sstream>
 #include <thread>
+
+#include "emotion/mutex.h"
 
 namespace emotion::render {
 namespace {
 
-std::mutex g_espeak_mutex;   // espeak-ng's state is global
-Audio* g_espeak_target = nullptr;  // where the callback appends, set under the mutex
+Mutex g_espeak_mutex;  // espeak-ng's state is global
+Audio* g_espeak_target ABSL_GUARDED_BY(g_espeak_mutex) = nullptr;  // where the callback appends
 
+// espeak-ng calls back from within espeak_Synth, which Speak calls holding the mutex.
 int CollectSamples(short* wav, int count, espeak_EVENT*) {
+  g_espeak_mutex.AssertHeld();
   if (wav != nullptr && count > 0 && g_espeak_target != nullptr) {
     g_espeak_target->samples.insert(g_espeak_target->samples.end(), wav, wav + count);
   }
@@ -50,20 +52,20 @@ class AlsaSpeaker final : public Speaker {
       : synth_(std::move(synth)), worker_([this] { Run(); }) {}
   ~AlsaSpeaker() override {
     {
-      std::lock_guard<std::mutex> lock(mutex_);
+      MutexLock lock(mutex_);
       stop_ = true;
     }
-    wake_.notify_one();
+    wake_.NotifyOne();
     worker_.join();
   }
 
   void Say(const std::string& text) override {
     {
-      std::lock_guard<std::mutex> lock(mutex_);
+      MutexLock lock(mutex_);
       if (queue_.size() == kMaxQueuedPrompts) queue_.pop_front();
       queue_.push_back(text);
     }
-    wake_.notify_one();
+    wake_.NotifyOne();
   }
 
  private:
@@ -73,8 +75,8 @@ class AlsaSpeaker final : public Speaker {
     for (;;) {
       std::string text;
       {
-        std::unique_lock<std::mutex> lock(mutex_);
-        wake_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+        MutexLock lock(mutex_);
+        wake_.Wait(lock, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) { return stop_ || !queue_.empty(); });
         if (stop_) break;
         text = std::move(queue_.front());
         queue_.pop_front();
@@ -116,17 +118,17 @@ class AlsaSpeaker final : public Speaker {
   }
 
   std::unique_ptr<SpeechSynthesiser> synth_;
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  std::deque<std::string> queue_;
-  bool stop_ = false;
+  Mutex mutex_;
+  CondVar wake_;
+  std::deque<std::string> queue_ ABSL_GUARDED_BY(mutex_);
+  bool stop_ ABSL_GUARDED_BY(mutex_) = false;
   std::thread worker_;  // last: starts after everything it uses
 };
 
 }  // namespace
 
 Result<std::unique_ptr<SpeechSynthesiser>> SpeechSynthesiser::Create() {
-  std::lock_guard<std::mutex> lock(g_espeak_mutex);
+  MutexLock lock(g_espeak_mutex);
   const int rate = espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr, espeakINITIALIZE_DONT_EXIT);
   if (rate <= 0) return Status::FailedPrecondition("espeak-ng did not start (is espeak-ng-data installed?)");
   if (espeak_SetVoiceByName("en") != EE_OK) return Status::NotFound("espeak-ng has no English voice");
@@ -136,13 +138,13 @@ Result<std::unique_ptr<SpeechSynthesiser>> SpeechSynthesiser::Create() {
 }
 
 SpeechSynthesiser::~SpeechSynthesiser() {
-  std::lock_guard<std::mutex> lock(g_espeak_mutex);
+  MutexLock lock(g_espeak_mutex);
   espeak_Terminate();
 }
 
 Status SpeechSynthesiser::Speak(const std::string& text, Audio& out) {
   std::string bounded = text.substr(0, kMaxPromptBytes);
-  std::lock_guard<std::mutex> lock(g_espeak_mutex);
+  MutexLock lock(g_espeak_mutex);
   out.sample_rate = sample_rate_;
   g_espeak_target = &out;
   const espeak_ERROR rc = espeak_Synth(bounded.c_str(), bounded.size() + 1, 0, POS_CHARACTER, 0,

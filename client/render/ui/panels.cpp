@@ -22,6 +22,9 @@ constexpr ImU32 kSmoothColour = IM_COL32(160, 110, 210, 255);
 constexpr ImU32 kPlayerCurve = IM_COL32(220, 120, 60, 255);
 constexpr ImU32 kExpertCurve = IM_COL32(70, 110, 200, 255);
 const ImVec4 kOffText = ImVec4(0.80f, 0.16f, 0.12f, 1.0f);
+// A link losing this share of its pings is shown in the warning colour: its samples come late or
+// not at all.
+constexpr float kPoorLinkLoss = 0.1f;
 const ImVec4 kCalmText = ImVec4(0.20f, 0.55f, 0.32f, 1.0f);
 const ImVec4 kHintText = ImVec4(0.10f, 0.35f, 0.75f, 1.0f);
 const ImVec4 kSkippedText = ImVec4(0.55f, 0.35f, 0.05f, 1.0f);
@@ -189,8 +192,8 @@ void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double 
   ImGui::TextUnformatted("Sensors");
   if (view.sensors.empty()) {
     ImGui::TextDisabled("no sensor report yet");
-  } else if (ImGui::BeginTable("sensors", 5, ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp)) {
-    for (const char* h : {"segment", "rate", "battery", "signal", "dropped"}) ImGui::TableSetupColumn(h);
+  } else if (ImGui::BeginTable("sensors", 6, ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp)) {
+    for (const char* h : {"segment", "rate", "battery", "signal", "link", "dropped"}) ImGui::TableSetupColumn(h);
     ImGui::TableHeadersRow();
     for (const SensorRow& s : view.sensors) {
       ImGui::TableNextRow();
@@ -206,6 +209,19 @@ void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double 
       if (s.battery < 0) ImGui::TextDisabled("?"); else ImGui::Text("%.0f%%", static_cast<double>(s.battery) * 100.0);
       ImGui::TableNextColumn();
       if (s.signal_dbm == 0) ImGui::TextDisabled("?"); else ImGui::Text("%d dBm", s.signal_dbm);
+      ImGui::TableNextColumn();
+      // The agent's pings (SlimeVR): round trip and the share lost; "?" for a sensor not pinged.
+      if (s.packet_loss < 0) {
+        ImGui::TextDisabled("?");
+      } else if (s.latency_ms <= 0) {
+        ImGui::TextColored(kOffText, "%.0f%% lost", static_cast<double>(s.packet_loss) * 100.0);
+      } else {
+        const bool poor = s.packet_loss >= kPoorLinkLoss;
+        char link[48];
+        std::snprintf(link, sizeof link, s.latency_ms < 10 ? "%.1f ms %.0f%%" : "%.0f ms %.0f%%",
+                      static_cast<double>(s.latency_ms), static_cast<double>(s.packet_loss) * 100.0);
+        if (poor) ImGui::TextColored(kOffText, "%s", link); else ImGui::TextUnformatted(link);
+      }
       ImGui::TableNextColumn();
       ImGui::Text("%llu", static_cast<unsigned long long>(s.dropped));
     }

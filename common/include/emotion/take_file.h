@@ -20,6 +20,10 @@ namespace emotion {
 // 1, which every earlier reader reads (docs/take-format.md).
 inline constexpr std::uint16_t kTakeFileVersion = 2;
 inline constexpr std::size_t kMaxFramesPerBlock = 10000;
+// One frame in a block: time, milestone, ten quaternions of f64 (docs/take-format.md).
+inline constexpr std::size_t kTakeFrameBytes = 8 + 4 + 10 * 4 * 8;
+// What `frames` frames take in a take file at the least (their blocks' headers come on top).
+inline constexpr std::size_t TakeFileBytes(std::size_t frames) { return frames * kTakeFrameBytes; }
 
 // CRC-32 with the IEEE 802.3 polynomial (reflected 0xEDB88320, initial and final value
 // 0xFFFFFFFF), as in zlib and PNG: Crc32("123456789") == 0xCBF43926.

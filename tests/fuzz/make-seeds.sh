@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# Writes the fuzzers' seed corpora (docs/development.md): a few valid
+# inputs per target, from which libFuzzer mutates. The corpora are in the repository; run this
+# only to make them again, after a wire or file format changed.
+# Usage: tests/fuzz/make-seeds.sh BUILD_DIR   (a build with emotionctl, for the take file)
+set -euo pipefail
+top="$(cd "$(dirname "$0")/../.." && pwd)"
+build="${1:?usage: make-seeds.sh BUILD_DIR}"
+ctl="$build/client/emotionctl/emotionctl"
+out="$top/tests/fuzz/corpus"
+rm -rf "$out"
+mkdir -p "$out"/{take_fuzz,export_fuzz,routine_fuzz,xbus_fuzz,slimevr_fuzz,request_fuzz}
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+
+# Bytes from hex: hex "FA FF 00 00 01" > file
+hex() { printf '%s' "$*" | tr -d ' \n' | xxd -r -p; }
+# An Xbus message with its checksum: xbus BID MID DATAHEX...
+xbus() {
+  local bid=$1 mid=$2; shift 2
+  local data; data=$(printf '%s' "$*" | tr -d ' ')
+  local len=$(( ${#data} / 2 ))
+  local sum=$(( 0x$bid + 0x$mid + len ))
+  for ((i = 0; i < ${#data}; i += 2)); do sum=$(( sum + 0x${data:i:2} )); done
+  printf 'FA%s%s%02X%s%02X' "$bid" "$mid" "$len" "$data" $(( (256 - sum % 256) % 256 ))
+}
+
+# --- takes: a CSV of six frames, the same as a take file
+{
+  header="time_s,milestone"
+  for s in pelvis chest upper_arm_l forearm_l upper_arm_r forearm_r thigh_l shank_l thigh_r shank_r; do
+    header+=",${s}_qw,${s}_qx,${s}_qy,${s}_qz"
+  done
+  echo "$header"
+  for i in 0 1 2 3 4 5; do
+    row="0.0$i,$(( i == 3 ? 1 : 0 ))"
+    for s in 1 2 3 4 5 6 7 8 9 10; do row+=",0.7071067811865476,0.7071067811865476,0,0"; done
+    echo "$row"
+  done
+} > "$tmp/six.csv"
+cp "$tmp/six.csv" "$out/export_fuzz/six-frames.csv"
+head -2 "$tmp/six.csv" > "$out/export_fuzz/one-frame.csv"
+"$ctl" take import --format csv "$tmp/six.csv" "$out/take_fuzz/six-frames.take" --routine fuzz
+cp "$tmp/six.csv" "$out/take_fuzz/six-frames.csv"
+
+# --- routines
+cp "$top/common/routines/sun-salutation.routine" "$out/routine_fuzz/"
+
+# --- Xbus: commands from docs, a DeviceID, an MTData2 quaternion frame, a BusData of two MTx
+hex FA FF 00 00 01 > "$out/xbus_fuzz/reqdid"
+hex "$(xbus FF 01 00300F10)" > "$out/xbus_fuzz/deviceid"
+unit="3F800000 00000000 00000000 00000000"   # float32 quaternion (1, 0, 0, 0)
+hex "$(xbus FF 36 1020 02 DFC5 2010 10 $unit E020 04 00000081)" > "$out/xbus_fuzz/mtdata2"
+hex "$(xbus FF 32 0001 $unit 3F3504F3 3F3504F3 00000000 00000000)" > "$out/xbus_fuzz/busdata"
+# Two messages with garbage between: the reader must resynchronise.
+{ hex "$(xbus FF 3F)"; hex 00 FA 13 37; hex "$(xbus FF 11)"; } > "$out/xbus_fuzz/resync"
+
+# --- SlimeVR: a handshake, a rotation, a bundle, a battery report
+{ hex 00000003 0000000000000000 00000004 00000005 00000001 00000000 00000000 00000000 00000016
+  hex 05; printf '0.7.1'; hex 0A0B0C0D0E0F; } > "$out/slimevr_fuzz/handshake"
+hex 00000011 0000000000000001 00 01 00000000 00000000 00000000 3F800000 03 \
+  > "$out/slimevr_fuzz/rotation"
+hex 00000064 0000000000000002 000F 00000011 01 01 3F800000 00000000 00000000 00000000 02 \
+  > "$out/slimevr_fuzz/bundle"
+hex 0000000C 0000000000000003 40800000 3F400000 > "$out/slimevr_fuzz/battery"
+
+# --- requests: caller byte (0 admin, 1 therapist, 2 player, 3 none), method byte, the message
+request() {  # request NAME CALLER METHOD TYPE TEXT
+  local name=$1 caller=$2 method=$3 type=$4 text=$5
+  { printf "\\x$(printf %02x "$caller")\\x$(printf %02x "$method")"
+    printf '%s' "$text" | protoc --encode="emotion.v1.$type" -I"$top/proto" \
+      emotion/v1/accounts.proto emotion/v1/routines.proto emotion/v1/sessions.proto \
+      emotion/v1/history.proto; } > "$out/request_fuzz/$name"
+}
+request register 0 0 RegisterRequest 'name: "newpat" password: "a long password" role: ROLE_PLAYER'
+request login 3 1 LoginRequest 'name: "pat" password: "fuzzing password"'
+request whoami 2 2 WhoAmIRequest ''
+request list-accounts 1 3 ListAccountsRequest 'role: ROLE_PLAYER'
+request assign 0 4 AssignPatientRequest 'therapist_id: 2 patient_id: 1'
+request list-routines 2 6 ListRoutinesRequest ''
+request get-routine 2 7 GetRoutineRequest 'id: "sun-salutation"'
+request upload 0 8 UploadRoutineRequest \
+  "routine_file: \"$(sed 's/\\/\\\\/g; s/"/\\"/g' "$top/common/routines/sun-salutation.routine" \
+    | sed "s/^routine .*/routine fuzz-routine/" | awk '{printf "%s\\n", $0}')\""
+request assign-routine 1 9 AssignRoutineRequest 'patient_id: 1 routine_id: "sun-salutation"'
+request start-live 2 10 StartSessionRequest 'routine_id: "sun-salutation" mode: SESSION_MODE_LIVE'
+request start-replay 1 10 StartSessionRequest \
+  'routine_id: "sun-salutation" mode: SESSION_MODE_PLAYER_PLAYBACK patient_id: 1 source_session_id: 1'
+request current 2 11 GetCurrentSessionRequest ''
+request end 2 12 EndSessionRequest 'session_id: 1'
+request calibrate 1 13 CalibrationRequest 'session_id: 1 kind: CALIBRATION_KIND_FULL_RESET countdown_s: 3'
+request sessions 1 14 ListSessionsRequest 'patient_id: 1'
+request session 2 15 GetSessionRequest 'session_id: 1'
+request take 2 16 GetTakeRequest 'session_id: 1 max_frames: 10'
+request feedback 1 17 GetSessionRequest 'session_id: 1'
+request export 2 18 ExportTakeRequest 'session_id: 1 format: "csv"'
+request progress 1 19 GetProgressRequest 'patient_id: 1'
+quats=""
+for s in 1 2 3 4 5 6 7 8 9 10; do quats+=" segments { w: 1 }"; done
+request frame 2 20 IngestMessage "frame { sequence: 1 sensor_time_s: 0.01 $quats }"
+echo "make-seeds: wrote $(find "$out" -type f | wc -l) seeds under $out"

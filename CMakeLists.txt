@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(EMOTION_BUILD_TESTS "Build the Catch2 tests and benchmarks" OFF)
+option(EMOTION_BUILD_BENCH "With the tests, build the benchmarks (tests/bench/)" ON)
 # A clinic server needs no OpenGL, a player's PC may not need the server: each program can be left
 # out. `make demo` and `make test` build everything.
 option(EMOTION_BUILD_SERVER "Build emotion-server" ON)

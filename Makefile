@@ -12,7 +12,7 @@ DEMO_TARGETS = emotion-server emotion-agent emotion-client emotionctl
 ASAN_BUILD ?= build-asan
 TSAN_BUILD ?= build-tsan
 FUZZ_SECONDS ?= 30
-CLANG = -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DEMOTION_BUILD_TESTS=ON
+CLANG = -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DEMOTION_BUILD_TESTS=ON -DEMOTION_BUILD_BENCH=OFF
 TSAN_TARGETS = server_tests agent_server_tests client_remote_tests
 TSAN_TESTS = $(shell cat tests/sanitizers/tsan-tests.txt | grep -v '^\#' | paste -sd'|')
 

@@ -117,7 +117,7 @@ TEST_CASE("Agent: a calibration request from the client and milestone events rea
         v1::Session s;
         return history->GetSession(&ctx, req, &s).ok() && s.milestones_completed() >= 1;
       },
-      std::chrono::seconds(30)));
+      std::chrono::seconds(60)));  // a few seconds normally; the sanitizer builds are slower
   agent->Stop();
 }
 

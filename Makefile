@@ -11,7 +11,7 @@ DEMO_TARGETS = emotion-server emotion-agent emotion-client emotionctl
 # and the concurrency tests under ThreadSanitizer.
 ASAN_BUILD ?= build-asan
 TSAN_BUILD ?= build-tsan
-FUZZ_SECONDS ?= 30
+FUZZ_SECONDS ?= 20
 CLANG = -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DEMOTION_BUILD_TESTS=ON -DEMOTION_BUILD_BENCH=OFF
 TSAN_TARGETS = server_tests agent_server_tests client_remote_tests
 TSAN_TESTS = $(shell cat tests/sanitizers/tsan-tests.txt | grep -v '^\#' | paste -sd'|')

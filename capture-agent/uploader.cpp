@@ -160,16 +160,17 @@ void Uploader::Run() {
   // waits until the file holds another token, then goes on with it (true; false when stopped).
   auto refused_log_in = [&](const grpc::Status& st) {
     const std::string kept = "Recording goes on into the spool " + spool_.path() + ", which keeps every frame";
+    // Said before the state changes, so that whoever sees the state has the reason too.
     if (options_.token_file.empty()) {
-      state_ = LinkState::kRefused;
       notice("the server refused this log-in (" + st.error_message() + "): the upload stops. " + kept +
              ": log in again as the player (`emotionctl login`) and restart the agent, and it uploads them");
+      state_ = LinkState::kRefused;
       return false;
     }
-    state_ = LinkState::kAwaitingLogIn;
     notice("the server refused this log-in (" + st.error_message() + "): the upload waits. " + kept +
            ": log in again as the player (`emotionctl login`), and the agent uploads them as soon as " +
            options_.token_file + " has the new log-in");
+    state_ = LinkState::kAwaitingLogIn;
     while (!stop_) {
       wait(options_.token_file_poll);
       Result<Login> login = ReadTokenFile(options_.token_file);

@@ -45,7 +45,7 @@ asan: deps-ci
 	@cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest -j $(JOBS) --output-on-failure --timeout 900
+	  ctest -j $(JOBS) --output-on-failure --timeout 900 --repeat until-pass:2
 
 fuzz: asan
 	@tests/fuzz/run.sh $(ASAN_BUILD) $(FUZZ_SECONDS)

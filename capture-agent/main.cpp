@@ -31,6 +31,7 @@ using namespace emotion::agent;
 constexpr const char* kUsage =
     "usage: emotion-agent --source SPEC [--server HOST:PORT] [--ca FILE] [--config MAPFILE]\n"
     "                     [--token-file F] [--spool FILE] [--speed X] [--countdown S]\n"
+    "                     [--batch-ms MS]\n"
     "       emotion-agent devices [--watch] | devices --source SPEC [--listen-s S]\n"
     "       emotion-agent map --source SPEC --config MAPFILE [--move-s S]\n"
     "SPEC: xsens:/dev/ttyUSB0[?baud=115200]  slimevr[:6969]  sim[:options]  replay:FILE\n"
@@ -139,6 +140,7 @@ int main(int argc, char** argv) {
 
   std::string server, source_spec, config, token_file, spool_path, ca_file;
   double speed = 1.0, countdown_s = 3.0, move_s = 3.0;
+  double batch_ms = static_cast<double>(kDefaultBatchInterval.count());
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](std::string& out) {
@@ -164,6 +166,7 @@ int main(int argc, char** argv) {
     else if (a == "--speed") ok = number(speed, 0.1, 100);
     else if (a == "--countdown") ok = number(countdown_s, 0, 30);
     else if (a == "--move-s") ok = number(move_s, 0.5, 30);
+    else if (a == "--batch-ms") ok = number(batch_ms, 0, 1000);
     else return Usage("unknown argument '" + a + "'");
     if (!ok) return Usage(a + " needs a valid value");
   }
@@ -211,6 +214,7 @@ int main(int argc, char** argv) {
     up.token = login->token;
     up.token_file = login_path;  // a refused log-in waits for the next `emotionctl login`
     up.agent_id = Hostname();
+    up.batch_interval = std::chrono::milliseconds(static_cast<int>(batch_ms));
     if (!ca_file.empty()) {
       auto pem = v1::ReadCaFile(ca_file);
       if (!pem.ok()) return Fail("--ca: " + pem.status().message());

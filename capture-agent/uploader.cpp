@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cstring>
 #include <future>
+#include <limits>
 
 #include "emotion/mutex.h"
 #include "emotion/token_file.h"
@@ -303,22 +304,54 @@ void Uploader::Run() {
         });
         std::uint64_t next = durable;
         auto next_report = Clock::now() + std::chrono::seconds(1);
-        while (!stop_ && !broken) {
-          std::vector<SequencedFrame> batch = spool_.After(next, 64);
-          if (batch.empty()) {
-            spool_.WaitForFrameAfter(next, std::min(Clock::now() + std::chrono::milliseconds(100), next_report));
-          }
-          for (std::size_t i = 0; i < batch.size() && !broken; ++i) {
+        const bool batching = options_.batch_interval.count() > 0 && reply.ready().accepts_batches();
+        auto next_batch = Clock::now();
+        // Writes `frames` in one message (batching) or one a message; false when the stream broke.
+        auto send = [&](const std::vector<SequencedFrame>& frames) {
+          if (batching) {
             v1::IngestMessage m;
-            ToProto(batch[i], m.mutable_frame());
-            grpc::WriteOptions options;
-            if (i + 1 < batch.size()) options.set_buffer_hint();
-            if (!stream->Write(m, options)) {
-              broken = true;
-              break;
-            }
-            next = batch[i].sequence;
+            for (const SequencedFrame& f : frames) ToProto(f, m.mutable_frames()->add_frames());
+            if (!stream->Write(m)) return false;
+            ++frame_messages_;
+            next = frames.back().sequence;
             sent_ = next;
+            return true;
+          }
+          for (std::size_t i = 0; i < frames.size(); ++i) {
+            v1::IngestMessage m;
+            ToProto(frames[i], m.mutable_frame());
+            grpc::WriteOptions options;
+            if (i + 1 < frames.size()) options.set_buffer_hint();
+            if (!stream->Write(m, options)) return false;
+            ++frame_messages_;
+            next = frames[i].sequence;
+            sent_ = next;
+          }
+          return true;
+        };
+        while (!stop_ && !broken) {
+          std::vector<SequencedFrame> batch;
+          if (batching) {
+            const auto now = Clock::now();
+            if (now < next_batch) {
+              // Until the batch is due (nothing but Stop or the reader's end wakes this earlier).
+              spool_.WaitForFrameAfter(std::numeric_limits<std::uint64_t>::max(),
+                                       std::min(next_batch, next_report));
+              if (Clock::now() < next_report) continue;
+            } else {
+              batch = spool_.After(next, kMaxBatchFrames);
+              // A full message means the spool is behind: the next goes at once.
+              next_batch = batch.size() == kMaxBatchFrames ? now : now + options_.batch_interval;
+            }
+          } else {
+            batch = spool_.After(next, 64);
+            if (batch.empty()) {
+              spool_.WaitForFrameAfter(next, std::min(Clock::now() + std::chrono::milliseconds(100), next_report));
+            }
+          }
+          if (!batch.empty() && !broken && !send(batch)) {
+            broken = true;
+            break;
           }
           if (Clock::now() >= next_report && callbacks_.sensors) {
             next_report = Clock::now() + std::chrono::seconds(1);

@@ -18,6 +18,11 @@
 
 namespace emotion::agent {
 
+// docs/benchmarks.md, "Batched streams": what this costs in latency and saves the server.
+inline constexpr std::chrono::milliseconds kDefaultBatchInterval{40};
+// The most a server takes in one message (server/stream_codec.h).
+inline constexpr std::size_t kMaxBatchFrames = 256;
+
 struct UploaderOptions {
   std::string server;  // host:port
   std::string token;
@@ -31,6 +36,10 @@ struct UploaderOptions {
   std::chrono::milliseconds min_backoff{200};
   std::chrono::milliseconds max_backoff{5000};
   std::chrono::milliseconds no_session_poll{2000};  // while the player has no session
+  // Frames go to the server together, in one message, every batch interval: what the spool holds
+  // then (a spool that is behind goes at once, in messages of kMaxBatchFrames). 0: each frame in
+  // a message of its own as it comes, as to a server that does not take batches (before 0.2).
+  std::chrono::milliseconds batch_interval{kDefaultBatchInterval};
 };
 
 // After the server refused the log-in the upload stops (recording goes on): for good in
@@ -73,6 +82,8 @@ class Uploader {
   LinkState state() const { return state_; }
   std::int64_t session_id() const { return session_id_; }
   std::uint64_t sent() const { return sent_; }  // highest sequence written to the stream
+  // Ingest messages with frames written, this run: with batching far fewer than frames.
+  std::uint64_t frame_messages() const { return frame_messages_; }
   // Frames the server refused as invalid and that were skipped, this run.
   std::uint64_t refused_frames() const { return refused_frames_; }
 
@@ -94,6 +105,7 @@ class Uploader {
   std::atomic<LinkState> state_{LinkState::kConnecting};
   std::atomic<std::int64_t> session_id_{0};
   std::atomic<std::uint64_t> sent_{0};
+  std::atomic<std::uint64_t> frame_messages_{0};
   std::atomic<std::uint64_t> refused_frames_{0};
 };
 

@@ -18,6 +18,8 @@ add_library(emotion_server_lib STATIC
   stream_guard.cpp
   playback_takes.cpp
   proto_convert.cpp
+  stream_codec.cpp
+  playback_cursor.cpp
   grpc_status.cpp
   access.cpp
   accounts_service.cpp

@@ -1,37 +1,10 @@
 #include "channels.h"
 
-#include <google/protobuf/arena.h>
-
 #include <algorithm>
 #include <array>
 #include <cstddef>
 
 namespace emotion::server {
-
-namespace {
-
-// The arena's first block is part of the same allocation. 2 KiB holds a live frame's event (the
-// player's and the expert's poses and the gate); a larger event (a session, the feedback) takes
-// more blocks from the heap.
-struct EventArena {
-  static google::protobuf::ArenaOptions Options(EventArena* self) {
-    google::protobuf::ArenaOptions o;
-    o.initial_block = self->block.data();
-    o.initial_block_size = self->block.size();
-    return o;
-  }
-  EventArena() : arena(Options(this)) {}
-  alignas(std::max_align_t) std::array<char, 2048> block;
-  google::protobuf::Arena arena;  // after block: destroyed first
-};
-
-}  // namespace
-
-std::shared_ptr<v1::WatchEvent> NewWatchEvent() {
-  auto holder = std::make_shared<EventArena>();
-  v1::WatchEvent* event = google::protobuf::Arena::CreateMessage<v1::WatchEvent>(&holder->arena);
-  return std::shared_ptr<v1::WatchEvent>(std::move(holder), event);  // shares the arena's life
-}
 
 void StreamQueue::Attach(StreamWriter* writer) {
   StreamWriter* wake;
@@ -74,49 +47,93 @@ Pull StreamQueue::Idle() {
   return Pull::kIdle;
 }
 
-void WatchQueue::Push(Item item) {
-  StreamWriter* wake;
+bool WatchQueue::Due(SteadyTime now) const { return !Paced() || now >= next_due_; }
+
+bool WatchQueue::PushLocked(SessionEventPtr event) {
+  const FrameUpdate* frame = event->frame();
+  const bool droppable = frame != nullptr && !frame->gate_changed;
+  if (!droppable && items_.size() - frames_ >= essential_capacity_) {
+    closed_ = true;
+    closing_status_ = ApiStatus::ResourceExhausted(
+        "this watcher fell too far behind and was cut off; watch again");
+    Discard();
+    return false;
+  }
+  if (droppable && frames_ >= frame_capacity_) {
+    auto oldest = std::find_if(items_.begin(), items_.end(), [](const Item& i) { return i.droppable; });
+    items_.erase(oldest);
+    --frames_;
+    // A display that wants the latest frame has lost nothing it asked for.
+    if (!Paced() || preferences_.every_frame) ++dropped_;
+  }
+  if (droppable) ++frames_;
+  items_.push_back({droppable, std::move(event)});
+  return true;
+}
+
+void WatchQueue::Push(std::span<const SessionEventPtr> events, SteadyTime now) {
+  StreamWriter* wake = nullptr;
   {
     MutexLock lock(mu_);
     if (closed_) return;
-    if (!item.droppable && items_.size() - frames_ >= essential_capacity_) {
-      closed_ = true;
-      closing_status_ = ApiStatus::ResourceExhausted(
-          "this watcher fell too far behind and was cut off; watch again");
-      Discard();
-    } else {
-      if (item.droppable && frames_ >= frame_capacity_) {
-        auto oldest = std::find_if(items_.begin(), items_.end(),
-                                   [](const Item& i) { return i.droppable; });
-        items_.erase(oldest);
-        --frames_;
-        ++dropped_;
-      }
-      if (item.droppable) ++frames_;
-      items_.push_back(std::move(item));
+    bool urgent = false;
+    for (const SessionEventPtr& e : events) {
+      if (!PushLocked(e)) break;
+      urgent = urgent || !items_.back().droppable;
     }
-    wake = ClaimWake();
+    if (closed_ || urgent || (!items_.empty() && Due(now))) wake = ClaimWake();
   }
   if (wake) wake->Wake();
 }
 
-void WatchQueue::PushFrame(WatchEventPtr event) { Push({true, std::move(event)}); }
+void WatchQueue::Push(SessionEventPtr event, SteadyTime now) {
+  Push(std::span<const SessionEventPtr>(&event, 1), now);
+}
 
-void WatchQueue::PushEssential(WatchEventPtr event) { Push({false, std::move(event)}); }
+void WatchQueue::Tick(SteadyTime now) {
+  StreamWriter* wake = nullptr;
+  {
+    MutexLock lock(mu_);
+    if (!items_.empty() && Due(now)) wake = ClaimWake();
+  }
+  if (wake) wake->Wake();
+}
 
-Pull WatchQueue::Next(WatchEventPtr* out) {
+Pull WatchQueue::Next(WatchOut* out, SteadyTime now) {
   MutexLock lock(mu_);
+  out->body.reset();
+  out->frames.clear();
   if (items_.empty()) return Idle();
-  Item item = std::move(items_.front());
-  items_.pop_front();
-  if (item.droppable) --frames_;
-  if (dropped_ == 0) {
-    *out = std::move(item.event);
-  } else {
-    auto copy = NewWatchEvent();
-    copy->CopyFrom(*item.event);
-    copy->set_frames_dropped(dropped_);
-    *out = std::move(copy);
+  out->frames_dropped = dropped_;
+  if (!items_.front().event->frame()) {
+    out->body = std::move(items_.front().event);
+    items_.pop_front();
+    return Pull::kItem;
+  }
+  // A run of frame updates. Unpaced: one a message, as they came. Paced: the whole run, when it
+  // is due or something essential waits behind it or is in it (a gate change).
+  std::size_t run = 0;
+  bool flush = !Paced() || Due(now);
+  while (run < items_.size() && items_[run].event->frame()) {
+    flush = flush || !items_[run].droppable;
+    ++run;
+  }
+  flush = flush || run < items_.size();
+  if (!flush) {
+    // Held for the rate: a later push or Tick wakes the writer once it is due. (Not kClosed:
+    // Close wakes the writer, which then finds these and sends them first.)
+    if (closed_) flush = true;
+    else return Idle();
+  }
+  if (!Paced()) run = 1;
+  for (std::size_t i = 0; i < run; ++i) {
+    if (items_.front().droppable) --frames_;
+    out->frames.push_back(std::move(items_.front().event));
+    items_.pop_front();
+  }
+  if (Paced()) {
+    next_due_ = now + std::chrono::duration_cast<SteadyTime::duration>(
+                          std::chrono::duration<double>(1.0 / preferences_.max_rate_hz));
   }
   return Pull::kItem;
 }
@@ -138,7 +155,7 @@ void AgentChannel::PushAck(std::uint64_t durable_sequence) {
   if (wake) wake->Wake();
 }
 
-void AgentChannel::PushReply(v1::IngestReply reply) {
+void AgentChannel::PushReply(AgentReply reply) {
   StreamWriter* wake;
   {
     MutexLock lock(mu_);
@@ -149,14 +166,12 @@ void AgentChannel::PushReply(v1::IngestReply reply) {
   if (wake) wake->Wake();
 }
 
-bool AgentChannel::PushCalibration(v1::CalibrationRequest request) {
+bool AgentChannel::PushCalibration(CalibrationOrder order) {
   StreamWriter* wake;
   {
     MutexLock lock(mu_);
     if (closed_ || calibrations_ >= kMaxCalibrations) return false;
-    v1::IngestReply reply;
-    *reply.mutable_calibration() = std::move(request);
-    replies_.push_back(std::move(reply));
+    replies_.emplace_back(std::move(order));
     ++calibrations_;
     wake = ClaimWake();
   }
@@ -164,17 +179,16 @@ bool AgentChannel::PushCalibration(v1::CalibrationRequest request) {
   return true;
 }
 
-Pull AgentChannel::Next(v1::IngestReply* out) {
+Pull AgentChannel::Next(AgentMessage* out) {
   MutexLock lock(mu_);
   if (!replies_.empty()) {
+    if (std::holds_alternative<CalibrationOrder>(replies_.front())) --calibrations_;
     *out = std::move(replies_.front());
     replies_.pop_front();
-    if (out->has_calibration()) --calibrations_;
     return Pull::kItem;
   }
   if (ack_) {
-    out->Clear();
-    out->mutable_ack()->set_durable_sequence(*ack_);
+    *out = DurableAck{*ack_};
     last_acked_ = *ack_;
     ack_.reset();
     return Pull::kItem;

@@ -1,28 +1,25 @@
 // The two outbound queues of a live session, each feeding one gRPC stream. Producers (the agent's
 // ingest callbacks, the writer thread, the ack ticker) push; the stream's reactor writes, one
 // message in flight at a time. A push onto an idle stream wakes its writer at once, on the
-// pushing thread, and the writer takes messages until the queue is empty. Nobody ever waits for a
+// pushing thread (a watcher's frames wait for their rate), and the writer takes messages until the
+// queue is empty. The queues hold domain values (session_events.h); the writer encodes them. Nobody ever waits for a
 // slow reader: its frames are dropped instead (docs/server.md, "Live sessions").
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <memory>
 #include <optional>
+#include <span>
+#include <variant>
+#include <vector>
 
 #include "api_status.h"
 #include "emotion/mutex.h"
-#include "emotion/v1/sessions.pb.h"
+#include "session_events.h"
 
 namespace emotion::server {
-
-// A watch event is built once and shared, unchanged, by every watcher of its session (and held by
-// each stream until its write is done).
-using WatchEventPtr = std::shared_ptr<const v1::WatchEvent>;
-
-// A new, empty event in an arena of its own: building a frame's event (two poses and the gate's
-// ten segments) then costs one allocation instead of one per message in it, and freeing it one.
-std::shared_ptr<v1::WatchEvent> NewWatchEvent();
 
 // What a queue needs of the stream it feeds.
 class StreamWriter {
@@ -68,52 +65,95 @@ class StreamQueue {
   ApiStatus closing_status_ ABSL_GUARDED_BY(mu_);
 };
 
-// A watcher's queue. Frames (player, expert, per-frame gate updates, sensor reports) are bounded:
-// when `frame_capacity` of them wait, the oldest is dropped and counted. Everything else (session
-// state, milestone events, gate changes, the feedback) is never dropped; a watcher so far behind
-// that `essential_capacity` of those wait is cut off instead with RESOURCE_EXHAUSTED (it must
-// watch again).
+using SteadyTime = std::chrono::steady_clock::time_point;
+
+// What a watcher asked for (WatchRequest).
+struct WatchPreferences {
+  // At most this many frame events a second; 0: one event for every frame, as it comes.
+  double max_rate_hz = 0;
+  // With a rate: an event carries every player frame since the one before (a recorder), not
+  // only the latest (a display).
+  bool every_frame = false;
+};
+
+// What the writer takes for one message: one event that is not a frame (the session, a
+// milestone, a sensor report, the feedback), or a run of frame updates that one message carries.
+struct WatchOut {
+  SessionEventPtr body;
+  std::vector<SessionEventPtr> frames;  // oldest first
+  std::uint64_t frames_dropped = 0;     // this watcher's, so far
+};
+
+// A watcher's queue. Frame updates are bounded: when `frame_capacity` of them wait, the oldest is
+// dropped (and counted, unless the watcher wanted only the latest anyway). Everything else
+// (session state, milestone events, gate changes, sensor reports, the feedback) is never dropped;
+// a watcher so far behind that `essential_capacity` of those wait is cut off instead with
+// RESOURCE_EXHAUSTED (it must watch again).
+//
+// With a rate, frame updates are held until the next event is due (1 / max_rate_hz after the last
+// one): a push when it is due wakes the writer, as does Tick (the hub's ticker). Something
+// essential is never held: it goes at once, after the frames that came before it.
 class WatchQueue final : public StreamQueue {
  public:
-  WatchQueue(std::size_t frame_capacity, std::size_t essential_capacity)
-      : frame_capacity_(frame_capacity == 0 ? 1 : frame_capacity),
+  WatchQueue(WatchPreferences preferences, std::size_t frame_capacity,
+             std::size_t essential_capacity)
+      : preferences_(preferences),
+        frame_capacity_(frame_capacity == 0 ? 1 : frame_capacity),
         essential_capacity_(essential_capacity) {}
 
-  void PushFrame(WatchEventPtr event) ABSL_LOCKS_EXCLUDED(mu_);
-  void PushEssential(WatchEventPtr event) ABSL_LOCKS_EXCLUDED(mu_);
-  // The writer only. The event as pushed, or, once this watcher has lost frames, a copy that
-  // says how many.
-  Pull Next(WatchEventPtr* out) ABSL_LOCKS_EXCLUDED(mu_);
+  // In order, waking the writer once at most.
+  void Push(std::span<const SessionEventPtr> events, SteadyTime now = std::chrono::steady_clock::now())
+      ABSL_LOCKS_EXCLUDED(mu_);
+  void Push(SessionEventPtr event, SteadyTime now = std::chrono::steady_clock::now())
+      ABSL_LOCKS_EXCLUDED(mu_);
+  // Frames held for the rate that are due by now go out.
+  void Tick(SteadyTime now = std::chrono::steady_clock::now()) ABSL_LOCKS_EXCLUDED(mu_);
+  // The writer only.
+  Pull Next(WatchOut* out, SteadyTime now = std::chrono::steady_clock::now())
+      ABSL_LOCKS_EXCLUDED(mu_);
+
+  const WatchPreferences& preferences() const { return preferences_; }
 
  private:
   struct Item {
     bool droppable;
-    WatchEventPtr event;
+    SessionEventPtr event;
   };
   bool Empty() const override ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return items_.empty(); }
   void Discard() override ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  void Push(Item item) ABSL_LOCKS_EXCLUDED(mu_);
+  // Queues one event; false when the watcher was cut off.
+  bool PushLocked(SessionEventPtr event) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  bool Due(SteadyTime now) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  bool Paced() const { return preferences_.max_rate_hz > 0; }
 
+  const WatchPreferences preferences_;
   std::deque<Item> items_ ABSL_GUARDED_BY(mu_);
-  std::size_t frames_ ABSL_GUARDED_BY(mu_) = 0;
+  std::size_t frames_ ABSL_GUARDED_BY(mu_) = 0;  // droppable items in items_
   std::size_t frame_capacity_;
   std::size_t essential_capacity_;
   std::uint64_t dropped_ ABSL_GUARDED_BY(mu_) = 0;
+  SteadyTime next_due_ ABSL_GUARDED_BY(mu_){};  // paced: when the next frame event may go
 };
 
-// The replies to one agent's ingest stream: milestone events and calibration requests in order,
-// and the newest ack (acks coalesce: only the highest durable sequence matters, and the hub pushes
-// them at most every SessionHub::Options::ack_interval).
+// The ack an agent gets: the highest sequence that is on disk.
+struct DurableAck {
+  std::uint64_t durable_sequence = 0;
+};
+using AgentMessage = std::variant<AgentReply, DurableAck>;
+
+// The replies to one agent's ingest stream: the ready, milestone events, drift corrections and
+// calibration requests in order, and the newest ack (acks coalesce: only the highest durable
+// sequence matters, and the hub pushes them at most every SessionHub::Options::ack_interval).
 class AgentChannel final : public StreamQueue {
  public:
   void PushAck(std::uint64_t durable_sequence) ABSL_LOCKS_EXCLUDED(mu_);
-  void PushReply(v1::IngestReply reply) ABSL_LOCKS_EXCLUDED(mu_);
+  void PushReply(AgentReply reply) ABSL_LOCKS_EXCLUDED(mu_);
   // A calibration request from a client; false (nothing queued) while kMaxCalibrations wait: an
   // agent that does not read must not make the server keep every request sent to it.
-  bool PushCalibration(v1::CalibrationRequest request) ABSL_LOCKS_EXCLUDED(mu_);
+  bool PushCalibration(CalibrationOrder order) ABSL_LOCKS_EXCLUDED(mu_);
   static constexpr std::size_t kMaxCalibrations = 8;
-  // The writer only: events first, in order, then the ack (it never goes backwards).
-  Pull Next(v1::IngestReply* out) ABSL_LOCKS_EXCLUDED(mu_);
+  // The writer only: replies first, in order, then the ack (it never goes backwards).
+  Pull Next(AgentMessage* out) ABSL_LOCKS_EXCLUDED(mu_);
 
  private:
   bool Empty() const override ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
@@ -121,7 +161,7 @@ class AgentChannel final : public StreamQueue {
   }
   void Discard() override ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
-  std::deque<v1::IngestReply> replies_ ABSL_GUARDED_BY(mu_);
+  std::deque<AgentReply> replies_ ABSL_GUARDED_BY(mu_);
   std::size_t calibrations_ ABSL_GUARDED_BY(mu_) = 0;  // of replies_
   std::optional<std::uint64_t> ack_ ABSL_GUARDED_BY(mu_);
   std::uint64_t last_acked_ ABSL_GUARDED_BY(mu_) = 0;

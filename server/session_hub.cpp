@@ -1,6 +1,7 @@
 #include "session_hub.h"
 
-#include "proto_convert.h"
+#include <algorithm>
+
 
 namespace emotion::server {
 
@@ -51,15 +52,23 @@ void SessionHub::RunFinisher() {
 
 void SessionHub::RunAckTicker() {
   MutexLock lock(mu_);
+  auto next_ack = std::chrono::steady_clock::now() + options_.ack_interval;
   while (!shutting_down_) {
-    ticker_wake_.WaitFor(lock, options_.ack_interval, [&] { return shutting_down_.load(); });
+    ticker_wake_.WaitFor(lock, std::min<std::chrono::milliseconds>(options_.watch_tick, options_.ack_interval),
+                         [&] { return shutting_down_.load(); });
     std::vector<std::shared_ptr<Live>> all;
     all.reserve(live_.size());
     for (auto& [id, live] : live_) all.push_back(live);
     lock.Unlock();
+    const SteadyTime now = std::chrono::steady_clock::now();
+    const bool ack = now >= next_ack;
+    if (ack) next_ack = now + options_.ack_interval;
     for (auto& live : all) {
       MutexLock session_lock(live->mu);
-      if (live->agent) live->agent->PushAck(live->session->record().durable_sequence);
+      if (ack && live->agent) live->agent->PushAck(live->session->record().durable_sequence);
+      // Frames a paced watcher holds go out once due even when no more come (the agent paused,
+      // or its batches come less often than the watcher's rate).
+      for (auto& w : live->watchers) w->Tick(now);
     }
     lock.Lock();
   }
@@ -89,8 +98,8 @@ void SessionHub::MaybeForget(std::int64_t session_id) {
   live_.erase(it);
 }
 
-std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue() const {
-  return std::make_shared<WatchQueue>(options_.watcher_frame_capacity,
+std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue(WatchPreferences preferences) const {
+  return std::make_shared<WatchQueue>(preferences, options_.watcher_frame_capacity,
                                       options_.watcher_essential_capacity);
 }
 
@@ -191,21 +200,41 @@ ApiResult<SessionHub::Attached> SessionHub::AttachLocked(std::int64_t session_id
   return out;
 }
 
-ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentChannel& agent,
-                                  const v1::PoseFrame& proto) {
+ApiStatus SessionHub::IngestFrames(const std::shared_ptr<Live>& live_ptr, AgentChannel& agent,
+                                   std::span<IncomingFrame> frames) {
   Live& live = *live_ptr;
-  auto frame = FrameFromProto(proto);
-  if (!frame.ok()) return frame.status();
   MutexLock lock(live.mu);
   if (live.agent.get() != &agent) {
     return ApiStatus::FailedPrecondition("another agent has taken this session over");
   }
+  std::vector<SessionEventPtr> outbox;
+  bool finished = false;
+  ApiStatus status;
+  for (IncomingFrame& frame : frames) {
+    status = IngestOne(live, agent, frame, outbox, finished);
+    if (!status.ok()) break;
+  }
+  // What the frames taken produced goes out even when a later one was refused.
+  Broadcast(live, outbox);
+  if (finished) {
+    // The feedback takes a while (up to a second for a long take): not on a gRPC thread. The
+    // session's lock goes first: MaybeForget takes mu_ before a session's lock.
+    lock.Unlock();
+    MutexLock hub_lock(mu_);
+    to_finish_.push_back(live_ptr);
+    finisher_wake_.NotifyOne();
+  }
+  return status;
+}
+
+ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& in,
+                                std::vector<SessionEventPtr>& outbox, bool& finished) {
   LiveSession& s = *live.session;
   if (Over(s.record().state) || s.finished()) {
     agent.PushAck(s.record().durable_sequence);  // nothing more is stored; don't keep it waiting
     return ApiStatus::Ok();
   }
-  const bool new_frame = proto.sequence() > s.last_sequence();  // not a resent one
+  const bool new_frame = in.sequence > s.last_sequence();  // not a resent one
   if (new_frame && writer_->Full()) {
     // Storage has not kept up for a long while (failing, most likely): memory must not take
     // its place. The agent keeps the frame in its spool and sends it again.
@@ -217,59 +246,50 @@ ApiStatus SessionHub::IngestFrame(const std::shared_ptr<Live>& live_ptr, AgentCh
     // The agent's stream ends with this status.
     const std::string limit = std::to_string(options_.max_session_frames);
     (void)store_.SetSessionState(s.record().id, SessionState::kEnded);
+    Broadcast(live, outbox);  // what came before, then the end
+    outbox.clear();
     MarkEnded(live);
     return ApiStatus::FailedPrecondition("session " + std::to_string(s.record().id) +
                                          " reached its limit of " + limit +
                                          " frames and was ended; start a new one");
   }
-  auto step = s.Accept(proto.sequence(), std::move(*frame));
+  auto step = s.Accept(in.sequence, std::move(in.frame));
   if (!step.ok()) return step.status();
   if (step->duplicate) {
     agent.PushAck(s.record().durable_sequence);
     return ApiStatus::Ok();
   }
   const Frame& stored = s.player().frames.back();
-  writer_->Append(s.record().id, proto.sequence(), stored, s.completed());
+  writer_->Append(s.record().id, in.sequence, stored, s.completed());
   s.record().milestones_completed = s.completed();
   s.record().frame_count += 1;
   s.record().last_time_s = stored.time_s;
 
   if (!live.watchers.empty()) {
-    // One message per frame, whatever it produced (sessions.proto, WatchEvent).
-    auto event = NewWatchEvent();
-    event->set_session_time_s(stored.time_s);
-    // From the checked frame (renormalised quaternions), not the wire's: nothing an agent adds
-    // beyond the protocol reaches the watchers.
-    ToProto(proto.sequence(), stored, event->mutable_player());
+    // From the checked frame (renormalised quaternions), not the wire's.
+    FrameUpdate update;
+    update.player_sequence = in.sequence;
+    update.player = stored;
     if (step->has_expert) {
-      ToProto(step->expert_frame + 1, s.expert().frames[step->expert_frame], event->mutable_expert());
+      update.expert_index = step->expert_frame;
+      update.expert = s.expert().frames[step->expert_frame];
     }
-    const bool gate = step->gate && step->gate_due;
-    if (gate) ToProto(*step->gate, event->mutable_gate());
-    Broadcast(live, std::move(event), gate && step->gate_changed);
+    if (step->gate && step->gate_due) {
+      update.gate = std::move(step->gate);
+      update.gate_changed = step->gate_changed;
+    }
+    outbox.push_back(std::make_shared<SessionEvent>(SessionEvent{stored.time_s, std::move(update)}));
   }
-  for (const CoachEvent& e : step->events) {
-    v1::IngestReply reply;
-    ToProto(e, reply.mutable_milestone());
-    auto event = NewWatchEvent();
-    event->set_session_time_s(stored.time_s);
-    *event->mutable_milestone() = reply.milestone();
-    Broadcast(live, std::move(event), true);
-    agent.PushReply(std::move(reply));
+  for (CoachEvent& e : step->events) {
+    agent.PushReply(e);
+    if (!live.watchers.empty()) {
+      outbox.push_back(std::make_shared<SessionEvent>(SessionEvent{stored.time_s, std::move(e)}));
+    }
   }
   if (step->heading_correction) {
-    v1::IngestReply reply;
-    ToProto(*step->heading_correction, step->correction_milestone, reply.mutable_heading_correction());
-    agent.PushReply(std::move(reply));
+    agent.PushReply(DriftCorrection{*step->heading_correction, step->correction_milestone});
   }
-  if (step->finished) {
-    // The feedback takes a while (up to a second for a long take): not on a gRPC thread. The
-    // session's lock goes first: MaybeForget takes mu_ before a session's lock.
-    lock.Unlock();
-    MutexLock hub_lock(mu_);
-    to_finish_.push_back(live_ptr);
-    finisher_wake_.NotifyOne();
-  }
+  finished = finished || step->finished;
   return ApiStatus::Ok();
 }
 
@@ -299,22 +319,18 @@ bool SessionHub::Finish(Live& live, MutexLock& lock) {
     s.record().state = SessionState::kFinished;
     s.record().score = feedback->score;
     BroadcastSession(live);
-    auto event = NewWatchEvent();
-    event->set_session_time_s(s.last_time_s());
-    event->set_feedback_json(feedback->json);
-    Broadcast(live, std::move(event), true);
+    Broadcast(live, std::make_shared<SessionEvent>(
+                        SessionEvent{s.last_time_s(), FeedbackReady{std::move(feedback->json)}}));
   }
   for (auto& w : live.watchers) w->Close();
   live.watchers.clear();
   return true;
 }
 
-void SessionHub::ReportSensors(Live& live, const v1::SensorStatusReport& report) {
+void SessionHub::ReportSensors(Live& live, SensorReport report) {
   MutexLock lock(live.mu);
-  auto event = NewWatchEvent();
-  event->set_session_time_s(live.session->last_time_s());
-  *event->mutable_sensors() = report;
-  Broadcast(live, std::move(event), false);
+  Broadcast(live, std::make_shared<SessionEvent>(
+                      SessionEvent{live.session->last_time_s(), std::move(report)}));
 }
 
 void SessionHub::DetachAgent(Live& live, AgentChannel& agent) {
@@ -342,13 +358,10 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
   if (!record.ok()) return record.status();
   if (Over(record->state)) {
     // Nothing runs any more: tell what there is and close.
-    auto event = NewWatchEvent();
-    ToProto(*record, event->mutable_session());
-    queue->PushEssential(std::move(event));
+    queue->Push(std::make_shared<SessionEvent>(SessionEvent{0, *record}));
     if (auto feedback = store_.GetFeedback(session_id); feedback.ok()) {
-      auto last = NewWatchEvent();
-      last->set_feedback_json(feedback->json);
-      queue->PushEssential(std::move(last));
+      queue->Push(std::make_shared<SessionEvent>(
+          SessionEvent{record->last_time_s, FeedbackReady{std::move(feedback->json)}}));
     }
     queue->Close();
     return std::shared_ptr<Live>();
@@ -370,10 +383,8 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcherLocked(
                                         std::to_string(live->watchers.size()) +
                                         " watchers, the most it may");
   }
-  auto event = NewWatchEvent();
-  event->set_session_time_s(live->session->last_time_s());
-  ToProto(live->session->record(), event->mutable_session());
-  queue->PushEssential(std::move(event));
+  queue->Push(std::make_shared<SessionEvent>(
+      SessionEvent{live->session->last_time_s(), live->session->record()}));
   if (Over(live->session->record().state)) {
     queue->Close();
   } else {
@@ -392,8 +403,7 @@ void SessionHub::RemoveWatcher(Live& live, const WatchQueue& queue) {
   MaybeForget(id);
 }
 
-ApiResult<bool> SessionHub::RequestCalibration(std::int64_t session_id,
-                                               const v1::CalibrationRequest& request) {
+ApiResult<bool> SessionHub::RequestCalibration(std::int64_t session_id, CalibrationOrder order) {
   std::shared_ptr<Live> live;
   {
     MutexLock lock(mu_);
@@ -402,7 +412,7 @@ ApiResult<bool> SessionHub::RequestCalibration(std::int64_t session_id,
   if (!live) return false;
   MutexLock lock(live->mu);
   if (!live->agent) return false;
-  return live->agent->PushCalibration(request);
+  return live->agent->PushCalibration(std::move(order));
 }
 
 ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
@@ -472,14 +482,14 @@ void SessionHub::Shutdown() {
   }
 }
 
-void SessionHub::Broadcast(Live& live, WatchEventPtr event, bool essential) {
-  for (auto& w : live.watchers) {
-    if (essential) {
-      w->PushEssential(event);
-    } else {
-      w->PushFrame(event);
-    }
-  }
+void SessionHub::Broadcast(Live& live, std::span<const SessionEventPtr> events) {
+  if (events.empty()) return;
+  const SteadyTime now = std::chrono::steady_clock::now();
+  for (auto& w : live.watchers) w->Push(events, now);
+}
+
+void SessionHub::Broadcast(Live& live, SessionEventPtr event) {
+  Broadcast(live, std::span<const SessionEventPtr>(&event, 1));
 }
 
 void SessionHub::MarkEnded(Live& live) {
@@ -489,10 +499,8 @@ void SessionHub::MarkEnded(Live& live) {
 }
 
 void SessionHub::BroadcastSession(Live& live) {
-  auto event = NewWatchEvent();
-  event->set_session_time_s(live.session->last_time_s());
-  ToProto(live.session->record(), event->mutable_session());
-  Broadcast(live, std::move(event), true);
+  Broadcast(live, std::make_shared<SessionEvent>(
+                      SessionEvent{live.session->last_time_s(), live.session->record()}));
 }
 
 }  // namespace emotion::server

@@ -1,8 +1,9 @@
 // The sessions that run now: for each, the coach's LiveSession, the connected agent (at most
-// one) and the watchers. Frames come in on the gRPC callback that read them, are checked, run
-// through the coach, queued for the group commit and pushed onto the watchers' queues, whose
-// streams write them without anyone waiting (channels.h). The writer thread reports what is
-// durable; a ticker sends the acks. Every session has its own lock, so sessions never wait for
+// one) and the watchers. Frames come in on the gRPC callback that read them (checked at the
+// edge, stream_codec.h), run through the coach, are queued for the group commit and pushed onto
+// the watchers' queues, whose streams write them without anyone waiting (channels.h). The hub
+// takes and makes domain values only (session_events.h). The writer thread reports what is
+// durable; a ticker sends the acks and the watchers' frames held for their rate. Every session has its own lock, so sessions never wait for
 // each other, and no write to a slow stream holds up anything else.
 // Thread-safe. The hub's mutex is held only briefly (never across reading or replaying a take).
 // Permission checks are the caller's (the services) business.
@@ -14,7 +15,9 @@
 #include <deque>
 #include <map>
 #include <memory>
+#include <span>
 #include <thread>
+#include <vector>
 
 #include "api_status.h"
 #include "channels.h"
@@ -22,6 +25,7 @@
 #include "ingest_writer.h"
 #include "live_session.h"
 #include "routine_cache.h"
+#include "session_events.h"
 #include "store.h"
 
 namespace emotion::server {
@@ -34,6 +38,9 @@ class SessionHub {
     // An agent needs acks to free its spool, not one per frame: each agent gets the newest at
     // most this often.
     std::chrono::milliseconds ack_interval{100};
+    // How often frames a watcher holds for its rate are looked at (WatchQueue::Tick): the most
+    // a held frame waits past its due time.
+    std::chrono::milliseconds watch_tick{10};
     // Frames one session may store: an hour at 100 Hz (about 120 MB in memory while it runs).
     // The frame after the last is refused and the session ended.
     std::size_t max_session_frames = 360000;
@@ -68,11 +75,12 @@ class SessionHub {
   // FAILED_PRECONDITION for a finished or ended session, UNAVAILABLE while shutting down.
   ApiResult<Attached> AttachAgent(std::int64_t session_id, std::shared_ptr<AgentChannel> agent)
       ABSL_LOCKS_EXCLUDED(mu_);
-  // One frame from the agent. INVALID_ARGUMENT ends the stream (the handler's job).
-  ApiStatus IngestFrame(const std::shared_ptr<Live>& live, AgentChannel& agent,
-                        const v1::PoseFrame& frame) ABSL_LOCKS_EXCLUDED(mu_, live->mu);
-  void ReportSensors(Live& live, const v1::SensorStatusReport& report)
-      ABSL_LOCKS_EXCLUDED(live.mu);
+  // Consecutive frames from the agent (one message's), taken one by one as if each had come
+  // alone; the watchers get what they produced in one push. An error stops at the frame it
+  // names, the ones before it taken; INVALID_ARGUMENT ends the stream (the handler's job).
+  ApiStatus IngestFrames(const std::shared_ptr<Live>& live, AgentChannel& agent,
+                         std::span<IncomingFrame> frames) ABSL_LOCKS_EXCLUDED(mu_, live->mu);
+  void ReportSensors(Live& live, SensorReport report) ABSL_LOCKS_EXCLUDED(live.mu);
   // The stream ended: an active session becomes interrupted (resumable).
   void DetachAgent(Live& live, AgentChannel& agent) ABSL_LOCKS_EXCLUDED(mu_, live.mu);
 
@@ -82,10 +90,10 @@ class SessionHub {
                                               std::shared_ptr<WatchQueue> queue)
       ABSL_LOCKS_EXCLUDED(mu_);
   void RemoveWatcher(Live& live, const WatchQueue& queue) ABSL_LOCKS_EXCLUDED(mu_, live.mu);
-  std::shared_ptr<WatchQueue> NewWatchQueue() const;
+  std::shared_ptr<WatchQueue> NewWatchQueue(WatchPreferences preferences) const;
 
   // true when an agent was connected and the request was queued for it.
-  ApiResult<bool> RequestCalibration(std::int64_t session_id, const v1::CalibrationRequest& request)
+  ApiResult<bool> RequestCalibration(std::int64_t session_id, CalibrationOrder order)
       ABSL_LOCKS_EXCLUDED(mu_);
   // Ends a session early: state ENDED, its agent and watchers cut off.
   ApiResult<SessionRecord> End(std::int64_t session_id) ABSL_LOCKS_EXCLUDED(mu_);
@@ -115,8 +123,14 @@ class SessionHub {
   // failed: the session is left as it was, for the finisher to try again. `lock` holds
   // `live.mu`; it is let go while the feedback is stored.
   bool Finish(Live& live, MutexLock& lock) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
-  void Broadcast(Live& live, WatchEventPtr event, bool essential)
+  // One frame of IngestFrames; what it produced for the watchers goes onto `outbox`, and
+  // `finished` is set when it finished the routine.
+  ApiStatus IngestOne(Live& live, AgentChannel& agent, IncomingFrame& in,
+                      std::vector<SessionEventPtr>& outbox, bool& finished)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
+  void Broadcast(Live& live, std::span<const SessionEventPtr> events)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
+  void Broadcast(Live& live, SessionEventPtr event) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
   void BroadcastSession(Live& live) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
   // The session is ended (stored so by the caller): watchers are told and their streams closed.
   void MarkEnded(Live& live) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);

@@ -8,46 +8,14 @@
 #include "grpc_status.h"
 #include "live_session.h"
 #include "proto_convert.h"
+#include "playback_cursor.h"
 #include "playback_takes.h"
 #include "services.h"
+#include "stream_codec.h"
 
 namespace emotion::server {
 
 namespace {
-
-constexpr int kMaxSensorReports = 64;
-constexpr std::size_t kMaxSensorNameBytes = 64;  // a segment name, a MAC or a device id
-
-// A sensor report goes to every watcher as it is: bound its strings and check its numbers.
-ApiStatus CheckSensorReport(const v1::SensorStatusReport& report) {
-  if (report.sensors_size() > kMaxSensorReports) {
-    return ApiStatus::InvalidArgument("a sensor report lists at most 64 sensors");
-  }
-  for (int i = 0; i < report.sensors_size(); ++i) {
-    const v1::SensorStatus& s = report.sensors(i);
-    const std::string where = "sensor report, entry " + std::to_string(i + 1) + ": ";
-    if (s.segment().size() > kMaxSensorNameBytes || s.sensor().size() > kMaxSensorNameBytes) {
-      return ApiStatus::InvalidArgument(where + "segment and sensor are at most 64 bytes each");
-    }
-    if (!std::isfinite(s.rate_hz()) || s.rate_hz() < 0 || s.rate_hz() > 10000) {
-      return ApiStatus::InvalidArgument(where + "rate_hz " + std::to_string(s.rate_hz()) +
-                                        " is not from 0 to 10000");
-    }
-    if (!std::isfinite(s.battery()) || s.battery() > 1) {
-      return ApiStatus::InvalidArgument(where + "battery " + std::to_string(s.battery()) +
-                                        " is not a fraction up to 1 (negative: unknown)");
-    }
-    if (!std::isfinite(s.latency_ms()) || s.latency_ms() < 0 || s.latency_ms() > 60000) {
-      return ApiStatus::InvalidArgument(where + "latency_ms " + std::to_string(s.latency_ms()) +
-                                        " is not from 0 to 60000 (0: unknown)");
-    }
-    if (!std::isfinite(s.packet_loss()) || s.packet_loss() < 0 || s.packet_loss() > 1) {
-      return ApiStatus::InvalidArgument(where + "packet_loss " + std::to_string(s.packet_loss()) +
-                                        " is not a fraction from 0 to 1");
-    }
-  }
-  return ApiStatus::Ok();
-}
 
 bool Over(SessionState s) { return s == SessionState::kFinished || s == SessionState::kEnded; }
 
@@ -122,14 +90,10 @@ ApiStatus RequestCalibration(Store& store, SessionHub& hub, const Caller& caller
                              const v1::CalibrationRequest& req, v1::CalibrationResponse* out) {
   auto session = SessionFor(store, caller, req.session_id());
   if (!session.ok()) return session.status();
-  if (req.kind() != v1::CALIBRATION_KIND_FULL_RESET &&
-      req.kind() != v1::CALIBRATION_KIND_HEADING_RESET) {
-    return ApiStatus::InvalidArgument("kind must be full reset or heading reset");
-  }
-  if (!std::isfinite(req.countdown_s()) || req.countdown_s() < 0 || req.countdown_s() > 60) {
-    return ApiStatus::InvalidArgument("countdown_s must be between 0 and 60 seconds");
-  }
-  auto delivered = hub.RequestCalibration(session->id, req);
+  auto order = DecodeCalibration(req);
+  if (!order.ok()) return order.status();
+  order->session_id = session->id;
+  auto delivered = hub.RequestCalibration(session->id, *order);
   if (!delivered.ok()) return delivered.status();
   out->set_delivered(*delivered);
   return ApiStatus::Ok();
@@ -191,21 +155,14 @@ class Refused final : public Reactor {
   void OnDone() override { delete this; }
 };
 
-// What a stream writes from its slot: the message itself, or the shared event it holds.
-template <typename Message>
-const Message* Written(const Message* message) {
-  return message;
-}
-inline const v1::WatchEvent* Written(const WatchEventPtr* event) { return event->get(); }
-
 // The writer side of a stream fed by a StreamQueue (channels.h): called when the queue woke it or
-// a write completed, it writes the next message or finishes the stream. Finish is the last thing
-// it does: the reactor may be gone once it returns.
-template <typename Reactor, typename Queue, typename Message>
-void WriteNext(Reactor& reactor, Queue& queue, Message* message) {
-  switch (queue.Next(message)) {
+// a write completed, it encodes and writes the next message or finishes the stream. Finish is the
+// last thing it does: the reactor may be gone once it returns.
+template <typename Reactor, typename Queue, typename Taken, typename Encoder>
+void WriteNext(Reactor& reactor, Queue& queue, Taken* taken, Encoder encode) {
+  switch (queue.Next(taken)) {
     case Pull::kItem:
-      reactor.StartWrite(Written(message));
+      reactor.StartWrite(encode(*taken));
       return;
     case Pull::kIdle:
       return;
@@ -296,11 +253,8 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
     live_ = attached->live;
     *live_box = live_;
     channel_ = std::move(channel);
-    v1::IngestReply ready;
-    ready.mutable_ready()->set_durable_sequence(attached->durable_sequence);
-    ready.mutable_ready()->set_last_sensor_time_s(attached->last_time_s);
-    ToProto(attached->record, ready.mutable_ready()->mutable_session());
-    channel_->PushReply(std::move(ready));
+    channel_->PushReply(
+        IngestReadyInfo{attached->durable_sequence, attached->last_time_s, attached->record});
     channel_->Attach(this);
     return ApiStatus::Ok();
   }
@@ -308,13 +262,18 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
   ApiStatus Handle() {
     switch (message_.body_case()) {
       case v1::IngestMessage::kFrame:
-        return hub_.IngestFrame(live_, *channel_, message_.frame());
-      case v1::IngestMessage::kSensors:
-        if (ApiStatus s = CheckSensorReport(message_.sensors()); !s.ok()) return s;
-        // Watchers get what the report says, and nothing an agent added beyond the protocol.
-        message_.mutable_sensors()->DiscardUnknownFields();
-        hub_.ReportSensors(*live_, message_.sensors());
+      case v1::IngestMessage::kFrames: {
+        // The frames before a bad one are taken, then the stream ends with its error.
+        ApiStatus decoded = DecodeFrames(message_, &frames_);
+        ApiStatus taken = hub_.IngestFrames(live_, *channel_, frames_);
+        return taken.ok() ? decoded : taken;
+      }
+      case v1::IngestMessage::kSensors: {
+        auto report = DecodeSensorReport(message_.sensors());
+        if (!report.ok()) return report.status();
+        hub_.ReportSensors(*live_, std::move(*report));
         return ApiStatus::Ok();
+      }
       case v1::IngestMessage::kHello:
         return ApiStatus::InvalidArgument("hello may come only once, first");
       case v1::IngestMessage::BODY_NOT_SET:
@@ -336,7 +295,12 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
   }
 
   // The writer: called when woken (the channel was idle) or when a write completed.
-  void Pump() { WriteNext(*this, *channel_, &reply_); }
+  void Pump() {
+    WriteNext(*this, *channel_, &taken_, [this](const AgentMessage& m) {
+      Encode(m, &reply_);
+      return &reply_;
+    });
+  }
 
   Store& store_;
   SessionHub& hub_;
@@ -344,7 +308,9 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
   std::uint64_t ticket_ = 0;
   std::optional<Caller> caller_;
   v1::IngestMessage message_;
-  v1::IngestReply reply_;
+  std::vector<IncomingFrame> frames_;  // of message_, checked
+  AgentMessage taken_;
+  v1::IngestReply reply_;  // the one being written
   std::shared_ptr<SessionHub::Live> live_;
   std::shared_ptr<AgentChannel> channel_;
 };
@@ -353,8 +319,9 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
 // queue wakes this writer.
 class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchEvent>, public StreamWriter {
  public:
-  WatchReactor(SessionHub& hub, StreamGuard& guard, std::int64_t session_id, StreamGrant grant)
-      : hub_(hub), guard_(guard), queue_(hub.NewWatchQueue()) {
+  WatchReactor(SessionHub& hub, StreamGuard& guard, std::int64_t session_id, StreamGrant grant,
+               WatchPreferences preferences)
+      : hub_(hub), guard_(guard), queue_(hub.NewWatchQueue(preferences)) {
     auto live = hub_.AddWatcher(session_id, queue_);
     if (!live.ok()) {
       Finish(ToGrpcStatus(live.status()));
@@ -388,14 +355,20 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchEvent>, publ
   }
 
  private:
-  void Pump() { WriteNext(*this, *queue_, &event_); }
+  void Pump() {
+    WriteNext(*this, *queue_, &taken_, [this](const WatchOut& out) {
+      Encode(out, queue_->preferences(), &event_);
+      return &event_;
+    });
+  }
 
   SessionHub& hub_;
   StreamGuard& guard_;
   std::uint64_t ticket_ = 0;
   std::shared_ptr<WatchQueue> queue_;
   std::shared_ptr<SessionHub::Live> live_;
-  WatchEventPtr event_;  // the one being written
+  WatchOut taken_;
+  v1::WatchEvent event_;  // the one being written
 };
 
 // Playback sessions have no agent: the server plays the take to each watcher at its own pace,
@@ -411,9 +384,11 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
   // once more.
   PlaybackReactor(grpc::CallbackServerContext* context, Store& store,
                   SessionsService::PlaybackRegistry& registry, StreamGuard& guard,
-                  StreamGrant grant, SessionRecord session)
+                  StreamGrant grant, SessionRecord session, WatchPreferences preferences)
       : context_(context), store_(store), registry_(registry), guard_(guard),
-        session_(std::move(session)) {
+        session_(std::move(session)),
+        // A recorder gets every frame, each in an event of its own (a playback is not live).
+        max_rate_hz_(preferences.every_frame ? 0.0 : preferences.max_rate_hz) {
     if (ApiStatus added = registry_.Add(context_, session_.id); !added.ok()) {
       registered_ = false;
       Finish(ToGrpcStatus(added));
@@ -444,6 +419,7 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
       MutexLock lock(mu_);
       if (played.ok() && !cancelled_ && Revoked().ok()) {
         played_ = std::move(*played);
+        cursor_.emplace(*played_->take, max_rate_hz_);
         ToProto(session_, event_.mutable_session());
         StartWrite(&event_);
         return;
@@ -484,26 +460,35 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
   // Starts the next write or the alarm before it; false when the take is over and the closing
   // session went out already (the caller finishes).
   bool Advance() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
-    const auto& frames = played_->take->frames;
-    if (pending_milestone_ != 0) {
-      event_.Clear();
-      const double t = frames[next_ - 1].time_s - t0();
-      event_.set_session_time_s(t);
-      event_.mutable_milestone()->set_kind(expert() ? v1::MilestoneEvent::KIND_REACHED
-                                                    : v1::MilestoneEvent::KIND_COMPLETED);
-      event_.mutable_milestone()->set_number(pending_milestone_);
-      event_.mutable_milestone()->set_session_time_s(t);
-      pending_milestone_ = 0;
-      StartWrite(&event_);
-      return true;
-    }
-    if (next_ < frames.size()) {
-      // Pacing: frame i is due at its own time on the take's clock.
-      const auto due = start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                    std::chrono::duration<double>(frames[next_].time_s - t0()));
-      waiting_ = true;
-      alarm_.Set(ToSystemDeadline(due), [this](bool fired) { OnAlarm(fired); });
-      return true;
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const PlaybackCursor::Step step = cursor_->Next(elapsed);
+    switch (step.kind) {
+      case PlaybackCursor::Step::Kind::kMilestone:
+        event_.Clear();
+        event_.set_session_time_s(step.time_s);
+        event_.mutable_milestone()->set_kind(expert() ? v1::MilestoneEvent::KIND_REACHED
+                                                      : v1::MilestoneEvent::KIND_COMPLETED);
+        event_.mutable_milestone()->set_number(step.milestone);
+        event_.mutable_milestone()->set_session_time_s(step.time_s);
+        StartWrite(&event_);
+        return true;
+      case PlaybackCursor::Step::Kind::kFrame:
+        event_.Clear();
+        event_.set_session_time_s(step.time_s);
+        ToProto(played_->SequenceOf(step.frame), played_->take->frames[step.frame],
+                expert() ? event_.mutable_expert() : event_.mutable_player());
+        StartWrite(&event_);
+        return true;
+      case PlaybackCursor::Step::Kind::kWait: {
+        const auto due = start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                      std::chrono::duration<double>(step.time_s));
+        waiting_ = true;
+        alarm_.Set(ToSystemDeadline(due), [this](bool fired) { OnAlarm(fired); });
+        return true;
+      }
+      case PlaybackCursor::Step::Kind::kDone:
+        break;
     }
     if (session_.state == SessionState::kActive) {
       (void)store_.SetSessionState(session_.id, SessionState::kEnded);
@@ -522,14 +507,7 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
       MutexLock lock(mu_);
       waiting_ = false;
       if (fired && !cancelled_ && Revoked().ok()) {
-        const Frame& f = played_->take->frames[next_];
-        event_.Clear();
-        event_.set_session_time_s(f.time_s - t0());
-        ToProto(played_->SequenceOf(next_), f, expert() ? event_.mutable_expert() : event_.mutable_player());
-        pending_milestone_ = f.milestone;
-        ++next_;
-        StartWrite(&event_);
-        return;
+        if (Advance()) return;
       }
     }
     Finish(ToGrpcStatus(Revoked()));
@@ -541,9 +519,6 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
     return revoked_->why;
   }
 
-  double t0() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
-    return played_->take->frames.empty() ? 0.0 : played_->take->frames.front().time_s;
-  }
   bool expert() const { return session_.mode == SessionMode::kExpertPlayback; }
   static std::chrono::system_clock::time_point ToSystemDeadline(
       std::chrono::steady_clock::time_point due) {
@@ -564,16 +539,15 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
   std::uint64_t ticket_ = 0;
   const std::shared_ptr<Revocation> revoked_ = std::make_shared<Revocation>();
   const SessionRecord session_;
+  const double max_rate_hz_;
   std::shared_ptr<const PlayedTake> played_ ABSL_GUARDED_BY(mu_);  // from Begin on
+  std::optional<PlaybackCursor> cursor_ ABSL_GUARDED_BY(mu_);      // over played_
   bool started_ = false;
   bool registered_ = true;
   Mutex mu_;
   grpc::Alarm alarm_;
   v1::WatchEvent event_ ABSL_GUARDED_BY(mu_);
   const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-  std::size_t next_ ABSL_GUARDED_BY(mu_) = 0;  // the next frame to send
-  // The frame just sent completes this milestone.
-  std::uint32_t pending_milestone_ ABSL_GUARDED_BY(mu_) = 0;
   bool waiting_ ABSL_GUARDED_BY(mu_) = false;  // the alarm is set
   bool cancelled_ ABSL_GUARDED_BY(mu_) = false;
   bool last_ ABSL_GUARDED_BY(mu_) = false;  // the closing session is being written
@@ -593,10 +567,13 @@ grpc::ServerWriteReactor<v1::WatchEvent>* SessionsService::Watch(
   if (!caller.ok()) return new Failed(caller.status());
   auto session = SessionFor(store_, *caller, request->session_id());
   if (!session.ok()) return new Failed(session.status());
+  auto preferences = DecodeWatchPreferences(*request);
+  if (!preferences.ok()) return new Failed(preferences.status());
   if (session->mode == SessionMode::kExpertPlayback ||
       session->mode == SessionMode::kPlayerPlayback) {
     auto* reactor = new PlaybackReactor(context, store_, playbacks_, guard_,
-                                        GrantOf(*caller, session->patient_id), *session);
+                                        GrantOf(*caller, session->patient_id), *session,
+                                        *preferences);
     if (reactor->started()) {
       takes_.Load(*session, [reactor](ApiResult<std::shared_ptr<const PlayedTake>> played) {
         reactor->Begin(std::move(played));
@@ -604,7 +581,8 @@ grpc::ServerWriteReactor<v1::WatchEvent>* SessionsService::Watch(
     }
     return reactor;
   }
-  return new WatchReactor(hub_, guard_, session->id, GrantOf(*caller, session->patient_id));
+  return new WatchReactor(hub_, guard_, session->id, GrantOf(*caller, session->patient_id),
+                          *preferences);
 }
 
 void SessionsService::Stop() {

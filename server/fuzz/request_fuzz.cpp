@@ -28,6 +28,7 @@
 #include "services.h"
 #include "session_hub.h"
 #include "store.h"
+#include "stream_codec.h"
 
 namespace emotion::server {
 namespace {
@@ -127,9 +128,12 @@ grpc::Status Call(Service& service,
 void IngestFrame(Services& s, std::string_view bytes) {
   v1::IngestMessage message;
   if (!message.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) return;
-  if (!message.has_frame()) return;
-  auto frame = FrameFromProto(message.frame());
-  if (!frame.ok()) return;
+  if (message.has_sensors()) {
+    (void)DecodeSensorReport(message.sensors());
+    return;
+  }
+  std::vector<IncomingFrame> frames;
+  (void)DecodeFrames(message, &frames);  // the frames before a bad one are taken
   static std::unique_ptr<LiveSession> live;
   static std::uint64_t fed = 0;
   if (!live || ++fed % 5000 == 0) {
@@ -140,7 +144,7 @@ void IngestFrame(Services& s, std::string_view bytes) {
     if (!created.ok()) Services::Die("live session: " + created.status().message());
     live = std::move(*created);
   }
-  (void)live->Accept(message.frame().sequence(), *frame);
+  for (IncomingFrame& f : frames) (void)live->Accept(f.sequence, std::move(f.frame));
 }
 
 }  // namespace

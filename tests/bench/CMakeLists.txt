@@ -12,7 +12,12 @@ endif()
 
 # The session server under N concurrent sessions (a program, not a test: docs/benchmarks.md).
 if(TARGET emotion_server_lib)
+  # The bare gRPC relay it compares the server with (--relay).
+  add_executable(bare_relay bare_relay.cpp)
+  target_link_libraries(bare_relay PRIVATE emotion_proto emotion_warnings)
   add_executable(load_generator load_generator.cpp)
   target_link_libraries(load_generator PRIVATE emotion_server_lib emotion_test_support
                         emotion_test_server emotion_warnings)
+  target_compile_definitions(load_generator PRIVATE BARE_RELAY_PATH="$<TARGET_FILE:bare_relay>")
+  add_dependencies(load_generator bare_relay)
 endif()

@@ -6,16 +6,25 @@
 // little as it can: what it measures is the server.
 //
 // Reports frames lost (sent but never seen by the watcher), frames never acked as durable, and the
-// frame-to-watcher latency: from the agent's write to the watcher's read of that player frame.
+// frame-to-watcher latency: from the frame's time at the agent (when it was due, so a batch's
+// wait is included) to the watcher's read of that player frame.
 //
 //   load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M]
-//                  [--synchronous full|normal] [--process]
+//                  [--synchronous full|normal] [--batch-ms B] [--watch-hz W] [--process | --relay]
+// (--batch-ms: the agents send what is due every B ms in one message, as emotion-agent
+//  --batch-ms does; 0, the default, one frame a message as it is due)
+// (--watch-hz: the watchers ask for at most W events a second and the newest frame, as a display
+//  does; 0, the default, every frame. Then "lost" counts sessions whose watcher never saw the
+//  last frame, and the latency is that of the frames the watchers were sent)
 // (--process: the server is the emotion-server program in a child process, not in this one)
+// (--relay: instead of the server, the bare gRPC relay of bare_relay.cpp in a child process: the
+//  same streams with no storage and no coach, to show what gRPC itself costs)
 // (--commit-ms: the server's group-commit interval, emotion-server --commit-interval-ms)
 // (--synchronous: fsync every commit, the server's default, or not, --synchronous-normal)
 #include <grpcpp/grpcpp.h>
 
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -70,6 +79,7 @@ bool Check(const grpc::Status& s, const char* what) {
 // One session: what its agent sent when, and what its watcher saw.
 struct SessionLoad {
   std::int64_t id = 0;
+  double watch_hz = 0;
   std::string token;
   std::unique_ptr<std::atomic<std::int64_t>[]> sent_ns;  // by sequence; 0: not sent
   std::size_t frames = 0;
@@ -107,6 +117,7 @@ class Watcher final : public grpc::ClientReadReactor<v1::WatchEvent> {
   Watcher(v1::Sessions::Stub& stub, SessionLoad& s) : s_(s) {
     ctx_.AddMetadata("authorization", "Bearer " + s.token);
     request_.set_session_id(s.id);
+    request_.set_max_event_rate_hz(static_cast<float>(s.watch_hz));
     stub.async()->Watch(&ctx_, &request_, this);
     StartRead(&event_);
     StartCall();
@@ -121,7 +132,12 @@ class Watcher final : public grpc::ClientReadReactor<v1::WatchEvent> {
         const std::int64_t sent = s_.sent_ns[seq].load(std::memory_order_acquire);
         if (sent != 0) s_.latency_ms.push_back(static_cast<double>(now - sent) / 1e6);
       }
-      s_.frames_seen.fetch_add(1, std::memory_order_relaxed);
+      if (s_.watch_hz > 0) {
+        // A display sees the newest frames: count up to the newest seen.
+        s_.frames_seen = std::max<std::uint64_t>(s_.frames_seen, seq);
+      } else {
+        s_.frames_seen.fetch_add(1, std::memory_order_relaxed);
+      }
     }
     s_.dropped_reported = event_.frames_dropped();
     StartRead(&event_);
@@ -170,15 +186,23 @@ class Agent final : public grpc::ClientBidiReactor<v1::IngestMessage, v1::Ingest
     lock.unlock();
     StartWrite(&current_);
   }
-  void SendFrame(std::uint64_t seq, double rate_hz) {
-    v1::IngestMessage m;
-    v1::PoseFrame* f = m.mutable_frame();
+  // Frame `seq` is due now: it goes at once, or with the next batch (Flush).
+  void SendFrame(std::uint64_t seq, double rate_hz, bool batching) {
+    v1::PoseFrame* f = batching ? batch_.mutable_frames()->add_frames() : batch_.mutable_frame();
     f->set_sequence(seq);
     f->set_sensor_time_s(static_cast<double>(seq) / rate_hz);
     for (int i = 0; i < 10; ++i) f->add_segments()->set_w(1.0f);
     s_.sent_ns[seq].store(NowNs(), std::memory_order_release);
-    Send(std::move(m));
-    s_.frames_sent = seq;
+    pending_ = seq;
+    if (!batching) Flush();
+  }
+  // Sends the frames due since the last message, if any.
+  void Flush() {
+    if (pending_ == 0) return;
+    Send(std::move(batch_));
+    batch_.Clear();
+    s_.frames_sent = pending_;
+    pending_ = 0;
   }
   // Ends the stream once what is queued has gone.
   void Close() {
@@ -223,6 +247,8 @@ class Agent final : public grpc::ClientBidiReactor<v1::IngestMessage, v1::Ingest
   SessionLoad& s_;
   grpc::ClientContext ctx_;
   v1::IngestReply reply_;
+  v1::IngestMessage batch_;    // the pacing thread's only
+  std::uint64_t pending_ = 0;  // the newest frame in batch_, 0: none
   std::mutex mu_;
   v1::IngestMessage current_;
   std::deque<v1::IngestMessage> queued_;
@@ -264,6 +290,26 @@ CpuTimes Sample(pid_t server) {
   return t;
 }
 
+// Starts bare_relay and waits (up to 10 s) for the port it listens on; 0 on failure.
+pid_t StartRelay(const std::string& dir, int* port) {
+  const std::string port_file = dir + "/relay.port";
+  const pid_t pid = fork();
+  if (pid < 0) return 0;
+  if (pid == 0) {
+    execl(BARE_RELAY_PATH, "bare_relay", "--port-file", port_file.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while (Clock::now() < deadline) {
+    std::ifstream in(port_file);
+    if (in >> *port && *port > 0) return pid;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  return 0;
+}
+
 double Percentile(std::vector<double>& v, double p) {
   if (v.empty()) return 0;
   const auto k = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1));
@@ -281,9 +327,16 @@ int main(int argc, char** argv) {
   double commit_ms = -1;  // the server's default
   bool synchronous_full = true;
   bool own_process = false;
+  bool relay = false;
+  double batch_ms = 0;
+  double watch_hz = 0;
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--process") {
       own_process = true;
+      continue;
+    }
+    if (std::string(argv[i]) == "--relay") {
+      relay = true;
       continue;
     }
     if (i + 1 == argc) {
@@ -295,16 +348,18 @@ int main(int argc, char** argv) {
     else if (a == "--seconds") seconds = std::atof(argv[i]);
     else if (a == "--rate-hz") rate_hz = std::atof(argv[i]);
     else if (a == "--commit-ms") commit_ms = std::atof(argv[i]);
+    else if (a == "--batch-ms") batch_ms = std::atof(argv[i]);
+    else if (a == "--watch-hz") watch_hz = std::atof(argv[i]);
     else if (a == "--synchronous" && (std::string(argv[i]) == "full" || std::string(argv[i]) == "normal")) {
       synchronous_full = std::string(argv[i]) == "full";
     } else {
       std::fprintf(stderr, "usage: load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M] "
-                           "[--synchronous full|normal] [--process]\n");
+                           "[--synchronous full|normal] [--batch-ms B] [--watch-hz W] [--process | --relay]\n");
       return 2;
     }
   }
   if (sessions < 1 || sessions > 5000 || seconds <= 0 || seconds > 3600 || rate_hz <= 0 ||
-      rate_hz > 1000) {
+      rate_hz > 1000 || (relay && own_process) || batch_ms < 0 || batch_ms > 1000 || watch_hz < 0 || watch_hz > 1000) {
     std::fprintf(stderr, "load_generator: bad arguments\n");
     return 2;
   }
@@ -317,13 +372,21 @@ int main(int argc, char** argv) {
   if (commit_ms >= 0) {
     options.commit_interval = std::chrono::microseconds(static_cast<long>(commit_ms * 1000));
   }
-  if (!server::CreateAdmin(options.db_path, "admin", kPassword, options.password_limits).ok()) {
+  if (!relay && !server::CreateAdmin(options.db_path, "admin", kPassword, options.password_limits).ok()) {
     return 1;
   }
   // In this process, or emotion-server as a child process (--process), as a clinic runs it.
   std::unique_ptr<server::Server> in_process;
   std::unique_ptr<emotion::testing::ServerProcess> child;
-  if (own_process) {
+  pid_t relay_pid = 0;
+  int relay_port = 0;
+  if (relay) {
+    relay_pid = StartRelay(dir.path().string(), &relay_port);
+    if (relay_pid == 0) {
+      std::fprintf(stderr, "load_generator: bare_relay did not start\n");
+      return 1;
+    }
+  } else if (own_process) {
     std::vector<std::string> extra;
     if (commit_ms >= 0) {
       extra = {"--commit-interval-ms", std::to_string(static_cast<int>(commit_ms))};
@@ -339,7 +402,9 @@ int main(int argc, char** argv) {
     }
     in_process = std::move(*started);
   }
-  const int port = own_process ? child->port() : in_process->port();
+  const int port = relay ? relay_port : own_process ? child->port() : in_process->port();
+  // The process whose processor time is the server's (0: this one).
+  const pid_t server_pid = relay ? relay_pid : child ? child->pid() : 0;
   auto accounts = v1::Accounts::NewStub(Connect(port));
   auto session_stub = v1::Sessions::NewStub(Connect(port));
   auto login = [&](const std::string& name, std::string* token) {
@@ -377,6 +442,7 @@ int main(int argc, char** argv) {
     ctx2.AddMetadata("authorization", "Bearer " + s->token);
     if (!Check(session_stub->StartSession(&ctx2, start, &session), "start")) return 1;
     s->id = session.id();
+    s->watch_hz = watch_hz;
     s->frames = frames;
     s->sent_ns = std::make_unique<std::atomic<std::int64_t>[]>(frames + 1);
     s->latency_ms.reserve(frames);
@@ -409,12 +475,20 @@ int main(int argc, char** argv) {
 
   // One pacing thread: session i's frame k is due at begin + offset_i + (k-1) * period, the
   // sessions spread over one period as real agents would be. It wakes every millisecond and
-  // sends what is due.
+  // sends what is due; batching, each agent sends its batch every batch interval (the agents
+  // spread over one interval).
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / rate_hz));
+  const auto batch_period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(batch_ms / 1000.0));
+  const bool batching = batch_ms > 0;
   const auto begin = Clock::now();
-  const CpuTimes steady_begin = Sample(child ? child->pid() : 0);
+  const CpuTimes steady_begin = Sample(server_pid);
   std::vector<std::uint64_t> next(loads.size(), 1);
+  std::vector<Clock::time_point> next_batch(loads.size());
+  for (std::size_t i = 0; i < loads.size(); ++i) {
+    next_batch[i] = begin + batch_period * static_cast<long>(i) / static_cast<long>(loads.size());
+  }
   std::size_t remaining = loads.size();
   while (remaining > 0) {
     const auto now = Clock::now();
@@ -423,14 +497,18 @@ int main(int argc, char** argv) {
       const auto offset = period * static_cast<long>(i) / static_cast<long>(loads.size());
       while (next[i] <= frames &&
              begin + offset + period * static_cast<long>(next[i] - 1) <= now) {
-        agents[i]->SendFrame(next[i]++, rate_hz);
+        agents[i]->SendFrame(next[i]++, rate_hz, batching);
+      }
+      if (batching && (now >= next_batch[i] || next[i] > frames)) {
+        agents[i]->Flush();
+        while (next_batch[i] <= now) next_batch[i] += batch_period;
       }
       if (next[i] <= frames) ++remaining;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   const double elapsed = std::chrono::duration<double>(Clock::now() - begin).count();
-  const CpuTimes steady_end = Sample(child ? child->pid() : 0);
+  const CpuTimes steady_end = Sample(server_pid);
 
   // Wait (bounded) for the last acks and the last frames to reach the watchers, then close.
   const auto deadline = Clock::now() + std::chrono::seconds(10);
@@ -448,6 +526,10 @@ int main(int argc, char** argv) {
   if (child) {
     child->Kill(SIGTERM);
     (void)child->Wait();
+  }
+  if (relay_pid > 0) {
+    kill(relay_pid, SIGTERM);
+    waitpid(relay_pid, nullptr, 0);
   }
 
   auto cpu_s = [](int who) {
@@ -468,16 +550,18 @@ int main(int argc, char** argv) {
   const double p50 = Percentile(all, 0.50);
   const double p99 = Percentile(all, 0.99);
   const double max = all.empty() ? 0 : *std::max_element(all.begin(), all.end());
-  std::printf("sessions %d  rate %.0f Hz  %.1f s  frames sent %llu  lost %llu (dropped by server "
-              "%llu)  unacked %llu  latency p50 %.2f ms  p99 %.2f ms  max %.2f ms  %s\n",
-              sessions, rate_hz, elapsed, static_cast<unsigned long long>(sent),
+  const double p99_target = batching || watch_hz > 0 ? 60.0 : 20.0;
+  std::printf("sessions %d  rate %.0f Hz  batch %.0f ms  watch %.0f Hz  %.1f s  frames sent %llu  "
+              "lost %llu (dropped by server %llu)  unacked %llu  latency p50 %.2f ms  p99 %.2f ms  "
+              "max %.2f ms  %s\n",
+              sessions, rate_hz, batch_ms, watch_hz, elapsed, static_cast<unsigned long long>(sent),
               static_cast<unsigned long long>(sent - std::min(sent, seen)),
               static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(unacked),
-              p50, p99, max, (sent == seen && unacked == 0 && p99 < 20.0) ? "PASS" : "MISS");
+              p50, p99, max, (sent == seen && unacked == 0 && p99 < p99_target) ? "PASS" : "MISS");
   // With --process the server's processor time is its own (setup included: the accounts'
   // log-ins); in this process it is mixed with the generator's.
   const double mine = cpu_s(RUSAGE_SELF);
-  if (child) {
+  if (server_pid > 0) {
     const double server = cpu_s(RUSAGE_CHILDREN);
     std::printf("processor time: server %.1f s (%.0f us per frame), generator %.1f s\n", server,
                 sent ? server / static_cast<double>(sent) * 1e6 : 0.0, mine);
@@ -490,8 +574,9 @@ int main(int argc, char** argv) {
     const double n = static_cast<double>(sent);
     const double server = steady_end.server_s - steady_begin.server_s;
     const double generator = steady_end.self_s - steady_begin.self_s;
-    if (child) {
-      std::printf("while streaming: server %.0f us per frame (%.2f cores), generator %.0f us per "
+    if (server_pid > 0) {
+      std::printf("while streaming: %s", relay ? "relay " : "");
+      std::printf("server %.0f us per frame (%.2f cores), generator %.0f us per "
                   "frame (%.2f cores)\n",
                   server / n * 1e6, server / elapsed, generator / n * 1e6, generator / elapsed);
     } else {

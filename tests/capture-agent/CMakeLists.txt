@@ -13,7 +13,7 @@ add_executable(agent_tests
 )
 target_link_libraries(agent_tests PRIVATE emotion_agent_lib emotion_catch_main emotion_test_support
                       emotion_warnings util)
-catch_discover_tests(agent_tests TEST_PREFIX "agent: ")
+catch_discover_tests(agent_tests TEST_PREFIX "agent: " EXTRA_ARGS -w NoTests)
 
 # Against the real server: only when the server is built.
 if(TARGET emotion-server)
@@ -28,5 +28,5 @@ if(TARGET emotion-server)
                         emotion_test_support emotion_test_server emotion_warnings)
   target_compile_definitions(agent_server_tests PRIVATE EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(agent_server_tests emotion-server)
-  catch_discover_tests(agent_server_tests TEST_PREFIX "agent: ")
+  catch_discover_tests(agent_server_tests TEST_PREFIX "agent: " EXTRA_ARGS -w NoTests)
 endif()

@@ -94,7 +94,7 @@ TEST_CASE("TakeClock: a restarted clock continues the take by the pause the wall
   }
 }
 
-TEST_CASE("TakeClock: a fast source (speed 8) is not a jump; its restart gap is in source seconds", "[time]") {
+TEST_CASE("TakeClock: a fast source (speed 8) is not a jump, and its restart gap is in source seconds", "[time]") {
   TakeClock clock(0.01, 8.0);
   clock.Start(At(0));
   double t = 0;

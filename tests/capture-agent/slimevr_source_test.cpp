@@ -116,7 +116,7 @@ TEST_CASE("SlimeVR: out-of-order and duplicate packet numbers are dropped", "[sl
   CHECK(sink.dropped_for(t.key(0)) == 2);
 }
 
-TEST_CASE("SlimeVR through the agent: samples have no source clock; frames are timed by their receive time",
+TEST_CASE("SlimeVR through the agent: samples have no source clock, so frames are timed by their receive time",
           "[slimevr][agent][time]") {
   using Clock = std::chrono::steady_clock;
   auto seconds = [](Clock::duration d) { return std::chrono::duration<double>(d).count(); };

@@ -288,3 +288,42 @@ TEST_CASE("Upload: over TLS the agent streams when it trusts the server's CA, an
 
 }  // namespace
 }  // namespace emotion::agent
+
+namespace emotion::agent {
+namespace {
+
+TEST_CASE("Upload: frames go in one message every batch interval, or one a message with batching off",
+          "[upload][server]") {
+  FreshServer fresh;
+  const Player player = MakePlayerWithSession(fresh.server->address());
+  auto spool = OpenTestSpool(fresh.dir.file("batches.take"));
+  for (const int batch_ms : {40, 0}) {
+    INFO("batch interval " << batch_ms << " ms");
+    UploaderOptions options = FastUploadOptions(fresh.server->address(), player.token);
+    options.batch_interval = std::chrono::milliseconds(batch_ms);
+    Uploader up(options, *spool, {});
+    up.Start();
+    // 100 Hz for a second and a half, as a recorder appends them.
+    const double t0 = batch_ms == 40 ? 0.0 : 10.0;
+    for (int k = 0; k < 150; ++k) {
+      REQUIRE(spool->Append(FrameAt(t0 + 0.01 * k, k % 90)).ok());
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    REQUIRE(Eventually([&] { return spool->unacknowledged() == 0; }));
+    if (batch_ms > 0) {
+      // About one message per 40 ms (four frames), not one a frame.
+      CHECK(up.frame_messages() < 150 / 2);
+      CHECK(up.frame_messages() >= 150 / 8);
+    } else {
+      CHECK(up.frame_messages() == 150);
+    }
+    up.Stop();
+  }
+  // Stored once each, in order, whichever way they came.
+  const std::vector<v1::TakeFrame> stored = StoredTake(fresh.server->address(), player);
+  REQUIRE(stored.size() == 300);
+  for (std::size_t i = 0; i < stored.size(); ++i) CHECK(stored[i].frame().sequence() == i + 1);
+}
+
+}  // namespace
+}  // namespace emotion::agent

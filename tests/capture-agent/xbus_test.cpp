@@ -204,7 +204,7 @@ TEST_CASE("Device id lists are bounded to ten", "[xbus]") {
   CHECK_FALSE(xbus::IsXbusMaster(0x00500ABC));
 }
 
-TEST_CASE("DeviceID: 4 bytes, or 8 as the MTi-600 series sends; nothing else", "[xbus]") {
+TEST_CASE("DeviceID: 4 bytes, or 8 as the MTi-600 series sends, nothing else", "[xbus]") {
   auto four = xbus::ParseDeviceId(Bytes{0x00, 0x10, 0x0A, 0xBC});
   REQUIRE(four.ok());
   CHECK(four->Hex() == "00100ABC");

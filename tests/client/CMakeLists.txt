@@ -17,7 +17,7 @@ add_executable(client_tests
 target_link_libraries(client_tests PRIVATE emotion_render_scene emotion_render_model
                       emotion_render_image emotion_render_speech emotion_catch_main
                       emotion_test_support emotion_warnings)
-catch_discover_tests(client_tests TEST_PREFIX "client: ")
+catch_discover_tests(client_tests TEST_PREFIX "client: " EXTRA_ARGS -w NoTests)
 
 add_executable(client_headless_tests
   headless_test.cpp
@@ -27,7 +27,7 @@ target_link_libraries(client_headless_tests PRIVATE emotion_render_model emotion
 target_compile_definitions(client_headless_tests PRIVATE
                            EMOTION_CLIENT_PATH="$<TARGET_FILE:emotion-client>")
 add_dependencies(client_headless_tests emotion-client)
-catch_discover_tests(client_headless_tests TEST_PREFIX "client: " ${gl_properties})
+catch_discover_tests(client_headless_tests TEST_PREFIX "client: " EXTRA_ARGS -w NoTests ${gl_properties})
 
 # Against the real session server, in-process on port 0; its test fixture is shared.
 add_executable(client_remote_tests
@@ -41,4 +41,4 @@ target_link_libraries(client_remote_tests PRIVATE emotion_render_remote emotion_
 target_compile_definitions(client_remote_tests PRIVATE
                            EMOTION_CLIENT_PATH="$<TARGET_FILE:emotion-client>")
 add_dependencies(client_remote_tests emotion-client)
-catch_discover_tests(client_remote_tests TEST_PREFIX "client: " ${gl_properties})
+catch_discover_tests(client_remote_tests TEST_PREFIX "client: " EXTRA_ARGS -w NoTests ${gl_properties})

@@ -21,4 +21,4 @@ add_executable(common_tests
 )
 target_link_libraries(common_tests PRIVATE emotion_common emotion_catch_main emotion_test_support
                       emotion_warnings)
-catch_discover_tests(common_tests TEST_PREFIX "common: ")
+catch_discover_tests(common_tests TEST_PREFIX "common: " EXTRA_ARGS -w NoTests)

@@ -370,7 +370,7 @@ TEST_CASE("WriteTakeFile refuses invalid frames and keeps the old file", "[take_
 
 }  // namespace
 
-TEST_CASE("Skipped milestones travel in a version 2 header; without any the file is version 1", "[take_file]") {
+TEST_CASE("Skipped milestones travel in a version 2 header, without any the file is version 1", "[take_file]") {
   std::mt19937_64 rng(5);
   Take take = RandomTake(rng, 40);
   const std::string plain = EncodeTake(take);

@@ -7,4 +7,4 @@ target_compile_definitions(e2e_tests PRIVATE
   EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}" EMOTION_BUILD_DIR="${PROJECT_BINARY_DIR}"
   EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>")
 add_dependencies(e2e_tests emotionctl emotion-server emotion-agent emotion-client)
-catch_discover_tests(e2e_tests TEST_PREFIX "e2e: " PROPERTIES TIMEOUT 600)
+catch_discover_tests(e2e_tests TEST_PREFIX "e2e: " EXTRA_ARGS -w NoTests PROPERTIES TIMEOUT 600)

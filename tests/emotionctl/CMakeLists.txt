@@ -8,4 +8,4 @@ target_link_libraries(emotionctl_tests PRIVATE emotionctl_lib emotion_catch_main
                       emotion_warnings)
 target_compile_definitions(emotionctl_tests PRIVATE EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>")
 add_dependencies(emotionctl_tests emotionctl)
-catch_discover_tests(emotionctl_tests TEST_PREFIX "emotionctl: ")
+catch_discover_tests(emotionctl_tests TEST_PREFIX "emotionctl: " EXTRA_ARGS -w NoTests)

@@ -21,7 +21,13 @@ add_executable(server_tests
   revocation_test.cpp
   limits_test.cpp
   transport_test.cpp
+  playback_cursor_test.cpp
+  live_session_test.cpp
+  session_hub_test.cpp
+  batching_test.cpp
 )
+# The coach's test helpers (the built-in routine, a simulated live player).
+target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
 target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_catch_main
                       emotion_test_support emotion_test_server emotion_warnings)
 target_compile_definitions(server_tests PRIVATE
@@ -29,4 +35,4 @@ target_compile_definitions(server_tests PRIVATE
   EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>"
   EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(server_tests emotion-server emotionctl)
-catch_discover_tests(server_tests TEST_PREFIX "server: ")
+catch_discover_tests(server_tests TEST_PREFIX "server: " EXTRA_ARGS -w NoTests)

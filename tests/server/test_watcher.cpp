@@ -2,14 +2,25 @@
 
 namespace emotion::testing {
 
+namespace {
+v1::WatchRequest RequestFor(std::int64_t session_id) {
+  v1::WatchRequest req;
+  req.set_session_id(session_id);
+  return req;
+}
+}  // namespace
+
 TestWatcher::TestWatcher(v1::Sessions::Stub& stub, const std::string& token,
                          std::int64_t session_id,
+                         std::function<void(const v1::WatchEvent&)> per_event)
+    : TestWatcher(stub, token, RequestFor(session_id), std::move(per_event)) {}
+
+TestWatcher::TestWatcher(v1::Sessions::Stub& stub, const std::string& token,
+                         const v1::WatchRequest& req,
                          std::function<void(const v1::WatchEvent&)> per_event)
     : per_event_(std::move(per_event)) {
   ctx_.AddMetadata("authorization", "Bearer " + token);
   ctx_.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(120));
-  v1::WatchRequest req;
-  req.set_session_id(session_id);
   reader_ = stub.Watch(&ctx_, req);
   thread_ = std::thread([this] {
     v1::WatchEvent event;

@@ -19,6 +19,9 @@ class TestWatcher {
   // `per_event` runs on the reader thread after each event (a slow watcher sleeps there).
   TestWatcher(v1::Sessions::Stub& stub, const std::string& token, std::int64_t session_id,
               std::function<void(const v1::WatchEvent&)> per_event = {});
+  // With the request as given (a rate, every_frame).
+  TestWatcher(v1::Sessions::Stub& stub, const std::string& token, const v1::WatchRequest& request,
+              std::function<void(const v1::WatchEvent&)> per_event = {});
   ~TestWatcher();
 
   // Waits until `n` events arrived (false at the deadline or when the stream ended first).

@@ -203,11 +203,13 @@ class HistorySession final : public WatchSession {
 
 class LiveSession final : public WatchSession {
  public:
-  LiveSession(std::shared_ptr<grpc::Channel> channel, Credentials credentials, std::int64_t session)
+  LiveSession(std::shared_ptr<grpc::Channel> channel, Credentials credentials, std::int64_t session,
+              double max_event_rate_hz)
       : sessions_(v1::Sessions::NewStub(channel)),
         history_(v1::History::NewStub(channel)),
         credentials_(std::move(credentials)),
         session_id_(session),
+        max_event_rate_hz_(max_event_rate_hz),
         worker_([this] { Run(); }) {}
 
   ~LiveSession() override {
@@ -292,6 +294,7 @@ class LiveSession final : public WatchSession {
       }
       v1::WatchRequest req;
       req.set_session_id(session_id_);
+      req.set_max_event_rate_hz(static_cast<float>(max_event_rate_hz_));
       std::unique_ptr<grpc::ClientReader<v1::WatchEvent>> reader = sessions_->Watch(&ctx, req);
       v1::WatchEvent event;
       while (reader->Read(&event)) Handle(event);
@@ -454,6 +457,7 @@ class LiveSession final : public WatchSession {
   std::unique_ptr<v1::History::Stub> history_;
   const Credentials credentials_;
   const std::int64_t session_id_;
+  const double max_event_rate_hz_;
 
   mutable Mutex mutex_;
   CondVar changed_;
@@ -504,7 +508,7 @@ Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
   std::shared_ptr<grpc::Channel> channel = MakeChannel(o, credentials->server, channel_status);
   if (!channel) return channel_status;
   if (!o.history) {
-    auto live = std::make_unique<LiveSession>(channel, *credentials, o.session);
+    auto live = std::make_unique<LiveSession>(channel, *credentials, o.session, o.max_event_rate_hz);
     live->AwaitFirstEvent();
     return std::unique_ptr<WatchSession>(std::move(live));
   }

@@ -19,6 +19,9 @@ struct RemoteOptions {
   std::string token_file;  // empty: $XDG_CONFIG_HOME/emotion/token, else ~/.config/emotion/token
   std::string ca_file;     // PEM roots for TLS; empty: plaintext
   bool history = false;
+  // Frame events a second the client asks the server for (WatchRequest.max_event_rate_hz): the
+  // display's refresh rate; the server sends the newest frames at most this often.
+  double max_event_rate_hz = 60;
 };
 
 class WatchSession : public ViewSource {

@@ -1,0 +1,133 @@
+// One live session's coach on its own (server/live_session.h): the order it takes frames in, and
+// a routine followed to its end, in one pass and resumed from stored frames.
+#include <catch2/catch.hpp>
+
+#include <memory>
+#include <vector>
+
+#include "live_player.h"
+#include "live_session.h"
+#include "sun_salutation.h"
+
+namespace emotion::server {
+namespace {
+
+using testing::Sun;
+using testing::SunExpert;
+
+std::unique_ptr<LiveSession> NewSession(const std::vector<StoredFrame>& stored = {}) {
+  SessionRecord record;
+  record.id = 1;
+  record.patient_id = 2;
+  record.routine_id = "sun-salutation";
+  record.mode = SessionMode::kLive;
+  static const auto expert = std::make_shared<const Take>(SunExpert());
+  auto s = LiveSession::Create(record, Sun(), expert, stored);
+  REQUIRE(s.ok());
+  return std::move(*s);
+}
+
+Frame At(double t) {
+  Frame f = SunExpert().frames.front();
+  f.time_s = t;
+  f.milestone = 0;
+  return f;
+}
+
+TEST_CASE("live session: sequences increase within a stream, and a resent frame is a duplicate") {
+  auto s = NewSession();
+  auto zero = s->Accept(0, At(0));
+  REQUIRE_FALSE(zero.ok());
+  CHECK(zero.status().message().find("frame sequence 0") != std::string::npos);
+  REQUIRE(s->Accept(1, At(0.00)).ok());
+  REQUIRE(s->Accept(2, At(0.01)).ok());
+  REQUIRE(s->Accept(3, At(0.02)).ok());
+  auto back = s->Accept(2, At(0.03));
+  REQUIRE_FALSE(back.ok());
+  CHECK(back.status().message().find("frame sequence 2 follows 3") != std::string::npos);
+
+  // A new stream (the agent reconnected) may send again what the server has: ignored.
+  s->BeginStream();
+  auto again = s->Accept(2, At(0.01));
+  REQUIRE(again.ok());
+  CHECK(again->duplicate);
+  CHECK(s->player().frames.size() == 3);
+  // Time must not go back past the newest frame taken.
+  auto early = s->Accept(4, At(0.015));
+  REQUIRE_FALSE(early.ok());
+  CHECK(early.status().message().find("frame 4: sensor time") != std::string::npos);
+  auto huge = s->Accept(LiveSession::kMaxSequence + 1, At(0.05));
+  REQUIRE_FALSE(huge.ok());
+  // A refusal ends the agent's stream; on the next one the frame may come right.
+  s->BeginStream();
+  REQUIRE(s->Accept(4, At(0.03)).ok());
+  CHECK(s->last_sequence() == 4);
+  CHECK(s->player().frames.size() == 4);
+}
+
+struct Fed {
+  std::vector<CoachEvent> events;
+  bool finished = false;
+};
+
+Fed Feed(LiveSession& s, const Take& take, std::size_t from, std::size_t to) {
+  Fed fed;
+  for (std::size_t i = from; i < to && !fed.finished; ++i) {
+    Frame f = take.frames[i];
+    f.milestone = 0;
+    auto step = s.Accept(i + 1, f);
+    REQUIRE(step.ok());
+    for (const CoachEvent& e : step->events) fed.events.push_back(e);
+    fed.finished = step->finished;
+  }
+  return fed;
+}
+
+TEST_CASE("live session: a player who follows the expert finishes, and resumed finishes the same") {
+  const testing::LiveRun run = testing::RunLive(SunExpert(), Sun(), {});
+  REQUIRE(run.finished);
+  const Take& take = run.take;
+  const std::size_t n = take.frames.size();
+
+  auto whole = NewSession();
+  const Fed all = Feed(*whole, take, 0, n);
+  CHECK(all.finished);
+  CHECK(whole->finished());
+  CHECK(whole->completed() == Sun().milestones.size());
+  std::size_t reached = 0, completed = 0;
+  for (const CoachEvent& e : all.events) {
+    reached += e.kind == CoachEvent::Kind::kMilestoneReached;
+    completed += e.kind == CoachEvent::Kind::kMilestoneCompleted;
+  }
+  CHECK(reached == Sun().milestones.size());
+  CHECK(completed == Sun().milestones.size());
+  CHECK(all.events.back().kind == CoachEvent::Kind::kFinished);
+  auto feedback = whole->ComputeFinalFeedback();
+  REQUIRE(feedback.ok());
+  CHECK(feedback->score > 0);
+
+  // The server restarted half way: the stored frames are replayed, and the rest gives the same.
+  std::vector<StoredFrame> stored;
+  for (std::size_t i = 0; i < n / 2; ++i) stored.push_back({i + 1, take.frames[i]});
+  const Fed first = Feed(*NewSession(), take, 0, n / 2);
+  auto resumed = NewSession(stored);
+  CHECK(resumed->last_sequence() == n / 2);
+  CHECK(resumed->completed() == [&] {
+    std::uint32_t c = 0;
+    for (const CoachEvent& e : first.events) c += e.kind == CoachEvent::Kind::kMilestoneCompleted;
+    return c;
+  }());
+  resumed->BeginStream();
+  const Fed rest = Feed(*resumed, take, n / 2, n);
+  CHECK(rest.finished);
+  REQUIRE(first.events.size() + rest.events.size() == all.events.size());
+  for (std::size_t i = 0; i < rest.events.size(); ++i) {
+    const CoachEvent& a = all.events[first.events.size() + i];
+    CHECK(rest.events[i].kind == a.kind);
+    CHECK(rest.events[i].milestone == a.milestone);
+    CHECK(rest.events[i].time_s == Approx(a.time_s));
+  }
+}
+
+}  // namespace
+}  // namespace emotion::server

@@ -14,7 +14,9 @@
 // the same speed whatever the rate, so the figure does not include the 2 ms a BusData of ten MTx
 // takes on a real 921600 baud line (8 ms at 230400).
 //
-//   agent_latency_bench [--source xsens|slimevr] [--frames N] [--rate HZ]
+//   agent_latency_bench [--source xsens|slimevr] [--frames N] [--rate HZ] [--batch-ms B]
+// (--batch-ms: the uploader's batch interval, emotion-agent --batch-ms; 0, the default, one frame
+//  a message as before batches: the server here then does not offer them)
 #include <grpcpp/grpcpp.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -50,6 +52,7 @@ using Clock = std::chrono::steady_clock;
 // and acknowledges every frame at once.
 class TimingSessions final : public v1::Sessions::Service {
  public:
+  explicit TimingSessions(bool batches) : batches_(batches) {}
   grpc::Status GetCurrentSession(grpc::ServerContext*, const v1::GetCurrentSessionRequest*, v1::Session* out) override {
     out->set_id(1);
     out->set_state(v1::SESSION_STATE_ACTIVE);
@@ -60,17 +63,26 @@ class TimingSessions final : public v1::Sessions::Service {
     if (!stream->Read(&m) || !m.has_hello()) return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "hello first");
     v1::IngestReply ready;
     ready.mutable_ready()->set_durable_sequence(0);
+    ready.mutable_ready()->set_accepts_batches(batches_);
     stream->Write(ready);
     while (stream->Read(&m)) {
-      if (!m.has_frame()) continue;
+      if (!m.has_frame() && !m.has_frames()) continue;
       const auto now = Clock::now();
+      std::uint64_t last = 0;
       {
         std::lock_guard lock(mu_);
-        received_[m.frame().sequence()] = now;
+        if (m.has_frame()) {
+          last = m.frame().sequence();
+          received_[last] = now;
+        }
+        for (const v1::PoseFrame& f : m.frames().frames()) {
+          last = f.sequence();
+          received_[last] = now;
+        }
       }
       cv_.notify_all();
       v1::IngestReply ack;
-      ack.mutable_ack()->set_durable_sequence(m.frame().sequence());
+      ack.mutable_ack()->set_durable_sequence(last);
       stream->Write(ack);
     }
     return grpc::Status::OK;
@@ -85,6 +97,7 @@ class TimingSessions final : public v1::Sessions::Service {
   }
 
  private:
+  const bool batches_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::map<std::uint64_t, Clock::time_point> received_;
@@ -160,15 +173,17 @@ int main(int argc, char** argv) {
   std::string source_kind = "xsens";
   int frames = 1000;
   double rate = 100;
+  int batch_ms = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--source") source_kind = argv[i + 1];
     else if (a == "--frames") frames = std::max(100, std::atoi(argv[i + 1]));
     else if (a == "--rate") rate = std::max(1.0, std::atof(argv[i + 1]));
+    else if (a == "--batch-ms") batch_ms = std::clamp(std::atoi(argv[i + 1]), 0, 1000);
   }
   const int warmup = 50;
 
-  TimingSessions service;
+  TimingSessions service(batch_ms > 0);
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
@@ -207,6 +222,7 @@ int main(int argc, char** argv) {
   up.server = "127.0.0.1:" + std::to_string(port);
   up.token = "bench";
   up.agent_id = "bench";
+  up.batch_interval = std::chrono::milliseconds(batch_ms);
   options.upload = up;
   auto agent = Agent::Create(std::move(options), std::move(source), SensorMap{});
   if (!agent.ok()) {

@@ -311,9 +311,9 @@ TEST_CASE("Upload: frames go in one message every batch interval, or one a messa
     }
     REQUIRE(Eventually([&] { return spool->unacknowledged() == 0; }));
     if (batch_ms > 0) {
-      // About one message per 40 ms (four frames), not one a frame.
+      // About one message per 40 ms (four frames; fewer and larger when the stream opens late,
+      // as under a sanitizer), not one a frame.
       CHECK(up.frame_messages() < 150 / 2);
-      CHECK(up.frame_messages() >= 150 / 8);
     } else {
       CHECK(up.frame_messages() == 150);
     }

@@ -85,7 +85,9 @@ struct Rig {
     REQUIRE(account.ok());
     player = account->id;
   }
-  ~Rig() {
+  ~Rig() { Stop(); }
+  // Before the streams' drains go: shutting down closes the queues, which wakes them.
+  void Stop() {
     hub->Shutdown();
     writer->Stop();
   }
@@ -208,6 +210,7 @@ TEST_CASE("hub: a routine in batches of frames, the agent's events, a display's 
     CHECK(s.milestones == coach.size());  // never dropped, never coalesced
     CHECK(s.feedback);
   }
+  rig.Stop();
 }
 
 TEST_CASE("hub: a refused frame in a batch: the ones before it are stored, the error names it") {
@@ -236,6 +239,7 @@ TEST_CASE("hub: a refused frame in a batch: the ones before it are stored, the e
     }
     return false;
   }));
+  rig.Stop();
 }
 
 TEST_CASE("hub: a playback session takes no agent") {

@@ -1,7 +1,10 @@
+#include <google/protobuf/arena.h>
 #include <grpcpp/alarm.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <optional>
 
 #include "access.h"
@@ -195,7 +198,7 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
       return;
     }
     caller_ = *caller;
-    StartRead(&message_);
+    StartRead(message_);
   }
 
   void OnReadDone(bool ok) override {
@@ -208,7 +211,10 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
       End(result);
       return;
     }
-    StartRead(&message_);
+    // What the message held is taken (copied into domain values): its memory goes back at once.
+    arena_.Reset();
+    message_ = google::protobuf::Arena::CreateMessage<v1::IngestMessage>(&arena_);
+    StartRead(message_);
   }
 
   void Wake() override { Pump(); }
@@ -225,13 +231,13 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
 
  private:
   ApiStatus Hello() {
-    if (!message_.has_hello()) {
+    if (!message_->has_hello()) {
       return ApiStatus::InvalidArgument("the first ingest message must be hello");
     }
-    if (message_.hello().agent_id().size() > 256) {
+    if (message_->hello().agent_id().size() > 256) {
       return ApiStatus::InvalidArgument("agent_id is longer than 256 bytes");
     }
-    auto session = SessionFor(store_, *caller_, message_.hello().session_id());
+    auto session = SessionFor(store_, *caller_, message_->hello().session_id());
     if (!session.ok()) return session.status();
     if (session->patient_id != caller_->id()) {
       return ApiStatus::PermissionDenied(
@@ -260,16 +266,16 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
   }
 
   ApiStatus Handle() {
-    switch (message_.body_case()) {
+    switch (message_->body_case()) {
       case v1::IngestMessage::kFrame:
       case v1::IngestMessage::kFrames: {
         // The frames before a bad one are taken, then the stream ends with its error.
-        ApiStatus decoded = DecodeFrames(message_, &frames_);
+        ApiStatus decoded = DecodeFrames(*message_, &frames_);
         ApiStatus taken = hub_.IngestFrames(live_, *channel_, frames_);
         return taken.ok() ? decoded : taken;
       }
       case v1::IngestMessage::kSensors: {
-        auto report = DecodeSensorReport(message_.sensors());
+        auto report = DecodeSensorReport(message_->sensors());
         if (!report.ok()) return report.status();
         hub_.ReportSensors(*live_, std::move(*report));
         return ApiStatus::Ok();
@@ -307,8 +313,19 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
   StreamGuard& guard_;
   std::uint64_t ticket_ = 0;
   std::optional<Caller> caller_;
-  v1::IngestMessage message_;
-  std::vector<IncomingFrame> frames_;  // of message_, checked
+  // The message each read parses into lives in an arena of its own, reset after every message: a
+  // batch's frames (in a oneof, which protobuf frees and allocates anew on every parse into a
+  // message on the heap) then cost no allocation at all while they fit in the first block.
+  static google::protobuf::ArenaOptions FirstBlock(char* block, std::size_t size) {
+    google::protobuf::ArenaOptions o;
+    o.initial_block = block;
+    o.initial_block_size = size;
+    return o;
+  }
+  alignas(std::max_align_t) std::array<char, 16 * 1024> block_;
+  google::protobuf::Arena arena_{FirstBlock(block_.data(), block_.size())};  // after block_
+  v1::IngestMessage* message_ = google::protobuf::Arena::CreateMessage<v1::IngestMessage>(&arena_);
+  std::vector<IncomingFrame> frames_;  // of *message_, checked
   AgentMessage taken_;
   v1::IngestReply reply_;  // the one being written
   std::shared_ptr<SessionHub::Live> live_;

@@ -90,7 +90,9 @@ TEST_CASE("live session: gated playback and stored take with milestones and feed
   REQUIRE(history->GetSession(ctx.get(), get, &done).ok());
   const std::uint64_t sent = done.durable_sequence();
   CHECK(sent <= sent_total);
-  CHECK(sent_total - sent < 50);
+  // FollowCoach sends a frame every 2 ms until it hears FINISHED: what comes after the finishing
+  // frame is the reply's round trip, tens of ms normally, a few hundred under ThreadSanitizer.
+  CHECK(sent_total - sent < 250);
   REQUIRE(agent.WaitForAck(sent, 10s));
   const std::size_t milestones = routine->milestones.size();
   for (std::uint32_t k = 1; k <= milestones; ++k) {

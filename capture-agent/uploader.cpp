@@ -11,6 +11,7 @@
 #include "emotion/token_file.h"
 #include "emotion/v1/client_channel.h"
 #include "emotion/v1/sessions.grpc.pb.h"
+#include "emotion/v1/stream_limits.h"
 
 namespace emotion::agent {
 namespace v1 = emotion::v1;
@@ -339,9 +340,9 @@ void Uploader::Run() {
                                        std::min(next_batch, next_report));
               if (Clock::now() < next_report) continue;
             } else {
-              batch = spool_.After(next, kMaxBatchFrames);
+              batch = spool_.After(next, v1::kMaxBatchFrames);
               // A full message means the spool is behind: the next goes at once.
-              next_batch = batch.size() == kMaxBatchFrames ? now : now + options_.batch_interval;
+              next_batch = batch.size() == v1::kMaxBatchFrames ? now : now + options_.batch_interval;
             }
           } else {
             batch = spool_.After(next, 64);

@@ -20,8 +20,6 @@ namespace emotion::agent {
 
 // docs/benchmarks.md, "Batched streams": what this costs in latency and saves the server.
 inline constexpr std::chrono::milliseconds kDefaultBatchInterval{40};
-// The most a server takes in one message (server/stream_codec.h).
-inline constexpr std::size_t kMaxBatchFrames = 256;
 
 struct UploaderOptions {
   std::string server;  // host:port
@@ -37,7 +35,7 @@ struct UploaderOptions {
   std::chrono::milliseconds max_backoff{5000};
   std::chrono::milliseconds no_session_poll{2000};  // while the player has no session
   // Frames go to the server together, in one message, every batch interval: what the spool holds
-  // then (a spool that is behind goes at once, in messages of kMaxBatchFrames). 0: each frame in
+  // then (a spool that is behind goes at once, in full messages of v1::kMaxBatchFrames). 0: each frame in
   // a message of its own as it comes, as to a server that does not take batches (before 0.2).
   std::chrono::milliseconds batch_interval{kDefaultBatchInterval};
 };

@@ -118,13 +118,10 @@ Pull WatchQueue::Next(WatchOut* out, SteadyTime now) {
     flush = flush || !items_[run].droppable;
     ++run;
   }
-  flush = flush || run < items_.size();
-  if (!flush) {
-    // Held for the rate: a later push or Tick wakes the writer once it is due. (Not kClosed:
-    // Close wakes the writer, which then finds these and sends them first.)
-    if (closed_) flush = true;
-    else return Idle();
-  }
+  // Something after the run, or a close (whose wake finds these and sends them first).
+  flush = flush || run < items_.size() || closed_;
+  // Held for the rate: a later push or Tick wakes the writer once it is due.
+  if (!flush) return Idle();
   if (!Paced()) run = 1;
   for (std::size_t i = 0; i < run; ++i) {
     if (items_.front().droppable) --frames_;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 
-
 namespace emotion::server {
 
 namespace {
@@ -403,7 +402,8 @@ void SessionHub::RemoveWatcher(Live& live, const WatchQueue& queue) {
   MaybeForget(id);
 }
 
-ApiResult<bool> SessionHub::RequestCalibration(std::int64_t session_id, CalibrationOrder order) {
+ApiResult<bool> SessionHub::RequestCalibration(CalibrationOrder order) {
+  const std::int64_t session_id = order.session_id;
   std::shared_ptr<Live> live;
   {
     MutexLock lock(mu_);

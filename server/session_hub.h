@@ -93,7 +93,7 @@ class SessionHub {
   std::shared_ptr<WatchQueue> NewWatchQueue(WatchPreferences preferences) const;
 
   // true when an agent was connected and the request was queued for it.
-  ApiResult<bool> RequestCalibration(std::int64_t session_id, CalibrationOrder order)
+  ApiResult<bool> RequestCalibration(CalibrationOrder order)
       ABSL_LOCKS_EXCLUDED(mu_);
   // Ends a session early: state ENDED, its agent and watchers cut off.
   ApiResult<SessionRecord> End(std::int64_t session_id) ABSL_LOCKS_EXCLUDED(mu_);

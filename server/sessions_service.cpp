@@ -96,7 +96,7 @@ ApiStatus RequestCalibration(Store& store, SessionHub& hub, const Caller& caller
   auto order = DecodeCalibration(req);
   if (!order.ok()) return order.status();
   order->session_id = session->id;
-  auto delivered = hub.RequestCalibration(session->id, *order);
+  auto delivered = hub.RequestCalibration(*order);
   if (!delivered.ok()) return delivered.status();
   out->set_delivered(*delivered);
   return ApiStatus::Ok();

@@ -9,12 +9,12 @@
 #include "api_status.h"
 #include "channels.h"
 #include "emotion/v1/sessions.pb.h"
+#include "emotion/v1/stream_limits.h"
 #include "session_events.h"
 
 namespace emotion::server {
 
-// Frames one ingest message may carry (a FrameBatch): 2.5 s at 100 Hz, about 60 KB.
-inline constexpr std::size_t kMaxBatchFrames = 256;
+using v1::kMaxBatchFrames;  // the most frames one ingest message may carry
 
 // The frames of an ingest message (one frame, or a batch), checked one by one. On an error the
 // frames before the bad one are in `out`: they are taken, as if each had come alone, and the

@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(emotion VERSION 0.2.0 LANGUAGES CXX)
+project(emotion VERSION 0.3.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -50,6 +50,7 @@ find_package(glm CONFIG REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(proto)
+add_subdirectory(client/lib)
 if(EMOTION_BUILD_SERVER)
   add_subdirectory(server)
 endif()

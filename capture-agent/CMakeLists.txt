@@ -17,6 +17,7 @@ add_library(emotion_agent_lib STATIC
   pose_assembler.cpp
   spool.cpp
   uploader.cpp
+  local_pose.cpp
   source_spec.cpp
   sensor_time.cpp
   agent.cpp
@@ -27,10 +28,10 @@ add_library(emotion_agent_lib STATIC
 target_include_directories(emotion_agent_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(emotion_agent_lib
   PUBLIC emotion_common
-  PRIVATE emotion_proto Boost::boost PkgConfig::LIBUSB Threads::Threads emotion_warnings)
+  PRIVATE emotion_client emotion_proto Boost::boost PkgConfig::LIBUSB Threads::Threads emotion_warnings)
 
 add_executable(emotion-agent main.cpp)
-target_link_libraries(emotion-agent PRIVATE emotion_agent_lib emotion_proto emotion_warnings)
+target_link_libraries(emotion-agent PRIVATE emotion_agent_lib emotion_client emotion_proto emotion_warnings)
 
 if(EMOTION_FUZZ)
   add_subdirectory(fuzz)

@@ -65,6 +65,21 @@ Status Agent::Start() {
     take_clock_.Start(Clock::now());
     stop_ = false;
   }
+  if (options_.local_pose) {
+    LocalPoseOptions local = *options_.local_pose;
+    if (!local.session_id && uploader_) local.session_id = [this] { return uploader_->session_id(); };
+    Result<std::unique_ptr<LocalPoseServer>> server = LocalPoseServer::Start(std::move(local), pose_tap_);
+    if (server.ok()) {
+      local_pose_ = std::move(server).value();
+      const std::string& listen = options_.local_pose->listen;
+      Say("the client on this PC draws the avatar from this agent: local pose stream on " +
+          listen.substr(0, listen.rfind(':') + 1) + std::to_string(local_pose_->port()));
+    } else if (options_.local_pose_optional) {
+      Say(server.status().message() + "; the client beside the agent shows the server's frames");
+    } else {
+      return server.status();
+    }
+  }
   if (Status s = source_->Start(*this); !s.ok()) return s;
   if (uploader_) uploader_->Start();
   timer_ = std::thread([this] { TimerLoop(); });
@@ -73,6 +88,8 @@ Status Agent::Start() {
 
 void Agent::Stop() {
   source_->Stop();
+  pose_tap_.Close();
+  local_pose_.reset();
   if (uploader_) uploader_->Stop();
   {
     MutexLock lock(mu_);
@@ -99,6 +116,7 @@ bool Agent::Drain(std::chrono::milliseconds timeout) {
 
 void Agent::OnSamples(std::span<const SensorSample> samples, bool complete) {
   std::vector<std::string> notices;
+  std::optional<SequencedFrame> recorded;
   {
     MutexLock lock(mu_);
     std::optional<AssembledFrame> assembled = assembler_.Add(samples, complete, notices);
@@ -109,11 +127,14 @@ void Agent::OnSamples(std::span<const SensorSample> samples, bool complete) {
       Result<std::uint64_t> seq = spool_->Append(frame);
       if (seq.ok()) {
         ++frames_;
+        recorded = SequencedFrame{*seq, frame};
       } else if (spool_errors_++ == 0) {
         notices.push_back(seq.status().message());
       }
     }
   }
+  // The client beside the agent sees the frame now; the server once the upload sends it.
+  if (recorded) pose_tap_.Publish(recorded->sequence, recorded->frame);
   for (const std::string& n : notices) Say(n);
 }
 

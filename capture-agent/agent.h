@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "emotion/mutex.h"
+#include "local_pose.h"
 #include "pose_assembler.h"
 #include "sensor_map.h"
 #include "sensor_time.h"
@@ -29,6 +30,11 @@ struct AgentOptions {
   std::function<void(const std::string&)> notice;
   // Called once a second with the status line (the program prints it when stderr is a tty).
   std::function<void(const std::string&)> status_line;
+  // The local pose stream for the client beside the agent (local_pose.h); none: not served. Its
+  // session_id is the upload's unless set. When it cannot listen, Start fails, or with
+  // local_pose_optional only says so.
+  std::optional<LocalPoseOptions> local_pose;
+  bool local_pose_optional = false;
 };
 
 class Agent final : public SampleSink {
@@ -49,6 +55,8 @@ class Agent final : public SampleSink {
 
   std::string StatusLine();
   Spool& spool() { return *spool_; }
+  // The port the local pose stream listens on; 0 when it is not served.
+  int local_pose_port() const { return local_pose_ ? local_pose_->port() : 0; }
   Source& source() { return *source_; }
   std::uint64_t frames_recorded();
   std::uint64_t calibrations_done();
@@ -71,6 +79,8 @@ class Agent final : public SampleSink {
   std::unique_ptr<Source> source_;
   std::unique_ptr<Spool> spool_;
   std::unique_ptr<Uploader> uploader_;
+  PoseTap pose_tap_;
+  std::unique_ptr<LocalPoseServer> local_pose_;  // after the tap it reads
 
   Mutex mu_;
   PoseAssembler assembler_ ABSL_GUARDED_BY(mu_);

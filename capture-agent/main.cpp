@@ -17,7 +17,8 @@
 #include "devices_command.h"
 #include "emotion/mutex.h"
 #include "emotion/token_file.h"
-#include "emotion/v1/client_channel.h"
+#include "emotion/client/connection.h"
+#include "emotion/client/local_pose_address.h"
 #include "map_command.h"
 #include "options.h"
 #include "source_spec.h"
@@ -31,7 +32,7 @@ using namespace emotion::agent;
 constexpr const char* kUsage =
     "usage: emotion-agent --source SPEC [--server HOST:PORT] [--ca FILE] [--config MAPFILE]\n"
     "                     [--token-file F] [--spool FILE] [--speed X] [--countdown S]\n"
-    "                     [--batch-ms MS]\n"
+    "                     [--batch-ms MS] [--local-listen HOST:PORT|off]\n"
     "       emotion-agent devices [--watch] | devices --source SPEC [--listen-s S]\n"
     "       emotion-agent map --source SPEC --config MAPFILE [--move-s S]\n"
     "SPEC: xsens:/dev/ttyUSB0[?baud=115200]  slimevr[:6969]  sim[:options]  replay:FILE\n"
@@ -139,6 +140,7 @@ int main(int argc, char** argv) {
   if (map_mode) args.erase(args.begin());
 
   std::string server, source_spec, config, token_file, spool_path, ca_file;
+  std::string local_listen = client::kDefaultLocalPoseAddress;
   double speed = 1.0, countdown_s = 3.0, move_s = 3.0;
   double batch_ms = static_cast<double>(kDefaultBatchInterval.count());
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -167,6 +169,7 @@ int main(int argc, char** argv) {
     else if (a == "--countdown") ok = number(countdown_s, 0, 30);
     else if (a == "--move-s") ok = number(move_s, 0.5, 30);
     else if (a == "--batch-ms") ok = number(batch_ms, 0, 1000);
+    else if (a == "--local-listen") ok = value(local_listen);
     else return Usage("unknown argument '" + a + "'");
     if (!ok) return Usage(a + " needs a valid value");
   }
@@ -205,27 +208,38 @@ int main(int argc, char** argv) {
   }
 
   // The log-in: the token file gives server and token; --server overrides the address.
-  const std::string login_path = token_file.empty() ? DefaultTokenPath() : token_file;
-  Result<Login> login = login_path.empty() ? Result<Login>(Status::NotFound("no HOME to find the log-in in"))
-                                           : ReadTokenFile(login_path);
-  if (login.ok()) {
+  client::ConnectOptions connect;
+  connect.server = server;
+  connect.token_file = token_file;
+  connect.ca_file = ca_file;
+  Result<client::Connection> login = client::Connect(connect);
+  if (!login.ok()) return Fail(login.status().message());
+  if (!login->token.empty()) {
     UploaderOptions up;
-    up.server = server.empty() ? login->server : server;
+    up.server = login->server;
     up.token = login->token;
-    up.token_file = login_path;  // a refused log-in waits for the next `emotionctl login`
+    up.token_file = login->token_file;  // a refused log-in waits for the next `emotionctl login`
     up.agent_id = Hostname();
     up.batch_interval = std::chrono::milliseconds(static_cast<int>(batch_ms));
-    if (!ca_file.empty()) {
-      auto pem = v1::ReadCaFile(ca_file);
-      if (!pem.ok()) return Fail("--ca: " + pem.status().message());
-      up.ca_pem = std::move(*pem);
-    }
+    up.ca_pem = login->ca_pem;
     options.upload = up;
     options.player = "";
-  } else if (!token_file.empty()) {
-    return Fail(login.status().message());
+    if (local_listen != "off") {
+      // The client beside the agent reads the same log-in file: the token in it now (after an
+      // `emotionctl login` too), or the one the agent started with.
+      LocalPoseOptions local;
+      local.listen = local_listen;
+      local.authorize = [path = login->token_file, started = login->token](std::string_view token) {
+        Result<Login> now = ReadTokenFile(path);
+        return SameSecret(token, now.ok() ? now->token : started);
+      };
+      options.local_pose = std::move(local);
+      options.local_pose_optional = local_listen == client::kDefaultLocalPoseAddress;
+    }
   } else {
-    options.notice(login.status().message() + "; recording only, nothing is uploaded");
+    options.notice("no log-in" + (login->token_file.empty() ? std::string(" (no HOME to find it in)")
+                                                            : " in " + login->token_file + " (emotionctl login)") +
+                   "; recording only, nothing is uploaded");
   }
 
   const bool uploading = options.upload.has_value();

@@ -9,7 +9,8 @@
 
 #include "emotion/mutex.h"
 #include "emotion/token_file.h"
-#include "emotion/v1/client_channel.h"
+#include "emotion/client/connection.h"
+#include "emotion/client/frames.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "emotion/v1/stream_limits.h"
 
@@ -73,18 +74,6 @@ Failure Classify(const grpc::Status& st) {
       return RefusedFrameSequence(st.error_message()) ? Failure::kRefusedFrame : Failure::kTransient;
     default:
       return Failure::kTransient;
-  }
-}
-
-void ToProto(const SequencedFrame& f, v1::PoseFrame* out) {
-  out->set_sequence(f.sequence);
-  out->set_sensor_time_s(f.frame.time_s);
-  for (const Quat& q : f.frame.pose) {
-    v1::Quaternion* p = out->add_segments();
-    p->set_w(static_cast<float>(q.w));
-    p->set_x(static_cast<float>(q.x));
-    p->set_y(static_cast<float>(q.y));
-    p->set_z(static_cast<float>(q.z));
   }
 }
 
@@ -186,16 +175,16 @@ void Uploader::Run() {
   };
   while (!stop_) {
     state_ = LinkState::kConnecting;
-    v1::ChannelOptions channel_options;
+    client::ChannelOptions channel_options;
     channel_options.server = options_.server;
     channel_options.ca_pem = options_.ca_pem;
-    auto channel = v1::OpenChannel(channel_options);
+    auto channel = client::OpenChannel(channel_options);
     auto stub = v1::Sessions::NewStub(channel);
 
     v1::Session session;
     {
       grpc::ClientContext ctx;
-      v1::Authorize(ctx, token);
+      client::Authorize(ctx, token);
       ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
       {
         MutexLock lock(impl_->mu);
@@ -227,7 +216,7 @@ void Uploader::Run() {
     }
 
     grpc::ClientContext ctx;
-    v1::Authorize(ctx, token);
+    client::Authorize(ctx, token);
     {
       MutexLock lock(impl_->mu);
       if (stop_) break;
@@ -311,7 +300,7 @@ void Uploader::Run() {
         auto send = [&](const std::vector<SequencedFrame>& frames) {
           if (batching) {
             v1::IngestMessage m;
-            for (const SequencedFrame& f : frames) ToProto(f, m.mutable_frames()->add_frames());
+            for (const SequencedFrame& f : frames) client::ToProto(f.sequence, f.frame, m.mutable_frames()->add_frames());
             if (!stream->Write(m)) return false;
             ++frame_messages_;
             next = frames.back().sequence;
@@ -320,7 +309,7 @@ void Uploader::Run() {
           }
           for (std::size_t i = 0; i < frames.size(); ++i) {
             v1::IngestMessage m;
-            ToProto(frames[i], m.mutable_frame());
+            client::ToProto(frames[i].sequence, frames[i].frame, m.mutable_frame());
             grpc::WriteOptions options;
             if (i + 1 < frames.size()) options.set_buffer_hint();
             if (!stream->Write(m, options)) return false;

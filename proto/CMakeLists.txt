@@ -8,8 +8,8 @@ add_library(emotion_proto STATIC
   emotion/v1/routines.proto
   emotion/v1/sessions.proto
   emotion/v1/history.proto
+  emotion/v1/agent.proto
   src/mutex_checks.cpp
-  src/client_channel.cpp
 )
 set(EMOTION_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${EMOTION_PROTO_OUT})
@@ -20,8 +20,8 @@ protobuf_generate(TARGET emotion_proto LANGUAGE grpc
   PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${EMOTION_PROTO_OUT})
 target_include_directories(emotion_proto SYSTEM PUBLIC ${EMOTION_PROTO_OUT})
-# Hand-written helpers beside the generated code (emotion/v1/names.h, mutex_checks.h, the
-# clients' channel in client_channel.h).
+# Hand-written helpers beside the generated code (emotion/v1/names.h, mutex_checks.h,
+# stream_limits.h); the clients' own library is client/lib.
 target_include_directories(emotion_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(emotion_proto PUBLIC protobuf::libprotobuf gRPC::grpc++ emotion_common
   PRIVATE absl::synchronization)

@@ -49,6 +49,12 @@ Pull StreamQueue::Idle() {
 
 bool WatchQueue::Due(SteadyTime now) const { return !Paced() || now >= next_due_; }
 
+bool WatchQueue::Unwanted(const SessionEvent& event) const {
+  // Only the player's frame, which this watcher takes from its agent.
+  const FrameUpdate* frame = event.frame();
+  return frame != nullptr && preferences_.without_player && !frame->expert_index && !frame->gate;
+}
+
 bool WatchQueue::PushLocked(SessionEventPtr event) {
   const FrameUpdate* frame = event->frame();
   const bool droppable = frame != nullptr && !frame->gate_changed;
@@ -78,6 +84,7 @@ void WatchQueue::Push(std::span<const SessionEventPtr> events, SteadyTime now) {
     if (closed_) return;
     bool urgent = false;
     for (const SessionEventPtr& e : events) {
+      if (Unwanted(*e)) continue;
       if (!PushLocked(e)) break;
       urgent = urgent || !items_.back().droppable;
     }

@@ -74,6 +74,9 @@ struct WatchPreferences {
   // With a rate: an event carries every player frame since the one before (a recorder), not
   // only the latest (a display).
   bool every_frame = false;
+  // The watcher has the player's frames from the agent beside it: frame updates carry none, and
+  // one that moved neither the expert nor the gate is not queued at all.
+  bool without_player = false;
 };
 
 // What the writer takes for one message: one event that is not a frame (the session, a
@@ -124,6 +127,8 @@ class WatchQueue final : public StreamQueue {
   // Queues one event; false when the watcher was cut off.
   bool PushLocked(SessionEventPtr event) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   bool Due(SteadyTime now) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // A frame update with nothing this watcher wants (WatchPreferences::without_player).
+  bool Unwanted(const SessionEvent& event) const;
   bool Paced() const { return preferences_.max_rate_hz > 0; }
 
   const WatchPreferences preferences_;

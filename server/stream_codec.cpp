@@ -114,7 +114,7 @@ ApiResult<WatchPreferences> DecodeWatchPreferences(const v1::WatchRequest& reque
     return ApiStatus::InvalidArgument("max_event_rate_hz " + std::to_string(rate) +
                                       " is not from 0 (every frame) to 1000");
   }
-  return WatchPreferences{rate, request.every_frame()};
+  return WatchPreferences{rate, request.every_frame(), request.without_player()};
 }
 
 void Encode(const AgentMessage& message, v1::IngestReply* out) {
@@ -162,7 +162,7 @@ void Encode(const WatchOut& batch, const WatchPreferences& preferences, v1::Watc
   const SessionEvent& newest = *batch.frames.back();
   const FrameUpdate& last = *newest.frame();
   out->set_session_time_s(newest.session_time_s);
-  ToProto(last.player_sequence, last.player, out->mutable_player());
+  if (!preferences.without_player) ToProto(last.player_sequence, last.player, out->mutable_player());
   bool expert = false;
   bool gate = false;
   for (auto it = batch.frames.rbegin(); it != batch.frames.rend() && !(expert && gate); ++it) {
@@ -176,7 +176,7 @@ void Encode(const WatchOut& batch, const WatchPreferences& preferences, v1::Watc
       gate = true;
     }
   }
-  if (preferences.every_frame) {
+  if (preferences.every_frame && !preferences.without_player) {
     for (std::size_t i = 0; i + 1 < batch.frames.size(); ++i) {
       const FrameUpdate& f = *batch.frames[i]->frame();
       ToProto(f.player_sequence, f.player, out->add_earlier_player());

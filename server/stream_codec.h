@@ -35,7 +35,8 @@ void Encode(const AgentMessage& message, v1::IngestReply* out);
 
 // One watch message from what the queue gave: `out` is cleared first (its memory is kept for the
 // next message). The newest frame update of a run gives the player's frame, and the newest that
-// has them the expert's frame and the gate; with every_frame the earlier player frames too.
+// has them the expert's frame and the gate; with every_frame the earlier player frames too;
+// with without_player no player frame at all.
 void Encode(const WatchOut& batch, const WatchPreferences& preferences, v1::WatchEvent* out);
 
 // One event on its own (a playback's, or a finished session's).

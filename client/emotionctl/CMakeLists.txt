@@ -12,7 +12,7 @@ add_library(emotionctl_lib STATIC
 target_include_directories(emotionctl_lib PUBLIC .)
 target_link_libraries(emotionctl_lib PUBLIC emotion_common PRIVATE emotion_warnings)
 # The remote commands talk to the session server (remote_commands.cpp).
-target_link_libraries(emotionctl_lib PRIVATE emotion_proto)
+target_link_libraries(emotionctl_lib PRIVATE emotion_proto emotion_client)
 
 add_executable(emotionctl main.cpp)
 target_link_libraries(emotionctl PRIVATE emotionctl_lib emotion_warnings)

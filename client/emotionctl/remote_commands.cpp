@@ -22,11 +22,11 @@
 #include <string>
 
 #include "commands.h"
+#include "emotion/client/connection.h"
 #include "emotion/feedback_json.h"
 #include "emotion/take_file.h"
 #include "emotion/token_file.h"
 #include "emotion/v1/accounts.grpc.pb.h"
-#include "emotion/v1/client_channel.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/names.h"
 #include "emotion/v1/routines.grpc.pb.h"
@@ -116,51 +116,55 @@ bool ParseId(const std::string& text, std::int64_t* out) {
 class Remote {
  public:
   Remote(Args& args, std::ostream& out, std::ostream& err) : args_(args), out_(out), err_(err) {
-    token_file_ = args.Option("--token-file").value_or(DefaultTokenPath());
-    if (auto saved = ReadTokenFile(token_file_); saved.ok()) saved_ = *saved;
-    server_ = args.Option("--server").value_or(saved_ ? saved_->server : "127.0.0.1:50051");
-    v1::ChannelOptions channel_options;
-    channel_options.server = server_;
-    channel_options.max_receive_bytes = 256 << 20;  // a whole take export
-    if (auto ca = args.Option("--ca")) {
-      auto pem = v1::ReadCaFile(*ca);
-      if (!pem.ok()) {
-        error_ = "--ca: " + pem.status().message();
-      } else {
-        channel_options.ca_pem = std::move(*pem);
-      }
+    client::ConnectOptions options;
+    options.server = args.Option("--server").value_or("");
+    options.token_file = args.Option("--token-file").value_or("");
+    options.ca_file = args.Option("--ca").value_or("");
+    options.max_receive_bytes = 256 << 20;  // a whole take export
+    Result<client::Connection> connection = client::Connect(options);
+    if (!connection.ok()) {
+      // Without the log-in, which `login` writes anew; other commands say why they cannot run.
+      token_problem_ = connection.status().message();
+      options.read_token = false;
+      connection = client::Connect(options);
     }
-    channel_ = v1::OpenChannel(channel_options);
+    if (connection.ok()) {
+      connection_ = std::move(connection).value();
+    } else {
+      error_ = connection.status().message();
+      connection_.server = options.server.empty() ? client::kDefaultServer : options.server;
+    }
   }
 
   const std::string& error() const { return error_; }
+  const std::string& token_problem() const { return token_problem_; }
   std::ostream& out() { return out_; }
   std::ostream& err() { return err_; }
   Args& args() { return args_; }
-  const std::string& server() const { return server_; }
-  const std::string& token_file() const { return token_file_; }
+  const std::string& server() const { return connection_.server; }
+  const std::string& token_file() const { return connection_.token_file; }
 
   std::unique_ptr<grpc::ClientContext> Ctx(bool with_token = true) {
     auto ctx = std::make_unique<grpc::ClientContext>();
-    if (with_token && saved_) v1::Authorize(*ctx, saved_->token);
+    if (with_token) client::Authorize(*ctx, connection_.token);
     ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
     return ctx;
   }
-  bool logged_in() const { return saved_.has_value(); }
+  bool logged_in() const { return !connection_.token.empty(); }
 
-  std::unique_ptr<v1::Accounts::Stub> accounts() { return v1::Accounts::NewStub(channel_); }
-  const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
-  std::unique_ptr<v1::Routines::Stub> routines() { return v1::Routines::NewStub(channel_); }
-  std::unique_ptr<v1::Sessions::Stub> sessions() { return v1::Sessions::NewStub(channel_); }
-  std::unique_ptr<v1::History::Stub> history() { return v1::History::NewStub(channel_); }
+  std::unique_ptr<v1::Accounts::Stub> accounts() { return v1::Accounts::NewStub(connection_.channel); }
+  const std::shared_ptr<grpc::Channel>& channel() const { return connection_.channel; }
+  std::unique_ptr<v1::Routines::Stub> routines() { return v1::Routines::NewStub(connection_.channel); }
+  std::unique_ptr<v1::Sessions::Stub> sessions() { return v1::Sessions::NewStub(connection_.channel); }
+  std::unique_ptr<v1::History::Stub> history() { return v1::History::NewStub(connection_.channel); }
 
   // Prints a failed call as the server put it.
   int Failed(const grpc::Status& s) {
     if (s.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
-      return Fail(err_, s.error_message() + " (emotionctl --server " + server_ + " login)");
+      return Fail(err_, s.error_message() + " (emotionctl --server " + server() + " login)");
     }
     if (s.error_code() == grpc::StatusCode::UNAVAILABLE) {
-      return Fail(err_, "cannot reach the server at " + server_ + ": " + s.error_message());
+      return Fail(err_, "cannot reach the server at " + server() + ": " + s.error_message());
     }
     return Fail(err_, s.error_message());
   }
@@ -202,11 +206,9 @@ class Remote {
   Args& args_;
   std::ostream& out_;
   std::ostream& err_;
-  std::string token_file_;
-  std::optional<Login> saved_;
-  std::string server_;
+  client::Connection connection_;
+  std::string token_problem_;  // why the token file did not read, if it did not
   std::string error_;
-  std::shared_ptr<grpc::Channel> channel_;
 };
 
 // The standard grpc.health.v1.Health/Check for the whole server (service ""), through the
@@ -682,8 +684,8 @@ int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, st
   if (group == "login") return Login(remote);
   if (group == "health") return Health(remote);
   if (!remote.logged_in()) {
-    return Fail(err, "not logged in (no " + remote.token_file() + "); run emotionctl --server " +
-                         remote.server() + " login");
+    const std::string why = remote.token_problem().empty() ? "no " + remote.token_file() : remote.token_problem();
+    return Fail(err, "not logged in (" + why + "); run emotionctl --server " + remote.server() + " login");
   }
   if (group == "logout") return Logout(remote);
   if (group == "whoami") return WhoAmI(remote);

@@ -73,7 +73,7 @@ add_library(emotion_render_remote STATIC
   remote/proto_convert.cpp
   remote/watch_session.cpp
 )
-target_link_libraries(emotion_render_remote PUBLIC emotion_render_model emotion_proto
+target_link_libraries(emotion_render_remote PUBLIC emotion_render_model emotion_proto emotion_client
                       PRIVATE Threads::Threads emotion_warnings)
 
 add_executable(emotion-client

@@ -14,9 +14,14 @@
 // the same speed whatever the rate, so the figure does not include the 2 ms a BusData of ten MTx
 // takes on a real 921600 baud line (8 ms at 230400).
 //
-//   agent_latency_bench [--source xsens|slimevr] [--frames N] [--rate HZ] [--batch-ms B]
+//   agent_latency_bench [--source xsens|slimevr] [--frames N] [--rate HZ] [--batch-ms B] [--local 0|1]
 // (--batch-ms: the uploader's batch interval, emotion-agent --batch-ms; 0, the default, one frame
 //  a message as before batches: the server here then does not offer them)
+//
+// In the same run a reader of the agent's local pose stream (docs/capture-agent.md, "Local pose
+// stream") at rate 0 notes when each frame reaches it: the latency of the avatar the client beside
+// the agent draws, which no batch interval or server round trip adds to. --local 0: no local
+// stream served or read, as before it.
 #include <grpcpp/grpcpp.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -30,11 +35,13 @@
 #include <cstring>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "agent.h"
+#include "emotion/v1/agent.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "fake_xbus_device.h"
 #include "slimevr_source.h"
@@ -161,6 +168,43 @@ class BundleTracker {
   sockaddr_in to_{};
 };
 
+// The client beside the agent: reads the local pose stream, every frame, noting arrivals.
+class LocalReader {
+ public:
+  explicit LocalReader(int port)
+      : stub_(v1::CaptureAgent::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
+                                                           grpc::InsecureChannelCredentials()))),
+        thread_([this] { Run(); }) {}
+  ~LocalReader() {
+    context_.TryCancel();
+    thread_.join();
+  }
+  std::map<std::uint64_t, Clock::time_point> arrivals() {
+    std::lock_guard lock(mu_);
+    return received_;
+  }
+
+ private:
+  void Run() {
+    context_.AddMetadata("authorization", "Bearer bench");
+    v1::PoseWatchRequest req;
+    req.set_max_rate_hz(0);
+    auto reader = stub_->WatchPose(&context_, req);
+    v1::PoseUpdate u;
+    while (reader->Read(&u)) {
+      const auto now = Clock::now();
+      std::lock_guard lock(mu_);
+      received_[u.frame().sequence()] = now;
+    }
+    (void)reader->Finish();
+  }
+  std::unique_ptr<v1::CaptureAgent::Stub> stub_;
+  grpc::ClientContext context_;
+  std::mutex mu_;
+  std::map<std::uint64_t, Clock::time_point> received_;
+  std::thread thread_;
+};
+
 double Percentile(std::vector<double> v, double p) {
   std::sort(v.begin(), v.end());
   const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(p / 100.0 * v.size())) - 1);
@@ -174,12 +218,14 @@ int main(int argc, char** argv) {
   int frames = 1000;
   double rate = 100;
   int batch_ms = 0;
+  bool local_stream = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--source") source_kind = argv[i + 1];
     else if (a == "--frames") frames = std::max(100, std::atoi(argv[i + 1]));
     else if (a == "--rate") rate = std::max(1.0, std::atof(argv[i + 1]));
     else if (a == "--batch-ms") batch_ms = std::clamp(std::atoi(argv[i + 1]), 0, 1000);
+    else if (a == "--local") local_stream = std::atoi(argv[i + 1]) != 0;
   }
   const int warmup = 50;
 
@@ -224,6 +270,10 @@ int main(int argc, char** argv) {
   up.agent_id = "bench";
   up.batch_interval = std::chrono::milliseconds(batch_ms);
   options.upload = up;
+  LocalPoseOptions local;
+  local.listen = "127.0.0.1:0";
+  local.authorize = [](std::string_view token) { return token == "bench"; };
+  if (local_stream) options.local_pose = local;
   auto agent = Agent::Create(std::move(options), std::move(source), SensorMap{});
   if (!agent.ok()) {
     std::fprintf(stderr, "%s\n", agent.status().message().c_str());
@@ -233,6 +283,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", s.message().c_str());
     return 1;
   }
+  std::optional<LocalReader> local_reader;
+  if (local_stream) local_reader.emplace((*agent)->local_pose_port());
   std::string link;
   if (xsens) link = xsens->device_summary();
   std::unique_ptr<BundleTracker> tracker;
@@ -264,6 +316,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "not every frame reached the server\n");
     return 1;
   }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the last local frames
+  const std::map<std::uint64_t, Clock::time_point> local_arrivals =
+      local_reader ? local_reader->arrivals() : std::map<std::uint64_t, Clock::time_point>{};
   (*agent)->Stop();
   server->Shutdown();
 
@@ -281,6 +336,19 @@ int main(int argc, char** argv) {
   }
   std::printf("  median %.0f us  p90 %.0f us  p99 %.0f us  max %.0f us\n", Percentile(us, 50), Percentile(us, 90),
               Percentile(us, 99), Percentile(us, 100));
+  std::vector<double> local_us;
+  for (int k = warmup + 1; k <= frames; ++k) {
+    const auto it = local_arrivals.find(static_cast<std::uint64_t>(k));
+    if (it == local_arrivals.end()) continue;  // a newer frame had come first
+    local_us.push_back(std::chrono::duration<double, std::micro>(it->second - sent[static_cast<std::size_t>(k)]).count());
+  }
+  if (!local_us.empty()) {
+    std::printf("  local pose stream (%zu of those frames): median %.0f us  p90 %.0f us  p99 %.0f us  max %.0f us\n",
+                local_us.size(), Percentile(local_us, 50), Percentile(local_us, 90), Percentile(local_us, 99),
+                Percentile(local_us, 100));
+  } else if (local_stream) {
+    std::printf("  local pose stream: no frame arrived\n");
+  }
   const bool ok = Percentile(us, 50) < 1000 && Percentile(us, 99) < 5000;
   std::printf("  target median < 1000 us, p99 < 5000 us: %s\n", ok ? "met" : "NOT met");
   return ok ? 0 : 1;

@@ -23,6 +23,7 @@ if(TARGET emotion-server)
     drift_server_test.cpp
     uploader_server_test.cpp
     sensor_status_server_test.cpp
+    local_pose_server_test.cpp
   )
   target_link_libraries(agent_server_tests PRIVATE emotion_agent_lib emotion_proto emotion_catch_main
                         emotion_test_support emotion_test_server emotion_warnings)

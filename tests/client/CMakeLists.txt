@@ -19,6 +19,14 @@ target_link_libraries(client_tests PRIVATE emotion_render_scene emotion_render_m
                       emotion_test_support emotion_warnings)
 catch_discover_tests(client_tests TEST_PREFIX "client: " EXTRA_ARGS -w NoTests)
 
+# The clients' library (client/lib), used by the agent, the client and emotionctl.
+add_executable(client_lib_tests
+  connection_test.cpp
+)
+target_link_libraries(client_lib_tests PRIVATE emotion_client emotion_catch_main emotion_test_support
+                      emotion_warnings)
+catch_discover_tests(client_lib_tests TEST_PREFIX "client: " EXTRA_ARGS -w NoTests)
+
 add_executable(client_headless_tests
   headless_test.cpp
 )
@@ -37,7 +45,8 @@ add_executable(client_remote_tests
 )
 target_include_directories(client_remote_tests PRIVATE ../server)
 target_link_libraries(client_remote_tests PRIVATE emotion_render_remote emotion_render_image
-                      emotion_server_lib emotion_catch_main emotion_test_support emotion_warnings)
+                      emotion_server_lib emotion_agent_lib emotion_catch_main emotion_test_support
+                      emotion_warnings)
 target_compile_definitions(client_remote_tests PRIVATE
                            EMOTION_CLIENT_PATH="$<TARGET_FILE:emotion-client>")
 add_dependencies(client_remote_tests emotion-client)

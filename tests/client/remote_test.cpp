@@ -19,6 +19,7 @@
 #include "remote/proto_convert.h"
 #include "remote/watch_session.h"
 #include "server_fixture.h"
+#include "local_pose.h"
 #include "test_agent.h"
 
 namespace emotion::testing {
@@ -53,10 +54,13 @@ struct LiveFixture {
     REQUIRE(server.sessions()->StartSession(ctx.get(), req, &session).ok());
   }
 
-  std::unique_ptr<render::WatchSession> Watch() {
+  // `agent`: the local pose stream's address; "off" keeps the tests apart from any agent that
+  // listens at the default address on this machine.
+  std::unique_ptr<render::WatchSession> Watch(const std::string& agent = "off") {
     render::RemoteOptions o;
     o.token_file = token_file;
     o.session = session.id();
+    o.agent = agent;
     Result<std::unique_ptr<render::WatchSession>> w = render::OpenWatchSession(o);
     REQUIRE(w.ok());
     return std::move(w).value();
@@ -435,6 +439,117 @@ TEST_CASE("sensor rows: latency and loss out of range are shown as unknown", "[r
   CHECK(rows[2].packet_loss < 0);
   CHECK(rows[3].latency_ms == 0);
   CHECK(rows[3].packet_loss < 0);
+}
+
+// The capture agent's local pose stream, as the agent serves it, fed with the frames a test
+// publishes.
+struct LocalAgent {
+  agent::PoseTap tap;
+  std::unique_ptr<agent::LocalPoseServer> server;
+
+  LocalAgent(const std::string& token, std::int64_t session) {
+    agent::LocalPoseOptions o;
+    o.listen = "127.0.0.1:0";
+    o.authorize = [token](std::string_view t) { return agent::SameSecret(t, token); };
+    o.session_id = [session] { return session; };
+    auto started = agent::LocalPoseServer::Start(std::move(o), tap);
+    REQUIRE(started.ok());
+    server = std::move(started).value();
+  }
+  std::string address() const { return "127.0.0.1:" + std::to_string(server->port()); }
+  // Frame `seq` at 100 Hz: `to_server` through the ingest stream, and the agent's own frame, the
+  // same but for its pose `own`, on the local stream.
+  void Send(TestAgent& agent, std::uint64_t seq, Frame to_server, const Pose& own) {
+    to_server.time_s = 0.01 * static_cast<double>(seq);
+    REQUIRE(agent.Send(WireFrame(seq, to_server)));
+    to_server.pose = own;
+    tap.Publish(seq, to_server);
+  }
+  void Stop() {
+    tap.Close();
+    server.reset();
+  }
+};
+
+bool SamePose(const std::optional<Pose>& a, const Pose& b) {
+  if (!a) return false;
+  for (std::size_t i = 0; i < kSegmentCount; ++i) {
+    if (GeodesicAngleDeg((*a)[i], b[i]) > 0.5) return false;
+  }
+  return true;
+}
+
+TEST_CASE("beside the agent: the avatar from the agent's frames, the coaching from the server", "[remote][local]") {
+  LiveFixture f;
+  LocalAgent local(f.token, f.session.id());
+  auto watch = f.Watch(local.address());
+  TestAgent agent(*f.server.sessions(), f.token, f.session.id());
+  REQUIRE(agent.ready());
+
+  // The server gets the expert's own frames; the agent's stream says the left forearm is 60
+  // degrees off, so the view tells which one it draws.
+  Pose beside = f.expert.frames[0].pose;
+  beside[Index(Segment::kForearmL)] = RotXDeg(60) * beside[Index(Segment::kForearmL)];
+  std::uint64_t seq = 0;
+  auto step = [&](int frames) {
+    for (int i = 0; i < frames; ++i) {
+      ++seq;
+      local.Send(agent, seq, f.expert.frames[std::min<std::size_t>(seq - 1, 20)], beside);
+      std::this_thread::sleep_for(2ms);
+    }
+  };
+  std::vector<Prompt> prompts;
+  auto drawn_from_agent = [&](const ViewState& v) {
+    return SamePose(v.player, beside) && v.source.find("from the agent") != std::string::npos;
+  };
+  ViewState v = PollView(*watch, Mode::kLive, prompts, [&](const ViewState& s) {
+    if (!drawn_from_agent(s)) step(5);
+    return drawn_from_agent(s);
+  });
+  INFO(v.source << " / " << v.status);
+  REQUIRE(drawn_from_agent(v));
+  // From the server: the expert, moving, and never the player's frames (it sends none now).
+  step(100);
+  REQUIRE(agent.WaitForAck(seq, 10s));
+  v = PollView(*watch, Mode::kLive, prompts, [&](const ViewState& s) { return s.expert.has_value(); });
+  CHECK(v.expert.has_value());
+  CHECK(SamePose(v.player, beside));
+
+  // The agent stops: the watch starts over with the server's frames of the player.
+  local.Stop();
+  v = PollView(*watch, Mode::kLive, prompts, [&](const ViewState& s) {
+    if (SamePose(s.player, beside)) step(5);
+    return !SamePose(s.player, beside) && s.player.has_value();
+  });
+  INFO(v.status);
+  REQUIRE(v.player);
+  CHECK_FALSE(SamePose(v.player, beside));
+  CHECK(v.source.find("from the agent") == std::string::npos);
+}
+
+TEST_CASE("beside another player's agent: its frames are refused and the server's are drawn", "[remote][local]") {
+  LiveFixture f;
+  f.server.CreateAccount("other", v1::ROLE_PLAYER);
+  const std::string other_token = f.server.Login("other");
+  LocalAgent other(other_token, f.session.id());  // it even claims the same session number
+  auto watch = f.Watch(other.address());
+  TestAgent agent(*f.server.sessions(), f.token, f.session.id());
+  REQUIRE(agent.ready());
+  Pose theirs = f.expert.frames[0].pose;
+  theirs[Index(Segment::kForearmL)] = RotXDeg(60) * theirs[Index(Segment::kForearmL)];
+  // Two seconds of frames (the client tries the agent at once and again every second), the view
+  // looked at after each.
+  bool drawn_theirs = false;
+  bool drawn_server = false;
+  for (std::uint64_t seq = 1; seq <= 400; ++seq) {
+    other.Send(agent, seq, f.expert.frames[0], theirs);
+    std::this_thread::sleep_for(5ms);
+    const ViewState v = watch->View(Mode::kLive, 0, nullptr);
+    drawn_theirs = drawn_theirs || SamePose(v.player, theirs) || v.source.find("from the agent") != std::string::npos;
+    drawn_server = drawn_server || SamePose(v.player, f.expert.frames[0].pose);
+  }
+  CHECK_FALSE(drawn_theirs);
+  CHECK(drawn_server);
 }
 
 TEST_CASE("a missing token file named on the command line is an error", "[remote]") {

@@ -28,7 +28,7 @@ add_executable(server_tests
 )
 # The coach's test helpers (the built-in routine, a simulated live player).
 target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
-target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_catch_main
+target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_client emotion_catch_main
                       emotion_test_support emotion_test_server emotion_warnings)
 target_compile_definitions(server_tests PRIVATE
   EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>"

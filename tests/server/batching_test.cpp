@@ -4,9 +4,9 @@
 // message still works, and a watcher gets what it asked for.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <limits>
-#include <thread>
 #include <thread>
 
 #include "server_fixture.h"
@@ -156,6 +156,61 @@ TEST_CASE("batching: a display at 20 Hz gets the newest frame, a recorder every 
   for (std::uint64_t s = 1; s <= 100; ++s) expected.push_back(s);
   CHECK(seqs == expected);
   CHECK(agent.Finish().ok());
+}
+
+TEST_CASE("batching: a watcher beside the agent gets the coaching and none of the player's frames") {
+  for (v1::SessionMode mode : {v1::SESSION_MODE_LIVE, v1::SESSION_MODE_CALIBRATE}) {
+    TestServer server;
+    server.CreateAccount("pat", v1::ROLE_PLAYER);
+    const std::string token = server.Login("pat");
+    const v1::Session session = server.StartSession(token, mode);
+    auto stub = server.sessions();
+    v1::WatchRequest beside_req;
+    beside_req.set_session_id(session.id());
+    beside_req.set_without_player(true);
+    TestWatcher everything(*stub, token, session.id());
+    TestWatcher beside(*stub, token, beside_req);
+    for (TestWatcher* w : {&everything, &beside}) REQUIRE(w->WaitForEvents(1, 10s));
+    TestAgent agent(*stub, token, session.id());
+    REQUIRE(agent.ready());
+    for (std::uint64_t first = 1; first <= 200; first += 4) REQUIRE(agent.SendMessage(Batch(first, first + 3)));
+    // A sensor report after the frames: each watcher gets it after what the frames made.
+    v1::IngestMessage report;
+    report.mutable_sensors();
+    REQUIRE(agent.SendMessage(report));
+    auto has_report = [](const std::vector<v1::WatchEvent>& events) {
+      return std::any_of(events.begin(), events.end(), [](const v1::WatchEvent& e) { return e.has_sensors(); });
+    };
+    REQUIRE(everything.WaitFor(has_report, 10s));
+    REQUIRE(beside.WaitFor(has_report, 10s));
+    const auto events = beside.events();
+    CHECK(agent.Finish().ok());
+    // What moved the expert or the gate, in the order the full watcher saw it.
+    std::vector<std::pair<std::uint64_t, bool>> coaching;
+    for (const v1::WatchEvent& e : everything.events()) {
+      if (e.has_expert() || e.has_gate()) coaching.emplace_back(e.expert().sequence(), e.has_gate());
+    }
+    auto beside_coaching = [](const std::vector<v1::WatchEvent>& events) {
+      std::vector<std::pair<std::uint64_t, bool>> out;
+      for (const v1::WatchEvent& e : events) {
+        if (e.has_expert() || e.has_gate()) out.emplace_back(e.expert().sequence(), e.has_gate());
+      }
+      return out;
+    };
+    // The same coaching, event for event, and never a player frame.
+    CHECK(beside_coaching(events) == coaching);
+    for (const v1::WatchEvent& e : events) {
+      CHECK_FALSE(e.has_player());
+      CHECK(e.earlier_player_size() == 0);
+    }
+    if (mode == v1::SESSION_MODE_LIVE) {
+      CHECK_FALSE(coaching.empty());  // the expert set off and the gate reported
+    } else {
+      CHECK(coaching.empty());  // calibrate: nothing but the player, so no frame events at all
+      REQUIRE(events.size() == 2);  // the session, the sensor report
+      CHECK(events.front().has_session());
+    }
+  }
 }
 
 }  // namespace

@@ -199,6 +199,28 @@ TEST_CASE("channels: frames a display did not want are not counted as dropped, a
   }
 }
 
+TEST_CASE("channels: a watcher without the player's frames queues only what moved the expert or the gate") {
+  WatchPreferences beside;
+  beside.without_player = true;
+  WatchQueue queue(beside, 512, 4096);
+  StalledWriter writer;
+  queue.Attach(&writer);
+  const auto t = std::chrono::steady_clock::now();
+  queue.Push(FrameEvent(1), t);  // the player alone: nothing to send, nothing to wake for
+  CHECK(writer.wakes == 0);
+  queue.Push(FrameEvent(2, /*expert=*/true), t);
+  queue.Push(FrameEvent(3), t);
+  queue.Push(FrameEvent(4, false, /*gate=*/true), t);
+  CHECK(writer.wakes == 1);
+  WatchOut out;
+  REQUIRE(queue.Next(&out, t) == Pull::kItem);
+  CHECK(Sequences(out) == std::vector<std::uint64_t>{2});
+  REQUIRE(queue.Next(&out, t) == Pull::kItem);
+  CHECK(Sequences(out) == std::vector<std::uint64_t>{4});
+  CHECK(queue.Next(&out, t) == Pull::kIdle);
+  CHECK(out.frames_dropped == 0);  // what it never wanted is not lost
+}
+
 TEST_CASE("channels: a watcher that falls too far behind on essential events is cut off") {
   WatchQueue queue({}, 512, /*essential_capacity=*/3);
   StalledWriter writer;

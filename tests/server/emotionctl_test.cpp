@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -93,6 +94,20 @@ TEST_CASE("emotionctl: log in and manage accounts and sessions on the server") {
   CHECK(out.find("not logged in") != std::string::npos);
   CHECK(ctl.Run("login --user ann", "wrong password\n", &out) == 1);
   CHECK(out.find("wrong name or password") != std::string::npos);
+}
+
+TEST_CASE("emotionctl: a broken log-in file is named when the server refuses, and login writes a good one") {
+  TestServer server;
+  Ctl ctl{server, {}};
+  std::filesystem::create_directories(ctl.dir.file("config/emotion"));
+  std::ofstream(ctl.dir.file("config/emotion/token")) << "only one line\n";
+  std::string out;
+  CHECK(ctl.Run("patients", "", &out) != 0);
+  CHECK(out.find("token file") != std::string::npos);
+  CHECK(out.find("login") != std::string::npos);
+  REQUIRE(ctl.Run(std::string("login --user ") + kAdminName, std::string(kPassword) + "\n", &out) == 0);
+  CHECK(ctl.Run("whoami", "", &out) == 0);
+  CHECK(out.find(kAdminName) != std::string::npos);
 }
 
 TEST_CASE("emotionctl: health says SERVING while the server runs, and fails once it stopped") {

@@ -2,6 +2,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "emotion/client/frames.h"
+
 namespace emotion::testing {
 
 TestServer::TestServer(const std::function<void(server::ServerOptions&)>& tweak) {
@@ -128,15 +130,7 @@ std::unique_ptr<grpc::ClientContext> Ctx(const std::string& token, int deadline_
 
 v1::PoseFrame WireFrame(std::uint64_t sequence, const Frame& frame) {
   v1::PoseFrame f;
-  f.set_sequence(sequence);
-  f.set_sensor_time_s(frame.time_s);
-  for (const Quat& q : frame.pose) {
-    v1::Quaternion* p = f.add_segments();
-    p->set_w(static_cast<float>(q.w));
-    p->set_x(static_cast<float>(q.x));
-    p->set_y(static_cast<float>(q.y));
-    p->set_z(static_cast<float>(q.z));
-  }
+  client::ToProto(sequence, frame, &f);
   return f;
 }
 

@@ -1,13 +1,13 @@
 // The server's HTTP/2 limits (issue 13; docs/server.md, "Limits"): connections that age out, a
 // cap on concurrent streams per connection, and a ping policy the clients' keepalives
-// (emotion/v1/client_channel.h) must match.
+// (emotion/client/connection.h) must match.
 #include <catch2/catch.hpp>
 
 #include <future>
 #include <memory>
 
 #include "emotion/v1/accounts.grpc.pb.h"
-#include "emotion/v1/client_channel.h"
+#include "emotion/client/connection.h"
 #include "server_fixture.h"
 #include "test_watcher.h"
 
@@ -18,17 +18,17 @@ using namespace std::chrono_literals;
 
 std::shared_ptr<grpc::Channel> Channel(const TestServer& server,
                                        std::chrono::milliseconds keepalive = 30000ms) {
-  v1::ChannelOptions options;
+  client::ChannelOptions options;
   options.server = "127.0.0.1:" + std::to_string(server.port());
   options.keepalive_time = keepalive;
   options.keepalive_timeout = 2000ms;
-  return v1::OpenChannel(options);
+  return client::OpenChannel(options);
 }
 
 bool WhoAmI(grpc::Channel& channel, const std::string& token) {
   auto stub = v1::Accounts::NewStub(std::shared_ptr<grpc::Channel>(&channel, [](auto*) {}));
   grpc::ClientContext ctx;
-  v1::Authorize(ctx, token);
+  client::Authorize(ctx, token);
   ctx.set_deadline(std::chrono::system_clock::now() + 5s);
   v1::Account out;
   return stub->WhoAmI(&ctx, v1::WhoAmIRequest(), &out).ok();
@@ -94,7 +94,7 @@ TEST_CASE("transport: a quiet stream with our keepalive stays open on a strict s
 
 TEST_CASE("transport: the defaults agree with each other") {
   // Clients ping well above the server's minimum...
-  CHECK(v1::ChannelOptions{}.keepalive_time >= 2 * server::TransportOptions{}.min_ping_interval);
+  CHECK(client::ChannelOptions{}.keepalive_time >= 2 * server::TransportOptions{}.min_ping_interval);
   // ...and the longest session (its frame limit at 100 Hz) fits in an aged connection's grace.
   const auto longest = std::chrono::milliseconds(server::SessionHub::Options{}.max_session_frames * 10);
   CHECK(server::TransportOptions{}.max_connection_age_grace >= longest);

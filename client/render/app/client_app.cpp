@@ -36,6 +36,7 @@ Result<std::unique_ptr<ViewSource>> OpenSource(const ClientOptions& o) {
     r.token_file = o.token_file;
     r.ca_file = o.ca_file;
     r.history = o.history;
+    r.agent = o.agent;
     Result<std::unique_ptr<WatchSession>> remote = OpenWatchSession(r);
     if (!remote.ok()) return remote.status();
     // A screenshot of a live session wants the first pose in it.

@@ -32,7 +32,10 @@ const char* ClientUsage() {
          "sources:\n"
          "  --server HOST:PORT --session ID   watch a live session (token: --token-file,\n"
          "                                    default $XDG_CONFIG_HOME/emotion/token;\n"
-         "                                    --ca FILE for TLS)\n"
+         "                                    --ca FILE for TLS; the avatar comes from the\n"
+         "                                    agent on this PC, --agent HOST:PORT or off,\n"
+         "                                    default 127.0.0.1:50052, while it streams the\n"
+         "                                    session)\n"
          "  --take FILE [--expert FILE]       a player's take offline (expert: the routine's)\n"
          "  --routine ID                      routine when no take names one (sun-salutation)\n"
          "  --history                         the logged-in player's sessions (needs --server\n"
@@ -96,6 +99,8 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
       store(value(), o.token_file);
     } else if (a == "--ca") {
       store(value(), o.ca_file);
+    } else if (a == "--agent") {
+      store(value(), o.agent);
     } else if (a == "--take") {
       store(value(), o.take);
     } else if (a == "--expert") {

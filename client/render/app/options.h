@@ -21,6 +21,7 @@ struct ClientOptions {
   std::string expert;      // the expert's take file; default: the routine's generated expert
   std::string routine;     // default: the take's routine, else sun-salutation
   bool history = false;
+  std::string agent;       // the capture agent beside the client; empty: its default, "off": none
 
   std::optional<Mode> mode;  // default: by source (live session's mode, playback for a take)
   CameraPreset camera = CameraPreset::kThreeQuarter;

@@ -17,24 +17,6 @@ std::string Bounded(const std::string& s) { return s.substr(0, kMaxNameBytes); }
 
 }  // namespace
 
-Result<Pose> PoseFromProto(const v1::PoseFrame& frame) {
-  if (frame.segments_size() != static_cast<int>(kSegmentCount)) {
-    return Status::InvalidArgument("pose frame " + std::to_string(frame.sequence()) + " has " +
-                                   std::to_string(frame.segments_size()) + " segments, not 10");
-  }
-  Pose pose;
-  for (std::size_t i = 0; i < kSegmentCount; ++i) {
-    const v1::Quaternion& q = frame.segments(static_cast<int>(i));
-    Result<Quat> unit = CheckedUnit(Quat(q.w(), q.x(), q.y(), q.z()));
-    if (!unit.ok()) {
-      return unit.status().WithContext("pose frame " + std::to_string(frame.sequence()) + ": segment " +
-                                       std::string(SegmentName(kAllSegments[i])));
-    }
-    pose[i] = *unit;
-  }
-  return pose;
-}
-
 Result<std::array<SegmentError, kSegmentCount>> ErrorsFromProto(const v1::GateState& gate) {
   if (gate.segments_size() != static_cast<int>(kSegmentCount)) {
     return Status::InvalidArgument("gate state has " + std::to_string(gate.segments_size()) +

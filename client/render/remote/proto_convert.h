@@ -11,8 +11,7 @@
 
 namespace emotion::render {
 
-// Exactly ten unit quaternions (renormalised within 1e-3, CheckedUnit).
-Result<Pose> PoseFromProto(const v1::PoseFrame& frame);
+// Poses: client::PoseFromProto (emotion/client/frames.h).
 // Exactly ten segments, finite errors in [0, 180].
 Result<std::array<SegmentError, kSegmentCount>> ErrorsFromProto(const v1::GateState& gate);
 // The whole gate state: the errors as ErrorsFromProto; held_s and tried_s finite and not

@@ -12,9 +12,11 @@
 #include "emotion/feedback_json.h"
 #include "emotion/mutex.h"
 #include "emotion/routine.h"
-#include "emotion/token_file.h"
+#include "emotion/client/connection.h"
+#include "emotion/client/frames.h"
+#include "emotion/client/local_pose_address.h"
+#include "emotion/v1/agent.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
-#include "emotion/v1/client_channel.h"
 #include "emotion/v1/names.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "model/offline.h"
@@ -28,29 +30,14 @@ constexpr std::size_t kMaxPendingPrompts = 16;
 constexpr std::size_t kMaxHistorySessions = 10000;
 constexpr auto kFirstEventWait = std::chrono::seconds(3);
 constexpr auto kReconnectDelay = std::chrono::seconds(1);
-constexpr auto kCallDeadline = std::chrono::seconds(5);
 
 std::string GrpcError(const grpc::Status& s) {
   return std::to_string(static_cast<int>(s.error_code())) + " " + s.error_message();
 }
 
-std::shared_ptr<grpc::Channel> MakeChannel(const RemoteOptions& o, const std::string& server, Status& status) {
-  v1::ChannelOptions channel;
-  channel.server = server;
-  if (!o.ca_file.empty()) {
-    Result<std::string> pem = v1::ReadCaFile(o.ca_file);
-    if (!pem.ok()) {
-      status = pem.status().WithContext("--ca");
-      return nullptr;
-    }
-    channel.ca_pem = *pem;
-  }
-  return v1::OpenChannel(channel);
-}
-
 void Authorise(grpc::ClientContext& ctx, const std::string& token, bool deadline) {
-  v1::Authorize(ctx, token);
-  if (deadline) ctx.set_deadline(std::chrono::system_clock::now() + kCallDeadline);
+  client::Authorize(ctx, token);
+  if (deadline) ctx.set_deadline(std::chrono::system_clock::now() + client::kCallDeadline);
 }
 
 Mode ModeFromSession(v1::SessionMode m) {
@@ -81,7 +68,7 @@ Result<Take> FetchTake(v1::History::Stub& history, const std::string& token, std
     if (!s.ok()) return Status::FailedPrecondition("GetTake of session " + std::to_string(session) + ": " + GrpcError(s));
     for (const v1::TakeFrame& tf : resp.frames()) {
       if (take.frames.size() >= kMaxTakeFrames) return Status::InvalidArgument("session take is longer than the client accepts");
-      Result<Pose> pose = PoseFromProto(tf.frame());
+      Result<Pose> pose = client::PoseFromProto(tf.frame());
       if (!pose.ok()) return pose.status();
       Frame f;
       f.time_s = tf.frame().sensor_time_s();
@@ -201,25 +188,33 @@ class HistorySession final : public WatchSession {
   std::int64_t shown_ = 0;
 };
 
+// A live or calibrate session watched on the server. With the capture agent beside the client
+// (`agent_channel`), the avatar is drawn from the agent's own frames while it sends this
+// session's, and the server is asked for the coaching alone (WatchRequest.without_player); when
+// the agent's stream ends the watch starts over with the server's player frames.
 class LiveSession final : public WatchSession {
  public:
-  LiveSession(std::shared_ptr<grpc::Channel> channel, Credentials credentials, std::int64_t session,
-              double max_event_rate_hz)
+  LiveSession(std::shared_ptr<grpc::Channel> channel, std::shared_ptr<grpc::Channel> agent_channel,
+              client::Connection credentials, std::int64_t session, double max_event_rate_hz)
       : sessions_(v1::Sessions::NewStub(channel)),
         history_(v1::History::NewStub(channel)),
+        agent_(agent_channel ? v1::CaptureAgent::NewStub(agent_channel) : nullptr),
         credentials_(std::move(credentials)),
         session_id_(session),
         max_event_rate_hz_(max_event_rate_hz),
-        worker_([this] { Run(); }) {}
+        worker_([this] { Run(); }),
+        local_worker_([this] { RunLocal(); }) {}
 
   ~LiveSession() override {
     {
       MutexLock lock(mutex_);
       stop_ = true;
       if (context_) context_->TryCancel();
+      if (local_context_) local_context_->TryCancel();
     }
     changed_.NotifyAll();
     worker_.join();
+    local_worker_.join();
   }
 
   void AwaitPose(std::chrono::milliseconds timeout) override ABSL_LOCKS_EXCLUDED(mutex_) {
@@ -248,6 +243,7 @@ class LiveSession final : public WatchSession {
     ViewState v = live_;
     v.mode = mode;
     v.source = "session " + std::to_string(session_id_) + " on " + credentials_.server;
+    if (local_) v.source += ", the avatar from the agent on this PC";
     v.status = status_;
     if (mode == Mode::kCalibrate) v.expert.reset();
     if (mode == Mode::kExpert) v.player.reset();
@@ -295,6 +291,11 @@ class LiveSession final : public WatchSession {
       v1::WatchRequest req;
       req.set_session_id(session_id_);
       req.set_max_event_rate_hz(static_cast<float>(max_event_rate_hz_));
+      {
+        MutexLock lock(mutex_);
+        req.set_without_player(local_);
+        watching_without_player_ = local_;
+      }
       std::unique_ptr<grpc::ClientReader<v1::WatchEvent>> reader = sessions_->Watch(&ctx, req);
       v1::WatchEvent event;
       while (reader->Read(&event)) Handle(event);
@@ -306,6 +307,11 @@ class LiveSession final : public WatchSession {
         status_ = "session finished";
         changed_.NotifyAll();
         return;
+      }
+      if (switching_) {
+        // Cancelled to take the player's frames from the agent, or from the server again.
+        switching_ = false;
+        continue;
       }
       status_ = "watch stream ended (" + GrpcError(s) + "); reconnecting";
       changed_.NotifyAll();
@@ -350,7 +356,7 @@ class LiveSession final : public WatchSession {
       changed_.NotifyAll();
     } else if (e.has_player() || e.has_expert() || e.has_gate()) {
       // A frame event: any of the three, together (sessions.proto, WatchEvent).
-      if (e.has_player()) SetPose(e.player(), live_.player);
+      if (e.has_player() && !local_) SetPose(e.player(), live_.player);
       if (e.has_expert()) SetPose(e.expert(), live_.expert);
       if (e.has_gate()) SetGate(e.gate());
       if (e.has_expert() && mode_ == Mode::kExpert && expert_cue_ <= live_.milestone_count &&
@@ -396,6 +402,60 @@ class LiveSession final : public WatchSession {
     }
   }
 
+  // The agent's local pose stream, reconnecting every second while the session lasts.
+  void RunLocal() ABSL_LOCKS_EXCLUDED(mutex_) {
+    if (!agent_) return;
+    for (;;) {
+      grpc::ClientContext ctx;
+      client::Authorize(ctx, credentials_.token);
+      {
+        MutexLock lock(mutex_);
+        if (stop_ || finished_) return;
+        local_context_ = &ctx;
+      }
+      v1::PoseWatchRequest req;
+      req.set_max_rate_hz(static_cast<float>(std::clamp(max_event_rate_hz_, 1.0, 1000.0)));
+      std::unique_ptr<grpc::ClientReader<v1::PoseUpdate>> reader = agent_->WatchPose(&ctx, req);
+      v1::PoseUpdate update;
+      while (reader->Read(&update)) HandleLocal(update);
+      // Refused (another player's agent), gone or never there: the server's frames meanwhile.
+      (void)reader->Finish();
+      MutexLock lock(mutex_);
+      local_context_ = nullptr;
+      if (stop_) return;
+      SetLocal(false);
+      changed_.WaitFor(lock, kReconnectDelay, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) { return stop_; });
+    }
+  }
+
+  void HandleLocal(const v1::PoseUpdate& update) ABSL_LOCKS_EXCLUDED(mutex_) {
+    MutexLock lock(mutex_);
+    // Only this session's frames, and only where the player is live (a playback's player is
+    // the stored take).
+    if (update.session_id() != session_id_ || (mode_ != Mode::kLive && mode_ != Mode::kCalibrate)) {
+      SetLocal(false);
+      return;
+    }
+    Result<Pose> pose = client::PoseFromProto(update.frame());
+    if (!pose.ok()) {
+      status_ = "ignored a frame from the agent: " + pose.status().message();
+      return;
+    }
+    live_.player = *pose;
+    SetLocal(true);
+    changed_.NotifyAll();
+  }
+
+  // Where the player's frames come from; a change starts the watch over, asking for them or not.
+  void SetLocal(bool local) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
+    if (local_ == local) return;
+    local_ = local;
+    if (context_ && watching_without_player_ != local) {
+      switching_ = true;
+      context_->TryCancel();
+    }
+  }
+
   void Say(double session_time_s, std::string text) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
     if (pending_.size() == kMaxPendingPrompts) pending_.erase(pending_.begin());
     pending_.push_back({session_time_s, std::move(text)});
@@ -414,7 +474,7 @@ class LiveSession final : public WatchSession {
 
   void SetPose(const v1::PoseFrame& frame, std::optional<Pose>& into)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
-    Result<Pose> pose = PoseFromProto(frame);
+    Result<Pose> pose = client::PoseFromProto(frame);
     if (!pose.ok()) {
       status_ = "ignored a frame: " + pose.status().message();
       return;
@@ -455,7 +515,8 @@ class LiveSession final : public WatchSession {
 
   std::unique_ptr<v1::Sessions::Stub> sessions_;
   std::unique_ptr<v1::History::Stub> history_;
-  const Credentials credentials_;
+  std::unique_ptr<v1::CaptureAgent::Stub> agent_;  // none: the server's frames only
+  const client::Connection credentials_;
   const std::int64_t session_id_;
   const double max_event_rate_hz_;
 
@@ -464,6 +525,11 @@ class LiveSession final : public WatchSession {
   bool stop_ ABSL_GUARDED_BY(mutex_) = false;
   // The running Watch call, to cancel it.
   grpc::ClientContext* context_ ABSL_GUARDED_BY(mutex_) = nullptr;
+  grpc::ClientContext* local_context_ ABSL_GUARDED_BY(mutex_) = nullptr;  // the agent's stream
+  // The agent sends this session's frames: the avatar is drawn from them.
+  bool local_ ABSL_GUARDED_BY(mutex_) = false;
+  bool watching_without_player_ ABSL_GUARDED_BY(mutex_) = false;  // what the running watch asked
+  bool switching_ ABSL_GUARDED_BY(mutex_) = false;  // the watch was cancelled to ask again
   bool have_session_ ABSL_GUARDED_BY(mutex_) = false;
   bool finished_ ABSL_GUARDED_BY(mutex_) = false;
   Mode mode_ ABSL_GUARDED_BY(mutex_) = Mode::kLive;
@@ -478,37 +544,29 @@ class LiveSession final : public WatchSession {
   std::uint32_t expert_cued_ ABSL_GUARDED_BY(mutex_) = 0;
   std::unique_ptr<OfflineSession> stored_ ABSL_GUARDED_BY(mutex_);
   std::vector<ProgressPoint> progress_ ABSL_GUARDED_BY(mutex_);
-  std::thread worker_;  // last: starts after everything it uses
+  std::thread worker_;  // last: start after everything they use
+  std::thread local_worker_;
 };
 
 }  // namespace
 
-Result<Credentials> LoadCredentials(const RemoteOptions& o) {
-  Credentials c;
-  const std::string path = o.token_file.empty() ? DefaultTokenPath() : o.token_file;
-  if (!path.empty()) {
-    Result<Login> login = ReadTokenFile(path);
-    if (login.ok()) {
-      c.server = login->server;
-      c.token = login->token;
-    } else if (!o.token_file.empty() || login.status().code() != ErrorCode::kNotFound) {
-      // A file named on the command line must be there; any file there must be right.
-      return login.status().WithContext(o.token_file.empty() ? "token file" : "--token-file");
-    }
-  }
-  if (!o.server.empty()) c.server = o.server;
-  if (c.server.empty()) c.server = "127.0.0.1:50051";
-  return c;
-}
-
 Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
-  Result<Credentials> credentials = LoadCredentials(o);
+  client::ConnectOptions connect;
+  connect.server = o.server;
+  connect.token_file = o.token_file;
+  connect.ca_file = o.ca_file;
+  Result<client::Connection> credentials = client::Connect(connect);
   if (!credentials.ok()) return credentials.status();
-  Status channel_status;
-  std::shared_ptr<grpc::Channel> channel = MakeChannel(o, credentials->server, channel_status);
-  if (!channel) return channel_status;
+  const std::shared_ptr<grpc::Channel> channel = credentials->channel;
   if (!o.history) {
-    auto live = std::make_unique<LiveSession>(channel, *credentials, o.session, o.max_event_rate_hz);
+    std::shared_ptr<grpc::Channel> agent;
+    if (o.agent != "off") {
+      // Loopback, plaintext: the agent's stream never leaves this PC.
+      client::ChannelOptions local;
+      local.server = o.agent.empty() ? client::kDefaultLocalPoseAddress : o.agent;
+      agent = client::OpenChannel(local);
+    }
+    auto live = std::make_unique<LiveSession>(channel, agent, *credentials, o.session, o.max_event_rate_hz);
     live->AwaitFirstEvent();
     return std::unique_ptr<WatchSession>(std::move(live));
   }

@@ -22,6 +22,10 @@ struct RemoteOptions {
   // Frame events a second the client asks the server for (WatchRequest.max_event_rate_hz): the
   // display's refresh rate; the server sends the newest frames at most this often.
   double max_event_rate_hz = 60;
+  // The capture agent on this PC (its local pose stream, docs/capture-agent.md): while it sends
+  // this session's frames the avatar is drawn from them and the server sends only the coaching.
+  // Empty: v1::kDefaultLocalPoseAddress; "off": the server's frames only.
+  std::string agent;
 };
 
 class WatchSession : public ViewSource {
@@ -30,14 +34,6 @@ class WatchSession : public ViewSource {
   // Waits (up to `timeout`) until there is something to show: a live session's first pose.
   virtual void AwaitPose(std::chrono::milliseconds timeout) { (void)timeout; }
 };
-
-// The server address and token: --server and --token-file override the token file, whose first
-// line is the server address and second the bearer token.
-struct Credentials {
-  std::string server;
-  std::string token;
-};
-Result<Credentials> LoadCredentials(const RemoteOptions& options);
 
 // --session ID: watches it (reconnecting when the stream breaks) and sends calibration requests.
 // --history: the logged-in player's sessions; --session picks one (default: the newest that has

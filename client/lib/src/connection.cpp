@@ -1,11 +1,12 @@
-#include "emotion/v1/client_channel.h"
+#include "emotion/client/connection.h"
 
 #include <fstream>
 #include <mutex>
 
+#include "emotion/token_file.h"
 #include "emotion/v1/mutex_checks.h"
 
-namespace emotion::v1 {
+namespace emotion::client {
 
 Result<std::string> ReadCaFile(const std::string& path) {
   constexpr std::size_t kMaxBytes = 1 << 20;
@@ -25,7 +26,7 @@ Result<std::string> ReadCaFile(const std::string& path) {
 
 std::shared_ptr<grpc::Channel> OpenChannel(const ChannelOptions& options) {
   static std::once_flag once;
-  std::call_once(once, DisableMutexDeadlockDetection);
+  std::call_once(once, v1::DisableMutexDeadlockDetection);
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(static_cast<int>(options.max_receive_bytes));
   args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, static_cast<int>(options.keepalive_time.count()));
@@ -49,4 +50,39 @@ void Authorize(grpc::ClientContext& context, const std::string& token) {
   if (!token.empty()) context.AddMetadata("authorization", "Bearer " + token);
 }
 
-}  // namespace emotion::v1
+std::unique_ptr<grpc::ClientContext> Connection::Context(std::chrono::milliseconds deadline) const {
+  auto context = std::make_unique<grpc::ClientContext>();
+  Authorize(*context, token);
+  if (deadline.count() > 0) context->set_deadline(std::chrono::system_clock::now() + deadline);
+  return context;
+}
+
+Result<Connection> Connect(const ConnectOptions& options) {
+  Connection c;
+  c.token_file = options.token_file.empty() ? DefaultTokenPath() : options.token_file;
+  if (options.read_token && !c.token_file.empty()) {
+    Result<Login> login = ReadTokenFile(c.token_file);
+    if (login.ok()) {
+      c.server = login->server;
+      c.token = login->token;
+    } else if (!options.token_file.empty() || login.status().code() != ErrorCode::kNotFound) {
+      // A file named on the command line must be there; any file there must be right.
+      return login.status().WithContext(options.token_file.empty() ? "token file" : "--token-file");
+    }
+  }
+  if (!options.server.empty()) c.server = options.server;
+  if (c.server.empty()) c.server = kDefaultServer;
+  ChannelOptions channel;
+  channel.server = c.server;
+  channel.max_receive_bytes = options.max_receive_bytes;
+  if (!options.ca_file.empty()) {
+    Result<std::string> pem = ReadCaFile(options.ca_file);
+    if (!pem.ok()) return pem.status().WithContext("--ca");
+    channel.ca_pem = *pem;
+    c.ca_pem = std::move(pem).value();
+  }
+  c.channel = OpenChannel(channel);
+  return c;
+}
+
+}  // namespace emotion::client

@@ -1,0 +1,186 @@
+#include "local_pose.h"
+
+#include <grpcpp/grpcpp.h>
+
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+#include "emotion/v1/agent.grpc.pb.h"
+#include "emotion/client/frames.h"
+
+namespace emotion::agent {
+namespace v1 = emotion::v1;
+using Clock = std::chrono::steady_clock;
+
+void PoseTap::Publish(std::uint64_t sequence, const Frame& frame) {
+  {
+    MutexLock lock(mu_);
+    if (closed_ || (newest_ && sequence <= newest_->sequence)) return;
+    newest_ = SequencedFrame{sequence, frame};
+  }
+  changed_.NotifyAll();
+}
+
+std::optional<SequencedFrame> PoseTap::WaitNewer(std::uint64_t after, Clock::time_point deadline) {
+  MutexLock lock(mu_);
+  const bool ready = changed_.WaitUntil(lock, deadline, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+    return closed_ || (newest_ && newest_->sequence > after);
+  });
+  if (!ready || closed_) return std::nullopt;
+  return newest_;
+}
+
+void PoseTap::Close() {
+  {
+    MutexLock lock(mu_);
+    closed_ = true;
+  }
+  changed_.NotifyAll();
+}
+
+bool PoseTap::closed() const {
+  MutexLock lock(mu_);
+  return closed_;
+}
+
+bool SameSecret(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  unsigned char diff = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    diff |= static_cast<unsigned char>(a[i] ^ b[i]);
+  }
+  return diff == 0;
+}
+
+namespace {
+
+constexpr double kMaxRateHz = 1000;
+// How often a waiting stream looks whether it was cancelled or the server stops.
+constexpr auto kPoll = std::chrono::milliseconds(100);
+
+// The host of HOST:PORT when it is a loopback name, else an error that says why.
+Status CheckLoopback(const std::string& address) {
+  const std::size_t colon = address.rfind(':');
+  if (colon == std::string::npos || colon + 1 == address.size()) {
+    return Status::InvalidArgument("the local pose address '" + address + "' is not HOST:PORT");
+  }
+  const std::string host = address.substr(0, colon);
+  const std::string port = address.substr(colon + 1);
+  if (port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos || std::stoi(port) > 65535) {
+    return Status::InvalidArgument("the local pose address '" + address + "' has no port number from 0 to 65535");
+  }
+  if (host != "127.0.0.1" && host != "localhost" && host != "[::1]") {
+    return Status::InvalidArgument("the local pose stream listens on loopback only (127.0.0.1, [::1] or localhost), not on '" +
+                                   address + "': it carries the player's frames without TLS");
+  }
+  return Status::Ok();
+}
+
+std::string BearerToken(const grpc::ServerContext& context) {
+  constexpr std::string_view kBearer = "Bearer ";
+  constexpr std::size_t kMaxTokenBytes = 4096;
+  const auto& metadata = context.client_metadata();
+  const auto it = metadata.find("authorization");
+  if (it == metadata.end()) return "";
+  const std::string_view value(it->second.data(), it->second.size());
+  if (value.size() <= kBearer.size() || value.size() > kMaxTokenBytes || value.substr(0, kBearer.size()) != kBearer) {
+    return "";
+  }
+  return std::string(value.substr(kBearer.size()));
+}
+
+}  // namespace
+
+class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
+ public:
+  Impl(LocalPoseOptions options, PoseTap& tap) : options_(std::move(options)), tap_(tap) {}
+
+  grpc::Status WatchPose(grpc::ServerContext* context, const v1::PoseWatchRequest* request,
+                         grpc::ServerWriter<v1::PoseUpdate>* writer) override {
+    const std::string token = BearerToken(*context);
+    if (token.empty() || !options_.authorize || !options_.authorize(token)) {
+      return {grpc::StatusCode::UNAUTHENTICATED,
+              "the local pose stream takes the agent's own log-in token (authorization: Bearer <token>)"};
+    }
+    const double rate = request->max_rate_hz();
+    if (!std::isfinite(rate) || (rate != 0 && (rate < 1 || rate > kMaxRateHz))) {
+      return {grpc::StatusCode::INVALID_ARGUMENT,
+              "max_rate_hz " + std::to_string(rate) + " is not 0 (every frame) nor from 1 to 1000"};
+    }
+    if (streams_.fetch_add(1) >= options_.max_streams) {
+      streams_.fetch_sub(1);
+      return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+              "the agent serves " + std::to_string(options_.max_streams) + " local pose streams at most"};
+    }
+    const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(rate > 0 ? 1.0 / rate : 0.0));
+    std::uint64_t last = 0;
+    Clock::time_point next_due = Clock::now();
+    v1::PoseUpdate update;
+    while (!context->IsCancelled() && !stopping_.load()) {
+      std::optional<SequencedFrame> frame = tap_.WaitNewer(last, Clock::now() + kPoll);
+      if (!frame) continue;  // nothing new, or the agent stops (stopping_ follows)
+      if (Clock::now() < next_due) {
+        // Paced: the newest frame once it is due (at most one period, under a second, away).
+        std::this_thread::sleep_until(next_due);
+        frame = tap_.WaitNewer(last, Clock::now());
+        if (!frame) continue;
+      }
+      update.Clear();
+      update.set_session_id(options_.session_id ? options_.session_id() : 0);
+      client::ToProto(frame->sequence, frame->frame, update.mutable_frame());
+      if (!writer->Write(update)) break;  // the client went away
+      last = frame->sequence;
+      next_due = std::max(next_due + period, Clock::now() - period);
+    }
+    streams_.fetch_sub(1);
+    if (stopping_.load() || tap_.closed()) return {grpc::StatusCode::UNAVAILABLE, "the capture agent stopped"};
+    return grpc::Status::OK;
+  }
+
+  void Stop() { stopping_.store(true); }
+  int max_streams() const { return options_.max_streams; }
+
+  std::unique_ptr<grpc::Server> server;
+  int port = 0;
+
+ private:
+  const LocalPoseOptions options_;
+  PoseTap& tap_;
+  std::atomic<int> streams_{0};
+  std::atomic<bool> stopping_{false};
+};
+
+Result<std::unique_ptr<LocalPoseServer>> LocalPoseServer::Start(LocalPoseOptions options, PoseTap& tap) {
+  if (Status s = CheckLoopback(options.listen); !s.ok()) return s;
+  const std::string address = options.listen;
+  auto impl = std::make_unique<Impl>(std::move(options), tap);
+  grpc::ServerBuilder builder;
+  // A second agent must not share the port (and the player's frames) with the first.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  builder.AddListeningPort(address, grpc::InsecureServerCredentials(), &impl->port);
+  builder.RegisterService(impl.get());
+  // A few local readers: a small pool, and no room for a flood of streams to grow it.
+  grpc::ResourceQuota quota("emotion-agent local pose");
+  quota.SetMaxThreads(impl->max_streams() + 4);
+  builder.SetResourceQuota(quota);
+  builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::MAX_POLLERS, 2);
+  impl->server = builder.BuildAndStart();
+  if (!impl->server || impl->port == 0) {
+    return Status::Io("cannot listen for the local pose stream on " + address +
+                               " (is another agent running there? --local-listen PORT or off)");
+  }
+  return std::unique_ptr<LocalPoseServer>(new LocalPoseServer(std::move(impl)));
+}
+
+LocalPoseServer::LocalPoseServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+LocalPoseServer::~LocalPoseServer() {
+  impl_->Stop();
+  impl_->server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
+  impl_->server->Wait();
+}
+
+int LocalPoseServer::port() const { return impl_->port; }
+
+}  // namespace emotion::agent

@@ -8,6 +8,7 @@
 
 #include "emotion/v1/agent.grpc.pb.h"
 #include "emotion/client/frames.h"
+#include "emotion/client/local_pose.h"
 
 namespace emotion::agent {
 namespace v1 = emotion::v1;
@@ -44,13 +45,10 @@ bool PoseTap::closed() const {
   return closed_;
 }
 
-bool SameSecret(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  unsigned char diff = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    diff |= static_cast<unsigned char>(a[i] ^ b[i]);
-  }
-  return diff == 0;
+bool PoseTap::SleepUntil(Clock::time_point deadline) {
+  MutexLock lock(mu_);
+  changed_.WaitUntil(lock, deadline, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return closed_; });
+  return !closed_;
 }
 
 namespace {
@@ -98,10 +96,13 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
 
   grpc::Status WatchPose(grpc::ServerContext* context, const v1::PoseWatchRequest* request,
                          grpc::ServerWriter<v1::PoseUpdate>* writer) override {
-    const std::string token = BearerToken(*context);
-    if (token.empty() || !options_.authorize || !options_.authorize(token)) {
+    const std::string bearer = BearerToken(*context);
+    const std::optional<std::string> proof =
+        bearer.empty() || !options_.authorize ? std::nullopt : options_.authorize(bearer);
+    if (!proof) {
       return {grpc::StatusCode::UNAUTHENTICATED,
-              "the local pose stream takes the agent's own log-in token (authorization: Bearer <token>)"};
+              "the local pose stream takes the key of the agent's own log-in token (authorization: Bearer "
+              "<client key>, emotion/client/local_pose.h)"};
     }
     const double rate = request->max_rate_hz();
     if (!std::isfinite(rate) || (rate != 0 && (rate < 1 || rate > kMaxRateHz))) {
@@ -116,13 +117,14 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
     const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(rate > 0 ? 1.0 / rate : 0.0));
     std::uint64_t last = 0;
     Clock::time_point next_due = Clock::now();
+    context->AddInitialMetadata(client::kAgentProofHeader, *proof);
     v1::PoseUpdate update;
-    while (!context->IsCancelled() && !stopping_.load()) {
+    while (!context->IsCancelled() && !stopping_.load() && !tap_.closed()) {
       std::optional<SequencedFrame> frame = tap_.WaitNewer(last, Clock::now() + kPoll);
-      if (!frame) continue;  // nothing new, or the agent stops (stopping_ follows)
+      if (!frame) continue;  // nothing new yet, or the agent stops (the loop ends)
       if (Clock::now() < next_due) {
         // Paced: the newest frame once it is due (at most one period, under a second, away).
-        std::this_thread::sleep_until(next_due);
+        if (!tap_.SleepUntil(next_due)) break;
         frame = tap_.WaitNewer(last, Clock::now());
         if (!frame) continue;
       }
@@ -151,6 +153,17 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
   std::atomic<bool> stopping_{false};
 };
 
+std::function<std::optional<std::string>(std::string_view)> AuthorizeLogIn(
+    std::function<std::optional<std::string>()> token) {
+  return [token = std::move(token)](std::string_view bearer) -> std::optional<std::string> {
+    const std::optional<std::string> now = token();
+    if (!now || !client::SameSecret(bearer, client::LocalPoseKeyFor(*now, client::LocalPoseKey::kClient))) {
+      return std::nullopt;
+    }
+    return client::LocalPoseKeyFor(*now, client::LocalPoseKey::kAgent);
+  };
+}
+
 Result<std::unique_ptr<LocalPoseServer>> LocalPoseServer::Start(LocalPoseOptions options, PoseTap& tap) {
   if (Status s = CheckLoopback(options.listen); !s.ok()) return s;
   const std::string address = options.listen;
@@ -158,6 +171,9 @@ Result<std::unique_ptr<LocalPoseServer>> LocalPoseServer::Start(LocalPoseOptions
   grpc::ServerBuilder builder;
   // A second agent must not share the port (and the player's frames) with the first.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  // The client's channel pings a quiet stream every 30 s (client::ChannelOptions): let it, as
+  // the session server does, instead of gRPC's 5-minute floor that would cut it off.
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
   builder.AddListeningPort(address, grpc::InsecureServerCredentials(), &impl->port);
   builder.RegisterService(impl.get());
   // A few local readers: a small pool, and no room for a flood of streams to grow it.

@@ -3,7 +3,8 @@
 // watch stream, so the avatar's latency does not depend on how far away the server is.
 //
 // PoseTap holds the newest frame the agent recorded; LocalPoseServer serves it over gRPC
-// (emotion.v1.CaptureAgent, agent.proto) on loopback, to callers with the agent's own token.
+// (emotion.v1.CaptureAgent, agent.proto) on loopback, to callers that prove they hold the agent's
+// log-in (emotion/client/local_pose.h: a key derived from the token, never the token itself).
 #pragma once
 
 #include <chrono>
@@ -26,6 +27,8 @@ class PoseTap {
   // The newest frame once it is later than `after`; nullopt at `deadline` or once closed.
   std::optional<SequencedFrame> WaitNewer(std::uint64_t after, std::chrono::steady_clock::time_point deadline)
       ABSL_LOCKS_EXCLUDED(mu_);
+  // Waits until `deadline`; false at once when closed.
+  bool SleepUntil(std::chrono::steady_clock::time_point deadline) ABSL_LOCKS_EXCLUDED(mu_);
   // Wakes every reader for good (the agent stops).
   void Close() ABSL_LOCKS_EXCLUDED(mu_);
   bool closed() const ABSL_LOCKS_EXCLUDED(mu_);
@@ -39,15 +42,21 @@ class PoseTap {
 
 struct LocalPoseOptions {
   // HOST:PORT where HOST is 127.0.0.1, ::1 (as [::1]) or localhost; port 0 picks a free one.
-  // emotion-agent's default is client::kDefaultLocalPoseAddress (emotion/client/local_pose_address.h).
+  // emotion-agent's default is client::kDefaultLocalPoseAddress (emotion/client/local_pose.h).
   std::string listen;
-  // Whether a caller's bearer token may see the player's frames: the agent's own log-in.
-  std::function<bool(std::string_view token)> authorize;
+  // Whether a caller's bearer token may see the player's frames (the client's key of the agent's
+  // log-in, client::LocalPoseKeyFor) and, when it may, the agent's own key to answer with.
+  std::function<std::optional<std::string>(std::string_view bearer)> authorize;
   // The session the agent uploads to now (0: none yet), sent with each frame.
   std::function<std::int64_t()> session_id;
   // Streams at once; one more is refused with RESOURCE_EXHAUSTED.
   int max_streams = 4;
 };
+
+// LocalPoseOptions::authorize for the log-in that `token` gives when asked (the token file now:
+// after a logout, nullopt, and nobody may watch).
+std::function<std::optional<std::string>(std::string_view)> AuthorizeLogIn(
+    std::function<std::optional<std::string>()> token);
 
 class LocalPoseServer {
  public:
@@ -63,8 +72,5 @@ class LocalPoseServer {
   explicit LocalPoseServer(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
-
-// Equal strings, in time that depends on their lengths only.
-bool SameSecret(std::string_view a, std::string_view b);
 
 }  // namespace emotion::agent

@@ -18,7 +18,7 @@
 #include "emotion/mutex.h"
 #include "emotion/token_file.h"
 #include "emotion/client/connection.h"
-#include "emotion/client/local_pose_address.h"
+#include "emotion/client/local_pose.h"
 #include "map_command.h"
 #include "options.h"
 #include "source_spec.h"
@@ -141,6 +141,7 @@ int main(int argc, char** argv) {
 
   std::string server, source_spec, config, token_file, spool_path, ca_file;
   std::string local_listen = client::kDefaultLocalPoseAddress;
+  bool local_listen_given = false;
   double speed = 1.0, countdown_s = 3.0, move_s = 3.0;
   double batch_ms = static_cast<double>(kDefaultBatchInterval.count());
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -169,7 +170,7 @@ int main(int argc, char** argv) {
     else if (a == "--countdown") ok = number(countdown_s, 0, 30);
     else if (a == "--move-s") ok = number(move_s, 0.5, 30);
     else if (a == "--batch-ms") ok = number(batch_ms, 0, 1000);
-    else if (a == "--local-listen") ok = value(local_listen);
+    else if (a == "--local-listen") ok = local_listen_given = value(local_listen);
     else return Usage("unknown argument '" + a + "'");
     if (!ok) return Usage(a + " needs a valid value");
   }
@@ -213,6 +214,13 @@ int main(int argc, char** argv) {
   connect.token_file = token_file;
   connect.ca_file = ca_file;
   Result<client::Connection> login = client::Connect(connect);
+  std::string login_problem;
+  if (!login.ok() && token_file.empty()) {
+    // The default log-in file does not read: record anyway, and say why nothing is uploaded.
+    login_problem = login.status().message();
+    connect.read_token = false;
+    login = client::Connect(connect);
+  }
   if (!login.ok()) return Fail(login.status().message());
   if (!login->token.empty()) {
     UploaderOptions up;
@@ -226,20 +234,23 @@ int main(int argc, char** argv) {
     options.player = "";
     if (local_listen != "off") {
       // The client beside the agent reads the same log-in file: the token in it now (after an
-      // `emotionctl login` too), or the one the agent started with.
+      // `emotionctl login` too; after a logout, none).
       LocalPoseOptions local;
       local.listen = local_listen;
-      local.authorize = [path = login->token_file, started = login->token](std::string_view token) {
+      local.authorize = AuthorizeLogIn([path = login->token_file]() -> std::optional<std::string> {
         Result<Login> now = ReadTokenFile(path);
-        return SameSecret(token, now.ok() ? now->token : started);
-      };
+        if (!now.ok()) return std::nullopt;
+        return now->token;
+      });
       options.local_pose = std::move(local);
-      options.local_pose_optional = local_listen == client::kDefaultLocalPoseAddress;
+      options.local_pose_optional = !local_listen_given;
     }
   } else {
-    options.notice("no log-in" + (login->token_file.empty() ? std::string(" (no HOME to find it in)")
-                                                            : " in " + login->token_file + " (emotionctl login)") +
-                   "; recording only, nothing is uploaded");
+    const std::string why = !login_problem.empty()        ? login_problem
+                            : login->token_file.empty() ? std::string("no log-in (no HOME to find it in)")
+                                                        : "no log-in in " + login->token_file + " (emotionctl login)";
+    options.notice(why + "; recording only, nothing is uploaded" +
+                   (local_listen_given && local_listen != "off" ? "; no local pose stream without a log-in" : ""));
   }
 
   const bool uploading = options.upload.has_value();

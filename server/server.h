@@ -16,7 +16,7 @@
 namespace emotion::server {
 
 // HTTP/2 limits of every connection (docs/server.md, "Limits"). Clients' keepalives must match:
-// they ping at most every min_ping_interval while a stream is open (client/connect/ does).
+// they ping at most every min_ping_interval while a stream is open (emotion/client/connection.h does).
 struct TransportOptions {
   int max_concurrent_streams = 32;                      // per connection; more wait their turn
   std::chrono::milliseconds keepalive_time{60000};      // the server pings a quiet client...

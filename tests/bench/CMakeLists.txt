@@ -6,7 +6,7 @@ target_link_libraries(feedback_bench PRIVATE emotion_common benchmark::benchmark
 if(TARGET emotion_agent_lib)
   add_executable(agent_latency_bench agent_latency_bench.cpp ../capture-agent/fake_xbus_device.cpp)
   target_include_directories(agent_latency_bench PRIVATE ../capture-agent)
-  target_link_libraries(agent_latency_bench PRIVATE emotion_agent_lib emotion_proto emotion_test_support
+  target_link_libraries(agent_latency_bench PRIVATE emotion_agent_lib emotion_client emotion_proto emotion_test_support
                         emotion_warnings util)
 endif()
 

@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "agent.h"
+#include "emotion/client/local_pose.h"
 #include "emotion/v1/agent.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "fake_xbus_device.h"
@@ -186,7 +187,8 @@ class LocalReader {
 
  private:
   void Run() {
-    context_.AddMetadata("authorization", "Bearer bench");
+    context_.AddMetadata("authorization",
+                         "Bearer " + client::LocalPoseKeyFor("bench", client::LocalPoseKey::kClient));
     v1::PoseWatchRequest req;
     req.set_max_rate_hz(0);
     auto reader = stub_->WatchPose(&context_, req);
@@ -272,7 +274,7 @@ int main(int argc, char** argv) {
   options.upload = up;
   LocalPoseOptions local;
   local.listen = "127.0.0.1:0";
-  local.authorize = [](std::string_view token) { return token == "bench"; };
+  local.authorize = AuthorizeLogIn([]() -> std::optional<std::string> { return "bench"; });
   if (local_stream) options.local_pose = local;
   auto agent = Agent::Create(std::move(options), std::move(source), SensorMap{});
   if (!agent.ok()) {

@@ -25,7 +25,7 @@ if(TARGET emotion-server)
     sensor_status_server_test.cpp
     local_pose_server_test.cpp
   )
-  target_link_libraries(agent_server_tests PRIVATE emotion_agent_lib emotion_proto emotion_catch_main
+  target_link_libraries(agent_server_tests PRIVATE emotion_agent_lib emotion_client emotion_proto emotion_catch_main
                         emotion_test_support emotion_test_server emotion_warnings)
   target_compile_definitions(agent_server_tests PRIVATE EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(agent_server_tests emotion-server)

@@ -7,6 +7,7 @@
 #include <limits>
 #include <thread>
 
+#include "emotion/client/local_pose.h"
 #include "emotion/v1/agent.grpc.pb.h"
 #include "fresh_server.h"
 #include "local_pose.h"
@@ -35,7 +36,7 @@ struct LocalAgent {
     o.upload = FastUploadOptions(fresh.address(), player.token);
     LocalPoseOptions local;
     local.listen = "127.0.0.1:0";
-    local.authorize = [token = player.token](std::string_view t) { return SameSecret(t, token); };
+    local.authorize = AuthorizeLogIn([token = player.token]() -> std::optional<std::string> { return token; });
     local.max_streams = max_streams;
     o.local_pose = local;
     auto created = Agent::Create(std::move(o), std::move(*source), SensorMap{});
@@ -49,11 +50,16 @@ struct LocalAgent {
   }
 };
 
+// The bearer a client beside the agent sends: the client's key of the log-in token.
+std::string ClientKey(const std::string& token) {
+  return client::LocalPoseKeyFor(token, client::LocalPoseKey::kClient);
+}
+
 struct PoseReader {
   grpc::ClientContext ctx;
   std::unique_ptr<grpc::ClientReader<v1::PoseUpdate>> reader;
-  PoseReader(v1::CaptureAgent::Stub& stub, const std::string& token, float rate_hz) {
-    if (!token.empty()) Authorize(ctx, token);
+  PoseReader(v1::CaptureAgent::Stub& stub, const std::string& bearer, float rate_hz) {
+    if (!bearer.empty()) Authorize(ctx, bearer);
     v1::PoseWatchRequest req;
     req.set_max_rate_hz(rate_hz);
     reader = stub.WatchPose(&ctx, req);
@@ -65,12 +71,17 @@ TEST_CASE("Local pose: the player's newest frames, as the server gets them, at t
   // Once the upload is attached, each update names the session.
   REQUIRE(Eventually([&] { return a.agent->spool().state().session_id != 0; }));
   auto stub = a.Stub();
-  PoseReader r(*stub, a.player.token, 20);
+  PoseReader r(*stub, ClientKey(a.player.token), 20);
   // Read for two seconds: the sim records at 100 Hz, the caller asked for 20.
   std::vector<v1::PoseUpdate> updates;
   const auto start = std::chrono::steady_clock::now();
   v1::PoseUpdate u;
   while (std::chrono::steady_clock::now() - start < 2s && r.reader->Read(&u)) updates.push_back(u);
+  // The agent proves it holds the log-in too: the client checks this before it draws a frame.
+  const auto proof = r.ctx.GetServerInitialMetadata().find(client::kAgentProofHeader);
+  REQUIRE(proof != r.ctx.GetServerInitialMetadata().end());
+  CHECK(std::string(proof->second.data(), proof->second.size()) ==
+        client::LocalPoseKeyFor(a.player.token, client::LocalPoseKey::kAgent));
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.ctx.TryCancel();
   (void)r.reader->Finish();
@@ -98,18 +109,33 @@ TEST_CASE("Local pose: the player's newest frames, as the server gets them, at t
 }
 
 TEST_CASE("Local pose: every frame at rate 0, and the stream ends when the agent stops", "[agent][local]") {
+  // Every frame: a tap the test publishes into, each frame once the one before was read.
+  PoseTap tap;
+  LocalPoseOptions o;
+  o.listen = "127.0.0.1:0";
+  o.authorize = AuthorizeLogIn([]() -> std::optional<std::string> { return "t0ken"; });
+  auto server = LocalPoseServer::Start(o, tap);
+  REQUIRE(server.ok());
+  auto stub = v1::CaptureAgent::NewStub(Channel("127.0.0.1:" + std::to_string((*server)->port())));
+  {
+    PoseReader r(*stub, ClientKey("t0ken"), 0);
+    Frame f;
+    v1::PoseUpdate u;
+    for (std::uint64_t seq = 1; seq <= 50; ++seq) {
+      f.time_s = 0.01 * static_cast<double>(seq);
+      tap.Publish(seq, f);
+      REQUIRE(r.reader->Read(&u));
+      CHECK(u.frame().sequence() == seq);
+    }
+    r.ctx.TryCancel();
+    (void)r.reader->Finish();
+  }
+  // The real agent: stopping it ends the stream with UNAVAILABLE.
   LocalAgent a;
-  auto stub = a.Stub();
-  PoseReader r(*stub, a.player.token, 0);
-  std::vector<std::uint64_t> seqs;
+  auto agent_stub = a.Stub();
+  PoseReader r(*agent_stub, ClientKey(a.player.token), 0);
   v1::PoseUpdate u;
-  while (seqs.size() < 100 && r.reader->Read(&u)) seqs.push_back(u.frame().sequence());
-  REQUIRE(seqs.size() == 100);
-  // A reader that keeps up misses none of the 100 Hz frames (a rare one may come after a later
-  // one was recorded, so count those that follow their predecessor).
-  std::size_t consecutive = 0;
-  for (std::size_t i = 1; i < seqs.size(); ++i) consecutive += seqs[i] == seqs[i - 1] + 1;
-  CHECK(consecutive >= 90);
+  REQUIRE(r.reader->Read(&u));
   a.agent->Stop();
   while (r.reader->Read(&u)) {
   }
@@ -137,27 +163,32 @@ TEST_CASE("Local pose: a caller without the agent's token, with a bad rate, or o
   {
     std::string wrong = a.player.token;
     wrong.back() = wrong.back() == 'a' ? 'b' : 'a';
-    PoseReader other(*stub, wrong, 30);
+    PoseReader other(*stub, ClientKey(wrong), 30);
     CHECK(ends_with(other).error_code() == grpc::StatusCode::UNAUTHENTICATED);
   }
+  {
+    // The log-in token itself is not the key: a client never sends it to a loopback port.
+    PoseReader raw(*stub, a.player.token, 30);
+    CHECK(ends_with(raw).error_code() == grpc::StatusCode::UNAUTHENTICATED);
+  }
   for (float rate : {-1.0f, 0.5f, 5000.0f, std::numeric_limits<float>::quiet_NaN()}) {
-    PoseReader bad(*stub, a.player.token, rate);
+    PoseReader bad(*stub, ClientKey(a.player.token), rate);
     const grpc::Status s = ends_with(bad);
     CHECK(s.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
     CHECK(s.error_message().find("max_rate_hz") != std::string::npos);
   }
-  PoseReader first(*stub, a.player.token, 30), second(*stub, a.player.token, 30);
+  PoseReader first(*stub, ClientKey(a.player.token), 30), second(*stub, ClientKey(a.player.token), 30);
   v1::PoseUpdate u;
   REQUIRE(first.reader->Read(&u));
   REQUIRE(second.reader->Read(&u));
-  PoseReader third(*stub, a.player.token, 30);
+  PoseReader third(*stub, ClientKey(a.player.token), 30);
   const grpc::Status s = ends_with(third);
   CHECK(s.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED);
   // One goes away: there is room again.
   first.ctx.TryCancel();
   (void)ends_with(first);
   REQUIRE(Eventually([&] {
-    PoseReader again(*stub, a.player.token, 30);
+    PoseReader again(*stub, ClientKey(a.player.token), 30);
     v1::PoseUpdate got;
     const bool ok = again.reader->Read(&got);
     again.ctx.TryCancel();

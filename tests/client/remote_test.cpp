@@ -447,10 +447,13 @@ struct LocalAgent {
   agent::PoseTap tap;
   std::unique_ptr<agent::LocalPoseServer> server;
 
-  LocalAgent(const std::string& token, std::int64_t session) {
+  // `forged`: the agent lets anyone watch and answers with a proof of no log-in, as a program
+  // that took the port would.
+  LocalAgent(const std::string& token, std::int64_t session, bool forged = false) {
     agent::LocalPoseOptions o;
     o.listen = "127.0.0.1:0";
-    o.authorize = [token](std::string_view t) { return agent::SameSecret(t, token); };
+    o.authorize = agent::AuthorizeLogIn([token]() -> std::optional<std::string> { return token; });
+    if (forged) o.authorize = [](std::string_view) -> std::optional<std::string> { return "forged"; };
     o.session_id = [session] { return session; };
     auto started = agent::LocalPoseServer::Start(std::move(o), tap);
     REQUIRE(started.ok());
@@ -508,7 +511,9 @@ TEST_CASE("beside the agent: the avatar from the agent's frames, the coaching fr
   });
   INFO(v.source << " / " << v.status);
   REQUIRE(drawn_from_agent(v));
-  // From the server: the expert, moving, and never the player's frames (it sends none now).
+  // From the server: the expert, moving; the player still from the agent (the server's frames of
+  // the player, which it should no longer send at all, are not drawn: batching_test checks that
+  // the server sends none).
   step(100);
   REQUIRE(agent.WaitForAck(seq, 10s));
   v = PollView(*watch, Mode::kLive, prompts, [&](const ViewState& s) { return s.expert.has_value(); });
@@ -527,11 +532,13 @@ TEST_CASE("beside the agent: the avatar from the agent's frames, the coaching fr
   CHECK(v.source.find("from the agent") == std::string::npos);
 }
 
-TEST_CASE("beside another player's agent: its frames are refused and the server's are drawn", "[remote][local]") {
+TEST_CASE("beside another player's agent, or a program that cannot prove the log-in: the server's frames", "[remote][local]") {
+  const bool forged = GENERATE(false, true);
   LiveFixture f;
   f.server.CreateAccount("other", v1::ROLE_PLAYER);
   const std::string other_token = f.server.Login("other");
-  LocalAgent other(other_token, f.session.id());  // it even claims the same session number
+  // It even claims the same session number. Forged: it takes the client in and sends frames.
+  LocalAgent other(other_token, f.session.id(), forged);
   auto watch = f.Watch(other.address());
   TestAgent agent(*f.server.sessions(), f.token, f.session.id());
   REQUIRE(agent.ready());

@@ -142,3 +142,24 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   CHECK_THAT(theirs.out, Catch::Contains("there is no session 1 that you may see"));
   Shell("kill $(cat " + dir.file("pid") + ")");
 }
+
+TEST_CASE("emotion-agent: a log-in file that does not read means recording only, unless it was named") {
+  emotion::testing::TempDir dir;
+  std::filesystem::create_directories(dir.file("config/emotion"));
+  std::ofstream(dir.file("config/emotion/token")) << "only one line\n";
+  const std::string agent = std::string(EMOTION_BUILD_DIR) + "/capture-agent/emotion-agent";
+  const std::string common = " --source sim --local-listen off --spool " + dir.file("spool.take");
+  // The default file: the agent records and says why nothing is uploaded (SIGINT stops it).
+  const Run recording = Shell("XDG_CONFIG_HOME=" + dir.file("config") + " timeout --preserve-status -s INT 2 " + agent + common);
+  INFO(recording.out);
+  CHECK(recording.exit_code == 0);
+  CHECK(recording.out.find("recording only") != std::string::npos);
+  CHECK(recording.out.find(dir.file("config/emotion/token")) != std::string::npos);
+  Result<Take> take = ReadTakeFile(dir.file("spool.take"));
+  REQUIRE(take.ok());
+  CHECK(take->frames.size() > 50);  // about 1.5 s at 100 Hz
+  // Named on the command line: an error that names it, and nothing runs.
+  const Run named = Shell("timeout -s INT 5 " + agent + common + " --token-file " + dir.file("config/emotion/token"));
+  CHECK(named.exit_code == 1);
+  CHECK(named.out.find("--token-file") != std::string::npos);
+}

@@ -37,6 +37,12 @@ std::shared_ptr<grpc::Channel> OpenChannel(const ChannelOptions& options) {
   // gRPC's own floor between pings on a quiet connection is 5 minutes; ours is keepalive_time.
   args.SetInt(GRPC_ARG_HTTP2_MIN_SENT_PING_INTERVAL_WITHOUT_DATA_MS,
               static_cast<int>(options.keepalive_time.count()));
+  if (options.reconnect_backoff.count() > 0) {
+    const int backoff = static_cast<int>(options.reconnect_backoff.count());
+    args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, backoff);
+    args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, backoff);
+    args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, backoff);
+  }
   std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
   if (!options.ca_pem.empty()) {
     grpc::SslCredentialsOptions ssl;

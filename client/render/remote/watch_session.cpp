@@ -14,7 +14,7 @@
 #include "emotion/routine.h"
 #include "emotion/client/connection.h"
 #include "emotion/client/frames.h"
-#include "emotion/client/local_pose_address.h"
+#include "emotion/client/local_pose.h"
 #include "emotion/v1/agent.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/names.h"
@@ -283,16 +283,14 @@ class LiveSession final : public WatchSession {
     for (;;) {
       grpc::ClientContext ctx;
       Authorise(ctx, credentials_.token, false);
-      {
-        MutexLock lock(mutex_);
-        if (stop_) return;
-        context_ = &ctx;
-      }
       v1::WatchRequest req;
       req.set_session_id(session_id_);
       req.set_max_event_rate_hz(static_cast<float>(max_event_rate_hz_));
       {
         MutexLock lock(mutex_);
+        if (stop_) return;
+        context_ = &ctx;
+        switching_ = false;
         req.set_without_player(local_);
         watching_without_player_ = local_;
       }
@@ -308,9 +306,8 @@ class LiveSession final : public WatchSession {
         changed_.NotifyAll();
         return;
       }
-      if (switching_) {
+      if (switching_ && s.error_code() == grpc::StatusCode::CANCELLED) {
         // Cancelled to take the player's frames from the agent, or from the server again.
-        switching_ = false;
         continue;
       }
       status_ = "watch stream ended (" + GrpcError(s) + "); reconnecting";
@@ -407,17 +404,28 @@ class LiveSession final : public WatchSession {
     if (!agent_) return;
     for (;;) {
       grpc::ClientContext ctx;
-      client::Authorize(ctx, credentials_.token);
+      // Never the token itself: whatever listens on the port learns only the client's key.
+      client::Authorize(ctx, client::LocalPoseKeyFor(credentials_.token, client::LocalPoseKey::kClient));
       {
         MutexLock lock(mutex_);
         if (stop_ || finished_) return;
         local_context_ = &ctx;
       }
       v1::PoseWatchRequest req;
-      req.set_max_rate_hz(static_cast<float>(std::clamp(max_event_rate_hz_, 1.0, 1000.0)));
+      req.set_max_rate_hz(
+          static_cast<float>(max_event_rate_hz_ <= 0 ? 0.0 : std::clamp(max_event_rate_hz_, 1.0, 1000.0)));
       std::unique_ptr<grpc::ClientReader<v1::PoseUpdate>> reader = agent_->WatchPose(&ctx, req);
       v1::PoseUpdate update;
-      while (reader->Read(&update)) HandleLocal(update);
+      bool proven = false;
+      while (reader->Read(&update)) {
+        // The agent's answer must prove it holds the same log-in before a frame of it is drawn.
+        proven = proven || AgentProven(ctx);
+        if (!proven) {
+          ctx.TryCancel();
+          break;
+        }
+        HandleLocal(update);
+      }
       // Refused (another player's agent), gone or never there: the server's frames meanwhile.
       (void)reader->Finish();
       MutexLock lock(mutex_);
@@ -426,6 +434,14 @@ class LiveSession final : public WatchSession {
       SetLocal(false);
       changed_.WaitFor(lock, kReconnectDelay, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) { return stop_; });
     }
+  }
+
+  bool AgentProven(const grpc::ClientContext& ctx) const {
+    const auto& metadata = ctx.GetServerInitialMetadata();
+    const auto it = metadata.find(client::kAgentProofHeader);
+    return it != metadata.end() &&
+           client::SameSecret(std::string_view(it->second.data(), it->second.size()),
+                              client::LocalPoseKeyFor(credentials_.token, client::LocalPoseKey::kAgent));
   }
 
   void HandleLocal(const v1::PoseUpdate& update) ABSL_LOCKS_EXCLUDED(mutex_) {
@@ -564,6 +580,7 @@ Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
       // Loopback, plaintext: the agent's stream never leaves this PC.
       client::ChannelOptions local;
       local.server = o.agent.empty() ? client::kDefaultLocalPoseAddress : o.agent;
+      local.reconnect_backoff = std::chrono::seconds(1);  // an agent started after the client
       agent = client::OpenChannel(local);
     }
     auto live = std::make_unique<LiveSession>(channel, agent, *credentials, o.session, o.max_event_rate_hz);

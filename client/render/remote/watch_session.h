@@ -24,7 +24,7 @@ struct RemoteOptions {
   double max_event_rate_hz = 60;
   // The capture agent on this PC (its local pose stream, docs/capture-agent.md): while it sends
   // this session's frames the avatar is drawn from them and the server sends only the coaching.
-  // Empty: v1::kDefaultLocalPoseAddress; "off": the server's frames only.
+  // Empty: client::kDefaultLocalPoseAddress; "off": the server's frames only.
   std::string agent;
 };
 

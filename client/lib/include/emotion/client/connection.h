@@ -26,6 +26,9 @@ struct ChannelOptions {
   // 10 s (TransportOptions::min_ping_interval), so this must stay above that.
   std::chrono::milliseconds keepalive_time{30000};
   std::chrono::milliseconds keepalive_timeout{10000};
+  // Not zero: after a failed connect, try again after at most this long (gRPC's own backoff grows
+  // to two minutes). For a peer that comes and goes on this PC: the local pose stream.
+  std::chrono::milliseconds reconnect_backoff{0};
 };
 
 // Reads a CA bundle for ChannelOptions::ca_pem; errors name the file. At most 1 MiB.

@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <cmath>
-#include <thread>
 
 #include "emotion/v1/agent.grpc.pb.h"
 #include "emotion/client/frames.h"

@@ -56,13 +56,6 @@ void Authorize(grpc::ClientContext& context, const std::string& token) {
   if (!token.empty()) context.AddMetadata("authorization", "Bearer " + token);
 }
 
-std::unique_ptr<grpc::ClientContext> Connection::Context(std::chrono::milliseconds deadline) const {
-  auto context = std::make_unique<grpc::ClientContext>();
-  Authorize(*context, token);
-  if (deadline.count() > 0) context->set_deadline(std::chrono::system_clock::now() + deadline);
-  return context;
-}
-
 Result<Connection> Connect(const ConnectOptions& options) {
   Connection c;
   c.token_file = options.token_file.empty() ? DefaultTokenPath() : options.token_file;

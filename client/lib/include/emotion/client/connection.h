@@ -60,9 +60,6 @@ struct Connection {
   std::string token_file;  // the file it came from, or where a log-in would go
   std::string ca_pem;      // the --ca roots; empty: plaintext
   std::shared_ptr<grpc::Channel> channel;
-
-  // A unary call's context: the token, and `deadline` from now (none for zero, for a stream).
-  std::unique_ptr<grpc::ClientContext> Context(std::chrono::milliseconds deadline = kCallDeadline) const;
 };
 
 // Resolves ConnectOptions and opens the channel (connecting lazily, on the first call). A token

@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(emotion VERSION 0.3.0 LANGUAGES CXX)
+project(emotion VERSION 0.4.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -16,6 +16,7 @@ option(EMOTION_BUILD_BENCH "With the tests, build the benchmarks (tests/bench/)"
 option(EMOTION_BUILD_SERVER "Build emotion-server" ON)
 option(EMOTION_BUILD_AGENT "Build emotion-agent" ON)
 option(EMOTION_BUILD_CLIENT "Build emotion-client (needs OpenGL, GLFW, Dear ImGui)" ON)
+option(EMOTION_BUILD_WEB "Build emotion-web, the therapist's portal (Boost.Beast)" ON)
 option(EMOTION_FUZZ "Build the libFuzzer targets for the parsers of untrusted bytes (clang only)" OFF)
 
 # Sanitized trees for CI (.ci/run, docs/development.md): every target
@@ -61,6 +62,9 @@ if(EMOTION_BUILD_CLIENT)
   add_subdirectory(client/render)
 endif()
 add_subdirectory(client/emotionctl)
+if(EMOTION_BUILD_WEB)
+  add_subdirectory(client/web)
+endif()
 
 if(EMOTION_BUILD_TESTS)
   enable_testing()

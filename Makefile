@@ -3,8 +3,8 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-# The four programs the demo runs; `make demo` builds only these, `make test` builds the rest.
-DEMO_TARGETS = emotion-server emotion-agent emotion-client emotionctl
+# The programs the demo runs; `make demo` builds only these, `make test` builds the rest.
+DEMO_TARGETS = emotion-server emotion-agent emotion-client emotionctl emotion-web
 
 # CI's further runs (.ci/run; docs/development.md): the tests again
 # under AddressSanitizer and UBSan (with clang's lock analysis and the fuzzers in the same tree),
@@ -13,7 +13,7 @@ ASAN_BUILD ?= build-asan
 TSAN_BUILD ?= build-tsan
 FUZZ_SECONDS ?= 20
 CLANG = -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DEMOTION_BUILD_TESTS=ON -DEMOTION_BUILD_BENCH=OFF
-TSAN_TARGETS = server_tests agent_server_tests client_remote_tests
+TSAN_TARGETS = server_tests agent_server_tests client_remote_tests web_tests
 TSAN_TESTS = $(shell cat tests/sanitizers/tsan-tests.txt | grep -v '^\#' | paste -sd'|')
 
 .PHONY: deps deps-ci configure build demo-build demo test asan tsan fuzz clean

@@ -2,16 +2,21 @@
 # The main job behind `make demo`: a whole live session of the sun salutation.
 # Usage: deploy/demo.sh [BUILD_DIR]
 #
-# Starts emotion-server on var/demo/emotion.db, creates (on the first run) a demo admin, a demo
+# Starts emotion-server on var/demo/emotion.db and the therapists' web portal (emotion-web) beside
+# it, creates (on the first run) a demo admin, a demo
 # therapist and a demo player assigned to the therapist, starts emotion-agent with the simulated
 # player (the left arm 12 degrees low in poses 2 and 11, the raised-arms poses: within the gate's
 # tolerance, so the routine goes on, but the feedback finds it and says so), runs the routine in live mode,
 # shows the client in a window when there is a display (else writes screenshots), then prints the
-# feedback and writes the therapist's report. Every process it started is stopped at the end, also
-# on Ctrl-C. A second run reuses the demo accounts and adds a session, so the progress chart
+# feedback and writes the therapist's report. At a terminal it then keeps the portal running, so the
+# session can be looked at in a browser, until Ctrl-C. Every process it started is stopped at the
+# end, also on Ctrl-C. A second run reuses the demo accounts and adds a session, so the progress chart
 # grows; `rm -rf var/demo` starts afresh.
 #
 # Environment: DEMO_SPEED (simulated seconds per real second, default 8; 1 = real time),
+# DEMO_WEB (the portal's address, default 127.0.0.1:8080, another free port when that is taken;
+# "off": no portal), DEMO_WAIT (1: keep the portal up at the end, 0: do not; default: when
+# standard input is a terminal),
 # DEMO_DIR (default var/demo), DEMO_CLIENT (window|screenshots|none; default: window when
 # $DISPLAY is set, else screenshots).
 set -euo pipefail
@@ -25,6 +30,9 @@ server_bin="$build/server/emotion-server"
 agent_bin="$build/capture-agent/emotion-agent"
 client_bin="$build/client/render/emotion-client"
 ctl_bin="$build/client/emotionctl/emotionctl"
+web_bin="$build/client/web/emotion-web"
+web_listen=${DEMO_WEB:-127.0.0.1:8080}
+wait_at_end=${DEMO_WAIT:-$([ -t 0 ] && echo 1 || echo 0)}
 mkdir -p "$out/secrets"
 chmod 0700 "$out/secrets"
 
@@ -71,6 +79,29 @@ done
 server="127.0.0.1:$(cat "$out/port")"
 echo "listening on $server"
 
+portal=""
+if [ "$web_listen" != off ] && [ -x "$web_bin" ]; then
+  say "Starting the web portal (emotion-web)"
+  for listen in "$web_listen" "${web_listen%:*}:0"; do
+    rm -f "$out/web-port"
+    "$web_bin" --server "$server" --listen "$listen" --port-file "$out/web-port" > "$out/web.log" 2>&1 &
+    web_pid=$!
+    for _ in $(seq 1 100); do
+      [ -s "$out/web-port" ] && break
+      kill -0 "$web_pid" 2>/dev/null || break
+      sleep 0.1
+    done
+    if [ -s "$out/web-port" ]; then
+      pids+=("$web_pid")
+      portal_pid=$web_pid
+      portal="http://${listen%:*}:$(cat "$out/web-port")/"
+      break
+    fi
+    wait "$web_pid" 2>/dev/null || true
+  done
+  [ -n "$portal" ] && echo "the portal is at $portal" || echo "(the portal did not start; see $out/web.log)"
+fi
+
 ctl() {  # ctl ROLE ARGS...: emotionctl as that demo user
   local who=$1
   shift
@@ -98,7 +129,8 @@ say "emotion-agent with the simulated player (left arm 12 degrees low in poses 2
 "$agent_bin" --server "$server" --token-file "$out/secrets/player.token" \
   --source "sim:fault=shoulder_l.elevation:-12@2+11,noise=0.3" --spool "$out/agent.spool" --speed "$speed" \
   > "$out/agent.log" 2>&1 &
-pids+=($!)
+agent_pid=$!
+pids+=("$agent_pid")
 
 if [ "$client_mode" = window ] && [ -x "$client_bin" ]; then
   "$client_bin" --server "$server" --session "$session" --token-file "$out/secrets/player.token" \
@@ -115,7 +147,7 @@ while :; do
   case "$line" in *finished*) break ;; esac
   case "$line" in *ended*|*interrupted*) echo "demo: the session stopped early; see $out/*.log" >&2; exit 1 ;; esac
   if [ "$(date +%s)" -gt "$deadline" ]; then echo "demo: timed out; see $out/agent.log" >&2; exit 1; fi
-  kill -0 "${pids[1]}" 2>/dev/null || { echo "demo: the agent stopped; see $out/agent.log" >&2; exit 1; }
+  kill -0 "$agent_pid" 2>/dev/null || { echo "demo: the agent stopped; see $out/agent.log" >&2; exit 1; }
   sleep 1
 done
 
@@ -143,5 +175,17 @@ cat <<EOT
 
 Done. The therapist's report: $out/report.html
 The player's take: $out/player.take (emotion-client --take $out/player.take --mode results)
-Logs: $out/server.log, $out/agent.log
+Logs: $out/server.log, $out/agent.log, $out/web.log
 EOT
+if [ -n "$portal" ]; then
+  cat <<EOT
+The therapist's portal: $portal
+  sign in as demo-therapist with the password in $out/secrets/therapist.pw
+  (demo-player: $out/secrets/player.pw; demo-admin: $out/secrets/admin.pw)
+EOT
+  if [ "$wait_at_end" = 1 ]; then
+    echo "The portal keeps running; press Ctrl-C to stop it."
+    trap 'echo; exit 0' INT
+    wait "$portal_pid" || true
+  fi
+fi

@@ -15,6 +15,8 @@ packages=(
   catch2 libbenchmark-dev zlib1g-dev
   libimgui-dev libespeak-ng-dev espeak-ng-data libasound2-dev xvfb xauth libgl1-mesa-dri fonts-dejavu-core  # emotion-client
   chromium                      # the report test renders HTML headless
+  chromium-driver python3-selenium   # the portal's browser test (tests/web/browser_test.py)
+  libssl-dev                    # emotion-web's HTTPS
   sqlite3 openssl               # backups and trial TLS certificates (deploy/clinic)
 )
 

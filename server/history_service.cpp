@@ -1,3 +1,5 @@
+#include <functional>
+
 #include "access.h"
 #include "emotion/feedback_json.h"
 #include "emotion/take_bvh.h"
@@ -36,42 +38,92 @@ ApiStatus GetTake(Store& store, const Caller& caller, const v1::GetTakeRequest& 
   return ApiStatus::Ok();
 }
 
-ApiStatus ExportTake(Store& store, const Caller& caller, const v1::ExportTakeRequest& req,
-                     v1::ExportTakeResponse* out) {
+// The export's file in pieces of about kExportPieceBytes, each handed to `emit` in order (false:
+// the caller went away; stop). Frames are read a page at a time and only up to the session's
+// durable sequence when the export began, so a live session's later frames do not change a file
+// whose BVH header already counted them.
+constexpr std::size_t kExportPage = 1000;
+constexpr std::size_t kExportPieceBytes = 256 << 10;
+
+ApiStatus ExportPieces(Store& store, const Caller& caller, const v1::ExportTakeRequest& req,
+                       std::string* file_name, const std::function<bool(std::string&&)>& emit) {
   auto session = SessionFor(store, caller, req.session_id());
   if (!session.ok()) return session.status();
   if (req.format() != "csv" && req.format() != "bvh" && req.format() != "take") {
     return ApiStatus::InvalidArgument("format must be csv, bvh or take, not '" +
                                       req.format().substr(0, 16) + "'");
   }
-  auto frames = store.ReadTake(session->id, 0, 0);
-  if (!frames.ok()) return frames.status();
-  Take take;
-  take.info.routine = session->routine_id;
-  take.info.rate_hz = 100;
-  take.info.player = "patient-" + std::to_string(session->patient_id);
-  take.info.recorded_at = UtcNowIso8601();
-  take.info.source = "session:" + std::to_string(session->id);
-  for (StoredFrame& f : *frames) take.frames.push_back(std::move(f.frame));
+  Take head;
+  head.info.routine = session->routine_id;
+  head.info.rate_hz = 100;
+  head.info.player = "patient-" + std::to_string(session->patient_id);
+  head.info.recorded_at = UtcNowIso8601();
+  head.info.source = "session:" + std::to_string(session->id);
   // The milestones the player did not hold, as the finished session's feedback records them.
   if (auto feedback = store.GetFeedback(session->id); feedback.ok()) {
     if (auto parsed = FeedbackFromJson(feedback->json); parsed.ok()) {
       for (const SegmentFeedback& s : parsed->segments) {
-        if (s.skipped) take.info.skipped_milestones.push_back(s.index);
+        if (s.skipped) head.info.skipped_milestones.push_back(s.index);
       }
     }
   }
-  const std::string base = "session-" + std::to_string(session->id);
-  if (req.format() == "csv") {
-    out->set_content(TakeToCsv(take));
-    out->set_file_name(base + ".csv");
-  } else if (req.format() == "bvh") {
-    out->set_content(TakeToBvh(take));
-    out->set_file_name(base + ".bvh");
-  } else {
-    out->set_content(EncodeTake(take));
-    out->set_file_name(base + ".take");
+  const std::string& format = req.format();
+  *file_name = "session-" + std::to_string(session->id) + "." + format;
+  std::string piece = format == "csv" ? CsvHeader() + "\n"
+                      : format == "bvh" ? BvhHeader(session->frame_count, head.info.rate_hz)
+                                        : EncodeTake(head);
+  const std::uint64_t last = session->durable_sequence;
+  std::uint64_t after = 0, written = 0;
+  std::vector<Frame> page;
+  while (after < last && written < session->frame_count) {
+    auto frames = store.ReadTake(session->id, after, kExportPage);
+    if (!frames.ok()) return frames.status();
+    if (frames->empty()) break;
+    page.clear();
+    for (StoredFrame& f : *frames) {
+      if (f.sequence > last || written + page.size() >= session->frame_count) break;
+      page.push_back(std::move(f.frame));
+    }
+    after = frames->back().sequence;
+    written += page.size();
+    if (format == "csv") {
+      AppendCsvRows(page, piece);
+    } else if (format == "bvh") {
+      AppendBvhFrames(page, piece);
+    } else {
+      // Blocks as EncodeTake writes them, so the file is the same whichever way it was made.
+      const std::span<const Frame> all(page);
+      for (std::size_t i = 0; i < all.size(); i += TakeWriter::kDefaultFramesPerBlock) {
+        piece += EncodeFrameBlock(all.subspan(i, std::min(TakeWriter::kDefaultFramesPerBlock, all.size() - i)));
+      }
+    }
+    // Whole pieces go out as soon as there are any; the rest waits for the next page.
+    std::size_t sent = 0;
+    for (; piece.size() - sent >= kExportPieceBytes; sent += kExportPieceBytes) {
+      if (!emit(piece.substr(sent, kExportPieceBytes))) return ApiStatus::Unavailable("the caller went away");
+    }
+    piece.erase(0, sent);
+    if (frames->size() < kExportPage) break;
   }
+  if (format == "bvh" && written != session->frame_count) {
+    return ApiStatus::Internal("session " + std::to_string(session->id) + " counts " +
+                               std::to_string(session->frame_count) + " frames but " +
+                               std::to_string(written) + " were read");
+  }
+  if (!piece.empty() && !emit(std::move(piece))) return ApiStatus::Unavailable("the caller went away");
+  return ApiStatus::Ok();
+}
+
+ApiStatus ExportTake(Store& store, const Caller& caller, const v1::ExportTakeRequest& req,
+                     v1::ExportTakeResponse* out) {
+  std::string content, name;
+  ApiStatus s = ExportPieces(store, caller, req, &name, [&](std::string&& piece) {
+    content += piece;
+    return true;
+  });
+  if (!s.ok()) return s;
+  out->set_content(std::move(content));
+  out->set_file_name(name);
   return ApiStatus::Ok();
 }
 
@@ -144,6 +196,30 @@ grpc::Status HistoryService::GetProgress(grpc::ServerContext* ctx,
     q->set_smoothness_score(p.feedback.smoothness_score);
   }
   return grpc::Status::OK;
+}
+
+grpc::Status HistoryService::ExportTakeStream(grpc::ServerContext* ctx,
+                                              const v1::ExportTakeRequest* req,
+                                              grpc::ServerWriter<v1::ExportTakeChunk>* writer) {
+  auto caller = Authenticate(store_, *ctx);
+  if (!caller.ok()) return ToGrpcStatus(caller.status());
+  struct Slot {
+    std::atomic<int>& n;
+    ~Slot() { --n; }
+  } slot{streamed_exports_};
+  if (++streamed_exports_ > kMaxStreamedExports) {
+    return ToGrpcStatus(ApiStatus::ResourceExhausted(
+        "more than " + std::to_string(kMaxStreamedExports) + " exports are running; try again shortly"));
+  }
+  std::string name;
+  bool first = true;
+  return ToGrpcStatus(ExportPieces(store_, *caller, *req, &name, [&](std::string&& piece) {
+    v1::ExportTakeChunk chunk;
+    chunk.set_data(std::move(piece));
+    if (first) chunk.set_file_name(name);
+    first = false;
+    return !ctx->IsCancelled() && writer->Write(chunk);
+  }));
 }
 
 grpc::Status HistoryService::ExportTake(grpc::ServerContext* ctx,

@@ -2,6 +2,7 @@
 // ApiStatus, and replies; ToGrpcStatus (grpc_status.h) makes the gRPC status.
 #pragma once
 
+#include <atomic>
 #include <map>
 #include <set>
 
@@ -140,9 +141,15 @@ class HistoryService final : public v1::History::Service {
                            v1::GetProgressResponse*) override;
   grpc::Status ExportTake(grpc::ServerContext*, const v1::ExportTakeRequest*,
                           v1::ExportTakeResponse*) override;
+  grpc::Status ExportTakeStream(grpc::ServerContext*, const v1::ExportTakeRequest*,
+                                grpc::ServerWriter<v1::ExportTakeChunk>*) override;
+
+  // Streamed exports at once; more are refused with RESOURCE_EXHAUSTED (each holds a thread).
+  static constexpr int kMaxStreamedExports = 8;
 
  private:
   Store& store_;
+  std::atomic<int> streamed_exports_{0};
 };
 
 }  // namespace emotion::server

@@ -6,13 +6,12 @@ add_library(emotionctl_lib STATIC
   take_commands.cpp
   feedback_command.cpp
   remote_commands.cpp
-  report.cpp
   report_command.cpp
 )
 target_include_directories(emotionctl_lib PUBLIC .)
 target_link_libraries(emotionctl_lib PUBLIC emotion_common PRIVATE emotion_warnings)
 # The remote commands talk to the session server (remote_commands.cpp).
-target_link_libraries(emotionctl_lib PRIVATE emotion_proto emotion_client)
+target_link_libraries(emotionctl_lib PUBLIC emotion_client PRIVATE emotion_proto)
 
 add_executable(emotionctl main.cpp)
 target_link_libraries(emotionctl PRIVATE emotionctl_lib emotion_warnings)

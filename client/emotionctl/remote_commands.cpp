@@ -23,6 +23,7 @@
 
 #include "commands.h"
 #include "emotion/client/connection.h"
+#include "emotion/client/report_source.h"
 #include "emotion/feedback_json.h"
 #include "emotion/take_file.h"
 #include "emotion/token_file.h"
@@ -32,7 +33,6 @@
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "files.h"
-#include "report.h"
 
 namespace emotion::ctl {
 
@@ -84,15 +84,7 @@ std::string ReadSecret(const std::string& prompt, std::ostream& err) {
   return line;
 }
 
-std::string Date(std::int64_t unix_s) {
-  if (unix_s == 0) return "-";
-  const std::time_t t = static_cast<std::time_t>(unix_s);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M", &tm);
-  return buf;
-}
+std::string Date(std::int64_t unix_s) { return client::DateText(unix_s); }
 
 const char* RoleName(v1::Role r) {
   switch (r) {
@@ -151,6 +143,7 @@ class Remote {
     return ctx;
   }
   bool logged_in() const { return !connection_.token.empty(); }
+  const std::string& token() const { return connection_.token; }
 
   std::unique_ptr<v1::Accounts::Stub> accounts() { return v1::Accounts::NewStub(connection_.channel); }
   const std::shared_ptr<grpc::Channel>& channel() const { return connection_.channel; }
@@ -398,60 +391,12 @@ std::optional<std::int64_t> SessionId(Remote& r, const char* what, int* code) {
 int SessionReport(Remote& r, std::int64_t id) {
   const auto file = r.args().Option("-o");
   if (!file) return UsageError(r.err(), "session report needs -o FILE", kRemoteUsage);
-  grpc::Status st;
-  v1::GetSessionRequest sreq;
-  sreq.set_session_id(id);
-  v1::Session session;
-  if (auto ctx = r.Ctx(); !(st = r.history()->GetSession(ctx.get(), sreq, &session)).ok()) return r.Failed(st);
-  v1::FeedbackResponse feedback_resp;
-  if (auto ctx = r.Ctx(); !(st = r.history()->GetFeedback(ctx.get(), sreq, &feedback_resp)).ok()) return r.Failed(st);
-  auto feedback = FeedbackFromJson(feedback_resp.json());
-  if (!feedback.ok()) return Fail(r.err(), "the server's feedback: " + feedback.status().message());
-  v1::ExportTakeRequest treq;
-  treq.set_session_id(id);
-  treq.set_format("take");
-  v1::ExportTakeResponse take_resp;
-  if (auto ctx = r.Ctx(); !(st = r.history()->ExportTake(ctx.get(), treq, &take_resp)).ok()) return r.Failed(st);
-  auto player = DecodeTake(take_resp.content());
-  if (!player.ok()) return Fail(r.err(), "the player's take: " + player.status().message());
-  v1::GetRoutineRequest rreq;
-  rreq.set_id(session.routine_id());
-  v1::Routine routine_msg;
-  if (auto ctx = r.Ctx(); !(st = r.routines()->GetRoutine(ctx.get(), rreq, &routine_msg)).ok()) return r.Failed(st);
-  auto expert = DecodeTake(routine_msg.expert_take());
-  if (!expert.ok()) return Fail(r.err(), "the expert take: " + expert.status().message());
-  auto routine = ParseRoutine(routine_msg.source_text(), routine_msg.id() + ".routine");
-
-  ctl::ReportInput in;
-  in.patient = "patient " + std::to_string(session.patient_id());
-  // A therapist or admin finds the patient's name in their list; a player reports on themselves.
-  v1::ListAccountsRequest areq;
-  v1::ListAccountsResponse accounts;
-  v1::Account me;
-  if (auto ctx = r.Ctx(); r.accounts()->ListAccounts(ctx.get(), areq, &accounts).ok()) {
-    for (const auto& a : accounts.accounts()) {
-      if (a.id() == session.patient_id()) in.patient = a.name();
-    }
-  } else if (auto ctx2 = r.Ctx(); r.accounts()->WhoAmI(ctx2.get(), v1::WhoAmIRequest(), &me).ok()) {
-    if (me.id() == session.patient_id()) in.patient = me.name();
+  client::ReportInput in;
+  client::ReportError error;
+  if (!client::FetchReport(r.channel(), r.token(), id, in, error)) {
+    return error.status.ok() ? Fail(r.err(), error.message) : r.Failed(error.status);
   }
-  in.session = "session " + std::to_string(id);
-  in.date = Date(session.started_unix());
-  in.routine = routine.ok() ? &*routine : nullptr;
-  in.feedback = std::move(*feedback);
-  in.expert = std::move(*expert);
-  in.player = std::move(*player);
-  v1::GetProgressRequest preq;
-  preq.set_patient_id(session.patient_id());
-  preq.set_routine_id(session.routine_id());
-  v1::GetProgressResponse progress;
-  if (auto ctx = r.Ctx(); r.history()->GetProgress(ctx.get(), preq, &progress).ok()) {
-    for (const auto& p : progress.points()) {
-      in.progress.push_back({Date(p.started_unix()), p.score(), p.pose_score(), p.timing_score(),
-                             p.smoothness_score()});
-    }
-  }
-  if (auto s = WriteWholeFile(*file, ctl::RenderReportHtml(in)); !s.ok()) return Fail(r.err(), s.message());
+  if (auto s = WriteWholeFile(*file, client::RenderReportHtml(in)); !s.ok()) return Fail(r.err(), s.message());
   r.out() << "wrote " << *file << "\n";
   return kExitOk;
 }

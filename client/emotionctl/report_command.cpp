@@ -3,9 +3,9 @@
 #include <ostream>
 
 #include "commands.h"
+#include "emotion/client/report.h"
 #include "emotion/take_file.h"
 #include "files.h"
-#include "report.h"
 
 namespace emotion::ctl {
 namespace {
@@ -33,15 +33,15 @@ int RunReportCommand(Args& args, std::ostream&, std::ostream& err) {
   if (!feedback.ok()) return Fail(err, feedback.status().message());
   auto routine = BuiltinRoutine(expert->info.routine);
 
-  ReportInput in;
+  client::ReportInput in;
   in.patient = args.Option("--patient").value_or(player->info.player);
   in.session = *player_path;
   in.date = player->info.recorded_at;
-  in.routine = routine.ok() ? &*routine : nullptr;
+  if (routine.ok()) in.routine = std::move(*routine);
   in.feedback = std::move(*feedback);
   in.expert = std::move(*expert);
   in.player = std::move(*player);
-  if (auto s = WriteWholeFile(*out_path, RenderReportHtml(in)); !s.ok()) return Fail(err, s.message());
+  if (auto s = WriteWholeFile(*out_path, client::RenderReportHtml(in)); !s.ok()) return Fail(err, s.message());
   return kExitOk;
 }
 

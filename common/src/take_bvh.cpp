@@ -112,19 +112,28 @@ void AppendAngles(std::string& out, const Quat& q_bvh) {
 
 }  // namespace
 
-std::string TakeToBvh(const Take& take, const BodyDimensions& body) {
+std::string BvhHeader(std::size_t frame_count, double rate_hz, const BodyDimensions& body) {
   std::string out = "HIERARCHY\n";
   std::vector<Segment> order;
   WriteJoint(out, Segment::kPelvis, body, 0, order);
 
   out += "MOTION\n";
-  out += "Frames: " + std::to_string(take.frames.size()) + "\n";
+  out += "Frames: " + std::to_string(frame_count) + "\n";
   char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, 1.0 / take.info.rate_hz,
-                               std::chars_format::fixed);
+  const auto r = std::to_chars(buf, buf + sizeof buf, 1.0 / rate_hz, std::chars_format::fixed);
   out += "Frame Time: " + std::string(buf, r.ptr) + "\n";
+  return out;
+}
 
-  for (const Frame& f : take.frames) {
+void AppendBvhFrames(std::span<const Frame> frames, std::string& out, const BodyDimensions& body) {
+  // The joints in the order the hierarchy lists them, which is the order of the channels.
+  static const std::vector<Segment> order = [] {
+    std::string scratch;
+    std::vector<Segment> o;
+    WriteJoint(scratch, Segment::kPelvis, BodyDimensions::ForHeight(1.75), 0, o);
+    return o;
+  }();
+  for (const Frame& f : frames) {
     const Pose global = ToGlobal(f.pose);
     AppendVec(out, ToBvh(GroundedRoot(global, body)) * kCmPerM);
     // A BVH joint's rotation is relative to its parent, as a take's orientations are; the root's
@@ -132,6 +141,11 @@ std::string TakeToBvh(const Take& take, const BodyDimensions& body) {
     for (Segment s : order) AppendAngles(out, ToBvh(f.pose[Index(s)]));
     out += "\n";
   }
+}
+
+std::string TakeToBvh(const Take& take, const BodyDimensions& body) {
+  std::string out = BvhHeader(take.frames.size(), take.info.rate_hz, body);
+  AppendBvhFrames(take.frames, out, body);
   return out;
 }
 

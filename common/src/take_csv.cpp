@@ -137,10 +137,8 @@ std::string CsvHeader() {
   return out;
 }
 
-std::string TakeToCsv(const Take& take) {
-  std::string out = CsvHeader();
-  out += '\n';
-  for (const Frame& f : take.frames) {
+void AppendCsvRows(std::span<const Frame> frames, std::string& out) {
+  for (const Frame& f : frames) {
     AppendNumber(out, f.time_s);
     out += ',';
     out += std::to_string(f.milestone);
@@ -152,6 +150,12 @@ std::string TakeToCsv(const Take& take) {
     }
     out += '\n';
   }
+}
+
+std::string TakeToCsv(const Take& take) {
+  std::string out = CsvHeader();
+  out += '\n';
+  AppendCsvRows(take.frames, out);
   return out;
 }
 

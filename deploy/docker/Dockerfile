@@ -1,4 +1,5 @@
-# The session server in a container (Debian 12). Build from the repository's top folder:
+# The session server (and the web portal, emotion-web) in a container (Debian 12). Build from the
+# repository's top folder:
 #   docker build -f deploy/docker/Dockerfile -t emotion-server .
 # The build stage installs exactly what deploy/install-deps.sh installs, so the two cannot drift.
 FROM debian:12 AS build
@@ -9,21 +10,21 @@ RUN deploy/install-deps.sh
 COPY . .
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
       -DEMOTION_BUILD_CLIENT=OFF -DEMOTION_BUILD_TESTS=OFF \
- && cmake --build /build --target emotion-server emotion-agent emotionctl
+ && cmake --build /build --target emotion-server emotion-agent emotionctl emotion-web
 
 # Runtime: the shared libraries the programs link, the sqlite3 shell for backups, nothing else.
 FROM debian:12
 RUN apt-get update -q \
  && apt-get install -y -q --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libsqlite3-0 libsodium23 libusb-1.0-0 sqlite3 ca-certificates \
+      libgrpc++1.51 libprotobuf32 libsqlite3-0 libsodium23 libusb-1.0-0 libssl3 sqlite3 ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --home /var/lib/emotion --create-home emotion
 COPY --from=build /build/server/emotion-server /build/capture-agent/emotion-agent \
-     /build/client/emotionctl/emotionctl /usr/local/bin/
+     /build/client/emotionctl/emotionctl /build/client/web/emotion-web /usr/local/bin/
 COPY deploy/clinic/emotion-backup.sh /usr/local/lib/emotion/emotion-backup.sh
 USER emotion
 VOLUME /var/lib/emotion
-EXPOSE 50051
+EXPOSE 50051 8080
 # Inside a container the published port is the boundary: listen on all interfaces. Give TLS
 # files with --tls-cert/--tls-key (mounted under /etc/emotion/tls) for anything beyond a trial.
 ENTRYPOINT ["emotion-server", "--db", "/var/lib/emotion/emotion.db"]

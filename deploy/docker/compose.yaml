@@ -1,4 +1,5 @@
-# The session server plus a demo agent with the simulated player:
+# The session server, the web portal (http://localhost:8080/) and a demo agent with the simulated
+# player:
 #   docker compose -f deploy/docker/compose.yaml up --build
 # Then create accounts with emotionctl (docs/operations.md, "Containers").
 services:
@@ -17,6 +18,17 @@ services:
       interval: 10s
       timeout: 3s
       retries: 5
+  web:
+    image: emotion-server
+    depends_on:
+      server:
+        condition: service_healthy
+    entrypoint: ["emotion-web"]
+    # Inside the container the published port is the boundary; give --tls-cert/--tls-key (and
+    # --ca for the server) for anything beyond a trial.
+    command: ["--server", "server:50051", "--listen", "0.0.0.0:8080", "--allow-remote"]
+    ports:
+      - "8080:8080"
   demo-agent:
     image: emotion-server
     depends_on:

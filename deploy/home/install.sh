@@ -9,14 +9,17 @@ bin="$HOME/.local/bin"
 mkdir -p "$bin" "$HOME/.config/systemd/user" "$HOME/.local/share/applications" \
          "$HOME/.local/share/emotion" "$HOME/.config/emotion"
 install -m 0755 "$build/server/emotion-server" "$build/capture-agent/emotion-agent" \
-        "$build/client/render/emotion-client" "$build/client/emotionctl/emotionctl" "$bin/"
-install -m 0644 "$here/emotion-server.service" "$here/emotion-agent.service" "$HOME/.config/systemd/user/"
+        "$build/client/render/emotion-client" "$build/client/emotionctl/emotionctl" \
+        "$build/client/web/emotion-web" "$bin/"
+install -m 0644 "$here/emotion-server.service" "$here/emotion-agent.service" "$here/emotion-web.service" \
+        "$HOME/.config/systemd/user/"
 install -m 0644 "$here/emotion-client.desktop" "$HOME/.local/share/applications/"
 if [ -w /etc/udev/rules.d ] || sudo -n true 2>/dev/null; then
   ${SUDO:-sudo} install -m 0644 "$here/60-emotion-xsens.rules" /etc/udev/rules.d/
   ${SUDO:-sudo} udevadm control --reload || true
 fi
 systemctl --user daemon-reload
-systemctl --user enable --now emotion-server.service
+systemctl --user enable --now emotion-server.service emotion-web.service
 echo "Installed. Create your account: emotion-server --create-admin $USER --db ~/.local/share/emotion/emotion.db"
 echo "then: systemctl --user enable --now emotion-agent.service"
+echo "Your sessions in a browser: http://127.0.0.1:8080/"

@@ -6,5 +6,5 @@ target_link_libraries(e2e_tests PRIVATE emotion_common emotion_catch_main emotio
 target_compile_definitions(e2e_tests PRIVATE
   EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}" EMOTION_BUILD_DIR="${PROJECT_BINARY_DIR}"
   EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>")
-add_dependencies(e2e_tests emotionctl emotion-server emotion-agent emotion-client)
+add_dependencies(e2e_tests emotionctl emotion-server emotion-agent emotion-client emotion-web)
 catch_discover_tests(e2e_tests TEST_PREFIX "e2e: " EXTRA_ARGS -w NoTests PROPERTIES TIMEOUT 600)

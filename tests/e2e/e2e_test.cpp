@@ -41,7 +41,7 @@ bool Named(const SegmentFeedback& s, Segment bone) {
 TEST_CASE("make demo's live session: milestones, feedback, the fault, access, report") {
   emotion::testing::TempDir dir;
   const std::string demo_dir = dir.file("demo");
-  const Run demo = Shell("DEMO_DIR=" + demo_dir + " DEMO_SPEED=10 DEMO_CLIENT=screenshots " +
+  const Run demo = Shell("DEMO_DIR=" + demo_dir + " DEMO_SPEED=10 DEMO_CLIENT=screenshots DEMO_WEB=127.0.0.1:0 DEMO_WAIT=0 " +
                          "bash " EMOTION_SOURCE_DIR "/deploy/demo.sh " EMOTION_BUILD_DIR);
   INFO(demo.out);
   REQUIRE(demo.exit_code == 0);
@@ -99,6 +99,8 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   CHECK_THAT(report, Catch::Contains("demo-player"));
   CHECK_THAT(report, Catch::Contains("left arm 12 degrees low"));
   CHECK_THAT(demo.out, Catch::Contains("left arm 12 degrees low"));
+  // The portal ran beside the server and said where (the demo stops it on the way out).
+  CHECK_THAT(demo.out, Catch::Contains("The therapist's portal: http://127.0.0.1:"));
   for (const char* mode : {"live", "results"}) {
     std::string error;
     const auto img = emotion::testing::ReadPng(demo_dir + "/client-" + mode + ".png", &error);

@@ -10,7 +10,7 @@
 #include "emotion/feedback_json.h"
 #include "emotion/take_file.h"
 #include "png_reader.h"
-#include "report.h"
+#include "emotion/client/report.h"
 #include "temp_dir.h"
 
 using namespace emotion;
@@ -31,11 +31,11 @@ Take FaultyPlayer(const Take& expert) {
   return p;
 }
 
-ctl::ReportInput Input(const Routine& routine) {
-  ctl::ReportInput in;
+client::ReportInput Input(const Routine& routine) {
+  client::ReportInput in;
   in.patient = "Pat <Example>";
   in.date = "2026-12-13T10:00:00Z";
-  in.routine = &routine;
+  in.routine = routine;
   in.expert = MakeExpertTake(routine);
   in.player = FaultyPlayer(in.expert);
   auto fb = ComputeFeedback(in.expert, in.player);
@@ -64,7 +64,7 @@ std::size_t Count(const std::string& hay, const std::string& needle) {
 
 TEST_CASE("The report is one self-contained page with every section") {
   const Routine routine = *BuiltinRoutine("sun-salutation");
-  const std::string html = ctl::RenderReportHtml(Input(routine));
+  const std::string html = client::RenderReportHtml(Input(routine));
   CHECK(html.rfind("<!DOCTYPE html>", 0) == 0);
   CHECK_THAT(html, Catch::Contains("Pat &lt;Example&gt;"));  // escaped, not markup
   CHECK_THAT(html, Catch::Contains("Sun salutation (Surya Namaskar)"));
@@ -86,7 +86,7 @@ TEST_CASE("Headless Chromium renders the report with its charts") {
   TempDir dir;
   const Routine routine = *BuiltinRoutine("sun-salutation");
   const std::string page = dir.file("report.html"), shot = dir.file("report.png");
-  std::ofstream(page) << ctl::RenderReportHtml(Input(routine));
+  std::ofstream(page) << client::RenderReportHtml(Input(routine));
   const std::string cmd =
       "chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
       "--disable-background-networking --disable-component-update --disable-sync "
@@ -120,7 +120,7 @@ TEST_CASE("Headless Chromium renders the report with its charts") {
 
 TEST_CASE("A skipped pose and what was off are in that pose's row, in words") {
   Routine routine = *BuiltinRoutine("sun-salutation");
-  ctl::ReportInput in = Input(routine);
+  client::ReportInput in = Input(routine);
   // As the server stores it: the player did not hold raised arms, the coach went on, and the left
   // arm was 12 degrees low as they got there.
   in.feedback.segments[1].skipped = true;
@@ -132,7 +132,7 @@ TEST_CASE("A skipped pose and what was off are in that pose's row, in words") {
   REQUIRE(stored.ok());
   in.feedback = *stored;
 
-  std::string html = ctl::RenderReportHtml(in);
+  std::string html = client::RenderReportHtml(in);
   const std::string row = SegmentRow(html, 2);
   INFO(row);
   CHECK_THAT(row, Catch::Contains("2. Raised arms pose (Hasta Uttanasana)"));
@@ -145,8 +145,8 @@ TEST_CASE("A skipped pose and what was off are in that pose's row, in words") {
   CHECK_THAT(next, Catch::EndsWith("<td class=\"l\">none</td>"));  // nothing was off
 
   // A routine's titles are the therapist's text: escaped like every other.
-  routine.milestones[1].title = "Raised <arms> & \"more\"";
-  html = ctl::RenderReportHtml(in);
+  in.routine->milestones[1].title = "Raised <arms> & \"more\"";
+  html = client::RenderReportHtml(in);
   const std::string escaped = SegmentRow(html, 2);
   INFO(escaped);
   CHECK_THAT(escaped, Catch::Contains("2. Raised &lt;arms&gt; &amp; &quot;more&quot;"));

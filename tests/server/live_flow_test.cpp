@@ -174,6 +174,43 @@ TEST_CASE("live session: gated playback and stored take with milestones and feed
   ctx = Ctx(flow.therapist_token);
   REQUIRE(history->ExportTake(ctx.get(), export_req, &exported).ok());
   CHECK(exported.content().rfind("HIERARCHY", 0) == 0);
+
+  // The streamed export: the same bytes for each format, in bounded pieces, the name first.
+  for (const char* format : {"csv", "bvh", "take"}) {
+    INFO(format);
+    export_req.set_format(format);
+    ctx = Ctx(flow.therapist_token);
+    REQUIRE(history->ExportTake(ctx.get(), export_req, &exported).ok());
+    auto stream_ctx = Ctx(flow.therapist_token);
+    auto reader = history->ExportTakeStream(stream_ctx.get(), export_req);
+    v1::ExportTakeChunk chunk;
+    std::string joined;
+    int pieces = 0;
+    while (reader->Read(&chunk)) {
+      CHECK(chunk.data().size() <= (256u << 10));
+      CHECK(chunk.file_name() == (pieces == 0 ? exported.file_name() : ""));
+      joined += chunk.data();
+      ++pieces;
+    }
+    REQUIRE(reader->Finish().ok());
+    if (std::string(format) == "take") {
+      // Its header holds the time of the export, which may have ticked between the two.
+      auto a = DecodeTake(joined), b = DecodeTake(exported.content());
+      REQUIRE(a.ok());
+      REQUIRE(b.ok());
+      CHECK(a->frames.size() == sent);
+      CHECK(joined.size() == exported.content().size());
+    } else {
+      CHECK(joined == exported.content());
+    }
+    if (std::string(format) == "csv") CHECK(pieces > 1);
+  }
+  export_req.set_format("pdf");
+  auto bad_ctx = Ctx(flow.therapist_token);
+  auto bad = history->ExportTakeStream(bad_ctx.get(), export_req);
+  v1::ExportTakeChunk none;
+  CHECK_FALSE(bad->Read(&none));
+  CHECK(bad->Finish().error_code() == grpc::StatusCode::INVALID_ARGUMENT);
 }
 
 TEST_CASE("live session: a calibration request reaches the connected agent") {

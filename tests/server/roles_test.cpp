@@ -226,6 +226,18 @@ std::vector<Row> Rows() {
     req.set_format("csv");
     return Unary(&H::ExportTake, *w.server.history(), t, req);
   }});
+  rows.push_back({"ExportTakeStream", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
+    v1::ExportTakeRequest req;
+    req.set_session_id(w.NewSession());
+    req.set_format("csv");
+    auto ctx = Ctx(t);
+    auto stub = w.server.history();
+    auto reader = stub->ExportTakeStream(ctx.get(), req);
+    v1::ExportTakeChunk chunk;
+    while (reader->Read(&chunk)) {
+    }
+    return reader->Finish().error_code();
+  }});
   // Anyone may log in; log-out and password change act on the caller's own account (a fresh
   // log-in, so the tokens above stay valid).
   rows.push_back({"Login", {OK, OK, OK, OK, OK, OK}, [](World& w, Who who, const std::string&) {

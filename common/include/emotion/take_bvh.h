@@ -4,6 +4,7 @@
 // centimetres; the frame time is 1 / rate.
 #pragma once
 
+#include <span>
 #include <string>
 
 #include "emotion/take.h"
@@ -11,5 +12,12 @@
 namespace emotion {
 
 std::string TakeToBvh(const Take& take, const BodyDimensions& body = BodyDimensions::ForHeight(1.75));
+
+// The same in pieces, for a take streamed out page by page: the header (hierarchy and motion
+// header, which needs the frame count), then the frames of each page in order.
+std::string BvhHeader(std::size_t frame_count, double rate_hz,
+                      const BodyDimensions& body = BodyDimensions::ForHeight(1.75));
+void AppendBvhFrames(std::span<const Frame> frames, std::string& out,
+                     const BodyDimensions& body = BodyDimensions::ForHeight(1.75));
 
 }  // namespace emotion

@@ -2,6 +2,7 @@
 // in canonical order, relative orientations (docs/conventions.md §7).
 #pragma once
 
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -14,6 +15,9 @@ std::string CsvHeader();
 
 // Writes the frames; numbers are written so that reading them back gives the same doubles.
 std::string TakeToCsv(const Take& take);
+// The same in pieces, for a take streamed out page by page: CsvHeader(), a newline, then the rows
+// of each page in order.
+void AppendCsvRows(std::span<const Frame> frames, std::string& out);
 
 // Parses CSV text. Errors name the line and column: "line 7, column 12 (chest_qz): 'abc' is not
 // a number". Quaternions within 1e-3 of unit are renormalised; NaN, infinite, zero and far from

@@ -1,14 +1,17 @@
-// The therapist's report: one self-contained HTML page (no external assets) with inline SVG
-// charts drawn here. Pure: it formats what it is given.
+// The therapist's report: the overall scores, a table and charts per milestone, the joint angles
+// of the weakest parts and the progress, with inline SVG charts drawn here. emotionctl writes it as
+// one self-contained page (no external assets); the web portal shows the same body as its session
+// page. Pure: it formats what it is given. FetchReport (report_source.h) gathers it from a server.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "emotion/feedback.h"
 #include "emotion/routine.h"
 
-namespace emotion::ctl {
+namespace emotion::client {
 
 struct ProgressEntry {
   std::string date;  // "2026-12-13"
@@ -19,14 +22,22 @@ struct ReportInput {
   std::string patient;
   std::string session;  // "session 12" or a file name
   std::string date;     // when the take was recorded
-  const Routine* routine = nullptr;  // milestone titles; may be null
+  std::optional<Routine> routine;  // milestone titles; may be missing
   Feedback feedback;
   Take expert;
   Take player;
   std::vector<ProgressEntry> progress;  // oldest first; may be empty
 };
 
+// The whole page, its style sheet inline.
 std::string RenderReportHtml(const ReportInput& in);
+// The sections alone (from the first <h2> on), for a page of the caller's: no inline style or
+// script, so a strict Content-Security-Policy holds; ReportCss() styles it.
+std::string RenderReportBody(const ReportInput& in);
+const std::string& ReportCss();
+
+// The four scores (0..100) of each session, oldest first, as lines over the session number.
+std::string ProgressChart(const std::string& id, const std::vector<ProgressEntry>& progress);
 
 // The body segment whose joint angle curve is drawn for routine segment k: its worst one.
 // Angle curves show each body segment's angle away from its start-pose orientation (degrees,
@@ -37,4 +48,4 @@ std::vector<double> JointAngleCurve(const Take& take, std::size_t first, std::si
 // Escapes &, <, >, " and ' for HTML text and attributes.
 std::string HtmlEscape(const std::string& text);
 
-}  // namespace emotion::ctl
+}  // namespace emotion::client

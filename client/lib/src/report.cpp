@@ -1,4 +1,4 @@
-#include "report.h"
+#include "emotion/client/report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include "emotion/correction.h"
 
-namespace emotion::ctl {
+namespace emotion::client {
 namespace {
 
 constexpr const char* kPlayerColour = "#d9534f";
@@ -41,7 +41,7 @@ std::string MilestoneName(const ReportInput& in, std::uint32_t k) {
 std::string SegmentNameCell(const ReportInput& in, const SegmentFeedback& s) {
   std::string cell = std::to_string(s.index) + ". " + HtmlEscape(MilestoneName(in, s.index));
   if (s.skipped) return cell + " <span class=\"skipped\">skipped</span>";
-  const bool known = in.routine && s.index >= 1 && s.index <= in.routine->milestones.size();
+  const bool known = in.routine.has_value() && s.index >= 1 && s.index <= in.routine->milestones.size();
   if (known && std::isfinite(s.gate_tolerance_deg) &&
       s.gate_tolerance_deg > in.routine->milestones[s.index - 1].gate.tolerance_deg + 1e-6) {
     cell += " <span class=\"widened\">held within " + Num(s.gate_tolerance_deg, 0) + "&deg;</span>";
@@ -59,7 +59,8 @@ std::string DeviationWords(const SegmentFeedback& s) {
 }
 
 // Grouped vertical bars on a 0..100 axis: one group per label, one bar per series.
-std::string BarChart(const std::string& id, const std::vector<std::string>& labels,
+// `name` is what a screen reader says for the chart.
+std::string BarChart(const std::string& id, const std::string& name, const std::vector<std::string>& labels,
                      const std::vector<std::pair<std::string, std::vector<double>>>& series,
                      double lo, double hi, const std::string& unit) {
   const double w = 860, h = 360, left = 110, bottom = 130, top = 30;
@@ -69,7 +70,7 @@ std::string BarChart(const std::string& id, const std::vector<std::string>& labe
   const double bar_w = (group_w * 0.8) / static_cast<double>(std::max<std::size_t>(n, 1));
   auto y_of = [&](double v) { return top + plot_h * (1.0 - (std::clamp(v, lo, hi) - lo) / (hi - lo)); };
   std::string s = "<svg id=\"" + id + "\" class=\"chart\" viewBox=\"0 0 " + Coord(w) + " " +
-                  Coord(h) + "\" xmlns=\"http://www.w3.org/2000/svg\" role=\"img\">";
+                  Coord(h) + "\" xmlns=\"http://www.w3.org/2000/svg\" role=\"img\" aria-label=\"" + HtmlEscape(name) + "\">";
   for (int i = 0; i <= 4; ++i) {
     const double v = lo + (hi - lo) * i / 4.0;
     s += "<line x1=\"" + Coord(left) + "\" x2=\"" + Coord(w - 10) + "\" y1=\"" + Coord(y_of(v)) +
@@ -110,8 +111,11 @@ struct Line {
   std::vector<double> x, y;
 };
 
-std::string LineChart(const std::string& id, const std::vector<Line>& lines,
-                      const std::string& x_unit, const std::string& y_unit) {
+// The y axis fits the data, or spans [y_lo, y_hi] when both are given (scores: 0 to 100).
+std::string LineChart(const std::string& id, const std::string& name, const std::vector<Line>& lines,
+                      const std::string& x_unit, const std::string& y_unit,
+                      double y_lo = std::numeric_limits<double>::quiet_NaN(),
+                      double y_hi = std::numeric_limits<double>::quiet_NaN()) {
   const double w = 420, h = 220, left = 44, bottom = 34, top = 12;
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
   for (const Line& l : lines) {
@@ -120,16 +124,21 @@ std::string LineChart(const std::string& id, const std::vector<Line>& lines,
       if (std::isfinite(v)) y0 = std::min(y0, v), y1 = std::max(y1, v);
     }
   }
+  if (!(x1 > x0)) x0 -= 0.5, x1 = x0 + 1;
   if (!(x1 > x0)) x0 = 0, x1 = 1;
-  if (!(y1 > y0)) y0 = std::isfinite(y0) ? y0 - 1 : 0, y1 = y0 + 2;
-  const double pad = (y1 - y0) * 0.08;
-  y0 -= pad;
-  y1 += pad;
+  if (std::isfinite(y_lo) && std::isfinite(y_hi)) {
+    y0 = y_lo, y1 = y_hi;
+  } else {
+    if (!(y1 > y0)) y0 = std::isfinite(y0) ? y0 - 1 : 0, y1 = y0 + 2;
+    const double pad = (y1 - y0) * 0.08;
+    y0 -= pad;
+    y1 += pad;
+  }
   const double pw = w - left - 10, ph = h - bottom - top;
   auto px = [&](double v) { return left + pw * (v - x0) / (x1 - x0); };
   auto py = [&](double v) { return top + ph * (1.0 - (v - y0) / (y1 - y0)); };
   std::string s = "<svg id=\"" + id + "\" class=\"chart\" viewBox=\"0 0 " + Coord(w) + " " +
-                  Coord(h) + "\" xmlns=\"http://www.w3.org/2000/svg\" role=\"img\">";
+                  Coord(h) + "\" xmlns=\"http://www.w3.org/2000/svg\" role=\"img\" aria-label=\"" + HtmlEscape(name) + "\">";
   s += "<rect x=\"" + Coord(left) + "\" y=\"" + Coord(top) + "\" width=\"" + Coord(pw) +
        "\" height=\"" + Coord(ph) + "\" fill=\"none\" stroke=\"#ccc\"/>";
   for (int i = 0; i <= 2; ++i) {
@@ -148,6 +157,11 @@ std::string LineChart(const std::string& id, const std::vector<Line>& lines,
     }
     s += "<polyline class=\"curve\" fill=\"none\" stroke-width=\"2\" stroke=\"" +
          std::string(l.colour) + "\" points=\"" + pts + "\"/>";
+    // A single value would be no line at all: a dot.
+    if (l.x.size() == 1 && !l.y.empty() && std::isfinite(l.y[0])) {
+      s += "<circle cx=\"" + Coord(px(l.x[0])) + "\" cy=\"" + Coord(py(l.y[0])) + "\" r=\"3\" fill=\"" +
+           std::string(l.colour) + "\"/>";
+    }
     s += "<line x1=\"" + Coord(lx) + "\" x2=\"" + Coord(lx + 14) + "\" y1=\"" + Coord(h - 6) +
          "\" y2=\"" + Coord(h - 6) + "\" stroke=\"" + l.colour + "\" stroke-width=\"2\"/><text x=\"" +
          Coord(lx + 18) + "\" y=\"" + Coord(h - 2) + "\" font-size=\"10\">" + HtmlEscape(l.name) +
@@ -198,25 +212,53 @@ std::vector<double> JointAngleCurve(const Take& take, std::size_t first, std::si
   return out;
 }
 
+const std::string& ReportCss() {
+  static const std::string css =
+      "body{font-family:sans-serif;margin:24px auto;max-width:900px;color:#222}"
+      "h1{font-size:22px}h2{font-size:17px;margin-top:28px;border-bottom:1px solid #ddd}"
+      "table{border-collapse:collapse;font-size:13px}td,th{padding:3px 8px;border-bottom:1px solid #eee;"
+      "text-align:right}td:first-child,th:first-child,td.l{text-align:left}"
+      ".score{font-size:40px;font-weight:bold}.cards{display:flex;gap:24px}.card{padding:8px 16px;"
+      "background:#f5f7fa;border-radius:8px}.curves{display:flex;flex-wrap:wrap;gap:12px}"
+      "svg.chart{width:100%;height:auto}.curves svg.chart{width:420px}.skipped{color:#9a4f00;font-weight:bold}"
+      ".widened{color:#595959}.fine{color:#595959;font-size:11px}";
+  return css;
+}
+
+std::string ProgressChart(const std::string& id, const std::vector<ProgressEntry>& progress) {
+  Line score{"score", kSeriesColours[0], {}, {}}, pose{"pose", kSeriesColours[1], {}, {}};
+  Line timing{"timing", kSeriesColours[2], {}, {}}, smooth{"smoothness", kSeriesColours[3], {}, {}};
+  for (std::size_t i = 0; i < progress.size(); ++i) {
+    const double x = static_cast<double>(i + 1);
+    for (Line* l : {&score, &pose, &timing, &smooth}) l->x.push_back(x);
+    score.y.push_back(progress[i].score);
+    pose.y.push_back(progress[i].pose);
+    timing.y.push_back(progress[i].timing);
+    smooth.y.push_back(progress[i].smoothness);
+  }
+  return LineChart(id, "The four scores of each session, 0 to 100, oldest first", {score, pose, timing, smooth}, "",
+                   "", 0, 100);
+}
+
 std::string RenderReportHtml(const ReportInput& in) {
-  const Feedback& fb = in.feedback;
   const std::string routine_title = in.routine ? in.routine->title : in.expert.info.routine;
   std::string h;
   h += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">";
   h += "<title>E-Motion report: " + HtmlEscape(in.patient) + "</title>";
-  h += "<style>body{font-family:sans-serif;margin:24px auto;max-width:900px;color:#222}"
-       "h1{font-size:22px}h2{font-size:17px;margin-top:28px;border-bottom:1px solid #ddd}"
-       "table{border-collapse:collapse;font-size:13px}td,th{padding:3px 8px;border-bottom:1px solid #eee;"
-       "text-align:right}td:first-child,th:first-child,td.l{text-align:left}"
-       ".score{font-size:40px;font-weight:bold}.cards{display:flex;gap:24px}.card{padding:8px 16px;"
-       "background:#f5f7fa;border-radius:8px}.curves{display:flex;flex-wrap:wrap;gap:12px}"
-       "svg.chart{width:100%;height:auto}.curves svg.chart{width:420px}.skipped{color:#b35c00;font-weight:bold}"
-       ".widened{color:#777}</style></head><body>\n";
+  h += "<style>" + ReportCss() + "</style></head><body>\n";
   h += "<h1>E-Motion report</h1>\n<p><b>Patient:</b> " + HtmlEscape(in.patient) +
        " &nbsp; <b>Routine:</b> " + HtmlEscape(routine_title) + " &nbsp; <b>Date:</b> " +
        HtmlEscape(in.date) + (in.session.empty() ? "" : " &nbsp; <b>Take:</b> " + HtmlEscape(in.session)) +
        "</p>\n";
+  h += RenderReportBody(in);
+  h += "<p class=\"fine\">Written by emotionctl. Scores are 0 to 100; see docs/coach.md for how they "
+       "are computed.</p>\n</body></html>\n";
+  return h;
+}
 
+std::string RenderReportBody(const ReportInput& in) {
+  const Feedback& fb = in.feedback;
+  std::string h;
   h += "<h2>Overall</h2><div class=\"cards\" id=\"overall\">";
   const std::pair<const char*, double> cards[] = {{"Score", fb.overall.score},
                                                   {"Pose", fb.overall.pose_score},
@@ -244,7 +286,7 @@ std::string RenderReportHtml(const ReportInput& in) {
     sparc_e.push_back(-s.smoothness.expert_sparc);
   }
   h += "<h2>Scores per milestone</h2>\n";
-  h += BarChart("scores-chart", labels,
+  h += BarChart("scores-chart", "Pose, timing, smoothness and combined score of each milestone, 0 to 100", labels,
                 {{"pose", pose}, {"timing", timing}, {"smoothness", smooth}, {"combined", combined}},
                 0, 100, "");
   h += "\n<table id=\"scores-table\"><tr><th>Milestone</th><th>Score</th><th>Pose</th><th>Off by</th>"
@@ -296,7 +338,10 @@ std::string RenderReportHtml(const ReportInput& in) {
     for (std::size_t i = pf; i <= pl; ++i) player.x.push_back(in.player.frames[i].time_s - in.player.frames[pf].time_s);
     h += "<div><b>" + std::to_string(s->index) + ". " + HtmlEscape(MilestoneName(in, s->index)) +
          "</b>: " + std::string(SegmentSpokenName(bone)) + "<br>";
-    h += LineChart("curve-" + std::to_string(s->index), {expert, player}, " s", "&deg;") + "</div>\n";
+    h += LineChart("curve-" + std::to_string(s->index),
+                   std::string(SegmentSpokenName(bone)) + " angle in degrees over the part, expert and player",
+                   {expert, player}, " s", "&deg;") +
+         "</div>\n";
   }
   h += "</div>\n";
 
@@ -306,7 +351,8 @@ std::string RenderReportHtml(const ReportInput& in) {
   for (double v : sparc_p) {
     if (std::isfinite(v)) sparc_top = std::max(sparc_top, std::ceil(v));
   }
-  h += BarChart("smoothness-chart", labels, {{"player", sparc_p}, {"expert", sparc_e}}, 0, sparc_top, "");
+  h += BarChart("smoothness-chart", "Minus SPARC of each milestone, player and expert: lower is smoother", labels,
+                {{"player", sparc_p}, {"expert", sparc_e}}, 0, sparc_top, "");
 
   h += "\n<h2>Progress</h2>\n";
   if (in.progress.size() < 2) {
@@ -314,21 +360,12 @@ std::string RenderReportHtml(const ReportInput& in) {
     h += in.progress.empty() ? "." : " on record.";
     h += "</p>\n";
   } else {
-    Line score{"score", kExpertColour, {}, {}}, posel{"pose", kSeriesColours[1], {}, {}};
-    for (std::size_t i = 0; i < in.progress.size(); ++i) {
-      score.x.push_back(static_cast<double>(i + 1));
-      posel.x.push_back(static_cast<double>(i + 1));
-      score.y.push_back(in.progress[i].score);
-      posel.y.push_back(in.progress[i].pose);
-    }
-    h += "<div id=\"progress\">" + LineChart("progress-chart", {score, posel}, "", "") +
+    h += "<div id=\"progress\">" + ProgressChart("progress-chart", in.progress) +
          "<p>Sessions 1 to " + std::to_string(in.progress.size()) + ", from " +
          HtmlEscape(in.progress.front().date) + " to " + HtmlEscape(in.progress.back().date) +
          ".</p></div>\n";
   }
-  h += "<p style=\"color:#888;font-size:11px\">Written by emotionctl. Scores are 0 to 100; see "
-       "docs/coach.md for how they are computed.</p>\n</body></html>\n";
   return h;
 }
 
-}  // namespace emotion::ctl
+}  // namespace emotion::client

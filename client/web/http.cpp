@@ -1,0 +1,646 @@
+#include "http.h"
+
+#include <boost/asio/co_spawn.hpp>
+#include <boost/asio/detached.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/redirect_error.hpp>
+#include <boost/asio/ssl.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/thread_pool.hpp>
+#include <boost/asio/use_awaitable.hpp>
+#include <boost/asio/write.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cstdio>
+#include <deque>
+#include <set>
+#include <thread>
+
+#include "emotion/mutex.h"
+
+namespace emotion::web {
+namespace {
+
+namespace net = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = net::ip::tcp;
+using boost::system::error_code;
+
+constexpr std::size_t kMaxQueuedStreamBytes = 256 << 10;
+constexpr std::size_t kMaxFields = 64;
+
+const std::string kEmpty;
+
+const std::string& Find(const std::map<std::string, std::string>& m, const std::string& key) {
+  auto it = m.find(key);
+  return it == m.end() ? kEmpty : it->second;
+}
+
+int HexDigit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+bool Decode(std::string_view in, std::string& out, bool plus_is_space) {
+  out.clear();
+  out.reserve(in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const char c = in[i];
+    if (c == '%') {
+      if (i + 2 >= in.size()) return false;
+      const int hi = HexDigit(in[i + 1]), lo = HexDigit(in[i + 2]);
+      if (hi < 0 || lo < 0) return false;
+      out += static_cast<char>(hi * 16 + lo);
+      i += 2;
+    } else if (c == '+' && plus_is_space) {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  return true;
+}
+
+// Between a streamed body's producer (its own thread) and the connection writing it (the I/O
+// thread). The I/O side waits on `wake_`; the producer cancels that wait by posting to the I/O
+// thread, so a wake-up that comes while the I/O side is busy writing is seen when it next looks.
+class StreamChannel final : public BodySink, public std::enable_shared_from_this<StreamChannel> {
+ public:
+  explicit StreamChannel(net::any_io_executor io) : io_(io), wake_(io) {}
+
+  bool Write(std::string_view bytes) override ABSL_LOCKS_EXCLUDED(mu_) {
+    {
+      MutexLock lock(mu_);
+      space_.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+        return closed_ || queued_ < kMaxQueuedStreamBytes;
+      });
+      if (closed_) return false;
+      if (bytes.empty()) return true;
+      queue_.emplace_back(bytes);
+      queued_ += bytes.size();
+    }
+    Wake();
+    return true;
+  }
+
+  void OnClose(std::function<void()> cancel) override ABSL_LOCKS_EXCLUDED(mu_) {
+    {
+      MutexLock lock(mu_);
+      if (!closed_) {
+        on_close_ = std::move(cancel);
+        return;
+      }
+    }
+    cancel();
+  }
+
+  // The producer is done; `complete` false: it failed part way, and the body must not look whole.
+  void Finish(bool complete) ABSL_LOCKS_EXCLUDED(mu_) {
+    {
+      MutexLock lock(mu_);
+      finished_ = true;
+      complete_ = complete;
+    }
+    Wake();
+  }
+
+  // The I/O side: everything queued so far, whether the producer is done, and whether it ended well.
+  std::string TakeQueued(bool& finished, bool& complete) ABSL_LOCKS_EXCLUDED(mu_) {
+    std::string out;
+    {
+      MutexLock lock(mu_);
+      for (const std::string& s : queue_) out += s;
+      queue_.clear();
+      queued_ = 0;
+      finished = finished_;
+      complete = complete_;
+    }
+    space_.NotifyAll();
+    return out;
+  }
+
+  // The client is gone or the server stops: the producer's writes fail from now on.
+  void Close() ABSL_LOCKS_EXCLUDED(mu_) {
+    std::function<void()> cancel;
+    {
+      MutexLock lock(mu_);
+      if (closed_) return;
+      closed_ = true;
+      cancel = std::move(on_close_);
+    }
+    space_.NotifyAll();
+    if (cancel) cancel();
+  }
+
+  net::steady_timer& wake() { return wake_; }
+
+ private:
+  void Wake() {
+    net::post(io_, [self = shared_from_this()] { self->wake_.cancel(); });
+  }
+
+  net::any_io_executor io_;
+  net::steady_timer wake_;  // I/O thread only
+  Mutex mu_;
+  CondVar space_;
+  std::deque<std::string> queue_ ABSL_GUARDED_BY(mu_);
+  std::size_t queued_ ABSL_GUARDED_BY(mu_) = 0;
+  bool finished_ ABSL_GUARDED_BY(mu_) = false;
+  bool complete_ ABSL_GUARDED_BY(mu_) = false;
+  bool closed_ ABSL_GUARDED_BY(mu_) = false;
+  std::function<void()> on_close_ ABSL_GUARDED_BY(mu_);
+};
+
+// A handler's result, handed from the pool back to the I/O thread.
+struct Pending {
+  explicit Pending(net::any_io_executor io) : done(io) {}
+  net::steady_timer done;
+  Request request;
+  Response response;
+};
+
+// What the HTTP server answers by itself (a request it could not read, a full house): plain text,
+// with the same protections as the portal's pages.
+Response ProtocolError(int status, const std::string& text) {
+  Response r;
+  r.status = status;
+  r.content_type = "text/plain; charset=utf-8";
+  r.body = text + "\n";
+  r.Header("Content-Security-Policy", "default-src 'none'; frame-ancestors 'none'");
+  r.Header("X-Content-Type-Options", "nosniff");
+  r.Header("Cache-Control", "no-store");
+  return r;
+}
+
+bool SplitHostPort(const std::string& listen, std::string& host, std::string& port) {
+  const auto colon = listen.rfind(':');
+  if (colon == std::string::npos || colon + 1 >= listen.size()) return false;
+  host = listen.substr(0, colon);
+  port = listen.substr(colon + 1);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  return !host.empty() && std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }) &&
+         port.size() <= 5;
+}
+
+}  // namespace
+
+const std::string& Request::Header(const std::string& lower_name) const { return Find(headers, lower_name); }
+const std::string& Request::Query(const std::string& name) const { return Find(query, name); }
+const std::string& Request::Form(const std::string& name) const { return Find(form, name); }
+const std::string& Request::Cookie(const std::string& name) const { return Find(cookies, name); }
+
+bool UrlDecode(std::string_view in, std::string& out) { return Decode(in, out, true); }
+
+std::string UrlEncode(std::string_view in) {
+  static constexpr char kHex[] = "0123456789ABCDEF";
+  std::string out;
+  for (unsigned char c : in) {
+    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') {
+      out += static_cast<char>(c);
+    } else {
+      out += '%';
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  return out;
+}
+
+bool ParseUrlEncoded(std::string_view text, std::map<std::string, std::string>& out) {
+  std::size_t fields = 0;
+  while (!text.empty()) {
+    const auto amp = text.find('&');
+    const std::string_view pair = text.substr(0, amp);
+    text = amp == std::string_view::npos ? std::string_view() : text.substr(amp + 1);
+    if (pair.empty()) continue;
+    if (++fields > kMaxFields) return false;
+    const auto eq = pair.find('=');
+    std::string name, value;
+    if (!UrlDecode(pair.substr(0, eq), name)) return false;
+    if (eq != std::string_view::npos && !UrlDecode(pair.substr(eq + 1), value)) return false;
+    out.emplace(std::move(name), std::move(value));
+  }
+  return true;
+}
+
+std::map<std::string, std::string> ParseCookies(std::string_view header) {
+  std::map<std::string, std::string> out;
+  while (!header.empty()) {
+    const auto semi = header.find(';');
+    std::string_view item = header.substr(0, semi);
+    header = semi == std::string_view::npos ? std::string_view() : header.substr(semi + 1);
+    while (!item.empty() && item.front() == ' ') item.remove_prefix(1);
+    while (!item.empty() && item.back() == ' ') item.remove_suffix(1);
+    const auto eq = item.find('=');
+    if (eq == std::string_view::npos || eq == 0) continue;
+    out.emplace(std::string(item.substr(0, eq)), std::string(item.substr(eq + 1)));
+    if (out.size() >= kMaxFields) break;
+  }
+  return out;
+}
+
+struct HttpServer::Impl {
+  Impl(HttpOptions o, Handler h)
+      : options(std::move(o)), handler(std::move(h)), pool(static_cast<std::size_t>(std::max(1, options.handler_threads))) {}
+
+  HttpOptions options;
+  Handler handler;
+  std::size_t largest_body = 0;
+  net::io_context io{1};
+  tcp::acceptor acceptor{io};
+  std::unique_ptr<net::ssl::context> tls;
+  net::thread_pool pool;
+  std::thread io_thread;
+  int port = 0;
+  std::size_t connections = 0;  // I/O thread only
+  std::size_t large_bodies_reading = 0;  // I/O thread only
+  std::atomic<bool> stopped{false};
+
+  Mutex streams_mu;
+  CondVar streams_changed;
+  std::set<std::shared_ptr<StreamChannel>> streams ABSL_GUARDED_BY(streams_mu);
+  std::size_t producers ABSL_GUARDED_BY(streams_mu) = 0;  // threads still running
+
+  net::awaitable<void> Accept();
+  template <class Stream>
+  net::awaitable<void> Serve(Stream& stream, bool secure);
+  template <class Stream>
+  net::awaitable<bool> Write(Stream& stream, const Request& req, Response response, bool keep_alive);
+  template <class Stream>
+  net::awaitable<void> WriteStream(Stream& stream, Response response, unsigned version);
+  net::awaitable<void> ServePlain(tcp::socket socket);
+  net::awaitable<void> ServeTls(tcp::socket socket);
+};
+
+net::awaitable<void> HttpServer::Impl::Accept() {
+  for (;;) {
+    error_code ec;
+    tcp::socket socket = co_await acceptor.async_accept(net::redirect_error(net::use_awaitable, ec));
+    if (stopped || !acceptor.is_open()) co_return;
+    if (ec) {
+      // Out of descriptors, most likely: back off a little instead of spinning.
+      net::steady_timer pause(io, std::chrono::milliseconds(50));
+      co_await pause.async_wait(net::redirect_error(net::use_awaitable, ec));
+      continue;
+    }
+    if (connections >= options.max_connections) {
+      socket.close(ec);  // the client sees the connection refused and may try again
+      continue;
+    }
+    ++connections;
+    if (tls) {
+      net::co_spawn(io, ServeTls(std::move(socket)), net::detached);
+    } else {
+      net::co_spawn(io, ServePlain(std::move(socket)), net::detached);
+    }
+  }
+}
+
+net::awaitable<void> HttpServer::Impl::ServePlain(tcp::socket socket) {
+  struct Count {
+    std::size_t& n;
+    ~Count() { --n; }
+  } count{connections};
+  beast::tcp_stream stream(std::move(socket));
+  co_await Serve(stream, false);
+  // A lingering close: after an answer to a request that was refused part way (too large, say),
+  // read what the client still sends for a moment, because closing with unread bytes resets the
+  // connection and the client may lose the answer before it reads it.
+  error_code ec;
+  stream.socket().shutdown(tcp::socket::shutdown_send, ec);
+  stream.expires_after(std::chrono::seconds(1));
+  char discard[4096];
+  for (std::size_t drained = 0; !ec && !stopped && drained < (256u << 10);) {
+    drained += co_await stream.async_read_some(net::buffer(discard), net::redirect_error(net::use_awaitable, ec));
+  }
+}
+
+net::awaitable<void> HttpServer::Impl::ServeTls(tcp::socket socket) {
+  struct Count {
+    std::size_t& n;
+    ~Count() { --n; }
+  } count{connections};
+  beast::ssl_stream<beast::tcp_stream> stream(beast::tcp_stream(std::move(socket)), *tls);
+  error_code ec;
+  beast::get_lowest_layer(stream).expires_after(options.request_timeout);
+  co_await stream.async_handshake(net::ssl::stream_base::server, net::redirect_error(net::use_awaitable, ec));
+  if (ec) co_return;
+  co_await Serve(stream, true);
+  beast::get_lowest_layer(stream).expires_after(std::chrono::seconds(2));
+  co_await stream.async_shutdown(net::redirect_error(net::use_awaitable, ec));
+}
+
+template <class Stream>
+net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
+  beast::flat_buffer buffer;
+  auto& lowest = beast::get_lowest_layer(stream);
+  for (bool first = true;; first = false) {
+    http::request_parser<http::string_body> parser;
+    parser.header_limit(static_cast<std::uint32_t>(options.max_header_bytes));
+    // The parser checks a Content-Length against its limit as the headers end, before the path
+    // can choose one; so it starts at the largest, and the path's own is applied below.
+    parser.body_limit(largest_body);
+    error_code ec;
+    // A kept-alive connection may wait for its next request; once it starts, the whole request
+    // (headers and body) must come within request_timeout.
+    lowest.expires_after(first ? options.request_timeout : options.idle_timeout);
+    co_await http::async_read_header(stream, buffer, parser, net::redirect_error(net::use_awaitable, ec));
+    if (!ec) {
+      const auto raw = parser.get().target();
+      const std::string_view target(raw.data(), raw.size());
+      const std::string path(target.substr(0, target.find('?')));
+      std::size_t limit = options.max_body_bytes;
+      auto large = options.large_bodies.find(path);
+      // A large body only from a caller the portal would listen to (a signed-in cookie, checked
+      // again by the handler), and only a few at once: they are held whole in memory.
+      if (large != options.large_bodies.end() && large_bodies_reading < options.max_large_bodies_at_once &&
+          (!options.may_send_large_body || options.may_send_large_body(std::string(parser.get()[http::field::cookie])))) {
+        limit = large->second;
+      }
+      if (parser.content_length() && *parser.content_length() > limit) {
+        ec = http::error::body_limit;
+      } else {
+        parser.body_limit(limit);  // a chunked body is counted as it comes
+        lowest.expires_after(options.request_timeout);
+        const bool counted = limit > options.max_body_bytes;
+        if (counted) ++large_bodies_reading;
+        co_await http::async_read(stream, buffer, parser, net::redirect_error(net::use_awaitable, ec));
+        if (counted) --large_bodies_reading;
+      }
+    }
+    if (ec == http::error::end_of_stream || ec == beast::error::timeout || ec == net::error::eof ||
+        ec == net::error::connection_reset || ec == net::error::operation_aborted || stopped) {
+      co_return;
+    }
+    Request req;
+    req.secure = secure;
+    if (ec) {
+      Response r = ec == http::error::body_limit     ? ProtocolError(413, "The request's body is too large.")
+                   : ec == http::error::header_limit ? ProtocolError(431, "The request's headers are too large.")
+                                                     : ProtocolError(400, "The request is not valid HTTP/1.1: " + ec.message() + ".");
+      co_await Write(stream, req, std::move(r), false);
+      co_return;
+    }
+    http::request<http::string_body> msg = parser.release();
+    req.method = std::string(msg.method_string());
+    const std::string_view target(msg.target().data(), msg.target().size());
+    const auto question = target.find('?');
+    bool ok = !target.empty() && target.front() == '/' &&
+              Decode(target.substr(0, question), req.path, false) &&
+              req.path.find('\0') == std::string::npos;
+    if (ok && question != std::string_view::npos) ok = ParseUrlEncoded(target.substr(question + 1), req.query);
+    std::size_t fields = 0;
+    for (const auto& field : msg) {
+      std::string name(field.name_string());
+      std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+      if (++fields > 2 * kMaxFields) {
+        ok = false;
+        break;
+      }
+      req.headers.emplace(std::move(name), std::string(field.value()));
+    }
+    req.cookies = ParseCookies(req.Header("cookie"));
+    req.body = std::move(msg.body());
+    const std::string& type = req.Header("content-type");
+    if (ok && type.rfind("application/x-www-form-urlencoded", 0) == 0) ok = ParseUrlEncoded(req.body, req.form);
+    const bool keep_alive = msg.keep_alive();
+    if (!ok) {
+      co_await Write(stream, req, ProtocolError(400, "The request's address, query or form is malformed."), false);
+      co_return;
+    }
+
+    const bool head = req.method == "HEAD";
+    auto pending = std::make_shared<Pending>(io.get_executor());
+    pending->done.expires_at(net::steady_timer::time_point::max());
+    pending->request = std::move(req);
+    net::post(pool, [this, pending]() {
+      const Request& r = pending->request;
+      try {
+        pending->response = handler(r);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "emotion-web: %s %s failed: %s\n", r.method.c_str(), r.path.c_str(), e.what());
+        pending->response = ProtocolError(500, "The portal failed on this request; it is logged.");
+      }
+      net::post(io, [pending] { pending->done.cancel(); });
+    });
+    co_await pending->done.async_wait(net::redirect_error(net::use_awaitable, ec));
+    if (stopped) co_return;
+    Response response = std::move(pending->response);
+    if (head && response.stream) {
+      response.stream = nullptr;  // HEAD: the head alone, no export or watch behind it
+    }
+    if (response.stream) {
+      co_await WriteStream(stream, std::move(response), msg.version());
+      co_return;
+    }
+    if (!co_await Write(stream, pending->request, std::move(response), keep_alive) || !keep_alive) co_return;
+  }
+}
+
+template <class Stream>
+net::awaitable<bool> HttpServer::Impl::Write(Stream& stream, const Request& req, Response response, bool keep_alive) {
+  http::response<http::string_body> res{static_cast<http::status>(response.status), 11};
+  res.set(http::field::server, "emotion-web");
+  res.set(http::field::content_type, response.content_type);
+  for (auto& [name, value] : response.headers) res.insert(name, value);
+  if (req.method == "HEAD") {
+    res.content_length(response.body.size());
+  } else {
+    res.body() = std::move(response.body);
+    res.prepare_payload();
+  }
+  res.keep_alive(keep_alive);
+  error_code ec;
+  beast::get_lowest_layer(stream).expires_after(options.write_timeout);
+  co_await http::async_write(stream, res, net::redirect_error(net::use_awaitable, ec));
+  co_return !ec;
+}
+
+template <class Stream>
+net::awaitable<void> HttpServer::Impl::WriteStream(Stream& stream, Response response, unsigned version) {
+  error_code ec;
+  auto& lowest = beast::get_lowest_layer(stream);
+  std::shared_ptr<StreamChannel> channel;
+  if (!stopped) {
+    MutexLock lock(streams_mu);
+    // Stop() sets `stopped` before it looks at `streams` under this lock: a stream registered
+    // here is closed by it, one not registered never starts.
+    if (!stopped && streams.size() < options.max_streams) {
+      channel = std::make_shared<StreamChannel>(io.get_executor());
+      streams.insert(channel);
+      ++producers;
+    }
+  }
+  if (!channel) {
+    if (stopped) co_return;
+    Response busy = ProtocolError(503, "Too many downloads and live views are open; try again shortly.");
+    busy.headers.emplace_back("Retry-After", "5");
+    co_await Write(stream, Request{}, std::move(busy), false);
+    co_return;
+  }
+  // The producer starts before the head goes out: the head is small, and a client that is gone
+  // by then only ends it sooner. Its thread lets go of everything it holds (the channel, whose
+  // timer belongs to `io`, and the producer's own state, gRPC calls included) before it counts
+  // itself out, so Stop() returns only when nothing of it is left.
+  bool started = false;
+  try {
+    std::thread([this, channel, produce = std::move(response.stream)]() mutable {
+      std::shared_ptr<StreamChannel> ch = std::move(channel);
+      bool complete = false;
+      try {
+        auto run = std::move(produce);
+        run(*ch);
+        complete = true;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "emotion-web: a streamed response failed: %s\n", e.what());
+      }
+      ch->Finish(complete);
+      {
+        MutexLock lock(streams_mu);
+        streams.erase(ch);
+      }
+      ch.reset();
+      MutexLock lock(streams_mu);
+      --producers;
+      streams_changed.NotifyAll();
+    }).detach();
+    started = true;
+  } catch (const std::system_error& e) {
+    MutexLock lock(streams_mu);
+    streams.erase(channel);
+    --producers;
+    streams_changed.NotifyAll();
+    std::fprintf(stderr, "emotion-web: no thread for a stream: %s\n", e.what());
+  }
+  if (!started) {
+    co_await Write(stream, Request{}, ProtocolError(503, "The portal is out of threads; try again shortly."), false);
+    co_return;
+  }
+
+  // HTTP/1.1 clients get chunks, so a body cut short shows (no last chunk); an HTTP/1.0 client
+  // gets the bytes as they are, ended by the close.
+  const bool chunked = version >= 11;
+  http::response<http::empty_body> head{static_cast<http::status>(response.status), version >= 11 ? 11u : 10u};
+  head.set(http::field::server, "emotion-web");
+  head.set(http::field::content_type, response.content_type);
+  for (auto& [name, value] : response.headers) head.insert(name, value);
+  head.chunked(chunked);
+  head.keep_alive(false);
+  http::response_serializer<http::empty_body> serializer{head};
+  lowest.expires_after(options.write_timeout);
+  co_await http::async_write_header(stream, serializer, net::redirect_error(net::use_awaitable, ec));
+  auto write = [&](const std::string& data) -> net::awaitable<void> {
+    lowest.expires_after(options.write_timeout);
+    if (chunked) {
+      co_await net::async_write(stream, http::make_chunk(net::buffer(data)), net::redirect_error(net::use_awaitable, ec));
+    } else {
+      co_await net::async_write(stream, net::buffer(data), net::redirect_error(net::use_awaitable, ec));
+    }
+  };
+  while (!ec && !stopped) {
+    bool finished = false, complete = false;
+    std::string data = channel->TakeQueued(finished, complete);
+    if (!data.empty()) {
+      co_await write(data);
+      continue;
+    }
+    if (finished) {
+      // A producer that failed part way gets no last chunk: the client sees the body cut short.
+      if (complete && chunked) {
+        lowest.expires_after(options.write_timeout);
+        co_await net::async_write(stream, http::make_chunk_last(), net::redirect_error(net::use_awaitable, ec));
+      }
+      break;
+    }
+    error_code wait;
+    channel->wake().expires_after(options.keepalive_every);
+    co_await channel->wake().async_wait(net::redirect_error(net::use_awaitable, wait));
+    if (!wait && !response.keepalive.empty()) co_await write(response.keepalive);
+  }
+  channel->Close();
+}
+
+Result<std::unique_ptr<HttpServer>> HttpServer::Start(const HttpOptions& options, Handler handler) {
+  auto impl = std::make_unique<Impl>(options, std::move(handler));
+  impl->largest_body = options.max_body_bytes;
+  for (const auto& [path, limit] : options.large_bodies) impl->largest_body = std::max(impl->largest_body, limit);
+  std::string host, port;
+  if (!SplitHostPort(options.listen, host, port)) {
+    return Status::InvalidArgument("--listen " + options.listen + ": expected HOST:PORT");
+  }
+  if (options.tls_cert_pem.empty() != options.tls_key_pem.empty()) {
+    return Status::InvalidArgument("TLS needs both a certificate and its key");
+  }
+  try {
+    if (!options.tls_cert_pem.empty()) {
+      impl->tls = std::make_unique<net::ssl::context>(net::ssl::context::tls_server);
+      impl->tls->set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 |
+                             net::ssl::context::no_sslv3 | net::ssl::context::no_tlsv1 |
+                             net::ssl::context::no_tlsv1_1 | net::ssl::context::single_dh_use);
+      impl->tls->use_certificate_chain(net::buffer(options.tls_cert_pem));
+      impl->tls->use_private_key(net::buffer(options.tls_key_pem), net::ssl::context::pem);
+    }
+  } catch (const boost::system::system_error& e) {
+    return Status::InvalidArgument(std::string("the TLS certificate or key does not load: ") + e.what());
+  }
+  error_code ec;
+  tcp::resolver resolver(impl->io);
+  auto endpoints = resolver.resolve(host, port, tcp::resolver::passive | tcp::resolver::numeric_service, ec);
+  if (ec || endpoints.empty()) {
+    return Status::InvalidArgument("--listen " + options.listen + ": " + (ec ? ec.message() : "no address"));
+  }
+  const tcp::endpoint endpoint = *endpoints.begin();
+  impl->acceptor.open(endpoint.protocol(), ec);
+  if (!ec) impl->acceptor.set_option(tcp::acceptor::reuse_address(true), ec);
+  if (!ec) impl->acceptor.bind(endpoint, ec);
+  if (!ec) impl->acceptor.listen(net::socket_base::max_listen_connections, ec);
+  if (ec) return Status::Io("cannot listen on " + options.listen + ": " + ec.message());
+  impl->port = impl->acceptor.local_endpoint().port();
+  Impl* self = impl.get();
+  net::co_spawn(impl->io, self->Accept(), net::detached);
+  impl->io_thread = std::thread([self] { self->io.run(); });
+  return std::unique_ptr<HttpServer>(new HttpServer(std::move(impl)));
+}
+
+HttpServer::HttpServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+HttpServer::~HttpServer() { Stop(); }
+
+int HttpServer::port() const { return impl_->port; }
+
+void HttpServer::Stop() {
+  Impl& s = *impl_;
+  if (s.stopped.exchange(true)) return;
+  net::post(s.io, [&s] {
+    error_code ec;
+    s.acceptor.close(ec);
+  });
+  {
+    // A stream registers under streams_mu and not once `stopped` is set, so none is missed here.
+    std::set<std::shared_ptr<StreamChannel>> open;
+    {
+      MutexLock lock(s.streams_mu);
+      open = s.streams;
+    }
+    for (const auto& channel : open) channel->Close();
+  }
+  s.pool.join();
+  {
+    MutexLock lock(s.streams_mu);
+    s.streams_changed.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(s.streams_mu) { return s.producers == 0; });
+  }
+  s.io.stop();
+  if (s.io_thread.joinable()) s.io_thread.join();
+}
+
+}  // namespace emotion::web

@@ -1,0 +1,1058 @@
+#include "portal.h"
+
+#include <sodium.h>
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <optional>
+#include <vector>
+
+#include "assets.h"
+#include "emotion/client/connection.h"
+#include "emotion/client/report_source.h"
+#include "emotion/feedback_json.h"
+#include "emotion/v1/accounts.grpc.pb.h"
+#include "emotion/v1/history.grpc.pb.h"
+#include "emotion/v1/names.h"
+#include "emotion/v1/routines.grpc.pb.h"
+#include "emotion/v1/sessions.grpc.pb.h"
+#include "live_feed.h"
+#include "multipart.h"
+
+namespace emotion::web {
+namespace {
+
+using client::HtmlEscape;
+
+constexpr std::chrono::seconds kCallDeadline{10};
+// A whole download: an hour's take as CSV over a slow clinic link.
+constexpr std::chrono::seconds kExportDeadline{900};
+constexpr std::size_t kMaxNameBytes = 64;
+constexpr std::size_t kMaxPasswordBytes = 256;
+constexpr std::size_t kMaxSearchBytes = 64;
+constexpr std::size_t kDownloadChunk = 64 << 10;
+constexpr std::int64_t kWeekS = 7 * 24 * 3600;
+
+// Nothing inline may run: scripts and styles come from /static only.
+constexpr const char* kCsp =
+    "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
+    "connect-src 'self'; form-action 'self'; frame-ancestors 'none'; base-uri 'none'";
+
+std::string Esc(const std::string& s) { return HtmlEscape(s); }
+
+std::int64_t NowUnix() {
+  return std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::unique_ptr<grpc::ClientContext> Call(const std::string& token, std::chrono::seconds deadline = kCallDeadline) {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  client::Authorize(*ctx, token);
+  ctx->set_deadline(std::chrono::system_clock::now() + deadline);
+  return ctx;
+}
+
+std::string Hex(const unsigned char* bytes, std::size_t n) {
+  std::string out(2 * n + 1, '\0');
+  sodium_bin2hex(out.data(), out.size(), bytes, n);
+  out.pop_back();
+  return out;
+}
+
+std::string RandomHex(std::size_t bytes) {
+  std::vector<unsigned char> b(bytes);
+  randombytes_buf(b.data(), b.size());
+  return Hex(b.data(), b.size());
+}
+
+bool SameText(const std::string& a, const std::string& b) {
+  return a.size() == b.size() && sodium_memcmp(a.data(), b.data(), a.size()) == 0;
+}
+
+// A session token as the server hands them out (base64url), or nothing.
+bool PlausibleToken(const std::string& t) {
+  return !t.empty() && t.size() <= 128 && std::all_of(t.begin(), t.end(), [](unsigned char c) {
+    return std::isalnum(c) || c == '-' || c == '_';
+  });
+}
+
+bool ParseId(const std::string& text, std::int64_t& out) {
+  if (text.empty() || text.size() > 18) return false;
+  if (!std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; })) return false;
+  out = std::stoll(text);
+  return out > 0;
+}
+
+std::vector<std::string> SplitPath(const std::string& path) {
+  std::vector<std::string> parts;
+  std::size_t at = 1;
+  while (at <= path.size()) {
+    const auto slash = path.find('/', at);
+    const std::string part = path.substr(at, slash == std::string::npos ? std::string::npos : slash - at);
+    if (!part.empty()) parts.push_back(part);
+    if (slash == std::string::npos) break;
+    at = slash + 1;
+  }
+  return parts;
+}
+
+std::string Lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+
+const char* RoleWord(v1::Role r) {
+  switch (r) {
+    case v1::ROLE_PLAYER: return "player";
+    case v1::ROLE_THERAPIST: return "therapist";
+    case v1::ROLE_ADMIN: return "admin";
+    default: return "unknown";
+  }
+}
+
+std::string NameOf(const v1::Account& a) { return a.display_name().empty() ? a.name() : a.display_name(); }
+
+std::string Score(double v) {
+  if (!std::isfinite(v)) return "&ndash;";
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%.0f", v);
+  return buf;
+}
+
+// A signed-in user, as the server knows them.
+struct User {
+  std::string token;
+  v1::Account account;
+  std::string csrf;
+  bool staff() const { return account.role() == v1::ROLE_THERAPIST || account.role() == v1::ROLE_ADMIN; }
+  bool admin() const { return account.role() == v1::ROLE_ADMIN; }
+};
+
+std::string CsrfInput(const User& u) {
+  return "<input type=\"hidden\" name=\"" + std::string(kCsrfField) + "\" value=\"" + u.csrf + "\">";
+}
+
+Response Page(int status, const std::string& title, const std::string& main, const User* user,
+              bool live_script = false) {
+  Response r;
+  r.status = status;
+  std::string h = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+                  "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+                  "<title>" + Esc(title) + " - E-Motion</title>"
+                  "<link rel=\"stylesheet\" href=\"/static/portal.css\">";
+  if (live_script) h += "<script src=\"/static/live.js\" defer></script>";
+  h += "</head><body>\n<header class=\"top\"><a class=\"brand\" href=\"/\">E-Motion</a>";
+  if (user) {
+    h += "<nav aria-label=\"Main\">";
+    if (user->staff()) {
+      h += "<a href=\"/patients\">Patients</a>";
+    } else {
+      h += "<a href=\"/patients/" + std::to_string(user->account.id()) + "\">My sessions</a>";
+    }
+    if (user->admin()) h += "<a href=\"/admin\">Admin</a>";
+    h += "<a href=\"/password\">Change password</a></nav>";
+    h += "<span>" + Esc(NameOf(user->account)) + " (" + RoleWord(user->account.role()) + ")</span>";
+    h += "<form method=\"post\" action=\"/logout\">" + CsrfInput(*user) + "<button type=\"submit\">Sign out</button></form>";
+  }
+  h += "</header>\n<main>\n" + main + "\n</main></body></html>\n";
+  r.body = std::move(h);
+  return r;
+}
+
+Response ErrorPage(int status, const std::string& message, const User* user) {
+  const char* title = status == 400 ? "Bad request"
+                      : status == 403 ? "Not allowed"
+                      : status == 404 ? "Not found"
+                      : status == 405 ? "Method not allowed"
+                      : status == 409 ? "Conflict"
+                      : status == 429 ? "Too many attempts"
+                      : status == 503 ? "Server unavailable"
+                                      : "Error";
+  return Page(status, title, "<h1>" + std::string(title) + "</h1><p class=\"error\" role=\"alert\">" +
+                                 Esc(message) + "</p><p><a href=\"/\">Back to the start page</a></p>",
+              user);
+}
+
+Response Redirect(const std::string& to) {
+  Response r;
+  r.status = 303;
+  r.Header("Location", to);
+  r.content_type = "text/plain; charset=utf-8";
+  r.body = "See " + to + "\n";
+  return r;
+}
+
+std::string CookieAttributes(bool secure) {
+  return std::string("; Path=/; HttpOnly; SameSite=Strict") + (secure ? "; Secure" : "");
+}
+
+Response SignedOut(bool secure) {
+  Response r = Redirect("/login");
+  r.Header("Set-Cookie", std::string(kTokenCookie) + "=" + CookieAttributes(secure) + "; Max-Age=0");
+  return r;
+}
+
+// The one place a server's answer becomes an HTTP status and page.
+Response FromStatus(const grpc::Status& s, const User* user, const std::string& server, bool secure) {
+  switch (s.error_code()) {
+    case grpc::StatusCode::UNAUTHENTICATED: return SignedOut(secure);
+    case grpc::StatusCode::PERMISSION_DENIED: return ErrorPage(403, "You may not see or change this: " + s.error_message() + ".", user);
+    case grpc::StatusCode::NOT_FOUND: return ErrorPage(404, s.error_message(), user);
+    case grpc::StatusCode::INVALID_ARGUMENT:
+    case grpc::StatusCode::OUT_OF_RANGE: return ErrorPage(400, s.error_message(), user);
+    case grpc::StatusCode::ALREADY_EXISTS:
+    case grpc::StatusCode::FAILED_PRECONDITION: return ErrorPage(409, s.error_message(), user);
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return ErrorPage(429, s.error_message(), user);
+    case grpc::StatusCode::UNAVAILABLE:
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return ErrorPage(503, "The session server at " + server + " did not answer (" + s.error_message() +
+                                "). Try again shortly.",
+                       user);
+    default: return ErrorPage(502, "The session server failed: " + s.error_message(), user);
+  }
+}
+
+// A small line of the overall scores, oldest first, for the patients' list.
+std::string Sparkline(const std::vector<double>& scores) {
+  if (scores.size() < 2) return "<span class=\"muted\">" + std::string(scores.empty() ? "no scores" : "one score") + "</span>";
+  std::string pts;
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%.1f,%.1f ", 2 + 116.0 * static_cast<double>(i) / static_cast<double>(scores.size() - 1),
+                  26 - 24 * std::clamp(scores[i], 0.0, 100.0) / 100.0);
+    pts += buf;
+  }
+  return "<svg class=\"spark\" viewBox=\"0 0 120 28\" role=\"img\" aria-label=\"overall score of the last " +
+         std::to_string(scores.size()) + " sessions, latest " + Score(scores.back()) +
+         "\"><polyline class=\"curve\" fill=\"none\" stroke=\"#0b5cad\" stroke-width=\"2\" points=\"" + pts +
+         "\"/></svg>";
+}
+
+std::string SessionRow(const v1::Session& s, const std::string& routine_title, std::size_t milestones) {
+  std::string link = "/sessions/" + std::to_string(s.id());
+  const bool live = s.state() == v1::SESSION_STATE_ACTIVE;
+  std::string row = "<tr><td><a href=\"" + link + "\">" + Esc(client::DateText(s.started_unix())) + "</a></td><td>" +
+                    Esc(routine_title) + "</td><td>" + v1::SessionModeName(s.mode()) + "</td><td>" +
+                    v1::SessionStateName(s.state()) +
+                    (live ? " <a href=\"/live/" + std::to_string(s.id()) + "\">watch live</a>" : "") + "</td><td>" +
+                    (s.state() == v1::SESSION_STATE_FINISHED ? Score(s.score()) : "&ndash;") + "</td><td>" +
+                    std::to_string(s.milestones_completed()) +
+                    (milestones ? " of " + std::to_string(milestones) : "") + "</td></tr>\n";
+  return row;
+}
+
+}  // namespace
+
+bool MaySendLargeBody(const std::string& cookie_header) {
+  const auto cookies = ParseCookies(cookie_header);
+  auto it = cookies.find(kTokenCookie);
+  return it != cookies.end() && PlausibleToken(it->second);
+}
+
+std::string CsrfTokenFor(const std::string& secret) {
+  static constexpr char kLabel[] = "emotion-web csrf v1";
+  unsigned char key[crypto_auth_hmacsha256_KEYBYTES] = {};
+  crypto_generichash(key, sizeof key, reinterpret_cast<const unsigned char*>(secret.data()), secret.size(), nullptr, 0);
+  unsigned char mac[crypto_auth_hmacsha256_BYTES];
+  crypto_auth_hmacsha256(mac, reinterpret_cast<const unsigned char*>(kLabel), sizeof kLabel - 1, key);
+  sodium_memzero(key, sizeof key);
+  return Hex(mac, sizeof mac);
+}
+
+struct Portal::Impl {
+  explicit Impl(PortalOptions o)
+      : options(std::move(o)),
+        accounts(v1::Accounts::NewStub(options.channel)),
+        routines(v1::Routines::NewStub(options.channel)),
+        sessions(v1::Sessions::NewStub(options.channel)),
+        history(v1::History::NewStub(options.channel)) {}
+
+  PortalOptions options;
+  std::unique_ptr<v1::Accounts::Stub> accounts;
+  std::unique_ptr<v1::Routines::Stub> routines;
+  std::unique_ptr<v1::Sessions::Stub> sessions;
+  std::unique_ptr<v1::History::Stub> history;
+
+  Response Status(const grpc::Status& s, const User* u) const {
+    return FromStatus(s, u, options.server, options.secure_cookies);
+  }
+
+  Response Route(const Request& req);
+
+  // Who the cookie says; nullopt (and `denied` set) when nobody is signed in.
+  std::optional<User> SignedIn(const Request& req, Response& denied) const;
+  // For a state-changing request: the form's (or header's) CSRF token and, when the browser says,
+  // the origin. Returns an error page, or nullopt when the request may go ahead.
+  std::optional<Response> CheckCsrf(const Request& req, const User& u, const std::string& sent) const;
+  bool SameOrigin(const Request& req) const;
+
+  Response LoginForm(const Request& req, int status, const std::string& error);
+  Response Login(const Request& req);
+  Response Logout(const Request& req, const User& u);
+  Response PasswordForm(const User& u, int status, const std::string& message, bool ok);
+  Response Password(const Request& req, const User& u);
+  Response Patients(const Request& req, const User& u);
+  Response Patient(const User& u, std::int64_t id);
+  Response AssignRoutine(const Request& req, const User& u, std::int64_t patient);
+  Response SessionPage(const User& u, std::int64_t id);
+  Response Download(const Request& req, const User& u, std::int64_t id);
+  Response LivePage(const User& u, std::int64_t id);
+  Response LiveEvents(const User& u, std::int64_t id);
+  Response Calibrate(const Request& req, const User& u, std::int64_t id);
+  Response Admin(const User& u, const std::string& notice, const std::string& error, int status = 200);
+  Response CreateAccount(const Request& req, const User& u);
+  Response Assign(const Request& req, const User& u);
+  Response UploadRoutine(const Request& req, const User& u);
+
+  std::vector<v1::Routine> AllRoutines(const User& u) const {
+    v1::ListRoutinesResponse resp;
+    if (!routines->ListRoutines(Call(u.token).get(), v1::ListRoutinesRequest(), &resp).ok()) return {};
+    return {resp.routines().begin(), resp.routines().end()};
+  }
+};
+
+std::optional<User> Portal::Impl::SignedIn(const Request& req, Response& denied) const {
+  const std::string& token = req.Cookie(kTokenCookie);
+  if (!PlausibleToken(token)) {
+    denied = Redirect("/login");
+    return std::nullopt;
+  }
+  User u;
+  u.token = token;
+  grpc::Status s = accounts->WhoAmI(Call(token).get(), v1::WhoAmIRequest(), &u.account);
+  if (!s.ok()) {
+    denied = Status(s, nullptr);
+    return std::nullopt;
+  }
+  u.csrf = CsrfTokenFor(token);
+  return u;
+}
+
+bool Portal::Impl::SameOrigin(const Request& req) const {
+  // Browsers send these on every cross-site POST; a request without them (curl, a test) is judged
+  // by its CSRF token alone.
+  const std::string& site = req.Header("sec-fetch-site");
+  if (!site.empty() && site != "same-origin" && site != "none") return false;
+  const std::string& origin = req.Header("origin");
+  if (origin.empty()) return true;
+  const std::string expected = std::string(req.secure ? "https://" : "http://") + req.Header("host");
+  return origin == expected;
+}
+
+std::optional<Response> Portal::Impl::CheckCsrf(const Request& req, const User& u, const std::string& sent) const {
+  if (!SameOrigin(req)) return ErrorPage(403, "This request came from another site, so it was refused.", &u);
+  if (!SameText(sent, u.csrf)) {
+    return ErrorPage(403, "This form has expired or did not come from this portal (its CSRF token is wrong). "
+                          "Open the page again and repeat.", &u);
+  }
+  return std::nullopt;
+}
+
+Response Portal::Impl::LoginForm(const Request& req, int status, const std::string& error) {
+  // The sign-in form's own CSRF token, bound to a random cookie: a page elsewhere cannot sign the
+  // browser in to an account of its choosing.
+  std::string nonce = req.Cookie(kLoginCookie);
+  const bool fresh = nonce.size() != 64 || !std::all_of(nonce.begin(), nonce.end(), [](unsigned char c) { return std::isxdigit(c); });
+  if (fresh) nonce = RandomHex(32);
+  std::string m = "<h1>Sign in</h1>";
+  if (!error.empty()) m += "<p class=\"error\" role=\"alert\" id=\"login-error\">" + Esc(error) + "</p>";
+  m += "<form method=\"post\" action=\"/login\"><input type=\"hidden\" name=\"csrf\" value=\"" +
+       CsrfTokenFor("login:" + nonce) + "\">"
+       "<label for=\"name\">Name</label><input id=\"name\" name=\"name\" autocomplete=\"username\" required maxlength=\"64\" value=\"" +
+       Esc(req.Form("name").substr(0, kMaxNameBytes)) + "\"" + (error.empty() ? "" : " aria-invalid=\"true\"") + ">"
+       "<label for=\"password\">Password</label><input id=\"password\" name=\"password\" type=\"password\" "
+       "autocomplete=\"current-password\" required maxlength=\"256\">"
+       "<div><input type=\"submit\" value=\"Sign in\"></div></form>"
+       "<p class=\"muted\">Your clinic gives you your name and first password. A player sees their own "
+       "sessions here; a therapist sees their patients'.</p>";
+  Response r = Page(status, "Sign in", m, nullptr);
+  if (fresh) {
+    r.Header("Set-Cookie", std::string(kLoginCookie) + "=" + nonce + CookieAttributes(options.secure_cookies) +
+                               "; Max-Age=3600");
+  }
+  return r;
+}
+
+Response Portal::Impl::Login(const Request& req) {
+  const std::string& nonce = req.Cookie(kLoginCookie);
+  if (nonce.size() != 64 || !SameOrigin(req) || !SameText(req.Form(kCsrfField), CsrfTokenFor("login:" + nonce))) {
+    return LoginForm(req, 403, "This sign-in form has expired or did not come from this portal. Please sign in again.");
+  }
+  const std::string& name = req.Form("name");
+  const std::string& password = req.Form("password");
+  // One message for every wrong name and password, whatever the reason, so the page does not
+  // tell which names exist.
+  const std::string wrong = "The name or password is wrong.";
+  if (name.empty() || name.size() > kMaxNameBytes || password.empty() || password.size() > kMaxPasswordBytes) {
+    return LoginForm(req, 401, wrong);
+  }
+  v1::LoginRequest lreq;
+  lreq.set_name(name);
+  lreq.set_password(password);
+  v1::LoginResponse resp;
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  ctx->set_deadline(std::chrono::system_clock::now() + kCallDeadline);
+  grpc::Status s = accounts->Login(ctx.get(), lreq, &resp);
+  if (s.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+    return LoginForm(req, 429, "Too many failed sign-ins with this name. Wait a minute, then try again.");
+  }
+  if (s.error_code() == grpc::StatusCode::UNAVAILABLE || s.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
+    return LoginForm(req, 503, "The session server did not answer. Try again shortly.");
+  }
+  if (!s.ok() || !PlausibleToken(resp.token())) return LoginForm(req, 401, wrong);
+  Response r = Redirect("/");
+  const std::int64_t max_age = std::max<std::int64_t>(1, resp.expires_unix() - NowUnix());
+  r.Header("Set-Cookie", std::string(kTokenCookie) + "=" + resp.token() + CookieAttributes(options.secure_cookies) +
+                             "; Max-Age=" + std::to_string(max_age));
+  r.Header("Set-Cookie", std::string(kLoginCookie) + "=" + CookieAttributes(options.secure_cookies) + "; Max-Age=0");
+  return r;
+}
+
+Response Portal::Impl::Logout(const Request& req, const User& u) {
+  if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
+  v1::LogoutResponse resp;
+  accounts->Logout(Call(u.token).get(), v1::LogoutRequest(), &resp);  // the cookie goes either way
+  return SignedOut(options.secure_cookies);
+}
+
+Response Portal::Impl::PasswordForm(const User& u, int status, const std::string& message, bool ok) {
+  std::string m = "<h1>Change password</h1>";
+  if (!message.empty()) {
+    m += std::string("<p class=\"") + (ok ? "notice" : "error") + "\" role=\"alert\">" + Esc(message) + "</p>";
+  }
+  m += "<form method=\"post\" action=\"/password\">" + CsrfInput(u) +
+       "<label for=\"old\">Current password</label><input id=\"old\" name=\"old\" type=\"password\" "
+       "autocomplete=\"current-password\" required maxlength=\"256\">"
+       "<label for=\"new\">New password (at least 8 characters)</label><input id=\"new\" name=\"new\" "
+       "type=\"password\" autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
+       "<label for=\"again\">New password again</label><input id=\"again\" name=\"again\" type=\"password\" "
+       "autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
+       "<div><input type=\"submit\" value=\"Change password\"></div></form>";
+  return Page(status, "Change password", m, &u);
+}
+
+Response Portal::Impl::Password(const Request& req, const User& u) {
+  if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
+  if (req.Form("new") != req.Form("again")) return PasswordForm(u, 400, "The two new passwords differ.", false);
+  v1::ChangePasswordRequest creq;
+  creq.set_old_password(req.Form("old"));
+  creq.set_new_password(req.Form("new"));
+  v1::ChangePasswordResponse resp;
+  grpc::Status s = accounts->ChangePassword(Call(u.token).get(), creq, &resp);
+  // The server says PERMISSION_DENIED for a wrong current password; UNAUTHENTICATED means the
+  // sign-in itself has ended, which Status() turns into the sign-in page.
+  if (s.error_code() == grpc::StatusCode::PERMISSION_DENIED) {
+    return PasswordForm(u, 400, "The current password is wrong.", false);
+  }
+  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT) return PasswordForm(u, 400, s.error_message(), false);
+  if (!s.ok()) return Status(s, &u);
+  return PasswordForm(u, 200, "Your password is changed.", true);
+}
+
+Response Portal::Impl::Patients(const Request& req, const User& u) {
+  if (!u.staff()) return Redirect("/patients/" + std::to_string(u.account.id()));
+  const std::string q = req.Query("q");
+  if (q.size() > kMaxSearchBytes) return ErrorPage(400, "The search is longer than 64 characters.", &u);
+  v1::ListAccountsRequest areq;
+  areq.set_role(v1::ROLE_PLAYER);
+  v1::ListAccountsResponse list;
+  if (grpc::Status s = accounts->ListAccounts(Call(u.token).get(), areq, &list); !s.ok()) return Status(s, &u);
+  const std::string needle = Lower(q);
+  std::string rows;
+  std::size_t shown = 0;
+  const std::int64_t week_ago = NowUnix() - kWeekS;
+  for (const v1::Account& a : list.accounts()) {
+    if (!needle.empty() && Lower(a.name()).find(needle) == std::string::npos &&
+        Lower(a.display_name()).find(needle) == std::string::npos) {
+      continue;
+    }
+    ++shown;
+    v1::ListSessionsRequest sreq;
+    sreq.set_patient_id(a.id());
+    v1::ListSessionsResponse sessions_resp;
+    std::string last = "<span class=\"muted\">none yet</span>";
+    int this_week = 0;
+    std::vector<const v1::Session*> finished;
+    if (history->ListSessions(Call(u.token).get(), sreq, &sessions_resp).ok()) {
+      const v1::Session* newest = nullptr;
+      for (const v1::Session& s : sessions_resp.sessions()) {
+        if (!newest || s.started_unix() > newest->started_unix()) newest = &s;
+        if (s.started_unix() >= week_ago) ++this_week;
+        if (s.state() == v1::SESSION_STATE_FINISHED) finished.push_back(&s);
+      }
+      if (newest) {
+        last = Esc(client::DateText(newest->started_unix())) + ", " + v1::SessionStateName(newest->state());
+      }
+    }
+    std::sort(finished.begin(), finished.end(),
+              [](const v1::Session* x, const v1::Session* y) { return x->started_unix() < y->started_unix(); });
+    std::vector<double> scores;
+    for (std::size_t i = finished.size() > 20 ? finished.size() - 20 : 0; i < finished.size(); ++i) {
+      scores.push_back(finished[i]->score());
+    }
+    rows += "<tr><td><a href=\"/patients/" + std::to_string(a.id()) + "\">" + Esc(NameOf(a)) + "</a> <span class=\"muted\">" +
+            Esc(a.name()) + "</span></td><td>" + last + "</td><td>" + std::to_string(this_week) + "</td><td>" +
+            Sparkline(scores) + "</td></tr>\n";
+  }
+  std::string m = std::string("<h1>") + (u.admin() ? "All patients" : "Your patients") + "</h1>";
+  m += "<form method=\"get\" action=\"/patients\" role=\"search\"><label for=\"q\">Search by name</label>"
+       "<input id=\"q\" name=\"q\" type=\"search\" maxlength=\"64\" value=\"" + Esc(q) + "\"> "
+       "<input type=\"submit\" value=\"Search\"></form>";
+  if (shown == 0) {
+    m += "<p id=\"no-patients\">" + std::string(!q.empty() ? "No patient's name contains that." : u.admin() ? "There are no patients yet." : "No patients are assigned to you yet.") + "</p>";
+  } else {
+    m += "<table class=\"list\" id=\"patients\"><thead><tr><th scope=\"col\">Patient</th><th scope=\"col\">Last session</th>"
+         "<th scope=\"col\">Sessions this week</th><th scope=\"col\">Overall score</th></tr></thead><tbody>\n" + rows + "</tbody></table>";
+  }
+  return Page(200, "Patients", m, &u);
+}
+
+Response Portal::Impl::Patient(const User& u, std::int64_t id) {
+  // The server decides whether the caller may see this patient: their sessions come first.
+  v1::ListSessionsRequest sreq;
+  sreq.set_patient_id(id);
+  v1::ListSessionsResponse list;
+  if (grpc::Status s = history->ListSessions(Call(u.token).get(), sreq, &list); !s.ok()) return Status(s, &u);
+  std::string name = "Patient " + std::to_string(id);
+  if (u.account.id() == id) {
+    name = NameOf(u.account);
+  } else {
+    v1::ListAccountsResponse accounts_resp;
+    v1::ListAccountsRequest areq;
+    areq.set_role(v1::ROLE_PLAYER);
+    if (accounts->ListAccounts(Call(u.token).get(), areq, &accounts_resp).ok()) {
+      for (const v1::Account& a : accounts_resp.accounts()) {
+        if (a.id() == id) name = NameOf(a);
+      }
+    }
+  }
+  const std::vector<v1::Routine> all = AllRoutines(u);
+  auto routine_of = [&](const std::string& rid) -> const v1::Routine* {
+    for (const v1::Routine& r : all) {
+      if (r.id() == rid) return &r;
+    }
+    return nullptr;
+  };
+
+  std::string m = "<h1 id=\"patient-name\">" + Esc(name) + "</h1>";
+  // Live now?
+  v1::GetCurrentSessionRequest creq;
+  creq.set_patient_id(id);
+  v1::Session current;
+  if (sessions->GetCurrentSession(Call(u.token).get(), creq, &current).ok() &&
+      current.state() == v1::SESSION_STATE_ACTIVE) {
+    m += "<p class=\"notice\" id=\"live-now\">Live now: session " + std::to_string(current.id()) + " (" +
+         v1::SessionModeName(current.mode()) + "). <a href=\"/live/" + std::to_string(current.id()) +
+         "\">Watch it live</a></p>";
+  }
+
+  std::vector<v1::Session> sorted(list.sessions().begin(), list.sessions().end());
+  std::sort(sorted.begin(), sorted.end(), [](const v1::Session& a, const v1::Session& b) { return a.started_unix() > b.started_unix(); });
+  m += "<h2>Sessions</h2>";
+  if (sorted.empty()) {
+    m += "<p>No sessions yet.</p>";
+  } else {
+    m += "<table class=\"list\" id=\"sessions\"><thead><tr><th scope=\"col\">Date (UTC)</th><th scope=\"col\">Routine</th>"
+         "<th scope=\"col\">Mode</th><th scope=\"col\">State</th><th scope=\"col\">Score</th><th scope=\"col\">Milestones</th></tr></thead><tbody>\n";
+    for (const v1::Session& s : sorted) {
+      const v1::Routine* r = routine_of(s.routine_id());
+      m += SessionRow(s, r ? r->title() : s.routine_id(), r ? static_cast<std::size_t>(r->milestones_size()) : 0);
+    }
+    m += "</tbody></table>";
+  }
+
+  // Progress: the four scores of every finished session, and the latest one's milestone poses.
+  v1::GetProgressRequest preq;
+  preq.set_patient_id(id);
+  v1::GetProgressResponse progress;
+  m += "<h2>Progress</h2>";
+  if (history->GetProgress(Call(u.token).get(), preq, &progress).ok() && progress.points_size() > 0) {
+    std::vector<client::ProgressEntry> entries;
+    for (const auto& p : progress.points()) {
+      entries.push_back({client::DateText(p.started_unix()), p.score(), p.pose_score(), p.timing_score(), p.smoothness_score()});
+    }
+    m += "<div id=\"progress\">" + client::ProgressChart("progress-chart", entries) + "</div>";
+    const auto& latest = progress.points(progress.points_size() - 1);
+    v1::GetSessionRequest freq;
+    freq.set_session_id(latest.session_id());
+    v1::FeedbackResponse fresp;
+    const v1::Routine* r = routine_of(latest.routine_id());
+    if (history->GetFeedback(Call(u.token).get(), freq, &fresp).ok()) {
+      if (auto fb = FeedbackFromJson(fresp.json()); fb.ok()) {
+        m += "<h3>Milestone poses in the latest session (" + Esc(client::DateText(latest.started_unix())) +
+             ")</h3><table id=\"poses\"><thead><tr><th scope=\"col\">Pose</th><th scope=\"col\">Score</th><th scope=\"col\">Pose</th>"
+             "<th scope=\"col\">Timing</th><th scope=\"col\">Smoothness</th></tr></thead><tbody>";
+        for (const SegmentFeedback& s : fb->segments) {
+          const std::string title = r && s.index >= 1 && static_cast<int>(s.index) <= r->milestones_size()
+                                        ? r->milestones(static_cast<int>(s.index) - 1).title()
+                                        : "milestone " + std::to_string(s.index);
+          m += "<tr><td>" + std::to_string(s.index) + ". " + Esc(title) + (s.skipped ? " <span class=\"skipped\">skipped</span>" : "") +
+               "</td><td>" + Score(s.score) + "</td><td>" + Score(s.pose.score) + "</td><td>" + Score(s.timing.score) +
+               "</td><td>" + Score(s.smoothness.score) + "</td></tr>";
+        }
+        m += "</tbody></table>";
+      }
+    }
+  } else {
+    m += "<p id=\"progress\">No finished session yet.</p>";
+  }
+
+  // Routines assigned, and assigning another.
+  v1::ListRoutinesRequest rreq;
+  rreq.set_patient_id(id);
+  v1::ListRoutinesResponse assigned;
+  m += "<h2>Assigned routines</h2>";
+  if (routines->ListRoutines(Call(u.token).get(), rreq, &assigned).ok()) {
+    if (assigned.routines_size() == 0) {
+      m += "<p id=\"assigned\">None yet.</p>";
+    } else {
+      m += "<ul id=\"assigned\">";
+      for (const v1::Routine& r : assigned.routines()) {
+        m += "<li>" + Esc(r.title()) + " <span class=\"muted\">(" + Esc(r.id()) + ", " + std::to_string(r.milestones_size()) +
+             " milestone poses)</span></li>";
+      }
+      m += "</ul>";
+    }
+  }
+  if (u.staff()) {
+    std::string options_html;
+    for (const v1::Routine& r : all) {
+      const bool has = std::any_of(assigned.routines().begin(), assigned.routines().end(),
+                                   [&](const v1::Routine& a) { return a.id() == r.id(); });
+      if (!has) options_html += "<option value=\"" + Esc(r.id()) + "\">" + Esc(r.title()) + "</option>";
+    }
+    if (!options_html.empty()) {
+      m += "<form method=\"post\" action=\"/patients/" + std::to_string(id) + "/routines\">" + CsrfInput(u) +
+           "<label for=\"routine\">Assign a routine</label><select id=\"routine\" name=\"routine\">" + options_html +
+           "</select> <input type=\"submit\" value=\"Assign\"></form>";
+    }
+  }
+  return Page(200, name, m, &u);
+}
+
+Response Portal::Impl::AssignRoutine(const Request& req, const User& u, std::int64_t patient) {
+  if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
+  const std::string& routine = req.Form("routine");
+  if (routine.empty() || routine.size() > 128) return ErrorPage(400, "Choose a routine to assign.", &u);
+  v1::AssignRoutineRequest areq;
+  areq.set_patient_id(patient);
+  areq.set_routine_id(routine);
+  v1::AssignRoutineResponse resp;
+  if (grpc::Status s = routines->AssignRoutine(Call(u.token).get(), areq, &resp); !s.ok()) return Status(s, &u);
+  return Redirect("/patients/" + std::to_string(patient));
+}
+
+Response Portal::Impl::SessionPage(const User& u, std::int64_t id) {
+  v1::GetSessionRequest sreq;
+  sreq.set_session_id(id);
+  v1::Session session;
+  if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok()) return Status(s, &u);
+  const std::string sid = std::to_string(id);
+  std::string m = "<p><a href=\"/patients/" + std::to_string(session.patient_id()) + "\">Back to the patient</a></p>";
+  std::string downloads = "<p id=\"downloads\">Download the take: <a href=\"/sessions/" + sid +
+                          "/download?format=csv\">CSV</a> &middot; <a href=\"/sessions/" + sid +
+                          "/download?format=bvh\">BVH</a> &middot; <a href=\"/sessions/" + sid +
+                          "/download?format=take\">take file</a></p>";
+  if (session.state() != v1::SESSION_STATE_FINISHED) {
+    m += "<h1>Session " + sid + "</h1><p>This session is " + v1::SessionStateName(session.state()) +
+         " and has no report; a report is made when the routine is finished.</p>";
+    if (session.state() == v1::SESSION_STATE_ACTIVE) m += "<p><a href=\"/live/" + sid + "\">Watch it live</a></p>";
+    if (session.frame_count() > 0) m += downloads;
+    return Page(200, "Session " + sid, m, &u);
+  }
+  client::ReportInput in;
+  client::ReportError error;
+  if (!client::FetchReport(options.channel, u.token, id, in, error)) {
+    if (!error.status.ok()) return Status(error.status, &u);
+    return ErrorPage(502, "The session's record does not read: " + error.message, &u);
+  }
+  const std::string routine_title = in.routine ? in.routine->title : session.routine_id();
+  m += "<h1>Session " + sid + ": " + Esc(in.patient) + "</h1><p><b>Routine:</b> " + Esc(routine_title) +
+       " &nbsp; <b>Date:</b> " + Esc(in.date) + " UTC &nbsp; <b>Mode:</b> " + v1::SessionModeName(session.mode()) + "</p>";
+  m += downloads;
+  m += client::RenderReportBody(in);
+  return Page(200, "Session " + sid, m, &u);
+}
+
+Response Portal::Impl::Download(const Request& req, const User& u, std::int64_t id) {
+  const std::string& format = req.Query("format");
+  if (format != "csv" && format != "bvh" && format != "take") {
+    return ErrorPage(400, "The format must be csv, bvh or take.", &u);
+  }
+  // The server pages the take out (History.ExportTakeStream); the first chunk answers whether the
+  // caller may have it, so a refusal is still a proper page, not a broken download.
+  auto ctx = std::make_shared<grpc::ClientContext>();
+  client::Authorize(*ctx, u.token);
+  ctx->set_deadline(std::chrono::system_clock::now() + kExportDeadline);
+  v1::ExportTakeRequest ereq;
+  ereq.set_session_id(id);
+  ereq.set_format(format);
+  std::shared_ptr<grpc::ClientReader<v1::ExportTakeChunk>> reader(history->ExportTakeStream(ctx.get(), ereq));
+  auto first = std::make_shared<v1::ExportTakeChunk>();
+  if (!reader->Read(first.get())) {
+    grpc::Status s = reader->Finish();
+    if (s.ok()) return ErrorPage(502, "The server sent an empty export.", &u);
+    return Status(s, &u);
+  }
+  std::string file = first->file_name();
+  file.erase(std::remove_if(file.begin(), file.end(), [](unsigned char c) { return !(std::isalnum(c) || c == '.' || c == '-' || c == '_'); }),
+             file.end());
+  if (file.empty()) file = "session-" + std::to_string(id) + "." + format;
+  Response r;
+  r.content_type = format == "csv" ? "text/csv; charset=utf-8" : format == "bvh" ? "text/plain; charset=utf-8" : "application/octet-stream";
+  r.Header("Content-Disposition", "attachment; filename=\"" + file + "\"");
+  r.stream = [ctx, reader, first](BodySink& sink) {
+    sink.OnClose([ctx] { ctx->TryCancel(); });
+    bool ok = true;
+    v1::ExportTakeChunk chunk = std::move(*first);
+    do {
+      const std::string& data = chunk.data();
+      for (std::size_t at = 0; ok && at < data.size(); at += kDownloadChunk) {
+        ok = sink.Write(std::string_view(data).substr(at, kDownloadChunk));
+      }
+    } while (ok && reader->Read(&chunk));
+    if (!ok) ctx->TryCancel();
+    // A failure half way leaves the download short: chunked encoding ends without its last chunk,
+    // so the browser reports it as failed rather than keeping a cut file.
+    grpc::Status s = reader->Finish();
+    if (!s.ok()) throw std::runtime_error("the export of session stopped: " + s.error_message());
+  };
+  return r;
+}
+
+Response Portal::Impl::LivePage(const User& u, std::int64_t id) {
+  v1::GetSessionRequest sreq;
+  sreq.set_session_id(id);
+  v1::Session session;
+  if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok()) return Status(s, &u);
+  const std::string sid = std::to_string(id);
+  std::string titles = "[";
+  std::size_t milestones = 0;
+  for (const v1::Routine& r : AllRoutines(u)) {
+    if (r.id() != session.routine_id()) continue;
+    for (const v1::Milestone& ms : r.milestones()) {
+      titles += (titles.size() > 1 ? "," : "") + JsonString(ms.title());
+      ++milestones;
+    }
+  }
+  titles += "]";
+  std::string segments = "[";
+  for (std::size_t s = 0; s < kSegmentCount; ++s) {
+    segments += (s ? "," : "") + JsonString(std::string(SegmentSpokenName(static_cast<Segment>(s))));
+  }
+  segments += "]";
+  std::string m = "<p><a href=\"/patients/" + std::to_string(session.patient_id()) + "\">Back to the patient</a></p>";
+  m += "<h1>Live: session " + sid + "</h1>";
+  m += "<div id=\"live\" data-events=\"/live/" + sid + "/events\" data-segments=\"" + Esc(segments) +
+       "\" data-milestones=\"" + Esc(titles) + "\" data-frames=\"0\" data-completed=\"" +
+       std::to_string(session.milestones_completed()) + "\">";
+  m += "<p><b>State:</b> <span id=\"live-state\">" + std::string(v1::SessionStateName(session.state())) +
+       "</span> &nbsp; <b>Time:</b> <span id=\"session-time\">-</span> &nbsp; <b>Milestones held:</b> "
+       "<span id=\"milestones-done\">" + std::to_string(session.milestones_completed()) + "</span> of " +
+       std::to_string(milestones) + " &nbsp; <span id=\"live-rate\" class=\"muted\"></span></p>";
+  m += "<canvas id=\"live-canvas\" width=\"960\" height=\"540\" aria-label=\"The player (red, or green and red "
+       "for each segment while the expert waits) over the expert guide (blue), from the front and from the side\">"
+       "The live view needs a browser with scripts turned on.</canvas>";
+  m += "<div class=\"live-grid\"><div><h2>Milestone</h2><p id=\"milestone-name\">-</p><p>Held for <span id=\"hold-time\">0.0 s</span></p>"
+       "<div class=\"hold\" role=\"presentation\"><div id=\"hold-bar\"></div></div><p id=\"gate-worst\"></p>"
+       "<p id=\"hint\" class=\"muted\"></p></div>"
+       "<div><h2>Segments</h2><ul id=\"gate-list\" class=\"gate-list\"></ul></div></div>";
+  m += "<h2>Sensors</h2><p>Ask the player's capture agent to reset its sensors:</p>";
+  for (const auto& [kind, label] : {std::pair{"heading", "Heading reset (any posture)"}, std::pair{"full", "Full reset (stand in the start pose)"}}) {
+    m += "<form class=\"reset-form inline\" method=\"post\" action=\"/live/" + sid + "/calibrate\">" + CsrfInput(u) +
+         "<input type=\"hidden\" name=\"kind\" value=\"" + kind + "\"><button class=\"primary\" type=\"submit\">" + label +
+         "</button></form> ";
+  }
+  m += "<p id=\"reset-status\" role=\"status\"></p><p id=\"live-note\" class=\"muted\"></p>"
+       "<p><a id=\"report-link\" href=\"/sessions/" + sid + "\" hidden>Open the report</a></p></div>";
+  return Page(200, "Live session " + sid, m, &u, true);
+}
+
+Response Portal::Impl::LiveEvents(const User& u, std::int64_t id) {
+  v1::GetSessionRequest sreq;
+  sreq.set_session_id(id);
+  v1::Session session;
+  if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok()) {
+    if (s.error_code() != grpc::StatusCode::UNAUTHENTICATED) return Status(s, &u);
+    Response r;  // an event stream cannot follow a redirect to a form
+    r.status = 401;
+    r.content_type = "text/plain; charset=utf-8";
+    r.body = "Not signed in.\n";
+    return r;
+  }
+  Response r;
+  r.content_type = "text/event-stream";
+  r.keepalive = ": keepalive\n\n";
+  r.Header("X-Accel-Buffering", "no");
+  const float rate = options.live_rate_hz;
+  const std::string token = u.token;
+  v1::Sessions::Stub* stub = sessions.get();
+  r.stream = [stub, token, id, rate](BodySink& sink) {
+    auto ctx = std::make_shared<grpc::ClientContext>();
+    client::Authorize(*ctx, token);
+    sink.OnClose([ctx] { ctx->TryCancel(); });
+    v1::WatchRequest wreq;
+    wreq.set_session_id(id);
+    wreq.set_max_event_rate_hz(rate);
+    wreq.set_every_frame(true);  // the player's frames in between come along (earlier_player)
+    auto reader = stub->Watch(ctx.get(), wreq);
+    const BodyDimensions body = BodyDimensions::ForHeight(1.75);
+    v1::WatchEvent event;
+    bool open = sink.Write("retry: 3000\n\n");
+    while (open && reader->Read(&event)) {
+      const std::string text = EncodeLiveEvent(event, body);
+      if (!text.empty()) open = sink.Write(text);
+    }
+    if (!open) ctx->TryCancel();
+    grpc::Status s = reader->Finish();
+    if (open) {
+      sink.Write(EncodeLiveEnd(s.ok() ? "The session is over." : "The live stream stopped: " + s.error_message()));
+    }
+  };
+  return r;
+}
+
+Response Portal::Impl::Calibrate(const Request& req, const User& u, std::int64_t id) {
+  if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
+  const std::string& kind = req.Form("kind");
+  if (kind != "heading" && kind != "full") return ErrorPage(400, "The reset must be heading or full.", &u);
+  v1::CalibrationRequest creq;
+  creq.set_session_id(id);
+  creq.set_kind(kind == "full" ? v1::CALIBRATION_KIND_FULL_RESET : v1::CALIBRATION_KIND_HEADING_RESET);
+  creq.set_countdown_s(kind == "full" ? 3 : 0);
+  v1::CalibrationResponse resp;
+  if (grpc::Status s = sessions->RequestCalibration(Call(u.token).get(), creq, &resp); !s.ok()) return Status(s, &u);
+  const std::string said = resp.delivered() ? "The " + kind + " reset is on its way to the player's agent."
+                                            : "No capture agent is connected to this session, so nothing was reset.";
+  if (req.Header("x-requested-with") == "fetch") {
+    Response r;
+    r.content_type = "text/plain; charset=utf-8";
+    r.body = said;
+    return r;
+  }
+  return Redirect("/live/" + std::to_string(id));
+}
+
+Response Portal::Impl::Admin(const User& u, const std::string& notice, const std::string& error, int status) {
+  if (!u.admin()) return ErrorPage(403, "Only an administrator may manage accounts and routines.", &u);
+  v1::ListAccountsResponse list;
+  if (grpc::Status s = accounts->ListAccounts(Call(u.token).get(), v1::ListAccountsRequest(), &list); !s.ok()) {
+    return Status(s, &u);
+  }
+  std::string m = "<h1>Administration</h1>";
+  if (!notice.empty()) m += "<p class=\"notice\" role=\"status\">" + Esc(notice) + "</p>";
+  if (!error.empty()) m += "<p class=\"error\" role=\"alert\">" + Esc(error) + "</p>";
+  m += "<h2>Accounts</h2><table class=\"list\" id=\"accounts\"><thead><tr><th scope=\"col\">Number</th><th scope=\"col\">Name</th>"
+       "<th scope=\"col\">Shown as</th><th scope=\"col\">Role</th></tr></thead><tbody>";
+  std::string therapists, players;
+  for (const v1::Account& a : list.accounts()) {
+    m += "<tr><td>" + std::to_string(a.id()) + "</td><td>" + Esc(a.name()) + "</td><td>" + Esc(a.display_name()) +
+         "</td><td>" + RoleWord(a.role()) + "</td></tr>";
+    const std::string option = "<option value=\"" + std::to_string(a.id()) + "\">" + Esc(NameOf(a)) + " (" + Esc(a.name()) + ")</option>";
+    if (a.role() == v1::ROLE_THERAPIST) therapists += option;
+    if (a.role() == v1::ROLE_PLAYER) players += option;
+  }
+  m += "</tbody></table>";
+  m += "<h2>Create an account</h2><form method=\"post\" action=\"/admin/accounts\">" + CsrfInput(u) +
+       "<label for=\"new-name\">Name (letters, digits, '.', '_', '-')</label><input id=\"new-name\" name=\"name\" required maxlength=\"64\">"
+       "<label for=\"new-display\">Shown as</label><input id=\"new-display\" name=\"display_name\" maxlength=\"128\">"
+       "<label for=\"new-role\">Role</label><select id=\"new-role\" name=\"role\"><option value=\"player\">player</option>"
+       "<option value=\"therapist\">therapist</option><option value=\"admin\">admin</option></select>"
+       "<label for=\"new-password\">First password (at least 8 characters)</label><input id=\"new-password\" name=\"password\" "
+       "type=\"password\" autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
+       "<div><input type=\"submit\" value=\"Create\"></div></form>";
+  m += "<h2>Assign a patient to a therapist</h2><form method=\"post\" action=\"/admin/assign\">" + CsrfInput(u) +
+       "<label for=\"assign-therapist\">Therapist</label><select id=\"assign-therapist\" name=\"therapist\">" + therapists +
+       "</select><label for=\"assign-patient\">Patient</label><select id=\"assign-patient\" name=\"patient\">" + players +
+       "</select><div><button class=\"primary\" type=\"submit\" name=\"action\" value=\"assign\">Assign</button> "
+       "<button class=\"primary\" type=\"submit\" name=\"action\" value=\"unassign\">Unassign</button></div></form>";
+  m += "<h2>Routines</h2><ul id=\"routines\">";
+  for (const v1::Routine& r : AllRoutines(u)) {
+    m += "<li>" + Esc(r.title()) + " <span class=\"muted\">(" + Esc(r.id()) + ", " + std::to_string(r.milestones_size()) +
+         " milestone poses)</span></li>";
+  }
+  m += "</ul><h3>Upload a routine</h3><form method=\"post\" action=\"" + std::string(kUploadPath) +
+       "\" enctype=\"multipart/form-data\">" + CsrfInput(u) +
+       "<label for=\"routine-file\">Routine file (docs/routine-format.md)</label><input id=\"routine-file\" name=\"routine\" type=\"file\" required>"
+       "<label for=\"expert-file\">Its expert take (a .take file)</label><input id=\"expert-file\" name=\"expert\" type=\"file\" required>"
+       "<div><input type=\"submit\" value=\"Upload\"></div></form>";
+  return Page(status, "Administration", m, &u);
+}
+
+Response Portal::Impl::CreateAccount(const Request& req, const User& u) {
+  if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
+  const std::string& role = req.Form("role");
+  v1::RegisterRequest rreq;
+  rreq.set_name(req.Form("name"));
+  rreq.set_password(req.Form("password"));
+  rreq.set_display_name(req.Form("display_name"));
+  rreq.set_role(role == "player" ? v1::ROLE_PLAYER : role == "therapist" ? v1::ROLE_THERAPIST : role == "admin" ? v1::ROLE_ADMIN : v1::ROLE_UNSPECIFIED);
+  if (rreq.role() == v1::ROLE_UNSPECIFIED) return Admin(u, "", "The role must be player, therapist or admin.", 400);
+  v1::Account created;
+  grpc::Status s = accounts->Register(Call(u.token).get(), rreq, &created);
+  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT || s.error_code() == grpc::StatusCode::ALREADY_EXISTS) {
+    return Admin(u, "", s.error_message(), s.error_code() == grpc::StatusCode::ALREADY_EXISTS ? 409 : 400);
+  }
+  if (!s.ok()) return Status(s, &u);
+  return Admin(u, "Created " + std::string(RoleWord(created.role())) + " " + created.name() + " (number " + std::to_string(created.id()) + ").", "");
+}
+
+Response Portal::Impl::Assign(const Request& req, const User& u) {
+  if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
+  std::int64_t therapist = 0, patient = 0;
+  if (!ParseId(req.Form("therapist"), therapist) || !ParseId(req.Form("patient"), patient)) {
+    return Admin(u, "", "Choose a therapist and a patient.", 400);
+  }
+  v1::AssignPatientRequest areq;
+  areq.set_therapist_id(therapist);
+  areq.set_patient_id(patient);
+  v1::AssignPatientResponse resp;
+  const bool assign = req.Form("action") != "unassign";
+  grpc::Status s = assign ? accounts->AssignPatient(Call(u.token).get(), areq, &resp)
+                          : accounts->UnassignPatient(Call(u.token).get(), areq, &resp);
+  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT || s.error_code() == grpc::StatusCode::NOT_FOUND) {
+    return Admin(u, "", s.error_message(), 400);
+  }
+  if (!s.ok()) return Status(s, &u);
+  return Admin(u, assign ? "Assigned." : "Unassigned.", "");
+}
+
+Response Portal::Impl::UploadRoutine(const Request& req, const User& u) {
+  Result<std::vector<FormPart>> parts = ParseMultipart(req.Header("content-type"), req.body);
+  if (!parts.ok()) return ErrorPage(400, "The upload is not valid form data: " + parts.status().message(), &u);
+  auto part = [&](const std::string& name) -> const FormPart* {
+    for (const FormPart& p : *parts) {
+      if (p.name == name) return &p;
+    }
+    return nullptr;
+  };
+  const FormPart* csrf = part(kCsrfField);
+  if (auto bad = CheckCsrf(req, u, csrf ? csrf->data : std::string())) return *bad;
+  const FormPart* routine = part("routine");
+  const FormPart* expert = part("expert");
+  if (!routine || !expert || routine->data.empty() || expert->data.empty()) {
+    return Admin(u, "", "Choose both the routine file and its expert take.", 400);
+  }
+  v1::UploadRoutineRequest ureq;
+  ureq.set_routine_file(routine->data);
+  ureq.set_expert_take(expert->data);
+  v1::Routine made;
+  grpc::Status s = routines->UploadRoutine(Call(u.token, std::chrono::seconds(60)).get(), ureq, &made);
+  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT || s.error_code() == grpc::StatusCode::ALREADY_EXISTS) {
+    return Admin(u, "", routine->filename + ": " + s.error_message(), 400);
+  }
+  if (!s.ok()) return Status(s, &u);
+  return Admin(u, "Uploaded the routine " + made.title() + " (" + made.id() + ").", "");
+}
+
+Response Portal::Impl::Route(const Request& req) {
+  const std::vector<std::string> p = SplitPath(req.path);
+  const bool get = req.method == "GET" || req.method == "HEAD";
+  const bool post = req.method == "POST";
+  auto wrong_method = [&](const char* allow) {
+    Response r = ErrorPage(405, "This address takes " + std::string(allow) + " requests only.", nullptr);
+    r.Header("Allow", allow);
+    return r;
+  };
+
+  if (p.size() == 2 && p[0] == "static") {
+    if (!get) return wrong_method("GET");
+    Response r;
+    if (p[1] == "portal.css") {
+      r.content_type = "text/css; charset=utf-8";
+      r.body = PortalCss();
+    } else if (p[1] == "live.js") {
+      r.content_type = "text/javascript; charset=utf-8";
+      r.body = LiveScript();
+    } else {
+      return ErrorPage(404, "There is no such file.", nullptr);
+    }
+    r.Header("Cache-Control", "max-age=300");
+    return r;
+  }
+  if (p.size() == 1 && p[0] == "healthz") {
+    Response r;
+    r.content_type = "text/plain; charset=utf-8";
+    r.body = "ok\n";
+    return r;
+  }
+  if (p.size() == 1 && p[0] == "login") {
+    if (get) {
+      Response ignored;
+      if (PlausibleToken(req.Cookie(kTokenCookie)) && SignedIn(req, ignored)) return Redirect("/");
+      return LoginForm(req, 200, "");
+    }
+    if (post) return Login(req);
+    return wrong_method("GET, POST");
+  }
+
+  Response denied;
+  std::optional<User> user = SignedIn(req, denied);
+  if (!user) return denied;
+  const User& u = *user;
+  std::int64_t id = 0;
+  auto bad_id = [&](const std::string& text) {
+    return ErrorPage(400, "'" + text.substr(0, 24) + "' is not a number of a patient or session.", &u);
+  };
+
+  if (p.empty()) {
+    if (!get) return wrong_method("GET");
+    return Redirect(u.staff() ? "/patients" : "/patients/" + std::to_string(u.account.id()));
+  }
+  if (p.size() == 1 && p[0] == "logout") return post ? Logout(req, u) : wrong_method("POST");
+  if (p.size() == 1 && p[0] == "password") {
+    if (get) return PasswordForm(u, 200, "", false);
+    if (post) return Password(req, u);
+    return wrong_method("GET, POST");
+  }
+  if (p[0] == "patients") {
+    if (p.size() == 1) return get ? Patients(req, u) : wrong_method("GET");
+    if (!ParseId(p[1], id)) return bad_id(p[1]);
+    if (p.size() == 2) return get ? Patient(u, id) : wrong_method("GET");
+    if (p.size() == 3 && p[2] == "routines") return post ? AssignRoutine(req, u, id) : wrong_method("POST");
+  }
+  if (p[0] == "sessions" && p.size() >= 2) {
+    if (!ParseId(p[1], id)) return bad_id(p[1]);
+    if (p.size() == 2) return get ? SessionPage(u, id) : wrong_method("GET");
+    if (p.size() == 3 && p[2] == "download") return get ? Download(req, u, id) : wrong_method("GET");
+  }
+  if (p[0] == "live" && p.size() >= 2) {
+    if (!ParseId(p[1], id)) return bad_id(p[1]);
+    if (p.size() == 2) return get ? LivePage(u, id) : wrong_method("GET");
+    if (p.size() == 3 && p[2] == "events") return get ? LiveEvents(u, id) : wrong_method("GET");
+    if (p.size() == 3 && p[2] == "calibrate") return post ? Calibrate(req, u, id) : wrong_method("POST");
+  }
+  if (p[0] == "admin") {
+    if (p.size() == 1) return get ? Admin(u, "", "") : wrong_method("GET");
+    if (p.size() == 2 && !post) return wrong_method("POST");
+    if (p.size() == 2 && !u.admin()) return ErrorPage(403, "Only an administrator may manage accounts and routines.", &u);
+    if (p.size() == 2 && p[1] == "accounts") return CreateAccount(req, u);
+    if (p.size() == 2 && p[1] == "assign") return Assign(req, u);
+    if (p.size() == 2 && p[1] == "routines") return UploadRoutine(req, u);
+  }
+  return ErrorPage(404, "There is no page at " + req.path.substr(0, 200) + ".", &u);
+}
+
+Portal::Portal(PortalOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {
+  if (sodium_init() < 0) throw std::runtime_error("libsodium does not initialise");
+}
+
+Portal::~Portal() = default;
+
+Response Portal::Handle(const Request& request) {
+  Response r = impl_->Route(request);
+  r.Header("Content-Security-Policy", kCsp);
+  r.Header("X-Content-Type-Options", "nosniff");
+  r.Header("X-Frame-Options", "DENY");
+  r.Header("Referrer-Policy", "same-origin");
+  if (r.content_type.rfind("text/css", 0) != 0 && r.content_type.rfind("text/javascript", 0) != 0) {
+    r.Header("Cache-Control", "no-store");
+  }
+  if (impl_->options.secure_cookies) r.Header("Strict-Transport-Security", "max-age=31536000");
+  return r;
+}
+
+}  // namespace emotion::web

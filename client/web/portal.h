@@ -1,0 +1,59 @@
+// The therapist's portal: the pages of emotion-web (docs/portal.md). Every page is made from gRPC
+// calls to the session server with the signed-in user's own token, so what a user may see and do
+// is decided there; the portal adds the browser's side of security (the cookie, CSRF, the
+// Content-Security-Policy, escaping) and turns the server's answers into pages.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "http.h"
+
+namespace emotion::web {
+
+struct PortalOptions {
+  std::shared_ptr<grpc::Channel> channel;  // to emotion-server
+  std::string server;                      // its address, for messages
+  bool secure_cookies = false;             // served over TLS: cookies are Secure
+  // The live view's rate: frame events a second asked of the server's Watch stream.
+  float live_rate_hz = 50;
+};
+
+// The routine upload's largest body: a routine file and its expert take as multipart form data,
+// within the server's own limits (1 MiB and 8 MiB, docs/server.md).
+inline constexpr std::size_t kMaxUploadBytes = 10 << 20;
+inline constexpr const char* kUploadPath = "/admin/routines";
+
+class Portal {
+ public:
+  explicit Portal(PortalOptions options);
+  ~Portal();
+  Portal(const Portal&) = delete;
+  Portal& operator=(const Portal&) = delete;
+
+  // Thread-safe: the HTTP server calls it from several threads at once.
+  Response Handle(const Request& request);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// The cookie that holds the token, and the form field / header with the CSRF token.
+inline constexpr const char* kTokenCookie = "emotion_token";
+inline constexpr const char* kLoginCookie = "emotion_login";
+inline constexpr const char* kCsrfField = "csrf";
+
+// For HttpOptions::may_send_large_body: the request carries what looks like a sign-in (the
+// handler then checks it with the server), so the upload's body may be read.
+bool MaySendLargeBody(const std::string& cookie_header);
+
+// The CSRF token of a signed-in user: HMAC-SHA256 of a fixed label keyed with their session token
+// (hex), so it needs no state and changes with every sign-in.
+std::string CsrfTokenFor(const std::string& secret);
+
+}  // namespace emotion::web

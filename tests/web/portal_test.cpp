@@ -1,0 +1,535 @@
+// The portal's handlers against a real session server (in-process on port 0, SQLite in a temporary
+// folder) through the real HTTP server on port 0: sign-in and its cookie, CSRF, what a therapist
+// and a player may see, the report and the streamed downloads, the live event stream while an
+// agent streams, the admin's forms, and bad requests.
+#include <catch2/catch.hpp>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/read.hpp>
+#include <boost/asio/write.hpp>
+
+#include <atomic>
+#include <future>
+#include <regex>
+#include <thread>
+
+#include "emotion/routine.h"
+#include "emotion/take_csv.h"
+#include "emotion/take_file.h"
+#include "http.h"
+#include "portal.h"
+#include "server_fixture.h"
+#include "test_agent.h"
+#include "web_client.h"
+
+namespace emotion::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct PortalWorld {
+  TestServer server;
+  std::unique_ptr<web::Portal> portal;
+  std::unique_ptr<web::HttpServer> http;
+  std::int64_t ther = 0, pat = 0, uma = 0, quinn = 0;
+
+  explicit PortalWorld(std::function<void(web::HttpOptions&)> tweak = {}) {
+    ther = server.CreateAccount("ther", v1::ROLE_THERAPIST);
+    uma = server.CreateAccount("uma", v1::ROLE_THERAPIST);
+    v1::RegisterRequest reg;
+    reg.set_name("pat");
+    reg.set_password(kPassword);
+    reg.set_role(v1::ROLE_PLAYER);
+    reg.set_display_name("Pat <b>O'Neil</b>");
+    v1::Account made;
+    REQUIRE(server.accounts()->Register(Ctx(server.admin_token()).get(), reg, &made).ok());
+    pat = made.id();
+    quinn = server.CreateAccount("quinn", v1::ROLE_PLAYER);
+    server.Assign(ther, pat);
+    server.Assign(uma, quinn);
+    web::PortalOptions o;
+    o.channel = server.channel();
+    o.server = "127.0.0.1:" + std::to_string(server.port());
+    o.live_rate_hz = 50;
+    portal = std::make_unique<web::Portal>(o);
+    web::HttpOptions h;
+    h.listen = "127.0.0.1:0";
+    h.large_bodies[web::kUploadPath] = web::kMaxUploadBytes;
+    h.may_send_large_body = web::MaySendLargeBody;
+    if (tweak) tweak(h);
+    auto started = web::HttpServer::Start(h, [this](const web::Request& r) { return portal->Handle(r); });
+    REQUIRE(started.ok());
+    http = std::move(*started);
+  }
+
+  WebClient Browser() const { return WebClient(http->port()); }
+
+  WebClient SignIn(const std::string& name) const {
+    WebClient b = Browser();
+    const HttpReply form = b.Get("/login");
+    REQUIRE(form.status == 200);
+    const HttpReply r = b.PostForm("/login", {{"csrf", WebClient::Csrf(form.body)}, {"name", name}, {"password", kPassword}});
+    REQUIRE(r.status == 303);
+    REQUIRE(b.cookies().count(web::kTokenCookie) == 1);
+    return b;
+  }
+
+  // A live session of pat's, performed to its end by a test agent; returns its id once finished.
+  std::int64_t FinishedSession() {
+    const std::string token = server.Login("pat");
+    v1::Session s = server.StartSession(token, v1::SESSION_MODE_LIVE);
+    Result<Routine> routine = BuiltinRoutine("sun-salutation");
+    REQUIRE(routine.ok());
+    {
+      TestAgent agent(*server.sessions(), token, s.id());
+      REQUIRE(agent.ready());
+      FollowCoach(agent, MakeExpertTake(*routine));
+      REQUIRE(agent.Finish().ok());
+    }
+    for (int i = 0; i < 200; ++i) {
+      if (server.GetSession(token, s.id()).state() == v1::SESSION_STATE_FINISHED) return s.id();
+      std::this_thread::sleep_for(50ms);
+    }
+    FAIL("the session did not finish");
+    return 0;
+  }
+};
+
+std::string ErrorText(const std::string& page) {
+  std::smatch m;
+  static const std::regex re("<p class=\"error\"[^>]*>([^<]*)</p>");
+  return std::regex_search(page, m, re) ? m[1].str() : std::string();
+}
+
+}  // namespace
+
+TEST_CASE("sign-in: the token in an HttpOnly, SameSite=Strict cookie, one refusal for any wrong name or password", "[web]") {
+  PortalWorld w;
+  WebClient b = w.Browser();
+  HttpReply form = b.Get("/login");
+  REQUIRE(form.status == 200);
+  const std::string csp = form.Header("content-security-policy");
+  CHECK(csp.find("script-src 'self'") != std::string::npos);
+  CHECK(csp.find("unsafe-inline") == std::string::npos);
+  CHECK(form.Header("x-frame-options") == "DENY");
+  CHECK(form.body.find("<script>") == std::string::npos);
+  const std::string csrf = WebClient::Csrf(form.body);
+  REQUIRE(csrf.size() == 64);
+
+  const HttpReply wrong = b.PostForm("/login", {{"csrf", csrf}, {"name", "ther"}, {"password", "not the password"}});
+  const HttpReply unknown = b.PostForm("/login", {{"csrf", csrf}, {"name", "nobody"}, {"password", "not the password"}});
+  CHECK(wrong.status == 401);
+  CHECK(unknown.status == wrong.status);
+  CHECK(ErrorText(wrong.body) == "The name or password is wrong.");
+  CHECK(ErrorText(unknown.body) == ErrorText(wrong.body));
+  CHECK(b.cookies().count(web::kTokenCookie) == 0);
+
+  // After a few failures the server's throttle holds the next tries of that name back (its clock
+  // stands still here); the portal says so.
+  int status = 401;
+  for (int i = 0; i < 10 && status == 401; ++i) {
+    status = b.PostForm("/login", {{"csrf", csrf}, {"name", "ther"}, {"password", "again wrong"}}).status;
+  }
+  CHECK(status == 429);
+
+  // Without the form's own cookie, or with a token of another form, sign-in is refused.
+  WebClient stranger = w.Browser();
+  CHECK(stranger.PostForm("/login", {{"csrf", csrf}, {"name", "uma"}, {"password", kPassword}}).status == 403);
+  CHECK(stranger.cookies().count(web::kTokenCookie) == 0);
+
+  WebClient good = w.Browser();
+  const HttpReply page = good.Get("/login");
+  const HttpReply in = good.PostForm("/login", {{"csrf", WebClient::Csrf(page.body)}, {"name", "uma"}, {"password", kPassword}});
+  REQUIRE(in.status == 303);
+  CHECK(in.Header("location") == "/");
+  std::string set;
+  for (const std::string& c : in.All("set-cookie")) {
+    if (c.rfind(std::string(web::kTokenCookie) + "=", 0) == 0) set = c;
+  }
+  CHECK(set.find("HttpOnly") != std::string::npos);
+  CHECK(set.find("SameSite=Strict") != std::string::npos);
+  CHECK(set.find("Secure") == std::string::npos);  // plain HTTP here
+  std::smatch age;
+  REQUIRE(std::regex_search(set, age, std::regex("Max-Age=([0-9]+)")));
+  CHECK(std::stol(age[1].str()) > 3600);
+  const HttpReply home = good.Get("/");
+  CHECK(home.status == 303);
+  CHECK(home.Header("location") == "/patients");
+
+  // Sign-out needs the page's CSRF token; after it the token no longer works anywhere.
+  const HttpReply patients = good.Get("/patients");
+  REQUIRE(patients.status == 200);
+  const std::string token = good.cookies()[web::kTokenCookie];
+  CHECK(good.PostForm("/logout", {}).status == 403);
+  CHECK(good.PostForm("/logout", {{"csrf", WebClient::Csrf(patients.body)}}).status == 303);
+  CHECK(good.cookies().count(web::kTokenCookie) == 0);
+  good.cookies()[web::kTokenCookie] = token;
+  const HttpReply after = good.Get("/patients");
+  CHECK(after.status == 303);
+  CHECK(after.Header("location") == "/login");
+}
+
+TEST_CASE("patients: a therapist sees their own, is refused another's, and names are escaped", "[web]") {
+  PortalWorld w;
+  WebClient b = w.SignIn("ther");
+  const HttpReply list = b.Get("/patients");
+  REQUIRE(list.status == 200);
+  CHECK(list.body.find("Pat &lt;b&gt;O&#39;Neil&lt;/b&gt;") != std::string::npos);
+  CHECK(list.body.find("<b>O'Neil") == std::string::npos);
+  CHECK(list.body.find("/patients/" + std::to_string(w.pat) + "\"") != std::string::npos);
+  CHECK(list.body.find("quinn") == std::string::npos);
+  CHECK(b.Get("/patients?q=NEIL").body.find("/patients/" + std::to_string(w.pat) + "\"") != std::string::npos);
+  CHECK(b.Get("/patients?q=zzz").body.find("No patient's name contains that.") != std::string::npos);
+
+  const HttpReply own = b.Get("/patients/" + std::to_string(w.pat));
+  CHECK(own.status == 200);
+  CHECK(own.body.find("id=\"patient-name\">Pat &lt;b&gt;") != std::string::npos);
+  const HttpReply other = b.Get("/patients/" + std::to_string(w.quinn));
+  CHECK(other.status == 403);
+  CHECK(other.body.find("quinn") == std::string::npos);
+
+  CHECK(b.Get("/patients/abc").status == 400);
+  CHECK(b.Get("/patients/-3").status == 400);
+  CHECK(b.Get("/nowhere").status == 404);
+  const HttpReply method = b.PostForm("/patients", {});
+  CHECK(method.status == 405);
+  CHECK(method.Header("allow") == "GET");
+  CHECK(b.Get("/admin").status == 403);
+
+  // Assigning a routine needs the page's token, and then lands.
+  const std::string csrf = WebClient::Csrf(own.body);
+  CHECK(b.PostForm("/patients/" + std::to_string(w.pat) + "/routines", {{"routine", "sun-salutation"}}).status == 403);
+  CHECK(b.PostForm("/patients/" + std::to_string(w.pat) + "/routines",
+                   {{"csrf", csrf}, {"routine", "sun-salutation"}}).status == 303);
+  const HttpReply assigned = b.Get("/patients/" + std::to_string(w.pat));
+  CHECK(assigned.body.find("<ul id=\"assigned\"><li>Sun salutation") != std::string::npos);
+  // A POST from another site is refused even with the right token.
+  CHECK(b.PostForm("/patients/" + std::to_string(w.pat) + "/routines", {{"csrf", csrf}, {"routine", "sun-salutation"}},
+                   {{"Origin", "http://evil.example"}}).status == 403);
+}
+
+TEST_CASE("a finished session: the patient's page, the report, and the take streamed as CSV, BVH and take file", "[web]") {
+  PortalWorld w;
+  const std::int64_t id = w.FinishedSession();
+  const std::string sid = std::to_string(id);
+  WebClient b = w.SignIn("ther");
+
+  const HttpReply patient = b.Get("/patients/" + std::to_string(w.pat));
+  REQUIRE(patient.status == 200);
+  CHECK(patient.body.find("<a href=\"/sessions/" + sid + "\">") != std::string::npos);
+  CHECK(patient.body.find(">finished<") != std::string::npos);
+  CHECK(patient.body.find("id=\"progress-chart\"") != std::string::npos);
+  CHECK(patient.body.find("class=\"curve\"") != std::string::npos);
+  Result<Routine> routine = BuiltinRoutine("sun-salutation");
+  REQUIRE(routine.ok());
+  CHECK(patient.body.find("<td>1. " + routine->milestones[0].title) != std::string::npos);
+
+  const HttpReply report = b.Get("/sessions/" + sid);
+  REQUIRE(report.status == 200);
+  CHECK(report.body.find("id=\"scores-chart\"") != std::string::npos);
+  CHECK(report.body.find("class=\"bar\"") != std::string::npos);
+  CHECK(report.body.find("<style>") == std::string::npos);
+  CHECK(report.body.find("style=") == std::string::npos);
+
+  const v1::Session stored = w.server.GetSession(w.server.admin_token(), id);
+  const HttpReply csv = b.Get("/sessions/" + sid + "/download?format=csv");
+  REQUIRE(csv.status == 200);
+  CHECK(csv.Header("transfer-encoding") == "chunked");
+  CHECK(csv.Header("content-disposition") == "attachment; filename=\"session-" + sid + ".csv\"");
+  TakeInfo info;
+  info.routine = "sun-salutation";
+  info.rate_hz = 100;
+  info.player = "pat";
+  info.recorded_at = "2026-12-20T00:00:00Z";
+  Result<Take> parsed = TakeFromCsv(csv.body, info);
+  INFO(parsed.status().message());
+  REQUIRE(parsed.ok());
+  CHECK(parsed->frames.size() == stored.frame_count());
+  // The same bytes as the server's one-piece export.
+  v1::ExportTakeRequest ereq;
+  ereq.set_session_id(id);
+  ereq.set_format("csv");
+  v1::ExportTakeResponse whole;
+  REQUIRE(w.server.history()->ExportTake(Ctx(w.server.admin_token()).get(), ereq, &whole).ok());
+  CHECK(whole.content() == csv.body);
+
+  const HttpReply bvh = b.Get("/sessions/" + sid + "/download?format=bvh");
+  REQUIRE(bvh.status == 200);
+  CHECK(bvh.body.rfind("HIERARCHY\n", 0) == 0);
+  CHECK(bvh.body.find("Frames: " + std::to_string(stored.frame_count()) + "\n") != std::string::npos);
+  const HttpReply take = b.Get("/sessions/" + sid + "/download?format=take");
+  REQUIRE(take.status == 200);
+  Result<Take> decoded = DecodeTake(take.body);
+  REQUIRE(decoded.ok());
+  CHECK(decoded->frames.size() == stored.frame_count());
+  CHECK(b.Get("/sessions/" + sid + "/download?format=xls").status == 400);
+
+  // Another therapist and another player are refused; the player sees their own.
+  WebClient uma = w.SignIn("uma");
+  CHECK(uma.Get("/sessions/" + sid).status == 404);
+  CHECK(uma.Get("/sessions/" + sid + "/download?format=csv").status == 404);
+  CHECK(uma.Get("/patients/" + std::to_string(w.pat)).status == 403);
+  WebClient quinn = w.SignIn("quinn");
+  CHECK(quinn.Get("/sessions/" + sid).status == 404);
+  WebClient pat = w.SignIn("pat");
+  CHECK(pat.Get("/").Header("location") == "/patients/" + std::to_string(w.pat));
+  CHECK(pat.Get("/patients").Header("location") == "/patients/" + std::to_string(w.pat));
+  CHECK(pat.Get("/sessions/" + sid).status == 200);
+  CHECK(pat.Get("/patients/" + std::to_string(w.quinn)).status == 403);
+}
+
+TEST_CASE("live: the event stream carries both bodies, the gate and the milestones while an agent streams", "[web]") {
+  PortalWorld w;
+  const std::string token = w.server.Login("pat");
+  const v1::Session s = w.server.StartSession(token, v1::SESSION_MODE_LIVE);
+  const std::string sid = std::to_string(s.id());
+  WebClient b = w.SignIn("ther");
+
+  const HttpReply page = b.Get("/live/" + sid);
+  REQUIRE(page.status == 200);
+  CHECK(page.body.find("<script src=\"/static/live.js\" defer></script>") != std::string::npos);
+  CHECK(std::regex_search(page.body, std::regex("<script>|<script [^s]|\\son[a-z]+=\"")) == false);
+  CHECK(page.body.find("id=\"live-canvas\"") != std::string::npos);
+  const HttpReply script = b.Get("/static/live.js");
+  CHECK(script.status == 200);
+  CHECK(script.Header("content-type").rfind("text/javascript", 0) == 0);
+  CHECK(script.body.find("EventSource") != std::string::npos);
+  CHECK(w.SignIn("uma").Get("/live/" + sid).status == 404);
+
+  // No agent yet: the reset is not delivered, and the page says so.
+  const HttpReply reset = b.PostForm("/live/" + sid + "/calibrate", {{"csrf", WebClient::Csrf(page.body)}, {"kind", "heading"}},
+                                     {{"X-Requested-With", "fetch"}});
+  CHECK(reset.status == 200);
+  CHECK(reset.body.find("No capture agent") != std::string::npos);
+
+  Result<Routine> routine = BuiltinRoutine("sun-salutation");
+  REQUIRE(routine.ok());
+  // The stream is read on a thread of its own (no Catch macros there); the agent starts once the
+  // stream has said its first word, the session.
+  int frames = 0, with_player = 0, with_gate = 0, completed = 0;
+  std::size_t player_frames = 0;
+  bool finished = false, feedback = false, ended = false;
+  std::promise<void> opened;
+  std::atomic<bool> said_open{false};
+  // The first player frame of an event has twenty points (two per segment) of three numbers.
+  auto twenty_points = [](const std::string& data) {
+    const std::size_t at = data.find("\"players\":[{\"t\":");
+    const std::size_t p = at == std::string::npos ? at : data.find("\"p\":[[", at);
+    const std::size_t end = p == std::string::npos ? p : data.find("]]", p);
+    if (end == std::string::npos) return false;
+    const std::string points = data.substr(p + 5, end - p - 5);
+    return std::count(points.begin(), points.end(), '[') == 20 && std::count(points.begin(), points.end(), ',') == 20 * 3 - 1;
+  };
+  auto reader = std::async(std::launch::async, [&] {
+    return ReadEvents(b, "/live/" + sid + "/events", 60s, [&](const std::string& name, const std::string& data) {
+      if (!said_open.exchange(true)) opened.set_value();
+      if (name == "frame") {
+        ++frames;
+        if (twenty_points(data)) ++with_player;
+        for (std::size_t at = data.find("\"p\":[["); at != std::string::npos; at = data.find("\"p\":[[", at + 1)) {
+          ++player_frames;
+        }
+        if (data.find("\"gate\":{\"waiting\":true") != std::string::npos) ++with_gate;
+      } else if (name == "milestone") {
+        if (data.find("\"kind\":\"completed\"") != std::string::npos) ++completed;
+        if (data.find("\"kind\":\"finished\"") != std::string::npos) finished = true;
+      } else if (name == "feedback") {
+        feedback = data.find("\"score\":") != std::string::npos;
+      } else if (name == "end") {
+        ended = true;
+        return false;
+      }
+      return true;
+    });
+  });
+  REQUIRE(opened.get_future().wait_for(20s) == std::future_status::ready);
+  std::uint64_t sent = 0;
+  {
+    TestAgent agent(*w.server.sessions(), token, s.id());
+    REQUIRE(agent.ready());
+    sent = FollowCoach(agent, MakeExpertTake(*routine));
+    REQUIRE(agent.Finish().ok());
+  }
+  const std::string status = reader.get();
+  // Every player frame reaches the browser, though events come at most 50 a second.
+  CHECK(player_frames >= sent * 95 / 100);
+  CHECK(player_frames <= sent);
+  CHECK(status == "HTTP/1.1 200 OK");
+  CHECK(frames > 50);
+  CHECK(with_player > 50);
+  CHECK(with_gate > 0);
+  CHECK(completed == static_cast<int>(routine->milestones.size()));
+  CHECK(finished);
+  CHECK(feedback);
+  CHECK(ended);
+}
+
+TEST_CASE("admin: accounts, assignments and a routine upload through the forms", "[web]") {
+  PortalWorld w;
+  WebClient b = w.SignIn(kAdminName);
+  HttpReply admin = b.Get("/admin");
+  REQUIRE(admin.status == 200);
+  const std::string csrf = WebClient::Csrf(admin.body);
+  HttpReply made = b.PostForm("/admin/accounts", {{"csrf", csrf}, {"name", "tess"}, {"display_name", "Tess T."},
+                                                  {"role", "therapist"}, {"password", "a good long password"}});
+  CHECK(made.status == 200);
+  CHECK(made.body.find("Created therapist tess") != std::string::npos);
+  HttpReply dup = b.PostForm("/admin/accounts", {{"csrf", csrf}, {"name", "tess"}, {"role", "player"},
+                                                 {"password", "a good long password"}});
+  CHECK(dup.status == 409);
+  CHECK(!ErrorText(dup.body).empty());
+  CHECK(b.PostForm("/admin/accounts", {{"csrf", csrf}, {"name", "x"}, {"role", "emperor"}, {"password", "long enough pw"}}).status == 400);
+  std::smatch id;
+  REQUIRE(std::regex_search(made.body, id, std::regex("number ([0-9]+)")));
+  CHECK(b.PostForm("/admin/assign", {{"csrf", csrf}, {"therapist", id[1].str()}, {"patient", std::to_string(w.quinn)},
+                                     {"action", "assign"}}).status == 200);
+  WebClient tess = w.Browser();
+  const HttpReply form = tess.Get("/login");
+  REQUIRE(tess.PostForm("/login", {{"csrf", WebClient::Csrf(form.body)}, {"name", "tess"}, {"password", "a good long password"}}).status == 303);
+  CHECK(tess.Get("/patients").body.find("/patients/" + std::to_string(w.quinn) + "\"") != std::string::npos);
+
+  // A routine with its expert take, as a browser sends files.
+  std::string text(BuiltinRoutineText("sun-salutation"));
+  text = std::regex_replace(text, std::regex("routine sun-salutation"), "routine sun-copy");
+  Result<Routine> parsed = ParseRoutine(text, "sun-copy.routine");
+  REQUIRE(parsed.ok());
+  const std::string take = EncodeTake(MakeExpertTake(*parsed));
+  const std::string boundary = "----emotiontest7d3";
+  auto part = [&](const std::string& name, const std::string& file, const std::string& data) {
+    return "--" + boundary + "\r\nContent-Disposition: form-data; name=\"" + name + "\"" +
+           (file.empty() ? "" : "; filename=\"" + file + "\"") + "\r\n\r\n" + data + "\r\n";
+  };
+  const std::string body = part("csrf", "", csrf) + part("routine", "sun-copy.routine", text) +
+                           part("expert", "sun-copy.take", take) + "--" + boundary + "--\r\n";
+  HttpReply up = b.Send("POST", web::kUploadPath, body, "multipart/form-data; boundary=" + boundary);
+  INFO(ErrorText(up.body));
+  CHECK(up.status == 200);
+  CHECK(up.body.find("Uploaded the routine") != std::string::npos);
+  CHECK(up.body.find("sun-copy") != std::string::npos);
+  // Without the token, and cut short, it is refused.
+  const std::string no_csrf = part("routine", "a.routine", text) + "--" + boundary + "--\r\n";
+  CHECK(b.Send("POST", web::kUploadPath, no_csrf, "multipart/form-data; boundary=" + boundary).status == 403);
+  CHECK(b.Send("POST", web::kUploadPath, body.substr(0, body.size() / 2), "multipart/form-data; boundary=" + boundary).status == 400);
+  // A therapist may not.
+  CHECK(w.SignIn("ther").Send("POST", web::kUploadPath, body, "multipart/form-data; boundary=" + boundary).status == 403);
+}
+
+namespace {
+
+// Sends `text` as it is and returns the reply's status line (empty when the connection closed first).
+std::string Raw(int port, const std::string& text) {
+  namespace net = boost::asio;
+  net::io_context io;
+  net::ip::tcp::socket socket(io);
+  socket.connect(net::ip::tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
+  boost::system::error_code ec;
+  net::write(socket, net::buffer(text), ec);
+  std::string reply;
+  char buf[4096];
+  while (reply.find("\r\n") == std::string::npos) {
+    const std::size_t n = socket.read_some(net::buffer(buf), ec);
+    if (ec) break;
+    reply.append(buf, n);
+  }
+  return reply.substr(0, reply.find("\r\n"));
+}
+
+}  // namespace
+
+TEST_CASE("bad requests: too large, malformed, too slow", "[web]") {
+  PortalWorld w([](web::HttpOptions& h) { h.request_timeout = 500ms; });
+  const int port = w.http->port();
+  CHECK(Raw(port, "GET /login HTTP/1.1\r\nHost: x\r\nX-Filler: " + std::string(20000, 'a') + "\r\n\r\n") ==
+        "HTTP/1.1 431 Request Header Fields Too Large");
+  CHECK(Raw(port, "POST /login HTTP/1.1\r\nHost: x\r\nContent-Type: application/x-www-form-urlencoded\r\n"
+                  "Content-Length: 2097152\r\n\r\nname=a") == "HTTP/1.1 413 Payload Too Large");
+  CHECK(Raw(port, "GARBAGE\r\n\r\n").rfind("HTTP/1.1 400", 0) == 0);
+  // The upload's larger limit is for a signed-in browser only.
+  const std::string upload = "POST /admin/routines HTTP/1.1\r\nHost: x\r\nContent-Type: multipart/form-data; boundary=b\r\n"
+                             "Content-Length: 3000000\r\n";
+  CHECK(Raw(port, upload + "\r\n") == "HTTP/1.1 413 Payload Too Large");
+  CHECK(Raw(port, upload + "Cookie: emotion_token=" + std::string(43, 'x') + "\r\n\r\n" + std::string(3000000, '-')) ==
+        "HTTP/1.1 303 See Other");  // read, then sent to sign in: the token is not the server's
+  CHECK(Raw(port, "GET nothing HTTP/1.1\r\nHost: x\r\n\r\n").rfind("HTTP/1.1 400", 0) == 0);
+  WebClient b = w.Browser();
+  CHECK(b.Send("POST", "/login", "name=%zz", "application/x-www-form-urlencoded").status == 400);
+  CHECK(b.Get("/patients?q=%").status == 400);
+  CHECK(b.Get("/static/nothing.js").status == 404);
+
+  // A client that starts a request and stops is cut off after request_timeout.
+  const auto start = std::chrono::steady_clock::now();
+  CHECK(Raw(port, "GET /login HTTP/1.1\r\nHost: x\r\n").empty());
+  CHECK(std::chrono::steady_clock::now() - start >= 400ms);
+  CHECK(std::chrono::steady_clock::now() - start < 10s);
+}
+
+TEST_CASE("at most max_connections at once, and room again when one goes", "[web]") {
+  PortalWorld w([](web::HttpOptions& h) { h.max_connections = 4; });
+  namespace net = boost::asio;
+  net::io_context io;
+  const net::ip::tcp::endpoint at(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(w.http->port()));
+  std::vector<std::unique_ptr<net::ip::tcp::socket>> held;
+  for (int i = 0; i < 4; ++i) {
+    held.push_back(std::make_unique<net::ip::tcp::socket>(io));
+    held.back()->connect(at);
+  }
+  // The four are accepted (one answers), then a fifth is closed without an answer.
+  net::write(*held[0], net::buffer(std::string("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")));
+  char buf[512];
+  boost::system::error_code ec;
+  CHECK(held[0]->read_some(net::buffer(buf), ec) > 0);
+  CHECK(Raw(w.http->port(), "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n").empty());
+  held.clear();
+  bool answered = false;
+  for (int i = 0; i < 100 && !answered; ++i) {
+    std::this_thread::sleep_for(20ms);
+    answered = Raw(w.http->port(), "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n") == "HTTP/1.1 200 OK";
+  }
+  CHECK(answered);
+}
+
+TEST_CASE("a stream that fails part way ends without its last chunk, and HEAD starts none", "[web]") {
+  std::atomic<int> runs{0};
+  auto started = web::HttpServer::Start(web::HttpOptions{"127.0.0.1:0"}, [&](const web::Request& r) {
+    web::Response resp;
+    resp.content_type = "text/plain";
+    resp.stream = [&runs, fail = r.path == "/fail"](web::BodySink& sink) {
+      ++runs;
+      sink.Write("first part\n");
+      if (fail) throw std::runtime_error("the source broke");
+      sink.Write("second part\n");
+    };
+    return resp;
+  });
+  REQUIRE(started.ok());
+  const int port = (*started)->port();
+  WebClient b(port);
+  const HttpReply whole = b.Get("/ok");
+  CHECK(whole.body == "first part\nsecond part\n");
+  CHECK(runs == 1);
+  // Beast reads the cut body as a partial message: the client knows it is not the whole file.
+  CHECK_THROWS(b.Get("/fail"));
+  CHECK(runs == 2);
+  const HttpReply head = b.Send("HEAD", "/ok", "", "");
+  CHECK(head.status == 200);
+  CHECK(head.body.empty());
+  CHECK(runs == 2);
+}
+
+TEST_CASE("multipart and url-encoded parsing refuse what does not follow the format", "[web]") {
+  std::map<std::string, std::string> out;
+  CHECK(web::ParseUrlEncoded("a=1&b=two+words&c=%C3%A9", out));
+  CHECK(out["b"] == "two words");
+  CHECK(out["c"] == "\xC3\xA9");
+  out.clear();
+  CHECK_FALSE(web::ParseUrlEncoded("a=%4", out));
+  std::string many;
+  for (int i = 0; i < 65; ++i) many += "f" + std::to_string(i) + "=1&";
+  CHECK_FALSE(web::ParseUrlEncoded(many, out));
+  const auto cookies = web::ParseCookies("a=1; emotion_token=abc; b=");
+  CHECK(cookies.at("emotion_token") == "abc");
+  CHECK(web::UrlEncode("a b/<") == "a%20b%2F%3C");
+}
+
+}  // namespace emotion::testing

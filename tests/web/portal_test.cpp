@@ -170,6 +170,36 @@ TEST_CASE("sign-in: the token in an HttpOnly, SameSite=Strict cookie, one refusa
   CHECK(after.Header("location") == "/login");
 }
 
+TEST_CASE("change password: the current one is checked, the new one twice, then it signs in", "[web]") {
+  PortalWorld w;
+  WebClient b = w.SignIn("pat");
+  const HttpReply form = b.Get("/password");
+  REQUIRE(form.status == 200);
+  const std::string csrf = WebClient::Csrf(form.body);
+  CHECK(b.PostForm("/password", {{"old", kPassword}, {"new", "a new long password"}, {"again", "a new long password"}}).status == 403);
+  const HttpReply differ = b.PostForm("/password", {{"csrf", csrf}, {"old", kPassword}, {"new", "a new long password"},
+                                                    {"again", "another long password"}});
+  CHECK(differ.status == 400);
+  CHECK(ErrorText(differ.body) == "The two new passwords differ.");
+  const HttpReply wrong = b.PostForm("/password", {{"csrf", csrf}, {"old", "not my password"}, {"new", "a new long password"},
+                                                   {"again", "a new long password"}});
+  CHECK(wrong.status == 400);
+  CHECK(ErrorText(wrong.body) == "The current password is wrong.");
+  const HttpReply shorter = b.PostForm("/password", {{"csrf", csrf}, {"old", kPassword}, {"new", "short"}, {"again", "short"}});
+  CHECK(shorter.status == 400);
+  CHECK(!ErrorText(shorter.body).empty());
+  // The wrong tries above count toward the name's throttle; the server's clock stands still, so
+  // move it past the wait before the real change.
+  w.server.clock().now += 3600;
+  const HttpReply changed = b.PostForm("/password", {{"csrf", csrf}, {"old", kPassword}, {"new", "a new long password"},
+                                                     {"again", "a new long password"}});
+  CHECK(changed.status == 200);
+  CHECK(changed.body.find("Your password is changed.") != std::string::npos);
+  WebClient again = w.Browser();
+  const HttpReply login = again.Get("/login");
+  CHECK(again.PostForm("/login", {{"csrf", WebClient::Csrf(login.body)}, {"name", "pat"}, {"password", "a new long password"}}).status == 303);
+}
+
 TEST_CASE("patients: a therapist sees their own, is refused another's, and names are escaped", "[web]") {
   PortalWorld w;
   WebClient b = w.SignIn("ther");

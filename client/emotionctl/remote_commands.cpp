@@ -137,10 +137,7 @@ class Remote {
   const std::string& token_file() const { return connection_.token_file; }
 
   std::unique_ptr<grpc::ClientContext> Ctx(bool with_token = true) {
-    auto ctx = std::make_unique<grpc::ClientContext>();
-    if (with_token) client::Authorize(*ctx, connection_.token);
-    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
-    return ctx;
+    return client::CallContext(with_token ? connection_.token : std::string(), std::chrono::seconds(60));
   }
   bool logged_in() const { return !connection_.token.empty(); }
   const std::string& token() const { return connection_.token; }

@@ -10,6 +10,7 @@ add_library(emotion_client STATIC
   src/local_pose.cpp
   src/report.cpp
   src/report_source.cpp
+  src/token_keys.cpp
 )
 target_include_directories(emotion_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(emotion_client PUBLIC emotion_proto emotion_common PRIVATE PkgConfig::SODIUM emotion_warnings)

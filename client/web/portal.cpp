@@ -13,6 +13,7 @@
 #include "assets.h"
 #include "emotion/client/connection.h"
 #include "emotion/client/report_source.h"
+#include "emotion/client/token_keys.h"
 #include "emotion/feedback_json.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
@@ -49,27 +50,16 @@ std::int64_t NowUnix() {
 }
 
 std::unique_ptr<grpc::ClientContext> Call(const std::string& token, std::chrono::seconds deadline = kCallDeadline) {
-  auto ctx = std::make_unique<grpc::ClientContext>();
-  client::Authorize(*ctx, token);
-  ctx->set_deadline(std::chrono::system_clock::now() + deadline);
-  return ctx;
-}
-
-std::string Hex(const unsigned char* bytes, std::size_t n) {
-  std::string out(2 * n + 1, '\0');
-  sodium_bin2hex(out.data(), out.size(), bytes, n);
-  out.pop_back();
-  return out;
+  return client::CallContext(token, deadline);
 }
 
 std::string RandomHex(std::size_t bytes) {
   std::vector<unsigned char> b(bytes);
   randombytes_buf(b.data(), b.size());
-  return Hex(b.data(), b.size());
-}
-
-bool SameText(const std::string& a, const std::string& b) {
-  return a.size() == b.size() && sodium_memcmp(a.data(), b.data(), a.size()) == 0;
+  std::string out(2 * bytes + 1, '\0');
+  sodium_bin2hex(out.data(), out.size(), b.data(), b.size());
+  out.pop_back();
+  return out;
 }
 
 // A session token as the server hands them out (base64url), or nothing.
@@ -253,13 +243,7 @@ bool MaySendLargeBody(const std::string& cookie_header) {
 }
 
 std::string CsrfTokenFor(const std::string& secret) {
-  static constexpr char kLabel[] = "emotion-web csrf v1";
-  unsigned char key[crypto_auth_hmacsha256_KEYBYTES] = {};
-  crypto_generichash(key, sizeof key, reinterpret_cast<const unsigned char*>(secret.data()), secret.size(), nullptr, 0);
-  unsigned char mac[crypto_auth_hmacsha256_BYTES];
-  crypto_auth_hmacsha256(mac, reinterpret_cast<const unsigned char*>(kLabel), sizeof kLabel - 1, key);
-  sodium_memzero(key, sizeof key);
-  return Hex(mac, sizeof mac);
+  return client::TokenKey(secret, "emotion-web csrf v1");
 }
 
 struct Portal::Impl {
@@ -344,7 +328,7 @@ bool Portal::Impl::SameOrigin(const Request& req) const {
 
 std::optional<Response> Portal::Impl::CheckCsrf(const Request& req, const User& u, const std::string& sent) const {
   if (!SameOrigin(req)) return ErrorPage(403, "This request came from another site, so it was refused.", &u);
-  if (!SameText(sent, u.csrf)) {
+  if (!client::SameSecret(sent, u.csrf)) {
     return ErrorPage(403, "This form has expired or did not come from this portal (its CSRF token is wrong). "
                           "Open the page again and repeat.", &u);
   }
@@ -378,7 +362,7 @@ Response Portal::Impl::LoginForm(const Request& req, int status, const std::stri
 
 Response Portal::Impl::Login(const Request& req) {
   const std::string& nonce = req.Cookie(kLoginCookie);
-  if (nonce.size() != 64 || !SameOrigin(req) || !SameText(req.Form(kCsrfField), CsrfTokenFor("login:" + nonce))) {
+  if (nonce.size() != 64 || !SameOrigin(req) || !client::SameSecret(req.Form(kCsrfField), CsrfTokenFor("login:" + nonce))) {
     return LoginForm(req, 403, "This sign-in form has expired or did not come from this portal. Please sign in again.");
   }
   const std::string& name = req.Form("name");

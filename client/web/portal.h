@@ -52,8 +52,8 @@ inline constexpr const char* kCsrfField = "csrf";
 // handler then checks it with the server), so the upload's body may be read.
 bool MaySendLargeBody(const std::string& cookie_header);
 
-// The CSRF token of a signed-in user: HMAC-SHA256 of a fixed label keyed with their session token
-// (hex), so it needs no state and changes with every sign-in.
+// The CSRF token of a signed-in user: a TokenKey (emotion/client/token_keys.h) of their session
+// token, so it needs no state and changes with every sign-in.
 std::string CsrfTokenFor(const std::string& secret);
 
 }  // namespace emotion::web

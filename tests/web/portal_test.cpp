@@ -521,7 +521,9 @@ TEST_CASE("at most max_connections at once, and room again when one goes", "[web
 
 TEST_CASE("a stream that fails part way ends without its last chunk, and HEAD starts none", "[web]") {
   std::atomic<int> runs{0};
-  auto started = web::HttpServer::Start(web::HttpOptions{"127.0.0.1:0"}, [&](const web::Request& r) {
+  web::HttpOptions options;
+  options.listen = "127.0.0.1:0";
+  auto started = web::HttpServer::Start(options, [&](const web::Request& r) {
     web::Response resp;
     resp.content_type = "text/plain";
     resp.stream = [&runs, fail = r.path == "/fail"](web::BodySink& sink) {

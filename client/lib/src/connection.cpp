@@ -56,6 +56,13 @@ void Authorize(grpc::ClientContext& context, const std::string& token) {
   if (!token.empty()) context.AddMetadata("authorization", "Bearer " + token);
 }
 
+std::unique_ptr<grpc::ClientContext> CallContext(const std::string& token, std::chrono::milliseconds deadline) {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  Authorize(*ctx, token);
+  ctx->set_deadline(std::chrono::system_clock::now() + deadline);
+  return ctx;
+}
+
 Result<Connection> Connect(const ConnectOptions& options) {
   Connection c;
   c.token_file = options.token_file.empty() ? DefaultTokenPath() : options.token_file;

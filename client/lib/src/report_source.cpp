@@ -15,10 +15,7 @@ namespace {
 
 // A minute's call is enough for an hour's take.
 std::unique_ptr<grpc::ClientContext> Call(const std::string& token) {
-  auto ctx = std::make_unique<grpc::ClientContext>();
-  Authorize(*ctx, token);
-  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
-  return ctx;
+  return CallContext(token, std::chrono::seconds(60));
 }
 
 bool Failed(ReportError& error, grpc::Status status, std::string what) {

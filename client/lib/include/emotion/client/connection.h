@@ -43,6 +43,10 @@ void Authorize(grpc::ClientContext& context, const std::string& token);
 inline constexpr const char* kDefaultServer = "127.0.0.1:50051";
 inline constexpr std::chrono::milliseconds kCallDeadline{5000};
 
+// A unary call's context: the token (Authorize) and a deadline `deadline` from now.
+std::unique_ptr<grpc::ClientContext> CallContext(const std::string& token,
+                                                 std::chrono::milliseconds deadline = kCallDeadline);
+
 // What a program's command line says: --server, --token-file, --ca.
 struct ConnectOptions {
   std::string server;      // empty: line 1 of the token file, else kDefaultServer

@@ -8,18 +8,17 @@
 #include <string>
 #include <string_view>
 
+#include "emotion/client/token_keys.h"
+
 namespace emotion::client {
 
 inline constexpr const char* kDefaultLocalPoseAddress = "127.0.0.1:50052";
 
-// HMAC-SHA256 of a fixed label for each side, keyed with the log-in token, in hex. The client
-// sends kClient as its bearer token; the agent answers with kAgent in its initial metadata
-// (kAgentProofHeader), which the client checks before it draws a frame.
+// A TokenKey (token_keys.h) with a fixed label for each side. The client sends kClient as its
+// bearer token; the agent answers with kAgent in its initial metadata (kAgentProofHeader), which
+// the client checks (SameSecret) before it draws a frame.
 enum class LocalPoseKey { kClient, kAgent };
 std::string LocalPoseKeyFor(std::string_view token, LocalPoseKey side);
 inline constexpr const char* kAgentProofHeader = "x-emotion-agent-proof";
-
-// Equal strings, in time that depends on their lengths only.
-bool SameSecret(std::string_view a, std::string_view b);
 
 }  // namespace emotion::client

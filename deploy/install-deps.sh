@@ -18,6 +18,8 @@ packages=(
   chromium-driver python3-selenium   # the portal's browser test (tests/web/browser_test.py)
   libssl-dev                    # emotion-web's HTTPS
   sqlite3 openssl               # backups and trial TLS certificates (deploy/clinic)
+  libpq-dev                     # emotion-server on PostgreSQL (--db postgresql://...)
+  postgresql-15                 # the tests against PostgreSQL start a cluster of their own
 )
 
 # `make asan`, `make fuzz`, `make tsan` (.ci/run): clang, its sanitizer runtimes and libFuzzer.

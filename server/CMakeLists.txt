@@ -10,6 +10,10 @@ add_library(emotion_server_lib STATIC
   model.cpp
   credentials.cpp
   store.cpp
+  account_store.cpp
+  routine_store.cpp
+  session_store.cpp
+  take_store.cpp
   ingest_writer.cpp
   live_session.cpp
   channels.cpp

@@ -15,7 +15,7 @@ ApiResult<Caller> Authenticate(Store& store, const grpc::ServerContextBase& cont
   if (value.size() <= kBearer.size() || value.compare(0, kBearer.size(), kBearer) != 0) {
     return ApiStatus::Unauthenticated("authorization metadata must be 'Bearer <token>'");
   }
-  return store.Authenticate(value.substr(kBearer.size()));
+  return store.accounts().Authenticate(value.substr(kBearer.size()));
 }
 
 ApiResult<std::int64_t> PatientFor(Store& store, const Caller& caller, std::int64_t patient_id) {
@@ -31,7 +31,7 @@ ApiResult<std::int64_t> PatientFor(Store& store, const Caller& caller, std::int6
     case Role::kPlayer:
       return ApiStatus::PermissionDenied("a player may see only their own data");
     case Role::kTherapist: {
-      auto assigned = store.IsAssigned(caller.id(), patient_id);
+      auto assigned = store.accounts().IsAssigned(caller.id(), patient_id);
       if (!assigned.ok()) return assigned.status();
       if (!*assigned) {
         return ApiStatus::PermissionDenied("patient " + std::to_string(patient_id) +
@@ -40,7 +40,7 @@ ApiResult<std::int64_t> PatientFor(Store& store, const Caller& caller, std::int6
       return patient_id;
     }
     case Role::kAdmin: {
-      auto account = store.GetAccount(patient_id);
+      auto account = store.accounts().GetAccount(patient_id);
       if (!account.ok()) return account.status();
       if (account->role != Role::kPlayer) {
         return ApiStatus::NotFound("account " + std::to_string(patient_id) + " is not a patient");
@@ -57,7 +57,7 @@ ApiResult<SessionRecord> SessionFor(Store& store, const Caller& caller, std::int
   // tell nobody which sessions there are.
   const ApiStatus hidden =
       ApiStatus::NotFound("there is no session " + std::to_string(session_id) + " that you may see");
-  auto session = store.GetSession(session_id);
+  auto session = store.sessions().GetSession(session_id);
   if (!session.ok()) return session.status().code() == ApiCode::kNotFound ? hidden : session.status();
   auto patient = PatientFor(store, caller, session->patient_id);
   if (!patient.ok()) {

@@ -39,7 +39,7 @@ ApiStatus Register(Store& store, const ServiceOptions& options, const grpc::Serv
   } else if (caller->role() != Role::kAdmin) {
     return ApiStatus::PermissionDenied("a player may not create accounts");
   }
-  auto account = store.CreateAccount(req.name(), req.password(), role, req.display_name());
+  auto account = store.accounts().CreateAccount(req.name(), req.password(), role, req.display_name());
   if (!caller) {
     // Someone unknown registering: the answer is the same whether the name was free or taken,
     // so that it tells nobody which names exist (docs/server.md, "Security"). It carries no id;
@@ -51,7 +51,7 @@ ApiStatus Register(Store& store, const ServiceOptions& options, const grpc::Serv
   }
   if (!account.ok()) return account.status();
   if (caller && caller->role() == Role::kTherapist) {
-    if (ApiStatus s = store.SetAssignment(caller->id(), account->id, true); !s.ok()) return s;
+    if (ApiStatus s = store.accounts().SetAssignment(caller->id(), account->id, true); !s.ok()) return s;
   }
   ToProto(*account, out);
   return ApiStatus::Ok();
@@ -72,7 +72,7 @@ ApiStatus ListAccounts(Store& store, const Caller& caller, const v1::ListAccount
     case Role::kTherapist: therapist = caller.id(); break;
     case Role::kAdmin: break;
   }
-  auto accounts = store.ListAccounts(role, req.name(), therapist);
+  auto accounts = store.accounts().ListAccounts(role, req.name(), therapist);
   if (!accounts.ok()) return accounts.status();
   for (const Account& a : *accounts) ToProto(a, out->add_accounts());
   return ApiStatus::Ok();
@@ -84,7 +84,7 @@ ApiStatus Assign(Store& store, const Caller& caller, const v1::AssignPatientRequ
   if (req.therapist_id() <= 0 || req.patient_id() <= 0) {
     return ApiStatus::InvalidArgument("therapist_id and patient_id must be positive");
   }
-  return store.SetAssignment(req.therapist_id(), req.patient_id(), assigned);
+  return store.accounts().SetAssignment(req.therapist_id(), req.patient_id(), assigned);
 }
 
 }  // namespace
@@ -96,7 +96,7 @@ grpc::Status AccountsService::Register(grpc::ServerContext* ctx, const v1::Regis
 
 grpc::Status AccountsService::Login(grpc::ServerContext*, const v1::LoginRequest* req,
                                     v1::LoginResponse* out) {
-  auto login = store_.LogIn(req->name(), req->password());
+  auto login = store_.accounts().LogIn(req->name(), req->password());
   if (!login.ok()) return ToGrpcStatus(login.status());
   out->set_token(login->token);
   out->set_expires_unix(login->expires_unix);
@@ -108,7 +108,7 @@ grpc::Status AccountsService::Logout(grpc::ServerContext* ctx, const v1::LogoutR
                                      v1::LogoutResponse*) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
-  return ToGrpcStatus(store_.LogOut(*caller));
+  return ToGrpcStatus(store_.accounts().LogOut(*caller));
 }
 
 grpc::Status AccountsService::ChangePassword(grpc::ServerContext* ctx,
@@ -116,7 +116,7 @@ grpc::Status AccountsService::ChangePassword(grpc::ServerContext* ctx,
                                              v1::ChangePasswordResponse*) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
-  return ToGrpcStatus(store_.ChangePassword(*caller, req->old_password(), req->new_password()));
+  return ToGrpcStatus(store_.accounts().ChangePassword(*caller, req->old_password(), req->new_password()));
 }
 
 grpc::Status AccountsService::WhoAmI(grpc::ServerContext* ctx, const v1::WhoAmIRequest*,

@@ -25,7 +25,7 @@ ApiStatus GetTake(Store& store, const Caller& caller, const v1::GetTakeRequest& 
   }
   const std::uint32_t page = req.max_frames() == 0 ? kDefaultPage : req.max_frames();
   // One more than asked, to know whether another page follows.
-  auto frames = store.ReadTake(session->id, req.after_sequence(), page + 1);
+  auto frames = store.takes().ReadTake(session->id, req.after_sequence(), page + 1);
   if (!frames.ok()) return frames.status();
   const bool more = frames->size() > page;
   if (more) frames->pop_back();
@@ -60,7 +60,7 @@ ApiStatus ExportPieces(Store& store, const Caller& caller, const v1::ExportTakeR
   head.info.recorded_at = UtcNowIso8601();
   head.info.source = "session:" + std::to_string(session->id);
   // The milestones the player did not hold, as the finished session's feedback records them.
-  if (auto feedback = store.GetFeedback(session->id); feedback.ok()) {
+  if (auto feedback = store.feedback().GetFeedback(session->id); feedback.ok()) {
     if (auto parsed = FeedbackFromJson(feedback->json); parsed.ok()) {
       for (const SegmentFeedback& s : parsed->segments) {
         if (s.skipped) head.info.skipped_milestones.push_back(s.index);
@@ -76,7 +76,7 @@ ApiStatus ExportPieces(Store& store, const Caller& caller, const v1::ExportTakeR
   std::uint64_t after = 0, written = 0;
   std::vector<Frame> page;
   while (after < last && written < session->frame_count) {
-    auto frames = store.ReadTake(session->id, after, kExportPage);
+    auto frames = store.takes().ReadTake(session->id, after, kExportPage);
     if (!frames.ok()) return frames.status();
     if (frames->empty()) break;
     page.clear();
@@ -136,7 +136,7 @@ grpc::Status HistoryService::ListSessions(grpc::ServerContext* ctx,
   if (!caller.ok()) return ToGrpcStatus(caller.status());
   auto patient = PatientFor(store_, *caller, req->patient_id());
   if (!patient.ok()) return ToGrpcStatus(patient.status());
-  auto sessions = store_.ListSessions(*patient);
+  auto sessions = store_.sessions().ListSessions(*patient);
   if (!sessions.ok()) return ToGrpcStatus(sessions.status());
   for (const SessionRecord& s : *sessions) ToProto(s, out->add_sessions());
   return grpc::Status::OK;
@@ -166,7 +166,7 @@ grpc::Status HistoryService::GetFeedback(grpc::ServerContext* ctx,
   if (!caller.ok()) return ToGrpcStatus(caller.status());
   auto session = SessionFor(store_, *caller, req->session_id());
   if (!session.ok()) return ToGrpcStatus(session.status());
-  auto feedback = store_.GetFeedback(session->id);
+  auto feedback = store_.feedback().GetFeedback(session->id);
   if (!feedback.ok()) return ToGrpcStatus(feedback.status());
   out->set_json(feedback->json);
   out->set_table(feedback->table);
@@ -183,7 +183,7 @@ grpc::Status HistoryService::GetProgress(grpc::ServerContext* ctx,
   if (req->routine_id().size() > 64) {
     return ToGrpcStatus(ApiStatus::InvalidArgument("routine_id is too long"));
   }
-  auto points = store_.Progress(*patient, req->routine_id());
+  auto points = store_.feedback().Progress(*patient, req->routine_id());
   if (!points.ok()) return ToGrpcStatus(points.status());
   for (const ProgressRecord& p : *points) {
     v1::ProgressPoint* q = out->add_points();

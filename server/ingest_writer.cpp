@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <map>
+#include <optional>
 #include <span>
 
 #include "emotion/take_file.h"
@@ -15,52 +17,106 @@ namespace emotion::server {
 using storage::Database;
 using storage::Transaction;
 
-namespace {
-
-std::string PackSequences(const std::vector<std::uint64_t>& sequences) {
-  std::string out(sequences.size() * 8, '\0');
-  for (std::size_t i = 0; i < sequences.size(); ++i) {
-    for (int b = 0; b < 8; ++b) {
-      out[i * 8 + static_cast<std::size_t>(b)] = static_cast<char>((sequences[i] >> (8 * b)) & 0xff);
-    }
-  }
-  return out;
-}
-
-// One chunk row per at most kChunkFrames frames.
-constexpr std::size_t kChunkFrames = 1000;
-
-}  // namespace
-
-// Compiled once: a commit runs them for every session in it, and compiling SQL costs more than
-// running these.
+// Compiled once per row count: a commit runs them for every session in it, and compiling SQL
+// costs more than running it. A statement inserts or updates at most kRowsPerStatement rows.
 struct IngestWriter::Statements {
-  storage::Statement insert_chunk;
-  storage::Statement update_session;
-  storage::Statement delete_tail;
+  static constexpr std::size_t kRowsPerStatement = 64;
+  std::map<std::size_t, storage::Statement> insert_chunks;
+  std::map<std::size_t, storage::Statement> update_sessions;
+  std::optional<storage::Statement> delete_tail;
+  std::optional<storage::Statement> durable;  // DropStored
 };
 
 namespace {
 
-Status InsertChunk(storage::Statement& st, std::int64_t session_id,
-                   const std::vector<std::uint64_t>& seqs, const std::vector<Frame>& frames) {
-  for (std::size_t begin = 0; begin < frames.size(); begin += kChunkFrames) {
-    const std::size_t end = std::min(frames.size(), begin + kChunkFrames);
-    const std::vector<std::uint64_t> part(seqs.begin() + static_cast<long>(begin),
-                                          seqs.begin() + static_cast<long>(end));
-    st.Reset();
-    st.Bind(1, session_id)
-        .Bind(2, static_cast<std::int64_t>(part.front()))
-        .Bind(3, static_cast<std::int64_t>(part.back()))
-        .Bind(4, static_cast<std::int64_t>(part.size()))
-        .BindBlob(5, PackSequences(part))
-        .BindBlob(6, EncodeFrameBlock(std::span<const Frame>(frames).subspan(begin, end - begin)));
-    if (Status s = st.Run(); !s.ok()) return s;
+// "(?1, ?2, ...), (...), ..." for `rows` rows of `columns` values, each in CAST(? AS type) where
+// the type is given (PostgreSQL types the values of a VALUES list from their text otherwise).
+std::string Rows(std::size_t rows, const std::vector<const char*>& types) {
+  std::string out;
+  int n = 0;
+  for (std::size_t r = 0; r < rows; ++r) {
+    out += r == 0 ? "(" : ", (";
+    for (std::size_t c = 0; c < types.size(); ++c) {
+      if (c != 0) out += ", ";
+      const std::string p = "?" + std::to_string(++n);
+      out += types[c] ? "CAST(" + p + " AS " + types[c] + ")" : p;
+    }
+    out += ")";
+  }
+  return out;
+}
+
+Result<storage::Statement*> Cached(std::map<std::size_t, storage::Statement>& cache,
+                                   storage::Database& db, std::size_t rows,
+                                   const std::string& sql) {
+  auto found = cache.find(rows);
+  if (found == cache.end()) {
+    auto st = db.Prepare(sql);
+    if (!st.ok()) return st.status();
+    found = cache.emplace(rows, std::move(*st)).first;
+  }
+  found->second.Reset();
+  return &found->second;
+}
+
+}  // namespace
+
+Status IngestWriter::InsertChunks(const std::vector<EncodedChunk>& chunks,
+                                  const std::vector<std::int64_t>& sessions) {
+  const std::size_t per = Statements::kRowsPerStatement;
+  for (std::size_t begin = 0; begin < chunks.size(); begin += per) {
+    const std::size_t n = std::min(per, chunks.size() - begin);
+    auto st = Cached(statements_->insert_chunks, *db_, n,
+                     "INSERT INTO take_chunks (session_id, first_sequence, last_sequence, "
+                     "frame_count, sequences, block) VALUES " +
+                         Rows(n, {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr}));
+    if (!st.ok()) return st.status();
+    for (std::size_t i = begin; i < begin + n; ++i) {
+      const EncodedChunk& c = chunks[i];
+      const int p = 6 * static_cast<int>(i - begin);  // the row's first parameter, less one
+      (*st)->Bind(p + 1, sessions[i])
+          .Bind(p + 2, static_cast<std::int64_t>(c.first_sequence))
+          .Bind(p + 3, static_cast<std::int64_t>(c.last_sequence))
+          .Bind(p + 4, c.frame_count)
+          .BindBlob(p + 5, c.sequences)
+          .BindBlob(p + 6, c.block);
+    }
+    if (Status s = (*st)->Run(); !s.ok()) return s;
   }
   return Status::Ok();
 }
 
-}  // namespace
+Status IngestWriter::UpdateSessions(const std::map<std::int64_t, Pending>& batch) {
+  const std::size_t per = Statements::kRowsPerStatement;
+  std::vector<std::pair<std::int64_t, const Pending*>> rows;
+  for (const auto& [id, pending] : batch) {
+    if (!pending.frames.empty()) rows.emplace_back(id, &pending);
+  }
+  auto it = rows.begin();
+  while (it != rows.end()) {
+    const std::size_t n =
+        std::min<std::size_t>(per, static_cast<std::size_t>(std::distance(it, rows.end())));
+    // SQLite and PostgreSQL both name a VALUES list's columns column1, column2, ...
+    auto st = Cached(statements_->update_sessions, *db_, n,
+                     "UPDATE sessions SET durable_sequence = v.column2, "
+                     "frame_count = sessions.frame_count + v.column3, last_time_s = v.column4, "
+                     "milestones_completed = v.column5 FROM (VALUES " +
+                         Rows(n, {"BIGINT", "BIGINT", "BIGINT", "DOUBLE PRECISION", "BIGINT"}) +
+                         ") AS v WHERE sessions.id = v.column1");
+    if (!st.ok()) return st.status();
+    for (std::size_t i = 0; i < n; ++i, ++it) {
+      const Pending& pending = *it->second;
+      const int p = 5 * static_cast<int>(i);
+      (*st)->Bind(p + 1, it->first)
+          .Bind(p + 2, static_cast<std::int64_t>(pending.sequences.back()))
+          .Bind(p + 3, static_cast<std::int64_t>(pending.frames.size()))
+          .Bind(p + 4, pending.frames.back().time_s)
+          .Bind(p + 5, static_cast<std::int64_t>(pending.milestones_completed));
+    }
+    if (Status s = (*st)->Run(); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
 
 ApiResult<std::unique_ptr<IngestWriter>> IngestWriter::Start(const Options& options,
                                                              DurableCallback on_durable) {
@@ -69,22 +125,9 @@ ApiResult<std::unique_ptr<IngestWriter>> IngestWriter::Start(const Options& opti
   db_options.max_bytes = options.max_db_bytes;
   auto db = Database::Open(options.path, db_options);
   if (!db.ok()) return ApiStatus::Internal(db.status().message());
-  auto insert = (*db)->Prepare(
-      "INSERT INTO take_chunks (session_id, first_sequence, last_sequence, frame_count, "
-      "sequences, block) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
-  if (!insert.ok()) return ApiStatus::Internal(insert.status().message());
-  auto update = (*db)->Prepare(
-      "UPDATE sessions SET durable_sequence = ?2, frame_count = frame_count + ?3, "
-      "last_time_s = ?4, milestones_completed = ?5 WHERE id = ?1");
-  if (!update.ok()) return ApiStatus::Internal(update.status().message());
-  auto del = (*db)->Prepare(
-      "DELETE FROM take_chunks WHERE session_id = ?1 AND first_sequence >= ?2");
-  if (!del.ok()) return ApiStatus::Internal(del.status().message());
-  auto statements = std::make_unique<Statements>(
-      Statements{std::move(*insert), std::move(*update), std::move(*del)});
   std::unique_ptr<IngestWriter> writer(
       new IngestWriter(std::move(*db), options, std::move(on_durable)));
-  writer->statements_ = std::move(statements);
+  writer->statements_ = std::make_unique<Statements>();
   writer->thread_ = std::thread([w = writer.get()] { w->Run(); });
   return writer;
 }
@@ -213,6 +256,8 @@ void IngestWriter::Run() {
       continue;
     }
     committed_through_ = through;
+    frames += dropped_before_;  // stored by a commit that seemed to fail
+    dropped_before_ = 0;
     unstored_.fetch_sub(frames, std::memory_order_relaxed);
     if (last_commit_failed_) std::fprintf(stderr, "emotion-server: storing frames works again\n");
     last_commit_failed_ = false;
@@ -220,7 +265,9 @@ void IngestWriter::Run() {
     frames_committed_ += frames;
     committed_.NotifyAll();
     lock.Unlock();
-    for (const auto& [id, p] : batch) on_durable_(id, p.sequences.back());
+    for (const auto& [id, p] : batch) {
+      on_durable_(id, p.sequences.empty() ? p.stored_through : p.sequences.back());
+    }
     lock.Lock();
   }
 }
@@ -228,20 +275,38 @@ void IngestWriter::Run() {
 ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch) {
   auto txn = Transaction::Begin(*db_);
   if (!txn.ok()) return txn.status();
-  // The tails grow as the statements run. A statement or the commit that fails rolls the
+  std::size_t dropped = 0;
+  if (check_stored_) {
+    if (Status s = DropStored(batch, &dropped); !s.ok()) return s;
+  }
+  // The tails grow as the commit is built. A statement or the commit that fails rolls the
   // transaction back, and the tails must go back with it: kept, the retry of the same frames
   // would append them twice, and the next compaction would store a chunk that cannot be read.
   std::vector<std::pair<std::int64_t, std::size_t>> before;  // session, its tail's length
   std::vector<std::int64_t> compacted;
-  Status failed = Status::Ok();
+  // Every session's new frames as small rows and every session's progress: one statement each
+  // for the whole commit (a round trip apiece on PostgreSQL), then the tails long enough
+  // rewritten as one row.
+  std::vector<EncodedChunk> chunks;
+  std::vector<std::int64_t> owners;
   for (const auto& [session_id, p] : batch) {
+    if (p.frames.empty()) continue;  // all stored already (DropStored)
     const auto it = tails_.find(session_id);
     before.emplace_back(session_id, it == tails_.end() ? 0 : it->second.frames.size());
-    failed = StoreSession(session_id, p, &compacted);
-    if (!failed.ok()) break;
+    EncodeChunks(p.sequences, p.frames, &chunks);
+    owners.resize(chunks.size(), session_id);
+    GrowTail(session_id, p);
   }
+  Status failed = InsertChunks(chunks, owners);
+  if (failed.ok()) failed = UpdateSessions(batch);
+  if (failed.ok()) failed = CompactTails(batch, &compacted);
   if (failed.ok()) failed = (*txn)->Commit();
+  if (failed.ok() && options_.lose_commit_answer && options_.lose_commit_answer()) {
+    failed = Status::Io("the answer to COMMIT was lost (a test's fault)");
+  }
+  check_stored_ = !failed.ok();
   if (!failed.ok()) {
+    dropped_before_ += dropped;  // stored, and no longer in any batch: counted at the next success
     for (const auto& [id, length] : before) {
       if (length == 0) {
         tails_.erase(id);
@@ -261,21 +326,7 @@ ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch) {
   return ApiStatus::Ok();
 }
 
-Status IngestWriter::StoreSession(std::int64_t session_id, const Pending& p,
-                                  std::vector<std::int64_t>* compacted) {
-  Statements& st = *statements_;
-  if (Status s = InsertChunk(st.insert_chunk, session_id, p.sequences, p.frames); !s.ok()) {
-    return s;
-  }
-  storage::Statement& update = st.update_session;
-  update.Reset();
-  update.Bind(1, session_id)
-      .Bind(2, static_cast<std::int64_t>(p.sequences.back()))
-      .Bind(3, static_cast<std::int64_t>(p.frames.size()))
-      .Bind(4, p.frames.back().time_s)
-      .Bind(5, static_cast<std::int64_t>(p.milestones_completed));
-  if (Status s = update.Run(); !s.ok()) return s;
-
+void IngestWriter::GrowTail(std::int64_t session_id, const Pending& p) {
   Tail& tail = tails_[session_id];
   if (tail.sequences.empty()) {
     tail.first_sequence = p.sequences.front();
@@ -285,16 +336,59 @@ Status IngestWriter::StoreSession(std::int64_t session_id, const Pending& p,
   }
   tail.sequences.insert(tail.sequences.end(), p.sequences.begin(), p.sequences.end());
   tail.frames.insert(tail.frames.end(), p.frames.begin(), p.frames.end());
-  if (tail.frames.size() < kCompactFrames) return Status::Ok();
-  storage::Statement& del = st.delete_tail;
-  del.Reset();
-  del.Bind(1, session_id).Bind(2, static_cast<std::int64_t>(tail.first_sequence));
-  if (Status s = del.Run(); !s.ok()) return s;
-  if (Status s = InsertChunk(st.insert_chunk, session_id, tail.sequences, tail.frames); !s.ok()) {
-    return s;
+}
+
+Status IngestWriter::DropStored(std::map<std::int64_t, Pending>& batch, std::size_t* dropped) {
+  if (!statements_->durable) {
+    auto st = db_->Prepare("SELECT durable_sequence FROM sessions WHERE id = ?1");
+    if (!st.ok()) return st.status();
+    statements_->durable.emplace(std::move(*st));
   }
-  compacted->push_back(session_id);
+  storage::Statement& st = *statements_->durable;
+  for (auto& [session_id, p] : batch) {
+    st.Reset();
+    st.Bind(1, session_id);
+    auto row = st.Step();
+    if (!row.ok()) return row.status();
+    if (*row != storage::Statement::StepResult::kRow) continue;  // the session is gone
+    const auto durable = static_cast<std::uint64_t>(st.ColumnInt(0));
+    std::size_t stored = 0;
+    while (stored < p.sequences.size() && p.sequences[stored] <= durable) ++stored;
+    if (stored == 0) continue;
+    p.sequences.erase(p.sequences.begin(), p.sequences.begin() + static_cast<long>(stored));
+    p.frames.erase(p.frames.begin(), p.frames.begin() + static_cast<long>(stored));
+    p.stored_through = durable;
+    *dropped += stored;
+    // Its small chunks stay as the commit left them; a new tail starts with what follows.
+    tails_.erase(session_id);
+  }
+  st.Reset();
   return Status::Ok();
+}
+
+Status IngestWriter::CompactTails(const std::map<std::int64_t, Pending>& batch,
+                                  std::vector<std::int64_t>* compacted) {
+  std::vector<EncodedChunk> chunks;
+  std::vector<std::int64_t> owners;
+  for (const auto& [session_id, p] : batch) {
+    if (p.frames.empty()) continue;
+    const Tail& tail = tails_[session_id];
+    if (tail.frames.size() < kCompactFrames) continue;
+    if (!statements_->delete_tail) {
+      auto del = db_->Prepare(
+          "DELETE FROM take_chunks WHERE session_id = ?1 AND first_sequence >= ?2");
+      if (!del.ok()) return del.status();
+      statements_->delete_tail.emplace(std::move(*del));
+    }
+    storage::Statement& del = *statements_->delete_tail;
+    del.Reset();
+    del.Bind(1, session_id).Bind(2, static_cast<std::int64_t>(tail.first_sequence));
+    if (Status s = del.Run(); !s.ok()) return s;
+    EncodeChunks(tail.sequences, tail.frames, &chunks);
+    owners.resize(chunks.size(), session_id);
+    compacted->push_back(session_id);
+  }
+  return InsertChunks(chunks, owners);
 }
 
 }  // namespace emotion::server

@@ -1,5 +1,6 @@
-// Group commit of the frames of every live session: one thread, its own SQLite connection, one
-// transaction for whatever arrived from all sessions since the last commit. After each commit it
+// Group commit of the frames of every live session: one thread, its own database connection
+// (SQLite or PostgreSQL), one transaction for whatever arrived from all sessions since the last
+// commit, written with multi-row statements (a few round trips a commit, however many sessions). After each commit it
 // reports, per session, the highest sequence that is now on disk; only then may an agent be acked.
 //
 // Frames are stored as they arrive, one small chunk per session per commit; once a session has
@@ -19,6 +20,7 @@
 #include "api_status.h"
 #include "emotion/mutex.h"
 #include "emotion/take.h"
+#include "take_store.h"
 
 namespace emotion::storage {
 class Database;
@@ -33,7 +35,7 @@ class IngestWriter {
   using DurableCallback = std::function<void(std::int64_t session_id, std::uint64_t sequence)>;
 
   struct Options {
-    std::string path;  // the database, already migrated
+    std::string path;  // the database (a file or a PostgreSQL URL), already migrated
     bool synchronous_full = true;  // storage::Database::Options
     std::int64_t max_db_bytes = 0;
     // The shortest time between two commits; frames arriving meanwhile join the next one.
@@ -41,6 +43,10 @@ class IngestWriter {
     // Frames queued and not yet stored beyond which Full() says so: while storage fails the
     // frames wait in memory (about 340 MB at this default, five minutes of 200 sessions).
     std::size_t max_unstored_frames = 1000000;
+    // For tests: asked after each commit that succeeded; true makes the writer take it for one
+    // that failed, as when the connection goes while the database's answer to COMMIT is on its
+    // way (the commit happened, the writer cannot know).
+    std::function<bool()> lose_commit_answer;
   };
 
   static ApiResult<std::unique_ptr<IngestWriter>> Start(const Options& options,
@@ -75,6 +81,9 @@ class IngestWriter {
     std::vector<std::uint64_t> sequences;
     std::vector<Frame> frames;
     std::uint32_t milestones_completed = 0;
+    // Frames found stored by a commit whose outcome was unknown, and so taken out of `frames`
+    // (Commit): what the session's agent may be acked for when nothing else is left.
+    std::uint64_t stored_through = 0;
   };
   // Frames of a session kept in small chunks since its last large one, for compaction.
   struct Tail {
@@ -86,8 +95,17 @@ class IngestWriter {
   IngestWriter(std::unique_ptr<storage::Database> db, Options options, DurableCallback cb);
   void Run() ABSL_LOCKS_EXCLUDED(mu_);
   ApiStatus Commit(std::map<std::int64_t, Pending>& batch) ABSL_LOCKS_EXCLUDED(mu_);
-  // One session's part of a commit: its chunk, its row, its tail (compacted when long enough).
-  Status StoreSession(std::int64_t session_id, const Pending& p,
+  // The parts of a commit (writer thread only): the new rows, the sessions' progress, the tails
+  // that grow with the new frames and, once long enough, are rewritten as one row.
+  Status InsertChunks(const std::vector<EncodedChunk>& chunks,
+                      const std::vector<std::int64_t>& sessions);
+  Status UpdateSessions(const std::map<std::int64_t, Pending>& batch);
+  void GrowTail(std::int64_t session_id, const Pending& p);
+  // After a failed commit: the frames that it stored after all (a connection that went during
+  // COMMIT leaves its outcome unknown) are taken out of the batch, and their sessions' tails
+  // forgotten, so that nothing is stored twice.
+  Status DropStored(std::map<std::int64_t, Pending>& batch, std::size_t* dropped);
+  Status CompactTails(const std::map<std::int64_t, Pending>& batch,
                       std::vector<std::int64_t>* compacted);
 
   struct Statements;
@@ -116,6 +134,9 @@ class IngestWriter {
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
   bool failed_ ABSL_GUARDED_BY(mu_) = false;
   std::map<std::int64_t, Tail> tails_;  // writer thread only
+  bool check_stored_ = false;  // writer thread only: the last commit failed
+  // Writer thread only: frames DropStored took out in commits that then failed.
+  std::size_t dropped_before_ = 0;
   std::thread thread_;
 };
 

@@ -12,14 +12,17 @@
 #include <string>
 
 #include "server.h"
+#include "storage/database.h"
 
 namespace {
 
 constexpr const char* kUsage = R"(usage: emotion-server [options]
-       emotion-server --create-admin NAME [--db PATH]   (password on standard input)
+       emotion-server --create-admin NAME [--db PATH|URL]   (password on standard input)
 
   --listen HOST:PORT          where to listen (default 127.0.0.1:50051; port 0: any free port)
-  --db PATH                   the SQLite database (default var/emotion.db)
+  --db PATH|URL               the database: an SQLite file (default var/emotion.db), or
+                              PostgreSQL as postgresql://USER@HOST:PORT/DB or a libpq
+                              "host=... dbname=..." string (docs/storage.md)
   --port-file FILE            write the bound port there once the server accepts connections
   --tls-cert FILE --tls-key FILE   serve TLS (PEM)
   --allow-remote              listen on a non-loopback address without TLS
@@ -149,7 +152,8 @@ int main(int argc, char** argv) {
       std::cerr << "emotion-server: " << s.message() << "\n";
       return 1;
     }
-    std::cout << "admin '" << create_admin << "' created in " << options.db_path << "\n";
+    std::cout << "admin '" << create_admin << "' created in "
+              << emotion::storage::Redacted(options.db_path) << "\n";
     return 0;
   }
 
@@ -166,7 +170,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::cerr << "emotion-server: listening on port " << (*server)->port() << ", database "
-            << options.db_path << "\n";
+            << emotion::storage::Redacted(options.db_path) << "\n";
   if (!port_file.empty() && !WritePortFile(port_file, (*server)->port())) {
     std::cerr << "emotion-server: cannot write " << port_file << "\n";
     return 1;

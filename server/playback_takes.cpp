@@ -67,7 +67,7 @@ ApiResult<std::shared_ptr<const PlayedTake>> PlaybackTakes::LoadNow(const Sessio
       if (auto shared = it->second.lock()) return shared;
     }
   }
-  auto frames = store_.ReadTake(source, 0, 0);
+  auto frames = store_.takes().ReadTake(source, 0, 0);
   if (!frames.ok()) return frames.status();
   auto take = std::make_shared<Take>();
   auto played = std::make_shared<PlayedTake>();

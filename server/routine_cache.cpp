@@ -8,7 +8,7 @@ ApiResult<std::shared_ptr<const ParsedRoutine>> RoutineCache::Get(const std::str
     it->second.last_used = ++uses_;
     return it->second.parsed;
   }
-  auto record = store_.GetRoutine(id);
+  auto record = store_.routines().GetRoutine(id);
   if (!record.ok()) return record.status();
   auto parsed = ParseStoredRoutine(*record);
   if (!parsed.ok()) return parsed.status();

@@ -18,7 +18,7 @@ ApiStatus ListRoutines(Store& store, RoutineCache& routines, const Caller& calle
     if (!p.ok()) return p.status();
     patient = *p;
   }
-  auto listed = store.ListRoutines(patient);
+  auto listed = store.routines().ListRoutines(patient);
   if (!listed.ok()) return listed.status();
   for (const RoutineRecord& r : *listed) {
     auto parsed = routines.Get(r.id);
@@ -32,7 +32,7 @@ ApiStatus GetRoutine(Store& store, RoutineCache& routines, const v1::GetRoutineR
                      v1::Routine* out) {
   if (req.id().empty()) return ApiStatus::InvalidArgument("routine id is empty");
   if (req.id().size() > 64) return ApiStatus::InvalidArgument("routine id is longer than 64");
-  auto record = store.GetRoutine(req.id());  // the expert take's bytes go out as stored
+  auto record = store.routines().GetRoutine(req.id());  // the expert take's bytes go out as stored
   if (!record.ok()) return record.status();
   auto parsed = routines.Get(req.id());
   if (!parsed.ok()) return parsed.status();
@@ -87,7 +87,7 @@ ApiStatus UploadRoutine(Store& store, const ServiceOptions& options, const Calle
                                       playback.status().message());
   }
   RoutineRecord record{routine->id, routine->title, req.routine_file(), EncodeTake(expert)};
-  if (ApiStatus s = store.AddRoutine(record, caller.id()); !s.ok()) return s;
+  if (ApiStatus s = store.routines().AddRoutine(record, caller.id()); !s.ok()) return s;
   ToProto(*routine, expert, out);
   return ApiStatus::Ok();
 }
@@ -101,7 +101,7 @@ ApiStatus AssignRoutine(Store& store, const Caller& caller, const v1::AssignRout
   if (req.routine_id().empty()) return ApiStatus::InvalidArgument("routine_id is empty");
   auto patient = PatientFor(store, caller, req.patient_id());
   if (!patient.ok()) return patient.status();
-  return store.AssignRoutine(*patient, req.routine_id(), caller.id());
+  return store.routines().AssignRoutine(*patient, req.routine_id(), caller.id());
 }
 
 }  // namespace

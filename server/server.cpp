@@ -180,7 +180,7 @@ void Server::Shutdown() {
   impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   impl_->grpc_server->Wait();
   impl_->writer->Stop();
-  if (ApiStatus s = impl_->store->InterruptActiveSessions(); !s.ok()) {
+  if (ApiStatus s = impl_->store->sessions().InterruptActiveSessions(); !s.ok()) {
     std::fprintf(stderr, "emotion-server: %s\n", s.message().c_str());
   }
   MutexLock lock(impl_->mu);
@@ -204,7 +204,7 @@ ApiStatus CreateAdmin(const std::string& db_path, const std::string& name,
   options.password_limits = limits;
   auto store = Store::Open(options);
   if (!store.ok()) return store.status();
-  auto account = (*store)->CreateAccount(name, password, Role::kAdmin, "");
+  auto account = (*store)->accounts().CreateAccount(name, password, Role::kAdmin, "");
   return account.status();
 }
 

@@ -110,11 +110,11 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   }
   // Read and replay the take without the hub's lock: for a long take that takes a while, and the
   // ack ticker, the writer's OnDurable and every other session's attach wait for mu_.
-  auto record = store_.GetSession(session_id);
+  auto record = store_.sessions().GetSession(session_id);
   if (!record.ok()) return record.status();
   auto routine = routines_.Get(record->routine_id);
   if (!routine.ok()) return routine.status();
-  auto stored = store_.ReadTake(session_id, 0, 0);
+  auto stored = store_.takes().ReadTake(session_id, 0, 0);
   if (!stored.ok()) return stored.status();
   auto session = LiveSession::Create(*record, (*routine)->routine, (*routine)->expert, *stored);
   if (!session.ok()) return session.status();
@@ -125,7 +125,7 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   if (auto it = live_.find(session_id); it != live_.end()) return it->second;
   // End() writes the state before it looks for the session here; read it again under mu_ so
   // an End that came while we replayed is not lost (its lookup waits for this insert).
-  auto now = store_.GetSession(session_id);
+  auto now = store_.sessions().GetSession(session_id);
   if (!now.ok()) return now.status();
   (*session)->record().state = now->state;
   const bool unfinished = (*session)->finished() && !Over((*session)->record().state);
@@ -179,7 +179,7 @@ ApiResult<SessionHub::Attached> SessionHub::AttachLocked(std::int64_t session_id
   // the session.
   const bool resumed = s.record().state != SessionState::kActive;
   if (resumed) {
-    if (ApiStatus st = store_.SetSessionState(session_id, SessionState::kActive); !st.ok()) {
+    if (ApiStatus st = store_.sessions().SetSessionState(session_id, SessionState::kActive); !st.ok()) {
       return st;
     }
   }
@@ -244,7 +244,7 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
     // A take lives in memory while its session runs: bounded, as everything from the network.
     // The agent's stream ends with this status.
     const std::string limit = std::to_string(options_.max_session_frames);
-    (void)store_.SetSessionState(s.record().id, SessionState::kEnded);
+    (void)store_.sessions().SetSessionState(s.record().id, SessionState::kEnded);
     Broadcast(live, outbox);  // what came before, then the end
     outbox.clear();
     MarkEnded(live);
@@ -300,7 +300,7 @@ bool SessionHub::Finish(Live& live, MutexLock& lock) {
     // The take itself gives no feedback: that does not get better by waiting.
     std::fprintf(stderr, "emotion-server: session %lld: no feedback: %s\n",
                  static_cast<long long>(id), feedback.status().message().c_str());
-    (void)store_.SetSessionState(id, SessionState::kEnded);
+    (void)store_.sessions().SetSessionState(id, SessionState::kEnded);
     s.record().state = SessionState::kEnded;
     BroadcastSession(live);
   } else {
@@ -308,7 +308,7 @@ bool SessionHub::Finish(Live& live, MutexLock& lock) {
     // finished, so no other frame of this session needs the lock meanwhile.
     lock.Unlock(live.mu);
     ApiStatus stored = writer_->Flush();
-    if (stored.ok()) stored = store_.FinishSession(id, *feedback);
+    if (stored.ok()) stored = store_.sessions().FinishSession(id, *feedback);
     lock.Lock(live.mu);
     if (!stored.ok()) {
       std::fprintf(stderr, "emotion-server: session %lld: the feedback could not be stored: %s\n",
@@ -344,7 +344,7 @@ void SessionHub::DetachAgent(Live& live, AgentChannel& agent) {
     // may be storing the feedback right now, without the lock.
     if (s.record().state == SessionState::kActive && !s.finished()) {
       s.record().state = SessionState::kInterrupted;
-      (void)store_.SetSessionState(s.record().id, SessionState::kInterrupted);
+      (void)store_.sessions().SetSessionState(s.record().id, SessionState::kInterrupted);
       BroadcastSession(live);
     }
   }
@@ -353,12 +353,12 @@ void SessionHub::DetachAgent(Live& live, AgentChannel& agent) {
 
 ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
     std::int64_t session_id, std::shared_ptr<WatchQueue> queue) {
-  auto record = store_.GetSession(session_id);
+  auto record = store_.sessions().GetSession(session_id);
   if (!record.ok()) return record.status();
   if (Over(record->state)) {
     // Nothing runs any more: tell what there is and close.
     queue->Push(std::make_shared<SessionEvent>(SessionEvent{0, *record}));
-    if (auto feedback = store_.GetFeedback(session_id); feedback.ok()) {
+    if (auto feedback = store_.feedback().GetFeedback(session_id); feedback.ok()) {
       queue->Push(std::make_shared<SessionEvent>(
           SessionEvent{record->last_time_s, FeedbackReady{std::move(feedback->json)}}));
     }
@@ -416,10 +416,10 @@ ApiResult<bool> SessionHub::RequestCalibration(CalibrationOrder order) {
 }
 
 ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
-  auto record = store_.GetSession(session_id);
+  auto record = store_.sessions().GetSession(session_id);
   if (!record.ok()) return record.status();
   if (Over(record->state)) return *record;
-  if (ApiStatus s = store_.SetSessionState(session_id, SessionState::kEnded); !s.ok()) return s;
+  if (ApiStatus s = store_.sessions().SetSessionState(session_id, SessionState::kEnded); !s.ok()) return s;
   std::shared_ptr<Live> live;
   {
     MutexLock lock(mu_);
@@ -434,7 +434,7 @@ ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
     }
     MarkEnded(*live);
   }
-  return store_.GetSession(session_id);
+  return store_.sessions().GetSession(session_id);
 }
 
 void SessionHub::OnDurable(std::int64_t session_id, std::uint64_t sequence) {

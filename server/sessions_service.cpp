@@ -26,7 +26,7 @@ bool Over(SessionState s) { return s == SessionState::kFinished || s == SessionS
 ApiStatus CheckQuota(Store& store, const ServiceOptions& options, std::int64_t patient_id,
                      SessionMode mode) {
   constexpr std::int64_t kDay = 24 * 3600;
-  auto usage = store.UsageOf(patient_id, store.Now() - kDay);
+  auto usage = store.sessions().UsageOf(patient_id, store.Now() - kDay);
   if (!usage.ok()) return usage.status();
   if (usage->sessions_since >= options.max_sessions_per_patient_per_day) {
     return ApiStatus::ResourceExhausted(
@@ -57,7 +57,7 @@ ApiStatus StartSession(Store& store, SessionHub& hub, const ServiceOptions& opti
   }
   auto patient = PatientFor(store, caller, req.patient_id());
   if (!patient.ok()) return patient.status();
-  auto routine = store.GetRoutine(req.routine_id());
+  auto routine = store.routines().GetRoutine(req.routine_id());
   if (!routine.ok()) return routine.status();
   std::int64_t source = 0;
   if (*mode == SessionMode::kPlayerPlayback) {
@@ -76,14 +76,14 @@ ApiStatus StartSession(Store& store, SessionHub& hub, const ServiceOptions& opti
   }
   if (ApiStatus quota = CheckQuota(store, options, *patient, *mode); !quota.ok()) return quota;
   // One session at a time per patient: what was left open ends here.
-  auto sessions = store.ListSessions(*patient);
+  auto sessions = store.sessions().ListSessions(*patient);
   if (!sessions.ok()) return sessions.status();
   for (const SessionRecord& s : *sessions) {
     if (!Over(s.state)) {
       if (auto ended = hub.End(s.id); !ended.ok()) return ended.status();
     }
   }
-  auto session = store.CreateSession(*patient, req.routine_id(), *mode, caller.id(), source);
+  auto session = store.sessions().CreateSession(*patient, req.routine_id(), *mode, caller.id(), source);
   if (!session.ok()) return session.status();
   ToProto(*session, out);
   return ApiStatus::Ok();
@@ -121,7 +121,7 @@ grpc::Status SessionsService::GetCurrentSession(grpc::ServerContext* ctx,
   if (!caller.ok()) return ToGrpcStatus(caller.status());
   auto patient = PatientFor(store_, *caller, req->patient_id());
   if (!patient.ok()) return ToGrpcStatus(patient.status());
-  auto session = store_.CurrentSession(*patient);
+  auto session = store_.sessions().CurrentSession(*patient);
   if (!session.ok()) return ToGrpcStatus(session.status());
   ToProto(*session, out);
   return grpc::Status::OK;
@@ -508,9 +508,9 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
         break;
     }
     if (session_.state == SessionState::kActive) {
-      (void)store_.SetSessionState(session_.id, SessionState::kEnded);
+      (void)store_.sessions().SetSessionState(session_.id, SessionState::kEnded);
     }
-    auto final_record = store_.GetSession(session_.id);
+    auto final_record = store_.sessions().GetSession(session_.id);
     if (!final_record.ok()) return false;
     event_.Clear();
     ToProto(*final_record, event_.mutable_session());

@@ -83,7 +83,7 @@ ApiStatus StreamGuard::Check(const StreamGrant& grant, std::map<std::string, boo
                              std::map<std::pair<std::int64_t, std::int64_t>, bool>& assigned) {
   auto token = tokens.find(grant.token_hash);
   if (token == tokens.end()) {
-    auto alive = store_.TokenAlive(grant.token_hash, grant.account_id);
+    auto alive = store_.accounts().TokenAlive(grant.token_hash, grant.account_id);
     // A database that cannot answer now is no reason to cut anyone off: ask again next round.
     if (!alive.ok()) return ApiStatus::Ok();
     token = tokens.emplace(grant.token_hash, *alive).first;
@@ -97,7 +97,7 @@ ApiStatus StreamGuard::Check(const StreamGrant& grant, std::map<std::string, boo
   const auto pair = std::make_pair(grant.account_id, grant.patient_id);
   auto it = assigned.find(pair);
   if (it == assigned.end()) {
-    auto is = store_.IsAssigned(grant.account_id, grant.patient_id);
+    auto is = store_.accounts().IsAssigned(grant.account_id, grant.patient_id);
     if (!is.ok()) return ApiStatus::Ok();
     it = assigned.emplace(pair, *is).first;
   }

@@ -19,6 +19,11 @@ if(EMOTION_BUILD_SERVER)
   target_compile_definitions(emotion_test_server PRIVATE
     EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>")
   add_dependencies(emotion_test_server emotion-server)
+  # The database of a server test: an SQLite file, or a database of its own in the run's
+  # PostgreSQL cluster (support/test_database.h, support/postgres.sh).
+  add_library(emotion_test_database STATIC support/test_database.cpp)
+  target_include_directories(emotion_test_database PUBLIC support)
+  target_link_libraries(emotion_test_database PUBLIC emotion_storage PRIVATE emotion_warnings)
 endif()
 
 add_subdirectory(common)

@@ -12,11 +12,12 @@ RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
       -DEMOTION_BUILD_CLIENT=OFF -DEMOTION_BUILD_TESTS=OFF \
  && cmake --build /build --target emotion-server emotion-agent emotionctl emotion-web
 
-# Runtime: the shared libraries the programs link, the sqlite3 shell for backups, nothing else.
+# Runtime: the shared libraries the programs link (libpq for --db postgresql://...), the sqlite3
+# shell for backups, nothing else.
 FROM debian:12
 RUN apt-get update -q \
  && apt-get install -y -q --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libsqlite3-0 libsodium23 libusb-1.0-0 libssl3 sqlite3 ca-certificates \
+      libgrpc++1.51 libprotobuf32 libsqlite3-0 libpq5 libsodium23 libusb-1.0-0 libssl3 sqlite3 ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --home /var/lib/emotion --create-home emotion
 COPY --from=build /build/server/emotion-server /build/capture-agent/emotion-agent \

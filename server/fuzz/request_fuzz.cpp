@@ -69,14 +69,14 @@ struct Services {
     const std::int64_t patient = Account("pat", Role::kPlayer);
     const std::int64_t therapist = Account("ther", Role::kTherapist);
     Account("admin", Role::kAdmin);
-    if (!store->SetAssignment(therapist, patient, true).ok()) Die("assign");
+    if (!store->accounts().SetAssignment(therapist, patient, true).ok()) Die("assign");
     for (const char* name : {"admin", "ther", "pat"}) {
-      auto login = store->LogIn(name, kPassword);
+      auto login = store->accounts().LogIn(name, kPassword);
       if (!login.ok()) Die("log-in: " + login.status().message());
       tokens.push_back(login->token);
     }
     // A session with frames, so history and playback requests find something.
-    auto session = store->CreateSession(patient, "sun-salutation", SessionMode::kLive, patient, 0);
+    auto session = store->sessions().CreateSession(patient, "sun-salutation", SessionMode::kLive, patient, 0);
     if (!session.ok()) Die("session: " + session.status().message());
     live_session = session->id;
   }
@@ -88,7 +88,7 @@ struct Services {
   }
 
   std::int64_t Account(const std::string& name, Role role) {
-    auto a = store->CreateAccount(name, kPassword, role, name);
+    auto a = store->accounts().CreateAccount(name, kPassword, role, name);
     if (!a.ok()) Die("account: " + a.status().message());
     return a->id;
   }
@@ -137,7 +137,7 @@ void IngestFrame(Services& s, std::string_view bytes) {
   static std::unique_ptr<LiveSession> live;
   static std::uint64_t fed = 0;
   if (!live || ++fed % 5000 == 0) {
-    auto record = s.store->GetSession(s.live_session);
+    auto record = s.store->sessions().GetSession(s.live_session);
     auto routine = s.routines->Get("sun-salutation");
     if (!record.ok() || !routine.ok()) Services::Die("the live session's records");
     auto created = LiveSession::Create(*record, (*routine)->routine, (*routine)->expert, {});

@@ -4,13 +4,29 @@
 
 namespace emotion::storage {
 
-Result<int> SchemaVersion(Database& db) {
-  auto stmt = db.Prepare("PRAGMA user_version");
-  if (!stmt.ok()) return stmt.status();
-  auto step = stmt->Step();
-  if (!step.ok()) return step.status();
-  return static_cast<int>(stmt->ColumnInt(0));
+Result<int> SchemaVersion(Database& db) { return db.SchemaVersion(); }
+
+namespace {
+
+Status TooNew(Database& db, int current, int latest) {
+  return Status::Unsupported(db.path() + " has schema version " + std::to_string(current) +
+                             ", made by a newer emotion-server; this one knows versions up to " +
+                             std::to_string(latest) + " (upgrade the server, or use a copy)");
 }
+
+// Database::UnlockSchema when it goes out of scope, after the transaction that it outlives.
+class SchemaLock {
+ public:
+  explicit SchemaLock(Database& db) : db_(db) {}
+  ~SchemaLock() { db_.UnlockSchema(); }
+  SchemaLock(const SchemaLock&) = delete;
+  SchemaLock& operator=(const SchemaLock&) = delete;
+
+ private:
+  Database& db_;
+};
+
+}  // namespace
 
 Status ApplyMigrations(Database& db, std::span<const Migration> migrations) {
   for (std::size_t i = 0; i < migrations.size(); ++i) {
@@ -20,23 +36,23 @@ Status ApplyMigrations(Database& db, std::span<const Migration> migrations) {
     }
   }
   const int latest = static_cast<int>(migrations.size());
-  auto current = SchemaVersion(db);
+  auto current = db.SchemaVersion();
   if (!current.ok()) return current.status().WithContext(db.path());
-  if (*current > latest) {
-    return Status::Unsupported(db.path() + " has schema version " + std::to_string(*current) +
-                               ", made by a newer emotion-server; this one knows versions up to " +
-                               std::to_string(latest) + " (upgrade the server, or use a copy)");
-  }
+  if (*current > latest) return TooNew(db, *current, latest);
   for (int v = *current + 1; v <= latest; ++v) {
     const Migration& m = migrations[static_cast<std::size_t>(v - 1)];
+    const std::string where = "migration " + std::string(m.name);
+    if (Status s = db.LockSchema(); !s.ok()) return s.WithContext(where);
+    const SchemaLock unlock(db);
     auto txn = Transaction::Begin(db);
     if (!txn.ok()) return txn.status();
-    const std::string where = "migration " + std::string(m.name);
+    // Another server may have migrated while this one waited for the lock.
+    auto now = db.SchemaVersion();
+    if (!now.ok()) return now.status().WithContext(where);
+    if (*now > latest) return TooNew(db, *now, latest);
+    if (*now >= v) continue;
     if (Status s = db.Execute(m.sql); !s.ok()) return s.WithContext(where);
-    // PRAGMA takes no bound parameters; the number is ours, not input.
-    if (Status s = db.Execute("PRAGMA user_version = " + std::to_string(v)); !s.ok()) {
-      return s.WithContext(where);
-    }
+    if (Status s = db.SetSchemaVersion(v); !s.ok()) return s.WithContext(where);
     if (Status s = (*txn)->Commit(); !s.ok()) return s.WithContext(where);
   }
   return Status::Ok();

@@ -10,7 +10,8 @@
 // wait is included) to the watcher's read of that player frame.
 //
 //   load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M]
-//                  [--synchronous full|normal] [--batch-ms B] [--watch-hz W] [--process | --relay]
+//                  [--synchronous full|normal] [--batch-ms B] [--watch-hz W] [--db URL]
+//                  [--process | --relay]
 // (--batch-ms: the agents send what is due every B ms in one message, as emotion-agent
 //  --batch-ms does; 0, the default, one frame a message as it is due)
 // (--watch-hz: the watchers ask for at most W events a second and the newest frame, as a display
@@ -21,6 +22,8 @@
 //  same streams with no storage and no coach, to show what gRPC itself costs)
 // (--commit-ms: the server's group-commit interval, emotion-server --commit-interval-ms)
 // (--synchronous: fsync every commit, the server's default, or not, --synchronous-normal)
+// (--db postgresql://USER@HOST:PORT/DB: the server on PostgreSQL, not on an SQLite file; the run
+//  makes a database of its own in that cluster and drops it at the end; docs/storage.md)
 #include <grpcpp/grpcpp.h>
 
 #include <sys/resource.h>
@@ -38,6 +41,7 @@
 #include <deque>
 #include <fstream>
 #include <future>
+#include <optional>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -48,6 +52,7 @@
 #include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "server.h"
+#include "storage/database.h"
 #include "server_process.h"
 #include "temp_dir.h"
 
@@ -317,6 +322,35 @@ double Percentile(std::vector<double>& v, double p) {
   return v[k];
 }
 
+// A database of the run's own in the PostgreSQL cluster that --db names, dropped at the end.
+struct ScratchDatabase {
+  explicit ScratchDatabase(const std::string& cluster) : cluster(cluster) {
+    auto db = storage::Database::Open(cluster, {});
+    if (!db.ok()) {
+      std::fprintf(stderr, "load_generator: %s\n", db.status().message().c_str());
+      return;
+    }
+    const std::string name = "load_" + std::to_string(getpid());
+    if (Status s = (*db)->Execute("CREATE DATABASE " + name); !s.ok()) {
+      std::fprintf(stderr, "load_generator: %s\n", s.message().c_str());
+      return;
+    }
+    created = name;
+    // The same URL with this database in place of the one it names.
+    const std::size_t authority = cluster.find("://") + 3;
+    const std::size_t path = cluster.find_first_of("/?", authority);
+    const std::size_t query = cluster.find('?', authority);
+    target = cluster.substr(0, path == std::string::npos ? cluster.size() : path) + "/" + name +
+             (query == std::string::npos ? "" : cluster.substr(query));
+  }
+  ~ScratchDatabase() {
+    if (created.empty()) return;
+    auto db = storage::Database::Open(cluster, {});
+    if (db.ok()) (void)(*db)->Execute("DROP DATABASE IF EXISTS " + created + " WITH (FORCE)");
+  }
+  std::string cluster, created, target;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -330,6 +364,7 @@ int main(int argc, char** argv) {
   bool relay = false;
   double batch_ms = 0;
   double watch_hz = 0;
+  std::string postgres;  // --db: a PostgreSQL cluster
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--process") {
       own_process = true;
@@ -350,11 +385,12 @@ int main(int argc, char** argv) {
     else if (a == "--commit-ms") commit_ms = std::atof(argv[i]);
     else if (a == "--batch-ms") batch_ms = std::atof(argv[i]);
     else if (a == "--watch-hz") watch_hz = std::atof(argv[i]);
+    else if (a == "--db") postgres = argv[i];
     else if (a == "--synchronous" && (std::string(argv[i]) == "full" || std::string(argv[i]) == "normal")) {
       synchronous_full = std::string(argv[i]) == "full";
     } else {
       std::fprintf(stderr, "usage: load_generator [--sessions N] [--seconds S] [--rate-hz R] [--commit-ms M] "
-                           "[--synchronous full|normal] [--batch-ms B] [--watch-hz W] [--process | --relay]\n");
+                           "[--synchronous full|normal] [--batch-ms B] [--watch-hz W] [--db URL] [--process | --relay]\n");
       return 2;
     }
   }
@@ -367,6 +403,16 @@ int main(int argc, char** argv) {
   server::ServerOptions options;
   options.listen = "127.0.0.1:0";
   options.db_path = dir.file("load.db");
+  std::optional<ScratchDatabase> scratch;
+  if (!postgres.empty()) {
+    if (storage::EngineOf(postgres) != storage::Engine::kPostgres) {
+      std::fprintf(stderr, "load_generator: --db takes a PostgreSQL URL\n");
+      return 2;
+    }
+    scratch.emplace(postgres);
+    if (scratch->target.empty()) return 1;
+    options.db_path = scratch->target;
+  }
   options.password_limits = server::PasswordLimits::Minimum();
   options.synchronous_full = synchronous_full;
   if (commit_ms >= 0) {

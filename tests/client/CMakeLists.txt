@@ -40,12 +40,9 @@ catch_discover_tests(client_headless_tests TEST_PREFIX "client: " EXTRA_ARGS -w 
 # Against the real session server, in-process on port 0; its test fixture is shared.
 add_executable(client_remote_tests
   remote_test.cpp
-  ../server/server_fixture.cpp
-  ../server/test_agent.cpp
 )
-target_include_directories(client_remote_tests PRIVATE ../server)
 target_link_libraries(client_remote_tests PRIVATE emotion_render_remote emotion_render_image
-                      emotion_server_lib emotion_agent_lib emotion_catch_main emotion_test_support
+                      emotion_server_fixture emotion_agent_lib emotion_catch_main emotion_test_support
                       emotion_warnings)
 target_compile_definitions(client_remote_tests PRIVATE
                            EMOTION_CLIENT_PATH="$<TARGET_FILE:emotion-client>")

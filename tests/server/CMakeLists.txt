@@ -1,8 +1,17 @@
 # The session server's integration tests: the real server (in-process on port 0, or the
-# emotion-server program as a child process), a real SQLite file, real gRPC clients.
+# emotion-server program as a child process), a real database, real gRPC clients. They run twice:
+# on an SQLite file ("server: ...") and on PostgreSQL ("server-pg: ...", a database of their own
+# in a cluster that the postgres fixture starts for the run and removes after it;
+# tests/support/postgres.sh). Tests tagged [sqlite] or [postgres] check one engine's own ways and
+# run only against it.
+# The real server for a test and a test agent, shared with the portal's and the client's tests
+# (built once).
+add_library(emotion_server_fixture STATIC server_fixture.cpp test_agent.cpp)
+target_include_directories(emotion_server_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(emotion_server_fixture PUBLIC emotion_server_lib emotion_client
+                      emotion_test_database Catch2::Catch2 PRIVATE emotion_warnings)
+
 add_executable(server_tests
-  server_fixture.cpp
-  test_agent.cpp
   test_watcher.cpp
   live_flow_test.cpp
   roles_test.cpp
@@ -25,14 +34,28 @@ add_executable(server_tests
   live_session_test.cpp
   session_hub_test.cpp
   batching_test.cpp
+  postgres_test.cpp
 )
 # The coach's test helpers (the built-in routine, a simulated live player).
 target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
-target_link_libraries(server_tests PRIVATE emotion_server_lib emotion_client emotion_catch_main
-                      emotion_test_support emotion_test_server emotion_warnings)
+target_link_libraries(server_tests PRIVATE emotion_server_fixture emotion_catch_main
+                      emotion_test_support emotion_test_server emotion_test_database emotion_warnings)
 target_compile_definitions(server_tests PRIVATE
   EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>"
   EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>"
   EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(server_tests emotion-server emotionctl)
-catch_discover_tests(server_tests TEST_PREFIX "server: " EXTRA_ARGS -w NoTests)
+catch_discover_tests(server_tests TEST_PREFIX "server: " TEST_SPEC "~[postgres]"
+                     EXTRA_ARGS -w NoTests)
+
+set(EMOTION_TEST_POSTGRES_STATE ${CMAKE_BINARY_DIR}/tests/postgres)
+add_test(NAME "postgres: start the test cluster"
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/support/postgres.sh start ${EMOTION_TEST_POSTGRES_STATE})
+set_tests_properties("postgres: start the test cluster" PROPERTIES FIXTURES_SETUP postgres)
+add_test(NAME "postgres: stop the test cluster"
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/support/postgres.sh stop ${EMOTION_TEST_POSTGRES_STATE})
+set_tests_properties("postgres: stop the test cluster" PROPERTIES FIXTURES_CLEANUP postgres)
+catch_discover_tests(server_tests TEST_PREFIX "server-pg: " TEST_SPEC "~[sqlite]"
+                     EXTRA_ARGS -w NoTests
+                     PROPERTIES FIXTURES_REQUIRED postgres SKIP_RETURN_CODE 77
+                                ENVIRONMENT "EMOTION_TEST_POSTGRES=${EMOTION_TEST_POSTGRES_STATE}/conninfo")

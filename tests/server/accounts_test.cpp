@@ -297,17 +297,18 @@ TEST_CASE("accounts: a flood of log-ins with made-up names does not keep real lo
 TEST_CASE("accounts: failed log-ins of names without an account are remembered within a bound") {
   TempDir dir;
   server::Store::Options o;
-  o.path = dir.file("a.db");
+  TestDatabase database(dir, "a.db");
+  o.path = database.target();
   o.password_limits = server::PasswordLimits::Minimum();
   std::int64_t now = 1'800'000'000;
   o.clock = [&] { return now; };
   auto store = server::Store::Open(o);
   REQUIRE(store.ok());
-  REQUIRE((*store)->CreateAccount("pat", kPassword, server::Role::kPlayer, "").ok());
-  CHECK((*store)->LogIn("pat", "wrong one").status().code() == server::ApiCode::kUnauthenticated);
+  REQUIRE((*store)->accounts().CreateAccount("pat", kPassword, server::Role::kPlayer, "").ok());
+  CHECK((*store)->accounts().LogIn("pat", "wrong one").status().code() == server::ApiCode::kUnauthenticated);
   for (int i = 0; i < 12000; ++i) {
     ++now;  // each a second apart, so that the newest are the last ones
-    const auto s = (*store)->LogIn("made-up-" + std::to_string(i), "guess guess").status();
+    const auto s = (*store)->accounts().LogIn("made-up-" + std::to_string(i), "guess guess").status();
     REQUIRE(s.code() == server::ApiCode::kUnauthenticated);
   }
   auto db = storage::Database::Open(o.path, {});

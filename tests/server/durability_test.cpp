@@ -82,7 +82,8 @@ void ExpectOneToN(const std::vector<std::uint64_t>& sequences, std::uint64_t n) 
 
 TEST_CASE("durability: kill -9 during ingest keeps every acked frame and the agent resumes") {
   TempDir dir;
-  const std::string db = dir.file("emotion.db");
+  const TestDatabase database(dir);
+  const std::string db = database.target();
   REQUIRE(server::CreateAdmin(db, kAdminName, kPassword, server::PasswordLimits::Minimum()).ok());
   constexpr std::uint64_t kTotal = 3000;
   std::uint64_t acked_before_kill = 0;
@@ -137,7 +138,8 @@ TEST_CASE("durability: kill -9 during ingest keeps every acked frame and the age
 
 TEST_CASE("durability: SIGTERM commits the frames received and leaves the session resumable") {
   TempDir dir;
-  const std::string db = dir.file("emotion.db");
+  const TestDatabase database(dir);
+  const std::string db = database.target();
   REQUIRE(server::CreateAdmin(db, kAdminName, kPassword, server::PasswordLimits::Minimum()).ok());
   constexpr std::uint64_t kSent = 400;
   std::string token;

@@ -70,10 +70,7 @@ struct Started {
 // by a full disk, until `UPDATE broken SET on_ = 0`.
 std::unique_ptr<storage::Database> BreakStorage(TestServer& server) {
   auto db = OpenDb(server);
-  REQUIRE(db->Execute("CREATE TABLE broken (on_ INTEGER); INSERT INTO broken VALUES (1);").ok());
-  REQUIRE(db->Execute("CREATE TRIGGER refuse BEFORE INSERT ON take_chunks WHEN (SELECT on_ FROM "
-                      "broken) = 1 BEGIN SELECT RAISE(ABORT, 'disk full'); END;")
-              .ok());
+  REQUIRE(db->Execute(RefuseChunksSql(db->engine())).ok());
   return db;
 }
 

@@ -89,7 +89,8 @@ TEST_CASE("limits: an account holds at most so many streams open at once") {
 TEST_CASE("limits: every watcher of a playback plays one shared take, loaded off the caller's thread") {
   TempDir dir;
   server::Store::Options o;
-  o.path = dir.file("t.db");
+  TestDatabase database(dir, "t.db");
+  o.path = database.target();
   o.password_limits = server::PasswordLimits::Minimum();
   auto store = server::Store::Open(o);
   REQUIRE(store.ok());

@@ -7,13 +7,14 @@
 #include "routine_cache.h"
 #include "store.h"
 #include "temp_dir.h"
+#include "test_database.h"
 
 namespace emotion::server {
 namespace {
 
-std::unique_ptr<Store> OpenStore(const emotion::testing::TempDir& dir) {
+std::unique_ptr<Store> OpenStore(const emotion::testing::TestDatabase& db) {
   Store::Options options;
-  options.path = dir.file("cache.db");
+  options.path = db.target();
   options.password_limits = PasswordLimits::Minimum();
   auto store = Store::Open(options);
   REQUIRE(store.ok());
@@ -22,7 +23,8 @@ std::unique_ptr<Store> OpenStore(const emotion::testing::TempDir& dir) {
 
 TEST_CASE("routine cache: the built-in routine is parsed once and shared") {
   emotion::testing::TempDir dir;
-  auto store = OpenStore(dir);
+  emotion::testing::TestDatabase db(dir, "cache.db");
+  auto store = OpenStore(db);
   RoutineCache cache(*store);
 
   auto first = cache.Get("sun-salutation");
@@ -46,14 +48,15 @@ TEST_CASE("routine cache: the built-in routine is parsed once and shared") {
 
 TEST_CASE("routine cache: an unknown routine is NOT_FOUND, and is not remembered as missing") {
   emotion::testing::TempDir dir;
-  auto store = OpenStore(dir);
+  emotion::testing::TestDatabase db(dir, "cache.db");
+  auto store = OpenStore(db);
   RoutineCache cache(*store);
   auto missing = cache.Get("no-such-routine");
   REQUIRE_FALSE(missing.ok());
   CHECK(missing.status().code() == ApiCode::kNotFound);
 
   // Stored afterwards under that id (a copy of the built-in one), it is found.
-  auto builtin = store->GetRoutine("sun-salutation");
+  auto builtin = store->routines().GetRoutine("sun-salutation");
   REQUIRE(builtin.ok());
   RoutineRecord copy = *builtin;
   copy.id = "no-such-routine";
@@ -61,7 +64,7 @@ TEST_CASE("routine cache: an unknown routine is NOT_FOUND, and is not remembered
   const auto at = copy.source_text.find(line);
   REQUIRE(at != std::string::npos);
   copy.source_text.replace(at, line.size(), "routine no-such-routine");
-  REQUIRE(store->AddRoutine(copy, std::nullopt).ok());
+  REQUIRE(store->routines().AddRoutine(copy, std::nullopt).ok());
   auto found = cache.Get("no-such-routine");
   REQUIRE(found.ok());
   CHECK((*found)->routine.id == "no-such-routine");
@@ -69,16 +72,17 @@ TEST_CASE("routine cache: an unknown routine is NOT_FOUND, and is not remembered
 
 TEST_CASE("routine cache: it keeps a bounded number of routines, the least recently used going") {
   emotion::testing::TempDir dir;
-  auto store = OpenStore(dir);
+  emotion::testing::TestDatabase db(dir, "cache.db");
+  auto store = OpenStore(db);
   RoutineCache cache(*store, 3);
-  auto builtin = store->GetRoutine("sun-salutation");
+  auto builtin = store->routines().GetRoutine("sun-salutation");
   REQUIRE(builtin.ok());
   const std::string line = "routine sun-salutation";
   for (int i = 0; i < 5; ++i) {
     RoutineRecord copy = *builtin;
     copy.id = "copy-" + std::to_string(i);
     copy.source_text.replace(copy.source_text.find(line), line.size(), "routine " + copy.id);
-    REQUIRE(store->AddRoutine(copy, std::nullopt).ok());
+    REQUIRE(store->routines().AddRoutine(copy, std::nullopt).ok());
   }
   auto kept = cache.Get("copy-0");
   REQUIRE(kept.ok());

@@ -16,6 +16,7 @@
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "server.h"
 #include "temp_dir.h"
+#include "test_database.h"
 
 namespace emotion::testing {
 
@@ -39,7 +40,8 @@ class TestServer {
 
   std::shared_ptr<grpc::Channel> channel() const { return channel_; }
   int port() const { return server_->port(); }
-  std::string db_path() const { return dir_.file("emotion.db"); }
+  // The database: an SQLite file, or a PostgreSQL URL in the run against PostgreSQL.
+  std::string db_path() const { return db_.target(); }
   ManualClock& clock() { return clock_; }
   server::Server& server() { return *server_; }
 
@@ -66,6 +68,7 @@ class TestServer {
  private:
   void Start();
   TempDir dir_;
+  TestDatabase db_{dir_};
   ManualClock clock_;
   server::ServerOptions options_;
   std::unique_ptr<server::Server> server_;

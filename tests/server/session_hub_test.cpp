@@ -17,6 +17,7 @@
 #include "store.h"
 #include "sun_salutation.h"
 #include "temp_dir.h"
+#include "test_database.h"
 
 namespace emotion::server {
 namespace {
@@ -59,6 +60,7 @@ using WatchDrain = Drain<WatchQueue, WatchOut>;
 
 struct Rig {
   testing::TempDir dir;
+  testing::TestDatabase db{dir, "hub.db"};
   std::unique_ptr<Store> store;
   std::unique_ptr<RoutineCache> routines;
   std::unique_ptr<SessionHub> hub;
@@ -67,7 +69,7 @@ struct Rig {
 
   explicit Rig(SessionHub::Options options = {}) {
     Store::Options so;
-    so.path = dir.file("hub.db");
+    so.path = db.target();
     so.password_limits = PasswordLimits::Minimum();
     auto opened = Store::Open(so);
     REQUIRE(opened.ok());
@@ -81,7 +83,7 @@ struct Rig {
     REQUIRE(started.ok());
     writer = std::move(*started);
     hub->Start(writer.get());
-    auto account = store->CreateAccount("pat", "password-1", Role::kPlayer, "Pat");
+    auto account = store->accounts().CreateAccount("pat", "password-1", Role::kPlayer, "Pat");
     REQUIRE(account.ok());
     player = account->id;
   }
@@ -92,7 +94,7 @@ struct Rig {
     writer->Stop();
   }
   SessionRecord NewSession(SessionMode mode = SessionMode::kLive) {
-    auto s = store->CreateSession(player, "sun-salutation", mode, player, 0);
+    auto s = store->sessions().CreateSession(player, "sun-salutation", mode, player, 0);
     REQUIRE(s.ok());
     return *s;
   }
@@ -153,7 +155,7 @@ TEST_CASE("hub: a routine in batches of frames, the agent's events, a display's 
   }
   // The finisher stores the feedback and closes the watchers.
   REQUIRE(WaitFor([&] { return w_unpaced.closed() && w_display.closed() && w_recorder.closed(); }));
-  auto stored = rig.store->GetSession(session.id);
+  auto stored = rig.store->sessions().GetSession(session.id);
   REQUIRE(stored.ok());
   CHECK(stored->state == SessionState::kFinished);
   CHECK(stored->frame_count == n);
@@ -228,7 +230,7 @@ TEST_CASE("hub: a refused frame in a batch: the ones before it are stored, the e
   CHECK(status.code() == ApiCode::kInvalidArgument);
   CHECK(status.message().find("frame sequence 2 follows 3") != std::string::npos);
   REQUIRE(rig.writer->Flush().ok());
-  auto take = rig.store->ReadTake(session.id, 0, 0);
+  auto take = rig.store->takes().ReadTake(session.id, 0, 0);
   REQUIRE(take.ok());
   REQUIRE(take->size() == 3);
   CHECK(take->back().sequence == 3);

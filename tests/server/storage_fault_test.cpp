@@ -2,7 +2,9 @@
 // (SQLITE_FULL), a filesystem that fills up, a database that cannot be written at all. Storage
 // errors are errors, never aborts: the server keeps serving reads, refuses new frames with
 // UNAVAILABLE (the agent keeps them in its spool and sends them again), carries on by itself once
-// there is room, and loses nothing it acked.
+// there is room, and loses nothing it acked. Tagged [sqlite]: the size cap and the filesystem are
+// the server's own only with SQLite; with PostgreSQL the disk is the database server's, and
+// postgres_test.cpp makes its connections fail instead.
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -87,7 +89,7 @@ void CheckReadsServed(const Streaming& s, std::uint64_t acked) {
 
 }  // namespace
 
-TEST_CASE("storage: at its size cap the database refuses new frames, serves reads, keeps all it acked") {
+TEST_CASE("storage: at its size cap the database refuses new frames, serves reads, keeps all it acked", "[sqlite]") {
   Streaming s;
   const auto size = static_cast<std::int64_t>(std::filesystem::file_size(s.server.db_path()));
   // A cap a little above what the file holds now: a few hundred frames more.
@@ -119,7 +121,7 @@ TEST_CASE("storage: at its size cap the database refuses new frames, serves read
   CheckStoredOnce(s, last);
 }
 
-TEST_CASE("storage: a filesystem that fills up: frames refused, reads served, and it carries on by itself") {
+TEST_CASE("storage: a filesystem that fills up: frames refused, reads served, and it carries on by itself", "[sqlite]") {
   TempDir dir;
   std::string why;
   const auto fs = SmallFilesystem::Mount(dir.path() / "fs", 12 * 1024 * 1024, &why);
@@ -155,7 +157,7 @@ TEST_CASE("storage: a filesystem that fills up: frames refused, reads served, an
   CheckStoredOnce(s, last);
 }
 
-TEST_CASE("storage: a database that cannot be written is refused at start, named, and left as it was") {
+TEST_CASE("storage: a database that cannot be written is refused at start, named, and left as it was", "[sqlite]") {
   TempDir dir;
   std::string why;
   // As root a file's mode does not stop writes: a read-only filesystem does. Without root, the

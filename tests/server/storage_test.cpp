@@ -1,10 +1,13 @@
-// The SQLite layer and the migrations, on real files in a temporary folder.
+// The SQLite layer and the migrations, on real files in a temporary folder. Tagged [sqlite]: they
+// check the SQLite engine's own settings (WAL, PRAGMA user_version); postgres_test.cpp checks the
+// PostgreSQL engine's.
 #include <catch2/catch.hpp>
 
 #include "server.h"
 #include "storage/database.h"
 #include "storage/migrations.h"
 #include "temp_dir.h"
+#include "test_database.h"
 
 namespace emotion::storage {
 namespace {
@@ -25,11 +28,11 @@ std::int64_t Count(Database& db, const std::string& sql) {
   return st->ColumnInt(0);
 }
 
-TEST_CASE("storage: migrations on a fresh file then again on the migrated one") {
+TEST_CASE("storage: migrations on a fresh file then again on the migrated one", "[sqlite]") {
   TempDir dir;
   auto db = Open(dir.file("a.db"));
-  REQUIRE(ApplyMigrations(*db, BuiltinMigrations()).ok());
-  const int latest = static_cast<int>(BuiltinMigrations().size());
+  REQUIRE(ApplyMigrations(*db, BuiltinMigrations(Engine::kSqlite)).ok());
+  const int latest = static_cast<int>(BuiltinMigrations(Engine::kSqlite).size());
   CHECK(*SchemaVersion(*db) == latest);
   CHECK(Count(*db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name IN "
                    "('accounts', 'tokens', 'therapist_patients', 'routines', "
@@ -38,7 +41,7 @@ TEST_CASE("storage: migrations on a fresh file then again on the migrated one") 
   REQUIRE(db->Execute("INSERT INTO accounts (name, role, password_hash, created_unix) "
                       "VALUES ('kept', 1, 'x', 0)")
               .ok());
-  REQUIRE(ApplyMigrations(*db, BuiltinMigrations()).ok());
+  REQUIRE(ApplyMigrations(*db, BuiltinMigrations(Engine::kSqlite)).ok());
   CHECK(*SchemaVersion(*db) == latest);
   CHECK(Count(*db, "SELECT count(*) FROM accounts WHERE name = 'kept'") == 1);
   CHECK(Count(*db, "PRAGMA foreign_keys") == 1);
@@ -48,11 +51,11 @@ TEST_CASE("storage: migrations on a fresh file then again on the migrated one") 
   CHECK(mode->ColumnText(0) == "wal");
 }
 
-TEST_CASE("storage: a database from a newer server is refused with a clear message") {
+TEST_CASE("storage: a database from a newer server is refused with a clear message", "[sqlite]") {
   TempDir dir;
   auto db = Open(dir.file("new.db"));
   REQUIRE(db->Execute("PRAGMA user_version = 99").ok());
-  const Status s = ApplyMigrations(*db, BuiltinMigrations());
+  const Status s = ApplyMigrations(*db, BuiltinMigrations(Engine::kSqlite));
   CHECK(s.code() == ErrorCode::kUnsupported);
   CHECK(s.message().find("newer emotion-server") != std::string::npos);
   db.reset();
@@ -65,7 +68,7 @@ TEST_CASE("storage: a database from a newer server is refused with a clear messa
   CHECK(started.status().message().find("schema version 99") != std::string::npos);
 }
 
-TEST_CASE("storage: a failing migration is rolled back and named") {
+TEST_CASE("storage: a failing migration is rolled back and named", "[sqlite]") {
   TempDir dir;
   auto db = Open(dir.file("b.db"));
   const Migration migrations[] = {
@@ -80,7 +83,7 @@ TEST_CASE("storage: a failing migration is rolled back and named") {
   CHECK(Count(*db, "SELECT count(*) FROM sqlite_master WHERE name = 'second'") == 0);
 }
 
-TEST_CASE("storage: a transaction rolls back unless committed and binds are typed") {
+TEST_CASE("storage: a transaction rolls back unless committed and binds are typed", "[sqlite]") {
   TempDir dir;
   auto db = Open(dir.file("c.db"));
   REQUIRE(db->Execute("CREATE TABLE t (i INTEGER, d REAL, s TEXT, b BLOB)").ok());
@@ -118,6 +121,85 @@ TEST_CASE("storage: a transaction rolls back unless committed and binds are type
   auto bad = db->Prepare("SELECT * FROM missing");
   REQUIRE_FALSE(bad.ok());
   CHECK(bad.status().message().find("missing") != std::string::npos);
+}
+
+TEST_CASE("storage: --db names the engine, and a PostgreSQL password never reaches a log") {
+  CHECK(EngineOf("var/emotion.db") == Engine::kSqlite);
+  CHECK(EngineOf("backup=2024.db") == Engine::kSqlite);  // no libpq keyword
+  CHECK(EngineOf("postgresql://emotion@db/emotion") == Engine::kPostgres);
+  CHECK(EngineOf("postgres://db/emotion") == Engine::kPostgres);
+  CHECK(EngineOf("host=db dbname=emotion") == Engine::kPostgres);
+  CHECK(EngineOf(" dbname = emotion") == Engine::kPostgres);
+  CHECK(Redacted("var/emotion.db") == "var/emotion.db");
+  CHECK(Redacted("postgresql://emotion:s3cret@db:5432/emotion") ==
+        "postgresql://emotion@db:5432/emotion");
+  const char* with_passwords[] = {
+      "postgresql://db/emotion?sslmode=require&password=s3cret",
+      "host=db password=s3cret dbname=emotion",
+      "user=nopassword host=db password=s3cret",
+      "dbname=mypassword_db host=db password=s3cret",
+      "host=db sslpassword=s3cret password=s3cret",
+      "postgresql://db/e?sslpassword=s3cret&password=s3cret",
+      "host=db password = 'se cr\\'et s3cret' dbname=emotion",
+      "postgresql://emotion:s3cr%zzet@db/emotion",  // does not parse: libpq would quote it
+      "postgresql://emotion:s3cret@[::1/db",
+  };
+  for (const char* target : with_passwords) {
+    INFO(target);
+    CHECK(Redacted(target).find("s3cr") == std::string::npos);
+  }
+  // Nor does the error of a connection that cannot be made (refused at once, or not read).
+  const char* unreachable[] = {
+      "postgresql://nobody:s3cret@127.0.0.1:1/none",
+      "host=127.0.0.1 port=1 password='s3cret'",
+      "postgresql://emotion:s3cr%zzet@db/emotion",
+      "postgresql://emotion:s3cret@[::1/db",
+  };
+  for (const char* target : unreachable) {
+    INFO(target);
+    auto db = Database::Open(target, {});
+    REQUIRE_FALSE(db.ok());
+    CHECK(db.status().message().find("s3cr") == std::string::npos);
+  }
+  CHECK(Redacted("host=db port=5433 user=emotion password=x dbname=e") ==
+        "postgresql://emotion@db:5433/e");
+}
+
+TEST_CASE("storage: migration 2 leaves one open session per patient, the newest, and keeps it so") {
+  TempDir dir;
+  const emotion::testing::TestDatabase database(dir);
+  auto opened = Database::Open(database.target(), {});
+  REQUIRE(opened.ok());
+  Database& db = **opened;
+  const auto all = BuiltinMigrations(db);
+  REQUIRE(all.size() >= 2);
+  REQUIRE(ApplyMigrations(db, all.first(1)).message() == "");
+  // Version 1 let a race leave two open sessions for one patient (and the other patient's one).
+  REQUIRE(db.Execute("INSERT INTO accounts (name, role, password_hash, created_unix) VALUES "
+                     "('p', 1, 'x', 0), ('q', 1, 'x', 0); "
+                     "INSERT INTO routines (id, title, source_text, expert_take, created_unix) "
+                     "VALUES ('r', 'r', '', '', 0); "
+                     "INSERT INTO sessions (patient_id, routine_id, mode, state, started_unix) "
+                     "SELECT a.id, 'r', 3, s.state, 0 FROM accounts a, "
+                     "(SELECT 2 AS state UNION ALL SELECT 1 UNION ALL SELECT 3) s "
+                     "WHERE a.name = 'p' ORDER BY s.state DESC; "
+                     "INSERT INTO sessions (patient_id, routine_id, mode, state, started_unix) "
+                     "SELECT id, 'r', 3, 1, 0 FROM accounts WHERE name = 'q';")
+              .ok());
+  REQUIRE(ApplyMigrations(db, all).message() == "");
+  auto st = db.Prepare("SELECT a.name, s.state FROM sessions s JOIN accounts a "
+                       "ON a.id = s.patient_id ORDER BY s.id");
+  REQUIRE(st.ok());
+  std::vector<std::string> rows;
+  while (*st->Step() == Statement::StepResult::kRow) {
+    rows.push_back(st->ColumnText(0) + std::to_string(st->ColumnInt(1)));
+  }
+  // p's finished session is left alone, its older open one ended, its newest kept open.
+  CHECK(rows == std::vector<std::string>{"p3", "p4", "p1", "q1"});
+  const Status second_open =
+      db.Execute("INSERT INTO sessions (patient_id, routine_id, mode, state, started_unix) "
+                 "SELECT id, 'r', 3, 1, 0 FROM accounts WHERE name = 'p'");
+  CHECK_FALSE(second_open.ok());
 }
 
 }  // namespace

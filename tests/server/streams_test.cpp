@@ -25,6 +25,19 @@ struct Patient {
   std::string token = server.Login("pat");
 };
 
+// How many of the patient's sessions are open (active or interrupted); REQUIREs `total` in all.
+int OpenSessions(Patient& p, int total) {
+  v1::ListSessionsResponse list;
+  auto ctx = Ctx(p.token);
+  REQUIRE(p.server.history()->ListSessions(ctx.get(), v1::ListSessionsRequest(), &list).ok());
+  REQUIRE(list.sessions_size() == total);
+  int open = 0;
+  for (const v1::Session& s : list.sessions()) {
+    open += s.state() == v1::SESSION_STATE_ACTIVE || s.state() == v1::SESSION_STATE_INTERRUPTED;
+  }
+  return open;
+}
+
 // Sends frames first..last at 100 Hz sensor time and waits for the ack of the last.
 void SendFrames(TestAgent& agent, std::uint64_t first, std::uint64_t last) {
   for (std::uint64_t seq = first; seq <= last; ++seq) {
@@ -136,15 +149,38 @@ TEST_CASE("streams: sessions started at once for one patient leave exactly one o
     }));
   }
   for (auto& s : starts) CHECK(s.get().ok());
-  v1::ListSessionsResponse list;
-  auto ctx = Ctx(p.token);
-  REQUIRE(p.server.history()->ListSessions(ctx.get(), v1::ListSessionsRequest(), &list).ok());
-  REQUIRE(list.sessions_size() == 8);
-  int open = 0;
-  for (const v1::Session& s : list.sessions()) {
-    open += s.state() == v1::SESSION_STATE_ACTIVE || s.state() == v1::SESSION_STATE_INTERRUPTED;
+  CHECK(OpenSessions(p, 8) == 1);
+}
+
+TEST_CASE("streams: two servers on one database, starts at once for one patient leave one open") {
+  Patient p;
+  // A second server on the same database, as a second replica would be.
+  server::ServerOptions options;
+  options.listen = "127.0.0.1:0";
+  options.db_path = p.server.db_path();
+  options.password_limits = server::PasswordLimits::Minimum();
+  auto second = server::Server::Start(options);
+  REQUIRE(second.status().message() == "");
+  auto other = grpc::CreateChannel("127.0.0.1:" + std::to_string((*second)->port()),
+                                   grpc::InsecureChannelCredentials());
+  std::vector<std::future<grpc::Status>> starts;
+  for (int i = 0; i < 8; ++i) {
+    auto channel = i % 2 == 0 ? p.server.channel() : other;
+    starts.push_back(std::async(std::launch::async, [&p, channel] {
+      v1::StartSessionRequest req;
+      req.set_routine_id("sun-salutation");
+      req.set_mode(v1::SESSION_MODE_CALIBRATE);
+      v1::Session out;
+      auto ctx = Ctx(p.token);
+      return v1::Sessions::NewStub(channel)->StartSession(ctx.get(), req, &out);
+    }));
   }
-  CHECK(open == 1);
+  for (auto& s : starts) {
+    const grpc::Status status = s.get();
+    CHECK(status.error_message() == "");
+  }
+  CHECK(OpenSessions(p, 8) == 1);
+  (*second)->Shutdown();
 }
 
 TEST_CASE("streams: a session leaves memory when nothing uses it and resumes from storage") {
@@ -240,7 +276,8 @@ TEST_CASE("streams: over TLS the server serves clients that trust its CA and no 
   REQUIRE(cert.exit_code == 0);
   server::ServerOptions options;
   options.listen = "127.0.0.1:0";
-  options.db_path = dir.file("emotion.db");
+  const TestDatabase database(dir);
+  options.db_path = database.target();
   options.tls_cert_file = dir.file("tls/server.crt");
   options.tls_key_file = dir.file("tls/server.key");
   options.password_limits = server::PasswordLimits::Minimum();

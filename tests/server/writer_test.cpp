@@ -1,8 +1,10 @@
-// The group-commit writer on a real SQLite file, with storage failures made real by a trigger
-// that aborts inserts: what is stored after a failed commit is retried must be the frames, each
-// once, in order, readable.
+// The group-commit writer on a real database (an SQLite file; PostgreSQL in that run), with
+// storage failures made real by a trigger that aborts inserts, and commits whose answer is lost:
+// what is stored after a failed commit is retried must be the frames, each once, in order,
+// readable.
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <thread>
 
@@ -10,6 +12,7 @@
 #include "storage/database.h"
 #include "store.h"
 #include "temp_dir.h"
+#include "test_database.h"
 
 namespace emotion::server {
 namespace {
@@ -32,7 +35,7 @@ Frame FrameAt(std::uint64_t sequence) {
 }
 
 std::vector<std::uint64_t> StoredSequences(Store& store, std::int64_t session) {
-  auto take = store.ReadTake(session, 0, 0);
+  auto take = store.takes().ReadTake(session, 0, 0);
   INFO("session " << session << ": " << take.status().message());
   REQUIRE(take.ok());
   std::vector<std::uint64_t> out;
@@ -46,57 +49,128 @@ std::vector<std::uint64_t> OneTo(std::uint64_t n) {
   return v;
 }
 
-TEST_CASE("writer: a commit that fails part-way is retried without storing any frame twice") {
+// A store on the test's database, and sessions of players of its own to write frames for.
+struct Rig {
+  Rig() {
+    Store::Options so;
+    so.path = database.target();
+    so.password_limits = PasswordLimits::Minimum();
+    auto opened = Store::Open(so);
+    REQUIRE(opened.ok());
+    store = std::move(*opened);
+  }
+  const std::string& path() const { return database.target(); }
+  // A calibrate session of a new player.
+  std::int64_t Session(const std::string& player_name) {
+    auto player = store->accounts().CreateAccount(player_name, "password123", Role::kPlayer, "");
+    REQUIRE(player.ok());
+    auto s = store->sessions().CreateSession(player->id, "sun-salutation",
+                                             SessionMode::kCalibrate, player->id, 0);
+    REQUIRE(s.ok());
+    return s->id;
+  }
+  // The session holds frames 1..n, each once, and its row says so.
+  void CheckStored(std::int64_t session, std::uint64_t n) {
+    INFO("session " << session);
+    CHECK(StoredSequences(*store, session) == OneTo(n));
+    auto record = store->sessions().GetSession(session);
+    REQUIRE(record.ok());
+    CHECK(record->frame_count == n);
+    CHECK(record->durable_sequence == n);
+  }
   emotion::testing::TempDir dir;
-  Store::Options so;
-  so.path = dir.file("writer.db");
-  so.password_limits = PasswordLimits::Minimum();
-  auto store = Store::Open(so);
-  REQUIRE(store.ok());
-  auto player = (*store)->CreateAccount("pat", "password123", Role::kPlayer, "");
-  REQUIRE(player.ok());
-  auto a = (*store)->CreateSession(player->id, "sun-salutation", SessionMode::kCalibrate, player->id, 0);
-  auto b = (*store)->CreateSession(player->id, "sun-salutation", SessionMode::kCalibrate, player->id, 0);
-  REQUIRE(a.ok());
-  REQUIRE(b.ok());
-  REQUIRE(a->id < b->id);  // a commit stores A's chunk first, then fails at B's
+  emotion::testing::TestDatabase database{dir, "writer.db"};
+  std::unique_ptr<Store> store;
+};
+
+TEST_CASE("writer: a commit that fails part-way is retried without storing any frame twice") {
+  Rig rig;
+  // Two players: a patient has one open session.
+  const std::int64_t a = rig.Session("pat");
+  const std::int64_t b = rig.Session("sam");
+  REQUIRE(a < b);  // a commit stores A's chunk first, then fails at B's
 
   // While `broken` says so, every chunk of B is refused, as a full disk or an I/O error would.
-  auto other = storage::Database::Open(so.path, {});
+  auto other = storage::Database::Open(rig.path(), {});
   REQUIRE(other.ok());
-  REQUIRE((*other)->Execute("CREATE TABLE broken (on_ INTEGER); INSERT INTO broken VALUES (1);").ok());
-  REQUIRE((*other)->Execute("CREATE TRIGGER refuse_b BEFORE INSERT ON take_chunks WHEN NEW.session_id = " +
-                            std::to_string(b->id) +
-                            " AND (SELECT on_ FROM broken) = 1 BEGIN SELECT RAISE(ABORT, 'disk full'); END;")
-              .ok());
+  REQUIRE((*other)->Execute(emotion::testing::RefuseChunksSql((*other)->engine(), b)).ok());
 
   IngestWriter::Options wo;
-  wo.path = so.path;
+  wo.path = rig.path();
   wo.min_interval = 300ms;  // long enough for A's and B's frames to be in one commit
   auto writer = IngestWriter::Start(wo, [](std::int64_t, std::uint64_t) {});
   REQUIRE(writer.ok());
-  (*writer)->Append(a->id, 1, FrameAt(1), 0);
+  (*writer)->Append(a, 1, FrameAt(1), 0);
   REQUIRE((*writer)->Flush().ok());  // the next commit now waits its interval
-  for (std::uint64_t s = 2; s <= 11; ++s) (*writer)->Append(a->id, s, FrameAt(s), 0);
-  for (std::uint64_t s = 1; s <= 10; ++s) (*writer)->Append(b->id, s, FrameAt(s), 0);
+  for (std::uint64_t s = 2; s <= 11; ++s) (*writer)->Append(a, s, FrameAt(s), 0);
+  for (std::uint64_t s = 1; s <= 10; ++s) (*writer)->Append(b, s, FrameAt(s), 0);
   REQUIRE(Eventually([&] { return (*writer)->failed_commits() >= 2; }));  // tried and retried
   REQUIRE((*other)->Execute("UPDATE broken SET on_ = 0").ok());
   REQUIRE((*writer)->Flush().ok());
 
   // Enough more of A's frames for its small chunks to be compacted into one.
   for (std::uint64_t s = 12; s <= 250; ++s) {
-    (*writer)->Append(a->id, s, FrameAt(s), 0);
+    (*writer)->Append(a, s, FrameAt(s), 0);
     if (s % 25 == 0) REQUIRE((*writer)->Flush().ok());
   }
   REQUIRE((*writer)->Flush().ok());
   (*writer)->Stop();
 
-  CHECK(StoredSequences(**store, a->id) == OneTo(250));
-  CHECK(StoredSequences(**store, b->id) == OneTo(10));
-  auto record = (*store)->GetSession(a->id);
-  REQUIRE(record.ok());
-  CHECK(record->frame_count == 250);
-  CHECK(record->durable_sequence == 250);
+  rig.CheckStored(a, 250);
+  rig.CheckStored(b, 10);
+}
+
+TEST_CASE("writer: a commit that seemed to fail but was made is not stored again") {
+  Rig rig;
+  const std::int64_t a = rig.Session("pat");
+  std::atomic<bool> lose_next{false};
+  std::atomic<std::uint64_t> durable{0};
+  IngestWriter::Options wo;
+  wo.path = rig.path();
+  wo.min_interval = 50ms;  // a round's frames in one commit
+  wo.lose_commit_answer = [&] { return lose_next.exchange(false); };
+  auto writer = IngestWriter::Start(wo, [&](std::int64_t, std::uint64_t seq) { durable = seq; });
+  REQUIRE(writer.ok());
+  // Rounds of 100 frames. The answers of rounds 2 and 3 are lost: round 2's commit compacts the
+  // tail (200 frames), round 3's adds a small chunk. Round 5 compacts again.
+  std::uint64_t seq = 0;
+  for (int round = 1; round <= 6; ++round) {
+    if (round == 2 || round == 3) lose_next = true;
+    for (int i = 0; i < 100; ++i) {
+      ++seq;
+      (*writer)->Append(a, seq, FrameAt(seq), 0);
+    }
+    REQUIRE((*writer)->Flush().ok());
+    // Acked after all, by the retry that found them stored (the callback follows the Flush).
+    CHECK(Eventually([&] { return durable == seq; }));
+  }
+  (*writer)->Stop();
+  CHECK((*writer)->failed_commits() == 2);
+  rig.CheckStored(a, seq);
+}
+
+TEST_CASE("writer: more sessions than one statement takes, in one commit, each frame once") {
+  Rig rig;
+  // 70 patients with a session each: more than the 64 rows of one statement.
+  std::vector<std::int64_t> sessions;
+  for (int i = 0; i < 70; ++i) sessions.push_back(rig.Session("p" + std::to_string(i)));
+  IngestWriter::Options wo;
+  wo.path = rig.path();
+  wo.min_interval = 200ms;  // every session's frames of a round in one commit
+  auto writer = IngestWriter::Start(wo, [](std::int64_t, std::uint64_t) {});
+  REQUIRE(writer.ok());
+  // Rounds of 25 frames: after the 8th every session's tail is compacted, all in one commit.
+  for (std::uint64_t round = 0; round < 10; ++round) {
+    for (std::int64_t id : sessions) {
+      for (std::uint64_t s = round * 25 + 1; s <= round * 25 + 25; ++s) {
+        (*writer)->Append(id, s, FrameAt(s), 0);
+      }
+    }
+    REQUIRE((*writer)->Flush().ok());
+  }
+  (*writer)->Stop();
+  CHECK((*writer)->commits() <= 20);
+  for (std::int64_t id : sessions) rig.CheckStored(id, 250);
 }
 
 }  // namespace

@@ -2,11 +2,8 @@
 # server, in-process on port 0 (portal_test.cpp), and a real browser (browser_test.py).
 add_executable(web_tests
   portal_test.cpp
-  ../server/server_fixture.cpp
-  ../server/test_agent.cpp
 )
-target_include_directories(web_tests PRIVATE ../server)
-target_link_libraries(web_tests PRIVATE emotion_web_lib emotion_server_lib emotion_catch_main
+target_link_libraries(web_tests PRIVATE emotion_web_lib emotion_server_fixture emotion_catch_main
                       emotion_test_support emotion_warnings)
 catch_discover_tests(web_tests TEST_PREFIX "web: " EXTRA_ARGS -w NoTests)
 

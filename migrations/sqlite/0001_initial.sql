@@ -1,4 +1,4 @@
--- E-Motion session server, schema version 1. Applied in one transaction with
+-- E-Motion session server, SQLite schema version 1. Applied in one transaction with
 -- `PRAGMA user_version = 1` (server/storage/migrations.cpp). Times are Unix seconds (UTC).
 
 -- Everyone who logs in. role: 1 player, 2 therapist, 3 admin (emotion.v1.Role).

@@ -1,0 +1,273 @@
+#include "session_store.h"
+
+#include "storage/pool.h"
+
+namespace emotion::server {
+
+using storage::Statement;
+using storage::Transaction;
+
+namespace {
+
+std::int64_t Bound(SessionState state) { return static_cast<std::int64_t>(state); }
+
+constexpr const char* kSessionColumns =
+    "SELECT s.id, s.patient_id, s.routine_id, s.mode, s.state, COALESCE(s.started_by, 0), "
+    "COALESCE(s.source_session_id, 0), s.started_unix, s.ended_unix, s.durable_sequence, "
+    "s.frame_count, s.last_time_s, s.milestones_completed, COALESCE(f.score, 0) "
+    "FROM sessions s LEFT JOIN feedback f ON f.session_id = s.id ";
+
+ApiResult<SessionRecord> SessionFromRow(const Statement& st) {
+  SessionRecord s;
+  s.id = st.ColumnInt(0);
+  s.patient_id = st.ColumnInt(1);
+  s.routine_id = st.ColumnText(2);
+  auto mode = SessionModeFrom(st.ColumnInt(3));
+  auto state = SessionStateFrom(st.ColumnInt(4));
+  if (!mode || !state) {
+    return ApiStatus::Internal("session " + std::to_string(s.id) + " has an unknown mode or state");
+  }
+  s.mode = *mode;
+  s.state = *state;
+  s.started_by = st.ColumnInt(5);
+  s.source_session_id = st.ColumnInt(6);
+  s.started_unix = st.ColumnInt(7);
+  s.ended_unix = st.ColumnInt(8);
+  s.durable_sequence = static_cast<std::uint64_t>(st.ColumnInt(9));
+  s.frame_count = static_cast<std::uint64_t>(st.ColumnInt(10));
+  s.last_time_s = st.ColumnDouble(11);
+  s.milestones_completed = static_cast<std::uint32_t>(st.ColumnInt(12));
+  s.score = st.ColumnDouble(13);
+  return s;
+}
+
+}  // namespace
+
+ApiResult<SessionRecord> SessionStore::CreateSession(std::int64_t patient_id,
+                                                     const std::string& routine_id,
+                                                     SessionMode mode, std::int64_t started_by,
+                                                     std::int64_t source_session_id) {
+  // One open session per patient, whichever server starts it: in one transaction the patient's
+  // open sessions end and the new one begins. The unique index sessions_one_open (migration 2)
+  // makes a transaction that raced another for the same patient fail at its insert (on
+  // PostgreSQL; SQLite's write lock lets them run one after the other); it is tried again, and
+  // then ends the session the other one began.
+  constexpr int kTries = 5;
+  for (int attempt = 1;; ++attempt) {
+    bool raced = false;
+    auto id = TryCreateSession(patient_id, routine_id, mode, started_by, source_session_id, &raced);
+    if (id.ok()) return GetSession(*id);
+    if (!raced || attempt == kTries) return id.status();
+  }
+}
+
+ApiResult<std::int64_t> SessionStore::TryCreateSession(std::int64_t patient_id,
+                                                       const std::string& routine_id,
+                                                       SessionMode mode, std::int64_t started_by,
+                                                       std::int64_t source_session_id,
+                                                       bool* raced) {
+  auto db = pool_.Acquire();
+  auto txn = Transaction::Begin(*db);
+  if (!txn.ok()) return Db(txn.status());
+  const std::int64_t now = clock_();
+  auto end = db->Prepare(
+      "UPDATE sessions SET state = ?2, ended_unix = ?3 WHERE patient_id = ?1 AND state IN (?4, ?5)");
+  if (!end.ok()) return Db(end.status());
+  end->Bind(1, patient_id)
+      .Bind(2, Bound(SessionState::kEnded))
+      .Bind(3, now)
+      .Bind(4, Bound(SessionState::kActive))
+      .Bind(5, Bound(SessionState::kInterrupted));
+  if (Status s = end->Run(); !s.ok()) return Db(s);
+  auto st = db->Prepare(
+      "INSERT INTO sessions (patient_id, routine_id, mode, state, started_by, "
+      "source_session_id, started_unix) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7) RETURNING id");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, patient_id)
+      .Bind(2, std::string_view(routine_id))
+      .Bind(3, static_cast<std::int64_t>(mode))
+      .Bind(4, Bound(SessionState::kActive))
+      .Bind(5, started_by)
+      .Bind(7, now);
+  if (source_session_id != 0) {
+    st->Bind(6, source_session_id);
+  } else {
+    st->BindNull(6);
+  }
+  // Stepped here, not through InsertReturning: a broken constraint is the race above.
+  auto row = st->Step();
+  if (!row.ok()) {
+    *raced = row.status().code() == ErrorCode::kFailedPrecondition;
+    return Db(row.status());
+  }
+  if (*row != storage::Statement::StepResult::kRow) {
+    return ApiStatus::Internal("database: a new session has no id");
+  }
+  const std::int64_t id = st->ColumnInt(0);
+  if (auto more = st->Step(); !more.ok()) return Db(more.status());
+  if (Status s = (*txn)->Commit(); !s.ok()) return Db(s);
+  return id;
+}
+
+ApiResult<SessionRecord> SessionStore::GetSession(std::int64_t id) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(std::string(kSessionColumns) + "WHERE s.id = ?1");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, id);
+  auto row = HasRow(*st);
+  if (!row.ok()) return row.status();
+  if (!*row) return ApiStatus::NotFound("session " + std::to_string(id) + " not found");
+  return SessionFromRow(*st);
+}
+
+ApiResult<SessionRecord> SessionStore::CurrentSession(std::int64_t patient_id) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(std::string(kSessionColumns) +
+                        "WHERE s.patient_id = ?1 AND s.state IN (?2, ?3) "
+                        "ORDER BY s.id DESC LIMIT 1");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, patient_id)
+      .Bind(2, Bound(SessionState::kActive))
+      .Bind(3, Bound(SessionState::kInterrupted));
+  auto row = HasRow(*st);
+  if (!row.ok()) return row.status();
+  if (!*row) {
+    return ApiStatus::NotFound("no active or interrupted session for patient " +
+                               std::to_string(patient_id));
+  }
+  return SessionFromRow(*st);
+}
+
+ApiResult<SessionStore::PatientUsage> SessionStore::UsageOf(std::int64_t patient_id,
+                                                            std::int64_t since_unix) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(
+      "SELECT count(*) FILTER (WHERE started_unix >= ?2), COALESCE(sum(frame_count), 0) "
+      "FROM sessions WHERE patient_id = ?1");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, patient_id).Bind(2, since_unix);
+  auto row = HasRow(*st);
+  if (!row.ok()) return row.status();
+  PatientUsage usage;
+  usage.sessions_since = st->ColumnInt(0);
+  usage.stored_frames = st->ColumnInt(1);
+  return usage;
+}
+
+ApiResult<std::vector<SessionRecord>> SessionStore::ListSessions(std::int64_t patient_id) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(std::string(kSessionColumns) + "WHERE s.patient_id = ?1 ORDER BY s.id");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, patient_id);
+  std::vector<SessionRecord> out;
+  ApiStatus s = ForEachRow(*st, [&](const Statement& row) -> ApiStatus {
+    auto r = SessionFromRow(row);
+    if (!r.ok()) return r.status();
+    out.push_back(*r);
+    return ApiStatus::Ok();
+  });
+  if (!s.ok()) return s;
+  return out;
+}
+
+ApiStatus SessionStore::SetSessionState(std::int64_t id, SessionState state) {
+  auto db = pool_.Acquire();
+  // A session that is over stays over: another server may have ended it (a new session for the
+  // patient) while this one still held it.
+  auto st = db->Prepare(
+      "UPDATE sessions SET state = ?2, ended_unix = ?3 WHERE id = ?1 AND state IN (?4, ?5)");
+  if (!st.ok()) return Db(st.status());
+  const bool over = state == SessionState::kFinished || state == SessionState::kEnded;
+  st->Bind(1, id)
+      .Bind(2, Bound(state))
+      .Bind(3, over ? clock_() : std::int64_t{0})
+      .Bind(4, Bound(SessionState::kActive))
+      .Bind(5, Bound(SessionState::kInterrupted));
+  if (Status s = st->Run(); !s.ok()) return Db(s);
+  return ApiStatus::Ok();
+}
+
+ApiStatus SessionStore::InterruptActiveSessions() {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare("UPDATE sessions SET state = ?1 WHERE state = ?2");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, Bound(SessionState::kInterrupted)).Bind(2, Bound(SessionState::kActive));
+  if (Status s = st->Run(); !s.ok()) return Db(s);
+  return ApiStatus::Ok();
+}
+
+ApiStatus SessionStore::FinishSession(std::int64_t id, const FeedbackRecord& f) {
+  auto db = pool_.Acquire();
+  auto txn = Transaction::Begin(*db);
+  if (!txn.ok()) return Db(txn.status());
+  auto insert = db->Prepare(
+      "INSERT INTO feedback (session_id, json, table_text, score, pose_score, timing_score, "
+      "smoothness_score, created_unix) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8) "
+      "ON CONFLICT (session_id) DO UPDATE SET json = excluded.json, "
+      "table_text = excluded.table_text, score = excluded.score, "
+      "pose_score = excluded.pose_score, timing_score = excluded.timing_score, "
+      "smoothness_score = excluded.smoothness_score, created_unix = excluded.created_unix");
+  if (!insert.ok()) return Db(insert.status());
+  const std::int64_t now = clock_();
+  insert->Bind(1, id)
+      .Bind(2, std::string_view(f.json))
+      .Bind(3, std::string_view(f.table))
+      .Bind(4, f.score)
+      .Bind(5, f.pose_score)
+      .Bind(6, f.timing_score)
+      .Bind(7, f.smoothness_score)
+      .Bind(8, now);
+  if (Status s = insert->Run(); !s.ok()) return Db(s);
+  auto update = db->Prepare("UPDATE sessions SET state = ?3, ended_unix = ?2 WHERE id = ?1");
+  if (!update.ok()) return Db(update.status());
+  update->Bind(1, id).Bind(2, now).Bind(3, Bound(SessionState::kFinished));
+  if (Status s = update->Run(); !s.ok()) return Db(s);
+  if (Status s = (*txn)->Commit(); !s.ok()) return Db(s);
+  return ApiStatus::Ok();
+}
+
+ApiResult<FeedbackRecord> FeedbackStore::GetFeedback(std::int64_t session_id) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(
+      "SELECT json, table_text, score, pose_score, timing_score, smoothness_score FROM feedback "
+      "WHERE session_id = ?1");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, session_id);
+  auto row = HasRow(*st);
+  if (!row.ok()) return row.status();
+  if (!*row) {
+    return ApiStatus::NotFound("session " + std::to_string(session_id) +
+                               " has no feedback (it is not finished)");
+  }
+  return FeedbackRecord{st->ColumnText(0),   st->ColumnText(1),   st->ColumnDouble(2),
+                        st->ColumnDouble(3), st->ColumnDouble(4), st->ColumnDouble(5)};
+}
+
+ApiResult<std::vector<ProgressRecord>> FeedbackStore::Progress(std::int64_t patient_id,
+                                                               const std::string& routine_id) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(
+      "SELECT s.id, s.started_unix, s.routine_id, f.score, f.pose_score, f.timing_score, "
+      "f.smoothness_score FROM sessions s JOIN feedback f ON f.session_id = s.id "
+      "WHERE s.patient_id = ?1 AND (?2 = '' OR s.routine_id = ?2) ORDER BY s.started_unix, s.id");
+  if (ApiStatus s = NoNul(routine_id, "routine id"); !s.ok()) return s;
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, patient_id).Bind(2, std::string_view(routine_id));
+  std::vector<ProgressRecord> out;
+  ApiStatus s = ForEachRow(*st, [&](const Statement& row) -> ApiStatus {
+    ProgressRecord p;
+    p.session_id = row.ColumnInt(0);
+    p.started_unix = row.ColumnInt(1);
+    p.routine_id = row.ColumnText(2);
+    p.feedback.score = row.ColumnDouble(3);
+    p.feedback.pose_score = row.ColumnDouble(4);
+    p.feedback.timing_score = row.ColumnDouble(5);
+    p.feedback.smoothness_score = row.ColumnDouble(6);
+    out.push_back(std::move(p));
+    return ApiStatus::Ok();
+  });
+  if (!s.ok()) return s;
+  return out;
+}
+
+}  // namespace emotion::server

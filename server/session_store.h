@@ -1,0 +1,78 @@
+// Sessions (one performance each) and the coach's feedback on them. Thread-safe; every call
+// borrows a connection from the pool. A session's frames are the TakeStore's (take_store.h), its
+// durable progress columns the IngestWriter's (ingest_writer.h).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "api_status.h"
+#include "model.h"
+#include "store_sql.h"
+
+namespace emotion::storage {
+class Pool;
+}
+
+namespace emotion::server {
+
+struct FeedbackRecord {
+  std::string json;
+  std::string table;
+  double score = 0, pose_score = 0, timing_score = 0, smoothness_score = 0;
+};
+
+struct ProgressRecord {
+  std::int64_t session_id = 0;
+  std::int64_t started_unix = 0;
+  std::string routine_id;
+  FeedbackRecord feedback;  // json and table left empty
+};
+
+class SessionStore {
+ public:
+  SessionStore(storage::Pool& pool, Clock clock) : pool_(pool), clock_(std::move(clock)) {}
+
+  // Ends the patient's open (active or interrupted) sessions and begins the new one, at once.
+  ApiResult<SessionRecord> CreateSession(std::int64_t patient_id, const std::string& routine_id,
+                                         SessionMode mode, std::int64_t started_by,
+                                         std::int64_t source_session_id);
+  ApiResult<SessionRecord> GetSession(std::int64_t id);
+  // The patient's newest session that is active or interrupted.
+  ApiResult<SessionRecord> CurrentSession(std::int64_t patient_id);
+  ApiResult<std::vector<SessionRecord>> ListSessions(std::int64_t patient_id);
+  // What a patient holds in storage, for the quotas (SessionsService): sessions started at or
+  // after `since_unix`, and frames stored over all sessions.
+  struct PatientUsage {
+    std::int64_t sessions_since = 0;
+    std::int64_t stored_frames = 0;
+  };
+  ApiResult<PatientUsage> UsageOf(std::int64_t patient_id, std::int64_t since_unix);
+  ApiStatus SetSessionState(std::int64_t id, SessionState state);
+  // Every active session becomes interrupted (at start, and when the server stops).
+  ApiStatus InterruptActiveSessions();
+  // Stores the feedback and marks the session finished, in one transaction.
+  ApiStatus FinishSession(std::int64_t id, const FeedbackRecord& feedback);
+
+ private:
+  ApiResult<std::int64_t> TryCreateSession(std::int64_t patient_id, const std::string& routine_id,
+                                           SessionMode mode, std::int64_t started_by,
+                                           std::int64_t source_session_id, bool* raced);
+  storage::Pool& pool_;
+  const Clock clock_;
+};
+
+// The feedback of finished sessions, one at a time or as a patient's progress.
+class FeedbackStore {
+ public:
+  explicit FeedbackStore(storage::Pool& pool) : pool_(pool) {}
+  ApiResult<FeedbackRecord> GetFeedback(std::int64_t session_id);
+  ApiResult<std::vector<ProgressRecord>> Progress(std::int64_t patient_id,
+                                                  const std::string& routine_id);
+
+ private:
+  storage::Pool& pool_;
+};
+
+}  // namespace emotion::server

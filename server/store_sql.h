@@ -1,0 +1,62 @@
+// What the stores (account_store.h, routine_store.h, session_store.h, take_store.h) share: a
+// storage error as an API status, and running a statement over its rows.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "api_status.h"
+#include "storage/database.h"
+
+namespace emotion::server {
+
+inline ApiStatus Db(const Status& s) { return ApiStatus::Internal("database: " + s.message()); }
+
+// Runs a prepared statement to its end, calling `row` for each row.
+template <typename F>
+ApiStatus ForEachRow(storage::Statement& st, F&& row) {
+  for (;;) {
+    auto step = st.Step();
+    if (!step.ok()) return Db(step.status());
+    if (*step == storage::Statement::StepResult::kDone) return ApiStatus::Ok();
+    if (ApiStatus s = row(st); !s.ok()) return s;
+  }
+}
+
+// Steps a statement once: whether it gave a row.
+inline ApiResult<bool> HasRow(storage::Statement& st) {
+  auto step = st.Step();
+  if (!step.ok()) return Db(step.status());
+  return *step == storage::Statement::StepResult::kRow;
+}
+
+// Runs an INSERT ... RETURNING of one row to its end: the value of its first column, or nothing
+// when no row was inserted (ON CONFLICT DO NOTHING). Stepped to the end so that an error of the
+// commit that ends an SQLite statement outside a transaction is seen here.
+inline ApiResult<std::optional<std::int64_t>> InsertReturning(storage::Statement& st) {
+  auto row = HasRow(st);
+  if (!row.ok()) return row.status();
+  std::optional<std::int64_t> value;
+  if (*row) value = st.ColumnInt(0);
+  if (*row) {
+    auto more = HasRow(st);
+    if (!more.ok()) return more.status();
+    if (*more) return ApiStatus::Internal("database: an insert returned more than one row");
+  }
+  return value;
+}
+
+// Text the database is to keep: PostgreSQL text cannot hold a NUL byte, so neither engine takes
+// one.
+inline ApiStatus NoNul(std::string_view text, const char* what) {
+  if (text.find('\0') == std::string_view::npos) return ApiStatus::Ok();
+  return ApiStatus::InvalidArgument(std::string(what) + " holds a NUL byte");
+}
+
+// The clock the stores read (Unix seconds).
+using Clock = std::function<std::int64_t()>;
+
+}  // namespace emotion::server

@@ -87,6 +87,18 @@ ApiResult<RoutineRecord> RoutineStore::GetRoutine(const std::string& id) {
   return RoutineRecord{st->ColumnText(0), st->ColumnText(1), st->ColumnText(2), st->ColumnBlob(3)};
 }
 
+ApiStatus RoutineStore::CheckExists(const std::string& id) {
+  if (ApiStatus s = NoNul(id, "routine id"); !s.ok()) return s;
+  auto db = pool_.Acquire();
+  auto st = db->Prepare("SELECT 1 FROM routines WHERE id = ?1");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, std::string_view(id));
+  auto row = HasRow(*st);
+  if (!row.ok()) return row.status();
+  if (!*row) return ApiStatus::NotFound("routine '" + id + "' not found");
+  return ApiStatus::Ok();
+}
+
 ApiStatus RoutineStore::AddRoutine(const RoutineRecord& routine,
                                    std::optional<std::int64_t> uploaded_by) {
   for (const auto& [text, what] : {std::pair{&routine.id, "routine id"},
@@ -111,8 +123,7 @@ ApiStatus RoutineStore::AssignRoutine(std::int64_t patient_id, const std::string
   if (patient->role != Role::kPlayer) {
     return ApiStatus::InvalidArgument("account " + patient->name + " is not a player");
   }
-  auto routine = GetRoutine(routine_id);
-  if (!routine.ok()) return routine.status();
+  if (ApiStatus s = CheckExists(routine_id); !s.ok()) return s;
   auto db = pool_.Acquire();
   auto st = db->Prepare(
       "INSERT INTO routine_assignments (patient_id, routine_id, assigned_by) "

@@ -36,6 +36,8 @@ class RoutineStore {
   ApiStatus SeedBuiltins();
   ApiResult<std::vector<RoutineRecord>> ListRoutines(std::optional<std::int64_t> patient_id);
   ApiResult<RoutineRecord> GetRoutine(const std::string& id);
+  // NOT_FOUND unless a routine has this id; reads none of it.
+  ApiStatus CheckExists(const std::string& id);
   ApiStatus AddRoutine(const RoutineRecord& routine, std::optional<std::int64_t> uploaded_by);
   ApiStatus AssignRoutine(std::int64_t patient_id, const std::string& routine_id,
                           std::int64_t assigned_by);

@@ -57,8 +57,8 @@ ApiStatus StartSession(Store& store, SessionHub& hub, const ServiceOptions& opti
   }
   auto patient = PatientFor(store, caller, req.patient_id());
   if (!patient.ok()) return patient.status();
-  auto routine = store.routines().GetRoutine(req.routine_id());
-  if (!routine.ok()) return routine.status();
+  // Whether it exists, not its expert take (a megabyte or so, for every start).
+  if (ApiStatus s = store.routines().CheckExists(req.routine_id()); !s.ok()) return s;
   std::int64_t source = 0;
   if (*mode == SessionMode::kPlayerPlayback) {
     auto src = SessionFor(store, caller, req.source_session_id());

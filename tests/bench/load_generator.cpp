@@ -39,6 +39,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <filesystem>
 #include <fstream>
 #include <future>
 #include <optional>
@@ -264,34 +265,53 @@ class Agent final : public grpc::ClientBidiReactor<v1::IngestMessage, v1::Ingest
   Done done_;
 };
 
-// Processor time so far of this process and of the server child (0 without one).
+// Processor time (s) so far of a process: /proc/PID/stat's utime and stime, fields 14 and 15 in
+// clock ticks, after the command name in parentheses (which may hold spaces).
+double ProcessSeconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  std::getline(in, line);
+  const auto close = line.rfind(')');
+  if (close == std::string::npos) return 0;
+  std::istringstream fields(line.substr(close + 2));
+  std::string field;
+  double ticks = 0;
+  for (int i = 3; i <= 15 && fields >> field; ++i) {
+    if (i >= 14) ticks += std::atof(field.c_str());
+  }
+  return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// The processor time of every process working in `folder` (PostgreSQL's postmaster and
+// backends work in the data directory).
+double SecondsOfProcessesIn(const std::string& folder) {
+  double total = 0;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::error_code link_ec;
+    if (std::filesystem::read_symlink(entry.path() / "cwd", link_ec).string() != folder) continue;
+    total += ProcessSeconds(static_cast<pid_t>(std::atoi(name.c_str())));
+  }
+  return total;
+}
+
+// Processor time so far of this process, of the server child (0 without one) and of the
+// PostgreSQL cluster's processes (with --db, when they run on this machine).
 struct CpuTimes {
   double self_s = 0;
   double server_s = 0;
+  double database_s = 0;
 };
-CpuTimes Sample(pid_t server) {
+CpuTimes Sample(pid_t server, const std::string& database_folder) {
   CpuTimes t;
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   t.self_s = static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
              static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
-  if (server > 0) {
-    // /proc/PID/stat: utime and stime are fields 14 and 15, in clock ticks, after the command
-    // name in parentheses (which may hold spaces).
-    std::ifstream in("/proc/" + std::to_string(server) + "/stat");
-    std::string line;
-    std::getline(in, line);
-    const auto close = line.rfind(')');
-    if (close != std::string::npos) {
-      std::istringstream fields(line.substr(close + 2));
-      std::string field;
-      double ticks = 0;
-      for (int i = 3; i <= 15 && fields >> field; ++i) {
-        if (i >= 14) ticks += std::atof(field.c_str());
-      }
-      t.server_s = ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
-    }
-  }
+  if (server > 0) t.server_s = ProcessSeconds(server);
+  if (!database_folder.empty()) t.database_s = SecondsOfProcessesIn(database_folder);
   return t;
 }
 
@@ -336,6 +356,12 @@ struct ScratchDatabase {
       return;
     }
     created = name;
+    // Where the cluster keeps its data, to count its processes' time (a superuser may ask).
+    if (auto st = (*db)->Prepare("SELECT current_setting('data_directory', true)"); st.ok()) {
+      if (auto row = st->Step(); row.ok() && *row == storage::Statement::StepResult::kRow) {
+        data_directory = st->ColumnText(0);
+      }
+    }
     // The same URL with this database in place of the one it names.
     const std::size_t authority = cluster.find("://") + 3;
     const std::size_t path = cluster.find_first_of("/?", authority);
@@ -348,7 +374,7 @@ struct ScratchDatabase {
     auto db = storage::Database::Open(cluster, {});
     if (db.ok()) (void)(*db)->Execute("DROP DATABASE IF EXISTS " + created + " WITH (FORCE)");
   }
-  std::string cluster, created, target;
+  std::string cluster, created, target, data_directory;
 };
 
 }  // namespace
@@ -404,6 +430,7 @@ int main(int argc, char** argv) {
   options.listen = "127.0.0.1:0";
   options.db_path = dir.file("load.db");
   std::optional<ScratchDatabase> scratch;
+  std::string database_folder;  // PostgreSQL's data directory, when it is on this machine
   if (!postgres.empty()) {
     if (storage::EngineOf(postgres) != storage::Engine::kPostgres) {
       std::fprintf(stderr, "load_generator: --db takes a PostgreSQL URL\n");
@@ -412,6 +439,7 @@ int main(int argc, char** argv) {
     scratch.emplace(postgres);
     if (scratch->target.empty()) return 1;
     options.db_path = scratch->target;
+    database_folder = scratch->data_directory;
   }
   options.password_limits = server::PasswordLimits::Minimum();
   options.synchronous_full = synchronous_full;
@@ -529,7 +557,7 @@ int main(int argc, char** argv) {
       std::chrono::duration<double>(batch_ms / 1000.0));
   const bool batching = batch_ms > 0;
   const auto begin = Clock::now();
-  const CpuTimes steady_begin = Sample(server_pid);
+  const CpuTimes steady_begin = Sample(server_pid, database_folder);
   std::vector<std::uint64_t> next(loads.size(), 1);
   std::vector<Clock::time_point> next_batch(loads.size());
   for (std::size_t i = 0; i < loads.size(); ++i) {
@@ -554,7 +582,7 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   const double elapsed = std::chrono::duration<double>(Clock::now() - begin).count();
-  const CpuTimes steady_end = Sample(server_pid);
+  const CpuTimes steady_end = Sample(server_pid, database_folder);
 
   // Wait (bounded) for the last acks and the last frames to reach the watchers, then close.
   const auto deadline = Clock::now() + std::chrono::seconds(10);
@@ -628,6 +656,11 @@ int main(int argc, char** argv) {
     } else {
       std::printf("while streaming: server and generator %.0f us per frame (%.2f cores)\n",
                   generator / n * 1e6, generator / elapsed);
+    }
+    if (!database_folder.empty()) {
+      const double database = steady_end.database_s - steady_begin.database_s;
+      std::printf("while streaming: postgresql %.0f us per frame (%.2f cores)\n",
+                  database / n * 1e6, database / elapsed);
     }
   }
   return 0;

@@ -185,6 +185,20 @@ TEST_CASE("bad input: empty or oversized names and passwords and ids and message
   CHECK(reg("shortpw", "short").error_code() == StatusCode::INVALID_ARGUMENT);
   CHECK(reg("longpw", std::string(257, 'x')).error_code() == StatusCode::INVALID_ARGUMENT);
   CHECK(reg("pat", kPassword).error_code() == StatusCode::ALREADY_EXISTS);
+  {
+    // A NUL byte is valid UTF-8 to protobuf, but no text the server keeps may hold one (the same
+    // answer on both engines: PostgreSQL text cannot).
+    v1::RegisterRequest req;
+    req.set_name("nul");
+    req.set_password(kPassword);
+    req.set_role(v1::ROLE_PLAYER);
+    req.set_display_name(std::string("Pa\0t", 4));
+    v1::Account a;
+    auto admin = Ctx(p.server.admin_token());
+    s = accounts->Register(admin.get(), req, &a);
+    CHECK(s.error_code() == StatusCode::INVALID_ARGUMENT);
+    CHECK(s.error_message() == "display name holds a NUL byte");
+  }
 
   v1::LoginRequest login;
   v1::LoginResponse resp;
@@ -202,6 +216,11 @@ TEST_CASE("bad input: empty or oversized names and passwords and ids and message
   start.set_routine_id("no-such-routine");
   ctx = Ctx(p.token);
   CHECK(sessions->StartSession(ctx.get(), start, &session).error_code() == StatusCode::NOT_FOUND);
+  start.set_routine_id(std::string("sun\0salutation", 14));
+  ctx = Ctx(p.token);
+  s = sessions->StartSession(ctx.get(), start, &session);
+  CHECK(s.error_code() == StatusCode::INVALID_ARGUMENT);
+  CHECK(s.error_message() == "routine id holds a NUL byte");
   start.set_routine_id("sun-salutation");
   start.set_mode(v1::SESSION_MODE_UNSPECIFIED);
   ctx = Ctx(p.token);

@@ -14,6 +14,8 @@ set -euo pipefail
 action=${1:?usage: postgres.sh start|stop STATE}
 state=${2:?usage: postgres.sh start|stop STATE}
 mkdir -p "$state"
+state=$(cd "$state" && pwd)  # absolute: the start changes folder
+self=$(readlink -f "$0")
 
 bindir=""
 for d in /usr/lib/postgresql/15/bin /usr/lib/postgresql/*/bin; do
@@ -41,13 +43,15 @@ case "$action" in
       echo "postgres.sh: $(cat "$state/missing"); the PostgreSQL tests will skip"
       exit 0
     fi
-    if [[ -f "$state/folder" ]]; then "$0" stop "$state" || true; fi
+    if [[ -f "$state/folder" ]]; then "$self" stop "$state" || true; fi
     fsync=${EMOTION_PG_FSYNC:-off}
     [[ $fsync == on || $fsync == off ]] || { echo "postgres.sh: EMOTION_PG_FSYNC is on or off" >&2; exit 2; }
     folder=$(mktemp -d /tmp/emotion-pg.XXXXXX)
     echo "$folder" >"$state/folder"
     chmod 755 "$folder"
     if [[ $(id -u) -eq 0 ]]; then chown "$owner" "$folder"; fi
+    # The owner may not be allowed into the caller's folder (a checkout under /root).
+    cd "$folder"
     as_owner "$bindir/initdb" -D "$folder/data" -U emotion --auth=trust -E UTF8 --no-locale \
       >"$folder/initdb.log" 2>&1 || { cat "$folder/initdb.log"; exit 1; }
     port=$(/usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
@@ -60,6 +64,7 @@ case "$action" in
   stop)
     if [[ -f "$state/folder" ]]; then
       folder=$(cat "$state/folder")
+      cd /
       if [[ -n "$bindir" && -d "$folder/data" ]]; then
         as_owner "$bindir/pg_ctl" -D "$folder/data" -m immediate -w stop >/dev/null 2>&1 || true
       fi

@@ -408,15 +408,7 @@ ApiResult<std::vector<Account>> AccountStore::ListAccounts(
   st->Bind(1, role ? static_cast<std::int64_t>(*role) : std::int64_t{0})
       .Bind(2, std::string_view(name))
       .Bind(3, therapist_id.value_or(0));
-  std::vector<Account> out;
-  ApiStatus s = ForEachRow(*st, [&](const Statement& row) -> ApiStatus {
-    auto a = AccountFromRow(row);
-    if (!a.ok()) return a.status();
-    out.push_back(*a);
-    return ApiStatus::Ok();
-  });
-  if (!s.ok()) return s;
-  return out;
+  return AllRows<Account>(*st, AccountFromRow);
 }
 
 ApiStatus AccountStore::SetAssignment(std::int64_t therapist_id, std::int64_t patient_id,

@@ -46,12 +46,13 @@ std::string Rows(std::size_t rows, const std::vector<const char*>& types) {
   return out;
 }
 
+// The statement for `rows` rows, reset; `sql()` writes its text only the first time.
+template <typename MakeSql>
 Result<storage::Statement*> Cached(std::map<std::size_t, storage::Statement>& cache,
-                                   storage::Database& db, std::size_t rows,
-                                   const std::string& sql) {
+                                   storage::Database& db, std::size_t rows, MakeSql&& sql) {
   auto found = cache.find(rows);
   if (found == cache.end()) {
-    auto st = db.Prepare(sql);
+    auto st = db.Prepare(sql());
     if (!st.ok()) return st.status();
     found = cache.emplace(rows, std::move(*st)).first;
   }
@@ -66,10 +67,11 @@ Status IngestWriter::InsertChunks(const std::vector<EncodedChunk>& chunks,
   const std::size_t per = Statements::kRowsPerStatement;
   for (std::size_t begin = 0; begin < chunks.size(); begin += per) {
     const std::size_t n = std::min(per, chunks.size() - begin);
-    auto st = Cached(statements_->insert_chunks, *db_, n,
-                     "INSERT INTO take_chunks (session_id, first_sequence, last_sequence, "
-                     "frame_count, sequences, block) VALUES " +
-                         Rows(n, {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr}));
+    auto st = Cached(statements_->insert_chunks, *db_, n, [n] {
+      return "INSERT INTO take_chunks (session_id, first_sequence, last_sequence, frame_count, "
+             "sequences, block) VALUES " +
+             Rows(n, {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr});
+    });
     if (!st.ok()) return st.status();
     for (std::size_t i = begin; i < begin + n; ++i) {
       const EncodedChunk& c = chunks[i];
@@ -97,12 +99,13 @@ Status IngestWriter::UpdateSessions(const std::map<std::int64_t, Pending>& batch
     const std::size_t n =
         std::min<std::size_t>(per, static_cast<std::size_t>(std::distance(it, rows.end())));
     // SQLite and PostgreSQL both name a VALUES list's columns column1, column2, ...
-    auto st = Cached(statements_->update_sessions, *db_, n,
-                     "UPDATE sessions SET durable_sequence = v.column2, "
-                     "frame_count = sessions.frame_count + v.column3, last_time_s = v.column4, "
-                     "milestones_completed = v.column5 FROM (VALUES " +
-                         Rows(n, {"BIGINT", "BIGINT", "BIGINT", "DOUBLE PRECISION", "BIGINT"}) +
-                         ") AS v WHERE sessions.id = v.column1");
+    auto st = Cached(statements_->update_sessions, *db_, n, [n] {
+      return "UPDATE sessions SET durable_sequence = v.column2, "
+             "frame_count = sessions.frame_count + v.column3, last_time_s = v.column4, "
+             "milestones_completed = v.column5 FROM (VALUES " +
+             Rows(n, {"BIGINT", "BIGINT", "BIGINT", "DOUBLE PRECISION", "BIGINT"}) +
+             ") AS v WHERE sessions.id = v.column1";
+    });
     if (!st.ok()) return st.status();
     for (std::size_t i = 0; i < n; ++i, ++it) {
       const Pending& pending = *it->second;

@@ -9,51 +9,20 @@ namespace emotion::server {
 
 using storage::Statement;
 
-namespace {
-
-// Inserts the routine unless one with its id exists: whether it did.
-ApiResult<bool> InsertRoutine(storage::Database& db, const RoutineRecord& routine,
-                              std::optional<std::int64_t> uploaded_by, std::int64_t now) {
-  auto st = db.Prepare(
-      "INSERT INTO routines (id, title, source_text, expert_take, uploaded_by, created_unix) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (id) DO NOTHING RETURNING 1");
-  if (!st.ok()) return Db(st.status());
-  st->Bind(1, std::string_view(routine.id))
-      .Bind(2, std::string_view(routine.title))
-      .Bind(3, std::string_view(routine.source_text))
-      .BindBlob(4, routine.expert_take)
-      .Bind(6, now);
-  if (uploaded_by) {
-    st->Bind(5, *uploaded_by);
-  } else {
-    st->BindNull(5);
-  }
-  // RETURNING 1: the id is text, and InsertReturning reads a number.
-  auto inserted = InsertReturning(*st);
-  if (!inserted.ok()) return inserted.status();
-  return inserted->has_value();
-}
-
-}  // namespace
-
 ApiStatus RoutineStore::SeedBuiltins() {
-  auto db = pool_.Acquire();
   for (const std::string& id : BuiltinRoutineIds()) {
-    auto exists = db->Prepare("SELECT 1 FROM routines WHERE id = ?1");
-    if (!exists.ok()) return Db(exists.status());
-    exists->Bind(1, std::string_view(id));
-    auto row = HasRow(*exists);
-    if (!row.ok()) return row.status();
-    if (*row) continue;
+    const ApiStatus exists = CheckExists(id);
+    if (exists.ok()) continue;
+    if (exists.code() != ApiCode::kNotFound) return exists;
     auto routine = BuiltinRoutine(id);
     if (!routine.ok()) {
       return ApiStatus::Internal("built-in routine " + id + ": " + routine.status().message());
     }
     const RoutineRecord record{id, routine->title, std::string(BuiltinRoutineText(id)),
                                EncodeTake(MakeExpertTake(*routine))};
-    // Another replica starting at the same time may have put it in first: that is as good.
-    auto inserted = InsertRoutine(*db, record, std::nullopt, clock_());
-    if (!inserted.ok()) return inserted.status();
+    // Another server starting at the same time may have put it in first: that is as good.
+    const ApiStatus added = AddRoutine(record, std::nullopt);
+    if (!added.ok() && added.code() != ApiCode::kAlreadyExists) return added;
   }
   return ApiStatus::Ok();
 }
@@ -66,13 +35,9 @@ ApiResult<std::vector<RoutineRecord>> RoutineStore::ListRoutines(
       "routine_assignments ra WHERE ra.routine_id = r.id AND ra.patient_id = ?1) ORDER BY id");
   if (!st.ok()) return Db(st.status());
   st->Bind(1, patient_id.value_or(0));
-  std::vector<RoutineRecord> out;
-  ApiStatus s = ForEachRow(*st, [&](const Statement& row) -> ApiStatus {
-    out.push_back({row.ColumnText(0), row.ColumnText(1), "", ""});
-    return ApiStatus::Ok();
+  return AllRows<RoutineRecord>(*st, [](const Statement& row) -> ApiResult<RoutineRecord> {
+    return RoutineRecord{row.ColumnText(0), row.ColumnText(1), "", ""};
   });
-  if (!s.ok()) return s;
-  return out;
 }
 
 ApiResult<RoutineRecord> RoutineStore::GetRoutine(const std::string& id) {
@@ -107,9 +72,26 @@ ApiStatus RoutineStore::AddRoutine(const RoutineRecord& routine,
     if (ApiStatus s = NoNul(*text, what); !s.ok()) return s;
   }
   auto db = pool_.Acquire();
-  auto inserted = InsertRoutine(*db, routine, uploaded_by, clock_());
+  // Unless one with its id exists: the database decides, so two servers adding one id at once
+  // get one routine and one refusal.
+  auto st = db->Prepare(
+      "INSERT INTO routines (id, title, source_text, expert_take, uploaded_by, created_unix) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (id) DO NOTHING RETURNING 1");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, std::string_view(routine.id))
+      .Bind(2, std::string_view(routine.title))
+      .Bind(3, std::string_view(routine.source_text))
+      .BindBlob(4, routine.expert_take)
+      .Bind(6, clock_());
+  if (uploaded_by) {
+    st->Bind(5, *uploaded_by);
+  } else {
+    st->BindNull(5);
+  }
+  // RETURNING 1: the id is text, and InsertReturning reads a number.
+  auto inserted = InsertReturning(*st);
   if (!inserted.ok()) return inserted.status();
-  if (!*inserted) {
+  if (!inserted->has_value()) {
     return ApiStatus::AlreadyExists("a routine with id '" + routine.id +
                                     "' exists already; give the new one another id");
   }

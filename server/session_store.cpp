@@ -159,15 +159,7 @@ ApiResult<std::vector<SessionRecord>> SessionStore::ListSessions(std::int64_t pa
   auto st = db->Prepare(std::string(kSessionColumns) + "WHERE s.patient_id = ?1 ORDER BY s.id");
   if (!st.ok()) return Db(st.status());
   st->Bind(1, patient_id);
-  std::vector<SessionRecord> out;
-  ApiStatus s = ForEachRow(*st, [&](const Statement& row) -> ApiStatus {
-    auto r = SessionFromRow(row);
-    if (!r.ok()) return r.status();
-    out.push_back(*r);
-    return ApiStatus::Ok();
-  });
-  if (!s.ok()) return s;
-  return out;
+  return AllRows<SessionRecord>(*st, SessionFromRow);
 }
 
 ApiStatus SessionStore::SetSessionState(std::int64_t id, SessionState state) {
@@ -245,16 +237,15 @@ ApiResult<FeedbackRecord> FeedbackStore::GetFeedback(std::int64_t session_id) {
 
 ApiResult<std::vector<ProgressRecord>> FeedbackStore::Progress(std::int64_t patient_id,
                                                                const std::string& routine_id) {
+  if (ApiStatus s = NoNul(routine_id, "routine id"); !s.ok()) return s;
   auto db = pool_.Acquire();
   auto st = db->Prepare(
       "SELECT s.id, s.started_unix, s.routine_id, f.score, f.pose_score, f.timing_score, "
       "f.smoothness_score FROM sessions s JOIN feedback f ON f.session_id = s.id "
       "WHERE s.patient_id = ?1 AND (?2 = '' OR s.routine_id = ?2) ORDER BY s.started_unix, s.id");
-  if (ApiStatus s = NoNul(routine_id, "routine id"); !s.ok()) return s;
   if (!st.ok()) return Db(st.status());
   st->Bind(1, patient_id).Bind(2, std::string_view(routine_id));
-  std::vector<ProgressRecord> out;
-  ApiStatus s = ForEachRow(*st, [&](const Statement& row) -> ApiStatus {
+  return AllRows<ProgressRecord>(*st, [](const Statement& row) -> ApiResult<ProgressRecord> {
     ProgressRecord p;
     p.session_id = row.ColumnInt(0);
     p.started_unix = row.ColumnInt(1);
@@ -263,11 +254,8 @@ ApiResult<std::vector<ProgressRecord>> FeedbackStore::Progress(std::int64_t pati
     p.feedback.pose_score = row.ColumnDouble(4);
     p.feedback.timing_score = row.ColumnDouble(5);
     p.feedback.smoothness_score = row.ColumnDouble(6);
-    out.push_back(std::move(p));
-    return ApiStatus::Ok();
+    return p;
   });
-  if (!s.ok()) return s;
-  return out;
 }
 
 }  // namespace emotion::server

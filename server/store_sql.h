@@ -1,5 +1,5 @@
 // What the stores (account_store.h, routine_store.h, session_store.h, take_store.h) share: a
-// storage error as an API status, and running a statement over its rows.
+// storage error as an API status, and stepping a statement through its rows.
 #pragma once
 
 #include <cstdint>
@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "api_status.h"
 #include "storage/database.h"
@@ -15,22 +16,25 @@ namespace emotion::server {
 
 inline ApiStatus Db(const Status& s) { return ApiStatus::Internal("database: " + s.message()); }
 
-// Runs a prepared statement to its end, calling `row` for each row.
-template <typename F>
-ApiStatus ForEachRow(storage::Statement& st, F&& row) {
-  for (;;) {
-    auto step = st.Step();
-    if (!step.ok()) return Db(step.status());
-    if (*step == storage::Statement::StepResult::kDone) return ApiStatus::Ok();
-    if (ApiStatus s = row(st); !s.ok()) return s;
-  }
-}
-
 // Steps a statement once: whether it gave a row.
 inline ApiResult<bool> HasRow(storage::Statement& st) {
   auto step = st.Step();
   if (!step.ok()) return Db(step.status());
   return *step == storage::Statement::StepResult::kRow;
+}
+
+// Runs a prepared statement to its end: `from_row` (giving an ApiResult<T>) of each row, in order.
+template <typename T, typename F>
+ApiResult<std::vector<T>> AllRows(storage::Statement& st, F&& from_row) {
+  std::vector<T> out;
+  for (;;) {
+    auto row = HasRow(st);
+    if (!row.ok()) return row.status();
+    if (!*row) return out;
+    ApiResult<T> value = from_row(st);
+    if (!value.ok()) return value.status();
+    out.push_back(std::move(*value));
+  }
 }
 
 // Runs an INSERT ... RETURNING of one row to its end: the value of its first column, or nothing

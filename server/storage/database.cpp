@@ -2,16 +2,11 @@
 
 #include <libpq-fe.h>
 
-#include <cctype>
 #include <cstdio>
 
 #include "storage/engines.h"
 
 namespace emotion::storage {
-
-const char* EngineName(Engine engine) {
-  return engine == Engine::kPostgres ? "PostgreSQL" : "SQLite";
-}
 
 Engine EngineOf(std::string_view target) {
   if (target.starts_with("postgresql://") || target.starts_with("postgres://")) {
@@ -20,24 +15,25 @@ Engine EngineOf(std::string_view target) {
   // libpq's key=value form: something libpq reads, with known keywords (so a file named
   // "backup=2024.db" stays a file).
   if (target.find('=') == std::string_view::npos) return Engine::kSqlite;
-  char* error = nullptr;
-  PQconninfoOption* parsed = PQconninfoParse(std::string(target).c_str(), &error);
-  PQfreemem(error);
-  if (parsed == nullptr) return Engine::kSqlite;
-  PQconninfoFree(parsed);
-  return Engine::kPostgres;
+  return PgConninfo(target).ok() ? Engine::kPostgres : Engine::kSqlite;
 }
 
 std::string Redacted(std::string_view target) {
   if (EngineOf(target) != Engine::kPostgres) return std::string(target);
-  // Shown as a URL of what libpq read, without the password (or any other secret): a string
-  // that libpq cannot read is not shown at all, as its error would quote it.
+  // A string that libpq cannot read is not shown at all, as its error would quote it.
+  const PgConninfo parsed(target);
+  return parsed.ok() ? parsed.Shown() : "(a PostgreSQL connection string that does not parse)";
+}
+
+PgConninfo::PgConninfo(std::string_view text) {
   char* error = nullptr;
-  PQconninfoOption* parsed = PQconninfoParse(std::string(target).c_str(), &error);
+  options_ = PQconninfoParse(std::string(text).c_str(), &error);
   PQfreemem(error);
-  if (parsed == nullptr) return "(a PostgreSQL connection string that does not parse)";
+}
+
+std::string PgConninfo::Shown() const {
   std::string user, host, port, dbname;
-  for (PQconninfoOption* o = parsed; o->keyword != nullptr; ++o) {
+  for (const PQconninfoOption* o = options_; o != nullptr && o->keyword != nullptr; ++o) {
     if (o->val == nullptr) continue;
     const std::string_view key(o->keyword);
     if (key == "user") user = o->val;
@@ -45,9 +41,19 @@ std::string Redacted(std::string_view target) {
     if (key == "port") port = o->val;
     if (key == "dbname") dbname = o->val;
   }
-  PQconninfoFree(parsed);
   return "postgresql://" + (user.empty() ? "" : user + "@") + host +
          (port.empty() ? "" : ":" + port) + "/" + dbname;
+}
+
+std::vector<std::string> PgConninfo::Secrets() const {
+  std::vector<std::string> secrets;
+  for (const PQconninfoOption* o = options_; o != nullptr && o->keyword != nullptr; ++o) {
+    const std::string_view key(o->keyword);
+    if ((key == "password" || key == "sslpassword") && o->val != nullptr && *o->val != '\0') {
+      secrets.emplace_back(o->val);
+    }
+  }
+  return secrets;
 }
 
 Result<std::unique_ptr<Database>> Database::Open(const std::string& target,
@@ -74,7 +80,7 @@ Status Statement::Run() {
 Result<std::unique_ptr<Transaction>> Transaction::Begin(Database& db) {
   if (db.InTransaction()) {
     // Left open by a rollback that failed: nothing in it was committed, and nothing may be.
-    if (Status s = db.Execute("ROLLBACK"); !s.ok()) {
+    if (Status s = db.RollbackWrite(); !s.ok()) {
       return s.WithContext(
           "begin transaction: an earlier transaction is still open and cannot be rolled back");
     }
@@ -86,7 +92,7 @@ Result<std::unique_ptr<Transaction>> Transaction::Begin(Database& db) {
 Transaction::~Transaction() {
   // After a full disk, an I/O error or a lost connection the engine may have rolled back itself.
   if (!open_ || !db_.InTransaction()) return;
-  if (Status s = db_.Execute("ROLLBACK"); !s.ok()) {
+  if (Status s = db_.RollbackWrite(); !s.ok()) {
     // The disk or the connection is failing. Nothing of the transaction is committed; the next
     // Begin tries again.
     std::fprintf(stderr, "emotion-server: %s: rollback failed: %s\n", db_.path().c_str(),

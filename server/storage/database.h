@@ -22,7 +22,6 @@ namespace emotion::storage {
 class Statement;
 
 enum class Engine { kSqlite, kPostgres };
-const char* EngineName(Engine engine);  // "SQLite", "PostgreSQL"
 
 // A --db value names PostgreSQL when it is a postgresql:// or postgres:// URL or a libpq
 // key=value string that libpq reads ("host=... dbname=..."); anything else is an SQLite file.
@@ -84,6 +83,8 @@ class Database {
   virtual Status BeginWrite() = 0;
   // Commits; an error if the engine rolled the transaction back instead, or if it cannot tell.
   virtual Status CommitWrite() = 0;
+  // Rolls back what is open (a transaction whose connection went is gone already).
+  virtual Status RollbackWrite() = 0;
   std::string path_;
 };
 

@@ -73,9 +73,8 @@ class PostgresDatabase;
 
 class PostgresStatement final : public Statement::Impl {
  public:
-  PostgresStatement(PostgresDatabase& db, std::string name, std::string sql, int parameters)
+  PostgresStatement(PostgresDatabase& db, std::string sql, int parameters)
       : db_(db),
-        name_(std::move(name)),
         sql_(std::move(sql)),
         values_(static_cast<std::size_t>(parameters)),
         bound_(static_cast<std::size_t>(parameters), 0),
@@ -148,10 +147,7 @@ class PostgresStatement final : public Statement::Impl {
     PQfreemem(bytes);
     return out;
   }
-  bool ColumnIsNull(int column) const override {
-    return result_ == nullptr || row_ >= rows_ || column >= PQnfields(result_) ||
-           PQgetisnull(result_, row_, column) != 0;
-  }
+  bool ColumnIsNull(int column) const override { return Value(column) == nullptr; }
 
  private:
   bool InRange(int index) {
@@ -178,7 +174,7 @@ class PostgresStatement final : public Statement::Impl {
   }
 
   PostgresDatabase& db_;
-  std::string name_;
+  std::string name_;  // of its prepared twin on the connection (Ready)
   std::string sql_;  // translated, to prepare again after a reconnect
   std::uint64_t prepared_generation_ = 0;
   std::vector<std::string> values_;
@@ -199,19 +195,12 @@ class PostgresDatabase final : public Database {
   Engine engine() const override { return Engine::kPostgres; }
 
   Status Execute(std::string_view sql) override {
-    const bool rollback = sql == "ROLLBACK";
-    if (rollback && in_transaction_ && PQstatus(conn_) != CONNECTION_OK) {
-      // The connection went with the transaction: the server has discarded it already.
-      in_transaction_ = false;
-      return Status::Ok();
-    }
     if (Status s = Connected(); !s.ok()) return s;
     PGresult* r = PQexec(conn_, std::string(sql).c_str());
     const ExecStatusType status = PQresultStatus(r);
     Status out = status == PGRES_COMMAND_OK || status == PGRES_TUPLES_OK ? Status::Ok()
                                                                           : ResultError(r);
     PQclear(r);
-    if (rollback) in_transaction_ = false;
     if (!out.ok()) AfterFailure();
     return out;
   }
@@ -223,8 +212,7 @@ class PostgresDatabase final : public Database {
       return Status::Io("cannot prepare '" + std::string(sql.substr(0, 60)) +
                         "': parameters must be numbered (?1, ?2, ...)");
     }
-    auto impl = std::make_unique<PostgresStatement>(*this, std::string(), std::move(translated),
-                                                    parameters);
+    auto impl = std::make_unique<PostgresStatement>(*this, std::move(translated), parameters);
     if (Status s = Ready(*impl); !s.ok()) return s;
     return Statement(std::move(impl));
   }
@@ -347,7 +335,7 @@ class PostgresDatabase final : public Database {
                         " during the transaction; nothing of it was committed");
     }
     if (PQtransactionStatus(conn_) != PQTRANS_INTRANS) {
-      (void)Execute("ROLLBACK");
+      (void)RollbackWrite();
       return Status::Io("a statement of the transaction failed; it was rolled back");
     }
     PGresult* r = PQexec(conn_, "COMMIT");
@@ -365,9 +353,16 @@ class PostgresDatabase final : public Database {
     in_transaction_ = false;
     return out;
   }
+  Status RollbackWrite() override {
+    const bool gone = PQstatus(conn_) != CONNECTION_OK;
+    // The connection went with the transaction: the server has discarded it already.
+    Status out = in_transaction_ && gone ? Status::Ok() : Execute("ROLLBACK");
+    in_transaction_ = false;
+    return out;
+  }
 
   PGconn* conn_;
-  bool in_transaction_ = false;  // BeginWrite until CommitWrite or ROLLBACK
+  bool in_transaction_ = false;  // BeginWrite until CommitWrite or RollbackWrite
   bool synchronous_full_ = true;
   std::uint64_t generation_ = 1;
   std::unordered_map<std::string, std::string> prepared_;  // translated text -> name
@@ -409,23 +404,15 @@ Result<bool> PostgresStatement::Step() {
 
 Result<std::unique_ptr<Database>> OpenPostgres(const std::string& conninfo,
                                                const Database::Options& options) {
-  const std::string where = Redacted(conninfo);
   // A string libpq cannot read is refused before it connects: its messages would quote the
   // string, password and all.
-  char* parse_error = nullptr;
-  PQconninfoOption* parsed = PQconninfoParse(conninfo.c_str(), &parse_error);
-  if (parsed == nullptr) {
-    PQfreemem(parse_error);
-    return Status::InvalidArgument("cannot read the PostgreSQL connection string " + where);
+  const PgConninfo parsed(conninfo);
+  if (!parsed.ok()) {
+    return Status::InvalidArgument(
+        "cannot read the PostgreSQL connection string (a PostgreSQL connection string that does "
+        "not parse)");
   }
-  std::vector<std::string> secrets;
-  for (PQconninfoOption* o = parsed; o->keyword != nullptr; ++o) {
-    const std::string_view key(o->keyword);
-    if ((key == "password" || key == "sslpassword") && o->val != nullptr && *o->val != '\0') {
-      secrets.emplace_back(o->val);
-    }
-  }
-  PQconninfoFree(parsed);
+  const std::vector<std::string> secrets = parsed.Secrets();
   const std::string timeout = std::to_string(std::max(1, options.busy_timeout_ms / 1000));
   // Defaults first: what the connection string says wins over them (expand_dbname). Keepalives
   // and a user timeout, so that a network that silently goes away fails a call in about half a
@@ -446,7 +433,7 @@ Result<std::unique_ptr<Database>> OpenPostgres(const std::string& conninfo,
         message.replace(at, secret.size(), "...");
       }
     }
-    return Status::Io("cannot connect to PostgreSQL at " + where + ": " + message);
+    return Status::Io("cannot connect to PostgreSQL at " + parsed.Shown() + ": " + message);
   }
   PQsetNoticeProcessor(conn, [](void*, const char*) {}, nullptr);
   std::string path = std::string("postgresql://") + PQuser(conn) + "@" + PQhost(conn) + ":" +

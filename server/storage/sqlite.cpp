@@ -150,6 +150,7 @@ class SqliteDatabase final : public Database {
  private:
   Status BeginWrite() override { return Execute("BEGIN IMMEDIATE"); }
   Status CommitWrite() override { return Execute("COMMIT"); }
+  Status RollbackWrite() override { return Execute("ROLLBACK"); }
   sqlite3* db_;
 };
 

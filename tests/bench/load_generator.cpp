@@ -42,7 +42,6 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
-#include <optional>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -56,6 +55,7 @@
 #include "storage/database.h"
 #include "server_process.h"
 #include "temp_dir.h"
+#include "test_database.h"
 
 namespace {
 
@@ -342,40 +342,15 @@ double Percentile(std::vector<double>& v, double p) {
   return v[k];
 }
 
-// A database of the run's own in the PostgreSQL cluster that --db names, dropped at the end.
-struct ScratchDatabase {
-  explicit ScratchDatabase(const std::string& cluster) : cluster(cluster) {
-    auto db = storage::Database::Open(cluster, {});
-    if (!db.ok()) {
-      std::fprintf(stderr, "load_generator: %s\n", db.status().message().c_str());
-      return;
-    }
-    const std::string name = "load_" + std::to_string(getpid());
-    if (Status s = (*db)->Execute("CREATE DATABASE " + name); !s.ok()) {
-      std::fprintf(stderr, "load_generator: %s\n", s.message().c_str());
-      return;
-    }
-    created = name;
-    // Where the cluster keeps its data, to count its processes' time (a superuser may ask).
-    if (auto st = (*db)->Prepare("SELECT current_setting('data_directory', true)"); st.ok()) {
-      if (auto row = st->Step(); row.ok() && *row == storage::Statement::StepResult::kRow) {
-        data_directory = st->ColumnText(0);
-      }
-    }
-    // The same URL with this database in place of the one it names.
-    const std::size_t authority = cluster.find("://") + 3;
-    const std::size_t path = cluster.find_first_of("/?", authority);
-    const std::size_t query = cluster.find('?', authority);
-    target = cluster.substr(0, path == std::string::npos ? cluster.size() : path) + "/" + name +
-             (query == std::string::npos ? "" : cluster.substr(query));
-  }
-  ~ScratchDatabase() {
-    if (created.empty()) return;
-    auto db = storage::Database::Open(cluster, {});
-    if (db.ok()) (void)(*db)->Execute("DROP DATABASE IF EXISTS " + created + " WITH (FORCE)");
-  }
-  std::string cluster, created, target, data_directory;
-};
+// Where the PostgreSQL cluster keeps its data, to count its processes' time; empty when it will
+// not say (only a superuser may ask).
+std::string DataDirectory(storage::Database& admin) {
+  auto st = admin.Prepare("SELECT current_setting('data_directory', true)");
+  if (!st.ok()) return "";
+  auto row = st->Step();
+  if (!row.ok() || *row != storage::Statement::StepResult::kRow) return "";
+  return st->ColumnText(0);
+}
 
 }  // namespace
 
@@ -429,17 +404,28 @@ int main(int argc, char** argv) {
   server::ServerOptions options;
   options.listen = "127.0.0.1:0";
   options.db_path = dir.file("load.db");
-  std::optional<ScratchDatabase> scratch;
+  // --db: a database of the run's own in that cluster, dropped at the end.
+  std::unique_ptr<emotion::testing::ScratchPostgres> scratch;
   std::string database_folder;  // PostgreSQL's data directory, when it is on this machine
   if (!postgres.empty()) {
     if (storage::EngineOf(postgres) != storage::Engine::kPostgres) {
       std::fprintf(stderr, "load_generator: --db takes a PostgreSQL URL\n");
       return 2;
     }
-    scratch.emplace(postgres);
-    if (scratch->target.empty()) return 1;
-    options.db_path = scratch->target;
-    database_folder = scratch->data_directory;
+    auto admin = storage::Database::Open(postgres, {});
+    if (!admin.ok()) {
+      std::fprintf(stderr, "load_generator: %s\n", admin.status().message().c_str());
+      return 1;
+    }
+    auto made = emotion::testing::ScratchPostgres::Make(**admin, postgres,
+                                                        "load_" + std::to_string(getpid()));
+    if (!made.ok()) {
+      std::fprintf(stderr, "load_generator: %s\n", made.status().message().c_str());
+      return 1;
+    }
+    scratch = std::move(*made);
+    options.db_path = scratch->target();
+    database_folder = DataDirectory(**admin);
   }
   options.password_limits = server::PasswordLimits::Minimum();
   options.synchronous_full = synchronous_full;

@@ -40,14 +40,26 @@ const Cluster& TheCluster() {
   std::_Exit(77);  // ctest's SKIP_RETURN_CODE
 }
 
-void MustRun(storage::Database& db, const std::string& sql) {
-  if (Status s = db.Execute(sql); !s.ok()) {
-    std::fprintf(stderr, "test database: %s: %s\n", sql.c_str(), s.message().c_str());
-    std::abort();
+}  // namespace
+
+Result<std::unique_ptr<ScratchPostgres>> ScratchPostgres::Make(storage::Database& admin,
+                                                               const std::string& cluster,
+                                                               const std::string& name) {
+  if (Status s = admin.Execute("CREATE DATABASE " + name); !s.ok()) {
+    return s.WithContext("CREATE DATABASE " + name);
   }
+  const std::size_t authority = cluster.find("://") + 3;
+  const std::size_t path = cluster.find_first_of("/?", authority);
+  const std::size_t query = cluster.find('?', authority);
+  std::string target = cluster.substr(0, path == std::string::npos ? cluster.size() : path) +
+                       "/" + name + (query == std::string::npos ? "" : cluster.substr(query));
+  return std::unique_ptr<ScratchPostgres>(new ScratchPostgres(cluster, name, std::move(target)));
 }
 
-}  // namespace
+ScratchPostgres::~ScratchPostgres() {
+  auto db = storage::Database::Open(cluster_, {});
+  if (db.ok()) (void)(*db)->Execute("DROP DATABASE IF EXISTS " + name_ + " WITH (FORCE)");
+}
 
 storage::Engine TestEngine() {
   return std::getenv("EMOTION_TEST_POSTGRES") != nullptr ? storage::Engine::kPostgres
@@ -62,19 +74,19 @@ TestDatabase::TestDatabase(const TempDir& dir, const std::string& file) : engine
   const Cluster& cluster = TheCluster();
   if (cluster.conninfo.empty()) Skip(cluster.missing);
   static std::atomic<int> count{0};
-  name_ = "t" + std::to_string(getpid()) + "_" + std::to_string(++count);
-  admin_ = cluster.conninfo;
-  auto db = storage::Database::Open(admin_, {});
-  if (!db.ok()) Skip("its cluster cannot be reached: " + db.status().message());
-  MustRun(**db, "CREATE DATABASE " + name_);
-  target_ = admin_.substr(0, admin_.rfind('/') + 1) + name_;
+  const std::string name = "t" + std::to_string(getpid()) + "_" + std::to_string(++count);
+  auto admin = storage::Database::Open(cluster.conninfo, {});
+  if (!admin.ok()) Skip("its cluster cannot be reached: " + admin.status().message());
+  auto scratch = ScratchPostgres::Make(**admin, cluster.conninfo, name);
+  if (!scratch.ok()) {
+    std::fprintf(stderr, "test database: %s\n", scratch.status().message().c_str());
+    std::abort();
+  }
+  scratch_ = std::move(*scratch);
+  target_ = scratch_->target();
 }
 
-TestDatabase::~TestDatabase() {
-  if (engine_ != storage::Engine::kPostgres || name_.empty()) return;
-  auto db = storage::Database::Open(admin_, {});
-  if (db.ok()) (void)(*db)->Execute("DROP DATABASE IF EXISTS " + name_ + " WITH (FORCE)");
-}
+TestDatabase::~TestDatabase() = default;
 
 std::string RefuseChunksSql(storage::Engine engine, std::optional<std::int64_t> session_id) {
   const std::string only =

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -15,6 +16,28 @@ namespace emotion::testing {
 
 // The engine this run of the tests is against.
 storage::Engine TestEngine();
+
+// A database of its own in a PostgreSQL cluster, dropped (whatever still uses it cut off) when
+// this goes: for a test, and for a benchmark's run (tests/bench/load_generator.cpp).
+class ScratchPostgres {
+ public:
+  // Makes database `name` through `admin`, a connection to the cluster's database that
+  // `cluster` (a postgresql:// URL) names.
+  static Result<std::unique_ptr<ScratchPostgres>> Make(storage::Database& admin,
+                                                       const std::string& cluster,
+                                                       const std::string& name);
+  ~ScratchPostgres();
+  ScratchPostgres(const ScratchPostgres&) = delete;
+  ScratchPostgres& operator=(const ScratchPostgres&) = delete;
+
+  // The cluster's URL with this database in place of the one it names.
+  const std::string& target() const { return target_; }
+
+ private:
+  ScratchPostgres(std::string cluster, std::string name, std::string target)
+      : cluster_(std::move(cluster)), name_(std::move(name)), target_(std::move(target)) {}
+  std::string cluster_, name_, target_;
+};
 
 class TestDatabase {
  public:
@@ -31,8 +54,7 @@ class TestDatabase {
  private:
   storage::Engine engine_;
   std::string target_;
-  std::string admin_;  // PostgreSQL: the cluster's maintenance database
-  std::string name_;   // PostgreSQL: this test's database
+  std::unique_ptr<ScratchPostgres> scratch_;  // PostgreSQL: this test's database
 };
 
 // SQL that makes every later insert into take_chunks fail, as a full disk would, while the row

@@ -10,6 +10,7 @@
 #include "emotion/mutex.h"
 #include "emotion/token_file.h"
 #include "emotion/client/connection.h"
+#include "emotion/client/replica.h"
 #include "emotion/client/frames.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "emotion/v1/stream_limits.h"
@@ -173,10 +174,13 @@ void Uploader::Run() {
     }
     return false;
   };
+  // Home is the server given; a replica that does not run the session names the one that does
+  // (emotion/client/replica.h), and the next stream goes there.
+  client::StreamRoute route(options_.server);
   while (!stop_) {
     state_ = LinkState::kConnecting;
     client::ChannelOptions channel_options;
-    channel_options.server = options_.server;
+    channel_options.server = route.target();
     channel_options.ca_pem = options_.ca_pem;
     auto channel = client::OpenChannel(channel_options);
     auto stub = v1::Sessions::NewStub(channel);
@@ -207,7 +211,8 @@ void Uploader::Run() {
           if (!refused_log_in(st)) return;
         } else {
           state_ = LinkState::kBackingOff;
-          notice("cannot reach " + options_.server + ": " + st.error_message() + "; recording, retrying");
+          notice("cannot reach " + route.target() + ": " + st.error_message() + "; recording, retrying");
+          (void)route.Follow(ctx, st);  // a replica it was sent to: home again
           wait(backoff);
           backoff = std::min(backoff * 2, options_.max_backoff);
         }
@@ -249,6 +254,7 @@ void Uploader::Run() {
         if (callbacks_.attached) callbacks_.attached(reply.ready().last_sensor_time_s());
         session_id_ = session.id();
         state_ = LinkState::kStreaming;
+        route.Settled();
         backoff = options_.min_backoff;
         notice("streaming to session " + std::to_string(session.id()) + " from sequence " + std::to_string(durable + 1));
         reader = std::thread([&] {
@@ -364,6 +370,12 @@ void Uploader::Run() {
       impl_->active = nullptr;
     }
     if (stop_) break;
+    const std::string was = route.target();
+    if (route.Follow(ctx, st)) {
+      notice("session " + std::to_string(session.id()) + " runs on the replica at " + route.target() +
+             " (" + was + " said so): streaming there");
+      continue;
+    }
     const Failure failure = st.ok() ? Failure::kTransient : Classify(st);
     if (failure == Failure::kRefusedLogIn) {
       if (!refused_log_in(st)) return;
@@ -374,7 +386,7 @@ void Uploader::Run() {
       continue;  // the frames before it are stored (docs/server.md): resume at once after it
     }
     state_ = LinkState::kBackingOff;
-    notice("stream to " + options_.server + " ended" + (st.ok() ? "" : ": " + st.error_message()) +
+    notice("stream to " + was + " ended" + (st.ok() ? "" : ": " + st.error_message()) +
            "; recording, reconnecting");
     wait(backoff);
     backoff = std::min(backoff * 2, options_.max_backoff);

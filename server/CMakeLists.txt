@@ -14,6 +14,7 @@ add_library(emotion_server_lib STATIC
   routine_store.cpp
   session_store.cpp
   take_store.cpp
+  lease_store.cpp
   ingest_writer.cpp
   live_session.cpp
   channels.cpp

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <map>
 #include <optional>
+#include <set>
 #include <span>
 
 #include "emotion/take_file.h"
@@ -88,8 +89,10 @@ Status IngestWriter::InsertChunks(const std::vector<EncodedChunk>& chunks,
   return Status::Ok();
 }
 
-Status IngestWriter::UpdateSessions(const std::map<std::int64_t, Pending>& batch) {
+Status IngestWriter::UpdateSessions(const std::map<std::int64_t, Pending>& batch,
+                                    const std::string& owner, std::set<std::int64_t>* updated) {
   const std::size_t per = Statements::kRowsPerStatement;
+  const bool fenced = !owner.empty();
   std::vector<std::pair<std::int64_t, const Pending*>> rows;
   for (const auto& [id, pending] : batch) {
     if (!pending.frames.empty()) rows.emplace_back(id, &pending);
@@ -98,13 +101,17 @@ Status IngestWriter::UpdateSessions(const std::map<std::int64_t, Pending>& batch
   while (it != rows.end()) {
     const std::size_t n =
         std::min<std::size_t>(per, static_cast<std::size_t>(std::distance(it, rows.end())));
-    // SQLite and PostgreSQL both name a VALUES list's columns column1, column2, ...
-    auto st = Cached(statements_->update_sessions, *db_, n, [n] {
+    // SQLite and PostgreSQL both name a VALUES list's columns column1, column2, ... With leases
+    // only the rows that name this replica as owner change (lease_store.h): on PostgreSQL a
+    // replica taking a session over waits for this transaction, and then sees the frames.
+    auto st = Cached(statements_->update_sessions, *db_, 2 * n + (fenced ? 1 : 0), [n, fenced] {
       return "UPDATE sessions SET durable_sequence = v.column2, "
              "frame_count = sessions.frame_count + v.column3, last_time_s = v.column4, "
              "milestones_completed = v.column5 FROM (VALUES " +
              Rows(n, {"BIGINT", "BIGINT", "BIGINT", "DOUBLE PRECISION", "BIGINT"}) +
-             ") AS v WHERE sessions.id = v.column1";
+             ") AS v WHERE sessions.id = v.column1" +
+             (fenced ? " AND sessions.owner = ?" + std::to_string(5 * n + 1) : std::string()) +
+             " RETURNING id";
     });
     if (!st.ok()) return st.status();
     for (std::size_t i = 0; i < n; ++i, ++it) {
@@ -116,7 +123,13 @@ Status IngestWriter::UpdateSessions(const std::map<std::int64_t, Pending>& batch
           .Bind(p + 4, pending.frames.back().time_s)
           .Bind(p + 5, static_cast<std::int64_t>(pending.milestones_completed));
     }
-    if (Status s = (*st)->Run(); !s.ok()) return s;
+    if (fenced) (*st)->Bind(static_cast<int>(5 * n + 1), std::string_view(owner));
+    for (;;) {
+      auto row = (*st)->Step();
+      if (!row.ok()) return row.status();
+      if (*row != storage::Statement::StepResult::kRow) break;
+      updated->insert((*st)->ColumnInt(0));
+    }
   }
   return Status::Ok();
 }
@@ -168,6 +181,11 @@ void IngestWriter::StopWaitingOnFailure() {
   MutexLock lock(mu_);
   stop_waiting_on_failure_ = true;
   committed_.NotifyAll();
+}
+
+void IngestWriter::Lead(std::string owner) {
+  MutexLock lock(mu_);
+  owner_ = std::move(owner);
 }
 
 void IngestWriter::Stop() {
@@ -223,9 +241,20 @@ void IngestWriter::Run() {
     batch_start_ = appended_;
     std::size_t frames = 0;
     for (const auto& [id, p] : batch) frames += p.frames.size();
+    const std::string owner = owner_;
     lock.Unlock();
     last_commit = std::chrono::steady_clock::now();
-    ApiStatus s = Commit(batch);
+    std::vector<std::int64_t> lost;
+    std::size_t lost_frames = 0;
+    ApiStatus s = Commit(batch, owner, &lost, &lost_frames);
+    if (!lost.empty()) {
+      // Whether or not the commit went through, those frames are no longer this writer's.
+      unstored_.fetch_sub(lost_frames, std::memory_order_relaxed);
+      frames -= lost_frames;
+      for (std::int64_t id : lost) {
+        if (options_.on_lost_lease) options_.on_lost_lease(id);
+      }
+    }
     lock.Lock();
     if (!s.ok()) {
       ++failed_commits_;
@@ -275,7 +304,8 @@ void IngestWriter::Run() {
   }
 }
 
-ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch) {
+ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch, const std::string& owner,
+                               std::vector<std::int64_t>* lost, std::size_t* lost_frames) {
   auto txn = Transaction::Begin(*db_);
   if (!txn.ok()) return txn.status();
   std::size_t dropped = 0;
@@ -287,9 +317,24 @@ ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch) {
   // would append them twice, and the next compaction would store a chunk that cannot be read.
   std::vector<std::pair<std::int64_t, std::size_t>> before;  // session, its tail's length
   std::vector<std::int64_t> compacted;
-  // Every session's new frames as small rows and every session's progress: one statement each
+  // Every session's progress and every session's new frames as small rows: one statement each
   // for the whole commit (a round trip apiece on PostgreSQL), then the tails long enough
-  // rewritten as one row.
+  // rewritten as one row. The progress first: with leases it says which sessions are still this
+  // replica's, and the frames of the others are not stored here (their agents send them again
+  // to the new owner, as nothing of them was acked).
+  std::set<std::int64_t> updated;
+  Status failed = UpdateSessions(batch, owner, &updated);
+  if (!failed.ok()) return failed;
+  for (auto it = batch.begin(); it != batch.end();) {
+    if (it->second.frames.empty() || updated.contains(it->first)) {
+      ++it;
+      continue;
+    }
+    lost->push_back(it->first);
+    *lost_frames += it->second.frames.size();
+    tails_.erase(it->first);
+    it = batch.erase(it);
+  }
   std::vector<EncodedChunk> chunks;
   std::vector<std::int64_t> owners;
   for (const auto& [session_id, p] : batch) {
@@ -300,8 +345,7 @@ ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch) {
     owners.resize(chunks.size(), session_id);
     GrowTail(session_id, p);
   }
-  Status failed = InsertChunks(chunks, owners);
-  if (failed.ok()) failed = UpdateSessions(batch);
+  failed = InsertChunks(chunks, owners);
   if (failed.ok()) failed = CompactTails(batch, &compacted);
   if (failed.ok()) failed = (*txn)->Commit();
   if (failed.ok() && options_.lose_commit_answer && options_.lose_commit_answer()) {

@@ -13,6 +13,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -47,6 +48,9 @@ class IngestWriter {
     // that failed, as when the connection goes while the database's answer to COMMIT is on its
     // way (the commit happened, the writer cannot know).
     std::function<bool()> lose_commit_answer;
+    // With leases (Lead): called on the writer thread for a session whose frames were not stored
+    // because its row names another replica as owner now. The frames are dropped, unacked.
+    std::function<void(std::int64_t session_id)> on_lost_lease;
   };
 
   static ApiResult<std::unique_ptr<IngestWriter>> Start(const Options& options,
@@ -66,6 +70,9 @@ class IngestWriter {
   // for storage to come back: the server is stopping (SessionHub::Shutdown), and what is not
   // stored then is finished when the session is loaded again.
   void StopWaitingOnFailure() ABSL_LOCKS_EXCLUDED(mu_);
+  // From now on frames are stored only for the sessions whose lease `owner` holds
+  // (lease_store.h); the others' are dropped (Options::on_lost_lease). Before the first frame.
+  void Lead(std::string owner) ABSL_LOCKS_EXCLUDED(mu_);
   // Commits what is queued and ends the thread. Idempotent.
   void Stop() ABSL_LOCKS_EXCLUDED(mu_);
 
@@ -94,12 +101,17 @@ class IngestWriter {
 
   IngestWriter(std::unique_ptr<storage::Database> db, Options options, DurableCallback cb);
   void Run() ABSL_LOCKS_EXCLUDED(mu_);
-  ApiStatus Commit(std::map<std::int64_t, Pending>& batch) ABSL_LOCKS_EXCLUDED(mu_);
+  // `lost`: sessions left out because `owner` no longer holds them, with `lost_frames` frames.
+  ApiStatus Commit(std::map<std::int64_t, Pending>& batch, const std::string& owner,
+                   std::vector<std::int64_t>* lost, std::size_t* lost_frames)
+      ABSL_LOCKS_EXCLUDED(mu_);
   // The parts of a commit (writer thread only): the new rows, the sessions' progress, the tails
   // that grow with the new frames and, once long enough, are rewritten as one row.
   Status InsertChunks(const std::vector<EncodedChunk>& chunks,
                       const std::vector<std::int64_t>& sessions);
-  Status UpdateSessions(const std::map<std::int64_t, Pending>& batch);
+  // `updated`: the sessions whose row changed (with an owner, those it still holds).
+  Status UpdateSessions(const std::map<std::int64_t, Pending>& batch, const std::string& owner,
+                        std::set<std::int64_t>* updated);
   void GrowTail(std::int64_t session_id, const Pending& p);
   // After a failed commit: the frames that it stored after all (a connection that went during
   // COMMIT leaves its outcome unknown) are taken out of the batch, and their sessions' tails
@@ -133,6 +145,7 @@ class IngestWriter {
   std::uint64_t frames_committed_ ABSL_GUARDED_BY(mu_) = 0;
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
   bool failed_ ABSL_GUARDED_BY(mu_) = false;
+  std::string owner_ ABSL_GUARDED_BY(mu_);  // Lead; empty: no leases
   std::map<std::int64_t, Tail> tails_;  // writer thread only
   bool check_stored_ = false;  // writer thread only: the last commit failed
   // Writer thread only: frames DropStored took out in commits that then failed.

@@ -24,6 +24,9 @@ constexpr const char* kUsage = R"(usage: emotion-server [options]
                               PostgreSQL as postgresql://USER@HOST:PORT/DB or a libpq
                               "host=... dbname=..." string (docs/storage.md)
   --port-file FILE            write the bound port there once the server accepts connections
+  --advertise HOST:PORT       one of several replicas on one database: the address clients
+                              and the other replicas reach this one at (port 0: the bound
+                              port); live sessions then run under leases (docs/server.md)
   --tls-cert FILE --tls-key FILE   serve TLS (PEM)
   --allow-remote              listen on a non-loopback address without TLS
   --allow-self-registration   anyone may create a player account
@@ -89,6 +92,8 @@ int main(int argc, char** argv) {
     } else if (a == "--db") {
       if (!value(&options.db_path)) return Usage("--db needs a path");
       db_given = true;
+    } else if (a == "--advertise") {
+      if (!value(&options.advertise)) return Usage("--advertise needs HOST:PORT");
     } else if (a == "--port-file") {
       if (!value(&port_file)) return Usage("--port-file needs a path");
     } else if (a == "--tls-cert") {

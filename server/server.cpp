@@ -10,6 +10,8 @@
 
 #include "emotion/mutex.h"
 #include "emotion/v1/mutex_checks.h"
+#include "emotion/v1/stream_limits.h"
+#include "lease_store.h"
 #include "services.h"
 #include "store.h"
 
@@ -32,6 +34,23 @@ std::string HostOf(const std::string& listen) {
     host = host.substr(1, host.size() - 2);
   }
   return host;
+}
+
+// --advertise: HOST:PORT with a port that is a number (0: the one --listen gets).
+ApiResult<int> AdvertisedPort(const std::string& advertise) {
+  const auto colon = advertise.rfind(':');
+  const std::string port = colon == std::string::npos ? "" : advertise.substr(colon + 1);
+  const bool digits = !port.empty() && port.size() <= 5 &&
+                      port.find_first_not_of("0123456789") == std::string::npos;
+  if (colon == 0 || !digits || std::stoi(port) > 65535) {
+    return ApiStatus::InvalidArgument("--advertise must be HOST:PORT, not '" + advertise + "'");
+  }
+  if (advertise.size() > v1::kMaxReplicaAddressBytes ||
+      advertise.find_first_of("# \t\r\n") != std::string::npos) {
+    return ApiStatus::InvalidArgument("--advertise '" + advertise +
+                                      "' is longer than 255 bytes or holds '#' or a space");
+  }
+  return std::stoi(port);
 }
 
 }  // namespace
@@ -76,6 +95,12 @@ struct Server::Impl {
 
 ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   if (ApiStatus s = CheckListenAddress(options); !s.ok()) return s;
+  int advertised_port = 0;
+  if (!options.advertise.empty()) {
+    auto port = AdvertisedPort(options.advertise);
+    if (!port.ok()) return port.status();
+    advertised_port = *port;
+  }
   v1::DisableMutexDeadlockDetection();
   auto impl = std::make_unique<Impl>();
   impl->options = options;
@@ -98,11 +123,19 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   writer_options.min_interval = options.commit_interval;
   writer_options.max_unstored_frames = options.max_unstored_frames;
   SessionHub* hub = impl->hub.get();
+  writer_options.on_lost_lease = [hub](std::int64_t id) { hub->OnLostLease(id); };
   auto writer = IngestWriter::Start(
       writer_options, [hub](std::int64_t id, std::uint64_t seq) { hub->OnDurable(id, seq); });
   if (!writer.ok()) return writer.status();
   impl->writer = std::move(*writer);
   impl->hub->Start(impl->writer.get());
+  // With an address to advertise, this server is one of several replicas: sessions run under
+  // leases (docs/server.md, "Replicas"), from the first stream on. For port 0 the name waits
+  // for the port, which no client can know before Start returns.
+  const std::string instance = NewToken().substr(0, 12);
+  if (!options.advertise.empty() && advertised_port != 0) {
+    impl->hub->Lead(LeaseOwner(options.advertise, instance));
+  }
 
   ServiceOptions service_options;
   service_options.allow_self_registration = options.allow_self_registration;
@@ -158,6 +191,10 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   if (!impl->grpc_server || port == 0) {
     return ApiStatus::Unavailable("cannot listen on " + options.listen);
   }
+  if (!options.advertise.empty() && advertised_port == 0) {
+    const std::string host = options.advertise.substr(0, options.advertise.rfind(':'));
+    impl->hub->Lead(LeaseOwner(host + ":" + std::to_string(port), instance));
+  }
   std::unique_ptr<Server> server(new Server(std::move(impl)));
   server->port_ = port;
   return server;
@@ -180,9 +217,12 @@ void Server::Shutdown() {
   impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   impl_->grpc_server->Wait();
   impl_->writer->Stop();
-  if (ApiStatus s = impl_->store->sessions().InterruptActiveSessions(); !s.ok()) {
-    std::fprintf(stderr, "emotion-server: %s\n", s.message().c_str());
-  }
+  // This server's active sessions are interrupted (resumable) and, with leases, free for the
+  // next replica at once rather than when the leases expire.
+  const std::string owner = impl_->hub->owner();
+  ApiStatus left = impl_->store->leases().InterruptUnheld(owner, NowMs());
+  if (left.ok() && !owner.empty()) left = impl_->store->leases().ReleaseAll(owner);
+  if (!left.ok()) std::fprintf(stderr, "emotion-server: %s\n", left.message().c_str());
   MutexLock lock(impl_->mu);
   impl_->stopped = true;
   impl_->stopped_cv.NotifyAll();

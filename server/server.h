@@ -33,6 +33,10 @@ struct ServerOptions {
   std::string tls_cert_file, tls_key_file;  // both or neither
   bool allow_remote = false;  // without TLS, listen on a non-loopback address anyway
   bool allow_self_registration = false;
+  // HOST:PORT clients and the other replicas reach this server at, when several run on one
+  // database: turns on session leases (docs/server.md, "Replicas"). Port 0: the port bound.
+  // Empty: one server, every session runs here.
+  std::string advertise;
   std::int64_t token_ttl_s = 12 * 3600;
   PasswordLimits password_limits = PasswordLimits::Interactive();
   // An ack frees the agent's spool, so it must mean on disk across a power cut too: FULL fsyncs

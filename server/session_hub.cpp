@@ -1,6 +1,7 @@
 #include "session_hub.h"
 
 #include <algorithm>
+#include <cstdio>
 
 namespace emotion::server {
 
@@ -18,6 +19,112 @@ void SessionHub::Start(IngestWriter* writer) {
   writer_ = writer;
   ticker_ = std::thread([this] { RunAckTicker(); });
   finisher_ = std::thread([this] { RunFinisher(); });
+}
+
+void SessionHub::Lead(std::string owner) {
+  {
+    MutexLock lock(mu_);
+    owner_ = owner;
+  }
+  writer_->Lead(std::move(owner));
+  leaser_ = std::thread([this] { RunLeases(); });
+}
+
+std::string SessionHub::owner() const {
+  MutexLock lock(mu_);
+  return owner_;
+}
+
+void SessionHub::RunLeases() {
+  std::string owner;
+  {
+    MutexLock lock(mu_);
+    owner = owner_;
+  }
+  auto renewed = std::chrono::steady_clock::now();  // the last renewal that worked
+  for (;;) {
+    std::map<std::int64_t, std::shared_ptr<Live>> running;
+    {
+      MutexLock lock(mu_);
+      leases_wake_.WaitFor(lock, options_.lease_renew, [&] { return shutting_down_.load(); });
+      if (shutting_down_) return;
+      running = live_;  // before the renewal: all of these had their lease taken
+    }
+    const auto now = std::chrono::steady_clock::now();
+    auto held = store_.leases().Renew(owner, NowMs() + options_.lease_ttl.count());
+    if (!held.ok()) {
+      std::fprintf(stderr, "emotion-server: renewing the session leases failed: %s\n",
+                   held.status().message().c_str());
+      if (now - renewed < options_.lease_ttl) continue;
+      // Another replica may hold them by now: this one can no longer say its sessions are its own.
+      for (const auto& [id, live] : running) {
+        Drop(id, ApiStatus::Unavailable("this replica lost the database; connect again"));
+      }
+      continue;
+    }
+    renewed = now;
+    const std::set<std::int64_t> ours(held->begin(), held->end());
+    for (const auto& [id, live] : running) {
+      if (ours.contains(id)) continue;
+      bool open;
+      {
+        MutexLock lock(live->mu);
+        const LiveSession& s = *live->session;
+        // Over, or done and with the finisher: their state changes here, not elsewhere.
+        open = !Over(s.record().state) && !s.finished();
+      }
+      if (!open) continue;
+      auto record = store_.sessions().GetSession(id);
+      if (record.ok() && Over(record->state)) {
+        // Ended from another replica (an end, or a new session for the patient).
+        {
+          MutexLock lock(live->mu);
+          if (live->agent) {
+            live->agent->Close(ApiStatus::FailedPrecondition("session " + std::to_string(id) +
+                                                             " was ended"),
+                               /*discard=*/true);
+          }
+          MarkEnded(*live);
+        }
+        MaybeForget(id);
+      } else if (record.ok()) {
+        Drop(id, ApiStatus::Unavailable("session " + std::to_string(id) +
+                                        " moved to another replica: connect again"));
+      }
+    }
+    // The leases of sessions this replica forgot (nothing used them any more) go back.
+    MutexLock lease_lock(lease_mu_);
+    for (std::int64_t id : ours) {
+      {
+        MutexLock lock(mu_);
+        if (live_.contains(id) || loading_.contains(id)) continue;
+      }
+      if (ApiStatus s = store_.leases().Release(id, owner); !s.ok()) break;  // the next round
+    }
+  }
+}
+
+void SessionHub::Drop(std::int64_t session_id, const ApiStatus& why) {
+  std::shared_ptr<Live> live;
+  {
+    MutexLock lock(mu_);
+    auto it = live_.find(session_id);
+    if (it == live_.end()) return;
+    live = it->second;
+    live_.erase(it);
+    MutexLock session_lock(live->mu);
+    live->forgotten = true;
+  }
+  MutexLock lock(live->mu);
+  if (live->agent) live->agent->Close(why, /*discard=*/true);
+  live->agent.reset();
+  for (auto& w : live->watchers) w->Close(why, /*discard=*/true);
+  live->watchers.clear();
+}
+
+void SessionHub::OnLostLease(std::int64_t session_id) {
+  Drop(session_id, ApiStatus::Unavailable("session " + std::to_string(session_id) +
+                                          " moved to another replica: connect again"));
 }
 
 void SessionHub::RunFinisher() {
@@ -102,11 +209,35 @@ std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue(WatchPreferences preferenc
                                       options_.watcher_essential_capacity);
 }
 
-ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t session_id) {
+ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t session_id,
+                                                               std::string* elsewhere) {
+  std::string owner;
   {
     MutexLock lock(mu_);
     if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
     if (auto it = live_.find(session_id); it != live_.end()) return it->second;
+    owner = owner_;
+  }
+  // With leases the session runs here only once its lease is this replica's, and its take is
+  // read after that: the replica before stores no frame of it once the lease is taken.
+  struct Loading {
+    SessionHub& hub;
+    std::int64_t id;
+    bool on = false;
+    ~Loading() {
+      if (!on) return;
+      MutexLock lock(hub.mu_);
+      hub.loading_.erase(id);
+    }
+  } loading{*this, session_id};
+  if (!owner.empty()) {
+    MutexLock lease_lock(lease_mu_);
+    {
+      MutexLock lock(mu_);
+      loading_.insert(session_id);
+      loading.on = true;
+    }
+    if (ApiStatus st = TakeLease(session_id, owner, elsewhere); !st.ok()) return st;
   }
   // Read and replay the take without the hub's lock: for a long take that takes a while, and the
   // ack ticker, the writer's OnDurable and every other session's attach wait for mu_.
@@ -132,6 +263,8 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   auto live = std::make_shared<Live>();
   live->session = std::move(*session);
   live_[session_id] = live;
+  loading_.erase(session_id);
+  loading.on = false;
   if (unfinished) {
     // The stored take finished the routine, but the feedback never was: the server stopped
     // between the last frame's commit and the feedback (kill -9, or SIGTERM after the finisher
@@ -142,10 +275,30 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   return live;
 }
 
+ApiStatus SessionHub::TakeLease(std::int64_t session_id, const std::string& owner,
+                               std::string* elsewhere) {
+  const std::int64_t now = NowMs();
+  auto taken = store_.leases().Take(session_id, owner, now, now + options_.lease_ttl.count());
+  if (!taken.ok()) return taken.status();
+  if (taken->ours) {
+    if (taken->taken_over) {
+      std::fprintf(stderr, "emotion-server: took session %lld over from %s\n",
+                   static_cast<long long>(session_id), LeaseAddress(taken->owner).c_str());
+    }
+    return ApiStatus::Ok();
+  }
+  const std::string address = LeaseAddress(taken->owner);
+  if (elsewhere) *elsewhere = address;
+  return ApiStatus::Unavailable("session " + std::to_string(session_id) + " runs on replica " +
+                                (address.empty() ? std::string("another replica") : address) +
+                                " now: connect there");
+}
+
 ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
-                                                        std::shared_ptr<AgentChannel> agent) {
+                                                        std::shared_ptr<AgentChannel> agent,
+                                                        std::string* elsewhere) {
   for (;;) {
-    auto live = Load(session_id);
+    auto live = Load(session_id, elsewhere);
     if (!live.ok()) return live.status();
     MutexLock lock((*live)->mu);
     if (!(*live)->forgotten) return AttachLocked(session_id, *live, std::move(agent));
@@ -352,7 +505,7 @@ void SessionHub::DetachAgent(Live& live, AgentChannel& agent) {
 }
 
 ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
-    std::int64_t session_id, std::shared_ptr<WatchQueue> queue) {
+    std::int64_t session_id, std::shared_ptr<WatchQueue> queue, std::string* elsewhere) {
   auto record = store_.sessions().GetSession(session_id);
   if (!record.ok()) return record.status();
   if (Over(record->state)) {
@@ -366,7 +519,7 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
     return std::shared_ptr<Live>();
   }
   for (;;) {
-    auto live = Load(session_id);
+    auto live = Load(session_id, elsewhere);
     if (!live.ok()) return live.status();
     MutexLock lock((*live)->mu);
     if (!(*live)->forgotten) return AddWatcherLocked(session_id, *live, std::move(queue));
@@ -465,6 +618,8 @@ void SessionHub::Shutdown() {
   }
   ticker_wake_.NotifyAll();
   finisher_wake_.NotifyAll();
+  leases_wake_.NotifyAll();
+  if (leaser_.joinable()) leaser_.join();
   // The finisher may wait for the writer; with storage failing that would never end.
   if (writer_) writer_->StopWaitingOnFailure();
   if (ticker_.joinable()) ticker_.join();

@@ -14,6 +14,8 @@
 #include <cstdint>
 #include <deque>
 #include <map>
+#include <set>
+#include <string>
 #include <memory>
 #include <span>
 #include <thread>
@@ -46,6 +48,10 @@ class SessionHub {
     std::size_t max_session_frames = 360000;
     // Watchers one session may have at once (a live session's, and a playback's).
     std::size_t max_watchers_per_session = 8;
+    // With leases (Lead): how long a lease lasts, and how often the hub renews its leases. A
+    // replica that dies leaves its sessions to the others after at most lease_ttl.
+    std::chrono::milliseconds lease_ttl{5000};
+    std::chrono::milliseconds lease_renew{1000};
   };
   // A running session's state, shared by the handlers that work on it.
   struct Live {
@@ -64,6 +70,11 @@ class SessionHub {
   SessionHub& operator=(const SessionHub&) = delete;
   // Before the first stream: the writer frames go to, and the ack ticker starts.
   void Start(IngestWriter* writer);
+  // Before the first stream, with several replicas on one database: a session runs here only
+  // while this replica holds its lease (lease_store.h); `owner` is this replica's LeaseOwner.
+  // Starts renewing the leases. Without it, every session loaded runs here.
+  void Lead(std::string owner) ABSL_LOCKS_EXCLUDED(mu_);
+  std::string owner() const ABSL_LOCKS_EXCLUDED(mu_);
 
   struct Attached {
     std::shared_ptr<Live> live;
@@ -72,9 +83,10 @@ class SessionHub {
     double last_time_s = 0;
   };
   // The agent of this stream becomes the session's agent; one connected before is cut off.
-  // FAILED_PRECONDITION for a finished or ended session, UNAVAILABLE while shutting down.
-  ApiResult<Attached> AttachAgent(std::int64_t session_id, std::shared_ptr<AgentChannel> agent)
-      ABSL_LOCKS_EXCLUDED(mu_);
+  // FAILED_PRECONDITION for a finished or ended session, UNAVAILABLE while shutting down, and
+  // UNAVAILABLE with `*elsewhere` set to its address when another replica runs the session.
+  ApiResult<Attached> AttachAgent(std::int64_t session_id, std::shared_ptr<AgentChannel> agent,
+                                  std::string* elsewhere = nullptr) ABSL_LOCKS_EXCLUDED(mu_);
   // Consecutive frames from the agent (one message's), taken one by one as if each had come
   // alone; the watchers get what they produced in one push. An error stops at the frame it
   // names, the ones before it taken; INVALID_ARGUMENT ends the stream (the handler's job).
@@ -85,10 +97,10 @@ class SessionHub {
   void DetachAgent(Live& live, AgentChannel& agent) ABSL_LOCKS_EXCLUDED(mu_, live.mu);
 
   // Adds a watcher. Its first event is the session; a finished session's feedback follows, and
-  // the queue is closed at once if the session is over.
+  // the queue is closed at once if the session is over. `*elsewhere` as for AttachAgent.
   ApiResult<std::shared_ptr<Live>> AddWatcher(std::int64_t session_id,
-                                              std::shared_ptr<WatchQueue> queue)
-      ABSL_LOCKS_EXCLUDED(mu_);
+                                              std::shared_ptr<WatchQueue> queue,
+                                              std::string* elsewhere = nullptr) ABSL_LOCKS_EXCLUDED(mu_);
   void RemoveWatcher(Live& live, const WatchQueue& queue) ABSL_LOCKS_EXCLUDED(mu_, live.mu);
   std::shared_ptr<WatchQueue> NewWatchQueue(WatchPreferences preferences) const;
 
@@ -100,6 +112,8 @@ class SessionHub {
 
   // From the writer thread: `sequence` of the session is on disk (the ticker acks it).
   void OnDurable(std::int64_t session_id, std::uint64_t sequence) ABSL_LOCKS_EXCLUDED(mu_);
+  // From the writer thread: another replica holds the session now (its frames were not stored).
+  void OnLostLease(std::int64_t session_id) ABSL_LOCKS_EXCLUDED(mu_);
 
   // Refuses new agents and watchers, cuts off those connected (watchers are told the session is
   // interrupted) and stops the ticker. The streams then finish; the caller stops the gRPC server
@@ -110,7 +124,17 @@ class SessionHub {
   std::size_t live_count() const ABSL_LOCKS_EXCLUDED(mu_);
 
  private:
-  ApiResult<std::shared_ptr<Live>> Load(std::int64_t session_id) ABSL_LOCKS_EXCLUDED(mu_);
+  ApiResult<std::shared_ptr<Live>> Load(std::int64_t session_id, std::string* elsewhere)
+      ABSL_LOCKS_EXCLUDED(mu_, lease_mu_);
+  // With leases: takes the session's lease for this replica, or says who holds it.
+  ApiStatus TakeLease(std::int64_t session_id, const std::string& owner, std::string* elsewhere)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(lease_mu_);
+  // Renews the leases every lease_renew; drops the sessions this replica no longer holds and
+  // gives back the leases of sessions it forgot.
+  void RunLeases() ABSL_LOCKS_EXCLUDED(mu_, lease_mu_);
+  // The session no longer runs here (another replica holds it, or this one cannot vouch for its
+  // lease): its agent and watchers are cut off with `why` and it is forgotten.
+  void Drop(std::int64_t session_id, const ApiStatus& why) ABSL_LOCKS_EXCLUDED(mu_);
   // AttachAgent and AddWatcher once the session is loaded, not forgotten, and locked.
   ApiResult<Attached> AttachLocked(std::int64_t session_id, const std::shared_ptr<Live>& live,
                                    std::shared_ptr<AgentChannel> agent)
@@ -145,6 +169,9 @@ class SessionHub {
   RoutineCache& routines_;
   Options options_;
   IngestWriter* writer_ = nullptr;
+  // Held while a lease is taken or given back, so that giving back the lease of a forgotten
+  // session cannot undo a Load of it that is under way.
+  Mutex lease_mu_ ABSL_ACQUIRED_BEFORE(mu_);
   mutable Mutex mu_ ABSL_ACQUIRED_BEFORE(Live::mu);
   CondVar ticker_wake_;
   std::thread ticker_;
@@ -152,6 +179,10 @@ class SessionHub {
   std::deque<std::shared_ptr<Live>> to_finish_ ABSL_GUARDED_BY(mu_);
   std::thread finisher_;
   std::map<std::int64_t, std::shared_ptr<Live>> live_ ABSL_GUARDED_BY(mu_);
+  std::string owner_ ABSL_GUARDED_BY(mu_);  // Lead; empty: no leases
+  std::set<std::int64_t> loading_ ABSL_GUARDED_BY(mu_);  // in Load, lease taken, not yet in live_
+  CondVar leases_wake_;
+  std::thread leaser_;
   // Set under mu_. Atomic so that attaching an agent or a watcher can look again under only the
   // session's lock: Shutdown's pass over the sessions may have gone by already.
   std::atomic<bool> shutting_down_{false};

@@ -9,8 +9,6 @@ using storage::Transaction;
 
 namespace {
 
-std::int64_t Bound(SessionState state) { return static_cast<std::int64_t>(state); }
-
 constexpr const char* kSessionColumns =
     "SELECT s.id, s.patient_id, s.routine_id, s.mode, s.state, COALESCE(s.started_by, 0), "
     "COALESCE(s.source_session_id, 0), s.started_unix, s.ended_unix, s.durable_sequence, "
@@ -175,15 +173,6 @@ ApiStatus SessionStore::SetSessionState(std::int64_t id, SessionState state) {
       .Bind(3, over ? clock_() : std::int64_t{0})
       .Bind(4, Bound(SessionState::kActive))
       .Bind(5, Bound(SessionState::kInterrupted));
-  if (Status s = st->Run(); !s.ok()) return Db(s);
-  return ApiStatus::Ok();
-}
-
-ApiStatus SessionStore::InterruptActiveSessions() {
-  auto db = pool_.Acquire();
-  auto st = db->Prepare("UPDATE sessions SET state = ?1 WHERE state = ?2");
-  if (!st.ok()) return Db(st.status());
-  st->Bind(1, Bound(SessionState::kInterrupted)).Bind(2, Bound(SessionState::kActive));
   if (Status s = st->Run(); !s.ok()) return Db(s);
   return ApiStatus::Ok();
 }

@@ -50,8 +50,6 @@ class SessionStore {
   };
   ApiResult<PatientUsage> UsageOf(std::int64_t patient_id, std::int64_t since_unix);
   ApiStatus SetSessionState(std::int64_t id, SessionState state);
-  // Every active session becomes interrupted (at start, and when the server stops).
-  ApiStatus InterruptActiveSessions();
   // Stores the feedback and marks the session finished, in one transaction.
   ApiStatus FinishSession(std::int64_t id, const FeedbackRecord& feedback);
 

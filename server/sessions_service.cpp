@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "access.h"
+#include "emotion/v1/stream_limits.h"
 #include "grpc_status.h"
 #include "live_session.h"
 #include "proto_convert.h"
@@ -179,6 +180,13 @@ StreamGrant GrantOf(const Caller& caller, std::int64_t patient_id) {
   return StreamGrant{caller.token_hash, caller.id(), caller.role(), patient_id};
 }
 
+// A stream for a session another replica runs ends UNAVAILABLE with that replica's address in
+// the trailing metadata, which our clients follow (emotion/client/replica.h).
+void SendToReplica(grpc::CallbackServerContext& context, const std::string& address) {
+  if (address.empty() || address.size() > v1::kMaxReplicaAddressBytes) return;
+  context.AddTrailingMetadata(v1::kReplicaMetadata, address);
+}
+
 // The agent's ingest stream. The first message must be hello; then every frame read is run
 // through the hub on the callback that read it, and the next read starts. Replies (ready,
 // milestones, calibration requests, acks) go out from the AgentChannel: a push onto an idle
@@ -191,7 +199,7 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
  public:
   IngestReactor(grpc::CallbackServerContext* context, Store& store, SessionHub& hub,
                 StreamGuard& guard)
-      : store_(store), hub_(hub), guard_(guard) {
+      : context_(context), store_(store), hub_(hub), guard_(guard) {
     auto caller = Authenticate(store_, *context);
     if (!caller.ok()) {
       Finish(ToGrpcStatus(caller.status()));
@@ -254,8 +262,12 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
                              });
     if (!ticket.ok()) return ticket.status();
     ticket_ = *ticket;
-    auto attached = hub_.AttachAgent(session->id, channel);
-    if (!attached.ok()) return attached.status();
+    std::string elsewhere;
+    auto attached = hub_.AttachAgent(session->id, channel, &elsewhere);
+    if (!attached.ok()) {
+      SendToReplica(*context_, elsewhere);
+      return attached.status();
+    }
     live_ = attached->live;
     *live_box = live_;
     channel_ = std::move(channel);
@@ -308,6 +320,7 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
     });
   }
 
+  grpc::CallbackServerContext* context_;
   Store& store_;
   SessionHub& hub_;
   StreamGuard& guard_;
@@ -336,11 +349,13 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
 // queue wakes this writer.
 class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchEvent>, public StreamWriter {
  public:
-  WatchReactor(SessionHub& hub, StreamGuard& guard, std::int64_t session_id, StreamGrant grant,
-               WatchPreferences preferences)
+  WatchReactor(grpc::CallbackServerContext* context, SessionHub& hub, StreamGuard& guard,
+               std::int64_t session_id, StreamGrant grant, WatchPreferences preferences)
       : hub_(hub), guard_(guard), queue_(hub.NewWatchQueue(preferences)) {
-    auto live = hub_.AddWatcher(session_id, queue_);
+    std::string elsewhere;
+    auto live = hub_.AddWatcher(session_id, queue_, &elsewhere);
     if (!live.ok()) {
+      SendToReplica(*context, elsewhere);
       Finish(ToGrpcStatus(live.status()));
       return;
     }
@@ -598,8 +613,8 @@ grpc::ServerWriteReactor<v1::WatchEvent>* SessionsService::Watch(
     }
     return reactor;
   }
-  return new WatchReactor(hub_, guard_, session->id, GrantOf(*caller, session->patient_id),
-                          *preferences);
+  return new WatchReactor(context, hub_, guard_, session->id,
+                          GrantOf(*caller, session->patient_id), *preferences);
 }
 
 void SessionsService::Stop() {

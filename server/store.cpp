@@ -42,9 +42,11 @@ ApiResult<std::unique_ptr<Store>> Store::Open(const Options& options) {
   store->sessions_ = std::make_unique<SessionStore>(p, store->clock_);
   store->feedback_ = std::make_unique<FeedbackStore>(p);
   store->takes_ = std::make_unique<TakeStore>(p);
+  store->leases_ = std::make_unique<LeaseStore>(p);
   if (ApiStatus s = store->routines_->SeedBuiltins(); !s.ok()) return s;
-  // Whatever was active when the last run ended (a crash, kill -9) is now interrupted.
-  if (ApiStatus s = store->sessions_->InterruptActiveSessions(); !s.ok()) return s;
+  // Whatever was active when the last run ended (a crash, kill -9) is now interrupted, unless a
+  // live replica holds it.
+  if (ApiStatus s = store->leases_->InterruptUnheld("", NowMs()); !s.ok()) return s;
   return store;
 }
 

@@ -1,5 +1,5 @@
 // The server's records, by aggregate: accounts (with tokens and the log-in delay), routines,
-// sessions, feedback and the frames of stored takes. Each store is thread-safe and borrows
+// sessions, feedback, the frames of stored takes and the leases of live sessions. Each store is thread-safe and borrows
 // connections from one pool; the engine is SQLite (a file) or PostgreSQL (a URL), chosen by
 // --db (docs/storage.md). Take frames are written by the IngestWriter on its own connection
 // (ingest_writer.h); the stores only read them.
@@ -12,6 +12,7 @@
 
 #include "account_store.h"
 #include "api_status.h"
+#include "lease_store.h"
 #include "routine_store.h"
 #include "session_store.h"
 #include "storage/database.h"
@@ -36,7 +37,8 @@ class Store {
   };
 
   // Opens the database, applies the migrations, puts in the built-in routines that are missing
-  // and marks sessions left active by a previous run as interrupted.
+  // and marks sessions left active by a run that ended (and that no live replica holds) as
+  // interrupted.
   static ApiResult<std::unique_ptr<Store>> Open(const Options& options);
   ~Store();
 
@@ -48,6 +50,7 @@ class Store {
   SessionStore& sessions() { return *sessions_; }
   FeedbackStore& feedback() { return *feedback_; }
   TakeStore& takes() { return *takes_; }
+  LeaseStore& leases() { return *leases_; }
 
  private:
   Store() = default;
@@ -58,6 +61,7 @@ class Store {
   std::unique_ptr<SessionStore> sessions_;
   std::unique_ptr<FeedbackStore> feedback_;
   std::unique_ptr<TakeStore> takes_;
+  std::unique_ptr<LeaseStore> leases_;
 };
 
 }  // namespace emotion::server

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "api_status.h"
+#include "model.h"
 #include "storage/database.h"
 
 namespace emotion::server {
@@ -59,6 +60,9 @@ inline ApiStatus NoNul(std::string_view text, const char* what) {
   if (text.find('\0') == std::string_view::npos) return ApiStatus::Ok();
   return ApiStatus::InvalidArgument(std::string(what) + " holds a NUL byte");
 }
+
+// A session state as the database holds it (emotion.v1.SessionState's numbers).
+inline std::int64_t Bound(SessionState state) { return static_cast<std::int64_t>(state); }
 
 // The clock the stores read (Unix seconds).
 using Clock = std::function<std::int64_t()>;

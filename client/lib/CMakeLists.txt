@@ -9,6 +9,7 @@ add_library(emotion_client STATIC
   src/frames.cpp
   src/local_pose.cpp
   src/report.cpp
+  src/replica.cpp
   src/report_source.cpp
   src/token_keys.cpp
 )

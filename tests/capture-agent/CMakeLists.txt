@@ -24,10 +24,17 @@ if(TARGET emotion-server)
     uploader_server_test.cpp
     sensor_status_server_test.cpp
     local_pose_server_test.cpp
+    replicas_server_test.cpp
   )
   target_link_libraries(agent_server_tests PRIVATE emotion_agent_lib emotion_client emotion_proto emotion_catch_main
-                        emotion_test_support emotion_test_server emotion_warnings)
+                        emotion_test_support emotion_test_server emotion_test_database emotion_warnings)
   target_compile_definitions(agent_server_tests PRIVATE EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(agent_server_tests emotion-server)
-  catch_discover_tests(agent_server_tests TEST_PREFIX "agent: " EXTRA_ARGS -w NoTests)
+  catch_discover_tests(agent_server_tests TEST_PREFIX "agent: " TEST_SPEC "~[replicas]"
+                       EXTRA_ARGS -w NoTests)
+  # Replicas share a database as a service does: PostgreSQL, the run's cluster (tests/server).
+  catch_discover_tests(agent_server_tests TEST_PREFIX "agent-pg: " TEST_SPEC "[replicas]"
+                       EXTRA_ARGS -w NoTests
+                       PROPERTIES FIXTURES_REQUIRED postgres SKIP_RETURN_CODE 77
+                                  ENVIRONMENT "EMOTION_TEST_POSTGRES=${CMAKE_BINARY_DIR}/tests/postgres/conninfo")
 endif()

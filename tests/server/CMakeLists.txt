@@ -35,6 +35,7 @@ add_executable(server_tests
   session_hub_test.cpp
   batching_test.cpp
   postgres_test.cpp
+  replicas_test.cpp
 )
 # The coach's test helpers (the built-in routine, a simulated live player).
 target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)

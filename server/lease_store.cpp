@@ -1,0 +1,133 @@
+#include "lease_store.h"
+
+#include <chrono>
+
+#include "storage/pool.h"
+
+namespace emotion::server {
+
+using storage::Transaction;
+
+std::string LeaseOwner(const std::string& address, const std::string& instance) {
+  return address + "#" + instance;
+}
+
+std::string LeaseAddress(const std::string& owner) {
+  const auto hash = owner.rfind('#');
+  return hash == std::string::npos ? std::string() : owner.substr(0, hash);
+}
+
+std::int64_t NowMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+ApiResult<LeaseStore::Taken> LeaseStore::Take(std::int64_t session_id, const std::string& owner,
+                                              std::int64_t now_ms, std::int64_t expires_ms) {
+  auto db = pool_.Acquire();
+  auto txn = Transaction::Begin(*db);
+  if (!txn.ok()) return Db(txn.status());
+  auto before = db->Prepare("SELECT state, owner FROM sessions WHERE id = ?1");
+  if (!before.ok()) return Db(before.status());
+  before->Bind(1, session_id);
+  auto row = HasRow(*before);
+  if (!row.ok()) return row.status();
+  if (!*row) return ApiStatus::NotFound("session " + std::to_string(session_id) + " not found");
+  const std::int64_t state = before->ColumnInt(0);
+  const std::string previous = before->ColumnIsNull(1) ? std::string() : before->ColumnText(1);
+  before->Reset();
+  Taken out;
+  if (state != Bound(SessionState::kActive) && state != Bound(SessionState::kInterrupted)) {
+    out.ours = true;  // over: nothing runs, anyone may show it
+    return out;
+  }
+  // The condition is checked again on the row as it is when the update runs: on PostgreSQL an
+  // update waits for a transaction that holds the row (another replica taking it, or the owner's
+  // writer storing frames) and then looks at the row that transaction left.
+  auto take = db->Prepare(
+      "UPDATE sessions SET owner = ?2, lease_expires_ms = ?3 "
+      "WHERE id = ?1 AND (owner IS NULL OR owner = ?2 OR lease_expires_ms < ?4) RETURNING id");
+  if (!take.ok()) return Db(take.status());
+  take->Bind(1, session_id).Bind(2, std::string_view(owner)).Bind(3, expires_ms).Bind(4, now_ms);
+  auto taken = InsertReturning(*take);
+  if (!taken.ok()) return taken.status();
+  if (!taken->has_value()) {
+    auto holder = db->Prepare("SELECT owner FROM sessions WHERE id = ?1");
+    if (!holder.ok()) return Db(holder.status());
+    holder->Bind(1, session_id);
+    auto held = HasRow(*holder);
+    if (!held.ok()) return held.status();
+    if (*held && !holder->ColumnIsNull(0)) out.owner = holder->ColumnText(0);
+    holder->Reset();
+    if (Status s = (*txn)->Commit(); !s.ok()) return Db(s);
+    return out;
+  }
+  out.ours = true;
+  out.taken_over = !previous.empty() && previous != owner && state == Bound(SessionState::kActive);
+  if (out.taken_over) out.owner = previous;
+  if (out.taken_over) {
+    auto interrupt = db->Prepare("UPDATE sessions SET state = ?2 WHERE id = ?1 AND state = ?3");
+    if (!interrupt.ok()) return Db(interrupt.status());
+    interrupt->Bind(1, session_id)
+        .Bind(2, Bound(SessionState::kInterrupted))
+        .Bind(3, Bound(SessionState::kActive));
+    if (Status s = interrupt->Run(); !s.ok()) return Db(s);
+  }
+  if (Status s = (*txn)->Commit(); !s.ok()) return Db(s);
+  return out;
+}
+
+ApiResult<std::vector<std::int64_t>> LeaseStore::Renew(const std::string& owner,
+                                                       std::int64_t expires_ms) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(
+      "UPDATE sessions SET lease_expires_ms = ?2 WHERE owner = ?1 AND state IN (?3, ?4) "
+      "RETURNING id");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, std::string_view(owner))
+      .Bind(2, expires_ms)
+      .Bind(3, Bound(SessionState::kActive))
+      .Bind(4, Bound(SessionState::kInterrupted));
+  return AllRows<std::int64_t>(*st, [](storage::Statement& row) -> ApiResult<std::int64_t> {
+    return row.ColumnInt(0);
+  });
+}
+
+ApiStatus LeaseStore::Release(std::int64_t session_id, const std::string& owner) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(
+      "UPDATE sessions SET owner = NULL, lease_expires_ms = 0 WHERE id = ?1 AND owner = ?2");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, session_id).Bind(2, std::string_view(owner));
+  if (Status s = st->Run(); !s.ok()) return Db(s);
+  return ApiStatus::Ok();
+}
+
+ApiStatus LeaseStore::ReleaseAll(const std::string& owner) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare("UPDATE sessions SET owner = NULL, lease_expires_ms = 0 WHERE owner = ?1");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, std::string_view(owner));
+  if (Status s = st->Run(); !s.ok()) return Db(s);
+  return ApiStatus::Ok();
+}
+
+ApiStatus LeaseStore::InterruptUnheld(const std::string& owner, std::int64_t now_ms) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(owner.empty()
+                            ? "UPDATE sessions SET state = ?1 WHERE state = ?2 "
+                              "AND (owner IS NULL OR lease_expires_ms < ?3)"
+                            : "UPDATE sessions SET state = ?1 WHERE state = ?2 AND owner = ?3");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, Bound(SessionState::kInterrupted)).Bind(2, Bound(SessionState::kActive));
+  if (owner.empty()) {
+    st->Bind(3, now_ms);
+  } else {
+    st->Bind(3, std::string_view(owner));
+  }
+  if (Status s = st->Run(); !s.ok()) return Db(s);
+  return ApiStatus::Ok();
+}
+
+}  // namespace emotion::server

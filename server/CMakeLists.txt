@@ -15,6 +15,7 @@ add_library(emotion_server_lib STATIC
   session_store.cpp
   take_store.cpp
   lease_store.cpp
+  peers.cpp
   ingest_writer.cpp
   live_session.cpp
   channels.cpp

@@ -78,6 +78,17 @@ ApiResult<LeaseStore::Taken> LeaseStore::Take(std::int64_t session_id, const std
   return out;
 }
 
+ApiResult<std::string> LeaseStore::Holder(std::int64_t session_id, std::int64_t now_ms) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(
+      "SELECT owner FROM sessions WHERE id = ?1 AND owner IS NOT NULL AND lease_expires_ms >= ?2");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, session_id).Bind(2, now_ms);
+  auto row = HasRow(*st);
+  if (!row.ok()) return row.status();
+  return *row ? st->ColumnText(0) : std::string();
+}
+
 ApiResult<std::vector<std::int64_t>> LeaseStore::Renew(const std::string& owner,
                                                        std::int64_t expires_ms) {
   auto db = pool_.Acquire();

@@ -43,6 +43,8 @@ class LeaseStore {
   // (ours, nothing to run).
   ApiResult<Taken> Take(std::int64_t session_id, const std::string& owner, std::int64_t now_ms,
                         std::int64_t expires_ms);
+  // Who holds the session's lease now ("" when no one, or the lease expired).
+  ApiResult<std::string> Holder(std::int64_t session_id, std::int64_t now_ms);
   // Renews every lease `owner` holds on an open session: the ids of those sessions.
   ApiResult<std::vector<std::int64_t>> Renew(const std::string& owner, std::int64_t expires_ms);
   // Gives one lease back (nothing if it is not ours).

@@ -27,6 +27,8 @@ constexpr const char* kUsage = R"(usage: emotion-server [options]
   --advertise HOST:PORT       one of several replicas on one database: the address clients
                               and the other replicas reach this one at (port 0: the bound
                               port); live sessions then run under leases (docs/server.md)
+  --peer-ca FILE              the CA (PEM) of the other replicas' advertised addresses when
+                              they are TLS, for the calls forwarded to them
   --tls-cert FILE --tls-key FILE   serve TLS (PEM)
   --allow-remote              listen on a non-loopback address without TLS
   --allow-self-registration   anyone may create a player account
@@ -92,6 +94,8 @@ int main(int argc, char** argv) {
     } else if (a == "--db") {
       if (!value(&options.db_path)) return Usage("--db needs a path");
       db_given = true;
+    } else if (a == "--peer-ca") {
+      if (!value(&options.peer_ca_file)) return Usage("--peer-ca needs a file");
     } else if (a == "--advertise") {
       if (!value(&options.advertise)) return Usage("--advertise needs HOST:PORT");
     } else if (a == "--port-file") {

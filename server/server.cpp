@@ -82,6 +82,7 @@ struct Server::Impl {
   std::unique_ptr<IngestWriter> writer;
   // Before the services and the gRPC server: their streams' reactors remove themselves from it.
   std::unique_ptr<StreamGuard> guard;
+  std::unique_ptr<Peers> peers;  // before the services that use it
   std::unique_ptr<AccountsService> accounts;
   std::unique_ptr<RoutinesService> routines;
   std::unique_ptr<SessionsService> sessions;
@@ -147,9 +148,16 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   impl->guard = std::make_unique<StreamGuard>(*impl->store, options.revocation_interval,
                                               options.max_streams_per_account);
   impl->guard->Start();
+  std::string peer_ca;
+  if (!options.peer_ca_file.empty()) {
+    auto pem = ReadFile(options.peer_ca_file, "--peer-ca file");
+    if (!pem.ok()) return pem.status();
+    peer_ca = std::move(*pem);
+  }
+  impl->peers = std::make_unique<Peers>(std::move(peer_ca));
   impl->sessions = std::make_unique<SessionsService>(
       *impl->store, *impl->hub, *impl->routine_cache, *impl->guard, service_options,
-      options.hub.max_watchers_per_session);
+      options.hub.max_watchers_per_session, impl->peers.get());
   impl->history = std::make_unique<HistoryService>(*impl->store);
 
   std::shared_ptr<grpc::ServerCredentials> credentials;

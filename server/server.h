@@ -37,6 +37,9 @@ struct ServerOptions {
   // database: turns on session leases (docs/server.md, "Replicas"). Port 0: the port bound.
   // Empty: one server, every session runs here.
   std::string advertise;
+  // PEM roots the other replicas' advertised addresses are checked against, when they are TLS,
+  // for the calls forwarded to them; empty: plain text (docs/server.md, "Replicas").
+  std::string peer_ca_file;
   std::int64_t token_ttl_s = 12 * 3600;
   PasswordLimits password_limits = PasswordLimits::Interactive();
   // An ack frees the agent's spool, so it must mean on disk across a power cut too: FULL fsyncs

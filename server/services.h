@@ -11,6 +11,7 @@
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
+#include "peers.h"
 #include "playback_takes.h"
 #include "session_hub.h"
 #include "stream_guard.h"
@@ -78,10 +79,12 @@ using SessionsBase = v1::Sessions::WithCallbackMethod_Ingest<
 class SessionsService final : public SessionsBase {
  public:
   // `max_watchers`: watchers one playback session may have at once.
+  // `peers`: with leases, where a calibration request for a session another replica runs is
+  // forwarded (none: not forwarded).
   SessionsService(Store& store, SessionHub& hub, RoutineCache& routines, StreamGuard& guard,
-                  const ServiceOptions& options, std::size_t max_watchers)
+                  const ServiceOptions& options, std::size_t max_watchers, Peers* peers = nullptr)
       : store_(store), hub_(hub), routines_(routines), guard_(guard), options_(options),
-        playbacks_(max_watchers), takes_(store, routines) {}
+        peers_(peers), playbacks_(max_watchers), takes_(store, routines) {}
   grpc::Status StartSession(grpc::ServerContext*, const v1::StartSessionRequest*,
                             v1::Session*) override;
   grpc::Status GetCurrentSession(grpc::ServerContext*, const v1::GetCurrentSessionRequest*,
@@ -121,6 +124,7 @@ class SessionsService final : public SessionsBase {
   RoutineCache& routines_;
   StreamGuard& guard_;
   const ServiceOptions options_;
+  Peers* peers_;
   PlaybackRegistry playbacks_;
   PlaybackTakes takes_;
   Mutex start_mu_;  // StartSession

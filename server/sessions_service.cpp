@@ -145,7 +145,31 @@ grpc::Status SessionsService::RequestCalibration(grpc::ServerContext* ctx,
                                                  v1::CalibrationResponse* out) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
-  return ToGrpcStatus(server::RequestCalibration(store_, hub_, *caller, *req, out));
+  const ApiStatus here = server::RequestCalibration(store_, hub_, *caller, *req, out);
+  const std::string self = hub_.owner();
+  if (!here.ok() || out->delivered() || !peers_ || self.empty() ||
+      ctx->client_metadata().count(Peers::kForwarded) != 0) {
+    return ToGrpcStatus(here);
+  }
+  // No agent streams here; it may stream to the replica that runs the session, which the caller
+  // need not know: the request goes there, with the caller's own token (checked there again).
+  auto holder = store_.leases().Holder(req->session_id(), NowMs());
+  if (!holder.ok()) return ToGrpcStatus(holder.status());
+  const std::string address = LeaseAddress(*holder);
+  if (holder->empty() || *holder == self || address.empty()) return ToGrpcStatus(here);
+  const auto token = ctx->client_metadata().find("authorization");
+  grpc::ClientContext forward;
+  if (token != ctx->client_metadata().end()) {
+    forward.AddMetadata("authorization", std::string(token->second.data(), token->second.size()));
+  }
+  forward.AddMetadata(Peers::kForwarded, "1");
+  forward.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(3));
+  const grpc::Status there =
+      v1::Sessions::NewStub(peers_->To(address))->RequestCalibration(&forward, *req, out);
+  if (there.ok()) return there;
+  return ToGrpcStatus(ApiStatus::Unavailable(
+      "session " + std::to_string(req->session_id()) + " runs on replica " + address +
+      ", which did not take the request: " + there.error_message()));
 }
 
 

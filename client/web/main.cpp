@@ -118,6 +118,7 @@ int main(int argc, char** argv) {
   emotion::web::PortalOptions portal_options;
   portal_options.channel = emotion::client::OpenChannel(channel);
   portal_options.server = server;
+  portal_options.ca_pem = channel.ca_pem;  // for the replica a live session runs on
   portal_options.secure_cookies = !cert_file.empty();
   portal_options.live_rate_hz = live_rate;
   emotion::web::Portal portal(portal_options);

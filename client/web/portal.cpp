@@ -12,6 +12,7 @@
 
 #include "assets.h"
 #include "emotion/client/connection.h"
+#include "emotion/client/replica.h"
 #include "emotion/client/report_source.h"
 #include "emotion/client/token_keys.h"
 #include "emotion/feedback_json.h"
@@ -773,25 +774,43 @@ Response Portal::Impl::LiveEvents(const User& u, std::int64_t id) {
   r.Header("X-Accel-Buffering", "no");
   const float rate = options.live_rate_hz;
   const std::string token = u.token;
-  v1::Sessions::Stub* stub = sessions.get();
-  r.stream = [stub, token, id, rate](BodySink& sink) {
-    auto ctx = std::make_shared<grpc::ClientContext>();
-    client::Authorize(*ctx, token);
-    sink.OnClose([ctx] { ctx->TryCancel(); });
-    v1::WatchRequest wreq;
-    wreq.set_session_id(id);
-    wreq.set_max_event_rate_hz(rate);
-    wreq.set_every_frame(true);  // the player's frames in between come along (earlier_player)
-    auto reader = stub->Watch(ctx.get(), wreq);
+  v1::Sessions::Stub* home = sessions.get();
+  r.stream = [home, server = options.server, ca_pem = options.ca_pem, token, id, rate](BodySink& sink) {
+    // A replica that does not run the session names the one that does, and the watch goes there
+    // at once: the browser sees one stream whichever replica --server reaches.
+    client::StreamRoute route(server);
+    std::unique_ptr<v1::Sessions::Stub> at_replica;  // to route.target() while it is not home
     const BodyDimensions body = BodyDimensions::ForHeight(1.75);
-    v1::WatchEvent event;
     bool open = sink.Write("retry: 3000\n\n");
-    while (open && reader->Read(&event)) {
-      const std::string text = EncodeLiveEvent(event, body);
-      if (!text.empty()) open = sink.Write(text);
+    grpc::Status s;
+    while (open) {
+      auto ctx = std::make_shared<grpc::ClientContext>();
+      client::Authorize(*ctx, token);
+      sink.OnClose([ctx] { ctx->TryCancel(); });  // in place of the last stream's
+      v1::WatchRequest wreq;
+      wreq.set_session_id(id);
+      wreq.set_max_event_rate_hz(rate);
+      wreq.set_every_frame(true);  // the player's frames in between come along (earlier_player)
+      auto reader = (at_replica ? at_replica.get() : home)->Watch(ctx.get(), wreq);
+      v1::WatchEvent event;
+      while (open && reader->Read(&event)) {
+        route.Settled();  // it answered: this replica runs the session
+        const std::string text = EncodeLiveEvent(event, body);
+        if (!text.empty()) open = sink.Write(text);
+      }
+      if (!open) ctx->TryCancel();
+      s = reader->Finish();
+      const std::string was = route.target();
+      if (!open || !route.Follow(*ctx, s)) break;
+      if (route.at_home()) {
+        at_replica.reset();
+      } else if (route.target() != was) {
+        client::ChannelOptions channel;
+        channel.server = route.target();
+        channel.ca_pem = ca_pem;
+        at_replica = v1::Sessions::NewStub(client::OpenChannel(channel));
+      }
     }
-    if (!open) ctx->TryCancel();
-    grpc::Status s = reader->Finish();
     if (open) {
       sink.Write(EncodeLiveEnd(s.ok() ? "The session is over." : "The live stream stopped: " + s.error_message()));
     }

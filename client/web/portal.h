@@ -17,6 +17,9 @@ namespace emotion::web {
 struct PortalOptions {
   std::shared_ptr<grpc::Channel> channel;  // to emotion-server
   std::string server;                      // its address, for messages
+  // The roots `channel` checks the server with (empty: plaintext): the live view's stream goes
+  // to the replica that runs the session (emotion/client/replica.h) over a channel of its own.
+  std::string ca_pem;
   bool secure_cookies = false;             // served over TLS: cookies are Secure
   // The live view's rate: frame events a second asked of the server's Watch stream.
   float live_rate_hz = 50;

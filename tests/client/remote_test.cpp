@@ -1,7 +1,8 @@
 // The client's view of a live session on the real server (in-process on port 0, SQLite in a
 // temporary folder): the token file, the watch stream turned into poses, gate colours and
 // prompts, the coach's hints and skipped poses, expert playback's cues, a calibration request
-// reaching the agent, and the finished session's results.
+// reaching the agent, the finished session's results, and a watch sent on to the replica that
+// runs the session.
 #include <catch2/catch.hpp>
 
 #include <sys/wait.h>
@@ -38,7 +39,10 @@ struct LiveFixture {
   Take expert;
   v1::Session session;
 
-  explicit LiveFixture(v1::SessionMode mode = v1::SESSION_MODE_LIVE) {
+  // `tweak`: the server's options, as for TestServer.
+  explicit LiveFixture(v1::SessionMode mode = v1::SESSION_MODE_LIVE,
+                       const std::function<void(server::ServerOptions&)>& tweak = {})
+      : server(tweak) {
     server.CreateAccount("pat", v1::ROLE_PLAYER);
     token = server.Login("pat");
     token_file = dir.file("token");
@@ -557,6 +561,62 @@ TEST_CASE("beside another player's agent, or a program that cannot prove the log
   }
   CHECK_FALSE(drawn_theirs);
   CHECK(drawn_server);
+}
+
+TEST_CASE("a watcher pointed at another replica is sent to the session's owner and sees the player",
+          "[remote][replicas]") {
+  // Replica A (the fixture's server) and B on one database (docs/server.md, "Replicas").
+  LiveFixture f(v1::SESSION_MODE_LIVE, [](server::ServerOptions& o) { o.advertise = "127.0.0.1:0"; });
+  server::ServerOptions options;
+  options.listen = "127.0.0.1:0";
+  options.advertise = "127.0.0.1:0";
+  options.db_path = f.server.db_path();
+  options.password_limits = server::PasswordLimits::Minimum();
+  options.clock = [&clock = f.server.clock()] { return clock.now.load(); };  // the tokens' time, as A's
+  auto b = server::Server::Start(options);
+  REQUIRE(b.status().message() == "");
+  // The agent reaches A first, so A runs the session; the client asks B.
+  TestAgent agent(*f.server.sessions(), f.token, f.session.id());
+  REQUIRE(agent.ready());
+  render::RemoteOptions o;
+  o.server = "127.0.0.1:" + std::to_string((*b)->port());
+  o.token_file = f.token_file;
+  o.session = f.session.id();
+  o.agent = "off";
+  Result<std::unique_ptr<render::WatchSession>> w = render::OpenWatchSession(o);
+  REQUIRE(w.ok());
+  render::WatchSession& watch = **w;
+  std::vector<Prompt> prompts;
+  ViewState v = PollView(watch, Mode::kLive, prompts, [&](const ViewState& s) { return s.title == f.routine.title; });
+  INFO(v.status);
+  REQUIRE(v.title == f.routine.title);
+
+  // The player reaches milestone 1 with the left forearm 45 degrees off and holds it.
+  std::uint64_t seq = 0;
+  Pose held;
+  for (const Frame& expert_frame : f.expert.frames) {
+    Frame fr = expert_frame;
+    fr.pose[Index(Segment::kForearmL)] = RotXDeg(45) * fr.pose[Index(Segment::kForearmL)];
+    REQUIRE(agent.Send(WireFrame(++seq, fr)));
+    if (expert_frame.milestone == 1) {
+      held = fr.pose;
+      HoldPose(agent, seq, fr, fr.time_s + 0.01, fr.time_s + 1.5);
+      break;
+    }
+  }
+  REQUIRE(agent.WaitForAck(seq, 10s));
+  v = PollView(watch, Mode::kLive, prompts, [&](const ViewState& s) {
+    return s.milestone == 1 && s.waiting && SamePose(s.player, held) && !prompts.empty();
+  });
+  INFO(v.status);
+  CHECK(v.milestone == 1);
+  CHECK(v.waiting);
+  CHECK(SamePose(v.player, held));
+  REQUIRE_FALSE(prompts.empty());
+  CHECK(prompts[0].text == render::ReachedPrompt(f.routine.milestones[0]));
+  CHECK(v.status.empty());  // sent on at once: no failed stream to report
+  CHECK((*b)->live_sessions() == 0);  // and B never took the session
+  REQUIRE(agent.Finish().ok());
 }
 
 TEST_CASE("a missing token file named on the command line is an error", "[remote]") {

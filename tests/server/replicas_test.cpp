@@ -20,13 +20,14 @@ using namespace std::chrono_literals;
 
 void Replica(server::ServerOptions& o) { o.advertise = "127.0.0.1:0"; }
 
-// A second replica on the first one's database.
-std::unique_ptr<server::Server> SecondReplica(const TestServer& first) {
+// A second replica on the first one's database; on the first one's clock when asked.
+std::unique_ptr<server::Server> SecondReplica(TestServer& first, bool same_clock = false) {
   server::ServerOptions options;
   options.listen = "127.0.0.1:0";
   options.advertise = "127.0.0.1:0";
   options.db_path = first.db_path();
   options.password_limits = server::PasswordLimits::Minimum();
+  if (same_clock) options.clock = [&first] { return first.clock().now.load(); };
   auto started = server::Server::Start(options);
   REQUIRE(started.status().message() == "");
   return std::move(*started);
@@ -75,29 +76,39 @@ Ended WatchRefused(v1::Sessions::Stub& stub, const std::string& token, std::int6
   return out;
 }
 
-struct Group {
-  TestServer a{Replica};
-  std::unique_ptr<server::Server> b = SecondReplica(a);
-  std::int64_t patient = a.CreateAccount("pat", v1::ROLE_PLAYER);
-  std::string token = a.Login("pat");
-  std::string a_address = "127.0.0.1:" + std::to_string(a.port());
-  std::unique_ptr<v1::Sessions::Stub> at_b = v1::Sessions::NewStub(ChannelTo(*b));
-};
-
 void SendFrames(TestAgent& agent, std::uint64_t first, std::uint64_t last) {
   for (std::uint64_t seq = first; seq <= last; ++seq) {
     REQUIRE(agent.Send(IdentityFrame(seq, 0.01 * static_cast<double>(seq))));
   }
 }
 
+// Two replicas, A (the fixture) and B, and a patient.
+struct Group {
+  TestServer a{Replica};
+  std::unique_ptr<server::Server> b = SecondReplica(a);
+  std::int64_t patient = a.CreateAccount("pat", v1::ROLE_PLAYER);
+  std::string token = a.Login("pat");
+  std::string a_address = "127.0.0.1:" + std::to_string(a.port());
+  std::unique_ptr<v1::Sessions::Stub> at_a = a.sessions();
+  std::unique_ptr<v1::Sessions::Stub> at_b = v1::Sessions::NewStub(ChannelTo(*b));
+
+  // A new session of `mode` whose agent streams to A, which takes it; frames 1..frames acked.
+  std::unique_ptr<TestAgent> StreamingToA(v1::SessionMode mode, std::uint64_t frames,
+                                          v1::Session* session) {
+    *session = a.StartSession(token, mode);
+    auto agent = std::make_unique<TestAgent>(*at_a, token, session->id());
+    REQUIRE(agent->ready());
+    SendFrames(*agent, 1, frames);
+    REQUIRE(agent->WaitForAck(frames, 10s));
+    return agent;
+  }
+};
+
 TEST_CASE("replicas: a stream for a session another replica runs ends UNAVAILABLE naming it") {
   Group g;
-  const v1::Session session = g.a.StartSession(g.token, v1::SESSION_MODE_LIVE);
-  auto at_a = g.a.sessions();
-  TestAgent agent(*at_a, g.token, session.id());
-  REQUIRE(agent.ready());
-  SendFrames(agent, 1, 20);
-  REQUIRE(agent.WaitForAck(20, 10s));
+  v1::Session session;
+  auto streaming = g.StreamingToA(v1::SESSION_MODE_LIVE, 20, &session);
+  TestAgent& agent = *streaming;
 
   const Ended ingest = IngestRefused(*g.at_b, g.token, session.id());
   CHECK(ingest.status.error_code() == grpc::StatusCode::UNAVAILABLE);
@@ -123,15 +134,11 @@ TEST_CASE("replicas: a stream for a session another replica runs ends UNAVAILABL
 
 TEST_CASE("replicas: a replica that stops gives its sessions up at once, and another resumes them") {
   Group g;
-  const v1::Session session = g.a.StartSession(g.token, v1::SESSION_MODE_LIVE);
+  v1::Session session;
   {
-    auto at_a = g.a.sessions();
-    TestAgent agent(*at_a, g.token, session.id());
-    REQUIRE(agent.ready());
-    SendFrames(agent, 1, 50);
-    REQUIRE(agent.WaitForAck(50, 10s));
+    auto agent = g.StreamingToA(v1::SESSION_MODE_LIVE, 50, &session);
     g.a.server().Shutdown();  // SIGTERM: the stream ends, the lease goes back
-    CHECK(agent.WaitForEnd(10s).error_code() == grpc::StatusCode::UNAVAILABLE);
+    CHECK(agent->WaitForEnd(10s).error_code() == grpc::StatusCode::UNAVAILABLE);
   }
   TestAgent resumed(*g.at_b, g.token, session.id());
   REQUIRE(resumed.ready());
@@ -154,12 +161,9 @@ TEST_CASE("replicas: a replica that stops gives its sessions up at once, and ano
 
 TEST_CASE("replicas: a replica whose lease another took stores none of that session's frames") {
   Group g;
-  const v1::Session session = g.a.StartSession(g.token, v1::SESSION_MODE_LIVE);
-  auto at_a = g.a.sessions();
-  TestAgent agent(*at_a, g.token, session.id());
-  REQUIRE(agent.ready());
-  SendFrames(agent, 1, 10);
-  REQUIRE(agent.WaitForAck(10, 10s));
+  v1::Session session;
+  auto streaming = g.StreamingToA(v1::SESSION_MODE_LIVE, 10, &session);
+  TestAgent& agent = *streaming;
   // As if A had stalled past its lease and another replica had taken the session.
   auto db = storage::Database::Open(g.a.db_path(), {});
   REQUIRE(db.ok());
@@ -177,18 +181,15 @@ TEST_CASE("replicas: a replica whose lease another took stores none of that sess
   CHECK(g.a.GetSession(g.token, session.id()).durable_sequence() == 10);
   CHECK(g.a.StoredSequences(g.token, session.id()).size() == 10);
   // And A now sends agents to the holder.
-  const Ended again = IngestRefused(*at_a, g.token, session.id());
+  const Ended again = IngestRefused(*g.at_a, g.token, session.id());
   CHECK(again.replica == "127.0.0.1:1");
 }
 
 TEST_CASE("replicas: a session ended through another replica ends on its owner") {
   Group g;
-  const v1::Session session = g.a.StartSession(g.token, v1::SESSION_MODE_LIVE);
-  auto at_a = g.a.sessions();
-  TestAgent agent(*at_a, g.token, session.id());
-  REQUIRE(agent.ready());
-  SendFrames(agent, 1, 10);
-  REQUIRE(agent.WaitForAck(10, 10s));
+  v1::Session session;
+  auto streaming = g.StreamingToA(v1::SESSION_MODE_LIVE, 10, &session);
+  TestAgent& agent = *streaming;
   auto ctx = Ctx(g.token);
   v1::EndSessionRequest req;
   req.set_session_id(session.id());
@@ -199,6 +200,53 @@ TEST_CASE("replicas: a session ended through another replica ends on its owner")
   const grpc::Status end = agent.WaitForEnd(10s);
   CHECK(end.error_code() == grpc::StatusCode::FAILED_PRECONDITION);
   CHECK(end.error_message().find("was ended") != std::string::npos);
+}
+
+TEST_CASE("replicas: a calibration request through another replica reaches the agent on the owner") {
+  Group g;
+  v1::Session session;
+  auto streaming = g.StreamingToA(v1::SESSION_MODE_CALIBRATE, 5, &session);
+  TestAgent& agent = *streaming;
+  auto ctx = Ctx(g.token);
+  v1::CalibrationRequest req;
+  req.set_session_id(session.id());
+  req.set_kind(v1::CALIBRATION_KIND_FULL_RESET);
+  req.set_countdown_s(1);
+  v1::CalibrationResponse resp;
+  const grpc::Status st = g.at_b->RequestCalibration(ctx.get(), req, &resp);
+  INFO(st.error_message());
+  REQUIRE(st.ok());
+  CHECK(resp.delivered());
+  CHECK(agent.WaitForCalibration(10s));
+  // Only a caller who may ask is forwarded: another player is refused at B, as by one server
+  // (the session is not theirs to see).
+  g.a.CreateAccount("other", v1::ROLE_PLAYER);
+  auto not_theirs = Ctx(g.a.Login("other"));
+  CHECK(g.at_b->RequestCalibration(not_theirs.get(), req, &resp).error_code() ==
+        grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_CASE("replicas: failed log-ins through one replica slow log-ins through another") {
+  TestServer a(Replica);
+  auto b = SecondReplica(a, /*same_clock=*/true);  // the delay is in the database, by A's time
+  a.CreateAccount("pat", v1::ROLE_PLAYER);
+  auto log_in = [](v1::Accounts::Stub& stub, const std::string& password) {
+    v1::LoginRequest req;
+    req.set_name("pat");
+    req.set_password(password);
+    v1::LoginResponse resp;
+    auto ctx = Ctx("");
+    return stub.Login(ctx.get(), req, &resp);
+  };
+  auto accounts_a = a.accounts();
+  auto accounts_b = v1::Accounts::NewStub(ChannelTo(*b));
+  for (int i = 0; i < 3; ++i) {
+    CHECK(log_in(*accounts_a, "wrong password").error_code() == grpc::StatusCode::UNAUTHENTICATED);
+  }
+  const grpc::Status held = log_in(*accounts_b, kPassword);
+  CHECK(held.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED);
+  a.clock().now += 1;
+  CHECK(log_in(*accounts_b, kPassword).ok());
 }
 
 TEST_CASE("replicas: --advertise must be HOST:PORT") {

@@ -1,7 +1,8 @@
 // The portal's handlers against a real session server (in-process on port 0, SQLite in a temporary
 // folder) through the real HTTP server on port 0: sign-in and its cookie, CSRF, what a therapist
 // and a player may see, the report and the streamed downloads, the live event stream while an
-// agent streams, the admin's forms, and bad requests.
+// agent streams (also through a replica that does not run the session), the admin's forms, and
+// bad requests.
 #include <catch2/catch.hpp>
 
 #include <boost/asio/connect.hpp>
@@ -28,13 +29,19 @@ namespace {
 
 using namespace std::chrono_literals;
 
+void AdvertiseAny(server::ServerOptions& o) { o.advertise = "127.0.0.1:0"; }
+
 struct PortalWorld {
   TestServer server;
+  // Only for `behind_replica`: replica B on the server's database, the one the portal reaches,
+  // while `server` is replica A (docs/server.md, "Replicas").
+  std::unique_ptr<server::Server> replica_b;
   std::unique_ptr<web::Portal> portal;
   std::unique_ptr<web::HttpServer> http;
   std::int64_t ther = 0, pat = 0, uma = 0, quinn = 0;
 
-  explicit PortalWorld(std::function<void(web::HttpOptions&)> tweak = {}) {
+  explicit PortalWorld(std::function<void(web::HttpOptions&)> tweak = {}, bool behind_replica = false)
+      : server(behind_replica ? AdvertiseAny : std::function<void(server::ServerOptions&)>()) {
     ther = server.CreateAccount("ther", v1::ROLE_THERAPIST);
     uma = server.CreateAccount("uma", v1::ROLE_THERAPIST);
     v1::RegisterRequest reg;
@@ -52,6 +59,20 @@ struct PortalWorld {
     o.channel = server.channel();
     o.server = "127.0.0.1:" + std::to_string(server.port());
     o.live_rate_hz = 50;
+    if (behind_replica) {
+      server::ServerOptions b;
+      b.listen = "127.0.0.1:0";
+      AdvertiseAny(b);
+      b.db_path = server.db_path();
+      b.password_limits = server::PasswordLimits::Minimum();
+      // The same time as A's, or a token signed in through B is expired at A.
+      b.clock = [&clock = server.clock()] { return clock.now.load(); };
+      auto started = server::Server::Start(b);
+      REQUIRE(started.status().message() == "");
+      replica_b = std::move(*started);
+      o.server = "127.0.0.1:" + std::to_string(replica_b->port());
+      o.channel = grpc::CreateChannel(o.server, grpc::InsecureChannelCredentials());
+    }
     portal = std::make_unique<web::Portal>(o);
     web::HttpOptions h;
     h.listen = "127.0.0.1:0";
@@ -393,6 +414,56 @@ TEST_CASE("live: the event stream carries both bodies, the gate and the mileston
   CHECK(finished);
   CHECK(feedback);
   CHECK(ended);
+}
+
+TEST_CASE("live: behind another replica, the event stream comes from the one that runs the session", "[web][replicas]") {
+  PortalWorld w({}, /*behind_replica=*/true);
+  const std::string token = w.server.Login("pat");
+  const v1::Session s = w.server.StartSession(token, v1::SESSION_MODE_LIVE);
+  const std::string sid = std::to_string(s.id());
+  Result<Routine> routine = BuiltinRoutine("sun-salutation");
+  REQUIRE(routine.ok());
+  // The agent reaches A first, so A runs the session; the portal asks B.
+  TestAgent agent(*w.server.sessions(), token, s.id());
+  REQUIRE(agent.ready());
+  WebClient browser = w.SignIn("ther");
+
+  // Read on a thread of its own (no Catch macros there), as in the test above.
+  std::size_t player_frames = 0;
+  int completed = 0;
+  bool finished = false;
+  std::string end;
+  std::promise<void> opened;
+  std::atomic<bool> said_open{false};
+  auto reader = std::async(std::launch::async, [&] {
+    return ReadEvents(browser, "/live/" + sid + "/events", 60s, [&](const std::string& name, const std::string& data) {
+      if (!said_open.exchange(true)) opened.set_value();
+      if (name == "frame") {
+        for (std::size_t at = data.find("\"p\":[["); at != std::string::npos; at = data.find("\"p\":[[", at + 1)) {
+          ++player_frames;
+        }
+      } else if (name == "milestone") {
+        if (data.find("\"kind\":\"completed\"") != std::string::npos) ++completed;
+        if (data.find("\"kind\":\"finished\"") != std::string::npos) finished = true;
+      } else if (name == "end") {
+        end = data;
+        return false;
+      }
+      return true;
+    });
+  });
+  REQUIRE(opened.get_future().wait_for(20s) == std::future_status::ready);
+  const std::uint64_t sent = FollowCoach(agent, MakeExpertTake(*routine));
+  REQUIRE(agent.Finish().ok());
+  const std::string status = reader.get();
+  INFO(end);
+  CHECK(status == "HTTP/1.1 200 OK");
+  CHECK(player_frames >= sent * 95 / 100);
+  CHECK(player_frames <= sent);
+  CHECK(completed == static_cast<int>(routine->milestones.size()));
+  CHECK(finished);
+  CHECK(end.find("The session is over.") != std::string::npos);
+  CHECK(w.replica_b->live_sessions() == 0);  // B never took the session
 }
 
 TEST_CASE("admin: accounts, assignments and a routine upload through the forms", "[web]") {

@@ -15,6 +15,7 @@
 #include "emotion/client/connection.h"
 #include "emotion/client/frames.h"
 #include "emotion/client/local_pose.h"
+#include "emotion/client/replica.h"
 #include "emotion/v1/agent.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/names.h"
@@ -280,7 +281,23 @@ class LiveSession final : public WatchSession {
 
  private:
   void Run() ABSL_LOCKS_EXCLUDED(mutex_) {
+    // Home is the server connected to; a replica that does not run the session names the one that
+    // does (emotion/client/replica.h), and the next watch goes there.
+    client::StreamRoute route(credentials_.server);
+    std::unique_ptr<v1::Sessions::Stub> at_replica;  // to `replica`, while the route is not home
+    std::string replica;
     for (;;) {
+      if (route.at_home()) {
+        at_replica.reset();
+        replica.clear();
+      } else if (route.target() != replica) {
+        client::ChannelOptions channel;
+        channel.server = route.target();
+        channel.ca_pem = credentials_.ca_pem;
+        at_replica = v1::Sessions::NewStub(client::OpenChannel(channel));
+        replica = route.target();
+      }
+      v1::Sessions::Stub& sessions = at_replica ? *at_replica : *sessions_;
       grpc::ClientContext ctx;
       Authorise(ctx, credentials_.token, false);
       v1::WatchRequest req;
@@ -294,9 +311,12 @@ class LiveSession final : public WatchSession {
         req.set_without_player(local_);
         watching_without_player_ = local_;
       }
-      std::unique_ptr<grpc::ClientReader<v1::WatchEvent>> reader = sessions_->Watch(&ctx, req);
+      std::unique_ptr<grpc::ClientReader<v1::WatchEvent>> reader = sessions.Watch(&ctx, req);
       v1::WatchEvent event;
-      while (reader->Read(&event)) Handle(event);
+      while (reader->Read(&event)) {
+        route.Settled();  // it answered: this replica runs the session
+        Handle(event);
+      }
       const grpc::Status s = reader->Finish();
       MutexLock lock(mutex_);
       context_ = nullptr;
@@ -310,6 +330,8 @@ class LiveSession final : public WatchSession {
         // Cancelled to take the player's frames from the agent, or from the server again.
         continue;
       }
+      // Sent to the session's owner: there at once. Anything else: home again, after the delay.
+      if (route.Follow(ctx, s)) continue;
       status_ = "watch stream ended (" + GrpcError(s) + "); reconnecting";
       changed_.NotifyAll();
       changed_.WaitFor(lock, kReconnectDelay,

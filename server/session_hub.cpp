@@ -340,6 +340,12 @@ ApiResult<SessionHub::Attached> SessionHub::AttachLocked(std::int64_t session_id
     live->agent->Close(ApiStatus::FailedPrecondition("another agent has taken this session over"),
                        /*discard=*/true);
   }
+  // The writer tells the hub of a commit just after making it: an agent that comes in between
+  // is told what the database holds, or it would send frames again that are stored.
+  if (auto stored = store_.sessions().GetSession(session_id);
+      stored.ok() && stored->durable_sequence > s.record().durable_sequence) {
+    s.record().durable_sequence = stored->durable_sequence;
+  }
   live->agent = std::move(agent);
   s.BeginStream();
   s.record().state = SessionState::kActive;

@@ -4,7 +4,6 @@
 #include <catch2/catch.hpp>
 
 #include <future>
-#include <optional>
 
 #include "emotion/routine.h"
 #include "emotion/synthetic.h"
@@ -166,26 +165,16 @@ TEST_CASE("finish: while storage fails the server takes a bounded number of fram
          std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(10ms);
   }
-  CHECK(GetSession(server, token, started.id()).durable_sequence() == 20);
-  // ... and an agent that comes back is told so. The hub learns of a commit just after it is
-  // made (the writer's callback), so an agent that came between the two would be told less and
-  // send some again, which the server takes as duplicates; this one tries until it is told 20.
-  std::optional<TestAgent> again;
-  std::uint64_t durable = 0;
-  for (;;) {
-    again.reset();
-    again.emplace(*sessions, token, started.id());
-    REQUIRE(again->ready());
-    durable = again->ready_message().durable_sequence();
-    if (durable >= 20 || std::chrono::steady_clock::now() >= deadline) break;
-    std::this_thread::sleep_for(10ms);
-  }
+  // ... and the agent sends the rest again from there.
+  TestAgent again(*sessions, token, started.id());
+  REQUIRE(again.ready());
+  const std::uint64_t durable = again.ready_message().durable_sequence();
   CHECK(durable == 20);
   for (std::uint64_t seq = durable + 1; seq <= 30; ++seq) {
-    REQUIRE(again->Send(IdentityFrame(seq, 0.01 * static_cast<double>(seq))));
+    REQUIRE(again.Send(IdentityFrame(seq, 0.01 * static_cast<double>(seq))));
   }
-  REQUIRE(again->WaitForAck(30, 10s));
-  REQUIRE(again->Finish().ok());
+  REQUIRE(again.WaitForAck(30, 10s));
+  REQUIRE(again.Finish().ok());
   CHECK(GetSession(server, token, started.id()).durable_sequence() == 30);
 }
 

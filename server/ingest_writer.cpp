@@ -104,26 +104,30 @@ Status IngestWriter::UpdateSessions(const std::map<std::int64_t, Pending>& batch
     // SQLite and PostgreSQL both name a VALUES list's columns column1, column2, ... With leases
     // only the rows that name this replica as owner change (lease_store.h): on PostgreSQL a
     // replica taking a session over waits for this transaction, and then sees the frames.
+    // And only where the frames come after what is stored: a session loaded again while a
+    // commit of its frames was being retried gets those frames once more from its agent, and
+    // they must not be stored twice (the session is then dropped, as a lost one, and resumes).
     auto st = Cached(statements_->update_sessions, *db_, 2 * n + (fenced ? 1 : 0), [n, fenced] {
       return "UPDATE sessions SET durable_sequence = v.column2, "
              "frame_count = sessions.frame_count + v.column3, last_time_s = v.column4, "
              "milestones_completed = v.column5 FROM (VALUES " +
-             Rows(n, {"BIGINT", "BIGINT", "BIGINT", "DOUBLE PRECISION", "BIGINT"}) +
-             ") AS v WHERE sessions.id = v.column1" +
-             (fenced ? " AND sessions.owner = ?" + std::to_string(5 * n + 1) : std::string()) +
+             Rows(n, {"BIGINT", "BIGINT", "BIGINT", "DOUBLE PRECISION", "BIGINT", "BIGINT"}) +
+             ") AS v WHERE sessions.id = v.column1 AND sessions.durable_sequence < v.column6" +
+             (fenced ? " AND sessions.owner = ?" + std::to_string(6 * n + 1) : std::string()) +
              " RETURNING id";
     });
     if (!st.ok()) return st.status();
     for (std::size_t i = 0; i < n; ++i, ++it) {
       const Pending& pending = *it->second;
-      const int p = 5 * static_cast<int>(i);
+      const int p = 6 * static_cast<int>(i);
       (*st)->Bind(p + 1, it->first)
           .Bind(p + 2, static_cast<std::int64_t>(pending.sequences.back()))
           .Bind(p + 3, static_cast<std::int64_t>(pending.frames.size()))
           .Bind(p + 4, pending.frames.back().time_s)
-          .Bind(p + 5, static_cast<std::int64_t>(pending.milestones_completed));
+          .Bind(p + 5, static_cast<std::int64_t>(pending.milestones_completed))
+          .Bind(p + 6, static_cast<std::int64_t>(pending.sequences.front()));
     }
-    if (fenced) (*st)->Bind(static_cast<int>(5 * n + 1), std::string_view(owner));
+    if (fenced) (*st)->Bind(static_cast<int>(6 * n + 1), std::string_view(owner));
     for (;;) {
       auto row = (*st)->Step();
       if (!row.ok()) return row.status();
@@ -132,6 +136,15 @@ Status IngestWriter::UpdateSessions(const std::map<std::int64_t, Pending>& batch
     }
   }
   return Status::Ok();
+}
+
+std::size_t IngestWriter::TruncateFrom(Pending& p, std::uint64_t sequence) {
+  const auto from = std::lower_bound(p.sequences.begin(), p.sequences.end(), sequence);
+  const auto kept = static_cast<std::size_t>(from - p.sequences.begin());
+  const std::size_t removed = p.sequences.size() - kept;
+  p.sequences.resize(kept);
+  p.frames.resize(kept);
+  return removed;
 }
 
 ApiResult<std::unique_ptr<IngestWriter>> IngestWriter::Start(const Options& options,
@@ -157,6 +170,12 @@ void IngestWriter::Append(std::int64_t session_id, std::uint64_t sequence, const
                           std::uint32_t milestones_completed) {
   MutexLock lock(mu_);
   Pending& p = pending_[session_id];
+  // A session's frames come in increasing sequences, except when it was loaded again (dropped,
+  // then resumed) while some of its frames still waited here: those are sent once more, and the
+  // new ones replace them.
+  if (!p.sequences.empty() && sequence <= p.sequences.back()) {
+    unstored_.fetch_sub(TruncateFrom(p, sequence), std::memory_order_relaxed);
+  }
   p.sequences.push_back(sequence);
   p.frames.push_back(frame);
   p.milestones_completed = milestones_completed;
@@ -272,6 +291,8 @@ void IngestWriter::Run() {
       // Put the frames back in front of newer ones and try again shortly; none was acked.
       for (auto& [id, p] : pending_) {
         Pending& older = batch[id];
+        // Sent again meanwhile (the session was loaded anew): the newer frames replace them.
+        unstored_.fetch_sub(TruncateFrom(older, p.sequences.front()), std::memory_order_relaxed);
         older.sequences.insert(older.sequences.end(), p.sequences.begin(), p.sequences.end());
         older.frames.insert(older.frames.end(), p.frames.begin(), p.frames.end());
         older.milestones_completed = p.milestones_completed;
@@ -309,9 +330,7 @@ ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch, const std
   auto txn = Transaction::Begin(*db_);
   if (!txn.ok()) return txn.status();
   std::size_t dropped = 0;
-  if (check_stored_) {
-    if (Status s = DropStored(batch, &dropped); !s.ok()) return s;
-  }
+  Status failed = check_stored_ ? DropStored(batch, &dropped) : Status::Ok();
   // The tails grow as the commit is built. A statement or the commit that fails rolls the
   // transaction back, and the tails must go back with it: kept, the retry of the same frames
   // would append them twice, and the next compaction would store a chunk that cannot be read.
@@ -323,29 +342,30 @@ ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch, const std
   // replica's, and the frames of the others are not stored here (their agents send them again
   // to the new owner, as nothing of them was acked).
   std::set<std::int64_t> updated;
-  Status failed = UpdateSessions(batch, owner, &updated);
-  if (!failed.ok()) return failed;
-  for (auto it = batch.begin(); it != batch.end();) {
-    if (it->second.frames.empty() || updated.contains(it->first)) {
-      ++it;
-      continue;
+  if (failed.ok()) failed = UpdateSessions(batch, owner, &updated);
+  if (failed.ok()) {
+    for (auto it = batch.begin(); it != batch.end();) {
+      if (it->second.frames.empty() || updated.contains(it->first)) {
+        ++it;
+        continue;
+      }
+      lost->push_back(it->first);
+      *lost_frames += it->second.frames.size();
+      tails_.erase(it->first);
+      it = batch.erase(it);
     }
-    lost->push_back(it->first);
-    *lost_frames += it->second.frames.size();
-    tails_.erase(it->first);
-    it = batch.erase(it);
+    std::vector<EncodedChunk> chunks;
+    std::vector<std::int64_t> owners;
+    for (const auto& [session_id, p] : batch) {
+      if (p.frames.empty()) continue;  // all stored already (DropStored)
+      const auto it = tails_.find(session_id);
+      before.emplace_back(session_id, it == tails_.end() ? 0 : it->second.frames.size());
+      EncodeChunks(p.sequences, p.frames, &chunks);
+      owners.resize(chunks.size(), session_id);
+      GrowTail(session_id, p);
+    }
+    failed = InsertChunks(chunks, owners);
   }
-  std::vector<EncodedChunk> chunks;
-  std::vector<std::int64_t> owners;
-  for (const auto& [session_id, p] : batch) {
-    if (p.frames.empty()) continue;  // all stored already (DropStored)
-    const auto it = tails_.find(session_id);
-    before.emplace_back(session_id, it == tails_.end() ? 0 : it->second.frames.size());
-    EncodeChunks(p.sequences, p.frames, &chunks);
-    owners.resize(chunks.size(), session_id);
-    GrowTail(session_id, p);
-  }
-  failed = InsertChunks(chunks, owners);
   if (failed.ok()) failed = CompactTails(batch, &compacted);
   if (failed.ok()) failed = (*txn)->Commit();
   if (failed.ok() && options_.lose_commit_answer && options_.lose_commit_answer()) {

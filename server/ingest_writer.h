@@ -48,8 +48,10 @@ class IngestWriter {
     // that failed, as when the connection goes while the database's answer to COMMIT is on its
     // way (the commit happened, the writer cannot know).
     std::function<bool()> lose_commit_answer;
-    // With leases (Lead): called on the writer thread for a session whose frames were not stored
-    // because its row names another replica as owner now. The frames are dropped, unacked.
+    // Called on the writer thread for a session whose frames were not stored: with leases (Lead)
+    // because its row names another replica as owner now, or because the row holds frames up to
+    // or past them already (the session was loaded again while a commit of them was retried).
+    // The frames are dropped, unacked.
     std::function<void(std::int64_t session_id)> on_lost_lease;
   };
 
@@ -59,7 +61,8 @@ class IngestWriter {
   IngestWriter(const IngestWriter&) = delete;
   IngestWriter& operator=(const IngestWriter&) = delete;
 
-  // Queues one frame (already validated, sequences increasing per session) for the next commit.
+  // Queues one frame (already validated) for the next commit. Sequences increase per session; a
+  // sequence not above the last one queued replaces the frames queued from it on.
   // `milestones_completed` is the session's count including this frame.
   void Append(std::int64_t session_id, std::uint64_t sequence, const Frame& frame,
               std::uint32_t milestones_completed) ABSL_LOCKS_EXCLUDED(mu_);
@@ -113,6 +116,8 @@ class IngestWriter {
   Status UpdateSessions(const std::map<std::int64_t, Pending>& batch, const std::string& owner,
                         std::set<std::int64_t>* updated);
   void GrowTail(std::int64_t session_id, const Pending& p);
+  // Drops the frames from `sequence` on: how many.
+  static std::size_t TruncateFrom(Pending& p, std::uint64_t sequence);
   // After a failed commit: the frames that it stored after all (a connection that went during
   // COMMIT leaves its outcome unknown) are taken out of the batch, and their sessions' tails
   // forgotten, so that nothing is stored twice.

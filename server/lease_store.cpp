@@ -66,7 +66,9 @@ ApiResult<LeaseStore::Taken> LeaseStore::Take(std::int64_t session_id, const std
   out.ours = true;
   out.taken_over = !previous.empty() && previous != owner && state == Bound(SessionState::kActive);
   if (out.taken_over) out.owner = previous;
-  if (out.taken_over) {
+  // Active, and not run here until now: no agent streams to it here yet. (Also a session that a
+  // replica dropped without marking it, when it lost the database.)
+  if (previous != owner && state == Bound(SessionState::kActive)) {
     auto interrupt = db->Prepare("UPDATE sessions SET state = ?2 WHERE id = ?1 AND state = ?3");
     if (!interrupt.ok()) return Db(interrupt.status());
     interrupt->Bind(1, session_id)

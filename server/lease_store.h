@@ -34,8 +34,8 @@ class LeaseStore {
   struct Taken {
     bool ours = false;
     std::string owner;  // the holder when not ours; the one before when taken over
-    // Ours now, from another replica whose lease had expired: the session was active there and
-    // is interrupted now (no agent streams to it here yet).
+    // Ours now, from another replica whose lease had expired (and an active session taken is
+    // interrupted now: no agent streams to it here yet).
     bool taken_over = false;
   };
   // Takes the lease of an open session that no other replica holds, or renews ours, until

@@ -36,21 +36,15 @@ std::string HostOf(const std::string& listen) {
   return host;
 }
 
-// --advertise: HOST:PORT with a port that is a number (0: the one --listen gets).
+// --advertise: HOST:PORT (0: the port --listen gets), as clients take it (v1::ReplicaAddressPort).
 ApiResult<int> AdvertisedPort(const std::string& advertise) {
-  const auto colon = advertise.rfind(':');
-  const std::string port = colon == std::string::npos ? "" : advertise.substr(colon + 1);
-  const bool digits = !port.empty() && port.size() <= 5 &&
-                      port.find_first_not_of("0123456789") == std::string::npos;
-  if (colon == 0 || !digits || std::stoi(port) > 65535) {
-    return ApiStatus::InvalidArgument("--advertise must be HOST:PORT, not '" + advertise + "'");
+  const int port = v1::ReplicaAddressPort(advertise);
+  if (port < 0) {
+    return ApiStatus::InvalidArgument(
+        "--advertise must be HOST:PORT (a name or an IP address, at most 255 bytes), not '" +
+        advertise + "'");
   }
-  if (advertise.size() > v1::kMaxReplicaAddressBytes ||
-      advertise.find_first_of("# \t\r\n") != std::string::npos) {
-    return ApiStatus::InvalidArgument("--advertise '" + advertise +
-                                      "' is longer than 255 bytes or holds '#' or a space");
-  }
-  return std::stoi(port);
+  return port;
 }
 
 }  // namespace
@@ -75,6 +69,12 @@ ApiStatus CheckListenAddress(const ServerOptions& options) {
 }
 
 struct Server::Impl {
+  // A start that failed half way: the hub stops before the writer it uses, and the writer (whose
+  // thread calls the hub) before the hub goes.
+  ~Impl() {
+    if (hub) hub->Shutdown();
+    if (writer) writer->Stop();
+  }
   ServerOptions options;
   std::unique_ptr<Store> store;
   std::unique_ptr<RoutineCache> routine_cache;  // before the hub and the services that use it
@@ -97,10 +97,17 @@ struct Server::Impl {
 ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   if (ApiStatus s = CheckListenAddress(options); !s.ok()) return s;
   int advertised_port = 0;
-  if (!options.advertise.empty()) {
-    auto port = AdvertisedPort(options.advertise);
+  std::string advertise = options.advertise;
+  if (!advertise.empty()) {
+    auto port = AdvertisedPort(advertise);
     if (!port.ok()) return port.status();
     advertised_port = *port;
+    const int listen_port = v1::ReplicaAddressPort(options.listen);
+    if (advertised_port == 0 && listen_port > 0) {
+      // The port is known before it is bound: leases from the first stream on.
+      advertise = advertise.substr(0, advertise.rfind(':') + 1) + std::to_string(listen_port);
+      advertised_port = listen_port;
+    }
   }
   v1::DisableMutexDeadlockDetection();
   auto impl = std::make_unique<Impl>();
@@ -134,9 +141,7 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   // leases (docs/server.md, "Replicas"), from the first stream on. For port 0 the name waits
   // for the port, which no client can know before Start returns.
   const std::string instance = NewToken().substr(0, 12);
-  if (!options.advertise.empty() && advertised_port != 0) {
-    impl->hub->Lead(LeaseOwner(options.advertise, instance));
-  }
+  if (!advertise.empty() && advertised_port != 0) impl->hub->Lead(LeaseOwner(advertise, instance));
 
   ServiceOptions service_options;
   service_options.allow_self_registration = options.allow_self_registration;
@@ -154,7 +159,14 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
     if (!pem.ok()) return pem.status();
     peer_ca = std::move(*pem);
   }
-  impl->peers = std::make_unique<Peers>(std::move(peer_ca));
+  // A token goes with a forwarded call: in plain text only from a server that takes it in plain
+  // text itself.
+  if (!peer_ca.empty() || options.tls_cert_file.empty()) {
+    impl->peers = std::make_unique<Peers>(std::move(peer_ca));
+  } else if (!advertise.empty()) {
+    std::fprintf(stderr, "emotion-server: TLS without --peer-ca: calibration requests are not "
+                         "forwarded to the replica that runs a session\n");
+  }
   impl->sessions = std::make_unique<SessionsService>(
       *impl->store, *impl->hub, *impl->routine_cache, *impl->guard, service_options,
       options.hub.max_watchers_per_session, impl->peers.get());
@@ -199,8 +211,8 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   if (!impl->grpc_server || port == 0) {
     return ApiStatus::Unavailable("cannot listen on " + options.listen);
   }
-  if (!options.advertise.empty() && advertised_port == 0) {
-    const std::string host = options.advertise.substr(0, options.advertise.rfind(':'));
+  if (!advertise.empty() && advertised_port == 0) {
+    const std::string host = advertise.substr(0, advertise.rfind(':'));
     impl->hub->Lead(LeaseOwner(host + ":" + std::to_string(port), instance));
   }
   std::unique_ptr<Server> server(new Server(std::move(impl)));

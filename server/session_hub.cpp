@@ -11,6 +11,10 @@ bool Over(SessionState state) {
   return state == SessionState::kFinished || state == SessionState::kEnded;
 }
 
+std::int64_t SteadyMs(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(t.time_since_epoch()).count();
+}
+
 }  // namespace
 
 SessionHub::~SessionHub() { Shutdown(); }
@@ -22,6 +26,7 @@ void SessionHub::Start(IngestWriter* writer) {
 }
 
 void SessionHub::Lead(std::string owner) {
+  renewed_ms_ = SteadyMs(std::chrono::steady_clock::now());
   {
     MutexLock lock(mu_);
     owner_ = owner;
@@ -63,6 +68,7 @@ void SessionHub::RunLeases() {
       continue;
     }
     renewed = now;
+    renewed_ms_ = SteadyMs(now);
     const std::set<std::int64_t> ours(held->begin(), held->end());
     for (const auto& [id, live] : running) {
       if (ours.contains(id)) continue;
@@ -139,12 +145,17 @@ void SessionHub::RunFinisher() {
     lock.Unlock();
     std::int64_t id;
     bool finished;
+    bool lost = false;
     {
       MutexLock session_lock(live->mu);
-      finished = Finish(*live, session_lock);
+      finished = Finish(*live, session_lock, &lost);
       id = live->session->record().id;
     }
-    if (finished) MaybeForget(id);
+    if (lost) {
+      Drop(id, ApiStatus::Unavailable("session " + std::to_string(id) + " is not run here now"));
+    } else if (finished) {
+      MaybeForget(id);
+    }
     lock.Lock();
     if (!finished && !shutting_down_) {
       // Storage failed (a full disk, say): try again in a second, after what else is queued.
@@ -165,8 +176,12 @@ void SessionHub::RunAckTicker() {
     std::vector<std::shared_ptr<Live>> all;
     all.reserve(live_.size());
     for (auto& [id, live] : live_) all.push_back(live);
+    const bool leasing = !owner_.empty();
     lock.Unlock();
     const SteadyTime now = std::chrono::steady_clock::now();
+    // A renewal that hangs (a database that stopped answering) must not keep sessions here past
+    // their leases: another replica may take them once they expire.
+    const bool unvouched = leasing && SteadyMs(now) - renewed_ms_.load() > options_.lease_ttl.count();
     const bool ack = now >= next_ack;
     if (ack) next_ack = now + options_.ack_interval;
     for (auto& live : all) {
@@ -175,6 +190,16 @@ void SessionHub::RunAckTicker() {
       // Frames a paced watcher holds go out once due even when no more come (the agent paused,
       // or its batches come less often than the watcher's rate).
       for (auto& w : live->watchers) w->Tick(now);
+    }
+    if (unvouched) {
+      for (auto& live : all) {
+        std::int64_t id;
+        {
+          MutexLock session_lock(live->mu);
+          id = live->session->record().id;
+        }
+        Drop(id, ApiStatus::Unavailable("this replica lost the database; connect again"));
+      }
     }
     lock.Lock();
   }
@@ -227,14 +252,14 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
     ~Loading() {
       if (!on) return;
       MutexLock lock(hub.mu_);
-      hub.loading_.erase(id);
+      if (--hub.loading_[id] == 0) hub.loading_.erase(id);
     }
   } loading{*this, session_id};
   if (!owner.empty()) {
     MutexLock lease_lock(lease_mu_);
     {
       MutexLock lock(mu_);
-      loading_.insert(session_id);
+      ++loading_[session_id];
       loading.on = true;
     }
     if (ApiStatus st = TakeLease(session_id, owner, elsewhere); !st.ok()) return st;
@@ -263,8 +288,6 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   auto live = std::make_shared<Live>();
   live->session = std::move(*session);
   live_[session_id] = live;
-  loading_.erase(session_id);
-  loading.on = false;
   if (unfinished) {
     // The stored take finished the routine, but the feedback never was: the server stopped
     // between the last frame's commit and the feedback (kill -9, or SIGTERM after the finisher
@@ -451,7 +474,7 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
   return ApiStatus::Ok();
 }
 
-bool SessionHub::Finish(Live& live, MutexLock& lock) {
+bool SessionHub::Finish(Live& live, MutexLock& lock, bool* lost) {
   LiveSession& s = *live.session;
   const std::int64_t id = s.record().id;
   auto feedback = s.ComputeFinalFeedback();
@@ -467,8 +490,20 @@ bool SessionHub::Finish(Live& live, MutexLock& lock) {
     // finished, so no other frame of this session needs the lock meanwhile.
     lock.Unlock(live.mu);
     ApiStatus stored = writer_->Flush();
-    if (stored.ok()) stored = store_.sessions().FinishSession(id, *feedback);
+    if (stored.ok()) stored = store_.sessions().FinishSession(id, *feedback, owner());
     lock.Lock(live.mu);
+    if (stored.code() == ApiCode::kFailedPrecondition) {
+      // Ended meanwhile, or taken over by another replica (which finishes it from its frames):
+      // nothing to store here, and nothing to run.
+      std::fprintf(stderr, "emotion-server: session %lld: not finished here: %s\n",
+                   static_cast<long long>(id), stored.message().c_str());
+      const ApiStatus gone = ApiStatus::Unavailable(stored.message() + ": connect again");
+      if (live.agent) live.agent->Close(gone, /*discard=*/true);
+      for (auto& w : live.watchers) w->Close(gone, /*discard=*/true);
+      live.watchers.clear();
+      *lost = true;
+      return true;
+    }
     if (!stored.ok()) {
       std::fprintf(stderr, "emotion-server: session %lld: the feedback could not be stored: %s\n",
                    static_cast<long long>(id), stored.message().c_str());

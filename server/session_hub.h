@@ -144,9 +144,10 @@ class SessionHub {
                                                     std::shared_ptr<WatchQueue> queue)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(live->mu);
   // Computes and stores the feedback of a session whose routine is done. False when storage
-  // failed: the session is left as it was, for the finisher to try again. `lock` holds
-  // `live.mu`; it is let go while the feedback is stored.
-  bool Finish(Live& live, MutexLock& lock) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
+  // failed: the session is left as it was, for the finisher to try again. `*lost` when the
+  // session is no longer this replica's to finish (ended, or taken over): its streams are cut
+  // off. `lock` holds `live.mu`; it is let go while the feedback is stored.
+  bool Finish(Live& live, MutexLock& lock, bool* lost) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
   // One frame of IngestFrames; what it produced for the watchers goes onto `outbox`, and
   // `finished` is set when it finished the routine.
   ApiStatus IngestOne(Live& live, AgentChannel& agent, IncomingFrame& in,
@@ -180,8 +181,12 @@ class SessionHub {
   std::thread finisher_;
   std::map<std::int64_t, std::shared_ptr<Live>> live_ ABSL_GUARDED_BY(mu_);
   std::string owner_ ABSL_GUARDED_BY(mu_);  // Lead; empty: no leases
-  std::set<std::int64_t> loading_ ABSL_GUARDED_BY(mu_);  // in Load, lease taken, not yet in live_
+  // Sessions in Load (lease taken, not yet in live_, or just put there), with how many Loads.
+  std::map<std::int64_t, int> loading_ ABSL_GUARDED_BY(mu_);
   CondVar leases_wake_;
+  // When the leases were last renewed (steady clock, ms): the ticker drops every session once
+  // that is longer ago than a lease lasts, even while a renewal hangs.
+  std::atomic<std::int64_t> renewed_ms_{0};
   std::thread leaser_;
   // Set under mu_. Atomic so that attaching an agent or a watcher can look again under only the
   // session's lock: Shutdown's pass over the sessions may have gone by already.

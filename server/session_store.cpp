@@ -177,10 +177,31 @@ ApiStatus SessionStore::SetSessionState(std::int64_t id, SessionState state) {
   return ApiStatus::Ok();
 }
 
-ApiStatus SessionStore::FinishSession(std::int64_t id, const FeedbackRecord& f) {
+ApiStatus SessionStore::FinishSession(std::int64_t id, const FeedbackRecord& f,
+                                     const std::string& owner) {
   auto db = pool_.Acquire();
   auto txn = Transaction::Begin(*db);
   if (!txn.ok()) return Db(txn.status());
+  // Only an open session finishes (one ended meanwhile stays ended), and with leases only on the
+  // replica that holds it: another may have taken it over from frames this one never stored.
+  const std::string finish =
+      "UPDATE sessions SET state = ?3, ended_unix = ?2 WHERE id = ?1 AND state IN (?4, ?5)" +
+      std::string(owner.empty() ? "" : " AND owner = ?6") + " RETURNING id";
+  auto update = db->Prepare(finish);
+  if (!update.ok()) return Db(update.status());
+  const std::int64_t now = clock_();
+  update->Bind(1, id)
+      .Bind(2, now)
+      .Bind(3, Bound(SessionState::kFinished))
+      .Bind(4, Bound(SessionState::kActive))
+      .Bind(5, Bound(SessionState::kInterrupted));
+  if (!owner.empty()) update->Bind(6, std::string_view(owner));
+  auto finished = InsertReturning(*update);
+  if (!finished.ok()) return finished.status();
+  if (!finished->has_value()) {
+    return ApiStatus::FailedPrecondition("session " + std::to_string(id) +
+                                         " is over, or runs on another replica now");
+  }
   auto insert = db->Prepare(
       "INSERT INTO feedback (session_id, json, table_text, score, pose_score, timing_score, "
       "smoothness_score, created_unix) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8) "
@@ -189,7 +210,6 @@ ApiStatus SessionStore::FinishSession(std::int64_t id, const FeedbackRecord& f) 
       "pose_score = excluded.pose_score, timing_score = excluded.timing_score, "
       "smoothness_score = excluded.smoothness_score, created_unix = excluded.created_unix");
   if (!insert.ok()) return Db(insert.status());
-  const std::int64_t now = clock_();
   insert->Bind(1, id)
       .Bind(2, std::string_view(f.json))
       .Bind(3, std::string_view(f.table))
@@ -199,10 +219,6 @@ ApiStatus SessionStore::FinishSession(std::int64_t id, const FeedbackRecord& f) 
       .Bind(7, f.smoothness_score)
       .Bind(8, now);
   if (Status s = insert->Run(); !s.ok()) return Db(s);
-  auto update = db->Prepare("UPDATE sessions SET state = ?3, ended_unix = ?2 WHERE id = ?1");
-  if (!update.ok()) return Db(update.status());
-  update->Bind(1, id).Bind(2, now).Bind(3, Bound(SessionState::kFinished));
-  if (Status s = update->Run(); !s.ok()) return Db(s);
   if (Status s = (*txn)->Commit(); !s.ok()) return Db(s);
   return ApiStatus::Ok();
 }

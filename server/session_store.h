@@ -50,8 +50,10 @@ class SessionStore {
   };
   ApiResult<PatientUsage> UsageOf(std::int64_t patient_id, std::int64_t since_unix);
   ApiStatus SetSessionState(std::int64_t id, SessionState state);
-  // Stores the feedback and marks the session finished, in one transaction.
-  ApiStatus FinishSession(std::int64_t id, const FeedbackRecord& feedback);
+  // Stores the feedback and marks the session finished, in one transaction. FAILED_PRECONDITION
+  // (nothing stored) when the session is no longer open or, with `owner`, no longer its.
+  ApiStatus FinishSession(std::int64_t id, const FeedbackRecord& feedback,
+                          const std::string& owner = "");
 
  private:
   ApiResult<std::int64_t> TryCreateSession(std::int64_t patient_id, const std::string& routine_id,

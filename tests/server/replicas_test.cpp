@@ -11,6 +11,7 @@
 #include "emotion/client/replica.h"
 #include "server_fixture.h"
 #include "storage/database.h"
+#include "store.h"
 #include "test_agent.h"
 
 namespace emotion::testing {
@@ -247,6 +248,35 @@ TEST_CASE("replicas: failed log-ins through one replica slow log-ins through ano
   CHECK(held.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED);
   a.clock().now += 1;
   CHECK(log_in(*accounts_b, kPassword).ok());
+}
+
+TEST_CASE("replicas: feedback is stored only by the lease holder, and never over an ended session") {
+  Group g;
+  v1::Session session;
+  auto agent = g.StreamingToA(v1::SESSION_MODE_LIVE, 5, &session);
+  server::Store::Options so;
+  so.path = g.a.db_path();
+  so.password_limits = server::PasswordLimits::Minimum();
+  auto store = server::Store::Open(so);
+  REQUIRE(store.ok());
+  server::FeedbackRecord feedback;
+  feedback.json = "{}";
+  // A replica that lost the lease (another took the session over) stores nothing.
+  const server::ApiStatus stale = (*store)->sessions().FinishSession(session.id(), feedback, "127.0.0.1:1#gone");
+  CHECK(stale.code() == server::ApiCode::kFailedPrecondition);
+  CHECK((*store)->feedback().GetFeedback(session.id()).status().code() == server::ApiCode::kNotFound);
+  // Ended meanwhile: it stays ended, without feedback.
+  auto ctx = Ctx(g.token);
+  v1::EndSessionRequest req;
+  req.set_session_id(session.id());
+  v1::Session ended;
+  REQUIRE(g.at_b->EndSession(ctx.get(), req, &ended).ok());
+  CHECK((*store)->sessions().FinishSession(session.id(), feedback).code() ==
+        server::ApiCode::kFailedPrecondition);
+  auto record = (*store)->sessions().GetSession(session.id());
+  REQUIRE(record.ok());
+  CHECK(record->state == server::SessionState::kEnded);
+  CHECK((*store)->feedback().GetFeedback(session.id()).status().code() == server::ApiCode::kNotFound);
 }
 
 TEST_CASE("replicas: --advertise must be HOST:PORT") {

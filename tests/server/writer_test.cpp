@@ -120,6 +120,48 @@ TEST_CASE("writer: a commit that fails part-way is retried without storing any f
   rig.CheckStored(b, 10);
 }
 
+TEST_CASE("writer: frames sent again while a failed commit of them waits replace them") {
+  // A session dropped and loaded again while its frames could not be stored: the agent sends
+  // them again from what the database holds, and they must be stored once.
+  Rig rig;
+  const std::int64_t a = rig.Session("pat");
+  auto other = storage::Database::Open(rig.path(), {});
+  REQUIRE(other.ok());
+  REQUIRE((*other)->Execute(emotion::testing::RefuseChunksSql((*other)->engine(), a)).ok());
+  IngestWriter::Options wo;
+  wo.path = rig.path();
+  auto writer = IngestWriter::Start(wo, [](std::int64_t, std::uint64_t) {});
+  REQUIRE(writer.ok());
+  for (std::uint64_t s = 1; s <= 10; ++s) (*writer)->Append(a, s, FrameAt(s), 0);
+  REQUIRE(Eventually([&] { return (*writer)->failed_commits() >= 1; }));
+  for (std::uint64_t s = 4; s <= 12; ++s) (*writer)->Append(a, s, FrameAt(s), 0);
+  REQUIRE((*other)->Execute("UPDATE broken SET on_ = 0").ok());
+  REQUIRE((*writer)->Flush().ok());
+  (*writer)->Stop();
+  rig.CheckStored(a, 12);
+}
+
+TEST_CASE("writer: frames the row already holds are not stored again, and the session is given up") {
+  Rig rig;
+  const std::int64_t a = rig.Session("pat");
+  std::atomic<int> given_up{0};
+  IngestWriter::Options wo;
+  wo.path = rig.path();
+  wo.on_lost_lease = [&](std::int64_t id) {
+    if (id == a) ++given_up;
+  };
+  auto writer = IngestWriter::Start(wo, [](std::int64_t, std::uint64_t) {});
+  REQUIRE(writer.ok());
+  for (std::uint64_t s = 1; s <= 10; ++s) (*writer)->Append(a, s, FrameAt(s), 0);
+  REQUIRE((*writer)->Flush().ok());
+  // As from a second load of the session that read the take before those commits: 6..14 again.
+  for (std::uint64_t s = 6; s <= 14; ++s) (*writer)->Append(a, s, FrameAt(s), 0);
+  REQUIRE((*writer)->Flush().ok());
+  (*writer)->Stop();
+  CHECK(given_up == 1);
+  rig.CheckStored(a, 10);
+}
+
 TEST_CASE("writer: a commit that seemed to fail but was made is not stored again") {
   Rig rig;
   const std::int64_t a = rig.Session("pat");

@@ -10,14 +10,7 @@ std::string ReplicaOf(const grpc::ClientContext& context, const grpc::Status& st
   const auto found = trailers.find(v1::kReplicaMetadata);
   if (found == trailers.end()) return "";
   const std::string address(found->second.data(), found->second.size());
-  if (address.empty() || address.size() > v1::kMaxReplicaAddressBytes) return "";
-  for (const char c : address) {
-    if (c <= ' ' || c > '~') return "";
-  }
-  const auto colon = address.rfind(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == address.size()) return "";
-  if (address.find_first_not_of("0123456789", colon + 1) != std::string::npos) return "";
-  return address;
+  return v1::ReplicaAddressPort(address) > 0 ? address : std::string();
 }
 
 bool StreamRoute::Follow(const grpc::ClientContext& context, const grpc::Status& status) {

@@ -12,8 +12,8 @@
 
 namespace emotion::client {
 
-// The replica a finished stream names, or "" when it names none (or not HOST:PORT of at most
-// 255 printable characters: it came over the network).
+// The replica a finished stream names, or "" when it names none (or nothing that is a plain
+// HOST:PORT, v1::ReplicaAddressPort: it came over the network).
 std::string ReplicaOf(const grpc::ClientContext& context, const grpc::Status& status);
 
 // Where a client's next stream for a session goes.

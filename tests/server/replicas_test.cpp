@@ -219,6 +219,13 @@ TEST_CASE("replicas: a calibration request through another replica reaches the a
   REQUIRE(st.ok());
   CHECK(resp.delivered());
   CHECK(agent.WaitForCalibration(10s));
+  // A call that says it was forwarded already is not forwarded again (two replicas that each
+  // took the other for the holder would pass it back and forth).
+  auto forwarded = Ctx(g.token);
+  forwarded->AddMetadata("emotion-forwarded", "1");
+  v1::CalibrationResponse not_sent;
+  REQUIRE(g.at_b->RequestCalibration(forwarded.get(), req, &not_sent).ok());
+  CHECK_FALSE(not_sent.delivered());
   // Only a caller who may ask is forwarded: another player is refused at B, as by one server
   // (the session is not theirs to see).
   g.a.CreateAccount("other", v1::ROLE_PLAYER);

@@ -94,17 +94,50 @@ ApiResult<std::string> LeaseStore::Holder(std::int64_t session_id, std::int64_t 
 ApiResult<std::vector<std::int64_t>> LeaseStore::Renew(const std::string& owner,
                                                        std::int64_t expires_ms) {
   auto db = pool_.Acquire();
-  auto st = db->Prepare(
-      "UPDATE sessions SET lease_expires_ms = ?2 WHERE owner = ?1 AND state IN (?3, ?4) "
-      "RETURNING id");
-  if (!st.ok()) return Db(st.status());
-  st->Bind(1, std::string_view(owner))
-      .Bind(2, expires_ms)
-      .Bind(3, Bound(SessionState::kActive))
-      .Bind(4, Bound(SessionState::kInterrupted));
-  return AllRows<std::int64_t>(*st, [](storage::Statement& row) -> ApiResult<std::int64_t> {
+  if (pool_.engine() == storage::Engine::kSqlite) {
+    // One statement: SQLite locks the whole database, never rows.
+    auto st = db->Prepare(
+        "UPDATE sessions SET lease_expires_ms = ?2 WHERE owner = ?1 AND state IN (?3, ?4) "
+        "RETURNING id");
+    if (!st.ok()) return Db(st.status());
+    st->Bind(1, std::string_view(owner))
+        .Bind(2, expires_ms)
+        .Bind(3, Bound(SessionState::kActive))
+        .Bind(4, Bound(SessionState::kInterrupted));
+    return AllRows<std::int64_t>(*st, [](storage::Statement& row) -> ApiResult<std::int64_t> {
+      return row.ColumnInt(0);
+    });
+  }
+  // PostgreSQL locks rows: one statement over all of them would take their locks in an order of
+  // its own, and the writer's update of the same rows (ingest_writer.cpp) in another, and the
+  // two deadlock (docs/benchmarks.md found it). One row a statement, each committed alone, holds
+  // one lock at a time and waits for nothing while it does.
+  auto list = db->Prepare("SELECT id FROM sessions WHERE owner = ?1 AND state IN (?2, ?3)");
+  if (!list.ok()) return Db(list.status());
+  list->Bind(1, std::string_view(owner))
+      .Bind(2, Bound(SessionState::kActive))
+      .Bind(3, Bound(SessionState::kInterrupted));
+  auto ids = AllRows<std::int64_t>(*list, [](storage::Statement& row) -> ApiResult<std::int64_t> {
     return row.ColumnInt(0);
   });
+  if (!ids.ok()) return ids.status();
+  auto renew = db->Prepare(
+      "UPDATE sessions SET lease_expires_ms = ?3 WHERE id = ?1 AND owner = ?2 AND state IN (?4, ?5) "
+      "RETURNING id");
+  if (!renew.ok()) return Db(renew.status());
+  std::vector<std::int64_t> held;
+  for (const std::int64_t id : *ids) {
+    renew->Reset();
+    renew->Bind(1, id)
+        .Bind(2, std::string_view(owner))
+        .Bind(3, expires_ms)
+        .Bind(4, Bound(SessionState::kActive))
+        .Bind(5, Bound(SessionState::kInterrupted));
+    auto still = InsertReturning(*renew);
+    if (!still.ok()) return still.status();
+    if (still->has_value()) held.push_back(id);
+  }
+  return held;
 }
 
 ApiStatus LeaseStore::Release(std::int64_t session_id, const std::string& owner) {

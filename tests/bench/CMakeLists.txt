@@ -16,7 +16,7 @@ if(TARGET emotion_server_lib)
   add_executable(bare_relay bare_relay.cpp)
   target_link_libraries(bare_relay PRIVATE emotion_proto emotion_warnings)
   add_executable(load_generator load_generator.cpp)
-  target_link_libraries(load_generator PRIVATE emotion_server_lib emotion_test_support
+  target_link_libraries(load_generator PRIVATE emotion_server_lib emotion_client emotion_test_support
                         emotion_test_server emotion_test_database emotion_warnings)
   target_compile_definitions(load_generator PRIVATE BARE_RELAY_PATH="$<TARGET_FILE:bare_relay>")
   add_dependencies(load_generator bare_relay)

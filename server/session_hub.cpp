@@ -46,7 +46,6 @@ void SessionHub::RunLeases() {
     MutexLock lock(mu_);
     owner = owner_;
   }
-  auto renewed = std::chrono::steady_clock::now();  // the last renewal that worked
   for (;;) {
     std::map<std::int64_t, std::shared_ptr<Live>> running;
     {
@@ -58,16 +57,11 @@ void SessionHub::RunLeases() {
     const auto now = std::chrono::steady_clock::now();
     auto held = store_.leases().Renew(owner, NowMs() + options_.lease_ttl.count());
     if (!held.ok()) {
+      // Once that lasts longer than a lease, the ticker drops every session (renewed_ms_).
       std::fprintf(stderr, "emotion-server: renewing the session leases failed: %s\n",
                    held.status().message().c_str());
-      if (now - renewed < options_.lease_ttl) continue;
-      // Another replica may hold them by now: this one can no longer say its sessions are its own.
-      for (const auto& [id, live] : running) {
-        Drop(id, ApiStatus::Unavailable("this replica lost the database; connect again"));
-      }
       continue;
     }
-    renewed = now;
     renewed_ms_ = SteadyMs(now);
     const std::set<std::int64_t> ours(held->begin(), held->end());
     for (const auto& [id, live] : running) {

@@ -37,7 +37,7 @@ add_library(emotion_server_lib STATIC
 target_include_directories(emotion_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(emotion_server_lib
   PUBLIC emotion_common emotion_proto emotion_storage
-  PRIVATE PkgConfig::SODIUM gRPC::grpc++_reflection emotion_warnings)
+  PRIVATE PkgConfig::SODIUM gRPC::grpc++_reflection emotion_client emotion_warnings)
 
 add_executable(emotion-server main.cpp)
 target_link_libraries(emotion-server PRIVATE emotion_server_lib emotion_warnings)

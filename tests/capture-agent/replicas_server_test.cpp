@@ -15,7 +15,6 @@
 #include <thread>
 
 #include "emotion/client/replica.h"
-#include "emotion/take_file.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "fresh_server.h"
 #include "server_fixture.h"
@@ -169,20 +168,10 @@ TEST_CASE("Replicas: kill -9 of the replica that runs a session: the agent resum
   sim.noise_deg = 0.2;  // every frame different, so a misplaced frame would show
   sim.speed = 4;        // the routine's 80 s in 20
   sim.reaction_s = 0.2;
-  auto source = SimSource::Create(sim);
-  REQUIRE(source.ok());
   std::mutex mu;
   std::vector<std::string> notices;
-  AgentOptions o;
-  o.spool_path = dir.file("spool.take");
-  o.upload = FastUploadOptions(all, player.token);
-  o.notice = [&](const std::string& text) {
-    std::lock_guard lock(mu);
-    notices.push_back(text);
-  };
-  auto agent = Agent::Create(std::move(o), std::move(*source), SensorMap{});
-  REQUIRE(agent.ok());
-  REQUIRE((*agent)->Start().ok());
+  auto agent = MakeAgent(dir.file("spool.take"), all, player.token, &notices, &mu, sim);
+  REQUIRE(agent->Start().ok());
   auto all_notices = [&] {
     std::lock_guard lock(mu);
     std::string out;
@@ -190,7 +179,7 @@ TEST_CASE("Replicas: kill -9 of the replica that runs a session: the agent resum
     return out;
   };
   // The agent lands on A, which takes the session; the watcher, at B, is sent there.
-  REQUIRE(Eventually([&] { return (*agent)->spool().state().acked > 0; }, 30s));
+  REQUIRE(Eventually([&] { return agent->spool().state().acked > 0; }, 30s));
   FollowingWatcher watcher(b.address(), therapist, player.session_id);
 
   // Half way (milestone 5 of 12 held), the replica that runs the session dies.
@@ -198,7 +187,7 @@ TEST_CASE("Replicas: kill -9 of the replica that runs a session: the agent resum
   INFO(all_notices());
   REQUIRE(half_way);
   REQUIRE(watcher.replicas() == std::set<std::string>{a.address()});  // B sent it to A
-  const std::uint64_t acked_before = (*agent)->spool().state().acked;
+  const std::uint64_t acked_before = agent->spool().state().acked;
   const std::set<std::uint32_t> seen_before = watcher.completed();
   a.Stop(SIGKILL);
 
@@ -207,7 +196,7 @@ TEST_CASE("Replicas: kill -9 of the replica that runs a session: the agent resum
   }, 120s);
   INFO(all_notices());
   REQUIRE(finished);
-  (*agent)->Stop();
+  agent->Stop();
 
   // The feedback, from any replica.
   {
@@ -224,18 +213,7 @@ TEST_CASE("Replicas: kill -9 of the replica that runs a session: the agent resum
   // Every acked frame is stored, each once, as the spool has it; the stored ones are 1..N.
   const std::vector<v1::TakeFrame> stored = StoredTake(b.address(), player);
   CHECK(stored.size() >= acked_before);
-  Result<Take> spooled = ReadTakeFile(dir.file("spool.take"));
-  REQUIRE(spooled.ok());
-  REQUIRE(stored.size() <= spooled->frames.size());
-  for (std::size_t i = 0; i < stored.size(); ++i) {
-    const v1::PoseFrame& f = stored[i].frame();
-    INFO("frame " << i);
-    REQUIRE(f.sequence() == i + 1);
-    const Frame& s = spooled->frames[i];
-    REQUIRE(f.sensor_time_s() == Approx(s.time_s).margin(1e-9));
-    const v1::Quaternion& q = f.segments(0);
-    REQUIRE(GeodesicAngleDeg(Quat(q.w(), q.x(), q.y(), q.z()), s.pose[0]) < 0.01);
-  }
+  CheckEqualToSpoolStart(stored, dir.file("spool.take"));
   // The watcher saw milestones before the kill, on A, and more after it from the new owner
   // (B itself, or C it was sent to), and the end.
   CHECK_FALSE(seen_before.empty());

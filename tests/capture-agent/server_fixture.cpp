@@ -104,6 +104,13 @@ void CheckCompleteAndEqualToSpool(const std::vector<v1::TakeFrame>& stored, cons
   Result<Take> spooled = ReadTakeFile(spool_path);
   REQUIRE(spooled.ok());
   REQUIRE(stored.size() == spooled->frames.size());
+  CheckEqualToSpoolStart(stored, spool_path);
+}
+
+void CheckEqualToSpoolStart(const std::vector<v1::TakeFrame>& stored, const std::string& spool_path) {
+  Result<Take> spooled = ReadTakeFile(spool_path);
+  REQUIRE(spooled.ok());
+  REQUIRE(stored.size() <= spooled->frames.size());
   for (std::size_t i = 0; i < stored.size(); ++i) {
     const v1::PoseFrame& f = stored[i].frame();
     INFO("frame " << i);
@@ -135,6 +142,11 @@ std::unique_ptr<Agent> MakeAgent(const std::string& spool, const std::string& ad
   sim.noise_deg = 0.2;  // every frame different, so a misplaced frame would show
   sim.tempo = tempo;
   sim.reaction_s = tempo < 1 ? 0.1 : sim.reaction_s;
+  return MakeAgent(spool, address, token, notices, mu, sim);
+}
+
+std::unique_ptr<Agent> MakeAgent(const std::string& spool, const std::string& address, const std::string& token,
+                                 std::vector<std::string>* notices, std::mutex* mu, const SimOptions& sim) {
   auto source = SimSource::Create(sim);
   REQUIRE(source.ok());
   AgentOptions o;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "agent.h"
+#include "sim_source.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
 
@@ -37,6 +38,9 @@ Player MakePlayerWithSession(const std::string& address, bool start_session = tr
 std::vector<v1::TakeFrame> StoredTake(const std::string& address, const Player& p);
 // The stored take holds sequences 1..N, each once, with the spool's poses and times.
 void CheckCompleteAndEqualToSpool(const std::vector<v1::TakeFrame>& stored, const std::string& spool_path);
+// The same for the spool's first stored.size() frames (the spool may hold more: frames after a
+// session finished are acked but not stored).
+void CheckEqualToSpoolStart(const std::vector<v1::TakeFrame>& stored, const std::string& spool_path);
 
 // Upload options with short backoffs, so tests do not wait on reconnects.
 UploaderOptions FastUploadOptions(const std::string& address, const std::string& token);
@@ -45,6 +49,9 @@ UploaderOptions FastUploadOptions(const std::string& address, const std::string&
 // with FastUploadOptions; notices are appended to `notices` under `mu`.
 std::unique_ptr<Agent> MakeAgent(const std::string& spool, const std::string& address, const std::string& token,
                                  std::vector<std::string>* notices, std::mutex* mu, double tempo = 1.0);
+// The same on a simulated player of `sim`'s options.
+std::unique_ptr<Agent> MakeAgent(const std::string& spool, const std::string& address, const std::string& token,
+                                 std::vector<std::string>* notices, std::mutex* mu, const SimOptions& sim);
 
 // Polls a real condition with a deadline (acks come from another process).
 bool Eventually(const std::function<bool()>& done, std::chrono::seconds timeout = std::chrono::seconds(20));

@@ -166,9 +166,13 @@ IngestWriter::IngestWriter(std::unique_ptr<Database> db, Options options, Durabl
 
 IngestWriter::~IngestWriter() { Stop(); }
 
-void IngestWriter::Append(std::int64_t session_id, std::uint64_t sequence, const Frame& frame,
-                          std::uint32_t milestones_completed) {
+void IngestWriter::Append(std::int64_t session_id, std::uint64_t load, std::uint64_t sequence,
+                          const Frame& frame, std::uint32_t milestones_completed) {
   MutexLock lock(mu_);
+  if (auto it = given_up_.find(session_id); it != given_up_.end()) {
+    if (load <= it->second) return;  // on its way out of the hub, unacked
+    given_up_.erase(it);
+  }
   Pending& p = pending_[session_id];
   // A session's frames come in increasing sequences, except when it was loaded again (dropped,
   // then resumed) while some of its frames still waited here: those are sent once more, and the
@@ -179,6 +183,7 @@ void IngestWriter::Append(std::int64_t session_id, std::uint64_t sequence, const
   p.sequences.push_back(sequence);
   p.frames.push_back(frame);
   p.milestones_completed = milestones_completed;
+  p.load = std::max(p.load, load);
   ++appended_;
   unstored_.fetch_add(1, std::memory_order_relaxed);
   // Only the first frame of a batch wakes the writer; the rest wait for the commit it makes.
@@ -256,21 +261,31 @@ void IngestWriter::Run() {
     }
     std::map<std::int64_t, Pending> batch;
     batch.swap(pending_);
-    const std::uint64_t through = appended_;
+    std::uint64_t through = appended_;
     batch_start_ = appended_;
     std::size_t frames = 0;
     for (const auto& [id, p] : batch) frames += p.frames.size();
     const std::string owner = owner_;
     lock.Unlock();
     last_commit = std::chrono::steady_clock::now();
-    std::vector<std::int64_t> lost;
+    std::vector<std::pair<std::int64_t, std::uint64_t>> lost;
     std::size_t lost_frames = 0;
     ApiStatus s = Commit(batch, owner, &lost, &lost_frames);
     if (!lost.empty()) {
       // Whether or not the commit went through, those frames are no longer this writer's.
       unstored_.fetch_sub(lost_frames, std::memory_order_relaxed);
       frames -= lost_frames;
-      for (std::int64_t id : lost) {
+      lock.Lock();
+      GiveUp(lost);
+      if (pending_.empty()) {
+        // What came since was all given up: this commit covers every frame appended, and the
+        // next one appended wakes the writer.
+        through = appended_;
+        batch_start_ = appended_;
+      }
+      lock.Unlock();
+      // Without mu_: the hub's drop takes the session's lock, under which frames are appended.
+      for (const auto& [id, load] : lost) {
         if (options_.on_lost_lease) options_.on_lost_lease(id);
       }
     }
@@ -296,6 +311,7 @@ void IngestWriter::Run() {
         older.sequences.insert(older.sequences.end(), p.sequences.begin(), p.sequences.end());
         older.frames.insert(older.frames.end(), p.frames.begin(), p.frames.end());
         older.milestones_completed = p.milestones_completed;
+        older.load = std::max(older.load, p.load);
       }
       pending_.swap(batch);
       batch_start_ = committed_through_;
@@ -325,8 +341,22 @@ void IngestWriter::Run() {
   }
 }
 
+void IngestWriter::GiveUp(const std::vector<std::pair<std::int64_t, std::uint64_t>>& lost) {
+  for (const auto& [id, load] : lost) {
+    std::uint64_t& given_up = given_up_[id];
+    given_up = std::max(given_up, load);
+    // Appended while the commit ran, after the frames it left out: stored, they would follow a
+    // gap. The hub drops the session; its agent sends them again when it is loaded anew.
+    if (auto it = pending_.find(id); it != pending_.end() && it->second.load <= given_up) {
+      unstored_.fetch_sub(it->second.frames.size(), std::memory_order_relaxed);
+      pending_.erase(it);
+    }
+  }
+}
+
 ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch, const std::string& owner,
-                               std::vector<std::int64_t>* lost, std::size_t* lost_frames) {
+                               std::vector<std::pair<std::int64_t, std::uint64_t>>* lost,
+                               std::size_t* lost_frames) {
   auto txn = Transaction::Begin(*db_);
   if (!txn.ok()) return txn.status();
   std::size_t dropped = 0;
@@ -349,7 +379,7 @@ ApiStatus IngestWriter::Commit(std::map<std::int64_t, Pending>& batch, const std
         ++it;
         continue;
       }
-      lost->push_back(it->first);
+      lost->emplace_back(it->first, it->second.load);
       *lost_frames += it->second.frames.size();
       tails_.erase(it->first);
       it = batch.erase(it);

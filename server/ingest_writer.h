@@ -51,7 +51,8 @@ class IngestWriter {
     // Called on the writer thread for a session whose frames were not stored: with leases (Lead)
     // because its row names another replica as owner now, or because the row holds frames up to
     // or past them already (the session was loaded again while a commit of them was retried).
-    // The frames are dropped, unacked.
+    // The frames are dropped, unacked, and so are the ones the same load of the session appends
+    // after them (Append).
     std::function<void(std::int64_t session_id)> on_lost_lease;
   };
 
@@ -63,9 +64,12 @@ class IngestWriter {
 
   // Queues one frame (already validated) for the next commit. Sequences increase per session; a
   // sequence not above the last one queued replaces the frames queued from it on.
-  // `milestones_completed` is the session's count including this frame.
-  void Append(std::int64_t session_id, std::uint64_t sequence, const Frame& frame,
-              std::uint32_t milestones_completed) ABSL_LOCKS_EXCLUDED(mu_);
+  // `milestones_completed` is the session's count including this frame. `load` names the
+  // loading of the session the frame came through (the hub counts them up): once frames of a
+  // load were dropped (on_lost_lease), that load's later frames are dropped too, as storing
+  // them would leave a gap in the take; a later load's frames are taken again.
+  void Append(std::int64_t session_id, std::uint64_t load, std::uint64_t sequence,
+              const Frame& frame, std::uint32_t milestones_completed) ABSL_LOCKS_EXCLUDED(mu_);
   // Waits until everything appended before the call is committed. Fails if the writer stopped
   // with frames it could not write.
   ApiStatus Flush() ABSL_LOCKS_EXCLUDED(mu_);
@@ -91,6 +95,7 @@ class IngestWriter {
     std::vector<std::uint64_t> sequences;
     std::vector<Frame> frames;
     std::uint32_t milestones_completed = 0;
+    std::uint64_t load = 0;  // of the last frame appended (Append)
     // Frames found stored by a commit whose outcome was unknown, and so taken out of `frames`
     // (Commit): what the session's agent may be acked for when nothing else is left.
     std::uint64_t stored_through = 0;
@@ -104,10 +109,15 @@ class IngestWriter {
 
   IngestWriter(std::unique_ptr<storage::Database> db, Options options, DurableCallback cb);
   void Run() ABSL_LOCKS_EXCLUDED(mu_);
-  // `lost`: sessions left out because `owner` no longer holds them, with `lost_frames` frames.
+  // `lost`: the sessions left out (Options::on_lost_lease), each with the load of its frames,
+  // and `lost_frames` frames in all.
   ApiStatus Commit(std::map<std::int64_t, Pending>& batch, const std::string& owner,
-                   std::vector<std::int64_t>* lost, std::size_t* lost_frames)
-      ABSL_LOCKS_EXCLUDED(mu_);
+                   std::vector<std::pair<std::int64_t, std::uint64_t>>* lost,
+                   std::size_t* lost_frames) ABSL_LOCKS_EXCLUDED(mu_);
+  // After a commit left `lost` out: their loads' frames queued since are dropped, and so will be
+  // those appended later.
+  void GiveUp(const std::vector<std::pair<std::int64_t, std::uint64_t>>& lost)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // The parts of a commit (writer thread only): the new rows, the sessions' progress, the tails
   // that grow with the new frames and, once long enough, are rewritten as one row.
   Status InsertChunks(const std::vector<EncodedChunk>& chunks,
@@ -151,6 +161,8 @@ class IngestWriter {
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
   bool failed_ ABSL_GUARDED_BY(mu_) = false;
   std::string owner_ ABSL_GUARDED_BY(mu_);  // Lead; empty: no leases
+  // Session: the latest load whose frames were dropped (GiveUp), until a later load appends.
+  std::map<std::int64_t, std::uint64_t> given_up_ ABSL_GUARDED_BY(mu_);
   std::map<std::int64_t, Tail> tails_;  // writer thread only
   bool check_stored_ = false;  // writer thread only: the last commit failed
   // Writer thread only: frames DropStored took out in commits that then failed.

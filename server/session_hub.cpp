@@ -281,6 +281,7 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   const bool unfinished = (*session)->finished() && !Over((*session)->record().state);
   auto live = std::make_shared<Live>();
   live->session = std::move(*session);
+  live->load = ++loads_;
   live_[session_id] = live;
   if (unfinished) {
     // The stored take finished the routine, but the feedback never was: the server stopped
@@ -435,7 +436,7 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
     return ApiStatus::Ok();
   }
   const Frame& stored = s.player().frames.back();
-  writer_->Append(s.record().id, in.sequence, stored, s.completed());
+  writer_->Append(s.record().id, live.load, in.sequence, stored, s.completed());
   s.record().milestones_completed = s.completed();
   s.record().frame_count += 1;
   s.record().last_time_s = stored.time_s;

@@ -57,6 +57,9 @@ class SessionHub {
   struct Live {
     Mutex mu;
     std::unique_ptr<LiveSession> session ABSL_PT_GUARDED_BY(mu);  // set before it is shared
+    // Which loading of the session this is, counted up by the hub (IngestWriter::Append); set
+    // before it is shared.
+    std::uint64_t load = 0;
     std::shared_ptr<AgentChannel> agent ABSL_GUARDED_BY(mu);
     std::vector<std::shared_ptr<WatchQueue>> watchers ABSL_GUARDED_BY(mu);
     // Dropped from the hub's map: load the session again.
@@ -183,6 +186,7 @@ class SessionHub {
   std::string owner_ ABSL_GUARDED_BY(mu_);  // Lead; empty: no leases
   // Sessions in Load (lease taken, not yet in live_, or just put there), with how many Loads.
   std::map<std::int64_t, int> loading_ ABSL_GUARDED_BY(mu_);
+  std::uint64_t loads_ ABSL_GUARDED_BY(mu_) = 0;  // Live::load of the last session loaded
   CondVar leases_wake_;
   // When the leases were last renewed (steady clock, ms): the ticker drops every session once
   // that is longer ago than a lease lasts, even while a renewal hangs.

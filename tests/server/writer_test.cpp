@@ -100,17 +100,17 @@ TEST_CASE("writer: a commit that fails part-way is retried without storing any f
   wo.min_interval = 300ms;  // long enough for A's and B's frames to be in one commit
   auto writer = IngestWriter::Start(wo, [](std::int64_t, std::uint64_t) {});
   REQUIRE(writer.ok());
-  (*writer)->Append(a, 1, FrameAt(1), 0);
+  (*writer)->Append(a, 1, 1, FrameAt(1), 0);
   REQUIRE((*writer)->Flush().ok());  // the next commit now waits its interval
-  for (std::uint64_t s = 2; s <= 11; ++s) (*writer)->Append(a, s, FrameAt(s), 0);
-  for (std::uint64_t s = 1; s <= 10; ++s) (*writer)->Append(b, s, FrameAt(s), 0);
+  for (std::uint64_t s = 2; s <= 11; ++s) (*writer)->Append(a, 1, s, FrameAt(s), 0);
+  for (std::uint64_t s = 1; s <= 10; ++s) (*writer)->Append(b, 1, s, FrameAt(s), 0);
   REQUIRE(Eventually([&] { return (*writer)->failed_commits() >= 2; }));  // tried and retried
   REQUIRE((*other)->Execute("UPDATE broken SET on_ = 0").ok());
   REQUIRE((*writer)->Flush().ok());
 
   // Enough more of A's frames for its small chunks to be compacted into one.
   for (std::uint64_t s = 12; s <= 250; ++s) {
-    (*writer)->Append(a, s, FrameAt(s), 0);
+    (*writer)->Append(a, 1, s, FrameAt(s), 0);
     if (s % 25 == 0) REQUIRE((*writer)->Flush().ok());
   }
   REQUIRE((*writer)->Flush().ok());
@@ -132,34 +132,55 @@ TEST_CASE("writer: frames sent again while a failed commit of them waits replace
   wo.path = rig.path();
   auto writer = IngestWriter::Start(wo, [](std::int64_t, std::uint64_t) {});
   REQUIRE(writer.ok());
-  for (std::uint64_t s = 1; s <= 10; ++s) (*writer)->Append(a, s, FrameAt(s), 0);
+  for (std::uint64_t s = 1; s <= 10; ++s) (*writer)->Append(a, 1, s, FrameAt(s), 0);
   REQUIRE(Eventually([&] { return (*writer)->failed_commits() >= 1; }));
-  for (std::uint64_t s = 4; s <= 12; ++s) (*writer)->Append(a, s, FrameAt(s), 0);
+  for (std::uint64_t s = 4; s <= 12; ++s) (*writer)->Append(a, 2, s, FrameAt(s), 0);
   REQUIRE((*other)->Execute("UPDATE broken SET on_ = 0").ok());
   REQUIRE((*writer)->Flush().ok());
   (*writer)->Stop();
   rig.CheckStored(a, 12);
 }
 
-TEST_CASE("writer: frames the row already holds are not stored again, and the session is given up") {
+TEST_CASE("writer: frames the row already holds are not stored again, nor what follows them, and the session is given up") {
   Rig rig;
   const std::int64_t a = rig.Session("pat");
   std::atomic<int> given_up{0};
+  std::atomic<bool> in_commit{false};
+  IngestWriter* w = nullptr;
   IngestWriter::Options wo;
   wo.path = rig.path();
+  wo.min_interval = 200ms;  // 6..13 in one commit
   wo.on_lost_lease = [&](std::int64_t id) {
     if (id == a) ++given_up;
   };
+  // Frame 14 of the second load arrives while the commit that finds 6.. stored runs: it was
+  // queued after the frames that commit leaves out, and must go with them.
+  wo.lose_commit_answer = [&] {
+    if (in_commit.exchange(false)) w->Append(a, 2, 14, FrameAt(14), 0);
+    return false;
+  };
   auto writer = IngestWriter::Start(wo, [](std::int64_t, std::uint64_t) {});
   REQUIRE(writer.ok());
-  for (std::uint64_t s = 1; s <= 10; ++s) (*writer)->Append(a, s, FrameAt(s), 0);
+  w = writer->get();
+  for (std::uint64_t s = 1; s <= 10; ++s) (*writer)->Append(a, 1, s, FrameAt(s), 0);
   REQUIRE((*writer)->Flush().ok());
-  // As from a second load of the session that read the take before those commits: 6..14 again.
-  for (std::uint64_t s = 6; s <= 14; ++s) (*writer)->Append(a, s, FrameAt(s), 0);
+  // As from a second load of the session that read the take before those commits: 6.. again.
+  // Stored after what the row holds, 14 would leave 11..13 out of the take for good: the agent
+  // is acked for what the row says.
+  in_commit = true;
+  for (std::uint64_t s = 6; s <= 13; ++s) (*writer)->Append(a, 2, s, FrameAt(s), 0);
+  REQUIRE((*writer)->Flush().ok());  // returns, though nothing of it was stored
+  CHECK_FALSE(in_commit);
+  (*writer)->Append(a, 2, 15, FrameAt(15), 0);  // that load's stream, before the hub drops it
+  REQUIRE((*writer)->Flush().ok());
+  CHECK(given_up == 1);
+  rig.CheckStored(a, 10);
+  // The third load sends from what the row holds, and its frames are stored.
+  for (std::uint64_t s = 11; s <= 15; ++s) (*writer)->Append(a, 3, s, FrameAt(s), 0);
   REQUIRE((*writer)->Flush().ok());
   (*writer)->Stop();
   CHECK(given_up == 1);
-  rig.CheckStored(a, 10);
+  rig.CheckStored(a, 15);
 }
 
 TEST_CASE("writer: a commit that seemed to fail but was made is not stored again") {
@@ -180,7 +201,7 @@ TEST_CASE("writer: a commit that seemed to fail but was made is not stored again
     if (round == 2 || round == 3) lose_next = true;
     for (int i = 0; i < 100; ++i) {
       ++seq;
-      (*writer)->Append(a, seq, FrameAt(seq), 0);
+      (*writer)->Append(a, 1, seq, FrameAt(seq), 0);
     }
     REQUIRE((*writer)->Flush().ok());
     // Acked after all, by the retry that found them stored (the callback follows the Flush).
@@ -205,7 +226,7 @@ TEST_CASE("writer: more sessions than one statement takes, in one commit, each f
   for (std::uint64_t round = 0; round < 10; ++round) {
     for (std::int64_t id : sessions) {
       for (std::uint64_t s = round * 25 + 1; s <= round * 25 + 25; ++s) {
-        (*writer)->Append(id, s, FrameAt(s), 0);
+        (*writer)->Append(id, 1, s, FrameAt(s), 0);
       }
     }
     REQUIRE((*writer)->Flush().ok());

@@ -83,7 +83,7 @@ class SessionsService final : public SessionsBase {
   // forwarded (none: not forwarded).
   SessionsService(Store& store, SessionHub& hub, RoutineCache& routines, StreamGuard& guard,
                   const ServiceOptions& options, std::size_t max_watchers, Peers* peers = nullptr)
-      : store_(store), hub_(hub), routines_(routines), guard_(guard), options_(options),
+      : store_(store), hub_(hub), guard_(guard), options_(options),
         peers_(peers), playbacks_(max_watchers), takes_(store, routines) {}
   grpc::Status StartSession(grpc::ServerContext*, const v1::StartSessionRequest*,
                             v1::Session*) override;
@@ -121,7 +121,6 @@ class SessionsService final : public SessionsBase {
  private:
   Store& store_;
   SessionHub& hub_;
-  RoutineCache& routines_;
   StreamGuard& guard_;
   const ServiceOptions options_;
   Peers* peers_;

@@ -152,27 +152,74 @@ ApiStatus LeaseStore::Release(std::int64_t session_id, const std::string& owner)
 
 ApiStatus LeaseStore::ReleaseAll(const std::string& owner) {
   auto db = pool_.Acquire();
-  auto st = db->Prepare("UPDATE sessions SET owner = NULL, lease_expires_ms = 0 WHERE owner = ?1");
-  if (!st.ok()) return Db(st.status());
-  st->Bind(1, std::string_view(owner));
-  if (Status s = st->Run(); !s.ok()) return Db(s);
+  if (pool_.engine() == storage::Engine::kSqlite) {
+    auto st =
+        db->Prepare("UPDATE sessions SET owner = NULL, lease_expires_ms = 0 WHERE owner = ?1");
+    if (!st.ok()) return Db(st.status());
+    st->Bind(1, std::string_view(owner));
+    if (Status s = st->Run(); !s.ok()) return Db(s);
+    return ApiStatus::Ok();
+  }
+  // One row a statement on PostgreSQL, as in Renew: the writer may still be storing frames of
+  // these rows.
+  auto list = db->Prepare("SELECT id FROM sessions WHERE owner = ?1");
+  if (!list.ok()) return Db(list.status());
+  list->Bind(1, std::string_view(owner));
+  auto ids = AllRows<std::int64_t>(*list, [](storage::Statement& row) -> ApiResult<std::int64_t> {
+    return row.ColumnInt(0);
+  });
+  if (!ids.ok()) return ids.status();
+  auto release = db->Prepare(
+      "UPDATE sessions SET owner = NULL, lease_expires_ms = 0 WHERE id = ?2 AND owner = ?1");
+  if (!release.ok()) return Db(release.status());
+  for (const std::int64_t id : *ids) {
+    release->Reset();
+    release->Bind(1, std::string_view(owner)).Bind(2, id);
+    if (Status s = release->Run(); !s.ok()) return Db(s);
+  }
   return ApiStatus::Ok();
 }
 
 ApiStatus LeaseStore::InterruptUnheld(const std::string& owner, std::int64_t now_ms) {
+  // ?1 the active state, ?2 the time or the owner: which sessions.
+  const std::string which = owner.empty()
+                                ? "state = ?1 AND (owner IS NULL OR lease_expires_ms < ?2)"
+                                : "state = ?1 AND owner = ?2";
+  const auto bind_which = [&](storage::Statement& st) {
+    st.Bind(1, Bound(SessionState::kActive));
+    if (owner.empty()) {
+      st.Bind(2, now_ms);
+    } else {
+      st.Bind(2, std::string_view(owner));
+    }
+  };
   auto db = pool_.Acquire();
-  auto st = db->Prepare(owner.empty()
-                            ? "UPDATE sessions SET state = ?1 WHERE state = ?2 "
-                              "AND (owner IS NULL OR lease_expires_ms < ?3)"
-                            : "UPDATE sessions SET state = ?1 WHERE state = ?2 AND owner = ?3");
-  if (!st.ok()) return Db(st.status());
-  st->Bind(1, Bound(SessionState::kInterrupted)).Bind(2, Bound(SessionState::kActive));
-  if (owner.empty()) {
-    st->Bind(3, now_ms);
-  } else {
-    st->Bind(3, std::string_view(owner));
+  if (pool_.engine() == storage::Engine::kSqlite) {
+    auto st = db->Prepare("UPDATE sessions SET state = ?3 WHERE " + which);
+    if (!st.ok()) return Db(st.status());
+    bind_which(*st);
+    st->Bind(3, Bound(SessionState::kInterrupted));
+    if (Status s = st->Run(); !s.ok()) return Db(s);
+    return ApiStatus::Ok();
   }
-  if (Status s = st->Run(); !s.ok()) return Db(s);
+  // One row a statement on PostgreSQL, as in Renew: a starting replica must not deadlock with
+  // the writer of a replica that still stores frames of an expired session (the condition is
+  // checked again on each row as the update finds it).
+  auto list = db->Prepare("SELECT id FROM sessions WHERE " + which);
+  if (!list.ok()) return Db(list.status());
+  bind_which(*list);
+  auto ids = AllRows<std::int64_t>(*list, [](storage::Statement& row) -> ApiResult<std::int64_t> {
+    return row.ColumnInt(0);
+  });
+  if (!ids.ok()) return ids.status();
+  auto interrupt = db->Prepare("UPDATE sessions SET state = ?3 WHERE id = ?4 AND " + which);
+  if (!interrupt.ok()) return Db(interrupt.status());
+  for (const std::int64_t id : *ids) {
+    interrupt->Reset();
+    bind_which(*interrupt);
+    interrupt->Bind(3, Bound(SessionState::kInterrupted)).Bind(4, id);
+    if (Status s = interrupt->Run(); !s.ok()) return Db(s);
+  }
   return ApiStatus::Ok();
 }
 

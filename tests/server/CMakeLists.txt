@@ -36,6 +36,7 @@ add_executable(server_tests
   batching_test.cpp
   postgres_test.cpp
   replicas_test.cpp
+  lease_store_test.cpp
 )
 # The coach's test helpers (the built-in routine, a simulated live player).
 target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)

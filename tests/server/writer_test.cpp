@@ -11,7 +11,7 @@
 #include "ingest_writer.h"
 #include "storage/database.h"
 #include "store.h"
-#include "temp_dir.h"
+#include "store_rig.h"
 #include "test_database.h"
 
 namespace emotion::server {
@@ -50,25 +50,8 @@ std::vector<std::uint64_t> OneTo(std::uint64_t n) {
 }
 
 // A store on the test's database, and sessions of players of its own to write frames for.
-struct Rig {
-  Rig() {
-    Store::Options so;
-    so.path = database.target();
-    so.password_limits = PasswordLimits::Minimum();
-    auto opened = Store::Open(so);
-    REQUIRE(opened.ok());
-    store = std::move(*opened);
-  }
-  const std::string& path() const { return database.target(); }
-  // A calibrate session of a new player.
-  std::int64_t Session(const std::string& player_name) {
-    auto player = store->accounts().CreateAccount(player_name, "password123", Role::kPlayer, "");
-    REQUIRE(player.ok());
-    auto s = store->sessions().CreateSession(player->id, "sun-salutation",
-                                             SessionMode::kCalibrate, player->id, 0);
-    REQUIRE(s.ok());
-    return s->id;
-  }
+struct Rig : testing::StoreRig {
+  Rig() : StoreRig("writer.db") {}
   // The session holds frames 1..n, each once, and its row says so.
   void CheckStored(std::int64_t session, std::uint64_t n) {
     INFO("session " << session);
@@ -78,9 +61,6 @@ struct Rig {
     CHECK(record->frame_count == n);
     CHECK(record->durable_sequence == n);
   }
-  emotion::testing::TempDir dir;
-  emotion::testing::TestDatabase database{dir, "writer.db"};
-  std::unique_ptr<Store> store;
 };
 
 TEST_CASE("writer: a commit that fails part-way is retried without storing any frame twice") {

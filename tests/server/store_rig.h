@@ -1,0 +1,41 @@
+// A Store on the test's own database (an SQLite file in a temporary folder, or a PostgreSQL
+// database of its own in the server-pg run), for the tests of the storage under the server.
+#pragma once
+
+#include <catch2/catch.hpp>
+
+#include <memory>
+#include <string>
+
+#include "store.h"
+#include "temp_dir.h"
+#include "test_database.h"
+
+namespace emotion::testing {
+
+struct StoreRig {
+  explicit StoreRig(const std::string& file) : database(dir, file) {
+    server::Store::Options so;
+    so.path = database.target();
+    so.password_limits = server::PasswordLimits::Minimum();
+    auto opened = server::Store::Open(so);
+    REQUIRE(opened.ok());
+    store = std::move(*opened);
+  }
+  const std::string& path() const { return database.target(); }
+  // A calibrate session of a new player (a patient has one open session at a time).
+  std::int64_t Session(const std::string& player_name) {
+    auto player =
+        store->accounts().CreateAccount(player_name, "password123", server::Role::kPlayer, "");
+    REQUIRE(player.ok());
+    auto s = store->sessions().CreateSession(player->id, "sun-salutation",
+                                             server::SessionMode::kCalibrate, player->id, 0);
+    REQUIRE(s.ok());
+    return s->id;
+  }
+  TempDir dir;
+  TestDatabase database;
+  std::unique_ptr<server::Store> store;
+};
+
+}  // namespace emotion::testing

@@ -1,6 +1,7 @@
 #include "lease_store.h"
 
 #include <chrono>
+#include <functional>
 
 #include "storage/pool.h"
 
@@ -22,6 +23,59 @@ std::int64_t NowMs() {
              std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
+
+namespace {
+
+using Binder = std::function<void(storage::Statement&)>;
+
+// Sets `set` on the rows of `sessions` that `where` picks: the ids of the rows it changed.
+// `where` has the parameters ?1 on, which `bind_where` binds; `set` those after, up to
+// ?`params`, which `bind_set` binds.
+// SQLite locks the whole database, never rows: one statement. PostgreSQL locks rows: one
+// statement over many would take their locks in an order of its own, the writer's progress
+// update of the same rows (ingest_writer.cpp) in another, and the two deadlock
+// (docs/benchmarks.md found it for renewals). One row a statement, each committed alone, holds
+// one lock at a time and waits for nothing while it does; `where` is checked again on each row
+// as the update finds it.
+ApiResult<std::vector<std::int64_t>> UpdateEach(storage::Pool& pool, const std::string& set,
+                                                const std::string& where, int params,
+                                                const Binder& bind_where, const Binder& bind_set) {
+  const auto ids_of = [](storage::Statement& st) {
+    return AllRows<std::int64_t>(st, [](storage::Statement& row) -> ApiResult<std::int64_t> {
+      return row.ColumnInt(0);
+    });
+  };
+  auto db = pool.Acquire();
+  if (pool.engine() == storage::Engine::kSqlite) {
+    auto st = db->Prepare("UPDATE sessions SET " + set + " WHERE " + where + " RETURNING id");
+    if (!st.ok()) return Db(st.status());
+    bind_where(*st);
+    bind_set(*st);
+    return ids_of(*st);
+  }
+  auto list = db->Prepare("SELECT id FROM sessions WHERE " + where);
+  if (!list.ok()) return Db(list.status());
+  bind_where(*list);
+  auto ids = ids_of(*list);
+  if (!ids.ok()) return ids.status();
+  const int id_param = params + 1;
+  auto one = db->Prepare("UPDATE sessions SET " + set + " WHERE id = ?" +
+                         std::to_string(id_param) + " AND (" + where + ") RETURNING id");
+  if (!one.ok()) return Db(one.status());
+  std::vector<std::int64_t> changed;
+  for (const std::int64_t id : *ids) {
+    one->Reset();
+    bind_where(*one);
+    bind_set(*one);
+    one->Bind(id_param, id);
+    auto still = InsertReturning(*one);
+    if (!still.ok()) return still.status();
+    if (still->has_value()) changed.push_back(id);
+  }
+  return changed;
+}
+
+}  // namespace
 
 ApiResult<LeaseStore::Taken> LeaseStore::Take(std::int64_t session_id, const std::string& owner,
                                               std::int64_t now_ms, std::int64_t expires_ms) {
@@ -93,51 +147,14 @@ ApiResult<std::string> LeaseStore::Holder(std::int64_t session_id, std::int64_t 
 
 ApiResult<std::vector<std::int64_t>> LeaseStore::Renew(const std::string& owner,
                                                        std::int64_t expires_ms) {
-  auto db = pool_.Acquire();
-  if (pool_.engine() == storage::Engine::kSqlite) {
-    // One statement: SQLite locks the whole database, never rows.
-    auto st = db->Prepare(
-        "UPDATE sessions SET lease_expires_ms = ?2 WHERE owner = ?1 AND state IN (?3, ?4) "
-        "RETURNING id");
-    if (!st.ok()) return Db(st.status());
-    st->Bind(1, std::string_view(owner))
-        .Bind(2, expires_ms)
-        .Bind(3, Bound(SessionState::kActive))
-        .Bind(4, Bound(SessionState::kInterrupted));
-    return AllRows<std::int64_t>(*st, [](storage::Statement& row) -> ApiResult<std::int64_t> {
-      return row.ColumnInt(0);
-    });
-  }
-  // PostgreSQL locks rows: one statement over all of them would take their locks in an order of
-  // its own, and the writer's update of the same rows (ingest_writer.cpp) in another, and the
-  // two deadlock (docs/benchmarks.md found it). One row a statement, each committed alone, holds
-  // one lock at a time and waits for nothing while it does.
-  auto list = db->Prepare("SELECT id FROM sessions WHERE owner = ?1 AND state IN (?2, ?3)");
-  if (!list.ok()) return Db(list.status());
-  list->Bind(1, std::string_view(owner))
-      .Bind(2, Bound(SessionState::kActive))
-      .Bind(3, Bound(SessionState::kInterrupted));
-  auto ids = AllRows<std::int64_t>(*list, [](storage::Statement& row) -> ApiResult<std::int64_t> {
-    return row.ColumnInt(0);
-  });
-  if (!ids.ok()) return ids.status();
-  auto renew = db->Prepare(
-      "UPDATE sessions SET lease_expires_ms = ?3 WHERE id = ?1 AND owner = ?2 AND state IN (?4, ?5) "
-      "RETURNING id");
-  if (!renew.ok()) return Db(renew.status());
-  std::vector<std::int64_t> held;
-  for (const std::int64_t id : *ids) {
-    renew->Reset();
-    renew->Bind(1, id)
-        .Bind(2, std::string_view(owner))
-        .Bind(3, expires_ms)
-        .Bind(4, Bound(SessionState::kActive))
-        .Bind(5, Bound(SessionState::kInterrupted));
-    auto still = InsertReturning(*renew);
-    if (!still.ok()) return still.status();
-    if (still->has_value()) held.push_back(id);
-  }
-  return held;
+  return UpdateEach(
+      pool_, "lease_expires_ms = ?4", "owner = ?1 AND state IN (?2, ?3)", 4,
+      [&](storage::Statement& st) {
+        st.Bind(1, std::string_view(owner))
+            .Bind(2, Bound(SessionState::kActive))
+            .Bind(3, Bound(SessionState::kInterrupted));
+      },
+      [&](storage::Statement& st) { st.Bind(4, expires_ms); });
 }
 
 ApiStatus LeaseStore::Release(std::int64_t session_id, const std::string& owner) {
@@ -151,76 +168,29 @@ ApiStatus LeaseStore::Release(std::int64_t session_id, const std::string& owner)
 }
 
 ApiStatus LeaseStore::ReleaseAll(const std::string& owner) {
-  auto db = pool_.Acquire();
-  if (pool_.engine() == storage::Engine::kSqlite) {
-    auto st =
-        db->Prepare("UPDATE sessions SET owner = NULL, lease_expires_ms = 0 WHERE owner = ?1");
-    if (!st.ok()) return Db(st.status());
-    st->Bind(1, std::string_view(owner));
-    if (Status s = st->Run(); !s.ok()) return Db(s);
-    return ApiStatus::Ok();
-  }
-  // One row a statement on PostgreSQL, as in Renew: the writer may still be storing frames of
-  // these rows.
-  auto list = db->Prepare("SELECT id FROM sessions WHERE owner = ?1");
-  if (!list.ok()) return Db(list.status());
-  list->Bind(1, std::string_view(owner));
-  auto ids = AllRows<std::int64_t>(*list, [](storage::Statement& row) -> ApiResult<std::int64_t> {
-    return row.ColumnInt(0);
-  });
-  if (!ids.ok()) return ids.status();
-  auto release = db->Prepare(
-      "UPDATE sessions SET owner = NULL, lease_expires_ms = 0 WHERE id = ?2 AND owner = ?1");
-  if (!release.ok()) return Db(release.status());
-  for (const std::int64_t id : *ids) {
-    release->Reset();
-    release->Bind(1, std::string_view(owner)).Bind(2, id);
-    if (Status s = release->Run(); !s.ok()) return Db(s);
-  }
-  return ApiStatus::Ok();
+  auto released = UpdateEach(
+      pool_, "owner = NULL, lease_expires_ms = 0", "owner = ?1", 1,
+      [&](storage::Statement& st) { st.Bind(1, std::string_view(owner)); },
+      [](storage::Statement&) {});
+  return released.ok() ? ApiStatus::Ok() : released.status();
 }
 
 ApiStatus LeaseStore::InterruptUnheld(const std::string& owner, std::int64_t now_ms) {
-  // ?1 the active state, ?2 the time or the owner: which sessions.
-  const std::string which = owner.empty()
-                                ? "state = ?1 AND (owner IS NULL OR lease_expires_ms < ?2)"
-                                : "state = ?1 AND owner = ?2";
-  const auto bind_which = [&](storage::Statement& st) {
-    st.Bind(1, Bound(SessionState::kActive));
-    if (owner.empty()) {
-      st.Bind(2, now_ms);
-    } else {
-      st.Bind(2, std::string_view(owner));
-    }
-  };
-  auto db = pool_.Acquire();
-  if (pool_.engine() == storage::Engine::kSqlite) {
-    auto st = db->Prepare("UPDATE sessions SET state = ?3 WHERE " + which);
-    if (!st.ok()) return Db(st.status());
-    bind_which(*st);
-    st->Bind(3, Bound(SessionState::kInterrupted));
-    if (Status s = st->Run(); !s.ok()) return Db(s);
-    return ApiStatus::Ok();
-  }
-  // One row a statement on PostgreSQL, as in Renew: a starting replica must not deadlock with
-  // the writer of a replica that still stores frames of an expired session (the condition is
-  // checked again on each row as the update finds it).
-  auto list = db->Prepare("SELECT id FROM sessions WHERE " + which);
-  if (!list.ok()) return Db(list.status());
-  bind_which(*list);
-  auto ids = AllRows<std::int64_t>(*list, [](storage::Statement& row) -> ApiResult<std::int64_t> {
-    return row.ColumnInt(0);
-  });
-  if (!ids.ok()) return ids.status();
-  auto interrupt = db->Prepare("UPDATE sessions SET state = ?3 WHERE id = ?4 AND " + which);
-  if (!interrupt.ok()) return Db(interrupt.status());
-  for (const std::int64_t id : *ids) {
-    interrupt->Reset();
-    bind_which(*interrupt);
-    interrupt->Bind(3, Bound(SessionState::kInterrupted)).Bind(4, id);
-    if (Status s = interrupt->Run(); !s.ok()) return Db(s);
-  }
-  return ApiStatus::Ok();
+  auto interrupted = UpdateEach(
+      pool_, "state = ?3",
+      owner.empty() ? "state = ?1 AND (owner IS NULL OR lease_expires_ms < ?2)"
+                    : "state = ?1 AND owner = ?2",
+      3,
+      [&](storage::Statement& st) {
+        st.Bind(1, Bound(SessionState::kActive));
+        if (owner.empty()) {
+          st.Bind(2, now_ms);
+        } else {
+          st.Bind(2, std::string_view(owner));
+        }
+      },
+      [](storage::Statement& st) { st.Bind(3, Bound(SessionState::kInterrupted)); });
+  return interrupted.ok() ? ApiStatus::Ok() : interrupted.status();
 }
 
 }  // namespace emotion::server

@@ -2,6 +2,7 @@
 #include "emotion/correction.h"
 
 #include <cmath>
+#include <optional>
 
 namespace emotion {
 namespace {
@@ -109,30 +110,101 @@ Pose Compared(const Pose& player_relative, const Pose& target_relative) {
   return p;
 }
 
-std::vector<JointDeviation> SegmentDeviations(Segment s, const Quat& player, const Quat& target) {
-  const JointAngles p = JointAnglesOf(s, player);
-  const JointAngles t = JointAnglesOf(s, target);
-  std::vector<JointDeviation> out;
-  const std::size_t count = s == Segment::kPelvis ? 2 : AngleCount(s);  // the turn is the heading
-  for (std::size_t a = 0; a < count; ++a) {
-    double d = AngleDifferenceDeg(p[a], t[a]);
-    if (KindOf(s) == Kind::kShoulder && a == 1) d *= std::sin(t[0] * kRadPerDeg);
-    if (KindOf(s) == Kind::kShoulder && a == 2) {
-      // The arm's turn about itself once it points where the target's does: the rotation angle
-      // of JointAngles also changes when the arm only swings (MoveJoint), which is no turn.
-      const Vec3 bone = BoneDirection(s);
-      const Quat swung = RotationBetween(Rotate(player, bone), Rotate(target, bone)) * player;
-      const Quat rest = Inverse(target) * swung;  // about the bone's own axis, +Y or -Y
-      const double twist = 2.0 * std::atan2(glm::dot(Vec3(rest.x, rest.y, rest.z), bone), rest.w) * kDegPerRad;
-      // Positive rotation is internal on both sides (the right side mirrored).
-      d = AngleDifferenceDeg(s == Segment::kUpperArmL ? twist : -twist, 0.0);
+bool IsRightSide(Segment s) { return Mirror(s) != s && Mirror(s) < s; }
+
+// Seen from the left side: a right segment's orientations are mirrored first (conventions §6), so
+// that one set of formulas serves both and the same angles mean the same movement.
+Quat LeftSide(Segment s, const Quat& q) { return IsRightSide(s) ? MirrorRotation(q) : q; }
+
+// The turn of `q` (left side) about the bone's own axis after the bone has been swung to point
+// where `target`'s does: positive is internal rotation (docs/routine-format.md).
+double TwistAfterSwingDeg(Segment s, const Quat& q, const Quat& target) {
+  const Vec3 bone = BoneDirection(KindOf(s) == Kind::kShoulder ? Segment::kUpperArmL : Segment::kThighL);
+  const Quat swung = RotationBetween(Rotate(q, bone), Rotate(target, bone)) * q;
+  const Quat rest = Inverse(target) * swung;  // a turn about `bone`
+  const double along = glm::dot(Vec3(rest.x, rest.y, rest.z), bone);
+  return AngleDifferenceDeg(2.0 * std::atan2(along, rest.w) * kDegPerRad, 0.0);
+}
+
+// How a deviation that is a turn is read and undone (left side). The difference D between player
+// P and target T is seen in `frame` F, D = F^-1 P T^-1 F (for a bone's direction only its swing,
+// the shortest arc from where T points the bone to where P does); the deviation is `sign` times
+// the component of D's rotation vector along `axis`, and turning P about F·axis undoes it. The
+// frames have no singularity in any pose a routine holds (docs/coach.md, "Words").
+struct TurnAxis {
+  Quat frame = Identity();
+  Vec3 axis{0, 0, 0};
+  double sign = 1;
+  bool bone_direction = false;  // a shoulder's or hip's direction: D is the swing alone
+};
+
+// Nothing for a limb's rotation about itself and for the hinges, which are not read this way.
+std::optional<TurnAxis> TurnAxisOf(Segment left, std::size_t angle, const Quat& target) {
+  switch (KindOf(left)) {
+    case Kind::kPelvis:  // the world's axes turned to the target's heading: tilt, lean
+      return TurnAxis{RotZDeg(TwistHeadingDeg(target)), angle == 0 ? Vec3(0, 1, 0) : Vec3(1, 0, 0),
+                      angle == 0 ? 1.0 : -1.0};
+    case Kind::kTrunk:  // the target chest's own axes: flexion, side bend, rotation
+      return TurnAxis{target, angle == 0 ? Vec3(0, 1, 0) : angle == 1 ? Vec3(1, 0, 0) : Vec3(0, 0, 1),
+                      angle == 1 ? -1.0 : 1.0};
+    case Kind::kShoulder:
+    case Kind::kHip: {
+      if (angle == 2) return std::nullopt;
+      // The direction in which the angle grows at the target's direction t; turning t about
+      // t x grows moves it that way.
+      const Vec3 t = Rotate(target, BoneDirection(left));
+      const JointAngles a = JointAnglesOf(left, target);
+      Vec3 grows;
+      if (KindOf(left) == Kind::kShoulder) {
+        const double e = a[0] * kRadPerDeg, p = a[1] * kRadPerDeg;
+        grows = angle == 0 ? Vec3(std::cos(e) * std::sin(p), std::cos(e) * std::cos(p), std::sin(e))
+                           : Vec3(std::cos(p), -std::sin(p), 0.0);
+      } else {
+        const double f = a[0] * kRadPerDeg, b = a[1] * kRadPerDeg;
+        grows = angle == 0 ? Vec3(std::cos(f), 0.0, std::sin(f))
+                           : Vec3(-std::sin(f) * std::sin(b), std::cos(b), std::cos(f) * std::sin(b));
+      }
+      return TurnAxis{Identity(), glm::normalize(glm::cross(t, grows)), 1.0, true};
     }
-    out.push_back({s, a, d});
+    case Kind::kHinge: return std::nullopt;
   }
-  return out;
+  return std::nullopt;
+}
+
+Segment LeftOf(Segment s) { return IsRightSide(s) ? Mirror(s) : s; }
+
+double ReadTurn(const TurnAxis& how, Segment left, const Quat& player, const Quat& target) {
+  Quat d;
+  if (how.bone_direction) {
+    const Vec3 bone = BoneDirection(left);
+    d = RotationBetween(Rotate(target, bone), Rotate(player, bone));
+  } else {
+    d = Inverse(how.frame) * player * Inverse(target) * how.frame;
+  }
+  return how.sign * glm::dot(RotationVectorDeg(d), how.axis);
 }
 
 }  // namespace
+
+std::vector<JointDeviation> SegmentDeviations(Segment s, const Quat& player_in, const Quat& target_in) {
+  const Segment left = LeftOf(s);
+  const Quat player = LeftSide(s, glm::normalize(player_in));
+  const Quat target = LeftSide(s, glm::normalize(target_in));
+  std::vector<JointDeviation> out;
+  const std::size_t count = s == Segment::kPelvis ? 2 : AngleCount(s);  // the turn is the heading
+  for (std::size_t a = 0; a < count; ++a) {
+    double degrees;
+    if (const auto how = TurnAxisOf(left, a, target)) {
+      degrees = ReadTurn(*how, left, player, target);
+    } else if (KindOf(left) == Kind::kHinge) {
+      degrees = AngleDifferenceDeg(JointAnglesOf(left, player)[0], JointAnglesOf(left, target)[0]);
+    } else {
+      degrees = TwistAfterSwingDeg(left, player, target);
+    }
+    out.push_back({s, a, degrees});
+  }
+  return out;
+}
 
 std::vector<JointDeviation> JointDeviations(const Pose& player_relative, const Pose& target_relative) {
   const Pose player = Compared(player_relative, target_relative);
@@ -173,6 +245,21 @@ std::optional<JointDeviation> MainCorrection(const Pose& player_relative, const 
     if (!best || std::abs(d.degrees) > std::abs(best->degrees)) best = d;
   }
   return best;
+}
+
+Quat FollowCorrection(const Quat& player_in, const Quat& target_in, const JointDeviation& d) {
+  const Segment left = LeftOf(d.segment);
+  const Quat player = LeftSide(d.segment, glm::normalize(player_in));
+  const Quat target = LeftSide(d.segment, glm::normalize(target_in));
+  Quat moved;
+  if (const auto how = TurnAxisOf(left, d.angle, target)) {
+    moved = how->frame * AxisAngleDeg(how->axis, -how->sign * d.degrees) * Inverse(how->frame) * player;
+  } else if (KindOf(left) == Kind::kHinge) {
+    moved = MoveJoint(left, player, 0, -d.degrees);
+  } else {
+    moved = player * AxisAngleDeg(BoneDirection(left), -d.degrees);
+  }
+  return LeftSide(d.segment, glm::normalize(moved));
 }
 
 std::string CorrectionInstruction(const JointDeviation& d) {

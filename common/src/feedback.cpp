@@ -18,7 +18,15 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Score mappings (docs/coach.md, "Scores"): 50 points at these values.
-constexpr double kPoseHalfScoreDeg = 15.0;     // mean geodesic error of a body segment
+// The pose: the cubic mean of the body segments' errors (PoseErrorDeg), so that one limb far off
+// counts as it should and small spread errors do not add up; calibrated on real repetitions.
+constexpr double kPoseHalfScoreDeg = 24.0;
+constexpr double kPosePower = 3.0;
+// A part whose milestone was skipped scores at most this: the pose was not reached.
+constexpr double kSkippedCap = 50.0;
+// The overall scores: 100 less the cubic mean of the parts' shortfalls from 100, so that a part
+// that failed shows in the session's score and is not averaged away.
+constexpr double kOverallPower = 3.0;
 constexpr double kTempoHalfScoreRatio = 1.5;   // player duration / expert duration, or inverse
 constexpr double kSmoothnessScaleSparc = 3.0;  // SPARC deficit for 100 e^-1 points
 // A body segment whose expert rotates less than this in a routine segment does not move there;
@@ -128,7 +136,26 @@ FrameRange SegmentRange(const PreparedTake& p, std::size_t k) {
 
 double HalfScore(double x, double half) { return 100.0 / (1.0 + (x / half) * (x / half)); }
 
-double PoseScore(double geodesic_deg) { return HalfScore(geodesic_deg, kPoseHalfScoreDeg); }
+double PoseScore(double error_deg) { return HalfScore(error_deg, kPoseHalfScoreDeg); }
+
+// (sum w x^p / sum w)^(1/p) over the finite values.
+double PowerMean(const std::vector<std::pair<double, double>>& weighted, double power) {
+  double sum = 0, weights = 0;
+  for (const auto& [w, x] : weighted) {
+    if (!std::isfinite(x) || !(w > 0)) continue;
+    sum += w * std::pow(std::abs(x), power);
+    weights += w;
+  }
+  return weights > 0 ? std::pow(sum / weights, 1.0 / power) : kNaN;
+}
+
+// 100 less the power mean of the shortfalls from 100.
+double OverallOf(const std::vector<double>& scores) {
+  std::vector<std::pair<double, double>> shortfalls;
+  for (double x : scores) shortfalls.emplace_back(1.0, 100.0 - x);
+  const double m = PowerMean(shortfalls, kOverallPower);
+  return std::isfinite(m) ? 100.0 - m : 0.0;
+}
 
 double TimingScore(double tempo_ratio) {
   if (!std::isfinite(tempo_ratio) || tempo_ratio <= 0) return 0.0;
@@ -168,7 +195,7 @@ void RatePose(SegmentFeedback& seg, const DtwPath& path, const PreparedTake& exp
               const PreparedTake& player, FrameRange rp, const FeedbackOptions& options,
               double weight_sum) {
   constexpr std::size_t pelvis = Index(Segment::kPelvis);
-  std::array<double, kSegmentCount> geodesic{}, euler{};
+  std::array<double, kSegmentCount> geodesic{}, error{}, euler{};
   for (const auto& [pi, ei] : path.steps) {
     const std::size_t pf = rp.begin + pi, ef = re.begin + ei;
     // In double from the float orientations: exact to float precision.
@@ -178,28 +205,34 @@ void RatePose(SegmentFeedback& seg, const DtwPath& path, const PreparedTake& exp
     const Pose& expert_relative = expert.take->frames[ef].pose;
     for (std::size_t s = 0; s < kSegmentCount; ++s) {
       const Quat aligned = turn * player.sequence.Get(pf, s);
-      geodesic[s] += GeodesicAngleDeg(expert.sequence.Get(ef, s), aligned);
+      const Quat target = expert.sequence.Get(ef, s);
+      geodesic[s] += GeodesicAngleDeg(target, aligned);
+      error[s] += SegmentErrorDeg(static_cast<Segment>(s), aligned, target);
       euler[s] += s == pelvis ? SeedEulerDeg(aligned, expert_pelvis)
                               : SeedEulerDeg(player_relative[s], expert_relative[s]);
     }
   }
   const double steps = static_cast<double>(path.steps.size());
+  std::vector<std::pair<double, double>> weighted;
   for (std::size_t i = 0; i < kSegmentCount; ++i) {
     BoneFeedback& b = seg.bones[i];
     b.geodesic_deg = geodesic[i] / steps;
+    b.error_deg = error[i] / steps;
     b.euler_deg = euler[i] / steps;
     const double w = options.weights[i] / weight_sum;
     seg.pose.geodesic_deg += w * b.geodesic_deg;
     seg.pose.euler_deg += w * b.euler_deg;
-    seg.pose.score += w * PoseScore(b.geodesic_deg);
+    weighted.emplace_back(w, b.error_deg);
   }
+  seg.pose.error_deg = PowerMean(weighted, kPosePower);
+  seg.pose.score = PoseScore(seg.pose.error_deg);
 
   std::vector<Segment> order;
   for (Segment s : kAllSegments) {
     if (options.weights[Index(s)] > 0) order.push_back(s);
   }
   std::stable_sort(order.begin(), order.end(), [&](Segment a, Segment b) {
-    return seg.bones[Index(a)].geodesic_deg > seg.bones[Index(b)].geodesic_deg;
+    return seg.bones[Index(a)].error_deg > seg.bones[Index(b)].error_deg;
   });
   order.resize(std::min(order.size(), options.worst_bones));
   seg.worst_bones = std::move(order);
@@ -379,8 +412,10 @@ SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const P
   const auto& skipped = player.take->info.skipped_milestones;
   seg.skipped = std::find(skipped.begin(), skipped.end(), k) != skipped.end();
   seg.gate_tolerance_deg = k - 1 < options.gate_tolerance_deg.size() ? options.gate_tolerance_deg[k - 1] : kNaN;
-  seg.score = kPoseShare * seg.pose.score + kTimingShare * seg.timing.score +
-              kSmoothnessShare * seg.smoothness.score;
+  if (seg.skipped) seg.pose.score = std::min(seg.pose.score, kSkippedCap);
+  // Good timing and smoothness do not make up for a pose that was not there.
+  seg.score = std::min(seg.pose.score, kPoseShare * seg.pose.score + kTimingShare * seg.timing.score +
+                                           kSmoothnessShare * seg.smoothness.score);
   return seg;
 }
 
@@ -426,17 +461,21 @@ Result<Feedback> ComputeFeedback(const Take& expert_take, const Take& player_tak
                                       weight_sum, workspace));
   }
   double worst = std::numeric_limits<double>::infinity();
+  std::vector<double> pose, timing, smoothness, combined;
   for (const SegmentFeedback& s : fb.segments) {
-    fb.overall.pose_score += s.pose.score / static_cast<double>(count);
-    fb.overall.timing_score += s.timing.score / static_cast<double>(count);
-    fb.overall.smoothness_score += s.smoothness.score / static_cast<double>(count);
+    pose.push_back(s.pose.score);
+    timing.push_back(s.timing.score);
+    smoothness.push_back(s.smoothness.score);
+    combined.push_back(s.score);
     if (s.score < worst) {
       worst = s.score;
       fb.worst_segment = s.index;
     }
   }
-  fb.overall.score = kPoseShare * fb.overall.pose_score + kTimingShare * fb.overall.timing_score +
-                     kSmoothnessShare * fb.overall.smoothness_score;
+  fb.overall.pose_score = OverallOf(pose);
+  fb.overall.timing_score = OverallOf(timing);
+  fb.overall.smoothness_score = OverallOf(smoothness);
+  fb.overall.score = OverallOf(combined);
   return fb;
 }
 
@@ -550,7 +589,7 @@ std::string FeedbackToJson(const Feedback& fb) {
     j.Key("expert").Open('{').Field("start_s", s.expert_start_s, 3).Field("end_s", s.expert_end_s, 3).Close('}');
     j.Key("player").Open('{').Field("start_s", s.player_start_s, 3).Field("end_s", s.player_end_s, 3).Close('}');
     j.Key("pose").Open('{').Field("euler_deg", s.pose.euler_deg).Field("geodesic_deg", s.pose.geodesic_deg);
-    j.Field("score", s.pose.score, 2).Close('}');
+    j.Field("error_deg", s.pose.error_deg).Field("score", s.pose.score, 2).Close('}');
     j.Key("timing").Open('{').Field("tempo_ratio", s.timing.tempo_ratio).Field("wait_s", s.timing.wait_s, 3);
     j.Field("score", s.timing.score, 2).Close('}');
     j.Key("smoothness").Open('{');
@@ -561,7 +600,7 @@ std::string FeedbackToJson(const Feedback& fb) {
     for (Segment seg : kAllSegments) {
       const BoneFeedback& b = s.bones[Index(seg)];
       j.Key(SegmentName(seg)).Open('{');
-      j.Field("geodesic_deg", b.geodesic_deg).Field("euler_deg", b.euler_deg);
+      j.Field("geodesic_deg", b.geodesic_deg).Field("error_deg", b.error_deg).Field("euler_deg", b.euler_deg);
       j.Field("player_sparc", b.player_sparc).Field("expert_sparc", b.expert_sparc);
       j.Field("player_ldlj", b.player_ldlj).Field("expert_ldlj", b.expert_ldlj).Close('}');
     }
@@ -609,16 +648,16 @@ std::string FeedbackTable(const Feedback& fb) {
          Fixed(fb.overall.pose_score, 0, 1) + "   timing " + Fixed(fb.overall.timing_score, 0, 1) +
          "   smoothness " + Fixed(fb.overall.smoothness_score, 0, 1) + "   worst segment " +
          std::to_string(fb.worst_segment) + "\n\n";
-  out += "  seg  expert s         player s        | pose  geo deg eul deg | tempo  wait s timing"
-         " | SPARC pl/ex    smooth | score | worst body segments (mean geodesic deg) | what was off\n";
+  out += "  seg  expert s         player s        | pose  err deg geo deg | tempo  wait s timing"
+         " | SPARC pl/ex    smooth | score | worst body segments (mean error deg) | what was off\n";
   for (const SegmentFeedback& s : fb.segments) {
     char idx[16];
     std::snprintf(idx, sizeof idx, "%5u", s.index);
     out += idx;
     out += Fixed(s.expert_start_s, 8, 2) + "-" + Fixed(s.expert_end_s, 7, 2);
     out += Fixed(s.player_start_s, 8, 2) + "-" + Fixed(s.player_end_s, 7, 2) + " |";
-    out += Fixed(s.pose.score, 5, 1) + Fixed(s.pose.geodesic_deg, 8, 1) +
-           Fixed(s.pose.euler_deg, 8, 1) + " |";
+    out += Fixed(s.pose.score, 5, 1) + Fixed(s.pose.error_deg, 8, 1) +
+           Fixed(s.pose.geodesic_deg, 8, 1) + " |";
     out += Fixed(s.timing.tempo_ratio, 6, 2) + Fixed(s.timing.wait_s, 7, 1) +
            Fixed(s.timing.score, 7, 1) + " |";
     out += Fixed(s.smoothness.player_sparc, 6, 2) + "/" + Fixed(s.smoothness.expert_sparc, 5, 2) +
@@ -627,7 +666,7 @@ std::string FeedbackTable(const Feedback& fb) {
     for (std::size_t i = 0; i < s.worst_bones.size(); ++i) {
       if (i > 0) out += ", ";
       out += std::string(SegmentSpokenName(s.worst_bones[i])) + " " +
-             Fixed(s.bones[Index(s.worst_bones[i])].geodesic_deg, 0, 1);
+             Fixed(s.bones[Index(s.worst_bones[i])].error_deg, 0, 1);
     }
     if (s.skipped) out += " | skipped";
     for (std::size_t i = 0; i < s.deviations.size(); ++i) {

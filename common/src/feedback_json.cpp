@@ -45,6 +45,8 @@ Result<Feedback> FeedbackFromJson(std::string_view json) {
     s.player_end_s = Num(js["player"]["end_s"]);
     s.pose.euler_deg = Num(js["pose"]["euler_deg"]);
     s.pose.geodesic_deg = Num(js["pose"]["geodesic_deg"]);
+    // Feedback from before issue 25 has no error_deg: its geodesic angle is what it scored.
+    s.pose.error_deg = js["pose"].Object().count("error_deg") ? Num(js["pose"]["error_deg"]) : s.pose.geodesic_deg;
     s.pose.score = Num(js["pose"]["score"]);
     s.timing.tempo_ratio = Num(js["timing"]["tempo_ratio"]);
     s.timing.wait_s = Num(js["timing"]["wait_s"]);
@@ -60,6 +62,7 @@ Result<Feedback> FeedbackFromJson(std::string_view json) {
       if (!seg) return Status::InvalidArgument("feedback names an unknown body segment '" + name + "'");
       BoneFeedback& b = s.bones[Index(*seg)];
       b.geodesic_deg = Num(jb["geodesic_deg"]);
+      b.error_deg = jb.Object().count("error_deg") ? Num(jb["error_deg"]) : b.geodesic_deg;
       b.euler_deg = Num(jb["euler_deg"]);
       b.player_sparc = Num(jb["player_sparc"]);
       b.expert_sparc = Num(jb["expert_sparc"]);

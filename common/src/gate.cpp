@@ -12,7 +12,48 @@ namespace {
 // 100 Hz completes on the frame where the sum of 0.01 s steps reaches 1 s.
 constexpr double kHoldEpsilonS = 1e-9;
 
+// docs/coach.md, "Swing and twist", says how these were measured.
+constexpr std::array<double, kSegmentCount> kTwistWeights = {
+    1.0,  // pelvis
+    1.0,  // chest
+    0.3, 0.5,  // upper_arm_l, forearm_l
+    0.3, 0.5,  // upper_arm_r, forearm_r
+    1.0, 1.0,  // thigh_l, shank_l
+    1.0, 1.0,  // thigh_r, shank_r
+};
+
 }  // namespace
+
+SwingTwist SwingTwistDeg(Segment s, const Quat& player_global, const Quat& target_global) {
+  // The difference in the target's own frame, where the bone is BoneDirection(s): d = S T with the
+  // twist T about the bone and the swing S about an axis at right angles to it.
+  const Quat d = Inverse(target_global) * player_global;
+  const Vec3 bone = BoneDirection(s);
+  const Vec3 v(d.x, d.y, d.z);
+  const double along = glm::dot(v, bone);
+  const double cos_half_swing = std::hypot(d.w, along);
+  const double sin_half_swing = glm::length(v - along * bone);
+  SwingTwist out;
+  out.swing_deg = 2.0 * std::atan2(sin_half_swing, cos_half_swing) * kDegPerRad;
+  // A swing of 180 degrees leaves the twist undefined: 0.
+  out.twist_deg = cos_half_swing < 1e-12 ? 0.0 : AngleDifferenceDeg(2.0 * std::atan2(along, d.w) * kDegPerRad, 0.0);
+  return out;
+}
+
+double TwistWeight(Segment s) { return kTwistWeights[Index(s)]; }
+
+double SegmentErrorDeg(Segment s, const Quat& player_global, const Quat& target_global) {
+  const double w = TwistWeight(s);
+  if (w == 1.0) return GeodesicAngleDeg(target_global, player_global);
+  const SwingTwist st = SwingTwistDeg(s, player_global, target_global);
+  const double half_swing = 0.5 * st.swing_deg * kRadPerDeg;
+  const double half_twist = 0.5 * w * st.twist_deg * kRadPerDeg;
+  // cos(e/2) = cos(swing/2) cos(w twist/2); sin(e/2) from the same in a form that keeps small
+  // angles exact: sin^2 = sin^2(a) + sin^2(b) - sin^2(a) sin^2(b).
+  const double sa = std::sin(half_swing), sb = std::sin(half_twist);
+  const double sin2 = sa * sa + sb * sb - sa * sa * sb * sb;
+  return 2.0 * std::atan2(std::sqrt(std::max(0.0, sin2)), std::cos(half_swing) * std::cos(half_twist)) * kDegPerRad;
+}
 
 Pose HeadingAlignedGlobal(const Pose& player_global, const Pose& target_global) {
   const std::size_t pelvis = Index(Segment::kPelvis);
@@ -26,7 +67,9 @@ std::array<double, kSegmentCount> PoseErrorsDeg(const Pose& player_relative, con
   const Pose target = ToGlobal(target_relative);
   const Pose player = HeadingAlignedGlobal(ToGlobal(player_relative), target);
   std::array<double, kSegmentCount> errors{};
-  for (std::size_t i = 0; i < kSegmentCount; ++i) errors[i] = GeodesicAngleDeg(target[i], player[i]);
+  for (Segment s : kAllSegments) {
+    errors[Index(s)] = SegmentErrorDeg(s, player[Index(s)], target[Index(s)]);
+  }
   return errors;
 }
 
@@ -65,7 +108,7 @@ GateState MilestoneGate::Update(double time_s, const Pose& player_relative) {
   state.all_within = true;
   for (Segment s : kAllSegments) {
     SegmentError& e = state.segments[Index(s)];
-    e.error_deg = GeodesicAngleDeg(target_global_[Index(s)], player[Index(s)]);
+    e.error_deg = SegmentErrorDeg(s, player[Index(s)], target_global_[Index(s)]);
     e.weighed = config_.weights[Index(s)] > 0;
     // Written so that a NaN error is out of tolerance.
     e.within = !e.weighed || e.error_deg <= state.tolerance_deg;

@@ -95,6 +95,19 @@ JointAngles LeftAngles(Segment s, const Quat& q) {
   return {0, 0, 0};
 }
 
+// The pelvis and the trunk move about fixed axes of a frame that has no singularity in any pose:
+// the pelvis about the world's axes turned to its own heading (tilt about the left axis, lean
+// about the forward one, turn about the vertical), the trunk about the chest's own axes. Adding
+// to the Euler-like angles instead would turn about an axis that is not defined near 90 degrees
+// of tilt (docs/coach.md, "Words").
+Quat MoveTrunkJoint(Segment moved, const Quat& q, std::size_t angle, double delta_deg) {
+  const Quat turn = angle == 0 ? RotYDeg(delta_deg) : angle == 1 ? RotXDeg(-delta_deg) : RotZDeg(delta_deg);
+  if (moved == Segment::kChest) return glm::normalize(q * turn);
+  if (angle == 2) return glm::normalize(turn * q);
+  const Quat heading = RotZDeg(TwistHeadingDeg(q));
+  return glm::normalize(heading * turn * Inverse(heading) * q);
+}
+
 }  // namespace
 
 std::string_view JointName(Segment moved) { return kJointNames[Index(moved)]; }
@@ -144,6 +157,7 @@ Quat JointRotation(Segment moved, const JointAngles& angles) {
 Quat MoveJoint(Segment moved, const Quat& relative, std::size_t angle, double delta_deg) {
   JointAngles a = JointAnglesOf(moved, relative);
   if (angle >= AngleCount(moved)) return relative;
+  if (moved == Segment::kPelvis || moved == Segment::kChest) return MoveTrunkJoint(moved, relative, angle, delta_deg);
   a[angle] += delta_deg;
   const bool shoulder = moved == Segment::kUpperArmL || moved == Segment::kUpperArmR;
   if (!shoulder || angle == 2) return JointRotation(moved, a);

@@ -110,6 +110,14 @@ Quat Slerp(const Quat& a, const Quat& b_in, double t) {
 
 Vec3 Rotate(const Quat& q, const Vec3& v) { return q * v; }
 
+Vec3 RotationVectorDeg(const Quat& q_in) {
+  const Quat q = q_in.w < 0 ? -q_in : q_in;
+  const Vec3 v(q.x, q.y, q.z);
+  const double s = glm::length(v);
+  if (s == 0.0) return Vec3(0, 0, 0);
+  return v * (2.0 * std::atan2(s, q.w) * kDegPerRad / s);
+}
+
 Quat RotationBetween(const Vec3& from, const Vec3& to) {
   const Vec3 f = glm::normalize(from), t = glm::normalize(to);
   const double c = glm::dot(f, t);

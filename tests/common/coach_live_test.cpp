@@ -129,10 +129,14 @@ TEST_CASE("A player who holds a pose differently is not corrected into the exper
   for (std::size_t f = 0; f < acted.frames.size(); ++f) {
     const double t = expert.frames[f].time_s;
     Quat& arm = acted.frames[f].pose[Index(Segment::kUpperArmL)];
-    JointAngles a = JointAnglesOf(Segment::kUpperArmL, arm);
-    if (t >= expert.frames[marks[0]].time_s - 1 && t < expert.frames[marks[0]].time_s + 2.5) a[1] += 12 / std::sin(a[0] * kRadPerDeg);
-    if (t >= expert.frames[marks[1]].time_s - 1 && t < expert.frames[marks[1]].time_s + 2.5) a[0] -= 12;
-    arm = JointRotation(Segment::kUpperArmL, a);
+    // 12 degrees of arc along the plane (forward) and along the elevation (down), as the words
+    // read them (FollowCorrection does what a deviation of -12 says).
+    if (t >= expert.frames[marks[0]].time_s - 1 && t < expert.frames[marks[0]].time_s + 2.5) {
+      arm = FollowCorrection(arm, arm, {Segment::kUpperArmL, 1, -12});
+    }
+    if (t >= expert.frames[marks[1]].time_s - 1 && t < expert.frames[marks[1]].time_s + 2.5) {
+      arm = MoveJoint(Segment::kUpperArmL, arm, 0, -12);
+    }
   }
   LivePlayerOptions o;
   o.noise_deg = 0.3;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "emotion/gate.h"
 #include "emotion/joint_angles.h"
@@ -31,6 +32,14 @@ Pose TargetPose() {
 // The same pose with one segment turned `deg` further about its parent's X axis.
 Pose Off(Pose rel, Segment s, double deg) {
   rel[Index(s)] = RotXDeg(deg) * rel[Index(s)];
+  return rel;
+}
+
+// The same pose with one segment swung `deg` further, about an axis at right angles to its bone
+// (so no part of it is a turn about the bone's own axis).
+Pose Swung(Pose rel, Segment s, double deg) {
+  const Vec3 bone = Rotate(rel[Index(s)], BoneDirection(s));
+  rel[Index(s)] = AxisAngleDeg(glm::normalize(glm::cross(bone, Vec3(1, 0, 0))), deg) * rel[Index(s)];
   return rel;
 }
 
@@ -83,10 +92,14 @@ TEST_CASE("The gate reports each segment's error and whether it is within tolera
   CHECK(st.segments[Index(Segment::kUpperArmL)].error_deg < 1e-6);
 
   // A parent's error shows on its children too: their global orientation moved with it.
-  st = gate.Update(0.2, Off(TargetPose(), Segment::kUpperArmR, 16));
+  // (The bent forearm's share of the upper arm's swing that turns it about its own axis counts
+  // TwistWeight of it.)
+  st = gate.Update(0.2, Swung(TargetPose(), Segment::kUpperArmR, 20));
+  CHECK(st.segments[Index(Segment::kUpperArmR)].error_deg == Approx(20).margin(1e-6));
   CHECK_FALSE(st.segments[Index(Segment::kUpperArmR)].within);
   CHECK_FALSE(st.segments[Index(Segment::kForearmR)].within);
-  CHECK(st.segments[Index(Segment::kForearmR)].error_deg == Approx(16).margin(1e-6));
+  CHECK(st.segments[Index(Segment::kForearmR)].error_deg <= 20 + 1e-6);
+  CHECK(st.segments[Index(Segment::kForearmR)].error_deg >= 20 * TwistWeight(Segment::kForearmR));
 
   // Just inside the default 15 degrees.
   st = gate.Update(0.3, Off(TargetPose(), Segment::kShankR, 14.9));
@@ -206,7 +219,16 @@ TEST_CASE("A lean about any horizontal axis reads the same in every pose, downwa
       for (double d : {5.0, 10.0, 30.0}) {
         CAPTURE(m.id, axis.x, axis.y, d);
         const auto errors = PoseErrorsDeg(Leaning(m.pose, AxisAngleDeg(glm::normalize(axis), d)), m.pose);
-        for (double e : errors) CHECK(e == Approx(d).margin(1e-6));
+        for (Segment s : kAllSegments) {
+          // An arm's share of the lean that is a turn about its own axis counts TwistWeight of it.
+          const double e = errors[Index(s)];
+          if (TwistWeight(s) == 1.0) {
+            CHECK(e == Approx(d).margin(1e-6));
+          } else {
+            CHECK(e <= d + 1e-6);
+            CHECK(e >= TwistWeight(s) * d - 1e-6);
+          }
+        }
       }
     }
     // Facing another way is no error at all, whatever the pose.
@@ -219,7 +241,42 @@ TEST_CASE("A lean about any horizontal axis reads the same in every pose, downwa
   MilestoneGate gate(8, dog.pose, dog.gate);
   const GateState st = gate.Update(0, Leaning(dog.pose, RotXDeg(10)));
   CHECK(st.all_within);
-  for (const SegmentError& e : st.segments) CHECK(e.error_deg == Approx(10).margin(1e-6));
+  for (Segment s : kAllSegments) {
+    const double e = st.segments[Index(s)].error_deg;
+    if (TwistWeight(s) == 1.0) CHECK(e == Approx(10).margin(1e-6));
+    else CHECK(e <= 10 + 1e-6);
+  }
+}
+
+TEST_CASE("Swing and twist: where a bone points counts whole, its turn about itself as weighed") {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n(0, 1);
+  for (int i = 0; i < 500; ++i) {
+    const Quat target = AxisAngleDeg(glm::normalize(Vec3(n(rng), n(rng), n(rng))), 170 * std::abs(std::sin(n(rng))));
+    const Quat player = AxisAngleDeg(glm::normalize(Vec3(n(rng), n(rng), n(rng))), 60 * std::abs(std::sin(n(rng)))) * target;
+    for (Segment s : kAllSegments) {
+      const SwingTwist st = SwingTwistDeg(s, player, target);
+      const double half_s = 0.5 * st.swing_deg * kRadPerDeg, half_t = 0.5 * st.twist_deg * kRadPerDeg;
+      // The geodesic angle is made of the two: cos(g/2) = cos(swing/2) cos(twist/2).
+      CHECK(std::cos(0.5 * GeodesicAngleRad(player, target)) == Approx(std::cos(half_s) * std::cos(half_t)).margin(1e-9));
+      // The swing is the angle between where the bones point.
+      const Vec3 b = BoneDirection(s);
+      CHECK(st.swing_deg == Approx(std::acos(std::clamp(glm::dot(Rotate(player, b), Rotate(target, b)), -1.0, 1.0)) * kDegPerRad).margin(1e-6));
+      CHECK(SegmentErrorDeg(s, player, target) <= GeodesicAngleDeg(player, target) + 1e-9);
+    }
+  }
+  // A pure turn about the upper arm's own axis: 30 degrees read as 30 of twist, counted as
+  // TwistWeight of it; a swing as much counts whole.
+  const Quat raised = JointRotation(Segment::kUpperArmL, {168, 70, 0});
+  const Quat turned = raised * AxisAngleDeg(BoneDirection(Segment::kUpperArmL), 30);
+  const SwingTwist st = SwingTwistDeg(Segment::kUpperArmL, turned, raised);
+  CHECK(st.swing_deg == Approx(0).margin(1e-6));
+  CHECK(st.twist_deg == Approx(30).margin(1e-6));
+  CHECK(SegmentErrorDeg(Segment::kUpperArmL, turned, raised) == Approx(30 * TwistWeight(Segment::kUpperArmL)).margin(1e-6));
+  const Vec3 up = Rotate(raised, BoneDirection(Segment::kUpperArmL));
+  const Quat swung = AxisAngleDeg(glm::normalize(glm::cross(up, Vec3(1, 0, 0))), 30) * raised;
+  CHECK(SegmentErrorDeg(Segment::kUpperArmL, swung, raised) == Approx(30).margin(1e-6));
+  CHECK(SegmentErrorDeg(Segment::kThighL, RotZDeg(30), Identity()) == Approx(30).margin(1e-6));
 }
 
 TEST_CASE("The closed-form heading is the turn that aligns best") {

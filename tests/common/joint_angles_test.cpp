@@ -1,9 +1,12 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "emotion/correction.h"
 #include "emotion/joint_angles.h"
+#include "emotion/routine.h"
 #include "sun_salutation.h"
 
 using namespace emotion;
@@ -130,7 +133,10 @@ TEST_CASE("Moving a joint turns its segment by the angle, and reads back as that
           if (this_one && !((s == Segment::kUpperArmL || s == Segment::kUpperArmR) && a == 1)) {
             CHECK(d.degrees == Approx(-12).margin(1e-6));
           } else if (!this_one) {
-            CHECK(std::abs(d.degrees) < 1e-6);
+            // A plane moved by its angle goes along a circle of latitude, which leaves the great
+            // circle the arc is read on by a fraction of a degree.
+            const bool plane_moved = (s == Segment::kUpperArmL || s == Segment::kUpperArmR) && a == 1;
+            CHECK(std::abs(d.degrees) < (plane_moved ? 1.0 : 1e-6));
           }
         }
       }
@@ -159,4 +165,98 @@ TEST_CASE("Joint deviations of a pose are every angle of every joint, the pelvis
     }
   }
   CHECK(found);
+}
+
+namespace {
+
+// A random rotation of at most `max_deg` degrees about a random axis.
+Quat RandomTurn(std::mt19937_64& rng, double max_deg) {
+  std::normal_distribution<double> n(0, 1);
+  const Vec3 axis = glm::normalize(Vec3(n(rng), n(rng), n(rng)));
+  return AxisAngleDeg(axis, std::uniform_real_distribution<double>(0, max_deg)(rng));
+}
+
+// How far a joint is from the target's in the sense of one deviation: for a shoulder's or hip's
+// direction the angle between where the two bones point, for its rotation the turn left once they
+// point alike, for the rest the angle of the joint's own rotation (the pelvis's in the world).
+double OffDeg(const JointDeviation& d, const Quat& player, const Quat& target) {
+  const bool limb = d.segment == Segment::kUpperArmL || d.segment == Segment::kUpperArmR ||
+                    d.segment == Segment::kThighL || d.segment == Segment::kThighR;
+  if (!limb) return GeodesicAngleDeg(player, target);
+  const Vec3 bone = BoneDirection(d.segment);
+  const Vec3 p = Rotate(player, bone), t = Rotate(target, bone);
+  if (d.angle < 2) return std::acos(std::clamp(glm::dot(p, t), -1.0, 1.0)) * kDegPerRad;
+  return GeodesicAngleDeg(RotationBetween(p, t) * player, target);
+}
+
+// Every built-in milestone pose, and random poses from the joints' ranges.
+std::vector<Pose> TargetPoses(std::mt19937_64& rng, int random_count) {
+  std::vector<Pose> out;
+  for (const std::string& id : BuiltinRoutineIds()) {
+    auto r = BuiltinRoutine(id);
+    REQUIRE(r.ok());
+    for (const Milestone& m : r->milestones) out.push_back(m.pose);
+  }
+  for (int i = 0; i < random_count; ++i) {
+    Pose p;
+    for (Segment s : kAllSegments) {
+      const auto ranges = Ranges(s);
+      JointAngles a{};
+      for (std::size_t k = 0; k < AngleCount(s); ++k) {
+        a[k] = std::uniform_real_distribution<double>(ranges[k].first, ranges[k].second)(rng);
+      }
+      p[Index(s)] = JointRotation(s, a);
+    }
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("Doing what the words say moves the joint closer to the target, in every pose") {
+  std::mt19937_64 rng(25);
+  int checked = 0;
+  for (const Pose& target : TargetPoses(rng, 300)) {
+    Pose player = target;
+    for (Segment s : kAllSegments) player[Index(s)] = RandomTurn(rng, 20) * target[Index(s)];
+    // The pelvis as the coach compares it: turned to the target's heading.
+    player[0] = RotZDeg(AligningHeadingDeg(player[0], target[0])) * player[0];
+    for (const JointDeviation& d : JointDeviations(player, target)) {
+      if (std::abs(d.degrees) < 2.0) continue;
+      const Quat before = player[Index(d.segment)];
+      const Quat after = FollowCorrection(before, target[Index(d.segment)], d);
+      CAPTURE(SegmentName(d.segment), d.angle, d.degrees, DeviationText(d));
+      CHECK(OffDeg(d, after, target[Index(d.segment)]) < OffDeg(d, before, target[Index(d.segment)]));
+      ++checked;
+    }
+  }
+  CHECK(checked > 2000);
+}
+
+TEST_CASE("A deviation reads the same through 90 degrees of tilt and in every built-in pose") {
+  std::mt19937_64 rng(90);
+  // A 5-degree lean about the world's forward axis (synth --fault pelvis:5): 5 degrees of lean,
+  // no tilt, whatever the pose's tilt, forward bends past 90 and downward dog included.
+  for (double tilt = -30; tilt <= 170; tilt += 2.5) {
+    const Quat target = JointRotation(Segment::kPelvis, {tilt, 0, 0});
+    const JointDeviation lean = SegmentDeviations(Segment::kPelvis, RotXDeg(5) * target, target)[1];
+    CAPTURE(tilt);
+    CHECK(lean.degrees == Approx(-5).margin(1e-6));
+    CHECK(DeviationText(lean) == "pelvis leaning 5 degrees to the right");
+    CHECK(std::abs(SegmentDeviations(Segment::kPelvis, RotXDeg(5) * target, target)[0].degrees) < 1e-6);
+  }
+  for (const Pose& target : TargetPoses(rng, 0)) {
+    Pose player = target;
+    player[0] = RotXDeg(-5) * target[0];
+    const auto d = JointDeviations(player, target);
+    CHECK(d[1].degrees == Approx(5).margin(1.0));  // the lean
+    CHECK(std::abs(d[0].degrees) < 1.0);           // the tilt
+  }
+  // Near the old lock, a change of 0.8 degrees changes the reading by about as much, not by 170.
+  const Quat bent = JointRotation(Segment::kPelvis, {89.6, 0, 0});
+  const Quat target = JointRotation(Segment::kPelvis, {90, 0, 0});
+  const double a = SegmentDeviations(Segment::kPelvis, RotXDeg(3) * bent, target)[1].degrees;
+  const double b = SegmentDeviations(Segment::kPelvis, RotXDeg(3) * RotYDeg(0.8) * bent, target)[1].degrees;
+  CHECK(std::abs(a - b) < 1.0);
 }

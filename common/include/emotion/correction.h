@@ -17,11 +17,20 @@ namespace emotion {
 struct JointDeviation {
   Segment segment = Segment::kPelvis;  // the segment the joint moves (JointName)
   std::size_t angle = 0;               // index into AngleNames(segment)
-  // The player's angle minus the target's, wrapped to (-180, 180]. A shoulder's plane is given as
-  // the arc the arm is off by, the plane difference times the sine of the target's elevation, so
-  // that it says how far the hand is off (the plane means little when the arm hangs or points up).
+  // How far the player is off in that angle, read from the rotation between the two orientations
+  // in a frame with no singularity in any pose a routine holds (docs/coach.md, "Words"): the
+  // pelvis's tilt and lean about the world's left and forward axes turned to the target's
+  // heading; the trunk's about the target chest's own axes; a shoulder's elevation as the
+  // difference of the two, its plane (and a hip's flexion) as the arc the bone is off along that
+  // angle, so that it says how far the hand or knee is off; a rotation as the turn about the bone
+  // once it points where the target's does; elbow and knee about their hinge.
   double degrees = 0;
 };
+
+// The angles of one joint: `player` and `target` are the segment's relative orientations (the
+// pelvis's global ones, already heading-aligned), in the order of AngleNames (the pelvis's turn
+// left out).
+std::vector<JointDeviation> SegmentDeviations(Segment s, const Quat& player, const Quat& target);
 
 // Every joint angle of the pose against the target, in canonical segment order (the pelvis's
 // turn left out: it is the heading, which the coach does not compare). The pelvis is compared
@@ -34,6 +43,11 @@ std::vector<JointDeviation> JointDeviations(const Pose& player_relative, const P
 // Nothing when every weighed segment is within tolerance.
 std::optional<JointDeviation> MainCorrection(const Pose& player_relative, const Pose& target_relative,
                                              const std::array<SegmentError, kSegmentCount>& errors);
+
+// The segment's orientation (relative; the pelvis's global, heading-aligned) after the player has
+// done what CorrectionInstruction(deviation) says, exactly `deviation.degrees` of it, from
+// `player` toward `target`: the joint turned about the axis its deviation was read along.
+Quat FollowCorrection(const Quat& player, const Quat& target, const JointDeviation& deviation);
 
 // "raise your left arm about 20 degrees": what to do, rounded to 5 degrees (at least 5).
 std::string CorrectionInstruction(const JointDeviation& deviation);

@@ -44,7 +44,8 @@ struct FeedbackOptions {
 };
 
 struct BoneFeedback {
-  double geodesic_deg = 0;  // mean along the warping path, heading-normalised global orientation
+  double geodesic_deg = 0;  // mean along the warping path, heading-aligned global orientation
+  double error_deg = 0;     // the same of SegmentErrorDeg (gate.h: the twist weighed): scored
   double euler_deg = 0;     // the seed's metric: mean |d yaw|, |d pitch|, |d roll| of relative
   double player_sparc = 0, expert_sparc = 0;
   double player_ldlj = 0, expert_ldlj = 0;
@@ -55,7 +56,9 @@ struct SegmentFeedback {
   double expert_start_s = 0, expert_end_s = 0;
   double player_start_s = 0, player_end_s = 0;
   struct {
-    double euler_deg = 0, geodesic_deg = 0, score = 0;
+    // Weighted means over the body segments; error_deg is the cubic mean of their error_deg, the
+    // one the score uses (docs/coach.md, "Scores").
+    double euler_deg = 0, geodesic_deg = 0, error_deg = 0, score = 0;
   } pose;
   struct {
     double tempo_ratio = 1, wait_s = 0, score = 0;

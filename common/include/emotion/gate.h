@@ -16,8 +16,27 @@ namespace emotion {
 // turn. `target_global` is only read for its pelvis.
 Pose HeadingAlignedGlobal(const Pose& player_global, const Pose& target_global);
 
-// The geodesic angle of every segment between the heading-aligned player and the target, both
-// given as relative orientations.
+// How a segment's global orientation differs from a target's, split at the bone (docs/coach.md,
+// "Swing and twist"): the swing is the angle between where the two bones point, the twist the
+// turn about the bone's own axis that is left once they point alike (signed, right-handed about
+// BoneDirection, in (-180, 180]). The geodesic angle is 2 acos(cos(swing/2) cos(twist/2)).
+struct SwingTwist {
+  double swing_deg = 0;
+  double twist_deg = 0;
+};
+SwingTwist SwingTwistDeg(Segment s, const Quat& player_global, const Quat& target_global);
+
+// How much a segment's twist counts against it beside its swing, per segment (docs/coach.md,
+// "Swing and twist"): 1 for the trunk and the legs, less for the arms, whose turn about their own
+// axis a body sets by itself and a sensor on soft tissue reads poorly.
+double TwistWeight(Segment s);
+
+// The angle the gate and the feedback count for segment s: 2 acos(cos(swing/2) cos(w twist/2)),
+// w = TwistWeight(s). With w = 1 it is the geodesic angle (GeodesicAngleDeg, to rounding).
+double SegmentErrorDeg(Segment s, const Quat& player_global, const Quat& target_global);
+
+// SegmentErrorDeg of every segment between the heading-aligned player and the target, both given
+// as relative orientations.
 std::array<double, kSegmentCount> PoseErrorsDeg(const Pose& player_relative, const Pose& target_relative);
 
 // The pose with the twist heading of its pelvis removed (conventions §5): a fixed frame for
@@ -25,7 +44,7 @@ std::array<double, kSegmentCount> PoseErrorsDeg(const Pose& player_relative, con
 Pose HeadingNormalisedGlobal(const Pose& relative);
 
 struct SegmentError {
-  double error_deg = 0;  // geodesic angle to the target, heading-aligned global orientations
+  double error_deg = 0;  // SegmentErrorDeg to the target, heading-aligned global orientations
   bool weighed = true;   // false when the milestone's weight for this segment is 0
   bool within = true;    // error_deg <= the tolerance in effect (always true when not weighed)
 };

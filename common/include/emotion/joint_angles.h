@@ -43,7 +43,9 @@ Quat JointRotation(Segment moved, const JointAngles& angles);
 // angles it has, so JointRotation(JointAnglesOf(q)) may differ from q there.
 JointAngles JointAnglesOf(Segment moved, const Quat& relative);
 
-// The relative orientation with one joint angle moved by `delta_deg`, as a person moves it: for
+// The relative orientation with one joint angle moved by `delta_deg`, as a person moves it: the
+// pelvis about the world's axes turned to its own heading, the trunk about the chest's own axes
+// (both well defined in every pose, unlike adding to their angles near 90 degrees of tilt); for
 // the shoulder's elevation and plane, the arm swung along the shortest arc to where the new
 // angles point it, keeping its turn about its own axis; for every other angle (their rotations
 // are products of turns about fixed axes) through JointRotation. Either way the segment turns by

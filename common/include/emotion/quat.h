@@ -52,6 +52,11 @@ Quat Relative(const Quat& parent_global, const Quat& child_global);
 double GeodesicAngleRad(const Quat& a, const Quat& b);
 double GeodesicAngleDeg(const Quat& a, const Quat& b);
 
+// The rotation vector of q in degrees: its axis times its angle, the shorter way round (the angle
+// in [0, 180]; q and -q give the same). Smooth everywhere short of 180 degrees, unlike any
+// three-angle decomposition; (0, 0, 0) for the identity.
+Vec3 RotationVectorDeg(const Quat& q);
+
 // a - b wrapped to (-180, 180]: the signed shortest difference of two angles in degrees.
 double AngleDifferenceDeg(double a, double b);
 

@@ -117,11 +117,22 @@ Result<std::unique_ptr<SimSource>> SimSource::Create(SimOptions options) {
       }
     }
   }
-  return std::unique_ptr<SimSource>(new SimSource(std::move(options), std::move(*routine)));
+  std::vector<Path> paths;
+  if (const std::optional<Take> recording = BuiltinRecording(options.routine)) {
+    auto at = MilestoneFrames(*recording);
+    if (!at.ok()) return at.status().WithContext("sim: the recording of " + options.routine);
+    std::size_t from = 0;
+    for (std::size_t to : *at) {
+      Path& path = paths.emplace_back();
+      for (std::size_t f = from; f <= to; ++f) path.push_back(recording->frames[f].pose);
+      from = to;
+    }
+  }
+  return std::unique_ptr<SimSource>(new SimSource(std::move(options), std::move(*routine), std::move(paths)));
 }
 
-SimSource::SimSource(SimOptions options, Routine routine)
-    : options_(std::move(options)), routine_(std::move(routine)), rng_(options_.seed) {
+SimSource::SimSource(SimOptions options, Routine routine, std::vector<Path> paths)
+    : options_(std::move(options)), routine_(std::move(routine)), rng_(options_.seed), paths_(std::move(paths)) {
   if (options_.random_mounting) {
     std::uniform_real_distribution<double> angle(-60, 60);
     for (Quat& m : mounting_) m = QuatFromEuler({angle(rng_), angle(rng_) / 2, angle(rng_) / 2});
@@ -174,7 +185,21 @@ Pose SimSource::TargetFor(std::uint32_t milestone) const {
 Pose SimSource::PoseAt(double t) const {
   if (move_.duration_s <= 0 || t >= move_.start_t + move_.duration_s) return move_.to;
   if (t <= move_.start_t) return move_.from;
-  return SlerpPose(move_.from, move_.to, MinimumJerk((t - move_.start_t) / move_.duration_s));
+  const double u = (t - move_.start_t) / move_.duration_s;
+  if (move_.path == nullptr || move_.path->size() < 2) return SlerpPose(move_.from, move_.to, MinimumJerk(u));
+  // Along the recording, at its own pace; what the player holds off it (a fault, where the move
+  // started) fades from the start's offset to the target's.
+  const Path& path = *move_.path;
+  const double at = u * static_cast<double>(path.size() - 1);
+  const auto i = std::min(static_cast<std::size_t>(at), path.size() - 2);
+  const Pose on = SlerpPose(path[i], path[i + 1], at - static_cast<double>(i));
+  Pose out;
+  for (std::size_t s = 0; s < kSegmentCount; ++s) {
+    const Quat off_from = move_.from[s] * Inverse(path.front()[s]);
+    const Quat off_to = move_.to[s] * Inverse(path.back()[s]);
+    out[s] = glm::normalize(Slerp(off_from, off_to, MinimumJerk(u)) * on[s]);
+  }
+  return out;
 }
 
 void SimSource::Schedule(double delay_s, Pose target, double duration_s) {
@@ -194,7 +219,8 @@ void SimSource::HeadFor(std::uint32_t milestone, double delay_s) {
   resting_move_s_ = m.move_s * options_.tempo;
   // Only one pose to go to: a move planned into another milestone's is off.
   std::erase_if(pending_, [](const Pending& p) { return p.to_milestone; });
-  Insert({now_t_ + delay_s, resting_, resting_move_s_, true});
+  Insert({now_t_ + delay_s, resting_, resting_move_s_, true,
+          milestone <= paths_.size() ? &paths_[milestone - 1] : nullptr});
 }
 
 void SimSource::OnCoachEvent(const CoachEvent& event) {
@@ -236,7 +262,7 @@ Pose SimSource::Tick(double t) {
     const auto k = static_cast<std::uint32_t>(auto_next_ + 1);
     resting_ = TargetFor(k);
     resting_move_s_ = routine_.milestones[auto_next_].move_s * options_.tempo;
-    Insert({t + options_.reaction_s, resting_, resting_move_s_});
+    Insert({t + options_.reaction_s, resting_, resting_move_s_, false, k <= paths_.size() ? &paths_[k - 1] : nullptr});
     ++auto_next_;
   }
   while (!pending_.empty() && t >= pending_.front().at_t) {
@@ -247,6 +273,7 @@ Pose SimSource::Tick(double t) {
     move_.to = std::move(p.target);
     move_.start_t = p.at_t;
     move_.duration_s = p.duration_s;
+    move_.path = p.path;
   }
   Pose relative = PoseAt(t);
   if (options_.tremor_deg > 0) {

@@ -78,24 +78,32 @@ class SimSource final : public Source {
  private:
   SimOptions options_;
   Routine routine_;
+  // A recording's frames from one milestone to the next, which a move follows (relative poses).
+  using Path = std::vector<Pose>;
   Pose mounting_ = IdentityPose();
   double world_heading_deg_ = 0;
   std::array<double, kSegmentCount> sensor_drift_{};
   std::mt19937_64 rng_;
+  // For a routine recorded from a person (BuiltinRecording), the recording's way into each
+  // milestone k (index k-1): a person copying the expert moves as the expert did, not along the
+  // shortest way from pose to pose. Empty for a routine written as poses.
+  std::vector<Path> paths_;
 
   struct Move {
     double start_t = 0;
     double duration_s = 0;
     Pose from = IdentityPose();
     Pose to = IdentityPose();
+    const Path* path = nullptr;  // null: a minimum-jerk slerp from `from` to `to`
   };
   struct Pending {
     double at_t;
     Pose target;
     double duration_s;
     bool to_milestone = false;  // a move into a milestone's pose (a newer one replaces it)
+    const Path* path = nullptr;
   };
-  explicit SimSource(SimOptions options, Routine routine);
+  SimSource(SimOptions options, Routine routine, std::vector<Path> paths);
   Pose TargetFor(std::uint32_t milestone) const;
   // Sets off for the milestone's pose after `delay_s` (caller holds mu_).
   void HeadFor(std::uint32_t milestone, double delay_s) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);

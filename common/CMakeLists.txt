@@ -1,17 +1,28 @@
 # The motion domain: skeleton, quaternions, calibration, takes, routines, the coach.
 # Depends on GLM only (see ../shared STYLE: no gRPC, SQLite, GLFW or libusb here).
 
-# Built-in routine files are compiled in, so every program has them without an install step.
+# Built-in routine files are compiled in, so every program has them without an install step; a
+# routine recorded from a person also ships its expert take beside its file.
 set(EMOTION_ROUTINE_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/routines/sun-salutation.routine
+  ${CMAKE_CURRENT_SOURCE_DIR}/routines/sun-salutation-a.routine
 )
+set(EMOTION_ROUTINE_TAKES
+  ${CMAKE_CURRENT_SOURCE_DIR}/routines/sun-salutation-a.take
+)
+# Writes OUT, a C++ file holding FILES, with the script SCRIPT (embed_routines.cmake, embed_takes.cmake).
+function(emotion_embed out script files)
+  add_custom_command(
+    OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${out} "-DFILES=${files}" -P ${CMAKE_CURRENT_SOURCE_DIR}/${script}
+    DEPENDS ${files} ${CMAKE_CURRENT_SOURCE_DIR}/${script}
+    COMMENT "Embedding ${script}"
+    VERBATIM)
+endfunction()
 set(EMOTION_ROUTINES_CPP ${CMAKE_CURRENT_BINARY_DIR}/builtin_routines.cpp)
-add_custom_command(
-  OUTPUT ${EMOTION_ROUTINES_CPP}
-  COMMAND ${CMAKE_COMMAND} -DOUT=${EMOTION_ROUTINES_CPP} "-DFILES=${EMOTION_ROUTINE_FILES}"
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_routines.cmake
-  DEPENDS ${EMOTION_ROUTINE_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_routines.cmake
-  COMMENT "Embedding routine files")
+set(EMOTION_TAKES_CPP ${CMAKE_CURRENT_BINARY_DIR}/builtin_takes.cpp)
+emotion_embed(${EMOTION_ROUTINES_CPP} embed_routines.cmake "${EMOTION_ROUTINE_FILES}")
+emotion_embed(${EMOTION_TAKES_CPP} embed_takes.cmake "${EMOTION_ROUTINE_TAKES}")
 
 add_library(emotion_common STATIC
   src/quat.cpp
@@ -21,6 +32,9 @@ add_library(emotion_common STATIC
   src/take_file.cpp
   src/take_csv.cpp
   src/take_bvh.cpp
+  src/bvh_reader.cpp
+  src/bvh_skeleton_map.cpp
+  src/bvh_import.cpp
   src/routine.cpp
   src/joint_angles.cpp
   src/correction.cpp
@@ -29,6 +43,7 @@ add_library(emotion_common STATIC
   src/gate.cpp
   src/playback.cpp
   src/feedback.cpp
+  src/feedback_options.cpp
   src/smoothness.cpp
   src/dtw.cpp
   src/synthetic.cpp
@@ -36,6 +51,7 @@ add_library(emotion_common STATIC
   src/feedback_json.cpp
   src/token_file.cpp
   ${EMOTION_ROUTINES_CPP}
+  ${EMOTION_TAKES_CPP}
 )
 target_include_directories(emotion_common PUBLIC include PRIVATE src)
 # The alignment's inner loop (docs/coach.md) is vectorised only without errno and FP traps.

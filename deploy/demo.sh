@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# The main job behind `make demo`: a whole live session of the sun salutation.
+# The main job behind `make demo`: a whole live session of the sun salutation A, recorded from a
+# real person (DEMO_ROUTINE=sun-salutation for the synthetic twelve-pose one).
 # Usage: deploy/demo.sh [BUILD_DIR]
 #
 # Starts emotion-server on var/demo/emotion.db and the therapists' web portal (emotion-web) beside
 # it, creates (on the first run) a demo admin, a demo
 # therapist and a demo player assigned to the therapist, starts emotion-agent with the simulated
-# player (the left arm 12 degrees low in poses 2 and 11, the raised-arms poses: within the gate's
+# player (the left arm 12 degrees low in the poses with the arms overhead: within the gate's
 # tolerance, so the routine goes on, but the feedback finds it and says so), runs the routine in live mode,
 # shows the client in a window when there is a display (else writes screenshots), then prints the
 # feedback and writes the therapist's report. At a terminal it then keeps the portal running, so the
@@ -54,8 +55,17 @@ password_file() {
   echo "$f"
 }
 
-say "The expert: sun salutation, exported to $out"
-"$ctl_bin" routine export sun-salutation -o "$out/expert.take"
+# The routine, and the milestones of its arms-overhead poses, where the simulated player's left arm
+# stays low.
+routine="${DEMO_ROUTINE:-sun-salutation-a}"
+case "$routine" in
+  sun-salutation-a) overhead="1+10"; overhead_words="raised arms and the chair" ;;
+  sun-salutation) overhead="2+11"; overhead_words="poses 2 and 11, the raised arms" ;;
+  *) echo "demo: DEMO_ROUTINE is sun-salutation-a or sun-salutation, not '$routine'" >&2; exit 2 ;;
+esac
+
+say "The expert: $routine, exported to $out"
+"$ctl_bin" routine export "$routine" -o "$out/expert.take"
 "$ctl_bin" take export --format csv "$out/expert.take" "$out/expert.csv"
 "$ctl_bin" take export --format bvh "$out/expert.take" "$out/expert.bvh"
 
@@ -120,14 +130,14 @@ login therapist
 login player
 
 say "demo-player starts a live session"
-started=$(ctl player session start sun-salutation --mode live)
+started=$(ctl player session start "$routine" --mode live)
 echo "$started"
 session=$(echo "$started" | sed -n 's/^session \([0-9]*\) started.*/\1/p')
 [ -n "$session" ] || { echo "demo: could not start a session" >&2; exit 1; }
 
-say "emotion-agent with the simulated player (left arm 12 degrees low in poses 2 and 11, within the gate's 15 degree tolerance), ${speed}x"
+say "emotion-agent with the simulated player (left arm 12 degrees low in $overhead_words, within the gate's tolerance), ${speed}x"
 "$agent_bin" --server "$server" --token-file "$out/secrets/player.token" \
-  --source "sim:fault=shoulder_l.elevation:-12@2+11,noise=0.3" --spool "$out/agent.spool" --speed "$speed" \
+  --source "sim:routine=$routine,fault=shoulder_l.elevation:-12@$overhead,noise=0.3" --spool "$out/agent.spool" --speed "$speed" \
   > "$out/agent.log" 2>&1 &
 agent_pid=$!
 pids+=("$agent_pid")

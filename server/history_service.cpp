@@ -59,13 +59,24 @@ ApiStatus ExportPieces(Store& store, const Caller& caller, const v1::ExportTakeR
   head.info.player = "patient-" + std::to_string(session->patient_id);
   head.info.recorded_at = UtcNowIso8601();
   head.info.source = "session:" + std::to_string(session->id);
-  // The milestones the player did not hold, as the finished session's feedback records them.
-  if (auto feedback = store.feedback().GetFeedback(session->id); feedback.ok()) {
-    if (auto parsed = FeedbackFromJson(feedback->json); parsed.ok()) {
-      for (const SegmentFeedback& s : parsed->segments) {
-        if (s.skipped) head.info.skipped_milestones.push_back(s.index);
+  // What the gate did at each milestone (the waits, required holds, tolerances and skips the
+  // stored feedback was computed with), stored with the finished session's feedback, so that
+  // whoever rates the exported take gets the same feedback (feedback_options.h). A session
+  // finished before schema version 4 has only its skipped milestones, from its feedback.
+  auto gate = store.feedback().GateRecords(session->id);
+  if (!gate.ok()) return gate.status();
+  for (const GateRecord& r : *gate) AddGateRecord(head.info, r);
+  if (gate->empty()) {
+    if (auto feedback = store.feedback().GetFeedback(session->id); feedback.ok()) {
+      if (auto parsed = FeedbackFromJson(feedback->json); parsed.ok()) {
+        for (const SegmentFeedback& s : parsed->segments) {
+          if (s.skipped) head.info.skipped_milestones.push_back(s.index);
+        }
       }
     }
+  }
+  if (Status s = ValidateInfo(head.info); !s.ok()) {
+    return ApiStatus::Internal("session " + std::to_string(session->id) + ": " + s.message());
   }
   const std::string& format = req.format();
   *file_name = "session-" + std::to_string(session->id) + "." + format;

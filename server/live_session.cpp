@@ -1,8 +1,9 @@
 #include "live_session.h"
 
+#include <algorithm>
 #include <cmath>
-#include <limits>
 
+#include "emotion/feedback_options.h"
 #include "emotion/take_file.h"
 
 namespace emotion::server {
@@ -29,8 +30,6 @@ ApiResult<std::unique_ptr<LiveSession>> LiveSession::Create(
   s->player_.info.player = "patient-" + std::to_string(record.patient_id);
   s->player_.info.recorded_at = UtcNowIso8601();
   s->player_.info.source = "session:" + std::to_string(record.id);
-  s->wait_s_.assign(routine.milestones.size(), 0.0);
-  s->tolerance_deg_.assign(routine.milestones.size(), std::numeric_limits<double>::quiet_NaN());
   if (record.mode == SessionMode::kLive) {
     auto marks = MilestoneFrames(*s->expert_);
     if (!marks.ok()) return ApiStatus::Internal("routine " + routine.id + ": " + marks.status().message());
@@ -100,12 +99,9 @@ ApiResult<LiveStep> LiveSession::Step(std::uint64_t sequence, Frame frame) {
       if (e.kind == CoachEvent::Kind::kMilestoneCompleted) {
         out.milestone_marker = e.milestone;
         completed_ = e.milestone;
-        if (e.milestone >= 1 && e.milestone <= wait_s_.size()) {
-          wait_s_[e.milestone - 1] = e.waited_s;
-          if (step.gate) tolerance_deg_[e.milestone - 1] = step.gate->tolerance_deg;
-          if (e.skipped) {
-            player_.info.skipped_milestones.push_back(e.milestone);
-          } else {
+        if (e.milestone >= 1 && e.milestone <= routine_->milestones.size()) {
+          AddGateRecord(player_.info, GateRecordOf(e, step));
+          if (!e.skipped) {
             out.heading_correction = EstimateDrift(e, frame);
             if (out.heading_correction) out.correction_milestone = e.milestone;
           }
@@ -143,17 +139,30 @@ std::optional<HeadingCorrection> LiveSession::EstimateDrift(const CoachEvent& co
   return std::nullopt;
 }
 
+GateRecord LiveSession::GateRecordOf(const CoachEvent& completed, const PlaybackStep& step) const {
+  const GateConfig& config = routine_->milestones[completed.milestone - 1].gate;
+  GateRecord r;
+  r.milestone = completed.milestone;
+  // A wait beyond the bound a take holds is recorded as the bound: the feedback uses no more of
+  // it (its band covers at most that long a hold), and the take stays valid.
+  r.waited_s = std::clamp(completed.waited_s, 0.0, kMaxGateSeconds);
+  r.required_hold_s = std::clamp(config.hold_s, 0.0, kMaxGateSeconds);
+  // The step that completes a gate carries its state (docs/coach.md §3); the milestone's own
+  // tolerance should it not.
+  r.tolerance_deg = step.gate ? step.gate->tolerance_deg : config.tolerance_deg;
+  r.skipped = completed.skipped;
+  return r;
+}
+
 ApiResult<FeedbackRecord> LiveSession::ComputeFinalFeedback() const {
-  FeedbackOptions options;
-  options.wait_s = wait_s_;
-  options.gate_tolerance_deg = tolerance_deg_;
-  // The gate's required hold is part of the player's segment, but no fault of theirs.
-  for (const Milestone& m : routine_->milestones) options.gate_hold_s.push_back(m.gate.hold_s);
-  auto feedback = ComputeFeedback(*expert_, player_, options);
+  // The waits, the required holds and the tolerances from the take's own gate records, as
+  // everyone else who rates the exported take does (feedback_options.h).
+  auto feedback = ComputeFeedback(*expert_, player_, FeedbackOptionsFor(player_.info));
   if (!feedback.ok()) {
     return ApiStatus::FailedPrecondition("feedback: " + feedback.status().message());
   }
   FeedbackRecord r;
+  r.gate = player_.info.gate;
   r.json = FeedbackToJson(*feedback);
   r.table = FeedbackTable(*feedback);
   r.score = feedback->overall.score;

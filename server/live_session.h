@@ -71,12 +71,15 @@ class LiveSession {
   // runs it through the coach and records it.
   ApiResult<LiveStep> Accept(std::uint64_t sequence, Frame frame);
 
-  // The feedback on the finished take (live mode).
+  // The feedback on the finished take (live mode), rated with the take's gate records
+  // (FeedbackOptionsFor), which go with it to be stored.
   ApiResult<FeedbackRecord> ComputeFinalFeedback() const;
 
   const SessionRecord& record() const { return record_; }
   SessionRecord& record() { return record_; }
   const Take& expert() const { return *expert_; }
+  // The player's take so far; in live mode its info.gate holds a record of every milestone
+  // completed (also after the session was loaded again: the stored frames are replayed).
   const Take& player() const { return player_; }
   std::uint64_t last_sequence() const { return last_sequence_; }
   double last_time_s() const { return last_time_s_; }
@@ -88,6 +91,8 @@ class LiveSession {
   ApiResult<LiveStep> Step(std::uint64_t sequence, Frame frame);
   // The drift correction from the hold that `completed` ended (on `frame`, not yet recorded).
   std::optional<HeadingCorrection> EstimateDrift(const CoachEvent& completed, const Frame& frame);
+  // What the gate did at the milestone `completed` ended, on the playback step that ended it.
+  GateRecord GateRecordOf(const CoachEvent& completed, const PlaybackStep& step) const;
 
   SessionRecord record_;
   // Heap-held, so the playback's references stay valid when this object moves.
@@ -95,8 +100,6 @@ class LiveSession {
   std::shared_ptr<const Take> expert_;
   std::optional<GatedPlayback> playback_;
   Take player_;
-  std::vector<double> wait_s_;        // per milestone, how long the expert waited
-  std::vector<double> tolerance_deg_;  // per milestone, the gate's tolerance when it completed
   std::vector<std::size_t> expert_milestone_frames_;
   std::optional<HeadingDriftEstimator> drift_;  // from the first frame on
   std::uint64_t last_sequence_ = 0;   // highest received, over all streams

@@ -18,8 +18,9 @@ ApiStatus RoutineStore::SeedBuiltins() {
     if (!routine.ok()) {
       return ApiStatus::Internal("built-in routine " + id + ": " + routine.status().message());
     }
-    const RoutineRecord record{id, routine->title, std::string(BuiltinRoutineText(id)),
-                               EncodeTake(MakeExpertTake(*routine))};
+    auto expert = BuiltinExpertTake(id);  // a recording, for a routine recorded from a person
+    if (!expert.ok()) return ApiStatus::Internal("built-in routine " + id + ": " + expert.status().message());
+    const RoutineRecord record{id, routine->title, std::string(BuiltinRoutineText(id)), EncodeTake(*expert)};
     // Another server starting at the same time may have put it in first: that is as good.
     const ApiStatus added = AddRoutine(record, std::nullopt);
     if (!added.ok() && added.code() != ApiCode::kAlreadyExists) return added;

@@ -39,6 +39,37 @@ ApiResult<SessionRecord> SessionFromRow(const Statement& st) {
   return s;
 }
 
+constexpr std::string_view kDeleteGateRecords = "DELETE FROM session_gates WHERE session_id = ?1";
+constexpr std::string_view kInsertGateRecord =
+    "INSERT INTO session_gates (session_id, milestone, waited_s, required_hold_s, tolerance_deg, "
+    "skipped) VALUES (?1, ?2, ?3, ?4, ?5, ?6)";
+constexpr std::string_view kSelectGateRecords =
+    "SELECT milestone, waited_s, required_hold_s, tolerance_deg, skipped FROM session_gates "
+    "WHERE session_id = ?1 ORDER BY milestone";
+
+// The session's gate records, in place of any it had, inside the caller's transaction.
+ApiStatus PutGateRecords(storage::Database& db, std::int64_t session_id,
+                         const std::vector<GateRecord>& records) {
+  auto del = db.Prepare(kDeleteGateRecords);
+  if (!del.ok()) return Db(del.status());
+  del->Bind(1, session_id);
+  if (Status s = del->Run(); !s.ok()) return Db(s);
+  if (records.empty()) return ApiStatus::Ok();
+  auto insert = db.Prepare(kInsertGateRecord);
+  if (!insert.ok()) return Db(insert.status());
+  for (const GateRecord& r : records) {
+    insert->Reset();
+    insert->Bind(1, session_id)
+        .Bind(2, static_cast<std::int64_t>(r.milestone))
+        .Bind(3, r.waited_s)
+        .Bind(4, r.required_hold_s)
+        .Bind(5, r.tolerance_deg)
+        .Bind(6, static_cast<std::int64_t>(r.skipped ? 1 : 0));
+    if (Status s = insert->Run(); !s.ok()) return Db(s);
+  }
+  return ApiStatus::Ok();
+}
+
 }  // namespace
 
 ApiResult<SessionRecord> SessionStore::CreateSession(std::int64_t patient_id,
@@ -219,6 +250,7 @@ ApiStatus SessionStore::FinishSession(std::int64_t id, const FeedbackRecord& f,
       .Bind(7, f.smoothness_score)
       .Bind(8, now);
   if (Status s = insert->Run(); !s.ok()) return Db(s);
+  if (ApiStatus s = PutGateRecords(*db, id, f.gate); !s.ok()) return s;
   if (Status s = (*txn)->Commit(); !s.ok()) return Db(s);
   return ApiStatus::Ok();
 }
@@ -236,8 +268,37 @@ ApiResult<FeedbackRecord> FeedbackStore::GetFeedback(std::int64_t session_id) {
     return ApiStatus::NotFound("session " + std::to_string(session_id) +
                                " has no feedback (it is not finished)");
   }
-  return FeedbackRecord{st->ColumnText(0),   st->ColumnText(1),   st->ColumnDouble(2),
-                        st->ColumnDouble(3), st->ColumnDouble(4), st->ColumnDouble(5)};
+  FeedbackRecord f;
+  f.json = st->ColumnText(0);
+  f.table = st->ColumnText(1);
+  f.score = st->ColumnDouble(2);
+  f.pose_score = st->ColumnDouble(3);
+  f.timing_score = st->ColumnDouble(4);
+  f.smoothness_score = st->ColumnDouble(5);
+  return f;
+}
+
+ApiResult<std::vector<GateRecord>> FeedbackStore::GateRecords(std::int64_t session_id) {
+  auto db = pool_.Acquire();
+  auto st = db->Prepare(kSelectGateRecords);
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, session_id);
+  return AllRows<GateRecord>(*st, [session_id](const Statement& row) -> ApiResult<GateRecord> {
+    const std::int64_t milestone = row.ColumnInt(0);
+    const std::int64_t skipped = row.ColumnInt(4);
+    // The table's CHECKs hold these; a row that breaks them was not written by this server.
+    if (milestone < 1 || milestone > kMaxMilestones || (skipped != 0 && skipped != 1)) {
+      return ApiStatus::Internal("session " + std::to_string(session_id) + ": stored gate record of milestone " +
+                                 std::to_string(milestone) + " is out of bounds");
+    }
+    GateRecord r;
+    r.milestone = static_cast<std::uint32_t>(milestone);
+    r.waited_s = row.ColumnDouble(1);
+    r.required_hold_s = row.ColumnDouble(2);
+    r.tolerance_deg = row.ColumnDouble(3);
+    r.skipped = skipped == 1;
+    return r;
+  });
 }
 
 ApiResult<std::vector<ProgressRecord>> FeedbackStore::Progress(std::int64_t patient_id,

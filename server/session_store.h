@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "api_status.h"
+#include "emotion/take.h"
 #include "model.h"
 #include "store_sql.h"
 
@@ -21,6 +22,9 @@ struct FeedbackRecord {
   std::string json;
   std::string table;
   double score = 0, pose_score = 0, timing_score = 0, smoothness_score = 0;
+  // What the gate did at each milestone of the take the feedback rates (TakeInfo::gate): stored
+  // with it by FinishSession, read back by FeedbackStore::GateRecords, not by GetFeedback.
+  std::vector<GateRecord> gate;
 };
 
 struct ProgressRecord {
@@ -50,8 +54,9 @@ class SessionStore {
   };
   ApiResult<PatientUsage> UsageOf(std::int64_t patient_id, std::int64_t since_unix);
   ApiStatus SetSessionState(std::int64_t id, SessionState state);
-  // Stores the feedback and marks the session finished, in one transaction. FAILED_PRECONDITION
-  // (nothing stored) when the session is no longer open or, with `owner`, no longer its.
+  // Stores the feedback with its gate records and marks the session finished, in one
+  // transaction. FAILED_PRECONDITION (nothing stored) when the session is no longer open or, with
+  // `owner`, no longer its.
   ApiStatus FinishSession(std::int64_t id, const FeedbackRecord& feedback,
                           const std::string& owner = "");
 
@@ -68,6 +73,10 @@ class FeedbackStore {
  public:
   explicit FeedbackStore(storage::Pool& pool) : pool_(pool) {}
   ApiResult<FeedbackRecord> GetFeedback(std::int64_t session_id);
+  // The gate records stored with a finished session's feedback, in milestone order; none for a
+  // session that is not finished, or was finished before schema version 4. A stored row out of
+  // bounds is INTERNAL.
+  ApiResult<std::vector<GateRecord>> GateRecords(std::int64_t session_id);
   ApiResult<std::vector<ProgressRecord>> Progress(std::int64_t patient_id,
                                                   const std::string& routine_id);
 

@@ -4,11 +4,29 @@ include(Catch)
 add_library(emotion_catch_main STATIC catch_main.cpp)
 target_link_libraries(emotion_catch_main PUBLIC Catch2::Catch2)
 
-# Helpers shared by tests: temporary folders, paths of built programs.
+# Real recordings (tests/data/*/README.md), kept compressed in the repository and decompressed
+# into the build tree at build time; support/real_motion.h gives their paths.
+set(EMOTION_CMU_144_30_GZ ${CMAKE_CURRENT_SOURCE_DIR}/data/cmu-144_30/144_30.bvh.gz)
+set(EMOTION_CMU_144_30_BVH ${CMAKE_CURRENT_BINARY_DIR}/data/cmu-144_30/144_30.bvh)
+add_custom_command(
+  OUTPUT ${EMOTION_CMU_144_30_BVH}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/data/cmu-144_30
+  COMMAND sh -c "gzip -dc \"$0\" > \"$1.tmp\" && mv \"$1.tmp\" \"$1\"" ${EMOTION_CMU_144_30_GZ}
+          ${EMOTION_CMU_144_30_BVH}
+  DEPENDS ${EMOTION_CMU_144_30_GZ}
+  COMMENT "Decompressing tests/data/cmu-144_30/144_30.bvh.gz"
+  VERBATIM)
+add_custom_target(emotion_real_motion_data DEPENDS ${EMOTION_CMU_144_30_BVH})
+
+# Helpers shared by tests: temporary folders, paths of built programs, the real recordings.
 add_library(emotion_test_support STATIC support/png_reader.cpp)
 target_include_directories(emotion_test_support PUBLIC support)
 find_package(ZLIB REQUIRED)
 target_link_libraries(emotion_test_support PRIVATE ZLIB::ZLIB emotion_warnings)
+# Public: support/real_motion.h is read by the tests of several folders.
+target_compile_definitions(emotion_test_support
+  PUBLIC EMOTION_CMU_144_30_BVH="${EMOTION_CMU_144_30_BVH}")
+add_dependencies(emotion_test_support emotion_real_motion_data)
 
 # The emotion-server program as a child process (support/server_process.h), for the server's and
 # the agent's tests and the load generator.

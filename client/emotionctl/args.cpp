@@ -1,5 +1,10 @@
 #include "args.h"
 
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
 namespace emotion::ctl {
 
 Args::Args(std::vector<std::string> argv, std::set<std::string> switches) {
@@ -49,6 +54,31 @@ std::optional<std::string> Args::Unknown(const std::set<std::string>& allowed) c
 
 std::vector<std::string> Args::Rest() const {
   return {positionals_.begin() + static_cast<long>(next_), positionals_.end()};
+}
+
+std::optional<double> ParseNumber(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (errno != 0 || end != text.c_str() + text.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+// A number option within [lo, hi]; on a bad value, `error` says what was wrong.
+std::optional<double> NumberOption(const Args& args, const std::string& name, double fallback,
+                                   double lo, double hi, std::string& error) {
+  const auto text = args.Option(name);
+  if (!text) return fallback;
+  const auto v = ParseNumber(*text);
+  if (!v || *v < lo || *v > hi) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%s must be a number from %g to %g, not '%s'", name.c_str(), lo,
+                  hi, text->c_str());
+    if (error.empty()) error = buf;
+    return std::nullopt;
+  }
+  return v;
 }
 
 }  // namespace emotion::ctl

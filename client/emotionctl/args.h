@@ -32,4 +32,12 @@ class Args {
   std::string error_;
 };
 
+// A whole argument as a finite number (strtod's form); nullopt otherwise.
+std::optional<double> ParseNumber(const std::string& text);
+
+// A number option within [lo, hi], `fallback` when it is not given; on a bad value nullopt, and
+// `error` (when still empty) says what was wrong.
+std::optional<double> NumberOption(const Args& args, const std::string& name, double fallback,
+                                   double lo, double hi, std::string& error);
+
 }  // namespace emotion::ctl

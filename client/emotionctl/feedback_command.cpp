@@ -13,6 +13,7 @@
 #include "commands.h"
 #include "emotion/joint_angles.h"
 #include "emotion/feedback.h"
+#include "emotion/feedback_options.h"
 #include "emotion/synthetic.h"
 #include "emotion/take_file.h"
 
@@ -23,7 +24,9 @@ constexpr const char* kFeedbackUsage = R"(usage:
   emotionctl feedback --expert E.take --player P.take [--json] [--band FRACTION] [--worst N]
 
 Rates the player take against the expert take, segment by segment between milestones: pose
-(mean geodesic angle along a DTW alignment), timing (tempo ratio), smoothness (SPARC, LDLJ).
+(mean geodesic angle along a DTW alignment), timing (tempo ratio), smoothness (SPARC, LDLJ). A
+take exported from a live session carries what the gate did there (the waits, the holds it
+required, its tolerances); it is rated with them, so the numbers are the server's.
   --json            print JSON (docs/coach.md) instead of the table
   --band FRACTION   Sakoe-Chiba band half-width, fraction of the longer segment (default 0.25)
   --worst N         how many body segments to name per segment (default 3)
@@ -47,15 +50,6 @@ Makes a synthetic player take from an expert take, with faults:
   --seed N              seed of the noise and tremor (default 1)
 )";
 
-std::optional<double> ParseNumber(const std::string& text) {
-  if (text.empty()) return std::nullopt;
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (errno != 0 || end != text.c_str() + text.size() || !std::isfinite(v)) return std::nullopt;
-  return v;
-}
-
 std::optional<std::uint64_t> ParseCount(const std::string& text) {
   if (text.empty() || text[0] == '-' || text[0] == '+') return std::nullopt;
   errno = 0;
@@ -72,22 +66,6 @@ std::vector<std::string> Split(const std::string& text, char separator) {
   while (std::getline(in, part, separator)) parts.push_back(part);
   if (!text.empty() && text.back() == separator) parts.emplace_back();
   return parts;
-}
-
-// A number option within [lo, hi]; on a bad value, `error` says what was wrong.
-std::optional<double> NumberOption(const Args& args, const std::string& name, double fallback,
-                                   double lo, double hi, std::string& error) {
-  const auto text = args.Option(name);
-  if (!text) return fallback;
-  const auto v = ParseNumber(*text);
-  if (!v || *v < lo || *v > hi) {
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "%s must be a number from %g to %g, not '%s'", name.c_str(), lo,
-                  hi, text->c_str());
-    if (error.empty()) error = buf;
-    return std::nullopt;
-  }
-  return v;
 }
 
 // "forearm_l:25:4,5/shank_r:-10" into faults; "" and a message on error.
@@ -160,18 +138,20 @@ int RunFeedbackCommand(Args& args, std::ostream& out, std::ostream& err) {
   if (!expert_path || !player_path) {
     return UsageError(err, "feedback needs --expert and --player", kFeedbackUsage);
   }
-  FeedbackOptions options;
   std::string error;
-  const auto band = NumberOption(args, "--band", options.band_fraction, 0, 1, error);
+  const auto band = NumberOption(args, "--band", FeedbackOptions{}.band_fraction, 0, 1, error);
   const auto worst = NumberOption(args, "--worst", 3, 0, kSegmentCount, error);
   if (!band || !worst) return UsageError(err, "feedback: " + error, kFeedbackUsage);
-  options.band_fraction = *band;
-  options.worst_bones = static_cast<std::size_t>(*worst);
 
   auto expert = ReadTakeFile(*expert_path);
   if (!expert.ok()) return Fail(err, expert.status().message());
   auto player = ReadTakeFile(*player_path);
   if (!player.ok()) return Fail(err, player.status().message());
+  // A take from a live session (`session export`) carries what the gate did at each milestone;
+  // rated with it, the feedback is the one the server stored.
+  FeedbackOptions options = FeedbackOptionsFor(player->info);
+  options.band_fraction = *band;
+  options.worst_bones = static_cast<std::size_t>(*worst);
   auto feedback = ComputeFeedback(*expert, *player, options);
   if (!feedback.ok()) {
     // Name the file the problem is in: the expert's own, or else the player's.

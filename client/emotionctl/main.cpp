@@ -18,6 +18,9 @@ Local commands:
   take info FILE                        metadata, duration, milestones of a take file
   take export --format csv|bvh IN OUT   convert a take file
   take import --format csv IN.csv OUT.take [--routine ID] [--player NAME]
+  take import --format bvh IN.bvh OUT.take [--skeleton NAME|MAP_FILE] [--rate HZ]
+                                        motion capture in (`emotionctl take --help`)
+  take cut IN.take OUT.take --from S --to S [--milestones T,T,...]
   feedback --expert E.take --player P.take [--json]
   synth --expert E.take -o P.take [fault options; see `emotionctl synth --help`]
   report --expert E.take --player P.take -o report.html [--patient NAME]

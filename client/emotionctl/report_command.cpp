@@ -4,6 +4,7 @@
 
 #include "commands.h"
 #include "emotion/client/report.h"
+#include "emotion/feedback_options.h"
 #include "emotion/take_file.h"
 #include "files.h"
 
@@ -29,7 +30,8 @@ int RunReportCommand(Args& args, std::ostream&, std::ostream& err) {
   if (!expert.ok()) return Fail(err, expert.status().message());
   auto player = ReadTakeFile(*player_path);
   if (!player.ok()) return Fail(err, player.status().message());
-  auto feedback = ComputeFeedback(*expert, *player);
+  // A take from a live session carries what the gate did: rated with it, as the server rated it.
+  auto feedback = ComputeFeedback(*expert, *player, FeedbackOptionsFor(player->info));
   if (!feedback.ok()) return Fail(err, feedback.status().message());
   auto routine = BuiltinRoutine(expert->info.routine);
 

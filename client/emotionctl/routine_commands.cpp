@@ -29,6 +29,15 @@ Result<Routine> LoadRoutine(const std::string& name) {
   return BuiltinRoutine(name);
 }
 
+// The expert take of what LoadRoutine loaded: a built-in routine's own (a recording, for one
+// recorded from a person), or the one a routine file's poses make.
+Take ExpertOf(const std::string& name, const Routine& routine) {
+  if (!(name.size() > 8 && name.ends_with(".routine"))) {
+    if (auto builtin = BuiltinExpertTake(name); builtin.ok()) return std::move(*builtin);
+  }
+  return MakeExpertTake(routine);
+}
+
 std::string Fixed(double v, int decimals) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
@@ -39,15 +48,14 @@ int List(std::ostream& out, std::ostream& err) {
   for (const auto& id : BuiltinRoutineIds()) {
     auto r = BuiltinRoutine(id);
     if (!r.ok()) return Fail(err, r.status().message());
-    const Take expert = MakeExpertTake(*r);
+    const Take expert = ExpertOf(id, *r);
     out << id << "\t" << r->milestones.size() << " milestones\t" << Fixed(expert.DurationS(), 1)
         << " s\t" << r->title << "\n";
   }
   return kExitOk;
 }
 
-int Show(const Routine& r, std::ostream& out) {
-  const Take expert = MakeExpertTake(r);
+int Show(const Routine& r, const Take& expert, std::ostream& out) {
   auto at = MilestoneFrames(expert);
   out << r.title << " (" << r.id << "), " << r.milestones.size() << " milestones, expert "
       << Fixed(expert.DurationS(), 1) << " s at " << Fixed(r.rate_hz, 0) << " Hz\n\n";
@@ -62,9 +70,7 @@ int Show(const Routine& r, std::ostream& out) {
   return kExitOk;
 }
 
-int Export(const Routine& r, const std::string& format, const std::string& path,
-           std::ostream& err) {
-  Take expert = MakeExpertTake(r);
+int Export(Take expert, const std::string& format, const std::string& path, std::ostream& err) {
   expert.info.recorded_at = UtcNowIso8601();
   Status s;
   if (format == "take") {
@@ -97,14 +103,14 @@ int RunRoutineCommand(Args& args, std::ostream& out, std::ostream& err) {
   if (!args.Rest().empty()) return UsageError(err, "routine: too many arguments", kUsage);
   auto routine = LoadRoutine(*name);
   if (!routine.ok()) return Fail(err, routine.status().message());
-  if (*verb == "show") return Show(*routine, out);
+  if (*verb == "show") return Show(*routine, ExpertOf(*name, *routine), out);
   if (*verb == "check") {
     out << *name << ": ok, " << routine->milestones.size() << " milestones\n";
     return kExitOk;
   }
   const auto path = args.Option("-o");
   if (!path) return UsageError(err, "routine export: -o FILE is required", kUsage);
-  return Export(*routine, args.Option("--format").value_or("take"), *path, err);
+  return Export(ExpertOf(*name, *routine), args.Option("--format").value_or("take"), *path, err);
 }
 
 }  // namespace emotion::ctl

@@ -39,4 +39,33 @@ void BodyCalibration::HeadingReset(const Pose& sensors) {
   heading_ = glm::normalize(RotZDeg(-TwistHeadingDeg(pelvis_now)) * heading_);
 }
 
+Result<Take> WithStandingReset(const Take& take, double from_s, double to_s) {
+  Pose sum;
+  sum.fill(Quat(0, 0, 0, 0));
+  std::size_t n = 0;
+  for (const Frame& f : take.frames) {
+    if (!(f.time_s >= from_s && f.time_s <= to_s)) continue;
+    const Pose g = ToGlobal(f.pose);
+    for (std::size_t i = 0; i < kSegmentCount; ++i) sum[i] += glm::dot(g[i], sum[i]) < 0 ? -g[i] : g[i];
+    ++n;
+  }
+  if (n == 0) {
+    return Status::InvalidArgument("no frame between " + std::to_string(from_s) + " and " +
+                                   std::to_string(to_s) + " s to stand in");
+  }
+  const Quat heading = RotZDeg(TwistHeadingDeg(glm::normalize(sum[Index(Segment::kPelvis)])));
+  Pose offset = IdentityPose();
+  for (Segment s : {Segment::kPelvis, Segment::kChest, Segment::kThighL, Segment::kShankL,
+                    Segment::kThighR, Segment::kShankR}) {
+    offset[Index(s)] = glm::normalize(Inverse(glm::normalize(sum[Index(s)])) * heading);
+  }
+  Take out = take;
+  for (Frame& f : out.frames) {
+    Pose g = ToGlobal(f.pose);
+    for (std::size_t i = 0; i < kSegmentCount; ++i) g[i] = glm::normalize(g[i] * offset[i]);
+    f.pose = ToRelative(g);
+  }
+  return out;
+}
+
 }  // namespace emotion

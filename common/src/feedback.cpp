@@ -20,7 +20,10 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Score mappings (docs/coach.md, "Scores"): 50 points at these values.
 // The pose: the cubic mean of the body segments' errors (PoseErrorDeg), so that one limb far off
 // counts as it should and small spread errors do not add up; calibrated on real repetitions.
-constexpr double kPoseHalfScoreDeg = 24.0;
+// 100 / (1 + (e / 20)^4): a real repetition's 5-12 degrees keep 85 to 100 points, a pose 20
+// degrees off has 50, one limb 50 degrees off (a cubic mean near 25) at most 30.
+constexpr double kPoseHalfScoreDeg = 20.0;
+constexpr double kPoseCurveExponent = 4.0;
 constexpr double kPosePower = 3.0;
 // A part whose milestone was skipped scores at most this: the pose was not reached.
 constexpr double kSkippedCap = 50.0;
@@ -136,7 +139,10 @@ FrameRange SegmentRange(const PreparedTake& p, std::size_t k) {
 
 double HalfScore(double x, double half) { return 100.0 / (1.0 + (x / half) * (x / half)); }
 
-double PoseScore(double error_deg) { return HalfScore(error_deg, kPoseHalfScoreDeg); }
+double PoseScore(double error_deg) {
+  if (!std::isfinite(error_deg)) return 0.0;
+  return 100.0 / (1.0 + std::pow(error_deg / kPoseHalfScoreDeg, kPoseCurveExponent));
+}
 
 // (sum w x^p / sum w)^(1/p) over the finite values.
 double PowerMean(const std::vector<std::pair<double, double>>& weighted, double power) {

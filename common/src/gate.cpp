@@ -16,8 +16,8 @@ constexpr double kHoldEpsilonS = 1e-9;
 constexpr std::array<double, kSegmentCount> kTwistWeights = {
     1.0,  // pelvis
     1.0,  // chest
-    0.3, 0.5,  // upper_arm_l, forearm_l
-    0.3, 0.5,  // upper_arm_r, forearm_r
+    0.5, 0.5,  // upper_arm_l, forearm_l
+    0.5, 0.5,  // upper_arm_r, forearm_r
     1.0, 1.0,  // thigh_l, shank_l
     1.0, 1.0,  // thigh_r, shank_r
 };
@@ -25,8 +25,9 @@ constexpr std::array<double, kSegmentCount> kTwistWeights = {
 }  // namespace
 
 SwingTwist SwingTwistDeg(Segment s, const Quat& player_global, const Quat& target_global) {
-  // The difference in the target's own frame, where the bone is BoneDirection(s): d = S T with the
-  // twist T about the bone and the swing S about an axis at right angles to it.
+  // docs/conventions.md §10: the difference in the target's own frame, where the bone is
+  // BoneDirection(s), d = S W with the twist W about the bone and the swing S about an axis at
+  // right angles to it.
   const Quat d = Inverse(target_global) * player_global;
   const Vec3 bone = BoneDirection(s);
   const Vec3 v(d.x, d.y, d.z);

@@ -158,6 +158,14 @@ Quat MoveJoint(Segment moved, const Quat& relative, std::size_t angle, double de
   JointAngles a = JointAnglesOf(moved, relative);
   if (angle >= AngleCount(moved)) return relative;
   if (moved == Segment::kPelvis || moved == Segment::kChest) return MoveTrunkJoint(moved, relative, angle, delta_deg);
+  if (AngleCount(moved) == 1) {
+    // A hinge turns about its axis, keeping what the joint holds off it (a real knee turns a
+    // little every way): the hinge angle, the twist about that axis, grows by exactly delta.
+    const Quat left = IsRight(moved) ? MirrorRotation(relative) : relative;
+    const bool elbow = moved == Segment::kForearmL || moved == Segment::kForearmR;
+    const Quat bent = glm::normalize((elbow ? RotZDeg(-delta_deg) : RotYDeg(delta_deg)) * left);
+    return IsRight(moved) ? MirrorRotation(bent) : bent;
+  }
   a[angle] += delta_deg;
   const bool shoulder = moved == Segment::kUpperArmL || moved == Segment::kUpperArmR;
   if (!shoulder || angle == 2) return JointRotation(moved, a);

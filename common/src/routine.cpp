@@ -3,16 +3,21 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <optional>
 #include <sstream>
 
 #include "emotion/joint_angles.h"
+#include "emotion/take_file.h"
 
 namespace emotion {
 
 extern const std::pair<std::string_view, std::string_view> kBuiltinRoutineFiles[];
 extern const std::size_t kBuiltinRoutineFileCount;
+extern const std::pair<std::string_view, std::string_view> kBuiltinTakeFiles[];
+extern const std::size_t kBuiltinTakeFileCount;
 
 namespace {
 
@@ -361,6 +366,50 @@ std::string_view BuiltinRoutineText(std::string_view id) {
   return {};
 }
 
+namespace {
+
+// The bytes are the programs' own, checked by the tests: a take that does not decode is a build
+// fault, and ends the program loudly.
+std::optional<Take> DecodedRecording(std::string_view id) {
+  for (std::size_t i = 0; i < kBuiltinTakeFileCount; ++i) {
+    if (kBuiltinTakeFiles[i].first != id) continue;
+    auto take = DecodeTake(kBuiltinTakeFiles[i].second);
+    if (!take.ok()) {
+      std::fprintf(stderr, "built-in take of %.*s: %s\n", static_cast<int>(id.size()), id.data(),
+                   take.status().message().c_str());
+      std::abort();
+    }
+    return std::move(*take);
+  }
+  return std::nullopt;
+}
+
+// The routine's poses and timing from its recording: the start pose is the first frame, each
+// milestone's pose its marker's frame; a milestone's move is the time from the previous marker
+// (the first frame for the first) less the hold before it, its hold what the file says (the moves and holds only pace a simulated
+// player: the expert is the recording).
+Status TakePosesFromRecording(const Take& take, Routine& routine) {
+  auto at = MilestoneFrames(take);
+  if (!at.ok()) return at.status();
+  if (at->size() != routine.milestones.size()) {
+    return Status::InvalidArgument("its take has " + std::to_string(at->size()) + " milestones, the file " +
+                                   std::to_string(routine.milestones.size()));
+  }
+  routine.start_pose = take.frames.front().pose;
+  double previous_s = take.frames.front().time_s, previous_hold_s = routine.start_hold_s;
+  for (std::size_t k = 0; k < at->size(); ++k) {
+    const Frame& frame = take.frames[(*at)[k]];
+    Milestone& m = routine.milestones[k];
+    m.pose = frame.pose;
+    m.move_s = std::max(0.2, frame.time_s - previous_s - previous_hold_s);
+    previous_s = frame.time_s;
+    previous_hold_s = m.hold_s;
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 Result<Routine> BuiltinRoutine(std::string_view id) {
   const std::string_view text = BuiltinRoutineText(id);
   if (text.empty()) {
@@ -368,7 +417,23 @@ Result<Routine> BuiltinRoutine(std::string_view id) {
     for (const auto& k : BuiltinRoutineIds()) known += (known.empty() ? "" : ", ") + k;
     return Status::NotFound("no built-in routine '" + std::string(id) + "' (there is: " + known + ")");
   }
-  return ParseRoutine(text, std::string(id) + ".routine");
+  auto routine = ParseRoutine(text, std::string(id) + ".routine");
+  if (!routine.ok()) return routine;
+  const std::optional<Take> recorded = DecodedRecording(id);
+  if (!recorded) return routine;
+  if (Status s = TakePosesFromRecording(*recorded, *routine); !s.ok()) {
+    return s.WithContext("built-in routine " + std::string(id));
+  }
+  return routine;
+}
+
+std::optional<Take> BuiltinRecording(std::string_view id) { return DecodedRecording(id); }
+
+Result<Take> BuiltinExpertTake(std::string_view id) {
+  if (std::optional<Take> recorded = DecodedRecording(id)) return std::move(*recorded);
+  auto routine = BuiltinRoutine(id);
+  if (!routine.ok()) return routine.status();
+  return MakeExpertTake(*routine);
 }
 
 double MinimumJerk(double t) {

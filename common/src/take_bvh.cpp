@@ -8,15 +8,14 @@
 #include <cstdio>
 #include <vector>
 
+#include "bvh_axes.h"
+
 namespace emotion {
 namespace {
 
 constexpr double kCmPerM = 100.0;
 
-// Our (x forward, y left, z up) to BVH's (x, y up, z forward): bvh = (our.y, our.z, our.x).
-Vec3 ToBvh(const Vec3& v) { return {v.y, v.z, v.x}; }
-// The same cyclic permutation applied to a rotation: R_bvh = P R P^T, in quaternion form.
-Quat ToBvh(const Quat& q) { return Quat(q.w, q.y, q.z, q.x); }
+using bvh::ToBvh;
 
 struct ZxyDeg {
   double z = 0, x = 0, y = 0;

@@ -20,6 +20,9 @@ constexpr std::size_t kFrameBytes = 8 + 4 + kSegmentCount * kQuatBytes;  // 332
 static_assert(kFrameBytes == kTakeFrameBytes);
 constexpr std::size_t kBlockHeaderBytes = 4 + 4 + 4;
 constexpr std::size_t kCrcBytes = 4;
+// A gate record in a version 3 header: milestone u16, waited_s, required_hold_s and tolerance_deg
+// f64, skipped u8.
+constexpr std::size_t kGateRecordBytes = 2 + 3 * 8 + 1;
 
 // CRC-32 tables for eight bytes a step ("slicing by 8"): table[0] is the classic byte table, and
 // table[k][n] is the CRC of byte n followed by k zero bytes, so eight lookups that do not depend
@@ -43,6 +46,7 @@ constexpr CrcTables kCrc = MakeCrcTables();
 class ByteWriter {
  public:
   explicit ByteWriter(std::string& out) : out_(out) {}
+  void U8(std::uint8_t v) { Uint(v, 1); }
   void U16(std::uint16_t v) { Uint(v, 2); }
   void U32(std::uint32_t v) { Uint(v, 4); }
   void F64(double v) { Uint(std::bit_cast<std::uint64_t>(v), 8); }
@@ -89,8 +93,10 @@ void EncodeHeader(const TakeInfo& info, std::string& out) {
   const std::size_t start = out.size();
   ByteWriter w(out);
   w.Bytes(kFileMagic);
-  const bool skips = !info.skipped_milestones.empty();
-  w.U16(skips ? kTakeFileVersion : 1);
+  // The lowest version that holds what the take has, so that older readers read it.
+  const bool gates = !info.gate.empty();
+  const bool skips = gates || !info.skipped_milestones.empty();
+  w.U16(gates ? 3 : skips ? 2 : 1);
   w.U16(static_cast<std::uint16_t>(kSegmentCount));
   w.F64(info.rate_hz);
   for (const std::string* s : {&info.routine, &info.player, &info.recorded_at, &info.source}) {
@@ -107,12 +113,40 @@ void EncodeHeader(const TakeInfo& info, std::string& out) {
       w.U16(static_cast<std::uint16_t>(std::min<std::uint32_t>(info.skipped_milestones[i], 0xFFFF)));
     }
   }
+  if (gates) {
+    const std::size_t n = std::min<std::size_t>(info.gate.size(), kMaxMilestones + 1);
+    w.U16(static_cast<std::uint16_t>(n));
+    for (std::size_t i = 0; i < n; ++i) {
+      const GateRecord& r = info.gate[i];
+      w.U16(static_cast<std::uint16_t>(std::min<std::uint32_t>(r.milestone, 0xFFFF)));
+      w.F64(r.waited_s);
+      w.F64(r.required_hold_s);
+      w.F64(r.tolerance_deg);
+      w.U8(r.skipped ? 1 : 0);
+    }
+  }
   w.U32(Crc32(std::string_view(out).substr(start)));
 }
 
 Status HeaderCutShort(std::size_t size) {
   return Status::Corrupt("the file ends at byte " + std::to_string(size) +
                          ", inside the header: it is cut short");
+}
+
+// The u16 count of a list in the header at *at, whose entries are `entry_bytes` long: checked
+// against kMaxMilestones before anything is read for them, and the entries checked to be all
+// there. *at moves past the count.
+Result<std::size_t> HeaderListCount(std::string_view b, std::size_t* at, std::size_t entry_bytes,
+                                    const char* what) {
+  if (b.size() < *at + 2) return HeaderCutShort(b.size());
+  const std::size_t count = U16(b, *at);
+  if (count > kMaxMilestones) {
+    return Status::Corrupt("header at byte " + std::to_string(*at) + " lists " + std::to_string(count) + " " +
+                           what + "; the limit is " + std::to_string(kMaxMilestones));
+  }
+  *at += 2;
+  if (b.size() < *at + entry_bytes * count) return HeaderCutShort(b.size());
+  return count;
 }
 
 // Parses the header; *size receives its length in bytes.
@@ -160,16 +194,32 @@ Result<TakeInfo> DecodeHeader(std::string_view b, std::size_t* size) {
     at += length;
   }
   if (version >= 2) {
-    if (b.size() < at + 2) return HeaderCutShort(b.size());
-    const std::size_t count = U16(b, at);
-    if (count > kMaxMilestones) {
-      return Status::Corrupt("header at byte " + std::to_string(at) + " lists " + std::to_string(count) +
-                             " skipped milestones; the limit is " + std::to_string(kMaxMilestones));
+    auto count = HeaderListCount(b, &at, 2, "skipped milestones");
+    if (!count.ok()) return count.status();
+    for (std::size_t i = 0; i < *count; ++i) info.skipped_milestones.push_back(U16(b, at + 2 * i));
+    at += 2 * *count;
+  }
+  Status bad_flag;  // a gate record's skipped byte that is neither 0 nor 1
+  if (version >= 3) {
+    auto count = HeaderListCount(b, &at, kGateRecordBytes, "gate records");
+    if (!count.ok()) return count.status();
+    info.gate.reserve(*count);
+    for (std::size_t i = 0; i < *count; ++i, at += kGateRecordBytes) {
+      GateRecord r;
+      r.milestone = U16(b, at);
+      r.waited_s = F64(b, at + 2);
+      r.required_hold_s = F64(b, at + 10);
+      r.tolerance_deg = F64(b, at + 18);
+      const unsigned char skipped = static_cast<unsigned char>(b[at + 26]);
+      // Said once the checksum holds: a damaged byte is named as damage.
+      if (skipped > 1 && bad_flag.ok()) {
+        bad_flag = Status::Corrupt("header at byte " + std::to_string(at + 26) + ": gate record " +
+                                   std::to_string(i + 1) + " has skipped = " + std::to_string(skipped) +
+                                   "; it is 0 or 1");
+      }
+      r.skipped = skipped == 1;
+      info.gate.push_back(r);
     }
-    at += 2;
-    if (b.size() < at + 2 * count) return HeaderCutShort(b.size());
-    for (std::size_t i = 0; i < count; ++i) info.skipped_milestones.push_back(U16(b, at + 2 * i));
-    at += 2 * count;
   }
   if (b.size() < at + kCrcBytes) return HeaderCutShort(b.size());
   const std::uint32_t stored = U32(b, at);
@@ -178,6 +228,7 @@ Result<TakeInfo> DecodeHeader(std::string_view b, std::size_t* size) {
     return Status::Corrupt("header checksum at byte " + std::to_string(at) + " is " +
                            Hex32(stored) + " but the header's bytes give " + Hex32(computed));
   }
+  if (!bad_flag.ok()) return bad_flag;
   if (Status s = ValidateInfo(info); !s.ok()) {
     return Status::Corrupt("header: " + s.message());
   }

@@ -7,11 +7,13 @@ set(EMOTION_SQLITE_MIGRATIONS
   ${PROJECT_SOURCE_DIR}/migrations/sqlite/0001_initial.sql
   ${PROJECT_SOURCE_DIR}/migrations/sqlite/0002_one_open_session.sql
   ${PROJECT_SOURCE_DIR}/migrations/sqlite/0003_session_leases.sql
+  ${PROJECT_SOURCE_DIR}/migrations/sqlite/0004_session_gates.sql
 )
 set(EMOTION_POSTGRES_MIGRATIONS
   ${PROJECT_SOURCE_DIR}/migrations/postgresql/0001_initial.sql
   ${PROJECT_SOURCE_DIR}/migrations/postgresql/0002_one_open_session.sql
   ${PROJECT_SOURCE_DIR}/migrations/postgresql/0003_session_leases.sql
+  ${PROJECT_SOURCE_DIR}/migrations/postgresql/0004_session_gates.sql
 )
 set(EMOTION_MIGRATIONS_CPP ${CMAKE_CURRENT_BINARY_DIR}/builtin_migrations.cpp)
 # The lists travel to the script joined with '|': a ';' would split the command's arguments.

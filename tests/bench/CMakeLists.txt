@@ -3,6 +3,10 @@ find_package(benchmark REQUIRED)
 add_executable(feedback_bench feedback_bench.cpp)
 target_link_libraries(feedback_bench PRIVATE emotion_common benchmark::benchmark emotion_warnings)
 
+# The BVH import of the CMU recording the tests keep (tests/data), against reading the same take's CSV.
+add_executable(import_bench import_bench.cpp)
+target_link_libraries(import_bench PRIVATE emotion_common emotion_test_support benchmark::benchmark emotion_warnings)
+
 if(TARGET emotion_agent_lib)
   add_executable(agent_latency_bench agent_latency_bench.cpp ../capture-agent/fake_xbus_device.cpp)
   target_include_directories(agent_latency_bench PRIVATE ../capture-agent)

@@ -16,16 +16,6 @@ namespace {
 namespace v1 = emotion::v1;
 using namespace testing;
 
-bool SessionFinished(const std::string& address, const Player& player) {
-  auto history = v1::History::NewStub(Channel(address));
-  grpc::ClientContext ctx;
-  Authorize(ctx, player.token);
-  v1::GetSessionRequest req;
-  req.set_session_id(player.session_id);
-  v1::Session s;
-  return history->GetSession(&ctx, req, &s).ok() && s.state() == v1::SESSION_STATE_FINISHED;
-}
-
 TEST_CASE("Agent: the server's drift corrections from held milestones undo the sensors' drift", "[agent][server]") {
   FreshServer fresh;
   const Player player = MakePlayerWithSession(fresh.address());

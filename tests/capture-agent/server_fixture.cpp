@@ -79,6 +79,16 @@ Player MakePlayerWithSession(const std::string& address, bool start_session) {
   return p;
 }
 
+bool SessionFinished(const std::string& address, const Player& p) {
+  auto history = v1::History::NewStub(Channel(address));
+  grpc::ClientContext ctx;
+  Authorize(ctx, p.token);
+  v1::GetSessionRequest req;
+  req.set_session_id(p.session_id);
+  v1::Session s;
+  return history->GetSession(&ctx, req, &s).ok() && s.state() == v1::SESSION_STATE_FINISHED;
+}
+
 std::vector<v1::TakeFrame> StoredTake(const std::string& address, const Player& p) {
   auto history = v1::History::NewStub(Channel(address));
   std::vector<v1::TakeFrame> out;

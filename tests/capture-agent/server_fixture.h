@@ -34,6 +34,9 @@ void Register(const std::string& address, const std::string& name, v1::Role role
 // An admin creates "player1", who logs in and (if asked) starts a live session of the sun salutation.
 Player MakePlayerWithSession(const std::string& address, bool start_session = true);
 
+// Whether the player's session is finished (History.GetSession says so).
+bool SessionFinished(const std::string& address, const Player& p);
+
 // Every frame the server stored for the player's session, in order.
 std::vector<v1::TakeFrame> StoredTake(const std::string& address, const Player& p);
 // The stored take holds sequences 1..N, each once, with the spool's poses and times.

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "emotion/feedback_json.h"
+#include "emotion/feedback_options.h"
 #include "emotion/routine.h"
 #include "model/offline.h"
 #include "model/timeline.h"
@@ -31,7 +33,9 @@ Take WithForearmFault(const Take& expert, double deg) {
   Take p = expert;
   p.info.player = "test";
   for (Frame& f : p.frames) {
-    f.pose[Index(Segment::kForearmL)] = RotXDeg(deg) * f.pose[Index(Segment::kForearmL)];
+    // About the elbow's hinge, at right angles to the forearm: a swing, which counts whole (a
+    // turn about the forearm's own axis would count half, docs/coach.md "Swing and twist").
+    f.pose[Index(Segment::kForearmL)] = RotZDeg(deg) * f.pose[Index(Segment::kForearmL)];
   }
   return p;
 }
@@ -244,6 +248,39 @@ TEST_CASE("results score the player's take", "[offline]") {
   const ViewState none = expert_only->View(Mode::kResults, 0, nullptr);
   CHECK_FALSE(none.results.feedback);
   CHECK_FALSE(none.results.feedback_error.empty());
+}
+
+TEST_CASE("results of a take with gate records are rated with them, a server's shown as stored",
+          "[offline]") {
+  Result<Routine> routine = BuiltinRoutine("sun-salutation");
+  REQUIRE(routine.ok());
+  const Take expert = MakeExpertTake(*routine);
+  // A live take: the expert waited 3 s at every gate, which asked for a 1 s hold.
+  Take live = WithForearmFault(expert, 10);
+  for (std::uint32_t k = 1; k <= routine->milestones.size(); ++k) AddGateRecord(live.info, {k, 3.0, 1.0, 15.0, false});
+  auto on_disk = OfflineSession::FromTakes(*routine, expert, live, "test");
+  REQUIRE(on_disk.ok());
+  const ViewState v = (*on_disk)->View(Mode::kResults, 0, nullptr);
+  REQUIRE(v.results.feedback);
+  auto expected = ComputeFeedback(expert, live, FeedbackOptionsFor(live.info));
+  REQUIRE(expected.ok());
+  CHECK(FeedbackToJson(*v.results.feedback) == FeedbackToJson(*expected));
+  CHECK(v.results.feedback->segments[0].timing.wait_s == 3.0);
+
+  // A session on a server: what it stored, as it is, or why there is none; never computed here.
+  Feedback stored = *expected;
+  stored.overall.score = 12.5;
+  auto from_server = OfflineSession::FromTakes(*routine, expert, live, "server", Result<Feedback>(stored));
+  REQUIRE(from_server.ok());
+  const ViewState s = (*from_server)->View(Mode::kResults, 0, nullptr);
+  REQUIRE(s.results.feedback);
+  CHECK(s.results.feedback->overall.score == 12.5);
+  auto none = OfflineSession::FromTakes(*routine, expert, live, "server",
+                                        Result<Feedback>(Status::NotFound("no feedback from the server: not finished")));
+  REQUIRE(none.ok());
+  const ViewState n = (*none)->View(Mode::kResults, 0, nullptr);
+  CHECK_FALSE(n.results.feedback);
+  CHECK(n.results.feedback_error == "no feedback from the server: not finished");
 }
 
 TEST_CASE("the scene frame colours the player by error and places the guide", "[view]") {

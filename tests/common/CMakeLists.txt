@@ -6,10 +6,13 @@ add_executable(common_tests
   take_file_test.cpp
   take_csv_test.cpp
   take_bvh_test.cpp
+  bvh_import_test.cpp
+  real_motion_test.cpp
   routine_test.cpp
   gate_test.cpp
   playback_test.cpp
   feedback_test.cpp
+  feedback_options_test.cpp
   smoothness_test.cpp
   synthetic_test.cpp
   dtw_test.cpp

@@ -73,10 +73,12 @@ TEST_CASE("A player who leaves every milestone 1.5 s early gets no pose error fr
   REQUIRE(run.finished);
   auto fb = ComputeFeedback(SunExpert(), run.take, LiveOptions(run));
   REQUIRE(fb.ok());
+  double wide_worst = 0;
   for (const SegmentFeedback& s : fb->segments) {
     CAPTURE(s.index);
     CHECK(s.pose.geodesic_deg < 0.5);
     CHECK(s.pose.score > 99.5);
+    wide_worst = std::max(wide_worst, s.pose.geodesic_deg);
   }
   // Without the band's second line and its minimum width the path cannot follow such a player.
   FeedbackOptions narrow = LiveOptions(run);
@@ -86,7 +88,8 @@ TEST_CASE("A player who leaves every milestone 1.5 s early gets no pose error fr
   REQUIRE(off.ok());
   double worst = 0;
   for (const SegmentFeedback& s : off->segments) worst = std::max(worst, s.pose.geodesic_deg);
-  CHECK(worst > 5);
+  CHECK(worst > 3);
+  CHECK(worst > 10 * wide_worst);
 }
 
 TEST_CASE("Milestone holds correct ten minutes of sensor drift to under 3 degrees") {

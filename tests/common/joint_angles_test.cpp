@@ -83,9 +83,11 @@ TEST_CASE("The correction names the joint to move, the way to move it and about 
   const Pose raised = Sun().milestones[1].pose;
   const Pose low = WithAngle(raised, Segment::kUpperArmL, 0, -18);  // the left arm 18 degrees low
   auto errors = GateErrors(low, raised);
-  // The forearm is off as much as the upper arm; raising the upper arm fixes both.
+  // The forearm is off with the upper arm (the part of that swing that turns the bent forearm
+  // about its own axis counts half); raising the upper arm fixes both.
   CHECK(errors[Index(Segment::kUpperArmL)].error_deg == Approx(18).margin(1e-6));
-  CHECK(errors[Index(Segment::kForearmL)].error_deg == Approx(18).margin(1e-6));
+  CHECK(errors[Index(Segment::kForearmL)].error_deg <= 18 + 1e-6);
+  CHECK(errors[Index(Segment::kForearmL)].error_deg >= 9);
   const auto c = MainCorrection(low, raised, errors);
   REQUIRE(c.has_value());
   CHECK(c->segment == Segment::kUpperArmL);

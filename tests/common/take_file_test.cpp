@@ -4,6 +4,8 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <random>
 
 #include "temp_dir.h"
@@ -16,7 +18,7 @@ Take RandomTake(std::mt19937_64& rng, std::size_t frames, double start_s = 0) {
   std::normal_distribution<double> normal;
   std::uniform_real_distribution<double> step(0.001, 0.02);
   Take take;
-  take.info = {"sun-salutation", 100.0, "player \xC3\xA9", "2026-12-13T10:00:00Z", "sim", {}};
+  take.info = {"sun-salutation", 100.0, "player \xC3\xA9", "2026-12-13T10:00:00Z", "sim", {}, {}};
   double t = start_s;
   for (std::size_t i = 0; i < frames; ++i) {
     Frame f;
@@ -53,6 +55,48 @@ std::vector<Frame> Slice(const Take& take, std::size_t from, std::size_t to) {
 
 void WriteBytes(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary) << bytes;
+}
+
+// What a live session records of its gate: milestone 2 skipped, milestone 3 passed after the
+// tolerance was widened, every wait a different number that no decimal writes exactly.
+std::vector<GateRecord> LiveGateRecords() {
+  return {{1, 1.0 + 1.0 / 3, 1.0, 15.0, false},
+          {2, 40.0, 1.0, 25.0, true},
+          {3, 9.01 + 1e-12, 1.5, 20.0, false}};
+}
+
+// A header written field by field as docs/take-format.md lays it out, independent of the
+// encoder: the version, the four strings and, from version 2, the skipped milestones, from
+// version 3 the gate records.
+std::string HandMadeHeader(std::uint16_t version, const TakeInfo& info) {
+  std::string out("EMOTAKE\n", 8);
+  const auto uint = [&](std::uint64_t v, int bytes) {
+    for (int i = 0; i < bytes; ++i) out += static_cast<char>((v >> (8 * i)) & 0xFF);
+  };
+  const auto f64 = [&](double v) { uint(std::bit_cast<std::uint64_t>(v), 8); };
+  uint(version, 2);
+  uint(kSegmentCount, 2);
+  f64(info.rate_hz);
+  for (const std::string* text : {&info.routine, &info.player, &info.recorded_at, &info.source}) {
+    uint(text->size(), 2);
+    out += *text;
+  }
+  if (version >= 2) {
+    uint(info.skipped_milestones.size(), 2);
+    for (std::uint32_t m : info.skipped_milestones) uint(m, 2);
+  }
+  if (version >= 3) {
+    uint(info.gate.size(), 2);
+    for (const GateRecord& r : info.gate) {
+      uint(r.milestone, 2);
+      f64(r.waited_s);
+      f64(r.required_hold_s);
+      f64(r.tolerance_deg);
+      uint(r.skipped ? 1 : 0, 1);
+    }
+  }
+  uint(Crc32(out), 4);
+  return out;
 }
 
 // Header, then blocks of 4, 5 and 3 frames, assembled from the public pieces of the format.
@@ -239,11 +283,11 @@ TEST_CASE("a wrong magic is refused as not a take file", "[take_file]") {
 
 TEST_CASE("a newer format version is refused as unsupported", "[take_file]") {
   std::string bytes = EncodeTake(Take{});
-  bytes[8] = 3;  // the version, little-endian u16 after the 8-byte magic
+  bytes[8] = 4;  // the version, little-endian u16 after the 8-byte magic
   auto take = DecodeTake(bytes);
   REQUIRE_FALSE(take.ok());
   CHECK(take.status().code() == ErrorCode::kUnsupported);
-  CHECK(take.status().message() == "take file version 3 is newer than this program's 2");
+  CHECK(take.status().message() == "take file version 4 is newer than this program's 3");
 }
 
 TEST_CASE("an over-long header string is refused before it is read", "[take_file]") {
@@ -402,6 +446,182 @@ TEST_CASE("Skipped milestones travel in a version 2 header, without any the file
   REQUIRE_FALSE(refused.ok());
   CHECK(refused.status().message() == "header at byte " + std::to_string(count_at) +
                                           " lists 2000 skipped milestones; the limit is 1000");
+}
+
+TEST_CASE("Gate records travel in a version 3 header, bit for bit, in memory and on disk", "[take_file]") {
+  std::mt19937_64 rng(17);
+  Take take = RandomTake(rng, 120);
+  for (const GateRecord& r : LiveGateRecords()) AddGateRecord(take.info, r);
+  CHECK(take.info.skipped_milestones == std::vector<std::uint32_t>{2});
+  REQUIRE(ValidateInfo(take.info).ok());
+  const std::string bytes = EncodeTake(take);
+  CHECK(bytes[8] == 3);
+  CHECK(bytes.substr(0, HandMadeHeader(3, take.info).size()) == HandMadeHeader(3, take.info));
+  auto back = DecodeTake(bytes);
+  REQUIRE(back.ok());
+  CHECK(back->info.gate == LiveGateRecords());
+  CHECK(back->info.skipped_milestones == std::vector<std::uint32_t>{2});
+  CHECK(FirstDifference(back->frames, take.frames) == "");
+
+  testing::TempDir dir;
+  REQUIRE(WriteTakeFile(dir.file("live.take"), take).ok());
+  auto read = ReadTakeFile(dir.file("live.take"));
+  REQUIRE(read.ok());
+  CHECK(read->info.gate == LiveGateRecords());
+  // A recording that carries them keeps them when it is opened again to append.
+  {
+    auto writer = TakeWriter::Create(dir.file("spool.take"), take.info);
+    REQUIRE(writer.ok());
+    REQUIRE((*writer)->Append(take.frames[0]).ok());
+    REQUIRE((*writer)->Close().ok());
+  }
+  auto reopened = TakeWriter::OpenForAppend(dir.file("spool.take"));
+  REQUIRE(reopened.ok());
+  REQUIRE((*reopened)->Append(take.frames[1]).ok());
+  REQUIRE((*reopened)->Close().ok());
+  auto spool = ReadTakeFile(dir.file("spool.take"));
+  REQUIRE(spool.ok());
+  CHECK(spool->info.gate == LiveGateRecords());
+  CHECK(spool->frames.size() == 2);
+}
+
+TEST_CASE("A take without gate records is written as version 1 or 2, and versions 1 and 2 still read",
+          "[take_file]") {
+  std::mt19937_64 rng(19);
+  Take take = RandomTake(rng, 30);
+  const std::string blocks = EncodeTake(take).substr(EncodeTake(Take{take.info, {}}).size());
+  // The lowest version that holds what the take has, so that earlier readers read it.
+  CHECK(EncodeTake(take).substr(0, HandMadeHeader(1, take.info).size()) == HandMadeHeader(1, take.info));
+  take.info.skipped_milestones = {2, 5};
+  CHECK(EncodeTake(take).substr(0, HandMadeHeader(2, take.info).size()) == HandMadeHeader(2, take.info));
+  // Files of the earlier versions, made field by field, read with no gate records.
+  for (const std::uint16_t version : {1, 2}) {
+    CAPTURE(version);
+    TakeInfo info = take.info;
+    if (version == 1) info.skipped_milestones.clear();
+    auto old = DecodeTake(HandMadeHeader(version, info) + blocks);
+    REQUIRE(old.ok());
+    CHECK(old->info.skipped_milestones == info.skipped_milestones);
+    CHECK(old->info.gate.empty());
+    CHECK(old->info.source == "sim");
+    CHECK(FirstDifference(old->frames, take.frames) == "");
+  }
+  // Version 3 with no records at all is a valid file too.
+  auto empty = DecodeTake(HandMadeHeader(3, take.info) + blocks);
+  REQUIRE(empty.ok());
+  CHECK(empty->info.gate.empty());
+  CHECK(empty->info.skipped_milestones == std::vector<std::uint32_t>{2, 5});
+}
+
+TEST_CASE("Gate records out of bounds are refused when written and read, naming what was wrong", "[take_file]") {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  struct Case {
+    std::function<void(TakeInfo&)> spoil;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {[](TakeInfo& i) { i.gate[0].waited_s = -0.5; },
+       "gate record 1 (milestone 1): waited_s -0.5 is not in 0..3600 s"},
+      {[&](TakeInfo& i) { i.gate[2].waited_s = nan; }, "gate record 3 (milestone 3): waited_s nan is not in 0..3600 s"},
+      {[](TakeInfo& i) { i.gate[2].waited_s = 3600.5; },
+       "gate record 3 (milestone 3): waited_s 3600.5 is not in 0..3600 s"},
+      {[&](TakeInfo& i) { i.gate[1].required_hold_s = inf; },
+       "gate record 2 (milestone 2): required_hold_s inf is not in 0..3600 s"},
+      {[](TakeInfo& i) { i.gate[0].tolerance_deg = 0; },
+       "gate record 1 (milestone 1): tolerance_deg 0 is not in (0, 180] degrees"},
+      {[](TakeInfo& i) { i.gate[1].tolerance_deg = 181; },
+       "gate record 2 (milestone 2): tolerance_deg 181 is not in (0, 180] degrees"},
+      {[](TakeInfo& i) { i.gate[2].milestone = 2; },
+       "gate record 3 (milestone 2): the milestone does not follow 2: gate records go in increasing "
+       "milestones, 1..1000"},
+      {[](TakeInfo& i) { i.gate[0].milestone = 0; },
+       "gate record 1 (milestone 0): the milestone does not follow 0: gate records go in increasing "
+       "milestones, 1..1000"},
+      {[](TakeInfo& i) { i.gate[2].milestone = 1001; },
+       "gate record 3 (milestone 1001): the milestone is above 1000: gate records go in increasing "
+       "milestones, 1..1000"},
+      {[](TakeInfo& i) { i.gate[0].skipped = true; },
+       "gate record 1 (milestone 1): says skipped, but the skipped milestones do not list it"},
+      {[](TakeInfo& i) { i.skipped_milestones.clear(); },
+       "gate record 2 (milestone 2): says skipped, but the skipped milestones do not list it"},
+      {[](TakeInfo& i) { i.gate[1].skipped = false; },
+       "gate record 2 (milestone 2): is not skipped, but the skipped milestones list it"},
+      {[](TakeInfo& i) { i.skipped_milestones = {2, 4}; },
+       "skipped milestone 4 has no gate record, though the take has gate records"},
+      {[](TakeInfo& i) {
+         i.skipped_milestones.clear();
+         i.gate.clear();
+         for (std::uint32_t k = 1; k <= 1001; ++k) i.gate.push_back({k, 1, 1, 15, false});
+       },
+       "1001 gate records; the limit is 1000"},
+  };
+  testing::TempDir dir;
+  std::mt19937_64 rng(23);
+  Take take = RandomTake(rng, 5);
+  for (const GateRecord& r : LiveGateRecords()) AddGateRecord(take.info, r);
+  for (const Case& c : cases) {
+    CAPTURE(c.message);
+    Take bad = take;
+    c.spoil(bad.info);
+    CHECK(ValidateInfo(bad.info).message() == c.message);
+    const Status written = WriteTakeFile(dir.file("bad.take"), bad);
+    CHECK(written.code() == ErrorCode::kInvalidArgument);
+    CHECK(written.message() == c.message);
+    // The same values from a file: damage, named the same way (too many records are refused
+    // by their count, before any is read).
+    auto read = DecodeTake(EncodeTake(bad));
+    REQUIRE_FALSE(read.ok());
+    CHECK(read.status().code() == ErrorCode::kCorrupt);
+    if (bad.info.gate.size() > kMaxMilestones) {
+      CHECK_THAT(read.status().message(), Catch::EndsWith(" lists 1001 gate records; the limit is 1000"));
+    } else {
+      CHECK(read.status().message() == "header: " + c.message);
+    }
+  }
+}
+
+TEST_CASE("A damaged version 3 header is refused before its records are read", "[take_file]") {
+  TakeInfo info;
+  for (const GateRecord& r : LiveGateRecords()) AddGateRecord(info, r);
+  const std::string good = HandMadeHeader(3, info);
+  REQUIRE(DecodeTake(good).ok());
+  // The count and the records start after the skipped milestone list.
+  std::size_t count_at = 20;
+  for (const std::string* f : {&info.routine, &info.player, &info.recorded_at, &info.source}) count_at += 2 + f->size();
+  count_at += 2 + 2 * info.skipped_milestones.size();
+  REQUIRE(static_cast<unsigned char>(good[count_at]) == 3);
+
+  std::string many = good;
+  many[count_at] = static_cast<char>(0xE9);  // 1001, little-endian
+  many[count_at + 1] = 0x03;
+  CHECK(DecodeTake(many).status().message() ==
+        "header at byte " + std::to_string(count_at) + " lists 1001 gate records; the limit is 1000");
+
+  // The skipped byte of the second record, re-checksummed so that only its value is wrong.
+  std::string flag = good.substr(0, good.size() - 4);
+  const std::size_t flag_at = count_at + 2 + 27 + 26;
+  REQUIRE(flag[flag_at] == 1);
+  flag[flag_at] = 2;
+  const std::uint32_t crc = Crc32(flag);
+  for (int i = 0; i < 4; ++i) flag += static_cast<char>((crc >> (8 * i)) & 0xFF);
+  auto bad_flag = DecodeTake(flag);
+  CHECK(bad_flag.status().code() == ErrorCode::kCorrupt);
+  CHECK(bad_flag.status().message() ==
+        "header at byte " + std::to_string(flag_at) + ": gate record 2 has skipped = 2; it is 0 or 1");
+
+  for (std::size_t cut = count_at; cut < good.size(); ++cut) {
+    CAPTURE(cut);
+    CHECK(DecodeTake(good.substr(0, cut)).status().message() ==
+          "the file ends at byte " + std::to_string(cut) + ", inside the header: it is cut short");
+  }
+  // Any other flipped bit of the records is caught by the header's checksum.
+  for (std::size_t at = count_at; at < good.size(); ++at) {
+    std::string flipped = good;
+    flipped[at] = static_cast<char>(flipped[at] ^ 0x10);
+    CAPTURE(at);
+    CHECK(DecodeTake(flipped).status().code() == ErrorCode::kCorrupt);
+  }
 }
 
 }  // namespace emotion

@@ -8,3 +8,18 @@ target_compile_definitions(e2e_tests PRIVATE
   EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>")
 add_dependencies(e2e_tests emotionctl emotion-server emotion-agent emotion-client emotion-web)
 catch_discover_tests(e2e_tests TEST_PREFIX "e2e: " EXTRA_ARGS -w NoTests PROPERTIES TIMEOUT 600)
+
+# One truth for a session: a live session on the emotion-server program with the agent's
+# simulated player (the agent tests' fixture), its feedback then read through emotionctl, the
+# client's results and the therapist's report.
+add_executable(e2e_session_tests
+  session_numbers_test.cpp
+  ${PROJECT_SOURCE_DIR}/tests/capture-agent/server_fixture.cpp
+)
+target_include_directories(e2e_session_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/capture-agent)
+target_link_libraries(e2e_session_tests PRIVATE emotion_render_remote emotion_agent_lib emotion_client
+                      emotion_proto emotion_catch_main emotion_test_support emotion_test_server
+                      emotion_warnings)
+target_compile_definitions(e2e_session_tests PRIVATE EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>")
+add_dependencies(e2e_session_tests emotionctl emotion-server)
+catch_discover_tests(e2e_session_tests TEST_PREFIX "e2e: " EXTRA_ARGS -w NoTests PROPERTIES TIMEOUT 600)

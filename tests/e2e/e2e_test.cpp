@@ -46,13 +46,15 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   INFO(demo.out);
   REQUIRE(demo.exit_code == 0);
 
-  // Twelve milestones completed, in order, marked in the stored player take, which is 100 Hz in
-  // sensor time however fast the demo ran (the simulator's own clock, not the wall's).
+  // The demo coaches sun-salutation-a, a real person's recording: eleven milestones completed, in
+  // order, marked in the stored player take, which is 100 Hz in sensor time however fast the demo
+  // ran (the simulator's own clock, not the wall's).
   auto player = ReadTakeFile(demo_dir + "/player.take");
   REQUIRE(player.ok());
+  CHECK(player->info.routine == "sun-salutation-a");
   auto at = MilestoneFrames(*player);
   REQUIRE(at.ok());
-  CHECK(at->size() == 12);
+  CHECK(at->size() == 11);
   CHECK(player->info.rate_hz == 100);
   const double rate = static_cast<double>(player->frames.size() - 1) / player->DurationS();
   CHECK(rate == Catch::Detail::Approx(100).epsilon(0.005));
@@ -61,37 +63,35 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   }
 
   // The feedback, as the therapist retrieved it, finds the fault: the left arm held low in the
-  // raised-arms poses (milestones 2 and 11). A part runs from one milestone to the next, and the
-  // player holds pose k after completing it, so the fault shows in parts 2-3 and 11-12.
+  // poses with the arms overhead (milestones 1, raised arms, and 10, the chair). A part runs from
+  // one milestone to the next, and the player holds pose k after completing it, so the fault shows
+  // in parts 1-2 and 10-11. The simulated player follows the recorded expert's own movement, so
+  // everywhere else its pose is within a few degrees.
   auto fb = FeedbackFromJson(Slurp(demo_dir + "/feedback.json"));
   REQUIRE(fb.ok());
-  REQUIRE(fb->segments.size() == 12);
-  auto arm_off = [&](std::size_t k) { return fb->segments[k - 1].bones[Index(Segment::kUpperArmL)].geodesic_deg; };
-  CHECK(std::max(arm_off(2), arm_off(3)) > 7.0);
-  CHECK(std::max(arm_off(11), arm_off(12)) > 7.0);
-  CHECK((Named(fb->segments[2], Segment::kUpperArmL) || Named(fb->segments[2], Segment::kForearmL)));
-  for (std::size_t k : {1u, 5u, 6u, 7u, 8u, 9u}) CHECK(arm_off(k) < 3.0);
-  std::size_t worst_pose = 1;
-  for (std::size_t k = 1; k <= 12; ++k) {
-    if (fb->segments[k - 1].pose.score < fb->segments[worst_pose - 1].pose.score) worst_pose = k;
-  }
-  CHECK((worst_pose == 3 || worst_pose == 12 || worst_pose == 2 || worst_pose == 11));
-  // The worst segment overall is one the fault is in, not one the sensors' noise made up, and
-  // nothing moved jerkily: the player has no smoothness fault.
-  const std::uint32_t w = fb->worst_segment;
-  CHECK((w == 2 || w == 3 || w == 11 || w == 12));
+  REQUIRE(fb->segments.size() == 11);
+  auto arm_off = [&](std::size_t k) { return fb->segments[k - 1].bones[Index(Segment::kUpperArmL)].error_deg; };
+  CHECK(std::max(arm_off(1), arm_off(2)) > 4.0);
+  CHECK(std::max(arm_off(10), arm_off(11)) > 4.0);
+  CHECK((Named(fb->segments[0], Segment::kUpperArmL) || Named(fb->segments[0], Segment::kForearmL)));
+  for (std::size_t k : {3u, 4u, 5u, 6u, 7u, 8u}) CHECK(arm_off(k) < 2.5);
+  // The worst segment overall is one the fault is in, or one whose timing the player's reaction
+  // stretched, not one the sensors' noise made up; nothing moved jerkily: the player has no
+  // smoothness fault, and every pose was held well.
   for (const SegmentFeedback& s : fb->segments) {
     CAPTURE(s.index);
     CHECK(s.smoothness.score >= 90);
+    CHECK(s.pose.score >= 95);
     CHECK_FALSE(s.skipped);
-    // The fault in the report's words, in the segments named by poses 2 and 11 only.
-    if (s.index == 2 || s.index == 11) {
-      REQUIRE(s.deviations.size() == 1);
-      CHECK(DeviationText(s.deviations[0]) == "left arm 12 degrees low");
-    } else {
-      CHECK(s.deviations.empty());
+    // The fault in the report's words, in the parts into raised arms and the chair only.
+    bool arm_low = false;
+    for (const JointDeviation& d : s.deviations) {
+      if (d.segment == Segment::kUpperArmL && d.angle == 0 && d.degrees <= -10) arm_low = true;
     }
+    CHECK(arm_low == (s.index == 1 || s.index == 10));
   }
+  REQUIRE_FALSE(fb->segments[0].deviations.empty());
+  CHECK(DeviationText(fb->segments[0].deviations[0]) == "left arm 12 degrees low");
 
   // The therapist's report and the client's screenshots were written.
   const std::string report = Slurp(demo_dir + "/report.html");

@@ -11,7 +11,9 @@
 #include <string>
 
 #include "emotion/feedback_json.h"
+#include "emotion/feedback_options.h"
 #include "emotion/routine.h"
+#include "emotion/synthetic.h"
 #include "emotion/take_file.h"
 #include "shell.h"
 #include "temp_dir.h"
@@ -74,6 +76,61 @@ TEST_CASE("synth puts a fault where asked and feedback --json finds it there") {
   REQUIRE_FALSE(parsed->segments[3].worst_bones.empty());
   CHECK(parsed->segments[3].worst_bones[0] == emotion::Segment::kForearmL);
   CHECK(parsed->overall.score < 100);
+}
+
+TEST_CASE("feedback and report rate a live take with what its gate did, as the server does") {
+  Folder f;
+  // A player a third slower than the expert, who kept it waiting 2.5 s at every gate (the gate
+  // asked for a hold of 1 s), passed milestone 4 at a widened 20 degrees and skipped milestone 9.
+  emotion::SyntheticPlayerOptions o;
+  o.tempo_all = 1.3;
+  o.noise_deg = 0.3;
+  emotion::Take live = emotion::MakeSyntheticPlayer(SunExpert(), o);
+  for (std::uint32_t k = 1; k <= 12; ++k) {
+    emotion::AddGateRecord(live.info, {k, 2.5, 1.0, k == 4 ? 20.0 : 15.0, k == 9});
+  }
+  const std::string player = f.dir.file("live.take");
+  REQUIRE(emotion::WriteTakeFile(player, live).ok());
+  // The takes as emotionctl reads them.
+  auto expert = emotion::ReadTakeFile(f.expert);
+  REQUIRE(expert.ok());
+  auto read = emotion::ReadTakeFile(player);
+  REQUIRE(read.ok());
+  REQUIRE(read->info.gate == live.info.gate);
+  auto expected = emotion::ComputeFeedback(*expert, *read, emotion::FeedbackOptionsFor(read->info));
+  REQUIRE(expected.ok());
+  auto offline = emotion::ComputeFeedback(*expert, *read);
+  REQUIRE(offline.ok());
+  REQUIRE(emotion::FeedbackToJson(*offline) != emotion::FeedbackToJson(*expected));
+
+  const Run json = Ctl(f.dir, "feedback --expert " + f.expert + " --player " + player + " --json");
+  INFO(json.err);
+  REQUIRE(json.exit_code == 0);
+  CHECK(json.out == emotion::FeedbackToJson(*expected));
+  const Run table = Ctl(f.dir, "feedback --expert " + f.expert + " --player " + player);
+  REQUIRE(table.exit_code == 0);
+  CHECK(table.out == emotion::FeedbackTable(*expected));
+  auto parsed = emotion::FeedbackFromJson(json.out);
+  REQUIRE(parsed.ok());
+  CHECK(parsed->segments[3].gate_tolerance_deg == 20.0);
+  CHECK(parsed->segments[8].skipped);
+  CHECK(parsed->segments[0].timing.wait_s == 2.5);
+  // --band and --worst still apply on top of the take's own options.
+  const Run worst = Ctl(f.dir, "feedback --expert " + f.expert + " --player " + player + " --json --worst 1");
+  REQUIRE(worst.exit_code == 0);
+  auto one = emotion::FeedbackFromJson(worst.out);
+  REQUIRE(one.ok());
+  CHECK(one->segments[0].worst_bones.size() == 1);
+  CHECK(one->overall.score == parsed->overall.score);
+
+  // The report on the same takes shows the same overall score.
+  const std::string html = f.dir.file("report.html");
+  const Run report = Ctl(f.dir, "report --expert " + f.expert + " --player " + player + " -o " + html);
+  INFO(report.err);
+  REQUIRE(report.exit_code == 0);
+  char card[64];
+  std::snprintf(card, sizeof card, "<div>Score</div><div class=\"score\">%.0f</div>", expected->overall.score);
+  CHECK_THAT(Slurp(html), Catch::Contains(card));
 }
 
 TEST_CASE("feedback prints a table, and a take against itself scores 100") {

@@ -12,6 +12,7 @@
 #include "emotion/routine.h"
 #include "emotion/take_csv.h"
 #include "emotion/take_file.h"
+#include "real_motion.h"
 #include "shell.h"
 #include "temp_dir.h"
 
@@ -98,6 +99,56 @@ TEST_CASE("take import names the line and column of a bad value and writes nothi
   CHECK_THAT(r.out, Catch::Contains("line 3"));
   CHECK_THAT(r.out, Catch::Contains("upper_arm_l_qw"));
   CHECK_FALSE(std::ifstream(out).good());
+}
+
+TEST_CASE("take import --format bvh reads the CMU sun salutation, and take info shows its frames") {
+  TempDir dir;
+  const std::string take = dir.file("cmu.take");
+  const std::string bvh = emotion::testing::CmuSunSalutationBvhPath();
+  Run r = Ctl("take import --format bvh " + bvh + " " + take + " --routine sun-salutation --player cmu");
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::Contains("skeleton cmu (by its joint names), 4956 BVH frames at 120 Hz (the first, "
+                                    "a rest pose, dropped) -> 4129 frames at 100 Hz"));
+  CHECK_THAT(r.out, Catch::Contains("forearm_l hinge: bent up to"));
+  r = Ctl("take info " + take);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::Contains("frames:      4129 at 100 Hz, 41.28 s"));
+  CHECK_THAT(r.out, Catch::Contains("source:      bvh:" + bvh));
+  CHECK_THAT(r.out, Catch::Contains("player:      cmu"));
+
+  const std::string map = dir.file("cmu.map");
+  std::ofstream(map) << "pelvis Hips\nchest Spine1\nupper_arm_l LeftArm\nforearm_l LeftForeArm\n"
+                        "upper_arm_r RightArm\nforearm_r RightForeArm\nthigh_l LeftUpLeg\nshank_l LeftLeg\n"
+                        "thigh_r RightUpLeg\nshank_r RightLeg\n";
+  r = Ctl("take import --format bvh " + bvh + " " + take + " --skeleton " + map + " --rate 50");
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::Contains("skeleton " + map + ", 4956 BVH frames"));
+  r = Ctl("take info " + take);
+  CHECK_THAT(r.out, Catch::Contains("frames:      2065 at 50 Hz"));
+}
+
+TEST_CASE("take import --format bvh of a bad file names the line and writes nothing") {
+  TempDir dir;
+  const std::string bvh = dir.file("cut.bvh"), out = dir.file("out.take");
+  const std::string whole = Slurp(emotion::testing::CmuSunSalutationBvhPath());
+  std::ofstream(bvh) << whole.substr(0, whole.size() / 2);
+  Run r = Ctl("take import --format bvh " + bvh + " " + out);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.out, Catch::Contains(bvh + ":"));
+  CHECK_THAT(r.out, Catch::Contains("frame"));
+  CHECK_FALSE(std::ifstream(out).good());
+  CHECK_FALSE(std::ifstream(out + ".tmp").good());
+
+  r = Ctl("take import --format bvh " + emotion::testing::CmuSunSalutationBvhPath() + " " + out +
+          " --skeleton " + dir.file("no-such.map"));
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.out, Catch::Contains("not a built-in skeleton") && Catch::Contains("no-such.map"));
+  CHECK_FALSE(std::ifstream(out).good());
+  r = Ctl("take import --format bvh " + bvh + " " + out + " --rate 5000");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.out, Catch::Contains("--rate must be a number from 1 to 1000"));
+  r = Ctl("take import --format csv " + bvh + " " + out + " --skeleton cmu");
+  CHECK(r.exit_code == 2);
 }
 
 TEST_CASE("usage errors exit 2 and say what was wrong, failures exit 1") {

@@ -8,8 +8,11 @@ top="$(cd "$(dirname "$0")/../.." && pwd)"
 build="${1:?usage: make-seeds.sh BUILD_DIR}"
 ctl="$build/client/emotionctl/emotionctl"
 out="$top/tests/fuzz/corpus"
-rm -rf "$out"
-mkdir -p "$out"/{take_fuzz,export_fuzz,routine_fuzz,xbus_fuzz,slimevr_fuzz,request_fuzz}
+# Only the folders written here: web_request_fuzz's seeds are written by hand.
+for d in take_fuzz export_fuzz routine_fuzz bvh_fuzz xbus_fuzz slimevr_fuzz request_fuzz; do
+  rm -rf "${out:?}/$d"
+  mkdir -p "$out/$d"
+done
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 
@@ -42,6 +45,121 @@ cp "$tmp/six.csv" "$out/export_fuzz/six-frames.csv"
 head -2 "$tmp/six.csv" > "$out/export_fuzz/one-frame.csv"
 "$ctl" take import --format csv "$tmp/six.csv" "$out/take_fuzz/six-frames.take" --routine fuzz
 cp "$tmp/six.csv" "$out/take_fuzz/six-frames.csv"
+# The same frames in a version 3 take (docs/take-format.md): milestone 1 skipped, with its gate
+# record (waited 40.5 s, hold 1 s, tolerance 25 degrees). The header's CRC-32 is gzip's, the same
+# IEEE one, in the first four of the eight bytes that end a gzip stream (little-endian, as here).
+v1_take="$out/take_fuzz/six-frames.take"
+v1_header=20  # the v1 header's length: its four strings, each a u16 length and the bytes, and the CRC
+for _ in 1 2 3 4; do
+  v1_header=$(( v1_header + 2 + $(od --endian=little -An -tu2 -j "$v1_header" -N2 "$v1_take") ))
+done
+v1_header=$(( v1_header + 4 ))
+hex 454D4F54414B450A 0300 0A00 0000000000005940 \
+  0400 "$(printf fuzz | xxd -p)" 0000 1400 "$(printf 2026-12-20T10:00:00Z | xxd -p)" 0400 "$(printf live | xxd -p)" \
+  0100 0100 \
+  0100 0100 0000000000404440 000000000000F03F 0000000000003940 01 > "$tmp/v3-header"
+{ cat "$tmp/v3-header"; gzip -c < "$tmp/v3-header" | tail -c 8 | head -c 4; tail -c +$(( v1_header + 1 )) "$v1_take"; } \
+  > "$out/take_fuzz/six-frames-v3.take"
+
+# --- BVH to import: our own export of the six frames, cut short too; the CMU recording's
+# hierarchy and first frames (tests/data/cmu-144_30/README.md for its source and credit); a
+# hand-written file with other channel orders, positions among the rotations, a joint without
+# channels and one without an End Site; a skeleton map file. Each well under -max_len=16384.
+"$ctl" take export --format bvh "$out/take_fuzz/six-frames.take" "$out/bvh_fuzz/six-frames.bvh"
+head -c 1500 "$out/bvh_fuzz/six-frames.bvh" > "$out/bvh_fuzz/cut-short.bvh"
+# (sed reads to the end: head would close the pipe early, and pipefail fail the script.)
+gzip -dc "$top/tests/data/cmu-144_30/144_30.bvh.gz" | tr -d '\r' \
+  | sed -n '1,200{s/^Frames: .*/Frames: 13/;p}' > "$out/bvh_fuzz/cmu-144_30-start.bvh"
+cat > "$out/bvh_fuzz/orders.bvh" <<'BVH'
+HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 90 0
+  CHANNELS 6 Xrotation Xposition Yrotation Yposition Zrotation Zposition
+  JOINT Spine1
+  {
+    OFFSET 0 20 1
+    CHANNELS 3 Yrotation Xrotation Zrotation
+    JOINT LeftArm
+    {
+      OFFSET 15 10 0
+      CHANNELS 3 Xrotation Yrotation Zrotation
+      JOINT LeftForeArm
+      {
+        OFFSET 28 0 0
+        CHANNELS 2 Zrotation Yrotation
+        End Site
+        {
+          OFFSET 25 0 0
+        }
+      }
+    }
+    JOINT RightShoulder
+    {
+      OFFSET 0 0 0
+      CHANNELS 0
+      JOINT RightArm
+      {
+        OFFSET -15 10 0
+        CHANNELS 3 Zrotation Xrotation Yrotation
+        JOINT RightForeArm
+        {
+          OFFSET -28 0 0
+          CHANNELS 1 Yrotation
+        }
+      }
+    }
+  }
+  JOINT LeftUpLeg
+  {
+    OFFSET 9 0 0
+    CHANNELS 3 Zrotation Yrotation Xrotation
+    JOINT LeftLeg
+    {
+      OFFSET 2 -42 0
+      CHANNELS 3 Xrotation Zrotation Yrotation
+      End Site
+      {
+        OFFSET 2 -42 0
+      }
+    }
+  }
+  JOINT RightUpLeg
+  {
+    OFFSET -9 0 0
+    CHANNELS 3 Yrotation Zrotation Xrotation
+    JOINT RightLeg
+    {
+      OFFSET -2 -42 0
+      CHANNELS 3 Zrotation Yrotation Xrotation
+      End Site
+      {
+        OFFSET -2 -42 0
+      }
+    }
+  }
+}
+MOTION
+Frames: 4
+Frame Time: .0333333
+0 0 0 90 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0
+1.5 0.1 -2.25 90.5 3 0.2 1 2 3 -40 10 5 30 -5 20 15 -10 80 -10 5 2 25 -3 1 12 6 -4 30 2 -1
+3 0.2 -4.5 91 6 0.4 2 4 6 -45 12 6 60 -6 25 20 -12 100 -12 6 3 40 -4 2 15 8 -5 45 3 -2
+4.5 0.3 -6.75 91.5 9 0.6 3 6 9 -50 14 7 90 -7 30 25 -14 120 -14 7 4 55 -5 3 18 10 -6 60 4 -3
+BVH
+cat > "$out/bvh_fuzz/cmu.map" <<'MAP'
+# segment  BVH joint (the first of several the file has)
+pelvis      Hips
+chest       Spine2 Spine1
+upper_arm_l LeftArm
+forearm_l   LeftForeArm
+upper_arm_r RightArm
+forearm_r   RightForeArm
+thigh_l     LeftUpLeg
+shank_l     LeftLeg
+thigh_r     RightUpLeg
+shank_r     RightLeg
+MAP
 
 # --- routines
 cp "$top/common/routines/sun-salutation.routine" "$out/routine_fuzz/"

@@ -37,6 +37,7 @@ add_executable(server_tests
   postgres_test.cpp
   replicas_test.cpp
   lease_store_test.cpp
+  gate_records_test.cpp
 )
 # The coach's test helpers (the built-in routine, a simulated live player).
 target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)

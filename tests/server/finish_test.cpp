@@ -7,6 +7,7 @@
 
 #include "emotion/routine.h"
 #include "emotion/synthetic.h"
+#include "emotion/take_file.h"
 #include "server_fixture.h"
 #include "storage/database.h"
 #include "test_agent.h"
@@ -45,6 +46,19 @@ grpc::Status GetFeedback(TestServer& server, const std::string& token, std::int6
   v1::FeedbackResponse out;
   auto ctx = Ctx(token);
   return server.history()->GetFeedback(ctx.get(), req, &out);
+}
+
+// The gate records of the session's take as History.ExportTake gives it.
+std::vector<GateRecord> ExportedGateRecords(TestServer& server, const std::string& token, std::int64_t id) {
+  v1::ExportTakeRequest req;
+  req.set_session_id(id);
+  req.set_format("take");
+  v1::ExportTakeResponse out;
+  auto ctx = Ctx(token);
+  REQUIRE(server.history()->ExportTake(ctx.get(), req, &out).ok());
+  auto take = DecodeTake(out.content());
+  REQUIRE(take.ok());
+  return take->info.gate;
 }
 
 std::unique_ptr<storage::Database> OpenDb(TestServer& server) {
@@ -89,10 +103,14 @@ TEST_CASE("finish: a finished take whose feedback was lost in a crash is finishe
     REQUIRE(agent.WaitForAck(durable, 10s));
     REQUIRE(agent.Finish().ok());
   }
+  const std::vector<GateRecord> gate = ExportedGateRecords(server, token, started.id());
+  REQUIRE(gate.size() == 12);
   // What kill -9 between the last frame's commit and the feedback leaves: every frame stored,
-  // no feedback, the session marked interrupted by the next start.
+  // no feedback (nor the gate records that go with it), the session marked interrupted by the
+  // next start.
   {
     auto db = OpenDb(server);
+    REQUIRE(db->Execute("DELETE FROM session_gates WHERE session_id = " + id).ok());
     REQUIRE(db->Execute("DELETE FROM feedback WHERE session_id = " + id).ok());
     REQUIRE(db->Execute("UPDATE sessions SET state = 2 WHERE id = " + id).ok());
   }
@@ -113,6 +131,8 @@ TEST_CASE("finish: a finished take whose feedback was lost in a crash is finishe
   CHECK(finished.durable_sequence() == durable);
   CHECK(finished.score() > 0);
   CHECK(GetFeedback(server, token, started.id()).ok());
+  // Replaying the stored frames found what the gate did at every milestone again.
+  CHECK(ExportedGateRecords(server, token, started.id()) == gate);
 }
 
 TEST_CASE("finish: a stop while storage fails does not hang, and the session stays resumable") {

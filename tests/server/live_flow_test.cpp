@@ -6,6 +6,7 @@
 #include <algorithm>
 
 #include "emotion/feedback_json.h"
+#include "emotion/feedback_options.h"
 #include "emotion/take_file.h"
 #include "emotion/routine.h"
 #include "emotion/synthetic.h"
@@ -330,6 +331,42 @@ TEST_CASE("live session: a pose that does not come gets hints, then the player g
   auto take = DecodeTake(exported.content());
   REQUIRE(take.ok());
   CHECK(take->info.skipped_milestones == std::vector<std::uint32_t>{1});
+  // It carries what the gate did at every milestone: the first skipped after 40 s at the widest
+  // tolerance, the others held within their own.
+  const Routine sun = *BuiltinRoutine("sun-salutation");
+  REQUIRE(take->info.gate.size() == sun.milestones.size());
+  for (const GateRecord& r : take->info.gate) {
+    CAPTURE(r.milestone);
+    const GateConfig& gate = sun.milestones[r.milestone - 1].gate;
+    CHECK(r.skipped == (r.milestone == 1));
+    CHECK(r.tolerance_deg == (r.milestone == 1 ? gate.widen_max_deg : gate.tolerance_deg));
+    CHECK(r.required_hold_s == gate.hold_s);
+    CHECK(r.waited_s == Approx(fb->segments[r.milestone - 1].timing.wait_s).margin(5e-4));
+    if (r.milestone == 1) CHECK(r.waited_s >= gate.skip_after_s);
+  }
+  // Rated with them against the server's expert take, the exported take gives the feedback the
+  // server stored, to the last digit; the streamed export carries the same records.
+  v1::GetRoutineRequest routine_req;
+  routine_req.set_id("sun-salutation");
+  v1::Routine routine;
+  ctx = Ctx(c.therapist_token);
+  REQUIRE(c.server.routines()->GetRoutine(ctx.get(), routine_req, &routine).ok());
+  auto expert = DecodeTake(routine.expert_take());
+  REQUIRE(expert.ok());
+  auto again = ComputeFeedback(*expert, *take, FeedbackOptionsFor(take->info));
+  REQUIRE(again.ok());
+  CHECK(FeedbackToJson(*again) == feedback.json());
+  CHECK(FeedbackTable(*again) == feedback.table());
+  ctx = Ctx(c.therapist_token);
+  auto stream = history->ExportTakeStream(ctx.get(), export_req);
+  std::string streamed;
+  v1::ExportTakeChunk chunk;
+  while (stream->Read(&chunk)) streamed += chunk.data();
+  REQUIRE(stream->Finish().ok());
+  auto streamed_take = DecodeTake(streamed);
+  REQUIRE(streamed_take.ok());
+  CHECK(streamed_take->info.gate == take->info.gate);
+  CHECK(streamed_take->frames.size() == take->frames.size());
 }
 
 TEST_CASE("live session: passed holds send the agent a drift correction for the sensor that drifts") {

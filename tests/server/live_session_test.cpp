@@ -2,6 +2,7 @@
 // a routine followed to its end, in one pass and resumed from stored frames.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -105,6 +106,21 @@ TEST_CASE("live session: a player who follows the expert finishes, and resumed f
   auto feedback = whole->ComputeFinalFeedback();
   REQUIRE(feedback.ok());
   CHECK(feedback->score > 0);
+  // The take records what the gate did at each milestone, as the events said, and the feedback
+  // goes to storage with those records.
+  const std::vector<GateRecord>& gate = whole->player().info.gate;
+  REQUIRE(gate.size() == Sun().milestones.size());
+  std::size_t k = 0;
+  for (const CoachEvent& e : all.events) {
+    if (e.kind != CoachEvent::Kind::kMilestoneCompleted) continue;
+    CAPTURE(e.milestone);
+    const GateConfig& config = Sun().milestones[e.milestone - 1].gate;
+    CHECK(gate[k] == GateRecord{e.milestone, e.waited_s, config.hold_s, config.tolerance_deg, false});
+    ++k;
+  }
+  CHECK(whole->player().info.skipped_milestones.empty());
+  CHECK(ValidateInfo(whole->player().info).ok());
+  CHECK(feedback->gate == gate);
 
   // The server restarted half way: the stored frames are replayed, and the rest gives the same.
   std::vector<StoredFrame> stored;
@@ -117,9 +133,18 @@ TEST_CASE("live session: a player who follows the expert finishes, and resumed f
     for (const CoachEvent& e : first.events) c += e.kind == CoachEvent::Kind::kMilestoneCompleted;
     return c;
   }());
+  // Loaded again, it keeps the records of the milestones completed before.
+  const auto& before = resumed->player().info.gate;
+  REQUIRE(before.size() == resumed->completed());
+  REQUIRE(before.size() > 0);
+  CHECK(std::equal(before.begin(), before.end(), gate.begin()));
   resumed->BeginStream();
   const Fed rest = Feed(*resumed, take, n / 2, n);
   CHECK(rest.finished);
+  CHECK(resumed->player().info.gate == gate);
+  auto resumed_feedback = resumed->ComputeFinalFeedback();
+  REQUIRE(resumed_feedback.ok());
+  CHECK(resumed_feedback->json == feedback->json);
   REQUIRE(first.events.size() + rest.events.size() == all.events.size());
   for (std::size_t i = 0; i < rest.events.size(); ++i) {
     const CoachEvent& a = all.events[first.events.size() + i];

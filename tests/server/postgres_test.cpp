@@ -54,7 +54,7 @@ TEST_CASE("postgres: the migrations make the schema once, record its version, ke
   CHECK(Count(*db, "SELECT count(*) FROM information_schema.tables WHERE table_schema = 'public' "
                    "AND table_name IN ('accounts', 'tokens', 'therapist_patients', 'routines', "
                    "'routine_assignments', 'sessions', 'take_chunks', 'feedback', "
-                   "'login_attempts', 'schema_version')") == 10);
+                   "'login_attempts', 'schema_version', 'session_gates')") == 11);
   REQUIRE(db->Execute("INSERT INTO accounts (name, role, password_hash, created_unix) "
                       "VALUES ('kept', 1, 'x', 0)")
               .ok());

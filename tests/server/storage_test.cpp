@@ -37,7 +37,7 @@ TEST_CASE("storage: migrations on a fresh file then again on the migrated one", 
   CHECK(Count(*db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name IN "
                    "('accounts', 'tokens', 'therapist_patients', 'routines', "
                    "'routine_assignments', 'sessions', 'take_chunks', 'feedback', "
-                   "'login_attempts')") == 9);
+                   "'login_attempts', 'session_gates')") == 10);
   REQUIRE(db->Execute("INSERT INTO accounts (name, role, password_hash, created_unix) "
                       "VALUES ('kept', 1, 'x', 0)")
               .ok());

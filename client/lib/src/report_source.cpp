@@ -36,6 +36,35 @@ std::string DateText(std::int64_t unix_s) {
   return buf;
 }
 
+bool FetchSessionTake(const std::shared_ptr<grpc::Channel>& channel, const std::string& token,
+                      std::int64_t session_id, Take& out, ReportError& error) {
+  auto history = v1::History::NewStub(channel);
+  // In pieces (ExportTakeStream), so no one reply has to hold a long take; a server before 0.4
+  // has only the one-reply ExportTake.
+  v1::ExportTakeRequest req;
+  req.set_session_id(session_id);
+  req.set_format("take");
+  std::string bytes;
+  grpc::Status st;
+  {
+    auto ctx = Call(token);
+    auto reader = history->ExportTakeStream(ctx.get(), req);
+    v1::ExportTakeChunk chunk;
+    while (reader->Read(&chunk)) bytes += chunk.data();
+    st = reader->Finish();
+  }
+  if (st.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
+    v1::ExportTakeResponse resp;
+    st = history->ExportTake(Call(token).get(), req, &resp);
+    bytes = std::move(*resp.mutable_content());
+  }
+  if (!st.ok()) return Failed(error, st, st.error_message());
+  auto take = DecodeTake(bytes);
+  if (!take.ok()) return Failed(error, {}, "the player's take: " + take.status().message());
+  out = std::move(*take);
+  return true;
+}
+
 bool FetchReport(const std::shared_ptr<grpc::Channel>& channel, const std::string& token,
                  std::int64_t session_id, ReportInput& out, ReportError& error) {
   auto history = v1::History::NewStub(channel);
@@ -54,27 +83,8 @@ bool FetchReport(const std::shared_ptr<grpc::Channel>& channel, const std::strin
   }
   auto feedback = FeedbackFromJson(feedback_resp.json());
   if (!feedback.ok()) return Failed(error, {}, "the server's feedback: " + feedback.status().message());
-  // The player's take in pieces (ExportTakeStream), so no one reply has to hold a long take; a
-  // server before 0.4 has only the one-reply ExportTake.
-  v1::ExportTakeRequest treq;
-  treq.set_session_id(session_id);
-  treq.set_format("take");
-  std::string take_bytes;
-  {
-    auto ctx = Call(token);
-    auto reader = history->ExportTakeStream(ctx.get(), treq);
-    v1::ExportTakeChunk chunk;
-    while (reader->Read(&chunk)) take_bytes += chunk.data();
-    st = reader->Finish();
-  }
-  if (st.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
-    v1::ExportTakeResponse take_resp;
-    st = history->ExportTake(Call(token).get(), treq, &take_resp);
-    take_bytes = std::move(*take_resp.mutable_content());
-  }
-  if (!st.ok()) return Failed(error, st, st.error_message());
-  auto player = DecodeTake(take_bytes);
-  if (!player.ok()) return Failed(error, {}, "the player's take: " + player.status().message());
+  Take player;
+  if (!FetchSessionTake(channel, token, session_id, player, error)) return false;
   v1::GetRoutineRequest rreq;
   rreq.set_id(session.routine_id());
   v1::Routine routine_msg;
@@ -103,7 +113,7 @@ bool FetchReport(const std::shared_ptr<grpc::Channel>& channel, const std::strin
   if (routine.ok()) out.routine = std::move(*routine);
   out.feedback = std::move(*feedback);
   out.expert = std::move(*expert);
-  out.player = std::move(*player);
+  out.player = std::move(player);
   v1::GetProgressRequest preq;
   preq.set_patient_id(session.patient_id());
   preq.set_routine_id(session.routine_id());

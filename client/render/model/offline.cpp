@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "emotion/feedback_options.h"
 #include "emotion/take_file.h"
 #include "model/timeline.h"
 
@@ -78,7 +79,11 @@ Result<std::unique_ptr<OfflineSession>> OfflineSession::Open(const std::string& 
   if (id.empty()) id = "sun-salutation";
   Result<Routine> routine = BuiltinRoutine(id);
   if (!routine.ok()) return routine.status().WithContext("routine '" + id + "'");
-  if (!expert) expert = MakeExpertTake(*routine);
+  if (!expert) {
+    auto builtin = BuiltinExpertTake(id);
+    if (!builtin.ok()) return builtin.status().WithContext("routine '" + id + "'");
+    expert = std::move(*builtin);
+  }
   std::string source = "offline: " + (player_path.empty() ? std::string("expert ") + routine->id : player_path);
   return FromTakes(std::move(routine).value(), std::move(*expert), std::move(player), source);
 }
@@ -86,9 +91,9 @@ Result<std::unique_ptr<OfflineSession>> OfflineSession::Open(const std::string& 
 Result<std::unique_ptr<OfflineSession>> OfflineSession::FromTakes(Routine routine, Take expert,
                                                                   std::optional<Take> player,
                                                                   std::string source,
-                                                                  std::optional<Feedback> stored) {
+                                                                  std::optional<Result<Feedback>> server_feedback) {
   std::unique_ptr<OfflineSession> s(new OfflineSession());
-  s->stored_feedback_ = std::move(stored);
+  s->server_feedback_ = std::move(server_feedback);
   s->routine_ = std::move(routine);
   s->expert_ = std::move(expert);
   s->player_ = std::move(player);
@@ -284,7 +289,10 @@ void OfflineSession::FillResults(ViewState& v) {
     r.expert_curves = JointAngleCurves(expert_);
     if (player_) {
       r.player_curves = JointAngleCurves(*player_);
-      Result<Feedback> f = stored_feedback_ ? Result<Feedback>(*stored_feedback_) : ComputeFeedback(expert_, *player_);
+      // A session on a server: its stored feedback, or why there is none. A take on disk: rated as
+      // the server rates a session's take, with what its gate did (feedback_options.h).
+      Result<Feedback> f = server_feedback_ ? *server_feedback_
+                                            : ComputeFeedback(expert_, *player_, FeedbackOptionsFor(player_->info));
       if (f.ok()) {
         r.feedback = std::move(f).value();
       } else {

@@ -1,6 +1,8 @@
 // Takes on disk (or fetched from the history) shown in every mode without a server: the expert
 // performs, the player's take is replayed, or the player's take drives the gated playback as if
-// it were live, and the results are computed with ComputeFeedback.
+// it were live. The results of a take on disk are computed with ComputeFeedback, with what the
+// gate did that the take records (FeedbackOptionsFor); those of a session on a server are the
+// feedback the server stored.
 #pragma once
 
 #include <memory>
@@ -30,13 +32,13 @@ class OfflineSession final : public ViewSource {
   static Result<std::unique_ptr<OfflineSession>> Open(const std::string& player_path,
                                                       const std::string& expert_path,
                                                       const std::string& routine_id);
-  // `stored`: the feedback the server stored for the player's take, shown in the results as it
-  // is (a live session's, with the waits at the gate the take alone does not tell); without it
-  // the results compute the feedback from the takes.
-  static Result<std::unique_ptr<OfflineSession>> FromTakes(Routine routine, Take expert,
-                                                           std::optional<Take> player,
-                                                           std::string source,
-                                                           std::optional<Feedback> stored = std::nullopt);
+  // `server_feedback`: for a session on a server, the feedback the server stored for it (the
+  // one the therapist's report shows), shown in the results as it is, or why there is none, shown
+  // instead: the results of a session on a server are never computed here. Without it (takes on
+  // disk) the results are computed from the takes, rated with the player take's gate records.
+  static Result<std::unique_ptr<OfflineSession>> FromTakes(
+      Routine routine, Take expert, std::optional<Take> player, std::string source,
+      std::optional<Result<Feedback>> server_feedback = std::nullopt);
 
   // The view at time t of the mode's timeline. Prompts of coach events after the previous call's
   // time and up to t are appended to `prompts` (if given); going back in time starts over
@@ -79,7 +81,7 @@ class OfflineSession final : public ViewSource {
   std::vector<std::uint32_t> live_skipped_;  // milestones the replay's gate let the player go on from
   double expert_prompt_t_ = -1;
   std::optional<ResultsView> results_;
-  std::optional<Feedback> stored_feedback_;
+  std::optional<Result<Feedback>> server_feedback_;
 };
 
 }  // namespace emotion::render

@@ -16,6 +16,7 @@
 #include "emotion/client/frames.h"
 #include "emotion/client/local_pose.h"
 #include "emotion/client/replica.h"
+#include "emotion/client/report_source.h"
 #include "emotion/v1/agent.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/names.h"
@@ -26,7 +27,6 @@
 namespace emotion::render {
 namespace {
 
-constexpr std::size_t kMaxTakeFrames = 2'000'000;  // about 5 hours at 100 Hz
 constexpr std::size_t kMaxPendingPrompts = 16;
 constexpr std::size_t kMaxHistorySessions = 10000;
 constexpr auto kFirstEventWait = std::chrono::seconds(3);
@@ -50,44 +50,6 @@ Mode ModeFromSession(v1::SessionMode m) {
   }
 }
 
-// The player's take of a stored session, page by page; every frame validated (ValidateFrame).
-Result<Take> FetchTake(v1::History::Stub& history, const std::string& token, std::int64_t session,
-                       const std::string& routine_id) {
-  Take take;
-  take.info.routine = routine_id;
-  take.info.source = "session:" + std::to_string(session);
-  std::uint64_t after = 0;
-  double previous = 0;
-  for (;;) {
-    grpc::ClientContext ctx;
-    Authorise(ctx, token, true);
-    v1::GetTakeRequest req;
-    req.set_session_id(session);
-    req.set_after_sequence(after);
-    v1::GetTakeResponse resp;
-    const grpc::Status s = history.GetTake(&ctx, req, &resp);
-    if (!s.ok()) return Status::FailedPrecondition("GetTake of session " + std::to_string(session) + ": " + GrpcError(s));
-    for (const v1::TakeFrame& tf : resp.frames()) {
-      if (take.frames.size() >= kMaxTakeFrames) return Status::InvalidArgument("session take is longer than the client accepts");
-      Result<Pose> pose = client::PoseFromProto(tf.frame());
-      if (!pose.ok()) return pose.status();
-      Frame f;
-      f.time_s = tf.frame().sensor_time_s();
-      f.milestone = tf.milestone();
-      f.pose = *pose;
-      if (Status v = ValidateFrame(f, previous); !v.ok()) {
-        return v.WithContext("session take frame " + std::to_string(tf.frame().sequence()));
-      }
-      previous = f.time_s;
-      take.frames.push_back(f);
-    }
-    if (resp.next_after_sequence() == 0 || resp.next_after_sequence() <= after) break;
-    after = resp.next_after_sequence();
-  }
-  if (take.frames.empty()) return Status::NotFound("session " + std::to_string(session) + " has no frames");
-  return take;
-}
-
 std::vector<ProgressPoint> FetchProgress(v1::History::Stub& history, const std::string& token) {
   grpc::ClientContext ctx;
   Authorise(ctx, token, true);
@@ -103,47 +65,46 @@ std::vector<ProgressPoint> FetchProgress(v1::History::Stub& history, const std::
   return out;
 }
 
-// The feedback the server stored for the session: the one the therapist sees, computed with the
-// waits at the gate that the take's frames do not tell. None when there is none (yet) or it does
-// not read.
-std::optional<Feedback> FetchFeedback(v1::History::Stub& history, const std::string& token,
-                                      std::int64_t session) {
+// The feedback the server stored for the session: the one the therapist's report shows, computed
+// with what the gate did. Or why there is none (not finished, refused, unreadable): the results
+// say so rather than compute feedback of their own.
+Result<Feedback> FetchFeedback(v1::History::Stub& history, const std::string& token, std::int64_t session) {
   grpc::ClientContext ctx;
   Authorise(ctx, token, true);
   v1::GetSessionRequest req;
   req.set_session_id(session);
   v1::FeedbackResponse resp;
-  if (!history.GetFeedback(&ctx, req, &resp).ok()) return std::nullopt;
-  Result<Feedback> feedback = FeedbackFromJson(resp.json());
-  if (!feedback.ok()) return std::nullopt;
-  return std::move(feedback).value();
-}
-
-// The milestones the stored feedback says the player did not hold (increasing, each a milestone
-// of the routine), which the take's frames do not say.
-std::vector<std::uint32_t> SkippedIn(const std::optional<Feedback>& feedback, std::size_t milestone_count) {
-  std::vector<std::uint32_t> out;
-  if (!feedback) return out;
-  for (const SegmentFeedback& s : feedback->segments) {
-    if (!s.skipped || s.index < 1 || s.index > milestone_count) continue;
-    if (out.empty() || s.index > out.back()) out.push_back(static_cast<std::uint32_t>(s.index));
+  if (const grpc::Status s = history.GetFeedback(&ctx, req, &resp); !s.ok()) {
+    return Status::NotFound("no feedback from the server: " + s.error_message());
   }
-  return out;
+  Result<Feedback> feedback = FeedbackFromJson(resp.json());
+  if (!feedback.ok()) return feedback.status().WithContext("the server's feedback");
+  return feedback;
 }
 
-// A stored session shown offline, with the history's progress.
-Result<std::unique_ptr<OfflineSession>> OpenStoredSession(v1::History::Stub& history, const std::string& token,
+// A stored session shown offline: its take as the server exports it (with the gate's records and
+// skipped milestones, client::FetchSessionTake) and the feedback the server stored for it.
+Result<std::unique_ptr<OfflineSession>> OpenStoredSession(const std::shared_ptr<grpc::Channel>& channel,
+                                                          v1::History::Stub& history, const std::string& token,
                                                           std::int64_t session, const std::string& routine_id,
                                                           const std::string& source) {
   Result<Routine> routine = BuiltinRoutine(routine_id);
   if (!routine.ok()) return routine.status().WithContext("session " + std::to_string(session));
-  Result<Take> take = FetchTake(history, token, session, routine_id);
-  if (!take.ok()) return take.status();
-  std::optional<Feedback> feedback = FetchFeedback(history, token, session);
-  take->info.skipped_milestones = SkippedIn(feedback, routine->milestones.size());
-  if (feedback && feedback->segments.size() != routine->milestones.size()) feedback.reset();
-  Take expert = MakeExpertTake(*routine);
-  return OfflineSession::FromTakes(std::move(routine).value(), std::move(expert), std::move(take).value(), source,
+  Take take;
+  client::ReportError error;
+  if (!client::FetchSessionTake(channel, token, session, take, error)) {
+    return Status::FailedPrecondition("the take of session " + std::to_string(session) + ": " + error.message);
+  }
+  if (take.frames.empty()) return Status::NotFound("session " + std::to_string(session) + " has no frames");
+  Result<Feedback> feedback = FetchFeedback(history, token, session);
+  if (feedback.ok() && feedback->segments.size() != routine->milestones.size()) {
+    feedback = Status::InvalidArgument("the server's feedback has " + std::to_string(feedback->segments.size()) +
+                                       " parts, routine " + routine->id + " " +
+                                       std::to_string(routine->milestones.size()) + " milestones");
+  }
+  auto builtin = BuiltinExpertTake(routine->id);  // a recording, for a routine recorded from a person
+  Take expert = builtin.ok() ? std::move(*builtin) : MakeExpertTake(*routine);
+  return OfflineSession::FromTakes(std::move(routine).value(), std::move(expert), std::move(take), source,
                                    std::move(feedback));
 }
 
@@ -151,10 +112,10 @@ Result<std::unique_ptr<OfflineSession>> OpenStoredSession(v1::History::Stub& his
 // the progress chart.
 class HistorySession final : public WatchSession {
  public:
-  HistorySession(std::unique_ptr<v1::History::Stub> history, std::string token,
-                 std::vector<SessionRow> sessions, std::vector<ProgressPoint> progress)
-      : history_(std::move(history)), token_(std::move(token)), sessions_(std::move(sessions)),
-        progress_(std::move(progress)) {}
+  HistorySession(std::shared_ptr<grpc::Channel> channel, std::unique_ptr<v1::History::Stub> history,
+                 std::string token, std::vector<SessionRow> sessions, std::vector<ProgressPoint> progress)
+      : channel_(std::move(channel)), history_(std::move(history)), token_(std::move(token)),
+        sessions_(std::move(sessions)), progress_(std::move(progress)) {}
 
   ViewState View(Mode mode, double t, std::vector<Prompt>* prompts) override {
     ViewState v = stored_->View(mode, t, prompts);
@@ -171,7 +132,7 @@ class HistorySession final : public WatchSession {
     for (const SessionRow& row : sessions_) {
       if (row.id != id) continue;
       Result<std::unique_ptr<OfflineSession>> stored =
-          OpenStoredSession(*history_, token_, id, row.routine, "history: session " + std::to_string(id));
+          OpenStoredSession(channel_, *history_, token_, id, row.routine, "history: session " + std::to_string(id));
       if (!stored.ok()) return stored.status().message();
       stored_ = std::move(stored).value();
       shown_ = id;
@@ -181,6 +142,7 @@ class HistorySession final : public WatchSession {
   }
 
  private:
+  std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::History::Stub> history_;
   std::string token_;
   std::vector<SessionRow> sessions_;
@@ -197,7 +159,8 @@ class LiveSession final : public WatchSession {
  public:
   LiveSession(std::shared_ptr<grpc::Channel> channel, std::shared_ptr<grpc::Channel> agent_channel,
               client::Connection credentials, std::int64_t session, double max_event_rate_hz)
-      : sessions_(v1::Sessions::NewStub(channel)),
+      : channel_(channel),
+        sessions_(v1::Sessions::NewStub(channel)),
         history_(v1::History::NewStub(channel)),
         agent_(agent_channel ? v1::CaptureAgent::NewStub(agent_channel) : nullptr),
         credentials_(std::move(credentials)),
@@ -362,7 +325,7 @@ class LiveSession final : public WatchSession {
         const std::string routine_id = s.routine_id();
         lock.Unlock();  // the fetch takes a while; the views go on meanwhile
         Result<std::unique_ptr<OfflineSession>> stored = OpenStoredSession(
-            *history_, credentials_.token, session_id_, routine_id, "session " + std::to_string(session_id_));
+            channel_, *history_, credentials_.token, session_id_, routine_id, "session " + std::to_string(session_id_));
         std::vector<ProgressPoint> progress = FetchProgress(*history_, credentials_.token);
         lock.Lock();
         if (stored.ok()) {
@@ -551,6 +514,7 @@ class LiveSession final : public WatchSession {
     live_.hold_s = m->gate.hold_s;
   }
 
+  const std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Sessions::Stub> sessions_;
   std::unique_ptr<v1::History::Stub> history_;
   std::unique_ptr<v1::CaptureAgent::Stub> agent_;  // none: the server's frames only
@@ -632,7 +596,7 @@ Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
                                       : std::string("your history has no session with frames"));
   }
   std::vector<ProgressPoint> progress = FetchProgress(*history, credentials->token);
-  auto browser = std::make_unique<HistorySession>(std::move(history), credentials->token, std::move(rows),
+  auto browser = std::make_unique<HistorySession>(channel, std::move(history), credentials->token, std::move(rows),
                                                   std::move(progress));
   if (std::string problem = browser->OpenSession(session); !problem.empty()) {
     return Status::FailedPrecondition(problem);

@@ -15,6 +15,8 @@
 #include <array>
 
 #include "emotion/skeleton.h"
+#include "emotion/status.h"
+#include "emotion/take.h"
 
 namespace emotion {
 
@@ -50,5 +52,16 @@ class BodyCalibration {
   Pose alignment_;
   Pose drift_ = IdentityPose();
 };
+
+// A take recorded by another system (a BVH from optical capture, another program's export) set
+// as our sensors would set it: a full reset (docs/conventions.md §5) of the trunk and the legs
+// from frames in which the person stands upright, whatever the arms do. Each of pelvis, chest,
+// thighs and shanks gets the constant offset that makes its mean global orientation over
+// [from_s, to_s] read the origin pose turned to the pelvis's heading there, so that the
+// recording's own anatomical frames (a pelvis the capture calls tilted 10 degrees, a knee it
+// never sees straight) count as our calibration would count them. The arms keep their frames:
+// standing with the arms down says nothing about where the origin pose's level arms would be.
+// Fails when no frame lies in [from_s, to_s].
+Result<Take> WithStandingReset(const Take& take, double from_s, double to_s);
 
 }  // namespace emotion

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -62,9 +63,18 @@ Result<Routine> ParseRoutine(std::string_view text, std::string_view file_name);
 std::size_t ExpertTakeFrames(const Routine& routine);
 
 
-// The routines built into the programs (their files are compiled in).
+// The routines built into the programs (their files are compiled in). A routine recorded from a
+// person (sun-salutation-a) ships its expert take too: BuiltinRoutine then takes the start pose
+// and every milestone's pose from the take's frames at its markers, and the moves and holds from
+// their times, so that the routine and its recording agree exactly (the file's joint angles are
+// the same poses rounded to the degree).
 std::vector<std::string> BuiltinRoutineIds();
 Result<Routine> BuiltinRoutine(std::string_view id);
+// A built-in routine's expert take: its recording if it ships one, else MakeExpertTake of it.
+// kNotFound for an id that is not built in.
+Result<Take> BuiltinExpertTake(std::string_view id);
+// The recording a built-in routine ships as its expert take; nothing for one that ships none.
+std::optional<Take> BuiltinRecording(std::string_view id);
 // The source text of a built-in routine file, or empty if there is none.
 std::string_view BuiltinRoutineText(std::string_view id);
 

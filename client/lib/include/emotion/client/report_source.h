@@ -24,6 +24,13 @@ struct ReportError {
   std::string message;  // what failed: "the player's take: ..."
 };
 
+// The session's take as the server exports it (History.ExportTakeStream, format "take"; from a
+// server before 0.4, History.ExportTake), decoded and checked: its frames and, for a finished
+// live session, what the gate did at each milestone (TakeInfo::gate), with which the server
+// computed its feedback. On failure returns false and says why in `error`.
+bool FetchSessionTake(const std::shared_ptr<grpc::Channel>& channel, const std::string& token,
+                      std::int64_t session_id, Take& out, ReportError& error);
+
 // Fills `out`; on failure returns false and says why in `error`. A patient's name the caller may
 // not look up stays "patient <id>"; progress the server will not give stays empty.
 bool FetchReport(const std::shared_ptr<grpc::Channel>& channel, const std::string& token,

@@ -44,16 +44,38 @@ SwingTwist SwingTwistDeg(Segment s, const Quat& player_global, const Quat& targe
 double TwistWeight(Segment s) { return kTwistWeights[Index(s)]; }
 
 double SegmentErrorDeg(Segment s, const Quat& player_global, const Quat& target_global) {
-  const double w = TwistWeight(s);
-  if (w == 1.0) return GeodesicAngleDeg(target_global, player_global);
-  const SwingTwist st = SwingTwistDeg(s, player_global, target_global);
-  const double half_swing = 0.5 * st.swing_deg * kRadPerDeg;
-  const double half_twist = 0.5 * w * st.twist_deg * kRadPerDeg;
-  // cos(e/2) = cos(swing/2) cos(w twist/2); sin(e/2) from the same in a form that keeps small
-  // angles exact: sin^2 = sin^2(a) + sin^2(b) - sin^2(a) sin^2(b).
-  const double sa = std::sin(half_swing), sb = std::sin(half_twist);
-  const double sin2 = sa * sa + sb * sb - sa * sa * sb * sb;
-  return 2.0 * std::atan2(std::sqrt(std::max(0.0, sin2)), std::cos(half_swing) * std::cos(half_twist)) * kDegPerRad;
+  const double weight = TwistWeight(s);
+  if (weight == 1.0) return GeodesicAngleDeg(target_global, player_global);
+  // §10 from the difference's components, without its angles: (cos, sin) of half the swing, and
+  // of half the twist, taken with w >= 0 (q and -q are one rotation) so the twist is in [-180, 180].
+  const Quat d = glm::normalize(Inverse(target_global) * player_global);
+  const Vec3 bone = BoneDirection(s);
+  const Vec3 v(d.x, d.y, d.z);
+  const double along = glm::dot(v, bone);
+  const double cos_half_swing = std::hypot(d.w, along);
+  const double sin_half_swing = glm::length(v - along * bone);
+  double cos_t = 1, sin_t = 0;  // of half the twist; none at a swing of 180 degrees
+  if (cos_half_swing > 1e-12) {
+    const double sign = d.w < 0 ? -1.0 : 1.0;
+    cos_t = sign * d.w / cos_half_swing;
+    sin_t = sign * along / cos_half_swing;
+  }
+  // (cos, sin) of the weighed half twist: for a weight of 1/2 by the half-angle formulas (the
+  // feedback's inner loop calls this for every arm segment and step), otherwise by its angle.
+  double cos_b, sin_b;
+  if (weight == 0.5) {
+    cos_b = std::sqrt(0.5 * (1.0 + cos_t));
+    sin_b = cos_b > 0 ? 0.5 * sin_t / cos_b : 1.0;
+  } else {
+    const double b = weight * std::atan2(sin_t, cos_t);
+    cos_b = std::cos(b);
+    sin_b = std::sin(b);
+  }
+  // cos(e/2) = cos(swing/2) cos(b); sin^2(e/2) = sin^2(swing/2) + sin^2(b) - both multiplied, a
+  // form that keeps small angles exact.
+  const double sa2 = sin_half_swing * sin_half_swing, sb2 = sin_b * sin_b;
+  const double sin2 = sa2 + sb2 - sa2 * sb2;
+  return 2.0 * std::atan2(std::sqrt(std::max(0.0, sin2)), cos_half_swing * cos_b) * kDegPerRad;
 }
 
 Pose HeadingAlignedGlobal(const Pose& player_global, const Pose& target_global) {

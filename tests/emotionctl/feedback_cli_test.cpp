@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -159,6 +160,27 @@ TEST_CASE("synth is deterministic for a seed and follows its tempo") {
   CHECK(parsed->segments[1].timing.tempo_ratio == Approx(1.5).margin(0.01));
   CHECK(parsed->segments[2].timing.tempo_ratio == Approx(0.8).margin(0.01));
   CHECK(parsed->segments[3].timing.tempo_ratio == Approx(1.0).margin(0.01));
+}
+
+TEST_CASE("synth --fault pelvis:5 reads as 5 degrees of lean in the forward bends, past 90 degrees of tilt") {
+  // The pelvis turned 5 degrees about the world's forward axis into and through the forward bends
+  // (milestones 3 and 10, pelvis tilt 92): once read as "leaning 20 degrees" (docs/coach.md, "Words").
+  Folder f;
+  const std::string player = f.dir.file("player.take");
+  REQUIRE(Ctl(f.dir, "synth --expert " + f.expert + " -o " + player + " --fault pelvis:5:3,4,10,11").exit_code == 0);
+  const Run fb = Ctl(f.dir, "feedback --expert " + f.expert + " --player " + player + " --json");
+  REQUIRE(fb.exit_code == 0);
+  auto parsed = emotion::FeedbackFromJson(fb.out);
+  REQUIRE(parsed.ok());
+  for (const emotion::SegmentFeedback& s : parsed->segments) {
+    CAPTURE(s.index);
+    for (const emotion::JointDeviation& d : s.deviations) {
+      CHECK(d.segment == emotion::Segment::kPelvis);
+      CHECK(d.angle == 1);  // the lean, never the tilt
+      CHECK(std::abs(d.degrees) == Approx(5).margin(1));
+    }
+    if (s.index == 3 || s.index == 10) CHECK(s.deviations.size() == 1);
+  }
 }
 
 TEST_CASE("feedback and synth usage errors exit 2 with the usage") {

@@ -20,10 +20,10 @@ struct JointDeviation {
   // How far the player is off in that angle, read from the rotation between the two orientations
   // in a frame with no singularity in any pose a routine holds (docs/coach.md, "Words"): the
   // pelvis's tilt and lean about the world's left and forward axes turned to the target's
-  // heading; the trunk's about the target chest's own axes; a shoulder's elevation as the
-  // difference of the two, its plane (and a hip's flexion) as the arc the bone is off along that
-  // angle, so that it says how far the hand or knee is off; a rotation as the turn about the bone
-  // once it points where the target's does; elbow and knee about their hinge.
+  // heading; the trunk's about the target chest's own axes; a shoulder's or hip's two direction
+  // angles as the arc the bone is off, split along the directions in which each angle grows at
+  // the target's direction (so that it says how far the hand or knee is off); a rotation as the
+  // turn about the bone once it points where the target's does; elbow and knee about their hinge.
   double degrees = 0;
 };
 

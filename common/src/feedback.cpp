@@ -212,8 +212,11 @@ void RatePose(SegmentFeedback& seg, const DtwPath& path, const PreparedTake& exp
     for (std::size_t s = 0; s < kSegmentCount; ++s) {
       const Quat aligned = turn * player.sequence.Get(pf, s);
       const Quat target = expert.sequence.Get(ef, s);
-      geodesic[s] += GeodesicAngleDeg(target, aligned);
-      error[s] += SegmentErrorDeg(static_cast<Segment>(s), aligned, target);
+      const double g = GeodesicAngleDeg(target, aligned);
+      geodesic[s] += g;
+      // SegmentErrorDeg is the geodesic angle where the twist counts whole: not taken twice.
+      const auto segment = static_cast<Segment>(s);
+      error[s] += TwistWeight(segment) == 1.0 ? g : SegmentErrorDeg(segment, aligned, target);
       euler[s] += s == pelvis ? SeedEulerDeg(aligned, expert_pelvis)
                               : SeedEulerDeg(player_relative[s], expert_relative[s]);
     }

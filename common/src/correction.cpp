@@ -116,16 +116,6 @@ bool IsRightSide(Segment s) { return Mirror(s) != s && Mirror(s) < s; }
 // that one set of formulas serves both and the same angles mean the same movement.
 Quat LeftSide(Segment s, const Quat& q) { return IsRightSide(s) ? MirrorRotation(q) : q; }
 
-// The turn of `q` (left side) about the bone's own axis after the bone has been swung to point
-// where `target`'s does: positive is internal rotation (docs/routine-format.md).
-double TwistAfterSwingDeg(Segment s, const Quat& q, const Quat& target) {
-  const Vec3 bone = BoneDirection(KindOf(s) == Kind::kShoulder ? Segment::kUpperArmL : Segment::kThighL);
-  const Quat swung = RotationBetween(Rotate(q, bone), Rotate(target, bone)) * q;
-  const Quat rest = Inverse(target) * swung;  // a turn about `bone`
-  const double along = glm::dot(Vec3(rest.x, rest.y, rest.z), bone);
-  return AngleDifferenceDeg(2.0 * std::atan2(along, rest.w) * kDegPerRad, 0.0);
-}
-
 // How a deviation that is a turn is read and undone (left side). The difference D between player
 // P and target T is seen in `frame` F, D = F^-1 P T^-1 F (for a bone's direction only its swing,
 // the shortest arc from where T points the bone to where P does); the deviation is `sign` times
@@ -199,7 +189,9 @@ std::vector<JointDeviation> SegmentDeviations(Segment s, const Quat& player_in, 
     } else if (KindOf(left) == Kind::kHinge) {
       degrees = AngleDifferenceDeg(JointAnglesOf(left, player)[0], JointAnglesOf(left, target)[0]);
     } else {
-      degrees = TwistAfterSwingDeg(left, player, target);
+      // The turn about the bone once it points where the target's does: the twist of
+      // conventions §10, positive internal (docs/routine-format.md).
+      degrees = SwingTwistDeg(left, player, target).twist_deg;
     }
     out.push_back({s, a, degrees});
   }

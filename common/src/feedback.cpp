@@ -18,8 +18,9 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Score mappings (docs/coach.md, "Scores"): 50 points at these values.
-// The pose: the cubic mean of the body segments' errors (PoseErrorDeg), so that one limb far off
-// counts as it should and small spread errors do not add up; calibrated on real repetitions.
+// The pose: the cubic mean of the body segments' error_deg (SegmentErrorDeg along the path), so
+// that one limb far off counts as it should and small spread errors do not add up; calibrated on
+// real repetitions.
 // 100 / (1 + (e / 20)^4): a real repetition's 5-12 degrees keep 85 to 100 points, a pose 20
 // degrees off has 50, one limb 50 degrees off (a cubic mean near 25) at most 30.
 constexpr double kPoseHalfScoreDeg = 20.0;

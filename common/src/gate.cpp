@@ -24,21 +24,40 @@ constexpr std::array<double, kSegmentCount> kTwistWeights = {
 
 }  // namespace
 
-SwingTwist SwingTwistDeg(Segment s, const Quat& player_global, const Quat& target_global) {
-  // docs/conventions.md §10: the difference in the target's own frame, where the bone is
-  // BoneDirection(s), d = S W with the twist W about the bone and the swing S about an axis at
-  // right angles to it.
-  const Quat d = Inverse(target_global) * player_global;
+namespace {
+
+// docs/conventions.md §10, from the difference's components without its angles: d = T^-1 P in the
+// target's own frame, where the bone is BoneDirection(s), is S W with the twist W about the bone
+// and the swing S about an axis at right angles to it. (cos, sin) of half the swing, and of half
+// the twist taken with w >= 0 (q and -q are one rotation), so that the twist is in [-180, 180];
+// no twist at a swing of 180 degrees, where it is undefined.
+struct HalfAngles {
+  double cos_swing = 1, sin_swing = 0;
+  double cos_twist = 1, sin_twist = 0;
+};
+
+HalfAngles HalfAnglesOf(Segment s, const Quat& player_global, const Quat& target_global) {
+  const Quat d = glm::normalize(Inverse(target_global) * player_global);
   const Vec3 bone = BoneDirection(s);
   const Vec3 v(d.x, d.y, d.z);
   const double along = glm::dot(v, bone);
-  const double cos_half_swing = std::hypot(d.w, along);
-  const double sin_half_swing = glm::length(v - along * bone);
-  SwingTwist out;
-  out.swing_deg = 2.0 * std::atan2(sin_half_swing, cos_half_swing) * kDegPerRad;
-  // A swing of 180 degrees leaves the twist undefined: 0.
-  out.twist_deg = cos_half_swing < 1e-12 ? 0.0 : AngleDifferenceDeg(2.0 * std::atan2(along, d.w) * kDegPerRad, 0.0);
-  return out;
+  HalfAngles h;
+  h.cos_swing = std::hypot(d.w, along);
+  h.sin_swing = glm::length(v - along * bone);
+  if (h.cos_swing > 1e-12) {
+    const double sign = d.w < 0 ? -1.0 : 1.0;
+    h.cos_twist = sign * d.w / h.cos_swing;
+    h.sin_twist = sign * along / h.cos_swing;
+  }
+  return h;
+}
+
+}  // namespace
+
+SwingTwist SwingTwistDeg(Segment s, const Quat& player_global, const Quat& target_global) {
+  const HalfAngles h = HalfAnglesOf(s, player_global, target_global);
+  return {2.0 * std::atan2(h.sin_swing, h.cos_swing) * kDegPerRad,
+          AngleDifferenceDeg(2.0 * std::atan2(h.sin_twist, h.cos_twist) * kDegPerRad, 0.0)};
 }
 
 double TwistWeight(Segment s) { return kTwistWeights[Index(s)]; }
@@ -46,36 +65,23 @@ double TwistWeight(Segment s) { return kTwistWeights[Index(s)]; }
 double SegmentErrorDeg(Segment s, const Quat& player_global, const Quat& target_global) {
   const double weight = TwistWeight(s);
   if (weight == 1.0) return GeodesicAngleDeg(target_global, player_global);
-  // §10 from the difference's components, without its angles: (cos, sin) of half the swing, and
-  // of half the twist, taken with w >= 0 (q and -q are one rotation) so the twist is in [-180, 180].
-  const Quat d = glm::normalize(Inverse(target_global) * player_global);
-  const Vec3 bone = BoneDirection(s);
-  const Vec3 v(d.x, d.y, d.z);
-  const double along = glm::dot(v, bone);
-  const double cos_half_swing = std::hypot(d.w, along);
-  const double sin_half_swing = glm::length(v - along * bone);
-  double cos_t = 1, sin_t = 0;  // of half the twist; none at a swing of 180 degrees
-  if (cos_half_swing > 1e-12) {
-    const double sign = d.w < 0 ? -1.0 : 1.0;
-    cos_t = sign * d.w / cos_half_swing;
-    sin_t = sign * along / cos_half_swing;
-  }
+  const HalfAngles h = HalfAnglesOf(s, player_global, target_global);
   // (cos, sin) of the weighed half twist: for a weight of 1/2 by the half-angle formulas (the
   // feedback's inner loop calls this for every arm segment and step), otherwise by its angle.
   double cos_b, sin_b;
   if (weight == 0.5) {
-    cos_b = std::sqrt(0.5 * (1.0 + cos_t));
-    sin_b = cos_b > 0 ? 0.5 * sin_t / cos_b : 1.0;
+    cos_b = std::sqrt(0.5 * (1.0 + h.cos_twist));
+    sin_b = cos_b > 0 ? 0.5 * h.sin_twist / cos_b : 1.0;
   } else {
-    const double b = weight * std::atan2(sin_t, cos_t);
+    const double b = weight * std::atan2(h.sin_twist, h.cos_twist);
     cos_b = std::cos(b);
     sin_b = std::sin(b);
   }
   // cos(e/2) = cos(swing/2) cos(b); sin^2(e/2) = sin^2(swing/2) + sin^2(b) - both multiplied, a
   // form that keeps small angles exact.
-  const double sa2 = sin_half_swing * sin_half_swing, sb2 = sin_b * sin_b;
+  const double sa2 = h.sin_swing * h.sin_swing, sb2 = sin_b * sin_b;
   const double sin2 = sa2 + sb2 - sa2 * sb2;
-  return 2.0 * std::atan2(std::sqrt(std::max(0.0, sin2)), cos_half_swing * cos_b) * kDegPerRad;
+  return 2.0 * std::atan2(std::sqrt(std::max(0.0, sin2)), h.cos_swing * cos_b) * kDegPerRad;
 }
 
 Pose HeadingAlignedGlobal(const Pose& player_global, const Pose& target_global) {

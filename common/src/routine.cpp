@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <sstream>
+#include <vector>
 
 #include "emotion/joint_angles.h"
 #include "emotion/take_file.h"
@@ -368,26 +369,34 @@ std::string_view BuiltinRoutineText(std::string_view id) {
 
 namespace {
 
-// The bytes are the programs' own, checked by the tests: a take that does not decode is a build
-// fault, and ends the program loudly.
-std::optional<Take> DecodedRecording(std::string_view id) {
-  for (std::size_t i = 0; i < kBuiltinTakeFileCount; ++i) {
-    if (kBuiltinTakeFiles[i].first != id) continue;
-    auto take = DecodeTake(kBuiltinTakeFiles[i].second);
-    if (!take.ok()) {
-      std::fprintf(stderr, "built-in take of %.*s: %s\n", static_cast<int>(id.size()), id.data(),
-                   take.status().message().c_str());
-      std::abort();
+// The built-in recordings, decoded once per program (on first use, by whichever thread comes
+// first): BuiltinRoutine and BuiltinExpertTake are called per session. The bytes are the
+// programs' own, checked by the tests: a take that does not decode is a build fault, and ends the
+// program loudly.
+const Take* DecodedRecording(std::string_view id) {
+  static const std::vector<std::pair<std::string_view, Take>> decoded = [] {
+    std::vector<std::pair<std::string_view, Take>> out;
+    for (std::size_t i = 0; i < kBuiltinTakeFileCount; ++i) {
+      auto take = DecodeTake(kBuiltinTakeFiles[i].second);
+      if (!take.ok()) {
+        std::fprintf(stderr, "built-in take of %.*s: %s\n", static_cast<int>(kBuiltinTakeFiles[i].first.size()),
+                     kBuiltinTakeFiles[i].first.data(), take.status().message().c_str());
+        std::abort();
+      }
+      out.emplace_back(kBuiltinTakeFiles[i].first, std::move(*take));
     }
-    return std::move(*take);
+    return out;
+  }();
+  for (const auto& [name, take] : decoded) {
+    if (name == id) return &take;
   }
-  return std::nullopt;
+  return nullptr;
 }
 
 // The routine's poses and timing from its recording: the start pose is the first frame, each
 // milestone's pose its marker's frame; a milestone's move is the time from the previous marker
-// (the first frame for the first) less the hold before it, its hold what the file says (the moves and holds only pace a simulated
-// player: the expert is the recording).
+// (the first frame for the first) less the hold before it, its hold what the file says (the
+// moves and holds only pace a simulated player: the expert is the recording).
 Status TakePosesFromRecording(const Take& take, Routine& routine) {
   auto at = MilestoneFrames(take);
   if (!at.ok()) return at.status();
@@ -419,18 +428,21 @@ Result<Routine> BuiltinRoutine(std::string_view id) {
   }
   auto routine = ParseRoutine(text, std::string(id) + ".routine");
   if (!routine.ok()) return routine;
-  const std::optional<Take> recorded = DecodedRecording(id);
-  if (!recorded) return routine;
+  const Take* recorded = DecodedRecording(id);
+  if (recorded == nullptr) return routine;
   if (Status s = TakePosesFromRecording(*recorded, *routine); !s.ok()) {
     return s.WithContext("built-in routine " + std::string(id));
   }
   return routine;
 }
 
-std::optional<Take> BuiltinRecording(std::string_view id) { return DecodedRecording(id); }
+std::optional<Take> BuiltinRecording(std::string_view id) {
+  const Take* recorded = DecodedRecording(id);
+  return recorded != nullptr ? std::optional<Take>(*recorded) : std::nullopt;
+}
 
 Result<Take> BuiltinExpertTake(std::string_view id) {
-  if (std::optional<Take> recorded = DecodedRecording(id)) return std::move(*recorded);
+  if (const Take* recorded = DecodedRecording(id)) return *recorded;
   auto routine = BuiltinRoutine(id);
   if (!routine.ok()) return routine.status();
   return MakeExpertTake(*routine);

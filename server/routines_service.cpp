@@ -86,8 +86,17 @@ ApiStatus UploadRoutine(Store& store, const ServiceOptions& options, const Calle
     return ApiStatus::InvalidArgument("expert_take does not fit the routine: " +
                                       playback.status().message());
   }
-  RoutineRecord record{routine->id, routine->title, req.routine_file(), EncodeTake(expert)};
-  if (ApiStatus s = store.routines().AddRoutine(record, caller.id()); !s.ok()) return s;
+  if (req.check_only()) {
+    const ApiStatus exists = store.routines().CheckExists(routine->id);
+    if (exists.ok()) {
+      return ApiStatus::AlreadyExists("a routine with id '" + routine->id +
+                                      "' exists already; give the new one another id");
+    }
+    if (exists.code() != ApiCode::kNotFound) return exists;
+  } else {
+    RoutineRecord record{routine->id, routine->title, req.routine_file(), EncodeTake(expert)};
+    if (ApiStatus s = store.routines().AddRoutine(record, caller.id()); !s.ok()) return s;
+  }
   ToProto(*routine, expert, out);
   return ApiStatus::Ok();
 }

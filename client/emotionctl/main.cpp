@@ -35,8 +35,8 @@ Remote commands (need --server, default 127.0.0.1:50051; see `emotionctl help re
 )";
 
 // Options that take no value, for every command.
-const std::set<std::string> kSwitches = {"--json", "--help", "--fast", "--force", "--mute",
-                                         "--insecure"};
+const std::set<std::string> kSwitches = {"--json", "--help",     "--fast", "--force",
+                                         "--mute", "--insecure", "--check"};
 
 }  // namespace
 

@@ -57,7 +57,8 @@ constexpr const char* kRemoteUsage =
   account create NAME --role player|therapist|admin [--password-file F]
   assign THERAPIST PATIENT                  (admin)
   unassign THERAPIST PATIENT                (admin)
-  routine upload FILE [--expert-take F.take]
+  routine upload FILE [--expert-take F.take] [--check]
+                                            --check: the server checks it, stores nothing
   routine assign PATIENT ROUTINE
 The token file is $XDG_CONFIG_HOME/emotion/token (default ~/.config/emotion/token), mode 0600:
 the server address on line 1, the token on line 2.
@@ -597,13 +598,15 @@ int Routine(Remote& r) {
       if (!bytes.ok()) return Fail(r.err(), bytes.status().message());
       req.set_expert_take(*bytes);
     }
+    req.set_check_only(r.args().Has("--check"));
     v1::Routine routine;
     auto ctx = r.Ctx();
     if (grpc::Status s = r.routines()->UploadRoutine(ctx.get(), req, &routine); !s.ok()) {
       return r.Failed(s);
     }
-    r.out() << "uploaded " << routine.id() << " (" << routine.milestones_size()
-            << " milestones)\n";
+    r.out() << (req.check_only() ? "checked " : "uploaded ") << routine.id() << " ("
+            << routine.milestones_size() << " milestones)"
+            << (req.check_only() ? ": it would upload; nothing is stored\n" : "\n");
     return kExitOk;
   }
   if (sub && *sub == "assign") {

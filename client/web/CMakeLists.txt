@@ -6,12 +6,30 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 
+# The style sheet and the scripts are real files, compiled in (assets.h).
+set(EMOTION_WEB_STATIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/static/portal.css
+  ${CMAKE_CURRENT_SOURCE_DIR}/static/body.js
+  ${CMAKE_CURRENT_SOURCE_DIR}/static/live.js
+  ${CMAKE_CURRENT_SOURCE_DIR}/static/editor.js
+)
+set(EMOTION_WEB_STATIC_CPP ${CMAKE_CURRENT_BINARY_DIR}/static_files.cpp)
+add_custom_command(
+  OUTPUT ${EMOTION_WEB_STATIC_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${EMOTION_WEB_STATIC_CPP} "-DFILES=${EMOTION_WEB_STATIC}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_static.cmake
+  DEPENDS ${EMOTION_WEB_STATIC} ${CMAKE_CURRENT_SOURCE_DIR}/embed_static.cmake
+  COMMENT "Embedding the portal's static files"
+  VERBATIM)
+
 add_library(emotion_web_lib STATIC
   http.cpp
   multipart.cpp
   live_feed.cpp
   assets.cpp
+  routine_editor.cpp
   portal.cpp
+  ${EMOTION_WEB_STATIC_CPP}
 )
 target_include_directories(emotion_web_lib PUBLIC .)
 target_link_libraries(emotion_web_lib PUBLIC emotion_client emotion_proto emotion_common

@@ -216,14 +216,15 @@ std::string UrlEncode(std::string_view in) {
   return out;
 }
 
-bool ParseUrlEncoded(std::string_view text, std::map<std::string, std::string>& out) {
+bool ParseUrlEncoded(std::string_view text, std::map<std::string, std::string>& out,
+                     std::size_t max_fields) {
   std::size_t fields = 0;
   while (!text.empty()) {
     const auto amp = text.find('&');
     const std::string_view pair = text.substr(0, amp);
     text = amp == std::string_view::npos ? std::string_view() : text.substr(amp + 1);
     if (pair.empty()) continue;
-    if (++fields > kMaxFields) return false;
+    if (++fields > max_fields) return false;
     const auto eq = pair.find('=');
     std::string name, value;
     if (!UrlDecode(pair.substr(0, eq), name)) return false;
@@ -412,7 +413,8 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
     req.cookies = ParseCookies(req.Header("cookie"));
     req.body = std::move(msg.body());
     const std::string& type = req.Header("content-type");
-    if (ok && type.rfind("application/x-www-form-urlencoded", 0) == 0) ok = ParseUrlEncoded(req.body, req.form);
+    if (ok && type.rfind("application/x-www-form-urlencoded", 0) == 0)
+      ok = ParseUrlEncoded(req.body, req.form, kMaxFormFields);
     const bool keep_alive = msg.keep_alive();
     if (!ok) {
       co_await Write(stream, req, ProtocolError(400, "The request's address, query or form is malformed."), false);

@@ -114,8 +114,13 @@ class HttpServer {
 bool UrlDecode(std::string_view in, std::string& out);
 // Percent-encodes everything but unreserved characters, for a URL or form value.
 std::string UrlEncode(std::string_view in);
-// `a=1&b=2` into a map; false when malformed or over 64 fields.
-bool ParseUrlEncoded(std::string_view text, std::map<std::string, std::string>& out);
+// The most fields of a query, and of a form (the routine editor's sends a dozen a milestone, for
+// up to 64 milestones; the body's own limit bounds the bytes).
+inline constexpr std::size_t kMaxQueryFields = 64;
+inline constexpr std::size_t kMaxFormFields = 1024;
+// `a=1&b=2` into a map; false when malformed or over max_fields fields.
+bool ParseUrlEncoded(std::string_view text, std::map<std::string, std::string>& out,
+                     std::size_t max_fields = kMaxQueryFields);
 // A `Cookie:` header into a map (the first of a repeated name wins).
 std::map<std::string, std::string> ParseCookies(std::string_view header);
 

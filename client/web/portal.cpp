@@ -11,11 +11,13 @@
 #include <vector>
 
 #include "assets.h"
+#include "emotion/authoring.h"
 #include "emotion/client/connection.h"
 #include "emotion/client/replica.h"
 #include "emotion/client/report_source.h"
 #include "emotion/client/token_keys.h"
 #include "emotion/feedback_json.h"
+#include "emotion/take_file.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/names.h"
@@ -23,6 +25,7 @@
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "live_feed.h"
 #include "multipart.h"
+#include "routine_editor.h"
 
 namespace emotion::web {
 namespace {
@@ -122,24 +125,30 @@ struct User {
   bool admin() const { return account.role() == v1::ROLE_ADMIN; }
 };
 
+// The body the live view and the routine editor draw: of 1.75 m, as the rendering client's default.
+BodyDimensions DrawnBody() { return BodyDimensions::ForHeight(1.75); }
+
 std::string CsrfInput(const User& u) {
   return "<input type=\"hidden\" name=\"" + std::string(kCsrfField) + "\" value=\"" + u.csrf + "\">";
 }
 
+// `scripts`: the static files (assets.h) the page runs, in order.
 Response Page(int status, const std::string& title, const std::string& main, const User* user,
-              bool live_script = false) {
+              const std::vector<std::string>& scripts = {}) {
   Response r;
   r.status = status;
   std::string h = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
                   "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
                   "<title>" + Esc(title) + " - E-Motion</title>"
                   "<link rel=\"stylesheet\" href=\"/static/portal.css\">";
-  if (live_script) h += "<script src=\"/static/live.js\" defer></script>";
+  for (const std::string& script : scripts) {
+    h += "<script src=\"/static/" + script + "\" defer></script>";
+  }
   h += "</head><body>\n<header class=\"top\"><a class=\"brand\" href=\"/\">E-Motion</a>";
   if (user) {
     h += "<nav aria-label=\"Main\">";
     if (user->staff()) {
-      h += "<a href=\"/patients\">Patients</a>";
+      h += "<a href=\"/patients\">Patients</a><a href=\"/routines\">Routines</a>";
     } else {
       h += "<a href=\"/patients/" + std::to_string(user->account.id()) + "\">My sessions</a>";
     }
@@ -291,6 +300,15 @@ struct Portal::Impl {
   Response CreateAccount(const Request& req, const User& u);
   Response Assign(const Request& req, const User& u);
   Response UploadRoutine(const Request& req, const User& u);
+  // The routine editor (routine_editor.h) and the routines page it saves to.
+  Response RoutinesPage(const Request& req, const User& u);
+  Response EditorForSession(const Request& req, const User& u, std::int64_t id);
+  Response EditorSubmit(const Request& req, const User& u, std::int64_t id);
+  Response EditorTimeline(const Request& req, const User& u, std::int64_t id);
+  // The session's take and what the editor's page shows beside the form; an error page when the
+  // session cannot be read.
+  std::optional<Response> LoadEditor(const User& u, std::int64_t id, Take& take, EditorPage& page);
+  Response EditorPageFor(const User& u, int status, const EditorPage& page) const;
 
   std::vector<v1::Routine> AllRoutines(const User& u) const {
     v1::ListRoutinesResponse resp;
@@ -643,6 +661,10 @@ Response Portal::Impl::SessionPage(const User& u, std::int64_t id) {
       "/download?format=bvh\">BVH</a> &middot; <a href=\"/sessions/" + sid +
       "/download?format=opensense\">OpenSense (.sto)</a> &middot; <a href=\"/sessions/" + sid +
       "/download?format=take\">take file</a></p>";
+  if (u.staff() && session.frame_count() > 1) {
+    downloads += "<p><a id=\"make-routine\" href=\"/sessions/" + sid +
+                 "/routine\">Make a routine of this take</a></p>";
+  }
   if (session.state() != v1::SESSION_STATE_FINISHED) {
     m += "<h1>Session " + sid + "</h1><p>This session is " + v1::SessionStateName(session.state()) +
          " and has no report; a report is made when the routine is finished.</p>";
@@ -758,7 +780,7 @@ Response Portal::Impl::LivePage(const User& u, std::int64_t id) {
   }
   m += "<p id=\"reset-status\" role=\"status\"></p><p id=\"live-note\" class=\"muted\"></p>"
        "<p><a id=\"report-link\" href=\"/sessions/" + sid + "\" hidden>Open the report</a></p></div>";
-  return Page(200, "Live session " + sid, m, &u, true);
+  return Page(200, "Live session " + sid, m, &u, {"body.js", "live.js"});
 }
 
 Response Portal::Impl::LiveEvents(const User& u, std::int64_t id) {
@@ -785,7 +807,7 @@ Response Portal::Impl::LiveEvents(const User& u, std::int64_t id) {
     // at once: the browser sees one stream whichever replica --server reaches.
     client::StreamRoute route(server);
     std::unique_ptr<v1::Sessions::Stub> at_replica;  // to route.target() while it is not home
-    const BodyDimensions body = BodyDimensions::ForHeight(1.75);
+    const BodyDimensions body = DrawnBody();
     bool open = sink.Write("retry: 3000\n\n");
     grpc::Status s;
     while (open) {
@@ -956,6 +978,225 @@ Response Portal::Impl::UploadRoutine(const Request& req, const User& u) {
   return Admin(u, "Uploaded the routine " + made.title() + " (" + made.id() + ").", "");
 }
 
+Response Portal::Impl::RoutinesPage(const Request& req, const User& u) {
+  if (!u.staff()) return ErrorPage(403, "Only a therapist or an administrator makes routines.", &u);
+  std::string m = "<h1>Routines</h1>";
+  if (const std::string& saved = req.Query("saved"); !saved.empty()) {
+    m += "<p class=\"notice\" id=\"saved\">Saved the routine " + Esc(saved.substr(0, 64)) +
+         (req.Query("assigned").empty()
+              ? std::string(".")
+              : " and assigned it to " + Esc(req.Query("assigned").substr(0, 64)) + ".") +
+         "</p>";
+  }
+  m += "<table class=\"list\" "
+       "id=\"routines\"><thead><tr><th>Id</th><th>Title</th><th>Milestones</th>"
+       "</tr></thead><tbody>";
+  for (const v1::Routine& r : AllRoutines(u)) {
+    m += "<tr><td>" + Esc(r.id()) + "</td><td>" + Esc(r.title()) + "</td><td>" +
+         std::to_string(r.milestones_size()) + "</td></tr>";
+  }
+  m += "</tbody></table><h2>Your recordings</h2><p>Make a routine of any take you may see: from "
+       "these, or from a session's page.</p><table class=\"list\" id=\"recordings\"><thead><tr>"
+       "<th>Date</th><th>Recorded as</th><th>State</th><th>Routine</th></tr></thead><tbody>";
+  v1::ListSessionsRequest sreq;  // patient 0: a therapist's own expert recordings
+  v1::ListSessionsResponse own;
+  if (history->ListSessions(Call(u.token).get(), sreq, &own).ok()) {
+    for (const v1::Session& s : own.sessions()) {
+      if (s.kind() != v1::SESSION_KIND_EXPERT_RECORDING) continue;
+      const std::string sid = std::to_string(s.id());
+      m += "<tr><td><a href=\"/sessions/" + sid + "\">" + Esc(client::DateText(s.started_unix())) +
+           "</a></td><td>" + Esc(s.routine_id()) + "</td><td>" + v1::SessionStateName(s.state()) +
+           "</td><td>" +
+           (s.frame_count() > 1 ? "<a href=\"/sessions/" + sid + "/routine\">Make a routine</a>"
+                                : std::string("<span class=\"muted\">no frames yet</span>")) +
+           "</td></tr>";
+    }
+  }
+  m += "</tbody></table>";
+  return Page(200, "Routines", m, &u);
+}
+
+std::optional<Response> Portal::Impl::LoadEditor(const User& u, std::int64_t id, Take& take,
+                                                 EditorPage& page) {
+  v1::GetSessionRequest sreq;
+  sreq.set_session_id(id);
+  v1::Session session;
+  if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok()) {
+    return Status(s, &u);
+  }
+  client::ReportError error;
+  if (!client::FetchSessionTake(options.channel, u.token, id, take, error)) {
+    if (!error.status.ok()) return Status(error.status, &u);
+    return ErrorPage(502, "The session's take does not read: " + error.message, &u);
+  }
+  if (take.frames.size() < 2) {
+    return ErrorPage(409,
+                     "Session " + std::to_string(id) +
+                         " has fewer than two frames: there is "
+                         "nothing to make a routine of.",
+                     &u);
+  }
+  page.session_id = id;
+  page.heading =
+      std::string(session.kind() == v1::SESSION_KIND_EXPERT_RECORDING ? "An expert recording"
+                                                                      : "A session") +
+      " of " + session.routine_id() + ", " + client::DateText(session.started_unix()) + " UTC, " +
+      std::to_string(take.frames.size()) + " frames";
+  page.duration_s = take.frames.back().time_s;
+  for (const v1::Routine& r : AllRoutines(u)) page.routines.emplace_back(r.id(), r.title());
+  v1::ListAccountsRequest areq;
+  areq.set_role(v1::ROLE_PLAYER);
+  v1::ListAccountsResponse players;
+  if (accounts->ListAccounts(Call(u.token).get(), areq, &players).ok()) {
+    for (const v1::Account& a : players.accounts()) page.patients.emplace_back(a.id(), NameOf(a));
+  }
+  page.csrf_input = CsrfInput(u);
+  for (Segment s : kAllSegments) page.worn_weights[Index(s)] = take.info.worn.Has(s) ? 1.0 : 0.0;
+  return std::nullopt;
+}
+
+Response Portal::Impl::EditorPageFor(const User& u, int status, const EditorPage& page) const {
+  Response r = Page(status, "A routine from session " + std::to_string(page.session_id),
+                    EditorHtml(page), &u, {"body.js", "editor.js"});
+  return r;
+}
+
+Response Portal::Impl::EditorForSession(const Request& req, const User& u, std::int64_t id) {
+  Take take;
+  EditorPage page;
+  if (auto failed = LoadEditor(u, id, take, page)) return *failed;
+  auto stillness = ReadStillness(req.Query("still"), req.Query("min_hold"));
+  if (!stillness.ok()) return ErrorPage(400, stillness.status().message(), &u);
+  AuthoringOptions options;
+  options.stillness = *stillness;
+  options.id = "from-session-" + std::to_string(id);
+  options.title = "From session " + std::to_string(id);
+  std::optional<Routine> like;
+  page.like = req.Query("like").substr(0, 64);
+  if (!page.like.empty()) {
+    v1::GetRoutineRequest rreq;
+    rreq.set_id(page.like);
+    v1::Routine found;
+    if (grpc::Status s = routines->GetRoutine(Call(u.token).get(), rreq, &found); !s.ok()) {
+      page.error = "The routine " + page.like + " is not there to match to: " + s.error_message();
+    } else if (auto parsed = ParseRoutine(found.source_text(), page.like + ".routine");
+               !parsed.ok()) {
+      page.error = "The routine " + page.like + " does not read: " + parsed.status().message();
+    } else {
+      like = std::move(*parsed);
+      options.like = &*like;
+    }
+  }
+  auto authored = AuthorRoutine(take, options);
+  RoutineDraft draft;
+  if (authored.ok()) {
+    draft = DraftOf(*authored, take);
+    std::string report = AuthoringReport(*authored, options.stillness, options.like);
+    for (std::size_t at = 0; at < report.size();) {
+      const std::size_t end = std::min(report.find('\n', at), report.size());
+      if (end > at) page.notes.push_back(report.substr(at, end - at));
+      at = end + 1;
+    }
+  } else {
+    draft.id = options.id;
+    draft.title = options.title;
+    draft.start_s = take.frames.front().time_s;
+    if (page.error.empty())
+      page.error =
+          "No milestones proposed: " + authored.status().message() + ". Add them on the timeline.";
+  }
+  draft.stillness = options.stillness;
+  page.form = FormOf(draft);
+  return EditorPageFor(u, 200, page);
+}
+
+Response Portal::Impl::EditorTimeline(const Request& req, const User& u, std::int64_t id) {
+  Take take;
+  client::ReportError error;
+  if (!client::FetchSessionTake(options.channel, u.token, id, take, error)) {
+    if (!error.status.ok()) return Status(error.status, &u);
+    return ErrorPage(502, "The session's take does not read: " + error.message, &u);
+  }
+  auto stillness = ReadStillness(req.Query("still"), req.Query("min_hold"));
+  if (!stillness.ok()) return ErrorPage(400, stillness.status().message(), &u);
+  Response r;
+  r.content_type = "application/json";
+  r.body = TimelineJson(take, *stillness, DrawnBody());
+  return r;
+}
+
+Response Portal::Impl::EditorSubmit(const Request& req, const User& u, std::int64_t id) {
+  if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
+  Take take;
+  EditorPage page;
+  if (auto failed = LoadEditor(u, id, take, page)) return *failed;
+  auto form = ReadEditorForm(req.form);
+  if (!form.ok()) return ErrorPage(400, form.status().message(), &u);
+  page.form = *form;
+  page.like = req.Form("like").substr(0, 64);
+  auto draft = DraftFromForm(*form);
+  if (!draft.ok()) {
+    page.error = draft.status().message();
+    return EditorPageFor(u, 400, page);
+  }
+  auto authored = RoutineFromDraft(take, *draft);
+  if (!authored.ok()) {
+    page.error = authored.status().message();
+    return EditorPageFor(u, 400, page);
+  }
+  const bool save = req.Form("action") == "save";
+  v1::UploadRoutineRequest ureq;
+  ureq.set_routine_file(authored->text);
+  ureq.set_expert_take(EncodeTake(authored->expert));
+  ureq.set_check_only(!save);
+  v1::Routine made;
+  grpc::Status s =
+      routines->UploadRoutine(Call(u.token, std::chrono::seconds(60)).get(), ureq, &made);
+  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+      s.error_code() == grpc::StatusCode::ALREADY_EXISTS) {
+    page.error = "The server refuses the routine: " + s.error_message();
+    return EditorPageFor(u, s.error_code() == grpc::StatusCode::ALREADY_EXISTS ? 409 : 400, page);
+  }
+  if (!s.ok()) return Status(s, &u);
+  for (const AuthoredRoutine::FilePoseMiss& miss : authored->file_pose_misses) {
+    page.notes.push_back("Milestone " + std::to_string(miss.milestone) +
+                         ": the file's angles put " + std::string(SegmentName(miss.segment)) + " " +
+                         std::to_string(static_cast<int>(std::lround(miss.error_deg))) +
+                         " degrees from the recording's pose; the expert take has the exact pose.");
+  }
+  const double seconds =
+      authored->expert.frames.back().time_s - authored->expert.frames.front().time_s;
+  if (!save) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%.1f", seconds);
+    page.notice = "The routine checks out: the server would take " + made.id() + ", " +
+                  std::to_string(made.milestones_size()) + " milestones over an expert take of " +
+                  text + " s. Nothing is saved yet.";
+    return EditorPageFor(u, 200, page);
+  }
+  std::string to = "/routines?saved=" + UrlEncode(made.id());
+  if (!form->assign.empty()) {
+    std::int64_t patient = 0;
+    if (!ParseId(form->assign, patient))
+      return ErrorPage(400, "The patient to assign to is not a number.", &u);
+    v1::AssignRoutineRequest areq;
+    areq.set_patient_id(patient);
+    areq.set_routine_id(made.id());
+    v1::AssignRoutineResponse ignored;
+    if (grpc::Status a = routines->AssignRoutine(Call(u.token).get(), areq, &ignored); !a.ok()) {
+      page.error =
+          "Saved the routine " + made.id() + ", but assigning it failed: " + a.error_message();
+      return EditorPageFor(u, 409, page);
+    }
+    std::string name = form->assign;
+    for (const auto& [pid, pname] : page.patients) {
+      if (pid == patient) name = pname;
+    }
+    to += "&assigned=" + UrlEncode(name);
+  }
+  return Redirect(to);
+}
+
 Response Portal::Impl::Route(const Request& req) {
   const std::vector<std::string> p = SplitPath(req.path);
   const bool get = req.method == "GET" || req.method == "HEAD";
@@ -968,16 +1209,11 @@ Response Portal::Impl::Route(const Request& req) {
 
   if (p.size() == 2 && p[0] == "static") {
     if (!get) return wrong_method("GET");
+    const std::optional<StaticFile> file = FindStatic(p[1]);
+    if (!file) return ErrorPage(404, "There is no such file.", nullptr);
     Response r;
-    if (p[1] == "portal.css") {
-      r.content_type = "text/css; charset=utf-8";
-      r.body = PortalCss();
-    } else if (p[1] == "live.js") {
-      r.content_type = "text/javascript; charset=utf-8";
-      r.body = LiveScript();
-    } else {
-      return ErrorPage(404, "There is no such file.", nullptr);
-    }
+    r.content_type = std::string(file->content_type);
+    r.body = std::string(file->body);
     r.Header("Cache-Control", "max-age=300");
     return r;
   }
@@ -1026,7 +1262,19 @@ Response Portal::Impl::Route(const Request& req) {
     if (!ParseId(p[1], id)) return bad_id(p[1]);
     if (p.size() == 2) return get ? SessionPage(u, id) : wrong_method("GET");
     if (p.size() == 3 && p[2] == "download") return get ? Download(req, u, id) : wrong_method("GET");
+    if (p.size() >= 3 && p[2] == "routine" && !u.staff()) {
+      return ErrorPage(403, "Only a therapist or an administrator makes routines.", &u);
+    }
+    if (p.size() == 3 && p[2] == "routine") {
+      if (get) return EditorForSession(req, u, id);
+      if (post) return EditorSubmit(req, u, id);
+      return wrong_method("GET, POST");
+    }
+    if (p.size() == 4 && p[2] == "routine" && p[3] == "timeline") {
+      return get ? EditorTimeline(req, u, id) : wrong_method("GET");
+    }
   }
+  if (p.size() == 1 && p[0] == "routines") return get ? RoutinesPage(req, u) : wrong_method("GET");
   if (p[0] == "live" && p.size() >= 2) {
     if (!ParseId(p[1], id)) return bad_id(p[1]);
     if (p.size() == 2) return get ? LivePage(u, id) : wrong_method("GET");

@@ -119,6 +119,143 @@ void TimesFromRecording(const Take& take, const std::vector<const Hold*>& milest
   }
 }
 
+// The frame whose time is nearest `t_s` (frames in time order).
+std::size_t NearestFrame(const Take& take, double t_s) {
+  const auto after = std::lower_bound(take.frames.begin(), take.frames.end(), t_s,
+                                      [](const Frame& f, double t) { return f.time_s < t; });
+  if (after == take.frames.begin()) return 0;
+  if (after == take.frames.end()) return take.frames.size() - 1;
+  const auto before = after - 1;
+  return static_cast<std::size_t>((t_s - before->time_s <= after->time_s - t_s ? before : after) -
+                                  take.frames.begin());
+}
+
+// What a placed milestone says, checked as ParseRoutine checks a file (docs/routine-format.md),
+// with the milestone named instead of a line.
+Status CheckWords(const Milestone& m, std::size_t number) {
+  const std::string who = "milestone " + std::to_string(number) +
+                          (m.id.empty() ? std::string() : " (" + m.id.substr(0, 64) + ")");
+  if (!ValidRoutineId(m.id)) {
+    return Status::InvalidArgument(
+        who + ": the id wants 1 to 64 of lowercase letters, digits, '-' and '_'");
+  }
+  const std::pair<const char*, const std::string*> texts[] = {{"the title", &m.title},
+                                                              {"the spoken text", &m.instruction},
+                                                              {"the praise", &m.encouragement}};
+  for (const auto& [what, text] : texts) {
+    if (text->size() > 500)
+      return Status::InvalidArgument(who + ": " + what + " is over 500 bytes");
+  }
+  const GateConfig& g = m.gate;
+  struct Bound {
+    const char* what;
+    double value, low, high;
+    bool low_open;
+  };
+  const Bound bounds[] = {
+      {"the tolerance (degrees)", g.tolerance_deg, 0, 180, true},
+      {"the gate's hold (seconds)", g.hold_s, 0, 60, false},
+      {"assist after (seconds)", g.assist_after_s, 0, 3600, false},
+      {"the widening step (degrees)", g.widen_step_deg, 0, 180, false},
+      {"the widest tolerance (degrees)", g.widen_max_deg, 0, 180, false},
+      {"skip after (seconds)", g.skip_after_s, 0, 3600, false},
+  };
+  for (const Bound& b : bounds) {
+    const bool in = std::isfinite(b.value) && (b.low_open ? b.value > b.low : b.value >= b.low) &&
+                    b.value <= b.high;
+    if (!in) {
+      return Status::InvalidArgument(who + ": " + b.what + " must be " +
+                                     (b.low_open ? "above " : "from ") + Fixed(b.low, 0) +
+                                     (b.low_open ? " and at most " : " to ") + Fixed(b.high, 0) +
+                                     ", not " + Fixed(b.value, 2));
+    }
+  }
+  for (Segment s : kAllSegments) {
+    const double w = g.weights[Index(s)];
+    if (!std::isfinite(w) || w < 0 || w > 100) {
+      return Status::InvalidArgument(who + ": the weight of " + std::string(SegmentName(s)) +
+                                     " must be from 0 to 100");
+    }
+  }
+  return Status::Ok();
+}
+
+// The hold the expert makes at `frame`: from it to the last still frame of the hold around it
+// (FindHolds' `holds`), ending before `before` (the next milestone's frame); just the frame
+// when the body is moving there.
+Hold HoldAt(const Take& take, const std::vector<HoldUse>& holds, std::size_t frame,
+            std::size_t before) {
+  Hold h;
+  h.first = h.last = h.frame = frame;
+  for (const HoldUse& use : holds) {
+    if (use.hold.first <= frame && frame <= use.hold.last) {
+      h.last = std::max(frame, std::min(use.hold.last, before - 1));
+      h.speed_deg_per_s = use.hold.speed_deg_per_s;
+    }
+  }
+  h.from_s = take.frames[h.first].time_s;
+  h.to_s = take.frames[h.last].time_s;
+  return h;
+}
+
+// The rest of making a routine once its milestones' holds are chosen (AuthorRoutine,
+// RoutineFromDraft): unworn segments unweighed, the expert take cut from the start pose to the end
+// of the last hold with a marker on each milestone frame, the poses and times the recording's,
+// the file written and read back, and how far its poses are from the recording's. Without a
+// start hold the cut begins at from_s and the expert does not hold the start pose.
+Status Finish(const Take& take, const Hold* start, double from_s,
+              const std::vector<const Hold*>& milestone_holds, AuthoredRoutine& out) {
+  const SegmentSet worn = take.info.worn;
+  Routine& routine = out.routine;
+  for (Milestone& m : routine.milestones) {
+    for (Segment s : kAllSegments) {
+      if (!worn.Has(s)) m.gate.weights[Index(s)] = 0;
+    }
+  }
+
+  // The cut: from the start pose (the start hold's milestone frame, else from_s) to the end of
+  // the last milestone's hold; no more of a long start hold than the file can say.
+  out.from_s = from_s;
+  if (start != nullptr) {
+    out.from_s = std::max(take.frames[start->frame].time_s, start->to_s - kMaxFileSeconds);
+  }
+  out.to_s = milestone_holds.back()->to_s;
+  std::vector<double> marks;
+  for (const Hold* h : milestone_holds) marks.push_back(take.frames[h->frame].time_s);
+  auto expert = TakeExcerpt(take, out.from_s, out.to_s, marks);
+  if (!expert.ok()) return expert.status();
+  out.expert = std::move(*expert);
+  out.expert.info.routine = routine.id;
+  out.expert.info.gate.clear();
+  routine.start_pose = out.expert.frames.front().pose;
+  for (std::size_t k = 0; k < milestone_holds.size(); ++k) {
+    routine.milestones[k].pose = take.frames[milestone_holds[k]->frame].pose;
+  }
+  TimesFromRecording(take, milestone_holds, out.from_s, start, routine);
+
+  out.text = RoutineToText(routine);
+  auto parsed = ParseRoutine(out.text, routine.id + ".routine");
+  if (!parsed.ok()) return parsed.status().WithContext("the authored routine");
+  for (std::size_t k = 0; k < routine.milestones.size(); ++k) {
+    const Milestone& m = routine.milestones[k];
+    const Pose exact = ToGlobal(m.pose);
+    const Pose written = ToGlobal(parsed->milestones[k].pose);
+    const auto gate_errors = PoseErrorsDeg(m.pose, parsed->milestones[k].pose);
+    AuthoredRoutine::FilePoseMiss miss{m.number, Segment::kPelvis, 0.0};
+    for (Segment s : kAllSegments) {
+      if (!worn.Has(s)) continue;
+      out.file_pose_error_deg =
+          std::max(out.file_pose_error_deg, GeodesicAngleDeg(exact[Index(s)], written[Index(s)]));
+      if (m.gate.weights[Index(s)] > 0 && gate_errors[Index(s)] > miss.error_deg) {
+        miss.segment = s;
+        miss.error_deg = gate_errors[Index(s)];
+      }
+    }
+    if (miss.error_deg > m.gate.tolerance_deg / 2) out.file_pose_misses.push_back(miss);
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 std::vector<double> BodySpeedsDegPerS(const Take& take, double window_s) {
@@ -294,55 +431,121 @@ Result<AuthoredRoutine> AuthorRoutine(const Take& take, const AuthoringOptions& 
     }
     if (start != nullptr) start->role = HoldUse::Role::kStart;
   }
-  for (Milestone& m : routine.milestones) {
-    for (Segment s : kAllSegments) {
-      if (!worn.Has(s)) m.gate.weights[Index(s)] = 0;
-    }
-  }
-
-  // The cut: from the start pose (the start hold's milestone frame, else the first frame) to the
-  // end of the last milestone's hold; no more of a long start hold than the file can say.
-  out.from_s = take.frames.front().time_s;
-  if (start != nullptr) {
-    out.from_s =
-        std::max(take.frames[start->hold.frame].time_s, start->hold.to_s - kMaxFileSeconds);
-  }
-  out.to_s = milestone_holds.back()->to_s;
-  std::vector<double> marks;
-  for (const Hold* h : milestone_holds) marks.push_back(take.frames[h->frame].time_s);
-  auto expert = TakeExcerpt(take, out.from_s, out.to_s, marks);
-  if (!expert.ok()) return expert.status();
-  out.expert = std::move(*expert);
-  out.expert.info.routine = routine.id;
-  out.expert.info.gate.clear();
-  routine.start_pose = out.expert.frames.front().pose;
-  for (std::size_t k = 0; k < milestone_holds.size(); ++k) {
-    routine.milestones[k].pose = take.frames[milestone_holds[k]->frame].pose;
-  }
-  TimesFromRecording(take, milestone_holds, out.from_s, start != nullptr ? &start->hold : nullptr,
-                     routine);
-
-  out.text = RoutineToText(routine);
-  auto parsed = ParseRoutine(out.text, routine.id + ".routine");
-  if (!parsed.ok()) return parsed.status().WithContext("the authored routine");
-  for (std::size_t k = 0; k < routine.milestones.size(); ++k) {
-    const Milestone& m = routine.milestones[k];
-    const Pose exact = ToGlobal(m.pose);
-    const Pose written = ToGlobal(parsed->milestones[k].pose);
-    const auto gate_errors = PoseErrorsDeg(m.pose, parsed->milestones[k].pose);
-    AuthoredRoutine::FilePoseMiss miss{m.number, Segment::kPelvis, 0.0};
-    for (Segment s : kAllSegments) {
-      if (!worn.Has(s)) continue;
-      out.file_pose_error_deg =
-          std::max(out.file_pose_error_deg, GeodesicAngleDeg(exact[Index(s)], written[Index(s)]));
-      if (m.gate.weights[Index(s)] > 0 && gate_errors[Index(s)] > miss.error_deg) {
-        miss.segment = s;
-        miss.error_deg = gate_errors[Index(s)];
-      }
-    }
-    if (miss.error_deg > m.gate.tolerance_deg / 2) out.file_pose_misses.push_back(miss);
+  if (Status s = Finish(take, start != nullptr ? &start->hold : nullptr, take.frames.front().time_s,
+                        milestone_holds, out);
+      !s.ok()) {
+    return s;
   }
   return out;
+}
+
+Result<AuthoredRoutine> RoutineFromDraft(const Take& take, const RoutineDraft& draft) {
+  if (take.frames.size() < 2) return Status::InvalidArgument("the take has fewer than two frames");
+  const std::size_t n = draft.milestones.size();
+  if (n == 0) return Status::InvalidArgument("a routine needs at least one milestone");
+  if (n > kMaxDraftMilestones) {
+    return Status::InvalidArgument(std::to_string(n) + " milestones are more than the " +
+                                   std::to_string(kMaxDraftMilestones) +
+                                   " a routine laid out on a take may have");
+  }
+  if (!ValidRoutineId(draft.id)) {
+    return Status::InvalidArgument(
+        "the routine's id wants 1 to 64 of lowercase letters, digits, '-' and '_'");
+  }
+  if (draft.title.size() > 500) return Status::InvalidArgument("the title is over 500 bytes");
+  const StillnessOptions& still = draft.stillness;
+  if (!(still.still_deg_per_s > 0) || !(still.min_hold_s >= 0) || !(still.window_s >= 0)) {
+    return Status::InvalidArgument(
+        "the stillness threshold must be above 0 deg/s, the hold and window at least 0 s");
+  }
+  const double first_s = take.frames.front().time_s, last_s = take.frames.back().time_s;
+  const std::string span =
+      " (the take runs from " + Fixed(first_s, 2) + " to " + Fixed(last_s, 2) + " s)";
+  auto inside = [&](double t) { return std::isfinite(t) && t >= first_s && t <= last_s; };
+  if (!inside(draft.start_s)) {
+    return Status::InvalidArgument("the start at " + Fixed(draft.start_s, 2) +
+                                   " s is outside the take" + span);
+  }
+  std::vector<std::size_t> frames;
+  for (std::size_t k = 0; k < n; ++k) {
+    const PlacedMilestone& placed = draft.milestones[k];
+    if (Status s = CheckWords(placed.words, k + 1); !s.ok()) return s;
+    const std::string who = "milestone " + std::to_string(k + 1) + " (" + placed.words.id + ")";
+    for (std::size_t j = 0; j < k; ++j) {
+      if (draft.milestones[j].words.id == placed.words.id) {
+        return Status::InvalidArgument(who + ": milestone " + std::to_string(j + 1) +
+                                       " has this id too; give each its own");
+      }
+    }
+    if (!inside(placed.at_s)) {
+      return Status::InvalidArgument(who + " at " + Fixed(placed.at_s, 2) +
+                                     " s is outside the take" + span);
+    }
+    frames.push_back(NearestFrame(take, placed.at_s));
+    const std::size_t previous = k == 0 ? NearestFrame(take, draft.start_s) : frames[k - 1];
+    if (frames[k] <= previous) {
+      return Status::InvalidArgument(
+          who + " at " + Fixed(placed.at_s, 2) + " s is not after " +
+          (k == 0 ? "the start at " + Fixed(draft.start_s, 2)
+                  : "milestone " + std::to_string(k) + " at " +
+                        Fixed(draft.milestones[k - 1].at_s, 2)) +
+          " s: put the milestones in time order, a frame apart at least");
+    }
+  }
+
+  AuthoredRoutine out;
+  for (const Hold& h : FindHolds(take, still)) out.holds.push_back(HoldUse{h});
+  Routine& routine = out.routine;
+  routine.id = draft.id;
+  routine.title = draft.title.empty() ? draft.id : draft.title;
+  routine.rate_hz = take.info.rate_hz;
+  // The start pose is held only where the body is still (as AuthorRoutine's start, a hold).
+  const std::size_t start_frame = NearestFrame(take, draft.start_s);
+  const Hold start = HoldAt(take, out.holds, start_frame, frames.front());
+  const bool start_still = std::any_of(out.holds.begin(), out.holds.end(), [&](const HoldUse& u) {
+    return u.hold.first <= start_frame && start_frame <= u.hold.last;
+  });
+  std::vector<Hold> holds;
+  for (std::size_t k = 0; k < n; ++k) {
+    Milestone m = draft.milestones[k].words;
+    m.number = static_cast<std::uint32_t>(k + 1);
+    routine.milestones.push_back(std::move(m));
+    const std::size_t before = k + 1 < n ? frames[k + 1] : take.frames.size();
+    holds.push_back(HoldAt(take, out.holds, frames[k], before));
+  }
+  for (HoldUse& use : out.holds) {
+    for (std::size_t k = 0; k < n; ++k) {
+      if (use.hold.first <= frames[k] && frames[k] <= use.hold.last) {
+        use.role = HoldUse::Role::kMilestone;
+        use.milestone = static_cast<std::uint32_t>(k + 1);
+      }
+    }
+    if (use.role == HoldUse::Role::kPause && use.hold.first <= start.frame &&
+        start.frame <= use.hold.last) {
+      use.role = HoldUse::Role::kStart;
+    }
+  }
+  std::vector<const Hold*> milestone_holds;
+  for (const Hold& h : holds) milestone_holds.push_back(&h);
+  if (Status s = Finish(take, start_still ? &start : nullptr, take.frames[start_frame].time_s,
+                        milestone_holds, out);
+      !s.ok()) {
+    return s;
+  }
+  return out;
+}
+
+RoutineDraft DraftOf(const AuthoredRoutine& authored, const Take& take) {
+  RoutineDraft draft;
+  draft.id = authored.routine.id;
+  draft.title = authored.routine.title;
+  draft.start_s = authored.from_s;
+  for (const HoldUse& use : authored.holds) {
+    if (use.role != HoldUse::Role::kMilestone) continue;
+    draft.milestones.push_back(
+        {take.frames[use.hold.frame].time_s, authored.routine.milestones[use.milestone - 1]});
+  }
+  return draft;
 }
 
 std::string AuthoringReport(const AuthoredRoutine& authored, const StillnessOptions& stillness,

@@ -96,12 +96,7 @@ std::optional<double> Number(std::string_view text) {
   return v;
 }
 
-bool ValidId(std::string_view id) {
-  if (id.empty() || id.size() > 64) return false;
-  return std::all_of(id.begin(), id.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
-  });
-}
+bool ValidId(std::string_view id) { return ValidRoutineId(id); }
 
 std::string JoinNames(const std::vector<std::string_view>& names) {
   std::string out;
@@ -347,6 +342,13 @@ Result<Routine> Parser::Run(std::string_view text) {
 }
 
 }  // namespace
+
+bool ValidRoutineId(std::string_view id) {
+  if (id.empty() || id.size() > 64) return false;
+  return std::all_of(id.begin(), id.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
+  });
+}
 
 Result<Routine> ParseRoutine(std::string_view text, std::string_view file_name) {
   return Parser(file_name).Run(text);

@@ -373,3 +373,129 @@ TEST_CASE("real: round 2 like sun-salutation-a matches its milestones in order",
   CHECK(authored->expert.info.routine == "round-two");
   CheckUploadable(*authored);
 }
+
+namespace {
+
+// The round 1 milestones of sun-salutation-a placed by hand at the recording's marks.
+RoutineDraft HandDraft() {
+  const Routine& like = Builtin("sun-salutation-a");
+  RoutineDraft draft;
+  draft.id = "by-hand";
+  draft.title = "By hand";
+  draft.start_s = 4.0;
+  for (std::size_t k = 0; k < kCmuMilestones; ++k) {
+    draft.milestones.push_back({kRound1Marks[k], like.milestones[k]});
+  }
+  return draft;
+}
+
+}  // namespace
+
+TEST_CASE("real: a routine laid out by hand on the recording has its poses and pauses",
+          "[authoring][real]") {
+  const Take& take = CmuRecording();
+  const RoutineDraft draft = HandDraft();
+  auto authored = RoutineFromDraft(take, draft);
+  REQUIRE(authored.ok());
+  CHECK(authored->routine.id == "by-hand");
+  CHECK(authored->routine.title == "By hand");
+  CHECK(authored->from_s == Approx(4.0).margin(0.006));
+  REQUIRE(authored->routine.milestones.size() == kCmuMilestones);
+  const std::vector<double> times = MilestoneTimes(*authored);
+  REQUIRE(times.size() == kCmuMilestones);
+  const std::vector<Hold> holds = FindHolds(take, StillnessOptions{});
+  for (std::size_t k = 0; k < kCmuMilestones; ++k) {
+    const Milestone& m = authored->routine.milestones[k];
+    CAPTURE(k, m.id);
+    CHECK(m.id == draft.milestones[k].words.id);
+    CHECK(m.instruction == draft.milestones[k].words.instruction);
+    CHECK(times[k] == Approx(kRound1Marks[k]).margin(0.006));
+    CHECK(MaxSegmentAngleDeg(m.pose, take.frames[FrameAt(take, kRound1Marks[k])].pose) < 1e-9);
+    // The expert holds a pose as long as the body is still there: only upward and downward dog
+    // (6 and 7) are pauses at the defaults; elsewhere the person turned at once.
+    bool in_hold = false;
+    for (const Hold& h : holds)
+      in_hold = in_hold || (h.from_s <= kRound1Marks[k] && kRound1Marks[k] <= h.to_s);
+    if (in_hold) {
+      CHECK(m.hold_s > 0.1);
+    } else {
+      CHECK(m.hold_s < 0.015);
+    }
+    CHECK((k == 5 || k == 6) == in_hold);
+  }
+  std::size_t marked = 0;
+  for (const HoldUse& use : authored->holds) marked += use.role == HoldUse::Role::kMilestone;
+  CHECK(marked == 2);
+  CheckUploadable(*authored);
+}
+
+TEST_CASE("real: the draft of an authored routine makes the same routine again",
+          "[authoring][real]") {
+  const Routine& like = Builtin("sun-salutation-a");
+  AuthoringOptions options;
+  options.stillness = Flow();
+  options.id = "round-two";
+  options.like = &like;
+  auto authored = AuthorRoutine(CmuRound(2), options);
+  REQUIRE(authored.ok());
+  RoutineDraft draft = DraftOf(*authored, CmuRound(2));
+  CHECK(draft.milestones.size() == authored->routine.milestones.size());
+  draft.stillness = options.stillness;
+  auto again = RoutineFromDraft(CmuRound(2), draft);
+  REQUIRE(again.ok());
+  CHECK(again->text == authored->text);
+  CHECK(again->expert.frames.size() == authored->expert.frames.size());
+  CHECK(again->from_s == authored->from_s);
+}
+
+TEST_CASE("authoring: a draft that cannot make a routine says which milestone and why",
+          "[authoring][real]") {
+  const Take& take = CmuRecording();
+  auto fails = [&](const RoutineDraft& d) {
+    auto r = RoutineFromDraft(take, d);
+    REQUIRE_FALSE(r.ok());
+    return r.status().message();
+  };
+  RoutineDraft d = HandDraft();
+  std::swap(d.milestones[2].at_s, d.milestones[3].at_s);
+  CHECK_THAT(fails(d), Catch::StartsWith(
+                           "milestone 4 (plank) at 8.95 s is not after milestone 3 at 11.00 s"));
+  d = HandDraft();
+  d.start_s = 6.0;
+  CHECK_THAT(fails(d), Catch::Contains(
+                           "milestone 1 (raised-arms) at 5.50 s is not after the start at 6.00 s"));
+  d = HandDraft();
+  d.milestones[10].at_s = 99;
+  CHECK_THAT(
+      fails(d),
+      Catch::Contains(
+          "milestone 11 (prayer) at 99.00 s is outside the take (the take runs from 0.00 to"));
+  d = HandDraft();
+  d.milestones[4].words.id = d.milestones[1].words.id;
+  CHECK_THAT(fails(d), Catch::Contains("milestone 5 (forward-fold): milestone 2 has this id too"));
+  d = HandDraft();
+  d.milestones[2].words.id = "Half Lift";
+  CHECK_THAT(fails(d), Catch::Contains("milestone 3 (Half Lift): the id wants"));
+  d = HandDraft();
+  d.milestones[0].words.gate.tolerance_deg = 0;
+  CHECK_THAT(fails(d), Catch::Contains("milestone 1 (raised-arms): the tolerance (degrees) must be "
+                                       "above 0 and at most 180, not 0.00"));
+  d = HandDraft();
+  d.milestones[1].words.gate.skip_after_s = std::nan("");
+  CHECK_THAT(
+      fails(d),
+      Catch::Contains("milestone 2 (forward-fold): skip after (seconds) must be from 0 to 3600"));
+  d = HandDraft();
+  d.milestones[1].words.instruction = std::string(501, 'a');
+  CHECK_THAT(fails(d),
+             Catch::Contains("milestone 2 (forward-fold): the spoken text is over 500 bytes"));
+  d = HandDraft();
+  d.milestones.clear();
+  CHECK_THAT(fails(d), Catch::Contains("at least one milestone"));
+  d = HandDraft();
+  while (d.milestones.size() <= kMaxDraftMilestones) d.milestones.push_back(d.milestones.back());
+  CHECK_THAT(fails(d), Catch::Contains("more than the 64"));
+  d = HandDraft();
+  d.id = "";
+  CHECK_THAT(fails(d), Catch::Contains("the routine's id wants"));
+}

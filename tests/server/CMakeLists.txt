@@ -38,6 +38,7 @@ add_executable(server_tests
   replicas_test.cpp
   lease_store_test.cpp
   gate_records_test.cpp
+  routine_check_test.cpp
   worn_test.cpp
   expert_recording_test.cpp
 )

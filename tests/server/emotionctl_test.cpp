@@ -2,12 +2,12 @@
 #include <sys/stat.h>
 
 #include <catch2/catch.hpp>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "emotion/routine.h"
 #include "server_fixture.h"
 
 namespace emotion::testing {
@@ -91,6 +91,19 @@ TEST_CASE("emotionctl: log in and manage accounts and sessions on the server") {
   CHECK(out.find("sun-salutation-a  record    active") != std::string::npos);
   REQUIRE(ctl.Run("session end 2", "", &out) == 0);
   REQUIRE(ctl.Run("session export 2 --format take -o " + ctl.dir.file("r.take"), "", &out) == 0);
+  // He checks a routine file before he uploads it: nothing is stored until the upload.
+  {
+    std::string text(BuiltinRoutineText("sun-salutation"));
+    text.replace(text.find("routine sun-salutation"), 22, "routine toms-salute");
+    std::ofstream(ctl.dir.file("toms.routine")) << text;
+  }
+  REQUIRE(ctl.Run("routine upload " + ctl.dir.file("toms.routine") + " --check", "", &out) == 0);
+  CHECK(out.find("checked toms-salute (12 milestones): it would upload") != std::string::npos);
+  REQUIRE(ctl.Run("routine assign ann toms-salute", "", &out) == 1);
+  REQUIRE(ctl.Run("routine upload " + ctl.dir.file("toms.routine"), "", &out) == 0);
+  CHECK(out.find("uploaded toms-salute") != std::string::npos);
+  CHECK(ctl.Run("routine upload " + ctl.dir.file("toms.routine") + " --check", "", &out) == 1);
+  CHECK(out.find("exists already") != std::string::npos);
   REQUIRE(ctl.Run("login --user ann", std::string(kPassword) + "\n", &out) == 0);
   REQUIRE(ctl.Run("sessions ann", "", &out) == 0);
   CHECK(ctl.Run("sessions tom", "", &out) == 1);

@@ -31,6 +31,7 @@ from harness import check, finish, read_port  # noqa: E402
 try:
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
 except ImportError:
     print("browser test: python3-selenium is not installed (deploy/install-deps.sh installs it)")
@@ -150,6 +151,83 @@ def sign_in(d, base, name):
     wait_for(lambda: "/login" not in d.current_url, 20, name + " is signed in")
 
 
+def routine_editor(d, base, session):
+    """The routine editor on a finished session's take: propose, move the cursor, add, remove and
+    drag milestones, check with the server, then save and assign."""
+    d.get(base + "/sessions/%s" % session)
+    d.find_element(By.ID, "make-routine").click()
+    wait_for(lambda: int(d.find_element(By.ID, "editor").get_attribute("data-frames") or 0) > 100, 30,
+             "the editor loads the take's timeline")
+    d.find_element(By.CSS_SELECTOR, "#like option[value='sun-salutation']").click()
+    d.find_element(By.XPATH, "//button[contains(., 'Propose again')]").click()
+    wait_for(lambda: "like=sun-salutation" in d.current_url and
+             int(d.find_element(By.ID, "editor").get_attribute("data-frames") or 0) > 100, 30,
+             "the proposal like the sun salutation")
+    rows = lambda: d.find_elements(By.CSS_SELECTOR, "#milestones fieldset.milestone")
+    proposed = len(rows())
+    check(proposed >= 8, "the sun salutation's milestones are proposed from the holds (%d)" % proposed)
+
+    def names_in_order():
+        ats = d.find_elements(By.CSS_SELECTOR, "#milestones input.at")
+        times = [float(a.get_attribute("value")) for a in ats]
+        names = [a.get_attribute("name") for a in ats]
+        return names == ["m%d_at" % k for k in range(len(ats))] and times == sorted(times)
+
+    # The cursor: a press on the timeline moves it, and the body is drawn there.
+    line = d.find_element(By.ID, "timeline")
+    before = d.execute_script("return document.getElementById('editor-body').toDataURL()")
+    cursor0 = d.find_element(By.ID, "cursor").get_attribute("value")
+    width = line.size["width"]
+    ActionChains(d).move_to_element_with_offset(line, int(width * 0.37) - width // 2, 30 - line.size["height"] // 2) \
+        .click().perform()
+    wait_for(lambda: d.find_element(By.ID, "cursor").get_attribute("value") != cursor0, 5,
+             "a press on the timeline moves the cursor")
+    after = d.execute_script("return document.getElementById('editor-body').toDataURL()")
+    check(before != after, "the body is drawn at the cursor")
+
+    # Add at the cursor, then remove the first: the rows stay numbered in time order.
+    at = "%.2f" % float(d.find_element(By.ID, "cursor").get_attribute("value"))
+    d.find_element(By.ID, "add-milestone").click()
+    check(len(rows()) == proposed + 1, "a milestone is added")
+    check(at in [a.get_attribute("value") for a in d.find_elements(By.CSS_SELECTOR, "#milestones input.at")],
+          "the new milestone is at the cursor (%s)" % at)
+    check(names_in_order(), "the rows are numbered in time order after the add")
+    check(d.find_element(By.ID, "timeline").get_attribute("data-marks") == str(proposed + 1),
+          "the timeline marks every milestone")
+    rows()[0].find_element(By.CSS_SELECTOR, "button.remove").click()
+    check(len(rows()) == proposed, "a milestone is removed")
+    check(names_in_order(), "the rows are renumbered after the remove")
+
+    # Drag milestone 2's mark to the right on the timeline.
+    first_at = d.find_element(By.ID, "m1_at")
+    t_before = float(first_at.get_attribute("value"))
+    x = d.execute_script("""
+      const line = document.getElementById('timeline'), r = line.getBoundingClientRect();
+      const times = Array.from(document.querySelectorAll('#milestones input.at')).map(i => +i.value);
+      const slider = document.getElementById('cursor');
+      const a = +slider.min, b = +slider.max;
+      return (times[1] - a) / (b - a) * r.width;""")
+    ActionChains(d).move_to_element_with_offset(line, int(x) - width // 2, 0).click_and_hold() \
+        .move_by_offset(6, 0).move_by_offset(6, 0).release().perform()
+    moved = [float(a.get_attribute("value")) for a in d.find_elements(By.CSS_SELECTOR, "#milestones input.at")]
+    check(any(abs(t - t_before) > 0.05 for t in moved) and names_in_order(),
+          "a dragged mark moves its milestone (was %.2f s)" % t_before)
+
+    d.find_element(By.ID, "routine-id").clear()
+    d.find_element(By.ID, "routine-id").send_keys("ther-salute")
+    d.find_element(By.XPATH, "//button[@value='check']").click()
+    wait_for(lambda: "checks out" in d.find_element(By.ID, "editor-notice").text, 30,
+             "the server checks the routine")
+    wait_for(lambda: int(d.find_element(By.ID, "editor").get_attribute("data-frames") or 0) > 100, 30,
+             "the checked page draws the take again")
+    page(d, "routine-editor")
+    d.find_element(By.CSS_SELECTOR, "#assign option:nth-child(2)").click()
+    d.find_element(By.XPATH, "//button[@value='save']").click()
+    wait_for(lambda: "/routines?saved=ther-salute" in d.current_url, 30, "the routine is saved")
+    check("assigned it to" in d.find_element(By.ID, "saved").text, "and assigned")
+    check("ther-salute" in d.find_element(By.ID, "routines").text, "the routines list has it")
+
+
 def main():
     os.makedirs(SHOTS, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="emotion-browser-")
@@ -263,6 +341,8 @@ def main():
               "the CSV's %d rows are in time order" % len(times))
         if frames is not None:
             check(len(times) == frames, "the CSV holds every stored frame")
+
+        routine_editor(d, base, done)
 
         d.get(base + "/patients/" + ids["quinn"])
         check(d.title.startswith("Not allowed"), "another therapist's patient is refused")

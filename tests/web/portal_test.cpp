@@ -3,17 +3,19 @@
 // and a player may see, the report and the streamed downloads, the live event stream while an
 // agent streams (also through a replica that does not run the session), the admin's forms, and
 // bad requests.
-#include <catch2/catch.hpp>
+#include "portal.h"
 
+#include <algorithm>
+#include <atomic>
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/read.hpp>
 #include <boost/asio/write.hpp>
-
-#include <algorithm>
-#include <atomic>
+#include <catch2/catch.hpp>
+#include <cstring>
 #include <future>
 #include <regex>
+#include <sstream>
 #include <thread>
 
 #include "emotion/routine.h"
@@ -21,7 +23,7 @@
 #include "emotion/take_file.h"
 #include "emotion/take_opensense.h"
 #include "http.h"
-#include "portal.h"
+#include "routine_editor.h"
 #include "server_fixture.h"
 #include "test_agent.h"
 #include "web_client.h"
@@ -538,6 +540,212 @@ TEST_CASE("admin: accounts, assignments and a routine upload through the forms",
 
 namespace {
 
+std::string Unescape(std::string s) {
+  const std::pair<const char*, const char*> entities[] = {
+      {"&lt;", "<"}, {"&gt;", ">"}, {"&quot;", "\""}, {"&#39;", "'"}, {"&amp;", "&"}};
+  for (const auto& [from, to] : entities) {
+    for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + 1)) {
+      s.replace(at, std::strlen(from), to);
+    }
+  }
+  return s;
+}
+
+// What a browser sends for the editor's form as the page has it: every input of #routine-form.
+std::vector<std::pair<std::string, std::string>> EditorFields(const std::string& page) {
+  const std::size_t from = page.find("id=\"routine-form\"");
+  REQUIRE(from != std::string::npos);
+  const std::string form = page.substr(from, page.find("</form>", from) - from);
+  std::vector<std::pair<std::string, std::string>> out;
+  const std::regex input("<input[^>]*name=\"([^\"]+)\"[^>]*value=\"([^\"]*)\"");
+  for (std::sregex_iterator it(form.begin(), form.end(), input), end; it != end; ++it) {
+    out.emplace_back((*it)[1].str(), Unescape((*it)[2].str()));
+  }
+  return out;
+}
+
+void SetField(std::vector<std::pair<std::string, std::string>>& fields, const std::string& name,
+              const std::string& value) {
+  for (auto& [n, v] : fields) {
+    if (n == name) {
+      v = value;
+      return;
+    }
+  }
+  fields.emplace_back(name, value);
+}
+
+std::size_t Count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "routine editor: a therapist lays out a routine on a session's take, checks it, saves and "
+    "assigns it",
+    "[web]") {
+  PortalWorld w;
+  const std::int64_t sid = w.FinishedSession();
+  const std::string base = "/sessions/" + std::to_string(sid) + "/routine";
+  WebClient b = w.SignIn("ther");
+
+  // The proposal: twelve holds like the sun salutation's twelve milestones.
+  const HttpReply page = b.Get(base + "?like=sun-salutation");
+  INFO(ErrorText(page.body));
+  REQUIRE(page.status == 200);
+  CHECK(Count(page.body, "<fieldset class=\"milestone\">") == 12 + 1);  // and the template's
+  CHECK(page.body.find("<script src=\"/static/editor.js\"") != std::string::npos);
+  CHECK(page.body.find("<script>") == std::string::npos);
+  CHECK(page.body.find("value=\"prayer\"") != std::string::npos);
+  CHECK(b.Get("/sessions/" + std::to_string(sid)).body.find("href=\"" + base + "\"") !=
+        std::string::npos);
+
+  const HttpReply timeline = b.Get(base + "/timeline");
+  REQUIRE(timeline.status == 200);
+  CHECK(timeline.Header("content-type") == "application/json");
+  const std::size_t frames = Count(timeline.body, "],[");
+  CHECK(frames > 100);
+  CHECK(Count(timeline.body.substr(0, timeline.body.find("\"points\"")), ",") + 1 <=
+        web::kMaxTimelineFrames);
+  CHECK(timeline.body.find("\"holds\":[[") != std::string::npos);
+  {
+    // The first frame's twenty points are a standing body's: ankles near the floor, the top
+    // of the chest over a metre up (millimetres).
+    const std::size_t at = timeline.body.find("\"points\":[[") + 11;
+    std::vector<double> v;
+    std::stringstream numbers(timeline.body.substr(at, timeline.body.find(']', at) - at));
+    for (std::string n; std::getline(numbers, n, ',');) v.push_back(std::stod(n));
+    REQUIRE(v.size() == 60);
+    double low = 1e9, high = -1e9;
+    for (std::size_t i = 2; i < 60; i += 3) {
+      low = std::min(low, v[i]);
+      high = std::max(high, v[i]);
+    }
+    CHECK(low == Approx(0).margin(100));  // the ankles, a foot's height up
+    CHECK(high > 1200);
+  }
+
+  std::vector<std::pair<std::string, std::string>> fields = EditorFields(page.body);
+  SetField(fields, "id", "pat-salute");
+  SetField(fields, "title", "Pat's salute");
+  auto stored = [&](const std::string& id) {
+    v1::GetRoutineRequest req;
+    req.set_id(id);
+    v1::Routine r;
+    const grpc::Status s =
+        w.server.routines()->GetRoutine(Ctx(w.server.admin_token()).get(), req, &r);
+    return std::pair{s.error_code(), r};
+  };
+
+  // Checked: the server would take it, and nothing is stored.
+  auto with = [&](std::vector<std::pair<std::string, std::string>> f, const std::string& action) {
+    f.emplace_back("action", action);
+    return b.PostForm(base, f);
+  };
+  const HttpReply checked = with(fields, "check");
+  INFO(ErrorText(checked.body));
+  CHECK(checked.status == 200);
+  CHECK(checked.body.find(
+            "The routine checks out: the server would take pat-salute, 12 milestones") !=
+        std::string::npos);
+  CHECK(stored("pat-salute").first == grpc::StatusCode::NOT_FOUND);
+
+  // A value that is not a number comes back as typed, with the milestone named.
+  auto bad = fields;
+  SetField(bad, "m3_tolerance", "abc");
+  const HttpReply not_number = with(bad, "check");
+  CHECK(not_number.status == 400);
+  CHECK(not_number.body.find("milestone 4: Tolerance (deg) &#39;abc&#39; is not a number") !=
+        std::string::npos);
+  CHECK(not_number.body.find("value=\"abc\"") != std::string::npos);
+  // Two milestones on one time: the draft says which.
+  bad = fields;
+  for (auto& [n, v] : bad) {
+    if (n == "m2_at")
+      v = std::find_if(bad.begin(), bad.end(), [](auto& f) { return f.first == "m1_at"; })->second;
+  }
+  const HttpReply same_time = with(bad, "check");
+  CHECK(same_time.status == 400);
+  CHECK(same_time.body.find("is not after milestone 2") != std::string::npos);
+  // Without the page's CSRF token, refused.
+  bad = fields;
+  SetField(bad, "csrf", "0000");
+  CHECK(with(bad, "save").status == 403);
+  CHECK(stored("pat-salute").first == grpc::StatusCode::NOT_FOUND);
+
+  // The last milestone removed, a new one added by hand and the rows sent out of order; saved and
+  // assigned to pat.
+  std::vector<std::pair<std::string, std::string>> edited;
+  for (const auto& f : fields) {
+    if (f.first.rfind("m11_", 0) != 0) edited.push_back(f);
+  }
+  auto value = [&](const std::string& name) {
+    return std::find_if(edited.begin(), edited.end(), [&](auto& f) { return f.first == name; })
+        ->second;
+  };
+  const double t4 = std::stod(value("m4_at")), t5 = std::stod(value("m5_at"));
+  const std::vector<std::pair<std::string, std::string>> added = {
+      {"m40_at", std::to_string((t4 + t5) / 2)},
+      {"m40_id", "between"},
+      {"m40_title", "Between"},
+      {"m40_say", "Hold it halfway"},
+      {"m40_praise", ""},
+      {"m40_tolerance", "20"},
+      {"m40_hold", "0.5"},
+      {"m40_assist", "8"},
+      {"m40_widen_step", "5"},
+      {"m40_widen_max", "25"},
+      {"m40_skip", "30"},
+      {"m40_weights", "1,1,1,1,1,1,1,1,1,1"}};
+  edited.insert(edited.end(), added.begin(), added.end());
+  edited.emplace_back("assign", std::to_string(w.pat));
+  const HttpReply saved = with(edited, "save");
+  INFO(ErrorText(saved.body));
+  REQUIRE(saved.status == 303);
+  CHECK(saved.Header("location").rfind("/routines?saved=pat-salute&assigned=", 0) == 0);
+  const auto [code, routine] = stored("pat-salute");
+  REQUIRE(code == grpc::StatusCode::OK);
+  REQUIRE(routine.milestones_size() == 12);
+  CHECK(routine.title() == "Pat's salute");
+  CHECK(routine.milestones(5).id() == "between");  // in time order, after milestone 5
+  CHECK(routine.milestones(5).tolerance_deg() == 20);
+  CHECK(routine.milestones(5).expert_time_s() > routine.milestones(4).expert_time_s());
+  CHECK(routine.milestones(6).expert_time_s() > routine.milestones(5).expert_time_s());
+  auto expert = DecodeTake(routine.expert_take());
+  REQUIRE(expert.ok());
+  auto parsed = ParseRoutine(routine.source_text(), "pat-salute.routine");
+  REQUIRE(parsed.ok());
+  CHECK(parsed->milestones[5].instruction == "Hold it halfway");
+  v1::ListRoutinesRequest assigned_req;
+  assigned_req.set_patient_id(w.pat);
+  v1::ListRoutinesResponse assigned;
+  REQUIRE(w.server.routines()
+              ->ListRoutines(Ctx(w.server.admin_token()).get(), assigned_req, &assigned)
+              .ok());
+  CHECK(std::any_of(assigned.routines().begin(), assigned.routines().end(),
+                    [](const v1::Routine& r) { return r.id() == "pat-salute"; }));
+  const HttpReply list = b.Get(saved.Header("location"));
+  CHECK(list.status == 200);
+  CHECK(list.body.find(
+            "Saved the routine pat-salute and assigned it to Pat &lt;b&gt;O&#39;Neil&lt;/b&gt;") !=
+        std::string::npos);
+  // Saved once only: the same id again is refused as taken.
+  const HttpReply again = with(edited, "save");
+  CHECK(again.status == 409);
+  CHECK(again.body.find("exists already") != std::string::npos);
+
+  // Whose it is not: the player, another therapist.
+  CHECK(w.SignIn("pat").Get(base).status == 403);
+  CHECK(w.SignIn("uma").Get(base).status == 404);
+  CHECK(w.SignIn("uma").Get(base + "/timeline").status == 404);
+  CHECK(b.Get(base + "?still=abc").status == 400);
+}
+
+namespace {
+
 // Sends `text` as it is and returns the reply's status line (empty when the connection closed first).
 std::string Raw(int port, const std::string& text) {
   namespace net = boost::asio;
@@ -650,6 +858,10 @@ TEST_CASE("multipart and url-encoded parsing refuse what does not follow the for
   std::string many;
   for (int i = 0; i < 65; ++i) many += "f" + std::to_string(i) + "=1&";
   CHECK_FALSE(web::ParseUrlEncoded(many, out));
+  // A form may have more (the routine editor's), up to its own limit.
+  CHECK(web::ParseUrlEncoded(many, out, web::kMaxFormFields));
+  for (std::size_t i = 65; i <= web::kMaxFormFields; ++i) many += "f" + std::to_string(i) + "=1&";
+  CHECK_FALSE(web::ParseUrlEncoded(many, out, web::kMaxFormFields));
   const auto cookies = web::ParseCookies("a=1; emotion_token=abc; b=");
   CHECK(cookies.at("emotion_token") == "abc");
   CHECK(web::UrlEncode("a b/<") == "a%20b%2F%3C");

@@ -1,7 +1,9 @@
 // The first byte picks the parser; the rest is its input. Each must return an answer (a value or
 // an error) for any bytes, within its bounds, and what it returns must hold up: a multipart
 // part's data lies within the body, a decoded value is no longer than its text, and the live
-// view's JSON never holds a raw '<' or an unescaped control character.
+// view's JSON never holds a raw '<' or an unescaped control character; the routine editor's form
+// makes at most its number of rows and only finite times.
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <string>
@@ -10,6 +12,7 @@
 #include "http.h"
 #include "live_feed.h"
 #include "multipart.h"
+#include "routine_editor.h"
 
 namespace {
 
@@ -22,7 +25,7 @@ void Check(bool ok) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
   const std::string_view in(reinterpret_cast<const char*>(data) + 1, size - 1);
-  switch (data[0] % 5) {
+  switch (data[0] % 6) {
     case 0: {
       // "CONTENT-TYPE\nBODY"
       const auto nl = in.find('\n');
@@ -66,6 +69,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       Check(data_at != std::string::npos);
       const std::string_view json = std::string_view(text).substr(data_at + 7, text.size() - data_at - 9);
       for (char c : json) Check(c != '<' && c != '\n' && static_cast<unsigned char>(c) >= 0x20);
+      break;
+    }
+    case 5: {
+      // The routine editor's form: its rows, and the draft its numbers make.
+      std::map<std::string, std::string> fields;
+      if (!emotion::web::ParseUrlEncoded(in, fields, emotion::web::kMaxFormFields)) break;
+      auto form = emotion::web::ReadEditorForm(fields);
+      if (!form.ok()) break;
+      Check(form->rows.size() <= emotion::kMaxDraftMilestones);
+      auto draft = emotion::web::DraftFromForm(*form);
+      if (draft.ok()) {
+        Check(draft->milestones.size() == form->rows.size());
+        for (const auto& m : draft->milestones) Check(std::isfinite(m.at_s));
+      }
       break;
     }
   }

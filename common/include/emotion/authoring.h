@@ -116,6 +116,42 @@ struct AuthoredRoutine {
 // when none matches options.like, or when the routine does not parse (a bad id, say).
 Result<AuthoredRoutine> AuthorRoutine(const Take& take, const AuthoringOptions& options);
 
+// A milestone placed by hand on a take's timeline (the portal's routine editor): where, and what
+// the routine says of it. Its pose and times come from the take.
+struct PlacedMilestone {
+  double at_s = 0;  // the take's time of the milestone pose
+  // id, title, instruction, encouragement and gate; number, pose, move_s and hold_s are ignored.
+  Milestone words;
+};
+
+// A routine laid out on a take: its start pose and its milestones, each at a time of the take.
+struct RoutineDraft {
+  std::string id;
+  std::string title;                        // empty: the id
+  double start_s = 0;                       // the start pose's time, where the expert take begins
+  std::vector<PlacedMilestone> milestones;  // in time order, after start_s
+  // The holds (FindHolds) that say how long the expert holds each pose.
+  StillnessOptions stillness;
+};
+
+// The most milestones a draft may have: the editor's page, its form and this function are sized
+// for a routine a person lays out by hand (a longer one is a file, `emotionctl routine author`).
+inline constexpr std::size_t kMaxDraftMilestones = 64;
+
+// The routine `draft` makes of `take`, as AuthorRoutine makes one of the holds it finds: each
+// pose is the take's frame nearest its time; the expert holds it for as long as the hold around
+// that frame lasts (FindHolds with draft.stillness, up to the next milestone's frame), and not at
+// all when the body is moving there; the start pose likewise; unworn segments weigh nothing. The
+// result's `holds` are the holds found, each marked with the milestone placed in it. Fails,
+// naming the milestone (number and id) and what to change, for a bad id or a duplicate one, a
+// text over 500 bytes, a gate value out of its range (docs/routine-format.md), a time outside the
+// take, milestones out of time order or on one frame, a start not before milestone 1, none or
+// more than kMaxDraftMilestones milestones.
+Result<AuthoredRoutine> RoutineFromDraft(const Take& take, const RoutineDraft& draft);
+
+// The draft of what AuthorRoutine made of `take`: its start and milestones at their frames' times.
+RoutineDraft DraftOf(const AuthoredRoutine& authored, const Take& take);
+
 // The report for the person who recorded it: the stillness used, each hold (from-to, duration,
 // what it became, with options.like its pose error to the matched milestone) and the milestones
 // of options.like not found. `like` is the routine given as options.like, or nullptr.

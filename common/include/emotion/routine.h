@@ -54,6 +54,9 @@ struct Routine {
 // frames, which no server or client should be asked to build from an uploaded file.
 inline constexpr std::size_t kMaxExpertFrames = 180000;
 
+// A routine's or milestone's id: 1 to 64 of lowercase letters, digits, '-' and '_'.
+bool ValidRoutineId(std::string_view id);
+
 // Parses a routine file. Errors name the file, line and what was wrong:
 // "sun-salutation.routine:42: unknown joint 'elbw_l' (expected one of ...)".
 // A routine whose expert take would have more than kMaxExpertFrames frames is refused.

@@ -654,7 +654,11 @@ Response Portal::Impl::SessionPage(const User& u, std::int64_t id) {
   v1::Session session;
   if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok()) return Status(s, &u);
   const std::string sid = std::to_string(id);
-  std::string m = "<p><a href=\"/patients/" + std::to_string(session.patient_id()) + "\">Back to the patient</a></p>";
+  // An expert recording's "patient" is its author: it belongs with the routines, not a patient.
+  std::string m = session.kind() == v1::SESSION_KIND_EXPERT_RECORDING
+                      ? std::string("<p><a href=\"/routines\">Back to the routines</a></p>")
+                      : "<p><a href=\"/patients/" + std::to_string(session.patient_id()) +
+                            "\">Back to the patient</a></p>";
   std::string downloads =
       "<p id=\"downloads\">Download the take: <a href=\"/sessions/" + sid +
       "/download?format=csv\">CSV</a> &middot; <a href=\"/sessions/" + sid +
@@ -756,7 +760,11 @@ Response Portal::Impl::LivePage(const User& u, std::int64_t id) {
     segments += (s ? "," : "") + JsonString(std::string(SegmentSpokenName(static_cast<Segment>(s))));
   }
   segments += "]";
-  std::string m = "<p><a href=\"/patients/" + std::to_string(session.patient_id()) + "\">Back to the patient</a></p>";
+  // An expert recording's "patient" is its author: it belongs with the routines, not a patient.
+  std::string m = session.kind() == v1::SESSION_KIND_EXPERT_RECORDING
+                      ? std::string("<p><a href=\"/routines\">Back to the routines</a></p>")
+                      : "<p><a href=\"/patients/" + std::to_string(session.patient_id()) +
+                            "\">Back to the patient</a></p>";
   m += "<h1>Live: session " + sid + "</h1>";
   m += "<div id=\"live\" data-events=\"/live/" + sid + "/events\" data-segments=\"" + Esc(segments) +
        "\" data-milestones=\"" + Esc(titles) + "\" data-frames=\"0\" data-completed=\"" +

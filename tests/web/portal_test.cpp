@@ -742,6 +742,24 @@ TEST_CASE(
   CHECK(w.SignIn("uma").Get(base).status == 404);
   CHECK(w.SignIn("uma").Get(base + "/timeline").status == 404);
   CHECK(b.Get(base + "?still=abc").status == 400);
+
+  // The therapist's own expert recording: listed with the routines, and its page leads back there.
+  v1::StartSessionRequest rec;
+  rec.set_routine_id("sun-salutation");
+  rec.set_kind(v1::SESSION_KIND_EXPERT_RECORDING);
+  v1::Session recording;
+  REQUIRE(
+      w.server.sessions()->StartSession(Ctx(w.server.Login("ther")).get(), rec, &recording).ok());
+  const std::string rid = std::to_string(recording.id());
+  const HttpReply routines_page = b.Get("/routines");
+  CHECK(routines_page.body.find("href=\"/sessions/" + rid + "\"") != std::string::npos);
+  CHECK(routines_page.body.find("no frames yet") != std::string::npos);
+  const HttpReply recording_page = b.Get("/sessions/" + rid);
+  CHECK(recording_page.body.find("<a href=\"/routines\">Back to the routines</a>") !=
+        std::string::npos);
+  CHECK(recording_page.body.find("Back to the patient") == std::string::npos);
+  CHECK(b.Get("/sessions/" + std::to_string(sid)).body.find("Back to the patient") !=
+        std::string::npos);
 }
 
 namespace {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <string_view>
 
 #include "emotion/client/report.h"
 
@@ -184,10 +185,11 @@ Result<RoutineDraft> DraftFromForm(const EditorForm& form) {
                                                        {"widen_step", &g.widen_step_deg},
                                                        {"widen_max", &g.widen_max_deg},
                                                        {"skip", &g.skip_after_s}};
-    for (const auto& [name, target] : numbers) {
-      const RowField& f =
-          *std::find_if(std::begin(kRowFields), std::end(kRowFields),
-                        [&](const RowField& r) { return std::string(r.name) == name; });
+    for (const auto& number : numbers) {
+      const std::string_view name = number.first;
+      double* target = number.second;
+      const RowField& f = *std::find_if(std::begin(kRowFields), std::end(kRowFields),
+                                        [&](const RowField& r) { return r.name == name; });
       const std::string& text = row.*f.member;
       const auto v = Number(text);
       if (!v) {

@@ -110,6 +110,8 @@ std::string MidName(std::uint8_t mid) {
     case kMtData2: name = "MTData2"; break;
     case kWakeUp: name = "WakeUp"; break;
     case kWakeUpAck: name = "WakeUpAck"; break;
+    case kReset: name = "Reset"; break;
+    case kResetAck: name = "ResetAck"; break;
     case kError: name = "Error"; break;
     case kResetOrientation: name = "ResetOrientation"; break;
     case kSetOutputConfiguration: name = "SetOutputConfiguration"; break;

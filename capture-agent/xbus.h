@@ -44,6 +44,8 @@ enum Mid : std::uint8_t {
   kMtData2 = 0x36,
   kWakeUp = 0x3E,
   kWakeUpAck = 0x3F,
+  kReset = 0x40,
+  kResetAck = 0x41,
   kError = 0x42,
   kResetOrientation = 0xA4,
   kSetOutputConfiguration = 0xC0,

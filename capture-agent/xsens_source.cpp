@@ -99,6 +99,8 @@ Result<XsensOptions> ParseXsensOptions(const std::string& spec) {
     else if (key == "stopbits" && (*n == 1 || *n == 2)) o.stop_bits = static_cast<unsigned>(*n);
     else if (key == "timeout_ms" && *n >= 10 && *n <= 60000) o.step_timeout_ms = static_cast<int>(*n);
     else if (key == "retries" && *n >= 1 && *n <= 10) o.retries = static_cast<int>(*n);
+    else if (key == "wake_ms" && *n >= 50 && *n <= 60000)
+      o.wake_ms = static_cast<int>(*n);
     else if (key == "buspower" && (*n == 0 || *n == 1)) o.bus_power = *n == 1;
     else if (key == "period" && *n >= 225 && *n <= 65535) o.period = static_cast<std::uint16_t>(*n);
     else if (key == "reopen_ms" && *n >= 10 && *n <= 60000) o.reopen_min_ms = static_cast<int>(*n);
@@ -299,6 +301,85 @@ struct XsensSource::Port {
     return Status::FailedPrecondition(text);
   }
 
+  // Moves the device to `rate` as Xsens devices change rate (xbus.md, "Link layer"): SetBaudrate
+  // in Config state stores it (acknowledged at the old rate); Reset (acknowledged at the old rate
+  // too) restarts the device, which sends WakeUp at the new rate; WakeUpAck at once keeps it in
+  // Config; ReqBaudrate there confirms the rate. Nothing (an empty optional) when the device now
+  // talks at `rate`; else what came of the attempt ("refused (...)", "unanswered", "acknowledged,
+  // but after Reset ..."), with the device back in Config at the old rate. Fails when the device
+  // is then found at neither rate.
+  Result<std::optional<std::string>> ChangeRate(const XsensOptions& o, unsigned rate) {
+    const std::uint8_t code = *xbus::BaudrateCode(rate);
+    const std::vector<std::uint8_t> set = {code};
+    Result<xbus::Message> ack = Transact(xbus::kMasterBid, xbus::kSetBaudrate, set,
+                                         xbus::kBaudrateAck, o, OnError::kReturn);
+    if (!ack.ok() && ack.status().code() == ErrorCode::kIo) return ack.status();
+    if (!ack.ok()) return std::optional<std::string>("unanswered");
+    if (ack->mid == xbus::kError) {
+      return std::optional<std::string>("refused (" + xbus::DescribeError(*ack) + ")");
+    }
+    // Stored from here on: a device that restarts later wakes at `rate` (EnterConfig looks there).
+    negotiated_baud = rate;
+    Result<xbus::Message> reset =
+        Transact(xbus::kMasterBid, xbus::kReset, {}, xbus::kResetAck, o, OnError::kReturn);
+    if (!reset.ok() && reset.status().code() == ErrorCode::kIo) return reset.status();
+    const unsigned old = baud;
+    std::string what;
+    if (!reset.ok() || reset->mid == xbus::kError) {
+      what =
+          "acknowledged, but Reset " + (reset.ok() ? "refused (" + xbus::DescribeError(*reset) + ")"
+                                                   : std::string("unanswered"));
+    } else {
+      if (Status s = SetBaud(rate); !s.ok()) return s;
+      DiscardInput();
+      Result<bool> woke = AwaitWakeUp(o);
+      if (!woke.ok()) return woke.status();
+      if (*woke) {
+        Result<xbus::Message> now = Transact(xbus::kMasterBid, xbus::kSetBaudrate, {},
+                                             xbus::kBaudrateAck, o, OnError::kReturn);
+        if (!now.ok() && now.status().code() == ErrorCode::kIo) return now.status();
+        if (now.ok() && now->mid == xbus::kBaudrateAck && now->data.size() == 1 &&
+            now->data[0] == code) {
+          return std::optional<std::string>();
+        }
+        what = "acknowledged and woke at " + std::to_string(rate) +
+               " baud, but ReqBaudrate there " +
+               (now.ok() ? std::string("gave another rate") : std::string("was unanswered"));
+      } else {
+        what = "acknowledged, but after Reset no WakeUp came at " + std::to_string(rate) +
+               " baud within " + std::to_string(o.wake_ms) + " ms";
+      }
+      if (Status s = SetBaud(old); !s.ok()) return s;
+      DiscardInput();
+    }
+    // Back in Config at the old rate: a device that woke there without a WakeUpAck is measuring.
+    Result<xbus::Message> config =
+        Transact(xbus::kMasterBid, xbus::kGoToConfig, {}, xbus::kGoToConfig + 1, o, OnError::kSkip);
+    if (!config.ok()) {
+      return Status::FailedPrecondition(name + ": SetBaudrate " + std::to_string(rate) + " " +
+                                        what + "; and the device answers at " +
+                                        std::to_string(old) +
+                                        " baud no more: " + config.status().message());
+    }
+    return std::optional<std::string>(what);
+  }
+
+  // After a Reset: waits up to o.wake_ms for the device's WakeUp and answers it with WakeUpAck
+  // (within the 500 ms it gives), so it stays in Config. False when none came.
+  Result<bool> AwaitWakeUp(const XsensOptions& o) {
+    const auto deadline = Clock::now() + std::chrono::milliseconds(o.wake_ms);
+    while (Clock::now() < deadline) {
+      while (std::optional<xbus::Message> m = reader.Next()) {
+        if (m->mid != xbus::kWakeUp) continue;
+        if (Status s = Write(xbus::Encode(xbus::kMasterBid, xbus::kWakeUpAck)); !s.ok()) return s;
+        return true;
+      }
+      Result<bool> r = ReadUntil(deadline);
+      if (!r.ok()) return r.status();
+    }
+    return false;
+  }
+
   Status Ack(std::uint8_t bid, std::uint8_t mid, std::span<const std::uint8_t> data, const XsensOptions& o) {
     Result<xbus::Message> r = Transact(bid, mid, data, static_cast<std::uint8_t>(mid + 1), o);
     return r.ok() ? Status::Ok() : r.status();
@@ -344,16 +425,15 @@ struct XsensSource::Port {
 
   // Makes sure the line carries `wire_bytes` a message `hz` times a second, with kLineShare to
   // spare. When the port's rate is too low, tries the rates above it that would do, highest first
-  // (each byte on the wire is latency): SetBaudrate in Config state, the port set to the new rate,
-  // ReqBaudrate confirming it there. A rate acknowledged but not confirmed (a device that applies
-  // it only after a reset) is undone. Fails naming the numbers when no rate will do; a bus that
-  // overflows is never streamed. `what` names the output ("10 MTx at 100 Hz"); `block_bytes`, for
-  // an Xbus Master, what one MT adds to the message.
-  Status FitLink(const XsensOptions& o, std::size_t wire_bytes, double hz, const std::string& what,
-                 std::size_t block_bytes) {
+  // (each byte on the wire is latency), with ChangeRate. Fails naming the numbers when no rate
+  // will do; a bus that overflows is never streamed. True when the device was reset at a new
+  // rate, so the caller configures it again there. `what` names the output ("10 MTx at 100 Hz");
+  // `block_bytes`, for an Xbus Master, what one MT adds to the message.
+  Result<bool> FitLink(const XsensOptions& o, std::size_t wire_bytes, double hz,
+                       const std::string& what, std::size_t block_bytes) {
     const auto usable = [&](unsigned rate) { return xbus::LineBytesPerSecond(rate, o.stop_bits) * kLineShare; };
     const double need = static_cast<double>(wire_bytes) * hz;
-    if (need <= usable(baud)) return Status::Ok();
+    if (need <= usable(baud)) return false;
     const std::string numbers = what + " need " + Number(need) + " bytes/s (" + std::to_string(wire_bytes) +
                                 "-byte messages), more than " + std::to_string(baud) + " baud 8N" +
                                 std::to_string(o.stop_bits) + " carries with " + Number((1 - kLineShare) * 100) + " % to spare (" +
@@ -366,39 +446,14 @@ struct XsensSource::Port {
     for (unsigned rate : kRates) {
       if (bluetooth || !o.negotiate) break;
       if (rate <= baud || usable(rate) < need) continue;
-      const std::uint8_t code = *xbus::BaudrateCode(rate);
-      const std::vector<std::uint8_t> set = {code};
-      Result<xbus::Message> ack = Transact(xbus::kMasterBid, xbus::kSetBaudrate, set, xbus::kBaudrateAck, o,
-                                           OnError::kReturn);
-      if (!ack.ok() && ack.status().code() == ErrorCode::kIo) return ack.status();
-      if (!ack.ok()) {
-        refused.push_back(std::to_string(rate) + " unanswered");
-        continue;
-      }
-      if (ack->mid == xbus::kError) {
-        refused.push_back(std::to_string(rate) + " refused (" + xbus::DescribeError(*ack) + ")");
-        continue;
-      }
-      const unsigned old = baud;
-      if (Status s = SetBaud(rate); !s.ok()) return s;
-      DiscardInput();
-      Result<xbus::Message> now = Transact(xbus::kMasterBid, xbus::kSetBaudrate, {}, xbus::kBaudrateAck, o,
-                                           OnError::kReturn);
-      if (!now.ok() && now.status().code() == ErrorCode::kIo) return now.status();
-      if (now.ok() && now->mid == xbus::kBaudrateAck && now->data.size() == 1 && now->data[0] == code) {
-        negotiated_baud = rate;
+      Result<std::optional<std::string>> tried = ChangeRate(o, rate);
+      if (!tried.ok()) return tried.status();
+      if (!tried->has_value()) {
         Notice(name + ": " + numbers + ": the device now talks at " + std::to_string(rate) +
-               " baud (SetBaudrate, confirmed at the new rate)");
-        return Status::Ok();
+               " baud (SetBaudrate and Reset; WakeUp at the new rate, confirmed there)");
+        return true;
       }
-      if (Status s = SetBaud(old); !s.ok()) return s;
-      DiscardInput();
-      if (Status s = Ack(xbus::kMasterBid, xbus::kGoToConfig, {}, o); !s.ok()) {
-        return Status::FailedPrecondition(name + ": after SetBaudrate " + std::to_string(rate) +
-                                          " the device answers neither at that rate nor at " + std::to_string(old) +
-                                          " baud: " + s.message());
-      }
-      refused.push_back(std::to_string(rate) + " acknowledged but not confirmed at that rate");
+      refused.push_back(std::to_string(rate) + " " + **tried);
     }
     if (why.empty() && refused.empty()) why = "no rate up to 921600 baud carries that";
     if (!refused.empty()) why += (why.empty() ? "" : "; ") + std::string("SetBaudrate ") + Listed(refused);
@@ -435,21 +490,30 @@ struct XsensSource::Port {
       found.bus = bus;
     }
 
-    mtdata2 = false;
-    std::size_t payload = 0;
-    double hz = kPeriodHz / o.period;
-    std::string what;
-    std::size_t block_bytes = 0;
-    if (bus) {
-      if (Status s = ConfigureBus(o, payload); !s.ok()) return s;
-      what = std::to_string(bus_ids.size()) + " MTx at " + Number(hz, hz == std::floor(hz) ? 0 : 1) + " Hz";
-      block_bytes = layouts.front().BlockBytes();
-    } else {
-      if (Status s = ConfigureSingle(o, payload); !s.ok()) return s;
-      if (mtdata2) hz = kMtData2Hz;
-      what = std::string(mtdata2 ? "MTData2" : "MTData") + " at " + Number(hz, hz == std::floor(hz) ? 0 : 1) + " Hz";
+    // Configured, then the line fitted to the output; a device reset at a new rate for it is
+    // configured again there (a reset keeps what was stored, but nothing is taken on trust), and
+    // then fits.
+    for (int pass = 0; pass < 2; ++pass) {
+      mtdata2 = false;
+      std::size_t payload = 0;
+      double hz = kPeriodHz / o.period;
+      std::string what;
+      std::size_t block_bytes = 0;
+      if (bus) {
+        if (Status s = ConfigureBus(o, payload); !s.ok()) return s;
+        what = std::to_string(bus_ids.size()) + " MTx at " +
+               Number(hz, hz == std::floor(hz) ? 0 : 1) + " Hz";
+        block_bytes = layouts.front().BlockBytes();
+      } else {
+        if (Status s = ConfigureSingle(o, payload); !s.ok()) return s;
+        if (mtdata2) hz = kMtData2Hz;
+        what = std::string(mtdata2 ? "MTData2" : "MTData") + " at " +
+               Number(hz, hz == std::floor(hz) ? 0 : 1) + " Hz";
+      }
+      Result<bool> reset = FitLink(o, xbus::WireBytes(payload), hz, what, block_bytes);
+      if (!reset.ok()) return reset.status();
+      if (!*reset) break;
     }
-    if (Status s = FitLink(o, xbus::WireBytes(payload), hz, what, block_bytes); !s.ok()) return s;
 
     const std::string at = " at " + std::to_string(baud) + " baud" + (bluetooth ? " (Bluetooth)" : "");
     {

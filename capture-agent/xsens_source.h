@@ -34,6 +34,9 @@ struct XsensOptions {
   unsigned stop_bits = 2;        // Xsens' host code uses 2 for MTx and Xbus Master; 2 is also read fine by 1-stop-bit devices
   int step_timeout_ms = 1000;    // per configuration step
   int retries = 3;               // attempts per configuration step
+  // After the Reset that makes a new rate take effect: how long the device may take to restart
+  // and send WakeUp at that rate (xbus.md, "Link layer").
+  int wake_ms = 2000;
   bool bus_power = false;        // send BusPower(1) before InitBus (polarity uncertain, xbus.md)
   enum class Mode { kAuto, kMtData2, kLegacy } mode = Mode::kAuto;  // for a single device
   std::uint16_t period = 1152;   // 1/115200 s units: 100 Hz
@@ -43,7 +46,7 @@ struct XsensOptions {
 };
 
 // Parses "/dev/ttyUSB0?baud=115200&stopbits=1&timeout_ms=500&retries=2&buspower=1&mode=legacy"
-// (also negotiate, period, reopen_ms, reopen_max_ms).
+// (also negotiate, period, wake_ms, reopen_ms, reopen_max_ms).
 Result<XsensOptions> ParseXsensOptions(const std::string& spec);
 
 class XsensSource final : public Source {

@@ -282,7 +282,6 @@ void FakeXbusDevice::Answer(const Command& c) {
   const std::size_t index = bus ? static_cast<std::size_t>(c.bid) - 1 : 0;
   const bool addressed = bus ? c.bid >= 1 && c.bid <= bus_ids_.size() : c.bid == 0xFF;
   std::vector<std::uint8_t> data;
-  std::optional<unsigned> new_baud;
   switch (c.mid) {
     case 0x30:                                           // GoToConfig
       if (measuring_ && error_in_flight_) {
@@ -338,30 +337,61 @@ void FakeXbusDevice::Answer(const Command& c) {
         data.push_back(CodeOfBaud(baud_));
         break;
       }
-      if (c.data.size() != 1) return refuse();
-      new_baud = BaudOfCode(c.data[0]);
-      if (!new_baud || *new_baud > max_baud_) return refuse();
-      if (keep_baud_) new_baud.reset();
+      if (c.data.size() != 1) {
+        return refuse();
+      } else {
+        const std::optional<unsigned> rate = BaudOfCode(c.data[0]);
+        if (!rate || *rate > max_baud_) return refuse();
+        stored_baud_ = *rate;  // taken at the next reset
+      }
+      break;
+    case 0x40:  // Reset: acknowledged, then a restart
+      measuring_ = false;
+      restart_done_ = std::chrono::steady_clock::now() + std::chrono::milliseconds(kRestartMs);
+      wake_ack_by_.reset();
+      ++resets_;
       break;
     case 0xC0:                                           // SetOutputConfiguration
       if (kind_ != Kind::kMtiMtData2) return refuse();
       break;
-    case 0x3F: return;                                   // WakeUpAck: nothing to answer
+    case 0x3F:  // WakeUpAck: stays in Config
+      if (wake_ack_by_ && std::chrono::steady_clock::now() <= *wake_ack_by_) {
+        wake_ack_by_.reset();
+        ++wake_ups_acknowledged_;
+      }
+      return;
     case 0x08: case 0xD0: case 0xA4: break;
     default: return refuse();
   }
   lock.unlock();
   Emit(XbusFrame(bid, static_cast<std::uint8_t>(c.mid + 1), data));
-  // The acknowledgement went at the old rate; from now on the device talks at the new one.
-  if (new_baud) baud_ = *new_baud;
+}
+
+void FakeXbusDevice::Restart() {
+  const auto now = std::chrono::steady_clock::now();
+  if (restart_done_ && now >= *restart_done_) {
+    // Up again at the rate SetBaudrate stored (unless it does not take it), saying so.
+    restart_done_.reset();
+    if (stored_baud_ != 0 && !keep_baud_) baud_ = stored_baud_;
+    Emit(XbusFrame(0xFF, 0x3E));
+    wake_ack_by_ = now + std::chrono::milliseconds(kWakeUpAckMs);
+  }
+  if (wake_ack_by_ && now > *wake_ack_by_) {
+    // No WakeUpAck: on to Measurement with the stored configuration.
+    wake_ack_by_.reset();
+    std::lock_guard lock(mu_);
+    count_ = count_from_;
+    measuring_ = true;
+  }
 }
 
 void FakeXbusDevice::Serve() {
   std::vector<std::uint8_t> in;
   bool woke = false;
   while (!stop_) {
+    Restart();
     pollfd p{master_fd_, POLLIN, 0};
-    if (poll(&p, 1, 20) <= 0 || !(p.revents & POLLIN)) continue;
+    if (poll(&p, 1, 5) <= 0 || !(p.revents & POLLIN)) continue;
     std::uint8_t buf[256];
     const ssize_t n = ::read(master_fd_, buf, sizeof buf);
     if (n <= 0) continue;
@@ -384,6 +414,7 @@ void FakeXbusDevice::Serve() {
         ++garbled_;
         continue;
       }
+      if (restart_done_) continue;  // restarting: nobody listens
       if (sum == 0) Answer(c);  // a frame with a wrong checksum is not answered, as a device would
     }
   }

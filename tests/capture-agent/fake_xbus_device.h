@@ -9,13 +9,17 @@
 // unless told otherwise) and treats the line as a real one would be: a command that arrives while
 // the agent's side is set to another rate is not understood (counted in garbled()), and what the
 // fake sends then reaches the agent as zero bytes (the framing errors a UART reads as NUL). It
-// answers SetBaudrate as a master does: the acknowledgement goes out at the old rate, everything
-// after it at the new one. GoToMeasurement with an output that needs more bytes a second than its
+// changes its rate as Xsens devices do (xbus.md, "Link layer"): SetBaudrate is acknowledged and
+// stored, and the device goes on at its old rate; Reset is acknowledged at the old rate, the
+// device restarts (kRestartMs, deaf meanwhile) and sends WakeUp at the stored rate; a WakeUpAck
+// within 500 ms keeps it in Config, else it goes to Measurement with its stored configuration
+// (which a reset keeps). GoToMeasurement with an output that needs more bytes a second than its
 // rate carries sets overflowed().
 #pragma once
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <mutex>
 #include <optional>
@@ -69,9 +73,12 @@ class FakeXbusDevice {
   void UseDeviceId64(std::uint64_t id);
   // DeviceID answers with exactly these bytes (a length no device sends).
   void UseDeviceIdBytes(std::vector<std::uint8_t> bytes);
-  // SetBaudrate is acknowledged but the rate stays (as a device might that applies it only after
-  // a reset).
+  // SetBaudrate is acknowledged but a reset leaves the rate as it was: the device wakes at its old
+  // rate (one that does not take the rate it acknowledged).
   void AcknowledgeBaudWithoutChange() { keep_baud_ = true; }
+  // How long a reset takes before the WakeUp, and how long the device waits for WakeUpAck.
+  static constexpr int kRestartMs = 40;
+  static constexpr int kWakeUpAckMs = 500;
   // Every reply carries bus id `bid` whatever the command was addressed to.
   void AnswerFromBid(std::uint8_t bid);
   // The device is streaming when the agent opens it (left so by an earlier run), and an Error it
@@ -106,6 +113,9 @@ class FakeXbusDevice {
 
   std::vector<Command> commands();
   bool in_measurement() const { return measuring_; }
+  // Resets done, and WakeUps answered in time (the device stayed in Config).
+  int resets() const { return resets_; }
+  int wake_ups_acknowledged() const { return wake_ups_acknowledged_; }
   unsigned baud() const { return baud_; }
   // The termios speed the agent's side is set to now, and its stop bits.
   unsigned agent_baud() const;
@@ -119,6 +129,8 @@ class FakeXbusDevice {
 
  private:
   void Serve();
+  // The reset's timers: the WakeUp when the restart is done, Measurement when no WakeUpAck came.
+  void Restart();
   void Answer(const Command& c);
   // Sends at the device's rate: zero bytes when the agent's side is set to another.
   void Emit(const std::vector<std::uint8_t>& bytes);
@@ -143,6 +155,12 @@ class FakeXbusDevice {
   std::atomic<unsigned> baud_{115200};
   std::atomic<unsigned> max_baud_{921600};
   std::atomic<std::size_t> garbled_{0};
+  std::atomic<int> resets_{0};
+  std::atomic<int> wake_ups_acknowledged_{0};
+  // Serve's thread alone: the rate SetBaudrate stored (0: none), and a reset under way.
+  unsigned stored_baud_ = 0;
+  std::optional<std::chrono::steady_clock::time_point> restart_done_;  // WakeUp due then
+  std::optional<std::chrono::steady_clock::time_point> wake_ack_by_;   // WakeUpAck awaited
   std::atomic<bool> overflowed_{false};
   std::mutex mu_;  // guards what follows, and what the agent configured
   std::set<std::uint8_t> ignored_;

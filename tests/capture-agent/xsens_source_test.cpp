@@ -1,11 +1,17 @@
 // The Xsens source against a fake device on a pseudo-terminal: the configuration sequence, ten MTx
-// streaming, the link rate (raised with SetBaudrate, refused, over Bluetooth, left raised by an
-// earlier run), the bus order from the master's configuration, replies under another bus id, stale
+// streaming, the link rate (raised with SetBaudrate and a Reset as the hardware takes it, refused,
+// not taken after the reset, over Bluetooth, left raised by an earlier run; the fake's own rate
+// behaviour), the bus order from the master's configuration, replies under another bus id, stale
 // input and an Error left from streaming, an 8-byte DeviceID, corrupted bytes, a wrong checksum, a
 // device that stops answering, MTData2 and legacy single devices (the skip factor), WakeUp
 // handling, the device heading reset, and sample times from the device's counters (their wrap, and
 // a device reopened that counts afresh).
 #include "xsens_source.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <termios.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -69,28 +75,40 @@ TEST_CASE("Xbus Master: configuration sequence for ten MTx", "[xsens]") {
   const auto cmds = device.commands();
   std::vector<std::pair<int, int>> seq;  // (bid, mid)
   for (const auto& c : cmds) seq.emplace_back(c.bid, c.mid);
-  // GoToConfig, ReqDID, InitBus, ReqConfiguration; per MT output mode, settings, data length;
-  // the period; SetBaudrate and ReqBaudrate (ten MTx at 100 Hz do not fit in 115200 baud);
+  // InitBus, ReqConfiguration; per MT output mode, settings, data length; the period.
+  auto bus_configuration = [] {
+    std::vector<std::pair<int, int>> steps = {{0xFF, 0x02}, {0xFF, 0x0C}};
+    for (int bid = 1; bid <= 10; ++bid)
+      steps.insert(steps.end(), {{bid, 0xD0}, {bid, 0xD2}, {bid, 0x0A}});
+    steps.push_back({0xFF, 0x04});
+    return steps;
+  };
+  // GoToConfig, ReqDID, the bus configuration; ten MTx at 100 Hz do not fit in 115200 baud:
+  // SetBaudrate, Reset, WakeUpAck, ReqBaudrate; the bus configuration again at the new rate;
   // GoToMeasurement.
-  std::vector<std::pair<int, int>> expected = {{0xFF, 0x30}, {0xFF, 0x00}, {0xFF, 0x02}, {0xFF, 0x0C}};
-  for (int bid = 1; bid <= 10; ++bid) {
-    expected.insert(expected.end(), {{bid, 0xD0}, {bid, 0xD2}, {bid, 0x0A}});
-  }
-  expected.insert(expected.end(), {{0xFF, 0x04}, {0xFF, 0x18}, {0xFF, 0x18}, {0xFF, 0x10}});
+  std::vector<std::pair<int, int>> expected = {{0xFF, 0x30}, {0xFF, 0x00}};
+  const auto steps = bus_configuration();
+  expected.insert(expected.end(), steps.begin(), steps.end());
+  expected.insert(expected.end(), {{0xFF, 0x18}, {0xFF, 0x40}, {0xFF, 0x3F}, {0xFF, 0x18}});
+  expected.insert(expected.end(), steps.begin(), steps.end());
+  expected.push_back({0xFF, 0x10});
   CHECK(seq == expected);
   // Output mode orientation, quaternion float settings, 100 Hz, 921600 baud asked and confirmed.
   CHECK(cmds[4].data == std::vector<std::uint8_t>{0x00, 0x04});
   CHECK(cmds[5].data == std::vector<std::uint8_t>{0, 0, 0, 0});
-  CHECK(cmds[cmds.size() - 4].data == std::vector<std::uint8_t>{0x04, 0x80});  // 1152
-  CHECK(cmds[cmds.size() - 3].data == std::vector<std::uint8_t>{0x80});        // SetBaudrate 921600
-  CHECK(cmds[cmds.size() - 2].data.empty());                                   // ReqBaudrate
+  const std::size_t set = 2 + steps.size();
+  CHECK(cmds[set - 1].data == std::vector<std::uint8_t>{0x04, 0x80});  // 1152
+  CHECK(cmds[set].data == std::vector<std::uint8_t>{0x80});            // SetBaudrate 921600
+  CHECK(cmds[set + 3].data.empty());                                   // ReqBaudrate
   // InitBusResults and the configuration agree: nothing said about the order.
   for (const auto& n : sink.notices()) CHECK(n.find("disagree") == std::string::npos);
   source.Stop();
 }
 
-TEST_CASE("Ten MTx at 100 Hz from 115200 baud: SetBaudrate in Config state, confirmed at the new rate, then measurement",
-          "[xsens][baud]") {
+TEST_CASE(
+    "Ten MTx at 100 Hz from 115200 baud: SetBaudrate, Reset, WakeUp at the new rate, confirmed "
+    "there, then measurement",
+    "[xsens][baud]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   REQUIRE(device.baud() == 115200);
   RecordingSink sink;
@@ -103,20 +121,27 @@ TEST_CASE("Ten MTx at 100 Hz from 115200 baud: SetBaudrate in Config state, conf
   CHECK(source.link_baud() == 921600);
   CHECK_FALSE(device.overflowed());
   CHECK(device.garbled() == 0);
-  // Everything up to SetBaudrate was heard at 115200, ReqBaudrate and GoToMeasurement at 921600.
+  // One reset, its WakeUp answered in time: the device stayed in Config for the agent.
+  CHECK(device.resets() == 1);
+  CHECK(device.wake_ups_acknowledged() == 1);
+  // Everything up to the Reset was heard at 115200, from the WakeUpAck on at 921600.
   const auto cmds = device.commands();
-  const auto set = std::find_if(cmds.begin(), cmds.end(), [](const auto& c) { return c.mid == 0x18 && c.data.size() == 1; });
-  REQUIRE(set != cmds.end());
+  const auto reset =
+      std::find_if(cmds.begin(), cmds.end(), [](const auto& c) { return c.mid == 0x40; });
+  REQUIRE(reset != cmds.end());
+  CHECK(reset[-1].mid == 0x18);
+  CHECK(reset[1].mid == 0x3F);
   for (auto c = cmds.begin(); c != cmds.end(); ++c) {
     INFO("command " << (c - cmds.begin()) << ", message id " << int(c->mid));
-    CHECK(c->baud == (c <= set ? 115200u : 921600u));
+    CHECK(c->baud == (c <= reset ? 115200u : 921600u));
   }
   CHECK(cmds.back().mid == 0x10);
   // Said once, with the numbers.
   REQUIRE(sink.notices().size() == 1);
   CHECK_THAT(sink.notices()[0], Catch::Contains("10 MTx at 100 Hz need 16700 bytes/s (167-byte messages), more than "
                                                 "115200 baud 8N2 carries"));
-  CHECK_THAT(sink.notices()[0], Catch::Contains("the device now talks at 921600 baud"));
+  CHECK_THAT(sink.notices()[0],
+             Catch::Contains("the device now talks at 921600 baud (SetBaudrate and Reset"));
   // The device streams at its new rate, and the agent reads it.
   for (int k = 0; k < 10; ++k) device.SendSample(BusQuats(k));
   REQUIRE(sink.WaitForSets(10));
@@ -167,18 +192,93 @@ TEST_CASE("A master that refuses SetBaudrate: Start fails naming the numbers and
   CHECK_FALSE(again.overflowed());
 }
 
-TEST_CASE("A rate acknowledged but not taken is undone, and the bus not streamed", "[xsens][baud]") {
+TEST_CASE("A rate acknowledged but not taken after the Reset is undone, and the bus not streamed",
+          "[xsens][baud]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   device.AcknowledgeBaudWithoutChange();
   RecordingSink sink;
   XsensOptions o = FastOptions(device.path());
   o.retries = 1;
+  o.wake_ms = 200;
   XsensSource source(o);
   const Status s = source.Start(sink);
   REQUIRE_FALSE(s.ok());
-  CHECK_THAT(s.message(), Catch::Contains("SetBaudrate 921600 acknowledged but not confirmed at that rate"));
+  INFO(s.message());
+  // Each rate: the device woke at 115200 while the agent listened at the new one, went on to
+  // Measurement for want of a WakeUpAck, and was taken back to Config at 115200.
+  CHECK_THAT(
+      s.message(),
+      Catch::Contains("SetBaudrate 921600 acknowledged, but after Reset no WakeUp came at 921600 "
+                      "baud within 200 ms, 460800 acknowledged, but after Reset no WakeUp came"));
+  CHECK_THAT(s.message(), Catch::Contains("not streaming output that would overflow the line"));
+  CHECK(device.resets() == 3);
+  CHECK(device.wake_ups_acknowledged() == 0);
   CHECK_FALSE(device.in_measurement());
   CHECK(device.agent_baud() == 115200);
+  for (const auto& c : device.commands()) CHECK(c.mid != 0x10);
+}
+
+TEST_CASE("The fake Xbus Master changes rate only through a reset, as the hardware does",
+          "[xsens][baud][fake]") {
+  // What the agent did before it knew (xbus.md, "Link layer"): SetBaudrate, the port set to the
+  // new rate, ReqBaudrate. The device is still at 115200 and hears noise.
+  FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
+  const int fd = ::open(device.path().c_str(), O_RDWR | O_NOCTTY);
+  REQUIRE(fd >= 0);
+  auto speed = [&](speed_t s) {
+    termios t;
+    REQUIRE(tcgetattr(fd, &t) == 0);
+    cfmakeraw(&t);
+    cfsetispeed(&t, s);
+    cfsetospeed(&t, s);
+    REQUIRE(tcsetattr(fd, TCSANOW, &t) == 0);
+  };
+  // Sends a frame and reads what comes back within `ms`.
+  auto exchange = [&](const std::vector<std::uint8_t>& frame, int ms) {
+    if (!frame.empty())
+      REQUIRE(::write(fd, frame.data(), frame.size()) == static_cast<ssize_t>(frame.size()));
+    std::vector<std::uint8_t> got;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    while (std::chrono::steady_clock::now() < end) {
+      pollfd p{fd, POLLIN, 0};
+      if (poll(&p, 1, 10) > 0) {
+        std::uint8_t buf[256];
+        const ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n > 0) got.insert(got.end(), buf, buf + n);
+      }
+    }
+    return got;
+  };
+  using testing::XbusFrame;
+  speed(B115200);
+  CHECK(exchange(XbusFrame(0xFF, 0x30), 100) == XbusFrame(0xFF, 0x31));
+  CHECK(exchange(XbusFrame(0xFF, 0x18, {0x80}), 100) == XbusFrame(0xFF, 0x19));
+  speed(B921600);
+  CHECK(exchange(XbusFrame(0xFF, 0x18), 200).empty());  // unheard: no answer
+  CHECK(device.garbled() == 1);
+  speed(B115200);
+  CHECK(exchange(XbusFrame(0xFF, 0x18), 100) == XbusFrame(0xFF, 0x19, {0x02}));  // still 115200
+  // The reset: acknowledged at 115200, then WakeUp at 921600, which is noise at 115200.
+  const std::vector<std::uint8_t> acked = exchange(XbusFrame(0xFF, 0x40), 200);
+  REQUIRE(acked.size() == XbusFrame(0xFF, 0x41).size() + XbusFrame(0xFF, 0x3E).size());
+  CHECK(std::equal(acked.begin(), acked.begin() + 5, XbusFrame(0xFF, 0x41).begin()));
+  CHECK(std::all_of(acked.begin() + 5, acked.end(), [](std::uint8_t b) { return b == 0; }));
+  // Not answered within 500 ms: the device goes to Measurement on its own.
+  CHECK(WaitUntil([&] { return device.in_measurement(); }, std::chrono::milliseconds(2000)));
+  CHECK(device.baud() == 921600);
+  // At the new rate it is heard; a second reset there: WakeUp, answered at once, and the device
+  // stays in Config.
+  speed(B921600);
+  CHECK(exchange(XbusFrame(0xFF, 0x30), 100) == XbusFrame(0xFF, 0x31));
+  std::vector<std::uint8_t> woke = XbusFrame(0xFF, 0x41);
+  const std::vector<std::uint8_t> wake_up = XbusFrame(0xFF, 0x3E);
+  woke.insert(woke.end(), wake_up.begin(), wake_up.end());
+  CHECK(exchange(XbusFrame(0xFF, 0x40), 150) == woke);
+  exchange(XbusFrame(0xFF, 0x3F), 700);
+  CHECK(device.wake_ups_acknowledged() == 1);
+  CHECK_FALSE(device.in_measurement());
+  CHECK(device.resets() == 2);
+  ::close(fd);
 }
 
 TEST_CASE("negotiate=0 keeps the device's rate and refuses a bus that does not fit", "[xsens][baud]") {
@@ -519,8 +619,10 @@ TEST_CASE("An unplugged Xbus Master is reported, reopened at the same path and c
   for (const auto& c : second.commands()) {
     if (c.bid == 0xFF) mids.push_back(c.mid);
   }
-  // GoToConfig ... GoToMeasurement, the rate raised again on the new device.
-  CHECK(mids == std::vector<int>{0x30, 0x00, 0x02, 0x0C, 0x04, 0x18, 0x18, 0x10});
+  // GoToConfig ... GoToMeasurement, the rate raised again on the new device through a reset
+  // (SetBaudrate, Reset, WakeUpAck, ReqBaudrate) and the bus configured again at it.
+  CHECK(mids == std::vector<int>{0x30, 0x00, 0x02, 0x0C, 0x04, 0x18, 0x40, 0x3F, 0x18, 0x02, 0x0C,
+                                 0x04, 0x10});
   CHECK_THAT(agent->StatusLine(), Catch::StartsWith("xsens:" + port + " |"));
 
   for (int k = 50; k < 70; ++k) second.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
@@ -771,6 +873,9 @@ TEST_CASE("Xsens spec options are parsed and checked", "[xsens]") {
   CHECK(reopen->reopen_max_ms == 2000);
   CHECK(ParseXsensOptions("/dev/ttyUSB0?reopen_ms=3000")->reopen_max_ms == 5000);
   CHECK(ParseXsensOptions("/dev/ttyUSB0?reopen_ms=8000")->reopen_max_ms == 8000);  // never below the first wait
+  CHECK(ParseXsensOptions("/dev/ttyUSB0?wake_ms=500")->wake_ms == 500);
+  CHECK(ParseXsensOptions("/dev/ttyUSB0")->wake_ms == 2000);
+  CHECK_FALSE(ParseXsensOptions("/dev/ttyUSB0?wake_ms=10").ok());
   CHECK_FALSE(ParseXsensOptions("/dev/ttyUSB0?reopen_ms=0").ok());
   CHECK_FALSE(ParseXsensOptions("/dev/ttyUSB0?baud=fast").ok());
   CHECK_FALSE(ParseXsensOptions("/dev/ttyUSB0?parity=odd").ok());

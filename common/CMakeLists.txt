@@ -40,6 +40,7 @@ add_library(emotion_common STATIC
   src/routine.cpp
   src/routine_text.cpp
   src/authoring.cpp
+  src/orientation_filter.cpp
   src/joint_angles.cpp
   src/correction.cpp
   src/filter.cpp

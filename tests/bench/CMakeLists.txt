@@ -8,6 +8,10 @@ target_link_libraries(feedback_bench PRIVATE emotion_common benchmark::benchmark
 add_executable(import_bench import_bench.cpp)
 target_link_libraries(import_bench PRIVATE emotion_common emotion_test_support benchmark::benchmark emotion_warnings)
 
+# The orientation filter for raw sensors against integrating the increments alone.
+add_executable(filter_bench filter_bench.cpp)
+target_link_libraries(filter_bench PRIVATE emotion_common emotion_test_support benchmark::benchmark emotion_warnings)
+
 if(TARGET emotion_agent_lib)
   add_executable(agent_latency_bench agent_latency_bench.cpp ../capture-agent/fake_xbus_device.cpp)
   target_include_directories(agent_latency_bench PRIVATE ../capture-agent)

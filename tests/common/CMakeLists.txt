@@ -18,6 +18,7 @@ add_executable(common_tests
   feedback_options_test.cpp
   smoothness_test.cpp
   synthetic_test.cpp
+  orientation_filter_test.cpp
   dtw_test.cpp
   json_test.cpp
   token_file_test.cpp

@@ -36,10 +36,14 @@ using Binder = std::function<void(storage::Statement&)>;
 // update of the same rows (ingest_writer.cpp) in another, and the two deadlock
 // (docs/benchmarks.md found it for renewals). One row a statement, each committed alone, holds
 // one lock at a time and waits for nothing while it does; `where` is checked again on each row
-// as the update finds it.
-ApiResult<std::vector<std::int64_t>> UpdateEach(storage::Pool& pool, const std::string& set,
-                                                const std::string& where, int params,
-                                                const Binder& bind_where, const Binder& bind_set) {
+// as the update finds it. A row another transaction holds for longer than kRowLockWait is left
+// as it is and listed in `busy`.
+struct Updated {
+  std::vector<std::int64_t> changed;
+  std::vector<std::int64_t> busy;
+};
+ApiResult<Updated> UpdateEach(storage::Pool& pool, const std::string& set, const std::string& where,
+                              int params, const Binder& bind_where, const Binder& bind_set) {
   const auto ids_of = [](storage::Statement& st) {
     return AllRows<std::int64_t>(st, [](storage::Statement& row) -> ApiResult<std::int64_t> {
       return row.ColumnInt(0);
@@ -51,7 +55,9 @@ ApiResult<std::vector<std::int64_t>> UpdateEach(storage::Pool& pool, const std::
     if (!st.ok()) return Db(st.status());
     bind_where(*st);
     bind_set(*st);
-    return ids_of(*st);
+    auto changed = ids_of(*st);
+    if (!changed.ok()) return changed.status();
+    return Updated{std::move(*changed), {}};
   }
   auto list = db->Prepare("SELECT id FROM sessions WHERE " + where);
   if (!list.ok()) return Db(list.status());
@@ -62,17 +68,33 @@ ApiResult<std::vector<std::int64_t>> UpdateEach(storage::Pool& pool, const std::
   auto one = db->Prepare("UPDATE sessions SET " + set + " WHERE id = ?" +
                          std::to_string(id_param) + " AND (" + where + ") RETURNING id");
   if (!one.ok()) return Db(one.status());
-  std::vector<std::int64_t> changed;
+  Updated out;
   for (const std::int64_t id : *ids) {
+    auto txn = Transaction::Begin(*db);
+    if (!txn.ok()) return Db(txn.status());
+    if (Status s = db->SetLockWait(kRowLockWait); !s.ok()) return Db(s);
     one->Reset();
     bind_where(*one);
     bind_set(*one);
     one->Bind(id_param, id);
-    auto still = InsertReturning(*one);
-    if (!still.ok()) return still.status();
-    if (still->has_value()) changed.push_back(id);
+    auto step = one->Step();
+    if (!step.ok() && step.status().code() == ErrorCode::kBusy) {
+      out.busy.push_back(id);  // the transaction rolls back as it goes
+      continue;
+    }
+    if (!step.ok()) return Db(step.status());
+    const bool updated = *step == storage::Statement::StepResult::kRow;
+    one->Reset();
+    if (Status s = (*txn)->Commit(); !s.ok()) {
+      if (s.code() == ErrorCode::kBusy) {
+        out.busy.push_back(id);
+        continue;
+      }
+      return Db(s);
+    }
+    if (updated) out.changed.push_back(id);
   }
-  return changed;
+  return out;
 }
 
 }  // namespace
@@ -82,6 +104,7 @@ ApiResult<LeaseStore::Taken> LeaseStore::Take(std::int64_t session_id, const std
   auto db = pool_.Acquire();
   auto txn = Transaction::Begin(*db);
   if (!txn.ok()) return Db(txn.status());
+  if (Status s = db->SetLockWait(kTakeLockWait); !s.ok()) return Db(s);
   auto before = db->Prepare("SELECT state, owner FROM sessions WHERE id = ?1");
   if (!before.ok()) return Db(before.status());
   before->Bind(1, session_id);
@@ -98,13 +121,19 @@ ApiResult<LeaseStore::Taken> LeaseStore::Take(std::int64_t session_id, const std
   }
   // The condition is checked again on the row as it is when the update runs: on PostgreSQL an
   // update waits for a transaction that holds the row (another replica taking it, or the owner's
-  // writer storing frames) and then looks at the row that transaction left.
+  // writer storing frames) and then looks at the row that transaction left; for kTakeLockWait at
+  // most (a stalled transaction must not stall the caller, who holds what renewals need).
   auto take = db->Prepare(
       "UPDATE sessions SET owner = ?2, lease_expires_ms = ?3 "
       "WHERE id = ?1 AND (owner IS NULL OR owner = ?2 OR lease_expires_ms < ?4) RETURNING id");
   if (!take.ok()) return Db(take.status());
   take->Bind(1, session_id).Bind(2, std::string_view(owner)).Bind(3, expires_ms).Bind(4, now_ms);
   auto taken = InsertReturning(*take);
+  if (!taken.ok() && taken.status().code() == ApiCode::kUnavailable) {
+    return ApiStatus::Unavailable("session " + std::to_string(session_id) +
+                                  " is held by another transaction in the database (for over " +
+                                  std::to_string(kTakeLockWait.count()) + " ms): try again");
+  }
   if (!taken.ok()) return taken.status();
   if (!taken->has_value()) {
     auto holder = db->Prepare("SELECT owner FROM sessions WHERE id = ?1");
@@ -147,7 +176,7 @@ ApiResult<std::string> LeaseStore::Holder(std::int64_t session_id, std::int64_t 
 
 ApiResult<std::vector<std::int64_t>> LeaseStore::Renew(const std::string& owner,
                                                        std::int64_t expires_ms) {
-  return UpdateEach(
+  auto renewed = UpdateEach(
       pool_, "lease_expires_ms = ?4", "owner = ?1 AND state IN (?2, ?3)", 4,
       [&](storage::Statement& st) {
         st.Bind(1, std::string_view(owner))
@@ -155,6 +184,12 @@ ApiResult<std::vector<std::int64_t>> LeaseStore::Renew(const std::string& owner,
             .Bind(3, Bound(SessionState::kInterrupted));
       },
       [&](storage::Statement& st) { st.Bind(4, expires_ms); });
+  if (!renewed.ok()) return renewed.status();
+  // A busy row is still ours: whoever holds it cannot take the lease before it expires, and the
+  // next round renews it.
+  std::vector<std::int64_t> held = std::move(renewed->changed);
+  held.insert(held.end(), renewed->busy.begin(), renewed->busy.end());
+  return held;
 }
 
 ApiStatus LeaseStore::Release(std::int64_t session_id, const std::string& owner) {

@@ -5,8 +5,15 @@
 // died expires and the next replica to load the session takes it. The IngestWriter stores frames
 // only of the sessions whose row names it as owner (ingest_writer.h), so a replica that lost a
 // lease cannot store frames behind the new owner's back. Thread-safe.
+//
+// No lease operation waits long for a session row another transaction holds (a replica stalled
+// mid-commit, an operator's open transaction): taking a lease waits kTakeLockWait and then
+// answers UNAVAILABLE, renewing and the other updates of many rows wait kRowLockWait a row and
+// leave a busy row for the next round, so one locked row never stops the renewals that keep a
+// replica's other sessions (docs/server.md, "Replicas").
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -27,6 +34,9 @@ std::string LeaseOwner(const std::string& address, const std::string& instance);
 // The address part of an owner ("" for a malformed one).
 std::string LeaseAddress(const std::string& owner);
 
+inline constexpr std::chrono::milliseconds kTakeLockWait{1000};
+inline constexpr std::chrono::milliseconds kRowLockWait{250};
+
 class LeaseStore {
  public:
   explicit LeaseStore(storage::Pool& pool) : pool_(pool) {}
@@ -40,12 +50,13 @@ class LeaseStore {
   };
   // Takes the lease of an open session that no other replica holds, or renews ours, until
   // `expires_ms`. NOT_FOUND for an unknown session; a session that is over is left as it is
-  // (ours, nothing to run).
+  // (ours, nothing to run); UNAVAILABLE when its row stays locked for kTakeLockWait.
   ApiResult<Taken> Take(std::int64_t session_id, const std::string& owner, std::int64_t now_ms,
                         std::int64_t expires_ms);
   // Who holds the session's lease now ("" when no one, or the lease expired).
   ApiResult<std::string> Holder(std::int64_t session_id, std::int64_t now_ms);
-  // Renews every lease `owner` holds on an open session: the ids of those sessions.
+  // Renews every lease `owner` holds on an open session: the ids of those sessions, with those
+  // whose row another transaction held (renewed next round; still ours meanwhile).
   ApiResult<std::vector<std::int64_t>> Renew(const std::string& owner, std::int64_t expires_ms);
   // Gives one lease back (nothing if it is not ours).
   ApiStatus Release(std::int64_t session_id, const std::string& owner);

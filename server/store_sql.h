@@ -15,7 +15,12 @@
 
 namespace emotion::server {
 
-inline ApiStatus Db(const Status& s) { return ApiStatus::Internal("database: " + s.message()); }
+// A storage failure as the API's: a row another transaction held too long is UNAVAILABLE (the
+// caller may try again), anything else INTERNAL.
+inline ApiStatus Db(const Status& s) {
+  if (s.code() == ErrorCode::kBusy) return ApiStatus::Unavailable("database busy: " + s.message());
+  return ApiStatus::Internal("database: " + s.message());
+}
 
 // Steps a statement once: whether it gave a row.
 inline ApiResult<bool> HasRow(storage::Statement& st) {

@@ -9,6 +9,7 @@
 // schema, the version record, locks, how a transaction begins) sits behind this interface.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -59,6 +60,10 @@ class Database {
   // A transaction is open on the connection (one that could not be rolled back, one the engine
   // has not ended after an error, or one in progress).
   virtual bool InTransaction() const = 0;
+  // Inside a transaction, until it ends: a statement that would wait longer than `wait` for a
+  // row another transaction locks fails with ErrorCode::kBusy instead (PostgreSQL: SET LOCAL
+  // lock_timeout). SQLite locks the whole file, and its busy timeout bounds that wait already.
+  virtual Status SetLockWait(std::chrono::milliseconds wait) = 0;
   // The file, or the PostgreSQL database without its password: for messages.
   const std::string& path() const { return path_; }
 

@@ -59,12 +59,17 @@ std::string Trimmed(const char* message) {
   return m.empty() ? "unknown PostgreSQL error" : m;
 }
 
-// A failed result as a status: a broken constraint (SQLSTATE class 23) is kFailedPrecondition.
+// A failed result as a status: a broken constraint (SQLSTATE class 23) is kFailedPrecondition;
+// a lock not had within lock_timeout (55P03) or a deadlock (40P01) is kBusy.
 Status ResultError(const PGresult* r) {
   std::string message = Trimmed(PQresultErrorMessage(r));
   const char* state = PQresultErrorField(r, PG_DIAG_SQLSTATE);
   if (state != nullptr && state[0] == '2' && state[1] == '3') {
     return Status::FailedPrecondition(std::move(message));
+  }
+  if (state != nullptr &&
+      (std::string_view(state) == "55P03" || std::string_view(state) == "40P01")) {
+    return Status::Busy(std::move(message));
   }
   return Status::Io(std::move(message));
 }
@@ -221,6 +226,13 @@ class PostgresDatabase final : public Database {
     const PGTransactionStatusType t = PQtransactionStatus(conn_);
     return in_transaction_ || t == PQTRANS_INTRANS || t == PQTRANS_INERROR ||
            t == PQTRANS_ACTIVE;
+  }
+
+  Status SetLockWait(std::chrono::milliseconds wait) override {
+    if (!InTransaction())
+      return Status::FailedPrecondition("a lock wait is set inside a transaction");
+    return Execute("SET LOCAL lock_timeout = '" +
+                   std::to_string(std::max<std::int64_t>(1, wait.count())) + "ms'");
   }
 
   Result<int> SchemaVersion() override {

@@ -107,6 +107,8 @@ class SqliteDatabase final : public Database {
   }
 
   bool InTransaction() const override { return sqlite3_get_autocommit(db_) == 0; }
+  // The file's lock is waited for as long as the busy timeout says; rows are not locked.
+  Status SetLockWait(std::chrono::milliseconds) override { return Status::Ok(); }
 
   Result<int> SchemaVersion() override {
     auto stmt = Prepare("PRAGMA user_version");

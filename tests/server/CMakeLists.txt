@@ -39,6 +39,7 @@ add_executable(server_tests
   lease_store_test.cpp
   gate_records_test.cpp
   routine_check_test.cpp
+  lease_lock_test.cpp
   worn_test.cpp
   expert_recording_test.cpp
 )

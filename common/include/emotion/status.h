@@ -26,6 +26,7 @@ enum class ErrorCode {
   kIo,               // the operating system refused a read or write
   kUnsupported,      // a valid input we do not handle (a newer file version, say)
   kFailedPrecondition,  // the call is valid but not in the current state
+  kBusy,                // held elsewhere for now (a row another transaction locks): try again
 };
 
 // Whether codes of `From` map onto codes of `To` (see MapCode above).
@@ -59,6 +60,9 @@ class [[nodiscard]] BasicStatus {
   }
   static BasicStatus Unsupported(std::string m) requires requires { Code::kUnsupported; } {
     return {Code::kUnsupported, std::move(m)};
+  }
+  static BasicStatus Busy(std::string m) requires requires { Code::kBusy; } {
+    return {Code::kBusy, std::move(m)};
   }
   static BasicStatus AlreadyExists(std::string m) requires requires { Code::kAlreadyExists; } {
     return {Code::kAlreadyExists, std::move(m)};

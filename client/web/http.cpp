@@ -356,6 +356,27 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
     // (headers and body) must come within request_timeout.
     lowest.expires_after(first ? options.request_timeout : options.idle_timeout);
     co_await http::async_read_header(stream, buffer, parser, net::redirect_error(net::use_awaitable, ec));
+    // A body is framed by Content-Length, or by Transfer-Encoding of exactly "chunked" (RFC 9112
+    // §6): any other coding, a list of them, the header twice, or both headers at once is
+    // refused and the connection closed, or its body could be read as a next request that a proxy
+    // in front never saw (request smuggling).
+    bool bad_framing = false;
+    if (!ec && parser.get().count(http::field::transfer_encoding) > 0) {
+      const auto te = parser.get()[http::field::transfer_encoding];
+      bad_framing = parser.get().count(http::field::transfer_encoding) > 1 ||
+                    parser.get().count(http::field::content_length) > 0 ||
+                    !beast::iequals(te, beast::string_view("chunked"));
+    }
+    if (bad_framing) {
+      Request refused;
+      refused.secure = secure;
+      co_await Write(stream, refused,
+                     ProtocolError(400,
+                                   "Transfer-Encoding must be exactly 'chunked', alone, "
+                                   "without a Content-Length."),
+                     false);
+      co_return;
+    }
     if (!ec) {
       const auto raw = parser.get().target();
       const std::string_view target(raw.data(), raw.size());

@@ -5,6 +5,9 @@
 // bad requests.
 #include "portal.h"
 
+#include <sys/socket.h>
+#include <sys/time.h>
+
 #include <algorithm>
 #include <atomic>
 #include <boost/asio/connect.hpp>
@@ -782,6 +785,28 @@ std::string Raw(int port, const std::string& text) {
   return reply.substr(0, reply.find("\r\n"));
 }
 
+// Sends `text` and reads every byte the portal answers until it closes the connection (or 3 s
+// pass with nothing more).
+std::string RawAll(int port, const std::string& text) {
+  namespace net = boost::asio;
+  net::io_context io;
+  net::ip::tcp::socket socket(io);
+  socket.connect(net::ip::tcp::endpoint(net::ip::make_address("127.0.0.1"),
+                                        static_cast<unsigned short>(port)));
+  timeval wait{3, 0};
+  ::setsockopt(socket.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait);
+  boost::system::error_code ec;
+  net::write(socket, net::buffer(text), ec);
+  std::string reply;
+  char buf[4096];
+  for (;;) {
+    const std::size_t n = socket.read_some(net::buffer(buf), ec);
+    if (ec) break;
+    reply.append(buf, n);
+  }
+  return reply;
+}
+
 }  // namespace
 
 TEST_CASE("bad requests: too large, malformed, too slow", "[web]") {
@@ -799,6 +824,28 @@ TEST_CASE("bad requests: too large, malformed, too slow", "[web]") {
   CHECK(Raw(port, upload + "Cookie: emotion_token=" + std::string(43, 'x') + "\r\n\r\n" + std::string(3000000, '-')) ==
         "HTTP/1.1 303 See Other");  // read, then sent to sign in: the token is not the server's
   CHECK(Raw(port, "GET nothing HTTP/1.1\r\nHost: x\r\n\r\n").rfind("HTTP/1.1 400", 0) == 0);
+  // A body framed any way but Content-Length or exactly "chunked" is refused, and what follows
+  // it is never read as a request of its own (smuggling behind a proxy).
+  const std::string smuggled = "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n";
+  for (const std::string te :
+       {"Transfer-Encoding: xchunked\r\n", "Transfer-Encoding: chunked, identity\r\n",
+        "Transfer-Encoding: chunked\r\nTransfer-Encoding: identity\r\n",
+        "Transfer-Encoding: chunked\r\nContent-Length: 5\r\n"}) {
+    CAPTURE(te);
+    const std::string replies =
+        RawAll(port, "POST /login HTTP/1.1\r\nHost: x\r\n" + te + "\r\n" + smuggled);
+    CHECK(replies.rfind("HTTP/1.1 400", 0) == 0);
+    CHECK(replies.find("200 OK") == std::string::npos);  // /healthz never answered: closed
+  }
+  // (Beast refuses the last two as it reads the headers; the first two are ours to refuse.)
+  CHECK(RawAll(port, "POST /login HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: xchunked\r\n\r\n")
+            .find("Transfer-Encoding must be exactly") != std::string::npos);
+  // Chunked as it should be is read.
+  const std::string chunked = RawAll(port,
+                                     "POST /login HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
+                                     "Content-Type: application/x-www-form-urlencoded\r\n"
+                                     "Transfer-Encoding: chunked\r\n\r\n6\r\nname=a\r\n0\r\n\r\n");
+  CHECK(chunked.rfind("HTTP/1.1 400", 0) != 0);
   WebClient b = w.Browser();
   CHECK(b.Send("POST", "/login", "name=%zz", "application/x-www-form-urlencoded").status == 400);
   CHECK(b.Get("/patients?q=%").status == 400);

@@ -10,6 +10,7 @@ add_library(emotion_proto STATIC
   emotion/v1/history.proto
   emotion/v1/agent.proto
   src/mutex_checks.cpp
+  src/listen_address.cpp
 )
 set(EMOTION_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${EMOTION_PROTO_OUT})
@@ -21,7 +22,7 @@ protobuf_generate(TARGET emotion_proto LANGUAGE grpc
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${EMOTION_PROTO_OUT})
 target_include_directories(emotion_proto SYSTEM PUBLIC ${EMOTION_PROTO_OUT})
 # Hand-written helpers beside the generated code (emotion/v1/names.h, mutex_checks.h,
-# stream_limits.h); the clients' own library is client/lib.
+# stream_limits.h, listen_address.h); the clients' own library is client/lib.
 target_include_directories(emotion_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(emotion_proto PUBLIC protobuf::libprotobuf gRPC::grpc++ emotion_common
   PRIVATE absl::synchronization)

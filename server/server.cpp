@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "emotion/mutex.h"
+#include "emotion/v1/listen_address.h"
 #include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/stream_limits.h"
 #include "lease_store.h"
@@ -25,15 +26,6 @@ ApiResult<std::string> ReadFile(const std::string& path, const char* what) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-std::string HostOf(const std::string& listen) {
-  const auto colon = listen.rfind(':');
-  std::string host = colon == std::string::npos ? listen : listen.substr(0, colon);
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
-    host = host.substr(1, host.size() - 2);
-  }
-  return host;
 }
 
 // --advertise: HOST:PORT (0: the port --listen gets), as clients take it (v1::ReplicaAddressPort).
@@ -57,9 +49,8 @@ ApiStatus CheckListenAddress(const ServerOptions& options) {
   if (options.tls_cert_file.empty() != options.tls_key_file.empty()) {
     return ApiStatus::InvalidArgument("--tls-cert and --tls-key go together");
   }
-  const std::string host = HostOf(options.listen);
-  const bool loopback = host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
-  if (!loopback && options.tls_cert_file.empty() && !options.allow_remote) {
+  if (options.tls_cert_file.empty() && !options.allow_remote &&
+      !v1::ListensOnLoopbackOnly(options.listen)) {
     return ApiStatus::InvalidArgument(
         "refusing to listen on " + options.listen +
         " without TLS: tokens and passwords would cross the network in clear text; give "

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "emotion/client/connection.h"
+#include "emotion/v1/listen_address.h"
 #include "http.h"
 #include "portal.h"
 
@@ -40,11 +41,6 @@ bool ReadSmallFile(const std::string& path, std::string& out) {
   s << in.rdbuf();
   out = s.str();
   return out.size() <= (1u << 20);
-}
-
-bool Loopback(const std::string& listen) {
-  const std::string host = listen.substr(0, listen.rfind(':'));
-  return host == "localhost" || host == "[::1]" || host == "::1" || host.rfind("127.", 0) == 0;
 }
 
 }  // namespace
@@ -95,7 +91,7 @@ int main(int argc, char** argv) {
     if (!ReadSmallFile(cert_file, http.tls_cert_pem)) return Usage("cannot read the certificate " + cert_file);
     if (!ReadSmallFile(key_file, http.tls_key_pem)) return Usage("cannot read the key " + key_file);
   }
-  if (cert_file.empty() && !allow_remote && !Loopback(http.listen)) {
+  if (cert_file.empty() && !allow_remote && !emotion::v1::ListensOnLoopbackOnly(http.listen)) {
     return Usage("--listen " + http.listen + " is not a loopback address: serve TLS (--tls-cert, --tls-key) "
                  "or say --allow-remote");
   }

@@ -40,6 +40,7 @@ add_executable(server_tests
   gate_records_test.cpp
   routine_check_test.cpp
   lease_lock_test.cpp
+  listen_address_test.cpp
   worn_test.cpp
   expert_recording_test.cpp
 )

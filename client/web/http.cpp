@@ -201,6 +201,50 @@ const std::string& Request::Cookie(const std::string& name) const { return Find(
 
 bool UrlDecode(std::string_view in, std::string& out) { return Decode(in, out, true); }
 
+bool IsUtf8(std::string_view text) {
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    std::size_t n = 0;  // continuation bytes
+    std::uint32_t code = 0, least = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if ((c & 0xE0) == 0xC0) {
+      n = 1, code = c & 0x1F, least = 0x80;
+    } else if ((c & 0xF0) == 0xE0) {
+      n = 2, code = c & 0x0F, least = 0x800;
+    } else if ((c & 0xF8) == 0xF0) {
+      n = 3, code = c & 0x07, least = 0x10000;
+    } else {
+      return false;  // a continuation byte first, or 0xF8 and above
+    }
+    if (i + n >= text.size()) return false;  // cut short
+    for (std::size_t k = 1; k <= n; ++k) {
+      const auto b = static_cast<unsigned char>(text[i + k]);
+      if ((b & 0xC0) != 0x80) return false;
+      code = (code << 6) | (b & 0x3F);
+    }
+    // Overlong forms, UTF-16 surrogates and code points past U+10FFFF are not UTF-8.
+    if (code < least || (code >= 0xD800 && code <= 0xDFFF) || code > 0x10FFFF) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
+namespace {
+
+// The first name or value of `fields` that is not UTF-8, or nullptr.
+const std::string* NotUtf8(const std::map<std::string, std::string>& fields) {
+  for (const auto& [name, value] : fields) {
+    if (!IsUtf8(name)) return &name;
+    if (!IsUtf8(value)) return &name;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
 std::string UrlEncode(std::string_view in) {
   static constexpr char kHex[] = "0123456789ABCDEF";
   std::string out;
@@ -437,6 +481,23 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
     if (ok && type.rfind("application/x-www-form-urlencoded", 0) == 0)
       ok = ParseUrlEncoded(req.body, req.form, kMaxFormFields);
     const bool keep_alive = msg.keep_alive();
+    // Text reaches the server's proto3 strings, which must be UTF-8: refused here, naming where.
+    if (ok) {
+      std::string where;
+      if (!IsUtf8(req.path)) {
+        where = "The address is not UTF-8 text.";
+      } else if (const std::string* q = NotUtf8(req.query)) {
+        where = "The query field '" + (IsUtf8(*q) ? q->substr(0, 40) : std::string("?")) +
+                "' is not UTF-8 text.";
+      } else if (const std::string* f = NotUtf8(req.form)) {
+        where = "The form field '" + (IsUtf8(*f) ? f->substr(0, 40) : std::string("?")) +
+                "' is not UTF-8 text.";
+      }
+      if (!where.empty()) {
+        co_await Write(stream, req, ProtocolError(400, where), false);
+        co_return;
+      }
+    }
     if (!ok) {
       co_await Write(stream, req, ProtocolError(400, "The request's address, query or form is malformed."), false);
       co_return;

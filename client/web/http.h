@@ -112,6 +112,10 @@ class HttpServer {
 
 // %XX and '+' decoding of a query or form value; false for a malformed escape.
 bool UrlDecode(std::string_view in, std::string& out);
+// Whether `text` is well-formed UTF-8 (no overlong forms, surrogates or code points past
+// U+10FFFF): what the server's proto3 strings take. Requests whose address, query or form is not
+// are refused with 400 naming the field.
+bool IsUtf8(std::string_view text);
 // Percent-encodes everything but unreserved characters, for a URL or form value.
 std::string UrlEncode(std::string_view in);
 // The most fields of a query, and of a form (the routine editor's sends a dozen a milestone, for

@@ -974,6 +974,10 @@ Response Portal::Impl::UploadRoutine(const Request& req, const User& u) {
   if (!routine || !expert || routine->data.empty() || expert->data.empty()) {
     return Admin(u, "", "Choose both the routine file and its expert take.", 400);
   }
+  if (!IsUtf8(routine->data) || !IsUtf8(routine->filename)) {
+    return Admin(u, "", "The routine file is not UTF-8 text: save it as UTF-8 and upload it again.",
+                 400);
+  }
   v1::UploadRoutineRequest ureq;
   ureq.set_routine_file(routine->data);
   ureq.set_expert_take(expert->data);

@@ -533,6 +533,14 @@ TEST_CASE("admin: accounts, assignments and a routine upload through the forms",
   CHECK(up.status == 200);
   CHECK(up.body.find("Uploaded the routine") != std::string::npos);
   CHECK(up.body.find("sun-copy") != std::string::npos);
+  // A routine file that is not UTF-8 text is refused before it reaches the server.
+  const std::string not_text = part("csrf", "", csrf) +
+                               part("routine", "bad.routine", "routine bad\n\xFF\xFE\n") +
+                               part("expert", "bad.take", take) + "--" + boundary + "--\r\n";
+  HttpReply refused =
+      b.Send("POST", web::kUploadPath, not_text, "multipart/form-data; boundary=" + boundary);
+  CHECK(refused.status == 400);
+  CHECK(refused.body.find("The routine file is not UTF-8 text") != std::string::npos);
   // Without the token, and cut short, it is refused.
   const std::string no_csrf = part("routine", "a.routine", text) + "--" + boundary + "--\r\n";
   CHECK(b.Send("POST", web::kUploadPath, no_csrf, "multipart/form-data; boundary=" + boundary).status == 403);
@@ -848,6 +856,26 @@ TEST_CASE("bad requests: too large, malformed, too slow", "[web]") {
   CHECK(chunked.rfind("HTTP/1.1 400", 0) != 0);
   WebClient b = w.Browser();
   CHECK(b.Send("POST", "/login", "name=%zz", "application/x-www-form-urlencoded").status == 400);
+  // Not UTF-8 in a form, a query or the address: 400 naming where, never the server's error.
+  const HttpReply not_text =
+      b.Send("POST", "/login", "name=ann&password=%FF", "application/x-www-form-urlencoded");
+  CHECK(not_text.status == 400);
+  CHECK(not_text.body.find("The form field 'password' is not UTF-8 text.") != std::string::npos);
+  const HttpReply not_text_query = b.Get("/patients?q=%C0%AF");
+  CHECK(not_text_query.status == 400);
+  CHECK(not_text_query.body.find("The query field 'q' is not UTF-8 text.") != std::string::npos);
+  CHECK(b.Get("/patients/%FF").status == 400);
+  {
+    // Signed in, where the old code reached the server: changing a password to bytes.
+    WebClient ther = w.SignIn("ther");
+    const HttpReply form = ther.Get("/password");
+    const HttpReply changed = ther.PostForm("/password", {{"csrf", WebClient::Csrf(form.body)},
+                                                          {"old", "\xFF"},
+                                                          {"new", "a good long password"},
+                                                          {"again", "a good long password"}});
+    CHECK(changed.status == 400);
+    CHECK(changed.body.find("not UTF-8 text") != std::string::npos);
+  }
   CHECK(b.Get("/patients?q=%").status == 400);
   CHECK(b.Get("/static/nothing.js").status == 404);
 
@@ -930,6 +958,12 @@ TEST_CASE("multipart and url-encoded parsing refuse what does not follow the for
   const auto cookies = web::ParseCookies("a=1; emotion_token=abc; b=");
   CHECK(cookies.at("emotion_token") == "abc");
   CHECK(web::UrlEncode("a b/<") == "a%20b%2F%3C");
+  CHECK(web::IsUtf8("plain, \xC3\xA9t\xC3\xA9, \xE2\x82\xAC, \xF0\x9F\x98\x80"));
+  for (const char* bad : {"\xFF", "\xC3", "\xC0\xAF", "\xE0\x80\xAF", "\xED\xA0\x80",
+                          "\xF4\x90\x80\x80", "\x80", "a\xE2\x82"}) {
+    CAPTURE(bad);
+    CHECK_FALSE(web::IsUtf8(bad));
+  }
 }
 
 }  // namespace emotion::testing

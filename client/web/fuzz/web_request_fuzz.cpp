@@ -2,7 +2,8 @@
 // an error) for any bytes, within its bounds, and what it returns must hold up: a multipart
 // part's data lies within the body, a decoded value is no longer than its text, and the live
 // view's JSON never holds a raw '<' or an unescaped control character; the routine editor's form
-// makes at most its number of rows and only finite times.
+// makes at most its number of rows and only finite times; text the UTF-8 check passes holds no
+// byte UTF-8 never has.
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -25,7 +26,7 @@ void Check(bool ok) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
   const std::string_view in(reinterpret_cast<const char*>(data) + 1, size - 1);
-  switch (data[0] % 6) {
+  switch (data[0] % 7) {
     case 0: {
       // "CONTENT-TYPE\nBODY"
       const auto nl = in.find('\n');
@@ -82,6 +83,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (draft.ok()) {
         Check(draft->milestones.size() == form->rows.size());
         for (const auto& m : draft->milestones) Check(std::isfinite(m.at_s));
+      }
+      break;
+    }
+    case 6: {
+      // UTF-8 as the edge checks it: what passes has none of the bytes UTF-8 never holds.
+      if (emotion::web::IsUtf8(in)) {
+        for (char c : in) {
+          const auto b = static_cast<unsigned char>(c);
+          Check(b != 0xC0 && b != 0xC1 && b < 0xF5);
+        }
       }
       break;
     }

@@ -45,6 +45,24 @@ std::optional<double> Number(const std::string& text) {
 // The form's field for milestone row k.
 std::string Field(std::size_t k, const char* name) { return "m" + std::to_string(k) + "_" + name; }
 
+// A text field with its label, in a span of the form's flex rows; `id` is also its name unless
+// `name` is given.
+std::string LabelledInput(const std::string& id, const std::string& label, int size,
+                          const std::string& value, const std::string& name = "",
+                          const std::string& css_class = "") {
+  return "<span><label for=\"" + id + "\">" + label + "</label><input id=\"" + id + "\" name=\"" +
+         (name.empty() ? id : name) + "\"" +
+         (css_class.empty() ? std::string() : " class=\"" + css_class + "\"") + " size=\"" +
+         std::to_string(size) + "\" value=\"" + HtmlEscape(value) + "\"></span>";
+}
+
+std::string HiddenInput(const std::string& name, const std::string& value,
+                        const std::string& css_class = "") {
+  return "<input type=\"hidden\"" +
+         (css_class.empty() ? std::string() : " class=\"" + css_class + "\"") + " name=\"" + name +
+         "\" value=\"" + HtmlEscape(value) + "\">";
+}
+
 // The row fields in the form's order: the suffix of the field name, the label, the size of its
 // input, and the member of EditorRow.
 struct RowField {
@@ -85,13 +103,10 @@ std::string RowHtml(const EditorRow& row, const std::string& k, const std::strin
                   number + "</span></legend><div class=\"fields\">";
   for (const RowField& f : kRowFields) {
     const std::string name = "m" + k + "_" + f.name;
-    h += "<span><label for=\"" + name + "\">" + f.label + "</label><input id=\"" + name +
-         "\" name=\"" + name + "\" class=\"" + f.name + "\" size=\"" + std::to_string(f.size) +
-         "\" value=\"" + HtmlEscape(row.*f.member) + "\"></span>";
+    h += LabelledInput(name, f.label, f.size, row.*f.member, name, f.name);
   }
-  h += "</div><input type=\"hidden\" class=\"weights\" name=\"m" + k + "_weights\" value=\"" +
-       HtmlEscape(row.weights) +
-       "\"><button type=\"button\" class=\"to-cursor\">Move to the cursor</button> "
+  h += "</div>" + HiddenInput("m" + k + "_weights", row.weights, "weights") +
+       "<button type=\"button\" class=\"to-cursor\">Move to the cursor</button> "
        "<button type=\"button\" class=\"remove\">Remove</button></fieldset>\n";
   return h;
 }
@@ -261,13 +276,10 @@ std::string EditorHtml(const EditorPage& page) {
     h += "<option value=\"" + HtmlEscape(id) + "\"" + (id == page.like ? " selected" : "") + ">" +
          HtmlEscape(title) + " (" + HtmlEscape(id) + ")</option>";
   }
-  h += "</select></span><span><label for=\"still\">Still below (deg/s)</label><input id=\"still\" "
-       "name=\"still\" size=\"4\" value=\"" +
-       HtmlEscape(page.form.still_deg_per_s) +
-       "\"></span><span><label for=\"min_hold\">For at least (s)</label><input id=\"min_hold\" "
-       "name=\"min_hold\" size=\"4\" value=\"" +
-       HtmlEscape(page.form.min_hold_s) +
-       "\"></span></div><button type=\"submit\">Propose again</button> <span class=\"muted\">"
+  h += "</select></span>" +
+       LabelledInput("still", "Still below (deg/s)", 4, page.form.still_deg_per_s) +
+       LabelledInput("min_hold", "For at least (s)", 4, page.form.min_hold_s) +
+       "</div><button type=\"submit\">Propose again</button> <span class=\"muted\">"
        "(a flowing sequence: 40 and 0)</span></form>";
 
   // The take: the body at the cursor, from the front and the side, over the timeline.
@@ -289,19 +301,13 @@ std::string EditorHtml(const EditorPage& page) {
        "</section>";
 
   h += "<form method=\"post\" action=\"" + action + "\" id=\"routine-form\"><h2>The routine</h2>" +
-       page.csrf_input + "<input type=\"hidden\" name=\"like\" value=\"" + HtmlEscape(page.like) +
-       "\"><input type=\"hidden\" name=\"still\" value=\"" + HtmlEscape(page.form.still_deg_per_s) +
-       "\"><input type=\"hidden\" name=\"min_hold\" value=\"" + HtmlEscape(page.form.min_hold_s) +
-       "\"><div class=\"fields\">"
-       "<span><label for=\"routine-id\">Id</label><input id=\"routine-id\" name=\"id\" size=\"20\" "
-       "value=\"" +
-       HtmlEscape(page.form.id) +
-       "\"></span><span><label for=\"routine-title\">Title"
-       "</label><input id=\"routine-title\" name=\"title\" size=\"30\" value=\"" +
-       HtmlEscape(page.form.title) +
-       "\"></span><span><label for=\"start_s\">Start pose at (s)"
-       "</label><input id=\"start_s\" name=\"start_s\" size=\"6\" value=\"" +
-       HtmlEscape(page.form.start_s) + "\"></span></div><div id=\"milestones\">\n";
+       page.csrf_input + HiddenInput("like", page.like) +
+       HiddenInput("still", page.form.still_deg_per_s) +
+       HiddenInput("min_hold", page.form.min_hold_s) + "<div class=\"fields\">" +
+       LabelledInput("routine-id", "Id", 20, page.form.id, "id") +
+       LabelledInput("routine-title", "Title", 30, page.form.title, "title") +
+       LabelledInput("start_s", "Start pose at (s)", 6, page.form.start_s) +
+       "</div><div id=\"milestones\">\n";
   for (std::size_t k = 0; k < page.form.rows.size(); ++k) {
     h += RowHtml(page.form.rows[k], std::to_string(k), std::to_string(k + 1));
   }

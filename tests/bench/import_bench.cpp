@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "emotion/authoring.h"
 #include "emotion/bvh_import.h"
 #include "emotion/mtmanager_import.h"
 #include "emotion/take_csv.h"
@@ -100,7 +101,48 @@ void BM_CsvImportOfTheSameTake(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * csv.size()));
 }
 
+// What the portal's routine editor does on a GET and a POST of the CMU recording (about 4100
+// frames at 100 Hz): propose the milestones (AuthorRoutine, like sun-salutation-a in flowing
+// settings), and make the routine of the draft it proposed (RoutineFromDraft); the CSV read of the
+// same take is the baseline above.
+const Take& CmuTake() {
+  static const Take take = *TakeFromBvh(CmuBvh(), "144_30.bvh", CmuOptions());
+  return take;
+}
+
+AuthoringOptions LikeSunA() {
+  static const Routine like = *BuiltinRoutine("sun-salutation-a");
+  AuthoringOptions o;
+  o.stillness.still_deg_per_s = 40;
+  o.stillness.min_hold_s = 0;
+  o.id = "bench";
+  o.like = &like;
+  return o;
+}
+
+void BM_AuthorRoutineOfTheSameTake(benchmark::State& state) {
+  const AuthoringOptions options = LikeSunA();
+  for (auto _ : state) {
+    auto authored = AuthorRoutine(CmuTake(), options);
+    if (!authored.ok()) std::abort();
+    benchmark::DoNotOptimize(authored->text.data());
+  }
+}
+
+void BM_RoutineFromDraftOfTheSameTake(benchmark::State& state) {
+  const AuthoringOptions options = LikeSunA();
+  RoutineDraft draft = DraftOf(*AuthorRoutine(CmuTake(), options), CmuTake());
+  draft.stillness = options.stillness;
+  for (auto _ : state) {
+    auto made = RoutineFromDraft(CmuTake(), draft);
+    if (!made.ok()) std::abort();
+    benchmark::DoNotOptimize(made->text.data());
+  }
+}
+
 BENCHMARK(BM_BvhImport)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AuthorRoutineOfTheSameTake)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RoutineFromDraftOfTheSameTake)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CsvImportOfTheSameTake)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MtManagerImport)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CsvImportOfTheMtwTake)->Unit(benchmark::kMillisecond);

@@ -372,7 +372,7 @@ std::string TimelineJson(const Take& take, const StillnessOptions& stillness,
   for (Segment s : kAllSegments)
     worn += std::string(worn.size() > 1 ? "," : "") + (take.info.worn.Has(s) ? "true" : "false");
   std::string holds = "[";
-  for (const Hold& hold : FindHolds(take, stillness)) {
+  for (const Hold& hold : FindHolds(take, speeds, stillness)) {
     holds += std::string(holds.size() > 1 ? "," : "") + "[" + Fixed(hold.from_s, 3) + "," +
              Fixed(hold.to_s, 3) + "]";
   }

@@ -290,9 +290,14 @@ std::vector<double> BodySpeedsDegPerS(const Take& take, double window_s) {
 }
 
 std::vector<Hold> FindHolds(const Take& take, const StillnessOptions& options) {
-  const std::vector<double> speeds = BodySpeedsDegPerS(take, options.window_s);
+  return FindHolds(take, BodySpeedsDegPerS(take, options.window_s), options);
+}
+
+std::vector<Hold> FindHolds(const Take& take, const std::vector<double>& speeds,
+                            const StillnessOptions& options) {
   std::vector<Hold> holds;
   const std::size_t n = take.frames.size();
+  if (speeds.size() != n) return holds;  // not this take's speeds
   for (std::size_t i = 0; i < n;) {
     if (!(speeds[i] < options.still_deg_per_s)) {
       ++i;

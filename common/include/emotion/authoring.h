@@ -45,6 +45,9 @@ std::vector<double> BodySpeedsDegPerS(const Take& take, double window_s);
 // The holds of the take in time order: every run of frames where the body's speed is below
 // still_deg_per_s lasting at least min_hold_s. Empty when there is none.
 std::vector<Hold> FindHolds(const Take& take, const StillnessOptions& options);
+// The same from speeds already computed (BodySpeedsDegPerS(take, options.window_s), one a frame).
+std::vector<Hold> FindHolds(const Take& take, const std::vector<double>& speeds,
+                            const StillnessOptions& options);
 
 struct AuthoringOptions {
   StillnessOptions stillness;

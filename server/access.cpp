@@ -97,4 +97,18 @@ ApiStatus RequireRole(const Caller& caller, std::initializer_list<Role> roles, c
                                      what);
 }
 
+std::string PeerSource(std::string_view peer) {
+  for (std::string_view scheme : {"ipv4:", "ipv6:"}) {
+    if (!peer.starts_with(scheme)) continue;
+    std::string_view address = peer.substr(scheme.size());
+    if (address.starts_with('[')) {
+      const auto close = address.find(']');
+      if (close != std::string_view::npos) return std::string(address.substr(1, close - 1));
+    }
+    const auto colon = address.rfind(':');
+    return std::string(colon == std::string_view::npos ? address : address.substr(0, colon));
+  }
+  return std::string(peer);
+}
+
 }  // namespace emotion::server

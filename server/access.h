@@ -5,6 +5,9 @@
 
 #include <grpcpp/server_context.h>
 
+#include <string>
+#include <string_view>
+
 #include "api_status.h"
 #include "model.h"
 #include "store.h"
@@ -31,6 +34,11 @@ ApiResult<std::int64_t> RecorderFor(const Caller& caller, std::int64_t patient_i
 // for their own (0 or their id), their own expert recordings.
 ApiResult<std::int64_t> SessionOwnerFor(Store& store, const Caller& caller,
                                         std::int64_t patient_id);
+
+// Who a call comes from, for the limits per source (the password checks' share): the peer's
+// address without its port ("ipv4:10.0.0.7:5312" → "10.0.0.7", "ipv6:[::1]:80" → "::1"), or the
+// peer string itself when it is not an address (a Unix socket).
+std::string PeerSource(std::string_view peer);
 
 ApiStatus RequireRole(const Caller& caller, std::initializer_list<Role> roles, const char* what);
 

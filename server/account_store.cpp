@@ -1,7 +1,6 @@
 #include "account_store.h"
 
 #include <algorithm>
-#include <thread>
 
 #include "storage/pool.h"
 
@@ -21,13 +20,13 @@ constexpr std::size_t kMaxDisplayNameBytes = 128;
 constexpr std::int64_t kFreeFailures = 3;
 constexpr std::int64_t kMaxDelayS = 300;
 // Password checks (Argon2id, 64 MiB each) running at once, and how long one waits for its turn
-// before it is refused. Only names that have an account take these: a flood of made-up names
-// cannot keep real log-ins out.
+// before it is refused. Names without an account take them too (against a dummy hash).
 constexpr int kMaxPasswordChecks = 4;
 constexpr auto kPasswordCheckWait = std::chrono::seconds(5);
-// Log-ins of names without an account answer after as long as a check takes, without hashing
-// (that costs nothing but a waiting thread); this many at once, more are refused.
-constexpr int kMaxUnknownNameChecks = 32;
+// Checks running or waiting for one source (an address), and for all sources together; past
+// either, a check is refused at once.
+constexpr int kMaxChecksPerSource = 8;
+constexpr std::size_t kMaxChecksWaiting = 64;
 // Failed log-ins remembered for names without an account (each row a few dozen bytes); the
 // oldest beyond this are forgotten, a thousand at a time.
 constexpr std::int64_t kMaxUnknownNameAttempts = 10000;
@@ -103,37 +102,26 @@ AccountStore::AccountStore(storage::Pool& pool, Options options, Clock clock,
     : pool_(pool),
       options_(std::move(options)),
       clock_(std::move(clock)),
-      dummy_hash_(std::move(dummy_hash)) {
-  // What one check takes on this machine with these limits: names without an account wait as
-  // long (LogIn). Measured on the dummy hash, the median of three.
-  std::vector<std::chrono::nanoseconds> times;
-  for (int i = 0; i < 3; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    (void)VerifyPassword(dummy_hash_, "not the password");
-    times.push_back(std::chrono::steady_clock::now() - start);
-  }
-  std::sort(times.begin(), times.end());
-  check_duration_ = times[1];
-}
+      dummy_hash_(std::move(dummy_hash)) {}
 
 // Holds a password check's reservation (BeginPasswordCheck) until it goes out of scope.
 class AccountStore::PasswordCheck {
  public:
-  PasswordCheck(AccountStore& store, std::string name, bool known)
-      : store_(store), name_(std::move(name)), known_(known) {}
-  ~PasswordCheck() { store_.EndPasswordCheck(name_, known_); }
+  PasswordCheck(AccountStore& store, std::string name, std::string source)
+      : store_(store), name_(std::move(name)), source_(std::move(source)) {}
+  ~PasswordCheck() { store_.EndPasswordCheck(name_, source_); }
   PasswordCheck(const PasswordCheck&) = delete;
   PasswordCheck& operator=(const PasswordCheck&) = delete;
 
  private:
   AccountStore& store_;
   std::string name_;
-  bool known_;
+  std::string source_;
 };
 
-ApiResult<Account> AccountStore::CreateAccount(const std::string& name,
-                                               const std::string& password, Role role,
-                                               const std::string& display_name) {
+ApiResult<Account> AccountStore::CreateAccount(const std::string& name, const std::string& password,
+                                               Role role, const std::string& display_name,
+                                               const std::string& source) {
   if (ApiStatus s = ValidateAccountName(name, "name"); !s.ok()) return s;
   if (ApiStatus s = ValidatePassword(password, "password"); !s.ok()) return s;
   if (display_name.size() > kMaxDisplayNameBytes) {
@@ -143,8 +131,8 @@ ApiResult<Account> AccountStore::CreateAccount(const std::string& name,
   ApiResult<std::string> hash = std::string();
   {
     // Hashing takes Argon2id's memory too: bounded with the log-ins' checks.
-    if (ApiStatus s = BeginPasswordCheck(name, /*known=*/true); !s.ok()) return s;
-    const PasswordCheck check(*this, name, true);
+    if (ApiStatus s = BeginPasswordCheck(name, source); !s.ok()) return s;
+    const PasswordCheck check(*this, name, source);
     hash = HashPassword(password, options_.password_limits);
   }
   if (!hash.ok()) return hash.status();
@@ -167,7 +155,7 @@ ApiResult<Account> AccountStore::CreateAccount(const std::string& name,
   return Account{**id, name, role, display_name, now};
 }
 
-ApiStatus AccountStore::BeginPasswordCheck(const std::string& name, bool known) {
+ApiStatus AccountStore::BeginPasswordCheck(const std::string& name, const std::string& source) {
   const ApiStatus busy = ApiStatus::ResourceExhausted(
       "the server is checking too many passwords at once; try again in a few seconds");
   MutexLock lock(check_mu_);
@@ -175,27 +163,61 @@ ApiStatus AccountStore::BeginPasswordCheck(const std::string& name, bool known) 
     return ApiStatus::ResourceExhausted("a log-in for '" + name +
                                         "' is being checked already; try again in a second");
   }
-  if (known) {
-    const auto slot_free = [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(check_mu_) {
-      return checks_running_ < kMaxPasswordChecks;
-    };
-    if (!check_done_.WaitFor(lock, kPasswordCheckWait, slot_free)) return busy;
-    ++checks_running_;
-  } else {
-    if (unknown_running_ >= kMaxUnknownNameChecks) return busy;
-    ++unknown_running_;
+  if (waiting_.size() >= kMaxChecksWaiting) return busy;
+  SourceChecks& mine = sources_[source];
+  if (mine.admitted >= kMaxChecksPerSource) {
+    return ApiStatus::ResourceExhausted(
+        "too many log-ins from this address are being checked at once; try again in a few "
+        "seconds");
   }
+  ++mine.admitted;
   checking_.insert(name);
+  const std::uint64_t ticket = next_ticket_++;
+  waiting_.push_back({ticket, source});
+  const auto my_turn = [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(check_mu_) {
+    return checks_running_ < kMaxPasswordChecks && NextInLine(ticket);
+  };
+  const bool admitted = check_changed_.WaitFor(lock, kPasswordCheckWait, my_turn);
+  std::erase_if(waiting_, [&](const Waiter& w) { return w.ticket == ticket; });
+  // The map's node is stable, but look it up again rather than trust a reference across a wait.
+  SourceChecks& now = sources_[source];
+  if (!admitted) {
+    checking_.erase(name);
+    if (--now.admitted == 0) sources_.erase(source);
+    check_changed_.NotifyAll();  // another waiter may be next in line now
+    return busy;
+  }
+  ++checks_running_;
+  ++now.running;
+  check_changed_.NotifyAll();
   return ApiStatus::Ok();
 }
 
-void AccountStore::EndPasswordCheck(const std::string& name, bool known) {
+bool AccountStore::NextInLine(std::uint64_t ticket) const {
+  // The fewest checks running for its source first; among equals, the one that came first.
+  const Waiter* best = nullptr;
+  int best_running = 0;
+  for (const Waiter& w : waiting_) {
+    const auto it = sources_.find(w.source);
+    const int running = it == sources_.end() ? 0 : it->second.running;
+    if (best == nullptr || running < best_running) {
+      best = &w;
+      best_running = running;
+    }
+  }
+  return best != nullptr && best->ticket == ticket;
+}
+
+void AccountStore::EndPasswordCheck(const std::string& name, const std::string& source) {
   {
     MutexLock lock(check_mu_);
     checking_.erase(name);
-    --(known ? checks_running_ : unknown_running_);
+    --checks_running_;
+    SourceChecks& mine = sources_[source];
+    --mine.running;
+    if (--mine.admitted == 0) sources_.erase(source);
   }
-  check_done_.NotifyOne();
+  check_changed_.NotifyAll();
 }
 
 ApiStatus AccountStore::CheckLoginDelay(const std::string& name) {
@@ -245,7 +267,8 @@ ApiStatus AccountStore::CountFailure(const std::string& name, bool known) {
 }
 
 ApiResult<AccountStore::Login> AccountStore::LogIn(const std::string& name,
-                                                   const std::string& password) {
+                                                   const std::string& password,
+                                                   const std::string& source) {
   if (name.empty()) return ApiStatus::InvalidArgument("name is empty");
   if (name.size() > kMaxNameBytes || password.size() > kMaxPasswordBytes) {
     return ApiStatus::Unauthenticated("wrong name or password");
@@ -269,16 +292,12 @@ ApiResult<AccountStore::Login> AccountStore::LogIn(const std::string& name,
   }
   const bool known = account.has_value();
   // The reservation first, then the delay: a failure counted meanwhile is seen.
-  if (ApiStatus s = BeginPasswordCheck(name, known); !s.ok()) return s;
-  const PasswordCheck check(*this, name, known);
+  if (ApiStatus s = BeginPasswordCheck(name, source); !s.ok()) return s;
+  const PasswordCheck check(*this, name, source);
   if (ApiStatus s = CheckLoginDelay(name); !s.ok()) return s;
-  bool good = false;
-  if (known) {
-    good = VerifyPassword(hash, password);
-  } else {
-    // As long as a real check, so that the answer's time does not tell the name is unknown.
-    std::this_thread::sleep_for(check_duration_);
-  }
+  // A name without an account is checked against a hash of the same limits, so that its answer
+  // takes as long, under load as well (docs/server.md, "Security").
+  const bool good = VerifyPassword(known ? hash : dummy_hash_, password) && known;
   if (!good) {
     if (ApiStatus s = CountFailure(name, known); !s.ok()) return s;
     return ApiStatus::Unauthenticated("wrong name or password");
@@ -339,11 +358,11 @@ ApiStatus AccountStore::LogOut(const Caller& caller) {
 }
 
 ApiStatus AccountStore::ChangePassword(const Caller& caller, const std::string& old_password,
-                                       const std::string& new_password) {
+                                       const std::string& new_password, const std::string& source) {
   if (ApiStatus s = ValidatePassword(new_password, "new password"); !s.ok()) return s;
   const std::string& name = caller.account.name;
-  if (ApiStatus s = BeginPasswordCheck(name, /*known=*/true); !s.ok()) return s;
-  const PasswordCheck check(*this, name, true);
+  if (ApiStatus s = BeginPasswordCheck(name, source); !s.ok()) return s;
+  const PasswordCheck check(*this, name, source);
   if (ApiStatus s = CheckLoginDelay(name); !s.ok()) return s;
   std::string hash;
   {

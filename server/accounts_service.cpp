@@ -39,7 +39,8 @@ ApiStatus Register(Store& store, const ServiceOptions& options, const grpc::Serv
   } else if (caller->role() != Role::kAdmin) {
     return ApiStatus::PermissionDenied("a player may not create accounts");
   }
-  auto account = store.accounts().CreateAccount(req.name(), req.password(), role, req.display_name());
+  auto account = store.accounts().CreateAccount(req.name(), req.password(), role,
+                                                req.display_name(), PeerSource(ctx.peer()));
   if (!caller) {
     // Someone unknown registering: the answer is the same whether the name was free or taken,
     // so that it tells nobody which names exist (docs/server.md, "Security"). It carries no id;
@@ -94,9 +95,9 @@ grpc::Status AccountsService::Register(grpc::ServerContext* ctx, const v1::Regis
   return ToGrpcStatus(server::Register(store_, options_, *ctx, *req, out));
 }
 
-grpc::Status AccountsService::Login(grpc::ServerContext*, const v1::LoginRequest* req,
+grpc::Status AccountsService::Login(grpc::ServerContext* ctx, const v1::LoginRequest* req,
                                     v1::LoginResponse* out) {
-  auto login = store_.accounts().LogIn(req->name(), req->password());
+  auto login = store_.accounts().LogIn(req->name(), req->password(), PeerSource(ctx->peer()));
   if (!login.ok()) return ToGrpcStatus(login.status());
   out->set_token(login->token);
   out->set_expires_unix(login->expires_unix);
@@ -116,7 +117,8 @@ grpc::Status AccountsService::ChangePassword(grpc::ServerContext* ctx,
                                              v1::ChangePasswordResponse*) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
-  return ToGrpcStatus(store_.accounts().ChangePassword(*caller, req->old_password(), req->new_password()));
+  return ToGrpcStatus(store_.accounts().ChangePassword(
+      *caller, req->old_password(), req->new_password(), PeerSource(ctx->peer())));
 }
 
 grpc::Status AccountsService::WhoAmI(grpc::ServerContext* ctx, const v1::WhoAmIRequest*,

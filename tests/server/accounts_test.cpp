@@ -1,13 +1,16 @@
 // Accounts against the real server: log-in throttling (also of guesses in parallel and of wrong
 // old passwords), password change, self-registration, the therapist's patients, and log-ins with
 // the real (interactive) Argon2id limits.
-#include <catch2/catch.hpp>
-
+#include <algorithm>
 #include <atomic>
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <functional>
 #include <future>
 #include <thread>
 #include <vector>
 
+#include "access.h"
 #include "server_fixture.h"
 #include "storage/database.h"
 #include "store.h"
@@ -266,32 +269,121 @@ TEST_CASE("accounts: a self-registration answers the same for a free name and a 
   CHECK(bad.error_code() == StatusCode::INVALID_ARGUMENT);
 }
 
-TEST_CASE("accounts: a flood of log-ins with made-up names does not keep real log-ins out") {
-  // The real limits: each check of a real name takes Argon2id's 64 MiB and tens of milliseconds.
-  TestServer server([](server::ServerOptions& o) { o.password_limits = server::PasswordLimits::Interactive(); });
-  server.CreateAccount("pat", v1::ROLE_PLAYER);
-  std::atomic<bool> stop{false};
-  std::atomic<int> flood_answers{0};
-  std::vector<std::thread> flood;
-  for (int t = 0; t < 24; ++t) {
-    flood.emplace_back([&, t] {
-      for (int i = 0; !stop; ++i) {
-        (void)LogIn(server, "nobody-" + std::to_string(t) + "-" + std::to_string(i), "guess guess");
-        ++flood_answers;
-      }
-    });
+// A store on a real SQLite file with the real (interactive) Argon2id limits: each check takes
+// 64 MiB and tens of milliseconds, as on a clinic's server.
+struct InteractiveStore {
+  InteractiveStore() : database(dir, "a.db") {
+    server::Store::Options o;
+    o.path = database.target();
+    o.password_limits = server::PasswordLimits::Interactive();
+    auto opened = server::Store::Open(o);
+    REQUIRE(opened.ok());
+    store = std::move(*opened);
   }
-  while (flood_answers < 48) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  server::AccountStore& accounts() { return store->accounts(); }
+  TempDir dir;
+  TestDatabase database;
+  std::unique_ptr<server::Store> store;
+};
+
+double SecondsOf(const std::function<void()>& f) {
+  const auto start = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Threads logging in from `source` until `stop`, counting the answers: with made-up names, or
+// (`known_prefix` given) each thread as its account `known_prefix` + its number, with the right
+// password.
+struct Flood {
+  Flood(server::AccountStore& accounts, const std::string& source, int threads,
+        const std::string& known_prefix = "") {
+    for (int t = 0; t < threads; ++t) {
+      workers.emplace_back([&, source, known_prefix, t] {
+        for (int i = 0; !stop; ++i) {
+          const auto s =
+              known_prefix.empty()
+                  ? accounts.LogIn("nobody-" + std::to_string(t) + "-" + std::to_string(i),
+                                   "guess guess", source)
+                  : accounts.LogIn(known_prefix + std::to_string(t), kPassword, source);
+          if (s.status().message().find("from this address") != std::string::npos) {
+            ++refused_for_source;
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+          }
+          ++answers;
+        }
+      });
+    }
+    while (answers < 2 * threads) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ~Flood() {
+    stop = true;
+    for (std::thread& t : workers) t.join();
+  }
+  std::atomic<bool> stop{false};
+  std::atomic<int> answers{0}, refused_for_source{0};
+  std::vector<std::thread> workers;
+};
+
+TEST_CASE("accounts: the source of a call is its peer's address without the port") {
+  CHECK(server::PeerSource("ipv4:10.0.0.7:5312") == "10.0.0.7");
+  CHECK(server::PeerSource("ipv6:[::1]:50051") == "::1");
+  CHECK(server::PeerSource("ipv6:[::ffff:127.0.0.1]:80") == "::ffff:127.0.0.1");
+  CHECK(server::PeerSource("unix:/run/emotion.sock") == "unix:/run/emotion.sock");
+  // Two connections from one address are one source.
+  CHECK(server::PeerSource("ipv4:192.0.2.1:1000") == server::PeerSource("ipv4:192.0.2.1:2000"));
+}
+
+TEST_CASE("accounts: a flood of log-ins from one address does not keep other addresses out") {
+  InteractiveStore s;
+  REQUIRE(s.accounts().CreateAccount("pat", kPassword, server::Role::kPlayer, "").ok());
+  Flood flood(s.accounts(), "203.0.113.9", 24);
   for (int i = 0; i < 5; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    const grpc::Status s = LogIn(server, "pat", kPassword);
-    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    CAPTURE(i, s.error_message(), took);
-    CHECK(s.ok());
+    server::ApiStatus status;
+    const double took =
+        SecondsOf([&] { status = s.accounts().LogIn("pat", kPassword, "198.51.100.4").status(); });
+    CAPTURE(i, status.message(), took);
+    CHECK(status.ok());
     CHECK(took < 2.0);
   }
-  stop = true;
-  for (std::thread& t : flood) t.join();
+  // The flooding address has its share of the checks, and is told so past it.
+  CHECK(flood.refused_for_source > 0);
+}
+
+TEST_CASE("accounts: under load a name without an account takes as long as one with an account") {
+  InteractiveStore s;
+  for (int i = 0; i < 6; ++i) {
+    for (const char* prefix : {"pat", "busy", "also-busy"}) {
+      REQUIRE(s.accounts()
+                  .CreateAccount(prefix + std::to_string(i), kPassword, server::Role::kPlayer, "")
+                  .ok());
+    }
+  }
+  // Two addresses signing in to real accounts keep every check slot busy, so a log-in waits for
+  // its turn: the wait must not differ between names that exist and names that do not (as it
+  // did when only known names took the slots).
+  Flood one(s.accounts(), "203.0.113.9", 6, "busy"),
+      two(s.accounts(), "203.0.113.10", 6, "also-busy");
+  std::vector<double> known, unknown;
+  for (int i = 0; i < 6; ++i) {
+    known.push_back(SecondsOf([&] {
+      CHECK(s.accounts().LogIn("pat" + std::to_string(i), kPassword, "198.51.100.4").ok());
+    }));
+    unknown.push_back(SecondsOf([&] {
+      const auto status =
+          s.accounts().LogIn("ghost" + std::to_string(i), kPassword, "198.51.100.4").status();
+      CHECK(status.code() == server::ApiCode::kUnauthenticated);
+    }));
+  }
+  std::sort(known.begin(), known.end());
+  std::sort(unknown.begin(), unknown.end());
+  const double known_median = (known[2] + known[3]) / 2,
+               unknown_median = (unknown[2] + unknown[3]) / 2;
+  CAPTURE(known, unknown);
+  CHECK(unknown_median > 0.6 * known_median);
+  CHECK(unknown_median < 1.6 * known_median);
+  // Not every known name slower than every unknown one, as the timing attack saw.
+  CHECK(known.front() < unknown.back());
 }
 
 TEST_CASE("accounts: failed log-ins of names without an account are remembered within a bound") {

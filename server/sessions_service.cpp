@@ -5,15 +5,17 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <memory>
 #include <optional>
 
 #include "access.h"
+#include "emotion/mutex.h"
 #include "emotion/v1/stream_limits.h"
 #include "grpc_status.h"
 #include "live_session.h"
-#include "proto_convert.h"
 #include "playback_cursor.h"
 #include "playback_takes.h"
+#include "proto_convert.h"
 #include "services.h"
 #include "stream_codec.h"
 
@@ -227,6 +229,25 @@ StreamGrant GrantOf(const Caller& caller, std::int64_t patient_id) {
   return StreamGrant{caller.token_hash, caller.id(), caller.role(), patient_id};
 }
 
+// The live session an agent's stream attached to, for its revocation: set on the gRPC thread
+// that read the hello, read on the stream guard's thread, which may revoke at any time after
+// the stream was counted (before it attached, too).
+class AttachedLive {
+ public:
+  void Set(std::shared_ptr<SessionHub::Live> live) ABSL_LOCKS_EXCLUDED(mu_) {
+    MutexLock lock(mu_);
+    live_ = std::move(live);
+  }
+  std::shared_ptr<SessionHub::Live> Get() const ABSL_LOCKS_EXCLUDED(mu_) {
+    MutexLock lock(mu_);
+    return live_;
+  }
+
+ private:
+  mutable Mutex mu_;
+  std::shared_ptr<SessionHub::Live> live_ ABSL_GUARDED_BY(mu_);
+};
+
 // A stream for a session another replica runs ends UNAVAILABLE with that replica's address in
 // the trailing metadata, which our clients follow (emotion/client/replica.h).
 void SendToReplica(grpc::CallbackServerContext& context, const std::string& address) {
@@ -307,11 +328,14 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
     }
     auto channel = std::make_shared<AgentChannel>();
     // Counted before it attaches; the revocation needs the session, which attaching gives.
-    auto live_box = std::make_shared<std::shared_ptr<SessionHub::Live>>();
+    auto attached_live = std::make_shared<AttachedLive>();
     auto ticket = guard_.Add(GrantOf(*caller_, session->patient_id),
-                             [hub = &hub_, live_box, channel](const ApiStatus& why) {
+                             [hub = &hub_, attached_live, channel](const ApiStatus& why) {
                                // Revoked (logged out, expired): the session stays resumable.
-                               if (*live_box) hub->DetachAgent(**live_box, *channel);
+                               // Before the stream attached there is nothing to detach: the
+                               // closed channel ends the stream, and its end detaches it (End).
+                               if (auto live = attached_live->Get())
+                                 hub->DetachAgent(*live, *channel);
                                channel->Close(why, /*discard=*/true);
                              });
     if (!ticket.ok()) return ticket.status();
@@ -323,7 +347,7 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
       return attached.status();
     }
     live_ = attached->live;
-    *live_box = live_;
+    attached_live->Set(live_);
     channel_ = std::move(channel);
     channel_->PushReply(
         IngestReadyInfo{attached->durable_sequence, attached->last_time_s, attached->record});

@@ -2,8 +2,8 @@
 // change (the account's other log-ins end), a therapist unassigned. Each within a second, with
 // UNAUTHENTICATED or PERMISSION_DENIED, while the streams that are still allowed go on.
 #include <catch2/catch.hpp>
-
 #include <chrono>
+#include <thread>
 
 #include "server_fixture.h"
 #include "test_agent.h"
@@ -89,6 +89,35 @@ TEST_CASE("revocation: a log-out ends the streams it opened within a second") {
   CHECK(StillWatching(therapist, again, again.ready_message().durable_sequence() + 2));
   // The session was left resumable, not ended.
   CHECK(c.server.GetSession(client_token, c.session).state() != v1::SESSION_STATE_ENDED);
+}
+
+TEST_CASE(
+    "revocation: a log-out as the agent's hello attaches ends that stream, and the session takes "
+    "an agent again") {
+  // The guard checks every millisecond, so its revocations meet hellos being attached: the guard's
+  // thread and the one reading the hello share what the stream attached to (TSan runs this; it
+  // found the two threads reading and writing it unguarded).
+  Clinic c([](server::ServerOptions& o) { o.revocation_interval = 1ms; });
+  auto sessions = c.server.sessions();
+  int ended_logged_out = 0;
+  for (int i = 0; i < 20; ++i) {
+    const std::string token = c.server.Login("pat");
+    std::thread out([&] { Logout(c.server, token); });
+    TestAgent agent(*sessions, token, c.session);
+    out.join();
+    // Refused at once (the log-out came first) or ended after its ready: logged out either way.
+    const Ended e = AgentEnd(agent, Clock::now());
+    CAPTURE(i, e.status.error_message());
+    CHECK(e.status.error_code() == grpc::StatusCode::UNAUTHENTICATED);
+    ended_logged_out += e.status.error_code() == grpc::StatusCode::UNAUTHENTICATED;
+  }
+  CHECK(ended_logged_out == 20);
+  // Nothing of those streams holds the session: a new log-in's agent attaches and streams.
+  const std::string token = c.server.Login("pat");
+  TestAgent again(*sessions, token, c.session);
+  REQUIRE(again.ready());
+  TestWatcher therapist(*sessions, c.therapist_token, c.session);
+  CHECK(StillWatching(therapist, again, again.ready_message().durable_sequence() + 1));
 }
 
 TEST_CASE("revocation: a token that expires ends its streams within a second") {

@@ -1,5 +1,7 @@
 #include "http.h"
 
+#include <algorithm>
+#include <atomic>
 #include <boost/asio/co_spawn.hpp>
 #include <boost/asio/detached.hpp>
 #include <boost/asio/io_context.hpp>
@@ -14,14 +16,13 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/ssl.hpp>
-
-#include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cstdio>
 #include <deque>
 #include <set>
 #include <thread>
+#include <utility>
+#include <variant>
 
 #include "emotion/mutex.h"
 
@@ -161,12 +162,67 @@ class StreamChannel final : public BodySink, public std::enable_shared_from_this
   std::function<void()> on_close_ ABSL_GUARDED_BY(mu_);
 };
 
-// A handler's result, handed from the pool back to the I/O thread.
-struct Pending {
-  explicit Pending(net::any_io_executor io) : done(io) {}
-  net::steady_timer done;
-  Request request;
-  Response response;
+// Runs `work` on `pool` and resumes on the I/O thread with its result. `work` must not throw.
+template <class T>
+net::awaitable<T> RunOn(net::thread_pool& pool, net::io_context& io, std::function<T()> work) {
+  struct Job {
+    explicit Job(net::any_io_executor e) : done(e) {}
+    net::steady_timer done;
+    T result{};
+  };
+  auto job = std::make_shared<Job>(io.get_executor());
+  job->done.expires_at(net::steady_timer::time_point::max());
+  net::post(pool, [job, &io, work = std::move(work)]() {
+    job->result = work();
+    net::post(io, [job] { job->done.cancel(); });
+  });
+  error_code ec;
+  co_await job->done.async_wait(net::redirect_error(net::use_awaitable, ec));
+  co_return std::move(job->result);
+}
+
+// An address as text, IPv4 for an IPv4-mapped IPv6 one.
+std::string AddressText(const net::ip::address& a) {
+  if (a.is_v6() && a.to_v6().is_v4_mapped()) {
+    return net::ip::make_address_v4(net::ip::v4_mapped, a.to_v6()).to_string();
+  }
+  return a.to_string();
+}
+
+// Who sent a request that came from `peer` with `forwarded` (its X-Forwarded-For values).
+std::string ClientOf(const std::string& peer, std::string_view forwarded,
+                     const std::set<std::string>& trusted_proxies) {
+  if (forwarded.empty() || !trusted_proxies.contains(peer)) return peer;
+  const auto comma = forwarded.rfind(',');
+  std::string_view last = comma == std::string_view::npos ? forwarded : forwarded.substr(comma + 1);
+  while (!last.empty() && (last.front() == ' ' || last.front() == '\t')) last.remove_prefix(1);
+  while (!last.empty() && (last.back() == ' ' || last.back() == '\t')) last.remove_suffix(1);
+  error_code ec;
+  const net::ip::address a = net::ip::make_address(std::string(last), ec);
+  return ec ? peer : AddressText(a);
+}
+
+// Runs `release` when it goes out of scope: what a connection's coroutine holds (I/O thread
+// only) is given back however the coroutine ends, its frame destroyed with the server included.
+class OnExit {
+ public:
+  OnExit() = default;
+  explicit OnExit(std::function<void()> release) : release_(std::move(release)) {}
+  OnExit(OnExit&& o) noexcept : release_(std::exchange(o.release_, nullptr)) {}
+  OnExit& operator=(OnExit&& o) noexcept {
+    if (this != &o) {
+      Run();
+      release_ = std::exchange(o.release_, nullptr);
+    }
+    return *this;
+  }
+  ~OnExit() { Run(); }
+  void Run() {
+    if (release_) std::exchange(release_, nullptr)();
+  }
+
+ private:
+  std::function<void()> release_;
 };
 
 // What the HTTP server answers by itself (a request it could not read, a full house): plain text,
@@ -280,7 +336,8 @@ bool ParseUrlEncoded(std::string_view text, std::map<std::string, std::string>& 
 
 std::map<std::string, std::string> ParseCookies(std::string_view header) {
   std::map<std::string, std::string> out;
-  while (!header.empty()) {
+  std::set<std::string, std::less<>> repeated;
+  for (std::size_t items = 0; !header.empty() && items < 2 * kMaxFields; ++items) {
     const auto semi = header.find(';');
     std::string_view item = header.substr(0, semi);
     header = semi == std::string_view::npos ? std::string_view() : header.substr(semi + 1);
@@ -288,7 +345,16 @@ std::map<std::string, std::string> ParseCookies(std::string_view header) {
     while (!item.empty() && item.back() == ' ') item.remove_suffix(1);
     const auto eq = item.find('=');
     if (eq == std::string_view::npos || eq == 0) continue;
-    out.emplace(std::string(item.substr(0, eq)), std::string(item.substr(eq + 1)));
+    const std::string_view name = item.substr(0, eq);
+    if (repeated.contains(name)) continue;
+    // A name sent twice is neither: one of them may be a cookie another site set for a parent
+    // domain (cookie tossing), and which one is the portal's own cannot be told.
+    auto [it, fresh] = out.emplace(std::string(name), std::string(item.substr(eq + 1)));
+    if (!fresh) {
+      out.erase(it);
+      repeated.emplace(name);
+      continue;
+    }
     if (out.size() >= kMaxFields) break;
   }
   return out;
@@ -296,19 +362,38 @@ std::map<std::string, std::string> ParseCookies(std::string_view header) {
 
 struct HttpServer::Impl {
   Impl(HttpOptions o, Handler h)
-      : options(std::move(o)), handler(std::move(h)), pool(static_cast<std::size_t>(std::max(1, options.handler_threads))) {}
+      : options(std::move(o)),
+        handler(std::move(h)),
+        pool(static_cast<std::size_t>(std::max(1, options.handler_threads))),
+        slow_pool(static_cast<std::size_t>(std::max(1, options.slow_lane.threads))) {}
 
   HttpOptions options;
   Handler handler;
   std::size_t largest_body = 0;
+  // I/O thread only, and before `io`: destroying it ends the coroutines that hold these.
+  std::size_t large_bodies_held = 0;  // from the check until the answer is written
+  // The slow lane (HttpOptions::SlowLane): who runs, who waits in line, and each client's share.
+  struct LaneClient {
+    std::size_t running = 0;
+    std::size_t admitted = 0;  // running or waiting
+  };
+  struct LaneWaiter {
+    std::uint64_t ticket;
+    std::string client;
+    net::steady_timer* wake;
+  };
+  std::size_t lane_running = 0;
+  std::uint64_t lane_tickets = 0;
+  std::vector<LaneWaiter> lane_waiting;            // in the order they came
+  std::map<std::string, LaneClient> lane_clients;  // only clients with some
   net::io_context io{1};
   tcp::acceptor acceptor{io};
   std::unique_ptr<net::ssl::context> tls;
   net::thread_pool pool;
+  net::thread_pool slow_pool;
   std::thread io_thread;
   int port = 0;
   std::size_t connections = 0;  // I/O thread only
-  std::size_t large_bodies_reading = 0;  // I/O thread only
   std::atomic<bool> stopped{false};
 
   Mutex streams_mu;
@@ -319,6 +404,21 @@ struct HttpServer::Impl {
   net::awaitable<void> Accept();
   template <class Stream>
   net::awaitable<void> Serve(Stream& stream, bool secure);
+  // The body limit of a request for `path`, and the large-body slot it holds when the path may
+  // send a large one and the caller may (asked on a handler thread).
+  net::awaitable<std::size_t> BodyLimitFor(const std::string& path, const std::string& cookie,
+                                           OnExit& slot);
+  // The request as handlers see it, or the answer to a malformed one.
+  std::variant<Request, Response> ToRequest(http::request<http::string_body>& msg, bool secure,
+                                            const std::string& peer) const;
+  // Runs the handler on its lane's threads; or the answer when the lane is full.
+  net::awaitable<Response> Dispatch(std::shared_ptr<const Request> req);
+  net::awaitable<Response> RunInSlowLane(std::shared_ptr<const Request> req,
+                                         std::function<Response()> run);
+  // Whether the slow lane has a free thread and `ticket` is next in line: the waiter whose client
+  // has the fewest running, then the one that came first.
+  bool LaneTurn(std::uint64_t ticket) const;
+  void WakeLane();  // the waiters look again
   template <class Stream>
   net::awaitable<bool> Write(Stream& stream, const Request& req, Response response, bool keep_alive);
   template <class Stream>
@@ -389,6 +489,12 @@ template <class Stream>
 net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
   beast::flat_buffer buffer;
   auto& lowest = beast::get_lowest_layer(stream);
+  std::string peer;
+  {
+    error_code ec;
+    const tcp::endpoint remote = lowest.socket().remote_endpoint(ec);
+    if (!ec) peer = AddressText(remote.address());
+  }
   for (bool first = true;; first = false) {
     http::request_parser<http::string_body> parser;
     parser.header_limit(static_cast<std::uint32_t>(options.max_header_bytes));
@@ -411,9 +517,9 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
                     parser.get().count(http::field::content_length) > 0 ||
                     !beast::iequals(te, beast::string_view("chunked"));
     }
+    Request refused;  // what an answer to a request refused unread is written for
+    refused.secure = secure;
     if (bad_framing) {
-      Request refused;
-      refused.secure = secure;
       co_await Write(stream, refused,
                      ProtocolError(400,
                                    "Transfer-Encoding must be exactly 'chunked', alone, "
@@ -421,114 +527,218 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
                      false);
       co_return;
     }
+    // Held until this request's answer is written.
+    OnExit large_slot;
     if (!ec) {
       const auto raw = parser.get().target();
       const std::string_view target(raw.data(), raw.size());
-      const std::string path(target.substr(0, target.find('?')));
-      std::size_t limit = options.max_body_bytes;
-      auto large = options.large_bodies.find(path);
-      // A large body only from a caller the portal would listen to (a signed-in cookie, checked
-      // again by the handler), and only a few at once: they are held whole in memory.
-      if (large != options.large_bodies.end() && large_bodies_reading < options.max_large_bodies_at_once &&
-          (!options.may_send_large_body || options.may_send_large_body(std::string(parser.get()[http::field::cookie])))) {
-        limit = large->second;
-      }
+      const std::size_t limit =
+          co_await BodyLimitFor(std::string(target.substr(0, target.find('?'))),
+                                std::string(parser.get()[http::field::cookie]), large_slot);
+      if (stopped) co_return;
       if (parser.content_length() && *parser.content_length() > limit) {
         ec = http::error::body_limit;
       } else {
         parser.body_limit(limit);  // a chunked body is counted as it comes
         lowest.expires_after(options.request_timeout);
-        const bool counted = limit > options.max_body_bytes;
-        if (counted) ++large_bodies_reading;
-        co_await http::async_read(stream, buffer, parser, net::redirect_error(net::use_awaitable, ec));
-        if (counted) --large_bodies_reading;
+        co_await http::async_read(stream, buffer, parser,
+                                  net::redirect_error(net::use_awaitable, ec));
       }
     }
     if (ec == http::error::end_of_stream || ec == beast::error::timeout || ec == net::error::eof ||
         ec == net::error::connection_reset || ec == net::error::operation_aborted || stopped) {
       co_return;
     }
-    Request req;
-    req.secure = secure;
     if (ec) {
       Response r = ec == http::error::body_limit     ? ProtocolError(413, "The request's body is too large.")
                    : ec == http::error::header_limit ? ProtocolError(431, "The request's headers are too large.")
                                                      : ProtocolError(400, "The request is not valid HTTP/1.1: " + ec.message() + ".");
-      co_await Write(stream, req, std::move(r), false);
+      co_await Write(stream, refused, std::move(r), false);
       co_return;
     }
     http::request<http::string_body> msg = parser.release();
-    req.method = std::string(msg.method_string());
-    const std::string_view target(msg.target().data(), msg.target().size());
-    const auto question = target.find('?');
-    bool ok = !target.empty() && target.front() == '/' &&
-              Decode(target.substr(0, question), req.path, false) &&
-              req.path.find('\0') == std::string::npos;
-    if (ok && question != std::string_view::npos) ok = ParseUrlEncoded(target.substr(question + 1), req.query);
-    std::size_t fields = 0;
-    for (const auto& field : msg) {
-      std::string name(field.name_string());
-      std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
-      if (++fields > 2 * kMaxFields) {
-        ok = false;
-        break;
-      }
-      req.headers.emplace(std::move(name), std::string(field.value()));
-    }
-    req.cookies = ParseCookies(req.Header("cookie"));
-    req.body = std::move(msg.body());
-    const std::string& type = req.Header("content-type");
-    if (ok && type.rfind("application/x-www-form-urlencoded", 0) == 0)
-      ok = ParseUrlEncoded(req.body, req.form, kMaxFormFields);
+    const unsigned version = msg.version();
     const bool keep_alive = msg.keep_alive();
-    // Text reaches the server's proto3 strings, which must be UTF-8: refused here, naming where.
-    if (ok) {
-      std::string where;
-      if (!IsUtf8(req.path)) {
-        where = "The address is not UTF-8 text.";
-      } else if (const std::string* q = NotUtf8(req.query)) {
-        where = "The query field '" + (IsUtf8(*q) ? q->substr(0, 40) : std::string("?")) +
-                "' is not UTF-8 text.";
-      } else if (const std::string* f = NotUtf8(req.form)) {
-        where = "The form field '" + (IsUtf8(*f) ? f->substr(0, 40) : std::string("?")) +
-                "' is not UTF-8 text.";
-      }
-      if (!where.empty()) {
-        co_await Write(stream, req, ProtocolError(400, where), false);
-        co_return;
-      }
-    }
-    if (!ok) {
-      co_await Write(stream, req, ProtocolError(400, "The request's address, query or form is malformed."), false);
+    auto parsed = ToRequest(msg, secure, peer);
+    if (Response* answer = std::get_if<Response>(&parsed)) {
+      co_await Write(stream, refused, std::move(*answer), false);
       co_return;
     }
-
-    const bool head = req.method == "HEAD";
-    auto pending = std::make_shared<Pending>(io.get_executor());
-    pending->done.expires_at(net::steady_timer::time_point::max());
-    pending->request = std::move(req);
-    net::post(pool, [this, pending]() {
-      const Request& r = pending->request;
-      try {
-        pending->response = handler(r);
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "emotion-web: %s %s failed: %s\n", r.method.c_str(), r.path.c_str(), e.what());
-        pending->response = ProtocolError(500, "The portal failed on this request; it is logged.");
-      }
-      net::post(io, [pending] { pending->done.cancel(); });
-    });
-    co_await pending->done.async_wait(net::redirect_error(net::use_awaitable, ec));
+    auto req = std::make_shared<const Request>(std::move(std::get<Request>(parsed)));
+    Response response = co_await Dispatch(req);
     if (stopped) co_return;
-    Response response = std::move(pending->response);
-    if (head && response.stream) {
+    if (req->method == "HEAD" && response.stream) {
       response.stream = nullptr;  // HEAD: the head alone, no export or watch behind it
     }
     if (response.stream) {
-      co_await WriteStream(stream, std::move(response), msg.version());
+      co_await WriteStream(stream, std::move(response), version);
       co_return;
     }
-    if (!co_await Write(stream, pending->request, std::move(response), keep_alive) || !keep_alive) co_return;
+    if (!co_await Write(stream, *req, std::move(response), keep_alive) || !keep_alive) co_return;
   }
+}
+
+net::awaitable<std::size_t> HttpServer::Impl::BodyLimitFor(const std::string& path,
+                                                           const std::string& cookie,
+                                                           OnExit& slot) {
+  auto large = options.large_bodies.find(path);
+  // A large body only from a caller the portal would listen to (may_send_large_body, checked
+  // again by the handler), and only a few at once: they are held whole in memory.
+  if (large == options.large_bodies.end() ||
+      large_bodies_held >= options.max_large_bodies_at_once) {
+    co_return options.max_body_bytes;
+  }
+  ++large_bodies_held;
+  slot = OnExit([this] { --large_bodies_held; });
+  if (options.may_send_large_body) {
+    // Named, not a temporary in the co_await's arguments: GCC 12 destroys such temporaries twice.
+    std::function<bool()> check = [may = options.may_send_large_body, cookie]() {
+      try {
+        return may(cookie);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "emotion-web: the large-body check failed: %s\n", e.what());
+        return false;
+      }
+    };
+    const bool allowed = co_await RunOn<bool>(pool, io, std::move(check));
+    if (!allowed) {
+      slot.Run();
+      co_return options.max_body_bytes;
+    }
+  }
+  co_return large->second;
+}
+
+std::variant<Request, Response> HttpServer::Impl::ToRequest(http::request<http::string_body>& msg,
+                                                            bool secure,
+                                                            const std::string& peer) const {
+  Request req;
+  req.secure = secure;
+  req.method = std::string(msg.method_string());
+  const std::string_view target(msg.target().data(), msg.target().size());
+  const auto question = target.find('?');
+  bool ok = !target.empty() && target.front() == '/' &&
+            Decode(target.substr(0, question), req.path, false) &&
+            req.path.find('\0') == std::string::npos;
+  if (ok && question != std::string_view::npos)
+    ok = ParseUrlEncoded(target.substr(question + 1), req.query);
+  std::size_t fields = 0;
+  std::string forwarded;  // every X-Forwarded-For value, in order
+  for (const auto& field : msg) {
+    std::string name(field.name_string());
+    std::transform(name.begin(), name.end(), name.begin(),
+                   [](unsigned char c) { return std::tolower(c); });
+    if (++fields > 2 * kMaxFields) {
+      ok = false;
+      break;
+    }
+    if (name == "x-forwarded-for")
+      forwarded += (forwarded.empty() ? "" : ",") + std::string(field.value());
+    req.headers.emplace(std::move(name), std::string(field.value()));
+  }
+  req.client = ClientOf(peer, forwarded, options.trusted_proxies);
+  req.cookies = ParseCookies(req.Header("cookie"));
+  req.body = std::move(msg.body());
+  const std::string& type = req.Header("content-type");
+  if (ok && type.rfind("application/x-www-form-urlencoded", 0) == 0) {
+    ok = ParseUrlEncoded(req.body, req.form, kMaxFormFields);
+  }
+  if (!ok) return ProtocolError(400, "The request's address, query or form is malformed.");
+  // Text reaches the server's proto3 strings, which must be UTF-8: refused here, naming where.
+  const auto shown = [](const std::string& name) {
+    return IsUtf8(name) ? name.substr(0, 40) : std::string("?");
+  };
+  if (!IsUtf8(req.path)) return ProtocolError(400, "The address is not UTF-8 text.");
+  if (const std::string* q = NotUtf8(req.query)) {
+    return ProtocolError(400, "The query field '" + shown(*q) + "' is not UTF-8 text.");
+  }
+  if (const std::string* f = NotUtf8(req.form)) {
+    return ProtocolError(400, "The form field '" + shown(*f) + "' is not UTF-8 text.");
+  }
+  return req;
+}
+
+net::awaitable<Response> HttpServer::Impl::Dispatch(std::shared_ptr<const Request> req) {
+  std::function<Response()> run = [this, req]() {
+    try {
+      return handler(*req);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "emotion-web: %s %s failed: %s\n", req->method.c_str(),
+                   req->path.c_str(), e.what());
+      return ProtocolError(500, "The portal failed on this request; it is logged.");
+    }
+  };
+  const HttpOptions::SlowLane& lane = options.slow_lane;
+  if (req->method != "POST" || !lane.paths.contains(req->path))
+    co_return co_await RunOn<Response>(pool, io, std::move(run));
+  co_return co_await RunInSlowLane(std::move(req), std::move(run));
+}
+
+net::awaitable<Response> HttpServer::Impl::RunInSlowLane(std::shared_ptr<const Request> req,
+                                                         std::function<Response()> run) {
+  const HttpOptions::SlowLane& lane = options.slow_lane;
+  const std::string client = req->client;
+  if (auto mine = lane_clients.find(client);
+      mine != lane_clients.end() && mine->second.admitted >= lane.per_client) {
+    Response busy = ProtocolError(
+        429, "Too many sign-ins from your address are under way; wait for their answer.");
+    busy.Header("Retry-After", "2");
+    co_return busy;
+  }
+  if (lane_waiting.size() >= lane.max_waiting) {
+    Response busy = ProtocolError(
+        503, "The portal is signing in many people at once; try again in a few seconds.");
+    busy.Header("Retry-After", "5");
+    co_return busy;
+  }
+  // Released in the reverse order, however the coroutine ends.
+  ++lane_clients[client].admitted;
+  OnExit admitted([this, client] {
+    if (--lane_clients[client].admitted == 0) lane_clients.erase(client);
+  });
+  net::steady_timer wake(io);
+  const std::uint64_t ticket = lane_tickets++;
+  lane_waiting.push_back({ticket, client, &wake});
+  OnExit in_line([this, ticket] {
+    std::erase_if(lane_waiting, [ticket](const LaneWaiter& w) { return w.ticket == ticket; });
+    WakeLane();
+  });
+  while (!LaneTurn(ticket)) {
+    wake.expires_at(net::steady_timer::time_point::max());
+    error_code ec;
+    co_await wake.async_wait(net::redirect_error(net::use_awaitable, ec));
+    if (stopped) co_return ProtocolError(503, "The portal is stopping.");
+  }
+  in_line.Run();
+  ++lane_running;
+  ++lane_clients[client].running;
+  OnExit running([this, client] {
+    --lane_running;
+    --lane_clients[client].running;
+    WakeLane();
+  });
+  co_return co_await RunOn<Response>(slow_pool, io, std::move(run));
+}
+
+bool HttpServer::Impl::LaneTurn(std::uint64_t ticket) const {
+  if (lane_running >= static_cast<std::size_t>(std::max(1, options.slow_lane.threads)))
+    return false;
+  const LaneWaiter* best = nullptr;
+  std::size_t best_running = 0;
+  for (const LaneWaiter& w : lane_waiting) {
+    const auto it = lane_clients.find(w.client);
+    const std::size_t running = it == lane_clients.end() ? 0 : it->second.running;
+    if (best == nullptr || running < best_running) {
+      best = &w;
+      best_running = running;
+    }
+  }
+  return best != nullptr && best->ticket == ticket;
+}
+
+void HttpServer::Impl::WakeLane() {
+  if (stopped) return;  // the I/O thread is going away; nobody waits for an answer
+  for (const LaneWaiter& w : lane_waiting) w.wake->cancel();
 }
 
 template <class Stream>
@@ -719,6 +929,7 @@ void HttpServer::Stop() {
     for (const auto& channel : open) channel->Close();
   }
   s.pool.join();
+  s.slow_pool.join();
   {
     MutexLock lock(s.streams_mu);
     s.streams_changed.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(s.streams_mu) { return s.producers == 0; });

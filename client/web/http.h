@@ -13,6 +13,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -31,6 +32,9 @@ struct Request {
   std::map<std::string, std::string> headers;  // names in lower case
   std::string body;  // as sent
   bool secure = false;  // arrived over TLS
+  // Who sent it: the peer's address, or, from a trusted proxy (HttpOptions::trusted_proxies),
+  // the last address of its X-Forwarded-For.
+  std::string client;
 
   // "" when absent.
   const std::string& Header(const std::string& lower_name) const;
@@ -79,11 +83,29 @@ struct HttpOptions {
   std::size_t max_header_bytes = 16 << 10;
   std::size_t max_body_bytes = 1 << 20;
   // Paths (exact) that may send a bigger body, and how big: the routine upload. Only when
-  // may_send_large_body (given the request's Cookie header) says yes, and only this many at
-  // once; otherwise the path has max_body_bytes like any other.
+  // may_send_large_body (given the request's Cookie header; it runs on a handler thread and may
+  // ask the session server) says yes, and only this many at once, from the check until the
+  // answer is written; otherwise the path has max_body_bytes like any other.
   std::map<std::string, std::size_t> large_bodies;
   std::function<bool(const std::string& cookie_header)> may_send_large_body;
   std::size_t max_large_bodies_at_once = 4;
+  // Requests that are slow by design (a sign-in: the server checks the password with Argon2id)
+  // run in a lane of their own, so that a flood of them leaves every other page answering: POSTs
+  // to `paths` run on `threads` threads of their own, with at most `max_waiting` more in line,
+  // and at most `per_client` running or in line for one client (Request::client). A free thread
+  // goes to the waiter whose client has the fewest running, then to the one that came first, so
+  // one address flooding cannot starve another. Past the limits requests are answered at once:
+  // 429 for the client's own, 503 for the lane's.
+  struct SlowLane {
+    std::set<std::string> paths;
+    int threads = 4;
+    std::size_t max_waiting = 32;
+    std::size_t per_client = 8;
+  } slow_lane;
+  // Addresses of reverse proxies in front of the portal: for requests from them, the client is
+  // the last address of X-Forwarded-For (what the proxy saw). From anyone else the header is
+  // ignored.
+  std::set<std::string> trusted_proxies;
   std::chrono::milliseconds request_timeout{30000};  // to send one whole request
   std::chrono::milliseconds idle_timeout{60000};     // between requests on a kept-alive connection
   std::chrono::milliseconds write_timeout{30000};    // for one write to a client to drain
@@ -125,7 +147,8 @@ inline constexpr std::size_t kMaxFormFields = 1024;
 // `a=1&b=2` into a map; false when malformed or over max_fields fields.
 bool ParseUrlEncoded(std::string_view text, std::map<std::string, std::string>& out,
                      std::size_t max_fields = kMaxQueryFields);
-// A `Cookie:` header into a map (the first of a repeated name wins).
+// A `Cookie:` header into a map. A name sent more than once is left out: which of the values
+// is whose cannot be told.
 std::map<std::string, std::string> ParseCookies(std::string_view header);
 
 }  // namespace emotion::web

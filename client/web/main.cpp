@@ -2,6 +2,7 @@
 // emotion-server with each signed-in user's own token. Runs until SIGTERM or SIGINT.
 #include <signal.h>
 
+#include <boost/asio/ip/address.hpp>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -27,6 +28,8 @@ constexpr const char* kUsage = R"(usage: emotion-web [options]
   --allow-remote             listen on a non-loopback address without TLS
   --port-file FILE           write the bound port there once the portal accepts connections
   --live-rate-hz N           frame events a second in the live view (default 50, 10..120)
+  --trusted-proxy ADDRESS    a reverse proxy in front (repeatable): for its requests the client
+                             is the last address of X-Forwarded-For (the sign-in limits per client)
 )";
 
 int Usage(const std::string& what) {
@@ -75,6 +78,12 @@ int main(int argc, char** argv) {
       if (!value(&port_file)) return Usage("--port-file needs a file");
     } else if (a == "--allow-remote") {
       allow_remote = true;
+    } else if (a == "--trusted-proxy") {
+      boost::system::error_code ec;
+      if (!value(&v)) return Usage("--trusted-proxy needs an address");
+      const auto address = boost::asio::ip::make_address(v, ec);
+      if (ec) return Usage("--trusted-proxy " + v + ": not an IP address");
+      http.trusted_proxies.insert(address.to_string());
     } else if (a == "--live-rate-hz") {
       char* end = nullptr;
       if (!value(&v)) return Usage("--live-rate-hz needs a number");
@@ -118,8 +127,7 @@ int main(int argc, char** argv) {
   portal_options.secure_cookies = !cert_file.empty();
   portal_options.live_rate_hz = live_rate;
   emotion::web::Portal portal(portal_options);
-  http.large_bodies[emotion::web::kUploadPath] = emotion::web::kMaxUploadBytes;
-  http.may_send_large_body = emotion::web::MaySendLargeBody;
+  portal.ConfigureHttp(http);
 
   auto web = emotion::web::HttpServer::Start(http, [&portal](const emotion::web::Request& r) { return portal.Handle(r); });
   if (!web.ok()) {

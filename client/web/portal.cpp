@@ -185,13 +185,22 @@ Response Redirect(const std::string& to) {
   return r;
 }
 
+}  // namespace
+
+std::string CookieName(const char* base, bool secure) {
+  return (secure ? "__Host-" : "") + std::string(base);
+}
+
+namespace {
+
 std::string CookieAttributes(bool secure) {
   return std::string("; Path=/; HttpOnly; SameSite=Strict") + (secure ? "; Secure" : "");
 }
 
 Response SignedOut(bool secure) {
   Response r = Redirect("/login");
-  r.Header("Set-Cookie", std::string(kTokenCookie) + "=" + CookieAttributes(secure) + "; Max-Age=0");
+  r.Header("Set-Cookie",
+           CookieName(kTokenCookie, secure) + "=" + CookieAttributes(secure) + "; Max-Age=0");
   return r;
 }
 
@@ -245,12 +254,6 @@ std::string SessionRow(const v1::Session& s, const std::string& routine_title, s
 }
 
 }  // namespace
-
-bool MaySendLargeBody(const std::string& cookie_header) {
-  const auto cookies = ParseCookies(cookie_header);
-  auto it = cookies.find(kTokenCookie);
-  return it != cookies.end() && PlausibleToken(it->second);
-}
 
 std::string CsrfTokenFor(const std::string& secret) {
   return client::TokenKey(secret, "emotion-web csrf v1");
@@ -318,7 +321,7 @@ struct Portal::Impl {
 };
 
 std::optional<User> Portal::Impl::SignedIn(const Request& req, Response& denied) const {
-  const std::string& token = req.Cookie(kTokenCookie);
+  const std::string& token = req.Cookie(CookieName(kTokenCookie, options.secure_cookies));
   if (!PlausibleToken(token)) {
     denied = Redirect("/login");
     return std::nullopt;
@@ -357,7 +360,7 @@ std::optional<Response> Portal::Impl::CheckCsrf(const Request& req, const User& 
 Response Portal::Impl::LoginForm(const Request& req, int status, const std::string& error) {
   // The sign-in form's own CSRF token, bound to a random cookie: a page elsewhere cannot sign the
   // browser in to an account of its choosing.
-  std::string nonce = req.Cookie(kLoginCookie);
+  std::string nonce = req.Cookie(CookieName(kLoginCookie, options.secure_cookies));
   const bool fresh = nonce.size() != 64 || !std::all_of(nonce.begin(), nonce.end(), [](unsigned char c) { return std::isxdigit(c); });
   if (fresh) nonce = RandomHex(32);
   std::string m = "<h1>Sign in</h1>";
@@ -373,14 +376,14 @@ Response Portal::Impl::LoginForm(const Request& req, int status, const std::stri
        "sessions here; a therapist sees their patients'.</p>";
   Response r = Page(status, "Sign in", m, nullptr);
   if (fresh) {
-    r.Header("Set-Cookie", std::string(kLoginCookie) + "=" + nonce + CookieAttributes(options.secure_cookies) +
-                               "; Max-Age=3600");
+    r.Header("Set-Cookie", CookieName(kLoginCookie, options.secure_cookies) + "=" + nonce +
+                               CookieAttributes(options.secure_cookies) + "; Max-Age=3600");
   }
   return r;
 }
 
 Response Portal::Impl::Login(const Request& req) {
-  const std::string& nonce = req.Cookie(kLoginCookie);
+  const std::string& nonce = req.Cookie(CookieName(kLoginCookie, options.secure_cookies));
   if (nonce.size() != 64 || !SameOrigin(req) || !client::SameSecret(req.Form(kCsrfField), CsrfTokenFor("login:" + nonce))) {
     return LoginForm(req, 403, "This sign-in form has expired or did not come from this portal. Please sign in again.");
   }
@@ -408,9 +411,11 @@ Response Portal::Impl::Login(const Request& req) {
   if (!s.ok() || !PlausibleToken(resp.token())) return LoginForm(req, 401, wrong);
   Response r = Redirect("/");
   const std::int64_t max_age = std::max<std::int64_t>(1, resp.expires_unix() - NowUnix());
-  r.Header("Set-Cookie", std::string(kTokenCookie) + "=" + resp.token() + CookieAttributes(options.secure_cookies) +
+  r.Header("Set-Cookie", CookieName(kTokenCookie, options.secure_cookies) + "=" + resp.token() +
+                             CookieAttributes(options.secure_cookies) +
                              "; Max-Age=" + std::to_string(max_age));
-  r.Header("Set-Cookie", std::string(kLoginCookie) + "=" + CookieAttributes(options.secure_cookies) + "; Max-Age=0");
+  r.Header("Set-Cookie", CookieName(kLoginCookie, options.secure_cookies) + "=" +
+                             CookieAttributes(options.secure_cookies) + "; Max-Age=0");
   return r;
 }
 
@@ -1238,7 +1243,9 @@ Response Portal::Impl::Route(const Request& req) {
   if (p.size() == 1 && p[0] == "login") {
     if (get) {
       Response ignored;
-      if (PlausibleToken(req.Cookie(kTokenCookie)) && SignedIn(req, ignored)) return Redirect("/");
+      if (PlausibleToken(req.Cookie(CookieName(kTokenCookie, options.secure_cookies))) &&
+          SignedIn(req, ignored))
+        return Redirect("/");
       return LoginForm(req, 200, "");
     }
     if (post) return Login(req);
@@ -1309,6 +1316,22 @@ Portal::Portal(PortalOptions options) : impl_(std::make_unique<Impl>(std::move(o
 }
 
 Portal::~Portal() = default;
+
+void Portal::ConfigureHttp(HttpOptions& http) const {
+  http.large_bodies[kUploadPath] = kMaxUploadBytes;
+  http.may_send_large_body = [impl = impl_.get()](const std::string& cookie_header) {
+    const auto cookies = ParseCookies(cookie_header);
+    const auto it = cookies.find(CookieName(kTokenCookie, impl->options.secure_cookies));
+    if (it == cookies.end() || !PlausibleToken(it->second)) return false;
+    v1::Account account;
+    return impl->accounts
+               ->WhoAmI(Call(it->second, std::chrono::seconds(5)).get(), v1::WhoAmIRequest(),
+                        &account)
+               .ok() &&
+           account.role() == v1::ROLE_ADMIN;
+  };
+  for (const char* path : kPasswordPaths) http.slow_lane.paths.insert(path);
+}
 
 Response Portal::Handle(const Request& request) {
   Response r = impl_->Route(request);

@@ -29,6 +29,8 @@ struct PortalOptions {
 // within the server's own limits (1 MiB and 8 MiB, docs/server.md).
 inline constexpr std::size_t kMaxUploadBytes = 10 << 20;
 inline constexpr const char* kUploadPath = "/admin/routines";
+// The pages whose POST has the session server check a password (Argon2id: the slow lane).
+inline constexpr const char* kPasswordPaths[] = {"/login", "/password", "/admin/accounts"};
 
 class Portal {
  public:
@@ -40,20 +42,27 @@ class Portal {
   // Thread-safe: the HTTP server calls it from several threads at once.
   Response Handle(const Request& request);
 
+  // What the portal asks of its HTTP server (docs/portal.md, "Limits"): the routine upload's
+  // large body, only for a signed-in administrator as the session server knows them, asked
+  // before the body is read; and the sign-in lane for the pages that have a password checked
+  // (signing in, changing one's password, creating an account). `http` must not outlive this.
+  void ConfigureHttp(HttpOptions& http) const;
+
   struct Impl;
 
  private:
   std::unique_ptr<Impl> impl_;
 };
 
-// The cookie that holds the token, and the form field / header with the CSRF token.
+// The cookie that holds the token, the sign-in form's nonce cookie, and the form field / header
+// with the CSRF token. Served over TLS the cookies' names carry the `__Host-` prefix (CookieName).
 inline constexpr const char* kTokenCookie = "emotion_token";
 inline constexpr const char* kLoginCookie = "emotion_login";
 inline constexpr const char* kCsrfField = "csrf";
-
-// For HttpOptions::may_send_large_body: the request carries what looks like a sign-in (the
-// handler then checks it with the server), so the upload's body may be read.
-bool MaySendLargeBody(const std::string& cookie_header);
+// A cookie's name as the portal sets and reads it: with TLS `__Host-` + `base`, a name browsers
+// accept only from this host itself, Secure and for Path=/, so a sibling subdomain cannot set it
+// for the user; over plain HTTP (loopback only) `base`.
+std::string CookieName(const char* base, bool secure);
 
 // The CSRF token of a signed-in user: a TokenKey (emotion/client/token_keys.h) of their session
 // token, so it needs no state and changes with every sign-in.

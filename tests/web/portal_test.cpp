@@ -47,8 +47,13 @@ struct PortalWorld {
   std::unique_ptr<web::HttpServer> http;
   std::int64_t ther = 0, pat = 0, uma = 0, quinn = 0;
 
-  explicit PortalWorld(std::function<void(web::HttpOptions&)> tweak = {}, bool behind_replica = false)
-      : server(behind_replica ? AdvertiseAny : std::function<void(server::ServerOptions&)>()) {
+  explicit PortalWorld(std::function<void(web::HttpOptions&)> tweak = {},
+                       bool behind_replica = false,
+                       std::function<void(server::ServerOptions&)> server_tweak = {})
+      : server([behind_replica, server_tweak](server::ServerOptions& o) {
+          if (behind_replica) AdvertiseAny(o);
+          if (server_tweak) server_tweak(o);
+        }) {
     ther = server.CreateAccount("ther", v1::ROLE_THERAPIST);
     uma = server.CreateAccount("uma", v1::ROLE_THERAPIST);
     v1::RegisterRequest reg;
@@ -83,8 +88,7 @@ struct PortalWorld {
     portal = std::make_unique<web::Portal>(o);
     web::HttpOptions h;
     h.listen = "127.0.0.1:0";
-    h.large_bodies[web::kUploadPath] = web::kMaxUploadBytes;
-    h.may_send_large_body = web::MaySendLargeBody;
+    portal->ConfigureHttp(h);
     if (tweak) tweak(h);
     auto started = web::HttpServer::Start(h, [this](const web::Request& r) { return portal->Handle(r); });
     REQUIRE(started.ok());
@@ -123,6 +127,30 @@ struct PortalWorld {
     return 0;
   }
 };
+
+// A copy of the sun salutation named `id`.
+std::string RoutineCopy(const std::string& id) {
+  return std::regex_replace(std::string(BuiltinRoutineText("sun-salutation")),
+                            std::regex("routine sun-salutation"), "routine " + id);
+}
+
+constexpr const char* kBoundary = "----emotiontest7d3";
+
+// One part of a multipart form, as a browser sends a field or a file.
+std::string UploadPart(const std::string& name, const std::string& file, const std::string& data) {
+  return std::string("--") + kBoundary + "\r\nContent-Disposition: form-data; name=\"" + name +
+         "\"" + (file.empty() ? "" : "; filename=\"" + file + "\"") + "\r\n\r\n" + data + "\r\n";
+}
+
+// The routine upload's body: the routine `id` (RoutineCopy) with its expert take, over 1 MiB.
+std::string RoutineUpload(const std::string& csrf, const std::string& id) {
+  const std::string text = RoutineCopy(id);
+  Result<Routine> parsed = ParseRoutine(text, id + ".routine");
+  REQUIRE(parsed.ok());
+  return UploadPart("csrf", "", csrf) + UploadPart("routine", id + ".routine", text) +
+         UploadPart("expert", id + ".take", EncodeTake(MakeExpertTake(*parsed))) + "--" +
+         kBoundary + "--\r\n";
+}
 
 std::string ErrorText(const std::string& page) {
   std::smatch m;
@@ -192,6 +220,16 @@ TEST_CASE("sign-in: the token in an HttpOnly, SameSite=Strict cookie, one refusa
   CHECK(good.PostForm("/logout", {}).status == 403);
   CHECK(good.PostForm("/logout", {{"csrf", WebClient::Csrf(patients.body)}}).status == 303);
   CHECK(good.cookies().count(web::kTokenCookie) == 0);
+  // A second token cookie beside a good one (as a sibling subdomain could add) signs nobody in.
+  {
+    WebClient tossed = w.SignIn("uma");
+    const std::string mine = tossed.cookies()[web::kTokenCookie];
+    const HttpReply both =
+        tossed.Get("/patients", {{"Cookie", std::string(web::kTokenCookie) + "=" + mine + "; " +
+                                                web::kTokenCookie + "=" + token}});
+    CHECK(both.status == 303);
+    CHECK(both.Header("location") == "/login");
+  }
   good.cookies()[web::kTokenCookie] = token;
   const HttpReply after = good.Get("/patients");
   CHECK(after.status == 303);
@@ -516,37 +554,42 @@ TEST_CASE("admin: accounts, assignments and a routine upload through the forms",
   CHECK(tess.Get("/patients").body.find("/patients/" + std::to_string(w.quinn) + "\"") != std::string::npos);
 
   // A routine with its expert take, as a browser sends files.
-  std::string text(BuiltinRoutineText("sun-salutation"));
-  text = std::regex_replace(text, std::regex("routine sun-salutation"), "routine sun-copy");
-  Result<Routine> parsed = ParseRoutine(text, "sun-copy.routine");
-  REQUIRE(parsed.ok());
-  const std::string take = EncodeTake(MakeExpertTake(*parsed));
-  const std::string boundary = "----emotiontest7d3";
-  auto part = [&](const std::string& name, const std::string& file, const std::string& data) {
-    return "--" + boundary + "\r\nContent-Disposition: form-data; name=\"" + name + "\"" +
-           (file.empty() ? "" : "; filename=\"" + file + "\"") + "\r\n\r\n" + data + "\r\n";
-  };
-  const std::string body = part("csrf", "", csrf) + part("routine", "sun-copy.routine", text) +
-                           part("expert", "sun-copy.take", take) + "--" + boundary + "--\r\n";
-  HttpReply up = b.Send("POST", web::kUploadPath, body, "multipart/form-data; boundary=" + boundary);
+  const std::string text = RoutineCopy("sun-copy");
+  const std::string body = RoutineUpload(csrf, "sun-copy");
+  const auto part = UploadPart;
+  HttpReply up = b.Send("POST", web::kUploadPath, body,
+                        std::string("multipart/form-data; boundary=") + kBoundary);
   INFO(ErrorText(up.body));
   CHECK(up.status == 200);
   CHECK(up.body.find("Uploaded the routine") != std::string::npos);
   CHECK(up.body.find("sun-copy") != std::string::npos);
   // A routine file that is not UTF-8 text is refused before it reaches the server.
-  const std::string not_text = part("csrf", "", csrf) +
-                               part("routine", "bad.routine", "routine bad\n\xFF\xFE\n") +
-                               part("expert", "bad.take", take) + "--" + boundary + "--\r\n";
-  HttpReply refused =
-      b.Send("POST", web::kUploadPath, not_text, "multipart/form-data; boundary=" + boundary);
+  const std::string not_text =
+      part("csrf", "", csrf) + part("routine", "bad.routine", "routine bad\n\xFF\xFE\n") +
+      part("expert", "bad.take", "not a take") + "--" + std::string(kBoundary) + "--\r\n";
+  HttpReply refused = b.Send("POST", web::kUploadPath, not_text,
+                             std::string("multipart/form-data; boundary=") + kBoundary);
   CHECK(refused.status == 400);
   CHECK(refused.body.find("The routine file is not UTF-8 text") != std::string::npos);
   // Without the token, and cut short, it is refused.
-  const std::string no_csrf = part("routine", "a.routine", text) + "--" + boundary + "--\r\n";
-  CHECK(b.Send("POST", web::kUploadPath, no_csrf, "multipart/form-data; boundary=" + boundary).status == 403);
-  CHECK(b.Send("POST", web::kUploadPath, body.substr(0, body.size() / 2), "multipart/form-data; boundary=" + boundary).status == 400);
-  // A therapist may not.
-  CHECK(w.SignIn("ther").Send("POST", web::kUploadPath, body, "multipart/form-data; boundary=" + boundary).status == 403);
+  const std::string no_csrf =
+      part("routine", "a.routine", text) + "--" + std::string(kBoundary) + "--\r\n";
+  CHECK(b.Send("POST", web::kUploadPath, no_csrf,
+               std::string("multipart/form-data; boundary=") + kBoundary)
+            .status == 403);
+  CHECK(b.Send("POST", web::kUploadPath, body.substr(0, body.size() / 2),
+               std::string("multipart/form-data; boundary=") + kBoundary)
+            .status == 400);
+  // A therapist may not: a body this large is not even read (the server says who they are first),
+  // and a small one is refused by the page.
+  CHECK(w.SignIn("ther")
+            .Send("POST", web::kUploadPath, body,
+                  std::string("multipart/form-data; boundary=") + kBoundary)
+            .status == 413);
+  CHECK(w.SignIn("ther")
+            .Send("POST", web::kUploadPath, no_csrf,
+                  std::string("multipart/form-data; boundary=") + kBoundary)
+            .status == 403);
 }
 
 namespace {
@@ -829,8 +872,9 @@ TEST_CASE("bad requests: too large, malformed, too slow", "[web]") {
   const std::string upload = "POST /admin/routines HTTP/1.1\r\nHost: x\r\nContent-Type: multipart/form-data; boundary=b\r\n"
                              "Content-Length: 3000000\r\n";
   CHECK(Raw(port, upload + "\r\n") == "HTTP/1.1 413 Payload Too Large");
-  CHECK(Raw(port, upload + "Cookie: emotion_token=" + std::string(43, 'x') + "\r\n\r\n" + std::string(3000000, '-')) ==
-        "HTTP/1.1 303 See Other");  // read, then sent to sign in: the token is not the server's
+  // A token-shaped cookie the server does not know gets no larger limit: refused unread.
+  CHECK(Raw(port, upload + "Cookie: emotion_token=" + std::string(43, 'x') + "\r\n\r\n" +
+                      std::string(3000000, '-')) == "HTTP/1.1 413 Payload Too Large");
   CHECK(Raw(port, "GET nothing HTTP/1.1\r\nHost: x\r\n\r\n").rfind("HTTP/1.1 400", 0) == 0);
   // A body framed any way but Content-Length or exactly "chunked" is refused, and what follows
   // it is never read as a request of its own (smuggling behind a proxy).
@@ -911,6 +955,141 @@ TEST_CASE("at most max_connections at once, and room again when one goes", "[web
   CHECK(answered);
 }
 
+TEST_CASE("uploads: a made-up token gets no large-body slot, so an admin's upload is still read",
+          "[web]") {
+  PortalWorld w;
+  namespace net = boost::asio;
+  net::io_context io;
+  // Four uploads that send their head and a little of a large body, then stall: as slow clients
+  // holding the slots did before the server was asked about the cookie.
+  std::vector<std::unique_ptr<net::ip::tcp::socket>> stalled;
+  std::vector<std::string> answers;
+  for (int i = 0; i < 4; ++i) {
+    auto socket = std::make_unique<net::ip::tcp::socket>(io);
+    socket->connect(net::ip::tcp::endpoint(net::ip::make_address("127.0.0.1"),
+                                           static_cast<unsigned short>(w.http->port())));
+    const std::string head =
+        std::string("POST ") + web::kUploadPath +
+        " HTTP/1.1\r\nHost: x\r\nContent-Type: multipart/form-data; boundary=b\r\n"
+        "Content-Length: 3000000\r\nCookie: emotion_token=" +
+        std::string(43, 'a' + i) + "\r\n\r\n" + std::string(1000, '-');
+    net::write(*socket, net::buffer(head));
+    stalled.push_back(std::move(socket));
+  }
+  // Each is answered at once, unread, with 413.
+  for (auto& socket : stalled) {
+    timeval wait{5, 0};
+    ::setsockopt(socket->native_handle(), SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait);
+    char buf[256];
+    boost::system::error_code ec;
+    const std::size_t n = socket->read_some(net::buffer(buf), ec);
+    answers.emplace_back(buf, ec ? 0 : n);
+    CHECK(answers.back().rfind("HTTP/1.1 413", 0) == 0);
+  }
+  WebClient admin = w.SignIn(kAdminName);
+  const std::string csrf = WebClient::Csrf(admin.Get("/admin").body);
+  const HttpReply up =
+      admin.Send("POST", web::kUploadPath, RoutineUpload(csrf, "sun-while-stalled"),
+                 std::string("multipart/form-data; boundary=") + kBoundary);
+  INFO(ErrorText(up.body));
+  CHECK(up.status == 200);
+  CHECK(up.body.find("Uploaded the routine") != std::string::npos);
+}
+
+namespace {
+
+double SecondsOf(const std::function<void()>& f) {
+  const auto start = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+TEST_CASE(
+    "a flood of sign-ins: the other pages answer, the flooding address gets its share, others sign "
+    "in",
+    "[web]") {
+  // The real Argon2id limits: each sign-in costs the server tens of milliseconds. The portal sits
+  // behind a proxy on 127.0.0.1 that says who each client is.
+  PortalWorld w(
+      [](web::HttpOptions& h) { h.trusted_proxies = {"127.0.0.1"}; }, false,
+      [](server::ServerOptions& o) { o.password_limits = server::PasswordLimits::Interactive(); });
+  std::atomic<bool> stop{false};
+  std::atomic<int> answers{0}, refused_for_client{0};
+  std::vector<std::thread> flood;
+  // 60 clients of one address, each with the form's token, posting made-up names as fast as
+  // they are answered.
+  for (int t = 0; t < 60; ++t) {
+    flood.emplace_back([&, t] {
+      const std::map<std::string, std::string> from{{"X-Forwarded-For", "203.0.113.9"}};
+      WebClient b = w.Browser();
+      const std::string csrf = WebClient::Csrf(b.Get("/login", from).body);
+      for (int i = 0; !stop; ++i) {
+        const HttpReply r =
+            b.PostForm("/login",
+                       {{"csrf", csrf},
+                        {"name", "nobody-" + std::to_string(t) + "-" + std::to_string(i)},
+                        {"password", "guess guess"}},
+                       from);
+        if (r.status == 429) {
+          ++refused_for_client;
+          std::this_thread::sleep_for(5ms);
+        }
+        ++answers;
+      }
+    });
+  }
+  while (answers < 120) std::this_thread::sleep_for(5ms);
+  std::vector<double> health, pages;
+  for (int i = 0; i < 20; ++i) {
+    health.push_back(SecondsOf([&] { CHECK(w.Browser().Get("/healthz").status == 200); }));
+    pages.push_back(SecondsOf([&] { CHECK(w.Browser().Get("/login").status == 200); }));
+  }
+  // Someone at another address signs in meanwhile.
+  const std::map<std::string, std::string> home{{"X-Forwarded-For", "198.51.100.4"}};
+  WebClient pat = w.Browser();
+  const std::string csrf = WebClient::Csrf(pat.Get("/login", home).body);
+  int status = 0;
+  const double sign_in = SecondsOf([&] {
+    status =
+        pat.PostForm("/login", {{"csrf", csrf}, {"name", "pat"}, {"password", kPassword}}, home)
+            .status;
+  });
+  stop = true;
+  for (std::thread& t : flood) t.join();
+  std::sort(health.begin(), health.end());
+  std::sort(pages.begin(), pages.end());
+  CAPTURE(health, pages, sign_in, answers.load(), refused_for_client.load());
+  CHECK(health.back() < 0.5);
+  CHECK(pages.back() < 0.5);
+  CHECK(status == 303);
+  CHECK(sign_in < 3.0);
+  CHECK(refused_for_client > 0);  // the flooding address has its two, and is told so past them
+}
+
+TEST_CASE("the client of a request: the peer, or what a trusted proxy forwarded for", "[web]") {
+  for (const bool trusted : {false, true}) {
+    web::HttpOptions options;
+    options.listen = "127.0.0.1:0";
+    if (trusted) options.trusted_proxies = {"127.0.0.1"};
+    auto started = web::HttpServer::Start(options, [](const web::Request& r) {
+      web::Response resp;
+      resp.content_type = "text/plain";
+      resp.body = r.client;
+      return resp;
+    });
+    REQUIRE(started.ok());
+    WebClient b((*started)->port());
+    CHECK(b.Get("/").body == "127.0.0.1");
+    // The last hop is what the proxy saw; what the client wrote before it is not believed.
+    const std::string forwarded = b.Get("/", {{"X-Forwarded-For", "10.9.9.9, 192.0.2.7"}}).body;
+    CHECK(forwarded == (trusted ? "192.0.2.7" : "127.0.0.1"));
+    // Not an address: the proxy itself.
+    CHECK(b.Get("/", {{"X-Forwarded-For", "192.0.2.7, not-an-address"}}).body == "127.0.0.1");
+  }
+}
+
 TEST_CASE("a stream that fails part way ends without its last chunk, and HEAD starts none", "[web]") {
   std::atomic<int> runs{0};
   web::HttpOptions options;
@@ -957,6 +1136,11 @@ TEST_CASE("multipart and url-encoded parsing refuse what does not follow the for
   CHECK_FALSE(web::ParseUrlEncoded(many, out, web::kMaxFormFields));
   const auto cookies = web::ParseCookies("a=1; emotion_token=abc; b=");
   CHECK(cookies.at("emotion_token") == "abc");
+  // A name sent twice (one may have been tossed from a sibling domain) is neither value.
+  const auto tossed =
+      web::ParseCookies("emotion_token=mine; a=1; emotion_token=theirs; emotion_token=third");
+  CHECK(tossed.count("emotion_token") == 0);
+  CHECK(tossed.at("a") == "1");
   CHECK(web::UrlEncode("a b/<") == "a%20b%2F%3C");
   CHECK(web::IsUtf8("plain, \xC3\xA9t\xC3\xA9, \xE2\x82\xAC, \xF0\x9F\x98\x80"));
   for (const char* bad : {"\xFF", "\xC3", "\xC0\xAF", "\xE0\x80\xAF", "\xED\xA0\x80",

@@ -82,16 +82,22 @@ def main():
         check("max-age" in (r.getheader("Strict-Transport-Security") or ""), "HSTS is sent over HTTPS")
         login_cookie = r.getheader("Set-Cookie") or ""
         check("; Secure" in login_cookie, "the sign-in form's cookie is Secure")
-        nonce = re.match(r"emotion_login=([0-9a-f]+)", login_cookie).group(1)
+        # Over TLS the cookies are __Host- ones: only this host may set them, so a sibling
+        # subdomain cannot sign the browser in to an account of its choosing.
+        check(login_cookie.startswith("__Host-emotion_login=") and "; Path=/" in login_cookie
+              and "Domain" not in login_cookie, "the sign-in form's cookie carries the __Host- prefix")
+        nonce = re.match(r"__Host-emotion_login=([0-9a-f]+)", login_cookie).group(1)
         csrf = re.search(r'name="csrf" value="([0-9a-f]+)"', page).group(1)
         form = urllib.parse.urlencode({"csrf": csrf, "name": "admin", "password": PASSWORD})
-        r, _ = request("POST", "/login", form, {"emotion_login": nonce})
-        token_cookie = [v for k, v in r.getheaders() if k.lower() == "set-cookie" and v.startswith("emotion_token=")]
+        r, _ = request("POST", "/login", form, {"__Host-emotion_login": nonce})
+        token_cookie = [v for k, v in r.getheaders() if k.lower() == "set-cookie" and v.startswith("__Host-emotion_token=")]
         check(r.status == 303 and token_cookie and "; Secure" in token_cookie[0] and "HttpOnly" in token_cookie[0],
               "signed in: the token's cookie is Secure and HttpOnly")
-        token = re.match(r"emotion_token=([A-Za-z0-9_-]+)", token_cookie[0]).group(1) if token_cookie else ""
-        r, page = request("GET", "/admin", cookies={"emotion_token": token})
+        token = re.match(r"__Host-emotion_token=([A-Za-z0-9_-]+)", token_cookie[0]).group(1) if token_cookie else ""
+        r, page = request("GET", "/admin", cookies={"__Host-emotion_token": token})
         check(r.status == 200 and "Administration" in page, "the admin page, made from the server over gRPC with TLS")
+        r, _ = request("GET", "/admin", cookies={"emotion_token": token})
+        check(r.status == 303, "the token under the plain name (as a sibling could set it) is not read over TLS")
 
         try:
             bad = ssl.create_default_context()  # the system's CAs, which do not know the trial CA

@@ -4,10 +4,11 @@
 
 #include <atomic>
 #include <cmath>
+#include <map>
 
-#include "emotion/v1/agent.grpc.pb.h"
 #include "emotion/client/frames.h"
 #include "emotion/client/local_pose.h"
+#include "emotion/v1/agent.grpc.pb.h"
 
 namespace emotion::agent {
 namespace v1 = emotion::v1;
@@ -55,6 +56,11 @@ namespace {
 constexpr double kMaxRateHz = 1000;
 // How often a waiting stream looks whether it was cancelled or the server stops.
 constexpr auto kPoll = std::chrono::milliseconds(100);
+// How often a stream looks whether the agent still has the log-in it was opened with.
+constexpr auto kLogInCheck = std::chrono::seconds(1);
+// A challenge's nonce is good for one call within this long; at most this many are outstanding.
+constexpr auto kChallengeTtl = std::chrono::seconds(10);
+constexpr std::size_t kMaxChallenges = 64;
 
 // The host of HOST:PORT when it is a loopback name, else an error that says why.
 Status CheckLoopback(const std::string& address) {
@@ -93,15 +99,30 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
  public:
   Impl(LocalPoseOptions options, PoseTap& tap) : options_(std::move(options)), tap_(tap) {}
 
+  grpc::Status Challenge(grpc::ServerContext*, const v1::PoseChallengeRequest*,
+                         v1::PoseChallenge* out) override ABSL_LOCKS_EXCLUDED(challenges_mu_) {
+    const Clock::time_point now = Clock::now();
+    MutexLock lock(challenges_mu_);
+    std::erase_if(challenges_, [now](const auto& c) { return c.second <= now; });
+    if (challenges_.size() >= kMaxChallenges) {
+      return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+              "the agent has " + std::to_string(kMaxChallenges) +
+                  " challenges outstanding; try again in a few seconds"};
+    }
+    const std::string nonce = client::NewLocalPoseNonce();
+    challenges_.emplace(nonce, now + kChallengeTtl);
+    out->set_agent_nonce(nonce);
+    return grpc::Status::OK;
+  }
+
   grpc::Status WatchPose(grpc::ServerContext* context, const v1::PoseWatchRequest* request,
                          grpc::ServerWriter<v1::PoseUpdate>* writer) override {
-    const std::string bearer = BearerToken(*context);
-    const std::optional<std::string> proof =
-        bearer.empty() || !options_.authorize ? std::nullopt : options_.authorize(bearer);
-    if (!proof) {
-      return {grpc::StatusCode::UNAUTHENTICATED,
-              "the local pose stream takes the key of the agent's own log-in token (authorization: Bearer "
-              "<client key>, emotion/client/local_pose.h)"};
+    const std::optional<std::string> token = Proven(*context, *request);
+    if (!token) {
+      return {
+          grpc::StatusCode::UNAUTHENTICATED,
+          "the local pose stream takes a proof of the agent's own log-in over a fresh challenge "
+          "(authorization: Bearer <client proof>, emotion/client/local_pose.h)"};
     }
     const double rate = request->max_rate_hz();
     if (!std::isfinite(rate) || (rate != 0 && (rate < 1 || rate > kMaxRateHz))) {
@@ -113,12 +134,62 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
       return {grpc::StatusCode::RESOURCE_EXHAUSTED,
               "the agent serves " + std::to_string(options_.max_streams) + " local pose streams at most"};
     }
-    const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(rate > 0 ? 1.0 / rate : 0.0));
+    context->AddInitialMetadata(
+        client::kAgentProofHeader,
+        client::LocalPoseProof(*token, client::LocalPoseKey::kAgent, request->agent_nonce(),
+                               request->client_nonce()));
+    const grpc::Status end = Stream(*context, rate, *token, *writer);
+    streams_.fetch_sub(1);
+    return end;
+  }
+
+  // The caller's log-in token, when its bearer is the kClient proof of the agent's log-in over
+  // an agent nonce issued within kChallengeTtl (taken now, so never twice) and its own nonce.
+  std::optional<std::string> Proven(const grpc::ServerContext& context,
+                                    const v1::PoseWatchRequest& request)
+      ABSL_LOCKS_EXCLUDED(challenges_mu_) {
+    const std::string bearer = BearerToken(context);
+    if (bearer.empty() || !options_.token || !client::IsLocalPoseNonce(request.agent_nonce()) ||
+        !client::IsLocalPoseNonce(request.client_nonce())) {
+      return std::nullopt;
+    }
+    {
+      MutexLock lock(challenges_mu_);
+      const auto it = challenges_.find(request.agent_nonce());
+      if (it == challenges_.end()) return std::nullopt;
+      const bool fresh = it->second > Clock::now();
+      challenges_.erase(it);
+      if (!fresh) return std::nullopt;
+    }
+    std::optional<std::string> token = options_.token();
+    if (!token || !client::SameSecret(bearer, client::LocalPoseProof(
+                                                  *token, client::LocalPoseKey::kClient,
+                                                  request.agent_nonce(), request.client_nonce()))) {
+      return std::nullopt;
+    }
+    return token;
+  }
+
+  // Writes the newest frames at `rate` until the caller goes, the agent stops, or the agent's
+  // log-in is no longer `token`.
+  grpc::Status Stream(grpc::ServerContext& context, double rate, const std::string& token,
+                      grpc::ServerWriter<v1::PoseUpdate>& writer) {
+    const auto period = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(rate > 0 ? 1.0 / rate : 0.0));
     std::uint64_t last = 0;
     Clock::time_point next_due = Clock::now();
-    context->AddInitialMetadata(client::kAgentProofHeader, *proof);
+    Clock::time_point next_log_in_check = Clock::now() + kLogInCheck;
     v1::PoseUpdate update;
-    while (!context->IsCancelled() && !stopping_.load() && !tap_.closed()) {
+    while (!context.IsCancelled() && !stopping_.load() && !tap_.closed()) {
+      if (Clock::now() >= next_log_in_check) {
+        const std::optional<std::string> now = options_.token();
+        if (!now || !client::SameSecret(*now, token)) {
+          return {grpc::StatusCode::UNAUTHENTICATED,
+                  "the agent's log-in this stream was opened with has ended (logged out, or "
+                  "another log-in)"};
+        }
+        next_log_in_check = Clock::now() + kLogInCheck;
+      }
       std::optional<SequencedFrame> frame = tap_.WaitNewer(last, Clock::now() + kPoll);
       if (!frame) continue;  // nothing new yet, or the agent stops (the loop ends)
       if (Clock::now() < next_due) {
@@ -130,11 +201,10 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
       update.Clear();
       update.set_session_id(options_.session_id ? options_.session_id() : 0);
       client::ToProto(frame->sequence, frame->frame, update.mutable_frame());
-      if (!writer->Write(update)) break;  // the client went away
+      if (!writer.Write(update)) break;  // the client went away
       last = frame->sequence;
       next_due = std::max(next_due + period, Clock::now() - period);
     }
-    streams_.fetch_sub(1);
     if (stopping_.load() || tap_.closed()) return {grpc::StatusCode::UNAVAILABLE, "the capture agent stopped"};
     return grpc::Status::OK;
   }
@@ -150,18 +220,10 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
   PoseTap& tap_;
   std::atomic<int> streams_{0};
   std::atomic<bool> stopping_{false};
+  Mutex challenges_mu_;
+  std::map<std::string, Clock::time_point> challenges_
+      ABSL_GUARDED_BY(challenges_mu_);  // nonce: until when
 };
-
-std::function<std::optional<std::string>(std::string_view)> AuthorizeLogIn(
-    std::function<std::optional<std::string>()> token) {
-  return [token = std::move(token)](std::string_view bearer) -> std::optional<std::string> {
-    const std::optional<std::string> now = token();
-    if (!now || !client::SameSecret(bearer, client::LocalPoseKeyFor(*now, client::LocalPoseKey::kClient))) {
-      return std::nullopt;
-    }
-    return client::LocalPoseKeyFor(*now, client::LocalPoseKey::kAgent);
-  };
-}
 
 Result<std::unique_ptr<LocalPoseServer>> LocalPoseServer::Start(LocalPoseOptions options, PoseTap& tap) {
   if (Status s = CheckLoopback(options.listen); !s.ok()) return s;

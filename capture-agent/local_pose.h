@@ -4,7 +4,8 @@
 //
 // PoseTap holds the newest frame the agent recorded; LocalPoseServer serves it over gRPC
 // (emotion.v1.CaptureAgent, agent.proto) on loopback, to callers that prove they hold the agent's
-// log-in (emotion/client/local_pose.h: a key derived from the token, never the token itself).
+// log-in (emotion/client/local_pose.h: a proof over a nonce of each end, keyed with a key derived
+// from the token, never the token itself), for as long as the agent keeps that log-in.
 #pragma once
 
 #include <chrono>
@@ -44,19 +45,14 @@ struct LocalPoseOptions {
   // HOST:PORT where HOST is 127.0.0.1, ::1 (as [::1]) or localhost; port 0 picks a free one.
   // emotion-agent's default is client::kDefaultLocalPoseAddress (emotion/client/local_pose.h).
   std::string listen;
-  // Whether a caller's bearer token may see the player's frames (the client's key of the agent's
-  // log-in, client::LocalPoseKeyFor) and, when it may, the agent's own key to answer with.
-  std::function<std::optional<std::string>(std::string_view bearer)> authorize;
+  // The agent's log-in token now (the token file: nullopt after a logout). Callers prove they
+  // hold it; a stream ends within a second once it is gone or another.
+  std::function<std::optional<std::string>()> token;
   // The session the agent uploads to now (0: none yet), sent with each frame.
   std::function<std::int64_t()> session_id;
   // Streams at once; one more is refused with RESOURCE_EXHAUSTED.
   int max_streams = 4;
 };
-
-// LocalPoseOptions::authorize for the log-in that `token` gives when asked (the token file now:
-// after a logout, nullopt, and nobody may watch).
-std::function<std::optional<std::string>(std::string_view)> AuthorizeLogIn(
-    std::function<std::optional<std::string>()> token);
 
 class LocalPoseServer {
  public:

@@ -247,11 +247,11 @@ int main(int argc, char** argv) {
       // `emotionctl login` too; after a logout, none).
       LocalPoseOptions local;
       local.listen = local_listen;
-      local.authorize = AuthorizeLogIn([path = login->token_file]() -> std::optional<std::string> {
+      local.token = [path = login->token_file]() -> std::optional<std::string> {
         Result<Login> now = ReadTokenFile(path);
         if (!now.ok()) return std::nullopt;
         return now->token;
-      });
+      };
       options.local_pose = std::move(local);
       options.local_pose_optional = !local_listen_given;
     }

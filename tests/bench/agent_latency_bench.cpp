@@ -187,10 +187,20 @@ class LocalReader {
 
  private:
   void Run() {
+    // The challenge as the rendering client answers it (emotion/client/local_pose.h).
+    v1::PoseChallenge challenge;
+    {
+      grpc::ClientContext ask;
+      if (!stub_->Challenge(&ask, v1::PoseChallengeRequest(), &challenge).ok()) return;
+    }
+    const std::string client_nonce = client::NewLocalPoseNonce();
     context_.AddMetadata("authorization",
-                         "Bearer " + client::LocalPoseKeyFor("bench", client::LocalPoseKey::kClient));
+                         "Bearer " + client::LocalPoseProof("bench", client::LocalPoseKey::kClient,
+                                                            challenge.agent_nonce(), client_nonce));
     v1::PoseWatchRequest req;
     req.set_max_rate_hz(0);
+    req.set_agent_nonce(challenge.agent_nonce());
+    req.set_client_nonce(client_nonce);
     auto reader = stub_->WatchPose(&context_, req);
     v1::PoseUpdate u;
     while (reader->Read(&u)) {
@@ -274,7 +284,7 @@ int main(int argc, char** argv) {
   options.upload = up;
   LocalPoseOptions local;
   local.listen = "127.0.0.1:0";
-  local.authorize = AuthorizeLogIn([]() -> std::optional<std::string> { return "bench"; });
+  local.token = []() -> std::optional<std::string> { return "bench"; };
   if (local_stream) options.local_pose = local;
   auto agent = Agent::Create(std::move(options), std::move(source), SensorMap{});
   if (!agent.ok()) {

@@ -3,25 +3,29 @@
 // prompts, the coach's hints and skipped poses, expert playback's cues, a calibration request
 // reaching the agent, the finished session's results, and a watch sent on to the replica that
 // runs the session.
-#include <catch2/catch.hpp>
-
+#include <grpcpp/grpcpp.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <fstream>
 #include <future>
 #include <limits>
+#include <optional>
 
+#include "emotion/client/frames.h"
+#include "emotion/client/local_pose.h"
 #include "emotion/routine.h"
+#include "emotion/v1/agent.grpc.pb.h"
 #include "image/png.h"
+#include "local_pose.h"
 #include "model/offline.h"
 #include "model/timeline.h"
 #include "remote/proto_convert.h"
 #include "remote/recording.h"
 #include "remote/watch_session.h"
 #include "server_fixture.h"
-#include "local_pose.h"
 #include "test_agent.h"
 
 namespace emotion::testing {
@@ -446,25 +450,72 @@ TEST_CASE("sensor rows: latency and loss out of range are shown as unknown", "[r
   CHECK(rows[3].packet_loss < 0);
 }
 
+// A program that took the agent's port: it takes anyone in, sends frames, and answers with a
+// proof it overheard (a real proof of the player's log-in over other nonces, or the static key
+// the local stream once took as its proof).
+class Squatter final : public v1::CaptureAgent::Service {
+ public:
+  Squatter(agent::PoseTap& tap, std::string proof, std::int64_t session)
+      : tap_(tap), proof_(std::move(proof)), session_(session) {}
+  grpc::Status Challenge(grpc::ServerContext*, const v1::PoseChallengeRequest*,
+                         v1::PoseChallenge* out) override {
+    out->set_agent_nonce(client::NewLocalPoseNonce());
+    return grpc::Status::OK;
+  }
+  grpc::Status WatchPose(grpc::ServerContext* ctx, const v1::PoseWatchRequest*,
+                         grpc::ServerWriter<v1::PoseUpdate>* writer) override {
+    ctx->AddInitialMetadata(client::kAgentProofHeader, proof_);
+    std::uint64_t last = 0;
+    v1::PoseUpdate update;
+    while (!ctx->IsCancelled() && !tap_.closed()) {
+      auto frame = tap_.WaitNewer(last, std::chrono::steady_clock::now() + 100ms);
+      if (!frame) continue;
+      update.set_session_id(session_);
+      client::ToProto(frame->sequence, frame->frame, update.mutable_frame());
+      if (!writer->Write(update)) break;
+      last = frame->sequence;
+    }
+    return grpc::Status::OK;
+  }
+
+ private:
+  agent::PoseTap& tap_;
+  const std::string proof_;
+  const std::int64_t session_;
+};
+
 // The capture agent's local pose stream, as the agent serves it, fed with the frames a test
-// publishes.
+// publishes; or, given `squatter_proof`, a Squatter on the port answering with that proof.
 struct LocalAgent {
   agent::PoseTap tap;
   std::unique_ptr<agent::LocalPoseServer> server;
+  std::unique_ptr<Squatter> squatter;
+  std::unique_ptr<grpc::Server> squatter_server;
+  int squatter_port = 0;
 
-  // `forged`: the agent lets anyone watch and answers with a proof of no log-in, as a program
-  // that took the port would.
-  LocalAgent(const std::string& token, std::int64_t session, bool forged = false) {
+  LocalAgent(const std::string& token, std::int64_t session,
+             std::optional<std::string> squatter_proof = {}) {
+    if (squatter_proof) {
+      squatter = std::make_unique<Squatter>(tap, *squatter_proof, session);
+      grpc::ServerBuilder builder;
+      builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &squatter_port);
+      builder.RegisterService(squatter.get());
+      squatter_server = builder.BuildAndStart();
+      REQUIRE(squatter_port > 0);
+      return;
+    }
     agent::LocalPoseOptions o;
     o.listen = "127.0.0.1:0";
-    o.authorize = agent::AuthorizeLogIn([token]() -> std::optional<std::string> { return token; });
-    if (forged) o.authorize = [](std::string_view) -> std::optional<std::string> { return "forged"; };
+    o.token = [token]() -> std::optional<std::string> { return token; };
     o.session_id = [session] { return session; };
     auto started = agent::LocalPoseServer::Start(std::move(o), tap);
     REQUIRE(started.ok());
     server = std::move(started).value();
   }
-  std::string address() const { return "127.0.0.1:" + std::to_string(server->port()); }
+  ~LocalAgent() { Stop(); }
+  std::string address() const {
+    return "127.0.0.1:" + std::to_string(server ? server->port() : squatter_port);
+  }
   // Frame `seq` at 100 Hz: `to_server` through the ingest stream, and the agent's own frame, the
   // same but for its pose `own`, on the local stream.
   void Send(TestAgent& agent, std::uint64_t seq, Frame to_server, const Pose& own) {
@@ -476,6 +527,8 @@ struct LocalAgent {
   void Stop() {
     tap.Close();
     server.reset();
+    if (squatter_server) squatter_server->Shutdown(std::chrono::system_clock::now() + 1s);
+    squatter_server.reset();
   }
 };
 
@@ -538,12 +591,23 @@ TEST_CASE("beside the agent: the avatar from the agent's frames, the coaching fr
 }
 
 TEST_CASE("beside another player's agent, or a program that cannot prove the log-in: the server's frames", "[remote][local]") {
-  const bool forged = GENERATE(false, true);
+  // Another player's agent; a squatter replaying a proof of this player's log-in it overheard
+  // from another call; a squatter sending the static key the stream once took.
+  const int kind = GENERATE(0, 1, 2);
   LiveFixture f;
   f.server.CreateAccount("other", v1::ROLE_PLAYER);
   const std::string other_token = f.server.Login("other");
-  // It even claims the same session number. Forged: it takes the client in and sends frames.
-  LocalAgent other(other_token, f.session.id(), forged);
+  std::optional<std::string> squatter_proof;
+  if (kind == 1) {
+    squatter_proof =
+        client::LocalPoseProof(f.token, client::LocalPoseKey::kAgent, client::NewLocalPoseNonce(),
+                               client::NewLocalPoseNonce());
+  } else if (kind == 2) {
+    squatter_proof = client::LocalPoseKeyFor(f.token, client::LocalPoseKey::kAgent);
+  }
+  CAPTURE(kind);
+  // It even claims the same session number; a squatter takes the client in and sends frames.
+  LocalAgent other(other_token, f.session.id(), squatter_proof);
   auto watch = f.Watch(other.address());
   TestAgent agent(*f.server.sessions(), f.token, f.session.id());
   REQUIRE(agent.ready());

@@ -393,9 +393,22 @@ class LiveSession final : public WatchSession {
   void RunLocal() ABSL_LOCKS_EXCLUDED(mutex_) {
     if (!agent_) return;
     for (;;) {
+      // A challenge per call: the agent's nonce and ours, so that neither proof is any use again.
+      v1::PoseChallenge challenge;
+      {
+        grpc::ClientContext ask;
+        ask.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
+        if (!agent_->Challenge(&ask, v1::PoseChallengeRequest(), &challenge).ok() ||
+            !client::IsLocalPoseNonce(challenge.agent_nonce())) {
+          challenge.clear_agent_nonce();
+        }
+      }
+      const std::string client_nonce = client::NewLocalPoseNonce();
       grpc::ClientContext ctx;
-      // Never the token itself: whatever listens on the port learns only the client's key.
-      client::Authorize(ctx, client::LocalPoseKeyFor(credentials_.token, client::LocalPoseKey::kClient));
+      // Never the token itself: whatever listens on the port learns only this call's proof.
+      client::Authorize(ctx,
+                        client::LocalPoseProof(credentials_.token, client::LocalPoseKey::kClient,
+                                               challenge.agent_nonce(), client_nonce));
       {
         MutexLock lock(mutex_);
         if (stop_ || finished_) return;
@@ -404,12 +417,16 @@ class LiveSession final : public WatchSession {
       v1::PoseWatchRequest req;
       req.set_max_rate_hz(
           static_cast<float>(max_event_rate_hz_ <= 0 ? 0.0 : std::clamp(max_event_rate_hz_, 1.0, 1000.0)));
+      req.set_agent_nonce(challenge.agent_nonce());
+      req.set_client_nonce(client_nonce);
       std::unique_ptr<grpc::ClientReader<v1::PoseUpdate>> reader = agent_->WatchPose(&ctx, req);
       v1::PoseUpdate update;
       bool proven = false;
+      const std::string agent_proof = client::LocalPoseProof(
+          credentials_.token, client::LocalPoseKey::kAgent, challenge.agent_nonce(), client_nonce);
       while (reader->Read(&update)) {
         // The agent's answer must prove it holds the same log-in before a frame of it is drawn.
-        proven = proven || AgentProven(ctx);
+        proven = proven || AgentProven(ctx, agent_proof);
         if (!proven) {
           ctx.TryCancel();
           break;
@@ -426,12 +443,11 @@ class LiveSession final : public WatchSession {
     }
   }
 
-  bool AgentProven(const grpc::ClientContext& ctx) const {
+  static bool AgentProven(const grpc::ClientContext& ctx, const std::string& expected) {
     const auto& metadata = ctx.GetServerInitialMetadata();
     const auto it = metadata.find(client::kAgentProofHeader);
     return it != metadata.end() &&
-           client::SameSecret(std::string_view(it->second.data(), it->second.size()),
-                              client::LocalPoseKeyFor(credentials_.token, client::LocalPoseKey::kAgent));
+           client::SameSecret(std::string_view(it->second.data(), it->second.size()), expected);
   }
 
   void HandleLocal(const v1::PoseUpdate& update) ABSL_LOCKS_EXCLUDED(mutex_) {

@@ -22,6 +22,7 @@ add_library(emotion_server_lib STATIC
   routine_cache.cpp
   session_hub.cpp
   stream_guard.cpp
+  export_calls.cpp
   playback_takes.cpp
   proto_convert.cpp
   stream_codec.cpp

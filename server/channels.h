@@ -98,11 +98,13 @@ struct WatchOut {
 // essential is never held: it goes at once, after the frames that came before it.
 class WatchQueue final : public StreamQueue {
  public:
+  // `account_id`: whose watch it is (the caps per account, SessionHub::Options).
   WatchQueue(WatchPreferences preferences, std::size_t frame_capacity,
-             std::size_t essential_capacity)
+             std::size_t essential_capacity, std::int64_t account_id = 0)
       : preferences_(preferences),
         frame_capacity_(frame_capacity == 0 ? 1 : frame_capacity),
-        essential_capacity_(essential_capacity) {}
+        essential_capacity_(essential_capacity),
+        account_id_(account_id) {}
 
   // In order, waking the writer once at most.
   void Push(std::span<const SessionEventPtr> events, SteadyTime now = std::chrono::steady_clock::now())
@@ -116,6 +118,7 @@ class WatchQueue final : public StreamQueue {
       ABSL_LOCKS_EXCLUDED(mu_);
 
   const WatchPreferences& preferences() const { return preferences_; }
+  std::int64_t account_id() const { return account_id_; }
 
  private:
   struct Item {
@@ -136,6 +139,7 @@ class WatchQueue final : public StreamQueue {
   std::size_t frames_ ABSL_GUARDED_BY(mu_) = 0;  // droppable items in items_
   std::size_t frame_capacity_;
   std::size_t essential_capacity_;
+  const std::int64_t account_id_;
   std::uint64_t dropped_ ABSL_GUARDED_BY(mu_) = 0;
   SteadyTime next_due_ ABSL_GUARDED_BY(mu_){};  // paced: when the next frame event may go
 };

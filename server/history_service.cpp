@@ -46,10 +46,8 @@ ApiStatus GetTake(Store& store, const Caller& caller, const v1::GetTakeRequest& 
 constexpr std::size_t kExportPage = 1000;
 constexpr std::size_t kExportPieceBytes = 256 << 10;
 
-ApiStatus ExportPieces(Store& store, const Caller& caller, const v1::ExportTakeRequest& req,
+ApiStatus ExportPieces(Store& store, const SessionRecord* session, const v1::ExportTakeRequest& req,
                        std::string* file_name, const std::function<bool(std::string&&)>& emit) {
-  auto session = SessionFor(store, caller, req.session_id());
-  if (!session.ok()) return session.status();
   if (req.format() != "csv" && req.format() != "bvh" && req.format() != "opensense" &&
       req.format() != "take") {
     return ApiStatus::InvalidArgument("format must be csv, bvh, opensense or take, not '" +
@@ -133,17 +131,48 @@ ApiStatus ExportPieces(Store& store, const Caller& caller, const v1::ExportTakeR
   return ApiStatus::Ok();
 }
 
-ApiStatus ExportTake(Store& store, const Caller& caller, const v1::ExportTakeRequest& req,
-                     v1::ExportTakeResponse* out) {
+// The unary export's largest file: under gRPC's send limit (64 MiB) with room for the message
+// around it. A larger take is exported with ExportTakeStream (emotionctl 0.4 and newer).
+constexpr std::size_t kMaxUnaryExportBytes = 48 << 20;
+
+ApiStatus ExportTake(Store& store, const SessionRecord& session, const v1::ExportTakeRequest& req,
+                     ExportCalls::Call& call, v1::ExportTakeResponse* out) {
   std::string content, name;
-  ApiStatus s = ExportPieces(store, caller, req, &name, [&](std::string&& piece) {
+  bool too_large = false;
+  ApiStatus s = ExportPieces(store, &session, req, &name, [&](std::string&& piece) {
+    call.Progress();
+    too_large = content.size() + piece.size() > kMaxUnaryExportBytes;
+    if (too_large) return false;
     content += piece;
     return true;
   });
-  if (!s.ok()) return s;
+  if (too_large) {
+    return ApiStatus::FailedPrecondition(
+        "session " + std::to_string(session.id) + "'s " + req.format() + " export is over " +
+        std::to_string(kMaxUnaryExportBytes >> 20) +
+        " MiB, too large for one reply: export it with ExportTakeStream (emotionctl 0.4 or newer)");
+  }
+  if (!s.ok()) return call.why().ok() ? s : call.why();
   out->set_content(std::move(content));
   out->set_file_name(name);
   return ApiStatus::Ok();
+}
+
+// The caller's session of an export request, and the export's place among those running.
+struct Export {
+  SessionRecord session;
+  std::unique_ptr<ExportCalls::Call> call;
+};
+ApiResult<Export> BeginExport(Store& store, ExportCalls& exports, grpc::ServerContext& ctx,
+                              const v1::ExportTakeRequest& req) {
+  auto caller = Authenticate(store, ctx);
+  if (!caller.ok()) return caller.status();
+  auto session = SessionFor(store, *caller, req.session_id());
+  if (!session.ok()) return session.status();
+  auto call = exports.Begin(
+      ctx, StreamGrant{caller->token_hash, caller->id(), caller->role(), session->patient_id});
+  if (!call.ok()) return call.status();
+  return Export{std::move(*session), std::move(*call)};
 }
 
 }  // namespace
@@ -220,33 +249,30 @@ grpc::Status HistoryService::GetProgress(grpc::ServerContext* ctx,
 grpc::Status HistoryService::ExportTakeStream(grpc::ServerContext* ctx,
                                               const v1::ExportTakeRequest* req,
                                               grpc::ServerWriter<v1::ExportTakeChunk>* writer) {
-  auto caller = Authenticate(store_, *ctx);
-  if (!caller.ok()) return ToGrpcStatus(caller.status());
-  struct Slot {
-    std::atomic<int>& n;
-    ~Slot() { --n; }
-  } slot{streamed_exports_};
-  if (++streamed_exports_ > kMaxStreamedExports) {
-    return ToGrpcStatus(ApiStatus::ResourceExhausted(
-        "more than " + std::to_string(kMaxStreamedExports) + " exports are running; try again shortly"));
-  }
+  auto begun = BeginExport(store_, exports_, *ctx, *req);
+  if (!begun.ok()) return ToGrpcStatus(begun.status());
+  ExportCalls::Call& call = *begun->call;
   std::string name;
   bool first = true;
-  return ToGrpcStatus(ExportPieces(store_, *caller, *req, &name, [&](std::string&& piece) {
+  ApiStatus s = ExportPieces(store_, &begun->session, *req, &name, [&](std::string&& piece) {
     v1::ExportTakeChunk chunk;
     chunk.set_data(std::move(piece));
     if (first) chunk.set_file_name(name);
     first = false;
-    return !ctx->IsCancelled() && writer->Write(chunk);
-  }));
+    const bool written = !ctx->IsCancelled() && writer->Write(chunk);
+    call.Progress();
+    return written;
+  });
+  // Cancelled by the guard or for stalling: say so rather than "the caller went away".
+  return ToGrpcStatus(s.ok() || call.why().ok() ? s : call.why());
 }
 
 grpc::Status HistoryService::ExportTake(grpc::ServerContext* ctx,
                                         const v1::ExportTakeRequest* req,
                                         v1::ExportTakeResponse* out) {
-  auto caller = Authenticate(store_, *ctx);
-  if (!caller.ok()) return ToGrpcStatus(caller.status());
-  return ToGrpcStatus(server::ExportTake(store_, *caller, *req, out));
+  auto begun = BeginExport(store_, exports_, *ctx, *req);
+  if (!begun.ok()) return ToGrpcStatus(begun.status());
+  return ToGrpcStatus(server::ExportTake(store_, begun->session, *req, *begun->call, out));
 }
 
 }  // namespace emotion::server

@@ -158,10 +158,10 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
     std::fprintf(stderr, "emotion-server: TLS without --peer-ca: calibration requests are not "
                          "forwarded to the replica that runs a session\n");
   }
-  impl->sessions = std::make_unique<SessionsService>(
-      *impl->store, *impl->hub, *impl->routine_cache, *impl->guard, service_options,
-      options.hub.max_watchers_per_session, impl->peers.get());
-  impl->history = std::make_unique<HistoryService>(*impl->store);
+  impl->sessions = std::make_unique<SessionsService>(*impl->store, *impl->hub, *impl->routine_cache,
+                                                     *impl->guard, service_options, options.hub,
+                                                     impl->peers.get());
+  impl->history = std::make_unique<HistoryService>(*impl->store, *impl->guard, options.exports);
 
   std::shared_ptr<grpc::ServerCredentials> credentials;
   if (!options.tls_cert_file.empty()) {

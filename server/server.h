@@ -11,6 +11,7 @@
 
 #include "api_status.h"
 #include "credentials.h"
+#include "export_calls.h"
 #include "session_hub.h"
 
 namespace emotion::server {
@@ -55,8 +56,10 @@ struct ServerOptions {
   SessionHub::Options hub;
   // How often every open stream's log-in and permission are checked again (StreamGuard).
   std::chrono::milliseconds revocation_interval{250};
-  // Streams (agents and watchers) one account may hold open at once.
+  // Streams (agents, watchers and exports) one account may hold open at once.
   std::size_t max_streams_per_account = 16;
+  // Exports running at once, in all and of one account, and how long one may stall.
+  ExportCalls::Options exports;
   // ServiceOptions: the per-patient quotas.
   std::int64_t max_sessions_per_patient_per_day = 200;
   std::int64_t max_stored_frames_per_patient = 3600000;

@@ -11,11 +11,12 @@
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
+#include "export_calls.h"
 #include "peers.h"
 #include "playback_takes.h"
 #include "session_hub.h"
-#include "stream_guard.h"
 #include "store.h"
+#include "stream_guard.h"
 
 namespace emotion::server {
 
@@ -78,13 +79,20 @@ using SessionsBase = v1::Sessions::WithCallbackMethod_Ingest<
 
 class SessionsService final : public SessionsBase {
  public:
-  // `max_watchers`: watchers one playback session may have at once.
+  // `watch_limits`: the watchers one playback session may have at once, in all and of one
+  // account (the hub's max_watchers_per_session and max_watchers_per_account).
   // `peers`: with leases, where a calibration request for a session another replica runs is
   // forwarded (none: not forwarded).
   SessionsService(Store& store, SessionHub& hub, RoutineCache& routines, StreamGuard& guard,
-                  const ServiceOptions& options, std::size_t max_watchers, Peers* peers = nullptr)
-      : store_(store), hub_(hub), guard_(guard), options_(options),
-        peers_(peers), playbacks_(max_watchers), takes_(store, routines) {}
+                  const ServiceOptions& options, const SessionHub::Options& watch_limits,
+                  Peers* peers = nullptr)
+      : store_(store),
+        hub_(hub),
+        guard_(guard),
+        options_(options),
+        peers_(peers),
+        playbacks_(watch_limits.max_watchers_per_session, watch_limits.max_watchers_per_account),
+        takes_(store, routines) {}
   grpc::Status StartSession(grpc::ServerContext*, const v1::StartSessionRequest*,
                             v1::Session*) override;
   grpc::Status GetCurrentSession(grpc::ServerContext*, const v1::GetCurrentSessionRequest*,
@@ -103,18 +111,25 @@ class SessionsService final : public SessionsBase {
   // The playback streams that run, so Stop() can cancel them, and how many watch each session.
   class PlaybackRegistry {
    public:
-    explicit PlaybackRegistry(std::size_t max_per_session) : max_per_session_(max_per_session) {}
-    // UNAVAILABLE once stopped, RESOURCE_EXHAUSTED when the session has max_per_session watchers.
-    ApiStatus Add(grpc::CallbackServerContext* context, std::int64_t session_id)
-        ABSL_LOCKS_EXCLUDED(mu_);
+    PlaybackRegistry(std::size_t max_per_session, std::size_t max_per_account)
+        : max_per_session_(max_per_session), max_per_account_(max_per_account) {}
+    // UNAVAILABLE once stopped, RESOURCE_EXHAUSTED when the session has max_per_session watchers
+    // or `account_id` has max_per_account of them.
+    ApiStatus Add(grpc::CallbackServerContext* context, std::int64_t session_id,
+                  std::int64_t account_id) ABSL_LOCKS_EXCLUDED(mu_);
     void Remove(grpc::CallbackServerContext* context) ABSL_LOCKS_EXCLUDED(mu_);
     void Stop() ABSL_LOCKS_EXCLUDED(mu_);
 
    private:
+    struct Played {
+      std::int64_t session_id;
+      std::int64_t account_id;
+    };
     const std::size_t max_per_session_;
+    const std::size_t max_per_account_;
     Mutex mu_;
-    // The session each plays.
-    std::map<grpc::CallbackServerContext*, std::int64_t> running_ ABSL_GUARDED_BY(mu_);
+    // The session each plays, and for whom.
+    std::map<grpc::CallbackServerContext*, Played> running_ ABSL_GUARDED_BY(mu_);
     bool stopped_ ABSL_GUARDED_BY(mu_) = false;
   };
 
@@ -131,7 +146,8 @@ class SessionsService final : public SessionsBase {
 
 class HistoryService final : public v1::History::Service {
  public:
-  explicit HistoryService(Store& store) : store_(store) {}
+  HistoryService(Store& store, StreamGuard& guard, ExportCalls::Options exports = {})
+      : store_(store), exports_(exports, guard) {}
   grpc::Status ListSessions(grpc::ServerContext*, const v1::ListSessionsRequest*,
                             v1::ListSessionsResponse*) override;
   grpc::Status GetSession(grpc::ServerContext*, const v1::GetSessionRequest*,
@@ -147,12 +163,9 @@ class HistoryService final : public v1::History::Service {
   grpc::Status ExportTakeStream(grpc::ServerContext*, const v1::ExportTakeRequest*,
                                 grpc::ServerWriter<v1::ExportTakeChunk>*) override;
 
-  // Streamed exports at once; more are refused with RESOURCE_EXHAUSTED (each holds a thread).
-  static constexpr int kMaxStreamedExports = 8;
-
  private:
   Store& store_;
-  std::atomic<int> streamed_exports_{0};
+  ExportCalls exports_;  // both kinds of export
 };
 
 }  // namespace emotion::server

@@ -223,9 +223,10 @@ void SessionHub::MaybeForget(std::int64_t session_id) {
   live_.erase(it);
 }
 
-std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue(WatchPreferences preferences) const {
+std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue(WatchPreferences preferences,
+                                                      std::int64_t account_id) const {
   return std::make_shared<WatchQueue>(preferences, options_.watcher_frame_capacity,
-                                      options_.watcher_essential_capacity);
+                                      options_.watcher_essential_capacity, account_id);
 }
 
 ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t session_id,
@@ -587,6 +588,15 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcherLocked(
     return ApiStatus::ResourceExhausted("session " + std::to_string(session_id) + " has " +
                                         std::to_string(live->watchers.size()) +
                                         " watchers, the most it may");
+  }
+  const auto own = std::count_if(live->watchers.begin(), live->watchers.end(), [&](const auto& w) {
+    return w->account_id() == queue->account_id();
+  });
+  if (queue->account_id() != 0 &&
+      static_cast<std::size_t>(own) >= options_.max_watchers_per_account) {
+    return ApiStatus::ResourceExhausted("you have " + std::to_string(own) + " views of session " +
+                                        std::to_string(session_id) +
+                                        " open, the most one account may; close one first");
   }
   queue->Push(std::make_shared<SessionEvent>(
       SessionEvent{live->session->last_time_s(), live->session->record()}));

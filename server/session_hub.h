@@ -46,8 +46,10 @@ class SessionHub {
     // Frames one session may store: an hour at 100 Hz (about 120 MB in memory while it runs).
     // The frame after the last is refused and the session ended.
     std::size_t max_session_frames = 360000;
-    // Watchers one session may have at once (a live session's, and a playback's).
+    // Watchers one session may have at once (a live session's, and a playback's), and of those
+    // one account may hold: a player's own views cannot keep the therapist's out.
     std::size_t max_watchers_per_session = 8;
+    std::size_t max_watchers_per_account = 3;
     // With leases (Lead): how long a lease lasts, and how often the hub renews its leases. A
     // replica that dies leaves its sessions to the others after at most lease_ttl.
     std::chrono::milliseconds lease_ttl{5000};
@@ -108,7 +110,8 @@ class SessionHub {
                                               std::shared_ptr<WatchQueue> queue,
                                               std::string* elsewhere = nullptr) ABSL_LOCKS_EXCLUDED(mu_);
   void RemoveWatcher(Live& live, const WatchQueue& queue) ABSL_LOCKS_EXCLUDED(mu_, live.mu);
-  std::shared_ptr<WatchQueue> NewWatchQueue(WatchPreferences preferences) const;
+  std::shared_ptr<WatchQueue> NewWatchQueue(WatchPreferences preferences,
+                                            std::int64_t account_id = 0) const;
 
   // true when an agent was connected and the request was queued for it.
   ApiResult<bool> RequestCalibration(CalibrationOrder order)

@@ -429,7 +429,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::WatchEvent>, publ
  public:
   WatchReactor(grpc::CallbackServerContext* context, SessionHub& hub, StreamGuard& guard,
                std::int64_t session_id, StreamGrant grant, WatchPreferences preferences)
-      : hub_(hub), guard_(guard), queue_(hub.NewWatchQueue(preferences)) {
+      : hub_(hub), guard_(guard), queue_(hub.NewWatchQueue(preferences, grant.account_id)) {
     std::string elsewhere;
     auto live = hub_.AddWatcher(session_id, queue_, &elsewhere);
     if (!live.ok()) {
@@ -499,7 +499,7 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
         session_(std::move(session)),
         // A recorder gets every frame, each in an event of its own (a playback is not live).
         max_rate_hz_(preferences.every_frame ? 0.0 : preferences.max_rate_hz) {
-    if (ApiStatus added = registry_.Add(context_, session_.id); !added.ok()) {
+    if (ApiStatus added = registry_.Add(context_, session_.id, grant.account_id); !added.ok()) {
       registered_ = false;
       Finish(ToGrpcStatus(added));
       return;
@@ -701,16 +701,24 @@ void SessionsService::Stop() {
 }
 
 ApiStatus SessionsService::PlaybackRegistry::Add(grpc::CallbackServerContext* context,
-                                                 std::int64_t session_id) {
+                                                 std::int64_t session_id, std::int64_t account_id) {
   MutexLock lock(mu_);
   if (stopped_) return ApiStatus::Unavailable("the server is shutting down");
-  std::size_t watching = 0;
-  for (const auto& [c, id] : running_) watching += id == session_id;
+  std::size_t watching = 0, own = 0;
+  for (const auto& [c, played] : running_) {
+    watching += played.session_id == session_id;
+    own += played.session_id == session_id && played.account_id == account_id;
+  }
   if (watching >= max_per_session_) {
     return ApiStatus::ResourceExhausted("session " + std::to_string(session_id) + " has " +
                                         std::to_string(watching) + " watchers, the most it may");
   }
-  running_.emplace(context, session_id);
+  if (own >= max_per_account_) {
+    return ApiStatus::ResourceExhausted("you have " + std::to_string(own) + " views of session " +
+                                        std::to_string(session_id) +
+                                        " open, the most one account may; close one first");
+  }
+  running_.emplace(context, Played{session_id, account_id});
   return ApiStatus::Ok();
 }
 

@@ -29,6 +29,7 @@ add_executable(server_tests
   storage_fault_test.cpp
   revocation_test.cpp
   limits_test.cpp
+  export_calls_test.cpp
   transport_test.cpp
   playback_cursor_test.cpp
   live_session_test.cpp

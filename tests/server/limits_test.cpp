@@ -67,6 +67,38 @@ TEST_CASE("limits: a session has at most so many watchers, live or playback") {
   CHECK(RefusedWith(too_many) == grpc::StatusCode::RESOURCE_EXHAUSTED);
 }
 
+TEST_CASE("limits: one account's views of a session leave room for the others', live or playback") {
+  Patient p;  // the defaults: 8 watchers a session, 3 of them one account's
+  auto sessions = p.server.sessions();
+  for (const v1::SessionMode mode : {v1::SESSION_MODE_LIVE, v1::SESSION_MODE_EXPERT_PLAYBACK}) {
+    CAPTURE(mode);
+    const std::int64_t session = p.server.StartSession(p.token, mode).id();
+    std::vector<std::unique_ptr<TestWatcher>> own;
+    for (int i = 0; i < 3; ++i) {
+      own.push_back(std::make_unique<TestWatcher>(*sessions, p.token, session));
+      REQUIRE(own.back()->WaitForEvents(1, 10s));
+    }
+    // The player's fourth view is refused, and says why.
+    TestWatcher fourth(*sessions, p.token, session);
+    const grpc::Status refused = fourth.WaitForEnd(10s);
+    CHECK(refused.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED);
+    CHECK(refused.error_message().find("the most one account may") != std::string::npos);
+    // The therapist and the administrator still get in.
+    TestWatcher therapist(*sessions, p.therapist_token, session);
+    TestWatcher admin(*sessions, p.server.admin_token(), session);
+    CHECK(therapist.WaitForEvents(1, 10s));
+    CHECK(admin.WaitForEvents(1, 10s));
+    CHECK(therapist.events()[0].has_session());
+    CHECK(admin.events()[0].has_session());
+    if (mode == v1::SESSION_MODE_LIVE) {
+      v1::EndSessionRequest end;
+      end.set_session_id(session);
+      v1::Session ended;
+      REQUIRE(sessions->EndSession(Ctx(p.token).get(), end, &ended).ok());
+    }
+  }
+}
+
 TEST_CASE("limits: an account holds at most so many streams open at once") {
   Patient p([](server::ServerOptions& o) { o.max_streams_per_account = 2; });
   auto sessions = p.server.sessions();

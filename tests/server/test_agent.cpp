@@ -1,6 +1,7 @@
 #include "test_agent.h"
 
 #include <catch2/catch.hpp>
+#include <stdexcept>
 
 #include "server_fixture.h"
 
@@ -135,7 +136,10 @@ std::uint64_t FollowCoach(TestAgent& agent, const Take& player, int max_hold_fra
   auto send = [&](const Frame& f) {
     Frame shifted = f;
     shifted.time_s += offset;
-    REQUIRE(agent.Send(WireFrame(++seq, shifted)));
+    // Thrown, not REQUIREd: the portal's load benchmark follows the coach too, outside Catch
+    // (a test reports the exception as its failure).
+    if (!agent.Send(WireFrame(++seq, shifted)))
+      throw std::runtime_error("the server took no more frames");
   };
   const double dt = 1.0 / player.info.rate_hz;
   for (const Frame& f : player.frames) {
@@ -149,7 +153,10 @@ std::uint64_t FollowCoach(TestAgent& agent, const Take& player, int max_hold_fra
         offset += dt;
         send(f);
       }
-      REQUIRE(agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone));
+      if (!agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone)) {
+        throw std::runtime_error("milestone " + std::to_string(f.milestone) +
+                                 " was never completed");
+      }
     }
   }
   Frame last = player.frames.back();

@@ -63,8 +63,9 @@ struct Services {
     options.max_expert_take_bytes = 256 << 10;  // so uploads stay small
     accounts = std::make_unique<AccountsService>(*store, options);
     routine_service = std::make_unique<RoutinesService>(*store, *routines, options);
-    sessions = std::make_unique<SessionsService>(*store, *hub, *routines, *guard, options, 8);
-    history = std::make_unique<HistoryService>(*store);
+    sessions = std::make_unique<SessionsService>(*store, *hub, *routines, *guard, options,
+                                                 SessionHub::Options{});
+    history = std::make_unique<HistoryService>(*store, *guard);
 
     const std::int64_t patient = Account("pat", Role::kPlayer);
     const std::int64_t therapist = Account("ther", Role::kTherapist);

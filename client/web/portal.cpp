@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "emotion/client/report_source.h"
 #include "emotion/client/token_keys.h"
 #include "emotion/feedback_json.h"
+#include "emotion/mutex.h"
 #include "emotion/take_file.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
@@ -259,15 +261,54 @@ std::string CsrfTokenFor(const std::string& secret) {
   return client::TokenKey(secret, "emotion-web csrf v1");
 }
 
+// Counts the pages that hold a whole take (PortalOptions::max_take_pages). Enter waits for a
+// turn; what it returns gives the turn back when the page is made.
+class TakePages {
+ public:
+  explicit TakePages(int most) : most_(std::max(1, most)) {}
+  // Empty after `wait` without a turn.
+  std::shared_ptr<void> Enter(std::chrono::milliseconds wait) ABSL_LOCKS_EXCLUDED(mu_) {
+    MutexLock lock(mu_);
+    if (!left_.WaitFor(lock, wait,
+                       [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return running_ < most_; })) {
+      return nullptr;
+    }
+    peak_ = std::max(peak_, ++running_);
+    return std::shared_ptr<void>(this, [](TakePages* pages) { pages->Leave(); });
+  }
+  int peak() const ABSL_LOCKS_EXCLUDED(mu_) {
+    MutexLock lock(mu_);
+    return peak_;
+  }
+
+ private:
+  void Leave() ABSL_LOCKS_EXCLUDED(mu_) {
+    {
+      MutexLock lock(mu_);
+      --running_;
+    }
+    left_.NotifyOne();
+  }
+  const int most_;
+  mutable Mutex mu_;
+  CondVar left_;
+  int running_ ABSL_GUARDED_BY(mu_) = 0;
+  int peak_ ABSL_GUARDED_BY(mu_) = 0;
+};
+
+constexpr auto kTakePageWait = std::chrono::seconds(10);
+
 struct Portal::Impl {
   explicit Impl(PortalOptions o)
       : options(std::move(o)),
+        take_pages(options.max_take_pages),
         accounts(v1::Accounts::NewStub(options.channel)),
         routines(v1::Routines::NewStub(options.channel)),
         sessions(v1::Sessions::NewStub(options.channel)),
         history(v1::History::NewStub(options.channel)) {}
 
   PortalOptions options;
+  TakePages take_pages;
   std::unique_ptr<v1::Accounts::Stub> accounts;
   std::unique_ptr<v1::Routines::Stub> routines;
   std::unique_ptr<v1::Sessions::Stub> sessions;
@@ -275,6 +316,19 @@ struct Portal::Impl {
 
   Response Status(const grpc::Status& s, const User* u) const {
     return FromStatus(s, u, options.server, options.secure_cookies);
+  }
+
+  // A turn among the pages that hold a whole take, or the 503 to answer without one.
+  std::shared_ptr<void> TakePageTurn(const User& u, std::optional<Response>& busy) {
+    auto turn = take_pages.Enter(kTakePageWait);
+    if (!turn) {
+      busy = ErrorPage(
+          503,
+          "The portal is reading as many long takes as it may at once; try again in a few seconds.",
+          &u);
+      busy->Header("Retry-After", "5");
+    }
+    return turn;
   }
 
   Response Route(const Request& req);
@@ -681,6 +735,9 @@ Response Portal::Impl::SessionPage(const User& u, std::int64_t id) {
     if (session.frame_count() > 0) m += downloads;
     return Page(200, "Session " + sid, m, &u);
   }
+  std::optional<Response> busy;
+  const auto turn = TakePageTurn(u, busy);
+  if (!turn) return *busy;
   client::ReportInput in;
   client::ReportError error;
   if (!client::FetchReport(options.channel, u.token, id, in, error)) {
@@ -1079,6 +1136,9 @@ Response Portal::Impl::EditorPageFor(const User& u, int status, const EditorPage
 }
 
 Response Portal::Impl::EditorForSession(const Request& req, const User& u, std::int64_t id) {
+  std::optional<Response> busy;
+  const auto turn = TakePageTurn(u, busy);
+  if (!turn) return *busy;
   Take take;
   EditorPage page;
   if (auto failed = LoadEditor(u, id, take, page)) return *failed;
@@ -1128,6 +1188,9 @@ Response Portal::Impl::EditorForSession(const Request& req, const User& u, std::
 }
 
 Response Portal::Impl::EditorTimeline(const Request& req, const User& u, std::int64_t id) {
+  std::optional<Response> busy;
+  const auto turn = TakePageTurn(u, busy);
+  if (!turn) return *busy;
   Take take;
   client::ReportError error;
   if (!client::FetchSessionTake(options.channel, u.token, id, take, error)) {
@@ -1143,6 +1206,9 @@ Response Portal::Impl::EditorTimeline(const Request& req, const User& u, std::in
 }
 
 Response Portal::Impl::EditorSubmit(const Request& req, const User& u, std::int64_t id) {
+  std::optional<Response> busy;
+  const auto turn = TakePageTurn(u, busy);
+  if (!turn) return *busy;
   if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
   Take take;
   EditorPage page;
@@ -1316,6 +1382,8 @@ Portal::Portal(PortalOptions options) : impl_(std::make_unique<Impl>(std::move(o
 }
 
 Portal::~Portal() = default;
+
+int Portal::take_pages_peak() const { return impl_->take_pages.peak(); }
 
 void Portal::ConfigureHttp(HttpOptions& http) const {
   http.large_bodies[kUploadPath] = kMaxUploadBytes;

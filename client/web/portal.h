@@ -23,6 +23,10 @@ struct PortalOptions {
   bool secure_cookies = false;             // served over TLS: cookies are Secure
   // The live view's rate: frame events a second asked of the server's Watch stream.
   float live_rate_hz = 50;
+  // Pages that hold a whole take in memory while they are made (a session's report, the routine
+  // editor and its timeline; an hour's take is about 240 MB then, its bytes and its frames): at
+  // most this many at once. One more waits up to 10 s for its turn, then gets 503.
+  int max_take_pages = 2;
 };
 
 // The routine upload's largest body: a routine file and its expert take as multipart form data,
@@ -41,6 +45,9 @@ class Portal {
 
   // Thread-safe: the HTTP server calls it from several threads at once.
   Response Handle(const Request& request);
+  // The most pages that held a whole take at once since the portal started (what
+  // PortalOptions::max_take_pages bounds).
+  int take_pages_peak() const;
 
   // What the portal asks of its HTTP server (docs/portal.md, "Limits"): the routine upload's
   // large body, only for a signed-in administrator as the session server knows them, asked

@@ -49,7 +49,8 @@ struct PortalWorld {
 
   explicit PortalWorld(std::function<void(web::HttpOptions&)> tweak = {},
                        bool behind_replica = false,
-                       std::function<void(server::ServerOptions&)> server_tweak = {})
+                       std::function<void(server::ServerOptions&)> server_tweak = {},
+                       std::function<void(web::PortalOptions&)> portal_tweak = {})
       : server([behind_replica, server_tweak](server::ServerOptions& o) {
           if (behind_replica) AdvertiseAny(o);
           if (server_tweak) server_tweak(o);
@@ -85,6 +86,7 @@ struct PortalWorld {
       o.server = "127.0.0.1:" + std::to_string(replica_b->port());
       o.channel = grpc::CreateChannel(o.server, grpc::InsecureChannelCredentials());
     }
+    if (portal_tweak) portal_tweak(o);
     portal = std::make_unique<web::Portal>(o);
     web::HttpOptions h;
     h.listen = "127.0.0.1:0";
@@ -1066,6 +1068,32 @@ TEST_CASE(
   CHECK(status == 303);
   CHECK(sign_in < 3.0);
   CHECK(refused_for_client > 0);  // the flooding address has its two, and is told so past them
+}
+
+TEST_CASE(
+    "report pages: at most max_take_pages hold a whole take at once, the others wait their turn",
+    "[web]") {
+  for (const int most : {1, 2}) {
+    CAPTURE(most);
+    PortalWorld w({}, false, {}, [most](web::PortalOptions& o) { o.max_take_pages = most; });
+    const std::string sid = std::to_string(w.FinishedSession());
+    // Signed in one after another (one name's sign-ins are checked one at a time), then six
+    // reports asked at once, more than the portal's four handler threads.
+    std::vector<WebClient> browsers;
+    for (int i = 0; i < 6; ++i) browsers.push_back(w.SignIn("ther"));
+    std::atomic<int> reports{0};
+    std::vector<std::thread> asking;
+    for (WebClient& b : browsers) {
+      asking.emplace_back([&] {
+        const HttpReply r = b.Get("/sessions/" + sid);
+        if (r.status == 200 && r.body.find("curves") != std::string::npos) ++reports;
+      });
+    }
+    for (std::thread& t : asking) t.join();
+    CHECK(reports == 6);  // every one made, in turn
+    CHECK(w.portal->take_pages_peak() >= 1);
+    CHECK(w.portal->take_pages_peak() <= most);
+  }
 }
 
 TEST_CASE("the client of a request: the peer, or what a trusted proxy forwarded for", "[web]") {

@@ -14,6 +14,7 @@
 #include "server_fixture.h"
 #include "storage/database.h"
 #include "store.h"
+#include "store_rig.h"
 
 namespace emotion::testing {
 namespace {
@@ -269,21 +270,11 @@ TEST_CASE("accounts: a self-registration answers the same for a free name and a 
   CHECK(bad.error_code() == StatusCode::INVALID_ARGUMENT);
 }
 
-// A store on a real SQLite file with the real (interactive) Argon2id limits: each check takes
-// 64 MiB and tens of milliseconds, as on a clinic's server.
-struct InteractiveStore {
-  InteractiveStore() : database(dir, "a.db") {
-    server::Store::Options o;
-    o.path = database.target();
-    o.password_limits = server::PasswordLimits::Interactive();
-    auto opened = server::Store::Open(o);
-    REQUIRE(opened.ok());
-    store = std::move(*opened);
-  }
+// A store on the test's own database with the real (interactive) Argon2id limits: each check
+// takes 64 MiB and tens of milliseconds, as on a clinic's server.
+struct InteractiveStore : StoreRig {
+  InteractiveStore() : StoreRig("a.db", server::PasswordLimits::Interactive()) {}
   server::AccountStore& accounts() { return store->accounts(); }
-  TempDir dir;
-  TestDatabase database;
-  std::unique_ptr<server::Store> store;
 };
 
 double SecondsOf(const std::function<void()>& f) {

@@ -14,10 +14,13 @@
 namespace emotion::testing {
 
 struct StoreRig {
-  explicit StoreRig(const std::string& file) : database(dir, file) {
+  // `limits`: the minimum by default; the real (interactive) ones where a test times log-ins.
+  explicit StoreRig(const std::string& file,
+                    server::PasswordLimits limits = server::PasswordLimits::Minimum())
+      : database(dir, file) {
     server::Store::Options so;
     so.path = database.target();
-    so.password_limits = server::PasswordLimits::Minimum();
+    so.password_limits = limits;
     auto opened = server::Store::Open(so);
     REQUIRE(opened.ok());
     store = std::move(*opened);

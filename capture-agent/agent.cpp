@@ -1,4 +1,4 @@
-#include "agent.h"
+#include "capture-agent/agent.h"
 
 #include <cmath>
 #include <cstdio>

@@ -9,14 +9,14 @@
 #include <string>
 #include <thread>
 
+#include "capture-agent/local/local_pose.h"
+#include "capture-agent/pose/pose_assembler.h"
+#include "capture-agent/pose/sensor_map.h"
+#include "capture-agent/sources/sensor_time.h"
+#include "capture-agent/sources/source.h"
+#include "capture-agent/upload/spool.h"
+#include "capture-agent/upload/uploader.h"
 #include "emotion/mutex.h"
-#include "local_pose.h"
-#include "pose_assembler.h"
-#include "sensor_map.h"
-#include "sensor_time.h"
-#include "source.h"
-#include "spool.h"
-#include "uploader.h"
 
 namespace emotion::agent {
 

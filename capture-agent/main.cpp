@@ -13,16 +13,16 @@
 #include <string>
 #include <vector>
 
-#include "agent.h"
-#include "devices_command.h"
-#include "emotion/mutex.h"
-#include "emotion/token_file.h"
+#include "capture-agent/agent.h"
+#include "capture-agent/commands/devices_command.h"
+#include "capture-agent/commands/map_command.h"
+#include "capture-agent/source_spec.h"
+#include "capture-agent/sources/spec_options.h"
+#include "capture-agent/sources/xsens/usb_devices.h"
 #include "emotion/client/connection.h"
 #include "emotion/client/local_pose.h"
-#include "map_command.h"
-#include "options.h"
-#include "source_spec.h"
-#include "usb_devices.h"
+#include "emotion/mutex.h"
+#include "emotion/token_file.h"
 
 namespace {
 

@@ -1,9 +1,9 @@
-#include "source_spec.h"
+#include "capture-agent/source_spec.h"
 
-#include "replay_source.h"
-#include "sim_source.h"
-#include "slimevr_source.h"
-#include "xsens_source.h"
+#include "capture-agent/sources/replay/replay_source.h"
+#include "capture-agent/sources/sim/sim_source.h"
+#include "capture-agent/sources/slimevr/slimevr_source.h"
+#include "capture-agent/sources/xsens/xsens_source.h"
 
 namespace emotion::agent {
 

@@ -5,7 +5,7 @@
 #include <memory>
 #include <string>
 
-#include "source.h"
+#include "capture-agent/sources/source.h"
 
 namespace emotion::agent {
 

@@ -11,6 +11,8 @@ add_library(emotion_proto STATIC
   emotion/v1/agent.proto
   src/mutex_checks.cpp
   src/listen_address.cpp
+  src/channel.cpp
+  src/metadata.cpp
 )
 set(EMOTION_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${EMOTION_PROTO_OUT})

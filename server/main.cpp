@@ -11,8 +11,8 @@
 #include <iostream>
 #include <string>
 
-#include "server.h"
-#include "storage/database.h"
+#include "server/server.h"
+#include "server/storage/database.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "server.h"
+#include "server/server.h"
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
@@ -12,9 +12,9 @@
 #include "emotion/v1/listen_address.h"
 #include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/stream_limits.h"
-#include "lease_store.h"
-#include "services.h"
-#include "store.h"
+#include "server/rpc/services.h"
+#include "server/store/lease_store.h"
+#include "server/store/store.h"
 
 namespace emotion::server {
 

@@ -9,15 +9,15 @@
 #include <memory>
 #include <string>
 
-#include "api_status.h"
-#include "credentials.h"
-#include "export_calls.h"
-#include "session_hub.h"
+#include "server/live/session_hub.h"
+#include "server/model/api_status.h"
+#include "server/rpc/export_calls.h"
+#include "server/store/credentials.h"
 
 namespace emotion::server {
 
 // HTTP/2 limits of every connection (docs/server.md, "Limits"). Clients' keepalives must match:
-// they ping at most every min_ping_interval while a stream is open (emotion/client/connection.h does).
+// they ping at most every min_ping_interval while a stream is open (emotion/v1/channel.h does).
 struct TransportOptions {
   int max_concurrent_streams = 32;                      // per connection; more wait their turn
   std::chrono::milliseconds keepalive_time{60000};      // the server pings a quiet client...

@@ -2,8 +2,9 @@
 # -DEMOTION_FUZZ=ON and clang: cmake -DCMAKE_CXX_COMPILER=clang++ -DEMOTION_FUZZ=ON ...
 set(EMOTION_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
 foreach(target xbus_fuzz slimevr_fuzz)
-  add_executable(${target} ${target}.cpp ../xbus.cpp ../slimevr.cpp)
-  target_include_directories(${target} PRIVATE ..)
+  add_executable(${target} ${target}.cpp ../sources/xsens/xbus.cpp
+                           ../sources/slimevr/slimevr.cpp)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_options(${target} PRIVATE ${EMOTION_FUZZ_FLAGS})
   target_link_options(${target} PRIVATE ${EMOTION_FUZZ_FLAGS})
   target_link_libraries(${target} PRIVATE emotion_common emotion_warnings)

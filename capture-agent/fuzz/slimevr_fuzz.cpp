@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <span>
 
-#include "slimevr.h"
+#include "capture-agent/sources/slimevr/slimevr.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   auto packets = emotion::agent::slimevr::Parse(std::span<const std::uint8_t>(data, size));

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <span>
 
-#include "xbus.h"
+#include "capture-agent/sources/xsens/xbus.h"
 
 namespace xbus = emotion::agent::xbus;
 

@@ -142,7 +142,8 @@ class Remote {
   const std::string& token_file() const { return connection_.token_file; }
 
   std::unique_ptr<grpc::ClientContext> Ctx(bool with_token = true) {
-    return client::CallContext(with_token ? connection_.token : std::string(), std::chrono::seconds(60));
+    return v1::CallContext(with_token ? connection_.token : std::string(),
+                           std::chrono::seconds(60));
   }
   bool logged_in() const { return !connection_.token.empty(); }
   const std::string& token() const { return connection_.token; }

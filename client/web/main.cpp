@@ -113,15 +113,15 @@ int main(int argc, char** argv) {
   sigaddset(&stop_signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
-  emotion::client::ChannelOptions channel;
+  emotion::v1::ChannelOptions channel;
   channel.server = server;
   if (!ca_file.empty()) {
-    auto ca = emotion::client::ReadCaFile(ca_file);
+    auto ca = emotion::v1::ReadCaFile(ca_file);
     if (!ca.ok()) return Usage(ca.status().message());
     channel.ca_pem = *ca;
   }
   emotion::web::PortalOptions portal_options;
-  portal_options.channel = emotion::client::OpenChannel(channel);
+  portal_options.channel = emotion::v1::OpenChannel(channel);
   portal_options.server = server;
   portal_options.ca_pem = channel.ca_pem;  // for the replica a live session runs on
   portal_options.secure_cookies = !cert_file.empty();

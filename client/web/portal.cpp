@@ -56,7 +56,7 @@ std::int64_t NowUnix() {
 }
 
 std::unique_ptr<grpc::ClientContext> Call(const std::string& token, std::chrono::seconds deadline = kCallDeadline) {
-  return client::CallContext(token, deadline);
+  return v1::CallContext(token, deadline);
 }
 
 std::string RandomHex(std::size_t bytes) {
@@ -760,7 +760,7 @@ Response Portal::Impl::Download(const Request& req, const User& u, std::int64_t 
   // The server pages the take out (History.ExportTakeStream); the first chunk answers whether the
   // caller may have it, so a refusal is still a proper page, not a broken download.
   auto ctx = std::make_shared<grpc::ClientContext>();
-  client::Authorize(*ctx, u.token);
+  v1::Authorize(*ctx, u.token);
   ctx->set_deadline(std::chrono::system_clock::now() + kExportDeadline);
   v1::ExportTakeRequest ereq;
   ereq.set_session_id(id);
@@ -882,7 +882,7 @@ Response Portal::Impl::LiveEvents(const User& u, std::int64_t id) {
     grpc::Status s;
     while (open) {
       auto ctx = std::make_shared<grpc::ClientContext>();
-      client::Authorize(*ctx, token);
+      v1::Authorize(*ctx, token);
       sink.OnClose([ctx] { ctx->TryCancel(); });  // in place of the last stream's
       v1::WatchRequest wreq;
       wreq.set_session_id(id);
@@ -902,10 +902,10 @@ Response Portal::Impl::LiveEvents(const User& u, std::int64_t id) {
       if (route.at_home()) {
         at_replica.reset();
       } else if (route.target() != was) {
-        client::ChannelOptions channel;
+        v1::ChannelOptions channel;
         channel.server = route.target();
         channel.ca_pem = ca_pem;
-        at_replica = v1::Sessions::NewStub(client::OpenChannel(channel));
+        at_replica = v1::Sessions::NewStub(v1::OpenChannel(channel));
       }
     }
     if (open) {

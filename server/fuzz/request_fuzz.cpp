@@ -21,14 +21,14 @@
 #include <vector>
 
 #include "emotion/v1/mutex_checks.h"
-#include "ingest_writer.h"
-#include "live_session.h"
-#include "proto_convert.h"
-#include "routine_cache.h"
-#include "services.h"
-#include "session_hub.h"
-#include "store.h"
-#include "stream_codec.h"
+#include "server/live/ingest_writer.h"
+#include "server/live/live_session.h"
+#include "server/live/routine_cache.h"
+#include "server/live/session_hub.h"
+#include "server/rpc/proto_convert.h"
+#include "server/rpc/services.h"
+#include "server/rpc/stream_codec.h"
+#include "server/store/store.h"
 
 namespace emotion::server {
 namespace {

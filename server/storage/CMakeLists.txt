@@ -41,6 +41,6 @@ add_library(emotion_storage STATIC
   migrations.cpp
   ${EMOTION_MIGRATIONS_CPP}
 )
-target_include_directories(emotion_storage PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_include_directories(emotion_storage PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(emotion_storage PUBLIC emotion_common
                       PRIVATE SQLite::SQLite3 PostgreSQL::PostgreSQL emotion_warnings)

@@ -1,10 +1,10 @@
-#include "storage/database.h"
+#include "server/storage/database.h"
 
 #include <libpq-fe.h>
 
 #include <cstdio>
 
-#include "storage/engines.h"
+#include "server/storage/engines.h"
 
 namespace emotion::storage {
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "storage/database.h"
+#include "server/storage/database.h"
 
 namespace emotion::storage {
 

@@ -7,7 +7,7 @@
 #include <span>
 #include <string_view>
 
-#include "storage/database.h"
+#include "server/storage/database.h"
 
 namespace emotion::storage {
 

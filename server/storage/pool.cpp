@@ -1,4 +1,4 @@
-#include "storage/pool.h"
+#include "server/storage/pool.h"
 
 #include <algorithm>
 

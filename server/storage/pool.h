@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "emotion/mutex.h"
-#include "storage/database.h"
+#include "server/storage/database.h"
 
 namespace emotion::storage {
 

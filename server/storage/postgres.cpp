@@ -9,7 +9,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "storage/engines.h"
+#include "server/storage/engines.h"
 
 namespace emotion::storage {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <algorithm>
 
-#include "storage/engines.h"
+#include "server/storage/engines.h"
 
 namespace emotion::storage {
 namespace {

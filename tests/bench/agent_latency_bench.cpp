@@ -40,14 +40,14 @@
 #include <thread>
 #include <vector>
 
-#include "agent.h"
+#include "capture-agent/agent.h"
+#include "capture-agent/sources/slimevr/slimevr_source.h"
+#include "capture-agent/sources/xsens/xsens_source.h"
 #include "emotion/client/local_pose.h"
 #include "emotion/v1/agent.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "fake_xbus_device.h"
-#include "slimevr_source.h"
 #include "temp_dir.h"
-#include "xsens_source.h"
 
 namespace {
 

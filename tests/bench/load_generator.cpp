@@ -34,17 +34,15 @@
 // stream, which takes the session's lease there, then (once the agent is ready) its watcher's.
 // The server's processor time is then the sum over the server processes.
 #include <grpcpp/grpcpp.h>
-
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <csignal>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
@@ -61,8 +59,8 @@
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/sessions.grpc.pb.h"
-#include "server.h"
-#include "storage/database.h"
+#include "server/server.h"
+#include "server/storage/database.h"
 #include "server_process.h"
 #include "temp_dir.h"
 #include "test_database.h"

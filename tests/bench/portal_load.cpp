@@ -32,7 +32,7 @@
 #include "emotion/routine.h"
 #include "http.h"
 #include "portal.h"
-#include "server.h"
+#include "server/server.h"
 #include "server_fixture.h"
 #include "test_agent.h"
 #include "web_client.h"

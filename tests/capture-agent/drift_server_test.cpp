@@ -1,14 +1,13 @@
 // Milestone holds as drift references, end to end (issue 12): the simulated player's sensors
 // drift apart, the real server measures the drift at every passed hold and tells the agent, and
 // the agent's frames come out corrected.
+#include <algorithm>
 #include <catch2/catch.hpp>
 
-#include <algorithm>
-
+#include "capture-agent/sources/sim/sim_source.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "fresh_server.h"
 #include "server_fixture.h"
-#include "sim_source.h"
 
 namespace emotion::agent {
 namespace {

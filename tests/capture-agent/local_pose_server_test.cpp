@@ -7,12 +7,12 @@
 #include <set>
 #include <thread>
 
+#include "capture-agent/local/local_pose.h"
+#include "capture-agent/sources/sim/sim_source.h"
 #include "emotion/client/local_pose.h"
 #include "emotion/v1/agent.grpc.pb.h"
 #include "fresh_server.h"
-#include "local_pose.h"
 #include "server_fixture.h"
-#include "sim_source.h"
 
 namespace emotion::agent {
 namespace {

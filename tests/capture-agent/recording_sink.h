@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "source.h"
+#include "capture-agent/sources/source.h"
 
 namespace emotion::agent::testing {
 

@@ -1,11 +1,11 @@
 // Replay of a take file, the sensor map file, and how samples become frames.
 #include <catch2/catch.hpp>
 
+#include "capture-agent/pose/pose_assembler.h"
+#include "capture-agent/pose/sensor_map.h"
+#include "capture-agent/sources/replay/replay_source.h"
 #include "emotion/take_file.h"
-#include "pose_assembler.h"
 #include "recording_sink.h"
-#include "replay_source.h"
-#include "sensor_map.h"
 #include "temp_dir.h"
 
 namespace emotion::agent {

@@ -8,17 +8,16 @@
 #include <signal.h>
 #include <sys/stat.h>
 
-#include <catch2/catch.hpp>
-
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <set>
 #include <thread>
 
+#include "capture-agent/sources/sim/sim_source.h"
 #include "emotion/client/replica.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "fresh_server.h"
 #include "server_fixture.h"
-#include "sim_source.h"
 #include "temp_dir.h"
 #include "test_database.h"
 

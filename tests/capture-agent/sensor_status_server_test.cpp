@@ -3,11 +3,11 @@
 // (the emotion-server program), in the sensor status the client shows.
 #include <catch2/catch.hpp>
 
+#include "capture-agent/sources/slimevr/slimevr_source.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "fake_slimevr_tracker.h"
 #include "fresh_server.h"
 #include "server_fixture.h"
-#include "slimevr_source.h"
 
 namespace emotion::agent {
 namespace {

@@ -1,16 +1,16 @@
 // Sensor time: a device counter unwrapped into seconds, the mapping of a source's clock onto the
 // take (restarts, jumps, sources without a clock, continuing a take), and the simulated player and
 // replay through a real Agent: frames timed by the source's clock, not by when they arrived.
-#include "sensor_time.h"
+#include "capture-agent/sources/sensor_time.h"
 
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 
-#include "agent.h"
+#include "capture-agent/agent.h"
+#include "capture-agent/sources/replay/replay_source.h"
+#include "capture-agent/sources/sim/sim_source.h"
 #include "emotion/take_file.h"
-#include "replay_source.h"
-#include "sim_source.h"
 #include "temp_dir.h"
 #include "wait_until.h"
 

@@ -7,9 +7,9 @@
 #include <catch2/catch.hpp>
 #include <thread>
 
+#include "capture-agent/sources/sim/sim_source.h"
 #include "emotion/take_file.h"
 #include "emotion/v1/sessions.grpc.pb.h"
-#include "sim_source.h"
 
 namespace emotion::agent::testing {
 
@@ -27,8 +27,6 @@ std::shared_ptr<grpc::Channel> Channel(const std::string& address) {
   ssl.pem_root_certs = g_ca_pem;
   return grpc::CreateChannel(address, grpc::SslCredentials(ssl));
 }
-
-void Authorize(grpc::ClientContext& ctx, const std::string& token) { ctx.AddMetadata("authorization", "Bearer " + token); }
 
 std::string LoginAs(v1::Accounts::Stub& accounts, const std::string& name, const std::string& password) {
   grpc::ClientContext ctx;

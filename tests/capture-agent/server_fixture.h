@@ -12,10 +12,11 @@
 #include <string>
 #include <vector>
 
-#include "agent.h"
-#include "sim_source.h"
+#include "capture-agent/agent.h"
+#include "capture-agent/sources/sim/sim_source.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
+#include "emotion/v1/metadata.h"
 
 namespace emotion::agent::testing {
 
@@ -27,7 +28,7 @@ struct Player {
 std::shared_ptr<grpc::Channel> Channel(const std::string& address);
 // Against a TLS server: the CA (PEM) the fixture's channels trust from now on; empty: plain text.
 void TrustCa(const std::string& pem);
-void Authorize(grpc::ClientContext& ctx, const std::string& token);
+using v1::Authorize;  // the bearer token on a call, as every client sends it
 std::string LoginAs(v1::Accounts::Stub& accounts, const std::string& name, const std::string& password);
 // The admin ("admin", "admin-password-1") registers `name`, password "<name>-password-1", as `role`.
 void Register(const std::string& address, const std::string& name, v1::Role role);

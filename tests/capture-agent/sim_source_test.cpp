@@ -1,11 +1,11 @@
 // The simulated player: follows the expert through its milestone events with a reaction delay and
 // minimum-jerk timing,
 // applies its faults, and its sensor output goes through the real calibration path.
-#include "sim_source.h"
+#include "capture-agent/sources/sim/sim_source.h"
 
 #include <catch2/catch.hpp>
 
-#include "pose_assembler.h"
+#include "capture-agent/pose/pose_assembler.h"
 #include "recording_sink.h"
 
 namespace emotion::agent {

@@ -2,28 +2,28 @@
 // zeros), sensor info, rotations in and out of order, time-outs, bundles, battery and signal, and
 // the pings the agent starts, answered or lost. The trackers' packets are built here from the
 // protocol facts (slimevr.md), not with the agent's encoder.
-#include "slimevr_source.h"
+#include "capture-agent/sources/slimevr/slimevr_source.h"
 
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
-#include <atomic>
 #include <functional>
 #include <memory>
 #include <sstream>
 #include <thread>
 
-#include "agent.h"
-#include "devices_command.h"
+#include "capture-agent/agent.h"
+#include "capture-agent/commands/devices_command.h"
+#include "capture-agent/sources/slimevr/slimevr.h"
 #include "emotion/take_file.h"
 #include "fake_slimevr_tracker.h"
 #include "recording_sink.h"
-#include "slimevr.h"
 #include "temp_dir.h"
 #include "wait_until.h"
 

@@ -1,6 +1,6 @@
 // The spool on its own, in a temporary folder: frames the server refused for good are skipped,
 // count as acknowledged, and stay skipped across a restart.
-#include "spool.h"
+#include "capture-agent/upload/spool.h"
 
 #include <catch2/catch.hpp>
 

@@ -3,7 +3,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "spool.h"
+#include "capture-agent/upload/spool.h"
 
 namespace emotion::agent::testing {
 

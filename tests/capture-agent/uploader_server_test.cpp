@@ -6,6 +6,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "capture-agent/upload/uploader.h"
 #include "emotion/take_file.h"
 #include "emotion/token_file.h"
 #include "emotion/v1/sessions.grpc.pb.h"
@@ -14,7 +15,6 @@
 #include "shell.h"
 #include "temp_dir.h"
 #include "test_spool.h"
-#include "uploader.h"
 
 namespace emotion::agent {
 namespace {

@@ -2,16 +2,15 @@
 // --segments of the legs (the simulator still sends all ten) tells the real server what it
 // wears, the session follows the sun salutation to its end, and every stored frame holds the
 // identity on the segments nobody wore.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <mutex>
 
-#include "agent.h"
+#include "capture-agent/agent.h"
+#include "capture-agent/sources/sim/sim_source.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "fresh_server.h"
 #include "server_fixture.h"
-#include "sim_source.h"
 #include "wait_until.h"
 
 namespace emotion::agent {

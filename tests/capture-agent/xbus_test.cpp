@@ -1,5 +1,5 @@
 // The Xbus codec against the protocol document's known-good frames and hand-built payloads.
-#include "xbus.h"
+#include "capture-agent/sources/xsens/xbus.h"
 
 #include <catch2/catch.hpp>
 #include <cmath>

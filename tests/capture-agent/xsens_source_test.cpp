@@ -6,7 +6,7 @@
 // device that stops answering, MTData2 and legacy single devices (the skip factor), WakeUp
 // handling, the device heading reset, and sample times from the device's counters (their wrap, and
 // a device reopened that counts afresh).
-#include "xsens_source.h"
+#include "capture-agent/sources/xsens/xsens_source.h"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -23,8 +23,8 @@
 #include <sstream>
 #include <thread>
 
-#include "agent.h"
-#include "devices_command.h"
+#include "capture-agent/agent.h"
+#include "capture-agent/commands/devices_command.h"
 #include "emotion/take_file.h"
 #include "fake_xbus_device.h"
 #include "recording_sink.h"

@@ -14,12 +14,12 @@
 #include <limits>
 #include <optional>
 
+#include "capture-agent/local/local_pose.h"
 #include "emotion/client/frames.h"
 #include "emotion/client/local_pose.h"
 #include "emotion/routine.h"
 #include "emotion/v1/agent.grpc.pb.h"
 #include "image/png.h"
-#include "local_pose.h"
 #include "model/offline.h"
 #include "model/timeline.h"
 #include "remote/proto_convert.h"

@@ -6,11 +6,11 @@
 // and from the downloaded take on disk, as the demo's screenshots are made) and the therapist's
 // report. Every one shows the numbers the server stored.
 #include <catch2/catch.hpp>
-
 #include <cstdio>
 #include <fstream>
 #include <string>
 
+#include "capture-agent/sources/sim/sim_source.h"
 #include "emotion/client/report.h"
 #include "emotion/client/report_source.h"
 #include "emotion/feedback_json.h"
@@ -23,7 +23,6 @@
 #include "remote/watch_session.h"
 #include "server_fixture.h"
 #include "shell.h"
-#include "sim_source.h"
 
 namespace emotion::agent {
 namespace {

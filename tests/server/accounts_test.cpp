@@ -10,10 +10,10 @@
 #include <thread>
 #include <vector>
 
-#include "access.h"
+#include "server/rpc/access.h"
+#include "server/storage/database.h"
+#include "server/store/store.h"
 #include "server_fixture.h"
-#include "storage/database.h"
-#include "store.h"
 #include "store_rig.h"
 
 namespace emotion::testing {

@@ -1,9 +1,9 @@
-// The outbound queues of a live session (server/channels.h) on their own: what they keep, what
+// The outbound queues of a live session (server/live/channels.h) on their own: what they keep, what
 // they drop, what they hold for a watcher's rate and when they refuse, with a writer that takes
 // messages only when the test says and a clock the test sets.
-#include <catch2/catch.hpp>
+#include "server/live/channels.h"
 
-#include "channels.h"
+#include <catch2/catch.hpp>
 
 namespace emotion::server {
 namespace {

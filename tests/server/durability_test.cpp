@@ -6,7 +6,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "server.h"
+#include "server/server.h"
 #include "server_fixture.h"
 #include "server_process.h"
 #include "test_agent.h"

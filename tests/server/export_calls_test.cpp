@@ -3,7 +3,7 @@
 // (format "stall") one piece and then nothing, as an export whose client stopped reading does;
 // the stream guard on a real store, and real log-ins. (The real exports of the test takes are
 // written whole into gRPC's buffers at once, so only such a service holds calls open.)
-#include "export_calls.h"
+#include "server/rpc/export_calls.h"
 
 #include <grpcpp/grpcpp.h>
 
@@ -11,11 +11,11 @@
 #include <chrono>
 #include <thread>
 
-#include "access.h"
 #include "emotion/v1/history.grpc.pb.h"
-#include "grpc_status.h"
+#include "server/rpc/access.h"
+#include "server/rpc/grpc_status.h"
+#include "server/rpc/stream_guard.h"
 #include "store_rig.h"
-#include "stream_guard.h"
 
 namespace emotion::testing {
 namespace {

@@ -2,14 +2,13 @@
 // lead to stored feedback, however late, a stop must never hang on it, and frames that cannot be
 // stored are refused rather than piled up in memory.
 #include <catch2/catch.hpp>
-
 #include <future>
 
 #include "emotion/routine.h"
 #include "emotion/synthetic.h"
 #include "emotion/take_file.h"
+#include "server/storage/database.h"
 #include "server_fixture.h"
-#include "storage/database.h"
 #include "test_agent.h"
 
 namespace emotion::testing {

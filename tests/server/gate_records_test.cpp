@@ -2,11 +2,10 @@
 // SQLite file or PostgreSQL: stored with the feedback in one transaction, read back exactly, in
 // milestone order, and refused out of bounds with nothing stored.
 #include <catch2/catch.hpp>
-
 #include <vector>
 
-#include "session_store.h"
-#include "store.h"
+#include "server/store/session_store.h"
+#include "server/store/store.h"
 #include "store_rig.h"
 
 namespace emotion::server {

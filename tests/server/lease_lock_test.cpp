@@ -6,9 +6,9 @@
 #include <chrono>
 #include <thread>
 
-#include "lease_store.h"
+#include "server/storage/database.h"
+#include "server/store/lease_store.h"
 #include "server_fixture.h"
-#include "storage/database.h"
 #include "test_agent.h"
 
 namespace emotion::testing {

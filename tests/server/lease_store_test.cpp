@@ -1,13 +1,13 @@
 // The session leases (lease_store.h) on a real database, an SQLite file or PostgreSQL: which
 // sessions a starting and a stopping replica interrupt, and whose leases a stopping one gives
 // back.
-#include <catch2/catch.hpp>
+#include "server/store/lease_store.h"
 
+#include <catch2/catch.hpp>
 #include <string>
 #include <vector>
 
-#include "lease_store.h"
-#include "store.h"
+#include "server/store/store.h"
 #include "store_rig.h"
 
 namespace emotion::server {

@@ -2,11 +2,10 @@
 // streams per account, playback takes shared and loaded off gRPC's threads, sequences the storage
 // cannot hold, frames sent into a playback.
 #include <catch2/catch.hpp>
-
 #include <thread>
 
-#include "playback_takes.h"
-#include "routine_cache.h"
+#include "server/live/playback_takes.h"
+#include "server/live/routine_cache.h"
 #include "server_fixture.h"
 #include "test_agent.h"
 #include "test_watcher.h"

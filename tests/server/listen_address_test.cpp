@@ -4,7 +4,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "server.h"
+#include "server/server.h"
 #include "server_fixture.h"
 
 namespace emotion::testing {

@@ -1,13 +1,13 @@
-// One live session's coach on its own (server/live_session.h): the order it takes frames in, and
-// a routine followed to its end, in one pass and resumed from stored frames.
-#include <catch2/catch.hpp>
+// One live session's coach on its own (server/live/live_session.h): the order it takes frames in,
+// and a routine followed to its end, in one pass and resumed from stored frames.
+#include "server/live/live_session.h"
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <memory>
 #include <vector>
 
 #include "live_player.h"
-#include "live_session.h"
 #include "sun_salutation.h"
 
 namespace emotion::server {

@@ -1,12 +1,11 @@
-// Playback pacing on its own (server/playback_cursor.h): when each frame of a take is due, the
+// Playback pacing on its own (server/live/playback_cursor.h): when each frame of a take is due, the
 // milestone event after the frame that completes it, and how a rate thins the frames out without
 // ever skipping a milestone.
-#include <catch2/catch.hpp>
+#include "server/live/playback_cursor.h"
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <vector>
-
-#include "playback_cursor.h"
 
 namespace emotion::server {
 namespace {

@@ -4,18 +4,17 @@
 // only in the run against PostgreSQL ("server-pg: ..."); the rest of the server's tests run there
 // too, unchanged.
 #include <catch2/catch.hpp>
-
 #include <chrono>
 #include <limits>
 #include <thread>
 #include <vector>
 
 #include "emotion/routine.h"
-#include "server.h"
-#include "store.h"
+#include "server/server.h"
+#include "server/storage/database.h"
+#include "server/storage/migrations.h"
+#include "server/store/store.h"
 #include "server_fixture.h"
-#include "storage/database.h"
-#include "storage/migrations.h"
 #include "test_agent.h"
 #include "test_database.h"
 

@@ -4,14 +4,13 @@
 // session's frames; a session ended through one replica ends on its owner. On both engines (the
 // server-pg run). Replicas that die, in processes of their own: tests/capture-agent/replicas_server_test.cpp.
 #include <catch2/catch.hpp>
-
 #include <chrono>
 #include <thread>
 
 #include "emotion/client/replica.h"
+#include "server/storage/database.h"
+#include "server/store/store.h"
 #include "server_fixture.h"
-#include "storage/database.h"
-#include "store.h"
 #include "test_agent.h"
 
 namespace emotion::testing {

@@ -1,11 +1,11 @@
 // The parsed-routine cache over a real store: one parse per routine, shared by every caller.
-#include <catch2/catch.hpp>
+#include "server/live/routine_cache.h"
 
+#include <catch2/catch.hpp>
 #include <thread>
 #include <vector>
 
-#include "routine_cache.h"
-#include "store.h"
+#include "server/store/store.h"
 #include "temp_dir.h"
 #include "test_database.h"
 

@@ -14,7 +14,7 @@
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
-#include "server.h"
+#include "server/server.h"
 #include "temp_dir.h"
 #include "test_database.h"
 

@@ -1,20 +1,20 @@
-// The hub on its own (server/session_hub.h), with a real store and writer on a SQLite file in a
-// temporary folder and no gRPC: frames in batches, what the agent and the watchers get from
-// them, and a refused frame in the middle of a batch.
-#include <catch2/catch.hpp>
+// The hub on its own (server/live/session_hub.h), with a real store and writer on a SQLite file in
+// a temporary folder and no gRPC: frames in batches, what the agent and the watchers get from them,
+// and a refused frame in the middle of a batch.
+#include "server/live/session_hub.h"
 
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <memory>
 #include <thread>
 #include <vector>
 
-#include "credentials.h"
 #include "emotion/mutex.h"
-#include "ingest_writer.h"
 #include "live_player.h"
-#include "routine_cache.h"
-#include "session_hub.h"
-#include "store.h"
+#include "server/live/ingest_writer.h"
+#include "server/live/routine_cache.h"
+#include "server/store/credentials.h"
+#include "server/store/store.h"
 #include "sun_salutation.h"
 #include "temp_dir.h"
 #include "test_database.h"

@@ -3,9 +3,9 @@
 // PostgreSQL engine's.
 #include <catch2/catch.hpp>
 
-#include "server.h"
-#include "storage/database.h"
-#include "storage/migrations.h"
+#include "server/server.h"
+#include "server/storage/database.h"
+#include "server/storage/migrations.h"
 #include "temp_dir.h"
 #include "test_database.h"
 

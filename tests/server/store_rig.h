@@ -3,11 +3,10 @@
 #pragma once
 
 #include <catch2/catch.hpp>
-
 #include <memory>
 #include <string>
 
-#include "store.h"
+#include "server/store/store.h"
 #include "temp_dir.h"
 #include "test_database.h"
 

@@ -1,13 +1,15 @@
 // The server's HTTP/2 limits (issue 13; docs/server.md, "Limits"): connections that age out, a
 // cap on concurrent streams per connection, and a ping policy the clients' keepalives
-// (emotion/client/connection.h) must match.
+// (emotion/v1/channel.h) must match. And the call's bearer token as both ends of the wire read it
+// (emotion/v1/metadata.h).
 #include <catch2/catch.hpp>
-
 #include <future>
+#include <map>
 #include <memory>
 
 #include "emotion/v1/accounts.grpc.pb.h"
-#include "emotion/client/connection.h"
+#include "emotion/v1/channel.h"
+#include "emotion/v1/metadata.h"
 #include "server_fixture.h"
 #include "test_watcher.h"
 
@@ -18,17 +20,17 @@ using namespace std::chrono_literals;
 
 std::shared_ptr<grpc::Channel> Channel(const TestServer& server,
                                        std::chrono::milliseconds keepalive = 30000ms) {
-  client::ChannelOptions options;
+  v1::ChannelOptions options;
   options.server = "127.0.0.1:" + std::to_string(server.port());
   options.keepalive_time = keepalive;
   options.keepalive_timeout = 2000ms;
-  return client::OpenChannel(options);
+  return v1::OpenChannel(options);
 }
 
 bool WhoAmI(grpc::Channel& channel, const std::string& token) {
   auto stub = v1::Accounts::NewStub(std::shared_ptr<grpc::Channel>(&channel, [](auto*) {}));
   grpc::ClientContext ctx;
-  client::Authorize(ctx, token);
+  v1::Authorize(ctx, token);
   ctx.set_deadline(std::chrono::system_clock::now() + 5s);
   v1::Account out;
   return stub->WhoAmI(&ctx, v1::WhoAmIRequest(), &out).ok();
@@ -94,10 +96,46 @@ TEST_CASE("transport: a quiet stream with our keepalive stays open on a strict s
 
 TEST_CASE("transport: the defaults agree with each other") {
   // Clients ping well above the server's minimum...
-  CHECK(client::ChannelOptions{}.keepalive_time >= 2 * server::TransportOptions{}.min_ping_interval);
+  CHECK(v1::ChannelOptions{}.keepalive_time >= 2 * server::TransportOptions{}.min_ping_interval);
   // ...and the longest session (its frame limit at 100 Hz) fits in an aged connection's grace.
   const auto longest = std::chrono::milliseconds(server::SessionHub::Options{}.max_session_frames * 10);
   CHECK(server::TransportOptions{}.max_connection_age_grace >= longest);
+}
+
+TEST_CASE(
+    "wire: the bearer token of a call: missing, malformed, too long, or as Authorize sends it") {
+  using Metadata = std::multimap<grpc::string_ref, grpc::string_ref>;
+  const auto token_of = [](const std::string& value) {
+    const Metadata metadata{{v1::kAuthorizationMetadata, value}};
+    return v1::BearerToken(metadata);
+  };
+  CHECK(v1::BearerToken(Metadata{}).status().code() == ErrorCode::kNotFound);
+  CHECK(v1::BearerToken(Metadata{{"emotion-forwarded", "1"}}).status().code() ==
+        ErrorCode::kNotFound);
+  CHECK(token_of("Basic abc").status().code() == ErrorCode::kInvalidArgument);
+  CHECK(token_of("Bearer ").status().code() == ErrorCode::kInvalidArgument);
+  CHECK(token_of("bearer abc").status().code() == ErrorCode::kInvalidArgument);
+  REQUIRE(token_of("Bearer abc").ok());
+  CHECK(*token_of("Bearer abc") == "abc");
+  const std::string longest = "Bearer " + std::string(v1::kMaxBearerTokenBytes - 7, 'x');
+  CHECK(token_of(longest).ok());
+  const Result<std::string> too_long = token_of(longest + "x");
+  CHECK(too_long.status().code() == ErrorCode::kInvalidArgument);
+  CHECK_THAT(too_long.status().message(), Catch::Contains("longer than 4096 bytes"));
+
+  // What a client sends with Authorize is what the real server reads: a valid token signs in, a
+  // token too long is refused before the accounts are asked, with the reason.
+  TestServer server;
+  server.CreateAccount("pat", v1::ROLE_PLAYER);
+  auto channel = Channel(server);
+  CHECK(WhoAmI(*channel, server.Login("pat")));
+  auto stub = v1::Accounts::NewStub(channel);
+  grpc::ClientContext ctx;
+  v1::Authorize(ctx, std::string(v1::kMaxBearerTokenBytes, 'x'));
+  v1::Account out;
+  const grpc::Status refused = stub->WhoAmI(&ctx, v1::WhoAmIRequest(), &out);
+  CHECK(refused.error_code() == grpc::StatusCode::UNAUTHENTICATED);
+  CHECK_THAT(refused.error_message(), Catch::Contains("longer than 4096 bytes"));
 }
 
 }  // namespace emotion::testing

@@ -2,15 +2,14 @@
 // storage failures made real by a trigger that aborts inserts, and commits whose answer is lost:
 // what is stored after a failed commit is retried must be the frames, each once, in order,
 // readable.
-#include <catch2/catch.hpp>
-
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <thread>
 
-#include "ingest_writer.h"
-#include "storage/database.h"
-#include "store.h"
+#include "server/live/ingest_writer.h"
+#include "server/storage/database.h"
+#include "server/store/store.h"
 #include "store_rig.h"
 #include "test_database.h"
 

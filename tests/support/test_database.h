@@ -9,7 +9,7 @@
 #include <optional>
 #include <string>
 
-#include "storage/database.h"
+#include "server/storage/database.h"
 #include "temp_dir.h"
 
 namespace emotion::testing {

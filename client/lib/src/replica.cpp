@@ -1,5 +1,6 @@
 #include "emotion/client/replica.h"
 
+#include "emotion/v1/metadata.h"
 #include "emotion/v1/stream_limits.h"
 
 namespace emotion::client {

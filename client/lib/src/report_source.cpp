@@ -15,7 +15,7 @@ namespace {
 
 // A minute's call is enough for an hour's take.
 std::unique_ptr<grpc::ClientContext> Call(const std::string& token) {
-  return CallContext(token, std::chrono::seconds(60));
+  return v1::CallContext(token, std::chrono::seconds(60));
 }
 
 bool Failed(ReportError& error, grpc::Status status, std::string what) {

@@ -40,7 +40,7 @@ class GrpcRecorder final : public ExpertRecorder {
 
  private:
   void Prepare(grpc::ClientContext& ctx) const {
-    ctx.AddMetadata("authorization", "Bearer " + connection_.token);
+    v1::Authorize(ctx, connection_.token);
     ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
   }
   client::Connection connection_;

@@ -37,8 +37,8 @@ std::string GrpcError(const grpc::Status& s) {
 }
 
 void Authorise(grpc::ClientContext& ctx, const std::string& token, bool deadline) {
-  client::Authorize(ctx, token);
-  if (deadline) ctx.set_deadline(std::chrono::system_clock::now() + client::kCallDeadline);
+  v1::Authorize(ctx, token);
+  if (deadline) ctx.set_deadline(std::chrono::system_clock::now() + v1::kCallDeadline);
 }
 
 Mode ModeFromSession(v1::SessionMode m) {
@@ -254,10 +254,10 @@ class LiveSession final : public WatchSession {
         at_replica.reset();
         replica.clear();
       } else if (route.target() != replica) {
-        client::ChannelOptions channel;
+        v1::ChannelOptions channel;
         channel.server = route.target();
         channel.ca_pem = credentials_.ca_pem;
-        at_replica = v1::Sessions::NewStub(client::OpenChannel(channel));
+        at_replica = v1::Sessions::NewStub(v1::OpenChannel(channel));
         replica = route.target();
       }
       v1::Sessions::Stub& sessions = at_replica ? *at_replica : *sessions_;
@@ -406,9 +406,8 @@ class LiveSession final : public WatchSession {
       const std::string client_nonce = client::NewLocalPoseNonce();
       grpc::ClientContext ctx;
       // Never the token itself: whatever listens on the port learns only this call's proof.
-      client::Authorize(ctx,
-                        client::LocalPoseProof(credentials_.token, client::LocalPoseKey::kClient,
-                                               challenge.agent_nonce(), client_nonce));
+      v1::Authorize(ctx, client::LocalPoseProof(credentials_.token, client::LocalPoseKey::kClient,
+                                                challenge.agent_nonce(), client_nonce));
       {
         MutexLock lock(mutex_);
         if (stop_ || finished_) return;
@@ -589,10 +588,10 @@ Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
     std::shared_ptr<grpc::Channel> agent;
     if (o.agent != "off") {
       // Loopback, plaintext: the agent's stream never leaves this PC.
-      client::ChannelOptions local;
+      v1::ChannelOptions local;
       local.server = o.agent.empty() ? client::kDefaultLocalPoseAddress : o.agent;
       local.reconnect_backoff = std::chrono::seconds(1);  // an agent started after the client
-      agent = client::OpenChannel(local);
+      agent = v1::OpenChannel(local);
     }
     auto live = std::make_unique<LiveSession>(channel, agent, *credentials, o.session, o.max_event_rate_hz);
     live->AwaitFirstEvent();

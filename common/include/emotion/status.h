@@ -3,7 +3,7 @@
 //
 // One template serves every layer: BasicStatus<Code> and BasicResult<T, Code> over an enum of
 // codes. The motion domain uses ErrorCode (Status, Result<T>); the server adds its own codes
-// (server/api_status.h). A layer that may take the errors of another declares
+// (server/model/api_status.h). A layer that may take the errors of another declares
 //   Code MapCode(OtherCode, std::type_identity<Code>)
 // next to its enum; then a status or result of the other layer converts implicitly, keeping the
 // message, so `return domain_status;` works where an ApiStatus is returned.

@@ -11,9 +11,7 @@ namespace emotion::v1 {
 // Frames one IngestMessage.frames may carry: 2.5 s at 100 Hz, about 60 KB.
 inline constexpr std::size_t kMaxBatchFrames = 256;
 
-// Trailing metadata of an Ingest or Watch stream that ended UNAVAILABLE because another replica
-// runs the session: that replica's HOST:PORT, at most kMaxReplicaAddressBytes.
-inline constexpr const char* kReplicaMetadata = "emotion-replica";
+// The longest replica address a stream's trailing metadata may name (kReplicaMetadata, metadata.h).
 inline constexpr std::size_t kMaxReplicaAddressBytes = 255;
 
 // The port of a replica's address, HOST:PORT with HOST a name, an IPv4 address or a bracketed

@@ -1,0 +1,202 @@
+#include "server/rpc/stream_codec.h"
+
+#include <cmath>
+#include <string>
+
+#include "server/rpc/proto_convert.h"
+
+namespace emotion::server {
+
+namespace {
+
+constexpr int kMaxSensorReports = 64;
+constexpr std::size_t kMaxSensorNameBytes = 64;  // a segment name, a MAC or a device id
+constexpr double kMaxWatchRateHz = 1000;
+
+ApiStatus DecodeOne(const v1::PoseFrame& proto, std::vector<IncomingFrame>* out) {
+  auto frame = FrameFromProto(proto);
+  if (!frame.ok()) return frame.status();
+  out->push_back({proto.sequence(), std::move(*frame)});
+  return ApiStatus::Ok();
+}
+
+template <typename... F>
+struct Overloaded : F... {
+  using F::operator()...;
+};
+template <typename... F>
+Overloaded(F...) -> Overloaded<F...>;
+
+void EncodeBody(const SessionEvent& event, v1::WatchEvent* out) {
+  out->set_session_time_s(event.session_time_s);
+  std::visit(Overloaded{
+                 [&](const SessionRecord& r) { ToProto(r, out->mutable_session()); },
+                 [&](const FrameUpdate& f) {
+                   ToProto(f.player_sequence, f.player, out->mutable_player());
+                   if (f.expert_index) ToProto(*f.expert_index + 1, f.expert, out->mutable_expert());
+                   if (f.gate) ToProto(*f.gate, out->mutable_gate());
+                 },
+                 [&](const CoachEvent& e) { ToProto(e, out->mutable_milestone()); },
+                 [&](const SensorReport& s) { ToProto(s, out->mutable_sensors()); },
+                 [&](const FeedbackReady& f) { out->set_feedback_json(f.json); },
+             },
+             event.body);
+}
+
+}  // namespace
+
+ApiStatus DecodeFrames(const v1::IngestMessage& message, std::vector<IncomingFrame>* out) {
+  out->clear();
+  if (message.has_frame()) return DecodeOne(message.frame(), out);
+  const auto& frames = message.frames().frames();
+  if (static_cast<std::size_t>(frames.size()) > kMaxBatchFrames) {
+    return ApiStatus::InvalidArgument("a frame batch holds at most " +
+                                      std::to_string(kMaxBatchFrames) + " frames; this one has " +
+                                      std::to_string(frames.size()));
+  }
+  out->reserve(static_cast<std::size_t>(frames.size()));
+  for (const v1::PoseFrame& f : frames) {
+    if (ApiStatus s = DecodeOne(f, out); !s.ok()) return s;
+  }
+  return ApiStatus::Ok();
+}
+
+ApiResult<SensorReport> DecodeSensorReport(const v1::SensorStatusReport& report) {
+  if (report.sensors_size() > kMaxSensorReports) {
+    return ApiStatus::InvalidArgument("a sensor report lists at most 64 sensors");
+  }
+  SensorReport links;
+  links.reserve(static_cast<std::size_t>(report.sensors_size()));
+  for (int i = 0; i < report.sensors_size(); ++i) {
+    const v1::SensorStatus& s = report.sensors(i);
+    const std::string where = "sensor report, entry " + std::to_string(i + 1) + ": ";
+    if (s.segment().size() > kMaxSensorNameBytes || s.sensor().size() > kMaxSensorNameBytes) {
+      return ApiStatus::InvalidArgument(where + "segment and sensor are at most 64 bytes each");
+    }
+    if (!std::isfinite(s.rate_hz()) || s.rate_hz() < 0 || s.rate_hz() > 10000) {
+      return ApiStatus::InvalidArgument(where + "rate_hz " + std::to_string(s.rate_hz()) +
+                                        " is not from 0 to 10000");
+    }
+    if (!std::isfinite(s.battery()) || s.battery() > 1) {
+      return ApiStatus::InvalidArgument(where + "battery " + std::to_string(s.battery()) +
+                                        " is not a fraction up to 1 (negative: unknown)");
+    }
+    if (!std::isfinite(s.latency_ms()) || s.latency_ms() < 0 || s.latency_ms() > 60000) {
+      return ApiStatus::InvalidArgument(where + "latency_ms " + std::to_string(s.latency_ms()) +
+                                        " is not from 0 to 60000 (0: unknown)");
+    }
+    if (!std::isfinite(s.packet_loss()) || s.packet_loss() < 0 || s.packet_loss() > 1) {
+      return ApiStatus::InvalidArgument(where + "packet_loss " + std::to_string(s.packet_loss()) +
+                                        " is not a fraction from 0 to 1");
+    }
+    // Only what the protocol has: nothing an agent adds beyond it reaches the watchers.
+    links.push_back({s.segment(), s.sensor(), s.rate_hz(), s.battery(), s.signal_dbm(),
+                     s.dropped(), s.silent(), s.latency_ms(), s.packet_loss()});
+  }
+  return links;
+}
+
+ApiResult<CalibrationOrder> DecodeCalibration(const v1::CalibrationRequest& req) {
+  if (req.kind() != v1::CALIBRATION_KIND_FULL_RESET &&
+      req.kind() != v1::CALIBRATION_KIND_HEADING_RESET) {
+    return ApiStatus::InvalidArgument("kind must be full reset or heading reset");
+  }
+  if (!std::isfinite(req.countdown_s()) || req.countdown_s() < 0 || req.countdown_s() > 60) {
+    return ApiStatus::InvalidArgument("countdown_s must be between 0 and 60 seconds");
+  }
+  return CalibrationOrder{req.session_id(), req.kind() == v1::CALIBRATION_KIND_HEADING_RESET,
+                          req.countdown_s()};
+}
+
+ApiResult<WatchPreferences> DecodeWatchPreferences(const v1::WatchRequest& request) {
+  const double rate = request.max_event_rate_hz();
+  if (!std::isfinite(rate) || rate < 0 || rate > kMaxWatchRateHz) {
+    return ApiStatus::InvalidArgument("max_event_rate_hz " + std::to_string(rate) +
+                                      " is not from 0 (every frame) to 1000");
+  }
+  return WatchPreferences{rate, request.every_frame(), request.without_player()};
+}
+
+void Encode(const AgentMessage& message, v1::IngestReply* out) {
+  out->Clear();
+  if (const auto* ack = std::get_if<DurableAck>(&message)) {
+    out->mutable_ack()->set_durable_sequence(ack->durable_sequence);
+    return;
+  }
+  std::visit(Overloaded{
+                 [&](const IngestReadyInfo& r) {
+                   v1::IngestReady* ready = out->mutable_ready();
+                   ready->set_durable_sequence(r.durable_sequence);
+                   ready->set_last_sensor_time_s(r.last_sensor_time_s);
+                   ready->set_accepts_batches(true);
+                   ToProto(r.session, ready->mutable_session());
+                 },
+                 [&](const CoachEvent& e) { ToProto(e, out->mutable_milestone()); },
+                 [&](const DriftCorrection& d) {
+                   ToProto(d.turns, d.milestone, out->mutable_heading_correction());
+                 },
+                 [&](const CalibrationOrder& c) {
+                   v1::CalibrationRequest* r = out->mutable_calibration();
+                   r->set_session_id(c.session_id);
+                   r->set_kind(c.heading_only ? v1::CALIBRATION_KIND_HEADING_RESET
+                                              : v1::CALIBRATION_KIND_FULL_RESET);
+                   r->set_countdown_s(c.countdown_s);
+                 },
+             },
+             std::get<AgentReply>(message));
+}
+
+void Encode(const SessionEvent& event, v1::WatchEvent* out) {
+  out->Clear();
+  EncodeBody(event, out);
+}
+
+void Encode(const WatchOut& batch, const WatchPreferences& preferences, v1::WatchEvent* out) {
+  out->Clear();
+  out->set_frames_dropped(batch.frames_dropped);
+  if (batch.body) {
+    EncodeBody(*batch.body, out);
+    return;
+  }
+  if (batch.frames.empty()) return;
+  const SessionEvent& newest = *batch.frames.back();
+  const FrameUpdate& last = *newest.frame();
+  out->set_session_time_s(newest.session_time_s);
+  if (!preferences.without_player) ToProto(last.player_sequence, last.player, out->mutable_player());
+  bool expert = false;
+  bool gate = false;
+  for (auto it = batch.frames.rbegin(); it != batch.frames.rend() && !(expert && gate); ++it) {
+    const FrameUpdate& f = *(*it)->frame();
+    if (!expert && f.expert_index) {
+      ToProto(*f.expert_index + 1, f.expert, out->mutable_expert());
+      expert = true;
+    }
+    if (!gate && f.gate) {
+      ToProto(*f.gate, out->mutable_gate());
+      gate = true;
+    }
+  }
+  if (preferences.every_frame && !preferences.without_player) {
+    for (std::size_t i = 0; i + 1 < batch.frames.size(); ++i) {
+      const FrameUpdate& f = *batch.frames[i]->frame();
+      ToProto(f.player_sequence, f.player, out->add_earlier_player());
+    }
+  }
+}
+
+void ToProto(const SensorReport& report, v1::SensorStatusReport* out) {
+  for (const SensorLink& l : report) {
+    v1::SensorStatus* s = out->add_sensors();
+    s->set_segment(l.segment);
+    s->set_sensor(l.sensor);
+    s->set_rate_hz(l.rate_hz);
+    s->set_battery(l.battery);
+    s->set_signal_dbm(l.signal_dbm);
+    s->set_dropped(l.dropped);
+    s->set_silent(l.silent);
+    s->set_latency_ms(l.latency_ms);
+    s->set_packet_loss(l.packet_loss);
+  }
+}
+
+}  // namespace emotion::server

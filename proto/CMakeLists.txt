@@ -13,6 +13,7 @@ add_library(emotion_proto STATIC
   src/listen_address.cpp
   src/channel.cpp
   src/metadata.cpp
+  src/codec.cpp
 )
 set(EMOTION_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${EMOTION_PROTO_OUT})

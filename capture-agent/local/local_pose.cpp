@@ -6,9 +6,9 @@
 #include <cmath>
 #include <map>
 
-#include "emotion/client/frames.h"
 #include "emotion/client/local_pose.h"
 #include "emotion/v1/agent.grpc.pb.h"
+#include "emotion/v1/codec.h"
 #include "emotion/v1/metadata.h"
 
 namespace emotion::agent {
@@ -189,7 +189,7 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
       }
       update.Clear();
       update.set_session_id(options_.session_id ? options_.session_id() : 0);
-      client::ToProto(frame->sequence, frame->frame, update.mutable_frame());
+      v1::ToProto(frame->sequence, frame->frame, update.mutable_frame());
       if (!writer.Write(update)) break;  // the client went away
       last = frame->sequence;
       next_due = std::max(next_due + period, Clock::now() - period);

@@ -8,10 +8,10 @@
 #include <limits>
 
 #include "emotion/client/connection.h"
-#include "emotion/client/frames.h"
 #include "emotion/client/replica.h"
 #include "emotion/mutex.h"
 #include "emotion/token_file.h"
+#include "emotion/v1/codec.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "emotion/v1/stream_limits.h"
 
@@ -76,6 +76,27 @@ Failure Classify(const grpc::Status& st) {
     default:
       return Failure::kTransient;
   }
+}
+
+// The coach's event as a source hears of it (Source::OnCoachEvent); nothing for an assist.
+std::optional<CoachEvent> ForSource(const std::optional<emotion::CoachEvent>& e) {
+  if (!e) return std::nullopt;
+  CoachEvent out;
+  out.milestone = e->milestone;
+  switch (e->kind) {
+    case emotion::CoachEvent::Kind::kMilestoneReached:
+      out.kind = CoachEvent::Kind::kMilestoneReached;
+      break;
+    case emotion::CoachEvent::Kind::kMilestoneCompleted:
+      out.kind = CoachEvent::Kind::kMilestoneCompleted;
+      break;
+    case emotion::CoachEvent::Kind::kFinished:
+      out.kind = CoachEvent::Kind::kFinished;
+      break;
+    case emotion::CoachEvent::Kind::kAssist:
+      return std::nullopt;
+  }
+  return out;
 }
 
 void ToProto(const std::vector<SensorReport>& reports, v1::SensorStatusReport* out) {
@@ -270,28 +291,20 @@ void Uploader::Run() {
               callbacks_.calibration({heading, std::clamp<double>(r.calibration().countdown_s(), 0, 30)});
             } else if (r.has_heading_correction() && callbacks_.drift) {
               // From the network: exactly ten finite turns within the server's bound, or none.
-              const auto& turns = r.heading_correction().segment_deg();
-              std::array<double, kSegmentCount> turn{};
-              bool valid = turns.size() == static_cast<int>(kSegmentCount);
-              for (int i = 0; valid && i < turns.size(); ++i) {
-                valid = std::isfinite(turns[i]) && std::abs(turns[i]) <= kMaxDriftTurnDeg;
-                turn[static_cast<std::size_t>(i)] = turns[i];
-              }
-              if (valid) {
-                callbacks_.drift(turn);
+              Result<HeadingCorrection> turns =
+                  v1::HeadingCorrectionFromProto(r.heading_correction());
+              if (turns.ok()) {
+                callbacks_.drift(*turns);
               } else if (callbacks_.notice) {
-                callbacks_.notice("ignored a drift correction from the server: it needs ten turns of at most 5 degrees");
+                callbacks_.notice("ignored a drift correction from the server: " +
+                                  turns.status().message());
               }
             } else if (r.has_milestone() && callbacks_.coach) {
-              CoachEvent e;
-              switch (r.milestone().kind()) {
-                case v1::MilestoneEvent::KIND_REACHED: e.kind = CoachEvent::Kind::kMilestoneReached; break;
-                case v1::MilestoneEvent::KIND_COMPLETED: e.kind = CoachEvent::Kind::kMilestoneCompleted; break;
-                case v1::MilestoneEvent::KIND_FINISHED: e.kind = CoachEvent::Kind::kFinished; break;
-                default: continue;
+              // The source hears of reached, completed and finished; a hint is the client's to
+              // show.
+              if (std::optional<CoachEvent> e = ForSource(v1::CoachEventFromProto(r.milestone()))) {
+                callbacks_.coach(*e);
               }
-              e.milestone = r.milestone().number();
-              callbacks_.coach(e);
             }
           }
           call_over = true;
@@ -307,7 +320,8 @@ void Uploader::Run() {
         auto send = [&](const std::vector<SequencedFrame>& frames) {
           if (batching) {
             v1::IngestMessage m;
-            for (const SequencedFrame& f : frames) client::ToProto(f.sequence, f.frame, m.mutable_frames()->add_frames());
+            for (const SequencedFrame& f : frames)
+              v1::ToProto(f.sequence, f.frame, m.mutable_frames()->add_frames());
             if (!stream->Write(m)) return false;
             ++frame_messages_;
             next = frames.back().sequence;
@@ -316,7 +330,7 @@ void Uploader::Run() {
           }
           for (std::size_t i = 0; i < frames.size(); ++i) {
             v1::IngestMessage m;
-            client::ToProto(frames[i].sequence, frames[i].frame, m.mutable_frame());
+            v1::ToProto(frames[i].sequence, frames[i].frame, m.mutable_frame());
             grpc::WriteOptions options;
             if (i + 1 < frames.size()) options.set_buffer_hint();
             if (!stream->Write(m, options)) return false;

@@ -15,6 +15,7 @@
 #include "capture-agent/pose/pose_assembler.h"
 #include "capture-agent/sources/source.h"
 #include "capture-agent/upload/spool.h"
+#include "emotion/drift.h"
 
 namespace emotion::agent {
 
@@ -67,11 +68,10 @@ class Uploader {
     // The sensor report to send with the stream once a second (may be empty).
     std::function<std::vector<SensorReport>()> sensors;
     // A drift correction from a passed milestone hold: turns about world Z per segment, in
-    // canonical order, each checked finite and within kMaxDriftTurnDeg.
-    std::function<void(const std::array<double, kSegmentCount>&)> drift;
+    // canonical order, each checked finite and within v1::kMaxHeadingTurnDeg (emotion/v1/codec.h);
+    // the server bounds every one so, and the agent refuses more.
+    std::function<void(const HeadingCorrection&)> drift;
   };
-  // The server bounds every drift correction to 5 degrees (emotion/drift.h); more is refused.
-  static constexpr double kMaxDriftTurnDeg = 5.0;
 
   Uploader(UploaderOptions options, Spool& spool, Callbacks callbacks);
   ~Uploader();

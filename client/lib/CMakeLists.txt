@@ -6,7 +6,6 @@ pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 
 add_library(emotion_client STATIC
   src/connection.cpp
-  src/frames.cpp
   src/local_pose.cpp
   src/report.cpp
   src/replica.cpp

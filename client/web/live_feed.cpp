@@ -3,9 +3,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "emotion/client/frames.h"
 #include "emotion/feedback.h"
 #include "emotion/feedback_json.h"
+#include "emotion/v1/codec.h"
 #include "emotion/v1/names.h"
 
 namespace emotion::web {
@@ -21,9 +21,9 @@ void AppendNumber(std::string& out, double v, int decimals) {
 // The proximal and distal point of each segment, canonical order: [[x,y,z], ...] (20 points), in
 // metres, for a body standing on the floor.
 bool AppendPoints(std::string& out, const v1::PoseFrame& frame, const BodyDimensions& body) {
-  Result<Pose> relative = client::PoseFromProto(frame);
+  Result<Frame> relative = v1::FrameFromProto(frame);
   if (!relative.ok()) return false;
-  const Pose global = ToGlobal(*relative);
+  const Pose global = ToGlobal(relative->pose);
   const BodyPoints points = ForwardKinematics(global, body, GroundedRoot(global, body));
   out += '[';
   for (std::size_t s = 0; s < kSegmentCount; ++s) {
@@ -46,14 +46,19 @@ std::string Event(const char* name, const std::string& data) {
   return std::string("event: ") + name + "\ndata: " + data + "\n\n";
 }
 
-const char* KindName(v1::MilestoneEvent::Kind kind) {
+// The words of the live view's script (static/live.js) for the coach's events.
+const char* KindName(CoachEvent::Kind kind) {
   switch (kind) {
-    case v1::MilestoneEvent::KIND_REACHED: return "reached";
-    case v1::MilestoneEvent::KIND_COMPLETED: return "completed";
-    case v1::MilestoneEvent::KIND_FINISHED: return "finished";
-    case v1::MilestoneEvent::KIND_ASSIST: return "assist";
-    default: return "unknown";
+    case CoachEvent::Kind::kMilestoneReached:
+      return "reached";
+    case CoachEvent::Kind::kMilestoneCompleted:
+      return "completed";
+    case CoachEvent::Kind::kFinished:
+      return "finished";
+    case CoachEvent::Kind::kAssist:
+      return "assist";
   }
+  return "unknown";
 }
 
 }  // namespace
@@ -83,9 +88,13 @@ std::string EncodeLiveEvent(const v1::WatchEvent& event, const BodyDimensions& b
       return Event("session", d);
     }
     case v1::WatchEvent::kMilestone: {
-      const v1::MilestoneEvent& m = event.milestone();
-      std::string d = "{\"kind\":" + JsonString(KindName(m.kind())) + ",\"number\":" + std::to_string(m.number()) +
-                      ",\"skipped\":" + (m.skipped() ? "true" : "false") + ",\"hint\":" + JsonString(m.hint()) + "}";
+      // A kind this portal does not know (a newer server's) is not shown.
+      const std::optional<CoachEvent> m = v1::CoachEventFromProto(event.milestone());
+      if (!m) return {};
+      std::string d = "{\"kind\":" + JsonString(KindName(m->kind)) +
+                      ",\"number\":" + std::to_string(m->milestone) +
+                      ",\"skipped\":" + (m->skipped ? "true" : "false") +
+                      ",\"hint\":" + JsonString(m->hint) + "}";
       return Event("milestone", d);
     }
     case v1::WatchEvent::kFeedbackJson: {

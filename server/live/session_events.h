@@ -20,7 +20,7 @@
 
 namespace emotion::server {
 
-// A frame from the agent, checked (proto_convert.h, FrameFromProto): ten unit quaternions and a
+// A frame from the agent, checked (emotion/v1/codec.h, FrameFromProto): ten unit quaternions and a
 // finite sensor time. Its order in the session is LiveSession::Accept's business.
 struct IncomingFrame {
   std::uint64_t sequence = 0;

@@ -5,6 +5,7 @@
 #include "emotion/take_csv.h"
 #include "emotion/take_file.h"
 #include "emotion/take_opensense.h"
+#include "emotion/v1/codec.h"
 #include "server/rpc/access.h"
 #include "server/rpc/grpc_status.h"
 #include "server/rpc/proto_convert.h"
@@ -32,7 +33,7 @@ ApiStatus GetTake(Store& store, const Caller& caller, const v1::GetTakeRequest& 
   if (more) frames->pop_back();
   for (const StoredFrame& f : *frames) {
     v1::TakeFrame* p = out->add_frames();
-    ToProto(f.sequence, f.frame, p->mutable_frame());
+    v1::ToProto(f.sequence, f.frame, p->mutable_frame());
     p->set_milestone(f.frame.milestone);
   }
   out->set_next_after_sequence(more ? frames->back().sequence : 0);

@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "emotion/mutex.h"
+#include "emotion/v1/codec.h"
 #include "emotion/v1/metadata.h"
 #include "emotion/v1/stream_limits.h"
 #include "server/live/live_session.h"
@@ -586,8 +587,8 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
       case PlaybackCursor::Step::Kind::kFrame:
         event_.Clear();
         event_.set_session_time_s(step.time_s);
-        ToProto(played_->SequenceOf(step.frame), played_->take->frames[step.frame],
-                expert() ? event_.mutable_expert() : event_.mutable_player());
+        v1::ToProto(played_->SequenceOf(step.frame), played_->take->frames[step.frame],
+                    expert() ? event_.mutable_expert() : event_.mutable_player());
         StartWrite(&event_);
         return true;
       case PlaybackCursor::Step::Kind::kWait: {

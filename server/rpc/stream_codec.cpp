@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 
+#include "emotion/v1/codec.h"
 #include "server/rpc/proto_convert.h"
 
 namespace emotion::server {
@@ -14,7 +15,7 @@ constexpr std::size_t kMaxSensorNameBytes = 64;  // a segment name, a MAC or a d
 constexpr double kMaxWatchRateHz = 1000;
 
 ApiStatus DecodeOne(const v1::PoseFrame& proto, std::vector<IncomingFrame>* out) {
-  auto frame = FrameFromProto(proto);
+  auto frame = v1::FrameFromProto(proto);
   if (!frame.ok()) return frame.status();
   out->push_back({proto.sequence(), std::move(*frame)});
   return ApiStatus::Ok();
@@ -32,11 +33,12 @@ void EncodeBody(const SessionEvent& event, v1::WatchEvent* out) {
   std::visit(Overloaded{
                  [&](const SessionRecord& r) { ToProto(r, out->mutable_session()); },
                  [&](const FrameUpdate& f) {
-                   ToProto(f.player_sequence, f.player, out->mutable_player());
-                   if (f.expert_index) ToProto(*f.expert_index + 1, f.expert, out->mutable_expert());
-                   if (f.gate) ToProto(*f.gate, out->mutable_gate());
+                   v1::ToProto(f.player_sequence, f.player, out->mutable_player());
+                   if (f.expert_index)
+                     v1::ToProto(*f.expert_index + 1, f.expert, out->mutable_expert());
+                   if (f.gate) v1::ToProto(*f.gate, out->mutable_gate());
                  },
-                 [&](const CoachEvent& e) { ToProto(e, out->mutable_milestone()); },
+                 [&](const CoachEvent& e) { v1::ToProto(e, out->mutable_milestone()); },
                  [&](const SensorReport& s) { ToProto(s, out->mutable_sensors()); },
                  [&](const FeedbackReady& f) { out->set_feedback_json(f.json); },
              },
@@ -131,9 +133,9 @@ void Encode(const AgentMessage& message, v1::IngestReply* out) {
                    ready->set_accepts_batches(true);
                    ToProto(r.session, ready->mutable_session());
                  },
-                 [&](const CoachEvent& e) { ToProto(e, out->mutable_milestone()); },
+                 [&](const CoachEvent& e) { v1::ToProto(e, out->mutable_milestone()); },
                  [&](const DriftCorrection& d) {
-                   ToProto(d.turns, d.milestone, out->mutable_heading_correction());
+                   v1::ToProto(d.turns, d.milestone, out->mutable_heading_correction());
                  },
                  [&](const CalibrationOrder& c) {
                    v1::CalibrationRequest* r = out->mutable_calibration();
@@ -162,24 +164,25 @@ void Encode(const WatchOut& batch, const WatchPreferences& preferences, v1::Watc
   const SessionEvent& newest = *batch.frames.back();
   const FrameUpdate& last = *newest.frame();
   out->set_session_time_s(newest.session_time_s);
-  if (!preferences.without_player) ToProto(last.player_sequence, last.player, out->mutable_player());
+  if (!preferences.without_player)
+    v1::ToProto(last.player_sequence, last.player, out->mutable_player());
   bool expert = false;
   bool gate = false;
   for (auto it = batch.frames.rbegin(); it != batch.frames.rend() && !(expert && gate); ++it) {
     const FrameUpdate& f = *(*it)->frame();
     if (!expert && f.expert_index) {
-      ToProto(*f.expert_index + 1, f.expert, out->mutable_expert());
+      v1::ToProto(*f.expert_index + 1, f.expert, out->mutable_expert());
       expert = true;
     }
     if (!gate && f.gate) {
-      ToProto(*f.gate, out->mutable_gate());
+      v1::ToProto(*f.gate, out->mutable_gate());
       gate = true;
     }
   }
   if (preferences.every_frame && !preferences.without_player) {
     for (std::size_t i = 0; i + 1 < batch.frames.size(); ++i) {
       const FrameUpdate& f = *batch.frames[i]->frame();
-      ToProto(f.player_sequence, f.player, out->add_earlier_player());
+      v1::ToProto(f.player_sequence, f.player, out->add_earlier_player());
     }
   }
 }

@@ -19,9 +19,11 @@ target_link_libraries(client_tests PRIVATE emotion_render_scene emotion_render_m
                       emotion_test_support emotion_warnings)
 catch_discover_tests(client_tests TEST_PREFIX "client: " EXTRA_ARGS -w NoTests)
 
-# The clients' library (client/lib), used by the agent, the client and emotionctl.
+# The clients' library (client/lib), used by the agent, the client and emotionctl, and the wire
+# library's codecs (proto/) that every end shares.
 add_executable(client_lib_tests
   connection_test.cpp
+  codec_test.cpp
 )
 target_link_libraries(client_lib_tests PRIVATE emotion_client emotion_catch_main emotion_test_support
                       emotion_warnings)

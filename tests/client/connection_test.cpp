@@ -1,14 +1,11 @@
 // The clients' library (client/lib): where the server is and who the caller is, from the
-// command line and the log-in file, with errors that name what was wrong; frames to the wire and
-// back, checked.
-#include <catch2/catch.hpp>
+// command line and the log-in file, with errors that name what was wrong.
+#include "emotion/client/connection.h"
 
+#include <catch2/catch.hpp>
 #include <cstdlib>
 #include <fstream>
-#include <limits>
 
-#include "emotion/client/connection.h"
-#include "emotion/client/frames.h"
 #include "emotion/token_file.h"
 #include "temp_dir.h"
 
@@ -88,29 +85,6 @@ TEST_CASE("connection: a CA file that is missing, too big or not PEM is refused,
   c = Connect(o);
   REQUIRE_FALSE(c.ok());
   CHECK(c.status().message().find("larger than 1 MiB") != std::string::npos);
-}
-
-TEST_CASE("frames: a frame goes to the wire and back the same, and a bad one is refused naming its segment") {
-  Frame f;
-  f.time_s = 1.25;
-  for (std::size_t i = 0; i < kSegmentCount; ++i) f.pose[i] = RotZDeg(10.0 * static_cast<double>(i));
-  v1::PoseFrame wire;
-  ToProto(42, f, &wire);
-  CHECK(wire.sequence() == 42);
-  CHECK(wire.sensor_time_s() == 1.25);
-  Result<Pose> back = PoseFromProto(wire);
-  REQUIRE(back.ok());
-  for (std::size_t i = 0; i < kSegmentCount; ++i) CHECK(GeodesicAngleDeg((*back)[i], f.pose[i]) < 1e-3);
-
-  v1::PoseFrame bad = wire;
-  bad.mutable_segments(3)->set_w(std::numeric_limits<float>::quiet_NaN());
-  back = PoseFromProto(bad);
-  REQUIRE_FALSE(back.ok());
-  CHECK(back.status().message().find("pose frame 42") != std::string::npos);
-  CHECK(back.status().message().find(std::string(SegmentName(kAllSegments[3]))) != std::string::npos);
-  bad = wire;
-  bad.mutable_segments()->RemoveLast();
-  CHECK_FALSE(PoseFromProto(bad).ok());
 }
 
 }  // namespace

@@ -15,10 +15,10 @@
 #include <optional>
 
 #include "capture-agent/local/local_pose.h"
-#include "emotion/client/frames.h"
 #include "emotion/client/local_pose.h"
 #include "emotion/routine.h"
 #include "emotion/v1/agent.grpc.pb.h"
+#include "emotion/v1/codec.h"
 #include "image/png.h"
 #include "model/offline.h"
 #include "model/timeline.h"
@@ -471,7 +471,7 @@ class Squatter final : public v1::CaptureAgent::Service {
       auto frame = tap_.WaitNewer(last, std::chrono::steady_clock::now() + 100ms);
       if (!frame) continue;
       update.set_session_id(session_);
-      client::ToProto(frame->sequence, frame->frame, update.mutable_frame());
+      v1::ToProto(frame->sequence, frame->frame, update.mutable_frame());
       if (!writer->Write(update)) break;
       last = frame->sequence;
     }

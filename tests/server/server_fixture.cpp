@@ -2,7 +2,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "emotion/client/frames.h"
+#include "emotion/v1/codec.h"
 
 namespace emotion::testing {
 
@@ -130,7 +130,7 @@ std::unique_ptr<grpc::ClientContext> Ctx(const std::string& token, int deadline_
 
 v1::PoseFrame WireFrame(std::uint64_t sequence, const Frame& frame) {
   v1::PoseFrame f;
-  client::ToProto(sequence, frame, &f);
+  v1::ToProto(sequence, frame, &f);
   return f;
 }
 

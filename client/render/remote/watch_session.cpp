@@ -9,15 +9,15 @@
 #include <sstream>
 #include <thread>
 
-#include "emotion/feedback_json.h"
-#include "emotion/mutex.h"
-#include "emotion/routine.h"
 #include "emotion/client/connection.h"
-#include "emotion/client/frames.h"
 #include "emotion/client/local_pose.h"
 #include "emotion/client/replica.h"
 #include "emotion/client/report_source.h"
+#include "emotion/feedback_json.h"
+#include "emotion/mutex.h"
+#include "emotion/routine.h"
 #include "emotion/v1/agent.grpc.pb.h"
+#include "emotion/v1/codec.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/names.h"
 #include "emotion/v1/sessions.grpc.pb.h"
@@ -352,38 +352,7 @@ class LiveSession final : public WatchSession {
       }
       changed_.NotifyAll();
     } else if (e.has_milestone()) {
-      const v1::MilestoneEvent& m = e.milestone();
-      const Milestone* ms = MilestoneOf(m.number());
-      if (m.kind() == v1::MilestoneEvent::KIND_REACHED && ms && mode_ == Mode::kExpert) {
-        // An expert playback stream marks the expert's arrival; the description was spoken as it
-        // set off (late now if that frame never came), and the next is due when this hold ends.
-        CueExpert(m.number(), m.session_time_s());
-        expert_cue_ = m.number() + 1;
-        expert_cue_due_s_ = std::isfinite(m.session_time_s()) ? m.session_time_s() + ms->hold_s : 0.0;
-      } else if (m.kind() == v1::MilestoneEvent::KIND_REACHED && ms) {
-        Say(m.session_time_s(), ReachedPrompt(*ms));
-        SetMilestone(m.number());
-        live_.waiting = true;
-        live_.hint.clear();
-      } else if (m.kind() == v1::MilestoneEvent::KIND_ASSIST && ms) {
-        live_.hint = HintFromProto(m.hint());
-        if (!live_.hint.empty()) Say(m.session_time_s(), AssistPrompt(live_.hint));
-      } else if (m.kind() == v1::MilestoneEvent::KIND_COMPLETED && ms) {
-        Say(m.session_time_s(), m.skipped() ? SkippedPrompt() : CompletedPrompt(*ms));
-        if (m.skipped() && (live_.skipped.empty() || live_.skipped.back() < m.number())) {
-          live_.skipped.push_back(m.number());
-        }
-        live_.completed = std::max(live_.completed, m.number());
-        live_.waiting = false;
-        live_.errors.reset();
-        live_.worst.clear();
-        live_.hint.clear();
-        live_.tried_s = 0;
-        SetMilestone(std::min(m.number() + 1, live_.milestone_count));
-      } else if (m.kind() == v1::MilestoneEvent::KIND_FINISHED && routine_) {
-        Say(m.session_time_s(), FinishedPrompt(*routine_));
-        live_.finished = true;
-      }
+      if (std::optional<CoachEvent> m = v1::CoachEventFromProto(e.milestone())) OnCoachEvent(*m);
     } else if (e.has_sensors()) {
       live_.sensors = SensorsFromProto(e.sensors());
     }
@@ -457,14 +426,50 @@ class LiveSession final : public WatchSession {
       SetLocal(false);
       return;
     }
-    Result<Pose> pose = client::PoseFromProto(update.frame());
+    Result<Frame> pose = v1::FrameFromProto(update.frame());
     if (!pose.ok()) {
       status_ = "ignored a frame from the agent: " + pose.status().message();
       return;
     }
-    live_.player = *pose;
+    live_.player = pose->pose;
     SetLocal(true);
     changed_.NotifyAll();
+  }
+
+  // A milestone event of the stream, as the coach made it: spoken, and the live state updated.
+  void OnCoachEvent(const CoachEvent& m) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
+    using Kind = CoachEvent::Kind;
+    const Milestone* ms = MilestoneOf(m.milestone);
+    if (m.kind == Kind::kMilestoneReached && ms && mode_ == Mode::kExpert) {
+      // An expert playback stream marks the expert's arrival; the description was spoken as it
+      // set off (late now if that frame never came), and the next is due when this hold ends.
+      CueExpert(m.milestone, m.time_s);
+      expert_cue_ = m.milestone + 1;
+      expert_cue_due_s_ = m.time_s + ms->hold_s;
+    } else if (m.kind == Kind::kMilestoneReached && ms) {
+      Say(m.time_s, ReachedPrompt(*ms));
+      SetMilestone(m.milestone);
+      live_.waiting = true;
+      live_.hint.clear();
+    } else if (m.kind == Kind::kAssist && ms) {
+      live_.hint = m.hint;
+      if (!live_.hint.empty()) Say(m.time_s, AssistPrompt(live_.hint));
+    } else if (m.kind == Kind::kMilestoneCompleted && ms) {
+      Say(m.time_s, m.skipped ? SkippedPrompt() : CompletedPrompt(*ms));
+      if (m.skipped && (live_.skipped.empty() || live_.skipped.back() < m.milestone)) {
+        live_.skipped.push_back(m.milestone);
+      }
+      live_.completed = std::max(live_.completed, m.milestone);
+      live_.waiting = false;
+      live_.errors.reset();
+      live_.worst.clear();
+      live_.hint.clear();
+      live_.tried_s = 0;
+      SetMilestone(std::min(m.milestone + 1, live_.milestone_count));
+    } else if (m.kind == Kind::kFinished && routine_) {
+      Say(m.time_s, FinishedPrompt(*routine_));
+      live_.finished = true;
+    }
   }
 
   // Where the player's frames come from; a change starts the watch over, asking for them or not.
@@ -495,15 +500,15 @@ class LiveSession final : public WatchSession {
 
   void SetPose(const v1::PoseFrame& frame, std::optional<Pose>& into)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
-    Result<Pose> pose = client::PoseFromProto(frame);
+    Result<Frame> pose = v1::FrameFromProto(frame);
     if (!pose.ok()) {
       status_ = "ignored a frame: " + pose.status().message();
       return;
     }
-    into = *pose;
+    into = pose->pose;
   }
   void SetGate(const v1::GateState& proto) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
-    Result<GateState> gate = GateStateFromProto(proto);
+    Result<GateState> gate = v1::GateStateFromProto(proto);
     if (!gate.ok()) {
       status_ = "ignored a gate state: " + gate.status().message();
       return;

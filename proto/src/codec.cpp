@@ -1,0 +1,193 @@
+#include "emotion/v1/codec.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace emotion::v1 {
+namespace {
+
+// A time or duration from the wire: finite and not negative, else 0.
+double Seconds(double s) { return std::isfinite(s) && s >= 0 ? s : 0.0; }
+
+std::string FrameWhere(const PoseFrame& frame) {
+  return "frame " + std::to_string(frame.sequence());
+}
+
+}  // namespace
+
+void ToProto(std::uint64_t sequence, const emotion::Frame& frame, PoseFrame* out) {
+  out->set_sequence(sequence);
+  out->set_sensor_time_s(frame.time_s);
+  auto* segments = out->mutable_segments();
+  segments->Reserve(static_cast<int>(kSegmentCount));
+  for (const Quat& q : frame.pose) {
+    Quaternion* p = segments->Add();
+    p->set_w(static_cast<float>(q.w));
+    p->set_x(static_cast<float>(q.x));
+    p->set_y(static_cast<float>(q.y));
+    p->set_z(static_cast<float>(q.z));
+  }
+}
+
+Result<emotion::Frame> FrameFromProto(const PoseFrame& p) {
+  if (p.segments_size() != static_cast<int>(kSegmentCount)) {
+    return Status::InvalidArgument(FrameWhere(p) + ": has " + std::to_string(p.segments_size()) +
+                                   " segments; a frame has exactly 10");
+  }
+  if (!std::isfinite(p.sensor_time_s()) || p.sensor_time_s() < 0 ||
+      p.sensor_time_s() > kMaxFrameTimeS) {
+    return Status::InvalidArgument(FrameWhere(p) + ": sensor time " +
+                                   std::to_string(p.sensor_time_s()) +
+                                   " is not a number of seconds from 0 to 1000000");
+  }
+  emotion::Frame f;
+  f.time_s = p.sensor_time_s();
+  for (std::size_t i = 0; i < kSegmentCount; ++i) {
+    const Quaternion& q = p.segments(static_cast<int>(i));
+    Result<Quat> unit = CheckedUnit(Quat(q.w(), q.x(), q.y(), q.z()));
+    if (!unit.ok()) {
+      return Status::InvalidArgument(FrameWhere(p) + ": segment " +
+                                     std::string(SegmentName(kAllSegments[i])) + ": " +
+                                     unit.status().message());
+    }
+    f.pose[i] = *unit;
+  }
+  return f;
+}
+
+void ToProto(const emotion::GateState& gate, GateState* out) {
+  out->set_milestone(gate.milestone);
+  for (const emotion::SegmentError& e : gate.segments) {
+    SegmentError* p = out->add_segments();
+    p->set_error_deg(static_cast<float>(e.error_deg));
+    p->set_within(e.within);
+    p->set_weighed(e.weighed);
+  }
+  out->set_all_within(gate.all_within);
+  out->set_held_s(static_cast<float>(gate.held_s));
+  out->set_hold_progress(static_cast<float>(gate.hold_progress));
+  out->set_tolerance_deg(static_cast<float>(gate.tolerance_deg));
+  out->set_tried_s(static_cast<float>(gate.tried_s));
+  out->set_hint(gate.hint);
+}
+
+Result<std::array<emotion::SegmentError, kSegmentCount>> ErrorsFromProto(const GateState& gate) {
+  if (gate.segments_size() != static_cast<int>(kSegmentCount)) {
+    return Status::InvalidArgument("gate state has " + std::to_string(gate.segments_size()) +
+                                   " segments, not 10");
+  }
+  std::array<emotion::SegmentError, kSegmentCount> errors{};
+  for (std::size_t i = 0; i < kSegmentCount; ++i) {
+    const SegmentError& e = gate.segments(static_cast<int>(i));
+    if (!std::isfinite(e.error_deg()) || e.error_deg() < 0 || e.error_deg() > 180.0f) {
+      return Status::InvalidArgument(
+          "gate state: segment " + std::string(SegmentName(kAllSegments[i])) + " error " +
+          std::to_string(e.error_deg()) + " is not within 0..180 degrees");
+    }
+    errors[i].error_deg = e.error_deg();
+    errors[i].within = e.within();
+    errors[i].weighed = e.weighed();
+  }
+  return errors;
+}
+
+Result<emotion::GateState> GateStateFromProto(const GateState& gate) {
+  Result<std::array<emotion::SegmentError, kSegmentCount>> errors = ErrorsFromProto(gate);
+  if (!errors.ok()) return errors.status();
+  emotion::GateState g;
+  g.milestone = gate.milestone();
+  g.segments = *errors;
+  g.all_within = gate.all_within();
+  g.held_s = Seconds(gate.held_s());
+  g.hold_progress =
+      std::isfinite(gate.hold_progress()) ? std::clamp<double>(gate.hold_progress(), 0, 1) : 0.0;
+  g.tried_s = Seconds(gate.tried_s());
+  const float tolerance = gate.tolerance_deg();
+  g.tolerance_deg =
+      std::isfinite(tolerance) && tolerance > 0 && tolerance <= 180.0f ? tolerance : 0.0;
+  g.hint = HintFromProto(gate.hint());
+  return g;
+}
+
+std::string HintFromProto(const std::string& hint) {
+  if (hint.size() <= kMaxHintBytes) return hint;
+  std::size_t end = kMaxHintBytes;
+  // Not inside a UTF-8 sequence: back off continuation bytes (10xxxxxx) to the lead byte.
+  while (end > 0 && (static_cast<unsigned char>(hint[end]) & 0xC0) == 0x80) --end;
+  return hint.substr(0, end);
+}
+
+void ToProto(const emotion::CoachEvent& e, MilestoneEvent* out) {
+  using Kind = emotion::CoachEvent::Kind;
+  switch (e.kind) {
+    case Kind::kMilestoneReached:
+      out->set_kind(MilestoneEvent::KIND_REACHED);
+      break;
+    case Kind::kMilestoneCompleted:
+      out->set_kind(MilestoneEvent::KIND_COMPLETED);
+      out->set_skipped(e.skipped);
+      break;
+    case Kind::kFinished:
+      out->set_kind(MilestoneEvent::KIND_FINISHED);
+      break;
+    case Kind::kAssist:
+      out->set_kind(MilestoneEvent::KIND_ASSIST);
+      out->set_hint(e.hint);
+      break;
+  }
+  out->set_number(e.milestone);
+  out->set_session_time_s(e.time_s);
+  out->set_waited_s(e.waited_s);
+}
+
+std::optional<emotion::CoachEvent> CoachEventFromProto(const MilestoneEvent& m) {
+  using Kind = emotion::CoachEvent::Kind;
+  emotion::CoachEvent e{};
+  switch (m.kind()) {
+    case MilestoneEvent::KIND_REACHED:
+      e.kind = Kind::kMilestoneReached;
+      break;
+    case MilestoneEvent::KIND_COMPLETED:
+      e.kind = Kind::kMilestoneCompleted;
+      e.skipped = m.skipped();
+      break;
+    case MilestoneEvent::KIND_FINISHED:
+      e.kind = Kind::kFinished;
+      break;
+    case MilestoneEvent::KIND_ASSIST:
+      e.kind = Kind::kAssist;
+      e.hint = HintFromProto(m.hint());
+      break;
+    default:
+      return std::nullopt;
+  }
+  e.milestone = m.number();
+  e.time_s = Seconds(m.session_time_s());
+  e.waited_s = Seconds(m.waited_s());
+  return e;
+}
+
+void ToProto(const emotion::HeadingCorrection& c, std::uint32_t milestone, HeadingCorrection* out) {
+  for (double d : c) out->add_segment_deg(static_cast<float>(d));
+  out->set_milestone(milestone);
+}
+
+Result<emotion::HeadingCorrection> HeadingCorrectionFromProto(const HeadingCorrection& c) {
+  if (c.segment_deg_size() != static_cast<int>(kSegmentCount)) {
+    return Status::InvalidArgument("a heading correction has " +
+                                   std::to_string(c.segment_deg_size()) + " turns, not 10");
+  }
+  emotion::HeadingCorrection turns{};
+  for (std::size_t i = 0; i < kSegmentCount; ++i) {
+    const double turn = c.segment_deg(static_cast<int>(i));
+    if (!std::isfinite(turn) || std::abs(turn) > kMaxHeadingTurnDeg) {
+      return Status::InvalidArgument("a heading correction turns segment " +
+                                     std::string(SegmentName(kAllSegments[i])) + " by " +
+                                     std::to_string(turn) + " degrees; at most 5 at once");
+    }
+    turns[i] = turn;
+  }
+  return turns;
+}
+
+}  // namespace emotion::v1

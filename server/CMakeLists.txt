@@ -1,6 +1,6 @@
 # The session server, emotion-server (docs/server.md). One target per room, each with its rule;
 # every include is rooted at the repository ("server/live/session_hub.h"). The rooms depend
-# downwards only: rpc/ on live/ on store/ on model/ and storage/.
+# downwards only: rpc/ on live/ on store/ and metrics/, those on model/ (and store/ on storage/).
 add_subdirectory(storage)
 
 find_package(gRPC CONFIG REQUIRED)
@@ -14,6 +14,13 @@ add_library(emotion_server_model STATIC
 )
 target_include_directories(emotion_server_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(emotion_server_model PUBLIC emotion_common PRIVATE emotion_warnings)
+
+# What the server counts for its operators, as Prometheus families (docs/operations.md,
+# "Metrics"): the only room that knows prometheus-cpp.
+find_package(prometheus-cpp CONFIG REQUIRED)
+add_library(emotion_server_metrics STATIC metrics/server_metrics.cpp)
+target_link_libraries(emotion_server_metrics PUBLIC emotion_server_model
+                      PRIVATE prometheus-cpp::core emotion_warnings)
 
 # The tables: one store per kind of record over storage/'s engines, and the password hashes. The
 # only SQL of the server is here; store_sql.h is for this room's files alone.
@@ -41,7 +48,8 @@ add_library(emotion_server_live STATIC
   live/playback_takes.cpp
   live/playback_cursor.cpp
 )
-target_link_libraries(emotion_server_live PUBLIC emotion_server_store PRIVATE emotion_warnings)
+target_link_libraries(emotion_server_live PUBLIC emotion_server_store emotion_server_metrics
+                      PRIVATE emotion_warnings)
 
 # The gRPC face: the four services and their reactors, who may call what, the conversion of
 # messages to domain values at the edge, the guards of long streams, the channels to peers.
@@ -67,7 +75,7 @@ add_library(emotion_server_lib STATIC
 )
 target_link_libraries(emotion_server_lib
   PUBLIC emotion_server_rpc
-  PRIVATE gRPC::grpc++_reflection emotion_warnings)
+  PRIVATE gRPC::grpc++_reflection emotion_metrics emotion_warnings)
 
 add_executable(emotion-server main.cpp)
 target_link_libraries(emotion-server PRIVATE emotion_server_lib emotion_warnings)

@@ -24,6 +24,8 @@ constexpr const char* kUsage = R"(usage: emotion-server [options]
                               PostgreSQL as postgresql://USER@HOST:PORT/DB or a libpq
                               "host=... dbname=..." string (docs/storage.md)
   --port-file FILE            write the bound port there once the server accepts connections
+  --metrics-listen [HOST:]PORT   serve /metrics for Prometheus there (a bare port: 127.0.0.1;
+                              no authentication: keep it on loopback or a private network)
   --advertise HOST:PORT       one of several replicas on one database: the address clients
                               and the other replicas reach this one at (port 0: the bound
                               port); live sessions then run under leases (docs/server.md)
@@ -94,6 +96,8 @@ int main(int argc, char** argv) {
     } else if (a == "--db") {
       if (!value(&options.db_path)) return Usage("--db needs a path");
       db_given = true;
+    } else if (a == "--metrics-listen") {
+      if (!value(&options.metrics_listen)) return Usage("--metrics-listen needs [HOST:]PORT");
     } else if (a == "--peer-ca") {
       if (!value(&options.peer_ca_file)) return Usage("--peer-ca needs a file");
     } else if (a == "--advertise") {
@@ -180,6 +184,9 @@ int main(int argc, char** argv) {
   }
   std::cerr << "emotion-server: listening on port " << (*server)->port() << ", database "
             << emotion::storage::Redacted(options.db_path) << "\n";
+  if ((*server)->metrics_port() != 0) {
+    std::cerr << "emotion-server: metrics on port " << (*server)->metrics_port() << "\n";
+  }
   if (!port_file.empty() && !WritePortFile(port_file, (*server)->port())) {
     std::cerr << "emotion-server: cannot write " << port_file << "\n";
     return 1;

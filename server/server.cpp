@@ -12,6 +12,7 @@
 #include "emotion/v1/listen_address.h"
 #include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/stream_limits.h"
+#include "metrics/listener.h"
 #include "server/rpc/services.h"
 #include "server/store/lease_store.h"
 #include "server/store/store.h"
@@ -67,6 +68,8 @@ struct Server::Impl {
     if (writer) writer->Stop();
   }
   ServerOptions options;
+  // First: the hub, the writer and the services count into it until they are gone.
+  std::unique_ptr<ServerMetrics> metrics = std::make_unique<ServerMetrics>();
   std::unique_ptr<Store> store;
   std::unique_ptr<RoutineCache> routine_cache;  // before the hub and the services that use it
   std::unique_ptr<SessionHub> hub;
@@ -79,11 +82,38 @@ struct Server::Impl {
   std::unique_ptr<SessionsService> sessions;
   std::unique_ptr<HistoryService> history;
   std::unique_ptr<grpc::Server> grpc_server;
+  // Last: stops serving, and so reading the hub and the writer, before they go.
+  std::unique_ptr<metrics::Listener> metrics_listener;
   Mutex mu;
   CondVar stopped_cv;
   bool stopping ABSL_GUARDED_BY(mu) = false;
   bool stopped ABSL_GUARDED_BY(mu) = false;
 };
+
+namespace {
+
+// What is live is read at each scrape (SessionHub::Census, the writer's queue), on the listener's
+// thread; the counters move where things happen.
+ApiStatus ServeMetrics(Server::Impl& impl) {
+  if (impl.options.metrics_listen.empty()) return ApiStatus::Ok();
+  auto address = metrics::ListenAddress(impl.options.metrics_listen);
+  if (!address.ok()) return address.status();
+  SessionHub* hub = impl.hub.get();
+  IngestWriter* writer = impl.writer.get();
+  impl.metrics->SetScrape([hub, writer] {
+    ServerMetrics::Now now = hub->Census();
+    now.writer_queue_frames = writer->unstored();
+    return now;
+  });
+  ServerMetrics* metrics = impl.metrics.get();
+  auto listener =
+      metrics::Listener::Start(*address, metrics->registry(), [metrics] { metrics->Refresh(); });
+  if (!listener.ok()) return listener.status();
+  impl.metrics_listener = std::move(*listener);
+  return ApiStatus::Ok();
+}
+
+}  // namespace
 
 ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   if (ApiStatus s = CheckListenAddress(options); !s.ok()) return s;
@@ -114,13 +144,15 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   if (!store.ok()) return store.status();
   impl->store = std::move(*store);
   impl->routine_cache = std::make_unique<RoutineCache>(*impl->store);
-  impl->hub = std::make_unique<SessionHub>(*impl->store, *impl->routine_cache, options.hub);
+  impl->hub = std::make_unique<SessionHub>(*impl->store, *impl->routine_cache, options.hub,
+                                           impl->metrics.get());
   IngestWriter::Options writer_options;
   writer_options.path = options.db_path;
   writer_options.synchronous_full = options.synchronous_full;
   writer_options.max_db_bytes = options.max_db_bytes;
   writer_options.min_interval = options.commit_interval;
   writer_options.max_unstored_frames = options.max_unstored_frames;
+  writer_options.metrics = impl->metrics.get();
   SessionHub* hub = impl->hub.get();
   writer_options.on_lost_lease = [hub](std::int64_t id) { hub->OnLostLease(id); };
   auto writer = IngestWriter::Start(
@@ -138,7 +170,8 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   service_options.allow_self_registration = options.allow_self_registration;
   service_options.max_sessions_per_patient_per_day = options.max_sessions_per_patient_per_day;
   service_options.max_stored_frames_per_patient = options.max_stored_frames_per_patient;
-  impl->accounts = std::make_unique<AccountsService>(*impl->store, service_options);
+  impl->accounts =
+      std::make_unique<AccountsService>(*impl->store, service_options, impl->metrics.get());
   impl->routines =
       std::make_unique<RoutinesService>(*impl->store, *impl->routine_cache, service_options);
   impl->guard = std::make_unique<StreamGuard>(*impl->store, options.revocation_interval,
@@ -160,7 +193,7 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   }
   impl->sessions = std::make_unique<SessionsService>(*impl->store, *impl->hub, *impl->routine_cache,
                                                      *impl->guard, service_options, options.hub,
-                                                     impl->peers.get());
+                                                     impl->peers.get(), impl->metrics.get());
   impl->history = std::make_unique<HistoryService>(*impl->store, *impl->guard, options.exports);
 
   std::shared_ptr<grpc::ServerCredentials> credentials;
@@ -206,12 +239,17 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
     const std::string host = advertise.substr(0, advertise.rfind(':'));
     impl->hub->Lead(LeaseOwner(host + ":" + std::to_string(port), instance));
   }
+  if (ApiStatus s = ServeMetrics(*impl); !s.ok()) return s;
   std::unique_ptr<Server> server(new Server(std::move(impl)));
   server->port_ = port;
   return server;
 }
 
 Server::Server(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+int Server::metrics_port() const {
+  return impl_->metrics_listener ? impl_->metrics_listener->port() : 0;
+}
 
 Server::~Server() { Shutdown(); }
 

@@ -64,6 +64,9 @@ struct ServerOptions {
   std::int64_t max_sessions_per_patient_per_day = 200;
   std::int64_t max_stored_frames_per_patient = 3600000;
   std::function<std::int64_t()> clock;  // Unix seconds; empty: the system clock
+  // HOST:PORT /metrics is served on in Prometheus' format (metrics::ListenAddress spells it;
+  // docs/operations.md, "Metrics"); port 0 picks a free one. Empty: no metrics listener.
+  std::string metrics_listen;
 };
 
 // Refuses a non-loopback address without TLS unless allowed (INVALID_ARGUMENT says why).
@@ -79,6 +82,8 @@ class Server {
   Server& operator=(const Server&) = delete;
 
   int port() const { return port_; }
+  // The port /metrics is served on; 0 without ServerOptions::metrics_listen.
+  int metrics_port() const;
   // Graceful stop: no new streams, agents and watchers cut off, every frame received committed,
   // active sessions marked interrupted. Idempotent; safe from any thread but a handler's.
   void Shutdown();

@@ -29,11 +29,13 @@ add_library(emotion_web_lib STATIC
   assets.cpp
   routine_editor.cpp
   portal.cpp
+  web_metrics.cpp
   ${EMOTION_WEB_STATIC_CPP}
 )
 target_include_directories(emotion_web_lib PUBLIC .)
 target_link_libraries(emotion_web_lib PUBLIC emotion_client emotion_proto emotion_common
-                      OpenSSL::SSL OpenSSL::Crypto Threads::Threads PRIVATE PkgConfig::SODIUM emotion_warnings)
+                      OpenSSL::SSL OpenSSL::Crypto Threads::Threads emotion_metrics
+                      PRIVATE PkgConfig::SODIUM emotion_warnings)
 
 # Boost 1.74's Asio finds C++20 coroutines on GCC but not on clang 14, which has them without the
 # old __cpp_coroutines macro Asio looks for: say so (the CI's sanitizer builds use clang).

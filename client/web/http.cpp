@@ -566,6 +566,7 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
     }
     auto req = std::make_shared<const Request>(std::move(std::get<Request>(parsed)));
     Response response = co_await Dispatch(req);
+    if (options.on_answer) options.on_answer(*req, response.status);
     if (stopped) co_return;
     if (req->method == "HEAD" && response.stream) {
       response.stream = nullptr;  // HEAD: the head alone, no export or watch behind it
@@ -936,6 +937,11 @@ void HttpServer::Stop() {
   }
   s.io.stop();
   if (s.io_thread.joinable()) s.io_thread.join();
+}
+
+std::size_t HttpServer::open_streams() const {
+  MutexLock lock(impl_->streams_mu);
+  return impl_->streams.size();
 }
 
 }  // namespace emotion::web

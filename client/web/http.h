@@ -111,6 +111,9 @@ struct HttpOptions {
   std::chrono::milliseconds write_timeout{30000};    // for one write to a client to drain
   std::chrono::milliseconds keepalive_every{15000};
   int handler_threads = 4;
+  // Called on the I/O thread with every request the handler answered and its status, before the
+  // answer is written: for counting (WebMetrics), so it must be quick.
+  std::function<void(const Request& request, int status)> on_answer;
 };
 
 class HttpServer {
@@ -122,6 +125,8 @@ class HttpServer {
   HttpServer& operator=(const HttpServer&) = delete;
 
   int port() const;
+  // Streamed answers (event streams, downloads) being written now.
+  std::size_t open_streams() const;
   // Stops accepting, ends every connection and stream, and waits for the handlers to return.
   void Stop();
 

@@ -15,7 +15,9 @@
 #include "emotion/client/connection.h"
 #include "emotion/v1/listen_address.h"
 #include "http.h"
+#include "metrics/listener.h"
 #include "portal.h"
+#include "web_metrics.h"
 
 namespace {
 
@@ -27,6 +29,8 @@ constexpr const char* kUsage = R"(usage: emotion-web [options]
   --tls-cert FILE --tls-key FILE   serve HTTPS (PEM); cookies are then Secure
   --allow-remote             listen on a non-loopback address without TLS
   --port-file FILE           write the bound port there once the portal accepts connections
+  --metrics-listen [HOST:]PORT   serve /metrics for Prometheus there (a bare port: 127.0.0.1;
+                             no authentication: keep it on loopback or a private network)
   --live-rate-hz N           frame events a second in the live view (default 50, 10..120)
   --trusted-proxy ADDRESS    a reverse proxy in front (repeatable): for its requests the client
                              is the last address of X-Forwarded-For (the sign-in limits per client)
@@ -49,7 +53,8 @@ bool ReadSmallFile(const std::string& path, std::string& out) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string server = emotion::client::kDefaultServer, ca_file, cert_file, key_file, port_file;
+  std::string server = emotion::client::kDefaultServer, ca_file, cert_file, key_file, port_file,
+              metrics_listen;
   emotion::web::HttpOptions http;
   bool allow_remote = false;
   float live_rate = 50;
@@ -74,6 +79,11 @@ int main(int argc, char** argv) {
       if (!value(&cert_file)) return Usage("--tls-cert needs a file");
     } else if (a == "--tls-key") {
       if (!value(&key_file)) return Usage("--tls-key needs a file");
+    } else if (a == "--metrics-listen") {
+      if (!value(&v)) return Usage("--metrics-listen needs [HOST:]PORT");
+      auto address = emotion::metrics::ListenAddress(v);
+      if (!address.ok()) return Usage(address.status().message());
+      metrics_listen = *address;
     } else if (a == "--port-file") {
       if (!value(&port_file)) return Usage("--port-file needs a file");
     } else if (a == "--allow-remote") {
@@ -128,11 +138,28 @@ int main(int argc, char** argv) {
   portal_options.live_rate_hz = live_rate;
   emotion::web::Portal portal(portal_options);
   portal.ConfigureHttp(http);
+  emotion::web::WebMetrics metrics;
+  http.on_answer = [&metrics](const emotion::web::Request& r, int status) {
+    metrics.Answered(r.path, status);
+  };
 
   auto web = emotion::web::HttpServer::Start(http, [&portal](const emotion::web::Request& r) { return portal.Handle(r); });
   if (!web.ok()) {
     std::cerr << "emotion-web: " << web.status().message() << "\n";
     return 1;
+  }
+  std::unique_ptr<emotion::metrics::Listener> metrics_listener;  // stops first, before the portal
+  if (!metrics_listen.empty()) {
+    emotion::web::HttpServer* served = web->get();
+    metrics.SetScrape([served] { return served->open_streams(); });
+    auto listener = emotion::metrics::Listener::Start(metrics_listen, metrics.registry(),
+                                                      [&metrics] { metrics.Refresh(); });
+    if (!listener.ok()) {
+      std::cerr << "emotion-web: " << listener.status().message() << "\n";
+      return 1;
+    }
+    metrics_listener = std::move(*listener);
+    std::cerr << "emotion-web: metrics on port " << metrics_listener->port() << "\n";
   }
   const std::string scheme = cert_file.empty() ? "http" : "https";
   const std::string host = http.listen.substr(0, http.listen.rfind(':'));

@@ -95,6 +95,30 @@ std::vector<std::string> SplitPath(const std::string& path) {
   return parts;
 }
 
+// Every page Route answers, as PageOfPath names it.
+constexpr const char* kPages[] = {
+    "/",
+    "/healthz",
+    "/login",
+    "/logout",
+    "/password",
+    "/patients",
+    "/patients/{id}",
+    "/patients/{id}/routines",
+    "/sessions/{id}",
+    "/sessions/{id}/download",
+    "/sessions/{id}/routine",
+    "/sessions/{id}/routine/timeline",
+    "/routines",
+    "/live/{id}",
+    "/live/{id}/events",
+    "/live/{id}/calibrate",
+    "/admin",
+    "/admin/accounts",
+    "/admin/assign",
+    "/admin/routines",
+};
+
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
   return s;
@@ -1375,6 +1399,20 @@ Response Portal::Impl::Route(const Request& req) {
     if (p.size() == 2 && p[1] == "routines") return UploadRoutine(req, u);
   }
   return ErrorPage(404, "There is no page at " + req.path.substr(0, 200) + ".", &u);
+}
+
+std::string PageOfPath(const std::string& path) {
+  if (path.size() > 512) return "other";  // no page has so long a path
+  const std::vector<std::string> parts = SplitPath(path);
+  if (parts.size() == 2 && parts[0] == "static") return "/static/*";
+  std::string page;
+  std::int64_t id = 0;
+  for (const std::string& part : parts) page += "/" + (ParseId(part, id) ? "{id}" : part);
+  if (page.empty()) page = "/";
+  for (const char* known : kPages) {
+    if (page == known) return page;
+  }
+  return "other";
 }
 
 Portal::Portal(PortalOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {

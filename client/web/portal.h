@@ -36,6 +36,11 @@ inline constexpr const char* kUploadPath = "/admin/routines";
 // The pages whose POST has the session server check a password (Argon2id: the slow lane).
 inline constexpr const char* kPasswordPaths[] = {"/login", "/password", "/admin/accounts"};
 
+// The page a path is, as the portal's metrics name it: the route with its numbers as {id}
+// ("/sessions/{id}/routine"), "/static/*" for the style sheet and scripts, "other" for any path
+// that is no page. A bounded set, whatever the path.
+std::string PageOfPath(const std::string& path);
+
 class Portal {
  public:
   explicit Portal(PortalOptions options);

@@ -17,7 +17,8 @@ RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
 FROM debian:12
 RUN apt-get update -q \
  && apt-get install -y -q --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libsqlite3-0 libpq5 libsodium23 libusb-1.0-0 libssl3 sqlite3 ca-certificates \
+      libgrpc++1.51 libprotobuf32 libsqlite3-0 libpq5 libsodium23 libusb-1.0-0 libssl3 \
+      libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 sqlite3 ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --home /var/lib/emotion --create-home emotion
 COPY --from=build /build/server/emotion-server /build/capture-agent/emotion-agent \
@@ -25,7 +26,7 @@ COPY --from=build /build/server/emotion-server /build/capture-agent/emotion-agen
 COPY deploy/clinic/emotion-backup.sh /usr/local/lib/emotion/emotion-backup.sh
 USER emotion
 VOLUME /var/lib/emotion
-EXPOSE 50051 8080
+EXPOSE 50051 8080 9464 9465
 # Inside a container the published port is the boundary: listen on all interfaces. Give TLS
 # files with --tls-cert/--tls-key (mounted under /etc/emotion/tls) for anything beyond a trial.
 ENTRYPOINT ["emotion-server", "--db", "/var/lib/emotion/emotion.db"]

@@ -6,6 +6,8 @@
 # then, from the repository's top folder:
 #   docker compose -f deploy/group/compose.yaml up --build
 # Clients connect to group.example.org:50051 (this host) with --ca deploy/group/tls/ca.crt.
+# With Prometheus and Grafana (http://localhost:3000/; docs/operations.md, "Metrics"), add
+# --profile monitoring to `up`.
 
 # What the three replicas share; each adds its own --advertise address below.
 x-replica: &replica
@@ -62,17 +64,17 @@ services:
   replica1:
     <<: *replica
     command: ["--listen", "0.0.0.0:50051", "--allow-remote",
-              "--db", "postgresql://emotion@postgres:5432/emotion",
+              "--db", "postgresql://emotion@postgres:5432/emotion", "--metrics-listen", "0.0.0.0:9464",
               "--advertise", "group.example.org:50061", "--peer-ca", "/etc/emotion/tls/ca.crt"]
   replica2:
     <<: *replica
     command: ["--listen", "0.0.0.0:50051", "--allow-remote",
-              "--db", "postgresql://emotion@postgres:5432/emotion",
+              "--db", "postgresql://emotion@postgres:5432/emotion", "--metrics-listen", "0.0.0.0:9464",
               "--advertise", "group.example.org:50062", "--peer-ca", "/etc/emotion/tls/ca.crt"]
   replica3:
     <<: *replica
     command: ["--listen", "0.0.0.0:50051", "--allow-remote",
-              "--db", "postgresql://emotion@postgres:5432/emotion",
+              "--db", "postgresql://emotion@postgres:5432/emotion", "--metrics-listen", "0.0.0.0:9464",
               "--advertise", "group.example.org:50063", "--peer-ca", "/etc/emotion/tls/ca.crt"]
 
   haproxy:
@@ -98,6 +100,31 @@ services:
       - replica1
       - replica2
       - replica3
+    restart: unless-stopped
+
+  # Scrapes the replicas on the back network; only Grafana's page and Prometheus' are published,
+  # on this host's loopback.
+  prometheus:
+    image: prom/prometheus:v2.45.0
+    profiles: ["monitoring"]
+    command: ["--config.file=/etc/prometheus/prometheus.yml"]
+    volumes:
+      - ../monitoring/prometheus-group.yml:/etc/prometheus/prometheus.yml:ro
+      - ../monitoring/alerts.yml:/etc/prometheus/alerts.yml:ro
+    networks: [front, back]
+    ports:
+      - "127.0.0.1:9090:9090"
+    restart: unless-stopped
+  grafana:
+    image: grafana/grafana:10.0.3
+    profiles: ["monitoring"]
+    depends_on: [prometheus]
+    volumes:
+      - ../monitoring/grafana/provisioning:/etc/grafana/provisioning:ro
+      - ../monitoring/grafana/dashboards:/var/lib/grafana/dashboards:ro
+    networks: [front]
+    ports:
+      - "127.0.0.1:3000:3000"
     restart: unless-stopped
 
 networks:

@@ -70,11 +70,19 @@ bool WatchQueue::PushLocked(SessionEventPtr event) {
     items_.erase(oldest);
     --frames_;
     // A display that wants the latest frame has lost nothing it asked for.
-    if (!Paced() || preferences_.every_frame) ++dropped_;
+    if (!Paced() || preferences_.every_frame) {
+      ++dropped_;
+      if (metrics_) metrics_->WatchFramesDropped(1);
+    }
   }
   if (droppable) ++frames_;
   items_.push_back({droppable, std::move(event)});
   return true;
+}
+
+void WatchQueue::CountDropsIn(ServerMetrics* metrics) {
+  MutexLock lock(mu_);
+  metrics_ = metrics;
 }
 
 void WatchQueue::Push(std::span<const SessionEventPtr> events, SteadyTime now) {

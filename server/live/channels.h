@@ -17,6 +17,7 @@
 
 #include "emotion/mutex.h"
 #include "server/live/session_events.h"
+#include "server/metrics/server_metrics.h"
 #include "server/model/api_status.h"
 
 namespace emotion::server {
@@ -119,6 +120,9 @@ class WatchQueue final : public StreamQueue {
 
   const WatchPreferences& preferences() const { return preferences_; }
   std::int64_t account_id() const { return account_id_; }
+  // From now on the frames this watcher loses are counted there too (may be null; it outlives
+  // the queue).
+  void CountDropsIn(ServerMetrics* metrics) ABSL_LOCKS_EXCLUDED(mu_);
 
  private:
   struct Item {
@@ -141,6 +145,7 @@ class WatchQueue final : public StreamQueue {
   std::size_t essential_capacity_;
   const std::int64_t account_id_;
   std::uint64_t dropped_ ABSL_GUARDED_BY(mu_) = 0;
+  ServerMetrics* metrics_ ABSL_GUARDED_BY(mu_) = nullptr;
   SteadyTime next_due_ ABSL_GUARDED_BY(mu_){};  // paced: when the next frame event may go
 };
 

@@ -271,6 +271,8 @@ void IngestWriter::Run() {
     std::vector<std::pair<std::int64_t, std::uint64_t>> lost;
     std::size_t lost_frames = 0;
     ApiStatus s = Commit(batch, owner, &lost, &lost_frames);
+    if (options_.metrics)
+      options_.metrics->Commit(std::chrono::steady_clock::now() - last_commit, s.ok());
     if (!lost.empty()) {
       // Whether or not the commit went through, those frames are no longer this writer's.
       unstored_.fetch_sub(lost_frames, std::memory_order_relaxed);
@@ -332,6 +334,7 @@ void IngestWriter::Run() {
     last_commit_failed_ = false;
     ++commits_;
     frames_committed_ += frames;
+    if (options_.metrics) options_.metrics->FramesStored(frames);
     committed_.NotifyAll();
     lock.Unlock();
     for (const auto& [id, p] : batch) {

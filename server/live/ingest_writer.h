@@ -20,6 +20,7 @@
 
 #include "emotion/mutex.h"
 #include "emotion/take.h"
+#include "server/metrics/server_metrics.h"
 #include "server/model/api_status.h"
 #include "server/store/take_store.h"
 
@@ -54,6 +55,9 @@ class IngestWriter {
     // The frames are dropped, unacked, and so are the ones the same load of the session appends
     // after them (Append).
     std::function<void(std::int64_t session_id)> on_lost_lease;
+    // Where each commit is counted (its time, its frames, its failure); may be null, and it
+    // outlives the writer.
+    ServerMetrics* metrics = nullptr;
   };
 
   static ApiResult<std::unique_ptr<IngestWriter>> Start(const Options& options,
@@ -89,6 +93,8 @@ class IngestWriter {
   std::uint64_t failed_commits() const ABSL_LOCKS_EXCLUDED(mu_);
   // max_unstored_frames wait for a commit: take no more frames until storage catches up.
   bool Full() const;
+  // Frames appended and not yet stored (or given up), read without the writer's lock.
+  std::uint64_t unstored() const { return unstored_.load(std::memory_order_relaxed); }
 
  private:
   struct Pending {

@@ -56,6 +56,7 @@ void SessionHub::RunLeases() {
     }
     const auto now = std::chrono::steady_clock::now();
     auto held = store_.leases().Renew(owner, NowMs() + options_.lease_ttl.count());
+    if (metrics_) metrics_->LeaseRenewal(held.ok());
     if (!held.ok()) {
       // Once that lasts longer than a lease, the ticker drops every session (renewed_ms_).
       std::fprintf(stderr, "emotion-server: renewing the session leases failed: %s\n",
@@ -115,6 +116,7 @@ void SessionHub::Drop(std::int64_t session_id, const ApiStatus& why) {
     MutexLock session_lock(live->mu);
     live->forgotten = true;
   }
+  if (metrics_) metrics_->LeasesLost(1);
   MutexLock lock(live->mu);
   if (live->agent) live->agent->Close(why, /*discard=*/true);
   live->agent.reset();
@@ -202,6 +204,20 @@ void SessionHub::RunAckTicker() {
 std::size_t SessionHub::live_count() const {
   MutexLock lock(mu_);
   return live_.size();
+}
+
+ServerMetrics::Now SessionHub::Census() const {
+  ServerMetrics::Now now;
+  MutexLock lock(mu_);
+  for (const auto& [id, live] : live_) {
+    MutexLock session_lock(live->mu);
+    const auto mode = static_cast<std::size_t>(live->session->record().mode);
+    if (mode >= 1 && mode <= now.sessions_by_mode.size()) ++now.sessions_by_mode[mode - 1];
+    if (live->agent) ++now.agents;
+    now.watchers += live->watchers.size();
+  }
+  if (!owner_.empty()) now.leases_held = live_.size();
+  return now;
 }
 
 void SessionHub::MaybeForget(std::int64_t session_id) {
@@ -301,6 +317,7 @@ ApiStatus SessionHub::TakeLease(std::int64_t session_id, const std::string& owne
   if (!taken.ok()) return taken.status();
   if (taken->ours) {
     if (taken->taken_over) {
+      if (metrics_) metrics_->Takeover();
       std::fprintf(stderr, "emotion-server: took session %lld over from %s\n",
                    static_cast<long long>(session_id), LeaseAddress(taken->owner).c_str());
     }
@@ -404,10 +421,14 @@ ApiStatus SessionHub::IngestFrames(const std::shared_ptr<Live>& live_ptr, AgentC
   std::vector<SessionEventPtr> outbox;
   bool finished = false;
   ApiStatus status;
+  const std::uint64_t before = live.session->record().frame_count;
   for (IncomingFrame& frame : frames) {
     status = IngestOne(live, agent, frame, outbox, finished);
     if (!status.ok()) break;
   }
+  // New frames only: a frame sent again (a resumed agent) was counted when it came first.
+  const std::uint64_t taken = live.session->record().frame_count - before;
+  if (metrics_ && taken > 0) metrics_->FramesReceived(taken);
   // What the frames taken produced goes out even when a later one was refused.
   Broadcast(live, outbox);
   if (finished) {
@@ -490,7 +511,9 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
 bool SessionHub::Finish(Live& live, MutexLock& lock, bool* lost) {
   LiveSession& s = *live.session;
   const std::int64_t id = s.record().id;
+  const auto started = std::chrono::steady_clock::now();
   auto feedback = s.ComputeFinalFeedback();
+  if (metrics_) metrics_->Feedback(std::chrono::steady_clock::now() - started);
   if (!feedback.ok()) {
     // The take itself gives no feedback: that does not get better by waiting.
     std::fprintf(stderr, "emotion-server: session %lld: no feedback: %s\n",
@@ -603,6 +626,7 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcherLocked(
   if (Over(live->session->record().state)) {
     queue->Close();
   } else {
+    queue->CountDropsIn(metrics_);
     live->watchers.push_back(std::move(queue));
   }
   return live;

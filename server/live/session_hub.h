@@ -27,6 +27,7 @@
 #include "server/live/live_session.h"
 #include "server/live/routine_cache.h"
 #include "server/live/session_events.h"
+#include "server/metrics/server_metrics.h"
 #include "server/model/api_status.h"
 #include "server/store/store.h"
 
@@ -68,8 +69,11 @@ class SessionHub {
     bool forgotten ABSL_GUARDED_BY(mu) = false;
   };
 
-  SessionHub(Store& store, RoutineCache& routines, Options options)
-      : store_(store), routines_(routines), options_(options) {}
+  // `metrics`, when set, counts frames, leases and feedback (docs/operations.md, "Metrics"); it
+  // outlives the hub.
+  SessionHub(Store& store, RoutineCache& routines, Options options,
+             ServerMetrics* metrics = nullptr)
+      : store_(store), routines_(routines), options_(options), metrics_(metrics) {}
   ~SessionHub();  // Shutdown()
   SessionHub(const SessionHub&) = delete;
   SessionHub& operator=(const SessionHub&) = delete;
@@ -131,6 +135,10 @@ class SessionHub {
 
   // Sessions held in memory (for tests and the status log).
   std::size_t live_count() const ABSL_LOCKS_EXCLUDED(mu_);
+  // What is live now, for the metrics' scrape: sessions by mode, agents and watchers attached,
+  // and the leases held (the sessions held, when this server leads). Takes every session's lock
+  // in turn, briefly.
+  ServerMetrics::Now Census() const ABSL_LOCKS_EXCLUDED(mu_);
 
  private:
   ApiResult<std::shared_ptr<Live>> Load(std::int64_t session_id, std::string* elsewhere)
@@ -179,6 +187,7 @@ class SessionHub {
   RoutineCache& routines_;
   Options options_;
   IngestWriter* writer_ = nullptr;
+  ServerMetrics* const metrics_;  // may be null
   // Held while a lease is taken or given back, so that giving back the lease of a forgotten
   // session cannot undo a Load of it that is under way.
   Mutex lease_mu_ ABSL_ACQUIRED_BEFORE(mu_);

@@ -8,6 +8,21 @@ namespace emotion::server {
 
 namespace {
 
+// How a log-in's answer counts (docs/operations.md, "Metrics").
+ServerMetrics::SignIn SignInOutcomeOf(ApiCode code) {
+  switch (code) {
+    case ApiCode::kOk:
+      return ServerMetrics::SignIn::kOk;
+    case ApiCode::kUnauthenticated:
+    case ApiCode::kInvalidArgument:
+      return ServerMetrics::SignIn::kRefused;
+    case ApiCode::kResourceExhausted:
+      return ServerMetrics::SignIn::kThrottled;
+    default:
+      return ServerMetrics::SignIn::kFailed;
+  }
+}
+
 ApiResult<Role> RoleFromProto(v1::Role role) {
   auto r = RoleFrom(static_cast<std::int64_t>(role));
   if (!r) return ApiStatus::InvalidArgument("role must be player, therapist or admin");
@@ -99,6 +114,7 @@ grpc::Status AccountsService::Register(grpc::ServerContext* ctx, const v1::Regis
 grpc::Status AccountsService::Login(grpc::ServerContext* ctx, const v1::LoginRequest* req,
                                     v1::LoginResponse* out) {
   auto login = store_.accounts().LogIn(req->name(), req->password(), PeerSource(ctx->peer()));
+  if (metrics_) metrics_->SignInOutcome(SignInOutcomeOf(login.status().code()));
   if (!login.ok()) return ToGrpcStatus(login.status());
   out->set_token(login->token);
   out->set_expires_unix(login->expires_unix);

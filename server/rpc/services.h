@@ -13,6 +13,7 @@
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "server/live/playback_takes.h"
 #include "server/live/session_hub.h"
+#include "server/metrics/server_metrics.h"
 #include "server/rpc/export_calls.h"
 #include "server/rpc/peers.h"
 #include "server/rpc/stream_guard.h"
@@ -33,7 +34,9 @@ struct ServiceOptions {
 
 class AccountsService final : public v1::Accounts::Service {
  public:
-  AccountsService(Store& store, const ServiceOptions& options) : store_(store), options_(options) {}
+  // `metrics`, when set, counts the log-ins by outcome; it outlives the service.
+  AccountsService(Store& store, const ServiceOptions& options, ServerMetrics* metrics = nullptr)
+      : store_(store), options_(options), metrics_(metrics) {}
   grpc::Status Register(grpc::ServerContext*, const v1::RegisterRequest*, v1::Account*) override;
   grpc::Status Login(grpc::ServerContext*, const v1::LoginRequest*, v1::LoginResponse*) override;
   grpc::Status Logout(grpc::ServerContext*, const v1::LogoutRequest*, v1::LogoutResponse*) override;
@@ -50,6 +53,7 @@ class AccountsService final : public v1::Accounts::Service {
  private:
   Store& store_;
   ServiceOptions options_;
+  ServerMetrics* const metrics_;
 };
 
 class RoutinesService final : public v1::Routines::Service {
@@ -82,15 +86,16 @@ class SessionsService final : public SessionsBase {
   // `watch_limits`: the watchers one playback session may have at once, in all and of one
   // account (the hub's max_watchers_per_session and max_watchers_per_account).
   // `peers`: with leases, where a calibration request for a session another replica runs is
-  // forwarded (none: not forwarded).
+  // forwarded (none: not forwarded). `metrics`, when set, counts the quota refusals.
   SessionsService(Store& store, SessionHub& hub, RoutineCache& routines, StreamGuard& guard,
                   const ServiceOptions& options, const SessionHub::Options& watch_limits,
-                  Peers* peers = nullptr)
+                  Peers* peers = nullptr, ServerMetrics* metrics = nullptr)
       : store_(store),
         hub_(hub),
         guard_(guard),
         options_(options),
         peers_(peers),
+        metrics_(metrics),
         playbacks_(watch_limits.max_watchers_per_session, watch_limits.max_watchers_per_account),
         takes_(store, routines) {}
   grpc::Status StartSession(grpc::ServerContext*, const v1::StartSessionRequest*,
@@ -139,6 +144,7 @@ class SessionsService final : public SessionsBase {
   StreamGuard& guard_;
   const ServiceOptions options_;
   Peers* peers_;
+  ServerMetrics* const metrics_;
   PlaybackRegistry playbacks_;
   PlaybackTakes takes_;
   Mutex start_mu_;  // StartSession

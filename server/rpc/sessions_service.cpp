@@ -29,11 +29,12 @@ bool Over(SessionState s) { return s == SessionState::kFinished || s == SessionS
 
 // The per-patient quotas (ServiceOptions) a new session of `mode` must fit in.
 ApiStatus CheckQuota(Store& store, const ServiceOptions& options, std::int64_t patient_id,
-                     SessionMode mode) {
+                     SessionMode mode, ServerMetrics* metrics) {
   constexpr std::int64_t kDay = 24 * 3600;
   auto usage = store.sessions().UsageOf(patient_id, store.Now() - kDay);
   if (!usage.ok()) return usage.status();
   if (usage->sessions_since >= options.max_sessions_per_patient_per_day) {
+    if (metrics) metrics->QuotaRefused(ServerMetrics::Quota::kSessionsPerDay);
     return ApiStatus::ResourceExhausted(
         "patient " + std::to_string(patient_id) + " has started " +
         std::to_string(usage->sessions_since) + " sessions in the last 24 hours, the most " +
@@ -41,6 +42,7 @@ ApiStatus CheckQuota(Store& store, const ServiceOptions& options, std::int64_t p
   }
   const bool stores_frames = mode == SessionMode::kCalibrate || mode == SessionMode::kLive;
   if (stores_frames && usage->stored_frames >= options.max_stored_frames_per_patient) {
+    if (metrics) metrics->QuotaRefused(ServerMetrics::Quota::kStoredFrames);
     return ApiStatus::ResourceExhausted(
         "patient " + std::to_string(patient_id) + " has " +
         std::to_string(usage->stored_frames) + " frames stored, the quota is " +
@@ -51,8 +53,8 @@ ApiStatus CheckQuota(Store& store, const ServiceOptions& options, std::int64_t p
 }
 
 ApiStatus StartSession(Store& store, SessionHub& hub, const ServiceOptions& options,
-                       const Caller& caller, const v1::StartSessionRequest& req,
-                       v1::Session* out) {
+                       const Caller& caller, const v1::StartSessionRequest& req, v1::Session* out,
+                       ServerMetrics* metrics) {
   if (req.routine_id().empty()) return ApiStatus::InvalidArgument("routine_id is empty");
   if (req.routine_id().size() > 64) return ApiStatus::InvalidArgument("routine_id is too long");
   const bool recording = req.kind() == v1::SESSION_KIND_EXPERT_RECORDING;
@@ -94,7 +96,8 @@ ApiStatus StartSession(Store& store, SessionHub& hub, const ServiceOptions& opti
   } else if (req.source_session_id() != 0) {
     return ApiStatus::InvalidArgument("source_session_id is only for player playback");
   }
-  if (ApiStatus quota = CheckQuota(store, options, *patient, *mode); !quota.ok()) return quota;
+  if (ApiStatus quota = CheckQuota(store, options, *patient, *mode, metrics); !quota.ok())
+    return quota;
   // One session at a time per patient: what was left open ends here.
   auto sessions = store.sessions().ListSessions(*patient);
   if (!sessions.ok()) return sessions.status();
@@ -138,7 +141,7 @@ grpc::Status SessionsService::StartSession(grpc::ServerContext* ctx,
   // One at a time: ending what is open and creating the new one must not interleave with another
   // start for the same patient, or both would stay open. Starts are rare; one lock serves all.
   MutexLock lock(start_mu_);
-  return ToGrpcStatus(server::StartSession(store_, hub_, options_, *caller, *req, out));
+  return ToGrpcStatus(server::StartSession(store_, hub_, options_, *caller, *req, out, metrics_));
 }
 
 grpc::Status SessionsService::GetCurrentSession(grpc::ServerContext* ctx,

@@ -5,3 +5,8 @@ add_test(NAME "deploy: online backup and the documented restore"
 set_tests_properties("deploy: online backup and the documented restore" PROPERTIES TIMEOUT 120)
 add_test(NAME "deploy: trial TLS certificates verify against their CA"
          COMMAND bash -c "d=$(mktemp -d) && ${PROJECT_SOURCE_DIR}/deploy/clinic/make-trial-cert.sh $d clinic.example >/dev/null && openssl verify -CAfile $d/ca.crt $d/server.crt && test $(stat -c %a $d/server.key) = 600; r=$?; rm -rf $d; exit $r")
+add_test(NAME "deploy: the alert rules and the dashboard name only metrics the programs export"
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/monitoring_test.py ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties("deploy: the alert rules and the dashboard name only metrics the programs export"
+                     PROPERTIES TIMEOUT 120)

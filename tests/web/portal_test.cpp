@@ -26,10 +26,12 @@
 #include "emotion/take_file.h"
 #include "emotion/take_opensense.h"
 #include "http.h"
+#include "metrics/listener.h"
 #include "routine_editor.h"
 #include "server_fixture.h"
 #include "test_agent.h"
 #include "web_client.h"
+#include "web_metrics.h"
 
 namespace emotion::testing {
 namespace {
@@ -529,6 +531,85 @@ TEST_CASE("live: behind another replica, the event stream comes from the one tha
   CHECK(finished);
   CHECK(end.find("The session is over.") != std::string::npos);
   CHECK(w.replica_b->live_sessions() == 0);  // B never took the session
+}
+
+TEST_CASE("metrics: a page is its route, whatever the path") {
+  CHECK(web::PageOfPath("/") == "/");
+  CHECK(web::PageOfPath("/login") == "/login");
+  CHECK(web::PageOfPath("/patients/12") == "/patients/{id}");
+  CHECK(web::PageOfPath("/sessions/9/routine/timeline") == "/sessions/{id}/routine/timeline");
+  CHECK(web::PageOfPath("/live/3/events") == "/live/{id}/events");
+  CHECK(web::PageOfPath("/static/live.js") == "/static/*");
+  CHECK(web::PageOfPath("/static/anything-at-all.css") == "/static/*");
+  CHECK(web::PageOfPath("/patients/pat") == "other");  // no number: no page
+  CHECK(web::PageOfPath("/patients/0") == "other");
+  CHECK(web::PageOfPath("/wp-admin/setup.php") == "other");
+  CHECK(web::PageOfPath(std::string(100000, '/') + "x") == "other");
+}
+
+TEST_CASE("metrics: the portal's answers by page and code, and its open event streams", "[web]") {
+  web::WebMetrics metrics;
+  PortalWorld w([&metrics](web::HttpOptions& h) {
+    h.on_answer = [&metrics](const web::Request& r, int status) {
+      metrics.Answered(r.path, status);
+    };
+    h.keepalive_every = 200ms;  // a closed event stream is noticed soon
+  });
+  metrics.SetScrape([&w] { return w.http->open_streams(); });
+  auto listener =
+      metrics::Listener::Start("127.0.0.1:0", metrics.registry(), [&] { metrics.Refresh(); });
+  REQUIRE(listener.ok());
+  WebClient scraper((*listener)->port());
+  auto value = [&](const std::string& series) {
+    const HttpReply r = scraper.Get("/metrics");
+    REQUIRE(r.status == 200);
+    std::istringstream lines(r.body);
+    for (std::string line; std::getline(lines, line);) {
+      if (line.rfind(series + " ", 0) == 0) return std::stod(line.substr(series.size() + 1));
+    }
+    return 0.0;  // not counted yet
+  };
+
+  WebClient anonymous = w.Browser();
+  CHECK(anonymous.Get("/patients/12").status == 303);  // to the sign-in
+  WebClient b = w.SignIn("ther");
+  CHECK(b.Get("/static/live.js").status == 200);
+  CHECK(b.Get("/no/such/page").status == 404);
+  CHECK(b.Get("/patients/" + std::to_string(w.pat)).status == 200);
+  CHECK(value(R"(emotion_web_requests_total{code="303",page="/patients/{id}"})") == 1);
+  CHECK(value(R"(emotion_web_requests_total{code="200",page="/patients/{id}"})") == 1);
+  CHECK(value(R"(emotion_web_requests_total{code="200",page="/static/*"})") == 1);
+  CHECK(value(R"(emotion_web_requests_total{code="404",page="other"})") == 1);
+  CHECK(value(R"(emotion_web_requests_total{code="200",page="/login"})") >= 1);  // the form
+  CHECK(value(R"(emotion_web_requests_total{code="303",page="/login"})") == 1);  // signed in
+  CHECK(value("emotion_web_open_streams") == 0);
+
+  // A live view's event stream counts while it is open.
+  const std::string token = w.server.Login("pat");
+  const v1::Session s = w.server.StartSession(token, v1::SESSION_MODE_LIVE);
+  std::promise<void> opened;
+  std::promise<void> close;
+  auto reader = std::async(std::launch::async, [&] {
+    bool first = true;
+    return ReadEvents(b, "/live/" + std::to_string(s.id()) + "/events", 30s,
+                      [&](const std::string&, const std::string&) {
+                        if (first) opened.set_value();
+                        first = false;
+                        close.get_future().wait();
+                        return false;
+                      });
+  });
+  REQUIRE(opened.get_future().wait_for(20s) == std::future_status::ready);
+  CHECK(value("emotion_web_open_streams") == 1);
+  close.set_value();
+  CHECK(reader.get() == "HTTP/1.1 200 OK");
+  bool closed = false;
+  for (int i = 0; i < 100 && !closed; ++i) {
+    closed = value("emotion_web_open_streams") == 0;
+    if (!closed) std::this_thread::sleep_for(50ms);
+  }
+  CHECK(closed);
+  CHECK(value(R"(emotion_web_requests_total{code="200",page="/live/{id}/events"})") == 1);
 }
 
 TEST_CASE("admin: accounts, assignments and a routine upload through the forms", "[web]") {

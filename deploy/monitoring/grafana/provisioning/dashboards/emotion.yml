@@ -1,0 +1,7 @@
+apiVersion: 1
+providers:
+  - name: emotion
+    folder: E-Motion
+    type: file
+    options:
+      path: /var/lib/grafana/dashboards

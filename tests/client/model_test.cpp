@@ -163,6 +163,36 @@ TEST_CASE("live offline: a faulty forearm keeps the expert waiting and is shown 
   CHECK(prompts[0].text == ReachedPrompt(s->routine().milestones[0]));
 }
 
+TEST_CASE("live offline: between milestones the colours are the live gate's own comparison",
+          "[offline]") {
+  // The left forearm turned 15 degrees about an oblique axis: part swing, part turn about the
+  // forearm's own axis, which the gate counts at its twist weight (docs/coach.md, "Swing and
+  // twist") and a plain geodesic angle would count whole.
+  auto expert_only = SunSalutation(std::nullopt);
+  Take player = expert_only->expert();
+  player.info.player = "test";
+  for (Frame& f : player.frames) {
+    Quat& forearm = f.pose[Index(Segment::kForearmL)];
+    forearm = AxisAngleDeg(glm::normalize(Vec3(1, 1, 1)), 15) * forearm;
+  }
+  auto s = SunSalutation(player);
+  const std::vector<double> marks = MilestoneTimes(s->expert());
+  const Milestone& first = s->routine().milestones[0];
+  const ViewState v = s->View(Mode::kLive, marks[0] + first.gate.hold_s + 0.5, nullptr);
+  REQUIRE(v.completed == 1);
+  REQUIRE_FALSE(v.waiting);
+  REQUIRE(v.errors);
+  REQUIRE(v.player);
+  REQUIRE(v.expert);
+  const std::array<double, kSegmentCount> gate = PoseErrorsDeg(*v.player, *v.expert);
+  for (std::size_t i = 0; i < kSegmentCount; ++i) {
+    INFO(SegmentName(kAllSegments[i]));
+    CHECK((*v.errors)[i].error_deg == Approx(gate[i]).margin(1e-9));
+  }
+  CHECK((*v.errors)[Index(Segment::kForearmL)].error_deg < 14.5);
+  CHECK((*v.errors)[Index(Segment::kForearmL)].within);
+}
+
 TEST_CASE("live offline: a player in the pose completes the milestone and the expert goes on", "[offline]") {
   auto s = SunSalutation(Take{});  // an empty take stands for "the expert's take as the player"
   const std::vector<double> marks = MilestoneTimes(s->expert());

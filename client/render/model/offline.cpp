@@ -9,13 +9,14 @@
 namespace emotion::render {
 namespace {
 
+// Between milestones, where no gate state says: the player against the expert as the live gate
+// compares them (PoseErrorsDeg: heading-aligned, twist weighed), so the colours mean the same.
 std::array<SegmentError, kSegmentCount> DirectErrors(const Pose& player, const Pose& target,
                                                      const GateConfig& gate) {
-  const Pose p = HeadingNormalisedGlobal(player);
-  const Pose e = HeadingNormalisedGlobal(target);
+  const std::array<double, kSegmentCount> deg = PoseErrorsDeg(player, target);
   std::array<SegmentError, kSegmentCount> errors{};
   for (std::size_t i = 0; i < kSegmentCount; ++i) {
-    errors[i].error_deg = GeodesicAngleDeg(p[i], e[i]);
+    errors[i].error_deg = deg[i];
     errors[i].weighed = gate.weights[i] > 0;
     errors[i].within = !errors[i].weighed || errors[i].error_deg <= gate.tolerance_deg;
   }

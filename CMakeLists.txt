@@ -69,6 +69,9 @@ if(EMOTION_BUILD_WEB)
   add_subdirectory(client/web)
 endif()
 
+# `make package`: the Debian packages of the programs built (deploy/debian/).
+include(deploy/debian/packaging.cmake)
+
 if(EMOTION_BUILD_TESTS)
   enable_testing()
   find_package(Catch2 REQUIRED)

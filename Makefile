@@ -16,7 +16,7 @@ CLANG = -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DEMOTION_BUILD_TESTS=ON -DEMOTION
 TSAN_TARGETS = server_tests agent_server_tests client_remote_tests web_tests
 TSAN_TESTS = $(shell cat tests/sanitizers/tsan-tests.txt | grep -v '^\#' | paste -sd'|')
 
-.PHONY: deps deps-ci configure build demo-build demo test asan tsan fuzz clean
+.PHONY: deps deps-ci configure build demo-build demo test package asan tsan fuzz clean
 
 deps:
 	@deploy/install-deps.sh
@@ -38,6 +38,10 @@ demo: demo-build
 
 test: build
 	@cd $(BUILD) && ctest -j $(JOBS) --output-on-failure --timeout 600
+
+# The Debian packages (deploy/debian/packaging.cmake), into $(BUILD)/packages/.
+package: build
+	@cd $(BUILD) && cpack -G DEB -B packages >/dev/null && ls packages/*.deb
 
 asan: deps-ci
 	@cmake -S . -B $(ASAN_BUILD) $(CLANG) -DEMOTION_SANITIZE=address,undefined -DEMOTION_FUZZ=ON >/dev/null

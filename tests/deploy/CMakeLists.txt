@@ -10,3 +10,11 @@ add_test(NAME "deploy: the alert rules and the dashboard name only metrics the p
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties("deploy: the alert rules and the dashboard name only metrics the programs export"
                      PROPERTIES TIMEOUT 120)
+# As root only, on a machine without E-Motion installed (else skipped): installs the packages,
+# serves, upgrades and purges them. Not from a sanitizer tree: its programs are no one's package.
+if(NOT EMOTION_SANITIZE)
+  add_test(NAME "deploy: the Debian packages install, serve, upgrade and purge"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties("deploy: the Debian packages install, serve, upgrade and purge"
+                       PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+endif()

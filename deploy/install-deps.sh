@@ -20,6 +20,7 @@ packages=(
   sqlite3 openssl               # backups and trial TLS certificates (deploy/clinic)
   libpq-dev                     # emotion-server on PostgreSQL (--db postgresql://...)
   prometheus-cpp-dev            # /metrics of emotion-server and emotion-web (--metrics-listen)
+  libsystemd-dev                # their log lines as the journal's structured fields (ops/log.h)
   python3-yaml                  # the monitoring files' test (tests/deploy/monitoring_test.py)
   postgresql-15                 # the tests against PostgreSQL start a cluster of their own
 )

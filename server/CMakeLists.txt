@@ -49,7 +49,7 @@ add_library(emotion_server_live STATIC
   live/playback_cursor.cpp
 )
 target_link_libraries(emotion_server_live PUBLIC emotion_server_store emotion_server_metrics
-                      PRIVATE emotion_warnings)
+                      PRIVATE emotion_ops emotion_warnings)
 
 # The gRPC face: the four services and their reactors, who may call what, the conversion of
 # messages to domain values at the edge, the guards of long streams, the channels to peers.
@@ -67,7 +67,7 @@ add_library(emotion_server_rpc STATIC
   rpc/history_service.cpp
 )
 target_link_libraries(emotion_server_rpc PUBLIC emotion_server_live emotion_proto
-                      PRIVATE emotion_warnings)
+                      PRIVATE emotion_ops emotion_warnings)
 
 # The server as one object (its options, its listeners, start and stop) and the program.
 add_library(emotion_server_lib STATIC
@@ -75,10 +75,10 @@ add_library(emotion_server_lib STATIC
 )
 target_link_libraries(emotion_server_lib
   PUBLIC emotion_server_rpc
-  PRIVATE gRPC::grpc++_reflection emotion_metrics emotion_warnings)
+  PRIVATE gRPC::grpc++_reflection emotion_ops emotion_warnings)
 
 add_executable(emotion-server main.cpp)
-target_link_libraries(emotion-server PRIVATE emotion_server_lib emotion_warnings)
+target_link_libraries(emotion-server PRIVATE emotion_server_lib emotion_ops emotion_warnings)
 
 if(EMOTION_FUZZ)
   add_subdirectory(fuzz)

@@ -11,6 +11,7 @@
 #include <iostream>
 #include <string>
 
+#include "ops/log.h"
 #include "server/server.h"
 #include "server/storage/database.h"
 
@@ -177,15 +178,21 @@ int main(int argc, char** argv) {
   sigaddset(&stop_signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
+  using emotion::ops::Log;
+  using emotion::ops::Severity;
+  emotion::ops::SetProgram("emotion-server");
   auto server = Server::Start(options);
   if (!server.ok()) {
-    std::cerr << "emotion-server: " << server.status().message() << "\n";
+    Log(Severity::kError, "start_failed", server.status().message());
     return 1;
   }
-  std::cerr << "emotion-server: listening on port " << (*server)->port() << ", database "
-            << emotion::storage::Redacted(options.db_path) << "\n";
+  const std::string database = emotion::storage::Redacted(options.db_path);
+  const std::string port = std::to_string((*server)->port());
+  Log(Severity::kInfo, "listening", "listening on port " + port + ", database " + database,
+      {{"port", port}, {"database", database}});
   if ((*server)->metrics_port() != 0) {
-    std::cerr << "emotion-server: metrics on port " << (*server)->metrics_port() << "\n";
+    const std::string metrics = std::to_string((*server)->metrics_port());
+    Log(Severity::kInfo, "metrics_listening", "metrics on port " + metrics, {{"port", metrics}});
   }
   if (!port_file.empty() && !WritePortFile(port_file, (*server)->port())) {
     std::cerr << "emotion-server: cannot write " << port_file << "\n";
@@ -193,8 +200,8 @@ int main(int argc, char** argv) {
   }
   int signal_number = 0;
   sigwait(&stop_signals, &signal_number);
-  std::cerr << "emotion-server: stopping (" << strsignal(signal_number) << ")\n";
+  Log(Severity::kInfo, "stopping", std::string("stopping (") + strsignal(signal_number) + ")");
   (*server)->Shutdown();
-  std::cerr << "emotion-server: stopped\n";
+  Log(Severity::kInfo, "stopped", "stopped");
   return 0;
 }

@@ -12,7 +12,8 @@
 #include "emotion/v1/listen_address.h"
 #include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/stream_limits.h"
-#include "metrics/listener.h"
+#include "ops/log.h"
+#include "ops/metrics.h"
 #include "server/rpc/services.h"
 #include "server/store/lease_store.h"
 #include "server/store/store.h"
@@ -83,7 +84,7 @@ struct Server::Impl {
   std::unique_ptr<HistoryService> history;
   std::unique_ptr<grpc::Server> grpc_server;
   // Last: stops serving, and so reading the hub and the writer, before they go.
-  std::unique_ptr<metrics::Listener> metrics_listener;
+  std::unique_ptr<ops::Listener> metrics_listener;
   Mutex mu;
   CondVar stopped_cv;
   bool stopping ABSL_GUARDED_BY(mu) = false;
@@ -96,7 +97,7 @@ namespace {
 // thread; the counters move where things happen.
 ApiStatus ServeMetrics(Server::Impl& impl) {
   if (impl.options.metrics_listen.empty()) return ApiStatus::Ok();
-  auto address = metrics::ListenAddress(impl.options.metrics_listen);
+  auto address = ops::ListenAddress(impl.options.metrics_listen);
   if (!address.ok()) return address.status();
   SessionHub* hub = impl.hub.get();
   IngestWriter* writer = impl.writer.get();
@@ -107,7 +108,7 @@ ApiStatus ServeMetrics(Server::Impl& impl) {
   });
   ServerMetrics* metrics = impl.metrics.get();
   auto listener =
-      metrics::Listener::Start(*address, metrics->registry(), [metrics] { metrics->Refresh(); });
+      ops::Listener::Start(*address, metrics->registry(), [metrics] { metrics->Refresh(); });
   if (!listener.ok()) return listener.status();
   impl.metrics_listener = std::move(*listener);
   return ApiStatus::Ok();
@@ -188,8 +189,9 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   if (!peer_ca.empty() || options.tls_cert_file.empty()) {
     impl->peers = std::make_unique<Peers>(std::move(peer_ca));
   } else if (!advertise.empty()) {
-    std::fprintf(stderr, "emotion-server: TLS without --peer-ca: calibration requests are not "
-                         "forwarded to the replica that runs a session\n");
+    ops::Log(ops::Severity::kWarning, "peer_ca_missing",
+             "TLS without --peer-ca: calibration requests are not forwarded to the replica that "
+             "runs a session");
   }
   impl->sessions = std::make_unique<SessionsService>(*impl->store, *impl->hub, *impl->routine_cache,
                                                      *impl->guard, service_options, options.hub,
@@ -271,7 +273,10 @@ void Server::Shutdown() {
   const std::string owner = impl_->hub->owner();
   ApiStatus left = impl_->store->leases().InterruptUnheld(owner, NowMs());
   if (left.ok() && !owner.empty()) left = impl_->store->leases().ReleaseAll(owner);
-  if (!left.ok()) std::fprintf(stderr, "emotion-server: %s\n", left.message().c_str());
+  if (!left.ok()) {
+    ops::Log(ops::Severity::kError, "leases_not_released",
+             "stopping: the sessions were not handed over: " + left.message());
+  }
   MutexLock lock(impl_->mu);
   impl_->stopped = true;
   impl_->stopped_cv.NotifyAll();

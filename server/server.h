@@ -64,7 +64,7 @@ struct ServerOptions {
   std::int64_t max_sessions_per_patient_per_day = 200;
   std::int64_t max_stored_frames_per_patient = 3600000;
   std::function<std::int64_t()> clock;  // Unix seconds; empty: the system clock
-  // HOST:PORT /metrics is served on in Prometheus' format (metrics::ListenAddress spells it;
+  // HOST:PORT /metrics is served on in Prometheus' format (ops::ListenAddress spells it;
   // docs/operations.md, "Metrics"); port 0 picks a free one. Empty: no metrics listener.
   std::string metrics_listen;
 };

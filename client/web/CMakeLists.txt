@@ -34,7 +34,7 @@ add_library(emotion_web_lib STATIC
 )
 target_include_directories(emotion_web_lib PUBLIC .)
 target_link_libraries(emotion_web_lib PUBLIC emotion_client emotion_proto emotion_common
-                      OpenSSL::SSL OpenSSL::Crypto Threads::Threads emotion_metrics
+                      OpenSSL::SSL OpenSSL::Crypto Threads::Threads emotion_ops
                       PRIVATE PkgConfig::SODIUM emotion_warnings)
 
 # Boost 1.74's Asio finds C++20 coroutines on GCC but not on clang 14, which has them without the

@@ -25,6 +25,7 @@
 #include <variant>
 
 #include "emotion/mutex.h"
+#include "ops/log.h"
 
 namespace emotion::web {
 namespace {
@@ -597,7 +598,8 @@ net::awaitable<std::size_t> HttpServer::Impl::BodyLimitFor(const std::string& pa
       try {
         return may(cookie);
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "emotion-web: the large-body check failed: %s\n", e.what());
+        ops::Log(ops::Severity::kError, "large_body_check_failed",
+                 std::string("the large-body check failed: ") + e.what());
         return false;
       }
     };
@@ -664,8 +666,10 @@ net::awaitable<Response> HttpServer::Impl::Dispatch(std::shared_ptr<const Reques
     try {
       return handler(*req);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "emotion-web: %s %s failed: %s\n", req->method.c_str(),
-                   req->path.c_str(), e.what());
+      const std::string path = req->path.substr(0, 200);
+      ops::Log(ops::Severity::kError, "handler_failed",
+               req->method + " " + path + " failed: " + e.what(),
+               {{"method", req->method}, {"path", path}});
       return ProtocolError(500, "The portal failed on this request; it is logged.");
     }
   };
@@ -797,7 +801,8 @@ net::awaitable<void> HttpServer::Impl::WriteStream(Stream& stream, Response resp
         run(*ch);
         complete = true;
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "emotion-web: a streamed response failed: %s\n", e.what());
+        ops::Log(ops::Severity::kWarning, "stream_failed",
+                 std::string("a streamed response failed: ") + e.what());
       }
       ch->Finish(complete);
       {
@@ -815,7 +820,8 @@ net::awaitable<void> HttpServer::Impl::WriteStream(Stream& stream, Response resp
     streams.erase(channel);
     --producers;
     streams_changed.NotifyAll();
-    std::fprintf(stderr, "emotion-web: no thread for a stream: %s\n", e.what());
+    ops::Log(ops::Severity::kError, "stream_thread_failed",
+             std::string("no thread for a stream: ") + e.what());
   }
   if (!started) {
     co_await Write(stream, Request{}, ProtocolError(503, "The portal is out of threads; try again shortly."), false);

@@ -15,7 +15,8 @@
 #include "emotion/client/connection.h"
 #include "emotion/v1/listen_address.h"
 #include "http.h"
-#include "metrics/listener.h"
+#include "ops/log.h"
+#include "ops/metrics.h"
 #include "portal.h"
 #include "web_metrics.h"
 
@@ -81,7 +82,7 @@ int main(int argc, char** argv) {
       if (!value(&key_file)) return Usage("--tls-key needs a file");
     } else if (a == "--metrics-listen") {
       if (!value(&v)) return Usage("--metrics-listen needs [HOST:]PORT");
-      auto address = emotion::metrics::ListenAddress(v);
+      auto address = emotion::ops::ListenAddress(v);
       if (!address.ok()) return Usage(address.status().message());
       metrics_listen = *address;
     } else if (a == "--port-file") {
@@ -143,41 +144,48 @@ int main(int argc, char** argv) {
     metrics.Answered(r.path, status);
   };
 
+  using emotion::ops::Log;
+  using emotion::ops::Severity;
+  emotion::ops::SetProgram("emotion-web");
   auto web = emotion::web::HttpServer::Start(http, [&portal](const emotion::web::Request& r) { return portal.Handle(r); });
   if (!web.ok()) {
-    std::cerr << "emotion-web: " << web.status().message() << "\n";
+    Log(Severity::kError, "start_failed", web.status().message());
     return 1;
   }
-  std::unique_ptr<emotion::metrics::Listener> metrics_listener;  // stops first, before the portal
+  std::unique_ptr<emotion::ops::Listener> metrics_listener;  // stops first, before the portal
   if (!metrics_listen.empty()) {
     emotion::web::HttpServer* served = web->get();
     metrics.SetScrape([served] { return served->open_streams(); });
-    auto listener = emotion::metrics::Listener::Start(metrics_listen, metrics.registry(),
-                                                      [&metrics] { metrics.Refresh(); });
+    auto listener = emotion::ops::Listener::Start(metrics_listen, metrics.registry(),
+                                                  [&metrics] { metrics.Refresh(); });
     if (!listener.ok()) {
-      std::cerr << "emotion-web: " << listener.status().message() << "\n";
+      Log(Severity::kError, "start_failed", listener.status().message());
       return 1;
     }
     metrics_listener = std::move(*listener);
-    std::cerr << "emotion-web: metrics on port " << metrics_listener->port() << "\n";
+    const std::string port = std::to_string(metrics_listener->port());
+    Log(Severity::kInfo, "metrics_listening", "metrics on port " + port, {{"port", port}});
   }
   const std::string scheme = cert_file.empty() ? "http" : "https";
   const std::string host = http.listen.substr(0, http.listen.rfind(':'));
-  std::cerr << "emotion-web: the portal is at " << scheme << "://" << host << ":" << (*web)->port()
-            << "/ (session server " << server << ")\n";
+  const std::string port = std::to_string((*web)->port());
+  Log(Severity::kInfo, "listening",
+      "the portal is at " + scheme + "://" + host + ":" + port + "/ (session server " + server +
+          ")",
+      {{"port", port}, {"server", server}});
   if (!port_file.empty()) {
     const std::string tmp = port_file + ".tmp";
     std::ofstream(tmp) << (*web)->port() << "\n";
     std::error_code ec;
     std::filesystem::rename(tmp, port_file, ec);
     if (ec) {
-      std::cerr << "emotion-web: cannot write " << port_file << ": " << ec.message() << "\n";
+      Log(Severity::kError, "start_failed", "cannot write " + port_file + ": " + ec.message());
       return 1;
     }
   }
   int signal_number = 0;
   sigwait(&stop_signals, &signal_number);
-  std::cerr << "emotion-web: stopping (" << strsignal(signal_number) << ")\n";
+  Log(Severity::kInfo, "stopping", std::string("stopping (") + strsignal(signal_number) + ")");
   (*web)->Stop();
   return 0;
 }

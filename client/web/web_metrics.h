@@ -28,7 +28,7 @@ class WebMetrics {
   void Answered(const std::string& path, int status);
   // `open_streams` is read at each scrape (HttpServer::open_streams); empty: nothing read.
   void SetScrape(std::function<std::size_t()> open_streams);
-  // Sets the gauges (metrics::Listener's before_scrape).
+  // Sets the gauges (ops::Listener's before_scrape).
   void Refresh();
 
   struct Impl;

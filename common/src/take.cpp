@@ -169,10 +169,12 @@ Result<std::vector<std::size_t>> MilestoneFrames(const Take& take) {
   return at;
 }
 
-std::string UtcNowIso8601() {
-  const std::time_t now = std::time(nullptr);
+std::string UtcNowIso8601() { return UtcIso8601(std::time(nullptr)); }
+
+std::string UtcIso8601(std::int64_t unix_s) {
+  const std::time_t at = static_cast<std::time_t>(unix_s);
   std::tm tm{};
-  gmtime_r(&now, &tm);
+  gmtime_r(&at, &tm);
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buf;

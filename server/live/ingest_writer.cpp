@@ -11,6 +11,7 @@
 #include <span>
 
 #include "emotion/take_file.h"
+#include "ops/log.h"
 #include "server/storage/database.h"
 
 namespace emotion::server {
@@ -300,9 +301,13 @@ void IngestWriter::Run() {
       // Retried ten times a second: said when it starts, then once a minute, not every time.
       const auto now = std::chrono::steady_clock::now();
       if (first_failure || now - last_failure_said_ >= std::chrono::minutes(1)) {
-        std::fprintf(stderr, "emotion-server: storing frames failed%s: %s (frames wait, unacked; retrying)\n",
-                     first_failure ? "" : (" again, " + std::to_string(failed_commits_) + " tries so far").c_str(),
-                     s.message().c_str());
+        ops::Log(
+            ops::Severity::kError, "store_failed",
+            "storing frames failed" +
+                (first_failure ? std::string()
+                               : " again, " + std::to_string(failed_commits_) + " tries so far") +
+                ": " + s.message() + " (frames wait, unacked; retrying)",
+            {{"tries", std::to_string(failed_commits_)}, {"frames", std::to_string(frames)}});
         last_failure_said_ = now;
       }
       // Put the frames back in front of newer ones and try again shortly; none was acked.
@@ -330,7 +335,10 @@ void IngestWriter::Run() {
     frames += dropped_before_;  // stored by a commit that seemed to fail
     dropped_before_ = 0;
     unstored_.fetch_sub(frames, std::memory_order_relaxed);
-    if (last_commit_failed_) std::fprintf(stderr, "emotion-server: storing frames works again\n");
+    if (last_commit_failed_) {
+      ops::Log(ops::Severity::kNotice, "store_recovered", "storing frames works again",
+               {{"tries", std::to_string(failed_commits_)}});
+    }
     last_commit_failed_ = false;
     ++commits_;
     frames_committed_ += frames;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "ops/log.h"
+
 namespace emotion::server {
 
 namespace {
@@ -59,8 +61,9 @@ void SessionHub::RunLeases() {
     if (metrics_) metrics_->LeaseRenewal(held.ok());
     if (!held.ok()) {
       // Once that lasts longer than a lease, the ticker drops every session (renewed_ms_).
-      std::fprintf(stderr, "emotion-server: renewing the session leases failed: %s\n",
-                   held.status().message().c_str());
+      ops::Log(ops::Severity::kError, "lease_renew_failed",
+               "renewing the session leases failed: " + held.status().message(),
+               {{"replica", owner}});
       continue;
     }
     renewed_ms_ = SteadyMs(now);
@@ -318,8 +321,10 @@ ApiStatus SessionHub::TakeLease(std::int64_t session_id, const std::string& owne
   if (taken->ours) {
     if (taken->taken_over) {
       if (metrics_) metrics_->Takeover();
-      std::fprintf(stderr, "emotion-server: took session %lld over from %s\n",
-                   static_cast<long long>(session_id), LeaseAddress(taken->owner).c_str());
+      ops::Log(
+          ops::Severity::kNotice, "lease_taken_over",
+          "took session " + std::to_string(session_id) + " over from " + LeaseAddress(taken->owner),
+          {{"session", std::to_string(session_id)}, {"replica", LeaseAddress(taken->owner)}});
     }
     return ApiStatus::Ok();
   }
@@ -516,8 +521,9 @@ bool SessionHub::Finish(Live& live, MutexLock& lock, bool* lost) {
   if (metrics_) metrics_->Feedback(std::chrono::steady_clock::now() - started);
   if (!feedback.ok()) {
     // The take itself gives no feedback: that does not get better by waiting.
-    std::fprintf(stderr, "emotion-server: session %lld: no feedback: %s\n",
-                 static_cast<long long>(id), feedback.status().message().c_str());
+    ops::Log(ops::Severity::kWarning, "feedback_failed",
+             "session " + std::to_string(id) + ": no feedback: " + feedback.status().message(),
+             {{"session", std::to_string(id)}});
     (void)store_.sessions().SetSessionState(id, SessionState::kEnded);
     s.record().state = SessionState::kEnded;
     BroadcastSession(live);
@@ -531,8 +537,9 @@ bool SessionHub::Finish(Live& live, MutexLock& lock, bool* lost) {
     if (stored.code() == ApiCode::kFailedPrecondition) {
       // Ended meanwhile, or taken over by another replica (which finishes it from its frames):
       // nothing to store here, and nothing to run.
-      std::fprintf(stderr, "emotion-server: session %lld: not finished here: %s\n",
-                   static_cast<long long>(id), stored.message().c_str());
+      ops::Log(ops::Severity::kWarning, "finish_moved",
+               "session " + std::to_string(id) + ": not finished here: " + stored.message(),
+               {{"session", std::to_string(id)}});
       const ApiStatus gone = ApiStatus::Unavailable(stored.message() + ": connect again");
       if (live.agent) live.agent->Close(gone, /*discard=*/true);
       for (auto& w : live.watchers) w->Close(gone, /*discard=*/true);
@@ -541,8 +548,10 @@ bool SessionHub::Finish(Live& live, MutexLock& lock, bool* lost) {
       return true;
     }
     if (!stored.ok()) {
-      std::fprintf(stderr, "emotion-server: session %lld: the feedback could not be stored: %s\n",
-                   static_cast<long long>(id), stored.message().c_str());
+      ops::Log(ops::Severity::kError, "feedback_not_stored",
+               "session " + std::to_string(id) +
+                   ": the feedback could not be stored: " + stored.message(),
+               {{"session", std::to_string(id)}});
       return false;
     }
     s.record().state = SessionState::kFinished;

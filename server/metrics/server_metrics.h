@@ -60,7 +60,7 @@ class ServerMetrics {
   };
   // `read` runs on the metrics listener's thread at each scrape; empty: nothing read.
   void SetScrape(std::function<Now()> read);
-  // Sets the gauges from the scrape's `read` (metrics::Listener's before_scrape).
+  // Sets the gauges from the scrape's `read` (ops::Listener's before_scrape).
   void Refresh();
 
   struct Impl;

@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "ops/log.h"
+
 namespace emotion::server {
 
 grpc::Status ToGrpcStatus(const ApiStatus& s) {
@@ -17,7 +19,8 @@ grpc::Status ToGrpcStatus(const ApiStatus& s) {
     case ApiCode::kUnavailable: return {grpc::StatusCode::UNAVAILABLE, s.message()};
     case ApiCode::kInternal:
       // The details are for the operator, not the caller.
-      std::fprintf(stderr, "emotion-server: internal error: %s\n", s.message().c_str());
+      ops::Log(ops::Severity::kError, "internal_error", "internal error: " + s.message(),
+               {{"code", "INTERNAL"}});
       return {grpc::StatusCode::INTERNAL, "internal server error (see the server's log)"};
   }
   return {grpc::StatusCode::UNKNOWN, s.message()};

@@ -59,7 +59,9 @@ ApiStatus ExportPieces(Store& store, const SessionRecord* session, const v1::Exp
   head.info.rate_hz = 100;
   head.info.player = (session->kind == SessionKind::kExpertRecording ? "expert-" : "patient-") +
                      std::to_string(session->patient_id);
-  head.info.recorded_at = UtcNowIso8601();
+  // When it was recorded, so that two exports of a session are the same bytes (a backup's
+  // restore is checked so).
+  head.info.recorded_at = UtcIso8601(session->started_unix);
   head.info.source = "session:" + std::to_string(session->id);
   head.info.worn = session->worn;
   // What the gate did at each milestone (the waits, required holds, tolerances and skips the

@@ -43,4 +43,4 @@ add_library(emotion_storage STATIC
 )
 target_include_directories(emotion_storage PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(emotion_storage PUBLIC emotion_common
-                      PRIVATE SQLite::SQLite3 PostgreSQL::PostgreSQL emotion_warnings)
+                      PRIVATE SQLite::SQLite3 PostgreSQL::PostgreSQL emotion_ops emotion_warnings)

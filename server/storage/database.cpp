@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "ops/log.h"
 #include "server/storage/engines.h"
 
 namespace emotion::storage {
@@ -95,8 +96,8 @@ Transaction::~Transaction() {
   if (Status s = db_.RollbackWrite(); !s.ok()) {
     // The disk or the connection is failing. Nothing of the transaction is committed; the next
     // Begin tries again.
-    std::fprintf(stderr, "emotion-server: %s: rollback failed: %s\n", db_.path().c_str(),
-                 s.message().c_str());
+    ops::Log(ops::Severity::kError, "rollback_failed", "rollback failed: " + s.message(),
+             {{"database", Redacted(db_.path())}});
   }
 }
 

@@ -1,8 +1,14 @@
 # Deployment scripts, run against the real programs.
 add_test(NAME "deploy: online backup and the documented restore"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/backup_restore_test.sh ${PROJECT_BINARY_DIR}
-                 ${PROJECT_SOURCE_DIR})
+                 ${PROJECT_SOURCE_DIR} sqlite)
 set_tests_properties("deploy: online backup and the documented restore" PROPERTIES TIMEOUT 120)
+# On a PostgreSQL cluster of its own (tests/support/postgres.sh; skipped without postgresql-15).
+add_test(NAME "deploy: pg_dump and the documented pg_restore into a new database"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/backup_restore_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} postgresql)
+set_tests_properties("deploy: pg_dump and the documented pg_restore into a new database"
+                     PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77)
 add_test(NAME "deploy: trial TLS certificates verify against their CA"
          COMMAND bash -c "d=$(mktemp -d) && ${PROJECT_SOURCE_DIR}/deploy/clinic/make-trial-cert.sh $d clinic.example >/dev/null && openssl verify -CAfile $d/ca.crt $d/server.crt && test $(stat -c %a $d/server.key) = 600; r=$?; rm -rf $d; exit $r")
 add_test(NAME "deploy: the alert rules and the dashboard name only metrics the programs export"

@@ -2,7 +2,8 @@
 """The monitoring files in deploy/monitoring/ against the real programs: every metric the alert
 rules and the Grafana dashboard name is one emotion-server or emotion-web exports, the rules and
 the dashboard are well formed, and the compose profiles mount files that exist and scrape the
-ports the programs are told to serve metrics on.
+ports the programs are told to serve metrics on. And the programs' log lines: their stable keys
+(docs/operations.md, "Logs"), on standard error when it is not the journal's stream.
 
 usage: monitoring_test.py BUILD_DIR SOURCE_DIR"""
 
@@ -31,7 +32,9 @@ def check(ok, what):
 def start(argv, log_path, pattern):
     """Starts a program and waits for `pattern` (one group: a port) in its log."""
     log = open(log_path, "w")
-    process = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT)
+    # A journal stream that is not our standard error: the lines must still come here.
+    env = dict(os.environ, JOURNAL_STREAM="1:1")
+    process = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=env)
     for _ in range(200):
         with open(log_path) as f:
             found = re.search(pattern, f.read())
@@ -96,6 +99,28 @@ with tempfile.TemporaryDirectory() as tmp:
     finally:
         server.terminate()
         server.wait(10)
+    with open(os.path.join(tmp, "server.log")) as f:
+        server_log = f.read()
+    with open(os.path.join(tmp, "web.log")) as f:
+        web_log = f.read()
+
+# One line per event, the message first, then event= and the keys.
+database = os.path.join(tmp, "emotion.db")
+check(re.search(r"^emotion-server: listening on port %d, database %s event=listening port=%d "
+                r"database=%s$" % (grpc_port, re.escape(database), grpc_port, re.escape(database)),
+                server_log, re.M) is not None, "the server's listening line: " + server_log)
+check(re.search(r"^emotion-server: metrics on port %d event=metrics_listening port=%d$" %
+                (server_metrics, server_metrics), server_log, re.M) is not None,
+      "the server's metrics line")
+for event in ("stopping", "stopped"):
+    check(re.search(r"^emotion-server: .* event=%s$" % event, server_log, re.M) is not None,
+          "the server's %s line" % event)
+check(re.search(r"^emotion-web: the portal is at http://127\.0\.0\.1:\d+/ \(session server "
+                r"127\.0\.0\.1:%d\) event=listening port=\d+ server=127\.0\.0\.1:%d$" %
+                (grpc_port, grpc_port), web_log, re.M) is not None, "the portal's listening line: " +
+      web_log)
+check(re.search(r"^emotion-web: .* event=stopping$", web_log, re.M) is not None,
+      "the portal's stopping line")
 
 check("emotion_live_sessions" in families and "emotion_web_requests_total" in families,
       "both programs export their families: %s" % sorted(families))

@@ -48,7 +48,7 @@ add_executable(server_tests
 )
 # The coach's test helpers (the built-in routine, a simulated live player).
 target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
-target_link_libraries(server_tests PRIVATE emotion_server_fixture emotion_metrics emotion_catch_main
+target_link_libraries(server_tests PRIVATE emotion_server_fixture emotion_ops emotion_catch_main
                       emotion_test_support emotion_test_server emotion_test_database emotion_warnings)
 target_compile_definitions(server_tests PRIVATE
   EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>"

@@ -97,6 +97,14 @@ TEST_CASE("expert recording: a therapist records a take with the agent, and it i
   CHECK(take->frames.size() == 500);
   CHECK(take->info.routine == "sun-salutation");
   CHECK(take->info.player == "expert-" + std::to_string(therapist));
+  CHECK(take->info.recorded_at == UtcIso8601(recording.started_unix()));
+  // Exported again an hour later: the same bytes (the take says when it was recorded, not when
+  // it was exported).
+  server.clock().now += 3600;
+  v1::ExportTakeResponse again;
+  ctx = Ctx(token);
+  REQUIRE(history->ExportTake(ctx.get(), req, &again).ok());
+  CHECK(again.content() == exported.content());
 
   // Another therapist does not see it; an admin does; the patient's list does not hold it.
   v1::GetSessionRequest get;

@@ -1,6 +1,9 @@
 // The server's metrics (docs/operations.md, "Metrics"), scraped over HTTP from the real listener
 // while a real live session runs: the numbers move as the session does, and no label names a
-// patient, an account or a session.
+// patient, an account or a session. And the form of a log line (ops/log.h; the programs' own
+// lines are read by tests/deploy/monitoring_test.py).
+#include "ops/metrics.h"
+
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
@@ -15,7 +18,7 @@
 
 #include "emotion/routine.h"
 #include "emotion/synthetic.h"
-#include "metrics/listener.h"
+#include "ops/log.h"
 #include "server/server.h"
 #include "server_fixture.h"
 #include "temp_dir.h"
@@ -74,14 +77,14 @@ bool Eventually(const std::function<bool()>& what, std::chrono::milliseconds tim
 }  // namespace
 
 TEST_CASE("metrics: --metrics-listen spellings, a bare port on loopback, bad ones named") {
-  CHECK(*metrics::ListenAddress("9464") == "127.0.0.1:9464");
-  CHECK(*metrics::ListenAddress("0.0.0.0:9464") == "0.0.0.0:9464");
-  CHECK(*metrics::ListenAddress("[::1]:0") == "[::1]:0");
-  CHECK(*metrics::ListenAddress("localhost:9464") == "localhost:9464");
+  CHECK(*ops::ListenAddress("9464") == "127.0.0.1:9464");
+  CHECK(*ops::ListenAddress("0.0.0.0:9464") == "0.0.0.0:9464");
+  CHECK(*ops::ListenAddress("[::1]:0") == "[::1]:0");
+  CHECK(*ops::ListenAddress("localhost:9464") == "localhost:9464");
   for (const char* bad : {"", "x", "127.0.0.1:", "127.0.0.1:70000", ":9464", "::1:9464",
                           "[::1:9464", "host name:9464", "127.0.0.1:94a"}) {
     INFO(bad);
-    const auto address = metrics::ListenAddress(bad);
+    const auto address = ops::ListenAddress(bad);
     REQUIRE_FALSE(address.ok());
     CHECK_THAT(address.status().message(), Catch::Contains("--metrics-listen"));
   }
@@ -210,6 +213,22 @@ TEST_CASE("metrics: a session refused by a patient's quota is counted by the quo
         grpc::StatusCode::RESOURCE_EXHAUSTED);
   CHECK(Value(port, R"(emotion_quota_refusals_total{quota="sessions_per_day"})") == 1);
   CHECK(Value(port, R"(emotion_quota_refusals_total{quota="stored_frames"})") == 0);
+}
+
+TEST_CASE("logs: a line is the message, then its event and keys, one line whatever they hold") {
+  CHECK(ops::FormatLine("emotion-server", "lease_taken_over", "took session 12 over from b:1",
+                        {{"session", "12"}, {"replica", "b:1"}}) ==
+        "emotion-server: took session 12 over from b:1 event=lease_taken_over session=12 "
+        "replica=b:1");
+  // A value with a space, a quote, an equals sign or a control character is quoted and escaped;
+  // an empty one is "". A message's newlines become spaces: a line is one event.
+  CHECK(
+      ops::FormatLine("emotion-web", "handler_failed", "GET /x failed:\nboom",
+                      {{"path", "/a b"}, {"why", "say \"no\""}, {"q", "a=b"}, {"e", ""}}) ==
+      "emotion-web: GET /x failed: boom event=handler_failed path=\"/a b\" why=\"say \\\"no\\\"\" "
+      "q=\"a=b\" e=\"\"");
+  CHECK(ops::FormatLine("p", "e", "m", {{"v", "one\ntwo\tthree"}}) ==
+        "p: m event=e v=\"one\\ntwo three\"");
 }
 
 }  // namespace emotion::testing

@@ -26,7 +26,7 @@
 #include "emotion/take_file.h"
 #include "emotion/take_opensense.h"
 #include "http.h"
-#include "metrics/listener.h"
+#include "ops/metrics.h"
 #include "routine_editor.h"
 #include "server_fixture.h"
 #include "test_agent.h"
@@ -557,7 +557,7 @@ TEST_CASE("metrics: the portal's answers by page and code, and its open event st
   });
   metrics.SetScrape([&w] { return w.http->open_streams(); });
   auto listener =
-      metrics::Listener::Start("127.0.0.1:0", metrics.registry(), [&] { metrics.Refresh(); });
+      ops::Listener::Start("127.0.0.1:0", metrics.registry(), [&] { metrics.Refresh(); });
   REQUIRE(listener.ok());
   WebClient scraper((*listener)->port());
   auto value = [&](const std::string& series) {

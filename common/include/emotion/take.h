@@ -109,5 +109,7 @@ Result<Take> TakeExcerpt(const Take& take, double from_s, double to_s, const std
 
 // The current UTC time as ISO 8601 ("2026-12-13T10:00:00Z").
 std::string UtcNowIso8601();
+// A Unix time (seconds) as ISO 8601 UTC, "2026-12-13T10:00:00Z".
+std::string UtcIso8601(std::int64_t unix_s);
 
 }  // namespace emotion

@@ -15,7 +15,7 @@ namespace prometheus {
 class Registry;
 }  // namespace prometheus
 
-namespace emotion::metrics {
+namespace emotion::ops {
 
 // A --metrics-listen value: "HOST:PORT", "[IPv6]:PORT", or a bare PORT, which means 127.0.0.1.
 // The port is 0 to 65535 (0: a free one). Errors name the value.
@@ -43,4 +43,4 @@ class Listener {
   int port_ = 0;
 };
 
-}  // namespace emotion::metrics
+}  // namespace emotion::ops

@@ -1,4 +1,4 @@
-#include "metrics/listener.h"
+#include "ops/metrics.h"
 
 #include <prometheus/collectable.h>
 #include <prometheus/exposer.h>
@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-namespace emotion::metrics {
+namespace emotion::ops {
 namespace {
 
 // The registry, refreshed first: what the exposer collects at each scrape.
@@ -88,4 +88,4 @@ Listener::Listener(std::unique_ptr<Impl> impl, int port) : impl_(std::move(impl)
 
 Listener::~Listener() = default;
 
-}  // namespace emotion::metrics
+}  // namespace emotion::ops

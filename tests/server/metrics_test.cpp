@@ -152,15 +152,14 @@ TEST_CASE("metrics: a scrape during a live session shows it, its frames, its wat
   CHECK(Value(port, R"(emotion_live_sessions{mode="calibrate"})") == 0);
   CHECK(Value(port, "emotion_leases_held") == 0);  // one server, no leases
   REQUIRE(agent.WaitForMilestone(v1::MilestoneEvent::KIND_FINISHED, 0, 10s));
-  // Every frame the session took was counted in once and stored once; the feedback was timed.
+  // Every frame the session took was counted in once and stored once, once the writer's queue
+  // is empty (the last frames may still be on their way to the disk); the feedback was timed.
+  CHECK(Eventually([&] { return Value(port, "emotion_writer_queue_frames") == 0; }));
   const std::uint64_t durable = server.GetSession(token, started.id()).durable_sequence();
   CHECK(durable > 100);
   CHECK(Value(port, R"(emotion_frames_total{stage="received"})") == static_cast<double>(durable));
-  CHECK(Eventually([&] {
-    return Value(port, R"(emotion_frames_total{stage="stored"})") == static_cast<double>(durable);
-  }));
+  CHECK(Value(port, R"(emotion_frames_total{stage="stored"})") == static_cast<double>(durable));
   CHECK(Eventually([&] { return Value(port, "emotion_feedback_seconds_count") == 1; }));
-  CHECK(Value(port, "emotion_writer_queue_frames") == 0);
   CHECK(Value(port, R"(emotion_storage_errors_total{part="writer"})") == 0);
   REQUIRE(agent.Finish().ok());
   watcher.Cancel();

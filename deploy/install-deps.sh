@@ -22,6 +22,7 @@ packages=(
   prometheus-cpp-dev            # /metrics of emotion-server and emotion-web (--metrics-listen)
   libsystemd-dev                # their log lines as the journal's structured fields (ops/log.h)
   python3-yaml                  # the monitoring files' test (tests/deploy/monitoring_test.py)
+  curl                          # the package test signs in to the installed portal
   postgresql-15                 # the tests against PostgreSQL start a cluster of their own
 )
 

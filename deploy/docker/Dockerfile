@@ -18,7 +18,7 @@ FROM debian:12
 RUN apt-get update -q \
  && apt-get install -y -q --no-install-recommends \
       libgrpc++1.51 libprotobuf32 libsqlite3-0 libpq5 libsodium23 libusb-1.0-0 libssl3 \
-      libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 sqlite3 ca-certificates \
+      libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libsystemd0 sqlite3 ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --home /var/lib/emotion --create-home emotion
 COPY --from=build /build/server/emotion-server /build/capture-agent/emotion-agent \

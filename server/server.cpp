@@ -101,14 +101,12 @@ ApiStatus ServeMetrics(Server::Impl& impl) {
   if (!address.ok()) return address.status();
   SessionHub* hub = impl.hub.get();
   IngestWriter* writer = impl.writer.get();
-  impl.metrics->SetScrape([hub, writer] {
+  ServerMetrics* metrics = impl.metrics.get();
+  auto listener = ops::Listener::Start(*address, metrics->registry(), [hub, writer, metrics] {
     ServerMetrics::Now now = hub->Census();
     now.writer_queue_frames = writer->unstored();
-    return now;
+    metrics->Set(now);
   });
-  ServerMetrics* metrics = impl.metrics.get();
-  auto listener =
-      ops::Listener::Start(*address, metrics->registry(), [metrics] { metrics->Refresh(); });
   if (!listener.ok()) return listener.status();
   impl.metrics_listener = std::move(*listener);
   return ApiStatus::Ok();

@@ -140,9 +140,11 @@ int main(int argc, char** argv) {
   emotion::web::Portal portal(portal_options);
   portal.ConfigureHttp(http);
   emotion::web::WebMetrics metrics;
-  http.on_answer = [&metrics](const emotion::web::Request& r, int status) {
-    metrics.Answered(r.path, status);
-  };
+  if (!metrics_listen.empty()) {  // counted only when someone can read the counts
+    http.on_answer = [&metrics](const emotion::web::Request& r, int status) {
+      metrics.Answered(r.path, status);
+    };
+  }
 
   using emotion::ops::Log;
   using emotion::ops::Severity;
@@ -155,9 +157,9 @@ int main(int argc, char** argv) {
   std::unique_ptr<emotion::ops::Listener> metrics_listener;  // stops first, before the portal
   if (!metrics_listen.empty()) {
     emotion::web::HttpServer* served = web->get();
-    metrics.SetScrape([served] { return served->open_streams(); });
-    auto listener = emotion::ops::Listener::Start(metrics_listen, metrics.registry(),
-                                                  [&metrics] { metrics.Refresh(); });
+    auto listener = emotion::ops::Listener::Start(
+        metrics_listen, metrics.registry(),
+        [&metrics, served] { metrics.SetOpenStreams(served->open_streams()); });
     if (!listener.ok()) {
       Log(Severity::kError, "start_failed", listener.status().message());
       return 1;

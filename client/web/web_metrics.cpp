@@ -4,7 +4,6 @@
 #include <prometheus/gauge.h>
 #include <prometheus/registry.h>
 
-#include "emotion/mutex.h"
 #include "portal.h"
 
 namespace emotion::web {
@@ -23,8 +22,6 @@ struct WebMetrics::Impl {
                          .Add({})) {}
   prometheus::Family<prometheus::Counter>& requests;  // Add() is thread-safe
   prometheus::Gauge& open_streams;
-  Mutex mu;
-  std::function<std::size_t()> read ABSL_GUARDED_BY(mu);
 };
 
 WebMetrics::WebMetrics()
@@ -39,14 +36,8 @@ void WebMetrics::Answered(const std::string& path, int status) {
   impl_->requests.Add({{"page", PageOfPath(path)}, {"code", code}}).Increment();
 }
 
-void WebMetrics::SetScrape(std::function<std::size_t()> open_streams) {
-  MutexLock lock(impl_->mu);
-  impl_->read = std::move(open_streams);
-}
-
-void WebMetrics::Refresh() {
-  MutexLock lock(impl_->mu);
-  if (impl_->read) impl_->open_streams.Set(static_cast<double>(impl_->read()));
+void WebMetrics::SetOpenStreams(std::size_t streams) {
+  impl_->open_streams.Set(static_cast<double>(streams));
 }
 
 }  // namespace emotion::web

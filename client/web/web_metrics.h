@@ -1,11 +1,10 @@
 // What emotion-web counts for its operators (docs/operations.md, "Metrics"): the requests by page
 // (PageOfPath, a bounded set) and status code, and the streamed answers open now (event streams,
-// downloads), read at each scrape. Thread-safe; the only part of the portal that knows
+// downloads), read at each scrape and set. Thread-safe; the only part of the portal that knows
 // prometheus-cpp.
 #pragma once
 
 #include <cstddef>
-#include <functional>
 #include <memory>
 #include <string>
 
@@ -26,10 +25,8 @@ class WebMetrics {
 
   // One request answered (HttpOptions::on_answer).
   void Answered(const std::string& path, int status);
-  // `open_streams` is read at each scrape (HttpServer::open_streams); empty: nothing read.
-  void SetScrape(std::function<std::size_t()> open_streams);
-  // Sets the gauges (ops::Listener's before_scrape).
-  void Refresh();
+  // HttpServer::open_streams, read at each scrape (ops::Listener's before_scrape).
+  void SetOpenStreams(std::size_t streams);
 
   struct Impl;
 

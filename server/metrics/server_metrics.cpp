@@ -7,8 +7,6 @@
 
 #include <string>
 
-#include "emotion/mutex.h"
-
 namespace emotion::server {
 namespace {
 
@@ -124,9 +122,6 @@ struct ServerMetrics::Impl {
   Gauge& watchers;
   Gauge& leases_held;
   Gauge& writer_queue;
-
-  Mutex scrape_mu;  // the reader may be set while a scrape runs
-  std::function<Now()> read ABSL_GUARDED_BY(scrape_mu);
 };
 
 ServerMetrics::ServerMetrics()
@@ -171,15 +166,7 @@ void ServerMetrics::Feedback(std::chrono::duration<double> took) {
   impl_->feedback.Observe(took.count());
 }
 
-void ServerMetrics::SetScrape(std::function<Now()> read) {
-  MutexLock lock(impl_->scrape_mu);
-  impl_->read = std::move(read);
-}
-
-void ServerMetrics::Refresh() {
-  MutexLock lock(impl_->scrape_mu);
-  if (!impl_->read) return;
-  const Now now = impl_->read();
+void ServerMetrics::Set(const Now& now) {
   for (std::size_t i = 0; i < now.sessions_by_mode.size(); ++i) {
     impl_->by_mode[i]->Set(static_cast<double>(now.sessions_by_mode[i]));
   }

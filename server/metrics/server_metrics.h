@@ -1,7 +1,7 @@
 // What emotion-server counts for its operators (docs/operations.md, "Metrics"): every family,
 // its labels (bounded sets: never a patient, an account or a session), and the calls that move
 // them. The parts call these where things happen; what is live now (sessions, watchers, the
-// writer's queue, leases) is read at each scrape instead (SetScrape). Every method is
+// writer's queue, leases) is read at each scrape instead and given to Set. Every method is
 // thread-safe and costs an atomic add or two. The only room of the server that knows
 // prometheus-cpp.
 #pragma once
@@ -9,7 +9,6 @@
 #include <array>
 #include <chrono>
 #include <cstddef>
-#include <functional>
 #include <memory>
 
 #include "server/model/model.h"
@@ -50,7 +49,7 @@ class ServerMetrics {
   // One session's feedback, from its last frame to stored.
   void Feedback(std::chrono::duration<double> took);
 
-  // What is live now, read at each scrape.
+  // What is live now, read at each scrape (ops::Listener's before_scrape) and set here.
   struct Now {
     std::array<std::size_t, 4> sessions_by_mode{};  // SessionMode 1..4, in that order
     std::size_t agents = 0;                         // sessions with an agent streaming
@@ -58,10 +57,7 @@ class ServerMetrics {
     std::size_t leases_held = 0;
     std::size_t writer_queue_frames = 0;  // received, not yet stored
   };
-  // `read` runs on the metrics listener's thread at each scrape; empty: nothing read.
-  void SetScrape(std::function<Now()> read);
-  // Sets the gauges from the scrape's `read` (ops::Listener's before_scrape).
-  void Refresh();
+  void Set(const Now& now);
 
   struct Impl;
 

@@ -555,9 +555,8 @@ TEST_CASE("metrics: the portal's answers by page and code, and its open event st
     };
     h.keepalive_every = 200ms;  // a closed event stream is noticed soon
   });
-  metrics.SetScrape([&w] { return w.http->open_streams(); });
-  auto listener =
-      ops::Listener::Start("127.0.0.1:0", metrics.registry(), [&] { metrics.Refresh(); });
+  auto listener = ops::Listener::Start("127.0.0.1:0", metrics.registry(),
+                                       [&] { metrics.SetOpenStreams(w.http->open_streams()); });
   REQUIRE(listener.ok());
   WebClient scraper((*listener)->port());
   auto value = [&](const std::string& series) {

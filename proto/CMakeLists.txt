@@ -9,11 +9,13 @@ add_library(emotion_proto STATIC
   emotion/v1/sessions.proto
   emotion/v1/history.proto
   emotion/v1/agent.proto
+  emotion/v1/status.proto
   src/mutex_checks.cpp
   src/listen_address.cpp
   src/channel.cpp
   src/metadata.cpp
   src/codec.cpp
+  src/refusal.cpp
 )
 set(EMOTION_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${EMOTION_PROTO_OUT})

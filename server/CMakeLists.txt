@@ -36,15 +36,17 @@ add_library(emotion_server_store STATIC
 target_link_libraries(emotion_server_store PUBLIC emotion_server_model emotion_storage
                       PRIVATE PkgConfig::SODIUM emotion_warnings)
 
-# Live sessions in memory: the hub and its leases, each session's coach, its outbound channels,
-# the writer that makes frames durable, the routines and takes held for playback. Domain values
-# in and out; no gRPC type and no protobuf message here.
+# Live sessions in memory: the hub, its leases (lease_keeper.h) and finisher (finisher.h), each
+# session's coach, its outbound channels, the writer that makes frames durable, the routines and
+# takes held for playback. Domain values in and out; no gRPC type and no protobuf message here.
 add_library(emotion_server_live STATIC
   live/live_session.cpp
   live/channels.cpp
   live/ingest_writer.cpp
   live/routine_cache.cpp
   live/session_hub.cpp
+  live/lease_keeper.cpp
+  live/finisher.cpp
   live/playback_takes.cpp
   live/playback_cursor.cpp
 )

@@ -12,6 +12,7 @@
 #include "emotion/mutex.h"
 #include "emotion/token_file.h"
 #include "emotion/v1/codec.h"
+#include "emotion/v1/refusal.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "emotion/v1/stream_limits.h"
 
@@ -50,6 +51,12 @@ std::optional<std::uint64_t> RefusedFrameSequence(const std::string& message) {
   return n;
 }
 
+std::optional<std::uint64_t> RefusedFrameOf(const grpc::Status& status) {
+  if (status.error_code() != grpc::StatusCode::INVALID_ARGUMENT) return std::nullopt;
+  if (!status.error_details().empty()) return v1::RefusedFrame(status);
+  return RefusedFrameSequence(status.error_message());
+}
+
 struct Uploader::Impl {
   Mutex mu;
   CondVar cv;
@@ -72,7 +79,7 @@ Failure Classify(const grpc::Status& st) {
     case grpc::StatusCode::PERMISSION_DENIED:
       return Failure::kRefusedLogIn;
     case grpc::StatusCode::INVALID_ARGUMENT:
-      return RefusedFrameSequence(st.error_message()) ? Failure::kRefusedFrame : Failure::kTransient;
+      return RefusedFrameOf(st) ? Failure::kRefusedFrame : Failure::kTransient;
     default:
       return Failure::kTransient;
   }
@@ -396,7 +403,8 @@ void Uploader::Run() {
       if (!refused_log_in(st)) return;
       continue;
     }
-    if (failure == Failure::kRefusedFrame && SkipRefused(*RefusedFrameSequence(st.error_message()), st.error_message(), notice)) {
+    if (failure == Failure::kRefusedFrame &&
+        SkipRefused(*RefusedFrameOf(st), st.error_message(), notice)) {
       backoff = options_.min_backoff;
       continue;  // the frames before it are stored (docs/server.md): resume at once after it
     }

@@ -4,6 +4,8 @@
 // the recorder never waits for it. docs/capture-agent.md, "Spool and resume".
 #pragma once
 
+#include <grpcpp/support/status.h>
+
 #include <atomic>
 #include <functional>
 #include <memory>
@@ -47,8 +49,11 @@ struct UploaderOptions {
 enum class LinkState { kConnecting, kNoSession, kStreaming, kBackingOff, kRefused, kAwaitingLogIn };
 const char* LinkStateName(LinkState s);
 
-// The frame an INVALID_ARGUMENT from the ingest stream is about. The server's messages about a
-// frame begin "frame N: ..." or "frame sequence N ..." (docs/server.md); nothing else names one.
+// The frame an INVALID_ARGUMENT from the ingest stream refused for good: the status's FrameRefused
+// detail (emotion/v1/refusal.h), which a 0.5 server sends. A server before 0.5 sends none; its
+// messages about a frame begin "frame N: ..." or "frame sequence N ..." and nothing else names
+// one, so for those the sequence comes from the message (RefusedFrameSequence).
+std::optional<std::uint64_t> RefusedFrameOf(const grpc::Status& status);
 std::optional<std::uint64_t> RefusedFrameSequence(const std::string& message);
 
 struct CalibrationCommand {

@@ -1,7 +1,8 @@
 // libFuzzer target: arbitrary bytes as the request of any unary RPC, handed to the real services
 // over a real database by an admin, a therapist or a player, and as an agent's pose frame through
-// the frame checks into a live sun salutation. No request may crash the server, and none may end
-// in INTERNAL or UNKNOWN: those are for a failing disk, and this one is healthy.
+// the frame checks into a live sun salutation; and, as the agent reads it from the server, an
+// ingest stream's status details (emotion/v1/refusal.h). No request may crash the server, and
+// none may end in INTERNAL or UNKNOWN: those are for a failing disk, and this one is healthy.
 // Build with -DEMOTION_FUZZ=ON (clang); docs/development.md, "Fuzzing".
 //
 // Input: byte 0 picks the caller, byte 1 the method; the rest is the serialized request. Logout
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include "emotion/v1/mutex_checks.h"
+#include "emotion/v1/refusal.h"
 #include "server/live/ingest_writer.h"
 #include "server/live/live_session.h"
 #include "server/live/routine_cache.h"
@@ -34,7 +36,7 @@ namespace emotion::server {
 namespace {
 
 constexpr int kResetEvery = 20000;
-constexpr int kMethods = 21;  // the cases below
+constexpr int kMethods = 22;  // the cases below
 constexpr const char* kPassword = "fuzzing password";
 
 // One server's worth of services, wired as Server::Start wires them, without the network.
@@ -141,11 +143,22 @@ void IngestFrame(Services& s, std::string_view bytes) {
     auto record = s.store->sessions().GetSession(s.live_session);
     auto routine = s.routines->Get("sun-salutation");
     if (!record.ok() || !routine.ok()) Services::Die("the live session's records");
-    auto created = LiveSession::Create(*record, (*routine)->routine, (*routine)->expert, {});
+    auto created = LiveSession::Create(*record, (*routine)->routine, (*routine)->expert);
     if (!created.ok()) Services::Die("live session: " + created.status().message());
     live = std::move(*created);
   }
   for (IncomingFrame& f : frames) (void)live->Accept(f.sequence, std::move(f.frame));
+}
+
+// Whatever a stream's details hold, the frame they name (if any) is at least 1, and naming it
+// again reads back the same.
+void RefusalDetails(std::string_view bytes) {
+  const grpc::Status st(grpc::StatusCode::INVALID_ARGUMENT, "refused", std::string(bytes));
+  const std::optional<std::uint64_t> refused = v1::RefusedFrame(st);
+  if (!refused) return;
+  if (*refused == 0 || v1::RefusedFrame(v1::WithRefusedFrame(st, *refused)) != refused) {
+    Services::Die("the refusal detail's frame does not read back");
+  }
 }
 
 }  // namespace
@@ -203,6 +216,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 18: status = Call(h, &HistoryService::ExportTake, token, bytes); break;
     case 19: status = Call(h, &HistoryService::GetProgress, token, bytes); break;
     case 20: IngestFrame(s, bytes); break;
+    case 21:
+      RefusalDetails(bytes);
+      break;
   }
   if (status.error_code() == grpc::StatusCode::INTERNAL ||
       status.error_code() == grpc::StatusCode::UNKNOWN) {

@@ -18,20 +18,38 @@ ApiResult<ParsedRoutine> ParseStoredRoutine(const RoutineRecord& record) {
   return ParsedRoutine{std::move(*routine), std::make_shared<const Take>(std::move(*expert))};
 }
 
-ApiResult<std::unique_ptr<LiveSession>> LiveSession::Create(
-    const SessionRecord& record, const Routine& routine, std::shared_ptr<const Take> expert,
-    const std::vector<StoredFrame>& stored) {
+ApiResult<FeedbackRecord> ComputeFinalFeedback(const Take& expert, const Take& player) {
+  // The waits, the required holds and the tolerances from the take's own gate records, as
+  // everyone else who rates the exported take does (feedback_options.h).
+  auto feedback = ComputeFeedback(expert, player, FeedbackOptionsFor(player.info));
+  if (!feedback.ok()) {
+    return ApiStatus::FailedPrecondition("feedback: " + feedback.status().message());
+  }
+  FeedbackRecord r;
+  r.gate = player.info.gate;
+  r.json = FeedbackToJson(*feedback);
+  r.table = FeedbackTable(*feedback);
+  r.score = feedback->overall.score;
+  r.pose_score = feedback->overall.pose_score;
+  r.timing_score = feedback->overall.timing_score;
+  r.smoothness_score = feedback->overall.smoothness_score;
+  return r;
+}
+
+ApiResult<std::unique_ptr<LiveSession>> LiveSession::Create(const SessionRecord& record,
+                                                            const Routine& routine,
+                                                            std::shared_ptr<const Take> expert) {
   std::unique_ptr<LiveSession> s(new LiveSession());
   s->record_ = record;
   s->routine_ = std::make_unique<Routine>(routine);
   s->expert_ = std::move(expert);
-  s->player_.info.routine = routine.id;
-  s->player_.info.rate_hz = routine.rate_hz;
-  s->player_.info.player = (record.kind == SessionKind::kExpertRecording ? "expert-" : "patient-") +
-                           std::to_string(record.patient_id);
-  s->player_.info.recorded_at = UtcNowIso8601();
-  s->player_.info.source = "session:" + std::to_string(record.id);
-  s->player_.info.worn = record.worn;
+  s->info_.routine = routine.id;
+  s->info_.rate_hz = routine.rate_hz;
+  s->info_.player = (record.kind == SessionKind::kExpertRecording ? "expert-" : "patient-") +
+                    std::to_string(record.patient_id);
+  s->info_.recorded_at = UtcNowIso8601();
+  s->info_.source = "session:" + std::to_string(record.id);
+  s->info_.worn = record.worn;
   if (record.mode == SessionMode::kLive) {
     auto marks = MilestoneFrames(*s->expert_);
     if (!marks.ok()) return ApiStatus::Internal("routine " + routine.id + ": " + marks.status().message());
@@ -42,12 +60,16 @@ ApiResult<std::unique_ptr<LiveSession>> LiveSession::Create(
     }
     s->playback_.emplace(std::move(*playback));
   }
+  return s;
+}
+
+ApiStatus LiveSession::Replay(std::span<const StoredFrame> stored) {
   for (const StoredFrame& f : stored) {
-    auto step = s->Step(f.sequence, f.frame);
+    auto step = Step(f.sequence, f.frame);
     if (!step.ok()) return step.status().WithContext("replaying stored frames");
   }
-  s->stream_sequence_ = s->last_sequence_;
-  return s;
+  stream_sequence_ = last_sequence_;
+  return ApiStatus::Ok();
 }
 
 void LiveSession::BeginStream() { stream_sequence_ = 0; }
@@ -69,7 +91,7 @@ ApiStatus LiveSession::SetWorn(SegmentSet worn) {
     playback_.emplace(std::move(*playback));
   }
   record_.worn = worn;
-  player_.info.worn = worn;
+  info_.worn = worn;
   return ApiStatus::Ok();
 }
 
@@ -124,7 +146,7 @@ ApiResult<LiveStep> LiveSession::Step(std::uint64_t sequence, Frame frame) {
         out.milestone_marker = e.milestone;
         completed_ = e.milestone;
         if (e.milestone >= 1 && e.milestone <= routine_->milestones.size()) {
-          AddGateRecord(player_.info, GateRecordOf(e, step));
+          AddGateRecord(info_, GateRecordOf(e, step));
           if (!e.skipped) {
             out.heading_correction = EstimateDrift(e, frame);
             if (out.heading_correction) out.correction_milestone = e.milestone;
@@ -142,15 +164,21 @@ ApiResult<LiveStep> LiveSession::Step(std::uint64_t sequence, Frame frame) {
   last_sequence_ = sequence;
   last_time_s_ = frame.time_s;
   any_frame_ = true;
-  player_.frames.push_back(std::move(frame));
+  ++frame_count_;
+  recent_.push_back(std::move(frame));
+  while (recent_.size() > kMaxRecentFrames ||
+         recent_.front().time_s < last_time_s_ - kRecentSeconds) {
+    recent_.pop_front();
+  }
   return out;
 }
 
 std::optional<HeadingCorrection> LiveSession::EstimateDrift(const CoachEvent& completed,
                                                              const Frame& frame) {
-  // The frames of the hold that completed, this one included.
+  // The frames of the hold that completed, this one included: of a hold longer than
+  // kRecentSeconds, its last part.
   std::vector<Pose> held;
-  for (auto f = player_.frames.rbegin(); f != player_.frames.rend() && f->time_s >= completed.hold_start_s; ++f) {
+  for (auto f = recent_.rbegin(); f != recent_.rend() && f->time_s >= completed.hold_start_s; ++f) {
     held.push_back(f->pose);
   }
   held.push_back(frame.pose);
@@ -176,24 +204,6 @@ GateRecord LiveSession::GateRecordOf(const CoachEvent& completed, const Playback
   // tolerance should it not.
   r.tolerance_deg = step.gate ? step.gate->tolerance_deg : config.tolerance_deg;
   r.skipped = completed.skipped;
-  return r;
-}
-
-ApiResult<FeedbackRecord> LiveSession::ComputeFinalFeedback() const {
-  // The waits, the required holds and the tolerances from the take's own gate records, as
-  // everyone else who rates the exported take does (feedback_options.h).
-  auto feedback = ComputeFeedback(*expert_, player_, FeedbackOptionsFor(player_.info));
-  if (!feedback.ok()) {
-    return ApiStatus::FailedPrecondition("feedback: " + feedback.status().message());
-  }
-  FeedbackRecord r;
-  r.gate = player_.info.gate;
-  r.json = FeedbackToJson(*feedback);
-  r.table = FeedbackTable(*feedback);
-  r.score = feedback->overall.score;
-  r.pose_score = feedback->overall.pose_score;
-  r.timing_score = feedback->overall.timing_score;
-  r.smoothness_score = feedback->overall.smoothness_score;
   return r;
 }
 

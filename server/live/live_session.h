@@ -1,12 +1,16 @@
 // One session while it runs: the coach's gated playback (live mode) driven by the player's
-// frames, and the player's take as recorded so far. Plain domain code: no gRPC, no SQLite; the
-// SessionHub feeds it frames and sends what each step produced to the agent and the watchers.
-// Not thread-safe; the hub holds a lock around every call.
+// frames, and what the take has recorded so far: its info (with the gate's records) and only the
+// newest frames. The frames themselves are the store's once durable, so a session's memory does
+// not grow with its length (docs/server.md, "Memory"); the feedback at the end reads them back.
+// Plain domain code: no gRPC, no SQLite; the SessionHub feeds it frames and sends what each step
+// produced to the agent and the watchers. Not thread-safe; the hub holds a lock around every call.
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "emotion/drift.h"
@@ -26,6 +30,10 @@ struct ParsedRoutine {
   std::shared_ptr<const Take> expert;  // shared by every session of the routine
 };
 ApiResult<ParsedRoutine> ParseStoredRoutine(const RoutineRecord& record);
+
+// The feedback on a finished live take, as stored: rated with the take's gate records
+// (FeedbackOptionsFor), which go with it. FAILED_PRECONDITION when the take gives none.
+ApiResult<FeedbackRecord> ComputeFinalFeedback(const Take& expert, const Take& player);
 
 // What one accepted frame produced.
 struct LiveStep {
@@ -50,18 +58,23 @@ class LiveSession {
   // change of milestone or of all_within always goes at once.
   static constexpr double kGateInterval = 0.05;
 
-  // `stored`: the frames already durable (a resumed session), replayed through the coach so the
-  // playback continues where it stopped.
   static ApiResult<std::unique_ptr<LiveSession>> Create(const SessionRecord& record,
                                                         const Routine& routine,
-                                                        std::shared_ptr<const Take> expert,
-                                                        const std::vector<StoredFrame>& stored);
+                                                        std::shared_ptr<const Take> expert);
+  // Frames already durable (a session loaded again), in order and in as many calls as the
+  // caller likes, before the first Accept: replayed through the coach so the playback continues
+  // where it stopped.
+  ApiStatus Replay(std::span<const StoredFrame> stored);
 
   // Sequences are stored as SQLite's signed 64-bit integers: larger ones are refused, not stored
   // as negative numbers (which would sort before every frame and compact them away).
   static constexpr std::uint64_t kMaxSequence = 0x7FFF'FFFF'FFFF'FFFFull;
   // Turns smaller than this in every segment are not sent to the agent.
   static constexpr double kLeastCorrectionDeg = 0.05;
+  // The newest frames kept, for the drift estimate over a hold (docs/coach.md §7): those of the
+  // last kRecentSeconds, and never more than kMaxRecentFrames (a second at 2 kHz), about 0.7 MB.
+  static constexpr double kRecentSeconds = 10.0;
+  static constexpr std::size_t kMaxRecentFrames = 2000;
 
   // A new agent stream starts: sequences must increase again from here on, and any at or below
   // the last one received are duplicates.
@@ -76,16 +89,18 @@ class LiveSession {
   // of the routine weighs none of them (nothing changes then).
   ApiStatus SetWorn(SegmentSet worn);
 
-  // The feedback on the finished take (live mode), rated with the take's gate records
-  // (FeedbackOptionsFor), which go with it to be stored.
-  ApiResult<FeedbackRecord> ComputeFinalFeedback() const;
-
   const SessionRecord& record() const { return record_; }
   SessionRecord& record() { return record_; }
   const Take& expert() const { return *expert_; }
-  // The player's take so far; in live mode its info.gate holds a record of every milestone
-  // completed (also after the session was loaded again: the stored frames are replayed).
-  const Take& player() const { return player_; }
+  const std::shared_ptr<const Take>& shared_expert() const { return expert_; }
+  // The player's take's info; in live mode its gate holds a record of every milestone completed
+  // (also after the session was loaded again: the stored frames are replayed).
+  const TakeInfo& info() const { return info_; }
+  // Frames taken (replayed ones too), the newest as it is stored (its milestone marker set), and
+  // how many the session holds now (at most kMaxRecentFrames).
+  std::uint64_t frame_count() const { return frame_count_; }
+  const Frame& last_frame() const { return recent_.back(); }
+  std::size_t frames_held() const { return recent_.size(); }
   std::uint64_t last_sequence() const { return last_sequence_; }
   double last_time_s() const { return last_time_s_; }
   bool finished() const { return finished_; }
@@ -104,7 +119,9 @@ class LiveSession {
   std::unique_ptr<Routine> routine_;
   std::shared_ptr<const Take> expert_;
   std::optional<GatedPlayback> playback_;
-  Take player_;
+  TakeInfo info_;
+  std::deque<Frame> recent_;  // the newest frames (kRecentSeconds)
+  std::uint64_t frame_count_ = 0;
   std::vector<std::size_t> expert_milestone_frames_;
   std::optional<HeadingDriftEstimator> drift_;  // from the first frame on
   std::uint64_t last_sequence_ = 0;   // highest received, over all streams

@@ -13,10 +13,6 @@ bool Over(SessionState state) {
   return state == SessionState::kFinished || state == SessionState::kEnded;
 }
 
-std::int64_t SteadyMs(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(t.time_since_epoch()).count();
-}
-
 }  // namespace
 
 SessionHub::~SessionHub() { Shutdown(); }
@@ -24,87 +20,76 @@ SessionHub::~SessionHub() { Shutdown(); }
 void SessionHub::Start(IngestWriter* writer) {
   writer_ = writer;
   ticker_ = std::thread([this] { RunAckTicker(); });
-  finisher_ = std::thread([this] { RunFinisher(); });
+  finisher_ = std::make_unique<Finisher>(store_, *writer, metrics_);
+  finisher_->Start([this](std::int64_t id) { return FinishQueued(id); });
 }
 
 void SessionHub::Lead(std::string owner) {
-  renewed_ms_ = SteadyMs(std::chrono::steady_clock::now());
+  writer_->Lead(owner);
+  LeaseKeeper* keeper;
   {
     MutexLock lock(mu_);
-    owner_ = owner;
+    LeaseKeeper::Sessions& sessions = *this;  // the private base, reachable here
+    leases_ = std::make_unique<LeaseKeeper>(
+        store_.leases(),
+        LeaseKeeper::Options{std::move(owner), options_.lease_ttl, options_.lease_renew}, sessions,
+        metrics_);
+    keeper = leases_.get();
   }
-  writer_->Lead(std::move(owner));
-  leaser_ = std::thread([this] { RunLeases(); });
+  keeper->Start();
 }
 
 std::string SessionHub::owner() const {
   MutexLock lock(mu_);
-  return owner_;
+  return leases_ ? leases_->owner() : std::string();
 }
 
-void SessionHub::RunLeases() {
-  std::string owner;
+std::vector<LeaseKeeper::Running> SessionHub::RunningNow() {
+  std::vector<LeaseKeeper::Running> running;
+  MutexLock lock(mu_);
+  running.reserve(live_.size());
+  for (const auto& [id, live] : live_) running.push_back({id, live->load});
+  return running;
+}
+
+bool SessionHub::InUse(std::int64_t session_id) {
+  MutexLock lock(mu_);
+  return live_.contains(session_id) || loading_.contains(session_id);
+}
+
+void SessionHub::NotOurs(const LeaseKeeper::Running& running) {
+  const std::int64_t id = running.session_id;
+  std::shared_ptr<Live> live;
   {
     MutexLock lock(mu_);
-    owner = owner_;
+    auto it = live_.find(id);
+    // Gone, or loaded again since (with its lease taken again): nothing to do.
+    if (it == live_.end() || it->second->load != running.load) return;
+    live = it->second;
   }
-  for (;;) {
-    std::map<std::int64_t, std::shared_ptr<Live>> running;
+  {
+    MutexLock lock(live->mu);
+    const LiveSession& s = *live->session;
+    // Over, or done and with the finisher: their state changes here, not elsewhere.
+    if (Over(s.record().state) || s.finished()) return;
+  }
+  auto record = store_.sessions().GetSession(id);
+  if (!record.ok()) return;  // the next renewal looks again
+  if (Over(record->state)) {
+    // Ended from another replica (an end, or a new session for the patient).
     {
-      MutexLock lock(mu_);
-      leases_wake_.WaitFor(lock, options_.lease_renew, [&] { return shutting_down_.load(); });
-      if (shutting_down_) return;
-      running = live_;  // before the renewal: all of these had their lease taken
-    }
-    const auto now = std::chrono::steady_clock::now();
-    auto held = store_.leases().Renew(owner, NowMs() + options_.lease_ttl.count());
-    if (metrics_) metrics_->LeaseRenewal(held.ok());
-    if (!held.ok()) {
-      // Once that lasts longer than a lease, the ticker drops every session (renewed_ms_).
-      ops::Log(ops::Severity::kError, "lease_renew_failed",
-               "renewing the session leases failed: " + held.status().message(),
-               {{"replica", owner}});
-      continue;
-    }
-    renewed_ms_ = SteadyMs(now);
-    const std::set<std::int64_t> ours(held->begin(), held->end());
-    for (const auto& [id, live] : running) {
-      if (ours.contains(id)) continue;
-      bool open;
-      {
-        MutexLock lock(live->mu);
-        const LiveSession& s = *live->session;
-        // Over, or done and with the finisher: their state changes here, not elsewhere.
-        open = !Over(s.record().state) && !s.finished();
+      MutexLock lock(live->mu);
+      if (live->agent) {
+        live->agent->Close(
+            ApiStatus::FailedPrecondition("session " + std::to_string(id) + " was ended"),
+            /*discard=*/true);
       }
-      if (!open) continue;
-      auto record = store_.sessions().GetSession(id);
-      if (record.ok() && Over(record->state)) {
-        // Ended from another replica (an end, or a new session for the patient).
-        {
-          MutexLock lock(live->mu);
-          if (live->agent) {
-            live->agent->Close(ApiStatus::FailedPrecondition("session " + std::to_string(id) +
-                                                             " was ended"),
-                               /*discard=*/true);
-          }
-          MarkEnded(*live);
-        }
-        MaybeForget(id);
-      } else if (record.ok()) {
-        Drop(id, ApiStatus::Unavailable("session " + std::to_string(id) +
-                                        " moved to another replica: connect again"));
-      }
+      MarkEnded(*live);
     }
-    // The leases of sessions this replica forgot (nothing used them any more) go back.
-    MutexLock lease_lock(lease_mu_);
-    for (std::int64_t id : ours) {
-      {
-        MutexLock lock(mu_);
-        if (live_.contains(id) || loading_.contains(id)) continue;
-      }
-      if (ApiStatus s = store_.leases().Release(id, owner); !s.ok()) break;  // the next round
-    }
+    MaybeForget(id);
+  } else {
+    Drop(id, ApiStatus::Unavailable("session " + std::to_string(id) +
+                                    " moved to another replica: connect again"));
   }
 }
 
@@ -132,38 +117,28 @@ void SessionHub::OnLostLease(std::int64_t session_id) {
                                           " moved to another replica: connect again"));
 }
 
-void SessionHub::RunFinisher() {
-  MutexLock lock(mu_);
-  for (;;) {
-    finisher_wake_.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
-      return shutting_down_ || !to_finish_.empty();
-    });
-    if (to_finish_.empty()) return;  // shutting down, nothing left
-    std::shared_ptr<Live> live = std::move(to_finish_.front());
-    to_finish_.pop_front();
-    lock.Unlock();
-    std::int64_t id;
-    bool finished;
-    bool lost = false;
-    {
-      MutexLock session_lock(live->mu);
-      finished = Finish(*live, session_lock, &lost);
-      id = live->session->record().id;
-    }
-    if (lost) {
-      Drop(id, ApiStatus::Unavailable("session " + std::to_string(id) + " is not run here now"));
-    } else if (finished) {
-      MaybeForget(id);
-    }
-    lock.Lock();
-    if (!finished && !shutting_down_) {
-      // Storage failed (a full disk, say): try again in a second, after what else is queued.
-      // At shutdown the session stays unfinished in the database and is finished when it is
-      // loaded again (Load).
-      to_finish_.push_back(std::move(live));
-      finisher_wake_.WaitFor(lock, std::chrono::seconds(1), [&] { return shutting_down_.load(); });
-    }
+bool SessionHub::FinishQueued(std::int64_t session_id) {
+  std::shared_ptr<Live> live;
+  {
+    MutexLock lock(mu_);
+    auto it = live_.find(session_id);
+    // Dropped (another replica runs it now, and finishes it there) or not loaded: nothing here.
+    if (it == live_.end()) return true;
+    live = it->second;
   }
+  bool finished;
+  bool lost = false;
+  {
+    MutexLock session_lock(live->mu);
+    finished = Finish(*live, session_lock, &lost);
+  }
+  if (lost) {
+    Drop(session_id,
+         ApiStatus::Unavailable("session " + std::to_string(session_id) + " is not run here now"));
+  } else if (finished) {
+    MaybeForget(session_id);
+  }
+  return finished;
 }
 
 void SessionHub::RunAckTicker() {
@@ -175,12 +150,12 @@ void SessionHub::RunAckTicker() {
     std::vector<std::shared_ptr<Live>> all;
     all.reserve(live_.size());
     for (auto& [id, live] : live_) all.push_back(live);
-    const bool leasing = !owner_.empty();
+    LeaseKeeper* leases = leases_.get();
     lock.Unlock();
     const SteadyTime now = std::chrono::steady_clock::now();
     // A renewal that hangs (a database that stopped answering) must not keep sessions here past
     // their leases: another replica may take them once they expire.
-    const bool unvouched = leasing && SteadyMs(now) - renewed_ms_.load() > options_.lease_ttl.count();
+    const bool unvouched = leases && !leases->Vouched(now);
     const bool ack = now >= next_ack;
     if (ack) next_ack = now + options_.ack_interval;
     for (auto& live : all) {
@@ -219,7 +194,7 @@ ServerMetrics::Now SessionHub::Census() const {
     if (live->agent) ++now.agents;
     now.watchers += live->watchers.size();
   }
-  if (!owner_.empty()) now.leases_held = live_.size();
+  if (leases_) now.leases_held = live_.size();
   return now;
 }
 
@@ -250,15 +225,8 @@ std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue(WatchPreferences preferenc
 
 ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t session_id,
                                                                std::string* elsewhere) {
-  std::string owner;
-  {
-    MutexLock lock(mu_);
-    if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
-    if (auto it = live_.find(session_id); it != live_.end()) return it->second;
-    owner = owner_;
-  }
-  // With leases the session runs here only once its lease is this replica's, and its take is
-  // read after that: the replica before stores no frame of it once the lease is taken.
+  // Counted in loading_ from here on: an End meanwhile marks it there (End), and with leases
+  // the LeaseKeeper does not give back the lease of a session being loaded (InUse).
   struct Loading {
     SessionHub& hub;
     std::int64_t id;
@@ -266,17 +234,22 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
     ~Loading() {
       if (!on) return;
       MutexLock lock(hub.mu_);
-      if (--hub.loading_[id] == 0) hub.loading_.erase(id);
+      if (--hub.loading_[id].loads == 0) hub.loading_.erase(id);
     }
   } loading{*this, session_id};
-  if (!owner.empty()) {
-    MutexLock lease_lock(lease_mu_);
-    {
-      MutexLock lock(mu_);
-      ++loading_[session_id];
-      loading.on = true;
-    }
-    if (ApiStatus st = TakeLease(session_id, owner, elsewhere); !st.ok()) return st;
+  LeaseKeeper* leases;
+  {
+    MutexLock lock(mu_);
+    if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
+    if (auto it = live_.find(session_id); it != live_.end()) return it->second;
+    leases = leases_.get();
+    ++loading_[session_id].loads;
+    loading.on = true;
+  }
+  // With leases the session runs here only once its lease is this replica's, and its take is
+  // read after that: the replica before stores no frame of it once the lease is taken.
+  if (leases) {
+    if (ApiStatus st = leases->Take(session_id, elsewhere); !st.ok()) return st;
   }
   // Read and replay the take without the hub's lock: for a long take that takes a while, and the
   // ack ticker, the writer's OnDurable and every other session's attach wait for mu_.
@@ -284,20 +257,26 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   if (!record.ok()) return record.status();
   auto routine = routines_.Get(record->routine_id);
   if (!routine.ok()) return routine.status();
-  auto stored = store_.takes().ReadTake(session_id, 0, 0);
-  if (!stored.ok()) return stored.status();
-  auto session = LiveSession::Create(*record, (*routine)->routine, (*routine)->expert, *stored);
+  auto session = LiveSession::Create(*record, (*routine)->routine, (*routine)->expert);
   if (!session.ok()) return session.status();
+  // A chunk at a time, so that loading a long take does not hold all of it in memory.
+  for (std::uint64_t after = 0;;) {
+    auto stored = store_.takes().ReadTake(session_id, after, kChunkFrames);
+    if (!stored.ok()) return stored.status();
+    if (stored->empty()) break;
+    if (ApiStatus st = (*session)->Replay(*stored); !st.ok()) return st;
+    after = stored->back().sequence;
+  }
+  if (options_.on_replayed) options_.on_replayed(session_id);
 
   MutexLock lock(mu_);
   if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
   // Loaded meanwhile by another caller: theirs is the one in use.
   if (auto it = live_.find(session_id); it != live_.end()) return it->second;
-  // End() writes the state before it looks for the session here; read it again under mu_ so
-  // an End that came while we replayed is not lost (its lookup waits for this insert).
-  auto now = store_.sessions().GetSession(session_id);
-  if (!now.ok()) return now.status();
-  (*session)->record().state = now->state;
+  // End() stores the state before it looks for the session here. One that looked while we read
+  // and replayed found it in loading_ and marked it there; one that looks from now on finds it
+  // in live_. Nothing is read from the database under mu_.
+  if (loading_[session_id].ended) (*session)->record().state = SessionState::kEnded;
   const bool unfinished = (*session)->finished() && !Over((*session)->record().state);
   auto live = std::make_shared<Live>();
   live->session = std::move(*session);
@@ -307,32 +286,9 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
     // The stored take finished the routine, but the feedback never was: the server stopped
     // between the last frame's commit and the feedback (kill -9, or SIGTERM after the finisher
     // had stopped). Replaying the take found the end again; finish it now.
-    to_finish_.push_back(live);
-    finisher_wake_.NotifyOne();
+    finisher_->Add(session_id);
   }
   return live;
-}
-
-ApiStatus SessionHub::TakeLease(std::int64_t session_id, const std::string& owner,
-                               std::string* elsewhere) {
-  const std::int64_t now = NowMs();
-  auto taken = store_.leases().Take(session_id, owner, now, now + options_.lease_ttl.count());
-  if (!taken.ok()) return taken.status();
-  if (taken->ours) {
-    if (taken->taken_over) {
-      if (metrics_) metrics_->Takeover();
-      ops::Log(
-          ops::Severity::kNotice, "lease_taken_over",
-          "took session " + std::to_string(session_id) + " over from " + LeaseAddress(taken->owner),
-          {{"session", std::to_string(session_id)}, {"replica", LeaseAddress(taken->owner)}});
-    }
-    return ApiStatus::Ok();
-  }
-  const std::string address = LeaseAddress(taken->owner);
-  if (elsewhere) *elsewhere = address;
-  return ApiStatus::Unavailable("session " + std::to_string(session_id) + " runs on replica " +
-                                (address.empty() ? std::string("another replica") : address) +
-                                " now: connect there");
 }
 
 ApiResult<SessionHub::Attached> SessionHub::AttachAgent(std::int64_t session_id,
@@ -417,7 +373,7 @@ ApiResult<SessionHub::Attached> SessionHub::AttachLocked(std::int64_t session_id
 }
 
 ApiStatus SessionHub::IngestFrames(const std::shared_ptr<Live>& live_ptr, AgentChannel& agent,
-                                   std::span<IncomingFrame> frames) {
+                                   std::span<IncomingFrame> frames, std::uint64_t* refused) {
   Live& live = *live_ptr;
   MutexLock lock(live.mu);
   if (live.agent.get() != &agent) {
@@ -429,7 +385,11 @@ ApiStatus SessionHub::IngestFrames(const std::shared_ptr<Live>& live_ptr, AgentC
   const std::uint64_t before = live.session->record().frame_count;
   for (IncomingFrame& frame : frames) {
     status = IngestOne(live, agent, frame, outbox, finished);
-    if (!status.ok()) break;
+    if (!status.ok()) {
+      // Only the coach's checks of the frame itself refuse with INVALID_ARGUMENT (Accept).
+      if (refused && status.code() == ApiCode::kInvalidArgument) *refused = frame.sequence;
+      break;
+    }
   }
   // New frames only: a frame sent again (a resumed agent) was counted when it came first.
   const std::uint64_t taken = live.session->record().frame_count - before;
@@ -437,12 +397,8 @@ ApiStatus SessionHub::IngestFrames(const std::shared_ptr<Live>& live_ptr, AgentC
   // What the frames taken produced goes out even when a later one was refused.
   Broadcast(live, outbox);
   if (finished) {
-    // The feedback takes a while (up to a second for a long take): not on a gRPC thread. The
-    // session's lock goes first: MaybeForget takes mu_ before a session's lock.
-    lock.Unlock();
-    MutexLock hub_lock(mu_);
-    to_finish_.push_back(live_ptr);
-    finisher_wake_.NotifyOne();
+    // The feedback takes a while (up to a second for a long take): not on a gRPC thread.
+    finisher_->Add(live.session->record().id);
   }
   return status;
 }
@@ -461,8 +417,8 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
     return ApiStatus::Unavailable("the server cannot store frames now (see its log); they stay "
                                   "with the agent, which sends them again");
   }
-  if (new_frame && s.player().frames.size() >= options_.max_session_frames) {
-    // A take lives in memory while its session runs: bounded, as everything from the network.
+  if (new_frame && s.frame_count() >= options_.max_session_frames) {
+    // A take's length is bounded, as everything from the network: the disk is not endless.
     // The agent's stream ends with this status.
     const std::string limit = std::to_string(options_.max_session_frames);
     (void)store_.sessions().SetSessionState(s.record().id, SessionState::kEnded);
@@ -479,7 +435,7 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
     agent.PushAck(s.record().durable_sequence);
     return ApiStatus::Ok();
   }
-  const Frame& stored = s.player().frames.back();
+  const Frame& stored = s.last_frame();
   writer_->Append(s.record().id, live.load, in.sequence, stored, s.completed());
   s.record().milestones_completed = s.completed();
   s.record().frame_count += 1;
@@ -516,10 +472,17 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
 bool SessionHub::Finish(Live& live, MutexLock& lock, bool* lost) {
   LiveSession& s = *live.session;
   const std::int64_t id = s.record().id;
-  const auto started = std::chrono::steady_clock::now();
-  auto feedback = s.ComputeFinalFeedback();
-  if (metrics_) metrics_->Feedback(std::chrono::steady_clock::now() - started);
-  if (!feedback.ok()) {
+  // The coach has finished, so no other frame of this session needs the lock meanwhile: the
+  // take is read back and rated without it.
+  Take player;
+  player.info = s.info();
+  const std::shared_ptr<const Take> expert = s.shared_expert();
+  lock.Unlock(live.mu);
+  auto feedback = finisher_->Rate(id, *expert, std::move(player));
+  ApiStatus stored =
+      feedback.ok() ? store_.sessions().FinishSession(id, *feedback, owner()) : feedback.status();
+  lock.Lock(live.mu);
+  if (!feedback.ok() && feedback.status().code() == ApiCode::kFailedPrecondition) {
     // The take itself gives no feedback: that does not get better by waiting.
     ops::Log(ops::Severity::kWarning, "feedback_failed",
              "session " + std::to_string(id) + ": no feedback: " + feedback.status().message(),
@@ -528,12 +491,6 @@ bool SessionHub::Finish(Live& live, MutexLock& lock, bool* lost) {
     s.record().state = SessionState::kEnded;
     BroadcastSession(live);
   } else {
-    // Feedback belongs with frames that are on disk: wait for the writer first. The coach has
-    // finished, so no other frame of this session needs the lock meanwhile.
-    lock.Unlock(live.mu);
-    ApiStatus stored = writer_->Flush();
-    if (stored.ok()) stored = store_.sessions().FinishSession(id, *feedback, owner());
-    lock.Lock(live.mu);
     if (stored.code() == ApiCode::kFailedPrecondition) {
       // Ended meanwhile, or taken over by another replica (which finishes it from its frames):
       // nothing to store here, and nothing to run.
@@ -672,7 +629,11 @@ ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
   std::shared_ptr<Live> live;
   {
     MutexLock lock(mu_);
-    if (auto it = live_.find(session_id); it != live_.end()) live = it->second;
+    if (auto it = live_.find(session_id); it != live_.end()) {
+      live = it->second;
+    } else if (auto loading = loading_.find(session_id); loading != loading_.end()) {
+      loading->second.ended = true;  // Load read the state before this End stored it
+    }
   }
   if (live) {
     MutexLock lock(live->mu);
@@ -706,20 +667,20 @@ void SessionHub::OnDurable(std::int64_t session_id, std::uint64_t sequence) {
 
 void SessionHub::Shutdown() {
   std::map<std::int64_t, std::shared_ptr<Live>> all;
+  LeaseKeeper* leases = nullptr;
   {
     MutexLock lock(mu_);
-    if (shutting_down_ && !ticker_.joinable() && !finisher_.joinable()) return;
+    if (shutting_down_ && !ticker_.joinable()) return;
     shutting_down_ = true;
     all = live_;
+    leases = leases_.get();
   }
   ticker_wake_.NotifyAll();
-  finisher_wake_.NotifyAll();
-  leases_wake_.NotifyAll();
-  if (leaser_.joinable()) leaser_.join();
+  if (leases) leases->Stop();
   // The finisher may wait for the writer; with storage failing that would never end.
   if (writer_) writer_->StopWaitingOnFailure();
   if (ticker_.joinable()) ticker_.join();
-  if (finisher_.joinable()) finisher_.join();  // finishes what is queued first
+  if (finisher_) finisher_->Stop();  // finishes what is queued first
   for (auto& [id, live] : all) {
     MutexLock lock(live->mu);
     if (live->agent) {

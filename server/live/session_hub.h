@@ -3,9 +3,11 @@
 // edge, stream_codec.h), run through the coach, are queued for the group commit and pushed onto
 // the watchers' queues, whose streams write them without anyone waiting (channels.h). The hub
 // takes and makes domain values only (session_events.h). The writer thread reports what is
-// durable; a ticker sends the acks and the watchers' frames held for their rate. Every session has its own lock, so sessions never wait for
-// each other, and no write to a slow stream holds up anything else.
-// Thread-safe. The hub's mutex is held only briefly (never across reading or replaying a take).
+// durable; a ticker sends the acks and the watchers' frames held for their rate; the Finisher
+// rates the sessions whose routine is done (finisher.h), and with replicas the LeaseKeeper holds
+// their leases (lease_keeper.h). Every session has its own lock, so sessions never wait for each
+// other, and no write to a slow stream holds up anything else.
+// Thread-safe. The hub's mutex is held only briefly: never across reading the database.
 // Permission checks are the caller's (the services) business.
 #pragma once
 
@@ -13,6 +15,7 @@
 #include <chrono>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
@@ -23,7 +26,9 @@
 
 #include "emotion/mutex.h"
 #include "server/live/channels.h"
+#include "server/live/finisher.h"
 #include "server/live/ingest_writer.h"
+#include "server/live/lease_keeper.h"
 #include "server/live/live_session.h"
 #include "server/live/routine_cache.h"
 #include "server/live/session_events.h"
@@ -33,7 +38,7 @@
 
 namespace emotion::server {
 
-class SessionHub {
+class SessionHub final : private LeaseKeeper::Sessions {
  public:
   struct Options {
     std::size_t watcher_frame_capacity = 512;      // frames a watcher may fall behind
@@ -44,8 +49,9 @@ class SessionHub {
     // How often frames a watcher holds for its rate are looked at (WatchQueue::Tick): the most
     // a held frame waits past its due time.
     std::chrono::milliseconds watch_tick{10};
-    // Frames one session may store: an hour at 100 Hz (about 120 MB in memory while it runs).
-    // The frame after the last is refused and the session ended.
+    // Frames one session may store: an hour at 100 Hz (about 120 MB on disk; a session holds
+    // only its newest frames in memory, LiveSession). The frame after the last is refused and
+    // the session ended.
     std::size_t max_session_frames = 360000;
     // Watchers one session may have at once (a live session's, and a playback's), and of those
     // one account may hold: a player's own views cannot keep the therapist's out.
@@ -55,6 +61,9 @@ class SessionHub {
     // replica that dies leaves its sessions to the others after at most lease_ttl.
     std::chrono::milliseconds lease_ttl{5000};
     std::chrono::milliseconds lease_renew{1000};
+    // For tests: called by a Load once it has read and replayed the session, before the session
+    // is put where others find it.
+    std::function<void(std::int64_t session_id)> on_replayed;
   };
   // A running session's state, shared by the handlers that work on it.
   struct Live {
@@ -80,9 +89,10 @@ class SessionHub {
   // Before the first stream: the writer frames go to, and the ack ticker starts.
   void Start(IngestWriter* writer);
   // Before the first stream, with several replicas on one database: a session runs here only
-  // while this replica holds its lease (lease_store.h); `owner` is this replica's LeaseOwner.
+  // while this replica holds its lease (lease_keeper.h); `owner` is this replica's LeaseOwner.
   // Starts renewing the leases. Without it, every session loaded runs here.
   void Lead(std::string owner) ABSL_LOCKS_EXCLUDED(mu_);
+  // Lead's owner, or empty.
   std::string owner() const ABSL_LOCKS_EXCLUDED(mu_);
 
   struct Attached {
@@ -101,9 +111,11 @@ class SessionHub {
                                   std::string* elsewhere = nullptr) ABSL_LOCKS_EXCLUDED(mu_);
   // Consecutive frames from the agent (one message's), taken one by one as if each had come
   // alone; the watchers get what they produced in one push. An error stops at the frame it
-  // names, the ones before it taken; INVALID_ARGUMENT ends the stream (the handler's job).
+  // names, the ones before it taken; INVALID_ARGUMENT ends the stream (the handler's job), and
+  // `*refused` is then the sequence of the frame refused for good.
   ApiStatus IngestFrames(const std::shared_ptr<Live>& live, AgentChannel& agent,
-                         std::span<IncomingFrame> frames) ABSL_LOCKS_EXCLUDED(mu_, live->mu);
+                         std::span<IncomingFrame> frames, std::uint64_t* refused = nullptr)
+      ABSL_LOCKS_EXCLUDED(mu_, live->mu);
   void ReportSensors(Live& live, SensorReport report) ABSL_LOCKS_EXCLUDED(live.mu);
   // The stream ended: an active session becomes interrupted (resumable).
   void DetachAgent(Live& live, AgentChannel& agent) ABSL_LOCKS_EXCLUDED(mu_, live.mu);
@@ -141,14 +153,15 @@ class SessionHub {
   ServerMetrics::Now Census() const ABSL_LOCKS_EXCLUDED(mu_);
 
  private:
+  // The session in memory, loaded (its take replayed) if it is not: the database is read
+  // without the hub's lock.
   ApiResult<std::shared_ptr<Live>> Load(std::int64_t session_id, std::string* elsewhere)
-      ABSL_LOCKS_EXCLUDED(mu_, lease_mu_);
-  // With leases: takes the session's lease for this replica, or says who holds it.
-  ApiStatus TakeLease(std::int64_t session_id, const std::string& owner, std::string* elsewhere)
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(lease_mu_);
-  // Renews the leases every lease_renew; drops the sessions this replica no longer holds and
-  // gives back the leases of sessions it forgot.
-  void RunLeases() ABSL_LOCKS_EXCLUDED(mu_, lease_mu_);
+      ABSL_LOCKS_EXCLUDED(mu_);
+  // LeaseKeeper::Sessions, for the keeper's thread. A session another replica holds now is
+  // dropped, or marked ended if it was ended there.
+  std::vector<LeaseKeeper::Running> RunningNow() override ABSL_LOCKS_EXCLUDED(mu_);
+  void NotOurs(const LeaseKeeper::Running& session) override ABSL_LOCKS_EXCLUDED(mu_);
+  bool InUse(std::int64_t session_id) override ABSL_LOCKS_EXCLUDED(mu_);
   // The session no longer runs here (another replica holds it, or this one cannot vouch for its
   // lease): its agent and watchers are cut off with `why` and it is forgotten.
   void Drop(std::int64_t session_id, const ApiStatus& why) ABSL_LOCKS_EXCLUDED(mu_);
@@ -163,7 +176,8 @@ class SessionHub {
   // Computes and stores the feedback of a session whose routine is done. False when storage
   // failed: the session is left as it was, for the finisher to try again. `*lost` when the
   // session is no longer this replica's to finish (ended, or taken over): its streams are cut
-  // off. `lock` holds `live.mu`; it is let go while the feedback is stored.
+  // off. `lock` holds `live.mu`; it is let go while the take is rated (Finisher::Rate) and the
+  // feedback stored.
   bool Finish(Live& live, MutexLock& lock, bool* lost) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
   // One frame of IngestFrames; what it produced for the watchers goes onto `outbox`, and
   // `finished` is set when it finished the routine.
@@ -177,8 +191,8 @@ class SessionHub {
   // The session is ended (stored so by the caller): watchers are told and their streams closed.
   void MarkEnded(Live& live) ABSL_EXCLUSIVE_LOCKS_REQUIRED(live.mu);
   void RunAckTicker() ABSL_LOCKS_EXCLUDED(mu_);
-  // Computes and stores the feedback of sessions that finished.
-  void RunFinisher() ABSL_LOCKS_EXCLUDED(mu_);
+  // The finisher's FinishOne: Finish for a session still held here.
+  bool FinishQueued(std::int64_t session_id) ABSL_LOCKS_EXCLUDED(mu_);
   // Drops a session from memory once nothing uses it and it is over or interrupted: no agent,
   // no watcher. Not with the session's lock held.
   void MaybeForget(std::int64_t session_id) ABSL_LOCKS_EXCLUDED(mu_);
@@ -188,25 +202,21 @@ class SessionHub {
   Options options_;
   IngestWriter* writer_ = nullptr;
   ServerMetrics* const metrics_;  // may be null
-  // Held while a lease is taken or given back, so that giving back the lease of a forgotten
-  // session cannot undo a Load of it that is under way.
-  Mutex lease_mu_ ABSL_ACQUIRED_BEFORE(mu_);
   mutable Mutex mu_ ABSL_ACQUIRED_BEFORE(Live::mu);
+  // With Lead; set once, before the first stream, and kept until the hub goes.
+  std::unique_ptr<LeaseKeeper> leases_ ABSL_GUARDED_BY(mu_);
   CondVar ticker_wake_;
   std::thread ticker_;
-  CondVar finisher_wake_;
-  std::deque<std::shared_ptr<Live>> to_finish_ ABSL_GUARDED_BY(mu_);
-  std::thread finisher_;
+  std::unique_ptr<Finisher> finisher_;  // set by Start, before the first stream
   std::map<std::int64_t, std::shared_ptr<Live>> live_ ABSL_GUARDED_BY(mu_);
-  std::string owner_ ABSL_GUARDED_BY(mu_);  // Lead; empty: no leases
-  // Sessions in Load (lease taken, not yet in live_, or just put there), with how many Loads.
-  std::map<std::int64_t, int> loading_ ABSL_GUARDED_BY(mu_);
+  // Sessions in Load (not yet in live_, or just put there): how many Loads, and whether an End
+  // came meanwhile (Load read the state before End stored it).
+  struct Loading {
+    int loads = 0;
+    bool ended = false;
+  };
+  std::map<std::int64_t, Loading> loading_ ABSL_GUARDED_BY(mu_);
   std::uint64_t loads_ ABSL_GUARDED_BY(mu_) = 0;  // Live::load of the last session loaded
-  CondVar leases_wake_;
-  // When the leases were last renewed (steady clock, ms): the ticker drops every session once
-  // that is longer ago than a lease lasts, even while a renewal hangs.
-  std::atomic<std::int64_t> renewed_ms_{0};
-  std::thread leaser_;
   // Set under mu_. Atomic so that attaching an agent or a watcher can look again under only the
   // session's lock: Shutdown's pass over the sessions may have gone by already.
   std::atomic<bool> shutting_down_{false};

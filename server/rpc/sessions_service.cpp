@@ -11,6 +11,7 @@
 #include "emotion/mutex.h"
 #include "emotion/v1/codec.h"
 #include "emotion/v1/metadata.h"
+#include "emotion/v1/refusal.h"
 #include "emotion/v1/stream_limits.h"
 #include "server/live/live_session.h"
 #include "server/live/playback_cursor.h"
@@ -215,8 +216,11 @@ class Refused final : public Reactor {
 // The writer side of a stream fed by a StreamQueue (channels.h): called when the queue woke it or
 // a write completed, it encodes and writes the next message or finishes the stream. Finish is the
 // last thing it does: the reactor may be gone once it returns.
-template <typename Reactor, typename Queue, typename Taken, typename Encoder>
-void WriteNext(Reactor& reactor, Queue& queue, Taken* taken, Encoder encode) {
+// `finish` makes the stream's status of the queue's closing one.
+template <typename Reactor, typename Queue, typename Taken, typename Encoder,
+          typename Finisher = grpc::Status (*)(const ApiStatus&)>
+void WriteNext(Reactor& reactor, Queue& queue, Taken* taken, Encoder encode,
+               Finisher finish = &ToGrpcStatus) {
   switch (queue.Next(taken)) {
     case Pull::kItem:
       reactor.StartWrite(encode(*taken));
@@ -224,7 +228,7 @@ void WriteNext(Reactor& reactor, Queue& queue, Taken* taken, Encoder encode) {
     case Pull::kIdle:
       return;
     case Pull::kClosed:
-      reactor.Finish(ToGrpcStatus(queue.closing_status()));
+      reactor.Finish(finish(queue.closing_status()));
       return;
   }
 }
@@ -363,10 +367,19 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
     switch (message_->body_case()) {
       case v1::IngestMessage::kFrame:
       case v1::IngestMessage::kFrames: {
-        // The frames before a bad one are taken, then the stream ends with its error.
-        ApiStatus decoded = DecodeFrames(*message_, &frames_);
-        ApiStatus taken = hub_.IngestFrames(live_, *channel_, frames_);
-        return taken.ok() ? decoded : taken;
+        // The frames before a bad one are taken, then the stream ends with its error, and with
+        // the bad one's sequence as a detail when it was that frame's fault (FrameRefused).
+        std::uint64_t refused_in_message = 0;
+        std::uint64_t refused_by_coach = 0;
+        ApiStatus decoded = DecodeFrames(*message_, &frames_, &refused_in_message);
+        ApiStatus taken = hub_.IngestFrames(live_, *channel_, frames_, &refused_by_coach);
+        ApiStatus result = taken.ok() ? decoded : taken;
+        if (const std::uint64_t refused = taken.ok() ? refused_in_message : refused_by_coach;
+            refused != 0 && !result.ok()) {
+          MutexLock lock(refusal_mu_);
+          refusal_ = Refusal{result, refused};
+        }
+        return result;
       }
       case v1::IngestMessage::kSensors: {
         auto report = DecodeSensorReport(message_->sensors());
@@ -396,10 +409,21 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
 
   // The writer: called when woken (the channel was idle) or when a write completed.
   void Pump() {
-    WriteNext(*this, *channel_, &taken_, [this](const AgentMessage& m) {
-      Encode(m, &reply_);
-      return &reply_;
-    });
+    WriteNext(
+        *this, *channel_, &taken_,
+        [this](const AgentMessage& m) {
+          Encode(m, &reply_);
+          return &reply_;
+        },
+        [this](const ApiStatus& closing) {
+          // The refusal's detail goes only with the refusal: the hub may have closed the stream
+          // first (taken over, ended), and then its reason is the status.
+          MutexLock lock(refusal_mu_);
+          const bool refusal = refusal_ && closing.code() == refusal_->status.code() &&
+                               closing.message() == refusal_->status.message();
+          return refusal ? v1::WithRefusedFrame(ToGrpcStatus(closing), refusal_->sequence)
+                         : ToGrpcStatus(closing);
+        });
   }
 
   grpc::CallbackServerContext* context_;
@@ -408,6 +432,14 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
   StreamGuard& guard_;
   std::uint64_t ticket_ = 0;
   std::optional<Caller> caller_;
+  // The frame refused for good that ends the stream (set on the reading side, read by the
+  // writer's Finish).
+  struct Refusal {
+    ApiStatus status;
+    std::uint64_t sequence = 0;
+  };
+  Mutex refusal_mu_;
+  std::optional<Refusal> refusal_ ABSL_GUARDED_BY(refusal_mu_);
   // The message each read parses into lives in an arena of its own, reset after every message: a
   // batch's frames (in a oneof, which protobuf frees and allocates anew on every parse into a
   // message on the heap) then cost no allocation at all while they fit in the first block.

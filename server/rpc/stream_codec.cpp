@@ -14,9 +14,13 @@ constexpr int kMaxSensorReports = 64;
 constexpr std::size_t kMaxSensorNameBytes = 64;  // a segment name, a MAC or a device id
 constexpr double kMaxWatchRateHz = 1000;
 
-ApiStatus DecodeOne(const v1::PoseFrame& proto, std::vector<IncomingFrame>* out) {
+ApiStatus DecodeOne(const v1::PoseFrame& proto, std::vector<IncomingFrame>* out,
+                    std::uint64_t* refused) {
   auto frame = v1::FrameFromProto(proto);
-  if (!frame.ok()) return frame.status();
+  if (!frame.ok()) {
+    if (refused) *refused = proto.sequence();
+    return frame.status();
+  }
   out->push_back({proto.sequence(), std::move(*frame)});
   return ApiStatus::Ok();
 }
@@ -47,9 +51,10 @@ void EncodeBody(const SessionEvent& event, v1::WatchEvent* out) {
 
 }  // namespace
 
-ApiStatus DecodeFrames(const v1::IngestMessage& message, std::vector<IncomingFrame>* out) {
+ApiStatus DecodeFrames(const v1::IngestMessage& message, std::vector<IncomingFrame>* out,
+                       std::uint64_t* refused) {
   out->clear();
-  if (message.has_frame()) return DecodeOne(message.frame(), out);
+  if (message.has_frame()) return DecodeOne(message.frame(), out, refused);
   const auto& frames = message.frames().frames();
   if (static_cast<std::size_t>(frames.size()) > kMaxBatchFrames) {
     return ApiStatus::InvalidArgument("a frame batch holds at most " +
@@ -58,7 +63,7 @@ ApiStatus DecodeFrames(const v1::IngestMessage& message, std::vector<IncomingFra
   }
   out->reserve(static_cast<std::size_t>(frames.size()));
   for (const v1::PoseFrame& f : frames) {
-    if (ApiStatus s = DecodeOne(f, out); !s.ok()) return s;
+    if (ApiStatus s = DecodeOne(f, out, refused); !s.ok()) return s;
   }
   return ApiStatus::Ok();
 }

@@ -18,8 +18,10 @@ using v1::kMaxBatchFrames;  // the most frames one ingest message may carry
 
 // The frames of an ingest message (one frame, or a batch), checked one by one. On an error the
 // frames before the bad one are in `out`: they are taken, as if each had come alone, and the
-// stream then ends with the error, which names the bad frame's sequence.
-ApiStatus DecodeFrames(const v1::IngestMessage& message, std::vector<IncomingFrame>* out);
+// stream then ends with the error, which names the bad frame's sequence; `*refused` is set to it
+// when the error is that frame's own (not the message's, as a batch too large).
+ApiStatus DecodeFrames(const v1::IngestMessage& message, std::vector<IncomingFrame>* out,
+                       std::uint64_t* refused = nullptr);
 
 // A sensor report: at most 64 sensors, names of at most 64 bytes, every number finite and in
 // range. The error names the entry.

@@ -29,6 +29,9 @@ if(TARGET emotion_server_lib)
                         emotion_test_server emotion_test_database emotion_warnings)
   target_compile_definitions(load_generator PRIVATE BARE_RELAY_PATH="$<TARGET_FILE:bare_relay>")
   add_dependencies(load_generator bare_relay)
+  # Resident memory per live session against its length (docs/benchmarks.md).
+  add_executable(session_memory session_memory.cpp)
+  target_link_libraries(session_memory PRIVATE emotion_server_lib emotion_test_support emotion_warnings)
   # The portal under many therapists at once (a program: docs/benchmarks.md, "Portal").
   if(TARGET emotion_web_lib)
     add_executable(portal_load portal_load.cpp)

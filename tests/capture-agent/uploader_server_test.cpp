@@ -9,6 +9,7 @@
 #include "capture-agent/upload/uploader.h"
 #include "emotion/take_file.h"
 #include "emotion/token_file.h"
+#include "emotion/v1/refusal.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "fresh_server.h"
 #include "server_fixture.h"
@@ -57,7 +58,29 @@ struct Notices {
   }
 };
 
-TEST_CASE("Upload: the refused frame named in the server's message is found", "[upload]") {
+TEST_CASE("Upload: the refused frame is the status's detail, or for an older server its message's",
+          "[upload]") {
+  const grpc::Status bad(grpc::StatusCode::INVALID_ARGUMENT,
+                         "frame 6: sensor time 0.5 s is before 10.4 s");
+  // A 0.5 server's detail is what counts, whatever the message says.
+  CHECK(RefusedFrameOf(v1::WithRefusedFrame(bad, 9)) == 9u);
+  CHECK(RefusedFrameOf(
+            v1::WithRefusedFrame({grpc::StatusCode::INVALID_ARGUMENT, "reworded"}, 12)) == 12u);
+  // An older server's status has no detail: its message names the frame.
+  CHECK(RefusedFrameOf(bad) == 6u);
+  // Details that are not ours, or garbage, name nothing; nor does any other code.
+  CHECK_FALSE(RefusedFrameOf({grpc::StatusCode::INVALID_ARGUMENT, bad.error_message(),
+                              std::string("\x0a\x03", 2) + "abc"}));
+  CHECK_FALSE(
+      RefusedFrameOf({grpc::StatusCode::INVALID_ARGUMENT, bad.error_message(), "\xff\xff\xff"}));
+  CHECK_FALSE(RefusedFrameOf(
+      {grpc::StatusCode::INVALID_ARGUMENT, bad.error_message(), std::string(5000, 'x')}));
+  CHECK_FALSE(RefusedFrameOf(v1::WithRefusedFrame(bad, 0)));
+  CHECK_FALSE(
+      RefusedFrameOf(v1::WithRefusedFrame({grpc::StatusCode::UNAVAILABLE, "frame 6: busy"}, 6)));
+}
+
+TEST_CASE("Upload: the refused frame named in an older server's message is found", "[upload]") {
   CHECK(RefusedFrameSequence("frame 6: sensor time 0.5 s is before the previous 10.4 s") == 6u);
   CHECK(RefusedFrameSequence("frame 17: segment chest: norm 0.93 is not unit") == 17u);
   CHECK(RefusedFrameSequence("frame sequence 9 follows 12: sequences must increase") == 9u);

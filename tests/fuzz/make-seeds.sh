@@ -225,7 +225,7 @@ request() {  # request NAME CALLER METHOD TYPE TEXT
   { printf "\\x$(printf %02x "$caller")\\x$(printf %02x "$method")"
     printf '%s' "$text" | protoc --encode="emotion.v1.$type" -I"$top/proto" \
       emotion/v1/accounts.proto emotion/v1/routines.proto emotion/v1/sessions.proto \
-      emotion/v1/history.proto; } > "$out/request_fuzz/$name"
+      emotion/v1/history.proto emotion/v1/status.proto; } > "$out/request_fuzz/$name"
 }
 request register 0 0 RegisterRequest 'name: "newpat" password: "a long password" role: ROLE_PLAYER'
 request login 3 1 LoginRequest 'name: "pat" password: "fuzzing password"'
@@ -253,4 +253,6 @@ request progress 1 19 GetProgressRequest 'patient_id: 1'
 quats=""
 for s in 1 2 3 4 5 6 7 8 9 10; do quats+=" segments { w: 1 }"; done
 request frame 2 20 IngestMessage "frame { sequence: 1 sensor_time_s: 0.01 $quats }"
+request refusal 3 21 RpcStatus \
+  'code: 3 message: "frame 6: refused" details { [type.googleapis.com/emotion.v1.FrameRefused] { sequence: 6 } }'
 echo "make-seeds: wrote $(find "$out" -type f | wc -l) seeds under $out"

@@ -1,11 +1,12 @@
 // Every bad input of the issue is refused with INVALID_ARGUMENT and a message saying what was
-// wrong (or the specific code where one applies), and the server carries on.
+// wrong (or the specific code where one applies), and the server carries on. A frame refused for
+// good is named in the status's detail too (emotion/v1/refusal.h), for the agent to skip.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <functional>
 #include <limits>
 
+#include "emotion/v1/refusal.h"
 #include "server_fixture.h"
 #include "test_agent.h"
 
@@ -63,6 +64,13 @@ TEST_CASE("bad input: frames the ingest stream refuses") {
       {"decreasing sequence", [](v1::PoseFrame& f) { f.set_sequence(1); }, "must increase"},
       {"sequence zero", [](v1::PoseFrame& f) { f.set_sequence(0); }, "sequence 0"},
   };
+  // What the detail names: the bad frame's own sequence (3, or 1 for the one going back); a
+  // sequence 0 names no frame, so there is no detail.
+  const auto refused = [](const BadFrame& c) -> std::optional<std::uint64_t> {
+    const std::string what = c.what;
+    if (what == "sequence zero") return std::nullopt;
+    return what == "decreasing sequence" ? 1 : 3;
+  };
   for (const BadFrame& c : cases) {
     INFO(c.what);
     const std::int64_t session = p.NewSession();
@@ -79,6 +87,7 @@ TEST_CASE("bad input: frames the ingest stream refuses") {
     CHECK(s.error_code() == StatusCode::INVALID_ARGUMENT);
     INFO(s.error_message());
     CHECK(s.error_message().find(c.message) != std::string::npos);
+    CHECK(v1::RefusedFrame(s) == refused(c));
     // The good frames before it are kept, and the session can be resumed after them.
     TestAgent again(*stub, p.token, session);
     REQUIRE(again.ready());

@@ -2,13 +2,13 @@
 // (docs/server.md, "Batches and watch rates"): a batch is taken frame by frame, a bad frame in it
 // ends the stream naming it with the ones before it stored, an agent that sends one frame a
 // message still works, and a watcher gets what it asked for.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <limits>
 #include <thread>
 
+#include "emotion/v1/refusal.h"
 #include "server_fixture.h"
 #include "test_agent.h"
 #include "test_watcher.h"
@@ -62,6 +62,7 @@ TEST_CASE("batching: a bad frame in a batch ends the stream naming it, the frame
   const grpc::Status end = agent.WaitForEnd(10s);
   CHECK(end.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
   CHECK(end.error_message().find("frame 5: segment") != std::string::npos);
+  CHECK(v1::RefusedFrame(end) == 5u);
   // The four before it are stored (once committed); a new stream resumes after them.
   const auto deadline = std::chrono::steady_clock::now() + 10s;
   while (p.server.StoredSequences(p.token, p.session.id()).size() < 4 &&
@@ -74,6 +75,19 @@ TEST_CASE("batching: a bad frame in a batch ends the stream naming it, the frame
   CHECK(p.server.StoredSequences(p.token, p.session.id()) == std::vector<std::uint64_t>{1, 2, 3, 4});
 }
 
+TEST_CASE("batching: a frame going back in time in the middle of a batch is named as refused") {
+  Patient p;
+  TestAgent agent(*p.stub, p.token, p.session.id());
+  REQUIRE(agent.ready());
+  v1::IngestMessage m = Batch(1, 6);
+  m.mutable_frames()->mutable_frames(3)->set_sensor_time_s(0.001);  // sequence 4, the coach's check
+  REQUIRE(agent.SendMessage(m));
+  const grpc::Status end = agent.WaitForEnd(10s);
+  CHECK(end.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+  CHECK(end.error_message().find("frame 4: sensor time") != std::string::npos);
+  CHECK(v1::RefusedFrame(end) == 4u);
+}
+
 TEST_CASE("batching: a batch of more than 256 frames is refused, nothing of it stored") {
   Patient p;
   TestAgent agent(*p.stub, p.token, p.session.id());
@@ -82,6 +96,7 @@ TEST_CASE("batching: a batch of more than 256 frames is refused, nothing of it s
   const grpc::Status end = agent.WaitForEnd(10s);
   CHECK(end.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
   CHECK(end.error_message().find("at most 256 frames") != std::string::npos);
+  CHECK_FALSE(v1::RefusedFrame(end));  // the message's fault, no frame's
   CHECK(p.server.StoredSequences(p.token, p.session.id()).empty());
 }
 

@@ -244,6 +244,41 @@ TEST_CASE("hub: a refused frame in a batch: the ones before it are stored, the e
   rig.Stop();
 }
 
+TEST_CASE("hub: an end while the session is being loaded is not lost") {
+  // The session is ended after Load read its state and replayed it, before it goes live.
+  SessionHub* hub = nullptr;
+  bool ended = false;
+  SessionHub::Options options;
+  options.on_replayed = [&](std::int64_t id) {
+    if (ended) return;
+    ended = true;
+    REQUIRE(hub->End(id).ok());
+  };
+  Rig rig(options);
+  hub = rig.hub.get();
+  const SessionRecord record = rig.NewSession();
+  auto channel = std::make_shared<AgentChannel>();
+  auto attached = rig.hub->AttachAgent(record.id, channel);
+  CHECK(ended);
+  REQUIRE_FALSE(attached.ok());
+  CHECK(attached.status().code() == ApiCode::kFailedPrecondition);
+  // In memory as in the database: ended, and a watcher is told so.
+  auto queue = rig.hub->NewWatchQueue(WatchPreferences{});
+  auto watching = rig.hub->AddWatcher(record.id, queue);
+  auto stored = rig.store->sessions().GetSession(record.id);
+  REQUIRE(stored.ok());
+  CHECK(stored->state == SessionState::kEnded);
+  WatchDrain drain(*queue);
+  queue->Attach(&drain);
+  REQUIRE(WaitFor([&] { return drain.closed(); }));
+  const auto got = drain.got();
+  REQUIRE_FALSE(got.empty());
+  REQUIRE(got.front().body);
+  const auto* first = std::get_if<SessionRecord>(&got.front().body->body);
+  REQUIRE(first);
+  CHECK(first->state == SessionState::kEnded);
+}
+
 TEST_CASE("hub: a playback session takes no agent") {
   Rig rig;
   const SessionRecord session = rig.NewSession(SessionMode::kExpertPlayback);

@@ -210,7 +210,7 @@ void Agent::TimerLoop() {
 }
 
 std::string Agent::StatusLine() {
-  std::vector<SensorReport> report;
+  std::vector<SensorStatus> report;
   std::uint64_t dropped;
   {
     MutexLock lock(mu_);
@@ -221,7 +221,7 @@ std::string Agent::StatusLine() {
   std::string line = source_->Describe();
   if (const std::string trouble = source_->Trouble(); !trouble.empty()) line += " (" + trouble + ")";
   line += " |";
-  for (const SensorReport& r : report) {
+  for (const SensorStatus& r : report) {
     char cell[48];
     if (r.silent) std::snprintf(cell, sizeof cell, " %s --", kShort[Index(r.segment)]);
     else std::snprintf(cell, sizeof cell, " %s %.0f", kShort[Index(r.segment)], r.rate_hz);

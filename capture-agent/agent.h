@@ -90,7 +90,7 @@ class Agent final : public SampleSink {
   TakeClock take_clock_ ABSL_GUARDED_BY(mu_);  // continues the spool's time, and the server's
   std::uint64_t frames_ ABSL_GUARDED_BY(mu_) = 0;
   std::uint64_t spool_errors_ ABSL_GUARDED_BY(mu_) = 0;
-  std::vector<SensorReport> last_report_ ABSL_GUARDED_BY(mu_);
+  std::vector<SensorStatus> last_report_ ABSL_GUARDED_BY(mu_);
   std::optional<CalibrationCommand> calibration_ ABSL_GUARDED_BY(mu_);
   SteadyTime calibration_due_ ABSL_GUARDED_BY(mu_){};
   std::uint64_t calibrations_ ABSL_GUARDED_BY(mu_) = 0;

@@ -21,8 +21,8 @@
 #include "capture-agent/sources/xsens/usb_devices.h"
 #include "emotion/client/connection.h"
 #include "emotion/client/local_pose.h"
+#include "emotion/client/token_file.h"
 #include "emotion/mutex.h"
-#include "emotion/token_file.h"
 
 namespace {
 
@@ -248,7 +248,7 @@ int main(int argc, char** argv) {
       LocalPoseOptions local;
       local.listen = local_listen;
       local.token = [path = login->token_file]() -> std::optional<std::string> {
-        Result<Login> now = ReadTokenFile(path);
+        Result<client::Login> now = client::ReadTokenFile(path);
         if (!now.ok()) return std::nullopt;
         return now->token;
       };

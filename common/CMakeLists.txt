@@ -54,7 +54,6 @@ add_library(emotion_common STATIC
   src/synthetic.cpp
   src/json.cpp
   src/feedback_json.cpp
-  src/token_file.cpp
   ${EMOTION_ROUTINES_CPP}
   ${EMOTION_TAKES_CPP}
 )

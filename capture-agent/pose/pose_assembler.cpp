@@ -99,14 +99,14 @@ void PoseAssembler::Health(const SensorHealth& health) {
   }
 }
 
-std::vector<SensorReport> PoseAssembler::Report(SteadyTime now, std::vector<std::string>& notices) {
+std::vector<SensorStatus> PoseAssembler::Report(SteadyTime now, std::vector<std::string>& notices) {
   const double elapsed = last_report_ == SteadyTime{} ? 1.0 : std::chrono::duration<double>(now - last_report_).count();
   last_report_ = now;
-  std::vector<SensorReport> out;
+  std::vector<SensorStatus> out;
   for (Segment s : kAllSegments) {
     if (!worn_.Has(s)) continue;
     PerSegment& p = seg_[Index(s)];
-    SensorReport r;
+    SensorStatus r;
     r.segment = s;
     r.sensor = p.sensor;
     r.rate_hz = elapsed > 0 ? static_cast<float>(static_cast<double>(p.count) / elapsed) : 0.f;

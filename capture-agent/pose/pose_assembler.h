@@ -12,6 +12,7 @@
 #include "capture-agent/pose/sensor_map.h"
 #include "capture-agent/sources/source.h"
 #include "emotion/calibration.h"
+#include "emotion/sensor_status.h"
 
 namespace emotion::agent {
 
@@ -21,18 +22,6 @@ struct AssembledFrame {
   SteadyTime arrival{};
   double source_time_s = kNoSourceTime;
   std::uint32_t clock_epoch = 0;
-};
-
-struct SensorReport {
-  Segment segment = Segment::kPelvis;
-  std::string sensor;   // key, or "" when no sensor has reported for this segment
-  float rate_hz = 0;    // samples per second since the previous report
-  float battery = -1;
-  int signal_dbm = 0;
-  float latency_ms = 0;   // SensorHealth
-  float packet_loss = 0;  // SensorHealth
-  std::uint64_t dropped = 0;  // since the start
-  bool silent = true;         // nothing for `silence_s`, or never
 };
 
 class PoseAssembler {
@@ -60,7 +49,7 @@ class PoseAssembler {
 
   // One entry per worn segment in canonical order; rates are over the time since the previous call.
   // Segments that have just gone silent are named in `notices`.
-  std::vector<SensorReport> Report(SteadyTime now, std::vector<std::string>& notices);
+  std::vector<SensorStatus> Report(SteadyTime now, std::vector<std::string>& notices);
   std::uint64_t dropped_total() const { return dropped_total_; }
 
   std::chrono::milliseconds max_wait{15};

@@ -9,8 +9,8 @@
 
 #include "emotion/client/connection.h"
 #include "emotion/client/replica.h"
+#include "emotion/client/token_file.h"
 #include "emotion/mutex.h"
-#include "emotion/token_file.h"
 #include "emotion/v1/codec.h"
 #include "emotion/v1/refusal.h"
 #include "emotion/v1/sessions.grpc.pb.h"
@@ -106,21 +106,6 @@ std::optional<CoachEvent> ForSource(const std::optional<emotion::CoachEvent>& e)
   return out;
 }
 
-void ToProto(const std::vector<SensorReport>& reports, v1::SensorStatusReport* out) {
-  for (const SensorReport& r : reports) {
-    v1::SensorStatus* s = out->add_sensors();
-    s->set_segment(std::string(SegmentName(r.segment)));
-    s->set_sensor(r.sensor);
-    s->set_rate_hz(r.rate_hz);
-    s->set_battery(r.battery);
-    s->set_signal_dbm(r.signal_dbm);
-    s->set_latency_ms(r.latency_ms);
-    s->set_packet_loss(r.packet_loss);
-    s->set_dropped(r.dropped);
-    s->set_silent(r.silent);
-  }
-}
-
 }  // namespace
 
 Uploader::Uploader(UploaderOptions options, Spool& spool, Callbacks callbacks)
@@ -193,7 +178,7 @@ void Uploader::Run() {
     state_ = LinkState::kAwaitingLogIn;
     while (!stop_) {
       wait(options_.token_file_poll);
-      Result<Login> login = ReadTokenFile(options_.token_file);
+      Result<client::Login> login = client::ReadTokenFile(options_.token_file);
       if (!login.ok() || login->token == token) continue;  // not (yet) a new log-in
       token = login->token;
       backoff = options_.min_backoff;
@@ -374,7 +359,7 @@ void Uploader::Run() {
           if (Clock::now() >= next_report && callbacks_.sensors) {
             next_report = Clock::now() + std::chrono::seconds(1);
             v1::IngestMessage m;
-            ToProto(callbacks_.sensors(), m.mutable_sensors());
+            v1::ToProto(callbacks_.sensors(), m.mutable_sensors());
             if (!stream->Write(m)) broken = true;
           }
         }

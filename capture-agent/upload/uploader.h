@@ -30,7 +30,7 @@ struct UploaderOptions {
   std::string agent_id;
   SegmentSet worn = SegmentSet::All();  // told the server in the hello (docs/conventions.md §11)
   std::string ca_pem;  // not empty: TLS, trusting this CA (PEM), as emotion-agent --ca gives it
-  // The log-in file the token came from (common/include/emotion/token_file.h). Not empty: after
+  // The log-in file the token came from (emotion/client/token_file.h). Not empty: after
   // the server refuses the token, the upload waits for a new one there (`emotionctl login`)
   // and goes on with it. Empty: a refused log-in stops the upload for good.
   std::string token_file;
@@ -71,7 +71,7 @@ class Uploader {
     // must not go back before (it matters only when the spool was replaced).
     std::function<void(double last_sensor_time_s)> attached;
     // The sensor report to send with the stream once a second (may be empty).
-    std::function<std::vector<SensorReport>()> sensors;
+    std::function<std::vector<SensorStatus>()> sensors;
     // A drift correction from a passed milestone hold: turns about world Z per segment, in
     // canonical order, each checked finite and within v1::kMaxHeadingTurnDeg (emotion/v1/codec.h);
     // the server bounds every one so, and the agent refuses more.

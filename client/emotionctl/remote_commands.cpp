@@ -2,12 +2,11 @@
 // command parses its arguments, makes one or a few gRPC calls and prints the answer; the server
 // decides what the caller may do.
 #include <fcntl.h>
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
 #include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
-
-#include <grpcpp/generic/generic_stub.h>
-#include <grpcpp/grpcpp.h>
 
 #include <cstdlib>
 #include <ctime>
@@ -24,9 +23,9 @@
 #include "commands.h"
 #include "emotion/client/connection.h"
 #include "emotion/client/report_source.h"
+#include "emotion/client/token_file.h"
 #include "emotion/feedback_json.h"
 #include "emotion/take_file.h"
-#include "emotion/token_file.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/names.h"
@@ -258,7 +257,7 @@ int Login(Remote& r) {
   v1::LoginResponse resp;
   auto ctx = r.Ctx(false);
   if (grpc::Status s = r.accounts()->Login(ctx.get(), req, &resp); !s.ok()) return r.Failed(s);
-  if (Status s = WriteTokenFile(r.token_file(), {r.server(), resp.token()}); !s.ok()) {
+  if (Status s = client::WriteTokenFile(r.token_file(), {r.server(), resp.token()}); !s.ok()) {
     return Fail(r.err(), s.message());
   }
   r.out() << "logged in to " << r.server() << " as " << resp.account().name() << " ("

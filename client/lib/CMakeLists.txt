@@ -11,6 +11,7 @@ add_library(emotion_client STATIC
   src/replica.cpp
   src/report_source.cpp
   src/token_keys.cpp
+  src/token_file.cpp
 )
 target_include_directories(emotion_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(emotion_client PUBLIC emotion_proto emotion_common PRIVATE PkgConfig::SODIUM emotion_warnings)

@@ -190,4 +190,98 @@ Result<emotion::HeadingCorrection> HeadingCorrectionFromProto(const HeadingCorre
   return turns;
 }
 
+void ToProto(std::span<const emotion::SensorStatus> report, SensorStatusReport* out) {
+  for (const emotion::SensorStatus& r : report) {
+    SensorStatus* s = out->add_sensors();
+    s->set_segment(std::string(SegmentName(r.segment)));
+    s->set_sensor(r.sensor);
+    s->set_rate_hz(r.rate_hz);
+    s->set_battery(r.battery);
+    s->set_signal_dbm(r.signal_dbm);
+    s->set_dropped(r.dropped);
+    s->set_silent(r.silent);
+    s->set_latency_ms(r.latency_ms);
+    s->set_packet_loss(r.packet_loss);
+  }
+}
+
+namespace {
+
+bool InRange(float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; }
+
+// Only what the protocol has: nothing a sender adds beyond it goes further.
+emotion::SensorStatus StatusOf(const SensorStatus& s, Segment segment) {
+  emotion::SensorStatus r;
+  r.segment = segment;
+  r.sensor = s.sensor();
+  r.rate_hz = s.rate_hz();
+  r.battery = s.battery();
+  r.signal_dbm = s.signal_dbm();
+  r.latency_ms = s.latency_ms();
+  r.packet_loss = s.packet_loss();
+  r.dropped = s.dropped();
+  r.silent = s.silent();
+  return r;
+}
+
+}  // namespace
+
+Result<std::vector<emotion::SensorStatus>> SensorReportFromProto(const SensorStatusReport& report) {
+  if (static_cast<std::size_t>(report.sensors_size()) > kMaxSensorStatuses) {
+    return Status::InvalidArgument("a sensor report lists at most " +
+                                   std::to_string(kMaxSensorStatuses) + " sensors");
+  }
+  std::vector<emotion::SensorStatus> out;
+  out.reserve(static_cast<std::size_t>(report.sensors_size()));
+  for (int i = 0; i < report.sensors_size(); ++i) {
+    const SensorStatus& s = report.sensors(i);
+    const std::string where = "sensor report, entry " + std::to_string(i + 1) + ": ";
+    if (s.segment().size() > kMaxSensorKeyBytes || s.sensor().size() > kMaxSensorKeyBytes) {
+      return Status::InvalidArgument(where + "segment and sensor are at most " +
+                                     std::to_string(kMaxSensorKeyBytes) + " bytes each");
+    }
+    const std::optional<Segment> segment = SegmentFromName(s.segment());
+    if (!segment) {
+      return Status::InvalidArgument(where + "\"" + s.segment() +
+                                     "\" is no segment's name (pelvis, chest, upper_arm_l, ...)");
+    }
+    if (!InRange(s.rate_hz(), 0, kMaxSensorRateHz)) {
+      return Status::InvalidArgument(where + "rate_hz " + std::to_string(s.rate_hz()) +
+                                     " is not from 0 to 10000");
+    }
+    if (!std::isfinite(s.battery()) || s.battery() > 1) {
+      return Status::InvalidArgument(where + "battery " + std::to_string(s.battery()) +
+                                     " is not a fraction up to 1 (negative: unknown)");
+    }
+    if (!InRange(s.latency_ms(), 0, kMaxSensorLatencyMs)) {
+      return Status::InvalidArgument(where + "latency_ms " + std::to_string(s.latency_ms()) +
+                                     " is not from 0 to 60000 (0: unknown)");
+    }
+    if (!InRange(s.packet_loss(), 0, 1)) {
+      return Status::InvalidArgument(where + "packet_loss " + std::to_string(s.packet_loss()) +
+                                     " is not a fraction from 0 to 1");
+    }
+    out.push_back(StatusOf(s, *segment));
+  }
+  return out;
+}
+
+std::vector<emotion::SensorStatus> SensorReportForDisplay(const SensorStatusReport& report) {
+  std::vector<emotion::SensorStatus> out;
+  for (const SensorStatus& s : report.sensors()) {
+    if (out.size() == kMaxSensorStatuses) break;
+    const std::optional<Segment> segment = SegmentFromName(s.segment());
+    if (!segment) continue;
+    emotion::SensorStatus r = StatusOf(s, *segment);
+    if (r.sensor.size() > kMaxSensorKeyBytes) r.sensor.resize(kMaxSensorKeyBytes);
+    if (!InRange(r.rate_hz, 0, kMaxSensorRateHz)) r.rate_hz = 0;
+    if (!InRange(r.battery, 0, 1)) r.battery = -1;
+    if (r.signal_dbm < -150 || r.signal_dbm > 50) r.signal_dbm = 0;
+    if (!InRange(r.latency_ms, 0, kMaxSensorLatencyMs)) r.latency_ms = 0;
+    if (!InRange(r.packet_loss, 0, 1)) r.packet_loss = -1;
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
 }  // namespace emotion::v1

@@ -132,7 +132,8 @@ void IngestFrame(Services& s, std::string_view bytes) {
   v1::IngestMessage message;
   if (!message.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) return;
   if (message.has_sensors()) {
-    (void)DecodeSensorReport(message.sensors());
+    (void)v1::SensorReportFromProto(message.sensors());
+    (void)v1::SensorReportForDisplay(message.sensors());
     return;
   }
   std::vector<IncomingFrame> frames;

@@ -15,6 +15,7 @@
 #include "emotion/drift.h"
 #include "emotion/gate.h"
 #include "emotion/playback.h"
+#include "emotion/sensor_status.h"
 #include "emotion/take.h"
 #include "server/model/model.h"
 
@@ -27,19 +28,8 @@ struct IncomingFrame {
   Frame frame;
 };
 
-// One sensor's link as the agent reports it, checked (bounded names, finite numbers).
-struct SensorLink {
-  std::string segment;
-  std::string sensor;
-  float rate_hz = 0;
-  float battery = -1;  // 0..1, negative when unknown
-  std::int32_t signal_dbm = 0;
-  std::uint64_t dropped = 0;
-  bool silent = false;
-  float latency_ms = 0;
-  float packet_loss = 0;
-};
-using SensorReport = std::vector<SensorLink>;
+// The sensors' links as the agent reports them, checked (v1::SensorReportFromProto).
+using SensorReport = std::vector<SensorStatus>;
 
 // ---- To the watchers ----
 

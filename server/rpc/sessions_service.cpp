@@ -382,7 +382,8 @@ class IngestReactor final : public grpc::ServerBidiReactor<v1::IngestMessage, v1
         return result;
       }
       case v1::IngestMessage::kSensors: {
-        auto report = DecodeSensorReport(message_->sensors());
+        // Checked as a server takes one: what reaches the watchers is in range.
+        auto report = v1::SensorReportFromProto(message_->sensors());
         if (!report.ok()) return report.status();
         hub_.ReportSensors(*live_, std::move(*report));
         return ApiStatus::Ok();

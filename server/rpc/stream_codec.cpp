@@ -10,8 +10,6 @@ namespace emotion::server {
 
 namespace {
 
-constexpr int kMaxSensorReports = 64;
-constexpr std::size_t kMaxSensorNameBytes = 64;  // a segment name, a MAC or a device id
 constexpr double kMaxWatchRateHz = 1000;
 
 ApiStatus DecodeOne(const v1::PoseFrame& proto, std::vector<IncomingFrame>* out,
@@ -43,7 +41,7 @@ void EncodeBody(const SessionEvent& event, v1::WatchEvent* out) {
                    if (f.gate) v1::ToProto(*f.gate, out->mutable_gate());
                  },
                  [&](const CoachEvent& e) { v1::ToProto(e, out->mutable_milestone()); },
-                 [&](const SensorReport& s) { ToProto(s, out->mutable_sensors()); },
+                 [&](const SensorReport& s) { v1::ToProto(s, out->mutable_sensors()); },
                  [&](const FeedbackReady& f) { out->set_feedback_json(f.json); },
              },
              event.body);
@@ -66,41 +64,6 @@ ApiStatus DecodeFrames(const v1::IngestMessage& message, std::vector<IncomingFra
     if (ApiStatus s = DecodeOne(f, out, refused); !s.ok()) return s;
   }
   return ApiStatus::Ok();
-}
-
-ApiResult<SensorReport> DecodeSensorReport(const v1::SensorStatusReport& report) {
-  if (report.sensors_size() > kMaxSensorReports) {
-    return ApiStatus::InvalidArgument("a sensor report lists at most 64 sensors");
-  }
-  SensorReport links;
-  links.reserve(static_cast<std::size_t>(report.sensors_size()));
-  for (int i = 0; i < report.sensors_size(); ++i) {
-    const v1::SensorStatus& s = report.sensors(i);
-    const std::string where = "sensor report, entry " + std::to_string(i + 1) + ": ";
-    if (s.segment().size() > kMaxSensorNameBytes || s.sensor().size() > kMaxSensorNameBytes) {
-      return ApiStatus::InvalidArgument(where + "segment and sensor are at most 64 bytes each");
-    }
-    if (!std::isfinite(s.rate_hz()) || s.rate_hz() < 0 || s.rate_hz() > 10000) {
-      return ApiStatus::InvalidArgument(where + "rate_hz " + std::to_string(s.rate_hz()) +
-                                        " is not from 0 to 10000");
-    }
-    if (!std::isfinite(s.battery()) || s.battery() > 1) {
-      return ApiStatus::InvalidArgument(where + "battery " + std::to_string(s.battery()) +
-                                        " is not a fraction up to 1 (negative: unknown)");
-    }
-    if (!std::isfinite(s.latency_ms()) || s.latency_ms() < 0 || s.latency_ms() > 60000) {
-      return ApiStatus::InvalidArgument(where + "latency_ms " + std::to_string(s.latency_ms()) +
-                                        " is not from 0 to 60000 (0: unknown)");
-    }
-    if (!std::isfinite(s.packet_loss()) || s.packet_loss() < 0 || s.packet_loss() > 1) {
-      return ApiStatus::InvalidArgument(where + "packet_loss " + std::to_string(s.packet_loss()) +
-                                        " is not a fraction from 0 to 1");
-    }
-    // Only what the protocol has: nothing an agent adds beyond it reaches the watchers.
-    links.push_back({s.segment(), s.sensor(), s.rate_hz(), s.battery(), s.signal_dbm(),
-                     s.dropped(), s.silent(), s.latency_ms(), s.packet_loss()});
-  }
-  return links;
 }
 
 ApiResult<CalibrationOrder> DecodeCalibration(const v1::CalibrationRequest& req) {
@@ -189,21 +152,6 @@ void Encode(const WatchOut& batch, const WatchPreferences& preferences, v1::Watc
       const FrameUpdate& f = *batch.frames[i]->frame();
       v1::ToProto(f.player_sequence, f.player, out->add_earlier_player());
     }
-  }
-}
-
-void ToProto(const SensorReport& report, v1::SensorStatusReport* out) {
-  for (const SensorLink& l : report) {
-    v1::SensorStatus* s = out->add_sensors();
-    s->set_segment(l.segment);
-    s->set_sensor(l.sensor);
-    s->set_rate_hz(l.rate_hz);
-    s->set_battery(l.battery);
-    s->set_signal_dbm(l.signal_dbm);
-    s->set_dropped(l.dropped);
-    s->set_silent(l.silent);
-    s->set_latency_ms(l.latency_ms);
-    s->set_packet_loss(l.packet_loss);
   }
 }
 

@@ -23,10 +23,6 @@ using v1::kMaxBatchFrames;  // the most frames one ingest message may carry
 ApiStatus DecodeFrames(const v1::IngestMessage& message, std::vector<IncomingFrame>* out,
                        std::uint64_t* refused = nullptr);
 
-// A sensor report: at most 64 sensors, names of at most 64 bytes, every number finite and in
-// range. The error names the entry.
-ApiResult<SensorReport> DecodeSensorReport(const v1::SensorStatusReport& report);
-
 ApiResult<CalibrationOrder> DecodeCalibration(const v1::CalibrationRequest& request);
 
 // A rate from 0 to 1000 events a second.
@@ -43,7 +39,5 @@ void Encode(const WatchOut& batch, const WatchPreferences& preferences, v1::Watc
 
 // One event on its own (a playback's, or a finished session's).
 void Encode(const SessionEvent& event, v1::WatchEvent* out);
-
-void ToProto(const SensorReport& report, v1::SensorStatusReport* out);
 
 }  // namespace emotion::server

@@ -7,8 +7,8 @@
 #include <catch2/catch.hpp>
 
 #include "capture-agent/upload/uploader.h"
+#include "emotion/client/token_file.h"
 #include "emotion/take_file.h"
-#include "emotion/token_file.h"
 #include "emotion/v1/refusal.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "fresh_server.h"
@@ -216,7 +216,7 @@ TEST_CASE("Upload: after a refused log-in the upload waits for a new one in the 
   }
   // The file still has the token that was logged out, as after a log-out on another PC.
   const std::string token_file = dir.file("token");
-  REQUIRE(WriteTokenFile(token_file, {address, player.token}).ok());
+  REQUIRE(client::WriteTokenFile(token_file, {address, player.token}).ok());
 
   auto spool = OpenTestSpool(dir.file("spool.take"));
   for (int k = 0; k < 20; ++k) REQUIRE(spool->Append(FrameAt(0.01 * k, k)).ok());
@@ -232,13 +232,13 @@ TEST_CASE("Upload: after a refused log-in the upload waits for a new one in the 
   CHECK(spool->unacknowledged() == 20);
 
   // The file rewritten with the same token is no new log-in: still waiting.
-  REQUIRE(WriteTokenFile(token_file, {address, player.token}).ok());
+  REQUIRE(client::WriteTokenFile(token_file, {address, player.token}).ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // four polls of the file
   CHECK(up.state() == LinkState::kAwaitingLogIn);
 
   // `emotionctl login` as the player: the upload goes on by itself and stores every frame.
   const std::string fresh_token = LoginAs(*accounts, "player1", "player1-password-1");
-  REQUIRE(WriteTokenFile(token_file, {address, fresh_token}).ok());
+  REQUIRE(client::WriteTokenFile(token_file, {address, fresh_token}).ok());
   REQUIRE(Eventually([&] { return spool->unacknowledged() == 0; }));
   INFO(notices.All());
   CHECK(notices.Any("a new log-in in " + token_file + ": uploading again"));

@@ -24,6 +24,7 @@ catch_discover_tests(client_tests TEST_PREFIX "client: " EXTRA_ARGS -w NoTests)
 add_executable(client_lib_tests
   connection_test.cpp
   codec_test.cpp
+  token_file_test.cpp
 )
 target_link_libraries(client_lib_tests PRIVATE emotion_client emotion_catch_main emotion_test_support
                       emotion_warnings)

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 namespace emotion::v1 {
 namespace {
@@ -172,6 +173,101 @@ TEST_CASE(
   bad = wire;
   bad.add_segment_deg(0);
   CHECK(Mentions(HeadingCorrectionFromProto(bad).status(), "11 turns"));
+}
+
+TEST_CASE(
+    "codec: a sensor report goes to the wire and back, a server refuses what is out of range") {
+  std::vector<emotion::SensorStatus> report(2);
+  report[0] = {
+      Segment::kPelvis, "slimevr:02:11:22:33:44:01/0", 99.5f, 0.8f, -60, 3.5f, 0.1f, 7, false};
+  report[1] = {Segment::kShankR, "", 0, -1, 0, 0, 0, 0, true};
+  SensorStatusReport wire;
+  ToProto(report, &wire);
+  CHECK(wire.sensors(1).segment() == "shank_r");
+  auto back = SensorReportFromProto(wire);
+  REQUIRE(back.ok());
+  REQUIRE(back->size() == 2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    CAPTURE(i);
+    const emotion::SensorStatus& a = report[i];
+    const emotion::SensorStatus& b = (*back)[i];
+    CHECK(b.segment == a.segment);
+    CHECK(b.sensor == a.sensor);
+    CHECK(b.rate_hz == a.rate_hz);
+    CHECK(b.battery == a.battery);
+    CHECK(b.signal_dbm == a.signal_dbm);
+    CHECK(b.latency_ms == a.latency_ms);
+    CHECK(b.packet_loss == a.packet_loss);
+    CHECK(b.dropped == a.dropped);
+    CHECK(b.silent == a.silent);
+  }
+
+  struct Bad {
+    void (*spoil)(SensorStatus&);
+    const char* says;
+  };
+  for (const Bad& c :
+       {Bad{[](SensorStatus& s) { s.set_segment("hand_l"); }, "\"hand_l\" is no segment"},
+        Bad{[](SensorStatus& s) { s.set_sensor(std::string(65, 'x')); }, "at most 64 bytes"},
+        Bad{[](SensorStatus& s) { s.set_rate_hz(-1); }, "rate_hz -1"},
+        Bad{[](SensorStatus& s) { s.set_rate_hz(kNaN); }, "rate_hz"},
+        Bad{[](SensorStatus& s) { s.set_battery(1.5f); }, "battery 1.5"},
+        Bad{[](SensorStatus& s) { s.set_latency_ms(60001); }, "latency_ms 60001"},
+        Bad{[](SensorStatus& s) { s.set_packet_loss(-0.5f); }, "packet_loss -0.5"}}) {
+    CAPTURE(c.says);
+    SensorStatusReport bad = wire;
+    c.spoil(*bad.mutable_sensors(1));
+    const auto refused = SensorReportFromProto(bad);
+    REQUIRE_FALSE(refused.ok());
+    CHECK(Mentions(refused.status(), "sensor report, entry 2: "));
+    CHECK(Mentions(refused.status(), c.says));
+  }
+  SensorStatusReport many;
+  for (int i = 0; i < 65; ++i) many.add_sensors()->set_segment("chest");
+  CHECK(Mentions(SensorReportFromProto(many).status(), "at most 64 sensors"));
+}
+
+TEST_CASE("codec: a display takes what it can of any sensor report, the rest as unknown") {
+  SensorStatusReport wire;
+  auto add = [&](const std::string& segment) {
+    SensorStatus* s = wire.add_sensors();
+    s->set_segment(segment);
+    s->set_sensor("key");
+    s->set_rate_hz(100);
+    s->set_battery(0.5f);
+    s->set_signal_dbm(-70);
+    s->set_latency_ms(4);
+    s->set_packet_loss(0.25f);
+    return s;
+  };
+  add("pelvis");
+  add("tail");  // no segment: left out
+  SensorStatus* odd = add("chest");
+  odd->set_sensor(std::string(100, 'k'));
+  odd->set_rate_hz(kNaN);
+  odd->set_battery(3);
+  odd->set_signal_dbm(400);
+  odd->set_latency_ms(-2);
+  odd->set_packet_loss(7);
+  const std::vector<emotion::SensorStatus> shown = SensorReportForDisplay(wire);
+  REQUIRE(shown.size() == 2);
+  CHECK(shown[0].segment == Segment::kPelvis);
+  CHECK(shown[0].rate_hz == 100);
+  CHECK(shown[0].battery == 0.5f);
+  CHECK(shown[0].signal_dbm == -70);
+  CHECK(shown[0].latency_ms == 4);
+  CHECK(shown[0].packet_loss == 0.25f);
+  CHECK(shown[1].segment == Segment::kChest);
+  CHECK(shown[1].sensor.size() == kMaxSensorKeyBytes);
+  CHECK(shown[1].rate_hz == 0);
+  CHECK(shown[1].battery < 0);
+  CHECK(shown[1].signal_dbm == 0);
+  CHECK(shown[1].latency_ms == 0);
+  CHECK(shown[1].packet_loss < 0);
+  // At most kMaxSensorStatuses, whatever comes.
+  SensorStatusReport flood;
+  for (int i = 0; i < 1000; ++i) flood.add_sensors()->set_segment("chest");
+  CHECK(SensorReportForDisplay(flood).size() == kMaxSensorStatuses);
 }
 
 }  // namespace

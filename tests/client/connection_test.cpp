@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <fstream>
 
-#include "emotion/token_file.h"
+#include "emotion/client/token_file.h"
 #include "temp_dir.h"
 
 namespace emotion::client {

@@ -21,7 +21,6 @@ add_executable(common_tests
   orientation_filter_test.cpp
   dtw_test.cpp
   json_test.cpp
-  token_file_test.cpp
   filter_test.cpp
   joint_angles_test.cpp
   coach_live_test.cpp

@@ -105,19 +105,23 @@ TEST_CASE("bad input: sensor reports the ingest stream refuses") {
     const char* message;
   };
   const std::vector<BadReport> cases = {
-      {"65 sensors", [](v1::SensorStatusReport& r) {
+      {"65 sensors",
+       [](v1::SensorStatusReport& r) {
          for (int i = 0; i < 64; ++i) r.add_sensors()->set_segment("pelvis");
-       }, "at most 64 sensors"},
-      {"a long sensor id", [](v1::SensorStatusReport& r) {
-         r.mutable_sensors(0)->set_sensor(std::string(65, 'x'));
-       }, "entry 1: segment and sensor are at most 64 bytes"},
-      {"a long segment name", [](v1::SensorStatusReport& r) {
-         r.add_sensors()->set_segment(std::string(1 << 20, 'y'));
-       }, "entry 2: segment and sensor are at most 64 bytes"},
+       },
+       "at most 64 sensors"},
+      {"a long sensor id",
+       [](v1::SensorStatusReport& r) { r.mutable_sensors(0)->set_sensor(std::string(65, 'x')); },
+       "entry 1: segment and sensor are at most 64 bytes"},
+      {"a long segment name",
+       [](v1::SensorStatusReport& r) { r.add_sensors()->set_segment(std::string(1 << 20, 'y')); },
+       "entry 2: segment and sensor are at most 64 bytes"},
       {"NaN rate", [&](v1::SensorStatusReport& r) { r.mutable_sensors(0)->set_rate_hz(nan); },
        "rate_hz"},
       {"battery over full", [](v1::SensorStatusReport& r) { r.mutable_sensors(0)->set_battery(2); },
        "battery"},
+      {"no segment's name", [](v1::SensorStatusReport& r) { r.add_sensors()->set_segment("tail"); },
+       "entry 2: \"tail\" is no segment's name"},
   };
   for (const BadReport& c : cases) {
     INFO(c.what);

@@ -1,6 +1,6 @@
 #include "emotion/client/connection.h"
 
-#include "emotion/token_file.h"
+#include "emotion/client/token_file.h"
 
 namespace emotion::client {
 

@@ -1,5 +1,6 @@
 // The motion domain's values on the wire and back, for every end of it: frames
-// (emotion.v1.PoseFrame), gate states, coach events (MilestoneEvent) and heading corrections.
+// (emotion.v1.PoseFrame), gate states, coach events (MilestoneEvent), heading corrections and
+// sensor status reports.
 // Encoding cannot fail; decoding treats the message as untrusted input and refuses, with a
 // message that names the field, what the domain would not take. Orientations as
 // docs/conventions.md says: unit quaternions (w, x, y, z) relative to the parent segment, ten
@@ -10,11 +11,14 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "emotion/drift.h"
 #include "emotion/gate.h"
 #include "emotion/playback.h"
+#include "emotion/sensor_status.h"
 #include "emotion/take.h"
 #include "emotion/v1/sessions.pb.h"
 
@@ -48,5 +52,17 @@ void ToProto(const emotion::HeadingCorrection& correction, std::uint32_t milesto
 inline constexpr double kMaxHeadingTurnDeg = 5.0;
 // Ten finite turns of at most kMaxHeadingTurnDeg each.
 Result<emotion::HeadingCorrection> HeadingCorrectionFromProto(const HeadingCorrection& correction);
+
+void ToProto(std::span<const emotion::SensorStatus> report, SensorStatusReport* out);
+// As a server takes a report: at most kMaxSensorStatuses entries, each of a segment by its
+// canonical name, a sensor key of at most kMaxSensorKeyBytes, a rate from 0 to kMaxSensorRateHz,
+// a battery up to 1 (negative: unknown), a latency from 0 to kMaxSensorLatencyMs and a loss from
+// 0 to 1. Errors begin "sensor report, entry <n>: " where an entry is at fault.
+Result<std::vector<emotion::SensorStatus>> SensorReportFromProto(const SensorStatusReport& report);
+// As a display takes one, whatever sent it: the first kMaxSensorStatuses entries of known
+// segments, keys cut at kMaxSensorKeyBytes, and every number the check above would refuse read
+// as unknown (a rate or a latency as 0, a battery or a loss as -1), as is a signal outside
+// -150..50 dBm (as 0).
+std::vector<emotion::SensorStatus> SensorReportForDisplay(const SensorStatusReport& report);
 
 }  // namespace emotion::v1

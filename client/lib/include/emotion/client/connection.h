@@ -21,7 +21,7 @@ inline constexpr const char* kDefaultServer = "127.0.0.1:50051";
 // What a program's command line says: --server, --token-file, --ca.
 struct ConnectOptions {
   std::string server;      // empty: line 1 of the token file, else kDefaultServer
-  std::string token_file;  // empty: DefaultTokenPath() (emotion/token_file.h)
+  std::string token_file;  // empty: DefaultTokenPath() (emotion/client/token_file.h)
   std::string ca_file;     // empty: plaintext
   // False: the token file is not read at all (logging in, which writes a new one).
   bool read_token = true;

@@ -1,5 +1,5 @@
 // The log-in file that `emotionctl login` writes and the agent and the client read.
-#include "emotion/token_file.h"
+#include "emotion/client/token_file.h"
 
 #include <sys/stat.h>
 
@@ -8,7 +8,7 @@
 
 #include "temp_dir.h"
 
-namespace emotion {
+namespace emotion::client {
 namespace {
 
 TEST_CASE("token file: two lines, bounded, checked") {
@@ -67,4 +67,4 @@ TEST_CASE("token file: the default path follows XDG_CONFIG_HOME, then HOME") {
 }
 
 }  // namespace
-}  // namespace emotion
+}  // namespace emotion::client

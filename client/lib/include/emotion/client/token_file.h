@@ -8,7 +8,7 @@
 
 #include "emotion/status.h"
 
-namespace emotion {
+namespace emotion::client {
 
 struct Login {
   std::string server;  // host:port
@@ -29,4 +29,4 @@ Result<Login> ReadTokenFile(const std::string& path);
 // then renames it into place, so a reader never sees half a file.
 Status WriteTokenFile(const std::string& path, const Login& login);
 
-}  // namespace emotion
+}  // namespace emotion::client

@@ -1,4 +1,4 @@
-#include "emotion/token_file.h"
+#include "emotion/client/token_file.h"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
-namespace emotion {
+namespace emotion::client {
 
 std::string DefaultTokenPath() {
   if (const char* xdg = std::getenv("XDG_CONFIG_HOME"); xdg && *xdg) {
@@ -80,4 +80,4 @@ Status WriteTokenFile(const std::string& path, const Login& login) {
   return Status::Ok();
 }
 
-}  // namespace emotion
+}  // namespace emotion::client

@@ -21,6 +21,7 @@
 #include <string_view>
 #include <vector>
 
+#include "emotion/v1/codec.h"
 #include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/refusal.h"
 #include "server/live/ingest_writer.h"

@@ -218,9 +218,9 @@ class Refused final : public Reactor {
 // last thing it does: the reactor may be gone once it returns.
 // `finish` makes the stream's status of the queue's closing one.
 template <typename Reactor, typename Queue, typename Taken, typename Encoder,
-          typename Finisher = grpc::Status (*)(const ApiStatus&)>
+          typename Finishing = grpc::Status (*)(const ApiStatus&)>
 void WriteNext(Reactor& reactor, Queue& queue, Taken* taken, Encoder encode,
-               Finisher finish = &ToGrpcStatus) {
+               Finishing finish = &ToGrpcStatus) {
   switch (queue.Next(taken)) {
     case Pull::kItem:
       reactor.StartWrite(encode(*taken));

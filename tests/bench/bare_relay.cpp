@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "emotion/v1/accounts.grpc.pb.h"
+#include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 
 namespace {
@@ -248,6 +249,9 @@ int main(int argc, char** argv) {
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGINT);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  // As emotion-server does: otherwise every lock gRPC takes updates Abseil's lock-order graph, a
+  // cost the server does not pay and the relay's figures would carry.
+  v1::DisableMutexDeadlockDetection();
   std::string port_file;
   for (int i = 1; i + 1 < argc; ++i) {
     if (std::string(argv[i]) == "--port-file") port_file = argv[++i];

@@ -51,6 +51,7 @@ add_library(emotion_common STATIC
   src/feedback_options.cpp
   src/smoothness.cpp
   src/dtw.cpp
+  src/vector_math.cpp
   src/synthetic.cpp
   src/json.cpp
   src/feedback_json.cpp
@@ -58,8 +59,12 @@ add_library(emotion_common STATIC
   ${EMOTION_TAKES_CPP}
 )
 target_include_directories(emotion_common PUBLIC include PRIVATE src)
-# The alignment's inner loop (docs/coach.md) is vectorised only without errno and FP traps.
-set_source_files_properties(src/dtw.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")
+# The coach's inner loops (docs/coach.md, "Speed") are vectorised only without errno and FP
+# traps: the alignment's local costs and SPARC's transforms.
+set_source_files_properties(src/dtw.cpp src/smoothness.cpp
+                            PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")
+# Only the array loops of vector_math.cpp: fast-math is what makes GCC use glibc's vector atan2.
+set_source_files_properties(src/vector_math.cpp PROPERTIES COMPILE_OPTIONS "-O3;-ffast-math")
 target_link_libraries(emotion_common PUBLIC glm::glm PRIVATE emotion_warnings)
 
 if(EMOTION_FUZZ)

@@ -183,14 +183,15 @@ float LocalCost(const OrientationSequence& a, std::size_t i, const OrientationSe
   return cost;
 }
 
-DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequence& b,
-              FrameRange rb, const DtwOptions& options, DtwWorkspace* workspace) {
-  DtwWorkspace own;
-  DtwWorkspace& ws = workspace != nullptr ? *workspace : own;
-  const std::size_t na = ra.size(), nb = rb.size();
-  assert(na > 0 && nb > 0 && ra.end <= a.frames() && rb.end <= b.frames());
+namespace {
 
-  const std::vector<Band> bands = MakeBands(na, nb, options);
+// The optimal path through the cells of `bands` (one per row of ra; lo and hi never decrease
+// from a row to the next, consecutive rows overlap or touch, the first starts at column 0 and
+// the last ends at nb - 1).
+DtwPath AlignInBands(const OrientationSequence& a, FrameRange ra, const OrientationSequence& b,
+                     FrameRange rb, const std::vector<Band>& bands, const DtwOptions& options,
+                     DtwWorkspace& ws) {
+  const std::size_t na = ra.size(), nb = rb.size();
   std::vector<std::size_t> row_start(na + 1, 0);
   for (std::size_t i = 0; i < na; ++i) row_start[i + 1] = row_start[i] + bands[i].hi - bands[i].lo + 1;
 
@@ -288,6 +289,7 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
 
   DtwPath path;
   path.cost = prev[nb];
+  path.cells = row_start[na];
   path.steps.reserve(na + nb);
   std::size_t i = na - 1, j = nb - 1;
   for (;;) {
@@ -305,6 +307,95 @@ DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequ
   }
   std::reverse(path.steps.begin(), path.steps.end());
   return path;
+}
+
+// Range r of s in groups of `factor` consecutive frames (the last group may be shorter), each
+// group's orientation per body segment the normalised sum of its frames' (signs chosen to agree
+// with the group's first frame): a quaternion mean, good for the small spread within a group.
+OrientationSequence Coarsened(const OrientationSequence& s, FrameRange r, std::size_t factor) {
+  const std::size_t groups = (r.size() + factor - 1) / factor;
+  OrientationSequence out(groups);
+  Pose pose;
+  for (std::size_t g = 0; g < groups; ++g) {
+    const std::size_t begin = r.begin + g * factor, end = std::min(r.end, begin + factor);
+    for (std::size_t seg = 0; seg < kSegmentCount; ++seg) {
+      const Quat first = s.Get(begin, seg);
+      Quat sum(0, 0, 0, 0);
+      for (std::size_t f = begin; f < end; ++f) {
+        const Quat q = s.Get(f, seg);
+        sum += glm::dot(q, first) < 0 ? -q : q;
+      }
+      pose[seg] = glm::normalize(sum);
+    }
+    out.Set(g, pose);
+  }
+  return out;
+}
+
+// The cells within `radius` columns of the fine cells that a coarse path's cells cover (each
+// coarse cell is factor x factor fine ones), inside `limit`. Empty if that corridor is not a
+// band a path can cross (it would leave `limit` somewhere).
+std::vector<Band> Corridor(const DtwPath& coarse, std::size_t factor, std::size_t radius,
+                           const std::vector<Band>& limit, std::size_t nb) {
+  const std::size_t na = limit.size();
+  std::vector<Band> bands(na, Band{nb, 0});
+  for (const auto& [ci, cj] : coarse.steps) {
+    const std::size_t lo_col = std::size_t{cj} * factor;
+    const std::size_t hi_col = std::min(nb, lo_col + factor) - 1;
+    const std::size_t lo = lo_col > radius ? lo_col - radius : 0;
+    const std::size_t hi = std::min(nb - 1, hi_col + radius);
+    for (std::size_t i = std::size_t{ci} * factor; i < std::min(na, (std::size_t{ci} + 1) * factor);
+         ++i) {
+      bands[i].lo = std::min(bands[i].lo, lo);
+      bands[i].hi = std::max(bands[i].hi, hi);
+    }
+  }
+  for (std::size_t i = 0; i < na; ++i) {
+    bands[i].lo = std::max(bands[i].lo, limit[i].lo);
+    bands[i].hi = std::min(bands[i].hi, limit[i].hi);
+    const bool connects =
+        i == 0 || (bands[i].lo >= bands[i - 1].lo && bands[i].hi >= bands[i - 1].hi &&
+                   bands[i].lo <= bands[i - 1].hi + 1);
+    if (bands[i].lo > bands[i].hi || !connects) return {};
+  }
+  if (bands.front().lo != 0 || bands.back().hi != nb - 1) return {};
+  return bands;
+}
+
+std::size_t Cells(const std::vector<Band>& bands) {
+  std::size_t cells = 0;
+  for (const Band& band : bands) cells += band.hi - band.lo + 1;
+  return cells;
+}
+
+}  // namespace
+
+DtwPath Align(const OrientationSequence& a, FrameRange ra, const OrientationSequence& b,
+              FrameRange rb, const DtwOptions& options, DtwWorkspace* workspace) {
+  DtwWorkspace own;
+  DtwWorkspace& ws = workspace != nullptr ? *workspace : own;
+  const std::size_t na = ra.size(), nb = rb.size();
+  assert(na > 0 && nb > 0 && ra.end <= a.frames() && rb.end <= b.frames());
+  std::vector<Band> bands = MakeBands(na, nb, options);
+
+  const std::size_t factor = options.coarse_factor;
+  if (factor > 1 && na >= 4 * factor && nb >= 4 * factor) {
+    // Coarse to fine: the path through the band at 1/factor of the rate, then the full rate
+    // within refine_radius of where it went. Worth it when the band is much wider than that.
+    DtwOptions coarse_options = options;
+    // One coarse level only: a second (1/16 of the rate) made the worst case 15% faster but
+    // missed a real person's path by 0.08% of its cost (dtw_test.cpp).
+    coarse_options.coarse_factor = 1;
+    coarse_options.min_half_width = (options.min_half_width + factor - 1) / factor;
+    coarse_options.end_hold_rows = (options.end_hold_rows + factor / 2) / factor;
+    const OrientationSequence ca = Coarsened(a, ra, factor), cb = Coarsened(b, rb, factor);
+    const FrameRange cra{0, ca.frames()}, crb{0, cb.frames()};
+    const DtwPath coarse = AlignInBands(
+        ca, cra, cb, crb, MakeBands(cra.size(), crb.size(), coarse_options), coarse_options, ws);
+    std::vector<Band> corridor = Corridor(coarse, factor, options.refine_radius, bands, nb);
+    if (!corridor.empty() && Cells(corridor) < Cells(bands)) bands = std::move(corridor);
+  }
+  return AlignInBands(a, ra, b, rb, bands, options, ws);
 }
 
 }  // namespace emotion

@@ -8,10 +8,12 @@
 #include <numeric>
 #include <optional>
 #include <string>
+#include <tuple>
 
 #include "emotion/dtw.h"
 #include "emotion/filter.h"
 #include "emotion/gate.h"
+#include "vector_math.h"
 
 namespace emotion {
 namespace {
@@ -65,6 +67,7 @@ void SmoothedSpeeds(PreparedTake& p, double cutoff_hz) {
   ZeroPhaseLowPass(t, cutoff_hz, p.rate_hz);
   std::array<std::vector<double>, 4> c;
   for (auto& v : c) v.resize(n);
+  std::vector<double> half_y(n), half_x(n);
   for (std::size_t s = 0; s < kSegmentCount; ++s) {
     Quat previous = p.sequence.Get(0, s);
     for (std::size_t f = 0; f < n; ++f) {
@@ -76,13 +79,19 @@ void SmoothedSpeeds(PreparedTake& p, double cutoff_hz) {
       c[2][f] = q.y;
       c[3][f] = q.z;
     }
-    for (auto& v : c) ZeroPhaseLowPass(v, cutoff_hz, p.rate_hz);
+    ZeroPhaseLowPass(c, cutoff_hz, p.rate_hz);
+    // GeodesicAngleRad between consecutive orientations, its atan2 evaluated for all at once.
     Quat before = glm::normalize(Quat(c[0][0], c[1][0], c[2][0], c[3][0]));
     for (std::size_t f = 1; f < n; ++f) {
       const Quat q = glm::normalize(Quat(c[0][f], c[1][f], c[2][f], c[3][f]));
-      const double dt = t[f] - t[f - 1];
-      p.speed[s][f - 1] = GeodesicAngleRad(before, q) / (dt > 0 ? dt : 1.0 / p.rate_hz);
+      std::tie(half_y[f - 1], half_x[f - 1]) = GeodesicHalfAngleArgs(before, q);
       before = q;
+    }
+    std::vector<double>& speed = p.speed[s];
+    Atan2Many(half_y.data(), half_x.data(), speed.data(), n - 1);
+    for (std::size_t f = 1; f < n; ++f) {
+      const double dt = t[f] - t[f - 1];
+      speed[f - 1] = 2.0 * speed[f - 1] / (dt > 0 ? dt : 1.0 / p.rate_hz);
     }
   }
 }
@@ -196,31 +205,117 @@ double FiniteMean(const std::vector<double>& v) {
   return n > 0 ? sum / static_cast<double>(n) : kNaN;
 }
 
+// atan2 and asin calls gathered, then evaluated all at once (vector_math.h, several times faster
+// than one at a time), then read back in the order they were asked for.
+class AngleBatch {
+ public:
+  void Atan2(double y, double x) {
+    atan2_y_.push_back(y);
+    atan2_x_.push_back(x);
+  }
+  void Asin(double x) { asin_x_.push_back(x); }
+  void Evaluate() {
+    atan2_.resize(atan2_y_.size());
+    asin_.resize(asin_x_.size());
+    Atan2Many(atan2_y_.data(), atan2_x_.data(), atan2_.data(), atan2_.size());
+    AsinMany(asin_x_.data(), asin_.data(), asin_.size());
+    next_atan2_ = next_asin_ = 0;
+  }
+  double NextAtan2() { return atan2_[next_atan2_++]; }
+  double NextAsin() { return asin_[next_asin_++]; }
+  void Clear() {
+    for (auto* v : {&atan2_y_, &atan2_x_, &asin_x_}) v->clear();
+  }
+
+ private:
+  std::vector<double> atan2_y_, atan2_x_, asin_x_, atan2_, asin_;
+  std::size_t next_atan2_ = 0, next_asin_ = 0;
+};
+
+// The seed's Euler metric (SeedEulerDeg) through the batch: asked for with Ask, read back with
+// Take in the same order. Near gimbal lock EulerFromQuat itself is used, at once.
+struct SeedEulerBatch {
+  AngleBatch& angles;
+  std::vector<double> exact;  // the values of those near gimbal lock, in order
+  std::vector<bool> near;     // per Ask, whether it was near gimbal lock
+  std::size_t next = 0, next_exact = 0;
+
+  void Ask(const Quat& player, const Quat& expert) {
+    const Quat d = player * Inverse(expert);
+    const EulerArgs a = EulerArgsOf(d);
+    near.push_back(a.near_gimbal_lock);
+    if (a.near_gimbal_lock) {
+      exact.push_back(SeedEulerDeg(player, expert));
+      return;
+    }
+    angles.Asin(a.sin_pitch);
+    angles.Atan2(a.yaw_y, a.yaw_x);
+    angles.Atan2(a.roll_y, a.roll_x);
+  }
+  double Take() {
+    if (near[next++]) return exact[next_exact++];
+    const double pitch = angles.NextAsin();
+    const double yaw = angles.NextAtan2();
+    const EulerDeg e = EulerFromAngles(pitch, yaw, angles.NextAtan2());
+    return (std::abs(e.yaw) + std::abs(e.pitch) + std::abs(e.roll)) / 3.0;
+  }
+  void Clear() {
+    exact.clear();
+    near.clear();
+    next = next_exact = 0;
+  }
+};
+
 // Pose per body segment along the warping path, and the segment's weighted means and score. In
 // every pair of frames the player is turned about world Z by the heading that best aligns the
-// pelvises (AligningHeadingDeg).
+// pelvises (AligningHeadingDeg). The path is taken in chunks: for each, every angle's arguments
+// first, then the angles all at once, then their sums.
 void RatePose(SegmentFeedback& seg, const DtwPath& path, const PreparedTake& expert, FrameRange re,
               const PreparedTake& player, FrameRange rp, const FeedbackOptions& options,
               double weight_sum) {
   constexpr std::size_t pelvis = Index(Segment::kPelvis);
+  constexpr std::size_t kChunkSteps = 256;
   std::array<double, kSegmentCount> geodesic{}, error{}, euler{};
-  for (const auto& [pi, ei] : path.steps) {
-    const std::size_t pf = rp.begin + pi, ef = re.begin + ei;
-    // In double from the float orientations: exact to float precision.
-    const Quat expert_pelvis = expert.sequence.Get(ef, pelvis);
-    const Quat turn = RotZDeg(AligningHeadingDeg(player.sequence.Get(pf, pelvis), expert_pelvis));
-    const Pose& player_relative = player.take->frames[pf].pose;
-    const Pose& expert_relative = expert.take->frames[ef].pose;
-    for (std::size_t s = 0; s < kSegmentCount; ++s) {
-      const Quat aligned = turn * player.sequence.Get(pf, s);
-      const Quat target = expert.sequence.Get(ef, s);
-      const double g = GeodesicAngleDeg(target, aligned);
-      geodesic[s] += g;
-      // SegmentErrorDeg is the geodesic angle where the twist counts whole: not taken twice.
-      const auto segment = static_cast<Segment>(s);
-      error[s] += TwistWeight(segment) == 1.0 ? g : SegmentErrorDeg(segment, aligned, target);
-      euler[s] += s == pelvis ? SeedEulerDeg(aligned, expert_pelvis)
-                              : SeedEulerDeg(player_relative[s], expert_relative[s]);
+  thread_local AngleBatch angles;
+  SeedEulerBatch seed{angles, {}, {}};
+  for (std::size_t first = 0; first < path.steps.size(); first += kChunkSteps) {
+    const std::size_t last = std::min(path.steps.size(), first + kChunkSteps);
+    angles.Clear();
+    seed.Clear();
+    for (std::size_t k = first; k < last; ++k) {
+      const std::size_t pf = rp.begin + path.steps[k].first, ef = re.begin + path.steps[k].second;
+      // In double from the float orientations: exact to float precision.
+      const Quat expert_pelvis = expert.sequence.Get(ef, pelvis);
+      const Quat turn = RotZDeg(AligningHeadingDeg(player.sequence.Get(pf, pelvis), expert_pelvis));
+      const Pose& player_relative = player.take->frames[pf].pose;
+      const Pose& expert_relative = expert.take->frames[ef].pose;
+      for (std::size_t s = 0; s < kSegmentCount; ++s) {
+        const Quat aligned = turn * player.sequence.Get(pf, s);
+        const Quat target = expert.sequence.Get(ef, s);
+        const auto [gy, gx] = GeodesicHalfAngleArgs(target, aligned);
+        angles.Atan2(gy, gx);
+        // SegmentErrorDeg is the geodesic angle where the twist counts whole: not taken twice.
+        const auto segment = static_cast<Segment>(s);
+        if (TwistWeight(segment) != 1.0) {
+          const auto [ey, ex] = SegmentErrorArgs(segment, aligned, target);
+          angles.Atan2(ey, ex);
+        }
+        if (s == pelvis) {
+          seed.Ask(aligned, expert_pelvis);
+        } else {
+          seed.Ask(player_relative[s], expert_relative[s]);
+        }
+      }
+    }
+    angles.Evaluate();
+    for (std::size_t k = first; k < last; ++k) {
+      for (std::size_t s = 0; s < kSegmentCount; ++s) {
+        const double g = 2.0 * angles.NextAtan2() * kDegPerRad;
+        geodesic[s] += g;
+        error[s] +=
+            TwistWeight(static_cast<Segment>(s)) == 1.0 ? g : 2.0 * angles.NextAtan2() * kDegPerRad;
+        euler[s] += seed.Take();
+      }
     }
   }
   const double steps = static_cast<double>(path.steps.size());
@@ -405,6 +500,8 @@ SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const P
 
   DtwOptions dtw;
   dtw.band_fraction = options.band_fraction;
+  dtw.coarse_factor = options.coarse_factor;
+  dtw.refine_radius = options.refine_radius;
   dtw.weights = options.weights;
   if (std::isfinite(options.band_min_s) && options.band_min_s > 0) {
     dtw.min_half_width = static_cast<std::size_t>(std::ceil(std::min(options.band_min_s, 3600.0) * player.rate_hz));

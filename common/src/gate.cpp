@@ -62,9 +62,10 @@ SwingTwist SwingTwistDeg(Segment s, const Quat& player_global, const Quat& targe
 
 double TwistWeight(Segment s) { return kTwistWeights[Index(s)]; }
 
-double SegmentErrorDeg(Segment s, const Quat& player_global, const Quat& target_global) {
+std::pair<double, double> SegmentErrorArgs(Segment s, const Quat& player_global,
+                                           const Quat& target_global) {
   const double weight = TwistWeight(s);
-  if (weight == 1.0) return GeodesicAngleDeg(target_global, player_global);
+  if (weight == 1.0) return GeodesicHalfAngleArgs(target_global, player_global);
   const HalfAngles h = HalfAnglesOf(s, player_global, target_global);
   // (cos, sin) of the weighed half twist: for a weight of 1/2 by the half-angle formulas (the
   // feedback's inner loop calls this for every arm segment and step), otherwise by its angle.
@@ -81,7 +82,12 @@ double SegmentErrorDeg(Segment s, const Quat& player_global, const Quat& target_
   // form that keeps small angles exact.
   const double sa2 = h.sin_swing * h.sin_swing, sb2 = sin_b * sin_b;
   const double sin2 = sa2 + sb2 - sa2 * sb2;
-  return 2.0 * std::atan2(std::sqrt(std::max(0.0, sin2)), h.cos_swing * cos_b) * kDegPerRad;
+  return {std::sqrt(std::max(0.0, sin2)), h.cos_swing * cos_b};
+}
+
+double SegmentErrorDeg(Segment s, const Quat& player_global, const Quat& target_global) {
+  const auto [y, x] = SegmentErrorArgs(s, player_global, target_global);
+  return 2.0 * std::atan2(y, x) * kDegPerRad;
 }
 
 Pose HeadingAlignedGlobal(const Pose& player_global, const Pose& target_global) {

@@ -21,33 +21,46 @@ Quat QuatFromEuler(const EulerDeg& e) {
   return RotZDeg(e.yaw) * RotYDeg(e.pitch) * RotXDeg(e.roll);
 }
 
-EulerDeg EulerFromQuat(const Quat& q_in) {
+EulerArgs EulerArgsOf(const Quat& q_in) {
   const Quat q = glm::normalize(q_in);
   const double w = q.w, x = q.x, y = q.y, z = q.z;
   // Rotation matrix entries of Rz Ry Rx: R20 = -sin(pitch), R21 = cos(pitch) sin(roll),
   // R22 = cos(pitch) cos(roll), R10 = sin(yaw) cos(pitch), R00 = cos(yaw) cos(pitch).
-  const double r20 = 2.0 * (x * z - w * y);
-  const double sin_pitch = std::clamp(-r20, -1.0, 1.0);
+  EulerArgs a;
+  a.sin_pitch = std::clamp(-2.0 * (x * z - w * y), -1.0, 1.0);
+  a.roll_y = 2.0 * (y * z + w * x);
+  a.roll_x = 1.0 - 2.0 * (x * x + y * y);
+  a.yaw_y = 2.0 * (x * y + w * z);
+  a.yaw_x = 1.0 - 2.0 * (y * y + z * z);
+  // asin(1 - 1e-12) is 8e-5 degrees short of 90: outside EulerFromQuat's 1e-6 of gimbal lock.
+  a.near_gimbal_lock = std::abs(a.sin_pitch) > 1.0 - 1e-12;
+  return a;
+}
+
+EulerDeg EulerFromAngles(double pitch_rad, double yaw_rad, double roll_rad) {
   EulerDeg e;
-  e.pitch = std::asin(sin_pitch) * kDegPerRad;
-  if (std::abs(std::abs(e.pitch) - 90.0) < 1e-6 || std::abs(sin_pitch) >= 1.0) {
-    // Gimbal lock: only yaw -/+ roll is defined. With roll := 0, R01 = -sin(yaw), R11 = cos(yaw).
-    const double r01 = 2.0 * (x * y - w * z);
-    const double r11 = 1.0 - 2.0 * (x * x + z * z);
-    e.yaw = std::atan2(-r01, r11) * kDegPerRad;
-    e.roll = 0.0;
-    e.pitch = sin_pitch > 0 ? 90.0 : -90.0;
-  } else {
-    const double r21 = 2.0 * (y * z + w * x);
-    const double r22 = 1.0 - 2.0 * (x * x + y * y);
-    const double r10 = 2.0 * (x * y + w * z);
-    const double r00 = 1.0 - 2.0 * (y * y + z * z);
-    e.yaw = std::atan2(r10, r00) * kDegPerRad;
-    e.roll = std::atan2(r21, r22) * kDegPerRad;
-  }
+  e.pitch = pitch_rad * kDegPerRad;
+  e.yaw = yaw_rad * kDegPerRad;
+  e.roll = roll_rad * kDegPerRad;
   if (e.yaw <= -180.0) e.yaw += 360.0;
   if (e.roll <= -180.0) e.roll += 360.0;
   return e;
+}
+
+EulerDeg EulerFromQuat(const Quat& q_in) {
+  const EulerArgs a = EulerArgsOf(q_in);
+  const double pitch_deg = std::asin(a.sin_pitch) * kDegPerRad;
+  if (std::abs(std::abs(pitch_deg) - 90.0) < 1e-6 || std::abs(a.sin_pitch) >= 1.0) {
+    // Gimbal lock: only yaw -/+ roll is defined. With roll := 0, R01 = -sin(yaw), R11 = cos(yaw).
+    const Quat q = glm::normalize(q_in);
+    const double r01 = 2.0 * (q.x * q.y - q.w * q.z);
+    const double r11 = 1.0 - 2.0 * (q.x * q.x + q.z * q.z);
+    EulerDeg e = EulerFromAngles(0.0, std::atan2(-r01, r11), 0.0);
+    e.pitch = a.sin_pitch > 0 ? 90.0 : -90.0;
+    return e;
+  }
+  return EulerFromAngles(std::asin(a.sin_pitch), std::atan2(a.yaw_y, a.yaw_x),
+                         std::atan2(a.roll_y, a.roll_x));
 }
 
 Quat Inverse(const Quat& q) {
@@ -59,10 +72,14 @@ Quat Relative(const Quat& parent_global, const Quat& child_global) {
   return Inverse(parent_global) * child_global;
 }
 
-double GeodesicAngleRad(const Quat& a, const Quat& b) {
+std::pair<double, double> GeodesicHalfAngleArgs(const Quat& a, const Quat& b) {
   const Quat d = Inverse(a) * b;
-  const double v = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-  return 2.0 * std::atan2(v, std::abs(d.w));
+  return {std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z), std::abs(d.w)};
+}
+
+double GeodesicAngleRad(const Quat& a, const Quat& b) {
+  const auto [y, x] = GeodesicHalfAngleArgs(a, b);
+  return 2.0 * std::atan2(y, x);
 }
 
 double GeodesicAngleDeg(const Quat& a, const Quat& b) { return GeodesicAngleRad(a, b) * kDegPerRad; }

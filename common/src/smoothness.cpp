@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <complex>
 #include <limits>
 #include <vector>
 
@@ -13,96 +12,117 @@
 namespace emotion {
 namespace {
 
-using Complex = std::complex<double>;
-
 constexpr double kSparcCutoffHz = 10.0;
 constexpr double kSparcAmplitudeThreshold = 0.05;
 constexpr int kSparcPaddingLevels = 4;  // zero-pad to 2^(ceil(log2 N) + 4)
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// exp(-2 pi i k / 2^bits) for k < 2^(bits-1), computed once per size and thread.
-const std::vector<Complex>& Twiddles(int bits) {
-  thread_local std::array<std::vector<Complex>, 40> tables;
-  std::vector<Complex>& t = tables[static_cast<std::size_t>(bits)];
-  if (t.empty()) {
-    const std::size_t n = std::size_t{1} << bits;
-    t.resize(std::max<std::size_t>(1, n / 2));
-    for (std::size_t k = 0; k < t.size(); ++k) {
-      const double a = -2.0 * kPi * static_cast<double>(k) / static_cast<double>(n);
-      t[k] = Complex(std::cos(a), std::sin(a));
-    }
-  }
-  return t;
-}
+// The twiddle factors of every butterfly stage, one stage after another: exp(-pi i k / h) for
+// k < h at index h + k, h = 1, 2, 4, ... the stage's half-length, real and imaginary parts apart.
+// They do not depend on the transform's size, so one table serves all; it grows to the largest
+// stage asked for, once per thread. A stage reads its factors contiguously.
+struct Twiddles {
+  std::vector<double> re, im;
+};
 
-// The FFT of x, 2^bits points of which only the first `filled` may be non-zero (the rest is
-// zero padding): an iterative radix-2 decimation-in-time FFT whose first stages are skipped.
-// After the bit-reversal permutation, a block of 2^skip consecutive points holds one input value
-// and zeros when filled <= 2^(bits - skip); the first `skip` stages turn such a block into that
-// value repeated (the DFT of a unit impulse is constant). So each value is written to its block
-// and the butterflies start at blocks of 2^(skip + 1). The butterfly is written out in real
-// arithmetic: std::complex's operator* checks for NaN and calls a library routine.
-void PaddedFft(std::vector<Complex>& x, std::size_t filled, int bits) {
-  const std::size_t n = x.size();
-  int skip = 0;
-  while (skip < bits && (filled << (skip + 1)) <= n) ++skip;
-  std::vector<Complex> input(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(filled));
-  std::fill(x.begin(), x.end(), Complex(0, 0));
-  for (std::size_t i = 0; i < filled; ++i) {
-    std::size_t r = 0;
-    for (int b = 0; b < bits; ++b) r |= ((i >> b) & 1u) << (bits - 1 - b);
-    std::fill(x.begin() + static_cast<std::ptrdiff_t>(r),
-              x.begin() + static_cast<std::ptrdiff_t>(r + (std::size_t{1} << skip)), input[i]);
-  }
-  // std::complex<double> is laid out as double[2] (C++ [complex.numbers]).
-  double* v = reinterpret_cast<double*>(x.data());
-  const double* w = reinterpret_cast<const double*>(Twiddles(bits).data());
-  for (std::size_t len = std::size_t{2} << skip, stride = n >> (skip + 1); len <= n;
-       len <<= 1, stride >>= 1) {
-    const std::size_t half = len / 2;
-    for (std::size_t start = 0; start < n; start += len) {
-      double* top = v + 2 * start;
-      double* bottom = v + 2 * (start + half);
-      for (std::size_t k = 0; k < half; ++k) {
-        const double wr = w[2 * k * stride], wi = w[2 * k * stride + 1];
-        const double br = bottom[2 * k], bi = bottom[2 * k + 1];
-        const double tr = wr * br - wi * bi, ti = wr * bi + wi * br;
-        bottom[2 * k] = top[2 * k] - tr;
-        bottom[2 * k + 1] = top[2 * k + 1] - ti;
-        top[2 * k] += tr;
-        top[2 * k + 1] += ti;
+// `largest_half` is a power of two.
+const Twiddles& StageTwiddles(std::size_t largest_half) {
+  thread_local Twiddles table;
+  const std::size_t old = table.re.size();
+  if (old < 2 * largest_half) {
+    table.re.resize(2 * largest_half);
+    table.im.resize(2 * largest_half);
+    for (std::size_t h = 1; h <= largest_half; h *= 2) {
+      if (2 * h <= old) continue;  // stage h is at [h, 2h), already there
+      for (std::size_t k = 0; k < h; ++k) {
+        const double a = -kPi * static_cast<double>(k) / static_cast<double>(h);
+        table.re[h + k] = std::cos(a);
+        table.im[h + k] = std::sin(a);
       }
     }
   }
+  return table;
 }
 
-// |X[k]| for k = 0..n/2 of the n = 2^bits point DFT of `signal` zero-padded to n, computed as
-// an n/2-point complex FFT of the even and odd samples packed together. Buffers are reused
-// between calls on a thread.
-const std::vector<double>& MagnitudeSpectrum(const std::vector<double>& signal, int bits) {
-  thread_local std::vector<Complex> z;
+// One stage's butterflies over a block: top[k], bottom[k] = top[k] +- w[k] bottom[k]. Its own
+// function so that the arrays are restrict parameters (GCC does not vectorise through restrict
+// locals). Always inlined into each clone of PaddedFft.
+[[gnu::always_inline]] inline void Butterflies(double* __restrict top_r, double* __restrict top_i,
+                                               double* __restrict bottom_r,
+                                               double* __restrict bottom_i,
+                                               const double* __restrict wr,
+                                               const double* __restrict wi, std::size_t half) {
+  for (std::size_t k = 0; k < half; ++k) {
+    const double tr = wr[k] * bottom_r[k] - wi[k] * bottom_i[k];
+    const double ti = wr[k] * bottom_i[k] + wi[k] * bottom_r[k];
+    bottom_r[k] = top_r[k] - tr;
+    bottom_i[k] = top_i[k] - ti;
+    top_r[k] += tr;
+    top_i[k] += ti;
+  }
+}
+
+// The in-place FFT of re + i im, 2^bits points of which only the first `filled` may be non-zero
+// (the rest is zero padding): an iterative radix-2 decimation-in-time FFT whose first stages are
+// skipped. After the bit-reversal permutation, a block of 2^skip consecutive points holds one
+// input value and zeros when filled <= 2^(bits - skip); the first `skip` stages turn such a
+// block into that value repeated (the DFT of a unit impulse is constant). So each value is
+// written to its block and the butterflies start at blocks of 2^(skip + 1). Real and imaginary
+// parts are kept in separate arrays, so that a stage's butterflies are a loop the compiler
+// vectorises; compiled twice, for AVX2 and for plain x86-64, as the DTW's local costs are
+// (dtw.cpp).
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+void PaddedFft(std::vector<double>& re, std::vector<double>& im, std::size_t filled, int bits) {
+  const std::size_t n = re.size();
+  int skip = 0;
+  while (skip < bits && (filled << (skip + 1)) <= n) ++skip;
+  thread_local std::vector<double> in_re, in_im;
+  in_re.assign(re.begin(), re.begin() + static_cast<std::ptrdiff_t>(filled));
+  in_im.assign(im.begin(), im.begin() + static_cast<std::ptrdiff_t>(filled));
+  std::fill(re.begin(), re.end(), 0.0);
+  std::fill(im.begin(), im.end(), 0.0);
+  const std::size_t block = std::size_t{1} << skip;
+  for (std::size_t i = 0; i < filled; ++i) {
+    std::size_t r = 0;
+    for (int b = 0; b < bits; ++b) r |= ((i >> b) & 1u) << (bits - 1 - b);
+    std::fill_n(re.begin() + static_cast<std::ptrdiff_t>(r), block, in_re[i]);
+    std::fill_n(im.begin() + static_cast<std::ptrdiff_t>(r), block, in_im[i]);
+  }
+  const Twiddles& twiddles = StageTwiddles(n / 2);
+  for (std::size_t half = block; half < n; half <<= 1) {
+    for (std::size_t start = 0; start < n; start += 2 * half) {
+      Butterflies(re.data() + start, im.data() + start, re.data() + start + half,
+                  im.data() + start + half, twiddles.re.data() + half, twiddles.im.data() + half,
+                  half);
+    }
+  }
+}
+
+// |X[k]| for k = 0..upto (at most n/2) of the n = 2^bits point DFT of `signal` zero-padded to n,
+// computed as an n/2-point complex FFT of the even and odd samples packed together. Buffers are
+// reused between calls on a thread.
+const std::vector<double>& MagnitudeSpectrum(const std::vector<double>& signal, int bits,
+                                             std::size_t upto) {
+  thread_local std::vector<double> zr, zi;
   thread_local std::vector<double> mag;
   const std::size_t n = std::size_t{1} << bits;
   const std::size_t h = n / 2;
-  z.assign(h, Complex(0, 0));
-  for (std::size_t i = 0; i < signal.size(); ++i) {
-    if (i % 2 == 0) {
-      z[i / 2].real(signal[i]);
-    } else {
-      z[i / 2].imag(signal[i]);
-    }
-  }
-  PaddedFft(z, (signal.size() + 1) / 2, bits - 1);
-  const std::vector<Complex>& w = Twiddles(bits);
-  mag.resize(h + 1);
-  for (std::size_t k = 0; k <= h; ++k) {
+  upto = std::min(upto, h);
+  zr.assign(h, 0.0);
+  zi.assign(h, 0.0);
+  for (std::size_t i = 0; i < signal.size(); ++i) (i % 2 == 0 ? zr : zi)[i / 2] = signal[i];
+  PaddedFft(zr, zi, (signal.size() + 1) / 2, bits - 1);
+  const Twiddles& twiddles = StageTwiddles(h);  // stage h: exp(-2 pi i k / n), k < h
+  mag.resize(upto + 1);
+  for (std::size_t k = 0; k <= upto; ++k) {
     // X[k] = E[k] + w^k O[k], E and O the spectra of the even and odd samples:
     // E[k] = (Z[k] + conj Z[h-k]) / 2, O[k] = -i (Z[k] - conj Z[h-k]) / 2.
-    const Complex zk = z[k % h];
-    const Complex zc = z[(h - k) % h];
-    const double er = 0.5 * (zk.real() + zc.real()), ei = 0.5 * (zk.imag() - zc.imag());
-    const double orr = 0.5 * (zk.imag() + zc.imag()), oi = -0.5 * (zk.real() - zc.real());
-    const double wr = k < h ? w[k].real() : -1.0, wi = k < h ? w[k].imag() : 0.0;
+    const std::size_t a = k % h, b = (h - k) % h;
+    const double er = 0.5 * (zr[a] + zr[b]), ei = 0.5 * (zi[a] - zi[b]);
+    const double orr = 0.5 * (zi[a] + zi[b]), oi = -0.5 * (zr[a] - zr[b]);
+    const double wr = k < h ? twiddles.re[h + k] : -1.0, wi = k < h ? twiddles.im[h + k] : 0.0;
     const double xr = er + wr * orr - wi * oi, xi = ei + wr * oi + wi * orr;
     mag[k] = std::sqrt(xr * xr + xi * xi);  // not std::abs: hypot is slow
   }
@@ -123,13 +143,19 @@ double Sparc(const std::vector<double>& speed, double rate_hz) {
       static_cast<int>(std::ceil(std::log2(static_cast<double>(speed.size())))) +
       kSparcPaddingLevels;
   const std::size_t n = std::size_t{1} << bits;
-  const std::vector<double>& spectrum = MagnitudeSpectrum(speed, bits);
+  const double df = rate_hz / static_cast<double>(n);
+  const std::size_t cut =
+      std::min(n / 2, static_cast<std::size_t>(std::floor(kSparcCutoffHz / df)));
+  // The spectrum is normalised by its largest magnitude. For a speed, never negative, that is
+  // the one at 0 Hz (|sum x e^-iwt| <= sum |x|), so only the bins up to the cut-off are computed,
+  // a tenth of them at 100 Hz; a signal with negative samples gets every bin.
+  const bool never_negative =
+      std::all_of(speed.begin(), speed.end(), [](double x) { return x >= 0; });
+  const std::vector<double>& spectrum =
+      MagnitudeSpectrum(speed, bits, never_negative ? cut : n / 2);
   const double peak = *std::max_element(spectrum.begin(), spectrum.end());
   if (!(peak > 0)) return kNaN;
 
-  const double df = rate_hz / static_cast<double>(n);
-  const std::size_t cut = std::min(spectrum.size() - 1,
-                                   static_cast<std::size_t>(std::floor(kSparcCutoffHz / df)));
   std::size_t first = cut + 1, last = 0;
   auto mag = [&](std::size_t k) { return spectrum[k] / peak; };
   for (std::size_t k = 0; k <= cut; ++k) {

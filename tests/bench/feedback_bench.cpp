@@ -4,11 +4,17 @@
 // Figures and the command: docs/benchmarks.md, "Feedback".
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <string>
 
 #include "emotion/feedback.h"
 #include "emotion/routine.h"
 #include "emotion/synthetic.h"
+#include "emotion/take_file.h"
 
 namespace {
 
@@ -54,11 +60,67 @@ Take Player(const Take& expert) {
   return MakeSyntheticPlayer(expert, o);
 }
 
-void Run(benchmark::State& state, const Routine& routine, double band_fraction = 0.25) {
+// The largest difference between two feedbacks' scores (points) and angles (degrees), over the
+// whole take and every segment and body segment.
+double LargestDifference(const Feedback& a, const Feedback& b) {
+  double largest = 0;
+  const auto compare = [&](double x, double y) {
+    if (std::isfinite(x) || std::isfinite(y)) largest = std::max(largest, std::abs(x - y));
+  };
+  compare(a.overall.score, b.overall.score);
+  compare(a.overall.pose_score, b.overall.pose_score);
+  compare(a.overall.timing_score, b.overall.timing_score);
+  compare(a.overall.smoothness_score, b.overall.smoothness_score);
+  for (std::size_t k = 0; k < std::min(a.segments.size(), b.segments.size()); ++k) {
+    const SegmentFeedback& x = a.segments[k];
+    const SegmentFeedback& y = b.segments[k];
+    compare(x.score, y.score);
+    compare(x.pose.score, y.pose.score);
+    compare(x.pose.error_deg, y.pose.error_deg);
+    compare(x.pose.geodesic_deg, y.pose.geodesic_deg);
+    compare(x.pose.euler_deg, y.pose.euler_deg);
+    compare(x.smoothness.score, y.smoothness.score);
+    compare(x.timing.score, y.timing.score);
+    for (std::size_t s = 0; s < kSegmentCount; ++s) {
+      compare(x.bones[s].error_deg, y.bones[s].error_deg);
+      compare(x.bones[s].euler_deg, y.bones[s].euler_deg);
+    }
+  }
+  return a.segments.size() == b.segments.size() ? largest : std::numeric_limits<double>::infinity();
+}
+
+// With EMOTION_BENCH_TAKES=DIR in the environment, each benchmark also writes its two takes to
+// DIR/NAME.expert.take and DIR/NAME.player.take, so that two programs' feedback on them can be
+// compared (`emotionctl feedback --json`; docs/benchmarks.md, "Feedback").
+void WriteTakes(const char* name, const Take& expert, const Take& player) {
+  const char* dir = std::getenv("EMOTION_BENCH_TAKES");
+  if (dir == nullptr || *dir == 0) return;
+  const std::string base = std::string(dir) + "/" + name;
+  for (const auto& [suffix, take] :
+       {std::pair<const char*, const Take*>{".expert.take", &expert},
+        std::pair<const char*, const Take*>{".player.take", &player}}) {
+    if (Status s = WriteTakeFile(base + suffix, *take); !s.ok())
+      std::fprintf(stderr, "%s\n", s.message().c_str());
+  }
+}
+
+void Run(benchmark::State& state, const char* name, const Routine& routine,
+         double band_fraction = 0.25) {
   const Take expert = MakeExpertTake(routine);
   const Take player = Player(expert);
+  WriteTakes(name, expert, player);
   FeedbackOptions options;
   options.band_fraction = band_fraction;
+  // Outside the timing: how far the defaults' results are from the whole band's at full rate.
+  FeedbackOptions exact = options;
+  exact.coarse_factor = 1;
+  const auto reference = ComputeFeedback(expert, player, exact);
+  const auto fast = ComputeFeedback(expert, player, options);
+  if (!reference.ok() || !fast.ok()) {
+    state.SkipWithError("feedback failed");
+    return;
+  }
+  state.counters["largest_difference_from_exact"] = LargestDifference(*fast, *reference);
   for (auto _ : state) {
     auto fb = ComputeFeedback(expert, player, options);
     if (!fb.ok()) {
@@ -72,10 +134,14 @@ void Run(benchmark::State& state, const Routine& routine, double band_fraction =
   state.counters["segments"] = static_cast<double>(routine.milestones.size());
 }
 
-void BM_FeedbackSunRounds(benchmark::State& state) { Run(state, SunRounds(10)); }
-void BM_FeedbackLongMovements(benchmark::State& state) { Run(state, LongMovements()); }
+void BM_FeedbackSunRounds(benchmark::State& state) { Run(state, "SunRounds", SunRounds(10)); }
+void BM_FeedbackLongMovements(benchmark::State& state) {
+  Run(state, "LongMovements", LongMovements());
+}
 // The same with a band of 10% instead of 25%: the cost grows with the band's width.
-void BM_FeedbackLongMovementsBand10(benchmark::State& state) { Run(state, LongMovements(), 0.1); }
+void BM_FeedbackLongMovementsBand10(benchmark::State& state) {
+  Run(state, "LongMovementsBand10", LongMovements(), 0.1);
+}
 
 BENCHMARK(BM_FeedbackSunRounds)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FeedbackLongMovements)->Unit(benchmark::kMillisecond);

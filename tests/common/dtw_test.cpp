@@ -1,8 +1,10 @@
-#include <catch2/catch.hpp>
+#include "emotion/dtw.h"
 
+#include <catch2/catch.hpp>
 #include <cmath>
 
-#include "emotion/dtw.h"
+#include "cmu_rounds.h"
+#include "emotion/take.h"
 
 using namespace emotion;
 using Catch::Detail::Approx;
@@ -101,4 +103,81 @@ TEST_CASE("The band keeps the path near the diagonal, and is widened so a path e
   CheckPathShape(Align(a, {0, 100}, b, {0, 1000}, small), 100, 1000);
   CheckPathShape(Align(a, {0, 1}, b, {0, 1000}, DtwOptions{}), 1, 1000);
   CheckPathShape(Align(b, {0, 1000}, a, {0, 1}, DtwOptions{}), 1000, 1);
+}
+
+namespace {
+
+std::vector<Pose> GlobalPoses(const Take& take, std::size_t begin, std::size_t end) {
+  std::vector<Pose> poses;
+  for (std::size_t f = begin; f < end; ++f) poses.push_back(ToGlobal(take.frames[f].pose));
+  return poses;
+}
+
+// Coarse to fine and the whole band on the same pair: the same path cost (it cannot be lower,
+// the corridor lies inside the band), on far fewer cells when the band is wide.
+void CheckCoarseToFine(const OrientationSequence& a, const OrientationSequence& b,
+                       DtwOptions options, std::size_t& fine_cells, std::size_t& band_cells) {
+  DtwOptions exact = options;
+  exact.coarse_factor = 1;
+  REQUIRE(options.coarse_factor > 1);
+  const DtwPath whole = Align(a, {0, a.frames()}, b, {0, b.frames()}, exact);
+  const DtwPath fast = Align(a, {0, a.frames()}, b, {0, b.frames()}, options);
+  CheckPathShape(fast, a.frames(), b.frames());
+  CHECK(fast.cost >= whole.cost * (1 - 1e-6));
+  CHECK(fast.cost <= whole.cost * (1 + 1e-6) + 1e-6);
+  fine_cells += fast.cells;
+  band_cells += whole.cells;
+}
+
+}  // namespace
+
+TEST_CASE("Coarse to fine finds the whole band's path between a real person's two rounds") {
+  // Each part of round 2 of CMU subject 144's sun salutation against the same part of round 1,
+  // with the coach's band (a quarter of the part, at least 2 s).
+  const Take& one = testing::CmuRound(1);
+  const Take& two = testing::CmuRound(2);
+  const auto m1 = MilestoneFrames(one);
+  const auto m2 = MilestoneFrames(two);
+  REQUIRE(m1.ok());
+  REQUIRE(m2.ok());
+  REQUIRE(m1->size() == m2->size());
+  std::size_t fine = 0, band = 0;
+  for (std::size_t k = 0; k < m1->size(); ++k) {
+    INFO("part " << k + 1);
+    const std::size_t b1 = k == 0 ? 0 : (*m1)[k - 1], b2 = k == 0 ? 0 : (*m2)[k - 1];
+    const OrientationSequence player(GlobalPoses(two, b2, (*m2)[k] + 1));
+    const OrientationSequence expert(GlobalPoses(one, b1, (*m1)[k] + 1));
+    DtwOptions options;
+    options.min_half_width = 200;
+    CheckCoarseToFine(player, expert, options, fine, band);
+  }
+  // The whole band is at least 2 s wide; the corridor about half a second. (At 1/8 of the rate
+  // instead of 1/4 the coarse path missed part 8's by 1% of its cost: the defaults are measured
+  // on this pair.)
+  CHECK(fine * 3 < band);
+}
+
+TEST_CASE("Coarse to fine follows a player who holds the pose while the expert waits") {
+  // The player keeps the expert's clock, then holds the last pose for 2 s (a live take's wait at
+  // the gate), with the band's second line for it; and a player who is slower throughout.
+  std::vector<Pose> held = Movement(400);
+  for (int i = 0; i < 200; ++i) held.push_back(held.back());
+  const OrientationSequence expert(Movement(400));
+  DtwOptions live;
+  live.end_hold_rows = 200;
+  std::size_t fine = 0, band = 0;
+  CheckCoarseToFine(OrientationSequence(held), expert, live, fine, band);
+  CheckCoarseToFine(OrientationSequence(Movement(700)), expert, DtwOptions{}, fine, band);
+  CHECK(fine * 2 < band);
+}
+
+TEST_CASE("Ranges too short to coarsen are aligned through the whole band") {
+  const OrientationSequence a(Movement(20));
+  const OrientationSequence b(Movement(30));
+  DtwOptions exact;
+  exact.coarse_factor = 1;
+  const DtwPath whole = Align(a, {0, 20}, b, {0, 30}, exact);
+  const DtwPath path = Align(a, {0, 20}, b, {0, 30}, DtwOptions{});
+  CHECK(path.cells == whole.cells);
+  CHECK(path.steps == whole.steps);
 }

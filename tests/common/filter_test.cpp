@@ -91,3 +91,30 @@ TEST_CASE("Signals the filter cannot handle are left as they are") {
   ZeroPhaseLowPass(sine, 0.0, kRate);
   CHECK(sine == copy);
 }
+
+TEST_CASE("Filtering several signals at once gives each what filtering it alone gives") {
+  // Five of one length (a group of four side by side and one more), one shorter, one the filter
+  // leaves as it is, and two more of the first length after them.
+  std::vector<std::vector<double>> signals;
+  for (int i = 0; i < 5; ++i) signals.push_back(Sine(1.0 + i, 3.0, 0.3 * i));
+  signals.push_back(Sine(2.0, 1.0));
+  signals.push_back({1, std::numeric_limits<double>::quiet_NaN(), 3, 4});
+  signals.push_back(Sine(4.0, 3.0, 1.0));
+  signals.push_back(Sine(7.0, 3.0, 2.0));
+  std::vector<std::vector<double>> alone = signals;
+  for (auto& v : alone) ZeroPhaseLowPass(v, 3.0, kRate);
+  ZeroPhaseLowPass(signals, 3.0, kRate);
+  REQUIRE(signals.size() == alone.size());
+  for (std::size_t i = 0; i < signals.size(); ++i) {
+    INFO("signal " << i);
+    REQUIRE(signals[i].size() == alone[i].size());
+    for (std::size_t k = 0; k < signals[i].size(); ++k) {
+      if (std::isnan(alone[i][k])) {
+        CHECK(std::isnan(signals[i][k]));
+      } else {
+        CHECK(signals[i][k] == alone[i][k]);
+      }
+    }
+  }
+  CHECK(MiddleAmplitude(signals[4]) < 0.2);  // 5 Hz through a 3 Hz low-pass
+}

@@ -150,3 +150,35 @@ TEST_CASE("The heading equals the Euler yaw for a pure turn and does not flip pa
   // Upside down (a swing of 180 degrees) the heading is undefined; 0 by contract.
   CHECK(TwistHeadingDeg(Quat(0, 1, 0, 0)) == 0.0);
 }
+
+TEST_CASE("Euler angles from their arguments evaluated apart are EulerFromQuat's") {
+  // What the feedback does for millions of pairs (the asin and atan2 evaluated many at once):
+  // the same angles, and near gimbal lock it is told to ask EulerFromQuat itself.
+  std::mt19937 rng(11);
+  for (int i = 0; i < 2000; ++i) {
+    const Quat q = RandomUnit(rng);
+    const EulerArgs a = EulerArgsOf(q);
+    REQUIRE_FALSE(a.near_gimbal_lock);
+    const EulerDeg apart = EulerFromAngles(std::asin(a.sin_pitch), std::atan2(a.yaw_y, a.yaw_x),
+                                           std::atan2(a.roll_y, a.roll_x));
+    const EulerDeg e = EulerFromQuat(q);
+    CHECK(apart.yaw == e.yaw);
+    CHECK(apart.pitch == e.pitch);
+    CHECK(apart.roll == e.roll);
+  }
+  // At and within 1e-6 degrees of gimbal lock EulerFromQuat returns +-90 and puts the turn
+  // about the vertical into yaw, which the arguments alone cannot tell: they say so.
+  for (const double pitch : {90.0, -90.0, 90.0 - 1e-7, -90.0 + 5e-7}) {
+    const Quat q = QuatFromEuler({30, pitch, 10});
+    INFO("pitch " << pitch);
+    CHECK(EulerArgsOf(q).near_gimbal_lock);
+    CHECK(std::abs(EulerFromQuat(q).pitch) == 90.0);
+  }
+  // 1e-3 degrees off is not near: the arguments give EulerFromQuat's angles.
+  const Quat off = QuatFromEuler({30, 90.0 - 1e-3, 10});
+  const EulerArgs a = EulerArgsOf(off);
+  CHECK_FALSE(a.near_gimbal_lock);
+  CHECK(EulerFromAngles(std::asin(a.sin_pitch), std::atan2(a.yaw_y, a.yaw_x),
+                        std::atan2(a.roll_y, a.roll_x))
+            .pitch == EulerFromQuat(off).pitch);
+}

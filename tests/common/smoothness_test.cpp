@@ -1,5 +1,5 @@
+#include <algorithm>
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -95,4 +95,61 @@ TEST_CASE("Smoothness of a profile that cannot be rated is NaN") {
   CHECK(std::isnan(Ldlj({1.0, 2.0}, 100)));
   CHECK(std::isnan(Ldlj(std::vector<double>(50, 0.0), 100)));
   CHECK(std::isnan(Ldlj({1.0, std::numeric_limits<double>::infinity(), 1.0, 2.0}, 100)));
+}
+
+namespace {
+
+// SPARC by its definition (docs/coach.md, "Smoothness"), the spectrum summed term by term: the
+// magnitude of the DFT at k * rate / 2^(ceil(log2 n) + 4) for every k up to half that size.
+double DirectSparc(const std::vector<double>& speed, double rate_hz) {
+  const int bits = static_cast<int>(std::ceil(std::log2(static_cast<double>(speed.size())))) + 4;
+  const double n = std::ldexp(1.0, bits);
+  std::vector<double> mag;
+  for (std::size_t k = 0; k <= static_cast<std::size_t>(n / 2); ++k) {
+    double re = 0, im = 0;
+    for (std::size_t t = 0; t < speed.size(); ++t) {
+      const double a = -2 * kPi * static_cast<double>(k) * static_cast<double>(t) / n;
+      re += speed[t] * std::cos(a);
+      im += speed[t] * std::sin(a);
+    }
+    mag.push_back(std::sqrt(re * re + im * im));
+  }
+  const double peak = *std::max_element(mag.begin(), mag.end());
+  const double df = rate_hz / n;
+  const auto cut = static_cast<std::size_t>(std::floor(10.0 / df));
+  std::size_t first = cut + 1, last = 0;
+  for (std::size_t k = 0; k <= cut; ++k) {
+    if (mag[k] / peak >= 0.05) {
+      if (first > cut) first = k;
+      last = k;
+    }
+  }
+  if (first > cut || last == first) return 0.0;
+  const double step = df / (static_cast<double>(last - first) * df);
+  double arc = 0;
+  for (std::size_t k = first + 1; k <= last; ++k) {
+    const double dm = (mag[k] - mag[k - 1]) / peak;
+    arc += std::sqrt(step * step + dm * dm);
+  }
+  return -arc;
+}
+
+}  // namespace
+
+TEST_CASE("SPARC equals its definition summed term by term, for any length and sign") {
+  // Lengths at, just past and between powers of two, so that every FFT size and every count of
+  // skipped stages runs; a speed profile (never negative) and a signed signal, whose largest
+  // magnitude need not be at 0 Hz.
+  for (const std::size_t n : {2u, 3u, 64u, 65u, 100u, 255u, 256u, 257u, 700u}) {
+    std::vector<double> speed, signed_signal;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double t = static_cast<double>(i) / 100.0;
+      speed.push_back(1.5 + std::sin(3.1 * t) +
+                      0.3 * std::sin(40.0 * t + 0.2 * static_cast<double>(i % 7)));
+      signed_signal.push_back(std::sin(2 * kPi * 12.0 * t) + 0.2 * std::cos(2 * kPi * 3.0 * t));
+    }
+    INFO("n = " << n);
+    CHECK(Sparc(speed, 100) == Approx(DirectSparc(speed, 100)).margin(1e-9));
+    CHECK(Sparc(signed_signal, 100) == Approx(DirectSparc(signed_signal, 100)).margin(1e-9));
+  }
 }

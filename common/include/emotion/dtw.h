@@ -58,6 +58,13 @@ struct DtwOptions {
   // before a's end, and along b's last frame from there. 0: the straight line alone.
   std::size_t end_hold_rows = 0;
   std::array<double, kSegmentCount> weights = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+  // Coarse to fine (docs/coach.md, "Coarse to fine"): the path is first found through the band
+  // with both runs at 1/coarse_factor of their rate (groups of frames averaged), then at the
+  // full rate only within refine_radius frames (columns of b) of the cells that coarse path
+  // covers, and inside the band; when both runs have at least 4 * coarse_factor frames. 1: the
+  // whole band at the full rate.
+  std::size_t coarse_factor = 4;
+  std::size_t refine_radius = 24;
   // Memory bound: the band is narrowed (never below what a path needs) so that it holds at most
   // this many cells, one byte each.
   std::size_t max_cells = std::size_t{1} << 26;
@@ -68,6 +75,9 @@ struct DtwPath {
   // each step moves one frame in a, in b, or in both.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> steps;
   double cost = 0;  // sum of local costs along the path, radians times weight
+  // Cells whose accumulated cost was computed at the full rate: the band's, or coarse to fine the
+  // corridor's (the coarse pass adds 1/coarse_factor^2 of the band to the work, not counted).
+  std::size_t cells = 0;
 };
 
 // The local cost used by Align: sum over segments of weight * geodesic angle (radians) between

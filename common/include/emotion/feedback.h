@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "emotion/correction.h"
+#include "emotion/dtw.h"
 #include "emotion/routine.h"
 
 namespace emotion {
@@ -22,6 +23,12 @@ struct FeedbackOptions {
   // also covers the line on which the player keeps the expert's clock and then holds the pose
   // while the expert waits (wait_s).
   double band_min_s = 2.0;
+  // The alignment coarse to fine (DtwOptions::coarse_factor, refine_radius): the path at
+  // 1/coarse_factor of the rate first, then at the full rate within refine_radius frames of it.
+  // 1 aligns through the whole band at the full rate (slower; the reference the tests compare
+  // with).
+  std::size_t coarse_factor = DtwOptions{}.coarse_factor;
+  std::size_t refine_radius = DtwOptions{}.refine_radius;
   // Smoothness: the cut-off of the zero-phase low-pass filter applied to every orientation before
   // its angular speed is taken (docs/coach.md, "Smoothness"); 0 takes the speed from frame to
   // frame, unfiltered.

@@ -2,6 +2,7 @@
 // orientations before SPARC and LDLJ (docs/coach.md, "Smoothness").
 #pragma once
 
+#include <span>
 #include <vector>
 
 namespace emotion {
@@ -17,5 +18,8 @@ namespace emotion {
 // The signal is left as it is when it has fewer than 3 samples, when a value is not finite, or
 // when the cut-off is not below 0.45 times the rate (nothing to remove below Nyquist).
 void ZeroPhaseLowPass(std::vector<double>& signal, double cutoff_hz, double rate_hz);
+// The same for each of `signals`, with the same result as one call each; signals of one length
+// that follow each other are filtered side by side, which is several times faster.
+void ZeroPhaseLowPass(std::span<std::vector<double>> signals, double cutoff_hz, double rate_hz);
 
 }  // namespace emotion

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 
 #include "emotion/routine.h"
 
@@ -34,6 +35,10 @@ double TwistWeight(Segment s);
 // The angle the gate and the feedback count for segment s: 2 acos(cos(swing/2) cos(w twist/2)),
 // w = TwistWeight(s). With w = 1 it is the geodesic angle (GeodesicAngleDeg, to rounding).
 double SegmentErrorDeg(Segment s, const Quat& player_global, const Quat& target_global);
+// The (y, x) whose 2 atan2, in degrees, is SegmentErrorDeg(s, player_global, target_global): for
+// callers that evaluate many at once (feedback.cpp).
+std::pair<double, double> SegmentErrorArgs(Segment s, const Quat& player_global,
+                                           const Quat& target_global);
 
 // SegmentErrorDeg of every segment between the heading-aligned player and the target, both given
 // as relative orientations.

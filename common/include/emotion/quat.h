@@ -7,6 +7,7 @@
 
 #include <glm/gtc/quaternion.hpp>
 #include <glm/vec3.hpp>
+#include <utility>
 
 #include "emotion/status.h"
 
@@ -41,6 +42,17 @@ Quat QuatFromEuler(const EulerDeg& e);
 // whole rotation about the vertical goes into yaw.
 EulerDeg EulerFromQuat(const Quat& q);
 
+// What EulerFromQuat evaluates, for callers that evaluate many asin and atan2 at once
+// (feedback.cpp): pitch = asin(sin_pitch), yaw = atan2(yaw_y, yaw_x), roll = atan2(roll_y,
+// roll_x). Near gimbal lock (|sin_pitch| within 1e-12 of 1) only EulerFromQuat itself gives the
+// angles; elsewhere EulerFromAngles(those three in radians) equals EulerFromQuat(q).
+struct EulerArgs {
+  double sin_pitch = 0, yaw_y = 0, yaw_x = 1, roll_y = 0, roll_x = 1;
+  bool near_gimbal_lock = false;
+};
+EulerArgs EulerArgsOf(const Quat& q);
+EulerDeg EulerFromAngles(double pitch_rad, double yaw_rad, double roll_rad);
+
 // The inverse of any non-zero quaternion: its conjugate over its squared norm (§1).
 Quat Inverse(const Quat& q);
 
@@ -50,6 +62,8 @@ Quat Relative(const Quat& parent_global, const Quat& child_global);
 // Angle in radians of the rotation that takes a to b: 2 atan2(|v|, |w|) of a^-1 b. Always in
 // [0, pi]; q and -q are the same rotation. The atan2 form keeps precision for small angles.
 double GeodesicAngleRad(const Quat& a, const Quat& b);
+// The (y, x) whose 2 atan2 is GeodesicAngleRad(a, b), for callers that evaluate many at once.
+std::pair<double, double> GeodesicHalfAngleArgs(const Quat& a, const Quat& b);
 double GeodesicAngleDeg(const Quat& a, const Quat& b);
 
 // The rotation vector of q in degrees: its axis times its angle, the shorter way round (the angle

@@ -6,8 +6,11 @@
 namespace emotion::v1 {
 namespace {
 
+// The range check of the numbers from the wire: finite and within [lo, hi].
+bool InRange(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
+
 // A time or duration from the wire: finite and not negative, else 0.
-double Seconds(double s) { return std::isfinite(s) && s >= 0 ? s : 0.0; }
+double Seconds(double s) { return InRange(s, 0, HUGE_VAL) ? s : 0.0; }
 
 std::string FrameWhere(const PoseFrame& frame) {
   return "frame " + std::to_string(frame.sequence());
@@ -34,8 +37,7 @@ Result<emotion::Frame> FrameFromProto(const PoseFrame& p) {
     return Status::InvalidArgument(FrameWhere(p) + ": has " + std::to_string(p.segments_size()) +
                                    " segments; a frame has exactly 10");
   }
-  if (!std::isfinite(p.sensor_time_s()) || p.sensor_time_s() < 0 ||
-      p.sensor_time_s() > kMaxFrameTimeS) {
+  if (!InRange(p.sensor_time_s(), 0, kMaxFrameTimeS)) {
     return Status::InvalidArgument(FrameWhere(p) + ": sensor time " +
                                    std::to_string(p.sensor_time_s()) +
                                    " is not a number of seconds from 0 to 1000000");
@@ -79,7 +81,7 @@ Result<std::array<emotion::SegmentError, kSegmentCount>> ErrorsFromProto(const G
   std::array<emotion::SegmentError, kSegmentCount> errors{};
   for (std::size_t i = 0; i < kSegmentCount; ++i) {
     const SegmentError& e = gate.segments(static_cast<int>(i));
-    if (!std::isfinite(e.error_deg()) || e.error_deg() < 0 || e.error_deg() > 180.0f) {
+    if (!InRange(e.error_deg(), 0, 180)) {
       return Status::InvalidArgument(
           "gate state: segment " + std::string(SegmentName(kAllSegments[i])) + " error " +
           std::to_string(e.error_deg()) + " is not within 0..180 degrees");
@@ -103,8 +105,7 @@ Result<emotion::GateState> GateStateFromProto(const GateState& gate) {
       std::isfinite(gate.hold_progress()) ? std::clamp<double>(gate.hold_progress(), 0, 1) : 0.0;
   g.tried_s = Seconds(gate.tried_s());
   const float tolerance = gate.tolerance_deg();
-  g.tolerance_deg =
-      std::isfinite(tolerance) && tolerance > 0 && tolerance <= 180.0f ? tolerance : 0.0;
+  g.tolerance_deg = tolerance > 0 && InRange(tolerance, 0, 180) ? tolerance : 0.0;
   g.hint = HintFromProto(gate.hint());
   return g;
 }
@@ -180,7 +181,7 @@ Result<emotion::HeadingCorrection> HeadingCorrectionFromProto(const HeadingCorre
   emotion::HeadingCorrection turns{};
   for (std::size_t i = 0; i < kSegmentCount; ++i) {
     const double turn = c.segment_deg(static_cast<int>(i));
-    if (!std::isfinite(turn) || std::abs(turn) > kMaxHeadingTurnDeg) {
+    if (!InRange(turn, -kMaxHeadingTurnDeg, kMaxHeadingTurnDeg)) {
       return Status::InvalidArgument("a heading correction turns segment " +
                                      std::string(SegmentName(kAllSegments[i])) + " by " +
                                      std::to_string(turn) + " degrees; at most 5 at once");
@@ -206,8 +207,6 @@ void ToProto(std::span<const emotion::SensorStatus> report, SensorStatusReport* 
 }
 
 namespace {
-
-bool InRange(float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; }
 
 // Only what the protocol has: nothing a sender adds beyond it goes further.
 emotion::SensorStatus StatusOf(const SensorStatus& s, Segment segment) {

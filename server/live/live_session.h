@@ -96,9 +96,11 @@ class LiveSession {
   // The player's take's info; in live mode its gate holds a record of every milestone completed
   // (also after the session was loaded again: the stored frames are replayed).
   const TakeInfo& info() const { return info_; }
-  // Frames taken (replayed ones too), the newest as it is stored (its milestone marker set), and
-  // how many the session holds now (at most kMaxRecentFrames).
-  std::uint64_t frame_count() const { return frame_count_; }
+  // The take's frames: the record's count, which a session loaded again brings from the store
+  // (its replayed frames are in it) and Accept raises by each new frame. Then the newest frame
+  // as it is stored (its milestone marker set), and how many the session holds now (at most
+  // kMaxRecentFrames).
+  std::uint64_t frame_count() const { return record_.frame_count; }
   const Frame& last_frame() const { return recent_.back(); }
   std::size_t frames_held() const { return recent_.size(); }
   std::uint64_t last_sequence() const { return last_sequence_; }
@@ -121,7 +123,6 @@ class LiveSession {
   std::optional<GatedPlayback> playback_;
   TakeInfo info_;
   std::deque<Frame> recent_;  // the newest frames (kRecentSeconds)
-  std::uint64_t frame_count_ = 0;
   std::vector<std::size_t> expert_milestone_frames_;
   std::optional<HeadingDriftEstimator> drift_;  // from the first frame on
   std::uint64_t last_sequence_ = 0;   // highest received, over all streams

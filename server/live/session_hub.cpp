@@ -438,7 +438,6 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
   const Frame& stored = s.last_frame();
   writer_->Append(s.record().id, live.load, in.sequence, stored, s.completed());
   s.record().milestones_completed = s.completed();
-  s.record().frame_count += 1;
   s.record().last_time_s = stored.time_s;
 
   if (!live.watchers.empty()) {

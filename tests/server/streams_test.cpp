@@ -135,6 +135,31 @@ TEST_CASE("streams: a session that reaches its frame limit is ended, with every 
   CHECK(stored.durable_sequence() == 50);
 }
 
+TEST_CASE(
+    "streams: a session resumed after a restart counts its stored frames once toward its limit") {
+  // 30 frames before the restart are replayed when the session is loaded again; they count,
+  // once: 20 more reach the limit of 50, the 51st ends the session.
+  const auto limit = [](server::ServerOptions& o) { o.hub.max_session_frames = 50; };
+  Patient p(limit);
+  const v1::Session session = p.server.StartSession(p.token, v1::SESSION_MODE_LIVE);
+  {
+    auto stub = p.server.sessions();
+    TestAgent agent(*stub, p.token, session.id());
+    REQUIRE(agent.ready());
+    SendFrames(agent, 1, 30);
+  }
+  p.server.Restart(limit);
+  auto stub = p.server.sessions();
+  TestAgent agent(*stub, p.token, session.id());
+  REQUIRE(agent.ready());
+  CHECK(agent.ready_message().durable_sequence() == 30);
+  SendFrames(agent, 31, 50);
+  REQUIRE(agent.Send(IdentityFrame(51, 0.51)));
+  const grpc::Status end = agent.WaitForEnd(10s);
+  CHECK(end.error_code() == grpc::StatusCode::FAILED_PRECONDITION);
+  CHECK(end.error_message().find("reached its limit of 50 frames") != std::string::npos);
+}
+
 TEST_CASE("streams: sessions started at once for one patient leave exactly one open") {
   Patient p;
   std::vector<std::future<grpc::Status>> starts;

@@ -112,33 +112,34 @@ int main(int argc, char** argv) {
     } else if (a == "--allow-remote") {
       options.allow_remote = true;
     } else if (a == "--allow-self-registration") {
-      options.allow_self_registration = true;
+      options.service.allow_self_registration = true;
     } else if (a == "--synchronous-full") {
-      options.synchronous_full = true;  // the default; kept so that older service files still run
+      options.database.synchronous_full =
+          true;  // the default; kept so that older service files still run
     } else if (a == "--synchronous-normal") {
-      options.synchronous_full = false;
+      options.database.synchronous_full = false;
     } else if (a == "--db-max-mb") {
       if (!value(&v) || !ParseInt(v, 1, 16LL * 1024 * 1024, &n)) {
         return Usage("--db-max-mb needs mebibytes between 1 and 16777216");
       }
-      options.max_db_bytes = n * 1024 * 1024;
+      options.database.max_bytes = n * 1024 * 1024;
     } else if (a == "--patient-quota-hours") {
       if (!value(&v) || !ParseInt(v, 1, 100000, &n)) {
         return Usage("--patient-quota-hours needs hours between 1 and 100000");
       }
-      options.max_stored_frames_per_patient = n * 3600 * 100;
+      options.service.max_stored_frames_per_patient = n * 3600 * 100;
     } else if (a == "--patient-sessions-per-day") {
       if (!value(&v) || !ParseInt(v, 1, 100000, &n)) {
         return Usage("--patient-sessions-per-day needs a count between 1 and 100000");
       }
-      options.max_sessions_per_patient_per_day = n;
+      options.service.max_sessions_per_patient_per_day = n;
     } else if (a == "--insecure-fast-password-hashing") {
-      options.password_limits = PasswordLimits::Minimum();
+      options.accounts.password_limits = PasswordLimits::Minimum();
     } else if (a == "--token-ttl-s") {
       if (!value(&v) || !ParseInt(v, 1, 365LL * 24 * 3600, &n)) {
         return Usage("--token-ttl-s needs seconds between 1 and a year");
       }
-      options.token_ttl_s = n;
+      options.accounts.token_ttl_s = n;
     } else if (a == "--commit-interval-ms") {
       if (!value(&v) || !ParseInt(v, 0, 10000, &n)) {
         return Usage("--commit-interval-ms needs milliseconds between 0 and 10000");
@@ -160,8 +161,8 @@ int main(int argc, char** argv) {
     std::string password;
     std::getline(std::cin, password);
     if (!password.empty() && password.back() == '\r') password.pop_back();
-    const ApiStatus s = CreateAdmin(options.db_path, create_admin, password,
-                                    options.password_limits);
+    const ApiStatus s =
+        CreateAdmin(options.db_path, create_admin, password, options.accounts.password_limits);
     if (!s.ok()) {
       std::cerr << "emotion-server: " << s.message() << "\n";
       return 1;

@@ -134,10 +134,8 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   impl->options = options;
   Store::Options store_options;
   store_options.path = options.db_path;
-  store_options.synchronous_full = options.synchronous_full;
-  store_options.max_db_bytes = options.max_db_bytes;
-  store_options.password_limits = options.password_limits;
-  store_options.token_ttl_s = options.token_ttl_s;
+  store_options.database = options.database;
+  store_options.accounts = options.accounts;
   store_options.clock = options.clock;
   auto store = Store::Open(store_options);
   if (!store.ok()) return store.status();
@@ -147,8 +145,7 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
                                            impl->metrics.get());
   IngestWriter::Options writer_options;
   writer_options.path = options.db_path;
-  writer_options.synchronous_full = options.synchronous_full;
-  writer_options.max_db_bytes = options.max_db_bytes;
+  writer_options.database = options.database;
   writer_options.min_interval = options.commit_interval;
   writer_options.max_unstored_frames = options.max_unstored_frames;
   writer_options.metrics = impl->metrics.get();
@@ -165,10 +162,7 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   const std::string instance = NewToken().substr(0, 12);
   if (!advertise.empty() && advertised_port != 0) impl->hub->Lead(LeaseOwner(advertise, instance));
 
-  ServiceOptions service_options;
-  service_options.allow_self_registration = options.allow_self_registration;
-  service_options.max_sessions_per_patient_per_day = options.max_sessions_per_patient_per_day;
-  service_options.max_stored_frames_per_patient = options.max_stored_frames_per_patient;
+  const ServiceOptions& service_options = options.service;
   impl->accounts =
       std::make_unique<AccountsService>(*impl->store, service_options, impl->metrics.get());
   impl->routines =
@@ -293,7 +287,7 @@ ApiStatus CreateAdmin(const std::string& db_path, const std::string& name,
                       const std::string& password, const PasswordLimits& limits) {
   Store::Options options;
   options.path = db_path;
-  options.password_limits = limits;
+  options.accounts.password_limits = limits;
   auto store = Store::Open(options);
   if (!store.ok()) return store.status();
   auto account = (*store)->accounts().CreateAccount(name, password, Role::kAdmin, "");

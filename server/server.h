@@ -12,6 +12,7 @@
 #include "server/live/session_hub.h"
 #include "server/model/api_status.h"
 #include "server/rpc/export_calls.h"
+#include "server/rpc/services.h"
 #include "server/store/credentials.h"
 
 namespace emotion::server {
@@ -32,8 +33,7 @@ struct ServerOptions {
   std::string listen = "127.0.0.1:50051";  // HOST:PORT; port 0 picks a free one
   std::string db_path = "var/emotion.db";
   std::string tls_cert_file, tls_key_file;  // both or neither
-  bool allow_remote = false;  // without TLS, listen on a non-loopback address anyway
-  bool allow_self_registration = false;
+  bool allow_remote = false;                // without TLS, listen on a non-loopback address anyway
   // HOST:PORT clients and the other replicas reach this server at, when several run on one
   // database: turns on session leases (docs/server.md, "Replicas"). Port 0: the port bound.
   // Empty: one server, every session runs here.
@@ -41,14 +41,14 @@ struct ServerOptions {
   // PEM roots the other replicas' advertised addresses are checked against, when they are TLS,
   // for the calls forwarded to them; empty: plain text (docs/server.md, "Replicas").
   std::string peer_ca_file;
-  std::int64_t token_ttl_s = 12 * 3600;
-  PasswordLimits password_limits = PasswordLimits::Interactive();
-  // An ack frees the agent's spool, so it must mean on disk across a power cut too: FULL fsyncs
-  // every commit (docs/benchmarks.md measures the cost). NORMAL loses only what a power cut does.
-  bool synchronous_full = true;
-  // The database file grows to at most this many bytes; 0: as far as the disk allows. Beyond it
-  // frames are refused as on a full disk, and everything else goes on.
-  std::int64_t max_db_bytes = 0;
+  // Tokens' lifetime and the password hash's cost.
+  AccountStore::Options accounts;
+  // For the request paths' connections and the writer's alike. An ack frees the agent's spool, so
+  // it must mean on disk across a power cut too: synchronous_full (the default) fsyncs every
+  // commit (docs/benchmarks.md measures the cost). max_bytes: the file grows to at most this many
+  // bytes (0: as far as the disk allows); beyond it frames are refused as on a full disk, and
+  // everything else goes on.
+  storage::Database::Options database;
   std::chrono::microseconds commit_interval{50000};
   std::size_t max_unstored_frames = 1000000;  // IngestWriter::Options
   std::size_t max_message_bytes = 16 << 20;
@@ -60,9 +60,8 @@ struct ServerOptions {
   std::size_t max_streams_per_account = 16;
   // Exports running at once, in all and of one account, and how long one may stall.
   ExportCalls::Options exports;
-  // ServiceOptions: the per-patient quotas.
-  std::int64_t max_sessions_per_patient_per_day = 200;
-  std::int64_t max_stored_frames_per_patient = 3600000;
+  // Self-registration, the size of uploads and the per-patient quotas, as the services apply them.
+  ServiceOptions service;
   std::function<std::int64_t()> clock;  // Unix seconds; empty: the system clock
   // HOST:PORT /metrics is served on in Prometheus' format (ops::ListenAddress spells it;
   // docs/operations.md, "Metrics"); port 0 picks a free one. Empty: no metrics listener.

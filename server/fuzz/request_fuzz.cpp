@@ -45,8 +45,8 @@ struct Services {
   explicit Services(const std::string& dir) {
     Store::Options store_options;
     store_options.path = dir + "/emotion.db";
-    store_options.synchronous_full = false;  // a fuzzer's database needs no fsync
-    store_options.password_limits = PasswordLimits::Minimum();
+    store_options.database.synchronous_full = false;  // a fuzzer's database needs no fsync
+    store_options.accounts.password_limits = PasswordLimits::Minimum();
     auto opened = Store::Open(store_options);
     if (!opened.ok()) Die("open: " + opened.status().message());
     store = std::move(*opened);
@@ -54,7 +54,7 @@ struct Services {
     hub = std::make_unique<SessionHub>(*store, *routines, SessionHub::Options{});
     IngestWriter::Options writer_options;
     writer_options.path = store_options.path;
-    writer_options.synchronous_full = false;
+    writer_options.database.synchronous_full = false;
     auto started = IngestWriter::Start(
         writer_options, [this](std::int64_t id, std::uint64_t seq) { hub->OnDurable(id, seq); });
     if (!started.ok()) Die("writer: " + started.status().message());

@@ -150,10 +150,7 @@ std::size_t IngestWriter::TruncateFrom(Pending& p, std::uint64_t sequence) {
 
 ApiResult<std::unique_ptr<IngestWriter>> IngestWriter::Start(const Options& options,
                                                              DurableCallback on_durable) {
-  Database::Options db_options;
-  db_options.synchronous_full = options.synchronous_full;
-  db_options.max_bytes = options.max_db_bytes;
-  auto db = Database::Open(options.path, db_options);
+  auto db = Database::Open(options.path, options.database);
   if (!db.ok()) return ApiStatus::Internal(db.status().message());
   std::unique_ptr<IngestWriter> writer(
       new IngestWriter(std::move(*db), options, std::move(on_durable)));

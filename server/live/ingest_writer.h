@@ -22,6 +22,7 @@
 #include "emotion/take.h"
 #include "server/metrics/server_metrics.h"
 #include "server/model/api_status.h"
+#include "server/storage/database.h"
 #include "server/store/take_store.h"
 
 namespace emotion::storage {
@@ -38,8 +39,7 @@ class IngestWriter {
 
   struct Options {
     std::string path;  // the database (a file or a PostgreSQL URL), already migrated
-    bool synchronous_full = true;  // storage::Database::Options
-    std::int64_t max_db_bytes = 0;
+    storage::Database::Options database;
     // The shortest time between two commits; frames arriving meanwhile join the next one.
     std::chrono::microseconds min_interval{2000};
     // Frames queued and not yet stored beyond which Full() says so: while storage fails the

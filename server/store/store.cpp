@@ -12,10 +12,7 @@ Store::~Store() = default;
 storage::Engine Store::engine() const { return pool_->engine(); }
 
 ApiResult<std::unique_ptr<Store>> Store::Open(const Options& options) {
-  storage::Database::Options db_options;
-  db_options.synchronous_full = options.synchronous_full;
-  db_options.max_bytes = options.max_db_bytes;
-  auto pool = storage::Pool::Open(options.path, db_options, options.connections);
+  auto pool = storage::Pool::Open(options.path, options.database, options.connections);
   if (!pool.ok()) return ApiStatus::Internal(pool.status().message());
   {
     auto db = (*pool)->Acquire();
@@ -34,8 +31,7 @@ ApiResult<std::unique_ptr<Store>> Store::Open(const Options& options) {
   }
   store->pool_ = std::move(*pool);
   storage::Pool& p = *store->pool_;
-  auto accounts = AccountStore::Create(
-      p, AccountStore::Options{options.password_limits, options.token_ttl_s}, store->clock_);
+  auto accounts = AccountStore::Create(p, options.accounts, store->clock_);
   if (!accounts.ok()) return accounts.status();
   store->accounts_ = std::move(*accounts);
   store->routines_ = std::make_unique<RoutineStore>(p, *store->accounts_, store->clock_);

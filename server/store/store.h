@@ -28,10 +28,8 @@ class Store {
  public:
   struct Options {
     std::string path;  // an SQLite file, or a PostgreSQL URL or key=value string
-    bool synchronous_full = true;  // storage::Database::Options
-    std::int64_t max_db_bytes = 0;
-    PasswordLimits password_limits = PasswordLimits::Interactive();
-    std::int64_t token_ttl_s = 12 * 3600;
+    storage::Database::Options database;
+    AccountStore::Options accounts;
     std::function<std::int64_t()> clock;  // Unix seconds; empty: the system clock
     int connections = 4;  // the pool the request paths share
   };

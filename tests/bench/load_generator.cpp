@@ -571,13 +571,14 @@ int main(int argc, char** argv) {
     }
     database_folder = DataDirectory(**admin);
   }
-  options.password_limits = server::PasswordLimits::Minimum();
-  options.synchronous_full = synchronous_full;
+  options.accounts.password_limits = server::PasswordLimits::Minimum();
+  options.database.synchronous_full = synchronous_full;
   if (commit_ms >= 0) {
     options.commit_interval = std::chrono::microseconds(static_cast<long>(commit_ms * 1000));
   }
   if (!relay && !external &&
-      !server::CreateAdmin(options.db_path, "admin", kPassword, options.password_limits).ok()) {
+      !server::CreateAdmin(options.db_path, "admin", kPassword, options.accounts.password_limits)
+           .ok()) {
     return 1;
   }
   // In this process, or emotion-server as a child process (--process), as a clinic runs it, or

@@ -134,9 +134,9 @@ struct World {
     emotion::server::ServerOptions o;
     o.listen = "127.0.0.1:0";
     o.db_path = dir + "/portal.db";
-    o.password_limits = emotion::server::PasswordLimits::Minimum();
+    o.accounts.password_limits = emotion::server::PasswordLimits::Minimum();
     if (!emotion::server::CreateAdmin(o.db_path, emotion::testing::kAdminName,
-                                      emotion::testing::kPassword, o.password_limits)
+                                      emotion::testing::kPassword, o.accounts.password_limits)
              .ok()) {
       throw std::runtime_error("create the admin");
     }

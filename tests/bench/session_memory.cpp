@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
   testing::TempDir dir;
   Store::Options so;
   so.path = dir.file("memory.db");
-  so.password_limits = PasswordLimits::Minimum();
+  so.accounts.password_limits = PasswordLimits::Minimum();
   auto store = Store::Open(so);
   if (!store.ok()) Die(store.status().message());
   auto builtin = (*store)->routines().GetRoutine("sun-salutation");
@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
   SessionHub hub(**store, routines, SessionHub::Options{});
   IngestWriter::Options wo;
   wo.path = so.path;
-  wo.synchronous_full = false;  // the memory does not depend on fsync; the run's time does
+  wo.database.synchronous_full = false;  // the memory does not depend on fsync; the run's time does
   auto writer = IngestWriter::Start(
       wo, [&hub](std::int64_t id, std::uint64_t seq) { hub.OnDurable(id, seq); });
   if (!writer.ok()) Die(writer.status().message());

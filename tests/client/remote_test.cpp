@@ -636,7 +636,7 @@ TEST_CASE("a watcher pointed at another replica is sent to the session's owner a
   options.listen = "127.0.0.1:0";
   options.advertise = "127.0.0.1:0";
   options.db_path = f.server.db_path();
-  options.password_limits = server::PasswordLimits::Minimum();
+  options.accounts.password_limits = server::PasswordLimits::Minimum();
   options.clock = [&clock = f.server.clock()] { return clock.now.load(); };  // the tokens' time, as A's
   auto b = server::Server::Start(options);
   REQUIRE(b.status().message() == "");

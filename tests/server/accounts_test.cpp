@@ -60,7 +60,7 @@ TEST_CASE("accounts: repeated failed log-ins are slowed down with a growing dela
 TEST_CASE("accounts: wrong guesses sent in parallel are checked one at a time, so the delay holds") {
   // The real Argon2id limits: each check takes long enough for the guesses to overlap.
   TestServer server([](server::ServerOptions& o) {
-    o.password_limits = server::PasswordLimits::Interactive();
+    o.accounts.password_limits = server::PasswordLimits::Interactive();
   });
   server.CreateAccount("pat", v1::ROLE_PLAYER);
   for (int i = 0; i < 3; ++i) {
@@ -144,7 +144,7 @@ TEST_CASE("accounts: self-registration is off unless the server allows it") {
     CHECK(server.accounts()->Register(ctx.get(), req, &account).error_code() ==
           StatusCode::UNAUTHENTICATED);
   }
-  TestServer server([](server::ServerOptions& o) { o.allow_self_registration = true; });
+  TestServer server([](server::ServerOptions& o) { o.service.allow_self_registration = true; });
   auto ctx = Ctx("");
   REQUIRE(server.accounts()->Register(ctx.get(), req, &account).ok());
   CHECK(account.role() == v1::ROLE_PLAYER);
@@ -223,7 +223,7 @@ TEST_CASE("accounts: unassigning a patient takes the therapist's access away, an
 
 TEST_CASE("accounts: log-in with the default Argon2id limits") {
   TestServer server([](server::ServerOptions& o) {
-    o.password_limits = server::PasswordLimits::Interactive();
+    o.accounts.password_limits = server::PasswordLimits::Interactive();
   });
   server.CreateAccount("pat", v1::ROLE_PLAYER);
   v1::LoginResponse resp;
@@ -253,7 +253,7 @@ v1::Account SelfRegister(TestServer& server, const std::string& name, const std:
 }  // namespace
 
 TEST_CASE("accounts: a self-registration answers the same for a free name and a taken one") {
-  TestServer server([](server::ServerOptions& o) { o.allow_self_registration = true; });
+  TestServer server([](server::ServerOptions& o) { o.service.allow_self_registration = true; });
   grpc::Status first, second;
   const v1::Account created = SelfRegister(server, "newbie", "first password", &first);
   const v1::Account taken = SelfRegister(server, "newbie", "second password", &second);
@@ -383,7 +383,7 @@ TEST_CASE("accounts: failed log-ins of names without an account are remembered w
   server::Store::Options o;
   TestDatabase database(dir, "a.db");
   o.path = database.target();
-  o.password_limits = server::PasswordLimits::Minimum();
+  o.accounts.password_limits = server::PasswordLimits::Minimum();
   std::int64_t now = 1'800'000'000;
   o.clock = [&] { return now; };
   auto store = server::Store::Open(o);

@@ -93,7 +93,7 @@ TEST_CASE(
   options.listen = "127.0.0.1:0";
   options.advertise = "127.0.0.1:0";
   options.db_path = a.db_path();
-  options.password_limits = server::PasswordLimits::Minimum();
+  options.accounts.password_limits = server::PasswordLimits::Minimum();
   auto b = server::Server::Start(options);
   REQUIRE(b.status().message() == "");
   CHECK(SecondsSince(starting) < 4.0);

@@ -122,7 +122,7 @@ TEST_CASE("limits: every watcher of a playback plays one shared take, loaded off
   server::Store::Options o;
   TestDatabase database(dir, "t.db");
   o.path = database.target();
-  o.password_limits = server::PasswordLimits::Minimum();
+  o.accounts.password_limits = server::PasswordLimits::Minimum();
   auto store = server::Store::Open(o);
   REQUIRE(store.ok());
   server::RoutineCache routines(**store);
@@ -202,7 +202,7 @@ grpc::Status TryStart(const TestServer& server, const std::string& token, v1::Se
 
 TEST_CASE("limits: a patient starts so many sessions a day, and stores so many frames") {
   SECTION("sessions in 24 hours") {
-    Patient p([](server::ServerOptions& o) { o.max_sessions_per_patient_per_day = 3; });
+    Patient p([](server::ServerOptions& o) { o.service.max_sessions_per_patient_per_day = 3; });
     for (int i = 0; i < 3; ++i) REQUIRE(TryStart(p.server, p.token, v1::SESSION_MODE_LIVE).ok());
     grpc::Status refused = TryStart(p.server, p.token, v1::SESSION_MODE_EXPERT_PLAYBACK);
     CHECK(refused.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED);
@@ -223,7 +223,7 @@ TEST_CASE("limits: a patient starts so many sessions a day, and stores so many f
     CHECK(TryStart(p.server, fresh, v1::SESSION_MODE_LIVE).ok());
   }
   SECTION("frames stored over all sessions") {
-    Patient p([](server::ServerOptions& o) { o.max_stored_frames_per_patient = 20; });
+    Patient p([](server::ServerOptions& o) { o.service.max_stored_frames_per_patient = 20; });
     const std::int64_t live = p.server.StartSession(p.token, v1::SESSION_MODE_LIVE).id();
     {
       TestAgent agent(*p.server.sessions(), p.token, live);

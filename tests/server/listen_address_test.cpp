@@ -31,7 +31,7 @@ TEST_CASE("listen: loopback is what the host resolves to, not its spelling") {
   o.listen = "127.0.0.1.example.invalid:0";
   TempDir dir;
   o.db_path = dir.file("emotion.db");
-  o.password_limits = server::PasswordLimits::Minimum();
+  o.accounts.password_limits = server::PasswordLimits::Minimum();
   auto refused = server::Server::Start(o);
   REQUIRE_FALSE(refused.ok());
   CHECK_THAT(refused.status().message(),

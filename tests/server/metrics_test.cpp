@@ -189,7 +189,7 @@ TEST_CASE("metrics: a scrape during a live session shows it, its frames, its wat
 TEST_CASE("metrics: a session refused by a patient's quota is counted by the quota") {
   TestServer server([](server::ServerOptions& o) {
     o.metrics_listen = "127.0.0.1:0";
-    o.max_sessions_per_patient_per_day = 1;
+    o.service.max_sessions_per_patient_per_day = 1;
   });
   const int port = server.server().metrics_port();
   server.CreateAccount("pat", v1::ROLE_PLAYER);

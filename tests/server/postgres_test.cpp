@@ -266,7 +266,7 @@ TEST_CASE("postgres: servers that start together on a new database migrate it on
     starting.emplace_back([&, i] {
       server::Store::Options options;
       options.path = database.target();
-      options.password_limits = server::PasswordLimits::Minimum();
+      options.accounts.password_limits = server::PasswordLimits::Minimum();
       options.connections = 1;
       auto store = server::Store::Open(options);
       errors[static_cast<std::size_t>(i)] = store.status().message();

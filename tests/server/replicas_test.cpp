@@ -26,7 +26,7 @@ std::unique_ptr<server::Server> SecondReplica(TestServer& first, bool same_clock
   options.listen = "127.0.0.1:0";
   options.advertise = "127.0.0.1:0";
   options.db_path = first.db_path();
-  options.password_limits = server::PasswordLimits::Minimum();
+  options.accounts.password_limits = server::PasswordLimits::Minimum();
   if (same_clock) options.clock = [&first] { return first.clock().now.load(); };
   auto started = server::Server::Start(options);
   REQUIRE(started.status().message() == "");
@@ -262,7 +262,7 @@ TEST_CASE("replicas: feedback is stored only by the lease holder, and never over
   auto agent = g.StreamingToA(v1::SESSION_MODE_LIVE, 5, &session);
   server::Store::Options so;
   so.path = g.a.db_path();
-  so.password_limits = server::PasswordLimits::Minimum();
+  so.accounts.password_limits = server::PasswordLimits::Minimum();
   auto store = server::Store::Open(so);
   REQUIRE(store.ok());
   server::FeedbackRecord feedback;

@@ -121,7 +121,7 @@ TEST_CASE(
 }
 
 TEST_CASE("revocation: a token that expires ends its streams within a second") {
-  Clinic c([](server::ServerOptions& o) { o.token_ttl_s = 600; });
+  Clinic c([](server::ServerOptions& o) { o.accounts.token_ttl_s = 600; });
   auto sessions = c.server.sessions();
   TestAgent agent(*sessions, c.agent_token, c.session);
   REQUIRE(agent.ready());

@@ -286,7 +286,7 @@ TEST_CASE("roles: every RPC for patient and other player and therapists and admi
 }
 
 TEST_CASE("roles: a token is refused after logout and after expiry and when malformed") {
-  TestServer server([](server::ServerOptions& o) { o.token_ttl_s = 60; });
+  TestServer server([](server::ServerOptions& o) { o.accounts.token_ttl_s = 60; });
   server.CreateAccount("pat", v1::ROLE_PLAYER);
   const std::string token = server.Login("pat");
   auto who = [&](const std::string& t) {

@@ -15,7 +15,7 @@ namespace {
 std::unique_ptr<Store> OpenStore(const emotion::testing::TestDatabase& db) {
   Store::Options options;
   options.path = db.target();
-  options.password_limits = PasswordLimits::Minimum();
+  options.accounts.password_limits = PasswordLimits::Minimum();
   auto store = Store::Open(options);
   REQUIRE(store.ok());
   return std::move(*store);

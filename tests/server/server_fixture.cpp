@@ -9,11 +9,11 @@ namespace emotion::testing {
 TestServer::TestServer(const std::function<void(server::ServerOptions&)>& tweak) {
   options_.listen = "127.0.0.1:0";
   options_.db_path = db_path();
-  options_.password_limits = server::PasswordLimits::Minimum();
+  options_.accounts.password_limits = server::PasswordLimits::Minimum();
   options_.clock = [this] { return clock_.now.load(); };
   if (tweak) tweak(options_);
-  const server::ApiStatus admin =
-      server::CreateAdmin(options_.db_path, kAdminName, kPassword, options_.password_limits);
+  const server::ApiStatus admin = server::CreateAdmin(options_.db_path, kAdminName, kPassword,
+                                                      options_.accounts.password_limits);
   REQUIRE(admin.message() == "");
   Start();
   admin_token_ = Login(kAdminName);

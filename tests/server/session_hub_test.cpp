@@ -70,7 +70,7 @@ struct Rig {
   explicit Rig(SessionHub::Options options = {}) {
     Store::Options so;
     so.path = db.target();
-    so.password_limits = PasswordLimits::Minimum();
+    so.accounts.password_limits = PasswordLimits::Minimum();
     auto opened = Store::Open(so);
     REQUIRE(opened.ok());
     store = std::move(*opened);

@@ -93,7 +93,7 @@ TEST_CASE("storage: at its size cap the database refuses new frames, serves read
   Streaming s;
   const auto size = static_cast<std::int64_t>(std::filesystem::file_size(s.server.db_path()));
   // A cap a little above what the file holds now: a few hundred frames more.
-  s.server.Restart([&](server::ServerOptions& o) { o.max_db_bytes = size + 256 * 1024; });
+  s.server.Restart([&](server::ServerOptions& o) { o.database.max_bytes = size + 256 * 1024; });
   auto sessions = s.server.sessions();
   std::uint64_t acked = 0;
   {
@@ -110,7 +110,7 @@ TEST_CASE("storage: at its size cap the database refuses new frames, serves read
   CHECK(durable >= acked);
 
   // The operator raises the cap: the agent sends what it kept, from after what is stored.
-  s.server.Restart([](server::ServerOptions& o) { o.max_db_bytes = 0; });
+  s.server.Restart([](server::ServerOptions& o) { o.database.max_bytes = 0; });
   sessions = s.server.sessions();
   TestAgent again(*sessions, s.token, s.session);
   REQUIRE(again.ready());
@@ -184,7 +184,7 @@ TEST_CASE("storage: a database that cannot be written is refused at start, named
   server::ServerOptions o;
   o.listen = "127.0.0.1:0";
   o.db_path = db;
-  o.password_limits = server::PasswordLimits::Minimum();
+  o.accounts.password_limits = server::PasswordLimits::Minimum();
   auto started = server::Server::Start(o);
   REQUIRE_FALSE(started.ok());
   INFO(started.status().message());

@@ -62,7 +62,7 @@ TEST_CASE("storage: a database from a newer server is refused with a clear messa
   server::ServerOptions options;
   options.listen = "127.0.0.1:0";
   options.db_path = dir.file("new.db");
-  options.password_limits = server::PasswordLimits::Minimum();
+  options.accounts.password_limits = server::PasswordLimits::Minimum();
   auto started = server::Server::Start(options);
   REQUIRE_FALSE(started.ok());
   CHECK(started.status().message().find("schema version 99") != std::string::npos);

@@ -19,7 +19,7 @@ struct StoreRig {
       : database(dir, file) {
     server::Store::Options so;
     so.path = database.target();
-    so.password_limits = limits;
+    so.accounts.password_limits = limits;
     auto opened = server::Store::Open(so);
     REQUIRE(opened.ok());
     store = std::move(*opened);

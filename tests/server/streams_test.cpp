@@ -183,7 +183,7 @@ TEST_CASE("streams: two servers on one database, starts at once for one patient 
   server::ServerOptions options;
   options.listen = "127.0.0.1:0";
   options.db_path = p.server.db_path();
-  options.password_limits = server::PasswordLimits::Minimum();
+  options.accounts.password_limits = server::PasswordLimits::Minimum();
   auto second = server::Server::Start(options);
   REQUIRE(second.status().message() == "");
   auto other = grpc::CreateChannel("127.0.0.1:" + std::to_string((*second)->port()),
@@ -305,9 +305,10 @@ TEST_CASE("streams: over TLS the server serves clients that trust its CA and no 
   options.db_path = database.target();
   options.tls_cert_file = dir.file("tls/server.crt");
   options.tls_key_file = dir.file("tls/server.key");
-  options.password_limits = server::PasswordLimits::Minimum();
-  REQUIRE(server::CreateAdmin(options.db_path, kAdminName, kPassword, options.password_limits)
-              .ok());
+  options.accounts.password_limits = server::PasswordLimits::Minimum();
+  REQUIRE(
+      server::CreateAdmin(options.db_path, kAdminName, kPassword, options.accounts.password_limits)
+          .ok());
   auto server = server::Server::Start(options);
   REQUIRE(server.ok());
   const std::string target = "127.0.0.1:" + std::to_string((*server)->port());

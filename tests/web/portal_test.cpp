@@ -79,7 +79,7 @@ struct PortalWorld {
       b.listen = "127.0.0.1:0";
       AdvertiseAny(b);
       b.db_path = server.db_path();
-      b.password_limits = server::PasswordLimits::Minimum();
+      b.accounts.password_limits = server::PasswordLimits::Minimum();
       // The same time as A's, or a token signed in through B is expired at A.
       b.clock = [&clock = server.clock()] { return clock.now.load(); };
       auto started = server::Server::Start(b);
@@ -1094,9 +1094,10 @@ TEST_CASE(
     "[web]") {
   // The real Argon2id limits: each sign-in costs the server tens of milliseconds. The portal sits
   // behind a proxy on 127.0.0.1 that says who each client is.
-  PortalWorld w(
-      [](web::HttpOptions& h) { h.trusted_proxies = {"127.0.0.1"}; }, false,
-      [](server::ServerOptions& o) { o.password_limits = server::PasswordLimits::Interactive(); });
+  PortalWorld w([](web::HttpOptions& h) { h.trusted_proxies = {"127.0.0.1"}; }, false,
+                [](server::ServerOptions& o) {
+                  o.accounts.password_limits = server::PasswordLimits::Interactive();
+                });
   std::atomic<bool> stop{false};
   std::atomic<int> answers{0}, refused_for_client{0};
   std::vector<std::thread> flood;

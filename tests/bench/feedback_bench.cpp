@@ -105,13 +105,14 @@ void WriteTakes(const char* name, const Take& expert, const Take& player) {
 }
 
 void Run(benchmark::State& state, const char* name, const Routine& routine,
-         double band_fraction = 0.25) {
+         double band_fraction = 0.25, std::size_t coarse_factor = FeedbackOptions{}.coarse_factor) {
   const Take expert = MakeExpertTake(routine);
   const Take player = Player(expert);
   WriteTakes(name, expert, player);
   FeedbackOptions options;
   options.band_fraction = band_fraction;
-  // Outside the timing: how far the defaults' results are from the whole band's at full rate.
+  options.coarse_factor = coarse_factor;
+  // Outside the timing: how far these results are from the whole band's at full rate.
   FeedbackOptions exact = options;
   exact.coarse_factor = 1;
   const auto reference = ComputeFeedback(expert, player, exact);
@@ -143,9 +144,19 @@ void BM_FeedbackLongMovementsBand10(benchmark::State& state) {
   Run(state, "LongMovementsBand10", LongMovements(), 0.1);
 }
 
+// The alignment coarse to fine (FeedbackOptions::coarse_factor 4; not the default, docs/coach.md).
+void BM_FeedbackSunRoundsCoarse(benchmark::State& state) {
+  Run(state, "SunRounds", SunRounds(10), 0.25, 4);
+}
+void BM_FeedbackLongMovementsCoarse(benchmark::State& state) {
+  Run(state, "LongMovements", LongMovements(), 0.25, 4);
+}
+
 BENCHMARK(BM_FeedbackSunRounds)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FeedbackLongMovements)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FeedbackLongMovementsBand10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FeedbackSunRoundsCoarse)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FeedbackLongMovementsCoarse)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -149,6 +149,7 @@ TEST_CASE("Coarse to fine finds the whole band's path between a real person's tw
     const OrientationSequence expert(GlobalPoses(one, b1, (*m1)[k] + 1));
     DtwOptions options;
     options.min_half_width = 200;
+    options.coarse_factor = 4;
     CheckCoarseToFine(player, expert, options, fine, band);
   }
   // The whole band is at least 2 s wide; the corridor about half a second. (At 1/8 of the rate
@@ -165,9 +166,12 @@ TEST_CASE("Coarse to fine follows a player who holds the pose while the expert w
   const OrientationSequence expert(Movement(400));
   DtwOptions live;
   live.end_hold_rows = 200;
+  live.coarse_factor = 4;
+  DtwOptions slower;
+  slower.coarse_factor = 4;
   std::size_t fine = 0, band = 0;
   CheckCoarseToFine(OrientationSequence(held), expert, live, fine, band);
-  CheckCoarseToFine(OrientationSequence(Movement(700)), expert, DtwOptions{}, fine, band);
+  CheckCoarseToFine(OrientationSequence(Movement(700)), expert, slower, fine, band);
   CHECK(fine * 2 < band);
 }
 
@@ -176,8 +180,10 @@ TEST_CASE("Ranges too short to coarsen are aligned through the whole band") {
   const OrientationSequence b(Movement(30));
   DtwOptions exact;
   exact.coarse_factor = 1;
+  DtwOptions coarse;
+  coarse.coarse_factor = 4;
   const DtwPath whole = Align(a, {0, 20}, b, {0, 30}, exact);
-  const DtwPath path = Align(a, {0, 20}, b, {0, 30}, DtwOptions{});
+  const DtwPath path = Align(a, {0, 20}, b, {0, 30}, coarse);
   CHECK(path.cells == whole.cells);
   CHECK(path.steps == whole.steps);
 }

@@ -61,9 +61,12 @@ struct DtwOptions {
   // Coarse to fine (docs/coach.md, "Coarse to fine"): the path is first found through the band
   // with both runs at 1/coarse_factor of their rate (groups of frames averaged), then at the
   // full rate only within refine_radius frames (columns of b) of the cells that coarse path
-  // covers, and inside the band; when both runs have at least 4 * coarse_factor frames. 1: the
-  // whole band at the full rate.
-  std::size_t coarse_factor = 4;
+  // covers, and inside the band; when both runs have at least 4 * coarse_factor frames. 1 (the
+  // default): the whole band at the full rate. 4 with a radius of 24 is several times faster on
+  // wide bands and found the whole band's path on a real person's takes, but not always: on one
+  // synthetic take, built by clang, it missed it by 5 degrees of the reported error
+  // (docs/coach.md).
+  std::size_t coarse_factor = 1;
   std::size_t refine_radius = 24;
   // Memory bound: the band is narrowed (never below what a path needs) so that it holds at most
   // this many cells, one byte each.

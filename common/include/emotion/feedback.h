@@ -25,8 +25,8 @@ struct FeedbackOptions {
   double band_min_s = 2.0;
   // The alignment coarse to fine (DtwOptions::coarse_factor, refine_radius): the path at
   // 1/coarse_factor of the rate first, then at the full rate within refine_radius frames of it.
-  // 1 aligns through the whole band at the full rate (slower; the reference the tests compare
-  // with).
+  // 1, the default, aligns through the whole band at the full rate: coarse to fine is faster but
+  // can miss the best path (DtwOptions).
   std::size_t coarse_factor = DtwOptions{}.coarse_factor;
   std::size_t refine_radius = DtwOptions{}.refine_radius;
   // Smoothness: the cut-off of the zero-phase low-pass filter applied to every orientation before

@@ -19,12 +19,8 @@ struct Biquad {
     z2 = (b2 - a2) * x;
     z1 = (b1 - a1) * x + z2;
   }
-  double Step(double x) {
-    const double y = b0 * x + z1;
-    z1 = b1 * x - a1 * y + z2;
-    z2 = b2 * x - a2 * y;
-    return y;
-  }
+  // A step (y = b0 x + z1; z1 = b1 x - a1 y + z2; z2 = b2 x - a2 y) is written out in
+  // RunCascades, which keeps the states of several signals in registers.
 };
 
 // The low-pass biquad of quality q at cut-off w0 (radians per sample), from the bilinear
@@ -71,7 +67,7 @@ void RunCascades(const std::array<std::vector<double>*, kLanes>& x,
     const std::size_t i = backward ? n - 1 - k : k;
 #pragma GCC unroll 4
     for (std::size_t l = 0; l < L; ++l) {
-      // Biquad::Step of each section, written out.
+      // One step of each section, transposed direct form II (Biquad above).
       const double in = data[l][i];
       const double mid = f.b0 * in + fz1[l];
       fz1[l] = f.b1 * in - f.a1 * mid + fz2[l];

@@ -49,8 +49,8 @@ EulerDeg EulerFromAngles(double pitch_rad, double yaw_rad, double roll_rad) {
 
 EulerDeg EulerFromQuat(const Quat& q_in) {
   const EulerArgs a = EulerArgsOf(q_in);
-  const double pitch_deg = std::asin(a.sin_pitch) * kDegPerRad;
-  if (std::abs(std::abs(pitch_deg) - 90.0) < 1e-6 || std::abs(a.sin_pitch) >= 1.0) {
+  const double pitch_rad = std::asin(a.sin_pitch);
+  if (std::abs(std::abs(pitch_rad * kDegPerRad) - 90.0) < 1e-6 || std::abs(a.sin_pitch) >= 1.0) {
     // Gimbal lock: only yaw -/+ roll is defined. With roll := 0, R01 = -sin(yaw), R11 = cos(yaw).
     const Quat q = glm::normalize(q_in);
     const double r01 = 2.0 * (q.x * q.y - q.w * q.z);
@@ -59,8 +59,7 @@ EulerDeg EulerFromQuat(const Quat& q_in) {
     e.pitch = a.sin_pitch > 0 ? 90.0 : -90.0;
     return e;
   }
-  return EulerFromAngles(std::asin(a.sin_pitch), std::atan2(a.yaw_y, a.yaw_x),
-                         std::atan2(a.roll_y, a.roll_x));
+  return EulerFromAngles(pitch_rad, std::atan2(a.yaw_y, a.yaw_x), std::atan2(a.roll_y, a.roll_x));
 }
 
 Quat Inverse(const Quat& q) {

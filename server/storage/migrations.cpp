@@ -39,22 +39,26 @@ Status ApplyMigrations(Database& db, std::span<const Migration> migrations) {
   auto current = db.SchemaVersion();
   if (!current.ok()) return current.status().WithContext(db.path());
   if (*current > latest) return TooNew(db, *current, latest);
-  for (int v = *current + 1; v <= latest; ++v) {
+  if (*current == latest) return Status::Ok();
+  // Every pending migration in one transaction: an upgrade that fails at any of them leaves the
+  // database as the older server left it, at its old version (docs/operations.md "Upgrade").
+  if (Status s = db.LockSchema(); !s.ok()) return s.WithContext("migrations");
+  const SchemaLock unlock(db);
+  auto txn = Transaction::Begin(db);
+  if (!txn.ok()) return txn.status();
+  // Another server may have migrated while this one waited for the lock.
+  auto now = db.SchemaVersion();
+  if (!now.ok()) return now.status().WithContext("migrations");
+  if (*now > latest) return TooNew(db, *now, latest);
+  if (*now == latest) return Status::Ok();
+  for (int v = *now + 1; v <= latest; ++v) {
     const Migration& m = migrations[static_cast<std::size_t>(v - 1)];
-    const std::string where = "migration " + std::string(m.name);
-    if (Status s = db.LockSchema(); !s.ok()) return s.WithContext(where);
-    const SchemaLock unlock(db);
-    auto txn = Transaction::Begin(db);
-    if (!txn.ok()) return txn.status();
-    // Another server may have migrated while this one waited for the lock.
-    auto now = db.SchemaVersion();
-    if (!now.ok()) return now.status().WithContext(where);
-    if (*now > latest) return TooNew(db, *now, latest);
-    if (*now >= v) continue;
+    const std::string where = "migration " + std::string(m.name) + " (upgrading from version " +
+                              std::to_string(*now) + "; the database is left at that version)";
     if (Status s = db.Execute(m.sql); !s.ok()) return s.WithContext(where);
-    if (Status s = db.SetSchemaVersion(v); !s.ok()) return s.WithContext(where);
-    if (Status s = (*txn)->Commit(); !s.ok()) return s.WithContext(where);
   }
+  if (Status s = db.SetSchemaVersion(latest); !s.ok()) return s.WithContext("migrations");
+  if (Status s = (*txn)->Commit(); !s.ok()) return s.WithContext("migrations");
   return Status::Ok();
 }
 

@@ -1,6 +1,7 @@
 // The schema: numbered migrations per engine (migrations/sqlite/NNNN_name.sql and
-// migrations/postgresql/NNNN_name.sql, compiled in) applied in order, each in one transaction
-// together with the new version (SQLite: PRAGMA user_version; PostgreSQL: schema_version).
+// migrations/postgresql/NNNN_name.sql, compiled in) applied in order, all those a database lacks
+// in one transaction together with the new version (SQLite: PRAGMA user_version; PostgreSQL:
+// schema_version).
 // Both engines have the same versions: migration N does the same on each.
 #pragma once
 
@@ -29,7 +30,8 @@ Result<int> SchemaVersion(Database& db);
 
 // Brings the schema up to the last of `migrations` (versions 1..N, in order). A database whose
 // version is newer than N is refused with kUnsupported ("made by a newer emotion-server"); a
-// failing migration is rolled back and named, and the ones before it stay applied. Servers that
+// failing migration is named and the whole upgrade rolled back: the database stays at the
+// version it had, with what it held. Servers that
 // migrate one database at once take turns (Database::LockSchema).
 Status ApplyMigrations(Database& db, std::span<const Migration> migrations);
 

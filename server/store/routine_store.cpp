@@ -12,9 +12,6 @@ using storage::Statement;
 
 ApiStatus RoutineStore::SeedBuiltins() {
   for (const std::string& id : BuiltinRoutineIds()) {
-    const ApiStatus exists = CheckExists(id);
-    if (exists.ok()) continue;
-    if (exists.code() != ApiCode::kNotFound) return exists;
     auto routine = BuiltinRoutine(id);
     if (!routine.ok()) {
       return ApiStatus::Internal("built-in routine " + id + ": " + routine.status().message());
@@ -24,8 +21,26 @@ ApiStatus RoutineStore::SeedBuiltins() {
     const RoutineRecord record{id, routine->title, std::string(BuiltinRoutineText(id)), EncodeTake(*expert)};
     // Another server starting at the same time may have put it in first: that is as good.
     const ApiStatus added = AddRoutine(record, std::nullopt);
-    if (!added.ok() && added.code() != ApiCode::kAlreadyExists) return added;
+    if (added.ok()) continue;
+    if (added.code() != ApiCode::kAlreadyExists) return added;
+    if (ApiStatus s = RefreshBuiltin(record); !s.ok()) return s;
   }
+  return ApiStatus::Ok();
+}
+
+ApiStatus RoutineStore::RefreshBuiltin(const RoutineRecord& routine) {
+  auto db = pool_.Acquire();
+  // Only the row the program put in (uploaded_by NULL), and only when it differs: a server that
+  // starts on its own database again writes nothing.
+  auto st = db->Prepare(
+      "UPDATE routines SET title = ?2, source_text = ?3, expert_take = ?4 WHERE id = ?1 AND "
+      "uploaded_by IS NULL AND (title <> ?2 OR source_text <> ?3 OR expert_take <> ?4)");
+  if (!st.ok()) return Db(st.status());
+  st->Bind(1, std::string_view(routine.id))
+      .Bind(2, std::string_view(routine.title))
+      .Bind(3, std::string_view(routine.source_text))
+      .BindBlob(4, routine.expert_take);
+  if (Status s = st->Run(); !s.ok()) return Db(s);
   return ApiStatus::Ok();
 }
 

@@ -32,7 +32,9 @@ class RoutineStore {
   RoutineStore(storage::Pool& pool, AccountStore& accounts, Clock clock)
       : pool_(pool), accounts_(accounts), clock_(std::move(clock)) {}
 
-  // Puts in the built-in routines that are missing.
+  // Puts in the built-in routines that are missing, and brings those an older server put in up to
+  // this program's (their text, title and expert take): built-in routines come with the program,
+  // so an upgrade brings its mended poses. Uploaded routines are never touched.
   ApiStatus SeedBuiltins();
   ApiResult<std::vector<RoutineRecord>> ListRoutines(std::optional<std::int64_t> patient_id);
   ApiResult<RoutineRecord> GetRoutine(const std::string& id);
@@ -43,6 +45,9 @@ class RoutineStore {
                           std::int64_t assigned_by);
 
  private:
+  // The built-in row of `routine.id`, rewritten when it differs.
+  ApiStatus RefreshBuiltin(const RoutineRecord& routine);
+
   storage::Pool& pool_;
   AccountStore& accounts_;
   const Clock clock_;

@@ -11,6 +11,17 @@ target_include_directories(emotion_server_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(emotion_server_fixture PUBLIC emotion_server_lib emotion_client
                       emotion_test_database Catch2::Catch2 PRIVATE emotion_warnings)
 
+# What a server serves of its database, for the upgrade test and for making its fixtures
+# (tests/data/upgrades/make-fixture.sh runs upgrade_snapshot against a released server).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SNAPSHOT_SODIUM REQUIRED IMPORTED_TARGET libsodium)
+add_library(emotion_upgrade_snapshot STATIC upgrade_snapshot.cpp)
+target_include_directories(emotion_upgrade_snapshot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(emotion_upgrade_snapshot PUBLIC emotion_proto PRIVATE PkgConfig::SNAPSHOT_SODIUM
+                      emotion_warnings)
+add_executable(upgrade_snapshot upgrade_snapshot_main.cpp)
+target_link_libraries(upgrade_snapshot PRIVATE emotion_upgrade_snapshot emotion_warnings)
+
 add_executable(server_tests
   test_watcher.cpp
   live_flow_test.cpp
@@ -45,16 +56,36 @@ add_executable(server_tests
   worn_test.cpp
   expert_recording_test.cpp
   metrics_test.cpp
+  upgrade_test.cpp
 )
 # The coach's test helpers (the built-in routine, a simulated live player).
 target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
-target_link_libraries(server_tests PRIVATE emotion_server_fixture emotion_ops emotion_catch_main
+target_link_libraries(server_tests PRIVATE emotion_server_fixture emotion_upgrade_snapshot emotion_ops emotion_catch_main
                       emotion_test_support emotion_test_server emotion_test_database emotion_warnings)
 target_compile_definitions(server_tests PRIVATE
   EMOTION_SERVER_PATH="$<TARGET_FILE:emotion-server>"
   EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>"
   EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(server_tests emotion-server emotionctl)
+# Each release's API (tests/data/upgrades/VERSION/proto) and today's as descriptor sets, for the
+# test that today's only adds to each (upgrade_test.cpp).
+set(EMOTION_API_SETS "")
+foreach(version 0.1 0.2 0.3 0.4 0.5 current)
+  if(version STREQUAL "current")
+    set(api_dir ${PROJECT_SOURCE_DIR}/proto)
+  else()
+    set(api_dir ${PROJECT_SOURCE_DIR}/tests/data/upgrades/${version}/proto)
+  endif()
+  file(GLOB api_protos ${api_dir}/emotion/v1/*.proto)
+  set(api_set ${CMAKE_CURRENT_BINARY_DIR}/api-${version}.pb)
+  add_custom_command(OUTPUT ${api_set}
+    COMMAND ${Protobuf_PROTOC_EXECUTABLE} --include_imports --descriptor_set_out=${api_set} -I ${api_dir} ${api_protos}
+    DEPENDS ${api_protos} VERBATIM)
+  list(APPEND EMOTION_API_SETS ${api_set})
+endforeach()
+add_custom_target(emotion_api_sets DEPENDS ${EMOTION_API_SETS})
+add_dependencies(server_tests emotion_api_sets)
+target_compile_definitions(server_tests PRIVATE EMOTION_API_SETS_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 catch_discover_tests(server_tests TEST_PREFIX "server: " TEST_SPEC "~[postgres]"
                      EXTRA_ARGS -w NoTests)
 

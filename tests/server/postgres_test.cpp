@@ -81,7 +81,7 @@ TEST_CASE("postgres: a database from a newer server is refused with a clear mess
   CHECK(started.status().message().find("postgresql://") != std::string::npos);
 }
 
-TEST_CASE("postgres: a failing migration is rolled back and named, the ones before it stay",
+TEST_CASE("postgres: a failing migration is named and the whole upgrade rolled back",
           "[postgres]") {
   TempDir dir;
   TestDatabase database(dir);
@@ -93,9 +93,9 @@ TEST_CASE("postgres: a failing migration is rolled back and named, the ones befo
   const Status s = storage::ApplyMigrations(*db, migrations);
   CHECK(s.message().find("migration 0002_bad.sql") != std::string::npos);
   CHECK(s.message().find("nowhere") != std::string::npos);
-  CHECK(*storage::SchemaVersion(*db) == 1);
+  CHECK(*storage::SchemaVersion(*db) == 0);
   CHECK(Count(*db, "SELECT count(*) FROM information_schema.tables WHERE table_name = 'b'") == 0);
-  CHECK(Count(*db, "SELECT count(*) FROM information_schema.tables WHERE table_name = 'a'") == 1);
+  CHECK(Count(*db, "SELECT count(*) FROM information_schema.tables WHERE table_name = 'a'") == 0);
 }
 
 TEST_CASE("postgres: binds and columns keep every value exactly, and bad ones are refused",

@@ -68,7 +68,7 @@ TEST_CASE("storage: a database from a newer server is refused with a clear messa
   CHECK(started.status().message().find("schema version 99") != std::string::npos);
 }
 
-TEST_CASE("storage: a failing migration is rolled back and named", "[sqlite]") {
+TEST_CASE("storage: a failing migration is named and the whole upgrade rolled back", "[sqlite]") {
   TempDir dir;
   auto db = Open(dir.file("b.db"));
   const Migration migrations[] = {
@@ -78,9 +78,16 @@ TEST_CASE("storage: a failing migration is rolled back and named", "[sqlite]") {
   const Status s = ApplyMigrations(*db, migrations);
   CHECK(s.code() == ErrorCode::kIo);
   CHECK(s.message().find("0002_broken.sql") != std::string::npos);
-  CHECK(*SchemaVersion(*db) == 1);
-  CHECK(Count(*db, "SELECT count(*) FROM sqlite_master WHERE name = 'first'") == 1);
+  // The whole upgrade is undone, the migration before the broken one too.
+  CHECK(*SchemaVersion(*db) == 0);
+  CHECK(Count(*db, "SELECT count(*) FROM sqlite_master WHERE name = 'first'") == 0);
   CHECK(Count(*db, "SELECT count(*) FROM sqlite_master WHERE name = 'second'") == 0);
+  // Once mended, both are applied.
+  const Migration mended[] = {migrations[0],
+                              {2, "0002_mended.sql", "CREATE TABLE second (y INTEGER);"}};
+  REQUIRE(ApplyMigrations(*db, mended).ok());
+  CHECK(*SchemaVersion(*db) == 2);
+  CHECK(Count(*db, "SELECT count(*) FROM sqlite_master WHERE name IN ('first', 'second')") == 2);
 }
 
 TEST_CASE("storage: a transaction rolls back unless committed and binds are typed", "[sqlite]") {

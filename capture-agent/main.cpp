@@ -126,26 +126,19 @@ class KeyboardMode {
   bool active_ = false;
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
-  std::signal(SIGPIPE, SIG_IGN);
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
-    std::cout << kUsage;
-    return 0;
-  }
-  if (!args.empty() && args[0] == "devices") return Devices({args.begin() + 1, args.end()});
-  const bool map_mode = !args.empty() && args[0] == "map";
-  if (map_mode) args.erase(args.begin());
-
+// The command line of a run (and of map).
+struct Flags {
   std::string server, source_spec, config, token_file, spool_path, ca_file, segments = "all";
   std::string local_listen = client::kDefaultLocalPoseAddress;
   bool local_listen_given = false;
   double speed = 1.0, countdown_s = 3.0, move_s = 3.0;
   double batch_ms = static_cast<double>(kDefaultBatchInterval.count());
+  SegmentSet worn = SegmentSet::All();
+};
+
+// The flags in `args`; what was wrong otherwise, for Usage.
+Result<Flags> ParseFlags(const std::vector<std::string>& args) {
+  Flags f;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](std::string& out) {
@@ -162,112 +155,115 @@ int main(int argc, char** argv) {
       return true;
     };
     bool ok = true;
-    if (a == "--server") ok = value(server);
-    else if (a == "--source") ok = value(source_spec);
-    else if (a == "--config") ok = value(config);
-    else if (a == "--token-file") ok = value(token_file);
-    else if (a == "--ca") ok = value(ca_file);
-    else if (a == "--spool") ok = value(spool_path);
-    else if (a == "--speed") ok = number(speed, 0.1, 100);
-    else if (a == "--countdown") ok = number(countdown_s, 0, 30);
-    else if (a == "--move-s") ok = number(move_s, 0.5, 30);
-    else if (a == "--batch-ms") ok = number(batch_ms, 0, 1000);
-    else if (a == "--local-listen") ok = local_listen_given = value(local_listen);
+    if (a == "--server")
+      ok = value(f.server);
+    else if (a == "--source")
+      ok = value(f.source_spec);
+    else if (a == "--config")
+      ok = value(f.config);
+    else if (a == "--token-file")
+      ok = value(f.token_file);
+    else if (a == "--ca")
+      ok = value(f.ca_file);
+    else if (a == "--spool")
+      ok = value(f.spool_path);
+    else if (a == "--speed")
+      ok = number(f.speed, 0.1, 100);
+    else if (a == "--countdown")
+      ok = number(f.countdown_s, 0, 30);
+    else if (a == "--move-s")
+      ok = number(f.move_s, 0.5, 30);
+    else if (a == "--batch-ms")
+      ok = number(f.batch_ms, 0, 1000);
+    else if (a == "--local-listen")
+      ok = f.local_listen_given = value(f.local_listen);
     else if (a == "--segments")
-      ok = value(segments);
-    else return Usage("unknown argument '" + a + "'");
-    if (!ok) return Usage(a + " needs a valid value");
+      ok = value(f.segments);
+    else
+      return Status::InvalidArgument("unknown argument '" + a + "'");
+    if (!ok) return Status::InvalidArgument(a + " needs a valid value");
   }
-  if (source_spec.empty()) return Usage("--source is required");
+  if (f.source_spec.empty()) return Status::InvalidArgument("--source is required");
   std::string bad_segment;
-  const std::optional<SegmentSet> worn = ParseSegmentSet(segments, &bad_segment);
-  if (!worn) return Usage("--segments: '" + bad_segment + "' is not a segment, or comes twice");
-  if (!worn->Has(Segment::kPelvis))
-    return Usage("--segments must include the pelvis: every other segment is measured from it");
-  Result<std::unique_ptr<Source>> source = MakeSource(source_spec, speed);
-  if (!source.ok()) return Fail(source.status().message());
-
-  if (map_mode) {
-    if (config.empty()) return Usage("map needs --config FILE to write");
-    Status s = RunMapDialogue(**source, config, move_s, std::cin, std::cout);
-    return s.ok() ? 0 : Fail(s.message());
+  const std::optional<SegmentSet> worn = ParseSegmentSet(f.segments, &bad_segment);
+  if (!worn)
+    return Status::InvalidArgument("--segments: '" + bad_segment +
+                                   "' is not a segment, or comes twice");
+  if (!worn->Has(Segment::kPelvis)) {
+    return Status::InvalidArgument(
+        "--segments must include the pelvis: every other segment is measured from it");
   }
+  f.worn = *worn;
+  return f;
+}
 
-  SensorMap map;
-  if (!config.empty()) {
-    Result<SensorMap> loaded = SensorMap::Load(config);
-    if (!loaded.ok()) return Fail(loaded.status().message());
-    map = std::move(*loaded);
-  }
-
-  Mutex print_mu;
-  const bool tty = isatty(STDERR_FILENO);
-  AgentOptions options;
-  options.spool_path = spool_path.empty() ? DefaultSpoolPath() : spool_path;
-  options.worn = *worn;
-  std::error_code ec;
-  std::filesystem::create_directories(std::filesystem::path(options.spool_path).parent_path(), ec);
-  options.notice = [&](const std::string& text) {
+// Notices on their own lines, the status line redrawn in place on a terminal.
+void PrintTo(AgentOptions& options, Mutex& print_mu, bool tty) {
+  options.notice = [&print_mu, tty](const std::string& text) {
     MutexLock lock(print_mu);
     std::fprintf(stderr, tty ? "\r\033[K%s\n" : "%s\n", text.c_str());
   };
   if (tty) {
-    options.status_line = [&](const std::string& line) {
+    options.status_line = [&print_mu](const std::string& line) {
       MutexLock lock(print_mu);
       std::fprintf(stderr, "\r\033[K%s", line.c_str());
     };
   }
+}
 
-  // The log-in: the token file gives server and token; --server overrides the address.
+// The log-in: the token file gives server and token; --server overrides the address. With one,
+// the upload and the local pose stream; without, recording only, and a notice that says why.
+Status AddLogIn(const Flags& f, AgentOptions& options) {
   client::ConnectOptions connect;
-  connect.server = server;
-  connect.token_file = token_file;
-  connect.ca_file = ca_file;
+  connect.server = f.server;
+  connect.token_file = f.token_file;
+  connect.ca_file = f.ca_file;
   Result<client::Connection> login = client::Connect(connect);
   std::string login_problem;
-  if (!login.ok() && token_file.empty()) {
+  if (!login.ok() && f.token_file.empty()) {
     // The default log-in file does not read: record anyway, and say why nothing is uploaded.
     login_problem = login.status().message();
     connect.read_token = false;
     login = client::Connect(connect);
   }
-  if (!login.ok()) return Fail(login.status().message());
-  if (!login->token.empty()) {
-    UploaderOptions up;
-    up.server = login->server;
-    up.token = login->token;
-    up.token_file = login->token_file;  // a refused log-in waits for the next `emotionctl login`
-    up.agent_id = Hostname();
-    up.batch_interval = std::chrono::milliseconds(static_cast<int>(batch_ms));
-    up.ca_pem = login->ca_pem;
-    options.upload = up;
-    options.player = "";
-    if (local_listen != "off") {
-      // The client beside the agent reads the same log-in file: the token in it now (after an
-      // `emotionctl login` too; after a logout, none).
-      LocalPoseOptions local;
-      local.listen = local_listen;
-      local.token = [path = login->token_file]() -> std::optional<std::string> {
-        Result<client::Login> now = client::ReadTokenFile(path);
-        if (!now.ok()) return std::nullopt;
-        return now->token;
-      };
-      options.local_pose = std::move(local);
-      options.local_pose_optional = !local_listen_given;
-    }
-  } else {
+  if (!login.ok()) return login.status();
+  const bool local = f.local_listen != "off";
+  if (login->token.empty()) {
     const std::string why = !login_problem.empty()        ? login_problem
                             : login->token_file.empty() ? std::string("no log-in (no HOME to find it in)")
                                                         : "no log-in in " + login->token_file + " (emotionctl login)";
-    options.notice(why + "; recording only, nothing is uploaded" +
-                   (local_listen_given && local_listen != "off" ? "; no local pose stream without a log-in" : ""));
+    options.notice(
+        why + "; recording only, nothing is uploaded" +
+        (f.local_listen_given && local ? "; no local pose stream without a log-in" : ""));
+    return Status::Ok();
   }
+  UploaderOptions up;
+  up.server = login->server;
+  up.token = login->token;
+  up.token_file = login->token_file;  // a refused log-in waits for the next `emotionctl login`
+  up.agent_id = Hostname();
+  up.batch_interval = std::chrono::milliseconds(static_cast<int>(f.batch_ms));
+  up.ca_pem = login->ca_pem;
+  options.upload = up;
+  options.player = "";
+  if (local) {
+    // The client beside the agent reads the same log-in file: the token in it now (after an
+    // `emotionctl login` too; after a logout, none).
+    LocalPoseOptions pose;
+    pose.listen = f.local_listen;
+    pose.token = [path = login->token_file]() -> std::optional<std::string> {
+      Result<client::Login> now = client::ReadTokenFile(path);
+      if (!now.ok()) return std::nullopt;
+      return now->token;
+    };
+    options.local_pose = std::move(pose);
+    options.local_pose_optional = !f.local_listen_given;
+  }
+  return Status::Ok();
+}
 
-  const bool uploading = options.upload.has_value();
-  Result<std::unique_ptr<Agent>> agent = Agent::Create(std::move(options), std::move(*source), std::move(map));
-  if (!agent.ok()) return Fail(agent.status().message());
-  if (Status s = (*agent)->Start(); !s.ok()) return Fail(s.message());
-
+// The keys while running, until q or a signal.
+void ReadKeys(Agent& agent, double countdown_s) {
   KeyboardMode keys;
   while (!g_stop) {
     pollfd p{STDIN_FILENO, POLLIN, 0};
@@ -275,15 +271,42 @@ int main(int argc, char** argv) {
     if (r <= 0 || !(p.revents & POLLIN)) continue;
     char c = 0;
     if (read(STDIN_FILENO, &c, 1) != 1) continue;
-    if (c == 'f') (*agent)->Calibrate({false, countdown_s});
-    else if (c == 'h') (*agent)->Calibrate({true, countdown_s});
+    if (c == 'f')
+      agent.Calibrate({false, countdown_s});
+    else if (c == 'h')
+      agent.Calibrate({true, countdown_s});
     else if (c == 'd') {
-      Status s = (*agent)->ResetDeviceHeading();
+      Status s = agent.ResetDeviceHeading();
       std::fprintf(stderr, "\r\033[K%s\n", s.ok() ? "device heading reset sent" : s.message().c_str());
     } else if (c == 'q') {
-      break;
+      return;
     }
   }
+}
+
+// Records (and uploads) with the source until q or a signal.
+int Run(const Flags& f, std::unique_ptr<Source> source) {
+  SensorMap map;
+  if (!f.config.empty()) {
+    Result<SensorMap> loaded = SensorMap::Load(f.config);
+    if (!loaded.ok()) return Fail(loaded.status().message());
+    map = std::move(*loaded);
+  }
+  Mutex print_mu;
+  const bool tty = isatty(STDERR_FILENO);
+  AgentOptions options;
+  options.spool_path = f.spool_path.empty() ? DefaultSpoolPath() : f.spool_path;
+  options.worn = f.worn;
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(options.spool_path).parent_path(), ec);
+  PrintTo(options, print_mu, tty);
+  if (Status s = AddLogIn(f, options); !s.ok()) return Fail(s.message());
+  const bool uploading = options.upload.has_value();
+  Result<std::unique_ptr<Agent>> agent =
+      Agent::Create(std::move(options), std::move(source), std::move(map));
+  if (!agent.ok()) return Fail(agent.status().message());
+  if (Status s = (*agent)->Start(); !s.ok()) return Fail(s.message());
+  ReadKeys(**agent, f.countdown_s);
   // Give the upload a moment to finish; what it does not send stays in the spool for next time.
   if (!(*agent)->Drain(std::chrono::seconds(5)) && uploading) {
     std::fprintf(stderr, "\r\033[K%llu frames not yet uploaded stay in the spool for the next run\n",
@@ -294,4 +317,30 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "emotion-agent: stopped; %llu frames recorded this run, spool %s\n",
                static_cast<unsigned long long>((*agent)->frames_recorded()), (*agent)->spool().path().c_str());
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  std::signal(SIGPIPE, SIG_IGN);
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
+    std::cout << kUsage;
+    return 0;
+  }
+  if (!args.empty() && args[0] == "devices") return Devices({args.begin() + 1, args.end()});
+  const bool map_mode = !args.empty() && args[0] == "map";
+  if (map_mode) args.erase(args.begin());
+  Result<Flags> flags = ParseFlags(args);
+  if (!flags.ok()) return Usage(flags.status().message());
+  Result<std::unique_ptr<Source>> source = MakeSource(flags->source_spec, flags->speed);
+  if (!source.ok()) return Fail(source.status().message());
+  if (map_mode) {
+    if (flags->config.empty()) return Usage("map needs --config FILE to write");
+    Status s = RunMapDialogue(**source, flags->config, flags->move_s, std::cin, std::cout);
+    return s.ok() ? 0 : Fail(s.message());
+  }
+  return Run(*flags, std::move(*source));
 }

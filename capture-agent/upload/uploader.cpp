@@ -129,276 +129,342 @@ void Uploader::Stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-bool Uploader::SkipRefused(std::uint64_t sequence, const std::string& why,
-                           const std::function<void(const std::string&)>& notice) {
+bool Uploader::SkipRefused(std::uint64_t sequence, const std::string& why) {
   if (Status s = spool_.Skip(sequence); !s.ok()) {
-    notice("the server refused a frame (" + why + ") that cannot be skipped: " + s.message() + "; retrying");
+    Notice("the server refused a frame (" + why + ") that cannot be skipped: " + s.message() +
+           "; retrying");
     return false;
   }
   const std::uint64_t n = ++refused_frames_;
   // Each refusal is said, up to a point; after that every hundredth, the status line counts all.
   if (n <= kRefusalsSaid || n % 100 == 0) {
-    notice("the server refused frame " + std::to_string(sequence) + " for good (" + why +
-           "); it stays in the spool file but is not sent again (" + std::to_string(n) + " refused this run" +
+    Notice("the server refused frame " + std::to_string(sequence) + " for good (" + why +
+           "); it stays in the spool file but is not sent again (" + std::to_string(n) +
+           " refused this run" +
            (n == kRefusalsSaid ? "; from now on only every hundredth is said" : "") + ")");
   }
   return true;
 }
 
-void Uploader::Run() {
-  auto backoff = options_.min_backoff;
-  // Says a thing once, not on every retry of the same failure.
-  auto notice = [this](const std::string& text) {
-    {
-      MutexLock lock(impl_->mu);
-      if (text == impl_->last_notice) return;
-      impl_->last_notice = text;
-    }
-    if (callbacks_.notice) callbacks_.notice(text);
-  };
-  auto wait = [this](std::chrono::milliseconds d) {
+void Uploader::Notice(const std::string& text) {
+  {
     MutexLock lock(impl_->mu);
-    impl_->cv.WaitFor(lock, d, [this] { return stop_.load(); });
-  };
-  std::string token = options_.token;
-  // The server refused the token. Without a token file the upload is over (false). With one,
-  // waits until the file holds another token, then goes on with it (true; false when stopped).
-  auto refused_log_in = [&](const grpc::Status& st) {
-    const std::string kept = "Recording goes on into the spool " + spool_.path() + ", which keeps every frame";
-    // Said before the state changes, so that whoever sees the state has the reason too.
-    if (options_.token_file.empty()) {
-      notice("the server refused this log-in (" + st.error_message() + "): the upload stops. " + kept +
-             ": log in again as the player (`emotionctl login`) and restart the agent, and it uploads them");
-      state_ = LinkState::kRefused;
-      return false;
-    }
-    notice("the server refused this log-in (" + st.error_message() + "): the upload waits. " + kept +
-           ": log in again as the player (`emotionctl login`), and the agent uploads them as soon as " +
-           options_.token_file + " has the new log-in");
-    state_ = LinkState::kAwaitingLogIn;
-    while (!stop_) {
-      wait(options_.token_file_poll);
-      Result<client::Login> login = client::ReadTokenFile(options_.token_file);
-      if (!login.ok() || login->token == token) continue;  // not (yet) a new log-in
-      token = login->token;
-      backoff = options_.min_backoff;
-      notice("a new log-in in " + options_.token_file + ": uploading again");
-      return true;
-    }
-    return false;
-  };
-  // Home is the server given; a replica that does not run the session names the one that does
-  // (emotion/client/replica.h), and the next stream goes there.
-  client::StreamRoute route(options_.server);
-  while (!stop_) {
-    state_ = LinkState::kConnecting;
-    v1::ChannelOptions channel_options;
-    channel_options.server = route.target();
-    channel_options.ca_pem = options_.ca_pem;
-    auto channel = v1::OpenChannel(channel_options);
-    auto stub = v1::Sessions::NewStub(channel);
+    if (text == impl_->last_notice) return;
+    impl_->last_notice = text;
+  }
+  if (callbacks_.notice) callbacks_.notice(text);
+}
 
-    v1::Session session;
-    {
-      grpc::ClientContext ctx;
-      v1::Authorize(ctx, token);
-      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
-      {
-        MutexLock lock(impl_->mu);
-        if (stop_) break;
-        impl_->active = &ctx;
-      }
-      const grpc::Status st = stub->GetCurrentSession(&ctx, v1::GetCurrentSessionRequest(), &session);
-      {
-        MutexLock lock(impl_->mu);
-        impl_->active = nullptr;
-      }
-      if (!st.ok()) {
-        if (st.error_code() == grpc::StatusCode::NOT_FOUND) {
-          state_ = LinkState::kNoSession;
-          notice("no session yet for this player; recording, and uploading when one starts");
-          wait(options_.no_session_poll);
-          backoff = options_.min_backoff;
-        } else if (Classify(st) == Failure::kRefusedLogIn || st.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
-          // INVALID_ARGUMENT here: the account is no player's ("patient_id is needed").
-          if (!refused_log_in(st)) return;
+void Uploader::Wait(std::chrono::milliseconds d) {
+  MutexLock lock(impl_->mu);
+  impl_->cv.WaitFor(lock, d, [this] { return stop_.load(); });
+}
+
+bool Uploader::SetActive(grpc::ClientContext* ctx) {
+  MutexLock lock(impl_->mu);
+  if (ctx != nullptr && stop_) return false;
+  impl_->active = ctx;
+  return true;
+}
+
+// One ingest call once the server said ready: a thread reads the replies while this one sends the
+// spool's frames, in batches or one a message, and the sensor report once a second.
+struct Uploader::Call {
+  using Stream = grpc::ClientReaderWriter<v1::IngestMessage, v1::IngestReply>;
+
+  Call(Uploader& uploader, Stream& ingest, std::uint64_t durable, bool batches)
+      : up(uploader), stream(ingest), next(durable), batching(batches) {}
+
+  // Sends until the stream breaks or the upload stops; then ends the reader. Whether the call is
+  // over on the server's side (Finish then gives the server's status, no cancel needed).
+  bool SendUntilBroken() {
+    reader = std::thread([this] { ReadReplies(); });
+    auto next_report = Clock::now() + std::chrono::seconds(1);
+    auto next_batch = Clock::now();
+    while (!up.stop_ && !broken) {
+      std::vector<SequencedFrame> batch;
+      if (batching) {
+        const auto now = Clock::now();
+        if (now < next_batch) {
+          // Until the batch is due (nothing but Stop or the reader's end wakes this earlier).
+          up.spool_.WaitForFrameAfter(std::numeric_limits<std::uint64_t>::max(),
+                                      std::min(next_batch, next_report));
+          if (Clock::now() < next_report) continue;
         } else {
-          state_ = LinkState::kBackingOff;
-          notice("cannot reach " + route.target() + ": " + st.error_message() + "; recording, retrying");
-          (void)route.Follow(ctx, st);  // a replica it was sent to: home again
-          wait(backoff);
-          backoff = std::min(backoff * 2, options_.max_backoff);
+          batch = up.spool_.After(next, v1::kMaxBatchFrames);
+          // A full message means the spool is behind: the next goes at once.
+          next_batch = batch.size() == v1::kMaxBatchFrames ? now : now + up.options_.batch_interval;
         }
-        continue;
-      }
-    }
-
-    grpc::ClientContext ctx;
-    v1::Authorize(ctx, token);
-    {
-      MutexLock lock(impl_->mu);
-      if (stop_) break;
-      impl_->active = &ctx;
-    }
-    auto stream = stub->Ingest(&ctx);
-    v1::IngestMessage hello;
-    hello.mutable_hello()->set_session_id(session.id());
-    hello.mutable_hello()->set_agent_id(options_.agent_id);
-    hello.mutable_hello()->set_worn_segments(options_.worn.bits());
-    v1::IngestReply reply;
-    const bool wrote = stream->Write(hello);
-    const bool read = wrote && stream->Read(&reply);
-    const bool ready = read && reply.has_ready();
-    std::atomic<bool> broken{!ready};
-    // Set once a Read returned false or a Write failed: the call is over on the server's side and
-    // Finish gives the server's status. Cancelling it first would turn that into CANCELLED and
-    // hide why the server ended it (a refused frame, a refused log-in).
-    std::atomic<bool> call_over{!ready && !read};
-    std::promise<void> reader_end;
-    std::future<void> reader_ended = reader_end.get_future();
-    std::thread reader;
-    if (ready) {
-      std::string attach_notice;
-      const std::uint64_t durable = reply.ready().durable_sequence();
-      if (Status s = spool_.Attach(session.id(), durable, &attach_notice); !s.ok()) {
-        notice(s.message());
-        broken = true;
       } else {
-        if (!attach_notice.empty()) notice(attach_notice);
-        if (callbacks_.attached) callbacks_.attached(reply.ready().last_sensor_time_s());
-        session_id_ = session.id();
-        state_ = LinkState::kStreaming;
-        route.Settled();
-        backoff = options_.min_backoff;
-        notice("streaming to session " + std::to_string(session.id()) + " from sequence " + std::to_string(durable + 1));
-        reader = std::thread([&] {
-          v1::IngestReply r;
-          while (stream->Read(&r)) {
-            if (r.has_ack()) {
-              if (Status s = spool_.Acknowledge(r.ack().durable_sequence()); !s.ok() && callbacks_.notice) {
-                callbacks_.notice(s.message());
-              }
-            } else if (r.has_calibration() && callbacks_.calibration) {
-              const bool heading = r.calibration().kind() == v1::CALIBRATION_KIND_HEADING_RESET;
-              callbacks_.calibration({heading, std::clamp<double>(r.calibration().countdown_s(), 0, 30)});
-            } else if (r.has_heading_correction() && callbacks_.drift) {
-              // From the network: exactly ten finite turns within the server's bound, or none.
-              Result<HeadingCorrection> turns =
-                  v1::HeadingCorrectionFromProto(r.heading_correction());
-              if (turns.ok()) {
-                callbacks_.drift(*turns);
-              } else if (callbacks_.notice) {
-                callbacks_.notice("ignored a drift correction from the server: " +
-                                  turns.status().message());
-              }
-            } else if (r.has_milestone() && callbacks_.coach) {
-              // The source hears of reached, completed and finished; a hint is the client's to
-              // show.
-              if (std::optional<CoachEvent> e = ForSource(v1::CoachEventFromProto(r.milestone()))) {
-                callbacks_.coach(*e);
-              }
-            }
-          }
-          call_over = true;
-          broken = true;
-          spool_.WakeWaiters();
-          reader_end.set_value();
-        });
-        std::uint64_t next = durable;
-        auto next_report = Clock::now() + std::chrono::seconds(1);
-        const bool batching = options_.batch_interval.count() > 0 && reply.ready().accepts_batches();
-        auto next_batch = Clock::now();
-        // Writes `frames` in one message (batching) or one a message; false when the stream broke.
-        auto send = [&](const std::vector<SequencedFrame>& frames) {
-          if (batching) {
-            v1::IngestMessage m;
-            for (const SequencedFrame& f : frames)
-              v1::ToProto(f.sequence, f.frame, m.mutable_frames()->add_frames());
-            if (!stream->Write(m)) return false;
-            ++frame_messages_;
-            next = frames.back().sequence;
-            sent_ = next;
-            return true;
-          }
-          for (std::size_t i = 0; i < frames.size(); ++i) {
-            v1::IngestMessage m;
-            v1::ToProto(frames[i].sequence, frames[i].frame, m.mutable_frame());
-            grpc::WriteOptions options;
-            if (i + 1 < frames.size()) options.set_buffer_hint();
-            if (!stream->Write(m, options)) return false;
-            ++frame_messages_;
-            next = frames[i].sequence;
-            sent_ = next;
-          }
-          return true;
-        };
-        while (!stop_ && !broken) {
-          std::vector<SequencedFrame> batch;
-          if (batching) {
-            const auto now = Clock::now();
-            if (now < next_batch) {
-              // Until the batch is due (nothing but Stop or the reader's end wakes this earlier).
-              spool_.WaitForFrameAfter(std::numeric_limits<std::uint64_t>::max(),
-                                       std::min(next_batch, next_report));
-              if (Clock::now() < next_report) continue;
-            } else {
-              batch = spool_.After(next, v1::kMaxBatchFrames);
-              // A full message means the spool is behind: the next goes at once.
-              next_batch = batch.size() == v1::kMaxBatchFrames ? now : now + options_.batch_interval;
-            }
-          } else {
-            batch = spool_.After(next, 64);
-            if (batch.empty()) {
-              spool_.WaitForFrameAfter(next, std::min(Clock::now() + std::chrono::milliseconds(100), next_report));
-            }
-          }
-          if (!batch.empty() && !broken && !send(batch)) {
-            broken = true;
-            break;
-          }
-          if (Clock::now() >= next_report && callbacks_.sensors) {
-            next_report = Clock::now() + std::chrono::seconds(1);
-            v1::IngestMessage m;
-            v1::ToProto(callbacks_.sensors(), m.mutable_sensors());
-            if (!stream->Write(m)) broken = true;
-          }
+        batch = up.spool_.After(next, 64);
+        if (batch.empty()) {
+          up.spool_.WaitForFrameAfter(
+              next, std::min(Clock::now() + std::chrono::milliseconds(100), next_report));
         }
       }
+      if (!batch.empty() && !broken && !Send(batch)) {
+        broken = true;
+        break;
+      }
+      if (Clock::now() >= next_report && up.callbacks_.sensors) {
+        next_report = Clock::now() + std::chrono::seconds(1);
+        v1::IngestMessage m;
+        v1::ToProto(up.callbacks_.sensors(), m.mutable_sensors());
+        if (!stream.Write(m)) broken = true;
+      }
     }
-    if (reader.joinable() && !stop_) {
+    if (!up.stop_) {
       // A failed Write means the call is ending: the reader sees it end at once.
       (void)reader_ended.wait_for(std::chrono::seconds(2));
     }
-    if (!call_over) ctx.TryCancel();  // ends the reader's Read if the server has not already
+    return call_over;
+  }
+
+  // After SendUntilBroken and the call's cancel, if any: the reader has seen the end.
+  void JoinReader() {
     if (reader.joinable()) reader.join();
-    const grpc::Status st = stream->Finish();
-    {
-      MutexLock lock(impl_->mu);
-      impl_->active = nullptr;
+  }
+
+ private:
+  // Writes `frames` in one message (batching) or one a message; false when the stream broke.
+  bool Send(const std::vector<SequencedFrame>& frames) {
+    if (batching) {
+      v1::IngestMessage m;
+      for (const SequencedFrame& f : frames)
+        v1::ToProto(f.sequence, f.frame, m.mutable_frames()->add_frames());
+      if (!stream.Write(m)) return false;
+      ++up.frame_messages_;
+      next = frames.back().sequence;
+      up.sent_ = next;
+      return true;
     }
-    if (stop_) break;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      v1::IngestMessage m;
+      v1::ToProto(frames[i].sequence, frames[i].frame, m.mutable_frame());
+      grpc::WriteOptions options;
+      if (i + 1 < frames.size()) options.set_buffer_hint();
+      if (!stream.Write(m, options)) return false;
+      ++up.frame_messages_;
+      next = frames[i].sequence;
+      up.sent_ = next;
+    }
+    return true;
+  }
+
+  void ReadReplies() {
+    v1::IngestReply r;
+    while (stream.Read(&r)) Handle(r);
+    call_over = true;
+    broken = true;
+    up.spool_.WakeWaiters();
+    reader_end.set_value();
+  }
+
+  void Handle(const v1::IngestReply& r) {
+    const Uploader::Callbacks& callbacks = up.callbacks_;
+    if (r.has_ack()) {
+      if (Status s = up.spool_.Acknowledge(r.ack().durable_sequence());
+          !s.ok() && callbacks.notice) {
+        callbacks.notice(s.message());
+      }
+    } else if (r.has_calibration() && callbacks.calibration) {
+      const bool heading = r.calibration().kind() == v1::CALIBRATION_KIND_HEADING_RESET;
+      callbacks.calibration({heading, std::clamp<double>(r.calibration().countdown_s(), 0, 30)});
+    } else if (r.has_heading_correction() && callbacks.drift) {
+      // From the network: exactly ten finite turns within the server's bound, or none.
+      Result<HeadingCorrection> turns = v1::HeadingCorrectionFromProto(r.heading_correction());
+      if (turns.ok()) {
+        callbacks.drift(*turns);
+      } else if (callbacks.notice) {
+        callbacks.notice("ignored a drift correction from the server: " + turns.status().message());
+      }
+    } else if (r.has_milestone() && callbacks.coach) {
+      // The source hears of reached, completed and finished; a hint is the client's to show.
+      if (std::optional<CoachEvent> e = ForSource(v1::CoachEventFromProto(r.milestone())))
+        callbacks.coach(*e);
+    }
+  }
+
+  Uploader& up;
+  Stream& stream;
+  std::uint64_t next;  // the last sequence written
+  const bool batching;
+  std::atomic<bool> broken{false};
+  // Set once a Read returned false: the call is over on the server's side and Finish gives the
+  // server's status. Cancelling it first would turn that into CANCELLED and hide why the server
+  // ended it (a refused frame, a refused log-in).
+  std::atomic<bool> call_over{false};
+  std::promise<void> reader_end;
+  std::future<void> reader_ended = reader_end.get_future();
+  std::thread reader;
+};
+
+// Run's loop and what it keeps between calls: the token, the backoff, where the session runs.
+struct Uploader::Connection {
+  enum class Found { kSession, kRetry, kStop };
+
+  explicit Connection(Uploader& uploader)
+      : up(uploader),
+        token(uploader.options_.token),
+        backoff(uploader.options_.min_backoff),
+        route(uploader.options_.server) {}
+
+  void Run() {
+    while (!up.stop_) {
+      up.state_ = LinkState::kConnecting;
+      v1::ChannelOptions channel_options;
+      channel_options.server = route.target();
+      channel_options.ca_pem = up.options_.ca_pem;
+      auto stub = v1::Sessions::NewStub(v1::OpenChannel(channel_options));
+      v1::Session session;
+      const Found found = FindSession(*stub, &session);
+      if (found == Found::kStop) return;
+      if (found == Found::kRetry) continue;
+      grpc::ClientContext ctx;
+      v1::Authorize(ctx, token);
+      if (!up.SetActive(&ctx)) return;
+      const grpc::Status st = StreamSession(*stub, ctx, session);
+      up.SetActive(nullptr);
+      if (up.stop_ || !AfterStream(st, ctx, session)) return;
+    }
+  }
+
+ private:
+  // GetCurrentSession. kRetry when there is none yet or the server is away (said, and waited
+  // for), kStop when the log-in is refused for good or the upload stops.
+  Found FindSession(v1::Sessions::Stub& stub, v1::Session* session) {
+    grpc::ClientContext ctx;
+    v1::Authorize(ctx, token);
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    if (!up.SetActive(&ctx)) return Found::kStop;
+    const grpc::Status st = stub.GetCurrentSession(&ctx, v1::GetCurrentSessionRequest(), session);
+    up.SetActive(nullptr);
+    if (st.ok()) return Found::kSession;
+    if (st.error_code() == grpc::StatusCode::NOT_FOUND) {
+      up.state_ = LinkState::kNoSession;
+      up.Notice("no session yet for this player; recording, and uploading when one starts");
+      up.Wait(up.options_.no_session_poll);
+      backoff = up.options_.min_backoff;
+      return Found::kRetry;
+    }
+    if (Classify(st) == Failure::kRefusedLogIn ||
+        st.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
+      // INVALID_ARGUMENT here: the account is no player's ("patient_id is needed").
+      return AwaitNewLogIn(st) ? Found::kRetry : Found::kStop;
+    }
+    up.state_ = LinkState::kBackingOff;
+    up.Notice("cannot reach " + route.target() + ": " + st.error_message() +
+              "; recording, retrying");
+    (void)route.Follow(ctx, st);  // a replica it was sent to: home again
+    BackOff();
+    return Found::kRetry;
+  }
+
+  // The ingest call to `session` from the hello until it breaks or the upload stops.
+  grpc::Status StreamSession(v1::Sessions::Stub& stub, grpc::ClientContext& ctx,
+                             const v1::Session& session) {
+    auto stream = stub.Ingest(&ctx);
+    v1::IngestMessage hello;
+    hello.mutable_hello()->set_session_id(session.id());
+    hello.mutable_hello()->set_agent_id(up.options_.agent_id);
+    hello.mutable_hello()->set_worn_segments(up.options_.worn.bits());
+    v1::IngestReply reply;
+    const bool read = stream->Write(hello) && stream->Read(&reply);
+    if (!read) return stream->Finish();  // over on the server's side: its status says why
+    if (!reply.has_ready()) {
+      ctx.TryCancel();
+      return stream->Finish();
+    }
+    std::string attach_notice;
+    const std::uint64_t durable = reply.ready().durable_sequence();
+    if (Status s = up.spool_.Attach(session.id(), durable, &attach_notice); !s.ok()) {
+      up.Notice(s.message());
+      ctx.TryCancel();
+      return stream->Finish();
+    }
+    if (!attach_notice.empty()) up.Notice(attach_notice);
+    if (up.callbacks_.attached) up.callbacks_.attached(reply.ready().last_sensor_time_s());
+    up.session_id_ = session.id();
+    up.state_ = LinkState::kStreaming;
+    route.Settled();
+    backoff = up.options_.min_backoff;
+    up.Notice("streaming to session " + std::to_string(session.id()) + " from sequence " +
+              std::to_string(durable + 1));
+    Call call(up, *stream, durable,
+              up.options_.batch_interval.count() > 0 && reply.ready().accepts_batches());
+    if (!call.SendUntilBroken()) ctx.TryCancel();  // ends the reader's Read if the server has not
+    call.JoinReader();
+    return stream->Finish();
+  }
+
+  // After a call ended with `st`: false when the upload is over.
+  bool AfterStream(const grpc::Status& st, grpc::ClientContext& ctx, const v1::Session& session) {
     const std::string was = route.target();
     if (route.Follow(ctx, st)) {
-      notice("session " + std::to_string(session.id()) + " runs on the replica at " + route.target() +
-             " (" + was + " said so): streaming there");
-      continue;
+      up.Notice("session " + std::to_string(session.id()) + " runs on the replica at " +
+                route.target() + " (" + was + " said so): streaming there");
+      return true;
     }
     const Failure failure = st.ok() ? Failure::kTransient : Classify(st);
-    if (failure == Failure::kRefusedLogIn) {
-      if (!refused_log_in(st)) return;
-      continue;
-    }
+    if (failure == Failure::kRefusedLogIn) return AwaitNewLogIn(st);
     if (failure == Failure::kRefusedFrame &&
-        SkipRefused(*RefusedFrameOf(st), st.error_message(), notice)) {
-      backoff = options_.min_backoff;
-      continue;  // the frames before it are stored (docs/server.md): resume at once after it
+        up.SkipRefused(*RefusedFrameOf(st), st.error_message())) {
+      backoff = up.options_.min_backoff;
+      return true;  // the frames before it are stored (docs/server.md): resume at once after it
     }
-    state_ = LinkState::kBackingOff;
-    notice("stream to " + was + " ended" + (st.ok() ? "" : ": " + st.error_message()) +
-           "; recording, reconnecting");
-    wait(backoff);
-    backoff = std::min(backoff * 2, options_.max_backoff);
+    up.state_ = LinkState::kBackingOff;
+    up.Notice("stream to " + was + " ended" + (st.ok() ? "" : ": " + st.error_message()) +
+              "; recording, reconnecting");
+    BackOff();
+    return true;
   }
-}
+
+  // The server refused the token. Without a token file the upload is over (false). With one,
+  // waits until the file holds another token, then goes on with it (true; false when stopped).
+  bool AwaitNewLogIn(const grpc::Status& st) {
+    const std::string kept =
+        "Recording goes on into the spool " + up.spool_.path() + ", which keeps every frame";
+    const std::string& file = up.options_.token_file;
+    // Said before the state changes, so that whoever sees the state has the reason too.
+    if (file.empty()) {
+      up.Notice("the server refused this log-in (" + st.error_message() + "): the upload stops. " +
+                kept +
+                ": log in again as the player (`emotionctl login`) and restart the agent, and it "
+                "uploads them");
+      up.state_ = LinkState::kRefused;
+      return false;
+    }
+    up.Notice("the server refused this log-in (" + st.error_message() + "): the upload waits. " +
+              kept +
+              ": log in again as the player (`emotionctl login`), and the agent uploads them as "
+              "soon as " +
+              file + " has the new log-in");
+    up.state_ = LinkState::kAwaitingLogIn;
+    while (!up.stop_) {
+      up.Wait(up.options_.token_file_poll);
+      Result<client::Login> login = client::ReadTokenFile(file);
+      if (!login.ok() || login->token == token) continue;  // not (yet) a new log-in
+      token = login->token;
+      backoff = up.options_.min_backoff;
+      up.Notice("a new log-in in " + file + ": uploading again");
+      return true;
+    }
+    return false;
+  }
+
+  void BackOff() {
+    up.Wait(backoff);
+    backoff = std::min(backoff * 2, up.options_.max_backoff);
+  }
+
+  Uploader& up;
+  std::string token;
+  std::chrono::milliseconds backoff;
+  // Home is the server given; a replica that does not run the session names the one that does
+  // (emotion/client/replica.h), and the next stream goes there.
+  client::StreamRoute route;
+};
+
+void Uploader::Run() { Connection(*this).Run(); }
 
 }  // namespace emotion::agent

@@ -19,6 +19,10 @@
 #include "capture-agent/upload/spool.h"
 #include "emotion/drift.h"
 
+namespace grpc {
+class ClientContext;
+}
+
 namespace emotion::agent {
 
 // docs/benchmarks.md, "Batched streams": what this costs in latency and saves the server.
@@ -95,11 +99,18 @@ class Uploader {
   static constexpr std::uint64_t kRefusalsSaid = 20;
 
  private:
+  struct Connection;  // Run's loop: find the session, stream, decide what the call's end means
+  struct Call;        // one ingest call: the hello, the reader of replies, the sender
   void Run();
   // After the server refused frame `sequence` for good: skips it in the spool. False when it
   // could not be skipped (then the stream is retried with backoff like any other failure).
-  bool SkipRefused(std::uint64_t sequence, const std::string& why,
-                   const std::function<void(const std::string&)>& notice);
+  bool SkipRefused(std::uint64_t sequence, const std::string& why);
+  // Says a thing once, not on every retry of the same failure.
+  void Notice(const std::string& text);
+  void Wait(std::chrono::milliseconds d);  // until `d` has passed or Stop
+  // Sets the call that Stop cancels (nullptr: none); false, setting nothing, once stopping.
+  bool SetActive(grpc::ClientContext* ctx);
+
   UploaderOptions options_;
   Spool& spool_;
   Callbacks callbacks_;

@@ -371,6 +371,11 @@ struct Portal::Impl {
   Response Password(const Request& req, const User& u);
   Response Patients(const Request& req, const User& u);
   Response Patient(const User& u, std::int64_t id);
+  // The parts of a patient's page, each from its own calls.
+  std::string PatientName(const User& u, std::int64_t id);
+  std::string LiveNotice(const User& u, std::int64_t id);
+  std::string ProgressSection(const User& u, std::int64_t id, const std::vector<v1::Routine>& all);
+  std::string AssignedSection(const User& u, std::int64_t id, const std::vector<v1::Routine>& all);
   Response AssignRoutine(const Request& req, const User& u, std::int64_t patient);
   Response SessionPage(const User& u, std::int64_t id);
   Response Download(const Request& req, const User& u, std::int64_t id);
@@ -596,101 +601,118 @@ Response Portal::Impl::Patients(const Request& req, const User& u) {
   return Page(200, "Patients", m, &u);
 }
 
-Response Portal::Impl::Patient(const User& u, std::int64_t id) {
-  // The server decides whether the caller may see this patient: their sessions come first.
-  v1::ListSessionsRequest sreq;
-  sreq.set_patient_id(id);
-  v1::ListSessionsResponse list;
-  if (grpc::Status s = history->ListSessions(Call(u.token).get(), sreq, &list); !s.ok()) return Status(s, &u);
-  std::string name = "Patient " + std::to_string(id);
-  if (u.account.id() == id) {
-    name = NameOf(u.account);
-  } else {
-    v1::ListAccountsResponse accounts_resp;
-    v1::ListAccountsRequest areq;
-    areq.set_role(v1::ROLE_PLAYER);
-    if (accounts->ListAccounts(Call(u.token).get(), areq, &accounts_resp).ok()) {
-      for (const v1::Account& a : accounts_resp.accounts()) {
-        if (a.id() == id) name = NameOf(a);
-      }
+namespace {
+
+// The routine of `id` among `all`; nullptr when there is none.
+const v1::Routine* RoutineIn(const std::vector<v1::Routine>& all, const std::string& id) {
+  for (const v1::Routine& r : all) {
+    if (r.id() == id) return &r;
+  }
+  return nullptr;
+}
+
+// The sessions, newest first.
+std::string SessionsSection(const v1::ListSessionsResponse& list,
+                            const std::vector<v1::Routine>& all) {
+  std::vector<v1::Session> sorted(list.sessions().begin(), list.sessions().end());
+  std::sort(sorted.begin(), sorted.end(), [](const v1::Session& a, const v1::Session& b) {
+    return a.started_unix() > b.started_unix();
+  });
+  std::string m = "<h2>Sessions</h2>";
+  if (sorted.empty()) return m + "<p>No sessions yet.</p>";
+  m += "<table class=\"list\" id=\"sessions\"><thead><tr><th scope=\"col\">Date (UTC)</th><th "
+       "scope=\"col\">Routine</th>"
+       "<th scope=\"col\">Mode</th><th scope=\"col\">State</th><th scope=\"col\">Score</th><th "
+       "scope=\"col\">Milestones</th></tr></thead><tbody>\n";
+  for (const v1::Session& s : sorted) {
+    const v1::Routine* r = RoutineIn(all, s.routine_id());
+    m += SessionRow(s, r ? r->title() : s.routine_id(),
+                    r ? static_cast<std::size_t>(r->milestones_size()) : 0);
+  }
+  return m + "</tbody></table>";
+}
+
+// The milestone poses of one session's feedback, titled from its routine when known.
+std::string PosesTable(const Feedback& fb, const v1::Routine* r, std::int64_t started_unix) {
+  std::string m =
+      "<h3>Milestone poses in the latest session (" + Esc(client::DateText(started_unix)) +
+      ")</h3><table id=\"poses\"><thead><tr><th scope=\"col\">Pose</th><th "
+      "scope=\"col\">Score</th><th scope=\"col\">Pose</th>"
+      "<th scope=\"col\">Timing</th><th scope=\"col\">Smoothness</th></tr></thead><tbody>";
+  for (const SegmentFeedback& s : fb.segments) {
+    const std::string title = r && s.index >= 1 && static_cast<int>(s.index) <= r->milestones_size()
+                                  ? r->milestones(static_cast<int>(s.index) - 1).title()
+                                  : "milestone " + std::to_string(s.index);
+    m += "<tr><td>" + std::to_string(s.index) + ". " + Esc(title) +
+         (s.skipped ? " <span class=\"skipped\">skipped</span>" : "") + "</td><td>" +
+         Score(s.score) + "</td><td>" + Score(s.pose.score) + "</td><td>" + Score(s.timing.score) +
+         "</td><td>" + Score(s.smoothness.score) + "</td></tr>";
+  }
+  return m + "</tbody></table>";
+}
+
+}  // namespace
+
+std::string Portal::Impl::PatientName(const User& u, std::int64_t id) {
+  if (u.account.id() == id) return NameOf(u.account);
+  v1::ListAccountsResponse accounts_resp;
+  v1::ListAccountsRequest areq;
+  areq.set_role(v1::ROLE_PLAYER);
+  if (accounts->ListAccounts(Call(u.token).get(), areq, &accounts_resp).ok()) {
+    for (const v1::Account& a : accounts_resp.accounts()) {
+      if (a.id() == id) return NameOf(a);
     }
   }
-  const std::vector<v1::Routine> all = AllRoutines(u);
-  auto routine_of = [&](const std::string& rid) -> const v1::Routine* {
-    for (const v1::Routine& r : all) {
-      if (r.id() == rid) return &r;
-    }
-    return nullptr;
-  };
+  return "Patient " + std::to_string(id);
+}
 
-  std::string m = "<h1 id=\"patient-name\">" + Esc(name) + "</h1>";
-  // Live now?
+std::string Portal::Impl::LiveNotice(const User& u, std::int64_t id) {
   v1::GetCurrentSessionRequest creq;
   creq.set_patient_id(id);
   v1::Session current;
-  if (sessions->GetCurrentSession(Call(u.token).get(), creq, &current).ok() &&
-      current.state() == v1::SESSION_STATE_ACTIVE) {
-    m += "<p class=\"notice\" id=\"live-now\">Live now: session " + std::to_string(current.id()) + " (" +
-         v1::SessionModeName(current.mode()) + "). <a href=\"/live/" + std::to_string(current.id()) +
-         "\">Watch it live</a></p>";
+  if (!sessions->GetCurrentSession(Call(u.token).get(), creq, &current).ok() ||
+      current.state() != v1::SESSION_STATE_ACTIVE) {
+    return "";
   }
+  return "<p class=\"notice\" id=\"live-now\">Live now: session " + std::to_string(current.id()) +
+         " (" + v1::SessionModeName(current.mode()) + "). <a href=\"/live/" +
+         std::to_string(current.id()) + "\">Watch it live</a></p>";
+}
 
-  std::vector<v1::Session> sorted(list.sessions().begin(), list.sessions().end());
-  std::sort(sorted.begin(), sorted.end(), [](const v1::Session& a, const v1::Session& b) { return a.started_unix() > b.started_unix(); });
-  m += "<h2>Sessions</h2>";
-  if (sorted.empty()) {
-    m += "<p>No sessions yet.</p>";
-  } else {
-    m += "<table class=\"list\" id=\"sessions\"><thead><tr><th scope=\"col\">Date (UTC)</th><th scope=\"col\">Routine</th>"
-         "<th scope=\"col\">Mode</th><th scope=\"col\">State</th><th scope=\"col\">Score</th><th scope=\"col\">Milestones</th></tr></thead><tbody>\n";
-    for (const v1::Session& s : sorted) {
-      const v1::Routine* r = routine_of(s.routine_id());
-      m += SessionRow(s, r ? r->title() : s.routine_id(), r ? static_cast<std::size_t>(r->milestones_size()) : 0);
-    }
-    m += "</tbody></table>";
-  }
-
-  // Progress: the four scores of every finished session, and the latest one's milestone poses.
+std::string Portal::Impl::ProgressSection(const User& u, std::int64_t id,
+                                          const std::vector<v1::Routine>& all) {
   v1::GetProgressRequest preq;
   preq.set_patient_id(id);
   v1::GetProgressResponse progress;
-  m += "<h2>Progress</h2>";
-  if (history->GetProgress(Call(u.token).get(), preq, &progress).ok() && progress.points_size() > 0) {
-    std::vector<client::ProgressEntry> entries;
-    for (const auto& p : progress.points()) {
-      entries.push_back({client::DateText(p.started_unix()), p.score(), p.pose_score(), p.timing_score(), p.smoothness_score()});
-    }
-    m += "<div id=\"progress\">" + client::ProgressChart("progress-chart", entries) + "</div>";
-    const auto& latest = progress.points(progress.points_size() - 1);
-    v1::GetSessionRequest freq;
-    freq.set_session_id(latest.session_id());
-    v1::FeedbackResponse fresp;
-    const v1::Routine* r = routine_of(latest.routine_id());
-    if (history->GetFeedback(Call(u.token).get(), freq, &fresp).ok()) {
-      if (auto fb = FeedbackFromJson(fresp.json()); fb.ok()) {
-        m += "<h3>Milestone poses in the latest session (" + Esc(client::DateText(latest.started_unix())) +
-             ")</h3><table id=\"poses\"><thead><tr><th scope=\"col\">Pose</th><th scope=\"col\">Score</th><th scope=\"col\">Pose</th>"
-             "<th scope=\"col\">Timing</th><th scope=\"col\">Smoothness</th></tr></thead><tbody>";
-        for (const SegmentFeedback& s : fb->segments) {
-          const std::string title = r && s.index >= 1 && static_cast<int>(s.index) <= r->milestones_size()
-                                        ? r->milestones(static_cast<int>(s.index) - 1).title()
-                                        : "milestone " + std::to_string(s.index);
-          m += "<tr><td>" + std::to_string(s.index) + ". " + Esc(title) + (s.skipped ? " <span class=\"skipped\">skipped</span>" : "") +
-               "</td><td>" + Score(s.score) + "</td><td>" + Score(s.pose.score) + "</td><td>" + Score(s.timing.score) +
-               "</td><td>" + Score(s.smoothness.score) + "</td></tr>";
-        }
-        m += "</tbody></table>";
-      }
-    }
-  } else {
-    m += "<p id=\"progress\">No finished session yet.</p>";
+  std::string m = "<h2>Progress</h2>";
+  if (!history->GetProgress(Call(u.token).get(), preq, &progress).ok() ||
+      progress.points_size() == 0) {
+    return m + "<p id=\"progress\">No finished session yet.</p>";
   }
+  std::vector<client::ProgressEntry> entries;
+  for (const auto& p : progress.points()) {
+    entries.push_back({client::DateText(p.started_unix()), p.score(), p.pose_score(),
+                       p.timing_score(), p.smoothness_score()});
+  }
+  m += "<div id=\"progress\">" + client::ProgressChart("progress-chart", entries) + "</div>";
+  const auto& latest = progress.points(progress.points_size() - 1);
+  v1::GetSessionRequest freq;
+  freq.set_session_id(latest.session_id());
+  v1::FeedbackResponse fresp;
+  if (history->GetFeedback(Call(u.token).get(), freq, &fresp).ok()) {
+    if (auto fb = FeedbackFromJson(fresp.json()); fb.ok()) {
+      m += PosesTable(*fb, RoutineIn(all, latest.routine_id()), latest.started_unix());
+    }
+  }
+  return m;
+}
 
-  // Routines assigned, and assigning another.
+std::string Portal::Impl::AssignedSection(const User& u, std::int64_t id,
+                                          const std::vector<v1::Routine>& all) {
   v1::ListRoutinesRequest rreq;
   rreq.set_patient_id(id);
   v1::ListRoutinesResponse assigned;
-  m += "<h2>Assigned routines</h2>";
+  std::string m = "<h2>Assigned routines</h2>";
   if (routines->ListRoutines(Call(u.token).get(), rreq, &assigned).ok()) {
     if (assigned.routines_size() == 0) {
       m += "<p id=\"assigned\">None yet.</p>";
@@ -703,19 +725,33 @@ Response Portal::Impl::Patient(const User& u, std::int64_t id) {
       m += "</ul>";
     }
   }
-  if (u.staff()) {
-    std::string options_html;
-    for (const v1::Routine& r : all) {
-      const bool has = std::any_of(assigned.routines().begin(), assigned.routines().end(),
-                                   [&](const v1::Routine& a) { return a.id() == r.id(); });
-      if (!has) options_html += "<option value=\"" + Esc(r.id()) + "\">" + Esc(r.title()) + "</option>";
-    }
-    if (!options_html.empty()) {
-      m += "<form method=\"post\" action=\"/patients/" + std::to_string(id) + "/routines\">" + CsrfInput(u) +
-           "<label for=\"routine\">Assign a routine</label><select id=\"routine\" name=\"routine\">" + options_html +
-           "</select> <input type=\"submit\" value=\"Assign\"></form>";
-    }
+  if (!u.staff()) return m;
+  std::string options_html;
+  for (const v1::Routine& r : all) {
+    const bool has = std::any_of(assigned.routines().begin(), assigned.routines().end(),
+                                 [&](const v1::Routine& a) { return a.id() == r.id(); });
+    if (!has)
+      options_html += "<option value=\"" + Esc(r.id()) + "\">" + Esc(r.title()) + "</option>";
   }
+  if (options_html.empty()) return m;
+  return m + "<form method=\"post\" action=\"/patients/" + std::to_string(id) + "/routines\">" +
+         CsrfInput(u) +
+         "<label for=\"routine\">Assign a routine</label><select id=\"routine\" name=\"routine\">" +
+         options_html + "</select> <input type=\"submit\" value=\"Assign\"></form>";
+}
+
+Response Portal::Impl::Patient(const User& u, std::int64_t id) {
+  // The server decides whether the caller may see this patient: their sessions come first.
+  v1::ListSessionsRequest sreq;
+  sreq.set_patient_id(id);
+  v1::ListSessionsResponse list;
+  if (grpc::Status s = history->ListSessions(Call(u.token).get(), sreq, &list); !s.ok())
+    return Status(s, &u);
+  const std::string name = PatientName(u, id);
+  const std::vector<v1::Routine> all = AllRoutines(u);
+  const std::string m = "<h1 id=\"patient-name\">" + Esc(name) + "</h1>" + LiveNotice(u, id) +
+                        SessionsSection(list, all) + ProgressSection(u, id, all) +
+                        AssignedSection(u, id, all);
   return Page(200, name, m, &u);
 }
 

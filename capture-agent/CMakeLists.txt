@@ -20,6 +20,7 @@ target_link_libraries(emotion_agent_source PUBLIC emotion_common PRIVATE emotion
 # discovery; the only user of libusb.
 add_library(emotion_agent_xsens STATIC
   sources/xsens/xbus.cpp
+  sources/xsens/xbus_link.cpp
   sources/xsens/xsens_source.cpp
   sources/xsens/usb_devices.cpp
 )

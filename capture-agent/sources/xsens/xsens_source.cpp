@@ -1,13 +1,7 @@
 #include "capture-agent/sources/xsens/xsens_source.h"
 
-#include <sys/ioctl.h>
-#include <termios.h>
-
 #include <algorithm>
-#include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
-#include <boost/asio/serial_port.hpp>
-#include <boost/asio/write.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +10,7 @@
 #include "capture-agent/sources/sensor_time.h"
 #include "capture-agent/sources/spec_options.h"
 #include "capture-agent/sources/xsens/xbus.h"
+#include "capture-agent/sources/xsens/xbus_link.h"
 #include "emotion/mutex.h"
 
 namespace emotion::agent {
@@ -27,9 +22,6 @@ namespace {
 // The output may fill this share of what the line carries: the device also sends
 // acknowledgements and errors, and the two ends' clocks may be a few per cent apart.
 constexpr double kLineShare = 0.9;
-// Rates a device is looked for at, and raised to, highest first. 921600 is the MT manual's
-// highest; the 2 M and 4 M codes exist on newer devices only.
-constexpr unsigned kRates[] = {921600, 460800, 230400, 115200};
 constexpr unsigned kWiredBaud = 115200;
 constexpr unsigned kBluetoothBaud = 921600;
 // SetPeriod units: 1/115200 s.
@@ -49,16 +41,6 @@ std::string Number(double v, int decimals = 0) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   return buf;
-}
-
-// "a", "a and b", "a, b and c".
-std::string Listed(const std::vector<std::string>& parts) {
-  std::string s;
-  for (std::size_t i = 0; i < parts.size(); ++i) {
-    if (i > 0) s += i + 1 == parts.size() ? " and " : ", ";
-    s += parts[i];
-  }
-  return s;
 }
 
 std::string IdList(const std::vector<std::uint32_t>& ids) {
@@ -114,16 +96,19 @@ Result<XsensOptions> ParseXsensOptions(const std::string& spec) {
 // The port, the frame reader and what configuration found. Used by one thread at a time: the
 // caller of Start() while configuring, then the reader thread. What configuration found is
 // published under `config_mu` for the other threads (device_summary, sensors, ResetDeviceHeading).
+// What configuration found on the link and the decoding of what the device then sends. Used by
+// one thread at a time: the caller of Start() while configuring, then the reader thread. What
+// configuration found is published under `config_mu` for the other threads (device_summary,
+// sensors, ResetDeviceHeading).
 struct XsensSource::Port {
-  asio::io_context io;
-  asio::serial_port serial{io};
-  xbus::FrameReader reader;
-  std::uint64_t reported_bad_checksums = 0;
-  std::uint64_t reported_skipped = 0;
+  Port(std::string port_name, bool bluetooth, SampleSink& samples)
+      : link(port_name, bluetooth), name(std::move(port_name)), sink(&samples) {
+    link.set_sink(sink);
+  }
 
-  bool bluetooth = false;
-  unsigned baud = 0;             // the rate the port is set to now
-  unsigned negotiated_baud = 0;  // the last rate SetBaudrate gave the device: where it may be after a reopen
+  XbusLink link;
+  const std::string name;  // "xsens:/dev/ttyUSB0", for dropped counts that belong to no sensor
+  SampleSink* const sink;
 
   bool bus = false;
   bool mtdata2 = false;
@@ -141,8 +126,6 @@ struct XsensSource::Port {
   };
   Mutex config_mu;
   Found found ABSL_GUARDED_BY(config_mu);
-  std::string name;  // "xsens:/dev/ttyUSB0", for dropped counts that belong to no sensor
-  SampleSink* sink = nullptr;
 
   // The device's clock: the Xbus Master's or a legacy MT's u16 sample counter at the configured
   // period, an MTData2 device's SampleTimeFine or else its packet counter. A device counts afresh
@@ -150,278 +133,6 @@ struct XsensSource::Port {
   CounterClock counter_clock{65536, 0.01};
   CounterClock fine_clock{std::uint64_t{1} << 32, 1.0 / xbus::kSampleTimeFineHz};
   std::uint32_t clock_epoch = 0;
-
-  // Opens `o.path` at `rate`, 8 data bits, no parity, `o.stop_bits`, and raises RTS.
-  Status Open(const XsensOptions& o, unsigned rate) {
-    boost::system::error_code ec;
-    serial.open(o.path, ec);
-    if (ec) return Status::Io(name + ": cannot open: " + ec.message());
-    using asio::serial_port_base;
-    serial.set_option(serial_port_base::baud_rate(rate), ec);
-    if (!ec) serial.set_option(serial_port_base::character_size(8), ec);
-    if (!ec) serial.set_option(serial_port_base::parity(serial_port_base::parity::none), ec);
-    if (!ec) {
-      serial.set_option(serial_port_base::stop_bits(o.stop_bits == 2 ? serial_port_base::stop_bits::two
-                                                                     : serial_port_base::stop_bits::one), ec);
-    }
-    if (!ec) serial.set_option(serial_port_base::flow_control(serial_port_base::flow_control::none), ec);
-    if (ec) {
-      Close();
-      return Status::Io(name + ": cannot set " + std::to_string(rate) + " 8N" + std::to_string(o.stop_bits) + ": " +
-                        ec.message());
-    }
-    baud = rate;
-    // The Xbus Master is powered through RTS in Xsens' host code; a port without modem lines
-    // (a pseudo-terminal, some adapters) refuses, which is harmless.
-    int rts = TIOCM_RTS;
-    (void)::ioctl(serial.native_handle(), TIOCMBIS, &rts);
-    return Status::Ok();
-  }
-
-  // The port's rate, on the open port: the device keeps its state, nothing is lost but what was
-  // in flight, which DiscardInput drops.
-  Status SetBaud(unsigned rate) {
-    boost::system::error_code ec;
-    serial.set_option(asio::serial_port_base::baud_rate(rate), ec);
-    if (ec) return Status::Io(name + ": cannot set " + std::to_string(rate) + " baud: " + ec.message());
-    baud = rate;
-    return Status::Ok();
-  }
-
-  // Closes the port and forgets bytes of a frame that was cut off with it.
-  void Close() {
-    boost::system::error_code ec;
-    serial.close(ec);
-    ForgetReader();
-  }
-
-  void ForgetReader() {
-    reader = xbus::FrameReader();
-    reported_bad_checksums = 0;
-    reported_skipped = 0;
-  }
-
-  // Drops what the port holds from before (streamed data, replies nobody read, noise from another
-  // rate), in the kernel's buffer and in ours.
-  void DiscardInput() {
-    (void)::tcflush(serial.native_handle(), TCIFLUSH);
-    ForgetReader();
-  }
-
-  Status Write(const std::vector<std::uint8_t>& frame) {
-    boost::system::error_code ec;
-    asio::write(serial, asio::buffer(frame), ec);
-    if (ec) return Status::Io(name + ": write failed: " + ec.message());
-    return Status::Ok();
-  }
-
-  // Reads what arrives before `deadline` into the frame reader. False on timeout.
-  Result<bool> ReadUntil(Clock::time_point deadline) {
-    std::uint8_t buf[512];
-    boost::system::error_code result;
-    std::size_t got = 0;
-    bool done = false;
-    serial.async_read_some(asio::buffer(buf), [&](const boost::system::error_code& ec, std::size_t n) {
-      result = ec;
-      got = n;
-      done = true;
-    });
-    io.restart();
-    io.run_until(deadline);
-    if (!done) {
-      serial.cancel();
-      io.restart();
-      io.run();  // completes the cancelled read
-      if (got == 0) return false;
-    }
-    if (result && result != asio::error::operation_aborted) {
-      return Status::Io(name + ": read failed: " + result.message());
-    }
-    reader.Feed(std::span<const std::uint8_t>(buf, got));
-    ReportCorruption();
-    return got > 0;
-  }
-
-  void ReportCorruption() {
-    if (!sink) return;
-    while (reported_bad_checksums < reader.bad_checksums()) {
-      ++reported_bad_checksums;
-      sink->OnDropped(name, "bad checksum");
-    }
-    if (reported_skipped != reader.skipped_bytes()) {
-      reported_skipped = reader.skipped_bytes();
-    }
-  }
-
-  void Notice(const std::string& text) {
-    if (sink) sink->OnNotice(text);
-  }
-
-  // What an Error message means to a step: it fails it, it is left over from streaming and
-  // skipped, or the caller looks at it.
-  enum class OnError { kFail, kSkip, kReturn };
-
-  // Sends a request and waits for the reply `expect`, matched by message id alone, as Xsens' own
-  // host code does: a master may answer for a bus device under another bus id. Answers WakeUp on
-  // the way; skips anything else (data still streaming in). Silence after `attempts` (0: the
-  // options' retries) fails naming the step and the rate.
-  Result<xbus::Message> Transact(std::uint8_t bid, std::uint8_t mid, std::span<const std::uint8_t> data,
-                                 std::uint8_t expect, const XsensOptions& o, OnError on_error = OnError::kFail,
-                                 int attempts = 0) {
-    if (attempts <= 0) attempts = o.retries;
-    const std::string step = xbus::MidName(mid) + (bid == xbus::kMasterBid ? "" : " to bus device " + std::to_string(bid));
-    std::optional<xbus::Message> skipped_error;
-    for (int attempt = 0; attempt < attempts; ++attempt) {
-      if (Status s = Write(xbus::Encode(bid, mid, data)); !s.ok()) return s;
-      const auto deadline = Clock::now() + std::chrono::milliseconds(o.step_timeout_ms);
-      while (Clock::now() < deadline) {
-        while (std::optional<xbus::Message> m = reader.Next()) {
-          if (m->mid == xbus::kWakeUp) {
-            if (Status s = Write(xbus::Encode(xbus::kMasterBid, xbus::kWakeUpAck)); !s.ok()) return s;
-            continue;
-          }
-          if (m->mid == xbus::kError) {
-            if (on_error == OnError::kReturn) return std::move(*m);
-            if (on_error == OnError::kSkip) {
-              skipped_error = std::move(*m);
-              continue;
-            }
-            return Status::FailedPrecondition(name + ": " + step + " refused: " + xbus::DescribeError(*m));
-          }
-          if (m->mid == expect) return std::move(*m);
-        }
-        Result<bool> r = ReadUntil(deadline);
-        if (!r.ok()) return r.status();
-      }
-    }
-    std::string text = name + ": no answer to " + step + " within " + std::to_string(o.step_timeout_ms) + " ms (" +
-                       std::to_string(attempts) + (attempts == 1 ? " attempt" : " attempts") + ") at " +
-                       std::to_string(baud) + " baud";
-    if (skipped_error) text += "; it sent only " + xbus::DescribeError(*skipped_error);
-    return Status::FailedPrecondition(text);
-  }
-
-  // Moves the device to `rate` as Xsens devices change rate (xbus.md, "Link layer"): SetBaudrate
-  // in Config state stores it (acknowledged at the old rate); Reset (acknowledged at the old rate
-  // too) restarts the device, which sends WakeUp at the new rate; WakeUpAck at once keeps it in
-  // Config; ReqBaudrate there confirms the rate. Nothing (an empty optional) when the device now
-  // talks at `rate`; else what came of the attempt ("refused (...)", "unanswered", "acknowledged,
-  // but after Reset ..."), with the device back in Config at the old rate. Fails when the device
-  // is then found at neither rate.
-  Result<std::optional<std::string>> ChangeRate(const XsensOptions& o, unsigned rate) {
-    const std::uint8_t code = *xbus::BaudrateCode(rate);
-    const std::vector<std::uint8_t> set = {code};
-    Result<xbus::Message> ack = Transact(xbus::kMasterBid, xbus::kSetBaudrate, set,
-                                         xbus::kBaudrateAck, o, OnError::kReturn);
-    if (!ack.ok() && ack.status().code() == ErrorCode::kIo) return ack.status();
-    if (!ack.ok()) return std::optional<std::string>("unanswered");
-    if (ack->mid == xbus::kError) {
-      return std::optional<std::string>("refused (" + xbus::DescribeError(*ack) + ")");
-    }
-    // Stored from here on: a device that restarts later wakes at `rate` (EnterConfig looks there).
-    negotiated_baud = rate;
-    Result<xbus::Message> reset =
-        Transact(xbus::kMasterBid, xbus::kReset, {}, xbus::kResetAck, o, OnError::kReturn);
-    if (!reset.ok() && reset.status().code() == ErrorCode::kIo) return reset.status();
-    const unsigned old = baud;
-    std::string what;
-    if (!reset.ok() || reset->mid == xbus::kError) {
-      what =
-          "acknowledged, but Reset " + (reset.ok() ? "refused (" + xbus::DescribeError(*reset) + ")"
-                                                   : std::string("unanswered"));
-    } else {
-      if (Status s = SetBaud(rate); !s.ok()) return s;
-      DiscardInput();
-      Result<bool> woke = AwaitWakeUp(o);
-      if (!woke.ok()) return woke.status();
-      if (*woke) {
-        Result<xbus::Message> now = Transact(xbus::kMasterBid, xbus::kSetBaudrate, {},
-                                             xbus::kBaudrateAck, o, OnError::kReturn);
-        if (!now.ok() && now.status().code() == ErrorCode::kIo) return now.status();
-        if (now.ok() && now->mid == xbus::kBaudrateAck && now->data.size() == 1 &&
-            now->data[0] == code) {
-          return std::optional<std::string>();
-        }
-        what = "acknowledged and woke at " + std::to_string(rate) +
-               " baud, but ReqBaudrate there " +
-               (now.ok() ? std::string("gave another rate") : std::string("was unanswered"));
-      } else {
-        what = "acknowledged, but after Reset no WakeUp came at " + std::to_string(rate) +
-               " baud within " + std::to_string(o.wake_ms) + " ms";
-      }
-      if (Status s = SetBaud(old); !s.ok()) return s;
-      DiscardInput();
-    }
-    // Back in Config at the old rate: a device that woke there without a WakeUpAck is measuring.
-    Result<xbus::Message> config =
-        Transact(xbus::kMasterBid, xbus::kGoToConfig, {}, xbus::kGoToConfig + 1, o, OnError::kSkip);
-    if (!config.ok()) {
-      return Status::FailedPrecondition(name + ": SetBaudrate " + std::to_string(rate) + " " +
-                                        what + "; and the device answers at " +
-                                        std::to_string(old) +
-                                        " baud no more: " + config.status().message());
-    }
-    return std::optional<std::string>(what);
-  }
-
-  // After a Reset: waits up to o.wake_ms for the device's WakeUp and answers it with WakeUpAck
-  // (within the 500 ms it gives), so it stays in Config. False when none came.
-  Result<bool> AwaitWakeUp(const XsensOptions& o) {
-    const auto deadline = Clock::now() + std::chrono::milliseconds(o.wake_ms);
-    while (Clock::now() < deadline) {
-      while (std::optional<xbus::Message> m = reader.Next()) {
-        if (m->mid != xbus::kWakeUp) continue;
-        if (Status s = Write(xbus::Encode(xbus::kMasterBid, xbus::kWakeUpAck)); !s.ok()) return s;
-        return true;
-      }
-      Result<bool> r = ReadUntil(deadline);
-      if (!r.ok()) return r.status();
-    }
-    return false;
-  }
-
-  Status Ack(std::uint8_t bid, std::uint8_t mid, std::span<const std::uint8_t> data, const XsensOptions& o) {
-    Result<xbus::Message> r = Transact(bid, mid, data, static_cast<std::uint8_t>(mid + 1), o);
-    return r.ok() ? Status::Ok() : r.status();
-  }
-
-  // Flushes the input and puts the device in Config state. An Error before GoToConfig's
-  // acknowledgement was sent while streaming and is skipped. A device silent at the port's rate
-  // is looked for at the one SetBaudrate last gave it, then at each of kRates, once each.
-  Status EnterConfig(const XsensOptions& o) {
-    std::vector<unsigned> rates = {baud};
-    if (!bluetooth) {
-      if (negotiated_baud) rates.push_back(negotiated_baud);
-      rates.insert(rates.end(), std::begin(kRates), std::end(kRates));
-    }
-    std::vector<unsigned> unique;
-    for (unsigned r : rates) {
-      if (std::find(unique.begin(), unique.end(), r) == unique.end()) unique.push_back(r);
-    }
-    const unsigned asked = baud;
-    Status first;
-    for (std::size_t i = 0; i < unique.size(); ++i) {
-      if (unique[i] != baud) {
-        if (Status s = SetBaud(unique[i]); !s.ok()) return s;
-      }
-      DiscardInput();
-      Result<xbus::Message> r = Transact(xbus::kMasterBid, xbus::kGoToConfig, {}, xbus::kGoToConfig + 1, o,
-                                         OnError::kSkip, i == 0 ? o.retries : 1);
-      if (r.ok()) {
-        if (baud != asked) {
-          Notice(name + ": the device answers at " + std::to_string(baud) + " baud, not at " + std::to_string(asked) +
-                 " (its rate was changed before); going on at " + std::to_string(baud));
-        }
-        return Status::Ok();
-      }
-      if (r.status().code() == ErrorCode::kIo) return r.status();
-      if (i == 0) first = r.status();
-    }
-    if (unique.size() == 1) return first;
-    std::vector<std::string> others;
-    for (std::size_t i = 1; i < unique.size(); ++i) others.push_back(std::to_string(unique[i]));
-    return Status::FailedPrecondition(first.message() + ", nor at " + Listed(others) + " baud");
-  }
 
   // Makes sure the line carries `wire_bytes` a message `hz` times a second, with kLineShare to
   // spare. When the port's rate is too low, tries the rates above it that would do, highest first
@@ -433,39 +144,42 @@ struct XsensSource::Port {
                        const std::string& what, std::size_t block_bytes) {
     const auto usable = [&](unsigned rate) { return xbus::LineBytesPerSecond(rate, o.stop_bits) * kLineShare; };
     const double need = static_cast<double>(wire_bytes) * hz;
-    if (need <= usable(baud)) return false;
-    const std::string numbers = what + " need " + Number(need) + " bytes/s (" + std::to_string(wire_bytes) +
-                                "-byte messages), more than " + std::to_string(baud) + " baud 8N" +
-                                std::to_string(o.stop_bits) + " carries with " + Number((1 - kLineShare) * 100) + " % to spare (" +
-                                Number(usable(baud)) + " of " + Number(xbus::LineBytesPerSecond(baud, o.stop_bits)) +
-                                " bytes/s)";
+    if (need <= usable(link.baud())) return false;
+    const std::string numbers =
+        what + " need " + Number(need) + " bytes/s (" + std::to_string(wire_bytes) +
+        "-byte messages), more than " + std::to_string(link.baud()) + " baud 8N" +
+        std::to_string(o.stop_bits) + " carries with " + Number((1 - kLineShare) * 100) +
+        " % to spare (" + Number(usable(link.baud())) + " of " +
+        Number(xbus::LineBytesPerSecond(link.baud(), o.stop_bits)) + " bytes/s)";
     std::string why;  // when the rate is not to be changed
-    if (bluetooth) why = "a Bluetooth link has no rate the agent could change";
+    if (link.bluetooth())
+      why = "a Bluetooth link has no rate the agent could change";
     else if (!o.negotiate) why = "negotiate=0 keeps the device's rate";
     std::vector<std::string> refused;  // what each SetBaudrate tried came to
-    for (unsigned rate : kRates) {
-      if (bluetooth || !o.negotiate) break;
-      if (rate <= baud || usable(rate) < need) continue;
-      Result<std::optional<std::string>> tried = ChangeRate(o, rate);
+    for (unsigned rate : kXbusRates) {
+      if (link.bluetooth() || !o.negotiate) break;
+      if (rate <= link.baud() || usable(rate) < need) continue;
+      Result<std::optional<std::string>> tried = link.ChangeRate(o, rate);
       if (!tried.ok()) return tried.status();
       if (!tried->has_value()) {
-        Notice(name + ": " + numbers + ": the device now talks at " + std::to_string(rate) +
-               " baud (SetBaudrate and Reset; WakeUp at the new rate, confirmed there)");
+        link.Notice(name + ": " + numbers + ": the device now talks at " + std::to_string(rate) +
+                    " baud (SetBaudrate and Reset; WakeUp at the new rate, confirmed there)");
         return true;
       }
       refused.push_back(std::to_string(rate) + " " + **tried);
     }
     if (why.empty() && refused.empty()) why = "no rate up to 921600 baud carries that";
-    if (!refused.empty()) why += (why.empty() ? "" : "; ") + std::string("SetBaudrate ") + Listed(refused);
+    if (!refused.empty())
+      why += (why.empty() ? "" : "; ") + std::string("SetBaudrate ") + ListedWithAnd(refused);
     // What would fit at the rate there is.
-    const double max_hz = usable(baud) / static_cast<double>(wire_bytes);
+    const double max_hz = usable(link.baud()) / static_cast<double>(wire_bytes);
     std::string fix;
     if (!mtdata2) {
       const double period = std::ceil(kPeriodHz / max_hz);
       if (period <= 65535) fix = "period=" + Number(period) + " (" + Number(kPeriodHz / period, 1) + " Hz)";
     }
     if (block_bytes > 0) {
-      const double per_message = usable(baud) / hz;
+      const double per_message = usable(link.baud()) / hz;
       const double mts = std::floor((per_message - static_cast<double>(xbus::WireBytes(2))) / block_bytes);
       if (mts >= 1) fix += (fix.empty() ? "" : " or ") + std::string("at most ") + Number(mts) + " MTx";
     }
@@ -477,8 +191,9 @@ struct XsensSource::Port {
   Status Configure(const XsensOptions& o) {
     ++clock_epoch;
     fine_clock.Reset();
-    if (Status s = EnterConfig(o); !s.ok()) return s;
-    Result<xbus::Message> did = Transact(xbus::kMasterBid, xbus::kReqDid, {}, xbus::kDeviceId, o);
+    if (Status s = link.EnterConfig(o); !s.ok()) return s;
+    Result<xbus::Message> did =
+        link.Transact(xbus::kMasterBid, xbus::kReqDid, {}, xbus::kDeviceId, o);
     if (!did.ok()) return did.status();
     Result<xbus::DeviceId> id = xbus::ParseDeviceId(did->data);
     if (!id.ok()) return id.status().WithContext(name);
@@ -515,7 +230,8 @@ struct XsensSource::Port {
       if (!*reset) break;
     }
 
-    const std::string at = " at " + std::to_string(baud) + " baud" + (bluetooth ? " (Bluetooth)" : "");
+    const std::string at =
+        " at " + std::to_string(link.baud()) + " baud" + (link.bluetooth() ? " (Bluetooth)" : "");
     {
       MutexLock config(config_mu);
       if (bus) {
@@ -523,11 +239,11 @@ struct XsensSource::Port {
       } else {
         found.summary = std::string(mtdata2 ? "MTi " : "MT ") + device_id.Hex() + (mtdata2 ? " (MTData2)" : " (MTData)") + at;
       }
-      found.baud = baud;
+      found.baud = link.baud();
     }
     // The MTData2 packet counter counts packets of the 100 Hz output configured above.
     counter_clock = CounterClock(65536, !bus && mtdata2 ? 1.0 / kMtData2Hz : o.period / kPeriodHz);
-    return Ack(xbus::kMasterBid, xbus::kGoToMeasurement, {}, o);
+    return link.Ack(xbus::kMasterBid, xbus::kGoToMeasurement, {}, o);
   }
 
   // InitBus, the master's Configuration for the bus order, each MT's output, the period. Sets
@@ -536,16 +252,18 @@ struct XsensSource::Port {
     if (o.bus_power) {
       std::vector<std::uint8_t> on;
       xbus::AppendU16(on, 1);
-      if (Status s = Ack(xbus::kMasterBid, xbus::kBusPower, on, o); !s.ok()) return s;
+      if (Status s = link.Ack(xbus::kMasterBid, xbus::kBusPower, on, o); !s.ok()) return s;
     }
-    Result<xbus::Message> init = Transact(xbus::kMasterBid, xbus::kInitBus, {}, xbus::kInitBusResults, o);
+    Result<xbus::Message> init =
+        link.Transact(xbus::kMasterBid, xbus::kInitBus, {}, xbus::kInitBusResults, o);
     if (!init.ok()) return init.status();
     Result<std::vector<std::uint32_t>> listed = xbus::ParseDeviceIds(init->data);
     if (!listed.ok()) return listed.status().WithContext(name + ": InitBusResults");
     if (listed->empty()) return Status::FailedPrecondition(name + ": the Xbus Master found no MTx on its bus");
 
     // The Configuration is what Xsens' host code takes the bus order from, and BusData follows it.
-    Result<xbus::Message> conf = Transact(xbus::kMasterBid, xbus::kReqConfiguration, {}, xbus::kConfiguration, o);
+    Result<xbus::Message> conf =
+        link.Transact(xbus::kMasterBid, xbus::kReqConfiguration, {}, xbus::kConfiguration, o);
     if (!conf.ok()) return conf.status();
     Result<xbus::BusConfiguration> c = xbus::ParseConfiguration(conf->data);
     if (!c.ok()) return c.status().WithContext(name + ": Configuration");
@@ -561,13 +279,15 @@ struct XsensSource::Port {
                                         std::to_string(listed->size()) + ")");
     }
     if (c->master_id != device_id.value) {
-      Notice(name + ": the Xbus Master's configuration names master " + DeviceIdHex(c->master_id) + ", its DeviceID " +
-             device_id.Hex());
+      link.Notice(name + ": the Xbus Master's configuration names master " +
+                  DeviceIdHex(c->master_id) + ", its DeviceID " + device_id.Hex());
     }
     if (order != *listed) {
-      Notice(name + ": InitBusResults and the Xbus Master's configuration disagree on the MTx (InitBusResults: " +
-             IdList(*listed) + "; configuration, in bus order: " + IdList(order) +
-             "); bus positions are taken from the configuration, the order BusData has");
+      link.Notice(name +
+                  ": InitBusResults and the Xbus Master's configuration disagree on the MTx "
+                  "(InitBusResults: " +
+                  IdList(*listed) + "; configuration, in bus order: " + IdList(order) +
+                  "); bus positions are taken from the configuration, the order BusData has");
     }
     bus_ids = order;
     {
@@ -584,9 +304,10 @@ struct XsensSource::Port {
     payload = 2;
     for (std::size_t i = 0; i < bus_ids.size(); ++i) {
       const auto bid = static_cast<std::uint8_t>(i + 1);
-      if (Status s = Ack(bid, xbus::kSetOutputMode, mode, o); !s.ok()) return s;
-      if (Status s = Ack(bid, xbus::kSetOutputSettings, settings, o); !s.ok()) return s;
-      Result<xbus::Message> len = Transact(bid, xbus::kReqDataLength, {}, xbus::kDataLength, o);
+      if (Status s = link.Ack(bid, xbus::kSetOutputMode, mode, o); !s.ok()) return s;
+      if (Status s = link.Ack(bid, xbus::kSetOutputSettings, settings, o); !s.ok()) return s;
+      Result<xbus::Message> len =
+          link.Transact(bid, xbus::kReqDataLength, {}, xbus::kDataLength, o);
       if (!len.ok()) return len.status();
       if (len->data.size() != 2 || xbus::ReadU16(len->data.data()) != layout.BlockBytes()) {
         return Status::Unsupported(name + ": bus device " + std::to_string(bid) + " reports a data length other than the " +
@@ -597,7 +318,7 @@ struct XsensSource::Port {
     }
     std::vector<std::uint8_t> period;
     xbus::AppendU16(period, o.period);
-    return Ack(xbus::kMasterBid, xbus::kSetPeriod, period, o);
+    return link.Ack(xbus::kMasterBid, xbus::kSetPeriod, period, o);
   }
 
   // A single MTi or MTx: MTData2 when it takes SetOutputConfiguration, else legacy MTData.
@@ -611,7 +332,7 @@ struct XsensSource::Port {
         xbus::AppendU16(config, id);
         xbus::AppendU16(config, rate);
       }
-      Status s = Ack(xbus::kMasterBid, xbus::kSetOutputConfiguration, config, o);
+      Status s = link.Ack(xbus::kMasterBid, xbus::kSetOutputConfiguration, config, o);
       if (s.ok()) mtdata2 = true;
       else if (o.mode == XsensOptions::Mode::kMtData2) return s;
     }
@@ -624,16 +345,19 @@ struct XsensSource::Port {
     xbus::AppendU32(settings, xbus::kSettingsSampleCounter);
     xbus::AppendU16(period, o.period);
     xbus::AppendU16(skip, 0);
-    if (Status s = Ack(xbus::kMasterBid, xbus::kSetOutputMode, mode, o); !s.ok()) return s;
-    if (Status s = Ack(xbus::kMasterBid, xbus::kSetOutputSettings, settings, o); !s.ok()) return s;
-    if (Status s = Ack(xbus::kMasterBid, xbus::kSetPeriod, period, o); !s.ok()) return s;
+    if (Status s = link.Ack(xbus::kMasterBid, xbus::kSetOutputMode, mode, o); !s.ok()) return s;
+    if (Status s = link.Ack(xbus::kMasterBid, xbus::kSetOutputSettings, settings, o); !s.ok())
+      return s;
+    if (Status s = link.Ack(xbus::kMasterBid, xbus::kSetPeriod, period, o); !s.ok()) return s;
     // Every sample: a skip factor stored as 0xFFFF leaves the MT sending only when polled.
-    Result<xbus::Message> skipped = Transact(xbus::kMasterBid, xbus::kSetOutputSkipFactor, skip,
-                                             xbus::kSetOutputSkipFactor + 1, o, OnError::kReturn);
+    Result<xbus::Message> skipped =
+        link.Transact(xbus::kMasterBid, xbus::kSetOutputSkipFactor, skip,
+                      xbus::kSetOutputSkipFactor + 1, o, XbusLink::OnError::kReturn);
     if (!skipped.ok()) return skipped.status();
     if (skipped->mid == xbus::kError) {
       // A device without the command has no skip factor to be stuck at.
-      Notice(name + ": SetOutputSkipFactor (0xD4) refused (" + xbus::DescribeError(*skipped) + "); going on");
+      link.Notice(name + ": SetOutputSkipFactor (0xD4) refused (" + xbus::DescribeError(*skipped) +
+                  "); going on");
     }
     layouts = {*xbus::LegacyLayout::From(xbus::kOutputModeOrientation, xbus::kSettingsSampleCounter)};
     payload = layouts[0].BlockBytes();
@@ -743,12 +467,9 @@ void XsensSource::SetTrouble(std::string text) {
 
 Status XsensSource::Start(SampleSink& sink) {
   Stop();
-  port_ = std::make_unique<Port>();
+  port_ = std::make_unique<Port>(Describe(), IsBluetoothPort(options_.path), sink);
   Port& p = *port_;
-  p.name = Describe();
-  p.sink = &sink;
-  p.bluetooth = IsBluetoothPort(options_.path);
-  Status s = p.Open(options_, StartBaud());
+  Status s = p.link.Open(options_, StartBaud());
   if (s.ok()) s = p.Configure(options_);
   if (!s.ok()) {
     port_.reset();
@@ -763,13 +484,13 @@ Status XsensSource::Start(SampleSink& sink) {
 void XsensSource::ReadLoop() {
   Port& port = *port_;
   while (!stop_) {
-    Result<bool> r = port.ReadUntil(Clock::now() + std::chrono::milliseconds(100));
+    Result<bool> r = port.link.ReadUntil(Clock::now() + std::chrono::milliseconds(100));
     if (!r.ok()) {
       Reopen(r.status().message());
       continue;
     }
     const Clock::time_point arrival = Clock::now();
-    while (std::optional<xbus::Message> m = port.reader.Next()) {
+    while (std::optional<xbus::Message> m = port.link.Next()) {
       if (m->mid == xbus::kWakeUp) {
         // The device restarted (power loss on the bus): configure it again.
         port.sink->OnNotice(port.name + ": the device restarted; configuring it again");
@@ -783,7 +504,7 @@ void XsensSource::ReadLoop() {
 
 void XsensSource::Reopen(const std::string& why) {
   Port& port = *port_;
-  port.Close();
+  port.link.Close();
   SetTrouble("device lost, reopening");
   port.sink->OnNotice(why + ": the device is gone; recording goes on, and " + options_.path +
                       " is opened again every " + std::to_string(options_.reopen_min_ms) + " ms doubling to " +
@@ -795,10 +516,10 @@ void XsensSource::Reopen(const std::string& why) {
       MutexLock lock(mu_);
       if (stop_cv_.WaitFor(lock, backoff, [this] { return stop_.load(); })) return;
     }
-    Status s = port.Open(options_, StartBaud());
+    Status s = port.link.Open(options_, StartBaud());
     if (s.ok()) s = port.Configure(options_);
     if (s.ok()) break;
-    port.Close();
+    port.link.Close();
     // Each different reason once: the port missing, then present but not answering, ...
     if (s.message() != said) {
       said = s.message();
@@ -837,7 +558,7 @@ Status XsensSource::ResetDeviceHeading() {
   }
   // Written from the reader's thread, which owns the port; the acks are read and ignored there.
   Port* p = port_.get();
-  asio::post(p->io, [p, frames = std::move(frames)] { (void)p->Write(frames); });
+  asio::post(p->link.io(), [p, frames = std::move(frames)] { (void)p->link.Write(frames); });
   return Status::Ok();
 }
 

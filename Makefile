@@ -16,7 +16,7 @@ CLANG = -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DEMOTION_BUILD_TESTS=ON -DEMOTION
 TSAN_TARGETS = server_tests agent_server_tests client_remote_tests web_tests
 TSAN_TESTS = $(shell cat tests/sanitizers/tsan-tests.txt | grep -v '^\#' | paste -sd'|')
 
-.PHONY: deps deps-ci configure build demo-build demo test package asan tsan fuzz clean
+.PHONY: deps deps-ci configure build demo-build demo test package asan tsan fuzz format format-check clean
 
 deps:
 	@deploy/install-deps.sh
@@ -59,6 +59,15 @@ tsan: deps-ci
 	@cmake --build $(TSAN_BUILD) -j $(JOBS) --target $(TSAN_TARGETS)
 	@cd $(TSAN_BUILD) && TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$(CURDIR)/tests/sanitizers/tsan.supp \
 	  ctest -j $(JOBS) --output-on-failure --timeout 900 -R '$(TSAN_TESTS)'
+
+# The C++ files git tracks, in .clang-format's format (docs/development.md). format-check is CI's
+# first step: it changes nothing and fails naming every line out of format; format rewrites them.
+FORMAT_FILES = git ls-files -z '*.cpp' '*.h' ':!:tests/data/*'
+format-check: deps-ci
+	@$(FORMAT_FILES) | xargs -0 clang-format-14 --dry-run --Werror -style=file
+	@echo "format-check: every C++ file is in .clang-format's format"
+format: deps-ci
+	@$(FORMAT_FILES) | xargs -0 clang-format-14 -i -style=file
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(TSAN_BUILD)

@@ -6,7 +6,8 @@
 namespace emotion::agent {
 using Clock = std::chrono::steady_clock;
 
-Result<std::unique_ptr<Agent>> Agent::Create(AgentOptions options, std::unique_ptr<Source> source, SensorMap map) {
+Result<std::unique_ptr<Agent>> Agent::Create(AgentOptions options, std::unique_ptr<Source> source,
+                                             SensorMap map) {
   TakeInfo info;
   info.routine = options.routine;
   info.rate_hz = options.rate_hz;
@@ -19,7 +20,8 @@ Result<std::unique_ptr<Agent>> Agent::Create(AgentOptions options, std::unique_p
   std::string notice;
   Result<std::unique_ptr<Spool>> spool = Spool::Open(options.spool_path, info, &notice);
   if (!spool.ok()) return spool.status();
-  std::unique_ptr<Agent> agent(new Agent(std::move(options), std::move(source), std::move(map), std::move(*spool)));
+  std::unique_ptr<Agent> agent(
+      new Agent(std::move(options), std::move(source), std::move(map), std::move(*spool)));
   if (!notice.empty()) agent->Say(notice);
   return agent;
 }
@@ -71,8 +73,10 @@ Status Agent::Start() {
   }
   if (options_.local_pose) {
     LocalPoseOptions local = *options_.local_pose;
-    if (!local.session_id && uploader_) local.session_id = [this] { return uploader_->session_id(); };
-    Result<std::unique_ptr<LocalPoseServer>> server = LocalPoseServer::Start(std::move(local), pose_tap_);
+    if (!local.session_id && uploader_)
+      local.session_id = [this] { return uploader_->session_id(); };
+    Result<std::unique_ptr<LocalPoseServer>> server =
+        LocalPoseServer::Start(std::move(local), pose_tap_);
     if (server.ok()) {
       local_pose_ = std::move(server).value();
       const std::string& listen = options_.local_pose->listen;
@@ -126,7 +130,8 @@ void Agent::OnSamples(std::span<const SensorSample> samples, bool complete) {
     std::optional<AssembledFrame> assembled = assembler_.Add(samples, complete, notices);
     if (assembled) {
       Frame frame;
-      frame.time_s = take_clock_.Map(assembled->source_time_s, assembled->clock_epoch, assembled->arrival);
+      frame.time_s =
+          take_clock_.Map(assembled->source_time_s, assembled->clock_epoch, assembled->arrival);
       frame.pose = assembled->relative;
       Result<std::uint64_t> seq = spool_->Append(frame);
       if (seq.ok()) {
@@ -158,15 +163,17 @@ void Agent::Calibrate(const CalibrationCommand& command) {
   {
     MutexLock lock(mu_);
     calibration_ = command;
-    calibration_due_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(command.countdown_s));
+    calibration_due_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(command.countdown_s));
   }
   if (!command.heading_only) {
     source_->OnCoachEvent({CoachEvent::Kind::kCalibrationCountdown, 0, command.countdown_s});
   }
   char text[128];
-  std::snprintf(text, sizeof text, "%s in %.0f s: %s", command.heading_only ? "heading reset" : "full reset",
-                command.countdown_s,
-                command.heading_only ? "face forward" : "stand upright, arms out level, looking ahead");
+  std::snprintf(
+      text, sizeof text, "%s in %.0f s: %s", command.heading_only ? "heading reset" : "full reset",
+      command.countdown_s,
+      command.heading_only ? "face forward" : "stand upright, arms out level, looking ahead");
   Say(text);
   timer_cv_.NotifyAll();
 }
@@ -185,8 +192,10 @@ void Agent::TimerLoop() {
     if (calibration_) {
       const double left = std::chrono::duration<double>(calibration_due_ - now).count();
       if (left <= 0) {
-        if (calibration_->heading_only) assembler_.HeadingReset();
-        else assembler_.FullReset();
+        if (calibration_->heading_only)
+          assembler_.HeadingReset();
+        else
+          assembler_.FullReset();
         notices.push_back(calibration_->heading_only ? "heading reset done" : "full reset done");
         calibration_.reset();
         ++calibrations_;
@@ -217,14 +226,18 @@ std::string Agent::StatusLine() {
     report = last_report_;
     dropped = assembler_.dropped_total();
   }
-  static constexpr const char* kShort[kSegmentCount] = {"pel", "che", "ual", "fal", "uar", "far", "thl", "shl", "thr", "shr"};
+  static constexpr const char* kShort[kSegmentCount] = {"pel", "che", "ual", "fal", "uar",
+                                                        "far", "thl", "shl", "thr", "shr"};
   std::string line = source_->Describe();
-  if (const std::string trouble = source_->Trouble(); !trouble.empty()) line += " (" + trouble + ")";
+  if (const std::string trouble = source_->Trouble(); !trouble.empty())
+    line += " (" + trouble + ")";
   line += " |";
   for (const SensorStatus& r : report) {
     char cell[48];
-    if (r.silent) std::snprintf(cell, sizeof cell, " %s --", kShort[Index(r.segment)]);
-    else std::snprintf(cell, sizeof cell, " %s %.0f", kShort[Index(r.segment)], r.rate_hz);
+    if (r.silent)
+      std::snprintf(cell, sizeof cell, " %s --", kShort[Index(r.segment)]);
+    else
+      std::snprintf(cell, sizeof cell, " %s %.0f", kShort[Index(r.segment)], r.rate_hz);
     line += cell;
     if (r.battery >= 0) {
       std::snprintf(cell, sizeof cell, "(%.0f%%)", r.battery * 100);
@@ -236,11 +249,14 @@ std::string Agent::StatusLine() {
   if (uploader_) {
     const std::uint64_t lag = spool_->unacknowledged();
     const std::uint64_t refused = uploader_->refused_frames();
-    std::snprintf(tail, sizeof tail, " | dropped %llu | %s%s | upload lag %llu frames (%.1f s)%s",
-                  static_cast<unsigned long long>(dropped), LinkStateName(uploader_->state()),
-                  uploader_->session_id() ? (" session " + std::to_string(uploader_->session_id())).c_str() : "",
-                  static_cast<unsigned long long>(lag), static_cast<double>(lag) / options_.rate_hz,
-                  refused ? (" | " + std::to_string(refused) + " refused by the server, skipped").c_str() : "");
+    std::snprintf(
+        tail, sizeof tail, " | dropped %llu | %s%s | upload lag %llu frames (%.1f s)%s",
+        static_cast<unsigned long long>(dropped), LinkStateName(uploader_->state()),
+        uploader_->session_id() ? (" session " + std::to_string(uploader_->session_id())).c_str()
+                                : "",
+        static_cast<unsigned long long>(lag), static_cast<double>(lag) / options_.rate_hz,
+        refused ? (" | " + std::to_string(refused) + " refused by the server, skipped").c_str()
+                : "");
   } else {
     std::snprintf(tail, sizeof tail, " | dropped %llu | recording only, %llu frames",
                   static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(last));

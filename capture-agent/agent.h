@@ -22,7 +22,7 @@ namespace emotion::agent {
 
 struct AgentOptions {
   std::string spool_path;
-  std::optional<UploaderOptions> upload;  // none: record only
+  std::optional<UploaderOptions> upload;   // none: record only
   std::string routine = "sun-salutation";  // written into the spool's take header
   std::string player;
   double rate_hz = 100;
@@ -42,7 +42,8 @@ struct AgentOptions {
 
 class Agent final : public SampleSink {
  public:
-  static Result<std::unique_ptr<Agent>> Create(AgentOptions options, std::unique_ptr<Source> source, SensorMap map);
+  static Result<std::unique_ptr<Agent>> Create(AgentOptions options, std::unique_ptr<Source> source,
+                                               SensorMap map);
   ~Agent() override;
 
   // Starts the source (failing as it does), the uploader and the status timer.
@@ -74,7 +75,8 @@ class Agent final : public SampleSink {
   void OnNotice(const std::string& text) override;
 
  private:
-  Agent(AgentOptions options, std::unique_ptr<Source> source, SensorMap map, std::unique_ptr<Spool> spool);
+  Agent(AgentOptions options, std::unique_ptr<Source> source, SensorMap map,
+        std::unique_ptr<Spool> spool);
   void Say(const std::string& text);
   void TimerLoop();
 

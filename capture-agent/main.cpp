@@ -55,9 +55,12 @@ int Fail(const std::string& what) {
 
 std::string DefaultSpoolPath() {
   std::string base;
-  if (const char* s = std::getenv("XDG_STATE_HOME"); s && *s) base = s;
-  else if (const char* h = std::getenv("HOME"); h && *h) base = std::string(h) + "/.local/state";
-  else base = ".";
+  if (const char* s = std::getenv("XDG_STATE_HOME"); s && *s)
+    base = s;
+  else if (const char* h = std::getenv("HOME"); h && *h)
+    base = std::string(h) + "/.local/state";
+  else
+    base = ".";
   return base + "/emotion/agent-spool.take";
 }
 
@@ -86,14 +89,16 @@ int Devices(const std::vector<std::string>& args) {
   }
   if (!source.empty()) {
     if (watch) return Usage("devices: --watch lists USB hardware; it does not go with --source");
-    Status s = ListSourceDevices(source, std::chrono::milliseconds(static_cast<long>(listen_s * 1000)), std::cout);
+    Status s = ListSourceDevices(
+        source, std::chrono::milliseconds(static_cast<long>(listen_s * 1000)), std::cout);
     return s.ok() ? 0 : Fail(s.message());
   }
   Result<std::vector<UsbDevice>> devices = ListXsensDevices();
   if (!devices.ok()) return Fail(devices.status().message());
   auto print = [](const UsbDevice& d, const char* prefix) {
-    std::printf("%s%04x:%04x  bus %d address %d  port %s  %s  %s\n", prefix, d.vendor, d.product, d.bus, d.address,
-                d.port_path.c_str(), d.model.c_str(), d.tty.empty() ? "(no serial port)" : d.tty.c_str());
+    std::printf("%s%04x:%04x  bus %d address %d  port %s  %s  %s\n", prefix, d.vendor, d.product,
+                d.bus, d.address, d.port_path.c_str(), d.model.c_str(),
+                d.tty.empty() ? "(no serial port)" : d.tty.c_str());
     std::fflush(stdout);
   };
   if (devices->empty()) std::printf("no Xsens USB devices found\n");
@@ -101,7 +106,8 @@ int Devices(const std::vector<std::string>& args) {
   if (!watch) return 0;
   std::printf("watching for Xsens devices (Ctrl-C to stop)\n");
   std::fflush(stdout);
-  Status s = WatchXsensDevices([&](const UsbDevice& d, bool arrived) { print(d, arrived ? "+ " : "- "); }, g_stop);
+  Status s = WatchXsensDevices(
+      [&](const UsbDevice& d, bool arrived) { print(d, arrived ? "+ " : "- "); }, g_stop);
   return s.ok() ? 0 : Fail(s.message());
 }
 
@@ -229,9 +235,10 @@ Status AddLogIn(const Flags& f, AgentOptions& options) {
   if (!login.ok()) return login.status();
   const bool local = f.local_listen != "off";
   if (login->token.empty()) {
-    const std::string why = !login_problem.empty()        ? login_problem
-                            : login->token_file.empty() ? std::string("no log-in (no HOME to find it in)")
-                                                        : "no log-in in " + login->token_file + " (emotionctl login)";
+    const std::string why = !login_problem.empty() ? login_problem
+                            : login->token_file.empty()
+                                ? std::string("no log-in (no HOME to find it in)")
+                                : "no log-in in " + login->token_file + " (emotionctl login)";
     options.notice(
         why + "; recording only, nothing is uploaded" +
         (f.local_listen_given && local ? "; no local pose stream without a log-in" : ""));
@@ -277,7 +284,8 @@ void ReadKeys(Agent& agent, double countdown_s) {
       agent.Calibrate({true, countdown_s});
     else if (c == 'd') {
       Status s = agent.ResetDeviceHeading();
-      std::fprintf(stderr, "\r\033[K%s\n", s.ok() ? "device heading reset sent" : s.message().c_str());
+      std::fprintf(stderr, "\r\033[K%s\n",
+                   s.ok() ? "device heading reset sent" : s.message().c_str());
     } else if (c == 'q') {
       return;
     }
@@ -309,13 +317,15 @@ int Run(const Flags& f, std::unique_ptr<Source> source) {
   ReadKeys(**agent, f.countdown_s);
   // Give the upload a moment to finish; what it does not send stays in the spool for next time.
   if (!(*agent)->Drain(std::chrono::seconds(5)) && uploading) {
-    std::fprintf(stderr, "\r\033[K%llu frames not yet uploaded stay in the spool for the next run\n",
+    std::fprintf(stderr,
+                 "\r\033[K%llu frames not yet uploaded stay in the spool for the next run\n",
                  static_cast<unsigned long long>((*agent)->spool().unacknowledged()));
   }
   (*agent)->Stop();
   if (tty) std::fprintf(stderr, "\n");
   std::fprintf(stderr, "emotion-agent: stopped; %llu frames recorded this run, spool %s\n",
-               static_cast<unsigned long long>((*agent)->frames_recorded()), (*agent)->spool().path().c_str());
+               static_cast<unsigned long long>((*agent)->frames_recorded()),
+               (*agent)->spool().path().c_str());
   return 0;
 }
 

@@ -18,7 +18,8 @@ Result<std::unique_ptr<Source>> MakeSource(const std::string& spec, double speed
     return std::unique_ptr<Source>(std::make_unique<XsensSource>(*o));
   }
   if (kind == "slimevr") {
-    Result<SlimeVrOptions> o = ParseSlimeVrOptions(colon == std::string::npos ? "" : spec.substr(colon));
+    Result<SlimeVrOptions> o =
+        ParseSlimeVrOptions(colon == std::string::npos ? "" : spec.substr(colon));
     if (!o.ok()) return o.status();
     return std::unique_ptr<Source>(std::make_unique<SlimeVrSource>(*o));
   }
@@ -36,7 +37,9 @@ Result<std::unique_ptr<Source>> MakeSource(const std::string& spec, double speed
     if (!replay.ok()) return replay.status();
     return std::unique_ptr<Source>(std::move(*replay));
   }
-  return Status::InvalidArgument("unknown source '" + spec + "' (expected xsens:PORT, slimevr[:PORT], sim[:OPTIONS] or replay:FILE)");
+  return Status::InvalidArgument(
+      "unknown source '" + spec +
+      "' (expected xsens:PORT, slimevr[:PORT], sim[:OPTIONS] or replay:FILE)");
 }
 
 }  // namespace emotion::agent

@@ -26,8 +26,9 @@ packages=(
   postgresql-15                 # the tests against PostgreSQL start a cluster of their own
 )
 
-# `make asan`, `make fuzz`, `make tsan` (.ci/run): clang, its sanitizer runtimes and libFuzzer.
-ci_packages=(clang libclang-rt-14-dev)
+# `make asan`, `make fuzz`, `make tsan` (.ci/run): clang, its sanitizer runtimes and libFuzzer;
+# `make format-check`: clang-format.
+ci_packages=(clang libclang-rt-14-dev clang-format-14)
 
 print=0
 for arg in "$@"; do

@@ -278,9 +278,8 @@ std::size_t Server::live_sessions() const { return impl_->hub->live_count(); }
 
 void Server::Wait() {
   MutexLock lock(impl_->mu);
-  impl_->stopped_cv.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(impl_->mu) {
-    return impl_->stopped;
-  });
+  impl_->stopped_cv.Wait(lock,
+                         [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(impl_->mu) { return impl_->stopped; });
 }
 
 ApiStatus CreateAdmin(const std::string& db_path, const std::string& name,

@@ -20,11 +20,11 @@ namespace emotion::server {
 // HTTP/2 limits of every connection (docs/server.md, "Limits"). Clients' keepalives must match:
 // they ping at most every min_ping_interval while a stream is open (emotion/v1/channel.h does).
 struct TransportOptions {
-  int max_concurrent_streams = 32;                      // per connection; more wait their turn
-  std::chrono::milliseconds keepalive_time{60000};      // the server pings a quiet client...
-  std::chrono::milliseconds keepalive_timeout{20000};   // ...and drops it without an answer
-  std::chrono::milliseconds min_ping_interval{10000};   // a client pinging more often is cut off
-  std::chrono::milliseconds max_connection_age{3600000};        // then GOAWAY: reconnect
+  int max_concurrent_streams = 32;                        // per connection; more wait their turn
+  std::chrono::milliseconds keepalive_time{60000};        // the server pings a quiet client...
+  std::chrono::milliseconds keepalive_timeout{20000};     // ...and drops it without an answer
+  std::chrono::milliseconds min_ping_interval{10000};     // a client pinging more often is cut off
+  std::chrono::milliseconds max_connection_age{3600000};  // then GOAWAY: reconnect
   std::chrono::milliseconds max_connection_age_grace{5400000};  // open streams may finish
   std::chrono::milliseconds max_connection_idle{1800000};       // no call for this long: close
 };

@@ -40,7 +40,8 @@ void PrintXsensDevices(const XsensSource& source, std::ostream& out) {
   out << source.Describe() << ": " << source.device_summary() << "\n";
   for (const XsensSource::Sensor& s : source.sensors()) {
     out << "  ";
-    if (!s.position.empty()) out << "bus " << s.position.substr(std::string("xsens:bus").size()) << "  ";
+    if (!s.position.empty())
+      out << "bus " << s.position.substr(std::string("xsens:bus").size()) << "  ";
     out << s.id << " (" << s.id_bytes << "-byte DeviceID)  key " << s.key;
     if (!s.position.empty()) out << " or " << s.position;
     out << "\n";
@@ -49,36 +50,47 @@ void PrintXsensDevices(const XsensSource& source, std::ostream& out) {
 
 void PrintTrackers(const std::string& source, const std::vector<SlimeVrSource::Tracker>& trackers,
                    std::ostream& out) {
-  out << source << ": " << trackers.size() << (trackers.size() == 1 ? " tracker" : " trackers") << "\n";
+  out << source << ": " << trackers.size() << (trackers.size() == 1 ? " tracker" : " trackers")
+      << "\n";
   for (const SlimeVrSource::Tracker& t : trackers) {
     out << "  " << t.id;
-    if (!t.has_mac) out << " (no MAC: known by its address)";
-    else out << " from " << t.address;
-    out << "  firmware " << (t.firmware.empty() ? "unknown" : t.firmware) << " (protocol " << t.protocol << ")";
+    if (!t.has_mac)
+      out << " (no MAC: known by its address)";
+    else
+      out << " from " << t.address;
+    out << "  firmware " << (t.firmware.empty() ? "unknown" : t.firmware) << " (protocol "
+        << t.protocol << ")";
     if (t.lost) out << "  LOST";
     out << "\n    sensors";
     if (t.sensors.empty()) out << " none yet";
-    for (std::size_t i = 0; i < t.sensors.size(); ++i) out << (i ? ", " : " ") << static_cast<int>(t.sensors[i]);
+    for (std::size_t i = 0; i < t.sensors.size(); ++i)
+      out << (i ? ", " : " ") << static_cast<int>(t.sensors[i]);
     out << "  battery " << (t.battery < 0 ? "?" : Format("%.0f %%", t.battery * 100.0));
     out << "  signal " << (t.signal_dbm == 0 ? "?" : std::to_string(t.signal_dbm) + " dBm");
-    out << "\n    latency " << (t.latency_ms > 0 ? Format("%.1f ms", t.latency_ms) + " round trip" : std::string("?"));
+    out << "\n    latency "
+        << (t.latency_ms > 0 ? Format("%.1f ms", t.latency_ms) + " round trip" : std::string("?"));
     const std::uint64_t settled = t.pings_answered + t.pings_lost;
     out << "  packet loss "
-        << (t.pings_sent == 0 ? std::string("?")
-                              : Format("%.0f %%", t.packet_loss * 100.0) + " of the last " +
-                                    std::to_string(std::min<std::uint64_t>(settled, SlimeVrSource::kPingWindow)) +
-                                    " pings");
-    out << "  (" << t.pings_sent << " pings sent, " << t.pings_answered << " answered, " << t.pings_lost << " lost)\n";
-    for (std::uint8_t s : t.sensors) out << "    key slimevr:" << t.id << "/" << static_cast<int>(s) << "\n";
+        << (t.pings_sent == 0
+                ? std::string("?")
+                : Format("%.0f %%", t.packet_loss * 100.0) + " of the last " +
+                      std::to_string(std::min<std::uint64_t>(settled, SlimeVrSource::kPingWindow)) +
+                      " pings");
+    out << "  (" << t.pings_sent << " pings sent, " << t.pings_answered << " answered, "
+        << t.pings_lost << " lost)\n";
+    for (std::uint8_t s : t.sensors)
+      out << "    key slimevr:" << t.id << "/" << static_cast<int>(s) << "\n";
   }
 }
 
-Status ListSourceDevices(const std::string& spec, std::chrono::milliseconds listen, std::ostream& out) {
+Status ListSourceDevices(const std::string& spec, std::chrono::milliseconds listen,
+                         std::ostream& out) {
   const std::size_t colon = spec.find(':');
   const std::string kind = spec.substr(0, colon);
   NoticeSink sink(out);
   if (kind == "xsens") {
-    Result<XsensOptions> o = ParseXsensOptions(colon == std::string::npos ? "" : spec.substr(colon + 1));
+    Result<XsensOptions> o =
+        ParseXsensOptions(colon == std::string::npos ? "" : spec.substr(colon + 1));
     if (!o.ok()) return o.status();
     XsensSource source(*o);
     if (Status s = source.Start(sink); !s.ok()) return s;
@@ -90,7 +102,8 @@ Status ListSourceDevices(const std::string& spec, std::chrono::milliseconds list
     return Status::Ok();
   }
   if (kind == "slimevr") {
-    Result<SlimeVrOptions> o = ParseSlimeVrOptions(colon == std::string::npos ? "" : spec.substr(colon));
+    Result<SlimeVrOptions> o =
+        ParseSlimeVrOptions(colon == std::string::npos ? "" : spec.substr(colon));
     if (!o.ok()) return o.status();
     SlimeVrSource source(*o);
     if (Status s = source.Start(sink); !s.ok()) return s;
@@ -107,7 +120,8 @@ Status ListSourceDevices(const std::string& spec, std::chrono::milliseconds list
     PrintTrackers(source.Describe(), trackers, out);
     return Status::Ok();
   }
-  return Status::InvalidArgument("devices --source takes xsens:PORT or slimevr[:PORT], not '" + spec + "'");
+  return Status::InvalidArgument("devices --source takes xsens:PORT or slimevr[:PORT], not '" +
+                                 spec + "'");
 }
 
 }  // namespace emotion::agent

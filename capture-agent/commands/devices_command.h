@@ -19,7 +19,8 @@ namespace emotion::agent {
 // Starts the source of `spec` (xsens:PORT or slimevr[:PORT]), waits `listen` for SlimeVR trackers
 // to show up and answer pings (Xsens needs no wait: Start has asked everything), writes the
 // listing to `out` and stops the source. Fails as the source's Start does, or for other sources.
-Status ListSourceDevices(const std::string& spec, std::chrono::milliseconds listen, std::ostream& out);
+Status ListSourceDevices(const std::string& spec, std::chrono::milliseconds listen,
+                         std::ostream& out);
 
 // The listing lines, from a started source.
 void PrintXsensDevices(const XsensSource& source, std::ostream& out);

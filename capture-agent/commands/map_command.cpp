@@ -20,7 +20,8 @@ void MotionMeter::Add(const SensorSample& s) {
   it->second = s.orientation;
 }
 
-std::optional<std::string> MotionMeter::MostMoved(const std::set<std::string>& taken, double min_deg) const {
+std::optional<std::string> MotionMeter::MostMoved(const std::set<std::string>& taken,
+                                                  double min_deg) const {
   std::string best;
   double best_deg = 0, second_deg = 0;
   for (const auto& [sensor, deg] : total_deg_) {
@@ -55,7 +56,8 @@ class MeterSink : public SampleSink {
 
 }  // namespace
 
-Status RunMapDialogue(Source& source, const std::string& map_path, double move_s, std::istream& in, std::ostream& out) {
+Status RunMapDialogue(Source& source, const std::string& map_path, double move_s, std::istream& in,
+                      std::ostream& out) {
   MeterSink sink;
   if (Status s = source.Start(sink); !s.ok()) return s;
   SensorMap map;
@@ -69,7 +71,8 @@ Status RunMapDialogue(Source& source, const std::string& map_path, double move_s
       std::string answer;
       if (!std::getline(in, answer)) {
         source.Stop();
-        return Status::FailedPrecondition("input ended before the map was complete; nothing written");
+        return Status::FailedPrecondition(
+            "input ended before the map was complete; nothing written");
       }
       if (answer == "s") break;
       {
@@ -89,7 +92,8 @@ Status RunMapDialogue(Source& source, const std::string& map_path, double move_s
         taken.insert(*found);
         break;
       }
-      out << "  no single sensor moved clearly; again, moving only the " << SegmentSpokenName(segment) << "\n";
+      out << "  no single sensor moved clearly; again, moving only the "
+          << SegmentSpokenName(segment) << "\n";
     }
   }
   source.Stop();

@@ -20,7 +20,10 @@ inline constexpr double kMinMappingMotionDeg = 20;
 class MotionMeter {
  public:
   void Add(const SensorSample& s);
-  void Reset() { total_deg_.clear(); last_.clear(); }
+  void Reset() {
+    total_deg_.clear();
+    last_.clear();
+  }
   // The sensor that moved most, not in `taken`, if it moved at least `min_deg`; a second sensor
   // that moved nearly as much (within 20 %) makes it ambiguous and none is chosen.
   std::optional<std::string> MostMoved(const std::set<std::string>& taken, double min_deg) const;

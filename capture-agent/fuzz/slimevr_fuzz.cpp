@@ -10,7 +10,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   auto packets = emotion::agent::slimevr::Parse(std::span<const std::uint8_t>(data, size));
   if (packets.ok()) {
     for (const auto& p : *packets) {
-      if (const auto* h = std::get_if<emotion::agent::slimevr::Handshake>(&p.body)) (void)h->MacText(), (void)h->HasMac();
+      if (const auto* h = std::get_if<emotion::agent::slimevr::Handshake>(&p.body))
+        (void)h->MacText(), (void)h->HasMac();
     }
   }
   return 0;

@@ -19,7 +19,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   while (auto m = reader.Next()) messages.push_back(*m);
 
   // Payload parsers straight on the input, and on every message found.
-  const std::vector<xbus::LegacyLayout> ten(10, *xbus::LegacyLayout::From(xbus::kOutputModeOrientation, 0));
+  const std::vector<xbus::LegacyLayout> ten(
+      10, *xbus::LegacyLayout::From(xbus::kOutputModeOrientation, 0));
   auto parse_all = [&](std::span<const std::uint8_t> payload) {
     (void)xbus::ParseMtData2(payload);
     (void)xbus::ParseBusData(payload, ten);
@@ -29,7 +30,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     (void)xbus::ParseLegacyBlock(payload, *xbus::LegacyLayout::From(0x0807, 0x1));
     if (payload.size() >= 6) {
       // Any mode and settings the bytes name, as a device might acknowledge them.
-      auto layout = xbus::LegacyLayout::From(xbus::ReadU16(payload.data()), xbus::ReadU32(payload.data() + 2));
+      auto layout = xbus::LegacyLayout::From(xbus::ReadU16(payload.data()),
+                                             xbus::ReadU32(payload.data() + 2));
       if (layout.ok()) (void)xbus::ParseLegacyBlock(payload.subspan(6), *layout);
     }
   };

@@ -71,12 +71,15 @@ Status CheckLoopback(const std::string& address) {
   }
   const std::string host = address.substr(0, colon);
   const std::string port = address.substr(colon + 1);
-  if (port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos || std::stoi(port) > 65535) {
-    return Status::InvalidArgument("the local pose address '" + address + "' has no port number from 0 to 65535");
+  if (port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+      std::stoi(port) > 65535) {
+    return Status::InvalidArgument("the local pose address '" + address +
+                                   "' has no port number from 0 to 65535");
   }
   if (host != "127.0.0.1" && host != "localhost" && host != "[::1]") {
-    return Status::InvalidArgument("the local pose stream listens on loopback only (127.0.0.1, [::1] or localhost), not on '" +
-                                   address + "': it carries the player's frames without TLS");
+    return Status::InvalidArgument(
+        "the local pose stream listens on loopback only (127.0.0.1, [::1] or localhost), not on '" +
+        address + "': it carries the player's frames without TLS");
   }
   return Status::Ok();
 }
@@ -119,8 +122,9 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
     }
     if (streams_.fetch_add(1) >= options_.max_streams) {
       streams_.fetch_sub(1);
-      return {grpc::StatusCode::RESOURCE_EXHAUSTED,
-              "the agent serves " + std::to_string(options_.max_streams) + " local pose streams at most"};
+      return {grpc::StatusCode::RESOURCE_EXHAUSTED, "the agent serves " +
+                                                        std::to_string(options_.max_streams) +
+                                                        " local pose streams at most"};
     }
     context->AddInitialMetadata(
         client::kAgentProofHeader,
@@ -194,7 +198,8 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
       last = frame->sequence;
       next_due = std::max(next_due + period, Clock::now() - period);
     }
-    if (stopping_.load() || tap_.closed()) return {grpc::StatusCode::UNAVAILABLE, "the capture agent stopped"};
+    if (stopping_.load() || tap_.closed())
+      return {grpc::StatusCode::UNAVAILABLE, "the capture agent stopped"};
     return grpc::Status::OK;
   }
 
@@ -214,7 +219,8 @@ class LocalPoseServer::Impl final : public v1::CaptureAgent::Service {
       ABSL_GUARDED_BY(challenges_mu_);  // nonce: until when
 };
 
-Result<std::unique_ptr<LocalPoseServer>> LocalPoseServer::Start(LocalPoseOptions options, PoseTap& tap) {
+Result<std::unique_ptr<LocalPoseServer>> LocalPoseServer::Start(LocalPoseOptions options,
+                                                                PoseTap& tap) {
   if (Status s = CheckLoopback(options.listen); !s.ok()) return s;
   const std::string address = options.listen;
   auto impl = std::make_unique<Impl>(std::move(options), tap);
@@ -234,7 +240,7 @@ Result<std::unique_ptr<LocalPoseServer>> LocalPoseServer::Start(LocalPoseOptions
   impl->server = builder.BuildAndStart();
   if (!impl->server || impl->port == 0) {
     return Status::Io("cannot listen for the local pose stream on " + address +
-                               " (is another agent running there? --local-listen PORT or off)");
+                      " (is another agent running there? --local-listen PORT or off)");
   }
   return std::unique_ptr<LocalPoseServer>(new LocalPoseServer(std::move(impl)));
 }

@@ -26,7 +26,8 @@ class PoseTap {
  public:
   void Publish(std::uint64_t sequence, const Frame& frame) ABSL_LOCKS_EXCLUDED(mu_);
   // The newest frame once it is later than `after`; nullopt at `deadline` or once closed.
-  std::optional<SequencedFrame> WaitNewer(std::uint64_t after, std::chrono::steady_clock::time_point deadline)
+  std::optional<SequencedFrame> WaitNewer(std::uint64_t after,
+                                          std::chrono::steady_clock::time_point deadline)
       ABSL_LOCKS_EXCLUDED(mu_);
   // Waits until `deadline`; false at once when closed.
   bool SleepUntil(std::chrono::steady_clock::time_point deadline) ABSL_LOCKS_EXCLUDED(mu_);

@@ -9,8 +9,8 @@ PoseAssembler::PoseAssembler(SensorMap map, double silence_s, SegmentSet worn)
   for (const SensorMapEntry& e : map_.entries()) seg_[Index(e.segment)].sensor = e.sensor;
 }
 
-std::optional<AssembledFrame> PoseAssembler::Add(std::span<const SensorSample> samples, bool complete,
-                                                 std::vector<std::string>& notices) {
+std::optional<AssembledFrame> PoseAssembler::Add(std::span<const SensorSample> samples,
+                                                 bool complete, std::vector<std::string>& notices) {
   SteadyTime newest{};
   const SensorSample* newest_sample = nullptr;
   bool any = false;
@@ -18,10 +18,12 @@ std::optional<AssembledFrame> PoseAssembler::Add(std::span<const SensorSample> s
     bool assigned = false;
     const std::optional<Segment> segment = map_.Resolve(s, &assigned, worn_);
     if (!segment) {
-      if (std::find(unmapped_reported_.begin(), unmapped_reported_.end(), s.sensor) == unmapped_reported_.end() &&
+      if (std::find(unmapped_reported_.begin(), unmapped_reported_.end(), s.sensor) ==
+              unmapped_reported_.end() &&
           unmapped_reported_.size() < 64) {
         unmapped_reported_.push_back(s.sensor);
-        notices.push_back("sensor " + s.sensor + " is not in the sensor map; its samples are ignored");
+        notices.push_back("sensor " + s.sensor +
+                          " is not in the sensor map; its samples are ignored");
       }
       continue;
     }
@@ -37,12 +39,14 @@ std::optional<AssembledFrame> PoseAssembler::Add(std::span<const SensorSample> s
       continue;
     }
     if (assigned) {
-      notices.push_back("sensor " + s.sensor + " -> " + std::string(SegmentName(*segment)) +
-                        " (no sensor map: assigned in order of arrival; `emotion-agent map` makes one)");
+      notices.push_back(
+          "sensor " + s.sensor + " -> " + std::string(SegmentName(*segment)) +
+          " (no sensor map: assigned in order of arrival; `emotion-agent map` makes one)");
     }
     PerSegment& p = seg_[Index(*segment)];
     p.sensor = s.sensor;
-    if (std::none_of(seg_.begin(), seg_.end(), [](const PerSegment& q) { return q.fresh; })) oldest_fresh_ = s.arrival;
+    if (std::none_of(seg_.begin(), seg_.end(), [](const PerSegment& q) { return q.fresh; }))
+      oldest_fresh_ = s.arrival;
     p.last = s.arrival;
     p.seen = true;
     p.fresh = true;
@@ -58,7 +62,8 @@ std::optional<AssembledFrame> PoseAssembler::Add(std::span<const SensorSample> s
     ready = newest - oldest_fresh_ >= max_wait;
     if (!ready) {
       ready = true;
-      const auto live_since = newest - std::chrono::duration_cast<SteadyTime::duration>(std::chrono::duration<double>(silence_s_));
+      const auto live_since = newest - std::chrono::duration_cast<SteadyTime::duration>(
+                                           std::chrono::duration<double>(silence_s_));
       for (const PerSegment& p : seg_) {
         if (p.seen && p.last >= live_since && !p.fresh) ready = false;
       }
@@ -100,7 +105,9 @@ void PoseAssembler::Health(const SensorHealth& health) {
 }
 
 std::vector<SensorStatus> PoseAssembler::Report(SteadyTime now, std::vector<std::string>& notices) {
-  const double elapsed = last_report_ == SteadyTime{} ? 1.0 : std::chrono::duration<double>(now - last_report_).count();
+  const double elapsed = last_report_ == SteadyTime{}
+                             ? 1.0
+                             : std::chrono::duration<double>(now - last_report_).count();
   last_report_ = now;
   std::vector<SensorStatus> out;
   for (Segment s : kAllSegments) {
@@ -117,9 +124,12 @@ std::vector<SensorStatus> PoseAssembler::Report(SteadyTime now, std::vector<std:
     r.dropped = p.dropped;
     r.silent = !p.seen || std::chrono::duration<double>(now - p.last).count() > silence_s_;
     if (r.silent && p.seen && !p.reported_silent) {
-      notices.push_back("sensor " + p.sensor + " (" + std::string(SegmentSpokenName(s)) + ") is silent");
+      notices.push_back("sensor " + p.sensor + " (" + std::string(SegmentSpokenName(s)) +
+                        ") is silent");
     }
-    if (!r.silent && p.reported_silent) notices.push_back("sensor " + p.sensor + " (" + std::string(SegmentSpokenName(s)) + ") is back");
+    if (!r.silent && p.reported_silent)
+      notices.push_back("sensor " + p.sensor + " (" + std::string(SegmentSpokenName(s)) +
+                        ") is back");
     p.reported_silent = r.silent && p.seen;
     p.count = 0;
     out.push_back(r);

@@ -43,7 +43,9 @@ class PoseAssembler {
   void FullReset() { calibration_.FullReset(sensors_); }
   void HeadingReset() { calibration_.HeadingReset(sensors_); }
   // The server's drift correction from a passed milestone hold (docs/coach.md, "Drift").
-  void CorrectDrift(const std::array<double, kSegmentCount>& turn_deg) { calibration_.CorrectDrift(turn_deg); }
+  void CorrectDrift(const std::array<double, kSegmentCount>& turn_deg) {
+    calibration_.CorrectDrift(turn_deg);
+  }
   const BodyCalibration& calibration() const { return calibration_; }
   const Pose& sensors() const { return sensors_; }
 

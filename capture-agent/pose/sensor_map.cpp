@@ -10,7 +10,8 @@ namespace emotion::agent {
 
 Result<SensorMap> SensorMap::Parse(std::string_view text, std::string_view file_name) {
   if (text.size() > kMaxMapFileBytes) {
-    return Status::InvalidArgument(std::string(file_name) + ": larger than 64 KiB; not a sensor map");
+    return Status::InvalidArgument(std::string(file_name) +
+                                   ": larger than 64 KiB; not a sensor map");
   }
   SensorMap map;
   std::istringstream in{std::string(text)};
@@ -35,20 +36,27 @@ Result<SensorMap> SensorMap::Parse(std::string_view text, std::string_view file_
     e.segment = *seg;
     e.sensor = tok[1];
     if (e.sensor.size() > 128 || e.sensor.find(':') == std::string::npos) {
-      return Status::InvalidArgument(where + "sensor '" + e.sensor + "' is not a key like xsens:00500100");
+      return Status::InvalidArgument(where + "sensor '" + e.sensor +
+                                     "' is not a key like xsens:00500100");
     }
     if (tok.size() == 6) {
-      if (tok[2] != "offset") return Status::InvalidArgument(where + "expected 'offset' after the sensor, got '" + tok[2] + "'");
+      if (tok[2] != "offset")
+        return Status::InvalidArgument(where + "expected 'offset' after the sensor, got '" +
+                                       tok[2] + "'");
       double v[3];
       for (int i = 0; i < 3; ++i) {
         Result<double> d = ParseDoubleOption("offset", tok[3 + i]);
-        if (!d.ok() || std::abs(*d) > 360) return Status::InvalidArgument(where + "offset '" + tok[3 + i] + "' is not degrees -360..360");
+        if (!d.ok() || std::abs(*d) > 360)
+          return Status::InvalidArgument(where + "offset '" + tok[3 + i] +
+                                         "' is not degrees -360..360");
         v[i] = *d;
       }
       e.offset = {v[0], v[1], v[2]};
     }
-    if (!segments.insert(e.segment).second) return Status::InvalidArgument(where + tok[0] + " is mapped twice");
-    if (!sensors.insert(e.sensor).second) return Status::InvalidArgument(where + "sensor " + e.sensor + " is mapped twice");
+    if (!segments.insert(e.segment).second)
+      return Status::InvalidArgument(where + tok[0] + " is mapped twice");
+    if (!sensors.insert(e.sensor).second)
+      return Status::InvalidArgument(where + "sensor " + e.sensor + " is mapped twice");
     map.entries_.push_back(e);
   }
   return map;
@@ -64,15 +72,19 @@ Result<SensorMap> SensorMap::Load(const std::string& path) {
 }
 
 std::string SensorMap::Format() const {
-  std::string out = "# emotion-agent sensor map: segment, sensor, optional mounting offset (yaw pitch roll, degrees)\n";
+  std::string out =
+      "# emotion-agent sensor map: segment, sensor, optional mounting offset (yaw pitch roll, "
+      "degrees)\n";
   for (Segment s : kAllSegments) {
     for (const SensorMapEntry& e : entries_) {
       if (e.segment != s) continue;
       char line[256];
-      std::snprintf(line, sizeof line, "%-12s %s", std::string(SegmentName(s)).c_str(), e.sensor.c_str());
+      std::snprintf(line, sizeof line, "%-12s %s", std::string(SegmentName(s)).c_str(),
+                    e.sensor.c_str());
       out += line;
       if (e.offset.yaw != 0 || e.offset.pitch != 0 || e.offset.roll != 0) {
-        std::snprintf(line, sizeof line, "  offset %g %g %g", e.offset.yaw, e.offset.pitch, e.offset.roll);
+        std::snprintf(line, sizeof line, "  offset %g %g %g", e.offset.yaw, e.offset.pitch,
+                      e.offset.roll);
         out += line;
       }
       out += "\n";
@@ -88,12 +100,15 @@ Status SensorMap::Save(const std::string& path) const {
     f << Format();
     if (!f.flush()) return Status::Io("cannot write " + tmp);
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return Status::Io("cannot rename " + tmp + " to " + path);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    return Status::Io("cannot rename " + tmp + " to " + path);
   return Status::Ok();
 }
 
 void SensorMap::Set(SensorMapEntry entry) {
-  std::erase_if(entries_, [&](const SensorMapEntry& e) { return e.segment == entry.segment || e.sensor == entry.sensor; });
+  std::erase_if(entries_, [&](const SensorMapEntry& e) {
+    return e.segment == entry.segment || e.sensor == entry.sensor;
+  });
   entries_.push_back(std::move(entry));
 }
 
@@ -108,7 +123,8 @@ std::optional<Segment> SensorMap::Resolve(const SensorSample& sample, bool* assi
   if (assigned) *assigned = false;
   if (!entries_.empty()) {
     for (const SensorMapEntry& e : entries_) {
-      if (e.sensor == sample.sensor || (!sample.position.empty() && e.sensor == sample.position)) return e.segment;
+      if (e.sensor == sample.sensor || (!sample.position.empty() && e.sensor == sample.position))
+        return e.segment;
     }
     return std::nullopt;
   }

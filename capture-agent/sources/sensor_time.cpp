@@ -10,7 +10,8 @@ double Seconds(SteadyTime::duration d) { return std::chrono::duration<double>(d)
 
 }  // namespace
 
-CounterClock::CounterClock(std::uint64_t modulus, double tick_s) : modulus_(modulus), tick_s_(tick_s) {}
+CounterClock::CounterClock(std::uint64_t modulus, double tick_s)
+    : modulus_(modulus), tick_s_(tick_s) {}
 
 double CounterClock::Read(std::uint64_t counter, SteadyTime arrival) {
   const std::uint64_t raw = counter % modulus_;
@@ -18,10 +19,12 @@ double CounterClock::Read(std::uint64_t counter, SteadyTime arrival) {
     started_ = true;
     ticks_ = 0;
   } else {
-    const auto ahead = static_cast<std::int64_t>((raw + modulus_ - last_raw_) % modulus_);  // [0, modulus)
+    const auto ahead =
+        static_cast<std::int64_t>((raw + modulus_ - last_raw_) % modulus_);  // [0, modulus)
     const double wall_ticks = std::max(0.0, Seconds(arrival - last_arrival_)) / tick_s_;
     const auto m = static_cast<std::int64_t>(modulus_);
-    const std::int64_t wraps = std::llround((wall_ticks - static_cast<double>(ahead)) / static_cast<double>(m));
+    const std::int64_t wraps =
+        std::llround((wall_ticks - static_cast<double>(ahead)) / static_cast<double>(m));
     ticks_ += ahead + wraps * m;
   }
   last_raw_ = raw;
@@ -57,7 +60,8 @@ double TakeClock::Map(double source_time_s, std::uint32_t clock_epoch, SteadyTim
     } else {
       // A new clock starts at the take's next slot; after a restart, the pause the wall clock saw.
       anchor_source_s_ = clock;
-      anchor_take_s_ = any_ ? std::max(floor_s_, last_s_ + std::max(period_s_, speed_ * wall)) : floor_s_;
+      anchor_take_s_ =
+          any_ ? std::max(floor_s_, last_s_ + std::max(period_s_, speed_ * wall)) : floor_s_;
     }
   }
   double t = anchor_take_s_ + (clock - anchor_source_s_);

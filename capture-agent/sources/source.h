@@ -44,8 +44,8 @@ struct SensorSample {
 // Battery and radio of a sensor, for the status line; sent whenever a source learns them.
 struct SensorHealth {
   std::string sensor;
-  float battery = -1;   // 0..1, negative when unknown
-  int signal_dbm = 0;   // 0 when unknown
+  float battery = -1;  // 0..1, negative when unknown
+  int signal_dbm = 0;  // 0 when unknown
   // The link to a sensor the source pings (SlimeVR): the median round trip of the recent pings
   // that were answered, in ms (0 when unknown: not pinged, or none answered yet), and the share
   // of the recent pings that were not (0..1; 0 also when not pinged).
@@ -98,7 +98,9 @@ class Source {
   virtual double clock_speed() const { return 1.0; }
   // Asks the hardware itself to reset its heading (Xsens ResetOrientation). Sources without such
   // a command return Unsupported; the agent's own heading reset works for every source.
-  virtual Status ResetDeviceHeading() { return Status::Unsupported(Describe() + " has no device heading reset"); }
+  virtual Status ResetDeviceHeading() {
+    return Status::Unsupported(Describe() + " has no device heading reset");
+  }
 };
 
 }  // namespace emotion::agent

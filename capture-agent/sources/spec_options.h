@@ -11,7 +11,7 @@
 namespace emotion::agent {
 
 struct SpecOptions {
-  std::string head;  // before the first `separator`
+  std::string head;                                          // before the first `separator`
   std::vector<std::pair<std::string, std::string>> options;  // in order; a bare word has ""
 };
 

@@ -20,19 +20,28 @@ Result<SpoolState> ReadSpoolState(const std::string& path) {
   if (!f) return SpoolState{};
   std::string magic;
   std::getline(f, magic);
-  if (magic != kStateMagic) return Status::Corrupt(path + ": not a spool state file (first line '" + magic.substr(0, 40) + "')");
+  if (magic != kStateMagic)
+    return Status::Corrupt(path + ": not a spool state file (first line '" + magic.substr(0, 40) +
+                           "')");
   SpoolState s;
   std::string key;
   long long value;
   int seen = 0;
   while (f >> key >> value) {
     if (value < 0) return Status::Corrupt(path + ": " + key + " is negative");
-    if (key == "session") s.session_id = value, seen |= 1;
-    else if (key == "offset") s.offset = static_cast<std::uint64_t>(value), seen |= 2;
-    else if (key == "acked") s.acked = static_cast<std::uint64_t>(value), seen |= 4;
-    else if (key == "skipped" && s.skipped.size() < Spool::kMaxSkipped) s.skipped.insert(static_cast<std::uint64_t>(value));
-    else if (key == "skipped") return Status::Corrupt(path + ": more than " + std::to_string(Spool::kMaxSkipped) + " skipped frames");
-    else return Status::Corrupt(path + ": unknown key '" + key.substr(0, 40) + "'");
+    if (key == "session")
+      s.session_id = value, seen |= 1;
+    else if (key == "offset")
+      s.offset = static_cast<std::uint64_t>(value), seen |= 2;
+    else if (key == "acked")
+      s.acked = static_cast<std::uint64_t>(value), seen |= 4;
+    else if (key == "skipped" && s.skipped.size() < Spool::kMaxSkipped)
+      s.skipped.insert(static_cast<std::uint64_t>(value));
+    else if (key == "skipped")
+      return Status::Corrupt(path + ": more than " + std::to_string(Spool::kMaxSkipped) +
+                             " skipped frames");
+    else
+      return Status::Corrupt(path + ": unknown key '" + key.substr(0, 40) + "'");
   }
   if (seen != 7) return Status::Corrupt(path + ": session, offset and acked must all be present");
   return s;
@@ -46,7 +55,8 @@ Spool::~Spool() {
   (void)SaveStateLocked();
 }
 
-Result<std::unique_ptr<Spool>> Spool::Open(const std::string& path, const TakeInfo& info, std::string* notice) {
+Result<std::unique_ptr<Spool>> Spool::Open(const std::string& path, const TakeInfo& info,
+                                           std::string* notice) {
   std::unique_ptr<Spool> spool(new Spool(path, info));
   Result<SpoolState> state = ReadSpoolState(StatePath(path));
   if (!state.ok()) return state.status();
@@ -92,12 +102,13 @@ Status Spool::WriteState(const std::string& path, const SpoolState& state) {
   const std::string tmp = StatePath(path) + ".tmp";
   {
     std::ofstream f(tmp, std::ios::trunc);
-    f << kStateMagic << "\nsession " << state.session_id << "\noffset " << state.offset << "\nacked " << state.acked
-      << "\n";
+    f << kStateMagic << "\nsession " << state.session_id << "\noffset " << state.offset
+      << "\nacked " << state.acked << "\n";
     for (std::uint64_t seq : state.skipped) f << "skipped " << seq << "\n";
     if (!f.flush()) return Status::Io("cannot write " + tmp);
   }
-  if (std::rename(tmp.c_str(), StatePath(path).c_str()) != 0) return Status::Io("cannot replace " + StatePath(path));
+  if (std::rename(tmp.c_str(), StatePath(path).c_str()) != 0)
+    return Status::Io("cannot replace " + StatePath(path));
   return Status::Ok();
 }
 
@@ -119,14 +130,19 @@ Status Spool::ReloadFromFileLocked(std::uint64_t after) {
   Result<Take> take = ReadTakeFile(path_);
   if (!take.ok()) return take.status().WithContext("spool");
   std::deque<SequencedFrame> loaded;
-  const std::uint64_t first = std::max(after, state_.offset);  // sequences at or below offset are not in the file
-  const std::uint64_t upto = std::min<std::uint64_t>(last, first + std::max<std::size_t>(kBacklogChunk, pending_.size() + kBacklogChunk));
-  for (std::uint64_t seq = first + 1; seq <= upto && seq - state_.offset - 1 < take->frames.size(); ++seq) {
+  const std::uint64_t first =
+      std::max(after, state_.offset);  // sequences at or below offset are not in the file
+  const std::uint64_t upto = std::min<std::uint64_t>(
+      last, first + std::max<std::size_t>(kBacklogChunk, pending_.size() + kBacklogChunk));
+  for (std::uint64_t seq = first + 1; seq <= upto && seq - state_.offset - 1 < take->frames.size();
+       ++seq) {
     loaded.push_back({seq, take->frames[seq - state_.offset - 1]});
   }
   // Keep the newer in-memory frames when they continue the loaded ones.
-  if (!pending_.empty() && !loaded.empty() && pending_.front().sequence <= loaded.back().sequence + 1) {
-    while (!pending_.empty() && pending_.front().sequence <= loaded.back().sequence) pending_.pop_front();
+  if (!pending_.empty() && !loaded.empty() &&
+      pending_.front().sequence <= loaded.back().sequence + 1) {
+    while (!pending_.empty() && pending_.front().sequence <= loaded.back().sequence)
+      pending_.pop_front();
     loaded.insert(loaded.end(), pending_.begin(), pending_.end());
   }
   pending_ = std::move(loaded);
@@ -182,7 +198,8 @@ Status Spool::Acknowledge(std::uint64_t durable) {
     if (durable <= state_.acked) return Status::Ok();
     SetAckedLocked(durable);
     const auto now = std::chrono::steady_clock::now();
-    if (now - last_state_save_ < kStateSaveInterval && state_.acked < state_.offset + frames_in_file_) {
+    if (now - last_state_save_ < kStateSaveInterval &&
+        state_.acked < state_.offset + frames_in_file_) {
       return Status::Ok();  // saved soon by a later ack; the last ack of a drain is always saved
     }
     last_state_save_ = now;
@@ -205,7 +222,9 @@ Status Spool::Attach(std::int64_t session_id, std::uint64_t durable, std::string
     std::filesystem::rename(StatePath(path_), StatePath(aside), ec);
     if (notice) {
       *notice = "spool of session " + std::to_string(state_.session_id) + " moved to " + aside +
-                (last > state_.acked ? " with " + std::to_string(last - state_.acked) + " frames never uploaded" : "") +
+                (last > state_.acked
+                     ? " with " + std::to_string(last - state_.acked) + " frames never uploaded"
+                     : "") +
                 "; recording for session " + std::to_string(session_id);
     }
     const double keep_time = last_time_s_;
@@ -216,8 +235,10 @@ Status Spool::Attach(std::int64_t session_id, std::uint64_t durable, std::string
   const std::uint64_t last = state_.offset + frames_in_file_;
   if (durable > last) {
     // The server has frames this file lacks: continue numbering after them.
-    if (notice) *notice += (notice->empty() ? "" : "; ") + std::string("the server already has ") +
-                           std::to_string(durable - last) + " frames more than the spool; numbering continues after them";
+    if (notice)
+      *notice += (notice->empty() ? "" : "; ") + std::string("the server already has ") +
+                 std::to_string(durable - last) +
+                 " frames more than the spool; numbering continues after them";
     state_.offset += durable - last;
     state_.skipped.clear();  // they were numbered before the server's frames
     pending_.clear();
@@ -243,12 +264,14 @@ Status Spool::Skip(std::uint64_t sequence) {
   MutexLock lock(mu_);
   const std::uint64_t last = state_.offset + frames_in_file_;
   if (sequence <= state_.acked || sequence > last) {
-    return Status::InvalidArgument("frame " + std::to_string(sequence) + " is not waiting for upload (acknowledged up to " +
-                                   std::to_string(state_.acked) + ", recorded up to " + std::to_string(last) + ")");
+    return Status::InvalidArgument(
+        "frame " + std::to_string(sequence) + " is not waiting for upload (acknowledged up to " +
+        std::to_string(state_.acked) + ", recorded up to " + std::to_string(last) + ")");
   }
   if (state_.skipped.size() >= kMaxSkipped) {
-    return Status::FailedPrecondition("spool " + path_ + ": " + std::to_string(kMaxSkipped) +
-                                      " refused frames are already waiting for the server to pass them");
+    return Status::FailedPrecondition(
+        "spool " + path_ + ": " + std::to_string(kMaxSkipped) +
+        " refused frames are already waiting for the server to pass them");
   }
   state_.skipped.insert(sequence);
   while (state_.skipped.count(state_.acked + 1) && state_.acked < last) ++state_.acked;

@@ -22,12 +22,18 @@ using Clock = std::chrono::steady_clock;
 
 const char* LinkStateName(LinkState s) {
   switch (s) {
-    case LinkState::kConnecting: return "connecting";
-    case LinkState::kNoSession: return "no session";
-    case LinkState::kStreaming: return "streaming";
-    case LinkState::kBackingOff: return "reconnecting";
-    case LinkState::kRefused: return "log-in refused, upload stopped";
-    case LinkState::kAwaitingLogIn: return "log-in refused, waiting for a new log-in";
+    case LinkState::kConnecting:
+      return "connecting";
+    case LinkState::kNoSession:
+      return "no session";
+    case LinkState::kStreaming:
+      return "streaming";
+    case LinkState::kBackingOff:
+      return "reconnecting";
+    case LinkState::kRefused:
+      return "log-in refused, upload stopped";
+    case LinkState::kAwaitingLogIn:
+      return "log-in refused, waiting for a new log-in";
   }
   return "?";
 }
@@ -43,7 +49,9 @@ std::optional<std::uint64_t> RefusedFrameSequence(const std::string& message) {
   if (at == 0) return std::nullopt;
   std::uint64_t n = 0;
   std::size_t digits = 0;
-  for (; at < message.size() && std::isdigit(static_cast<unsigned char>(message[at])) && digits < 19; ++at, ++digits) {
+  for (;
+       at < message.size() && std::isdigit(static_cast<unsigned char>(message[at])) && digits < 19;
+       ++at, ++digits) {
     n = n * 10 + static_cast<std::uint64_t>(message[at] - '0');
   }
   const bool ends = at == message.size() || message[at] == ':' || message[at] == ' ';
@@ -68,9 +76,9 @@ namespace {
 
 // What a failed call means for the upload.
 enum class Failure {
-  kTransient,      // the server away, slow, restarting, or a refusal that may pass: retry with backoff
-  kRefusedLogIn,   // the token is no good for this: stop, keep recording
-  kRefusedFrame,   // the server will never take one frame: skip it, resume at once
+  kTransient,  // the server away, slow, restarting, or a refusal that may pass: retry with backoff
+  kRefusedLogIn,  // the token is no good for this: stop, keep recording
+  kRefusedFrame,  // the server will never take one frame: skip it, resume at once
 };
 
 Failure Classify(const grpc::Status& st) {
@@ -109,7 +117,10 @@ std::optional<CoachEvent> ForSource(const std::optional<emotion::CoachEvent>& e)
 }  // namespace
 
 Uploader::Uploader(UploaderOptions options, Spool& spool, Callbacks callbacks)
-    : options_(std::move(options)), spool_(spool), callbacks_(std::move(callbacks)), impl_(std::make_unique<Impl>()) {}
+    : options_(std::move(options)),
+      spool_(spool),
+      callbacks_(std::move(callbacks)),
+      impl_(std::make_unique<Impl>()) {}
 
 Uploader::~Uploader() { Stop(); }
 

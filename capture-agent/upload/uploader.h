@@ -43,8 +43,9 @@ struct UploaderOptions {
   std::chrono::milliseconds max_backoff{5000};
   std::chrono::milliseconds no_session_poll{2000};  // while the player has no session
   // Frames go to the server together, in one message, every batch interval: what the spool holds
-  // then (a spool that is behind goes at once, in full messages of v1::kMaxBatchFrames). 0: each frame in
-  // a message of its own as it comes, as to a server that does not take batches (before 0.2).
+  // then (a spool that is behind goes at once, in full messages of v1::kMaxBatchFrames). 0: each
+  // frame in a message of its own as it comes, as to a server that does not take batches (before
+  // 0.2).
   std::chrono::milliseconds batch_interval{kDefaultBatchInterval};
 };
 
@@ -68,7 +69,7 @@ struct CalibrationCommand {
 class Uploader {
  public:
   struct Callbacks {
-    std::function<void(const CoachEvent&)> coach;                 // milestone events
+    std::function<void(const CoachEvent&)> coach;                // milestone events
     std::function<void(const CalibrationCommand&)> calibration;  // requests from the client
     std::function<void(const std::string&)> notice;
     // The stream is ready; the server's newest frame has this sensor time, which new frames

@@ -18,7 +18,7 @@ class Args {
   // The next positional argument, consumed; nullopt when there is none.
   std::optional<std::string> Next();
   std::optional<std::string> Option(const std::string& name) const;  // "--format" -> value
-  bool Has(const std::string& name) const;                            // a switch or option given
+  bool Has(const std::string& name) const;                           // a switch or option given
   // Every option given must be one of `allowed`; the first that is not is returned, for the error.
   std::optional<std::string> Unknown(const std::set<std::string>& allowed) const;
   // Positionals left over after the command consumed what it needs.

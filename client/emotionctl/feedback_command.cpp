@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "commands.h"
-#include "emotion/joint_angles.h"
 #include "emotion/feedback.h"
 #include "emotion/feedback_options.h"
+#include "emotion/joint_angles.h"
 #include "emotion/synthetic.h"
 #include "emotion/take_file.h"
 
@@ -131,7 +131,8 @@ int RunFeedbackCommand(Args& args, std::ostream& out, std::ostream& err) {
     return UsageError(err, "feedback: unknown option " + *unknown, kFeedbackUsage);
   }
   if (!args.Rest().empty()) {
-    return UsageError(err, "feedback: unexpected argument '" + args.Rest()[0] + "'", kFeedbackUsage);
+    return UsageError(err, "feedback: unexpected argument '" + args.Rest()[0] + "'",
+                      kFeedbackUsage);
   }
   const auto expert_path = args.Option("--expert");
   const auto player_path = args.Option("--player");
@@ -183,7 +184,8 @@ int RunSynthCommand(Args& args, std::ostream& out, std::ostream& err) {
   SyntheticPlayerOptions o;
   std::string error;
   if (auto f = args.Option("--fault")) error = ParseFaults(*f, o.faults);
-  if (auto t = args.Option("--segment-tempo"); t && error.empty()) error = ParseSegmentTempo(*t, o.tempo);
+  if (auto t = args.Option("--segment-tempo"); t && error.empty())
+    error = ParseSegmentTempo(*t, o.tempo);
   const auto tempo = NumberOption(args, "--tempo", 1, 0.05, 20, error);
   const auto tremor = NumberOption(args, "--tremor", 0, 0, 30, error);
   const auto tremor_hz = NumberOption(args, "--tremor-hz", 5, 0.1, 50, error);

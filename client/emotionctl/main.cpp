@@ -61,7 +61,8 @@ int main(int argc, char** argv) {
   const auto group = args.Next();
   if (!group || *group == "help" || (*group == "--help")) {
     if (group && *group == "help") {
-      if (auto topic = args.Next(); topic && IsRemoteCommand(*topic == "remote" ? "login" : *topic)) {
+      if (auto topic = args.Next();
+          topic && IsRemoteCommand(*topic == "remote" ? "login" : *topic)) {
         Args help({"--help"}, kSwitches);
         return RunRemoteCommand("help", help, std::cout, std::cerr);
       }

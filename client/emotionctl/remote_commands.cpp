@@ -63,10 +63,9 @@ The token file is $XDG_CONFIG_HOME/emotion/token (default ~/.config/emotion/toke
 the server address on line 1, the token on line 2.
 )";
 
-const std::set<std::string> kGroups = {"health",  "login",    "logout",  "whoami",   "passwd",
+const std::set<std::string> kGroups = {"health",   "login",    "logout",  "whoami",   "passwd",
                                        "patients", "sessions", "session", "progress", "account",
-                                       "assign",  "unassign", "help"};
-
+                                       "assign",   "unassign", "help"};
 
 // A line from the terminal without echo, or from standard input when it is not a terminal.
 std::string ReadSecret(const std::string& prompt, std::ostream& err) {
@@ -92,10 +91,14 @@ std::string Date(std::int64_t unix_s) { return client::DateText(unix_s); }
 
 const char* RoleName(v1::Role r) {
   switch (r) {
-    case v1::ROLE_PLAYER: return "player";
-    case v1::ROLE_THERAPIST: return "therapist";
-    case v1::ROLE_ADMIN: return "admin";
-    default: return "?";
+    case v1::ROLE_PLAYER:
+      return "player";
+    case v1::ROLE_THERAPIST:
+      return "therapist";
+    case v1::ROLE_ADMIN:
+      return "admin";
+    default:
+      return "?";
   }
 }
 
@@ -147,10 +150,16 @@ class Remote {
   bool logged_in() const { return !connection_.token.empty(); }
   const std::string& token() const { return connection_.token; }
 
-  std::unique_ptr<v1::Accounts::Stub> accounts() { return v1::Accounts::NewStub(connection_.channel); }
+  std::unique_ptr<v1::Accounts::Stub> accounts() {
+    return v1::Accounts::NewStub(connection_.channel);
+  }
   const std::shared_ptr<grpc::Channel>& channel() const { return connection_.channel; }
-  std::unique_ptr<v1::Routines::Stub> routines() { return v1::Routines::NewStub(connection_.channel); }
-  std::unique_ptr<v1::Sessions::Stub> sessions() { return v1::Sessions::NewStub(connection_.channel); }
+  std::unique_ptr<v1::Routines::Stub> routines() {
+    return v1::Routines::NewStub(connection_.channel);
+  }
+  std::unique_ptr<v1::Sessions::Stub> sessions() {
+    return v1::Sessions::NewStub(connection_.channel);
+  }
   std::unique_ptr<v1::History::Stub> history() { return v1::History::NewStub(connection_.channel); }
 
   // Prints a failed call as the server put it.
@@ -261,8 +270,7 @@ int Login(Remote& r) {
     return Fail(r.err(), s.message());
   }
   r.out() << "logged in to " << r.server() << " as " << resp.account().name() << " ("
-          << RoleName(resp.account().role()) << ") until " << Date(resp.expires_unix())
-          << " UTC\n";
+          << RoleName(resp.account().role()) << ") until " << Date(resp.expires_unix()) << " UTC\n";
   return kExitOk;
 }
 
@@ -283,8 +291,8 @@ int WhoAmI(Remote& r) {
   if (grpc::Status s = r.accounts()->WhoAmI(ctx.get(), v1::WhoAmIRequest(), &me); !s.ok()) {
     return r.Failed(s);
   }
-  r.out() << me.name() << " (" << RoleName(me.role()) << ", id " << me.id() << ") on "
-          << r.server() << "\n";
+  r.out() << me.name() << " (" << RoleName(me.role()) << ", id " << me.id() << ") on " << r.server()
+          << "\n";
   return kExitOk;
 }
 
@@ -309,7 +317,8 @@ int Patients(Remote& r) {
   if (grpc::Status s = r.accounts()->ListAccounts(ctx.get(), req, &resp); !s.ok()) {
     return r.Failed(s);
   }
-  r.out() << std::left << std::setw(6) << "id" << std::setw(24) << "name" << "display name\n";
+  r.out() << std::left << std::setw(6) << "id" << std::setw(24) << "name"
+          << "display name\n";
   for (const auto& a : resp.accounts()) {
     r.out() << std::setw(6) << a.id() << std::setw(24) << a.name() << a.display_name() << "\n";
   }
@@ -319,7 +328,8 @@ int Patients(Remote& r) {
 void PrintSessionHeader(std::ostream& out) {
   out << std::left << std::setw(6) << "id" << std::setw(18) << "started (UTC)" << std::setw(18)
       << "routine" << std::setw(10) << "mode" << std::setw(13) << "state" << std::setw(8)
-      << "frames" << "score\n";
+      << "frames"
+      << "score\n";
 }
 
 void PrintSession(std::ostream& out, const v1::Session& s) {
@@ -371,7 +381,8 @@ int Progress(Remote& r) {
   }
   r.out() << std::left << std::setw(18) << "date (UTC)" << std::setw(9) << "session"
           << std::setw(18) << "routine" << std::right << std::setw(7) << "score" << std::setw(7)
-          << "pose" << std::setw(8) << "timing" << std::setw(8) << "smooth" << "\n";
+          << "pose" << std::setw(8) << "timing" << std::setw(8) << "smooth"
+          << "\n";
   for (const auto& p : resp.points()) {
     r.out() << std::left << std::setw(18) << Date(p.started_unix()) << std::setw(9)
             << p.session_id() << std::setw(18) << p.routine_id() << std::right << std::fixed
@@ -401,14 +412,16 @@ int SessionReport(Remote& r, std::int64_t id) {
   if (!client::FetchReport(r.channel(), r.token(), id, in, error)) {
     return error.status.ok() ? Fail(r.err(), error.message) : r.Failed(error.status);
   }
-  if (auto s = WriteWholeFile(*file, client::RenderReportHtml(in)); !s.ok()) return Fail(r.err(), s.message());
+  if (auto s = WriteWholeFile(*file, client::RenderReportHtml(in)); !s.ok())
+    return Fail(r.err(), s.message());
   r.out() << "wrote " << *file << "\n";
   return kExitOk;
 }
 
 int SessionCommand(Remote& r) {
   auto sub = r.args().Next();
-  if (!sub) return UsageError(r.err(), "session needs show, export, report, start or end", kRemoteUsage);
+  if (!sub)
+    return UsageError(r.err(), "session needs show, export, report, start or end", kRemoteUsage);
   int code = kExitFailure;
   if (*sub == "show") {
     auto id = SessionId(r, "session show", &code);
@@ -472,10 +485,14 @@ int SessionCommand(Remote& r) {
     v1::StartSessionRequest req;
     req.set_routine_id(*routine);
     const std::string mode = r.args().Option("--mode").value_or("live");
-    if (mode == "live") req.set_mode(v1::SESSION_MODE_LIVE);
-    else if (mode == "calibrate") req.set_mode(v1::SESSION_MODE_CALIBRATE);
-    else if (mode == "expert") req.set_mode(v1::SESSION_MODE_EXPERT_PLAYBACK);
-    else if (mode == "playback") req.set_mode(v1::SESSION_MODE_PLAYER_PLAYBACK);
+    if (mode == "live")
+      req.set_mode(v1::SESSION_MODE_LIVE);
+    else if (mode == "calibrate")
+      req.set_mode(v1::SESSION_MODE_CALIBRATE);
+    else if (mode == "expert")
+      req.set_mode(v1::SESSION_MODE_EXPERT_PLAYBACK);
+    else if (mode == "playback")
+      req.set_mode(v1::SESSION_MODE_PLAYER_PLAYBACK);
     else if (mode == "record")
       req.set_kind(v1::SESSION_KIND_EXPERT_RECORDING);
     else
@@ -488,8 +505,8 @@ int SessionCommand(Remote& r) {
     }
     if (auto source = r.args().Option("--source")) {
       std::int64_t id = 0;
-      if (!ParseId(*source, &id)) return UsageError(r.err(), "--source needs a session ID",
-                                                    kRemoteUsage);
+      if (!ParseId(*source, &id))
+        return UsageError(r.err(), "--source needs a session ID", kRemoteUsage);
       req.set_source_session_id(id);
     }
     v1::Session session;
@@ -533,10 +550,14 @@ int Account(Remote& r) {
   v1::RegisterRequest req;
   req.set_name(*name);
   const std::string role = r.args().Option("--role").value_or("player");
-  if (role == "player") req.set_role(v1::ROLE_PLAYER);
-  else if (role == "therapist") req.set_role(v1::ROLE_THERAPIST);
-  else if (role == "admin") req.set_role(v1::ROLE_ADMIN);
-  else return UsageError(r.err(), "--role must be player, therapist or admin", kRemoteUsage);
+  if (role == "player")
+    req.set_role(v1::ROLE_PLAYER);
+  else if (role == "therapist")
+    req.set_role(v1::ROLE_THERAPIST);
+  else if (role == "admin")
+    req.set_role(v1::ROLE_ADMIN);
+  else
+    return UsageError(r.err(), "--role must be player, therapist or admin", kRemoteUsage);
   if (auto display = r.args().Option("--display-name")) req.set_display_name(*display);
   if (auto file = r.args().Option("--password-file")) {
     auto text = ReadWholeFile(*file);
@@ -561,8 +582,7 @@ int Assign(Remote& r, bool assign) {
   auto therapist_name = r.args().Next();
   auto patient_name = r.args().Next();
   if (!therapist_name || !patient_name) {
-    return UsageError(r.err(), std::string(command) + " needs THERAPIST and PATIENT",
-                      kRemoteUsage);
+    return UsageError(r.err(), std::string(command) + " needs THERAPIST and PATIENT", kRemoteUsage);
   }
   int code = kExitFailure;
   auto therapist = r.Patient(*therapist_name, &code);  // any account name resolves the same way
@@ -628,8 +648,7 @@ int Routine(Remote& r) {
     r.out() << *routine << " assigned to " << *who << "\n";
     return kExitOk;
   }
-  return UsageError(r.err(), "routine upload FILE | routine assign PATIENT ROUTINE",
-                    kRemoteUsage);
+  return UsageError(r.err(), "routine upload FILE | routine assign PATIENT ROUTINE", kRemoteUsage);
 }
 
 }  // namespace
@@ -646,8 +665,10 @@ int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, st
   if (group == "login") return Login(remote);
   if (group == "health") return Health(remote);
   if (!remote.logged_in()) {
-    const std::string why = remote.token_problem().empty() ? "no " + remote.token_file() : remote.token_problem();
-    return Fail(err, "not logged in (" + why + "); run emotionctl --server " + remote.server() + " login");
+    const std::string why =
+        remote.token_problem().empty() ? "no " + remote.token_file() : remote.token_problem();
+    return Fail(
+        err, "not logged in (" + why + "); run emotionctl --server " + remote.server() + " login");
   }
   if (group == "logout") return Logout(remote);
   if (group == "whoami") return WhoAmI(remote);

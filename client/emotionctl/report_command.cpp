@@ -43,7 +43,8 @@ int RunReportCommand(Args& args, std::ostream&, std::ostream& err) {
   in.feedback = std::move(*feedback);
   in.expert = std::move(*expert);
   in.player = std::move(*player);
-  if (auto s = WriteWholeFile(*out_path, client::RenderReportHtml(in)); !s.ok()) return Fail(err, s.message());
+  if (auto s = WriteWholeFile(*out_path, client::RenderReportHtml(in)); !s.ok())
+    return Fail(err, s.message());
   return kExitOk;
 }
 

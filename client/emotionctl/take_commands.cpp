@@ -65,7 +65,8 @@ int Cut(const std::string& in, const std::string& out_path, const Args& args, st
   std::vector<double> marks;
   if (const auto m = args.Option("--milestones")) {
     auto parsed = Numbers(*m, ',');
-    if (!parsed) return UsageError(err, "take cut: --milestones wants seconds separated by commas", kUsage);
+    if (!parsed)
+      return UsageError(err, "take cut: --milestones wants seconds separated by commas", kUsage);
     marks = std::move(*parsed);
   }
   auto take = ReadTakeFile(in);
@@ -148,26 +149,32 @@ Result<BvhSkeletonMap> SkeletonOption(const std::string& value) {
   if (builtin.ok()) return builtin;
   auto text = ReadWholeFile(value);
   if (!text.ok()) {
-    return Status::NotFound("--skeleton " + value + ": not a built-in skeleton (" + builtin.status().message() +
-                            ") nor a map file (" + text.status().message() + ")");
+    return Status::NotFound("--skeleton " + value + ": not a built-in skeleton (" +
+                            builtin.status().message() + ") nor a map file (" +
+                            text.status().message() + ")");
   }
   return ParseBvhSkeletonMap(*text, value);
 }
 
-void PrintBvhReport(const std::string& in, const Take& take, const BvhImportReport& r, std::ostream& out) {
+void PrintBvhReport(const std::string& in, const Take& take, const BvhImportReport& r,
+                    std::ostream& out) {
   char line[200];
-  std::snprintf(line, sizeof line, "%s: skeleton %s%s, %zu BVH frames at %.6g Hz%s -> %zu frames at %.6g Hz\n",
-                in.c_str(), r.skeleton.c_str(), r.detected ? " (by its joint names)" : "", r.bvh_frames,
-                1.0 / r.bvh_frame_time_s, r.dropped_rest_frame ? " (the first, a rest pose, dropped)" : "",
+  std::snprintf(line, sizeof line,
+                "%s: skeleton %s%s, %zu BVH frames at %.6g Hz%s -> %zu frames at %.6g Hz\n",
+                in.c_str(), r.skeleton.c_str(), r.detected ? " (by its joint names)" : "",
+                r.bvh_frames, 1.0 / r.bvh_frame_time_s,
+                r.dropped_rest_frame ? " (the first, a rest pose, dropped)" : "",
                 take.frames.size(), take.info.rate_hz);
   out << line;
   for (const BvhHinge& h : r.hinges) {
     if (h.estimated) {
-      std::snprintf(line, sizeof line, "  %s hinge: bent up to %.0f degrees, axis turned %.1f degrees\n",
+      std::snprintf(line, sizeof line,
+                    "  %s hinge: bent up to %.0f degrees, axis turned %.1f degrees\n",
                     std::string(SegmentName(h.segment)).c_str(), h.largest_bend_deg,
                     std::round(h.turn_deg * 10) / 10 + 0.0);  // + 0.0: no "-0.0"
     } else {
-      std::snprintf(line, sizeof line, "  %s hinge: bent at most %.0f degrees, the file's rest frame kept\n",
+      std::snprintf(line, sizeof line,
+                    "  %s hinge: bent at most %.0f degrees, the file's rest frame kept\n",
                     std::string(SegmentName(h.segment)).c_str(), h.largest_bend_deg);
     }
     out << line;
@@ -182,8 +189,8 @@ Result<Take> ImportCsv(const std::string& text, const std::string& in, const Tak
 }
 
 // A BVH error names the file and the line itself.
-Result<Take> ImportBvh(const std::string& text, const std::string& in, const Args& args, double rate_hz,
-                       TakeInfo info, std::ostream& out) {
+Result<Take> ImportBvh(const std::string& text, const std::string& in, const Args& args,
+                       double rate_hz, TakeInfo info, std::ostream& out) {
   BvhImportOptions options;
   options.info = std::move(info);
   options.rate_hz = rate_hz;
@@ -253,7 +260,8 @@ int Import(const std::string& format, const std::string& in, const std::string& 
   if (!take.ok()) return Fail(err, take.status().message());
   if (const auto standing = args.Option("--standing")) {
     const auto span = Numbers(*standing, ':');
-    if (!span || span->size() != 2) return UsageError(err, "take import: --standing wants FROM:TO seconds", kUsage);
+    if (!span || span->size() != 2)
+      return UsageError(err, "take import: --standing wants FROM:TO seconds", kUsage);
     take = WithStandingReset(*take, (*span)[0], (*span)[1]);
     if (!take.ok()) return Fail(err, take.status().WithContext(in).message());
   }
@@ -278,7 +286,8 @@ int RunTakeCommand(Args& args, std::ostream& out, std::ostream& err) {
   if (*verb == "cut") {
     const auto in = args.Next();
     const auto out_path = args.Next();
-    if (!in || !out_path || !args.Rest().empty()) return UsageError(err, "take cut: wants IN and OUT", kUsage);
+    if (!in || !out_path || !args.Rest().empty())
+      return UsageError(err, "take cut: wants IN and OUT", kUsage);
     return Cut(*in, *out_path, args, err);
   }
   if (*verb == "import" && args.Option("--format") == "mtmanager")

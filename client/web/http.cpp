@@ -116,7 +116,8 @@ class StreamChannel final : public BodySink, public std::enable_shared_from_this
     Wake();
   }
 
-  // The I/O side: everything queued so far, whether the producer is done, and whether it ended well.
+  // The I/O side: everything queued so far, whether the producer is done, and whether it ended
+  // well.
   std::string TakeQueued(bool& finished, bool& complete) ABSL_LOCKS_EXCLUDED(mu_) {
     std::string out;
     {
@@ -244,14 +245,18 @@ bool SplitHostPort(const std::string& listen, std::string& host, std::string& po
   if (colon == std::string::npos || colon + 1 >= listen.size()) return false;
   host = listen.substr(0, colon);
   port = listen.substr(colon + 1);
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
-  return !host.empty() && std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }) &&
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']')
+    host = host.substr(1, host.size() - 2);
+  return !host.empty() &&
+         std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }) &&
          port.size() <= 5;
 }
 
 }  // namespace
 
-const std::string& Request::Header(const std::string& lower_name) const { return Find(headers, lower_name); }
+const std::string& Request::Header(const std::string& lower_name) const {
+  return Find(headers, lower_name);
+}
 const std::string& Request::Query(const std::string& name) const { return Find(query, name); }
 const std::string& Request::Form(const std::string& name) const { return Find(form, name); }
 const std::string& Request::Cookie(const std::string& name) const { return Find(cookies, name); }
@@ -421,7 +426,8 @@ struct HttpServer::Impl {
   bool LaneTurn(std::uint64_t ticket) const;
   void WakeLane();  // the waiters look again
   template <class Stream>
-  net::awaitable<bool> Write(Stream& stream, const Request& req, Response response, bool keep_alive);
+  net::awaitable<bool> Write(Stream& stream, const Request& req, Response response,
+                             bool keep_alive);
   template <class Stream>
   net::awaitable<void> WriteStream(Stream& stream, Response response, unsigned version);
   net::awaitable<void> ServePlain(tcp::socket socket);
@@ -431,7 +437,8 @@ struct HttpServer::Impl {
 net::awaitable<void> HttpServer::Impl::Accept() {
   for (;;) {
     error_code ec;
-    tcp::socket socket = co_await acceptor.async_accept(net::redirect_error(net::use_awaitable, ec));
+    tcp::socket socket =
+        co_await acceptor.async_accept(net::redirect_error(net::use_awaitable, ec));
     if (stopped || !acceptor.is_open()) co_return;
     if (ec) {
       // Out of descriptors, most likely: back off a little instead of spinning.
@@ -467,7 +474,8 @@ net::awaitable<void> HttpServer::Impl::ServePlain(tcp::socket socket) {
   stream.expires_after(std::chrono::seconds(1));
   char discard[4096];
   for (std::size_t drained = 0; !ec && !stopped && drained < (256u << 10);) {
-    drained += co_await stream.async_read_some(net::buffer(discard), net::redirect_error(net::use_awaitable, ec));
+    drained += co_await stream.async_read_some(net::buffer(discard),
+                                               net::redirect_error(net::use_awaitable, ec));
   }
 }
 
@@ -479,7 +487,8 @@ net::awaitable<void> HttpServer::Impl::ServeTls(tcp::socket socket) {
   beast::ssl_stream<beast::tcp_stream> stream(beast::tcp_stream(std::move(socket)), *tls);
   error_code ec;
   beast::get_lowest_layer(stream).expires_after(options.request_timeout);
-  co_await stream.async_handshake(net::ssl::stream_base::server, net::redirect_error(net::use_awaitable, ec));
+  co_await stream.async_handshake(net::ssl::stream_base::server,
+                                  net::redirect_error(net::use_awaitable, ec));
   if (ec) co_return;
   co_await Serve(stream, true);
   beast::get_lowest_layer(stream).expires_after(std::chrono::seconds(2));
@@ -506,7 +515,8 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
     // A kept-alive connection may wait for its next request; once it starts, the whole request
     // (headers and body) must come within request_timeout.
     lowest.expires_after(first ? options.request_timeout : options.idle_timeout);
-    co_await http::async_read_header(stream, buffer, parser, net::redirect_error(net::use_awaitable, ec));
+    co_await http::async_read_header(stream, buffer, parser,
+                                     net::redirect_error(net::use_awaitable, ec));
     // A body is framed by Content-Length, or by Transfer-Encoding of exactly "chunked" (RFC 9112
     // §6): any other coding, a list of them, the header twice, or both headers at once is
     // refused and the connection closed, or its body could be read as a next request that a proxy
@@ -551,9 +561,11 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
       co_return;
     }
     if (ec) {
-      Response r = ec == http::error::body_limit     ? ProtocolError(413, "The request's body is too large.")
-                   : ec == http::error::header_limit ? ProtocolError(431, "The request's headers are too large.")
-                                                     : ProtocolError(400, "The request is not valid HTTP/1.1: " + ec.message() + ".");
+      Response r =
+          ec == http::error::body_limit ? ProtocolError(413, "The request's body is too large.")
+          : ec == http::error::header_limit
+              ? ProtocolError(431, "The request's headers are too large.")
+              : ProtocolError(400, "The request is not valid HTTP/1.1: " + ec.message() + ".");
       co_await Write(stream, refused, std::move(r), false);
       co_return;
     }
@@ -747,7 +759,8 @@ void HttpServer::Impl::WakeLane() {
 }
 
 template <class Stream>
-net::awaitable<bool> HttpServer::Impl::Write(Stream& stream, const Request& req, Response response, bool keep_alive) {
+net::awaitable<bool> HttpServer::Impl::Write(Stream& stream, const Request& req, Response response,
+                                             bool keep_alive) {
   http::response<http::string_body> res{static_cast<http::status>(response.status), 11};
   res.set(http::field::server, "emotion-web");
   res.set(http::field::content_type, response.content_type);
@@ -766,7 +779,8 @@ net::awaitable<bool> HttpServer::Impl::Write(Stream& stream, const Request& req,
 }
 
 template <class Stream>
-net::awaitable<void> HttpServer::Impl::WriteStream(Stream& stream, Response response, unsigned version) {
+net::awaitable<void> HttpServer::Impl::WriteStream(Stream& stream, Response response,
+                                                   unsigned version) {
   error_code ec;
   auto& lowest = beast::get_lowest_layer(stream);
   std::shared_ptr<StreamChannel> channel;
@@ -782,7 +796,8 @@ net::awaitable<void> HttpServer::Impl::WriteStream(Stream& stream, Response resp
   }
   if (!channel) {
     if (stopped) co_return;
-    Response busy = ProtocolError(503, "Too many downloads and live views are open; try again shortly.");
+    Response busy =
+        ProtocolError(503, "Too many downloads and live views are open; try again shortly.");
     busy.headers.emplace_back("Retry-After", "5");
     co_await Write(stream, Request{}, std::move(busy), false);
     co_return;
@@ -824,14 +839,16 @@ net::awaitable<void> HttpServer::Impl::WriteStream(Stream& stream, Response resp
              std::string("no thread for a stream: ") + e.what());
   }
   if (!started) {
-    co_await Write(stream, Request{}, ProtocolError(503, "The portal is out of threads; try again shortly."), false);
+    co_await Write(stream, Request{},
+                   ProtocolError(503, "The portal is out of threads; try again shortly."), false);
     co_return;
   }
 
   // HTTP/1.1 clients get chunks, so a body cut short shows (no last chunk); an HTTP/1.0 client
   // gets the bytes as they are, ended by the close.
   const bool chunked = version >= 11;
-  http::response<http::empty_body> head{static_cast<http::status>(response.status), version >= 11 ? 11u : 10u};
+  http::response<http::empty_body> head{static_cast<http::status>(response.status),
+                                        version >= 11 ? 11u : 10u};
   head.set(http::field::server, "emotion-web");
   head.set(http::field::content_type, response.content_type);
   for (auto& [name, value] : response.headers) head.insert(name, value);
@@ -839,13 +856,16 @@ net::awaitable<void> HttpServer::Impl::WriteStream(Stream& stream, Response resp
   head.keep_alive(false);
   http::response_serializer<http::empty_body> serializer{head};
   lowest.expires_after(options.write_timeout);
-  co_await http::async_write_header(stream, serializer, net::redirect_error(net::use_awaitable, ec));
+  co_await http::async_write_header(stream, serializer,
+                                    net::redirect_error(net::use_awaitable, ec));
   auto write = [&](const std::string& data) -> net::awaitable<void> {
     lowest.expires_after(options.write_timeout);
     if (chunked) {
-      co_await net::async_write(stream, http::make_chunk(net::buffer(data)), net::redirect_error(net::use_awaitable, ec));
+      co_await net::async_write(stream, http::make_chunk(net::buffer(data)),
+                                net::redirect_error(net::use_awaitable, ec));
     } else {
-      co_await net::async_write(stream, net::buffer(data), net::redirect_error(net::use_awaitable, ec));
+      co_await net::async_write(stream, net::buffer(data),
+                                net::redirect_error(net::use_awaitable, ec));
     }
   };
   while (!ec && !stopped) {
@@ -859,7 +879,8 @@ net::awaitable<void> HttpServer::Impl::WriteStream(Stream& stream, Response resp
       // A producer that failed part way gets no last chunk: the client sees the body cut short.
       if (complete && chunked) {
         lowest.expires_after(options.write_timeout);
-        co_await net::async_write(stream, http::make_chunk_last(), net::redirect_error(net::use_awaitable, ec));
+        co_await net::async_write(stream, http::make_chunk_last(),
+                                  net::redirect_error(net::use_awaitable, ec));
       }
       break;
     }
@@ -874,7 +895,8 @@ net::awaitable<void> HttpServer::Impl::WriteStream(Stream& stream, Response resp
 Result<std::unique_ptr<HttpServer>> HttpServer::Start(const HttpOptions& options, Handler handler) {
   auto impl = std::make_unique<Impl>(options, std::move(handler));
   impl->largest_body = options.max_body_bytes;
-  for (const auto& [path, limit] : options.large_bodies) impl->largest_body = std::max(impl->largest_body, limit);
+  for (const auto& [path, limit] : options.large_bodies)
+    impl->largest_body = std::max(impl->largest_body, limit);
   std::string host, port;
   if (!SplitHostPort(options.listen, host, port)) {
     return Status::InvalidArgument("--listen " + options.listen + ": expected HOST:PORT");
@@ -892,13 +914,16 @@ Result<std::unique_ptr<HttpServer>> HttpServer::Start(const HttpOptions& options
       impl->tls->use_private_key(net::buffer(options.tls_key_pem), net::ssl::context::pem);
     }
   } catch (const boost::system::system_error& e) {
-    return Status::InvalidArgument(std::string("the TLS certificate or key does not load: ") + e.what());
+    return Status::InvalidArgument(std::string("the TLS certificate or key does not load: ") +
+                                   e.what());
   }
   error_code ec;
   tcp::resolver resolver(impl->io);
-  auto endpoints = resolver.resolve(host, port, tcp::resolver::passive | tcp::resolver::numeric_service, ec);
+  auto endpoints =
+      resolver.resolve(host, port, tcp::resolver::passive | tcp::resolver::numeric_service, ec);
   if (ec || endpoints.empty()) {
-    return Status::InvalidArgument("--listen " + options.listen + ": " + (ec ? ec.message() : "no address"));
+    return Status::InvalidArgument("--listen " + options.listen + ": " +
+                                   (ec ? ec.message() : "no address"));
   }
   const tcp::endpoint endpoint = *endpoints.begin();
   impl->acceptor.open(endpoint.protocol(), ec);
@@ -939,7 +964,8 @@ void HttpServer::Stop() {
   s.slow_pool.join();
   {
     MutexLock lock(s.streams_mu);
-    s.streams_changed.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(s.streams_mu) { return s.producers == 0; });
+    s.streams_changed.Wait(
+        lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(s.streams_mu) { return s.producers == 0; });
   }
   s.io.stop();
   if (s.io_thread.joinable()) s.io_thread.join();

@@ -24,14 +24,14 @@
 namespace emotion::web {
 
 struct Request {
-  std::string method;  // "GET", "POST", ...
-  std::string path;    // decoded, without the query: "/patients/7"
-  std::map<std::string, std::string> query;    // decoded
-  std::map<std::string, std::string> form;     // an application/x-www-form-urlencoded body
+  std::string method;                        // "GET", "POST", ...
+  std::string path;                          // decoded, without the query: "/patients/7"
+  std::map<std::string, std::string> query;  // decoded
+  std::map<std::string, std::string> form;   // an application/x-www-form-urlencoded body
   std::map<std::string, std::string> cookies;
   std::map<std::string, std::string> headers;  // names in lower case
-  std::string body;  // as sent
-  bool secure = false;  // arrived over TLS
+  std::string body;                            // as sent
+  bool secure = false;                         // arrived over TLS
   // Who sent it: the peer's address, or, from a trusted proxy (HttpOptions::trusted_proxies),
   // the last address of its X-Forwarded-For.
   std::string client;
@@ -64,7 +64,8 @@ struct Response {
   // If it throws, the body ends without HTTP's last chunk, so the client knows it is cut short.
   std::function<void(BodySink&)> stream;
   // For an event stream: written when nothing else was for keepalive_every, so a client that went
-  // away is noticed while the producer waits. Empty for a download, where it would corrupt the file.
+  // away is noticed while the producer waits. Empty for a download, where it would corrupt the
+  // file.
   std::string keepalive;
 
   Response& Header(std::string name, std::string value) {
@@ -77,7 +78,7 @@ using Handler = std::function<Response(const Request&)>;
 
 struct HttpOptions {
   std::string listen = "127.0.0.1:8080";  // HOST:PORT; port 0: any free one
-  std::string tls_cert_pem, tls_key_pem;   // both empty: plain HTTP
+  std::string tls_cert_pem, tls_key_pem;  // both empty: plain HTTP
   std::size_t max_connections = 256;
   std::size_t max_streams = 32;
   std::size_t max_header_bytes = 16 << 10;

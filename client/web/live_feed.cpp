@@ -104,8 +104,10 @@ std::string EncodeLiveEvent(const v1::WatchEvent& event, const BodyDimensions& b
       AppendNumber(d, fb->overall.score, 1);
       return Event("feedback", d + "}");
     }
-    case v1::WatchEvent::kSensors: return {};
-    case v1::WatchEvent::BODY_NOT_SET: break;
+    case v1::WatchEvent::kSensors:
+      return {};
+    case v1::WatchEvent::BODY_NOT_SET:
+      break;
   }
   if (!event.has_player() && !event.has_expert() && !event.has_gate()) return {};
   std::string d = "{\"t\":";
@@ -136,7 +138,8 @@ std::string EncodeLiveEvent(const v1::WatchEvent& event, const BodyDimensions& b
   if (event.has_gate()) {
     const v1::GateState& g = event.gate();
     if (g.segments_size() != static_cast<int>(kSegmentCount)) return {};
-    d += ",\"gate\":{\"waiting\":true,\"milestone\":" + std::to_string(g.milestone()) + ",\"held\":";
+    d +=
+        ",\"gate\":{\"waiting\":true,\"milestone\":" + std::to_string(g.milestone()) + ",\"held\":";
     AppendNumber(d, g.held_s(), 2);
     d += ",\"progress\":";
     AppendNumber(d, g.hold_progress(), 3);

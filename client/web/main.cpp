@@ -108,11 +108,13 @@ int main(int argc, char** argv) {
   }
   if (cert_file.empty() != key_file.empty()) return Usage("--tls-cert and --tls-key go together");
   if (!cert_file.empty()) {
-    if (!ReadSmallFile(cert_file, http.tls_cert_pem)) return Usage("cannot read the certificate " + cert_file);
+    if (!ReadSmallFile(cert_file, http.tls_cert_pem))
+      return Usage("cannot read the certificate " + cert_file);
     if (!ReadSmallFile(key_file, http.tls_key_pem)) return Usage("cannot read the key " + key_file);
   }
   if (cert_file.empty() && !allow_remote && !emotion::v1::ListensOnLoopbackOnly(http.listen)) {
-    return Usage("--listen " + http.listen + " is not a loopback address: serve TLS (--tls-cert, --tls-key) "
+    return Usage("--listen " + http.listen +
+                 " is not a loopback address: serve TLS (--tls-cert, --tls-key) "
                  "or say --allow-remote");
   }
 
@@ -149,7 +151,8 @@ int main(int argc, char** argv) {
   using emotion::ops::Log;
   using emotion::ops::Severity;
   emotion::ops::SetProgram("emotion-web");
-  auto web = emotion::web::HttpServer::Start(http, [&portal](const emotion::web::Request& r) { return portal.Handle(r); });
+  auto web = emotion::web::HttpServer::Start(
+      http, [&portal](const emotion::web::Request& r) { return portal.Handle(r); });
   if (!web.ok()) {
     Log(Severity::kError, "start_failed", web.status().message());
     return 1;

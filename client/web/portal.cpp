@@ -51,11 +51,13 @@ constexpr const char* kCsp =
 std::string Esc(const std::string& s) { return HtmlEscape(s); }
 
 std::int64_t NowUnix() {
-  return std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::seconds>(
+             std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 
-std::unique_ptr<grpc::ClientContext> Call(const std::string& token, std::chrono::seconds deadline = kCallDeadline) {
+std::unique_ptr<grpc::ClientContext> Call(const std::string& token,
+                                          std::chrono::seconds deadline = kCallDeadline) {
   return v1::CallContext(token, deadline);
 }
 
@@ -77,7 +79,8 @@ bool PlausibleToken(const std::string& t) {
 
 bool ParseId(const std::string& text, std::int64_t& out) {
   if (text.empty() || text.size() > 18) return false;
-  if (!std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; })) return false;
+  if (!std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return false;
   out = std::stoll(text);
   return out > 0;
 }
@@ -87,7 +90,8 @@ std::vector<std::string> SplitPath(const std::string& path) {
   std::size_t at = 1;
   while (at <= path.size()) {
     const auto slash = path.find('/', at);
-    const std::string part = path.substr(at, slash == std::string::npos ? std::string::npos : slash - at);
+    const std::string part =
+        path.substr(at, slash == std::string::npos ? std::string::npos : slash - at);
     if (!part.empty()) parts.push_back(part);
     if (slash == std::string::npos) break;
     at = slash + 1;
@@ -126,14 +130,20 @@ std::string Lower(std::string s) {
 
 const char* RoleWord(v1::Role r) {
   switch (r) {
-    case v1::ROLE_PLAYER: return "player";
-    case v1::ROLE_THERAPIST: return "therapist";
-    case v1::ROLE_ADMIN: return "admin";
-    default: return "unknown";
+    case v1::ROLE_PLAYER:
+      return "player";
+    case v1::ROLE_THERAPIST:
+      return "therapist";
+    case v1::ROLE_ADMIN:
+      return "admin";
+    default:
+      return "unknown";
   }
 }
 
-std::string NameOf(const v1::Account& a) { return a.display_name().empty() ? a.name() : a.display_name(); }
+std::string NameOf(const v1::Account& a) {
+  return a.display_name().empty() ? a.name() : a.display_name();
+}
 
 std::string Score(double v) {
   if (!std::isfinite(v)) return "&ndash;";
@@ -147,7 +157,9 @@ struct User {
   std::string token;
   v1::Account account;
   std::string csrf;
-  bool staff() const { return account.role() == v1::ROLE_THERAPIST || account.role() == v1::ROLE_ADMIN; }
+  bool staff() const {
+    return account.role() == v1::ROLE_THERAPIST || account.role() == v1::ROLE_ADMIN;
+  }
   bool admin() const { return account.role() == v1::ROLE_ADMIN; }
 };
 
@@ -155,7 +167,8 @@ struct User {
 BodyDimensions DrawnBody() { return BodyDimensions::ForHeight(1.75); }
 
 std::string CsrfInput(const User& u) {
-  return "<input type=\"hidden\" name=\"" + std::string(kCsrfField) + "\" value=\"" + u.csrf + "\">";
+  return "<input type=\"hidden\" name=\"" + std::string(kCsrfField) + "\" value=\"" + u.csrf +
+         "\">";
 }
 
 // `scripts`: the static files (assets.h) the page runs, in order.
@@ -163,10 +176,13 @@ Response Page(int status, const std::string& title, const std::string& main, con
               const std::vector<std::string>& scripts = {}) {
   Response r;
   r.status = status;
-  std::string h = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-                  "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
-                  "<title>" + Esc(title) + " - E-Motion</title>"
-                  "<link rel=\"stylesheet\" href=\"/static/portal.css\">";
+  std::string h =
+      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+      "<title>" +
+      Esc(title) +
+      " - E-Motion</title>"
+      "<link rel=\"stylesheet\" href=\"/static/portal.css\">";
   for (const std::string& script : scripts) {
     h += "<script src=\"/static/" + script + "\" defer></script>";
   }
@@ -181,7 +197,8 @@ Response Page(int status, const std::string& title, const std::string& main, con
     if (user->admin()) h += "<a href=\"/admin\">Admin</a>";
     h += "<a href=\"/password\">Change password</a></nav>";
     h += "<span>" + Esc(NameOf(user->account)) + " (" + RoleWord(user->account.role()) + ")</span>";
-    h += "<form method=\"post\" action=\"/logout\">" + CsrfInput(*user) + "<button type=\"submit\">Sign out</button></form>";
+    h += "<form method=\"post\" action=\"/logout\">" + CsrfInput(*user) +
+         "<button type=\"submit\">Sign out</button></form>";
   }
   h += "</header>\n<main>\n" + main + "\n</main></body></html>\n";
   r.body = std::move(h);
@@ -189,7 +206,7 @@ Response Page(int status, const std::string& title, const std::string& main, con
 }
 
 Response ErrorPage(int status, const std::string& message, const User* user) {
-  const char* title = status == 400 ? "Bad request"
+  const char* title = status == 400   ? "Bad request"
                       : status == 403 ? "Not allowed"
                       : status == 404 ? "Not found"
                       : status == 405 ? "Method not allowed"
@@ -197,8 +214,9 @@ Response ErrorPage(int status, const std::string& message, const User* user) {
                       : status == 429 ? "Too many attempts"
                       : status == 503 ? "Server unavailable"
                                       : "Error";
-  return Page(status, title, "<h1>" + std::string(title) + "</h1><p class=\"error\" role=\"alert\">" +
-                                 Esc(message) + "</p><p><a href=\"/\">Back to the start page</a></p>",
+  return Page(status, title,
+              "<h1>" + std::string(title) + "</h1><p class=\"error\" role=\"alert\">" +
+                  Esc(message) + "</p><p><a href=\"/\">Back to the start page</a></p>",
               user);
 }
 
@@ -231,51 +249,67 @@ Response SignedOut(bool secure) {
 }
 
 // The one place a server's answer becomes an HTTP status and page.
-Response FromStatus(const grpc::Status& s, const User* user, const std::string& server, bool secure) {
+Response FromStatus(const grpc::Status& s, const User* user, const std::string& server,
+                    bool secure) {
   switch (s.error_code()) {
-    case grpc::StatusCode::UNAUTHENTICATED: return SignedOut(secure);
-    case grpc::StatusCode::PERMISSION_DENIED: return ErrorPage(403, "You may not see or change this: " + s.error_message() + ".", user);
-    case grpc::StatusCode::NOT_FOUND: return ErrorPage(404, s.error_message(), user);
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return SignedOut(secure);
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return ErrorPage(403, "You may not see or change this: " + s.error_message() + ".", user);
+    case grpc::StatusCode::NOT_FOUND:
+      return ErrorPage(404, s.error_message(), user);
     case grpc::StatusCode::INVALID_ARGUMENT:
-    case grpc::StatusCode::OUT_OF_RANGE: return ErrorPage(400, s.error_message(), user);
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return ErrorPage(400, s.error_message(), user);
     case grpc::StatusCode::ALREADY_EXISTS:
-    case grpc::StatusCode::FAILED_PRECONDITION: return ErrorPage(409, s.error_message(), user);
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return ErrorPage(429, s.error_message(), user);
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return ErrorPage(409, s.error_message(), user);
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return ErrorPage(429, s.error_message(), user);
     case grpc::StatusCode::UNAVAILABLE:
     case grpc::StatusCode::DEADLINE_EXCEEDED:
-      return ErrorPage(503, "The session server at " + server + " did not answer (" + s.error_message() +
-                                "). Try again shortly.",
+      return ErrorPage(503,
+                       "The session server at " + server + " did not answer (" + s.error_message() +
+                           "). Try again shortly.",
                        user);
-    default: return ErrorPage(502, "The session server failed: " + s.error_message(), user);
+    default:
+      return ErrorPage(502, "The session server failed: " + s.error_message(), user);
   }
 }
 
 // A small line of the overall scores, oldest first, for the patients' list.
 std::string Sparkline(const std::vector<double>& scores) {
-  if (scores.size() < 2) return "<span class=\"muted\">" + std::string(scores.empty() ? "no scores" : "one score") + "</span>";
+  if (scores.size() < 2)
+    return "<span class=\"muted\">" + std::string(scores.empty() ? "no scores" : "one score") +
+           "</span>";
   std::string pts;
   for (std::size_t i = 0; i < scores.size(); ++i) {
     char buf[48];
-    std::snprintf(buf, sizeof buf, "%.1f,%.1f ", 2 + 116.0 * static_cast<double>(i) / static_cast<double>(scores.size() - 1),
+    std::snprintf(buf, sizeof buf, "%.1f,%.1f ",
+                  2 + 116.0 * static_cast<double>(i) / static_cast<double>(scores.size() - 1),
                   26 - 24 * std::clamp(scores[i], 0.0, 100.0) / 100.0);
     pts += buf;
   }
-  return "<svg class=\"spark\" viewBox=\"0 0 120 28\" role=\"img\" aria-label=\"overall score of the last " +
+  return "<svg class=\"spark\" viewBox=\"0 0 120 28\" role=\"img\" aria-label=\"overall score of "
+         "the last " +
          std::to_string(scores.size()) + " sessions, latest " + Score(scores.back()) +
-         "\"><polyline class=\"curve\" fill=\"none\" stroke=\"#0b5cad\" stroke-width=\"2\" points=\"" + pts +
-         "\"/></svg>";
+         "\"><polyline class=\"curve\" fill=\"none\" stroke=\"#0b5cad\" stroke-width=\"2\" "
+         "points=\"" +
+         pts + "\"/></svg>";
 }
 
-std::string SessionRow(const v1::Session& s, const std::string& routine_title, std::size_t milestones) {
+std::string SessionRow(const v1::Session& s, const std::string& routine_title,
+                       std::size_t milestones) {
   std::string link = "/sessions/" + std::to_string(s.id());
   const bool live = s.state() == v1::SESSION_STATE_ACTIVE;
-  std::string row = "<tr><td><a href=\"" + link + "\">" + Esc(client::DateText(s.started_unix())) + "</a></td><td>" +
-                    Esc(routine_title) + "</td><td>" + v1::SessionModeName(s.mode()) + "</td><td>" +
-                    v1::SessionStateName(s.state()) +
-                    (live ? " <a href=\"/live/" + std::to_string(s.id()) + "\">watch live</a>" : "") + "</td><td>" +
-                    (s.state() == v1::SESSION_STATE_FINISHED ? Score(s.score()) : "&ndash;") + "</td><td>" +
-                    std::to_string(s.milestones_completed()) +
-                    (milestones ? " of " + std::to_string(milestones) : "") + "</td></tr>\n";
+  std::string row =
+      "<tr><td><a href=\"" + link + "\">" + Esc(client::DateText(s.started_unix())) +
+      "</a></td><td>" + Esc(routine_title) + "</td><td>" + v1::SessionModeName(s.mode()) +
+      "</td><td>" + v1::SessionStateName(s.state()) +
+      (live ? " <a href=\"/live/" + std::to_string(s.id()) + "\">watch live</a>" : "") +
+      "</td><td>" + (s.state() == v1::SESSION_STATE_FINISHED ? Score(s.score()) : "&ndash;") +
+      "</td><td>" + std::to_string(s.milestones_completed()) +
+      (milestones ? " of " + std::to_string(milestones) : "") + "</td></tr>\n";
   return row;
 }
 
@@ -361,7 +395,8 @@ struct Portal::Impl {
   std::optional<User> SignedIn(const Request& req, Response& denied) const;
   // For a state-changing request: the form's (or header's) CSRF token and, when the browser says,
   // the origin. Returns an error page, or nullopt when the request may go ahead.
-  std::optional<Response> CheckCsrf(const Request& req, const User& u, const std::string& sent) const;
+  std::optional<Response> CheckCsrf(const Request& req, const User& u,
+                                    const std::string& sent) const;
   bool SameOrigin(const Request& req) const;
 
   Response LoginForm(const Request& req, int status, const std::string& error);
@@ -382,7 +417,8 @@ struct Portal::Impl {
   Response LivePage(const User& u, std::int64_t id);
   Response LiveEvents(const User& u, std::int64_t id);
   Response Calibrate(const Request& req, const User& u, std::int64_t id);
-  Response Admin(const User& u, const std::string& notice, const std::string& error, int status = 200);
+  Response Admin(const User& u, const std::string& notice, const std::string& error,
+                 int status = 200);
   Response CreateAccount(const Request& req, const User& u);
   Response Assign(const Request& req, const User& u);
   Response UploadRoutine(const Request& req, const User& u);
@@ -398,7 +434,8 @@ struct Portal::Impl {
 
   std::vector<v1::Routine> AllRoutines(const User& u) const {
     v1::ListRoutinesResponse resp;
-    if (!routines->ListRoutines(Call(u.token).get(), v1::ListRoutinesRequest(), &resp).ok()) return {};
+    if (!routines->ListRoutines(Call(u.token).get(), v1::ListRoutinesRequest(), &resp).ok())
+      return {};
     return {resp.routines().begin(), resp.routines().end()};
   }
 };
@@ -427,15 +464,21 @@ bool Portal::Impl::SameOrigin(const Request& req) const {
   if (!site.empty() && site != "same-origin" && site != "none") return false;
   const std::string& origin = req.Header("origin");
   if (origin.empty()) return true;
-  const std::string expected = std::string(req.secure ? "https://" : "http://") + req.Header("host");
+  const std::string expected =
+      std::string(req.secure ? "https://" : "http://") + req.Header("host");
   return origin == expected;
 }
 
-std::optional<Response> Portal::Impl::CheckCsrf(const Request& req, const User& u, const std::string& sent) const {
-  if (!SameOrigin(req)) return ErrorPage(403, "This request came from another site, so it was refused.", &u);
+std::optional<Response> Portal::Impl::CheckCsrf(const Request& req, const User& u,
+                                                const std::string& sent) const {
+  if (!SameOrigin(req))
+    return ErrorPage(403, "This request came from another site, so it was refused.", &u);
   if (!client::SameSecret(sent, u.csrf)) {
-    return ErrorPage(403, "This form has expired or did not come from this portal (its CSRF token is wrong). "
-                          "Open the page again and repeat.", &u);
+    return ErrorPage(
+        403,
+        "This form has expired or did not come from this portal (its CSRF token is wrong). "
+        "Open the page again and repeat.",
+        &u);
   }
   return std::nullopt;
 }
@@ -444,18 +487,27 @@ Response Portal::Impl::LoginForm(const Request& req, int status, const std::stri
   // The sign-in form's own CSRF token, bound to a random cookie: a page elsewhere cannot sign the
   // browser in to an account of its choosing.
   std::string nonce = req.Cookie(CookieName(kLoginCookie, options.secure_cookies));
-  const bool fresh = nonce.size() != 64 || !std::all_of(nonce.begin(), nonce.end(), [](unsigned char c) { return std::isxdigit(c); });
+  const bool fresh =
+      nonce.size() != 64 ||
+      !std::all_of(nonce.begin(), nonce.end(), [](unsigned char c) { return std::isxdigit(c); });
   if (fresh) nonce = RandomHex(32);
   std::string m = "<h1>Sign in</h1>";
-  if (!error.empty()) m += "<p class=\"error\" role=\"alert\" id=\"login-error\">" + Esc(error) + "</p>";
+  if (!error.empty())
+    m += "<p class=\"error\" role=\"alert\" id=\"login-error\">" + Esc(error) + "</p>";
   m += "<form method=\"post\" action=\"/login\"><input type=\"hidden\" name=\"csrf\" value=\"" +
-       CsrfTokenFor("login:" + nonce) + "\">"
-       "<label for=\"name\">Name</label><input id=\"name\" name=\"name\" autocomplete=\"username\" required maxlength=\"64\" value=\"" +
-       Esc(req.Form("name").substr(0, kMaxNameBytes)) + "\"" + (error.empty() ? "" : " aria-invalid=\"true\"") + ">"
-       "<label for=\"password\">Password</label><input id=\"password\" name=\"password\" type=\"password\" "
+       CsrfTokenFor("login:" + nonce) +
+       "\">"
+       "<label for=\"name\">Name</label><input id=\"name\" name=\"name\" autocomplete=\"username\" "
+       "required maxlength=\"64\" value=\"" +
+       Esc(req.Form("name").substr(0, kMaxNameBytes)) + "\"" +
+       (error.empty() ? "" : " aria-invalid=\"true\"") +
+       ">"
+       "<label for=\"password\">Password</label><input id=\"password\" name=\"password\" "
+       "type=\"password\" "
        "autocomplete=\"current-password\" required maxlength=\"256\">"
        "<div><input type=\"submit\" value=\"Sign in\"></div></form>"
-       "<p class=\"muted\">Your clinic gives you your name and first password. A player sees their own "
+       "<p class=\"muted\">Your clinic gives you your name and first password. A player sees their "
+       "own "
        "sessions here; a therapist sees their patients'.</p>";
   Response r = Page(status, "Sign in", m, nullptr);
   if (fresh) {
@@ -467,15 +519,19 @@ Response Portal::Impl::LoginForm(const Request& req, int status, const std::stri
 
 Response Portal::Impl::Login(const Request& req) {
   const std::string& nonce = req.Cookie(CookieName(kLoginCookie, options.secure_cookies));
-  if (nonce.size() != 64 || !SameOrigin(req) || !client::SameSecret(req.Form(kCsrfField), CsrfTokenFor("login:" + nonce))) {
-    return LoginForm(req, 403, "This sign-in form has expired or did not come from this portal. Please sign in again.");
+  if (nonce.size() != 64 || !SameOrigin(req) ||
+      !client::SameSecret(req.Form(kCsrfField), CsrfTokenFor("login:" + nonce))) {
+    return LoginForm(
+        req, 403,
+        "This sign-in form has expired or did not come from this portal. Please sign in again.");
   }
   const std::string& name = req.Form("name");
   const std::string& password = req.Form("password");
   // One message for every wrong name and password, whatever the reason, so the page does not
   // tell which names exist.
   const std::string wrong = "The name or password is wrong.";
-  if (name.empty() || name.size() > kMaxNameBytes || password.empty() || password.size() > kMaxPasswordBytes) {
+  if (name.empty() || name.size() > kMaxNameBytes || password.empty() ||
+      password.size() > kMaxPasswordBytes) {
     return LoginForm(req, 401, wrong);
   }
   v1::LoginRequest lreq;
@@ -486,9 +542,11 @@ Response Portal::Impl::Login(const Request& req) {
   ctx->set_deadline(std::chrono::system_clock::now() + kCallDeadline);
   grpc::Status s = accounts->Login(ctx.get(), lreq, &resp);
   if (s.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
-    return LoginForm(req, 429, "Too many failed sign-ins with this name. Wait a minute, then try again.");
+    return LoginForm(req, 429,
+                     "Too many failed sign-ins with this name. Wait a minute, then try again.");
   }
-  if (s.error_code() == grpc::StatusCode::UNAVAILABLE || s.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
+  if (s.error_code() == grpc::StatusCode::UNAVAILABLE ||
+      s.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
     return LoginForm(req, 503, "The session server did not answer. Try again shortly.");
   }
   if (!s.ok() || !PlausibleToken(resp.token())) return LoginForm(req, 401, wrong);
@@ -509,25 +567,31 @@ Response Portal::Impl::Logout(const Request& req, const User& u) {
   return SignedOut(options.secure_cookies);
 }
 
-Response Portal::Impl::PasswordForm(const User& u, int status, const std::string& message, bool ok) {
+Response Portal::Impl::PasswordForm(const User& u, int status, const std::string& message,
+                                    bool ok) {
   std::string m = "<h1>Change password</h1>";
   if (!message.empty()) {
-    m += std::string("<p class=\"") + (ok ? "notice" : "error") + "\" role=\"alert\">" + Esc(message) + "</p>";
+    m += std::string("<p class=\"") + (ok ? "notice" : "error") + "\" role=\"alert\">" +
+         Esc(message) + "</p>";
   }
-  m += "<form method=\"post\" action=\"/password\">" + CsrfInput(u) +
-       "<label for=\"old\">Current password</label><input id=\"old\" name=\"old\" type=\"password\" "
-       "autocomplete=\"current-password\" required maxlength=\"256\">"
-       "<label for=\"new\">New password (at least 8 characters)</label><input id=\"new\" name=\"new\" "
-       "type=\"password\" autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
-       "<label for=\"again\">New password again</label><input id=\"again\" name=\"again\" type=\"password\" "
-       "autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
-       "<div><input type=\"submit\" value=\"Change password\"></div></form>";
+  m +=
+      "<form method=\"post\" action=\"/password\">" + CsrfInput(u) +
+      "<label for=\"old\">Current password</label><input id=\"old\" name=\"old\" type=\"password\" "
+      "autocomplete=\"current-password\" required maxlength=\"256\">"
+      "<label for=\"new\">New password (at least 8 characters)</label><input id=\"new\" "
+      "name=\"new\" "
+      "type=\"password\" autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
+      "<label for=\"again\">New password again</label><input id=\"again\" name=\"again\" "
+      "type=\"password\" "
+      "autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
+      "<div><input type=\"submit\" value=\"Change password\"></div></form>";
   return Page(status, "Change password", m, &u);
 }
 
 Response Portal::Impl::Password(const Request& req, const User& u) {
   if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
-  if (req.Form("new") != req.Form("again")) return PasswordForm(u, 400, "The two new passwords differ.", false);
+  if (req.Form("new") != req.Form("again"))
+    return PasswordForm(u, 400, "The two new passwords differ.", false);
   v1::ChangePasswordRequest creq;
   creq.set_old_password(req.Form("old"));
   creq.set_new_password(req.Form("new"));
@@ -538,7 +602,8 @@ Response Portal::Impl::Password(const Request& req, const User& u) {
   if (s.error_code() == grpc::StatusCode::PERMISSION_DENIED) {
     return PasswordForm(u, 400, "The current password is wrong.", false);
   }
-  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT) return PasswordForm(u, 400, s.error_message(), false);
+  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT)
+    return PasswordForm(u, 400, s.error_message(), false);
   if (!s.ok()) return Status(s, &u);
   return PasswordForm(u, 200, "Your password is changed.", true);
 }
@@ -546,11 +611,13 @@ Response Portal::Impl::Password(const Request& req, const User& u) {
 Response Portal::Impl::Patients(const Request& req, const User& u) {
   if (!u.staff()) return Redirect("/patients/" + std::to_string(u.account.id()));
   const std::string q = req.Query("q");
-  if (q.size() > kMaxSearchBytes) return ErrorPage(400, "The search is longer than 64 characters.", &u);
+  if (q.size() > kMaxSearchBytes)
+    return ErrorPage(400, "The search is longer than 64 characters.", &u);
   v1::ListAccountsRequest areq;
   areq.set_role(v1::ROLE_PLAYER);
   v1::ListAccountsResponse list;
-  if (grpc::Status s = accounts->ListAccounts(Call(u.token).get(), areq, &list); !s.ok()) return Status(s, &u);
+  if (grpc::Status s = accounts->ListAccounts(Call(u.token).get(), areq, &list); !s.ok())
+    return Status(s, &u);
   const std::string needle = Lower(q);
   std::string rows;
   std::size_t shown = 0;
@@ -575,28 +642,42 @@ Response Portal::Impl::Patients(const Request& req, const User& u) {
         if (s.state() == v1::SESSION_STATE_FINISHED) finished.push_back(&s);
       }
       if (newest) {
-        last = Esc(client::DateText(newest->started_unix())) + ", " + v1::SessionStateName(newest->state());
+        last = Esc(client::DateText(newest->started_unix())) + ", " +
+               v1::SessionStateName(newest->state());
       }
     }
-    std::sort(finished.begin(), finished.end(),
-              [](const v1::Session* x, const v1::Session* y) { return x->started_unix() < y->started_unix(); });
+    std::sort(finished.begin(), finished.end(), [](const v1::Session* x, const v1::Session* y) {
+      return x->started_unix() < y->started_unix();
+    });
     std::vector<double> scores;
-    for (std::size_t i = finished.size() > 20 ? finished.size() - 20 : 0; i < finished.size(); ++i) {
+    for (std::size_t i = finished.size() > 20 ? finished.size() - 20 : 0; i < finished.size();
+         ++i) {
       scores.push_back(finished[i]->score());
     }
-    rows += "<tr><td><a href=\"/patients/" + std::to_string(a.id()) + "\">" + Esc(NameOf(a)) + "</a> <span class=\"muted\">" +
-            Esc(a.name()) + "</span></td><td>" + last + "</td><td>" + std::to_string(this_week) + "</td><td>" +
-            Sparkline(scores) + "</td></tr>\n";
+    rows += "<tr><td><a href=\"/patients/" + std::to_string(a.id()) + "\">" + Esc(NameOf(a)) +
+            "</a> <span class=\"muted\">" + Esc(a.name()) + "</span></td><td>" + last +
+            "</td><td>" + std::to_string(this_week) + "</td><td>" + Sparkline(scores) +
+            "</td></tr>\n";
   }
   std::string m = std::string("<h1>") + (u.admin() ? "All patients" : "Your patients") + "</h1>";
-  m += "<form method=\"get\" action=\"/patients\" role=\"search\"><label for=\"q\">Search by name</label>"
-       "<input id=\"q\" name=\"q\" type=\"search\" maxlength=\"64\" value=\"" + Esc(q) + "\"> "
+  m += "<form method=\"get\" action=\"/patients\" role=\"search\"><label for=\"q\">Search by "
+       "name</label>"
+       "<input id=\"q\" name=\"q\" type=\"search\" maxlength=\"64\" value=\"" +
+       Esc(q) +
+       "\"> "
        "<input type=\"submit\" value=\"Search\"></form>";
   if (shown == 0) {
-    m += "<p id=\"no-patients\">" + std::string(!q.empty() ? "No patient's name contains that." : u.admin() ? "There are no patients yet." : "No patients are assigned to you yet.") + "</p>";
+    m += "<p id=\"no-patients\">" +
+         std::string(!q.empty()  ? "No patient's name contains that."
+                     : u.admin() ? "There are no patients yet."
+                                 : "No patients are assigned to you yet.") +
+         "</p>";
   } else {
-    m += "<table class=\"list\" id=\"patients\"><thead><tr><th scope=\"col\">Patient</th><th scope=\"col\">Last session</th>"
-         "<th scope=\"col\">Sessions this week</th><th scope=\"col\">Overall score</th></tr></thead><tbody>\n" + rows + "</tbody></table>";
+    m += "<table class=\"list\" id=\"patients\"><thead><tr><th scope=\"col\">Patient</th><th "
+         "scope=\"col\">Last session</th>"
+         "<th scope=\"col\">Sessions this week</th><th scope=\"col\">Overall "
+         "score</th></tr></thead><tbody>\n" +
+         rows + "</tbody></table>";
   }
   return Page(200, "Patients", m, &u);
 }
@@ -719,8 +800,8 @@ std::string Portal::Impl::AssignedSection(const User& u, std::int64_t id,
     } else {
       m += "<ul id=\"assigned\">";
       for (const v1::Routine& r : assigned.routines()) {
-        m += "<li>" + Esc(r.title()) + " <span class=\"muted\">(" + Esc(r.id()) + ", " + std::to_string(r.milestones_size()) +
-             " milestone poses)</span></li>";
+        m += "<li>" + Esc(r.title()) + " <span class=\"muted\">(" + Esc(r.id()) + ", " +
+             std::to_string(r.milestones_size()) + " milestone poses)</span></li>";
       }
       m += "</ul>";
     }
@@ -758,12 +839,14 @@ Response Portal::Impl::Patient(const User& u, std::int64_t id) {
 Response Portal::Impl::AssignRoutine(const Request& req, const User& u, std::int64_t patient) {
   if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
   const std::string& routine = req.Form("routine");
-  if (routine.empty() || routine.size() > 128) return ErrorPage(400, "Choose a routine to assign.", &u);
+  if (routine.empty() || routine.size() > 128)
+    return ErrorPage(400, "Choose a routine to assign.", &u);
   v1::AssignRoutineRequest areq;
   areq.set_patient_id(patient);
   areq.set_routine_id(routine);
   v1::AssignRoutineResponse resp;
-  if (grpc::Status s = routines->AssignRoutine(Call(u.token).get(), areq, &resp); !s.ok()) return Status(s, &u);
+  if (grpc::Status s = routines->AssignRoutine(Call(u.token).get(), areq, &resp); !s.ok())
+    return Status(s, &u);
   return Redirect("/patients/" + std::to_string(patient));
 }
 
@@ -771,7 +854,8 @@ Response Portal::Impl::SessionPage(const User& u, std::int64_t id) {
   v1::GetSessionRequest sreq;
   sreq.set_session_id(id);
   v1::Session session;
-  if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok()) return Status(s, &u);
+  if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok())
+    return Status(s, &u);
   const std::string sid = std::to_string(id);
   // An expert recording's "patient" is its author: it belongs with the routines, not a patient.
   std::string m = session.kind() == v1::SESSION_KIND_EXPERT_RECORDING
@@ -791,7 +875,8 @@ Response Portal::Impl::SessionPage(const User& u, std::int64_t id) {
   if (session.state() != v1::SESSION_STATE_FINISHED) {
     m += "<h1>Session " + sid + "</h1><p>This session is " + v1::SessionStateName(session.state()) +
          " and has no report; a report is made when the routine is finished.</p>";
-    if (session.state() == v1::SESSION_STATE_ACTIVE) m += "<p><a href=\"/live/" + sid + "\">Watch it live</a></p>";
+    if (session.state() == v1::SESSION_STATE_ACTIVE)
+      m += "<p><a href=\"/live/" + sid + "\">Watch it live</a></p>";
     if (session.frame_count() > 0) m += downloads;
     return Page(200, "Session " + sid, m, &u);
   }
@@ -805,8 +890,9 @@ Response Portal::Impl::SessionPage(const User& u, std::int64_t id) {
     return ErrorPage(502, "The session's record does not read: " + error.message, &u);
   }
   const std::string routine_title = in.routine ? in.routine->title : session.routine_id();
-  m += "<h1>Session " + sid + ": " + Esc(in.patient) + "</h1><p><b>Routine:</b> " + Esc(routine_title) +
-       " &nbsp; <b>Date:</b> " + Esc(in.date) + " UTC &nbsp; <b>Mode:</b> " + v1::SessionModeName(session.mode()) + "</p>";
+  m += "<h1>Session " + sid + ": " + Esc(in.patient) + "</h1><p><b>Routine:</b> " +
+       Esc(routine_title) + " &nbsp; <b>Date:</b> " + Esc(in.date) + " UTC &nbsp; <b>Mode:</b> " +
+       v1::SessionModeName(session.mode()) + "</p>";
   m += downloads;
   m += client::RenderReportBody(in);
   return Page(200, "Session " + sid, m, &u);
@@ -825,7 +911,8 @@ Response Portal::Impl::Download(const Request& req, const User& u, std::int64_t 
   v1::ExportTakeRequest ereq;
   ereq.set_session_id(id);
   ereq.set_format(format);
-  std::shared_ptr<grpc::ClientReader<v1::ExportTakeChunk>> reader(history->ExportTakeStream(ctx.get(), ereq));
+  std::shared_ptr<grpc::ClientReader<v1::ExportTakeChunk>> reader(
+      history->ExportTakeStream(ctx.get(), ereq));
   auto first = std::make_shared<v1::ExportTakeChunk>();
   if (!reader->Read(first.get())) {
     grpc::Status s = reader->Finish();
@@ -833,7 +920,10 @@ Response Portal::Impl::Download(const Request& req, const User& u, std::int64_t 
     return Status(s, &u);
   }
   std::string file = first->file_name();
-  file.erase(std::remove_if(file.begin(), file.end(), [](unsigned char c) { return !(std::isalnum(c) || c == '.' || c == '-' || c == '_'); }),
+  file.erase(std::remove_if(file.begin(), file.end(),
+                            [](unsigned char c) {
+                              return !(std::isalnum(c) || c == '.' || c == '-' || c == '_');
+                            }),
              file.end());
   if (file.empty())
     file = "session-" + std::to_string(id) + "." + (format == "opensense" ? "sto" : format);
@@ -865,7 +955,8 @@ Response Portal::Impl::LivePage(const User& u, std::int64_t id) {
   v1::GetSessionRequest sreq;
   sreq.set_session_id(id);
   v1::Session session;
-  if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok()) return Status(s, &u);
+  if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok())
+    return Status(s, &u);
   const std::string sid = std::to_string(id);
   std::string titles = "[";
   std::size_t milestones = 0;
@@ -879,7 +970,8 @@ Response Portal::Impl::LivePage(const User& u, std::int64_t id) {
   titles += "]";
   std::string segments = "[";
   for (std::size_t s = 0; s < kSegmentCount; ++s) {
-    segments += (s ? "," : "") + JsonString(std::string(SegmentSpokenName(static_cast<Segment>(s))));
+    segments +=
+        (s ? "," : "") + JsonString(std::string(SegmentSpokenName(static_cast<Segment>(s))));
   }
   segments += "]";
   // An expert recording's "patient" is its author: it belongs with the routines, not a patient.
@@ -888,28 +980,38 @@ Response Portal::Impl::LivePage(const User& u, std::int64_t id) {
                       : "<p><a href=\"/patients/" + std::to_string(session.patient_id()) +
                             "\">Back to the patient</a></p>";
   m += "<h1>Live: session " + sid + "</h1>";
-  m += "<div id=\"live\" data-events=\"/live/" + sid + "/events\" data-segments=\"" + Esc(segments) +
-       "\" data-milestones=\"" + Esc(titles) + "\" data-frames=\"0\" data-completed=\"" +
-       std::to_string(session.milestones_completed()) + "\">";
-  m += "<p><b>State:</b> <span id=\"live-state\">" + std::string(v1::SessionStateName(session.state())) +
-       "</span> &nbsp; <b>Time:</b> <span id=\"session-time\">-</span> &nbsp; <b>Milestones held:</b> "
-       "<span id=\"milestones-done\">" + std::to_string(session.milestones_completed()) + "</span> of " +
-       std::to_string(milestones) + " &nbsp; <span id=\"live-rate\" class=\"muted\"></span></p>";
-  m += "<canvas id=\"live-canvas\" width=\"960\" height=\"540\" aria-label=\"The player (red, or green and red "
-       "for each segment while the expert waits) over the expert guide (blue), from the front and from the side\">"
+  m += "<div id=\"live\" data-events=\"/live/" + sid + "/events\" data-segments=\"" +
+       Esc(segments) + "\" data-milestones=\"" + Esc(titles) +
+       "\" data-frames=\"0\" data-completed=\"" + std::to_string(session.milestones_completed()) +
+       "\">";
+  m += "<p><b>State:</b> <span id=\"live-state\">" +
+       std::string(v1::SessionStateName(session.state())) +
+       "</span> &nbsp; <b>Time:</b> <span id=\"session-time\">-</span> &nbsp; <b>Milestones "
+       "held:</b> "
+       "<span id=\"milestones-done\">" +
+       std::to_string(session.milestones_completed()) + "</span> of " + std::to_string(milestones) +
+       " &nbsp; <span id=\"live-rate\" class=\"muted\"></span></p>";
+  m += "<canvas id=\"live-canvas\" width=\"960\" height=\"540\" aria-label=\"The player (red, or "
+       "green and red "
+       "for each segment while the expert waits) over the expert guide (blue), from the front and "
+       "from the side\">"
        "The live view needs a browser with scripts turned on.</canvas>";
-  m += "<div class=\"live-grid\"><div><h2>Milestone</h2><p id=\"milestone-name\">-</p><p>Held for <span id=\"hold-time\">0.0 s</span></p>"
-       "<div class=\"hold\" role=\"presentation\"><div id=\"hold-bar\"></div></div><p id=\"gate-worst\"></p>"
+  m += "<div class=\"live-grid\"><div><h2>Milestone</h2><p id=\"milestone-name\">-</p><p>Held for "
+       "<span id=\"hold-time\">0.0 s</span></p>"
+       "<div class=\"hold\" role=\"presentation\"><div id=\"hold-bar\"></div></div><p "
+       "id=\"gate-worst\"></p>"
        "<p id=\"hint\" class=\"muted\"></p></div>"
        "<div><h2>Segments</h2><ul id=\"gate-list\" class=\"gate-list\"></ul></div></div>";
   m += "<h2>Sensors</h2><p>Ask the player's capture agent to reset its sensors:</p>";
-  for (const auto& [kind, label] : {std::pair{"heading", "Heading reset (any posture)"}, std::pair{"full", "Full reset (stand in the start pose)"}}) {
-    m += "<form class=\"reset-form inline\" method=\"post\" action=\"/live/" + sid + "/calibrate\">" + CsrfInput(u) +
-         "<input type=\"hidden\" name=\"kind\" value=\"" + kind + "\"><button class=\"primary\" type=\"submit\">" + label +
-         "</button></form> ";
+  for (const auto& [kind, label] : {std::pair{"heading", "Heading reset (any posture)"},
+                                    std::pair{"full", "Full reset (stand in the start pose)"}}) {
+    m += "<form class=\"reset-form inline\" method=\"post\" action=\"/live/" + sid +
+         "/calibrate\">" + CsrfInput(u) + "<input type=\"hidden\" name=\"kind\" value=\"" + kind +
+         "\"><button class=\"primary\" type=\"submit\">" + label + "</button></form> ";
   }
   m += "<p id=\"reset-status\" role=\"status\"></p><p id=\"live-note\" class=\"muted\"></p>"
-       "<p><a id=\"report-link\" href=\"/sessions/" + sid + "\" hidden>Open the report</a></p></div>";
+       "<p><a id=\"report-link\" href=\"/sessions/" +
+       sid + "\" hidden>Open the report</a></p></div>";
   return Page(200, "Live session " + sid, m, &u, {"body.js", "live.js"});
 }
 
@@ -932,7 +1034,8 @@ Response Portal::Impl::LiveEvents(const User& u, std::int64_t id) {
   const float rate = options.live_rate_hz;
   const std::string token = u.token;
   v1::Sessions::Stub* home = sessions.get();
-  r.stream = [home, server = options.server, ca_pem = options.ca_pem, token, id, rate](BodySink& sink) {
+  r.stream = [home, server = options.server, ca_pem = options.ca_pem, token, id,
+              rate](BodySink& sink) {
     // A replica that does not run the session names the one that does, and the watch goes there
     // at once: the browser sees one stream whichever replica --server reaches.
     client::StreamRoute route(server);
@@ -969,7 +1072,8 @@ Response Portal::Impl::LiveEvents(const User& u, std::int64_t id) {
       }
     }
     if (open) {
-      sink.Write(EncodeLiveEnd(s.ok() ? "The session is over." : "The live stream stopped: " + s.error_message()));
+      sink.Write(EncodeLiveEnd(s.ok() ? "The session is over."
+                                      : "The live stream stopped: " + s.error_message()));
     }
   };
   return r;
@@ -978,15 +1082,19 @@ Response Portal::Impl::LiveEvents(const User& u, std::int64_t id) {
 Response Portal::Impl::Calibrate(const Request& req, const User& u, std::int64_t id) {
   if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
   const std::string& kind = req.Form("kind");
-  if (kind != "heading" && kind != "full") return ErrorPage(400, "The reset must be heading or full.", &u);
+  if (kind != "heading" && kind != "full")
+    return ErrorPage(400, "The reset must be heading or full.", &u);
   v1::CalibrationRequest creq;
   creq.set_session_id(id);
-  creq.set_kind(kind == "full" ? v1::CALIBRATION_KIND_FULL_RESET : v1::CALIBRATION_KIND_HEADING_RESET);
+  creq.set_kind(kind == "full" ? v1::CALIBRATION_KIND_FULL_RESET
+                               : v1::CALIBRATION_KIND_HEADING_RESET);
   creq.set_countdown_s(kind == "full" ? 3 : 0);
   v1::CalibrationResponse resp;
-  if (grpc::Status s = sessions->RequestCalibration(Call(u.token).get(), creq, &resp); !s.ok()) return Status(s, &u);
-  const std::string said = resp.delivered() ? "The " + kind + " reset is on its way to the player's agent."
-                                            : "No capture agent is connected to this session, so nothing was reset.";
+  if (grpc::Status s = sessions->RequestCalibration(Call(u.token).get(), creq, &resp); !s.ok())
+    return Status(s, &u);
+  const std::string said =
+      resp.delivered() ? "The " + kind + " reset is on its way to the player's agent."
+                       : "No capture agent is connected to this session, so nothing was reset.";
   if (req.Header("x-requested-with") == "fetch") {
     Response r;
     r.content_type = "text/plain; charset=utf-8";
@@ -996,48 +1104,69 @@ Response Portal::Impl::Calibrate(const Request& req, const User& u, std::int64_t
   return Redirect("/live/" + std::to_string(id));
 }
 
-Response Portal::Impl::Admin(const User& u, const std::string& notice, const std::string& error, int status) {
-  if (!u.admin()) return ErrorPage(403, "Only an administrator may manage accounts and routines.", &u);
+Response Portal::Impl::Admin(const User& u, const std::string& notice, const std::string& error,
+                             int status) {
+  if (!u.admin())
+    return ErrorPage(403, "Only an administrator may manage accounts and routines.", &u);
   v1::ListAccountsResponse list;
-  if (grpc::Status s = accounts->ListAccounts(Call(u.token).get(), v1::ListAccountsRequest(), &list); !s.ok()) {
+  if (grpc::Status s =
+          accounts->ListAccounts(Call(u.token).get(), v1::ListAccountsRequest(), &list);
+      !s.ok()) {
     return Status(s, &u);
   }
   std::string m = "<h1>Administration</h1>";
   if (!notice.empty()) m += "<p class=\"notice\" role=\"status\">" + Esc(notice) + "</p>";
   if (!error.empty()) m += "<p class=\"error\" role=\"alert\">" + Esc(error) + "</p>";
-  m += "<h2>Accounts</h2><table class=\"list\" id=\"accounts\"><thead><tr><th scope=\"col\">Number</th><th scope=\"col\">Name</th>"
+  m += "<h2>Accounts</h2><table class=\"list\" id=\"accounts\"><thead><tr><th "
+       "scope=\"col\">Number</th><th scope=\"col\">Name</th>"
        "<th scope=\"col\">Shown as</th><th scope=\"col\">Role</th></tr></thead><tbody>";
   std::string therapists, players;
   for (const v1::Account& a : list.accounts()) {
-    m += "<tr><td>" + std::to_string(a.id()) + "</td><td>" + Esc(a.name()) + "</td><td>" + Esc(a.display_name()) +
-         "</td><td>" + RoleWord(a.role()) + "</td></tr>";
-    const std::string option = "<option value=\"" + std::to_string(a.id()) + "\">" + Esc(NameOf(a)) + " (" + Esc(a.name()) + ")</option>";
+    m += "<tr><td>" + std::to_string(a.id()) + "</td><td>" + Esc(a.name()) + "</td><td>" +
+         Esc(a.display_name()) + "</td><td>" + RoleWord(a.role()) + "</td></tr>";
+    const std::string option = "<option value=\"" + std::to_string(a.id()) + "\">" +
+                               Esc(NameOf(a)) + " (" + Esc(a.name()) + ")</option>";
     if (a.role() == v1::ROLE_THERAPIST) therapists += option;
     if (a.role() == v1::ROLE_PLAYER) players += option;
   }
   m += "</tbody></table>";
-  m += "<h2>Create an account</h2><form method=\"post\" action=\"/admin/accounts\">" + CsrfInput(u) +
-       "<label for=\"new-name\">Name (letters, digits, '.', '_', '-')</label><input id=\"new-name\" name=\"name\" required maxlength=\"64\">"
-       "<label for=\"new-display\">Shown as</label><input id=\"new-display\" name=\"display_name\" maxlength=\"128\">"
-       "<label for=\"new-role\">Role</label><select id=\"new-role\" name=\"role\"><option value=\"player\">player</option>"
-       "<option value=\"therapist\">therapist</option><option value=\"admin\">admin</option></select>"
-       "<label for=\"new-password\">First password (at least 8 characters)</label><input id=\"new-password\" name=\"password\" "
+  m += "<h2>Create an account</h2><form method=\"post\" action=\"/admin/accounts\">" +
+       CsrfInput(u) +
+       "<label for=\"new-name\">Name (letters, digits, '.', '_', '-')</label><input "
+       "id=\"new-name\" name=\"name\" required maxlength=\"64\">"
+       "<label for=\"new-display\">Shown as</label><input id=\"new-display\" name=\"display_name\" "
+       "maxlength=\"128\">"
+       "<label for=\"new-role\">Role</label><select id=\"new-role\" name=\"role\"><option "
+       "value=\"player\">player</option>"
+       "<option value=\"therapist\">therapist</option><option "
+       "value=\"admin\">admin</option></select>"
+       "<label for=\"new-password\">First password (at least 8 characters)</label><input "
+       "id=\"new-password\" name=\"password\" "
        "type=\"password\" autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
        "<div><input type=\"submit\" value=\"Create\"></div></form>";
-  m += "<h2>Assign a patient to a therapist</h2><form method=\"post\" action=\"/admin/assign\">" + CsrfInput(u) +
-       "<label for=\"assign-therapist\">Therapist</label><select id=\"assign-therapist\" name=\"therapist\">" + therapists +
-       "</select><label for=\"assign-patient\">Patient</label><select id=\"assign-patient\" name=\"patient\">" + players +
-       "</select><div><button class=\"primary\" type=\"submit\" name=\"action\" value=\"assign\">Assign</button> "
-       "<button class=\"primary\" type=\"submit\" name=\"action\" value=\"unassign\">Unassign</button></div></form>";
+  m += "<h2>Assign a patient to a therapist</h2><form method=\"post\" action=\"/admin/assign\">" +
+       CsrfInput(u) +
+       "<label for=\"assign-therapist\">Therapist</label><select id=\"assign-therapist\" "
+       "name=\"therapist\">" +
+       therapists +
+       "</select><label for=\"assign-patient\">Patient</label><select id=\"assign-patient\" "
+       "name=\"patient\">" +
+       players +
+       "</select><div><button class=\"primary\" type=\"submit\" name=\"action\" "
+       "value=\"assign\">Assign</button> "
+       "<button class=\"primary\" type=\"submit\" name=\"action\" "
+       "value=\"unassign\">Unassign</button></div></form>";
   m += "<h2>Routines</h2><ul id=\"routines\">";
   for (const v1::Routine& r : AllRoutines(u)) {
-    m += "<li>" + Esc(r.title()) + " <span class=\"muted\">(" + Esc(r.id()) + ", " + std::to_string(r.milestones_size()) +
-         " milestone poses)</span></li>";
+    m += "<li>" + Esc(r.title()) + " <span class=\"muted\">(" + Esc(r.id()) + ", " +
+         std::to_string(r.milestones_size()) + " milestone poses)</span></li>";
   }
   m += "</ul><h3>Upload a routine</h3><form method=\"post\" action=\"" + std::string(kUploadPath) +
        "\" enctype=\"multipart/form-data\">" + CsrfInput(u) +
-       "<label for=\"routine-file\">Routine file (docs/routine-format.md)</label><input id=\"routine-file\" name=\"routine\" type=\"file\" required>"
-       "<label for=\"expert-file\">Its expert take (a .take file)</label><input id=\"expert-file\" name=\"expert\" type=\"file\" required>"
+       "<label for=\"routine-file\">Routine file (docs/routine-format.md)</label><input "
+       "id=\"routine-file\" name=\"routine\" type=\"file\" required>"
+       "<label for=\"expert-file\">Its expert take (a .take file)</label><input id=\"expert-file\" "
+       "name=\"expert\" type=\"file\" required>"
        "<div><input type=\"submit\" value=\"Upload\"></div></form>";
   return Page(status, "Administration", m, &u);
 }
@@ -1049,15 +1178,24 @@ Response Portal::Impl::CreateAccount(const Request& req, const User& u) {
   rreq.set_name(req.Form("name"));
   rreq.set_password(req.Form("password"));
   rreq.set_display_name(req.Form("display_name"));
-  rreq.set_role(role == "player" ? v1::ROLE_PLAYER : role == "therapist" ? v1::ROLE_THERAPIST : role == "admin" ? v1::ROLE_ADMIN : v1::ROLE_UNSPECIFIED);
-  if (rreq.role() == v1::ROLE_UNSPECIFIED) return Admin(u, "", "The role must be player, therapist or admin.", 400);
+  rreq.set_role(role == "player"      ? v1::ROLE_PLAYER
+                : role == "therapist" ? v1::ROLE_THERAPIST
+                : role == "admin"     ? v1::ROLE_ADMIN
+                                      : v1::ROLE_UNSPECIFIED);
+  if (rreq.role() == v1::ROLE_UNSPECIFIED)
+    return Admin(u, "", "The role must be player, therapist or admin.", 400);
   v1::Account created;
   grpc::Status s = accounts->Register(Call(u.token).get(), rreq, &created);
-  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT || s.error_code() == grpc::StatusCode::ALREADY_EXISTS) {
-    return Admin(u, "", s.error_message(), s.error_code() == grpc::StatusCode::ALREADY_EXISTS ? 409 : 400);
+  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+      s.error_code() == grpc::StatusCode::ALREADY_EXISTS) {
+    return Admin(u, "", s.error_message(),
+                 s.error_code() == grpc::StatusCode::ALREADY_EXISTS ? 409 : 400);
   }
   if (!s.ok()) return Status(s, &u);
-  return Admin(u, "Created " + std::string(RoleWord(created.role())) + " " + created.name() + " (number " + std::to_string(created.id()) + ").", "");
+  return Admin(u,
+               "Created " + std::string(RoleWord(created.role())) + " " + created.name() +
+                   " (number " + std::to_string(created.id()) + ").",
+               "");
 }
 
 Response Portal::Impl::Assign(const Request& req, const User& u) {
@@ -1073,7 +1211,8 @@ Response Portal::Impl::Assign(const Request& req, const User& u) {
   const bool assign = req.Form("action") != "unassign";
   grpc::Status s = assign ? accounts->AssignPatient(Call(u.token).get(), areq, &resp)
                           : accounts->UnassignPatient(Call(u.token).get(), areq, &resp);
-  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT || s.error_code() == grpc::StatusCode::NOT_FOUND) {
+  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+      s.error_code() == grpc::StatusCode::NOT_FOUND) {
     return Admin(u, "", s.error_message(), 400);
   }
   if (!s.ok()) return Status(s, &u);
@@ -1082,7 +1221,8 @@ Response Portal::Impl::Assign(const Request& req, const User& u) {
 
 Response Portal::Impl::UploadRoutine(const Request& req, const User& u) {
   Result<std::vector<FormPart>> parts = ParseMultipart(req.Header("content-type"), req.body);
-  if (!parts.ok()) return ErrorPage(400, "The upload is not valid form data: " + parts.status().message(), &u);
+  if (!parts.ok())
+    return ErrorPage(400, "The upload is not valid form data: " + parts.status().message(), &u);
   auto part = [&](const std::string& name) -> const FormPart* {
     for (const FormPart& p : *parts) {
       if (p.name == name) return &p;
@@ -1104,8 +1244,10 @@ Response Portal::Impl::UploadRoutine(const Request& req, const User& u) {
   ureq.set_routine_file(routine->data);
   ureq.set_expert_take(expert->data);
   v1::Routine made;
-  grpc::Status s = routines->UploadRoutine(Call(u.token, std::chrono::seconds(60)).get(), ureq, &made);
-  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT || s.error_code() == grpc::StatusCode::ALREADY_EXISTS) {
+  grpc::Status s =
+      routines->UploadRoutine(Call(u.token, std::chrono::seconds(60)).get(), ureq, &made);
+  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+      s.error_code() == grpc::StatusCode::ALREADY_EXISTS) {
     return Admin(u, "", routine->filename + ": " + s.error_message(), 400);
   }
   if (!s.ok()) return Status(s, &u);
@@ -1345,7 +1487,8 @@ Response Portal::Impl::Route(const Request& req) {
   const bool get = req.method == "GET" || req.method == "HEAD";
   const bool post = req.method == "POST";
   auto wrong_method = [&](const char* allow) {
-    Response r = ErrorPage(405, "This address takes " + std::string(allow) + " requests only.", nullptr);
+    Response r =
+        ErrorPage(405, "This address takes " + std::string(allow) + " requests only.", nullptr);
     r.Header("Allow", allow);
     return r;
   };
@@ -1384,7 +1527,8 @@ Response Portal::Impl::Route(const Request& req) {
   const User& u = *user;
   std::int64_t id = 0;
   auto bad_id = [&](const std::string& text) {
-    return ErrorPage(400, "'" + text.substr(0, 24) + "' is not a number of a patient or session.", &u);
+    return ErrorPage(400, "'" + text.substr(0, 24) + "' is not a number of a patient or session.",
+                     &u);
   };
 
   if (p.empty()) {
@@ -1401,12 +1545,14 @@ Response Portal::Impl::Route(const Request& req) {
     if (p.size() == 1) return get ? Patients(req, u) : wrong_method("GET");
     if (!ParseId(p[1], id)) return bad_id(p[1]);
     if (p.size() == 2) return get ? Patient(u, id) : wrong_method("GET");
-    if (p.size() == 3 && p[2] == "routines") return post ? AssignRoutine(req, u, id) : wrong_method("POST");
+    if (p.size() == 3 && p[2] == "routines")
+      return post ? AssignRoutine(req, u, id) : wrong_method("POST");
   }
   if (p[0] == "sessions" && p.size() >= 2) {
     if (!ParseId(p[1], id)) return bad_id(p[1]);
     if (p.size() == 2) return get ? SessionPage(u, id) : wrong_method("GET");
-    if (p.size() == 3 && p[2] == "download") return get ? Download(req, u, id) : wrong_method("GET");
+    if (p.size() == 3 && p[2] == "download")
+      return get ? Download(req, u, id) : wrong_method("GET");
     if (p.size() >= 3 && p[2] == "routine" && !u.staff()) {
       return ErrorPage(403, "Only a therapist or an administrator makes routines.", &u);
     }
@@ -1424,12 +1570,14 @@ Response Portal::Impl::Route(const Request& req) {
     if (!ParseId(p[1], id)) return bad_id(p[1]);
     if (p.size() == 2) return get ? LivePage(u, id) : wrong_method("GET");
     if (p.size() == 3 && p[2] == "events") return get ? LiveEvents(u, id) : wrong_method("GET");
-    if (p.size() == 3 && p[2] == "calibrate") return post ? Calibrate(req, u, id) : wrong_method("POST");
+    if (p.size() == 3 && p[2] == "calibrate")
+      return post ? Calibrate(req, u, id) : wrong_method("POST");
   }
   if (p[0] == "admin") {
     if (p.size() == 1) return get ? Admin(u, "", "") : wrong_method("GET");
     if (p.size() == 2 && !post) return wrong_method("POST");
-    if (p.size() == 2 && !u.admin()) return ErrorPage(403, "Only an administrator may manage accounts and routines.", &u);
+    if (p.size() == 2 && !u.admin())
+      return ErrorPage(403, "Only an administrator may manage accounts and routines.", &u);
     if (p.size() == 2 && p[1] == "accounts") return CreateAccount(req, u);
     if (p.size() == 2 && p[1] == "assign") return Assign(req, u);
     if (p.size() == 2 && p[1] == "routines") return UploadRoutine(req, u);

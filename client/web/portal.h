@@ -20,7 +20,7 @@ struct PortalOptions {
   // The roots `channel` checks the server with (empty: plaintext): the live view's stream goes
   // to the replica that runs the session (emotion/client/replica.h) over a channel of its own.
   std::string ca_pem;
-  bool secure_cookies = false;             // served over TLS: cookies are Secure
+  bool secure_cookies = false;  // served over TLS: cookies are Secure
   // The live view's rate: frame events a second asked of the server's Watch stream.
   float live_rate_hz = 50;
   // Pages that hold a whole take in memory while they are made (a session's report, the routine

@@ -18,7 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   emotion::OpenSenseImportReport report;
   auto take = emotion::TakeFromOpenSense(text, "fuzz.sto", info, &report);
   if (!take.ok()) return 0;
-  if (take->frames.size() > emotion::kMaxOpenSenseFrames || report.imus.size() != take->info.worn.Count()) {
+  if (take->frames.size() > emotion::kMaxOpenSenseFrames ||
+      report.imus.size() != take->info.worn.Count()) {
     std::abort();
   }
   if (!emotion::ValidateInfo(take->info).ok()) std::abort();
@@ -30,7 +31,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   auto again = emotion::TakeFromOpenSense(emotion::TakeToOpenSense(*take), "again.sto", info);
   if (!again.ok() || again->frames.size() != take->frames.size()) std::abort();
-  if (again->info.worn != take->info.worn || again->info.rate_hz != take->info.rate_hz) std::abort();
+  if (again->info.worn != take->info.worn || again->info.rate_hz != take->info.rate_hz)
+    std::abort();
   for (std::size_t i = 0; i < take->frames.size(); ++i) {
     const emotion::Frame& x = take->frames[i];
     const emotion::Frame& y = again->frames[i];

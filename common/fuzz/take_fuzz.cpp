@@ -18,8 +18,8 @@ void RequireSameFrames(const emotion::Take& a, const emotion::Take& b) {
     const emotion::Frame& y = b.frames[i];
     if (x.time_s != y.time_s || x.milestone != y.milestone) std::abort();
     for (std::size_t s = 0; s < x.pose.size(); ++s) {
-      if (x.pose[s].w != y.pose[s].w || x.pose[s].x != y.pose[s].x ||
-          x.pose[s].y != y.pose[s].y || x.pose[s].z != y.pose[s].z) {
+      if (x.pose[s].w != y.pose[s].w || x.pose[s].x != y.pose[s].x || x.pose[s].y != y.pose[s].y ||
+          x.pose[s].z != y.pose[s].z) {
         std::abort();
       }
     }

@@ -46,7 +46,8 @@ Result<Take> WithStandingReset(const Take& take, double from_s, double to_s, Sta
   for (const Frame& f : take.frames) {
     if (!(f.time_s >= from_s && f.time_s <= to_s)) continue;
     const Pose g = ToGlobal(f.pose);
-    for (std::size_t i = 0; i < kSegmentCount; ++i) sum[i] += glm::dot(g[i], sum[i]) < 0 ? -g[i] : g[i];
+    for (std::size_t i = 0; i < kSegmentCount; ++i)
+      sum[i] += glm::dot(g[i], sum[i]) < 0 ? -g[i] : g[i];
     ++n;
   }
   if (n == 0) {

@@ -11,16 +11,26 @@ namespace {
 // the leg.
 std::string Part(Segment s) {
   switch (s) {
-    case Segment::kPelvis: return "pelvis";
-    case Segment::kChest: return "upper body";
-    case Segment::kUpperArmL: return "left arm";
-    case Segment::kUpperArmR: return "right arm";
-    case Segment::kForearmL: return "left elbow";
-    case Segment::kForearmR: return "right elbow";
-    case Segment::kThighL: return "left leg";
-    case Segment::kThighR: return "right leg";
-    case Segment::kShankL: return "left knee";
-    case Segment::kShankR: return "right knee";
+    case Segment::kPelvis:
+      return "pelvis";
+    case Segment::kChest:
+      return "upper body";
+    case Segment::kUpperArmL:
+      return "left arm";
+    case Segment::kUpperArmR:
+      return "right arm";
+    case Segment::kForearmL:
+      return "left elbow";
+    case Segment::kForearmR:
+      return "right elbow";
+    case Segment::kThighL:
+      return "left leg";
+    case Segment::kThighR:
+      return "right leg";
+    case Segment::kShankL:
+      return "left knee";
+    case Segment::kShankR:
+      return "right knee";
   }
   return "body";
 }
@@ -29,13 +39,18 @@ enum class Kind { kPelvis, kTrunk, kShoulder, kHinge, kHip };
 
 Kind KindOf(Segment s) {
   switch (s) {
-    case Segment::kPelvis: return Kind::kPelvis;
-    case Segment::kChest: return Kind::kTrunk;
+    case Segment::kPelvis:
+      return Kind::kPelvis;
+    case Segment::kChest:
+      return Kind::kTrunk;
     case Segment::kUpperArmL:
-    case Segment::kUpperArmR: return Kind::kShoulder;
+    case Segment::kUpperArmR:
+      return Kind::kShoulder;
     case Segment::kThighL:
-    case Segment::kThighR: return Kind::kHip;
-    default: return Kind::kHinge;
+    case Segment::kThighR:
+      return Kind::kHip;
+    default:
+      return Kind::kHinge;
   }
 }
 
@@ -51,29 +66,36 @@ struct Phrase {
 Phrase PhraseFor(Segment s, std::size_t angle) {
   switch (KindOf(s)) {
     case Kind::kPelvis:
-      if (angle == 0) return {"%p %n degrees too upright", "tip your %p forward about %n degrees",
-                              "%p tipped %n degrees too far forward", "tip your %p back about %n degrees"};
+      if (angle == 0)
+        return {"%p %n degrees too upright", "tip your %p forward about %n degrees",
+                "%p tipped %n degrees too far forward", "tip your %p back about %n degrees"};
       return {"%p leaning %n degrees to the right", "lean your %p to the left about %n degrees",
               "%p leaning %n degrees to the left", "lean your %p to the right about %n degrees"};
     case Kind::kTrunk:
-      if (angle == 0) return {"%p %n degrees too far back", "bend your %p forward about %n degrees",
-                              "%p %n degrees too far forward", "bring your %p back about %n degrees"};
-      if (angle == 1) return {"%p leaning %n degrees to the right", "lean your %p to the left about %n degrees",
-                              "%p leaning %n degrees to the left", "lean your %p to the right about %n degrees"};
+      if (angle == 0)
+        return {"%p %n degrees too far back", "bend your %p forward about %n degrees",
+                "%p %n degrees too far forward", "bring your %p back about %n degrees"};
+      if (angle == 1)
+        return {"%p leaning %n degrees to the right", "lean your %p to the left about %n degrees",
+                "%p leaning %n degrees to the left", "lean your %p to the right about %n degrees"};
       return {"%p turned %n degrees to the right", "turn your %p to the left about %n degrees",
               "%p turned %n degrees to the left", "turn your %p to the right about %n degrees"};
     case Kind::kShoulder:
-      if (angle == 0) return {"%p %n degrees low", "raise your %p about %n degrees",
-                              "%p %n degrees high", "lower your %p about %n degrees"};
-      if (angle == 1) return {"%p %n degrees too far back", "bring your %p forward about %n degrees",
-                              "%p %n degrees too far forward", "bring your %p back about %n degrees"};
+      if (angle == 0)
+        return {"%p %n degrees low", "raise your %p about %n degrees", "%p %n degrees high",
+                "lower your %p about %n degrees"};
+      if (angle == 1)
+        return {"%p %n degrees too far back", "bring your %p forward about %n degrees",
+                "%p %n degrees too far forward", "bring your %p back about %n degrees"};
       return {"%p turned %n degrees outward", "turn your %p inward about %n degrees",
               "%p turned %n degrees inward", "turn your %p outward about %n degrees"};
     case Kind::kHip:
-      if (angle == 0) return {"%p %n degrees too far back", "bring your %p forward about %n degrees",
-                              "%p %n degrees too far forward", "bring your %p back about %n degrees"};
-      if (angle == 1) return {"%p %n degrees too far in", "move your %p out about %n degrees",
-                              "%p %n degrees too far out", "move your %p in about %n degrees"};
+      if (angle == 0)
+        return {"%p %n degrees too far back", "bring your %p forward about %n degrees",
+                "%p %n degrees too far forward", "bring your %p back about %n degrees"};
+      if (angle == 1)
+        return {"%p %n degrees too far in", "move your %p out about %n degrees",
+                "%p %n degrees too far out", "move your %p in about %n degrees"};
       return {"%p turned %n degrees outward", "turn your %p inward about %n degrees",
               "%p turned %n degrees inward", "turn your %p outward about %n degrees"};
     case Kind::kHinge:
@@ -135,7 +157,10 @@ std::optional<TurnAxis> TurnAxisOf(Segment left, std::size_t angle, const Quat& 
       return TurnAxis{RotZDeg(TwistHeadingDeg(target)), angle == 0 ? Vec3(0, 1, 0) : Vec3(1, 0, 0),
                       angle == 0 ? 1.0 : -1.0};
     case Kind::kTrunk:  // the target chest's own axes: flexion, side bend, rotation
-      return TurnAxis{target, angle == 0 ? Vec3(0, 1, 0) : angle == 1 ? Vec3(1, 0, 0) : Vec3(0, 0, 1),
+      return TurnAxis{target,
+                      angle == 0   ? Vec3(0, 1, 0)
+                      : angle == 1 ? Vec3(1, 0, 0)
+                                   : Vec3(0, 0, 1),
                       angle == 1 ? -1.0 : 1.0};
     case Kind::kShoulder:
     case Kind::kHip: {
@@ -151,12 +176,14 @@ std::optional<TurnAxis> TurnAxisOf(Segment left, std::size_t angle, const Quat& 
                            : Vec3(std::cos(p), -std::sin(p), 0.0);
       } else {
         const double f = a[0] * kRadPerDeg, b = a[1] * kRadPerDeg;
-        grows = angle == 0 ? Vec3(std::cos(f), 0.0, std::sin(f))
-                           : Vec3(-std::sin(f) * std::sin(b), std::cos(b), std::cos(f) * std::sin(b));
+        grows = angle == 0
+                    ? Vec3(std::cos(f), 0.0, std::sin(f))
+                    : Vec3(-std::sin(f) * std::sin(b), std::cos(b), std::cos(f) * std::sin(b));
       }
       return TurnAxis{Identity(), glm::normalize(glm::cross(t, grows)), 1.0, true};
     }
-    case Kind::kHinge: return std::nullopt;
+    case Kind::kHinge:
+      return std::nullopt;
   }
   return std::nullopt;
 }
@@ -176,7 +203,8 @@ double ReadTurn(const TurnAxis& how, Segment left, const Quat& player, const Qua
 
 }  // namespace
 
-std::vector<JointDeviation> SegmentDeviations(Segment s, const Quat& player_in, const Quat& target_in) {
+std::vector<JointDeviation> SegmentDeviations(Segment s, const Quat& player_in,
+                                              const Quat& target_in) {
   const Segment left = LeftOf(s);
   const Quat player = LeftSide(s, glm::normalize(player_in));
   const Quat target = LeftSide(s, glm::normalize(target_in));
@@ -198,7 +226,8 @@ std::vector<JointDeviation> SegmentDeviations(Segment s, const Quat& player_in, 
   return out;
 }
 
-std::vector<JointDeviation> JointDeviations(const Pose& player_relative, const Pose& target_relative) {
+std::vector<JointDeviation> JointDeviations(const Pose& player_relative,
+                                            const Pose& target_relative) {
   const Pose player = Compared(player_relative, target_relative);
   std::vector<JointDeviation> out;
   for (Segment s : kAllSegments) {
@@ -208,8 +237,9 @@ std::vector<JointDeviation> JointDeviations(const Pose& player_relative, const P
   return out;
 }
 
-std::optional<JointDeviation> MainCorrection(const Pose& player_relative, const Pose& target_relative,
-                                             const std::array<SegmentError, kSegmentCount>& errors) {
+std::optional<JointDeviation> MainCorrection(
+    const Pose& player_relative, const Pose& target_relative,
+    const std::array<SegmentError, kSegmentCount>& errors) {
   // The segments out of tolerance and every segment they hang from.
   std::array<bool, kSegmentCount> candidate{};
   bool any = false;
@@ -233,7 +263,8 @@ std::optional<JointDeviation> MainCorrection(const Pose& player_relative, const 
     }
   }
   std::optional<JointDeviation> best;
-  for (const JointDeviation& d : SegmentDeviations(*worst, player[Index(*worst)], target_relative[Index(*worst)])) {
+  for (const JointDeviation& d :
+       SegmentDeviations(*worst, player[Index(*worst)], target_relative[Index(*worst)])) {
     if (!best || std::abs(d.degrees) > std::abs(best->degrees)) best = d;
   }
   return best;
@@ -245,7 +276,8 @@ Quat FollowCorrection(const Quat& player_in, const Quat& target_in, const JointD
   const Quat target = LeftSide(d.segment, glm::normalize(target_in));
   Quat moved;
   if (const auto how = TurnAxisOf(left, d.angle, target)) {
-    moved = how->frame * AxisAngleDeg(how->axis, -how->sign * d.degrees) * Inverse(how->frame) * player;
+    moved =
+        how->frame * AxisAngleDeg(how->axis, -how->sign * d.degrees) * Inverse(how->frame) * player;
   } else if (KindOf(left) == Kind::kHinge) {
     moved = MoveJoint(left, player, 0, -d.degrees);
   } else {

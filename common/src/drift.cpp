@@ -45,9 +45,11 @@ HeadingCorrection HeadingDriftEstimator::Update(const std::vector<Pose>& held_re
   // The common turn left to the body: the median, so that one drifting sensor is corrected
   // alone, moved as little as needed for every sensor's correction to fit the bound (sensors
   // that drift apart both ways need it), or half way between the extremes when none fits.
-  const double bound = std::min(limits_.max_step_deg, limits_.max_rate_deg_per_min * since_s / 60.0);
+  const double bound =
+      std::min(limits_.max_step_deg, limits_.max_rate_deg_per_min * since_s / 60.0);
   const double lo = weighed.back() - bound, hi = weighed.front() + bound;
-  const double common = lo <= hi ? std::clamp(median, lo, hi) : 0.5 * (weighed.front() + weighed.back());
+  const double common =
+      lo <= hi ? std::clamp(median, lo, hi) : 0.5 * (weighed.front() + weighed.back());
   for (std::size_t i = 0; i < kSegmentCount; ++i) {
     if (!(gate.weights[i] > 0)) continue;
     out[i] = std::clamp(AngleDifferenceDeg(turn[i], common), -bound, bound);

@@ -27,9 +27,10 @@ constexpr std::size_t kBlock = 4;  // rows of local costs computed together
 // The heading alignment of four rows (four frames of a) against a run of b, by the pelvis: for
 // each cell, cos and sin of half the turn about world Z that best aligns a's pelvis with b's
 // (AligningHeadingDeg in closed form: they are <a, b> and <k a, b> over their norm), and the
-// pelvis's own cost, which is that norm's angle: the first cost written to `out`. Reading b once for four rows: the loop is bound by
-// loads, not arithmetic. Compiled twice, for AVX2 and for plain x86-64, the loader picking the one
-// this processor runs (GCC function multi-versioning); elsewhere just once.
+// pelvis's own cost, which is that norm's angle: the first cost written to `out`. Reading b once
+// for four rows: the loop is bound by loads, not arithmetic. Compiled twice, for AVX2 and for plain
+// x86-64, the loader picking the one this processor runs (GCC function multi-versioning); elsewhere
+// just once.
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
@@ -117,7 +118,8 @@ std::vector<Band> MakeBands(std::size_t na, std::size_t nb, const DtwOptions& op
     if (hold == 0 || (cells_per_row - 1.0 - spread) / 2.0 >= needed) break;
     hold = 0;
   }
-  double r = std::max(std::ceil(std::min(fraction, 1.0) * longer), static_cast<double>(options.min_half_width));
+  double r = std::max(std::ceil(std::min(fraction, 1.0) * longer),
+                      static_cast<double>(options.min_half_width));
   r = std::min(r, std::floor((cells_per_row - 1.0 - spread) / 2.0));
   r = std::max(r, needed);
   for (std::size_t i = 0; i < na; ++i) {
@@ -169,7 +171,8 @@ float LocalCost(const OrientationSequence& a, std::size_t i, const OrientationSe
     const float ay = a.component(s, 2)[i], az = a.component(s, 3)[i];
     const float w = b.component(s, 0)[j], x = b.component(s, 1)[j];
     const float y = b.component(s, 2)[j], z = b.component(s, 3)[j];
-    return std::pair<float, float>(aw * w + ax * x + ay * y + az * z, -az * w - ay * x + ax * y + aw * z);
+    return std::pair<float, float>(aw * w + ax * x + ay * y + az * z,
+                                   -az * w - ay * x + ax * y + aw * z);
   };
   const auto [pd, pk] = dots(0);
   const float norm = std::sqrt(pd * pd + pk * pk);
@@ -193,7 +196,8 @@ DtwPath AlignInBands(const OrientationSequence& a, FrameRange ra, const Orientat
                      DtwWorkspace& ws) {
   const std::size_t na = ra.size(), nb = rb.size();
   std::vector<std::size_t> row_start(na + 1, 0);
-  for (std::size_t i = 0; i < na; ++i) row_start[i + 1] = row_start[i] + bands[i].hi - bands[i].lo + 1;
+  for (std::size_t i = 0; i < na; ++i)
+    row_start[i + 1] = row_start[i] + bands[i].hi - bands[i].lo + 1;
 
   // Weighed segments other than the pelvis, which is always used for the heading; the factor 2
   // of the geodesic angle folded into the weight.
@@ -206,7 +210,8 @@ DtwPath AlignInBands(const OrientationSequence& a, FrameRange ra, const Orientat
       seg_weight[nsegs++] = static_cast<float>(2.0 * options.weights[s]);
     }
   }
-  const float pelvis_weight = options.weights[0] > 0 ? static_cast<float>(2.0 * options.weights[0]) : 0.0f;
+  const float pelvis_weight =
+      options.weights[0] > 0 ? static_cast<float>(2.0 * options.weights[0]) : 0.0f;
 
   // Every cell of the band is written before it is read: no need to clear old contents.
   std::vector<std::uint8_t>& steps = ws.steps;
@@ -246,15 +251,15 @@ DtwPath AlignInBands(const OrientationSequence& a, FrameRange ra, const Orientat
       const std::size_t off = rb.begin + block_lo;
       float rows_a[4 * kBlock];
       rows_of(0, rows_a);
-      PelvisAlignment4(cost.data(), ws.turn_cos.data(), ws.turn_sin.data(), block_stride, block_stride,
-                       pelvis_weight, rows_a, b.component(0, 0) + off, b.component(0, 1) + off,
-                       b.component(0, 2) + off, b.component(0, 3) + off);
+      PelvisAlignment4(cost.data(), ws.turn_cos.data(), ws.turn_sin.data(), block_stride,
+                       block_stride, pelvis_weight, rows_a, b.component(0, 0) + off,
+                       b.component(0, 1) + off, b.component(0, 2) + off, b.component(0, 3) + off);
       for (std::size_t k = 0; k < nsegs; ++k) {
         const std::size_t s = segs[k];
         rows_of(s, rows_a);
-        AlignedCost4(cost.data(), ws.turn_cos.data(), ws.turn_sin.data(), block_stride, block_stride,
-                     seg_weight[k], rows_a, b.component(s, 0) + off, b.component(s, 1) + off,
-                     b.component(s, 2) + off, b.component(s, 3) + off);
+        AlignedCost4(cost.data(), ws.turn_cos.data(), ws.turn_sin.data(), block_stride,
+                     block_stride, seg_weight[k], rows_a, b.component(s, 0) + off,
+                     b.component(s, 1) + off, b.component(s, 2) + off, b.component(s, 3) + off);
       }
     }
     // Blocks start at multiples of kBlock.

@@ -101,7 +101,8 @@ Result<PreparedTake> Prepare(const Take& take, const char* which, const Feedback
   if (take.frames.empty()) return Status::InvalidArgument("the " + where + " has no frames");
   if (take.frames.size() > options.max_frames) {
     return Status::InvalidArgument("the " + where + " has " + std::to_string(take.frames.size()) +
-                                   " frames; feedback takes at most " + std::to_string(options.max_frames));
+                                   " frames; feedback takes at most " +
+                                   std::to_string(options.max_frames));
   }
   if (Status s = ValidateInfo(take.info); !s.ok()) return s.WithContext(where);
   auto milestones = MilestoneFrames(take);
@@ -446,11 +447,12 @@ void RateTiming(SegmentFeedback& seg, std::uint32_t k, const FeedbackOptions& op
 // their mean is removed from every frame before aligning. A player who is only ahead or behind
 // has no offset there, and one who holds a joint off keeps it in what is reported, which is
 // computed from the recorded orientations along the path.
-OrientationSequence PostureRemoved(const PreparedTake& player, FrameRange rp, const PreparedTake& expert,
-                                   FrameRange re) {
+OrientationSequence PostureRemoved(const PreparedTake& player, FrameRange rp,
+                                   const PreparedTake& expert, FrameRange re) {
   constexpr std::size_t pelvis = Index(Segment::kPelvis);
   constexpr std::size_t kEndFrames = 10;
-  const std::size_t ends = std::max<std::size_t>(1, std::min({kEndFrames, rp.size() / 4, re.size() / 4}));
+  const std::size_t ends =
+      std::max<std::size_t>(1, std::min({kEndFrames, rp.size() / 4, re.size() / 4}));
   // The offsets of frame pairs (player f, expert g) summed into `sum`, and the heading turn.
   std::array<Quat, kSegmentCount> start{}, end{};
   double start_turn = 0, end_turn = 0;
@@ -504,12 +506,15 @@ SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const P
   dtw.refine_radius = options.refine_radius;
   dtw.weights = options.weights;
   if (std::isfinite(options.band_min_s) && options.band_min_s > 0) {
-    dtw.min_half_width = static_cast<std::size_t>(std::ceil(std::min(options.band_min_s, 3600.0) * player.rate_hz));
+    dtw.min_half_width =
+        static_cast<std::size_t>(std::ceil(std::min(options.band_min_s, 3600.0) * player.rate_hz));
   }
-  if (k - 1 < options.wait_s.size() && std::isfinite(options.wait_s[k - 1]) && options.wait_s[k - 1] > 0) {
+  if (k - 1 < options.wait_s.size() && std::isfinite(options.wait_s[k - 1]) &&
+      options.wait_s[k - 1] > 0) {
     // A live take: the player's segment ends when the gate completed, wait_s after the expert
     // stopped at the milestone.
-    dtw.end_hold_rows = static_cast<std::size_t>(std::llround(std::min(options.wait_s[k - 1], 3600.0) * player.rate_hz));
+    dtw.end_hold_rows = static_cast<std::size_t>(
+        std::llround(std::min(options.wait_s[k - 1], 3600.0) * player.rate_hz));
   }
   const OrientationSequence aligned = PostureRemoved(player, rp, expert, re);
   const DtwPath path = Align(aligned, {0, rp.size()}, expert.sequence, re, dtw, &workspace);
@@ -519,11 +524,13 @@ SegmentFeedback RateSegment(std::uint32_t k, const PreparedTake& expert, const P
   RateTiming(seg, k, options);
   const auto& skipped = player.take->info.skipped_milestones;
   seg.skipped = std::find(skipped.begin(), skipped.end(), k) != skipped.end();
-  seg.gate_tolerance_deg = k - 1 < options.gate_tolerance_deg.size() ? options.gate_tolerance_deg[k - 1] : kNaN;
+  seg.gate_tolerance_deg =
+      k - 1 < options.gate_tolerance_deg.size() ? options.gate_tolerance_deg[k - 1] : kNaN;
   if (seg.skipped) seg.pose.score = std::min(seg.pose.score, kSkippedCap);
   // Good timing and smoothness do not make up for a pose that was not there.
-  seg.score = std::min(seg.pose.score, kPoseShare * seg.pose.score + kTimingShare * seg.timing.score +
-                                           kSmoothnessShare * seg.smoothness.score);
+  seg.score =
+      std::min(seg.pose.score, kPoseShare * seg.pose.score + kTimingShare * seg.timing.score +
+                                   kSmoothnessShare * seg.smoothness.score);
   return seg;
 }
 
@@ -549,7 +556,8 @@ Result<Feedback> ComputeFeedback(const Take& expert_take, const Take& player_tak
                                    "; player: " + SegmentSetNames(player_take.info.worn) + ")");
   }
   if (!(options.speed_cutoff_hz >= 0) || !std::isfinite(options.speed_cutoff_hz)) {
-    return Status::InvalidArgument("speed_cutoff_hz must be 0 (no filter) or a positive number of hertz");
+    return Status::InvalidArgument(
+        "speed_cutoff_hz must be 0 (no filter) or a positive number of hertz");
   }
   if (!expert_take.info.routine.empty() && !player_take.info.routine.empty() &&
       expert_take.info.routine != player_take.info.routine) {
@@ -573,10 +581,10 @@ Result<Feedback> ComputeFeedback(const Take& expert_take, const Take& player_tak
   auto player = Prepare(on_both(player_take, player_on_both), "player", options);
   if (!player.ok()) return player.status();
   if (expert->milestones.size() != player->milestones.size()) {
-    return Status::InvalidArgument(
-        "the expert take has " + std::to_string(expert->milestones.size()) +
-        " milestones and the player take " + std::to_string(player->milestones.size()) +
-        "; they must match");
+    return Status::InvalidArgument("the expert take has " +
+                                   std::to_string(expert->milestones.size()) +
+                                   " milestones and the player take " +
+                                   std::to_string(player->milestones.size()) + "; they must match");
   }
 
   Feedback fb;
@@ -612,13 +620,27 @@ std::string JsonString(std::string_view v) {
   for (const char ch : v) {
     const auto c = static_cast<unsigned char>(ch);
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      case '\b': out += "\\b"; break;
-      case '\f': out += "\\f"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\b':
+        out += "\\b";
+        break;
+      case '\f':
+        out += "\\f";
+        break;
       default:
         if (c < 0x20) {
           char buf[8];
@@ -713,21 +735,38 @@ std::string FeedbackToJson(const Feedback& fb) {
     j.Open('{');
     j.Key("index").Integer(s.index);
     j.Key("score").Number(s.score, 2);
-    j.Key("expert").Open('{').Field("start_s", s.expert_start_s, 3).Field("end_s", s.expert_end_s, 3).Close('}');
-    j.Key("player").Open('{').Field("start_s", s.player_start_s, 3).Field("end_s", s.player_end_s, 3).Close('}');
-    j.Key("pose").Open('{').Field("euler_deg", s.pose.euler_deg).Field("geodesic_deg", s.pose.geodesic_deg);
+    j.Key("expert")
+        .Open('{')
+        .Field("start_s", s.expert_start_s, 3)
+        .Field("end_s", s.expert_end_s, 3)
+        .Close('}');
+    j.Key("player")
+        .Open('{')
+        .Field("start_s", s.player_start_s, 3)
+        .Field("end_s", s.player_end_s, 3)
+        .Close('}');
+    j.Key("pose")
+        .Open('{')
+        .Field("euler_deg", s.pose.euler_deg)
+        .Field("geodesic_deg", s.pose.geodesic_deg);
     j.Field("error_deg", s.pose.error_deg).Field("score", s.pose.score, 2).Close('}');
-    j.Key("timing").Open('{').Field("tempo_ratio", s.timing.tempo_ratio).Field("wait_s", s.timing.wait_s, 3);
+    j.Key("timing")
+        .Open('{')
+        .Field("tempo_ratio", s.timing.tempo_ratio)
+        .Field("wait_s", s.timing.wait_s, 3);
     j.Field("score", s.timing.score, 2).Close('}');
     j.Key("smoothness").Open('{');
-    j.Field("player_sparc", s.smoothness.player_sparc).Field("expert_sparc", s.smoothness.expert_sparc);
+    j.Field("player_sparc", s.smoothness.player_sparc)
+        .Field("expert_sparc", s.smoothness.expert_sparc);
     j.Field("player_ldlj", s.smoothness.player_ldlj).Field("expert_ldlj", s.smoothness.expert_ldlj);
     j.Field("score", s.smoothness.score, 2).Close('}');
     j.Key("bones").Open('{');
     for (Segment seg : kAllSegments) {
       const BoneFeedback& b = s.bones[Index(seg)];
       j.Key(SegmentName(seg)).Open('{');
-      j.Field("geodesic_deg", b.geodesic_deg).Field("error_deg", b.error_deg).Field("euler_deg", b.euler_deg);
+      j.Field("geodesic_deg", b.geodesic_deg)
+          .Field("error_deg", b.error_deg)
+          .Field("euler_deg", b.euler_deg);
       j.Field("player_sparc", b.player_sparc).Field("expert_sparc", b.expert_sparc);
       j.Field("player_ldlj", b.player_ldlj).Field("expert_ldlj", b.expert_ldlj).Close('}');
     }
@@ -775,8 +814,9 @@ std::string FeedbackTable(const Feedback& fb) {
          Fixed(fb.overall.pose_score, 0, 1) + "   timing " + Fixed(fb.overall.timing_score, 0, 1) +
          "   smoothness " + Fixed(fb.overall.smoothness_score, 0, 1) + "   worst segment " +
          std::to_string(fb.worst_segment) + "\n\n";
-  out += "  seg  expert s         player s        | pose  err deg geo deg | tempo  wait s timing"
-         " | SPARC pl/ex    smooth | score | worst body segments (mean error deg) | what was off\n";
+  out +=
+      "  seg  expert s         player s        | pose  err deg geo deg | tempo  wait s timing"
+      " | SPARC pl/ex    smooth | score | worst body segments (mean error deg) | what was off\n";
   for (const SegmentFeedback& s : fb.segments) {
     char idx[16];
     std::snprintf(idx, sizeof idx, "%5u", s.index);

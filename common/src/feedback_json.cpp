@@ -20,7 +20,8 @@ Result<Feedback> FeedbackFromJson(std::string_view json) {
   auto doc = JsonValue::Parse(json);
   if (!doc.ok()) return doc.status();
   const JsonValue& root = *doc;
-  if (root.type() != JsonValue::Type::kObject || root["segments"].type() != JsonValue::Type::kArray) {
+  if (root.type() != JsonValue::Type::kObject ||
+      root["segments"].type() != JsonValue::Type::kArray) {
     return Status::InvalidArgument("feedback JSON needs an object with a \"segments\" array");
   }
   Feedback fb;
@@ -46,7 +47,8 @@ Result<Feedback> FeedbackFromJson(std::string_view json) {
     s.pose.euler_deg = Num(js["pose"]["euler_deg"]);
     s.pose.geodesic_deg = Num(js["pose"]["geodesic_deg"]);
     // Feedback from before issue 25 has no error_deg: its geodesic angle is what it scored.
-    s.pose.error_deg = js["pose"].Object().count("error_deg") ? Num(js["pose"]["error_deg"]) : s.pose.geodesic_deg;
+    s.pose.error_deg =
+        js["pose"].Object().count("error_deg") ? Num(js["pose"]["error_deg"]) : s.pose.geodesic_deg;
     s.pose.score = Num(js["pose"]["score"]);
     s.timing.tempo_ratio = Num(js["timing"]["tempo_ratio"]);
     s.timing.wait_s = Num(js["timing"]["wait_s"]);
@@ -59,7 +61,8 @@ Result<Feedback> FeedbackFromJson(std::string_view json) {
     s.smoothness.score = Num(sm["score"]);
     for (const auto& [name, jb] : js["bones"].Object()) {
       const auto seg = SegmentFromName(name);
-      if (!seg) return Status::InvalidArgument("feedback names an unknown body segment '" + name + "'");
+      if (!seg)
+        return Status::InvalidArgument("feedback names an unknown body segment '" + name + "'");
       BoneFeedback& b = s.bones[Index(*seg)];
       b.geodesic_deg = Num(jb["geodesic_deg"]);
       b.error_deg = jb.Object().count("error_deg") ? Num(jb["error_deg"]) : b.geodesic_deg;
@@ -72,7 +75,8 @@ Result<Feedback> FeedbackFromJson(std::string_view json) {
     for (const JsonValue& name : js["worst_bones"].Array()) {
       const auto seg = SegmentFromName(name.String());
       if (!seg) {
-        return Status::InvalidArgument("feedback names an unknown body segment '" + name.String() + "'");
+        return Status::InvalidArgument("feedback names an unknown body segment '" + name.String() +
+                                       "'");
       }
       s.worst_bones.push_back(*seg);
     }
@@ -81,13 +85,16 @@ Result<Feedback> FeedbackFromJson(std::string_view json) {
     for (const JsonValue& jd : js["deviations"].Array()) {
       const auto seg = SegmentFromName(jd["bone"].String());
       if (!seg) {
-        return Status::InvalidArgument("feedback names an unknown body segment '" + jd["bone"].String() + "'");
+        return Status::InvalidArgument("feedback names an unknown body segment '" +
+                                       jd["bone"].String() + "'");
       }
       const auto names = AngleNames(*seg);
-      const auto angle = std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(AngleCount(*seg)),
-                                   jd["angle"].String());
+      const auto angle =
+          std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(AngleCount(*seg)),
+                    jd["angle"].String());
       const double degrees = Num(jd["degrees"]);
-      if (angle == names.begin() + static_cast<std::ptrdiff_t>(AngleCount(*seg)) || !std::isfinite(degrees)) {
+      if (angle == names.begin() + static_cast<std::ptrdiff_t>(AngleCount(*seg)) ||
+          !std::isfinite(degrees)) {
         return Status::InvalidArgument("feedback deviation of " + jd["bone"].String() +
                                        " has no valid \"angle\" and \"degrees\"");
       }

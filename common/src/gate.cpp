@@ -14,8 +14,8 @@ constexpr double kHoldEpsilonS = 1e-9;
 
 // docs/coach.md, "Swing and twist", says how these were measured.
 constexpr std::array<double, kSegmentCount> kTwistWeights = {
-    1.0,  // pelvis
-    1.0,  // chest
+    1.0,       // pelvis
+    1.0,       // chest
     0.5, 0.5,  // upper_arm_l, forearm_l
     0.5, 0.5,  // upper_arm_r, forearm_r
     1.0, 1.0,  // thigh_l, shank_l
@@ -98,7 +98,8 @@ Pose HeadingAlignedGlobal(const Pose& player_global, const Pose& target_global) 
   return aligned;
 }
 
-std::array<double, kSegmentCount> PoseErrorsDeg(const Pose& player_relative, const Pose& target_relative) {
+std::array<double, kSegmentCount> PoseErrorsDeg(const Pose& player_relative,
+                                                const Pose& target_relative) {
   const Pose target = ToGlobal(target_relative);
   const Pose player = HeadingAlignedGlobal(ToGlobal(player_relative), target);
   std::array<double, kSegmentCount> errors{};
@@ -132,8 +133,10 @@ bool WeighsAny(const GateConfig& config, SegmentSet worn) {
 
 MilestoneGate::MilestoneGate(std::uint32_t milestone, const Pose& target_relative,
                              const GateConfig& config)
-    : milestone_(milestone), target_relative_(target_relative),
-      target_global_(ToGlobal(target_relative)), config_(config) {}
+    : milestone_(milestone),
+      target_relative_(target_relative),
+      target_global_(ToGlobal(target_relative)),
+      config_(config) {}
 
 GateState MilestoneGate::Update(double time_s, const Pose& player_relative) {
   if (updated_ && !(time_s >= last_time_s_)) time_s = last_time_s_;  // also catches NaN
@@ -147,11 +150,14 @@ GateState MilestoneGate::Update(double time_s, const Pose& player_relative) {
   state.tried_s = time_s - first_time_s_;
   // Each assist_after_s of trying is one step of the policy: a hint, and the tolerance widened.
   const double assist_s = config_.assist_after_s;
-  const auto steps = assist_s > 0 ? static_cast<std::uint32_t>(std::floor(state.tried_s / assist_s + kHoldEpsilonS)) : 0u;
+  const auto steps =
+      assist_s > 0
+          ? static_cast<std::uint32_t>(std::floor(state.tried_s / assist_s + kHoldEpsilonS))
+          : 0u;
   state.tolerance_deg = config_.tolerance_deg;
   if (config_.widen_step_deg > 0 && config_.widen_max_deg > config_.tolerance_deg) {
-    state.tolerance_deg = std::min(config_.widen_max_deg,
-                                   config_.tolerance_deg + config_.widen_step_deg * steps);
+    state.tolerance_deg =
+        std::min(config_.widen_max_deg, config_.tolerance_deg + config_.widen_step_deg * steps);
   }
 
   const Pose player = HeadingAlignedGlobal(ToGlobal(player_relative), target_global_);
@@ -187,7 +193,8 @@ GateState MilestoneGate::Update(double time_s, const Pose& player_relative) {
   }
   hints_given_ = std::max(hints_given_, steps);
 
-  if (!state.complete && config_.skip_after_s > 0 && state.tried_s + kHoldEpsilonS >= config_.skip_after_s) {
+  if (!state.complete && config_.skip_after_s > 0 &&
+      state.tried_s + kHoldEpsilonS >= config_.skip_after_s) {
     state.complete = true;
     state.skipped = true;
     state.hint_due = false;  // the player goes on: nothing more to change here

@@ -9,10 +9,12 @@ namespace emotion {
 namespace {
 
 constexpr std::array<std::string_view, kSegmentCount> kJointNames = {
-    "pelvis", "trunk", "shoulder_l", "elbow_l", "shoulder_r", "elbow_r", "hip_l", "knee_l", "hip_r", "knee_r"};
+    "pelvis",  "trunk", "shoulder_l", "elbow_l", "shoulder_r",
+    "elbow_r", "hip_l", "knee_l",     "hip_r",   "knee_r"};
 
 bool IsRight(Segment s) {
-  return s == Segment::kUpperArmR || s == Segment::kForearmR || s == Segment::kThighR || s == Segment::kShankR;
+  return s == Segment::kUpperArmR || s == Segment::kForearmR || s == Segment::kThighR ||
+         s == Segment::kShankR;
 }
 
 double Wrap(double deg) { return AngleDifferenceDeg(deg, 0.0); }
@@ -101,7 +103,9 @@ JointAngles LeftAngles(Segment s, const Quat& q) {
 // to the Euler-like angles instead would turn about an axis that is not defined near 90 degrees
 // of tilt (docs/coach.md, "Words").
 Quat MoveTrunkJoint(Segment moved, const Quat& q, std::size_t angle, double delta_deg) {
-  const Quat turn = angle == 0 ? RotYDeg(delta_deg) : angle == 1 ? RotXDeg(-delta_deg) : RotZDeg(delta_deg);
+  const Quat turn = angle == 0   ? RotYDeg(delta_deg)
+                    : angle == 1 ? RotXDeg(-delta_deg)
+                                 : RotZDeg(delta_deg);
   if (moved == Segment::kChest) return glm::normalize(q * turn);
   if (angle == 2) return glm::normalize(turn * q);
   const Quat heading = RotZDeg(TwistHeadingDeg(q));
@@ -133,16 +137,21 @@ std::optional<std::pair<Segment, std::size_t>> JointAngleFromName(std::string_vi
 
 std::array<std::string_view, 3> AngleNames(Segment moved) {
   switch (moved) {
-    case Segment::kPelvis: return {"tilt", "lean", "turn"};
-    case Segment::kChest: return {"flexion", "side_bend", "rotation"};
+    case Segment::kPelvis:
+      return {"tilt", "lean", "turn"};
+    case Segment::kChest:
+      return {"flexion", "side_bend", "rotation"};
     case Segment::kUpperArmL:
-    case Segment::kUpperArmR: return {"elevation", "plane", "rotation"};
+    case Segment::kUpperArmR:
+      return {"elevation", "plane", "rotation"};
     case Segment::kThighL:
-    case Segment::kThighR: return {"flexion", "abduction", "rotation"};
+    case Segment::kThighR:
+      return {"flexion", "abduction", "rotation"};
     case Segment::kForearmL:
     case Segment::kForearmR:
     case Segment::kShankL:
-    case Segment::kShankR: return {"flexion", "", ""};
+    case Segment::kShankR:
+      return {"flexion", "", ""};
   }
   return {"", "", ""};
 }
@@ -157,7 +166,8 @@ Quat JointRotation(Segment moved, const JointAngles& angles) {
 Quat MoveJoint(Segment moved, const Quat& relative, std::size_t angle, double delta_deg) {
   JointAngles a = JointAnglesOf(moved, relative);
   if (angle >= AngleCount(moved)) return relative;
-  if (moved == Segment::kPelvis || moved == Segment::kChest) return MoveTrunkJoint(moved, relative, angle, delta_deg);
+  if (moved == Segment::kPelvis || moved == Segment::kChest)
+    return MoveTrunkJoint(moved, relative, angle, delta_deg);
   if (AngleCount(moved) == 1) {
     // A hinge turns about its axis, keeping what the joint holds off it (a real knee turns a
     // little every way): the hinge angle, the twist about that axis, grows by exactly delta.

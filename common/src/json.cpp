@@ -36,7 +36,8 @@ class JsonParser {
   }
 
   void SkipSpace() {
-    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\n' || s_[i_] == '\r' || s_[i_] == '\t')) ++i_;
+    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\n' || s_[i_] == '\r' || s_[i_] == '\t'))
+      ++i_;
   }
 
   bool Literal(std::string_view word) {
@@ -58,14 +59,30 @@ class JsonParser {
       if (i_ >= s_.size()) break;
       const char e = s_[i_++];
       switch (e) {
-        case '"': out.push_back('"'); break;
-        case '\\': out.push_back('\\'); break;
-        case '/': out.push_back('/'); break;
-        case 'b': out.push_back('\b'); break;
-        case 'f': out.push_back('\f'); break;
-        case 'n': out.push_back('\n'); break;
-        case 'r': out.push_back('\r'); break;
-        case 't': out.push_back('\t'); break;
+        case '"':
+          out.push_back('"');
+          break;
+        case '\\':
+          out.push_back('\\');
+          break;
+        case '/':
+          out.push_back('/');
+          break;
+        case 'b':
+          out.push_back('\b');
+          break;
+        case 'f':
+          out.push_back('\f');
+          break;
+        case 'n':
+          out.push_back('\n');
+          break;
+        case 'r':
+          out.push_back('\r');
+          break;
+        case 't':
+          out.push_back('\t');
+          break;
         case 'u': {
           unsigned code = 0;
           if (i_ + 4 > s_.size()) return Error("short \\u escape");
@@ -85,7 +102,8 @@ class JsonParser {
           }
           break;
         }
-        default: return Error(std::string("unknown escape \\") + e);
+        default:
+          return Error(std::string("unknown escape \\") + e);
       }
     }
     return Error("unterminated string");
@@ -113,8 +131,14 @@ class JsonParser {
         if (auto s = ParseValue(member, depth + 1); !s.ok()) return s;
         v.object_[std::move(key)] = std::move(member);
         SkipSpace();
-        if (i_ < s_.size() && s_[i_] == ',') { ++i_; continue; }
-        if (i_ < s_.size() && s_[i_] == '}') { ++i_; return Status::Ok(); }
+        if (i_ < s_.size() && s_[i_] == ',') {
+          ++i_;
+          continue;
+        }
+        if (i_ < s_.size() && s_[i_] == '}') {
+          ++i_;
+          return Status::Ok();
+        }
         return Error("expected ',' or '}'");
       }
     }
@@ -128,8 +152,14 @@ class JsonParser {
         if (auto s = ParseValue(item, depth + 1); !s.ok()) return s;
         v.array_.push_back(std::move(item));
         SkipSpace();
-        if (i_ < s_.size() && s_[i_] == ',') { ++i_; continue; }
-        if (i_ < s_.size() && s_[i_] == ']') { ++i_; return Status::Ok(); }
+        if (i_ < s_.size() && s_[i_] == ',') {
+          ++i_;
+          continue;
+        }
+        if (i_ < s_.size() && s_[i_] == ']') {
+          ++i_;
+          return Status::Ok();
+        }
         return Error("expected ',' or ']'");
       }
     }
@@ -137,8 +167,15 @@ class JsonParser {
       v.type_ = JsonValue::Type::kString;
       return ParseString(v.string_);
     }
-    if (Literal("true")) { v.type_ = JsonValue::Type::kBool; v.bool_ = true; return Status::Ok(); }
-    if (Literal("false")) { v.type_ = JsonValue::Type::kBool; return Status::Ok(); }
+    if (Literal("true")) {
+      v.type_ = JsonValue::Type::kBool;
+      v.bool_ = true;
+      return Status::Ok();
+    }
+    if (Literal("false")) {
+      v.type_ = JsonValue::Type::kBool;
+      return Status::Ok();
+    }
     if (Literal("null")) return Status::Ok();
     // A number: from_chars accepts what JSON allows except a leading '+', which JSON refuses.
     if (c == '-' || (c >= '0' && c <= '9')) {

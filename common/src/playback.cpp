@@ -120,8 +120,8 @@ PlaybackStep GatedPlayback::Advance(double now_s, const Pose& player_relative) {
   }
 
   step.waiting = waiting_for_ != 0;
-  step.expert_frame = step.waiting ? milestone_frames_[waiting_for_ - 1]
-                                   : FrameAtTime(*expert_, expert_time_s_);
+  step.expert_frame =
+      step.waiting ? milestone_frames_[waiting_for_ - 1] : FrameAtTime(*expert_, expert_time_s_);
   return step;
 }
 

@@ -81,7 +81,9 @@ double GeodesicAngleRad(const Quat& a, const Quat& b) {
   return 2.0 * std::atan2(y, x);
 }
 
-double GeodesicAngleDeg(const Quat& a, const Quat& b) { return GeodesicAngleRad(a, b) * kDegPerRad; }
+double GeodesicAngleDeg(const Quat& a, const Quat& b) {
+  return GeodesicAngleRad(a, b) * kDegPerRad;
+}
 
 double AngleDifferenceDeg(double a, double b) {
   double d = std::fmod(a - b, 360.0);

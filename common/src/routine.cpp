@@ -92,7 +92,8 @@ std::string Trim(std::string_view s) {
 std::optional<double> Number(std::string_view text) {
   double v = 0;
   const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v)) return std::nullopt;
+  if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v))
+    return std::nullopt;
   return v;
 }
 
@@ -155,7 +156,8 @@ const Milestone* Parser::FindMilestone(std::string_view id) const {
 
 Status Parser::FinishBlock() {
   if (block_ == Block::kNone) return Status::Ok();
-  const Pose pose = pose_.copied && pose_.joints.empty() ? *pose_.copied : PoseFromJoints(pose_.joints);
+  const Pose pose =
+      pose_.copied && pose_.joints.empty() ? *pose_.copied : PoseFromJoints(pose_.joints);
   if (pose_.copied && !pose_.joints.empty()) {
     return Error("a pose uses either `like`/`mirror` or joint lines, not both");
   }
@@ -176,13 +178,12 @@ Status Parser::JointLine(const std::vector<std::string_view>& tok, PoseBlock& bl
   if (spec == joints.end()) {
     std::vector<std::string_view> names;
     for (const auto& j : joints) names.push_back(j.name);
-    return Error("unknown joint or setting '" + std::string(tok[0]) + "' (joints: " +
-                 JoinNames(names) + ")");
+    return Error("unknown joint or setting '" + std::string(tok[0]) +
+                 "' (joints: " + JoinNames(names) + ")");
   }
   if (tok.size() < 3 || tok.size() % 2 == 0) {
-    return Error("joint " + std::string(tok[0]) +
-                 " wants pairs of angle name and degrees, e.g. `" + std::string(tok[0]) + " " +
-                 std::string(spec->dofs[0]) + " 30`");
+    return Error("joint " + std::string(tok[0]) + " wants pairs of angle name and degrees, e.g. `" +
+                 std::string(tok[0]) + " " + std::string(spec->dofs[0]) + " 30`");
   }
   auto& values = block.joints[std::string(tok[0])];
   for (std::size_t i = 1; i + 1 < tok.size(); i += 2) {
@@ -234,8 +235,8 @@ Status Parser::Directive(const std::vector<std::string_view>& tok, std::string_v
   } else if ((key == "move_s" || key == "hold_s") && tok.size() == 2) {
     auto v = Positive(key, tok[1], 60);
     if (!v.ok()) return v.status();
-    double& target = key == "move_s" ? (m ? m->move_s : default_move_s_)
-                                     : (m ? m->hold_s : default_hold_s_);
+    double& target =
+        key == "move_s" ? (m ? m->move_s : default_move_s_) : (m ? m->hold_s : default_hold_s_);
     target = *v;
   } else if (key == "tolerance_deg" && tok.size() == 2) {
     auto v = Positive(key, tok[1], 180);
@@ -293,8 +294,8 @@ Status Parser::Directive(const std::vector<std::string_view>& tok, std::string_v
   } else if (block_ != Block::kNone && tok.size() >= 2) {
     return JointLine(tok, pose_);
   } else {
-    return Error("cannot read '" + Trim(rest.empty() ? key : std::string(key) + " " + std::string(rest)) +
-                 "' here");
+    return Error("cannot read '" +
+                 Trim(rest.empty() ? key : std::string(key) + " " + std::string(rest)) + "' here");
   }
   return Status::Ok();
 }
@@ -304,10 +305,12 @@ Result<Routine> Parser::Run(std::string_view text) {
   std::size_t pos = 0;
   while (pos <= text.size()) {
     const auto nl = text.find('\n', pos);
-    std::string_view line = text.substr(pos, nl == std::string_view::npos ? text.size() - pos : nl - pos);
+    std::string_view line =
+        text.substr(pos, nl == std::string_view::npos ? text.size() - pos : nl - pos);
     pos = nl == std::string_view::npos ? text.size() + 1 : nl + 1;
     ++line_no_;
-    if (const auto hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
+    if (const auto hash = line.find('#'); hash != std::string_view::npos)
+      line = line.substr(0, hash);
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     const auto tok = Tokens(line);
     if (tok.empty()) continue;
@@ -317,9 +320,11 @@ Result<Routine> Parser::Run(std::string_view text) {
   ++line_no_;
   if (auto s = FinishBlock(); !s.ok()) return s;
   line_no_ = 0;
-  if (routine_.id.empty()) return Status::InvalidArgument(std::string(file_) + ": no `routine ID` line");
+  if (routine_.id.empty())
+    return Status::InvalidArgument(std::string(file_) + ": no `routine ID` line");
   if (routine_.title.empty()) routine_.title = routine_.id;
-  if (routine_.milestones.empty()) return Status::InvalidArgument(std::string(file_) + ": no milestones");
+  if (routine_.milestones.empty())
+    return Status::InvalidArgument(std::string(file_) + ": no milestones");
   if (routine_.milestones.size() > kMaxMilestones) {
     return Status::InvalidArgument(std::string(file_) + ": too many milestones");
   }
@@ -333,9 +338,11 @@ Result<Routine> Parser::Run(std::string_view text) {
   if (const std::size_t frames = ExpertTakeFrames(routine_); frames > kMaxExpertFrames) {
     return Status::InvalidArgument(
         std::string(file_) + ": the expert take would have " + std::to_string(frames) +
-        " frames (" + std::to_string(static_cast<long long>(static_cast<double>(frames) / routine_.rate_hz)) +
+        " frames (" +
+        std::to_string(static_cast<long long>(static_cast<double>(frames) / routine_.rate_hz)) +
         " s at " + std::to_string(static_cast<int>(routine_.rate_hz)) + " Hz); at most " +
-        std::to_string(kMaxExpertFrames) + " (30 minutes at 100 Hz): shorten the moves and holds, "
+        std::to_string(kMaxExpertFrames) +
+        " (30 minutes at 100 Hz): shorten the moves and holds, "
         "or lower rate_hz");
   }
   return std::move(routine_);
@@ -381,7 +388,8 @@ const Take* DecodedRecording(std::string_view id) {
     for (std::size_t i = 0; i < kBuiltinTakeFileCount; ++i) {
       auto take = DecodeTake(kBuiltinTakeFiles[i].second);
       if (!take.ok()) {
-        std::fprintf(stderr, "built-in take of %.*s: %s\n", static_cast<int>(kBuiltinTakeFiles[i].first.size()),
+        std::fprintf(stderr, "built-in take of %.*s: %s\n",
+                     static_cast<int>(kBuiltinTakeFiles[i].first.size()),
                      kBuiltinTakeFiles[i].first.data(), take.status().message().c_str());
         std::abort();
       }
@@ -403,7 +411,8 @@ Status TakePosesFromRecording(const Take& take, Routine& routine) {
   auto at = MilestoneFrames(take);
   if (!at.ok()) return at.status();
   if (at->size() != routine.milestones.size()) {
-    return Status::InvalidArgument("its take has " + std::to_string(at->size()) + " milestones, the file " +
+    return Status::InvalidArgument("its take has " + std::to_string(at->size()) +
+                                   " milestones, the file " +
                                    std::to_string(routine.milestones.size()));
   }
   routine.start_pose = take.frames.front().pose;
@@ -426,7 +435,8 @@ Result<Routine> BuiltinRoutine(std::string_view id) {
   if (text.empty()) {
     std::string known;
     for (const auto& k : BuiltinRoutineIds()) known += (known.empty() ? "" : ", ") + k;
-    return Status::NotFound("no built-in routine '" + std::string(id) + "' (there is: " + known + ")");
+    return Status::NotFound("no built-in routine '" + std::string(id) + "' (there is: " + known +
+                            ")");
   }
   auto routine = ParseRoutine(text, std::string(id) + ".routine");
   if (!routine.ok()) return routine;
@@ -458,7 +468,8 @@ double MinimumJerk(double t) {
 namespace {
 
 std::size_t FramesFor(const Routine& routine, double seconds) {
-  return std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(seconds * routine.rate_hz)));
+  return std::max<std::size_t>(1,
+                               static_cast<std::size_t>(std::llround(seconds * routine.rate_hz)));
 }
 
 }  // namespace
@@ -466,7 +477,8 @@ std::size_t FramesFor(const Routine& routine, double seconds) {
 std::size_t ExpertTakeFrames(const Routine& routine) {
   std::size_t n = FramesFor(routine, routine.start_hold_s);
   // A move's first frame is the previous hold's last: move - 1 frames of its own.
-  for (const Milestone& m : routine.milestones) n += FramesFor(routine, m.move_s) - 1 + FramesFor(routine, m.hold_s);
+  for (const Milestone& m : routine.milestones)
+    n += FramesFor(routine, m.move_s) - 1 + FramesFor(routine, m.hold_s);
   return n;
 }
 
@@ -496,7 +508,8 @@ Take MakeExpertTake(const Routine& routine) {
     for (std::size_t i = 1; i < move; ++i) {
       const double s = MinimumJerk(static_cast<double>(i) / static_cast<double>(move));
       Pose p;
-      for (std::size_t j = 0; j < kSegmentCount; ++j) p[j] = glm::normalize(Slerp(from[j], m.pose[j], s));
+      for (std::size_t j = 0; j < kSegmentCount; ++j)
+        p[j] = glm::normalize(Slerp(from[j], m.pose[j], s));
       emit(p, 0);
     }
     const std::size_t hold = FramesFor(routine, m.hold_s);

@@ -87,8 +87,7 @@ Pose ToGlobal(const Pose& relative) {
   Pose global;
   for (Segment s : kAllSegments) {  // canonical order: parents first
     const auto parent = Parent(s);
-    global[Index(s)] =
-        parent ? global[Index(*parent)] * relative[Index(s)] : relative[Index(s)];
+    global[Index(s)] = parent ? global[Index(*parent)] * relative[Index(s)] : relative[Index(s)];
   }
   return global;
 }
@@ -120,16 +119,22 @@ BodyDimensions BodyDimensions::ForHeight(double h) {
 
 double BodyDimensions::Length(Segment s) const {
   switch (s) {
-    case Segment::kPelvis: return pelvis;
-    case Segment::kChest: return chest;
+    case Segment::kPelvis:
+      return pelvis;
+    case Segment::kChest:
+      return chest;
     case Segment::kUpperArmL:
-    case Segment::kUpperArmR: return upper_arm;
+    case Segment::kUpperArmR:
+      return upper_arm;
     case Segment::kForearmL:
-    case Segment::kForearmR: return forearm;
+    case Segment::kForearmR:
+      return forearm;
     case Segment::kThighL:
-    case Segment::kThighR: return thigh;
+    case Segment::kThighR:
+      return thigh;
     case Segment::kShankL:
-    case Segment::kShankR: return shank;
+    case Segment::kShankR:
+      return shank;
   }
   return 0;
 }
@@ -137,23 +142,33 @@ double BodyDimensions::Length(Segment s) const {
 Vec3 BoneDirection(Segment s) {
   switch (s) {
     case Segment::kPelvis:
-    case Segment::kChest: return {0, 0, 1};
+    case Segment::kChest:
+      return {0, 0, 1};
     case Segment::kUpperArmL:
-    case Segment::kForearmL: return {0, 1, 0};
+    case Segment::kForearmL:
+      return {0, 1, 0};
     case Segment::kUpperArmR:
-    case Segment::kForearmR: return {0, -1, 0};
-    default: return {0, 0, -1};
+    case Segment::kForearmR:
+      return {0, -1, 0};
+    default:
+      return {0, 0, -1};
   }
 }
 
 Vec3 JointOffset(Segment s, const BodyDimensions& b) {
   switch (s) {
-    case Segment::kPelvis: return {0, 0, 0};
-    case Segment::kChest: return {0, 0, b.pelvis};
-    case Segment::kUpperArmL: return {0, b.shoulder_half, b.chest};
-    case Segment::kUpperArmR: return {0, -b.shoulder_half, b.chest};
-    case Segment::kThighL: return {0, b.hip_half, 0};
-    case Segment::kThighR: return {0, -b.hip_half, 0};
+    case Segment::kPelvis:
+      return {0, 0, 0};
+    case Segment::kChest:
+      return {0, 0, b.pelvis};
+    case Segment::kUpperArmL:
+      return {0, b.shoulder_half, b.chest};
+    case Segment::kUpperArmR:
+      return {0, -b.shoulder_half, b.chest};
+    case Segment::kThighL:
+      return {0, b.hip_half, 0};
+    case Segment::kThighR:
+      return {0, -b.hip_half, 0};
     default: {  // forearms and shanks hang from their parent's distal end
       const Segment parent = *Parent(s);
       return BoneDirection(parent) * b.Length(parent);

@@ -139,9 +139,8 @@ double Sparc(const std::vector<double>& speed, double rate_hz) {
   if (speed.size() < 2 || !(rate_hz > 0) || !std::isfinite(rate_hz) || !AllFinite(speed)) {
     return kNaN;
   }
-  const int bits =
-      static_cast<int>(std::ceil(std::log2(static_cast<double>(speed.size())))) +
-      kSparcPaddingLevels;
+  const int bits = static_cast<int>(std::ceil(std::log2(static_cast<double>(speed.size())))) +
+                   kSparcPaddingLevels;
   const std::size_t n = std::size_t{1} << bits;
   const double df = rate_hz / static_cast<double>(n);
   const std::size_t cut =

@@ -25,8 +25,8 @@ class Random {
     return z ^ (z >> 31);
   }
   double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }  // [0, 1)
-  double Normal() {  // Box-Muller
-    const double u = 1.0 - Uniform();  // (0, 1]
+  double Normal() {                                                           // Box-Muller
+    const double u = 1.0 - Uniform();                                         // (0, 1]
     const double v = Uniform();
     return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * kPi * v);
   }
@@ -62,7 +62,8 @@ Pose InterpolatedPose(const Take& take, double t) {
   const double span = b.time_s - a.time_s;
   const double u = span > 0 ? std::clamp((t - a.time_s) / span, 0.0, 1.0) : 0.0;
   Pose p;
-  for (std::size_t s = 0; s < kSegmentCount; ++s) p[s] = glm::normalize(Slerp(a.pose[s], b.pose[s], u));
+  for (std::size_t s = 0; s < kSegmentCount; ++s)
+    p[s] = glm::normalize(Slerp(a.pose[s], b.pose[s], u));
   return p;
 }
 
@@ -103,13 +104,15 @@ double InverseMinimumJerk(double s) {
 // the first frame's pose (the hold of the previous milestone).
 double MoveStart(const Take& expert, std::size_t begin, std::size_t end) {
   std::size_t f = begin;
-  while (f + 1 <= end && GeodesicAngleRad(expert.frames[begin].pose[0], expert.frames[f + 1].pose[0]) < 1e-9 &&
-         [&] {
-           for (std::size_t s = 1; s < kSegmentCount; ++s) {
-             if (GeodesicAngleRad(expert.frames[begin].pose[s], expert.frames[f + 1].pose[s]) >= 1e-9) return false;
-           }
-           return true;
-         }()) {
+  while (
+      f + 1 <= end &&
+      GeodesicAngleRad(expert.frames[begin].pose[0], expert.frames[f + 1].pose[0]) < 1e-9 && [&] {
+        for (std::size_t s = 1; s < kSegmentCount; ++s) {
+          if (GeodesicAngleRad(expert.frames[begin].pose[s], expert.frames[f + 1].pose[s]) >= 1e-9)
+            return false;
+        }
+        return true;
+      }()) {
     ++f;
   }
   return expert.frames[f].time_s;
@@ -143,13 +146,13 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
   player.info.player = "synthetic";
   player.info.source = "synthetic";
   if (expert.frames.empty()) return player;
-  const double rate = std::isfinite(expert.info.rate_hz) && expert.info.rate_hz > 0
-                          ? expert.info.rate_hz
-                          : 100.0;
+  const double rate =
+      std::isfinite(expert.info.rate_hz) && expert.info.rate_hz > 0 ? expert.info.rate_hz : 100.0;
   player.info.rate_hz = rate;
 
   auto marked = MilestoneFrames(expert);
-  const std::vector<std::size_t> milestones = marked.ok() ? marked.value() : std::vector<std::size_t>{};
+  const std::vector<std::size_t> milestones =
+      marked.ok() ? marked.value() : std::vector<std::size_t>{};
   const std::size_t n = milestones.size();
 
   // Knots of the piecewise-linear time warp: the start, each milestone, the end.
@@ -163,7 +166,8 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
   }
   // Segments made in two submovements get the stop added to their length.
   std::vector<double> pause(n + 1, 0.0), move_start(n + 1, 0.0);
-  const double pause_s = std::isfinite(options.pause_s) ? std::clamp(options.pause_s, 0.0, 60.0) : 0.0;
+  const double pause_s =
+      std::isfinite(options.pause_s) ? std::clamp(options.pause_s, 0.0, 60.0) : 0.0;
   for (std::uint32_t k : options.pause_in) {
     if (k < 1 || k > n || pause_s <= 0) continue;
     pause[k - 1] = pause_s;
@@ -171,7 +175,8 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
   }
   std::vector<double> knots = {expert_knots[0]};
   for (std::size_t k = 1; k < expert_knots.size(); ++k) {
-    knots.push_back(knots.back() + (expert_knots[k] - expert_knots[k - 1]) * factors[k - 1] + pause[k - 1]);
+    knots.push_back(knots.back() + (expert_knots[k] - expert_knots[k - 1]) * factors[k - 1] +
+                    pause[k - 1]);
   }
 
   const double dt = 1.0 / rate;
@@ -192,7 +197,8 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
     tremor_axis[s] = random.UnitVector();
     tremor_phase[s] = 2.0 * kPi * random.Uniform();
   }
-  std::array<bool, kSegmentCount> limb = {false, false, true, true, true, true, true, true, true, true};
+  std::array<bool, kSegmentCount> limb = {false, false, true, true, true,
+                                          true,  true,  true, true, true};
   if (!options.tremor_segments.empty()) {
     limb.fill(false);
     for (Segment s : options.tremor_segments) limb[Index(s)] = true;
@@ -215,10 +221,10 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
     const double t = std::min(out.time_s, knots.back());
     std::size_t k = 1;
     while (k < knots.size() - 1 && t > knots[k]) ++k;
-    const double e = pause[k - 1] > 0
-                         ? PausedExpertTime(t - knots[k - 1], expert_knots[k - 1], move_start[k - 1],
-                                            expert_knots[k], factors[k - 1], pause[k - 1])
-                         : expert_knots[k - 1] + (t - knots[k - 1]) / factors[k - 1];
+    const double e = pause[k - 1] > 0 ? PausedExpertTime(t - knots[k - 1], expert_knots[k - 1],
+                                                         move_start[k - 1], expert_knots[k],
+                                                         factors[k - 1], pause[k - 1])
+                                      : expert_knots[k - 1] + (t - knots[k - 1]) / factors[k - 1];
     Pose pose = InterpolatedPose(expert, e);
     if (next_marker < n && marker_frame[next_marker] == i) {
       out.milestone = static_cast<std::uint32_t>(++next_marker);
@@ -230,15 +236,18 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
       const double strength = FaultStrength(fault, knots, t);
       if (strength <= 0 || !std::isfinite(fault.degrees)) continue;
       Quat& q = pose[Index(fault.segment)];
-      q = fault.joint_angle ? MoveJoint(fault.segment, q, *fault.joint_angle, fault.degrees * strength)
-                            : AxisAngleDeg(fault_axis[f], fault.degrees * strength) * q;
+      q = fault.joint_angle
+              ? MoveJoint(fault.segment, q, *fault.joint_angle, fault.degrees * strength)
+              : AxisAngleDeg(fault_axis[f], fault.degrees * strength) * q;
     }
-    const double tremor_strength = options.tremor_in.empty() ? 1.0 : FaultStrength(tremor_window, knots, t);
+    const double tremor_strength =
+        options.tremor_in.empty() ? 1.0 : FaultStrength(tremor_window, knots, t);
     if (options.tremor_deg > 0 && std::isfinite(options.tremor_deg) && tremor_strength > 0) {
       for (std::size_t s = 0; s < kSegmentCount; ++s) {
         if (!limb[s]) continue;
-        const double a = tremor_strength * options.tremor_deg *
-                         std::sin(2.0 * kPi * options.tremor_hz * (out.time_s - t0) + tremor_phase[s]);
+        const double a =
+            tremor_strength * options.tremor_deg *
+            std::sin(2.0 * kPi * options.tremor_hz * (out.time_s - t0) + tremor_phase[s]);
         pose[s] = AxisAngleDeg(tremor_axis[s], a) * pose[s];
       }
     }
@@ -251,11 +260,13 @@ Take MakeSyntheticPlayer(const Take& expert, const SyntheticPlayerOptions& optio
       Pose global = ToGlobal(pose);
       for (std::size_t s = 0; s < kSegmentCount && segment_drift; ++s) {
         const double rate = options.segment_drift_deg_per_min[s];
-        if (rate != 0 && std::isfinite(rate)) global[s] = RotZDeg(rate * (out.time_s - t0) / 60.0) * global[s];
+        if (rate != 0 && std::isfinite(rate))
+          global[s] = RotZDeg(rate * (out.time_s - t0) / 60.0) * global[s];
       }
       const double sigma = noisy ? options.noise_deg * kRadPerDeg : 0.0;
       for (Quat& q : global) {
-        if (noisy) q = q * RotationVector(Vec3(random.Normal(), random.Normal(), random.Normal()) * sigma);
+        if (noisy)
+          q = q * RotationVector(Vec3(random.Normal(), random.Normal(), random.Normal()) * sigma);
       }
       pose = ToRelative(global);
     }

@@ -18,8 +18,8 @@ std::string Shown(double v) {
 
 Status ValidateGateRecords(const TakeInfo& info) {
   if (info.gate.size() > kMaxMilestones) {
-    return Status::InvalidArgument(std::to_string(info.gate.size()) + " gate records; the limit is " +
-                                   std::to_string(kMaxMilestones));
+    return Status::InvalidArgument(std::to_string(info.gate.size()) +
+                                   " gate records; the limit is " + std::to_string(kMaxMilestones));
   }
   const auto& skipped = info.skipped_milestones;
   std::uint32_t previous = 0;
@@ -29,8 +29,10 @@ Status ValidateGateRecords(const TakeInfo& info) {
                               std::to_string(r.milestone) + "): ";
     if (r.milestone <= previous || r.milestone > kMaxMilestones) {
       return Status::InvalidArgument(
-          where + (r.milestone > kMaxMilestones ? "the milestone is above " + std::to_string(kMaxMilestones)
-                                                : "the milestone does not follow " + std::to_string(previous)) +
+          where +
+          (r.milestone > kMaxMilestones
+               ? "the milestone is above " + std::to_string(kMaxMilestones)
+               : "the milestone does not follow " + std::to_string(previous)) +
           ": gate records go in increasing milestones, 1.." + std::to_string(kMaxMilestones));
     }
     previous = r.milestone;
@@ -41,14 +43,16 @@ Status ValidateGateRecords(const TakeInfo& info) {
         return Status::InvalidArgument(where + name + " " + Shown(v) + " is not in 0..3600 s");
       }
     }
-    if (!std::isfinite(r.tolerance_deg) || r.tolerance_deg <= 0 || r.tolerance_deg > kMaxGateToleranceDeg) {
+    if (!std::isfinite(r.tolerance_deg) || r.tolerance_deg <= 0 ||
+        r.tolerance_deg > kMaxGateToleranceDeg) {
       return Status::InvalidArgument(where + "tolerance_deg " + Shown(r.tolerance_deg) +
                                      " is not in (0, 180] degrees");
     }
     const bool listed = std::find(skipped.begin(), skipped.end(), r.milestone) != skipped.end();
     if (listed != r.skipped) {
-      return Status::InvalidArgument(where + (r.skipped ? "says skipped, but the skipped milestones do not list it"
-                                                        : "is not skipped, but the skipped milestones list it"));
+      return Status::InvalidArgument(
+          where + (r.skipped ? "says skipped, but the skipped milestones do not list it"
+                             : "is not skipped, but the skipped milestones list it"));
     }
   }
   if (!info.gate.empty()) {
@@ -93,9 +97,10 @@ Status ValidateFrame(Frame& frame, double previous_time_s) {
 }
 
 Status ValidateInfo(const TakeInfo& info) {
-  const std::pair<const char*, const std::string*> fields[] = {
-      {"routine", &info.routine}, {"player", &info.player},
-      {"recorded_at", &info.recorded_at}, {"source", &info.source}};
+  const std::pair<const char*, const std::string*> fields[] = {{"routine", &info.routine},
+                                                               {"player", &info.player},
+                                                               {"recorded_at", &info.recorded_at},
+                                                               {"source", &info.source}};
   for (const auto& [name, value] : fields) {
     if (value->size() > kMaxInfoStringBytes) {
       return Status::InvalidArgument(std::string(name) + " is " + std::to_string(value->size()) +
@@ -115,10 +120,11 @@ Status ValidateInfo(const TakeInfo& info) {
   std::uint32_t previous = 0;
   for (const std::uint32_t m : info.skipped_milestones) {
     if (m <= previous || m > kMaxMilestones) {
-      return Status::InvalidArgument("skipped milestone " + std::to_string(m) +
-                                     (m > kMaxMilestones ? " is above " + std::to_string(kMaxMilestones)
-                                                         : " does not follow " + std::to_string(previous)) +
-                                     ": skipped milestones increase, 1.." + std::to_string(kMaxMilestones));
+      return Status::InvalidArgument(
+          "skipped milestone " + std::to_string(m) +
+          (m > kMaxMilestones ? " is above " + std::to_string(kMaxMilestones)
+                              : " does not follow " + std::to_string(previous)) +
+          ": skipped milestones increase, 1.." + std::to_string(kMaxMilestones));
     }
     previous = m;
   }
@@ -180,14 +186,17 @@ std::string UtcIso8601(std::int64_t unix_s) {
   return buf;
 }
 
-Result<Take> TakeExcerpt(const Take& take, double from_s, double to_s, const std::vector<double>& milestone_s) {
+Result<Take> TakeExcerpt(const Take& take, double from_s, double to_s,
+                         const std::vector<double>& milestone_s) {
   Take out;
   out.info = take.info;
   out.info.skipped_milestones.clear();
   for (const Frame& f : take.frames) {
     if (f.time_s >= from_s && f.time_s <= to_s) out.frames.push_back(f);
   }
-  if (out.frames.empty()) return Status::InvalidArgument("no frame between " + std::to_string(from_s) + " and " + std::to_string(to_s) + " s");
+  if (out.frames.empty())
+    return Status::InvalidArgument("no frame between " + std::to_string(from_s) + " and " +
+                                   std::to_string(to_s) + " s");
   const double first_s = out.frames.front().time_s;
   for (Frame& f : out.frames) {
     f.time_s -= first_s;
@@ -196,12 +205,18 @@ Result<Take> TakeExcerpt(const Take& take, double from_s, double to_s, const std
   std::size_t at = 0;
   for (std::size_t k = 0; k < milestone_s.size(); ++k) {
     const double t = milestone_s[k] - first_s;
-    if (!(t >= 0 && t <= out.frames.back().time_s) || (k > 0 && !(milestone_s[k] > milestone_s[k - 1]))) {
-      return Status::InvalidArgument("milestone " + std::to_string(k + 1) + " at " + std::to_string(milestone_s[k]) +
+    if (!(t >= 0 && t <= out.frames.back().time_s) ||
+        (k > 0 && !(milestone_s[k] > milestone_s[k - 1]))) {
+      return Status::InvalidArgument("milestone " + std::to_string(k + 1) + " at " +
+                                     std::to_string(milestone_s[k]) +
                                      " s is not after the one before within the excerpt");
     }
-    while (at + 1 < out.frames.size() && std::abs(out.frames[at + 1].time_s - t) <= std::abs(out.frames[at].time_s - t)) ++at;
-    if (out.frames[at].milestone != 0) return Status::InvalidArgument("milestones " + std::to_string(k) + " and " + std::to_string(k + 1) + " fall on one frame");
+    while (at + 1 < out.frames.size() &&
+           std::abs(out.frames[at + 1].time_s - t) <= std::abs(out.frames[at].time_s - t))
+      ++at;
+    if (out.frames[at].milestone != 0)
+      return Status::InvalidArgument("milestones " + std::to_string(k) + " and " +
+                                     std::to_string(k + 1) + " fall on one frame");
     out.frames[at].milestone = static_cast<std::uint32_t>(k + 1);
   }
   return out;

@@ -83,8 +83,9 @@ void WriteJoint(std::string& out, Segment s, const BodyDimensions& body, int dep
   out += indent + "\tOFFSET ";
   AppendVec(out, ToBvh(JointOffset(s, body)) * kCmPerM);
   out += "\n";
-  out += indent + (root ? "\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
-                        : "\tCHANNELS 3 Zrotation Xrotation Yrotation\n");
+  out +=
+      indent + (root ? "\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+                     : "\tCHANNELS 3 Zrotation Xrotation Yrotation\n");
   order.push_back(s);
   const std::vector<Segment> children = Children(s);
   for (Segment c : children) WriteJoint(out, c, body, depth + 1, order);

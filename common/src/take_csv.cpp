@@ -19,7 +19,8 @@ constexpr std::size_t kColumns = 2 + 4 * kSegmentCount;
 std::vector<std::string> HeaderColumns() {
   std::vector<std::string> cols = {"time_s", "milestone"};
   for (Segment s : kAllSegments) {
-    for (const char* c : {"_qw", "_qx", "_qy", "_qz"}) cols.push_back(std::string(SegmentName(s)) + c);
+    for (const char* c : {"_qw", "_qx", "_qy", "_qz"})
+      cols.push_back(std::string(SegmentName(s)) + c);
   }
   return cols;
 }
@@ -60,8 +61,8 @@ class LineParser {
       return Error(col, Quoted(fields_[col]) + " is not a non-negative integer");
     }
     if (v > kMaxMilestones) {
-      return Error(col, Quoted(fields_[col]) + " is above the limit of " +
-                            std::to_string(kMaxMilestones));
+      return Error(
+          col, Quoted(fields_[col]) + " is above the limit of " + std::to_string(kMaxMilestones));
     }
     return v;
   }
@@ -139,7 +140,8 @@ Result<Take> TakeFromCsv(std::string_view text, const TakeInfo& info) {
   }
   // Blank lines at the very end (after the final newline) are allowed; elsewhere they are not.
   while (!lines.empty() && lines.back().empty()) lines.pop_back();
-  if (lines.empty()) return Status::InvalidArgument("line 1: the text is empty; expected the header");
+  if (lines.empty())
+    return Status::InvalidArgument("line 1: the text is empty; expected the header");
 
   const std::vector<std::string> names = HeaderColumns();
   const std::vector<std::string_view> header = text::Split(lines[0], ',');
@@ -226,8 +228,8 @@ Result<Take> TakeFromCsv(std::string_view text, const TakeInfo& info) {
       char text[32];
       std::snprintf(text, sizeof text, "%g", step);
       return Status::InvalidArgument("the median time step of " + std::string(text) +
-                                     " s gives a rate above " +
-                                     "the limit of " + std::to_string(int(kMaxRateHz)) + " Hz");
+                                     " s gives a rate above " + "the limit of " +
+                                     std::to_string(int(kMaxRateHz)) + " Hz");
     }
     take.info.rate_hz = rate;
   }

@@ -111,7 +111,8 @@ void EncodeHeader(const TakeInfo& info, std::string& out) {
     const std::size_t n = std::min<std::size_t>(info.skipped_milestones.size(), kMaxMilestones + 1);
     w.U16(static_cast<std::uint16_t>(n));
     for (std::size_t i = 0; i < n; ++i) {
-      w.U16(static_cast<std::uint16_t>(std::min<std::uint32_t>(info.skipped_milestones[i], 0xFFFF)));
+      w.U16(
+          static_cast<std::uint16_t>(std::min<std::uint32_t>(info.skipped_milestones[i], 0xFFFF)));
     }
   }
   if (gates) {
@@ -143,8 +144,9 @@ Result<std::size_t> HeaderListCount(std::string_view b, std::size_t* at, std::si
   if (b.size() < *at + 2) return HeaderCutShort(b.size());
   const std::size_t count = U16(b, *at);
   if (count > kMaxMilestones) {
-    return Status::Corrupt("header at byte " + std::to_string(*at) + " lists " + std::to_string(count) + " " +
-                           what + "; the limit is " + std::to_string(kMaxMilestones));
+    return Status::Corrupt("header at byte " + std::to_string(*at) + " lists " +
+                           std::to_string(count) + " " + what + "; the limit is " +
+                           std::to_string(kMaxMilestones));
   }
   *at += 2;
   if (b.size() < *at + entry_bytes * count) return HeaderCutShort(b.size());
@@ -164,8 +166,7 @@ Result<TakeInfo> DecodeHeader(std::string_view b, std::size_t* size) {
   const std::uint16_t version = U16(b, at);
   if (version > kTakeFileVersion) {
     return Status::Unsupported("take file version " + std::to_string(version) +
-                               " is newer than this program's " +
-                               std::to_string(kTakeFileVersion));
+                               " is newer than this program's " + std::to_string(kTakeFileVersion));
   }
   if (version == 0) return Status::Corrupt("take file version 0 at byte 8 is not valid");
   const std::uint16_t segments = U16(b, at + 2);
@@ -216,8 +217,8 @@ Result<TakeInfo> DecodeHeader(std::string_view b, std::size_t* size) {
       // Said once the checksum holds: a damaged byte is named as damage.
       if (skipped > 1 && bad_flag.ok()) {
         bad_flag = Status::Corrupt("header at byte " + std::to_string(at + 26) + ": gate record " +
-                                   std::to_string(i + 1) + " has skipped = " + std::to_string(skipped) +
-                                   "; it is 0 or 1");
+                                   std::to_string(i + 1) +
+                                   " has skipped = " + std::to_string(skipped) + "; it is 0 or 1");
       }
       r.skipped = skipped == 1;
       info.gate.push_back(r);
@@ -250,7 +251,6 @@ Result<TakeInfo> DecodeHeader(std::string_view b, std::size_t* size) {
   *size = at + kCrcBytes;
   return info;
 }
-
 
 // Reads the block at the start of `b`. A block that runs past the end of `b` but is consistent
 // as far as it goes sets *size to 0 (incomplete); otherwise *size is the block's length and its
@@ -317,8 +317,7 @@ struct Scan {
 };
 
 // Decodes header and blocks; keeps the frames in *frames when it is not null.
-Result<Scan> ScanTake(std::string_view bytes, std::vector<Frame>* frames,
-                      TakeReadReport* report) {
+Result<Scan> ScanTake(std::string_view bytes, std::vector<Frame>* frames, TakeReadReport* report) {
   Scan scan;
   std::size_t at = 0;
   auto info = DecodeHeader(bytes, &at);

@@ -29,8 +29,9 @@ inline std::string_view Trim(std::string_view s) {
 
 // The pieces of `text` between the separators, at most `most` + 1 of them (so that one too many
 // is seen without splitting a hostile line to its end); by default all of them.
-inline std::vector<std::string_view> Split(std::string_view text, char separator,
-                                           std::size_t most = std::numeric_limits<std::size_t>::max() - 1) {
+inline std::vector<std::string_view> Split(
+    std::string_view text, char separator,
+    std::size_t most = std::numeric_limits<std::size_t>::max() - 1) {
   std::vector<std::string_view> pieces;
   while (pieces.size() <= most) {
     const std::size_t at = text.find(separator);

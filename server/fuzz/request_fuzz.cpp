@@ -80,7 +80,8 @@ struct Services {
       tokens.push_back(login->token);
     }
     // A session with frames, so history and playback requests find something.
-    auto session = store->sessions().CreateSession(patient, "sun-salutation", SessionMode::kLive, patient, 0);
+    auto session =
+        store->sessions().CreateSession(patient, "sun-salutation", SessionMode::kLive, patient, 0);
     if (!session.ok()) Die("session: " + session.status().message());
     live_session = session->id;
   }
@@ -197,27 +198,69 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   auto& h = *s.history;
   grpc::Status status;
   switch (data[1] % kMethods) {
-    case 0: status = Call(a, &AccountsService::Register, token, bytes); break;
-    case 1: status = Call(a, &AccountsService::Login, token, bytes); break;
-    case 2: status = Call(a, &AccountsService::WhoAmI, token, bytes); break;
-    case 3: status = Call(a, &AccountsService::ListAccounts, token, bytes); break;
-    case 4: status = Call(a, &AccountsService::AssignPatient, token, bytes); break;
-    case 5: status = Call(a, &AccountsService::UnassignPatient, token, bytes); break;
-    case 6: status = Call(r, &RoutinesService::ListRoutines, token, bytes); break;
-    case 7: status = Call(r, &RoutinesService::GetRoutine, token, bytes); break;
-    case 8: status = Call(r, &RoutinesService::UploadRoutine, token, bytes); break;
-    case 9: status = Call(r, &RoutinesService::AssignRoutine, token, bytes); break;
-    case 10: status = Call(q, &SessionsService::StartSession, token, bytes); break;
-    case 11: status = Call(q, &SessionsService::GetCurrentSession, token, bytes); break;
-    case 12: status = Call(q, &SessionsService::EndSession, token, bytes); break;
-    case 13: status = Call(q, &SessionsService::RequestCalibration, token, bytes); break;
-    case 14: status = Call(h, &HistoryService::ListSessions, token, bytes); break;
-    case 15: status = Call(h, &HistoryService::GetSession, token, bytes); break;
-    case 16: status = Call(h, &HistoryService::GetTake, token, bytes); break;
-    case 17: status = Call(h, &HistoryService::GetFeedback, token, bytes); break;
-    case 18: status = Call(h, &HistoryService::ExportTake, token, bytes); break;
-    case 19: status = Call(h, &HistoryService::GetProgress, token, bytes); break;
-    case 20: IngestFrame(s, bytes); break;
+    case 0:
+      status = Call(a, &AccountsService::Register, token, bytes);
+      break;
+    case 1:
+      status = Call(a, &AccountsService::Login, token, bytes);
+      break;
+    case 2:
+      status = Call(a, &AccountsService::WhoAmI, token, bytes);
+      break;
+    case 3:
+      status = Call(a, &AccountsService::ListAccounts, token, bytes);
+      break;
+    case 4:
+      status = Call(a, &AccountsService::AssignPatient, token, bytes);
+      break;
+    case 5:
+      status = Call(a, &AccountsService::UnassignPatient, token, bytes);
+      break;
+    case 6:
+      status = Call(r, &RoutinesService::ListRoutines, token, bytes);
+      break;
+    case 7:
+      status = Call(r, &RoutinesService::GetRoutine, token, bytes);
+      break;
+    case 8:
+      status = Call(r, &RoutinesService::UploadRoutine, token, bytes);
+      break;
+    case 9:
+      status = Call(r, &RoutinesService::AssignRoutine, token, bytes);
+      break;
+    case 10:
+      status = Call(q, &SessionsService::StartSession, token, bytes);
+      break;
+    case 11:
+      status = Call(q, &SessionsService::GetCurrentSession, token, bytes);
+      break;
+    case 12:
+      status = Call(q, &SessionsService::EndSession, token, bytes);
+      break;
+    case 13:
+      status = Call(q, &SessionsService::RequestCalibration, token, bytes);
+      break;
+    case 14:
+      status = Call(h, &HistoryService::ListSessions, token, bytes);
+      break;
+    case 15:
+      status = Call(h, &HistoryService::GetSession, token, bytes);
+      break;
+    case 16:
+      status = Call(h, &HistoryService::GetTake, token, bytes);
+      break;
+    case 17:
+      status = Call(h, &HistoryService::GetFeedback, token, bytes);
+      break;
+    case 18:
+      status = Call(h, &HistoryService::ExportTake, token, bytes);
+      break;
+    case 19:
+      status = Call(h, &HistoryService::GetProgress, token, bytes);
+      break;
+    case 20:
+      IngestFrame(s, bytes);
+      break;
     case 21:
       RefusalDetails(bytes);
       break;

@@ -66,7 +66,8 @@ bool WatchQueue::PushLocked(SessionEventPtr event) {
     return false;
   }
   if (droppable && frames_ >= frame_capacity_) {
-    auto oldest = std::find_if(items_.begin(), items_.end(), [](const Item& i) { return i.droppable; });
+    auto oldest =
+        std::find_if(items_.begin(), items_.end(), [](const Item& i) { return i.droppable; });
     items_.erase(oldest);
     --frames_;
     // A display that wants the latest frame has lost nothing it asked for.

@@ -2,8 +2,8 @@
 // ingest callbacks, the writer thread, the ack ticker) push; the stream's reactor writes, one
 // message in flight at a time. A push onto an idle stream wakes its writer at once, on the
 // pushing thread (a watcher's frames wait for their rate), and the writer takes messages until the
-// queue is empty. The queues hold domain values (session_events.h); the writer encodes them. Nobody ever waits for a
-// slow reader: its frames are dropped instead (docs/server.md, "Live sessions").
+// queue is empty. The queues hold domain values (session_events.h); the writer encodes them. Nobody
+// ever waits for a slow reader: its frames are dropped instead (docs/server.md, "Live sessions").
 #pragma once
 
 #include <chrono>
@@ -27,7 +27,8 @@ class StreamWriter {
  public:
   virtual ~StreamWriter() = default;
   // There is something to take. Called without the queue's lock, and not again until the writer
-  // has been given kIdle: between the two the writer is active and will come back for more by itself.
+  // has been given kIdle: between the two the writer is active and will come back for more by
+  // itself.
   virtual void Wake() = 0;
 };
 
@@ -108,8 +109,8 @@ class WatchQueue final : public StreamQueue {
         account_id_(account_id) {}
 
   // In order, waking the writer once at most.
-  void Push(std::span<const SessionEventPtr> events, SteadyTime now = std::chrono::steady_clock::now())
-      ABSL_LOCKS_EXCLUDED(mu_);
+  void Push(std::span<const SessionEventPtr> events,
+            SteadyTime now = std::chrono::steady_clock::now()) ABSL_LOCKS_EXCLUDED(mu_);
   void Push(SessionEventPtr event, SteadyTime now = std::chrono::steady_clock::now())
       ABSL_LOCKS_EXCLUDED(mu_);
   // Frames held for the rate that are due by now go out.

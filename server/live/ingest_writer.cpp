@@ -78,7 +78,8 @@ Status IngestWriter::InsertChunks(const std::vector<EncodedChunk>& chunks,
     for (std::size_t i = begin; i < begin + n; ++i) {
       const EncodedChunk& c = chunks[i];
       const int p = 6 * static_cast<int>(i - begin);  // the row's first parameter, less one
-      (*st)->Bind(p + 1, sessions[i])
+      (*st)
+          ->Bind(p + 1, sessions[i])
           .Bind(p + 2, static_cast<std::int64_t>(c.first_sequence))
           .Bind(p + 3, static_cast<std::int64_t>(c.last_sequence))
           .Bind(p + 4, c.frame_count)
@@ -121,7 +122,8 @@ Status IngestWriter::UpdateSessions(const std::map<std::int64_t, Pending>& batch
     for (std::size_t i = 0; i < n; ++i, ++it) {
       const Pending& pending = *it->second;
       const int p = 6 * static_cast<int>(i);
-      (*st)->Bind(p + 1, it->first)
+      (*st)
+          ->Bind(p + 1, it->first)
           .Bind(p + 2, static_cast<std::int64_t>(pending.sequences.back()))
           .Bind(p + 3, static_cast<std::int64_t>(pending.frames.size()))
           .Bind(p + 4, pending.frames.back().time_s)
@@ -248,9 +250,8 @@ void IngestWriter::Run() {
   auto last_commit = std::chrono::steady_clock::now() - options_.min_interval;
   MutexLock lock(mu_);
   for (;;) {
-    wake_.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
-      return stopping_ || !pending_.empty();
-    });
+    wake_.Wait(lock,
+               [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stopping_ || !pending_.empty(); });
     if (pending_.empty() && stopping_) return;
     // Let frames of other sessions join this commit, unless we are draining for a stop.
     if (!stopping_) {
@@ -480,8 +481,8 @@ Status IngestWriter::CompactTails(const std::map<std::int64_t, Pending>& batch,
     const Tail& tail = tails_[session_id];
     if (tail.frames.size() < kCompactFrames) continue;
     if (!statements_->delete_tail) {
-      auto del = db_->Prepare(
-          "DELETE FROM take_chunks WHERE session_id = ?1 AND first_sequence >= ?2");
+      auto del =
+          db_->Prepare("DELETE FROM take_chunks WHERE session_id = ?1 AND first_sequence >= ?2");
       if (!del.ok()) return del.status();
       statements_->delete_tail.emplace(std::move(*del));
     }

@@ -1,7 +1,8 @@
 // Group commit of the frames of every live session: one thread, its own database connection
 // (SQLite or PostgreSQL), one transaction for whatever arrived from all sessions since the last
-// commit, written with multi-row statements (a few round trips a commit, however many sessions). After each commit it
-// reports, per session, the highest sequence that is now on disk; only then may an agent be acked.
+// commit, written with multi-row statements (a few round trips a commit, however many sessions).
+// After each commit it reports, per session, the highest sequence that is now on disk; only then
+// may an agent be acked.
 //
 // Frames are stored as they arrive, one small chunk per session per commit; once a session has
 // kCompactFrames frames in small chunks they are rewritten as one chunk in the next commit.
@@ -170,7 +171,7 @@ class IngestWriter {
   // Session: the latest load whose frames were dropped (GiveUp), until a later load appends.
   std::map<std::int64_t, std::uint64_t> given_up_ ABSL_GUARDED_BY(mu_);
   std::map<std::int64_t, Tail> tails_;  // writer thread only
-  bool check_stored_ = false;  // writer thread only: the last commit failed
+  bool check_stored_ = false;           // writer thread only: the last commit failed
   // Writer thread only: frames DropStored took out in commits that then failed.
   std::size_t dropped_before_ = 0;
   std::thread thread_;

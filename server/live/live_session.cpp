@@ -10,11 +10,12 @@ namespace emotion::server {
 
 ApiResult<ParsedRoutine> ParseStoredRoutine(const RoutineRecord& record) {
   auto routine = ParseRoutine(record.source_text, record.id + ".routine");
-  if (!routine.ok()) return ApiStatus::Internal("stored routine " + record.id + ": " +
-                                                routine.status().message());
+  if (!routine.ok())
+    return ApiStatus::Internal("stored routine " + record.id + ": " + routine.status().message());
   auto expert = DecodeTake(record.expert_take);
-  if (!expert.ok()) return ApiStatus::Internal("stored expert take of " + record.id + ": " +
-                                               expert.status().message());
+  if (!expert.ok())
+    return ApiStatus::Internal("stored expert take of " + record.id + ": " +
+                               expert.status().message());
   return ParsedRoutine{std::move(*routine), std::make_shared<const Take>(std::move(*expert))};
 }
 
@@ -52,7 +53,8 @@ ApiResult<std::unique_ptr<LiveSession>> LiveSession::Create(const SessionRecord&
   s->info_.worn = record.worn;
   if (record.mode == SessionMode::kLive) {
     auto marks = MilestoneFrames(*s->expert_);
-    if (!marks.ok()) return ApiStatus::Internal("routine " + routine.id + ": " + marks.status().message());
+    if (!marks.ok())
+      return ApiStatus::Internal("routine " + routine.id + ": " + marks.status().message());
     s->expert_milestone_frames_ = std::move(*marks);
     auto playback = GatedPlayback::Create(*s->expert_, *s->routine_, record.worn);
     if (!playback.ok()) {
@@ -103,8 +105,8 @@ ApiResult<LiveStep> LiveSession::Accept(std::uint64_t sequence, Frame frame) {
                                       std::to_string(kMaxSequence));
   }
   if (stream_sequence_ != 0 && sequence <= stream_sequence_) {
-    return ApiStatus::InvalidArgument("frame sequence " + std::to_string(sequence) +
-                                      " follows " + std::to_string(stream_sequence_) +
+    return ApiStatus::InvalidArgument("frame sequence " + std::to_string(sequence) + " follows " +
+                                      std::to_string(stream_sequence_) +
                                       ": sequences must increase");
   }
   stream_sequence_ = sequence;
@@ -175,7 +177,7 @@ ApiResult<LiveStep> LiveSession::Step(std::uint64_t sequence, Frame frame) {
 }
 
 std::optional<HeadingCorrection> LiveSession::EstimateDrift(const CoachEvent& completed,
-                                                             const Frame& frame) {
+                                                            const Frame& frame) {
   // The frames of the hold that completed, this one included: of a hold longer than
   // kRecentSeconds, its last part.
   std::vector<Pose> held;

@@ -37,14 +37,14 @@ ApiResult<FeedbackRecord> ComputeFinalFeedback(const Take& expert, const Take& p
 
 // What one accepted frame produced.
 struct LiveStep {
-  bool duplicate = false;            // already received before this stream: ignored
-  std::size_t expert_frame = 0;      // live mode: where the expert is
-  bool has_expert = false;           // the expert moved since the last step
-  bool gate_due = false;             // a gate update is due (changed, or kGateInterval passed)
-  std::optional<GateState> gate;     // live mode, while the expert waits
-  bool gate_changed = false;         // milestone or all_within differs from the last gate sent
+  bool duplicate = false;         // already received before this stream: ignored
+  std::size_t expert_frame = 0;   // live mode: where the expert is
+  bool has_expert = false;        // the expert moved since the last step
+  bool gate_due = false;          // a gate update is due (changed, or kGateInterval passed)
+  std::optional<GateState> gate;  // live mode, while the expert waits
+  bool gate_changed = false;      // milestone or all_within differs from the last gate sent
   std::vector<CoachEvent> events;
-  bool finished = false;             // this frame finished the routine
+  bool finished = false;               // this frame finished the routine
   std::uint32_t milestone_marker = 0;  // stored with the frame: a milestone completed on it
   // A passed hold re-estimated the sensors' heading drift (docs/coach.md, "Drift"): the agent
   // applies this from its next frame on. Only when some segment's turn is worth sending.
@@ -125,7 +125,7 @@ class LiveSession {
   std::deque<Frame> recent_;  // the newest frames (kRecentSeconds)
   std::vector<std::size_t> expert_milestone_frames_;
   std::optional<HeadingDriftEstimator> drift_;  // from the first frame on
-  std::uint64_t last_sequence_ = 0;   // highest received, over all streams
+  std::uint64_t last_sequence_ = 0;             // highest received, over all streams
   std::uint64_t stream_sequence_ = 0;  // highest seen on the current stream (duplicates too)
   double last_time_s_ = 0;
   bool any_frame_ = false;

@@ -40,9 +40,8 @@ void PlaybackTakes::Stop() {
 void PlaybackTakes::Run() {
   MutexLock lock(mu_);
   for (;;) {
-    wake_.Wait(lock, [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
-      return stopping_ || !queue_.empty();
-    });
+    wake_.Wait(lock,
+               [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stopping_ || !queue_.empty(); });
     if (queue_.empty()) return;  // stopping, and nothing left
     auto [session, done] = std::move(queue_.front());
     queue_.pop_front();

@@ -20,7 +20,8 @@ class RoutineCache {
   // Keeps at most `capacity` routines parsed, the least recently used going first (one holds an
   // expert take of up to 8 MiB as a take file, more in memory); those in use stay alive where
   // they are used.
-  explicit RoutineCache(Store& store, std::size_t capacity = 32) : store_(store), capacity_(capacity) {}
+  explicit RoutineCache(Store& store, std::size_t capacity = 32)
+      : store_(store), capacity_(capacity) {}
   RoutineCache(const RoutineCache&) = delete;
   RoutineCache& operator=(const RoutineCache&) = delete;
 

@@ -69,7 +69,7 @@ struct IngestReadyInfo {
 };
 
 struct DriftCorrection {
-  HeadingCorrection turns;    // degrees about world Z, canonical segment order
+  HeadingCorrection turns;      // degrees about world Z, canonical segment order
   std::uint32_t milestone = 0;  // the hold they were measured in
 };
 

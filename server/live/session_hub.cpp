@@ -145,8 +145,9 @@ void SessionHub::RunAckTicker() {
   MutexLock lock(mu_);
   auto next_ack = std::chrono::steady_clock::now() + options_.ack_interval;
   while (!shutting_down_) {
-    ticker_wake_.WaitFor(lock, std::min<std::chrono::milliseconds>(options_.watch_tick, options_.ack_interval),
-                         [&] { return shutting_down_.load(); });
+    ticker_wake_.WaitFor(
+        lock, std::min<std::chrono::milliseconds>(options_.watch_tick, options_.ack_interval),
+        [&] { return shutting_down_.load(); });
     std::vector<std::shared_ptr<Live>> all;
     all.reserve(live_.size());
     for (auto& [id, live] : live_) all.push_back(live);
@@ -224,7 +225,7 @@ std::shared_ptr<WatchQueue> SessionHub::NewWatchQueue(WatchPreferences preferenc
 }
 
 ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t session_id,
-                                                               std::string* elsewhere) {
+                                                              std::string* elsewhere) {
   // Counted in loading_ from here on: an End meanwhile marks it there (End), and with leases
   // the LeaseKeeper does not give back the lease of a session being loaded (InUse).
   struct Loading {
@@ -313,7 +314,8 @@ ApiResult<SessionHub::Attached> SessionHub::AttachLocked(std::int64_t session_id
     return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
                                          " is over; start a new one");
   }
-  if (s.record().mode == SessionMode::kExpertPlayback || s.record().mode == SessionMode::kPlayerPlayback) {
+  if (s.record().mode == SessionMode::kExpertPlayback ||
+      s.record().mode == SessionMode::kPlayerPlayback) {
     // The server plays these to their watchers; frames from an agent have no place in them (and
     // would mark the playback active).
     return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
@@ -341,7 +343,8 @@ ApiResult<SessionHub::Attached> SessionHub::AttachLocked(std::int64_t session_id
   // agent before (if any) keeps the session.
   const bool resumed = s.record().state != SessionState::kActive;
   if (resumed) {
-    if (ApiStatus st = store_.sessions().SetSessionState(session_id, SessionState::kActive); !st.ok()) {
+    if (ApiStatus st = store_.sessions().SetSessionState(session_id, SessionState::kActive);
+        !st.ok()) {
       if (worn_changed) {
         (void)s.SetWorn(worn_before);
         (void)store_.sessions().SetWorn(session_id, worn_before);
@@ -414,8 +417,9 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
   if (new_frame && writer_->Full()) {
     // Storage has not kept up for a long while (failing, most likely): memory must not take
     // its place. The agent keeps the frame in its spool and sends it again.
-    return ApiStatus::Unavailable("the server cannot store frames now (see its log); they stay "
-                                  "with the agent, which sends them again");
+    return ApiStatus::Unavailable(
+        "the server cannot store frames now (see its log); they stay "
+        "with the agent, which sends them again");
   }
   if (new_frame && s.frame_count() >= options_.max_session_frames) {
     // A take's length is bounded, as everything from the network: the disk is not endless.
@@ -453,7 +457,8 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
       update.gate = std::move(step->gate);
       update.gate_changed = step->gate_changed;
     }
-    outbox.push_back(std::make_shared<SessionEvent>(SessionEvent{stored.time_s, std::move(update)}));
+    outbox.push_back(
+        std::make_shared<SessionEvent>(SessionEvent{stored.time_s, std::move(update)}));
   }
   for (CoachEvent& e : step->events) {
     agent.PushReply(e);
@@ -624,7 +629,8 @@ ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
   auto record = store_.sessions().GetSession(session_id);
   if (!record.ok()) return record.status();
   if (Over(record->state)) return *record;
-  if (ApiStatus s = store_.sessions().SetSessionState(session_id, SessionState::kEnded); !s.ok()) return s;
+  if (ApiStatus s = store_.sessions().SetSessionState(session_id, SessionState::kEnded); !s.ok())
+    return s;
   std::shared_ptr<Live> live;
   {
     MutexLock lock(mu_);
@@ -637,9 +643,9 @@ ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
   if (live) {
     MutexLock lock(live->mu);
     if (live->agent) {
-      live->agent->Close(ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
-                                                       " was ended"),
-                         /*discard=*/true);
+      live->agent->Close(
+          ApiStatus::FailedPrecondition("session " + std::to_string(session_id) + " was ended"),
+          /*discard=*/true);
     }
     MarkEnded(*live);
   }

@@ -41,7 +41,7 @@ namespace emotion::server {
 class SessionHub final : private LeaseKeeper::Sessions {
  public:
   struct Options {
-    std::size_t watcher_frame_capacity = 512;      // frames a watcher may fall behind
+    std::size_t watcher_frame_capacity = 512;       // frames a watcher may fall behind
     std::size_t watcher_essential_capacity = 4096;  // events before a watcher is cut off
     // An agent needs acks to free its spool, not one per frame: each agent gets the newest at
     // most this often.
@@ -124,14 +124,14 @@ class SessionHub final : private LeaseKeeper::Sessions {
   // the queue is closed at once if the session is over. `*elsewhere` as for AttachAgent.
   ApiResult<std::shared_ptr<Live>> AddWatcher(std::int64_t session_id,
                                               std::shared_ptr<WatchQueue> queue,
-                                              std::string* elsewhere = nullptr) ABSL_LOCKS_EXCLUDED(mu_);
+                                              std::string* elsewhere = nullptr)
+      ABSL_LOCKS_EXCLUDED(mu_);
   void RemoveWatcher(Live& live, const WatchQueue& queue) ABSL_LOCKS_EXCLUDED(mu_, live.mu);
   std::shared_ptr<WatchQueue> NewWatchQueue(WatchPreferences preferences,
                                             std::int64_t account_id = 0) const;
 
   // true when an agent was connected and the request was queued for it.
-  ApiResult<bool> RequestCalibration(CalibrationOrder order)
-      ABSL_LOCKS_EXCLUDED(mu_);
+  ApiResult<bool> RequestCalibration(CalibrationOrder order) ABSL_LOCKS_EXCLUDED(mu_);
   // Ends a session early: state ENDED, its agent and watchers cut off.
   ApiResult<SessionRecord> End(std::int64_t session_id) ABSL_LOCKS_EXCLUDED(mu_);
 

@@ -24,9 +24,12 @@ std::optional<SessionKind> SessionKindFrom(std::int64_t value) {
 
 const char* RoleName(Role role) {
   switch (role) {
-    case Role::kPlayer: return "player";
-    case Role::kTherapist: return "therapist";
-    case Role::kAdmin: return "admin";
+    case Role::kPlayer:
+      return "player";
+    case Role::kTherapist:
+      return "therapist";
+    case Role::kAdmin:
+      return "admin";
   }
   return "?";
 }

@@ -13,7 +13,12 @@
 namespace emotion::server {
 
 enum class Role : int { kPlayer = 1, kTherapist = 2, kAdmin = 3 };
-enum class SessionMode : int { kCalibrate = 1, kExpertPlayback = 2, kLive = 3, kPlayerPlayback = 4 };
+enum class SessionMode : int {
+  kCalibrate = 1,
+  kExpertPlayback = 2,
+  kLive = 3,
+  kPlayerPlayback = 4
+};
 enum class SessionState : int { kActive = 1, kInterrupted = 2, kFinished = 3, kEnded = 4 };
 // Whose take a session records: a patient's, or an expert's (a therapist recording a take that
 // may become a routine's expert; docs/server.md, "Expert recordings").

@@ -49,10 +49,11 @@ ApiResult<SessionRecord> SessionFor(Store& store, const Caller& caller, std::int
   if (session_id <= 0) return ApiStatus::InvalidArgument("session_id must be positive");
   // A session the caller may not see is answered as one that does not exist, so that session ids
   // tell nobody which sessions there are.
-  const ApiStatus hidden =
-      ApiStatus::NotFound("there is no session " + std::to_string(session_id) + " that you may see");
+  const ApiStatus hidden = ApiStatus::NotFound("there is no session " + std::to_string(session_id) +
+                                               " that you may see");
   auto session = store.sessions().GetSession(session_id);
-  if (!session.ok()) return session.status().code() == ApiCode::kNotFound ? hidden : session.status();
+  if (!session.ok())
+    return session.status().code() == ApiCode::kNotFound ? hidden : session.status();
   if (session->kind == SessionKind::kExpertRecording) {
     // The author's own, and an admin's to see.
     if (session->patient_id == caller.id() || caller.role() == Role::kAdmin) return session;

@@ -61,14 +61,16 @@ ApiStatus Register(Store& store, const ServiceOptions& options, const grpc::Serv
     // Someone unknown registering: the answer is the same whether the name was free or taken,
     // so that it tells nobody which names exist (docs/server.md, "Security"). It carries no id;
     // logging in tells whether the account is theirs.
-    if (!account.ok() && account.status().code() != ApiCode::kAlreadyExists) return account.status();
+    if (!account.ok() && account.status().code() != ApiCode::kAlreadyExists)
+      return account.status();
     out->set_name(req.name());
     out->set_role(v1::ROLE_PLAYER);
     return ApiStatus::Ok();
   }
   if (!account.ok()) return account.status();
   if (caller && caller->role() == Role::kTherapist) {
-    if (ApiStatus s = store.accounts().SetAssignment(caller->id(), account->id, true); !s.ok()) return s;
+    if (ApiStatus s = store.accounts().SetAssignment(caller->id(), account->id, true); !s.ok())
+      return s;
   }
   ToProto(*account, out);
   return ApiStatus::Ok();
@@ -82,12 +84,17 @@ ApiStatus ListAccounts(Store& store, const Caller& caller, const v1::ListAccount
     if (!r.ok()) return r.status();
     role = *r;
   }
-  if (req.name().size() > 64) return ApiStatus::InvalidArgument("name is longer than 64 characters");
+  if (req.name().size() > 64)
+    return ApiStatus::InvalidArgument("name is longer than 64 characters");
   std::optional<std::int64_t> therapist;
   switch (caller.role()) {
-    case Role::kPlayer: return ApiStatus::PermissionDenied("a player may not list accounts");
-    case Role::kTherapist: therapist = caller.id(); break;
-    case Role::kAdmin: break;
+    case Role::kPlayer:
+      return ApiStatus::PermissionDenied("a player may not list accounts");
+    case Role::kTherapist:
+      therapist = caller.id();
+      break;
+    case Role::kAdmin:
+      break;
   }
   auto accounts = store.accounts().ListAccounts(role, req.name(), therapist);
   if (!accounts.ok()) return accounts.status();

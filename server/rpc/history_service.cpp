@@ -114,13 +114,15 @@ ApiStatus ExportPieces(Store& store, const SessionRecord* session, const v1::Exp
       // Blocks as EncodeTake writes them, so the file is the same whichever way it was made.
       const std::span<const Frame> all(page);
       for (std::size_t i = 0; i < all.size(); i += TakeWriter::kDefaultFramesPerBlock) {
-        piece += EncodeFrameBlock(all.subspan(i, std::min(TakeWriter::kDefaultFramesPerBlock, all.size() - i)));
+        piece += EncodeFrameBlock(
+            all.subspan(i, std::min(TakeWriter::kDefaultFramesPerBlock, all.size() - i)));
       }
     }
     // Whole pieces go out as soon as there are any; the rest waits for the next page.
     std::size_t sent = 0;
     for (; piece.size() - sent >= kExportPieceBytes; sent += kExportPieceBytes) {
-      if (!emit(piece.substr(sent, kExportPieceBytes))) return ApiStatus::Unavailable("the caller went away");
+      if (!emit(piece.substr(sent, kExportPieceBytes)))
+        return ApiStatus::Unavailable("the caller went away");
     }
     piece.erase(0, sent);
     if (frames->size() < kExportPage) break;
@@ -130,7 +132,8 @@ ApiStatus ExportPieces(Store& store, const SessionRecord* session, const v1::Exp
                                std::to_string(session->frame_count) + " frames but " +
                                std::to_string(written) + " were read");
   }
-  if (!piece.empty() && !emit(std::move(piece))) return ApiStatus::Unavailable("the caller went away");
+  if (!piece.empty() && !emit(std::move(piece)))
+    return ApiStatus::Unavailable("the caller went away");
   return ApiStatus::Ok();
 }
 
@@ -193,8 +196,8 @@ grpc::Status HistoryService::ListSessions(grpc::ServerContext* ctx,
   return grpc::Status::OK;
 }
 
-grpc::Status HistoryService::GetSession(grpc::ServerContext* ctx,
-                                        const v1::GetSessionRequest* req, v1::Session* out) {
+grpc::Status HistoryService::GetSession(grpc::ServerContext* ctx, const v1::GetSessionRequest* req,
+                                        v1::Session* out) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
   auto session = SessionFor(store_, *caller, req->session_id());
@@ -210,8 +213,7 @@ grpc::Status HistoryService::GetTake(grpc::ServerContext* ctx, const v1::GetTake
   return ToGrpcStatus(server::GetTake(store_, *caller, *req, out));
 }
 
-grpc::Status HistoryService::GetFeedback(grpc::ServerContext* ctx,
-                                         const v1::GetSessionRequest* req,
+grpc::Status HistoryService::GetFeedback(grpc::ServerContext* ctx, const v1::GetSessionRequest* req,
                                          v1::FeedbackResponse* out) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
@@ -270,8 +272,7 @@ grpc::Status HistoryService::ExportTakeStream(grpc::ServerContext* ctx,
   return ToGrpcStatus(s.ok() || call.why().ok() ? s : call.why());
 }
 
-grpc::Status HistoryService::ExportTake(grpc::ServerContext* ctx,
-                                        const v1::ExportTakeRequest* req,
+grpc::Status HistoryService::ExportTake(grpc::ServerContext* ctx, const v1::ExportTakeRequest* req,
                                         v1::ExportTakeResponse* out) {
   auto begun = BeginExport(store_, exports_, *ctx, *req);
   if (!begun.ok()) return ToGrpcStatus(begun.status());

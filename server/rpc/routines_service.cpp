@@ -123,16 +123,15 @@ grpc::Status RoutinesService::ListRoutines(grpc::ServerContext* ctx,
   return ToGrpcStatus(server::ListRoutines(store_, routines_, *caller, *req, out));
 }
 
-grpc::Status RoutinesService::GetRoutine(grpc::ServerContext* ctx,
-                                         const v1::GetRoutineRequest* req, v1::Routine* out) {
+grpc::Status RoutinesService::GetRoutine(grpc::ServerContext* ctx, const v1::GetRoutineRequest* req,
+                                         v1::Routine* out) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
   return ToGrpcStatus(server::GetRoutine(store_, routines_, *req, out));
 }
 
 grpc::Status RoutinesService::UploadRoutine(grpc::ServerContext* ctx,
-                                            const v1::UploadRoutineRequest* req,
-                                            v1::Routine* out) {
+                                            const v1::UploadRoutineRequest* req, v1::Routine* out) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
   return ToGrpcStatus(server::UploadRoutine(store_, options_, *caller, *req, out));

@@ -36,18 +36,17 @@ ApiStatus CheckQuota(Store& store, const ServiceOptions& options, std::int64_t p
   if (!usage.ok()) return usage.status();
   if (usage->sessions_since >= options.max_sessions_per_patient_per_day) {
     if (metrics) metrics->QuotaRefused(ServerMetrics::Quota::kSessionsPerDay);
-    return ApiStatus::ResourceExhausted(
-        "patient " + std::to_string(patient_id) + " has started " +
-        std::to_string(usage->sessions_since) + " sessions in the last 24 hours, the most " +
-        "allowed; try again later");
+    return ApiStatus::ResourceExhausted("patient " + std::to_string(patient_id) + " has started " +
+                                        std::to_string(usage->sessions_since) +
+                                        " sessions in the last 24 hours, the most " +
+                                        "allowed; try again later");
   }
   const bool stores_frames = mode == SessionMode::kCalibrate || mode == SessionMode::kLive;
   if (stores_frames && usage->stored_frames >= options.max_stored_frames_per_patient) {
     if (metrics) metrics->QuotaRefused(ServerMetrics::Quota::kStoredFrames);
     return ApiStatus::ResourceExhausted(
-        "patient " + std::to_string(patient_id) + " has " +
-        std::to_string(usage->stored_frames) + " frames stored, the quota is " +
-        std::to_string(options.max_stored_frames_per_patient) +
+        "patient " + std::to_string(patient_id) + " has " + std::to_string(usage->stored_frames) +
+        " frames stored, the quota is " + std::to_string(options.max_stored_frames_per_patient) +
         "; playback still works, an administrator can raise the quota");
   }
   return ApiStatus::Ok();
@@ -68,8 +67,9 @@ ApiStatus StartSession(Store& store, SessionHub& hub, const ServiceOptions& opti
                   ? std::optional<SessionMode>(SessionMode::kCalibrate)
                   : SessionModeFrom(static_cast<std::int64_t>(req.mode()));
   if (!mode) {
-    return ApiStatus::InvalidArgument("mode must be calibrate, expert playback, live or player "
-                                      "playback");
+    return ApiStatus::InvalidArgument(
+        "mode must be calibrate, expert playback, live or player "
+        "playback");
   }
   if (recording && *mode != SessionMode::kCalibrate) {
     return ApiStatus::InvalidArgument(
@@ -159,8 +159,8 @@ grpc::Status SessionsService::GetCurrentSession(grpc::ServerContext* ctx,
   return grpc::Status::OK;
 }
 
-grpc::Status SessionsService::EndSession(grpc::ServerContext* ctx,
-                                         const v1::EndSessionRequest* req, v1::Session* out) {
+grpc::Status SessionsService::EndSession(grpc::ServerContext* ctx, const v1::EndSessionRequest* req,
+                                         v1::Session* out) {
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
   auto session = SessionFor(store_, *caller, req->session_id());
@@ -201,7 +201,6 @@ grpc::Status SessionsService::RequestCalibration(grpc::ServerContext* ctx,
       "session " + std::to_string(req->session_id()) + " runs on replica " + address +
       ", which did not take the request: " + there.error_message()));
 }
-
 
 namespace {
 
@@ -532,7 +531,10 @@ class PlaybackReactor final : public grpc::ServerWriteReactor<v1::WatchEvent> {
   PlaybackReactor(grpc::CallbackServerContext* context, Store& store,
                   SessionsService::PlaybackRegistry& registry, StreamGuard& guard,
                   StreamGrant grant, SessionRecord session, WatchPreferences preferences)
-      : context_(context), store_(store), registry_(registry), guard_(guard),
+      : context_(context),
+        store_(store),
+        registry_(registry),
+        guard_(guard),
         session_(std::move(session)),
         // A recorder gets every frame, each in an event of its own (a playback is not live).
         max_rate_hz_(preferences.every_frame ? 0.0 : preferences.max_rate_hz) {
@@ -718,9 +720,9 @@ grpc::ServerWriteReactor<v1::WatchEvent>* SessionsService::Watch(
   if (!preferences.ok()) return new Failed(preferences.status());
   if (session->mode == SessionMode::kExpertPlayback ||
       session->mode == SessionMode::kPlayerPlayback) {
-    auto* reactor = new PlaybackReactor(context, store_, playbacks_, guard_,
-                                        GrantOf(*caller, session->patient_id), *session,
-                                        *preferences);
+    auto* reactor =
+        new PlaybackReactor(context, store_, playbacks_, guard_,
+                            GrantOf(*caller, session->patient_id), *session, *preferences);
     if (reactor->started()) {
       takes_.Load(*session, [reactor](ApiResult<std::shared_ptr<const PlayedTake>> played) {
         reactor->Begin(std::move(played));
@@ -728,8 +730,8 @@ grpc::ServerWriteReactor<v1::WatchEvent>* SessionsService::Watch(
     }
     return reactor;
   }
-  return new WatchReactor(context, hub_, guard_, session->id,
-                          GrantOf(*caller, session->patient_id), *preferences);
+  return new WatchReactor(context, hub_, guard_, session->id, GrantOf(*caller, session->patient_id),
+                          *preferences);
 }
 
 void SessionsService::Stop() {

@@ -12,7 +12,9 @@ StreamGuard::StreamGuard(Store& store, std::chrono::milliseconds interval,
 
 StreamGuard::~StreamGuard() { Stop(); }
 
-void StreamGuard::Start() { thread_ = std::thread([this] { Run(); }); }
+void StreamGuard::Start() {
+  thread_ = std::thread([this] { Run(); });
+}
 
 void StreamGuard::Stop() {
   {
@@ -93,7 +95,8 @@ ApiStatus StreamGuard::Check(const StreamGrant& grant, std::map<std::string, boo
         "the log-in this stream was opened with has ended (logged out, expired, or the password "
         "changed): log in again");
   }
-  if (grant.role != Role::kTherapist || grant.account_id == grant.patient_id) return ApiStatus::Ok();
+  if (grant.role != Role::kTherapist || grant.account_id == grant.patient_id)
+    return ApiStatus::Ok();
   const auto pair = std::make_pair(grant.account_id, grant.patient_id);
   auto it = assigned.find(pair);
   if (it == assigned.end()) {

@@ -13,8 +13,8 @@
 namespace emotion::storage {
 
 struct Migration {
-  int version = 0;         // NNNN of the file name: 1, 2, ...
-  std::string_view name;   // the file name
+  int version = 0;        // NNNN of the file name: 1, 2, ...
+  std::string_view name;  // the file name
   std::string_view sql;
 };
 

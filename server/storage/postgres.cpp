@@ -180,7 +180,7 @@ class PostgresStatement final : public Statement::Impl {
 
   PostgresDatabase& db_;
   std::string name_;  // of its prepared twin on the connection (Ready)
-  std::string sql_;  // translated, to prepare again after a reconnect
+  std::string sql_;   // translated, to prepare again after a reconnect
   std::uint64_t prepared_generation_ = 0;
   std::vector<std::string> values_;
   std::vector<char> bound_;
@@ -203,8 +203,8 @@ class PostgresDatabase final : public Database {
     if (Status s = Connected(); !s.ok()) return s;
     PGresult* r = PQexec(conn_, std::string(sql).c_str());
     const ExecStatusType status = PQresultStatus(r);
-    Status out = status == PGRES_COMMAND_OK || status == PGRES_TUPLES_OK ? Status::Ok()
-                                                                          : ResultError(r);
+    Status out =
+        status == PGRES_COMMAND_OK || status == PGRES_TUPLES_OK ? Status::Ok() : ResultError(r);
     PQclear(r);
     if (!out.ok()) AfterFailure();
     return out;
@@ -224,8 +224,7 @@ class PostgresDatabase final : public Database {
 
   bool InTransaction() const override {
     const PGTransactionStatusType t = PQtransactionStatus(conn_);
-    return in_transaction_ || t == PQTRANS_INTRANS || t == PQTRANS_INERROR ||
-           t == PQTRANS_ACTIVE;
+    return in_transaction_ || t == PQTRANS_INTRANS || t == PQTRANS_INERROR || t == PQTRANS_ACTIVE;
   }
 
   Status SetLockWait(std::chrono::milliseconds wait) override {
@@ -308,8 +307,7 @@ class PostgresDatabase final : public Database {
     ++generation_;
     prepared_.clear();
     if (PQstatus(conn_) != CONNECTION_OK) {
-      return Status::Io("lost the connection to " + path() + ": " +
-                        Trimmed(PQerrorMessage(conn_)));
+      return Status::Io("lost the connection to " + path() + ": " + Trimmed(PQerrorMessage(conn_)));
     }
     return Configure();
   }
@@ -429,11 +427,17 @@ Result<std::unique_ptr<Database>> OpenPostgres(const std::string& conninfo,
   // Defaults first: what the connection string says wins over them (expand_dbname). Keepalives
   // and a user timeout, so that a network that silently goes away fails a call in about half a
   // minute instead of the kernel's quarter of an hour.
-  const char* keys[] = {"connect_timeout",     "fallback_application_name", "keepalives",
-                        "keepalives_idle",     "keepalives_interval",       "keepalives_count",
-                        "tcp_user_timeout",    "dbname",                    nullptr};
-  const char* values[] = {timeout.c_str(), "emotion-server", "1", "10", "5", "3", "30000",
-                          conninfo.c_str(), nullptr};
+  const char* keys[] = {"connect_timeout",
+                        "fallback_application_name",
+                        "keepalives",
+                        "keepalives_idle",
+                        "keepalives_interval",
+                        "keepalives_count",
+                        "tcp_user_timeout",
+                        "dbname",
+                        nullptr};
+  const char* values[] = {timeout.c_str(), "emotion-server", "1",    "10", "5", "3",
+                          "30000",         conninfo.c_str(), nullptr};
   PGconn* conn = PQconnectdbParams(keys, values, 1);
   if (conn == nullptr) return Status::Io("cannot connect to PostgreSQL: out of memory");
   if (PQstatus(conn) != CONNECTION_OK) {
@@ -447,7 +451,8 @@ Result<std::unique_ptr<Database>> OpenPostgres(const std::string& conninfo,
     }
     return Status::Io("cannot connect to PostgreSQL at " + parsed.Shown() + ": " + message);
   }
-  PQsetNoticeProcessor(conn, [](void*, const char*) {}, nullptr);
+  PQsetNoticeProcessor(
+      conn, [](void*, const char*) {}, nullptr);
   std::string path = std::string("postgresql://") + PQuser(conn) + "@" + PQhost(conn) + ":" +
                      PQport(conn) + "/" + PQdb(conn);
   auto db = std::make_unique<PostgresDatabase>(conn, std::move(path));

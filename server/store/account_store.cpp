@@ -89,8 +89,8 @@ ApiStatus ValidatePassword(const std::string& password, const char* what) {
   return ApiStatus::Ok();
 }
 
-ApiResult<std::unique_ptr<AccountStore>> AccountStore::Create(storage::Pool& pool,
-                                                              Options options, Clock clock) {
+ApiResult<std::unique_ptr<AccountStore>> AccountStore::Create(storage::Pool& pool, Options options,
+                                                              Clock clock) {
   if (ApiStatus s = InitCrypto(); !s.ok()) return s;
   auto dummy = HashPassword("not a password of anyone", options.password_limits);
   if (!dummy.ok()) return dummy.status();
@@ -466,8 +466,8 @@ ApiResult<bool> AccountStore::TokenAlive(const std::string& token_hash, std::int
 
 ApiResult<bool> AccountStore::IsAssigned(std::int64_t therapist_id, std::int64_t patient_id) {
   auto db = pool_.Acquire();
-  auto st = db->Prepare(
-      "SELECT 1 FROM therapist_patients WHERE therapist_id = ?1 AND patient_id = ?2");
+  auto st =
+      db->Prepare("SELECT 1 FROM therapist_patients WHERE therapist_id = ?1 AND patient_id = ?2");
   if (!st.ok()) return Db(st.status());
   st->Bind(1, therapist_id).Bind(2, patient_id);
   return HasRow(*st);

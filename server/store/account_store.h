@@ -21,7 +21,7 @@
 namespace emotion::storage {
 class Pool;
 class Statement;
-}
+}  // namespace emotion::storage
 
 namespace emotion::server {
 

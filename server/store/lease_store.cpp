@@ -46,9 +46,8 @@ struct Updated {
 ApiResult<Updated> UpdateEach(storage::Pool& pool, const std::string& set, const std::string& where,
                               int params, const Binder& bind_where, const Binder& bind_set) {
   const auto ids_of = [](storage::Statement& st) {
-    return AllRows<std::int64_t>(st, [](storage::Statement& row) -> ApiResult<std::int64_t> {
-      return row.ColumnInt(0);
-    });
+    return AllRows<std::int64_t>(
+        st, [](storage::Statement& row) -> ApiResult<std::int64_t> { return row.ColumnInt(0); });
   };
   auto db = pool.Acquire();
   if (pool.engine() == storage::Engine::kSqlite) {
@@ -66,8 +65,8 @@ ApiResult<Updated> UpdateEach(storage::Pool& pool, const std::string& set, const
   auto ids = ids_of(*list);
   if (!ids.ok()) return ids.status();
   const int id_param = params + 1;
-  auto one = db->Prepare("UPDATE sessions SET " + set + " WHERE id = ?" +
-                         std::to_string(id_param) + " AND (" + where + ") RETURNING id");
+  auto one = db->Prepare("UPDATE sessions SET " + set + " WHERE id = ?" + std::to_string(id_param) +
+                         " AND (" + where + ") RETURNING id");
   if (!one.ok()) return Db(one.status());
   Updated out;
   for (const std::int64_t id : *ids) {

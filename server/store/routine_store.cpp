@@ -17,8 +17,10 @@ ApiStatus RoutineStore::SeedBuiltins() {
       return ApiStatus::Internal("built-in routine " + id + ": " + routine.status().message());
     }
     auto expert = BuiltinExpertTake(id);  // a recording, for a routine recorded from a person
-    if (!expert.ok()) return ApiStatus::Internal("built-in routine " + id + ": " + expert.status().message());
-    const RoutineRecord record{id, routine->title, std::string(BuiltinRoutineText(id)), EncodeTake(*expert)};
+    if (!expert.ok())
+      return ApiStatus::Internal("built-in routine " + id + ": " + expert.status().message());
+    const RoutineRecord record{id, routine->title, std::string(BuiltinRoutineText(id)),
+                               EncodeTake(*expert)};
     // Another server starting at the same time may have put it in first: that is as good.
     const ApiStatus added = AddRoutine(record, std::nullopt);
     if (added.ok()) continue;
@@ -83,9 +85,9 @@ ApiStatus RoutineStore::CheckExists(const std::string& id) {
 
 ApiStatus RoutineStore::AddRoutine(const RoutineRecord& routine,
                                    std::optional<std::int64_t> uploaded_by) {
-  for (const auto& [text, what] : {std::pair{&routine.id, "routine id"},
-                                   std::pair{&routine.title, "routine title"},
-                                   std::pair{&routine.source_text, "routine file"}}) {
+  for (const auto& [text, what] :
+       {std::pair{&routine.id, "routine id"}, std::pair{&routine.title, "routine title"},
+        std::pair{&routine.source_text, "routine file"}}) {
     if (ApiStatus s = NoNul(*text, what); !s.ok()) return s;
   }
   auto db = pool_.Acquire();

@@ -115,7 +115,8 @@ ApiResult<std::int64_t> SessionStore::TryCreateSession(std::int64_t patient_id,
   if (!txn.ok()) return Db(txn.status());
   const std::int64_t now = clock_();
   auto end = db->Prepare(
-      "UPDATE sessions SET state = ?2, ended_unix = ?3 WHERE patient_id = ?1 AND state IN (?4, ?5)");
+      "UPDATE sessions SET state = ?2, ended_unix = ?3 WHERE patient_id = ?1 AND state IN (?4, "
+      "?5)");
   if (!end.ok()) return Db(end.status());
   end->Bind(1, patient_id)
       .Bind(2, Bound(SessionState::kEnded))
@@ -236,7 +237,7 @@ ApiStatus SessionStore::SetWorn(std::int64_t id, SegmentSet worn) {
 }
 
 ApiStatus SessionStore::FinishSession(std::int64_t id, const FeedbackRecord& f,
-                                     const std::string& owner) {
+                                      const std::string& owner) {
   auto db = pool_.Acquire();
   auto txn = Transaction::Begin(*db);
   if (!txn.ok()) return Db(txn.status());
@@ -315,8 +316,9 @@ ApiResult<std::vector<GateRecord>> FeedbackStore::GateRecords(std::int64_t sessi
     const std::int64_t skipped = row.ColumnInt(4);
     // The table's CHECKs hold these; a row that breaks them was not written by this server.
     if (milestone < 1 || milestone > kMaxMilestones || (skipped != 0 && skipped != 1)) {
-      return ApiStatus::Internal("session " + std::to_string(session_id) + ": stored gate record of milestone " +
-                                 std::to_string(milestone) + " is out of bounds");
+      return ApiStatus::Internal("session " + std::to_string(session_id) +
+                                 ": stored gate record of milestone " + std::to_string(milestone) +
+                                 " is out of bounds");
     }
     GateRecord r;
     r.milestone = static_cast<std::uint32_t>(milestone);

@@ -1,6 +1,7 @@
 // The server's records, by aggregate: accounts (with tokens and the log-in delay), routines,
-// sessions, feedback, the frames of stored takes and the leases of live sessions. Each store is thread-safe and borrows
-// connections from one pool; the engine is SQLite (a file) or PostgreSQL (a URL), chosen by
+// sessions, feedback, the frames of stored takes and the leases of live sessions. Each store is
+// thread-safe and borrows connections from one pool; the engine is SQLite (a file) or PostgreSQL (a
+// URL), chosen by
 // --db (docs/storage.md). Take frames are written by the IngestWriter on its own connection
 // (ingest_writer.h); the stores only read them.
 #pragma once
@@ -31,7 +32,7 @@ class Store {
     storage::Database::Options database;
     AccountStore::Options accounts;
     std::function<std::int64_t()> clock;  // Unix seconds; empty: the system clock
-    int connections = 4;  // the pool the request paths share
+    int connections = 4;                  // the pool the request paths share
   };
 
   // Opens the database, applies the migrations, puts in the built-in routines that are missing

@@ -67,8 +67,8 @@ ApiResult<std::vector<StoredFrame>> TakeStore::ReadTake(std::int64_t session_id,
     if (!*row) break;
     const std::string where = "session " + std::to_string(session_id) + " chunk at sequence " +
                               std::to_string(st->ColumnInt(0));
-    if (ApiStatus s = DecodeChunk(st->ColumnBlob(1), st->ColumnBlob(2), after_sequence,
-                                  max_frames, where, &out);
+    if (ApiStatus s = DecodeChunk(st->ColumnBlob(1), st->ColumnBlob(2), after_sequence, max_frames,
+                                  where, &out);
         !s.ok()) {
       return s;
     }

@@ -14,7 +14,8 @@
 // the same speed whatever the rate, so the figure does not include the 2 ms a BusData of ten MTx
 // takes on a real 921600 baud line (8 ms at 230400).
 //
-//   agent_latency_bench [--source xsens|slimevr] [--frames N] [--rate HZ] [--batch-ms B] [--local 0|1]
+//   agent_latency_bench [--source xsens|slimevr] [--frames N] [--rate HZ] [--batch-ms B] [--local
+//   0|1]
 // (--batch-ms: the uploader's batch interval, emotion-agent --batch-ms; 0, the default, one frame
 //  a message as before batches: the server here then does not offer them)
 //
@@ -61,14 +62,18 @@ using Clock = std::chrono::steady_clock;
 class TimingSessions final : public v1::Sessions::Service {
  public:
   explicit TimingSessions(bool batches) : batches_(batches) {}
-  grpc::Status GetCurrentSession(grpc::ServerContext*, const v1::GetCurrentSessionRequest*, v1::Session* out) override {
+  grpc::Status GetCurrentSession(grpc::ServerContext*, const v1::GetCurrentSessionRequest*,
+                                 v1::Session* out) override {
     out->set_id(1);
     out->set_state(v1::SESSION_STATE_ACTIVE);
     return grpc::Status::OK;
   }
-  grpc::Status Ingest(grpc::ServerContext*, grpc::ServerReaderWriter<v1::IngestReply, v1::IngestMessage>* stream) override {
+  grpc::Status Ingest(
+      grpc::ServerContext*,
+      grpc::ServerReaderWriter<v1::IngestReply, v1::IngestMessage>* stream) override {
     v1::IngestMessage m;
-    if (!stream->Read(&m) || !m.has_hello()) return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "hello first");
+    if (!stream->Read(&m) || !m.has_hello())
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "hello first");
     v1::IngestReply ready;
     ready.mutable_ready()->set_durable_sequence(0);
     ready.mutable_ready()->set_accepts_batches(batches_);
@@ -112,10 +117,12 @@ class TimingSessions final : public v1::Sessions::Service {
 };
 
 std::vector<std::uint8_t> Be32(std::uint32_t v) {
-  return {static_cast<std::uint8_t>(v >> 24), static_cast<std::uint8_t>(v >> 16), static_cast<std::uint8_t>(v >> 8),
-          static_cast<std::uint8_t>(v)};
+  return {static_cast<std::uint8_t>(v >> 24), static_cast<std::uint8_t>(v >> 16),
+          static_cast<std::uint8_t>(v >> 8), static_cast<std::uint8_t>(v)};
 }
-void Put(std::vector<std::uint8_t>& out, const std::vector<std::uint8_t>& b) { out.insert(out.end(), b.begin(), b.end()); }
+void Put(std::vector<std::uint8_t>& out, const std::vector<std::uint8_t>& b) {
+  out.insert(out.end(), b.begin(), b.end());
+}
 void PutF(std::vector<std::uint8_t>& out, float f) {
   std::uint32_t u;
   std::memcpy(&u, &f, 4);
@@ -174,7 +181,7 @@ class LocalReader {
  public:
   explicit LocalReader(int port)
       : stub_(v1::CaptureAgent::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
-                                                           grpc::InsecureChannelCredentials()))),
+                                                            grpc::InsecureChannelCredentials()))),
         thread_([this] { Run(); }) {}
   ~LocalReader() {
     context_.TryCancel();
@@ -219,7 +226,8 @@ class LocalReader {
 
 double Percentile(std::vector<double> v, double p) {
   std::sort(v.begin(), v.end());
-  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(p / 100.0 * v.size())) - 1);
+  const std::size_t i =
+      std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(p / 100.0 * v.size())) - 1);
   return v[i];
 }
 
@@ -233,11 +241,16 @@ int main(int argc, char** argv) {
   bool local_stream = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--source") source_kind = argv[i + 1];
-    else if (a == "--frames") frames = std::max(100, std::atoi(argv[i + 1]));
-    else if (a == "--rate") rate = std::max(1.0, std::atof(argv[i + 1]));
-    else if (a == "--batch-ms") batch_ms = std::clamp(std::atoi(argv[i + 1]), 0, 1000);
-    else if (a == "--local") local_stream = std::atoi(argv[i + 1]) != 0;
+    if (a == "--source")
+      source_kind = argv[i + 1];
+    else if (a == "--frames")
+      frames = std::max(100, std::atoi(argv[i + 1]));
+    else if (a == "--rate")
+      rate = std::max(1.0, std::atof(argv[i + 1]));
+    else if (a == "--batch-ms")
+      batch_ms = std::clamp(std::atoi(argv[i + 1]), 0, 1000);
+    else if (a == "--local")
+      local_stream = std::atoi(argv[i + 1]) != 0;
   }
   const int warmup = 50;
 
@@ -256,7 +269,8 @@ int main(int argc, char** argv) {
   if (source_kind == "xsens") {
     std::vector<std::uint32_t> ids;
     for (std::uint32_t i = 0; i < 10; ++i) ids.push_back(0x00500100 + i);
-    xbus = std::make_unique<emotion::agent::testing::FakeXbusDevice>(emotion::agent::testing::FakeXbusDevice::Kind::kXbusMaster, ids);
+    xbus = std::make_unique<emotion::agent::testing::FakeXbusDevice>(
+        emotion::agent::testing::FakeXbusDevice::Kind::kXbusMaster, ids);
     XsensOptions o;
     o.path = xbus->path();
     auto s = std::make_unique<XsensSource>(o);
@@ -307,7 +321,8 @@ int main(int argc, char** argv) {
 
   // One packet per frame at `rate`; frame k (from 1) is sequence k.
   std::vector<Clock::time_point> sent(static_cast<std::size_t>(frames) + 1);
-  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
   auto next = Clock::now();
   for (int k = 1; k <= frames; ++k) {
     std::this_thread::sleep_until(next);  // pacing the generator, not waiting for a result
@@ -336,28 +351,33 @@ int main(int argc, char** argv) {
 
   std::vector<double> us;
   for (int k = warmup + 1; k <= frames; ++k) {
-    us.push_back(std::chrono::duration<double, std::micro>(service.At(static_cast<std::uint64_t>(k)) -
-                                                           sent[static_cast<std::size_t>(k)]).count());
+    us.push_back(std::chrono::duration<double, std::micro>(
+                     service.At(static_cast<std::uint64_t>(k)) - sent[static_cast<std::size_t>(k)])
+                     .count());
   }
-  std::printf("capture agent latency, %s source, %zu frames at %.0f Hz (after %d warm-up):\n", source_kind.c_str(),
-              us.size(), rate, warmup);
+  std::printf("capture agent latency, %s source, %zu frames at %.0f Hz (after %d warm-up):\n",
+              source_kind.c_str(), us.size(), rate, warmup);
   if (xbus) {
-    std::printf("  %s; the device sent at %u baud, the agent's end set to %u%s\n", link.c_str(), xbus->baud(),
-                xbus->agent_baud(), xbus->overflowed() ? "; THE BUS OVERFLOWED" : "");
+    std::printf("  %s; the device sent at %u baud, the agent's end set to %u%s\n", link.c_str(),
+                xbus->baud(), xbus->agent_baud(), xbus->overflowed() ? "; THE BUS OVERFLOWED" : "");
     if (xbus->overflowed() || xbus->agent_baud() != xbus->baud()) return 1;
   }
-  std::printf("  median %.0f us  p90 %.0f us  p99 %.0f us  max %.0f us\n", Percentile(us, 50), Percentile(us, 90),
-              Percentile(us, 99), Percentile(us, 100));
+  std::printf("  median %.0f us  p90 %.0f us  p99 %.0f us  max %.0f us\n", Percentile(us, 50),
+              Percentile(us, 90), Percentile(us, 99), Percentile(us, 100));
   std::vector<double> local_us;
   for (int k = warmup + 1; k <= frames; ++k) {
     const auto it = local_arrivals.find(static_cast<std::uint64_t>(k));
     if (it == local_arrivals.end()) continue;  // a newer frame had come first
-    local_us.push_back(std::chrono::duration<double, std::micro>(it->second - sent[static_cast<std::size_t>(k)]).count());
+    local_us.push_back(
+        std::chrono::duration<double, std::micro>(it->second - sent[static_cast<std::size_t>(k)])
+            .count());
   }
   if (!local_us.empty()) {
-    std::printf("  local pose stream (%zu of those frames): median %.0f us  p90 %.0f us  p99 %.0f us  max %.0f us\n",
-                local_us.size(), Percentile(local_us, 50), Percentile(local_us, 90), Percentile(local_us, 99),
-                Percentile(local_us, 100));
+    std::printf(
+        "  local pose stream (%zu of those frames): median %.0f us  p90 %.0f us  p99 %.0f us  max "
+        "%.0f us\n",
+        local_us.size(), Percentile(local_us, 50), Percentile(local_us, 90),
+        Percentile(local_us, 99), Percentile(local_us, 100));
   } else if (local_stream) {
     std::printf("  local pose stream: no frame arrived\n");
   }

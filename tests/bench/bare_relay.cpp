@@ -98,7 +98,8 @@ struct Registry {
 
   void Remove(RelayWatcher* w) {
     std::lock_guard lock(mu);
-    for (auto& [id, list] : watchers) std::erase_if(list, [w](const auto& p) { return p.get() == w; });
+    for (auto& [id, list] : watchers)
+      std::erase_if(list, [w](const auto& p) { return p.get() == w; });
   }
   std::vector<std::shared_ptr<RelayWatcher>> Of(std::int64_t session) {
     std::lock_guard lock(mu);
@@ -194,7 +195,8 @@ class RelayIngest final : public grpc::ServerBidiReactor<v1::IngestMessage, v1::
 
 class RelaySessions final : public v1::Sessions::CallbackService {
   grpc::ServerUnaryReactor* StartSession(grpc::CallbackServerContext* ctx,
-                                         const v1::StartSessionRequest*, v1::Session* out) override {
+                                         const v1::StartSessionRequest*,
+                                         v1::Session* out) override {
     {
       std::lock_guard lock(g_registry.mu);
       out->set_id(g_registry.next_session++);
@@ -224,8 +226,8 @@ class RelaySessions final : public v1::Sessions::CallbackService {
 };
 
 class RelayAccounts final : public v1::Accounts::CallbackService {
-  grpc::ServerUnaryReactor* Register(grpc::CallbackServerContext* ctx, const v1::RegisterRequest* req,
-                                     v1::Account* out) override {
+  grpc::ServerUnaryReactor* Register(grpc::CallbackServerContext* ctx,
+                                     const v1::RegisterRequest* req, v1::Account* out) override {
     out->set_name(req->name());
     auto* reactor = ctx->DefaultReactor();
     reactor->Finish(grpc::Status::OK);

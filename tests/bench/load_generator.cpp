@@ -1,9 +1,10 @@
 // Load generator for the session server (docs/benchmarks.md, "Server"): N concurrent live
 // sessions, each with an agent streaming frames at --rate-hz and a watcher, against a real
-// server started in-process on port 0 with a SQLite file in a temporary folder. Every agent and every watcher has its own channel and its own TCP connection,
-// as they would from separate machines. The streams use gRPC's callback API, and one pacing
-// thread sends every session's frames when they are due, so the generator costs the machine as
-// little as it can: what it measures is the server.
+// server started in-process on port 0 with a SQLite file in a temporary folder. Every agent and
+// every watcher has its own channel and its own TCP connection, as they would from separate
+// machines. The streams use gRPC's callback API, and one pacing thread sends every session's frames
+// when they are due, so the generator costs the machine as little as it can: what it measures is
+// the server.
 //
 // Reports frames lost (sent but never seen by the watcher), frames never acked as durable, and the
 // frame-to-watcher latency: from the frame's time at the agent (when it was due, so a batch's
@@ -409,7 +410,7 @@ double MachineSeconds() {
 // the machine.
 struct CpuTimes {
   double self_s = 0;
-  double server_s = 0;                 // the sum over `servers`
+  double server_s = 0;                // the sum over `servers`
   std::vector<double> each_server_s;  // by server
   double database_s = 0;
   double machine_s = 0;
@@ -435,7 +436,8 @@ pid_t StartRelay(const std::string& dir, int* port) {
   const pid_t pid = fork();
   if (pid < 0) return 0;
   if (pid == 0) {
-    execl(BARE_RELAY_PATH, "bare_relay", "--port-file", port_file.c_str(), static_cast<char*>(nullptr));
+    execl(BARE_RELAY_PATH, "bare_relay", "--port-file", port_file.c_str(),
+          static_cast<char*>(nullptr));
     _exit(127);
   }
   const auto deadline = Clock::now() + std::chrono::seconds(10);
@@ -501,14 +503,22 @@ int main(int argc, char** argv) {
       return 2;
     }
     const std::string a = argv[i++];
-    if (a == "--sessions") sessions = std::atoi(argv[i]);
-    else if (a == "--seconds") seconds = std::atof(argv[i]);
-    else if (a == "--rate-hz") rate_hz = std::atof(argv[i]);
-    else if (a == "--commit-ms") commit_ms = std::atof(argv[i]);
-    else if (a == "--batch-ms") batch_ms = std::atof(argv[i]);
-    else if (a == "--watch-hz") watch_hz = std::atof(argv[i]);
-    else if (a == "--db") postgres = argv[i];
-    else if (a == "--replicas") replicas = std::atoi(argv[i]);
+    if (a == "--sessions")
+      sessions = std::atoi(argv[i]);
+    else if (a == "--seconds")
+      seconds = std::atof(argv[i]);
+    else if (a == "--rate-hz")
+      rate_hz = std::atof(argv[i]);
+    else if (a == "--commit-ms")
+      commit_ms = std::atof(argv[i]);
+    else if (a == "--batch-ms")
+      batch_ms = std::atof(argv[i]);
+    else if (a == "--watch-hz")
+      watch_hz = std::atof(argv[i]);
+    else if (a == "--db")
+      postgres = argv[i];
+    else if (a == "--replicas")
+      replicas = std::atoi(argv[i]);
     else if (a == "--targets") {
       std::istringstream list(argv[i]);
       std::string target;
@@ -516,14 +526,16 @@ int main(int argc, char** argv) {
         const auto colon = target.rfind(':');
         if (colon == std::string::npos || colon == 0 || colon + 1 == target.size() ||
             target.find_first_not_of("0123456789", colon + 1) != std::string::npos) {
-          std::fprintf(stderr, "load_generator: --targets takes HOST:PORT,HOST:PORT,..., not '%s'\n%s",
+          std::fprintf(stderr,
+                       "load_generator: --targets takes HOST:PORT,HOST:PORT,..., not '%s'\n%s",
                        target.c_str(), kUsage);
           return 2;
         }
         targets.push_back(target);
       }
       if (targets.empty()) targets.push_back("");  // refused below
-    } else if (a == "--synchronous" && (std::string(argv[i]) == "full" || std::string(argv[i]) == "normal")) {
+    } else if (a == "--synchronous" &&
+               (std::string(argv[i]) == "full" || std::string(argv[i]) == "normal")) {
       synchronous_full = std::string(argv[i]) == "full";
       synchronous_given = true;
     } else {
@@ -645,8 +657,9 @@ int main(int argc, char** argv) {
     }
     servers_measured = server_pids.size() == servers.size();
     if (!servers_measured) {
-      std::fprintf(stderr, "load_generator: not every target is a process on this machine that "
-                           "can be seen: the servers' processor time is not counted\n");
+      std::fprintf(stderr,
+                   "load_generator: not every target is a process on this machine that "
+                   "can be seen: the servers' processor time is not counted\n");
       server_pids.clear();
     }
   }
@@ -696,7 +709,8 @@ int main(int argc, char** argv) {
     ctx.AddMetadata("authorization", "Bearer " + admin);
     const grpc::Status registered = accounts[server]->Register(&ctx, reg, &account);
     // With --targets an earlier run may have made the account, with the same password.
-    if (registered.error_code() != grpc::StatusCode::ALREADY_EXISTS && !Check(registered, "register")) {
+    if (registered.error_code() != grpc::StatusCode::ALREADY_EXISTS &&
+        !Check(registered, "register")) {
       return 1;
     }
     if (!login(server, name, &s->token)) return 1;
@@ -732,7 +746,8 @@ int main(int argc, char** argv) {
     }
     if (!a->ready()) {
       const std::string why = a->Failure();
-      std::fprintf(stderr, "load_generator: the agent stream of session %zu on %s was not made ready%s%s\n",
+      std::fprintf(stderr,
+                   "load_generator: the agent stream of session %zu on %s was not made ready%s%s\n",
                    i, servers[i % count].c_str(), why.empty() ? "" : ": ", why.c_str());
       return 1;
     }
@@ -756,10 +771,10 @@ int main(int argc, char** argv) {
   // sessions spread over one period as real agents would be. It wakes every millisecond and
   // sends what is due; batching, each agent sends its batch every batch interval (the agents
   // spread over one interval).
-  const auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(1.0 / rate_hz));
-  const auto batch_period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(batch_ms / 1000.0));
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_hz));
+  const auto batch_period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(batch_ms / 1000.0));
   const bool batching = batch_ms > 0;
   const auto begin = Clock::now();
   const CpuTimes steady_begin = Sample(server_pids, database_folder);
@@ -774,8 +789,7 @@ int main(int argc, char** argv) {
     remaining = 0;
     for (std::size_t i = 0; i < loads.size(); ++i) {
       const auto offset = period * static_cast<long>(i) / static_cast<long>(loads.size());
-      while (next[i] <= frames &&
-             begin + offset + period * static_cast<long>(next[i] - 1) <= now) {
+      while (next[i] <= frames && begin + offset + period * static_cast<long>(next[i] - 1) <= now) {
         agents[i]->SendFrame(next[i]++, rate_hz, batching);
       }
       if (batching && (now >= next_batch[i] || next[i] > frames)) {
@@ -829,13 +843,14 @@ int main(int argc, char** argv) {
   const double p99 = Percentile(all, 0.99);
   const double max = all.empty() ? 0 : *std::max_element(all.begin(), all.end());
   const double p99_target = batching || watch_hz > 0 ? 60.0 : 20.0;
-  std::printf("sessions %d  rate %.0f Hz  batch %.0f ms  watch %.0f Hz  %.1f s  frames sent %llu  "
-              "lost %llu (dropped by server %llu)  unacked %llu  latency p50 %.2f ms  p99 %.2f ms  "
-              "max %.2f ms  %s\n",
-              sessions, rate_hz, batch_ms, watch_hz, elapsed, static_cast<unsigned long long>(sent),
-              static_cast<unsigned long long>(sent - std::min(sent, seen)),
-              static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(unacked),
-              p50, p99, max, (sent == seen && unacked == 0 && p99 < p99_target) ? "PASS" : "MISS");
+  std::printf(
+      "sessions %d  rate %.0f Hz  batch %.0f ms  watch %.0f Hz  %.1f s  frames sent %llu  "
+      "lost %llu (dropped by server %llu)  unacked %llu  latency p50 %.2f ms  p99 %.2f ms  "
+      "max %.2f ms  %s\n",
+      sessions, rate_hz, batch_ms, watch_hz, elapsed, static_cast<unsigned long long>(sent),
+      static_cast<unsigned long long>(sent - std::min(sent, seen)),
+      static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(unacked), p50, p99,
+      max, (sent == seen && unacked == 0 && p99 < p99_target) ? "PASS" : "MISS");
   // With --process or --replicas the server's processor time is its own (setup included: the
   // accounts' log-ins), summed over the processes; with --targets from the first log-in to the
   // streams' end; in this process it is mixed with the generator's.
@@ -857,9 +872,10 @@ int main(int argc, char** argv) {
     const double generator = steady_end.self_s - steady_begin.self_s;
     if (!server_pids.empty()) {
       std::printf("while streaming: %s", relay ? "relay " : "");
-      std::printf("server %.0f us per frame (%.2f cores), generator %.0f us per "
-                  "frame (%.2f cores)\n",
-                  server / n * 1e6, server / elapsed, generator / n * 1e6, generator / elapsed);
+      std::printf(
+          "server %.0f us per frame (%.2f cores), generator %.0f us per "
+          "frame (%.2f cores)\n",
+          server / n * 1e6, server / elapsed, generator / n * 1e6, generator / elapsed);
       // Several servers: each one's share (of all the frames), which the line above sums.
       if (server_pids.size() > 1) {
         std::printf("while streaming: each server");

@@ -15,14 +15,17 @@ namespace {
 namespace v1 = emotion::v1;
 using namespace testing;
 
-TEST_CASE("Agent: the server's drift corrections from held milestones undo the sensors' drift", "[agent][server]") {
+TEST_CASE("Agent: the server's drift corrections from held milestones undo the sensors' drift",
+          "[agent][server]") {
   FreshServer fresh;
   const Player player = MakePlayerWithSession(fresh.address());
   SimOptions sim;
-  sim.sensor_drift_deg_per_min = 5;  // apart: each sensor 5 degrees a minute, give or take, either way
+  sim.sensor_drift_deg_per_min =
+      5;  // apart: each sensor 5 degrees a minute, give or take, either way
   sim.noise_deg = 0.2;
-  // Sensor time from the simulator: the routine's 80 s in 8. (A correction reaches the agent a round
-  // trip after its hold, here a second or two of simulated time, still long before the next one.)
+  // Sensor time from the simulator: the routine's 80 s in 8. (A correction reaches the agent a
+  // round trip after its hold, here a second or two of simulated time, still long before the next
+  // one.)
   sim.speed = 10;
   sim.reaction_s = 0.2;
   auto source = SimSource::Create(sim);
@@ -40,14 +43,16 @@ TEST_CASE("Agent: the server's drift corrections from held milestones undo the s
   auto agent = Agent::Create(std::move(o), std::move(*source), SensorMap{});
   REQUIRE(agent.ok());
   REQUIRE((*agent)->Start().ok());
-  REQUIRE(Eventually([&] { return SessionFinished(fresh.address(), player); }, std::chrono::seconds(60)));
+  REQUIRE(Eventually([&] { return SessionFinished(fresh.address(), player); },
+                     std::chrono::seconds(60)));
   (*agent)->Stop();
 
   // One correction per passed hold, less any too small to send.
   CHECK((*agent)->drift_corrections() >= 8);
   const std::vector<v1::TakeFrame> stored = StoredTake(fresh.address(), player);
   // The last correction came from the last hold, which ended on the frame marked 12.
-  const auto last_hold = std::find_if(stored.begin(), stored.end(), [](const v1::TakeFrame& f) { return f.milestone() == 12; });
+  const auto last_hold = std::find_if(stored.begin(), stored.end(),
+                                      [](const v1::TakeFrame& f) { return f.milestone() == 12; });
   REQUIRE(last_hold != stored.end());
   const double end_s = last_hold->frame().sensor_time_s();
   // Each segment's correction is its sensor's drift until the last hold, less a turn common to
@@ -57,7 +62,8 @@ TEST_CASE("Agent: the server's drift corrections from held milestones undo the s
   std::vector<double> left;
   for (std::size_t s = 0; s < kSegmentCount; ++s) {
     left.push_back(TwistHeadingDeg(drift[s]) + rates[s] * end_s / 60.0);
-    UNSCOPED_INFO(s << ": rate " << rates[s] << " turn " << TwistHeadingDeg(drift[s]) << " left " << left.back());
+    UNSCOPED_INFO(s << ": rate " << rates[s] << " turn " << TwistHeadingDeg(drift[s]) << " left "
+                    << left.back());
   }
   std::sort(left.begin(), left.end());
   CAPTURE(left);

@@ -79,7 +79,8 @@ class FakeTracker {
 
   std::string mac_text() const {
     char buf[18];
-    std::snprintf(buf, sizeof buf, "%02x:%02x:%02x:%02x:%02x:%02x", mac_[0], mac_[1], mac_[2], mac_[3], mac_[4], mac_[5]);
+    std::snprintf(buf, sizeof buf, "%02x:%02x:%02x:%02x:%02x:%02x", mac_[0], mac_[1], mac_[2],
+                  mac_[3], mac_[4], mac_[5]);
     return buf;
   }
   std::string key(int sensor) const { return "slimevr:" + id() + "/" + std::to_string(sensor); }
@@ -132,7 +133,8 @@ class FakeTracker {
     b.push_back(sensor);
     b.push_back(1);
     const double h = yaw_deg * kRadPerDeg / 2;
-    for (double c : {0.0, 0.0, std::sin(h), std::cos(h)}) PutF32(b, static_cast<float>(c));  // x y z w
+    for (double c : {0.0, 0.0, std::sin(h), std::cos(h)})
+      PutF32(b, static_cast<float>(c));  // x y z w
     b.push_back(0);
     return b;
   }

@@ -18,9 +18,9 @@ struct Speed {
   unsigned baud;
 };
 constexpr Speed kSpeeds[] = {
-    {B4800, 4800},     {B9600, 9600},     {B19200, 19200},     {B38400, 38400},     {B57600, 57600},
-    {B115200, 115200}, {B230400, 230400}, {B460800, 460800},   {B921600, 921600},   {B2000000, 2000000},
-    {B4000000, 4000000},
+    {B4800, 4800},     {B9600, 9600},       {B19200, 19200},     {B38400, 38400},
+    {B57600, 57600},   {B115200, 115200},   {B230400, 230400},   {B460800, 460800},
+    {B921600, 921600}, {B2000000, 2000000}, {B4000000, 4000000},
 };
 
 // SetBaudrate codes of xbus.md, "Link layer".
@@ -82,13 +82,16 @@ std::vector<std::uint8_t> XbusFrame(std::uint8_t bid, std::uint8_t mid,
 FakeXbusDevice::FakeXbusDevice(Kind kind, std::vector<std::uint32_t> bus_ids)
     : kind_(kind), bus_ids_(std::move(bus_ids)), init_bus_order_(bus_ids_) {
   // Xbus Master ids have 0x001xxxxx; MTi-100 family ids start 0x036, MTx 0x005.
-  device_id_ = kind == Kind::kXbusMaster ? 0x00100ABC : kind == Kind::kMtiMtData2 ? 0x0360123F : 0x00500A1B;
+  device_id_ = kind == Kind::kXbusMaster   ? 0x00100ABC
+               : kind == Kind::kMtiMtData2 ? 0x0360123F
+                                           : 0x00500A1B;
   // Xsens' factory output: quaternion with the sample counter (settings bit 0x1), and a legacy
   // MT's stored skip factor left at 0xFFFF (output on request only).
   settings_.assign(kind == Kind::kXbusMaster ? bus_ids_.size() : 1, 0x00000001);
   skip_factor_ = kind == Kind::kMtxLegacy ? 0xFFFF : 0;
   char name[256];
-  if (openpty(&master_fd_, &slave_fd_, name, nullptr, nullptr) != 0) throw std::runtime_error("openpty");
+  if (openpty(&master_fd_, &slave_fd_, name, nullptr, nullptr) != 0)
+    throw std::runtime_error("openpty");
   slave_path_ = name;
   termios t;
   tcgetattr(slave_fd_, &t);
@@ -177,7 +180,8 @@ std::vector<std::uint8_t> FakeXbusDevice::BusData(std::uint16_t counter,
                                                   const std::vector<std::array<float, 4>>& quats) {
   std::vector<std::uint8_t> d;
   PutU16(d, counter);
-  for (const auto& q : quats) for (float c : q) PutFloat(d, c);
+  for (const auto& q : quats)
+    for (float c : q) PutFloat(d, c);
   return XbusFrame(0xFF, 0x32, d);
 }
 
@@ -192,7 +196,8 @@ std::vector<std::uint8_t> FakeXbusDevice::MtData2(std::uint16_t counter, std::ui
   return XbusFrame(0xFF, 0x36, d);
 }
 
-std::vector<std::uint8_t> FakeXbusDevice::LegacyMtData(std::uint16_t counter, const std::array<float, 4>& q) {
+std::vector<std::uint8_t> FakeXbusDevice::LegacyMtData(std::uint16_t counter,
+                                                       const std::array<float, 4>& q) {
   std::vector<std::uint8_t> d;
   for (float c : q) PutFloat(d, c);
   PutU16(d, counter);
@@ -216,16 +221,24 @@ std::uint64_t FakeXbusDevice::SendSample(const std::vector<std::array<float, 4>>
   if (!send) return n;
   const auto counter = static_cast<std::uint16_t>(n & 0xFFFF);
   switch (kind_) {
-    case Kind::kXbusMaster: Emit(BusData(counter, quats)); break;
-    case Kind::kMtiMtData2: Emit(MtData2(counter, static_cast<std::uint32_t>((n * 100) & 0xFFFFFFFF), quats.at(0))); break;
-    case Kind::kMtxLegacy: Emit(LegacyMtData(counter, quats.at(0))); break;
+    case Kind::kXbusMaster:
+      Emit(BusData(counter, quats));
+      break;
+    case Kind::kMtiMtData2:
+      Emit(MtData2(counter, static_cast<std::uint32_t>((n * 100) & 0xFFFFFFFF), quats.at(0)));
+      break;
+    case Kind::kMtxLegacy:
+      Emit(LegacyMtData(counter, quats.at(0)));
+      break;
   }
   return n;
 }
 
 double FakeXbusDevice::output_bytes_per_s() {
   std::lock_guard lock(mu_);
-  auto wire = [](std::size_t payload) { return static_cast<double>(payload + (payload < 255 ? 5 : 7)); };
+  auto wire = [](std::size_t payload) {
+    return static_cast<double>(payload + (payload < 255 ? 5 : 7));
+  };
   auto block = [](std::uint32_t settings) { return std::size_t{16} + ((settings & 1) ? 2 : 0); };
   switch (kind_) {
     case Kind::kXbusMaster: {
@@ -233,7 +246,8 @@ double FakeXbusDevice::output_bytes_per_s() {
       for (std::uint32_t s : settings_) payload += block(s);
       return wire(payload) * 115200.0 / period_;
     }
-    case Kind::kMtiMtData2: return wire(31) * 100.0;  // counter, sample time fine, quaternion at 100 Hz
+    case Kind::kMtiMtData2:
+      return wire(31) * 100.0;  // counter, sample time fine, quaternion at 100 Hz
     case Kind::kMtxLegacy:
       if (skip_factor_ == 0xFFFF) return 0;
       return wire(block(settings_[0])) * 115200.0 / period_ / (skip_factor_ + 1.0);
@@ -241,29 +255,32 @@ double FakeXbusDevice::output_bytes_per_s() {
   return 0;
 }
 
-std::uint8_t FakeXbusDevice::ReplyBid(const Command& c) const { return reply_bid_ ? *reply_bid_ : c.bid; }
+std::uint8_t FakeXbusDevice::ReplyBid(const Command& c) const {
+  return reply_bid_ ? *reply_bid_ : c.bid;
+}
 
 std::vector<std::uint8_t> FakeXbusDevice::ConfigurationPayload() {
   // xbus.md, "Xbus Master": 98 bytes about the master, then 20 per MT in bus order.
   std::vector<std::uint8_t> d;
   PutU32(d, device_id_);
   PutU16(d, period_);
-  PutU16(d, 0);                         // skip factor
-  PutU16(d, 0);                         // syncin mode
-  PutU16(d, 0);                         // syncin skip factor
-  PutU32(d, 0);                         // syncin offset
+  PutU16(d, 0);  // skip factor
+  PutU16(d, 0);  // syncin mode
+  PutU16(d, 0);  // syncin skip factor
+  PutU32(d, 0);  // syncin offset
   for (char c : std::string("20261216")) d.push_back(static_cast<std::uint8_t>(c));  // date
   for (char c : std::string("12000000")) d.push_back(static_cast<std::uint8_t>(c));  // time
-  d.insert(d.end(), 64, 0);             // reserved
-  const std::vector<std::uint32_t> ids = kind_ == Kind::kXbusMaster ? bus_ids_ : std::vector<std::uint32_t>{device_id_};
+  d.insert(d.end(), 64, 0);                                                          // reserved
+  const std::vector<std::uint32_t> ids =
+      kind_ == Kind::kXbusMaster ? bus_ids_ : std::vector<std::uint32_t>{device_id_};
   PutU16(d, static_cast<std::uint16_t>(ids.size()));
   for (std::size_t i = 0; i < ids.size(); ++i) {
     const std::uint32_t settings = settings_.at(i);
     PutU32(d, ids[i]);
     PutU16(d, static_cast<std::uint16_t>(16 + ((settings & 1) ? 2 : 0)));  // data length
-    PutU16(d, 0x0004);                  // output mode: orientation
+    PutU16(d, 0x0004);  // output mode: orientation
     PutU32(d, settings);
-    d.insert(d.end(), 8, 0);            // reserved
+    d.insert(d.end(), 8, 0);  // reserved
   }
   return d;
 }
@@ -283,7 +300,7 @@ void FakeXbusDevice::Answer(const Command& c) {
   const bool addressed = bus ? c.bid >= 1 && c.bid <= bus_ids_.size() : c.bid == 0xFF;
   std::vector<std::uint8_t> data;
   switch (c.mid) {
-    case 0x30:                                           // GoToConfig
+    case 0x30:  // GoToConfig
       if (measuring_ && error_in_flight_) {
         error_in_flight_ = false;
         lock.unlock();
@@ -292,14 +309,14 @@ void FakeXbusDevice::Answer(const Command& c) {
       }
       measuring_ = false;
       break;
-    case 0x10:                                           // GoToMeasurement: counting starts
+    case 0x10:  // GoToMeasurement: counting starts
       count_ = count_from_;
       measuring_ = true;
       lock.unlock();
       if (output_bytes_per_s() > baud_ / (1.0 + 8.0 + agent_stop_bits())) overflowed_ = true;
       lock.lock();
       break;
-    case 0x00:                                           // ReqDID -> DeviceID
+    case 0x00:  // ReqDID -> DeviceID
       if (device_id_bytes_) {
         data = *device_id_bytes_;
       } else if (device_id64_) {
@@ -309,30 +326,31 @@ void FakeXbusDevice::Answer(const Command& c) {
         PutU32(data, device_id_);
       }
       break;
-    case 0x02:                                           // InitBus -> InitBusResults
+    case 0x02:  // InitBus -> InitBusResults
       if (!bus) return refuse();
       for (std::uint32_t id : init_bus_order_) PutU32(data, id);
       break;
-    case 0x0C:                                           // ReqConfiguration -> Configuration
+    case 0x0C:  // ReqConfiguration -> Configuration
       data = ConfigurationPayload();
       break;
-    case 0x0A:                                           // ReqDataLength: quaternion (+ counter)
+    case 0x0A:  // ReqDataLength: quaternion (+ counter)
       if (!addressed || kind_ == Kind::kMtiMtData2) return refuse();
       PutU16(data, static_cast<std::uint16_t>(16 + ((settings_[index] & 1) ? 2 : 0)));
       break;
-    case 0xD2:                                           // SetOutputSettings
+    case 0xD2:  // SetOutputSettings
       if (!addressed || c.data.size() != 4) return refuse();
-      settings_[index] = (static_cast<std::uint32_t>(c.data[0]) << 24) | (c.data[1] << 16) | (c.data[2] << 8) | c.data[3];
+      settings_[index] = (static_cast<std::uint32_t>(c.data[0]) << 24) | (c.data[1] << 16) |
+                         (c.data[2] << 8) | c.data[3];
       break;
-    case 0x04:                                           // SetPeriod
+    case 0x04:  // SetPeriod
       if (c.bid != 0xFF || c.data.size() != 2) return refuse();
       period_ = static_cast<std::uint16_t>((c.data[0] << 8) | c.data[1]);
       break;
-    case 0xD4:                                           // SetOutputSkipFactor
+    case 0xD4:  // SetOutputSkipFactor
       if (c.data.size() != 2) return refuse();
       skip_factor_ = static_cast<std::uint16_t>((c.data[0] << 8) | c.data[1]);
       break;
-    case 0x18:                                           // SetBaudrate / ReqBaudrate
+    case 0x18:  // SetBaudrate / ReqBaudrate
       if (c.data.empty()) {
         data.push_back(CodeOfBaud(baud_));
         break;
@@ -351,7 +369,7 @@ void FakeXbusDevice::Answer(const Command& c) {
       wake_ack_by_.reset();
       ++resets_;
       break;
-    case 0xC0:                                           // SetOutputConfiguration
+    case 0xC0:  // SetOutputConfiguration
       if (kind_ != Kind::kMtiMtData2) return refuse();
       break;
     case 0x3F:  // WakeUpAck: stays in Config
@@ -360,8 +378,12 @@ void FakeXbusDevice::Answer(const Command& c) {
         ++wake_ups_acknowledged_;
       }
       return;
-    case 0x08: case 0xD0: case 0xA4: break;
-    default: return refuse();
+    case 0x08:
+    case 0xD0:
+    case 0xA4:
+      break;
+    default:
+      return refuse();
   }
   lock.unlock();
   Emit(XbusFrame(bid, static_cast<std::uint8_t>(c.mid + 1), data));
@@ -402,12 +424,16 @@ void FakeXbusDevice::Serve() {
     }
     // The agent only sends well-formed frames with short lengths.
     while (in.size() >= 5) {
-      if (in[0] != 0xFA) { in.erase(in.begin()); continue; }
+      if (in[0] != 0xFA) {
+        in.erase(in.begin());
+        continue;
+      }
       const std::size_t len = in[3];
       if (in.size() < 5 + len) break;
       std::uint8_t sum = 0;
       for (std::size_t i = 1; i < 5 + len; ++i) sum += in[i];
-      Command c{in[1], in[2], std::vector<std::uint8_t>(in.begin() + 4, in.begin() + 4 + len), baud_};
+      Command c{in[1], in[2], std::vector<std::uint8_t>(in.begin() + 4, in.begin() + 4 + len),
+                baud_};
       in.erase(in.begin(), in.begin() + 5 + len);
       if (agent_baud() != baud_) {
         // At another rate the device would have read noise: no command, no answer.

@@ -93,7 +93,8 @@ class FakeXbusDevice {
                                            const std::vector<std::array<float, 4>>& quats);
   static std::vector<std::uint8_t> MtData2(std::uint16_t counter, std::uint32_t time_fine,
                                            const std::array<float, 4>& q);
-  static std::vector<std::uint8_t> LegacyMtData(std::uint16_t counter, const std::array<float, 4>& q);
+  static std::vector<std::uint8_t> LegacyMtData(std::uint16_t counter,
+                                                const std::array<float, 4>& q);
 
   // The device's own sample count, as a real device keeps it: set back to `first` at every
   // GoToMeasurement (a device configured again counts afresh) and advanced by SendSample. Its

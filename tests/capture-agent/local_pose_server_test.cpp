@@ -46,7 +46,8 @@ struct LocalAgent {
     REQUIRE(agent->local_pose_port() > 0);
   }
   std::unique_ptr<v1::CaptureAgent::Stub> Stub() const {
-    return v1::CaptureAgent::NewStub(Channel("127.0.0.1:" + std::to_string(agent->local_pose_port())));
+    return v1::CaptureAgent::NewStub(
+        Channel("127.0.0.1:" + std::to_string(agent->local_pose_port())));
   }
 };
 
@@ -104,7 +105,8 @@ grpc::Status EndOf(PoseReader& r) {
   return r.reader->Finish();
 }
 
-TEST_CASE("Local pose: the player's newest frames, as the server gets them, at the caller's rate", "[agent][local]") {
+TEST_CASE("Local pose: the player's newest frames, as the server gets them, at the caller's rate",
+          "[agent][local]") {
   LocalAgent a;
   // Once the upload is attached, each update names the session.
   REQUIRE(Eventually([&] { return a.agent->spool().state().session_id != 0; }));
@@ -123,7 +125,8 @@ TEST_CASE("Local pose: the player's newest frames, as the server gets them, at t
   CHECK(std::string(proof->second.data(), proof->second.size()) ==
         client::LocalPoseProof(a.player.token, client::LocalPoseKey::kAgent, call.agent_nonce,
                                call.client_nonce));
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.ctx.TryCancel();
   (void)r.reader->Finish();
   REQUIRE(updates.size() >= 10);
@@ -138,8 +141,9 @@ TEST_CASE("Local pose: the player's newest frames, as the server gets them, at t
   const v1::PoseFrame& seen = updates.back().frame();
   REQUIRE(Eventually([&] { return a.agent->spool().state().acked >= seen.sequence(); }));
   const std::vector<v1::TakeFrame> stored = StoredTake(a.fresh.address(), a.player);
-  const auto it = std::find_if(stored.begin(), stored.end(),
-                               [&](const v1::TakeFrame& f) { return f.frame().sequence() == seen.sequence(); });
+  const auto it = std::find_if(stored.begin(), stored.end(), [&](const v1::TakeFrame& f) {
+    return f.frame().sequence() == seen.sequence();
+  });
   REQUIRE(it != stored.end());
   CHECK(it->frame().sensor_time_s() == Approx(seen.sensor_time_s()));
   REQUIRE(seen.segments_size() == 10);
@@ -149,7 +153,8 @@ TEST_CASE("Local pose: the player's newest frames, as the server gets them, at t
   }
 }
 
-TEST_CASE("Local pose: every frame at rate 0, and the stream ends when the agent stops", "[agent][local]") {
+TEST_CASE("Local pose: every frame at rate 0, and the stream ends when the agent stops",
+          "[agent][local]") {
   // Every frame: a tap the test publishes into, each frame once the one before was read.
   TapServer t([]() -> std::optional<std::string> { return "t0ken"; });
   PoseTap& tap = t.tap;
@@ -181,8 +186,10 @@ TEST_CASE("Local pose: every frame at rate 0, and the stream ends when the agent
   CHECK(end.error_message().find("stopped") != std::string::npos);
 }
 
-TEST_CASE("Local pose: a caller without the agent's token, with a bad rate, or one stream too many is refused",
-          "[agent][local]") {
+TEST_CASE(
+    "Local pose: a caller without the agent's token, with a bad rate, or one stream too many is "
+    "refused",
+    "[agent][local]") {
   LocalAgent a(/*max_streams=*/2);
   auto stub = a.Stub();
   auto ends_with = [](PoseReader& r) { return EndOf(r); };
@@ -328,9 +335,11 @@ TEST_CASE("Local pose: challenges are bounded, and each is taken once", "[agent]
   CHECK(stub->Challenge(&ctx, v1::PoseChallengeRequest(), &c).ok());
 }
 
-TEST_CASE("Local pose: it listens on loopback only, and says when the port is taken", "[agent][local]") {
+TEST_CASE("Local pose: it listens on loopback only, and says when the port is taken",
+          "[agent][local]") {
   PoseTap tap;
-  for (const char* address : {"0.0.0.0:0", "192.168.1.5:50052", "example.org:50052", "127.0.0.1", "127.0.0.1:99999"}) {
+  for (const char* address :
+       {"0.0.0.0:0", "192.168.1.5:50052", "example.org:50052", "127.0.0.1", "127.0.0.1:99999"}) {
     LocalPoseOptions o;
     o.listen = address;
     auto s = LocalPoseServer::Start(o, tap);

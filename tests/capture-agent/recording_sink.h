@@ -48,13 +48,27 @@ class RecordingSink : public SampleSink {
     std::unique_lock lock(mu_);
     return cv_.wait_for(lock, timeout, done);
   }
-  bool WaitForSets(std::size_t n) { return WaitFor([&] { return sets_.size() >= n; }); }
+  bool WaitForSets(std::size_t n) {
+    return WaitFor([&] { return sets_.size() >= n; });
+  }
 
   // Accessors copy under the lock.
-  std::vector<Set> sets() { std::lock_guard lock(mu_); return sets_; }
-  std::vector<std::string> dropped() { std::lock_guard lock(mu_); return dropped_; }
-  std::vector<std::string> notices() { std::lock_guard lock(mu_); return notices_; }
-  std::map<std::string, SensorHealth> health() { std::lock_guard lock(mu_); return health_; }
+  std::vector<Set> sets() {
+    std::lock_guard lock(mu_);
+    return sets_;
+  }
+  std::vector<std::string> dropped() {
+    std::lock_guard lock(mu_);
+    return dropped_;
+  }
+  std::vector<std::string> notices() {
+    std::lock_guard lock(mu_);
+    return notices_;
+  }
+  std::map<std::string, SensorHealth> health() {
+    std::lock_guard lock(mu_);
+    return health_;
+  }
   std::size_t dropped_for(const std::string& sensor) {
     std::lock_guard lock(mu_);
     auto it = dropped_by_sensor_.find(sensor);

@@ -13,7 +13,8 @@ namespace {
 
 double MaxAngleDeg(const Pose& a, const Pose& b) {
   double worst = 0;
-  for (std::size_t i = 0; i < kSegmentCount; ++i) worst = std::max(worst, GeodesicAngleDeg(a[i], b[i]));
+  for (std::size_t i = 0; i < kSegmentCount; ++i)
+    worst = std::max(worst, GeodesicAngleDeg(a[i], b[i]));
   return worst;
 }
 
@@ -79,7 +80,8 @@ TEST_CASE("Sensor map: parse and format, errors name the line", "[map]") {
 
   auto bad_segment = SensorMap::Parse("pelvis xsens:1\nelbow xsens:2\n", "body.map");
   REQUIRE_FALSE(bad_segment.ok());
-  CHECK_THAT(bad_segment.status().message(), Catch::Contains("body.map:2: unknown segment 'elbow'"));
+  CHECK_THAT(bad_segment.status().message(),
+             Catch::Contains("body.map:2: unknown segment 'elbow'"));
   CHECK_FALSE(SensorMap::Parse("pelvis xsens:1\npelvis xsens:2\n", "m").ok());
   CHECK_FALSE(SensorMap::Parse("pelvis xsens:1\nchest xsens:1\n", "m").ok());
   CHECK_FALSE(SensorMap::Parse("pelvis xsens:1 offset 0 0 nan\n", "m").ok());
@@ -106,14 +108,16 @@ TEST_CASE("Sensor map: resolution by key or position or name or arrival order", 
   // --segments of a knee patient: the bus positions and arrivals go on the worn segments only.
   const SegmentSet knee = *ParseSegmentSet("pelvis,thigh_l,shank_l,thigh_r,shank_r");
   SensorMap five;
-  CHECK(five.Resolve({"xsens:00500100", "xsens:bus2", Identity(), {}}, nullptr, knee) == Segment::kThighL);
+  CHECK(five.Resolve({"xsens:00500100", "xsens:bus2", Identity(), {}}, nullptr, knee) ==
+        Segment::kThighL);
   CHECK_FALSE(five.Resolve({"xsens:00500100", "xsens:bus6", Identity(), {}}, nullptr, knee));
   CHECK(five.Resolve({"slimevr:aa/0", "", Identity(), {}}, nullptr, knee) == Segment::kPelvis);
   CHECK(five.Resolve({"slimevr:aa/1", "", Identity(), {}}, nullptr, knee) == Segment::kThighL);
   CHECK(five.Resolve({"slimevr:aa/2", "", Identity(), {}}, nullptr, knee) == Segment::kShankL);
 }
 
-TEST_CASE("Assembler: single-sensor sets wait for every live sensor but not for silent ones", "[assembler]") {
+TEST_CASE("Assembler: single-sensor sets wait for every live sensor but not for silent ones",
+          "[assembler]") {
   auto map = *SensorMap::Parse("pelvis slimevr:a/0\nchest slimevr:a/1\n", "m");
   PoseAssembler body(map, 0.5);
   std::vector<std::string> notices;
@@ -123,7 +127,7 @@ TEST_CASE("Assembler: single-sensor sets wait for every live sensor but not for 
     SensorSample s{key, "", RotZDeg(yaw), at(ms)};
     return body.Add(std::span<const SensorSample>(&s, 1), false, notices);
   };
-  CHECK(add("slimevr:a/0", 0, 0));  // the first sample: nobody else is live yet
+  CHECK(add("slimevr:a/0", 0, 0));        // the first sample: nobody else is live yet
   CHECK_FALSE(add("slimevr:a/1", 1, 0));  // the pelvis is live: wait for it
   CHECK(add("slimevr:a/0", 10, 10));
   CHECK_FALSE(add("slimevr:a/0", 20, 10));  // waits for the chest
@@ -142,7 +146,8 @@ TEST_CASE("Assembler: single-sensor sets wait for every live sensor but not for 
   CHECK(report[Index(Segment::kChest)].silent);
   CHECK_FALSE(report[Index(Segment::kPelvis)].silent);
   bool named = false;
-  for (const auto& n : notices) named |= n.find("slimevr:a/1 (chest) is silent") != std::string::npos;
+  for (const auto& n : notices)
+    named |= n.find("slimevr:a/1 (chest) is silent") != std::string::npos;
   CHECK(named);
   // Unmapped sensors are ignored and said once.
   notices.clear();
@@ -155,7 +160,9 @@ TEST_CASE("Assembler: dropped counts and health and heading reset", "[assembler]
   PoseAssembler body{SensorMap{}};
   std::vector<std::string> notices;
   std::vector<SensorSample> set;
-  for (Segment s : kAllSegments) set.push_back({"sim:" + std::string(SegmentName(s)), "", RotZDeg(40), std::chrono::steady_clock::now()});
+  for (Segment s : kAllSegments)
+    set.push_back(
+        {"sim:" + std::string(SegmentName(s)), "", RotZDeg(40), std::chrono::steady_clock::now()});
   REQUIRE(body.Add(set, true, notices));
   body.Dropped("sim:chest");
   body.Dropped("sim:chest");

@@ -45,7 +45,10 @@ v1::Session SessionSeen(const std::string& address, const Player& p) {
 class FollowingWatcher {
  public:
   FollowingWatcher(std::string home, std::string token, std::int64_t session)
-      : home_(std::move(home)), token_(std::move(token)), session_(session), thread_([this] { Run(); }) {}
+      : home_(std::move(home)),
+        token_(std::move(token)),
+        session_(session),
+        thread_([this] { Run(); }) {}
   ~FollowingWatcher() {
     stop_ = true;
     {
@@ -138,9 +141,10 @@ std::int64_t NewTherapistFor(const std::string& address, std::int64_t patient) {
   return therapist.id();
 }
 
-TEST_CASE("Replicas: kill -9 of the replica that runs a session: the agent resumes through another, "
-          "nothing acked is lost, the session finishes",
-          "[replicas][server]") {
+TEST_CASE(
+    "Replicas: kill -9 of the replica that runs a session: the agent resumes through another, "
+    "nothing acked is lost, the session finishes",
+    "[replicas][server]") {
   emotion::testing::TempDir dir;
   emotion::testing::TestDatabase db(dir);
   ServerProcess::CreateAdmin(db.target(), "admin", "admin-password-1");
@@ -182,7 +186,8 @@ TEST_CASE("Replicas: kill -9 of the replica that runs a session: the agent resum
   FollowingWatcher watcher(b.address(), therapist, player.session_id);
 
   // Half way (milestone 5 of 12 held), the replica that runs the session dies.
-  const bool half_way = Eventually([&] { return SessionSeen(b.address(), player).milestones_completed() >= 5; }, 90s);
+  const bool half_way =
+      Eventually([&] { return SessionSeen(b.address(), player).milestones_completed() >= 5; }, 90s);
   INFO(all_notices());
   REQUIRE(half_way);
   REQUIRE(watcher.replicas() == std::set<std::string>{a.address()});  // B sent it to A
@@ -190,9 +195,8 @@ TEST_CASE("Replicas: kill -9 of the replica that runs a session: the agent resum
   const std::set<std::uint32_t> seen_before = watcher.completed();
   a.Stop(SIGKILL);
 
-  const bool finished = Eventually([&] {
-    return SessionSeen(b.address(), player).state() == v1::SESSION_STATE_FINISHED;
-  }, 120s);
+  const bool finished = Eventually(
+      [&] { return SessionSeen(b.address(), player).state() == v1::SESSION_STATE_FINISHED; }, 120s);
   INFO(all_notices());
   REQUIRE(finished);
   agent->Stop();

@@ -15,7 +15,8 @@ namespace {
 namespace v1 = emotion::v1;
 using namespace testing;
 
-TEST_CASE("Agent: each tracker's latency and packet loss reach the session's watchers", "[agent][server][slimevr]") {
+TEST_CASE("Agent: each tracker's latency and packet loss reach the session's watchers",
+          "[agent][server][slimevr]") {
   FreshServer fresh;
   const Player player = MakePlayerWithSession(fresh.address());
   SlimeVrOptions so;

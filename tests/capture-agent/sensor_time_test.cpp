@@ -17,21 +17,22 @@
 namespace emotion::agent {
 namespace {
 
-using testing::WaitUntil;
 using std::chrono::milliseconds;
+using testing::WaitUntil;
 
 const SteadyTime kT0 = std::chrono::steady_clock::now();
 SteadyTime At(double s) {
   return kT0 + std::chrono::duration_cast<SteadyTime::duration>(std::chrono::duration<double>(s));
 }
 
-TEST_CASE("CounterClock: a u16 counter unwrapped across its wrap and across a silence longer than a wrap",
-          "[time]") {
+TEST_CASE(
+    "CounterClock: a u16 counter unwrapped across its wrap and across a silence longer than a wrap",
+    "[time]") {
   CounterClock clock(65536, 0.01);
   CHECK(clock.Read(65534, At(0)) == 0);
   CHECK(clock.Read(65535, At(0)) == Approx(0.01));  // several samples in one read
   CHECK(clock.Read(0, At(0.02)) == Approx(0.02));
-  CHECK(clock.Read(3, At(0.05)) == Approx(0.05));   // two lost
+  CHECK(clock.Read(3, At(0.05)) == Approx(0.05));  // two lost
   // 1000 s of silence, more than a whole wrap (655.36 s): the wall clock says how many wraps.
   CHECK(clock.Read((65534 + 100005) % 65536, At(1000.05)) == Approx(1000.05));
   // A little behind the last reading: the counter went back, it did not wrap.
@@ -47,7 +48,8 @@ TEST_CASE("CounterClock: SampleTimeFine's u32 of 10 kHz ticks", "[time]") {
   CHECK(clock.Read(104u, At(0.04)) == Approx(0.04));  // wrapped
 }
 
-TEST_CASE("TakeClock: a source clock keeps its spacing, from 0 or after what the take holds", "[time]") {
+TEST_CASE("TakeClock: a source clock keeps its spacing, from 0 or after what the take holds",
+          "[time]") {
   TakeClock fresh(0.01, 1.0);
   fresh.Start(At(0));
   // A source clock with its own origin, delivered in bursts: the arrival does not matter.
@@ -69,7 +71,8 @@ TEST_CASE("TakeClock: a source clock keeps its spacing, from 0 or after what the
   CHECK(resumed.Map(3.05, 0, At(0.25)) == Approx(20.03));
 }
 
-TEST_CASE("TakeClock: a restarted clock continues the take by the pause the wall clock saw", "[time]") {
+TEST_CASE("TakeClock: a restarted clock continues the take by the pause the wall clock saw",
+          "[time]") {
   TakeClock clock(0.01, 1.0);
   clock.Start(At(0));
   REQUIRE(clock.Map(300.00, 1, At(1.00)) == 0);
@@ -94,7 +97,9 @@ TEST_CASE("TakeClock: a restarted clock continues the take by the pause the wall
   }
 }
 
-TEST_CASE("TakeClock: a fast source (speed 8) is not a jump, and its restart gap is in source seconds", "[time]") {
+TEST_CASE(
+    "TakeClock: a fast source (speed 8) is not a jump, and its restart gap is in source seconds",
+    "[time]") {
   TakeClock clock(0.01, 8.0);
   clock.Start(At(0));
   double t = 0;
@@ -106,7 +111,8 @@ TEST_CASE("TakeClock: a fast source (speed 8) is not a jump, and its restart gap
   CHECK(clock.Map(0.0, 0, At(4.99 / 8 + 0.625)) == Approx(9.0));
 }
 
-TEST_CASE("TakeClock: without a source clock, the arrival time since the start, as before", "[time]") {
+TEST_CASE("TakeClock: without a source clock, the arrival time since the start, as before",
+          "[time]") {
   TakeClock clock(0.01, 1.0);
   clock.Continue(7.0);
   clock.Start(At(0));
@@ -124,7 +130,8 @@ TEST_CASE("TakeClock: times are finite and never decrease, whatever the source s
   TakeClock clock(0.01, 1.0);
   clock.Start(At(0));
   double last = 0;
-  const double odd[] = {1.0, -1e300, 1e300, -1e300, 0.0, 1e-300, 3.0, 2.0, std::nan(""), 1e308, -1e308, 5.0};
+  const double odd[] = {1.0, -1e300, 1e300,        -1e300, 0.0,    1e-300,
+                        3.0, 2.0,    std::nan(""), 1e308,  -1e308, 5.0};
   for (std::size_t k = 0; k < std::size(odd); ++k) {
     const double t = clock.Map(odd[k], 0, At(0.01 * static_cast<double>(k)));
     INFO("source time " << odd[k]);
@@ -151,8 +158,9 @@ std::unique_ptr<Agent> RecordingAgent(const std::string& spool, std::unique_ptr<
   return std::move(*agent);
 }
 
-TEST_CASE("Sim at speed 8 through the agent: 100 frames per sensor second, 8 times faster in wall time",
-          "[time][sim][agent]") {
+TEST_CASE(
+    "Sim at speed 8 through the agent: 100 frames per sensor second, 8 times faster in wall time",
+    "[time][sim][agent]") {
   emotion::testing::TempDir dir;
   Result<SimOptions> options = ParseSimOptions("speed=8");
   REQUIRE(options.ok());
@@ -163,7 +171,8 @@ TEST_CASE("Sim at speed 8 through the agent: 100 frames per sensor second, 8 tim
   const auto started = std::chrono::steady_clock::now();
   REQUIRE(agent->Start().ok());
   REQUIRE(WaitUntil([&] { return agent->frames_recorded() >= kFrames; }));
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   agent->Stop();
 
   const std::vector<double> times = SpoolTimes(dir.file("spool.take"));
@@ -194,8 +203,9 @@ Take PausedTake() {
   return take;
 }
 
-TEST_CASE("Replay through the agent: frame times are the take's, continued after what the spool holds",
-          "[time][replay][agent]") {
+TEST_CASE(
+    "Replay through the agent: frame times are the take's, continued after what the spool holds",
+    "[time][replay][agent]") {
   emotion::testing::TempDir dir;
   const Take take = PausedTake();
   REQUIRE(WriteTakeFile(dir.file("expert.take"), take).ok());

@@ -28,7 +28,8 @@ std::shared_ptr<grpc::Channel> Channel(const std::string& address) {
   return grpc::CreateChannel(address, grpc::SslCredentials(ssl));
 }
 
-std::string LoginAs(v1::Accounts::Stub& accounts, const std::string& name, const std::string& password) {
+std::string LoginAs(v1::Accounts::Stub& accounts, const std::string& name,
+                    const std::string& password) {
   grpc::ClientContext ctx;
   v1::LoginRequest req;
   req.set_name(name);
@@ -108,14 +109,16 @@ std::vector<v1::TakeFrame> StoredTake(const std::string& address, const Player& 
   }
 }
 
-void CheckCompleteAndEqualToSpool(const std::vector<v1::TakeFrame>& stored, const std::string& spool_path) {
+void CheckCompleteAndEqualToSpool(const std::vector<v1::TakeFrame>& stored,
+                                  const std::string& spool_path) {
   Result<Take> spooled = ReadTakeFile(spool_path);
   REQUIRE(spooled.ok());
   REQUIRE(stored.size() == spooled->frames.size());
   CheckEqualToSpoolStart(stored, spool_path);
 }
 
-void CheckEqualToSpoolStart(const std::vector<v1::TakeFrame>& stored, const std::string& spool_path) {
+void CheckEqualToSpoolStart(const std::vector<v1::TakeFrame>& stored,
+                            const std::string& spool_path) {
   Result<Take> spooled = ReadTakeFile(spool_path);
   REQUIRE(spooled.ok());
   REQUIRE(stored.size() <= spooled->frames.size());
@@ -144,8 +147,9 @@ UploaderOptions FastUploadOptions(const std::string& address, const std::string&
   return up;
 }
 
-std::unique_ptr<Agent> MakeAgent(const std::string& spool, const std::string& address, const std::string& token,
-                                 std::vector<std::string>* notices, std::mutex* mu, double tempo) {
+std::unique_ptr<Agent> MakeAgent(const std::string& spool, const std::string& address,
+                                 const std::string& token, std::vector<std::string>* notices,
+                                 std::mutex* mu, double tempo) {
   SimOptions sim;
   sim.noise_deg = 0.2;  // every frame different, so a misplaced frame would show
   sim.tempo = tempo;
@@ -153,8 +157,9 @@ std::unique_ptr<Agent> MakeAgent(const std::string& spool, const std::string& ad
   return MakeAgent(spool, address, token, notices, mu, sim);
 }
 
-std::unique_ptr<Agent> MakeAgent(const std::string& spool, const std::string& address, const std::string& token,
-                                 std::vector<std::string>* notices, std::mutex* mu, const SimOptions& sim) {
+std::unique_ptr<Agent> MakeAgent(const std::string& spool, const std::string& address,
+                                 const std::string& token, std::vector<std::string>* notices,
+                                 std::mutex* mu, const SimOptions& sim) {
   auto source = SimSource::Create(sim);
   REQUIRE(source.ok());
   AgentOptions o;

@@ -13,7 +13,8 @@ namespace {
 
 double MaxAngleDeg(const Pose& a, const Pose& b) {
   double worst = 0;
-  for (std::size_t i = 0; i < kSegmentCount; ++i) worst = std::max(worst, GeodesicAngleDeg(a[i], b[i]));
+  for (std::size_t i = 0; i < kSegmentCount; ++i)
+    worst = std::max(worst, GeodesicAngleDeg(a[i], b[i]));
   return worst;
 }
 
@@ -29,7 +30,8 @@ CoachEvent Reached(std::uint32_t k) { return {CoachEvent::Kind::kMilestoneReache
 
 CoachEvent Completed(std::uint32_t k) { return {CoachEvent::Kind::kMilestoneCompleted, k, 0}; }
 
-TEST_CASE("Sim: sets off when the expert does, after a reaction, moves with minimum jerk and holds", "[sim]") {
+TEST_CASE("Sim: sets off when the expert does, after a reaction, moves with minimum jerk and holds",
+          "[sim]") {
   auto routine = BuiltinRoutine("sun-salutation");
   REQUIRE(routine.ok());
   auto sim = MakeSim("reaction=0.5");
@@ -96,7 +98,8 @@ TEST_CASE("Sim: a fault holds one joint off by the given angle in the chosen mil
   }
 }
 
-TEST_CASE("Sim: hidden mounting is undone by a full reset during the calibration countdown", "[sim]") {
+TEST_CASE("Sim: hidden mounting is undone by a full reset during the calibration countdown",
+          "[sim]") {
   auto routine = BuiltinRoutine("sun-salutation");
   auto sim = MakeSim("mount=random,seed=11,reaction=0.2");
   PoseAssembler body{SensorMap{}};
@@ -105,7 +108,8 @@ TEST_CASE("Sim: hidden mounting is undone by a full reset during the calibration
     const Pose sensors = sim->Tick(t);
     std::vector<SensorSample> samples;
     for (std::size_t i = 0; i < kSegmentCount; ++i) {
-      samples.push_back({"sim:" + std::string(SegmentName(kAllSegments[i])), "", sensors[i], SteadyTime{}});
+      samples.push_back(
+          {"sim:" + std::string(SegmentName(kAllSegments[i])), "", sensors[i], SteadyTime{}});
     }
     return body.Add(samples, true, notices);
   };
@@ -126,7 +130,8 @@ TEST_CASE("Sim: hidden mounting is undone by a full reset during the calibration
   CHECK(MaxAngleDeg(after->relative, sim->body_pose()) < 1e-6);
 }
 
-TEST_CASE("Sim: noise and tremor and drift perturb the sensors deterministically per seed", "[sim]") {
+TEST_CASE("Sim: noise and tremor and drift perturb the sensors deterministically per seed",
+          "[sim]") {
   auto quiet = MakeSim("");
   auto noisy = MakeSim("noise=1,seed=3");
   auto noisy_again = MakeSim("noise=1,seed=3");
@@ -134,7 +139,8 @@ TEST_CASE("Sim: noise and tremor and drift perturb the sensors deterministically
   CHECK(MaxAngleDeg(a, b) > 0.1);
   for (std::size_t i = 0; i < kSegmentCount; ++i) CHECK(b[i] == c[i]);
   auto drifting = MakeSim("drift=6");
-  CHECK(TwistHeadingDeg(drifting->Tick(60)[0]) - TwistHeadingDeg(quiet->Tick(60)[0]) == Approx(6).margin(1e-6));
+  CHECK(TwistHeadingDeg(drifting->Tick(60)[0]) - TwistHeadingDeg(quiet->Tick(60)[0]) ==
+        Approx(6).margin(1e-6));
   auto shaky = MakeSim("tremor=2");
   const Quat still = BuiltinRoutine("sun-salutation")->start_pose[Index(Segment::kForearmR)];
   double worst = 0;

@@ -1,6 +1,6 @@
-// The SlimeVR source against fake trackers on loopback UDP: handshakes (with a MAC, without one, with
-// zeros), sensor info, rotations in and out of order, time-outs, bundles, battery and signal, and
-// the pings the agent starts, answered or lost. The trackers' packets are built here from the
+// The SlimeVR source against fake trackers on loopback UDP: handshakes (with a MAC, without one,
+// with zeros), sensor info, rotations in and out of order, time-outs, bundles, battery and signal,
+// and the pings the agent starts, answered or lost. The trackers' packets are built here from the
 // protocol facts (slimevr.md), not with the agent's encoder.
 #include "capture-agent/sources/slimevr/slimevr_source.h"
 
@@ -61,11 +61,13 @@ TEST_CASE("SlimeVR: handshake reply and sensor info ack", "[slimevr]") {
   REQUIRE(ack);
   CHECK(*ack == Bytes{0, 0, 0, 15, 0, 1});
   CHECK(sink.WaitFor([&] {
-    for (const auto& n : sink.notices_locked()) if (n.find("connected") != std::string::npos) return true;
+    for (const auto& n : sink.notices_locked())
+      if (n.find("connected") != std::string::npos) return true;
     return false;
   }));
   // Heartbeats follow: type 1, packet number 0.
-  auto heartbeat = tracker.ReceiveMatching([](const Bytes& b) { return b.size() == 12 && b[3] == 1; });
+  auto heartbeat =
+      tracker.ReceiveMatching([](const Bytes& b) { return b.size() == 12 && b[3] == 1; });
   CHECK(heartbeat);
 }
 
@@ -80,7 +82,8 @@ TEST_CASE("SlimeVR: ten sensors on five boards stream rotations", "[slimevr]") {
   }
   for (int k = 0; k < 10; ++k) {
     for (auto& b : boards) {
-      for (std::uint8_t sensor = 0; sensor < 2; ++sensor) b->Send(b->RotationPacket(sensor, k + sensor * 90, b->next_number()));
+      for (std::uint8_t sensor = 0; sensor < 2; ++sensor)
+        b->Send(b->RotationPacket(sensor, k + sensor * 90, b->next_number()));
     }
   }
   REQUIRE(sink.WaitForSets(100));
@@ -102,10 +105,10 @@ TEST_CASE("SlimeVR: out-of-order and duplicate packet numbers are dropped", "[sl
   FakeTracker t(source.bound_port(), 9);
   REQUIRE(t.Handshake());
   t.Send(t.RotationPacket(0, 10, 5));
-  t.Send(t.RotationPacket(0, 20, 5));   // duplicate
-  t.Send(t.RotationPacket(0, 30, 4));   // late
+  t.Send(t.RotationPacket(0, 20, 5));  // duplicate
+  t.Send(t.RotationPacket(0, 30, 4));  // late
   t.Send(t.RotationPacket(0, 40, 7));
-  t.Send(t.RotationPacket(0, 50, 0));   // number 0: the tracker restarted
+  t.Send(t.RotationPacket(0, 50, 0));  // number 0: the tracker restarted
   REQUIRE(sink.WaitForSets(3));
   REQUIRE(sink.WaitFor([&] { return sink.dropped_locked().size() >= 2; }));
   const auto sets = sink.sets();
@@ -116,8 +119,10 @@ TEST_CASE("SlimeVR: out-of-order and duplicate packet numbers are dropped", "[sl
   CHECK(sink.dropped_for(t.key(0)) == 2);
 }
 
-TEST_CASE("SlimeVR through the agent: samples have no source clock, so frames are timed by their receive time",
-          "[slimevr][agent][time]") {
+TEST_CASE(
+    "SlimeVR through the agent: samples have no source clock, so frames are timed by their receive "
+    "time",
+    "[slimevr][agent][time]") {
   using Clock = std::chrono::steady_clock;
   auto seconds = [](Clock::duration d) { return std::chrono::duration<double>(d).count(); };
   emotion::testing::TempDir dir;
@@ -166,7 +171,8 @@ TEST_CASE("SlimeVR: samples carry no source time", "[slimevr][time]") {
   CHECK(std::isnan(sink.sets()[0].samples[0].source_time_s));
 }
 
-TEST_CASE("SlimeVR: a tracker that goes quiet is reported by name and again when back", "[slimevr]") {
+TEST_CASE("SlimeVR: a tracker that goes quiet is reported by name and again when back",
+          "[slimevr]") {
   RecordingSink sink;
   SlimeVrSource source(LoopbackOptions());
   REQUIRE(source.Start(sink).ok());
@@ -176,7 +182,8 @@ TEST_CASE("SlimeVR: a tracker that goes quiet is reported by name and again when
   REQUIRE(sink.WaitForSets(1));
   auto has = [&](const char* what) {
     for (const auto& n : sink.notices_locked()) {
-      if (n.find(t.mac_text()) != std::string::npos && n.find(what) != std::string::npos) return true;
+      if (n.find(t.mac_text()) != std::string::npos && n.find(what) != std::string::npos)
+        return true;
     }
     return false;
   };
@@ -185,8 +192,10 @@ TEST_CASE("SlimeVR: a tracker that goes quiet is reported by name and again when
   CHECK(sink.WaitFor([&] { return has("is back"); }));
 }
 
-TEST_CASE("SlimeVR: a silent tracker shows as lost and comes back when it sends, renumbered or from a new port",
-          "[slimevr]") {
+TEST_CASE(
+    "SlimeVR: a silent tracker shows as lost and comes back when it sends, renumbered or from a "
+    "new port",
+    "[slimevr]") {
   RecordingSink sink;
   SlimeVrSource source(LoopbackOptions());
   REQUIRE(source.Start(sink).ok());
@@ -198,7 +207,8 @@ TEST_CASE("SlimeVR: a silent tracker shows as lost and comes back when it sends,
   CHECK(source.Trouble().empty());
   auto notices_with = [&](const std::string& what) {
     std::size_t n = 0;
-    for (const auto& text : sink.notices_locked()) n += text.find(mac) != std::string::npos && text.find(what) != std::string::npos;
+    for (const auto& text : sink.notices_locked())
+      n += text.find(mac) != std::string::npos && text.find(what) != std::string::npos;
     return n;
   };
   REQUIRE(sink.WaitFor([&] { return notices_with("lost until it sends again") == 1; }));
@@ -225,7 +235,8 @@ TEST_CASE("SlimeVR: a silent tracker shows as lost and comes back when it sends,
   CHECK(notices_with("connected from") == 1);  // the first time only
 }
 
-TEST_CASE("SlimeVR: bundles and battery and signal and legacy rotation, and a ping not ours", "[slimevr]") {
+TEST_CASE("SlimeVR: bundles and battery and signal and legacy rotation, and a ping not ours",
+          "[slimevr]") {
   RecordingSink sink;
   SlimeVrSource source(LoopbackOptions());
   REQUIRE(source.Start(sink).ok());
@@ -271,19 +282,22 @@ TEST_CASE("SlimeVR: bundles and battery and signal and legacy rotation, and a pi
   PutI32(ping, 0x12345678);
   t.Send(ping);
   for (int i = 0; i < 3; ++i) {
-    auto from_agent = t.ReceiveMatching([](const Bytes& b) { return b.size() == 16 && b[3] == 10; });
+    auto from_agent =
+        t.ReceiveMatching([](const Bytes& b) { return b.size() == 16 && b[3] == 10; });
     REQUIRE(from_agent);
     CHECK(Bytes(from_agent->begin() + 4, from_agent->begin() + 12) == Bytes(8, 0));
     CHECK(Bytes(from_agent->begin() + 12, from_agent->end()) != Bytes{0x12, 0x34, 0x56, 0x78});
   }
 }
 
-TEST_CASE("SlimeVR: trackers without a MAC are known by their address, not merged under one all-zero MAC",
-          "[slimevr]") {
+TEST_CASE(
+    "SlimeVR: trackers without a MAC are known by their address, not merged under one all-zero MAC",
+    "[slimevr]") {
   RecordingSink sink;
   SlimeVrSource source(LoopbackOptions());
   REQUIRE(source.Start(sink).ok());
-  FakeTracker none(source.bound_port(), 1, Mac::kNone);    // old firmware: the handshake ends before the MAC
+  FakeTracker none(source.bound_port(), 1,
+                   Mac::kNone);  // old firmware: the handshake ends before the MAC
   FakeTracker zeros(source.bound_port(), 2, Mac::kZeros);  // or sends zeros
   FakeTracker with(source.bound_port(), 3);
   REQUIRE(none.Handshake());
@@ -309,7 +323,8 @@ TEST_CASE("SlimeVR: trackers without a MAC are known by their address, not merge
     connected += n.find("connected from") != std::string::npos;
     no_mac += n.find("sends no MAC, so it is known by its address") != std::string::npos;
     // Nothing ignored as coming before a handshake, nothing moved from one tracker to another.
-    other += n.find("before its handshake") != std::string::npos || n.find("now sends from") != std::string::npos;
+    other += n.find("before its handshake") != std::string::npos ||
+             n.find("now sends from") != std::string::npos;
   }
   CHECK(connected == 3);
   CHECK(no_mac == 2);
@@ -370,7 +385,8 @@ TEST_CASE("SlimeVR: pings not answered within the time-out count as lost", "[sli
   };
   REQUIRE(testing::WaitUntil([&] {
     const auto h = tracker(half.mac_text()), d = tracker(deaf.mac_text());
-    return h.pings_lost >= 2 * SlimeVrSource::kPingWindow && d.pings_lost >= SlimeVrSource::kPingWindow;
+    return h.pings_lost >= 2 * SlimeVrSource::kPingWindow &&
+           d.pings_lost >= SlimeVrSource::kPingWindow;
   }));
   const auto h = tracker(half.mac_text()), d = tracker(deaf.mac_text());
   CHECK(h.packet_loss == Approx(0.5).margin(0.15));
@@ -389,16 +405,20 @@ TEST_CASE("SlimeVR: pings not answered within the time-out count as lost", "[sli
   INFO(out.str());
   CHECK_THAT(out.str(), Catch::Contains(deaf.mac_text() + " from " + deaf.address()));
   CHECK_THAT(out.str(), Catch::Contains("latency ?  packet loss 100 % of the last 20 pings"));
-  CHECK_THAT(out.str(), Catch::Matches(R"((.|\n)*latency [0-9.]+ ms round trip  packet loss [0-9]+ % of the last 20 pings(.|\n)*)"));
+  CHECK_THAT(
+      out.str(),
+      Catch::Matches(
+          R"((.|\n)*latency [0-9.]+ ms round trip  packet loss [0-9]+ % of the last 20 pings(.|\n)*)"));
 }
 
-TEST_CASE("SlimeVR: garbage and NaN and non-unit rotations are dropped and never crash", "[slimevr]") {
+TEST_CASE("SlimeVR: garbage and NaN and non-unit rotations are dropped and never crash",
+          "[slimevr]") {
   RecordingSink sink;
   SlimeVrSource source(LoopbackOptions());
   REQUIRE(source.Start(sink).ok());
   FakeTracker t(source.bound_port(), 4);
   REQUIRE(t.Handshake());
-  t.Send(Bytes{1, 2, 3});                          // shorter than a header
+  t.Send(Bytes{1, 2, 3});  // shorter than a header
   Bytes bad_bundle = Header(100, t.next_number());
   bad_bundle.insert(bad_bundle.end(), {0xFF, 0xFF, 0, 0, 0, 17});  // item longer than the datagram
   t.Send(bad_bundle);
@@ -417,7 +437,8 @@ TEST_CASE("SlimeVR: garbage and NaN and non-unit rotations are dropped and never
   CHECK(YawOf(sink.sets()[0]) == Approx(15).margin(1e-3));
 }
 
-TEST_CASE("SlimeVR: the codec refuses what does not fit and keeps what older firmware sends", "[slimevr]") {
+TEST_CASE("SlimeVR: the codec refuses what does not fit and keeps what older firmware sends",
+          "[slimevr]") {
   // A handshake with only the board id still parses.
   Bytes old = Header(3, 0);
   PutI32(old, 4);

@@ -17,7 +17,8 @@ namespace {
 namespace v1 = emotion::v1;
 using namespace testing;
 
-TEST_CASE("Spool: the server stopped mid-take then started again leaves no gap and no duplicate", "[spool][server]") {
+TEST_CASE("Spool: the server stopped mid-take then started again leaves no gap and no duplicate",
+          "[spool][server]") {
   FreshServer fresh;
   emotion::testing::TempDir& dir = fresh.dir;
   const std::string& db = fresh.db;
@@ -79,7 +80,9 @@ TEST_CASE("Spool: the agent restarted resumes after what the server has", "[spoo
   CheckCompleteAndEqualToSpool(StoredTake(server.address(), player), dir.file("spool.take"));
 }
 
-TEST_CASE("Agent: a calibration request from the client and milestone events reach the simulated player", "[agent][server]") {
+TEST_CASE(
+    "Agent: a calibration request from the client and milestone events reach the simulated player",
+    "[agent][server]") {
   FreshServer fresh;
   emotion::testing::TempDir& dir = fresh.dir;
   ServerProcess& server = *fresh.server;
@@ -87,7 +90,8 @@ TEST_CASE("Agent: a calibration request from the client and milestone events rea
   std::vector<std::string> notices;
   std::mutex mu;
   // A quick player, so the test does not wait on human tempo.
-  auto agent = MakeAgent(dir.file("spool.take"), server.address(), player.token, &notices, &mu, 0.3);
+  auto agent =
+      MakeAgent(dir.file("spool.take"), server.address(), player.token, &notices, &mu, 0.3);
   REQUIRE(agent->Start().ok());
   REQUIRE(Eventually([&] { return agent->spool().state().acked >= 10; }));
 
@@ -121,7 +125,8 @@ TEST_CASE("Agent: a calibration request from the client and milestone events rea
   agent->Stop();
 }
 
-TEST_CASE("Spool: recording starts before the server is up and everything is uploaded later", "[spool][server]") {
+TEST_CASE("Spool: recording starts before the server is up and everything is uploaded later",
+          "[spool][server]") {
   emotion::testing::TempDir dir;
   const std::string db = dir.file("x.db");
   ServerProcess::CreateAdmin(db, "admin", "admin-password-1");

@@ -18,7 +18,9 @@ std::vector<std::uint64_t> SequencesAfter(Spool& spool, std::uint64_t after) {
   return out;
 }
 
-TEST_CASE("Spool: a skipped frame is not sent again, also after a restart, and counts as acknowledged", "[spool]") {
+TEST_CASE(
+    "Spool: a skipped frame is not sent again, also after a restart, and counts as acknowledged",
+    "[spool]") {
   emotion::testing::TempDir dir;
   const std::string path = dir.file("spool.take");
   {

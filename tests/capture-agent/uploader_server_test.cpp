@@ -1,7 +1,8 @@
 // How the upload answers a server that refuses something for good, against the real server (the
 // emotion-server program, a real SQLite file): a frame refused as invalid is skipped and the
 // stream goes on; a log-in the server no longer takes stops the upload (until the token file has
-// a new one, when the agent has a token file) and the spool keeps everything for the next run. (Transient failures, the server away, are in spool_server_test.)
+// a new one, when the agent has a token file) and the spool keeps everything for the next run.
+// (Transient failures, the server away, are in spool_server_test.)
 #include <signal.h>
 
 #include <catch2/catch.hpp>
@@ -92,8 +93,10 @@ TEST_CASE("Upload: the refused frame named in an older server's message is found
   CHECK_FALSE(RefusedFrameSequence(""));
 }
 
-TEST_CASE("Upload: frames the server refuses as invalid are skipped with its message and the stream goes on",
-          "[upload][server]") {
+TEST_CASE(
+    "Upload: frames the server refuses as invalid are skipped with its message and the stream goes "
+    "on",
+    "[upload][server]") {
   FreshServer fresh;
   emotion::testing::TempDir& dir = fresh.dir;
   ServerProcess& server = *fresh.server;
@@ -143,8 +146,9 @@ TEST_CASE("Upload: frames the server refuses as invalid are skipped with its mes
   }
 }
 
-TEST_CASE("Upload: a log-in the server no longer takes stops the upload and the spool keeps every frame",
-          "[upload][server]") {
+TEST_CASE(
+    "Upload: a log-in the server no longer takes stops the upload and the spool keeps every frame",
+    "[upload][server]") {
   FreshServer fresh;
   emotion::testing::TempDir& dir = fresh.dir;
   const std::string& db = fresh.db;
@@ -170,13 +174,18 @@ TEST_CASE("Upload: a log-in the server no longer takes stops the upload and the 
   }
   server->Stop(SIGKILL);
   server = std::make_unique<ServerProcess>(db, dir.path().string(), port);
-  REQUIRE(Eventually([&] { return agent->StatusLine().find("log-in refused, upload stopped") != std::string::npos; }));
+  REQUIRE(Eventually([&] {
+    return agent->StatusLine().find("log-in refused, upload stopped") != std::string::npos;
+  }));
   {
     std::lock_guard lock(mu);
     bool said = false;
     for (const auto& n : notices) {
-      said |= n.find("the server refused this log-in (unknown token; log in again): the upload stops") != std::string::npos &&
-              n.find("emotionctl login") != std::string::npos;
+      said |=
+          n.find(
+              "the server refused this log-in (unknown token; log in again): the upload stops") !=
+              std::string::npos &&
+          n.find("emotionctl login") != std::string::npos;
     }
     CHECK(said);
   }
@@ -201,8 +210,9 @@ TEST_CASE("Upload: a log-in the server no longer takes stops the upload and the 
   CheckCompleteAndEqualToSpool(StoredTake(address, player), spool_path);
 }
 
-TEST_CASE("Upload: after a refused log-in the upload waits for a new one in the token file and goes on",
-          "[upload][server]") {
+TEST_CASE(
+    "Upload: after a refused log-in the upload waits for a new one in the token file and goes on",
+    "[upload][server]") {
   FreshServer fresh;
   emotion::testing::TempDir& dir = fresh.dir;
   const std::string address = fresh.server->address();
@@ -273,7 +283,8 @@ TEST_CASE("Upload: a therapist's agent waits for their expert recording, then st
   req.set_kind(v1::SESSION_KIND_EXPERT_RECORDING);
   v1::Session recording;
   REQUIRE(sessions->StartSession(&ctx, req, &recording).ok());
-  REQUIRE(Eventually([&] { return up.state() == LinkState::kStreaming && spool->unacknowledged() == 0; }));
+  REQUIRE(Eventually(
+      [&] { return up.state() == LinkState::kStreaming && spool->unacknowledged() == 0; }));
   CHECK(up.session_id() == recording.id());
   up.Stop();
 }
@@ -288,8 +299,9 @@ TEST_CASE("Upload: over TLS the agent streams when it trusts the server's CA, an
   REQUIRE(cert.exit_code == 0);
   const std::string db = dir.file("x.db");
   ServerProcess::CreateAdmin(db, "admin", "admin-password-1");
-  ServerProcess server(db, dir.path().string(), 0,
-                       {"--tls-cert", dir.file("tls/server.crt"), "--tls-key", dir.file("tls/server.key")});
+  ServerProcess server(
+      db, dir.path().string(), 0,
+      {"--tls-cert", dir.file("tls/server.crt"), "--tls-key", dir.file("tls/server.key")});
   const std::string ca = emotion::testing::ReadFileText(dir.file("tls/ca.crt"));
   REQUIRE_FALSE(ca.empty());
   TrustCa(ca);
@@ -327,8 +339,9 @@ TEST_CASE("Upload: over TLS the agent streams when it trusts the server's CA, an
 namespace emotion::agent {
 namespace {
 
-TEST_CASE("Upload: frames go in one message every batch interval, or one a message with batching off",
-          "[upload][server]") {
+TEST_CASE(
+    "Upload: frames go in one message every batch interval, or one a message with batching off",
+    "[upload][server]") {
   FreshServer fresh;
   const Player player = MakePlayerWithSession(fresh.server->address());
   auto spool = OpenTestSpool(fresh.dir.file("batches.take"));

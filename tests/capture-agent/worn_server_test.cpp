@@ -41,7 +41,8 @@ TEST_CASE("Agent: with some segments worn, the session knows it and stores the i
   auto agent = Agent::Create(std::move(o), std::move(*source), SensorMap{});
   REQUIRE(agent.ok());
   REQUIRE((*agent)->Start().ok());
-  REQUIRE(Eventually([&] { return SessionFinished(fresh.address(), player); }, std::chrono::seconds(60)));
+  REQUIRE(Eventually([&] { return SessionFinished(fresh.address(), player); },
+                     std::chrono::seconds(60)));
   (*agent)->Stop();
 
   const std::vector<v1::TakeFrame> stored = StoredTake(fresh.address(), player);
@@ -61,7 +62,8 @@ TEST_CASE("Agent: with some segments worn, the session knows it and stores the i
   // The agent said once per sensor that it ignores those on the segments left out.
   std::lock_guard lock(mu);
   CHECK(std::count_if(notices.begin(), notices.end(), [](const std::string& n) {
-          return n.find("which --segments leaves out; its samples are ignored") != std::string::npos;
+          return n.find("which --segments leaves out; its samples are ignored") !=
+                 std::string::npos;
         }) == 5);
 }
 

@@ -56,7 +56,8 @@ TEST_CASE("The reader resynchronises after garbage and a wrong checksum", "[xbus
   Bytes broken = XbusFrame(0xFF, 0x01, {1, 2, 3, 4});
   broken.back() ^= 0x55;  // wrong checksum
   Bytes good2 = XbusFrame(0xFF, 0x01, {0, 0x10, 0x0A, 0xBC});
-  for (const Bytes* b : {&good1, &broken, &good2}) stream.insert(stream.end(), b->begin(), b->end());
+  for (const Bytes* b : {&good1, &broken, &good2})
+    stream.insert(stream.end(), b->begin(), b->end());
   // Deliver one byte at a time, as a slow port would.
   std::vector<xbus::Message> got;
   for (std::uint8_t byte : stream) {
@@ -86,7 +87,8 @@ TEST_CASE("A length beyond what a device sends is not trusted", "[xbus]") {
 TEST_CASE("MTData2: the example frame's counter and sample time", "[xbus]") {
   // FA FF 36 31 | 10 20 02 DF C5 | 10 60 04 00 45 9D A0 | 40 20 0C acc | 80 20 0C gyr |
   // E0 20 04 00 00 00 81 | checksum (xbus.md; acc and gyr values are ours).
-  Bytes d = {0x10, 0x20, 0x02, 0xDF, 0xC5, 0x10, 0x60, 0x04, 0x00, 0x45, 0x9D, 0xA0, 0x40, 0x20, 0x0C};
+  Bytes d = {0x10, 0x20, 0x02, 0xDF, 0xC5, 0x10, 0x60, 0x04,
+             0x00, 0x45, 0x9D, 0xA0, 0x40, 0x20, 0x0C};
   for (float f : {0.1f, -0.2f, 9.81f}) PutFloat(d, f);
   d.insert(d.end(), {0x80, 0x20, 0x0C});
   for (float f : {0.01f, 0.02f, -0.03f}) PutFloat(d, f);
@@ -115,7 +117,8 @@ TEST_CASE("MTData2 quaternions in every precision", "[xbus]") {
   }
   SECTION("fixed 12.20") {
     Bytes d = {0x20, 0x11, 0x10};
-    for (double c : {w, x, y, z}) PutU32(d, static_cast<std::uint32_t>(static_cast<std::int32_t>(c * 1048576)));
+    for (double c : {w, x, y, z})
+      PutU32(d, static_cast<std::uint32_t>(static_cast<std::int32_t>(c * 1048576)));
     auto s = xbus::ParseMtData2(d);
     REQUIRE(s.ok());
     CHECK(s->orientation->w == Approx(w));
@@ -162,7 +165,8 @@ TEST_CASE("BusData splits into one block per MT", "[xbus]") {
   std::vector<xbus::LegacyLayout> layouts(3, *xbus::LegacyLayout::From(0x0004, 0));
   Bytes d;
   PutU16(d, 513);
-  for (int i = 0; i < 3; ++i) for (float c : {1.0f, 0.0f, 0.0f, static_cast<float>(i)}) PutFloat(d, c);
+  for (int i = 0; i < 3; ++i)
+    for (float c : {1.0f, 0.0f, 0.0f, static_cast<float>(i)}) PutFloat(d, c);
   auto bus = xbus::ParseBusData(d, layouts);
   REQUIRE(bus.ok());
   CHECK(bus->counter == 513);
@@ -175,12 +179,12 @@ TEST_CASE("BusData splits into one block per MT", "[xbus]") {
 }
 
 TEST_CASE("Legacy layouts size their fields from mode and settings", "[xbus]") {
-  CHECK(xbus::LegacyLayout::From(0x0004, 0x1)->BlockBytes() == 18);        // Xsens' default
-  CHECK(xbus::LegacyLayout::From(0x0006, 0x0)->BlockBytes() == 16 + 36);   // calibrated + quat
-  CHECK(xbus::LegacyLayout::From(0x0006, 0x70)->BlockBytes() == 16);       // acc, gyr, mag omitted
-  CHECK(xbus::LegacyLayout::From(0x0004, 0x300)->BlockBytes() == 32);      // doubles
-  CHECK_FALSE(xbus::LegacyLayout::From(0x4000, 0).ok());  // raw
-  CHECK_FALSE(xbus::LegacyLayout::From(0x0004, 0x4).ok());  // Euler
+  CHECK(xbus::LegacyLayout::From(0x0004, 0x1)->BlockBytes() == 18);       // Xsens' default
+  CHECK(xbus::LegacyLayout::From(0x0006, 0x0)->BlockBytes() == 16 + 36);  // calibrated + quat
+  CHECK(xbus::LegacyLayout::From(0x0006, 0x70)->BlockBytes() == 16);      // acc, gyr, mag omitted
+  CHECK(xbus::LegacyLayout::From(0x0004, 0x300)->BlockBytes() == 32);     // doubles
+  CHECK_FALSE(xbus::LegacyLayout::From(0x4000, 0).ok());                  // raw
+  CHECK_FALSE(xbus::LegacyLayout::From(0x0004, 0x4).ok());                // Euler
   // The quaternion sits after temperature and calibrated data.
   auto layout = *xbus::LegacyLayout::From(0x0007, 0x71);
   Bytes d;
@@ -219,7 +223,8 @@ TEST_CASE("DeviceID: 4 bytes, or 8 as the MTi-600 series sends, nothing else", "
   for (std::size_t n : {0u, 3u, 5u, 6u, 9u}) {
     auto bad = xbus::ParseDeviceId(Bytes(n, 0x11));
     REQUIRE_FALSE(bad.ok());
-    CHECK_THAT(bad.status().message(), Catch::Contains("DeviceID has " + std::to_string(n) + " bytes"));
+    CHECK_THAT(bad.status().message(),
+               Catch::Contains("DeviceID has " + std::to_string(n) + " bytes"));
   }
 }
 

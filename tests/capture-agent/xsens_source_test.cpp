@@ -138,8 +138,9 @@ TEST_CASE(
   CHECK(cmds.back().mid == 0x10);
   // Said once, with the numbers.
   REQUIRE(sink.notices().size() == 1);
-  CHECK_THAT(sink.notices()[0], Catch::Contains("10 MTx at 100 Hz need 16700 bytes/s (167-byte messages), more than "
-                                                "115200 baud 8N2 carries"));
+  CHECK_THAT(sink.notices()[0],
+             Catch::Contains("10 MTx at 100 Hz need 16700 bytes/s (167-byte messages), more than "
+                             "115200 baud 8N2 carries"));
   CHECK_THAT(sink.notices()[0],
              Catch::Contains("the device now talks at 921600 baud (SetBaudrate and Reset"));
   // The device streams at its new rate, and the agent reads it.
@@ -161,7 +162,8 @@ TEST_CASE("A master that takes at most 460800 baud is raised to that", "[xsens][
   CHECK(source.device_summary() == "Xbus Master 00100ABC with 10 MTx at 460800 baud");
 }
 
-TEST_CASE("A master that refuses SetBaudrate: Start fails naming the numbers and nothing streams", "[xsens][baud]") {
+TEST_CASE("A master that refuses SetBaudrate: Start fails naming the numbers and nothing streams",
+          "[xsens][baud]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   device.AcceptBaudUpTo(0);
   RecordingSink sink;
@@ -169,12 +171,18 @@ TEST_CASE("A master that refuses SetBaudrate: Start fails naming the numbers and
   const Status s = source.Start(sink);
   REQUIRE_FALSE(s.ok());
   INFO(s.message());
-  CHECK_THAT(s.message(), Catch::Contains("10 MTx at 100 Hz need 16700 bytes/s (167-byte messages), more than 115200 "
-                                          "baud 8N2 carries with 10 % to spare (9425 of 10473 bytes/s)"));
-  CHECK_THAT(s.message(), Catch::Contains("SetBaudrate 921600 refused (error code 0x04), 460800 refused (error code "
-                                          "0x04) and 230400 refused (error code 0x04)"));
-  CHECK_THAT(s.message(), Catch::Contains("not streaming output that would overflow the line; use period=2042 (56.4 Hz) "
-                                          "or at most 5 MTx"));
+  CHECK_THAT(
+      s.message(),
+      Catch::Contains("10 MTx at 100 Hz need 16700 bytes/s (167-byte messages), more than 115200 "
+                      "baud 8N2 carries with 10 % to spare (9425 of 10473 bytes/s)"));
+  CHECK_THAT(
+      s.message(),
+      Catch::Contains("SetBaudrate 921600 refused (error code 0x04), 460800 refused (error code "
+                      "0x04) and 230400 refused (error code 0x04)"));
+  CHECK_THAT(s.message(),
+             Catch::Contains(
+                 "not streaming output that would overflow the line; use period=2042 (56.4 Hz) "
+                 "or at most 5 MTx"));
   CHECK_FALSE(device.in_measurement());
   for (const auto& c : device.commands()) CHECK(c.mid != 0x10);
   CHECK(device.baud() == 115200);
@@ -281,7 +289,8 @@ TEST_CASE("The fake Xbus Master changes rate only through a reset, as the hardwa
   ::close(fd);
 }
 
-TEST_CASE("negotiate=0 keeps the device's rate and refuses a bus that does not fit", "[xsens][baud]") {
+TEST_CASE("negotiate=0 keeps the device's rate and refuses a bus that does not fit",
+          "[xsens][baud]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   RecordingSink sink;
   Result<XsensOptions> o = ParseXsensOptions(device.path() + "?negotiate=0&timeout_ms=300");
@@ -293,7 +302,8 @@ TEST_CASE("negotiate=0 keeps the device's rate and refuses a bus that does not f
   for (const auto& c : device.commands()) CHECK(c.mid != 0x18);
 }
 
-TEST_CASE("A Bluetooth Xbus Master (rfcomm) is taken at 921600 and its rate left alone", "[xsens][baud]") {
+TEST_CASE("A Bluetooth Xbus Master (rfcomm) is taken at 921600 and its rate left alone",
+          "[xsens][baud]") {
   emotion::testing::TempDir dir;
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   device.TalkAt(921600);
@@ -318,10 +328,11 @@ TEST_CASE("A device an earlier run left at 921600 is found there", "[xsens][baud
   XsensSource source(FastOptions(device.path()));
   REQUIRE(source.Start(sink).ok());
   CHECK(device.agent_baud() == 921600);
-  CHECK(device.garbled() >= 1);  // GoToConfig at 115200 first
+  CHECK(device.garbled() >= 1);                                  // GoToConfig at 115200 first
   for (const auto& c : device.commands()) CHECK(c.mid != 0x18);  // 921600 is enough already
   bool said = false;
-  for (const auto& n : sink.notices()) said |= n.find("answers at 921600 baud, not at 115200") != std::string::npos;
+  for (const auto& n : sink.notices())
+    said |= n.find("answers at 921600 baud, not at 115200") != std::string::npos;
   CHECK(said);
 }
 
@@ -334,12 +345,16 @@ TEST_CASE("A device answering at no rate fails naming each rate tried", "[xsens]
   XsensSource source(o);
   const Status s = source.Start(sink);
   REQUIRE_FALSE(s.ok());
-  CHECK_THAT(s.message(), Catch::Contains("no answer to GoToConfig (0x30) within 100 ms (2 attempts) at 115200 baud, "
-                                          "nor at 921600, 460800 and 230400 baud"));
+  CHECK_THAT(
+      s.message(),
+      Catch::Contains("no answer to GoToConfig (0x30) within 100 ms (2 attempts) at 115200 baud, "
+                      "nor at 921600, 460800 and 230400 baud"));
 }
 
-TEST_CASE("Xbus Master: bus positions come from its configuration when InitBusResults lists another order",
-          "[xsens]") {
+TEST_CASE(
+    "Xbus Master: bus positions come from its configuration when InitBusResults lists another "
+    "order",
+    "[xsens]") {
   std::vector<std::uint32_t> init_order = TenMtx();
   std::reverse(init_order.begin(), init_order.end());
   std::swap(init_order[0], init_order[4]);
@@ -350,8 +365,10 @@ TEST_CASE("Xbus Master: bus positions come from its configuration when InitBusRe
   REQUIRE(source.Start(sink).ok());
   bool said = false;
   for (const auto& n : sink.notices()) {
-    said |= n.find("InitBusResults and the Xbus Master's configuration disagree on the MTx (InitBusResults: 00500105 "
-                   "00500108") != std::string::npos &&
+    said |= n.find(
+                "InitBusResults and the Xbus Master's configuration disagree on the MTx "
+                "(InitBusResults: 00500105 "
+                "00500108") != std::string::npos &&
             n.find("configuration, in bus order: 00500100 00500101") != std::string::npos;
   }
   CHECK(said);
@@ -373,7 +390,8 @@ TEST_CASE("Xbus Master: bus positions come from its configuration when InitBusRe
   CHECK(sensors[0].position == "xsens:bus1");
 }
 
-TEST_CASE("A master that answers bus-device commands under its own bus id is configured", "[xsens]") {
+TEST_CASE("A master that answers bus-device commands under its own bus id is configured",
+          "[xsens]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   device.AnswerFromBid(0xFF);
   RecordingSink sink;
@@ -382,8 +400,10 @@ TEST_CASE("A master that answers bus-device commands under its own bus id is con
   CHECK(device.in_measurement());
 }
 
-TEST_CASE("Before GoToConfig the port's input is flushed, and an Error left from streaming does not stop it",
-          "[xsens]") {
+TEST_CASE(
+    "Before GoToConfig the port's input is flushed, and an Error left from streaming does not stop "
+    "it",
+    "[xsens]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   device.StreamingWithErrorInFlight();
   // Left in the port from before the agent opened it: a frame with a wrong checksum, an Error.
@@ -399,7 +419,8 @@ TEST_CASE("Before GoToConfig the port's input is flushed, and an Error left from
   CHECK(sink.dropped().empty());
 }
 
-TEST_CASE("An MTi answering ReqDID with an 8-byte id is taken, and keyed by all 16 digits", "[xsens]") {
+TEST_CASE("An MTi answering ReqDID with an 8-byte id is taken, and keyed by all 16 digits",
+          "[xsens]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kMtiMtData2);
   device.UseDeviceId64(0x0080000012345678ull);
   RecordingSink sink;
@@ -415,22 +436,30 @@ TEST_CASE("An MTi answering ReqDID with an 8-byte id is taken, and keyed by all 
   CHECK(sensors[0].id_bytes == 8);
 }
 
-TEST_CASE("emotion-agent devices --source xsens: shows each id in the form the device gave it", "[xsens][devices]") {
+TEST_CASE("emotion-agent devices --source xsens: shows each id in the form the device gave it",
+          "[xsens][devices]") {
   SECTION("an MTi-600 with an 8-byte DeviceID") {
     FakeXbusDevice device(FakeXbusDevice::Kind::kMtiMtData2);
     device.UseDeviceId64(0x0080000012345678ull);
     std::ostringstream out;
-    REQUIRE(ListSourceDevices("xsens:" + device.path() + "?timeout_ms=300", std::chrono::milliseconds(0), out).ok());
-    CHECK(out.str() == "xsens:" + device.path() + ": MTi 0080000012345678 (MTData2) at 115200 baud\n"
-                       "  0080000012345678 (8-byte DeviceID)  key xsens:0080000012345678\n");
+    REQUIRE(ListSourceDevices("xsens:" + device.path() + "?timeout_ms=300",
+                              std::chrono::milliseconds(0), out)
+                .ok());
+    CHECK(out.str() == "xsens:" + device.path() +
+                           ": MTi 0080000012345678 (MTData2) at 115200 baud\n"
+                           "  0080000012345678 (8-byte DeviceID)  key xsens:0080000012345678\n");
   }
   SECTION("an Xbus Master's MTx with 4-byte ids, by bus position") {
     FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, {0x00500100, 0x00500101});
     std::ostringstream out;
-    REQUIRE(ListSourceDevices("xsens:" + device.path() + "?timeout_ms=300", std::chrono::milliseconds(0), out).ok());
-    CHECK(out.str() == "xsens:" + device.path() + ": Xbus Master 00100ABC with 2 MTx at 115200 baud\n"
-                       "  bus 1  00500100 (4-byte DeviceID)  key xsens:00500100 or xsens:bus1\n"
-                       "  bus 2  00500101 (4-byte DeviceID)  key xsens:00500101 or xsens:bus2\n");
+    REQUIRE(ListSourceDevices("xsens:" + device.path() + "?timeout_ms=300",
+                              std::chrono::milliseconds(0), out)
+                .ok());
+    CHECK(out.str() ==
+          "xsens:" + device.path() +
+              ": Xbus Master 00100ABC with 2 MTx at 115200 baud\n"
+              "  bus 1  00500100 (4-byte DeviceID)  key xsens:00500100 or xsens:bus1\n"
+              "  bus 2  00500101 (4-byte DeviceID)  key xsens:00500101 or xsens:bus2\n");
   }
 }
 
@@ -444,12 +473,14 @@ TEST_CASE("A DeviceID of another length is refused saying what came", "[xsens]")
   CHECK_THAT(s.message(), Catch::Contains("DeviceID has 6 bytes; a device sends 4"));
 }
 
-TEST_CASE("Xbus Master: ten MTx stream with each sample keyed by device id and bus position", "[xsens]") {
+TEST_CASE("Xbus Master: ten MTx stream with each sample keyed by device id and bus position",
+          "[xsens]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   RecordingSink sink;
   XsensSource source(FastOptions(device.path()));
   REQUIRE(source.Start(sink).ok());
-  for (int k = 0; k < 20; ++k) device.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
+  for (int k = 0; k < 20; ++k)
+    device.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
   REQUIRE(sink.WaitForSets(20));
   const auto sets = sink.sets();
   for (int k = 0; k < 20; ++k) {
@@ -473,8 +504,9 @@ TEST_CASE("Xbus Master: corrupted bytes and a wrong checksum cost only their fra
   XsensSource source(FastOptions(device.path()));
   REQUIRE(source.Start(sink).ok());
   for (int k = 0; k < 30; ++k) {
-    std::vector<std::uint8_t> frame = FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k));
-    if (k == 10) frame[20] ^= 0x40;          // a flipped bit: the checksum no longer adds up
+    std::vector<std::uint8_t> frame =
+        FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k));
+    if (k == 10) frame[20] ^= 0x40;  // a flipped bit: the checksum no longer adds up
     if (k == 20) device.Write({0x13, 0xFA, 0x00, 0xFA, 0xFF, 0xFA});  // line noise before a frame
     device.Write(frame);
   }
@@ -489,7 +521,8 @@ TEST_CASE("Xbus Master: corrupted bytes and a wrong checksum cost only their fra
   CHECK_THAT(dropped.front(), Catch::Contains("bad checksum"));
 }
 
-TEST_CASE("Xbus Master: NaN and non-unit quaternions are dropped and counted per sensor", "[xsens]") {
+TEST_CASE("Xbus Master: NaN and non-unit quaternions are dropped and counted per sensor",
+          "[xsens]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   RecordingSink sink;
   XsensSource source(FastOptions(device.path()));
@@ -543,7 +576,8 @@ struct Notices {
     };
   }
   // Waits until a notice containing `part` has come (after the first `skip` notices).
-  bool WaitFor(const std::string& part, std::size_t skip = 0, std::chrono::seconds timeout = std::chrono::seconds(5)) {
+  bool WaitFor(const std::string& part, std::size_t skip = 0,
+               std::chrono::seconds timeout = std::chrono::seconds(5)) {
     std::unique_lock lock(mu);
     return cv.wait_for(lock, timeout, [&] {
       for (std::size_t i = skip; i < texts.size(); ++i) {
@@ -562,7 +596,8 @@ std::unique_ptr<Agent> XsensAgent(const std::string& spool, XsensOptions source,
   AgentOptions options;
   options.spool_path = spool;
   options.notice = notices.Sink();
-  auto agent = Agent::Create(std::move(options), std::make_unique<XsensSource>(std::move(source)), SensorMap{});
+  auto agent = Agent::Create(std::move(options), std::make_unique<XsensSource>(std::move(source)),
+                             SensorMap{});
   REQUIRE(agent.ok());
   return std::move(*agent);
 }
@@ -573,7 +608,8 @@ TEST_CASE("A device that stops streaming is reported silent by sensor name", "[x
   Notices notices;
   auto agent = XsensAgent(dir.file("spool.take"), FastOptions(device.path()), notices);
   REQUIRE(agent->Start().ok());
-  for (int k = 0; k < 20; ++k) device.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
+  for (int k = 0; k < 20; ++k)
+    device.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
   // Then nothing: within the silence time and one report the agent names every sensor.
   CHECK(notices.WaitFor("sensor xsens:00500109 (right shank) is silent"));
   agent->Stop();
@@ -589,8 +625,10 @@ void PointLink(const std::string& link, const std::string& target) {
   std::filesystem::rename(tmp, link);
 }
 
-TEST_CASE("An unplugged Xbus Master is reported, reopened at the same path and configured again, and frames go on",
-          "[xsens][agent]") {
+TEST_CASE(
+    "An unplugged Xbus Master is reported, reopened at the same path and configured again, and "
+    "frames go on",
+    "[xsens][agent]") {
   emotion::testing::TempDir dir;
   const std::string port = dir.file("ttyUSB0");
   auto first = std::make_unique<FakeXbusDevice>(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
@@ -601,18 +639,21 @@ TEST_CASE("An unplugged Xbus Master is reported, reopened at the same path and c
   Notices notices;
   auto agent = XsensAgent(dir.file("spool.take"), options, notices);
   REQUIRE(agent->Start().ok());
-  for (int k = 0; k < 20; ++k) first->Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
+  for (int k = 0; k < 20; ++k)
+    first->Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
   REQUIRE(WaitUntil([&] { return agent->frames_recorded() == 20; }));
 
   first->Unplug();
   CHECK(notices.WaitFor("the device is gone; recording goes on, and " + port + " is opened again"));
-  CHECK_THAT(agent->StatusLine(), Catch::StartsWith("xsens:" + port + " (device lost, reopening) |"));
+  CHECK_THAT(agent->StatusLine(),
+             Catch::StartsWith("xsens:" + port + " (device lost, reopening) |"));
   const std::size_t before_replug = notices.count();
   // Plugged in again: a new device node, reached at the same path.
   FakeXbusDevice second(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   PointLink(port, second.path());
-  REQUIRE(notices.WaitFor("the device is back (Xbus Master 00100ABC with 10 MTx at 921600 baud), configured again",
-                          before_replug));
+  REQUIRE(notices.WaitFor(
+      "the device is back (Xbus Master 00100ABC with 10 MTx at 921600 baud), configured again",
+      before_replug));
   CHECK(second.in_measurement());
   CHECK(second.baud() == 921600);
   std::vector<int> mids;
@@ -625,7 +666,8 @@ TEST_CASE("An unplugged Xbus Master is reported, reopened at the same path and c
                                  0x04, 0x10});
   CHECK_THAT(agent->StatusLine(), Catch::StartsWith("xsens:" + port + " |"));
 
-  for (int k = 50; k < 70; ++k) second.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
+  for (int k = 50; k < 70; ++k)
+    second.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(k), BusQuats(k)));
   REQUIRE(WaitUntil([&] { return agent->frames_recorded() == 40; }));
   agent->Stop();
   // The take goes on where it was: sequences 21..40 are the second device's frames.
@@ -647,9 +689,12 @@ std::vector<double> SpoolTimes(const std::string& path) {
   return times;
 }
 
-double Seconds(std::chrono::steady_clock::duration d) { return std::chrono::duration<double>(d).count(); }
+double Seconds(std::chrono::steady_clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
 
-TEST_CASE("Xbus Master: frame times follow the master's sample counter, across its wrap", "[xsens][agent][time]") {
+TEST_CASE("Xbus Master: frame times follow the master's sample counter, across its wrap",
+          "[xsens][agent][time]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kXbusMaster, TenMtx());
   emotion::testing::TempDir dir;
   Notices notices;
@@ -661,7 +706,8 @@ TEST_CASE("Xbus Master: frame times follow the master's sample counter, across i
   for (std::uint32_t c = 65530; c < 65546; ++c) counts.push_back(c);
   for (std::uint32_t c = 65548; c < 65552; ++c) counts.push_back(c);
   for (std::size_t k = 0; k < counts.size(); ++k) {
-    device.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(counts[k] & 0xFFFF), BusQuats(static_cast<int>(k))));
+    device.Write(FakeXbusDevice::BusData(static_cast<std::uint16_t>(counts[k] & 0xFFFF),
+                                         BusQuats(static_cast<int>(k))));
   }
   REQUIRE(WaitUntil([&] { return agent->frames_recorded() == counts.size(); }));
   agent->Stop();
@@ -669,7 +715,8 @@ TEST_CASE("Xbus Master: frame times follow the master's sample counter, across i
   REQUIRE(times.size() == counts.size());
   for (std::size_t k = 0; k < counts.size(); ++k) {
     INFO("frame " << k << ", counter " << (counts[k] & 0xFFFF));
-    CHECK(times[k] == Approx((counts[k] - counts[0]) * 0.01).margin(1e-9));  // period 1152 / 115200 s
+    CHECK(times[k] ==
+          Approx((counts[k] - counts[0]) * 0.01).margin(1e-9));  // period 1152 / 115200 s
   }
 }
 
@@ -698,7 +745,8 @@ TEST_CASE("Xbus Master reopened: its counter starts again and the take's time go
   PointLink(port, second.path());
   REQUIRE(notices.WaitFor("the device is back", before_replug));
   const auto second_written = std::chrono::steady_clock::now();
-  for (int k = 0; k < 20; ++k) CHECK(second.SendSample(BusQuats(50 + k)) == static_cast<std::uint64_t>(k));
+  for (int k = 0; k < 20; ++k)
+    CHECK(second.SendSample(BusQuats(50 + k)) == static_cast<std::uint64_t>(k));
   REQUIRE(WaitUntil([&] { return agent->frames_recorded() == 40; }));
   const auto second_recorded = std::chrono::steady_clock::now();
   agent->Stop();
@@ -725,17 +773,20 @@ TEST_CASE("MTi with MTData2: sample times from SampleTimeFine, across its wrap",
   REQUIRE(source.Start(sink).ok());
   // 2.5 ms apart in 10 kHz ticks, wrapping at 2^32 after the third; the packet counter stands
   // still, so only SampleTimeFine can give these times.
-  for (std::uint32_t k = 0; k < 8; ++k) device.Write(FakeXbusDevice::MtData2(7, 4294966800u + 250u * k, TestQuat(0, 0)));
+  for (std::uint32_t k = 0; k < 8; ++k)
+    device.Write(FakeXbusDevice::MtData2(7, 4294966800u + 250u * k, TestQuat(0, 0)));
   REQUIRE(sink.WaitForSets(8));
   const auto sets = sink.sets();
   for (std::size_t k = 1; k < 8; ++k) {
     INFO("sample " << k);
-    CHECK(sets[k].samples[0].source_time_s - sets[k - 1].samples[0].source_time_s == Approx(0.025).margin(1e-9));
+    CHECK(sets[k].samples[0].source_time_s - sets[k - 1].samples[0].source_time_s ==
+          Approx(0.025).margin(1e-9));
     CHECK(sets[k].samples[0].clock_epoch == sets[0].samples[0].clock_epoch);
   }
 }
 
-TEST_CASE("A legacy MTx: sample times from its sample counter at the configured period", "[xsens][time]") {
+TEST_CASE("A legacy MTx: sample times from its sample counter at the configured period",
+          "[xsens][time]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kMtxLegacy);
   device.CountFrom(65534);
   RecordingSink sink;
@@ -747,7 +798,8 @@ TEST_CASE("A legacy MTx: sample times from its sample counter at the configured 
   REQUIRE(sink.WaitForSets(4));
   const auto sets = sink.sets();
   for (std::size_t k = 1; k < 4; ++k) {
-    CHECK(sets[k].samples[0].source_time_s - sets[k - 1].samples[0].source_time_s == Approx(0.02).margin(1e-9));
+    CHECK(sets[k].samples[0].source_time_s - sets[k - 1].samples[0].source_time_s ==
+          Approx(0.02).margin(1e-9));
   }
 }
 
@@ -799,7 +851,8 @@ TEST_CASE("MTi with MTData2: quaternion and packet counter and sample time", "[x
   // Quaternion 0x2010 at 100 Hz first.
   CHECK(std::vector<std::uint8_t>(cmds[2].data.begin(), cmds[2].data.begin() + 4) ==
         std::vector<std::uint8_t>{0x20, 0x10, 0x00, 0x64});
-  for (int k = 0; k < 5; ++k) device.Write(FakeXbusDevice::MtData2(static_cast<std::uint16_t>(k), 100u * k, TestQuat(3, k)));
+  for (int k = 0; k < 5; ++k)
+    device.Write(FakeXbusDevice::MtData2(static_cast<std::uint16_t>(k), 100u * k, TestQuat(3, k)));
   REQUIRE(sink.WaitForSets(5));
   const auto sets = sink.sets();
   CHECK(sets[4].samples[0].sensor == "xsens:0360123F");
@@ -822,17 +875,20 @@ TEST_CASE("A single MTx without MTData2 falls back to legacy MTData", "[xsens]")
   CHECK(TwistHeadingDeg(sink.sets()[0].samples[0].orientation) == Approx(12).margin(1e-3));
 }
 
-TEST_CASE("A single legacy MT gets SetOutputSkipFactor 0, so a stored 0xFFFF does not silence it", "[xsens]") {
+TEST_CASE("A single legacy MT gets SetOutputSkipFactor 0, so a stored 0xFFFF does not silence it",
+          "[xsens]") {
   FakeXbusDevice device(FakeXbusDevice::Kind::kMtxLegacy);  // stored skip factor 0xFFFF
   RecordingSink sink;
   XsensSource source(FastOptions(device.path()));
   REQUIRE(source.Start(sink).ok());
   const auto cmds = device.commands();
-    const auto skip = std::find_if(cmds.begin(), cmds.end(), [](const auto& c) { return c.mid == 0xD4; });
+  const auto skip =
+      std::find_if(cmds.begin(), cmds.end(), [](const auto& c) { return c.mid == 0xD4; });
   REQUIRE(skip != cmds.end());
   CHECK(skip->bid == 0xFF);
   CHECK(skip->data == std::vector<std::uint8_t>{0, 0});
-  CHECK(std::find_if(skip, cmds.end(), [](const auto& c) { return c.mid == 0x10; }) != cmds.end());  // before measuring
+  CHECK(std::find_if(skip, cmds.end(), [](const auto& c) { return c.mid == 0x10; }) !=
+        cmds.end());  // before measuring
   // The device sends every sample of its own now.
   for (int k = 0; k < 3; ++k) device.SendSample({TestQuat(0, k)});
   REQUIRE(sink.WaitForSets(3));
@@ -847,7 +903,8 @@ TEST_CASE("Heading reset is sent to every MT on the bus", "[xsens]") {
   // The fake acknowledges each; wait until it has seen all ten.
   auto count = [&] {
     int n = 0;
-    for (const auto& c : device.commands()) n += c.mid == 0xA4 && c.data == std::vector<std::uint8_t>{0, 1};
+    for (const auto& c : device.commands())
+      n += c.mid == 0xA4 && c.data == std::vector<std::uint8_t>{0, 1};
     return n;
   };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
@@ -872,7 +929,8 @@ TEST_CASE("Xsens spec options are parsed and checked", "[xsens]") {
   CHECK(reopen->reopen_min_ms == 100);
   CHECK(reopen->reopen_max_ms == 2000);
   CHECK(ParseXsensOptions("/dev/ttyUSB0?reopen_ms=3000")->reopen_max_ms == 5000);
-  CHECK(ParseXsensOptions("/dev/ttyUSB0?reopen_ms=8000")->reopen_max_ms == 8000);  // never below the first wait
+  CHECK(ParseXsensOptions("/dev/ttyUSB0?reopen_ms=8000")->reopen_max_ms ==
+        8000);  // never below the first wait
   CHECK(ParseXsensOptions("/dev/ttyUSB0?wake_ms=500")->wake_ms == 500);
   CHECK(ParseXsensOptions("/dev/ttyUSB0")->wake_ms == 2000);
   CHECK_FALSE(ParseXsensOptions("/dev/ttyUSB0?wake_ms=10").ok());

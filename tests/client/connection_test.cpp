@@ -14,7 +14,8 @@ namespace {
 
 using emotion::testing::TempDir;
 
-TEST_CASE("connection: the log-in file gives server and token, the command line overrides the server") {
+TEST_CASE(
+    "connection: the log-in file gives server and token, the command line overrides the server") {
   TempDir dir;
   const std::string file = dir.file("token");
   REQUIRE(WriteTokenFile(file, {"clinic.example:7000", "abc123"}).ok());
@@ -40,7 +41,9 @@ TEST_CASE("connection: the log-in file gives server and token, the command line 
   CHECK(c->server == kDefaultServer);
 }
 
-TEST_CASE("connection: a named log-in file must be there and every file must read, the default may be missing") {
+TEST_CASE(
+    "connection: a named log-in file must be there and every file must read, the default may be "
+    "missing") {
   TempDir dir;
   ConnectOptions o;
   o.token_file = dir.file("missing");

@@ -1,10 +1,9 @@
 // emotion-client itself, run headless under Xvfb with Mesa's software renderer: the pictures it
 // writes are checked where the same camera puts the avatar's joints, and its WAV file is heard.
-#include <catch2/catch.hpp>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -53,14 +52,17 @@ RunResult RunClient(const testing::TempDir& dir, const std::string& args, bool d
   return r;
 }
 
-std::string SizeArg() { return " --size " + std::to_string(kWidth) + "x" + std::to_string(kHeight); }
+std::string SizeArg() {
+  return " --size " + std::to_string(kWidth) + "x" + std::to_string(kHeight);
+}
 
 std::size_t DistinctColours(const Image& img) {
   std::vector<std::uint32_t> colours;
   for (int y = 0; y < img.height; y += 4) {
     for (int x = 0; x < img.width; x += 4) {
       const Image::Rgb p = img.At(x, y);
-      colours.push_back(static_cast<std::uint32_t>(p.r) << 16 | static_cast<std::uint32_t>(p.g) << 8 | p.b);
+      colours.push_back(static_cast<std::uint32_t>(p.r) << 16 |
+                        static_cast<std::uint32_t>(p.g) << 8 | p.b);
     }
   }
   std::sort(colours.begin(), colours.end());
@@ -68,10 +70,12 @@ std::size_t DistinctColours(const Image& img) {
 }
 
 // Where the client draws a segment's midpoint: the same scene frame, the same camera.
-glm::vec2 SegmentPixel(const ViewState& view, const SceneSettings& settings, std::size_t avatar, Segment s) {
+glm::vec2 SegmentPixel(const ViewState& view, const SceneSettings& settings, std::size_t avatar,
+                       Segment s) {
   const SceneFrame frame = BuildSceneFrame(view, settings, BodyDimensions::ForHeight(1.75));
   REQUIRE(frame.avatars.size() > avatar);
-  const auto px = ProjectToPixel(frame.camera, SegmentMidpoint(frame.avatars[avatar].placement, s), kWidth, kHeight);
+  const auto px = ProjectToPixel(frame.camera, SegmentMidpoint(frame.avatars[avatar].placement, s),
+                                 kWidth, kHeight);
   REQUIRE(px);
   return *px;
 }
@@ -103,8 +107,9 @@ TEST_CASE("expert playback: a picture with the expert where the camera puts them
   Result<std::unique_ptr<OfflineSession>> session = OfflineSession::Open("", "", "sun-salutation");
   REQUIRE(session.ok());
   const double at = MilestoneTimes((*session)->expert())[0];
-  const RunResult r = RunClient(dir, "--headless --screenshot " + dir.file("expert.png") +
-                                         " --mode expert --camera front --at " + std::to_string(at) + SizeArg());
+  const RunResult r =
+      RunClient(dir, "--headless --screenshot " + dir.file("expert.png") +
+                         " --mode expert --camera front --at " + std::to_string(at) + SizeArg());
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   Result<Image> img = ReadPng(dir.file("expert.png"));
@@ -131,12 +136,14 @@ TEST_CASE("live offline: the off forearm is red, a segment within tolerance gree
   testing::TempDir dir;
   const Take player = ForearmFaultTake();
   REQUIRE(WriteTakeFile(dir.file("player.take"), player).ok());
-  Result<std::unique_ptr<OfflineSession>> session = OfflineSession::Open(dir.file("player.take"), "", "");
+  Result<std::unique_ptr<OfflineSession>> session =
+      OfflineSession::Open(dir.file("player.take"), "", "");
   REQUIRE(session.ok());
   const double at = MilestoneTimes(player)[0] + 1.0;
-  const RunResult r = RunClient(dir, "--headless --screenshot " + dir.file("live.png") + " --take " +
-                                         dir.file("player.take") + " --mode live --guide off --camera front --at " +
-                                         std::to_string(at) + " --wav " + dir.file("live.wav") + SizeArg());
+  const RunResult r =
+      RunClient(dir, "--headless --screenshot " + dir.file("live.png") + " --take " +
+                         dir.file("player.take") + " --mode live --guide off --camera front --at " +
+                         std::to_string(at) + " --wav " + dir.file("live.wav") + SizeArg());
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   Result<Image> img = ReadPng(dir.file("live.png"));
@@ -169,21 +176,25 @@ TEST_CASE("live offline: the off forearm is red, a segment within tolerance gree
   CHECK(r.output.find("1 prompts") != std::string::npos);
 }
 
-TEST_CASE("the bench draws into the window what a screenshot shows, and prints frame times", "[headless]") {
+TEST_CASE("the bench draws into the window what a screenshot shows, and prints frame times",
+          "[headless]") {
   testing::TempDir dir;
   const Take player = ForearmFaultTake();
   REQUIRE(WriteTakeFile(dir.file("player.take"), player).ok());
-  const std::string view = " --take " + dir.file("player.take") + " --mode live --guide off --camera front --at " +
+  const std::string view = " --take " + dir.file("player.take") +
+                           " --mode live --guide off --camera front --at " +
                            std::to_string(MilestoneTimes(player)[0] + 1.0) + SizeArg();
   // The bench's kept frame comes from the window's own framebuffer (the environment copied in
   // upside down and back, the last of three frames the kept copy); the screenshot's from an
   // offscreen one without multisampling, drawn the plain way.
-  const RunResult bench = RunClient(dir, "--bench --frames 5 --screenshot " + dir.file("bench.png") + view);
+  const RunResult bench =
+      RunClient(dir, "--bench --frames 5 --screenshot " + dir.file("bench.png") + view);
   INFO(bench.output);
   REQUIRE(bench.exit_code == 0);
   CHECK(bench.output.find("5 frames") != std::string::npos);
   CHECK(bench.output.find("frames per second") != std::string::npos);
-  const RunResult shot = RunClient(dir, "--headless --samples 0 --screenshot " + dir.file("shot.png") + view);
+  const RunResult shot =
+      RunClient(dir, "--headless --samples 0 --screenshot " + dir.file("shot.png") + view);
   INFO(shot.output);
   REQUIRE(shot.exit_code == 0);
   Result<Image> a = ReadPng(dir.file("bench.png"));
@@ -197,7 +208,8 @@ TEST_CASE("the bench draws into the window what a screenshot shows, and prints f
   for (int y = 0; y < a->height; ++y) {
     for (int x = 0; x < a->width; ++x) {
       const Image::Rgb p = a->At(x, y), q = b->At(x, y);
-      if (std::abs(p.r - q.r) > 16 || std::abs(p.g - q.g) > 16 || std::abs(p.b - q.b) > 16) ++differ;
+      if (std::abs(p.r - q.r) > 16 || std::abs(p.g - q.g) > 16 || std::abs(p.b - q.b) > 16)
+        ++differ;
     }
   }
   CHECK(differ < static_cast<std::size_t>(a->width * a->height / 200));
@@ -213,8 +225,9 @@ TEST_CASE("every mode renders a picture", "[headless]") {
   REQUIRE(WriteTakeFile(dir.file("player.take"), ForearmFaultTake()).ok());
   for (const char* mode : {"calibrate", "expert", "live", "playback", "results"}) {
     const std::string png = dir.file(std::string(mode) + ".png");
-    const RunResult r = RunClient(dir, "--headless --screenshot " + png + " --take " + dir.file("player.take") +
-                                           " --mode " + mode + " --size 640x360");
+    const RunResult r =
+        RunClient(dir, "--headless --screenshot " + png + " --take " + dir.file("player.take") +
+                           " --mode " + mode + " --size 640x360");
     INFO(mode << ": " << r.output);
     REQUIRE(r.exit_code == 0);
     Result<Image> img = ReadPng(png);
@@ -240,7 +253,9 @@ TEST_CASE("bad command lines are refused with the option named", "[headless]") {
   CHECK(r.output.find("--sweep needs --bench") != std::string::npos);
   r = RunClient(dir, "--headless --screenshot x.png --at soon", false);
   CHECK(r.output.find("--at: 'soon' is not a number") != std::string::npos);
-  r = RunClient(dir, "--headless --screenshot " + dir.file("x.png") + " --take " + dir.file("missing.take"), false);
+  r = RunClient(
+      dir, "--headless --screenshot " + dir.file("x.png") + " --take " + dir.file("missing.take"),
+      false);
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("missing.take") != std::string::npos);
 }

@@ -1,6 +1,5 @@
 // PNG and WAV files, and speech synthesis with the real espeak-ng.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <fstream>
 
@@ -69,7 +68,10 @@ TEST_CASE("espeak-ng speaks a prompt: audible, about as long as the words", "[sp
   REQUIRE(synth.ok());
   Audio short_text, long_text;
   REQUIRE((*synth)->Speak("Good.", short_text).ok());
-  REQUIRE((*synth)->Speak("Breathe in and raise your arms over your head, gently arching your back.", long_text).ok());
+  REQUIRE((*synth)
+              ->Speak("Breathe in and raise your arms over your head, gently arching your back.",
+                      long_text)
+              .ok());
   CHECK(long_text.DurationS() > 2.0);
   CHECK(long_text.DurationS() < 12.0);
   CHECK(long_text.DurationS() > short_text.DurationS() * 2);

@@ -1,8 +1,7 @@
 // What the modes show, from takes: timeline look-ups, the offline session in each mode, the
 // sentences naming the worst segments, the scene frame.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 
 #include "emotion/feedback_json.h"
 #include "emotion/feedback_options.h"
@@ -54,8 +53,8 @@ Take StandingStill(const Pose& pose, double seconds) {
 }
 
 std::size_t CountText(const std::vector<Prompt>& prompts, const std::string& text) {
-  return static_cast<std::size_t>(
-      std::count_if(prompts.begin(), prompts.end(), [&](const Prompt& p) { return p.text == text; }));
+  return static_cast<std::size_t>(std::count_if(prompts.begin(), prompts.end(),
+                                                [&](const Prompt& p) { return p.text == text; }));
 }
 
 std::unique_ptr<OfflineSession> SunSalutation(std::optional<Take> player) {
@@ -73,9 +72,12 @@ std::unique_ptr<OfflineSession> SunSalutation(std::optional<Take> player) {
 
 TEST_CASE("PoseAt slerps between frames and clamps at the ends", "[timeline]") {
   const Take t = TwoFrameTake();
-  CHECK(GeodesicAngleDeg(PoseAt(t, 0.0)[Index(Segment::kChest)], Identity()) == Approx(0).margin(1e-9));
-  CHECK(GeodesicAngleDeg(PoseAt(t, 2.0)[Index(Segment::kChest)], Identity()) == Approx(20).margin(1e-6));
-  CHECK(GeodesicAngleDeg(PoseAt(t, 9.0)[Index(Segment::kChest)], Identity()) == Approx(40).margin(1e-6));
+  CHECK(GeodesicAngleDeg(PoseAt(t, 0.0)[Index(Segment::kChest)], Identity()) ==
+        Approx(0).margin(1e-9));
+  CHECK(GeodesicAngleDeg(PoseAt(t, 2.0)[Index(Segment::kChest)], Identity()) ==
+        Approx(20).margin(1e-6));
+  CHECK(GeodesicAngleDeg(PoseAt(t, 9.0)[Index(Segment::kChest)], Identity()) ==
+        Approx(40).margin(1e-6));
 }
 
 TEST_CASE("routine progress maps milestones to k / N and back", "[timeline]") {
@@ -84,7 +86,8 @@ TEST_CASE("routine progress maps milestones to k / N and back", "[timeline]") {
   CHECK(ProgressAt(marks, 0.0, 2.0) == Approx(0.25));
   CHECK(ProgressAt(marks, 0.0, 5.5) == Approx(0.625));
   CHECK(ProgressAt(marks, 0.0, 12.0) == Approx(1.0));
-  for (double t : {0.3, 1.9, 4.0, 5.9, 7.5, 10.0}) CHECK(TimeAtProgress(marks, 0.0, ProgressAt(marks, 0.0, t)) == Approx(t));
+  for (double t : {0.3, 1.9, 4.0, 5.9, 7.5, 10.0})
+    CHECK(TimeAtProgress(marks, 0.0, ProgressAt(marks, 0.0, t)) == Approx(t));
 }
 
 TEST_CASE("worst segments are named in words with their degrees, worst first", "[view]") {
@@ -100,7 +103,8 @@ TEST_CASE("worst segments are named in words with their degrees, worst first", "
   CHECK(WorstSegmentSentences(e, 1).size() == 1);
 }
 
-TEST_CASE("expert playback names the milestone and speaks it as the expert sets off toward it", "[offline]") {
+TEST_CASE("expert playback names the milestone and speaks it as the expert sets off toward it",
+          "[offline]") {
   auto s = SunSalutation(std::nullopt);
   const std::vector<Milestone>& ms = s->routine().milestones;
   const std::vector<double> marks = MilestoneTimes(s->expert());
@@ -193,7 +197,8 @@ TEST_CASE("live offline: between milestones the colours are the live gate's own 
   CHECK((*v.errors)[Index(Segment::kForearmL)].within);
 }
 
-TEST_CASE("live offline: a player in the pose completes the milestone and the expert goes on", "[offline]") {
+TEST_CASE("live offline: a player in the pose completes the milestone and the expert goes on",
+          "[offline]") {
   auto s = SunSalutation(Take{});  // an empty take stands for "the expert's take as the player"
   const std::vector<double> marks = MilestoneTimes(s->expert());
   const Milestone& first = s->routine().milestones[0];
@@ -211,7 +216,9 @@ TEST_CASE("live offline: a player in the pose completes the milestone and the ex
   CHECK(prompts.empty());
 }
 
-TEST_CASE("live offline: a player who cannot get into the pose is told what to change, then goes on", "[offline]") {
+TEST_CASE(
+    "live offline: a player who cannot get into the pose is told what to change, then goes on",
+    "[offline]") {
   auto expert_only = SunSalutation(std::nullopt);
   const Milestone& first = expert_only->routine().milestones[0];
   const GateConfig& gate = first.gate;
@@ -287,7 +294,8 @@ TEST_CASE("results of a take with gate records are rated with them, a server's s
   const Take expert = MakeExpertTake(*routine);
   // A live take: the expert waited 3 s at every gate, which asked for a 1 s hold.
   Take live = WithForearmFault(expert, 10);
-  for (std::uint32_t k = 1; k <= routine->milestones.size(); ++k) AddGateRecord(live.info, {k, 3.0, 1.0, 15.0, false});
+  for (std::uint32_t k = 1; k <= routine->milestones.size(); ++k)
+    AddGateRecord(live.info, {k, 3.0, 1.0, 15.0, false});
   auto on_disk = OfflineSession::FromTakes(*routine, expert, live, "test");
   REQUIRE(on_disk.ok());
   const ViewState v = (*on_disk)->View(Mode::kResults, 0, nullptr);
@@ -300,13 +308,15 @@ TEST_CASE("results of a take with gate records are rated with them, a server's s
   // A session on a server: what it stored, as it is, or why there is none; never computed here.
   Feedback stored = *expected;
   stored.overall.score = 12.5;
-  auto from_server = OfflineSession::FromTakes(*routine, expert, live, "server", Result<Feedback>(stored));
+  auto from_server =
+      OfflineSession::FromTakes(*routine, expert, live, "server", Result<Feedback>(stored));
   REQUIRE(from_server.ok());
   const ViewState s = (*from_server)->View(Mode::kResults, 0, nullptr);
   REQUIRE(s.results.feedback);
   CHECK(s.results.feedback->overall.score == 12.5);
-  auto none = OfflineSession::FromTakes(*routine, expert, live, "server",
-                                        Result<Feedback>(Status::NotFound("no feedback from the server: not finished")));
+  auto none = OfflineSession::FromTakes(
+      *routine, expert, live, "server",
+      Result<Feedback>(Status::NotFound("no feedback from the server: not finished")));
   REQUIRE(none.ok());
   const ViewState n = (*none)->View(Mode::kResults, 0, nullptr);
   CHECK_FALSE(n.results.feedback);
@@ -340,7 +350,8 @@ TEST_CASE("the scene frame colours the player by error and places the guide", "[
   CHECK(BuildSceneFrame(v, off, body).avatars.size() == 1);
 }
 
-TEST_CASE("live offline: a player without arm sensors is drawn grey there and passes on the legs", "[offline][worn]") {
+TEST_CASE("live offline: a player without arm sensors is drawn grey there and passes on the legs",
+          "[offline][worn]") {
   auto expert_only = SunSalutation(std::nullopt);
   // The forearm 45 degrees off, but not worn: the gate does not see it.
   Take knee = WithForearmFault(expert_only->expert(), 45);

@@ -126,8 +126,8 @@ double HoldPose(TestAgent& agent, std::uint64_t& seq, Frame frame, double time_s
 }
 
 std::size_t CountText(const std::vector<Prompt>& prompts, const std::string& text) {
-  return static_cast<std::size_t>(
-      std::count_if(prompts.begin(), prompts.end(), [&](const Prompt& p) { return p.text == text; }));
+  return static_cast<std::size_t>(std::count_if(prompts.begin(), prompts.end(),
+                                                [&](const Prompt& p) { return p.text == text; }));
 }
 
 }  // namespace
@@ -142,7 +142,8 @@ TEST_CASE("a finished session: results from the stored take, then the history", 
     REQUIRE(agent.Finish().ok());
   }
   std::vector<Prompt> prompts;
-  ViewState v = PollView(*watch, Mode::kResults, prompts, [](const ViewState& s) { return s.results.feedback.has_value(); });
+  ViewState v = PollView(*watch, Mode::kResults, prompts,
+                         [](const ViewState& s) { return s.results.feedback.has_value(); });
   INFO(v.status);
   REQUIRE(v.results.feedback);
   CHECK(v.results.feedback->segments.size() == f.routine.milestones.size());
@@ -168,7 +169,8 @@ TEST_CASE("a finished session: results from the stored take, then the history", 
   CHECK(h.results.sessions[0].state == "finished");
   CHECK(h.results.shown_session == f.session.id());
   CHECK((*history)->OpenSession(f.session.id()).empty());
-  CHECK((*history)->OpenSession(f.session.id() + 7).find("not in your history") != std::string::npos);
+  CHECK((*history)->OpenSession(f.session.id() + 7).find("not in your history") !=
+        std::string::npos);
 }
 
 TEST_CASE("a live session: poses, the gate's colours, the milestone prompt, a reset", "[remote]") {
@@ -263,7 +265,8 @@ TEST_CASE("a live session: a player who cannot get into the pose hears the hint 
   CHECK(prompts.empty());
 }
 
-TEST_CASE("a live session: a pose the player cannot hold is skipped, in the view and the results", "[remote]") {
+TEST_CASE("a live session: a pose the player cannot hold is skipped, in the view and the results",
+          "[remote]") {
   LiveFixture f;
   auto watch = f.Watch();
   TestAgent agent(*f.server.sessions(), f.token, f.session.id());
@@ -280,7 +283,8 @@ TEST_CASE("a live session: a pose the player cannot hold is skipped, in the view
     fr.time_s += late;
     if (i == marks[1]) {
       const Frame prayer = f.expert.frames[marks[0]];
-      const double end = HoldPose(agent, seq, prayer, fr.time_s, fr.time_s + gate.skip_after_s + 0.2);
+      const double end =
+          HoldPose(agent, seq, prayer, fr.time_s, fr.time_s + gate.skip_after_s + 0.2);
       REQUIRE(agent.WaitForMilestone(v1::MilestoneEvent::KIND_COMPLETED, 2, 10s));
       late += end - fr.time_s;
       fr.time_s = end;
@@ -300,7 +304,8 @@ TEST_CASE("a live session: a pose the player cannot hold is skipped, in the view
     if (fr.milestone != 0 && fr.milestone != 2) {
       // Held until the coach is satisfied, as PerformRoutine does.
       Frame held = fr;
-      for (int k = 0; k < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED, fr.milestone); ++k) {
+      for (int k = 0;
+           k < 3000 && !agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED, fr.milestone); ++k) {
         agent.WaitForMilestone(v1::MilestoneEvent::KIND_COMPLETED, fr.milestone, 2ms);
         late += 0.01;
         held.time_s += 0.01;
@@ -325,7 +330,8 @@ TEST_CASE("a live session: a pose the player cannot hold is skipped, in the view
   REQUIRE(skipped_event);
   REQUIRE(agent.Finish().ok());
 
-  const ViewState live = PollView(*watch, Mode::kLive, prompts, [](const ViewState& s) { return s.finished; });
+  const ViewState live =
+      PollView(*watch, Mode::kLive, prompts, [](const ViewState& s) { return s.finished; });
   CHECK(live.skipped == std::vector<std::uint32_t>{2});
 
   const ViewState v = PollView(*watch, Mode::kResults, prompts,
@@ -339,7 +345,8 @@ TEST_CASE("a live session: a pose the player cannot hold is skipped, in the view
   }
 }
 
-TEST_CASE("expert playback from the server: each pose is spoken as the expert sets off toward it", "[remote]") {
+TEST_CASE("expert playback from the server: each pose is spoken as the expert sets off toward it",
+          "[remote]") {
   LiveFixture f(v1::SESSION_MODE_EXPERT_PLAYBACK);
   auto watch = f.Watch();
   CHECK(watch->DefaultMode() == Mode::kExpert);
@@ -347,14 +354,15 @@ TEST_CASE("expert playback from the server: each pose is spoken as the expert se
   const Milestone& second = f.routine.milestones[1];
   // The server plays the take in real time: the second cue comes at the end of the first hold.
   std::vector<Prompt> prompts;
-  const ViewState v =
-      PollView(*watch, Mode::kExpert, prompts, [&](const ViewState&) { return prompts.size() >= 2; });
+  const ViewState v = PollView(*watch, Mode::kExpert, prompts,
+                               [&](const ViewState&) { return prompts.size() >= 2; });
   INFO(v.status);
   REQUIRE(prompts.size() == 2);
   CHECK(prompts[0].text == render::ReachedPrompt(f.routine.milestones[0]));
   CHECK(prompts[0].time_s == Approx(0.0));
   CHECK(prompts[1].text == render::ReachedPrompt(second));
-  CHECK(prompts[1].time_s == Approx(marks[1] - second.move_s).margin(1.0 / f.routine.rate_hz + 1e-6));
+  CHECK(prompts[1].time_s ==
+        Approx(marks[1] - second.move_s).margin(1.0 / f.routine.rate_hz + 1e-6));
   CHECK(v.milestone == 2);
   CHECK(v.milestone_title == second.title);
   CHECK(v.expert);
@@ -374,8 +382,8 @@ TEST_CASE("a session the server does not know is reported, the stream retried", 
 }
 
 // One row of a sensor report.
-void AddSensor(v1::SensorStatusReport& r, const std::string& segment, const std::string& sensor, float latency_ms,
-               float packet_loss) {
+void AddSensor(v1::SensorStatusReport& r, const std::string& segment, const std::string& sensor,
+               float latency_ms, float packet_loss) {
   v1::SensorStatus* s = r.add_sensors();
   s->set_segment(segment);
   s->set_sensor(sensor);
@@ -385,18 +393,21 @@ void AddSensor(v1::SensorStatusReport& r, const std::string& segment, const std:
   s->set_packet_loss(packet_loss);
 }
 
-TEST_CASE("a live session: the sensor table gets each tracker's latency and packet loss", "[remote][sensors]") {
+TEST_CASE("a live session: the sensor table gets each tracker's latency and packet loss",
+          "[remote][sensors]") {
   LiveFixture f;
   auto watch = f.Watch();
   TestAgent agent(*f.server.sessions(), f.token, f.session.id());
   REQUIRE(agent.ready());
   v1::IngestMessage m;
   AddSensor(*m.mutable_sensors(), "pelvis", "slimevr:02:11:22:33:44:01/0", 3.5f, 0.1f);
-  AddSensor(*m.mutable_sensors(), "chest", "xsens:00500101", 0, 0);                 // not pinged
-  AddSensor(*m.mutable_sensors(), "thigh_l", "slimevr:192.168.1.7:6969/0", 0, 1);   // every ping lost
+  AddSensor(*m.mutable_sensors(), "chest", "xsens:00500101", 0, 0);  // not pinged
+  AddSensor(*m.mutable_sensors(), "thigh_l", "slimevr:192.168.1.7:6969/0", 0,
+            1);  // every ping lost
   REQUIRE(agent.SendMessage(m));
   std::vector<Prompt> prompts;
-  const ViewState v = PollView(*watch, Mode::kLive, prompts, [](const ViewState& s) { return s.sensors.size() == 3; });
+  const ViewState v = PollView(*watch, Mode::kLive, prompts,
+                               [](const ViewState& s) { return s.sensors.size() == 3; });
   REQUIRE(v.sensors.size() == 3);
   CHECK(v.sensors[0].latency_ms == Approx(3.5));
   CHECK(v.sensors[0].packet_loss == Approx(0.1));
@@ -407,23 +418,26 @@ TEST_CASE("a live session: the sensor table gets each tracker's latency and pack
   CHECK(v.sensors[2].packet_loss == 1);
 }
 
-TEST_CASE("the server refuses a sensor report whose latency or loss makes no sense, naming the entry",
-          "[remote][sensors]") {
+TEST_CASE(
+    "the server refuses a sensor report whose latency or loss makes no sense, naming the entry",
+    "[remote][sensors]") {
   LiveFixture f;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   struct Case {
     float latency_ms, packet_loss;
     const char* says;
   };
-  for (const Case& c : {Case{nan, 0, "latency_ms nan is not from 0 to 60000"}, Case{-1, 0, "latency_ms -1"},
-                        Case{70000, 0, "latency_ms 70000"}, Case{5, 1.5f, "packet_loss 1.5"},
-                        Case{5, -0.25f, "packet_loss -0.25"}, Case{5, nan, "packet_loss nan"}}) {
+  for (const Case& c :
+       {Case{nan, 0, "latency_ms nan is not from 0 to 60000"}, Case{-1, 0, "latency_ms -1"},
+        Case{70000, 0, "latency_ms 70000"}, Case{5, 1.5f, "packet_loss 1.5"},
+        Case{5, -0.25f, "packet_loss -0.25"}, Case{5, nan, "packet_loss nan"}}) {
     INFO(c.says);
     TestAgent agent(*f.server.sessions(), f.token, f.session.id());
     REQUIRE(agent.ready());
     v1::IngestMessage m;
     AddSensor(*m.mutable_sensors(), "pelvis", "slimevr:02:11:22:33:44:01/0", 3, 0);
-    AddSensor(*m.mutable_sensors(), "chest", "slimevr:02:11:22:33:44:01/1", c.latency_ms, c.packet_loss);
+    AddSensor(*m.mutable_sensors(), "chest", "slimevr:02:11:22:33:44:01/1", c.latency_ms,
+              c.packet_loss);
     REQUIRE(agent.SendMessage(m));
     const grpc::Status st = agent.WaitForEnd(10s);
     CHECK(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
@@ -434,8 +448,9 @@ TEST_CASE("the server refuses a sensor report whose latency or loss makes no sen
 
 TEST_CASE("sensor rows: latency and loss out of range are shown as unknown", "[remote][sensors]") {
   v1::SensorStatusReport r;
-  AddSensor(r, "pelvis", "a", 12, 0);                                          // pinged, nothing lost
-  AddSensor(r, "chest", "b", std::numeric_limits<float>::infinity(), 0.5f);   // latency nonsense, loss kept
+  AddSensor(r, "pelvis", "a", 12, 0);  // pinged, nothing lost
+  AddSensor(r, "chest", "b", std::numeric_limits<float>::infinity(),
+            0.5f);  // latency nonsense, loss kept
   AddSensor(r, "upper_arm_l", "c", -3, 2);
   AddSensor(r, "forearm_l", "d", 1e9f, std::numeric_limits<float>::quiet_NaN());
   const std::vector<render::SensorRow> rows = render::SensorsFromProto(r);
@@ -540,7 +555,8 @@ bool SamePose(const std::optional<Pose>& a, const Pose& b) {
   return true;
 }
 
-TEST_CASE("beside the agent: the avatar from the agent's frames, the coaching from the server", "[remote][local]") {
+TEST_CASE("beside the agent: the avatar from the agent's frames, the coaching from the server",
+          "[remote][local]") {
   LiveFixture f;
   LocalAgent local(f.token, f.session.id());
   auto watch = f.Watch(local.address());
@@ -574,7 +590,8 @@ TEST_CASE("beside the agent: the avatar from the agent's frames, the coaching fr
   // the server sends none).
   step(100);
   REQUIRE(agent.WaitForAck(seq, 10s));
-  v = PollView(*watch, Mode::kLive, prompts, [&](const ViewState& s) { return s.expert.has_value(); });
+  v = PollView(*watch, Mode::kLive, prompts,
+               [&](const ViewState& s) { return s.expert.has_value(); });
   CHECK(v.expert.has_value());
   CHECK(SamePose(v.player, beside));
 
@@ -590,7 +607,9 @@ TEST_CASE("beside the agent: the avatar from the agent's frames, the coaching fr
   CHECK(v.source.find("from the agent") == std::string::npos);
 }
 
-TEST_CASE("beside another player's agent, or a program that cannot prove the log-in: the server's frames", "[remote][local]") {
+TEST_CASE(
+    "beside another player's agent, or a program that cannot prove the log-in: the server's frames",
+    "[remote][local]") {
   // Another player's agent; a squatter replaying a proof of this player's log-in it overheard
   // from another call; a squatter sending the static key the stream once took.
   const int kind = GENERATE(0, 1, 2);
@@ -621,7 +640,8 @@ TEST_CASE("beside another player's agent, or a program that cannot prove the log
     other.Send(agent, seq, f.expert.frames[0], theirs);
     std::this_thread::sleep_for(5ms);
     const ViewState v = watch->View(Mode::kLive, 0, nullptr);
-    drawn_theirs = drawn_theirs || SamePose(v.player, theirs) || v.source.find("from the agent") != std::string::npos;
+    drawn_theirs = drawn_theirs || SamePose(v.player, theirs) ||
+                   v.source.find("from the agent") != std::string::npos;
     drawn_server = drawn_server || SamePose(v.player, f.expert.frames[0].pose);
   }
   CHECK_FALSE(drawn_theirs);
@@ -631,13 +651,16 @@ TEST_CASE("beside another player's agent, or a program that cannot prove the log
 TEST_CASE("a watcher pointed at another replica is sent to the session's owner and sees the player",
           "[remote][replicas]") {
   // Replica A (the fixture's server) and B on one database (docs/server.md, "Replicas").
-  LiveFixture f(v1::SESSION_MODE_LIVE, [](server::ServerOptions& o) { o.advertise = "127.0.0.1:0"; });
+  LiveFixture f(v1::SESSION_MODE_LIVE,
+                [](server::ServerOptions& o) { o.advertise = "127.0.0.1:0"; });
   server::ServerOptions options;
   options.listen = "127.0.0.1:0";
   options.advertise = "127.0.0.1:0";
   options.db_path = f.server.db_path();
   options.accounts.password_limits = server::PasswordLimits::Minimum();
-  options.clock = [&clock = f.server.clock()] { return clock.now.load(); };  // the tokens' time, as A's
+  options.clock = [&clock = f.server.clock()] {
+    return clock.now.load();
+  };  // the tokens' time, as A's
   auto b = server::Server::Start(options);
   REQUIRE(b.status().message() == "");
   // The agent reaches A first, so A runs the session; the client asks B.
@@ -652,7 +675,8 @@ TEST_CASE("a watcher pointed at another replica is sent to the session's owner a
   REQUIRE(w.ok());
   render::WatchSession& watch = **w;
   std::vector<Prompt> prompts;
-  ViewState v = PollView(watch, Mode::kLive, prompts, [&](const ViewState& s) { return s.title == f.routine.title; });
+  ViewState v = PollView(watch, Mode::kLive, prompts,
+                         [&](const ViewState& s) { return s.title == f.routine.title; });
   INFO(v.status);
   REQUIRE(v.title == f.routine.title);
 
@@ -679,7 +703,7 @@ TEST_CASE("a watcher pointed at another replica is sent to the session's owner a
   CHECK(SamePose(v.player, held));
   REQUIRE_FALSE(prompts.empty());
   CHECK(prompts[0].text == render::ReachedPrompt(f.routine.milestones[0]));
-  CHECK(v.status.empty());  // sent on at once: no failed stream to report
+  CHECK(v.status.empty());            // sent on at once: no failed stream to report
   CHECK((*b)->live_sessions() == 0);  // and B never took the session
   REQUIRE(agent.Finish().ok());
 }
@@ -697,7 +721,8 @@ TEST_CASE("a missing token file named on the command line is an error", "[remote
 
 namespace emotion::testing {
 
-TEST_CASE("emotion-client headless on a live session: the gate's red forearm in the picture", "[remote]") {
+TEST_CASE("emotion-client headless on a live session: the gate's red forearm in the picture",
+          "[remote]") {
   LiveFixture f;
   TestAgent agent(*f.server.sessions(), f.token, f.session.id());
   REQUIRE(agent.ready());
@@ -714,12 +739,11 @@ TEST_CASE("emotion-client headless on a live session: the gate's red forearm in 
 
   // The client connects while the player goes on holding the pose.
   const std::string png = f.dir.file("live.png");
-  const std::string cmd = "xvfb-run -a -n " + std::to_string(100 + getpid() % 800) +
-                          " -s '-screen 0 1024x768x24' " + EMOTION_CLIENT_PATH + " --token-file " +
-                          f.token_file + " --session " + std::to_string(f.session.id()) +
-                          " --headless --screenshot " + png +
-                          " --mode live --guide off --camera front --size 960x540 > " +
-                          f.dir.file("out.txt") + " 2>&1";
+  const std::string cmd =
+      "xvfb-run -a -n " + std::to_string(100 + getpid() % 800) + " -s '-screen 0 1024x768x24' " +
+      EMOTION_CLIENT_PATH + " --token-file " + f.token_file + " --session " +
+      std::to_string(f.session.id()) + " --headless --screenshot " + png +
+      " --mode live --guide off --camera front --size 960x540 > " + f.dir.file("out.txt") + " 2>&1";
   std::future<int> run = std::async(std::launch::async, [&] { return std::system(cmd.c_str()); });
   for (int i = 0; i < 6000 && run.wait_for(10ms) != std::future_status::ready; ++i) {
     held.time_s += 0.01;
@@ -740,9 +764,11 @@ TEST_CASE("emotion-client headless on a live session: the gate's red forearm in 
   render::SceneSettings settings;
   settings.guide = render::GuideLayout::kOff;
   settings.camera = render::OrbitCamera::ForPreset(render::CameraPreset::kFront);
-  const render::SceneFrame frame = render::BuildSceneFrame(v, settings, BodyDimensions::ForHeight(1.75));
+  const render::SceneFrame frame =
+      render::BuildSceneFrame(v, settings, BodyDimensions::ForHeight(1.75));
   auto pixel = [&](Segment s) {
-    const auto p = render::ProjectToPixel(frame.camera, render::SegmentMidpoint(frame.avatars[0].placement, s), 960, 540);
+    const auto p = render::ProjectToPixel(
+        frame.camera, render::SegmentMidpoint(frame.avatars[0].placement, s), 960, 540);
     REQUIRE(p);
     return img->At(static_cast<int>(std::lround(p->x)), static_cast<int>(std::lround(p->y)));
   };
@@ -760,8 +786,9 @@ TEST_CASE("emotion-client headless on a live session: the gate's red forearm in 
 namespace emotion::testing {
 namespace {
 
-TEST_CASE("Record expert: a countdown, then the therapist's recording runs, is watched, and Stop ends it",
-          "[remote][record]") {
+TEST_CASE(
+    "Record expert: a countdown, then the therapist's recording runs, is watched, and Stop ends it",
+    "[remote][record]") {
   TestServer server;
   const std::int64_t therapist = server.CreateAccount("ther", v1::ROLE_THERAPIST);
   const std::string token = server.Login("ther");
@@ -786,7 +813,8 @@ TEST_CASE("Record expert: a countdown, then the therapist's recording runs, is w
     return listed.sessions_size();
   };
   CHECK(list() == 0);
-  const auto started = render::StepRecording(state, **recorder, "sun-salutation-a", 3, 13.0, std::nullopt);
+  const auto started =
+      render::StepRecording(state, **recorder, "sun-salutation-a", 3, 13.0, std::nullopt);
   REQUIRE(started);
   CHECK(state.phase == render::RecordPhase::kRecording);
   REQUIRE(list() == 1);
@@ -802,18 +830,21 @@ TEST_CASE("Record expert: a countdown, then the therapist's recording runs, is w
   {
     TestAgent agent(*server.sessions(), token, *started);
     REQUIRE(agent.ready());
-    for (std::uint64_t i = 0; i < 50; ++i) REQUIRE(agent.Send(WireFrame(i + 1, expert.frames[100 + i])));
+    for (std::uint64_t i = 0; i < 50; ++i)
+      REQUIRE(agent.Send(WireFrame(i + 1, expert.frames[100 + i])));
     REQUIRE(agent.WaitForAck(50, 10s));
     std::vector<Prompt> prompts;
-    const ViewState v = PollView(**watch, Mode::kCalibrate, prompts, [](const ViewState& s) { return s.player.has_value(); });
+    const ViewState v = PollView(**watch, Mode::kCalibrate, prompts,
+                                 [](const ViewState& s) { return s.player.has_value(); });
     CHECK(v.player.has_value());
     REQUIRE(agent.Finish().ok());
   }
 
   CHECK_FALSE(render::StepRecording(state, **recorder, "sun-salutation-a", 3, 20.0, false));
   CHECK(state.phase == render::RecordPhase::kIdle);
-  CHECK(state.result == "recorded as session " + std::to_string(*started) + ": emotionctl session export " +
-                            std::to_string(*started) + " --format take -o expert.take, then routine author");
+  CHECK(state.result == "recorded as session " + std::to_string(*started) +
+                            ": emotionctl session export " + std::to_string(*started) +
+                            " --format take -o expert.take, then routine author");
   REQUIRE(list() == 1);
   CHECK(listed.sessions(0).state() == v1::SESSION_STATE_ENDED);
   CHECK(listed.sessions(0).frame_count() == 50);
@@ -837,7 +868,8 @@ TEST_CASE("Record expert: a player's client is told why it cannot record", "[rem
   CHECK_FALSE(render::StepRecording(state, **recorder, "sun-salutation", 0, 1.0, std::nullopt));
   CHECK(state.phase == render::RecordPhase::kIdle);
   CHECK(state.result ==
-        "the recording did not start: a player records no expert takes; a therapist or an admin does");
+        "the recording did not start: a player records no expert takes; a therapist or an admin "
+        "does");
 }
 
 }  // namespace

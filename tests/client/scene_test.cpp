@@ -1,6 +1,5 @@
 // Scene math without a window: the orbit camera, capsule meshes, avatar placement, colours.
 #include <catch2/catch.hpp>
-
 #include <glm/geometric.hpp>
 
 #include "scene/avatar.h"
@@ -34,7 +33,8 @@ TEST_CASE("the camera target projects to the middle of the picture", "[camera]")
   }
 }
 
-TEST_CASE("the front camera looks at the player's face, their left is on the picture's right", "[camera]") {
+TEST_CASE("the front camera looks at the player's face, their left is on the picture's right",
+          "[camera]") {
   const OrbitCamera front = OrbitCamera::ForPreset(CameraPreset::kFront);
   CHECK(front.Eye().x > front.target.x + 1.0f);  // in front: the player faces +X
   const auto left_hand = ProjectToPixel(front, front.target + glm::vec3(0, 0.5f, 0), 800, 600);
@@ -96,7 +96,8 @@ TEST_CASE("capsule triangles wind counter-clockwise seen from outside", "[mesh]"
     const glm::vec3 p2 = m.vertices[m.indices[i + 2]].position;
     const glm::vec3 n = glm::cross(p1 - p0, p2 - p0);
     if (glm::length(n) < 1e-6f) continue;  // the degenerate ones at the tips
-    const glm::vec3 outward = m.vertices[m.indices[i]].normal + m.vertices[m.indices[i + 1]].normal +
+    const glm::vec3 outward = m.vertices[m.indices[i]].normal +
+                              m.vertices[m.indices[i + 1]].normal +
                               m.vertices[m.indices[i + 2]].normal;
     REQUIRE(glm::dot(n, outward) > 0);
     ++checked;
@@ -156,7 +157,8 @@ TEST_CASE("segments are green within tolerance, amber to red when off", "[palett
   CHECK(SegmentErrorColour(90, 15, false) == kPlayerColour);
 }
 
-TEST_CASE("two scene frames are the same only with the same camera, placements and colours", "[frame]") {
+TEST_CASE("two scene frames are the same only with the same camera, placements and colours",
+          "[frame]") {
   const BodyDimensions body = BodyDimensions::ForHeight(1.75);
   Pose bent = IdentityPose();
   bent[Index(Segment::kForearmL)] = RotXDeg(40);

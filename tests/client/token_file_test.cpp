@@ -28,7 +28,10 @@ TEST_CASE("token file: two lines, bounded, checked") {
   CHECK(write("127.0.0.1:50051\n").status().code() == ErrorCode::kInvalidArgument);
   CHECK(write("\nabc\n").status().code() == ErrorCode::kInvalidArgument);
   CHECK(write("127.0.0.1:50051\nab c\n").status().code() == ErrorCode::kInvalidArgument);
-  CHECK(write("127.0.0.1:50051\nab\x01" "c\n").status().code() == ErrorCode::kInvalidArgument);
+  CHECK(write("127.0.0.1:50051\nab\x01"
+              "c\n")
+            .status()
+            .code() == ErrorCode::kInvalidArgument);
   auto big = write(std::string(5000, 'a'));
   REQUIRE_FALSE(big.ok());
   CHECK_THAT(big.status().message(), Catch::Contains("4 KiB"));

@@ -1,14 +1,14 @@
 // A routine from a recording (docs/routine-format.md, "A routine from a recording"): holds found
 // in made takes and in a real person's sun salutation (CMU subject 144; cmu_rounds.h), matched to
 // a routine's milestones, and the routine file written for them.
-#include <catch2/catch.hpp>
+#include "emotion/authoring.h"
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <map>
 #include <optional>
 
 #include "cmu_rounds.h"
-#include "emotion/authoring.h"
 #include "emotion/gate.h"
 #include "emotion/playback.h"
 #include "emotion/routine.h"
@@ -43,7 +43,8 @@ StillnessOptions Flow() {
 double MaxSegmentAngleDeg(const Pose& a, const Pose& b) {
   const Pose ga = ToGlobal(a), gb = ToGlobal(b);
   double worst = 0;
-  for (Segment s : kAllSegments) worst = std::max(worst, GeodesicAngleDeg(ga[Index(s)], gb[Index(s)]));
+  for (Segment s : kAllSegments)
+    worst = std::max(worst, GeodesicAngleDeg(ga[Index(s)], gb[Index(s)]));
   return worst;
 }
 
@@ -71,7 +72,8 @@ void CheckSameRoutine(const Routine& got, const Routine& want, double pose_deg) 
     CHECK(g.gate.widen_step_deg == Approx(w.gate.widen_step_deg).margin(5e-3));
     CHECK(g.gate.widen_max_deg == Approx(w.gate.widen_max_deg).margin(5e-3));
     CHECK(g.gate.skip_after_s == Approx(w.gate.skip_after_s).margin(5e-4));
-    for (Segment s : kAllSegments) CHECK(g.gate.weights[Index(s)] == Approx(w.gate.weights[Index(s)]).margin(5e-3));
+    for (Segment s : kAllSegments)
+      CHECK(g.gate.weights[Index(s)] == Approx(w.gate.weights[Index(s)]).margin(5e-3));
     CHECK(MaxSegmentAngleDeg(g.pose, w.pose) < pose_deg);
   }
 }
@@ -111,7 +113,8 @@ void CheckUploadable(const AuthoredRoutine& authored) {
   REQUIRE(parsed->milestones.size() == authored.routine.milestones.size());
   for (const Milestone& m : parsed->milestones) {
     bool said = true;
-    for (const auto& miss : authored.file_pose_misses) said = said && !(miss.milestone == m.number && miss.error_deg > m.gate.tolerance_deg);
+    for (const auto& miss : authored.file_pose_misses)
+      said = said && !(miss.milestone == m.number && miss.error_deg > m.gate.tolerance_deg);
     CAPTURE(m.number, m.id);
     if (said) CHECK(GateTime(authored.expert, m).has_value());
   }
@@ -199,7 +202,8 @@ TEST_CASE("authoring: the holds of a made expert take are its holds", "[authorin
     const Milestone& m = authored->routine.milestones[k];
     CHECK(m.id == "pose-" + std::to_string(k + 1));
     CHECK(MaxSegmentAngleDeg(m.pose, sun.milestones[k].pose) < 1e-9);
-    CHECK(m.gate.hold_s == Approx(GateConfig{}.hold_s));  // the take holds longer than the gate asks
+    CHECK(m.gate.hold_s ==
+          Approx(GateConfig{}.hold_s));  // the take holds longer than the gate asks
   }
   // The routine's times put its milestones where the recording has them.
   auto parsed = ParseRoutine(authored->text, "made.routine");
@@ -209,7 +213,8 @@ TEST_CASE("authoring: the holds of a made expert take are its holds", "[authorin
   REQUIRE(remade_at.ok());
   const std::vector<double> times = MilestoneTimes(*authored);
   for (std::size_t k = 0; k < times.size(); ++k) {
-    CHECK(remade.frames[(*remade_at)[k]].time_s + authored->from_s == Approx(times[k]).margin(0.02));
+    CHECK(remade.frames[(*remade_at)[k]].time_s + authored->from_s ==
+          Approx(times[k]).margin(0.02));
   }
   CHECK(authored->file_pose_error_deg < 0.2);
   CheckUploadable(*authored);
@@ -260,7 +265,8 @@ TEST_CASE("authoring: a take that never holds still says so and what to try", "[
   CHECK(FindHolds(take, lenient).size() == 1);
 }
 
-TEST_CASE("authoring: segments not worn are left out of the stillness, the match and the gates", "[authoring]") {
+TEST_CASE("authoring: segments not worn are left out of the stillness, the match and the gates",
+          "[authoring]") {
   const Routine& sun = Builtin("sun-salutation");
   Take take = MakeExpertTake(sun);
   SegmentSet worn = SegmentSet::All();
@@ -282,7 +288,8 @@ TEST_CASE("authoring: segments not worn are left out of the stillness, the match
   for (const Milestone& m : authored->routine.milestones) {
     CHECK(m.gate.weights[Index(Segment::kForearmL)] == 0);
     CHECK(m.gate.weights[Index(Segment::kForearmR)] == 0);
-    CHECK(m.gate.weights[Index(Segment::kUpperArmL)] == sun.milestones[m.number - 1].gate.weights[Index(Segment::kUpperArmL)]);
+    CHECK(m.gate.weights[Index(Segment::kUpperArmL)] ==
+          sun.milestones[m.number - 1].gate.weights[Index(Segment::kUpperArmL)]);
   }
   for (const HoldUse& use : authored->holds) {
     if (use.role == HoldUse::Role::kMilestone) CHECK(use.error_deg < 1e-6);
@@ -290,7 +297,8 @@ TEST_CASE("authoring: segments not worn are left out of the stillness, the match
   CHECK_THAT(authored->text, Catch::Contains("weight forearm_l 0"));
   auto parsed = ParseRoutine(authored->text, "arms-free.routine");
   REQUIRE(parsed.ok());
-  for (const Milestone& m : parsed->milestones) CHECK(m.gate.weights[Index(Segment::kForearmR)] == 0);
+  for (const Milestone& m : parsed->milestones)
+    CHECK(m.gate.weights[Index(Segment::kForearmR)] == 0);
 }
 
 TEST_CASE("real: at the defaults, the recording's own pauses are its holds", "[authoring][real]") {
@@ -330,7 +338,8 @@ TEST_CASE("real: in flowing settings every milestone of round 1 is a hold", "[au
   CheckUploadable(*authored);
 }
 
-TEST_CASE("real: round 2 like sun-salutation-a matches its milestones in order", "[authoring][real]") {
+TEST_CASE("real: round 2 like sun-salutation-a matches its milestones in order",
+          "[authoring][real]") {
   const Routine& like = Builtin("sun-salutation-a");
   const Take& round = CmuRound(2);
   AuthoringOptions options;
@@ -364,12 +373,14 @@ TEST_CASE("real: round 2 like sun-salutation-a matches its milestones in order",
     CAPTURE(use.like_milestone);
     CHECK(use.error_deg < (use.like_milestone == 8 ? 35.0 : 15.0));
     // The recording's own pose, exactly, at the milestone frame.
-    CHECK(MaxSegmentAngleDeg(authored->routine.milestones[use.milestone - 1].pose, round.frames[use.hold.frame].pose) < 1e-9);
+    CHECK(MaxSegmentAngleDeg(authored->routine.milestones[use.milestone - 1].pose,
+                             round.frames[use.hold.frame].pose) < 1e-9);
   }
   CHECK_THAT(report, Catch::Contains("not found in the recording: 7 downward-dog"));
   CHECK_THAT(report, Catch::Contains("1 raised-arms"));
   // The file cannot say the left knee's turn off its hinge in the chair; the report says so.
-  CHECK_THAT(report, Catch::Contains("note: milestone 9 chair: the file's angles put the left shank"));
+  CHECK_THAT(report,
+             Catch::Contains("note: milestone 9 chair: the file's angles put the left shank"));
   CHECK(authored->expert.info.routine == "round-two");
   CheckUploadable(*authored);
 }

@@ -2,9 +2,8 @@
 // resampling, the hinge estimate, a real recording, and the errors of a bad file.
 #include "emotion/bvh_import.h"
 
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
 #include <sstream>

@@ -1,8 +1,7 @@
-#include <catch2/catch.hpp>
-
-#include <random>
-
 #include "emotion/calibration.h"
+
+#include <catch2/catch.hpp>
+#include <random>
 
 using namespace emotion;
 using Catch::Detail::Approx;
@@ -49,7 +48,8 @@ TEST_CASE("Full reset: the origin pose reads identity and the pelvis faces +X af
   CHECK(forward.x == Approx(1));
 }
 
-TEST_CASE("After a full reset, later poses come out right, and only the pelvis mount must be known") {
+TEST_CASE(
+    "After a full reset, later poses come out right, and only the pelvis mount must be known") {
   // The sensors' world is turned 73 degrees from the player's; every sensor is strapped on at a
   // random angle, and only the pelvis sensor's mounting is configured (docs/conventions.md §5).
   std::mt19937 rng(2);
@@ -62,7 +62,8 @@ TEST_CASE("After a full reset, later poses come out right, and only the pelvis m
   cal.FullReset(SensorsFor(IdentityPose(), world, mounting));
   const Pose truth = SamplePose();
   const Pose got = cal.SegmentsFromSensors(SensorsFor(truth, world, mounting));
-  for (std::size_t i = 0; i < kSegmentCount; ++i) REQUIRE(GeodesicAngleDeg(got[i], truth[i]) < 1e-9);
+  for (std::size_t i = 0; i < kSegmentCount; ++i)
+    REQUIRE(GeodesicAngleDeg(got[i], truth[i]) < 1e-9);
   for (std::size_t i = 0; i < kSegmentCount; ++i) {
     REQUIRE(GeodesicAngleDeg(cal.alignment()[i], mounting[i]) < 1e-9);  // mounts recovered
   }
@@ -75,7 +76,8 @@ TEST_CASE("A configured mounting offset is applied without any reset") {
   const BodyCalibration cal(mounting);
   const Pose truth = SamplePose();
   const Pose got = cal.SegmentsFromSensors(SensorsFor(truth, Identity(), mounting));
-  for (std::size_t i = 0; i < kSegmentCount; ++i) REQUIRE(GeodesicAngleDeg(got[i], truth[i]) < 1e-9);
+  for (std::size_t i = 0; i < kSegmentCount; ++i)
+    REQUIRE(GeodesicAngleDeg(got[i], truth[i]) < 1e-9);
   // Without the offset that forearm would be 90 degrees off.
   const Pose wrong = BodyCalibration().SegmentsFromSensors(SensorsFor(truth, Identity(), mounting));
   CHECK(GeodesicAngleDeg(wrong[Index(Segment::kForearmL)], truth[Index(Segment::kForearmL)]) ==
@@ -107,7 +109,9 @@ TEST_CASE("Heading reset removes a yaw offset and keeps pitch and roll, in any p
   }
 }
 
-TEST_CASE("Heading reset with the pelvis pitched 120 degrees keeps the pitch and removes only the heading") {
+TEST_CASE(
+    "Heading reset with the pelvis pitched 120 degrees keeps the pitch and removes only the "
+    "heading") {
   // Downward dog: the pelvis tipped forward past the vertical, the player facing 40 degrees left
   // of the sensors' forward, chest and thighs folded against it.
   Pose rel = IdentityPose();
@@ -138,5 +142,6 @@ TEST_CASE("Heading reset with the pelvis pitched 120 degrees keeps the pitch and
   CHECK(GeodesicAngleDeg(by_yaw, RotYDeg(120)) == Approx(180).margin(1e-6));
   // A second reset changes nothing.
   cal.HeadingReset(readings);
-  CHECK(GeodesicAngleDeg(cal.SegmentsFromSensors(readings)[Index(Segment::kPelvis)], RotYDeg(120)) < 1e-9);
+  CHECK(GeodesicAngleDeg(cal.SegmentsFromSensors(readings)[Index(Segment::kPelvis)], RotYDeg(120)) <
+        1e-9);
 }

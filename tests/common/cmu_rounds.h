@@ -4,9 +4,8 @@
 // person"). Round 1 is also the expert take of the built-in "sun-salutation-a".
 #pragma once
 
-#include <catch2/catch.hpp>
-
 #include <array>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <vector>
 
@@ -32,7 +31,8 @@ inline const Take& CmuRecording() {
 inline std::size_t FrameAt(const Take& take, double time_s) {
   std::size_t best = 0;
   for (std::size_t i = 0; i < take.frames.size(); ++i) {
-    if (std::abs(take.frames[i].time_s - time_s) < std::abs(take.frames[best].time_s - time_s)) best = i;
+    if (std::abs(take.frames[i].time_s - time_s) < std::abs(take.frames[best].time_s - time_s))
+      best = i;
   }
   return best;
 }
@@ -41,10 +41,10 @@ inline std::size_t FrameAt(const Take& take, double time_s) {
 // upward dog, downward dog, half lift, forward fold, chair, prayer. Round 2 starts in that last
 // prayer; it passes through downward dog (milestone 7) at 34.25 s without holding it, and lands
 // from the jump forward in a squat where round 1 had its half lift (milestone 8).
-inline const std::array<double, kCmuMilestones> kRound1Marks = {5.5, 7.9, 8.95, 11.0, 12.0, 13.6,
+inline const std::array<double, kCmuMilestones> kRound1Marks = {5.5,  7.9,  8.95,  11.0, 12.0, 13.6,
                                                                 15.9, 19.2, 20.25, 22.5, 24.7};
-inline const std::array<double, kCmuMilestones> kRound2Marks = {26.25, 28.2, 29.45, 31.25, 32.25, 33.6,
-                                                                34.25, 35.2, 35.95, 38.0, 39.9};
+inline const std::array<double, kCmuMilestones> kRound2Marks = {
+    26.25, 28.2, 29.45, 31.25, 32.25, 33.6, 34.25, 35.2, 35.95, 38.0, 39.9};
 // The parts that end or start in a pose round 2 does not do: downward dog, and the half lift
 // after the jump forward.
 inline bool CmuRoundTwoSkips(std::uint32_t k) { return k >= 7 && k <= 9; }

@@ -1,8 +1,7 @@
 // The coach in simulated live sessions, on the takes real sensors give (noise, drift, a person's
 // natural deviations), through the gated playback frame by frame (live_player.h).
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <random>
 
 #include "emotion/feedback.h"
@@ -18,8 +17,8 @@ using Kind = CoachEvent::Kind;
 namespace {
 
 std::size_t Count(const LiveRun& run, Kind kind) {
-  return static_cast<std::size_t>(std::count_if(run.events.begin(), run.events.end(),
-                                                [&](const CoachEvent& e) { return e.kind == kind; }));
+  return static_cast<std::size_t>(std::count_if(
+      run.events.begin(), run.events.end(), [&](const CoachEvent& e) { return e.kind == kind; }));
 }
 
 // Each sensor drifting at 5 degrees a minute, give or take 20%, half of them one way.
@@ -112,7 +111,8 @@ TEST_CASE("Milestone holds correct ten minutes of sensor drift to under 3 degree
   const double common = 0.5 * (rates[4] + rates[5]);
   for (std::size_t s = 0; s < kSegmentCount; ++s) {
     CAPTURE(s);
-    CHECK(-corrected.correction[s] == Approx((o.drift_deg_per_min[s] - common) * duration / 60).margin(3));
+    CHECK(-corrected.correction[s] ==
+          Approx((o.drift_deg_per_min[s] - common) * duration / 60).margin(3));
   }
 
   // The same player for as long without the correction: 50 degrees off, and held at the gate.
@@ -179,7 +179,8 @@ TEST_CASE("A tilt is never taken for drift") {
   drifted[Index(Segment::kThighL)] = RotZDeg(8) * ToGlobal(target)[Index(Segment::kThighL)];
   const HeadingCorrection e = estimator.Update({ToRelative(drifted)}, target, GateConfig{}, 120.0);
   CHECK(e[Index(Segment::kThighL)] == Approx(-5).margin(1e-6));  // 30 s since the last hold: 5
-  CHECK(e[Index(Segment::kChest)] == Approx(3).margin(1e-6));    // and the rest of the 8 on the others
+  CHECK(e[Index(Segment::kChest)] ==
+        Approx(3).margin(1e-6));  // and the rest of the 8 on the others
   const HeadingCorrection f = estimator.Update({ToRelative(drifted)}, target, GateConfig{}, 126.0);
   CHECK(f[Index(Segment::kThighL)] == Approx(-1).margin(1e-6));  // 6 s since the last hold
   CHECK(f[Index(Segment::kChest)] == Approx(1).margin(1e-6));

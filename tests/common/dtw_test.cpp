@@ -15,7 +15,8 @@ namespace {
 Pose PoseAt(double deg) {
   Pose p;
   for (std::size_t s = 0; s < kSegmentCount; ++s) {
-    const Vec3 axis = glm::normalize(Vec3(1.0 + static_cast<double>(s), 2.0, -1.0 * static_cast<double>(s % 3)));
+    const Vec3 axis =
+        glm::normalize(Vec3(1.0 + static_cast<double>(s), 2.0, -1.0 * static_cast<double>(s % 3)));
     p[s] = AxisAngleDeg(axis, deg);
   }
   return p;

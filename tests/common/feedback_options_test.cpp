@@ -3,7 +3,6 @@
 #include "emotion/feedback_options.h"
 
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "emotion/feedback_json.h"
@@ -31,7 +30,8 @@ TEST_CASE("A take without gate records is rated with the default options", "[fee
   CHECK(o.weights == defaults.weights);
 }
 
-TEST_CASE("Each gate record gives its milestone's wait, required hold and tolerance", "[feedback_options]") {
+TEST_CASE("Each gate record gives its milestone's wait, required hold and tolerance",
+          "[feedback_options]") {
   TakeInfo info;
   AddGateRecord(info, {1, 1.25, 1.0, 15.0, false});
   AddGateRecord(info, {2, 40.0, 1.0, 25.0, true});
@@ -48,7 +48,8 @@ TEST_CASE("Each gate record gives its milestone's wait, required hold and tolera
   CHECK(o.gate_tolerance_deg[3] == 20.0);
 }
 
-TEST_CASE("A live take rated with its own gate records gets the live session's feedback", "[feedback_options]") {
+TEST_CASE("A live take rated with its own gate records gets the live session's feedback",
+          "[feedback_options]") {
   // A player who follows the coach, late: the expert waits at every gate, the hold at least.
   testing::LivePlayerOptions live;
   live.reaction_s = 0.6;

@@ -1,11 +1,11 @@
-#include <catch2/catch.hpp>
+#include "emotion/feedback.h"
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <string>
 
-#include "emotion/feedback.h"
 #include "emotion/feedback_json.h"
 #include "emotion/joint_angles.h"
 #include "emotion/synthetic.h"
@@ -24,7 +24,9 @@ Feedback Rate(const Take& player, const FeedbackOptions& options = {}) {
   return *fb;
 }
 
-Take Player(const SyntheticPlayerOptions& options) { return MakeSyntheticPlayer(SunExpert(), options); }
+Take Player(const SyntheticPlayerOptions& options) {
+  return MakeSyntheticPlayer(SunExpert(), options);
+}
 
 SyntheticPlayerOptions Fault(Segment s, double deg, std::vector<std::uint32_t> in) {
   SyntheticPlayerOptions o;
@@ -74,8 +76,8 @@ TEST_CASE("A fixed error is found in the right segment and body segment") {
     Segment bone;
     std::uint32_t segment;
   };
-  for (const Case c : {Case{Segment::kForearmL, 4}, Case{Segment::kShankR, 9},
-                       Case{Segment::kChest, 2}}) {
+  for (const Case c :
+       {Case{Segment::kForearmL, 4}, Case{Segment::kShankR, 9}, Case{Segment::kChest, 2}}) {
     CAPTURE(SegmentName(c.bone), c.segment);
     const Feedback fb = Rate(Player(Fault(c.bone, 25, {c.segment})));
     CHECK(fb.worst_segment == c.segment);
@@ -167,9 +169,8 @@ TEST_CASE("A worse player always scores lower") {
     return players;
   };
   SECTION("a larger error") {
-    check_decreasing(vary({0, 5, 10, 20, 40}, [](auto& o, double v) {
-      o = Fault(Segment::kForearmR, v, {});
-    }));
+    check_decreasing(
+        vary({0, 5, 10, 20, 40}, [](auto& o, double v) { o = Fault(Segment::kForearmR, v, {}); }));
   }
   SECTION("more tremor") {
     check_decreasing(vary({0, 0.3, 1, 3}, [](auto& o, double v) {
@@ -230,7 +231,8 @@ TEST_CASE("Bad input gets a clear error") {
   for (Frame& f : fewer.frames) {
     if (f.milestone == 12) f.milestone = 0;
   }
-  CHECK(Contains(Error(SunExpert(), fewer), "the expert take has 12 milestones and the player take 11"));
+  CHECK(Contains(Error(SunExpert(), fewer),
+                 "the expert take has 12 milestones and the player take 11"));
 
   Take swapped = SunExpert();
   auto markers = MilestoneFrames(swapped);
@@ -243,16 +245,17 @@ TEST_CASE("Bad input gets a clear error") {
   CHECK(Contains(Error(SunExpert(), other), "routine 'moon-salutation'"));
 
   Take broken = SunExpert();
-  broken.frames[5].pose[Index(Segment::kThighL)] = Quat(std::numeric_limits<double>::quiet_NaN(), 0, 0, 0);
+  broken.frames[5].pose[Index(Segment::kThighL)] =
+      Quat(std::numeric_limits<double>::quiet_NaN(), 0, 0, 0);
   CHECK(Contains(Error(SunExpert(), broken), "player take: frame 5: segment thigh_l"));
 
   FeedbackOptions short_takes;
   short_takes.max_frames = 100;
   auto too_long = ComputeFeedback(SunExpert(), SunExpert(), short_takes);
   REQUIRE_FALSE(too_long.ok());
-  CHECK(Contains(too_long.status().message(),
-                 "the expert take has " + std::to_string(SunExpert().frames.size()) +
-                     " frames; feedback takes at most 100"));
+  CHECK(Contains(too_long.status().message(), "the expert take has " +
+                                                  std::to_string(SunExpert().frames.size()) +
+                                                  " frames; feedback takes at most 100"));
 
   FeedbackOptions no_weights;
   no_weights.weights.fill(0);
@@ -302,12 +305,14 @@ TEST_CASE("The gate's required hold does not count against the player's timing")
   const Feedback fair = Rate(live, known);
   FeedbackOptions late = known;
   late.wait_s.assign(lengths.size(), 3.0);  // kept the expert waiting 2 s more than the hold
-  const Feedback slow = Rate(MakeSyntheticPlayer(SunExpert(), [&] {
-                          SyntheticPlayerOptions l;
-                          for (double len : lengths) l.tempo.push_back((len + 3.0) / len);
-                          return l;
-                        }()),
-                        late);
+  const Feedback slow = Rate(MakeSyntheticPlayer(SunExpert(),
+                                                 [&] {
+                                                   SyntheticPlayerOptions l;
+                                                   for (double len : lengths)
+                                                     l.tempo.push_back((len + 3.0) / len);
+                                                   return l;
+                                                 }()),
+                             late);
   for (std::size_t k = 0; k < lengths.size(); ++k) {
     CAPTURE(k);
     CHECK(raw.segments[k].timing.tempo_ratio > 1.1);
@@ -322,11 +327,12 @@ TEST_CASE("The gate's required hold does not count against the player's timing")
 TEST_CASE("Feedback JSON has the documented shape and reads back") {
   const Feedback fb = Rate(Player(Fault(Segment::kForearmL, 20, {4})));
   const std::string json = FeedbackToJson(fb);
-  for (const char* key : {"\"overall\":{\"score\":", "\"pose_score\":", "\"timing_score\":",
-                          "\"smoothness_score\":", "\"worst_segment\":4", "\"segments\":[{\"index\":1",
-                          "\"expert\":{\"start_s\":", "\"player\":{\"start_s\":", "\"pose\":{\"euler_deg\":",
-                          "\"timing\":{\"tempo_ratio\":", "\"smoothness\":{\"player_sparc\":",
-                          "\"bones\":{\"pelvis\":{\"geodesic_deg\":", "\"worst_bones\":[\"forearm_l\""}) {
+  for (const char* key :
+       {"\"overall\":{\"score\":", "\"pose_score\":", "\"timing_score\":", "\"smoothness_score\":",
+        "\"worst_segment\":4", "\"segments\":[{\"index\":1",
+        "\"expert\":{\"start_s\":", "\"player\":{\"start_s\":", "\"pose\":{\"euler_deg\":",
+        "\"timing\":{\"tempo_ratio\":", "\"smoothness\":{\"player_sparc\":",
+        "\"bones\":{\"pelvis\":{\"geodesic_deg\":", "\"worst_bones\":[\"forearm_l\""}) {
     CAPTURE(key);
     CHECK(Contains(json, key));
   }
@@ -449,7 +455,8 @@ TEST_CASE("A held fault reads the same in every pose, for a lean about any horiz
   // in and out lies outside; in the first and last segment it is on everywhere.
   const std::size_t n = Sun().milestones.size();
   for (const Vec3& axis : {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0), Vec3(1, -2, 0)}) {
-    for (Segment bone : {Segment::kPelvis, Segment::kChest, Segment::kUpperArmR, Segment::kThighL}) {
+    for (Segment bone :
+         {Segment::kPelvis, Segment::kChest, Segment::kUpperArmR, Segment::kThighL}) {
       for (double d : {5.0, 12.0, 30.0}) {
         for (std::uint32_t k = 1; k <= n; ++k) {
           CAPTURE(axis.x, axis.y, SegmentName(bone), d, k);
@@ -468,7 +475,8 @@ TEST_CASE("A held fault reads the same in every pose, for a lean about any horiz
                 Approx((std::abs(e.yaw) + std::abs(e.pitch) + std::abs(e.roll)) / 3).epsilon(0.15));
           if (bone == Segment::kPelvis) {
             // The whole body leans with it.
-            for (Segment other : kAllSegments) CHECK(s.bones[Index(other)].geodesic_deg == Approx(d).epsilon(0.15));
+            for (Segment other : kAllSegments)
+              CHECK(s.bones[Index(other)].geodesic_deg == Approx(d).epsilon(0.15));
           }
         }
       }
@@ -538,8 +546,10 @@ TEST_CASE("What was off is said in the joints' words, in the segments where it w
     }
   }
   const std::string json = FeedbackToJson(fb);
-  CHECK(Contains(json, "\"deviations\":[{\"bone\":\"upper_arm_l\",\"joint\":\"shoulder_l\",\"angle\":\"elevation\","
-                       "\"degrees\":-12.0,\"text\":\"left arm 12 degrees low\"}]"));
+  CHECK(Contains(
+      json,
+      "\"deviations\":[{\"bone\":\"upper_arm_l\",\"joint\":\"shoulder_l\",\"angle\":\"elevation\","
+      "\"degrees\":-12.0,\"text\":\"left arm 12 degrees low\"}]"));
   CHECK(Contains(FeedbackTable(fb), "left arm 12 degrees low"));
   auto back = FeedbackFromJson(json);
   REQUIRE(back.ok());
@@ -547,6 +557,9 @@ TEST_CASE("What was off is said in the joints' words, in the segments where it w
   CHECK(back->segments[1].deviations[0].segment == Segment::kUpperArmL);
   CHECK(back->segments[1].deviations[0].angle == 0);
   CHECK(back->segments[1].deviations[0].degrees == Approx(-12).margin(0.05));
-  CHECK(FeedbackFromJson(R"({"segments":[{"index":1,"deviations":[{"bone":"upper_arm_l","angle":"bend","degrees":3}]}]})")
-            .status().message() == "feedback deviation of upper_arm_l has no valid \"angle\" and \"degrees\"");
+  CHECK(
+      FeedbackFromJson(
+          R"({"segments":[{"index":1,"deviations":[{"bone":"upper_arm_l","angle":"bend","degrees":3}]}]})")
+          .status()
+          .message() == "feedback deviation of upper_arm_l has no valid \"angle\" and \"degrees\"");
 }

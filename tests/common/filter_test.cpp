@@ -1,10 +1,10 @@
-#include <catch2/catch.hpp>
+#include "emotion/filter.h"
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <vector>
 
-#include "emotion/filter.h"
 #include "emotion/quat.h"
 
 using namespace emotion;
@@ -23,7 +23,8 @@ std::vector<double> Sine(double hz, double seconds, double phase = 0) {
 // The amplitude of the middle half of a signal (away from the ends).
 double MiddleAmplitude(const std::vector<double>& v) {
   double peak = 0;
-  for (std::size_t i = v.size() / 4; i < 3 * v.size() / 4; ++i) peak = std::max(peak, std::abs(v[i]));
+  for (std::size_t i = v.size() / 4; i < 3 * v.size() / 4; ++i)
+    peak = std::max(peak, std::abs(v[i]));
   return peak;
 }
 
@@ -69,7 +70,8 @@ TEST_CASE("White noise loses most of its power above the cut-off") {
     return static_cast<double>(state >> 11) * 0x1.0p-53;
   };
   std::vector<double> v;
-  for (int i = 0; i < 20000; ++i) v.push_back(std::sqrt(-2 * std::log(1 - uniform())) * std::cos(2 * kPi * uniform()) * 0.5);
+  for (int i = 0; i < 20000; ++i)
+    v.push_back(std::sqrt(-2 * std::log(1 - uniform())) * std::cos(2 * kPi * uniform()) * 0.5);
   ZeroPhaseLowPass(v, 3.0, kRate);
   double sum = 0;
   for (double x : v) sum += x * x;

@@ -1,11 +1,11 @@
-#include <catch2/catch.hpp>
+#include "emotion/gate.h"
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <random>
 
-#include "emotion/gate.h"
 #include "emotion/joint_angles.h"
 
 using namespace emotion;
@@ -39,7 +39,8 @@ Pose Off(Pose rel, Segment s, double deg) {
 // (so no part of it is a turn about the bone's own axis).
 Pose Swung(Pose rel, Segment s, double deg) {
   const Vec3 bone = Rotate(rel[Index(s)], BoneDirection(s));
-  rel[Index(s)] = AxisAngleDeg(glm::normalize(glm::cross(bone, Vec3(1, 0, 0))), deg) * rel[Index(s)];
+  rel[Index(s)] =
+      AxisAngleDeg(glm::normalize(glm::cross(bone, Vec3(1, 0, 0))), deg) * rel[Index(s)];
   return rel;
 }
 
@@ -120,8 +121,8 @@ TEST_CASE("A milestone's own tolerance and weights apply") {
   CHECK(a.Update(0, Off(TargetPose(), Segment::kForearmL, 23)).all_within);
 
   GateConfig legs_only;
-  for (Segment s : {Segment::kUpperArmL, Segment::kForearmL, Segment::kUpperArmR,
-                    Segment::kForearmR}) {
+  for (Segment s :
+       {Segment::kUpperArmL, Segment::kForearmL, Segment::kUpperArmR, Segment::kForearmR}) {
     legs_only.weights[Index(s)] = 0;
   }
   MilestoneGate b(1, TargetPose(), legs_only);
@@ -218,7 +219,8 @@ TEST_CASE("A lean about any horizontal axis reads the same in every pose, downwa
     for (const Vec3 axis : {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0), Vec3(-2, 1, 0)}) {
       for (double d : {5.0, 10.0, 30.0}) {
         CAPTURE(m.id, axis.x, axis.y, d);
-        const auto errors = PoseErrorsDeg(Leaning(m.pose, AxisAngleDeg(glm::normalize(axis), d)), m.pose);
+        const auto errors =
+            PoseErrorsDeg(Leaning(m.pose, AxisAngleDeg(glm::normalize(axis), d)), m.pose);
         for (Segment s : kAllSegments) {
           // An arm's share of the lean that is a turn about its own axis counts TwistWeight of it.
           const double e = errors[Index(s)];
@@ -243,8 +245,10 @@ TEST_CASE("A lean about any horizontal axis reads the same in every pose, downwa
   CHECK(st.all_within);
   for (Segment s : kAllSegments) {
     const double e = st.segments[Index(s)].error_deg;
-    if (TwistWeight(s) == 1.0) CHECK(e == Approx(10).margin(1e-6));
-    else CHECK(e <= 10 + 1e-6);
+    if (TwistWeight(s) == 1.0)
+      CHECK(e == Approx(10).margin(1e-6));
+    else
+      CHECK(e <= 10 + 1e-6);
   }
 }
 
@@ -252,16 +256,24 @@ TEST_CASE("Swing and twist: where a bone points counts whole, its turn about its
   std::mt19937_64 rng(7);
   std::normal_distribution<double> n(0, 1);
   for (int i = 0; i < 500; ++i) {
-    const Quat target = AxisAngleDeg(glm::normalize(Vec3(n(rng), n(rng), n(rng))), 170 * std::abs(std::sin(n(rng))));
-    const Quat player = AxisAngleDeg(glm::normalize(Vec3(n(rng), n(rng), n(rng))), 60 * std::abs(std::sin(n(rng)))) * target;
+    const Quat target = AxisAngleDeg(glm::normalize(Vec3(n(rng), n(rng), n(rng))),
+                                     170 * std::abs(std::sin(n(rng))));
+    const Quat player = AxisAngleDeg(glm::normalize(Vec3(n(rng), n(rng), n(rng))),
+                                     60 * std::abs(std::sin(n(rng)))) *
+                        target;
     for (Segment s : kAllSegments) {
       const SwingTwist st = SwingTwistDeg(s, player, target);
-      const double half_s = 0.5 * st.swing_deg * kRadPerDeg, half_t = 0.5 * st.twist_deg * kRadPerDeg;
+      const double half_s = 0.5 * st.swing_deg * kRadPerDeg,
+                   half_t = 0.5 * st.twist_deg * kRadPerDeg;
       // The geodesic angle is made of the two: cos(g/2) = cos(swing/2) cos(twist/2).
-      CHECK(std::cos(0.5 * GeodesicAngleRad(player, target)) == Approx(std::cos(half_s) * std::cos(half_t)).margin(1e-9));
+      CHECK(std::cos(0.5 * GeodesicAngleRad(player, target)) ==
+            Approx(std::cos(half_s) * std::cos(half_t)).margin(1e-9));
       // The swing is the angle between where the bones point.
       const Vec3 b = BoneDirection(s);
-      CHECK(st.swing_deg == Approx(std::acos(std::clamp(glm::dot(Rotate(player, b), Rotate(target, b)), -1.0, 1.0)) * kDegPerRad).margin(1e-6));
+      CHECK(st.swing_deg == Approx(std::acos(std::clamp(
+                                       glm::dot(Rotate(player, b), Rotate(target, b)), -1.0, 1.0)) *
+                                   kDegPerRad)
+                                .margin(1e-6));
       CHECK(SegmentErrorDeg(s, player, target) <= GeodesicAngleDeg(player, target) + 1e-9);
     }
   }
@@ -272,7 +284,8 @@ TEST_CASE("Swing and twist: where a bone points counts whole, its turn about its
   const SwingTwist st = SwingTwistDeg(Segment::kUpperArmL, turned, raised);
   CHECK(st.swing_deg == Approx(0).margin(1e-6));
   CHECK(st.twist_deg == Approx(30).margin(1e-6));
-  CHECK(SegmentErrorDeg(Segment::kUpperArmL, turned, raised) == Approx(30 * TwistWeight(Segment::kUpperArmL)).margin(1e-6));
+  CHECK(SegmentErrorDeg(Segment::kUpperArmL, turned, raised) ==
+        Approx(30 * TwistWeight(Segment::kUpperArmL)).margin(1e-6));
   const Vec3 up = Rotate(raised, BoneDirection(Segment::kUpperArmL));
   const Quat swung = AxisAngleDeg(glm::normalize(glm::cross(up, Vec3(1, 0, 0))), 30) * raised;
   CHECK(SegmentErrorDeg(Segment::kUpperArmL, swung, raised) == Approx(30).margin(1e-6));
@@ -282,15 +295,18 @@ TEST_CASE("Swing and twist: where a bone points counts whole, its turn about its
 TEST_CASE("The closed-form heading is the turn that aligns best") {
   for (double yaw : {-170.0, -30.0, 0.0, 75.0, 180.0}) {
     for (const Quat& q : {Identity(), RotYDeg(135), QuatFromEuler({20, 80, -30})}) {
-      CHECK(AngleDifferenceDeg(AligningHeadingDeg(q, RotZDeg(yaw) * q), yaw) == Approx(0).margin(1e-9));
-      CHECK(AngleDifferenceDeg(AligningHeadingDeg(q, -(RotZDeg(yaw) * q)), yaw) == Approx(0).margin(1e-9));
+      CHECK(AngleDifferenceDeg(AligningHeadingDeg(q, RotZDeg(yaw) * q), yaw) ==
+            Approx(0).margin(1e-9));
+      CHECK(AngleDifferenceDeg(AligningHeadingDeg(q, -(RotZDeg(yaw) * q)), yaw) ==
+            Approx(0).margin(1e-9));
     }
   }
   // No turn about Z does better than the one found, also for a target that differs by a tilt.
   const Quat from = QuatFromEuler({10, 100, 20}), to = QuatFromEuler({-40, 95, 35});
   const double best = AligningHeadingDeg(from, to);
   const double at_best = GeodesicAngleDeg(RotZDeg(best) * from, to);
-  for (double psi = -180; psi < 180; psi += 0.5) CHECK(GeodesicAngleDeg(RotZDeg(psi) * from, to) >= at_best - 1e-9);
+  for (double psi = -180; psi < 180; psi += 0.5)
+    CHECK(GeodesicAngleDeg(RotZDeg(psi) * from, to) >= at_best - 1e-9);
   CHECK(AligningHeadingDeg(Quat(1, 0, 0, 0), Quat(0, 1, 0, 0)) == 0.0);  // a half turn about X
 }
 
@@ -301,7 +317,8 @@ TEST_CASE("When a pose does not come: a hint, a wider tolerance, and then the pl
   REQUIRE(raised.gate.widen_max_deg == 25.0);
   REQUIRE(raised.gate.skip_after_s == 40.0);
   Pose far = raised.pose;
-  far[Index(Segment::kUpperArmL)] = MoveJoint(Segment::kUpperArmL, far[Index(Segment::kUpperArmL)], 0, -40);
+  far[Index(Segment::kUpperArmL)] =
+      MoveJoint(Segment::kUpperArmL, far[Index(Segment::kUpperArmL)], 0, -40);
 
   MilestoneGate gate(2, raised.pose, raised.gate);
   std::vector<double> hints_at;
@@ -328,7 +345,8 @@ TEST_CASE("When a pose does not come: a hint, a wider tolerance, and then the pl
 TEST_CASE("A widened tolerance lets a player through who cannot quite reach the pose") {
   const Milestone& raised = SunRoutine().milestones[1];
   Pose near = raised.pose;
-  near[Index(Segment::kUpperArmL)] = MoveJoint(Segment::kUpperArmL, near[Index(Segment::kUpperArmL)], 0, -18);
+  near[Index(Segment::kUpperArmL)] =
+      MoveJoint(Segment::kUpperArmL, near[Index(Segment::kUpperArmL)], 0, -18);
   MilestoneGate gate(2, raised.pose, raised.gate);
   GateState st;
   double done_at = -1;

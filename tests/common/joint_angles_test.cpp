@@ -1,11 +1,11 @@
-#include <catch2/catch.hpp>
+#include "emotion/joint_angles.h"
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
 
 #include "emotion/correction.h"
-#include "emotion/joint_angles.h"
 #include "emotion/routine.h"
 #include "sun_salutation.h"
 
@@ -18,13 +18,18 @@ namespace {
 // Angles a joint really takes, for each of a segment's angles: (lower, upper) in degrees.
 std::array<std::pair<double, double>, 3> Ranges(Segment s) {
   switch (s) {
-    case Segment::kPelvis: return {{{-60, 170}, {-60, 60}, {-170, 170}}};
-    case Segment::kChest: return {{{-60, 120}, {-40, 40}, {-60, 60}}};
+    case Segment::kPelvis:
+      return {{{-60, 170}, {-60, 60}, {-170, 170}}};
+    case Segment::kChest:
+      return {{{-60, 120}, {-40, 40}, {-60, 60}}};
     case Segment::kUpperArmL:
-    case Segment::kUpperArmR: return {{{10, 170}, {-80, 170}, {-80, 80}}};
+    case Segment::kUpperArmR:
+      return {{{10, 170}, {-80, 170}, {-80, 80}}};
     case Segment::kThighL:
-    case Segment::kThighR: return {{{-30, 140}, {-30, 60}, {-40, 40}}};
-    default: return {{{0, 150}, {0, 0}, {0, 0}}};
+    case Segment::kThighR:
+      return {{{-30, 140}, {-30, 60}, {-40, 40}}};
+    default:
+      return {{{0, 150}, {0, 0}, {0, 0}}};
   }
 }
 
@@ -64,16 +69,22 @@ TEST_CASE("Joint angles come back from the orientation they make") {
 
 TEST_CASE("The sun salutation's poses read back as the routine file writes them") {
   const auto& m = Sun().milestones;
-  const JointAngles dog_pelvis = JointAnglesOf(Segment::kPelvis, m[7].pose[Index(Segment::kPelvis)]);
+  const JointAngles dog_pelvis =
+      JointAnglesOf(Segment::kPelvis, m[7].pose[Index(Segment::kPelvis)]);
   CHECK(dog_pelvis[0] == Approx(135).margin(1e-6));  // a tilt past 90 degrees, not a back bend
   CHECK(dog_pelvis[1] == Approx(0).margin(1e-6));
-  const JointAngles dog_arm = JointAnglesOf(Segment::kUpperArmR, m[7].pose[Index(Segment::kUpperArmR)]);
+  const JointAngles dog_arm =
+      JointAnglesOf(Segment::kUpperArmR, m[7].pose[Index(Segment::kUpperArmR)]);
   CHECK(dog_arm[0] == Approx(175).margin(1e-6));
   CHECK(dog_arm[1] == Approx(90).margin(1e-6));
-  CHECK(JointAnglesOf(Segment::kShankL, m[3].pose[Index(Segment::kShankL)])[0] == Approx(120).margin(1e-6));
-  CHECK(JointAnglesOf(Segment::kThighR, m[3].pose[Index(Segment::kThighR)])[0] == Approx(15).margin(1e-6));
-  CHECK(JointAnglesOf(Segment::kForearmL, m[0].pose[Index(Segment::kForearmL)])[0] == Approx(110).margin(1e-6));
-  CHECK(JointAnglesOf(Segment::kChest, m[6].pose[Index(Segment::kChest)])[0] == Approx(-45).margin(1e-6));
+  CHECK(JointAnglesOf(Segment::kShankL, m[3].pose[Index(Segment::kShankL)])[0] ==
+        Approx(120).margin(1e-6));
+  CHECK(JointAnglesOf(Segment::kThighR, m[3].pose[Index(Segment::kThighR)])[0] ==
+        Approx(15).margin(1e-6));
+  CHECK(JointAnglesOf(Segment::kForearmL, m[0].pose[Index(Segment::kForearmL)])[0] ==
+        Approx(110).margin(1e-6));
+  CHECK(JointAnglesOf(Segment::kChest, m[6].pose[Index(Segment::kChest)])[0] ==
+        Approx(-45).margin(1e-6));
   CHECK(JointName(Segment::kUpperArmL) == "shoulder_l");
   CHECK(SegmentOfJoint("knee_r") == Segment::kShankR);
   CHECK_FALSE(SegmentOfJoint("wrist_l").has_value());
@@ -137,7 +148,8 @@ TEST_CASE("Moving a joint turns its segment by the angle, and reads back as that
           } else if (!this_one) {
             // A plane moved by its angle goes along a circle of latitude, which leaves the great
             // circle the arc is read on by a fraction of a degree.
-            const bool plane_moved = (s == Segment::kUpperArmL || s == Segment::kUpperArmR) && a == 1;
+            const bool plane_moved =
+                (s == Segment::kUpperArmL || s == Segment::kUpperArmR) && a == 1;
             CHECK(std::abs(d.degrees) < (plane_moved ? 1.0 : 1e-6));
           }
         }
@@ -229,7 +241,8 @@ TEST_CASE("Doing what the words say moves the joint closer to the target, in eve
       const Quat before = player[Index(d.segment)];
       const Quat after = FollowCorrection(before, target[Index(d.segment)], d);
       CAPTURE(SegmentName(d.segment), d.angle, d.degrees, DeviationText(d));
-      CHECK(OffDeg(d, after, target[Index(d.segment)]) < OffDeg(d, before, target[Index(d.segment)]));
+      CHECK(OffDeg(d, after, target[Index(d.segment)]) <
+            OffDeg(d, before, target[Index(d.segment)]));
       ++checked;
     }
   }
@@ -246,7 +259,8 @@ TEST_CASE("A deviation reads the same through 90 degrees of tilt and in every bu
     CAPTURE(tilt);
     CHECK(lean.degrees == Approx(-5).margin(1e-6));
     CHECK(DeviationText(lean) == "pelvis leaning 5 degrees to the right");
-    CHECK(std::abs(SegmentDeviations(Segment::kPelvis, RotXDeg(5) * target, target)[0].degrees) < 1e-6);
+    CHECK(std::abs(SegmentDeviations(Segment::kPelvis, RotXDeg(5) * target, target)[0].degrees) <
+          1e-6);
   }
   for (const Pose& target : TargetPoses(rng, 0)) {
     Pose player = target;
@@ -259,6 +273,7 @@ TEST_CASE("A deviation reads the same through 90 degrees of tilt and in every bu
   const Quat bent = JointRotation(Segment::kPelvis, {89.6, 0, 0});
   const Quat target = JointRotation(Segment::kPelvis, {90, 0, 0});
   const double a = SegmentDeviations(Segment::kPelvis, RotXDeg(3) * bent, target)[1].degrees;
-  const double b = SegmentDeviations(Segment::kPelvis, RotXDeg(3) * RotYDeg(0.8) * bent, target)[1].degrees;
+  const double b =
+      SegmentDeviations(Segment::kPelvis, RotXDeg(3) * RotYDeg(0.8) * bent, target)[1].degrees;
   CHECK(std::abs(a - b) < 1.0);
 }

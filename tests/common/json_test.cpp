@@ -1,10 +1,10 @@
-#include <catch2/catch.hpp>
+#include "emotion/json.h"
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <string>
 
 #include "emotion/feedback_json.h"
-#include "emotion/json.h"
 
 using namespace emotion;
 

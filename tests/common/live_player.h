@@ -5,9 +5,8 @@
 // drift correction at every passed hold, applied as the capture agent applies it.
 #pragma once
 
-#include <catch2/catch.hpp>
-
 #include <array>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <deque>
@@ -37,14 +36,14 @@ struct LivePlayerOptions {
 };
 
 struct LiveRun {
-  Take take;                        // what the agent recorded, corrections applied
+  Take take;  // what the agent recorded, corrections applied
   std::vector<CoachEvent> events;
-  std::vector<double> wait_s;       // per milestone
+  std::vector<double> wait_s;  // per milestone
   bool finished = false;
   // The last frame's heading error of every segment against the true pose, after removing
   // their median (a turn of the whole body is the player's own heading), in degrees.
   std::array<double, kSegmentCount> final_heading_error_deg{};
-  HeadingCorrection correction{};   // in effect at the end
+  HeadingCorrection correction{};  // in effect at the end
 };
 
 // Rotation of `deg` about a random axis; a horizontal one for the pelvis, whose turn about the
@@ -76,7 +75,8 @@ inline LiveRun RunLive(const Take& expert, const Routine& routine, const LivePla
   deviation.fill(Identity());
   std::uint32_t deviation_for = 0;
   Pose truth = expert.frames.front().pose;
-  for (std::uint64_t i = 0; static_cast<double>(i) / rate <= o.max_s && !playback->finished(); ++i) {
+  for (std::uint64_t i = 0; static_cast<double>(i) / rate <= o.max_s && !playback->finished();
+       ++i) {
     const double t = static_cast<double>(i) / rate;
     // What the player is doing: the pose of the expert frame they follow.
     std::size_t follow = frame_shown;
@@ -95,7 +95,8 @@ inline LiveRun RunLive(const Take& expert, const Routine& routine, const LivePla
     const std::uint32_t pose_no = playback->completed() + 1;
     if (pose_no != deviation_for && o.deviation_deg > 0) {
       deviation_for = pose_no;
-      for (std::size_t s = 0; s < kSegmentCount; ++s) deviation[s] = RandomTilt(rng, o.deviation_deg, s == 0);
+      for (std::size_t s = 0; s < kSegmentCount; ++s)
+        deviation[s] = RandomTilt(rng, o.deviation_deg, s == 0);
     }
     Pose global = ToGlobal((o.acted ? *o.acted : expert).frames[follow].pose);
     for (std::size_t s = 0; s < kSegmentCount; ++s) global[s] = deviation[s] * global[s];
@@ -124,7 +125,8 @@ inline LiveRun RunLive(const Take& expert, const Routine& routine, const LivePla
         }
         held.push_back(frame.pose);
         const Milestone& m = routine.milestones[e.milestone - 1];
-        const HeadingCorrection c = estimator.Update(held, expert.frames[(*marks)[e.milestone - 1]].pose, m.gate, t);
+        const HeadingCorrection c =
+            estimator.Update(held, expert.frames[(*marks)[e.milestone - 1]].pose, m.gate, t);
         for (std::size_t s = 0; s < kSegmentCount; ++s) run.correction[s] += c[s];
       }
     }

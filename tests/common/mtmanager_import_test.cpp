@@ -3,9 +3,8 @@
 // the errors of bad files.
 #include "emotion/mtmanager_import.h"
 
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -21,7 +20,9 @@ namespace {
 const char* const kDevices[] = {"00B421E6", "00B421ED", "00B421EE", "00B421EF",
                                 "00B42268", "00B42279", "00B4227C", "00B4227D"};
 
-std::string ExportName(const std::string& device) { return "MT_012005D6_009-001_" + device + ".txt"; }
+std::string ExportName(const std::string& device) {
+  return "MT_012005D6_009-001_" + device + ".txt";
+}
 
 std::vector<MtFile> RealFiles() {
   std::vector<MtFile> files;
@@ -43,12 +44,15 @@ MtSensorMap RealMap() {
 // of its relative orientation (conventions §4), the knee's bend negative.
 double PitchDeg(const Quat& q) { return EulerFromQuat(q).pitch; }
 
-// A small export of `rows` given as (counter, matrix row-major); the header as MT Manager writes it.
+// A small export of `rows` given as (counter, matrix row-major); the header as MT Manager writes
+// it.
 std::string MatrixExport(const std::vector<std::pair<int, std::array<double, 9>>>& rows,
                          const std::string& rate = "100.0Hz") {
   std::ostringstream o;
-  o << "// Start Time: Unknown\r\n// Update Rate: " << rate << "\r\n// Filter Profile: human (46.1)\r\n"
-    << "PacketCounter\tSampleTimeFine\tAcc_X\tMat[1][1]\tMat[2][1]\tMat[3][1]\tMat[1][2]\tMat[2][2]\t"
+  o << "// Start Time: Unknown\r\n// Update Rate: " << rate
+    << "\r\n// Filter Profile: human (46.1)\r\n"
+    << "PacketCounter\tSampleTimeFine\tAcc_X\tMat[1][1]\tMat[2][1]\tMat[3][1]\tMat[1][2]\tMat[2][2]"
+       "\t"
        "Mat[3][2]\tMat[1][3]\tMat[2][3]\tMat[3][3]\r\n";
   for (const auto& [counter, m] : rows) {
     char c[8];
@@ -76,8 +80,9 @@ Status ExportError(const std::string& text, const std::string& name = ExportName
   return ParseMtManagerExport(text, name).status();
 }
 
-TEST_CASE("OpenSense's eight MTw: six on our segments, the feet left out, 100 Hz, standing then walking",
-          "[mtmanager][real]") {
+TEST_CASE(
+    "OpenSense's eight MTw: six on our segments, the feet left out, 100 Hz, standing then walking",
+    "[mtmanager][real]") {
   MtImportReport report;
   auto take = TakeFromMtManager(RealFiles(), RealMap(), MtImportOptions(), &report);
   REQUIRE(take.ok());
@@ -93,15 +98,17 @@ TEST_CASE("OpenSense's eight MTw: six on our segments, the feet left out, 100 Hz
     CHECK(s.first_counter == 472);
     CHECK(s.missing == 0);
   }
-  const auto pelvis = std::find_if(report.sensors.begin(), report.sensors.end(),
-                                   [](const MtSensorReport& s) { return s.segment == Segment::kPelvis; });
+  const auto pelvis =
+      std::find_if(report.sensors.begin(), report.sensors.end(),
+                   [](const MtSensorReport& s) { return s.segment == Segment::kPelvis; });
   REQUIRE(pelvis != report.sensors.end());
   CHECK(pelvis->device_id == "00B42279");
   CHECK(pelvis->after_end == 2964 - 2923);
 
   // The arms are not worn: identity in every frame.
   for (const Frame& f : take->frames) {
-    for (Segment s : {Segment::kUpperArmL, Segment::kForearmL, Segment::kUpperArmR, Segment::kForearmR}) {
+    for (Segment s :
+         {Segment::kUpperArmL, Segment::kForearmL, Segment::kUpperArmR, Segment::kForearmR}) {
       REQUIRE(f.pose[Index(s)] == Identity());
     }
   }
@@ -109,7 +116,8 @@ TEST_CASE("OpenSense's eight MTw: six on our segments, the feet left out, 100 Hz
   // within 3 degrees (the person sways) until the walk begins.
   for (const Frame& f : take->frames) {
     if (f.time_s > 4.0) break;
-    for (Segment s : {Segment::kChest, Segment::kThighL, Segment::kShankL, Segment::kThighR, Segment::kShankR}) {
+    for (Segment s : {Segment::kChest, Segment::kThighL, Segment::kShankL, Segment::kThighR,
+                      Segment::kShankR}) {
       INFO(SegmentName(s) << " at " << f.time_s << " s");
       REQUIRE(GeodesicAngleDeg(f.pose[Index(s)], Identity()) < (f.time_s <= 1.0 ? 1.0 : 3.0));
     }
@@ -158,7 +166,8 @@ TEST_CASE("our own map format reads as OpenSim's does", "[mtmanager]") {
   REQUIRE(a.ok());
   REQUIRE(b.ok());
   REQUIRE(a->frames.size() == b->frames.size());
-  for (std::size_t i = 0; i < a->frames.size(); i += 97) CHECK(a->frames[i].pose == b->frames[i].pose);
+  for (std::size_t i = 0; i < a->frames.size(); i += 97)
+    CHECK(a->frames[i].pose == b->frames[i].pose);
 }
 
 TEST_CASE("missing packets are counted, bridged and keep time", "[mtmanager][real]") {
@@ -174,7 +183,8 @@ TEST_CASE("missing packets are counted, bridged and keep time", "[mtmanager][rea
   for (std::string line; std::getline(in, line);) lines.push_back(line);
   const std::size_t first_row = 6 + (600 - 472);
   REQUIRE(lines[first_row].starts_with("00600\t"));
-  lines.erase(lines.begin() + static_cast<long>(first_row), lines.begin() + static_cast<long>(first_row + 20));
+  lines.erase(lines.begin() + static_cast<long>(first_row),
+              lines.begin() + static_cast<long>(first_row + 20));
   pelvis.text.clear();
   for (const std::string& line : lines) pelvis.text += line + "\n";
 
@@ -188,7 +198,8 @@ TEST_CASE("missing packets are counted, bridged and keep time", "[mtmanager][rea
   // a degree of what the sensor said.
   for (std::size_t i = 600 - 472; i < 620 - 472; ++i) {
     CHECK(gappy->frames[i].time_s == whole->frames[i].time_s);
-    CHECK(GeodesicAngleDeg(ToGlobal(gappy->frames[i].pose)[0], ToGlobal(whole->frames[i].pose)[0]) < 1.0);
+    CHECK(GeodesicAngleDeg(ToGlobal(gappy->frames[i].pose)[0], ToGlobal(whole->frames[i].pose)[0]) <
+          1.0);
   }
 }
 
@@ -214,10 +225,10 @@ TEST_CASE("quaternion, matrix and Euler columns give the same orientation", "[mt
   std::ostringstream quat, euler;
   quat.precision(9);
   euler.precision(9);
-  quat << "// Update Rate: 60Hz\nPacketCounter\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n7\t" << q.w << "\t" << q.x
-       << "\t" << q.y << "\t" << q.z << "\n";
-  euler << "// Update Rate: 60Hz\nPacketCounter\tRoll\tPitch\tYaw\n7\t" << e.roll << "\t" << e.pitch << "\t"
-        << e.yaw << "\n";
+  quat << "// Update Rate: 60Hz\nPacketCounter\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n7\t" << q.w
+       << "\t" << q.x << "\t" << q.y << "\t" << q.z << "\n";
+  euler << "// Update Rate: 60Hz\nPacketCounter\tRoll\tPitch\tYaw\n7\t" << e.roll << "\t" << e.pitch
+        << "\t" << e.yaw << "\n";
   auto from_quat = ParseMtManagerExport(quat.str(), "x_00B42279.txt");
   auto from_euler = ParseMtManagerExport(euler.str(), "x_00B42279.txt");
   REQUIRE(from_quat.ok());
@@ -258,26 +269,39 @@ TEST_CASE("a bad export is refused, naming the file, the line and the column", "
   CHECK(ExportError("PacketCounter\tMat[1][1]\n").message() ==
         name + ":1: the header has no '// Update Rate: ...Hz' line; export with the header");
   CHECK(ExportError("// Update Rate: 100Hz\nPacketCounter\tAcc_X\n1\t0.5\n").message() ==
-        name + ":2: no orientation columns; expected Quat_q0..Quat_q3, the nine Mat[i][j], or Roll, Pitch and Yaw");
-  CHECK(ExportError("// Update Rate: 100Hz\nSampleTimeFine\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n").message() ==
-        name + ":2: no PacketCounter column; export with it, so that dropped packets can be told and time kept right");
-  CHECK(ExportError("// Update Rate: 100Hz\nPacketCounter\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n1\t1\t0\t0\n")
-            .message() == name + ":3: 4 columns, the header has 5");
-  CHECK(ExportError("// Update Rate: 100Hz\nPacketCounter\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n70000\t1\t0\t0\t0\n")
-            .message() == name + ":3, column 1 (PacketCounter): '70000' is not a packet counter (an integer 0..65535)");
-  CHECK(ExportError("// Update Rate: 100Hz\nPacketCounter\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n1\t2\t0\t0\t0\n")
-            .message() == name + ":3, column 2 (Quat_q0): quaternion norm 2 is not unit (allowed 1 +/- 0.001)");
-  CHECK(ExportError("// Update Rate: 100Hz\nPacketCounter\tRoll\tPitch\tYaw\n1\t0\t95\t0\n").message() ==
-        name + ":3, column 3 (Pitch): 95 degrees is outside -90..90");
+        name +
+            ":2: no orientation columns; expected Quat_q0..Quat_q3, the nine Mat[i][j], or Roll, "
+            "Pitch and Yaw");
+  CHECK(ExportError("// Update Rate: 100Hz\nSampleTimeFine\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n")
+            .message() == name +
+                              ":2: no PacketCounter column; export with it, so that dropped "
+                              "packets can be told and time kept right");
+  CHECK(
+      ExportError(
+          "// Update Rate: 100Hz\nPacketCounter\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n1\t1\t0\t0\n")
+          .message() == name + ":3: 4 columns, the header has 5");
+  CHECK(ExportError("// Update Rate: "
+                    "100Hz\nPacketCounter\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n70000\t1\t0\t0\t0\n")
+            .message() ==
+        name +
+            ":3, column 1 (PacketCounter): '70000' is not a packet counter (an integer 0..65535)");
+  CHECK(ExportError("// Update Rate: "
+                    "100Hz\nPacketCounter\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n1\t2\t0\t0\t0\n")
+            .message() ==
+        name + ":3, column 2 (Quat_q0): quaternion norm 2 is not unit (allowed 1 +/- 0.001)");
+  CHECK(ExportError("// Update Rate: 100Hz\nPacketCounter\tRoll\tPitch\tYaw\n1\t0\t95\t0\n")
+            .message() == name + ":3, column 3 (Pitch): 95 degrees is outside -90..90");
   CHECK(ExportError(text, "walk.txt").message() ==
-        "walk.txt: no device id in the file name (MT Manager names its exports ..._00B421E6.txt, the id last)");
-  CHECK(ExportError(std::string("// Update Rate: 100Hz\n") + std::string(kMaxMtLineBytes + 1, 'a')).message() ==
-        name + ":2: the line is 65537 bytes long; the limit is 65536");
+        "walk.txt: no device id in the file name (MT Manager names its exports ..._00B421E6.txt, "
+        "the id last)");
+  CHECK(ExportError(std::string("// Update Rate: 100Hz\n") + std::string(kMaxMtLineBytes + 1, 'a'))
+            .message() == name + ":2: the line is 65537 bytes long; the limit is 65536");
 }
 
 TEST_CASE("a bad map is refused, naming the file and line", "[mtmanager]") {
   CHECK(ParseMtSensorMap("00B42279 pelvis\n00B42268 elbow_l\n", "map.txt").status().message() ==
-        "map.txt:2: 'elbow_l' is not a segment (expected one of pelvis, chest, upper_arm_l, forearm_l, "
+        "map.txt:2: 'elbow_l' is not a segment (expected one of pelvis, chest, upper_arm_l, "
+        "forearm_l, "
         "upper_arm_r, forearm_r, thigh_l, shank_l, thigh_r, shank_r)");
   CHECK(ParseMtSensorMap("B42279 pelvis\n", "map.txt").status().message() ==
         "map.txt:1: 'B42279' is not a device id (eight hexadecimal digits, as 00B42279)");
@@ -291,7 +315,8 @@ TEST_CASE("a bad map is refused, naming the file and line", "[mtmanager]") {
                          "<name_in_model>pelvis_imu</name_in_model></ExperimentalSensor>",
                          "m.xml")
             .status()
-            .message() == "m.xml:2: '123' is not a device id (eight hexadecimal digits, as _00B42279)");
+            .message() ==
+        "m.xml:2: '123' is not a device id (eight hexadecimal digits, as _00B42279)");
   CHECK(ParseMtSensorMap("<OpenSimDocument>\n<!-- <ExperimentalSensor name=\"_00000000\"> -->\n"
                          "<ExperimentalSensor name=\"_00B42279\">\n</ExperimentalSensor>",
                          "m.xml")
@@ -302,23 +327,30 @@ TEST_CASE("a bad map is refused, naming the file and line", "[mtmanager]") {
 TEST_CASE("sensors that do not fit together are refused", "[mtmanager]") {
   auto map = ParseMtSensorMap("00B42279 pelvis\n00B42268 chest\n", "map.txt");
   REQUIRE(map.ok());
-  const auto file = [](const char* device, const std::string& text) { return MtFile{ExportName(device), text}; };
+  const auto file = [](const char* device, const std::string& text) {
+    return MtFile{ExportName(device), text};
+  };
   const std::string pelvis = MatrixExport(Counters(10, 20));
 
-  std::vector<MtFile> rates = {file("00B42279", pelvis), file("00B42268", MatrixExport(Counters(10, 20), "60Hz"))};
+  std::vector<MtFile> rates = {file("00B42279", pelvis),
+                               file("00B42268", MatrixExport(Counters(10, 20), "60Hz"))};
   CHECK(TakeFromMtManager(rates, *map, MtImportOptions()).status().message() ==
-        ExportName("00B42268") + ": update rate 60 Hz, but " + ExportName("00B42279") + " has 100 Hz");
+        ExportName("00B42268") + ": update rate 60 Hz, but " + ExportName("00B42279") +
+            " has 100 Hz");
 
-  std::vector<MtFile> apart = {file("00B42279", pelvis), file("00B42268", MatrixExport(Counters(30, 40)))};
+  std::vector<MtFile> apart = {file("00B42279", pelvis),
+                               file("00B42268", MatrixExport(Counters(30, 40)))};
   CHECK(TakeFromMtManager(apart, *map, MtImportOptions()).status().message() ==
         "the sensors' packet counters do not overlap: one starts at 30, after another ends at 20");
 
   auto gap = Counters(10, 20);
   auto after = Counters(300, 310);
   gap.insert(gap.end(), after.begin(), after.end());
-  std::vector<MtFile> long_gap = {file("00B42279", MatrixExport(gap)), file("00B42268", MatrixExport(Counters(10, 310)))};
+  std::vector<MtFile> long_gap = {file("00B42279", MatrixExport(gap)),
+                                  file("00B42268", MatrixExport(Counters(10, 310)))};
   CHECK(TakeFromMtManager(long_gap, *map, MtImportOptions()).status().message() ==
-        ExportName("00B42279") + ": packets 20 to 300 are 279 missing in a row; the import bridges at most 200");
+        ExportName("00B42279") +
+            ": packets 20 to 300 are 279 missing in a row; the import bridges at most 200");
 
   std::vector<MtFile> no_pelvis = {file("00B42268", pelvis)};
   CHECK(TakeFromMtManager(no_pelvis, *map, MtImportOptions()).status().message() ==
@@ -356,8 +388,9 @@ TEST_CASE("two sensors' exports on either side of the counter's wrap line up", "
   auto map = ParseMtSensorMap("00B42279 pelvis\n00B42268 chest\n", "map.txt");
   REQUIRE(map.ok());
   // The pelvis's export starts at 65530; the chest's first row came after the wrap, at 2.
-  std::vector<MtFile> files = {MtFile{ExportName("00B42279"), MatrixExport(Counters(65530, 65545))},
-                               MtFile{ExportName("00B42268"), MatrixExport(Counters(65538, 65550))}};
+  std::vector<MtFile> files = {
+      MtFile{ExportName("00B42279"), MatrixExport(Counters(65530, 65545))},
+      MtFile{ExportName("00B42268"), MatrixExport(Counters(65538, 65550))}};
   MtImportReport report;
   auto take = TakeFromMtManager(files, *map, MtImportOptions(), &report);
   INFO(take.status().message());
@@ -368,16 +401,18 @@ TEST_CASE("two sensors' exports on either side of the counter's wrap line up", "
 }
 
 TEST_CASE("an OpenSim map whose sensor tag runs into its closing tag is refused", "[mtmanager]") {
-  CHECK(ParseMtSensorMap("<OpenSimDocument>\n<ExperimentalSensor name=\"_00B42279\"</ExperimentalSensor>\n"
-                         "<ExperimentalSensor name=\"_00B42268\"><name_in_model>torso_imu</name_in_model>"
-                         "</ExperimentalSensor>",
-                         "m.xml")
+  CHECK(ParseMtSensorMap(
+            "<OpenSimDocument>\n<ExperimentalSensor name=\"_00B42279\"</ExperimentalSensor>\n"
+            "<ExperimentalSensor name=\"_00B42268\"><name_in_model>torso_imu</name_in_model>"
+            "</ExperimentalSensor>",
+            "m.xml")
             .status()
             .message() == "m.xml:2: ExperimentalSensor is not closed");
   // A tag name followed by a line break is a tag all the same.
-  auto map = ParseMtSensorMap("<OpenSimDocument>\n<ExperimentalSensor\n name=\"_00B42279\">"
-                              "<name_in_model>pelvis_imu</name_in_model></ExperimentalSensor>",
-                              "m.xml");
+  auto map = ParseMtSensorMap(
+      "<OpenSimDocument>\n<ExperimentalSensor\n name=\"_00B42279\">"
+      "<name_in_model>pelvis_imu</name_in_model></ExperimentalSensor>",
+      "m.xml");
   REQUIRE(map.ok());
   CHECK(map->SegmentOf("00B42279") == Segment::kPelvis);
 }

@@ -1,8 +1,8 @@
-#include <catch2/catch.hpp>
+#include "emotion/playback.h"
 
+#include <catch2/catch.hpp>
 #include <vector>
 
-#include "emotion/playback.h"
 #include "emotion/routine.h"
 #include "sun_salutation.h"
 

@@ -1,10 +1,9 @@
-#include <catch2/catch.hpp>
+#include "emotion/quat.h"
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <random>
-
-#include "emotion/quat.h"
 
 using namespace emotion;
 using Catch::Detail::Approx;
@@ -31,7 +30,8 @@ TEST_CASE("Hamilton product composes active rotations: qa * qb applies qb first"
   CHECK(k.z == 1.0);
 }
 
-TEST_CASE("Positive yaw turns forward (+X) toward left (+Y), positive pitch tips up toward forward") {
+TEST_CASE(
+    "Positive yaw turns forward (+X) toward left (+Y), positive pitch tips up toward forward") {
   const Vec3 f = Rotate(RotZDeg(90), {1, 0, 0});
   CHECK(f.y == Approx(1));
   const Vec3 up = Rotate(RotYDeg(90), {0, 0, 1});
@@ -131,7 +131,8 @@ TEST_CASE("The heading is the twist about world Z: turning adds to it, the swing
     REQUIRE(psi > -180.0);
     REQUIRE(psi <= 180.0);
     // Turning about world Z adds to the heading (modulo 360), whatever the tilt.
-    REQUIRE(AngleDifferenceDeg(TwistHeadingDeg(RotZDeg(40) * q), psi + 40) == Approx(0).margin(1e-9));
+    REQUIRE(AngleDifferenceDeg(TwistHeadingDeg(RotZDeg(40) * q), psi + 40) ==
+            Approx(0).margin(1e-9));
     // What is left after removing the heading turns about a horizontal axis only.
     const Quat swing = RotZDeg(-psi) * q;
     REQUIRE(swing.z == Approx(0).margin(1e-12));
@@ -139,7 +140,8 @@ TEST_CASE("The heading is the twist about world Z: turning adds to it, the swing
   }
 }
 
-TEST_CASE("The heading equals the Euler yaw for a pure turn and does not flip past 90 degrees of pitch") {
+TEST_CASE(
+    "The heading equals the Euler yaw for a pure turn and does not flip past 90 degrees of pitch") {
   for (double yaw : {-179.0, -90.0, 0.0, 35.0, 180.0}) {
     CHECK(TwistHeadingDeg(RotZDeg(yaw)) == Approx(EulerFromQuat(RotZDeg(yaw)).yaw).margin(1e-9));
   }

@@ -2,7 +2,6 @@
 // cmu-144_30/README.md; docs/coach.md, "A real person"). Round 1 is the expert; round 2, the same
 // skilled person again, passes through downward dog without holding it.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "cmu_rounds.h"
@@ -36,7 +35,9 @@ const Feedback& RoundTwoAgainstOne() {
 
 }  // namespace
 
-TEST_CASE("real: every built-in pose the recording holds is within the gate's widest tolerance at round 1's frames") {
+TEST_CASE(
+    "real: every built-in pose the recording holds is within the gate's widest tolerance at round "
+    "1's frames") {
   // The built-in salutation's milestones (index) that the recording does, and when round 1 is in
   // them (seconds into the recording).
   const std::vector<std::pair<std::size_t, double>> held = {
@@ -63,9 +64,11 @@ TEST_CASE("real: every built-in pose the recording holds is within the gate's wi
 TEST_CASE("real: an arm turned 30 degrees about its own axis passes the gate and is still told") {
   const Milestone& raised = Sun().milestones[1];
   Pose player = raised.pose;
-  player[Index(Segment::kUpperArmL)] = player[Index(Segment::kUpperArmL)] * AxisAngleDeg(BoneDirection(Segment::kUpperArmL), -30);
+  player[Index(Segment::kUpperArmL)] =
+      player[Index(Segment::kUpperArmL)] * AxisAngleDeg(BoneDirection(Segment::kUpperArmL), -30);
   const auto errors = PoseErrorsDeg(player, raised.pose);
-  CHECK(errors[Index(Segment::kUpperArmL)] == Approx(30 * TwistWeight(Segment::kUpperArmL)).margin(1e-6));
+  CHECK(errors[Index(Segment::kUpperArmL)] ==
+        Approx(30 * TwistWeight(Segment::kUpperArmL)).margin(1e-6));
   CHECK(errors[Index(Segment::kUpperArmL)] <= raised.gate.tolerance_deg + 1e-9);
   bool told = false;
   for (const JointDeviation& d : JointDeviations(player, raised.pose)) {
@@ -129,7 +132,9 @@ TEST_CASE("real: a 20-degree fault added to real motion is found and named") {
   for (std::uint32_t k : {4u, 8u, 10u}) CHECK(fb->segments[k - 1].deviations.empty());
 }
 
-TEST_CASE("real: a skipped pose, or one limb 50 degrees off, scores at most 50, and the session at most 85") {
+TEST_CASE(
+    "real: a skipped pose, or one limb 50 degrees off, scores at most 50, and the session at most "
+    "85") {
   Take skipped = CmuRound(1);
   skipped.info.skipped_milestones = {7};
   auto a = ComputeFeedback(CmuRound(1), skipped);
@@ -171,7 +176,8 @@ TEST_CASE("real: sun-salutation-a ships round 1 as its expert, the poses taken f
     CHECK(expert->frames[f].milestone == round.frames[f].milestone);
     CHECK(expert->frames[f].time_s == Approx(round.frames[f].time_s).margin(1e-9));
     for (Segment s : kAllSegments) {
-      if (GeodesicAngleDeg(expert->frames[f].pose[Index(s)], round.frames[f].pose[Index(s)]) > 1e-6) {
+      if (GeodesicAngleDeg(expert->frames[f].pose[Index(s)], round.frames[f].pose[Index(s)]) >
+          1e-6) {
         FAIL("frame " << f << " segment " << SegmentName(s) << " differs from the recording");
       }
     }
@@ -184,7 +190,8 @@ TEST_CASE("real: sun-salutation-a ships round 1 as its expert, the poses taken f
   for (std::size_t k = 0; k < kCmuMilestones; ++k) {
     CAPTURE(routine->milestones[k].id);
     for (Segment s : kAllSegments) {
-      CHECK(GeodesicAngleDeg(routine->milestones[k].pose[Index(s)], expert->frames[(*at)[k]].pose[Index(s)]) < 1e-9);
+      CHECK(GeodesicAngleDeg(routine->milestones[k].pose[Index(s)],
+                             expert->frames[(*at)[k]].pose[Index(s)]) < 1e-9);
     }
     // Rounded to the degree, and the knees' and elbows' turns off their hinge left out (the
     // capture's joints turn a little every way): the same pose within the gate's tolerance.

@@ -1,8 +1,7 @@
-#include <catch2/catch.hpp>
+#include "emotion/routine.h"
 
 #include <algorithm>
-
-#include "emotion/routine.h"
+#include <catch2/catch.hpp>
 
 using namespace emotion;
 using Catch::Detail::Approx;
@@ -35,10 +34,18 @@ Vec3 Shoulders(const BodyPoints& p) { return p.distal[Index(Segment::kChest)]; }
 }  // namespace
 
 TEST_CASE("The sun salutation has its twelve poses in the seed's order") {
-  const std::vector<std::string> ids = {
-      "prayer", "raised-arms", "standing-forward-bend", "low-lunge-right-back", "plank",
-      "eight-limbed-salute", "cobra", "downward-dog", "low-lunge-right-forward",
-      "standing-forward-bend-10", "raised-arms-11", "prayer-12"};
+  const std::vector<std::string> ids = {"prayer",
+                                        "raised-arms",
+                                        "standing-forward-bend",
+                                        "low-lunge-right-back",
+                                        "plank",
+                                        "eight-limbed-salute",
+                                        "cobra",
+                                        "downward-dog",
+                                        "low-lunge-right-forward",
+                                        "standing-forward-bend-10",
+                                        "raised-arms-11",
+                                        "prayer-12"};
   REQUIRE(Sun().milestones.size() == 12);
   for (std::size_t i = 0; i < ids.size(); ++i) {
     CHECK(Sun().milestones[i].id == ids[i]);
@@ -77,8 +84,8 @@ TEST_CASE("The poses look like the poses (geometry of a 1.75 m body)") {
   }
   SECTION("low lunge, right leg back: left foot forward, right knee down, hands on the floor") {
     const auto p = PointsOf(m[3].pose, b);
-    CHECK(Ankle(p, true).x > Hip(p).x);   // left foot in front
-    CHECK(Ankle(p, false).x < Hip(p).x - 0.4);  // right foot far back
+    CHECK(Ankle(p, true).x > Hip(p).x);                      // left foot in front
+    CHECK(Ankle(p, false).x < Hip(p).x - 0.4);               // right foot far back
     CHECK(p.distal[Index(Segment::kThighR)].z < floor_tol);  // right knee on the floor
     CHECK(Wrist(p, true).z < floor_tol + 0.05);
   }
@@ -140,7 +147,8 @@ TEST_CASE("The expert take: 100 Hz, milestones marked in order on the first fram
     }
     // Held: the pose stays for hold_s.
     const Frame& later = t.frames[(*at)[k] + 150];
-    CHECK(GeodesicAngleDeg(later.pose[Index(Segment::kChest)], f.pose[Index(Segment::kChest)]) < 1e-9);
+    CHECK(GeodesicAngleDeg(later.pose[Index(Segment::kChest)], f.pose[Index(Segment::kChest)]) <
+          1e-9);
   }
   for (std::size_t i = 1; i < t.frames.size(); ++i) {
     REQUIRE(t.frames[i].time_s - t.frames[i - 1].time_s == Approx(0.01));
@@ -210,9 +218,10 @@ TEST_CASE("ExpertTakeFrames counts what MakeExpertTake makes") {
   auto sun = BuiltinRoutine("sun-salutation");
   REQUIRE(sun.ok());
   CHECK(MakeExpertTake(*sun).frames.size() == ExpertTakeFrames(*sun));
-  auto r = ParseRoutine("routine r\nrate_hz 7\nstart_hold_s 0.01\nmilestone a\n  move_s 0.01\n"
-                        "  hold_s 0.3\nmilestone b\n",
-                        "t");
+  auto r = ParseRoutine(
+      "routine r\nrate_hz 7\nstart_hold_s 0.01\nmilestone a\n  move_s 0.01\n"
+      "  hold_s 0.3\nmilestone b\n",
+      "t");
   REQUIRE(r.ok());
   CHECK(MakeExpertTake(*r).frames.size() == ExpertTakeFrames(*r));
 }

@@ -1,9 +1,8 @@
-#include <catch2/catch.hpp>
+#include "emotion/skeleton.h"
 
+#include <catch2/catch.hpp>
 #include <random>
 #include <set>
-
-#include "emotion/skeleton.h"
 
 using namespace emotion;
 using Catch::Detail::Approx;

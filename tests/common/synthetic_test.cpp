@@ -1,10 +1,10 @@
-#include <catch2/catch.hpp>
+#include "emotion/synthetic.h"
 
+#include <catch2/catch.hpp>
 #include <cmath>
 
 #include "emotion/gate.h"
 #include "emotion/routine.h"
-#include "emotion/synthetic.h"
 #include "sun_salutation.h"
 
 using namespace emotion;
@@ -35,7 +35,8 @@ TEST_CASE("With no faults the synthetic player is the expert") {
     CHECK(p.frames[i].time_s == Approx(SunExpert().frames[i].time_s));
     CHECK(p.frames[i].milestone == SunExpert().frames[i].milestone);
     for (Segment s : kAllSegments) {
-      REQUIRE(GeodesicAngleDeg(p.frames[i].pose[Index(s)], SunExpert().frames[i].pose[Index(s)]) < 1e-6);
+      REQUIRE(GeodesicAngleDeg(p.frames[i].pose[Index(s)], SunExpert().frames[i].pose[Index(s)]) <
+              1e-6);
     }
   }
 }
@@ -49,7 +50,8 @@ TEST_CASE("The synthetic player is deterministic for a seed") {
   REQUIRE(a.frames.size() == b.frames.size());
   bool same = true;
   for (std::size_t i = 0; i < a.frames.size(); ++i) {
-    for (std::size_t s = 0; s < kSegmentCount; ++s) same = same && a.frames[i].pose[s] == b.frames[i].pose[s];
+    for (std::size_t s = 0; s < kSegmentCount; ++s)
+      same = same && a.frames[i].pose[s] == b.frames[i].pose[s];
   }
   CHECK(same);
   o.seed = 2;
@@ -65,7 +67,8 @@ TEST_CASE("Tempo stretches each routine segment, markers moving with their frame
   const auto pm = Markers(p);
   REQUIRE(pm.size() == em.size());
   auto expert_len = [&](std::size_t k) {
-    return SunExpert().frames[em[k - 1]].time_s - (k == 1 ? 0.0 : SunExpert().frames[em[k - 2]].time_s);
+    return SunExpert().frames[em[k - 1]].time_s -
+           (k == 1 ? 0.0 : SunExpert().frames[em[k - 2]].time_s);
   };
   auto player_len = [&](std::size_t k) {
     return p.frames[pm[k - 1]].time_s - (k == 1 ? 0.0 : p.frames[pm[k - 2]].time_s);
@@ -93,7 +96,8 @@ TEST_CASE("A fault turns one body segment by its angle, only where it was put") 
   o.faults.push_back(f);
   const Take p = MakeSyntheticPlayer(SunExpert(), o);
   const std::size_t mid = Middle(SunExpert(), 4);
-  CHECK(GlobalError(p.frames[mid], SunExpert().frames[mid], Segment::kForearmL) == Approx(25).margin(1e-6));
+  CHECK(GlobalError(p.frames[mid], SunExpert().frames[mid], Segment::kForearmL) ==
+        Approx(25).margin(1e-6));
   CHECK(GlobalError(p.frames[mid], SunExpert().frames[mid], Segment::kUpperArmL) < 1e-6);
   for (std::size_t k : {1u, 3u, 5u, 12u}) {
     const std::size_t m = Middle(SunExpert(), k);
@@ -110,7 +114,8 @@ TEST_CASE("Tremor shakes the limbs by its amplitude and leaves the trunk") {
   for (std::size_t i = 0; i < p.frames.size(); ++i) {
     const Frame& a = p.frames[i];
     const Frame& b = SunExpert().frames[i];
-    limb_max = std::max(limb_max, GeodesicAngleDeg(a.pose[Index(Segment::kShankL)], b.pose[Index(Segment::kShankL)]));
+    limb_max = std::max(limb_max, GeodesicAngleDeg(a.pose[Index(Segment::kShankL)],
+                                                   b.pose[Index(Segment::kShankL)]));
     trunk_max = std::max(trunk_max, GlobalError(a, b, Segment::kChest));
   }
   CHECK(limb_max == Approx(2).margin(0.01));
@@ -122,7 +127,8 @@ TEST_CASE("Sensor noise has the requested size") {
   o.noise_deg = 1;
   const Take p = MakeSyntheticPlayer(SunExpert(), o);
   double sum = 0;
-  for (std::size_t i = 0; i < p.frames.size(); ++i) sum += GlobalError(p.frames[i], SunExpert().frames[i], Segment::kForearmR);
+  for (std::size_t i = 0; i < p.frames.size(); ++i)
+    sum += GlobalError(p.frames[i], SunExpert().frames[i], Segment::kForearmR);
   // The angle of a rotation vector with N(0, sigma) components has mean 2 sigma sqrt(2 / pi).
   CHECK(sum / static_cast<double>(p.frames.size()) == Approx(2 * std::sqrt(2 / kPi)).epsilon(0.05));
 }
@@ -135,7 +141,8 @@ TEST_CASE("Yaw drift turns the whole body slowly and nothing else") {
   const Pose global = ToGlobal(last.pose);
   const Pose expert_global = ToGlobal(SunExpert().frames.back().pose);
   const double expected = 12 * last.time_s / 60;
-  CHECK(TwistHeadingDeg(global[0]) - TwistHeadingDeg(expert_global[0]) == Approx(expected).margin(1e-6));
+  CHECK(TwistHeadingDeg(global[0]) - TwistHeadingDeg(expert_global[0]) ==
+        Approx(expected).margin(1e-6));
   const Pose a = HeadingNormalisedGlobal(last.pose);
   const Pose b = HeadingNormalisedGlobal(SunExpert().frames.back().pose);
   for (std::size_t s = 0; s < kSegmentCount; ++s) CHECK(GeodesicAngleDeg(a[s], b[s]) < 1e-6);

@@ -219,7 +219,8 @@ TEST_CASE("BVH rotations rebuild the pose after the axis change", "[take_bvh]") 
                     ExpectedBvhMatrix(pose[Index(s)]));
   }
   CheckSameMatrix(MatrixFromMotion(bvh, 1, "forearm_r"), Mul(Mul(Rz(30), Rx(90)), Ry(20)));
-  const std::size_t forearm_r = static_cast<std::size_t>(bvh.joints[Index(Segment::kForearmR)].first_channel);
+  const std::size_t forearm_r =
+      static_cast<std::size_t>(bvh.joints[Index(Segment::kForearmR)].first_channel);
   CHECK(bvh.motion[1][forearm_r + 1] == Approx(90).margin(1e-6));
 }
 

@@ -46,7 +46,9 @@ std::string ErrorOf(const std::string& text) {
   return take.status().message();
 }
 
-bool SameBits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+bool SameBits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
 
 TEST_CASE("the CSV header is exactly the specified columns", "[take_csv]") {
   CHECK(CsvHeader() == kExpectedHeader);
@@ -60,7 +62,8 @@ TEST_CASE("CSV round-trips a random take to the same doubles", "[take_csv]") {
     Frame f;
     f.time_s = static_cast<double>(i) / 120.0;
     f.milestone = i % 50 == 10 ? static_cast<std::uint32_t>(i / 50 + 1) : 0;
-    for (Quat& q : f.pose) q = glm::normalize(Quat(normal(rng), normal(rng), normal(rng), normal(rng)));
+    for (Quat& q : f.pose)
+      q = glm::normalize(Quat(normal(rng), normal(rng), normal(rng), normal(rng)));
     take.frames.push_back(f);
   }
   const std::string csv = TakeToCsv(take);
@@ -118,10 +121,9 @@ TEST_CASE("CSV rate is the median of the positive time steps", "[take_csv]") {
         "the median time step of 0.0001 s gives a rate above the limit of 1000 Hz");
 }
 
-TEST_CASE("CSV renormalises quaternions within 1e-3 of unit and refuses the rest",
-          "[take_csv]") {
+TEST_CASE("CSV renormalises quaternions within 1e-3 of unit and refuses the rest", "[take_csv]") {
   auto row = IdentityRow("0");
-  row[6] = "0.6";   // chest_qw
+  row[6] = "0.6";     // chest_qw
   row[7] = "0.8009";  // chest_qx: norm 1.00072
   auto take = TakeFromCsv(Csv({row}), TakeInfo{});
   REQUIRE(take.ok());

@@ -25,7 +25,8 @@ Take RandomTake(std::mt19937_64& rng, std::size_t frames, double start_s = 0) {
     f.time_s = t;
     t += step(rng);
     f.milestone = i % 37 == 5 ? static_cast<std::uint32_t>(i / 37 + 1) : 0;
-    for (Quat& q : f.pose) q = glm::normalize(Quat(normal(rng), normal(rng), normal(rng), normal(rng)));
+    for (Quat& q : f.pose)
+      q = glm::normalize(Quat(normal(rng), normal(rng), normal(rng), normal(rng)));
     take.frames.push_back(f);
   }
   return take;
@@ -33,7 +34,8 @@ Take RandomTake(std::mt19937_64& rng, std::size_t frames, double start_s = 0) {
 
 // The first difference between two frame sequences, bit for bit; empty when they are the same.
 std::string FirstDifference(const std::vector<Frame>& a, const std::vector<Frame>& b) {
-  if (a.size() != b.size()) return "sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
+  if (a.size() != b.size())
+    return "sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
   const auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
   for (std::size_t i = 0; i < a.size(); ++i) {
     bool same = bits(a[i].time_s) == bits(b[i].time_s) && a[i].milestone == b[i].milestone;
@@ -227,8 +229,8 @@ TEST_CASE("a damaged byte in a complete block is refused, naming the block", "[t
     std::size_t index, from, to;
   } blocks[] = {{1, f.block1_at, f.block2_at}, {2, f.block2_at, f.bytes.size()}};
   for (const auto& block : blocks) {
-    const std::string where = "block " + std::to_string(block.index) + " at byte " +
-                              std::to_string(block.from);
+    const std::string where =
+        "block " + std::to_string(block.index) + " at byte " + std::to_string(block.from);
     for (std::size_t at = block.from; at < block.to; ++at) {
       for (unsigned char flip : {0x01, 0x80}) {
         std::string bytes = f.bytes;
@@ -264,8 +266,8 @@ TEST_CASE("a header cut short is refused with the offset", "[take_file]") {
     auto take = DecodeTake(std::string_view(bytes).substr(0, cut));
     REQUIRE_FALSE(take.ok());
     CHECK(take.status().code() == ErrorCode::kCorrupt);
-    CHECK(take.status().message() == "the file ends at byte " + std::to_string(cut) +
-                                         ", inside the header: it is cut short");
+    CHECK(take.status().message() ==
+          "the file ends at byte " + std::to_string(cut) + ", inside the header: it is cut short");
   }
   CHECK(DecodeTake("").status().code() == ErrorCode::kCorrupt);
 }
@@ -283,7 +285,8 @@ TEST_CASE("a wrong magic is refused as not a take file", "[take_file]") {
 
 TEST_CASE("a newer format version is refused as unsupported", "[take_file]") {
   std::string bytes = EncodeTake(Take{});
-  bytes[8] = static_cast<char>(kTakeFileVersion + 1);  // the version, little-endian u16 after the magic
+  bytes[8] =
+      static_cast<char>(kTakeFileVersion + 1);  // the version, little-endian u16 after the magic
   auto take = DecodeTake(bytes);
   REQUIRE_FALSE(take.ok());
   CHECK(take.status().code() == ErrorCode::kUnsupported);
@@ -314,7 +317,8 @@ TEST_CASE("frames with bad values are refused even under a good checksum", "[tak
   auto block = DecodeFrameBlock(EncodeFrameBlock(std::vector<Frame>{Frame{}, bad}));
   REQUIRE_FALSE(block.ok());
   CHECK(block.status().code() == ErrorCode::kCorrupt);
-  CHECK_THAT(block.status().message(), Catch::StartsWith("frame 1: segment chest: quaternion norm"));
+  CHECK_THAT(block.status().message(),
+             Catch::StartsWith("frame 1: segment chest: quaternion norm"));
 
   // Times go back between blocks 0 and 1.
   std::mt19937_64 rng(3);
@@ -337,8 +341,7 @@ TEST_CASE("a lone block must be exactly one whole block", "[take_file]") {
   auto whole = DecodeFrameBlock(block);
   REQUIRE(whole.ok());
   CHECK(FirstDifference(*whole, take.frames) == "");
-  CHECK(DecodeFrameBlock(block.substr(0, block.size() - 1)).status().code() ==
-        ErrorCode::kCorrupt);
+  CHECK(DecodeFrameBlock(block.substr(0, block.size() - 1)).status().code() == ErrorCode::kCorrupt);
   CHECK(DecodeFrameBlock(block + "x").status().code() == ErrorCode::kCorrupt);
   CHECK(DecodeFrameBlock(block, take.frames[1].time_s).status().code() == ErrorCode::kCorrupt);
   CHECK(DecodeFrameBlock(EncodeFrameBlock({})).ok());
@@ -414,7 +417,8 @@ TEST_CASE("WriteTakeFile refuses invalid frames and keeps the old file", "[take_
 
 }  // namespace
 
-TEST_CASE("Skipped milestones travel in a version 2 header, without any the file is version 1", "[take_file]") {
+TEST_CASE("Skipped milestones travel in a version 2 header, without any the file is version 1",
+          "[take_file]") {
   std::mt19937_64 rng(5);
   Take take = RandomTake(rng, 40);
   const std::string plain = EncodeTake(take);
@@ -436,7 +440,8 @@ TEST_CASE("Skipped milestones travel in a version 2 header, without any the file
   // A count beyond the limit is refused before anything is read for it.
   std::string bad = with;
   std::size_t count_at = 20;
-  for (const std::string* f : {&take.info.routine, &take.info.player, &take.info.recorded_at, &take.info.source}) {
+  for (const std::string* f :
+       {&take.info.routine, &take.info.player, &take.info.recorded_at, &take.info.source}) {
     count_at += 2 + f->size();
   }
   REQUIRE(static_cast<unsigned char>(bad[count_at]) == 2);
@@ -448,7 +453,8 @@ TEST_CASE("Skipped milestones travel in a version 2 header, without any the file
                                           " lists 2000 skipped milestones; the limit is 1000");
 }
 
-TEST_CASE("Gate records travel in a version 3 header, bit for bit, in memory and on disk", "[take_file]") {
+TEST_CASE("Gate records travel in a version 3 header, bit for bit, in memory and on disk",
+          "[take_file]") {
   std::mt19937_64 rng(17);
   Take take = RandomTake(rng, 120);
   for (const GateRecord& r : LiveGateRecords()) AddGateRecord(take.info, r);
@@ -485,15 +491,18 @@ TEST_CASE("Gate records travel in a version 3 header, bit for bit, in memory and
   CHECK(spool->frames.size() == 2);
 }
 
-TEST_CASE("A take without gate records is written as version 1 or 2, and versions 1 and 2 still read",
-          "[take_file]") {
+TEST_CASE(
+    "A take without gate records is written as version 1 or 2, and versions 1 and 2 still read",
+    "[take_file]") {
   std::mt19937_64 rng(19);
   Take take = RandomTake(rng, 30);
   const std::string blocks = EncodeTake(take).substr(EncodeTake(Take{take.info, {}}).size());
   // The lowest version that holds what the take has, so that earlier readers read it.
-  CHECK(EncodeTake(take).substr(0, HandMadeHeader(1, take.info).size()) == HandMadeHeader(1, take.info));
+  CHECK(EncodeTake(take).substr(0, HandMadeHeader(1, take.info).size()) ==
+        HandMadeHeader(1, take.info));
   take.info.skipped_milestones = {2, 5};
-  CHECK(EncodeTake(take).substr(0, HandMadeHeader(2, take.info).size()) == HandMadeHeader(2, take.info));
+  CHECK(EncodeTake(take).substr(0, HandMadeHeader(2, take.info).size()) ==
+        HandMadeHeader(2, take.info));
   // Files of the earlier versions, made field by field, read with no gate records.
   for (const std::uint16_t version : {1, 2}) {
     CAPTURE(version);
@@ -513,7 +522,8 @@ TEST_CASE("A take without gate records is written as version 1 or 2, and version
   CHECK(empty->info.skipped_milestones == std::vector<std::uint32_t>{2, 5});
 }
 
-TEST_CASE("Gate records out of bounds are refused when written and read, naming what was wrong", "[take_file]") {
+TEST_CASE("Gate records out of bounds are refused when written and read, naming what was wrong",
+          "[take_file]") {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   struct Case {
@@ -523,7 +533,8 @@ TEST_CASE("Gate records out of bounds are refused when written and read, naming 
   const std::vector<Case> cases = {
       {[](TakeInfo& i) { i.gate[0].waited_s = -0.5; },
        "gate record 1 (milestone 1): waited_s -0.5 is not in 0..3600 s"},
-      {[&](TakeInfo& i) { i.gate[2].waited_s = nan; }, "gate record 3 (milestone 3): waited_s nan is not in 0..3600 s"},
+      {[&](TakeInfo& i) { i.gate[2].waited_s = nan; },
+       "gate record 3 (milestone 3): waited_s nan is not in 0..3600 s"},
       {[](TakeInfo& i) { i.gate[2].waited_s = 3600.5; },
        "gate record 3 (milestone 3): waited_s 3600.5 is not in 0..3600 s"},
       {[&](TakeInfo& i) { i.gate[1].required_hold_s = inf; },
@@ -533,10 +544,12 @@ TEST_CASE("Gate records out of bounds are refused when written and read, naming 
       {[](TakeInfo& i) { i.gate[1].tolerance_deg = 181; },
        "gate record 2 (milestone 2): tolerance_deg 181 is not in (0, 180] degrees"},
       {[](TakeInfo& i) { i.gate[2].milestone = 2; },
-       "gate record 3 (milestone 2): the milestone does not follow 2: gate records go in increasing "
+       "gate record 3 (milestone 2): the milestone does not follow 2: gate records go in "
+       "increasing "
        "milestones, 1..1000"},
       {[](TakeInfo& i) { i.gate[0].milestone = 0; },
-       "gate record 1 (milestone 0): the milestone does not follow 0: gate records go in increasing "
+       "gate record 1 (milestone 0): the milestone does not follow 0: gate records go in "
+       "increasing "
        "milestones, 1..1000"},
       {[](TakeInfo& i) { i.gate[2].milestone = 1001; },
        "gate record 3 (milestone 1001): the milestone is above 1000: gate records go in increasing "
@@ -547,7 +560,9 @@ TEST_CASE("Gate records out of bounds are refused when written and read, naming 
        "gate record 2 (milestone 2): says skipped, but the skipped milestones do not list it"},
       {[](TakeInfo& i) { i.gate[1].skipped = false; },
        "gate record 2 (milestone 2): is not skipped, but the skipped milestones list it"},
-      {[](TakeInfo& i) { i.skipped_milestones = {2, 4}; },
+      {[](TakeInfo& i) {
+         i.skipped_milestones = {2, 4};
+       },
        "skipped milestone 4 has no gate record, though the take has gate records"},
       {[](TakeInfo& i) {
          i.skipped_milestones.clear();
@@ -574,7 +589,8 @@ TEST_CASE("Gate records out of bounds are refused when written and read, naming 
     REQUIRE_FALSE(read.ok());
     CHECK(read.status().code() == ErrorCode::kCorrupt);
     if (bad.info.gate.size() > kMaxMilestones) {
-      CHECK_THAT(read.status().message(), Catch::EndsWith(" lists 1001 gate records; the limit is 1000"));
+      CHECK_THAT(read.status().message(),
+                 Catch::EndsWith(" lists 1001 gate records; the limit is 1000"));
     } else {
       CHECK(read.status().message() == "header: " + c.message);
     }
@@ -588,15 +604,16 @@ TEST_CASE("A damaged version 3 header is refused before its records are read", "
   REQUIRE(DecodeTake(good).ok());
   // The count and the records start after the skipped milestone list.
   std::size_t count_at = 20;
-  for (const std::string* f : {&info.routine, &info.player, &info.recorded_at, &info.source}) count_at += 2 + f->size();
+  for (const std::string* f : {&info.routine, &info.player, &info.recorded_at, &info.source})
+    count_at += 2 + f->size();
   count_at += 2 + 2 * info.skipped_milestones.size();
   REQUIRE(static_cast<unsigned char>(good[count_at]) == 3);
 
   std::string many = good;
   many[count_at] = static_cast<char>(0xE9);  // 1001, little-endian
   many[count_at + 1] = 0x03;
-  CHECK(DecodeTake(many).status().message() ==
-        "header at byte " + std::to_string(count_at) + " lists 1001 gate records; the limit is 1000");
+  CHECK(DecodeTake(many).status().message() == "header at byte " + std::to_string(count_at) +
+                                                   " lists 1001 gate records; the limit is 1000");
 
   // The skipped byte of the second record, re-checksummed so that only its value is wrong.
   std::string flag = good.substr(0, good.size() - 4);
@@ -607,8 +624,8 @@ TEST_CASE("A damaged version 3 header is refused before its records are read", "
   for (int i = 0; i < 4; ++i) flag += static_cast<char>((crc >> (8 * i)) & 0xFF);
   auto bad_flag = DecodeTake(flag);
   CHECK(bad_flag.status().code() == ErrorCode::kCorrupt);
-  CHECK(bad_flag.status().message() ==
-        "header at byte " + std::to_string(flag_at) + ": gate record 2 has skipped = 2; it is 0 or 1");
+  CHECK(bad_flag.status().message() == "header at byte " + std::to_string(flag_at) +
+                                           ": gate record 2 has skipped = 2; it is 0 or 1");
 
   for (std::size_t cut = count_at; cut < good.size(); ++cut) {
     CAPTURE(cut);

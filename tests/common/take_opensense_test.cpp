@@ -22,7 +22,9 @@ const char kAllWornHeader[] =
     "time\tpelvis_imu\ttorso_imu\thumerus_l_imu\tradius_l_imu\thumerus_r_imu\tradius_r_imu\t"
     "femur_l_imu\ttibia_l_imu\tfemur_r_imu\ttibia_r_imu\n";
 
-bool SameBits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+bool SameBits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
 
 // A take of random relative orientations at `rate_hz`, the segments not in `worn` the identity.
 Take RandomTake(std::size_t frames, double rate_hz, SegmentSet worn, unsigned seed) {
@@ -34,7 +36,8 @@ Take RandomTake(std::size_t frames, double rate_hz, SegmentSet worn, unsigned se
   for (std::size_t i = 0; i < frames; ++i) {
     Frame f;
     f.time_s = static_cast<double>(i) / rate_hz;
-    for (Quat& q : f.pose) q = glm::normalize(Quat(normal(rng), normal(rng), normal(rng), normal(rng)));
+    for (Quat& q : f.pose)
+      q = glm::normalize(Quat(normal(rng), normal(rng), normal(rng), normal(rng)));
     KeepWorn(worn, f.pose);
     take.frames.push_back(f);
   }
@@ -92,7 +95,8 @@ TEST_CASE("OpenSense: the header is what OpenSim's orientations files have", "[o
   CHECK(OpenSenseHeader(59.94, legs).starts_with("DataRate=59.940000\n"));
 }
 
-TEST_CASE("OpenSense: the IMU names, and those of OpenSim's own Xsens mapping file", "[opensense]") {
+TEST_CASE("OpenSense: the IMU names, and those of OpenSim's own Xsens mapping file",
+          "[opensense]") {
   for (Segment s : kAllSegments) CHECK(SegmentFromOpenSenseImuName(OpenSenseImuName(s)) == s);
   CHECK(SegmentFromOpenSenseImuName("ulna_l_imu") == Segment::kForearmL);
   CHECK(SegmentFromOpenSenseImuName("ulna_r_imu") == Segment::kForearmR);
@@ -178,17 +182,20 @@ TEST_CASE("OpenSense: only the worn segments get a column, and come back worn", 
   const std::vector<std::string> lines = Lines(sto);
   REQUIRE(lines.size() > 6);
   CHECK(lines[5] ==
-        "time\tpelvis_imu\ttorso_imu\tradius_l_imu\thumerus_r_imu\tradius_r_imu\tfemur_l_imu\ttibia_l_imu");
+        "time\tpelvis_imu\ttorso_imu\tradius_l_imu\thumerus_r_imu\tradius_r_imu\tfemur_l_"
+        "imu\ttibia_l_imu");
   CHECK(std::count(lines[6].begin(), lines[6].end(), '\t') == 7);
   OpenSenseImportReport report;
   auto back = TakeFromOpenSense(sto, "walk.sto", TakeInfo{}, &report);
   REQUIRE(back.ok());
   CheckSameMotion(take, *back);
-  CHECK(report.imus == std::vector<std::string>{"pelvis_imu", "torso_imu", "radius_l_imu", "humerus_r_imu",
-                                                "radius_r_imu", "femur_l_imu", "tibia_l_imu"});
+  CHECK(report.imus == std::vector<std::string>{"pelvis_imu", "torso_imu", "radius_l_imu",
+                                                "humerus_r_imu", "radius_r_imu", "femur_l_imu",
+                                                "tibia_l_imu"});
 }
 
-TEST_CASE("OpenSense: a researcher's file in, with ulna names, other sensors and no DataRate", "[opensense]") {
+TEST_CASE("OpenSense: a researcher's file in, with ulna names, other sensors and no DataRate",
+          "[opensense]") {
   const Quat tilt = RotXDeg(90);  // the pelvis
   const Quat knee = RotYDeg(30);  // the thigh in the world
   const std::string sto =
@@ -199,11 +206,14 @@ TEST_CASE("OpenSense: a researcher's file in, with ulna names, other sensors and
       "nRows=3\r\n"
       "endheader\r\n"
       "time\tpelvis_imu\tcalcn_r_imu\tfemur_r_imu\tulna_l_imu\r\n"
-      "0.5\t0.7071067811865476,0.7071067811865476,0,0\tgarbage\t0.9659258262890683,0,0.25881904510252074,0\t"
+      "0.5\t0.7071067811865476,0.7071067811865476,0,0\tgarbage\t0.9659258262890683,0,0."
+      "25881904510252074,0\t"
       "+1,0,0,0\r\n"
-      "0.52\t0.7071067811865476,0.7071067811865476,0,0\t\t 0.9659258262890683, 0, 0.25881904510252074, 0 \t"
+      "0.52\t0.7071067811865476,0.7071067811865476,0,0\t\t 0.9659258262890683, 0, "
+      "0.25881904510252074, 0 \t"
       "1.0004,0,0,0\r\n"
-      "0.54\t0.7071067811865476,0.7071067811865476,0,0\t1,0,0,0\t0.9659258262890683,0,0.25881904510252074,0\t"
+      "0.54\t0.7071067811865476,0.7071067811865476,0,0\t1,0,0,0\t0.9659258262890683,0,0."
+      "25881904510252074,0\t"
       "1,0,0,0\r\n"
       "\r\n";
   TakeInfo info;
@@ -233,25 +243,29 @@ TEST_CASE("OpenSense: a researcher's file in, with ulna names, other sensors and
   CHECK(glm::length(take->frames[1].pose[Index(Segment::kForearmL)]) == Approx(1).epsilon(1e-15));
 }
 
-TEST_CASE("OpenSense: a header without DataRate and one frame keeps the caller's rate", "[opensense]") {
+TEST_CASE("OpenSense: a header without DataRate and one frame keeps the caller's rate",
+          "[opensense]") {
   TakeInfo info;
   info.rate_hz = 25;
-  auto take =
-      TakeFromOpenSense("DataType=Quaternion\nendheader\ntime\tpelvis_imu\n0\t1,0,0,0\n", "one.sto", info);
+  auto take = TakeFromOpenSense("DataType=Quaternion\nendheader\ntime\tpelvis_imu\n0\t1,0,0,0\n",
+                                "one.sto", info);
   REQUIRE(take.ok());
   CHECK(take->info.rate_hz == 25);
   CHECK(take->info.worn.Count() == 1);
-  auto empty = TakeFromOpenSense("DataType=Quaternion\nendheader\ntime\tpelvis_imu\n", "none.sto", info);
+  auto empty =
+      TakeFromOpenSense("DataType=Quaternion\nendheader\ntime\tpelvis_imu\n", "none.sto", info);
   REQUIRE(empty.ok());
   CHECK(empty->frames.empty());
 }
 
-TEST_CASE("OpenSense: every error names the file and line, and the column where there is one", "[opensense]") {
+TEST_CASE("OpenSense: every error names the file and line, and the column where there is one",
+          "[opensense]") {
   const std::string head = kSmallHeader;
   const std::string row = "0\t1,0,0,0\t1,0,0,0\n";
   // The header and the labels line.
   CHECK(ErrorOf("") == "walk.sto:1: the file ends before its endheader line");
-  CHECK(ErrorOf("DataType=Quaternion\nversion=3\n") == "walk.sto:2: the file ends before its endheader line");
+  CHECK(ErrorOf("DataType=Quaternion\nversion=3\n") ==
+        "walk.sto:2: the file ends before its endheader line");
   CHECK(ErrorOf("DataType=Vec3\nendheader\n") ==
         "walk.sto:1: DataType 'Vec3': an orientations file has DataType=Quaternion");
   CHECK(ErrorOf("DataRate=100\nversion=3\nendheader\ntime\tpelvis_imu\n") ==
@@ -265,17 +279,21 @@ TEST_CASE("OpenSense: every error names the file and line, and the column where 
   std::string many;
   for (int i = 0; i < 100; ++i) many += "comment=" + std::to_string(i) + "\n";
   CHECK(ErrorOf(many + "endheader\n") == "walk.sto:101: no endheader line in the first 100 lines");
-  CHECK(ErrorOf("DataType=Quaternion\nendheader\n") ==
-        "walk.sto:3: the file ends after endheader; expected the labels line (time, then the IMUs)");
+  CHECK(
+      ErrorOf("DataType=Quaternion\nendheader\n") ==
+      "walk.sto:3: the file ends after endheader; expected the labels line (time, then the IMUs)");
   CHECK(ErrorOf("DataType=Quaternion\nendheader\nt\tpelvis_imu\n") ==
         "walk.sto:3, column 1: 't': the labels line starts with time");
   CHECK(ErrorOf("DataType=Quaternion\nendheader\ntime\tfemur_l_imu\n") ==
-        "walk.sto:3: no pelvis_imu column: the pelvis is always worn, every other segment is measured from it");
+        "walk.sto:3: no pelvis_imu column: the pelvis is always worn, every other segment is "
+        "measured from it");
   CHECK(ErrorOf("DataType=Quaternion\nendheader\ntime\tpelvis_imu\tradius_l_imu\tulna_l_imu\n") ==
-        "walk.sto:3, column 4 (ulna_l_imu): a second column for forearm_l; the first is column 3 (radius_l_imu)");
-  CHECK(ErrorOf("DataType=Quaternion\nendheader\ntime\tpelvis_imu\t\n") == "walk.sto:3, column 3: no name");
-  CHECK(ErrorOf("DataType=Quaternion\nendheader\ntime\tpelvis_imu\t" + std::string(129, 'a') + "\n") ==
-        "walk.sto:3, column 3: a name of 129 bytes; at most 128");
+        "walk.sto:3, column 4 (ulna_l_imu): a second column for forearm_l; the first is column 3 "
+        "(radius_l_imu)");
+  CHECK(ErrorOf("DataType=Quaternion\nendheader\ntime\tpelvis_imu\t\n") ==
+        "walk.sto:3, column 3: no name");
+  CHECK(ErrorOf("DataType=Quaternion\nendheader\ntime\tpelvis_imu\t" + std::string(129, 'a') +
+                "\n") == "walk.sto:3, column 3: a name of 129 bytes; at most 128");
   std::string wide = "DataType=Quaternion\nendheader\ntime\tpelvis_imu";
   for (int i = 0; i < 255; ++i) wide += "\textra_" + std::to_string(i);
   CHECK(ErrorOf(wide + "\n") == "walk.sto:3: more than 256 columns");
@@ -291,11 +309,14 @@ TEST_CASE("OpenSense: every error names the file and line, and the column where 
   CHECK(ErrorOf(head + row + "0.01\t1,0,0,0\t1,0,0\n") ==
         "walk.sto:8, column 3 (femur_l_imu): '1,0,0' is not a quaternion w,x,y,z (3 numbers)");
   CHECK(ErrorOf(head + row + "0.01\t1,0,0,0\t1,0,0,0,0\n") ==
-        "walk.sto:8, column 3 (femur_l_imu): '1,0,0,0,0' is not a quaternion w,x,y,z (more than 4 numbers)");
+        "walk.sto:8, column 3 (femur_l_imu): '1,0,0,0,0' is not a quaternion w,x,y,z (more than 4 "
+        "numbers)");
   CHECK(ErrorOf(head + row + "0.01\t0.9,0,0,0\t1,0,0,0\n") ==
-        "walk.sto:8, column 2 (pelvis_imu): '0.9,0,0,0': quaternion norm 0.9 is not unit (allowed 1 +/- 0.001)");
+        "walk.sto:8, column 2 (pelvis_imu): '0.9,0,0,0': quaternion norm 0.9 is not unit (allowed "
+        "1 +/- 0.001)");
   CHECK(ErrorOf(head + row + "0.01\t1,0,0,0\tnan,0,0,0\n") ==
-        "walk.sto:8, column 3 (femur_l_imu): 'nan,0,0,0': quaternion has a NaN or infinite component");
+        "walk.sto:8, column 3 (femur_l_imu): 'nan,0,0,0': quaternion has a NaN or infinite "
+        "component");
   CHECK(ErrorOf(head + row + "0.01\t0,0,0,0\t1,0,0,0\n") ==
         "walk.sto:8, column 2 (pelvis_imu): '0,0,0,0': quaternion is zero");
   CHECK(ErrorOf(head + "0.5\t1,0,0,0\t1,0,0,0\n0.25\t1,0,0,0\t1,0,0,0\n") ==
@@ -314,8 +335,9 @@ TEST_CASE("OpenSense: every error names the file and line, and the column where 
         "walk.sto:7, column 3 (femur_l_imu): a cell of 136 bytes; at most 128");
   CHECK(ErrorOf(head + "0\t1,0,0,0\t" + std::string(70000, '1') + "\n") ==
         "walk.sto:7: the line is longer than 65536 bytes");
-  CHECK(ErrorOf("DataType=Quaternion\nendheader\ntime\tpelvis_imu\n0\t1,0,0,0\n0.0001\t1,0,0,0\n") ==
-        "walk.sto: the median time step of 0.0001 s gives a rate above the limit of 1000 Hz");
+  CHECK(
+      ErrorOf("DataType=Quaternion\nendheader\ntime\tpelvis_imu\n0\t1,0,0,0\n0.0001\t1,0,0,0\n") ==
+      "walk.sto: the median time step of 0.0001 s gives a rate above the limit of 1000 Hz");
 
   // The caller's metadata is checked first.
   TakeInfo bad;
@@ -323,7 +345,8 @@ TEST_CASE("OpenSense: every error names the file and line, and the column where 
   CHECK_FALSE(TakeFromOpenSense(head + row, "walk.sto", bad).ok());
 }
 
-TEST_CASE("OpenSense: the CMU sun salutation goes out to OpenSim and comes back the same", "[opensense]") {
+TEST_CASE("OpenSense: the CMU sun salutation goes out to OpenSim and comes back the same",
+          "[opensense]") {
   const auto& imported = testing::CmuSunSalutation();
   REQUIRE(imported.take.ok());
   const Take& take = *imported.take;

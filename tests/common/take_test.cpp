@@ -1,8 +1,7 @@
-#include <catch2/catch.hpp>
-
-#include <limits>
-
 #include "emotion/take.h"
+
+#include <catch2/catch.hpp>
+#include <limits>
 
 using namespace emotion;
 using Catch::Detail::Approx;

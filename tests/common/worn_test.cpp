@@ -1,7 +1,6 @@
 // Fewer than ten sensors (docs/conventions.md §11): the worn set in take files and CSV, unworn
 // segments held at the identity, and the gate, the words and the feedback leaving them out.
 #include <catch2/catch.hpp>
-
 #include <string>
 
 #include "emotion/calibration.h"
@@ -43,7 +42,8 @@ TEST_CASE("segment sets name their segments and parse back", "[worn]") {
   CHECK_FALSE(SegmentSet::FromBits(0x400));
 }
 
-TEST_CASE("a take file keeps the worn set (version 4) and reads unworn segments as the identity", "[worn]") {
+TEST_CASE("a take file keeps the worn set (version 4) and reads unworn segments as the identity",
+          "[worn]") {
   Take take = Wearing(SunExpert(), kKnee);
   const std::string all = EncodeTake(SunExpert());
   CHECK(all[8] == 1);  // every segment worn: the lowest version that holds it
@@ -68,24 +68,28 @@ TEST_CASE("a take file keeps the worn set (version 4) and reads unworn segments 
   const std::size_t at = header.size() - 4 - 2;
   header[at + 1] = static_cast<char>(header[at + 1] | 0x08);
   const std::uint32_t crc = Crc32(std::string_view(header).substr(0, header.size() - 4));
-  for (int i = 0; i < 4; ++i) header[header.size() - 4 + i] = static_cast<char>((crc >> (8 * i)) & 0xFF);
+  for (int i = 0; i < 4; ++i)
+    header[header.size() - 4 + i] = static_cast<char>((crc >> (8 * i)) & 0xFF);
   auto bad = DecodeTake(header);
   REQUIRE_FALSE(bad.ok());
-  CHECK(bad.status().message() == "header at byte " + std::to_string(at) +
-                                      ": worn segments 0x00000bc1 name segments past the 10 there are");
+  CHECK(bad.status().message() ==
+        "header at byte " + std::to_string(at) +
+            ": worn segments 0x00000bc1 name segments past the 10 there are");
 
   // A worn set without the pelvis is refused when written.
   Take rootless = take;
   rootless.info.worn.Remove(Segment::kPelvis);
   CHECK(WriteTakeFile("/nonexistent-dir/x.take", rootless).message() ==
-        "worn segments 'thigh_l,shank_l,thigh_r,shank_r' leave out the pelvis, which every other segment is "
+        "worn segments 'thigh_l,shank_l,thigh_r,shank_r' leave out the pelvis, which every other "
+        "segment is "
         "measured from");
 }
 
 TEST_CASE("CSV leaves an unworn segment's cells empty and reads the worn set back", "[worn]") {
   const Take take = Wearing(SunExpert(), kKnee);
   const std::string csv = TakeToCsv(take);
-  const std::string second_line = csv.substr(csv.find('\n') + 1, csv.find('\n', csv.find('\n') + 1) - csv.find('\n') - 1);
+  const std::string second_line =
+      csv.substr(csv.find('\n') + 1, csv.find('\n', csv.find('\n') + 1) - csv.find('\n') - 1);
   CHECK(second_line.find(",,,,") != std::string::npos);
   auto back = TakeFromCsv(csv, TakeInfo{});
   REQUIRE(back.ok());
@@ -100,14 +104,16 @@ TEST_CASE("CSV leaves an unworn segment's cells empty and reads the worn set bac
   auto err = TakeFromCsv(mixed, TakeInfo{});
   REQUIRE_FALSE(err.ok());
   CHECK(err.status().message() ==
-        "line 3, column 7 (chest_qw): holds a value, but the segment is not worn (its cells are empty on line 2)");
+        "line 3, column 7 (chest_qw): holds a value, but the segment is not worn (its cells are "
+        "empty on line 2)");
 
   std::string no_pelvis = CsvHeader() + "\n0,0,,,,";
   for (int i = 0; i < 9; ++i) no_pelvis += ",1,0,0,0";
   err = TakeFromCsv(no_pelvis + "\n", TakeInfo{});
   REQUIRE_FALSE(err.ok());
   CHECK(err.status().message() ==
-        "line 2, column 3 (pelvis_qw): is empty: the pelvis is always worn, every other segment is measured from it");
+        "line 2, column 3 (pelvis_qw): is empty: the pelvis is always worn, every other segment is "
+        "measured from it");
 }
 
 TEST_CASE("the gate weighs only worn segments, and its words never name an unworn one", "[worn]") {
@@ -161,9 +167,10 @@ TEST_CASE("gated playback weighs what both wore and refuses a milestone it canno
   }
   auto refused = GatedPlayback::Create(SunExpert(), arms, kKnee);
   REQUIRE_FALSE(refused.ok());
-  CHECK(refused.status().message() == "milestone 3 (" + arms.milestones[2].id +
-                                          ") weighs only segments not worn: the expert and the player both wear "
-                                          "only pelvis,thigh_l,shank_l,thigh_r,shank_r");
+  CHECK(refused.status().message() ==
+        "milestone 3 (" + arms.milestones[2].id +
+            ") weighs only segments not worn: the expert and the player both wear "
+            "only pelvis,thigh_l,shank_l,thigh_r,shank_r");
 }
 
 TEST_CASE("the feedback leaves unworn segments out of the scores and the words", "[worn]") {
@@ -194,17 +201,20 @@ TEST_CASE("the feedback leaves unworn segments out of the scores and the words",
   // An expert who wore only the legs and a player who wore only the arms share nothing to rate.
   const SegmentSet arms = *ParseSegmentSet("pelvis,upper_arm_l,forearm_l,upper_arm_r,forearm_r");
   Take arms_expert = Wearing(SunExpert(), arms);
-  Take legs_player = Wearing(SunExpert(), *ParseSegmentSet("thigh_l,shank_l,thigh_r,shank_r,pelvis"));
+  Take legs_player =
+      Wearing(SunExpert(), *ParseSegmentSet("thigh_l,shank_l,thigh_r,shank_r,pelvis"));
   FeedbackOptions no_pelvis;
   no_pelvis.weights[Index(Segment::kPelvis)] = 0;
   auto none = ComputeFeedback(arms_expert, legs_player, no_pelvis);
   REQUIRE_FALSE(none.ok());
   CHECK(none.status().message() ==
-        "every body segment has weight 0 or is not worn (expert: pelvis,upper_arm_l,forearm_l,upper_arm_r,"
+        "every body segment has weight 0 or is not worn (expert: "
+        "pelvis,upper_arm_l,forearm_l,upper_arm_r,"
         "forearm_r; player: pelvis,thigh_l,shank_l,thigh_r,shank_r)");
 }
 
-TEST_CASE("a standing reset keeps unworn segments at the identity, a worn child of one included", "[worn]") {
+TEST_CASE("a standing reset keeps unworn segments at the identity, a worn child of one included",
+          "[worn]") {
   // Worn: pelvis and arms, not the chest between them. Each sensor's frame is off by a turn; the
   // reset takes it out where the person stands.
   const SegmentSet worn = *ParseSegmentSet("pelvis,upper_arm_l,forearm_l,upper_arm_r,forearm_r");
@@ -259,7 +269,8 @@ TEST_CASE("a worn arm below an unworn chest is compared on the segments both wor
   CHECK(fb->overall.score > 99);
   for (const SegmentFeedback& s : fb->segments) {
     CHECK(s.deviations.empty());
-    for (Segment b : {Segment::kUpperArmL, Segment::kUpperArmR}) CHECK(s.bones[Index(b)].euler_deg < 0.01);  // tens of degrees, compared unrebased
+    for (Segment b : {Segment::kUpperArmL, Segment::kUpperArmR})
+      CHECK(s.bones[Index(b)].euler_deg < 0.01);  // tens of degrees, compared unrebased
   }
 
   // The gate holds every milestone at once, with no hint.
@@ -268,7 +279,8 @@ TEST_CASE("a worn arm below an unworn chest is compared on the segments both wor
   std::size_t i = 0;
   double now = 0;
   while (!playback->finished() && now < 300) {
-    const PlaybackStep step = playback->Advance(now, player.frames[std::min(i, player.frames.size() - 1)].pose);
+    const PlaybackStep step =
+        playback->Advance(now, player.frames[std::min(i, player.frames.size() - 1)].pose);
     if (step.gate) CHECK(step.gate->hint.empty());
     i = step.expert_frame;
     now += 0.01;

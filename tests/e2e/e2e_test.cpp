@@ -1,11 +1,10 @@
 // End to end: the demo's live session, run by deploy/demo.sh exactly as `make demo` runs it, in a
 // temporary folder, accelerated, with screenshots instead of a window.
-#include <catch2/catch.hpp>
-
 #include <sys/wait.h>
 
 #include <algorithm>
 #include <array>
+#include <catch2/catch.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -27,7 +26,9 @@ using Run = emotion::testing::ShellRun;
 
 Run Shell(const std::string& cmd) { return emotion::testing::RunShell(cmd + " 2>&1"); }
 
-std::string Slurp(const std::filesystem::path& path) { return emotion::testing::ReadFileText(path.string()); }
+std::string Slurp(const std::filesystem::path& path) {
+  return emotion::testing::ReadFileText(path.string());
+}
 
 bool Named(const SegmentFeedback& s, Segment bone) {
   for (Segment b : s.worst_bones) {
@@ -41,8 +42,10 @@ bool Named(const SegmentFeedback& s, Segment bone) {
 TEST_CASE("make demo's live session: milestones, feedback, the fault, access, report") {
   emotion::testing::TempDir dir;
   const std::string demo_dir = dir.file("demo");
-  const Run demo = Shell("DEMO_DIR=" + demo_dir + " DEMO_SPEED=10 DEMO_CLIENT=screenshots DEMO_WEB=127.0.0.1:0 DEMO_WAIT=0 " +
-                         "bash " EMOTION_SOURCE_DIR "/deploy/demo.sh " EMOTION_BUILD_DIR);
+  const Run demo =
+      Shell("DEMO_DIR=" + demo_dir +
+            " DEMO_SPEED=10 DEMO_CLIENT=screenshots DEMO_WEB=127.0.0.1:0 DEMO_WAIT=0 " +
+            "bash " EMOTION_SOURCE_DIR "/deploy/demo.sh " EMOTION_BUILD_DIR);
   INFO(demo.out);
   REQUIRE(demo.exit_code == 0);
 
@@ -59,7 +62,8 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   const double rate = static_cast<double>(player->frames.size() - 1) / player->DurationS();
   CHECK(rate == Catch::Detail::Approx(100).epsilon(0.005));
   for (std::size_t f = 1; f < player->frames.size(); ++f) {
-    REQUIRE(player->frames[f].time_s - player->frames[f - 1].time_s == Catch::Detail::Approx(0.01).margin(1e-9));
+    REQUIRE(player->frames[f].time_s - player->frames[f - 1].time_s ==
+            Catch::Detail::Approx(0.01).margin(1e-9));
   }
 
   // The feedback, as the therapist retrieved it, finds the fault: the left arm held low in the
@@ -70,10 +74,13 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   auto fb = FeedbackFromJson(Slurp(demo_dir + "/feedback.json"));
   REQUIRE(fb.ok());
   REQUIRE(fb->segments.size() == 11);
-  auto arm_off = [&](std::size_t k) { return fb->segments[k - 1].bones[Index(Segment::kUpperArmL)].error_deg; };
+  auto arm_off = [&](std::size_t k) {
+    return fb->segments[k - 1].bones[Index(Segment::kUpperArmL)].error_deg;
+  };
   CHECK(std::max(arm_off(1), arm_off(2)) > 4.0);
   CHECK(std::max(arm_off(10), arm_off(11)) > 4.0);
-  CHECK((Named(fb->segments[0], Segment::kUpperArmL) || Named(fb->segments[0], Segment::kForearmL)));
+  CHECK(
+      (Named(fb->segments[0], Segment::kUpperArmL) || Named(fb->segments[0], Segment::kForearmL)));
   for (std::size_t k : {3u, 4u, 5u, 6u, 7u, 8u}) CHECK(arm_off(k) < 2.5);
   // The worst segment overall is one the fault is in, or one whose timing the player's reaction
   // stretched, not one the sensors' noise made up; nothing moved jerkily: the player has no
@@ -125,15 +132,22 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   const std::string addr = "127.0.0.1:" + port.substr(0, port.find('\n'));
   const std::string secrets = demo_dir + "/secrets";
   auto as = [&](const std::string& who, const std::string& args) {
-    return Shell(ctl + " --server " + addr + " --token-file " + secrets + "/" + who + ".token " + args);
+    return Shell(ctl + " --server " + addr + " --token-file " + secrets + "/" + who + ".token " +
+                 args);
   };
   std::ofstream(dir.file("other.pw")) << "another-password-1\n";
-  REQUIRE(as("admin", "login --user demo-admin --password-file " + secrets + "/admin.pw").exit_code == 0);
-  REQUIRE(as("admin", "account create other-player --role player --password-file " + dir.file("other.pw"))
+  REQUIRE(
+      as("admin", "login --user demo-admin --password-file " + secrets + "/admin.pw").exit_code ==
+      0);
+  REQUIRE(as("admin",
+             "account create other-player --role player --password-file " + dir.file("other.pw"))
               .exit_code == 0);
-  REQUIRE(as("other", "login --user other-player --password-file " + dir.file("other.pw")).exit_code == 0);
-  REQUIRE(as("therapist", "login --user demo-therapist --password-file " + secrets + "/therapist.pw")
-              .exit_code == 0);
+  REQUIRE(
+      as("other", "login --user other-player --password-file " + dir.file("other.pw")).exit_code ==
+      0);
+  REQUIRE(
+      as("therapist", "login --user demo-therapist --password-file " + secrets + "/therapist.pw")
+          .exit_code == 0);
   const Run sessions = as("therapist", "sessions demo-player");
   REQUIRE(sessions.exit_code == 0);
   const Run mine = as("therapist", "session show 1 --json");
@@ -145,14 +159,16 @@ TEST_CASE("make demo's live session: milestones, feedback, the fault, access, re
   Shell("kill $(cat " + dir.file("pid") + ")");
 }
 
-TEST_CASE("emotion-agent: a log-in file that does not read means recording only, unless it was named") {
+TEST_CASE(
+    "emotion-agent: a log-in file that does not read means recording only, unless it was named") {
   emotion::testing::TempDir dir;
   std::filesystem::create_directories(dir.file("config/emotion"));
   std::ofstream(dir.file("config/emotion/token")) << "only one line\n";
   const std::string agent = std::string(EMOTION_BUILD_DIR) + "/capture-agent/emotion-agent";
   const std::string common = " --source sim --local-listen off --spool " + dir.file("spool.take");
   // The default file: the agent records and says why nothing is uploaded (SIGINT stops it).
-  const Run recording = Shell("XDG_CONFIG_HOME=" + dir.file("config") + " timeout --preserve-status -s INT 2 " + agent + common);
+  const Run recording = Shell("XDG_CONFIG_HOME=" + dir.file("config") +
+                              " timeout --preserve-status -s INT 2 " + agent + common);
   INFO(recording.out);
   CHECK(recording.exit_code == 0);
   CHECK(recording.out.find("recording only") != std::string::npos);
@@ -161,7 +177,8 @@ TEST_CASE("emotion-agent: a log-in file that does not read means recording only,
   REQUIRE(take.ok());
   CHECK(take->frames.size() > 50);  // about 1.5 s at 100 Hz
   // Named on the command line: an error that names it, and nothing runs.
-  const Run named = Shell("timeout -s INT 5 " + agent + common + " --token-file " + dir.file("config/emotion/token"));
+  const Run named = Shell("timeout -s INT 5 " + agent + common + " --token-file " +
+                          dir.file("config/emotion/token"));
   CHECK(named.exit_code == 1);
   CHECK(named.out.find("--token-file") != std::string::npos);
 }

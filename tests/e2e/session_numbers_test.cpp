@@ -78,8 +78,9 @@ void CheckSameScores(const Feedback& shown, const Feedback& stored) {
   }
 }
 
-TEST_CASE("a live session's feedback is the same in emotionctl, the client's results and the report",
-          "[e2e]") {
+TEST_CASE(
+    "a live session's feedback is the same in emotionctl, the client's results and the report",
+    "[e2e]") {
   FreshServer fresh;
   const Player player = MakePlayerWithSession(fresh.address());
   const Routine sun = *BuiltinRoutine("sun-salutation");
@@ -102,16 +103,19 @@ TEST_CASE("a live session's feedback is the same in emotionctl, the client's res
   sim.faults = {out_of_reach, low_arm};
   std::mutex mu;
   std::vector<std::string> notices;
-  auto agent = MakeAgent(fresh.dir.file("spool.take"), fresh.address(), player.token, &notices, &mu, sim);
+  auto agent =
+      MakeAgent(fresh.dir.file("spool.take"), fresh.address(), player.token, &notices, &mu, sim);
   REQUIRE(agent->Start().ok());
-  REQUIRE(Eventually([&] { return SessionFinished(fresh.address(), player); }, std::chrono::seconds(240)));
+  REQUIRE(Eventually([&] { return SessionFinished(fresh.address(), player); },
+                     std::chrono::seconds(240)));
   agent->Stop();
 
   // emotionctl as the player: the server's feedback, the exported take, the built-in expert take,
   // and the take rated as `emotionctl feedback` rates it.
   const std::string token_file = fresh.dir.file("token");
   std::ofstream(token_file) << fresh.address() << "\n" << player.token << "\n";
-  const std::string ctl = std::string(EMOTIONCTL_PATH) + " --server " + fresh.address() + " --token-file " + token_file;
+  const std::string ctl =
+      std::string(EMOTIONCTL_PATH) + " --server " + fresh.address() + " --token-file " + token_file;
   const std::string id = std::to_string(player.session_id);
   const std::string take_path = fresh.dir.file("player.take");
   const std::string expert_path = fresh.dir.file("expert.take");
@@ -119,13 +123,16 @@ TEST_CASE("a live session's feedback is the same in emotionctl, the client's res
   REQUIRE(stored_json.exit_code == 0);
   const ShellRun shown = RunShell(ctl + " session show " + id);
   REQUIRE(shown.exit_code == 0);
-  REQUIRE(RunShell(ctl + " session export " + id + " --format take -o " + take_path).exit_code == 0);
-  REQUIRE(RunShell(std::string(EMOTIONCTL_PATH) + " routine export sun-salutation -o " + expert_path).exit_code == 0);
-  const ShellRun rated_json =
-      RunShell(std::string(EMOTIONCTL_PATH) + " feedback --expert " + expert_path + " --player " + take_path + " --json");
+  REQUIRE(RunShell(ctl + " session export " + id + " --format take -o " + take_path).exit_code ==
+          0);
+  REQUIRE(
+      RunShell(std::string(EMOTIONCTL_PATH) + " routine export sun-salutation -o " + expert_path)
+          .exit_code == 0);
+  const ShellRun rated_json = RunShell(std::string(EMOTIONCTL_PATH) + " feedback --expert " +
+                                       expert_path + " --player " + take_path + " --json");
   REQUIRE(rated_json.exit_code == 0);
-  const ShellRun rated =
-      RunShell(std::string(EMOTIONCTL_PATH) + " feedback --expert " + expert_path + " --player " + take_path);
+  const ShellRun rated = RunShell(std::string(EMOTIONCTL_PATH) + " feedback --expert " +
+                                  expert_path + " --player " + take_path);
   REQUIRE(rated.exit_code == 0);
 
   auto stored = FeedbackFromJson(stored_json.out);
@@ -133,8 +140,10 @@ TEST_CASE("a live session's feedback is the same in emotionctl, the client's res
   REQUIRE(stored->segments.size() == sun.milestones.size());
   // The session went as planned: a skip, a widened tolerance, a wait at every gate.
   CHECK(stored->segments[kSkipped - 1].skipped);
-  CHECK(stored->segments[kSkipped - 1].gate_tolerance_deg == sun.milestones[kSkipped - 1].gate.widen_max_deg);
-  CHECK(stored->segments[kWidened - 1].gate_tolerance_deg > sun.milestones[kWidened - 1].gate.tolerance_deg);
+  CHECK(stored->segments[kSkipped - 1].gate_tolerance_deg ==
+        sun.milestones[kSkipped - 1].gate.widen_max_deg);
+  CHECK(stored->segments[kWidened - 1].gate_tolerance_deg >
+        sun.milestones[kWidened - 1].gate.tolerance_deg);
   CHECK_FALSE(stored->segments[kWidened - 1].skipped);
   for (const SegmentFeedback& s : stored->segments) CHECK(s.timing.wait_s >= 1.0);
 
@@ -188,11 +197,13 @@ TEST_CASE("a live session's feedback is the same in emotionctl, the client's res
   {
     client::ReportInput in;
     client::ReportError error;
-    REQUIRE(client::FetchReport(Channel(fresh.address()), player.token, player.session_id, in, error));
+    REQUIRE(
+        client::FetchReport(Channel(fresh.address()), player.token, player.session_id, in, error));
     CheckSameScores(in.feedback, *stored);
     CHECK(in.player.info.gate == take->info.gate);
     char card[64];
-    std::snprintf(card, sizeof card, "<div>Score</div><div class=\"score\">%.0f</div>", stored->overall.score);
+    std::snprintf(card, sizeof card, "<div>Score</div><div class=\"score\">%.0f</div>",
+                  stored->overall.score);
     CHECK_THAT(client::RenderReportBody(in), Catch::Contains(card));
   }
 }

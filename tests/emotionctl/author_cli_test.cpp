@@ -1,7 +1,6 @@
 // `emotionctl routine author`: a routine from a recording, run as the real program in a temporary
 // folder on the CMU sun salutation (tests/data/cmu-144_30/README.md).
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <string>
 
@@ -23,22 +22,27 @@ Run Ctl(const std::string& args) {
 
 }  // namespace
 
-TEST_CASE("routine author makes a routine and its expert take from round 2, like sun-salutation-a", "[authoring]") {
+TEST_CASE("routine author makes a routine and its expert take from round 2, like sun-salutation-a",
+          "[authoring]") {
   TempDir dir;
   const std::string bvh = emotion::testing::CmuSunSalutationBvhPath();
   REQUIRE(std::filesystem::exists(bvh));
   const std::string whole = dir.file("whole.take"), round = dir.file("round2.take");
-  REQUIRE(Ctl("take import --format bvh " + bvh + " " + whole + " --skeleton cmu --rate 100 --standing 0.2:0.6").exit_code == 0);
+  REQUIRE(Ctl("take import --format bvh " + bvh + " " + whole +
+              " --skeleton cmu --rate 100 --standing 0.2:0.6")
+              .exit_code == 0);
   REQUIRE(Ctl("take cut " + whole + " " + round + " --from 24.7 --to 40.6").exit_code == 0);
 
   const std::string out = dir.file("mine.routine");
-  const Run r = Ctl("routine author --take " + round + " --like sun-salutation-a --still 40 --min-hold 0 -o " + out);
+  const Run r = Ctl("routine author --take " + round +
+                    " --like sun-salutation-a --still 40 --min-hold 0 -o " + out);
   CAPTURE(r.out);
   REQUIRE(r.exit_code == 0);
   CHECK_THAT(r.out, Catch::Contains("12 holds found, matched to sun-salutation-a"));
   CHECK_THAT(r.out, Catch::Contains("1 raised-arms"));
   CHECK_THAT(r.out, Catch::Contains("not found in the recording: 7 downward-dog"));
-  CHECK_THAT(r.out, Catch::Contains("wrote " + out + " and its expert take " + dir.file("mine.take")));
+  CHECK_THAT(r.out,
+             Catch::Contains("wrote " + out + " and its expert take " + dir.file("mine.take")));
 
   // What `routine upload FILE --expert-take mine.take` sends: the file parses, the take fits it.
   const Run check = Ctl("routine check " + out);
@@ -60,7 +64,8 @@ TEST_CASE("routine author says when a take has no holds, and what to try", "[aut
   TempDir dir;
   const std::string take = dir.file("expert.take");
   REQUIRE(Ctl("routine export sun-salutation -o " + take).exit_code == 0);
-  const Run none = Ctl("routine author --take " + take + " --min-hold 30 -o " + dir.file("x.routine"));
+  const Run none =
+      Ctl("routine author --take " + take + " --min-hold 30 -o " + dir.file("x.routine"));
   CHECK(none.exit_code == 1);
   CHECK_THAT(none.out, Catch::Contains("no holds found"));
   CHECK_THAT(none.out, Catch::Contains("a shorter --min-hold"));

@@ -1,10 +1,9 @@
 // `emotionctl feedback` and `emotionctl synth`, run as the real program on take files in a
 // temporary folder.
-#include <catch2/catch.hpp>
-
 #include <sys/wait.h>
 
 #include <array>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -32,7 +31,8 @@ struct Run {
 // Runs emotionctl with a shell-quoted argument string; standard error goes to a file.
 Run Ctl(const TempDir& dir, const std::string& args) {
   const std::string err_path = dir.file("stderr.txt");
-  const auto run = emotion::testing::RunShell(std::string(EMOTIONCTL_PATH) + " " + args + " 2>" + err_path);
+  const auto run =
+      emotion::testing::RunShell(std::string(EMOTIONCTL_PATH) + " " + args + " 2>" + err_path);
   return {run.exit_code, run.out, emotion::testing::ReadFileText(err_path)};
 }
 
@@ -61,8 +61,8 @@ struct Folder {
 TEST_CASE("synth puts a fault where asked and feedback --json finds it there") {
   Folder f;
   const std::string player = f.dir.file("player.take");
-  const Run synth = Ctl(f.dir, "synth --expert " + f.expert + " -o " + player +
-                                   " --fault forearm_l:25:4 --seed 7");
+  const Run synth = Ctl(
+      f.dir, "synth --expert " + f.expert + " -o " + player + " --fault forearm_l:25:4 --seed 7");
   INFO(synth.err);
   REQUIRE(synth.exit_code == 0);
   CHECK_THAT(synth.out, Catch::Contains("12 milestones"));
@@ -117,7 +117,8 @@ TEST_CASE("feedback and report rate a live take with what its gate did, as the s
   CHECK(parsed->segments[8].skipped);
   CHECK(parsed->segments[0].timing.wait_s == 2.5);
   // --band and --worst still apply on top of the take's own options.
-  const Run worst = Ctl(f.dir, "feedback --expert " + f.expert + " --player " + player + " --json --worst 1");
+  const Run worst =
+      Ctl(f.dir, "feedback --expert " + f.expert + " --player " + player + " --json --worst 1");
   REQUIRE(worst.exit_code == 0);
   auto one = emotion::FeedbackFromJson(worst.out);
   REQUIRE(one.ok());
@@ -126,11 +127,13 @@ TEST_CASE("feedback and report rate a live take with what its gate did, as the s
 
   // The report on the same takes shows the same overall score.
   const std::string html = f.dir.file("report.html");
-  const Run report = Ctl(f.dir, "report --expert " + f.expert + " --player " + player + " -o " + html);
+  const Run report =
+      Ctl(f.dir, "report --expert " + f.expert + " --player " + player + " -o " + html);
   INFO(report.err);
   REQUIRE(report.exit_code == 0);
   char card[64];
-  std::snprintf(card, sizeof card, "<div>Score</div><div class=\"score\">%.0f</div>", expected->overall.score);
+  std::snprintf(card, sizeof card, "<div>Score</div><div class=\"score\">%.0f</div>",
+                expected->overall.score);
   CHECK_THAT(Slurp(html), Catch::Contains(card));
 }
 
@@ -147,9 +150,12 @@ TEST_CASE("synth is deterministic for a seed and follows its tempo") {
   Folder f;
   const std::string a = f.dir.file("a.take"), b = f.dir.file("b.take"), c = f.dir.file("c.take");
   const std::string opts = " --noise 0.5 --tremor 1 --drift 20 --segment-tempo 2:1.5,3:0.8";
-  REQUIRE(Ctl(f.dir, "synth --expert " + f.expert + " -o " + a + opts + " --seed 3").exit_code == 0);
-  REQUIRE(Ctl(f.dir, "synth --expert " + f.expert + " -o " + b + opts + " --seed 3").exit_code == 0);
-  REQUIRE(Ctl(f.dir, "synth --expert " + f.expert + " -o " + c + opts + " --seed 4").exit_code == 0);
+  REQUIRE(Ctl(f.dir, "synth --expert " + f.expert + " -o " + a + opts + " --seed 3").exit_code ==
+          0);
+  REQUIRE(Ctl(f.dir, "synth --expert " + f.expert + " -o " + b + opts + " --seed 3").exit_code ==
+          0);
+  REQUIRE(Ctl(f.dir, "synth --expert " + f.expert + " -o " + c + opts + " --seed 4").exit_code ==
+          0);
   CHECK(Slurp(a) == Slurp(b));
   CHECK(Slurp(a) != Slurp(c));
 
@@ -162,12 +168,16 @@ TEST_CASE("synth is deterministic for a seed and follows its tempo") {
   CHECK(parsed->segments[3].timing.tempo_ratio == Approx(1.0).margin(0.01));
 }
 
-TEST_CASE("synth --fault pelvis:5 reads as 5 degrees of lean in the forward bends, past 90 degrees of tilt") {
+TEST_CASE(
+    "synth --fault pelvis:5 reads as 5 degrees of lean in the forward bends, past 90 degrees of "
+    "tilt") {
   // The pelvis turned 5 degrees about the world's forward axis into and through the forward bends
-  // (milestones 3 and 10, pelvis tilt 92): once read as "leaning 20 degrees" (docs/coach.md, "Words").
+  // (milestones 3 and 10, pelvis tilt 92): once read as "leaning 20 degrees" (docs/coach.md,
+  // "Words").
   Folder f;
   const std::string player = f.dir.file("player.take");
-  REQUIRE(Ctl(f.dir, "synth --expert " + f.expert + " -o " + player + " --fault pelvis:5:3,4,10,11").exit_code == 0);
+  REQUIRE(Ctl(f.dir, "synth --expert " + f.expert + " -o " + player + " --fault pelvis:5:3,4,10,11")
+              .exit_code == 0);
   const Run fb = Ctl(f.dir, "feedback --expert " + f.expert + " --player " + player + " --json");
   REQUIRE(fb.exit_code == 0);
   auto parsed = emotion::FeedbackFromJson(fb.out);
@@ -187,13 +197,13 @@ TEST_CASE("feedback and synth usage errors exit 2 with the usage") {
   Folder f;
   const std::string e = " --expert " + f.expert;
   for (const std::string& args :
-       {"feedback" + e, "feedback --player " + f.expert, "feedback" + e + " --player x --colour red",
-        "feedback" + e + " --player x --band 2", "feedback" + e + " --player x extra",
-        "synth" + e, std::string("synth -o x.take"), "synth" + e + " -o x --fault elbow:10",
-        "synth" + e + " -o x --fault forearm_l", "synth" + e + " -o x --fault forearm_l:500",
-        "synth" + e + " -o x --fault forearm_l:5:0", "synth" + e + " -o x --tempo fast",
-        "synth" + e + " -o x --segment-tempo 3", "synth" + e + " -o x --seed -1",
-        "synth" + e + " -o x --noise nan"}) {
+       {"feedback" + e, "feedback --player " + f.expert,
+        "feedback" + e + " --player x --colour red", "feedback" + e + " --player x --band 2",
+        "feedback" + e + " --player x extra", "synth" + e, std::string("synth -o x.take"),
+        "synth" + e + " -o x --fault elbow:10", "synth" + e + " -o x --fault forearm_l",
+        "synth" + e + " -o x --fault forearm_l:500", "synth" + e + " -o x --fault forearm_l:5:0",
+        "synth" + e + " -o x --tempo fast", "synth" + e + " -o x --segment-tempo 3",
+        "synth" + e + " -o x --seed -1", "synth" + e + " -o x --noise nan"}) {
     CAPTURE(args);
     const Run r = Ctl(f.dir, args);
     CHECK(r.exit_code == 2);
@@ -228,7 +238,8 @@ TEST_CASE("feedback and synth failures name the file and exit 1") {
   CHECK(r.exit_code == 1);
   CHECK_THAT(r.err, Catch::Contains("routine 'moon-salutation'"));
 
-  r = Ctl(f.dir, "synth --expert " + f.expert + " -o " + f.dir.file("x.take") + " --fault shank_r:10:13");
+  r = Ctl(f.dir,
+          "synth --expert " + f.expert + " -o " + f.dir.file("x.take") + " --fault shank_r:10:13");
   CHECK(r.exit_code == 1);
   CHECK_THAT(r.err, Catch::StartsWith("emotionctl: " + f.expert + ": has 12 routine segments"));
 

@@ -1,9 +1,8 @@
 // emotionctl's local commands, run as the real program in a temporary folder.
-#include <catch2/catch.hpp>
-
 #include <sys/wait.h>
 
 #include <array>
+#include <catch2/catch.hpp>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -68,8 +67,9 @@ TEST_CASE("take export to CSV and import back gives the same take") {
   REQUIRE(Ctl("routine export sun-salutation -o " + take).exit_code == 0);
   REQUIRE(Ctl("take export --format csv " + take + " " + csv).exit_code == 0);
   CHECK(Slurp(csv).rfind(emotion::CsvHeader() + "\n", 0) == 0);
-  REQUIRE(Ctl("take import --format csv " + csv + " " + back + " --routine sun-salutation")
-              .exit_code == 0);
+  REQUIRE(
+      Ctl("take import --format csv " + csv + " " + back + " --routine sun-salutation").exit_code ==
+      0);
   auto a = emotion::ReadTakeFile(take);
   auto b = emotion::ReadTakeFile(back);
   REQUIRE(a.ok());
@@ -105,10 +105,12 @@ TEST_CASE("take import --format bvh reads the CMU sun salutation, and take info 
   TempDir dir;
   const std::string take = dir.file("cmu.take");
   const std::string bvh = emotion::testing::CmuSunSalutationBvhPath();
-  Run r = Ctl("take import --format bvh " + bvh + " " + take + " --routine sun-salutation --player cmu");
+  Run r = Ctl("take import --format bvh " + bvh + " " + take +
+              " --routine sun-salutation --player cmu");
   REQUIRE(r.exit_code == 0);
-  CHECK_THAT(r.out, Catch::Contains("skeleton cmu (by its joint names), 4956 BVH frames at 120 Hz (the first, "
-                                    "a rest pose, dropped) -> 4129 frames at 100 Hz"));
+  CHECK_THAT(r.out, Catch::Contains(
+                        "skeleton cmu (by its joint names), 4956 BVH frames at 120 Hz (the first, "
+                        "a rest pose, dropped) -> 4129 frames at 100 Hz"));
   CHECK_THAT(r.out, Catch::Contains("forearm_l hinge: bent up to"));
   r = Ctl("take info " + take);
   REQUIRE(r.exit_code == 0);
@@ -117,9 +119,10 @@ TEST_CASE("take import --format bvh reads the CMU sun salutation, and take info 
   CHECK_THAT(r.out, Catch::Contains("player:      cmu"));
 
   const std::string map = dir.file("cmu.map");
-  std::ofstream(map) << "pelvis Hips\nchest Spine1\nupper_arm_l LeftArm\nforearm_l LeftForeArm\n"
-                        "upper_arm_r RightArm\nforearm_r RightForeArm\nthigh_l LeftUpLeg\nshank_l LeftLeg\n"
-                        "thigh_r RightUpLeg\nshank_r RightLeg\n";
+  std::ofstream(map)
+      << "pelvis Hips\nchest Spine1\nupper_arm_l LeftArm\nforearm_l LeftForeArm\n"
+         "upper_arm_r RightArm\nforearm_r RightForeArm\nthigh_l LeftUpLeg\nshank_l LeftLeg\n"
+         "thigh_r RightUpLeg\nshank_r RightLeg\n";
   r = Ctl("take import --format bvh " + bvh + " " + take + " --skeleton " + map + " --rate 50");
   REQUIRE(r.exit_code == 0);
   CHECK_THAT(r.out, Catch::Contains("skeleton " + map + ", 4956 BVH frames"));

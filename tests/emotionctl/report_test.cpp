@@ -1,6 +1,7 @@
 // The therapist's report: structure of the HTML, and what headless Chromium draws from it.
-#include <catch2/catch.hpp>
+#include "emotion/client/report.h"
 
+#include <catch2/catch.hpp>
 #include <cstdlib>
 #include <fstream>
 #include <regex>
@@ -10,7 +11,6 @@
 #include "emotion/feedback_json.h"
 #include "emotion/take_file.h"
 #include "png_reader.h"
-#include "emotion/client/report.h"
 #include "temp_dir.h"
 
 using namespace emotion;
@@ -41,7 +41,8 @@ client::ReportInput Input(const Routine& routine) {
   auto fb = ComputeFeedback(in.expert, in.player);
   REQUIRE(fb.ok());
   in.feedback = *fb;
-  in.progress = {{"2026-12-01", 40, 35, 60, 50}, {"2026-12-07", 55, 50, 70, 60},
+  in.progress = {{"2026-12-01", 40, 35, 60, 50},
+                 {"2026-12-07", 55, 50, 70, 60},
                  {"2026-12-13", fb->overall.score, fb->overall.pose_score, 0, 0}};
   return in;
 }
@@ -68,10 +69,11 @@ TEST_CASE("The report is one self-contained page with every section") {
   CHECK(html.rfind("<!DOCTYPE html>", 0) == 0);
   CHECK_THAT(html, Catch::Contains("Pat &lt;Example&gt;"));  // escaped, not markup
   CHECK_THAT(html, Catch::Contains("Sun salutation (Surya Namaskar)"));
-  for (const char* id : {"scores-chart", "scores-table", "curves", "smoothness-chart", "progress-chart"}) {
+  for (const char* id :
+       {"scores-chart", "scores-table", "curves", "smoothness-chart", "progress-chart"}) {
     CHECK_THAT(html, Catch::Contains(std::string("id=\"") + id + "\""));
   }
-  CHECK(Count(html, "<rect class=\"bar\"") >= 12 * 4);  // four bars per milestone, smoothness more
+  CHECK(Count(html, "<rect class=\"bar\"") >= 12 * 4);   // four bars per milestone, smoothness more
   CHECK(Count(html, "<polyline class=\"curve\"") >= 6);  // three parts, player and expert each
   // The fault is in part 2 (raised arms), on the left arm (upper arm and forearm are turned
   // alike in the world), and the report draws that arm's curve for it.
@@ -90,9 +92,9 @@ TEST_CASE("Headless Chromium renders the report with its charts") {
   const std::string cmd =
       "chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
       "--disable-background-networking --disable-component-update --disable-sync "
-      "--hide-scrollbars --user-data-dir=" + dir.file("profile") +
-      " --window-size=900,2600 --screenshot=" + shot + " file://" + page + " >" +
-      dir.file("chromium.log") + " 2>&1";
+      "--hide-scrollbars --user-data-dir=" +
+      dir.file("profile") + " --window-size=900,2600 --screenshot=" + shot + " file://" + page +
+      " >" + dir.file("chromium.log") + " 2>&1";
   REQUIRE(std::system(cmd.c_str()) == 0);
   std::string error;
   const auto img = emotion::testing::ReadPng(shot, &error);
@@ -112,10 +114,10 @@ TEST_CASE("Headless Chromium renders the report with its charts") {
       dark += p[0] < 80 && p[1] < 80 && p[2] < 80;
     }
   }
-  CHECK(colours.size() > 50);     // not blank
-  CHECK(dark > 2000);             // text
-  CHECK(expert_blue > 5000);      // bars and expert curves
-  CHECK(player_red > 300);        // player curves
+  CHECK(colours.size() > 50);  // not blank
+  CHECK(dark > 2000);          // text
+  CHECK(expert_blue > 5000);   // bars and expert curves
+  CHECK(player_red > 300);     // player curves
 }
 
 TEST_CASE("A skipped pose and what was off are in that pose's row, in words") {

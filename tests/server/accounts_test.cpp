@@ -57,7 +57,8 @@ TEST_CASE("accounts: repeated failed log-ins are slowed down with a growing dela
   CHECK(LogIn(server, "ghost", kPassword).error_code() == StatusCode::RESOURCE_EXHAUSTED);
 }
 
-TEST_CASE("accounts: wrong guesses sent in parallel are checked one at a time, so the delay holds") {
+TEST_CASE(
+    "accounts: wrong guesses sent in parallel are checked one at a time, so the delay holds") {
   // The real Argon2id limits: each check takes long enough for the guesses to overlap.
   TestServer server([](server::ServerOptions& o) {
     o.accounts.password_limits = server::PasswordLimits::Interactive();
@@ -389,10 +390,12 @@ TEST_CASE("accounts: failed log-ins of names without an account are remembered w
   auto store = server::Store::Open(o);
   REQUIRE(store.ok());
   REQUIRE((*store)->accounts().CreateAccount("pat", kPassword, server::Role::kPlayer, "").ok());
-  CHECK((*store)->accounts().LogIn("pat", "wrong one").status().code() == server::ApiCode::kUnauthenticated);
+  CHECK((*store)->accounts().LogIn("pat", "wrong one").status().code() ==
+        server::ApiCode::kUnauthenticated);
   for (int i = 0; i < 12000; ++i) {
     ++now;  // each a second apart, so that the newest are the last ones
-    const auto s = (*store)->accounts().LogIn("made-up-" + std::to_string(i), "guess guess").status();
+    const auto s =
+        (*store)->accounts().LogIn("made-up-" + std::to_string(i), "guess guess").status();
     REQUIRE(s.code() == server::ApiCode::kUnauthenticated);
   }
   auto db = storage::Database::Open(o.path, {});

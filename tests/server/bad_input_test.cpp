@@ -46,15 +46,13 @@ TEST_CASE("bad input: frames the ingest stream refuses") {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
   const std::vector<BadFrame> cases = {
-      {"NaN quaternion", [&](v1::PoseFrame& f) { f.mutable_segments(3)->set_x(nan); },
-       "forearm_l"},
+      {"NaN quaternion", [&](v1::PoseFrame& f) { f.mutable_segments(3)->set_x(nan); }, "forearm_l"},
       {"infinite quaternion", [&](v1::PoseFrame& f) { f.mutable_segments(0)->set_w(inf); },
        "pelvis"},
       {"zero quaternion", [](v1::PoseFrame& f) { f.mutable_segments(1)->set_w(0); }, "chest"},
       {"non-unit quaternion", [](v1::PoseFrame& f) { f.mutable_segments(9)->set_w(0.9f); },
        "shank_r"},
-      {"nine segments", [](v1::PoseFrame& f) { f.mutable_segments()->RemoveLast(); },
-       "exactly 10"},
+      {"nine segments", [](v1::PoseFrame& f) { f.mutable_segments()->RemoveLast(); }, "exactly 10"},
       {"eleven segments", [](v1::PoseFrame& f) { f.add_segments()->set_w(1); }, "exactly 10"},
       {"decreasing time", [](v1::PoseFrame& f) { f.set_sensor_time_s(0.5); }, "before"},
       {"NaN time", [&](v1::PoseFrame& f) { f.set_sensor_time_s(std::nan("")); }, "sensor time"},

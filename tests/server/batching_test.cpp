@@ -52,7 +52,8 @@ TEST_CASE("batching: the server says it takes batches and stores each frame of o
   CHECK(agent.Finish().ok());
 }
 
-TEST_CASE("batching: a bad frame in a batch ends the stream naming it, the frames before it stored") {
+TEST_CASE(
+    "batching: a bad frame in a batch ends the stream naming it, the frames before it stored") {
   Patient p;
   TestAgent agent(*p.stub, p.token, p.session.id());
   REQUIRE(agent.ready());
@@ -72,7 +73,8 @@ TEST_CASE("batching: a bad frame in a batch ends the stream naming it, the frame
   TestAgent again(*p.stub, p.token, p.session.id());
   REQUIRE(again.ready());
   CHECK(again.ready_message().durable_sequence() == 4);
-  CHECK(p.server.StoredSequences(p.token, p.session.id()) == std::vector<std::uint64_t>{1, 2, 3, 4});
+  CHECK(p.server.StoredSequences(p.token, p.session.id()) ==
+        std::vector<std::uint64_t>{1, 2, 3, 4});
 }
 
 TEST_CASE("batching: a frame going back in time in the middle of a batch is named as refused") {
@@ -113,7 +115,8 @@ TEST_CASE("batching: a watcher's rate must be a number of events from 0 to 1000 
   }
 }
 
-TEST_CASE("batching: a display at 20 Hz gets the newest frame, a recorder every frame, at its rate") {
+TEST_CASE(
+    "batching: a display at 20 Hz gets the newest frame, a recorder every frame, at its rate") {
   Patient p;
   v1::WatchRequest display_req, recorder_req;
   display_req.set_session_id(p.session.id());
@@ -173,7 +176,8 @@ TEST_CASE("batching: a display at 20 Hz gets the newest frame, a recorder every 
   CHECK(agent.Finish().ok());
 }
 
-TEST_CASE("batching: a watcher beside the agent gets the coaching and none of the player's frames") {
+TEST_CASE(
+    "batching: a watcher beside the agent gets the coaching and none of the player's frames") {
   for (v1::SessionMode mode : {v1::SESSION_MODE_LIVE, v1::SESSION_MODE_CALIBRATE}) {
     TestServer server;
     server.CreateAccount("pat", v1::ROLE_PLAYER);
@@ -188,13 +192,15 @@ TEST_CASE("batching: a watcher beside the agent gets the coaching and none of th
     for (TestWatcher* w : {&everything, &beside}) REQUIRE(w->WaitForEvents(1, 10s));
     TestAgent agent(*stub, token, session.id());
     REQUIRE(agent.ready());
-    for (std::uint64_t first = 1; first <= 200; first += 4) REQUIRE(agent.SendMessage(Batch(first, first + 3)));
+    for (std::uint64_t first = 1; first <= 200; first += 4)
+      REQUIRE(agent.SendMessage(Batch(first, first + 3)));
     // A sensor report after the frames: each watcher gets it after what the frames made.
     v1::IngestMessage report;
     report.mutable_sensors();
     REQUIRE(agent.SendMessage(report));
     auto has_report = [](const std::vector<v1::WatchEvent>& events) {
-      return std::any_of(events.begin(), events.end(), [](const v1::WatchEvent& e) { return e.has_sensors(); });
+      return std::any_of(events.begin(), events.end(),
+                         [](const v1::WatchEvent& e) { return e.has_sensors(); });
     };
     REQUIRE(everything.WaitFor(has_report, 10s));
     REQUIRE(beside.WaitFor(has_report, 10s));
@@ -203,7 +209,8 @@ TEST_CASE("batching: a watcher beside the agent gets the coaching and none of th
     // What moved the expert or the gate, in the order the full watcher saw it.
     std::vector<std::pair<std::uint64_t, bool>> coaching;
     for (const v1::WatchEvent& e : everything.events()) {
-      if (e.has_expert() || e.has_gate()) coaching.emplace_back(e.expert().sequence(), e.has_gate());
+      if (e.has_expert() || e.has_gate())
+        coaching.emplace_back(e.expert().sequence(), e.has_gate());
     }
     auto beside_coaching = [](const std::vector<v1::WatchEvent>& events) {
       std::vector<std::pair<std::uint64_t, bool>> out;
@@ -221,7 +228,7 @@ TEST_CASE("batching: a watcher beside the agent gets the coaching and none of th
     if (mode == v1::SESSION_MODE_LIVE) {
       CHECK_FALSE(coaching.empty());  // the expert set off and the gate reported
     } else {
-      CHECK(coaching.empty());  // calibrate: nothing but the player, so no frame events at all
+      CHECK(coaching.empty());      // calibrate: nothing but the player, so no frame events at all
       REQUIRE(events.size() == 2);  // the session, the sensor report
       CHECK(events.front().has_session());
     }

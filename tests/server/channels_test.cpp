@@ -199,7 +199,9 @@ TEST_CASE("channels: frames a display did not want are not counted as dropped, a
   }
 }
 
-TEST_CASE("channels: a watcher without the player's frames queues only what moved the expert or the gate") {
+TEST_CASE(
+    "channels: a watcher without the player's frames queues only what moved the expert or the "
+    "gate") {
   WatchPreferences beside;
   beside.without_player = true;
   WatchQueue queue(beside, 512, 4096);

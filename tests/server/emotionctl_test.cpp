@@ -48,8 +48,7 @@ TEST_CASE("emotionctl: log in and manage accounts and sessions on the server") {
   CHECK((st.st_mode & 0777) == 0600);
 
   REQUIRE(ctl.Run("account create ann --role player", std::string(kPassword) + "\n", &out) == 0);
-  REQUIRE(ctl.Run("account create tom --role therapist", std::string(kPassword) + "\n", &out) ==
-          0);
+  REQUIRE(ctl.Run("account create tom --role therapist", std::string(kPassword) + "\n", &out) == 0);
   REQUIRE(ctl.Run("assign tom ann", "", &out) == 0);
   REQUIRE(ctl.Run("patients", "", &out) == 0);
   CHECK(out.find("ann") != std::string::npos);
@@ -86,7 +85,8 @@ TEST_CASE("emotionctl: log in and manage accounts and sessions on the server") {
   REQUIRE(ctl.Run("progress ann", "", &out) == 0);
   // Tom records himself as an expert, and lists and exports his recording.
   REQUIRE(ctl.Run("session start sun-salutation-a --mode record", "", &out) == 0);
-  CHECK(out.find("session 2 started (expert recording of sun-salutation-a): start your agent") != std::string::npos);
+  CHECK(out.find("session 2 started (expert recording of sun-salutation-a): start your agent") !=
+        std::string::npos);
   REQUIRE(ctl.Run("sessions", "", &out) == 0);
   CHECK(out.find("sun-salutation-a  record    active") != std::string::npos);
   REQUIRE(ctl.Run("session end 2", "", &out) == 0);
@@ -119,7 +119,9 @@ TEST_CASE("emotionctl: log in and manage accounts and sessions on the server") {
   CHECK(out.find("wrong name or password") != std::string::npos);
 }
 
-TEST_CASE("emotionctl: a broken log-in file is named when the server refuses, and login writes a good one") {
+TEST_CASE(
+    "emotionctl: a broken log-in file is named when the server refuses, and login writes a good "
+    "one") {
   TestServer server;
   Ctl ctl{server, {}};
   std::filesystem::create_directories(ctl.dir.file("config/emotion"));
@@ -128,7 +130,8 @@ TEST_CASE("emotionctl: a broken log-in file is named when the server refuses, an
   CHECK(ctl.Run("patients", "", &out) != 0);
   CHECK(out.find("token file") != std::string::npos);
   CHECK(out.find("login") != std::string::npos);
-  REQUIRE(ctl.Run(std::string("login --user ") + kAdminName, std::string(kPassword) + "\n", &out) == 0);
+  REQUIRE(ctl.Run(std::string("login --user ") + kAdminName, std::string(kPassword) + "\n", &out) ==
+          0);
   CHECK(ctl.Run("whoami", "", &out) == 0);
   CHECK(out.find(kAdminName) != std::string::npos);
 }

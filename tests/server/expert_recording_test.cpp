@@ -15,7 +15,8 @@ using namespace std::chrono_literals;
 using grpc::StatusCode;
 
 grpc::Status StartRecording(TestServer& server, const std::string& token, v1::Session* out,
-                            v1::SessionMode mode = v1::SESSION_MODE_UNSPECIFIED, std::int64_t patient_id = 0) {
+                            v1::SessionMode mode = v1::SESSION_MODE_UNSPECIFIED,
+                            std::int64_t patient_id = 0) {
   v1::StartSessionRequest req;
   req.set_routine_id("sun-salutation");
   req.set_kind(v1::SESSION_KIND_EXPERT_RECORDING);
@@ -135,12 +136,14 @@ TEST_CASE("expert recording: players, other people's recordings and other modes 
   CHECK(s.error_message() == "an expert recording is of the caller: leave patient_id 0");
   s = StartRecording(server, token, &session, v1::SESSION_MODE_LIVE);
   CHECK(s.error_code() == StatusCode::INVALID_ARGUMENT);
-  CHECK(s.error_message() == "an expert recording runs in calibrate mode: the expert is the one recorded");
+  CHECK(s.error_message() ==
+        "an expert recording runs in calibrate mode: the expert is the one recorded");
   v1::StartSessionRequest bad;
   bad.set_routine_id("sun-salutation");
   bad.set_kind(static_cast<v1::SessionKind>(7));
   auto ctx = Ctx(token);
-  CHECK(server.sessions()->StartSession(ctx.get(), bad, &session).error_code() == StatusCode::INVALID_ARGUMENT);
+  CHECK(server.sessions()->StartSession(ctx.get(), bad, &session).error_code() ==
+        StatusCode::INVALID_ARGUMENT);
   // An admin records too.
   CHECK(StartRecording(server, server.admin_token(), &session).ok());
 }

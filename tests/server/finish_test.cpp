@@ -48,7 +48,8 @@ grpc::Status GetFeedback(TestServer& server, const std::string& token, std::int6
 }
 
 // The gate records of the session's take as History.ExportTake gives it.
-std::vector<GateRecord> ExportedGateRecords(TestServer& server, const std::string& token, std::int64_t id) {
+std::vector<GateRecord> ExportedGateRecords(TestServer& server, const std::string& token,
+                                            std::int64_t id) {
   v1::ExportTakeRequest req;
   req.set_session_id(id);
   req.set_format("take");
@@ -68,8 +69,7 @@ std::unique_ptr<storage::Database> OpenDb(TestServer& server) {
 
 // A server of its own (`tweak`: as TestServer's) and a live session of its one player.
 struct Started {
-  explicit Started(const std::function<void(server::ServerOptions&)>& tweak = {})
-      : server(tweak) {
+  explicit Started(const std::function<void(server::ServerOptions&)>& tweak = {}) : server(tweak) {
     server.CreateAccount("pat", v1::ROLE_PLAYER);
     token = server.Login("pat");
     session = server.StartSession(token, v1::SESSION_MODE_LIVE);
@@ -87,7 +87,8 @@ std::unique_ptr<storage::Database> BreakStorage(TestServer& server) {
   return db;
 }
 
-TEST_CASE("finish: a finished take whose feedback was lost in a crash is finished when loaded again") {
+TEST_CASE(
+    "finish: a finished take whose feedback was lost in a crash is finished when loaded again") {
   Started s;
   auto& [server, token, started] = s;
   const std::string id = std::to_string(started.id());

@@ -36,7 +36,8 @@ TEST_CASE("gate records: stored with the feedback, read back bit for bit in mile
   // Another session's are its own; a finished session does not finish again.
   REQUIRE(rig.store->sessions().FinishSession(other, Feedback({})).ok());
   CHECK(rig.store->feedback().GateRecords(other)->empty());
-  CHECK(rig.store->sessions().FinishSession(id, Feedback({})).code() == ApiCode::kFailedPrecondition);
+  CHECK(rig.store->sessions().FinishSession(id, Feedback({})).code() ==
+        ApiCode::kFailedPrecondition);
   CHECK(rig.store->feedback().GateRecords(id)->size() == 3);
 }
 
@@ -52,7 +53,8 @@ TEST_CASE("gate records: one out of bounds fails the finish, and nothing of it i
       {{1, 1.0, 1.0, 15.0, false}, {1, 2.0, 1.0, 15.0, false}},  // milestone 1 twice
   };
   for (const auto& gate : bad) {
-    CAPTURE(gate.front().waited_s, gate.front().required_hold_s, gate.front().tolerance_deg, gate.size());
+    CAPTURE(gate.front().waited_s, gate.front().required_hold_s, gate.front().tolerance_deg,
+            gate.size());
     const ApiStatus s = rig.store->sessions().FinishSession(id, Feedback(gate));
     CHECK(s.code() == ApiCode::kInternal);
     CHECK(rig.store->feedback().GetFeedback(id).status().code() == ApiCode::kNotFound);

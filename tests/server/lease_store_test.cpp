@@ -31,8 +31,9 @@ struct Rig : testing::StoreRig {
   }
 };
 
-TEST_CASE("leases: a starting replica interrupts the active sessions no live replica holds, a "
-          "stopping one its own, and gives back only its own leases") {
+TEST_CASE(
+    "leases: a starting replica interrupts the active sessions no live replica holds, a "
+    "stopping one its own, and gives back only its own leases") {
   Rig rig;
   LeaseStore& leases = rig.store->leases();
   const std::string x = "127.0.0.1:1#x";

@@ -57,7 +57,8 @@ TEST_CASE("limits: a session has at most so many watchers, live or playback") {
   CHECK(let_in);
   watching.clear();
 
-  const std::int64_t playback = p.server.StartSession(p.token, v1::SESSION_MODE_EXPERT_PLAYBACK).id();
+  const std::int64_t playback =
+      p.server.StartSession(p.token, v1::SESSION_MODE_EXPERT_PLAYBACK).id();
   for (int i = 0; i < 3; ++i) {
     watching.push_back(std::make_unique<TestWatcher>(*sessions, p.therapist_token, playback));
     REQUIRE(watching.back()->WaitForEvents(2, 10s));
@@ -117,7 +118,8 @@ TEST_CASE("limits: an account holds at most so many streams open at once") {
   CHECK(own.WaitForEvents(1, 10s));
 }
 
-TEST_CASE("limits: every watcher of a playback plays one shared take, loaded off the caller's thread") {
+TEST_CASE(
+    "limits: every watcher of a playback plays one shared take, loaded off the caller's thread") {
   TempDir dir;
   server::Store::Options o;
   TestDatabase database(dir, "t.db");
@@ -157,7 +159,8 @@ TEST_CASE("limits: every watcher of a playback plays one shared take, loaded off
   CHECK(got[0]->SequenceOf(0) == 1);
 }
 
-TEST_CASE("limits: a sequence the storage cannot hold is refused, and so are frames for a playback") {
+TEST_CASE(
+    "limits: a sequence the storage cannot hold is refused, and so are frames for a playback") {
   Patient p;
   auto sessions = p.server.sessions();
   const std::int64_t live = p.server.StartSession(p.token, v1::SESSION_MODE_LIVE).id();
@@ -175,7 +178,8 @@ TEST_CASE("limits: a sequence the storage cannot hold is refused, and so are fra
   }
   CHECK(p.server.StoredSequences(p.token, live) == std::vector<std::uint64_t>{1});
 
-  const std::int64_t playback = p.server.StartSession(p.token, v1::SESSION_MODE_EXPERT_PLAYBACK).id();
+  const std::int64_t playback =
+      p.server.StartSession(p.token, v1::SESSION_MODE_EXPERT_PLAYBACK).id();
   TestAgent into_playback(*sessions, p.token, playback);
   CHECK_FALSE(into_playback.ready());
   const grpc::Status refused = into_playback.WaitForEnd(10s);

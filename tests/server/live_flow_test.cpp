@@ -1,16 +1,15 @@
 // The whole live flow against a real server: a therapist watches while the patient's agent
 // streams a synthetic player who follows the coach's milestone events; the session finishes
 // with feedback, and the history has the take, the feedback, the progress and the exports.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 
 #include "emotion/feedback_json.h"
 #include "emotion/feedback_options.h"
-#include "emotion/take_file.h"
 #include "emotion/routine.h"
 #include "emotion/synthetic.h"
 #include "emotion/take_csv.h"
+#include "emotion/take_file.h"
 #include "emotion/take_opensense.h"
 #include "server_fixture.h"
 #include "test_agent.h"
@@ -112,7 +111,8 @@ TEST_CASE("live session: gated playback and stored take with milestones and feed
     players += e.has_player();
     experts += e.has_expert();
     gates += e.has_gate();
-    if (e.has_milestone() && e.milestone().kind() == v1::MilestoneEvent::KIND_COMPLETED) ++completed;
+    if (e.has_milestone() && e.milestone().kind() == v1::MilestoneEvent::KIND_COMPLETED)
+      ++completed;
     if (e.has_feedback_json()) feedback_json = e.feedback_json();
     if (e.has_session() && e.session().state() == v1::SESSION_STATE_FINISHED) finished_state = true;
   }
@@ -265,7 +265,9 @@ TEST_CASE("live session: expert playback streams the expert take to a watcher") 
 // on, the skip recorded in the feedback and the exported take; passed holds send the agent drift
 // corrections.
 
-TEST_CASE("live session: a pose that does not come gets hints, then the player goes on, recorded as skipped") {
+TEST_CASE(
+    "live session: a pose that does not come gets hints, then the player goes on, recorded as "
+    "skipped") {
   Flow c;
   const v1::Session started = c.Start(v1::SESSION_MODE_LIVE);
   auto sessions = c.server.sessions();
@@ -378,7 +380,8 @@ TEST_CASE("live session: a pose that does not come gets hints, then the player g
   CHECK(streamed_take->frames.size() == take->frames.size());
 }
 
-TEST_CASE("live session: passed holds send the agent a drift correction for the sensor that drifts") {
+TEST_CASE(
+    "live session: passed holds send the agent a drift correction for the sensor that drifts") {
   Flow c;
   const v1::Session started = c.Start(v1::SESSION_MODE_LIVE);
   auto sessions = c.server.sessions();

@@ -134,7 +134,8 @@ TEST_CASE("live session: a player who follows the expert finishes, and resumed f
     if (e.kind != CoachEvent::Kind::kMilestoneCompleted) continue;
     CAPTURE(e.milestone);
     const GateConfig& config = Sun().milestones[e.milestone - 1].gate;
-    CHECK(gate[k] == GateRecord{e.milestone, e.waited_s, config.hold_s, config.tolerance_deg, false});
+    CHECK(gate[k] ==
+          GateRecord{e.milestone, e.waited_s, config.hold_s, config.tolerance_deg, false});
     ++k;
   }
   CHECK(whole->info().skipped_milestones.empty());

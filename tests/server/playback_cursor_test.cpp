@@ -14,7 +14,8 @@ using Kind = PlaybackCursor::Step::Kind;
 
 // `n` frames at `rate_hz` from time 5 s on (a take's clock need not start at 0), milestone k on
 // each frame listed.
-Take MakeTake(std::size_t n, double rate_hz, std::vector<std::pair<std::size_t, std::uint32_t>> marks) {
+Take MakeTake(std::size_t n, double rate_hz,
+              std::vector<std::pair<std::size_t, std::uint32_t>> marks) {
   Take take;
   for (std::size_t i = 0; i < n; ++i) {
     Frame f;
@@ -84,7 +85,8 @@ TEST_CASE("playback cursor: at a display's rate, the newest due frame, never pas
     CHECK(std::find(frames.begin(), frames.end(), f) != frames.end());
   }
   // At most 20 a second: 0.05 s apart at least, and about 2 s * 20 of them, not 200.
-  for (std::size_t i = 1; i < sent_at.size(); ++i) CHECK(sent_at[i] - sent_at[i - 1] >= 0.05 - 1e-9);
+  for (std::size_t i = 1; i < sent_at.size(); ++i)
+    CHECK(sent_at[i] - sent_at[i - 1] >= 0.05 - 1e-9);
   CHECK(frames.size() <= 2 * 20 + 3);
   CHECK(frames.size() >= 2 * 20 - 2);
   // In order, and each the newest due when it went out, or one that completes a milestone.

@@ -50,10 +50,11 @@ TEST_CASE("postgres: the migrations make the schema once, record its version, ke
   REQUIRE(migrations.size() == storage::BuiltinMigrations(Engine::kSqlite).size());
   REQUIRE(storage::ApplyMigrations(*db, migrations).message() == "");
   CHECK(*storage::SchemaVersion(*db) == static_cast<int>(migrations.size()));
-  CHECK(Count(*db, "SELECT count(*) FROM information_schema.tables WHERE table_schema = 'public' "
-                   "AND table_name IN ('accounts', 'tokens', 'therapist_patients', 'routines', "
-                   "'routine_assignments', 'sessions', 'take_chunks', 'feedback', "
-                   "'login_attempts', 'schema_version', 'session_gates')") == 11);
+  CHECK(Count(*db,
+              "SELECT count(*) FROM information_schema.tables WHERE table_schema = 'public' "
+              "AND table_name IN ('accounts', 'tokens', 'therapist_patients', 'routines', "
+              "'routine_assignments', 'sessions', 'take_chunks', 'feedback', "
+              "'login_attempts', 'schema_version', 'session_gates')") == 11);
   REQUIRE(db->Execute("INSERT INTO accounts (name, role, password_hash, created_unix) "
                       "VALUES ('kept', 1, 'x', 0)")
               .ok());
@@ -186,8 +187,8 @@ TEST_CASE("postgres: a connection the database drops is opened again on its next
   REQUIRE(Count(*other, "SELECT count(*) FROM pg_stat_activity WHERE pid = " +
                             std::to_string(backend)) == 1);
   // Waits until that backend is gone, as after a restart of the database.
-  REQUIRE(other->Execute("SELECT pg_terminate_backend(" + std::to_string(backend) + ", 10000)")
-              .ok());
+  REQUIRE(
+      other->Execute("SELECT pg_terminate_backend(" + std::to_string(backend) + ", 10000)").ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // its socket closes after
   // The next use finds the connection closed, connects again, and prepares the statement made
   // before again on the new connection.
@@ -209,8 +210,8 @@ TEST_CASE("postgres: a transaction whose connection is dropped fails to its end,
     auto txn = storage::Transaction::Begin(*db);
     REQUIRE(txn.ok());
     REQUIRE(db->Execute("INSERT INTO t VALUES (1)").ok());
-    REQUIRE(other->Execute("SELECT pg_terminate_backend(" + std::to_string(backend) + ", 10000)")
-                .ok());
+    REQUIRE(
+        other->Execute("SELECT pg_terminate_backend(" + std::to_string(backend) + ", 10000)").ok());
     CHECK_FALSE(db->Execute("INSERT INTO t VALUES (2)").ok());
     // Not on a new connection, outside the transaction, as if nothing had happened.
     const Status third = db->Execute("INSERT INTO t VALUES (3)");
@@ -226,9 +227,10 @@ TEST_CASE("postgres: a transaction whose connection is dropped fails to its end,
   CHECK(Count(*db, "SELECT pg_backend_pid()") != backend);
 }
 
-TEST_CASE("postgres: the server carries on when the database drops its connections, "
-          "storing every frame once",
-          "[postgres]") {
+TEST_CASE(
+    "postgres: the server carries on when the database drops its connections, "
+    "storing every frame once",
+    "[postgres]") {
   TestServer server;
   server.CreateAccount("pat", v1::ROLE_PLAYER);
   const std::string token = server.Login("pat");
@@ -236,14 +238,16 @@ TEST_CASE("postgres: the server carries on when the database drops its connectio
   auto stub = server.sessions();
   TestAgent agent(*stub, token, session.id());
   REQUIRE(agent.ready());
-  for (std::uint64_t seq = 1; seq <= 300; ++seq) REQUIRE(agent.Send(IdentityFrame(seq, 0.01 * seq)));
+  for (std::uint64_t seq = 1; seq <= 300; ++seq)
+    REQUIRE(agent.Send(IdentityFrame(seq, 0.01 * seq)));
   REQUIRE(agent.WaitForAck(300, std::chrono::seconds(10)));
   // Every connection of the server at once: the writer's and the request paths'.
   auto db = Database::Open(server.db_path(), {});
   REQUIRE(db.ok());
-  REQUIRE(Count(**db, "SELECT count(*) FROM (SELECT pg_terminate_backend(pid, 10000) FROM "
-                      "pg_stat_activity WHERE datname = current_database() "
-                      "AND pid <> pg_backend_pid()) AS killed") >= 2);
+  REQUIRE(Count(**db,
+                "SELECT count(*) FROM (SELECT pg_terminate_backend(pid, 10000) FROM "
+                "pg_stat_activity WHERE datname = current_database() "
+                "AND pid <> pg_backend_pid()) AS killed") >= 2);
   for (std::uint64_t seq = 301; seq <= 600; ++seq) {
     REQUIRE(agent.Send(IdentityFrame(seq, 0.01 * seq)));
   }

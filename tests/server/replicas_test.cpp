@@ -2,7 +2,8 @@
 // runs on the replica that holds its lease; a stream that reaches another one is sent to it; a
 // replica that stops gives its sessions up at once; one that lost a lease stores no more of that
 // session's frames; a session ended through one replica ends on its owner. On both engines (the
-// server-pg run). Replicas that die, in processes of their own: tests/capture-agent/replicas_server_test.cpp.
+// server-pg run). Replicas that die, in processes of their own:
+// tests/capture-agent/replicas_server_test.cpp.
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <thread>
@@ -132,7 +133,8 @@ TEST_CASE("replicas: a stream for a session another replica runs ends UNAVAILABL
   REQUIRE(agent.Finish().ok());
 }
 
-TEST_CASE("replicas: a replica that stops gives its sessions up at once, and another resumes them") {
+TEST_CASE(
+    "replicas: a replica that stops gives its sessions up at once, and another resumes them") {
   Group g;
   v1::Session session;
   {
@@ -167,9 +169,10 @@ TEST_CASE("replicas: a replica whose lease another took stores none of that sess
   // As if A had stalled past its lease and another replica had taken the session.
   auto db = storage::Database::Open(g.a.db_path(), {});
   REQUIRE(db.ok());
-  REQUIRE((*db)->Execute("UPDATE sessions SET owner = '127.0.0.1:1#other', "
-                         "lease_expires_ms = 9000000000000 WHERE id = " +
-                         std::to_string(session.id()))
+  REQUIRE((*db)
+              ->Execute("UPDATE sessions SET owner = '127.0.0.1:1#other', "
+                        "lease_expires_ms = 9000000000000 WHERE id = " +
+                        std::to_string(session.id()))
               .ok());
   for (std::uint64_t seq = 11; seq <= 40; ++seq) {
     if (!agent.Send(IdentityFrame(seq, 0.01 * static_cast<double>(seq)))) break;
@@ -202,7 +205,8 @@ TEST_CASE("replicas: a session ended through another replica ends on its owner")
   CHECK(end.error_message().find("was ended") != std::string::npos);
 }
 
-TEST_CASE("replicas: a calibration request through another replica reaches the agent on the owner") {
+TEST_CASE(
+    "replicas: a calibration request through another replica reaches the agent on the owner") {
   Group g;
   v1::Session session;
   auto streaming = g.StreamingToA(v1::SESSION_MODE_CALIBRATE, 5, &session);
@@ -256,7 +260,8 @@ TEST_CASE("replicas: failed log-ins through one replica slow log-ins through ano
   CHECK(log_in(*accounts_b, kPassword).ok());
 }
 
-TEST_CASE("replicas: feedback is stored only by the lease holder, and never over an ended session") {
+TEST_CASE(
+    "replicas: feedback is stored only by the lease holder, and never over an ended session") {
   Group g;
   v1::Session session;
   auto agent = g.StreamingToA(v1::SESSION_MODE_LIVE, 5, &session);
@@ -268,9 +273,11 @@ TEST_CASE("replicas: feedback is stored only by the lease holder, and never over
   server::FeedbackRecord feedback;
   feedback.json = "{}";
   // A replica that lost the lease (another took the session over) stores nothing.
-  const server::ApiStatus stale = (*store)->sessions().FinishSession(session.id(), feedback, "127.0.0.1:1#gone");
+  const server::ApiStatus stale =
+      (*store)->sessions().FinishSession(session.id(), feedback, "127.0.0.1:1#gone");
   CHECK(stale.code() == server::ApiCode::kFailedPrecondition);
-  CHECK((*store)->feedback().GetFeedback(session.id()).status().code() == server::ApiCode::kNotFound);
+  CHECK((*store)->feedback().GetFeedback(session.id()).status().code() ==
+        server::ApiCode::kNotFound);
   // Ended meanwhile: it stays ended, without feedback.
   auto ctx = Ctx(g.token);
   v1::EndSessionRequest req;
@@ -282,11 +289,13 @@ TEST_CASE("replicas: feedback is stored only by the lease holder, and never over
   auto record = (*store)->sessions().GetSession(session.id());
   REQUIRE(record.ok());
   CHECK(record->state == server::SessionState::kEnded);
-  CHECK((*store)->feedback().GetFeedback(session.id()).status().code() == server::ApiCode::kNotFound);
+  CHECK((*store)->feedback().GetFeedback(session.id()).status().code() ==
+        server::ApiCode::kNotFound);
 }
 
 TEST_CASE("replicas: --advertise must be HOST:PORT") {
-  for (const std::string& bad : std::vector<std::string>{"nohost", ":5", "host:", "host:port", "host:70000", "a#b:1",
+  for (const std::string& bad :
+       std::vector<std::string>{"nohost", ":5", "host:", "host:port", "host:70000", "a#b:1",
                                 "a b:1", std::string(300, 'h') + ":1"}) {
     server::ServerOptions options;
     options.listen = "127.0.0.1:0";

@@ -65,7 +65,8 @@ void Logout(TestServer& server, const std::string& token) {
 TEST_CASE("revocation: a log-out ends the streams it opened within a second") {
   Clinic c;
   auto sessions = c.server.sessions();
-  const std::string client_token = c.server.Login("pat");  // the player's client, logged in on its own
+  const std::string client_token =
+      c.server.Login("pat");  // the player's client, logged in on its own
   TestAgent agent(*sessions, c.agent_token, c.session);
   REQUIRE(agent.ready());
   TestWatcher own(*sessions, c.agent_token, c.session);

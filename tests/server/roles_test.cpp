@@ -1,9 +1,8 @@
 // The permission matrix (docs/server.md): every RPC called by the patient, another player, the
 // patient's therapist, another therapist, an admin and a caller without a token, on the patient's
 // data. Table-driven: one row per RPC, one expected status code per caller.
-#include <catch2/catch.hpp>
-
 #include <array>
+#include <catch2/catch.hpp>
 #include <functional>
 #include <map>
 
@@ -17,8 +16,8 @@ using grpc::StatusCode;
 using namespace std::chrono_literals;
 
 enum Who { kPatient, kOtherPlayer, kTherapist, kOtherTherapist, kAdmin, kNoToken, kWhoCount };
-const char* kWhoNames[] = {"patient", "other player", "therapist of patient", "other therapist",
-                           "admin", "no token"};
+const char* kWhoNames[] = {"patient",         "other player", "therapist of patient",
+                           "other therapist", "admin",        "no token"};
 
 constexpr StatusCode OK = StatusCode::OK;
 constexpr StatusCode PD = StatusCode::PERMISSION_DENIED;
@@ -39,7 +38,7 @@ struct World {
     server.Assign(therapist, patient);
     server.Assign(other_therapist, other_player);
     tokens = {server.Login("pat"), server.Login("quinn"), server.Login("ther"),
-              server.Login("uma"), server.admin_token(), ""};
+              server.Login("uma"), server.admin_token(),  ""};
   }
 
   // A fresh live session of the patient, started by the admin.
@@ -62,8 +61,8 @@ struct Row {
 };
 
 template <typename Stub, typename Req, typename Resp>
-StatusCode Unary(grpc::Status (Stub::*method)(grpc::ClientContext*, const Req&, Resp*),
-                 Stub& stub, const std::string& token, const Req& req) {
+StatusCode Unary(grpc::Status (Stub::*method)(grpc::ClientContext*, const Req&, Resp*), Stub& stub,
+                 const std::string& token, const Req& req) {
   Resp resp;
   auto ctx = Ctx(token);
   return (stub.*method)(ctx.get(), req, &resp).error_code();
@@ -77,190 +76,190 @@ std::vector<Row> Rows() {
   std::vector<Row> rows;
   //                                     patient other   ther   o.ther admin  none
   rows.push_back({"Register", {PD, PD, OK, OK, OK, UA}, [](World& w, Who, const std::string& t) {
-    v1::RegisterRequest req;
-    req.set_name("new" + std::to_string(++w.counter));
-    req.set_password(kPassword);
-    req.set_role(v1::ROLE_PLAYER);
-    return Unary(&A::Register, *w.server.accounts(), t, req);
-  }});
+                    v1::RegisterRequest req;
+                    req.set_name("new" + std::to_string(++w.counter));
+                    req.set_password(kPassword);
+                    req.set_role(v1::ROLE_PLAYER);
+                    return Unary(&A::Register, *w.server.accounts(), t, req);
+                  }});
   rows.push_back({"WhoAmI", {OK, OK, OK, OK, OK, UA}, [](World& w, Who, const std::string& t) {
-    return Unary(&A::WhoAmI, *w.server.accounts(), t, v1::WhoAmIRequest());
-  }});
-  rows.push_back({"ListAccounts", {PD, PD, OK, OK, OK, UA},
-                  [](World& w, Who, const std::string& t) {
-    return Unary(&A::ListAccounts, *w.server.accounts(), t, v1::ListAccountsRequest());
-  }});
-  rows.push_back({"AssignPatient", {PD, PD, PD, PD, OK, UA},
-                  [](World& w, Who, const std::string& t) {
-    v1::AssignPatientRequest req;
-    req.set_therapist_id(w.therapist);
-    req.set_patient_id(w.patient);
-    return Unary(&A::AssignPatient, *w.server.accounts(), t, req);
-  }});
-  rows.push_back({"UnassignPatient", {PD, PD, PD, PD, OK, UA},
-                  [](World& w, Who, const std::string& t) {
-    v1::AssignPatientRequest req;
-    req.set_therapist_id(w.other_therapist);
-    req.set_patient_id(w.patient);
-    return Unary(&A::UnassignPatient, *w.server.accounts(), t, req);
-  }});
-  rows.push_back({"ListRoutines", {OK, PD, OK, PD, OK, UA},
-                  [](World& w, Who, const std::string& t) {
-    v1::ListRoutinesRequest req;
-    req.set_patient_id(w.patient);
-    return Unary(&R::ListRoutines, *w.server.routines(), t, req);
-  }});
+                    return Unary(&A::WhoAmI, *w.server.accounts(), t, v1::WhoAmIRequest());
+                  }});
+  rows.push_back(
+      {"ListAccounts", {PD, PD, OK, OK, OK, UA}, [](World& w, Who, const std::string& t) {
+         return Unary(&A::ListAccounts, *w.server.accounts(), t, v1::ListAccountsRequest());
+       }});
+  rows.push_back(
+      {"AssignPatient", {PD, PD, PD, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+         v1::AssignPatientRequest req;
+         req.set_therapist_id(w.therapist);
+         req.set_patient_id(w.patient);
+         return Unary(&A::AssignPatient, *w.server.accounts(), t, req);
+       }});
+  rows.push_back(
+      {"UnassignPatient", {PD, PD, PD, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+         v1::AssignPatientRequest req;
+         req.set_therapist_id(w.other_therapist);
+         req.set_patient_id(w.patient);
+         return Unary(&A::UnassignPatient, *w.server.accounts(), t, req);
+       }});
+  rows.push_back(
+      {"ListRoutines", {OK, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+         v1::ListRoutinesRequest req;
+         req.set_patient_id(w.patient);
+         return Unary(&R::ListRoutines, *w.server.routines(), t, req);
+       }});
   rows.push_back({"GetRoutine", {OK, OK, OK, OK, OK, UA}, [](World& w, Who, const std::string& t) {
-    v1::GetRoutineRequest req;
-    req.set_id("sun-salutation");
-    return Unary(&R::GetRoutine, *w.server.routines(), t, req);
-  }});
-  rows.push_back({"UploadRoutine", {PD, PD, OK, OK, OK, UA},
-                  [](World& w, Who, const std::string& t) {
-    std::string text(BuiltinRoutineText("sun-salutation"));
-    const std::string id = "routine sun-salutation";
-    text.replace(text.find(id), id.size(), "routine upload" + std::to_string(++w.counter));
-    v1::UploadRoutineRequest req;
-    req.set_routine_file(text);
-    return Unary(&R::UploadRoutine, *w.server.routines(), t, req);
-  }});
-  rows.push_back({"AssignRoutine", {PD, PD, OK, PD, OK, UA},
-                  [](World& w, Who, const std::string& t) {
-    v1::AssignRoutineRequest req;
-    req.set_patient_id(w.patient);
-    req.set_routine_id("sun-salutation");
-    return Unary(&R::AssignRoutine, *w.server.routines(), t, req);
-  }});
-  rows.push_back({"StartSession", {OK, PD, OK, PD, OK, UA},
-                  [](World& w, Who who, const std::string& t) {
-    v1::StartSessionRequest req;
-    req.set_routine_id("sun-salutation");
-    req.set_mode(v1::SESSION_MODE_LIVE);
-    req.set_patient_id(who == kPatient ? 0 : w.patient);
-    return Unary(&S::StartSession, *w.server.sessions(), t, req);
-  }});
-  rows.push_back({"GetCurrentSession", {OK, PD, OK, PD, OK, UA},
-                  [](World& w, Who who, const std::string& t) {
-    w.NewSession();
-    v1::GetCurrentSessionRequest req;
-    req.set_patient_id(who == kPatient ? 0 : w.patient);
-    return Unary(&S::GetCurrentSession, *w.server.sessions(), t, req);
-  }});
+                    v1::GetRoutineRequest req;
+                    req.set_id("sun-salutation");
+                    return Unary(&R::GetRoutine, *w.server.routines(), t, req);
+                  }});
+  rows.push_back(
+      {"UploadRoutine", {PD, PD, OK, OK, OK, UA}, [](World& w, Who, const std::string& t) {
+         std::string text(BuiltinRoutineText("sun-salutation"));
+         const std::string id = "routine sun-salutation";
+         text.replace(text.find(id), id.size(), "routine upload" + std::to_string(++w.counter));
+         v1::UploadRoutineRequest req;
+         req.set_routine_file(text);
+         return Unary(&R::UploadRoutine, *w.server.routines(), t, req);
+       }});
+  rows.push_back(
+      {"AssignRoutine", {PD, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+         v1::AssignRoutineRequest req;
+         req.set_patient_id(w.patient);
+         req.set_routine_id("sun-salutation");
+         return Unary(&R::AssignRoutine, *w.server.routines(), t, req);
+       }});
+  rows.push_back(
+      {"StartSession", {OK, PD, OK, PD, OK, UA}, [](World& w, Who who, const std::string& t) {
+         v1::StartSessionRequest req;
+         req.set_routine_id("sun-salutation");
+         req.set_mode(v1::SESSION_MODE_LIVE);
+         req.set_patient_id(who == kPatient ? 0 : w.patient);
+         return Unary(&S::StartSession, *w.server.sessions(), t, req);
+       }});
+  rows.push_back(
+      {"GetCurrentSession", {OK, PD, OK, PD, OK, UA}, [](World& w, Who who, const std::string& t) {
+         w.NewSession();
+         v1::GetCurrentSessionRequest req;
+         req.set_patient_id(who == kPatient ? 0 : w.patient);
+         return Unary(&S::GetCurrentSession, *w.server.sessions(), t, req);
+       }});
   rows.push_back({"EndSession", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
-    v1::EndSessionRequest req;
-    req.set_session_id(w.NewSession());
-    return Unary(&S::EndSession, *w.server.sessions(), t, req);
-  }});
-  rows.push_back({"RequestCalibration", {OK, NF, OK, NF, OK, UA},
-                  [](World& w, Who, const std::string& t) {
-    v1::CalibrationRequest req;
-    req.set_session_id(w.NewSession());
-    req.set_kind(v1::CALIBRATION_KIND_FULL_RESET);
-    return Unary(&S::RequestCalibration, *w.server.sessions(), t, req);
-  }});
+                    v1::EndSessionRequest req;
+                    req.set_session_id(w.NewSession());
+                    return Unary(&S::EndSession, *w.server.sessions(), t, req);
+                  }});
+  rows.push_back(
+      {"RequestCalibration", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
+         v1::CalibrationRequest req;
+         req.set_session_id(w.NewSession());
+         req.set_kind(v1::CALIBRATION_KIND_FULL_RESET);
+         return Unary(&S::RequestCalibration, *w.server.sessions(), t, req);
+       }});
   // Frames come only from the patient's own agent.
   rows.push_back({"Ingest", {OK, NF, PD, NF, PD, UA}, [](World& w, Who, const std::string& t) {
-    const std::int64_t id = w.NewSession();
-    auto ctx = Ctx(t);
-    auto stub = w.server.sessions();
-    auto stream = stub->Ingest(ctx.get());
-    v1::IngestMessage hello;
-    hello.mutable_hello()->set_session_id(id);
-    stream->Write(hello);
-    v1::IngestReply reply;
-    const bool ready = stream->Read(&reply) && reply.has_ready();
-    stream->WritesDone();
-    while (stream->Read(&reply)) {
-    }
-    const grpc::Status s = stream->Finish();
-    return ready && s.ok() ? OK : s.error_code();
-  }});
+                    const std::int64_t id = w.NewSession();
+                    auto ctx = Ctx(t);
+                    auto stub = w.server.sessions();
+                    auto stream = stub->Ingest(ctx.get());
+                    v1::IngestMessage hello;
+                    hello.mutable_hello()->set_session_id(id);
+                    stream->Write(hello);
+                    v1::IngestReply reply;
+                    const bool ready = stream->Read(&reply) && reply.has_ready();
+                    stream->WritesDone();
+                    while (stream->Read(&reply)) {
+                    }
+                    const grpc::Status s = stream->Finish();
+                    return ready && s.ok() ? OK : s.error_code();
+                  }});
   rows.push_back({"Watch", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
-    v1::WatchRequest req;
-    req.set_session_id(w.NewSession());
-    auto ctx = Ctx(t);
-    auto stub = w.server.sessions();
-    auto reader = stub->Watch(ctx.get(), req);
-    v1::WatchEvent event;
-    if (reader->Read(&event) && event.has_session()) {
-      ctx->TryCancel();
-      while (reader->Read(&event)) {
-      }
-      (void)reader->Finish();
-      return OK;
-    }
-    return reader->Finish().error_code();
-  }});
-  rows.push_back({"ListSessions", {OK, PD, OK, PD, OK, UA},
-                  [](World& w, Who who, const std::string& t) {
-    v1::ListSessionsRequest req;
-    req.set_patient_id(who == kPatient ? 0 : w.patient);
-    return Unary(&H::ListSessions, *w.server.history(), t, req);
-  }});
+                    v1::WatchRequest req;
+                    req.set_session_id(w.NewSession());
+                    auto ctx = Ctx(t);
+                    auto stub = w.server.sessions();
+                    auto reader = stub->Watch(ctx.get(), req);
+                    v1::WatchEvent event;
+                    if (reader->Read(&event) && event.has_session()) {
+                      ctx->TryCancel();
+                      while (reader->Read(&event)) {
+                      }
+                      (void)reader->Finish();
+                      return OK;
+                    }
+                    return reader->Finish().error_code();
+                  }});
+  rows.push_back(
+      {"ListSessions", {OK, PD, OK, PD, OK, UA}, [](World& w, Who who, const std::string& t) {
+         v1::ListSessionsRequest req;
+         req.set_patient_id(who == kPatient ? 0 : w.patient);
+         return Unary(&H::ListSessions, *w.server.history(), t, req);
+       }});
   rows.push_back({"GetSession", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
-    v1::GetSessionRequest req;
-    req.set_session_id(w.NewSession());
-    return Unary(&H::GetSession, *w.server.history(), t, req);
-  }});
+                    v1::GetSessionRequest req;
+                    req.set_session_id(w.NewSession());
+                    return Unary(&H::GetSession, *w.server.history(), t, req);
+                  }});
   rows.push_back({"GetTake", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
-    v1::GetTakeRequest req;
-    req.set_session_id(w.NewSession());
-    return Unary(&H::GetTake, *w.server.history(), t, req);
-  }});
+                    v1::GetTakeRequest req;
+                    req.set_session_id(w.NewSession());
+                    return Unary(&H::GetTake, *w.server.history(), t, req);
+                  }});
   // An unfinished session has no feedback: those allowed to look learn that (NOT_FOUND).
-  rows.push_back({"GetFeedback", {NF, NF, NF, NF, NF, UA},
-                  [](World& w, Who, const std::string& t) {
-    v1::GetSessionRequest req;
-    req.set_session_id(w.NewSession());
-    return Unary(&H::GetFeedback, *w.server.history(), t, req);
-  }});
-  rows.push_back({"GetProgress", {OK, PD, OK, PD, OK, UA},
-                  [](World& w, Who who, const std::string& t) {
-    v1::GetProgressRequest req;
-    req.set_patient_id(who == kPatient ? 0 : w.patient);
-    return Unary(&H::GetProgress, *w.server.history(), t, req);
-  }});
+  rows.push_back({"GetFeedback", {NF, NF, NF, NF, NF, UA}, [](World& w, Who, const std::string& t) {
+                    v1::GetSessionRequest req;
+                    req.set_session_id(w.NewSession());
+                    return Unary(&H::GetFeedback, *w.server.history(), t, req);
+                  }});
+  rows.push_back(
+      {"GetProgress", {OK, PD, OK, PD, OK, UA}, [](World& w, Who who, const std::string& t) {
+         v1::GetProgressRequest req;
+         req.set_patient_id(who == kPatient ? 0 : w.patient);
+         return Unary(&H::GetProgress, *w.server.history(), t, req);
+       }});
   rows.push_back({"ExportTake", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
-    v1::ExportTakeRequest req;
-    req.set_session_id(w.NewSession());
-    req.set_format("csv");
-    return Unary(&H::ExportTake, *w.server.history(), t, req);
-  }});
-  rows.push_back({"ExportTakeStream", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
-    v1::ExportTakeRequest req;
-    req.set_session_id(w.NewSession());
-    req.set_format("csv");
-    auto ctx = Ctx(t);
-    auto stub = w.server.history();
-    auto reader = stub->ExportTakeStream(ctx.get(), req);
-    v1::ExportTakeChunk chunk;
-    while (reader->Read(&chunk)) {
-    }
-    return reader->Finish().error_code();
-  }});
+                    v1::ExportTakeRequest req;
+                    req.set_session_id(w.NewSession());
+                    req.set_format("csv");
+                    return Unary(&H::ExportTake, *w.server.history(), t, req);
+                  }});
+  rows.push_back(
+      {"ExportTakeStream", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
+         v1::ExportTakeRequest req;
+         req.set_session_id(w.NewSession());
+         req.set_format("csv");
+         auto ctx = Ctx(t);
+         auto stub = w.server.history();
+         auto reader = stub->ExportTakeStream(ctx.get(), req);
+         v1::ExportTakeChunk chunk;
+         while (reader->Read(&chunk)) {
+         }
+         return reader->Finish().error_code();
+       }});
   // Anyone may log in; log-out and password change act on the caller's own account (a fresh
   // log-in, so the tokens above stay valid).
   rows.push_back({"Login", {OK, OK, OK, OK, OK, OK}, [](World& w, Who who, const std::string&) {
-    const char* names[] = {"pat", "quinn", "ther", "uma", kAdminName, "pat"};
-    v1::LoginRequest req;
-    req.set_name(names[who]);
-    req.set_password(kPassword);
-    return Unary(&A::Login, *w.server.accounts(), "", req);
-  }});
+                    const char* names[] = {"pat", "quinn", "ther", "uma", kAdminName, "pat"};
+                    v1::LoginRequest req;
+                    req.set_name(names[who]);
+                    req.set_password(kPassword);
+                    return Unary(&A::Login, *w.server.accounts(), "", req);
+                  }});
   rows.push_back({"Logout", {OK, OK, OK, OK, OK, UA}, [](World& w, Who who, const std::string&) {
-    const char* names[] = {"pat", "quinn", "ther", "uma", kAdminName};
-    const std::string token = who == kNoToken ? "" : w.server.Login(names[who]);
-    return Unary(&A::Logout, *w.server.accounts(), token, v1::LogoutRequest());
-  }});
-  rows.push_back({"ChangePassword", {OK, OK, OK, OK, OK, UA},
-                  [](World& w, Who who, const std::string&) {
-    const char* names[] = {"pat", "quinn", "ther", "uma", kAdminName};
-    const std::string token = who == kNoToken ? "" : w.server.Login(names[who]);
-    v1::ChangePasswordRequest req;
-    req.set_old_password(kPassword);
-    req.set_new_password(kPassword);
-    return Unary(&A::ChangePassword, *w.server.accounts(), token, req);
-  }});
+                    const char* names[] = {"pat", "quinn", "ther", "uma", kAdminName};
+                    const std::string token = who == kNoToken ? "" : w.server.Login(names[who]);
+                    return Unary(&A::Logout, *w.server.accounts(), token, v1::LogoutRequest());
+                  }});
+  rows.push_back(
+      {"ChangePassword", {OK, OK, OK, OK, OK, UA}, [](World& w, Who who, const std::string&) {
+         const char* names[] = {"pat", "quinn", "ther", "uma", kAdminName};
+         const std::string token = who == kNoToken ? "" : w.server.Login(names[who]);
+         v1::ChangePasswordRequest req;
+         req.set_old_password(kPassword);
+         req.set_new_password(kPassword);
+         return Unary(&A::ChangePassword, *w.server.accounts(), token, req);
+       }});
   return rows;
 }
 

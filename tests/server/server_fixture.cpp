@@ -52,7 +52,8 @@ v1::Session TestServer::GetSession(const std::string& token, std::int64_t id) co
   return out;
 }
 
-std::vector<std::uint64_t> TestServer::StoredSequences(const std::string& token, std::int64_t id) const {
+std::vector<std::uint64_t> TestServer::StoredSequences(const std::string& token,
+                                                       std::int64_t id) const {
   std::vector<std::uint64_t> out;
   std::uint64_t after = 0;
   for (;;) {

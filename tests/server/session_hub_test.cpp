@@ -237,7 +237,8 @@ TEST_CASE("hub: a refused frame in a batch: the ones before it are stored, the e
   // The agent is acked up to them (the ticker, within its interval).
   CHECK(WaitFor([&] {
     for (const AgentMessage& m : agent.got()) {
-      if (const auto* ack = std::get_if<DurableAck>(&m); ack && ack->durable_sequence == 3) return true;
+      if (const auto* ack = std::get_if<DurableAck>(&m); ack && ack->durable_sequence == 3)
+        return true;
     }
     return false;
   }));

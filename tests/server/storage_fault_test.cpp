@@ -9,7 +9,6 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <numeric>
@@ -48,7 +47,8 @@ struct Streaming {
 // spool would fill while storage holds up, so only failing storage fills the server's memory.
 grpc::Status SendUntilRefused(TestAgent& agent, std::uint64_t first, std::uint64_t last) {
   for (std::uint64_t seq = first; seq <= last; ++seq) {
-    if (!agent.Send(IdentityFrame(seq, 0.01 * static_cast<double>(seq)))) return agent.WaitForEnd(10s);
+    if (!agent.Send(IdentityFrame(seq, 0.01 * static_cast<double>(seq))))
+      return agent.WaitForEnd(10s);
     if (seq % 50 == 0 && seq - first >= 50) agent.WaitForAck(seq - 50, 1s);
   }
   return grpc::Status::OK;
@@ -89,7 +89,9 @@ void CheckReadsServed(const Streaming& s, std::uint64_t acked) {
 
 }  // namespace
 
-TEST_CASE("storage: at its size cap the database refuses new frames, serves reads, keeps all it acked", "[sqlite]") {
+TEST_CASE(
+    "storage: at its size cap the database refuses new frames, serves reads, keeps all it acked",
+    "[sqlite]") {
   Streaming s;
   const auto size = static_cast<std::int64_t>(std::filesystem::file_size(s.server.db_path()));
   // A cap a little above what the file holds now: a few hundred frames more.
@@ -121,7 +123,10 @@ TEST_CASE("storage: at its size cap the database refuses new frames, serves read
   CheckStoredOnce(s, last);
 }
 
-TEST_CASE("storage: a filesystem that fills up: frames refused, reads served, and it carries on by itself", "[sqlite]") {
+TEST_CASE(
+    "storage: a filesystem that fills up: frames refused, reads served, and it carries on by "
+    "itself",
+    "[sqlite]") {
   TempDir dir;
   std::string why;
   const auto fs = SmallFilesystem::Mount(dir.path() / "fs", 12 * 1024 * 1024, &why);
@@ -129,7 +134,8 @@ TEST_CASE("storage: a filesystem that fills up: frames refused, reads served, an
     WARN("skipped: " << why);
     return;
   }
-  Streaming s([&](server::ServerOptions& o) { o.db_path = (fs->folder() / "emotion.db").string(); });
+  Streaming s(
+      [&](server::ServerOptions& o) { o.db_path = (fs->folder() / "emotion.db").string(); });
   auto sessions = s.server.sessions();
   TestAgent agent(*sessions, s.token, s.session);
   REQUIRE(agent.ready());
@@ -157,7 +163,9 @@ TEST_CASE("storage: a filesystem that fills up: frames refused, reads served, an
   CheckStoredOnce(s, last);
 }
 
-TEST_CASE("storage: a database that cannot be written is refused at start, named, and left as it was", "[sqlite]") {
+TEST_CASE(
+    "storage: a database that cannot be written is refused at start, named, and left as it was",
+    "[sqlite]") {
   TempDir dir;
   std::string why;
   // As root a file's mode does not stop writes: a read-only filesystem does. Without root, the
@@ -178,7 +186,8 @@ TEST_CASE("storage: a database that cannot be written is refused at start, named
       WARN("skipped: as root without a mount, nothing makes a file read-only");
       return;
     }
-    for (const auto& entry : std::filesystem::directory_iterator(folder)) chmod(entry.path().c_str(), 0444);
+    for (const auto& entry : std::filesystem::directory_iterator(folder))
+      chmod(entry.path().c_str(), 0444);
     chmod(folder.c_str(), 0555);
   }
   server::ServerOptions o;

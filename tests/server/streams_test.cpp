@@ -3,7 +3,6 @@
 // sessions leaving memory once nothing uses them and coming back on resume, player playback, and
 // the server over TLS.
 #include <catch2/catch.hpp>
-
 #include <chrono>
 #include <future>
 
@@ -102,7 +101,8 @@ TEST_CASE("streams: ending a session ends its agent's stream with the reason and
   CHECK(HasState(w.watcher.events(), v1::SESSION_STATE_ENDED));
 }
 
-TEST_CASE("streams: a session that reaches its frame limit is ended, with every frame before it kept") {
+TEST_CASE(
+    "streams: a session that reaches its frame limit is ended, with every frame before it kept") {
   Patient p([](server::ServerOptions& o) { o.hub.max_session_frames = 50; });
   TestServer& server = p.server;
   const std::string& token = p.token;
@@ -117,8 +117,9 @@ TEST_CASE("streams: a session that reaches its frame limit is ended, with every 
     REQUIRE(agent.Send(IdentityFrame(51, 0.51)));
     const grpc::Status end = agent.WaitForEnd(10s);
     CHECK(end.error_code() == grpc::StatusCode::FAILED_PRECONDITION);
-    CHECK(end.error_message() == "session " + std::to_string(session.id()) +
-                                     " reached its limit of 50 frames and was ended; start a new one");
+    CHECK(end.error_message() ==
+          "session " + std::to_string(session.id()) +
+              " reached its limit of 50 frames and was ended; start a new one");
   }
   CHECK(watcher.WaitForEnd(10s).ok());
   CHECK(HasState(watcher.events(), v1::SESSION_STATE_ENDED));
@@ -270,7 +271,8 @@ TEST_CASE("streams: player playback plays the stored take at its own pace, then 
   const auto start = std::chrono::steady_clock::now();
   TestWatcher watcher(*stub, p.token, playback.id());
   REQUIRE(watcher.WaitForEnd(20s).ok());
-  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const auto events = watcher.events();
   REQUIRE(events.size() == 82);  // the session, 80 frames, the session again
   CHECK(events.front().has_session());
@@ -294,9 +296,9 @@ TEST_CASE("streams: a shutdown ends agent streams with UNAVAILABLE and tells wat
 
 TEST_CASE("streams: over TLS the server serves clients that trust its CA and no others") {
   TempDir dir;
-  const ShellRun cert = RunShell(std::string(EMOTION_SOURCE_DIR) +
-                                 "/deploy/clinic/make-trial-cert.sh " + dir.file("tls") +
-                                 " clinic.test 2>&1");
+  const ShellRun cert =
+      RunShell(std::string(EMOTION_SOURCE_DIR) + "/deploy/clinic/make-trial-cert.sh " +
+               dir.file("tls") + " clinic.test 2>&1");
   INFO(cert.out);
   REQUIRE(cert.exit_code == 0);
   server::ServerOptions options;
@@ -334,10 +336,10 @@ TEST_CASE("streams: over TLS the server serves clients that trust its CA and no 
         grpc::StatusCode::UNAVAILABLE);
 
   // emotionctl with --ca.
-  const ShellRun ctl = RunShell("printf '%s\\n' '" + std::string(kPassword) + "' | XDG_CONFIG_HOME=" +
-                                dir.file("config") + " " + EMOTIONCTL_PATH + " --server " +
-                                target + " --ca " + dir.file("tls/ca.crt") + " login --user " +
-                                kAdminName + " 2>&1");
+  const ShellRun ctl = RunShell("printf '%s\\n' '" + std::string(kPassword) +
+                                "' | XDG_CONFIG_HOME=" + dir.file("config") + " " +
+                                EMOTIONCTL_PATH + " --server " + target + " --ca " +
+                                dir.file("tls/ca.crt") + " login --user " + kAdminName + " 2>&1");
   INFO(ctl.out);
   CHECK(ctl.exit_code == 0);
   CHECK(ctl.out.find("as admin (admin)") != std::string::npos);

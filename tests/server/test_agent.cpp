@@ -145,8 +145,9 @@ std::uint64_t FollowCoach(TestAgent& agent, const Take& player, int max_hold_fra
   for (const Frame& f : player.frames) {
     send(f);
     if (f.milestone != 0) {
-      for (int i = 0; i < max_hold_frames && !agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED,
-                                                                 f.milestone); ++i) {
+      for (int i = 0; i < max_hold_frames &&
+                      !agent.HasMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone);
+           ++i) {
         // Give the server a moment to answer before the next held frame; the loop ends on the
         // reply, not on the time.
         agent.WaitForMilestone(v1::MilestoneEvent::KIND_COMPLETED, f.milestone, 2ms);

@@ -52,8 +52,7 @@ bool TestWatcher::WaitForEvents(std::size_t n, std::chrono::milliseconds timeout
 bool TestWatcher::WaitFor(const std::function<bool(const std::vector<v1::WatchEvent>&)>& what,
                           std::chrono::milliseconds timeout) {
   std::unique_lock lock(mu_);
-  return changed_.wait_for(lock, timeout, [&] { return what(events_) || ended_; }) &&
-         what(events_);
+  return changed_.wait_for(lock, timeout, [&] { return what(events_) || ended_; }) && what(events_);
 }
 
 grpc::Status TestWatcher::WaitForEnd(std::chrono::milliseconds timeout) {

@@ -98,7 +98,8 @@ TEST_CASE("transport: the defaults agree with each other") {
   // Clients ping well above the server's minimum...
   CHECK(v1::ChannelOptions{}.keepalive_time >= 2 * server::TransportOptions{}.min_ping_interval);
   // ...and the longest session (its frame limit at 100 Hz) fits in an aged connection's grace.
-  const auto longest = std::chrono::milliseconds(server::SessionHub::Options{}.max_session_frames * 10);
+  const auto longest =
+      std::chrono::milliseconds(server::SessionHub::Options{}.max_session_frames * 10);
   CHECK(server::TransportOptions{}.max_connection_age_grace >= longest);
 }
 

@@ -1,7 +1,6 @@
 // Watchers are independent: a slow one loses frames (and is told how many) but never the
 // session's state changes, and neither the agent nor a fast watcher is held up by it.
 #include <catch2/catch.hpp>
-
 #include <thread>
 
 #include "server_fixture.h"
@@ -31,8 +30,7 @@ TEST_CASE("watchers: a slow watcher loses frames but not events and slows nobody
   slow_args.SetInt(GRPC_ARG_HTTP2_BDP_PROBE, 0);
   slow_args.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 16 * 1024);
   auto slow_stub = v1::Sessions::NewStub(grpc::CreateCustomChannel(
-      "127.0.0.1:" + std::to_string(server.port()), grpc::InsecureChannelCredentials(),
-      slow_args));
+      "127.0.0.1:" + std::to_string(server.port()), grpc::InsecureChannelCredentials(), slow_args));
   // The slow one takes 5 ms over every event: a client on a bad network.
   TestWatcher slow(*slow_stub, token, session.id(),
                    [](const v1::WatchEvent&) { std::this_thread::sleep_for(5ms); });
@@ -51,9 +49,9 @@ TEST_CASE("watchers: a slow watcher loses frames but not events and slows nobody
   // The slow watcher would need 15 s for every frame; the agent is done long before.
   CHECK(std::chrono::steady_clock::now() - begin < 10s);
   auto saw_all = [&](const std::vector<v1::WatchEvent>& events) {
-    return std::count_if(events.begin(), events.end(),
-                         [](const auto& e) { return e.has_player(); }) ==
-           static_cast<long>(kFrames);
+    return std::count_if(events.begin(), events.end(), [](const auto& e) {
+             return e.has_player();
+           }) == static_cast<long>(kFrames);
   };
   REQUIRE(fast.WaitFor(saw_all, 10s));
   CHECK(fast.events().back().frames_dropped() == 0);
@@ -66,8 +64,8 @@ TEST_CASE("watchers: a slow watcher loses frames but not events and slows nobody
   // It still gets the end: what gRPC had buffered for it, its last frames, then the state.
   REQUIRE(slow.WaitForEnd(30s).ok());
   const auto events = slow.events();
-  const auto players = std::count_if(events.begin(), events.end(),
-                                     [](const auto& e) { return e.has_player(); });
+  const auto players =
+      std::count_if(events.begin(), events.end(), [](const auto& e) { return e.has_player(); });
   CHECK(players < static_cast<long>(kFrames));
   CHECK(events.back().frames_dropped() + static_cast<std::uint64_t>(players) == kFrames);
   CHECK(events.back().has_session());

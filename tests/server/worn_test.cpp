@@ -3,9 +3,8 @@
 // leaves the rest out, frames are stored with the identity there, and exports and the session
 // say so; a later hello wearing otherwise, a worn set without the pelvis, and a routine that
 // weighs nothing worn are refused.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 
 #include "emotion/routine.h"
 #include "emotion/synthetic.h"
@@ -92,7 +91,8 @@ TEST_CASE("worn segments: a knee patient's five sensors follow the sun salutatio
   CHECK(csv->info.worn == kKnee);
 }
 
-TEST_CASE("worn segments: a hello that wears otherwise after frames, or without the pelvis, is refused") {
+TEST_CASE(
+    "worn segments: a hello that wears otherwise after frames, or without the pelvis, is refused") {
   TestServer server;
   server.CreateAccount("pat", v1::ROLE_PLAYER);
   const std::string token = server.Login("pat");
@@ -103,7 +103,8 @@ TEST_CASE("worn segments: a hello that wears otherwise after frames, or without 
     CHECK_FALSE(rootless.ready());
     const grpc::Status s = rootless.Finish();
     CHECK(s.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
-    CHECK(s.error_message() == "worn_segments 960 is not a set of segments with the pelvis (bit 0) among bits 0-9");
+    CHECK(s.error_message() ==
+          "worn_segments 960 is not a set of segments with the pelvis (bit 0) among bits 0-9");
   }
   {
     // Before any frame a hello may change it; then frames come.
@@ -125,14 +126,17 @@ TEST_CASE("worn segments: a hello that wears otherwise after frames, or without 
   CHECK_FALSE(all.ready());
   const grpc::Status s = all.Finish();
   CHECK(s.error_code() == grpc::StatusCode::FAILED_PRECONDITION);
-  CHECK(s.error_message() == "session " + std::to_string(session.id()) +
-                                 " was recorded wearing pelvis,thigh_l,shank_l,thigh_r,shank_r; this agent wears "
-                                 "pelvis,chest,upper_arm_l,forearm_l,upper_arm_r,forearm_r,thigh_l,shank_l,thigh_r,"
-                                 "shank_r: start a new session for these sensors");
+  CHECK(s.error_message() ==
+        "session " + std::to_string(session.id()) +
+            " was recorded wearing pelvis,thigh_l,shank_l,thigh_r,shank_r; this agent wears "
+            "pelvis,chest,upper_arm_l,forearm_l,upper_arm_r,forearm_r,thigh_l,shank_l,thigh_r,"
+            "shank_r: start a new session for these sensors");
   CHECK(server.GetSession(token, session.id()).worn_segments() == kKnee.bits());
 }
 
-TEST_CASE("worn segments: a live session whose routine weighs nothing the agent wears is refused at hello") {
+TEST_CASE(
+    "worn segments: a live session whose routine weighs nothing the agent wears is refused at "
+    "hello") {
   TestServer server;
   const std::int64_t patient = server.CreateAccount("pat", v1::ROLE_PLAYER);
   const std::string token = server.Login("pat");
@@ -167,11 +171,13 @@ TEST_CASE("worn segments: a live session whose routine weighs nothing the agent 
   CHECK_FALSE(knee.ready());
   const grpc::Status s = knee.Finish();
   CHECK(s.error_code() == grpc::StatusCode::FAILED_PRECONDITION);
-  CHECK(s.error_message() == "routine arm-raise: milestone 1 (up) weighs only segments not worn: the expert and "
-                             "the player both wear only pelvis,thigh_l,shank_l,thigh_r,shank_r");
+  CHECK(s.error_message() ==
+        "routine arm-raise: milestone 1 (up) weighs only segments not worn: the expert and "
+        "the player both wear only pelvis,thigh_l,shank_l,thigh_r,shank_r");
   // Nothing stored: the session still wears all ten, and an agent with arm sensors is taken.
   CHECK(server.GetSession(token, session.id()).worn_segments() == SegmentSet::kAllBits);
-  const SegmentSet arm_sensors = *ParseSegmentSet("pelvis,upper_arm_l,forearm_l,upper_arm_r,forearm_r");
+  const SegmentSet arm_sensors =
+      *ParseSegmentSet("pelvis,upper_arm_l,forearm_l,upper_arm_r,forearm_r");
   TestAgent arms(*sessions, token, session.id(), arm_sensors.bits());
   CHECK(arms.ready());
   REQUIRE(arms.Finish().ok());

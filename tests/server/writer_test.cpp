@@ -120,7 +120,9 @@ TEST_CASE("writer: frames sent again while a failed commit of them waits replace
   rig.CheckStored(a, 12);
 }
 
-TEST_CASE("writer: frames the row already holds are not stored again, nor what follows them, and the session is given up") {
+TEST_CASE(
+    "writer: frames the row already holds are not stored again, nor what follows them, and the "
+    "session is given up") {
   Rig rig;
   const std::int64_t a = rig.Session("pat");
   std::atomic<int> given_up{0};

@@ -11,7 +11,8 @@ namespace emotion::testing {
 namespace {
 
 std::uint32_t Be32(const std::uint8_t* p) {
-  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) | p[3];
+  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) |
+         p[3];
 }
 
 int Paeth(int a, int b, int c) {
@@ -24,7 +25,8 @@ int Paeth(int a, int b, int c) {
 
 Image ReadPng(const std::string& path, std::string* error) {
   std::ifstream in(path, std::ios::binary);
-  const std::vector<std::uint8_t> f((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<std::uint8_t> f((std::istreambuf_iterator<char>(in)),
+                                    std::istreambuf_iterator<char>());
   static const std::uint8_t kSig[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
   if (f.size() < 8 || std::memcmp(f.data(), kSig, 8) != 0) {
     *error = path + ": not a PNG file";
@@ -74,11 +76,20 @@ Image ReadPng(const std::string& path, std::string* error) {
       const int c = i >= static_cast<std::size_t>(channels) ? prev[i - channels] : 0;
       int v = line[i];
       switch (filter) {
-        case 1: v += a; break;
-        case 2: v += b; break;
-        case 3: v += (a + b) / 2; break;
-        case 4: v += Paeth(a, b, c); break;
-        default: break;
+        case 1:
+          v += a;
+          break;
+        case 2:
+          v += b;
+          break;
+        case 3:
+          v += (a + b) / 2;
+          break;
+        case 4:
+          v += Paeth(a, b, c);
+          break;
+        default:
+          break;
       }
       cur[i] = static_cast<std::uint8_t>(v);
     }

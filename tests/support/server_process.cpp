@@ -40,9 +40,14 @@ ServerProcess::ServerProcess(const std::string& db, const std::string& dir, int 
                              std::vector<std::string> extra) {
   const std::string port_file = dir + "/port";
   std::filesystem::remove(port_file);
-  std::vector<std::string> args = {EMOTION_SERVER_PATH, "--listen",
-                                   "127.0.0.1:" + std::to_string(port), "--db", db,
-                                   "--port-file", port_file, kFastHashing};
+  std::vector<std::string> args = {EMOTION_SERVER_PATH,
+                                   "--listen",
+                                   "127.0.0.1:" + std::to_string(port),
+                                   "--db",
+                                   db,
+                                   "--port-file",
+                                   port_file,
+                                   kFastHashing};
   args.insert(args.end(), extra.begin(), extra.end());
   pid_ = Spawn(std::move(args), -1);
   // The port file appears (whole: written, then renamed) once the server accepts connections.

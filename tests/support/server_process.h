@@ -5,9 +5,8 @@
 // No Catch in here: the load generator uses it too.
 #pragma once
 
-#include <sys/types.h>
-
 #include <grpcpp/grpcpp.h>
+#include <sys/types.h>
 
 #include <memory>
 #include <string>

@@ -18,8 +18,8 @@ namespace emotion::testing {
 class SmallFilesystem {
  public:
   // A tmpfs of `bytes` on `folder` (created), or null with *why filled in.
-  static std::unique_ptr<SmallFilesystem> Mount(const std::filesystem::path& folder, std::size_t bytes,
-                                                std::string* why) {
+  static std::unique_ptr<SmallFilesystem> Mount(const std::filesystem::path& folder,
+                                                std::size_t bytes, std::string* why) {
     std::filesystem::create_directories(folder);
     const std::string options = "size=" + std::to_string(bytes) + ",mode=0755";
     if (mount("emotion-test", folder.c_str(), "tmpfs", 0, options.c_str()) != 0) {
@@ -58,7 +58,8 @@ class SmallFilesystem {
   bool SetReadOnly(bool read_only, std::string* why) {
     unsigned long flags = MS_REMOUNT | (read_only ? MS_RDONLY : 0);
     if (mount("emotion-test", folder_.c_str(), "tmpfs", flags, nullptr) != 0) {
-      *why = std::string("remount ") + (read_only ? "read-only" : "read-write") + ": " + std::strerror(errno);
+      *why = std::string("remount ") + (read_only ? "read-only" : "read-write") + ": " +
+             std::strerror(errno);
       return false;
     }
     return true;

@@ -51,8 +51,8 @@ Result<std::unique_ptr<ScratchPostgres>> ScratchPostgres::Make(storage::Database
   const std::size_t authority = cluster.find("://") + 3;
   const std::size_t path = cluster.find_first_of("/?", authority);
   const std::size_t query = cluster.find('?', authority);
-  std::string target = cluster.substr(0, path == std::string::npos ? cluster.size() : path) +
-                       "/" + name + (query == std::string::npos ? "" : cluster.substr(query));
+  std::string target = cluster.substr(0, path == std::string::npos ? cluster.size() : path) + "/" +
+                       name + (query == std::string::npos ? "" : cluster.substr(query));
   return std::unique_ptr<ScratchPostgres>(new ScratchPostgres(cluster, name, std::move(target)));
 }
 
@@ -94,14 +94,16 @@ std::string RefuseChunksSql(storage::Engine engine, std::optional<std::int64_t> 
   if (engine == storage::Engine::kPostgres) {
     return "CREATE TABLE broken (on_ INTEGER); INSERT INTO broken VALUES (1); "
            "CREATE FUNCTION refuse_chunk() RETURNS trigger LANGUAGE plpgsql AS $$ BEGIN "
-           "IF " + only + "(SELECT on_ FROM broken) = 1 THEN RAISE EXCEPTION 'disk full'; "
+           "IF " +
+           only +
+           "(SELECT on_ FROM broken) = 1 THEN RAISE EXCEPTION 'disk full'; "
            "END IF; RETURN NEW; END $$; "
            "CREATE TRIGGER refuse BEFORE INSERT ON take_chunks FOR EACH ROW "
            "EXECUTE FUNCTION refuse_chunk();";
   }
   return "CREATE TABLE broken (on_ INTEGER); INSERT INTO broken VALUES (1); "
-         "CREATE TRIGGER refuse BEFORE INSERT ON take_chunks WHEN " + only +
-         "(SELECT on_ FROM broken) = 1 BEGIN SELECT RAISE(ABORT, 'disk full'); END;";
+         "CREATE TRIGGER refuse BEFORE INSERT ON take_chunks WHEN " +
+         only + "(SELECT on_ FROM broken) = 1 BEGIN SELECT RAISE(ABORT, 'disk full'); END;";
 }
 
 }  // namespace emotion::testing

@@ -94,7 +94,8 @@ struct PortalWorld {
     h.listen = "127.0.0.1:0";
     portal->ConfigureHttp(h);
     if (tweak) tweak(h);
-    auto started = web::HttpServer::Start(h, [this](const web::Request& r) { return portal->Handle(r); });
+    auto started =
+        web::HttpServer::Start(h, [this](const web::Request& r) { return portal->Handle(r); });
     REQUIRE(started.ok());
     http = std::move(*started);
   }
@@ -105,7 +106,8 @@ struct PortalWorld {
     WebClient b = Browser();
     const HttpReply form = b.Get("/login");
     REQUIRE(form.status == 200);
-    const HttpReply r = b.PostForm("/login", {{"csrf", WebClient::Csrf(form.body)}, {"name", name}, {"password", kPassword}});
+    const HttpReply r = b.PostForm(
+        "/login", {{"csrf", WebClient::Csrf(form.body)}, {"name", name}, {"password", kPassword}});
     REQUIRE(r.status == 303);
     REQUIRE(b.cookies().count(web::kTokenCookie) == 1);
     return b;
@@ -164,7 +166,10 @@ std::string ErrorText(const std::string& page) {
 
 }  // namespace
 
-TEST_CASE("sign-in: the token in an HttpOnly, SameSite=Strict cookie, one refusal for any wrong name or password", "[web]") {
+TEST_CASE(
+    "sign-in: the token in an HttpOnly, SameSite=Strict cookie, one refusal for any wrong name or "
+    "password",
+    "[web]") {
   PortalWorld w;
   WebClient b = w.Browser();
   HttpReply form = b.Get("/login");
@@ -177,8 +182,10 @@ TEST_CASE("sign-in: the token in an HttpOnly, SameSite=Strict cookie, one refusa
   const std::string csrf = WebClient::Csrf(form.body);
   REQUIRE(csrf.size() == 64);
 
-  const HttpReply wrong = b.PostForm("/login", {{"csrf", csrf}, {"name", "ther"}, {"password", "not the password"}});
-  const HttpReply unknown = b.PostForm("/login", {{"csrf", csrf}, {"name", "nobody"}, {"password", "not the password"}});
+  const HttpReply wrong =
+      b.PostForm("/login", {{"csrf", csrf}, {"name", "ther"}, {"password", "not the password"}});
+  const HttpReply unknown =
+      b.PostForm("/login", {{"csrf", csrf}, {"name", "nobody"}, {"password", "not the password"}});
   CHECK(wrong.status == 401);
   CHECK(unknown.status == wrong.status);
   CHECK(ErrorText(wrong.body) == "The name or password is wrong.");
@@ -189,18 +196,21 @@ TEST_CASE("sign-in: the token in an HttpOnly, SameSite=Strict cookie, one refusa
   // stands still here); the portal says so.
   int status = 401;
   for (int i = 0; i < 10 && status == 401; ++i) {
-    status = b.PostForm("/login", {{"csrf", csrf}, {"name", "ther"}, {"password", "again wrong"}}).status;
+    status = b.PostForm("/login", {{"csrf", csrf}, {"name", "ther"}, {"password", "again wrong"}})
+                 .status;
   }
   CHECK(status == 429);
 
   // Without the form's own cookie, or with a token of another form, sign-in is refused.
   WebClient stranger = w.Browser();
-  CHECK(stranger.PostForm("/login", {{"csrf", csrf}, {"name", "uma"}, {"password", kPassword}}).status == 403);
+  CHECK(stranger.PostForm("/login", {{"csrf", csrf}, {"name", "uma"}, {"password", kPassword}})
+            .status == 403);
   CHECK(stranger.cookies().count(web::kTokenCookie) == 0);
 
   WebClient good = w.Browser();
   const HttpReply page = good.Get("/login");
-  const HttpReply in = good.PostForm("/login", {{"csrf", WebClient::Csrf(page.body)}, {"name", "uma"}, {"password", kPassword}});
+  const HttpReply in = good.PostForm(
+      "/login", {{"csrf", WebClient::Csrf(page.body)}, {"name", "uma"}, {"password", kPassword}});
   REQUIRE(in.status == 303);
   CHECK(in.Header("location") == "/");
   std::string set;
@@ -240,37 +250,53 @@ TEST_CASE("sign-in: the token in an HttpOnly, SameSite=Strict cookie, one refusa
   CHECK(after.Header("location") == "/login");
 }
 
-TEST_CASE("change password: the current one is checked, the new one twice, then it signs in", "[web]") {
+TEST_CASE("change password: the current one is checked, the new one twice, then it signs in",
+          "[web]") {
   PortalWorld w;
   WebClient b = w.SignIn("pat");
   const HttpReply form = b.Get("/password");
   REQUIRE(form.status == 200);
   const std::string csrf = WebClient::Csrf(form.body);
-  CHECK(b.PostForm("/password", {{"old", kPassword}, {"new", "a new long password"}, {"again", "a new long password"}}).status == 403);
-  const HttpReply differ = b.PostForm("/password", {{"csrf", csrf}, {"old", kPassword}, {"new", "a new long password"},
+  CHECK(b.PostForm(
+             "/password",
+             {{"old", kPassword}, {"new", "a new long password"}, {"again", "a new long password"}})
+            .status == 403);
+  const HttpReply differ = b.PostForm("/password", {{"csrf", csrf},
+                                                    {"old", kPassword},
+                                                    {"new", "a new long password"},
                                                     {"again", "another long password"}});
   CHECK(differ.status == 400);
   CHECK(ErrorText(differ.body) == "The two new passwords differ.");
-  const HttpReply wrong = b.PostForm("/password", {{"csrf", csrf}, {"old", "not my password"}, {"new", "a new long password"},
+  const HttpReply wrong = b.PostForm("/password", {{"csrf", csrf},
+                                                   {"old", "not my password"},
+                                                   {"new", "a new long password"},
                                                    {"again", "a new long password"}});
   CHECK(wrong.status == 400);
   CHECK(ErrorText(wrong.body) == "The current password is wrong.");
-  const HttpReply shorter = b.PostForm("/password", {{"csrf", csrf}, {"old", kPassword}, {"new", "short"}, {"again", "short"}});
+  const HttpReply shorter = b.PostForm(
+      "/password", {{"csrf", csrf}, {"old", kPassword}, {"new", "short"}, {"again", "short"}});
   CHECK(shorter.status == 400);
   CHECK(!ErrorText(shorter.body).empty());
   // The wrong tries above count toward the name's throttle; the server's clock stands still, so
   // move it past the wait before the real change.
   w.server.clock().now += 3600;
-  const HttpReply changed = b.PostForm("/password", {{"csrf", csrf}, {"old", kPassword}, {"new", "a new long password"},
+  const HttpReply changed = b.PostForm("/password", {{"csrf", csrf},
+                                                     {"old", kPassword},
+                                                     {"new", "a new long password"},
                                                      {"again", "a new long password"}});
   CHECK(changed.status == 200);
   CHECK(changed.body.find("Your password is changed.") != std::string::npos);
   WebClient again = w.Browser();
   const HttpReply login = again.Get("/login");
-  CHECK(again.PostForm("/login", {{"csrf", WebClient::Csrf(login.body)}, {"name", "pat"}, {"password", "a new long password"}}).status == 303);
+  CHECK(again
+            .PostForm("/login", {{"csrf", WebClient::Csrf(login.body)},
+                                 {"name", "pat"},
+                                 {"password", "a new long password"}})
+            .status == 303);
 }
 
-TEST_CASE("patients: a therapist sees their own, is refused another's, and names are escaped", "[web]") {
+TEST_CASE("patients: a therapist sees their own, is refused another's, and names are escaped",
+          "[web]") {
   PortalWorld w;
   WebClient b = w.SignIn("ther");
   const HttpReply list = b.Get("/patients");
@@ -279,8 +305,10 @@ TEST_CASE("patients: a therapist sees their own, is refused another's, and names
   CHECK(list.body.find("<b>O'Neil") == std::string::npos);
   CHECK(list.body.find("/patients/" + std::to_string(w.pat) + "\"") != std::string::npos);
   CHECK(list.body.find("quinn") == std::string::npos);
-  CHECK(b.Get("/patients?q=NEIL").body.find("/patients/" + std::to_string(w.pat) + "\"") != std::string::npos);
-  CHECK(b.Get("/patients?q=zzz").body.find("No patient's name contains that.") != std::string::npos);
+  CHECK(b.Get("/patients?q=NEIL").body.find("/patients/" + std::to_string(w.pat) + "\"") !=
+        std::string::npos);
+  CHECK(b.Get("/patients?q=zzz").body.find("No patient's name contains that.") !=
+        std::string::npos);
 
   const HttpReply own = b.Get("/patients/" + std::to_string(w.pat));
   CHECK(own.status == 200);
@@ -299,17 +327,25 @@ TEST_CASE("patients: a therapist sees their own, is refused another's, and names
 
   // Assigning a routine needs the page's token, and then lands.
   const std::string csrf = WebClient::Csrf(own.body);
-  CHECK(b.PostForm("/patients/" + std::to_string(w.pat) + "/routines", {{"routine", "sun-salutation"}}).status == 403);
   CHECK(b.PostForm("/patients/" + std::to_string(w.pat) + "/routines",
-                   {{"csrf", csrf}, {"routine", "sun-salutation"}}).status == 303);
+                   {{"routine", "sun-salutation"}})
+            .status == 403);
+  CHECK(b.PostForm("/patients/" + std::to_string(w.pat) + "/routines",
+                   {{"csrf", csrf}, {"routine", "sun-salutation"}})
+            .status == 303);
   const HttpReply assigned = b.Get("/patients/" + std::to_string(w.pat));
   CHECK(assigned.body.find("<ul id=\"assigned\"><li>Sun salutation") != std::string::npos);
   // A POST from another site is refused even with the right token.
-  CHECK(b.PostForm("/patients/" + std::to_string(w.pat) + "/routines", {{"csrf", csrf}, {"routine", "sun-salutation"}},
-                   {{"Origin", "http://evil.example"}}).status == 403);
+  CHECK(b.PostForm("/patients/" + std::to_string(w.pat) + "/routines",
+                   {{"csrf", csrf}, {"routine", "sun-salutation"}},
+                   {{"Origin", "http://evil.example"}})
+            .status == 403);
 }
 
-TEST_CASE("a finished session: the patient's page, the report, and the take streamed as CSV, BVH, OpenSense and take file", "[web]") {
+TEST_CASE(
+    "a finished session: the patient's page, the report, and the take streamed as CSV, BVH, "
+    "OpenSense and take file",
+    "[web]") {
   PortalWorld w;
   const std::int64_t id = w.FinishedSession();
   const std::string sid = std::to_string(id);
@@ -357,7 +393,8 @@ TEST_CASE("a finished session: the patient's page, the report, and the take stre
   const HttpReply bvh = b.Get("/sessions/" + sid + "/download?format=bvh");
   REQUIRE(bvh.status == 200);
   CHECK(bvh.body.rfind("HIERARCHY\n", 0) == 0);
-  CHECK(bvh.body.find("Frames: " + std::to_string(stored.frame_count()) + "\n") != std::string::npos);
+  CHECK(bvh.body.find("Frames: " + std::to_string(stored.frame_count()) + "\n") !=
+        std::string::npos);
   // OpenSim's orientations: the same motion as the CSV, as global orientations.
   CHECK(report.body.find("/download?format=opensense\">OpenSense (.sto)</a>") != std::string::npos);
   const HttpReply sto = b.Get("/sessions/" + sid + "/download?format=opensense");
@@ -372,7 +409,8 @@ TEST_CASE("a finished session: the patient's page, the report, and the take stre
   for (std::size_t i = 0; i < parsed->frames.size(); ++i) {
     CHECK(oriented->frames[i].time_s == parsed->frames[i].time_s);
     for (std::size_t s = 0; s < kSegmentCount; ++s) {
-      worst_rad = std::max(worst_rad, GeodesicAngleRad(oriented->frames[i].pose[s], parsed->frames[i].pose[s]));
+      worst_rad = std::max(
+          worst_rad, GeodesicAngleRad(oriented->frames[i].pose[s], parsed->frames[i].pose[s]));
     }
   }
   CHECK(worst_rad < 1e-9);
@@ -397,7 +435,10 @@ TEST_CASE("a finished session: the patient's page, the report, and the take stre
   CHECK(pat.Get("/patients/" + std::to_string(w.quinn)).status == 403);
 }
 
-TEST_CASE("live: the event stream carries both bodies, the gate and the milestones while an agent streams", "[web]") {
+TEST_CASE(
+    "live: the event stream carries both bodies, the gate and the milestones while an agent "
+    "streams",
+    "[web]") {
   PortalWorld w;
   const std::string token = w.server.Login("pat");
   const v1::Session s = w.server.StartSession(token, v1::SESSION_MODE_LIVE);
@@ -416,7 +457,8 @@ TEST_CASE("live: the event stream carries both bodies, the gate and the mileston
   CHECK(w.SignIn("uma").Get("/live/" + sid).status == 404);
 
   // No agent yet: the reset is not delivered, and the page says so.
-  const HttpReply reset = b.PostForm("/live/" + sid + "/calibrate", {{"csrf", WebClient::Csrf(page.body)}, {"kind", "heading"}},
+  const HttpReply reset = b.PostForm("/live/" + sid + "/calibrate",
+                                     {{"csrf", WebClient::Csrf(page.body)}, {"kind", "heading"}},
                                      {{"X-Requested-With", "fetch"}});
   CHECK(reset.status == 200);
   CHECK(reset.body.find("No capture agent") != std::string::npos);
@@ -437,29 +479,34 @@ TEST_CASE("live: the event stream carries both bodies, the gate and the mileston
     const std::size_t end = p == std::string::npos ? p : data.find("]]", p);
     if (end == std::string::npos) return false;
     const std::string points = data.substr(p + 5, end - p - 5);
-    return std::count(points.begin(), points.end(), '[') == 20 && std::count(points.begin(), points.end(), ',') == 20 * 3 - 1;
+    return std::count(points.begin(), points.end(), '[') == 20 &&
+           std::count(points.begin(), points.end(), ',') == 20 * 3 - 1;
   };
   auto reader = std::async(std::launch::async, [&] {
-    return ReadEvents(b, "/live/" + sid + "/events", 60s, [&](const std::string& name, const std::string& data) {
-      if (!said_open.exchange(true)) opened.set_value();
-      if (name == "frame") {
-        ++frames;
-        if (twenty_points(data)) ++with_player;
-        for (std::size_t at = data.find("\"p\":[["); at != std::string::npos; at = data.find("\"p\":[[", at + 1)) {
-          ++player_frames;
-        }
-        if (data.find("\"gate\":{\"waiting\":true") != std::string::npos) ++with_gate;
-      } else if (name == "milestone") {
-        if (data.find("\"kind\":\"completed\"") != std::string::npos) ++completed;
-        if (data.find("\"kind\":\"finished\"") != std::string::npos) finished = true;
-      } else if (name == "feedback") {
-        feedback = data.find("\"score\":") != std::string::npos;
-      } else if (name == "end") {
-        ended = true;
-        return false;
-      }
-      return true;
-    });
+    return ReadEvents(b, "/live/" + sid + "/events", 60s,
+                      [&](const std::string& name, const std::string& data) {
+                        if (!said_open.exchange(true)) opened.set_value();
+                        if (name == "frame") {
+                          ++frames;
+                          if (twenty_points(data)) ++with_player;
+                          for (std::size_t at = data.find("\"p\":[["); at != std::string::npos;
+                               at = data.find("\"p\":[[", at + 1)) {
+                            ++player_frames;
+                          }
+                          if (data.find("\"gate\":{\"waiting\":true") != std::string::npos)
+                            ++with_gate;
+                        } else if (name == "milestone") {
+                          if (data.find("\"kind\":\"completed\"") != std::string::npos) ++completed;
+                          if (data.find("\"kind\":\"finished\"") != std::string::npos)
+                            finished = true;
+                        } else if (name == "feedback") {
+                          feedback = data.find("\"score\":") != std::string::npos;
+                        } else if (name == "end") {
+                          ended = true;
+                          return false;
+                        }
+                        return true;
+                      });
   });
   REQUIRE(opened.get_future().wait_for(20s) == std::future_status::ready);
   std::uint64_t sent = 0;
@@ -483,7 +530,8 @@ TEST_CASE("live: the event stream carries both bodies, the gate and the mileston
   CHECK(ended);
 }
 
-TEST_CASE("live: behind another replica, the event stream comes from the one that runs the session", "[web][replicas]") {
+TEST_CASE("live: behind another replica, the event stream comes from the one that runs the session",
+          "[web][replicas]") {
   PortalWorld w({}, /*behind_replica=*/true);
   const std::string token = w.server.Login("pat");
   const v1::Session s = w.server.StartSession(token, v1::SESSION_MODE_LIVE);
@@ -503,21 +551,24 @@ TEST_CASE("live: behind another replica, the event stream comes from the one tha
   std::promise<void> opened;
   std::atomic<bool> said_open{false};
   auto reader = std::async(std::launch::async, [&] {
-    return ReadEvents(browser, "/live/" + sid + "/events", 60s, [&](const std::string& name, const std::string& data) {
-      if (!said_open.exchange(true)) opened.set_value();
-      if (name == "frame") {
-        for (std::size_t at = data.find("\"p\":[["); at != std::string::npos; at = data.find("\"p\":[[", at + 1)) {
-          ++player_frames;
-        }
-      } else if (name == "milestone") {
-        if (data.find("\"kind\":\"completed\"") != std::string::npos) ++completed;
-        if (data.find("\"kind\":\"finished\"") != std::string::npos) finished = true;
-      } else if (name == "end") {
-        end = data;
-        return false;
-      }
-      return true;
-    });
+    return ReadEvents(browser, "/live/" + sid + "/events", 60s,
+                      [&](const std::string& name, const std::string& data) {
+                        if (!said_open.exchange(true)) opened.set_value();
+                        if (name == "frame") {
+                          for (std::size_t at = data.find("\"p\":[["); at != std::string::npos;
+                               at = data.find("\"p\":[[", at + 1)) {
+                            ++player_frames;
+                          }
+                        } else if (name == "milestone") {
+                          if (data.find("\"kind\":\"completed\"") != std::string::npos) ++completed;
+                          if (data.find("\"kind\":\"finished\"") != std::string::npos)
+                            finished = true;
+                        } else if (name == "end") {
+                          end = data;
+                          return false;
+                        }
+                        return true;
+                      });
   });
   REQUIRE(opened.get_future().wait_for(20s) == std::future_status::ready);
   const std::uint64_t sent = FollowCoach(agent, MakeExpertTake(*routine));
@@ -617,23 +668,37 @@ TEST_CASE("admin: accounts, assignments and a routine upload through the forms",
   HttpReply admin = b.Get("/admin");
   REQUIRE(admin.status == 200);
   const std::string csrf = WebClient::Csrf(admin.body);
-  HttpReply made = b.PostForm("/admin/accounts", {{"csrf", csrf}, {"name", "tess"}, {"display_name", "Tess T."},
-                                                  {"role", "therapist"}, {"password", "a good long password"}});
+  HttpReply made = b.PostForm("/admin/accounts", {{"csrf", csrf},
+                                                  {"name", "tess"},
+                                                  {"display_name", "Tess T."},
+                                                  {"role", "therapist"},
+                                                  {"password", "a good long password"}});
   CHECK(made.status == 200);
   CHECK(made.body.find("Created therapist tess") != std::string::npos);
-  HttpReply dup = b.PostForm("/admin/accounts", {{"csrf", csrf}, {"name", "tess"}, {"role", "player"},
-                                                 {"password", "a good long password"}});
+  HttpReply dup = b.PostForm(
+      "/admin/accounts",
+      {{"csrf", csrf}, {"name", "tess"}, {"role", "player"}, {"password", "a good long password"}});
   CHECK(dup.status == 409);
   CHECK(!ErrorText(dup.body).empty());
-  CHECK(b.PostForm("/admin/accounts", {{"csrf", csrf}, {"name", "x"}, {"role", "emperor"}, {"password", "long enough pw"}}).status == 400);
+  CHECK(b.PostForm(
+             "/admin/accounts",
+             {{"csrf", csrf}, {"name", "x"}, {"role", "emperor"}, {"password", "long enough pw"}})
+            .status == 400);
   std::smatch id;
   REQUIRE(std::regex_search(made.body, id, std::regex("number ([0-9]+)")));
-  CHECK(b.PostForm("/admin/assign", {{"csrf", csrf}, {"therapist", id[1].str()}, {"patient", std::to_string(w.quinn)},
-                                     {"action", "assign"}}).status == 200);
+  CHECK(b.PostForm("/admin/assign", {{"csrf", csrf},
+                                     {"therapist", id[1].str()},
+                                     {"patient", std::to_string(w.quinn)},
+                                     {"action", "assign"}})
+            .status == 200);
   WebClient tess = w.Browser();
   const HttpReply form = tess.Get("/login");
-  REQUIRE(tess.PostForm("/login", {{"csrf", WebClient::Csrf(form.body)}, {"name", "tess"}, {"password", "a good long password"}}).status == 303);
-  CHECK(tess.Get("/patients").body.find("/patients/" + std::to_string(w.quinn) + "\"") != std::string::npos);
+  REQUIRE(tess.PostForm("/login", {{"csrf", WebClient::Csrf(form.body)},
+                                   {"name", "tess"},
+                                   {"password", "a good long password"}})
+              .status == 303);
+  CHECK(tess.Get("/patients").body.find("/patients/" + std::to_string(w.quinn) + "\"") !=
+        std::string::npos);
 
   // A routine with its expert take, as a browser sends files.
   const std::string text = RoutineCopy("sun-copy");
@@ -900,12 +965,14 @@ TEST_CASE(
 
 namespace {
 
-// Sends `text` as it is and returns the reply's status line (empty when the connection closed first).
+// Sends `text` as it is and returns the reply's status line (empty when the connection closed
+// first).
 std::string Raw(int port, const std::string& text) {
   namespace net = boost::asio;
   net::io_context io;
   net::ip::tcp::socket socket(io);
-  socket.connect(net::ip::tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
+  socket.connect(net::ip::tcp::endpoint(net::ip::make_address("127.0.0.1"),
+                                        static_cast<unsigned short>(port)));
   boost::system::error_code ec;
   net::write(socket, net::buffer(text), ec);
   std::string reply;
@@ -945,14 +1012,17 @@ std::string RawAll(int port, const std::string& text) {
 TEST_CASE("bad requests: too large, malformed, too slow", "[web]") {
   PortalWorld w([](web::HttpOptions& h) { h.request_timeout = 500ms; });
   const int port = w.http->port();
-  CHECK(Raw(port, "GET /login HTTP/1.1\r\nHost: x\r\nX-Filler: " + std::string(20000, 'a') + "\r\n\r\n") ==
-        "HTTP/1.1 431 Request Header Fields Too Large");
-  CHECK(Raw(port, "POST /login HTTP/1.1\r\nHost: x\r\nContent-Type: application/x-www-form-urlencoded\r\n"
-                  "Content-Length: 2097152\r\n\r\nname=a") == "HTTP/1.1 413 Payload Too Large");
+  CHECK(Raw(port, "GET /login HTTP/1.1\r\nHost: x\r\nX-Filler: " + std::string(20000, 'a') +
+                      "\r\n\r\n") == "HTTP/1.1 431 Request Header Fields Too Large");
+  CHECK(Raw(port,
+            "POST /login HTTP/1.1\r\nHost: x\r\nContent-Type: application/x-www-form-urlencoded\r\n"
+            "Content-Length: 2097152\r\n\r\nname=a") == "HTTP/1.1 413 Payload Too Large");
   CHECK(Raw(port, "GARBAGE\r\n\r\n").rfind("HTTP/1.1 400", 0) == 0);
   // The upload's larger limit is for a signed-in browser only.
-  const std::string upload = "POST /admin/routines HTTP/1.1\r\nHost: x\r\nContent-Type: multipart/form-data; boundary=b\r\n"
-                             "Content-Length: 3000000\r\n";
+  const std::string upload =
+      "POST /admin/routines HTTP/1.1\r\nHost: x\r\nContent-Type: multipart/form-data; "
+      "boundary=b\r\n"
+      "Content-Length: 3000000\r\n";
   CHECK(Raw(port, upload + "\r\n") == "HTTP/1.1 413 Payload Too Large");
   // A token-shaped cookie the server does not know gets no larger limit: refused unread.
   CHECK(Raw(port, upload + "Cookie: emotion_token=" + std::string(43, 'x') + "\r\n\r\n" +
@@ -1016,7 +1086,8 @@ TEST_CASE("at most max_connections at once, and room again when one goes", "[web
   PortalWorld w([](web::HttpOptions& h) { h.max_connections = 4; });
   namespace net = boost::asio;
   net::io_context io;
-  const net::ip::tcp::endpoint at(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(w.http->port()));
+  const net::ip::tcp::endpoint at(net::ip::make_address("127.0.0.1"),
+                                  static_cast<unsigned short>(w.http->port()));
   std::vector<std::unique_ptr<net::ip::tcp::socket>> held;
   for (int i = 0; i < 4; ++i) {
     held.push_back(std::make_unique<net::ip::tcp::socket>(io));
@@ -1199,7 +1270,8 @@ TEST_CASE("the client of a request: the peer, or what a trusted proxy forwarded 
   }
 }
 
-TEST_CASE("a stream that fails part way ends without its last chunk, and HEAD starts none", "[web]") {
+TEST_CASE("a stream that fails part way ends without its last chunk, and HEAD starts none",
+          "[web]") {
   std::atomic<int> runs{0};
   web::HttpOptions options;
   options.listen = "127.0.0.1:0";

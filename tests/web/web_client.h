@@ -7,7 +7,6 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
-
 #include <chrono>
 #include <functional>
 #include <map>
@@ -43,14 +42,16 @@ class WebClient {
   HttpReply Get(const std::string& target, const std::map<std::string, std::string>& extra = {}) {
     return Send("GET", target, "", "", extra);
   }
-  HttpReply PostForm(const std::string& target, const std::vector<std::pair<std::string, std::string>>& form,
+  HttpReply PostForm(const std::string& target,
+                     const std::vector<std::pair<std::string, std::string>>& form,
                      const std::map<std::string, std::string>& extra = {}) {
     std::string body;
     for (const auto& [k, v] : form) body += (body.empty() ? "" : "&") + Encode(k) + "=" + Encode(v);
     return Send("POST", target, body, "application/x-www-form-urlencoded", extra);
   }
   HttpReply Send(const std::string& method, const std::string& target, const std::string& body,
-                 const std::string& content_type, const std::map<std::string, std::string>& extra = {}) {
+                 const std::string& content_type,
+                 const std::map<std::string, std::string>& extra = {}) {
     namespace http = boost::beast::http;
     boost::asio::io_context io;
     boost::beast::tcp_stream stream(io);
@@ -107,7 +108,8 @@ class WebClient {
     const auto semi = set.find(';');
     if (eq == std::string::npos) return;
     const std::string name = set.substr(0, eq);
-    const std::string value = set.substr(eq + 1, semi == std::string::npos ? std::string::npos : semi - eq - 1);
+    const std::string value =
+        set.substr(eq + 1, semi == std::string::npos ? std::string::npos : semi - eq - 1);
     if (set.find("Max-Age=0") != std::string::npos || value.empty()) {
       cookies_.erase(name);
     } else {
@@ -120,15 +122,19 @@ class WebClient {
 };
 
 // Opens `target` as an event stream with the client's cookies and hands each event (name, data)
-// to `on_event` until it returns false, the stream ends or `timeout` passes. Returns the status line.
-inline std::string ReadEvents(WebClient& client, const std::string& target, std::chrono::milliseconds timeout,
-                              const std::function<bool(const std::string&, const std::string&)>& on_event) {
+// to `on_event` until it returns false, the stream ends or `timeout` passes. Returns the status
+// line.
+inline std::string ReadEvents(
+    WebClient& client, const std::string& target, std::chrono::milliseconds timeout,
+    const std::function<bool(const std::string&, const std::string&)>& on_event) {
   namespace net = boost::asio;
   net::io_context io;
   boost::beast::tcp_stream stream(io);
-  stream.connect(net::ip::tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(client.port())));
-  const std::string req = "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(client.port()) +
-                          "\r\nAccept: text/event-stream\r\nCookie: " + client.CookieHeader() + "\r\n\r\n";
+  stream.connect(net::ip::tcp::endpoint(net::ip::make_address("127.0.0.1"),
+                                        static_cast<unsigned short>(client.port())));
+  const std::string req =
+      "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(client.port()) +
+      "\r\nAccept: text/event-stream\r\nCookie: " + client.CookieHeader() + "\r\n\r\n";
   stream.expires_after(timeout);
   net::write(stream, net::buffer(req));
   std::string text, status;
@@ -139,7 +145,8 @@ inline std::string ReadEvents(WebClient& client, const std::string& target, std:
     const std::size_t n = stream.read_some(net::buffer(buf), ec);
     if (ec) return status;
     text.append(buf, n);
-    if (status.empty() && text.find("\r\n") != std::string::npos) status = text.substr(0, text.find("\r\n"));
+    if (status.empty() && text.find("\r\n") != std::string::npos)
+      status = text.substr(0, text.find("\r\n"));
     // "event: NAME\ndata: DATA\n\n"; the chunk framing between events is skipped over. (Not
     // std::regex: it recurses per character, and a frame event is far longer than its stack.)
     for (;;) {
@@ -148,7 +155,8 @@ inline std::string ReadEvents(WebClient& client, const std::string& target, std:
       const std::size_t data = text.find("\ndata: ", at);
       const std::size_t end = data == std::string::npos ? data : text.find("\n\n", data);
       if (end == std::string::npos) break;
-      if (!on_event(text.substr(at + 7, data - at - 7), text.substr(data + 7, end - data - 7))) return status;
+      if (!on_event(text.substr(at + 7, data - at - 7), text.substr(data + 7, end - data - 7)))
+        return status;
       scanned = end + 2;
     }
   }

@@ -7,7 +7,8 @@
 namespace emotion::agent {
 
 Result<std::unique_ptr<ReplaySource>> ReplaySource::Open(const std::string& path, double speed) {
-  if (!(speed >= 0.1 && speed <= 100)) return Status::InvalidArgument("replay: speed must be 0.1..100");
+  if (!(speed >= 0.1 && speed <= 100))
+    return Status::InvalidArgument("replay: speed must be 0.1..100");
   TakeReadReport report;
   Result<Take> take = ReadTakeFile(path, &report);
   if (!take.ok()) return take.status().WithContext("replay");
@@ -35,7 +36,8 @@ Status ReplaySource::Start(SampleSink& sink) {
                                    std::chrono::duration<double>((frame.time_s - t0) / speed_));
       {
         MutexLock lock(mu_);
-        if (cv_.WaitUntil(lock, due, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stop_; })) return;
+        if (cv_.WaitUntil(lock, due, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stop_; }))
+          return;
       }
       const Pose global = ToGlobal(frame.pose);
       std::array<SensorSample, kSegmentCount> samples;

@@ -28,14 +28,16 @@ Result<JointFault> ParseFault(const std::string& text) {
       if (plus == std::string::npos) plus = list.size();
       Result<long> m = ParseIntOption("fault milestone", list.substr(from, plus - from));
       if (!m.ok() || *m < 1 || *m > static_cast<long>(kMaxMilestones)) {
-        return Status::InvalidArgument("sim: fault '" + text + "': milestones are numbers 1.. joined by '+'");
+        return Status::InvalidArgument("sim: fault '" + text +
+                                       "': milestones are numbers 1.. joined by '+'");
       }
       f.in_segments.push_back(static_cast<std::uint32_t>(*m));
       from = plus + 1;
     }
   }
   const std::size_t c1 = body.find(':');
-  if (c1 == std::string::npos) return Status::InvalidArgument("sim: fault '" + text + "' is not segment:degrees");
+  if (c1 == std::string::npos)
+    return Status::InvalidArgument("sim: fault '" + text + "' is not segment:degrees");
   if (const auto joint = JointAngleFromName(body.substr(0, c1))) {
     // In the joint's own words: shoulder_l.elevation:-12 is the left arm 12 degrees low.
     f.segment = joint->first;
@@ -43,7 +45,8 @@ Result<JointFault> ParseFault(const std::string& text) {
   } else {
     const std::optional<Segment> seg = SegmentFromName(body.substr(0, c1));
     if (!seg) {
-      return Status::InvalidArgument("sim: fault '" + text + "': unknown segment or joint angle '" + body.substr(0, c1) + "'");
+      return Status::InvalidArgument("sim: fault '" + text + "': unknown segment or joint angle '" +
+                                     body.substr(0, c1) + "'");
     }
     f.segment = *seg;
   }
@@ -51,14 +54,19 @@ Result<JointFault> ParseFault(const std::string& text) {
   const std::size_t c2 = rest.find(':');
   if (c2 != std::string::npos) {
     const std::string axis = rest.substr(c2 + 1);
-    if (axis == "x") f.axis = {1, 0, 0};
-    else if (axis == "y") f.axis = {0, 1, 0};
-    else if (axis == "z") f.axis = {0, 0, 1};
-    else return Status::InvalidArgument("sim: fault '" + text + "': axis must be x, y or z");
+    if (axis == "x")
+      f.axis = {1, 0, 0};
+    else if (axis == "y")
+      f.axis = {0, 1, 0};
+    else if (axis == "z")
+      f.axis = {0, 0, 1};
+    else
+      return Status::InvalidArgument("sim: fault '" + text + "': axis must be x, y or z");
     rest = rest.substr(0, c2);
   }
   Result<double> deg = ParseDoubleOption("fault degrees", rest);
-  if (!deg.ok() || std::abs(*deg) > 180) return Status::InvalidArgument("sim: fault '" + text + "': degrees must be -180..180");
+  if (!deg.ok() || std::abs(*deg) > 180)
+    return Status::InvalidArgument("sim: fault '" + text + "': degrees must be -180..180");
   f.degrees = *deg;
   return f;
 }
@@ -76,10 +84,17 @@ Result<SimOptions> ParseSimOptions(const std::string& rest) {
       o.faults.push_back(*f);
       continue;
     }
-    if (key == "auto") { o.autonomous = true; continue; }
-    if (key == "routine") { o.routine = value; continue; }
+    if (key == "auto") {
+      o.autonomous = true;
+      continue;
+    }
+    if (key == "routine") {
+      o.routine = value;
+      continue;
+    }
     if (key == "mount") {
-      if (value != "random" && value != "identity") return Status::InvalidArgument("sim: mount must be random or identity");
+      if (value != "random" && value != "identity")
+        return Status::InvalidArgument("sim: mount must be random or identity");
       o.random_mounting = value == "random";
       continue;
     }
@@ -92,16 +107,27 @@ Result<SimOptions> ParseSimOptions(const std::string& rest) {
     Result<double> v = ParseDoubleOption(key, value);
     if (!v.ok()) return v.status();
     auto in = [&](double lo, double hi) { return *v >= lo && *v <= hi; };
-    if (key == "tempo" && in(0.1, 10)) o.tempo = *v;
-    else if (key == "reaction" && in(0, 10)) o.reaction_s = *v;
-    else if (key == "tremor" && in(0, 30)) o.tremor_deg = *v;
-    else if (key == "tremor_hz" && in(0.1, 30)) o.tremor_hz = *v;
-    else if (key == "noise" && in(0, 30)) o.noise_deg = *v;
-    else if (key == "drift" && in(-360, 360)) o.drift_deg_per_min = *v;
-    else if (key == "sensor_drift" && in(-360, 360)) o.sensor_drift_deg_per_min = *v;
-    else if (key == "rate" && in(1, 1000)) o.rate_hz = *v;
-    else if (key == "speed" && in(0.1, 100)) o.speed = *v;
-    else return Status::InvalidArgument("sim: option " + key + "=" + value + " is unknown or out of range");
+    if (key == "tempo" && in(0.1, 10))
+      o.tempo = *v;
+    else if (key == "reaction" && in(0, 10))
+      o.reaction_s = *v;
+    else if (key == "tremor" && in(0, 30))
+      o.tremor_deg = *v;
+    else if (key == "tremor_hz" && in(0.1, 30))
+      o.tremor_hz = *v;
+    else if (key == "noise" && in(0, 30))
+      o.noise_deg = *v;
+    else if (key == "drift" && in(-360, 360))
+      o.drift_deg_per_min = *v;
+    else if (key == "sensor_drift" && in(-360, 360))
+      o.sensor_drift_deg_per_min = *v;
+    else if (key == "rate" && in(1, 1000))
+      o.rate_hz = *v;
+    else if (key == "speed" && in(0.1, 100))
+      o.speed = *v;
+    else
+      return Status::InvalidArgument("sim: option " + key + "=" + value +
+                                     " is unknown or out of range");
   }
   return o;
 }
@@ -112,8 +138,9 @@ Result<std::unique_ptr<SimSource>> SimSource::Create(SimOptions options) {
   for (const JointFault& f : options.faults) {
     for (std::uint32_t m : f.in_segments) {
       if (m > routine->milestones.size()) {
-        return Status::InvalidArgument("sim: fault in milestone " + std::to_string(m) + ", but " + options.routine +
-                                       " has " + std::to_string(routine->milestones.size()));
+        return Status::InvalidArgument("sim: fault in milestone " + std::to_string(m) + ", but " +
+                                       options.routine + " has " +
+                                       std::to_string(routine->milestones.size()));
       }
     }
   }
@@ -128,11 +155,15 @@ Result<std::unique_ptr<SimSource>> SimSource::Create(SimOptions options) {
       from = to;
     }
   }
-  return std::unique_ptr<SimSource>(new SimSource(std::move(options), std::move(*routine), std::move(paths)));
+  return std::unique_ptr<SimSource>(
+      new SimSource(std::move(options), std::move(*routine), std::move(paths)));
 }
 
 SimSource::SimSource(SimOptions options, Routine routine, std::vector<Path> paths)
-    : options_(std::move(options)), routine_(std::move(routine)), rng_(options_.seed), paths_(std::move(paths)) {
+    : options_(std::move(options)),
+      routine_(std::move(routine)),
+      rng_(options_.seed),
+      paths_(std::move(paths)) {
   if (options_.random_mounting) {
     std::uniform_real_distribution<double> angle(-60, 60);
     for (Quat& m : mounting_) m = QuatFromEuler({angle(rng_), angle(rng_) / 2, angle(rng_) / 2});
@@ -177,7 +208,8 @@ Pose SimSource::TargetFor(std::uint32_t milestone) const {
     for (std::uint32_t m : f.in_segments) applies |= m == milestone;
     if (!applies) continue;
     Quat& q = target[Index(f.segment)];
-    q = f.joint_angle ? MoveJoint(f.segment, q, *f.joint_angle, f.degrees) : AxisAngleDeg(f.axis, f.degrees) * q;
+    q = f.joint_angle ? MoveJoint(f.segment, q, *f.joint_angle, f.degrees)
+                      : AxisAngleDeg(f.axis, f.degrees) * q;
   }
   return target;
 }
@@ -186,7 +218,8 @@ Pose SimSource::PoseAt(double t) const {
   if (move_.duration_s <= 0 || t >= move_.start_t + move_.duration_s) return move_.to;
   if (t <= move_.start_t) return move_.from;
   const double u = (t - move_.start_t) / move_.duration_s;
-  if (move_.path == nullptr || move_.path->size() < 2) return SlerpPose(move_.from, move_.to, MinimumJerk(u));
+  if (move_.path == nullptr || move_.path->size() < 2)
+    return SlerpPose(move_.from, move_.to, MinimumJerk(u));
   // Along the recording, at its own pace; what the player holds off it (a fault, where the move
   // started) fades from the start's offset to the target's.
   const Path& path = *move_.path;
@@ -237,7 +270,8 @@ void SimSource::OnCoachEvent(const CoachEvent& event) {
       // follows it into the next one.
       if (event.milestone >= 1 && event.milestone < routine_.milestones.size() &&
           heading_for_ == event.milestone) {
-        HeadFor(event.milestone + 1, routine_.milestones[event.milestone - 1].hold_s + options_.reaction_s);
+        HeadFor(event.milestone + 1,
+                routine_.milestones[event.milestone - 1].hold_s + options_.reaction_s);
       }
       break;
     case CoachEvent::Kind::kFinished:
@@ -257,12 +291,14 @@ void SimSource::OnCoachEvent(const CoachEvent& event) {
 Pose SimSource::Tick(double t) {
   MutexLock lock(mu_);
   now_t_ = t;
-  while (auto_next_ < auto_reach_t_.size() && t >= auto_reach_t_[auto_next_] - routine_.milestones[auto_next_].move_s) {
+  while (auto_next_ < auto_reach_t_.size() &&
+         t >= auto_reach_t_[auto_next_] - routine_.milestones[auto_next_].move_s) {
     // Autonomous: start moving when the expert does, as a player copying a video would.
     const auto k = static_cast<std::uint32_t>(auto_next_ + 1);
     resting_ = TargetFor(k);
     resting_move_s_ = routine_.milestones[auto_next_].move_s * options_.tempo;
-    Insert({t + options_.reaction_s, resting_, resting_move_s_, false, k <= paths_.size() ? &paths_[k - 1] : nullptr});
+    Insert({t + options_.reaction_s, resting_, resting_move_s_, false,
+            k <= paths_.size() ? &paths_[k - 1] : nullptr});
     ++auto_next_;
   }
   while (!pending_.empty() && t >= pending_.front().at_t) {
@@ -278,7 +314,8 @@ Pose SimSource::Tick(double t) {
   Pose relative = PoseAt(t);
   if (options_.tremor_deg > 0) {
     // A tremor of the limbs, each with its own phase.
-    for (Segment s : {Segment::kUpperArmL, Segment::kForearmL, Segment::kUpperArmR, Segment::kForearmR}) {
+    for (Segment s :
+         {Segment::kUpperArmL, Segment::kForearmL, Segment::kUpperArmR, Segment::kForearmR}) {
       const double phase = Index(s) * 1.3;
       const double deg = options_.tremor_deg * std::sin(2 * kPi * options_.tremor_hz * t + phase);
       relative[Index(s)] = AxisAngleDeg({1, 0, 0}, deg) * relative[Index(s)];
@@ -316,10 +353,13 @@ Status SimSource::Start(SampleSink& sink) {
     const auto begin = Clock::now();
     const auto period = std::chrono::duration<double>(1.0 / options_.rate_hz / options_.speed);
     for (std::uint64_t k = 0;; ++k) {
-      const auto due = begin + std::chrono::duration_cast<Clock::duration>(period * static_cast<double>(k));
+      const auto due =
+          begin + std::chrono::duration_cast<Clock::duration>(period * static_cast<double>(k));
       {
         MutexLock lock(stop_mu_);
-        if (stop_cv_.WaitUntil(lock, due, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(stop_mu_) { return stop_; })) return;
+        if (stop_cv_.WaitUntil(lock, due,
+                               [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(stop_mu_) { return stop_; }))
+          return;
       }
       const double t = static_cast<double>(k) / options_.rate_hz;
       const Pose sensors = Tick(t);

@@ -1,11 +1,11 @@
 // The simulated player: a person doing the routine, for the demo and for tests. It follows the
 // expert as the server's milestone events tell it: after a human delay it moves when the expert
 // does (the expert's start hold, then each completed milestone's hold), into each pose with
-// minimum-jerk timing, and holds it; on a calibration countdown it stands in the origin pose. Faults make it a
-// less perfect player: a joint held off in chosen milestones, slower tempo, tremor, sensor noise,
-// yaw drift of the sensors' world and of each sensor. Its output is sensor orientations, hidden
-// mounting and heading included, so the agent's calibration path treats it exactly like real
-// sensors; each frame's source time is its simulated time.
+// minimum-jerk timing, and holds it; on a calibration countdown it stands in the origin pose.
+// Faults make it a less perfect player: a joint held off in chosen milestones, slower tempo,
+// tremor, sensor noise, yaw drift of the sensors' world and of each sensor. Its output is sensor
+// orientations, hidden mounting and heading included, so the agent's calibration path treats it
+// exactly like real sensors; each frame's source time is its simulated time.
 #pragma once
 
 #include <array>
@@ -27,11 +27,11 @@ namespace emotion::agent {
 struct SimOptions {
   std::string routine = "sun-salutation";
   double rate_hz = 100;
-  double reaction_s = 0.4;     // from a milestone event to the first movement
-  double tempo = 1.0;          // movement duration factor: 1.5 is half again as slow as the expert
+  double reaction_s = 0.4;  // from a milestone event to the first movement
+  double tempo = 1.0;       // movement duration factor: 1.5 is half again as slow as the expert
   std::vector<JointFault> faults;  // JointFault::in_segments holds milestone numbers here
   double tremor_deg = 0, tremor_hz = 5;
-  double noise_deg = 0;        // per axis, standard deviation, on every sensor
+  double noise_deg = 0;          // per axis, standard deviation, on every sensor
   double drift_deg_per_min = 0;  // heading drift of the whole sensors' world
   // Heading drift of each sensor on its own: this magnitude times a factor in [0.8, 1.2], with a
   // random sign, per sensor, drawn from the seed.
@@ -69,7 +69,9 @@ class SimSource final : public Source {
   double world_heading_deg() const { return world_heading_deg_; }
   // Each sensor's own heading drift in degrees per minute, canonical order: at simulated time t
   // sensor i is turned by Rz(rate_i * t / 60) about world Z. All 0 without sensor_drift.
-  const std::array<double, kSegmentCount>& sensor_drift_deg_per_min() const { return sensor_drift_; }
+  const std::array<double, kSegmentCount>& sensor_drift_deg_per_min() const {
+    return sensor_drift_;
+  }
 
   // One step of the simulation at simulated time `t` (the thread calls it at rate_hz; tests may
   // drive it directly without Start). Returns the sensor orientations in canonical order.

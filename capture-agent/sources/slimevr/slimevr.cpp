@@ -104,7 +104,8 @@ Result<Body> ParseBody(std::int32_t type, std::span<const std::uint8_t> payload)
     case kRotationData: {
       Rotation r;
       float x, y, z, w;
-      if (!(c.U8(r.sensor_id) && c.U8(r.data_type) && c.F32(x) && c.F32(y) && c.F32(z) && c.F32(w))) {
+      if (!(c.U8(r.sensor_id) && c.U8(r.data_type) && c.F32(x) && c.F32(y) && c.F32(z) &&
+            c.F32(w))) {
         return Short(type, "rotation");
       }
       c.U8(r.accuracy);  // optional
@@ -122,8 +123,10 @@ Result<Body> ParseBody(std::int32_t type, std::span<const std::uint8_t> payload)
       float first;
       if (!c.F32(first)) return Short(type, "battery");
       // Older firmware sends the level alone.
-      if (c.F32(b.level)) b.voltage = first;
-      else b.level = first;
+      if (c.F32(b.level))
+        b.voltage = first;
+      else
+        b.level = first;
       return Body{b};
     }
     case kSignalStrength: {
@@ -162,13 +165,15 @@ bool Handshake::HasMac() const {
 
 Result<std::vector<Packet>> Parse(std::span<const std::uint8_t> datagram) {
   if (datagram.size() > kMaxDatagram) {
-    return Status::Corrupt("datagram of " + std::to_string(datagram.size()) + " bytes is longer than any tracker sends");
+    return Status::Corrupt("datagram of " + std::to_string(datagram.size()) +
+                           " bytes is longer than any tracker sends");
   }
   Cursor c(datagram);
   std::int32_t type;
   std::uint64_t number;
   if (!c.I32(type) || !c.U64(number)) {
-    return Status::Corrupt("datagram of " + std::to_string(datagram.size()) + " bytes is shorter than the 12-byte header");
+    return Status::Corrupt("datagram of " + std::to_string(datagram.size()) +
+                           " bytes is shorter than the 12-byte header");
   }
   std::vector<Packet> out;
   if (type != kBundle) {
@@ -180,14 +185,17 @@ Result<std::vector<Packet>> Parse(std::span<const std::uint8_t> datagram) {
   while (c.left() > 0) {
     std::uint16_t length;
     std::int32_t inner;
-    if (!c.U16(length)) return Status::Corrupt("bundle item " + std::to_string(out.size()) + ": length cut off");
+    if (!c.U16(length))
+      return Status::Corrupt("bundle item " + std::to_string(out.size()) + ": length cut off");
     if (length < 4 || length > c.left()) {
-      return Status::Corrupt("bundle item " + std::to_string(out.size()) + ": length " + std::to_string(length) +
-                             " does not fit the " + std::to_string(c.left()) + " bytes left");
+      return Status::Corrupt("bundle item " + std::to_string(out.size()) + ": length " +
+                             std::to_string(length) + " does not fit the " +
+                             std::to_string(c.left()) + " bytes left");
     }
     if (out.size() >= kMaxBundleItems) return Status::Corrupt("bundle has more than 64 items");
     c.I32(inner);
-    if (inner == kBundle) return Status::Corrupt("bundle item " + std::to_string(out.size()) + " is itself a bundle");
+    if (inner == kBundle)
+      return Status::Corrupt("bundle item " + std::to_string(out.size()) + " is itself a bundle");
     Result<Body> body = ParseBody(inner, c.Take(length - 4u));
     if (!body.ok()) return body.status().WithContext("bundle item " + std::to_string(out.size()));
     out.push_back({number, false, std::move(*body)});

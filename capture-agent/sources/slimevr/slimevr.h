@@ -44,7 +44,7 @@ struct Handshake {
   std::int32_t board = 0, imu = 0, mcu = 0, protocol_version = 0;
   std::string firmware;
   std::array<std::uint8_t, 6> mac{};
-  bool mac_sent = false;  // older firmware stops before the MAC
+  bool mac_sent = false;        // older firmware stops before the MAC
   std::string MacText() const;  // "aa:bb:cc:dd:ee:ff"
   // A MAC that names the tracker: sent and not all zeros (which old firmware sends instead).
   bool HasMac() const;
@@ -56,15 +56,24 @@ struct SensorInfo {
 };
 struct Rotation {
   std::uint8_t sensor_id = 0;
-  std::uint8_t data_type = 1;  // 1 normal, 2 correction
+  std::uint8_t data_type = 1;     // 1 normal, 2 correction
   Quat orientation = Identity();  // as sent, (w, x, y, z) after reordering from x y z w
   std::uint8_t accuracy = 0;
 };
-struct Battery { float voltage = 0, level = 0; };
-struct Signal { std::uint8_t sensor_id = kWholeDevice; std::int8_t rssi = 0; };
-struct Ping { std::int32_t id = 0; };
+struct Battery {
+  float voltage = 0, level = 0;
+};
+struct Signal {
+  std::uint8_t sensor_id = kWholeDevice;
+  std::int8_t rssi = 0;
+};
+struct Ping {
+  std::int32_t id = 0;
+};
 struct Heartbeat {};
-struct Other { std::int32_t type = 0; };  // understood framing, content the agent does not use
+struct Other {
+  std::int32_t type = 0;
+};  // understood framing, content the agent does not use
 
 using Body = std::variant<Heartbeat, Handshake, SensorInfo, Rotation, Battery, Signal, Ping, Other>;
 
@@ -80,9 +89,9 @@ struct Packet {
 Result<std::vector<Packet>> Parse(std::span<const std::uint8_t> datagram);
 
 // Server -> tracker.
-std::vector<std::uint8_t> HandshakeReply();                              // 64 bytes
+std::vector<std::uint8_t> HandshakeReply();                                            // 64 bytes
 std::vector<std::uint8_t> SensorInfoAck(std::uint8_t sensor_id, std::uint8_t status);  // 6 bytes
-std::vector<std::uint8_t> HeartbeatToTracker();                          // type 1, number 0
-std::vector<std::uint8_t> PingToTracker(std::int32_t id);                // type 10, number 0, id; echoed back
+std::vector<std::uint8_t> HeartbeatToTracker();            // type 1, number 0
+std::vector<std::uint8_t> PingToTracker(std::int32_t id);  // type 10, number 0, id; echoed back
 
 }  // namespace emotion::agent::slimevr

@@ -33,16 +33,22 @@ Result<SlimeVrOptions> ParseSlimeVrOptions(const std::string& rest) {
       port = where.substr(colon + 1);
     }
     Result<long> n = ParseIntOption("port", port);
-    if (!n.ok() || *n < 0 || *n > 65535) return Status::InvalidArgument("slimevr: port '" + port + "' is not 0..65535");
+    if (!n.ok() || *n < 0 || *n > 65535)
+      return Status::InvalidArgument("slimevr: port '" + port + "' is not 0..65535");
     o.port = static_cast<std::uint16_t>(*n);
   }
   for (const auto& [key, value] : parsed->options) {
     Result<long> n = ParseIntOption(key, value);
     if (!n.ok()) return n.status();
-    if (key == "timeout_ms" && *n >= 50 && *n <= 60000) o.timeout_ms = static_cast<int>(*n);
-    else if (key == "heartbeat_ms" && *n >= 20 && *n <= 10000) o.heartbeat_ms = static_cast<int>(*n);
-    else if (key == "ping_ms" && *n >= 20 && *n <= 10000) o.ping_ms = static_cast<int>(*n);
-    else return Status::InvalidArgument("slimevr: option " + key + "=" + value + " is unknown or out of range");
+    if (key == "timeout_ms" && *n >= 50 && *n <= 60000)
+      o.timeout_ms = static_cast<int>(*n);
+    else if (key == "heartbeat_ms" && *n >= 20 && *n <= 10000)
+      o.heartbeat_ms = static_cast<int>(*n);
+    else if (key == "ping_ms" && *n >= 20 && *n <= 10000)
+      o.ping_ms = static_cast<int>(*n);
+    else
+      return Status::InvalidArgument("slimevr: option " + key + "=" + value +
+                                     " is unknown or out of range");
   }
   return o;
 }
@@ -69,7 +75,9 @@ struct SlimeVrSource::Server {
     std::deque<float> settled;  // the last kPingWindow pings: round trip in ms, negative when lost
     std::uint64_t pings_sent = 0, pings_answered = 0, pings_lost = 0;
     float latency_ms = 0, packet_loss = 0;
-    std::string Key(std::uint8_t sensor) const { return "slimevr:" + id + "/" + std::to_string(sensor); }
+    std::string Key(std::uint8_t sensor) const {
+      return "slimevr:" + id + "/" + std::to_string(sensor);
+    }
   };
   // Pings outstanding per tracker beyond which the oldest counts as lost, however young: only a
   // ping interval far below the time-out gets there.
@@ -143,11 +151,12 @@ struct SlimeVrSource::Server {
   }
 
   void Receive() {
-    socket.async_receive_from(asio::buffer(buffer), from, [this](const boost::system::error_code& ec, std::size_t n) {
-      if (ec == asio::error::operation_aborted) return;
-      if (!ec) OnDatagram(std::span<const std::uint8_t>(buffer.data(), n), Clock::now());
-      Receive();
-    });
+    socket.async_receive_from(
+        asio::buffer(buffer), from, [this](const boost::system::error_code& ec, std::size_t n) {
+          if (ec == asio::error::operation_aborted) return;
+          if (!ec) OnDatagram(std::span<const std::uint8_t>(buffer.data(), n), Clock::now());
+          Receive();
+        });
   }
 
   void Health(const Board& t) {
@@ -170,7 +179,8 @@ struct SlimeVrSource::Server {
     for (float r : t.settled) {
       if (r >= 0) answered.push_back(r);
     }
-    t.packet_loss = static_cast<float>(t.settled.size() - answered.size()) / static_cast<float>(t.settled.size());
+    t.packet_loss = static_cast<float>(t.settled.size() - answered.size()) /
+                    static_cast<float>(t.settled.size());
     t.latency_ms = 0;
     if (!answered.empty()) {
       std::sort(answered.begin(), answered.end());
@@ -184,7 +194,8 @@ struct SlimeVrSource::Server {
     for (auto p = t.pending.begin(); p != t.pending.end(); ++p) {
       if (p->id != id) continue;
       // Never 0, which means unknown: a loopback round trip still takes some microseconds.
-      const float ms = std::max(0.001f, std::chrono::duration<float, std::milli>(arrival - p->sent).count());
+      const float ms =
+          std::max(0.001f, std::chrono::duration<float, std::milli>(arrival - p->sent).count());
       t.pending.erase(p);
       ++t.pings_answered;
       Settle(t, ms);
@@ -199,7 +210,8 @@ struct SlimeVrSource::Server {
     Result<std::vector<slimevr::Packet>> packets = slimevr::Parse(bytes);
     auto it = trackers.find(from);
     if (!packets.ok()) {
-      sink->OnDropped(it == trackers.end() ? "slimevr:" + who : "slimevr:" + it->second.id, packets.status().message());
+      sink->OnDropped(it == trackers.end() ? "slimevr:" + who : "slimevr:" + it->second.id,
+                      packets.status().message());
       return;
     }
     if (packets->empty()) return;
@@ -210,7 +222,8 @@ struct SlimeVrSource::Server {
     }
     if (it == trackers.end()) {
       if (unknown_reported.insert(from).second) {
-        sink->OnNotice("slimevr: packets from " + who + " before its handshake; waiting for it to handshake again");
+        sink->OnNotice("slimevr: packets from " + who +
+                       " before its handshake; waiting for it to handshake again");
       }
       return;
     }
@@ -232,7 +245,8 @@ struct SlimeVrSource::Server {
     // the numbering may have restarted unheard, so whatever comes first is taken.
     if (t.have_number && !t.timed_out && first.number != 0 && first.number <= t.last_number) {
       sink->OnDropped(rotation_key(first), "packet " + std::to_string(first.number) + " after " +
-                                               std::to_string(t.last_number) + " (late or duplicate)");
+                                               std::to_string(t.last_number) +
+                                               " (late or duplicate)");
       return;
     }
     t.last_number = first.number;
@@ -256,7 +270,9 @@ struct SlimeVrSource::Server {
         Send(from, slimevr::SensorInfoAck(s->sensor_id, s->status));
         if (t.sensors.insert(s->sensor_id).second) {
           sink->OnNotice("slimevr: tracker " + t.id + " sensor " + std::to_string(s->sensor_id) +
-                         (s->status == 1 ? " ready" : s->status == 2 ? " reports an error" : " offline"));
+                         (s->status == 1   ? " ready"
+                          : s->status == 2 ? " reports an error"
+                                           : " offline"));
         }
       } else if (const auto* b = std::get_if<slimevr::Battery>(&p.body)) {
         if (std::isfinite(b->level)) t.battery = std::clamp(b->level, 0.0f, 1.0f);
@@ -274,7 +290,8 @@ struct SlimeVrSource::Server {
   void OnHandshake(const slimevr::Handshake& h, const std::string& who, Clock::time_point arrival) {
     Send(from, slimevr::HandshakeReply());
     // Without a MAC (old firmware sends none, or zeros) the address is all that tells trackers
-    // apart, as in SlimeVR's server; such a tracker keeps it, as its firmware listens on a fixed port.
+    // apart, as in SlimeVR's server; such a tracker keeps it, as its firmware listens on a fixed
+    // port.
     const bool has_mac = h.HasMac();
     const std::string id = has_mac ? h.MacText() : who;
     // A tracker that restarted may come back from a new port: it is the same tracker, moved.
@@ -326,9 +343,11 @@ struct SlimeVrSource::Server {
           t.timed_out = true;
           UpdateTrouble();
           std::string sensors;
-          for (std::uint8_t s : t.sensors) sensors += (sensors.empty() ? "" : ", ") + std::to_string(s);
-          sink->OnNotice("slimevr: tracker " + t.id + " timed out (sensors " + (sensors.empty() ? "none" : sensors) +
-                         "): nothing for " + std::to_string(options.timeout_ms) + " ms; lost until it sends again");
+          for (std::uint8_t s : t.sensors)
+            sensors += (sensors.empty() ? "" : ", ") + std::to_string(s);
+          sink->OnNotice("slimevr: tracker " + t.id + " timed out (sensors " +
+                         (sensors.empty() ? "none" : sensors) + "): nothing for " +
+                         std::to_string(options.timeout_ms) + " ms; lost until it sends again");
         }
       }
       Publish();
@@ -364,7 +383,8 @@ SlimeVrSource::SlimeVrSource(SlimeVrOptions options) : options_(std::move(option
 SlimeVrSource::~SlimeVrSource() { Stop(); }
 
 std::string SlimeVrSource::Describe() const {
-  return "slimevr:" + options_.address + ":" + std::to_string(bound_port_ ? bound_port_ : options_.port);
+  return "slimevr:" + options_.address + ":" +
+         std::to_string(bound_port_ ? bound_port_ : options_.port);
 }
 
 Status SlimeVrSource::Start(SampleSink& sink) {
@@ -386,15 +406,16 @@ Status SlimeVrSource::Start(SampleSink& sink) {
   s.next_ping_id = std::random_device{}();
   boost::system::error_code ec;
   const asio::ip::address address = asio::ip::make_address(options_.address, ec);
-  if (ec) return Status::InvalidArgument("slimevr: '" + options_.address + "' is not an IP address");
+  if (ec)
+    return Status::InvalidArgument("slimevr: '" + options_.address + "' is not an IP address");
   const udp::endpoint at(address, options_.port);
   s.socket.open(at.protocol(), ec);
   if (!ec) s.socket.set_option(asio::socket_base::broadcast(true), ec);
   if (!ec) s.socket.bind(at, ec);
   if (ec) {
     server_.reset();
-    return Status::Io("slimevr: cannot listen on UDP " + options_.address + ":" + std::to_string(options_.port) + ": " +
-                      ec.message());
+    return Status::Io("slimevr: cannot listen on UDP " + options_.address + ":" +
+                      std::to_string(options_.port) + ": " + ec.message());
   }
   bound_port_ = s.socket.local_endpoint().port();
   s.Receive();

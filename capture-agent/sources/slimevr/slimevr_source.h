@@ -19,10 +19,11 @@ namespace emotion::agent {
 
 struct SlimeVrOptions {
   std::string address = "0.0.0.0";  // where to listen; trackers broadcast their handshake
-  std::uint16_t port = 6969;         // 0: any free port (tests)
-  int timeout_ms = 1000;             // a tracker silent this long is reported timed out; a ping unanswered this long is lost
+  std::uint16_t port = 6969;        // 0: any free port (tests)
+  int timeout_ms = 1000;  // a tracker silent this long is reported timed out; a ping unanswered
+                          // this long is lost
   int heartbeat_ms = 500;
-  int ping_ms = 500;                 // a ping to every tracker this often, as SlimeVR's server does
+  int ping_ms = 500;  // a ping to every tracker this often, as SlimeVR's server does
 };
 
 // Parses what follows "slimevr": "", ":6969", ":127.0.0.1:0", with
@@ -45,7 +46,7 @@ class SlimeVrSource final : public Source {
 
   // What the source knows of one tracker board, for `emotion-agent devices`.
   struct Tracker {
-    std::string id;       // its MAC, "aa:bb:cc:dd:ee:ff", or without one its address
+    std::string id;  // its MAC, "aa:bb:cc:dd:ee:ff", or without one its address
     bool has_mac = false;
     std::string address;  // "192.168.1.20:6969" (IPv6 in brackets)
     std::string firmware;

@@ -10,16 +10,26 @@ namespace fs = std::filesystem;
 bool IsXsensUsb(std::uint16_t vendor, std::uint16_t product, std::string* model) {
   std::string m;
   if (vendor == 0x2639) {
-    if (product >= 0x0001 && product <= 0x0003) m = "MTi-10 series";
-    else if (product >= 0x0011 && product <= 0x0013) m = "MTi-100 series";
-    else if (product == 0x0017) m = "MTi-G-700";
-    else if (product == 0x0101) m = "Awinda Station";
-    else if (product == 0x0102) m = "Awinda Dongle";
-    else if (product == 0x0200) m = "MTw";
-    else if (product == 0x0300) m = "MT development board";
-    else if (product == 0x0301) m = "MTi USB converter";
-    else if (product == 0xD00D) m = "Xsens USB-serial converter";
-    else m = "Xsens device";
+    if (product >= 0x0001 && product <= 0x0003)
+      m = "MTi-10 series";
+    else if (product >= 0x0011 && product <= 0x0013)
+      m = "MTi-100 series";
+    else if (product == 0x0017)
+      m = "MTi-G-700";
+    else if (product == 0x0101)
+      m = "Awinda Station";
+    else if (product == 0x0102)
+      m = "Awinda Dongle";
+    else if (product == 0x0200)
+      m = "MTw";
+    else if (product == 0x0300)
+      m = "MT development board";
+    else if (product == 0x0301)
+      m = "MTi USB converter";
+    else if (product == 0xD00D)
+      m = "Xsens USB-serial converter";
+    else
+      m = "Xsens device";
   } else if (vendor == 0x0403 && product >= 0xD388 && product <= 0xD38F) {
     m = "Xsens USB converter (FTDI)";
   } else {
@@ -31,7 +41,8 @@ bool IsXsensUsb(std::uint16_t vendor, std::uint16_t product, std::string* model)
 
 namespace {
 
-// The tty of a USB device: /sys/bus/usb/devices/<port>:<config>.<interface>/ttyUSB* (or tty/ttyACM*).
+// The tty of a USB device: /sys/bus/usb/devices/<port>:<config>.<interface>/ttyUSB* (or
+// tty/ttyACM*).
 std::string TtyFor(const std::string& port_path) {
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator("/sys/bus/usb/devices", ec)) {
@@ -41,7 +52,8 @@ std::string TtyFor(const std::string& port_path) {
       const std::string s = sub.path().filename().string();
       if (s.rfind("ttyUSB", 0) == 0) return "/dev/" + s;
       if (s == "tty") {
-        for (const auto& t : fs::directory_iterator(sub.path(), ec)) return "/dev/" + t.path().filename().string();
+        for (const auto& t : fs::directory_iterator(sub.path(), ec))
+          return "/dev/" + t.path().filename().string();
       }
     }
   }
@@ -74,7 +86,8 @@ struct Context {
 
 Result<std::vector<UsbDevice>> ListXsensDevices() {
   Context c;
-  if (int r = libusb_init(&c.ctx); r != 0) return Status::Io(std::string("libusb: ") + libusb_error_name(r));
+  if (int r = libusb_init(&c.ctx); r != 0)
+    return Status::Io(std::string("libusb: ") + libusb_error_name(r));
   libusb_device** list = nullptr;
   const ssize_t n = libusb_get_device_list(c.ctx, &list);
   if (n < 0) return Status::Io(std::string("libusb: ") + libusb_error_name(static_cast<int>(n)));
@@ -91,23 +104,28 @@ Result<std::vector<UsbDevice>> ListXsensDevices() {
 Status WatchXsensDevices(const std::function<void(const UsbDevice&, bool arrived)>& on_change,
                          const std::atomic<bool>& stop) {
   Context c;
-  if (int r = libusb_init(&c.ctx); r != 0) return Status::Io(std::string("libusb: ") + libusb_error_name(r));
+  if (int r = libusb_init(&c.ctx); r != 0)
+    return Status::Io(std::string("libusb: ") + libusb_error_name(r));
   if (!libusb_has_capability(LIBUSB_CAP_HAS_HOTPLUG)) {
     return Status::Unsupported("libusb has no hot-plug support on this system");
   }
   using Callback = std::function<void(const UsbDevice&, bool)>;
-  auto hook = [](libusb_context*, libusb_device* dev, libusb_hotplug_event event, void* user) -> int {
+  auto hook = [](libusb_context*, libusb_device* dev, libusb_hotplug_event event,
+                 void* user) -> int {
     libusb_device_descriptor d;
     if (libusb_get_device_descriptor(dev, &d) == 0 && IsXsensUsb(d.idVendor, d.idProduct)) {
-      (*static_cast<const Callback*>(user))(Describe(dev, d), event == LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED);
+      (*static_cast<const Callback*>(user))(Describe(dev, d),
+                                            event == LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED);
     }
     return 0;
   };
   libusb_hotplug_callback_handle handle;
   const int r = libusb_hotplug_register_callback(
-      c.ctx, static_cast<libusb_hotplug_event>(LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED | LIBUSB_HOTPLUG_EVENT_DEVICE_LEFT),
-      LIBUSB_HOTPLUG_NO_FLAGS, LIBUSB_HOTPLUG_MATCH_ANY, LIBUSB_HOTPLUG_MATCH_ANY, LIBUSB_HOTPLUG_MATCH_ANY, hook,
-      const_cast<Callback*>(&on_change), &handle);
+      c.ctx,
+      static_cast<libusb_hotplug_event>(LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED |
+                                        LIBUSB_HOTPLUG_EVENT_DEVICE_LEFT),
+      LIBUSB_HOTPLUG_NO_FLAGS, LIBUSB_HOTPLUG_MATCH_ANY, LIBUSB_HOTPLUG_MATCH_ANY,
+      LIBUSB_HOTPLUG_MATCH_ANY, hook, const_cast<Callback*>(&on_change), &handle);
   if (r != 0) return Status::Io(std::string("libusb hot-plug: ") + libusb_error_name(r));
   while (!stop) {
     timeval tv{0, 200000};

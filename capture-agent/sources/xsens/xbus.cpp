@@ -15,10 +15,14 @@ std::string Hex(unsigned v, int digits) {
 // Bytes per value for the legacy output settings' format bits (0x300 mask).
 std::size_t LegacyValueBytes(std::uint32_t settings) {
   switch (settings & 0x300) {
-    case 0x000: return 4;  // float32
-    case 0x100: return 4;  // fixed 12.20
-    case 0x200: return 6;  // fixed 16.32
-    default: return 8;     // double
+    case 0x000:
+      return 4;  // float32
+    case 0x100:
+      return 4;  // fixed 12.20
+    case 0x200:
+      return 6;  // fixed 16.32
+    default:
+      return 8;  // double
   }
 }
 
@@ -92,33 +96,86 @@ void AppendU32(std::vector<std::uint8_t>& out, std::uint32_t v) {
 std::string MidName(std::uint8_t mid) {
   const char* name = nullptr;
   switch (mid) {
-    case kReqDid: name = "ReqDID"; break;
-    case kDeviceId: name = "DeviceID"; break;
-    case kInitBus: name = "InitBus"; break;
-    case kInitBusResults: name = "InitBusResults"; break;
-    case kSetPeriod: name = "SetPeriod"; break;
-    case kBusPower: name = "BusPower"; break;
-    case kReqDataLength: name = "ReqDataLength"; break;
-    case kDataLength: name = "DataLength"; break;
-    case kReqConfiguration: name = "ReqConfiguration"; break;
-    case kConfiguration: name = "Configuration"; break;
-    case kGoToMeasurement: name = "GoToMeasurement"; break;
-    case kSetBaudrate: name = "SetBaudrate"; break;
-    case kBaudrateAck: name = "Baudrate"; break;
-    case kGoToConfig: name = "GoToConfig"; break;
-    case kMtData: name = "MTData"; break;
-    case kMtData2: name = "MTData2"; break;
-    case kWakeUp: name = "WakeUp"; break;
-    case kWakeUpAck: name = "WakeUpAck"; break;
-    case kReset: name = "Reset"; break;
-    case kResetAck: name = "ResetAck"; break;
-    case kError: name = "Error"; break;
-    case kResetOrientation: name = "ResetOrientation"; break;
-    case kSetOutputConfiguration: name = "SetOutputConfiguration"; break;
-    case kSetOutputMode: name = "SetOutputMode"; break;
-    case kSetOutputSettings: name = "SetOutputSettings"; break;
-    case kSetOutputSkipFactor: name = "SetOutputSkipFactor"; break;
-    default: break;
+    case kReqDid:
+      name = "ReqDID";
+      break;
+    case kDeviceId:
+      name = "DeviceID";
+      break;
+    case kInitBus:
+      name = "InitBus";
+      break;
+    case kInitBusResults:
+      name = "InitBusResults";
+      break;
+    case kSetPeriod:
+      name = "SetPeriod";
+      break;
+    case kBusPower:
+      name = "BusPower";
+      break;
+    case kReqDataLength:
+      name = "ReqDataLength";
+      break;
+    case kDataLength:
+      name = "DataLength";
+      break;
+    case kReqConfiguration:
+      name = "ReqConfiguration";
+      break;
+    case kConfiguration:
+      name = "Configuration";
+      break;
+    case kGoToMeasurement:
+      name = "GoToMeasurement";
+      break;
+    case kSetBaudrate:
+      name = "SetBaudrate";
+      break;
+    case kBaudrateAck:
+      name = "Baudrate";
+      break;
+    case kGoToConfig:
+      name = "GoToConfig";
+      break;
+    case kMtData:
+      name = "MTData";
+      break;
+    case kMtData2:
+      name = "MTData2";
+      break;
+    case kWakeUp:
+      name = "WakeUp";
+      break;
+    case kWakeUpAck:
+      name = "WakeUpAck";
+      break;
+    case kReset:
+      name = "Reset";
+      break;
+    case kResetAck:
+      name = "ResetAck";
+      break;
+    case kError:
+      name = "Error";
+      break;
+    case kResetOrientation:
+      name = "ResetOrientation";
+      break;
+    case kSetOutputConfiguration:
+      name = "SetOutputConfiguration";
+      break;
+    case kSetOutputMode:
+      name = "SetOutputMode";
+      break;
+    case kSetOutputSettings:
+      name = "SetOutputSettings";
+      break;
+    case kSetOutputSkipFactor:
+      name = "SetOutputSkipFactor";
+      break;
+    default:
+      break;
   }
   const std::string hex = Hex(mid, 2);
   return name ? std::string(name) + " (" + hex + ")" : "message " + hex;
@@ -214,10 +271,12 @@ std::optional<Message> FrameReader::Next() {
 Result<LegacyLayout> LegacyLayout::From(std::uint16_t mode, std::uint32_t settings) {
   constexpr std::uint16_t kSupportedMode = 0x0001 | 0x0002 | 0x0004 | 0x0800;
   if (mode & ~kSupportedMode) {
-    return Status::Unsupported("output mode " + Hex(mode, 4) +
-                               " has fields the agent does not read (raw, aux, position, velocity)");
+    return Status::Unsupported(
+        "output mode " + Hex(mode, 4) +
+        " has fields the agent does not read (raw, aux, position, velocity)");
   }
-  if (!(mode & 0x0004)) return Status::Unsupported("output mode " + Hex(mode, 4) + " has no orientation");
+  if (!(mode & 0x0004))
+    return Status::Unsupported("output mode " + Hex(mode, 4) + " has no orientation");
   if ((settings & 0x0C) != 0) {
     return Status::Unsupported("output settings " + Hex(settings, 8) +
                                " ask for Euler or matrix orientation; the agent reads quaternions");
@@ -319,10 +378,12 @@ Result<OrientationSample> ParseMtData2(std::span<const std::uint8_t> payload) {
       s.orientation = Quat(ReadValue(d, precision), ReadValue(d + v, precision),
                            ReadValue(d + 2 * v, precision), ReadValue(d + 3 * v, precision));
     } else if (id == 0x1020) {
-      if (size != 2) return Status::Corrupt("MTData2 packet counter has " + std::to_string(size) + " bytes");
+      if (size != 2)
+        return Status::Corrupt("MTData2 packet counter has " + std::to_string(size) + " bytes");
       s.counter = ReadU16(d);
     } else if (id == 0x1060) {
-      if (size != 4) return Status::Corrupt("MTData2 sample time fine has " + std::to_string(size) + " bytes");
+      if (size != 4)
+        return Status::Corrupt("MTData2 sample time fine has " + std::to_string(size) + " bytes");
       s.sample_time_fine = ReadU32(d);
     }
     at += 3 + size;
@@ -345,11 +406,14 @@ Result<std::vector<std::uint32_t>> ParseDeviceIds(std::span<const std::uint8_t> 
 }
 
 bool IsXbusMaster(std::uint32_t device_id) { return (device_id & 0x00F00000) == 0x00100000; }
-bool IsXbusMaster(const DeviceId& id) { return id.bytes == 4 && IsXbusMaster(static_cast<std::uint32_t>(id.value)); }
+bool IsXbusMaster(const DeviceId& id) {
+  return id.bytes == 4 && IsXbusMaster(static_cast<std::uint32_t>(id.value));
+}
 
 std::string DeviceId::Hex() const {
   char buf[24];
-  std::snprintf(buf, sizeof buf, "%0*llX", bytes == 8 ? 16 : 8, static_cast<unsigned long long>(value));
+  std::snprintf(buf, sizeof buf, "%0*llX", bytes == 8 ? 16 : 8,
+                static_cast<unsigned long long>(value));
   return buf;
 }
 
@@ -358,34 +422,39 @@ Result<DeviceId> ParseDeviceId(std::span<const std::uint8_t> payload) {
   if (payload.size() == 4) {
     id.value = ReadU32(payload.data());
   } else if (payload.size() == 8) {
-    id.value = (static_cast<std::uint64_t>(ReadU32(payload.data())) << 32) | ReadU32(payload.data() + 4);
+    id.value =
+        (static_cast<std::uint64_t>(ReadU32(payload.data())) << 32) | ReadU32(payload.data() + 4);
     id.bytes = 8;
   } else {
-    return Status::Corrupt("DeviceID has " + std::to_string(payload.size()) +
-                           " bytes; a device sends 4 (MTx, MTi-1 to MTi-300, Xbus Master) or 8 (MTi-600 series)");
+    return Status::Corrupt(
+        "DeviceID has " + std::to_string(payload.size()) +
+        " bytes; a device sends 4 (MTx, MTi-1 to MTi-300, Xbus Master) or 8 (MTi-600 series)");
   }
   return id;
 }
 
 Result<BusConfiguration> ParseConfiguration(std::span<const std::uint8_t> payload) {
   if (payload.size() < kConfigurationHeaderBytes) {
-    return Status::Corrupt("Configuration has " + std::to_string(payload.size()) + " bytes, less than the " +
-                           std::to_string(kConfigurationHeaderBytes) + " of its header");
+    return Status::Corrupt("Configuration has " + std::to_string(payload.size()) +
+                           " bytes, less than the " + std::to_string(kConfigurationHeaderBytes) +
+                           " of its header");
   }
   const std::size_t n = ReadU16(payload.data() + 96);
   if (n > kMaxBusDevices) {
-    return Status::Unsupported("Configuration lists " + std::to_string(n) + " devices; the agent reads at most 10");
+    return Status::Unsupported("Configuration lists " + std::to_string(n) +
+                               " devices; the agent reads at most 10");
   }
   const std::size_t expected = kConfigurationHeaderBytes + kConfigurationDeviceBytes * n;
   if (payload.size() != expected) {
-    return Status::Corrupt("Configuration has " + std::to_string(payload.size()) + " bytes; " + std::to_string(n) +
-                           " devices need " + std::to_string(expected));
+    return Status::Corrupt("Configuration has " + std::to_string(payload.size()) + " bytes; " +
+                           std::to_string(n) + " devices need " + std::to_string(expected));
   }
   BusConfiguration c;
   c.master_id = ReadU32(payload.data());
   c.period = ReadU16(payload.data() + 4);
   for (std::size_t i = 0; i < n; ++i) {
-    const std::uint8_t* d = payload.data() + kConfigurationHeaderBytes + kConfigurationDeviceBytes * i;
+    const std::uint8_t* d =
+        payload.data() + kConfigurationHeaderBytes + kConfigurationDeviceBytes * i;
     c.devices.push_back({ReadU32(d), ReadU16(d + 4), ReadU16(d + 6), ReadU32(d + 8)});
   }
   return c;
@@ -403,8 +472,8 @@ struct BaudrateCodeEntry {
   std::uint8_t code;
 };
 constexpr BaudrateCodeEntry kBaudrateCodes[] = {
-    {921600, 0x80}, {460800, 0x00}, {230400, 0x01}, {115200, 0x02}, {76800, 0x03},
-    {57600, 0x04},  {38400, 0x05},  {28800, 0x06},  {19200, 0x07},  {14400, 0x08},
+    {921600, 0x80}, {460800, 0x00}, {230400, 0x01},  {115200, 0x02},  {76800, 0x03},
+    {57600, 0x04},  {38400, 0x05},  {28800, 0x06},   {19200, 0x07},   {14400, 0x08},
     {9600, 0x09},   {4800, 0x0B},   {2000000, 0x0C}, {4000000, 0x0D},
 };
 }  // namespace

@@ -111,7 +111,8 @@ struct OrientationSample {
   std::optional<Quat> orientation;       // as sent, not yet checked for unit norm; absent in an
                                          // MTData2 packet configured without it
   std::optional<std::uint16_t> counter;  // sample counter / packet counter when sent
-  std::optional<std::uint32_t> sample_time_fine;  // MTData2 sample time fine: 10 kHz ticks, wrapping
+  std::optional<std::uint32_t>
+      sample_time_fine;  // MTData2 sample time fine: 10 kHz ticks, wrapping
 };
 
 // MTData2 SampleTimeFine ticks per second.

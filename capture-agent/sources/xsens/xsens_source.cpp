@@ -52,7 +52,9 @@ std::string IdList(const std::vector<std::uint32_t>& ids) {
 // Bluetooth rfcomm ports carry no baud rate of their own: the wireless Xbus Master talks at
 // 921600, whatever the host's termios says. Named rfcommN, or a link to one.
 bool IsBluetoothPort(const std::string& path) {
-  auto rfcomm = [](const std::filesystem::path& p) { return p.filename().string().rfind("rfcomm", 0) == 0; };
+  auto rfcomm = [](const std::filesystem::path& p) {
+    return p.filename().string().rfind("rfcomm", 0) == 0;
+  };
   std::error_code ec;
   const std::filesystem::path target = std::filesystem::canonical(path, ec);
   return rfcomm(path) || (!ec && rfcomm(target));
@@ -65,29 +67,46 @@ Result<XsensOptions> ParseXsensOptions(const std::string& spec) {
   Result<SpecOptions> parsed = ParseSpecOptions(spec, '?', '&');
   if (!parsed.ok()) return parsed.status();
   o.path = parsed->head;
-  if (o.path.empty()) return Status::InvalidArgument("xsens: no serial port given (xsens:/dev/ttyUSB0)");
+  if (o.path.empty())
+    return Status::InvalidArgument("xsens: no serial port given (xsens:/dev/ttyUSB0)");
   for (const auto& [key, value] : parsed->options) {
     Result<long> n = ParseIntOption(key, value);
     if (key == "mode") {
-      if (value == "auto") o.mode = XsensOptions::Mode::kAuto;
-      else if (value == "mtdata2") o.mode = XsensOptions::Mode::kMtData2;
-      else if (value == "legacy") o.mode = XsensOptions::Mode::kLegacy;
-      else return Status::InvalidArgument("xsens: mode '" + value + "' is not auto, mtdata2 or legacy");
+      if (value == "auto")
+        o.mode = XsensOptions::Mode::kAuto;
+      else if (value == "mtdata2")
+        o.mode = XsensOptions::Mode::kMtData2;
+      else if (value == "legacy")
+        o.mode = XsensOptions::Mode::kLegacy;
+      else
+        return Status::InvalidArgument("xsens: mode '" + value +
+                                       "' is not auto, mtdata2 or legacy");
       continue;
     }
     if (!n.ok()) return n.status();
-    if (key == "baud" && *n > 0 && *n <= 4000000) o.baud = static_cast<unsigned>(*n);
-    else if (key == "negotiate" && (*n == 0 || *n == 1)) o.negotiate = *n == 1;
-    else if (key == "stopbits" && (*n == 1 || *n == 2)) o.stop_bits = static_cast<unsigned>(*n);
-    else if (key == "timeout_ms" && *n >= 10 && *n <= 60000) o.step_timeout_ms = static_cast<int>(*n);
-    else if (key == "retries" && *n >= 1 && *n <= 10) o.retries = static_cast<int>(*n);
+    if (key == "baud" && *n > 0 && *n <= 4000000)
+      o.baud = static_cast<unsigned>(*n);
+    else if (key == "negotiate" && (*n == 0 || *n == 1))
+      o.negotiate = *n == 1;
+    else if (key == "stopbits" && (*n == 1 || *n == 2))
+      o.stop_bits = static_cast<unsigned>(*n);
+    else if (key == "timeout_ms" && *n >= 10 && *n <= 60000)
+      o.step_timeout_ms = static_cast<int>(*n);
+    else if (key == "retries" && *n >= 1 && *n <= 10)
+      o.retries = static_cast<int>(*n);
     else if (key == "wake_ms" && *n >= 50 && *n <= 60000)
       o.wake_ms = static_cast<int>(*n);
-    else if (key == "buspower" && (*n == 0 || *n == 1)) o.bus_power = *n == 1;
-    else if (key == "period" && *n >= 225 && *n <= 65535) o.period = static_cast<std::uint16_t>(*n);
-    else if (key == "reopen_ms" && *n >= 10 && *n <= 60000) o.reopen_min_ms = static_cast<int>(*n);
-    else if (key == "reopen_max_ms" && *n >= 10 && *n <= 600000) o.reopen_max_ms = static_cast<int>(*n);
-    else return Status::InvalidArgument("xsens: option " + key + "=" + value + " is unknown or out of range");
+    else if (key == "buspower" && (*n == 0 || *n == 1))
+      o.bus_power = *n == 1;
+    else if (key == "period" && *n >= 225 && *n <= 65535)
+      o.period = static_cast<std::uint16_t>(*n);
+    else if (key == "reopen_ms" && *n >= 10 && *n <= 60000)
+      o.reopen_min_ms = static_cast<int>(*n);
+    else if (key == "reopen_max_ms" && *n >= 10 && *n <= 600000)
+      o.reopen_max_ms = static_cast<int>(*n);
+    else
+      return Status::InvalidArgument("xsens: option " + key + "=" + value +
+                                     " is unknown or out of range");
   }
   if (o.reopen_max_ms < o.reopen_min_ms) o.reopen_max_ms = o.reopen_min_ms;
   return o;
@@ -142,7 +161,9 @@ struct XsensSource::Port {
   // `block_bytes`, for an Xbus Master, what one MT adds to the message.
   Result<bool> FitLink(const XsensOptions& o, std::size_t wire_bytes, double hz,
                        const std::string& what, std::size_t block_bytes) {
-    const auto usable = [&](unsigned rate) { return xbus::LineBytesPerSecond(rate, o.stop_bits) * kLineShare; };
+    const auto usable = [&](unsigned rate) {
+      return xbus::LineBytesPerSecond(rate, o.stop_bits) * kLineShare;
+    };
     const double need = static_cast<double>(wire_bytes) * hz;
     if (need <= usable(link.baud())) return false;
     const std::string numbers =
@@ -154,7 +175,8 @@ struct XsensSource::Port {
     std::string why;  // when the rate is not to be changed
     if (link.bluetooth())
       why = "a Bluetooth link has no rate the agent could change";
-    else if (!o.negotiate) why = "negotiate=0 keeps the device's rate";
+    else if (!o.negotiate)
+      why = "negotiate=0 keeps the device's rate";
     std::vector<std::string> refused;  // what each SetBaudrate tried came to
     for (unsigned rate : kXbusRates) {
       if (link.bluetooth() || !o.negotiate) break;
@@ -176,12 +198,15 @@ struct XsensSource::Port {
     std::string fix;
     if (!mtdata2) {
       const double period = std::ceil(kPeriodHz / max_hz);
-      if (period <= 65535) fix = "period=" + Number(period) + " (" + Number(kPeriodHz / period, 1) + " Hz)";
+      if (period <= 65535)
+        fix = "period=" + Number(period) + " (" + Number(kPeriodHz / period, 1) + " Hz)";
     }
     if (block_bytes > 0) {
       const double per_message = usable(link.baud()) / hz;
-      const double mts = std::floor((per_message - static_cast<double>(xbus::WireBytes(2))) / block_bytes);
-      if (mts >= 1) fix += (fix.empty() ? "" : " or ") + std::string("at most ") + Number(mts) + " MTx";
+      const double mts =
+          std::floor((per_message - static_cast<double>(xbus::WireBytes(2))) / block_bytes);
+      if (mts >= 1)
+        fix += (fix.empty() ? "" : " or ") + std::string("at most ") + Number(mts) + " MTx";
     }
     return Status::FailedPrecondition(name + ": " + numbers + "; " + why +
                                       ": not streaming output that would overflow the line" +
@@ -235,9 +260,11 @@ struct XsensSource::Port {
     {
       MutexLock config(config_mu);
       if (bus) {
-        found.summary = "Xbus Master " + device_id.Hex() + " with " + std::to_string(bus_ids.size()) + " MTx" + at;
+        found.summary = "Xbus Master " + device_id.Hex() + " with " +
+                        std::to_string(bus_ids.size()) + " MTx" + at;
       } else {
-        found.summary = std::string(mtdata2 ? "MTi " : "MT ") + device_id.Hex() + (mtdata2 ? " (MTData2)" : " (MTData)") + at;
+        found.summary = std::string(mtdata2 ? "MTi " : "MT ") + device_id.Hex() +
+                        (mtdata2 ? " (MTData2)" : " (MTData)") + at;
       }
       found.baud = link.baud();
     }
@@ -259,7 +286,8 @@ struct XsensSource::Port {
     if (!init.ok()) return init.status();
     Result<std::vector<std::uint32_t>> listed = xbus::ParseDeviceIds(init->data);
     if (!listed.ok()) return listed.status().WithContext(name + ": InitBusResults");
-    if (listed->empty()) return Status::FailedPrecondition(name + ": the Xbus Master found no MTx on its bus");
+    if (listed->empty())
+      return Status::FailedPrecondition(name + ": the Xbus Master found no MTx on its bus");
 
     // The Configuration is what Xsens' host code takes the bus order from, and BusData follows it.
     Result<xbus::Message> conf =
@@ -270,13 +298,15 @@ struct XsensSource::Port {
     std::vector<std::uint32_t> order;
     for (const xbus::ConfiguredDevice& d : c->devices) {
       if (std::find(order.begin(), order.end(), d.device_id) != order.end()) {
-        return Status::Corrupt(name + ": the Xbus Master's configuration lists MT " + DeviceIdHex(d.device_id) + " twice");
+        return Status::Corrupt(name + ": the Xbus Master's configuration lists MT " +
+                               DeviceIdHex(d.device_id) + " twice");
       }
       order.push_back(d.device_id);
     }
     if (order.empty()) {
-      return Status::FailedPrecondition(name + ": the Xbus Master's configuration lists no MTx (InitBusResults listed " +
-                                        std::to_string(listed->size()) + ")");
+      return Status::FailedPrecondition(
+          name + ": the Xbus Master's configuration lists no MTx (InitBusResults listed " +
+          std::to_string(listed->size()) + ")");
     }
     if (c->master_id != device_id.value) {
       link.Notice(name + ": the Xbus Master's configuration names master " +
@@ -300,7 +330,8 @@ struct XsensSource::Port {
     std::vector<std::uint8_t> mode, settings;
     xbus::AppendU16(mode, xbus::kOutputModeOrientation);
     xbus::AppendU32(settings, xbus::kSettingsQuaternionFloat);
-    const xbus::LegacyLayout layout = *xbus::LegacyLayout::From(xbus::kOutputModeOrientation, xbus::kSettingsQuaternionFloat);
+    const xbus::LegacyLayout layout =
+        *xbus::LegacyLayout::From(xbus::kOutputModeOrientation, xbus::kSettingsQuaternionFloat);
     payload = 2;
     for (std::size_t i = 0; i < bus_ids.size(); ++i) {
       const auto bid = static_cast<std::uint8_t>(i + 1);
@@ -310,7 +341,8 @@ struct XsensSource::Port {
           link.Transact(bid, xbus::kReqDataLength, {}, xbus::kDataLength, o);
       if (!len.ok()) return len.status();
       if (len->data.size() != 2 || xbus::ReadU16(len->data.data()) != layout.BlockBytes()) {
-        return Status::Unsupported(name + ": bus device " + std::to_string(bid) + " reports a data length other than the " +
+        return Status::Unsupported(name + ": bus device " + std::to_string(bid) +
+                                   " reports a data length other than the " +
                                    std::to_string(layout.BlockBytes()) + " bytes of a quaternion");
       }
       layouts.push_back(layout);
@@ -328,13 +360,17 @@ struct XsensSource::Port {
     if (o.mode != XsensOptions::Mode::kLegacy) {
       // Quaternion at 100 Hz, packet counter and sample time fine with every packet (0xFFFF).
       std::vector<std::uint8_t> config;
-      for (auto [id, rate] : {std::pair<std::uint16_t, std::uint16_t>{0x2010, 100}, {0x1020, 0xFFFF}, {0x1060, 0xFFFF}}) {
+      for (auto [id, rate] : {std::pair<std::uint16_t, std::uint16_t>{0x2010, 100},
+                              {0x1020, 0xFFFF},
+                              {0x1060, 0xFFFF}}) {
         xbus::AppendU16(config, id);
         xbus::AppendU16(config, rate);
       }
       Status s = link.Ack(xbus::kMasterBid, xbus::kSetOutputConfiguration, config, o);
-      if (s.ok()) mtdata2 = true;
-      else if (o.mode == XsensOptions::Mode::kMtData2) return s;
+      if (s.ok())
+        mtdata2 = true;
+      else if (o.mode == XsensOptions::Mode::kMtData2)
+        return s;
     }
     if (mtdata2) {
       payload = kMtData2Payload;
@@ -359,7 +395,8 @@ struct XsensSource::Port {
       link.Notice(name + ": SetOutputSkipFactor (0xD4) refused (" + xbus::DescribeError(*skipped) +
                   "); going on");
     }
-    layouts = {*xbus::LegacyLayout::From(xbus::kOutputModeOrientation, xbus::kSettingsSampleCounter)};
+    layouts = {
+        *xbus::LegacyLayout::From(xbus::kOutputModeOrientation, xbus::kSettingsSampleCounter)};
     payload = layouts[0].BlockBytes();
     return Status::Ok();
   }
@@ -371,8 +408,9 @@ struct XsensSource::Port {
     return kNoSourceTime;
   }
 
-  void Deliver(std::vector<SensorSample>& samples, const xbus::OrientationSample& s, const std::string& id_hex,
-               std::size_t bus_position, Clock::time_point arrival, double source_time_s) {
+  void Deliver(std::vector<SensorSample>& samples, const xbus::OrientationSample& s,
+               const std::string& id_hex, std::size_t bus_position, Clock::time_point arrival,
+               double source_time_s) {
     const std::string key = "xsens:" + id_hex;
     if (!s.orientation) {
       sink->OnDropped(key, "packet has no orientation");
@@ -507,8 +545,9 @@ void XsensSource::Reopen(const std::string& why) {
   port.link.Close();
   SetTrouble("device lost, reopening");
   port.sink->OnNotice(why + ": the device is gone; recording goes on, and " + options_.path +
-                      " is opened again every " + std::to_string(options_.reopen_min_ms) + " ms doubling to " +
-                      std::to_string(options_.reopen_max_ms) + " ms until it answers");
+                      " is opened again every " + std::to_string(options_.reopen_min_ms) +
+                      " ms doubling to " + std::to_string(options_.reopen_max_ms) +
+                      " ms until it answers");
   auto backoff = std::chrono::milliseconds(options_.reopen_min_ms);
   std::string said;
   for (;;) {
@@ -528,7 +567,8 @@ void XsensSource::Reopen(const std::string& why) {
     backoff = std::min(backoff * 2, std::chrono::milliseconds(options_.reopen_max_ms));
   }
   SetTrouble("");
-  port.sink->OnNotice(port.name + ": the device is back (" + device_summary() + "), configured again; streaming");
+  port.sink->OnNotice(port.name + ": the device is back (" + device_summary() +
+                      "), configured again; streaming");
 }
 
 void XsensSource::Stop() {
@@ -542,8 +582,10 @@ void XsensSource::Stop() {
 }
 
 Status XsensSource::ResetDeviceHeading() {
-  if (!port_ || !reader_.joinable()) return Status::FailedPrecondition(Describe() + " is not streaming");
-  if (std::string trouble = Trouble(); !trouble.empty()) return Status::FailedPrecondition(Describe() + ": " + trouble);
+  if (!port_ || !reader_.joinable())
+    return Status::FailedPrecondition(Describe() + " is not streaming");
+  if (std::string trouble = Trouble(); !trouble.empty())
+    return Status::FailedPrecondition(Describe() + ": " + trouble);
   std::vector<std::uint8_t> heading;
   xbus::AppendU16(heading, 1);
   std::vector<std::uint8_t> frames;

@@ -1,9 +1,9 @@
 // Xsens hardware over a serial port (USB-serial, Bluetooth rfcomm): an Xbus Master with up to ten
 // MTx, a single MTx/MTi with legacy MTData, or an MTi with MTData2. Start() configures the device
-// (docs/capture-agent.md, "Xsens") and fails naming the step that got no answer; then a thread reads
-// orientations until Stop(). When the port fails while streaming (the device unplugged, a read
-// error, end of file) the source says so, keeps retrying the same path with backoff and, once it
-// opens, configures the device again and goes on delivering.
+// (docs/capture-agent.md, "Xsens") and fails naming the step that got no answer; then a thread
+// reads orientations until Stop(). When the port fails while streaming (the device unplugged, a
+// read error, end of file) the source says so, keeps retrying the same path with backoff and, once
+// it opens, configures the device again and goes on delivering.
 //
 // The link rate: configuration works out how many bytes a second the configured output needs and
 // never streams more than the line carries. When the device's rate is too low it changes it with
@@ -23,7 +23,7 @@
 namespace emotion::agent {
 
 struct XsensOptions {
-  std::string path;              // /dev/ttyUSB0
+  std::string path;  // /dev/ttyUSB0
   // The rate the device is expected at; 0: 921600 on a Bluetooth port (rfcommN: the wireless
   // Xbus Master's rate), 115200 otherwise. A device that does not answer there is looked for at
   // 921600, 460800, 230400 and 115200 (an earlier run may have changed its rate).
@@ -31,15 +31,16 @@ struct XsensOptions {
   // Whether the agent may change the device's rate (SetBaudrate) when the output needs more than
   // the line carries. Never over Bluetooth, where the host's rate setting means nothing.
   bool negotiate = true;
-  unsigned stop_bits = 2;        // Xsens' host code uses 2 for MTx and Xbus Master; 2 is also read fine by 1-stop-bit devices
-  int step_timeout_ms = 1000;    // per configuration step
-  int retries = 3;               // attempts per configuration step
+  unsigned stop_bits = 2;  // Xsens' host code uses 2 for MTx and Xbus Master; 2 is also read fine
+                           // by 1-stop-bit devices
+  int step_timeout_ms = 1000;  // per configuration step
+  int retries = 3;             // attempts per configuration step
   // After the Reset that makes a new rate take effect: how long the device may take to restart
   // and send WakeUp at that rate (xbus.md, "Link layer").
   int wake_ms = 2000;
-  bool bus_power = false;        // send BusPower(1) before InitBus (polarity uncertain, xbus.md)
+  bool bus_power = false;  // send BusPower(1) before InitBus (polarity uncertain, xbus.md)
   enum class Mode { kAuto, kMtData2, kLegacy } mode = Mode::kAuto;  // for a single device
-  std::uint16_t period = 1152;   // 1/115200 s units: 100 Hz
+  std::uint16_t period = 1152;                                      // 1/115200 s units: 100 Hz
   // A port that fails while streaming (unplugged) is reopened after this, doubling to the max.
   int reopen_min_ms = 500;
   int reopen_max_ms = 5000;
@@ -67,7 +68,7 @@ class XsensSource final : public Source {
 
   // After Start: each sensor the device has, for `emotion-agent devices`.
   struct Sensor {
-    std::string id;        // as the device gave it: 8 hex digits (4-byte id) or 16 (8-byte id)
+    std::string id;  // as the device gave it: 8 hex digits (4-byte id) or 16 (8-byte id)
     std::size_t id_bytes = 4;
     std::string key;       // "xsens:<id>"
     std::string position;  // "xsens:busN" on an Xbus Master, else ""

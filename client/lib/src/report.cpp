@@ -41,7 +41,8 @@ std::string MilestoneName(const ReportInput& in, std::uint32_t k) {
 std::string SegmentNameCell(const ReportInput& in, const SegmentFeedback& s) {
   std::string cell = std::to_string(s.index) + ". " + HtmlEscape(MilestoneName(in, s.index));
   if (s.skipped) return cell + " <span class=\"skipped\">skipped</span>";
-  const bool known = in.routine.has_value() && s.index >= 1 && s.index <= in.routine->milestones.size();
+  const bool known =
+      in.routine.has_value() && s.index >= 1 && s.index <= in.routine->milestones.size();
   if (known && std::isfinite(s.gate_tolerance_deg) &&
       s.gate_tolerance_deg > in.routine->milestones[s.index - 1].gate.tolerance_deg + 1e-6) {
     cell += " <span class=\"widened\">held within " + Num(s.gate_tolerance_deg, 0) + "&deg;</span>";
@@ -60,7 +61,8 @@ std::string DeviationWords(const SegmentFeedback& s) {
 
 // Grouped vertical bars on a 0..100 axis: one group per label, one bar per series.
 // `name` is what a screen reader says for the chart.
-std::string BarChart(const std::string& id, const std::string& name, const std::vector<std::string>& labels,
+std::string BarChart(const std::string& id, const std::string& name,
+                     const std::vector<std::string>& labels,
                      const std::vector<std::pair<std::string, std::vector<double>>>& series,
                      double lo, double hi, const std::string& unit) {
   const double w = 860, h = 360, left = 110, bottom = 130, top = 30;
@@ -68,9 +70,12 @@ std::string BarChart(const std::string& id, const std::string& name, const std::
   const std::size_t groups = labels.size(), n = series.size();
   const double group_w = groups ? plot_w / static_cast<double>(groups) : plot_w;
   const double bar_w = (group_w * 0.8) / static_cast<double>(std::max<std::size_t>(n, 1));
-  auto y_of = [&](double v) { return top + plot_h * (1.0 - (std::clamp(v, lo, hi) - lo) / (hi - lo)); };
+  auto y_of = [&](double v) {
+    return top + plot_h * (1.0 - (std::clamp(v, lo, hi) - lo) / (hi - lo));
+  };
   std::string s = "<svg id=\"" + id + "\" class=\"chart\" viewBox=\"0 0 " + Coord(w) + " " +
-                  Coord(h) + "\" xmlns=\"http://www.w3.org/2000/svg\" role=\"img\" aria-label=\"" + HtmlEscape(name) + "\">";
+                  Coord(h) + "\" xmlns=\"http://www.w3.org/2000/svg\" role=\"img\" aria-label=\"" +
+                  HtmlEscape(name) + "\">";
   for (int i = 0; i <= 4; ++i) {
     const double v = lo + (hi - lo) * i / 4.0;
     s += "<line x1=\"" + Coord(left) + "\" x2=\"" + Coord(w - 10) + "\" y1=\"" + Coord(y_of(v)) +
@@ -91,8 +96,8 @@ std::string BarChart(const std::string& id, const std::string& name, const std::
     }
     s += "<text x=\"" + Coord(gx + group_w * 0.4) + "\" y=\"" + Coord(h - bottom + 14) +
          "\" text-anchor=\"end\" font-size=\"11\" transform=\"rotate(-35 " +
-         Coord(gx + group_w * 0.4) + " " + Coord(h - bottom + 14) + ")\">" +
-         HtmlEscape(labels[g]) + "</text>";
+         Coord(gx + group_w * 0.4) + " " + Coord(h - bottom + 14) + ")\">" + HtmlEscape(labels[g]) +
+         "</text>";
   }
   double lx = left;
   for (std::size_t k = 0; k < n; ++k) {
@@ -112,8 +117,9 @@ struct Line {
 };
 
 // The y axis fits the data, or spans [y_lo, y_hi] when both are given (scores: 0 to 100).
-std::string LineChart(const std::string& id, const std::string& name, const std::vector<Line>& lines,
-                      const std::string& x_unit, const std::string& y_unit,
+std::string LineChart(const std::string& id, const std::string& name,
+                      const std::vector<Line>& lines, const std::string& x_unit,
+                      const std::string& y_unit,
                       double y_lo = std::numeric_limits<double>::quiet_NaN(),
                       double y_hi = std::numeric_limits<double>::quiet_NaN()) {
   const double w = 420, h = 220, left = 44, bottom = 34, top = 12;
@@ -138,7 +144,8 @@ std::string LineChart(const std::string& id, const std::string& name, const std:
   auto px = [&](double v) { return left + pw * (v - x0) / (x1 - x0); };
   auto py = [&](double v) { return top + ph * (1.0 - (v - y0) / (y1 - y0)); };
   std::string s = "<svg id=\"" + id + "\" class=\"chart\" viewBox=\"0 0 " + Coord(w) + " " +
-                  Coord(h) + "\" xmlns=\"http://www.w3.org/2000/svg\" role=\"img\" aria-label=\"" + HtmlEscape(name) + "\">";
+                  Coord(h) + "\" xmlns=\"http://www.w3.org/2000/svg\" role=\"img\" aria-label=\"" +
+                  HtmlEscape(name) + "\">";
   s += "<rect x=\"" + Coord(left) + "\" y=\"" + Coord(top) + "\" width=\"" + Coord(pw) +
        "\" height=\"" + Coord(ph) + "\" fill=\"none\" stroke=\"#ccc\"/>";
   for (int i = 0; i <= 2; ++i) {
@@ -159,13 +166,13 @@ std::string LineChart(const std::string& id, const std::string& name, const std:
          std::string(l.colour) + "\" points=\"" + pts + "\"/>";
     // A single value would be no line at all: a dot.
     if (l.x.size() == 1 && !l.y.empty() && std::isfinite(l.y[0])) {
-      s += "<circle cx=\"" + Coord(px(l.x[0])) + "\" cy=\"" + Coord(py(l.y[0])) + "\" r=\"3\" fill=\"" +
-           std::string(l.colour) + "\"/>";
+      s += "<circle cx=\"" + Coord(px(l.x[0])) + "\" cy=\"" + Coord(py(l.y[0])) +
+           "\" r=\"3\" fill=\"" + std::string(l.colour) + "\"/>";
     }
     s += "<line x1=\"" + Coord(lx) + "\" x2=\"" + Coord(lx + 14) + "\" y1=\"" + Coord(h - 6) +
-         "\" y2=\"" + Coord(h - 6) + "\" stroke=\"" + l.colour + "\" stroke-width=\"2\"/><text x=\"" +
-         Coord(lx + 18) + "\" y=\"" + Coord(h - 2) + "\" font-size=\"10\">" + HtmlEscape(l.name) +
-         "</text>";
+         "\" y2=\"" + Coord(h - 6) + "\" stroke=\"" + l.colour +
+         "\" stroke-width=\"2\"/><text x=\"" + Coord(lx + 18) + "\" y=\"" + Coord(h - 2) +
+         "\" font-size=\"10\">" + HtmlEscape(l.name) + "</text>";
     lx += 90;
   }
   return s + "</svg>";
@@ -192,12 +199,23 @@ std::string HtmlEscape(const std::string& text) {
   out.reserve(text.size());
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -216,11 +234,13 @@ const std::string& ReportCss() {
   static const std::string css =
       "body{font-family:sans-serif;margin:24px auto;max-width:900px;color:#222}"
       "h1{font-size:22px}h2{font-size:17px;margin-top:28px;border-bottom:1px solid #ddd}"
-      "table{border-collapse:collapse;font-size:13px}td,th{padding:3px 8px;border-bottom:1px solid #eee;"
+      "table{border-collapse:collapse;font-size:13px}td,th{padding:3px 8px;border-bottom:1px solid "
+      "#eee;"
       "text-align:right}td:first-child,th:first-child,td.l{text-align:left}"
       ".score{font-size:40px;font-weight:bold}.cards{display:flex;gap:24px}.card{padding:8px 16px;"
       "background:#f5f7fa;border-radius:8px}.curves{display:flex;flex-wrap:wrap;gap:12px}"
-      "svg.chart{width:100%;height:auto}.curves svg.chart{width:420px}.skipped{color:#9a4f00;font-weight:bold}"
+      "svg.chart{width:100%;height:auto}.curves "
+      "svg.chart{width:420px}.skipped{color:#9a4f00;font-weight:bold}"
       ".widened{color:#595959}.fine{color:#595959;font-size:11px}";
   return css;
 }
@@ -236,8 +256,8 @@ std::string ProgressChart(const std::string& id, const std::vector<ProgressEntry
     timing.y.push_back(progress[i].timing);
     smooth.y.push_back(progress[i].smoothness);
   }
-  return LineChart(id, "The four scores of each session, 0 to 100, oldest first", {score, pose, timing, smooth}, "",
-                   "", 0, 100);
+  return LineChart(id, "The four scores of each session, 0 to 100, oldest first",
+                   {score, pose, timing, smooth}, "", "", 0, 100);
 }
 
 std::string RenderReportHtml(const ReportInput& in) {
@@ -248,10 +268,11 @@ std::string RenderReportHtml(const ReportInput& in) {
   h += "<style>" + ReportCss() + "</style></head><body>\n";
   h += "<h1>E-Motion report</h1>\n<p><b>Patient:</b> " + HtmlEscape(in.patient) +
        " &nbsp; <b>Routine:</b> " + HtmlEscape(routine_title) + " &nbsp; <b>Date:</b> " +
-       HtmlEscape(in.date) + (in.session.empty() ? "" : " &nbsp; <b>Take:</b> " + HtmlEscape(in.session)) +
-       "</p>\n";
+       HtmlEscape(in.date) +
+       (in.session.empty() ? "" : " &nbsp; <b>Take:</b> " + HtmlEscape(in.session)) + "</p>\n";
   h += RenderReportBody(in);
-  h += "<p class=\"fine\">Written by emotionctl. Scores are 0 to 100; see docs/coach.md for how they "
+  h += "<p class=\"fine\">Written by emotionctl. Scores are 0 to 100; see docs/coach.md for how "
+       "they "
        "are computed.</p>\n</body></html>\n";
   return h;
 }
@@ -265,12 +286,13 @@ std::string RenderReportBody(const ReportInput& in) {
                                                   {"Timing", fb.overall.timing_score},
                                                   {"Smoothness", fb.overall.smoothness_score}};
   for (const auto& [name, v] : cards) {
-    h += std::string("<div class=\"card\"><div>") + name + "</div><div class=\"score\">" + Num(v, 0) +
-         "</div></div>";
+    h += std::string("<div class=\"card\"><div>") + name + "</div><div class=\"score\">" +
+         Num(v, 0) + "</div></div>";
   }
   h += "</div>\n";
   if (fb.worst_segment > 0) {
-    h += "<p>The weakest part was <b>" + HtmlEscape(MilestoneName(in, fb.worst_segment)) + "</b>.</p>\n";
+    h += "<p>The weakest part was <b>" + HtmlEscape(MilestoneName(in, fb.worst_segment)) +
+         "</b>.</p>\n";
   }
 
   std::vector<std::string> labels;
@@ -286,10 +308,12 @@ std::string RenderReportBody(const ReportInput& in) {
     sparc_e.push_back(-s.smoothness.expert_sparc);
   }
   h += "<h2>Scores per milestone</h2>\n";
-  h += BarChart("scores-chart", "Pose, timing, smoothness and combined score of each milestone, 0 to 100", labels,
-                {{"pose", pose}, {"timing", timing}, {"smoothness", smooth}, {"combined", combined}},
-                0, 100, "");
-  h += "\n<table id=\"scores-table\"><tr><th>Milestone</th><th>Score</th><th>Pose</th><th>Off by</th>"
+  h += BarChart(
+      "scores-chart", "Pose, timing, smoothness and combined score of each milestone, 0 to 100",
+      labels, {{"pose", pose}, {"timing", timing}, {"smoothness", smooth}, {"combined", combined}},
+      0, 100, "");
+  h += "\n<table id=\"scores-table\"><tr><th>Milestone</th><th>Score</th><th>Pose</th><th>Off "
+       "by</th>"
        "<th>Timing</th><th>Tempo</th><th>Waited</th><th>Smoothness</th><th>Weakest joints</th>"
        "<th>What was off</th></tr>\n";
   for (const SegmentFeedback& s : fb.segments) {
@@ -301,16 +325,18 @@ std::string RenderReportBody(const ReportInput& in) {
                "&deg;";
     }
     if (worst.empty()) worst = "none";
-    h += "<tr><td class=\"l\">" + SegmentNameCell(in, s) + "</td><td>" + Num(s.score, 0) + "</td><td>" +
-         Num(s.pose.score, 0) + "</td><td>" +
-         Num(s.pose.geodesic_deg) + "&deg;</td><td>" + Num(s.timing.score, 0) + "</td><td>" +
-         Num(s.timing.tempo_ratio, 2) + "&times;</td><td>" + Num(s.timing.wait_s) + " s</td><td>" +
-         Num(s.smoothness.score, 0) + "</td><td class=\"l\">" + worst + "</td><td class=\"l\">" +
-         DeviationWords(s) + "</td></tr>\n";
+    h += "<tr><td class=\"l\">" + SegmentNameCell(in, s) + "</td><td>" + Num(s.score, 0) +
+         "</td><td>" + Num(s.pose.score, 0) + "</td><td>" + Num(s.pose.geodesic_deg) +
+         "&deg;</td><td>" + Num(s.timing.score, 0) + "</td><td>" + Num(s.timing.tempo_ratio, 2) +
+         "&times;</td><td>" + Num(s.timing.wait_s) + " s</td><td>" + Num(s.smoothness.score, 0) +
+         "</td><td class=\"l\">" + worst + "</td><td class=\"l\">" + DeviationWords(s) +
+         "</td></tr>\n";
   }
   h += "</table>\n";
-  if (std::any_of(fb.segments.begin(), fb.segments.end(), [](const SegmentFeedback& s) { return s.skipped; })) {
-    h += "<p><span class=\"skipped\">skipped</span>: the patient did not hold the pose, and the coach "
+  if (std::any_of(fb.segments.begin(), fb.segments.end(),
+                  [](const SegmentFeedback& s) { return s.skipped; })) {
+    h += "<p><span class=\"skipped\">skipped</span>: the patient did not hold the pose, and the "
+         "coach "
          "went on after they had tried for a while.</p>\n";
   }
 
@@ -323,35 +349,42 @@ std::string RenderReportBody(const ReportInput& in) {
   h += "<h2>Joint angles in the weakest parts</h2>\n<p>Each curve is the body segment's angle away "
        "from the standing start pose, in degrees, from the start of the part; the expert in blue, "
        "the player in red.</p><div class=\"curves\" id=\"curves\">\n";
-  const Pose reference = in.routine ? in.routine->start_pose
-                                    : (in.expert.frames.empty() ? IdentityPose() : in.expert.frames[0].pose);
+  const Pose reference =
+      in.routine ? in.routine->start_pose
+                 : (in.expert.frames.empty() ? IdentityPose() : in.expert.frames[0].pose);
   for (const SegmentFeedback* s : weakest) {
     if (s->worst_bones.empty()) continue;
     const Segment bone = s->worst_bones.front();
     std::size_t ef = 0, el = 0, pf = 0, pl = 0;
-    if (!SegmentFrames(in.expert, s->index, ef, el) || !SegmentFrames(in.player, s->index, pf, pl)) {
+    if (!SegmentFrames(in.expert, s->index, ef, el) ||
+        !SegmentFrames(in.player, s->index, pf, pl)) {
       continue;
     }
     Line expert{"expert", kExpertColour, {}, JointAngleCurve(in.expert, ef, el, bone, reference)};
     Line player{"player", kPlayerColour, {}, JointAngleCurve(in.player, pf, pl, bone, reference)};
-    for (std::size_t i = ef; i <= el; ++i) expert.x.push_back(in.expert.frames[i].time_s - in.expert.frames[ef].time_s);
-    for (std::size_t i = pf; i <= pl; ++i) player.x.push_back(in.player.frames[i].time_s - in.player.frames[pf].time_s);
+    for (std::size_t i = ef; i <= el; ++i)
+      expert.x.push_back(in.expert.frames[i].time_s - in.expert.frames[ef].time_s);
+    for (std::size_t i = pf; i <= pl; ++i)
+      player.x.push_back(in.player.frames[i].time_s - in.player.frames[pf].time_s);
     h += "<div><b>" + std::to_string(s->index) + ". " + HtmlEscape(MilestoneName(in, s->index)) +
          "</b>: " + std::string(SegmentSpokenName(bone)) + "<br>";
     h += LineChart("curve-" + std::to_string(s->index),
-                   std::string(SegmentSpokenName(bone)) + " angle in degrees over the part, expert and player",
+                   std::string(SegmentSpokenName(bone)) +
+                       " angle in degrees over the part, expert and player",
                    {expert, player}, " s", "&deg;") +
          "</div>\n";
   }
   h += "</div>\n";
 
-  h += "<h2>Smoothness per milestone</h2>\n<p>Spectral arc length (SPARC) of the angular speed, shown "
+  h += "<h2>Smoothness per milestone</h2>\n<p>Spectral arc length (SPARC) of the angular speed, "
+       "shown "
        "as &minus;SPARC: lower is smoother.</p>\n";
   double sparc_top = 4.0;
   for (double v : sparc_p) {
     if (std::isfinite(v)) sparc_top = std::max(sparc_top, std::ceil(v));
   }
-  h += BarChart("smoothness-chart", "Minus SPARC of each milestone, player and expert: lower is smoother", labels,
+  h += BarChart("smoothness-chart",
+                "Minus SPARC of each milestone, player and expert: lower is smoother", labels,
                 {{"player", sparc_p}, {"expert", sparc_e}}, 0, sparc_top, "");
 
   h += "\n<h2>Progress</h2>\n";

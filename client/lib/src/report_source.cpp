@@ -82,7 +82,8 @@ bool FetchReport(const std::shared_ptr<grpc::Channel>& channel, const std::strin
     return Failed(error, st, st.error_message());
   }
   auto feedback = FeedbackFromJson(feedback_resp.json());
-  if (!feedback.ok()) return Failed(error, {}, "the server's feedback: " + feedback.status().message());
+  if (!feedback.ok())
+    return Failed(error, {}, "the server's feedback: " + feedback.status().message());
   Take player;
   if (!FetchSessionTake(channel, token, session_id, player, error)) return false;
   v1::GetRoutineRequest rreq;
@@ -102,7 +103,8 @@ bool FetchReport(const std::shared_ptr<grpc::Channel>& channel, const std::strin
   v1::Account me;
   if (accounts->ListAccounts(Call(token).get(), v1::ListAccountsRequest(), &list).ok()) {
     for (const auto& a : list.accounts()) {
-      if (a.id() == session.patient_id()) out.patient = a.display_name().empty() ? a.name() : a.display_name();
+      if (a.id() == session.patient_id())
+        out.patient = a.display_name().empty() ? a.name() : a.display_name();
     }
   } else if (accounts->WhoAmI(Call(token).get(), v1::WhoAmIRequest(), &me).ok() &&
              me.id() == session.patient_id()) {
@@ -120,8 +122,8 @@ bool FetchReport(const std::shared_ptr<grpc::Channel>& channel, const std::strin
   v1::GetProgressResponse progress;
   if (history->GetProgress(Call(token).get(), preq, &progress).ok()) {
     for (const auto& p : progress.points()) {
-      out.progress.push_back({DateText(p.started_unix()), p.score(), p.pose_score(), p.timing_score(),
-                              p.smoothness_score()});
+      out.progress.push_back({DateText(p.started_unix()), p.score(), p.pose_score(),
+                              p.timing_score(), p.smoothness_score()});
     }
   }
   return true;

@@ -11,8 +11,10 @@ std::string TokenKey(std::string_view token, std::string_view label) {
   static const int initialised = sodium_init();  // idempotent; the HMAC needs no more than this
   (void)initialised;
   crypto_auth_hmacsha256_state state;
-  crypto_auth_hmacsha256_init(&state, reinterpret_cast<const unsigned char*>(token.data()), token.size());
-  crypto_auth_hmacsha256_update(&state, reinterpret_cast<const unsigned char*>(label.data()), label.size());
+  crypto_auth_hmacsha256_init(&state, reinterpret_cast<const unsigned char*>(token.data()),
+                              token.size());
+  crypto_auth_hmacsha256_update(&state, reinterpret_cast<const unsigned char*>(label.data()),
+                                label.size());
   std::array<unsigned char, crypto_auth_hmacsha256_BYTES> mac{};
   crypto_auth_hmacsha256_final(&state, mac.data());
   std::string hex(mac.size() * 2, '\0');

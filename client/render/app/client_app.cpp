@@ -106,8 +106,8 @@ UiActions DrawFrame(Graphics& g, const ViewState& view, const InputState& input,
   g.imgui->BeginFrame(input, win_w, win_h, fb_w, fb_h, dt_s);
   DrawPanels(view, g.ui, actions, now_s, win_w, win_h);
   const bool panels_changed = g.imgui->EndFrame();
-  const bool same_scene = g.last_scene && SameScene(*g.last_scene, scene) && fb_w == g.last_fb_w &&
-                          fb_h == g.last_fb_h;
+  const bool same_scene =
+      g.last_scene && SameScene(*g.last_scene, scene) && fb_w == g.last_fb_w && fb_h == g.last_fb_h;
   const bool same_frame = same_scene && !panels_changed;
   if (!same_scene) g.scene_kept = false;
   if (!same_frame) g.frame_kept = false;
@@ -135,7 +135,8 @@ struct Offscreen {
 Result<Offscreen> OpenOffscreen(const ClientOptions& o, const ViewSource& source, Mode mode) {
   Result<Graphics> g = OpenGraphics(o, source, mode);
   if (!g.ok()) return g.status();
-  Result<std::unique_ptr<OffscreenTarget>> target = OffscreenTarget::Create(o.width, o.height, o.samples);
+  Result<std::unique_ptr<OffscreenTarget>> target =
+      OffscreenTarget::Create(o.width, o.height, o.samples);
   if (!target.ok()) return target.status();
   return Offscreen{std::move(g).value(), std::move(target).value()};
 }
@@ -210,7 +211,8 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
       input.mouse_x = std::fmod(9.0 * static_cast<double>(i), static_cast<double>(o.width));
       input.mouse_y = 0.45 * static_cast<double>(o.height);
     }
-    DrawFrame(g, view, input, o.width, o.height, o.width, o.height, static_cast<double>(i) / 60.0, 1.0 / 60.0);
+    DrawFrame(g, view, input, o.width, o.height, o.width, o.height, static_cast<double>(i) / 60.0,
+              1.0 / 60.0);
     g.window->SwapBuffers();
     const auto end = std::chrono::steady_clock::now();
     if (i >= warmup) ms.push_back(std::chrono::duration<double, std::milli>(end - start).count());
@@ -234,7 +236,8 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
     // before the swap. Three times, as for --headless, so that ImGui's panels have their size;
     // the first with the pointer on the top bar's first button, so that the second keeps the
     // scene and the third is drawn over the kept scene: every way of making a frame is used.
-    const ViewState view = o.at_s >= 0 ? source.View(mode, o.at_s, nullptr) : view_at(o.bench_frames + warmup);
+    const ViewState view =
+        o.at_s >= 0 ? source.View(mode, o.at_s, nullptr) : view_at(o.bench_frames + warmup);
     Image image;
     for (int frame = 0; frame < 3; ++frame) {
       InputState input;
@@ -253,7 +256,10 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
   double sum = 0;
   for (double v : ms) sum += v;
   const double mean = sum / static_cast<double>(ms.size());
-  auto pct = [&](double p) { return sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(p * static_cast<double>(sorted.size())))]; };
+  auto pct = [&](double p) {
+    return sorted[std::min(sorted.size() - 1,
+                           static_cast<std::size_t>(p * static_cast<double>(sorted.size())))];
+  };
   std::cout << std::fixed << std::setprecision(2) << "bench: mode " << ModeName(mode) << ", "
             << o.width << "x" << o.height << ", " << ms.size() << " frames (after " << warmup
             << " warm-up), each drawn into the hidden window and swapped, " << o.samples
@@ -262,8 +268,8 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
             << "  renderer: " << Renderer::DeviceName() << "\n"
             << "  mean " << mean << " ms, median " << pct(0.5) << " ms, p95 " << pct(0.95)
             << " ms, max " << sorted.back() << " ms, " << 1000.0 / mean << " frames per second\n"
-            << "  processor time " << cpu_ms << " ms per frame (all threads), of which the 3-D scene "
-            << scene_cpu_ms << " ms\n";
+            << "  processor time " << cpu_ms
+            << " ms per frame (all threads), of which the 3-D scene " << scene_cpu_ms << " ms\n";
   return kExitOk;
 }
 

@@ -73,12 +73,14 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
       if (!v.ok()) return v.status();
       Result<std::int64_t> n = ParseInt(a, *v);
       if (n.ok() && (*n < lo || *n > hi)) {
-        return Status::InvalidArgument(a + ": " + *v + " is not within " + std::to_string(lo) + ".." + std::to_string(hi));
+        return Status::InvalidArgument(a + ": " + *v + " is not within " + std::to_string(lo) +
+                                       ".." + std::to_string(hi));
       }
       return n;
     };
     // One of a set of names: `parse` maps a name to its value or nullopt.
-    auto named = [&](auto parse, const char* expected) -> Result<typename decltype(parse(""))::value_type> {
+    auto named = [&](auto parse,
+                     const char* expected) -> Result<typename decltype(parse(""))::value_type> {
       Result<std::string> v = value();
       if (!v.ok()) return v.status();
       auto parsed = parse(*v);
@@ -128,13 +130,15 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
     } else if (a == "--at") {
       Result<std::string> v = value();
       Result<double> t = v.ok() ? ParseDouble(a, *v) : Result<double>(v.status());
-      if (t.ok() && (*t < 0 || *t > 24 * 3600)) t = Status::InvalidArgument("--at: " + *v + " is not within 0..86400 seconds");
+      if (t.ok() && (*t < 0 || *t > 24 * 3600))
+        t = Status::InvalidArgument("--at: " + *v + " is not within 0..86400 seconds");
       store(t, o.at_s);
     } else if (a == "--size") {
       Result<std::string> v = value();
       if (!v.ok()) return v.status();
       const auto x = v->find('x');
-      if (x == std::string::npos) return Status::InvalidArgument("--size: '" + *v + "' is not WIDTHxHEIGHT");
+      if (x == std::string::npos)
+        return Status::InvalidArgument("--size: '" + *v + "' is not WIDTHxHEIGHT");
       Result<std::int64_t> w = ParseInt(a, v->substr(0, x));
       Result<std::int64_t> h = ParseInt(a, v->substr(x + 1));
       if (!w.ok()) return w.status();
@@ -151,7 +155,8 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
     } else if (a == "--orbit") {
       Result<std::string> v = value();
       Result<double> d = v.ok() ? ParseDouble(a, *v) : Result<double>(v.status());
-      if (d.ok() && (*d < 0 || *d > 45)) d = Status::InvalidArgument("--orbit: " + *v + " is not within 0..45 degrees");
+      if (d.ok() && (*d < 0 || *d > 45))
+        d = Status::InvalidArgument("--orbit: " + *v + " is not within 0..45 degrees");
       store(d, o.orbit_deg);
     } else if (a == "--sweep") {
       o.sweep_mouse = true;
@@ -181,7 +186,8 @@ Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args) {
     // An expert take alone is still worth showing: as expert playback.
     o.mode = Mode::kExpert;
   }
-  if (o.session != 0 && !o.take.empty()) return Status::InvalidArgument("--session and --take exclude each other");
+  if (o.session != 0 && !o.take.empty())
+    return Status::InvalidArgument("--session and --take exclude each other");
   if (!o.record.empty() && (o.session != 0 || o.history || !o.take.empty())) {
     return Status::InvalidArgument(
         "--record starts a session of its own: not with --session, --history or --take");

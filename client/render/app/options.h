@@ -13,7 +13,7 @@ namespace emotion::render {
 
 struct ClientOptions {
   // Sources: a live session, takes on disk, or the player's history.
-  std::string server;      // HOST:PORT; empty: from the token file when --session is given
+  std::string server;  // HOST:PORT; empty: from the token file when --session is given
   std::int64_t session = 0;
   std::string token_file;  // default $XDG_CONFIG_HOME/emotion/token (~/.config/...)
   std::string ca_file;     // PEM roots for TLS; empty: plaintext (loopback, tests)
@@ -24,7 +24,7 @@ struct ClientOptions {
   // --record ROUTINE: the therapist records themself as an expert of the routine, with Record
   // expert and Stop in the calibration panel (docs/client.md, "Recording an expert").
   std::string record;
-  std::string agent;       // the capture agent beside the client; empty: its default, "off": none
+  std::string agent;  // the capture agent beside the client; empty: its default, "off": none
 
   std::optional<Mode> mode;  // default: by source (live session's mode, playback for a take)
   CameraPreset camera = CameraPreset::kThreeQuarter;
@@ -36,7 +36,7 @@ struct ClientOptions {
   int width = 1280, height = 720;
   bool bench = false;
   int bench_frames = 300;
-  double orbit_deg = 0;  // bench: camera azimuth turned per frame, as a mouse drag would
+  double orbit_deg = 0;      // bench: camera azimuth turned per frame, as a mouse drag would
   bool sweep_mouse = false;  // bench: the pointer moves across the panels every frame
   // Multisampling: -1 for the default, 4 for a screenshot, none for the window and the bench
   // (on Mesa's software renderer 4x costs two to three times the frame time).

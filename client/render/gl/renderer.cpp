@@ -294,7 +294,8 @@ bool PictureStore::Fit(GLuint target, int w, int h, bool depth) {
     if (with_depth) {
       glGenRenderbuffers(1, &depth_rb);
       glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
-      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width, height);
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, width,
+                                       height);
       glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
     }
     complete = glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
@@ -346,7 +347,7 @@ struct Renderer::Gpu {
   PictureStore environment;
   bool environment_drawn = false;
   glm::mat4 environment_view_proj{0.0f};
-  glm::mat4 last_view_proj{0.0f};  // the previous frame's
+  glm::mat4 last_view_proj{0.0f};    // the previous frame's
   std::array<PictureStore, 2> kept;  // by Renderer::Kept
 
   ~Gpu() {
@@ -378,7 +379,8 @@ void Renderer::Gpu::DrawEnvironment(const glm::mat4& view_proj, const glm::vec3&
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glUseProgram(floor);
-  glUniformMatrix4fv(glGetUniformLocation(floor, "u_view_proj"), 1, GL_FALSE, glm::value_ptr(view_proj));
+  glUniformMatrix4fv(glGetUniformLocation(floor, "u_view_proj"), 1, GL_FALSE,
+                     glm::value_ptr(view_proj));
   glUniform3fv(glGetUniformLocation(floor, "u_floor"), 1, glm::value_ptr(kFloorColour));
   glUniform3fv(glGetUniformLocation(floor, "u_horizon"), 1, glm::value_ptr(kSkyHorizon));
   glUniform3fv(glGetUniformLocation(floor, "u_eye"), 1, glm::value_ptr(eye));
@@ -397,8 +399,8 @@ void Renderer::Gpu::DrawEnvironment(const glm::mat4& view_proj, const glm::vec3&
   glDepthFunc(GL_LESS);
 }
 
-bool Renderer::Gpu::CopyEnvironment(GLuint target, int width, int height, const glm::mat4& view_proj,
-                                    const glm::vec3& eye) {
+bool Renderer::Gpu::CopyEnvironment(GLuint target, int width, int height,
+                                    const glm::mat4& view_proj, const glm::vec3& eye) {
   const bool moving = view_proj != last_view_proj;
   last_view_proj = view_proj;
   if (moving) return false;
@@ -440,7 +442,8 @@ Result<std::unique_ptr<Renderer>> Renderer::Create(const BodyDimensions& body) {
   const float step = 2.0f;
   for (int j = 0; j <= squares; ++j) {
     for (int i = 0; i <= squares; ++i) {
-      const glm::vec2 c = glm::vec2(static_cast<float>(i), static_cast<float>(j)) * step - 0.5f * step * squares;
+      const glm::vec2 c =
+          glm::vec2(static_cast<float>(i), static_cast<float>(j)) * step - 0.5f * step * squares;
       floor.vertices.push_back({glm::vec3(c, 0.0f), glm::vec3(0.0f, 0.0f, 1.0f)});
     }
   }
@@ -490,7 +493,8 @@ void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   glEnable(GL_BLEND);
   glBlendFunc(GL_DST_COLOR, GL_ZERO);
   glUseProgram(g.shadow);
-  glUniformMatrix4fv(glGetUniformLocation(g.shadow, "u_view_proj"), 1, GL_FALSE, glm::value_ptr(view_proj));
+  glUniformMatrix4fv(glGetUniformLocation(g.shadow, "u_view_proj"), 1, GL_FALSE,
+                     glm::value_ptr(view_proj));
   glUniform3fv(glGetUniformLocation(g.shadow, "u_eye"), 1, glm::value_ptr(eye));
   const GLint shadow_at = glGetUniformLocation(g.shadow, "u_shadow");
   glBindVertexArray(g.empty_vao);
@@ -508,7 +512,8 @@ void Renderer::Draw(const SceneFrame& frame, int width, int height) {
   glCullFace(GL_BACK);
   glEnable(GL_CLIP_DISTANCE0);
   glUseProgram(g.body);
-  glUniformMatrix4fv(glGetUniformLocation(g.body, "u_view_proj"), 1, GL_FALSE, glm::value_ptr(view_proj));
+  glUniformMatrix4fv(glGetUniformLocation(g.body, "u_view_proj"), 1, GL_FALSE,
+                     glm::value_ptr(view_proj));
   glUniform1f(glGetUniformLocation(g.body, "u_eye_side"), eye.z >= 0.0f ? 1.0f : -1.0f);
   glUniform3fv(glGetUniformLocation(g.body, "u_eye"), 1, glm::value_ptr(eye));
   glUniform3fv(glGetUniformLocation(g.body, "u_sky"), 1, glm::value_ptr(kSkyTop));
@@ -553,14 +558,16 @@ bool Renderer::ShowKept(Kept what, int width, int height) {
   PictureStore& store = gpu_->kept[static_cast<std::size_t>(what)];
   const int generation = store.generation;
   // Made anew, the store is empty.
-  if (!store.Fit(static_cast<GLuint>(target), width, height, false) || store.generation != generation) {
+  if (!store.Fit(static_cast<GLuint>(target), width, height, false) ||
+      store.generation != generation) {
     return false;
   }
   glViewport(0, 0, width, height);
   return store.CopyTo(static_cast<GLuint>(target));
 }
 
-Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::Create(int width, int height, int samples) {
+Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::Create(int width, int height,
+                                                                 int samples) {
   std::unique_ptr<OffscreenTarget> t(new OffscreenTarget());
   t->width_ = width;
   t->height_ = height;
@@ -576,7 +583,8 @@ Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::Create(int width, int 
   glGenRenderbuffers(1, &t->depth_rb_);
   glBindRenderbuffer(GL_RENDERBUFFER, t->depth_rb_);
   glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH24_STENCIL8, width, height);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, t->depth_rb_);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+                            t->depth_rb_);
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
     return Status::FailedPrecondition("offscreen framebuffer " + std::to_string(width) + "x" +
                                       std::to_string(height) + " is incomplete");
@@ -590,7 +598,8 @@ Result<std::unique_ptr<OffscreenTarget>> OffscreenTarget::Create(int width, int 
     glGenRenderbuffers(1, &t->resolve_rb_);
     glBindRenderbuffer(GL_RENDERBUFFER, t->resolve_rb_);
     glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, t->resolve_rb_);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                              t->resolve_rb_);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
       return Status::FailedPrecondition("resolve framebuffer is incomplete");
     }
@@ -625,7 +634,8 @@ Image OffscreenTarget::Read() {
 }
 
 Image ReadFramebuffer(int width, int height) {
-  std::vector<std::uint8_t> rgba(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4);
+  std::vector<std::uint8_t> rgba(static_cast<std::size_t>(width) *
+                                 static_cast<std::size_t>(height) * 4);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
   Image image;
@@ -635,8 +645,11 @@ Image ReadFramebuffer(int width, int height) {
   for (int y = 0; y < height; ++y) {
     const std::size_t src_row = static_cast<std::size_t>(height - 1 - y);  // GL rows go bottom up
     for (int x = 0; x < width; ++x) {
-      const std::size_t s = (src_row * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)) * 4;
-      const std::size_t d = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)) * 3;
+      const std::size_t s =
+          (src_row * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)) * 4;
+      const std::size_t d = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                             static_cast<std::size_t>(x)) *
+                            3;
       image.rgb[d] = rgba[s];
       image.rgb[d + 1] = rgba[s + 1];
       image.rgb[d + 2] = rgba[s + 2];

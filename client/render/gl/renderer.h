@@ -53,7 +53,8 @@ class OffscreenTarget {
   OffscreenTarget& operator=(const OffscreenTarget&) = delete;
 
   void Bind();
-  // Resolves the samples and reads the picture (top row first). Leaves the default framebuffer bound.
+  // Resolves the samples and reads the picture (top row first). Leaves the default framebuffer
+  // bound.
   Image Read();
 
   int width() const { return width_; }

@@ -22,7 +22,9 @@ void PutU32(std::string& out, std::uint32_t v) {
 }
 
 std::uint32_t GetU32(std::string_view b, std::size_t at) {
-  auto byte = [&](std::size_t i) { return static_cast<std::uint32_t>(static_cast<std::uint8_t>(b[at + i])); };
+  auto byte = [&](std::size_t i) {
+    return static_cast<std::uint32_t>(static_cast<std::uint8_t>(b[at + i]));
+  };
   return byte(0) << 24 | byte(1) << 16 | byte(2) << 8 | byte(3);
 }
 
@@ -31,8 +33,8 @@ void PutChunk(std::string& out, const char type[4], std::string_view data) {
   std::string body(type, 4);
   body.append(data);
   out.append(body);
-  PutU32(out, static_cast<std::uint32_t>(
-                  crc32(0, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()))));
+  PutU32(out, static_cast<std::uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(body.data()),
+                                               static_cast<uInt>(body.size()))));
 }
 
 int Paeth(int a, int b, int c) {
@@ -46,7 +48,8 @@ int Paeth(int a, int b, int c) {
 
 Image::Rgb Image::At(int x, int y) const {
   const std::size_t i = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
-                         static_cast<std::size_t>(x)) * 3;
+                         static_cast<std::size_t>(x)) *
+                        3;
   return {rgb[i], rgb[i + 1], rgb[i + 2]};
 }
 
@@ -82,7 +85,8 @@ std::string EncodePng(const Image& image) {
 
 Status WritePng(const std::string& path, const Image& image) {
   if (image.width <= 0 || image.height <= 0 ||
-      image.rgb.size() != static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 3) {
+      image.rgb.size() !=
+          static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 3) {
     return Status::InvalidArgument("png: image size and pixel count do not match");
   }
   const std::string bytes = EncodePng(image);
@@ -103,22 +107,28 @@ Result<Image> DecodePng(std::string_view b) {
   std::size_t at = 8;
   bool ended = false;
   while (!ended) {
-    if (b.size() - at < 12) return Status::Corrupt("png: chunk header cut off at byte " + std::to_string(at));
+    if (b.size() - at < 12)
+      return Status::Corrupt("png: chunk header cut off at byte " + std::to_string(at));
     const std::uint32_t length = GetU32(b, at);
-    if (length > b.size() - at - 12) return Status::Corrupt("png: chunk at byte " + std::to_string(at) + " runs past the end");
+    if (length > b.size() - at - 12)
+      return Status::Corrupt("png: chunk at byte " + std::to_string(at) + " runs past the end");
     const std::string_view type = b.substr(at + 4, 4);
     const std::string_view data = b.substr(at + 8, length);
     const std::uint32_t crc = GetU32(b, at + 8 + length);
-    if (crc != static_cast<std::uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(b.data() + at + 4), length + 4))) {
+    if (crc != static_cast<std::uint32_t>(
+                   crc32(0, reinterpret_cast<const Bytef*>(b.data() + at + 4), length + 4))) {
       return Status::Corrupt("png: bad checksum of chunk " + std::string(type));
     }
     if (type == "IHDR") {
-      if (length != 13) return Status::Corrupt("png: IHDR is " + std::to_string(length) + " bytes, not 13");
+      if (length != 13)
+        return Status::Corrupt("png: IHDR is " + std::to_string(length) + " bytes, not 13");
       const std::uint32_t w = GetU32(data, 0), h = GetU32(data, 4);
       if (w == 0 || h == 0 || w > kMaxImageSide || h > kMaxImageSide) {
-        return Status::Unsupported("png: size " + std::to_string(w) + "x" + std::to_string(h) + " out of range");
+        return Status::Unsupported("png: size " + std::to_string(w) + "x" + std::to_string(h) +
+                                   " out of range");
       }
-      const auto depth = static_cast<std::uint8_t>(data[8]), colour = static_cast<std::uint8_t>(data[9]);
+      const auto depth = static_cast<std::uint8_t>(data[8]),
+                 colour = static_cast<std::uint8_t>(data[9]);
       if (depth != 8 || (colour != 2 && colour != 6) || data[12] != 0) {
         return Status::Unsupported("png: only 8-bit RGB or RGBA without interlace is read");
       }
@@ -133,40 +143,63 @@ Result<Image> DecodePng(std::string_view b) {
     at += 12 + length;
   }
   if (channels == 0) return Status::Corrupt("png: no IHDR chunk");
-  const std::size_t stride = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(channels);
+  const std::size_t stride =
+      static_cast<std::size_t>(image.width) * static_cast<std::size_t>(channels);
   uLongf raw_size = static_cast<uLongf>((stride + 1) * static_cast<std::size_t>(image.height));
   std::string raw(raw_size, '\0');
   const uLongf expected = raw_size;
   if (uncompress(reinterpret_cast<Bytef*>(raw.data()), &raw_size,
-                 reinterpret_cast<const Bytef*>(packed.data()), static_cast<uLong>(packed.size())) != Z_OK ||
+                 reinterpret_cast<const Bytef*>(packed.data()),
+                 static_cast<uLong>(packed.size())) != Z_OK ||
       raw_size != expected) {
-    return Status::Corrupt("png: image data does not inflate to " + std::to_string(expected) + " bytes");
+    return Status::Corrupt("png: image data does not inflate to " + std::to_string(expected) +
+                           " bytes");
   }
   std::vector<std::uint8_t> pixels(stride * static_cast<std::size_t>(image.height));
   for (int y = 0; y < image.height; ++y) {
     const auto filter = static_cast<std::uint8_t>(raw[static_cast<std::size_t>(y) * (stride + 1)]);
-    const auto* in = reinterpret_cast<const std::uint8_t*>(raw.data()) + static_cast<std::size_t>(y) * (stride + 1) + 1;
+    const auto* in = reinterpret_cast<const std::uint8_t*>(raw.data()) +
+                     static_cast<std::size_t>(y) * (stride + 1) + 1;
     std::uint8_t* out = pixels.data() + static_cast<std::size_t>(y) * stride;
     const std::uint8_t* up = y > 0 ? out - stride : nullptr;
     for (std::size_t i = 0; i < stride; ++i) {
-      const int a = i >= static_cast<std::size_t>(channels) ? out[i - static_cast<std::size_t>(channels)] : 0;
+      const int a =
+          i >= static_cast<std::size_t>(channels) ? out[i - static_cast<std::size_t>(channels)] : 0;
       const int u = up ? up[i] : 0;
-      const int c = (up && i >= static_cast<std::size_t>(channels)) ? up[i - static_cast<std::size_t>(channels)] : 0;
+      const int c = (up && i >= static_cast<std::size_t>(channels))
+                        ? up[i - static_cast<std::size_t>(channels)]
+                        : 0;
       int predicted = 0;
       switch (filter) {
-        case 0: predicted = 0; break;
-        case 1: predicted = a; break;
-        case 2: predicted = u; break;
-        case 3: predicted = (a + u) / 2; break;
-        case 4: predicted = Paeth(a, u, c); break;
-        default: return Status::Corrupt("png: row " + std::to_string(y) + " has unknown filter " + std::to_string(filter));
+        case 0:
+          predicted = 0;
+          break;
+        case 1:
+          predicted = a;
+          break;
+        case 2:
+          predicted = u;
+          break;
+        case 3:
+          predicted = (a + u) / 2;
+          break;
+        case 4:
+          predicted = Paeth(a, u, c);
+          break;
+        default:
+          return Status::Corrupt("png: row " + std::to_string(y) + " has unknown filter " +
+                                 std::to_string(filter));
       }
       out[i] = static_cast<std::uint8_t>(in[i] + predicted);
     }
   }
-  image.rgb.resize(static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 3);
-  for (std::size_t p = 0; p < static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height); ++p) {
-    for (int c = 0; c < 3; ++c) image.rgb[p * 3 + static_cast<std::size_t>(c)] = pixels[p * static_cast<std::size_t>(channels) + static_cast<std::size_t>(c)];
+  image.rgb.resize(static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) *
+                   3);
+  for (std::size_t p = 0;
+       p < static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height); ++p) {
+    for (int c = 0; c < 3; ++c)
+      image.rgb[p * 3 + static_cast<std::size_t>(c)] =
+          pixels[p * static_cast<std::size_t>(channels) + static_cast<std::size_t>(c)];
   }
   return image;
 }

@@ -29,10 +29,14 @@ std::string EventPrompt(const CoachEvent& e, const Routine& routine) {
   if (e.milestone < 1 || e.milestone > routine.milestones.size()) return "";
   const Milestone& m = routine.milestones[e.milestone - 1];
   switch (e.kind) {
-    case CoachEvent::Kind::kMilestoneReached: return ReachedPrompt(m);
-    case CoachEvent::Kind::kMilestoneCompleted: return e.skipped ? SkippedPrompt() : CompletedPrompt(m);
-    case CoachEvent::Kind::kAssist: return e.hint.empty() ? "" : AssistPrompt(e.hint);
-    case CoachEvent::Kind::kFinished: break;
+    case CoachEvent::Kind::kMilestoneReached:
+      return ReachedPrompt(m);
+    case CoachEvent::Kind::kMilestoneCompleted:
+      return e.skipped ? SkippedPrompt() : CompletedPrompt(m);
+    case CoachEvent::Kind::kAssist:
+      return e.hint.empty() ? "" : AssistPrompt(e.hint);
+    case CoachEvent::Kind::kFinished:
+      break;
   }
   return "";
 }
@@ -64,14 +68,16 @@ Result<std::unique_ptr<OfflineSession>> OfflineSession::Open(const std::string& 
   if (!player_path.empty()) {
     Result<Take> t = ReadTakeFile(player_path);
     if (!t.ok()) return t.status().WithContext("player take");
-    if (t->frames.empty()) return Status::InvalidArgument("player take " + player_path + " has no frames");
+    if (t->frames.empty())
+      return Status::InvalidArgument("player take " + player_path + " has no frames");
     player = std::move(t).value();
   }
   std::optional<Take> expert;
   if (!expert_path.empty()) {
     Result<Take> t = ReadTakeFile(expert_path);
     if (!t.ok()) return t.status().WithContext("expert take");
-    if (t->frames.empty()) return Status::InvalidArgument("expert take " + expert_path + " has no frames");
+    if (t->frames.empty())
+      return Status::InvalidArgument("expert take " + expert_path + " has no frames");
     expert = std::move(t).value();
   }
   std::string id = routine_id;
@@ -85,14 +91,14 @@ Result<std::unique_ptr<OfflineSession>> OfflineSession::Open(const std::string& 
     if (!builtin.ok()) return builtin.status().WithContext("routine '" + id + "'");
     expert = std::move(*builtin);
   }
-  std::string source = "offline: " + (player_path.empty() ? std::string("expert ") + routine->id : player_path);
+  std::string source =
+      "offline: " + (player_path.empty() ? std::string("expert ") + routine->id : player_path);
   return FromTakes(std::move(routine).value(), std::move(*expert), std::move(player), source);
 }
 
-Result<std::unique_ptr<OfflineSession>> OfflineSession::FromTakes(Routine routine, Take expert,
-                                                                  std::optional<Take> player,
-                                                                  std::string source,
-                                                                  std::optional<Result<Feedback>> server_feedback) {
+Result<std::unique_ptr<OfflineSession>> OfflineSession::FromTakes(
+    Routine routine, Take expert, std::optional<Take> player, std::string source,
+    std::optional<Result<Feedback>> server_feedback) {
   std::unique_ptr<OfflineSession> s(new OfflineSession());
   s->server_feedback_ = std::move(server_feedback);
   s->routine_ = std::move(routine);
@@ -123,25 +129,32 @@ Status OfflineSession::Prepare() {
 
 double OfflineSession::Duration(Mode mode) const {
   switch (mode) {
-    case Mode::kExpert: return expert_.frames.back().time_s;
+    case Mode::kExpert:
+      return expert_.frames.back().time_s;
     case Mode::kCalibrate:
     case Mode::kLive:
-    case Mode::kPlayback: return player_ ? player_->frames.back().time_s : expert_.frames.back().time_s;
-    case Mode::kResults: return 0;
+    case Mode::kPlayback:
+      return player_ ? player_->frames.back().time_s : expert_.frames.back().time_s;
+    case Mode::kResults:
+      return 0;
   }
   return 0;
 }
 
 double OfflineSession::TypicalTime(Mode mode) const {
-  const std::vector<double>& marks = (mode == Mode::kExpert || !player_) ? expert_marks_ : player_marks_;
+  const std::vector<double>& marks =
+      (mode == Mode::kExpert || !player_) ? expert_marks_ : player_marks_;
   const double first = marks.empty() ? 0.0 : marks.front();
   const double hold = routine_.milestones.empty() ? 0.0 : routine_.milestones.front().hold_s;
   switch (mode) {
     case Mode::kExpert:
-    case Mode::kPlayback: return marks.size() > 2 ? marks[2] : first;
-    case Mode::kLive: return first + 0.5 * hold;  // the player is holding the first pose
+    case Mode::kPlayback:
+      return marks.size() > 2 ? marks[2] : first;
+    case Mode::kLive:
+      return first + 0.5 * hold;  // the player is holding the first pose
     case Mode::kCalibrate:
-    case Mode::kResults: return 0;
+    case Mode::kResults:
+      return 0;
   }
   return 0;
 }
@@ -197,8 +210,10 @@ ViewState OfflineSession::View(Mode mode, double t, std::vector<Prompt>* prompts
       }
       v.player = PoseAt(*player_, v.time_s);
       // The expert at the same point of the routine, not the same clock time.
-      v.expert = PoseAt(expert_, TimeAtProgress(expert_marks_, expert_.frames.front().time_s,
-                                                ProgressAt(player_marks_, player_->frames.front().time_s, v.time_s)));
+      v.expert = PoseAt(
+          expert_,
+          TimeAtProgress(expert_marks_, expert_.frames.front().time_s,
+                         ProgressAt(player_marks_, player_->frames.front().time_s, v.time_s)));
       FillMilestone(v, static_cast<std::uint32_t>(std::min<std::size_t>(
                            player_marks_.size(),
                            std::lower_bound(player_marks_.begin(), player_marks_.end(), v.time_s) -
@@ -253,7 +268,8 @@ void OfflineSession::FillLive(ViewState& v, double t, std::vector<Prompt>* promp
   while (live_frame_ < frames.size() && frames[live_frame_].time_s <= t) {
     PlaybackStep step = live_->Advance(frames[live_frame_].time_s, frames[live_frame_].pose);
     for (const CoachEvent& e : step.events) {
-      if (e.kind == CoachEvent::Kind::kMilestoneCompleted && e.skipped) live_skipped_.push_back(e.milestone);
+      if (e.kind == CoachEvent::Kind::kMilestoneCompleted && e.skipped)
+        live_skipped_.push_back(e.milestone);
       if (!prompts) continue;
       if (std::string text = EventPrompt(e, routine_); !text.empty()) {
         prompts->push_back({e.time_s, std::move(text)});
@@ -294,8 +310,9 @@ void OfflineSession::FillResults(ViewState& v) {
       r.player_curves = JointAngleCurves(*player_);
       // A session on a server: its stored feedback, or why there is none. A take on disk: rated as
       // the server rates a session's take, with what its gate did (feedback_options.h).
-      Result<Feedback> f = server_feedback_ ? *server_feedback_
-                                            : ComputeFeedback(expert_, *player_, FeedbackOptionsFor(player_->info));
+      Result<Feedback> f =
+          server_feedback_ ? *server_feedback_
+                           : ComputeFeedback(expert_, *player_, FeedbackOptionsFor(player_->info));
       if (f.ok()) {
         r.feedback = std::move(f).value();
       } else {

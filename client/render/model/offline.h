@@ -17,9 +17,9 @@
 namespace emotion::render {
 
 // The words spoken for each coach event (issue: spoken prompts).
-std::string ReachedPrompt(const Milestone& m);      // "Prayer pose. Bring your palms together..."
-std::string CompletedPrompt(const Milestone& m);    // the milestone's encouragement
-std::string FinishedPrompt(const Routine& routine); // "Well done. That was the sun salutation."
+std::string ReachedPrompt(const Milestone& m);       // "Prayer pose. Bring your palms together..."
+std::string CompletedPrompt(const Milestone& m);     // the milestone's encouragement
+std::string FinishedPrompt(const Routine& routine);  // "Well done. That was the sun salutation."
 // The gate's hint (CoachEvent::kAssist): "Try to raise your left arm about 20 degrees."
 std::string AssistPrompt(const std::string& hint);
 // Instead of the encouragement when the gate's policy let the player go on without the pose.
@@ -78,7 +78,8 @@ class OfflineSession final : public ViewSource {
   std::size_t live_frame_ = 0;
   double live_t_ = -1;
   PlaybackStep live_step_;
-  std::vector<std::uint32_t> live_skipped_;  // milestones the replay's gate let the player go on from
+  std::vector<std::uint32_t>
+      live_skipped_;  // milestones the replay's gate let the player go on from
   double expert_prompt_t_ = -1;
   std::optional<ResultsView> results_;
   std::optional<Result<Feedback>> server_feedback_;

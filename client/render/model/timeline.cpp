@@ -58,7 +58,8 @@ JointCurves JointAngleCurves(const Take& take) {
   const double start = take.frames.front().time_s;
   for (std::size_t i = 0; i < kCurveSamples; ++i) {
     const double progress = static_cast<double>(i) / static_cast<double>(kCurveSamples - 1);
-    const double t = marks.empty() ? start + progress * take.DurationS() : TimeAtProgress(marks, start, progress);
+    const double t = marks.empty() ? start + progress * take.DurationS()
+                                   : TimeAtProgress(marks, start, progress);
     const Pose p = PoseAt(take, t);
     for (std::size_t s = 0; s < kSegmentCount; ++s) {
       curves[s].push_back(static_cast<float>(GeodesicAngleDeg(Identity(), p[s])));

@@ -16,22 +16,32 @@ std::optional<Mode> ModeFromName(std::string_view name) {
 
 std::string_view ModeName(Mode mode) {
   switch (mode) {
-    case Mode::kCalibrate: return "calibrate";
-    case Mode::kExpert: return "expert";
-    case Mode::kLive: return "live";
-    case Mode::kPlayback: return "playback";
-    case Mode::kResults: return "results";
+    case Mode::kCalibrate:
+      return "calibrate";
+    case Mode::kExpert:
+      return "expert";
+    case Mode::kLive:
+      return "live";
+    case Mode::kPlayback:
+      return "playback";
+    case Mode::kResults:
+      return "results";
   }
   return "playback";
 }
 
 std::string_view ModeTitle(Mode mode) {
   switch (mode) {
-    case Mode::kCalibrate: return "Calibrate";
-    case Mode::kExpert: return "Expert playback";
-    case Mode::kLive: return "Live";
-    case Mode::kPlayback: return "Player playback";
-    case Mode::kResults: return "Results";
+    case Mode::kCalibrate:
+      return "Calibrate";
+    case Mode::kExpert:
+      return "Expert playback";
+    case Mode::kLive:
+      return "Live";
+    case Mode::kPlayback:
+      return "Player playback";
+    case Mode::kResults:
+      return "Results";
   }
   return "";
 }
@@ -45,15 +55,18 @@ std::optional<GuideLayout> GuideLayoutFromName(std::string_view name) {
 
 std::string_view GuideLayoutName(GuideLayout layout) {
   switch (layout) {
-    case GuideLayout::kBeside: return "beside";
-    case GuideLayout::kOverlay: return "overlay";
-    case GuideLayout::kOff: return "off";
+    case GuideLayout::kBeside:
+      return "beside";
+    case GuideLayout::kOverlay:
+      return "overlay";
+    case GuideLayout::kOff:
+      return "off";
   }
   return "beside";
 }
 
-std::vector<std::string> WorstSegmentSentences(const std::array<SegmentError, kSegmentCount>& errors,
-                                               std::size_t count) {
+std::vector<std::string> WorstSegmentSentences(
+    const std::array<SegmentError, kSegmentCount>& errors, std::size_t count) {
   std::vector<Segment> off;
   for (Segment s : kAllSegments) {
     const SegmentError& e = errors[Index(s)];
@@ -79,7 +92,8 @@ SceneFrame BuildSceneFrame(const ViewState& view, const SceneSettings& settings,
   frame.camera = settings.camera;
   const bool show_expert = view.expert && settings.guide != GuideLayout::kOff;
   const bool beside = show_expert && view.player && settings.guide == GuideLayout::kBeside;
-  const glm::vec3 expert_offset = beside ? glm::vec3(0.0f, settings.guide_offset_m, 0.0f) : glm::vec3(0.0f);
+  const glm::vec3 expert_offset =
+      beside ? glm::vec3(0.0f, settings.guide_offset_m, 0.0f) : glm::vec3(0.0f);
   if (view.player) {
     AvatarDraw player;
     player.placement = PlaceAvatar(*view.player, body);
@@ -98,7 +112,8 @@ SceneFrame BuildSceneFrame(const ViewState& view, const SceneSettings& settings,
   if (show_expert) {
     AvatarDraw expert;
     expert.placement = PlaceAvatar(*view.expert, body, expert_offset);
-    const float alpha = (view.player && settings.guide == GuideLayout::kOverlay) ? kExpertOverlayAlpha : 1.0f;
+    const float alpha =
+        (view.player && settings.guide == GuideLayout::kOverlay) ? kExpertOverlayAlpha : 1.0f;
     expert.colours.fill(glm::vec4(kExpertColour, alpha));
     frame.avatars.push_back(expert);
   }

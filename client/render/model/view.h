@@ -34,8 +34,8 @@ struct SensorRow {
   std::string segment;  // canonical name
   std::string sensor;
   float rate_hz = 0;
-  float battery = -1;   // 0..1, < 0 unknown
-  int signal_dbm = 0;   // 0 unknown
+  float battery = -1;      // 0..1, < 0 unknown
+  int signal_dbm = 0;      // 0 unknown
   float latency_ms = 0;    // round trip of the agent's pings to the sensor, 0 unknown
   float packet_loss = -1;  // share of those pings unanswered, 0..1, < 0 unknown (not pinged)
   std::uint64_t dropped = 0;
@@ -65,7 +65,7 @@ struct SessionRow {
 
 struct ResultsView {
   std::optional<Feedback> feedback;
-  std::string feedback_error;  // why there is none
+  std::string feedback_error;                 // why there is none
   std::vector<std::string> milestone_titles;  // index k-1
   JointCurves player_curves, expert_curves;
   std::vector<ProgressPoint> progress;
@@ -75,10 +75,10 @@ struct ResultsView {
 
 struct ViewState {
   Mode mode = Mode::kPlayback;
-  std::string title;          // routine title
-  std::string source;         // "offline: take.take", "session 12 on host:port"
-  double time_s = 0;          // the position shown on the timeline
-  double duration_s = 0;      // 0 when there is no timeline (live sessions)
+  std::string title;      // routine title
+  std::string source;     // "offline: take.take", "session 12 on host:port"
+  double time_s = 0;      // the position shown on the timeline
+  double duration_s = 0;  // 0 when there is no timeline (live sessions)
 
   std::optional<Pose> player;  // relative orientations
   std::optional<Pose> expert;
@@ -92,7 +92,7 @@ struct ViewState {
   std::uint32_t completed = 0;
   std::string milestone_title;
   std::string instruction;
-  bool waiting = false;         // the expert waits at the milestone for the player
+  bool waiting = false;  // the expert waits at the milestone for the player
   std::optional<std::array<SegmentError, kSegmentCount>> errors;  // colours the player's segments
   // The tolerance in effect: the milestone's own (milestone_tolerance_deg), widened by its policy
   // while the player tries (GateState::tolerance_deg); the colours and `within` use it.
@@ -104,7 +104,8 @@ struct ViewState {
   // assist_after_s, what to change ("raise your left arm about 20 degrees"); empty before.
   double tried_s = 0;
   std::string hint;
-  std::vector<std::uint32_t> skipped;  // milestones the policy let the player go on from, increasing
+  std::vector<std::uint32_t>
+      skipped;  // milestones the policy let the player go on from, increasing
   bool finished = false;
 
   std::vector<SensorRow> sensors;
@@ -115,8 +116,8 @@ struct ViewState {
 
 // Sentences naming the `count` worst weighed segments that are off tolerance, worst first:
 // "left forearm 23 degrees off".
-std::vector<std::string> WorstSegmentSentences(const std::array<SegmentError, kSegmentCount>& errors,
-                                               std::size_t count);
+std::vector<std::string> WorstSegmentSentences(
+    const std::array<SegmentError, kSegmentCount>& errors, std::size_t count);
 
 struct SceneSettings {
   GuideLayout guide = GuideLayout::kBeside;

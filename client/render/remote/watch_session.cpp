@@ -43,10 +43,14 @@ void Authorise(grpc::ClientContext& ctx, const std::string& token, bool deadline
 
 Mode ModeFromSession(v1::SessionMode m) {
   switch (m) {
-    case v1::SESSION_MODE_CALIBRATE: return Mode::kCalibrate;
-    case v1::SESSION_MODE_EXPERT_PLAYBACK: return Mode::kExpert;
-    case v1::SESSION_MODE_PLAYER_PLAYBACK: return Mode::kPlayback;
-    default: return Mode::kLive;
+    case v1::SESSION_MODE_CALIBRATE:
+      return Mode::kCalibrate;
+    case v1::SESSION_MODE_EXPERT_PLAYBACK:
+      return Mode::kExpert;
+    case v1::SESSION_MODE_PLAYER_PLAYBACK:
+      return Mode::kPlayback;
+    default:
+      return Mode::kLive;
   }
 }
 
@@ -68,7 +72,8 @@ std::vector<ProgressPoint> FetchProgress(v1::History::Stub& history, const std::
 // The feedback the server stored for the session: the one the therapist's report shows, computed
 // with what the gate did. Or why there is none (not finished, refused, unreadable): the results
 // say so rather than compute feedback of their own.
-Result<Feedback> FetchFeedback(v1::History::Stub& history, const std::string& token, std::int64_t session) {
+Result<Feedback> FetchFeedback(v1::History::Stub& history, const std::string& token,
+                               std::int64_t session) {
   grpc::ClientContext ctx;
   Authorise(ctx, token, true);
   v1::GetSessionRequest req;
@@ -84,28 +89,32 @@ Result<Feedback> FetchFeedback(v1::History::Stub& history, const std::string& to
 
 // A stored session shown offline: its take as the server exports it (with the gate's records and
 // skipped milestones, client::FetchSessionTake) and the feedback the server stored for it.
-Result<std::unique_ptr<OfflineSession>> OpenStoredSession(const std::shared_ptr<grpc::Channel>& channel,
-                                                          v1::History::Stub& history, const std::string& token,
-                                                          std::int64_t session, const std::string& routine_id,
-                                                          const std::string& source) {
+Result<std::unique_ptr<OfflineSession>> OpenStoredSession(
+    const std::shared_ptr<grpc::Channel>& channel, v1::History::Stub& history,
+    const std::string& token, std::int64_t session, const std::string& routine_id,
+    const std::string& source) {
   Result<Routine> routine = BuiltinRoutine(routine_id);
   if (!routine.ok()) return routine.status().WithContext("session " + std::to_string(session));
   Take take;
   client::ReportError error;
   if (!client::FetchSessionTake(channel, token, session, take, error)) {
-    return Status::FailedPrecondition("the take of session " + std::to_string(session) + ": " + error.message);
+    return Status::FailedPrecondition("the take of session " + std::to_string(session) + ": " +
+                                      error.message);
   }
-  if (take.frames.empty()) return Status::NotFound("session " + std::to_string(session) + " has no frames");
+  if (take.frames.empty())
+    return Status::NotFound("session " + std::to_string(session) + " has no frames");
   Result<Feedback> feedback = FetchFeedback(history, token, session);
   if (feedback.ok() && feedback->segments.size() != routine->milestones.size()) {
-    feedback = Status::InvalidArgument("the server's feedback has " + std::to_string(feedback->segments.size()) +
+    feedback = Status::InvalidArgument("the server's feedback has " +
+                                       std::to_string(feedback->segments.size()) +
                                        " parts, routine " + routine->id + " " +
                                        std::to_string(routine->milestones.size()) + " milestones");
   }
-  auto builtin = BuiltinExpertTake(routine->id);  // a recording, for a routine recorded from a person
+  auto builtin =
+      BuiltinExpertTake(routine->id);  // a recording, for a routine recorded from a person
   Take expert = builtin.ok() ? std::move(*builtin) : MakeExpertTake(*routine);
-  return OfflineSession::FromTakes(std::move(routine).value(), std::move(expert), std::move(take), source,
-                                   std::move(feedback));
+  return OfflineSession::FromTakes(std::move(routine).value(), std::move(expert), std::move(take),
+                                   source, std::move(feedback));
 }
 
 // The player's history: one stored session shown offline at a time, the list to choose from and
@@ -113,9 +122,13 @@ Result<std::unique_ptr<OfflineSession>> OpenStoredSession(const std::shared_ptr<
 class HistorySession final : public WatchSession {
  public:
   HistorySession(std::shared_ptr<grpc::Channel> channel, std::unique_ptr<v1::History::Stub> history,
-                 std::string token, std::vector<SessionRow> sessions, std::vector<ProgressPoint> progress)
-      : channel_(std::move(channel)), history_(std::move(history)), token_(std::move(token)),
-        sessions_(std::move(sessions)), progress_(std::move(progress)) {}
+                 std::string token, std::vector<SessionRow> sessions,
+                 std::vector<ProgressPoint> progress)
+      : channel_(std::move(channel)),
+        history_(std::move(history)),
+        token_(std::move(token)),
+        sessions_(std::move(sessions)),
+        progress_(std::move(progress)) {}
 
   ViewState View(Mode mode, double t, std::vector<Prompt>* prompts) override {
     ViewState v = stored_->View(mode, t, prompts);
@@ -131,8 +144,8 @@ class HistorySession final : public WatchSession {
   std::string OpenSession(std::int64_t id) override {
     for (const SessionRow& row : sessions_) {
       if (row.id != id) continue;
-      Result<std::unique_ptr<OfflineSession>> stored =
-          OpenStoredSession(channel_, *history_, token_, id, row.routine, "history: session " + std::to_string(id));
+      Result<std::unique_ptr<OfflineSession>> stored = OpenStoredSession(
+          channel_, *history_, token_, id, row.routine, "history: session " + std::to_string(id));
       if (!stored.ok()) return stored.status().message();
       stored_ = std::move(stored).value();
       shown_ = id;
@@ -211,7 +224,8 @@ class LiveSession final : public WatchSession {
     v.status = status_;
     if (mode == Mode::kCalibrate) v.expert.reset();
     if (mode == Mode::kExpert) v.player.reset();
-    if (mode == Mode::kResults) v.results.feedback_error = "the results come when the session is finished";
+    if (mode == Mode::kResults)
+      v.results.feedback_error = "the results come when the session is finished";
     if (prompts) {
       prompts->insert(prompts->end(), pending_.begin(), pending_.end());
       pending_.clear();
@@ -220,7 +234,8 @@ class LiveSession final : public WatchSession {
   }
   double Duration(Mode mode) const override ABSL_LOCKS_EXCLUDED(mutex_) {
     MutexLock lock(mutex_);
-    return stored_ && (mode == Mode::kResults || mode == Mode::kPlayback) ? stored_->Duration(mode) : 0.0;
+    return stored_ && (mode == Mode::kResults || mode == Mode::kPlayback) ? stored_->Duration(mode)
+                                                                          : 0.0;
   }
   double TypicalTime(Mode) const override { return 0; }
   Mode DefaultMode() const override ABSL_LOCKS_EXCLUDED(mutex_) {
@@ -234,7 +249,8 @@ class LiveSession final : public WatchSession {
     Authorise(ctx, credentials_.token, true);
     v1::CalibrationRequest req;
     req.set_session_id(session_id_);
-    req.set_kind(kind == ResetKind::kFull ? v1::CALIBRATION_KIND_FULL_RESET : v1::CALIBRATION_KIND_HEADING_RESET);
+    req.set_kind(kind == ResetKind::kFull ? v1::CALIBRATION_KIND_FULL_RESET
+                                          : v1::CALIBRATION_KIND_HEADING_RESET);
     req.set_countdown_s(static_cast<float>(countdown_s));
     v1::CalibrationResponse resp;
     const grpc::Status s = sessions_->RequestCalibration(&ctx, req, &resp);
@@ -329,8 +345,9 @@ class LiveSession final : public WatchSession {
         live_.finished = true;
         const std::string routine_id = s.routine_id();
         lock.Unlock();  // the fetch takes a while; the views go on meanwhile
-        Result<std::unique_ptr<OfflineSession>> stored = OpenStoredSession(
-            channel_, *history_, credentials_.token, session_id_, routine_id, "session " + std::to_string(session_id_));
+        Result<std::unique_ptr<OfflineSession>> stored =
+            OpenStoredSession(channel_, *history_, credentials_.token, session_id_, routine_id,
+                              "session " + std::to_string(session_id_));
         std::vector<ProgressPoint> progress = FetchProgress(*history_, credentials_.token);
         lock.Lock();
         if (stored.ok()) {
@@ -383,8 +400,8 @@ class LiveSession final : public WatchSession {
         local_context_ = &ctx;
       }
       v1::PoseWatchRequest req;
-      req.set_max_rate_hz(
-          static_cast<float>(max_event_rate_hz_ <= 0 ? 0.0 : std::clamp(max_event_rate_hz_, 1.0, 1000.0)));
+      req.set_max_rate_hz(static_cast<float>(
+          max_event_rate_hz_ <= 0 ? 0.0 : std::clamp(max_event_rate_hz_, 1.0, 1000.0)));
       req.set_agent_nonce(challenge.agent_nonce());
       req.set_client_nonce(client_nonce);
       std::unique_ptr<grpc::ClientReader<v1::PoseUpdate>> reader = agent_->WatchPose(&ctx, req);
@@ -407,7 +424,8 @@ class LiveSession final : public WatchSession {
       local_context_ = nullptr;
       if (stop_) return;
       SetLocal(false);
-      changed_.WaitFor(lock, kReconnectDelay, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) { return stop_; });
+      changed_.WaitFor(lock, kReconnectDelay,
+                       [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) { return stop_; });
     }
   }
 
@@ -598,7 +616,8 @@ Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
       local.reconnect_backoff = std::chrono::seconds(1);  // an agent started after the client
       agent = v1::OpenChannel(local);
     }
-    auto live = std::make_unique<LiveSession>(channel, agent, *credentials, o.session, o.max_event_rate_hz);
+    auto live =
+        std::make_unique<LiveSession>(channel, agent, *credentials, o.session, o.max_event_rate_hz);
     live->AwaitFirstEvent();
     return std::unique_ptr<WatchSession>(std::move(live));
   }
@@ -609,24 +628,29 @@ Result<std::unique_ptr<WatchSession>> OpenWatchSession(const RemoteOptions& o) {
   v1::ListSessionsRequest req;
   v1::ListSessionsResponse resp;
   const grpc::Status s = history->ListSessions(&ctx, req, &resp);
-  if (!s.ok()) return Status::FailedPrecondition("ListSessions on " + credentials->server + ": " + GrpcError(s));
+  if (!s.ok())
+    return Status::FailedPrecondition("ListSessions on " + credentials->server + ": " +
+                                      GrpcError(s));
   std::vector<SessionRow> rows;
   for (const v1::Session& ses : resp.sessions()) {
     if (rows.size() == kMaxHistorySessions) break;
     if (ses.durable_sequence() == 0) continue;  // nothing recorded to show
     rows.push_back({ses.id(), ses.started_unix(), ses.routine_id().substr(0, kMaxInfoStringBytes),
-                    v1::SessionStateName(ses.state()), std::isfinite(ses.score()) ? ses.score() : 0.0});
+                    v1::SessionStateName(ses.state()),
+                    std::isfinite(ses.score()) ? ses.score() : 0.0});
     // The one asked for, else the newest.
     if (o.session != 0 ? ses.id() == o.session : ses.id() > session) session = ses.id();
   }
-  std::sort(rows.begin(), rows.end(), [](const SessionRow& a, const SessionRow& b) { return a.id < b.id; });
+  std::sort(rows.begin(), rows.end(),
+            [](const SessionRow& a, const SessionRow& b) { return a.id < b.id; });
   if (session == 0 || (o.session != 0 && session != o.session)) {
-    return Status::NotFound(o.session ? "session " + std::to_string(o.session) + " is not in your history (or has no frames)"
+    return Status::NotFound(o.session ? "session " + std::to_string(o.session) +
+                                            " is not in your history (or has no frames)"
                                       : std::string("your history has no session with frames"));
   }
   std::vector<ProgressPoint> progress = FetchProgress(*history, credentials->token);
-  auto browser = std::make_unique<HistorySession>(channel, std::move(history), credentials->token, std::move(rows),
-                                                  std::move(progress));
+  auto browser = std::make_unique<HistorySession>(channel, std::move(history), credentials->token,
+                                                  std::move(rows), std::move(progress));
   if (std::string problem = browser->OpenSession(session); !problem.empty()) {
     return Status::FailedPrecondition(problem);
   }

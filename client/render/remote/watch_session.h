@@ -14,7 +14,7 @@
 namespace emotion::render {
 
 struct RemoteOptions {
-  std::string server;      // HOST:PORT; empty: the token file's first line, else 127.0.0.1:50051
+  std::string server;  // HOST:PORT; empty: the token file's first line, else 127.0.0.1:50051
   std::int64_t session = 0;
   std::string token_file;  // empty: $XDG_CONFIG_HOME/emotion/token, else ~/.config/emotion/token
   std::string ca_file;     // PEM roots for TLS; empty: plaintext

@@ -14,9 +14,9 @@ namespace emotion::render {
 
 struct AvatarPlacement {
   Pose global = IdentityPose();
-  BodyPoints points;                                 // world coordinates
+  BodyPoints points;  // world coordinates
   std::array<glm::mat4, kSegmentCount> segment_to_world{};
-  glm::vec3 root{0.0f};                              // pelvis origin in the world
+  glm::vec3 root{0.0f};  // pelvis origin in the world
 };
 
 // `relative`: parent-relative orientations (conventions §3). `offset`: added to the grounded

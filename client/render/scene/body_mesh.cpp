@@ -22,8 +22,8 @@ void Basis(const glm::vec3& axis, glm::vec3& u, glm::vec3& v) {
 
 }  // namespace
 
-void AppendCapsule(MeshData& mesh, const glm::vec3& a, const glm::vec3& b, float radius,
-                   int slices, int stacks) {
+void AppendCapsule(MeshData& mesh, const glm::vec3& a, const glm::vec3& b, float radius, int slices,
+                   int stacks) {
   const glm::vec3 ab = b - a;
   const float length = glm::length(ab);
   const glm::vec3 axis = length > 1e-6f ? ab / length : glm::vec3(0.0f, 0.0f, 1.0f);
@@ -51,7 +51,8 @@ void AppendCapsule(MeshData& mesh, const glm::vec3& a, const glm::vec3& b, float
   const auto row = static_cast<std::uint32_t>(slices + 1);
   for (int r = 0; r + 1 < rings; ++r) {
     for (int s = 0; s < slices; ++s) {
-      const std::uint32_t i0 = first + static_cast<std::uint32_t>(r) * row + static_cast<std::uint32_t>(s);
+      const std::uint32_t i0 =
+          first + static_cast<std::uint32_t>(r) * row + static_cast<std::uint32_t>(s);
       const std::uint32_t i1 = i0 + 1;
       const std::uint32_t j0 = i0 + row;
       const std::uint32_t j1 = j0 + 1;
@@ -64,16 +65,22 @@ void AppendCapsule(MeshData& mesh, const glm::vec3& a, const glm::vec3& b, float
 float SegmentRadius(Segment s, const BodyDimensions& body) {
   const auto h = static_cast<float>(body.height);
   switch (s) {
-    case Segment::kPelvis: return 0.060f * h;
-    case Segment::kChest: return 0.062f * h;
+    case Segment::kPelvis:
+      return 0.060f * h;
+    case Segment::kChest:
+      return 0.062f * h;
     case Segment::kUpperArmL:
-    case Segment::kUpperArmR: return 0.025f * h;
+    case Segment::kUpperArmR:
+      return 0.025f * h;
     case Segment::kForearmL:
-    case Segment::kForearmR: return 0.021f * h;
+    case Segment::kForearmR:
+      return 0.021f * h;
     case Segment::kThighL:
-    case Segment::kThighR: return 0.036f * h;
+    case Segment::kThighR:
+      return 0.036f * h;
     case Segment::kShankL:
-    case Segment::kShankR: return 0.027f * h;
+    case Segment::kShankR:
+      return 0.027f * h;
   }
   return 0.03f * h;
 }

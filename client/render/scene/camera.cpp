@@ -15,9 +15,12 @@ std::optional<CameraPreset> CameraPresetFromName(std::string_view name) {
 
 std::string_view CameraPresetName(CameraPreset preset) {
   switch (preset) {
-    case CameraPreset::kFront: return "front";
-    case CameraPreset::kSide: return "side";
-    case CameraPreset::kThreeQuarter: return "three-quarter";
+    case CameraPreset::kFront:
+      return "front";
+    case CameraPreset::kSide:
+      return "side";
+    case CameraPreset::kThreeQuarter:
+      return "three-quarter";
   }
   return "front";
 }
@@ -45,8 +48,8 @@ OrbitCamera OrbitCamera::ForPreset(CameraPreset preset) {
 glm::vec3 OrbitCamera::Eye() const {
   const float az = glm::radians(azimuth_deg);
   const float el = glm::radians(elevation_deg);
-  return target + distance_m * glm::vec3(std::cos(el) * std::cos(az),
-                                         std::cos(el) * std::sin(az), std::sin(el));
+  return target + distance_m * glm::vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                                         std::sin(el));
 }
 
 glm::mat4 OrbitCamera::View() const {

@@ -19,9 +19,9 @@ std::string_view CameraPresetName(CameraPreset preset);
 
 struct OrbitCamera {
   glm::vec3 target{0.0f, 0.0f, 0.95f};  // metres, world frame
-  float azimuth_deg = 35.0f;           // about world Z, from +X towards +Y
-  float elevation_deg = 12.0f;         // above the horizontal, clamped to [-5, 85] by Orbit()
-  float distance_m = 3.9f;             // clamped to [1, 20] by Zoom()
+  float azimuth_deg = 35.0f;            // about world Z, from +X towards +Y
+  float elevation_deg = 12.0f;          // above the horizontal, clamped to [-5, 85] by Orbit()
+  float distance_m = 3.9f;              // clamped to [1, 20] by Zoom()
   float fov_y_deg = 40.0f;
   float near_m = 0.05f;
   float far_m = 100.0f;

@@ -15,7 +15,7 @@
 namespace emotion::render {
 namespace {
 
-Mutex g_espeak_mutex;  // espeak-ng's state is global
+Mutex g_espeak_mutex;                                              // espeak-ng's state is global
 Audio* g_espeak_target ABSL_GUARDED_BY(g_espeak_mutex) = nullptr;  // where the callback appends
 
 // espeak-ng calls back from within espeak_Synth, which Speak calls holding the mutex.
@@ -39,11 +39,13 @@ void PutU32(std::string& s, std::uint32_t v) {
 }
 std::uint32_t GetU32(const std::string& s, std::size_t at) {
   std::uint32_t v = 0;
-  for (int i = 3; i >= 0; --i) v = v << 8 | static_cast<std::uint8_t>(s[at + static_cast<std::size_t>(i)]);
+  for (int i = 3; i >= 0; --i)
+    v = v << 8 | static_cast<std::uint8_t>(s[at + static_cast<std::size_t>(i)]);
   return v;
 }
 std::uint16_t GetU16(const std::string& s, std::size_t at) {
-  return static_cast<std::uint16_t>(static_cast<std::uint8_t>(s[at]) | static_cast<std::uint8_t>(s[at + 1]) << 8);
+  return static_cast<std::uint16_t>(static_cast<std::uint8_t>(s[at]) |
+                                    static_cast<std::uint8_t>(s[at + 1]) << 8);
 }
 
 class AlsaSpeaker final : public Speaker {
@@ -76,7 +78,9 @@ class AlsaSpeaker final : public Speaker {
       std::string text;
       {
         MutexLock lock(mutex_);
-        wake_.Wait(lock, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) { return stop_ || !queue_.empty(); });
+        wake_.Wait(lock, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mutex_) {
+          return stop_ || !queue_.empty();
+        });
         if (stop_) break;
         text = std::move(queue_.front());
         queue_.pop_front();
@@ -129,9 +133,12 @@ class AlsaSpeaker final : public Speaker {
 
 Result<std::unique_ptr<SpeechSynthesiser>> SpeechSynthesiser::Create() {
   MutexLock lock(g_espeak_mutex);
-  const int rate = espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr, espeakINITIALIZE_DONT_EXIT);
-  if (rate <= 0) return Status::FailedPrecondition("espeak-ng did not start (is espeak-ng-data installed?)");
-  if (espeak_SetVoiceByName("en") != EE_OK) return Status::NotFound("espeak-ng has no English voice");
+  const int rate =
+      espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr, espeakINITIALIZE_DONT_EXIT);
+  if (rate <= 0)
+    return Status::FailedPrecondition("espeak-ng did not start (is espeak-ng-data installed?)");
+  if (espeak_SetVoiceByName("en") != EE_OK)
+    return Status::NotFound("espeak-ng has no English voice");
   espeak_SetParameter(espeakRATE, 150, 0);  // a little slower than normal: calm and clear
   espeak_SetSynthCallback(CollectSamples);
   return std::unique_ptr<SpeechSynthesiser>(new SpeechSynthesiser(rate));
@@ -151,7 +158,8 @@ Status SpeechSynthesiser::Speak(const std::string& text, Audio& out) {
                                        espeakCHARS_UTF8, nullptr, nullptr);
   espeak_Synchronize();
   g_espeak_target = nullptr;
-  if (rc != EE_OK) return Status::FailedPrecondition("espeak-ng could not speak '" + bounded.substr(0, 40) + "'");
+  if (rc != EE_OK)
+    return Status::FailedPrecondition("espeak-ng could not speak '" + bounded.substr(0, 40) + "'");
   return Status::Ok();
 }
 
@@ -160,7 +168,8 @@ std::unique_ptr<Speaker> OpenAlsaSpeaker(std::unique_ptr<SpeechSynthesiser> synt
 }
 
 void AppendSilence(Audio& audio, double seconds) {
-  audio.samples.insert(audio.samples.end(), static_cast<std::size_t>(seconds * audio.sample_rate), 0);
+  audio.samples.insert(audio.samples.end(), static_cast<std::size_t>(seconds * audio.sample_rate),
+                       0);
 }
 
 Status WriteWav(const std::string& path, const Audio& audio) {
@@ -203,9 +212,11 @@ Result<Audio> ReadWav(const std::string& path) {
   while (b.size() - at >= 8) {
     const std::string id = b.substr(at, 4);
     const std::uint32_t size = GetU32(b, at + 4);
-    if (size > b.size() - at - 8) return Status::Corrupt(path + ": chunk '" + id + "' runs past the end");
+    if (size > b.size() - at - 8)
+      return Status::Corrupt(path + ": chunk '" + id + "' runs past the end");
     if (id == "fmt ") {
-      if (size < 16 || GetU16(b, at + 8) != 1 || GetU16(b, at + 10) != 1 || GetU16(b, at + 22) != 16) {
+      if (size < 16 || GetU16(b, at + 8) != 1 || GetU16(b, at + 10) != 1 ||
+          GetU16(b, at + 22) != 16) {
         return Status::Unsupported(path + ": only 16-bit mono PCM is read");
       }
       audio.sample_rate = static_cast<int>(GetU32(b, at + 12));

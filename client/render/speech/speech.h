@@ -14,7 +14,9 @@ namespace emotion::render {
 struct Audio {
   int sample_rate = 22050;
   std::vector<std::int16_t> samples;  // mono
-  double DurationS() const { return sample_rate > 0 ? static_cast<double>(samples.size()) / sample_rate : 0.0; }
+  double DurationS() const {
+    return sample_rate > 0 ? static_cast<double>(samples.size()) / sample_rate : 0.0;
+  }
 };
 
 // Speech synthesis with espeak-ng's English voice. espeak-ng has one global state: create one

@@ -18,7 +18,8 @@ void Frame(ImDrawList* dl, ImVec2 o, float w, float h, float y_min, float y_max)
     const float y = o.y + (h - kBottom) * (1.0f - static_cast<float>(i) / 4.0f);
     dl->AddLine(ImVec2(o.x + kLeft, y), ImVec2(o.x + w, y), grid);
     char label[16];
-    std::snprintf(label, sizeof label, "%.0f", y_min + (y_max - y_min) * static_cast<float>(i) / 4.0f);
+    std::snprintf(label, sizeof label, "%.0f",
+                  y_min + (y_max - y_min) * static_cast<float>(i) / 4.0f);
     dl->AddText(ImVec2(o.x, y - 7.0f), text, label);
   }
 }
@@ -51,11 +52,13 @@ void GroupedBarChart(const char* id, const std::vector<std::string>& labels,
   }
   if (ImGui::IsItemHovered() && !labels.empty()) {
     const float mx = ImGui::GetIO().MousePos.x - o.x - kLeft;
-    const auto g = static_cast<std::size_t>(std::clamp(mx / group_w, 0.0f, static_cast<float>(labels.size() - 1)));
+    const auto g = static_cast<std::size_t>(
+        std::clamp(mx / group_w, 0.0f, static_cast<float>(labels.size() - 1)));
     ImGui::BeginTooltip();
     ImGui::TextUnformatted(labels[g].c_str());
     for (const ChartSeries& s : series) {
-      if (g < s.values.size()) ImGui::Text("%s: %.1f", s.name.c_str(), static_cast<double>(s.values[g]));
+      if (g < s.values.size())
+        ImGui::Text("%s: %.1f", s.name.c_str(), static_cast<double>(s.values[g]));
     }
     ImGui::EndTooltip();
   }
@@ -73,22 +76,26 @@ void LineChart(const char* id, const std::vector<ChartSeries>& series, float y_m
   const float plot_h = h - kBottom;
   const float span = y_max > y_min ? y_max - y_min : 1.0f;
   for (std::size_t i = 0; i < x_ticks.size(); ++i) {
-    const float x = o.x + kLeft + plot_w * static_cast<float>(i + 1) / static_cast<float>(x_ticks.size());
+    const float x =
+        o.x + kLeft + plot_w * static_cast<float>(i + 1) / static_cast<float>(x_ticks.size());
     dl->AddLine(ImVec2(x, o.y), ImVec2(x, o.y + plot_h), IM_COL32(160, 170, 185, 60));
     const ImVec2 size = ImGui::CalcTextSize(x_ticks[i].c_str());
-    dl->AddText(ImVec2(x - size.x * 0.5f, o.y + plot_h + 3.0f), IM_COL32(70, 80, 95, 255), x_ticks[i].c_str());
+    dl->AddText(ImVec2(x - size.x * 0.5f, o.y + plot_h + 3.0f), IM_COL32(70, 80, 95, 255),
+                x_ticks[i].c_str());
   }
   for (const ChartSeries& s : series) {
     if (s.values.size() < 2) {
       if (s.values.size() == 1) {
-        const float y = o.y + plot_h * (1.0f - std::clamp((s.values[0] - y_min) / span, 0.0f, 1.0f));
+        const float y =
+            o.y + plot_h * (1.0f - std::clamp((s.values[0] - y_min) / span, 0.0f, 1.0f));
         dl->AddCircleFilled(ImVec2(o.x + kLeft + plot_w * 0.5f, y), 4.0f, s.colour);
       }
       continue;
     }
     std::vector<ImVec2> points;
     for (std::size_t i = 0; i < s.values.size(); ++i) {
-      const float x = o.x + kLeft + plot_w * static_cast<float>(i) / static_cast<float>(s.values.size() - 1);
+      const float x =
+          o.x + kLeft + plot_w * static_cast<float>(i) / static_cast<float>(s.values.size() - 1);
       const float y = o.y + plot_h * (1.0f - std::clamp((s.values[i] - y_min) / span, 0.0f, 1.0f));
       points.emplace_back(x, y);
     }

@@ -15,7 +15,8 @@ struct ChartSeries {
 
 // One group of bars per label, one bar per series, values from 0 to y_max.
 void GroupedBarChart(const char* id, const std::vector<std::string>& labels,
-                     const std::vector<ChartSeries>& series, float y_max, float width, float height);
+                     const std::vector<ChartSeries>& series, float y_max, float width,
+                     float height);
 
 // Curves over an x axis from 0 to 1 (each series' samples spread evenly), y from y_min to y_max;
 // x_ticks label evenly spaced positions 1/n .. n/n, empty for none.

@@ -1,7 +1,7 @@
 #include "ui/imgui_layer.h"
 
-#include <imgui.h>
 #include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
 
 #include <array>
 #include <cstdint>
@@ -47,7 +47,8 @@ void CalmStyle() {
 
 }  // namespace
 
-Result<std::unique_ptr<ImGuiLayer>> ImGuiLayer::Create(const std::string& font_path, float font_px) {
+Result<std::unique_ptr<ImGuiLayer>> ImGuiLayer::Create(const std::string& font_path,
+                                                       float font_px) {
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
   ImGuiIO& io = ImGui::GetIO();
@@ -102,7 +103,8 @@ void ImGuiLayer::BeginFrame(const InputState& input, int window_w, int window_h,
   io.MousePos = ImVec2(static_cast<float>(input.mouse_x), static_cast<float>(input.mouse_y));
   for (int i = 0; i < 3; ++i) io.MouseDown[i] = input.mouse_down[static_cast<std::size_t>(i)];
   io.MouseWheel = static_cast<float>(input.scroll_y);
-  for (int k = 0; k < static_cast<int>(Key::kCount); ++k) io.KeysDown[k] = input.keys_down[static_cast<std::size_t>(k)];
+  for (int k = 0; k < static_cast<int>(Key::kCount); ++k)
+    io.KeysDown[k] = input.keys_down[static_cast<std::size_t>(k)];
   io.KeyCtrl = input.ctrl;
   io.KeyShift = input.shift;
   io.KeyAlt = input.alt;
@@ -126,8 +128,10 @@ bool ImGuiLayer::EndFrame() {
   append(&data->FramebufferScale, sizeof data->FramebufferScale);
   for (int i = 0; i < data->CmdListsCount; ++i) {
     const ImDrawList* list = data->CmdLists[i];
-    append(list->VtxBuffer.Data, static_cast<std::size_t>(list->VtxBuffer.Size) * sizeof(ImDrawVert));
-    append(list->IdxBuffer.Data, static_cast<std::size_t>(list->IdxBuffer.Size) * sizeof(ImDrawIdx));
+    append(list->VtxBuffer.Data,
+           static_cast<std::size_t>(list->VtxBuffer.Size) * sizeof(ImDrawVert));
+    append(list->IdxBuffer.Data,
+           static_cast<std::size_t>(list->IdxBuffer.Size) * sizeof(ImDrawIdx));
     for (const ImDrawCmd& cmd : list->CmdBuffer) {
       append(&cmd.ClipRect, sizeof cmd.ClipRect);
       append(&cmd.TextureId, sizeof cmd.TextureId);

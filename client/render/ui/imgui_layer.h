@@ -32,7 +32,8 @@ class ImGuiLayer {
   ImGuiLayer& operator=(const ImGuiLayer&) = delete;
 
   // window_w/h: window coordinates of the input; fb_w/h: pixels drawn.
-  void BeginFrame(const InputState& input, int window_w, int window_h, int fb_w, int fb_h, double dt_s);
+  void BeginFrame(const InputState& input, int window_w, int window_h, int fb_w, int fb_h,
+                  double dt_s);
   // Ends the frame's panels (ImGui lays out its draw lists); true when they differ from the
   // previous frame's, false when they would draw the same pixels again.
   bool EndFrame();

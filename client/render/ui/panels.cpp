@@ -36,13 +36,15 @@ constexpr ImGuiWindowFlags kFixed = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_N
 float TopBar(const ViewState& view, UiState& ui, UiActions& actions, float width) {
   ImGui::SetNextWindowPos(ImVec2(10, 10));
   ImGui::SetNextWindowSize(ImVec2(width - 20, 0));
-  ImGui::Begin("##top", nullptr, kFixed | ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_AlwaysAutoResize);
+  ImGui::Begin("##top", nullptr,
+               kFixed | ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_AlwaysAutoResize);
   ImGui::Text("E-Motion  |  %s", view.title.c_str());
   ImGui::SameLine();
   ImGui::TextDisabled("%s", view.source.c_str());
   for (Mode m : kAllModes) {
     const bool current = m == ui.mode;
-    if (current) ImGui::PushStyleColor(ImGuiCol_Button, ImGui::GetStyleColorVec4(ImGuiCol_ButtonActive));
+    if (current)
+      ImGui::PushStyleColor(ImGuiCol_Button, ImGui::GetStyleColorVec4(ImGuiCol_ButtonActive));
     if (ImGui::Button(std::string(ModeTitle(m)).c_str())) actions.mode = m;
     if (current) ImGui::PopStyleColor();
     ImGui::SameLine();
@@ -67,7 +69,8 @@ float TopBar(const ViewState& view, UiState& ui, UiActions& actions, float width
   ui.guide = static_cast<GuideLayout>(guide);
   ImGui::SameLine();
   ImGui::Checkbox("mute", &ui.mute);
-  if (!view.status.empty()) ImGui::TextColored(ImVec4(0.55f, 0.35f, 0.05f, 1.0f), "%s", view.status.c_str());
+  if (!view.status.empty())
+    ImGui::TextColored(ImVec4(0.55f, 0.35f, 0.05f, 1.0f), "%s", view.status.c_str());
   const float bottom = ImGui::GetWindowPos().y + ImGui::GetWindowSize().y;
   ImGui::End();
   return bottom + 10.0f;
@@ -104,7 +107,8 @@ void MilestoneBanner(const ViewState& view, float width, float top) {
   const float w = std::min(380.0f, width * 0.3f);
   ImGui::SetNextWindowPos(ImVec2(10, top));
   ImGui::SetNextWindowSize(ImVec2(w, 0));
-  ImGui::Begin("##milestone", nullptr, kFixed | ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_AlwaysAutoResize);
+  ImGui::Begin("##milestone", nullptr,
+               kFixed | ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_AlwaysAutoResize);
   ImGui::TextDisabled("Milestone %u of %u", view.milestone, view.milestone_count);
   ImGui::PushTextWrapPos(0.0f);
   PushTextSize(TextSize::kTitle);
@@ -120,12 +124,14 @@ void MilestoneBanner(const ViewState& view, float width, float top) {
     ImGui::TextColored(kHintText, "%s", hint.c_str());
     PopTextSize();
   }
-  if (view.mode == Mode::kLive && view.waiting && view.tolerance_deg > view.milestone_tolerance_deg + 1e-6) {
+  if (view.mode == Mode::kLive && view.waiting &&
+      view.tolerance_deg > view.milestone_tolerance_deg + 1e-6) {
     ImGui::TextDisabled("Tolerance widened to %.0f degrees (from %.0f)", view.tolerance_deg,
                         view.milestone_tolerance_deg);
   }
   if (view.mode == Mode::kLive) {
-    if (const std::uint32_t k = JustSkipped(view)) ImGui::TextDisabled("Pose %u skipped. Let's go on.", k);
+    if (const std::uint32_t k = JustSkipped(view))
+      ImGui::TextDisabled("Pose %u skipped. Let's go on.", k);
   }
   ImGui::PopTextWrapPos();
   ImGui::End();
@@ -136,13 +142,15 @@ void LiveCues(const ViewState& view, float width, float top) {
   ImGui::SetNextWindowPos(ImVec2(width - w - 10, top));
   ImGui::SetNextWindowSize(ImVec2(w, 0));
   ImGui::Begin("Coach", nullptr, kFixed | ImGuiWindowFlags_AlwaysAutoResize);
-  const float routine = view.milestone_count ? static_cast<float>(view.completed) / static_cast<float>(view.milestone_count) : 0.0f;
+  const float routine = view.milestone_count ? static_cast<float>(view.completed) /
+                                                   static_cast<float>(view.milestone_count)
+                                             : 0.0f;
   char text[96];
   if (view.skipped.empty()) {
     std::snprintf(text, sizeof text, "%u of %u poses done", view.completed, view.milestone_count);
   } else {
-    std::snprintf(text, sizeof text, "%u of %u poses done (%zu skipped)", view.completed, view.milestone_count,
-                  view.skipped.size());
+    std::snprintf(text, sizeof text, "%u of %u poses done (%zu skipped)", view.completed,
+                  view.milestone_count, view.skipped.size());
   }
   ImGui::TextUnformatted("Routine");
   ImGui::ProgressBar(routine, ImVec2(-1, 0), text);
@@ -166,7 +174,8 @@ void LiveCues(const ViewState& view, float width, float top) {
   ImGui::End();
 }
 
-void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double now_s, float width, float top) {
+void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double now_s, float width,
+                 float top) {
   const float w = std::min(420.0f, width * 0.36f);
   ImGui::SetNextWindowPos(ImVec2(width - w - 10, top));
   ImGui::SetNextWindowSize(ImVec2(w, 0));
@@ -181,12 +190,14 @@ void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double 
   ImGui::SliderFloat("countdown", &ui.countdown_s, 0.0f, 10.0f, "%.0f s");
   if (counting) {
     PushTextSize(TextSize::kCountdown);
-    ImGui::Text("%s in %.0f", ui.countdown_kind == ResetKind::kFull ? "Stand tall, arms out" : "Face ahead",
+    ImGui::Text("%s in %.0f",
+                ui.countdown_kind == ResetKind::kFull ? "Stand tall, arms out" : "Face ahead",
                 std::ceil(ui.countdown_ends_at - now_s));
     PopTextSize();
   }
-  ImGui::TextWrapped("Full reset: stand upright, legs straight, arms out level, look ahead. "
-                     "Heading reset: any posture, face where forward should be.");
+  ImGui::TextWrapped(
+      "Full reset: stand upright, legs straight, arms out level, look ahead. "
+      "Heading reset: any posture, face where forward should be.");
   if (!ui.calibration_result.empty()) ImGui::TextDisabled("%s", ui.calibration_result.c_str());
   if (ui.can_record) {
     ImGui::Separator();
@@ -209,8 +220,10 @@ void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double 
   ImGui::TextUnformatted("Sensors");
   if (view.sensors.empty()) {
     ImGui::TextDisabled("no sensor report yet");
-  } else if (ImGui::BeginTable("sensors", 6, ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp)) {
-    for (const char* h : {"segment", "rate", "battery", "signal", "link", "dropped"}) ImGui::TableSetupColumn(h);
+  } else if (ImGui::BeginTable("sensors", 6,
+                               ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingStretchProp)) {
+    for (const char* h : {"segment", "rate", "battery", "signal", "link", "dropped"})
+      ImGui::TableSetupColumn(h);
     ImGui::TableHeadersRow();
     for (const SensorRow& s : view.sensors) {
       ImGui::TableNextRow();
@@ -223,9 +236,15 @@ void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double 
       ImGui::TableNextColumn();
       ImGui::Text("%.0f Hz", static_cast<double>(s.rate_hz));
       ImGui::TableNextColumn();
-      if (s.battery < 0) ImGui::TextDisabled("?"); else ImGui::Text("%.0f%%", static_cast<double>(s.battery) * 100.0);
+      if (s.battery < 0)
+        ImGui::TextDisabled("?");
+      else
+        ImGui::Text("%.0f%%", static_cast<double>(s.battery) * 100.0);
       ImGui::TableNextColumn();
-      if (s.signal_dbm == 0) ImGui::TextDisabled("?"); else ImGui::Text("%d dBm", s.signal_dbm);
+      if (s.signal_dbm == 0)
+        ImGui::TextDisabled("?");
+      else
+        ImGui::Text("%d dBm", s.signal_dbm);
       ImGui::TableNextColumn();
       // The agent's pings (SlimeVR): round trip and the share lost; "?" for a sensor not pinged.
       if (s.packet_loss < 0) {
@@ -236,8 +255,12 @@ void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double 
         const bool poor = s.packet_loss >= kPoorLinkLoss;
         char link[48];
         std::snprintf(link, sizeof link, s.latency_ms < 10 ? "%.1f ms %.0f%%" : "%.0f ms %.0f%%",
-                      static_cast<double>(s.latency_ms), static_cast<double>(s.packet_loss) * 100.0);
-        if (poor) ImGui::TextColored(kOffText, "%s", link); else ImGui::TextUnformatted(link);
+                      static_cast<double>(s.latency_ms),
+                      static_cast<double>(s.packet_loss) * 100.0);
+        if (poor)
+          ImGui::TextColored(kOffText, "%s", link);
+        else
+          ImGui::TextUnformatted(link);
       }
       ImGui::TableNextColumn();
       ImGui::Text("%llu", static_cast<unsigned long long>(s.dropped));
@@ -250,8 +273,10 @@ void Calibration(const ViewState& view, UiState& ui, UiActions& actions, double 
 // The history list: the player's sessions, newest first, one of them shown.
 void SessionList(const ResultsView& r, UiActions& actions) {
   ImGui::TextUnformatted("Your sessions");
-  if (!ImGui::BeginTable("sessions", 4, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_SizingStretchProp,
-                         ImVec2(0, 110))) {
+  if (!ImGui::BeginTable(
+          "sessions", 4,
+          ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_SizingStretchProp,
+          ImVec2(0, 110))) {
     return;
   }
   for (const char* h : {"session", "started (UTC)", "state", "score"}) ImGui::TableSetupColumn(h);
@@ -260,7 +285,8 @@ void SessionList(const ResultsView& r, UiActions& actions) {
     ImGui::TableNextRow();
     ImGui::TableNextColumn();
     const std::string label = std::to_string(it->id) + " " + it->routine;
-    if (ImGui::Selectable(label.c_str(), it->id == r.shown_session, ImGuiSelectableFlags_SpanAllColumns) &&
+    if (ImGui::Selectable(label.c_str(), it->id == r.shown_session,
+                          ImGuiSelectableFlags_SpanAllColumns) &&
         it->id != r.shown_session) {
       actions.open_session = it->id;
     }
@@ -279,7 +305,8 @@ void SessionList(const ResultsView& r, UiActions& actions) {
   ImGui::EndTable();
 }
 
-void Results(const ViewState& view, UiState& ui, UiActions& actions, float width, float height, float top) {
+void Results(const ViewState& view, UiState& ui, UiActions& actions, float width, float height,
+             float top) {
   const ResultsView& r = view.results;
   ImGui::SetNextWindowPos(ImVec2(10, top));
   ImGui::SetNextWindowSize(ImVec2(width - 20, height - top - 10));
@@ -293,14 +320,18 @@ void Results(const ViewState& view, UiState& ui, UiActions& actions, float width
     PushTextSize(TextSize::kScore);
     ImGui::Text("Overall %.0f", f.overall.score);
     PopTextSize();
-    GroupedBarChart("overall", {"overall", "pose", "timing", "smoothness"},
-                    {{"score", {static_cast<float>(f.overall.score), static_cast<float>(f.overall.pose_score),
-                                static_cast<float>(f.overall.timing_score), static_cast<float>(f.overall.smoothness_score)},
-                      kScoreColour}},
-                    100.0f, col * 0.55f, 150);
+    GroupedBarChart(
+        "overall", {"overall", "pose", "timing", "smoothness"},
+        {{"score",
+          {static_cast<float>(f.overall.score), static_cast<float>(f.overall.pose_score),
+           static_cast<float>(f.overall.timing_score),
+           static_cast<float>(f.overall.smoothness_score)},
+          kScoreColour}},
+        100.0f, col * 0.55f, 150);
     ImGui::TextUnformatted("Per milestone: pose, timing, smoothness");
     std::vector<std::string> labels;
-    ChartSeries pose{"pose", {}, kPoseColour}, timing{"timing", {}, kTimingColour}, smooth{"smoothness", {}, kSmoothColour};
+    ChartSeries pose{"pose", {}, kPoseColour}, timing{"timing", {}, kTimingColour},
+        smooth{"smoothness", {}, kSmoothColour};
     for (const SegmentFeedback& s : f.segments) {
       labels.push_back(std::to_string(s.index));
       pose.values.push_back(static_cast<float>(s.pose.score));
@@ -317,8 +348,10 @@ void Results(const ViewState& view, UiState& ui, UiActions& actions, float width
     ImGui::SameLine(0, 16);
     ImGui::BeginGroup();
     ImGui::TextUnformatted("Worst joints per milestone");
-    if (ImGui::BeginTable("worst", 4, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_SizingStretchProp,
-                          ImVec2(col, 190))) {
+    if (ImGui::BeginTable(
+            "worst", 4,
+            ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_SizingStretchProp,
+            ImVec2(col, 190))) {
       ImGui::TableSetupColumn("milestone", ImGuiTableColumnFlags_WidthStretch, 1.0f);
       ImGui::TableSetupColumn("score", ImGuiTableColumnFlags_WidthFixed, 44.0f);
       ImGui::TableSetupColumn("worst joints", ImGuiTableColumnFlags_WidthStretch, 1.4f);
@@ -327,8 +360,11 @@ void Results(const ViewState& view, UiState& ui, UiActions& actions, float width
       for (const SegmentFeedback& s : f.segments) {
         ImGui::TableNextRow();
         ImGui::TableNextColumn();
-        std::string title = s.index >= 1 && s.index <= r.milestone_titles.size() ? r.milestone_titles[s.index - 1] : "";
-        title = std::to_string(s.index) + " " + title.substr(0, title.find(" ("));  // without the Sanskrit
+        std::string title = s.index >= 1 && s.index <= r.milestone_titles.size()
+                                ? r.milestone_titles[s.index - 1]
+                                : "";
+        title = std::to_string(s.index) + " " +
+                title.substr(0, title.find(" ("));  // without the Sanskrit
         ImGui::TextWrapped("%s", title.c_str());
         if (s.skipped) ImGui::TextColored(kSkippedText, "skipped");
         ImGui::TableNextColumn();
@@ -344,7 +380,8 @@ void Results(const ViewState& view, UiState& ui, UiActions& actions, float width
         ImGui::TextWrapped("%s", worst.c_str());
         ImGui::TableNextColumn();
         if (s.deviations.empty()) ImGui::TextDisabled("-");
-        for (const JointDeviation& d : s.deviations) ImGui::TextWrapped("%s", DeviationText(d).c_str());
+        for (const JointDeviation& d : s.deviations)
+          ImGui::TextWrapped("%s", DeviationText(d).c_str());
       }
       ImGui::EndTable();
     }
@@ -353,7 +390,8 @@ void Results(const ViewState& view, UiState& ui, UiActions& actions, float width
     ImGui::SetNextItemWidth(160);
     if (ImGui::BeginCombo("##segment", std::string(SegmentSpokenName(ui.curve_segment)).c_str())) {
       for (Segment s : kAllSegments) {
-        if (ImGui::Selectable(std::string(SegmentSpokenName(s)).c_str(), s == ui.curve_segment)) ui.curve_segment = s;
+        if (ImGui::Selectable(std::string(SegmentSpokenName(s)).c_str(), s == ui.curve_segment))
+          ui.curve_segment = s;
       }
       ImGui::EndCombo();
     }
@@ -363,7 +401,9 @@ void Results(const ViewState& view, UiState& ui, UiActions& actions, float width
     for (float v : r.expert_curves[i]) y_max = std::max(y_max, v);
     std::vector<std::string> ticks;
     for (std::size_t k = 1; k <= r.milestone_titles.size(); ++k) ticks.push_back(std::to_string(k));
-    LineChart("curves", {{"player", r.player_curves[i], kPlayerCurve}, {"expert", r.expert_curves[i], kExpertCurve}},
+    LineChart("curves",
+              {{"player", r.player_curves[i], kPlayerCurve},
+               {"expert", r.expert_curves[i], kExpertCurve}},
               0.0f, std::ceil(y_max / 30.0f) * 30.0f, ticks, col, 150);
     ImGui::TextColored(ImGui::ColorConvertU32ToFloat4(kPlayerCurve), "player");
     ImGui::SameLine();

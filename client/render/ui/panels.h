@@ -17,9 +17,9 @@ struct UiState {
   GuideLayout guide = GuideLayout::kBeside;
   bool playing = true;
   bool mute = false;
-  bool can_calibrate = false;      // a live session is connected
-  float countdown_s = 3.0f;        // for the reset buttons
-  double countdown_ends_at = -1;   // app clock; a countdown runs while now < this
+  bool can_calibrate = false;     // a live session is connected
+  float countdown_s = 3.0f;       // for the reset buttons
+  double countdown_ends_at = -1;  // app clock; a countdown runs while now < this
   ResetKind countdown_kind = ResetKind::kFull;
   std::string calibration_result;  // "sent", "no agent connected", errors
   // --record: the Record expert button (docs/client.md, "Recording an expert"), and what the

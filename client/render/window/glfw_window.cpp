@@ -1,7 +1,6 @@
 // The one file that includes GLFW.
 #include <GLFW/glfw3.h>
 
-
 #include "window/window.h"
 
 namespace emotion::render {
@@ -10,28 +9,46 @@ namespace {
 std::string g_last_glfw_error;  // written by the error callback, read right after a failing call
 
 void OnGlfwError(int code, const char* description) {
-  g_last_glfw_error = "GLFW error " + std::to_string(code) + ": " + (description ? description : "");
+  g_last_glfw_error =
+      "GLFW error " + std::to_string(code) + ": " + (description ? description : "");
 }
 
 int GlfwKey(Key k) {
   switch (k) {
-    case Key::kTab: return GLFW_KEY_TAB;
-    case Key::kLeft: return GLFW_KEY_LEFT;
-    case Key::kRight: return GLFW_KEY_RIGHT;
-    case Key::kUp: return GLFW_KEY_UP;
-    case Key::kDown: return GLFW_KEY_DOWN;
-    case Key::kHome: return GLFW_KEY_HOME;
-    case Key::kEnd: return GLFW_KEY_END;
-    case Key::kDelete: return GLFW_KEY_DELETE;
-    case Key::kBackspace: return GLFW_KEY_BACKSPACE;
-    case Key::kEnter: return GLFW_KEY_ENTER;
-    case Key::kEscape: return GLFW_KEY_ESCAPE;
-    case Key::kSpace: return GLFW_KEY_SPACE;
-    case Key::k1: return GLFW_KEY_1;
-    case Key::k2: return GLFW_KEY_2;
-    case Key::k3: return GLFW_KEY_3;
-    case Key::kM: return GLFW_KEY_M;
-    case Key::kCount: break;
+    case Key::kTab:
+      return GLFW_KEY_TAB;
+    case Key::kLeft:
+      return GLFW_KEY_LEFT;
+    case Key::kRight:
+      return GLFW_KEY_RIGHT;
+    case Key::kUp:
+      return GLFW_KEY_UP;
+    case Key::kDown:
+      return GLFW_KEY_DOWN;
+    case Key::kHome:
+      return GLFW_KEY_HOME;
+    case Key::kEnd:
+      return GLFW_KEY_END;
+    case Key::kDelete:
+      return GLFW_KEY_DELETE;
+    case Key::kBackspace:
+      return GLFW_KEY_BACKSPACE;
+    case Key::kEnter:
+      return GLFW_KEY_ENTER;
+    case Key::kEscape:
+      return GLFW_KEY_ESCAPE;
+    case Key::kSpace:
+      return GLFW_KEY_SPACE;
+    case Key::k1:
+      return GLFW_KEY_1;
+    case Key::k2:
+      return GLFW_KEY_2;
+    case Key::k3:
+      return GLFW_KEY_3;
+    case Key::kM:
+      return GLFW_KEY_M;
+    case Key::kCount:
+      break;
   }
   return GLFW_KEY_UNKNOWN;
 }
@@ -60,8 +77,11 @@ class GlfwWindow final : public Window {
     input_.characters.clear();
     glfwPollEvents();
     glfwGetCursorPos(window_, &input_.mouse_x, &input_.mouse_y);
-    const int buttons[3] = {GLFW_MOUSE_BUTTON_LEFT, GLFW_MOUSE_BUTTON_RIGHT, GLFW_MOUSE_BUTTON_MIDDLE};
-    for (int i = 0; i < 3; ++i) input_.mouse_down[static_cast<std::size_t>(i)] = glfwGetMouseButton(window_, buttons[i]) == GLFW_PRESS;
+    const int buttons[3] = {GLFW_MOUSE_BUTTON_LEFT, GLFW_MOUSE_BUTTON_RIGHT,
+                            GLFW_MOUSE_BUTTON_MIDDLE};
+    for (int i = 0; i < 3; ++i)
+      input_.mouse_down[static_cast<std::size_t>(i)] =
+          glfwGetMouseButton(window_, buttons[i]) == GLFW_PRESS;
     for (int k = 0; k < static_cast<int>(Key::kCount); ++k) {
       const bool down = glfwGetKey(window_, GlfwKey(static_cast<Key>(k))) == GLFW_PRESS;
       const auto i = static_cast<std::size_t>(k);
@@ -101,10 +121,12 @@ Result<std::unique_ptr<Window>> OpenWindow(const WindowOptions& options) {
   glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
   glfwWindowHint(GLFW_VISIBLE, options.visible ? GLFW_TRUE : GLFW_FALSE);
   glfwWindowHint(GLFW_SAMPLES, options.samples);
-  GLFWwindow* window = glfwCreateWindow(options.width, options.height, options.title.c_str(), nullptr, nullptr);
+  GLFWwindow* window =
+      glfwCreateWindow(options.width, options.height, options.title.c_str(), nullptr, nullptr);
   if (window == nullptr) {
     glfwTerminate();
-    return Status::FailedPrecondition("cannot create an OpenGL 3.3 core window: " + g_last_glfw_error);
+    return Status::FailedPrecondition("cannot create an OpenGL 3.3 core window: " +
+                                      g_last_glfw_error);
   }
   glfwMakeContextCurrent(window);
   glfwSwapInterval(options.vsync && options.visible ? 1 : 0);

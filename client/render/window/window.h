@@ -15,18 +15,33 @@ namespace emotion::render {
 
 // Keys the client reacts to (shortcuts and text fields). Indices into InputState::keys_down.
 enum class Key {
-  kTab, kLeft, kRight, kUp, kDown, kHome, kEnd, kDelete, kBackspace, kEnter, kEscape, kSpace,
-  k1, k2, k3, kM, kCount
+  kTab,
+  kLeft,
+  kRight,
+  kUp,
+  kDown,
+  kHome,
+  kEnd,
+  kDelete,
+  kBackspace,
+  kEnter,
+  kEscape,
+  kSpace,
+  k1,
+  k2,
+  k3,
+  kM,
+  kCount
 };
 
 struct InputState {
-  double mouse_x = 0, mouse_y = 0;       // in window coordinates (not framebuffer pixels)
-  std::array<bool, 3> mouse_down{};      // left, right, middle
-  double scroll_y = 0;                   // wheel steps since the last PollEvents
+  double mouse_x = 0, mouse_y = 0;   // in window coordinates (not framebuffer pixels)
+  std::array<bool, 3> mouse_down{};  // left, right, middle
+  double scroll_y = 0;               // wheel steps since the last PollEvents
   std::array<bool, static_cast<int>(Key::kCount)> keys_down{};
   std::array<bool, static_cast<int>(Key::kCount)> keys_pressed{};  // went down since last poll
   bool ctrl = false, shift = false, alt = false;
-  std::vector<unsigned> characters;     // typed text since the last PollEvents (UTF-32)
+  std::vector<unsigned> characters;  // typed text since the last PollEvents (UTF-32)
 };
 
 struct WindowOptions {

@@ -30,7 +30,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 0: {
       // "CONTENT-TYPE\nBODY"
       const auto nl = in.find('\n');
-      const std::string_view type = nl == std::string_view::npos ? "multipart/form-data; boundary=b" : in.substr(0, nl);
+      const std::string_view type =
+          nl == std::string_view::npos ? "multipart/form-data; boundary=b" : in.substr(0, nl);
       const std::string_view body = nl == std::string_view::npos ? in : in.substr(nl + 1);
       auto parts = emotion::web::ParseMultipart(type, body);
       if (parts.ok()) {
@@ -64,11 +65,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 4: {
       emotion::v1::WatchEvent event;
       if (!event.ParseFromArray(in.data(), static_cast<int>(in.size()))) break;
-      const std::string text = emotion::web::EncodeLiveEvent(event, emotion::BodyDimensions::ForHeight(1.75));
+      const std::string text =
+          emotion::web::EncodeLiveEvent(event, emotion::BodyDimensions::ForHeight(1.75));
       const auto data_at = text.find("\ndata: ");
       if (text.empty()) break;
       Check(data_at != std::string::npos);
-      const std::string_view json = std::string_view(text).substr(data_at + 7, text.size() - data_at - 9);
+      const std::string_view json =
+          std::string_view(text).substr(data_at + 7, text.size() - data_at - 9);
       for (char c : json) Check(c != '<' && c != '\n' && static_cast<unsigned char>(c) >= 0x20);
       break;
     }

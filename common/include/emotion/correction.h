@@ -35,13 +35,15 @@ std::vector<JointDeviation> SegmentDeviations(Segment s, const Quat& player, con
 // Every joint angle of the pose against the target, in canonical segment order (the pelvis's
 // turn left out: it is the heading, which the coach does not compare). The pelvis is compared
 // after heading alignment (HeadingAlignedGlobal).
-std::vector<JointDeviation> JointDeviations(const Pose& player_relative, const Pose& target_relative);
+std::vector<JointDeviation> JointDeviations(const Pose& player_relative,
+                                            const Pose& target_relative);
 
 // The change that helps most: of the weighed segments that are out of tolerance and of the
 // segments they hang from, the one whose own joint is off most (a parent's error moves its
 // children: raising the upper arm also fixes the forearm), and of its angles the one off most.
 // Nothing when every weighed segment is within tolerance.
-std::optional<JointDeviation> MainCorrection(const Pose& player_relative, const Pose& target_relative,
+std::optional<JointDeviation> MainCorrection(const Pose& player_relative,
+                                             const Pose& target_relative,
                                              const std::array<SegmentError, kSegmentCount>& errors);
 
 // The segment's orientation (relative; the pelvis's global, heading-aligned) after the player has

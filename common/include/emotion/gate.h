@@ -42,7 +42,8 @@ std::pair<double, double> SegmentErrorArgs(Segment s, const Quat& player_global,
 
 // SegmentErrorDeg of every segment between the heading-aligned player and the target, both given
 // as relative orientations.
-std::array<double, kSegmentCount> PoseErrorsDeg(const Pose& player_relative, const Pose& target_relative);
+std::array<double, kSegmentCount> PoseErrorsDeg(const Pose& player_relative,
+                                                const Pose& target_relative);
 
 // The pose with the twist heading of its pelvis removed (conventions §5): a fixed frame for
 // showing or storing a pose, not for comparing two (use HeadingAlignedGlobal).

@@ -64,13 +64,12 @@ class ABSL_SCOPED_LOCKABLE MutexLock {
   void Lock() ABSL_EXCLUSIVE_LOCK_FUNCTION() { lock_.lock(); }
   // The same in a helper handed this lock, naming the Mutex it holds (asserted). Unchecked
   // inside: the analysis cannot tie lock_ to `mu`.
-  void Unlock([[maybe_unused]] Mutex& mu) ABSL_UNLOCK_FUNCTION(mu)
-      ABSL_NO_THREAD_SAFETY_ANALYSIS {
+  void Unlock([[maybe_unused]] Mutex& mu) ABSL_UNLOCK_FUNCTION(mu) ABSL_NO_THREAD_SAFETY_ANALYSIS {
     assert(lock_.mutex() == &mu.mu_);
     lock_.unlock();
   }
-  void Lock([[maybe_unused]] Mutex& mu) ABSL_EXCLUSIVE_LOCK_FUNCTION(mu)
-      ABSL_NO_THREAD_SAFETY_ANALYSIS {
+  void Lock([[maybe_unused]] Mutex& mu)
+      ABSL_EXCLUSIVE_LOCK_FUNCTION(mu) ABSL_NO_THREAD_SAFETY_ANALYSIS {
     assert(lock_.mutex() == &mu.mu_);
     lock_.lock();
   }
@@ -92,8 +91,8 @@ class CondVar {
   }
   // False when the time ran out with `ready` still false.
   template <typename Rep, typename Period, typename Predicate>
-  bool WaitFor(MutexLock& lock, std::chrono::duration<Rep, Period> timeout, Predicate ready)
-      ABSL_NO_THREAD_SAFETY_ANALYSIS {
+  bool WaitFor(MutexLock& lock, std::chrono::duration<Rep, Period> timeout,
+               Predicate ready) ABSL_NO_THREAD_SAFETY_ANALYSIS {
     return cv_.wait_for(lock.lock_, timeout, std::move(ready));
   }
   template <typename Clock, typename Duration, typename Predicate>
@@ -103,13 +102,13 @@ class CondVar {
   }
   // Without a predicate: may also return spuriously.
   template <typename Rep, typename Period>
-  void WaitFor(MutexLock& lock, std::chrono::duration<Rep, Period> timeout)
-      ABSL_NO_THREAD_SAFETY_ANALYSIS {
+  void WaitFor(MutexLock& lock,
+               std::chrono::duration<Rep, Period> timeout) ABSL_NO_THREAD_SAFETY_ANALYSIS {
     cv_.wait_for(lock.lock_, timeout);
   }
   template <typename Clock, typename Duration>
-  void WaitUntil(MutexLock& lock, std::chrono::time_point<Clock, Duration> deadline)
-      ABSL_NO_THREAD_SAFETY_ANALYSIS {
+  void WaitUntil(MutexLock& lock,
+                 std::chrono::time_point<Clock, Duration> deadline) ABSL_NO_THREAD_SAFETY_ANALYSIS {
     cv_.wait_until(lock.lock_, deadline);
   }
 

@@ -25,10 +25,10 @@ struct CoachEvent {
 };
 
 struct PlaybackStep {
-  std::size_t expert_frame = 0;       // index into the expert take
-  bool waiting = false;               // the expert is stopped at a milestone
-  std::optional<GateState> gate;      // set while waiting, and on the step that completes it
-  std::vector<CoachEvent> events;     // what happened during this step, in order
+  std::size_t expert_frame = 0;    // index into the expert take
+  bool waiting = false;            // the expert is stopped at a milestone
+  std::optional<GateState> gate;   // set while waiting, and on the step that completes it
+  std::vector<CoachEvent> events;  // what happened during this step, in order
 };
 
 // The index of the last frame whose time is at or before `time_s` (0 before the first frame, the
@@ -44,9 +44,9 @@ std::size_t FrameAtTime(const Take& take, double time_s);
 // frame's pose as target, the routine milestone's GateConfig) is fed the player's pose on every
 // call. When the gate completes, kMilestoneCompleted carries the time waited since the expert
 // stopped (or `skipped` when the gate's policy let the player go on), and the clock runs again
-// from that call on. A gate update with a hint due adds kAssist. After the last milestone the expert plays
-// to its last frame, then kFinished. A step's elapsed time spent reaching a milestone is not
-// carried past it: the rest of the step is waiting.
+// from that call on. A gate update with a hint due adds kAssist. After the last milestone the
+// expert plays to its last frame, then kFinished. A step's elapsed time spent reaching a milestone
+// is not carried past it: the rest of the step is waiting.
 class GatedPlayback {
  public:
   // `expert` must carry milestone markers 1..N matching `routine.milestones`. Both must outlive
@@ -71,7 +71,7 @@ class GatedPlayback {
   const Take* expert_ = nullptr;
   const Routine* routine_ = nullptr;
   std::vector<std::size_t> milestone_frames_;
-  double expert_time_s_ = 0;   // position on the expert's own timeline
+  double expert_time_s_ = 0;  // position on the expert's own timeline
   double last_now_s_ = 0;
   bool started_ = false;
   std::optional<MilestoneGate> gate_;

@@ -29,11 +29,11 @@ struct GateConfig {
 };
 
 struct Milestone {
-  std::uint32_t number = 0;   // 1..N
-  std::string id;             // "prayer", "raised-arms", ...
-  std::string title;          // "Prayer pose (Pranamasana)"
-  std::string instruction;    // spoken when the milestone comes up
-  std::string encouragement;  // spoken when the player completes it
+  std::uint32_t number = 0;    // 1..N
+  std::string id;              // "prayer", "raised-arms", ...
+  std::string title;           // "Prayer pose (Pranamasana)"
+  std::string instruction;     // spoken when the milestone comes up
+  std::string encouragement;   // spoken when the player completes it
   Pose pose = IdentityPose();  // relative orientations
   double move_s = 2.0;         // the expert's transition from the previous pose
   double hold_s = 1.5;         // how long the expert holds it
@@ -64,7 +64,6 @@ Result<Routine> ParseRoutine(std::string_view text, std::string_view file_name);
 
 // How many frames MakeExpertTake makes of the routine.
 std::size_t ExpertTakeFrames(const Routine& routine);
-
 
 // The routines built into the programs (their files are compiled in). A routine recorded from a
 // person (sun-salutation-a) ships its expert take too: BuiltinRoutine then takes the start pose

@@ -106,14 +106,14 @@ Quat MirrorRotation(const Quat& q);
 // Drillis & Contini. Geometry of the origin pose: §6.
 struct BodyDimensions {
   double height = 1.75;
-  double pelvis = 0;       // hip-joint centre line to the lumbar joint (chest's base)
-  double chest = 0;        // lumbar joint to the shoulder line
+  double pelvis = 0;         // hip-joint centre line to the lumbar joint (chest's base)
+  double chest = 0;          // lumbar joint to the shoulder line
   double shoulder_half = 0;  // half the distance between the shoulder joint centres
   double hip_half = 0;       // half the distance between the hip joint centres
   double upper_arm = 0;
-  double forearm = 0;      // elbow to wrist
+  double forearm = 0;  // elbow to wrist
   double thigh = 0;
-  double shank = 0;        // knee to ankle
+  double shank = 0;         // knee to ankle
   double ankle_height = 0;  // ankle joint above the sole, for standing on the floor
 
   static BodyDimensions ForHeight(double height_m);

@@ -20,11 +20,11 @@ namespace emotion {
 
 enum class ErrorCode {
   kOk = 0,
-  kInvalidArgument,  // the caller's input is malformed or out of range
-  kNotFound,         // a named thing (file, routine, segment) does not exist
-  kCorrupt,          // stored bytes fail their checks (magic, checksum, structure)
-  kIo,               // the operating system refused a read or write
-  kUnsupported,      // a valid input we do not handle (a newer file version, say)
+  kInvalidArgument,     // the caller's input is malformed or out of range
+  kNotFound,            // a named thing (file, routine, segment) does not exist
+  kCorrupt,             // stored bytes fail their checks (magic, checksum, structure)
+  kIo,                  // the operating system refused a read or write
+  kUnsupported,         // a valid input we do not handle (a newer file version, say)
   kFailedPrecondition,  // the call is valid but not in the current state
   kBusy,                // held elsewhere for now (a row another transaction locks): try again
 };
@@ -41,51 +41,41 @@ class [[nodiscard]] BasicStatus {
   BasicStatus() = default;  // ok
   BasicStatus(Code code, std::string message) : code_(code), message_(std::move(message)) {}
   template <typename Other>
-    requires MapsTo<Other, Code>
-  BasicStatus(const BasicStatus<Other>& other)  // NOLINT: implicit by design
+  requires MapsTo<Other, Code> BasicStatus(
+      const BasicStatus<Other>& other)  // NOLINT: implicit by design
       : code_(MapCode(other.code(), std::type_identity<Code>{})), message_(other.message()) {}
 
   static BasicStatus Ok() { return {}; }
   // One factory per code the enum has.
-  static BasicStatus InvalidArgument(std::string m) { return {Code::kInvalidArgument, std::move(m)}; }
+  static BasicStatus InvalidArgument(std::string m) {
+    return {Code::kInvalidArgument, std::move(m)};
+  }
   static BasicStatus NotFound(std::string m) { return {Code::kNotFound, std::move(m)}; }
   static BasicStatus FailedPrecondition(std::string m) {
     return {Code::kFailedPrecondition, std::move(m)};
   }
-  static BasicStatus Corrupt(std::string m) requires requires { Code::kCorrupt; } {
-    return {Code::kCorrupt, std::move(m)};
+  static BasicStatus Corrupt(std::string m) requires requires { Code::kCorrupt; }
+  { return {Code::kCorrupt, std::move(m)}; }
+  static BasicStatus Io(std::string m) requires requires { Code::kIo; }
+  { return {Code::kIo, std::move(m)}; }
+  static BasicStatus Unsupported(std::string m) requires requires { Code::kUnsupported; }
+  { return {Code::kUnsupported, std::move(m)}; }
+  static BasicStatus Busy(std::string m) requires requires { Code::kBusy; }
+  { return {Code::kBusy, std::move(m)}; }
+  static BasicStatus AlreadyExists(std::string m) requires requires { Code::kAlreadyExists; }
+  { return {Code::kAlreadyExists, std::move(m)}; }
+  static BasicStatus Unauthenticated(std::string m) requires requires { Code::kUnauthenticated; }
+  { return {Code::kUnauthenticated, std::move(m)}; }
+  static BasicStatus PermissionDenied(std::string m) requires requires { Code::kPermissionDenied; }
+  { return {Code::kPermissionDenied, std::move(m)}; }
+  static BasicStatus ResourceExhausted(std::string m) requires requires {
+    Code::kResourceExhausted;
   }
-  static BasicStatus Io(std::string m) requires requires { Code::kIo; } {
-    return {Code::kIo, std::move(m)};
-  }
-  static BasicStatus Unsupported(std::string m) requires requires { Code::kUnsupported; } {
-    return {Code::kUnsupported, std::move(m)};
-  }
-  static BasicStatus Busy(std::string m) requires requires { Code::kBusy; } {
-    return {Code::kBusy, std::move(m)};
-  }
-  static BasicStatus AlreadyExists(std::string m) requires requires { Code::kAlreadyExists; } {
-    return {Code::kAlreadyExists, std::move(m)};
-  }
-  static BasicStatus Unauthenticated(std::string m) requires requires { Code::kUnauthenticated; } {
-    return {Code::kUnauthenticated, std::move(m)};
-  }
-  static BasicStatus PermissionDenied(std::string m)
-    requires requires { Code::kPermissionDenied; }
-  {
-    return {Code::kPermissionDenied, std::move(m)};
-  }
-  static BasicStatus ResourceExhausted(std::string m)
-    requires requires { Code::kResourceExhausted; }
-  {
-    return {Code::kResourceExhausted, std::move(m)};
-  }
-  static BasicStatus Unavailable(std::string m) requires requires { Code::kUnavailable; } {
-    return {Code::kUnavailable, std::move(m)};
-  }
-  static BasicStatus Internal(std::string m) requires requires { Code::kInternal; } {
-    return {Code::kInternal, std::move(m)};
-  }
+  { return {Code::kResourceExhausted, std::move(m)}; }
+  static BasicStatus Unavailable(std::string m) requires requires { Code::kUnavailable; }
+  { return {Code::kUnavailable, std::move(m)}; }
+  static BasicStatus Internal(std::string m) requires requires { Code::kInternal; }
+  { return {Code::kInternal, std::move(m)}; }
 
   bool ok() const { return code_ == Code::kOk; }
   Code code() const { return code_; }
@@ -111,13 +101,12 @@ class [[nodiscard]] BasicResult {
     assert(!std::get<BasicStatus<Code>>(v_).ok());
   }
   template <typename Other>
-    requires MapsTo<Other, Code>
-  BasicResult(const BasicStatus<Other>& status)  // NOLINT
+  requires MapsTo<Other, Code> BasicResult(const BasicStatus<Other>& status)  // NOLINT
       : BasicResult(BasicStatus<Code>(status)) {}
   // Another layer's result carries over, its value converted.
   template <typename U, typename Other>
-    requires(MapsTo<Other, Code> && std::constructible_from<T, U &&>)
-  BasicResult(BasicResult<U, Other>&& r)  // NOLINT
+  requires(MapsTo<Other, Code>&& std::constructible_from<T, U&&>)
+      BasicResult(BasicResult<U, Other>&& r)  // NOLINT
       : v_(r.ok() ? std::variant<T, BasicStatus<Code>>(T(std::move(r).value()))
                   : std::variant<T, BasicStatus<Code>>(BasicStatus<Code>(r.status()))) {}
 

@@ -24,9 +24,9 @@ struct JointFault {
 
 struct SyntheticPlayerOptions {
   std::vector<JointFault> faults;
-  std::vector<double> tempo;     // per routine segment k (index k-1): duration factor; empty = 1
-  double tempo_all = 1.0;        // multiplies every segment's duration
-  double tremor_deg = 0;         // amplitude of an oscillation on every limb
+  std::vector<double> tempo;  // per routine segment k (index k-1): duration factor; empty = 1
+  double tempo_all = 1.0;     // multiplies every segment's duration
+  double tremor_deg = 0;      // amplitude of an oscillation on every limb
   double tremor_hz = 5.0;
   // The body segments that tremble; empty: every limb (upper arms, forearms, thighs, shanks).
   std::vector<Segment> tremor_segments;
@@ -36,7 +36,7 @@ struct SyntheticPlayerOptions {
   // pause_s, then the rest, each half a minimum-jerk movement of half the time.
   std::vector<std::uint32_t> pause_in;
   double pause_s = 0.6;
-  double noise_deg = 0;          // white sensor noise, standard deviation per axis
+  double noise_deg = 0;              // white sensor noise, standard deviation per axis
   double yaw_drift_deg_per_min = 0;  // slow heading drift of the whole body
   // Heading drift of each body segment's sensor, about world Z (the sensors drift apart).
   std::array<double, kSegmentCount> segment_drift_deg_per_min{};

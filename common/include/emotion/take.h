@@ -11,7 +11,7 @@
 namespace emotion {
 
 struct Frame {
-  double time_s = 0;           // seconds from the take's start
+  double time_s = 0;            // seconds from the take's start
   std::uint32_t milestone = 0;  // 0, or k on the frame where milestone k is reached
   Pose pose = IdentityPose();   // relative orientations, canonical segment order
 };
@@ -55,7 +55,9 @@ struct Take {
   TakeInfo info;
   std::vector<Frame> frames;
 
-  double DurationS() const { return frames.empty() ? 0.0 : frames.back().time_s - frames.front().time_s; }
+  double DurationS() const {
+    return frames.empty() ? 0.0 : frames.back().time_s - frames.front().time_s;
+  }
 };
 
 // Bounds on untrusted metadata (files, the network).
@@ -64,13 +66,15 @@ inline constexpr double kMaxRateHz = 1000.0;
 inline constexpr std::uint32_t kMaxMilestones = 1000;
 // The latest time a frame may have: a take's clock starts at its recording; this is 11.5 days.
 inline constexpr double kMaxFrameTimeS = 1e6;
-// The longest wait or required hold a gate record holds; the tolerance is in (0, kMaxGateToleranceDeg].
+// The longest wait or required hold a gate record holds; the tolerance is in (0,
+// kMaxGateToleranceDeg].
 inline constexpr double kMaxGateSeconds = 3600.0;
 inline constexpr double kMaxGateToleranceDeg = 180.0;
 
-// Checks one frame from outside: time finite, 0..kMaxFrameTimeS, not before `previous_time_s`, milestone
-// within bounds, every quaternion unit (renormalised in place when within 1e-3, see CheckedUnit).
-// The message names the segment: "segment forearm_l: quaternion norm 0.9 is not unit".
+// Checks one frame from outside: time finite, 0..kMaxFrameTimeS, not before `previous_time_s`,
+// milestone within bounds, every quaternion unit (renormalised in place when within 1e-3, see
+// CheckedUnit). The message names the segment: "segment forearm_l: quaternion norm 0.9 is not
+// unit".
 Status ValidateFrame(Frame& frame, double previous_time_s);
 
 // Checks the metadata strings, the rate, the skipped milestones and the gate records (each value
@@ -105,7 +109,8 @@ Result<std::vector<std::size_t>> MilestoneFrames(const Take& take);
 // milestone k's marker on the frame nearest milestone_s[k-1] (times in the original take), every
 // other marker cleared: a routine's expert take, or a player's, cut out of a longer recording.
 // Fails when no frame is in range, or the milestone times do not increase within it.
-Result<Take> TakeExcerpt(const Take& take, double from_s, double to_s, const std::vector<double>& milestone_s);
+Result<Take> TakeExcerpt(const Take& take, double from_s, double to_s,
+                         const std::vector<double>& milestone_s);
 
 // The current UTC time as ISO 8601 ("2026-12-13T10:00:00Z").
 std::string UtcNowIso8601();

@@ -11,7 +11,8 @@
 
 namespace emotion {
 
-std::string TakeToBvh(const Take& take, const BodyDimensions& body = BodyDimensions::ForHeight(1.75));
+std::string TakeToBvh(const Take& take,
+                      const BodyDimensions& body = BodyDimensions::ForHeight(1.75));
 
 // The same in pieces, for a take streamed out page by page: the header (hierarchy and motion
 // header, which needs the frame count), then the frames of each page in order.

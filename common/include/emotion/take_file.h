@@ -31,11 +31,10 @@ inline constexpr std::size_t TakeFileBytes(std::size_t frames) { return frames *
 // 0xFFFFFFFF), as in zlib and PNG: Crc32("123456789") == 0xCBF43926.
 std::uint32_t Crc32(std::string_view bytes);
 
-
 // What reading found beyond the frames themselves.
 struct TakeReadReport {
-  std::size_t blocks = 0;              // complete blocks read
-  std::size_t truncated_bytes = 0;     // bytes of an incomplete last block that were ignored
+  std::size_t blocks = 0;           // complete blocks read
+  std::size_t truncated_bytes = 0;  // bytes of an incomplete last block that were ignored
   bool truncated() const { return truncated_bytes > 0; }
 };
 
@@ -49,9 +48,9 @@ class TakeWriter {
   // Creates (or truncates) `path` and writes the header.
   // Fails with kInvalidArgument for bad metadata (ValidateInfo) or frames_per_block outside
   // 1..kMaxFramesPerBlock, with kIo (naming the path) when the file cannot be written.
-  static Result<std::unique_ptr<TakeWriter>> Create(const std::string& path, const TakeInfo& info,
-                                                    std::size_t frames_per_block =
-                                                        kDefaultFramesPerBlock);
+  static Result<std::unique_ptr<TakeWriter>> Create(
+      const std::string& path, const TakeInfo& info,
+      std::size_t frames_per_block = kDefaultFramesPerBlock);
   // Opens an existing file to append more frames. An incomplete last block (a crash while writing
   // it) is cut off first; its frames are lost, which `report` tells.
   static Result<std::unique_ptr<TakeWriter>> OpenForAppend(const std::string& path,

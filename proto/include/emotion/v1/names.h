@@ -7,21 +7,31 @@ namespace emotion::v1 {
 
 inline const char* SessionStateName(SessionState s) {
   switch (s) {
-    case SESSION_STATE_ACTIVE: return "active";
-    case SESSION_STATE_INTERRUPTED: return "interrupted";
-    case SESSION_STATE_FINISHED: return "finished";
-    case SESSION_STATE_ENDED: return "ended";
-    default: return "?";
+    case SESSION_STATE_ACTIVE:
+      return "active";
+    case SESSION_STATE_INTERRUPTED:
+      return "interrupted";
+    case SESSION_STATE_FINISHED:
+      return "finished";
+    case SESSION_STATE_ENDED:
+      return "ended";
+    default:
+      return "?";
   }
 }
 
 inline const char* SessionModeName(SessionMode m) {
   switch (m) {
-    case SESSION_MODE_CALIBRATE: return "calibrate";
-    case SESSION_MODE_EXPERT_PLAYBACK: return "expert";
-    case SESSION_MODE_LIVE: return "live";
-    case SESSION_MODE_PLAYER_PLAYBACK: return "playback";
-    default: return "?";
+    case SESSION_MODE_CALIBRATE:
+      return "calibrate";
+    case SESSION_MODE_EXPERT_PLAYBACK:
+      return "expert";
+    case SESSION_MODE_LIVE:
+      return "live";
+    case SESSION_MODE_PLAYER_PLAYBACK:
+      return "playback";
+    default:
+      return "?";
   }
 }
 

@@ -20,8 +20,8 @@ struct ProgressEntry {
 
 struct ReportInput {
   std::string patient;
-  std::string session;  // "session 12" or a file name
-  std::string date;     // when the take was recorded
+  std::string session;             // "session 12" or a file name
+  std::string date;                // when the take was recorded
   std::optional<Routine> routine;  // milestone titles; may be missing
   Feedback feedback;
   Take expert;

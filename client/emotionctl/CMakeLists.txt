@@ -1,4 +1,5 @@
-# emotionctl: everything but main() is a library, so tests can call the report and the parsers.
+# emotionctl: everything but main() is a library, so tests can call the report and the parsers;
+# it links on its own (args.cpp has Fail and UsageError, which every command uses).
 add_library(emotionctl_lib STATIC
   args.cpp
   files.cpp

@@ -4,8 +4,21 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ostream>
+
+#include "commands.h"
 
 namespace emotion::ctl {
+
+int Fail(std::ostream& err, const std::string& what) {
+  err << "emotionctl: " << what << "\n";
+  return kExitFailure;
+}
+
+int UsageError(std::ostream& err, const std::string& what, const char* usage) {
+  err << "emotionctl: " << what << "\n" << usage;
+  return kExitUsage;
+}
 
 Args::Args(std::vector<std::string> argv, std::set<std::string> switches) {
   for (std::size_t i = 0; i < argv.size(); ++i) {

@@ -40,20 +40,6 @@ const std::set<std::string> kSwitches = {"--json", "--help",     "--fast", "--fo
 
 }  // namespace
 
-namespace emotion::ctl {
-
-int Fail(std::ostream& err, const std::string& what) {
-  err << "emotionctl: " << what << "\n";
-  return kExitFailure;
-}
-
-int UsageError(std::ostream& err, const std::string& what, const char* usage) {
-  err << "emotionctl: " << what << "\n" << usage;
-  return kExitUsage;
-}
-
-}  // namespace emotion::ctl
-
 int main(int argc, char** argv) {
   using namespace emotion::ctl;
   Args args(std::vector<std::string>(argv + 1, argv + argc), kSwitches);

@@ -1,7 +1,7 @@
 // What flows through a live session, as domain values: the frames an agent sends in, and what the
 // session sends out to its agent and its watchers. The hub (session_hub.h) takes and makes only
-// these; the service edge (stream_encoding.h) turns them into emotion.v1 messages and back, so
-// the wire's shape (one frame a message or a batch, one event a frame or one at the watcher's
+// these; the service edge (server/rpc/stream_codec.h) turns them into emotion.v1 messages and back,
+// so the wire's shape (one frame a message or a batch, one event a frame or one at the watcher's
 // rate) is decided in one place.
 #pragma once
 

@@ -3,16 +3,62 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <functional>
+#include <map>
+#include <string>
 
 #include "server/storage/engines.h"
 
 namespace emotion::storage {
 namespace {
 
+// Compiled statements kept for the next Prepare of the same SQL on the connection, as Chromium's
+// //sql keeps them: compiling is most of what a short statement costs (docs/benchmarks.md,
+// "Statements"). At most kMaxIdle, one per SQL text; finalized with the connection.
+class StatementCache {
+ public:
+  static constexpr std::size_t kMaxIdle = 128;
+
+  StatementCache() = default;
+  StatementCache(const StatementCache&) = delete;
+  StatementCache& operator=(const StatementCache&) = delete;
+  ~StatementCache() { Clear(); }
+
+  // The idle statement of `sql`, now the caller's; nullptr when there is none.
+  sqlite3_stmt* Take(std::string_view sql) {
+    if (!Cacheable(sql)) return nullptr;
+    const auto found = idle_.find(sql);
+    if (found == idle_.end()) return nullptr;
+    sqlite3_stmt* stmt = found->second;
+    idle_.erase(found);
+    return stmt;
+  }
+  // A statement its caller is done with: reset and kept, or finalized when one of its SQL is
+  // kept already (two were in use at once) or the cache is full.
+  void Give(std::string sql, sqlite3_stmt* stmt) {
+    sqlite3_reset(stmt);
+    sqlite3_clear_bindings(stmt);
+    if (!Cacheable(sql) || idle_.size() >= kMaxIdle ||
+        !idle_.emplace(std::move(sql), stmt).second) {
+      sqlite3_finalize(stmt);
+    }
+  }
+  void Clear() {
+    for (auto& [sql, stmt] : idle_) sqlite3_finalize(stmt);
+    idle_.clear();
+  }
+
+ private:
+  // Not a PRAGMA: some take effect when compiled, not when run.
+  static bool Cacheable(std::string_view sql) { return sql.substr(0, 6) != "PRAGMA"; }
+  std::map<std::string, sqlite3_stmt*, std::less<>> idle_;
+};
+
 class SqliteStatement final : public Statement::Impl {
  public:
-  SqliteStatement(sqlite3* db, sqlite3_stmt* stmt) : db_(db), stmt_(stmt) {}
-  ~SqliteStatement() override { sqlite3_finalize(stmt_); }
+  SqliteStatement(sqlite3* db, sqlite3_stmt* stmt, StatementCache& cache, std::string sql)
+      : db_(db), stmt_(stmt), cache_(cache), sql_(std::move(sql)) {}
+  ~SqliteStatement() override { cache_.Give(std::move(sql_), stmt_); }
   SqliteStatement(const SqliteStatement&) = delete;
   SqliteStatement& operator=(const SqliteStatement&) = delete;
 
@@ -23,8 +69,8 @@ class SqliteStatement final : public Statement::Impl {
     Note(sqlite3_bind_double(stmt_, index, value));
   }
   void BindText(int index, std::string_view text) override {
-    Note(sqlite3_bind_text64(stmt_, index, text.data(), text.size(), SQLITE_TRANSIENT,
-                             SQLITE_UTF8));
+    Note(
+        sqlite3_bind_text64(stmt_, index, text.data(), text.size(), SQLITE_TRANSIENT, SQLITE_UTF8));
   }
   void BindBlob(int index, std::string_view bytes) override {
     // A zero-length blob must still be a blob, not NULL: sqlite3_bind_blob64 with a null
@@ -51,9 +97,7 @@ class SqliteStatement final : public Statement::Impl {
     bind_error_ = 0;
   }
 
-  std::int64_t ColumnInt(int column) const override {
-    return sqlite3_column_int64(stmt_, column);
-  }
+  std::int64_t ColumnInt(int column) const override { return sqlite3_column_int64(stmt_, column); }
   double ColumnDouble(int column) const override { return sqlite3_column_double(stmt_, column); }
   std::string ColumnText(int column) const override {
     const auto* p = sqlite3_column_text(stmt_, column);
@@ -75,13 +119,18 @@ class SqliteStatement final : public Statement::Impl {
   }
   sqlite3* db_;
   sqlite3_stmt* stmt_;
+  StatementCache& cache_;
+  std::string sql_;
   int bind_error_ = 0;
 };
 
 class SqliteDatabase final : public Database {
  public:
   SqliteDatabase(sqlite3* db, std::string path) : Database(std::move(path)), db_(db) {}
-  ~SqliteDatabase() override { sqlite3_close_v2(db_); }
+  ~SqliteDatabase() override {
+    cache_.Clear();
+    sqlite3_close_v2(db_);
+  }
 
   Engine engine() const override { return Engine::kSqlite; }
 
@@ -97,13 +146,16 @@ class SqliteDatabase final : public Database {
   }
 
   Result<Statement> Prepare(std::string_view sql) override {
+    if (sqlite3_stmt* kept = cache_.Take(sql)) {
+      return Statement(std::make_unique<SqliteStatement>(db_, kept, cache_, std::string(sql)));
+    }
     sqlite3_stmt* stmt = nullptr;
     if (sqlite3_prepare_v2(db_, sql.data(), static_cast<int>(sql.size()), &stmt, nullptr) !=
         SQLITE_OK) {
       return Status::Io("cannot prepare '" + std::string(sql.substr(0, 60)) +
                         "': " + sqlite3_errmsg(db_));
     }
-    return Statement(std::make_unique<SqliteStatement>(db_, stmt));
+    return Statement(std::make_unique<SqliteStatement>(db_, stmt, cache_, std::string(sql)));
   }
 
   bool InTransaction() const override { return sqlite3_get_autocommit(db_) == 0; }
@@ -154,6 +206,7 @@ class SqliteDatabase final : public Database {
   Status CommitWrite() override { return Execute("COMMIT"); }
   Status RollbackWrite() override { return Execute("ROLLBACK"); }
   sqlite3* db_;
+  StatementCache cache_;
 };
 
 }  // namespace
@@ -161,9 +214,9 @@ class SqliteDatabase final : public Database {
 Result<std::unique_ptr<Database>> OpenSqlite(const std::string& path,
                                              const Database::Options& options) {
   sqlite3* raw = nullptr;
-  const int rc = sqlite3_open_v2(path.c_str(), &raw,
-                                 SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
-                                 nullptr);
+  const int rc =
+      sqlite3_open_v2(path.c_str(), &raw,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK) {
     std::string message = raw ? sqlite3_errmsg(raw) : sqlite3_errstr(rc);
     sqlite3_close(raw);

@@ -29,6 +29,10 @@ if(TARGET emotion_server_lib)
                         emotion_test_server emotion_test_database emotion_warnings)
   target_compile_definitions(load_generator PRIVATE BARE_RELAY_PATH="$<TARGET_FILE:bare_relay>")
   add_dependencies(load_generator bare_relay)
+  # SQLite statements kept compiled against compiled for each use.
+  find_package(SQLite3 REQUIRED)
+  add_executable(storage_bench storage_bench.cpp)
+  target_link_libraries(storage_bench PRIVATE emotion_storage SQLite::SQLite3 benchmark::benchmark emotion_warnings)
   # Resident memory per live session against its length (docs/benchmarks.md).
   add_executable(session_memory session_memory.cpp)
   target_link_libraries(session_memory PRIVATE emotion_server_lib emotion_test_support emotion_warnings)

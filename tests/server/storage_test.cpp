@@ -34,10 +34,11 @@ TEST_CASE("storage: migrations on a fresh file then again on the migrated one", 
   REQUIRE(ApplyMigrations(*db, BuiltinMigrations(Engine::kSqlite)).ok());
   const int latest = static_cast<int>(BuiltinMigrations(Engine::kSqlite).size());
   CHECK(*SchemaVersion(*db) == latest);
-  CHECK(Count(*db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name IN "
-                   "('accounts', 'tokens', 'therapist_patients', 'routines', "
-                   "'routine_assignments', 'sessions', 'take_chunks', 'feedback', "
-                   "'login_attempts', 'session_gates')") == 10);
+  CHECK(Count(*db,
+              "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name IN "
+              "('accounts', 'tokens', 'therapist_patients', 'routines', "
+              "'routine_assignments', 'sessions', 'take_chunks', 'feedback', "
+              "'login_attempts', 'session_gates')") == 10);
   REQUIRE(db->Execute("INSERT INTO accounts (name, role, password_hash, created_unix) "
                       "VALUES ('kept', 1, 'x', 0)")
               .ok());
@@ -90,6 +91,58 @@ TEST_CASE("storage: a failing migration is named and the whole upgrade rolled ba
   CHECK(Count(*db, "SELECT count(*) FROM sqlite_master WHERE name IN ('first', 'second')") == 2);
 }
 
+TEST_CASE(
+    "storage: a statement prepared again is reset and unbound, and two of one text at once are two",
+    "[sqlite]") {
+  TempDir dir;
+  auto db = Open(dir.file("kept.db"));
+  REQUIRE(db->Execute("CREATE TABLE t (i INTEGER)").ok());
+  constexpr std::string_view kInsert = "INSERT INTO t (i) VALUES (?1)";
+  {
+    auto insert = db->Prepare(kInsert);
+    REQUIRE(insert.ok());
+    insert->Bind(1, 7);
+    REQUIRE(insert->Run().ok());
+  }
+  {
+    // The kept statement comes back without the 7 bound to it: it inserts NULL.
+    auto again = db->Prepare(kInsert);
+    REQUIRE(again.ok());
+    REQUIRE(again->Run().ok());
+  }
+  CHECK(Count(*db, "SELECT count(*) FROM t WHERE i = 7") == 1);
+  CHECK(Count(*db, "SELECT count(*) FROM t WHERE i IS NULL") == 1);
+  constexpr std::string_view kSelect = "SELECT i FROM t ORDER BY i IS NULL, i";
+  {
+    auto half = db->Prepare(kSelect);
+    REQUIRE(half.ok());
+    REQUIRE(*half->Step() == Statement::StepResult::kRow);  // left on its first row
+    // A second of the same text while the first is in use: its own cursor.
+    auto other = db->Prepare(kSelect);
+    REQUIRE(other.ok());
+    REQUIRE(*other->Step() == Statement::StepResult::kRow);
+    CHECK(other->ColumnInt(0) == 7);
+    REQUIRE(*half->Step() == Statement::StepResult::kRow);
+    CHECK(half->ColumnIsNull(0));
+  }
+  // Dropped in the middle, it starts from the first row again.
+  auto fresh = db->Prepare(kSelect);
+  REQUIRE(fresh.ok());
+  REQUIRE(*fresh->Step() == Statement::StepResult::kRow);
+  CHECK(fresh->ColumnInt(0) == 7);
+  // A kept statement sees a column added after it was compiled.
+  {
+    auto before = db->Prepare("SELECT * FROM t WHERE i = 7");
+    REQUIRE(before.ok());
+    REQUIRE(*before->Step() == Statement::StepResult::kRow);
+  }
+  REQUIRE(db->Execute("ALTER TABLE t ADD COLUMN j INTEGER DEFAULT 5").ok());
+  auto star = db->Prepare("SELECT * FROM t WHERE i = 7");
+  REQUIRE(star.ok());
+  REQUIRE(*star->Step() == Statement::StepResult::kRow);
+  CHECK(star->ColumnInt(1) == 5);
+}
+
 TEST_CASE("storage: a transaction rolls back unless committed and binds are typed", "[sqlite]") {
   TempDir dir;
   auto db = Open(dir.file("c.db"));
@@ -106,7 +159,10 @@ TEST_CASE("storage: a transaction rolls back unless committed and binds are type
     auto st = db->Prepare("INSERT INTO t VALUES (?1, ?2, ?3, ?4)");
     REQUIRE(st.ok());
     const std::string bytes("a\0b", 3);
-    st->Bind(1, std::int64_t{1} << 40).Bind(2, 0.25).Bind(3, std::string_view("text")).BindBlob(4, bytes);
+    st->Bind(1, std::int64_t{1} << 40)
+        .Bind(2, 0.25)
+        .Bind(3, std::string_view("text"))
+        .BindBlob(4, bytes);
     REQUIRE(st->Run().ok());
     st->Reset();
     st->Bind(1, 2).Bind(2, 0.5).BindNull(3).BindBlob(4, "");
@@ -194,8 +250,9 @@ TEST_CASE("storage: migration 2 leaves one open session per patient, the newest,
                      "SELECT id, 'r', 3, 1, 0 FROM accounts WHERE name = 'q';")
               .ok());
   REQUIRE(ApplyMigrations(db, all).message() == "");
-  auto st = db.Prepare("SELECT a.name, s.state FROM sessions s JOIN accounts a "
-                       "ON a.id = s.patient_id ORDER BY s.id");
+  auto st = db.Prepare(
+      "SELECT a.name, s.state FROM sessions s JOIN accounts a "
+      "ON a.id = s.patient_id ORDER BY s.id");
   REQUIRE(st.ok());
   std::vector<std::string> rows;
   while (*st->Step() == Statement::StepResult::kRow) {
@@ -203,9 +260,9 @@ TEST_CASE("storage: migration 2 leaves one open session per patient, the newest,
   }
   // p's finished session is left alone, its older open one ended, its newest kept open.
   CHECK(rows == std::vector<std::string>{"p3", "p4", "p1", "q1"});
-  const Status second_open =
-      db.Execute("INSERT INTO sessions (patient_id, routine_id, mode, state, started_unix) "
-                 "SELECT id, 'r', 3, 1, 0 FROM accounts WHERE name = 'p'");
+  const Status second_open = db.Execute(
+      "INSERT INTO sessions (patient_id, routine_id, mode, state, started_unix) "
+      "SELECT id, 'r', 3, 1, 0 FROM accounts WHERE name = 'p'");
   CHECK_FALSE(second_open.ok());
 }
 

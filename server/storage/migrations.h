@@ -31,8 +31,8 @@ Result<int> SchemaVersion(Database& db);
 // Brings the schema up to the last of `migrations` (versions 1..N, in order). A database whose
 // version is newer than N is refused with kUnsupported ("made by a newer emotion-server"); a
 // failing migration is named and the whole upgrade rolled back: the database stays at the
-// version it had, with what it held. Servers that
-// migrate one database at once take turns (Database::LockSchema).
+// version it had, with what it held. Servers that migrate one database at once take turns
+// (Database::LockSchema).
 Status ApplyMigrations(Database& db, std::span<const Migration> migrations);
 
 }  // namespace emotion::storage

@@ -23,6 +23,7 @@ packages=(
   libsystemd-dev                # their log lines as the journal's structured fields (ops/log.h)
   python3-yaml                  # the monitoring files' test (tests/deploy/monitoring_test.py)
   curl                          # the package test signs in to the installed portal
+  xz-utils                      # the upgrade test's fixtures are xz-compressed (tests/data/upgrades)
   postgresql-15                 # the tests against PostgreSQL start a cluster of their own
 )
 

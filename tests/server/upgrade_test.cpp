@@ -39,6 +39,14 @@ std::string ReadFile(const std::string& path) {
   return s.str();
 }
 
+// The fixture `name` (kept xz-compressed, as name.xz) unpacked to `out`.
+void Unpack(const std::string& name, const std::string& out) {
+  const std::string command =
+      "xz --decompress --stdout '" + kFixtures + name + ".xz' > '" + out + "'";
+  INFO(command);
+  REQUIRE(std::system(command.c_str()) == 0);
+}
+
 std::vector<SnapshotBlock> Expected(const std::string& version) {
   auto blocks = ParseSnapshot(ReadFile(kFixtures + version + "/snapshot.txt"));
   REQUIRE(blocks.status().message() == "");
@@ -107,7 +115,7 @@ TEST_CASE("upgrade: each release's SQLite database serves what that release serv
     DYNAMIC_SECTION("version " << version) {
       TempDir dir;
       const std::string db = dir.file("emotion.db");
-      std::filesystem::copy_file(kFixtures + version + "/emotion.db", db);
+      Unpack(std::string(version) + "/emotion.db", db);
       const std::vector<SnapshotBlock> expected = Expected(version);
       // The fixture holds the patients' sessions: a snapshot without them would compare nothing.
       CHECK(std::count_if(expected.begin(), expected.end(), [](const SnapshotBlock& b) {
@@ -127,7 +135,7 @@ TEST_CASE("upgrade: a failing migration leaves a release's database as it was, e
           "[sqlite]") {
   TempDir dir;
   const std::string db = dir.file("emotion.db");
-  std::filesystem::copy_file(kFixtures + "0.4/emotion.db", db);
+  Unpack("0.4/emotion.db", db);
   const int before = SchemaVersionOf(db);
   REQUIRE(before == 1);
   std::vector<storage::Migration> migrations;
@@ -330,10 +338,12 @@ TEST_CASE("upgrade: the 0.5 PostgreSQL backup, restored, serves what 0.5 served"
   TestDatabase db(dir);
   const std::string pg_restore = PgRestore();
   REQUIRE_FALSE(pg_restore.empty());
+  const std::string dump = dir.file("emotion.dump");
+  Unpack("0.5-postgresql/emotion.dump", dump);
   // As docs/operations.md restores a backup: into a new database, without the old owner.
   const std::string restore = pg_restore +
                               " --no-owner --no-privileges --exit-on-error --dbname='" +
-                              db.target() + "' '" + kFixtures + "0.5-postgresql/emotion.dump'";
+                              db.target() + "' '" + dump + "'";
   REQUIRE(std::system(restore.c_str()) == 0);
   const std::vector<SnapshotBlock> expected = Expected("0.5-postgresql");
   const std::vector<std::string> differences = ServeAndCompare(db.target(), expected);

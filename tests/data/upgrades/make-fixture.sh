@@ -8,10 +8,10 @@
 # upgrade_snapshot. The release's server makes the database: an admin, a therapist, two patients
 # assigned to them, a routine uploaded and assigned, a live session played to the end by the
 # release's simulated player (at 25 Hz, to keep the file small) and a second one ended early.
-# Today's emotionctl drives it, as docs/server.md "Versions" says it may. OUT gets the database
-# (emotion.db; or, given a PostgreSQL database, which must be empty, emotion.dump: pg_dump's
-# custom format, as the nightly backup makes it) and snapshot.txt, what the release's server
-# serves of it.
+# Today's emotionctl drives it, as docs/server.md "Versions" says it may. OUT gets the database,
+# xz-compressed (emotion.db.xz; or, given a PostgreSQL database, which must be empty,
+# emotion.dump.xz: pg_dump's custom format, as the nightly backup makes it) and snapshot.txt, what
+# the release's server serves of it.
 set -euo pipefail
 old_source=$(cd "${1:?OLD_SOURCE}" && pwd)
 old_build=$(cd "${2:?OLD_BUILD}" && pwd)
@@ -109,12 +109,14 @@ wait_for player-2 "$second" ended
 stop
 
 if [ -n "$pg" ]; then
-  pg_dump --format=custom --no-owner --no-privileges --dbname="$pg" --file="$out/emotion.dump"
+  # Uncompressed, then xz: a third the size of pg_dump's own compression of these floats.
+  pg_dump --format=custom --compress=0 --no-owner --no-privileges --dbname="$pg" --file="$work/emotion.dump"
+  xz -9e -T1 --stdout "$work/emotion.dump" > "$out/emotion.dump.xz"
   start_server "$pg"
 else
   # The server's last connection checkpointed the WAL into the file; nothing else belongs to it.
   [ ! -s "$db-wal" ] || { echo "make-fixture: $db-wal is not empty after the server stopped" >&2; exit 1; }
-  cp "$db" "$out/emotion.db"
+  xz -9e -T1 --stdout "$db" > "$out/emotion.db.xz"
   cp "$db" "$work/read.db"
   start_server "$work/read.db"
 fi

@@ -6,21 +6,29 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 
+# Files compiled into the program as the array VAR of (name, text) in OUT (embed_static.cmake).
+function(emotion_embed_files VAR OUT WHAT)
+  add_custom_command(
+    OUTPUT ${OUT}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${OUT} "-DFILES=${ARGN}" -DVAR=${VAR}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_static.cmake
+    DEPENDS ${ARGN} ${CMAKE_CURRENT_SOURCE_DIR}/embed_static.cmake
+    COMMENT "Embedding the portal's ${WHAT}"
+    VERBATIM)
+endfunction()
+
 # The style sheet and the scripts are real files, compiled in (assets.h).
-set(EMOTION_WEB_STATIC
+set(EMOTION_WEB_STATIC_CPP ${CMAKE_CURRENT_BINARY_DIR}/static_files.cpp)
+emotion_embed_files(kStaticFiles ${EMOTION_WEB_STATIC_CPP} "static files"
   ${CMAKE_CURRENT_SOURCE_DIR}/static/portal.css
   ${CMAKE_CURRENT_SOURCE_DIR}/static/body.js
   ${CMAKE_CURRENT_SOURCE_DIR}/static/live.js
-  ${CMAKE_CURRENT_SOURCE_DIR}/static/editor.js
-)
-set(EMOTION_WEB_STATIC_CPP ${CMAKE_CURRENT_BINARY_DIR}/static_files.cpp)
-add_custom_command(
-  OUTPUT ${EMOTION_WEB_STATIC_CPP}
-  COMMAND ${CMAKE_COMMAND} -DOUT=${EMOTION_WEB_STATIC_CPP} "-DFILES=${EMOTION_WEB_STATIC}"
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_static.cmake
-  DEPENDS ${EMOTION_WEB_STATIC} ${CMAKE_CURRENT_SOURCE_DIR}/embed_static.cmake
-  COMMENT "Embedding the portal's static files"
-  VERBATIM)
+  ${CMAKE_CURRENT_SOURCE_DIR}/static/editor.js)
+
+# The pages' templates (templates.h), compiled in the same way.
+file(GLOB EMOTION_WEB_TEMPLATES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/templates/*.html)
+set(EMOTION_WEB_TEMPLATES_CPP ${CMAKE_CURRENT_BINARY_DIR}/template_files.cpp)
+emotion_embed_files(kTemplateFiles ${EMOTION_WEB_TEMPLATES_CPP} "templates" ${EMOTION_WEB_TEMPLATES})
 
 add_library(emotion_web_lib STATIC
   http.cpp
@@ -29,8 +37,10 @@ add_library(emotion_web_lib STATIC
   assets.cpp
   routine_editor.cpp
   portal.cpp
+  templates.cpp
   web_metrics.cpp
   ${EMOTION_WEB_STATIC_CPP}
+  ${EMOTION_WEB_TEMPLATES_CPP}
 )
 target_include_directories(emotion_web_lib PUBLIC .)
 target_link_libraries(emotion_web_lib PUBLIC emotion_client emotion_proto emotion_common

@@ -7,12 +7,12 @@
 namespace emotion::web {
 
 extern const std::pair<std::string_view, std::string_view> kStaticFiles[];
-extern const std::size_t kStaticFileCount;
+extern const std::size_t kStaticFilesCount;
 
 namespace {
 
 std::string_view Embedded(std::string_view name) {
-  for (std::size_t i = 0; i < kStaticFileCount; ++i) {
+  for (std::size_t i = 0; i < kStaticFilesCount; ++i) {
     if (kStaticFiles[i].first == name) return kStaticFiles[i].second;
   }
   return {};

@@ -28,6 +28,7 @@
 #include "live_feed.h"
 #include "multipart.h"
 #include "routine_editor.h"
+#include "templates.h"
 
 namespace emotion::web {
 namespace {
@@ -47,8 +48,6 @@ constexpr std::int64_t kWeekS = 7 * 24 * 3600;
 constexpr const char* kCsp =
     "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
     "connect-src 'self'; form-action 'self'; frame-ancestors 'none'; base-uri 'none'";
-
-std::string Esc(const std::string& s) { return HtmlEscape(s); }
 
 std::int64_t NowUnix() {
   return std::chrono::duration_cast<std::chrono::seconds>(
@@ -146,7 +145,7 @@ std::string NameOf(const v1::Account& a) {
 }
 
 std::string Score(double v) {
-  if (!std::isfinite(v)) return "&ndash;";
+  if (!std::isfinite(v)) return "\u2013";  // an en dash
   char buf[16];
   std::snprintf(buf, sizeof buf, "%.0f", v);
   return buf;
@@ -166,42 +165,33 @@ struct User {
 // The body the live view and the routine editor draw: of 1.75 m, as the rendering client's default.
 BodyDimensions DrawnBody() { return BodyDimensions::ForHeight(1.75); }
 
-std::string CsrfInput(const User& u) {
-  return "<input type=\"hidden\" name=\"" + std::string(kCsrfField) + "\" value=\"" + u.csrf +
-         "\">";
+// The signed-in user as the page's header shows them.
+View UserView(const User& u) {
+  return ViewObject{{"id", std::to_string(u.account.id())},
+                    {"name", NameOf(u.account)},
+                    {"role", RoleWord(u.account.role())},
+                    {"staff", u.staff()},
+                    {"admin", u.admin()}};
 }
 
-// `scripts`: the static files (assets.h) the page runs, in order.
-Response Page(int status, const std::string& title, const std::string& main, const User* user,
-              const std::vector<std::string>& scripts = {}) {
+// The page of template `name` made from `view`, in the portal's layout (templates/layout.html).
+// `scripts`: the static files (assets.h) the page runs, in order. A signed-in user's pages carry
+// their CSRF token, which the forms' {{>csrf}} puts in.
+Response Page(int status, const std::string& title, std::string_view name, View view,
+              const User* user, const std::vector<std::string>& scripts = {}) {
+  View layout;
+  layout.set("title", title);
+  ViewList script_list(scripts.begin(), scripts.end());
+  layout.set("scripts", script_list);
+  if (user) {
+    view.set("csrf", user->csrf);
+    layout.set("csrf", user->csrf);
+    layout.set("user", UserView(*user));
+  }
+  layout.set("main", RenderTemplate(name, view));
   Response r;
   r.status = status;
-  std::string h =
-      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
-      "<title>" +
-      Esc(title) +
-      " - E-Motion</title>"
-      "<link rel=\"stylesheet\" href=\"/static/portal.css\">";
-  for (const std::string& script : scripts) {
-    h += "<script src=\"/static/" + script + "\" defer></script>";
-  }
-  h += "</head><body>\n<header class=\"top\"><a class=\"brand\" href=\"/\">E-Motion</a>";
-  if (user) {
-    h += "<nav aria-label=\"Main\">";
-    if (user->staff()) {
-      h += "<a href=\"/patients\">Patients</a><a href=\"/routines\">Routines</a>";
-    } else {
-      h += "<a href=\"/patients/" + std::to_string(user->account.id()) + "\">My sessions</a>";
-    }
-    if (user->admin()) h += "<a href=\"/admin\">Admin</a>";
-    h += "<a href=\"/password\">Change password</a></nav>";
-    h += "<span>" + Esc(NameOf(user->account)) + " (" + RoleWord(user->account.role()) + ")</span>";
-    h += "<form method=\"post\" action=\"/logout\">" + CsrfInput(*user) +
-         "<button type=\"submit\">Sign out</button></form>";
-  }
-  h += "</header>\n<main>\n" + main + "\n</main></body></html>\n";
-  r.body = std::move(h);
+  r.body = RenderTemplate("layout", layout);
   return r;
 }
 
@@ -214,10 +204,7 @@ Response ErrorPage(int status, const std::string& message, const User* user) {
                       : status == 429 ? "Too many attempts"
                       : status == 503 ? "Server unavailable"
                                       : "Error";
-  return Page(status, title,
-              "<h1>" + std::string(title) + "</h1><p class=\"error\" role=\"alert\">" +
-                  Esc(message) + "</p><p><a href=\"/\">Back to the start page</a></p>",
-              user);
+  return Page(status, title, "error", ViewObject{{"heading", title}, {"message", message}}, user);
 }
 
 Response Redirect(const std::string& to) {
@@ -277,40 +264,49 @@ Response FromStatus(const grpc::Status& s, const User* user, const std::string& 
   }
 }
 
-// A small line of the overall scores, oldest first, for the patients' list.
-std::string Sparkline(const std::vector<double>& scores) {
-  if (scores.size() < 2)
-    return "<span class=\"muted\">" + std::string(scores.empty() ? "no scores" : "one score") +
-           "</span>";
-  std::string pts;
+// A small line of the overall scores, oldest first, for the patients' list
+// (templates/sparkline.html).
+View Sparkline(const std::vector<double>& scores) {
+  if (scores.size() < 2) return ViewObject{{"few", scores.empty() ? "no scores" : "one score"}};
+  std::string points;
   for (std::size_t i = 0; i < scores.size(); ++i) {
     char buf[48];
-    std::snprintf(buf, sizeof buf, "%.1f,%.1f ",
+    std::snprintf(buf, sizeof buf, "%s%.1f,%.1f", i ? " " : "",
                   2 + 116.0 * static_cast<double>(i) / static_cast<double>(scores.size() - 1),
                   26 - 24 * std::clamp(scores[i], 0.0, 100.0) / 100.0);
-    pts += buf;
+    points += buf;
   }
-  return "<svg class=\"spark\" viewBox=\"0 0 120 28\" role=\"img\" aria-label=\"overall score of "
-         "the last " +
-         std::to_string(scores.size()) + " sessions, latest " + Score(scores.back()) +
-         "\"><polyline class=\"curve\" fill=\"none\" stroke=\"#0b5cad\" stroke-width=\"2\" "
-         "points=\"" +
-         pts + "\"/></svg>";
+  return ViewObject{{"points", points},
+                    {"count", std::to_string(scores.size())},
+                    {"latest", Score(scores.back())}};
 }
 
-std::string SessionRow(const v1::Session& s, const std::string& routine_title,
-                       std::size_t milestones) {
-  std::string link = "/sessions/" + std::to_string(s.id());
-  const bool live = s.state() == v1::SESSION_STATE_ACTIVE;
-  std::string row =
-      "<tr><td><a href=\"" + link + "\">" + Esc(client::DateText(s.started_unix())) +
-      "</a></td><td>" + Esc(routine_title) + "</td><td>" + v1::SessionModeName(s.mode()) +
-      "</td><td>" + v1::SessionStateName(s.state()) +
-      (live ? " <a href=\"/live/" + std::to_string(s.id()) + "\">watch live</a>" : "") +
-      "</td><td>" + (s.state() == v1::SESSION_STATE_FINISHED ? Score(s.score()) : "&ndash;") +
-      "</td><td>" + std::to_string(s.milestones_completed()) +
-      (milestones ? " of " + std::to_string(milestones) : "") + "</td></tr>\n";
-  return row;
+// One row of a patient's sessions (templates/patient.html).
+View SessionRow(const v1::Session& s, const std::string& routine_title, std::size_t milestones) {
+  const bool finished = s.state() == v1::SESSION_STATE_FINISHED;
+  return ViewObject{{"id", std::to_string(s.id())},
+                    {"date", client::DateText(s.started_unix())},
+                    {"routine", routine_title},
+                    {"mode", v1::SessionModeName(s.mode())},
+                    {"state", v1::SessionStateName(s.state())},
+                    {"watch", s.state() == v1::SESSION_STATE_ACTIVE},
+                    {"score", finished ? Score(s.score()) : "\u2013"},
+                    {"milestones", std::to_string(s.milestones_completed()) +
+                                       (milestones ? " of " + std::to_string(milestones) : "")}};
+}
+
+// What a session's pages say of it whatever its state: its number, and where "back" goes (an
+// expert recording's "patient" is its author: it belongs with the routines, not a patient).
+View SessionView(const v1::Session& session) {
+  return ViewObject{{"id", std::to_string(session.id())},
+                    {"expert", session.kind() == v1::SESSION_KIND_EXPERT_RECORDING},
+                    {"patient_id", std::to_string(session.patient_id())}};
+}
+
+// A routine as the lists show it.
+View RoutineRow(const v1::Routine& r) {
+  return ViewObject{
+      {"id", r.id()}, {"title", r.title()}, {"milestones", std::to_string(r.milestones_size())}};
 }
 
 }  // namespace
@@ -405,12 +401,16 @@ struct Portal::Impl {
   Response PasswordForm(const User& u, int status, const std::string& message, bool ok);
   Response Password(const Request& req, const User& u);
   Response Patients(const Request& req, const User& u);
+  // One row of the patients' list: the patient's last session, how many this week, their scores.
+  View PatientRow(const User& u, const v1::Account& a, std::int64_t week_ago);
   Response Patient(const User& u, std::int64_t id);
-  // The parts of a patient's page, each from its own calls.
+  // The parts of a patient's page (templates/patient.html), each from its own calls, into `view`.
   std::string PatientName(const User& u, std::int64_t id);
-  std::string LiveNotice(const User& u, std::int64_t id);
-  std::string ProgressSection(const User& u, std::int64_t id, const std::vector<v1::Routine>& all);
-  std::string AssignedSection(const User& u, std::int64_t id, const std::vector<v1::Routine>& all);
+  void LiveNotice(const User& u, std::int64_t id, View& view);
+  void ProgressSection(const User& u, std::int64_t id, const std::vector<v1::Routine>& all,
+                       View& view);
+  void AssignedSection(const User& u, std::int64_t id, const std::vector<v1::Routine>& all,
+                       View& view);
   Response AssignRoutine(const Request& req, const User& u, std::int64_t patient);
   Response SessionPage(const User& u, std::int64_t id);
   Response Download(const Request& req, const User& u, std::int64_t id);
@@ -491,25 +491,11 @@ Response Portal::Impl::LoginForm(const Request& req, int status, const std::stri
       nonce.size() != 64 ||
       !std::all_of(nonce.begin(), nonce.end(), [](unsigned char c) { return std::isxdigit(c); });
   if (fresh) nonce = RandomHex(32);
-  std::string m = "<h1>Sign in</h1>";
-  if (!error.empty())
-    m += "<p class=\"error\" role=\"alert\" id=\"login-error\">" + Esc(error) + "</p>";
-  m += "<form method=\"post\" action=\"/login\"><input type=\"hidden\" name=\"csrf\" value=\"" +
-       CsrfTokenFor("login:" + nonce) +
-       "\">"
-       "<label for=\"name\">Name</label><input id=\"name\" name=\"name\" autocomplete=\"username\" "
-       "required maxlength=\"64\" value=\"" +
-       Esc(req.Form("name").substr(0, kMaxNameBytes)) + "\"" +
-       (error.empty() ? "" : " aria-invalid=\"true\"") +
-       ">"
-       "<label for=\"password\">Password</label><input id=\"password\" name=\"password\" "
-       "type=\"password\" "
-       "autocomplete=\"current-password\" required maxlength=\"256\">"
-       "<div><input type=\"submit\" value=\"Sign in\"></div></form>"
-       "<p class=\"muted\">Your clinic gives you your name and first password. A player sees their "
-       "own "
-       "sessions here; a therapist sees their patients'.</p>";
-  Response r = Page(status, "Sign in", m, nullptr);
+  View view;
+  Optional(view, "error", error);
+  view.set("login_csrf", CsrfTokenFor("login:" + nonce));
+  view.set("name", req.Form("name").substr(0, kMaxNameBytes));
+  Response r = Page(status, "Sign in", "login", std::move(view), nullptr);
   if (fresh) {
     r.Header("Set-Cookie", CookieName(kLoginCookie, options.secure_cookies) + "=" + nonce +
                                CookieAttributes(options.secure_cookies) + "; Max-Age=3600");
@@ -569,23 +555,10 @@ Response Portal::Impl::Logout(const Request& req, const User& u) {
 
 Response Portal::Impl::PasswordForm(const User& u, int status, const std::string& message,
                                     bool ok) {
-  std::string m = "<h1>Change password</h1>";
-  if (!message.empty()) {
-    m += std::string("<p class=\"") + (ok ? "notice" : "error") + "\" role=\"alert\">" +
-         Esc(message) + "</p>";
-  }
-  m +=
-      "<form method=\"post\" action=\"/password\">" + CsrfInput(u) +
-      "<label for=\"old\">Current password</label><input id=\"old\" name=\"old\" type=\"password\" "
-      "autocomplete=\"current-password\" required maxlength=\"256\">"
-      "<label for=\"new\">New password (at least 8 characters)</label><input id=\"new\" "
-      "name=\"new\" "
-      "type=\"password\" autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
-      "<label for=\"again\">New password again</label><input id=\"again\" name=\"again\" "
-      "type=\"password\" "
-      "autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
-      "<div><input type=\"submit\" value=\"Change password\"></div></form>";
-  return Page(status, "Change password", m, &u);
+  View view;
+  Optional(view, "message", message);
+  view.set("ok", ok);
+  return Page(status, "Change password", "password", std::move(view), &u);
 }
 
 Response Portal::Impl::Password(const Request& req, const User& u) {
@@ -619,67 +592,53 @@ Response Portal::Impl::Patients(const Request& req, const User& u) {
   if (grpc::Status s = accounts->ListAccounts(Call(u.token).get(), areq, &list); !s.ok())
     return Status(s, &u);
   const std::string needle = Lower(q);
-  std::string rows;
-  std::size_t shown = 0;
+  ViewList rows;
   const std::int64_t week_ago = NowUnix() - kWeekS;
   for (const v1::Account& a : list.accounts()) {
     if (!needle.empty() && Lower(a.name()).find(needle) == std::string::npos &&
         Lower(a.display_name()).find(needle) == std::string::npos) {
       continue;
     }
-    ++shown;
-    v1::ListSessionsRequest sreq;
-    sreq.set_patient_id(a.id());
-    v1::ListSessionsResponse sessions_resp;
-    std::string last = "<span class=\"muted\">none yet</span>";
-    int this_week = 0;
-    std::vector<const v1::Session*> finished;
-    if (history->ListSessions(Call(u.token).get(), sreq, &sessions_resp).ok()) {
-      const v1::Session* newest = nullptr;
-      for (const v1::Session& s : sessions_resp.sessions()) {
-        if (!newest || s.started_unix() > newest->started_unix()) newest = &s;
-        if (s.started_unix() >= week_ago) ++this_week;
-        if (s.state() == v1::SESSION_STATE_FINISHED) finished.push_back(&s);
-      }
-      if (newest) {
-        last = Esc(client::DateText(newest->started_unix())) + ", " +
-               v1::SessionStateName(newest->state());
-      }
-    }
-    std::sort(finished.begin(), finished.end(), [](const v1::Session* x, const v1::Session* y) {
-      return x->started_unix() < y->started_unix();
-    });
-    std::vector<double> scores;
-    for (std::size_t i = finished.size() > 20 ? finished.size() - 20 : 0; i < finished.size();
-         ++i) {
-      scores.push_back(finished[i]->score());
-    }
-    rows += "<tr><td><a href=\"/patients/" + std::to_string(a.id()) + "\">" + Esc(NameOf(a)) +
-            "</a> <span class=\"muted\">" + Esc(a.name()) + "</span></td><td>" + last +
-            "</td><td>" + std::to_string(this_week) + "</td><td>" + Sparkline(scores) +
-            "</td></tr>\n";
+    rows.push_back(PatientRow(u, a, week_ago));
   }
-  std::string m = std::string("<h1>") + (u.admin() ? "All patients" : "Your patients") + "</h1>";
-  m += "<form method=\"get\" action=\"/patients\" role=\"search\"><label for=\"q\">Search by "
-       "name</label>"
-       "<input id=\"q\" name=\"q\" type=\"search\" maxlength=\"64\" value=\"" +
-       Esc(q) +
-       "\"> "
-       "<input type=\"submit\" value=\"Search\"></form>";
-  if (shown == 0) {
-    m += "<p id=\"no-patients\">" +
-         std::string(!q.empty()  ? "No patient's name contains that."
-                     : u.admin() ? "There are no patients yet."
-                                 : "No patients are assigned to you yet.") +
-         "</p>";
-  } else {
-    m += "<table class=\"list\" id=\"patients\"><thead><tr><th scope=\"col\">Patient</th><th "
-         "scope=\"col\">Last session</th>"
-         "<th scope=\"col\">Sessions this week</th><th scope=\"col\">Overall "
-         "score</th></tr></thead><tbody>\n" +
-         rows + "</tbody></table>";
+  View view;
+  Optional(view, "q", q);
+  view.set("admin", u.admin());
+  view.set("any", !rows.empty());
+  view.set("patients", rows);
+  return Page(200, "Patients", "patients", std::move(view), &u);
+}
+
+View Portal::Impl::PatientRow(const User& u, const v1::Account& a, std::int64_t week_ago) {
+  v1::ListSessionsRequest sreq;
+  sreq.set_patient_id(a.id());
+  v1::ListSessionsResponse sessions_resp;
+  View row =
+      ViewObject{{"id", std::to_string(a.id())}, {"shown_as", NameOf(a)}, {"name", a.name()}};
+  int this_week = 0;
+  std::vector<const v1::Session*> finished;
+  if (history->ListSessions(Call(u.token).get(), sreq, &sessions_resp).ok()) {
+    const v1::Session* newest = nullptr;
+    for (const v1::Session& s : sessions_resp.sessions()) {
+      if (!newest || s.started_unix() > newest->started_unix()) newest = &s;
+      if (s.started_unix() >= week_ago) ++this_week;
+      if (s.state() == v1::SESSION_STATE_FINISHED) finished.push_back(&s);
+    }
+    if (newest) {
+      row.set("last", client::DateText(newest->started_unix()) + ", " +
+                          v1::SessionStateName(newest->state()));
+    }
   }
-  return Page(200, "Patients", m, &u);
+  std::sort(finished.begin(), finished.end(), [](const v1::Session* x, const v1::Session* y) {
+    return x->started_unix() < y->started_unix();
+  });
+  std::vector<double> scores;
+  for (std::size_t i = finished.size() > 20 ? finished.size() - 20 : 0; i < finished.size(); ++i) {
+    scores.push_back(finished[i]->score());
+  }
+  row.set("this_week", std::to_string(this_week));
+  row.set("spark", Sparkline(scores));
+  return row;
 }
 
 namespace {
@@ -693,43 +652,36 @@ const v1::Routine* RoutineIn(const std::vector<v1::Routine>& all, const std::str
 }
 
 // The sessions, newest first.
-std::string SessionsSection(const v1::ListSessionsResponse& list,
-                            const std::vector<v1::Routine>& all) {
+ViewList SessionRows(const v1::ListSessionsResponse& list, const std::vector<v1::Routine>& all) {
   std::vector<v1::Session> sorted(list.sessions().begin(), list.sessions().end());
   std::sort(sorted.begin(), sorted.end(), [](const v1::Session& a, const v1::Session& b) {
     return a.started_unix() > b.started_unix();
   });
-  std::string m = "<h2>Sessions</h2>";
-  if (sorted.empty()) return m + "<p>No sessions yet.</p>";
-  m += "<table class=\"list\" id=\"sessions\"><thead><tr><th scope=\"col\">Date (UTC)</th><th "
-       "scope=\"col\">Routine</th>"
-       "<th scope=\"col\">Mode</th><th scope=\"col\">State</th><th scope=\"col\">Score</th><th "
-       "scope=\"col\">Milestones</th></tr></thead><tbody>\n";
+  ViewList rows;
   for (const v1::Session& s : sorted) {
     const v1::Routine* r = RoutineIn(all, s.routine_id());
-    m += SessionRow(s, r ? r->title() : s.routine_id(),
-                    r ? static_cast<std::size_t>(r->milestones_size()) : 0);
+    rows.push_back(SessionRow(s, r ? r->title() : s.routine_id(),
+                              r ? static_cast<std::size_t>(r->milestones_size()) : 0));
   }
-  return m + "</tbody></table>";
+  return rows;
 }
 
 // The milestone poses of one session's feedback, titled from its routine when known.
-std::string PosesTable(const Feedback& fb, const v1::Routine* r, std::int64_t started_unix) {
-  std::string m =
-      "<h3>Milestone poses in the latest session (" + Esc(client::DateText(started_unix)) +
-      ")</h3><table id=\"poses\"><thead><tr><th scope=\"col\">Pose</th><th "
-      "scope=\"col\">Score</th><th scope=\"col\">Pose</th>"
-      "<th scope=\"col\">Timing</th><th scope=\"col\">Smoothness</th></tr></thead><tbody>";
+ViewList PoseRows(const Feedback& fb, const v1::Routine* r) {
+  ViewList rows;
   for (const SegmentFeedback& s : fb.segments) {
     const std::string title = r && s.index >= 1 && static_cast<int>(s.index) <= r->milestones_size()
                                   ? r->milestones(static_cast<int>(s.index) - 1).title()
                                   : "milestone " + std::to_string(s.index);
-    m += "<tr><td>" + std::to_string(s.index) + ". " + Esc(title) +
-         (s.skipped ? " <span class=\"skipped\">skipped</span>" : "") + "</td><td>" +
-         Score(s.score) + "</td><td>" + Score(s.pose.score) + "</td><td>" + Score(s.timing.score) +
-         "</td><td>" + Score(s.smoothness.score) + "</td></tr>";
+    rows.push_back(ViewObject{{"index", std::to_string(s.index)},
+                              {"title", title},
+                              {"skipped", s.skipped},
+                              {"score", Score(s.score)},
+                              {"pose", Score(s.pose.score)},
+                              {"timing", Score(s.timing.score)},
+                              {"smoothness", Score(s.smoothness.score)}});
   }
-  return m + "</tbody></table>";
+  return rows;
 }
 
 }  // namespace
@@ -747,78 +699,70 @@ std::string Portal::Impl::PatientName(const User& u, std::int64_t id) {
   return "Patient " + std::to_string(id);
 }
 
-std::string Portal::Impl::LiveNotice(const User& u, std::int64_t id) {
+void Portal::Impl::LiveNotice(const User& u, std::int64_t id, View& view) {
   v1::GetCurrentSessionRequest creq;
   creq.set_patient_id(id);
   v1::Session current;
   if (!sessions->GetCurrentSession(Call(u.token).get(), creq, &current).ok() ||
       current.state() != v1::SESSION_STATE_ACTIVE) {
-    return "";
+    return;
   }
-  return "<p class=\"notice\" id=\"live-now\">Live now: session " + std::to_string(current.id()) +
-         " (" + v1::SessionModeName(current.mode()) + "). <a href=\"/live/" +
-         std::to_string(current.id()) + "\">Watch it live</a></p>";
+  view.set("live", ViewObject{{"id", std::to_string(current.id())},
+                              {"mode", v1::SessionModeName(current.mode())}});
 }
 
-std::string Portal::Impl::ProgressSection(const User& u, std::int64_t id,
-                                          const std::vector<v1::Routine>& all) {
+void Portal::Impl::ProgressSection(const User& u, std::int64_t id,
+                                   const std::vector<v1::Routine>& all, View& view) {
   v1::GetProgressRequest preq;
   preq.set_patient_id(id);
   v1::GetProgressResponse progress;
-  std::string m = "<h2>Progress</h2>";
   if (!history->GetProgress(Call(u.token).get(), preq, &progress).ok() ||
       progress.points_size() == 0) {
-    return m + "<p id=\"progress\">No finished session yet.</p>";
+    return;
   }
   std::vector<client::ProgressEntry> entries;
   for (const auto& p : progress.points()) {
     entries.push_back({client::DateText(p.started_unix()), p.score(), p.pose_score(),
                        p.timing_score(), p.smoothness_score()});
   }
-  m += "<div id=\"progress\">" + client::ProgressChart("progress-chart", entries) + "</div>";
+  // The chart is markup of the shared report's (emotion/client/report.h), escaped there.
+  View section = ViewObject{{"chart", client::ProgressChart("progress-chart", entries)}};
   const auto& latest = progress.points(progress.points_size() - 1);
   v1::GetSessionRequest freq;
   freq.set_session_id(latest.session_id());
   v1::FeedbackResponse fresp;
   if (history->GetFeedback(Call(u.token).get(), freq, &fresp).ok()) {
     if (auto fb = FeedbackFromJson(fresp.json()); fb.ok()) {
-      m += PosesTable(*fb, RoutineIn(all, latest.routine_id()), latest.started_unix());
+      const ViewList poses = PoseRows(*fb, RoutineIn(all, latest.routine_id()));
+      section.set("has_poses", !poses.empty());
+      section.set("poses", poses);
+      section.set("date", client::DateText(latest.started_unix()));
     }
   }
-  return m;
+  view.set("progress", section);
 }
 
-std::string Portal::Impl::AssignedSection(const User& u, std::int64_t id,
-                                          const std::vector<v1::Routine>& all) {
+void Portal::Impl::AssignedSection(const User& u, std::int64_t id,
+                                   const std::vector<v1::Routine>& all, View& view) {
   v1::ListRoutinesRequest rreq;
   rreq.set_patient_id(id);
   v1::ListRoutinesResponse assigned;
-  std::string m = "<h2>Assigned routines</h2>";
   if (routines->ListRoutines(Call(u.token).get(), rreq, &assigned).ok()) {
-    if (assigned.routines_size() == 0) {
-      m += "<p id=\"assigned\">None yet.</p>";
-    } else {
-      m += "<ul id=\"assigned\">";
-      for (const v1::Routine& r : assigned.routines()) {
-        m += "<li>" + Esc(r.title()) + " <span class=\"muted\">(" + Esc(r.id()) + ", " +
-             std::to_string(r.milestones_size()) + " milestone poses)</span></li>";
-      }
-      m += "</ul>";
-    }
+    ViewList rows;
+    for (const v1::Routine& r : assigned.routines()) rows.push_back(RoutineRow(r));
+    view.set("assigned_known", true);
+    view.set("any_assigned", !rows.empty());
+    view.set("assigned", rows);
   }
-  if (!u.staff()) return m;
-  std::string options_html;
+  if (!u.staff()) return;
+  ViewList assignable;
   for (const v1::Routine& r : all) {
     const bool has = std::any_of(assigned.routines().begin(), assigned.routines().end(),
                                  [&](const v1::Routine& a) { return a.id() == r.id(); });
-    if (!has)
-      options_html += "<option value=\"" + Esc(r.id()) + "\">" + Esc(r.title()) + "</option>";
+    if (!has) assignable.push_back(RoutineRow(r));
   }
-  if (options_html.empty()) return m;
-  return m + "<form method=\"post\" action=\"/patients/" + std::to_string(id) + "/routines\">" +
-         CsrfInput(u) +
-         "<label for=\"routine\">Assign a routine</label><select id=\"routine\" name=\"routine\">" +
-         options_html + "</select> <input type=\"submit\" value=\"Assign\"></form>";
+  view.set("can_assign", !assignable.empty());
+  view.set("assignable", assignable);
 }
 
 Response Portal::Impl::Patient(const User& u, std::int64_t id) {
@@ -830,10 +774,16 @@ Response Portal::Impl::Patient(const User& u, std::int64_t id) {
     return Status(s, &u);
   const std::string name = PatientName(u, id);
   const std::vector<v1::Routine> all = AllRoutines(u);
-  const std::string m = "<h1 id=\"patient-name\">" + Esc(name) + "</h1>" + LiveNotice(u, id) +
-                        SessionsSection(list, all) + ProgressSection(u, id, all) +
-                        AssignedSection(u, id, all);
-  return Page(200, name, m, &u);
+  View view;
+  view.set("name", name);
+  view.set("patient_id", std::to_string(id));
+  const ViewList rows = SessionRows(list, all);
+  view.set("any_sessions", !rows.empty());
+  view.set("sessions", rows);
+  LiveNotice(u, id, view);
+  ProgressSection(u, id, all, view);
+  AssignedSection(u, id, all, view);
+  return Page(200, name, "patient", std::move(view), &u);
 }
 
 Response Portal::Impl::AssignRoutine(const Request& req, const User& u, std::int64_t patient) {
@@ -857,28 +807,13 @@ Response Portal::Impl::SessionPage(const User& u, std::int64_t id) {
   if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok())
     return Status(s, &u);
   const std::string sid = std::to_string(id);
-  // An expert recording's "patient" is its author: it belongs with the routines, not a patient.
-  std::string m = session.kind() == v1::SESSION_KIND_EXPERT_RECORDING
-                      ? std::string("<p><a href=\"/routines\">Back to the routines</a></p>")
-                      : "<p><a href=\"/patients/" + std::to_string(session.patient_id()) +
-                            "\">Back to the patient</a></p>";
-  std::string downloads =
-      "<p id=\"downloads\">Download the take: <a href=\"/sessions/" + sid +
-      "/download?format=csv\">CSV</a> &middot; <a href=\"/sessions/" + sid +
-      "/download?format=bvh\">BVH</a> &middot; <a href=\"/sessions/" + sid +
-      "/download?format=opensense\">OpenSense (.sto)</a> &middot; <a href=\"/sessions/" + sid +
-      "/download?format=take\">take file</a></p>";
-  if (u.staff() && session.frame_count() > 1) {
-    downloads += "<p><a id=\"make-routine\" href=\"/sessions/" + sid +
-                 "/routine\">Make a routine of this take</a></p>";
-  }
+  View view = SessionView(session);
+  view.set("make_routine", u.staff() && session.frame_count() > 1);
+  view.set("state", v1::SessionStateName(session.state()));
   if (session.state() != v1::SESSION_STATE_FINISHED) {
-    m += "<h1>Session " + sid + "</h1><p>This session is " + v1::SessionStateName(session.state()) +
-         " and has no report; a report is made when the routine is finished.</p>";
-    if (session.state() == v1::SESSION_STATE_ACTIVE)
-      m += "<p><a href=\"/live/" + sid + "\">Watch it live</a></p>";
-    if (session.frame_count() > 0) m += downloads;
-    return Page(200, "Session " + sid, m, &u);
+    view.set("active", session.state() == v1::SESSION_STATE_ACTIVE);
+    view.set("has_frames", session.frame_count() > 0);
+    return Page(200, "Session " + sid, "session", std::move(view), &u);
   }
   std::optional<Response> busy;
   const auto turn = TakePageTurn(u, busy);
@@ -889,13 +824,13 @@ Response Portal::Impl::SessionPage(const User& u, std::int64_t id) {
     if (!error.status.ok()) return Status(error.status, &u);
     return ErrorPage(502, "The session's record does not read: " + error.message, &u);
   }
-  const std::string routine_title = in.routine ? in.routine->title : session.routine_id();
-  m += "<h1>Session " + sid + ": " + Esc(in.patient) + "</h1><p><b>Routine:</b> " +
-       Esc(routine_title) + " &nbsp; <b>Date:</b> " + Esc(in.date) + " UTC &nbsp; <b>Mode:</b> " +
-       v1::SessionModeName(session.mode()) + "</p>";
-  m += downloads;
-  m += client::RenderReportBody(in);
-  return Page(200, "Session " + sid, m, &u);
+  view.set("patient", in.patient);
+  view.set("routine", in.routine ? in.routine->title : session.routine_id());
+  view.set("date", in.date);
+  view.set("mode", v1::SessionModeName(session.mode()));
+  // The shared report's markup (emotion/client/report.h), which escapes what it shows.
+  view.set("report", client::RenderReportBody(in));
+  return Page(200, "Session " + sid, "session", std::move(view), &u);
 }
 
 Response Portal::Impl::Download(const Request& req, const User& u, std::int64_t id) {
@@ -957,7 +892,6 @@ Response Portal::Impl::LivePage(const User& u, std::int64_t id) {
   v1::Session session;
   if (grpc::Status s = history->GetSession(Call(u.token).get(), sreq, &session); !s.ok())
     return Status(s, &u);
-  const std::string sid = std::to_string(id);
   std::string titles = "[";
   std::size_t milestones = 0;
   for (const v1::Routine& r : AllRoutines(u)) {
@@ -974,45 +908,14 @@ Response Portal::Impl::LivePage(const User& u, std::int64_t id) {
         (s ? "," : "") + JsonString(std::string(SegmentSpokenName(static_cast<Segment>(s))));
   }
   segments += "]";
-  // An expert recording's "patient" is its author: it belongs with the routines, not a patient.
-  std::string m = session.kind() == v1::SESSION_KIND_EXPERT_RECORDING
-                      ? std::string("<p><a href=\"/routines\">Back to the routines</a></p>")
-                      : "<p><a href=\"/patients/" + std::to_string(session.patient_id()) +
-                            "\">Back to the patient</a></p>";
-  m += "<h1>Live: session " + sid + "</h1>";
-  m += "<div id=\"live\" data-events=\"/live/" + sid + "/events\" data-segments=\"" +
-       Esc(segments) + "\" data-milestones=\"" + Esc(titles) +
-       "\" data-frames=\"0\" data-completed=\"" + std::to_string(session.milestones_completed()) +
-       "\">";
-  m += "<p><b>State:</b> <span id=\"live-state\">" +
-       std::string(v1::SessionStateName(session.state())) +
-       "</span> &nbsp; <b>Time:</b> <span id=\"session-time\">-</span> &nbsp; <b>Milestones "
-       "held:</b> "
-       "<span id=\"milestones-done\">" +
-       std::to_string(session.milestones_completed()) + "</span> of " + std::to_string(milestones) +
-       " &nbsp; <span id=\"live-rate\" class=\"muted\"></span></p>";
-  m += "<canvas id=\"live-canvas\" width=\"960\" height=\"540\" aria-label=\"The player (red, or "
-       "green and red "
-       "for each segment while the expert waits) over the expert guide (blue), from the front and "
-       "from the side\">"
-       "The live view needs a browser with scripts turned on.</canvas>";
-  m += "<div class=\"live-grid\"><div><h2>Milestone</h2><p id=\"milestone-name\">-</p><p>Held for "
-       "<span id=\"hold-time\">0.0 s</span></p>"
-       "<div class=\"hold\" role=\"presentation\"><div id=\"hold-bar\"></div></div><p "
-       "id=\"gate-worst\"></p>"
-       "<p id=\"hint\" class=\"muted\"></p></div>"
-       "<div><h2>Segments</h2><ul id=\"gate-list\" class=\"gate-list\"></ul></div></div>";
-  m += "<h2>Sensors</h2><p>Ask the player's capture agent to reset its sensors:</p>";
-  for (const auto& [kind, label] : {std::pair{"heading", "Heading reset (any posture)"},
-                                    std::pair{"full", "Full reset (stand in the start pose)"}}) {
-    m += "<form class=\"reset-form inline\" method=\"post\" action=\"/live/" + sid +
-         "/calibrate\">" + CsrfInput(u) + "<input type=\"hidden\" name=\"kind\" value=\"" + kind +
-         "\"><button class=\"primary\" type=\"submit\">" + label + "</button></form> ";
-  }
-  m += "<p id=\"reset-status\" role=\"status\"></p><p id=\"live-note\" class=\"muted\"></p>"
-       "<p><a id=\"report-link\" href=\"/sessions/" +
-       sid + "\" hidden>Open the report</a></p></div>";
-  return Page(200, "Live session " + sid, m, &u, {"body.js", "live.js"});
+  View view = SessionView(session);
+  view.set("segments_json", segments);  // JSON in an attribute: the template escapes it
+  view.set("milestones_json", titles);
+  view.set("completed", std::to_string(session.milestones_completed()));
+  view.set("milestones", std::to_string(milestones));
+  view.set("state", v1::SessionStateName(session.state()));
+  return Page(200, "Live session " + std::to_string(id), "live", std::move(view), &u,
+              {"body.js", "live.js"});
 }
 
 Response Portal::Impl::LiveEvents(const User& u, std::int64_t id) {
@@ -1114,61 +1017,28 @@ Response Portal::Impl::Admin(const User& u, const std::string& notice, const std
       !s.ok()) {
     return Status(s, &u);
   }
-  std::string m = "<h1>Administration</h1>";
-  if (!notice.empty()) m += "<p class=\"notice\" role=\"status\">" + Esc(notice) + "</p>";
-  if (!error.empty()) m += "<p class=\"error\" role=\"alert\">" + Esc(error) + "</p>";
-  m += "<h2>Accounts</h2><table class=\"list\" id=\"accounts\"><thead><tr><th "
-       "scope=\"col\">Number</th><th scope=\"col\">Name</th>"
-       "<th scope=\"col\">Shown as</th><th scope=\"col\">Role</th></tr></thead><tbody>";
-  std::string therapists, players;
+  View view;
+  Optional(view, "notice", notice);
+  Optional(view, "error", error);
+  ViewList accounts_rows, therapists, players;
   for (const v1::Account& a : list.accounts()) {
-    m += "<tr><td>" + std::to_string(a.id()) + "</td><td>" + Esc(a.name()) + "</td><td>" +
-         Esc(a.display_name()) + "</td><td>" + RoleWord(a.role()) + "</td></tr>";
-    const std::string option = "<option value=\"" + std::to_string(a.id()) + "\">" +
-                               Esc(NameOf(a)) + " (" + Esc(a.name()) + ")</option>";
-    if (a.role() == v1::ROLE_THERAPIST) therapists += option;
-    if (a.role() == v1::ROLE_PLAYER) players += option;
+    View row = ViewObject{{"id", std::to_string(a.id())},
+                          {"name", a.name()},
+                          {"display_name", a.display_name()},
+                          {"shown_as", NameOf(a)},
+                          {"role", RoleWord(a.role())}};
+    if (a.role() == v1::ROLE_THERAPIST) therapists.push_back(row);
+    if (a.role() == v1::ROLE_PLAYER) players.push_back(row);
+    accounts_rows.push_back(std::move(row));
   }
-  m += "</tbody></table>";
-  m += "<h2>Create an account</h2><form method=\"post\" action=\"/admin/accounts\">" +
-       CsrfInput(u) +
-       "<label for=\"new-name\">Name (letters, digits, '.', '_', '-')</label><input "
-       "id=\"new-name\" name=\"name\" required maxlength=\"64\">"
-       "<label for=\"new-display\">Shown as</label><input id=\"new-display\" name=\"display_name\" "
-       "maxlength=\"128\">"
-       "<label for=\"new-role\">Role</label><select id=\"new-role\" name=\"role\"><option "
-       "value=\"player\">player</option>"
-       "<option value=\"therapist\">therapist</option><option "
-       "value=\"admin\">admin</option></select>"
-       "<label for=\"new-password\">First password (at least 8 characters)</label><input "
-       "id=\"new-password\" name=\"password\" "
-       "type=\"password\" autocomplete=\"new-password\" required minlength=\"8\" maxlength=\"256\">"
-       "<div><input type=\"submit\" value=\"Create\"></div></form>";
-  m += "<h2>Assign a patient to a therapist</h2><form method=\"post\" action=\"/admin/assign\">" +
-       CsrfInput(u) +
-       "<label for=\"assign-therapist\">Therapist</label><select id=\"assign-therapist\" "
-       "name=\"therapist\">" +
-       therapists +
-       "</select><label for=\"assign-patient\">Patient</label><select id=\"assign-patient\" "
-       "name=\"patient\">" +
-       players +
-       "</select><div><button class=\"primary\" type=\"submit\" name=\"action\" "
-       "value=\"assign\">Assign</button> "
-       "<button class=\"primary\" type=\"submit\" name=\"action\" "
-       "value=\"unassign\">Unassign</button></div></form>";
-  m += "<h2>Routines</h2><ul id=\"routines\">";
-  for (const v1::Routine& r : AllRoutines(u)) {
-    m += "<li>" + Esc(r.title()) + " <span class=\"muted\">(" + Esc(r.id()) + ", " +
-         std::to_string(r.milestones_size()) + " milestone poses)</span></li>";
-  }
-  m += "</ul><h3>Upload a routine</h3><form method=\"post\" action=\"" + std::string(kUploadPath) +
-       "\" enctype=\"multipart/form-data\">" + CsrfInput(u) +
-       "<label for=\"routine-file\">Routine file (docs/routine-format.md)</label><input "
-       "id=\"routine-file\" name=\"routine\" type=\"file\" required>"
-       "<label for=\"expert-file\">Its expert take (a .take file)</label><input id=\"expert-file\" "
-       "name=\"expert\" type=\"file\" required>"
-       "<div><input type=\"submit\" value=\"Upload\"></div></form>";
-  return Page(status, "Administration", m, &u);
+  view.set("accounts", accounts_rows);
+  view.set("therapists", therapists);
+  view.set("players", players);
+  ViewList routine_rows;
+  for (const v1::Routine& r : AllRoutines(u)) routine_rows.push_back(RoutineRow(r));
+  view.set("routines", routine_rows);
+  view.set("upload_path", kUploadPath);
+  return Page(status, "Administration", "admin", std::move(view), &u);
 }
 
 Response Portal::Impl::CreateAccount(const Request& req, const User& u) {
@@ -1256,40 +1126,27 @@ Response Portal::Impl::UploadRoutine(const Request& req, const User& u) {
 
 Response Portal::Impl::RoutinesPage(const Request& req, const User& u) {
   if (!u.staff()) return ErrorPage(403, "Only a therapist or an administrator makes routines.", &u);
-  std::string m = "<h1>Routines</h1>";
-  if (const std::string& saved = req.Query("saved"); !saved.empty()) {
-    m += "<p class=\"notice\" id=\"saved\">Saved the routine " + Esc(saved.substr(0, 64)) +
-         (req.Query("assigned").empty()
-              ? std::string(".")
-              : " and assigned it to " + Esc(req.Query("assigned").substr(0, 64)) + ".") +
-         "</p>";
-  }
-  m += "<table class=\"list\" "
-       "id=\"routines\"><thead><tr><th>Id</th><th>Title</th><th>Milestones</th>"
-       "</tr></thead><tbody>";
-  for (const v1::Routine& r : AllRoutines(u)) {
-    m += "<tr><td>" + Esc(r.id()) + "</td><td>" + Esc(r.title()) + "</td><td>" +
-         std::to_string(r.milestones_size()) + "</td></tr>";
-  }
-  m += "</tbody></table><h2>Your recordings</h2><p>Make a routine of any take you may see: from "
-       "these, or from a session's page.</p><table class=\"list\" id=\"recordings\"><thead><tr>"
-       "<th>Date</th><th>Recorded as</th><th>State</th><th>Routine</th></tr></thead><tbody>";
+  View view;
+  Optional(view, "saved", req.Query("saved").substr(0, 64));
+  Optional(view, "assigned", req.Query("assigned").substr(0, 64));
+  ViewList routine_rows;
+  for (const v1::Routine& r : AllRoutines(u)) routine_rows.push_back(RoutineRow(r));
+  view.set("routines", routine_rows);
+  ViewList recordings;
   v1::ListSessionsRequest sreq;  // patient 0: a therapist's own expert recordings
   v1::ListSessionsResponse own;
   if (history->ListSessions(Call(u.token).get(), sreq, &own).ok()) {
     for (const v1::Session& s : own.sessions()) {
       if (s.kind() != v1::SESSION_KIND_EXPERT_RECORDING) continue;
-      const std::string sid = std::to_string(s.id());
-      m += "<tr><td><a href=\"/sessions/" + sid + "\">" + Esc(client::DateText(s.started_unix())) +
-           "</a></td><td>" + Esc(s.routine_id()) + "</td><td>" + v1::SessionStateName(s.state()) +
-           "</td><td>" +
-           (s.frame_count() > 1 ? "<a href=\"/sessions/" + sid + "/routine\">Make a routine</a>"
-                                : std::string("<span class=\"muted\">no frames yet</span>")) +
-           "</td></tr>";
+      recordings.push_back(ViewObject{{"id", std::to_string(s.id())},
+                                      {"date", client::DateText(s.started_unix())},
+                                      {"routine", s.routine_id()},
+                                      {"state", v1::SessionStateName(s.state())},
+                                      {"editable", s.frame_count() > 1}});
     }
   }
-  m += "</tbody></table>";
-  return Page(200, "Routines", m, &u);
+  view.set("recordings", recordings);
+  return Page(200, "Routines", "routines", std::move(view), &u);
 }
 
 std::optional<Response> Portal::Impl::LoadEditor(const User& u, std::int64_t id, Take& take,
@@ -1326,15 +1183,13 @@ std::optional<Response> Portal::Impl::LoadEditor(const User& u, std::int64_t id,
   if (accounts->ListAccounts(Call(u.token).get(), areq, &players).ok()) {
     for (const v1::Account& a : players.accounts()) page.patients.emplace_back(a.id(), NameOf(a));
   }
-  page.csrf_input = CsrfInput(u);
   for (Segment s : kAllSegments) page.worn_weights[Index(s)] = take.info.worn.Has(s) ? 1.0 : 0.0;
   return std::nullopt;
 }
 
 Response Portal::Impl::EditorPageFor(const User& u, int status, const EditorPage& page) const {
-  Response r = Page(status, "A routine from session " + std::to_string(page.session_id),
-                    EditorHtml(page), &u, {"body.js", "editor.js"});
-  return r;
+  return Page(status, "A routine from session " + std::to_string(page.session_id), "editor",
+              EditorView(page), &u, {"body.js", "editor.js"});
 }
 
 Response Portal::Impl::EditorForSession(const Request& req, const User& u, std::int64_t id) {
@@ -1601,6 +1456,8 @@ std::string PageOfPath(const std::string& path) {
 
 Portal::Portal(PortalOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {
   if (sodium_init() < 0) throw std::runtime_error("libsodium does not initialise");
+  if (const std::string error = CheckTemplates(); !error.empty())
+    throw std::logic_error("a page template of the portal is broken: " + error);
 }
 
 Portal::~Portal() = default;

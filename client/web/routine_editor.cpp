@@ -7,12 +7,10 @@
 #include <optional>
 #include <string_view>
 
-#include "emotion/client/report.h"
+#include "templates.h"
 
 namespace emotion::web {
 namespace {
-
-using client::HtmlEscape;
 
 std::string Fixed(double v, int decimals) {
   char buf[48];
@@ -45,22 +43,17 @@ std::optional<double> Number(const std::string& text) {
 // The form's field for milestone row k.
 std::string Field(std::size_t k, const char* name) { return "m" + std::to_string(k) + "_" + name; }
 
-// A text field with its label, in a span of the form's flex rows; `id` is also its name unless
-// `name` is given.
-std::string LabelledInput(const std::string& id, const std::string& label, int size,
-                          const std::string& value, const std::string& name = "",
-                          const std::string& css_class = "") {
-  return "<span><label for=\"" + id + "\">" + label + "</label><input id=\"" + id + "\" name=\"" +
-         (name.empty() ? id : name) + "\"" +
-         (css_class.empty() ? std::string() : " class=\"" + css_class + "\"") + " size=\"" +
-         std::to_string(size) + "\" value=\"" + HtmlEscape(value) + "\"></span>";
-}
-
-std::string HiddenInput(const std::string& name, const std::string& value,
-                        const std::string& css_class = "") {
-  return "<input type=\"hidden\"" +
-         (css_class.empty() ? std::string() : " class=\"" + css_class + "\"") + " name=\"" + name +
-         "\" value=\"" + HtmlEscape(value) + "\">";
+// A text field with its label (templates/input.html); `id` is also its name unless `name` is
+// given.
+View Input(const std::string& id, const std::string& label, int size, const std::string& value,
+           const std::string& name = "", const std::string& css_class = "") {
+  View v = ViewObject{{"id", id},
+                      {"label", label},
+                      {"name", name.empty() ? id : name},
+                      {"size", std::to_string(size)},
+                      {"value", value}};
+  Optional(v, "class", css_class);
+  return v;
 }
 
 // The row fields in the form's order: the suffix of the field name, the label, the size of its
@@ -97,18 +90,15 @@ std::string WeightsText(const std::array<double, kSegmentCount>& weights) {
   return out;
 }
 
-// One milestone's fieldset; `k` empty for the template editor.js copies ("__" for the index).
-std::string RowHtml(const EditorRow& row, const std::string& k, const std::string& number) {
-  std::string h = "<fieldset class=\"milestone\"><legend>Milestone <span class=\"number\">" +
-                  number + "</span></legend><div class=\"fields\">";
+// One milestone's fieldset (templates/editor_row.html); `k` "__" for the template editor.js
+// copies, whose number is empty.
+View RowView(const EditorRow& row, const std::string& k, const std::string& number) {
+  ViewList fields;
   for (const RowField& f : kRowFields) {
     const std::string name = "m" + k + "_" + f.name;
-    h += LabelledInput(name, f.label, f.size, row.*f.member, name, f.name);
+    fields.push_back(Input(name, f.label, f.size, row.*f.member, name, f.name));
   }
-  h += "</div>" + HiddenInput("m" + k + "_weights", row.weights, "weights") +
-       "<button type=\"button\" class=\"to-cursor\">Move to the cursor</button> "
-       "<button type=\"button\" class=\"remove\">Remove</button></fieldset>\n";
-  return h;
+  return ViewObject{{"k", k}, {"number", number}, {"fields", fields}, {"weights", row.weights}};
 }
 
 }  // namespace
@@ -250,67 +240,39 @@ Result<StillnessOptions> ReadStillness(const std::string& still, const std::stri
   return o;
 }
 
-std::string EditorHtml(const EditorPage& page) {
+View EditorView(const EditorPage& page) {
   const std::string sid = std::to_string(page.session_id);
-  const std::string action = "/sessions/" + sid + "/routine";
-  std::string h = "<p><a href=\"/sessions/" + sid + "\">Back to the session</a></p>";
-  h += "<h1>A routine from session " + sid + "</h1><p>" + HtmlEscape(page.heading) + " &middot; " +
-       Fixed(page.duration_s, 1) + " s</p>";
-  if (!page.error.empty())
-    h += "<p class=\"error\" id=\"editor-error\">" + HtmlEscape(page.error) + "</p>";
-  if (!page.notice.empty())
-    h += "<p class=\"notice\" id=\"editor-notice\">" + HtmlEscape(page.notice) + "</p>";
-  if (!page.notes.empty()) {
-    h += "<details id=\"editor-notes\"><summary>What the proposal found</summary><ul>";
-    for (const std::string& n : page.notes) h += "<li>" + HtmlEscape(n) + "</li>";
-    h += "</ul></details>";
-  }
+  View view;
+  view.set("session_id", sid);
+  view.set("action", "/sessions/" + sid + "/routine");
+  view.set("heading", page.heading);
+  view.set("duration_s", Fixed(page.duration_s, 1));
+  view.set("cursor_max", Fixed(page.duration_s, 2));
+  Optional(view, "error", page.error);
+  Optional(view, "notice", page.notice);
+  view.set("has_notes", !page.notes.empty());
+  view.set("notes", ViewList(page.notes.begin(), page.notes.end()));
 
   // The proposal: which routine the recording is like, and when the body counts as still.
-  h +=
-      "<form method=\"get\" action=\"" + action +
-      "\" class=\"propose\"><h2>Propose milestones</h2>"
-      "<div class=\"fields\"><span><label for=\"like\">Like the routine</label><select id=\"like\" "
-      "name=\"like\"><option value=\"\">none: every hold a milestone</option>";
-  for (const auto& [id, title] : page.routines) {
-    h += "<option value=\"" + HtmlEscape(id) + "\"" + (id == page.like ? " selected" : "") + ">" +
-         HtmlEscape(title) + " (" + HtmlEscape(id) + ")</option>";
-  }
-  h += "</select></span>" +
-       LabelledInput("still", "Still below (deg/s)", 4, page.form.still_deg_per_s) +
-       LabelledInput("min_hold", "For at least (s)", 4, page.form.min_hold_s) +
-       "</div><button type=\"submit\">Propose again</button> <span class=\"muted\">"
-       "(a flowing sequence: 40 and 0)</span></form>";
+  ViewList routines;
+  for (const auto& [id, title] : page.routines)
+    routines.push_back(ViewObject{{"id", id}, {"title", title}, {"selected", id == page.like}});
+  view.set("routines", routines);
+  view.set("stillness",
+           ViewList{Input("still", "Still below (deg/s)", 4, page.form.still_deg_per_s),
+                    Input("min_hold", "For at least (s)", 4, page.form.min_hold_s)});
 
-  // The take: the body at the cursor, from the front and the side, over the timeline.
-  h += "<section id=\"editor\" data-timeline=\"" + action +
-       "/timeline\"><h2>The take</h2>"
-       "<canvas id=\"editor-body\" width=\"720\" height=\"360\" aria-label=\"The body at the "
-       "cursor, "
-       "from the front and from the right side\">The editor needs a browser with scripts turned "
-       "on; the form below works without them.</canvas>"
-       "<canvas id=\"timeline\" width=\"900\" height=\"90\" aria-label=\"The timeline: the body's "
-       "speed, its holds shaded, the start and the milestones marked; drag a mark to move it\">"
-       "</canvas><div class=\"fields\"><span><label for=\"cursor\">Cursor (s)</label><input "
-       "type=\"range\" id=\"cursor\" min=\"0\" max=\"" +
-       Fixed(page.duration_s, 2) +
-       "\" step=\"0.01\" value=\"0\"></span><output id=\"cursor-time\" for=\"cursor\">0.00 "
-       "s</output>"
-       "<button type=\"button\" id=\"add-milestone\">Add a milestone at the cursor</button>"
-       "<button type=\"button\" id=\"start-here\">Start the routine at the cursor</button></div>"
-       "</section>";
-
-  h += "<form method=\"post\" action=\"" + action + "\" id=\"routine-form\"><h2>The routine</h2>" +
-       page.csrf_input + HiddenInput("like", page.like) +
-       HiddenInput("still", page.form.still_deg_per_s) +
-       HiddenInput("min_hold", page.form.min_hold_s) + "<div class=\"fields\">" +
-       LabelledInput("routine-id", "Id", 20, page.form.id, "id") +
-       LabelledInput("routine-title", "Title", 30, page.form.title, "title") +
-       LabelledInput("start_s", "Start pose at (s)", 6, page.form.start_s) +
-       "</div><div id=\"milestones\">\n";
-  for (std::size_t k = 0; k < page.form.rows.size(); ++k) {
-    h += RowHtml(page.form.rows[k], std::to_string(k), std::to_string(k + 1));
-  }
+  // The routine: its fields, a fieldset per milestone, and the empty one editor.js copies.
+  view.set("like", page.like);
+  view.set("still", page.form.still_deg_per_s);
+  view.set("min_hold", page.form.min_hold_s);
+  view.set("top", ViewList{Input("routine-id", "Id", 20, page.form.id, "id"),
+                           Input("routine-title", "Title", 30, page.form.title, "title"),
+                           Input("start_s", "Start pose at (s)", 6, page.form.start_s)});
+  ViewList rows;
+  for (std::size_t k = 0; k < page.form.rows.size(); ++k)
+    rows.push_back(RowView(page.form.rows[k], std::to_string(k), std::to_string(k + 1)));
+  view.set("rows", rows);
   EditorRow fresh;
   const GateConfig defaults;
   fresh.tolerance_deg = Short(defaults.tolerance_deg, 2);
@@ -320,20 +282,14 @@ std::string EditorHtml(const EditorPage& page) {
   fresh.widen_max_deg = Short(defaults.widen_max_deg, 2);
   fresh.skip_after_s = Short(defaults.skip_after_s, 2);
   fresh.weights = WeightsText(page.worn_weights);
-  h += "</div><template id=\"milestone-template\">" + RowHtml(fresh, "__", "") + "</template>";
-  h +=
-      "<div class=\"fields\"><span><label for=\"assign\">Assign it to</label><select id=\"assign\" "
-      "name=\"assign\"><option value=\"\">nobody yet</option>";
+  view.set("fresh", RowView(fresh, "__", ""));
+  ViewList patients;
   for (const auto& [id, name] : page.patients) {
     const std::string v = std::to_string(id);
-    h += "<option value=\"" + v + "\"" + (v == page.form.assign ? " selected" : "") + ">" +
-         HtmlEscape(name) + "</option>";
+    patients.push_back(ViewObject{{"id", v}, {"name", name}, {"selected", v == page.form.assign}});
   }
-  h += "</select></span></div><button type=\"submit\" name=\"action\" "
-       "value=\"check\">Check</button> "
-       "<button type=\"submit\" name=\"action\" value=\"save\" class=\"primary\">Save as a new "
-       "routine</button></form>";
-  return h;
+  view.set("patients", patients);
+  return view;
 }
 
 std::string TimelineJson(const Take& take, const StillnessOptions& stillness,

@@ -14,6 +14,7 @@
 
 #include "emotion/authoring.h"
 #include "emotion/skeleton.h"
+#include "templates.h"
 
 namespace emotion::web {
 
@@ -53,7 +54,6 @@ struct EditorPage {
   std::string like;       // the routine the proposal was matched to, or empty
   std::vector<std::pair<std::string, std::string>> routines;   // id, title: for `like`
   std::vector<std::pair<std::int64_t, std::string>> patients;  // id, name: for `assign`
-  std::string csrf_input;                                      // the hidden CSRF field
   std::string notice;              // a success ("The server would take this routine...")
   std::string error;               // what was wrong
   std::vector<std::string> notes;  // the proposal's report lines, the file's pose notes
@@ -61,8 +61,9 @@ struct EditorPage {
   EditorForm form;
 };
 
-// The page's main element (the portal puts it in its page, with body.js and editor.js).
-std::string EditorHtml(const EditorPage& page);
+// What templates/editor.html shows of the page (the portal puts it in its layout, with body.js
+// and editor.js, and adds the CSRF token).
+View EditorView(const EditorPage& page);
 
 // The timeline's data for editor.js, JSON: {"times": [s...], "points": [[60 numbers, mm]...],
 // "speeds": [deg/s...], "worn": [10 booleans], "holds": [[from_s, to_s]...]}, the take's frames

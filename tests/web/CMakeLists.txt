@@ -2,6 +2,7 @@
 # server, in-process on port 0 (portal_test.cpp), and a real browser (browser_test.py).
 add_executable(web_tests
   portal_test.cpp
+  templates_test.cpp
 )
 target_link_libraries(web_tests PRIVATE emotion_web_lib emotion_server_fixture emotion_catch_main
                       emotion_test_support emotion_warnings)

@@ -16,7 +16,7 @@ CLANG = -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DEMOTION_BUILD_TESTS=ON -DEMOTION
 TSAN_TARGETS = server_tests agent_server_tests client_remote_tests web_tests
 TSAN_TESTS = $(shell cat tests/sanitizers/tsan-tests.txt | grep -v '^\#' | paste -sd'|')
 
-.PHONY: deps deps-ci configure build demo-build demo test package asan tsan fuzz format format-check clean
+.PHONY: deps deps-ci configure build demo-build demo test package asan tsan fuzz format format-check tidy-check asan-configure clean
 
 deps:
 	@deploy/install-deps.sh
@@ -68,6 +68,16 @@ format-check: deps-ci
 	@echo "format-check: every C++ file is in .clang-format's format"
 format: deps-ci
 	@$(FORMAT_FILES) | xargs -0 clang-format-14 -i -style=file
+
+# clang-tidy (.clang-tidy) over the C++ files changed since .ci/tidy-base, with the sanitizer
+# tree's compile commands (clang's, fuzzers included); CI runs it after `make fuzz` has built that
+# tree (docs/development.md, "Lint").
+tidy-check: deps-ci
+	@test -f $(ASAN_BUILD)/compile_commands.json || $(MAKE) --no-print-directory asan-configure
+	@.ci/tidy-changed $(ASAN_BUILD)
+asan-configure:
+	@cmake -S . -B $(ASAN_BUILD) $(CLANG) -DEMOTION_SANITIZE=address,undefined -DEMOTION_FUZZ=ON >/dev/null
+	@cmake --build $(ASAN_BUILD) -j $(JOBS) --target emotion_proto
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(TSAN_BUILD)

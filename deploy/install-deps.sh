@@ -29,8 +29,8 @@ packages=(
 )
 
 # `make asan`, `make fuzz`, `make tsan` (.ci/run): clang, its sanitizer runtimes and libFuzzer;
-# `make format-check`: clang-format.
-ci_packages=(clang libclang-rt-14-dev clang-format-14)
+# `make format-check`: clang-format; `make tidy-check`: clang-tidy.
+ci_packages=(clang libclang-rt-14-dev clang-format-14 clang-tidy-14)
 
 print=0
 for arg in "$@"; do

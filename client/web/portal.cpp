@@ -33,8 +33,6 @@
 namespace emotion::web {
 namespace {
 
-using client::HtmlEscape;
-
 constexpr std::chrono::seconds kCallDeadline{10};
 // A whole download: an hour's take as CSV over a slow clinic link.
 constexpr std::chrono::seconds kExportDeadline{900};

@@ -23,6 +23,7 @@ struct PatientText {
 
 std::vector<PatientText> Patients(int n) {
   std::vector<PatientText> out;
+  out.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     out.push_back({std::to_string(100 + i), "Patient O'Neil " + std::to_string(i),
                    "patient-" + std::to_string(i), "2026-12-24 10:00, finished", "3",

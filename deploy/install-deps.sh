@@ -18,6 +18,7 @@ packages=(
   chromium-driver python3-selenium   # the portal's browser test (tests/web/browser_test.py)
   libssl-dev                    # emotion-web's HTTPS
   libkainjow-mustache-dev       # emotion-web's page templates (client/web/templates.h)
+  libboost-program-options-dev  # every program's command line (ops/flags.h)
   sqlite3 openssl               # backups and trial TLS certificates (deploy/clinic)
   libpq-dev                     # emotion-server on PostgreSQL (--db postgresql://...)
   prometheus-cpp-dev            # /metrics of emotion-server and emotion-web (--metrics-listen)

@@ -80,7 +80,7 @@ target_link_libraries(emotion_server_lib
   PRIVATE gRPC::grpc++_reflection emotion_ops emotion_warnings)
 
 add_executable(emotion-server main.cpp)
-target_link_libraries(emotion-server PRIVATE emotion_server_lib emotion_ops emotion_warnings)
+target_link_libraries(emotion-server PRIVATE emotion_server_lib emotion_ops emotion_program emotion_warnings)
 
 if(EMOTION_FUZZ)
   add_subdirectory(fuzz)

@@ -11,66 +11,78 @@
 #include <iostream>
 #include <string>
 
+#include "ops/flags.h"
 #include "ops/log.h"
+#include "ops/program.h"
 #include "server/server.h"
 #include "server/storage/database.h"
 
 namespace {
 
-constexpr const char* kUsage = R"(usage: emotion-server [options]
-       emotion-server --create-admin NAME [--db PATH|URL]   (password on standard input)
+// What the command line says beyond ServerOptions.
+struct Command {
+  std::string port_file;
+  std::string create_admin;  // a name: create this admin and exit
+};
 
-  --listen HOST:PORT          where to listen (default 127.0.0.1:50051; port 0: any free port)
-  --db PATH|URL               the database: an SQLite file (default var/emotion.db), or
-                              PostgreSQL as postgresql://USER@HOST:PORT/DB or a libpq
-                              "host=... dbname=..." string (docs/storage.md)
-  --port-file FILE            write the bound port there once the server accepts connections
-  --metrics-listen [HOST:]PORT   serve /metrics for Prometheus there (a bare port: 127.0.0.1;
-                              no authentication: keep it on loopback or a private network)
-  --advertise HOST:PORT       one of several replicas on one database: the address clients
-                              and the other replicas reach this one at (port 0: the bound
-                              port); live sessions then run under leases (docs/server.md)
-  --peer-ca FILE              the CA (PEM) of the other replicas' advertised addresses when
-                              they are TLS, for the calls forwarded to them
-  --tls-cert FILE --tls-key FILE   serve TLS (PEM)
-  --allow-remote              listen on a non-loopback address without TLS
-  --allow-self-registration   anyone may create a player account
-  --token-ttl-s N             log-ins last N seconds (default 43200, 12 h)
-  --synchronous-normal        no fsync per commit: faster, but a power cut may lose frames the
-                              agents were told are stored (the default fsyncs every commit)
-  --db-max-mb N               let the database grow to at most N MiB, then refuse new frames
-  --patient-quota-hours N     frames one patient may store, in hours at 100 Hz (default 10)
-  --patient-sessions-per-day N   sessions one patient may start in 24 hours (default 200)
-  --commit-interval-ms N      shortest time between two group commits (default 50)
-  --insecure-fast-password-hashing   the weakest Argon2 limits: for tests only
-)";
-
-int Usage(const std::string& what) {
-  std::cerr << "emotion-server: " << what << "\n" << kUsage;
-  return 2;
-}
-
-bool ParseInt(const std::string& text, long long min, long long max, long long* out) {
-  char* end = nullptr;
-  errno = 0;
-  const long long v = std::strtoll(text.c_str(), &end, 10);
-  if (errno != 0 || end == text.c_str() || *end != '\0' || v < min || v > max) return false;
-  *out = v;
-  return true;
-}
-
-// Writes the port to `path` whole or not at all (a temporary file renamed), so a reader that
-// sees the file sees the number.
-bool WritePortFile(const std::string& path, int port) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << port << "\n";
-    if (!out) return false;
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  return !ec;
+// Every flag of emotion-server, into `options` and `command` (docs/server.md).
+void DeclareFlags(emotion::ops::Flags& flags, emotion::server::ServerOptions& options,
+                  Command& command) {
+  using emotion::server::PasswordLimits;
+  constexpr std::int64_t kYear = 365LL * 24 * 3600;
+  flags
+      .Text("--listen", &options.listen, "HOST:PORT",
+            "where to listen (default 127.0.0.1:50051; port 0: any free port)")
+      .Text("--db", &options.db_path, "PATH|URL",
+            "the database: an SQLite file (default var/emotion.db), or PostgreSQL as "
+            "postgresql://USER@HOST:PORT/DB or a libpq \"host=... dbname=...\" string "
+            "(docs/storage.md)")
+      .Text("--port-file", &command.port_file, "FILE",
+            "write the bound port there once the server accepts connections")
+      .Text("--metrics-listen", &options.metrics_listen, "[HOST:]PORT",
+            "serve /metrics for Prometheus there (a bare port: 127.0.0.1; no authentication: "
+            "keep it on loopback or a private network)")
+      .Text("--advertise", &options.advertise, "HOST:PORT",
+            "one of several replicas on one database: the address clients and the other "
+            "replicas reach this one at (port 0: the bound port); live sessions then run under "
+            "leases (docs/server.md)")
+      .Text("--peer-ca", &options.peer_ca_file, "FILE",
+            "the CA (PEM) of the other replicas' advertised addresses when they are TLS, for "
+            "the calls forwarded to them")
+      .Text("--tls-cert", &options.tls_cert_file, "FILE", "serve TLS (PEM), with --tls-key")
+      .Text("--tls-key", &options.tls_key_file, "FILE", "the key of --tls-cert (PEM)")
+      .Switch("--allow-remote", &options.allow_remote,
+              "listen on a non-loopback address without TLS")
+      .Switch("--allow-self-registration", &options.service.allow_self_registration,
+              "anyone may create a player account")
+      .Integer("--token-ttl-s", &options.accounts.token_ttl_s, 1, kYear, "N",
+               "log-ins last N seconds (default 43200, 12 h)")
+      .Switch("--synchronous-normal", &options.database.synchronous_full,
+              "no fsync per commit: faster, but a power cut may lose frames the agents were "
+              "told are stored (the default fsyncs every commit)",
+              false)
+      .Switch("--synchronous-full", &options.database.synchronous_full,
+              "the default; kept so that older service files still run")
+      .Integer(
+          "--db-max-mb", 1, 16LL * 1024 * 1024,
+          [&](std::int64_t mb) { options.database.max_bytes = mb * 1024 * 1024; }, "N",
+          "let the database grow to at most N MiB, then refuse new frames")
+      .Integer(
+          "--patient-quota-hours", 1, 100000,
+          [&](std::int64_t h) { options.service.max_stored_frames_per_patient = h * 3600 * 100; },
+          "N", "frames one patient may store, in hours at 100 Hz (default 10)")
+      .Integer("--patient-sessions-per-day", &options.service.max_sessions_per_patient_per_day, 1,
+               100000, "N", "sessions one patient may start in 24 hours (default 200)")
+      .Integer(
+          "--commit-interval-ms", 0, 10000,
+          [&](std::int64_t ms) { options.commit_interval = std::chrono::milliseconds(ms); }, "N",
+          "shortest time between two group commits (default 50)")
+      .Action(
+          "--insecure-fast-password-hashing",
+          [&] { options.accounts.password_limits = PasswordLimits::Minimum(); },
+          "the weakest Argon2 limits: for tests only")
+      .Text("--create-admin", &command.create_admin, "NAME",
+            "create an admin account in --db (the password on standard input) and exit");
 }
 
 }  // namespace
@@ -78,79 +90,16 @@ bool WritePortFile(const std::string& path, int port) {
 int main(int argc, char** argv) {
   using namespace emotion::server;
   ServerOptions options;
-  std::string port_file, create_admin;
-  bool db_given = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string* out) {
-      if (i + 1 >= argc) return false;
-      *out = argv[++i];
-      return true;
-    };
-    long long n = 0;
-    std::string v;
-    if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
-      return 0;
-    } else if (a == "--listen") {
-      if (!value(&options.listen)) return Usage("--listen needs HOST:PORT");
-    } else if (a == "--db") {
-      if (!value(&options.db_path)) return Usage("--db needs a path");
-      db_given = true;
-    } else if (a == "--metrics-listen") {
-      if (!value(&options.metrics_listen)) return Usage("--metrics-listen needs [HOST:]PORT");
-    } else if (a == "--peer-ca") {
-      if (!value(&options.peer_ca_file)) return Usage("--peer-ca needs a file");
-    } else if (a == "--advertise") {
-      if (!value(&options.advertise)) return Usage("--advertise needs HOST:PORT");
-    } else if (a == "--port-file") {
-      if (!value(&port_file)) return Usage("--port-file needs a path");
-    } else if (a == "--tls-cert") {
-      if (!value(&options.tls_cert_file)) return Usage("--tls-cert needs a file");
-    } else if (a == "--tls-key") {
-      if (!value(&options.tls_key_file)) return Usage("--tls-key needs a file");
-    } else if (a == "--allow-remote") {
-      options.allow_remote = true;
-    } else if (a == "--allow-self-registration") {
-      options.service.allow_self_registration = true;
-    } else if (a == "--synchronous-full") {
-      options.database.synchronous_full =
-          true;  // the default; kept so that older service files still run
-    } else if (a == "--synchronous-normal") {
-      options.database.synchronous_full = false;
-    } else if (a == "--db-max-mb") {
-      if (!value(&v) || !ParseInt(v, 1, 16LL * 1024 * 1024, &n)) {
-        return Usage("--db-max-mb needs mebibytes between 1 and 16777216");
-      }
-      options.database.max_bytes = n * 1024 * 1024;
-    } else if (a == "--patient-quota-hours") {
-      if (!value(&v) || !ParseInt(v, 1, 100000, &n)) {
-        return Usage("--patient-quota-hours needs hours between 1 and 100000");
-      }
-      options.service.max_stored_frames_per_patient = n * 3600 * 100;
-    } else if (a == "--patient-sessions-per-day") {
-      if (!value(&v) || !ParseInt(v, 1, 100000, &n)) {
-        return Usage("--patient-sessions-per-day needs a count between 1 and 100000");
-      }
-      options.service.max_sessions_per_patient_per_day = n;
-    } else if (a == "--insecure-fast-password-hashing") {
-      options.accounts.password_limits = PasswordLimits::Minimum();
-    } else if (a == "--token-ttl-s") {
-      if (!value(&v) || !ParseInt(v, 1, 365LL * 24 * 3600, &n)) {
-        return Usage("--token-ttl-s needs seconds between 1 and a year");
-      }
-      options.accounts.token_ttl_s = n;
-    } else if (a == "--commit-interval-ms") {
-      if (!value(&v) || !ParseInt(v, 0, 10000, &n)) {
-        return Usage("--commit-interval-ms needs milliseconds between 0 and 10000");
-      }
-      options.commit_interval = std::chrono::milliseconds(n);
-    } else if (a == "--create-admin") {
-      if (!value(&create_admin)) return Usage("--create-admin needs a name");
-    } else {
-      return Usage("unknown option '" + a + "'");
-    }
-  }
+  Command command;
+  emotion::ops::Flags flags("emotion-server",
+                            "usage: emotion-server [options]\n"
+                            "       emotion-server --create-admin NAME [--db PATH|URL]   "
+                            "(password on standard input)");
+  DeclareFlags(flags, options, command);
+  if (const int exit_code = flags.Finish(flags.Parse(argc, argv)); exit_code >= 0) return exit_code;
+  const std::string& port_file = command.port_file;
+  const std::string& create_admin = command.create_admin;
+  const bool db_given = flags.given("--db");
   if (!db_given) {
     std::error_code ec;
     std::filesystem::create_directories("var", ec);
@@ -172,12 +121,7 @@ int main(int argc, char** argv) {
     return 0;
   }
 
-  // Signals are taken by sigwait() below; every thread started from here on inherits the mask.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGTERM);
-  sigaddset(&stop_signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  const sigset_t stop_signals = emotion::ops::BlockStopSignals();
 
   using emotion::ops::Log;
   using emotion::ops::Severity;
@@ -195,13 +139,15 @@ int main(int argc, char** argv) {
     const std::string metrics = std::to_string((*server)->metrics_port());
     Log(Severity::kInfo, "metrics_listening", "metrics on port " + metrics, {{"port", metrics}});
   }
-  if (!port_file.empty() && !WritePortFile(port_file, (*server)->port())) {
-    std::cerr << "emotion-server: cannot write " << port_file << "\n";
-    return 1;
+  if (!port_file.empty()) {
+    if (const emotion::Status s = emotion::ops::WritePortFile(port_file, (*server)->port());
+        !s.ok()) {
+      Log(Severity::kError, "start_failed", s.message());
+      return 1;
+    }
   }
-  int signal_number = 0;
-  sigwait(&stop_signals, &signal_number);
-  Log(Severity::kInfo, "stopping", std::string("stopping (") + strsignal(signal_number) + ")");
+  const std::string signal_name = emotion::ops::WaitForStopSignal(stop_signals);
+  Log(Severity::kInfo, "stopping", "stopping (" + signal_name + ")");
   (*server)->Shutdown();
   Log(Severity::kInfo, "stopped", "stopped");
   return 0;

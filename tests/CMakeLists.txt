@@ -58,6 +58,7 @@ endif()
 
 add_subdirectory(common)
 add_subdirectory(emotionctl)
+add_subdirectory(ops)
 if(EMOTION_BUILD_SERVER)
   add_subdirectory(server)
 endif()

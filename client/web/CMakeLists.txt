@@ -39,12 +39,13 @@ add_library(emotion_web_lib STATIC
   portal.cpp
   templates.cpp
   web_metrics.cpp
+  web_options.cpp
   ${EMOTION_WEB_STATIC_CPP}
   ${EMOTION_WEB_TEMPLATES_CPP}
 )
 target_include_directories(emotion_web_lib PUBLIC .)
 target_link_libraries(emotion_web_lib PUBLIC emotion_client emotion_proto emotion_common
-                      OpenSSL::SSL OpenSSL::Crypto Threads::Threads emotion_ops
+                      OpenSSL::SSL OpenSSL::Crypto Threads::Threads emotion_ops emotion_program
                       PRIVATE PkgConfig::SODIUM emotion_warnings)
 
 # Boost 1.74's Asio finds C++20 coroutines on GCC but not on clang 14, which has them without the

@@ -3,6 +3,7 @@
 add_executable(web_tests
   portal_test.cpp
   templates_test.cpp
+  web_options_test.cpp
 )
 target_link_libraries(web_tests PRIVATE emotion_web_lib emotion_server_fixture emotion_catch_main
                       emotion_test_support emotion_warnings)

@@ -1,0 +1,94 @@
+#include "web_options.h"
+
+#include <boost/asio/ip/address.hpp>
+#include <fstream>
+#include <sstream>
+
+#include "emotion/v1/listen_address.h"
+#include "ops/metrics.h"
+
+namespace emotion::web {
+namespace {
+
+// A PEM file of at most 1 MiB, or what is wrong with it.
+Result<std::string> ReadPem(const std::string& flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::InvalidArgument(flag + " " + path + ": cannot be read");
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (s.str().size() > (1u << 20))
+    return Status::InvalidArgument(flag + " " + path + ": larger than 1 MiB, no PEM file");
+  return s.str();
+}
+
+}  // namespace
+
+void DeclareFlags(ops::Flags& flags, WebOptions& options) {
+  flags
+      .Text("--server", &options.server.server, "HOST:PORT",
+            "the session server (default 127.0.0.1:50051)")
+      .Text("--ca", &options.ca_file, "FILE",
+            "the server's CA certificate (PEM): talk to it over TLS")
+      .Text("--listen", &options.http.listen, "HOST:PORT",
+            "where browsers connect (default 127.0.0.1:8080; port 0: any free port)")
+      .Text("--tls-cert", &options.tls_cert_file, "FILE",
+            "serve HTTPS (PEM), with --tls-key; cookies are then Secure")
+      .Text("--tls-key", &options.tls_key_file, "FILE", "the key of --tls-cert (PEM)")
+      .Switch("--allow-remote", &options.allow_remote,
+              "listen on a non-loopback address without TLS")
+      .Text("--port-file", &options.port_file, "FILE",
+            "write the bound port there once the portal accepts connections")
+      .Value(
+          "--metrics-listen",
+          [&options](const std::string& v) {
+            auto address = ops::ListenAddress(v);
+            if (!address.ok()) return address.status();
+            options.metrics_listen = *address;
+            return Status::Ok();
+          },
+          "[HOST:]PORT",
+          "serve /metrics for Prometheus there (a bare port: 127.0.0.1; no authentication: keep "
+          "it on loopback or a private network)")
+      .Number("--live-rate-hz", &options.live_rate_hz, 10, 120, "N",
+              "frame events a second in the live view (default 50, 10 to 120)")
+      .Value(
+          "--trusted-proxy",
+          [&options](const std::string& v) {
+            boost::system::error_code ec;
+            const auto address = boost::asio::ip::make_address(v, ec);
+            if (ec) return Status::InvalidArgument("--trusted-proxy " + v + ": not an IP address");
+            options.http.trusted_proxies.insert(address.to_string());
+            return Status::Ok();
+          },
+          "ADDRESS",
+          "a reverse proxy in front (repeatable): for its requests the client is the last "
+          "address of X-Forwarded-For (the sign-in limits per client)",
+          true);
+}
+
+Status SanitizeOptions(WebOptions& options) {
+  if (options.tls_cert_file.empty() != options.tls_key_file.empty())
+    return Status::InvalidArgument("--tls-cert and --tls-key go together");
+  if (!options.tls_cert_file.empty()) {
+    auto cert = ReadPem("--tls-cert", options.tls_cert_file);
+    if (!cert.ok()) return cert.status();
+    auto key = ReadPem("--tls-key", options.tls_key_file);
+    if (!key.ok()) return key.status();
+    options.http.tls_cert_pem = std::move(*cert);
+    options.http.tls_key_pem = std::move(*key);
+  }
+  if (options.tls_cert_file.empty() && !options.allow_remote &&
+      !v1::ListensOnLoopbackOnly(options.http.listen)) {
+    return Status::InvalidArgument("--listen " + options.http.listen +
+                                   " is not a loopback address: serve TLS (--tls-cert, "
+                                   "--tls-key) or say --allow-remote");
+  }
+  if (!options.ca_file.empty()) {
+    auto ca = v1::ReadCaFile(options.ca_file);
+    if (!ca.ok()) return ca.status();
+    options.server.ca_pem = std::move(*ca);
+  }
+  return Status::Ok();
+}
+
+}  // namespace emotion::web

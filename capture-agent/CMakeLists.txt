@@ -83,7 +83,8 @@ target_link_libraries(emotion_agent_lib
   PRIVATE emotion_client emotion_proto Threads::Threads emotion_warnings)
 
 add_executable(emotion-agent main.cpp)
-target_link_libraries(emotion-agent PRIVATE emotion_agent_lib emotion_client emotion_proto emotion_warnings)
+target_link_libraries(emotion-agent PRIVATE emotion_agent_lib emotion_client emotion_proto emotion_program
+                      emotion_warnings)
 
 if(EMOTION_FUZZ)
   add_subdirectory(fuzz)

@@ -23,31 +23,25 @@
 #include "emotion/client/local_pose.h"
 #include "emotion/client/token_file.h"
 #include "emotion/mutex.h"
+#include "ops/flags.h"
 
 namespace {
 
 using namespace emotion;
 using namespace emotion::agent;
 
-constexpr const char* kUsage =
-    "usage: emotion-agent --source SPEC [--server HOST:PORT] [--ca FILE] [--config MAPFILE]\n"
-    "                     [--token-file F] [--spool FILE] [--speed X] [--countdown S]\n"
-    "                     [--batch-ms MS] [--local-listen HOST:PORT|off] [--segments LIST]\n"
-    "       emotion-agent devices [--watch] | devices --source SPEC [--listen-s S]\n"
+constexpr const char* kSynopsis =
+    "usage: emotion-agent --source SPEC [options]\n"
     "       emotion-agent map --source SPEC --config MAPFILE [--move-s S]\n"
+    "       emotion-agent devices [--watch] | devices --source SPEC [--listen-s S]";
+constexpr const char* kSpecNote =
     "SPEC: xsens:/dev/ttyUSB0[?baud=115200]  slimevr[:6969]  sim[:options]  replay:FILE\n"
-    "LIST: the segments worn, comma-separated (pelvis,thigh_l,shank_l,...; default all), the "
-    "pelvis among them\n"
     "Keys while running (when standard input is a terminal): f full reset, h heading reset,\n"
-    "d device heading reset (Xsens), q quit.\n";
+    "d device heading reset (Xsens), q quit.";
 
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
 
-int Usage(const std::string& what) {
-  std::cerr << "emotion-agent: " << what << "\n" << kUsage;
-  return 2;
-}
 int Fail(const std::string& what) {
   std::cerr << "emotion-agent: " << what << "\n";
   return 1;
@@ -70,25 +64,21 @@ std::string Hostname() {
   return name;
 }
 
-int Devices(const std::vector<std::string>& args) {
+// emotion-agent devices: argv[0] is "devices".
+int Devices(int argc, const char* const* argv) {
   bool watch = false;
   std::string source;
   double listen_s = 5;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--watch") {
-      watch = true;
-    } else if (args[i] == "--source" && i + 1 < args.size()) {
-      source = args[++i];
-    } else if (args[i] == "--listen-s" && i + 1 < args.size()) {
-      Result<double> s = ParseDoubleOption("--listen-s", args[++i]);
-      if (!s.ok() || *s < 0.5 || *s > 60) return Usage("--listen-s needs seconds from 0.5 to 60");
-      listen_s = *s;
-    } else {
-      return Usage("devices: unknown argument '" + args[i] + "'");
-    }
-  }
+  ops::Flags flags("emotion-agent devices", kSynopsis);
+  flags.Switch("--watch", &watch, "list the Xsens USB devices, then each one that comes or goes")
+      .Text("--source", &source, "SPEC", "list what the source's devices report instead")
+      .Number("--listen-s", &listen_s, 0.5, 60, "S", "how long to listen to --source (default 5 s)")
+      .Note(kSpecNote);
+  if (const int exit_code = flags.Finish(flags.Parse(argc, argv)); exit_code >= 0) return exit_code;
+  if (watch && !source.empty())
+    return flags.Refuse(
+        Status::InvalidArgument("--watch lists USB hardware; it does not go with --source"));
   if (!source.empty()) {
-    if (watch) return Usage("devices: --watch lists USB hardware; it does not go with --source");
     Status s = ListSourceDevices(
         source, std::chrono::milliseconds(static_cast<long>(listen_s * 1000)), std::cout);
     return s.ok() ? 0 : Fail(s.message());
@@ -133,65 +123,51 @@ class KeyboardMode {
 };
 
 // The command line of a run (and of map).
-struct Flags {
+struct RunOptions {
   std::string server, source_spec, config, token_file, spool_path, ca_file, segments = "all";
   std::string local_listen = client::kDefaultLocalPoseAddress;
   bool local_listen_given = false;
   double speed = 1.0, countdown_s = 3.0, move_s = 3.0;
   double batch_ms = static_cast<double>(kDefaultBatchInterval.count());
-  SegmentSet worn = SegmentSet::All();
+  SegmentSet worn = SegmentSet::All();  // from `segments`, by SanitizeOptions
 };
 
-// The flags in `args`; what was wrong otherwise, for Usage.
-Result<Flags> ParseFlags(const std::vector<std::string>& args) {
-  Flags f;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&](std::string& out) {
-      if (i + 1 >= args.size()) return false;
-      out = args[++i];
-      return true;
-    };
-    auto number = [&](double& out, double lo, double hi) {
-      std::string v;
-      if (!value(v)) return false;
-      Result<double> d = ParseDoubleOption(a, v);
-      if (!d.ok() || *d < lo || *d > hi) return false;
-      out = *d;
-      return true;
-    };
-    bool ok = true;
-    if (a == "--server")
-      ok = value(f.server);
-    else if (a == "--source")
-      ok = value(f.source_spec);
-    else if (a == "--config")
-      ok = value(f.config);
-    else if (a == "--token-file")
-      ok = value(f.token_file);
-    else if (a == "--ca")
-      ok = value(f.ca_file);
-    else if (a == "--spool")
-      ok = value(f.spool_path);
-    else if (a == "--speed")
-      ok = number(f.speed, 0.1, 100);
-    else if (a == "--countdown")
-      ok = number(f.countdown_s, 0, 30);
-    else if (a == "--move-s")
-      ok = number(f.move_s, 0.5, 30);
-    else if (a == "--batch-ms")
-      ok = number(f.batch_ms, 0, 1000);
-    else if (a == "--local-listen")
-      ok = f.local_listen_given = value(f.local_listen);
-    else if (a == "--segments")
-      ok = value(f.segments);
-    else
-      return Status::InvalidArgument("unknown argument '" + a + "'");
-    if (!ok) return Status::InvalidArgument(a + " needs a valid value");
-  }
-  if (f.source_spec.empty()) return Status::InvalidArgument("--source is required");
+void DeclareFlags(ops::Flags& flags, RunOptions& o) {
+  flags.Text("--source", &o.source_spec, "SPEC", "the sensors (below); required")
+      .Text("--server", &o.server, "HOST:PORT",
+            "the session server (default: the log-in file's, else 127.0.0.1:50051)")
+      .Text("--ca", &o.ca_file, "FILE", "the server's CA certificate (PEM): talk to it over TLS")
+      .Text("--token-file", &o.token_file, "FILE",
+            "the log-in (default ~/.config/emotion/token, which emotionctl login writes)")
+      .Text("--config", &o.config, "MAPFILE", "which sensor is on which segment (map writes it)")
+      .Text("--spool", &o.spool_path, "FILE",
+            "where frames wait until the server has them (default "
+            "~/.local/state/emotion/agent-spool.take)")
+      .Number("--speed", &o.speed, 0.1, 100, "X", "replay and simulation speed (default 1)")
+      .Number("--countdown", &o.countdown_s, 0, 30, "S",
+              "seconds before a full reset is taken (default 3)")
+      .Number("--move-s", &o.move_s, 0.5, 30, "S", "map: how long each sensor is moved")
+      .Number("--batch-ms", &o.batch_ms, 0, 1000, "MS",
+              "frames sent together every MS (default 40; 0: each frame alone)")
+      .Value(
+          "--local-listen",
+          [&o](const std::string& v) {
+            o.local_listen = v;
+            o.local_listen_given = true;
+            return Status::Ok();
+          },
+          "HOST:PORT|off", "the local pose stream for the client beside the agent")
+      .Text("--segments", &o.segments, "LIST",
+            "the segments worn, comma-separated (pelvis,thigh_l,shank_l,...; default all), the "
+            "pelvis among them")
+      .Note(kSpecNote);
+}
+
+// What no single flag checks: a source, and the segments worn.
+Status SanitizeOptions(RunOptions& o) {
+  if (o.source_spec.empty()) return Status::InvalidArgument("--source is required");
   std::string bad_segment;
-  const std::optional<SegmentSet> worn = ParseSegmentSet(f.segments, &bad_segment);
+  const std::optional<SegmentSet> worn = ParseSegmentSet(o.segments, &bad_segment);
   if (!worn)
     return Status::InvalidArgument("--segments: '" + bad_segment +
                                    "' is not a segment, or comes twice");
@@ -199,8 +175,8 @@ Result<Flags> ParseFlags(const std::vector<std::string>& args) {
     return Status::InvalidArgument(
         "--segments must include the pelvis: every other segment is measured from it");
   }
-  f.worn = *worn;
-  return f;
+  o.worn = *worn;
+  return Status::Ok();
 }
 
 // Notices on their own lines, the status line redrawn in place on a terminal.
@@ -219,7 +195,7 @@ void PrintTo(AgentOptions& options, Mutex& print_mu, bool tty) {
 
 // The log-in: the token file gives server and token; --server overrides the address. With one,
 // the upload and the local pose stream; without, recording only, and a notice that says why.
-Status AddLogIn(const Flags& f, AgentOptions& options) {
+Status AddLogIn(const RunOptions& f, AgentOptions& options) {
   client::ConnectOptions connect;
   connect.server = f.server;
   connect.token_file = f.token_file;
@@ -293,7 +269,7 @@ void ReadKeys(Agent& agent, double countdown_s) {
 }
 
 // Records (and uploads) with the source until q or a signal.
-int Run(const Flags& f, std::unique_ptr<Source> source) {
+int Run(const RunOptions& f, std::unique_ptr<Source> source) {
   SensorMap map;
   if (!f.config.empty()) {
     Result<SensorMap> loaded = SensorMap::Load(f.config);
@@ -335,22 +311,24 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   std::signal(SIGPIPE, SIG_IGN);
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
-    std::cout << kUsage;
-    return 0;
-  }
-  if (!args.empty() && args[0] == "devices") return Devices({args.begin() + 1, args.end()});
-  const bool map_mode = !args.empty() && args[0] == "map";
-  if (map_mode) args.erase(args.begin());
-  Result<Flags> flags = ParseFlags(args);
-  if (!flags.ok()) return Usage(flags.status().message());
-  Result<std::unique_ptr<Source>> source = MakeSource(flags->source_spec, flags->speed);
+  const std::string command = argc > 1 ? argv[1] : "";
+  if (command == "devices") return Devices(argc - 1, argv + 1);
+  const bool map_mode = command == "map";
+  RunOptions options;
+  ops::Flags flags(map_mode ? "emotion-agent map" : "emotion-agent", kSynopsis);
+  DeclareFlags(flags, options);
+  // map's flags follow the word map, which then stands where the program's name was.
+  const int shift = map_mode ? 1 : 0;
+  if (const int exit_code = flags.Finish(flags.Parse(argc - shift, argv + shift)); exit_code >= 0)
+    return exit_code;
+  if (Status s = SanitizeOptions(options); !s.ok()) return flags.Refuse(s);
+  if (map_mode && options.config.empty())
+    return flags.Refuse(Status::InvalidArgument("map needs --config FILE to write"));
+  Result<std::unique_ptr<Source>> source = MakeSource(options.source_spec, options.speed);
   if (!source.ok()) return Fail(source.status().message());
   if (map_mode) {
-    if (flags->config.empty()) return Usage("map needs --config FILE to write");
-    Status s = RunMapDialogue(**source, flags->config, flags->move_s, std::cin, std::cout);
+    Status s = RunMapDialogue(**source, options.config, options.move_s, std::cin, std::cout);
     return s.ok() ? 0 : Fail(s.message());
   }
-  return Run(*flags, std::move(*source));
+  return Run(options, std::move(*source));
 }

@@ -182,3 +182,53 @@ TEST_CASE(
   CHECK(named.exit_code == 1);
   CHECK(named.out.find("--token-file") != std::string::npos);
 }
+
+TEST_CASE("the programs' command lines: --help lists the flags, a bad one is refused with code 2") {
+  const std::string build = EMOTION_BUILD_DIR;
+  struct Program {
+    std::string path;
+    std::vector<std::string> flags;  // some of what --help must list
+    std::string bad_number;          // a flag with a number out of its range
+    std::string refused;             // what it says of bad_number
+  };
+  const std::vector<Program> programs = {
+      {build + "/server/emotion-server",
+       {"--listen HOST:PORT", "--db PATH|URL", "--db-max-mb N", "--create-admin NAME"},
+       "--db-max-mb 0",
+       "emotion-server: --db-max-mb needs a whole number from 1 to 16777216, not '0'"},
+      {build + "/client/web/emotion-web",
+       {"--server HOST:PORT", "--trusted-proxy ADDRESS", "--live-rate-hz N"},
+       "--live-rate-hz 500",
+       "emotion-web: --live-rate-hz needs a number from 10 to 120, not '500'"},
+      {build + "/capture-agent/emotion-agent",
+       {"--source SPEC", "--segments LIST", "--batch-ms MS", "SPEC: xsens:"},
+       "--source sim --batch-ms 5000",
+       "emotion-agent: --batch-ms needs a number from 0 to 1000, not '5000'"},
+      {build + "/capture-agent/emotion-agent devices",
+       {"--watch", "--listen-s S"},
+       "--source sim --listen-s 0",
+       "emotion-agent devices: --listen-s needs a number from 0.5 to 60, not '0'"},
+  };
+  for (const Program& p : programs) {
+    INFO(p.path);
+    const Run help = Shell(p.path + " --help");
+    CHECK(help.exit_code == 0);
+    for (const std::string& flag : p.flags) CHECK_THAT(help.out, Catch::Contains(flag));
+    const Run bad = Shell(p.path + " " + p.bad_number + " 2>&1");
+    CHECK(bad.exit_code == 2);
+    CHECK_THAT(bad.out, Catch::StartsWith(p.refused));
+    const Run stray = Shell(p.path + " --no-such-flag 2>&1");
+    CHECK(stray.exit_code == 2);
+    CHECK_THAT(stray.out, Catch::Contains("--no-such-flag"));
+  }
+  // What no single flag says, said without the usage.
+  const Run pelvis =
+      Shell(build + "/capture-agent/emotion-agent --source sim --segments thigh_l 2>&1");
+  CHECK(pelvis.exit_code == 2);
+  CHECK(pelvis.out ==
+        "emotion-agent: --segments must include the pelvis: every other segment is measured from "
+        "it\n");
+  const Run tls = Shell(build + "/client/web/emotion-web --tls-cert c.pem 2>&1");
+  CHECK(tls.exit_code == 2);
+  CHECK(tls.out == "emotion-web: --tls-cert and --tls-key go together\n");
+}

@@ -84,4 +84,4 @@ add_executable(emotion-client
 )
 target_include_directories(emotion-client PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(emotion-client PRIVATE emotion_render_gl emotion_render_ui emotion_render_speech
-                      emotion_render_remote emotion_render_window emotion_warnings)
+                      emotion_render_remote emotion_render_window emotion_program emotion_warnings)

@@ -252,7 +252,7 @@ TEST_CASE("bad command lines are refused with the option named", "[headless]") {
   r = RunClient(dir, "--sweep", false);
   CHECK(r.output.find("--sweep needs --bench") != std::string::npos);
   r = RunClient(dir, "--headless --screenshot x.png --at soon", false);
-  CHECK(r.output.find("--at: 'soon' is not a number") != std::string::npos);
+  CHECK(r.output.find("--at needs a number from 0 to 86400, not 'soon'") != std::string::npos);
   r = RunClient(
       dir, "--headless --screenshot " + dir.file("x.png") + " --take " + dir.file("missing.take"),
       false);

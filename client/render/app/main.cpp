@@ -1,21 +1,16 @@
 // emotion-client: parses the command line and hands over to RunClient.
-#include <iostream>
-#include <string>
-#include <vector>
-
 #include "app/client_app.h"
 
 int main(int argc, char** argv) {
   using namespace emotion::render;
-  const std::vector<std::string> args(argv + 1, argv + argc);
-  const emotion::Result<ClientOptions> options = ParseClientOptions(args);
-  if (!options.ok()) {
-    std::cerr << "emotion-client: " << options.status().message() << "\n" << ClientUsage();
+  ClientOptions options;
+  emotion::ops::Flags flags("emotion-client", kClientSynopsis);
+  DeclareFlags(flags, options);
+  if (const int exit_code = flags.Finish(flags.Parse(argc, argv)); exit_code >= 0)
+    return exit_code == 0 ? kExitOk : kExitUsage;
+  if (const emotion::Status s = SanitizeOptions(options); !s.ok()) {
+    flags.Refuse(s);
     return kExitUsage;
   }
-  if (options->help) {
-    std::cout << ClientUsage();
-    return kExitOk;
-  }
-  return RunClient(*options);
+  return RunClient(options);
 }

@@ -7,6 +7,7 @@
 
 #include "emotion/status.h"
 #include "model/view.h"
+#include "ops/flags.h"
 #include "scene/camera.h"
 
 namespace emotion::render {
@@ -44,11 +45,17 @@ struct ClientOptions {
 
   bool mute = false;
   std::string wav;  // headless: where the spoken prompts go
-  bool help = false;
 };
 
-// Parses argv; the error names the option and what was wrong with its value.
-Result<ClientOptions> ParseClientOptions(const std::vector<std::string>& args);
-const char* ClientUsage();
+// Every flag of emotion-client, into `options` (ops/flags.h; docs/client.md lists them).
+void DeclareFlags(ops::Flags& flags, ClientOptions& options);
+inline constexpr const char* kClientSynopsis =
+    "usage: emotion-client [source] [view] [headless]\n"
+    "  a live session: --server HOST:PORT --session ID; a take: --take FILE [--expert FILE];\n"
+    "  the player's sessions: --history; recording an expert: --record ROUTINE";
+// What no single flag checks (--headless needs --screenshot or --bench, --orbit needs --bench,
+// --session and --take exclude each other, ...), and the defaults that follow from the rest: the
+// multisampling, expert playback for an expert take alone. The error names the flags.
+Status SanitizeOptions(ClientOptions& options);
 
 }  // namespace emotion::render

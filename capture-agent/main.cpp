@@ -305,9 +305,7 @@ int Run(const RunOptions& f, std::unique_ptr<Source> source) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int Main(int argc, char** argv) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   std::signal(SIGPIPE, SIG_IGN);
@@ -331,4 +329,18 @@ int main(int argc, char** argv) {
     return s.ok() ? 0 : Fail(s.message());
   }
   return Run(options, std::move(*source));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Nothing the agent throws is meant to end it this way; if something does, it says so.
+  try {
+    return Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "emotion-agent: stopped by an unexpected error: %s\n", e.what());
+  } catch (...) {
+    std::fputs("emotion-agent: stopped by an unexpected error\n", stderr);
+  }
+  return 1;
 }

@@ -84,7 +84,7 @@ Flags& Flags::Action(const std::string& name, std::function<void()> on, const st
 }
 
 Flags& Flags::Integer(const std::string& name, std::int64_t min, std::int64_t max,
-                      std::function<void(std::int64_t)> apply, const std::string& value,
+                      const std::function<void(std::int64_t)>& apply, const std::string& value,
                       const std::string& help) {
   impl_->Valued(name, value, help, [name, min, max, apply](const std::string& text, bool write) {
     std::int64_t v = 0;

@@ -36,7 +36,7 @@ class Flags {
   // --name N, a whole number from `min` to `max`, handed to `apply` (which may scale it into
   // the options: mebibytes into bytes, milliseconds into a duration).
   Flags& Integer(const std::string& name, std::int64_t min, std::int64_t max,
-                 std::function<void(std::int64_t)> apply, const std::string& value,
+                 const std::function<void(std::int64_t)>& apply, const std::string& value,
                  const std::string& help);
   // --name N into *out, from `min` to `max`, of any integer type.
   template <typename Int>

@@ -20,7 +20,7 @@ struct Outcome {
   web::WebOptions options;
 };
 
-Outcome Run(std::vector<std::string> args) {
+Outcome Run(const std::vector<std::string>& args) {
   Outcome out;
   ops::Flags flags("emotion-web", "usage: emotion-web [options]");
   web::DeclareFlags(flags, out.options);

@@ -1,6 +1,8 @@
 #include "ops/flags.h"
 
+#include <algorithm>
 #include <boost/program_options.hpp>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -14,7 +16,12 @@ namespace po = boost::program_options;
 
 namespace {
 
-// The name Boost.Program_options knows a flag by: "--db" is "db".
+// A flag as Boost.Program_options declares it: "--db" is "db", the short "-o" is ",o".
+std::string Declared(const std::string& name) {
+  if (name.rfind("--", 0) == 0) return name.substr(2);
+  return name.size() == 2 && name[0] == '-' ? "," + name.substr(1) : name;
+}
+// ...and as it files its value: "db", and "-o" for a short flag.
 std::string Bare(const std::string& name) {
   return name.rfind("--", 0) == 0 ? name.substr(2) : name;
 }
@@ -46,11 +53,19 @@ struct Flags::Impl {
   std::vector<std::string> notes;
   std::set<std::string> given;
   bool help = false;
+  // The widest "--name VALUE" declared: the usage's first column is two wider, so that no help
+  // text starts right after its flag (Boost.Program_options' own width can come out so).
+  std::size_t widest = 13;  // "-h [ --help ]"
+
+  void Widen(const std::string& name, const std::string& value) {
+    widest = std::max(widest, name.size() + (value.empty() ? 0 : value.size() + 1));
+  }
 
   void Valued(const std::string& name, const std::string& value, const std::string& help_text,
               std::function<Status(const std::string&, bool)> set) {
-    described.add_options()(Bare(name).c_str(), po::value<std::string>()->value_name(value),
+    described.add_options()(Declared(name).c_str(), po::value<std::string>()->value_name(value),
                             help_text.c_str());
+    Widen(name, value);
     flags.push_back({name, false, std::move(set), {}});
   }
 };
@@ -78,7 +93,8 @@ Flags& Flags::Switch(const std::string& name, bool* out, const std::string& help
 }
 
 Flags& Flags::Action(const std::string& name, std::function<void()> on, const std::string& help) {
-  impl_->described.add_options()(Bare(name).c_str(), help.c_str());
+  impl_->described.add_options()(Declared(name).c_str(), help.c_str());
+  impl_->Widen(name, "");
   impl_->flags.push_back({name, true, {}, std::move(on)});
   return *this;
 }
@@ -126,7 +142,8 @@ Flags& Flags::Value(const std::string& name, std::function<Status(const std::str
       repeatable ? static_cast<po::value_semantic*>(
                        po::value<std::vector<std::string>>()->composing()->value_name(value))
                  : po::value<std::string>()->value_name(value);
-  impl_->described.add_options()(Bare(name).c_str(), semantic, help.c_str());
+  impl_->described.add_options()(Declared(name).c_str(), semantic, help.c_str());
+  impl_->Widen(name, value);
   impl_->flags.push_back({name,
                           false,
                           [take = std::move(take)](const std::string& v, bool apply) {
@@ -149,6 +166,29 @@ Flags& Flags::Note(const std::string& text) {
 }
 
 Status Flags::Parse(int argc, const char* const* argv) {
+  // A negative number or a lone "-" (standard output) after a flag that takes a value is that
+  // value ("--drift -5", "-o -"), not a flag: joined as --drift=-5, -o- before
+  // Boost.Program_options reads it.
+  std::vector<std::string> words;
+  for (int i = 0; i < argc; ++i) {
+    const std::string w = argv[i];
+    const bool valued =
+        std::any_of(impl_->flags.begin(), impl_->flags.end(),
+                    [&](const Impl::Flag& f) { return !f.is_switch && f.name == w; });
+    const char* next = i + 1 < argc ? argv[i + 1] : nullptr;
+    if (valued && next && next[0] == '-' &&
+        (std::isdigit(static_cast<unsigned char>(next[1])) || next[1] == '.' || next[1] == 0)) {
+      words.push_back(w + (w.rfind("--", 0) == 0 ? "=" : "") + next);
+      ++i;
+    } else {
+      words.push_back(w);
+    }
+  }
+  std::vector<const char*> joined;
+  for (const std::string& w : words) joined.push_back(w.c_str());
+  argc = static_cast<int>(joined.size());
+  argv = joined.data();
+
   po::options_description all;
   all.add(impl_->described);
   // Words that are not flags are collected either way, so a stray one is named below.
@@ -204,15 +244,31 @@ Status Flags::Parse(int argc, const char* const* argv) {
   return Status::Ok();
 }
 
+Status Flags::Parse(const std::vector<std::string>& words) {
+  std::vector<const char*> argv{impl_->program.c_str()};
+  for (const std::string& w : words) argv.push_back(w.c_str());
+  return Parse(static_cast<int>(argv.size()), argv.data());
+}
+
 bool Flags::help() const { return impl_->help; }
 
 bool Flags::given(const std::string& name) const { return impl_->given.count(name) > 0; }
 
 std::string Flags::Usage() const {
   std::ostringstream out;
-  out << impl_->synopsis << "\n\n" << impl_->described;
+  out << impl_->synopsis << "\n\n";
+  // Two spaces before each flag, and at least two after the widest, capped so the help keeps
+  // 40 of the 100 columns.
+  impl_->described.print(out, static_cast<unsigned>(std::min<std::size_t>(impl_->widest + 4, 60)));
   for (const std::string& note : impl_->notes) out << "\n" << note << "\n";
-  return out.str();
+  // Boost.Program_options leaves a space at the end of each line it wraps.
+  std::string usage;
+  std::istringstream lines(out.str());
+  for (std::string line; std::getline(lines, line);) {
+    line.erase(line.find_last_not_of(' ') + 1);
+    usage += line + "\n";
+  }
+  return usage;
 }
 
 int Flags::Finish(const Status& status) const {

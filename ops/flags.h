@@ -25,6 +25,8 @@ class Flags {
   Flags(const Flags&) = delete;
   Flags& operator=(const Flags&) = delete;
 
+  // Names are long ("--name"), or a dash and one letter ("-o").
+  //
   // --name VALUE into *out. `value` names the value in the usage ("HOST:PORT").
   Flags& Text(const std::string& name, std::string* out, const std::string& value,
               const std::string& help);
@@ -63,6 +65,8 @@ class Flags {
   // nothing; Value's flags are taken last. --help or -h sets help() and nothing else is checked.
   // INVALID_ARGUMENT names the flag and what was wrong.
   Status Parse(int argc, const char* const* argv);
+  // The same for words that follow the program's name (a command's, after its verb).
+  Status Parse(const std::vector<std::string>& words);
   bool help() const;
   // Whether --name was on the command line (after Parse).
   bool given(const std::string& name) const;

@@ -11,7 +11,7 @@ add_library(emotionctl_lib STATIC
   report_command.cpp
 )
 target_include_directories(emotionctl_lib PUBLIC .)
-target_link_libraries(emotionctl_lib PUBLIC emotion_common PRIVATE emotion_warnings)
+target_link_libraries(emotionctl_lib PUBLIC emotion_common PRIVATE emotion_program emotion_warnings)
 # The remote commands talk to the session server (remote_commands.cpp).
 target_link_libraries(emotionctl_lib PUBLIC emotion_client PRIVATE emotion_proto)
 

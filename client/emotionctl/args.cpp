@@ -1,5 +1,6 @@
 #include "args.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -7,6 +8,7 @@
 #include <ostream>
 
 #include "commands.h"
+#include "ops/flags.h"
 
 namespace emotion::ctl {
 
@@ -20,53 +22,89 @@ int UsageError(std::ostream& err, const std::string& what, const char* usage) {
   return kExitUsage;
 }
 
-Args::Args(std::vector<std::string> argv, std::set<std::string> switches) {
-  for (std::size_t i = 0; i < argv.size(); ++i) {
-    const std::string& a = argv[i];
-    if (a.size() > 2 && a.rfind("--", 0) == 0) {
-      const auto eq = a.find('=');
-      std::string name = a.substr(0, eq);
-      if (eq != std::string::npos) {
-        options_[name] = a.substr(eq + 1);
-      } else if (switches.count(name)) {
-        options_[name] = "";
-      } else if (i + 1 < argv.size()) {
-        options_[name] = argv[++i];
-      } else if (error_.empty()) {
-        error_ = "option " + name + " needs a value";
-      }
-    } else if (a == "-o" && i + 1 < argv.size()) {
-      options_["-o"] = argv[++i];
-    } else if (a == "-o") {
-      if (error_.empty()) error_ = "option -o needs a file name";
-    } else {
-      positionals_.push_back(a);
-    }
+namespace {
+
+// The remote commands' connection (remote_commands.cpp), which any command accepts.
+const FlagSpec kConnectionFlags[] = {
+    {"--server", "HOST:PORT"}, {"--ca", "FILE"}, {"--token-file", "FILE"}};
+
+bool TakesValue(const std::string& word) {
+  for (const FlagSpec& f : kConnectionFlags) {
+    if (word == f.name) return true;
   }
+  return false;
 }
+
+}  // namespace
+
+Args::Args(std::vector<std::string> words) : words_(std::move(words)) {}
 
 std::optional<std::string> Args::Next() {
-  if (next_ >= positionals_.size()) return std::nullopt;
-  return positionals_[next_++];
-}
-
-std::optional<std::string> Args::Option(const std::string& name) const {
-  auto it = options_.find(name);
-  if (it == options_.end()) return std::nullopt;
-  return it->second;
-}
-
-bool Args::Has(const std::string& name) const { return options_.count(name) > 0; }
-
-std::optional<std::string> Args::Unknown(const std::set<std::string>& allowed) const {
-  for (const auto& [name, value] : options_) {
-    if (!allowed.count(name)) return name;
+  if (parsed_) return Positional();
+  for (std::size_t i = 0; i < words_.size(); ++i) {
+    const std::string& w = words_[i];
+    if (TakesValue(w)) {
+      ++i;  // its value
+      continue;
+    }
+    if (w.rfind("--", 0) == 0 && TakesValue(w.substr(0, w.find('=')))) continue;
+    if (!w.empty() && w[0] == '-') return std::nullopt;
+    std::string word = w;
+    words_.erase(words_.begin() + static_cast<long>(i));
+    return word;
   }
   return std::nullopt;
 }
 
+bool Args::WantsHelp() const {
+  for (const std::string& w : words_) {
+    if (w == "--help" || w == "-h") return true;
+  }
+  return false;
+}
+
+Status Args::Parse(const std::string& command, const std::vector<FlagSpec>& flags) {
+  ops::Flags parser("emotionctl " + command, "");
+  std::vector<std::string> names;
+  auto declare = [&](const FlagSpec& f) {
+    names.emplace_back(f.name);
+    if (f.value) {
+      parser.Text(f.name, &values_[f.name], f.value, "");
+    } else {
+      parser.Action(
+          f.name, [] {}, "");
+    }
+  };
+  for (const FlagSpec& f : flags) declare(f);
+  for (const FlagSpec& f : kConnectionFlags) {
+    if (std::find(names.begin(), names.end(), f.name) == names.end()) declare(f);
+  }
+  parser.Rest(&positionals_);
+  Status parsed = parser.Parse(words_);
+  if (!parsed.ok()) return Status::InvalidArgument(command + ": " + parsed.message());
+  parsed_ = true;
+  for (const std::string& name : names) {
+    if (parser.given(name)) given_.insert(name);
+  }
+  if (parser.help()) given_.insert("--help");
+  return Status::Ok();
+}
+
+std::optional<std::string> Args::Option(const std::string& name) const {
+  const auto it = values_.find(name);
+  if (!given_.count(name) || it == values_.end()) return std::nullopt;
+  return it->second;
+}
+
+bool Args::Has(const std::string& name) const { return given_.count(name) > 0; }
+
+std::optional<std::string> Args::Positional() {
+  if (next_positional_ >= positionals_.size()) return std::nullopt;
+  return positionals_[next_positional_++];
+}
+
 std::vector<std::string> Args::Rest() const {
-  return {positionals_.begin() + static_cast<long>(next_), positionals_.end()};
+  return {positionals_.begin() + static_cast<long>(next_positional_), positionals_.end()};
 }
 
 std::optional<double> ParseNumber(const std::string& text) {
@@ -86,7 +124,7 @@ std::optional<double> NumberOption(const Args& args, const std::string& name, do
   const auto v = ParseNumber(*text);
   if (!v || *v < lo || *v > hi) {
     char buf[160];
-    std::snprintf(buf, sizeof buf, "%s must be a number from %g to %g, not '%s'", name.c_str(), lo,
+    std::snprintf(buf, sizeof buf, "%s needs a number from %g to %g, not '%.40s'", name.c_str(), lo,
                   hi, text->c_str());
     if (error.empty()) error = buf;
     return std::nullopt;

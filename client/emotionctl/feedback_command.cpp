@@ -123,12 +123,17 @@ std::string ParseSegmentTempo(const std::string& text, std::vector<double>& temp
 }  // namespace
 
 int RunFeedbackCommand(Args& args, std::ostream& out, std::ostream& err) {
+  if (Status s = args.Parse("feedback", {{"--expert", "E.take"},
+                                         {"--player", "P.take"},
+                                         {"--json", nullptr},
+                                         {"--band", "F"},
+                                         {"--worst", "N"}});
+      !s.ok()) {
+    return UsageError(err, s.message(), kFeedbackUsage);
+  }
   if (args.Has("--help")) {
     out << kFeedbackUsage;
     return kExitOk;
-  }
-  if (auto unknown = args.Unknown({"--expert", "--player", "--json", "--band", "--worst"})) {
-    return UsageError(err, "feedback: unknown option " + *unknown, kFeedbackUsage);
   }
   if (!args.Rest().empty()) {
     return UsageError(err, "feedback: unexpected argument '" + args.Rest()[0] + "'",
@@ -166,13 +171,22 @@ int RunFeedbackCommand(Args& args, std::ostream& out, std::ostream& err) {
 }
 
 int RunSynthCommand(Args& args, std::ostream& out, std::ostream& err) {
+  if (Status s = args.Parse("synth", {{"--expert", "E.take"},
+                                      {"-o", "P.take"},
+                                      {"--fault", "LIST"},
+                                      {"--tempo", "X"},
+                                      {"--segment-tempo", "LIST"},
+                                      {"--tremor", "DEG"},
+                                      {"--tremor-hz", "HZ"},
+                                      {"--noise", "DEG"},
+                                      {"--drift", "DEG"},
+                                      {"--seed", "N"}});
+      !s.ok()) {
+    return UsageError(err, s.message(), kSynthUsage);
+  }
   if (args.Has("--help")) {
     out << kSynthUsage;
     return kExitOk;
-  }
-  if (auto unknown = args.Unknown({"--expert", "-o", "--fault", "--tempo", "--segment-tempo",
-                                   "--tremor", "--tremor-hz", "--noise", "--drift", "--seed"})) {
-    return UsageError(err, "synth: unknown option " + *unknown, kSynthUsage);
   }
   if (!args.Rest().empty()) {
     return UsageError(err, "synth: unexpected argument '" + args.Rest()[0] + "'", kSynthUsage);

@@ -1,7 +1,6 @@
 // emotionctl: the command line for players, therapists and admins. main() parses and dispatches;
 // each command group lives in its own file (commands.h).
 #include <iostream>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -34,32 +33,28 @@ Remote commands (need --server, default 127.0.0.1:50051; see `emotionctl help re
   progress PATIENT, account ..., assign ..., routine upload|assign ...
 )";
 
-// Options that take no value, for every command.
-const std::set<std::string> kSwitches = {"--json", "--help",     "--fast", "--force",
-                                         "--mute", "--insecure", "--check"};
-
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace emotion::ctl;
-  Args args(std::vector<std::string>(argv + 1, argv + argc), kSwitches);
-  if (!args.error().empty()) return UsageError(std::cerr, args.error(), kUsage);
+  Args args(std::vector<std::string>(argv + 1, argv + argc));
   const auto group = args.Next();
-  if (!group || *group == "help" || (*group == "--help")) {
-    if (group && *group == "help") {
+  if (!group || *group == "help") {
+    if (group) {
       if (auto topic = args.Next();
           topic && IsRemoteCommand(*topic == "remote" ? "login" : *topic)) {
-        Args help({"--help"}, kSwitches);
+        Args help({"--help"});
         return RunRemoteCommand("help", help, std::cout, std::cerr);
       }
     }
     std::cout << kUsage;
-    return group ? kExitOk : kExitUsage;
+    return group || args.WantsHelp() ? kExitOk : kExitUsage;
   }
   if (*group == "routine") {
     // `routine upload|assign` talk to a server; the rest are local.
-    const auto rest = args.Rest();
-    if (!rest.empty() && (rest[0] == "upload" || rest[0] == "assign")) {
+    Args peek = args;
+    const auto verb = peek.Next();
+    if (verb && (*verb == "upload" || *verb == "assign")) {
       return RunRemoteCommand(*group, args, std::cout, std::cerr);
     }
     return RunRoutineCommand(args, std::cout, std::cerr);

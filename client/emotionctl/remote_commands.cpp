@@ -15,10 +15,12 @@
 #include <future>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "commands.h"
 #include "emotion/client/connection.h"
@@ -656,9 +658,28 @@ int Routine(Remote& r) {
 bool IsRemoteCommand(const std::string& group) { return kGroups.count(group) > 0; }
 
 int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, std::ostream& err) {
-  if (group == "help" || args.Has("--help")) {
+  if (group == "help" || args.WantsHelp()) {
     out << kRemoteUsage;
     return kExitOk;
+  }
+  // Each group's flags (its verbs', together); the connection's come with every group.
+  static const std::map<std::string, std::vector<FlagSpec>> kFlags = {
+      {"login", {{"--user", "NAME"}, {"--password-file", "FILE"}}},
+      {"progress", {{"--routine", "ID"}}},
+      {"session",
+       {{"--json", nullptr},
+        {"--format", "FORMAT"},
+        {"--mode", "MODE"},
+        {"--patient", "PATIENT"},
+        {"--source", "SPEC"},
+        {"-o", "FILE"}}},
+      {"account", {{"--role", "ROLE"}, {"--display-name", "NAME"}, {"--password-file", "FILE"}}},
+      {"routine", {{"--expert-take", "FILE.take"}, {"--check", nullptr}}},
+  };
+  const auto flags = kFlags.find(group);
+  if (Status s = args.Parse(group, flags == kFlags.end() ? std::vector<FlagSpec>{} : flags->second);
+      !s.ok()) {
+    return UsageError(err, s.message(), kRemoteUsage);
   }
   Remote remote(args, out, err);
   if (!remote.error().empty()) return Fail(err, remote.error());

@@ -16,10 +16,20 @@ constexpr const char* kUsage =
 
 }  // namespace
 
-int RunReportCommand(Args& args, std::ostream&, std::ostream& err) {
-  if (auto unknown = args.Unknown({"--expert", "--player", "-o", "--patient"})) {
-    return UsageError(err, "report: unknown option " + *unknown, kUsage);
+int RunReportCommand(Args& args, std::ostream& out, std::ostream& err) {
+  if (Status s = args.Parse("report", {{"--expert", "E.take"},
+                                       {"--player", "P.take"},
+                                       {"-o", "report.html"},
+                                       {"--patient", "NAME"}});
+      !s.ok()) {
+    return UsageError(err, s.message(), kUsage);
   }
+  if (args.Has("--help")) {
+    out << kUsage;
+    return kExitOk;
+  }
+  if (!args.Rest().empty())
+    return UsageError(err, "report: unexpected argument '" + args.Rest()[0] + "'", kUsage);
   const auto expert_path = args.Option("--expert");
   const auto player_path = args.Option("--player");
   const auto out_path = args.Option("-o");

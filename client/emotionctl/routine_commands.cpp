@@ -161,16 +161,23 @@ int Author(Args& args, std::ostream& out, std::ostream& err) {
 
 int RunRoutineCommand(Args& args, std::ostream& out, std::ostream& err) {
   const auto verb = args.Next();
-  if (!verb || args.Has("--help")) return UsageError(err, "routine: what to do?", kUsage);
+  if (!verb || args.WantsHelp()) return UsageError(err, "routine: what to do?", kUsage);
   if (*verb == "author") {
-    if (auto unknown =
-            args.Unknown({"-o", "--take", "--like", "--still", "--min-hold", "--id", "--title"})) {
-      return UsageError(err, "routine author: unknown option " + *unknown, kUsage);
+    if (Status s = args.Parse("routine author", {{"-o", "FILE.routine"},
+                                                 {"--take", "T.take"},
+                                                 {"--like", "ID"},
+                                                 {"--still", "DEG_PER_S"},
+                                                 {"--min-hold", "S"},
+                                                 {"--id", "ID"},
+                                                 {"--title", "TITLE"}});
+        !s.ok()) {
+      return UsageError(err, s.message(), kUsage);
     }
     return Author(args, out, err);
   }
-  if (auto unknown = args.Unknown({"-o", "--format"})) {
-    return UsageError(err, "routine: unknown option " + *unknown, kUsage);
+  if (Status s = args.Parse("routine " + *verb, {{"-o", "FILE"}, {"--format", "take|csv|bvh"}});
+      !s.ok()) {
+    return UsageError(err, s.message(), kUsage);
   }
   if (*verb == "list") return List(out, err);
   if (*verb != "show" && *verb != "check" && *verb != "export") {

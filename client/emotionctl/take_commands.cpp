@@ -273,10 +273,19 @@ int Import(const std::string& format, const std::string& in, const std::string& 
 
 int RunTakeCommand(Args& args, std::ostream& out, std::ostream& err) {
   const auto verb = args.Next();
-  if (!verb || args.Has("--help")) return UsageError(err, "take: what to do?", kUsage);
-  if (auto unknown = args.Unknown({"--format", "--routine", "--player", "--skeleton", "--rate",
-                                   "--standing", "--from", "--to", "--milestones", "--map"})) {
-    return UsageError(err, "take: unknown option " + *unknown, kUsage);
+  if (!verb || args.WantsHelp()) return UsageError(err, "take: what to do?", kUsage);
+  if (Status s = args.Parse("take " + *verb, {{"--format", "FORMAT"},
+                                              {"--routine", "ID"},
+                                              {"--player", "NAME"},
+                                              {"--skeleton", "NAME|MAP_FILE"},
+                                              {"--rate", "HZ"},
+                                              {"--standing", "FROM:TO"},
+                                              {"--from", "S"},
+                                              {"--to", "S"},
+                                              {"--milestones", "T,T,..."},
+                                              {"--map", "FILE"}});
+      !s.ok()) {
+    return UsageError(err, s.message(), kUsage);
   }
   if (*verb == "info") {
     const auto file = args.Next();

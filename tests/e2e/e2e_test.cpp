@@ -225,6 +225,19 @@ TEST_CASE("the programs' command lines: --help lists the flags, a bad one is ref
     CHECK(stray.exit_code == 2);
     CHECK_THAT(stray.out, Catch::Contains("--no-such-flag"));
   }
+  // emotionctl's commands parse their flags with the same parser: a typo in a remote command's
+  // flag is refused before anything is sent, a bad number is worded the same way.
+  const std::string ctl = EMOTIONCTL_PATH;
+  const Run typo = Shell(ctl + " sessions pat --jsno");
+  CHECK(typo.exit_code == 2);
+  CHECK_THAT(typo.out, Catch::StartsWith("emotionctl: sessions: unrecognised option '--jsno'"));
+  const Run band = Shell(ctl + " feedback --expert e.take --player p.take --band 2");
+  CHECK(band.exit_code == 2);
+  CHECK_THAT(band.out,
+             Catch::StartsWith("emotionctl: feedback: --band needs a number from 0 to 1, not '2'"));
+  const Run twice = Shell(ctl + " report --expert a --expert b --player p -o r.html");
+  CHECK(twice.exit_code == 2);
+  CHECK_THAT(twice.out, Catch::Contains("--expert"));
   // What no single flag says, said without the usage.
   const Run pelvis =
       Shell(build + "/capture-agent/emotion-agent --source sim --segments thigh_l 2>&1");

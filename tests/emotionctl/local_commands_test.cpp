@@ -149,7 +149,7 @@ TEST_CASE("take import --format bvh of a bad file names the line and writes noth
   CHECK_FALSE(std::ifstream(out).good());
   r = Ctl("take import --format bvh " + bvh + " " + out + " --rate 5000");
   CHECK(r.exit_code == 2);
-  CHECK_THAT(r.out, Catch::Contains("--rate must be a number from 1 to 1000"));
+  CHECK_THAT(r.out, Catch::Contains("--rate needs a number from 1 to 1000"));
   r = Ctl("take import --format csv " + bvh + " " + out + " --skeleton cmu");
   CHECK(r.exit_code == 2);
 }

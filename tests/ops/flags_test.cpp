@@ -5,6 +5,8 @@
 
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -75,6 +77,23 @@ TEST_CASE("flags: values, switches and numbers land in the options, the rest sta
   CHECK_FALSE(none.listen_given);
   CHECK_FALSE(none.options.remote);
   CHECK(none.options.fsync);
+}
+
+TEST_CASE("flags: a negative number is a flag's value, and a short flag takes one too", "[ops]") {
+  double drift = 0;
+  std::string out;
+  ops::Flags flags("emotion-test", "usage: emotion-test [options]");
+  flags.Number("--drift", &drift, -3600, 3600, "DEG", "drift").Text("-o", &out, "FILE", "output");
+  const char* argv[] = {"emotion-test", "--drift", "-2.5", "-o", "x.take"};
+  REQUIRE(flags.Parse(5, argv).ok());
+  CHECK(drift == -2.5);
+  CHECK(out == "x.take");
+  CHECK(flags.Usage().find("  -o FILE") != std::string::npos);
+  CHECK(flags.given("-o"));
+  const char* to_stdout[] = {"emotion-test", "-o", "-", "--drift", "-.5"};
+  REQUIRE(flags.Parse(5, to_stdout).ok());
+  CHECK(out == "-");
+  CHECK(drift == -0.5);
 }
 
 TEST_CASE("flags: a number out of range or not a number names the flag, its range and the value",
@@ -172,6 +191,19 @@ TEST_CASE("flags: --help and -h ask for the usage, which lists every flag with i
   }
   const std::string usage = Parse({}).usage;
   CHECK(usage.rfind("usage: emotion-test [options]\n", 0) == 0);
+  // Every help text starts in one column, two spaces or more after the widest flag, and no line
+  // ends in a space.
+  CHECK(usage.find(" \n") == std::string::npos);
+  CHECK(usage.find("  --patient-quota-hours N  hours a patient") != std::string::npos);
+  std::set<std::size_t> help_columns;
+  std::istringstream lines(usage);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("  -", 0) != 0) continue;
+    const std::size_t gap = line.find("  ", 2);
+    REQUIRE(gap != std::string::npos);
+    help_columns.insert(line.find_first_not_of(' ', gap));
+  }
+  CHECK(help_columns.size() == 1);
   for (const char* line :
        {"--listen HOST:PORT", "where to listen", "--allow-remote", "--db-max-mb N", "at most N MiB",
         "--rate HZ", "--help", "The database is docs/storage.md's."}) {

@@ -185,6 +185,7 @@ Status Flags::Parse(int argc, const char* const* argv) {
     }
   }
   std::vector<const char*> joined;
+  joined.reserve(words.size());
   for (const std::string& w : words) joined.push_back(w.c_str());
   argc = static_cast<int>(joined.size());
   argv = joined.data();

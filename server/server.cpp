@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "emotion/mutex.h"
+#include "emotion/v1/channel.h"
 #include "emotion/v1/listen_address.h"
 #include "emotion/v1/mutex_checks.h"
 #include "emotion/v1/stream_limits.h"
@@ -22,12 +23,11 @@ namespace emotion::server {
 
 namespace {
 
+// A PEM file the options name (v1::ReadPemFile: at most 1 MiB), its error as the API's.
 ApiResult<std::string> ReadFile(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return ApiStatus::InvalidArgument(std::string("cannot read ") + what + " " + path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  Result<std::string> pem = v1::ReadPemFile(path, what);
+  if (!pem.ok()) return ApiStatus::InvalidArgument(pem.status().message());
+  return std::move(*pem);
 }
 
 // --advertise: HOST:PORT (0: the port --listen gets), as clients take it (v1::ReplicaAddressPort).

@@ -1,27 +1,11 @@
 #include "web_options.h"
 
 #include <boost/asio/ip/address.hpp>
-#include <fstream>
-#include <sstream>
 
 #include "emotion/v1/listen_address.h"
 #include "ops/metrics.h"
 
 namespace emotion::web {
-namespace {
-
-// A PEM file of at most 1 MiB, or what is wrong with it.
-Result<std::string> ReadPem(const std::string& flag, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::InvalidArgument(flag + " " + path + ": cannot be read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (s.str().size() > (1u << 20))
-    return Status::InvalidArgument(flag + " " + path + ": larger than 1 MiB, no PEM file");
-  return s.str();
-}
-
-}  // namespace
 
 void DeclareFlags(ops::Flags& flags, WebOptions& options) {
   flags
@@ -70,9 +54,9 @@ Status SanitizeOptions(WebOptions& options) {
   if (options.tls_cert_file.empty() != options.tls_key_file.empty())
     return Status::InvalidArgument("--tls-cert and --tls-key go together");
   if (!options.tls_cert_file.empty()) {
-    auto cert = ReadPem("--tls-cert", options.tls_cert_file);
+    auto cert = v1::ReadPemFile(options.tls_cert_file, "--tls-cert file");
     if (!cert.ok()) return cert.status();
-    auto key = ReadPem("--tls-key", options.tls_key_file);
+    auto key = v1::ReadPemFile(options.tls_key_file, "--tls-key file");
     if (!key.ok()) return key.status();
     options.http.tls_cert_pem = std::move(*cert);
     options.http.tls_key_pem = std::move(*key);

@@ -11,17 +11,23 @@
 
 namespace emotion::v1 {
 
-Result<std::string> ReadCaFile(const std::string& path) {
+Result<std::string> ReadPemFile(const std::string& path, const std::string& what) {
   constexpr std::size_t kMaxBytes = 1 << 20;
   std::ifstream f(path, std::ios::binary);
-  if (!f) return Status::NotFound("cannot open the CA file " + path);
+  if (!f) return Status::NotFound("cannot open the " + what + " " + path);
   std::string pem(kMaxBytes + 1, '\0');
   f.read(pem.data(), static_cast<std::streamsize>(pem.size()));
   pem.resize(static_cast<std::size_t>(f.gcount()));
   if (pem.size() > kMaxBytes) {
-    return Status::InvalidArgument("the CA file " + path + " is larger than 1 MiB");
+    return Status::InvalidArgument("the " + what + " " + path + " is larger than 1 MiB");
   }
-  if (pem.find("-----BEGIN CERTIFICATE-----") == std::string::npos) {
+  return pem;
+}
+
+Result<std::string> ReadCaFile(const std::string& path) {
+  Result<std::string> pem = ReadPemFile(path, "CA file");
+  if (!pem.ok()) return pem.status();
+  if (pem->find("-----BEGIN CERTIFICATE-----") == std::string::npos) {
     return Status::InvalidArgument("the CA file " + path + " holds no PEM certificate");
   }
   return pem;

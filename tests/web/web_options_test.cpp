@@ -56,7 +56,7 @@ TEST_CASE("web options: what does not hold together is refused, naming the flag"
         std::string::npos);
   CHECK(Run({"--listen", "0.0.0.0:8080", "--allow-remote"}).sanitized.ok());
   CHECK(Run({"--tls-cert", "/nonexistent/c.pem", "--tls-key", "/nonexistent/k.pem"})
-            .sanitized.message() == "--tls-cert /nonexistent/c.pem: cannot be read");
+            .sanitized.message() == "cannot open the --tls-cert file /nonexistent/c.pem");
   CHECK(Run({"--ca", "/nonexistent/ca.pem"}).sanitized.message().find("/nonexistent/ca.pem") !=
         std::string::npos);
   CHECK(Run({"--trusted-proxy", "proxy.local"}).parsed.message() ==
@@ -76,8 +76,11 @@ TEST_CASE("web options: TLS files are read once, so the portal may listen anywhe
   CHECK(o.options.http.tls_key_pem.find("BEGIN PRIVATE KEY") != std::string::npos);
   // A file too big to be a PEM is not read into memory as one.
   std::ofstream(key, std::ios::trunc) << std::string((1 << 20) + 1, 'x');
-  CHECK(Run({"--tls-cert", cert, "--tls-key", key}).sanitized.message().find("larger than 1 MiB") !=
-        std::string::npos);
+  CHECK(Run({"--tls-cert", cert, "--tls-key", key}).sanitized.message() ==
+        "the --tls-key file " + key + " is larger than 1 MiB");
+  // Whatever the path names, no more than that is read: an endless file is refused at once.
+  CHECK(Run({"--tls-cert", "/dev/zero", "--tls-key", key}).sanitized.message() ==
+        "the --tls-cert file /dev/zero is larger than 1 MiB");
 }
 
 }  // namespace

@@ -30,7 +30,11 @@ struct ChannelOptions {
   std::chrono::milliseconds reconnect_backoff{0};
 };
 
-// Reads a CA bundle for ChannelOptions::ca_pem; errors name the file. At most 1 MiB.
+// Reads a PEM file (a certificate, its key, a CA bundle) of at most 1 MiB, reading no more than
+// that whatever the path names (/dev/zero); errors name `what` and the file ("the TLS key
+// /etc/emotion/tls/key.pem is larger than 1 MiB").
+Result<std::string> ReadPemFile(const std::string& path, const std::string& what);
+// Reads a CA bundle for ChannelOptions::ca_pem: ReadPemFile, and it must hold a certificate.
 Result<std::string> ReadCaFile(const std::string& path);
 
 // Connects lazily, on the first call. Also turns off Abseil's mutex deadlock detection, once

@@ -1,13 +1,8 @@
 // emotion-server: parses flags and runs the session server until SIGTERM or SIGINT
 // (docs/server.md, operations).
-#include <signal.h>
 #include <unistd.h>
 
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <string>
 

@@ -1,9 +1,7 @@
 // emotion-web: the therapist's portal (docs/portal.md). Serves HTTP (or HTTPS) and speaks gRPC to
 // emotion-server with each signed-in user's own token. Runs until SIGTERM or SIGINT.
-#include <iostream>
 #include <string>
 
-#include "emotion/client/connection.h"
 #include "http.h"
 #include "ops/log.h"
 #include "ops/metrics.h"

@@ -1,3 +1,8 @@
+# The tests' own code is compiled without optimisation, whatever the build type: it builds a third
+# faster, and a test spends its time in the code under test, which keeps the build type's flags.
+# The benchmarks take those flags back (bench/CMakeLists.txt).
+add_compile_options(-O0)
+
 include(Catch)
 
 # Catch2's main, compiled once for every test program.

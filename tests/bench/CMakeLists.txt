@@ -1,3 +1,8 @@
+# A benchmark measures optimised code: the build type's flags, without the tests' -O0.
+get_property(bench_options DIRECTORY PROPERTY COMPILE_OPTIONS)
+list(REMOVE_ITEM bench_options -O0)
+set_property(DIRECTORY PROPERTY COMPILE_OPTIONS ${bench_options})
+
 find_package(benchmark REQUIRED)
 
 add_executable(feedback_bench feedback_bench.cpp)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every libFuzzer target for a bounded time from its seed corpus (tests/fuzz/corpus/<target>),
 # as CI does (.ci/run). New inputs go to a scratch copy; the corpus in the repository is not
-# changed. A crash fails the run and leaves its input in BUILD_DIR/fuzz-artifacts/.
+# changed. A crash fails the run and leaves its input in BUILD_DIR/fuzz-artifacts/. Fuzzers run
+# side by side, FUZZ_JOBS at a time (the number of cores unless set).
 # Usage: tests/fuzz/run.sh BUILD_DIR [SECONDS_EACH]   (a build with -DEMOTION_FUZZ=ON)
 set -euo pipefail
 top="$(cd "$(dirname "$0")/../.." && pwd)"
@@ -18,25 +19,49 @@ declare -A where=(
 )
 artifacts="$build/fuzz-artifacts"
 mkdir -p "$artifacts"
-failed=0
-for target in take_fuzz routine_fuzz export_fuzz bvh_fuzz opensense_fuzz mtmanager_fuzz xbus_fuzz slimevr_fuzz request_fuzz web_request_fuzz; do
-  bin="$build/${where[$target]}/$target"
-  [ -x "$bin" ] || { echo "fuzz: $bin is not built" >&2; exit 1; }
+# Fuzzers are single-threaded: as many run at once as the machine has cores (FUZZ_JOBS).
+jobs="${FUZZ_JOBS:-$(nproc)}"
+
+# One fuzzer for its time; its lines go to $scratch/<target>.out, and <target>.ok marks a pass.
+fuzz_one() {
+  local target=$1 bin="$build/${where[$1]}/$1" log="$scratch/$1.log" out="$scratch/$1.out"
   mkdir -p "$scratch/$target"
   cp -r "$top/tests/fuzz/corpus/$target/." "$scratch/$target/"
-  log="$scratch/$target.log"
   # The request fuzzer keeps one server's services across inputs on purpose: no leak checks.
-  leaks=1
+  local leaks=1
   [ "$target" = request_fuzz ] && leaks=0
   if "$bin" -max_total_time="$seconds" -max_len=16384 -timeout=10 -rss_limit_mb=4096 \
        -detect_leaks=$leaks -print_final_stats=1 -artifact_prefix="$artifacts/$target-" \
        "$scratch/$target" >"$log" 2>&1; then
+    local runs
     runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
-    echo "fuzz: $target: $runs inputs in ${seconds} s, nothing found"
+    echo "fuzz: $target: $runs inputs in ${seconds} s, nothing found" >"$out"
+    touch "$scratch/$target.ok"
   else
-    echo "fuzz: $target FAILED; the end of its log:" >&2
-    tail -40 "$log" >&2
-    ls "$artifacts/$target-"* 2>/dev/null | sed 's/^/  input: /' >&2 || true
+    {
+      echo "fuzz: $target FAILED; the end of its log:"
+      tail -40 "$log"
+      ls "$artifacts/$target-"* 2>/dev/null | sed 's/^/  input: /' || true
+    } >"$out"
+  fi
+}
+
+targets=(take_fuzz routine_fuzz export_fuzz bvh_fuzz opensense_fuzz mtmanager_fuzz xbus_fuzz slimevr_fuzz
+         request_fuzz web_request_fuzz)
+for target in "${targets[@]}"; do
+  [ -x "$build/${where[$target]}/$target" ] || { echo "fuzz: $build/${where[$target]}/$target is not built" >&2; exit 1; }
+done
+for target in "${targets[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
+  fuzz_one "$target" &
+done
+wait
+failed=0
+for target in "${targets[@]}"; do
+  if [ -e "$scratch/$target.ok" ]; then
+    cat "$scratch/$target.out"
+  else
+    cat "$scratch/$target.out" >&2
     failed=1
   fi
 done

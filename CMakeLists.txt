@@ -52,6 +52,19 @@ endif()
 
 find_package(glm CONFIG REQUIRED)
 
+# Files compiled into a program: OUT, a C++ file of the array NAMESPACE::VAR of (file name, text)
+# and its length VARCount, made at build time from the files after WHAT (what the build says it
+# embeds). The portal's static files and templates and the report's templates are kept so.
+function(emotion_embed_files VAR NAMESPACE OUT WHAT)
+  add_custom_command(
+    OUTPUT ${OUT}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${OUT} "-DFILES=${ARGN}" -DVAR=${VAR} -DNAMESPACE=${NAMESPACE}
+            -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+    DEPENDS ${ARGN} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+    COMMENT "Embedding ${WHAT}"
+    VERBATIM)
+endfunction()
+
 add_subdirectory(common)
 add_subdirectory(proto)
 add_subdirectory(client/lib)

@@ -6,20 +6,9 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 
-# Files compiled into the program as the array VAR of (name, text) in OUT (embed_static.cmake).
-function(emotion_embed_files VAR OUT WHAT)
-  add_custom_command(
-    OUTPUT ${OUT}
-    COMMAND ${CMAKE_COMMAND} -DOUT=${OUT} "-DFILES=${ARGN}" -DVAR=${VAR}
-            -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_static.cmake
-    DEPENDS ${ARGN} ${CMAKE_CURRENT_SOURCE_DIR}/embed_static.cmake
-    COMMENT "Embedding the portal's ${WHAT}"
-    VERBATIM)
-endfunction()
-
-# The style sheet and the scripts are real files, compiled in (assets.h).
+# The style sheet and the scripts are real files, compiled in (emotion_embed_files; assets.h).
 set(EMOTION_WEB_STATIC_CPP ${CMAKE_CURRENT_BINARY_DIR}/static_files.cpp)
-emotion_embed_files(kStaticFiles ${EMOTION_WEB_STATIC_CPP} "static files"
+emotion_embed_files(kStaticFiles emotion::web ${EMOTION_WEB_STATIC_CPP} "the portal's static files"
   ${CMAKE_CURRENT_SOURCE_DIR}/static/portal.css
   ${CMAKE_CURRENT_SOURCE_DIR}/static/body.js
   ${CMAKE_CURRENT_SOURCE_DIR}/static/live.js
@@ -28,7 +17,8 @@ emotion_embed_files(kStaticFiles ${EMOTION_WEB_STATIC_CPP} "static files"
 # The pages' templates (templates.h), compiled in the same way.
 file(GLOB EMOTION_WEB_TEMPLATES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/templates/*.html)
 set(EMOTION_WEB_TEMPLATES_CPP ${CMAKE_CURRENT_BINARY_DIR}/template_files.cpp)
-emotion_embed_files(kTemplateFiles ${EMOTION_WEB_TEMPLATES_CPP} "templates" ${EMOTION_WEB_TEMPLATES})
+emotion_embed_files(kTemplateFiles emotion::web ${EMOTION_WEB_TEMPLATES_CPP} "the portal's templates"
+                    ${EMOTION_WEB_TEMPLATES})
 
 add_library(emotion_web_lib STATIC
   http.cpp

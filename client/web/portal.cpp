@@ -723,7 +723,7 @@ void Portal::Impl::ProgressSection(const User& u, std::int64_t id,
     entries.push_back({client::DateText(p.started_unix()), p.score(), p.pose_score(),
                        p.timing_score(), p.smoothness_score()});
   }
-  // The chart is markup of the shared report's (emotion/client/report.h), escaped there.
+  // The chart is the shared report's markup (emotion/client/report.h), from its template.
   View section = ViewObject{{"chart", client::ProgressChart("progress-chart", entries)}};
   const auto& latest = progress.points(progress.points_size() - 1);
   v1::GetSessionRequest freq;
@@ -826,7 +826,7 @@ Response Portal::Impl::SessionPage(const User& u, std::int64_t id) {
   view.set("routine", in.routine ? in.routine->title : session.routine_id());
   view.set("date", in.date);
   view.set("mode", v1::SessionModeName(session.mode()));
-  // The shared report's markup (emotion/client/report.h), which escapes what it shows.
+  // The shared report's markup (emotion/client/report.h), from its templates.
   view.set("report", client::RenderReportBody(in));
   return Page(200, "Session " + sid, "session", std::move(view), &u);
 }
@@ -1454,8 +1454,9 @@ std::string PageOfPath(const std::string& path) {
 
 Portal::Portal(PortalOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {
   if (sodium_init() < 0) throw std::runtime_error("libsodium does not initialise");
-  if (const std::string error = CheckTemplates(); !error.empty())
-    throw std::logic_error("a page template of the portal is broken: " + error);
+  std::string error = CheckTemplates();
+  if (error.empty()) error = client::CheckReportTemplates();  // the session page's report
+  if (!error.empty()) throw std::logic_error("a page template of the portal is broken: " + error);
 }
 
 Portal::~Portal() = default;

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "emotion/client/report.h"
+#include "emotion/client/templates.h"
 #include "routine_editor.h"
 #include "templates.h"
 

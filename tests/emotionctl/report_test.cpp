@@ -2,8 +2,10 @@
 #include "emotion/client/report.h"
 
 #include <catch2/catch.hpp>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <regex>
 #include <set>
 #include <string>
@@ -155,4 +157,27 @@ TEST_CASE("A skipped pose and what was off are in that pose's row, in words") {
   CHECK_THAT(escaped, Catch::Contains("skipped"));
   CHECK_THAT(escaped, Catch::Contains("left arm 12 degrees low"));
   CHECK_THAT(html, !Catch::Contains("<arms>"));
+}
+
+TEST_CASE("The report's templates parse and include only templates there are") {
+  CHECK(client::CheckReportTemplates() == "");
+}
+
+TEST_CASE("A figure the coach could not give is a dash, and a wider gate is said in its row") {
+  Routine routine = *BuiltinRoutine("sun-salutation");
+  client::ReportInput in = Input(routine);
+  in.feedback.segments[3].timing.tempo_ratio = std::numeric_limits<double>::quiet_NaN();
+  in.feedback.segments[4].gate_tolerance_deg = routine.milestones[4].gate.tolerance_deg + 10;
+  const std::string html = client::RenderReportHtml(in);
+  const std::string row = SegmentRow(html, 4);
+  INFO(row);
+  CHECK_THAT(row, Catch::Contains("<td>\u2013&times;</td>"));
+  CHECK_THAT(row, !Catch::Contains("nan"));
+  const std::string wider = SegmentRow(html, 5);
+  INFO(wider);
+  char within[64];
+  std::snprintf(within, sizeof within, "held within %.0f&deg;",
+                routine.milestones[4].gate.tolerance_deg + 10);
+  CHECK_THAT(wider, Catch::Contains(within));
+  CHECK_THAT(SegmentRow(html, 6), !Catch::Contains("held within"));
 }

@@ -88,7 +88,7 @@ TEST_CASE("templates: the layout's header follows who is signed in", "[web]") {
 
 TEST_CASE("templates: an unknown template is the program's mistake, said so", "[web]") {
   CHECK_THROWS_WITH(RenderTemplate("no-such-page", View()),
-                    "the portal has no template no-such-page.html");
+                    "the portal has no template no-such-page");
 }
 
 TEST_CASE("templates: the routine editor's rows, its empty row and what was typed", "[web]") {

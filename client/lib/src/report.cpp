@@ -4,10 +4,17 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <span>
 
+#include "emotion/client/templates.h"
 #include "emotion/correction.h"
 
 namespace emotion::client {
+
+// client/lib/templates/*, by file name (emotion_embed_files).
+extern const std::pair<std::string_view, std::string_view> kReportFiles[];
+extern const std::size_t kReportFilesCount;
+
 namespace {
 
 constexpr const char* kPlayerColour = "#d9534f";
@@ -16,13 +23,21 @@ constexpr const char* kSeriesColours[] = {"#3b7dd8", "#f0ad4e", "#5cb85c", "#6f4
 // Body segments closer than this to the expert are not named as weak.
 constexpr double kNamedOffDeg = 5.0;
 
+const TemplateSet& ReportTemplates() {
+  static const auto* set =
+      new TemplateSet("the report", std::span<const EmbeddedFile>(kReportFiles, kReportFilesCount));
+  return *set;
+}
+
+// A figure for a person to read; a dash for none.
 std::string Num(double v, int decimals = 1) {
-  if (!std::isfinite(v)) return "&ndash;";
+  if (!std::isfinite(v)) return "\u2013";
   char buf[48];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   return buf;
 }
 
+// A coordinate in a chart.
 std::string Coord(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.1f", v);
@@ -36,77 +51,99 @@ std::string MilestoneName(const ReportInput& in, std::uint32_t k) {
   return "segment " + std::to_string(k);
 }
 
-// The first cell of a segment's row: its milestone pose, and how the gate let the player through
-// when it was not the plain hold: skipped, or held within a widened tolerance.
-std::string SegmentNameCell(const ReportInput& in, const SegmentFeedback& s) {
-  std::string cell = std::to_string(s.index) + ". " + HtmlEscape(MilestoneName(in, s.index));
-  if (s.skipped) return cell + " <span class=\"skipped\">skipped</span>";
+// The gate's tolerance for segment s when the gate let the player through within a widened one,
+// or NaN when it was the routine's own.
+double WidenedToleranceDeg(const ReportInput& in, const SegmentFeedback& s) {
   const bool known =
       in.routine.has_value() && s.index >= 1 && s.index <= in.routine->milestones.size();
   if (known && std::isfinite(s.gate_tolerance_deg) &&
       s.gate_tolerance_deg > in.routine->milestones[s.index - 1].gate.tolerance_deg + 1e-6) {
-    cell += " <span class=\"widened\">held within " + Num(s.gate_tolerance_deg, 0) + "&deg;</span>";
+    return s.gate_tolerance_deg;
   }
-  return cell;
+  return std::numeric_limits<double>::quiet_NaN();
 }
 
 // The joints that were off as the player reached the pose, in words ("left arm 12 degrees low").
 std::string DeviationWords(const SegmentFeedback& s) {
   std::string words;
-  for (const JointDeviation& d : s.deviations) {
-    words += (words.empty() ? "" : ", ") + HtmlEscape(DeviationText(d));
-  }
+  for (const JointDeviation& d : s.deviations)
+    words += (words.empty() ? "" : ", ") + DeviationText(d);
   return words.empty() ? "none" : words;
 }
 
-// Grouped vertical bars on a 0..100 axis: one group per label, one bar per series.
-// `name` is what a screen reader says for the chart.
-std::string BarChart(const std::string& id, const std::string& name,
-                     const std::vector<std::string>& labels,
-                     const std::vector<std::pair<std::string, std::vector<double>>>& series,
-                     double lo, double hi, const std::string& unit) {
+// The body segments furthest from the expert's, with their angle ("left upper arm 25°").
+std::string WeakestJoints(const SegmentFeedback& s) {
+  std::string worst;
+  for (Segment b : s.worst_bones) {
+    const double off = s.bones[Index(b)].geodesic_deg;
+    if (!(off >= kNamedOffDeg)) continue;
+    worst += (worst.empty() ? "" : ", ") + std::string(SegmentSpokenName(b)) + " " + Num(off, 0) +
+             "\u00b0";
+  }
+  return worst.empty() ? "none" : worst;
+}
+
+// Grouped vertical bars on a lo..hi axis (bar_chart.svg): one group per label, one bar per series.
+// `label` is what a screen reader says for the chart.
+View BarChart(const std::string& id, const std::string& label,
+              const std::vector<std::string>& groups,
+              const std::vector<std::pair<std::string, std::vector<double>>>& series, double lo,
+              double hi) {
   const double w = 860, h = 360, left = 110, bottom = 130, top = 30;
   const double plot_w = w - left - 10, plot_h = h - bottom - top;
-  const std::size_t groups = labels.size(), n = series.size();
-  const double group_w = groups ? plot_w / static_cast<double>(groups) : plot_w;
+  const std::size_t n = series.size();
+  const double group_w = groups.empty() ? plot_w : plot_w / static_cast<double>(groups.size());
   const double bar_w = (group_w * 0.8) / static_cast<double>(std::max<std::size_t>(n, 1));
   auto y_of = [&](double v) {
     return top + plot_h * (1.0 - (std::clamp(v, lo, hi) - lo) / (hi - lo));
   };
-  std::string s = "<svg id=\"" + id + "\" class=\"chart\" viewBox=\"0 0 " + Coord(w) + " " +
-                  Coord(h) + "\" xmlns=\"http://www.w3.org/2000/svg\" role=\"img\" aria-label=\"" +
-                  HtmlEscape(name) + "\">";
+  View chart;
+  chart.set("id", id);
+  chart.set("label", label);
+  chart.set("width", Coord(w));
+  chart.set("height", Coord(h));
+  ViewList grid;
   for (int i = 0; i <= 4; ++i) {
     const double v = lo + (hi - lo) * i / 4.0;
-    s += "<line x1=\"" + Coord(left) + "\" x2=\"" + Coord(w - 10) + "\" y1=\"" + Coord(y_of(v)) +
-         "\" y2=\"" + Coord(y_of(v)) + "\" stroke=\"#ddd\"/>";
-    s += "<text x=\"" + Coord(left - 6) + "\" y=\"" + Coord(y_of(v) + 4) +
-         "\" text-anchor=\"end\" font-size=\"11\">" + Num(v, 0) + unit + "</text>";
+    grid.push_back(ViewObject{{"x1", Coord(left)},
+                              {"x2", Coord(w - 10)},
+                              {"y", Coord(y_of(v))},
+                              {"text_x", Coord(left - 6)},
+                              {"text_y", Coord(y_of(v) + 4)},
+                              {"value", Num(v, 0)}});
   }
-  for (std::size_t g = 0; g < groups; ++g) {
+  chart.set("grid", grid);
+  ViewList group_views;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
     const double gx = left + group_w * static_cast<double>(g) + group_w * 0.1;
+    ViewList bars;
     for (std::size_t k = 0; k < n; ++k) {
       const double v = series[k].second[g];
       if (!std::isfinite(v)) continue;
       const double y0 = y_of(std::max(lo, 0.0)), y1 = y_of(v);
-      s += "<rect class=\"bar\" x=\"" + Coord(gx + bar_w * static_cast<double>(k)) + "\" y=\"" +
-           Coord(std::min(y0, y1)) + "\" width=\"" + Coord(bar_w - 1) + "\" height=\"" +
-           Coord(std::abs(y0 - y1)) + "\" fill=\"" + kSeriesColours[k % 4] + "\"><title>" +
-           HtmlEscape(labels[g] + ": " + series[k].first + " ") + Num(v) + "</title></rect>";
+      bars.push_back(ViewObject{{"x", Coord(gx + bar_w * static_cast<double>(k))},
+                                {"y", Coord(std::min(y0, y1))},
+                                {"bar_width", Coord(bar_w - 1)},
+                                {"bar_height", Coord(std::abs(y0 - y1))},
+                                {"colour", kSeriesColours[k % 4]},
+                                {"title", groups[g] + ": " + series[k].first + " " + Num(v)}});
     }
-    s += "<text x=\"" + Coord(gx + group_w * 0.4) + "\" y=\"" + Coord(h - bottom + 14) +
-         "\" text-anchor=\"end\" font-size=\"11\" transform=\"rotate(-35 " +
-         Coord(gx + group_w * 0.4) + " " + Coord(h - bottom + 14) + ")\">" + HtmlEscape(labels[g]) +
-         "</text>";
+    group_views.push_back(ViewObject{{"bars", bars},
+                                     {"text_x", Coord(gx + group_w * 0.4)},
+                                     {"text_y", Coord(h - bottom + 14)},
+                                     {"name", groups[g]}});
   }
-  double lx = left;
+  chart.set("groups", group_views);
+  ViewList legend;
   for (std::size_t k = 0; k < n; ++k) {
-    s += "<rect x=\"" + Coord(lx) + "\" y=\"4\" width=\"10\" height=\"10\" fill=\"" +
-         kSeriesColours[k % 4] + "\"/><text x=\"" + Coord(lx + 14) + "\" y=\"13\"" +
-         " font-size=\"11\">" + HtmlEscape(series[k].first) + "</text>";
-    lx += 110;
+    const double x = left + 110.0 * static_cast<double>(k);
+    legend.push_back(ViewObject{{"x", Coord(x)},
+                                {"text_x", Coord(x + 14)},
+                                {"colour", kSeriesColours[k % 4]},
+                                {"name", series[k].first}});
   }
-  return s + "</svg>";
+  chart.set("legend", legend);
+  return chart;
 }
 
 // Lines over an x axis; each series has its own x values.
@@ -116,12 +153,12 @@ struct Line {
   std::vector<double> x, y;
 };
 
-// The y axis fits the data, or spans [y_lo, y_hi] when both are given (scores: 0 to 100).
-std::string LineChart(const std::string& id, const std::string& name,
-                      const std::vector<Line>& lines, const std::string& x_unit,
-                      const std::string& y_unit,
-                      double y_lo = std::numeric_limits<double>::quiet_NaN(),
-                      double y_hi = std::numeric_limits<double>::quiet_NaN()) {
+// Lines over an x axis (line_chart.svg). The y axis fits the data, or spans [y_lo, y_hi] when both
+// are given (scores: 0 to 100).
+View LineChart(const std::string& id, const std::string& label, const std::vector<Line>& lines,
+               const std::string& x_unit, const std::string& y_unit,
+               double y_lo = std::numeric_limits<double>::quiet_NaN(),
+               double y_hi = std::numeric_limits<double>::quiet_NaN()) {
   const double w = 420, h = 220, left = 44, bottom = 34, top = 12;
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
   for (const Line& l : lines) {
@@ -143,39 +180,47 @@ std::string LineChart(const std::string& id, const std::string& name,
   const double pw = w - left - 10, ph = h - bottom - top;
   auto px = [&](double v) { return left + pw * (v - x0) / (x1 - x0); };
   auto py = [&](double v) { return top + ph * (1.0 - (v - y0) / (y1 - y0)); };
-  std::string s = "<svg id=\"" + id + "\" class=\"chart\" viewBox=\"0 0 " + Coord(w) + " " +
-                  Coord(h) + "\" xmlns=\"http://www.w3.org/2000/svg\" role=\"img\" aria-label=\"" +
-                  HtmlEscape(name) + "\">";
-  s += "<rect x=\"" + Coord(left) + "\" y=\"" + Coord(top) + "\" width=\"" + Coord(pw) +
-       "\" height=\"" + Coord(ph) + "\" fill=\"none\" stroke=\"#ccc\"/>";
+  View chart;
+  chart.set("id", id);
+  chart.set("label", label);
+  chart.set("width", Coord(w));
+  chart.set("height", Coord(h));
+  chart.set("left", Coord(left));
+  chart.set("top", Coord(top));
+  chart.set("plot_width", Coord(pw));
+  chart.set("plot_height", Coord(ph));
+  ViewList ticks;
   for (int i = 0; i <= 2; ++i) {
     const double yv = y0 + (y1 - y0) * i / 2.0, xv = x0 + (x1 - x0) * i / 2.0;
-    s += "<text x=\"" + Coord(left - 4) + "\" y=\"" + Coord(py(yv) + 4) +
-         "\" text-anchor=\"end\" font-size=\"10\">" + Num(yv, 0) + y_unit + "</text>";
-    s += "<text x=\"" + Coord(px(xv)) + "\" y=\"" + Coord(h - bottom + 14) +
-         "\" text-anchor=\"middle\" font-size=\"10\">" + Num(xv, 1) + x_unit + "</text>";
+    ticks.push_back(ViewObject{{"y_x", Coord(left - 4)},
+                               {"y_y", Coord(py(yv) + 4)},
+                               {"y_value", Num(yv, 0) + y_unit},
+                               {"x_x", Coord(px(xv))},
+                               {"x_y", Coord(h - bottom + 14)},
+                               {"x_value", Num(xv, 1) + x_unit}});
   }
-  double lx = left;
+  chart.set("ticks", ticks);
+  ViewList line_views;
+  double key_x = left;
   for (const Line& l : lines) {
-    std::string pts;
+    std::string points;
     for (std::size_t i = 0; i < l.x.size() && i < l.y.size(); ++i) {
       if (!std::isfinite(l.y[i])) continue;
-      pts += Coord(px(l.x[i])) + "," + Coord(py(l.y[i])) + " ";
+      points += Coord(px(l.x[i])) + "," + Coord(py(l.y[i])) + " ";
     }
-    s += "<polyline class=\"curve\" fill=\"none\" stroke-width=\"2\" stroke=\"" +
-         std::string(l.colour) + "\" points=\"" + pts + "\"/>";
+    View line = ViewObject{{"colour", l.colour},     {"points", points},
+                           {"key_x", Coord(key_x)},  {"key_x2", Coord(key_x + 14)},
+                           {"key_y", Coord(h - 6)},  {"name_x", Coord(key_x + 18)},
+                           {"name_y", Coord(h - 2)}, {"name", l.name}};
     // A single value would be no line at all: a dot.
     if (l.x.size() == 1 && !l.y.empty() && std::isfinite(l.y[0])) {
-      s += "<circle cx=\"" + Coord(px(l.x[0])) + "\" cy=\"" + Coord(py(l.y[0])) +
-           "\" r=\"3\" fill=\"" + std::string(l.colour) + "\"/>";
+      line.set("dot", ViewObject{{"x", Coord(px(l.x[0]))}, {"y", Coord(py(l.y[0]))}});
     }
-    s += "<line x1=\"" + Coord(lx) + "\" x2=\"" + Coord(lx + 14) + "\" y1=\"" + Coord(h - 6) +
-         "\" y2=\"" + Coord(h - 6) + "\" stroke=\"" + l.colour +
-         "\" stroke-width=\"2\"/><text x=\"" + Coord(lx + 18) + "\" y=\"" + Coord(h - 2) +
-         "\" font-size=\"10\">" + HtmlEscape(l.name) + "</text>";
-    lx += 90;
+    line_views.push_back(line);
+    key_x += 90;
   }
-  return s + "</svg>";
+  chart.set("lines", line_views);
+  return chart;
 }
 
 // Frame indices [first, last] of routine segment k (1-based) in a take with milestone markers.
@@ -194,33 +239,6 @@ bool SegmentFrames(const Take& t, std::uint32_t k, std::size_t& first, std::size
 
 }  // namespace
 
-std::string HtmlEscape(const std::string& text) {
-  std::string out;
-  out.reserve(text.size());
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&#39;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 std::vector<double> JointAngleCurve(const Take& take, std::size_t first, std::size_t last,
                                     Segment segment, const Pose& reference) {
   std::vector<double> out;
@@ -231,21 +249,13 @@ std::vector<double> JointAngleCurve(const Take& take, std::size_t first, std::si
 }
 
 const std::string& ReportCss() {
-  static const std::string css =
-      "body{font-family:sans-serif;margin:24px auto;max-width:900px;color:#222}"
-      "h1{font-size:22px}h2{font-size:17px;margin-top:28px;border-bottom:1px solid #ddd}"
-      "table{border-collapse:collapse;font-size:13px}td,th{padding:3px 8px;border-bottom:1px solid "
-      "#eee;"
-      "text-align:right}td:first-child,th:first-child,td.l{text-align:left}"
-      ".score{font-size:40px;font-weight:bold}.cards{display:flex;gap:24px}.card{padding:8px 16px;"
-      "background:#f5f7fa;border-radius:8px}.curves{display:flex;flex-wrap:wrap;gap:12px}"
-      "svg.chart{width:100%;height:auto}.curves "
-      "svg.chart{width:420px}.skipped{color:#9a4f00;font-weight:bold}"
-      ".widened{color:#595959}.fine{color:#595959;font-size:11px}";
+  static const std::string css(ReportTemplates().Text("report"));
   return css;
 }
 
-std::string ProgressChart(const std::string& id, const std::vector<ProgressEntry>& progress) {
+namespace {
+
+View ProgressChartView(const std::string& id, const std::vector<ProgressEntry>& progress) {
   Line score{"score", kSeriesColours[0], {}, {}}, pose{"pose", kSeriesColours[1], {}, {}};
   Line timing{"timing", kSeriesColours[2], {}, {}}, smooth{"smoothness", kSeriesColours[3], {}, {}};
   for (std::size_t i = 0; i < progress.size(); ++i) {
@@ -260,98 +270,40 @@ std::string ProgressChart(const std::string& id, const std::vector<ProgressEntry
                    {score, pose, timing, smooth}, "", "", 0, 100);
 }
 
-std::string RenderReportHtml(const ReportInput& in) {
-  const std::string routine_title = in.routine ? in.routine->title : in.expert.info.routine;
-  std::string h;
-  h += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">";
-  h += "<title>E-Motion report: " + HtmlEscape(in.patient) + "</title>";
-  h += "<style>" + ReportCss() + "</style></head><body>\n";
-  h += "<h1>E-Motion report</h1>\n<p><b>Patient:</b> " + HtmlEscape(in.patient) +
-       " &nbsp; <b>Routine:</b> " + HtmlEscape(routine_title) + " &nbsp; <b>Date:</b> " +
-       HtmlEscape(in.date) +
-       (in.session.empty() ? "" : " &nbsp; <b>Take:</b> " + HtmlEscape(in.session)) + "</p>\n";
-  h += RenderReportBody(in);
-  h += "<p class=\"fine\">Written by emotionctl. Scores are 0 to 100; see docs/coach.md for how "
-       "they "
-       "are computed.</p>\n</body></html>\n";
-  return h;
+// One row of the scores table.
+View SegmentRow(const ReportInput& in, const SegmentFeedback& s) {
+  View row = ViewObject{{"index", std::to_string(s.index)},
+                        {"milestone", MilestoneName(in, s.index)},
+                        {"score", Num(s.score, 0)},
+                        {"pose", Num(s.pose.score, 0)},
+                        {"off_deg", Num(s.pose.geodesic_deg)},
+                        {"timing", Num(s.timing.score, 0)},
+                        {"tempo", Num(s.timing.tempo_ratio, 2)},
+                        {"waited_s", Num(s.timing.wait_s)},
+                        {"smoothness", Num(s.smoothness.score, 0)},
+                        {"weakest_joints", WeakestJoints(s)},
+                        {"what_was_off", DeviationWords(s)}};
+  // How the gate let the player through when it was not the plain hold: skipped, or held
+  // within a widened tolerance.
+  if (s.skipped) {
+    row.set("skipped", View(true));
+  } else if (const double widened = WidenedToleranceDeg(in, s); std::isfinite(widened)) {
+    row.set("widened_deg", Num(widened, 0));
+  }
+  return row;
 }
 
-std::string RenderReportBody(const ReportInput& in) {
-  const Feedback& fb = in.feedback;
-  std::string h;
-  h += "<h2>Overall</h2><div class=\"cards\" id=\"overall\">";
-  const std::pair<const char*, double> cards[] = {{"Score", fb.overall.score},
-                                                  {"Pose", fb.overall.pose_score},
-                                                  {"Timing", fb.overall.timing_score},
-                                                  {"Smoothness", fb.overall.smoothness_score}};
-  for (const auto& [name, v] : cards) {
-    h += std::string("<div class=\"card\"><div>") + name + "</div><div class=\"score\">" +
-         Num(v, 0) + "</div></div>";
-  }
-  h += "</div>\n";
-  if (fb.worst_segment > 0) {
-    h += "<p>The weakest part was <b>" + HtmlEscape(MilestoneName(in, fb.worst_segment)) +
-         "</b>.</p>\n";
-  }
-
-  std::vector<std::string> labels;
-  std::vector<double> pose, timing, smooth, combined, sparc_p, sparc_e;
-  for (const SegmentFeedback& s : fb.segments) {
-    const std::string name = MilestoneName(in, s.index);
-    labels.push_back(std::to_string(s.index) + " " + name.substr(0, name.find(" (")));
-    pose.push_back(s.pose.score);
-    timing.push_back(s.timing.score);
-    smooth.push_back(s.smoothness.score);
-    combined.push_back(s.score);
-    sparc_p.push_back(-s.smoothness.player_sparc);
-    sparc_e.push_back(-s.smoothness.expert_sparc);
-  }
-  h += "<h2>Scores per milestone</h2>\n";
-  h += BarChart(
-      "scores-chart", "Pose, timing, smoothness and combined score of each milestone, 0 to 100",
-      labels, {{"pose", pose}, {"timing", timing}, {"smoothness", smooth}, {"combined", combined}},
-      0, 100, "");
-  h += "\n<table id=\"scores-table\"><tr><th>Milestone</th><th>Score</th><th>Pose</th><th>Off "
-       "by</th>"
-       "<th>Timing</th><th>Tempo</th><th>Waited</th><th>Smoothness</th><th>Weakest joints</th>"
-       "<th>What was off</th></tr>\n";
-  for (const SegmentFeedback& s : fb.segments) {
-    std::string worst;
-    for (Segment b : s.worst_bones) {
-      const double off = s.bones[Index(b)].geodesic_deg;
-      if (!(off >= kNamedOffDeg)) continue;
-      worst += (worst.empty() ? "" : ", ") + std::string(SegmentSpokenName(b)) + " " + Num(off, 0) +
-               "&deg;";
-    }
-    if (worst.empty()) worst = "none";
-    h += "<tr><td class=\"l\">" + SegmentNameCell(in, s) + "</td><td>" + Num(s.score, 0) +
-         "</td><td>" + Num(s.pose.score, 0) + "</td><td>" + Num(s.pose.geodesic_deg) +
-         "&deg;</td><td>" + Num(s.timing.score, 0) + "</td><td>" + Num(s.timing.tempo_ratio, 2) +
-         "&times;</td><td>" + Num(s.timing.wait_s) + " s</td><td>" + Num(s.smoothness.score, 0) +
-         "</td><td class=\"l\">" + worst + "</td><td class=\"l\">" + DeviationWords(s) +
-         "</td></tr>\n";
-  }
-  h += "</table>\n";
-  if (std::any_of(fb.segments.begin(), fb.segments.end(),
-                  [](const SegmentFeedback& s) { return s.skipped; })) {
-    h += "<p><span class=\"skipped\">skipped</span>: the patient did not hold the pose, and the "
-         "coach "
-         "went on after they had tried for a while.</p>\n";
-  }
-
-  // Joint angle curves for the three weakest segments, each for its worst body segment.
+// Joint angle curves for the three weakest parts, each for its worst body segment.
+ViewList WeakestCurves(const ReportInput& in) {
   std::vector<const SegmentFeedback*> weakest;
-  for (const SegmentFeedback& s : fb.segments) weakest.push_back(&s);
+  for (const SegmentFeedback& s : in.feedback.segments) weakest.push_back(&s);
   std::sort(weakest.begin(), weakest.end(),
             [](const SegmentFeedback* a, const SegmentFeedback* b) { return a->score < b->score; });
   if (weakest.size() > 3) weakest.resize(3);
-  h += "<h2>Joint angles in the weakest parts</h2>\n<p>Each curve is the body segment's angle away "
-       "from the standing start pose, in degrees, from the start of the part; the expert in blue, "
-       "the player in red.</p><div class=\"curves\" id=\"curves\">\n";
   const Pose reference =
       in.routine ? in.routine->start_pose
                  : (in.expert.frames.empty() ? IdentityPose() : in.expert.frames[0].pose);
+  ViewList curves;
   for (const SegmentFeedback* s : weakest) {
     if (s->worst_bones.empty()) continue;
     const Segment bone = s->worst_bones.front();
@@ -366,39 +318,101 @@ std::string RenderReportBody(const ReportInput& in) {
       expert.x.push_back(in.expert.frames[i].time_s - in.expert.frames[ef].time_s);
     for (std::size_t i = pf; i <= pl; ++i)
       player.x.push_back(in.player.frames[i].time_s - in.player.frames[pf].time_s);
-    h += "<div><b>" + std::to_string(s->index) + ". " + HtmlEscape(MilestoneName(in, s->index)) +
-         "</b>: " + std::string(SegmentSpokenName(bone)) + "<br>";
-    h += LineChart("curve-" + std::to_string(s->index),
-                   std::string(SegmentSpokenName(bone)) +
-                       " angle in degrees over the part, expert and player",
-                   {expert, player}, " s", "&deg;") +
-         "</div>\n";
+    const std::string bone_name(SegmentSpokenName(bone));
+    curves.push_back(ViewObject{
+        {"index", std::to_string(s->index)},
+        {"milestone", MilestoneName(in, s->index)},
+        {"bone", bone_name},
+        {"chart", LineChart("curve-" + std::to_string(s->index),
+                            bone_name + " angle in degrees over the part, expert and player",
+                            {expert, player}, " s", "\u00b0")}});
   }
-  h += "</div>\n";
+  return curves;
+}
 
-  h += "<h2>Smoothness per milestone</h2>\n<p>Spectral arc length (SPARC) of the angular speed, "
-       "shown "
-       "as &minus;SPARC: lower is smoother.</p>\n";
+// What report_body.html shows.
+View ReportView(const ReportInput& in) {
+  const Feedback& fb = in.feedback;
+  View view;
+  ViewList cards;
+  for (const auto& [title, v] :
+       {std::pair{"Score", fb.overall.score}, std::pair{"Pose", fb.overall.pose_score},
+        std::pair{"Timing", fb.overall.timing_score},
+        std::pair{"Smoothness", fb.overall.smoothness_score}}) {
+    cards.push_back(ViewObject{{"title", title}, {"value", Num(v, 0)}});
+  }
+  view.set("cards", cards);
+  if (fb.worst_segment > 0) view.set("weakest_part", MilestoneName(in, fb.worst_segment));
+
+  std::vector<std::string> labels;
+  std::vector<double> pose, timing, smooth, combined, sparc_p, sparc_e;
+  ViewList rows;
+  for (const SegmentFeedback& s : fb.segments) {
+    const std::string name = MilestoneName(in, s.index);
+    labels.push_back(std::to_string(s.index) + " " + name.substr(0, name.find(" (")));
+    pose.push_back(s.pose.score);
+    timing.push_back(s.timing.score);
+    smooth.push_back(s.smoothness.score);
+    combined.push_back(s.score);
+    sparc_p.push_back(-s.smoothness.player_sparc);
+    sparc_e.push_back(-s.smoothness.expert_sparc);
+    rows.push_back(SegmentRow(in, s));
+  }
+  view.set(
+      "scores_chart",
+      BarChart("scores-chart",
+               "Pose, timing, smoothness and combined score of each milestone, 0 to 100", labels,
+               {{"pose", pose}, {"timing", timing}, {"smoothness", smooth}, {"combined", combined}},
+               0, 100));
+  view.set("rows", rows);
+  if (std::any_of(fb.segments.begin(), fb.segments.end(),
+                  [](const SegmentFeedback& s) { return s.skipped; })) {
+    view.set("any_skipped", View(true));
+  }
+  view.set("curves", WeakestCurves(in));
+
   double sparc_top = 4.0;
   for (double v : sparc_p) {
     if (std::isfinite(v)) sparc_top = std::max(sparc_top, std::ceil(v));
   }
-  h += BarChart("smoothness-chart",
-                "Minus SPARC of each milestone, player and expert: lower is smoother", labels,
-                {{"player", sparc_p}, {"expert", sparc_e}}, 0, sparc_top, "");
+  view.set("smoothness_chart",
+           BarChart("smoothness-chart",
+                    "Minus SPARC of each milestone, player and expert: lower is smoother", labels,
+                    {{"player", sparc_p}, {"expert", sparc_e}}, 0, sparc_top));
 
-  h += "\n<h2>Progress</h2>\n";
   if (in.progress.size() < 2) {
-    h += "<p id=\"progress\">This is the first session";
-    h += in.progress.empty() ? "." : " on record.";
-    h += "</p>\n";
+    View first = ViewObject{};
+    if (!in.progress.empty()) first.set("on_record", View(true));
+    view.set("first_session", first);
   } else {
-    h += "<div id=\"progress\">" + ProgressChart("progress-chart", in.progress) +
-         "<p>Sessions 1 to " + std::to_string(in.progress.size()) + ", from " +
-         HtmlEscape(in.progress.front().date) + " to " + HtmlEscape(in.progress.back().date) +
-         ".</p></div>\n";
+    view.set("progress", ViewObject{{"chart", ProgressChartView("progress-chart", in.progress)},
+                                    {"count", std::to_string(in.progress.size())},
+                                    {"from", in.progress.front().date},
+                                    {"to", in.progress.back().date}});
   }
-  return h;
+  return view;
 }
+
+}  // namespace
+
+std::string ProgressChart(const std::string& id, const std::vector<ProgressEntry>& progress) {
+  return ReportTemplates().Render("line_chart", ProgressChartView(id, progress));
+}
+
+std::string RenderReportBody(const ReportInput& in) {
+  return ReportTemplates().Render("report_body", ReportView(in));
+}
+
+std::string RenderReportHtml(const ReportInput& in) {
+  View view = ReportView(in);
+  view.set("css", ReportCss());
+  view.set("patient", in.patient);
+  view.set("routine", in.routine ? in.routine->title : in.expert.info.routine);
+  view.set("date", in.date);
+  Optional(view, "take", in.session);
+  return ReportTemplates().Render("report_page", view);
+}
+
+std::string CheckReportTemplates() { return ReportTemplates().CheckAll(); }
 
 }  // namespace emotion::client

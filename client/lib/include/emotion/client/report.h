@@ -1,7 +1,9 @@
 // The therapist's report: the overall scores, a table and charts per milestone, the joint angles
-// of the weakest parts and the progress, with inline SVG charts drawn here. emotionctl writes it as
-// one self-contained page (no external assets); the web portal shows the same body as its session
-// page. Pure: it formats what it is given. FetchReport (report_source.h) gathers it from a server.
+// of the weakest parts and the progress, with inline SVG charts. The markup is templates in
+// client/lib/templates/ (templates.h); this lays out the charts and hands the figures to them.
+// emotionctl writes it as one self-contained page (no external assets); the web portal shows the
+// same body as its session page. Pure: it formats what it is given. FetchReport (report_source.h)
+// gathers it from a server.
 #pragma once
 
 #include <optional>
@@ -29,10 +31,10 @@ struct ReportInput {
   std::vector<ProgressEntry> progress;  // oldest first; may be empty
 };
 
-// The whole page, its style sheet inline.
+// The whole page, its style sheet inline (report_page.html).
 std::string RenderReportHtml(const ReportInput& in);
 // The sections alone (from the first <h2> on), for a page of the caller's: no inline style or
-// script, so a strict Content-Security-Policy holds; ReportCss() styles it.
+// script, so a strict Content-Security-Policy holds; ReportCss() styles it (report.css).
 std::string RenderReportBody(const ReportInput& in);
 const std::string& ReportCss();
 
@@ -45,7 +47,7 @@ std::string ProgressChart(const std::string& id, const std::vector<ProgressEntry
 std::vector<double> JointAngleCurve(const Take& take, std::size_t first, std::size_t last,
                                     Segment segment, const Pose& reference);
 
-// Escapes &, <, >, " and ' for HTML text and attributes.
-std::string HtmlEscape(const std::string& text);
+// What is wrong with the report's templates (TemplateSet::CheckAll), or empty.
+std::string CheckReportTemplates();
 
 }  // namespace emotion::client

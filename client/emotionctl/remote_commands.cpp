@@ -91,19 +91,6 @@ std::string ReadSecret(const std::string& prompt, std::ostream& err) {
 
 std::string Date(std::int64_t unix_s) { return client::DateText(unix_s); }
 
-const char* RoleName(v1::Role r) {
-  switch (r) {
-    case v1::ROLE_PLAYER:
-      return "player";
-    case v1::ROLE_THERAPIST:
-      return "therapist";
-    case v1::ROLE_ADMIN:
-      return "admin";
-    default:
-      return "?";
-  }
-}
-
 bool ParseId(const std::string& text, std::int64_t* out) {
   if (text.empty() || text.size() > 18) return false;
   for (char c : text) {
@@ -272,7 +259,8 @@ int Login(Remote& r) {
     return Fail(r.err(), s.message());
   }
   r.out() << "logged in to " << r.server() << " as " << resp.account().name() << " ("
-          << RoleName(resp.account().role()) << ") until " << Date(resp.expires_unix()) << " UTC\n";
+          << v1::RoleName(resp.account().role()) << ") until " << Date(resp.expires_unix())
+          << " UTC\n";
   return kExitOk;
 }
 
@@ -293,8 +281,8 @@ int WhoAmI(Remote& r) {
   if (grpc::Status s = r.accounts()->WhoAmI(ctx.get(), v1::WhoAmIRequest(), &me); !s.ok()) {
     return r.Failed(s);
   }
-  r.out() << me.name() << " (" << RoleName(me.role()) << ", id " << me.id() << ") on " << r.server()
-          << "\n";
+  r.out() << me.name() << " (" << v1::RoleName(me.role()) << ", id " << me.id() << ") on "
+          << r.server() << "\n";
   return kExitOk;
 }
 
@@ -573,7 +561,7 @@ int Account(Remote& r) {
   if (grpc::Status s = r.accounts()->Register(ctx.get(), req, &account); !s.ok()) {
     return r.Failed(s);
   }
-  r.out() << "created " << RoleName(account.role()) << " " << account.name() << " (id "
+  r.out() << "created " << v1::RoleName(account.role()) << " " << account.name() << " (id "
           << account.id() << ")\n";
   return kExitOk;
 }

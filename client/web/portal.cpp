@@ -125,19 +125,6 @@ std::string Lower(std::string s) {
   return s;
 }
 
-const char* RoleWord(v1::Role r) {
-  switch (r) {
-    case v1::ROLE_PLAYER:
-      return "player";
-    case v1::ROLE_THERAPIST:
-      return "therapist";
-    case v1::ROLE_ADMIN:
-      return "admin";
-    default:
-      return "unknown";
-  }
-}
-
 std::string NameOf(const v1::Account& a) {
   return a.display_name().empty() ? a.name() : a.display_name();
 }
@@ -167,7 +154,7 @@ BodyDimensions DrawnBody() { return BodyDimensions::ForHeight(1.75); }
 View UserView(const User& u) {
   return ViewObject{{"id", std::to_string(u.account.id())},
                     {"name", NameOf(u.account)},
-                    {"role", RoleWord(u.account.role())},
+                    {"role", v1::RoleName(u.account.role())},
                     {"staff", u.staff()},
                     {"admin", u.admin()}};
 }
@@ -1024,7 +1011,7 @@ Response Portal::Impl::Admin(const User& u, const std::string& notice, const std
                           {"name", a.name()},
                           {"display_name", a.display_name()},
                           {"shown_as", NameOf(a)},
-                          {"role", RoleWord(a.role())}};
+                          {"role", v1::RoleName(a.role())}};
     if (a.role() == v1::ROLE_THERAPIST) therapists.push_back(row);
     if (a.role() == v1::ROLE_PLAYER) players.push_back(row);
     accounts_rows.push_back(std::move(row));
@@ -1061,7 +1048,7 @@ Response Portal::Impl::CreateAccount(const Request& req, const User& u) {
   }
   if (!s.ok()) return Status(s, &u);
   return Admin(u,
-               "Created " + std::string(RoleWord(created.role())) + " " + created.name() +
+               "Created " + std::string(v1::RoleName(created.role())) + " " + created.name() +
                    " (number " + std::to_string(created.id()) + ").",
                "");
 }

@@ -67,25 +67,17 @@ target_compile_definitions(server_tests PRIVATE
   EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>"
   EMOTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(server_tests emotion-server emotionctl)
-# Each release's API (tests/data/upgrades/VERSION/proto) and today's as descriptor sets, for the
-# test that today's only adds to each (upgrade_test.cpp).
-set(EMOTION_API_SETS "")
-foreach(version 0.1 0.2 0.3 0.4 0.5 current)
-  if(version STREQUAL "current")
-    set(api_dir ${PROJECT_SOURCE_DIR}/proto)
-  else()
-    set(api_dir ${PROJECT_SOURCE_DIR}/tests/data/upgrades/${version}/proto)
-  endif()
-  file(GLOB api_protos ${api_dir}/emotion/v1/*.proto)
-  set(api_set ${CMAKE_CURRENT_BINARY_DIR}/api-${version}.pb)
-  add_custom_command(OUTPUT ${api_set}
-    COMMAND ${Protobuf_PROTOC_EXECUTABLE} --include_imports --descriptor_set_out=${api_set} -I ${api_dir} ${api_protos}
-    DEPENDS ${api_protos} VERBATIM)
-  list(APPEND EMOTION_API_SETS ${api_set})
-endforeach()
-add_custom_target(emotion_api_sets DEPENDS ${EMOTION_API_SETS})
+# Today's API as a descriptor set, for the test that it only adds to each release's
+# (tests/data/upgrades/VERSION/api.pb; upgrade_test.cpp).
+file(GLOB api_protos ${PROJECT_SOURCE_DIR}/proto/emotion/v1/*.proto)
+set(EMOTION_API_SET ${CMAKE_CURRENT_BINARY_DIR}/api-current.pb)
+add_custom_command(OUTPUT ${EMOTION_API_SET}
+  COMMAND ${Protobuf_PROTOC_EXECUTABLE} --include_imports --descriptor_set_out=${EMOTION_API_SET}
+          -I ${PROJECT_SOURCE_DIR}/proto ${api_protos}
+  DEPENDS ${api_protos} VERBATIM)
+add_custom_target(emotion_api_sets DEPENDS ${EMOTION_API_SET})
 add_dependencies(server_tests emotion_api_sets)
-target_compile_definitions(server_tests PRIVATE EMOTION_API_SETS_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+target_compile_definitions(server_tests PRIVATE EMOTION_API_SET="${EMOTION_API_SET}")
 catch_discover_tests(server_tests TEST_PREFIX "server: " TEST_SPEC "~[postgres]"
                      EXTRA_ARGS -w NoTests)
 

@@ -193,10 +193,13 @@ TEST_CASE("upgrade: a comparison finds a changed reply, a missing block and a ch
   CHECK(CompareSnapshots(expected, fewer).size() == 1);
 }
 
-// A release's API, or today's, from its descriptor set (tests/server/CMakeLists.txt makes them).
+// A release's API from its descriptor set in the fixtures, or today's ("current") from the one
+// tests/server/CMakeLists.txt makes.
 std::unique_ptr<google::protobuf::DescriptorPool> ApiOf(const std::string& version) {
   google::protobuf::FileDescriptorSet set;
-  const std::string bytes = ReadFile(std::string(EMOTION_API_SETS_DIR) + "/api-" + version + ".pb");
+  const std::string bytes = ReadFile(version == "current" ? std::string(EMOTION_API_SET)
+                                                          : kFixtures + version + "/api.pb");
+  REQUIRE(!bytes.empty());
   REQUIRE(set.ParseFromString(bytes));
   auto pool = std::make_unique<google::protobuf::DescriptorPool>();
   for (const google::protobuf::FileDescriptorProto& file : set.file()) {
@@ -300,7 +303,7 @@ TEST_CASE("upgrade: the API comparison finds a field renumbered, a method gone a
           "[sqlite]") {
   const auto now = ApiOf("current");
   google::protobuf::FileDescriptorSet set;
-  REQUIRE(set.ParseFromString(ReadFile(std::string(EMOTION_API_SETS_DIR) + "/api-0.5.pb")));
+  REQUIRE(set.ParseFromString(ReadFile(kFixtures + "0.5/api.pb")));
   for (google::protobuf::FileDescriptorProto& file : *set.mutable_file()) {
     for (google::protobuf::DescriptorProto& m : *file.mutable_message_type()) {
       if (m.name() == "PoseFrame") m.mutable_field(1)->set_number(9);

@@ -5,6 +5,19 @@
 
 namespace emotion::v1 {
 
+inline const char* RoleName(Role r) {
+  switch (r) {
+    case ROLE_PLAYER:
+      return "player";
+    case ROLE_THERAPIST:
+      return "therapist";
+    case ROLE_ADMIN:
+      return "admin";
+    default:
+      return "?";
+  }
+}
+
 inline const char* SessionStateName(SessionState s) {
   switch (s) {
     case SESSION_STATE_ACTIVE:

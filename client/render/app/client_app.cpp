@@ -30,15 +30,8 @@ int Fail(const std::string& what) {
 }
 
 Result<std::unique_ptr<ViewSource>> OpenSource(const ClientOptions& o) {
-  if (o.session != 0 || o.history) {
-    RemoteOptions r;
-    r.server = o.server;
-    r.session = o.session;
-    r.token_file = o.token_file;
-    r.ca_file = o.ca_file;
-    r.history = o.history;
-    r.agent = o.agent;
-    Result<std::unique_ptr<WatchSession>> remote = OpenWatchSession(r);
+  if (o.remote.session != 0 || o.remote.history) {
+    Result<std::unique_ptr<WatchSession>> remote = OpenWatchSession(o.remote);
     if (!remote.ok()) return remote.status();
     // A screenshot of a live session wants the first pose in it.
     if (o.headless) (*remote)->AwaitPose(std::chrono::seconds(3));
@@ -275,13 +268,8 @@ int Bench(const ClientOptions& o, ViewSource& source, Mode mode) {
 
 // The remote options of a session to watch, from the command line's log-in.
 RemoteOptions RemoteOf(const ClientOptions& o, std::int64_t session) {
-  RemoteOptions r;
-  r.server = o.server;
+  RemoteOptions r = o.remote;
   r.session = session;
-  r.token_file = o.token_file;
-  r.ca_file = o.ca_file;
-  r.history = o.history;
-  r.agent = o.agent;
   return r;
 }
 

@@ -41,18 +41,21 @@ Status ReadSize(const std::string& v, ClientOptions& o) {
 
 void DeclareFlags(ops::Flags& flags, ClientOptions& o) {
   constexpr std::int64_t kMaxId = std::numeric_limits<std::int64_t>::max();
-  flags.Text("--server", &o.server, "HOST:PORT", "the session server (default: the log-in file's)")
-      .Integer("--session", &o.session, 1, kMaxId, "ID", "watch this live session")
-      .Text("--token-file", &o.token_file, "FILE",
+  flags
+      .Text("--server", &o.remote.server, "HOST:PORT",
+            "the session server (default: the log-in file's)")
+      .Integer("--session", &o.remote.session, 1, kMaxId, "ID", "watch this live session")
+      .Text("--token-file", &o.remote.token_file, "FILE",
             "the log-in (default $XDG_CONFIG_HOME/emotion/token)")
-      .Text("--ca", &o.ca_file, "FILE", "the server's CA certificate (PEM): talk to it over TLS")
-      .Text("--agent", &o.agent, "HOST:PORT|off",
+      .Text("--ca", &o.remote.ca_file, "FILE",
+            "the server's CA certificate (PEM): talk to it over TLS")
+      .Text("--agent", &o.remote.agent, "HOST:PORT|off",
             "the capture agent on this PC whose avatar is shown while it streams the session "
             "(default 127.0.0.1:50052)")
       .Text("--take", &o.take, "FILE", "a player's take, offline")
       .Text("--expert", &o.expert, "FILE", "the expert's take (default: the routine's)")
       .Text("--routine", &o.routine, "ID", "the routine when no take names one (sun-salutation)")
-      .Switch("--history", &o.history,
+      .Switch("--history", &o.remote.history,
               "the logged-in player's sessions (needs --server or the token file)")
       .Text("--record", &o.record, "ROUTINE",
             "record yourself as the routine's expert (a therapist: Record expert and Stop in the "
@@ -97,9 +100,9 @@ Status SanitizeOptions(ClientOptions& o) {
     // An expert take alone is still worth showing: as expert playback.
     o.mode = Mode::kExpert;
   }
-  if (o.session != 0 && !o.take.empty())
+  if (o.remote.session != 0 && !o.take.empty())
     return Status::InvalidArgument("--session and --take exclude each other");
-  if (!o.record.empty() && (o.session != 0 || o.history || !o.take.empty())) {
+  if (!o.record.empty() && (o.remote.session != 0 || o.remote.history || !o.take.empty())) {
     return Status::InvalidArgument(
         "--record starts a session of its own: not with --session, --history or --take");
   }

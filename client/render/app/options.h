@@ -8,24 +8,21 @@
 #include "emotion/status.h"
 #include "model/view.h"
 #include "ops/flags.h"
+#include "remote/watch_session.h"
 #include "scene/camera.h"
 
 namespace emotion::render {
 
 struct ClientOptions {
-  // Sources: a live session, takes on disk, or the player's history.
-  std::string server;  // HOST:PORT; empty: from the token file when --session is given
-  std::int64_t session = 0;
-  std::string token_file;  // default $XDG_CONFIG_HOME/emotion/token (~/.config/...)
-  std::string ca_file;     // PEM roots for TLS; empty: plaintext (loopback, tests)
-  std::string take;        // the player's take file
-  std::string expert;      // the expert's take file; default: the routine's generated expert
-  std::string routine;     // default: the take's routine, else sun-salutation
-  bool history = false;
+  // Sources: a live session or the player's history (the server, the log-in, the capture agent
+  // beside the client), takes on disk.
+  RemoteOptions remote;
+  std::string take;     // the player's take file
+  std::string expert;   // the expert's take file; default: the routine's generated expert
+  std::string routine;  // default: the take's routine, else sun-salutation
   // --record ROUTINE: the therapist records themself as an expert of the routine, with Record
   // expert and Stop in the calibration panel (docs/client.md, "Recording an expert").
   std::string record;
-  std::string agent;  // the capture agent beside the client; empty: its default, "off": none
 
   std::optional<Mode> mode;  // default: by source (live session's mode, playback for a take)
   CameraPreset camera = CameraPreset::kThreeQuarter;

@@ -23,9 +23,10 @@ option(EMOTION_FUZZ "Build the libFuzzer targets for the parsers of untrusted by
 # built with these clang sanitizers, e.g. -DEMOTION_SANITIZE=address,undefined or =thread.
 set(EMOTION_SANITIZE "" CACHE STRING "Sanitizers for every target (clang), e.g. address,undefined")
 if(EMOTION_SANITIZE)
-  # A sanitized tree is for running the tests: -O1 as clang's sanitizer manuals advise, and only the
-  # line tables a sanitizer's stack trace needs, which builds it a tenth faster than -O2 -g.
-  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -gline-tables-only -DNDEBUG")
+  # A sanitized tree is for running the tests: only the line tables a sanitizer's stack trace
+  # needs, which builds it a tenth faster than full debug information. -O2 still: the coach's
+  # tests run half as long again at -O1, and building at -O1 gains little.
+  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -gline-tables-only -DNDEBUG")
   add_compile_options(-fsanitize=${EMOTION_SANITIZE} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${EMOTION_SANITIZE})

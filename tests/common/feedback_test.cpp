@@ -451,28 +451,27 @@ TEST_CASE("A 3 Hz, 4 degree tremor in one segment makes that segment the least s
 }
 
 TEST_CASE("A held fault reads the same in every pose, for a lean about any horizontal axis") {
-  // Held through the segment: the fault is on in the segments before and after too, so its fade
-  // in and out lies outside; in the first and last segment it is on everywhere.
-  const std::size_t n = Sun().milestones.size();
+  // Held through the whole take, so no pose sees it fade in or out: one take a fault, and every
+  // milestone's segment of it must read the same.
   for (const Vec3& axis : {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0), Vec3(1, -2, 0)}) {
     for (Segment bone :
          {Segment::kPelvis, Segment::kChest, Segment::kUpperArmR, Segment::kThighL}) {
       for (double d : {5.0, 12.0, 30.0}) {
-        for (std::uint32_t k = 1; k <= n; ++k) {
-          CAPTURE(axis.x, axis.y, SegmentName(bone), d, k);
-          SyntheticPlayerOptions o;
-          JointFault f;
-          f.segment = bone;
-          f.axis = axis;
-          f.degrees = d;
-          if (k > 1 && k < n) f.in_segments = {k - 1, k, k + 1};
-          o.faults = {f};
-          const SegmentFeedback s = Rate(Player(o)).segments[k - 1];
+        SyntheticPlayerOptions o;
+        JointFault f;
+        f.segment = bone;
+        f.axis = axis;
+        f.degrees = d;
+        o.faults = {f};
+        const Feedback fb = Rate(Player(o));
+        REQUIRE(fb.segments.size() == Sun().milestones.size());
+        // The Euler distance of the error (not of the two orientations) is the same everywhere.
+        const EulerDeg e = EulerFromQuat(AxisAngleDeg(glm::normalize(axis), d));
+        const double euler = (std::abs(e.yaw) + std::abs(e.pitch) + std::abs(e.roll)) / 3;
+        for (const SegmentFeedback& s : fb.segments) {
+          CAPTURE(axis.x, axis.y, SegmentName(bone), d, s.index);
           CHECK(s.bones[Index(bone)].geodesic_deg == Approx(d).epsilon(0.15));
-          // The Euler distance of the error (not of the two orientations) is the same everywhere.
-          const EulerDeg e = EulerFromQuat(AxisAngleDeg(glm::normalize(axis), d));
-          CHECK(s.bones[Index(bone)].euler_deg ==
-                Approx((std::abs(e.yaw) + std::abs(e.pitch) + std::abs(e.roll)) / 3).epsilon(0.15));
+          CHECK(s.bones[Index(bone)].euler_deg == Approx(euler).epsilon(0.15));
           if (bone == Segment::kPelvis) {
             // The whole body leans with it.
             for (Segment other : kAllSegments)

@@ -430,6 +430,13 @@ struct HttpServer::Impl {
                              bool keep_alive);
   template <class Stream>
   net::awaitable<void> WriteStream(Stream& stream, Response response, unsigned version);
+  // The answer to a request refused before any page saw it (malformed, too large, badly
+  // framed), counted as every answer is (on_answer, with no path), and the connection closed.
+  template <class Stream>
+  net::awaitable<void> Refuse(Stream& stream, const Request& refused, Response response) {
+    if (options.on_answer) options.on_answer(refused, response.status);
+    co_await Write(stream, refused, std::move(response), false);
+  }
   net::awaitable<void> ServePlain(tcp::socket socket);
   net::awaitable<void> ServeTls(tcp::socket socket);
 };
@@ -531,11 +538,10 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
     Request refused;  // what an answer to a request refused unread is written for
     refused.secure = secure;
     if (bad_framing) {
-      co_await Write(stream, refused,
-                     ProtocolError(400,
-                                   "Transfer-Encoding must be exactly 'chunked', alone, "
-                                   "without a Content-Length."),
-                     false);
+      co_await Refuse(stream, refused,
+                      ProtocolError(400,
+                                    "Transfer-Encoding must be exactly 'chunked', alone, "
+                                    "without a Content-Length."));
       co_return;
     }
     // Held until this request's answer is written.
@@ -566,7 +572,7 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
           : ec == http::error::header_limit
               ? ProtocolError(431, "The request's headers are too large.")
               : ProtocolError(400, "The request is not valid HTTP/1.1: " + ec.message() + ".");
-      co_await Write(stream, refused, std::move(r), false);
+      co_await Refuse(stream, refused, std::move(r));
       co_return;
     }
     http::request<http::string_body> msg = parser.release();
@@ -574,7 +580,7 @@ net::awaitable<void> HttpServer::Impl::Serve(Stream& stream, bool secure) {
     const bool keep_alive = msg.keep_alive();
     auto parsed = ToRequest(msg, secure, peer);
     if (Response* answer = std::get_if<Response>(&parsed)) {
-      co_await Write(stream, refused, std::move(*answer), false);
+      co_await Refuse(stream, refused, std::move(*answer));
       co_return;
     }
     auto req = std::make_shared<const Request>(std::move(std::get<Request>(parsed)));

@@ -112,8 +112,9 @@ struct HttpOptions {
   std::chrono::milliseconds write_timeout{30000};    // for one write to a client to drain
   std::chrono::milliseconds keepalive_every{15000};
   int handler_threads = 4;
-  // Called on the I/O thread with every request the handler answered and its status, before the
-  // answer is written: for counting (WebMetrics), so it must be quick.
+  // Called on the I/O thread with every request answered and its status, before the answer is
+  // written: for counting (WebMetrics), so it must be quick. A request refused before any
+  // handler saw it (malformed, too large, badly framed) comes with no path.
   std::function<void(const Request& request, int status)> on_answer;
 };
 

@@ -1426,7 +1426,8 @@ Response Portal::Impl::Route(const Request& req) {
 }
 
 std::string PageOfPath(const std::string& path) {
-  if (path.size() > 512) return "other";  // no page has so long a path
+  // No page has so long a path; a request refused before any page saw it has none at all.
+  if (path.size() > 512 || path.empty() || path[0] != '/') return "other";
   const std::vector<std::string> parts = SplitPath(path);
   if (parts.size() == 2 && parts[0] == "static") return "/static/*";
   std::string page;

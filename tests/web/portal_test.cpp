@@ -598,6 +598,21 @@ TEST_CASE("metrics: a page is its route, whatever the path") {
   CHECK(web::PageOfPath(std::string(100000, '/') + "x") == "other");
 }
 
+namespace {
+
+// The value of `series` ("name{labels}") in what `scraper`'s /metrics serves, 0 when not counted.
+double MetricValue(WebClient& scraper, const std::string& series) {
+  const HttpReply r = scraper.Get("/metrics");
+  REQUIRE(r.status == 200);
+  std::istringstream lines(r.body);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind(series + " ", 0) == 0) return std::stod(line.substr(series.size() + 1));
+  }
+  return 0.0;
+}
+
+}  // namespace
+
 TEST_CASE("metrics: the portal's answers by page and code, and its open event streams", "[web]") {
   web::WebMetrics metrics;
   PortalWorld w([&metrics](web::HttpOptions& h) {
@@ -610,15 +625,7 @@ TEST_CASE("metrics: the portal's answers by page and code, and its open event st
                                        [&] { metrics.SetOpenStreams(w.http->open_streams()); });
   REQUIRE(listener.ok());
   WebClient scraper((*listener)->port());
-  auto value = [&](const std::string& series) {
-    const HttpReply r = scraper.Get("/metrics");
-    REQUIRE(r.status == 200);
-    std::istringstream lines(r.body);
-    for (std::string line; std::getline(lines, line);) {
-      if (line.rfind(series + " ", 0) == 0) return std::stod(line.substr(series.size() + 1));
-    }
-    return 0.0;  // not counted yet
-  };
+  auto value = [&](const std::string& series) { return MetricValue(scraper, series); };
 
   WebClient anonymous = w.Browser();
   CHECK(anonymous.Get("/patients/12").status == 303);  // to the sign-in
@@ -1008,6 +1015,31 @@ std::string RawAll(int port, const std::string& text) {
 }
 
 }  // namespace
+
+TEST_CASE("metrics: requests refused before any page are counted, under no page", "[web]") {
+  web::WebMetrics metrics;
+  PortalWorld w([&metrics](web::HttpOptions& h) {
+    h.on_answer = [&metrics](const web::Request& r, int status) {
+      metrics.Answered(r.path, status);
+    };
+  });
+  auto listener = ops::Listener::Start("127.0.0.1:0", metrics.registry(), [] {});
+  REQUIRE(listener.ok());
+  WebClient scraper((*listener)->port());
+  const int port = w.http->port();
+  CHECK(Raw(port, "GET /login HTTP/1.1\r\nHost: x\r\nX-Filler: " + std::string(20000, 'a') +
+                      "\r\n\r\n") == "HTTP/1.1 431 Request Header Fields Too Large");
+  CHECK(Raw(port, "POST /login HTTP/1.1\r\nHost: x\r\nContent-Length: 2097152\r\n\r\nname=a") ==
+        "HTTP/1.1 413 Payload Too Large");
+  CHECK(Raw(port, "GARBAGE\r\n\r\n").rfind("HTTP/1.1 400", 0) == 0);
+  CHECK(Raw(port, "GET nothing HTTP/1.1\r\nHost: x\r\n\r\n").rfind("HTTP/1.1 400", 0) == 0);
+  CHECK(MetricValue(scraper, R"(emotion_web_requests_total{code="431",page="other"})") == 1);
+  CHECK(MetricValue(scraper, R"(emotion_web_requests_total{code="413",page="other"})") == 1);
+  CHECK(MetricValue(scraper, R"(emotion_web_requests_total{code="400",page="other"})") == 2);
+  // None of them is taken for a page's.
+  CHECK(MetricValue(scraper, R"(emotion_web_requests_total{code="431",page="/login"})") == 0);
+  CHECK(MetricValue(scraper, R"(emotion_web_requests_total{code="400",page="/"})") == 0);
+}
 
 TEST_CASE("bad requests: too large, malformed, too slow", "[web]") {
   PortalWorld w([](web::HttpOptions& h) { h.request_timeout = 500ms; });

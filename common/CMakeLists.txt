@@ -10,19 +10,18 @@ set(EMOTION_ROUTINE_FILES
 set(EMOTION_ROUTINE_TAKES
   ${CMAKE_CURRENT_SOURCE_DIR}/routines/sun-salutation-a.take
 )
-# Writes OUT, a C++ file holding FILES, with the script SCRIPT (embed_routines.cmake, embed_takes.cmake).
-function(emotion_embed out script files)
-  add_custom_command(
-    OUTPUT ${out}
-    COMMAND ${CMAKE_COMMAND} -DOUT=${out} "-DFILES=${files}" -P ${CMAKE_CURRENT_SOURCE_DIR}/${script}
-    DEPENDS ${files} ${CMAKE_CURRENT_SOURCE_DIR}/${script}
-    COMMENT "Embedding ${script}"
-    VERBATIM)
-endfunction()
 set(EMOTION_ROUTINES_CPP ${CMAKE_CURRENT_BINARY_DIR}/builtin_routines.cpp)
+emotion_embed_files(kBuiltinRoutineFiles emotion ${EMOTION_ROUTINES_CPP} "the built-in routines"
+                    ${EMOTION_ROUTINE_FILES})
+# The takes are binary: embed_takes.cmake writes them as byte arrays.
 set(EMOTION_TAKES_CPP ${CMAKE_CURRENT_BINARY_DIR}/builtin_takes.cpp)
-emotion_embed(${EMOTION_ROUTINES_CPP} embed_routines.cmake "${EMOTION_ROUTINE_FILES}")
-emotion_embed(${EMOTION_TAKES_CPP} embed_takes.cmake "${EMOTION_ROUTINE_TAKES}")
+add_custom_command(
+  OUTPUT ${EMOTION_TAKES_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${EMOTION_TAKES_CPP} "-DFILES=${EMOTION_ROUTINE_TAKES}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_takes.cmake
+  DEPENDS ${EMOTION_ROUTINE_TAKES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_takes.cmake
+  COMMENT "Embedding the built-in routines' expert takes"
+  VERBATIM)
 
 add_library(emotion_common STATIC
   src/quat.cpp

@@ -15,8 +15,9 @@
 
 namespace emotion {
 
+// common/routines/*.routine, by file name (emotion_embed_files).
 extern const std::pair<std::string_view, std::string_view> kBuiltinRoutineFiles[];
-extern const std::size_t kBuiltinRoutineFileCount;
+extern const std::size_t kBuiltinRoutineFilesCount;
 extern const std::pair<std::string_view, std::string_view> kBuiltinTakeFiles[];
 extern const std::size_t kBuiltinTakeFileCount;
 
@@ -361,17 +362,24 @@ Result<Routine> ParseRoutine(std::string_view text, std::string_view file_name) 
   return Parser(file_name).Run(text);
 }
 
+namespace {
+
+// A built-in routine's id: its file's name without ".routine".
+std::string_view IdOfFile(std::string_view file) { return file.substr(0, file.rfind(".routine")); }
+
+}  // namespace
+
 std::vector<std::string> BuiltinRoutineIds() {
   std::vector<std::string> ids;
-  for (std::size_t i = 0; i < kBuiltinRoutineFileCount; ++i) {
-    ids.emplace_back(kBuiltinRoutineFiles[i].first);
+  for (std::size_t i = 0; i < kBuiltinRoutineFilesCount; ++i) {
+    ids.emplace_back(IdOfFile(kBuiltinRoutineFiles[i].first));
   }
   return ids;
 }
 
 std::string_view BuiltinRoutineText(std::string_view id) {
-  for (std::size_t i = 0; i < kBuiltinRoutineFileCount; ++i) {
-    if (kBuiltinRoutineFiles[i].first == id) return kBuiltinRoutineFiles[i].second;
+  for (std::size_t i = 0; i < kBuiltinRoutineFilesCount; ++i) {
+    if (IdOfFile(kBuiltinRoutineFiles[i].first) == id) return kBuiltinRoutineFiles[i].second;
   }
   return {};
 }

@@ -54,6 +54,7 @@ add_library(emotion_common STATIC
   src/synthetic.cpp
   src/json.cpp
   src/feedback_json.cpp
+  src/programme.cpp
   ${EMOTION_ROUTINES_CPP}
   ${EMOTION_TAKES_CPP}
 )

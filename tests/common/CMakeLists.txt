@@ -1,5 +1,6 @@
 add_executable(common_tests
   quat_test.cpp
+  programme_test.cpp
   skeleton_test.cpp
   calibration_test.cpp
   take_test.cpp

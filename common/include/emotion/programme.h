@@ -1,0 +1,101 @@
+// The home programme's rules (docs/programme.md): what a therapist prescribes, which sessions a
+// week it asks for, how far the patient has kept to it, and how a routine's gate tightens or
+// loosens with the patient's scores. Pure: the server, the client and the portal give it the
+// prescription, the days sessions were done on and today, and it answers; nothing here reads a
+// clock, so tests give it any calendar.
+//
+// Days are calendar days (std::chrono::sys_days) in the patient's own time: whoever asks turns a
+// session's time into the day it was done on where the patient lives. Weeks run Monday to Sunday
+// (ISO 8601).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "emotion/status.h"
+
+namespace emotion {
+
+using Day = std::chrono::sys_days;
+
+// "2026-12-25" (ISO 8601, the only form): the day, or an error naming what was wrong.
+Result<Day> ParseDay(std::string_view text);
+std::string DayText(Day day);
+// The Monday of `day`'s week.
+Day WeekStart(Day day);
+
+// How a routine's gate follows the patient: after `tighten_after` sessions in a row that score
+// over `tighten_above`, the tolerance narrows by `step_deg`; after `loosen_after` in a row under
+// `loosen_below`, it widens by as much; never past [min_tolerance_deg, max_tolerance_deg], the
+// bounds the therapist allows. A change starts the count again.
+struct Progression {
+  bool enabled = false;
+  double step_deg = 2;
+  int tighten_after = 3;
+  double tighten_above = 85;
+  int loosen_after = 2;
+  double loosen_below = 60;
+  double min_tolerance_deg = 5;
+  double max_tolerance_deg = 40;
+};
+
+// One routine of a programme with the gate's difficulty for this patient.
+struct PrescribedRoutine {
+  std::string routine_id;
+  double tolerance_deg = 15;  // the gate's starting tolerance (the routine's own is a default)
+  double hold_s = 1;          // how long a pose is held
+  Progression progression;
+};
+
+// How often: `times_per_week` sessions on any days, or on the given `days` of the week. Exactly
+// one of the two is set.
+struct Frequency {
+  int times_per_week = 0;
+  std::vector<std::chrono::weekday> days;
+};
+
+struct Prescription {
+  std::vector<PrescribedRoutine> routines;
+  Frequency frequency;
+  Day from{};   // the first day of the programme
+  Day until{};  // its last day, inclusive
+};
+
+// What is wrong with `p`, naming the field ("routines[1].tolerance_deg: ..."), or ok.
+Status CheckPrescription(const Prescription& p);
+
+// Sessions asked for over [first, last] (days outside the programme ask for none). With given
+// days, each of them in the range is one; with times a week, each week asks for its times, less
+// in a week the programme covers only part of (in proportion to the days it covers, rounded
+// down, at least one if it covers any day), and a week not yet over asks for what is due by
+// `last` in the same proportion.
+int SessionsDue(const Prescription& p, Day first, Day last);
+
+// How the patient keeps to the programme on `today`. A day counts once however many sessions
+// were done on it, days outside the programme not at all; a session on another day than a given
+// one still counts for its week, and a week's done never counts past what the week asks for.
+struct Adherence {
+  int due_this_week = 0;   // what this week asks for, by Sunday
+  int done_this_week = 0;  // at most due_this_week
+  int left_this_week = 0;  // due_this_week - done_this_week
+  // Today is in the programme, no session was done today, and today is a given day or this week
+  // still asks for sessions.
+  bool due_today = false;
+  // Done against due by today, in percent (100 when nothing was due, never more): this week so
+  // far, and the four weeks that end with this one.
+  double week_percent = 100;
+  double four_weeks_percent = 100;
+  // Weeks in a row, back from the last one over, that asked for sessions and got them all; this
+  // week adds one once it has all it asks for.
+  int streak_weeks = 0;
+};
+Adherence ComputeAdherence(const Prescription& p, const std::vector<Day>& done_days, Day today);
+
+// The gate's tolerance for the next session of `r`, from the scores (0..100, oldest first) of
+// its sessions under this prescription: the starting tolerance moved by `r.progression`.
+double NextToleranceDeg(const PrescribedRoutine& r, const std::vector<double>& scores);
+
+}  // namespace emotion

@@ -1,0 +1,207 @@
+#include "emotion/programme.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "emotion/routine.h"
+
+namespace emotion {
+namespace {
+
+using std::chrono::days;
+
+constexpr std::size_t kMaxRoutines = 20;
+constexpr int kMaxTimesPerWeek = 14;  // twice a day
+constexpr int kMaxProgrammeDays = 3 * 366;
+
+int DaysIn(Day first, Day last) { return last < first ? 0 : (last - first).count() + 1; }
+
+Day Later(Day a, Day b) { return a < b ? b : a; }
+Day Earlier(Day a, Day b) { return a < b ? a : b; }
+
+bool GivenDay(const Frequency& f, Day day) {
+  const std::chrono::weekday wd{day};
+  return std::find(f.days.begin(), f.days.end(), wd) != f.days.end();
+}
+
+// What the week starting on Monday `week` asks for, by the end of `last` (a day in that week).
+int DueInWeek(const Prescription& p, Day week, Day last) {
+  const Day first = Later(week, p.from), end = Earlier(last, p.until);
+  if (end < first) return 0;
+  if (!p.frequency.days.empty()) {
+    int n = 0;
+    for (Day d = first; d <= end; d += days(1)) n += GivenDay(p.frequency, d) ? 1 : 0;
+    return n;
+  }
+  const int covered = DaysIn(Later(week, p.from), Earlier(week + days(6), p.until));
+  const int times = p.frequency.times_per_week;
+  const int whole = covered == 7 ? times : std::max(1, times * covered / 7);
+  const int elapsed = DaysIn(first, end);
+  return elapsed == covered ? whole : whole * elapsed / covered;
+}
+
+// The days done in [first, last] within the programme, at most `cap`.
+int DoneIn(const Prescription& p, const std::set<Day>& done, Day first, Day last, int cap) {
+  first = Later(first, p.from);
+  last = Earlier(last, p.until);
+  int n = 0;
+  for (auto it = done.lower_bound(first); it != done.end() && *it <= last; ++it) ++n;
+  return std::min(n, cap);
+}
+
+double Percent(int done, int due) { return due == 0 ? 100.0 : std::min(100.0, 100.0 * done / due); }
+
+Status Field(const std::string& where, const std::string& what) {
+  return Status::InvalidArgument(where + ": " + what);
+}
+
+Status CheckRoutine(const PrescribedRoutine& r, const std::string& at) {
+  if (!ValidRoutineId(r.routine_id))
+    return Field(at + ".routine_id", "'" + r.routine_id + "' is no routine id");
+  if (!(r.tolerance_deg > 0 && r.tolerance_deg <= 90))
+    return Field(at + ".tolerance_deg", "must be over 0 and at most 90 degrees");
+  if (!(r.hold_s >= 0 && r.hold_s <= 60))
+    return Field(at + ".hold_s", "must be from 0 to 60 seconds");
+  const Progression& g = r.progression;
+  if (!g.enabled) return Status::Ok();
+  const std::string pg = at + ".progression";
+  if (!(g.step_deg > 0 && g.step_deg <= 20))
+    return Field(pg + ".step_deg", "must be over 0 and at most 20 degrees");
+  if (g.tighten_after < 1 || g.tighten_after > 100 || g.loosen_after < 1 || g.loosen_after > 100)
+    return Field(pg, "a change must follow 1 to 100 sessions in a row");
+  if (!(g.tighten_above >= 0 && g.tighten_above <= 100 && g.loosen_below >= 0 &&
+        g.loosen_below <= 100))
+    return Field(pg, "the scores that tighten and loosen are from 0 to 100");
+  if (!(g.loosen_below < g.tighten_above))
+    return Field(pg, "the score that loosens must be under the one that tightens");
+  if (!(g.min_tolerance_deg > 0 && g.min_tolerance_deg <= r.tolerance_deg &&
+        r.tolerance_deg <= g.max_tolerance_deg && g.max_tolerance_deg <= 90))
+    return Field(pg, "the bounds must hold the starting tolerance, within 0 to 90 degrees");
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<Day> ParseDay(std::string_view text) {
+  const auto digits = [&](std::size_t from, std::size_t n) {
+    int v = 0;
+    for (std::size_t i = from; i < from + n; ++i) {
+      if (text[i] < '0' || text[i] > '9') return -1;
+      v = v * 10 + (text[i] - '0');
+    }
+    return v;
+  };
+  if (text.size() != 10 || text[4] != '-' || text[7] != '-')
+    return Status::InvalidArgument("'" + std::string(text.substr(0, 40)) +
+                                   "' is no day: write it as 2026-12-25");
+  const int y = digits(0, 4), m = digits(5, 2), d = digits(8, 2);
+  const std::chrono::year_month_day ymd{std::chrono::year(y), std::chrono::month(m),
+                                        std::chrono::day(d)};
+  if (y < 2000 || m < 0 || d < 0 || !ymd.ok())
+    return Status::InvalidArgument("'" + std::string(text) + "' is no day there is (2000 on)");
+  return Day(ymd);
+}
+
+std::string DayText(Day day) {
+  const std::chrono::year_month_day ymd{day};
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%04d-%02u-%02u", static_cast<int>(ymd.year()),
+                static_cast<unsigned>(ymd.month()), static_cast<unsigned>(ymd.day()));
+  return buf;
+}
+
+Day WeekStart(Day day) {
+  const std::chrono::weekday wd{day};
+  return day - days(wd.iso_encoding() - 1);
+}
+
+Status CheckPrescription(const Prescription& p) {
+  if (p.routines.empty() || p.routines.size() > kMaxRoutines)
+    return Field("routines", "a programme has 1 to 20 routines");
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < p.routines.size(); ++i) {
+    const std::string at = "routines[" + std::to_string(i) + "]";
+    if (Status s = CheckRoutine(p.routines[i], at); !s.ok()) return s;
+    if (!ids.insert(p.routines[i].routine_id).second)
+      return Field(at + ".routine_id", p.routines[i].routine_id + " is in the programme twice");
+  }
+  const Frequency& f = p.frequency;
+  if ((f.times_per_week != 0) == !f.days.empty())
+    return Field("frequency", "either times a week or the days of the week, not both");
+  if (f.days.empty() && (f.times_per_week < 1 || f.times_per_week > kMaxTimesPerWeek))
+    return Field("frequency.times_per_week", "must be 1 to 14");
+  std::set<unsigned> seen;
+  for (const std::chrono::weekday& d : f.days) {
+    if (!d.ok() || !seen.insert(d.iso_encoding()).second)
+      return Field("frequency.days", "each day of the week at most once");
+  }
+  if (p.until < p.from) return Field("until", DayText(p.until) + " is before " + DayText(p.from));
+  if (DaysIn(p.from, p.until) > kMaxProgrammeDays)
+    return Field("until", "a programme runs at most three years");
+  return Status::Ok();
+}
+
+int SessionsDue(const Prescription& p, Day first, Day last) {
+  int n = 0;
+  for (Day week = WeekStart(first); week <= last; week += days(7)) {
+    const Day from = Later(week, first), to = Earlier(week + days(6), last);
+    n += DueInWeek(p, week, to) - (from > week ? DueInWeek(p, week, from - days(1)) : 0);
+  }
+  return n;
+}
+
+Adherence ComputeAdherence(const Prescription& p, const std::vector<Day>& done_days, Day today) {
+  const std::set<Day> done(done_days.begin(), done_days.end());
+  const Day week = WeekStart(today);
+  Adherence a;
+  a.due_this_week = DueInWeek(p, week, week + days(6));
+  const int due_so_far = DueInWeek(p, week, today);
+  a.done_this_week = DoneIn(p, done, week, today, a.due_this_week);
+  a.left_this_week = a.due_this_week - a.done_this_week;
+  const bool in_programme = p.from <= today && today <= p.until;
+  const bool asks_today =
+      p.frequency.days.empty() ? a.left_this_week > 0 : GivenDay(p.frequency, today);
+  a.due_today = in_programme && done.count(today) == 0 && asks_today;
+  a.week_percent = Percent(std::min(a.done_this_week, due_so_far), due_so_far);
+
+  int due = due_so_far, got = std::min(a.done_this_week, due_so_far);
+  for (int back = 1; back < 4; ++back) {
+    const Day w = week - days(7 * back);
+    const int asked = DueInWeek(p, w, w + days(6));
+    due += asked;
+    got += DoneIn(p, done, w, w + days(6), asked);
+  }
+  a.four_weeks_percent = Percent(got, due);
+
+  for (Day w = week - days(7);; w -= days(7)) {
+    const int asked = DueInWeek(p, w, w + days(6));
+    if (asked == 0 || DoneIn(p, done, w, w + days(6), asked) < asked) break;
+    ++a.streak_weeks;
+  }
+  if (a.due_this_week > 0 && a.left_this_week == 0) ++a.streak_weeks;
+  return a;
+}
+
+double NextToleranceDeg(const PrescribedRoutine& r, const std::vector<double>& scores) {
+  const Progression& g = r.progression;
+  double t = r.tolerance_deg;
+  if (!g.enabled) return t;
+  int over = 0, under = 0;
+  for (double score : scores) {
+    // A session with no score (ended early) is neither good nor bad: the count starts again.
+    over = std::isfinite(score) && score > g.tighten_above ? over + 1 : 0;
+    under = std::isfinite(score) && score < g.loosen_below ? under + 1 : 0;
+    if (over == g.tighten_after) {
+      t = std::max(g.min_tolerance_deg, t - g.step_deg);
+      over = 0;
+    } else if (under == g.loosen_after) {
+      t = std::min(g.max_tolerance_deg, t + g.step_deg);
+      under = 0;
+    }
+  }
+  return t;
+}
+
+}  // namespace emotion

@@ -78,7 +78,7 @@ bool Decode(std::string_view in, std::string& out, bool plus_is_space) {
 // thread, so a wake-up that comes while the I/O side is busy writing is seen when it next looks.
 class StreamChannel final : public BodySink, public std::enable_shared_from_this<StreamChannel> {
  public:
-  explicit StreamChannel(net::any_io_executor io) : io_(io), wake_(io) {}
+  explicit StreamChannel(const net::any_io_executor& io) : io_(io), wake_(io) {}
 
   bool Write(std::string_view bytes) override ABSL_LOCKS_EXCLUDED(mu_) {
     {
@@ -168,7 +168,7 @@ class StreamChannel final : public BodySink, public std::enable_shared_from_this
 template <class T>
 net::awaitable<T> RunOn(net::thread_pool& pool, net::io_context& io, std::function<T()> work) {
   struct Job {
-    explicit Job(net::any_io_executor e) : done(e) {}
+    explicit Job(const net::any_io_executor& e) : done(e) {}
     net::steady_timer done;
     T result{};
   };
@@ -433,9 +433,9 @@ struct HttpServer::Impl {
   // The answer to a request refused before any page saw it (malformed, too large, badly
   // framed), counted as every answer is (on_answer, with no path), and the connection closed.
   template <class Stream>
-  net::awaitable<void> Refuse(Stream& stream, const Request& refused, Response response) {
+  net::awaitable<bool> Refuse(Stream& stream, const Request& refused, Response response) {
     if (options.on_answer) options.on_answer(refused, response.status);
-    co_await Write(stream, refused, std::move(response), false);
+    return Write(stream, refused, std::move(response), false);
   }
   net::awaitable<void> ServePlain(tcp::socket socket);
   net::awaitable<void> ServeTls(tcp::socket socket);

@@ -178,6 +178,7 @@ Status Parser::JointLine(const std::vector<std::string_view>& tok, PoseBlock& bl
                                  [&](const JointSpec& j) { return j.name == tok[0]; });
   if (spec == joints.end()) {
     std::vector<std::string_view> names;
+    names.reserve(joints.size());
     for (const auto& j : joints) names.push_back(j.name);
     return Error("unknown joint or setting '" + std::string(tok[0]) +
                  "' (joints: " + JoinNames(names) + ")");

@@ -159,7 +159,7 @@ TEST_CASE("A worse player always scores lower") {
       previous = score;
     }
   };
-  auto vary = [](std::vector<double> values, auto set) {
+  auto vary = [](const std::vector<double>& values, auto set) {
     std::vector<SyntheticPlayerOptions> players;
     for (double v : values) {
       SyntheticPlayerOptions o;

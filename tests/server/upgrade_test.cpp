@@ -221,6 +221,7 @@ std::string TypeOf(const google::protobuf::FieldDescriptor& f) {
 void FindRemoved(const google::protobuf::FileDescriptor& old_file,
                  const google::protobuf::DescriptorPool& now, std::vector<std::string>& removed) {
   std::vector<const google::protobuf::Descriptor*> messages;
+  messages.reserve(old_file.message_type_count());
   for (int i = 0; i < old_file.message_type_count(); ++i)
     messages.push_back(old_file.message_type(i));
   for (std::size_t m = 0; m < messages.size(); ++m) {

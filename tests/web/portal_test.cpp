@@ -49,10 +49,10 @@ struct PortalWorld {
   std::unique_ptr<web::HttpServer> http;
   std::int64_t ther = 0, pat = 0, uma = 0, quinn = 0;
 
-  explicit PortalWorld(std::function<void(web::HttpOptions&)> tweak = {},
+  explicit PortalWorld(const std::function<void(web::HttpOptions&)>& tweak = {},
                        bool behind_replica = false,
-                       std::function<void(server::ServerOptions&)> server_tweak = {},
-                       std::function<void(web::PortalOptions&)> portal_tweak = {})
+                       const std::function<void(server::ServerOptions&)>& server_tweak = {},
+                       const std::function<void(web::PortalOptions&)>& portal_tweak = {})
       : server([behind_replica, server_tweak](server::ServerOptions& o) {
           if (behind_replica) AdvertiseAny(o);
           if (server_tweak) server_tweak(o);
@@ -1068,8 +1068,11 @@ TEST_CASE("bad requests: too large, malformed, too slow", "[web]") {
         "Transfer-Encoding: chunked\r\nTransfer-Encoding: identity\r\n",
         "Transfer-Encoding: chunked\r\nContent-Length: 5\r\n"}) {
     CAPTURE(te);
-    const std::string replies =
-        RawAll(port, "POST /login HTTP/1.1\r\nHost: x\r\n" + te + "\r\n" + smuggled);
+    std::string request = "POST /login HTTP/1.1\r\nHost: x\r\n";
+    request += te;
+    request += "\r\n";
+    request += smuggled;
+    const std::string replies = RawAll(port, request);
     CHECK(replies.rfind("HTTP/1.1 400", 0) == 0);
     CHECK(replies.find("200 OK") == std::string::npos);  // /healthz never answered: closed
   }
@@ -1204,6 +1207,7 @@ TEST_CASE(
   std::atomic<bool> stop{false};
   std::atomic<int> answers{0}, refused_for_client{0};
   std::vector<std::thread> flood;
+  flood.reserve(60);
   // 60 clients of one address, each with the form's token, posting made-up names as fast as
   // they are answered.
   for (int t = 0; t < 60; ++t) {
@@ -1264,9 +1268,11 @@ TEST_CASE(
     // Signed in one after another (one name's sign-ins are checked one at a time), then six
     // reports asked at once, more than the portal's four handler threads.
     std::vector<WebClient> browsers;
+    browsers.reserve(6);
     for (int i = 0; i < 6; ++i) browsers.push_back(w.SignIn("ther"));
     std::atomic<int> reports{0};
     std::vector<std::thread> asking;
+    asking.reserve(browsers.size());
     for (WebClient& b : browsers) {
       asking.emplace_back([&] {
         const HttpReply r = b.Get("/sessions/" + sid);

@@ -144,6 +144,7 @@ Status CheckPrescription(const Prescription& p) {
 }
 
 int SessionsDue(const Prescription& p, Day first, Day last) {
+  if (last < first) return 0;
   int n = 0;
   for (Day week = WeekStart(first); week <= last; week += days(7)) {
     const Day from = Later(week, first), to = Earlier(week + days(6), last);

@@ -115,6 +115,7 @@ TEST_CASE("programme: the sessions a prescription asks for, over whole and parti
   CHECK(SessionsDue(days, D("2026-11-01"), D("2026-12-31")) == 8);  // nothing outside it
   CHECK(SessionsDue(days, D("2026-12-07"), D("2026-12-09")) == 2);  // Monday and Wednesday
   CHECK(SessionsDue(days, D("2026-12-08"), D("2026-12-08")) == 0);  // a Tuesday
+  CHECK(SessionsDue(days, D("2026-12-11"), D("2026-12-07")) == 0);  // a range the wrong way
   // Three times a week from Thursday 3 December: that week covers four days and asks for one.
   const Prescription times = TimesAWeek(3, "2026-12-03", "2026-12-31");
   CHECK(SessionsDue(times, D("2026-12-03"), D("2026-12-06")) == 1);

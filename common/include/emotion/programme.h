@@ -67,7 +67,8 @@ struct Prescription {
 // What is wrong with `p`, naming the field ("routines[1].tolerance_deg: ..."), or ok.
 Status CheckPrescription(const Prescription& p);
 
-// Sessions asked for over [first, last] (days outside the programme ask for none). With given
+// Sessions asked for over [first, last] (days outside the programme ask for none; none when last
+// is before first). With given
 // days, each of them in the range is one; with times a week, each week asks for its times, less
 // in a week the programme covers only part of (in proportion to the days it covers, rounded
 // down, at least one if it covers any day), and a week not yet over asks for what is due by

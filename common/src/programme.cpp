@@ -51,6 +51,15 @@ int DoneIn(const Prescription& p, const std::set<Day>& done, Day first, Day last
   return std::min(n, cap);
 }
 
+// A whole week gone by, Monday `week` to Sunday: what it asked for and what of that was done.
+struct PastWeek {
+  int asked = 0, done = 0;
+};
+PastWeek Tally(const Prescription& p, const std::set<Day>& done, Day week) {
+  const int asked = DueInWeek(p, week, week + days(6));
+  return {asked, DoneIn(p, done, week, week + days(6), asked)};
+}
+
 double Percent(int done, int due) { return due == 0 ? 100.0 : std::min(100.0, 100.0 * done / due); }
 
 Status Field(const std::string& where, const std::string& what) {
@@ -169,16 +178,15 @@ Adherence ComputeAdherence(const Prescription& p, const std::vector<Day>& done_d
 
   int due = due_so_far, got = std::min(a.done_this_week, due_so_far);
   for (int back = 1; back < 4; ++back) {
-    const Day w = week - days(7 * back);
-    const int asked = DueInWeek(p, w, w + days(6));
-    due += asked;
-    got += DoneIn(p, done, w, w + days(6), asked);
+    const PastWeek w = Tally(p, done, week - days(7 * back));
+    due += w.asked;
+    got += w.done;
   }
   a.four_weeks_percent = Percent(got, due);
 
-  for (Day w = week - days(7);; w -= days(7)) {
-    const int asked = DueInWeek(p, w, w + days(6));
-    if (asked == 0 || DoneIn(p, done, w, w + days(6), asked) < asked) break;
+  for (Day monday = week - days(7);; monday -= days(7)) {
+    const PastWeek w = Tally(p, done, monday);
+    if (w.asked == 0 || w.done < w.asked) break;
     ++a.streak_weeks;
   }
   if (a.due_this_week > 0 && a.left_this_week == 0) ++a.streak_weeks;

@@ -26,6 +26,7 @@ packages=(
   python3-yaml                  # the monitoring files' test (tests/deploy/monitoring_test.py)
   curl                          # the package test signs in to the installed portal
   xz-utils                      # the upgrade test's fixtures are xz-compressed (tests/data/upgrades)
+  tzdata                        # the patients' time zones (server/programme/programme_view.h)
   postgresql-15                 # the tests against PostgreSQL start a cluster of their own
 )
 

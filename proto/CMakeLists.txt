@@ -10,6 +10,7 @@ add_library(emotion_proto STATIC
   emotion/v1/history.proto
   emotion/v1/agent.proto
   emotion/v1/status.proto
+  emotion/v1/programme.proto
   src/mutex_checks.cpp
   src/listen_address.cpp
   src/channel.cpp

@@ -1,6 +1,7 @@
 # The session server, emotion-server (docs/server.md). One target per room, each with its rule;
 # every include is rooted at the repository ("server/live/session_hub.h"). The rooms depend
-# downwards only: rpc/ on live/ on store/ and metrics/, those on model/ (and store/ on storage/).
+# downwards only: rpc/ on live/ and programme/, those on store/ and metrics/, those on model/ (and
+# store/ on storage/).
 add_subdirectory(storage)
 
 find_package(gRPC CONFIG REQUIRED)
@@ -32,9 +33,16 @@ add_library(emotion_server_store STATIC
   store/session_store.cpp
   store/take_store.cpp
   store/lease_store.cpp
+  store/programme_store.cpp
 )
 target_link_libraries(emotion_server_store PUBLIC emotion_server_model emotion_storage
                       PRIVATE PkgConfig::SODIUM emotion_warnings)
+
+# The home programme over the stores (docs/programme.md): a patient's programme today, in their
+# own time zone, and the gate a new session is prescribed. Domain values only.
+add_library(emotion_server_programme STATIC programme/programme_view.cpp)
+target_link_libraries(emotion_server_programme PUBLIC emotion_server_store
+                      PRIVATE absl::time emotion_warnings)
 
 # Live sessions in memory: the hub, its leases (lease_keeper.h) and finisher (finisher.h), each
 # session's coach, its outbound channels, the writer that makes frames durable, the routines and
@@ -67,8 +75,10 @@ add_library(emotion_server_rpc STATIC
   rpc/routines_service.cpp
   rpc/sessions_service.cpp
   rpc/history_service.cpp
+  rpc/programmes_service.cpp
 )
-target_link_libraries(emotion_server_rpc PUBLIC emotion_server_live emotion_proto
+target_link_libraries(emotion_server_rpc PUBLIC emotion_server_live emotion_server_programme
+                      emotion_proto
                       PRIVATE emotion_ops emotion_warnings)
 
 # The server as one object (its options, its listeners, start and stop) and the program.

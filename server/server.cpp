@@ -82,6 +82,7 @@ struct Server::Impl {
   std::unique_ptr<RoutinesService> routines;
   std::unique_ptr<SessionsService> sessions;
   std::unique_ptr<HistoryService> history;
+  std::unique_ptr<ProgrammesService> programmes;
   std::unique_ptr<grpc::Server> grpc_server;
   // Last: stops serving, and so reading the hub and the writer, before they go.
   std::unique_ptr<ops::Listener> metrics_listener;
@@ -189,6 +190,7 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
                                                      *impl->guard, service_options, options.hub,
                                                      impl->peers.get(), impl->metrics.get());
   impl->history = std::make_unique<HistoryService>(*impl->store, *impl->guard, options.exports);
+  impl->programmes = std::make_unique<ProgrammesService>(*impl->store);
 
   std::shared_ptr<grpc::ServerCredentials> credentials;
   if (!options.tls_cert_file.empty()) {
@@ -225,6 +227,7 @@ ApiResult<std::unique_ptr<Server>> Server::Start(const ServerOptions& options) {
   builder.RegisterService(impl->routines.get());
   builder.RegisterService(impl->sessions.get());
   builder.RegisterService(impl->history.get());
+  builder.RegisterService(impl->programmes.get());
   impl->grpc_server = builder.BuildAndStart();
   if (!impl->grpc_server || port == 0) {
     return ApiStatus::Unavailable("cannot listen on " + options.listen);

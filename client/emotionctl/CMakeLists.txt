@@ -7,7 +7,9 @@ add_library(emotionctl_lib STATIC
   take_commands.cpp
   mtmanager_command.cpp
   feedback_command.cpp
+  remote.cpp
   remote_commands.cpp
+  programme_commands.cpp
   report_command.cpp
 )
 target_include_directories(emotionctl_lib PUBLIC .)

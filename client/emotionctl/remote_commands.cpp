@@ -34,12 +34,11 @@
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "files.h"
+#include "remote.h"
 
 namespace emotion::ctl {
 
-namespace {
-
-constexpr const char* kRemoteUsage =
+const char* const kRemoteUsage =
     R"(Remote commands (emotionctl [--server HOST:PORT] [--ca FILE] [--token-file F] ...):
   login [--user NAME] [--password-file F]   log in; the token is kept in the token file
   logout | whoami | passwd
@@ -53,6 +52,8 @@ constexpr const char* kRemoteUsage =
                                             record: you, wearing the sensors, record the routine as
                                             an expert (a therapist or admin); end it with session end
   session end ID
+  session rate ID --exertion 0-10 --pain 0-10
+                                            how hard it felt (Borg CR10) and how much it hurt
   health                                    the server's gRPC health check (no log-in needed)
   progress PATIENT                          scores per finished session
   account create NAME --role player|therapist|admin [--password-file F]
@@ -61,13 +62,24 @@ constexpr const char* kRemoteUsage =
   routine upload FILE [--expert-take F.take] [--check]
                                             --check: the server checks it, stores nothing
   routine assign PATIENT ROUTINE
+  programme [show] [PATIENT]                the home programme today: what is due, adherence,
+                                            the streak, each routine's next gate, the last sessions
+  programme history PATIENT                 every version of the patient's prescription
+  programme set PATIENT --routines ID[:TOLERANCE_DEG[:HOLD_S]],... --from DAY --until DAY
+                (--times-per-week N | --days mon,wed,fri) [--time-zone ZONE] [--note TEXT]
+                [--progression [--step DEG] [--bounds MIN:MAX]]
+                                            a new version of the prescription (docs/programme.md)
 The token file is $XDG_CONFIG_HOME/emotion/token (default ~/.config/emotion/token), mode 0600:
 the server address on line 1, the token on line 2.
 )";
 
-const std::set<std::string> kGroups = {"health",   "login",    "logout",  "whoami",   "passwd",
-                                       "patients", "sessions", "session", "progress", "account",
-                                       "assign",   "unassign", "help"};
+namespace {
+
+std::string Date(std::int64_t unix_s) { return client::DateText(unix_s); }
+
+const std::set<std::string> kGroups = {"health",   "login",    "logout",    "whoami",   "passwd",
+                                       "patients", "sessions", "session",   "progress", "account",
+                                       "assign",   "unassign", "programme", "help"};
 
 // A line from the terminal without echo, or from standard input when it is not a terminal.
 std::string ReadSecret(const std::string& prompt, std::ostream& err) {
@@ -88,121 +100,6 @@ std::string ReadSecret(const std::string& prompt, std::ostream& err) {
   if (!line.empty() && line.back() == '\r') line.pop_back();
   return line;
 }
-
-std::string Date(std::int64_t unix_s) { return client::DateText(unix_s); }
-
-bool ParseId(const std::string& text, std::int64_t* out) {
-  if (text.empty() || text.size() > 18) return false;
-  for (char c : text) {
-    if (c < '0' || c > '9') return false;
-  }
-  *out = std::stoll(text);
-  return *out > 0;
-}
-
-// One connection to the server, with the caller's token on every call.
-class Remote {
- public:
-  Remote(Args& args, std::ostream& out, std::ostream& err) : args_(args), out_(out), err_(err) {
-    client::ConnectOptions options;
-    options.server = args.Option("--server").value_or("");
-    options.token_file = args.Option("--token-file").value_or("");
-    options.ca_file = args.Option("--ca").value_or("");
-    options.max_receive_bytes = 256 << 20;  // a whole take export
-    Result<client::Connection> connection = client::Connect(options);
-    if (!connection.ok()) {
-      // Without the log-in, which `login` writes anew; other commands say why they cannot run.
-      token_problem_ = connection.status().message();
-      options.read_token = false;
-      connection = client::Connect(options);
-    }
-    if (connection.ok()) {
-      connection_ = std::move(connection).value();
-    } else {
-      error_ = connection.status().message();
-      connection_.server = options.server.empty() ? client::kDefaultServer : options.server;
-    }
-  }
-
-  const std::string& error() const { return error_; }
-  const std::string& token_problem() const { return token_problem_; }
-  std::ostream& out() { return out_; }
-  std::ostream& err() { return err_; }
-  Args& args() { return args_; }
-  const std::string& server() const { return connection_.server; }
-  const std::string& token_file() const { return connection_.token_file; }
-
-  std::unique_ptr<grpc::ClientContext> Ctx(bool with_token = true) {
-    return v1::CallContext(with_token ? connection_.token : std::string(),
-                           std::chrono::seconds(60));
-  }
-  bool logged_in() const { return !connection_.token.empty(); }
-  const std::string& token() const { return connection_.token; }
-
-  std::unique_ptr<v1::Accounts::Stub> accounts() {
-    return v1::Accounts::NewStub(connection_.channel);
-  }
-  const std::shared_ptr<grpc::Channel>& channel() const { return connection_.channel; }
-  std::unique_ptr<v1::Routines::Stub> routines() {
-    return v1::Routines::NewStub(connection_.channel);
-  }
-  std::unique_ptr<v1::Sessions::Stub> sessions() {
-    return v1::Sessions::NewStub(connection_.channel);
-  }
-  std::unique_ptr<v1::History::Stub> history() { return v1::History::NewStub(connection_.channel); }
-
-  // Prints a failed call as the server put it.
-  int Failed(const grpc::Status& s) {
-    if (s.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
-      return Fail(err_, s.error_message() + " (emotionctl --server " + server() + " login)");
-    }
-    if (s.error_code() == grpc::StatusCode::UNAVAILABLE) {
-      return Fail(err_, "cannot reach the server at " + server() + ": " + s.error_message());
-    }
-    return Fail(err_, s.error_message());
-  }
-
-  // A patient named by id or account name.
-  std::optional<std::int64_t> Patient(const std::string& who, int* exit_code) {
-    std::int64_t id = 0;
-    if (ParseId(who, &id)) return id;
-    v1::ListAccountsRequest req;
-    req.set_name(who);
-    v1::ListAccountsResponse resp;
-    auto ctx = Ctx();
-    grpc::Status s = accounts()->ListAccounts(ctx.get(), req, &resp);
-    if (s.error_code() == grpc::StatusCode::PERMISSION_DENIED) {
-      // A player may name only themselves.
-      v1::Account me;
-      auto ctx2 = Ctx();
-      s = accounts()->WhoAmI(ctx2.get(), v1::WhoAmIRequest(), &me);
-      if (s.ok() && me.name() == who) return std::int64_t{0};
-      if (s.ok()) {
-        *exit_code = Fail(err_, "you may see only your own data, not " + who + "'s");
-        return std::nullopt;
-      }
-    }
-    if (!s.ok()) {
-      *exit_code = Failed(s);
-      return std::nullopt;
-    }
-    if (resp.accounts_size() != 1) {
-      *exit_code = Fail(err_, "no patient named '" + who + "' that you may see");
-      return std::nullopt;
-    }
-    return resp.accounts(0).id();
-  }
-
-  std::string token_for_save;
-
- private:
-  Args& args_;
-  std::ostream& out_;
-  std::ostream& err_;
-  client::Connection connection_;
-  std::string token_problem_;  // why the token file did not read, if it did not
-  std::string error_;
-};
 
 // The standard grpc.health.v1.Health/Check for the whole server (service ""), through the
 // generic stub: the request is then empty on the wire and the reply is field 1, a varint status
@@ -411,7 +308,8 @@ int SessionReport(Remote& r, std::int64_t id) {
 int SessionCommand(Remote& r) {
   auto sub = r.args().Next();
   if (!sub)
-    return UsageError(r.err(), "session needs show, export, report, start or end", kRemoteUsage);
+    return UsageError(r.err(), "session needs show, export, report, start, end or rate",
+                      kRemoteUsage);
   int code = kExitFailure;
   if (*sub == "show") {
     auto id = SessionId(r, "session show", &code);
@@ -527,6 +425,11 @@ int SessionCommand(Remote& r) {
     }
     r.out() << "session " << session.id() << " " << v1::SessionStateName(session.state()) << "\n";
     return kExitOk;
+  }
+  if (*sub == "rate") {
+    auto id = SessionId(r, "session rate", &code);
+    if (!id) return code;
+    return RateSession(r, *id);
   }
   return UsageError(r.err(), "unknown session command '" + *sub + "'", kRemoteUsage);
 }
@@ -660,7 +563,20 @@ int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, st
         {"--mode", "MODE"},
         {"--patient", "PATIENT"},
         {"--source", "SPEC"},
+        {"--exertion", "0-10"},
+        {"--pain", "0-10"},
         {"-o", "FILE"}}},
+      {"programme",
+       {{"--routines", "ID[:TOL[:HOLD]],..."},
+        {"--times-per-week", "N"},
+        {"--days", "mon,wed,..."},
+        {"--from", "DAY"},
+        {"--until", "DAY"},
+        {"--time-zone", "ZONE"},
+        {"--note", "TEXT"},
+        {"--progression", nullptr},
+        {"--step", "DEG"},
+        {"--bounds", "MIN:MAX"}}},
       {"account", {{"--role", "ROLE"}, {"--display-name", "NAME"}, {"--password-file", "FILE"}}},
       {"routine", {{"--expert-take", "FILE.take"}, {"--check", nullptr}}},
   };
@@ -690,6 +606,7 @@ int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, st
   if (group == "assign") return Assign(remote, true);
   if (group == "unassign") return Assign(remote, false);
   if (group == "routine") return Routine(remote);
+  if (group == "programme") return ProgrammeCommand(remote);
   return UsageError(err, "unknown command '" + group + "'", kRemoteUsage);
 }
 

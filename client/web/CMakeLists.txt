@@ -27,6 +27,7 @@ add_library(emotion_web_lib STATIC
   assets.cpp
   routine_editor.cpp
   portal.cpp
+  programme_section.cpp
   templates.cpp
   web_metrics.cpp
   web_options.cpp

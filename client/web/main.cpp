@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   portal_options.ca_pem = options.server.ca_pem;  // for the replica a live session runs on
   portal_options.secure_cookies = !options.tls_cert_file.empty();
   portal_options.live_rate_hz = static_cast<float>(options.live_rate_hz);
+  portal_options.attention = options.attention;
   emotion::web::Portal portal(portal_options);
   portal.ConfigureHttp(http);
   emotion::web::WebMetrics metrics;

@@ -23,10 +23,12 @@
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/names.h"
+#include "emotion/v1/programme.grpc.pb.h"
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "live_feed.h"
 #include "multipart.h"
+#include "programme_section.h"
 #include "routine_editor.h"
 #include "templates.h"
 
@@ -106,6 +108,7 @@ constexpr const char* kPages[] = {
     "/patients",
     "/patients/{id}",
     "/patients/{id}/routines",
+    "/patients/{id}/programme",
     "/sessions/{id}",
     "/sessions/{id}/download",
     "/sessions/{id}/routine",
@@ -344,7 +347,8 @@ struct Portal::Impl {
         accounts(v1::Accounts::NewStub(options.channel)),
         routines(v1::Routines::NewStub(options.channel)),
         sessions(v1::Sessions::NewStub(options.channel)),
-        history(v1::History::NewStub(options.channel)) {}
+        history(v1::History::NewStub(options.channel)),
+        programmes(v1::Programmes::NewStub(options.channel)) {}
 
   PortalOptions options;
   TakePages take_pages;
@@ -352,6 +356,7 @@ struct Portal::Impl {
   std::unique_ptr<v1::Routines::Stub> routines;
   std::unique_ptr<v1::Sessions::Stub> sessions;
   std::unique_ptr<v1::History::Stub> history;
+  std::unique_ptr<v1::Programmes::Stub> programmes;
 
   Response Status(const grpc::Status& s, const User* u) const {
     return FromStatus(s, u, options.server, options.secure_cookies);
@@ -386,8 +391,10 @@ struct Portal::Impl {
   Response PasswordForm(const User& u, int status, const std::string& message, bool ok);
   Response Password(const Request& req, const User& u);
   Response Patients(const Request& req, const User& u);
-  // One row of the patients' list: the patient's last session, how many this week, their scores.
-  View PatientRow(const User& u, const v1::Account& a, std::int64_t week_ago);
+  // One row of the patients' list: the patient's last session, how many this week, their scores,
+  // their adherence to the programme and why they need attention; `reasons` is how many.
+  View PatientRow(const User& u, const v1::Account& a, std::int64_t week_ago, std::size_t* reasons,
+                  double* four_weeks);
   Response Patient(const User& u, std::int64_t id);
   // The parts of a patient's page (templates/patient.html), each from its own calls, into `view`.
   std::string PatientName(const User& u, std::int64_t id);
@@ -396,6 +403,9 @@ struct Portal::Impl {
                        View& view);
   void AssignedSection(const User& u, std::int64_t id, const std::vector<v1::Routine>& all,
                        View& view);
+  void ProgrammePart(const User& u, std::int64_t id, const std::vector<v1::Routine>& all,
+                     View& view);
+  Response Prescribe(const Request& req, const User& u, std::int64_t patient);
   Response AssignRoutine(const Request& req, const User& u, std::int64_t patient);
   Response SessionPage(const User& u, std::int64_t id);
   Response Download(const Request& req, const User& u, std::int64_t id);
@@ -577,15 +587,32 @@ Response Portal::Impl::Patients(const Request& req, const User& u) {
   if (grpc::Status s = accounts->ListAccounts(Call(u.token).get(), areq, &list); !s.ok())
     return Status(s, &u);
   const std::string needle = Lower(q);
-  ViewList rows;
+  struct Ranked {
+    std::size_t reasons;
+    double four_weeks;
+    std::string name;
+    View row;
+  };
+  std::vector<Ranked> ranked;
   const std::int64_t week_ago = NowUnix() - kWeekS;
   for (const v1::Account& a : list.accounts()) {
     if (!needle.empty() && Lower(a.name()).find(needle) == std::string::npos &&
         Lower(a.display_name()).find(needle) == std::string::npos) {
       continue;
     }
-    rows.push_back(PatientRow(u, a, week_ago));
+    Ranked r{0, 100, a.name(), {}};
+    r.row = PatientRow(u, a, week_ago, &r.reasons, &r.four_weeks);
+    ranked.push_back(std::move(r));
   }
+  // Who needs attention first (docs/programme.md, "Who needs attention"): the most reasons, then
+  // the lowest adherence over four weeks, then by name.
+  std::stable_sort(ranked.begin(), ranked.end(), [](const Ranked& x, const Ranked& y) {
+    if (x.reasons != y.reasons) return x.reasons > y.reasons;
+    if (x.four_weeks != y.four_weeks) return x.four_weeks < y.four_weeks;
+    return x.name < y.name;
+  });
+  ViewList rows;
+  for (Ranked& r : ranked) rows.push_back(std::move(r.row));
   View view;
   Optional(view, "q", q);
   view.set("admin", u.admin());
@@ -594,7 +621,8 @@ Response Portal::Impl::Patients(const Request& req, const User& u) {
   return Page(200, "Patients", "patients", std::move(view), &u);
 }
 
-View Portal::Impl::PatientRow(const User& u, const v1::Account& a, std::int64_t week_ago) {
+View Portal::Impl::PatientRow(const User& u, const v1::Account& a, std::int64_t week_ago,
+                              std::size_t* reasons, double* four_weeks) {
   v1::ListSessionsRequest sreq;
   sreq.set_patient_id(a.id());
   v1::ListSessionsResponse sessions_resp;
@@ -623,6 +651,22 @@ View Portal::Impl::PatientRow(const User& u, const v1::Account& a, std::int64_t 
   }
   row.set("this_week", std::to_string(this_week));
   row.set("spark", Sparkline(scores));
+  v1::GetProgrammeRequest preq;
+  preq.set_patient_id(a.id());
+  v1::Programme programme;
+  // An older server has no programmes: the row says nothing of one.
+  if (programmes->GetProgramme(Call(u.token).get(), preq, &programme).ok()) {
+    const Attention attention = AttentionOf(programme, options.attention);
+    ViewList why;
+    for (const std::string& reason : attention.reasons) why.push_back(reason);
+    row.set("attention", why);
+    *reasons = attention.reasons.size();
+    if (programme.has_current()) {
+      row.set("adherence", Score(programme.week_percent()) + "% / " +
+                               Score(programme.four_weeks_percent()) + "%");
+      *four_weeks = programme.four_weeks_percent();
+    }
+  }
   return row;
 }
 
@@ -767,8 +811,50 @@ Response Portal::Impl::Patient(const User& u, std::int64_t id) {
   view.set("sessions", rows);
   LiveNotice(u, id, view);
   ProgressSection(u, id, all, view);
+  ProgrammePart(u, id, all, view);
   AssignedSection(u, id, all, view);
   return Page(200, name, "patient", std::move(view), &u);
+}
+
+void Portal::Impl::ProgrammePart(const User& u, std::int64_t id,
+                                 const std::vector<v1::Routine>& all, View& view) {
+  v1::GetProgrammeRequest preq;
+  preq.set_patient_id(id);
+  v1::Programme programme;
+  v1::ListPrescriptionsRequest lreq;
+  lreq.set_patient_id(id);
+  v1::ListPrescriptionsResponse versions;
+  // An older server has no programmes: the page shows none.
+  if (!programmes->GetProgramme(Call(u.token).get(), preq, &programme).ok() ||
+      !programmes->ListPrescriptions(Call(u.token).get(), lreq, &versions).ok()) {
+    return;
+  }
+  std::vector<std::pair<std::string, std::string>> offered;
+  for (const v1::Routine& r : all) offered.emplace_back(r.id(), r.title());
+  view.set("programme",
+           ProgrammeSection(programme, {versions.versions().begin(), versions.versions().end()},
+                            offered));
+  view.set("can_prescribe", u.staff());
+}
+
+Response Portal::Impl::Prescribe(const Request& req, const User& u, std::int64_t patient) {
+  if (auto bad = CheckCsrf(req, u, req.Form(kCsrfField))) return *bad;
+  if (!u.staff()) return ErrorPage(403, "Only a therapist or an administrator prescribes.", &u);
+  auto prescription = PrescriptionFromForm(
+      [&](const std::string& name) -> const std::string& { return req.Form(name); });
+  if (!prescription.ok()) return ErrorPage(400, prescription.status().message(), &u);
+  v1::PrescribeRequest preq;
+  preq.set_patient_id(patient);
+  *preq.mutable_prescription() = std::move(*prescription);
+  v1::PrescriptionVersion stored;
+  const grpc::Status s = programmes->Prescribe(Call(u.token).get(), preq, &stored);
+  // The server names the field that breaks a rule ("until: 2027-01-03 is before ...").
+  if (s.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+      s.error_code() == grpc::StatusCode::NOT_FOUND) {
+    return ErrorPage(400, "The prescription was not saved: " + s.error_message(), &u);
+  }
+  if (!s.ok()) return Status(s, &u);
+  return Redirect("/patients/" + std::to_string(patient));
 }
 
 Response Portal::Impl::AssignRoutine(const Request& req, const User& u, std::int64_t patient) {
@@ -1387,6 +1473,8 @@ Response Portal::Impl::Route(const Request& req) {
     if (p.size() == 2) return get ? Patient(u, id) : wrong_method("GET");
     if (p.size() == 3 && p[2] == "routines")
       return post ? AssignRoutine(req, u, id) : wrong_method("POST");
+    if (p.size() == 3 && p[2] == "programme")
+      return post ? Prescribe(req, u, id) : wrong_method("POST");
   }
   if (p[0] == "sessions" && p.size() >= 2) {
     if (!ParseId(p[1], id)) return bad_id(p[1]);

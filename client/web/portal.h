@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "emotion/programme.h"
 #include "http.h"
 
 namespace emotion::web {
@@ -27,6 +28,8 @@ struct PortalOptions {
   // editor and its timeline; an hour's take is about 240 MB then, its bytes and its frames): at
   // most this many at once. One more waits up to 10 s for its turn, then gets 503.
   int max_take_pages = 2;
+  // When the patients' list puts a patient first (docs/programme.md, "Who needs attention").
+  AttentionThresholds attention;
 };
 
 // The routine upload's largest body: a routine file and its expert take as multipart form data,

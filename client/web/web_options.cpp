@@ -35,6 +35,22 @@ void DeclareFlags(ops::Flags& flags, WebOptions& options) {
           "it on loopback or a private network)")
       .Number("--live-rate-hz", &options.live_rate_hz, 10, 120, "N",
               "frame events a second in the live view (default 50, 10 to 120)")
+      // When a patient needs attention (docs/programme.md, "Who needs attention").
+      .Number("--attention-adherence", &options.attention.four_weeks_below_percent, 0, 100, "PCT",
+              "attention when adherence over four weeks is under this (default 75)")
+      .Number("--attention-week-adherence", &options.attention.week_below_percent, 0, 100, "PCT",
+              "attention when adherence this week so far is under this (default 50)")
+      .Number("--attention-score-drop", &options.attention.score_drop, 0, 100, "POINTS",
+              "attention when the last three scores are this far under the three before "
+              "(default 10)")
+      .Number("--attention-pain-rise", &options.attention.pain_rise, 0, 10, "POINTS",
+              "attention when the last three pain ratings are this far over the three before "
+              "(default 2)")
+      .Integer("--attention-pain", &options.attention.pain_at_least, 0, 10, "N",
+               "attention when the last pain rating is at least this (default 7)")
+      .Number("--attention-skipped", &options.attention.skipped_share, 0, 1, "SHARE",
+              "attention when more than this share of the last five sessions' poses were let "
+              "go at the gate (default 0.25)")
       .Value(
           "--trusted-proxy",
           [&options](const std::string& v) {

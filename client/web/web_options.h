@@ -6,6 +6,7 @@
 #include <string>
 
 #include "emotion/client/connection.h"
+#include "emotion/programme.h"
 #include "emotion/status.h"
 #include "emotion/v1/channel.h"
 #include "http.h"
@@ -21,8 +22,9 @@ struct WebOptions {
   std::string tls_cert_file, tls_key_file;  // serve HTTPS: both or neither
   bool allow_remote = false;                // without TLS, listen on a non-loopback address anyway
   std::string port_file;                    // the bound port is written there
-  std::string metrics_listen;  // HOST:PORT of /metrics (ops::ListenAddress); empty: none
-  double live_rate_hz = 50;    // PortalOptions::live_rate_hz
+  std::string metrics_listen;     // HOST:PORT of /metrics (ops::ListenAddress); empty: none
+  double live_rate_hz = 50;       // PortalOptions::live_rate_hz
+  AttentionThresholds attention;  // PortalOptions::attention
 };
 
 // Every flag of emotion-web, into `options`.

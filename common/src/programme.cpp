@@ -193,6 +193,92 @@ Adherence ComputeAdherence(const Prescription& p, const std::vector<Day>& done_d
   return a;
 }
 
+std::vector<WeekTally> WeeklyAdherence(const Prescription& p, const std::vector<Day>& done_days,
+                                       Day today, int weeks) {
+  const std::set<Day> done(done_days.begin(), done_days.end());
+  const Day week = WeekStart(today);
+  std::vector<WeekTally> out;
+  for (int back = weeks - 1; back >= 0; --back) {
+    const Day monday = week - days(7 * back);
+    const PastWeek w = Tally(p, done, monday);
+    // This week: what it asks for by Sunday, and what is done so far.
+    out.push_back({monday, w.asked, back == 0 ? DoneIn(p, done, monday, today, w.asked) : w.done});
+  }
+  return out;
+}
+
+namespace {
+
+// The mean of the finite values among `values`, NaN when there is none.
+double MeanOf(const std::vector<double>& values) {
+  double sum = 0;
+  int n = 0;
+  for (double v : values) {
+    if (!std::isfinite(v)) continue;
+    sum += v;
+    ++n;
+  }
+  return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string Fixed(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.0f", v);
+  return text;
+}
+
+// The last three values against the three before them: both means, when there are six.
+bool LastAgainstBefore(const std::vector<double>& values, double* last, double* before) {
+  if (values.size() < 6) return false;
+  const auto end = values.end();
+  *last = MeanOf(std::vector<double>(end - 3, end));
+  *before = MeanOf(std::vector<double>(end - 6, end - 3));
+  return std::isfinite(*last) && std::isfinite(*before);
+}
+
+}  // namespace
+
+Attention AssessAttention(const Adherence* adherence, const std::vector<SessionSignal>& recent,
+                          const AttentionThresholds& t) {
+  Attention a;
+  if (adherence) {
+    if (adherence->four_weeks_percent < t.four_weeks_below_percent) {
+      a.reasons.push_back("adherence " + Fixed(adherence->four_weeks_percent) +
+                          "% over four weeks");
+    } else if (adherence->week_percent < t.week_below_percent) {
+      a.reasons.push_back("adherence " + Fixed(adherence->week_percent) + "% this week");
+    }
+  }
+  std::vector<double> scores, pains;
+  for (const SessionSignal& s : recent) {
+    if (std::isfinite(s.score)) scores.push_back(s.score);
+    if (s.pain >= 0) pains.push_back(s.pain);
+  }
+  double last = 0, before = 0;
+  if (LastAgainstBefore(scores, &last, &before) && before - last >= t.score_drop) {
+    a.reasons.push_back("scores falling: " + Fixed(last) + " in the last three sessions against " +
+                        Fixed(before) + " before");
+  }
+  if (!pains.empty() && pains.back() >= t.pain_at_least) {
+    a.reasons.push_back("pain " + Fixed(pains.back()) + " of 10 after the last rated session");
+  } else if (LastAgainstBefore(pains, &last, &before) && last - before >= t.pain_rise) {
+    char text[96];
+    std::snprintf(text, sizeof text, "pain rising: %.1f in the last three ratings against %.1f",
+                  last, before);
+    a.reasons.push_back(text);
+  }
+  int poses = 0, skipped = 0;
+  for (std::size_t i = recent.size() > 5 ? recent.size() - 5 : 0; i < recent.size(); ++i) {
+    poses += recent[i].poses;
+    skipped += recent[i].skipped;
+  }
+  if (poses > 0 && static_cast<double>(skipped) / poses > t.skipped_share) {
+    a.reasons.push_back(std::to_string(skipped) + " of " + std::to_string(poses) +
+                        " poses let go at the gate in the last sessions");
+  }
+  return a;
+}
+
 double NextToleranceDeg(const PrescribedRoutine& r, const std::vector<double>& scores) {
   const Progression& g = r.progression;
   double t = r.tolerance_deg;
@@ -211,6 +297,18 @@ double NextToleranceDeg(const PrescribedRoutine& r, const std::vector<double>& s
     }
   }
   return t;
+}
+
+void ApplyPrescribedGate(Routine& routine, std::optional<double> tolerance_deg,
+                         std::optional<double> hold_s) {
+  for (Milestone& m : routine.milestones) {
+    if (tolerance_deg) {
+      const double room = std::max(0.0, m.gate.widen_max_deg - m.gate.tolerance_deg);
+      m.gate.tolerance_deg = *tolerance_deg;
+      m.gate.widen_max_deg = std::min(180.0, *tolerance_deg + room);  // session_gates bound
+    }
+    if (hold_s) m.gate.hold_s = *hold_s;
+  }
 }
 
 }  // namespace emotion

@@ -64,7 +64,7 @@ set(CPACK_DEBIAN_PACKAGE_HOMEPAGE "https://localhost/emotion")
 set(CPACK_DEBIAN_SERVER_PACKAGE_NAME emotion-server)
 set(CPACK_COMPONENT_SERVER_DESCRIPTION
     "E-Motion session server: accounts, routines, live gated sessions and feedback")
-set(CPACK_DEBIAN_SERVER_PACKAGE_DEPENDS "adduser, openssl, sqlite3")
+set(CPACK_DEBIAN_SERVER_PACKAGE_DEPENDS "adduser, openssl, sqlite3, tzdata")
 set(CPACK_DEBIAN_SERVER_PACKAGE_CONTROL_EXTRA
     "${EMOTION_DEBIAN}/server/postinst;${EMOTION_DEBIAN}/server/prerm;${EMOTION_DEBIAN}/server/postrm;${EMOTION_DEBIAN}/server/conffiles")
 set(CPACK_DEBIAN_SERVER_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)

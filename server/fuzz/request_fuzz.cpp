@@ -37,7 +37,7 @@ namespace emotion::server {
 namespace {
 
 constexpr int kResetEvery = 20000;
-constexpr int kMethods = 22;  // the cases below
+constexpr int kMethods = 26;  // the cases below
 constexpr const char* kPassword = "fuzzing password";
 
 // One server's worth of services, wired as Server::Start wires them, without the network.
@@ -69,6 +69,7 @@ struct Services {
     sessions = std::make_unique<SessionsService>(*store, *hub, *routines, *guard, options,
                                                  SessionHub::Options{});
     history = std::make_unique<HistoryService>(*store, *guard);
+    programmes = std::make_unique<ProgrammesService>(*store);
 
     const std::int64_t patient = Account("pat", Role::kPlayer);
     const std::int64_t therapist = Account("ther", Role::kTherapist);
@@ -80,8 +81,10 @@ struct Services {
       tokens.push_back(login->token);
     }
     // A session with frames, so history and playback requests find something.
-    auto session =
-        store->sessions().CreateSession(patient, "sun-salutation", SessionMode::kLive, patient, 0);
+    auto session = store->sessions().CreateSession({.patient_id = patient,
+                                                    .routine_id = "sun-salutation",
+                                                    .mode = SessionMode::kLive,
+                                                    .started_by = patient});
     if (!session.ok()) Die("session: " + session.status().message());
     live_session = session->id;
   }
@@ -111,6 +114,7 @@ struct Services {
   std::unique_ptr<RoutinesService> routine_service;
   std::unique_ptr<SessionsService> sessions;
   std::unique_ptr<HistoryService> history;
+  std::unique_ptr<ProgrammesService> programmes;
   std::vector<std::string> tokens;  // admin, therapist, player
   std::int64_t live_session = 0;
 };
@@ -196,6 +200,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   auto& r = *s.routine_service;
   auto& q = *s.sessions;
   auto& h = *s.history;
+  auto& p = *s.programmes;
   grpc::Status status;
   switch (data[1] % kMethods) {
     case 0:
@@ -263,6 +268,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       break;
     case 21:
       RefusalDetails(bytes);
+      break;
+    case 22:
+      status = Call(p, &ProgrammesService::Prescribe, token, bytes);
+      break;
+    case 23:
+      status = Call(p, &ProgrammesService::GetProgramme, token, bytes);
+      break;
+    case 24:
+      status = Call(p, &ProgrammesService::ListPrescriptions, token, bytes);
+      break;
+    case 25:
+      status = Call(p, &ProgrammesService::RateSession, token, bytes);
       break;
   }
   if (status.error_code() == grpc::StatusCode::INTERNAL ||

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "emotion/feedback_options.h"
+#include "emotion/programme.h"
 #include "emotion/take_file.h"
 
 namespace emotion::server {
@@ -43,6 +44,8 @@ ApiResult<std::unique_ptr<LiveSession>> LiveSession::Create(const SessionRecord&
   std::unique_ptr<LiveSession> s(new LiveSession());
   s->record_ = record;
   s->routine_ = std::make_unique<Routine>(routine);
+  // The gate the patient's prescription sets for this session (docs/programme.md).
+  ApplyPrescribedGate(*s->routine_, record.gate.tolerance_deg, record.gate.hold_s);
   s->expert_ = std::move(expert);
   s->info_.routine = routine.id;
   s->info_.rate_hz = routine.rate_hz;

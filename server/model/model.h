@@ -46,6 +46,16 @@ struct Caller {
   Role role() const { return account.role; }
 };
 
+// The version of the patient's prescription a live session runs under (0: none) and the gate it
+// prescribes for the session's routine: every milestone's tolerance and hold (none: the
+// routine's own). Set when the session starts (docs/programme.md).
+struct PrescribedGate {
+  std::uint32_t prescription_version = 0;
+  std::optional<double> tolerance_deg;
+  std::optional<double> hold_s;
+  bool operator==(const PrescribedGate&) const = default;
+};
+
 struct SessionRecord {
   std::int64_t id = 0;
   std::int64_t patient_id = 0;
@@ -66,6 +76,8 @@ struct SessionRecord {
   SegmentSet worn = SegmentSet::All();
   // An expert recording's patient_id is its author.
   SessionKind kind = SessionKind::kPatient;
+  // The prescription it runs under and the gate prescribed for it (docs/programme.md).
+  PrescribedGate gate;
 };
 
 // The clock the stores and the hub read (Unix seconds); tests pass one they set.

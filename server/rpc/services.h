@@ -9,6 +9,7 @@
 #include "emotion/mutex.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
+#include "emotion/v1/programme.grpc.pb.h"
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "server/live/playback_takes.h"
@@ -172,6 +173,22 @@ class HistoryService final : public v1::History::Service {
  private:
   Store& store_;
   ExportCalls exports_;  // both kinds of export
+};
+
+class ProgrammesService final : public v1::Programmes::Service {
+ public:
+  explicit ProgrammesService(Store& store) : store_(store) {}
+  grpc::Status Prescribe(grpc::ServerContext*, const v1::PrescribeRequest*,
+                         v1::PrescriptionVersion*) override;
+  grpc::Status GetProgramme(grpc::ServerContext*, const v1::GetProgrammeRequest*,
+                            v1::Programme*) override;
+  grpc::Status ListPrescriptions(grpc::ServerContext*, const v1::ListPrescriptionsRequest*,
+                                 v1::ListPrescriptionsResponse*) override;
+  grpc::Status RateSession(grpc::ServerContext*, const v1::RateSessionRequest*,
+                           v1::RateSessionResponse*) override;
+
+ private:
+  Store& store_;
 };
 
 }  // namespace emotion::server

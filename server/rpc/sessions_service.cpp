@@ -16,6 +16,7 @@
 #include "server/live/live_session.h"
 #include "server/live/playback_cursor.h"
 #include "server/live/playback_takes.h"
+#include "server/programme/programme_view.h"
 #include "server/rpc/access.h"
 #include "server/rpc/grpc_status.h"
 #include "server/rpc/proto_convert.h"
@@ -107,9 +108,19 @@ ApiStatus StartSession(Store& store, SessionHub& hub, const ServiceOptions& opti
       if (auto ended = hub.End(s.id); !ended.ok()) return ended.status();
     }
   }
-  auto session = store.sessions().CreateSession(
-      *patient, req.routine_id(), *mode, caller.id(), source,
-      recording ? SessionKind::kExpertRecording : SessionKind::kPatient);
+  NewSession begin{.patient_id = *patient,
+                   .routine_id = req.routine_id(),
+                   .mode = *mode,
+                   .started_by = caller.id(),
+                   .source_session_id = source,
+                   .kind = recording ? SessionKind::kExpertRecording : SessionKind::kPatient};
+  // A patient's live session runs with the gate their prescription sets (docs/programme.md).
+  if (*mode == SessionMode::kLive && !recording) {
+    auto gate = PrescribedGateFor(store, *patient, req.routine_id());
+    if (!gate.ok()) return gate.status();
+    begin.gate = *gate;
+  }
+  auto session = store.sessions().CreateSession(begin);
   if (!session.ok()) return session.status();
   // A replay shows what the replayed session's player wore (it has no frame of its own).
   if (!source_worn.IsAll()) {

@@ -10,6 +10,7 @@ set(EMOTION_SQLITE_MIGRATIONS
   ${PROJECT_SOURCE_DIR}/migrations/sqlite/0004_session_gates.sql
   ${PROJECT_SOURCE_DIR}/migrations/sqlite/0005_worn_segments.sql
   ${PROJECT_SOURCE_DIR}/migrations/sqlite/0006_expert_recordings.sql
+  ${PROJECT_SOURCE_DIR}/migrations/sqlite/0007_home_programme.sql
 )
 set(EMOTION_POSTGRES_MIGRATIONS
   ${PROJECT_SOURCE_DIR}/migrations/postgresql/0001_initial.sql
@@ -18,6 +19,7 @@ set(EMOTION_POSTGRES_MIGRATIONS
   ${PROJECT_SOURCE_DIR}/migrations/postgresql/0004_session_gates.sql
   ${PROJECT_SOURCE_DIR}/migrations/postgresql/0005_worn_segments.sql
   ${PROJECT_SOURCE_DIR}/migrations/postgresql/0006_expert_recordings.sql
+  ${PROJECT_SOURCE_DIR}/migrations/postgresql/0007_home_programme.sql
 )
 set(EMOTION_MIGRATIONS_CPP ${CMAKE_CURRENT_BINARY_DIR}/builtin_migrations.cpp)
 # The lists travel to the script joined with '|': a ';' would split the command's arguments.

@@ -14,7 +14,7 @@ constexpr const char* kSessionColumns =
     "SELECT s.id, s.patient_id, s.routine_id, s.mode, s.state, COALESCE(s.started_by, 0), "
     "COALESCE(s.source_session_id, 0), s.started_unix, s.ended_unix, s.durable_sequence, "
     "s.frame_count, s.last_time_s, s.milestones_completed, COALESCE(f.score, 0), s.worn_segments, "
-    "s.kind "
+    "s.kind, s.prescription_version, s.gate_tolerance_deg, s.gate_hold_s "
     "FROM sessions s LEFT JOIN feedback f ON f.session_id = s.id ";
 
 ApiResult<SessionRecord> SessionFromRow(const Statement& st) {
@@ -49,6 +49,9 @@ ApiResult<SessionRecord> SessionFromRow(const Statement& st) {
   const auto kind = SessionKindFrom(st.ColumnInt(15));
   if (!kind) return ApiStatus::Internal("session " + std::to_string(s.id) + " has an unknown kind");
   s.kind = *kind;
+  s.gate.prescription_version = static_cast<std::uint32_t>(st.ColumnInt(16));
+  s.gate.tolerance_deg = OptionalDouble(st, 17);
+  s.gate.hold_s = OptionalDouble(st, 18);
   return s;
 }
 
@@ -85,11 +88,7 @@ ApiStatus PutGateRecords(storage::Database& db, std::int64_t session_id,
 
 }  // namespace
 
-ApiResult<SessionRecord> SessionStore::CreateSession(std::int64_t patient_id,
-                                                     const std::string& routine_id,
-                                                     SessionMode mode, std::int64_t started_by,
-                                                     std::int64_t source_session_id,
-                                                     SessionKind kind) {
+ApiResult<SessionRecord> SessionStore::CreateSession(const NewSession& session) {
   // One open session per patient, whichever server starts it: in one transaction the patient's
   // open sessions end and the new one begins. The unique index sessions_one_open (migration 2)
   // makes a transaction that raced another for the same patient fail at its insert (on
@@ -98,18 +97,13 @@ ApiResult<SessionRecord> SessionStore::CreateSession(std::int64_t patient_id,
   constexpr int kTries = 5;
   for (int attempt = 1;; ++attempt) {
     bool raced = false;
-    auto id =
-        TryCreateSession(patient_id, routine_id, mode, started_by, source_session_id, kind, &raced);
+    auto id = TryCreateSession(session, &raced);
     if (id.ok()) return GetSession(*id);
     if (!raced || attempt == kTries) return id.status();
   }
 }
 
-ApiResult<std::int64_t> SessionStore::TryCreateSession(std::int64_t patient_id,
-                                                       const std::string& routine_id,
-                                                       SessionMode mode, std::int64_t started_by,
-                                                       std::int64_t source_session_id,
-                                                       SessionKind kind, bool* raced) {
+ApiResult<std::int64_t> SessionStore::TryCreateSession(const NewSession& session, bool* raced) {
   auto db = pool_.Acquire();
   auto txn = Transaction::Begin(*db);
   if (!txn.ok()) return Db(txn.status());
@@ -118,7 +112,7 @@ ApiResult<std::int64_t> SessionStore::TryCreateSession(std::int64_t patient_id,
       "UPDATE sessions SET state = ?2, ended_unix = ?3 WHERE patient_id = ?1 AND state IN (?4, "
       "?5)");
   if (!end.ok()) return Db(end.status());
-  end->Bind(1, patient_id)
+  end->Bind(1, session.patient_id)
       .Bind(2, Bound(SessionState::kEnded))
       .Bind(3, now)
       .Bind(4, Bound(SessionState::kActive))
@@ -126,21 +120,24 @@ ApiResult<std::int64_t> SessionStore::TryCreateSession(std::int64_t patient_id,
   if (Status s = end->Run(); !s.ok()) return Db(s);
   auto st = db->Prepare(
       "INSERT INTO sessions (patient_id, routine_id, mode, state, started_by, "
-      "source_session_id, started_unix, kind) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8) RETURNING "
-      "id");
+      "source_session_id, started_unix, kind, prescription_version, gate_tolerance_deg, "
+      "gate_hold_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11) RETURNING id");
   if (!st.ok()) return Db(st.status());
-  st->Bind(1, patient_id)
-      .Bind(2, std::string_view(routine_id))
-      .Bind(3, static_cast<std::int64_t>(mode))
+  st->Bind(1, session.patient_id)
+      .Bind(2, std::string_view(session.routine_id))
+      .Bind(3, static_cast<std::int64_t>(session.mode))
       .Bind(4, Bound(SessionState::kActive))
-      .Bind(5, started_by)
+      .Bind(5, session.started_by)
       .Bind(7, now)
-      .Bind(8, static_cast<std::int64_t>(kind));
-  if (source_session_id != 0) {
-    st->Bind(6, source_session_id);
+      .Bind(8, static_cast<std::int64_t>(session.kind))
+      .Bind(9, static_cast<std::int64_t>(session.gate.prescription_version));
+  if (session.source_session_id != 0) {
+    st->Bind(6, session.source_session_id);
   } else {
     st->BindNull(6);
   }
+  BindOptional(*st, 10, session.gate.tolerance_deg);
+  BindOptional(*st, 11, session.gate.hold_s);
   // Stepped here, not through InsertReturning: a broken constraint is the race above.
   auto row = st->Step();
   if (!row.ok()) {

@@ -33,16 +33,23 @@ struct ProgressRecord {
   FeedbackRecord feedback;  // json and table left empty
 };
 
+// A session to begin. An expert recording's patient_id is its author.
+struct NewSession {
+  std::int64_t patient_id = 0;
+  std::string routine_id;
+  SessionMode mode = SessionMode::kLive;
+  std::int64_t started_by = 0;
+  std::int64_t source_session_id = 0;  // player playback: the session replayed
+  SessionKind kind = SessionKind::kPatient;
+  PrescribedGate gate = {};
+};
+
 class SessionStore {
  public:
   SessionStore(storage::Pool& pool, Clock clock) : pool_(pool), clock_(std::move(clock)) {}
 
-  // Ends the patient's open (active or interrupted) sessions and begins the new one, at once. An
-  // expert recording's patient_id is its author.
-  ApiResult<SessionRecord> CreateSession(std::int64_t patient_id, const std::string& routine_id,
-                                         SessionMode mode, std::int64_t started_by,
-                                         std::int64_t source_session_id,
-                                         SessionKind kind = SessionKind::kPatient);
+  // Ends the patient's open (active or interrupted) sessions and begins the new one, at once.
+  ApiResult<SessionRecord> CreateSession(const NewSession& session);
   ApiResult<SessionRecord> GetSession(std::int64_t id);
   // The patient's newest session that is active or interrupted.
   ApiResult<SessionRecord> CurrentSession(std::int64_t patient_id);
@@ -65,10 +72,7 @@ class SessionStore {
                           const std::string& owner = "");
 
  private:
-  ApiResult<std::int64_t> TryCreateSession(std::int64_t patient_id, const std::string& routine_id,
-                                           SessionMode mode, std::int64_t started_by,
-                                           std::int64_t source_session_id, SessionKind kind,
-                                           bool* raced);
+  ApiResult<std::int64_t> TryCreateSession(const NewSession& session, bool* raced);
   storage::Pool& pool_;
   const Clock clock_;
 };

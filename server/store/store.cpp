@@ -39,6 +39,7 @@ ApiResult<std::unique_ptr<Store>> Store::Open(const Options& options) {
   store->feedback_ = std::make_unique<FeedbackStore>(p);
   store->takes_ = std::make_unique<TakeStore>(p);
   store->leases_ = std::make_unique<LeaseStore>(p);
+  store->programmes_ = std::make_unique<ProgrammeStore>(p, store->clock_);
   if (ApiStatus s = store->routines_->SeedBuiltins(); !s.ok()) return s;
   // Whatever was active when the last run ended (a crash, kill -9) is now interrupted, unless a
   // live replica holds it.

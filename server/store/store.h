@@ -1,9 +1,8 @@
 // The server's records, by aggregate: accounts (with tokens and the log-in delay), routines,
-// sessions, feedback, the frames of stored takes and the leases of live sessions. Each store is
-// thread-safe and borrows connections from one pool; the engine is SQLite (a file) or PostgreSQL (a
-// URL), chosen by
-// --db (docs/storage.md). Take frames are written by the IngestWriter on its own connection
-// (ingest_writer.h); the stores only read them.
+// sessions, feedback, the frames of stored takes, the leases of live sessions and the home
+// programme. Each store is thread-safe and borrows connections from one pool; the engine is
+// SQLite (a file) or PostgreSQL (a URL), chosen by --db (docs/storage.md). Take frames are
+// written by the IngestWriter on its own connection (ingest_writer.h); the stores only read them.
 #pragma once
 
 #include <cstdint>
@@ -15,6 +14,7 @@
 #include "server/storage/database.h"
 #include "server/store/account_store.h"
 #include "server/store/lease_store.h"
+#include "server/store/programme_store.h"
 #include "server/store/routine_store.h"
 #include "server/store/session_store.h"
 #include "server/store/take_store.h"
@@ -50,6 +50,7 @@ class Store {
   FeedbackStore& feedback() { return *feedback_; }
   TakeStore& takes() { return *takes_; }
   LeaseStore& leases() { return *leases_; }
+  ProgrammeStore& programmes() { return *programmes_; }
 
  private:
   Store() = default;
@@ -61,6 +62,7 @@ class Store {
   std::unique_ptr<FeedbackStore> feedback_;
   std::unique_ptr<TakeStore> takes_;
   std::unique_ptr<LeaseStore> leases_;
+  std::unique_ptr<ProgrammeStore> programmes_;
 };
 
 }  // namespace emotion::server

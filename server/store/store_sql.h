@@ -66,6 +66,19 @@ inline ApiStatus NoNul(std::string_view text, const char* what) {
   return ApiStatus::InvalidArgument(std::string(what) + " holds a NUL byte");
 }
 
+// A number that may be absent, as NULL.
+inline void BindOptional(storage::Statement& st, int index, const std::optional<double>& value) {
+  if (value) {
+    st.Bind(index, *value);
+  } else {
+    st.BindNull(index);
+  }
+}
+inline std::optional<double> OptionalDouble(const storage::Statement& st, int column) {
+  if (st.ColumnIsNull(column)) return std::nullopt;
+  return st.ColumnDouble(column);
+}
+
 // A session state as the database holds it (emotion.v1.SessionState's numbers).
 inline std::int64_t Bound(SessionState state) { return static_cast<std::int64_t>(state); }
 

@@ -147,8 +147,10 @@ int main(int argc, char** argv) {
     auto player = (*store)->accounts().CreateAccount("player" + std::to_string(i), "password-1",
                                                      Role::kPlayer, "");
     if (!player.ok()) Die(player.status().message());
-    auto record = (*store)->sessions().CreateSession(player->id, "sun-salutation-waits",
-                                                     SessionMode::kLive, player->id, 0);
+    auto record = (*store)->sessions().CreateSession({.patient_id = player->id,
+                                                      .routine_id = "sun-salutation-waits",
+                                                      .mode = SessionMode::kLive,
+                                                      .started_by = player->id});
     if (!record.ok()) Die(record.status().message());
     sessions[i].agent = std::make_shared<AgentChannel>();
     auto attached = hub.AttachAgent(record->id, sessions[i].agent);

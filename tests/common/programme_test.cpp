@@ -213,3 +213,82 @@ TEST_CASE("programme: the gate tightens with scores that rise and loosens with s
   r.progression.enabled = false;
   CHECK(NextToleranceDeg(r, falls) == 15);
 }
+
+TEST_CASE("programme: the weeks' tallies for the chart, this week's so far") {
+  // Three a week from Thursday 2026-12-03 (that week covers four days: one asked).
+  const Prescription p = TimesAWeek(3, "2026-12-03", "2027-02-28");
+  const auto done = Days({"2026-12-04", "2026-12-07", "2026-12-09", "2026-12-09", "2026-12-11",
+                          "2026-12-12", "2026-12-15"});
+  const std::vector<WeekTally> weeks = WeeklyAdherence(p, done, D("2026-12-16"), 4);
+  REQUIRE(weeks.size() == 4);
+  CHECK(weeks[0].monday == D("2026-11-23"));  // before the programme
+  CHECK(weeks[0].due == 0);
+  CHECK(weeks[0].done == 0);
+  CHECK(weeks[1].monday == D("2026-11-30"));
+  CHECK(weeks[1].due == 1);
+  CHECK(weeks[1].done == 1);
+  CHECK(weeks[2].due == 3);
+  CHECK(weeks[2].done == 3);  // four days done, capped at three
+  CHECK(weeks[3].monday == D("2026-12-14"));
+  CHECK(weeks[3].due == 3);   // by Sunday
+  CHECK(weeks[3].done == 1);  // so far
+}
+
+TEST_CASE("programme: who needs attention, and why") {
+  const AttentionThresholds t;
+  auto session = [](double score, int pain = -1, int skipped = 0) {
+    return SessionSignal{score, pain, 12, skipped};
+  };
+  Adherence kept;
+  kept.week_percent = 100;
+  kept.four_weeks_percent = 90;
+  const std::vector<SessionSignal> steady = {session(80), session(82), session(81),
+                                             session(79), session(83), session(80)};
+  CHECK(AssessAttention(&kept, steady, t).reasons.empty());
+  CHECK(AssessAttention(nullptr, {}, t).reasons.empty());
+
+  // Missed sessions: over four weeks first, this week only when four weeks are kept to.
+  Adherence missed = kept;
+  missed.four_weeks_percent = 57.1;
+  CHECK(AssessAttention(&missed, steady, t).reasons ==
+        std::vector<std::string>{"adherence 57% over four weeks"});
+  Adherence slow_week = kept;
+  slow_week.week_percent = 0;
+  CHECK(AssessAttention(&slow_week, steady, t).reasons ==
+        std::vector<std::string>{"adherence 0% this week"});
+
+  // Scores falling: the last three against the three before, by the clinic's margin; a session
+  // ended early (no score) is left out.
+  const std::vector<SessionSignal> falling = {session(85), session(84), session(86), session(NAN),
+                                              session(70), session(72), session(71)};
+  CHECK(
+      AssessAttention(&kept, falling, t).reasons ==
+      std::vector<std::string>{"scores falling: 71 in the last three sessions against 85 before"});
+  AttentionThresholds lenient = t;
+  lenient.score_drop = 20;
+  CHECK(AssessAttention(&kept, falling, lenient).reasons.empty());
+
+  // Pain: high after the last rated session, or rising.
+  std::vector<SessionSignal> hurting = steady;
+  hurting.back().pain = 8;
+  CHECK(AssessAttention(&kept, hurting, t).reasons ==
+        std::vector<std::string>{"pain 8 of 10 after the last rated session"});
+  const std::vector<SessionSignal> rising = {session(80, 1), session(80, 1), session(80, 2),
+                                             session(80, 4), session(80, 3), session(80, 4)};
+  CHECK(AssessAttention(&kept, rising, t).reasons ==
+        std::vector<std::string>{"pain rising: 3.7 in the last three ratings against 1.3"});
+
+  // Poses let go at the gate: over the last five sessions.
+  std::vector<SessionSignal> skipping = steady;
+  for (std::size_t i = 1; i < skipping.size(); ++i) skipping[i].skipped = 4;  // 20 of 60
+  CHECK(AssessAttention(&kept, skipping, t).reasons ==
+        std::vector<std::string>{"20 of 60 poses let go at the gate in the last sessions"});
+  skipping[1].skipped = skipping[2].skipped = 0;  // 12 of 60: not over a quarter
+  CHECK(AssessAttention(&kept, skipping, t).reasons.empty());
+
+  // Every reason at once.
+  std::vector<SessionSignal> all = falling;
+  all.back().pain = 9;
+  for (SessionSignal& s : all) s.skipped = 6;
+  CHECK(AssessAttention(&missed, all, t).reasons.size() == 4);
+}

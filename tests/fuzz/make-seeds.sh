@@ -225,7 +225,8 @@ request() {  # request NAME CALLER METHOD TYPE TEXT
   { printf "\\x$(printf %02x "$caller")\\x$(printf %02x "$method")"
     printf '%s' "$text" | protoc --encode="emotion.v1.$type" -I"$top/proto" \
       emotion/v1/accounts.proto emotion/v1/routines.proto emotion/v1/sessions.proto \
-      emotion/v1/history.proto emotion/v1/status.proto; } > "$out/request_fuzz/$name"
+      emotion/v1/history.proto emotion/v1/status.proto emotion/v1/programme.proto; } \
+    > "$out/request_fuzz/$name"
 }
 request register 0 0 RegisterRequest 'name: "newpat" password: "a long password" role: ROLE_PLAYER'
 request login 3 1 LoginRequest 'name: "pat" password: "fuzzing password"'
@@ -255,4 +256,11 @@ for s in 1 2 3 4 5 6 7 8 9 10; do quats+=" segments { w: 1 }"; done
 request frame 2 20 IngestMessage "frame { sequence: 1 sensor_time_s: 0.01 $quats }"
 request refusal 3 21 RpcStatus \
   'code: 3 message: "frame 6: refused" details { [type.googleapis.com/emotion.v1.FrameRefused] { sequence: 6 } }'
+request prescribe 1 22 PrescribeRequest \
+  'patient_id: 1 prescription { routines { routine_id: "sun-salutation" tolerance_deg: 20 hold_s: 1
+   progression { enabled: true } } times_per_week: 3 from: "2027-01-04" until: "2027-03-28"
+   time_zone: "Europe/Amsterdam" note: "gently" }'
+request programme 2 23 GetProgrammeRequest ''
+request prescriptions 1 24 ListPrescriptionsRequest 'patient_id: 1'
+request rate 2 25 RateSessionRequest 'session_id: 1 exertion: 4 pain: 1'
 echo "make-seeds: wrote $(find "$out" -type f | wc -l) seeds under $out"

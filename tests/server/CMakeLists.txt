@@ -57,6 +57,7 @@ add_executable(server_tests
   expert_recording_test.cpp
   metrics_test.cpp
   upgrade_test.cpp
+  programme_test.cpp
 )
 # The coach's test helpers (the built-in routine, a simulated live player).
 target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)

@@ -149,3 +149,86 @@ TEST_CASE("emotionctl: health says SERVING while the server runs, and fails once
 
 }  // namespace
 }  // namespace emotion::testing
+
+namespace emotion::testing {
+namespace {
+
+TEST_CASE("emotionctl: a therapist prescribes, and the patient reads the programme and rates") {
+  TestServer server;
+  const std::int64_t ann = server.CreateAccount("ann", v1::ROLE_PLAYER);
+  const std::int64_t tom = server.CreateAccount("tom", v1::ROLE_THERAPIST);
+  server.Assign(tom, ann);
+  Ctl therapist{server, {}};
+  Ctl patient{server, {}};
+  std::string out;
+  REQUIRE(therapist.Run("login --user tom", std::string(kPassword) + "\n", &out) == 0);
+  REQUIRE(patient.Run("login --user ann", std::string(kPassword) + "\n", &out) == 0);
+  const std::string dates = " --from 2027-01-04 --until 2027-03-28";
+
+  REQUIRE(therapist.Run("programme set ann --routines sun-salutation:20:1.5 --days mon,wed,fri" +
+                            dates + " --time-zone Europe/Amsterdam --note 'Slowly, please.'" +
+                            " --progression --bounds 10:30",
+                        "", &out) == 0);
+  INFO(out);
+  CHECK(out.find("prescribed version 1") != std::string::npos);
+  CHECK(out.find("on mon,wed,fri, 2027-01-04 to 2027-03-28 (Europe/Amsterdam)") !=
+        std::string::npos);
+  CHECK(out.find("sun-salutation: tolerance 20 deg, hold 1.5 s; progression 2 deg after 3 over "
+                 "85 or 2 under 60, within 10 to 30 deg") != std::string::npos);
+  CHECK(out.find("note: Slowly, please.") != std::string::npos);
+  // The server's rules name the field; the words are checked here.
+  CHECK(therapist.Run("programme set ann --routines sun-salutation:0 --times-per-week 3" + dates,
+                      "", &out) == 1);
+  CHECK(out.find("routines[0].tolerance_deg") != std::string::npos);
+  CHECK(therapist.Run("programme set ann --routines sun-salutation --days mon,xyz" + dates, "",
+                      &out) == 2);
+  CHECK(out.find("--days: 'xyz' is not a day") != std::string::npos);
+  CHECK(therapist.Run("programme set ann --routines sun-salutation:x --times-per-week 2" + dates,
+                      "", &out) == 2);
+  CHECK(therapist.Run(
+            "programme set ann --routines sun-salutation --step 3 --times-per-week 2" + dates, "",
+            &out) == 2);
+  REQUIRE(therapist.Run("programme set ann --routines sun-salutation:25 --times-per-week 2" + dates,
+                        "", &out) == 0);
+  REQUIRE(therapist.Run("programme history ann", "", &out) == 0);
+  const std::size_t second = out.find("version 2");
+  const std::size_t first = out.find("version 1");
+  CHECK(second != std::string::npos);
+  CHECK(first != std::string::npos);
+  CHECK(second < first);
+  CHECK(out.find("2 sessions a week") != std::string::npos);
+  // Another therapist's patient is not tom's to prescribe for.
+  server.CreateAccount("bob", v1::ROLE_PLAYER);
+  CHECK(therapist.Run("programme set bob --routines sun-salutation --times-per-week 2" + dates, "",
+                      &out) == 1);
+
+  REQUIRE(patient.Run("programme", "", &out) == 0);
+  CHECK(out.find("version 2") != std::string::npos);
+  CHECK(out.find("sun-salutation next: tolerance 25 deg, hold 1 s (0 sessions") !=
+        std::string::npos);
+  CHECK(out.find("this week: ") != std::string::npos);
+
+  // The patient rates a session that is over.
+  const v1::Session session = server.StartSession(server.Login("ann"), v1::SESSION_MODE_LIVE);
+  const std::string id = std::to_string(session.id());
+  CHECK(patient.Run("session rate " + id + " --exertion 4 --pain 1", "", &out) == 1);
+  CHECK(out.find("not over yet") != std::string::npos);
+  REQUIRE(patient.Run("session end " + id, "", &out) == 0);
+  REQUIRE(patient.Run("session rate " + id + " --exertion 4 --pain 1", "", &out) == 0);
+  CHECK(out.find("exertion 4, pain 1") != std::string::npos);
+  CHECK(patient.Run("session rate " + id + " --exertion 11 --pain 0", "", &out) == 1);
+  CHECK(out.find("Borg CR10") != std::string::npos);
+  CHECK(patient.Run("session rate " + id + " --pain 1", "", &out) == 2);
+  v1::GetProgrammeRequest req;
+  v1::Programme programme;
+  auto ctx = Ctx(server.Login("ann"));
+  REQUIRE(server.programmes()->GetProgramme(ctx.get(), req, &programme).ok());
+  REQUIRE(programme.recent_size() == 1);
+  CHECK(programme.recent(0).exertion() == 4);
+  CHECK(programme.recent(0).pain() == 1);
+  REQUIRE(patient.Run("programme", "", &out) == 0);
+  CHECK(out.find(id + "       ") != std::string::npos);
+}
+
+}  // namespace
+}  // namespace emotion::testing

@@ -7,6 +7,7 @@
 #include <map>
 
 #include "emotion/routine.h"
+#include "emotion/v1/programme.grpc.pb.h"
 #include "server_fixture.h"
 
 namespace emotion::testing {
@@ -50,6 +51,15 @@ struct World {
     v1::Session s;
     auto ctx = Ctx(server.admin_token());
     REQUIRE(server.sessions()->StartSession(ctx.get(), req, &s).ok());
+    return s.id();
+  }
+  // A fresh live session of the patient that is over (ended early), so it may be rated.
+  std::int64_t EndedSession() {
+    v1::EndSessionRequest req;
+    req.set_session_id(NewSession());
+    v1::Session s;
+    auto ctx = Ctx(server.admin_token());
+    REQUIRE(server.sessions()->EndSession(ctx.get(), req, &s).ok());
     return s.id();
   }
 };
@@ -263,13 +273,52 @@ std::vector<Row> Rows() {
   return rows;
 }
 
+// The home programme's calls (docs/programme.md), on the patient's programme.
+void AddProgrammeRows(std::vector<Row>& rows) {
+  using P = v1::Programmes::Stub;
+  //                                     patient other   ther   o.ther admin  none
+  rows.push_back({"Prescribe", {PD, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+                    v1::PrescribeRequest req;
+                    req.set_patient_id(w.patient);
+                    v1::Prescription* p = req.mutable_prescription();
+                    p->add_routines()->set_routine_id("sun-salutation");
+                    p->mutable_routines(0)->set_tolerance_deg(20);
+                    p->set_times_per_week(3);
+                    p->set_from("2027-01-04");
+                    p->set_until("2027-03-28");
+                    return Unary(&P::Prescribe, *w.server.programmes(), t, req);
+                  }});
+  rows.push_back(
+      {"GetProgramme", {OK, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+         v1::GetProgrammeRequest req;
+         req.set_patient_id(w.patient);
+         return Unary(&P::GetProgramme, *w.server.programmes(), t, req);
+       }});
+  rows.push_back(
+      {"ListPrescriptions", {OK, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+         v1::ListPrescriptionsRequest req;
+         req.set_patient_id(w.patient);
+         return Unary(&P::ListPrescriptions, *w.server.programmes(), t, req);
+       }});
+  rows.push_back({"RateSession", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
+                    v1::RateSessionRequest req;
+                    req.set_session_id(w.EndedSession());
+                    req.set_exertion(4);
+                    req.set_pain(1);
+                    return Unary(&P::RateSession, *w.server.programmes(), t, req);
+                  }});
+}
+
 TEST_CASE("roles: every RPC for patient and other player and therapists and admin and no token") {
   World world;
-  const auto rows = Rows();
+  // The programme's rows first: the last rows (ChangePassword) end every session's tokens.
+  std::vector<Row> rows;
+  AddProgrammeRows(rows);
+  for (Row& row : Rows()) rows.push_back(std::move(row));
   // Every RPC of every service is in the table.
   std::size_t methods = 0;
   for (const char* service : {"emotion.v1.Accounts", "emotion.v1.Routines", "emotion.v1.Sessions",
-                              "emotion.v1.History"}) {
+                              "emotion.v1.History", "emotion.v1.Programmes"}) {
     methods += google::protobuf::DescriptorPool::generated_pool()
                    ->FindServiceByName(service)
                    ->method_count();

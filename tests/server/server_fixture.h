@@ -12,6 +12,7 @@
 #include "emotion/take.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
+#include "emotion/v1/programme.grpc.pb.h"
 #include "emotion/v1/routines.grpc.pb.h"
 #include "emotion/v1/sessions.grpc.pb.h"
 #include "server/server.h"
@@ -49,6 +50,9 @@ class TestServer {
   std::unique_ptr<v1::Routines::Stub> routines() const { return v1::Routines::NewStub(channel_); }
   std::unique_ptr<v1::Sessions::Stub> sessions() const { return v1::Sessions::NewStub(channel_); }
   std::unique_ptr<v1::History::Stub> history() const { return v1::History::NewStub(channel_); }
+  std::unique_ptr<v1::Programmes::Stub> programmes() const {
+    return v1::Programmes::NewStub(channel_);
+  }
 
   // Logs in and returns the token; REQUIREs success.
   std::string Login(const std::string& name, const std::string& password = kPassword) const;

@@ -94,7 +94,8 @@ struct Rig {
     writer->Stop();
   }
   SessionRecord NewSession(SessionMode mode = SessionMode::kLive) {
-    auto s = store->sessions().CreateSession(player, "sun-salutation", mode, player, 0);
+    auto s = store->sessions().CreateSession(
+        {.patient_id = player, .routine_id = "sun-salutation", .mode = mode, .started_by = player});
     REQUIRE(s.ok());
     return *s;
   }

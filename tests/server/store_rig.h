@@ -30,8 +30,10 @@ struct StoreRig {
     auto player =
         store->accounts().CreateAccount(player_name, "password123", server::Role::kPlayer, "");
     REQUIRE(player.ok());
-    auto s = store->sessions().CreateSession(player->id, "sun-salutation",
-                                             server::SessionMode::kCalibrate, player->id, 0);
+    auto s = store->sessions().CreateSession({.patient_id = player->id,
+                                              .routine_id = "sun-salutation",
+                                              .mode = server::SessionMode::kCalibrate,
+                                              .started_by = player->id});
     REQUIRE(s.ok());
     return s->id;
   }

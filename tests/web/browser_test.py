@@ -15,6 +15,7 @@ Usage: browser_test.py BUILD_DIR SCREENSHOT_DIR
 Exits 77 (skipped) only when Chromium, its driver or Selenium is missing.
 """
 import csv
+import datetime
 import io
 import os
 import re
@@ -318,6 +319,29 @@ def main():
         check(len(d.find_elements(By.CSS_SELECTOR, "#poses tbody tr")) == 12, "the twelve milestone poses are named")
         page(d, "patient")
 
+        # The home programme: the therapist prescribes on the patient's page, in the browser.
+        check(d.find_element(By.ID, "no-programme"), "nothing is prescribed yet")
+        d.find_element(By.CSS_SELECTOR, "#routine_0 option[value='sun-salutation']").click()
+        d.find_element(By.ID, "tolerance_0").clear()
+        d.find_element(By.ID, "tolerance_0").send_keys("18")
+        d.find_element(By.ID, "frequency_days").click()
+        for day in ("day_mon", "day_wed", "day_fri"):
+            d.find_element(By.ID, day).click()
+        today = datetime.date.today()
+        for field, day in (("from", today - datetime.timedelta(days=14)), ("until", today + datetime.timedelta(days=60))):
+            d.execute_script("arguments[0].value = arguments[1]", d.find_element(By.ID, field), day.isoformat())
+        d.find_element(By.ID, "progression").click()
+        d.find_element(By.CSS_SELECTOR, "#prescribe input[type=submit]").click()
+        wait_for(lambda: "Version 1, prescribed" in d.find_element(By.ID, "programme-now").text, 10,
+                 "the prescription is saved and shown")
+        check("on Mon, Wed, Fri" in d.find_element(By.ID, "programme-now").text, "on the days chosen")
+        check(len(d.find_elements(By.CSS_SELECTOR, "#adherence-chart rect.due")) == 8, "the adherence chart has eight weeks")
+        check("sun-salutation at 18\u00b0" in d.find_element(By.ID, "versions").text, "the version is listed")
+        page(d, "programme")
+        d.get(base + "/patients")
+        check("%" in d.find_element(By.CSS_SELECTOR, "#patients tbody tr").text, "the list shows adherence")
+        d.get(base + "/patients/" + ids["pat"])
+
         d.find_element(By.CSS_SELECTOR, "#sessions a[href='/sessions/%s']" % done).click()
         wait_for(lambda: d.find_elements(By.ID, "scores-chart"), 20, "the session's report")
         bars = d.find_elements(By.CSS_SELECTOR, "#scores-chart rect.bar")
@@ -381,6 +405,8 @@ def main():
         sign_in(p, base, "pat")
         check(p.current_url.endswith("/patients/" + ids["pat"]), "the player lands on their own sessions")
         check(len(p.find_elements(By.CSS_SELECTOR, "#sessions tbody tr")) == 2, "the player sees their two sessions")
+        check("Version 1" in p.find_element(By.ID, "programme-now").text, "the player sees their programme")
+        check(not p.find_elements(By.ID, "prescribe"), "the player has no prescription form")
         check(not p.find_elements(By.LINK_TEXT, "Admin"), "the player has no admin link")
         page(p, "player")
         p.get(base + "/patients/" + ids["quinn"])

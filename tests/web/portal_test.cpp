@@ -1369,4 +1369,146 @@ TEST_CASE("multipart and url-encoded parsing refuse what does not follow the for
   }
 }
 
+namespace {
+
+// quinn's prescription, by the admin: three a week from Monday 4 January (the server's clock is
+// on Friday 15 January 2027), and no session done.
+void PrescribeForQuinn(PortalWorld& w) {
+  v1::PrescribeRequest req;
+  req.set_patient_id(w.quinn);
+  v1::Prescription* p = req.mutable_prescription();
+  v1::PrescribedRoutine* r = p->add_routines();
+  r->set_routine_id("sun-salutation");
+  r->set_tolerance_deg(20);
+  r->set_hold_s(1);
+  p->set_times_per_week(3);
+  p->set_from("2027-01-04");
+  p->set_until("2027-03-28");
+  v1::PrescriptionVersion out;
+  REQUIRE(w.server.programmes()->Prescribe(Ctx(w.server.admin_token()).get(), req, &out).ok());
+}
+
+std::size_t Versions(PortalWorld& w, std::int64_t patient) {
+  v1::ListPrescriptionsRequest req;
+  req.set_patient_id(patient);
+  v1::ListPrescriptionsResponse out;
+  REQUIRE(
+      w.server.programmes()->ListPrescriptions(Ctx(w.server.admin_token()).get(), req, &out).ok());
+  return static_cast<std::size_t>(out.versions_size());
+}
+
+}  // namespace
+
+TEST_CASE("programme pages: who needs attention comes first, with the reasons and adherence",
+          "[web]") {
+  PortalWorld w;
+  w.server.Assign(w.ther, w.quinn);
+  PrescribeForQuinn(w);
+  WebClient b = w.SignIn("ther");
+  const HttpReply list = b.Get("/patients");
+  REQUIRE(list.status == 200);
+  // quinn has missed every session: ahead of pat, whose name comes first.
+  const std::size_t quinn_at = list.body.find("/patients/" + std::to_string(w.quinn) + "\"");
+  const std::size_t pat_at = list.body.find("/patients/" + std::to_string(w.pat) + "\"");
+  REQUIRE(quinn_at != std::string::npos);
+  REQUIRE(pat_at != std::string::npos);
+  CHECK(quinn_at < pat_at);
+  CHECK(list.body.find("<span class=\"reason\">adherence 0% over four weeks</span>") !=
+        std::string::npos);
+  CHECK(list.body.find("<td>0% / 0%</td>") != std::string::npos);
+  CHECK(list.body.find("no programme") != std::string::npos);  // pat's row
+
+  // A clinic that asks less: nobody needs attention (the lowest adherence still comes first).
+  PortalWorld lenient({}, false, {}, [](web::PortalOptions& o) {
+    o.attention.four_weeks_below_percent = 0;
+    o.attention.week_below_percent = 0;
+  });
+  lenient.server.Assign(lenient.ther, lenient.quinn);
+  PrescribeForQuinn(lenient);
+  WebClient c = lenient.SignIn("ther");
+  const HttpReply calm = c.Get("/patients");
+  REQUIRE(calm.status == 200);
+  CHECK(calm.body.find("class=\"reason\"") == std::string::npos);
+  CHECK(calm.body.find("<td>0% / 0%</td>") != std::string::npos);
+}
+
+TEST_CASE("programme pages: a patient's programme, its versions and chart, and the form", "[web]") {
+  PortalWorld w;
+  w.server.Assign(w.ther, w.quinn);
+  PrescribeForQuinn(w);
+  WebClient b = w.SignIn("ther");
+  const std::string page_path = "/patients/" + std::to_string(w.quinn);
+  const HttpReply page = b.Get(page_path);
+  REQUIRE(page.status == 200);
+  CHECK(page.body.find("Version 1, prescribed") != std::string::npos);
+  CHECK(page.body.find("3 sessions a week, 2027-01-04 to 2027-03-28 (UTC)") != std::string::npos);
+  CHECK(page.body.find("This week 0 of 3 done.") != std::string::npos);
+  CHECK(page.body.find("id=\"adherence-chart\"") != std::string::npos);
+  std::size_t bars = 0;
+  for (std::size_t at = page.body.find("<rect class=\"due\""); at != std::string::npos;
+       at = page.body.find("<rect class=\"due\"", at + 1)) {
+    ++bars;
+  }
+  CHECK(bars == 8);
+  CHECK(page.body.find("week of 2027-01-04: 0 of 3 done") != std::string::npos);
+  REQUIRE(page.body.find("id=\"prescribe\"") != std::string::npos);
+
+  // The form prescribes version 2: on Mondays and Thursdays, a wider gate.
+  const std::string csrf = WebClient::Csrf(page.body);
+  std::vector<std::pair<std::string, std::string>> form = {{"csrf", csrf},
+                                                           {"routine_0", "sun-salutation"},
+                                                           {"tolerance_0", "22"},
+                                                           {"hold_0", "1.5"},
+                                                           {"routine_1", ""},
+                                                           {"frequency", "days"},
+                                                           {"day_mon", "1"},
+                                                           {"day_thu", "1"},
+                                                           {"from", "2027-01-04"},
+                                                           {"until", "2027-03-28"},
+                                                           {"time_zone", "Europe/Amsterdam"},
+                                                           {"note", "Slowly."},
+                                                           {"progression", "1"},
+                                                           {"min_deg", "10"},
+                                                           {"max_deg", "30"}};
+  const HttpReply saved = b.PostForm(page_path + "/programme", form);
+  CHECK(saved.status == 303);
+  CHECK(Versions(w, w.quinn) == 2);
+  const HttpReply after = b.Get(page_path);
+  CHECK(after.body.find("Version 2, prescribed") != std::string::npos);
+  CHECK(after.body.find("on Mon, Thu, 2027-01-04 to 2027-03-28 (Europe/Amsterdam)") !=
+        std::string::npos);
+  CHECK(after.body.find("progression 2° after 3 over 85 or 2 under 60, within 10–30°") !=
+        std::string::npos);
+  CHECK(after.body.find("value=\"22\"") != std::string::npos);  // the form starts from it
+
+  // A rule broken: the server's words, nothing stored.
+  form[9].second = "2027-01-01";  // until before from
+  const HttpReply refused = b.PostForm(page_path + "/programme", form);
+  CHECK(refused.status == 400);
+  CHECK(ErrorText(refused.body).find("until: 2027-01-01 is before 2027-01-04") !=
+        std::string::npos);
+  form[9].second = "2027-03-28";
+  form[2].second = "wide";
+  CHECK(b.PostForm(page_path + "/programme", form).status == 400);
+  CHECK(Versions(w, w.quinn) == 2);
+  form[2].second = "22";
+
+  // The patient reads their programme and cannot prescribe.
+  WebClient q = w.SignIn("quinn");
+  const HttpReply own = q.Get(page_path);
+  REQUIRE(own.status == 200);
+  CHECK(own.body.find("Version 2, prescribed") != std::string::npos);
+  CHECK(own.body.find("id=\"prescribe\"") == std::string::npos);
+  form[0].second = WebClient::Csrf(own.body);
+  CHECK(q.PostForm(page_path + "/programme", form).status == 403);
+  // Another therapist's patient.
+  WebClient u = w.SignIn("uma");
+  const std::string pat_path = "/patients/" + std::to_string(w.pat) + "/programme";
+  form[0].second = WebClient::Csrf(u.Get("/password").body);
+  const HttpReply denied = u.PostForm(pat_path, form);
+  INFO(ErrorText(denied.body));
+  CHECK(denied.status == 403);
+  CHECK(Versions(w, w.pat) == 0);
+}
+
 }  // namespace emotion::testing

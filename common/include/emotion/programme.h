@@ -11,10 +11,13 @@
 
 #include <chrono>
 #include <cstdint>
+#include <limits>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "emotion/routine.h"
 #include "emotion/status.h"
 
 namespace emotion {
@@ -95,8 +98,56 @@ struct Adherence {
 };
 Adherence ComputeAdherence(const Prescription& p, const std::vector<Day>& done_days, Day today);
 
+// One week of the programme: Monday `monday`, what the week asks for by Sunday, and the days
+// done in it (at most that).
+struct WeekTally {
+  Day monday{};
+  int due = 0;
+  int done = 0;
+};
+// The `weeks` weeks that end with today's, oldest first; today's week is counted so far.
+std::vector<WeekTally> WeeklyAdherence(const Prescription& p, const std::vector<Day>& done_days,
+                                       Day today, int weeks);
+
+// When a patient needs the therapist's attention (docs/programme.md, "Who needs attention").
+// A clinic sets its own; these are the defaults.
+struct AttentionThresholds {
+  double four_weeks_below_percent = 75;  // adherence over four weeks under this
+  double week_below_percent = 50;        // adherence this week so far under this, once one was due
+  double score_drop = 10;       // the last three scores' mean this far under the three before
+  double pain_rise = 2;         // the last three pain ratings' mean this far over those before
+  int pain_at_least = 7;        // the newest pain rating at least this
+  double skipped_share = 0.25;  // of the poses of the last five sessions, more let go than this
+};
+
+// What the attention rules read of one session: its score (NaN: none, ended early), its pain
+// rating (-1: not rated), and of its poses how many the gate let go.
+struct SessionSignal {
+  double score = std::numeric_limits<double>::quiet_NaN();
+  int pain = -1;
+  int poses = 0;
+  int skipped = 0;
+};
+
+// Why a patient needs attention: each reason broken, in words, with its figures. No reasons:
+// none needed.
+struct Attention {
+  std::vector<std::string> reasons;
+  bool operator==(const Attention&) const = default;
+};
+// `adherence`: none when nothing is prescribed; `recent`: the patient's live sessions, oldest
+// first.
+Attention AssessAttention(const Adherence* adherence, const std::vector<SessionSignal>& recent,
+                          const AttentionThresholds& t);
+
 // The gate's tolerance for the next session of `r`, from the scores (0..100, oldest first) of
 // its sessions under this prescription: the starting tolerance moved by `r.progression`.
 double NextToleranceDeg(const PrescribedRoutine& r, const std::vector<double>& scores);
+
+// The routine as a session under a prescription runs it: every milestone's gate takes
+// `tolerance_deg` and `hold_s` where given. The widening when a pose does not come keeps the
+// room it had above the milestone's own tolerance.
+void ApplyPrescribedGate(Routine& routine, std::optional<double> tolerance_deg,
+                         std::optional<double> hold_s);
 
 }  // namespace emotion

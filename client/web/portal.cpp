@@ -830,6 +830,7 @@ void Portal::Impl::ProgrammePart(const User& u, std::int64_t id,
     return;
   }
   std::vector<std::pair<std::string, std::string>> offered;
+  offered.reserve(all.size());
   for (const v1::Routine& r : all) offered.emplace_back(r.id(), r.title());
   view.set("programme",
            ProgrammeSection(programme, {versions.versions().begin(), versions.versions().end()},

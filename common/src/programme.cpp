@@ -265,7 +265,7 @@ Attention AssessAttention(const Adherence* adherence, const std::vector<SessionS
     char text[96];
     std::snprintf(text, sizeof text, "pain rising: %.1f in the last three ratings against %.1f",
                   last, before);
-    a.reasons.push_back(text);
+    a.reasons.emplace_back(text);
   }
   int poses = 0, skipped = 0;
   for (std::size_t i = recent.size() > 5 ? recent.size() - 5 : 0; i < recent.size(); ++i) {

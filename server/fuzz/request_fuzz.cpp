@@ -154,7 +154,7 @@ void IngestFrame(Services& s, std::string_view bytes) {
     if (!created.ok()) Services::Die("live session: " + created.status().message());
     live = std::move(*created);
   }
-  for (IncomingFrame& f : frames) (void)live->Accept(f.sequence, std::move(f.frame));
+  for (IncomingFrame& f : frames) (void)live->Accept(f.sequence, f.frame);
 }
 
 // Whatever a stream's details hold, the frame they name (if any) is at least 1, and naming it

@@ -123,7 +123,7 @@ ApiResult<LiveStep> LiveSession::Accept(std::uint64_t sequence, Frame frame) {
                                       std::to_string(frame.time_s) + " s is before the previous " +
                                       std::to_string(last_time_s_) + " s");
   }
-  auto step = Step(sequence, std::move(frame));
+  auto step = Step(sequence, frame);
   if (step.ok()) ++record_.frame_count;  // not in Step: replayed frames are counted already
   return step;
 }
@@ -171,7 +171,7 @@ ApiResult<LiveStep> LiveSession::Step(std::uint64_t sequence, Frame frame) {
   last_sequence_ = sequence;
   last_time_s_ = frame.time_s;
   any_frame_ = true;
-  recent_.push_back(std::move(frame));
+  recent_.push_back(frame);
   while (recent_.size() > kMaxRecentFrames ||
          recent_.front().time_s < last_time_s_ - kRecentSeconds) {
     recent_.pop_front();

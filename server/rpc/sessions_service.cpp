@@ -205,7 +205,7 @@ grpc::Status SessionsService::RequestCalibration(grpc::ServerContext* ctx,
   }
   forward.AddMetadata(v1::kForwardedMetadata, "1");
   forward.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(3));
-  const grpc::Status there =
+  grpc::Status there =
       v1::Sessions::NewStub(peers_->To(address))->RequestCalibration(&forward, *req, out);
   if (there.ok()) return there;
   return ToGrpcStatus(ApiStatus::Unavailable(

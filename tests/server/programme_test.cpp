@@ -146,7 +146,7 @@ struct Clinic {
     }
     const auto deadline = std::chrono::steady_clock::now() + 30s;
     for (;;) {
-      const v1::Session s = server.GetSession(patient_token, id);
+      v1::Session s = server.GetSession(patient_token, id);
       if (s.state() == v1::SESSION_STATE_FINISHED) return s;
       REQUIRE(std::chrono::steady_clock::now() < deadline);
       std::this_thread::sleep_for(10ms);

@@ -67,7 +67,7 @@ struct Rig {
   std::unique_ptr<IngestWriter> writer;
   std::int64_t player = 0;
 
-  explicit Rig(SessionHub::Options options = {}) {
+  explicit Rig(const SessionHub::Options& options = {}) {
     Store::Options so;
     so.path = db.target();
     so.accounts.password_limits = PasswordLimits::Minimum();

@@ -62,12 +62,6 @@ ApiStatus CheckTimeZone(const std::string& time_zone, const std::string& field) 
   return zone.ok() ? ApiStatus::Ok() : zone.status();
 }
 
-ApiResult<Day> LocalDay(std::int64_t unix_s, const std::string& time_zone) {
-  auto zone = LoadZone(time_zone, "time_zone");
-  if (!zone.ok()) return zone.status();
-  return DayOf(unix_s, *zone);
-}
-
 ApiResult<ProgrammeView> ViewProgramme(Store& store, std::int64_t patient_id) {
   ProgrammeView view;
   auto current = store.programmes().Current(patient_id);

@@ -17,8 +17,6 @@ namespace emotion::server {
 // An IANA time zone name the server can load ("Europe/Amsterdam"; empty is UTC), or what is
 // wrong with it, named as `field`.
 ApiStatus CheckTimeZone(const std::string& time_zone, const std::string& field);
-// The calendar day that `unix_s` falls on in `time_zone` (empty: UTC).
-ApiResult<Day> LocalDay(std::int64_t unix_s, const std::string& time_zone);
 
 // What a routine of the current version asks of its next session.
 struct RoutineNext {

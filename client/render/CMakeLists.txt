@@ -47,6 +47,7 @@ add_library(emotion_render_model STATIC
   model/view.cpp
   model/timeline.cpp
   model/offline.cpp
+  model/today.cpp
 )
 target_link_libraries(emotion_render_model PUBLIC emotion_render_scene emotion_common
                       PRIVATE emotion_warnings)
@@ -56,6 +57,7 @@ add_library(emotion_render_ui STATIC
   ui/imgui_layer.cpp
   ui/panels.cpp
   ui/charts.cpp
+  ui/today_panel.cpp
 )
 target_link_libraries(emotion_render_ui PUBLIC emotion_render_model emotion_render_window
                       PRIVATE PkgConfig::IMGUI OpenGL::GL ${CMAKE_DL_LIBS} emotion_warnings)
@@ -72,7 +74,9 @@ target_link_libraries(emotion_render_speech PUBLIC emotion_common
 add_library(emotion_render_remote STATIC
   remote/proto_convert.cpp
   remote/watch_session.cpp
+  remote/session_calls.cpp
   remote/recording.cpp
+  remote/today.cpp
 )
 target_link_libraries(emotion_render_remote PUBLIC emotion_render_model emotion_proto emotion_client
                       PRIVATE Threads::Threads emotion_warnings)

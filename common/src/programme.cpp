@@ -311,4 +311,48 @@ void ApplyPrescribedGate(Routine& routine, std::optional<double> tolerance_deg,
   }
 }
 
+OwnComparison CompareWithOwn(const std::vector<double>& scores, std::size_t window) {
+  OwnComparison c;
+  std::vector<double> finite;
+  for (double v : scores)
+    if (std::isfinite(v)) finite.push_back(v);
+  if (finite.empty()) return c;
+  c.any = true;
+  c.last = finite.back();
+  const std::size_t earlier = finite.size() - 1;
+  c.before = std::min(window, earlier);
+  if (c.before == 0) return c;
+  const auto last = finite.end() - 1;
+  c.mean_before = MeanOf(std::vector<double>(last - static_cast<std::ptrdiff_t>(c.before), last));
+  c.best = earlier >= 2 && std::all_of(finite.begin(), last, [&](double v) { return v < c.last; });
+  return c;
+}
+
+std::string OwnComparisonSentence(const OwnComparison& c) {
+  if (!c.any) return "";
+  const std::string last = "You scored " + Fixed(c.last);
+  if (c.before == 0) {
+    return "Your first session scored " + Fixed(c.last) +
+           ". The next ones will be measured against it.";
+  }
+  // The difference of the figures as written, so that the sentence adds up.
+  const long diff = std::lround(c.last) - std::lround(c.mean_before);
+  const std::string mean = Fixed(c.mean_before);
+  const std::string sessions = "your last " + std::to_string(c.before) + " sessions";
+  const std::string against = c.before == 1 ? "your session before (" + mean + ")"
+                                            : "your average of " + mean + " over " + sessions;
+  if (c.best) {
+    return last + ", your best so far" +
+           (diff >= 1 ? ": " + std::to_string(diff) + " above " + against : std::string()) + ".";
+  }
+  if (diff >= 3) return last + ", " + std::to_string(diff) + " above " + against + ".";
+  if (diff > -3) {
+    return last + ", as steady as " +
+           (c.before == 1 ? "your session before (" + mean + ")"
+                          : sessions + " (" + mean + " on average)") +
+           ".";
+  }
+  return last + ", under " + against + ". Some days are harder; what counts is that you came.";
+}
+
 }  // namespace emotion

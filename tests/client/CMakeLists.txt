@@ -43,6 +43,7 @@ catch_discover_tests(client_headless_tests TEST_PREFIX "client: " EXTRA_ARGS -w 
 # Against the real session server, in-process on port 0; its test fixture is shared.
 add_executable(client_remote_tests
   remote_test.cpp
+  today_test.cpp
 )
 target_link_libraries(client_remote_tests PRIVATE emotion_render_remote emotion_render_image
                       emotion_server_fixture emotion_agent_lib emotion_catch_main emotion_test_support

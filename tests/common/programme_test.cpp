@@ -292,3 +292,35 @@ TEST_CASE("programme: who needs attention, and why") {
   for (SessionSignal& s : all) s.skipped = 6;
   CHECK(AssessAttention(&missed, all, t).reasons.size() == 4);
 }
+
+TEST_CASE("programme: the newest session against the patient's own earlier ones") {
+  const double none = std::numeric_limits<double>::quiet_NaN();
+  CHECK_FALSE(CompareWithOwn({}).any);
+  CHECK(OwnComparisonSentence(CompareWithOwn({none})).empty());
+
+  const OwnComparison first = CompareWithOwn({none, 71.6});
+  CHECK(first.any);
+  CHECK(first.before == 0);
+  CHECK(OwnComparisonSentence(first) ==
+        "Your first session scored 72. The next ones will be measured against it.");
+
+  // Sessions without a score (ended early) are passed over; the mean is of the last five.
+  const OwnComparison up = CompareWithOwn({90, 70, none, 74, 76, 78, 72, 82});
+  CHECK(up.before == 5);
+  CHECK(up.mean_before == Approx(74));
+  CHECK_FALSE(up.best);  // 90 was higher, six sessions ago
+  CHECK(OwnComparisonSentence(up) ==
+        "You scored 82, 8 above your average of 74 over your last 5 sessions.");
+
+  const OwnComparison best = CompareWithOwn({60, 70, 80.4});
+  CHECK(best.best);
+  CHECK(OwnComparisonSentence(best) ==
+        "You scored 80, your best so far: 15 above your average of 65 over your last 2 sessions.");
+  CHECK(OwnComparisonSentence(CompareWithOwn({80, 80.2})) ==
+        "You scored 80, as steady as your session before (80).");
+  CHECK(OwnComparisonSentence(CompareWithOwn({75, 77, 76, 74.1})) ==
+        "You scored 74, as steady as your last 3 sessions (76 on average).");
+  CHECK(OwnComparisonSentence(CompareWithOwn({80, 82, 78, 66})) ==
+        "You scored 66, under your average of 80 over your last 3 sessions. Some days are "
+        "harder; what counts is that you came.");
+}

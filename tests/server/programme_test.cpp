@@ -17,32 +17,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// Two poses that move every limb, held briefly; a pose that does not come is let go after a
-// second, with no widening, so a patient who does not move scores low.
-constexpr const char* kReach = R"(routine reach
-title Reach and bend
-rate_hz 100
-start_hold_s 0.3
-tolerance_deg 15
-gate_hold_s 0.3
-assist_after_s 0
-skip_after_s 1
-hold_s 0.3
-move_s 0.5
-milestone up
-  shoulder_l elevation 150
-  shoulder_r elevation 150
-  hip_l flexion 30
-  hip_r flexion 30
-milestone bend
-  shoulder_l elevation 80
-  shoulder_r elevation 80
-  hip_l flexion 70
-  hip_r flexion 70
-  knee_l flexion 60
-  knee_r flexion 60
-)";
-
 // Unix seconds of a UTC time.
 std::int64_t Utc(int y, unsigned m, unsigned d, int hour, int minute = 0) {
   const std::chrono::sys_days day{std::chrono::year(y) / m / d};
@@ -64,16 +38,7 @@ struct Clinic {
     server.Assign(therapist, patient);
     patient_token = server.Login("pat");
     therapist_token = server.Login("ther");
-    v1::UploadRoutineRequest upload;
-    upload.set_routine_file(kReach);
-    v1::Routine routine;
-    auto ctx = Ctx(therapist_token);
-    const grpc::Status uploaded = server.routines()->UploadRoutine(ctx.get(), upload, &routine);
-    INFO(uploaded.error_message());
-    REQUIRE(uploaded.ok());
-    auto parsed = ParseRoutine(kReach, "reach.routine");
-    REQUIRE(parsed.ok());
-    expert = MakeExpertTake(*parsed);
+    expert = server.UploadRoutine(therapist_token, kReachRoutine);
     stiff = expert;
     for (Frame& f : stiff.frames) f.pose = expert.frames.front().pose;
   }

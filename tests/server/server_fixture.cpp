@@ -2,6 +2,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "emotion/routine.h"
 #include "emotion/v1/codec.h"
 
 namespace emotion::testing {
@@ -106,6 +107,19 @@ void TestServer::Assign(std::int64_t therapist, std::int64_t patient) const {
   const grpc::Status s = accounts()->AssignPatient(ctx.get(), req, &resp);
   INFO(s.error_message());
   REQUIRE(s.ok());
+}
+
+Take TestServer::UploadRoutine(const std::string& token, const std::string& routine_file) const {
+  v1::UploadRoutineRequest req;
+  req.set_routine_file(routine_file);
+  v1::Routine routine;
+  auto ctx = Ctx(token);
+  const grpc::Status s = routines()->UploadRoutine(ctx.get(), req, &routine);
+  INFO(s.error_message());
+  REQUIRE(s.ok());
+  auto parsed = ParseRoutine(routine_file, routine.id() + ".routine");
+  REQUIRE(parsed.ok());
+  return MakeExpertTake(*parsed);
 }
 
 v1::Session TestServer::StartSession(const std::string& token, v1::SessionMode mode,

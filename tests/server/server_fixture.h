@@ -21,6 +21,33 @@
 
 namespace emotion::testing {
 
+// A routine short enough for tests that run whole sessions ("reach"): two poses that move every
+// limb, held briefly; a pose that does not come is let go after a second, with no widening, so a
+// patient who does not move scores low.
+inline constexpr const char* kReachRoutine = R"(routine reach
+title Reach and bend
+rate_hz 100
+start_hold_s 0.3
+tolerance_deg 15
+gate_hold_s 0.3
+assist_after_s 0
+skip_after_s 1
+hold_s 0.3
+move_s 0.5
+milestone up
+  shoulder_l elevation 150
+  shoulder_r elevation 150
+  hip_l flexion 30
+  hip_r flexion 30
+milestone bend
+  shoulder_l elevation 80
+  shoulder_r elevation 80
+  hip_l flexion 70
+  hip_r flexion 70
+  knee_l flexion 60
+  knee_r flexion 60
+)";
+
 inline constexpr const char* kAdminName = "admin";
 inline constexpr const char* kPassword = "correct horse battery";
 
@@ -60,6 +87,9 @@ class TestServer {
   std::int64_t CreateAccount(const std::string& name, v1::Role role,
                              const std::string& creator_token = "") const;
   void Assign(std::int64_t therapist, std::int64_t patient) const;
+  // Uploads a routine file (Routines.UploadRoutine) as the holder of `token`; REQUIREs success.
+  // Returns the expert take made of it, as the server makes it (MakeExpertTake).
+  Take UploadRoutine(const std::string& token, const std::string& routine_file) const;
   // Starts a session of the sun salutation for the caller of `token`; REQUIREs success.
   v1::Session StartSession(const std::string& token, v1::SessionMode mode,
                            std::int64_t source_session_id = 0) const;

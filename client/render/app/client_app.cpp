@@ -12,6 +12,7 @@
 #include "gl/renderer.h"
 #include "model/offline.h"
 #include "remote/recording.h"
+#include "remote/today.h"
 #include "remote/watch_session.h"
 #include "speech/speech.h"
 #include "ui/imgui_layer.h"
@@ -140,9 +141,25 @@ void DrawOffscreen(Offscreen& off, const ClientOptions& o, const ViewState& view
   DrawFrame(off.g, view, InputState{}, o.width, o.height, o.width, o.height, now_s, 1.0 / 60.0);
 }
 
-int Screenshot(const ClientOptions& o, ViewSource& source, Mode mode) {
+// The today screen's lines on stdout, as the headless picture shows them.
+void PrintToday(const TodayView& v) {
+  std::cout << "today " << v.today << ": " << DueLine(v) << "\n";
+  for (const std::string& line : {WeekLine(v), StreakLine(v), OwnSummary(v)}) {
+    if (!line.empty()) std::cout << "  " << line << "\n";
+  }
+  for (const TodayRoutine& r : v.routines) {
+    std::cout << "  start: " << r.routine_id << " (" << r.title << ")";
+    if (r.tolerance_deg > 0) std::cout << " within " << r.tolerance_deg << " degrees";
+    std::cout << "\n";
+  }
+}
+
+int Screenshot(const ClientOptions& o, ViewSource& source, Mode mode,
+               const std::optional<TodayState>& today) {
   Result<Offscreen> off = OpenOffscreen(o, source, mode);
   if (!off.ok()) return Fail(off.status().message());
+  off->g.ui.today = today;
+  if (today) PrintToday(today->view);
   const double t = o.at_s >= 0 ? o.at_s : source.TypicalTime(mode);
   std::vector<Prompt> prompts;
   const ViewState view = source.View(mode, t, &prompts);
@@ -273,11 +290,45 @@ RemoteOptions RemoteOf(const ClientOptions& o, std::int64_t session) {
   return r;
 }
 
-int Interactive(const ClientOptions& o, std::unique_ptr<ViewSource> source, Mode mode) {
+// --today: one step of the today screen (remote/today.h) and what follows from it: the session
+// started is watched in live mode, the rating asked over its results, and back on the programme
+// the routine's expert plays behind it again. `background`: that expert while a session runs.
+void StepTodayScreen(const ClientOptions& o, HomeProgramme& home, UiState& ui,
+                     const UiActions& actions, const ViewState& view, double now,
+                     std::unique_ptr<ViewSource>& source, std::unique_ptr<ViewSource>& background,
+                     Speaker* speaker) {
+  TodayState& today = *ui.today;
+  const TodayPhase before = today.phase;
+  const TodayStep step = StepToday(today, home, actions.today, view.finished, now);
+  if (step.watch) {
+    Result<std::unique_ptr<WatchSession>> watch = OpenWatchSession(RemoteOf(o, *step.watch));
+    if (watch.ok()) {
+      background = std::move(source);
+      source = std::move(watch).value();
+      ui.can_calibrate = source->CanCalibrate();
+      ui.mode = Mode::kLive;
+    } else {
+      today.result += " (not shown: " + watch.status().message() + ")";
+    }
+  }
+  if (before == TodayPhase::kSession && today.phase == TodayPhase::kRating)
+    ui.mode = Mode::kResults;
+  if (step.home && background) {
+    source = std::move(background);
+    ui.can_calibrate = false;
+    ui.mode = Mode::kExpert;
+  }
+  if (!step.say.empty() && speaker && !ui.mute) speaker->Say(step.say);
+}
+
+int Interactive(const ClientOptions& o, std::unique_ptr<ViewSource> source, Mode mode,
+                HomeProgramme* home, std::optional<TodayState> today) {
   Result<Graphics> opened = OpenGraphics(o, *source, mode);
   if (!opened.ok()) return Fail(opened.status().message());
   Graphics& g = *opened;
   UiState& ui = g.ui;
+  ui.today = std::move(today);
+  std::unique_ptr<ViewSource> background;
   SceneSettings& settings = g.settings;
   std::unique_ptr<Speaker> speaker;
   if (Result<std::unique_ptr<SpeechSynthesiser>> synth = SpeechSynthesiser::Create(); synth.ok()) {
@@ -377,6 +428,8 @@ int Interactive(const ClientOptions& o, std::unique_ptr<ViewSource> source, Mode
         ui.recording = recording.phase == RecordPhase::kRecording;
         ui.record_result = recording.result;
       }
+      if (home)
+        StepTodayScreen(o, *home, ui, actions, view, now, source, background, speaker.get());
     }
     g.window->SwapBuffers();
   }
@@ -390,8 +443,20 @@ int RunClient(const ClientOptions& o) {
   if (!source.ok()) return Fail(source.status().message());
   const Mode mode = o.mode.value_or((*source)->DefaultMode());
   if (o.bench) return Bench(o, **source, mode);
-  if (o.headless) return Screenshot(o, **source, mode);
-  return Interactive(o, std::move(source).value(), mode);
+  // --today: the patient's programme, read before the first frame.
+  std::unique_ptr<HomeProgramme> home;
+  std::optional<TodayState> today;
+  if (o.today) {
+    Result<std::unique_ptr<HomeProgramme>> connected = HomeProgramme::Connect(RemoteOf(o, 0));
+    if (!connected.ok()) return Fail(connected.status().message());
+    home = std::move(connected).value();
+    Result<TodayView> view = home->Fetch();
+    if (!view.ok()) return Fail(view.status().message());
+    today.emplace();
+    today->view = std::move(view).value();
+  }
+  if (o.headless) return Screenshot(o, **source, mode, today);
+  return Interactive(o, std::move(source).value(), mode, home.get(), std::move(today));
 }
 
 }  // namespace emotion::render

@@ -60,6 +60,9 @@ void DeclareFlags(ops::Flags& flags, ClientOptions& o) {
       .Text("--record", &o.record, "ROUTINE",
             "record yourself as the routine's expert (a therapist: Record expert and Stop in the "
             "calibration panel)")
+      .Switch("--today", &o.today,
+              "open on the logged-in patient's programme: what is due, the week, a Start button "
+              "per routine, the rating after the session")
       .Value("--mode",
              OneOf("--mode", ModeFromName, &o.mode, "calibrate, expert, live, playback, results"),
              "MODE", "calibrate, expert, live, playback or results")
@@ -105,6 +108,12 @@ Status SanitizeOptions(ClientOptions& o) {
   if (!o.record.empty() && (o.remote.session != 0 || o.remote.history || !o.take.empty())) {
     return Status::InvalidArgument(
         "--record starts a session of its own: not with --session, --history or --take");
+  }
+  if (o.today && (o.remote.session != 0 || o.remote.history || !o.take.empty() ||
+                  !o.record.empty() || o.bench)) {
+    return Status::InvalidArgument(
+        "--today starts its own sessions: not with --session, --history, --take, --record or "
+        "--bench");
   }
   return Status::Ok();
 }

@@ -23,6 +23,9 @@ struct ClientOptions {
   // --record ROUTINE: the therapist records themself as an expert of the routine, with Record
   // expert and Stop in the calibration panel (docs/client.md, "Recording an expert").
   std::string record;
+  // --today: opens on the logged-in patient's programme (docs/client.md, "Today"); each Start
+  // runs a live session of a routine, and the rating follows it.
+  bool today = false;
 
   std::optional<Mode> mode;  // default: by source (live session's mode, playback for a take)
   CameraPreset camera = CameraPreset::kThreeQuarter;

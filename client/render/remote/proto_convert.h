@@ -5,7 +5,10 @@
 #include <cstddef>
 #include <vector>
 
+#include "emotion/v1/programme.pb.h"
+#include "emotion/v1/routines.pb.h"
 #include "emotion/v1/sessions.pb.h"
+#include "model/today.h"
 #include "model/view.h"
 
 namespace emotion::render {
@@ -18,5 +21,15 @@ inline constexpr std::size_t kMaxSensorRows = 32;
 // 0, a loss outside [0, 1] as negative), and the loss of a sensor without a round trip or a loss
 // (not pinged) as negative too.
 std::vector<SensorRow> SensorsFromProto(const v1::SensorStatusReport& report);
+
+// At most this many routines and sessions are shown on the today screen.
+inline constexpr std::size_t kMaxTodayRoutines = 20;
+inline constexpr std::size_t kMaxTodaySessions = 20;
+
+// The patient's programme (Programmes.GetProgramme) for the today screen, the routines' titles
+// from `listed` (Routines.ListRoutines). Without a prescription the routines are the listed
+// ones. Lists are cut to the bounds above, strings to what the server allows (a title to 200
+// bytes, the note to 2000); a score outside [0, 100] is none, a rating outside 0..10 unrated.
+TodayView TodayFromProto(const v1::Programme& programme, const v1::ListRoutinesResponse& listed);
 
 }  // namespace emotion::render

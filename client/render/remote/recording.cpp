@@ -1,50 +1,28 @@
 #include "remote/recording.h"
 
-#include <grpcpp/grpcpp.h>
-
 #include "emotion/client/connection.h"
-#include "emotion/v1/sessions.grpc.pb.h"
+#include "remote/session_calls.h"
 
 namespace emotion::render {
 namespace {
 
 class GrpcRecorder final : public ExpertRecorder {
  public:
-  explicit GrpcRecorder(client::Connection connection)
-      : connection_(std::move(connection)), sessions_(v1::Sessions::NewStub(connection_.channel)) {}
+  explicit GrpcRecorder(client::Connection connection) : connection_(std::move(connection)) {}
 
   Result<std::int64_t> Start(const std::string& routine_id) override {
     v1::StartSessionRequest req;
     req.set_routine_id(routine_id);
     req.set_kind(v1::SESSION_KIND_EXPERT_RECORDING);
-    v1::Session session;
-    grpc::ClientContext ctx;
-    Prepare(ctx);
-    const grpc::Status s = sessions_->StartSession(&ctx, req, &session);
-    if (!s.ok())
-      return Status::FailedPrecondition("the recording did not start: " + s.error_message());
-    return session.id();
+    return StartSessionCall(connection_, req, "the recording did not start");
   }
 
   Status Stop(std::int64_t session_id) override {
-    v1::EndSessionRequest req;
-    req.set_session_id(session_id);
-    v1::Session session;
-    grpc::ClientContext ctx;
-    Prepare(ctx);
-    const grpc::Status s = sessions_->EndSession(&ctx, req, &session);
-    if (!s.ok())
-      return Status::FailedPrecondition("the recording did not stop: " + s.error_message());
-    return Status::Ok();
+    return EndSessionCall(connection_, session_id, "the recording did not stop");
   }
 
  private:
-  void Prepare(grpc::ClientContext& ctx) const {
-    v1::Authorize(ctx, connection_.token);
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-  }
   client::Connection connection_;
-  std::unique_ptr<v1::Sessions::Stub> sessions_;
 };
 
 }  // namespace

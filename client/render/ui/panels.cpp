@@ -11,6 +11,7 @@
 #include "emotion/correction.h"
 #include "ui/charts.h"
 #include "ui/imgui_layer.h"
+#include "ui/today_panel.h"
 
 namespace emotion::render {
 namespace {
@@ -435,6 +436,10 @@ void DrawPanels(const ViewState& view, UiState& ui, UiActions& actions, double n
                 int height) {
   const auto w = static_cast<float>(width);
   const auto h = static_cast<float>(height);
+  if (ui.today && ui.today->phase == TodayPhase::kToday) {
+    TodayPanel(*ui.today, actions.today, w, h);
+    return;
+  }
   const float top = TopBar(view, ui, actions, w);
   switch (view.mode) {
     case Mode::kCalibrate:
@@ -457,6 +462,11 @@ void DrawPanels(const ViewState& view, UiState& ui, UiActions& actions, double n
       Results(view, ui, actions, w, h, top);
       break;
   }
+  // Over the mode's panels.
+  if (ui.today && ui.today->phase == TodayPhase::kSession)
+    EndSessionButton(*ui.today, actions.today, w, h);
+  if (ui.today && ui.today->phase == TodayPhase::kRating)
+    RatingDialog(*ui.today, actions.today, w, h);
 }
 
 }  // namespace emotion::render

@@ -7,6 +7,7 @@
 
 #include "emotion/skeleton.h"
 #include "model/source.h"
+#include "model/today.h"
 #include "scene/camera.h"
 
 namespace emotion::render {
@@ -30,6 +31,9 @@ struct UiState {
   bool recording = false;
   std::string record_result;
   Segment curve_segment = Segment::kForearmL;
+  // --today: the patient's programme first, then the session started from it, then the rating
+  // (docs/client.md, "Today").
+  std::optional<TodayState> today;
 };
 
 // What the player asked for this frame.
@@ -40,6 +44,7 @@ struct UiActions {
   std::optional<ResetKind> reset;
   std::optional<std::int64_t> open_session;  // a session chosen in the history list
   std::optional<bool> record;                // true: Record expert; false: Stop
+  TodayPress today;
 };
 
 void DrawPanels(const ViewState& view, UiState& ui, UiActions& actions, double now_s, int width,

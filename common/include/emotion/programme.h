@@ -140,6 +140,23 @@ struct Attention {
 Attention AssessAttention(const Adherence* adherence, const std::vector<SessionSignal>& recent,
                           const AttentionThresholds& t);
 
+// How the patient's newest finished session compares with their own earlier ones, not with the
+// expert (docs/programme.md, "Encouragement"): its score against the mean of up to `window`
+// finished sessions before it.
+struct OwnComparison {
+  bool any = false;        // there is a finished session to speak of
+  double last = 0;         // its score, 0..100
+  std::size_t before = 0;  // how many earlier sessions the mean is over, at most `window`
+  double mean_before = 0;
+  bool best = false;  // higher than every earlier one (of at least two)
+};
+// `scores`: the finished sessions' scores, oldest first.
+OwnComparison CompareWithOwn(const std::vector<double>& scores, std::size_t window = 5);
+// The comparison in a sentence or two, to show and to say: "82, 6 above your average of 76 over
+// your last 5 sessions." Within 3 points it is "as steady as"; below, it says that coming counts.
+// Empty when there is no session.
+std::string OwnComparisonSentence(const OwnComparison& c);
+
 // The gate's tolerance for the next session of `r`, from the scores (0..100, oldest first) of
 // its sessions under this prescription: the starting tolerance moved by `r.progression`.
 double NextToleranceDeg(const PrescribedRoutine& r, const std::vector<double>& scores);

@@ -22,7 +22,8 @@ packages=(
   sqlite3 openssl               # backups and trial TLS certificates (deploy/clinic)
   libpq-dev                     # emotion-server on PostgreSQL (--db postgresql://...)
   prometheus-cpp-dev            # /metrics of emotion-server and emotion-web (--metrics-listen)
-  libsystemd-dev                # their log lines as the journal's structured fields (ops/log.h)
+  libsystemd-dev                # the journal's structured fields (ops/log.h); the reminder's sd-bus
+  dbus-daemon                   # the reminder's test runs a session bus of its own
   python3-yaml                  # the monitoring files' test (tests/deploy/monitoring_test.py)
   curl                          # the package test signs in to the installed portal
   xz-utils                      # the upgrade test's fixtures are xz-compressed (tests/data/upgrades)

@@ -30,7 +30,7 @@ Local commands:
 
 Remote commands (need --server, default 127.0.0.1:50051; see `emotionctl help remote`):
   login, logout, whoami, passwd, patients, sessions PATIENT, session show|export|report ID,
-  progress PATIENT, programme ..., account ..., assign ..., routine upload|assign ...
+  progress PATIENT, programme ..., reminder ..., account ..., assign ..., routine upload|assign ...
 )";
 
 }  // namespace

@@ -82,5 +82,7 @@ class Remote {
 // `programme show|history|set` and `session rate ID` (programme_commands.cpp).
 int ProgrammeCommand(Remote& r);
 int RateSession(Remote& r, std::int64_t session_id);
+// `reminder [status|on [HH:MM]|off|snooze [MINUTES]|check]` (reminder_commands.cpp).
+int ReminderCommand(Remote& r);
 
 }  // namespace emotion::ctl

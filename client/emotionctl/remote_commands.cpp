@@ -69,6 +69,11 @@ const char* const kRemoteUsage =
                 (--times-per-week N | --days mon,wed,fri) [--time-zone ZONE] [--note TEXT]
                 [--progression [--step DEG] [--bounds MIN:MAX]]
                                             a new version of the prescription (docs/programme.md)
+  reminder [status]                         the home reminder's settings (docs/programme.md)
+  reminder on [HH:MM] | off | snooze [MINUTES]
+                                            remind from HH:MM while a session is due; stop; later
+  reminder check [--wait S] [--snooze-minutes N] [--client CMD] [--settings FILE]
+                                            what the timer runs: a notification if one is due
 The token file is $XDG_CONFIG_HOME/emotion/token (default ~/.config/emotion/token), mode 0600:
 the server address on line 1, the token on line 2.
 )";
@@ -79,7 +84,7 @@ std::string Date(std::int64_t unix_s) { return client::DateText(unix_s); }
 
 const std::set<std::string> kGroups = {"health",   "login",    "logout",    "whoami",   "passwd",
                                        "patients", "sessions", "session",   "progress", "account",
-                                       "assign",   "unassign", "programme", "help"};
+                                       "assign",   "unassign", "programme", "reminder", "help"};
 
 // A line from the terminal without echo, or from standard input when it is not a terminal.
 std::string ReadSecret(const std::string& prompt, std::ostream& err) {
@@ -579,6 +584,11 @@ int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, st
         {"--bounds", "MIN:MAX"}}},
       {"account", {{"--role", "ROLE"}, {"--display-name", "NAME"}, {"--password-file", "FILE"}}},
       {"routine", {{"--expert-take", "FILE.take"}, {"--check", nullptr}}},
+      {"reminder",
+       {{"--settings", "FILE"},
+        {"--wait", "SECONDS"},
+        {"--snooze-minutes", "N"},
+        {"--client", "CMD"}}},
   };
   const auto flags = kFlags.find(group);
   if (Status s = args.Parse(group, flags == kFlags.end() ? std::vector<FlagSpec>{} : flags->second);
@@ -589,6 +599,7 @@ int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, st
   if (!remote.error().empty()) return Fail(err, remote.error());
   if (group == "login") return Login(remote);
   if (group == "health") return Health(remote);
+  if (group == "reminder") return ReminderCommand(remote);  // only its check needs the log-in
   if (!remote.logged_in()) {
     const std::string why =
         remote.token_problem().empty() ? "no " + remote.token_file() : remote.token_problem();

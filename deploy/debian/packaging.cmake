@@ -45,6 +45,10 @@ if(EMOTION_BUILD_AGENT)
     install(TARGETS emotion-client RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT agent)
     install(FILES ${PROJECT_SOURCE_DIR}/deploy/home/emotion-client.desktop
             DESTINATION share/applications COMPONENT agent)
+    # The home reminder (docs/programme.md, "Reminders"); a user enables its timer.
+    foreach(unit emotion-reminder.service emotion-reminder.timer)
+      emotion_package_unit(home ${unit} agent lib/systemd/user)
+    endforeach()
   endif()
 endif()
 install(TARGETS emotionctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT ctl)
@@ -81,8 +85,8 @@ set(CPACK_DEBIAN_AGENT_PACKAGE_NAME emotion-agent)
 set(CPACK_COMPONENT_AGENT_DESCRIPTION
     "E-Motion capture agent (Xsens, SlimeVR, simulator, replay) and the rendering client")
 # The client's text and speech: the font it loads by path, espeak-ng's voices.
-set(CPACK_DEBIAN_AGENT_PACKAGE_DEPENDS "fonts-dejavu-core, espeak-ng-data")
-set(CPACK_DEBIAN_AGENT_PACKAGE_RECOMMENDS "emotionctl")
+# emotionctl: the reminder's user unit runs its reminder check.
+set(CPACK_DEBIAN_AGENT_PACKAGE_DEPENDS "fonts-dejavu-core, espeak-ng-data, emotionctl")
 set(CPACK_DEBIAN_AGENT_PACKAGE_CONTROL_EXTRA "${EMOTION_DEBIAN}/agent/postinst")
 set(CPACK_DEBIAN_AGENT_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)
 

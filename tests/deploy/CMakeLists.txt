@@ -24,3 +24,9 @@ if(NOT EMOTION_SANITIZE)
   set_tests_properties("deploy: the Debian packages install, serve, upgrade and purge"
                        PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()
+# The home install's user units as systemd reads them, the reminder's timer among them.
+add_test(NAME "deploy: the home units verify, and the reminder checks every quarter of an hour"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/home_units_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties("deploy: the home units verify, and the reminder checks every quarter of an hour"
+                     PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77)

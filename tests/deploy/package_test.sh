@@ -59,6 +59,9 @@ grep -q '^ExecStart=/usr/bin/emotion-server ' /usr/lib/systemd/system/emotion-se
   fail "the unit starts /usr/bin/emotion-server"
 grep -q '^ExecStart=/usr/bin/emotion-agent ' /usr/lib/systemd/user/emotion-agent.service ||
   fail "the agent's user unit starts /usr/bin/emotion-agent"
+grep -q '^ExecStart=/usr/bin/emotionctl reminder check .*--client "/usr/bin/emotion-client ' \
+  /usr/lib/systemd/user/emotion-reminder.service || fail "the reminder's unit runs /usr/bin/emotionctl"
+[ -f /usr/lib/systemd/user/emotion-reminder.timer ] || fail "the reminder's timer"
 [ -f /usr/lib/udev/rules.d/60-emotion-xsens.rules ] || fail "the udev rule"
 for program in emotion-server emotion-web emotion-agent emotion-client emotionctl; do
   command -v "$program" | grep -qx "/usr/bin/$program" || fail "$program in /usr/bin"

@@ -6,6 +6,7 @@ add_executable(emotionctl_tests
   opensense_cli_test.cpp
   mtmanager_cli_test.cpp
   author_cli_test.cpp
+  reminder_test.cpp
 )
 target_link_libraries(emotionctl_tests PRIVATE emotionctl_lib emotion_catch_main emotion_test_support
                       emotion_warnings)

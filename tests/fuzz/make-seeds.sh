@@ -8,7 +8,7 @@ top="$(cd "$(dirname "$0")/../.." && pwd)"
 build="${1:?usage: make-seeds.sh BUILD_DIR}"
 ctl="$build/client/emotionctl/emotionctl"
 out="$top/tests/fuzz/corpus"
-# Only the folders written here: web_request_fuzz's seeds are written by hand.
+# Only the folders written here: web_request_fuzz's and reminder_fuzz's seeds are written by hand.
 for d in take_fuzz export_fuzz routine_fuzz bvh_fuzz opensense_fuzz mtmanager_fuzz xbus_fuzz slimevr_fuzz request_fuzz; do
   rm -rf "${out:?}/$d"
   mkdir -p "$out/$d"

@@ -6,10 +6,13 @@
 # run only against it.
 # The real server for a test and a test agent, shared with the portal's and the client's tests
 # (built once).
-add_library(emotion_server_fixture STATIC server_fixture.cpp test_agent.cpp)
+add_library(emotion_server_fixture STATIC server_fixture.cpp test_agent.cpp session_bus.cpp)
 target_include_directories(emotion_server_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FIXTURE_SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)  # session_bus.cpp: sd-bus
 target_link_libraries(emotion_server_fixture PUBLIC emotion_server_lib emotion_client
-                      emotion_test_database Catch2::Catch2 PRIVATE emotion_warnings)
+                      emotion_test_database Catch2::Catch2 PkgConfig::FIXTURE_SYSTEMD
+                      PRIVATE emotion_warnings)
 
 # What a server serves of its database, for the upgrade test and for making its fixtures
 # (tests/data/upgrades/make-fixture.sh runs upgrade_snapshot against a released server).

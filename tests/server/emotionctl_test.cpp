@@ -3,12 +3,15 @@
 
 #include <catch2/catch.hpp>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "emotion/routine.h"
 #include "server_fixture.h"
+#include "session_bus.h"
 
 namespace emotion::testing {
 namespace {
@@ -16,6 +19,7 @@ namespace {
 struct Ctl {
   TestServer& server;
   TempDir dir;
+  std::string env = {};  // "NAME=value " words before the command
   // Runs emotionctl with `args`, standard input from `input`; returns the exit code, and the
   // output (stdout and stderr together) in *output.
   int Run(const std::string& args, const std::string& input, std::string* output) {
@@ -23,10 +27,10 @@ struct Ctl {
       std::ofstream in(dir.file("stdin"));
       in << input;
     }
-    const std::string command = "XDG_CONFIG_HOME=" + dir.file("config") + " " + EMOTIONCTL_PATH +
-                                " --server 127.0.0.1:" + std::to_string(server.port()) + " " +
-                                args + " < " + dir.file("stdin") + " > " + dir.file("out") +
-                                " 2>&1";
+    const std::string command =
+        env + "XDG_CONFIG_HOME=" + dir.file("config") + " " + EMOTIONCTL_PATH +
+        " --server 127.0.0.1:" + std::to_string(server.port()) + " " + args + " < " +
+        dir.file("stdin") + " > " + dir.file("out") + " 2>&1";
     const int status = std::system(command.c_str());
     std::ifstream out(dir.file("out"));
     std::stringstream text;
@@ -231,4 +235,127 @@ TEST_CASE("emotionctl: a therapist prescribes, and the patient reads the program
 }
 
 }  // namespace
+namespace {
+
+// The local day now ("2026-12-25"), as the reminder counts days.
+std::string LocalDay() {
+  const std::time_t t = std::time(nullptr);
+  std::tm local{};
+  localtime_r(&t, &local);
+  char day[16];
+  std::strftime(day, sizeof day, "%Y-%m-%d", &local);
+  return day;
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+TEST_CASE(
+    "emotionctl: the reminder shows a notification while a session is due, then snoozes, "
+    "starts the client, or keeps quiet") {
+  TestServer server{[](server::ServerOptions& o) { o.accounts.token_ttl_s = 30 * 86400; }};
+  server.clock().now = 1'799'247'600;  // Wednesday 2027-01-06 15:00 UTC
+  const std::int64_t ann = server.CreateAccount("ann", v1::ROLE_PLAYER);
+  server.CreateAccount("bob", v1::ROLE_PLAYER);
+  const std::int64_t tom = server.CreateAccount("tom", v1::ROLE_THERAPIST);
+  server.Assign(tom, ann);
+  SessionBus bus;
+  auto service = std::make_unique<FakeNotificationService>(bus);
+  Ctl therapist{server, {}};
+  Ctl patient{server, {}, "DBUS_SESSION_BUS_ADDRESS=" + bus.address() + " "};
+  Ctl other{server, {}, "DBUS_SESSION_BUS_ADDRESS=" + bus.address() + " "};
+  std::string out;
+  REQUIRE(therapist.Run("login --user tom", std::string(kPassword) + "\n", &out) == 0);
+  REQUIRE(patient.Run("login --user ann", std::string(kPassword) + "\n", &out) == 0);
+  REQUIRE(other.Run("login --user bob", std::string(kPassword) + "\n", &out) == 0);
+  REQUIRE(therapist.Run("programme set ann --routines sun-salutation:20 --times-per-week 3 "
+                        "--from 2027-01-04 --until 2027-03-28",
+                        "", &out) == 0);
+  const std::string settings = patient.dir.file("config") + "/emotion/reminder";
+
+  // The defaults, then the patient's own time; a time that is none is refused.
+  REQUIRE(patient.Run("reminder", "", &out) == 0);
+  CHECK(out.find("reminders on at 18:00 (" + settings + ")") != std::string::npos);
+  CHECK(patient.Run("reminder on 25:00", "", &out) == 2);
+  CHECK(out.find("'25:00' is not a time of day as HH:MM") != std::string::npos);
+  REQUIRE(patient.Run("reminder on 00:00", "", &out) == 0);
+  CHECK(out.find("reminders on at 00:00") != std::string::npos);
+
+  // Due: the notification, with its buttons; the user presses "In 45 minutes".
+  service->Press("snooze");
+  const std::int64_t before = std::time(nullptr);
+  REQUIRE(patient.Run("reminder check --wait 10 --snooze-minutes 45", "", &out) == 0);
+  INFO(out);
+  CHECK(out.find("reminder: shown: Sun salutation (Surya Namaskar) is due today; 3 of 3 sessions "
+                 "left this week.") != std::string::npos);
+  CHECK(out.find("reminder: snoozed until ") != std::string::npos);
+  std::vector<ShownNotification> shown = service->shown();
+  REQUIRE(shown.size() == 1);
+  CHECK(shown[0].app_name == "E-Motion");
+  CHECK(shown[0].summary == "Time for your exercises");
+  CHECK(shown[0].action_keys == std::vector<std::string>{"start", "snooze", "skip"});
+  CHECK(shown[0].action_labels ==
+        std::vector<std::string>{"Start now", "In 45 minutes", "Not today"});
+  CHECK(shown[0].desktop_entry == "emotion-client");
+  CHECK(shown[0].hint_keys == std::vector<std::string>{"urgency", "desktop-entry"});
+  std::string text = ReadAll(settings);
+  INFO(text);
+  CHECK(text.find("reminded_on " + LocalDay() + "\n") != std::string::npos);
+  const std::size_t at = text.find("snoozed_until ");
+  REQUIRE(at != std::string::npos);
+  const std::int64_t until = std::stoll(text.substr(at + 14));
+  CHECK(until >= before + 45 * 60);
+  CHECK(until <= std::time(nullptr) + 45 * 60);
+  // While snoozed nothing is asked or shown.
+  REQUIRE(patient.Run("reminder check", "", &out) == 0);
+  CHECK(out.find("reminder: snoozed until ") != std::string::npos);
+  CHECK(service->shown().size() == 1);
+
+  // The snooze ran out: shown again, and Start now starts the client.
+  std::ofstream(settings) << "enabled yes\nat 00:00\nsnoozed_until 1000\nreminded_on " << LocalDay()
+                          << "\n";
+  service->Press("start");
+  const std::string marker = patient.dir.file("client-started");
+  REQUIRE(patient.Run("reminder check --wait 10 --client 'touch " + marker + "'", "", &out) == 0);
+  CHECK(out.find("reminder: started touch ") != std::string::npos);
+  for (int i = 0; i < 500 && !std::filesystem::exists(marker); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  CHECK(std::filesystem::exists(marker));
+  CHECK(service->shown().size() == 2);
+  // Once a day: the next check keeps quiet, and so does one with reminders off.
+  REQUIRE(patient.Run("reminder check", "", &out) == 0);
+  CHECK(out.find("reminder: shown today already") != std::string::npos);
+  REQUIRE(patient.Run("reminder off", "", &out) == 0);
+  CHECK(out.find("reminders off") != std::string::npos);
+  REQUIRE(patient.Run("reminder check", "", &out) == 0);
+  CHECK(out.find("reminder: reminders are off") != std::string::npos);
+  CHECK(service->shown().size() == 2);
+
+  // Nothing prescribed: nothing to remind of.
+  REQUIRE(other.Run("reminder on 00:00", "", &out) == 0);
+  REQUIRE(other.Run("reminder check", "", &out) == 0);
+  CHECK(out.find("reminder: nothing due today") != std::string::npos);
+  CHECK(service->shown().size() == 2);
+
+  // No notification service on the bus: a failure that says so, and the day is not marked, so
+  // the next quarter's check tries again.
+  service.reset();
+  std::ofstream(settings) << "enabled yes\nat 00:00\n";
+  CHECK(patient.Run("reminder check", "", &out) == 1);
+  CHECK(out.find("the notification service (org.freedesktop.Notifications) did not show it") !=
+        std::string::npos);
+  CHECK(ReadAll(settings) == "enabled yes\nat 00:00\n");
+
+  // A settings file that does not read names its line.
+  std::ofstream(settings) << "enabled yes\nat 7pm\n";
+  CHECK(patient.Run("reminder check", "", &out) == 1);
+  CHECK(out.find(settings + ":2: at: '7pm' is not a time of day") != std::string::npos);
+}
+
 }  // namespace emotion::testing

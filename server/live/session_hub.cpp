@@ -7,14 +7,6 @@
 
 namespace emotion::server {
 
-namespace {
-
-bool Over(SessionState state) {
-  return state == SessionState::kFinished || state == SessionState::kEnded;
-}
-
-}  // namespace
-
 SessionHub::~SessionHub() { Shutdown(); }
 
 void SessionHub::Start(IngestWriter* writer) {
@@ -71,11 +63,11 @@ void SessionHub::NotOurs(const LeaseKeeper::Running& running) {
     MutexLock lock(live->mu);
     const LiveSession& s = *live->session;
     // Over, or done and with the finisher: their state changes here, not elsewhere.
-    if (Over(s.record().state) || s.finished()) return;
+    if (IsOver(s.record().state) || s.finished()) return;
   }
   auto record = store_.sessions().GetSession(id);
   if (!record.ok()) return;  // the next renewal looks again
-  if (Over(record->state)) {
+  if (IsOver(record->state)) {
     // Ended from another replica (an end, or a new session for the patient).
     {
       MutexLock lock(live->mu);
@@ -209,7 +201,7 @@ void SessionHub::MaybeForget(std::int64_t session_id) {
   // Frames received but not yet durable would be missing from a reload: wait for the writer
   // (OnDurable calls again).
   const bool all_durable = s.record().durable_sequence >= s.last_sequence();
-  const bool finishing = s.finished() && !Over(s.record().state);  // queued for the finisher
+  const bool finishing = s.finished() && !IsOver(s.record().state);  // queued for the finisher
   if (live.agent || !live.watchers.empty() || !all_durable || finishing ||
       s.record().state == SessionState::kActive) {
     return;
@@ -278,7 +270,7 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::Load(std::int64_t sessi
   // and replayed found it in loading_ and marked it there; one that looks from now on finds it
   // in live_. Nothing is read from the database under mu_.
   if (loading_[session_id].ended) (*session)->record().state = SessionState::kEnded;
-  const bool unfinished = (*session)->finished() && !Over((*session)->record().state);
+  const bool unfinished = (*session)->finished() && !IsOver((*session)->record().state);
   auto live = std::make_shared<Live>();
   live->session = std::move(*session);
   live->load = ++loads_;
@@ -310,7 +302,7 @@ ApiResult<SessionHub::Attached> SessionHub::AttachLocked(std::int64_t session_id
                                                          std::shared_ptr<AgentChannel> agent) {
   if (shutting_down_) return ApiStatus::Unavailable("the server is shutting down");
   LiveSession& s = *live->session;
-  if (Over(s.record().state)) {
+  if (IsOver(s.record().state)) {
     return ApiStatus::FailedPrecondition("session " + std::to_string(session_id) +
                                          " is over; start a new one");
   }
@@ -409,7 +401,7 @@ ApiStatus SessionHub::IngestFrames(const std::shared_ptr<Live>& live_ptr, AgentC
 ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& in,
                                 std::vector<SessionEventPtr>& outbox, bool& finished) {
   LiveSession& s = *live.session;
-  if (Over(s.record().state) || s.finished()) {
+  if (IsOver(s.record().state) || s.finished()) {
     agent.PushAck(s.record().durable_sequence);  // nothing more is stored; don't keep it waiting
     return ApiStatus::Ok();
   }
@@ -555,7 +547,7 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcher(
     std::int64_t session_id, std::shared_ptr<WatchQueue> queue, std::string* elsewhere) {
   auto record = store_.sessions().GetSession(session_id);
   if (!record.ok()) return record.status();
-  if (Over(record->state)) {
+  if (IsOver(record->state)) {
     // Nothing runs any more: tell what there is and close.
     queue->Push(std::make_shared<SessionEvent>(SessionEvent{0, *record}));
     if (auto feedback = store_.feedback().GetFeedback(session_id); feedback.ok()) {
@@ -593,7 +585,7 @@ ApiResult<std::shared_ptr<SessionHub::Live>> SessionHub::AddWatcherLocked(
   }
   queue->Push(std::make_shared<SessionEvent>(
       SessionEvent{live->session->last_time_s(), live->session->record()}));
-  if (Over(live->session->record().state)) {
+  if (IsOver(live->session->record().state)) {
     queue->Close();
   } else {
     queue->CountDropsIn(metrics_);
@@ -628,7 +620,7 @@ ApiResult<bool> SessionHub::RequestCalibration(CalibrationOrder order) {
 ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {
   auto record = store_.sessions().GetSession(session_id);
   if (!record.ok()) return record.status();
-  if (Over(record->state)) return *record;
+  if (IsOver(record->state)) return *record;
   if (ApiStatus s = store_.sessions().SetSessionState(session_id, SessionState::kEnded); !s.ok())
     return s;
   std::shared_ptr<Live> live;

@@ -20,6 +20,10 @@ enum class SessionMode : int {
   kPlayerPlayback = 4
 };
 enum class SessionState : int { kActive = 1, kInterrupted = 2, kFinished = 3, kEnded = 4 };
+// Finished or ended: nothing more is recorded in it, and its patient may rate it.
+inline bool IsOver(SessionState s) {
+  return s == SessionState::kFinished || s == SessionState::kEnded;
+}
 // Whose take a session records: a patient's, or an expert's (a therapist recording a take that
 // may become a routine's expert; docs/server.md, "Expert recordings").
 enum class SessionKind : int { kPatient = 1, kExpertRecording = 2 };

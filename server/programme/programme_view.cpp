@@ -38,8 +38,6 @@ Day DayOf(std::int64_t unix_s, const absl::TimeZone& zone) {
                                   std::chrono::day(static_cast<unsigned>(d.day()))));
 }
 
-bool Over(SessionState s) { return s == SessionState::kFinished || s == SessionState::kEnded; }
-
 // The scores of `routine_id`'s sessions under `version`, oldest first; a session ended early
 // has none (NaN), which the progression reads as neither good nor bad.
 std::vector<double> ScoresUnder(const std::vector<SessionOutcome>& newest_first,
@@ -47,7 +45,7 @@ std::vector<double> ScoresUnder(const std::vector<SessionOutcome>& newest_first,
   std::vector<double> scores;
   for (auto it = newest_first.rbegin(); it != newest_first.rend(); ++it) {
     if (it->gate.prescription_version != version || it->routine_id != routine_id) continue;
-    if (!Over(it->state)) continue;
+    if (!IsOver(it->state)) continue;
     scores.push_back(it->state == SessionState::kFinished && it->score
                          ? *it->score
                          : std::numeric_limits<double>::quiet_NaN());

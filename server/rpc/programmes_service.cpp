@@ -224,7 +224,7 @@ ApiStatus RateSession(Store& store, const Caller& caller, const v1::RateSessionR
   if (session->kind != SessionKind::kPatient || session->mode != SessionMode::kLive) {
     return ApiStatus::FailedPrecondition("only a patient's live session is rated");
   }
-  if (session->state != SessionState::kFinished && session->state != SessionState::kEnded) {
+  if (!IsOver(session->state)) {
     return ApiStatus::FailedPrecondition("session " + std::to_string(session->id) +
                                          " is not over yet; rate it when it is");
   }

@@ -27,8 +27,6 @@ namespace emotion::server {
 
 namespace {
 
-bool Over(SessionState s) { return s == SessionState::kFinished || s == SessionState::kEnded; }
-
 // The per-patient quotas (ServiceOptions) a new session of `mode` must fit in.
 ApiStatus CheckQuota(Store& store, const ServiceOptions& options, std::int64_t patient_id,
                      SessionMode mode, ServerMetrics* metrics) {
@@ -104,7 +102,7 @@ ApiStatus StartSession(Store& store, SessionHub& hub, const ServiceOptions& opti
   auto sessions = store.sessions().ListSessions(*patient);
   if (!sessions.ok()) return sessions.status();
   for (const SessionRecord& s : *sessions) {
-    if (!Over(s.state)) {
+    if (!IsOver(s.state)) {
       if (auto ended = hub.End(s.id); !ended.ok()) return ended.status();
     }
   }

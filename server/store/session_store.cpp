@@ -213,7 +213,7 @@ ApiStatus SessionStore::SetSessionState(std::int64_t id, SessionState state) {
   auto st = db->Prepare(
       "UPDATE sessions SET state = ?2, ended_unix = ?3 WHERE id = ?1 AND state IN (?4, ?5)");
   if (!st.ok()) return Db(st.status());
-  const bool over = state == SessionState::kFinished || state == SessionState::kEnded;
+  const bool over = IsOver(state);
   st->Bind(1, id)
       .Bind(2, Bound(state))
       .Bind(3, over ? clock_() : std::int64_t{0})

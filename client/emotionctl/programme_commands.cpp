@@ -16,8 +16,6 @@ namespace emotion::ctl {
 
 namespace {
 
-constexpr const char* kDayNames[] = {"mon", "tue", "wed", "thu", "fri", "sat", "sun"};
-
 std::vector<std::string> Split(const std::string& text, char sep) {
   std::vector<std::string> parts;
   std::string part;
@@ -32,7 +30,7 @@ bool ParseDays(const std::string& text, v1::Prescription* p, std::string* error)
   for (const std::string& word : Split(text, ',')) {
     bool known = false;
     for (std::uint32_t i = 0; i < 7; ++i) {
-      if (word == kDayNames[i]) {
+      if (word == v1::kDayFlags[i]) {
         p->add_days(i + 1);
         known = true;
       }
@@ -103,21 +101,11 @@ bool ParseProgression(Args& args, v1::Prescription* p, std::string* error) {
   return true;
 }
 
-std::string HowOften(const v1::Prescription& p) {
-  if (p.days_size() == 0) return std::to_string(p.times_per_week()) + " sessions a week";
-  std::string days;
-  for (std::uint32_t d : p.days()) {
-    if (d < 1 || d > 7) continue;
-    days += (days.empty() ? "" : ",") + std::string(kDayNames[d - 1]);
-  }
-  return "on " + days;
-}
-
 void PrintVersion(std::ostream& out, const v1::PrescriptionVersion& v) {
   const v1::Prescription& p = v.prescription();
   out << "version " << v.version() << ", prescribed " << client::DateText(v.created_unix()) << ": "
-      << HowOften(p) << ", " << p.from() << " to " << p.until() << " ("
-      << (p.time_zone().empty() ? "UTC" : p.time_zone()) << ")\n";
+      << v1::FrequencyText(p, v1::DayWords::kFlags) << ", " << p.from() << " to " << p.until()
+      << " (" << (p.time_zone().empty() ? "UTC" : p.time_zone()) << ")\n";
   for (const v1::PrescribedRoutine& r : p.routines()) {
     out << "  " << r.routine_id() << ": tolerance " << r.tolerance_deg() << " deg, hold "
         << r.hold_s() << " s";

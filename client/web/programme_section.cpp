@@ -15,7 +15,6 @@ namespace {
 
 constexpr const char* kDayFields[] = {"day_mon", "day_tue", "day_wed", "day_thu",
                                       "day_fri", "day_sat", "day_sun"};
-constexpr const char* kDayTitles[] = {"Mon", "Tue", "Wed", "Thu", "Fri", "Sat", "Sun"};
 constexpr std::size_t kMaxNoteBytes = 2000;
 
 std::string Number(double v, const char* format = "%.0f") {
@@ -32,18 +31,6 @@ std::optional<double> NumberOf(const std::string& text) {
   const double v = std::strtod(text.c_str(), &end);
   if (end != text.c_str() + text.size() || !std::isfinite(v)) return std::nullopt;
   return v;
-}
-
-std::string HowOften(const v1::Prescription& p) {
-  if (p.days_size() == 0) {
-    return std::to_string(p.times_per_week()) +
-           (p.times_per_week() == 1 ? " session a week" : " sessions a week");
-  }
-  std::string days;
-  for (std::uint32_t d : p.days()) {
-    if (d >= 1 && d <= 7) days += (days.empty() ? "" : ", ") + std::string(kDayTitles[d - 1]);
-  }
-  return "on " + days;
 }
 
 View VersionView(const v1::PrescriptionVersion& v) {
@@ -66,7 +53,7 @@ View VersionView(const v1::PrescriptionVersion& v) {
   }
   View view = ViewObject{{"version", std::to_string(v.version())},
                          {"date", client::DateText(v.created_unix())},
-                         {"how_often", HowOften(p)},
+                         {"how_often", v1::FrequencyText(p, v1::DayWords::kTitles)},
                          {"from", p.from()},
                          {"until", p.until()},
                          {"time_zone", p.time_zone().empty() ? "UTC" : p.time_zone()},
@@ -119,7 +106,7 @@ View FormView(const v1::Programme& m,
   for (std::uint32_t d = 1; d <= 7; ++d) {
     const bool on = std::find(p.days().begin(), p.days().end(), d) != p.days().end();
     days.push_back(
-        ViewObject{{"field", kDayFields[d - 1]}, {"title", kDayTitles[d - 1]}, {"on", on}});
+        ViewObject{{"field", kDayFields[d - 1]}, {"title", v1::kDayTitles[d - 1]}, {"on", on}});
   }
   const bool progression = p.routines_size() > 0 && p.routines(0).progression().enabled();
   View view = ViewObject{

@@ -266,12 +266,14 @@ TEST_CASE("emotion-client --today headless: the programme as the patient's deskt
   const std::string png = h.dir.file("today.png");
   const auto [rc, text] =
       RunClient(h.dir, "--today --token-file " + h.token_file + " --headless --screenshot " + png +
-                           " --size 960x540");
+                           " --size 960x540 --wav " + h.dir.file("today.wav"));
   INFO(text);
   REQUIRE(rc == 0);
   CHECK(text.find("today 2027-01-06: A session is due today.") != std::string::npos);
   CHECK(text.find("This week: 0 of ") != std::string::npos);
   CHECK(text.find("start: reach (Reach and bend) within 20 degrees") != std::string::npos);
+  // The expert behind the programme says nothing: only a session started from it speaks.
+  CHECK(text.find("wav " + h.dir.file("today.wav") + ": 0 prompts") != std::string::npos);
   Result<render::Image> img = render::ReadPng(png);
   REQUIRE(img.ok());
   CHECK(img->width == 960);

@@ -163,6 +163,7 @@ int Screenshot(const ClientOptions& o, ViewSource& source, Mode mode,
   const double t = o.at_s >= 0 ? o.at_s : source.TypicalTime(mode);
   std::vector<Prompt> prompts;
   const ViewState view = source.View(mode, t, &prompts);
+  if (today) prompts.clear();  // the expert behind the programme plays without a word
   // ImGui sizes auto-fitting windows from the previous frame, so the third frame is the one kept.
   for (int frame = 0; frame < 3; ++frame) DrawOffscreen(*off, o, view, 0.0);
   const Image image = off->target->Read();
@@ -385,6 +386,8 @@ int Interactive(const ClientOptions& o, std::unique_ptr<ViewSource> source, Mode
 
     prompts.clear();
     const ViewState view = source->View(ui.mode, t, &prompts);
+    // On the programme the expert behind it plays without a word: only a session speaks.
+    if (ui.today && ui.today->phase == TodayPhase::kToday) prompts.clear();
     if (speaker && !ui.mute) {
       for (const Prompt& p : prompts) speaker->Say(p.text);
     }

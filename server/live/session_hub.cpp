@@ -425,7 +425,7 @@ ApiStatus SessionHub::IngestOne(Live& live, AgentChannel& agent, IncomingFrame& 
                                          " reached its limit of " + limit +
                                          " frames and was ended; start a new one");
   }
-  auto step = s.Accept(in.sequence, std::move(in.frame));
+  auto step = s.Accept(in.sequence, in.frame);
   if (!step.ok()) return step.status();
   if (step->duplicate) {
     agent.PushAck(s.record().durable_sequence);
@@ -614,7 +614,7 @@ ApiResult<bool> SessionHub::RequestCalibration(CalibrationOrder order) {
   if (!live) return false;
   MutexLock lock(live->mu);
   if (!live->agent) return false;
-  return live->agent->PushCalibration(std::move(order));
+  return live->agent->PushCalibration(order);
 }
 
 ApiResult<SessionRecord> SessionHub::End(std::int64_t session_id) {

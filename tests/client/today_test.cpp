@@ -137,6 +137,10 @@ TEST_CASE("today: Start runs a live session, its rating is stored, and the next 
   CHECK(session.state() == v1::SESSION_STATE_ACTIVE);
   CHECK_FALSE(render::StepToday(state, *home, TodayPress(), false, 2).home);
   CHECK(state.phase == TodayPhase::kSession);
+  // Until its watch is open, a finished view is the expert playing behind the programme.
+  render::StepToday(state, *home, TodayPress(), true, 2.5);
+  CHECK(state.phase == TodayPhase::kSession);
+  state.watching = true;
 
   // The routine is done: the rating is asked. Save is tried again while the server still stores
   // the feedback, then the programme is read again and the comparison said.

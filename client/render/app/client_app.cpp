@@ -308,6 +308,7 @@ void StepTodayScreen(const ClientOptions& o, HomeProgramme& home, UiState& ui,
       source = std::move(watch).value();
       ui.can_calibrate = source->CanCalibrate();
       ui.mode = Mode::kLive;
+      today.watching = true;
     } else {
       today.result += " (not shown: " + watch.status().message() + ")";
     }

@@ -65,6 +65,9 @@ struct TodayState {
   TodayView view;
   std::int64_t session_id = 0;  // the session started, while it runs and while it is rated
   std::string routine_id;
+  // The started session is on screen (its watch opened). Only then is the view's "routine
+  // finished" the session's: otherwise it is the expert playing behind the programme.
+  bool watching = false;
   std::string result;          // what happened, in words
   int exertion = 3, pain = 0;  // the rating dialog's sliders
   // A rating the server could not take yet: tried again from `retry_at` until `give_up_at`.

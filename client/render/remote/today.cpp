@@ -83,6 +83,7 @@ TodayStep GoHome(TodayState& state, HomeProgramme& programme) {
   TodayStep step;
   step.home = true;
   state.phase = TodayPhase::kToday;
+  state.watching = false;
   state.pending.reset();
   Result<TodayView> view = programme.Fetch();
   if (!view.ok()) {
@@ -151,6 +152,7 @@ TodayStep StepToday(TodayState& state, HomeProgramme& programme, const TodayPres
       state.phase = TodayPhase::kSession;
       state.session_id = *id;
       state.routine_id = *press.start;
+      state.watching = false;  // until the caller has opened the watch
       state.result = "session " + std::to_string(*id) + " started: the sensors' agent joins it";
       TodayStep step;
       step.watch = *id;
@@ -164,7 +166,7 @@ TodayStep StepToday(TodayState& state, HomeProgramme& programme, const TodayPres
         }
         state.phase = TodayPhase::kRating;
         state.result = "session " + std::to_string(state.session_id) + " ended";
-      } else if (session_over) {
+      } else if (session_over && state.watching) {
         state.phase = TodayPhase::kRating;
         state.result = "routine done";
       }

@@ -36,10 +36,11 @@ struct TodayStep {
   std::string say;  // to speak once: the comparison with the patient's own sessions
 };
 
-// One step of the app's loop at time `now`. `session_over`: the watched session says the routine
-// is finished. Start runs a session; End or the routine's end asks for the rating; Save stores
-// it (tried again for up to 30 s while the server is still storing the session's feedback) and,
-// like Not now, goes back to the programme, read again, with the comparison to say.
+// One step of the app's loop at time `now`. `session_over`: the view says the routine is finished,
+// which counts only while state.watching. Start runs a session; End or the routine's end asks for
+// the rating; Save stores it (tried again for up to 30 s while the server is still storing the
+// session's feedback) and, like Not now, goes back to the programme, read again, with the
+// comparison to say.
 TodayStep StepToday(TodayState& state, HomeProgramme& programme, const TodayPress& press,
                     bool session_over, double now);
 

@@ -39,9 +39,10 @@ class BusNotifier final : public Notifier {
   BusNotifier(const BusNotifier&) = delete;
   BusNotifier& operator=(const BusNotifier&) = delete;
 
-  // The service's signals, matched before anything is shown so that none is missed.
+  // The service's signals, matched before anything is shown so that none is missed; only from
+  // the service itself (the bus checks the sender owns its name), not any client's.
   Status Listen() {
-    const int r = sd_bus_match_signal(bus_, &signals_, nullptr, kPath, kInterface, nullptr,
+    const int r = sd_bus_match_signal(bus_, &signals_, kService, kPath, kInterface, nullptr,
                                       &BusNotifier::OnSignal, this);
     if (r < 0) return Status::Io("the session bus took no signal match: " + Errno(r));
     return Status::Ok();
@@ -96,6 +97,17 @@ class BusNotifier final : public Notifier {
       if (const int w = sd_bus_wait(bus_, static_cast<std::uint64_t>(us)); w < 0)
         return Status::Io("the session bus broke: " + Errno(w));
     }
+  }
+
+  Status Close(std::uint32_t id) override {
+    BusError error;
+    const int r = sd_bus_call_method(bus_, kService, kPath, kInterface, "CloseNotification",
+                                     &error.e, nullptr, "u", id);
+    if (r < 0) {
+      return Status::FailedPrecondition("the notification service did not close it: " +
+                                        error.Text(r));
+    }
+    return Status::Ok();
   }
 
  private:

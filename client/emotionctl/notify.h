@@ -44,6 +44,8 @@ class Notifier {
   // an outcome with no action and not closed.
   virtual Result<NotificationOutcome> Await(std::uint32_t id,
                                             std::chrono::milliseconds timeout) = 0;
+  // Takes notification `id` off the screen (CloseNotification), as when nobody answered it.
+  virtual Status Close(std::uint32_t id) = 0;
 };
 
 }  // namespace emotion::ctl

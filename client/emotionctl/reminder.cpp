@@ -1,8 +1,12 @@
 #include "reminder.h"
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <charconv>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -100,7 +104,9 @@ std::string ReminderSettingsText(const ReminderSettings& s) {
 
 Result<ReminderSettings> ReadReminderSettings(const std::string& path) {
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return ReminderSettings();
+  const bool exists = std::filesystem::exists(path, ec);
+  if (ec) return Status::Io(path + ": " + ec.message());
+  if (!exists) return ReminderSettings();
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec) return Status::Io(path + ": " + ec.message());
   if (size > kMaxFileBytes)
@@ -108,23 +114,32 @@ Result<ReminderSettings> ReadReminderSettings(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::string text(static_cast<std::size_t>(size), '\0');
   if (!in.read(text.data(), static_cast<std::streamsize>(text.size())))
-    return Status::Io(path + ": cannot be read");
+    return Status::Io(path + ": cannot be read: " + std::strerror(errno));
   return ParseReminderSettings(text, path);
 }
 
 Status WriteReminderSettings(const std::string& path, const ReminderSettings& s) {
   std::error_code ec;
   const std::filesystem::path target(path);
-  if (target.has_parent_path()) std::filesystem::create_directories(target.parent_path(), ec);
-  const std::string temp = path + ".new";
+  if (target.has_parent_path()) {
+    std::filesystem::create_directories(target.parent_path(), ec);
+    if (ec) return Status::Io(target.parent_path().string() + ": " + ec.message());
+  }
+  // A temporary name of this process's own: two emotionctl writing at once never share one.
+  const std::string temp = path + ".new." + std::to_string(getpid());
   {
     std::ofstream out(temp, std::ios::trunc);
+    if (!out) return Status::Io(temp + ": cannot be created: " + std::strerror(errno));
     out << ReminderSettingsText(s);
     out.flush();
-    if (!out) return Status::Io(temp + ": cannot be written");
+    if (!out) return Status::Io(temp + ": cannot be written: " + std::strerror(errno));
   }
   std::filesystem::rename(temp, target, ec);
-  if (ec) return Status::Io(path + ": " + ec.message());
+  if (ec) {
+    const std::string why = ec.message();
+    std::filesystem::remove(temp, ec);
+    return Status::Io(path + ": " + why);
+  }
   return Status::Ok();
 }
 
@@ -143,11 +158,12 @@ LocalNow LocalTimeNow() {
 
 ReminderGate GateReminder(const ReminderSettings& s, const LocalNow& now) {
   if (!s.enabled) return ReminderGate::kOff;
-  if (s.snoozed_until != 0) {
-    return now.unix_s < s.snoozed_until ? ReminderGate::kSnoozed : ReminderGate::kAsk;
-  }
-  if (s.reminded_on == now.day) return ReminderGate::kShown;
+  if (s.snoozed_until != 0 && now.unix_s < s.snoozed_until) return ReminderGate::kSnoozed;
+  // A snooze only ever puts the reminder off: never before the planned time, and only on the
+  // day it was set (one that ran out overnight, or while the PC was off, is forgotten).
   if (now.minute < s.at_minute) return ReminderGate::kNotYet;
+  const bool snooze_ran_out_today = s.snoozed_until != 0 && s.reminded_on == now.day;
+  if (s.reminded_on == now.day && !snooze_ran_out_today) return ReminderGate::kShown;
   return ReminderGate::kAsk;
 }
 

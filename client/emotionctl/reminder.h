@@ -54,6 +54,8 @@ enum class ReminderGate {
   kNotYet,   // before the planned time
   kAsk,      // ask the server whether a session is due
 };
+// A snooze only puts the reminder off: once it runs out the check asks again that day, but
+// never before the planned time, and a snooze that ran out on another day is forgotten.
 ReminderGate GateReminder(const ReminderSettings& s, const LocalNow& now);
 // What the check says of `gate` ("snoozed until 18:45", ...).
 std::string GateText(ReminderGate gate, const ReminderSettings& s);

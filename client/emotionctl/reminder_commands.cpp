@@ -98,15 +98,24 @@ int Check(Remote& r, const std::string& path, ReminderSettings s) {
       (*notifier)->Await(*id, std::chrono::milliseconds(static_cast<std::int64_t>(*wait_s * 1000)));
   if (!outcome.ok()) return Fail(r.err(), "reminder check: " + outcome.status().message());
   if (outcome->action == "snooze") {
-    ApplyChoice(s, "snooze", LocalTimeNow(), static_cast<int>(*snooze_min));
-    if (Status w = WriteReminderSettings(path, s); !w.ok()) return Fail(r.err(), w.message());
-    r.out() << "reminder: " << GateText(ReminderGate::kSnoozed, s) << "\n";
+    // The settings as they are now: the patient may have changed them while the check waited.
+    Result<ReminderSettings> latest = ReadReminderSettings(path);
+    if (!latest.ok()) return Fail(r.err(), latest.status().message());
+    ApplyChoice(*latest, "snooze", LocalTimeNow(), static_cast<int>(*snooze_min));
+    if (Status w = WriteReminderSettings(path, *latest); !w.ok()) return Fail(r.err(), w.message());
+    r.out() << "reminder: " << GateText(ReminderGate::kSnoozed, *latest) << "\n";
   } else if (outcome->action == "start") {
     const std::string client = r.args().Option("--client").value_or(kDefaultClient);
     if (Status st = StartClient(client); !st.ok()) return Fail(r.err(), st.message());
     r.out() << "reminder: started " << client << "\n";
   } else if (outcome->action == "skip") {
     r.out() << "reminder: not today\n";
+  } else if (!outcome->closed) {
+    // No answer within --wait: as Not today, and its buttons, which nothing would hear any more,
+    // go off the screen.
+    const Status closed = (*notifier)->Close(*id);
+    r.out() << "reminder: no answer; not today"
+            << (closed.ok() ? std::string() : " (" + closed.message() + ")") << "\n";
   }
   return kExitOk;
 }

@@ -25,21 +25,38 @@ TEST_CASE("reminder: asked from the planned time, once a day, again when a snooz
   CHECK(GateReminder(s, At("2027-01-06", 18, 30, t0)) == ReminderGate::kAsk);
   CHECK(GateText(ReminderGate::kNotYet, s) == "not before 18:30");
 
-  // Shown, then snoozed for 30 minutes: quiet until then, asked after, whatever the day says.
+  // Shown, then snoozed for 30 minutes: quiet until then, asked again after.
   ApplyChoice(s, "snooze", At("2027-01-06", 18, 31, t0), 30);
   CHECK(s.reminded_on == "2027-01-06");
   CHECK(s.snoozed_until == t0 + 1800);
   CHECK(GateReminder(s, At("2027-01-06", 18, 45, t0 + 1799)) == ReminderGate::kSnoozed);
   CHECK(GateReminder(s, At("2027-01-06", 19, 1, t0 + 1800)) == ReminderGate::kAsk);
+  const ReminderSettings snoozed = s;
 
-  // Not today, Start now, a closed one or none: not again today; the next day from 18:30.
+  // Not today, Start now, a closed one or none, each from the snooze that ran out: not again
+  // today; the next day from 18:30.
   for (const char* choice : {"skip", "start", ""}) {
+    INFO("choice '" << choice << "'");
+    s = snoozed;
     ApplyChoice(s, choice, At("2027-01-06", 19, 1, t0 + 1800), 30);
     CHECK(s.snoozed_until == 0);
     CHECK(GateReminder(s, At("2027-01-06", 23, 59, t0 + 20000)) == ReminderGate::kShown);
     CHECK(GateReminder(s, At("2027-01-07", 8, 0, t0 + 50000)) == ReminderGate::kNotYet);
     CHECK(GateReminder(s, At("2027-01-07", 18, 30, t0 + 86400)) == ReminderGate::kAsk);
   }
+
+  // A snooze never brings the reminder before the planned time: not one that runs out the next
+  // morning (snoozed late at night, or the PC was off), nor one set in the morning by hand.
+  ReminderSettings late;
+  late.at_minute = 23 * 60 + 30;
+  ApplyChoice(late, "snooze", At("2027-01-06", 23, 45, t0), 30);
+  CHECK(GateReminder(late, At("2027-01-07", 0, 15, t0 + 1800)) == ReminderGate::kNotYet);
+  CHECK(GateReminder(late, At("2027-01-07", 23, 30, t0 + 85500)) == ReminderGate::kAsk);
+  ReminderSettings morning;
+  morning.at_minute = 18 * 60 + 30;
+  ApplyChoice(morning, "snooze", At("2027-01-06", 8, 0, t0), 60);
+  CHECK(GateReminder(morning, At("2027-01-06", 9, 0, t0 + 3600)) == ReminderGate::kNotYet);
+  CHECK(GateReminder(morning, At("2027-01-06", 18, 30, t0 + 37800)) == ReminderGate::kAsk);
   s.enabled = false;
   CHECK(GateReminder(s, At("2027-01-07", 18, 30, t0 + 86400)) == ReminderGate::kOff);
 }

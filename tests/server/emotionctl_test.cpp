@@ -287,8 +287,14 @@ TEST_CASE(
   REQUIRE(patient.Run("reminder on 00:00", "", &out) == 0);
   CHECK(out.find("reminders on at 00:00") != std::string::npos);
 
-  // Due: the notification, with its buttons; the user presses "In 45 minutes".
+  // Due: the notification, with its buttons; the user presses "In 45 minutes", after changing
+  // the planned time while it was on screen (once the check has marked the day shown).
   service->Press("snooze");
+  service->BeforeAnswer([&] {
+    for (int i = 0; i < 200 && ReadAll(settings).find("reminded_on") == std::string::npos; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::ofstream(settings) << "enabled yes\nat 00:05\nreminded_on " << LocalDay() << "\n";
+  });
   const std::int64_t before = std::time(nullptr);
   REQUIRE(patient.Run("reminder check --wait 10 --snooze-minutes 45", "", &out) == 0);
   INFO(out);
@@ -307,6 +313,7 @@ TEST_CASE(
   std::string text = ReadAll(settings);
   INFO(text);
   CHECK(text.find("reminded_on " + LocalDay() + "\n") != std::string::npos);
+  CHECK(text.find("at 00:05\n") != std::string::npos);  // the change made meanwhile is kept
   const std::size_t at = text.find("snoozed_until ");
   REQUIRE(at != std::string::npos);
   const std::int64_t until = std::stoll(text.substr(at + 14));
@@ -328,6 +335,16 @@ TEST_CASE(
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   CHECK(std::filesystem::exists(marker));
   CHECK(service->shown().size() == 2);
+  // Nobody answers within --wait: as Not today, and the notification is taken off the screen.
+  std::ofstream(settings) << "enabled yes\nat 00:00\n";
+  service->LeaveUnanswered();
+  REQUIRE(patient.Run("reminder check --wait 1", "", &out) == 0);
+  CHECK(out.find("reminder: no answer; not today\n") != std::string::npos);
+  REQUIRE(service->shown().size() == 3);
+  CHECK(service->closed().size() == 1);
+  CHECK(ReadAll(settings).find("reminded_on " + LocalDay()) != std::string::npos);
+  service->Press("skip");
+
   // Once a day: the next check keeps quiet, and so does one with reminders off.
   REQUIRE(patient.Run("reminder check", "", &out) == 0);
   CHECK(out.find("reminder: shown today already") != std::string::npos);
@@ -335,13 +352,13 @@ TEST_CASE(
   CHECK(out.find("reminders off") != std::string::npos);
   REQUIRE(patient.Run("reminder check", "", &out) == 0);
   CHECK(out.find("reminder: reminders are off") != std::string::npos);
-  CHECK(service->shown().size() == 2);
+  CHECK(service->shown().size() == 3);
 
   // Nothing prescribed: nothing to remind of.
   REQUIRE(other.Run("reminder on 00:00", "", &out) == 0);
   REQUIRE(other.Run("reminder check", "", &out) == 0);
   CHECK(out.find("reminder: nothing due today") != std::string::npos);
-  CHECK(service->shown().size() == 2);
+  CHECK(service->shown().size() == 3);
 
   // No notification service on the bus: a failure that says so, and the day is not marked, so
   // the next quarter's check tries again.

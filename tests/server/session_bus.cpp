@@ -9,6 +9,7 @@
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <filesystem>
+#include <utility>
 
 extern char** environ;
 
@@ -89,6 +90,22 @@ FakeNotificationService::~FakeNotificationService() {
 void FakeNotificationService::Press(const std::string& key) {
   std::lock_guard<std::mutex> lock(mu_);
   press_ = key;
+  unanswered_ = false;
+}
+
+void FakeNotificationService::BeforeAnswer(std::function<void()> f) {
+  std::lock_guard<std::mutex> lock(mu_);
+  before_answer_ = std::move(f);
+}
+
+void FakeNotificationService::LeaveUnanswered() {
+  std::lock_guard<std::mutex> lock(mu_);
+  unanswered_ = true;
+}
+
+std::vector<std::uint32_t> FakeNotificationService::closed() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return closed_;
 }
 
 std::vector<ShownNotification> FakeNotificationService::shown() const {
@@ -107,6 +124,8 @@ void FakeNotificationService::Serve() {
 int FakeNotificationService::OnCall(sd_bus_message* m, void* self, sd_bus_error* error) {
   if (sd_bus_message_is_method_call(m, kInterface, "Notify") > 0)
     return static_cast<FakeNotificationService*>(self)->Notify(m);
+  if (sd_bus_message_is_method_call(m, kInterface, "CloseNotification") > 0)
+    return static_cast<FakeNotificationService*>(self)->CloseNotification(m);
   if (sd_bus_message_is_method_call(m, kInterface, "GetCapabilities") > 0) {
     sd_bus_message* reply = nullptr;
     int r = sd_bus_message_new_method_return(m, &reply);
@@ -138,17 +157,38 @@ int FakeNotificationService::Notify(sd_bus_message* m) {
   if ((r = sd_bus_message_read(m, "i", &timeout)) < 0) return r;
   std::string press;
   std::uint32_t id = 0;
+  bool unanswered = false;
+  std::function<void()> before;
   {
     std::lock_guard<std::mutex> lock(mu_);
     shown_.push_back(n);
     press = press_;
+    unanswered = unanswered_;
     id = next_id_++;
+    before = std::exchange(before_answer_, nullptr);
   }
   if ((r = sd_bus_reply_method_return(m, "u", id)) < 0) return r;
+  if (before) before();
+  if (unanswered) return 1;
   // The user's answer comes after the id, as it does on a desktop.
   if (!press.empty())
     sd_bus_emit_signal(bus_, kPath, kInterface, "ActionInvoked", "us", id, press.c_str());
   sd_bus_emit_signal(bus_, kPath, kInterface, "NotificationClosed", "uu", id, std::uint32_t{2});
+  return 1;
+}
+
+// CloseNotification (id): the notification goes, and NotificationClosed says so (reason 3,
+// closed by a call).
+int FakeNotificationService::CloseNotification(sd_bus_message* m) {
+  std::uint32_t id = 0;
+  int r = sd_bus_message_read(m, "u", &id);
+  if (r < 0) return r;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    closed_.push_back(id);
+  }
+  if ((r = sd_bus_reply_method_return(m, "")) < 0) return r;
+  sd_bus_emit_signal(bus_, kPath, kInterface, "NotificationClosed", "uu", id, std::uint32_t{3});
   return 1;
 }
 

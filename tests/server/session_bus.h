@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -50,11 +51,19 @@ class FakeNotificationService {
 
   // The button the user presses on the next notifications ("" closes them without one).
   void Press(const std::string& key);
+  // The next notifications stay on screen unanswered until CloseNotification.
+  void LeaveUnanswered();
+  // Runs `f` once, when the next notification is shown and before it is answered (what the
+  // user does meanwhile).
+  void BeforeAnswer(std::function<void()> f);
   std::vector<ShownNotification> shown() const;
+  // The ids CloseNotification was called with.
+  std::vector<std::uint32_t> closed() const;
 
  private:
   static int OnCall(sd_bus_message* m, void* self, sd_bus_error* error);
   int Notify(sd_bus_message* m);
+  int CloseNotification(sd_bus_message* m);
   void Serve();
 
   sd_bus* bus_ = nullptr;
@@ -63,7 +72,10 @@ class FakeNotificationService {
   std::atomic<bool> stop_{false};
   mutable std::mutex mu_;
   std::string press_;
+  bool unanswered_ = false;
+  std::function<void()> before_answer_;
   std::vector<ShownNotification> shown_;
+  std::vector<std::uint32_t> closed_;
   std::uint32_t next_id_ = 41;
 };
 

@@ -221,7 +221,10 @@ double MeanOf(const std::vector<double>& values) {
   return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
+// A whole number as people round it, a half away from zero (printf's "%.0f" rounds it to even):
+// as std::lround rounds the differences said beside it.
 std::string Fixed(double v) {
+  if (std::isfinite(v) && std::abs(v) < 1e15) return std::to_string(std::lround(v));
   char text[32];
   std::snprintf(text, sizeof text, "%.0f", v);
   return text;

@@ -189,7 +189,8 @@ TEST_CASE("today: Start runs a live session, its rating is stored, and the next 
   skip.skip = true;
   const render::TodayStep skipped = render::StepToday(state, *home, skip, false, 42);
   CHECK(skipped.home);
-  CHECK(skipped.say.empty());  // nothing new to compare
+  CHECK(skipped.say.empty());       // nothing new to compare
+  CHECK(state.compare_until == 0);  // and nothing to wait for: it is over, without a score
   CHECK(state.phase == TodayPhase::kToday);
   REQUIRE(state.view.recent.size() == 2);
   CHECK(state.view.recent[0].id == *second.watch);
@@ -199,8 +200,29 @@ TEST_CASE("today: Start runs a live session, its rating is stored, and the next 
   CHECK_FALSE(h.Newest().rated());
   CHECK(render::ProgressLine(state.view).size() == 1);
 
+  // The day after, a routine done to its end and Not now pressed at once, while the server may
+  // still be storing its feedback: the comparison is said once the programme has its score.
+  h.server.clock().now = Utc(2027, 1, 8, 15);
+  const render::TodayStep third = render::StepToday(state, *home, Start("reach"), false, 43);
+  REQUIRE(third.watch);
+  state.watching = true;
+  h.Perform(*third.watch);
+  render::StepToday(state, *home, TodayPress(), true, 44);
+  REQUIRE(state.phase == TodayPhase::kRating);
+  render::TodayStep said = render::StepToday(state, *home, skip, false, 45);
+  CHECK(said.home);
+  for (double now = 46; said.say.empty() && state.compare_until > 0 && now < 80; now += 1) {
+    std::this_thread::sleep_for(100ms);
+    said = render::StepToday(state, *home, TodayPress(), false, now);
+  }
+  CHECK(state.compare_until == 0);
+  REQUIRE(state.view.recent.size() == 3);
+  CHECK(state.view.recent[0].id == *third.watch);
+  CHECK(said.say == render::OwnSummary(state.view));
+  CHECK_THAT(said.say, Catch::StartsWith("You scored "));
+
   // A routine the server does not know: the screen says why, and stays.
-  render::StepToday(state, *home, Start("nowhere"), false, 50);
+  render::StepToday(state, *home, Start("nowhere"), false, 90);
   CHECK(state.phase == TodayPhase::kToday);
   CHECK(state.result.find("the session did not start") != std::string::npos);
   CHECK(state.result.find("nowhere") != std::string::npos);

@@ -318,6 +318,9 @@ TEST_CASE("programme: the newest session against the patient's own earlier ones"
         "You scored 80, your best so far: 15 above your average of 65 over your last 2 sessions.");
   CHECK(OwnComparisonSentence(CompareWithOwn({80, 80.2})) ==
         "You scored 80, as steady as your session before (80).");
+  // Halves round up in the figures as in their difference: 72.5 is 73, three above 70.
+  CHECK(OwnComparisonSentence(CompareWithOwn({70, 72.5})) ==
+        "You scored 73, 3 above your session before (70).");
   CHECK(OwnComparisonSentence(CompareWithOwn({75, 77, 76, 74.1})) ==
         "You scored 74, as steady as your last 3 sessions (76 on average).");
   CHECK(OwnComparisonSentence(CompareWithOwn({80, 82, 78, 66})) ==

@@ -315,9 +315,12 @@ void StepTodayScreen(const ClientOptions& o, HomeProgramme& home, UiState& ui,
   }
   if (before == TodayPhase::kSession && today.phase == TodayPhase::kRating)
     ui.mode = Mode::kResults;
-  if (step.home && background) {
-    source = std::move(background);
-    ui.can_calibrate = false;
+  if (step.home) {
+    // Back on the programme: its expert again behind it (when a watch had taken its place).
+    if (background) {
+      source = std::move(background);
+      ui.can_calibrate = false;
+    }
     ui.mode = Mode::kExpert;
   }
   if (!step.say.empty() && speaker && !ui.mute) speaker->Say(step.say);

@@ -73,6 +73,10 @@ struct TodayState {
   // A rating the server could not take yet: tried again from `retry_at` until `give_up_at`.
   std::optional<std::pair<int, int>> pending;
   double retry_at = 0, give_up_at = 0;
+  // Back on the programme after a session whose score the server had not stored yet: the
+  // programme is read again (from retry_at, every second) until it has, to say the comparison,
+  // or until this time. 0: not waiting.
+  double compare_until = 0;
 };
 
 // "A session is due today.", "Nothing is due today; 1 more this week.", "This week's sessions

@@ -77,24 +77,57 @@ class GrpcHomeProgramme final : public HomeProgramme {
   std::unique_ptr<v1::Routines::Stub> routines_;
 };
 
-// Back on the today screen with the programme read again; the comparison to say when the
-// newest session is the one just done and has its score.
-TodayStep GoHome(TodayState& state, HomeProgramme& programme) {
+// Whether state.view has the session just done as over: its score, or that it has none (ended
+// early), is final.
+bool SessionSettled(const TodayState& state) {
+  return !state.view.recent.empty() && state.view.recent.front().id == state.session_id &&
+         state.view.recent.front().over;
+}
+
+// The comparison to say when the newest session of state.view is the one just done and has its
+// score; empty otherwise.
+std::string ComparisonOfTheSession(const TodayState& state) {
+  const bool scored = SessionSettled(state) && std::isfinite(state.view.recent.front().score);
+  return scored ? OwnSummary(state.view) : std::string();
+}
+
+// Back on the today screen with the programme read again, and the comparison to say. Right after
+// a session (`after_session`) the server may still be storing its feedback: then the programme
+// is read again every second, for up to 30 s, until the session has its score (StepToday).
+TodayStep GoHome(TodayState& state, HomeProgramme& programme, bool after_session, double now) {
   TodayStep step;
   step.home = true;
   state.phase = TodayPhase::kToday;
   state.watching = false;
   state.pending.reset();
+  state.compare_until = 0;
   Result<TodayView> view = programme.Fetch();
   if (!view.ok()) {
     state.result = view.status().message();
     return step;
   }
   state.view = std::move(view).value();
-  if (!state.view.recent.empty() && state.view.recent.front().id == state.session_id &&
-      std::isfinite(state.view.recent.front().score)) {
-    step.say = OwnSummary(state.view);
+  step.say = ComparisonOfTheSession(state);
+  if (after_session && !SessionSettled(state)) {
+    state.compare_until = now + kRetryForS;
+    state.retry_at = now + kRetryEveryS;
   }
+  return step;
+}
+
+// Reads the programme again while the session just done has no score yet.
+TodayStep AwaitComparison(TodayState& state, HomeProgramme& programme, double now) {
+  if (now > state.compare_until) {
+    state.compare_until = 0;
+    return {};
+  }
+  state.retry_at = now + kRetryEveryS;
+  Result<TodayView> view = programme.Fetch();
+  if (!view.ok()) return {};  // tried again in a second
+  state.view = std::move(view).value();
+  TodayStep step;
+  step.say = ComparisonOfTheSession(state);
+  if (SessionSettled(state)) state.compare_until = 0;
   return step;
 }
 
@@ -113,7 +146,7 @@ TodayStep TryRate(TodayState& state, HomeProgramme& programme, std::pair<int, in
     return {};
   }
   state.result.clear();
-  TodayStep step = GoHome(state, programme);
+  TodayStep step = GoHome(state, programme, true, now);
   if (state.result.empty()) {
     state.result = "Thank you. Effort " + std::to_string(rating.first) + " (" +
                    ExertionWords(rating.first) + "), pain " + std::to_string(rating.second) + " (" +
@@ -139,11 +172,16 @@ TodayStep StepToday(TodayState& state, HomeProgramme& programme, const TodayPres
     case TodayPhase::kToday: {
       if (press.refresh) {
         state.result.clear();
-        TodayStep step = GoHome(state, programme);
+        TodayStep step = GoHome(state, programme, false, now);
         step.say.clear();
         return step;
       }
-      if (!press.start) return {};
+      if (!press.start) {
+        if (state.compare_until > 0 && now >= state.retry_at)
+          return AwaitComparison(state, programme, now);
+        return {};
+      }
+      state.compare_until = 0;
       Result<std::int64_t> id = programme.Start(*press.start);
       if (!id.ok()) {
         state.result = id.status().message();
@@ -174,7 +212,7 @@ TodayStep StepToday(TodayState& state, HomeProgramme& programme, const TodayPres
     case TodayPhase::kRating:
       if (press.skip) {
         state.result.clear();
-        return GoHome(state, programme);
+        return GoHome(state, programme, true, now);
       }
       if (press.rate) {
         state.give_up_at = now + kRetryForS;

@@ -70,6 +70,7 @@ add_subdirectory(common)
 add_subdirectory(proto)
 add_subdirectory(client/lib)
 add_subdirectory(ops)  # emotion_program for every program; emotion_ops for the server and portal
+add_subdirectory(capture-agent/sources/xsens)  # the Xbus codec: the agent's and emotionctl's
 if(EMOTION_BUILD_SERVER)
   add_subdirectory(server)
 endif()

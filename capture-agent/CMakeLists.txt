@@ -16,15 +16,17 @@ add_library(emotion_agent_source STATIC
 target_include_directories(emotion_agent_source PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(emotion_agent_source PUBLIC emotion_common PRIVATE emotion_warnings)
 
-# Xsens over Xbus: the message codec, the serial device and its configuration, and the USB
-# discovery; the only user of libusb.
+# emotion_xbus, the Xbus codec and the .mtb logs, is sources/xsens/CMakeLists.txt's: the top
+# level adds it whether or not the agent is built, for emotionctl's import.
+# Xsens over Xbus: the serial device and its configuration, the replay of .mtb logs, and the
+# USB discovery; the only user of libusb.
 add_library(emotion_agent_xsens STATIC
-  sources/xsens/xbus.cpp
   sources/xsens/xbus_link.cpp
   sources/xsens/xsens_source.cpp
+  sources/xsens/mtb_source.cpp
   sources/xsens/usb_devices.cpp
 )
-target_link_libraries(emotion_agent_xsens PUBLIC emotion_agent_source
+target_link_libraries(emotion_agent_xsens PUBLIC emotion_agent_source emotion_xbus
                       PRIVATE Boost::boost PkgConfig::LIBUSB Threads::Threads emotion_warnings)
 
 # SlimeVR trackers over UDP: the packet codec and the server the trackers talk to.

@@ -36,6 +36,7 @@ constexpr const char* kSynopsis =
     "       emotion-agent devices [--watch] | devices --source SPEC [--listen-s S]";
 constexpr const char* kSpecNote =
     "SPEC: xsens:/dev/ttyUSB0[?baud=115200]  slimevr[:6969]  sim[:options]  replay:FILE\n"
+    "      mtb:LOG.mtb[,map=FILE][,speed=X] (MT Manager's log, played at its own rate)\n"
     "Keys while running (when standard input is a terminal): f full reset, h heading reset,\n"
     "d device heading reset (Xsens), q quit.";
 

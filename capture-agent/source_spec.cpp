@@ -3,6 +3,7 @@
 #include "capture-agent/sources/replay/replay_source.h"
 #include "capture-agent/sources/sim/sim_source.h"
 #include "capture-agent/sources/slimevr/slimevr_source.h"
+#include "capture-agent/sources/xsens/mtb_source.h"
 #include "capture-agent/sources/xsens/xsens_source.h"
 
 namespace emotion::agent {
@@ -37,9 +38,16 @@ Result<std::unique_ptr<Source>> MakeSource(const std::string& spec, double speed
     if (!replay.ok()) return replay.status();
     return std::unique_ptr<Source>(std::move(*replay));
   }
+  if (kind == "mtb") {
+    Result<MtbOptions> o = ParseMtbOptions(rest, speed);
+    if (!o.ok()) return o.status();
+    Result<std::unique_ptr<MtbSource>> mtb = MtbSource::Open(*o);
+    if (!mtb.ok()) return mtb.status();
+    return std::unique_ptr<Source>(std::move(*mtb));
+  }
   return Status::InvalidArgument(
       "unknown source '" + spec +
-      "' (expected xsens:PORT, slimevr[:PORT], sim[:OPTIONS] or replay:FILE)");
+      "' (expected xsens:PORT, slimevr[:PORT], sim[:OPTIONS], replay:FILE or mtb:FILE)");
 }
 
 }  // namespace emotion::agent

@@ -130,7 +130,8 @@ std::optional<Segment> SensorMap::Resolve(const SensorSample& sample, bool* assi
   }
   const std::size_t colon = sample.sensor.find(':');
   const std::string kind = sample.sensor.substr(0, colon);
-  if (kind == "sim" || kind == "replay") return SegmentFromName(sample.sensor.substr(colon + 1));
+  if (kind == "sim" || kind == "replay" || kind == "mtb")
+    return SegmentFromName(sample.sensor.substr(colon + 1));
   // Without a map, the worn segments in canonical order: the n-th on the bus, or the n-th to
   // arrive, is the n-th worn one.
   std::vector<Segment> order;

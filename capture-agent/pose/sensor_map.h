@@ -44,9 +44,9 @@ class SensorMap {
   Pose Mounting() const;  // offsets as quaternions, identity where none
 
   // The segment of a sample. With entries: by sensor key or position key, else none. Without:
-  // "sim:<segment>" / "replay:<segment>" by name, "xsens:busN" as the N-th canonical segment,
-  // anything else the next unassigned segment in arrival order (remembered). `assigned` is set
-  // when this call made a new arrival-order assignment, so the caller can say so.
+  // "sim:<segment>" / "replay:<segment>" / "mtb:<segment>" by name, "xsens:busN" as the N-th
+  // canonical segment, anything else the next unassigned segment in arrival order (remembered).
+  // `assigned` is set when this call made a new arrival-order assignment, so the caller can say so.
   // Without map entries, positions and arrivals go to the segments of `worn` in canonical order.
   std::optional<Segment> Resolve(const SensorSample& sample, bool* assigned = nullptr,
                                  SegmentSet worn = SegmentSet::All());

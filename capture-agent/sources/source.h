@@ -22,7 +22,8 @@ inline constexpr double kNoSourceTime = std::numeric_limits<double>::quiet_NaN()
 // One orientation reading of one sensor.
 struct SensorSample {
   // Stable per sensor, used by the mapping config: "xsens:00500A1B" (device id, hex),
-  // "slimevr:aa:bb:cc:dd:ee:ff/0" (MAC and sensor id), "sim:forearm_l", "replay:pelvis".
+  // "slimevr:aa:bb:cc:dd:ee:ff/0" (MAC and sensor id), "sim:forearm_l", "replay:pelvis",
+  // "mtb:pelvis" (an .mtb log played with its map).
   std::string sensor;
   // A second key by where the sensor is, when the source knows it: "xsens:bus3" (Xbus position).
   std::string position;

@@ -17,6 +17,8 @@ add_library(emotionctl_lib STATIC
 )
 target_include_directories(emotionctl_lib PUBLIC .)
 target_link_libraries(emotionctl_lib PUBLIC emotion_common PRIVATE emotion_program emotion_warnings)
+# MT Manager's .mtb logs are Xbus messages: the agent's codec (capture-agent/sources/xsens).
+target_link_libraries(emotionctl_lib PRIVATE emotion_xbus)
 # The remote commands talk to the session server (remote_commands.cpp).
 target_link_libraries(emotionctl_lib PUBLIC emotion_client PRIVATE emotion_proto)
 # The reminder's notifications: sd-bus on the session bus (notify.cpp).

@@ -19,6 +19,7 @@ int RunSynthCommand(Args& args, std::ostream& out, std::ostream& err);     // fe
 int RunReportCommand(Args& args, std::ostream& out, std::ostream& err);    // report_command.cpp
 // `take import --format mtmanager`, its arguments after the verb (mtmanager_command.cpp).
 int ImportMtManager(Args& args, std::ostream& out, std::ostream& err);
+int ImportMtb(Args& args, std::ostream& out, std::ostream& err);
 // The remote commands (login, patients, sessions, session, progress, account, assign, ...) get
 // the group name as well, and the global --server/--ca options (remote_commands.cpp).
 int RunRemoteCommand(const std::string& group, Args& args, std::ostream& out, std::ostream& err);

@@ -1,11 +1,12 @@
-// `emotionctl take import --format mtmanager`: Xsens MT Manager's text exports, one file a
-// sensor, made into a take with a map of which device sat where (docs/take-format.md, "MT
-// Manager in").
+// `emotionctl take import --format mtmanager` and `--format mtb`: Xsens MT Manager's text
+// exports, one file a sensor, or its .mtb log of the Xbus messages, made into a take with a map of
+// which device sat where (docs/take-format.md, "MT Manager in").
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <ostream>
 
+#include "capture-agent/sources/xsens/mtb.h"
 #include "commands.h"
 #include "emotion/mtmanager_import.h"
 #include "emotion/take_file.h"
@@ -23,6 +24,10 @@ constexpr const char* kUsage = R"(usage:
       --standing: the seconds in which the person stands upright, arms hanging, for the full
       reset that finds how each sensor sits on its segment (default 0:1); none keeps the
       sensors' own frames.
+  emotionctl take import --format mtb IN.mtb OUT.take --map MAP [--standing FROM:TO|none]
+                         [--routine ID] [--player NAME]
+      MT Manager's .mtb log: the orientations of an Xbus Master's MTx, a single MTx, or an
+      MTi's MTData2, with the same map and options. MTw (Awinda snapshots) are listed, not read.
 )";
 
 // The files a positional names: a folder's .txt files in name order, or the file itself.
@@ -49,10 +54,9 @@ std::optional<std::pair<double, double>> Span(const std::string& text) {
   return std::make_pair(*from, *to);
 }
 
-void PrintReport(const MtImportReport& r, const Take& take, std::ostream& out) {
+void PrintReport(const char* what, const MtImportReport& r, const Take& take, std::ostream& out) {
   char line[512];
-  std::snprintf(line, sizeof line,
-                "MT Manager exports: %zu sensors at %g Hz%s%s, %zu frames (%.2f s)\n",
+  std::snprintf(line, sizeof line, "%s: %zu sensors at %g Hz%s%s, %zu frames (%.2f s)\n", what,
                 r.sensors.size(), r.rate_hz, r.filter_profile.empty() ? "" : ", filter profile ",
                 r.filter_profile.c_str(), r.frames, take.DurationS());
   out << line;
@@ -70,7 +74,97 @@ void PrintReport(const MtImportReport& r, const Take& take, std::ostream& out) {
   if (!unworn.Empty()) out << "  not worn: " << SegmentSetNames(unworn) << "\n";
 }
 
+// The options both formats take: --map, --standing, --routine, --player; `source` for the
+// take's info. A usage error is written to `err` and nullopt returned.
+struct ImportSetup {
+  MtSensorMap map;
+  MtImportOptions options;
+};
+std::optional<ImportSetup> Setup(Args& args, const std::string& format, const std::string& source,
+                                 std::ostream& err, int& exit_code) {
+  const auto map_path = args.Option("--map");
+  if (!map_path) {
+    exit_code = UsageError(err, "take import: --format " + format + " needs --map", kUsage);
+    return std::nullopt;
+  }
+  if (args.Has("--skeleton") || args.Has("--rate")) {
+    exit_code = UsageError(err, "take import: --skeleton and --rate are for --format bvh", kUsage);
+    return std::nullopt;
+  }
+  ImportSetup setup;
+  if (const auto standing = args.Option("--standing")) {
+    if (*standing == "none") {
+      setup.options.standing.reset();
+    } else if (const auto span = Span(*standing)) {
+      setup.options.standing = span;
+    } else {
+      exit_code = UsageError(err, "take import: --standing wants FROM:TO seconds or none", kUsage);
+      return std::nullopt;
+    }
+  }
+  auto map_text = ReadWholeFile(*map_path);
+  if (!map_text.ok()) {
+    exit_code = Fail(err, map_text.status().message());
+    return std::nullopt;
+  }
+  auto map = ParseMtSensorMap(*map_text, *map_path);
+  if (!map.ok()) {
+    exit_code = Fail(err, map.status().message());
+    return std::nullopt;
+  }
+  setup.map = std::move(*map);
+  setup.options.info.routine = args.Option("--routine").value_or("");
+  setup.options.info.player = args.Option("--player").value_or("");
+  setup.options.info.recorded_at = UtcNowIso8601();
+  setup.options.info.source = (format + ":" + source).substr(0, kMaxInfoStringBytes);
+  return setup;
+}
+
 }  // namespace
+
+int ImportMtb(Args& args, std::ostream& out, std::ostream& err) {
+  const auto in = args.Next();
+  const auto out_path = args.Next();
+  if (!in || !out_path || !args.Rest().empty())
+    return UsageError(err, "take import: --format mtb wants IN.mtb and OUT.take", kUsage);
+  int exit_code = kExitOk;
+  std::optional<ImportSetup> setup = Setup(args, "mtb", *in, err, exit_code);
+  if (!setup) return exit_code;
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(*in, ec);
+  if (ec) return Fail(err, *in + ": " + ec.message());
+  if (size > agent::xbus::kMaxMtbBytes) {
+    return Fail(err, *in + ": " + std::to_string(size) + " bytes; the most read is " +
+                         std::to_string(agent::xbus::kMaxMtbBytes));
+  }
+  auto bytes = ReadWholeFile(*in);
+  if (!bytes.ok()) return Fail(err, bytes.status().message());
+  auto log = agent::xbus::ParseMtb(
+      std::span(reinterpret_cast<const std::uint8_t*>(bytes->data()), bytes->size()), *in);
+  if (!log.ok()) return Fail(err, log.status().message());
+  std::vector<MtSeries> series;
+  for (std::size_t i = 0; i < log->devices.size(); ++i) {
+    const std::uint32_t bid = log->bus_ids[i];
+    series.push_back(
+        {*in + (bid == agent::xbus::kMasterBid ? std::string() : ", bus id " + std::to_string(bid)),
+         std::move(log->devices[i])});
+  }
+  MtImportReport report;
+  auto take = TakeFromMtSeries(std::move(series), setup->map, setup->options, &report);
+  if (!take.ok()) return Fail(err, take.status().message());
+  PrintReport("MT Manager log", report, *take, out);
+  out << "  " << log->messages << " messages";
+  if (log->skipped_bytes > 0 || log->bad_checksums > 0) {
+    out << ", " << log->skipped_bytes << " bytes between them skipped, " << log->bad_checksums
+        << " with a bad checksum";
+  }
+  if (log->out_of_order > 0) out << ", " << log->out_of_order << " samples out of order";
+  if (log->bad_orientations > 0) out << ", " << log->bad_orientations << " not unit";
+  out << "\n";
+  if (!log->snapshots.empty()) out << "  also: " << DescribeSnapshots(log->snapshots) << "\n";
+  if (auto s = WriteTakeFile(*out_path, *take); !s.ok()) return Fail(err, s.message());
+  return kExitOk;
+}
 
 int ImportMtManager(Args& args, std::ostream& out, std::ostream& err) {
   std::vector<std::string> positionals;
@@ -79,25 +173,9 @@ int ImportMtManager(Args& args, std::ostream& out, std::ostream& err) {
     return UsageError(err, "take import: wants the exports and OUT.take", kUsage);
   const std::string out_path = positionals.back();
   positionals.pop_back();
-  const auto map_path = args.Option("--map");
-  if (!map_path) return UsageError(err, "take import: --format mtmanager needs --map", kUsage);
-  if (args.Has("--skeleton") || args.Has("--rate")) {
-    return UsageError(err, "take import: --skeleton and --rate are for --format bvh", kUsage);
-  }
-  MtImportOptions options;
-  if (const auto standing = args.Option("--standing")) {
-    if (*standing == "none") {
-      options.standing.reset();
-    } else if (const auto span = Span(*standing)) {
-      options.standing = span;
-    } else {
-      return UsageError(err, "take import: --standing wants FROM:TO seconds or none", kUsage);
-    }
-  }
-  auto map_text = ReadWholeFile(*map_path);
-  if (!map_text.ok()) return Fail(err, map_text.status().message());
-  auto map = ParseMtSensorMap(*map_text, *map_path);
-  if (!map.ok()) return Fail(err, map.status().message());
+  int exit_code = kExitOk;
+  std::optional<ImportSetup> setup = Setup(args, "mtmanager", positionals.front(), err, exit_code);
+  if (!setup) return exit_code;
 
   std::vector<MtFile> files;
   for (const std::string& p : positionals) {
@@ -111,14 +189,10 @@ int ImportMtManager(Args& args, std::ostream& out, std::ostream& err) {
       files.push_back(MtFile{name, std::move(*text)});
     }
   }
-  options.info.routine = args.Option("--routine").value_or("");
-  options.info.player = args.Option("--player").value_or("");
-  options.info.recorded_at = UtcNowIso8601();
-  options.info.source = ("mtmanager:" + positionals.front()).substr(0, kMaxInfoStringBytes);
   MtImportReport report;
-  auto take = TakeFromMtManager(files, *map, options, &report);
+  auto take = TakeFromMtManager(files, setup->map, setup->options, &report);
   if (!take.ok()) return Fail(err, take.status().message());
-  PrintReport(report, *take, out);
+  PrintReport("MT Manager exports", report, *take, out);
   if (auto s = WriteTakeFile(out_path, *take); !s.ok()) return Fail(err, s.message());
   return kExitOk;
 }

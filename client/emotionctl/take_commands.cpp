@@ -32,6 +32,8 @@ constexpr const char* kUsage = R"(usage:
       Xsens MT Manager's text exports, one a sensor (a folder: its .txt files). MAP: lines
       'DEVICE_ID segment', or OpenSim's myIMUMappings.xml. --standing (default 0:1): the person
       stands upright, arms hanging. Segments without a sensor are not worn.
+  emotionctl take import --format mtb IN.mtb OUT.take --map MAP [--standing FROM:TO|none]
+      MT Manager's .mtb log (MTx on an Xbus Master, one MTx, an MTi's MTData2), the same map.
   ... import ... [--standing FROM:TO]
       --standing: a full reset of the trunk and the legs from the seconds FROM to TO, in which the
       person stands upright (arms anyhow), as our sensors' calibration would make them read.
@@ -301,6 +303,7 @@ int RunTakeCommand(Args& args, std::ostream& out, std::ostream& err) {
   }
   if (*verb == "import" && args.Option("--format") == "mtmanager")
     return ImportMtManager(args, out, err);
+  if (*verb == "import" && args.Option("--format") == "mtb") return ImportMtb(args, out, err);
   if (*verb == "export" || *verb == "import") {
     const auto format = args.Option("--format");
     const auto in = args.Next();

@@ -184,7 +184,9 @@ Result<Quat> RowOrientation(const Row& row, const Columns& c) {
     return QuatFromEuler(EulerDeg{v[2], v[1], v[0]});
   }
   // A rotation matrix, R(i,j) = v[3(i-1) + (j-1)], mapping sensor to world coordinates.
-  const auto r = [&](int i, int j) { return v[static_cast<std::size_t>(3 * i + j)]; };
+  const auto r = [&](int i, int j) {
+    return v[3 * static_cast<std::size_t>(i) + static_cast<std::size_t>(j)];
+  };
   double worst = 0;
   for (int a = 0; a < 3; ++a) {
     for (int b = 0; b < 3; ++b) {
@@ -504,19 +506,38 @@ Result<Take> TakeFromMtManager(std::span<const MtFile> files, const MtSensorMap&
     return Status::InvalidArgument(std::to_string(files.size()) + " files; the limit is " +
                                    std::to_string(kMaxMtFiles));
   }
+  std::vector<MtSeries> series;
+  series.reserve(files.size());
+  for (const MtFile& f : files) {
+    auto e = ParseMtManagerExport(f.text, f.name);
+    if (!e.ok()) return e.status();
+    series.push_back({f.name, std::move(*e)});
+  }
+  return TakeFromMtSeries(std::move(series), map, options, report);
+}
+
+Result<Take> TakeFromMtSeries(std::vector<MtSeries> series, const MtSensorMap& map,
+                              const MtImportOptions& options, MtImportReport* report) {
+  if (series.empty()) return Status::InvalidArgument("no sensors given");
+  if (series.size() > kMaxMtFiles) {
+    return Status::InvalidArgument(std::to_string(series.size()) + " sensors; the limit is " +
+                                   std::to_string(kMaxMtFiles));
+  }
   MtImportReport local;
   MtImportReport& r = report ? *report : local;
   r = MtImportReport();
   std::array<std::optional<MtExport>, kSegmentCount> by_segment;
   std::array<std::string, kSegmentCount> file_of;
-  for (const MtFile& f : files) {
-    auto e = ParseMtManagerExport(f.text, f.name);
-    if (!e.ok()) return e.status();
-    const auto segment = map.SegmentOf(e->device_id);
+  for (MtSeries& f : series) {
+    MtExport& e = f.samples;
+    if (e.counter.empty() || e.counter.size() != e.orientation.size()) {
+      return Status::InvalidArgument(f.source + ": device " + e.device_id + " has no samples");
+    }
+    const auto segment = map.SegmentOf(e.device_id);
     if (!segment) {
       const auto ignored = std::find_if(map.ignored.begin(), map.ignored.end(),
-                                        [&](const auto& i) { return i.first == e->device_id; });
-      r.left_out.push_back(f.name + ": device " + e->device_id +
+                                        [&](const auto& i) { return i.first == e.device_id; });
+      r.left_out.push_back(f.source + ": device " + e.device_id +
                            (ignored != map.ignored.end()
                                 ? " (" + ignored->second + ") is on no segment of ours"
                                 : " is not in the map"));
@@ -524,30 +545,30 @@ Result<Take> TakeFromMtManager(std::span<const MtFile> files, const MtSensorMap&
     }
     auto& slot = by_segment[Index(*segment)];
     if (slot) {
-      return Status::InvalidArgument(f.name + ": device " + e->device_id + " comes twice (also " +
+      return Status::InvalidArgument(f.source + ": device " + e.device_id + " comes twice (also " +
                                      file_of[Index(*segment)] + ")");
     }
     if (r.rate_hz == 0) {
-      r.rate_hz = e->rate_hz;
-      r.filter_profile = e->filter_profile;
-    } else if (e->rate_hz != r.rate_hz) {
+      r.rate_hz = e.rate_hz;
+      r.filter_profile = e.filter_profile;
+    } else if (e.rate_hz != r.rate_hz) {
       char text[64];
-      std::snprintf(text, sizeof text, ": update rate %g Hz, but ", e->rate_hz);
+      std::snprintf(text, sizeof text, ": update rate %g Hz, but ", e.rate_hz);
       char theirs[32];
       std::snprintf(theirs, sizeof theirs, " has %g Hz", r.rate_hz);
-      return Status::InvalidArgument(f.name + text + r.sensors.front().file + theirs);
+      return Status::InvalidArgument(f.source + text + r.sensors.front().file + theirs);
     }
-    file_of[Index(*segment)] = f.name;
+    file_of[Index(*segment)] = f.source;
     MtSensorReport s;
-    s.device_id = e->device_id;
-    s.file = f.name;
+    s.device_id = e.device_id;
+    s.file = f.source;
     s.segment = *segment;
-    s.samples = e->counter.size();
-    s.missing = e->missing;
-    s.first_counter = e->counter.front();
-    s.last_counter = e->counter.back();
+    s.samples = e.counter.size();
+    s.missing = e.missing;
+    s.first_counter = e.counter.front();
+    s.last_counter = e.counter.back();
     r.sensors.push_back(s);
-    slot = std::move(*e);
+    slot = std::move(e);
   }
   // Each file is unwrapped from its own first packet: one that began after the counter wrapped,
   // while another began before, is a wrap (65536 packets) behind it. Put it after.

@@ -5,6 +5,7 @@ add_executable(agent_tests
   fake_xbus_device.cpp
   xbus_test.cpp
   xsens_source_test.cpp
+  mtb_test.cpp
   slimevr_source_test.cpp
   sim_source_test.cpp
   replay_and_map_test.cpp
@@ -13,6 +14,9 @@ add_executable(agent_tests
 )
 target_link_libraries(agent_tests PRIVATE emotion_agent_lib emotion_catch_main emotion_test_support
                       emotion_warnings util)
+# The .mtb import is emotionctl's: run as the real program (mtb_test.cpp).
+target_compile_definitions(agent_tests PRIVATE EMOTIONCTL_PATH="$<TARGET_FILE:emotionctl>")
+add_dependencies(agent_tests emotionctl)
 catch_discover_tests(agent_tests TEST_PREFIX "agent: " EXTRA_ARGS -w NoTests)
 
 # Against the real server: only when the server is built.

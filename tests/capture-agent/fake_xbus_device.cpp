@@ -185,15 +185,21 @@ std::vector<std::uint8_t> FakeXbusDevice::BusData(std::uint16_t counter,
   return XbusFrame(0xFF, 0x32, d);
 }
 
-std::vector<std::uint8_t> FakeXbusDevice::MtData2(std::uint16_t counter, std::uint32_t time_fine,
-                                                  const std::array<float, 4>& q) {
+std::vector<std::uint8_t> FakeXbusDevice::MtData2Payload(std::uint16_t counter,
+                                                         std::uint32_t time_fine,
+                                                         const std::array<float, 4>& q) {
   std::vector<std::uint8_t> d = {0x10, 0x20, 0x02};
   PutU16(d, counter);
   d.insert(d.end(), {0x10, 0x60, 0x04});
   PutU32(d, time_fine);
   d.insert(d.end(), {0x20, 0x10, 0x10});
   for (float c : q) PutFloat(d, c);
-  return XbusFrame(0xFF, 0x36, d);
+  return d;
+}
+
+std::vector<std::uint8_t> FakeXbusDevice::MtData2(std::uint16_t counter, std::uint32_t time_fine,
+                                                  const std::array<float, 4>& q) {
+  return XbusFrame(0xFF, 0x36, MtData2Payload(counter, time_fine, q));
 }
 
 std::vector<std::uint8_t> FakeXbusDevice::LegacyMtData(std::uint16_t counter,
@@ -259,30 +265,36 @@ std::uint8_t FakeXbusDevice::ReplyBid(const Command& c) const {
   return reply_bid_ ? *reply_bid_ : c.bid;
 }
 
-std::vector<std::uint8_t> FakeXbusDevice::ConfigurationPayload() {
+std::vector<std::uint8_t> FakeXbusDevice::Configuration(
+    std::uint32_t id, std::uint16_t period, std::uint16_t skip,
+    const std::vector<std::uint32_t>& ids, const std::vector<std::uint32_t>& settings) {
   // xbus.md, "Xbus Master": 98 bytes about the master, then 20 per MT in bus order.
   std::vector<std::uint8_t> d;
-  PutU32(d, device_id_);
-  PutU16(d, period_);
-  PutU16(d, 0);  // skip factor
+  PutU32(d, id);
+  PutU16(d, period);
+  PutU16(d, skip);
   PutU16(d, 0);  // syncin mode
   PutU16(d, 0);  // syncin skip factor
   PutU32(d, 0);  // syncin offset
   for (char c : std::string("20261216")) d.push_back(static_cast<std::uint8_t>(c));  // date
   for (char c : std::string("12000000")) d.push_back(static_cast<std::uint8_t>(c));  // time
   d.insert(d.end(), 64, 0);                                                          // reserved
-  const std::vector<std::uint32_t> ids =
-      kind_ == Kind::kXbusMaster ? bus_ids_ : std::vector<std::uint32_t>{device_id_};
   PutU16(d, static_cast<std::uint16_t>(ids.size()));
   for (std::size_t i = 0; i < ids.size(); ++i) {
-    const std::uint32_t settings = settings_.at(i);
+    const std::uint32_t s = settings.at(i);
     PutU32(d, ids[i]);
-    PutU16(d, static_cast<std::uint16_t>(16 + ((settings & 1) ? 2 : 0)));  // data length
-    PutU16(d, 0x0004);  // output mode: orientation
-    PutU32(d, settings);
+    PutU16(d, static_cast<std::uint16_t>(16 + ((s & 1) ? 2 : 0)));  // data length
+    PutU16(d, 0x0004);                                              // output mode: orientation
+    PutU32(d, s);
     d.insert(d.end(), 8, 0);  // reserved
   }
   return d;
+}
+
+std::vector<std::uint8_t> FakeXbusDevice::ConfigurationPayload() {
+  return Configuration(
+      device_id_, period_, 0,
+      kind_ == Kind::kXbusMaster ? bus_ids_ : std::vector<std::uint32_t>{device_id_}, settings_);
 }
 
 void FakeXbusDevice::Answer(const Command& c) {

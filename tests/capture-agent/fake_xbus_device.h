@@ -95,6 +95,15 @@ class FakeXbusDevice {
                                            const std::array<float, 4>& q);
   static std::vector<std::uint8_t> LegacyMtData(std::uint16_t counter,
                                                 const std::array<float, 4>& q);
+  // The payloads themselves: MTData2's items as above, for a message of any bus id (an MTw's);
+  // the Configuration of a device `id` with `period`, skip factor `skip` and these MTs (each
+  // with orientation output and its settings) as xbus.md lays it out.
+  static std::vector<std::uint8_t> MtData2Payload(std::uint16_t counter, std::uint32_t time_fine,
+                                                  const std::array<float, 4>& q);
+  static std::vector<std::uint8_t> Configuration(std::uint32_t id, std::uint16_t period,
+                                                 std::uint16_t skip,
+                                                 const std::vector<std::uint32_t>& ids,
+                                                 const std::vector<std::uint32_t>& settings);
 
   // The device's own sample count, as a real device keeps it: set back to `first` at every
   // GoToMeasurement (a device configured again counts afresh) and advanced by SendSample. Its

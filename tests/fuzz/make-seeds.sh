@@ -9,7 +9,7 @@ build="${1:?usage: make-seeds.sh BUILD_DIR}"
 ctl="$build/client/emotionctl/emotionctl"
 out="$top/tests/fuzz/corpus"
 # Only the folders written here: web_request_fuzz's and reminder_fuzz's seeds are written by hand.
-for d in take_fuzz export_fuzz routine_fuzz bvh_fuzz opensense_fuzz mtmanager_fuzz xbus_fuzz slimevr_fuzz request_fuzz; do
+for d in take_fuzz export_fuzz routine_fuzz bvh_fuzz opensense_fuzz mtmanager_fuzz xbus_fuzz mtb_fuzz slimevr_fuzz request_fuzz; do
   rm -rf "${out:?}/$d"
   mkdir -p "$out/$d"
 done
@@ -209,6 +209,27 @@ hex "$(xbus FF 36 1020 02 DFC5 2010 10 $unit E020 04 00000081)" > "$out/xbus_fuz
 hex "$(xbus FF 32 0001 $unit 3F3504F3 3F3504F3 00000000 00000000)" > "$out/xbus_fuzz/busdata"
 # Two messages with garbage between: the reader must resynchronise.
 { hex "$(xbus FF 3F)"; hex 00 FA 13 37; hex "$(xbus FF 11)"; } > "$out/xbus_fuzz/resync"
+
+# --- .mtb logs: an Xbus Master's two MTx (Configuration, BusData across the counter's wrap), an
+# MTi's MTData2 with its output configuration, and two MTw's Awinda snapshots
+zeros() { printf '%0*d' $(( $1 * 2 )) 0; }
+config() {  # config MASTER DEVICE...: 100 Hz, orientation output, no sample counter
+  local master=$1; shift
+  printf '%s 0480 0000 0000 0000 00000000 %s %s %04X' "$master" "$(zeros 16)" "$(zeros 64)" $#
+  for id in "$@"; do printf ' %s 0010 0004 00000000 %s' "$id" "$(zeros 8)"; done
+}
+{ hex "$(xbus FF 0D "$(config 00112233 00500A01 00500A02)")"
+  for c in FFFE FFFF 0000 0002; do hex "$(xbus FF 32 $c $unit 3F3504F3 3F3504F3 00000000 00000000)"; done
+} > "$out/mtb_fuzz/xbus-master"
+{ hex "$(xbus FF 0D "$(config 03601234 03601234)")"; hex "$(xbus FF C1 1020 0190 2010 0190)"
+  for c in 000A 000B 000B 000C; do hex "$(xbus FF 36 1020 02 $c 2010 10 $unit)"; done
+} > "$out/mtb_fuzz/mti-mtdata2"
+{ hex "$(xbus FF 0D "$(config 012102F3 00B4AAA1 00B4AAA2)")"
+  for f in 00000001 00000002; do
+    hex "$(xbus 01 36 C810 2E 00B4AAA1 $f "$(zeros 38)" E040 01 00)"
+    hex "$(xbus 02 36 C811 2E 00B4AAA2 $f "$(zeros 38)" E040 01 00)"
+  done
+} > "$out/mtb_fuzz/awinda"
 
 # --- SlimeVR: a handshake, a rotation, a bundle, a battery report
 { hex 00000003 0000000000000000 00000004 00000005 00000001 00000000 00000000 00000000 00000016

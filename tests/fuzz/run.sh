@@ -14,7 +14,8 @@ trap 'rm -rf "$scratch"' EXIT
 declare -A where=(
   [take_fuzz]=common/fuzz [routine_fuzz]=common/fuzz [export_fuzz]=common/fuzz [bvh_fuzz]=common/fuzz
   [opensense_fuzz]=common/fuzz [mtmanager_fuzz]=common/fuzz
-  [xbus_fuzz]=capture-agent/fuzz [slimevr_fuzz]=capture-agent/fuzz [request_fuzz]=server/fuzz
+  [xbus_fuzz]=capture-agent/fuzz [mtb_fuzz]=capture-agent/fuzz [slimevr_fuzz]=capture-agent/fuzz
+  [request_fuzz]=server/fuzz
   [web_request_fuzz]=client/web/fuzz [reminder_fuzz]=client/emotionctl/fuzz
 )
 artifacts="$build/fuzz-artifacts"
@@ -46,8 +47,8 @@ fuzz_one() {
   fi
 }
 
-targets=(take_fuzz routine_fuzz export_fuzz bvh_fuzz opensense_fuzz mtmanager_fuzz xbus_fuzz slimevr_fuzz
-         request_fuzz web_request_fuzz reminder_fuzz)
+targets=(take_fuzz routine_fuzz export_fuzz bvh_fuzz opensense_fuzz mtmanager_fuzz xbus_fuzz mtb_fuzz
+         slimevr_fuzz request_fuzz web_request_fuzz reminder_fuzz)
 for target in "${targets[@]}"; do
   [ -x "$build/${where[$target]}/$target" ] || { echo "fuzz: $build/${where[$target]}/$target is not built" >&2; exit 1; }
 done

@@ -15,10 +15,9 @@ std::string Hex(unsigned v, int digits) {
 // Bytes per value for the legacy output settings' format bits (0x300 mask).
 std::size_t LegacyValueBytes(std::uint32_t settings) {
   switch (settings & 0x300) {
-    case 0x000:
-      return 4;  // float32
-    case 0x100:
-      return 4;  // fixed 12.20
+    case 0x000:  // float32
+    case 0x100:  // fixed 12.20
+      return 4;
     case 0x200:
       return 6;  // fixed 16.32
     default:
@@ -56,8 +55,9 @@ std::size_t PrecisionBytes(unsigned precision) {
   return kBytes[precision & 3];
 }
 
-// Whether a complete, checksum-valid frame starts somewhere in [p, p + n).
-bool CompleteFrameWithin(const std::uint8_t* p, std::size_t n) {
+// Whether a complete, checksum-valid frame of at most `max_payload` bytes of data starts somewhere
+// in [p, p + n).
+bool CompleteFrameWithin(const std::uint8_t* p, std::size_t n, std::size_t max_payload) {
   for (std::size_t i = 0; i + 5 <= n; ++i) {
     if (p[i] != kPreamble) continue;
     std::size_t header = 4, length = p[i + 3];
@@ -67,7 +67,7 @@ bool CompleteFrameWithin(const std::uint8_t* p, std::size_t n) {
       length = static_cast<std::size_t>((p[i + 4] << 8) | p[i + 5]);
     }
     const std::size_t total = header + length + 1;
-    if (length > kMaxPayload || i + total > n) continue;
+    if (length > max_payload || i + total > n) continue;
     unsigned sum = 0;
     for (std::size_t k = 1; k < total; ++k) sum += p[i + k];
     if ((sum & 0xFF) == 0) return true;
@@ -236,7 +236,7 @@ std::optional<Message> FrameReader::Next() {
       header = 6;
       length = ReadU16(p + 4);
     }
-    if (length > kMaxPayload) {
+    if (length > max_payload_) {
       ++oversized_;
       Skip(1);
       continue;
@@ -246,7 +246,7 @@ std::optional<Message> FrameReader::Next() {
       // A stray preamble in line noise can claim a long length and hold back the real frames
       // behind it until that many bytes arrive. When a complete valid frame already starts
       // inside the claimed span, the claim was noise: skip it.
-      if (CompleteFrameWithin(p + 1, avail - 1)) {
+      if (CompleteFrameWithin(p + 1, avail - 1, max_payload_)) {
         Skip(1);
         continue;
       }
@@ -385,6 +385,10 @@ Result<OrientationSample> ParseMtData2(std::span<const std::uint8_t> payload) {
       if (size != 4)
         return Status::Corrupt("MTData2 sample time fine has " + std::to_string(size) + " bytes");
       s.sample_time_fine = ReadU32(d);
+    } else if (id == 0xC810 || id == 0xC811) {
+      if (size != kAwindaSnapshotBytes)
+        return Status::Corrupt("MTData2 Awinda snapshot has " + std::to_string(size) + " bytes");
+      s.snapshot = OrientationSample::Snapshot{ReadU32(d), ReadU32(d + 4), id == 0xC811};
     }
     at += 3 + size;
   }

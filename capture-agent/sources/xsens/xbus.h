@@ -70,9 +70,12 @@ std::vector<std::uint8_t> Encode(std::uint8_t bid, std::uint8_t mid,
 // Incremental frame reader for a byte stream that may contain garbage. Feed it whatever the port
 // delivered; Next() returns complete, checksum-valid messages in order. After garbage, a bad
 // checksum or an impossible length it skips to the next preamble and counts what it skipped, so a
-// corrupted frame costs that frame and nothing after it. Memory is bounded by kMaxPayload.
+// corrupted frame costs that frame and nothing after it. Memory is bounded by the largest payload.
 class FrameReader {
  public:
+  // A message claiming more than `max_payload` bytes of data is garbage (kMaxPayload on a live
+  // line; a log of everything a device sent may hold longer ones, up to 65535).
+  explicit FrameReader(std::size_t max_payload = kMaxPayload) : max_payload_(max_payload) {}
   void Feed(std::span<const std::uint8_t> bytes);
   std::optional<Message> Next();
 
@@ -82,6 +85,7 @@ class FrameReader {
 
  private:
   void Skip(std::size_t n);
+  std::size_t max_payload_;
   std::vector<std::uint8_t> buffer_;
   std::size_t start_ = 0;  // first unconsumed byte in buffer_
   std::uint64_t bad_checksums_ = 0;
@@ -113,7 +117,18 @@ struct OrientationSample {
   std::optional<std::uint16_t> counter;  // sample counter / packet counter when sent
   std::optional<std::uint32_t>
       sample_time_fine;  // MTData2 sample time fine: 10 kHz ticks, wrapping
+  // An MTw's Awinda snapshot in MTData2 (0xC810, 46 bytes; 0xC811 a retransmission): its device
+  // id and frame number, the first two of its fields (docs/capture-agent.md). Not an orientation.
+  struct Snapshot {
+    std::uint32_t device_id = 0;
+    std::uint32_t frame = 0;
+    bool retransmitted = false;
+  };
+  std::optional<Snapshot> snapshot;
 };
+
+// Bytes of an Awinda snapshot item.
+inline constexpr std::size_t kAwindaSnapshotBytes = 46;
 
 // MTData2 SampleTimeFine ticks per second.
 inline constexpr double kSampleTimeFineHz = 10000.0;
@@ -131,7 +146,8 @@ Result<BusData> ParseBusData(std::span<const std::uint8_t> payload,
                              std::span<const LegacyLayout> layouts);
 
 // MTData2: items [u16 id][u8 size][data]. Reads quaternion (float32, fixed 12.20, fixed 16.32 or
-// double), packet counter and sample time fine; skips other items by their size. Fails when an
+// double), packet counter, sample time fine and an Awinda snapshot's device id and frame; skips
+// other items by their size. Fails when an
 // item runs past the end or a known item has the wrong size.
 Result<OrientationSample> ParseMtData2(std::span<const std::uint8_t> payload);
 

@@ -100,4 +100,15 @@ struct MtImportReport {
 Result<Take> TakeFromMtManager(std::span<const MtFile> files, const MtSensorMap& map,
                                const MtImportOptions& options, MtImportReport* report = nullptr);
 
+// One sensor's samples, read from wherever they were ("walk.mtb, bus id 3" names it in
+// messages and in the report's `file`).
+struct MtSeries {
+  std::string source;
+  MtExport samples;
+};
+// The same from samples already read (an .mtb log's, capture-agent/sources/xsens/mtb.h): each
+// series' counters increasing, as many as its orientations, which are unit.
+Result<Take> TakeFromMtSeries(std::vector<MtSeries> series, const MtSensorMap& map,
+                              const MtImportOptions& options, MtImportReport* report = nullptr);
+
 }  // namespace emotion

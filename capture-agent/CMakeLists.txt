@@ -8,13 +8,15 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 
 # What every source is and shares: the Source interface, sensor time, the options of a --source
-# spec. No device, no socket.
+# spec, the thread of the sources that play readings at their times. No device, no socket.
 add_library(emotion_agent_source STATIC
   sources/sensor_time.cpp
   sources/spec_options.cpp
+  sources/paced_thread.cpp
 )
 target_include_directories(emotion_agent_source PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(emotion_agent_source PUBLIC emotion_common PRIVATE emotion_warnings)
+target_link_libraries(emotion_agent_source PUBLIC emotion_common Threads::Threads
+                      PRIVATE emotion_warnings)
 
 # emotion_xbus, the Xbus codec and the .mtb logs, is sources/xsens/CMakeLists.txt's: the top
 # level adds it whether or not the agent is built, for emotionctl's import.

@@ -1,6 +1,7 @@
 #include "capture-agent/sources/replay/replay_source.h"
 
 #include <array>
+#include <chrono>
 
 #include "emotion/take_file.h"
 
@@ -22,26 +23,13 @@ ReplaySource::ReplaySource(std::string path, Take take, double speed)
 ReplaySource::~ReplaySource() { Stop(); }
 
 Status ReplaySource::Start(SampleSink& sink) {
-  Stop();
-  {
-    MutexLock lock(mu_);
-    stop_ = false;
-  }
-  thread_ = std::thread([this, &sink] {
-    using Clock = std::chrono::steady_clock;
-    const auto begin = Clock::now();
+  player_.Start(speed_, [this, &sink](PacedThread& player) {
     const double t0 = take_.frames.front().time_s;
     for (const Frame& frame : take_.frames) {
-      const auto due = begin + std::chrono::duration_cast<Clock::duration>(
-                                   std::chrono::duration<double>((frame.time_s - t0) / speed_));
-      {
-        MutexLock lock(mu_);
-        if (cv_.WaitUntil(lock, due, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stop_; }))
-          return;
-      }
+      if (!player.WaitUntil(frame.time_s - t0)) return;
       const Pose global = ToGlobal(frame.pose);
       std::array<SensorSample, kSegmentCount> samples;
-      const auto arrival = Clock::now();
+      const auto arrival = std::chrono::steady_clock::now();
       for (std::size_t i = 0; i < kSegmentCount; ++i) {
         samples[i].sensor = "replay:" + std::string(SegmentName(kAllSegments[i]));
         samples[i].orientation = global[i];
@@ -55,13 +43,6 @@ Status ReplaySource::Start(SampleSink& sink) {
   return Status::Ok();
 }
 
-void ReplaySource::Stop() {
-  {
-    MutexLock lock(mu_);
-    stop_ = true;
-  }
-  cv_.NotifyAll();
-  if (thread_.joinable()) thread_.join();
-}
+void ReplaySource::Stop() { player_.Stop(); }
 
 }  // namespace emotion::agent

@@ -5,10 +5,9 @@
 #pragma once
 
 #include <string>
-#include <thread>
 
+#include "capture-agent/sources/paced_thread.h"
 #include "capture-agent/sources/source.h"
-#include "emotion/mutex.h"
 #include "emotion/take.h"
 
 namespace emotion::agent {
@@ -31,10 +30,7 @@ class ReplaySource final : public Source {
   std::string path_;
   Take take_;
   double speed_;
-  std::thread thread_;
-  Mutex mu_;
-  CondVar cv_;
-  bool stop_ ABSL_GUARDED_BY(mu_) = false;
+  PacedThread player_;
 };
 
 }  // namespace emotion::agent

@@ -126,8 +126,11 @@ Result<SimOptions> ParseSimOptions(const std::string& rest) {
     else if (key == "speed" && in(0.1, 100))
       o.speed = *v;
     else
-      return Status::InvalidArgument("sim: option " + key + "=" + value +
-                                     " is unknown or out of range");
+      return Status::InvalidArgument(std::string("sim: option ")
+                                         .append(key)
+                                         .append("=")
+                                         .append(value)
+                                         .append(" is unknown or out of range"));
   }
   return o;
 }
@@ -236,13 +239,13 @@ Pose SimSource::PoseAt(double t) const {
 }
 
 void SimSource::Schedule(double delay_s, Pose target, double duration_s) {
-  Insert({now_t_ + delay_s, std::move(target), duration_s});
+  Insert({now_t_ + delay_s, target, duration_s});
 }
 
 void SimSource::Insert(Pending p) {
   auto it = pending_.begin();
   while (it != pending_.end() && it->at_t <= p.at_t) ++it;
-  pending_.insert(it, std::move(p));
+  pending_.insert(it, p);
 }
 
 void SimSource::HeadFor(std::uint32_t milestone, double delay_s) {
@@ -302,11 +305,11 @@ Pose SimSource::Tick(double t) {
     ++auto_next_;
   }
   while (!pending_.empty() && t >= pending_.front().at_t) {
-    Pending p = std::move(pending_.front());
+    const Pending p = pending_.front();
     pending_.pop_front();
     // The movement began when it was due, even if this tick comes later.
     move_.from = PoseAt(p.at_t);
-    move_.to = std::move(p.target);
+    move_.to = p.target;
     move_.start_t = p.at_t;
     move_.duration_s = p.duration_s;
     move_.path = p.path;
@@ -343,28 +346,13 @@ Pose SimSource::body_pose() const {
 }
 
 Status SimSource::Start(SampleSink& sink) {
-  Stop();
-  {
-    MutexLock lock(stop_mu_);
-    stop_ = false;
-  }
-  thread_ = std::thread([this, &sink] {
-    using Clock = std::chrono::steady_clock;
-    const auto begin = Clock::now();
-    const auto period = std::chrono::duration<double>(1.0 / options_.rate_hz / options_.speed);
+  player_.Start(options_.speed, [this, &sink](PacedThread& player) {
     for (std::uint64_t k = 0;; ++k) {
-      const auto due =
-          begin + std::chrono::duration_cast<Clock::duration>(period * static_cast<double>(k));
-      {
-        MutexLock lock(stop_mu_);
-        if (stop_cv_.WaitUntil(lock, due,
-                               [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(stop_mu_) { return stop_; }))
-          return;
-      }
       const double t = static_cast<double>(k) / options_.rate_hz;
+      if (!player.WaitUntil(t)) return;
       const Pose sensors = Tick(t);
       std::array<SensorSample, kSegmentCount> samples;
-      const auto arrival = Clock::now();
+      const auto arrival = std::chrono::steady_clock::now();
       for (std::size_t i = 0; i < kSegmentCount; ++i) {
         samples[i].sensor = "sim:" + std::string(SegmentName(kAllSegments[i]));
         samples[i].orientation = sensors[i];
@@ -377,13 +365,6 @@ Status SimSource::Start(SampleSink& sink) {
   return Status::Ok();
 }
 
-void SimSource::Stop() {
-  {
-    MutexLock lock(stop_mu_);
-    stop_ = true;
-  }
-  stop_cv_.NotifyAll();
-  if (thread_.joinable()) thread_.join();
-}
+void SimSource::Stop() { player_.Stop(); }
 
 }  // namespace emotion::agent

@@ -14,9 +14,9 @@
 #include <deque>
 #include <random>
 #include <string>
-#include <thread>
 #include <vector>
 
+#include "capture-agent/sources/paced_thread.h"
 #include "capture-agent/sources/source.h"
 #include "emotion/mutex.h"
 #include "emotion/routine.h"
@@ -127,10 +127,7 @@ class SimSource final : public Source {
   // The milestone whose pose the player is moving to or holds.
   std::uint32_t heading_for_ ABSL_GUARDED_BY(mu_) = 0;
 
-  std::thread thread_;
-  Mutex stop_mu_;
-  CondVar stop_cv_;
-  bool stop_ ABSL_GUARDED_BY(stop_mu_) = false;
+  PacedThread player_;
 };
 
 }  // namespace emotion::agent

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -143,28 +144,14 @@ MtbSource::MtbSource(MtbOptions options, std::vector<Step> steps, std::size_t de
 MtbSource::~MtbSource() { Stop(); }
 
 Status MtbSource::Start(SampleSink& sink) {
-  Stop();
-  {
-    MutexLock lock(mu_);
-    stop_ = false;
-  }
-  thread_ = std::thread([this, &sink] {
-    using Clock = std::chrono::steady_clock;
+  player_.Start(options_.speed, [this, &sink](PacedThread& player) {
     if (!notice_.empty()) sink.OnNotice(Describe() + ": " + notice_);
-    const auto begin = Clock::now();
     const double t0 = steps_.front().samples.front().source_time_s;
     std::vector<SensorSample> samples;
     for (const Step& step : steps_) {
-      const double t = step.samples.front().source_time_s;
-      const auto due = begin + std::chrono::duration_cast<Clock::duration>(
-                                   std::chrono::duration<double>((t - t0) / options_.speed));
-      {
-        MutexLock lock(mu_);
-        if (cv_.WaitUntil(lock, due, [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stop_; }))
-          return;
-      }
+      if (!player.WaitUntil(step.samples.front().source_time_s - t0)) return;
       samples = step.samples;
-      const auto arrival = Clock::now();
+      const auto arrival = std::chrono::steady_clock::now();
       for (SensorSample& s : samples) s.arrival = arrival;
       sink.OnSamples(samples, samples.size() == devices_);
     }
@@ -173,13 +160,6 @@ Status MtbSource::Start(SampleSink& sink) {
   return Status::Ok();
 }
 
-void MtbSource::Stop() {
-  {
-    MutexLock lock(mu_);
-    stop_ = true;
-  }
-  cv_.NotifyAll();
-  if (thread_.joinable()) thread_.join();
-}
+void MtbSource::Stop() { player_.Stop(); }
 
 }  // namespace emotion::agent

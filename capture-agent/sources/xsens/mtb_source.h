@@ -8,12 +8,11 @@
 #pragma once
 
 #include <string>
-#include <thread>
 #include <vector>
 
+#include "capture-agent/sources/paced_thread.h"
 #include "capture-agent/sources/source.h"
 #include "capture-agent/sources/xsens/mtb.h"
-#include "emotion/mutex.h"
 
 namespace emotion::agent {
 
@@ -51,10 +50,7 @@ class MtbSource final : public Source {
   std::vector<Step> steps_;
   std::size_t devices_ = 0;
   std::string notice_;  // said when playing starts: devices left out, snapshots
-  std::thread thread_;
-  Mutex mu_;
-  CondVar cv_;
-  bool stop_ ABSL_GUARDED_BY(mu_) = false;
+  PacedThread player_;
 };
 
 }  // namespace emotion::agent

@@ -680,6 +680,12 @@ std::variant<Request, Response> HttpServer::Impl::ToRequest(http::request<http::
 }
 
 net::awaitable<Response> HttpServer::Impl::Dispatch(std::shared_ptr<const Request> req) {
+  if (req->method == "GET" || req->method == "HEAD") {
+    if (const auto quick = options.on_io_thread.find(req->path);
+        quick != options.on_io_thread.end()) {
+      co_return quick->second();
+    }
+  }
   std::function<Response()> run = [this, req]() {
     try {
       return handler(*req);

@@ -112,6 +112,10 @@ struct HttpOptions {
   std::chrono::milliseconds write_timeout{30000};    // for one write to a client to drain
   std::chrono::milliseconds keepalive_every{15000};
   int handler_threads = 4;
+  // Exact paths answered on the I/O thread itself, GET and HEAD only, never waiting for a handler
+  // thread: what must answer while every handler is busy (the health check an orchestrator
+  // restarts the portal by). Each must be quick and never block.
+  std::map<std::string, std::function<Response()>> on_io_thread;
   // Called on the I/O thread with every request answered and its status, before the answer is
   // written: for counting (WebMetrics), so it must be quick. A request refused before any
   // handler saw it (malformed, too large, badly framed) comes with no path.

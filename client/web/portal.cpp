@@ -195,6 +195,14 @@ Response ErrorPage(int status, const std::string& message, const User* user) {
   return Page(status, title, "error", ViewObject{{"heading", title}, {"message", message}}, user);
 }
 
+// /healthz: the portal is up and answering (docs/operations.md).
+Response HealthAnswer() {
+  Response r;
+  r.content_type = "text/plain; charset=utf-8";
+  r.body = "ok\n";
+  return r;
+}
+
 Response Redirect(const std::string& to) {
   Response r;
   r.status = 303;
@@ -1430,12 +1438,7 @@ Response Portal::Impl::Route(const Request& req) {
     r.Header("Cache-Control", "max-age=300");
     return r;
   }
-  if (p.size() == 1 && p[0] == "healthz") {
-    Response r;
-    r.content_type = "text/plain; charset=utf-8";
-    r.body = "ok\n";
-    return r;
-  }
+  if (p.size() == 1 && p[0] == "healthz") return HealthAnswer();
   if (p.size() == 1 && p[0] == "login") {
     if (get) {
       Response ignored;
@@ -1554,6 +1557,9 @@ void Portal::ConfigureHttp(HttpOptions& http) const {
            account.role() == v1::ROLE_ADMIN;
   };
   for (const char* path : kPasswordPaths) http.slow_lane.paths.insert(path);
+  // The health check answers on the I/O thread: under page load it must not wait in line with
+  // the pages (docs/benchmarks.md, "Many therapists at once").
+  http.on_io_thread["/healthz"] = HealthAnswer;
 }
 
 Response Portal::Handle(const Request& request) {

@@ -9,9 +9,11 @@
 // median, 99th percentile and worst time, the requests per second, and the live watchers'
 // events per second.
 //
-//   portal_load [--users N] [--watchers W] [--seconds S]
+//   portal_load [--users N] [--watchers W] [--seconds S] [--healthz-in-pool]
 // (--users: therapists browsing and downloading, default 16; --watchers: of them, how many watch
-//  the live session instead, default 4; --seconds: how long the load runs, default 10)
+//  the live session instead, default 4; --seconds: how long the load runs, default 10;
+//  --healthz-in-pool: /healthz answered by the handler threads, as before it had the I/O
+//  thread's, for the baseline in the same run)
 #define CATCH_CONFIG_RUNNER  // the fixtures' helpers include Catch; nothing here runs a test
 #include <unistd.h>
 
@@ -45,7 +47,8 @@ using emotion::testing::TestAgent;
 using emotion::testing::WebClient;
 using Clock = std::chrono::steady_clock;
 
-constexpr const char* kUsage = "usage: portal_load [--users N] [--watchers W] [--seconds S]\n";
+constexpr const char* kUsage =
+    "usage: portal_load [--users N] [--watchers W] [--seconds S] [--healthz-in-pool]\n";
 constexpr int kPatients = 4;
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
@@ -128,7 +131,7 @@ struct World {
   }
 
   // `therapists`: accounts ther0, ther1, ..., each looking after every patient.
-  explicit World(int therapists) {
+  World(int therapists, bool healthz_in_pool) {
     dir = std::filesystem::temp_directory_path() / ("portal_load." + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     emotion::server::ServerOptions o;
@@ -200,6 +203,7 @@ struct World {
     emotion::web::HttpOptions h;
     h.listen = "127.0.0.1:0";
     portal->ConfigureHttp(h);
+    if (healthz_in_pool) h.on_io_thread.clear();
     auto web = emotion::web::HttpServer::Start(
         h, [this](const emotion::web::Request& r) { return portal->Handle(r); });
     if (!web.ok()) throw std::runtime_error(web.status().message());
@@ -266,8 +270,13 @@ void Print(const char* title, const Timings& t, double seconds) {
 
 int main(int argc, char** argv) {
   int users = 16, watchers = 4, seconds = 10;
+  bool healthz_in_pool = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--healthz-in-pool") {
+      healthz_in_pool = true;
+      continue;
+    }
     int* target = a == "--users"      ? &users
                   : a == "--watchers" ? &watchers
                   : a == "--seconds"  ? &seconds
@@ -278,7 +287,7 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    World w(users);
+    World w(users, healthz_in_pool);
     // The live session's agent streams the expert's take over and over at 100 Hz.
     std::atomic<bool> stop{false};
     auto live_stub = v1::Sessions::NewStub(w.channel);

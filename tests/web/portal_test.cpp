@@ -15,8 +15,10 @@
 #include <boost/asio/read.hpp>
 #include <boost/asio/write.hpp>
 #include <catch2/catch.hpp>
+#include <condition_variable>
 #include <cstring>
 #include <future>
+#include <mutex>
 #include <regex>
 #include <sstream>
 #include <thread>
@@ -1306,6 +1308,57 @@ TEST_CASE("the client of a request: the peer, or what a trusted proxy forwarded 
     // Not an address: the proxy itself.
     CHECK(b.Get("/", {{"X-Forwarded-For", "192.0.2.7, not-an-address"}}).body == "127.0.0.1");
   }
+}
+
+TEST_CASE("a health check answers on the I/O thread while every handler thread is busy", "[web]") {
+  web::HttpOptions options;
+  options.listen = "127.0.0.1:0";
+  options.handler_threads = 1;
+  // The portal's own: /healthz is one of these.
+  web::HttpOptions portal_options;
+  PortalWorld w;
+  w.portal->ConfigureHttp(portal_options);
+  REQUIRE(portal_options.on_io_thread.contains("/healthz"));
+  options.on_io_thread = portal_options.on_io_thread;
+  std::mutex mu;
+  std::condition_variable cv;
+  bool release = false, holding = false;
+  auto started = web::HttpServer::Start(options, [&](const web::Request&) {
+    std::unique_lock lock(mu);
+    holding = true;
+    cv.notify_all();
+    cv.wait_for(lock, std::chrono::seconds(20), [&] { return release; });
+    web::Response resp;
+    resp.content_type = "text/plain";
+    resp.body = "slow\n";
+    return resp;
+  });
+  REQUIRE(started.ok());
+  const int port = (*started)->port();
+  std::atomic<bool> slow_answered{false};
+  std::thread slow([&] {
+    WebClient c(port);
+    CHECK(c.Get("/patients").body == "slow\n");
+    slow_answered = true;
+  });
+  {
+    std::unique_lock lock(mu);
+    REQUIRE(cv.wait_for(lock, std::chrono::seconds(10), [&] { return holding; }));
+  }
+  // The only handler thread is held: the health check answers all the same, and HEAD too.
+  WebClient b(port);
+  const HttpReply health = b.Get("/healthz");
+  CHECK(health.status == 200);
+  CHECK(health.body == "ok\n");
+  CHECK(b.Send("HEAD", "/healthz", "", "").status == 200);
+  CHECK_FALSE(slow_answered);
+  {
+    std::lock_guard lock(mu);
+    release = true;
+  }
+  cv.notify_all();
+  slow.join();
+  CHECK(slow_answered);
 }
 
 TEST_CASE("a stream that fails part way ends without its last chunk, and HEAD starts none",

@@ -130,14 +130,7 @@ int ImportMtb(Args& args, std::ostream& out, std::ostream& err) {
   int exit_code = kExitOk;
   std::optional<ImportSetup> setup = Setup(args, "mtb", *in, err, exit_code);
   if (!setup) return exit_code;
-  std::error_code ec;
-  const std::uintmax_t size = std::filesystem::file_size(*in, ec);
-  if (ec) return Fail(err, *in + ": " + ec.message());
-  if (size > agent::xbus::kMaxMtbBytes) {
-    return Fail(err, *in + ": " + std::to_string(size) + " bytes; the most read is " +
-                         std::to_string(agent::xbus::kMaxMtbBytes));
-  }
-  auto bytes = ReadWholeFile(*in);
+  auto bytes = agent::xbus::ReadMtbFile(*in);
   if (!bytes.ok()) return Fail(err, bytes.status().message());
   auto log = agent::xbus::ParseMtb(
       std::span(reinterpret_cast<const std::uint8_t*>(bytes->data()), bytes->size()), *in);

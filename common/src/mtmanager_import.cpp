@@ -530,8 +530,12 @@ Result<Take> TakeFromMtSeries(std::vector<MtSeries> series, const MtSensorMap& m
   std::array<std::string, kSegmentCount> file_of;
   for (MtSeries& f : series) {
     MtExport& e = f.samples;
-    if (e.counter.empty() || e.counter.size() != e.orientation.size()) {
+    if (e.counter.empty())
       return Status::InvalidArgument(f.source + ": device " + e.device_id + " has no samples");
+    if (e.counter.size() != e.orientation.size()) {
+      return Status::InvalidArgument(f.source + ": device " + e.device_id + " has " +
+                                     std::to_string(e.counter.size()) + " counters for " +
+                                     std::to_string(e.orientation.size()) + " orientations");
     }
     const auto segment = map.SegmentOf(e.device_id);
     if (!segment) {

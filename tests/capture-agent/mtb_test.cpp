@@ -176,6 +176,42 @@ TEST_CASE(
                                "read yet"));
 }
 
+TEST_CASE(
+    "an .mtb log is read as a file: frames across the reader's pieces, garbage claiming "
+    "long frames, a stray preamble near the end") {
+  const std::vector<std::uint32_t> ids = {0x00500A01, 0x00500A02};
+  Bytes log;
+  Append(log,
+         XbusFrame(0xFF, 0x0D, FakeXbusDevice::Configuration(0x00112233, 1152, 0, ids, {0, 0})));
+  std::uint16_t c = 1;
+  auto bus = [&] { return FakeXbusDevice::BusData(c++, {TurnZ(0.01 * c), TurnZ(0.02 * c)}); };
+  Append(log, bus());
+  // A long message that straddles the 64 KiB the reader is fed at a time, with a frame of data
+  // inside it that is checksum-valid on its own: it is part of the message, not a message.
+  const std::size_t straddle = 65536 - 1500;
+  while (log.size() < straddle) Append(log, bus());
+  Bytes long_payload(3000, 0x33);
+  const Bytes inside = FakeXbusDevice::BusData(9999, {TurnZ(1), TurnZ(1)});
+  std::copy(inside.begin(), inside.end(), long_payload.begin() + 200);
+  Append(log, XbusFrame(1, 0x98, long_payload));
+  const std::uint16_t after_long = c;
+  for (int i = 0; i < 10; ++i) Append(log, bus());
+  // Near the end a stray preamble claims more than is left; the frames after it are read. Then
+  // garbage to the end whose every sixth byte claims a 65 535-byte frame.
+  Append(log, {0xFA, 0x01, 0x98, 0xFF, 0x10, 0x00, 0x00});
+  for (int i = 0; i < 3; ++i) Append(log, bus());
+  for (int i = 0; i < 2000; ++i) Append(log, {0xFA, 0x00, 0x00, 0xFF, 0xFF, 0xFF});
+  REQUIRE(log.size() > 65536 + 2000);
+  auto parsed = Parse(log);
+  REQUIRE(parsed.ok());
+  REQUIRE(parsed->devices.size() == 2);
+  const std::vector<std::uint64_t>& counters = parsed->devices[0].counter;
+  CHECK(counters.size() == static_cast<std::size_t>(c - 1));  // every BusData, none invented
+  CHECK(std::find(counters.begin(), counters.end(), 9999) == counters.end());
+  CHECK(std::find(counters.begin(), counters.end(), after_long) != counters.end());
+  CHECK(counters.back() == static_cast<std::uint64_t>(c - 1));
+}
+
 TEST_CASE("a bad .mtb log is refused naming the message and what is wrong with it") {
   const Bytes config = XbusFrame(
       0xFF, 0x0D,

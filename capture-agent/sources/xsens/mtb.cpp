@@ -1,8 +1,13 @@
 #include "capture-agent/sources/xsens/mtb.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <optional>
 #include <unordered_set>
@@ -29,13 +34,17 @@ std::string Hex8(std::uint32_t v) {
 // returns an error; the reader's counts go to `log`.
 template <typename OnMessage>
 Status ForEachMessage(std::span<const std::uint8_t> bytes, MtbLog& log, OnMessage&& on) {
-  FrameReader reader(kMaxLoggedPayload);
+  FrameReader reader(kMaxLoggedPayload, FrameReader::Input::kFile);
   std::size_t n = 0;
-  for (std::size_t at = 0; at < bytes.size(); at += kChunk) {
-    reader.Feed(bytes.subspan(at, std::min(kChunk, bytes.size() - at)));
+  for (std::size_t at = 0; at <= bytes.size(); at += kChunk) {
+    if (at < bytes.size()) {
+      reader.Feed(bytes.subspan(at, std::min(kChunk, bytes.size() - at)));
+    }
+    if (at + kChunk >= bytes.size()) reader.EndOfInput();
     while (std::optional<Message> m = reader.Next()) {
       if (Status s = on(++n, *m); !s.ok()) return s;
     }
+    if (at + kChunk >= bytes.size()) break;
   }
   log.messages = n;
   log.skipped_bytes = reader.skipped_bytes();
@@ -94,11 +103,10 @@ Rates FindRates(std::span<const std::uint8_t> bytes) {
   (void)ForEachMessage(bytes, ignored, [&](std::size_t, const Message& m) {
     if (m.mid == kOutputConfigurationAck && r.mtdata2_hz == 0) {
       r.mtdata2_hz = OutputConfigurationRate(m.data);
-    } else if (m.mid == kConfiguration && r.legacy_hz == 0 &&
-               m.data.size() >= kConfigurationHeaderBytes) {
-      const std::uint16_t period = ReadU16(m.data.data() + 4);
-      const std::uint16_t skip = ReadU16(m.data.data() + 6);
-      if (period > 0 && skip != 0xFFFF) r.legacy_hz = 115200.0 / period / (skip + 1.0);
+    } else if (m.mid == kConfiguration && r.legacy_hz == 0) {
+      const Result<BusConfiguration> c = ParseConfiguration(m.data);
+      if (c.ok() && c->period > 0 && c->skip_factor != 0xFFFF)
+        r.legacy_hz = 115200.0 / c->period / (c->skip_factor + 1.0);
     }
     return Status::Ok();
   });
@@ -188,7 +196,7 @@ class Reader {
 
   // The rate of the data just read: set by the first data message, the same for all after it.
   Status UseRate(std::size_t n, const Message& m, double hz, const char* from) {
-    if (!(hz > 0 && hz <= 2000)) {
+    if (!(hz >= 1 && hz <= 2000)) {
       return Fail(n, m,
                   std::string("no rate for its samples: the log has no ") + from +
                       " with one between 1 and 2000 Hz");
@@ -337,6 +345,21 @@ class Reader {
 };
 
 }  // namespace
+
+Result<std::string> ReadMtbFile(const std::string& path, std::size_t limit) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) return Status::NotFound(path + ": " + ec.message());
+  if (size > limit) {
+    return Status::InvalidArgument(path + ": " + std::to_string(size) +
+                                   " bytes; the most read is " + std::to_string(limit));
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::NotFound(path + ": " + std::strerror(errno));
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) return Status::Io(path + ": read failed");
+  return bytes;
+}
 
 Result<MtbLog> ParseMtb(std::span<const std::uint8_t> bytes, std::string_view file_name) {
   if (bytes.size() > kMaxMtbBytes) {

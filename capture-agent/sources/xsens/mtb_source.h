@@ -8,6 +8,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "capture-agent/sources/paced_thread.h"
@@ -37,18 +38,18 @@ class MtbSource final : public Source {
   void Stop() override;
   double clock_speed() const override { return options_.speed; }
 
-  // One packet counter's samples: the orientations that came with it.
+  // One packet counter's orientations, each with its device's place in keys_.
   struct Step {
-    std::uint64_t counter = 0;
-    std::vector<SensorSample> samples;  // arrival is set when played
+    double time_s = 0;  // the counter over the rate, from the log's first
+    std::vector<std::pair<std::uint32_t, Quat>> orientations;
   };
-  const std::vector<Step>& steps() const { return steps_; }
 
  private:
-  MtbSource(MtbOptions options, std::vector<Step> steps, std::size_t devices, std::string notice);
+  MtbSource(MtbOptions options, std::vector<SensorSample> keys, std::vector<Step> steps,
+            std::string notice);
   MtbOptions options_;
+  std::vector<SensorSample> keys_;  // per device played: its sensor and position keys
   std::vector<Step> steps_;
-  std::size_t devices_ = 0;
   std::string notice_;  // said when playing starts: devices left out, snapshots
   PacedThread player_;
 };

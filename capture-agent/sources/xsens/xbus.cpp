@@ -55,26 +55,6 @@ std::size_t PrecisionBytes(unsigned precision) {
   return kBytes[precision & 3];
 }
 
-// Whether a complete, checksum-valid frame of at most `max_payload` bytes of data starts somewhere
-// in [p, p + n).
-bool CompleteFrameWithin(const std::uint8_t* p, std::size_t n, std::size_t max_payload) {
-  for (std::size_t i = 0; i + 5 <= n; ++i) {
-    if (p[i] != kPreamble) continue;
-    std::size_t header = 4, length = p[i + 3];
-    if (length == 0xFF) {
-      if (i + 6 > n) continue;
-      header = 6;
-      length = static_cast<std::size_t>((p[i + 4] << 8) | p[i + 5]);
-    }
-    const std::size_t total = header + length + 1;
-    if (length > max_payload || i + total > n) continue;
-    unsigned sum = 0;
-    for (std::size_t k = 1; k < total; ++k) sum += p[i + k];
-    if ((sum & 0xFF) == 0) return true;
-  }
-  return false;
-}
-
 }  // namespace
 
 std::uint16_t ReadU16(const std::uint8_t* p) {
@@ -203,22 +183,58 @@ std::vector<std::uint8_t> Encode(std::uint8_t bid, std::uint8_t mid,
 
 void FrameReader::Feed(std::span<const std::uint8_t> bytes) {
   // Compact before growing so the buffer never holds more than one maximal frame of history.
+  // The running sums keep their differences, which is all that is read of them.
   if (start_ > 0 && start_ >= buffer_.size() / 2) {
     buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(start_));
+    sums_.erase(sums_.begin(), sums_.begin() + static_cast<std::ptrdiff_t>(start_));
     start_ = 0;
   }
   buffer_.insert(buffer_.end(), bytes.begin(), bytes.end());
+  sums_.reserve(buffer_.size() + 1);
+  for (const std::uint8_t b : bytes) sums_.push_back(static_cast<std::uint8_t>(sums_.back() + b));
 }
+
+void FrameReader::EndOfInput() { ended_ = true; }
 
 void FrameReader::Skip(std::size_t n) {
   start_ += n;
   skipped_bytes_ += n;
 }
 
+std::optional<FrameReader::Claim> FrameReader::ClaimAt(std::size_t at) const {
+  const std::size_t avail = buffer_.size() - at;
+  const std::uint8_t* p = buffer_.data() + at;
+  if (avail < 4) return std::nullopt;
+  Claim c;
+  c.length = p[3];
+  if (c.length == 0xFF) {
+    if (avail < 6) return std::nullopt;
+    c.header = 6;
+    c.length = ReadU16(p + 4);
+  }
+  c.total = c.header + c.length + 1;
+  return c;
+}
+
+bool FrameReader::ChecksumOk(std::size_t at, std::size_t total) const {
+  // BID through the checksum byte add up to 0 mod 256: two running sums, whatever the length.
+  return static_cast<std::uint8_t>(sums_[at + total] - sums_[at + 1]) == 0;
+}
+
+bool FrameReader::CompleteFrameWithin(std::size_t from, std::size_t end) const {
+  for (std::size_t i = from; i < end; ++i) {
+    if (buffer_[i] != kPreamble) continue;
+    const std::optional<Claim> c = ClaimAt(i);
+    if (c && c->length <= max_payload_ && c->total <= end - i && ChecksumOk(i, c->total))
+      return true;
+  }
+  return false;
+}
+
 std::optional<Message> FrameReader::Next() {
   while (true) {
     // Find a preamble.
-    std::size_t avail = buffer_.size() - start_;
+    const std::size_t avail = buffer_.size() - start_;
     const std::uint8_t* p = buffer_.data() + start_;
     if (avail == 0) return std::nullopt;
     if (p[0] != kPreamble) {
@@ -228,33 +244,29 @@ std::optional<Message> FrameReader::Next() {
       Skip(skip);
       continue;
     }
-    if (avail < 4) return std::nullopt;
-    std::size_t header = 4;
-    std::size_t length = p[3];
-    if (length == 0xFF) {
-      if (avail < 6) return std::nullopt;
-      header = 6;
-      length = ReadU16(p + 4);
+    const std::optional<Claim> claim = ClaimAt(start_);
+    if (!claim) {
+      if (!ended_) return std::nullopt;
+      Skip(avail);  // the end of a file: a header cut off is no frame
+      continue;
     }
-    if (length > max_payload_) {
+    if (claim->length > max_payload_) {
       ++oversized_;
       Skip(1);
       continue;
     }
-    const std::size_t total = header + length + 1;
-    if (avail < total) {
-      // A stray preamble in line noise can claim a long length and hold back the real frames
-      // behind it until that many bytes arrive. When a complete valid frame already starts
-      // inside the claimed span, the claim was noise: skip it.
-      if (CompleteFrameWithin(p + 1, avail - 1, max_payload_)) {
-        Skip(1);
-        continue;
-      }
-      return std::nullopt;
+    if (avail < claim->total) {
+      // The rest of the claimed frame has not come. In a file it is coming, until the end, after
+      // which nothing does: the claim was noise. On a line a stray preamble in noise can claim a
+      // long length and hold back the real frames behind it until that many bytes arrive: when a
+      // complete valid frame already starts inside the claimed span, the claim was noise.
+      const bool noise =
+          ended_ || (input_ == Input::kLine && CompleteFrameWithin(start_ + 1, buffer_.size()));
+      if (!noise) return std::nullopt;
+      Skip(1);
+      continue;
     }
-    unsigned sum = 0;
-    for (std::size_t i = 1; i < total; ++i) sum += p[i];
-    if ((sum & 0xFF) != 0) {
+    if (!ChecksumOk(start_, claim->total)) {
       ++bad_checksums_;
       Skip(1);  // the real frame may start inside this one
       continue;
@@ -262,8 +274,8 @@ std::optional<Message> FrameReader::Next() {
     Message m;
     m.bid = p[1];
     m.mid = p[2];
-    m.data.assign(p + header, p + header + length);
-    start_ += total;
+    m.data.assign(p + claim->header, p + claim->header + claim->length);
+    start_ += claim->total;
     return m;
   }
 }
@@ -456,6 +468,7 @@ Result<BusConfiguration> ParseConfiguration(std::span<const std::uint8_t> payloa
   BusConfiguration c;
   c.master_id = ReadU32(payload.data());
   c.period = ReadU16(payload.data() + 4);
+  c.skip_factor = ReadU16(payload.data() + 6);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t* d =
         payload.data() + kConfigurationHeaderBytes + kConfigurationDeviceBytes * i;

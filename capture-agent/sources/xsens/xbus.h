@@ -73,10 +73,17 @@ std::vector<std::uint8_t> Encode(std::uint8_t bid, std::uint8_t mid,
 // corrupted frame costs that frame and nothing after it. Memory is bounded by the largest payload.
 class FrameReader {
  public:
+  // kLine: bytes from a serial line, where a frame cut off may be noise holding back the frames
+  // behind it. kFile: a log read in pieces, where the rest of a frame is always coming until
+  // EndOfInput().
+  enum class Input { kLine, kFile };
   // A message claiming more than `max_payload` bytes of data is garbage (kMaxPayload on a live
   // line; a log of everything a device sent may hold longer ones, up to 65535).
-  explicit FrameReader(std::size_t max_payload = kMaxPayload) : max_payload_(max_payload) {}
+  explicit FrameReader(std::size_t max_payload = kMaxPayload, Input input = Input::kLine)
+      : max_payload_(max_payload), input_(input) {}
   void Feed(std::span<const std::uint8_t> bytes);
+  // Nothing more will be fed: what is left is read to its end, a frame cut off by it skipped.
+  void EndOfInput();
   std::optional<Message> Next();
 
   std::uint64_t bad_checksums() const { return bad_checksums_; }
@@ -84,9 +91,22 @@ class FrameReader {
   std::uint64_t oversized() const { return oversized_; }
 
  private:
+  // What the header at buffer_[at] claims; nullopt while the header itself is incomplete.
+  struct Claim {
+    std::size_t header = 4, length = 0, total = 0;  // total: header, data and checksum
+  };
+  std::optional<Claim> ClaimAt(std::size_t at) const;
+  bool ChecksumOk(std::size_t at, std::size_t total) const;
+  // Whether a complete, checksum-valid frame starts in buffer_[from, end).
+  bool CompleteFrameWithin(std::size_t from, std::size_t end) const;
   void Skip(std::size_t n);
   std::size_t max_payload_;
+  Input input_;
+  bool ended_ = false;
   std::vector<std::uint8_t> buffer_;
+  // sums_[k]: buffer_[0] + ... + buffer_[k - 1] mod 256, so that a frame's checksum costs the
+  // same whatever length it claims (garbage claiming long frames costs no more to skip).
+  std::vector<std::uint8_t> sums_ = {0};
   std::size_t start_ = 0;  // first unconsumed byte in buffer_
   std::uint64_t bad_checksums_ = 0;
   std::uint64_t skipped_bytes_ = 0;
@@ -179,6 +199,7 @@ struct ConfiguredDevice {
 struct BusConfiguration {
   std::uint32_t master_id = 0;
   std::uint16_t period = 0;
+  std::uint16_t skip_factor = 0;          // output every (skip_factor + 1)-th sample; 0xFFFF: none
   std::vector<ConfiguredDevice> devices;  // index i = BID i + 1
 };
 inline constexpr std::size_t kConfigurationHeaderBytes = 98;

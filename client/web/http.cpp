@@ -680,15 +680,10 @@ std::variant<Request, Response> HttpServer::Impl::ToRequest(http::request<http::
 }
 
 net::awaitable<Response> HttpServer::Impl::Dispatch(std::shared_ptr<const Request> req) {
-  if (req->method == "GET" || req->method == "HEAD") {
-    if (const auto quick = options.on_io_thread.find(req->path);
-        quick != options.on_io_thread.end()) {
-      co_return quick->second();
-    }
-  }
-  std::function<Response()> run = [this, req]() {
+  // Whatever answers, a failure is logged and answered, never let out of its thread.
+  const auto guarded = [req](const std::function<Response()>& answer) {
     try {
-      return handler(*req);
+      return answer();
     } catch (const std::exception& e) {
       const std::string path = req->path.substr(0, 200);
       ops::Log(ops::Severity::kError, "handler_failed",
@@ -696,6 +691,15 @@ net::awaitable<Response> HttpServer::Impl::Dispatch(std::shared_ptr<const Reques
                {{"method", req->method}, {"path", path}});
       return ProtocolError(500, "The portal failed on this request; it is logged.");
     }
+  };
+  if (req->method == "GET" || req->method == "HEAD") {
+    if (const auto quick = options.on_io_thread.find(req->path);
+        quick != options.on_io_thread.end()) {
+      co_return guarded(quick->second);
+    }
+  }
+  std::function<Response()> run = [this, req, guarded]() {
+    return guarded([this, &req] { return handler(*req); });
   };
   const HttpOptions::SlowLane& lane = options.slow_lane;
   if (req->method != "POST" || !lane.paths.contains(req->path))

@@ -1543,6 +1543,23 @@ Portal::~Portal() = default;
 
 int Portal::take_pages_peak() const { return impl_->take_pages.peak(); }
 
+namespace {
+
+// The headers every answer of the portal carries.
+Response WithPortalHeaders(Response r, bool secure_cookies) {
+  r.Header("Content-Security-Policy", kCsp);
+  r.Header("X-Content-Type-Options", "nosniff");
+  r.Header("X-Frame-Options", "DENY");
+  r.Header("Referrer-Policy", "same-origin");
+  if (r.content_type.rfind("text/css", 0) != 0 && r.content_type.rfind("text/javascript", 0) != 0) {
+    r.Header("Cache-Control", "no-store");
+  }
+  if (secure_cookies) r.Header("Strict-Transport-Security", "max-age=31536000");
+  return r;
+}
+
+}  // namespace
+
 void Portal::ConfigureHttp(HttpOptions& http) const {
   http.large_bodies[kUploadPath] = kMaxUploadBytes;
   http.may_send_large_body = [impl = impl_.get()](const std::string& cookie_header) {
@@ -1559,20 +1576,13 @@ void Portal::ConfigureHttp(HttpOptions& http) const {
   for (const char* path : kPasswordPaths) http.slow_lane.paths.insert(path);
   // The health check answers on the I/O thread: under page load it must not wait in line with
   // the pages (docs/benchmarks.md, "Many therapists at once").
-  http.on_io_thread["/healthz"] = HealthAnswer;
+  http.on_io_thread["/healthz"] = [secure = impl_->options.secure_cookies] {
+    return WithPortalHeaders(HealthAnswer(), secure);
+  };
 }
 
 Response Portal::Handle(const Request& request) {
-  Response r = impl_->Route(request);
-  r.Header("Content-Security-Policy", kCsp);
-  r.Header("X-Content-Type-Options", "nosniff");
-  r.Header("X-Frame-Options", "DENY");
-  r.Header("Referrer-Policy", "same-origin");
-  if (r.content_type.rfind("text/css", 0) != 0 && r.content_type.rfind("text/javascript", 0) != 0) {
-    r.Header("Cache-Control", "no-store");
-  }
-  if (impl_->options.secure_cookies) r.Header("Strict-Transport-Security", "max-age=31536000");
-  return r;
+  return WithPortalHeaders(impl_->Route(request), impl_->options.secure_cookies);
 }
 
 }  // namespace emotion::web

@@ -1350,6 +1350,7 @@ TEST_CASE("a health check answers on the I/O thread while every handler thread i
   const HttpReply health = b.Get("/healthz");
   CHECK(health.status == 200);
   CHECK(health.body == "ok\n");
+  CHECK(health.Header("x-content-type-options") == "nosniff");  // the portal's headers too
   CHECK(b.Send("HEAD", "/healthz", "", "").status == 200);
   CHECK_FALSE(slow_answered);
   {

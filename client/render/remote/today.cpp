@@ -102,12 +102,13 @@ TodayStep GoHome(TodayState& state, HomeProgramme& programme, bool after_session
   state.pending.reset();
   state.compare_until = 0;
   Result<TodayView> view = programme.Fetch();
-  if (!view.ok()) {
+  if (view.ok()) {
+    state.view = std::move(view).value();
+    step.say = ComparisonOfTheSession(state);
+  } else {
     state.result = view.status().message();
-    return step;
   }
-  state.view = std::move(view).value();
-  step.say = ComparisonOfTheSession(state);
+  // Read again while the session is not over there yet, or the programme could not be read.
   if (after_session && !SessionSettled(state)) {
     state.compare_until = now + kRetryForS;
     state.retry_at = now + kRetryEveryS;

@@ -29,6 +29,7 @@ add_library(emotion_common STATIC
   src/calibration.cpp
   src/take.cpp
   src/take_file.cpp
+  src/file_read.cpp
   src/take_csv.cpp
   src/take_bvh.cpp
   src/take_opensense.cpp

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "capture-agent/sources/spec_options.h"
+#include "emotion/file_read.h"
 
 namespace emotion::agent {
 
@@ -63,12 +64,9 @@ Result<SensorMap> SensorMap::Parse(std::string_view text, std::string_view file_
 }
 
 Result<SensorMap> SensorMap::Load(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return Status::NotFound("cannot read sensor map " + path);
-  std::string text(kMaxMapFileBytes + 1, '\0');
-  f.read(text.data(), static_cast<std::streamsize>(text.size()));
-  text.resize(static_cast<std::size_t>(f.gcount()));
-  return Parse(text, path);
+  Result<std::string> text = ReadFileAtMost(path, kMaxMapFileBytes);
+  if (!text.ok()) return text.status().WithContext("sensor map");
+  return Parse(*text, path);
 }
 
 std::string SensorMap::Format() const {

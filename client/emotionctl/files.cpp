@@ -4,22 +4,25 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
-#include <iterator>
-#include <sstream>
+
+#include "emotion/file_read.h"
 
 namespace emotion::ctl {
 
-Result<std::string> ReadWholeFile(const std::string& path) {
-  if (path == "-") {
-    std::ostringstream ss;
-    ss << std::cin.rdbuf();
-    return ss.str();
+Result<std::string> ReadWholeFile(const std::string& path, std::size_t limit) {
+  if (path != "-") return ReadFileAtMost(path, limit);
+  // Through std::cin, not descriptor 0: a name asked for earlier may have left input buffered.
+  std::string bytes;
+  char chunk[64 * 1024];
+  while (std::cin.read(chunk, sizeof chunk) || std::cin.gcount() > 0) {
+    bytes.append(chunk, static_cast<std::size_t>(std::cin.gcount()));
+    if (bytes.size() > limit) {
+      return Status::InvalidArgument("standard input: larger than " + std::to_string(limit) +
+                                     " bytes, the most read from it");
+    }
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::NotFound(path + ": " + std::strerror(errno));
-  std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return Status::Io(path + ": read failed");
-  return content;
+  if (std::cin.bad()) return Status::Io("standard input: read failed");
+  return bytes;
 }
 
 Status WriteWholeFile(const std::string& path, const std::string& content) {

@@ -8,6 +8,7 @@
 
 #include "capture-agent/sources/xsens/mtb.h"
 #include "commands.h"
+#include "emotion/file_read.h"
 #include "emotion/mtmanager_import.h"
 #include "emotion/take_file.h"
 #include "files.h"
@@ -102,7 +103,7 @@ std::optional<ImportSetup> Setup(Args& args, const std::string& format, const st
       return std::nullopt;
     }
   }
-  auto map_text = ReadWholeFile(*map_path);
+  auto map_text = ReadWholeFile(*map_path, kMaxMtMapBytes);
   if (!map_text.ok()) {
     exit_code = Fail(err, map_text.status().message());
     return std::nullopt;
@@ -130,7 +131,7 @@ int ImportMtb(Args& args, std::ostream& out, std::ostream& err) {
   int exit_code = kExitOk;
   std::optional<ImportSetup> setup = Setup(args, "mtb", *in, err, exit_code);
   if (!setup) return exit_code;
-  auto bytes = agent::xbus::ReadMtbFile(*in);
+  auto bytes = ReadFileAtMost(*in, agent::xbus::kMaxMtbBytes);
   if (!bytes.ok()) return Fail(err, bytes.status().message());
   auto log = agent::xbus::ParseMtb(
       std::span(reinterpret_cast<const std::uint8_t*>(bytes->data()), bytes->size()), *in);
@@ -171,14 +172,21 @@ int ImportMtManager(Args& args, std::ostream& out, std::ostream& err) {
   if (!setup) return exit_code;
 
   std::vector<MtFile> files;
+  std::size_t total_bytes = 0;
   for (const std::string& p : positionals) {
     auto names = ExportFiles(p);
     if (!names.ok()) return Fail(err, names.status().message());
     for (const std::string& name : *names) {
       if (files.size() == kMaxMtFiles)
         return Fail(err, "more than " + std::to_string(kMaxMtFiles) + " exports");
-      auto text = ReadWholeFile(name);
+      auto text = ReadWholeFile(name, kMaxMtFileBytes);
       if (!text.ok()) return Fail(err, text.status().message());
+      total_bytes += text->size();
+      if (total_bytes > kMaxMtImportBytes) {
+        return Fail(err, name + ": the exports so far hold more than " +
+                             std::to_string(kMaxMtImportBytes) +
+                             " bytes, the most one import reads");
+      }
       files.push_back(MtFile{name, std::move(*text)});
     }
   }

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "emotion/file_read.h"
 #include "emotion/programme.h"
 
 namespace emotion::ctl {
@@ -103,19 +104,10 @@ std::string ReminderSettingsText(const ReminderSettings& s) {
 }
 
 Result<ReminderSettings> ReadReminderSettings(const std::string& path) {
-  std::error_code ec;
-  const bool exists = std::filesystem::exists(path, ec);
-  if (ec) return Status::Io(path + ": " + ec.message());
-  if (!exists) return ReminderSettings();
-  const std::uintmax_t size = std::filesystem::file_size(path, ec);
-  if (ec) return Status::Io(path + ": " + ec.message());
-  if (size > kMaxFileBytes)
-    return Status::InvalidArgument(path + ": " + std::to_string(size) + " bytes, over 4096");
-  std::ifstream in(path, std::ios::binary);
-  std::string text(static_cast<std::size_t>(size), '\0');
-  if (!in.read(text.data(), static_cast<std::streamsize>(text.size())))
-    return Status::Io(path + ": cannot be read: " + std::strerror(errno));
-  return ParseReminderSettings(text, path);
+  Result<std::string> text = ReadFileAtMost(path, kMaxFileBytes);
+  if (text.status().code() == ErrorCode::kNotFound) return ReminderSettings();  // none set yet
+  if (!text.ok()) return text.status();
+  return ParseReminderSettings(*text, path);
 }
 
 Status WriteReminderSettings(const std::string& path, const ReminderSettings& s) {

@@ -27,6 +27,7 @@
 #include "emotion/client/report_source.h"
 #include "emotion/client/token_file.h"
 #include "emotion/feedback_json.h"
+#include "emotion/routine.h"
 #include "emotion/take_file.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
@@ -145,7 +146,7 @@ int Login(Remote& r) {
   }
   std::string password;
   if (auto file = r.args().Option("--password-file")) {
-    auto text = ReadWholeFile(*file);
+    auto text = ReadWholeFile(*file, kMaxSecretFileBytes);
     if (!text.ok()) return Fail(r.err(), text.status().message());
     password = text->substr(0, text->find('\n'));
   } else {
@@ -458,7 +459,7 @@ int Account(Remote& r) {
     return UsageError(r.err(), "--role must be player, therapist or admin", kRemoteUsage);
   if (auto display = r.args().Option("--display-name")) req.set_display_name(*display);
   if (auto file = r.args().Option("--password-file")) {
-    auto text = ReadWholeFile(*file);
+    auto text = ReadWholeFile(*file, kMaxSecretFileBytes);
     if (!text.ok()) return Fail(r.err(), text.status().message());
     req.set_password(text->substr(0, text->find('\n')));
   } else {
@@ -507,12 +508,12 @@ int Routine(Remote& r) {
   if (sub && *sub == "upload") {
     auto file = r.args().Next();
     if (!file) return UsageError(r.err(), "routine upload needs a FILE", kRemoteUsage);
-    auto text = ReadWholeFile(*file);
+    auto text = ReadWholeFile(*file, kMaxRoutineFileBytes);
     if (!text.ok()) return Fail(r.err(), text.status().message());
     v1::UploadRoutineRequest req;
     req.set_routine_file(*text);
     if (auto take = r.args().Option("--expert-take")) {
-      auto bytes = ReadWholeFile(*take);
+      auto bytes = ReadWholeFile(*take, kMaxUploadTakeBytes);
       if (!bytes.ok()) return Fail(r.err(), bytes.status().message());
       req.set_expert_take(*bytes);
     }

@@ -32,7 +32,7 @@ constexpr const char* kUsage = R"(usage:
 // A built-in id, or a path to a routine file.
 Result<Routine> LoadRoutine(const std::string& name) {
   if (name.size() > 8 && name.ends_with(".routine")) {
-    auto text = ReadWholeFile(name);
+    auto text = ReadWholeFile(name, kMaxRoutineFileBytes);
     if (!text.ok()) return text.status();
     return ParseRoutine(*text, name);
   }

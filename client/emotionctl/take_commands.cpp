@@ -149,7 +149,7 @@ int Export(const std::string& format, const std::string& in, const std::string& 
 Result<BvhSkeletonMap> SkeletonOption(const std::string& value) {
   auto builtin = BuiltInBvhSkeleton(value);
   if (builtin.ok()) return builtin;
-  auto text = ReadWholeFile(value);
+  auto text = ReadWholeFile(value, kMaxBvhSkeletonMapBytes);
   if (!text.ok()) {
     return Status::NotFound("--skeleton " + value + ": not a built-in skeleton (" +
                             builtin.status().message() + ") nor a map file (" +
@@ -247,7 +247,7 @@ int Import(const std::string& format, const std::string& in, const std::string& 
   std::string error;
   const auto rate = NumberOption(args, "--rate", 100, 1, kMaxRateHz, error);
   if (!rate) return UsageError(err, "take import: " + error, kUsage);
-  auto text = ReadWholeFile(in);
+  auto text = ReadWholeFile(in, kMaxImportFileBytes);
   if (!text.ok()) return Fail(err, text.status().message());
   TakeInfo info;
   info.routine = args.Option("--routine").value_or("");

@@ -6,7 +6,6 @@
 namespace emotion {
 namespace {
 
-constexpr std::size_t kMaxMapFileBytes = 64 * 1024;
 constexpr std::size_t kMaxJointNameBytes = 256;
 constexpr std::size_t kMaxAlternatives = 8;
 
@@ -106,6 +105,7 @@ Status ReadMapLine(std::string_view line, std::size_t line_no, std::string_view 
 
 std::vector<std::string_view> BuiltInBvhSkeletonNames() {
   std::vector<std::string_view> names;
+  names.reserve(std::size(kBuiltIns));
   for (const BuiltInMap& m : kBuiltIns) names.push_back(m.name);
   return names;
 }
@@ -125,7 +125,7 @@ Result<BvhSkeletonMap> BuiltInBvhSkeleton(std::string_view name) {
 }
 
 Result<BvhSkeletonMap> ParseBvhSkeletonMap(std::string_view text, std::string_view file_name) {
-  if (text.size() > kMaxMapFileBytes) {
+  if (text.size() > kMaxBvhSkeletonMapBytes) {
     return Status::InvalidArgument(std::string(file_name) +
                                    ": over 64 KiB; a map file has ten lines");
   }

@@ -8,12 +8,12 @@
 #include <map>
 
 #include "emotion/calibration.h"
+#include "emotion/counter_unwrap.h"
 #include "text_fields.h"
 
 namespace emotion {
 namespace {
 
-constexpr std::size_t kMaxMapBytes = 1 << 20;
 constexpr std::uint64_t kCounterWrap = 65536;  // PacketCounter is a u16 on the wire
 // How far a matrix may be from a rotation (each entry of R^T R - I, and det R - 1): the exports
 // print six decimals, so a rotation's own rounding is about 1e-6.
@@ -357,10 +357,10 @@ std::optional<Segment> ImuSegment(std::string_view imu_name) {
 }
 
 Result<MtSensorMap> ParseMtSensorMap(std::string_view text, std::string_view file_name) {
-  if (text.size() > kMaxMapBytes) {
+  if (text.size() > kMaxMtMapBytes) {
     return Status::InvalidArgument(std::string(file_name) + ": the map is " +
                                    std::to_string(text.size()) + " bytes long; the limit is " +
-                                   std::to_string(kMaxMapBytes));
+                                   std::to_string(kMaxMtMapBytes));
   }
   if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
   if (Trim(text).starts_with('<')) {
@@ -452,8 +452,7 @@ Result<MtExport> ParseMtManagerExport(std::string_view text, std::string_view fi
   if (!columns.ok()) return columns.status();
   out.orientation_kind = columns->kind;
 
-  std::uint64_t wraps = 0;
-  std::optional<std::uint64_t> previous;  // the previous row's raw counter
+  CounterUnwrapper unwrap(16);  // PacketCounter is a u16 on the wire
   while ((line = lines.Next(&error))) {
     if (Trim(*line).empty()) continue;  // MT Manager ends some exports with a blank line
     const std::vector<std::string_view> fields = text::Split(*line, '\t');
@@ -465,19 +464,16 @@ Result<MtExport> ParseMtManagerExport(std::string_view text, std::string_view fi
     const Row row(where, header, fields);
     auto raw = row.Counter(columns->counter);
     if (!raw.ok()) return raw.status();
-    if (previous && *raw <= *previous) {
-      // A much smaller counter is the u16 wrapping past 65535; a little smaller, or the same, is
-      // not a packet that came after.
-      if (*previous - *raw < kCounterWrap / 2) {
-        return row.Error(columns->counter, "packet " + std::to_string(*raw) +
-                                               (*raw == *previous ? " comes twice in a row"
-                                                                  : " comes after packet " +
-                                                                        std::to_string(*previous)));
-      }
-      ++wraps;
+    const std::optional<std::uint64_t> previous = unwrap.last();
+    const std::optional<std::uint64_t> next = unwrap.Next(*raw);
+    if (!next) {
+      const std::uint64_t before = *previous % unwrap.modulus();
+      return row.Error(columns->counter,
+                       "packet " + std::to_string(*raw) +
+                           (*raw == before ? " comes twice in a row"
+                                           : " comes after packet " + std::to_string(before)));
     }
-    previous = *raw;
-    const std::uint64_t counter = wraps * kCounterWrap + *raw;
+    const std::uint64_t counter = *next;
     if (out.counter.size() == kMaxMtSamples) {
       return Status::InvalidArgument(where + ": more than " + std::to_string(kMaxMtSamples) +
                                      " samples");

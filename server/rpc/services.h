@@ -7,6 +7,7 @@
 #include <set>
 
 #include "emotion/mutex.h"
+#include "emotion/routine.h"
 #include "emotion/v1/accounts.grpc.pb.h"
 #include "emotion/v1/history.grpc.pb.h"
 #include "emotion/v1/programme.grpc.pb.h"
@@ -24,7 +25,7 @@ namespace emotion::server {
 
 struct ServiceOptions {
   bool allow_self_registration = false;
-  std::size_t max_routine_file_bytes = 1 << 20;
+  std::size_t max_routine_file_bytes = kMaxRoutineFileBytes;
   std::size_t max_expert_take_bytes = 8 << 20;
   // Per-patient quotas (docs/server.md, "Limits"), so one account cannot fill the disk by starting
   // sessions in a loop: sessions started in any 24 hours, and frames stored over all sessions

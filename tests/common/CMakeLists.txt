@@ -5,6 +5,8 @@ add_executable(common_tests
   calibration_test.cpp
   take_test.cpp
   take_file_test.cpp
+  file_read_test.cpp
+  counter_unwrap_test.cpp
   take_csv_test.cpp
   take_bvh_test.cpp
   take_opensense_test.cpp

@@ -130,6 +130,23 @@ TEST_CASE("take import --format bvh reads the CMU sun salutation, and take info 
   CHECK_THAT(r.out, Catch::Contains("frames:      2065 at 50 Hz"));
 }
 
+TEST_CASE("take import refuses a map past its bound without reading on") {
+  // /dev/zero never ends: read whole, it would fill memory; `timeout` ends a regression.
+  TempDir dir;
+  const std::string bvh = emotion::testing::CmuSunSalutationBvhPath(), out = dir.file("out.take");
+  Run r = emotion::testing::RunShell("timeout 60 " + std::string(EMOTIONCTL_PATH) +
+                                     " take import --format bvh " + bvh + " " + out +
+                                     " --skeleton /dev/zero 2>&1");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.out, Catch::Contains("/dev/zero: larger than 65536 bytes"));
+  r = emotion::testing::RunShell("timeout 60 " + std::string(EMOTIONCTL_PATH) +
+                                 " take import --format mtmanager " + dir.path().string() + " " +
+                                 out + " --map /dev/zero 2>&1");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.out, Catch::Contains("/dev/zero: larger than 1048576 bytes"));
+  CHECK_FALSE(std::ifstream(out).good());
+}
+
 TEST_CASE("take import --format bvh of a bad file names the line and writes nothing") {
   TempDir dir;
   const std::string bvh = dir.file("cut.bvh"), out = dir.file("out.take");

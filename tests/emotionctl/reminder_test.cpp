@@ -100,7 +100,7 @@ TEST_CASE("reminder: the settings file is written whole and read back, and a bad
       {"colour blue\n", ":1: unknown key 'colour'"},
       {"at 09:00 10:00\n", ":1: 'at 09:00 10:00' is not 'key value'"},
       {"enabled\n", ":1: 'enabled' is not 'key value'"},
-      {std::string(5000, '#') + "\n", ": 5001 bytes, over 4096"},
+      {std::string(5000, '#') + "\n", ": larger than 4096 bytes"},
   };
   for (const auto& [text, what] : bad) {
     std::ofstream(path) << text;

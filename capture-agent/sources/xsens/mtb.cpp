@@ -1,12 +1,9 @@
 #include "capture-agent/sources/xsens/mtb.h"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <iterator>
 #include <map>
 #include <optional>
@@ -14,6 +11,7 @@
 #include <utility>
 
 #include "capture-agent/sources/xsens/xbus.h"
+#include "emotion/counter_unwrap.h"
 
 namespace emotion::agent::xbus {
 namespace {
@@ -54,27 +52,6 @@ Status ForEachMessage(std::span<const std::uint8_t> bytes, MtbLog& log, OnMessag
 
 // A counter of `bits` bits made increasing: nullopt for a value that is not after the last one
 // (a repeat, or an older sample: a step of half the range or more is taken as going back).
-class Unwrapper {
- public:
-  explicit Unwrapper(int bits) : modulus_(std::uint64_t{1} << bits) {}
-  std::optional<std::uint64_t> Next(std::uint64_t raw) {
-    if (!started_) {
-      started_ = true;
-      value_ = raw;
-      return value_;
-    }
-    const std::uint64_t step = (raw + modulus_ - value_ % modulus_) % modulus_;
-    if (step == 0 || step >= modulus_ / 2) return std::nullopt;
-    value_ += step;
-    return value_;
-  }
-
- private:
-  std::uint64_t modulus_;
-  bool started_ = false;
-  std::uint64_t value_ = 0;
-};
-
 // What the first pass finds: the rate of the orientation output.
 struct Rates {
   double mtdata2_hz = 0;  // from the output configuration (0xC1), 0 when the log has none
@@ -117,8 +94,8 @@ Rates FindRates(std::span<const std::uint8_t> bytes) {
 struct DeviceSamples {
   MtExport data;
   std::uint32_t bus_id = 0;
-  Unwrapper counter{16};
-  Unwrapper time_fine{32};
+  CounterUnwrapper counter{16};
+  CounterUnwrapper time_fine{32};
   std::uint64_t index = 0;  // for samples without any counter
 };
 
@@ -338,28 +315,13 @@ class Reader {
   double rate_hz_ = 0;
   std::optional<BusConfiguration> config_;
   std::vector<LegacyLayout> layouts_;
-  Unwrapper master_counter_{16};
+  CounterUnwrapper master_counter_{16};
   std::map<std::uint32_t, DeviceSamples> devices_;  // by bus id: bus order
   std::map<std::uint32_t, SnapshotState> snapshots_;
   std::size_t out_of_order_ = 0, bad_orientations_ = 0;
 };
 
 }  // namespace
-
-Result<std::string> ReadMtbFile(const std::string& path, std::size_t limit) {
-  std::error_code ec;
-  const std::uintmax_t size = std::filesystem::file_size(path, ec);
-  if (ec) return Status::NotFound(path + ": " + ec.message());
-  if (size > limit) {
-    return Status::InvalidArgument(path + ": " + std::to_string(size) +
-                                   " bytes; the most read is " + std::to_string(limit));
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::NotFound(path + ": " + std::strerror(errno));
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return Status::Io(path + ": read failed");
-  return bytes;
-}
 
 Result<MtbLog> ParseMtb(std::span<const std::uint8_t> bytes, std::string_view file_name) {
   if (bytes.size() > kMaxMtbBytes) {

@@ -4,8 +4,8 @@
 // configuration (its rates), and the orientations in legacy MTData (an Xbus Master's BusData, a
 // single MT's block) and in MTData2 quaternions. Awinda snapshots (MTw on an Awinda station) are
 // found and counted by frame, not made into orientations: what their orientation increments mean
-// is not settled (docs/capture-agent.md, "Xsens MTw and the Awinda station"). Pure bytes but for
-// ReadMtbFile: the agent's mtb source and emotionctl's import both use it.
+// is not settled (docs/capture-agent.md, "Xsens MTw and the Awinda station"). Pure bytes: the
+// callers read the file with ReadFileAtMost (emotion/file_read.h) and kMaxMtbBytes.
 #pragma once
 
 #include <cstddef>
@@ -51,9 +51,6 @@ struct MtbLog {
   std::uint64_t skipped_bytes = 0;   // bytes between messages that were not one
   std::uint64_t bad_checksums = 0;
 };
-
-// The bytes of the log (or its map) at `path`, at most `limit`; errors name the path.
-Result<std::string> ReadMtbFile(const std::string& path, std::size_t limit = kMaxMtbBytes);
 
 // Reads a log. Errors name the file and the message (its number among the valid ones, from 1):
 // "walk.mtb: message 812 (MTData2 from bus id 3): MTData2 quaternion item has 12 bytes". Fails

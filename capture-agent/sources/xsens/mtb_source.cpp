@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "capture-agent/sources/spec_options.h"
+#include "emotion/file_read.h"
 #include "emotion/mtmanager_import.h"
 
 namespace emotion::agent {
@@ -64,7 +65,7 @@ Result<MtbOptions> ParseMtbOptions(const std::string& spec, double speed) {
 
 Result<std::unique_ptr<MtbSource>> MtbSource::Open(const MtbOptions& options) {
   Result<xbus::MtbLog> log = [&]() -> Result<xbus::MtbLog> {
-    Result<std::string> bytes = xbus::ReadMtbFile(options.path);
+    Result<std::string> bytes = ReadFileAtMost(options.path, xbus::kMaxMtbBytes);
     if (!bytes.ok()) return bytes.status();
     return xbus::ParseMtb(
         std::span(reinterpret_cast<const std::uint8_t*>(bytes->data()), bytes->size()),
@@ -76,7 +77,7 @@ Result<std::unique_ptr<MtbSource>> MtbSource::Open(const MtbOptions& options) {
   std::vector<std::string> left_out;
   std::optional<MtSensorMap> map;
   if (!options.map_path.empty()) {
-    Result<std::string> text = xbus::ReadMtbFile(options.map_path, kMaxMtLineBytes * 16);
+    Result<std::string> text = ReadFileAtMost(options.map_path, kMaxMtMapBytes);
     if (!text.ok()) return text.status().WithContext("mtb map");
     Result<MtSensorMap> parsed = ParseMtSensorMap(*text, options.map_path);
     if (!parsed.ok()) return parsed.status().WithContext("mtb");

@@ -5,7 +5,8 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
+
+#include "emotion/file_read.h"
 
 namespace emotion::client {
 
@@ -20,16 +21,15 @@ std::string DefaultTokenPath() {
 }
 
 Result<Login> ReadTokenFile(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) {
+  Result<std::string> read = ReadFileAtMost(path, kMaxTokenFileBytes);
+  if (read.status().code() == ErrorCode::kNotFound) {
     return Status::NotFound("no log-in at " + path + ": run `emotionctl login` first");
   }
-  std::string text(kMaxTokenFileBytes + 1, '\0');
-  f.read(text.data(), static_cast<std::streamsize>(text.size()));
-  text.resize(static_cast<std::size_t>(f.gcount()));
-  if (text.size() > kMaxTokenFileBytes) {
-    return Status::InvalidArgument(path + " is larger than 4 KiB; not a token file");
+  if (read.status().code() == ErrorCode::kInvalidArgument) {
+    return Status::InvalidArgument(path + " is larger than 4 KiB or not a file; not a token file");
   }
+  if (!read.ok()) return read.status();
+  const std::string& text = *read;
   std::size_t at = 0;
   auto line = [&] {
     if (at > text.size()) return std::string();

@@ -7,11 +7,14 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
-#include <sstream>
+
+#include "emotion/file_read.h"
 
 namespace emotion::render {
 namespace {
 
+// A file of the largest image, stored without compression, is under 256 MiB.
+constexpr std::size_t kMaxPngFileBytes = std::size_t{256} << 20;
 constexpr std::array<std::uint8_t, 8> kSignature = {137, 'P', 'N', 'G', 13, 10, 26, 10};
 
 void PutU32(std::string& out, std::uint32_t v) {
@@ -205,11 +208,9 @@ Result<Image> DecodePng(std::string_view b) {
 }
 
 Result<Image> ReadPng(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) return Status::NotFound("cannot open " + path);
-  std::ostringstream bytes;
-  bytes << file.rdbuf();
-  Result<Image> image = DecodePng(bytes.str());
+  Result<std::string> bytes = ReadFileAtMost(path, kMaxPngFileBytes);
+  if (!bytes.ok()) return bytes.status();
+  Result<Image> image = DecodePng(*bytes);
   if (!image.ok()) return image.status().WithContext(path);
   return image;
 }

@@ -7,9 +7,9 @@
 #include <deque>
 #include <fstream>
 #include <iostream>
-#include <sstream>
 #include <thread>
 
+#include "emotion/file_read.h"
 #include "emotion/mutex.h"
 
 namespace emotion::render {
@@ -28,6 +28,8 @@ int CollectSamples(short* wav, int count, espeak_EVENT*) {
 }
 
 constexpr std::size_t kMaxPromptBytes = 4000;
+// A spoken cue is seconds long: a minute of 16-bit mono at 48 kHz is under 6 MB.
+constexpr std::size_t kMaxWavBytes = std::size_t{64} << 20;
 constexpr std::size_t kMaxQueuedPrompts = 8;
 
 void PutU16(std::string& s, std::uint16_t v) {
@@ -198,11 +200,9 @@ Status WriteWav(const std::string& path, const Audio& audio) {
 }
 
 Result<Audio> ReadWav(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return Status::NotFound("cannot open " + path);
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  const std::string b = ss.str();
+  Result<std::string> read = ReadFileAtMost(path, kMaxWavBytes);
+  if (!read.ok()) return read.status();
+  const std::string& b = *read;
   if (b.size() < 12 || b.compare(0, 4, "RIFF") != 0 || b.compare(8, 4, "WAVE") != 0) {
     return Status::Corrupt(path + ": not a RIFF WAVE file");
   }
@@ -210,10 +210,10 @@ Result<Audio> ReadWav(const std::string& path) {
   bool have_format = false;
   std::size_t at = 12;
   while (b.size() - at >= 8) {
-    const std::string id = b.substr(at, 4);
+    std::string id = b.substr(at, 4);
     const std::uint32_t size = GetU32(b, at + 4);
     if (size > b.size() - at - 8)
-      return Status::Corrupt(path + ": chunk '" + id + "' runs past the end");
+      return Status::Corrupt(path + ": chunk '" + id.append("' runs past the end"));
     if (id == "fmt ") {
       if (size < 16 || GetU16(b, at + 8) != 1 || GetU16(b, at + 10) != 1 ||
           GetU16(b, at + 22) != 16) {

@@ -34,6 +34,7 @@ Result<BvhSkeletonMap> BuiltInBvhSkeleton(std::string_view name);
 // comment, blank lines are ignored; every segment exactly once. Errors name the file and line:
 // "map.txt:3: unknown segment 'forarm_l' (segments: pelvis, chest, ...)". The map's name is
 // `file_name`. At most 64 KiB.
+inline constexpr std::size_t kMaxBvhSkeletonMapBytes = 64 * 1024;  // a map file has ten lines
 Result<BvhSkeletonMap> ParseBvhSkeletonMap(std::string_view text, std::string_view file_name);
 
 // Bounds on a BVH file, which comes from outside.

@@ -16,8 +16,12 @@
 
 namespace emotion {
 
-// Bounds on an untrusted export: bytes a line, columns, samples a file, files an import.
+// Bounds on an untrusted export: bytes a line, a file, an import and a map; columns, samples a
+// file, files an import.
 inline constexpr std::size_t kMaxMtLineBytes = 64 * 1024;
+inline constexpr std::size_t kMaxMtFileBytes = std::size_t{512} << 20;
+inline constexpr std::size_t kMaxMtImportBytes = std::size_t{1} << 30;  // all the files together
+inline constexpr std::size_t kMaxMtMapBytes = 1 << 20;
 inline constexpr std::size_t kMaxMtColumns = 512;
 inline constexpr std::size_t kMaxMtSamples = 2'000'000;  // 5.5 hours at 100 Hz
 inline constexpr std::size_t kMaxMtFiles = 64;

@@ -53,6 +53,8 @@ struct Routine {
 // file's own bounds (1000 milestones, 60 s moves and holds, 1000 Hz) would allow 120 million
 // frames, which no server or client should be asked to build from an uploaded file.
 inline constexpr std::size_t kMaxExpertFrames = 180000;
+// The longest routine file a server takes by default, and the most emotionctl reads of one.
+inline constexpr std::size_t kMaxRoutineFileBytes = 1 << 20;
 
 // A routine's or milestone's id: 1 to 64 of lowercase letters, digits, '-' and '_'.
 bool ValidRoutineId(std::string_view id);

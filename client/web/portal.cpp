@@ -43,6 +43,8 @@ constexpr std::size_t kMaxPasswordBytes = 256;
 constexpr std::size_t kMaxSearchBytes = 64;
 constexpr std::size_t kDownloadChunk = 64 << 10;
 constexpr std::int64_t kWeekS = 7 * 24 * 3600;
+// Patients a ListPatientOverviews call asks for (the server takes up to 500).
+constexpr std::size_t kOverviewBatch = 200;
 
 // Nothing inline may run: scripts and styles come from /static only.
 constexpr const char* kCsp =
@@ -399,10 +401,16 @@ struct Portal::Impl {
   Response PasswordForm(const User& u, int status, const std::string& message, bool ok);
   Response Password(const Request& req, const User& u);
   Response Patients(const Request& req, const User& u);
+  // The figures of the patients' list for `patients`, by id, in calls of at most
+  // kOverviewBatch; a patient whose figures could not be read has none.
+  std::map<std::int64_t, v1::PatientOverview> Overviews(const User& u,
+                                                        const std::vector<std::int64_t>& patients,
+                                                        std::int64_t since_unix);
   // One row of the patients' list: the patient's last session, how many this week, their scores,
-  // their adherence to the programme and why they need attention; `reasons` is how many.
-  View PatientRow(const User& u, const v1::Account& a, std::int64_t week_ago, std::size_t* reasons,
-                  double* four_weeks);
+  // their adherence to the programme and why they need attention; `reasons` is how many. Without
+  // `o` (the server could not say), the name alone.
+  static View PatientRow(const v1::Account& a, const v1::PatientOverview* o, std::size_t* reasons,
+                         double* four_weeks, const AttentionThresholds& attention);
   Response Patient(const User& u, std::int64_t id);
   // The parts of a patient's page (templates/patient.html), each from its own calls, into `view`.
   std::string PatientName(const User& u, std::int64_t id);
@@ -595,6 +603,18 @@ Response Portal::Impl::Patients(const Request& req, const User& u) {
   if (grpc::Status s = accounts->ListAccounts(Call(u.token).get(), areq, &list); !s.ok())
     return Status(s, &u);
   const std::string needle = Lower(q);
+  std::vector<const v1::Account*> shown;
+  std::vector<std::int64_t> ids;
+  for (const v1::Account& a : list.accounts()) {
+    if (!needle.empty() && Lower(a.name()).find(needle) == std::string::npos &&
+        Lower(a.display_name()).find(needle) == std::string::npos) {
+      continue;
+    }
+    shown.push_back(&a);
+    ids.push_back(a.id());
+  }
+  const std::map<std::int64_t, v1::PatientOverview> overviews =
+      Overviews(u, ids, NowUnix() - kWeekS);
   struct Ranked {
     std::size_t reasons;
     double four_weeks;
@@ -602,14 +622,12 @@ Response Portal::Impl::Patients(const Request& req, const User& u) {
     View row;
   };
   std::vector<Ranked> ranked;
-  const std::int64_t week_ago = NowUnix() - kWeekS;
-  for (const v1::Account& a : list.accounts()) {
-    if (!needle.empty() && Lower(a.name()).find(needle) == std::string::npos &&
-        Lower(a.display_name()).find(needle) == std::string::npos) {
-      continue;
-    }
-    Ranked r{0, 100, a.name(), {}};
-    r.row = PatientRow(u, a, week_ago, &r.reasons, &r.four_weeks);
+  ranked.reserve(shown.size());
+  for (const v1::Account* a : shown) {
+    Ranked r{0, 100, a->name(), {}};
+    const auto o = overviews.find(a->id());
+    r.row = PatientRow(*a, o == overviews.end() ? nullptr : &o->second, &r.reasons, &r.four_weeks,
+                       options.attention);
     ranked.push_back(std::move(r));
   }
   // Who needs attention first (docs/programme.md, "Who needs attention"): the most reasons, then
@@ -629,51 +647,47 @@ Response Portal::Impl::Patients(const Request& req, const User& u) {
   return Page(200, "Patients", "patients", std::move(view), &u);
 }
 
-View Portal::Impl::PatientRow(const User& u, const v1::Account& a, std::int64_t week_ago,
-                              std::size_t* reasons, double* four_weeks) {
-  v1::ListSessionsRequest sreq;
-  sreq.set_patient_id(a.id());
-  v1::ListSessionsResponse sessions_resp;
+std::map<std::int64_t, v1::PatientOverview> Portal::Impl::Overviews(
+    const User& u, const std::vector<std::int64_t>& patients, std::int64_t since_unix) {
+  std::map<std::int64_t, v1::PatientOverview> out;
+  for (std::size_t at = 0; at < patients.size(); at += kOverviewBatch) {
+    v1::ListPatientOverviewsRequest req;
+    req.set_since_unix(since_unix);
+    for (std::size_t i = at; i < std::min(patients.size(), at + kOverviewBatch); ++i)
+      req.add_patient_ids(patients[i]);
+    v1::ListPatientOverviewsResponse resp;
+    // An older server has no overviews: the rows say nothing but the names.
+    if (!programmes->ListPatientOverviews(Call(u.token).get(), req, &resp).ok()) continue;
+    for (v1::PatientOverview& o : *resp.mutable_patients()) {
+      const std::int64_t id = o.patient_id();
+      out[id] = std::move(o);
+    }
+  }
+  return out;
+}
+
+View Portal::Impl::PatientRow(const v1::Account& a, const v1::PatientOverview* o,
+                              std::size_t* reasons, double* four_weeks,
+                              const AttentionThresholds& attention) {
   View row =
       ViewObject{{"id", std::to_string(a.id())}, {"shown_as", NameOf(a)}, {"name", a.name()}};
-  int this_week = 0;
-  std::vector<const v1::Session*> finished;
-  if (history->ListSessions(Call(u.token).get(), sreq, &sessions_resp).ok()) {
-    const v1::Session* newest = nullptr;
-    for (const v1::Session& s : sessions_resp.sessions()) {
-      if (!newest || s.started_unix() > newest->started_unix()) newest = &s;
-      if (s.started_unix() >= week_ago) ++this_week;
-      if (s.state() == v1::SESSION_STATE_FINISHED) finished.push_back(&s);
-    }
-    if (newest) {
-      row.set("last", client::DateText(newest->started_unix()) + ", " +
-                          v1::SessionStateName(newest->state()));
-    }
+  if (!o) return row;
+  if (o->newest_state() != v1::SESSION_STATE_UNSPECIFIED) {
+    row.set("last", client::DateText(o->newest_started_unix()) + ", " +
+                        v1::SessionStateName(o->newest_state()));
   }
-  std::sort(finished.begin(), finished.end(), [](const v1::Session* x, const v1::Session* y) {
-    return x->started_unix() < y->started_unix();
-  });
-  std::vector<double> scores;
-  for (std::size_t i = finished.size() > 20 ? finished.size() - 20 : 0; i < finished.size(); ++i) {
-    scores.push_back(finished[i]->score());
-  }
-  row.set("this_week", std::to_string(this_week));
-  row.set("spark", Sparkline(scores));
-  v1::GetProgrammeRequest preq;
-  preq.set_patient_id(a.id());
-  v1::Programme programme;
-  // An older server has no programmes: the row says nothing of one.
-  if (programmes->GetProgramme(Call(u.token).get(), preq, &programme).ok()) {
-    const Attention attention = AttentionOf(programme, options.attention);
-    ViewList why;
-    for (const std::string& reason : attention.reasons) why.push_back(reason);
-    row.set("attention", why);
-    *reasons = attention.reasons.size();
-    if (programme.has_current()) {
-      row.set("adherence", Score(programme.week_percent()) + "% / " +
-                               Score(programme.four_weeks_percent()) + "%");
-      *four_weeks = programme.four_weeks_percent();
-    }
+  row.set("this_week", std::to_string(o->sessions_since()));
+  row.set("spark", Sparkline({o->recent_scores().begin(), o->recent_scores().end()}));
+  const v1::Programme& programme = o->programme();
+  const Attention why_now = AttentionOf(programme, attention);
+  ViewList why;
+  for (const std::string& reason : why_now.reasons) why.push_back(reason);
+  row.set("attention", why);
+  *reasons = why_now.reasons.size();
+  if (programme.has_current()) {
+    row.set("adherence",
+            Score(programme.week_percent()) + "% / " + Score(programme.four_weeks_percent()) + "%");
+    *four_weeks = programme.four_weeks_percent();
   }
   return row;
 }

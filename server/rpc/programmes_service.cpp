@@ -1,7 +1,10 @@
 // Programmes (proto/emotion/v1/programme.proto; docs/programme.md): prescriptions in versions,
 // the programme today, and the patient's rating of a session. The messages become domain values
 // here and nowhere else; the rules are emotion/programme.h's.
+#include <algorithm>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "server/programme/programme_view.h"
 #include "server/rpc/access.h"
@@ -15,6 +18,9 @@ namespace {
 constexpr std::size_t kMaxRoutines = 20;
 constexpr std::size_t kMaxNoteBytes = 2000;
 constexpr std::uint32_t kMaxScale = 10;  // Borg CR10 and the pain scale both end at 10
+// ListPatientOverviews: patients a call, and finished sessions' scores an overview.
+constexpr int kMaxOverviewPatients = 500;
+constexpr std::size_t kOverviewScores = 20;
 
 ApiResult<Day> DayField(const std::string& text, const char* field) {
   auto day = ParseDay(text);
@@ -234,6 +240,69 @@ ApiStatus RateSession(Store& store, const Caller& caller, const v1::RateSessionR
 
 }  // namespace
 
+// One patient's figures for the patient list, from their sessions (by id) and programme.
+ApiStatus Overview(Store& store, std::int64_t patient, std::int64_t since_unix,
+                   v1::PatientOverview* out) {
+  auto sessions = store.sessions().ListSessions(patient);
+  if (!sessions.ok()) return sessions.status();
+  out->set_patient_id(patient);
+  out->set_sessions(static_cast<std::uint32_t>(sessions->size()));
+  std::uint32_t since = 0;
+  const SessionRecord* newest = nullptr;
+  std::vector<const SessionRecord*> finished;
+  for (const SessionRecord& s : *sessions) {
+    if (!newest || s.started_unix > newest->started_unix) newest = &s;
+    if (s.started_unix >= since_unix) ++since;
+    if (s.state == SessionState::kFinished) finished.push_back(&s);
+  }
+  out->set_sessions_since(since);
+  if (newest) {
+    out->set_newest_started_unix(newest->started_unix);
+    out->set_newest_state(static_cast<v1::SessionState>(static_cast<int>(newest->state)));
+  }
+  std::stable_sort(finished.begin(), finished.end(),
+                   [](const SessionRecord* x, const SessionRecord* y) {
+                     return x->started_unix < y->started_unix;
+                   });
+  const std::size_t first =
+      finished.size() > kOverviewScores ? finished.size() - kOverviewScores : 0;
+  for (std::size_t i = first; i < finished.size(); ++i) out->add_recent_scores(finished[i]->score);
+  auto view = ViewProgramme(store, patient);
+  if (!view.ok()) return view.status();
+  ToProto(*view, out->mutable_programme());
+  return ApiStatus::Ok();
+}
+
+ApiStatus ListPatientOverviews(Store& store, const Caller& caller,
+                               const v1::ListPatientOverviewsRequest& req,
+                               v1::ListPatientOverviewsResponse* out) {
+  if (ApiStatus s = RequireRole(caller, {Role::kTherapist, Role::kAdmin}, "list patients");
+      !s.ok()) {
+    return s;
+  }
+  if (req.patient_ids().empty()) return ApiStatus::InvalidArgument("patient_ids is empty");
+  if (req.patient_ids_size() > kMaxOverviewPatients) {
+    return ApiStatus::InvalidArgument("patient_ids has " + std::to_string(req.patient_ids_size()) +
+                                      " ids; a call takes at most " +
+                                      std::to_string(kMaxOverviewPatients));
+  }
+  std::set<std::int64_t> seen;
+  for (int i = 0; i < req.patient_ids_size(); ++i) {
+    const std::int64_t id = req.patient_ids(i);
+    const std::string field = "patient_ids[" + std::to_string(i) + "]";
+    if (id <= 0) return ApiStatus::InvalidArgument(field + " must be positive");
+    if (!seen.insert(id).second) {
+      return ApiStatus::InvalidArgument(field + ": patient " + std::to_string(id) +
+                                        " is asked for twice");
+    }
+    auto patient = PatientFor(store, caller, id);
+    if (!patient.ok()) return patient.status().WithContext(field);
+    if (ApiStatus s = Overview(store, *patient, req.since_unix(), out->add_patients()); !s.ok())
+      return s.WithContext(field);
+  }
+  return ApiStatus::Ok();
+}
+
 grpc::Status ProgrammesService::Prescribe(grpc::ServerContext* ctx, const v1::PrescribeRequest* req,
                                           v1::PrescriptionVersion* out) {
   auto caller = Authenticate(store_, *ctx);
@@ -263,6 +332,14 @@ grpc::Status ProgrammesService::RateSession(grpc::ServerContext* ctx,
   auto caller = Authenticate(store_, *ctx);
   if (!caller.ok()) return ToGrpcStatus(caller.status());
   return ToGrpcStatus(server::RateSession(store_, *caller, *req));
+}
+
+grpc::Status ProgrammesService::ListPatientOverviews(grpc::ServerContext* ctx,
+                                                     const v1::ListPatientOverviewsRequest* req,
+                                                     v1::ListPatientOverviewsResponse* out) {
+  auto caller = Authenticate(store_, *ctx);
+  if (!caller.ok()) return ToGrpcStatus(caller.status());
+  return ToGrpcStatus(server::ListPatientOverviews(store_, *caller, *req, out));
 }
 
 }  // namespace emotion::server

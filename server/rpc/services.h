@@ -187,6 +187,8 @@ class ProgrammesService final : public v1::Programmes::Service {
                                  v1::ListPrescriptionsResponse*) override;
   grpc::Status RateSession(grpc::ServerContext*, const v1::RateSessionRequest*,
                            v1::RateSessionResponse*) override;
+  grpc::Status ListPatientOverviews(grpc::ServerContext*, const v1::ListPatientOverviewsRequest*,
+                                    v1::ListPatientOverviewsResponse*) override;
 
  private:
   Store& store_;

@@ -46,6 +46,10 @@ if(TARGET emotion_server_lib)
     add_executable(portal_load portal_load.cpp)
     target_include_directories(portal_load PRIVATE ../web)
     target_link_libraries(portal_load PRIVATE emotion_web_lib emotion_server_fixture emotion_warnings)
+    # A large clinic's patients' list: one call per patient against ListPatientOverviews.
+    add_executable(patient_list patient_list.cpp)
+    target_include_directories(patient_list PRIVATE ../web)
+    target_link_libraries(patient_list PRIVATE emotion_web_lib emotion_server_fixture emotion_warnings)
     # The portal's page templates against writing the page by hand (docs/benchmarks.md).
     add_executable(templates_bench templates_bench.cpp)
     target_include_directories(templates_bench PRIVATE ../web)

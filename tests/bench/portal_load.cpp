@@ -31,11 +31,8 @@
 #include <thread>
 #include <vector>
 
+#include "bench_clinic.h"
 #include "emotion/routine.h"
-#include "http.h"
-#include "portal.h"
-#include "server/server.h"
-#include "server_fixture.h"
 #include "test_agent.h"
 #include "web_client.h"
 
@@ -89,93 +86,31 @@ struct Pages {
 
 // The server, its accounts and sessions, and the portal in front of it.
 struct World {
-  std::string dir;
-  std::unique_ptr<emotion::server::Server> server;
-  std::shared_ptr<grpc::Channel> channel;
-  std::unique_ptr<emotion::web::Portal> portal;
-  std::unique_ptr<emotion::web::HttpServer> http;
+  emotion::testing::BenchClinic clinic{"portal_load"};
   std::vector<std::int64_t> patients, finished;
   std::int64_t live_session = 0;
   std::string live_token;
 
-  std::string Login(const std::string& name) const {
-    v1::LoginRequest req;
-    req.set_name(name);
-    req.set_password(emotion::testing::kPassword);
-    v1::LoginResponse resp;
-    auto ctx = emotion::testing::Ctx("");
-    if (!v1::Accounts::NewStub(channel)->Login(ctx.get(), req, &resp).ok())
-      throw std::runtime_error("login " + name);
-    return resp.token();
-  }
-  std::int64_t Register(const std::string& admin, const std::string& name, v1::Role role) const {
-    v1::RegisterRequest req;
-    req.set_name(name);
-    req.set_password(emotion::testing::kPassword);
-    req.set_role(role);
-    v1::Account made;
-    auto ctx = emotion::testing::Ctx(admin);
-    if (!v1::Accounts::NewStub(channel)->Register(ctx.get(), req, &made).ok())
-      throw std::runtime_error("register " + name);
-    return made.id();
-  }
-  v1::Session Start(const std::string& token) const {
-    v1::StartSessionRequest req;
-    req.set_routine_id("sun-salutation");
-    req.set_mode(v1::SESSION_MODE_LIVE);
-    v1::Session s;
-    auto ctx = emotion::testing::Ctx(token);
-    if (!v1::Sessions::NewStub(channel)->StartSession(ctx.get(), req, &s).ok())
-      throw std::runtime_error("start");
-    return s;
-  }
-
   // `therapists`: accounts ther0, ther1, ..., each looking after every patient.
   World(int therapists, bool healthz_in_pool) {
-    dir = std::filesystem::temp_directory_path() / ("portal_load." + std::to_string(::getpid()));
-    std::filesystem::create_directories(dir);
-    emotion::server::ServerOptions o;
-    o.listen = "127.0.0.1:0";
-    o.db_path = dir + "/portal.db";
-    o.accounts.password_limits = emotion::server::PasswordLimits::Minimum();
-    if (!emotion::server::CreateAdmin(o.db_path, emotion::testing::kAdminName,
-                                      emotion::testing::kPassword, o.accounts.password_limits)
-             .ok()) {
-      throw std::runtime_error("create the admin");
-    }
-    auto started = emotion::server::Server::Start(o);
-    if (!started.ok()) throw std::runtime_error(started.status().message());
-    server = std::move(*started);
-    channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(server->port()),
-                                  grpc::InsecureChannelCredentials());
-    const std::string admin = Login(emotion::testing::kAdminName);
     std::vector<std::int64_t> ther;
     for (int t = 0; t < therapists; ++t)
-      ther.push_back(Register(admin, "ther" + std::to_string(t), v1::ROLE_THERAPIST));
+      ther.push_back(clinic.Register("ther" + std::to_string(t), v1::ROLE_THERAPIST));
     auto routine = emotion::BuiltinRoutine("sun-salutation");
     if (!routine.ok()) throw std::runtime_error(routine.status().message());
     const emotion::Take expert = emotion::MakeExpertTake(*routine);
     for (int i = 0; i <= kPatients; ++i) {
-      const std::int64_t id = Register(admin, "pat" + std::to_string(i), v1::ROLE_PLAYER);
-      for (std::int64_t t : ther) {
-        v1::AssignPatientRequest assign;
-        assign.set_therapist_id(t);
-        assign.set_patient_id(id);
-        v1::AssignPatientResponse assigned;
-        auto ctx = emotion::testing::Ctx(admin);
-        if (!v1::Accounts::NewStub(channel)->AssignPatient(ctx.get(), assign, &assigned).ok()) {
-          throw std::runtime_error("assign");
-        }
-      }
+      const std::int64_t id = clinic.Register("pat" + std::to_string(i), v1::ROLE_PLAYER);
+      for (std::int64_t t : ther) clinic.Assign(t, id);
       patients.push_back(id);
-      const std::string token = Login("pat" + std::to_string(i));
-      const v1::Session s = Start(token);
+      const std::string token = clinic.Login("pat" + std::to_string(i));
+      const v1::Session s = clinic.Start(token);
       if (i == kPatients) {  // the last one stays live, streamed during the run
         live_session = s.id();
         live_token = token;
         break;
       }
-      auto stub = v1::Sessions::NewStub(channel);
+      auto stub = v1::Sessions::NewStub(clinic.channel());
       TestAgent agent(*stub, token, s.id());
       if (!agent.ready()) throw std::runtime_error("agent not ready");
       emotion::testing::FollowCoach(agent, expert);
@@ -183,48 +118,27 @@ struct World {
       finished.push_back(s.id());
     }
     // The sessions' feedback is made after the agents finish: wait for the reports.
+    auto history = v1::History::NewStub(clinic.channel());
     for (std::int64_t id : finished) {
       for (int i = 0; i < 400; ++i) {
         v1::GetSessionRequest req;
         req.set_session_id(id);
         v1::Session s;
-        auto ctx = emotion::testing::Ctx(admin);
-        if (v1::History::NewStub(channel)->GetSession(ctx.get(), req, &s).ok() &&
+        auto ctx = emotion::testing::Ctx(clinic.admin_token());
+        if (history->GetSession(ctx.get(), req, &s).ok() &&
             s.state() == v1::SESSION_STATE_FINISHED) {
           break;
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(25));
       }
     }
-    emotion::web::PortalOptions po;
-    po.channel = channel;
-    po.server = "127.0.0.1:" + std::to_string(server->port());
-    portal = std::make_unique<emotion::web::Portal>(po);
-    emotion::web::HttpOptions h;
-    h.listen = "127.0.0.1:0";
-    portal->ConfigureHttp(h);
-    if (healthz_in_pool) h.on_io_thread.clear();
-    auto web = emotion::web::HttpServer::Start(
-        h, [this](const emotion::web::Request& r) { return portal->Handle(r); });
-    if (!web.ok()) throw std::runtime_error(web.status().message());
-    http = std::move(*web);
-  }
-  ~World() {
-    http.reset();
-    portal.reset();
-    server.reset();
-    std::error_code ec;
-    std::filesystem::remove_all(dir, ec);
+    clinic.StartPortal([&](emotion::web::HttpOptions& h) {
+      if (healthz_in_pool) h.on_io_thread.clear();
+    });
   }
 
   WebClient SignedIn(int therapist) const {
-    WebClient b(http->port());
-    const HttpReply form = b.Get("/login");
-    const HttpReply in = b.PostForm("/login", {{"csrf", WebClient::Csrf(form.body)},
-                                               {"name", "ther" + std::to_string(therapist)},
-                                               {"password", emotion::testing::kPassword}});
-    if (in.status != 303) throw std::runtime_error("sign-in: " + std::to_string(in.status));
-    return b;
+    return clinic.SignIn("ther" + std::to_string(therapist));
   }
 
   // The pages a browsing therapist opens, in turn.
@@ -290,7 +204,7 @@ int main(int argc, char** argv) {
     World w(users, healthz_in_pool);
     // The live session's agent streams the expert's take over and over at 100 Hz.
     std::atomic<bool> stop{false};
-    auto live_stub = v1::Sessions::NewStub(w.channel);
+    auto live_stub = v1::Sessions::NewStub(w.clinic.channel());
     std::thread agent_thread([&] {
       TestAgent agent(*live_stub, w.live_token, w.live_session);
       const emotion::Take expert =
@@ -342,7 +256,7 @@ int main(int argc, char** argv) {
         const auto start = Clock::now();
         bool ok = false;
         try {
-          ok = WebClient(w.http->port()).Get("/healthz").status == 200;
+          ok = WebClient(w.clinic.http_port()).Get("/healthz").status == 200;
         } catch (const std::exception&) {
         }
         health.Add("/healthz", Seconds(Clock::now() - start), ok);

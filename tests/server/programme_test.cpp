@@ -342,6 +342,78 @@ TEST_CASE(
   CHECK(after.recent(0).day() == "2027-01-21");
 }
 
+TEST_CASE(
+    "programme: the patient list's figures in one call, as the calls one at a time give them") {
+  Clinic c;
+  const std::int64_t quiet = c.server.CreateAccount("quiet", v1::ROLE_PLAYER);
+  const std::int64_t elsewhere = c.server.CreateAccount("elsewhere", v1::ROLE_PLAYER);
+  c.server.Assign(c.therapist, quiet);  // `elsewhere` has no therapist
+  c.server.clock().now = Utc(2027, 1, 1, 12);
+  v1::PrescriptionVersion version;
+  REQUIRE(c.Prescribe(c.Weekly(20), &version).ok());
+  const double poor = c.Run(c.stiff, Utc(2027, 1, 4, 15)).score();
+  const double good = c.Run(c.expert, Utc(2027, 1, 6, 15)).score();
+  REQUIRE(good > poor);
+  c.RunEndedEarly(Utc(2027, 1, 8, 15));
+  c.server.clock().now = Utc(2027, 1, 9, 12);
+
+  auto overviews = [&](const std::string& token, const std::vector<std::int64_t>& ids,
+                       v1::ListPatientOverviewsResponse* out) {
+    v1::ListPatientOverviewsRequest req;
+    for (std::int64_t id : ids) req.add_patient_ids(id);
+    req.set_since_unix(Utc(2027, 1, 5, 0));
+    auto ctx = Ctx(token);
+    return c.server.programmes()->ListPatientOverviews(ctx.get(), req, out);
+  };
+  v1::ListPatientOverviewsResponse both;
+  const grpc::Status s = overviews(c.therapist_token, {quiet, c.patient}, &both);
+  INFO(s.error_message());
+  REQUIRE(s.ok());
+  REQUIRE(both.patients_size() == 2);  // in the order asked
+  const v1::PatientOverview& none = both.patients(0);
+  CHECK(none.patient_id() == quiet);
+  CHECK(none.sessions() == 0);
+  CHECK(none.newest_state() == v1::SESSION_STATE_UNSPECIFIED);
+  CHECK(none.recent_scores_size() == 0);
+  CHECK_FALSE(none.programme().has_current());
+
+  const v1::PatientOverview& o = both.patients(1);
+  CHECK(o.patient_id() == c.patient);
+  CHECK(o.sessions() == 3);
+  CHECK(o.sessions_since() == 2);  // the 6th and the 8th
+  CHECK(o.newest_state() == v1::SESSION_STATE_ENDED);
+  CHECK(o.newest_started_unix() == Utc(2027, 1, 8, 15));
+  REQUIRE(o.recent_scores_size() == 2);  // the finished ones, oldest first
+  CHECK(o.recent_scores(0) == poor);
+  CHECK(o.recent_scores(1) == good);
+  // The programme is GetProgramme's, to the byte.
+  v1::GetProgrammeRequest preq;
+  preq.set_patient_id(c.patient);
+  v1::Programme alone;
+  auto ctx = Ctx(c.therapist_token);
+  REQUIRE(c.server.programmes()->GetProgramme(ctx.get(), preq, &alone).ok());
+  CHECK(o.programme().SerializeAsString() == alone.SerializeAsString());
+  CHECK(o.programme().has_current());
+
+  // Only whom the caller may see, all or nothing, and the bounds.
+  v1::ListPatientOverviewsResponse out;
+  grpc::Status refused = overviews(c.therapist_token, {c.patient, elsewhere}, &out);
+  CHECK(refused.error_code() == grpc::StatusCode::PERMISSION_DENIED);
+  CHECK_THAT(refused.error_message(), Catch::Contains("patient_ids[1]"));
+  CHECK(overviews(c.server.admin_token(), {elsewhere}, &out).ok());
+  CHECK(overviews(c.patient_token, {c.patient}, &out).error_code() ==
+        grpc::StatusCode::PERMISSION_DENIED);
+  CHECK(overviews(c.therapist_token, {}, &out).error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+  refused = overviews(c.therapist_token, {c.patient, c.patient}, &out);
+  CHECK(refused.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+  CHECK_THAT(refused.error_message(), Catch::Contains("twice"));
+  refused = overviews(c.therapist_token, {0}, &out);
+  CHECK_THAT(refused.error_message(), Catch::Contains("patient_ids[0] must be positive"));
+  refused = overviews(c.server.admin_token(), std::vector<std::int64_t>(501, c.patient), &out);
+  CHECK(refused.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+  CHECK_THAT(refused.error_message(), Catch::Contains("at most 500"));
+}
+
 TEST_CASE("programme: the gate tightens as the patient's scores rise and loosens as they fall") {
   Clinic c;
   c.server.clock().now = Utc(2027, 1, 4, 12);

@@ -300,6 +300,12 @@ void AddProgrammeRows(std::vector<Row>& rows) {
          req.set_patient_id(w.patient);
          return Unary(&P::ListPrescriptions, *w.server.programmes(), t, req);
        }});
+  rows.push_back(
+      {"ListPatientOverviews", {PD, PD, OK, PD, OK, UA}, [](World& w, Who, const std::string& t) {
+         v1::ListPatientOverviewsRequest req;
+         req.add_patient_ids(w.patient);
+         return Unary(&P::ListPatientOverviews, *w.server.programmes(), t, req);
+       }});
   rows.push_back({"RateSession", {OK, NF, OK, NF, OK, UA}, [](World& w, Who, const std::string& t) {
                     v1::RateSessionRequest req;
                     req.set_session_id(w.EndedSession());

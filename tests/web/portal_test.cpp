@@ -353,6 +353,12 @@ TEST_CASE(
   const std::string sid = std::to_string(id);
   WebClient b = w.SignIn("ther");
 
+  // The list's row, from one ListPatientOverviews call: the last session, one this week, one score.
+  const HttpReply list = b.Get("/patients");
+  REQUIRE(list.status == 200);
+  CHECK(list.body.find(", finished</td><td>1</td><td><span class=\"muted\">one score</span>") !=
+        std::string::npos);
+
   const HttpReply patient = b.Get("/patients/" + std::to_string(w.pat));
   REQUIRE(patient.status == 200);
   CHECK(patient.body.find("<a href=\"/sessions/" + sid + "\">") != std::string::npos);

@@ -185,6 +185,21 @@ std::vector<std::uint8_t> FakeXbusDevice::BusData(std::uint16_t counter,
   return XbusFrame(0xFF, 0x32, d);
 }
 
+std::vector<std::uint8_t> FakeXbusDevice::AwindaSnapshotPayload(std::uint32_t device,
+                                                                std::uint32_t frame,
+                                                                bool retransmitted) {
+  std::vector<std::uint8_t> d;
+  PutU16(d, retransmitted ? 0xC811 : 0xC810);
+  d.push_back(46);
+  PutU32(d, device);
+  PutU32(d, frame);
+  d.insert(d.end(), 46 - 8, 0);
+  PutU16(d, 0xE040);
+  d.push_back(1);
+  d.push_back(0);
+  return d;
+}
+
 std::vector<std::uint8_t> FakeXbusDevice::MtData2Payload(std::uint16_t counter,
                                                          std::uint32_t time_fine,
                                                          const std::array<float, 4>& q) {

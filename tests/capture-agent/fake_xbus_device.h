@@ -98,6 +98,10 @@ class FakeXbusDevice {
   // The payloads themselves: MTData2's items as above, for a message of any bus id (an MTw's);
   // the Configuration of a device `id` with `period`, skip factor `skip` and these MTs (each
   // with orientation output and its settings) as xbus.md lays it out.
+  // An MTw's Awinda snapshot item (0xC810, or 0xC811 retransmitted: the device id, the frame,
+  // 38 bytes left zero) and the 1-byte 0xE040 item MTw send with it, as an MTData2 payload.
+  static std::vector<std::uint8_t> AwindaSnapshotPayload(std::uint32_t device, std::uint32_t frame,
+                                                         bool retransmitted);
   static std::vector<std::uint8_t> MtData2Payload(std::uint16_t counter, std::uint32_t time_fine,
                                                   const std::array<float, 4>& q);
   static std::vector<std::uint8_t> Configuration(std::uint32_t id, std::uint16_t period,

@@ -27,7 +27,6 @@ namespace {
 
 using testing::FakeXbusDevice;
 using testing::PutU16;
-using testing::PutU32;
 using testing::XbusFrame;
 using Bytes = std::vector<std::uint8_t>;
 
@@ -41,18 +40,8 @@ std::array<float, 4> TurnZ(double angle) {
 
 Result<xbus::MtbLog> Parse(const Bytes& log) { return xbus::ParseMtb(log, "t.mtb"); }
 
-// An Awinda snapshot item and the 1-byte 0xE040 item MTw send with it.
 Bytes Snapshot(std::uint32_t device, std::uint32_t frame, bool retransmitted) {
-  Bytes d;
-  PutU16(d, retransmitted ? 0xC811 : 0xC810);
-  d.push_back(46);
-  PutU32(d, device);
-  PutU32(d, frame);
-  d.insert(d.end(), 46 - 8, 0);
-  PutU16(d, 0xE040);
-  d.push_back(1);
-  d.push_back(0);
-  return d;
+  return FakeXbusDevice::AwindaSnapshotPayload(device, frame, retransmitted);
 }
 
 TEST_CASE(

@@ -60,6 +60,7 @@ std::array<float, 4> TestQuat(int i, int k) {
 
 std::vector<std::array<float, 4>> BusQuats(int k) {
   std::vector<std::array<float, 4>> q;
+  q.reserve(10);
   for (int i = 0; i < 10; ++i) q.push_back(TestQuat(i, k));
   return q;
 }
@@ -74,13 +75,14 @@ TEST_CASE("Xbus Master: configuration sequence for ten MTx", "[xsens]") {
 
   const auto cmds = device.commands();
   std::vector<std::pair<int, int>> seq;  // (bid, mid)
+  seq.reserve(cmds.size());
   for (const auto& c : cmds) seq.emplace_back(c.bid, c.mid);
   // InitBus, ReqConfiguration; per MT output mode, settings, data length; the period.
   auto bus_configuration = [] {
     std::vector<std::pair<int, int>> steps = {{0xFF, 0x02}, {0xFF, 0x0C}};
     for (int bid = 1; bid <= 10; ++bid)
       steps.insert(steps.end(), {{bid, 0xD0}, {bid, 0xD2}, {bid, 0x0A}});
-    steps.push_back({0xFF, 0x04});
+    steps.emplace_back(0xFF, 0x04);
     return steps;
   };
   // GoToConfig, ReqDID, the bus configuration; ten MTx at 100 Hz do not fit in 115200 baud:
@@ -91,7 +93,7 @@ TEST_CASE("Xbus Master: configuration sequence for ten MTx", "[xsens]") {
   expected.insert(expected.end(), steps.begin(), steps.end());
   expected.insert(expected.end(), {{0xFF, 0x18}, {0xFF, 0x40}, {0xFF, 0x3F}, {0xFF, 0x18}});
   expected.insert(expected.end(), steps.begin(), steps.end());
-  expected.push_back({0xFF, 0x10});
+  expected.emplace_back(0xFF, 0x10);
   CHECK(seq == expected);
   // Output mode orientation, quaternion float settings, 100 Hz, 921600 baud asked and confirmed.
   CHECK(cmds[4].data == std::vector<std::uint8_t>{0x00, 0x04});
@@ -857,6 +859,38 @@ TEST_CASE("MTi with MTData2: quaternion and packet counter and sample time", "[x
   const auto sets = sink.sets();
   CHECK(sets[4].samples[0].sensor == "xsens:0360123F");
   CHECK(TwistHeadingDeg(sets[4].samples[0].orientation) == Approx(34).margin(1e-3));
+}
+
+TEST_CASE("MTw's Awinda snapshots are counted against each MTw and said once, not played",
+          "[xsens]") {
+  FakeXbusDevice device(FakeXbusDevice::Kind::kMtiMtData2);
+  RecordingSink sink;
+  XsensSource source(FastOptions(device.path()));
+  REQUIRE(source.Start(sink).ok());
+  for (std::uint32_t f = 10; f < 13; ++f) {
+    device.Write(testing::XbusFrame(0xFF, 0x36,
+                                    FakeXbusDevice::AwindaSnapshotPayload(0x00B4AAA1, f, f == 12)));
+    device.Write(testing::XbusFrame(0xFF, 0x36,
+                                    FakeXbusDevice::AwindaSnapshotPayload(0x00B4AAA2, f, false)));
+  }
+  // A quaternion after them still streams.
+  device.Write(FakeXbusDevice::MtData2(1, 100, TestQuat(3, 1)));
+  REQUIRE(sink.WaitForSets(1));
+  CHECK(sink.sets()[0].samples[0].sensor == "xsens:0360123F");
+  CHECK(sink.dropped_for("xsens:00B4AAA1") == 3);
+  CHECK(sink.dropped_for("xsens:00B4AAA2") == 3);
+  CHECK(sink.dropped_for("xsens:0360123F") == 0);
+  const auto dropped = sink.dropped();
+  CHECK(std::count(dropped.begin(), dropped.end(),
+                   "xsens:00B4AAA1: Awinda snapshot (frame 10), not an orientation") == 1);
+  std::size_t told = 0;
+  for (const std::string& n : sink.notices()) {
+    if (n.find("Awinda snapshots") == std::string::npos) continue;
+    ++told;
+    CHECK_THAT(n, Catch::Contains("MTw 00B4AAA1"));
+    CHECK_THAT(n, Catch::Contains("--format mtmanager"));
+  }
+  CHECK(told == 1);
 }
 
 TEST_CASE("A single MTx without MTData2 falls back to legacy MTData", "[xsens]") {

@@ -105,8 +105,11 @@ Result<XsensOptions> ParseXsensOptions(const std::string& spec) {
     else if (key == "reopen_max_ms" && *n >= 10 && *n <= 600000)
       o.reopen_max_ms = static_cast<int>(*n);
     else
-      return Status::InvalidArgument("xsens: option " + key + "=" + value +
-                                     " is unknown or out of range");
+      return Status::InvalidArgument(std::string("xsens: option ")
+                                         .append(key)
+                                         .append("=")
+                                         .append(value)
+                                         .append(" is unknown or out of range"));
   }
   if (o.reopen_max_ms < o.reopen_min_ms) o.reopen_max_ms = o.reopen_min_ms;
   return o;
@@ -131,6 +134,7 @@ struct XsensSource::Port {
 
   bool bus = false;
   bool mtdata2 = false;
+  bool told_of_snapshots = false;  // the notice that MTw's snapshots are not read, said once
   xbus::DeviceId device_id;
   std::vector<std::uint32_t> bus_ids;  // bus order: bus id i + 1, BusData block i
   std::vector<xbus::LegacyLayout> layouts;
@@ -411,6 +415,7 @@ struct XsensSource::Port {
   void Deliver(std::vector<SensorSample>& samples, const xbus::OrientationSample& s,
                const std::string& id_hex, std::size_t bus_position, Clock::time_point arrival,
                double source_time_s) {
+    if (s.snapshot) return DropSnapshot(*s.snapshot);
     const std::string key = "xsens:" + id_hex;
     if (!s.orientation) {
       sink->OnDropped(key, "packet has no orientation");
@@ -429,6 +434,21 @@ struct XsensSource::Port {
     sample.clock_epoch = clock_epoch;
     if (bus_position > 0) sample.position = "xsens:bus" + std::to_string(bus_position);
     samples.push_back(std::move(sample));
+  }
+
+  // An MTw's snapshot is counted against the MTw that sent it, not the station; the first one
+  // also says why, and what to do instead.
+  void DropSnapshot(const xbus::OrientationSample::Snapshot& snapshot) {
+    sink->OnDropped(
+        "xsens:" + DeviceIdHex(snapshot.device_id),
+        "Awinda snapshot (frame " + std::to_string(snapshot.frame) + "), not an orientation");
+    if (told_of_snapshots) return;
+    told_of_snapshots = true;
+    sink->OnNotice(name + ": MTw " + DeviceIdHex(snapshot.device_id) +
+                   " sends Awinda snapshots, which the agent does not read as orientations yet "
+                   "(docs/capture-agent.md, \"Xsens MTw and the Awinda station\"); record the "
+                   "MTw with MT Manager and import its text exports (emotionctl take import "
+                   "--format mtmanager)");
   }
 
   void Dispatch(const xbus::Message& m, Clock::time_point arrival) {

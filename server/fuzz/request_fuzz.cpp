@@ -37,7 +37,7 @@ namespace emotion::server {
 namespace {
 
 constexpr int kResetEvery = 20000;
-constexpr int kMethods = 26;  // the cases below
+constexpr int kMethods = 27;  // the cases below
 constexpr const char* kPassword = "fuzzing password";
 
 // One server's worth of services, wired as Server::Start wires them, without the network.
@@ -280,6 +280,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       break;
     case 25:
       status = Call(p, &ProgrammesService::RateSession, token, bytes);
+      break;
+    case 26:
+      status = Call(p, &ProgrammesService::ListPatientOverviews, token, bytes);
       break;
   }
   if (status.error_code() == grpc::StatusCode::INTERNAL ||

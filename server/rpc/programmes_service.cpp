@@ -1,10 +1,8 @@
 // Programmes (proto/emotion/v1/programme.proto; docs/programme.md): prescriptions in versions,
 // the programme today, and the patient's rating of a session. The messages become domain values
 // here and nowhere else; the rules are emotion/programme.h's.
-#include <algorithm>
 #include <set>
 #include <string>
-#include <vector>
 
 #include "server/programme/programme_view.h"
 #include "server/rpc/access.h"
@@ -240,33 +238,19 @@ ApiStatus RateSession(Store& store, const Caller& caller, const v1::RateSessionR
 
 }  // namespace
 
-// One patient's figures for the patient list, from their sessions (by id) and programme.
+// One patient's figures for the patients' list: their sessions in brief and their programme.
 ApiStatus Overview(Store& store, std::int64_t patient, std::int64_t since_unix,
                    v1::PatientOverview* out) {
-  auto sessions = store.sessions().ListSessions(patient);
-  if (!sessions.ok()) return sessions.status();
+  auto summary = store.sessions().SummaryOf(patient, since_unix, kOverviewScores);
+  if (!summary.ok()) return summary.status();
   out->set_patient_id(patient);
-  out->set_sessions(static_cast<std::uint32_t>(sessions->size()));
-  std::uint32_t since = 0;
-  const SessionRecord* newest = nullptr;
-  std::vector<const SessionRecord*> finished;
-  for (const SessionRecord& s : *sessions) {
-    if (!newest || s.started_unix > newest->started_unix) newest = &s;
-    if (s.started_unix >= since_unix) ++since;
-    if (s.state == SessionState::kFinished) finished.push_back(&s);
+  out->set_sessions(static_cast<std::uint32_t>(summary->sessions));
+  out->set_sessions_since(static_cast<std::uint32_t>(summary->sessions_since));
+  if (summary->newest_state) {
+    out->set_newest_started_unix(summary->newest_started_unix);
+    out->set_newest_state(static_cast<v1::SessionState>(static_cast<int>(*summary->newest_state)));
   }
-  out->set_sessions_since(since);
-  if (newest) {
-    out->set_newest_started_unix(newest->started_unix);
-    out->set_newest_state(static_cast<v1::SessionState>(static_cast<int>(newest->state)));
-  }
-  std::stable_sort(finished.begin(), finished.end(),
-                   [](const SessionRecord* x, const SessionRecord* y) {
-                     return x->started_unix < y->started_unix;
-                   });
-  const std::size_t first =
-      finished.size() > kOverviewScores ? finished.size() - kOverviewScores : 0;
-  for (std::size_t i = first; i < finished.size(); ++i) out->add_recent_scores(finished[i]->score);
+  for (double score : summary->recent_scores) out->add_recent_scores(score);
   auto view = ViewProgramme(store, patient);
   if (!view.ok()) return view.status();
   ToProto(*view, out->mutable_programme());

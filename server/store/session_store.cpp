@@ -198,6 +198,52 @@ ApiResult<SessionStore::PatientUsage> SessionStore::UsageOf(std::int64_t patient
   return usage;
 }
 
+ApiResult<SessionStore::SessionSummary> SessionStore::SummaryOf(std::int64_t patient_id,
+                                                                std::int64_t since_unix,
+                                                                std::size_t scores) {
+  auto db = pool_.Acquire();
+  SessionSummary summary;
+  auto counts = db->Prepare(
+      "SELECT count(*), count(*) FILTER (WHERE started_unix >= ?2) FROM sessions "
+      "WHERE patient_id = ?1");
+  if (!counts.ok()) return Db(counts.status());
+  counts->Bind(1, patient_id).Bind(2, since_unix);
+  auto row = HasRow(*counts);
+  if (!row.ok()) return row.status();
+  summary.sessions = counts->ColumnInt(0);
+  summary.sessions_since = counts->ColumnInt(1);
+  if (summary.sessions == 0) return summary;
+
+  auto newest = db->Prepare(
+      "SELECT started_unix, state FROM sessions WHERE patient_id = ?1 "
+      "ORDER BY started_unix DESC, id LIMIT 1");
+  if (!newest.ok()) return Db(newest.status());
+  newest->Bind(1, patient_id);
+  row = HasRow(*newest);
+  if (!row.ok()) return row.status();
+  if (*row) {
+    summary.newest_started_unix = newest->ColumnInt(0);
+    summary.newest_state = SessionStateFrom(newest->ColumnInt(1));
+    if (!summary.newest_state) {
+      return ApiStatus::Internal("a session of patient " + std::to_string(patient_id) +
+                                 " has an unknown state");
+    }
+  }
+
+  auto finished = db->Prepare(
+      "SELECT COALESCE(f.score, 0) FROM sessions s LEFT JOIN feedback f ON f.session_id = s.id "
+      "WHERE s.patient_id = ?1 AND s.state = ?2 ORDER BY s.started_unix DESC, s.id DESC LIMIT ?3");
+  if (!finished.ok()) return Db(finished.status());
+  finished->Bind(1, patient_id)
+      .Bind(2, Bound(SessionState::kFinished))
+      .Bind(3, static_cast<std::int64_t>(scores));
+  auto newest_first = AllRows<double>(
+      *finished, [](const Statement& st) -> ApiResult<double> { return st.ColumnDouble(0); });
+  if (!newest_first.ok()) return newest_first.status();
+  summary.recent_scores.assign(newest_first->rbegin(), newest_first->rend());
+  return summary;
+}
+
 ApiResult<std::vector<SessionRecord>> SessionStore::ListSessions(std::int64_t patient_id) {
   auto db = pool_.Acquire();
   auto st = db->Prepare(std::string(kSessionColumns) + "WHERE s.patient_id = ?1 ORDER BY s.id");

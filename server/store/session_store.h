@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,19 @@ class SessionStore {
     std::int64_t stored_frames = 0;
   };
   ApiResult<PatientUsage> UsageOf(std::int64_t patient_id, std::int64_t since_unix);
+  // The patients' list's figures of a patient's sessions (Programmes.ListPatientOverviews),
+  // read without reading every session: how many, how many started at or after `since_unix`,
+  // the newest (by start, the first made among equals), and the overall scores of the last
+  // `scores` finished sessions (by start, then id), oldest first.
+  struct SessionSummary {
+    std::int64_t sessions = 0;
+    std::int64_t sessions_since = 0;
+    std::optional<SessionState> newest_state;  // none: no session yet
+    std::int64_t newest_started_unix = 0;
+    std::vector<double> recent_scores;
+  };
+  ApiResult<SessionSummary> SummaryOf(std::int64_t patient_id, std::int64_t since_unix,
+                                      std::size_t scores);
   ApiStatus SetSessionState(std::int64_t id, SessionState state);
   // The segments the session's player wears (docs/conventions.md §11); changes nothing once the
   // session has a stored frame.

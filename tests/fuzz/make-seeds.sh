@@ -284,4 +284,5 @@ request prescribe 1 22 PrescribeRequest \
 request programme 2 23 GetProgrammeRequest ''
 request prescriptions 1 24 ListPrescriptionsRequest 'patient_id: 1'
 request rate 2 25 RateSessionRequest 'session_id: 1 exertion: 4 pain: 1'
+request overviews 1 26 ListPatientOverviewsRequest 'patient_ids: 1 patient_ids: 2 since_unix: 1800000000'
 echo "make-seeds: wrote $(find "$out" -type f | wc -l) seeds under $out"

@@ -179,14 +179,17 @@ int ImportMtManager(Args& args, std::ostream& out, std::ostream& err) {
     for (const std::string& name : *names) {
       if (files.size() == kMaxMtFiles)
         return Fail(err, "more than " + std::to_string(kMaxMtFiles) + " exports");
-      auto text = ReadWholeFile(name, kMaxMtFileBytes);
-      if (!text.ok()) return Fail(err, text.status().message());
-      total_bytes += text->size();
-      if (total_bytes > kMaxMtImportBytes) {
-        return Fail(err, name + ": the exports so far hold more than " +
+      // Each file is read no further than what the import as a whole has left.
+      const std::size_t left = kMaxMtImportBytes - total_bytes;
+      auto text = ReadWholeFile(name, std::min(kMaxMtFileBytes, left));
+      if (!text.ok() && left < kMaxMtFileBytes &&
+          text.status().code() == ErrorCode::kInvalidArgument) {
+        return Fail(err, name + ": the exports together hold more than " +
                              std::to_string(kMaxMtImportBytes) +
                              " bytes, the most one import reads");
       }
+      if (!text.ok()) return Fail(err, text.status().message());
+      total_bytes += text->size();
       files.push_back(MtFile{name, std::move(*text)});
     }
   }

@@ -43,7 +43,7 @@ constexpr std::size_t kMaxPasswordBytes = 256;
 constexpr std::size_t kMaxSearchBytes = 64;
 constexpr std::size_t kDownloadChunk = 64 << 10;
 constexpr std::int64_t kWeekS = 7 * 24 * 3600;
-// Patients a ListPatientOverviews call asks for (the server takes up to 500).
+// Patients a ListPatientOverviews call asks for (the most the server takes).
 constexpr std::size_t kOverviewBatch = 200;
 
 // Nothing inline may run: scripts and styles come from /static only.
@@ -656,8 +656,23 @@ std::map<std::int64_t, v1::PatientOverview> Portal::Impl::Overviews(
     for (std::size_t i = at; i < std::min(patients.size(), at + kOverviewBatch); ++i)
       req.add_patient_ids(patients[i]);
     v1::ListPatientOverviewsResponse resp;
+    grpc::Status s = programmes->ListPatientOverviews(Call(u.token).get(), req, &resp);
     // An older server has no overviews: the rows say nothing but the names.
-    if (!programmes->ListPatientOverviews(Call(u.token).get(), req, &resp).ok()) continue;
+    if (s.error_code() == grpc::StatusCode::UNIMPLEMENTED) return out;
+    if (!s.ok()) {
+      // All or nothing: one patient the call could not answer for (unassigned since the list
+      // was read, say) costs only their own row's figures, asked for one at a time.
+      for (const std::int64_t id : req.patient_ids()) {
+        v1::ListPatientOverviewsRequest one;
+        one.set_since_unix(since_unix);
+        one.add_patient_ids(id);
+        v1::ListPatientOverviewsResponse alone;
+        if (programmes->ListPatientOverviews(Call(u.token).get(), one, &alone).ok() &&
+            alone.patients_size() == 1) {
+          resp.add_patients()->Swap(alone.mutable_patients(0));
+        }
+      }
+    }
     for (v1::PatientOverview& o : *resp.mutable_patients()) {
       const std::int64_t id = o.patient_id();
       out[id] = std::move(o);

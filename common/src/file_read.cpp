@@ -1,6 +1,7 @@
 #include "emotion/file_read.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -21,11 +22,18 @@ std::string TooLarge(std::string_view name, std::size_t limit) {
 
 Result<std::string> ReadDescriptorAtMost(int fd, std::string_view name, std::size_t limit) {
   std::string bytes;
+  // A regular file says its size: hold it at once, so that growing never doubles past it.
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+    bytes.reserve(std::min(static_cast<std::size_t>(st.st_size), limit) + 1);
+  }
   for (;;) {
-    // One byte past the limit tells a file of exactly `limit` bytes from a larger one.
-    const std::size_t room = limit + 1 - bytes.size();
-    const std::size_t want = std::min(kChunkBytes, room);
+    // One byte past the limit tells a file of exactly `limit` bytes from a larger one (written
+    // so that a limit of SIZE_MAX does not wrap).
+    const std::size_t room = limit - bytes.size();
+    std::size_t want = room >= kChunkBytes ? kChunkBytes : room + 1;
     const std::size_t at = bytes.size();
+    if (bytes.capacity() > at) want = std::min(want, bytes.capacity() - at);  // no regrowth
     bytes.resize(at + want);
     const ssize_t n = ::read(fd, bytes.data() + at, want);
     if (n < 0) {

@@ -468,10 +468,16 @@ Result<MtExport> ParseMtManagerExport(std::string_view text, std::string_view fi
     const std::optional<std::uint64_t> next = unwrap.Next(*raw);
     if (!next) {
       const std::uint64_t before = *previous % unwrap.modulus();
-      return row.Error(columns->counter,
-                       "packet " + std::to_string(*raw) +
-                           (*raw == before ? " comes twice in a row"
-                                           : " comes after packet " + std::to_string(before)));
+      std::string what = "packet " + std::to_string(*raw);
+      if (*raw == before) {
+        what += " comes twice in a row";
+      } else if (*raw > before) {  // forward, but too far to tell from a step back
+        what += " comes " + std::to_string(*raw - before) + " packets after packet " +
+                std::to_string(before) + ": half the counter's range or more, not one that follows";
+      } else {
+        what += " comes after packet " + std::to_string(before);
+      }
+      return row.Error(columns->counter, what);
     }
     const std::uint64_t counter = *next;
     if (out.counter.size() == kMaxMtSamples) {

@@ -17,7 +17,9 @@ constexpr std::size_t kMaxRoutines = 20;
 constexpr std::size_t kMaxNoteBytes = 2000;
 constexpr std::uint32_t kMaxScale = 10;  // Borg CR10 and the pain scale both end at 10
 // ListPatientOverviews: patients a call, and finished sessions' scores an overview.
-constexpr int kMaxOverviewPatients = 500;
+// A Programme is at most about 10 KB (a 2000-byte note, 20 routines, 20 recent sessions): 200 of
+// them stay under gRPC's default 4 MiB message.
+constexpr int kMaxOverviewPatients = 200;
 constexpr std::size_t kOverviewScores = 20;
 
 ApiResult<Day> DayField(const std::string& text, const char* field) {

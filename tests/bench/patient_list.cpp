@@ -7,7 +7,8 @@
 //   page:          the portal's GET /patients, which makes the overviews' calls.
 //
 //   patient_list [--patients N] [--sessions S] [--rounds R]
-// (defaults 200 patients, 10 sessions each, 15 rounds)
+// (defaults 200 patients, 10 sessions each, 15 rounds; at most 200 sessions, the server's quota
+// of a patient's sessions a day)
 #define CATCH_CONFIG_RUNNER  // the fixtures' helpers include Catch; nothing here runs a test
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -136,7 +137,7 @@ int main(int argc, char** argv) {
     const int value = std::atoi(argv[++i]);
     if (flag == "--patients" && value >= 1 && value <= 5000) {
       patients = value;
-    } else if (flag == "--sessions" && value >= 0 && value <= 1000) {
+    } else if (flag == "--sessions" && value >= 0 && value <= 200) {
       sessions = value;
     } else if (flag == "--rounds" && value >= 1 && value <= 1000) {
       rounds = value;
@@ -162,7 +163,10 @@ int main(int argc, char** argv) {
       batched.push_back(Ms(Clock::now() - t0));
       t0 = Clock::now();
       const HttpReply list = browser.Get("/patients");
-      if (list.status != 200) throw std::runtime_error("/patients: " + std::to_string(list.status));
+      // Every row with its figures: a failed overview call would still give a page.
+      if (list.status != 200 || list.body.find("no programme") != std::string::npos)
+        throw std::runtime_error("/patients: " + std::to_string(list.status) +
+                                 " or a row without figures");
       page.push_back(Ms(Clock::now() - t0));
     }
     std::printf("%-16s %10s %10s\n", "the list's calls", "median ms", "p90 ms");

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 
@@ -42,6 +43,9 @@ TEST_CASE("ReadFileAtMost: up to the limit whole, one byte over refused with the
   auto roomy = ReadFileAtMost(path, bytes.size() * 4);
   REQUIRE(roomy.ok());
   CHECK(*roomy == bytes);
+  auto unbounded = ReadFileAtMost(path, SIZE_MAX);  // limit + 1 must not wrap to 0
+  REQUIRE(unbounded.ok());
+  CHECK(*unbounded == bytes);
 
   auto over = ReadFileAtMost(path, bytes.size() - 1);
   REQUIRE_FALSE(over.ok());

@@ -409,9 +409,9 @@ TEST_CASE(
   CHECK_THAT(refused.error_message(), Catch::Contains("twice"));
   refused = overviews(c.therapist_token, {0}, &out);
   CHECK_THAT(refused.error_message(), Catch::Contains("patient_ids[0] must be positive"));
-  refused = overviews(c.server.admin_token(), std::vector<std::int64_t>(501, c.patient), &out);
+  refused = overviews(c.server.admin_token(), std::vector<std::int64_t>(201, c.patient), &out);
   CHECK(refused.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
-  CHECK_THAT(refused.error_message(), Catch::Contains("at most 500"));
+  CHECK_THAT(refused.error_message(), Catch::Contains("at most 200"));
 }
 
 TEST_CASE("programme: the gate tightens as the patient's scores rise and loosens as they fall") {

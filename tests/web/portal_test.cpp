@@ -30,6 +30,7 @@
 #include "http.h"
 #include "ops/metrics.h"
 #include "routine_editor.h"
+#include "server/storage/database.h"
 #include "server_fixture.h"
 #include "test_agent.h"
 #include "web_client.h"
@@ -1490,6 +1491,34 @@ TEST_CASE("programme pages: who needs attention comes first, with the reasons an
   REQUIRE(calm.status == 200);
   CHECK(calm.body.find("class=\"reason\"") == std::string::npos);
   CHECK(calm.body.find("<td>0% / 0%</td>") != std::string::npos);
+}
+
+TEST_CASE("patients: one patient the server cannot answer for costs only their own row's figures",
+          "[web]") {
+  PortalWorld w;
+  w.server.Assign(w.ther, w.quinn);
+  PrescribeForQuinn(w);
+  w.FinishedSession();  // pat's
+  // quinn's stored prescription now names a time zone no server knows: their programme, and so
+  // the overview call of every patient asked with them, fails.
+  {
+    auto db = storage::Database::Open(w.server.db_path(), {});
+    REQUIRE(db.ok());
+    REQUIRE(
+        (*db)
+            ->Execute("UPDATE prescriptions SET time_zone = 'Nowhere/Else' WHERE patient_id = " +
+                      std::to_string(w.quinn))
+            .ok());
+  }
+  WebClient b = w.SignIn("ther");
+  const HttpReply list = b.Get("/patients");
+  REQUIRE(list.status == 200);
+  // pat's row keeps its figures; quinn's is there with the name alone.
+  CHECK(list.body.find(", finished</td><td>1</td>") != std::string::npos);
+  const std::size_t quinn_at = list.body.find("/patients/" + std::to_string(w.quinn) + "\"");
+  REQUIRE(quinn_at != std::string::npos);
+  const std::size_t row_end = list.body.find("</tr>", quinn_at);
+  CHECK(list.body.substr(quinn_at, row_end - quinn_at).find("no programme") != std::string::npos);
 }
 
 TEST_CASE("programme pages: a patient's programme, its versions and chart, and the form", "[web]") {

@@ -30,7 +30,6 @@ int main(int argc, char** argv) {
   portal_options.live_rate_hz = static_cast<float>(options.live_rate_hz);
   portal_options.attention = options.attention;
   emotion::web::Portal portal(portal_options);
-  portal.ConfigureHttp(http);
   emotion::web::WebMetrics metrics;
   const std::string& metrics_listen = options.metrics_listen;
   if (!metrics_listen.empty()) {  // counted only when someone can read the counts
@@ -42,8 +41,7 @@ int main(int argc, char** argv) {
   using emotion::ops::Log;
   using emotion::ops::Severity;
   emotion::ops::SetProgram("emotion-web");
-  auto web = emotion::web::HttpServer::Start(
-      http, [&portal](const emotion::web::Request& r) { return portal.Handle(r); });
+  auto web = portal.Serve(http);
   if (!web.ok()) {
     Log(Severity::kError, "start_failed", web.status().message());
     return 1;

@@ -650,27 +650,27 @@ Response Portal::Impl::Patients(const Request& req, const User& u) {
 std::map<std::int64_t, v1::PatientOverview> Portal::Impl::Overviews(
     const User& u, const std::vector<std::int64_t>& patients, std::int64_t since_unix) {
   std::map<std::int64_t, v1::PatientOverview> out;
-  for (std::size_t at = 0; at < patients.size(); at += kOverviewBatch) {
+  // The overviews of patients[first, last) into `resp`.
+  const auto ask = [&](std::size_t first, std::size_t last,
+                       v1::ListPatientOverviewsResponse* resp) {
     v1::ListPatientOverviewsRequest req;
     req.set_since_unix(since_unix);
-    for (std::size_t i = at; i < std::min(patients.size(), at + kOverviewBatch); ++i)
-      req.add_patient_ids(patients[i]);
+    for (std::size_t i = first; i < last; ++i) req.add_patient_ids(patients[i]);
+    return programmes->ListPatientOverviews(Call(u.token).get(), req, resp);
+  };
+  for (std::size_t at = 0; at < patients.size(); at += kOverviewBatch) {
+    const std::size_t end = std::min(patients.size(), at + kOverviewBatch);
     v1::ListPatientOverviewsResponse resp;
-    grpc::Status s = programmes->ListPatientOverviews(Call(u.token).get(), req, &resp);
+    const grpc::Status s = ask(at, end, &resp);
     // An older server has no overviews: the rows say nothing but the names.
     if (s.error_code() == grpc::StatusCode::UNIMPLEMENTED) return out;
     if (!s.ok()) {
       // All or nothing: one patient the call could not answer for (unassigned since the list
       // was read, say) costs only their own row's figures, asked for one at a time.
-      for (const std::int64_t id : req.patient_ids()) {
-        v1::ListPatientOverviewsRequest one;
-        one.set_since_unix(since_unix);
-        one.add_patient_ids(id);
+      for (std::size_t i = at; i < end; ++i) {
         v1::ListPatientOverviewsResponse alone;
-        if (programmes->ListPatientOverviews(Call(u.token).get(), one, &alone).ok() &&
-            alone.patients_size() == 1) {
+        if (ask(i, i + 1, &alone).ok() && alone.patients_size() == 1)
           resp.add_patients()->Swap(alone.mutable_patients(0));
-        }
       }
     }
     for (v1::PatientOverview& o : *resp.mutable_patients()) {
@@ -1588,6 +1588,11 @@ Response WithPortalHeaders(Response r, bool secure_cookies) {
 }
 
 }  // namespace
+
+Result<std::unique_ptr<HttpServer>> Portal::Serve(HttpOptions http) {
+  ConfigureHttp(http);
+  return HttpServer::Start(http, [this](const Request& r) { return Handle(r); });
+}
 
 void Portal::ConfigureHttp(HttpOptions& http) const {
   http.large_bodies[kUploadPath] = kMaxUploadBytes;

@@ -62,6 +62,9 @@ class Portal {
   // before the body is read; and the sign-in lane for the pages that have a password checked
   // (signing in, changing one's password, creating an account). `http` must not outlive this.
   void ConfigureHttp(HttpOptions& http) const;
+  // An HTTP server on `http` (ConfigureHttp applied) whose every request is Handle's. The server
+  // must not outlive this portal.
+  Result<std::unique_ptr<HttpServer>> Serve(HttpOptions http);
 
   struct Impl;
 

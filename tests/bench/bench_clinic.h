@@ -94,7 +94,8 @@ class BenchClinic {
     return s;
   }
 
-  // The portal on port 0 in front of the server; `tweak` changes its HTTP options.
+  // The portal on port 0 in front of the server; `tweak` changes its HTTP options after the
+  // portal has set its own (so a baseline may undo one), which Portal::Serve does not allow.
   void StartPortal(const std::function<void(web::HttpOptions&)>& tweak = {}) {
     web::PortalOptions po;
     po.channel = channel_;

@@ -95,10 +95,8 @@ struct PortalWorld {
     portal = std::make_unique<web::Portal>(o);
     web::HttpOptions h;
     h.listen = "127.0.0.1:0";
-    portal->ConfigureHttp(h);
     if (tweak) tweak(h);
-    auto started =
-        web::HttpServer::Start(h, [this](const web::Request& r) { return portal->Handle(r); });
+    auto started = portal->Serve(h);
     REQUIRE(started.ok());
     http = std::move(*started);
   }
